@@ -1,0 +1,74 @@
+#pragma once
+/// @file The devices and the control core a cell scenario runs on. The simulated cell
+/// (SimBackend, sim_backend.hpp) and a real cell implement the same interface; scenarios only
+/// see this. All poses are in the robot base frame.
+#include <string>
+#include <vector>
+
+#include "trackpick/common/pose.hpp"
+#include "trackpick/control/control_core.hpp"
+#include "trackpick/control/skill.hpp"
+#include "trackpick/hal/camera.hpp"
+#include "trackpick/hal/conveyor.hpp"
+#include "trackpick/hal/gripper.hpp"
+
+namespace trackpick::robot {
+struct RobotModel;
+}
+
+namespace trackpick::cell {
+
+/// Where a part really is (known to the simulated cell only; used for metrics, never for
+/// decisions).
+struct TruePart {
+  int id = -1;                ///< pooled body index
+  std::string type;           ///< part type name
+  enum class Phase { parked, on_belt, held, on_platform, missed } phase = Phase::parked;
+  Pose T_base_part = Pose::Identity();
+  int stable_pose = -1;
+  int platform = -1;          ///< platform index it rests on (on_platform), else -1
+};
+
+/// Evaluation-only view of the truth (simulation).
+class GroundTruth {
+ public:
+  virtual ~GroundTruth() = default;
+  virtual std::vector<TruePart> parts() const = 0;
+  /// Contacts between the arm/gripper and anything but the part being grasped, so far.
+  virtual int collisions() const = 0;
+};
+
+/// The cell's devices and control core, behind one interface.
+class CellBackend {
+ public:
+  virtual ~CellBackend() = default;
+
+  virtual const robot::RobotModel& model() const = 0;
+  /// The 1 kHz control core (runs on the backend's RT thread, or in lockstep in the sim).
+  virtual control::ControlCore& core() = 0;
+  virtual hal::Gripper& gripper() = 0;
+  virtual hal::Conveyor& conveyor() = 0;
+  virtual hal::RgbdCamera& kinect() = 0;
+  virtual hal::RgbCamera& webcam() = 0;
+
+  /// Kinect optical frame in the base frame (from the calibration file the cell loads).
+  virtual Pose T_base_kinect() const = 0;
+  /// Webcam optical frame in the flange frame (hand-eye calibration).
+  virtual Pose T_flange_webcam() const = 0;
+
+  /// Cell time [s] on the devices' common clock (simulated time in the sim).
+  virtual double time_s() const = 0;
+  /// Let `seconds` of cell time pass while the core and the devices run (the sim steps in
+  /// lockstep, a real cell sleeps). Camera frames, conveyor and light-sensor events keep
+  /// coming meanwhile.
+  virtual void advance(double seconds) = 0;
+
+  /// Start `skill` on the core and advance until it finished, failed or `timeout_s` passed.
+  /// @return the final status (running on timeout; the skill is then stopped).
+  virtual control::SkillStatus run_skill(control::ActiveSkill& skill, double timeout_s) = 0;
+
+  /// Ground truth for metrics (nullptr on a real cell).
+  virtual const GroundTruth* ground_truth() const { return nullptr; }
+};
+
+}  // namespace trackpick::cell
