@@ -15,6 +15,7 @@
 #include "trackpick/perception/calibration.hpp"
 #include "trackpick/perception/evaluation.hpp"
 #include "trackpick/perception/image_io.hpp"
+#include "trackpick/perception/overlay.hpp"
 #include "trackpick/perception/model_db.hpp"
 #include "trackpick/perception/recognizer.hpp"
 #include "trackpick/perception/scene_source.hpp"
@@ -114,14 +115,6 @@ void run_recognize(const RecognizeArgs& a) {
   std::printf("%zu detections in %.1f ms (segmentation %.1f ms, belt plane %s)\n", res.detections.size(), res.processing_time_ms,
               res.segmentation_time_ms, res.plane_found ? "found" : "not found");
   nlohmann::json jd = nlohmann::json::array();
-  std::vector<tp::OverlayPoints> layers;
-  std::vector<std::pair<Eigen::Vector2d, std::string>> labels;
-  const trackpick::Pose T_camera_base = frame.T_base_camera.inverse();
-  for (const auto& cl : res.clusters_base) {
-    tp::OverlayPoints scene{{}, 90, 160, 255, 1};
-    for (const auto& p : cl) scene.points_camera.push_back((T_camera_base * p.cast<double>()).cast<float>());
-    layers.push_back(std::move(scene));
-  }
   for (std::size_t i = 0; i < res.detections.size(); ++i) {
     const tp::Detection& d = res.detections[i];
     const Eigen::Vector3d p = d.T_base_part.translation();
@@ -132,23 +125,9 @@ void run_recognize(const RecognizeArgs& a) {
     jd.push_back({{"type", d.type}, {"confidence", d.confidence}, {"stable_pose_id", d.stable_pose_id},
                   {"position_m", {p.x(), p.y(), p.z()}}, {"rotvec_rad", {r.x(), r.y(), r.z()}},
                   {"inlier_ratio", d.inlier_ratio}, {"explained_ratio", d.explained_ratio}});
-    if (d.model_index >= 0) {
-      tp::OverlayPoints model{{}, 255, 60, 60, 1};
-      std::vector<Eigen::Vector3f> pts, nrm;
-      tp::sample_surface(db.models[static_cast<std::size_t>(d.model_index)].mesh, 0.004, 1u, pts, nrm);
-      for (std::size_t k = 0; k < pts.size(); ++k) {
-        // only the surface facing the camera
-        const Eigen::Vector3d pc = d.T_camera_part * pts[k].cast<double>();
-        const Eigen::Vector3d nc = d.T_camera_part.linear() * nrm[k].cast<double>();
-        if (nc.dot(pc) < 0) model.points_camera.push_back(pc.cast<float>());
-      }
-      layers.push_back(std::move(model));
-    }
-    const Eigen::Vector3d pc = d.T_camera_part.translation();
-    if (pc.z() > 0) labels.emplace_back(tp::project(frame.intrinsics, pc) + Eigen::Vector2d(8, -8), d.type);
   }
   const std::string overlay = a.overlay.empty() ? (dir / "recognition_overlay.png").string() : a.overlay;
-  tp::write_overlay(overlay, frame.depth, frame.rgb.rgb.empty() ? nullptr : &frame.rgb, frame.intrinsics, layers, labels);
+  tp::write_recognition_overlay(overlay, frame, res, db);
   std::printf("overlay: %s (blue: segmented scene points, red: recognized model surface)\n", overlay.c_str());
   if (!a.json.empty()) write_text(a.json, nlohmann::json{{"detections", jd}, {"processing_time_ms", res.processing_time_ms}}.dump(2));
 }

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <set>
 
@@ -113,6 +114,52 @@ TEST(Conveyor, SpawnerIsSeededAndFeedsAllTypes) {
   EXPECT_NE(h1, run_hash(6, nullptr));
   std::set<int> distinct(types.begin(), types.end());
   EXPECT_EQ(distinct.size(), 3u);
+}
+
+TEST(Conveyor, FeederStopsAtTheLimitAndNeverDropsAPartOnAnotherWhileTheBeltStands) {
+  CellConfig cfg = test::quiet_cell();
+  cfg.spawner.enabled = true;
+  cfg.spawner.first_at_s = 0.1;
+  cfg.spawner.interval_min_s = cfg.spawner.interval_max_s = 0.5;  // faster than parts clear the entry
+  cfg.spawner.max_parts = 4;
+  World w(cfg, std::nullopt, false);
+  HoldController hold(w);
+  w.set_belt_speed(0.0);
+  run(w, hold, 3.0);
+  // the belt stands: the first part blocks the entry, nothing else may be fed
+  EXPECT_EQ(w.counters().spawned, 1);
+  w.set_belt_speed(0.2);
+  run(w, hold, 6.0);
+  EXPECT_EQ(w.counters().spawned, 4);  // the limit holds
+  // parts on the belt keep at least the clearance between feeds (they ride at the same speed)
+  std::vector<double> xs;
+  for (const auto& p : w.parts())
+    if (p.phase == PartPhase::kOnBelt) xs.push_back(p.T_world_part.translation().x());
+  std::sort(xs.begin(), xs.end());
+  for (std::size_t k = 1; k < xs.size(); ++k) EXPECT_GT(xs[k] - xs[k - 1], cfg.spawner.entry_clearance_m - 0.02);
+}
+
+TEST(Conveyor, PlacedPartsAreRecordedWithTheirPlatformAndTakenAway) {
+  CellConfig cfg = test::quiet_cell();
+  cfg.spawner.clear_platforms_after_s = 1.0;
+  World w(cfg, std::nullopt, false);
+  HoldController hold(w);
+  const int s = w.spawn_part(1, 0.0, 0.0, 0.0, 0);
+  ASSERT_GE(s, 0);
+  Pose T = Pose::Identity();
+  T.translation() = cfg.platforms[1].center + Eigen::Vector3d(0, 0, 0.08);
+  T.linear() = w.parts()[static_cast<std::size_t>(s)].T_world_part.linear();
+  w.place_part(s, T);
+  run(w, hold, 0.8);
+  ASSERT_EQ(w.placements().size(), 1u);
+  EXPECT_EQ(w.placements()[0].platform, 1);
+  EXPECT_EQ(w.placements()[0].type, 1);
+  EXPECT_EQ(w.parts()[static_cast<std::size_t>(s)].phase, PartPhase::kOnPlatform);
+  EXPECT_EQ(w.parts()[static_cast<std::size_t>(s)].platform, 1);
+  run(w, hold, 1.5);
+  EXPECT_EQ(w.parts()[static_cast<std::size_t>(s)].phase, PartPhase::kParked);  // taken away
+  EXPECT_EQ(w.placements().size(), 1u);                                         // still recorded
+  EXPECT_EQ(w.counters().placed, 1);
 }
 
 }  // namespace

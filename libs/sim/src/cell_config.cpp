@@ -160,7 +160,8 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
   if (c.platforms.size() != 2) root.at("platforms").fail("the cell has two place platforms (thesis §7), got " + std::to_string(c.platforms.size()));
   {
     const auto n = root.at("spawner");
-    n.allow_only({"enabled", "first_at_s", "interval_s", "lateral_offset_m", "yaw_range_rad", "entry_x_m", "types", "pool_per_type"});
+    n.allow_only({"enabled", "first_at_s", "interval_s", "lateral_offset_m", "yaw_range_rad", "entry_x_m", "types", "pool_per_type", "max_parts",
+                 "entry_clearance_m", "clear_platforms_after_s"});
     auto& s = c.spawner;
     s.enabled = n.get_bool("enabled", true);
     s.first_at_s = n.get_double("first_at_s", 0.0, 3600.0);
@@ -174,6 +175,9 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
     for (const auto& t : n.at("types").elements()) s.types.push_back(t.as_string());
     if (s.types.empty()) n.at("types").fail("at least one part type");
     s.pool_per_type = static_cast<int>(n.get_int("pool_per_type", 1, 16));
+    if (n.has("max_parts")) s.max_parts = static_cast<int>(n.get_int("max_parts", 0, 1000000));
+    if (n.has("entry_clearance_m")) s.entry_clearance_m = n.get_double("entry_clearance_m", 0.0, 0.5);
+    if (n.has("clear_platforms_after_s")) s.clear_platforms_after_s = n.get_double("clear_platforms_after_s", 0.0, 3600.0);
   }
   if (root.has("rendering")) {
     const auto n = root.at("rendering");

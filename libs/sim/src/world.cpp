@@ -85,7 +85,10 @@ struct World::Impl {
   std::vector<PartState> parts;
   std::vector<int> part_body, part_qadr, part_dadr;
   std::vector<double> missed_since;
+  std::vector<double> placed_since;
+  std::vector<PlacementEvent> placements;
   WorldCounters counters;
+  int spawn_limit = 0;
   bool spawner_on = true;
   double next_spawn = 0.0;
   std::mt19937_64 rng;
@@ -185,6 +188,7 @@ struct World::Impl {
       ps.type = mj.pool_types[static_cast<std::size_t>(s)];
       parts.push_back(ps);
       missed_since.push_back(-1.0);
+      placed_since.push_back(-1.0);
     }
     for (int c = 0; c < kNumCameras; ++c) {
       cam_id[c] = must_id(m, mjOBJ_CAMERA, cfg.cameras[static_cast<std::size_t>(c)].name);
@@ -204,6 +208,8 @@ struct World::Impl {
     rng.seed(mix(cfg.seed));
     spawner_on = cfg.spawner.enabled;
     next_spawn = cfg.spawner.first_at_s;
+    spawn_limit = cfg.spawner.max_parts;
+    placements.reserve(4096);
     mj_forward(m, d);
     gstat.mode = hal::GripperMode::kBasic;
   }
@@ -354,14 +360,25 @@ struct World::Impl {
     ps.phase = PartPhase::kOnBelt;
     ps.stable_pose = pose;
     ps.spawn_time_s = d->time;
+    ps.platform = -1;
     missed_since[static_cast<std::size_t>(slot)] = -1.0;
+    placed_since[static_cast<std::size_t>(slot)] = -1.0;
     ++counters.spawned;
+    ps.serial = counters.spawned;
     return slot;
   }
 
   void run_spawner() {
     if (!spawner_on || d->time + 1e-12 < next_spawn) return;
+    if (spawn_limit > 0 && counters.spawned >= spawn_limit) return;
     const auto& sc = cfg.spawner;
+    // singulating feeder: wait until the entry is clear (the belt may stand for a pick)
+    const Pose T_belt_world = T_world_belt().inverse();
+    for (const auto& p : parts) {
+      if (p.phase != PartPhase::kOnBelt) continue;
+      const Eigen::Vector3d pb = T_belt_world * p.T_world_part.translation();
+      if (std::abs(pb.x() - sc.entry_x_m) < sc.entry_clearance_m && std::abs(pb.z()) < 0.2) return;
+    }
     // random order: the types come in shuffled rounds, each type once per round
     if (bag_pos >= bag.size()) {
       bag = sc.types;
@@ -511,6 +528,15 @@ struct World::Impl {
       ps.velocity = Eigen::Vector3d(v[0], v[1], v[2]);
       ps.angular_velocity = Eigen::Vector3d(v[3], v[4], v[5]);
       const Eigen::Vector3d p = ps.T_world_part.translation();
+      if (ps.phase == PartPhase::kOnPlatform && cfg.spawner.clear_platforms_after_s > 0 &&
+          d->time - placed_since[s] > cfg.spawner.clear_platforms_after_s) {
+        // the downstream station takes the part away (the placement stays recorded)
+        ps.phase = PartPhase::kParked;
+        ps.platform = -1;
+        ps.serial = 0;
+        park(static_cast<int>(s));
+        continue;
+      }
       if (ps.phase == PartPhase::kMissed) {
         // recycle parts lying on the floor after 2 s (they stay counted as missed)
         if (d->time - missed_since[s] > 2.0) {
@@ -519,22 +545,33 @@ struct World::Impl {
         }
         continue;
       }
-      if (p.z() < cv.top_height_m - 0.1) {
+      {
+        // on a platform (its top may be close to the belt's height), or fallen to the floor
         bool on_platform = false;
-        for (const auto& pl : cfg.platforms)
-          on_platform |= std::abs(p.x() - pl.center.x()) < pl.size_xy.x() / 2 && std::abs(p.y() - pl.center.y()) < pl.size_xy.y() / 2 &&
-                         p.z() > pl.center.z() - 0.01 && p.z() < pl.center.z() + 0.1;
-        if (!on_platform && p.z() < 0.2) {
+        int platform = -1;
+        for (std::size_t k = 0; k < cfg.platforms.size(); ++k) {
+          const auto& pl = cfg.platforms[k];
+          if (std::abs(p.x() - pl.center.x()) < pl.size_xy.x() / 2 && std::abs(p.y() - pl.center.y()) < pl.size_xy.y() / 2 &&
+              p.z() > pl.center.z() - 0.01 && p.z() < pl.center.z() + 0.1) {
+            on_platform = true;
+            platform = static_cast<int>(k);
+          }
+        }
+        if (!on_platform && p.z() < cv.top_height_m - 0.1 && p.z() < 0.2) {
           ps.phase = PartPhase::kMissed;
           missed_since[s] = d->time;
           ++counters.missed;
           continue;
         }
-        if (on_platform && ps.phase != PartPhase::kOnPlatform && ps.velocity.norm() < 0.01) {
+        if (on_platform && ps.phase != PartPhase::kOnPlatform && ps.phase != PartPhase::kHeld && ps.velocity.norm() < 0.01) {
           ps.phase = PartPhase::kOnPlatform;
+          ps.platform = platform;
+          placed_since[s] = d->time;
+          placements.push_back({static_cast<int>(s), ps.type, platform, d->time, ps.T_world_part});
           ++counters.placed;
           continue;
         }
+        if (ps.phase == PartPhase::kOnPlatform) continue;
       }
       const bool near_tool = (p - tool).norm() < 0.08;
       if (gstat.object_detected && near_tool) ps.phase = PartPhase::kHeld;
@@ -735,6 +772,8 @@ int World::part_type_index(const std::string& name) const {
 const std::vector<PartState>& World::parts() const noexcept { return impl_->parts; }
 const WorldCounters& World::counters() const noexcept { return impl_->counters; }
 void World::set_spawner_enabled(bool on) noexcept { impl_->spawner_on = on; }
+void World::set_spawn_limit(int n) noexcept { impl_->spawn_limit = n < 0 ? 0 : n; }
+const std::vector<PlacementEvent>& World::placements() const noexcept { return impl_->placements; }
 int World::spawn_part(int type, double x, double lateral, double yaw, int pose) {
   if (type < 0 || type >= static_cast<int>(impl_->types.size())) throw Error("spawn_part: bad type index");
   if (pose < 0 || pose >= static_cast<int>(impl_->types[static_cast<std::size_t>(type)].stable_poses.size())) throw Error("spawn_part: bad stable pose index");

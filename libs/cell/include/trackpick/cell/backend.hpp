@@ -29,11 +29,26 @@ struct TruePart {
   int platform = -1;          ///< platform index it rests on (on_platform), else -1
 };
 
+/// A part that came to rest on a platform (the record stays after the part is taken away).
+struct TruePlacement {
+  int id = -1;                ///< pooled body index
+  std::string type;
+  int platform = -1;          ///< platform index (cell config order)
+  double time_s = 0.0;        ///< when it came to rest [s, cell time]
+};
+
 /// Evaluation-only view of the truth (simulation).
 class GroundTruth {
  public:
   virtual ~GroundTruth() = default;
   virtual std::vector<TruePart> parts() const = 0;
+  /// Every placement so far, in order.
+  virtual std::vector<TruePlacement> placements() const = 0;
+  /// Parts fed onto the belt so far, and parts that fell to the floor.
+  virtual int parts_fed() const = 0;
+  virtual int parts_missed() const = 0;
+  /// Stop feeding after `n` parts in total (0: no limit).
+  virtual void set_feed_limit(int n) = 0;
   /// Contacts between the arm/gripper and anything but the part being grasped, so far.
   virtual int collisions() const = 0;
 };

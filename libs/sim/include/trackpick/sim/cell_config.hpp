@@ -75,6 +75,13 @@ struct SpawnerConfig {
   double entry_x_m = -0.42;          ///< spawn position along the belt from its centre
   std::vector<std::string> types;    ///< part names to feed (random order)
   int pool_per_type = 4;
+  int max_parts = 0;                 ///< stop feeding after this many parts (0: no limit)
+  /// A part is fed only when no part on the belt is closer than this to the entry along the
+  /// belt (a singulating feeder: parts never land on each other while the belt stands) [m].
+  double entry_clearance_m = 0.16;
+  /// Parts resting on a platform are taken away after this long (the downstream station
+  /// empties the platforms; the placement stays recorded) [s]. 0: never.
+  double clear_platforms_after_s = 2.0;
 };
 
 struct CarrierConfig {

@@ -29,6 +29,8 @@ struct PartState {
   int type = 0;                 ///< index into parts()
   PartPhase phase = PartPhase::kParked;
   int stable_pose = -1;         ///< stable pose it was spawned in
+  int platform = -1;            ///< platform it rests on (kOnPlatform), else -1
+  int serial = 0;               ///< feed number (1, 2, ...) of its current trip; 0 when parked
   double spawn_time_s = 0.0;
   Pose T_world_part = Pose::Identity();
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< linear, world [m/s]
@@ -36,6 +38,15 @@ struct PartState {
 };
 
 /// Counters the cell keeps.
+/// A part that came to rest on a platform.
+struct PlacementEvent {
+  int part = -1;       ///< pooled part index
+  int type = 0;        ///< index into part_types()
+  int platform = -1;   ///< index into the config's platforms
+  double time_s = 0.0;
+  Pose T_world_part = Pose::Identity();  ///< where it came to rest
+};
+
 struct WorldCounters {
   int spawned = 0;
   int missed = 0;          ///< parts that fell off the belt end or the belt sides to the floor
@@ -109,6 +120,10 @@ class World {
   const std::vector<PartState>& parts() const noexcept;
   const WorldCounters& counters() const noexcept;
   void set_spawner_enabled(bool on) noexcept;
+  /// Stop the spawner after `n` parts fed in total (0: no limit).
+  void set_spawn_limit(int n) noexcept;
+  /// Every placement so far, in order (parts taken off a platform stay recorded here).
+  const std::vector<PlacementEvent>& placements() const noexcept;
   /// Put a pooled part of `type` on the belt at `x_m` along the belt (from its centre), lateral
   /// offset, yaw, in stable pose `pose_index`. Returns the part index or -1 if none is free.
   int spawn_part(int type, double x_m, double lateral_m, double yaw_rad, int pose_index);

@@ -1,0 +1,32 @@
+#pragma once
+/// @file The run report: `report.html` with the summary, plots made by matplotlib
+/// (libs/cell/report/plots.py: joints and tool speed of one cycle from the control log, cycle
+/// time per part), the Kinect frame with the recognized models overlaid, and a table of every
+/// part.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "trackpick/cell/run_summary.hpp"
+
+namespace trackpick::cell {
+
+/// What the report is made from.
+struct ReportInputs {
+  std::filesystem::path out_dir;      ///< where report.html and the plots go
+  std::filesystem::path control_log;  ///< binary control log of the run ("" when none)
+  double cycle_t0_s = -1.0;           ///< window of the cycle plotted [s, cell time] (-1: none)
+  double cycle_t1_s = -1.0;
+  std::string overlay_png;            ///< file in out_dir: Kinect frame with the models ("" none)
+  std::string video;                  ///< file in out_dir: overview video ("" none)
+};
+
+/// Write report.html and its plots into `in.out_dir`. Plots need python3 with matplotlib; when
+/// that fails the report is written without them. @return warnings (one line each) about what
+/// could not be made. @throws Error when report.html itself cannot be written.
+std::vector<std::string> write_report(const RunSummary& summary, const ReportInputs& in);
+
+/// Path of the plotting script (env TRACKPICK_REPORT_SCRIPT overrides the source tree's).
+std::string report_script_path();
+
+}  // namespace trackpick::cell

@@ -1,0 +1,83 @@
+#pragma once
+/// @file What a cell run did: one record per part and the run's summary, written as
+/// `summary.json` (atomically: a reader never sees a half-written file, an interrupted run
+/// still leaves the summary of what was done).
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace trackpick::cell {
+
+/// Scenarios of `trackpick run` (thesis §2.2 static fetching, ch. 6 dynamic fetching).
+enum class Scenario { static_fetch, eye_to_hand, eye_in_hand };
+/// "static" | "eye-to-hand" | "eye-in-hand". @throws Error naming the valid values otherwise.
+Scenario parse_scenario(const std::string& text);
+const char* to_string(Scenario s) noexcept;
+
+/// Outcome of one part.
+enum class PartOutcome {
+  placed_correct,  ///< on the platform of its true type
+  placed_wrong,    ///< on another platform
+  passed,          ///< the cell let it pass (recognition failed twice, or grasp failed twice)
+  dropped,         ///< lost during the transfer
+  missed,          ///< fell off the belt end without the cell acting on it
+  pending,         ///< still on the belt when the run ended
+};
+const char* to_string(PartOutcome o) noexcept;
+
+/// One part's story.
+struct PartRecord {
+  int index = 0;                  ///< 1, 2, ... in arrival order at the light sensor
+  std::string true_type;          ///< ground truth (sim); "" on a real cell
+  std::string recognized_type;    ///< "unknown" when recognition failed
+  int stable_pose = -1;           ///< recognized stable pose
+  double confidence = 0.0;
+  double translation_error_mm = -1.0;  ///< recognized vs true pose (symmetry-aware); -1 unknown
+  double rotation_error_deg = -1.0;
+  int recognition_attempts = 0;
+  int grasp_attempts = 0;
+  PartOutcome outcome = PartOutcome::pending;
+  std::string failure;            ///< reason when not placed correctly ("" otherwise)
+  double arrival_s = 0.0;         ///< light-sensor time [s]
+  double cycle_s = 0.0;           ///< light sensor -> belt restarted [s]
+  double recognition_ms = 0.0;    ///< processing time of the last recognition
+  std::string verification;       ///< grasp verifier label ("" when not run)
+};
+
+/// The run.
+struct RunSummary {
+  Scenario scenario = Scenario::static_fetch;
+  std::uint64_t seed = 0;
+  int parts_requested = 0;
+  int parts_fed = 0;              ///< parts the feeder put on the belt
+  int parts_picked = 0;           ///< grasps that held the part (gripper reported an object)
+  int parts_placed_correct = 0;
+  int parts_placed_wrong = 0;
+  int parts_missed = 0;           ///< fell off the belt or were let pass
+  int parts_dropped = 0;
+  int grasp_retries = 0;
+  int recognition_retries = 0;
+  int safety_stops = 0;
+  int collisions = 0;
+  double mean_cycle_s = 0.0;      ///< mean light-sensor-to-restart time of placed parts [s]
+  double sim_time_s = 0.0;        ///< cell time of the run [s]
+  double wall_time_s = 0.0;
+  bool interrupted = false;       ///< stopped by the user (Ctrl-C) or the time limit
+  std::string stop_reason;        ///< "" when it ran to the end
+  std::map<std::string, int> failures;  ///< reason -> count
+  std::vector<PartRecord> parts;
+  int verified_correct = 0, verified_skewed = 0, corrected = 0;
+};
+
+/// Recompute the counters derived from `parts` (placed/missed/dropped, mean cycle time).
+void finalize_counts(RunSummary& s);
+
+/// The summary as JSON text (keys as in the README).
+std::string summary_json(const RunSummary& s);
+/// Write `summary_json` to `path` through a temporary file and a rename.
+/// @throws Error naming the path when it cannot be written.
+void write_summary(const std::filesystem::path& path, const RunSummary& s);
+
+}  // namespace trackpick::cell

@@ -1,0 +1,196 @@
+#include "trackpick/cell/report.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "trackpick/common/error.hpp"
+#include "trackpick/control/logger.hpp"
+
+#ifndef TRACKPICK_REPORT_SCRIPT
+#define TRACKPICK_REPORT_SCRIPT ""
+#endif
+
+namespace trackpick::cell {
+
+std::string report_script_path() {
+  if (const char* env = std::getenv("TRACKPICK_REPORT_SCRIPT"); env && *env) return env;
+  return TRACKPICK_REPORT_SCRIPT;
+}
+
+namespace {
+
+// Debian's python3 (with python3-matplotlib from scripts/packages.txt), not whichever python3
+// comes first in PATH (pyenv and venvs lack matplotlib); TRACKPICK_PYTHON overrides
+std::string python_interpreter() {
+  if (const char* env = std::getenv("TRACKPICK_PYTHON"); env && *env) return env;
+  if (std::filesystem::exists("/usr/bin/python3")) return "/usr/bin/python3";
+  return "python3";
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') out += "'\\''";
+    else out += c;
+  }
+  return out + "'";
+}
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '&': out += "&amp;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+// one cycle of the control log, decimated to 100 Hz: t, q, qd, tool speed
+bool write_trace(const std::filesystem::path& log, double t0, double t1, const std::filesystem::path& csv,
+                 std::string& warning) {
+  std::ofstream out(csv);
+  if (!out) {
+    warning = "cannot write " + csv.string();
+    return false;
+  }
+  out << "t_s";
+  for (int j = 0; j < 7; ++j) out << ",q" << j;
+  for (int j = 0; j < 7; ++j) out << ",qd" << j;
+  out << ",tool_speed_mps\n";
+  if (log.empty() || t0 < 0) return true;
+  try {
+    bool have_prev = false;
+    double prev_t = 0, prev_p[3] = {};
+    std::int64_t next_ns = static_cast<std::int64_t>(t0 * 1e9);
+    const auto end_ns = static_cast<std::int64_t>(t1 * 1e9);
+    const auto info = control::read_log(log.string(), [&](const unsigned char* bytes) {
+      const control::LogRecord r = control::decode_record(bytes);
+      if (r.t_ns < next_ns || r.t_ns > end_ns) return;
+      next_ns = r.t_ns + 10'000'000;
+      const double t = static_cast<double>(r.t_ns) * 1e-9;
+      double speed = 0;
+      if (have_prev && t > prev_t) {
+        const double dx = r.tool_pose[0] - prev_p[0], dy = r.tool_pose[1] - prev_p[1], dz = r.tool_pose[2] - prev_p[2];
+        speed = std::sqrt(dx * dx + dy * dy + dz * dz) / (t - prev_t);
+      }
+      prev_t = t;
+      for (int k = 0; k < 3; ++k) prev_p[k] = r.tool_pose[k];
+      have_prev = true;
+      out << fmt::format("{:.3f}", t);
+      for (int j = 0; j < 7; ++j) out << fmt::format(",{:.5f}", r.q[j]);
+      for (int j = 0; j < 7; ++j) out << fmt::format(",{:.5f}", r.qd[j]);
+      out << fmt::format(",{:.5f}\n", speed);
+    });
+    if (info.dof != 7) warning = fmt::format("control log has {} joints, plots expect 7", info.dof);
+  } catch (const std::exception& e) {
+    warning = std::string("control log not plotted: ") + e.what();
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& in) {
+  std::vector<std::string> warnings;
+  const auto& dir = in.out_dir;
+  // data for the plots
+  std::string w;
+  const bool trace_ok = write_trace(in.control_log, in.cycle_t0_s, in.cycle_t1_s, dir / "cycle_trace.csv", w);
+  if (!w.empty()) warnings.push_back(w);
+  {
+    std::ofstream cyc(dir / "cycles.csv");
+    cyc << "index,type,outcome,cycle_s\n";
+    for (const auto& p : s.parts)
+      cyc << p.index << ',' << (p.true_type.empty() ? p.recognized_type : p.true_type) << ',' << to_string(p.outcome) << ','
+          << fmt::format("{:.3f}", p.cycle_s) << '\n';
+  }
+  bool plots = false;
+  const std::string script = report_script_path();
+  if (script.empty() || !std::filesystem::exists(script)) {
+    warnings.push_back("plot script not found (" + script + "); report without plots");
+  } else if (trace_ok) {
+    const std::string cmd = shell_quote(python_interpreter()) + " " + shell_quote(script) + " " + shell_quote((dir / "cycle_trace.csv").string()) + " " +
+                            shell_quote((dir / "cycles.csv").string()) + " " + shell_quote(dir.string()) + " 2>" +
+                            shell_quote((dir / "plots.log").string());
+    const int rc = std::system(cmd.c_str());
+    if (rc != 0) warnings.push_back("python3 with matplotlib failed (see " + (dir / "plots.log").string() + "); report without plots");
+    else plots = true;
+  }
+
+  std::ostringstream h;
+  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>trackpick run</title>\n"
+       "<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}"
+       "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"
+       "th{background:#eee}td.l{text-align:left}.bad{color:#b00}</style></head><body>\n";
+  h << "<h1>trackpick run — " << to_string(s.scenario) << " scenario, seed " << s.seed << "</h1>\n";
+  if (s.interrupted) h << "<p class=\"bad\">Interrupted: " << html_escape(s.stop_reason) << " — the figures cover what was done.</p>\n";
+  h << "<table>\n";
+  auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << v << "</td></tr>\n"; };
+  row("parts requested", std::to_string(s.parts_requested));
+  row("parts fed", std::to_string(s.parts_fed));
+  row("parts picked", std::to_string(s.parts_picked));
+  row("placed on the correct platform", std::to_string(s.parts_placed_correct));
+  row("placed on the wrong platform", std::to_string(s.parts_placed_wrong));
+  row("missed / let pass", std::to_string(s.parts_missed));
+  row("dropped", std::to_string(s.parts_dropped));
+  row("grasp retries", std::to_string(s.grasp_retries));
+  row("recognition retries", std::to_string(s.recognition_retries));
+  row("safety stops", std::to_string(s.safety_stops));
+  row("collisions", std::to_string(s.collisions));
+  row("mean cycle time", fmt::format("{:.2f} s", s.mean_cycle_s));
+  row("cell time / wall time", fmt::format("{:.1f} s / {:.1f} s", s.sim_time_s, s.wall_time_s));
+  h << "</table>\n";
+  if (!s.failures.empty()) {
+    h << "<h2>Failures</h2><table><tr><th>reason</th><th>count</th></tr>\n";
+    for (const auto& [reason, n] : s.failures) h << "<tr><td class=\"l\">" << html_escape(reason) << "</td><td>" << n << "</td></tr>\n";
+    h << "</table>\n";
+  }
+  if (!in.overlay_png.empty()) {
+    h << "<h2>Recognition (Kinect frame, recognized models overlaid; cf. thesis Fig. 7.4)</h2>\n<img src=\""
+      << html_escape(in.overlay_png) << "\" width=\"640\">\n";
+  }
+  if (plots && in.cycle_t0_s >= 0 && !in.control_log.empty())
+    h << "<h2>One cycle (from the control log)</h2>\n<img src=\"joints.png\"><br><img src=\"tool_speed.png\">\n";
+  if (plots) h << "<h2>Cycle times</h2>\n<img src=\"cycles.png\">\n";
+  if (!in.video.empty()) h << "<p>Overview video: <a href=\"" << html_escape(in.video) << "\">" << html_escape(in.video) << "</a></p>\n";
+  h << "<h2>Parts</h2>\n<table><tr><th>#</th><th>type</th><th>recognized</th><th>pose</th><th>confidence</th>"
+       "<th>t err [mm]</th><th>R err [°]</th><th>attempts (rec/grasp)</th><th>outcome</th><th>cycle [s]</th><th>failure</th></tr>\n";
+  for (const auto& p : s.parts) {
+    const bool ok = p.outcome == PartOutcome::placed_correct;
+    h << "<tr><td>" << p.index << "</td><td class=\"l\">" << html_escape(p.true_type) << "</td><td class=\"l\">"
+      << html_escape(p.recognized_type) << "</td><td>" << p.stable_pose << "</td><td>" << fmt::format("{:.2f}", p.confidence)
+      << "</td><td>" << (p.translation_error_mm < 0 ? std::string("–") : fmt::format("{:.2f}", p.translation_error_mm))
+      << "</td><td>" << (p.rotation_error_deg < 0 ? std::string("–") : fmt::format("{:.2f}", p.rotation_error_deg))
+      << "</td><td>" << p.recognition_attempts << " / " << p.grasp_attempts << "</td><td class=\"l" << (ok ? "" : " bad")
+      << "\">" << to_string(p.outcome) << "</td><td>" << fmt::format("{:.2f}", p.cycle_s) << "</td><td class=\"l\">"
+      << html_escape(p.failure) << "</td></tr>\n";
+  }
+  h << "</table>\n";
+  h << "<p>Files: <a href=\"summary.json\">summary.json</a>, control log <code>control.tplog</code> "
+       "(<code>trackpick log to-csv</code> converts it).</p>\n</body></html>\n";
+
+  const auto path = dir / "report.html";
+  const auto tmp = dir / "report.html.tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    if (!out) throw Error("cannot write " + tmp.string());
+    out << h.str();
+    if (!out) throw Error("cannot write " + tmp.string());
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw Error("cannot write " + path.string() + ": " + ec.message());
+  return warnings;
+}
+
+}  // namespace trackpick::cell

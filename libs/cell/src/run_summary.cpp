@@ -1,0 +1,132 @@
+#include "trackpick/cell/run_summary.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <system_error>
+#include <unistd.h>
+
+#include "trackpick/common/error.hpp"
+
+namespace trackpick::cell {
+
+Scenario parse_scenario(const std::string& text) {
+  if (text == "static") return Scenario::static_fetch;
+  if (text == "eye-to-hand") return Scenario::eye_to_hand;
+  if (text == "eye-in-hand") return Scenario::eye_in_hand;
+  throw Error("unknown scenario '" + text + "' (valid: static, eye-to-hand, eye-in-hand)");
+}
+
+const char* to_string(Scenario s) noexcept {
+  switch (s) {
+    case Scenario::static_fetch: return "static";
+    case Scenario::eye_to_hand: return "eye-to-hand";
+    case Scenario::eye_in_hand: return "eye-in-hand";
+  }
+  return "?";
+}
+
+const char* to_string(PartOutcome o) noexcept {
+  switch (o) {
+    case PartOutcome::placed_correct: return "placed_correct";
+    case PartOutcome::placed_wrong: return "placed_wrong";
+    case PartOutcome::passed: return "passed";
+    case PartOutcome::dropped: return "dropped";
+    case PartOutcome::missed: return "missed";
+    case PartOutcome::pending: return "pending";
+  }
+  return "?";
+}
+
+void finalize_counts(RunSummary& s) {
+  s.parts_placed_correct = s.parts_placed_wrong = s.parts_missed = s.parts_dropped = 0;
+  double cycle_sum = 0;
+  int cycles = 0;
+  for (const auto& p : s.parts) {
+    switch (p.outcome) {
+      case PartOutcome::placed_correct:
+        ++s.parts_placed_correct;
+        cycle_sum += p.cycle_s;
+        ++cycles;
+        break;
+      case PartOutcome::placed_wrong: ++s.parts_placed_wrong; break;
+      case PartOutcome::passed:
+      case PartOutcome::missed: ++s.parts_missed; break;
+      case PartOutcome::dropped: ++s.parts_dropped; break;
+      case PartOutcome::pending: break;
+    }
+  }
+  s.mean_cycle_s = cycles > 0 ? cycle_sum / cycles : 0.0;
+}
+
+namespace {
+
+nlohmann::json optional_number(double v) { return v < 0 ? nlohmann::json(nullptr) : nlohmann::json(v); }
+
+}  // namespace
+
+std::string summary_json(const RunSummary& s) {
+  nlohmann::json j;
+  j["scenario"] = to_string(s.scenario);
+  j["seed"] = s.seed;
+  j["parts_requested"] = s.parts_requested;
+  j["parts_fed"] = s.parts_fed;
+  j["parts_picked"] = s.parts_picked;
+  j["parts_placed_correct"] = s.parts_placed_correct;
+  j["parts_placed_wrong"] = s.parts_placed_wrong;
+  j["parts_missed"] = s.parts_missed;
+  j["parts_dropped"] = s.parts_dropped;
+  j["grasp_retries"] = s.grasp_retries;
+  j["recognition_retries"] = s.recognition_retries;
+  j["safety_stops"] = s.safety_stops;
+  j["collisions"] = s.collisions;
+  j["mean_cycle_s"] = s.mean_cycle_s;
+  j["sim_time_s"] = s.sim_time_s;
+  j["wall_time_s"] = s.wall_time_s;
+  j["interrupted"] = s.interrupted;
+  j["stop_reason"] = s.stop_reason;
+  j["failures"] = nlohmann::json::object();
+  for (const auto& [reason, n] : s.failures) j["failures"][reason] = n;
+  j["verified_correct"] = s.verified_correct;
+  j["verified_skewed"] = s.verified_skewed;
+  j["corrected"] = s.corrected;
+  auto& parts = j["parts"] = nlohmann::json::array();
+  for (const auto& p : s.parts) {
+    parts.push_back({{"index", p.index},
+                     {"true_type", p.true_type},
+                     {"recognized_type", p.recognized_type},
+                     {"stable_pose", p.stable_pose},
+                     {"confidence", p.confidence},
+                     {"translation_error_mm", optional_number(p.translation_error_mm)},
+                     {"rotation_error_deg", optional_number(p.rotation_error_deg)},
+                     {"recognition_attempts", p.recognition_attempts},
+                     {"grasp_attempts", p.grasp_attempts},
+                     {"outcome", to_string(p.outcome)},
+                     {"failure", p.failure},
+                     {"arrival_s", p.arrival_s},
+                     {"cycle_s", p.cycle_s},
+                     {"recognition_ms", p.recognition_ms},
+                     {"verification", p.verification}});
+  }
+  return j.dump(2) + "\n";
+}
+
+void write_summary(const std::filesystem::path& path, const RunSummary& s) {
+  const std::string text = summary_json(s);
+  const std::filesystem::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error("cannot write " + tmp.string());
+    out << text;
+    out.flush();
+    if (!out) throw Error("cannot write " + tmp.string() + " (disk full?)");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw Error("cannot replace " + path.string() + ": " + ec.message());
+  }
+}
+
+}  // namespace trackpick::cell

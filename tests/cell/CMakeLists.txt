@@ -1,0 +1,1 @@
+trackpick_test(cell_report_test SOURCES run_summary_test.cpp report_test.cpp DEPS trackpick::cell nlohmann_json::nlohmann_json)

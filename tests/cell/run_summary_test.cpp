@@ -1,0 +1,106 @@
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "trackpick/cell/run_summary.hpp"
+#include "trackpick/common/error.hpp"
+
+namespace trackpick::cell {
+namespace {
+
+std::filesystem::path temp_dir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() /
+           ("tp_cell_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+RunSummary example() {
+  RunSummary s;
+  s.scenario = Scenario::static_fetch;
+  s.seed = 42;
+  s.parts_requested = 4;
+  s.parts_fed = 4;
+  s.parts_picked = 3;
+  s.collisions = 0;
+  s.failures["recognition: unknown or low confidence"] = 1;
+  const PartOutcome outcomes[] = {PartOutcome::placed_correct, PartOutcome::placed_correct, PartOutcome::passed,
+                                  PartOutcome::dropped};
+  for (int i = 0; i < 4; ++i) {
+    PartRecord p;
+    p.index = i + 1;
+    p.true_type = i % 2 ? "hub" : "bracket";
+    p.recognized_type = p.true_type;
+    p.outcome = outcomes[i];
+    p.cycle_s = 10.0 + i;
+    p.translation_error_mm = i == 2 ? -1.0 : 1.5;
+    s.parts.push_back(p);
+  }
+  return s;
+}
+
+TEST(RunSummary, CountsFollowThePartRecords) {
+  RunSummary s = example();
+  finalize_counts(s);
+  EXPECT_EQ(s.parts_placed_correct, 2);
+  EXPECT_EQ(s.parts_missed, 1);   // the part let pass
+  EXPECT_EQ(s.parts_dropped, 1);
+  EXPECT_DOUBLE_EQ(s.mean_cycle_s, 10.5);  // mean over the parts placed correctly only
+}
+
+TEST(RunSummary, JsonHasTheDocumentedKeysAndValues) {
+  RunSummary s = example();
+  finalize_counts(s);
+  const auto j = nlohmann::json::parse(summary_json(s));
+  for (const char* key : {"scenario", "seed", "parts_fed", "parts_picked", "parts_placed_correct", "parts_missed",
+                          "grasp_retries", "safety_stops", "collisions", "mean_cycle_s", "failures"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["scenario"], "static");
+  EXPECT_EQ(j["seed"], 42);
+  EXPECT_EQ(j["parts_placed_correct"], 2);
+  EXPECT_EQ(j["failures"]["recognition: unknown or low confidence"], 1);
+  ASSERT_EQ(j["parts"].size(), 4u);
+  EXPECT_EQ(j["parts"][3]["outcome"], "dropped");
+  EXPECT_TRUE(j["parts"][2]["translation_error_mm"].is_null());  // unknown, not a fake 0
+}
+
+TEST(RunSummary, WriteReplacesTheFileWholeAndNamesAnUnwritablePath) {
+  const auto dir = temp_dir("summary");
+  const auto path = dir / "summary.json";
+  RunSummary s = example();
+  write_summary(path, s);
+  s.parts_fed = 7;
+  write_summary(path, s);
+  std::ifstream in(path);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["parts_fed"], 7);
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1u);  // no temporary left behind
+  try {
+    write_summary(dir / "no_such_dir" / "summary.json", s);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such_dir"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunSummary, ScenarioNamesRoundTripAndUnknownOnesAreRefused) {
+  for (auto sc : {Scenario::static_fetch, Scenario::eye_to_hand, Scenario::eye_in_hand})
+    EXPECT_EQ(parse_scenario(to_string(sc)), sc);
+  try {
+    (void)parse_scenario("dynamic");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("dynamic"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("eye-to-hand"), std::string::npos);  // lists the valid ones
+  }
+}
+
+}  // namespace
+}  // namespace trackpick::cell
