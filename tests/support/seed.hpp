@@ -1,6 +1,6 @@
 #pragma once
 /// @file Explicit seeds for randomized tests: the default unless TRACKPICK_SEED is set;
-/// sizes scale with TRACKPICK_SCALE (e.g. 100 for a soak run).
+/// sizes scale with TRACKPICK_SCALE (a factor: e.g. 100 for a soak run, 0.1 in the sanitizer job).
 #include <cstdint>
 
 namespace trackpick::test {
