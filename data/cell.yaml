@@ -56,10 +56,10 @@ cameras:
     max_incidence_deg: 78.0     # assumed
   webcam:                       # eye in hand on the flange (Fig. 2.4, 7.9), 640 x 480
     mount: flange
-    position: [0.0, -0.085, 0.09]   # beside the palm (flange frame, z toward the object)
-    look_at: [0.0, -0.12, 0.40]     # tilted outward so the conveyor edge shows in the upper image
+    position: [0.0, -0.05, 0.095]   # beside the palm front (flange frame, z toward the object); the held part shows in the lower image
+    look_at: [0.0, -0.02, 0.40]     # tilted slightly outward so the conveyor edge shows in the upper image (Fig. 7.9)
     up: [0.0, -1.0, 0.0]
-    fovy_deg: 45.0              # assumed typical webcam
+    fovy_deg: 55.0              # assumed wide-angle webcam (~70 deg horizontal): fingers, held part and belt edge in one view
     width: 640
     height: 480
     rate_hz: 30.0

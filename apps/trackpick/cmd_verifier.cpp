@@ -9,6 +9,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "trackpick/cell/sim_grasp_renderer.hpp"
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/grasp/loo_eval.hpp"
@@ -55,7 +56,8 @@ struct EvalArgs {
 };
 
 const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
-  // the synthetic OpenCV renderer is always available; the cell registers "sim"
+  // "sim": real grasps in the simulated cell; the synthetic OpenCV drawing for tests
+  trackpick::cell::register_sim_grasp_renderer();
   g::register_grasp_renderer("synthetic-opencv", [](const std::string&) {
     return std::make_unique<g::SyntheticGraspRenderer>();
   });

@@ -7,6 +7,7 @@ find_library(LIBSVM_LIBRARY svm REQUIRED)
 
 trackpick_library(grasp
   SOURCES
+    src/grasp_check.cpp
     src/hog_features.cpp
     src/svm_model.cpp
     src/svm_train.cpp
@@ -15,6 +16,6 @@ trackpick_library(grasp
     src/verifier_image.cpp
     src/verifier_pipeline.cpp
     src/verifier_synthetic.cpp
-  PUBLIC_DEPS trackpick::common
+  PUBLIC_DEPS trackpick::common trackpick::hal
   PRIVATE_DEPS ${OpenCV_LIBS} ${LIBSVM_LIBRARY} nlohmann_json::nlohmann_json)
 target_include_directories(trackpick_grasp SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${LIBSVM_INCLUDE_DIR})

@@ -2,6 +2,8 @@
 // file round trip and the errors for wrong frames and missing/corrupt models.
 #include "trackpick/grasp/svm_model.hpp"
 
+#include <cstring>
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,6 +13,7 @@
 
 #include "support/seed.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/grasp/grasp_check.hpp"
 #include "trackpick/grasp/verifier_pipeline.hpp"
 #include "trackpick/grasp/verifier_synthetic.hpp"
 
@@ -116,6 +119,46 @@ TEST_F(VerifierModelTest, ClassifiesHeldOutClearSkews) {
       EXPECT_GT(v.hog_ms, 0.0);
     }
   }
+}
+
+// the cell's API: one hal::RgbFrame -> correct / skewed_cw / skewed_ccw / no_part
+TEST_F(VerifierModelTest, GraspCheckMapsWebcamFramesToTheFourResultsAndRejectsBadFrames) {
+  const std::string path = (dir_ / "check.verifier").string();
+  model_->save(path);
+  const tg::GraspVerifier v = tg::GraspVerifier::load(path);
+  ASSERT_EQ(v.part_types(), std::vector<std::string>{"synthetic0"});
+  auto rgb = [](const tg::Image8& img) {
+    trackpick::hal::RgbFrame f;
+    f.frame_id = "webcam";
+    f.rgb.resize(img.width, img.height);
+    std::memcpy(f.rgb.data.data(), img.pixels.data(), img.pixels.size());
+    return f;
+  };
+  const struct {
+    GraspLabel label;
+    double skew_deg;
+    tg::GraspCheckResult want;
+  } cases[] = {{GraspLabel::correct, 0.5, tg::GraspCheckResult::correct},
+               {GraspLabel::clockwise, 17, tg::GraspCheckResult::skewed_cw},
+               {GraspLabel::counter_clockwise, -17, tg::GraspCheckResult::skewed_ccw},
+               {GraspLabel::negative, 0, tg::GraspCheckResult::no_part}};
+  int k = 0;
+  for (const auto& c : cases) {
+    const trackpick::hal::RgbFrame f = rgb(frame(c.label, c.skew_deg, 950000 + k++));
+    const tg::GraspCheck r = v.check(f, "synthetic0");
+    EXPECT_EQ(r.result, c.want) << tg::to_string(r.result);
+    EXPECT_EQ(r.classifier, "synthetic0");
+    EXPECT_GT(r.calculation_ms, 0.0);
+    EXPECT_EQ(v.check(f, "not_in_the_model").classifier, "*");  // falls back to the pooled one
+  }
+  EXPECT_STREQ(tg::to_string(tg::GraspCheckResult::skewed_ccw), "skewed_ccw");
+  trackpick::hal::RgbFrame small;
+  small.rgb.resize(320, 240);
+  EXPECT_NE(error_of([&] { (void)v.check(small, "synthetic0"); }).find("640x480"), std::string::npos);
+  trackpick::hal::RgbFrame torn = rgb(frame(GraspLabel::correct, 0, 1));
+  torn.rgb.data.resize(100);
+  EXPECT_NE(error_of([&] { (void)v.check(torn, "synthetic0"); }).find("bytes"), std::string::npos);
+  EXPECT_THROW(tg::GraspVerifier::load((dir_ / "missing.verifier").string()), trackpick::Error);
 }
 
 TEST_F(VerifierModelTest, FileRoundTripKeepsVerdictsAndIsCompact) {

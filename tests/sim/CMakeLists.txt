@@ -6,3 +6,4 @@ trackpick_test(sim_gripper_test SOURCES gripper_test.cpp DEPS trackpick::sim TIM
 trackpick_test(sim_devices_test SOURCES devices_test.cpp DEPS trackpick::sim TIMEOUT 120)
 trackpick_test(sim_render_test SOURCES render_test.cpp DEPS trackpick::sim TIMEOUT 180)
 trackpick_test(sim_arm_test SOURCES arm_test.cpp DEPS trackpick::sim trackpick::robot TIMEOUT 120)
+trackpick_test(sim_grasp_scene_test SOURCES grasp_scene_test.cpp DEPS trackpick::sim TIMEOUT 120)

@@ -113,6 +113,13 @@ GraspDataset load_grasp_dataset(const std::string& dir) {
       g.light = s.value("light", 1.0);
       g.noise_sigma = s.value("noise_sigma", 0.0);
       g.seed = s.value("seed", std::uint64_t{0});
+      auto opt_num = [&](const char* key) {
+        return s.contains(key) && s.at(key).is_number() ? s.at(key).get<double>()
+                                                        : std::numeric_limits<double>::quiet_NaN();
+      };
+      g.commanded_skew_deg = opt_num("commanded_skew_deg");
+      g.tilt_deg = opt_num("tilt_deg");
+      g.grip_force = opt_num("grip_force");
       if (!fs::exists(fs::path(dir) / g.file))
         throw ConfigError(file, where + "file", "image '" + g.file + "' not found");
       ds.samples.push_back(std::move(g));
@@ -146,6 +153,9 @@ void save_grasp_manifest(const GraspDataset& ds) {
     o["light"] = s.light;
     o["noise_sigma"] = s.noise_sigma;
     o["seed"] = s.seed;
+    if (std::isfinite(s.commanded_skew_deg)) o["commanded_skew_deg"] = s.commanded_skew_deg;
+    if (std::isfinite(s.tilt_deg)) o["tilt_deg"] = s.tilt_deg;
+    if (std::isfinite(s.grip_force)) o["grip_force"] = s.grip_force;
     arr.push_back(std::move(o));
   }
   j["samples"] = std::move(arr);
@@ -233,10 +243,14 @@ GraspDataset render_grasp_dataset(GraspImageRenderer& renderer, const GraspDatas
           break;
       }
       rq.skew_rad = std::isfinite(skew_deg) ? skew_deg * kDeg : 0.0;
+      if (is_pose(rq.label) && renderer.yaw_symmetric(type)) rq.label = GraspLabel::correct;
       rq.offset_x_m = uni(-spec.offset_max_m, spec.offset_max_m);
       rq.offset_y_m = uni(-spec.offset_max_m, spec.offset_max_m);
       rq.light = uni(spec.light_min, spec.light_max);
       rq.belt_phase_m = uni(0.0, 1.0);
+      rq.correct_max_rad = spec.correct_max_deg * kDeg;
+      rq.skew_min_rad = spec.skew_min_deg * kDeg;
+      rq.skew_max_rad = spec.skew_max_deg * kDeg;
       const double sigma = uni(spec.noise_min, spec.noise_max);
       Image8 img = renderer.render(rq);
       check_webcam_frame(img.view(), "renderer '" + renderer.name() + "'");
@@ -253,6 +267,21 @@ GraspDataset render_grasp_dataset(GraspImageRenderer& renderer, const GraspDatas
       s.light = rq.light;
       s.noise_sigma = sigma;
       s.seed = rq.seed;
+      GraspRenderTruth truth;
+      if (renderer.last_truth(truth)) {
+        if (truth.label != rq.label)
+          throw Error("renderer '" + renderer.name() + "' showed a " +
+                      std::string(to_string(truth.label)) + " grasp for a " +
+                      std::string(to_string(rq.label)) + " request");
+        if (is_pose(rq.label)) {
+          s.skew_deg = truth.skew_rad / kDeg;
+          s.offset_x_m = truth.offset_x_m;
+          s.offset_y_m = truth.offset_y_m;
+          s.commanded_skew_deg = truth.commanded_skew_rad / kDeg;
+          s.tilt_deg = truth.tilt_rad / kDeg;
+        }
+        s.grip_force = truth.grip_force;
+      }
       save_image((fs::path(out_dir) / s.file).string(), img);
       ds.samples.push_back(std::move(s));
       if (progress) progress(++done, total);

@@ -16,6 +16,7 @@
 /// null for negatives. cw needs skew_deg > 0, ccw skew_deg < 0.
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -35,6 +36,10 @@ struct GraspSample {
   double light = 1;        ///< light intensity factor used
   double noise_sigma = 0;  ///< pixel noise sigma [8-bit levels] used
   std::uint64_t seed = 0;  ///< per-image seed
+  /// physical renderers (sim): the yaw misalignment the gripper closed with [deg] (NaN: none)
+  double commanded_skew_deg = std::numeric_limits<double>::quiet_NaN();
+  double tilt_deg = std::numeric_limits<double>::quiet_NaN();  ///< held part tilt off the tool axis
+  double grip_force = std::numeric_limits<double>::quiet_NaN();  ///< force register share 0..1
 };
 
 /// A dataset folder.
@@ -70,6 +75,21 @@ struct GraspRenderRequest {
   double light = 1;         ///< light intensity factor (1 = nominal)
   double belt_phase_m = 0;  ///< belt travel [m]: the belt texture seen behind the part
   std::uint64_t seed = 0;   ///< for any other randomness of the renderer
+  /// the label thresholds of the dataset: |skew| <= correct_max is correct, >= skew_min skewed
+  double correct_max_rad = 2.0 * 3.14159265358979323846 / 180.0;
+  double skew_min_rad = 5.0 * 3.14159265358979323846 / 180.0;
+  double skew_max_rad = 25.0 * 3.14159265358979323846 / 180.0;  ///< largest |skew| of a skewed image
+};
+
+/// What a physical renderer really showed: the held part's measured skew and offset can differ
+/// from the request (the fingers move the part while closing).
+struct GraspRenderTruth {
+  GraspLabel label = GraspLabel::correct;
+  double skew_rad = 0;            ///< measured, + = clockwise in the image (poses only)
+  double offset_x_m = 0, offset_y_m = 0;
+  double commanded_skew_rad = 0;  ///< the misalignment the gripper closed with
+  double tilt_rad = 0;
+  double grip_force = 0;          ///< force register share 0..1
 };
 
 /// Renders a wrist-webcam frame of the gripper holding (or not) a part. The simulated cell
@@ -84,6 +104,13 @@ class GraspImageRenderer {
   virtual bool synthetic() const = 0;
   /// A 640x480 RGB frame (kWebcamWidth x kWebcamHeight). Throws Error on an unknown part type.
   virtual Image8 render(const GraspRenderRequest& request) = 0;
+  /// After render(): what the image really shows, when the renderer measures it (the sim);
+  /// false (default): the request is the truth.
+  virtual bool last_truth(GraspRenderTruth& /*truth*/) const { return false; }
+  /// True when the part is a solid of revolution about the grasp axis (the sim's hub): its yaw
+  /// in the fingers changes neither the image nor the placing, so every held image of it is
+  /// "correct" and the dataset renders it at the full skew range under that label.
+  virtual bool yaw_symmetric(const std::string& /*part_type*/) const { return false; }
 };
 
 /// Builds a renderer; `config` is the cell configuration file (may be empty: the default cell).

@@ -1,0 +1,25 @@
+#pragma once
+/// @file The simulated cell as the grasp-verifier dataset renderer (`trackpick dataset grasp
+/// --renderer sim`): grasp::GraspImageRenderer on top of sim::GraspScene. A request for a
+/// correct / cw / ccw image is realised by a real grasp; when the fingers leave the part at a
+/// skew of another class than requested, the closing misalignment is rescaled and the grasp
+/// redone (at most kMaxAttempts), so every label matches the measured skew.
+#include <memory>
+#include <string>
+
+#include "trackpick/grasp/verifier_dataset.hpp"
+#include "trackpick/sim/cell_config.hpp"
+
+namespace trackpick::cell {
+
+/// Attempts per image before the renderer gives up with an Error naming the request.
+inline constexpr int kMaxGraspAttempts = 8;
+
+/// A renderer over the given cell (its webcam pose, gripper and parts).
+std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const sim::CellConfig& config);
+/// The same from a cell file (empty: $TRACKPICK_DATA/cell.yaml).
+std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const std::string& config_path);
+/// Registers make_sim_grasp_renderer as grasp renderer "sim".
+void register_sim_grasp_renderer();
+
+}  // namespace trackpick::cell
