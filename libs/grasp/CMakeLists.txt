@@ -3,7 +3,10 @@
 # OpenCV and libsvm stay private: no public header includes them.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs objdetect)
 find_path(LIBSVM_INCLUDE_DIR libsvm/svm.h REQUIRED)
-find_library(LIBSVM_LIBRARY svm REQUIRED)
+# libsvm is linked statically and whole: PCL's libpcl_ml (pulled in by perception's
+# segmentation) exports its own patched libsvm with a different svm_model layout, and a binary
+# with both would otherwise call PCL's svm_train through our header (garbage models, crashes)
+find_library(LIBSVM_STATIC_LIBRARY NAMES libsvm.a REQUIRED)
 
 trackpick_library(grasp
   SOURCES
@@ -17,5 +20,5 @@ trackpick_library(grasp
     src/verifier_pipeline.cpp
     src/verifier_synthetic.cpp
   PUBLIC_DEPS trackpick::common trackpick::hal
-  PRIVATE_DEPS ${OpenCV_LIBS} ${LIBSVM_LIBRARY} nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS ${OpenCV_LIBS} "$<LINK_LIBRARY:WHOLE_ARCHIVE,${LIBSVM_STATIC_LIBRARY}>" nlohmann_json::nlohmann_json)
 target_include_directories(trackpick_grasp SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${LIBSVM_INCLUDE_DIR})

@@ -163,6 +163,14 @@ Problem make_problem(const std::vector<std::vector<svm_node>>& rows, std::span<c
 
 SvmSolution KernelProblem::train(std::span<const int> train, std::span<const int> labels, double C,
                                  double eps) const {
+  // one label only (e.g. a part type whose poses all count as correct, in a fold without its
+  // negatives): nothing to separate, and libsvm leaves its per-class arrays unset then
+  if (!train.empty() && std::all_of(train.begin(), train.end(),
+                                    [&](int i) { return labels[i] == labels[train[0]]; })) {
+    SvmSolution s;
+    s.labels = {labels[train[0]]};
+    return s;
+  }
   Problem p = make_problem(impl_->rows, train, labels);
   const svm_parameter param = make_param(C, eps);
   if (const char* err = svm_check_parameter(&p.prob, &param))
@@ -173,9 +181,14 @@ SvmSolution KernelProblem::train(std::span<const int> train, std::span<const int
   const int k = m->nr_class;
   s.labels.assign(m->label, m->label + k);
   s.n_sv = m->l;
-  std::vector<int> start(k, 0);
-  for (int i = 1; i < k; ++i) start[i] = start[i - 1] + m->nSV[i - 1];
   auto global = [&](int sv) { return static_cast<int>(m->SV[sv][0].value) - 1; };
+  // support vectors per class from their own labels (libsvm groups them by class in label
+  // order): Debian's libsvm 3.24 leaves model->nSV unset on some small precomputed problems
+  std::vector<int> count(k, 0), start(k, 0);
+  for (int a = 0; a < m->l; ++a)
+    for (int i = 0; i < k; ++i)
+      if (labels[global(a)] == m->label[i]) ++count[i];
+  for (int i = 1; i < k; ++i) start[i] = start[i - 1] + count[i - 1];
   int pi = 0;
   for (int i = 0; i < k; ++i)
     for (int j = i + 1; j < k; ++j, ++pi) {
@@ -183,10 +196,10 @@ SvmSolution KernelProblem::train(std::span<const int> train, std::span<const int
       pair.pos_label = m->label[i];
       pair.neg_label = m->label[j];
       pair.rho = m->rho[pi];
-      for (int a = start[i]; a < start[i] + m->nSV[i]; ++a)
+      for (int a = start[i]; a < start[i] + count[i]; ++a)
         if (m->sv_coef[j - 1][a] != 0)
           pair.sv.push_back(global(a)), pair.coef.push_back(m->sv_coef[j - 1][a]);
-      for (int a = start[j]; a < start[j] + m->nSV[j]; ++a)
+      for (int a = start[j]; a < start[j] + count[j]; ++a)
         if (m->sv_coef[i][a] != 0)
           pair.sv.push_back(global(a)), pair.coef.push_back(m->sv_coef[i][a]);
       s.pairs.push_back(std::move(pair));
