@@ -180,6 +180,16 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     std::printf("%s", g::format_tables(e).c_str());
     std::printf("Gram matrix (%zu x %zu, once) %.1f s\n", d.samples.size(), d.samples.size(),
                 gram_s);
+    // the wrong exact labels with what the manifest knows about them (to find out why)
+    for (const auto* list : {&e.intra_misses, &e.inter_misses})
+      for (const auto& m : *list) {
+        const g::GraspSample& s = d.samples[static_cast<std::size_t>(m.sample)];
+        std::printf("%s miss: %s %s -> %s (skew %.2f deg, offset %.1f/%.1f mm, light %.2f, noise %.1f)\n",
+                    list == &e.intra_misses ? "intra" : "inter", s.file.c_str(),
+                    std::string(g::to_string(m.truth)).c_str(),
+                    std::string(g::to_string(m.predicted)).c_str(), s.skew_deg, 1e3 * s.offset_x_m,
+                    1e3 * s.offset_y_m, s.light, s.noise_sigma);
+      }
     if (!ea->json.empty()) {
       std::ofstream out(ea->json);
       out << g::evaluation_json(e) << "\n";

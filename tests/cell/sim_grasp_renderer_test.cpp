@@ -3,6 +3,7 @@
 // held-out grasps of a clear skew, a straight one and an empty gripper apart through the cell's
 // API (one hal::RgbFrame -> correct / skewed_cw / skewed_ccw / no_part).
 #include "trackpick/cell/sim_grasp_renderer.hpp"
+#include "trackpick/cell/grasp_verifier.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -84,6 +85,37 @@ TEST(SimGraspRenderer, ASmallDatasetTrainsAVerifierThatTellsHeldOutGraspsApart) 
     EXPECT_GT(r.calculation_ms, 0.0);
   }
   fs::remove_all(dir);
+}
+
+// the shipped model (trained on the default sim dataset) classifies fresh sim grasps of every
+// part type, with the API the cell calls
+TEST(SimGraspRenderer, TheShippedModelTellsFreshSimGraspsApart) {
+  const tg::GraspVerifier verifier = trackpick::cell::load_grasp_verifier();
+  EXPECT_EQ(verifier.part_types(), (std::vector<std::string>{"bracket", "hub", "hexbar"}));
+  auto renderer = trackpick::cell::make_sim_grasp_renderer(std::string());
+  struct Case {
+    const char* type;
+    tg::GraspLabel label;
+    double skew_deg;
+    tg::GraspCheckResult want;
+  };
+  const Case cases[] = {{"bracket", tg::GraspLabel::clockwise, 12.0, tg::GraspCheckResult::skewed_cw},
+                        {"bracket", tg::GraspLabel::correct, 0.0, tg::GraspCheckResult::correct},
+                        {"hexbar", tg::GraspLabel::counter_clockwise, -15.0, tg::GraspCheckResult::skewed_ccw},
+                        {"hub", tg::GraspLabel::correct, 14.0, tg::GraspCheckResult::correct},  // yaw-symmetric
+                        {"hub", tg::GraspLabel::negative, 0.0, tg::GraspCheckResult::no_part}};
+  std::uint64_t seed = trackpick::test::test_seed(5) * 1000;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(std::string(c.type) + " " + std::string(tg::to_string(c.label)));
+    tg::GraspRenderRequest rq;
+    rq.part_type = c.type;
+    rq.label = c.label;
+    rq.negative = tg::NegativeKind::part_outside_fingers;
+    rq.skew_rad = c.skew_deg * kDeg;
+    rq.seed = ++seed;
+    const tg::GraspCheck r = verifier.check(frame_of(renderer->render(rq)), c.type);
+    EXPECT_EQ(r.result, c.want) << tg::to_string(r.result) << " score " << r.score;
+  }
 }
 
 }  // namespace

@@ -102,12 +102,16 @@ VerifierEvaluation evaluate_loo(const DatasetFeatures& f, const Eigen::MatrixXd&
   say("intra-class leave-one-out (" + std::to_string(n) + " folds)");
   run(intra_class_folds(f.type_of), f.labels, [&](int i, int pred) {
     ev.intra[f.type_of[i]].add(static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred));
+    if (pred != f.labels[i])
+      ev.intra_misses.push_back({i, static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred)});
   });
   ev.intra_s = sw.seconds();
   sw.reset();
   say("inter-class leave-one-out (" + std::to_string(n) + " folds)");
   run(inter_class_folds(f.labels.size()), f.labels, [&](int i, int pred) {
     ev.inter[f.type_of[i]].add(static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred));
+    if (pred != f.labels[i])
+      ev.inter_misses.push_back({i, static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred)});
   });
   ev.inter_s = sw.seconds();
   sw.reset();
@@ -306,6 +310,15 @@ std::string evaluation_json(const VerifierEvaluation& ev) {
                     {"single_class", ev.single_s},
                     {"gram", ev.gram_s}};
   j["trainings"] = ev.trainings;
+  auto misses = [](const std::vector<VerifierEvaluation::Miss>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const auto& m : v)
+      a.push_back({{"sample", m.sample},
+                   {"label", std::string(to_string(m.truth))},
+                   {"predicted", std::string(to_string(m.predicted))}});
+    return a;
+  };
+  j["misses"] = {{"intra", misses(ev.intra_misses)}, {"inter", misses(ev.inter_misses)}};
   return j.dump(2);
 }
 

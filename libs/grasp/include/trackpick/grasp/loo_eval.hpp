@@ -68,6 +68,12 @@ struct VerifierEvaluation {
   Summary hog_ms, predict_ms, total_ms;              ///< per image, wall clock
   Summary hog_cpu_ms, predict_cpu_ms, total_cpu_ms;  ///< per image, process CPU time
   double gram_s = 0, intra_s = 0, inter_s = 0, single_s = 0;
+  /// Every wrong exact label (sample index, true label, predicted label) of each scheme
+  struct Miss {
+    int sample;
+    GraspLabel truth, predicted;
+  };
+  std::vector<Miss> intra_misses, inter_misses;
   int trainings = 0;
   bool synthetic = false;
   std::string generator;
