@@ -49,7 +49,7 @@ struct VerifyArgs {
 struct EvalArgs {
   std::string data, json;
   std::string kernel = "linear";
-  double C = 100;  // chosen by 5-fold CV (train-verifier) on a dataset of another seed; see README
+  double C = 10;  // chosen by 5-fold CV (train-verifier) on a sim dataset of another seed (docs/verifier.md)
   double gamma = 1.0;
   bool no_single = false;
   std::string params_from;

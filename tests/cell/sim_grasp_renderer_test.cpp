@@ -32,13 +32,14 @@ trackpick::hal::RgbFrame frame_of(const tg::Image8& img) {
 }
 
 TEST(SimGraspRenderer, ASmallDatasetTrainsAVerifierThatTellsHeldOutGraspsApart) {
-  const fs::path dir = fs::temp_directory_path() / ("trackpick_sim_grasp_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("trackpick_sim_grasp_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   auto renderer = trackpick::cell::make_sim_grasp_renderer(std::string());
   EXPECT_EQ(renderer->name(), "sim");
   EXPECT_FALSE(renderer->synthetic());
   tg::GraspDatasetSpec spec;
-  spec.per_type = 16;  // 2 negatives, 14 poses per type
+  spec.per_type = 16;        // 2 negatives, 14 poses per type
   spec.skew_min_deg = 10.0;  // clear skews only: this tests the pipeline, not the margin
   spec.seed = trackpick::test::test_seed(21);
   const tg::GraspDataset ds = tg::render_grasp_dataset(*renderer, spec, dir.string());
@@ -46,10 +47,18 @@ TEST(SimGraspRenderer, ASmallDatasetTrainsAVerifierThatTellsHeldOutGraspsApart) 
   for (const auto& s : ds.samples) {
     SCOPED_TRACE(s.file);
     if (!tg::is_pose(s.label)) continue;
-    if (s.part_type == "hub") { EXPECT_EQ(s.label, tg::GraspLabel::correct); }  // a solid of revolution
-    if (s.label == tg::GraspLabel::clockwise) { EXPECT_GE(s.skew_deg, spec.skew_min_deg); }
-    if (s.label == tg::GraspLabel::counter_clockwise) { EXPECT_LE(s.skew_deg, -spec.skew_min_deg); }
-    if (s.label == tg::GraspLabel::correct && s.part_type != "hub") { EXPECT_LE(std::abs(s.skew_deg), spec.correct_max_deg); }
+    if (s.part_type == "hub") {
+      EXPECT_EQ(s.label, tg::GraspLabel::correct);
+    }  // a solid of revolution
+    if (s.label == tg::GraspLabel::clockwise) {
+      EXPECT_GE(s.skew_deg, spec.skew_min_deg);
+    }
+    if (s.label == tg::GraspLabel::counter_clockwise) {
+      EXPECT_LE(s.skew_deg, -spec.skew_min_deg);
+    }
+    if (s.label == tg::GraspLabel::correct && s.part_type != "hub") {
+      EXPECT_LE(std::abs(s.skew_deg), spec.correct_max_deg);
+    }
     EXPECT_LE(std::abs(s.skew_deg), spec.skew_max_deg);
   }
   const tg::GraspDataset loaded = tg::load_grasp_dataset(dir.string());
@@ -67,10 +76,11 @@ TEST(SimGraspRenderer, ASmallDatasetTrainsAVerifierThatTellsHeldOutGraspsApart) 
     double skew_deg;
     tg::GraspCheckResult want;
   };
-  const Case cases[] = {{tg::GraspLabel::correct, 0.5, tg::GraspCheckResult::correct},
-                        {tg::GraspLabel::clockwise, 20.0, tg::GraspCheckResult::skewed_cw},
-                        {tg::GraspLabel::counter_clockwise, -20.0, tg::GraspCheckResult::skewed_ccw},
-                        {tg::GraspLabel::negative, 0.0, tg::GraspCheckResult::no_part}};
+  const Case cases[] = {
+      {tg::GraspLabel::correct, 0.5, tg::GraspCheckResult::correct},
+      {tg::GraspLabel::clockwise, 20.0, tg::GraspCheckResult::skewed_cw},
+      {tg::GraspLabel::counter_clockwise, -20.0, tg::GraspCheckResult::skewed_ccw},
+      {tg::GraspLabel::negative, 0.0, tg::GraspCheckResult::no_part}};
   for (const Case& c : cases) {
     tg::GraspRenderRequest rq;
     rq.part_type = "hexbar";
@@ -99,11 +109,12 @@ TEST(SimGraspRenderer, TheShippedModelTellsFreshSimGraspsApart) {
     double skew_deg;
     tg::GraspCheckResult want;
   };
-  const Case cases[] = {{"bracket", tg::GraspLabel::clockwise, 12.0, tg::GraspCheckResult::skewed_cw},
-                        {"bracket", tg::GraspLabel::correct, 0.0, tg::GraspCheckResult::correct},
-                        {"hexbar", tg::GraspLabel::counter_clockwise, -15.0, tg::GraspCheckResult::skewed_ccw},
-                        {"hub", tg::GraspLabel::correct, 14.0, tg::GraspCheckResult::correct},  // yaw-symmetric
-                        {"hub", tg::GraspLabel::negative, 0.0, tg::GraspCheckResult::no_part}};
+  const Case cases[] = {
+      {"bracket", tg::GraspLabel::clockwise, 12.0, tg::GraspCheckResult::skewed_cw},
+      {"bracket", tg::GraspLabel::correct, 0.0, tg::GraspCheckResult::correct},
+      {"hexbar", tg::GraspLabel::counter_clockwise, -15.0, tg::GraspCheckResult::skewed_ccw},
+      {"hub", tg::GraspLabel::correct, 14.0, tg::GraspCheckResult::correct},  // yaw-symmetric
+      {"hub", tg::GraspLabel::negative, 0.0, tg::GraspCheckResult::no_part}};
   std::uint64_t seed = trackpick::test::test_seed(5) * 1000;
   for (const Case& c : cases) {
     SCOPED_TRACE(std::string(c.type) + " " + std::string(tg::to_string(c.label)));

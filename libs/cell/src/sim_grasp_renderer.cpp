@@ -47,13 +47,15 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
     // working area +-0.25 m around the belt centre)
     shot.belt_x_m = -0.25 + 0.5 * (rq.belt_phase_m - std::floor(rq.belt_phase_m));
     // grip force register 30..100 % (assumed: low forces let the part sit where it was touched)
-    shot.force = 0.3 + 0.7 * static_cast<double>(mix(rq.seed ^ 0xF0Cull) >> 11) / 9007199254740992.0;
+    shot.force =
+        0.3 + 0.7 * static_cast<double>(mix(rq.seed ^ 0xF0Cull) >> 11) / 9007199254740992.0;
     truth_ = {};
     truth_.label = rq.label;
     truth_.grip_force = shot.force;
     if (rq.label == g::GraspLabel::negative) {
-      shot.kind = rq.negative == g::NegativeKind::empty_gripper ? sim::GraspShot::Kind::kEmptyGripper
-                                                                : sim::GraspShot::Kind::kPartOnBelt;
+      shot.kind = rq.negative == g::NegativeKind::empty_gripper
+                      ? sim::GraspShot::Kind::kEmptyGripper
+                      : sim::GraspShot::Kind::kPartOnBelt;
       shot.seed = rq.seed;
       (void)scene_.shoot(shot, frame_);
       return to_image(frame_);
@@ -69,16 +71,18 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
       const double s = t.skew_rad;
       // a grasp that knocked the part into another pose (tilted, pushed off the pads or spun
       // beyond the skew range) is no sample of this scheme: try again
-      const bool sane = t.held && t.tilt_rad < kMaxTilt && std::hypot(t.offset_x_m, t.offset_y_m) < kMaxOffset &&
+      const bool sane = t.held && t.tilt_rad < kMaxTilt &&
+                        std::hypot(t.offset_x_m, t.offset_y_m) < kMaxOffset &&
                         std::abs(s) <= rq.skew_max_rad;
-      const double correct_max = scene_.yaw_symmetric(rq.part_type) ? rq.skew_max_rad : rq.correct_max_rad;
-      const g::GraspLabel got = !sane ? g::GraspLabel::negative
+      const double correct_max =
+          scene_.yaw_symmetric(rq.part_type) ? rq.skew_max_rad : rq.correct_max_rad;
+      const g::GraspLabel got = !sane                        ? g::GraspLabel::negative
                                 : std::abs(s) <= correct_max ? g::GraspLabel::correct
-                                : s >= rq.skew_min_rad              ? g::GraspLabel::clockwise
-                                : s <= -rq.skew_min_rad             ? g::GraspLabel::counter_clockwise
-                                                                    : g::GraspLabel::negative;
-      tried += fmt::format("{}[cmd {:.1f} -> {} {:.1f} deg]", tried.empty() ? "" : " ", command / kDeg,
-                           t.held ? "held" : "dropped", s / kDeg);
+                                : s >= rq.skew_min_rad       ? g::GraspLabel::clockwise
+                                : s <= -rq.skew_min_rad      ? g::GraspLabel::counter_clockwise
+                                                             : g::GraspLabel::negative;
+      tried += fmt::format("{}[cmd {:.1f} -> {} {:.1f} deg]", tried.empty() ? "" : " ",
+                           command / kDeg, t.held ? "held" : "dropped", s / kDeg);
       if (got == rq.label) {
         truth_.skew_rad = s;
         truth_.offset_x_m = t.offset_x_m;
@@ -92,18 +96,23 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
         command *= 0.7;  // too far off to hold it in this pose: close nearer the taught yaw
       } else if (rq.label == g::GraspLabel::correct && correct_max < rq.skew_min_rad) {
         // the settled yaw is off by a bias of this grasp: aim for the middle of the range
-        command = std::clamp(command - s + 0.5 * std::clamp(want, -correct_max, correct_max), -correct_max, correct_max);
+        command = std::clamp(command - s + 0.5 * std::clamp(want, -correct_max, correct_max),
+                             -correct_max, correct_max);
       } else if (std::abs(s) > 0.2 * kDeg && std::signbit(s) == std::signbit(want)) {
-        command = std::clamp(command * want / s, -kMaxCommand, kMaxCommand);  // the fingers straightened it
+        command = std::clamp(command * want / s, -kMaxCommand,
+                             kMaxCommand);  // the fingers straightened it
       } else {
         command = std::clamp(command * 1.5, -kMaxCommand, kMaxCommand);
       }
     }
-    throw Error(fmt::format("sim grasp renderer: no {} grasp of '{}' realised for a wanted skew of {:.1f} deg: {}",
-                            g::to_string(rq.label), rq.part_type, want / kDeg, tried));
+    throw Error(fmt::format(
+        "sim grasp renderer: no {} grasp of '{}' realised for a wanted skew of {:.1f} deg: {}",
+        g::to_string(rq.label), rq.part_type, want / kDeg, tried));
   }
 
-  bool yaw_symmetric(const std::string& part_type) const override { return scene_.yaw_symmetric(part_type); }
+  bool yaw_symmetric(const std::string& part_type) const override {
+    return scene_.yaw_symmetric(part_type);
+  }
 
   bool last_truth(g::GraspRenderTruth& t) const override {
     t = truth_;
@@ -129,12 +138,15 @@ std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const sim::Ce
 }
 
 std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const std::string& config_path) {
-  const std::string path = config_path.empty() ? (std::filesystem::path(sim::default_data_dir()) / "cell.yaml").string() : config_path;
+  const std::string path =
+      config_path.empty() ? (std::filesystem::path(sim::default_data_dir()) / "cell.yaml").string()
+                          : config_path;
   return make_sim_grasp_renderer(sim::load_cell_config(path));
 }
 
 void register_sim_grasp_renderer() {
-  grasp::register_grasp_renderer("sim", [](const std::string& config) { return make_sim_grasp_renderer(config); });
+  grasp::register_grasp_renderer(
+      "sim", [](const std::string& config) { return make_sim_grasp_renderer(config); });
 }
 
 }  // namespace trackpick::cell

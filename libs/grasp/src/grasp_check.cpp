@@ -10,10 +10,14 @@ namespace trackpick::grasp {
 
 const char* to_string(GraspCheckResult r) {
   switch (r) {
-    case GraspCheckResult::no_part: return "no_part";
-    case GraspCheckResult::correct: return "correct";
-    case GraspCheckResult::skewed_cw: return "skewed_cw";
-    case GraspCheckResult::skewed_ccw: return "skewed_ccw";
+    case GraspCheckResult::no_part:
+      return "no_part";
+    case GraspCheckResult::correct:
+      return "correct";
+    case GraspCheckResult::skewed_cw:
+      return "skewed_cw";
+    case GraspCheckResult::skewed_ccw:
+      return "skewed_ccw";
   }
   return "?";
 }

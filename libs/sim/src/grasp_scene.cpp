@@ -26,13 +26,25 @@ struct Taught {
   bool yaw_symmetric;  // a solid of revolution about the tool axis in this grasp
 };
 const Taught kTaught[] = {
-    {"bracket", 0, {-0.039, 0.0, 0.041}, Eigen::Vector3d::UnitY(), M::kScissor, false},  // flat: the upright's sides
-    {"hub", 0, {0.0, 0.0, 0.033}, Eigen::Vector3d::UnitX(), M::kPinch, true},  // upright: around the hub (two coaxial cylinders)
-    {"hexbar", 0, {0.0, 0.0, 0.018}, Eigen::Vector3d::UnitX(), M::kPinch, false},  // lying: the end faces
+    {"bracket",
+     0,
+     {-0.039, 0.0, 0.041},
+     Eigen::Vector3d::UnitY(),
+     M::kScissor,
+     false},  // flat: the upright's sides
+    {"hub",
+     0,
+     {0.0, 0.0, 0.033},
+     Eigen::Vector3d::UnitX(),
+     M::kPinch,
+     true},  // upright: around the hub (two coaxial cylinders)
+    {"hexbar", 0, {0.0, 0.0, 0.018}, Eigen::Vector3d::UnitX(), M::kPinch, false},  // lying: the end
+                                                                                   // faces
 };
 
-constexpr double kLift = 0.12;        // lift after closing [m] (assumed: clear of the belt)
-constexpr double kPadClear = 0.023;   // pads (40 mm) stay this far above the belt [m] (as gripper_test)
+constexpr double kLift = 0.12;  // lift after closing [m] (assumed: clear of the belt)
+constexpr double kPadClear =
+    0.023;  // pads (40 mm) stay this far above the belt [m] (as gripper_test)
 
 double wrap_pi(double a) { return std::remainder(a, 2 * M_PI); }
 
@@ -113,12 +125,14 @@ struct GraspScene::Impl {
 
   void park(int s) {
     Pose T = Pose::Identity();
-    T.translation() = Eigen::Vector3d(-3.0 - 0.3 * s, -3.0, 0.05);  // on the floor, out of every view
+    T.translation() =
+        Eigen::Vector3d(-3.0 - 0.3 * s, -3.0, 0.05);  // on the floor, out of every view
     world->place_part(s, T);
   }
 
   // the part at rest on the belt in the taught stable pose, yawed by `yaw` about the vertical
-  Pose on_belt(const std::string& type, const Taught& g, double x, double lateral, double yaw) const {
+  Pose on_belt(const std::string& type, const Taught& g, double x, double lateral,
+               double yaw) const {
     const auto& pt = world->part_types()[static_cast<std::size_t>(world->part_type_index(type))];
     const auto& sp = pt.stable_poses.at(static_cast<std::size_t>(g.stable_pose));
     Pose T = world->T_world_belt();
@@ -145,7 +159,9 @@ struct GraspScene::Impl {
     for (const auto& [name, other] : slot)
       if (other != s) park(other);
     std::mt19937_64 rng(shot.seed);
-    auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+    auto uni = [&](double a, double b) {
+      return std::uniform_real_distribution<double>(a, b)(rng);
+    };
     const double part_yaw = uni(-M_PI, M_PI);
     const double lateral = uni(-0.04, 0.04);
     const double belt_z = cfg.conveyor.top_height_m;
@@ -163,9 +179,11 @@ struct GraspScene::Impl {
     // about the world vertical relative to the part
     const double skew = with_skew ? shot.yaw_misalignment_rad : 0.0;
     const double yaw = wrap_pi(taught_yaw + skew);
-    const Eigen::Matrix3d R_tool = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
-                                   Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
-    const Eigen::Vector3d off = with_skew ? Eigen::Vector3d(shot.offset_x_m, shot.offset_y_m, 0.0) : Eigen::Vector3d::Zero();
+    const Eigen::Matrix3d R_tool =
+        Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+        Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    const Eigen::Vector3d off = with_skew ? Eigen::Vector3d(shot.offset_x_m, shot.offset_y_m, 0.0)
+                                          : Eigen::Vector3d::Zero();
     Eigen::Vector3d grasp = p - R_tool * off;  // the part shows at +offset in the tool frame
     grasp.z() = std::max(p.z(), belt_z + kPadClear);
     const Eigen::Vector3d high = grasp + Eigen::Vector3d(0, 0, 0.2);
@@ -185,9 +203,11 @@ struct GraspScene::Impl {
     step(0.3);
 
     if (with_part) {
-      const Pose T_tool_part = world->T_world_tool().inverse() * world->parts()[static_cast<std::size_t>(s)].T_world_part;
+      const Pose T_tool_part = world->T_world_tool().inverse() *
+                               world->parts()[static_cast<std::size_t>(s)].T_world_part;
       truth.held = world->gripper_status().object_detected &&
-                   world->parts()[static_cast<std::size_t>(s)].T_world_part.translation().z() > T_part.translation().z() + 0.6 * kLift;
+                   world->parts()[static_cast<std::size_t>(s)].T_world_part.translation().z() >
+                       T_part.translation().z() + 0.6 * kLift;
       auto it = taught.find(shot.part_type);
       const Pose ref = it != taught.end() ? it->second : T_tool_part;
       const Eigen::Matrix3d R_delta = T_tool_part.rotation() * ref.rotation().transpose();
@@ -205,8 +225,10 @@ struct GraspScene::Impl {
       Eigen::Vector3d hit = o;
       if (dir.z() < -1e-3) hit = o + dir * ((belt_z - o.z()) / dir.z());
       const Pose T_belt = world->T_world_belt();
-      const double bx = std::clamp(hit.x() - T_belt.translation().x() + uni(-0.02, 0.02), -0.45, 0.45);
-      const double by = std::clamp(hit.y() - T_belt.translation().y() + uni(-0.02, 0.02), -0.09, 0.09);
+      const double bx =
+          std::clamp(hit.x() - T_belt.translation().x() + uni(-0.02, 0.02), -0.45, 0.45);
+      const double by =
+          std::clamp(hit.y() - T_belt.translation().y() + uni(-0.02, 0.02), -0.09, 0.09);
       world->place_part(s, on_belt(shot.part_type, g, bx, by, uni(-M_PI, M_PI)));
       step(0.2);
     }
@@ -221,7 +243,8 @@ struct GraspScene::Impl {
     ref.force = 0.6;
     ref.seed = 0x7A06487ull;
     const GraspTruth t = run(ref, false);
-    if (!t.held) throw Error("grasp scene: the taught grasp of '" + type + "' does not hold the part");
+    if (!t.held)
+      throw Error("grasp scene: the taught grasp of '" + type + "' does not hold the part");
   }
 };
 
@@ -232,7 +255,8 @@ GraspScene::GraspScene(const CellConfig& config) : impl_(std::make_unique<Impl>(
   c.conveyor.start_running = false;
   c.conveyor.initial_speed_mps = 0.0;
   for (const auto& t : kTaught)
-    if (std::find(c.spawner.types.begin(), c.spawner.types.end(), t.part) == c.spawner.types.end()) c.spawner.types.push_back(t.part);
+    if (std::find(c.spawner.types.begin(), c.spawner.types.end(), t.part) == c.spawner.types.end())
+      c.spawner.types.push_back(t.part);
   c.spawner.pool_per_type = 1;
   impl_->cfg = c;
   impl_->world = std::make_unique<World>(c, std::nullopt, true);
@@ -250,7 +274,9 @@ std::vector<std::string> GraspScene::part_types() const {
   return out;
 }
 
-bool GraspScene::yaw_symmetric(const std::string& part_type) const { return impl_->find(part_type).yaw_symmetric; }
+bool GraspScene::yaw_symmetric(const std::string& part_type) const {
+  return impl_->find(part_type).yaw_symmetric;
+}
 
 GraspTruth GraspScene::shoot(const GraspShot& shot, hal::RgbImage& out) {
   impl_->find(shot.part_type);
@@ -258,7 +284,8 @@ GraspTruth GraspScene::shoot(const GraspShot& shot, hal::RgbImage& out) {
   const GraspTruth t = impl_->run(shot, true);
   impl_->world->render(CameraId::kWebcam, &out, nullptr, nullptr);
   if (shot.light != 1.0)
-    for (auto& v : out.data) v = static_cast<std::uint8_t>(std::clamp(std::lround(v * shot.light), 0L, 255L));
+    for (auto& v : out.data)
+      v = static_cast<std::uint8_t>(std::clamp(std::lround(v * shot.light), 0L, 255L));
   return t;
 }
 

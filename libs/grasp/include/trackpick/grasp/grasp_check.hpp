@@ -14,10 +14,10 @@ namespace trackpick::grasp {
 
 /// What the cell does with the grasp.
 enum class GraspCheckResult : int {
-  no_part = -1,     ///< nothing held: retry the pick
-  correct = 1,      ///< place as taught
-  skewed_cw = 2,    ///< part yawed clockwise in the image: correct (re-grasp or yaw fix)
-  skewed_ccw = 3,   ///< counter-clockwise
+  no_part = -1,    ///< nothing held: retry the pick
+  correct = 1,     ///< place as taught
+  skewed_cw = 2,   ///< part yawed clockwise in the image: correct (re-grasp or yaw fix)
+  skewed_ccw = 3,  ///< counter-clockwise
 };
 /// "no_part", "correct", "skewed_cw", "skewed_ccw".
 const char* to_string(GraspCheckResult r);
@@ -25,7 +25,7 @@ const char* to_string(GraspCheckResult r);
 /// One check.
 struct GraspCheck {
   GraspCheckResult result = GraspCheckResult::no_part;
-  double score = 0;           ///< winner's mean one-vs-one decision value (> 0 confident, ~0 unsure)
+  double score = 0;  ///< winner's mean one-vs-one decision value (> 0 confident, ~0 unsure)
   double calculation_ms = 0;  ///< resize + HOG + SVM wall time of this call [ms]
   std::string classifier;     ///< part type of the classifier used ("*" = pooled)
 };

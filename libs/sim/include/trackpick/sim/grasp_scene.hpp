@@ -23,9 +23,9 @@ class HoldController;
 /// What to do for one image.
 struct GraspShot {
   enum class Kind : std::uint8_t {
-    kHeld,           ///< close on the part with a yaw misalignment, lift, settle
-    kEmptyGripper,   ///< fingers closed on nothing, no part in view
-    kPartOnBelt,     ///< fingers closed beside the part (a missed grasp); the part lies in view
+    kHeld,          ///< close on the part with a yaw misalignment, lift, settle
+    kEmptyGripper,  ///< fingers closed on nothing, no part in view
+    kPartOnBelt,    ///< fingers closed beside the part (a missed grasp); the part lies in view
   };
   std::string part_type;
   Kind kind = Kind::kHeld;
@@ -40,12 +40,12 @@ struct GraspShot {
 
 /// What the physics made of a shot.
 struct GraspTruth {
-  bool held = false;          ///< part lifted with the gripper (kHeld only)
-  double skew_rad = 0;        ///< held part yaw about the tool axis vs the taught grasp (+ = cw)
-  double tilt_rad = 0;        ///< remaining rotation off the tool axis (tilt in the fingers)
-  double offset_x_m = 0;      ///< held part offset vs the taught grasp, tool x [m]
-  double offset_y_m = 0;      ///< tool y [m]
-  double sim_time_s = 0;      ///< simulated time the shot took
+  bool held = false;      ///< part lifted with the gripper (kHeld only)
+  double skew_rad = 0;    ///< held part yaw about the tool axis vs the taught grasp (+ = cw)
+  double tilt_rad = 0;    ///< remaining rotation off the tool axis (tilt in the fingers)
+  double offset_x_m = 0;  ///< held part offset vs the taught grasp, tool x [m]
+  double offset_y_m = 0;  ///< tool y [m]
+  double sim_time_s = 0;  ///< simulated time the shot took
 };
 
 /// A simulated cell dedicated to grasp images (its own World; deterministic for the same
