@@ -89,7 +89,6 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
         truth_.offset_y_m = t.offset_y_m;
         truth_.commanded_skew_rad = command;
         truth_.tilt_rad = t.tilt_rad;
-        ++accepted_[attempt];
         return to_image(frame_);
       }
       if (!sane) {
@@ -128,7 +127,6 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
   sim::GraspScene scene_;
   hal::RgbImage frame_;
   g::GraspRenderTruth truth_;
-  int accepted_[kMaxGraspAttempts] = {};
 };
 
 }  // namespace
