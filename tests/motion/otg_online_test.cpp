@@ -39,7 +39,7 @@ OtgInput<N> random_input(std::mt19937_64& rng, test::Category cat) {
 // Re-planning from a cycle's output gives the remaining duration; feeding the output back
 // reaches Finished after exactly ceil(T / dt) cycles.
 template <std::size_t N>
-void online_consistency(std::uint64_t seed, int problems, Synchronization sync, bool strict) {
+void online_consistency(std::uint64_t seed, int problems, Synchronization sync) {
   int mismatches = 0;
   std::mt19937_64 rng(seed);
   const double dt = 0.001;
@@ -61,16 +61,12 @@ void online_consistency(std::uint64_t seed, int problems, Synchronization sync, 
       // every 97th cycle: a fresh plan from this state must need exactly the remaining time
       if (cycles % 97 == 0) {
         const Result rr = replan.calculate(in, tr, err);
-        if (strict) {
-          ASSERT_FALSE(is_error(rr)) << to_string(rr);
-        }
+        ASSERT_FALSE(is_error(rr)) << to_string(rr);
         ++checked;
         if (is_error(rr) || std::abs(tr.duration() - (T - out.time)) > 1e-9) {
           ++mismatches;
-          if (strict) {
-            ADD_FAILURE() << "problem " << k << " cycle " << cycles << ": re-plan "
-                          << tr.duration() << " vs remaining " << T - out.time;
-          }
+          ADD_FAILURE() << "problem " << k << " cycle " << cycles << ": re-plan "
+                        << tr.duration() << " vs remaining " << T - out.time;
         }
       }
       r = otg.update(in, out);
@@ -84,18 +80,45 @@ void online_consistency(std::uint64_t seed, int problems, Synchronization sync, 
   }
   EXPECT_GT(checked, problems);
   std::printf("re-plan checks: %d, mismatches beyond 1e-9: %d\n", checked, mismatches);
-  // multi-DoF: a synchronized DoF part-way along its step-2 profile can be in a state from which
-  // step 1 misses its own minimum (known gap, see the README); bounded here, strict for 1 DoF
-  if (!strict) {
-    EXPECT_LE(mismatches, checked / 4);
-  }
+  EXPECT_EQ(mismatches, 0);
 }
 
 TEST(OtgOnline, ReplanGivesRemainingDuration1Dof) {
-  online_consistency<1>(trackpick::test::test_seed(31), 60, Synchronization::Time, true);
+  online_consistency<1>(trackpick::test::test_seed(31), 60, Synchronization::Time);
 }
 TEST(OtgOnline, ReplanGivesRemainingDuration7DofTimeSync) {
-  online_consistency<7>(trackpick::test::test_seed(37), 20, Synchronization::Time, false);
+  online_consistency<7>(trackpick::test::test_seed(37), 20, Synchronization::Time);
+}
+
+// A start that overshoots vmax unless it reaches the target first (a0 > 0 with v0 + a0^2/2j >
+// vmax): the direct motions end at a bounded duration, longer ones need the brake first. Time
+// sync with a slower DoF must use the braked motion, not fail (3-DoF suite, seed 13, problem 8251).
+TEST(OtgOnline, InevitableOvershootIsBlockedThenBrakes) {
+  const detail::DofInput d{3.1694625632582318, -669.34125193470481, 816.02889941998581,
+                           -8.0561152801235618, 657.07256845341033, 721.01669080502199,
+                           705.55894832343574,  -705.55894832343574, 888.22829945603576,
+                           -888.22829945603576, 204.50876546543122};
+  detail::DofWork w;
+  ASSERT_TRUE(detail::step1(d, Interface::Position, w));
+  ASSERT_GE(w.n_blocked, 1);
+  for (const double T : {w.t_min, w.blocked_hi[w.n_blocked - 1], w.blocked_hi[w.n_blocked - 1] + 3.0}) {
+    Profile p;
+    ASSERT_TRUE(detail::step2(d, Interface::Position, w, T, p)) << "T = " << T;
+    EXPECT_EQ(test::check_profile(p, d, Interface::Position, T), "") << "T = " << T;
+  }
+  Profile p;
+  EXPECT_FALSE(detail::step2(d, Interface::Position, w,
+                             0.5 * (w.blocked_lo[0] + w.blocked_hi[0]), p));
+  // with a DoF that needs 30 s
+  std::array<detail::DofInput, 2> in{d, detail::DofInput{0, 0, 0, 3000, 0, 0, 100, -100, 100, -100, 100}};
+  std::array<detail::DofWork, 2> work;
+  std::array<Profile, 2> out;
+  double indep[2], T = 0.0;
+  OtgError err;
+  ASSERT_EQ(detail::plan(in.data(), 2, detail::PlanOptions{}, work.data(), out.data(), indep, T, err),
+            Result::Working);
+  EXPECT_GT(T, w.blocked_hi[w.n_blocked - 1]);
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(test::check_profile(out[i], in[i], Interface::Position, T), "");
 }
 
 TEST(OtgOnline, UpdateAllocatesNothing) {

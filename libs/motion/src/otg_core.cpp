@@ -191,9 +191,76 @@ bool fixed_duration(const DofInput& in, Interface interface, const KinState& s, 
 
 }  // namespace
 
+namespace {
+
+// durations this close to an extremal profile's are realized by that profile: minima of
+// different DoFs (or of a re-plan) that agree up to the solver's rounding must not be told apart
+constexpr double match_tol(double T) { return 1e-10 + 1e-12 * T; }
+
+// sorts candidates by duration and drops duplicates; returns the new count
+int sort_unique(Candidate* c, int n) {
+  std::sort(c, c + n, [](const Candidate& a, const Candidate& b) { return a.duration < b.duration; });
+  int m = n > 0 ? 1 : 0;
+  for (int i = 1; i < n; ++i) {
+    if (c[i].duration - c[m - 1].duration > 1e-9 * (1.0 + c[i].duration)) c[m++] = c[i];
+  }
+  return m;
+}
+
+void add_blocked(DofWork& w, double lo, double hi) {
+  if (w.n_blocked > 0 && std::abs(w.blocked_hi[w.n_blocked - 1] - lo) <= 1e-12 * (1 + lo)) {
+    w.blocked_hi[w.n_blocked - 1] = hi;  // merge adjacent blocked pieces
+  } else if (w.n_blocked < DofWork::kMaxBlocked) {
+    w.blocked_lo[w.n_blocked] = lo;
+    w.blocked_hi[w.n_blocked] = hi;
+    ++w.n_blocked;
+  }
+}
+
+// the realizable durations are intervals whose ends are extremal profiles (or boundary
+// durations); an interval between two consecutive ends is blocked when its midpoint is not
+// realizable. tb: brake duration before the part starting in state s.
+void blocked_between(const DofInput& in, Interface interface, const KinState& s, double tb,
+                     const Candidate* cand, int m, const Candidate* bounds, int n_bound,
+                     DofWork& w) {
+  double ends[DofWork::kMaxCand + 4];
+  int ne = 0;
+  for (int i = 0; i < m; ++i) ends[ne++] = cand[i].duration;
+  for (int i = 0; i < n_bound; ++i) {
+    if (bounds[i].duration > cand[0].duration) ends[ne++] = bounds[i].duration;
+  }
+  std::sort(ends, ends + ne);
+  for (int i = 0; i + 1 < ne; ++i) {
+    const double lo = ends[i], hi = ends[i + 1];
+    if (hi - lo <= 1e-9 * (1.0 + hi)) continue;
+    Candidate c;
+    if (!fixed_duration(in, interface, s, 0.5 * (lo + hi), c, true)) add_blocked(w, tb + lo, tb + hi);
+  }
+}
+
+bool match_or_solve(const DofInput& in, Interface interface, const Profile& brake,
+                    const Candidate* cand, int n, double total, Profile& out) {
+  const double T = total - brake.duration;
+  if (T < -1e-12) return false;
+  for (int i = 0; i < n; ++i) {
+    if (std::abs(cand[i].duration - T) <= match_tol(T)) {
+      build(brake, cand[i], out);
+      return true;
+    }
+  }
+  Candidate c;
+  if (!fixed_duration(in, interface, brake.end(), std::max(T, 0.0), c, true)) return false;
+  build(brake, c, out);
+  return true;
+}
+
+}  // namespace
+
 bool step1(const DofInput& in, Interface interface, DofWork& w, bool blocked) noexcept {
   w.n_cand = 0;
   w.n_blocked = 0;
+  w.has_alt = false;
+  w.n_alt = 0;
   if (interface == Interface::Position) {
     // brake only where the start is outside the limits; a velocity overshoot that looks
     // inevitable may still be avoided by reaching the target first, so that brake comes second
@@ -210,6 +277,15 @@ bool step1(const DofInput& in, Interface interface, DofWork& w, bool blocked) no
       brake_position(in, w.brake, true);
       s = w.brake.end();
       w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand);
+    } else if (blocked) {
+      // direct motions that avoid an inevitable-looking overshoot keep a > 0 throughout and so
+      // are bounded in duration; longer durations need the brake first
+      brake_position(in, w.alt_brake, true);
+      if (w.alt_brake.n > w.brake.n) {
+        w.n_alt = position_step1(in, w.alt_brake.end(), w.alt_cand.data(), DofWork::kMaxCand);
+        w.n_alt = sort_unique(w.alt_cand.data(), w.n_alt);
+        w.has_alt = w.n_alt > 0;
+      }
     }
   } else {
     for (int d = 0; d < 2 && w.n_cand < DofWork::kMaxCand; ++d) {
@@ -218,61 +294,27 @@ bool step1(const DofInput& in, Interface interface, DofWork& w, bool blocked) no
     n_bound = velocity_boundaries(in, s, bounds, 4);
   }
   if (w.n_cand == 0) return false;
-  std::sort(w.cand.begin(), w.cand.begin() + w.n_cand,
-            [](const Candidate& a, const Candidate& b) { return a.duration < b.duration; });
-  // distinct durations
-  int m = 1;
-  for (int i = 1; i < w.n_cand; ++i) {
-    if (w.cand[i].duration - w.cand[m - 1].duration > 1e-9 * (1.0 + w.cand[i].duration)) {
-      w.cand[m++] = w.cand[i];
-    }
-  }
-  w.n_cand = m;
+  const int m = w.n_cand = sort_unique(w.cand.data(), w.n_cand);
   const double tb = w.brake.duration;
   w.t_min = tb + w.cand[0].duration;
-  // the realizable durations are intervals whose ends are extremal profiles (or boundary
-  // durations); an interval between two consecutive ends is blocked when its midpoint is not
-  // realizable
-  double ends[DofWork::kMaxCand + 4];
-  int ne = 0;
-  for (int i = 0; i < m; ++i) ends[ne++] = w.cand[i].duration;
-  for (int i = 0; i < n_bound; ++i) {
-    if (bounds[i].duration > w.cand[0].duration) ends[ne++] = bounds[i].duration;
-  }
-  std::sort(ends, ends + ne);
-  for (int i = 0; blocked && i + 1 < ne && w.n_blocked < 4; ++i) {
-    const double lo = ends[i], hi = ends[i + 1];
-    if (hi - lo <= 1e-9 * (1.0 + hi)) continue;
-    Candidate c;
-    if (!fixed_duration(in, interface, s, 0.5 * (lo + hi), c, true)) {
-      if (w.n_blocked > 0 && std::abs(w.blocked_hi[w.n_blocked - 1] - lo) <= 1e-12 * (1 + lo)) {
-        w.blocked_hi[w.n_blocked - 1] = tb + hi;  // merge adjacent blocked pieces
-      } else {
-        w.blocked_lo[w.n_blocked] = tb + lo;
-        w.blocked_hi[w.n_blocked] = tb + hi;
-        ++w.n_blocked;
-      }
-    }
+  if (blocked) blocked_between(in, interface, s, tb, w.cand.data(), m, bounds, n_bound, w);
+  if (w.has_alt) {
+    const double last = tb + w.cand[m - 1].duration;
+    const double tba = w.alt_brake.duration;
+    const double alt_min = tba + w.alt_cand[0].duration;
+    w.alt_from = std::min(last, alt_min);
+    if (alt_min > last * (1 + 1e-12)) add_blocked(w, last, alt_min);
+    blocked_between(in, interface, w.alt_brake.end(), tba, w.alt_cand.data(), w.n_alt, bounds, 0,
+                    w);
   }
   return true;
 }
 
 bool step2(const DofInput& in, Interface interface, const DofWork& w, double total,
            Profile& out) noexcept {
-  const double T = total - w.brake.duration;
-  if (T < -1e-12) return false;
-  for (int i = 0; i < w.n_cand; ++i) {
-    if (std::abs(w.cand[i].duration - T) <= 1e-12 * (1.0 + T)) {
-      build(w.brake, w.cand[i], out);
-      return true;
-    }
-  }
-  Candidate c;
-  const KinState s = w.brake.end();
-  const bool ok = fixed_duration(in, interface, s, std::max(T, 0.0), c, true);
-  if (!ok) return false;
-  build(w.brake, c, out);
-  return true;
+  if (match_or_solve(in, interface, w.brake, w.cand.data(), w.n_cand, total, out)) return true;
+  return w.has_alt && total >= w.alt_from * (1 - 1e-12) &&
+         match_or_solve(in, interface, w.alt_brake, w.alt_cand.data(), w.n_alt, total, out);
 }
 
 namespace {
@@ -283,7 +325,11 @@ double next_realizable(const DofWork* work, std::size_t n, double T, const PlanO
     bool moved = false;
     for (std::size_t i = 0; i < n; ++i) {
       for (int k = 0; k < work[i].n_blocked; ++k) {
-        if (T > work[i].blocked_lo[k] && T < work[i].blocked_hi[k]) {
+        // within rounding of an end, the end's own extremal profile realizes T (matched in
+        // step 2 with the same tolerance): DoFs that reach equal minima by different arithmetic
+        // must not jump over a blocked interval
+        const double lo = work[i].blocked_lo[k], hi = work[i].blocked_hi[k];
+        if (T > lo + match_tol(lo) && T < hi - match_tol(hi)) {
           T = work[i].blocked_hi[k];
           moved = true;
         }

@@ -77,9 +77,18 @@ struct DofWork {
   Profile brake;  // brake prefix only (may be empty), ends at the main part's start
   int n_cand = 0;
   std::array<Candidate, kMaxCand> cand;  // sorted by duration after step 1
+  static constexpr int kMaxBlocked = 6;
   int n_blocked = 0;
-  std::array<double, 4> blocked_lo{}, blocked_hi{};  // total-duration blocked intervals (lo, hi)
+  std::array<double, kMaxBlocked> blocked_lo{}, blocked_hi{};  // total-duration blocked (lo, hi)
   double t_min = 0.0;  // total minimum duration (brake + main)
+  // a start that will inevitably overshoot a velocity limit unless it reaches the target first:
+  // the direct motions above are bounded in duration, longer ones brake first (alternative part,
+  // used for total durations >= alt_from)
+  bool has_alt = false;
+  double alt_from = 0.0;
+  Profile alt_brake;
+  int n_alt = 0;
+  std::array<Candidate, kMaxCand> alt_cand;
 };
 
 struct PlanOptions {
