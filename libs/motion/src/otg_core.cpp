@@ -42,7 +42,7 @@ const char* to_string(Field f) noexcept {
 namespace detail {
 
 void brake_position(const DofInput& in, Profile& b, bool inevitable);
-int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap);
+int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap, bool search);
 bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& out,
                     bool allow_fallback);
 
@@ -222,7 +222,14 @@ void add_blocked(DofWork& w, double lo, double hi) {
 // realizable. tb: brake duration before the part starting in state s.
 void blocked_between(const DofInput& in, Interface interface, const KinState& s, double tb,
                      const Candidate* cand, int m, const Candidate* bounds, int n_bound,
-                     DofWork& w) {
+                     bool bounded, DofWork& w) {
+  if (interface == Interface::Position && (m % 2 == 1 || bounded)) {
+    // the position interface's extremal durations alternate: the realizable set is
+    // [d0, d1] u [d2, d3] u ... u [d_last, inf) (bounded: ends at the last), so (d1, d2),
+    // (d3, d4), ... are blocked
+    for (int i = 1; i + 1 < m; i += 2) add_blocked(w, tb + cand[i].duration, tb + cand[i + 1].duration);
+    return;
+  }
   double ends[DofWork::kMaxCand + 4];
   int ne = 0;
   for (int i = 0; i < m; ++i) ends[ne++] = cand[i].duration;
@@ -272,17 +279,17 @@ bool step1(const DofInput& in, Interface interface, DofWork& w, bool blocked) no
   int n_bound = 0;  // boundary durations that are not profiles themselves (velocity interface)
   Candidate bounds[4];
   if (interface == Interface::Position) {
-    w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand);
+    w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true);
     if (w.n_cand == 0) {
       brake_position(in, w.brake, true);
       s = w.brake.end();
-      w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand);
+      w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true);
     } else if (blocked) {
       // direct motions that avoid an inevitable-looking overshoot keep a > 0 throughout and so
       // are bounded in duration; longer durations need the brake first
       brake_position(in, w.alt_brake, true);
       if (w.alt_brake.n > w.brake.n) {
-        w.n_alt = position_step1(in, w.alt_brake.end(), w.alt_cand.data(), DofWork::kMaxCand);
+        w.n_alt = position_step1(in, w.alt_brake.end(), w.alt_cand.data(), DofWork::kMaxCand, false);
         w.n_alt = sort_unique(w.alt_cand.data(), w.n_alt);
         w.has_alt = w.n_alt > 0;
       }
@@ -297,7 +304,7 @@ bool step1(const DofInput& in, Interface interface, DofWork& w, bool blocked) no
   const int m = w.n_cand = sort_unique(w.cand.data(), w.n_cand);
   const double tb = w.brake.duration;
   w.t_min = tb + w.cand[0].duration;
-  if (blocked) blocked_between(in, interface, s, tb, w.cand.data(), m, bounds, n_bound, w);
+  if (blocked) blocked_between(in, interface, s, tb, w.cand.data(), m, bounds, n_bound, w.has_alt, w);
   if (w.has_alt) {
     const double last = tb + w.cand[m - 1].duration;
     const double tba = w.alt_brake.duration;
@@ -305,7 +312,7 @@ bool step1(const DofInput& in, Interface interface, DofWork& w, bool blocked) no
     w.alt_from = std::min(last, alt_min);
     if (alt_min > last * (1 + 1e-12)) add_blocked(w, last, alt_min);
     blocked_between(in, interface, w.alt_brake.end(), tba, w.alt_cand.data(), w.n_alt, bounds, 0,
-                    w);
+                    false, w);
   }
   return true;
 }

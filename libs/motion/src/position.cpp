@@ -780,7 +780,7 @@ void brake_position(const DofInput& in, Profile& b, bool inevitable) {
 bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& out,
                     bool allow_fallback);
 
-int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap) {
+int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap, bool search) {
   Sink sink{out, cap};
   const bool at_target = std::abs(s.p - in.pt) <= 1e-15 * (1.0 + std::abs(in.pt)) &&
                          std::abs(s.v - in.vt) <= 1e-15 * (1.0 + std::abs(in.vt)) &&
@@ -801,7 +801,11 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
     return m;
   }
   for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), sink);
-  if (sink.n == 0) {
+  // a start that overshoots a velocity limit once a is ramped to zero has no direct motion
+  // except the families' (a stays of one sign); the caller brakes first
+  const double vz = s.v + s.a * std::abs(s.a) / (2.0 * in.jmax);
+  const bool overshoots = (s.a > 0.0 && vz > in.vmax) || (s.a < 0.0 && vz < in.vmin);
+  if (sink.n == 0 && search && !overshoots) {
     // numerically degenerate (e.g. a target within 1e-10 of the start): the shortest duration
     // the fixed-duration families realize, by doubling then bisection
     double hi = 1e-9;
