@@ -2,8 +2,7 @@
 // Internal: exact-arithmetic helpers for the profile families.
 //  - Lau: a Laurent polynomial in one parameter x (exponents -kE..kE) with a tracked range, so
 //    products of short polynomials stay cheap.
-//  - Alg: P(x) + Q(x) * w with w^2 = W(x); closed under +, -, *; lets one family description
-//    produce its position residual as a polynomial (P^2 - Q^2 W after clearing x^-k).
+//    (used for the families' W(x) = w^2; the residual polynomials come from families_gen.hpp)
 //  - Dual: value and derivative, to Newton-polish roots on the very same family description.
 //  - real_roots: all real roots of a polynomial inside an interval (derivative isolation).
 #include <algorithm>
@@ -61,27 +60,6 @@ inline Lau operator*(const Lau& a, const Lau& b) {
       if (e >= 0 && e < kN) r.c[e] += a.c[i] * b.c[k];
     }
   }
-  return r;
-}
-
-// P + Q w, w^2 = *W (W shared by all elements of one family evaluation)
-struct Alg {
-  Lau p, q;
-  const Lau* w2 = nullptr;
-};
-inline Alg operator+(const Alg& a, const Alg& b) { return {a.p + b.p, a.q + b.q, a.w2 ? a.w2 : b.w2}; }
-inline Alg operator-(const Alg& a, const Alg& b) { return {a.p - b.p, a.q - b.q, a.w2 ? a.w2 : b.w2}; }
-inline Alg operator*(double s, const Alg& a) { return {s * a.p, s * a.q, a.w2}; }
-inline Alg operator*(const Alg& a, double s) { return s * a; }
-inline Alg operator+(const Alg& a, double s) { return {a.p + Lau::constant(s), a.q, a.w2}; }
-inline Alg operator+(double s, const Alg& a) { return a + s; }
-inline Alg operator-(const Alg& a, double s) { return a + (-s); }
-inline Alg operator-(double s, const Alg& a) { return (-1.0) * a + s; }
-inline Alg operator-(const Alg& a) { return (-1.0) * a; }
-inline Alg operator*(const Alg& a, const Alg& b) {
-  const Lau* w2 = a.w2 ? a.w2 : b.w2;
-  Alg r{a.p * b.p, a.p * b.q + a.q * b.p, w2};
-  if (a.q.hi >= a.q.lo && b.q.hi >= b.q.lo && w2) r.p = r.p + (a.q * b.q) * (*w2);
   return r;
 }
 

@@ -8,12 +8,15 @@
 // expressed through one parameter x (and possibly w = sqrt(W(x))) after eliminating the
 // velocity (and, in step 2, the duration) equation by hand. The position equation then is a
 // polynomial in x, whose real roots are the family's profiles (Berscheid & Kroeger, RSS 2021,
-// profile families; the algebra here is ours). Each root is Newton-polished on the exact
-// integrated residual and the profile is checked against limits and the target before use.
+// profile families; the algebra here is ours). Its coefficients are closed-form expressions of
+// the inputs, expanded once by scripts/gen_otg_families.py into families_gen.hpp (the script
+// mirrors the dur() functions below). Each root is Newton-polished on the exact integrated
+// residual and the profile is checked against limits and the target before use.
 #include <algorithm>
 #include <cmath>
 
 #include "algebra.hpp"
+#include "families_gen.hpp"
 #include "trackpick/motion/otg_core.hpp"
 
 namespace trackpick::motion::detail {
@@ -66,10 +69,6 @@ template <>
 template <>
 Dual cst<Dual>(double v, const Dual&) {
   return {v, 0.0};
-}
-template <>
-Alg cst<Alg>(double v, const Alg& like) {
-  return {Lau::constant(v), Lau{}, like.w2};
 }
 
 template <class T>
@@ -185,19 +184,29 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   hi += margin;
   Lau W;
   if constexpr (F::kHasW) W = f.w2(c);
-  const Alg x{Lau::monomial(1), Lau{}, &W};
-  const Alg w{Lau{}, Lau::constant(1.0), &W};
-  const Alg xi{Lau::monomial(-1), Lau{}, &W};
-  Alg t[7];
-  for (auto& e : t) e = cst<Alg>(0.0, x);
-  f.dur(c, x, w, xi, t);
-  const Alg r = end_position(c, F::kPattern, t, F::kActive, x) - c.pt;
-  Lau R = r.p;
-  if constexpr (F::kHasW) R = r.p * r.p - (r.q * r.q) * W;
-  if (R.hi < R.lo) return;
+  // the position residual P + Q w as polynomials (families_gen.hpp), squared out when w occurs:
+  // R = P^2 - Q^2 W
+  FamilyPoly fp;
+  F::poly(c, fp);
   double coef[kMaxDeg + 1];
-  const int deg = R.hi - R.lo;
-  for (int i = 0; i <= deg; ++i) coef[i] = R.c[R.lo + i];
+  int deg = fp.np - 1;
+  if (fp.nq > 0) {
+    const double wc[3] = {W.at(kE), W.at(kE + 1), W.at(kE + 2)};
+    deg = std::max(2 * fp.np - 2, 2 * fp.nq - 2 + 2);
+    for (int i = 0; i <= deg; ++i) coef[i] = 0.0;
+    for (int i = 0; i < fp.np; ++i) {
+      for (int k = 0; k < fp.np; ++k) coef[i + k] += fp.P[i] * fp.P[k];
+    }
+    for (int i = 0; i < fp.nq; ++i) {
+      for (int k = 0; k < fp.nq; ++k) {
+        const double qq = fp.Q[i] * fp.Q[k];
+        for (int m = 0; m < 3; ++m) coef[i + k + m] -= qq * wc[m];
+      }
+    }
+  } else {
+    for (int i = 0; i <= deg; ++i) coef[i] = fp.P[i];
+  }
+  if (deg < 0) return;
   double roots[kMaxDeg];
   const int nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
   for (int k = 0; k < nr && !sink.done(); ++k) {
@@ -258,6 +267,7 @@ constexpr unsigned b(int i) { return 1u << i; }
 
 // UDDU, no zero-jerk phase: a0 /x \ w2 / at   (x = first peak, second peak = sigma*w)
 struct S1None {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S1None(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(2) | b(6);
   static constexpr bool kHasW = true;
@@ -280,6 +290,7 @@ struct S1None {
 
 // UDDU, plateau at +A: a0 / A -- \ x / at   (x = second peak)
 struct S1Acc0 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S1Acc0(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(6);
   static constexpr bool kHasW = false;
@@ -303,6 +314,7 @@ struct S1Acc0 {
 
 // UDDU, plateau at -Am: a0 / x \ -Am -- / at   (x = first peak)
 struct S1Acc1 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S1Acc1(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(2) | b(5) | b(6);
   static constexpr bool kHasW = false;
@@ -326,6 +338,7 @@ struct S1Acc1 {
 
 // UDDU, both plateaus: a0 / A -- \ -Am -- / at   (x = first plateau duration)
 struct S1Acc01 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S1Acc01(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(5) | b(6);
   static constexpr bool kHasW = false;
@@ -397,6 +410,16 @@ void s1_vel(const Ctx& c, Sink& sink) {
 // \ h2 / (UDDU) or / h2 \ (UDUD); each h either a vertex or a plateau at the limit.
 template <bool kF1, bool kF2, bool kUdud2>
 struct S2Cruise {
+  static void poly(const Ctx& c, FamilyPoly& o) {
+    if constexpr (kF1 && kF2 && !kUdud2) poly_S2Cruise_110(c, o);
+    if constexpr (kF1 && kF2 && kUdud2) poly_S2Cruise_111(c, o);
+    if constexpr (kF1 && !kF2 && !kUdud2) poly_S2Cruise_100(c, o);
+    if constexpr (kF1 && !kF2 && kUdud2) poly_S2Cruise_101(c, o);
+    if constexpr (!kF1 && kF2 && !kUdud2) poly_S2Cruise_010(c, o);
+    if constexpr (!kF1 && kF2 && kUdud2) poly_S2Cruise_011(c, o);
+    if constexpr (!kF1 && !kF2 && !kUdud2) poly_S2Cruise_000(c, o);
+    if constexpr (!kF1 && !kF2 && kUdud2) poly_S2Cruise_001(c, o);
+  }
   static constexpr auto kPattern = kUdud2 ? kUdud : kUddu;
   static constexpr unsigned kActive =
       b(0) | b(2) | b(3) | b(4) | b(6) | (kF1 ? b(1) : 0u) | (kF2 ? b(5) : 0u);
@@ -473,6 +496,7 @@ struct S2Cruise {
 
 // a0 / x -- \ a2 / at : plateau at free level x, second peak a2 = x + sigma w
 struct S2PlateauFirst {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauFirst(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(6);
   static constexpr bool kHasW = true;
@@ -499,6 +523,7 @@ struct S2PlateauFirst {
 
 // a0 / a1 \ x -- / at : plateau at free level x, first peak a1 = x + sigma w
 struct S2PlateauSecond {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauSecond(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(2) | b(5) | b(6);
   static constexpr bool kHasW = true;
@@ -525,6 +550,7 @@ struct S2PlateauSecond {
 
 // a0 / a1 -- \ -Am -- / at : first plateau at a free level a1 = y - Am, second at the limit
 struct S2PlateauFreeLimit {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauFreeLimit(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(5) | b(6);
   static constexpr bool kHasW = false;
@@ -553,6 +579,7 @@ struct S2PlateauFreeLimit {
 
 // a0 / A -- \ a2 -- / at : first plateau at the limit, second at a free level a2 = A - y
 struct S2PlateauLimitFree {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauLimitFree(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(5) | b(6);
   static constexpr bool kHasW = false;
@@ -582,6 +609,7 @@ struct S2PlateauLimitFree {
 // four ramps, UDUD: a0 / a1 \ a2 / a3 \ at. The duration fixes a3 = a2 - a1 + k, and the
 // velocity equation is then linear in a2; parameter y = k - a1.
 struct S2FourRamps {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2FourRamps(c, o); }
   static constexpr auto kPattern = kUdud;
   static constexpr unsigned kActive = b(0) | b(2) | b(4) | b(6);
   static constexpr bool kHasW = false;
@@ -610,6 +638,7 @@ struct S2FourRamps {
 
 // UDUD with the first plateau at +A: a0 / A -- \ x / a3 \ at ; (a3 - A)^2 = (x - A)^2 - K/2
 struct S2UdudAcc0 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2UdudAcc0(c, o); }
   static constexpr auto kPattern = kUdud;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(4) | b(6);
   static constexpr bool kHasW = true;
@@ -641,6 +670,7 @@ struct S2UdudAcc0 {
 
 // UDUD with the second plateau at +A: a0 / x \ a2 / A -- \ at ; (a2 - A)^2 = (x - A)^2 + K/2
 struct S2UdudAcc1 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2UdudAcc1(c, o); }
   static constexpr auto kPattern = kUdud;
   static constexpr unsigned kActive = b(0) | b(2) | b(4) | b(5) | b(6);
   static constexpr bool kHasW = true;
@@ -673,6 +703,7 @@ struct S2UdudAcc1 {
 // UDUD with both plateaus at +A: a0 / A -- \ a2 / A -- \ at ; x = first plateau duration,
 // (a2 - A)^2 = K2 + A^2 fixed by velocity and duration
 struct S2UdudAcc01 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2UdudAcc01(c, o); }
   static constexpr auto kPattern = kUdud;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(4) | b(5) | b(6);
   static constexpr bool kHasW = true;
