@@ -209,53 +209,63 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   if (deg < 0) return;
   double roots[kMaxDeg];
   const int nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
+  // exact residual (dual numbers: value and derivative) at x on branch sigma; fills the durations
+  auto eval = [&](double xv, double sigma, double& res, double& der, double* tn) {
+    Dual xd{xv, 1.0}, wd{0.0, 0.0}, xid{0.0, 0.0};
+    if constexpr (F::kHasW) {
+      const double wv = lau_eval(W, xv);
+      if (wv < -1e-9 * (1.0 + lau_mag(W, xv))) return false;
+      const double s = std::sqrt(std::max(0.0, wv));
+      wd = {sigma * s, s > 1e-150 ? sigma * lau_deriv(W, xv) / (2.0 * s) : 0.0};
+    }
+    if (xv != 0.0) xid = {1.0 / xv, -1.0 / (xv * xv)};
+    Dual td[7];
+    for (auto& e : td) e = {0.0, 0.0};
+    f.dur(c, xd, wd, xid, td);
+    const Dual pe = end_position(c, F::kPattern, td, F::kActive, xd);
+    res = pe.v - c.pt;
+    der = pe.d;
+    for (int i = 0; i < 7; ++i) tn[i] = td[i].v;
+    return true;
+  };
   for (int k = 0; k < nr && !sink.done(); ++k) {
-    for (int br = 0; br < (F::kHasW ? 2 : 1) && !sink.done(); ++br) {
-      const double sigma = br == 0 ? 1.0 : -1.0;
+    // the branch of w on which the root lies: P + sigma Q w = 0 (both when Q w vanishes there)
+    double s_first = 1.0;
+    int n_br = 1;
+    if constexpr (F::kHasW) {
+      const double xr = roots[k];
+      const double pv = poly_eval(fp.P, fp.np - 1, xr), qv = poly_eval(fp.Q, fp.nq - 1, xr);
+      const double qw = qv * std::sqrt(std::max(0.0, lau_eval(W, xr)));
+      const double rp = std::abs(pv + qw), rm = std::abs(pv - qw);
+      s_first = rp <= rm ? 1.0 : -1.0;
+      n_br = std::min(rp, rm) * 1e3 < std::max(rp, rm) ? 1 : 2;
+    }
+    for (int br = 0; br < n_br && !sink.done(); ++br) {
+      const double sigma = br == 0 ? s_first : -s_first;
       double xv = roots[k];
-      // Newton polish on the exact residual (dual numbers)
-      double tn[7];
-      bool ok = true;
-      for (int it = 0; it < 16; ++it) {
-        Dual xd{xv, 1.0}, wd{0.0, 0.0}, xid{0.0, 0.0};
-        if constexpr (F::kHasW) {
-          const double wv = lau_eval(W, xv);
-          if (wv < -1e-9 * (1.0 + lau_mag(W, xv))) {
-            ok = false;
-            break;
-          }
-          const double s = std::sqrt(std::max(0.0, wv));
-          wd = {sigma * s, s > 1e-150 ? sigma * lau_deriv(W, xv) / (2.0 * s) : 0.0};
-        }
-        if (xv != 0.0) xid = {1.0 / xv, -1.0 / (xv * xv)};
-        Dual td[7];
-        for (auto& e : td) e = {0.0, 0.0};
-        f.dur(c, xd, wd, xid, td);
-        const Dual pe = end_position(c, F::kPattern, td, F::kActive, xd);
-        const double res = pe.v - c.pt;
-        for (int i = 0; i < 7; ++i) tn[i] = td[i].v;
-        if (res == 0.0 || pe.d == 0.0 || !std::isfinite(pe.d)) break;
-        const double step = res / pe.d;
-        // damped Newton: halve the step until the exact residual improves
-        bool improved = false;
+      // damped Newton on the exact residual; stops when a full step no longer halves it
+      double tn[7], res, der;
+      if (!eval(xv, sigma, res, der, tn)) continue;
+      for (int it = 0; it < 12 && res != 0.0; ++it) {
+        if (der == 0.0 || !std::isfinite(der)) break;
+        const double step = res / der;
+        bool improved = false, fast = false;
         for (double damp = 1.0; damp > 1e-3 && !improved; damp *= 0.5) {
           const double xn = std::clamp(xv - damp * step, lo, hi);
           if (std::abs(xn - xv) <= 1e-16 * (1.0 + std::abs(xv))) break;
-          Dual xd2{xn, 0.0}, wd2{0.0, 0.0}, xid2{xn != 0.0 ? 1.0 / xn : 0.0, 0.0};
-          if constexpr (F::kHasW) wd2 = {sigma * std::sqrt(std::max(0.0, lau_eval(W, xn))), 0.0};
-          Dual td2[7];
-          for (auto& e : td2) e = {0.0, 0.0};
-          f.dur(c, xd2, wd2, xid2, td2);
-          const double res2 = end_position(c, F::kPattern, td2, F::kActive, xd2).v - c.pt;
+          double tn2[7], res2, der2;
+          if (!eval(xn, sigma, res2, der2, tn2)) continue;
           if (std::abs(res2) < std::abs(res)) {
             improved = true;
+            fast = damp == 1.0 && std::abs(res2) < 0.5 * std::abs(res);
             xv = xn;
-            for (int i = 0; i < 7; ++i) tn[i] = td2[i].v;
+            res = res2;
+            der = der2;
+            for (int i = 0; i < 7; ++i) tn[i] = tn2[i];
           }
         }
-        if (!improved) break;
+        if (!improved || !fast) break;
       }
-      if (!ok) continue;
       accept(c, F::kPattern, tn, sink, fixed_T);
     }
   }
@@ -740,23 +750,29 @@ void run_step1(const Ctx& c, Sink& s) {
   solve_family(c, S1Acc01{}, s, false);
 }
 
-void run_step2(const Ctx& c, Sink& s) {
-  solve_family(c, S2Cruise<true, true, false>{}, s, true);
-  solve_family(c, S2Cruise<false, true, false>{}, s, true);
-  solve_family(c, S2Cruise<true, false, false>{}, s, true);
-  solve_family(c, S2Cruise<false, false, false>{}, s, true);
-  solve_family(c, S2Cruise<true, true, true>{}, s, true);
-  solve_family(c, S2Cruise<false, true, true>{}, s, true);
-  solve_family(c, S2Cruise<true, false, true>{}, s, true);
-  solve_family(c, S2Cruise<false, false, true>{}, s, true);
-  solve_family(c, S2PlateauFirst{}, s, true);
-  solve_family(c, S2PlateauSecond{}, s, true);
-  solve_family(c, S2PlateauFreeLimit{}, s, true);
-  solve_family(c, S2PlateauLimitFree{}, s, true);
-  solve_family(c, S2FourRamps{}, s, true);
-  solve_family(c, S2UdudAcc0{}, s, true);
-  solve_family(c, S2UdudAcc1{}, s, true);
-  solve_family(c, S2UdudAcc01{}, s, true);
+// both directions family by family, the families that succeed most often first (counted on
+// the benchmark's 7-DoF problems); the first valid profile is taken
+void run_step2(const Ctx& up, const Ctx& down, Sink& s) {
+  auto both = [&](const auto& f) {
+    solve_family(up, f, s, true);
+    solve_family(down, f, s, true);
+  };
+  both(S2Cruise<false, false, false>{});
+  both(S2Cruise<true, true, false>{});
+  both(S2Cruise<true, true, true>{});
+  both(S2Cruise<false, false, true>{});
+  both(S2Cruise<false, true, false>{});
+  both(S2Cruise<true, false, false>{});
+  both(S2Cruise<true, false, true>{});
+  both(S2Cruise<false, true, true>{});
+  both(S2PlateauFirst{});
+  both(S2PlateauSecond{});
+  both(S2PlateauFreeLimit{});
+  both(S2PlateauLimitFree{});
+  both(S2FourRamps{});
+  both(S2UdudAcc1{});
+  both(S2UdudAcc0{});
+  both(S2UdudAcc01{});
 }
 
 // brings one side back inside the limits (oriented: upper side) as fast as the jerk allows:
@@ -889,12 +905,12 @@ bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& 
     out.duration = T;
     return true;
   }
-  for (int dir = 0; dir < 2; ++dir) {
+  {
     Sink sink{&out, 1};
     sink.first_only = true;
-    Ctx c = make_ctx(in, s, dir == 0);
-    c.T = T;
-    run_step2(c, sink);
+    Ctx up = make_ctx(in, s, true), down = make_ctx(in, s, false);
+    up.T = down.T = T;
+    run_step2(up, down, sink);
     if (sink.n > 0) return true;
   }
   if (!allow_fallback) return false;

@@ -17,11 +17,25 @@ double magnitude(const double* c, int deg, double x) {
   return r;
 }
 
-double solve_bracket(const double* c, int deg, double a, double b, double fa) {
-  // invariant: sign(f(a)) == sign(fa) != sign(f(b))
-  double x = 0.5 * (a + b);
+// value and derivative in one Horner pass
+inline void eval2(const double* c, int deg, double x, double& f, double& d) {
+  f = c[deg];
+  d = 0.0;
+  for (int i = deg - 1; i >= 0; --i) {
+    d = d * x + f;
+    f = f * x + c[i];
+  }
+}
+
+double solve_bracket(const double* c, int deg, double a, double b, double fa, double fb,
+                     double tol) {
+  // invariant: sign(f(a)) == sign(fa) != sign(f(b)); start from the secant point, then Newton
+  // steps that stay inside the bracket, else bisection
+  double x = a - fa * (b - a) / (fb - fa);
+  if (!(x > std::min(a, b) && x < std::max(a, b))) x = 0.5 * (a + b);
   for (int it = 0; it < 100; ++it) {
-    const double f = poly_eval(c, deg, x);
+    double f, d;
+    eval2(c, deg, x, f, d);
     if (f == 0.0) return x;
     if ((f < 0) == (fa < 0)) {
       a = x;
@@ -29,21 +43,18 @@ double solve_bracket(const double* c, int deg, double a, double b, double fa) {
     } else {
       b = x;
     }
-    // Newton step when it stays inside the bracket, else bisect
-    double d = 0.0;
-    for (int i = deg; i >= 1; --i) d = d * x + i * c[i];
     double xn = (d != 0.0) ? x - f / d : 0.5 * (a + b);
     if (!(xn > std::min(a, b) && xn < std::max(a, b))) xn = 0.5 * (a + b);
-    if (std::abs(xn - x) <= 1e-16 * std::max(1.0, std::abs(x)) || std::abs(b - a) <= 4e-16 * std::max(1.0, std::abs(x)))
-      return xn;
+    const double scale = std::max(1.0, std::abs(x));
+    if (std::abs(xn - x) <= tol * scale || std::abs(b - a) <= 4e-16 * scale) return xn;
     x = xn;
   }
   return x;
 }
 
-}  // namespace
-
-int real_roots(const double* c_in, int deg, double lo, double hi, double* out, int cap) {
+// roots to relative tolerance tol; the critical points that split the interval need much less
+// than the roots (f is flat there: an error d in a critical point moves f by O(d^2))
+int roots_tol(const double* c_in, int deg, double lo, double hi, double* out, int cap, double tol) {
   if (!(hi >= lo) || cap <= 0) return 0;
   double c[kMaxDeg + 1];
   for (int i = 0; i <= deg; ++i) c[i] = c_in[i];
@@ -55,8 +66,31 @@ int real_roots(const double* c_in, int deg, double lo, double hi, double* out, i
     for (int i = 0; i <= deg; ++i, mp *= m) big = std::max(big, std::abs(c[i]) * mp);
   }
   if (big == 0.0) return 0;
-  while (deg > 0 && std::abs(c[deg]) * std::pow(m, deg) <= 1e-15 * big) --deg;
+  {
+    double md = 1.0;
+    for (int i = 0; i < deg; ++i) md *= m;
+    while (deg > 0 && std::abs(c[deg]) * md <= 1e-15 * big) {
+      --deg;
+      md /= m;
+    }
+  }
   if (deg == 0) return 0;
+  if (deg >= 3) {
+    // no root when |f(mid)| exceeds the Taylor bound of |f - f(mid)| over the interval (most
+    // family polynomials have no root in their domain)
+    double b[kMaxDeg + 1];
+    for (int i = 0; i <= deg; ++i) b[i] = c[i];
+    const double mid = 0.5 * (lo + hi), r = 0.5 * (hi - lo);
+    for (int k = 0; k < deg; ++k) {
+      for (int i = deg - 1; i >= k; --i) b[i] += mid * b[i + 1];
+    }
+    double bound = 0.0, rp = 1.0;
+    for (int k = 1; k <= deg; ++k) {
+      rp *= r;
+      bound += std::abs(b[k]) * rp;
+    }
+    if (std::abs(b[0]) - bound > 1e-12 * (std::abs(b[0]) + bound)) return 0;
+  }
   int n = 0;
   if (deg == 1) {
     const double x = -c[0] / c[1];
@@ -81,7 +115,7 @@ int real_roots(const double* c_in, int deg, double lo, double hi, double* out, i
   double d[kMaxDeg + 1];
   for (int i = 1; i <= deg; ++i) d[i - 1] = i * c[i];
   double crit[kMaxDeg + 2];
-  const int nc = real_roots(d, deg - 1, lo, hi, crit + 1, kMaxDeg);
+  const int nc = roots_tol(d, deg - 1, lo, hi, crit + 1, kMaxDeg, 1e-9);
   crit[0] = lo;
   crit[nc + 1] = hi;
   double fprev = poly_eval(c, deg, lo);
@@ -92,7 +126,7 @@ int real_roots(const double* c_in, int deg, double lo, double hi, double* out, i
     if (tiny_a) {
       if (n == 0 || std::abs(out[n - 1] - a) > 1e-14 * std::max(1.0, std::abs(a))) out[n++] = a;
     } else if ((fprev < 0) != (fb < 0) && fb != 0.0) {
-      out[n++] = solve_bracket(c, deg, a, b, fprev);
+      out[n++] = solve_bracket(c, deg, a, b, fprev, fb, tol);
     }
     fprev = fb;
   }
@@ -100,6 +134,12 @@ int real_roots(const double* c_in, int deg, double lo, double hi, double* out, i
     if (n == 0 || std::abs(out[n - 1] - hi) > 1e-14 * std::max(1.0, std::abs(hi))) out[n++] = hi;
   }
   return n;
+}
+
+}  // namespace
+
+int real_roots(const double* c, int deg, double lo, double hi, double* out, int cap) {
+  return roots_tol(c, deg, lo, hi, out, cap, 1e-16);
 }
 
 }  // namespace trackpick::motion::detail
