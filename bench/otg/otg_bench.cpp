@@ -25,15 +25,7 @@ std::vector<OtgInput<7>> problems(Kind kind, std::size_t n) {
     for (std::size_t i = 0; i < 7; ++i) {
       detail::DofInput d = test::random_dof(rng, test::Category::Normal);
       if (kind == Kind::Rest) d.vt = d.at = 0.0;
-      in.current_position[i] = d.p0;
-      in.current_velocity[i] = d.v0;
-      in.current_acceleration[i] = d.a0;
-      in.target_position[i] = d.pt;
-      in.target_velocity[i] = d.vt;
-      in.target_acceleration[i] = d.at;
-      in.max_velocity[i] = d.vmax;
-      in.max_acceleration[i] = d.amax;
-      in.max_jerk[i] = d.jmax;
+      test::set_dof(in, i, d);
     }
     if (kind == Kind::Velocity) in.control_interface = Interface::Velocity;
     v.push_back(in);

@@ -9,7 +9,7 @@
 
 namespace trackpick::motion::test {
 
-enum class Category { Normal, Zero, High, Discrete, OutsideLimits, NearTarget, kCount };
+enum class Category { Normal, Zero, High, Discrete, OutsideLimits, NearTarget, OnMovingTarget, kCount };
 
 inline const char* name(Category c) {
   switch (c) {
@@ -19,6 +19,7 @@ inline const char* name(Category c) {
     case Category::Discrete: return "discrete";
     case Category::OutsideLimits: return "outside";
     case Category::NearTarget: return "near";
+    case Category::OnMovingTarget: return "on-moving-target";
     default: return "?";
   }
 }
@@ -87,11 +88,35 @@ inline detail::DofInput random_dof(std::mt19937_64& rng, Category cat) {
       }
       default: break;
     }
-    // a start exactly on a moving target is its own case (only zero duration or a loop back to
-    // the same state; see OtgOnline.AtMovingTarget), not part of the random suites
-    const bool on_moving_target = d.p0 == d.pt && d.v0 == d.vt && d.a0 == d.at &&
-                                  (d.v0 != 0.0 || d.a0 != 0.0);
-    if (!on_moving_target && detail::validate(d, Interface::Position) == Field::None) return d;
+    if (cat == Category::OnMovingTarget) {
+      // exactly on a moving target: zero duration alone, any longer one needs a loop back to
+      // the same state
+      d.pt = d.p0;
+      d.vt = d.v0;
+      d.at = d.a0;
+    }
+    if (detail::validate(d, Interface::Position) == Field::None) return d;
+  }
+}
+
+// Sets DoF i of an OTG input from one DoF's problem; the separate minimum limits too when
+// `with_min` (emplaced on first use, sized like the maximum limits).
+template <std::size_t N>
+void set_dof(OtgInput<N>& in, std::size_t i, const detail::DofInput& d, bool with_min = false) {
+  in.current_position[i] = d.p0;
+  in.current_velocity[i] = d.v0;
+  in.current_acceleration[i] = d.a0;
+  in.target_position[i] = d.pt;
+  in.target_velocity[i] = d.vt;
+  in.target_acceleration[i] = d.at;
+  in.max_velocity[i] = d.vmax;
+  in.max_acceleration[i] = d.amax;
+  in.max_jerk[i] = d.jmax;
+  if (with_min) {
+    if (!in.min_velocity) in.min_velocity.emplace(in.max_velocity);
+    if (!in.min_acceleration) in.min_acceleration.emplace(in.max_acceleration);
+    (*in.min_velocity)[i] = d.vmin;
+    (*in.min_acceleration)[i] = d.amin;
   }
 }
 
@@ -134,15 +159,22 @@ inline std::string check_profile(const Profile& p, const detail::DofInput& d, In
         return fmt("velocity extremum", p.v[i] - p.a[i] * p.a[i] / (2 * p.j[i]), vmax);
     }
   }
-  // continuity across phase boundaries (sampled just before and after each boundary)
+  // continuity across phase boundaries (sampled just before and after each boundary); the
+  // rounding allowance scales with the largest state magnitudes along the profile (a phase that
+  // ends near v = 0 from |v| = 1e5 carries 1e-11 of cancellation)
+  double ppk = 0.0, apk = 0.0;
+  for (std::size_t i = 0; i <= p.n; ++i) {
+    ppk = std::max(ppk, std::abs(p.p[i]));
+    apk = std::max(apk, std::abs(p.a[i]));
+  }
   double tb = 0.0;
   for (std::size_t i = 0; i + 1 < p.n; ++i) {
     tb += p.t[i];
     const double h = 1e-9 * std::max(1.0, tb);
     const KinState s0 = p.at(tb - h), s1 = p.at(tb + h);
-    const double tp = 2 * h * (std::abs(s0.v) + std::abs(s1.v)) * 1.01 + 1e-12 * (1 + std::abs(s0.p));
-    const double tv = 2 * h * (std::abs(s0.a) + std::abs(s1.a)) * 1.01 + 1e-12 * (1 + std::abs(s0.v));
-    const double ta = 2 * h * d.jmax * 1.01 + 1e-12 * (1 + std::abs(s0.a));
+    const double tp = 2 * h * (std::abs(s0.v) + std::abs(s1.v)) * 1.01 + 1e-12 * (1 + ppk);
+    const double tv = 2 * h * (std::abs(s0.a) + std::abs(s1.a)) * 1.01 + 1e-12 * (1 + vpk);
+    const double ta = 2 * h * d.jmax * 1.01 + 1e-12 * (1 + apk);
     if (std::abs(s0.p - s1.p) > tp || std::abs(s0.v - s1.v) > tv || std::abs(s0.a - s1.a) > ta)
       return fmt("continuity at t", tb, 0.0);
   }

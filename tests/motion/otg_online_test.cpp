@@ -14,24 +14,10 @@ namespace trackpick::motion {
 namespace {
 
 template <std::size_t N>
-void set_dof(OtgInput<N>& in, std::size_t i, const detail::DofInput& d) {
-  in.current_position[i] = d.p0;
-  in.current_velocity[i] = d.v0;
-  in.current_acceleration[i] = d.a0;
-  in.target_position[i] = d.pt;
-  in.target_velocity[i] = d.vt;
-  in.target_acceleration[i] = d.at;
-  in.max_velocity[i] = d.vmax;
-  in.max_acceleration[i] = d.amax;
-  in.max_jerk[i] = d.jmax;
-}
-
-template <std::size_t N>
 OtgInput<N> random_input(std::mt19937_64& rng, test::Category cat) {
   OtgInput<N> in;
   for (std::size_t i = 0; i < N; ++i) {
-    detail::DofInput d = test::random_dof(rng, cat);
-    set_dof(in, i, d);
+    test::set_dof(in, i, test::random_dof(rng, cat));
   }
   return in;
 }
@@ -151,18 +137,12 @@ TEST(OtgOnline, RuntimeDofVariantMatchesFixed) {
   OtgOutput<3> of;
   OtgOutput<0> od(3);
   for (int k = 0; k < 50; ++k) {
-    OtgInput<3> in = random_input<3>(rng, test::Category::Normal);
+    OtgInput<3> in;
     OtgInput<0> ind(3);
     for (std::size_t i = 0; i < 3; ++i) {
-      ind.current_position[i] = in.current_position[i];
-      ind.current_velocity[i] = in.current_velocity[i];
-      ind.current_acceleration[i] = in.current_acceleration[i];
-      ind.target_position[i] = in.target_position[i];
-      ind.target_velocity[i] = in.target_velocity[i];
-      ind.target_acceleration[i] = in.target_acceleration[i];
-      ind.max_velocity[i] = in.max_velocity[i];
-      ind.max_acceleration[i] = in.max_acceleration[i];
-      ind.max_jerk[i] = in.max_jerk[i];
+      const detail::DofInput d = test::random_dof(rng, test::Category::Normal);
+      test::set_dof(in, i, d);
+      test::set_dof(ind, i, d);
     }
     ASSERT_FALSE(is_error(fixed.update(in, of)));
     ASSERT_FALSE(is_error(dyn.update(ind, od)));

@@ -61,11 +61,15 @@ class Feasibility {
     }
     for (int j = n_ + n_slack; j < cols - 1; ++j) at(m, j) = 0.0;
     for (int it = 0; it < 50000; ++it) {
+      // Dantzig (most negative reduced cost); Bland (first improving column, cannot cycle)
+      // after many iterations
       int pc = -1;
+      double most = -1e-11;
       for (int j = 0; j < cols - 1; ++j) {
-        if (at(m, j) < -1e-11) {
-          pc = j;  // Bland: first improving column
-          break;
+        if (at(m, j) < most) {
+          pc = j;
+          if (it > 2000) break;
+          most = at(m, j);
         }
       }
       if (pc < 0) break;
@@ -154,9 +158,8 @@ bool discretized_feasible(const detail::DofInput& d, double T, int N) {
   return lp.feasible();
 }
 
-TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp) {
-  std::mt19937_64 rng(trackpick::test::test_seed(61));
-  const int n = static_cast<int>(trackpick::test::test_scale(200));
+void lp_shard(std::uint64_t seed, int n) {
+  std::mt19937_64 rng(seed);
   int faster_found = 0, lp_sane = 0, tested = 0;
   for (int k = 0; k < n; ++k) {
     // normal and zero-component problems with starts inside the limits (no brake prefix)
@@ -174,10 +177,24 @@ TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp) {
     }
     if (discretized_feasible(d, 1.10 * T, 48)) ++lp_sane;
   }
-  std::printf("optimality: %d problems, %d beaten by the LP at -2%%, %d LP-feasible at +10%%\n",
-              tested, faster_found, lp_sane);
+  std::printf("optimality (seed %llu): %d problems, %d beaten by the LP at -2%%, %d LP-feasible at +10%%\n",
+              static_cast<unsigned long long>(seed), tested, faster_found, lp_sane);
   EXPECT_EQ(faster_found, 0);
   EXPECT_GE(lp_sane, tested * 8 / 10);  // the LP itself sees the optimum region
+}
+
+// 4 x 600 sampled problems (about 2,200 tested after skipping braked and very short ones)
+TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp0) {
+  lp_shard(trackpick::test::test_seed(61), static_cast<int>(trackpick::test::test_scale(600)));
+}
+TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp1) {
+  lp_shard(trackpick::test::test_seed(61) + 1, static_cast<int>(trackpick::test::test_scale(600)));
+}
+TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp2) {
+  lp_shard(trackpick::test::test_seed(61) + 2, static_cast<int>(trackpick::test::test_scale(600)));
+}
+TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp3) {
+  lp_shard(trackpick::test::test_seed(61) + 3, static_cast<int>(trackpick::test::test_scale(600)));
 }
 
 // Time sync: the common duration is realizable by every DoF (outside its blocked intervals),
@@ -220,6 +237,17 @@ TEST(OtgOptimality, TimeSyncDurationAvoidsBlockedIntervals) {
     }
     if (tmax_blocked) {
       EXPECT_GT(T, tmax);
+      // no smaller common duration: at sampled durations in [tmax, T) some DoF has no profile
+      // (step 2 here includes the reduced-jerk search, a method independent of the intervals)
+      for (int s = 0; s < 6; ++s) {
+        const double tau = tmax + (T - tmax) * (s + 0.5) / 6.0;
+        bool all = true;
+        for (int i = 0; i < 3 && all; ++i) {
+          Profile p;
+          all = detail::step2(in[i], Interface::Position, work[i], tau, p);
+        }
+        EXPECT_FALSE(all) << "problem " << k << ": all DoFs realize " << tau << " < " << T;
+      }
     } else {
       EXPECT_NEAR(T, tmax, 1e-12);
     }

@@ -27,23 +27,11 @@ void run_suite(std::uint64_t seed, std::size_t count, Synchronization sync, Inte
   for (std::size_t k = 0; k < count; ++k) {
     const auto cat = static_cast<Category>(cat_dist(rng));
     for (std::size_t i = 0; i < N; ++i) {
-      const detail::DofInput d = test::random_dof(rng, cat);
-      dofs[i] = d;
-      in.current_position[i] = d.p0;
-      in.current_velocity[i] = d.v0;
-      in.current_acceleration[i] = d.a0;
-      in.target_position[i] = d.pt;
-      in.target_velocity[i] = d.vt;
-      in.target_acceleration[i] = d.at;
-      in.max_velocity[i] = d.vmax;
-      in.max_acceleration[i] = d.amax;
-      in.max_jerk[i] = d.jmax;
-    }
-    in.min_velocity.emplace();
-    in.min_acceleration.emplace();
-    for (std::size_t i = 0; i < N; ++i) {
-      (*in.min_velocity)[i] = dofs[i].vmin;
-      (*in.min_acceleration)[i] = dofs[i].amin;
+      // multi-DoF on a moving target: one DoF with an ordinary target, so the others must
+      // loop back to their state in its duration
+      const bool ordinary = cat == Category::OnMovingTarget && N > 1 && i == 0;
+      dofs[i] = test::random_dof(rng, ordinary ? Category::Normal : cat);
+      test::set_dof(in, i, dofs[i], true);
     }
     in.synchronization = sync;
     in.control_interface = itf;
@@ -52,12 +40,16 @@ void run_suite(std::uint64_t seed, std::size_t count, Synchronization sync, Inte
     ++st.problems;
     if (is_error(r)) {
       if (st.failures++ < 5) {
-        const auto& q = dofs[err.dof >= 0 ? err.dof : 0];
-        char buf[600];
-        std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g",
-                      q.p0, q.v0, q.a0, q.pt, q.vt, q.at, q.vmax, q.vmin, q.amax, q.amin, q.jmax);
+        std::string all;
+        for (std::size_t i = 0; i < N; ++i) {
+          const auto& q = dofs[i];
+          char buf[600];
+          std::snprintf(buf, sizeof buf, "\n  dof %zu: %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g",
+                        i, q.p0, q.v0, q.a0, q.pt, q.vt, q.at, q.vmax, q.vmin, q.amax, q.amin, q.jmax);
+          all += buf;
+        }
         ADD_FAILURE() << "problem " << k << " (" << test::name(cat) << "): " << to_string(r)
-                      << " dof " << err.dof << "\n  in: " << buf;
+                      << " dof " << err.dof << all;
       }
       continue;
     }
@@ -92,47 +84,42 @@ void run_suite(std::uint64_t seed, std::size_t count, Synchronization sync, Inte
   }
 }
 
-TEST(OtgProperty, OneDofPosition) {
+template <std::size_t N>
+void run_shard(const char* what, std::uint64_t seed, std::size_t count, Synchronization sync,
+               Interface itf) {
   SuiteStats st;
-  run_suite<1>(trackpick::test::test_seed(11), trackpick::test::test_scale(20000), Synchronization::Time,
-               Interface::Position, st);
-  std::printf("1-DoF position: %zu problems, %zu failures\n", st.problems, st.failures);
+  run_suite<N>(seed, count, sync, itf, st);
+  std::printf("%s (seed %llu): %zu problems, %zu failures\n", what,
+              static_cast<unsigned long long>(seed), st.problems, st.failures);
   EXPECT_EQ(st.failures, 0u);
 }
 
-TEST(OtgProperty, ThreeDofTimeSync) {
-  SuiteStats st;
-  run_suite<3>(trackpick::test::test_seed(13), trackpick::test::test_scale(2000), Synchronization::Time,
-               Interface::Position, st);
-  std::printf("3-DoF time sync: %zu problems, %zu failures\n", st.problems, st.failures);
-  EXPECT_EQ(st.failures, 0u);
-}
+// CI: 1,000,000 position-interface problems over 1, 3 and 7 DoF (plus 180,000 velocity
+// interface), split into shards that ctest runs in parallel; TRACKPICK_SCALE=100 for a soak.
+// Shard k of a suite uses seed test_seed(base) + k.
+#define OTG_SHARD(Name, N, base, k, count, sync, itf)                                         \
+  TEST(OtgProperty, Name) {                                                                  \
+    run_shard<N>(#Name, trackpick::test::test_seed(base) + (k), trackpick::test::test_scale(count), \
+                 Synchronization::sync, Interface::itf);                                     \
+  }
 
-TEST(OtgProperty, SevenDofTimeSync) {
-  SuiteStats st;
-  run_suite<7>(trackpick::test::test_seed(17), trackpick::test::test_scale(600), Synchronization::Time,
-               Interface::Position, st);
-  std::printf("7-DoF time sync: %zu problems, %zu failures\n", st.problems, st.failures);
-  EXPECT_EQ(st.failures, 0u);
-}
-
-TEST(OtgProperty, ThreeDofNoSync) {
-  SuiteStats st;
-  run_suite<3>(trackpick::test::test_seed(19), trackpick::test::test_scale(2000), Synchronization::None,
-               Interface::Position, st);
-  std::printf("3-DoF no sync: %zu problems, %zu failures\n", st.problems, st.failures);
-  EXPECT_EQ(st.failures, 0u);
-}
-
-TEST(OtgProperty, VelocityInterface) {
-  SuiteStats st;
-  run_suite<1>(trackpick::test::test_seed(23), trackpick::test::test_scale(100000), Synchronization::Time,
-               Interface::Velocity, st);
-  run_suite<7>(trackpick::test::test_seed(29), trackpick::test::test_scale(15000), Synchronization::Time,
-               Interface::Velocity, st);
-  std::printf("velocity interface: %zu problems, %zu failures\n", st.problems, st.failures);
-  EXPECT_EQ(st.failures, 0u);
-}
+OTG_SHARD(OneDofPosition0, 1, 11, 0, 150000, Time, Position)
+OTG_SHARD(OneDofPosition1, 1, 11, 1, 150000, Time, Position)
+OTG_SHARD(OneDofPosition2, 1, 11, 2, 150000, Time, Position)
+OTG_SHARD(OneDofPosition3, 1, 11, 3, 150000, Time, Position)
+OTG_SHARD(ThreeDofTimeSync0, 3, 13, 0, 50000, Time, Position)
+OTG_SHARD(ThreeDofTimeSync1, 3, 13, 1, 50000, Time, Position)
+OTG_SHARD(ThreeDofTimeSync2, 3, 13, 2, 50000, Time, Position)
+OTG_SHARD(ThreeDofTimeSync3, 3, 13, 3, 50000, Time, Position)
+OTG_SHARD(ThreeDofNoSync, 3, 19, 0, 50000, None, Position)
+OTG_SHARD(SevenDofTimeSync0, 7, 17, 0, 25000, Time, Position)
+OTG_SHARD(SevenDofTimeSync1, 7, 17, 1, 25000, Time, Position)
+OTG_SHARD(SevenDofTimeSync2, 7, 17, 2, 25000, Time, Position)
+OTG_SHARD(SevenDofTimeSync3, 7, 17, 3, 25000, Time, Position)
+OTG_SHARD(SevenDofTimeSync4, 7, 17, 4, 25000, Time, Position)
+OTG_SHARD(SevenDofTimeSync5, 7, 17, 5, 25000, Time, Position)
+OTG_SHARD(OneDofVelocity, 1, 23, 0, 150000, Time, Velocity)
+OTG_SHARD(SevenDofVelocity, 7, 29, 0, 30000, Time, Velocity)
 
 }  // namespace
 }  // namespace trackpick::motion

@@ -42,7 +42,8 @@ const char* to_string(Field f) noexcept {
 namespace detail {
 
 void brake_position(const DofInput& in, Profile& b, bool inevitable);
-int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap, bool search);
+int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap, bool search,
+                   bool loops);
 bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& out,
                     bool allow_fallback);
 
@@ -223,16 +224,25 @@ void add_blocked(DofWork& w, double lo, double hi) {
 void blocked_between(const DofInput& in, Interface interface, const KinState& s, double tb,
                      const Candidate* cand, int m, const Candidate* bounds, int n_bound,
                      bool bounded, DofWork& w) {
-  if (interface == Interface::Position && (m % 2 == 1 || bounded)) {
+  int first = 0;
+  if (interface == Interface::Position && m > 1 && cand[0].duration == 0.0) {
+    // on a moving target: zero duration, or a loop back to the same state (none shorter than
+    // the shortest loop)
+    add_blocked(w, tb, tb + cand[1].duration);
+    first = 1;
+  }
+  if (interface == Interface::Position && ((m - first) % 2 == 1 || bounded)) {
     // the position interface's extremal durations alternate: the realizable set is
     // [d0, d1] u [d2, d3] u ... u [d_last, inf) (bounded: ends at the last), so (d1, d2),
     // (d3, d4), ... are blocked
-    for (int i = 1; i + 1 < m; i += 2) add_blocked(w, tb + cand[i].duration, tb + cand[i + 1].duration);
+    for (int i = first + 1; i + 1 < m; i += 2) {
+      add_blocked(w, tb + cand[i].duration, tb + cand[i + 1].duration);
+    }
     return;
   }
   double ends[DofWork::kMaxCand + 4];
   int ne = 0;
-  for (int i = 0; i < m; ++i) ends[ne++] = cand[i].duration;
+  for (int i = first; i < m; ++i) ends[ne++] = cand[i].duration;
   for (int i = 0; i < n_bound; ++i) {
     if (bounds[i].duration > cand[0].duration) ends[ne++] = bounds[i].duration;
   }
@@ -279,17 +289,17 @@ bool step1(const DofInput& in, Interface interface, DofWork& w, bool blocked) no
   int n_bound = 0;  // boundary durations that are not profiles themselves (velocity interface)
   Candidate bounds[4];
   if (interface == Interface::Position) {
-    w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true);
+    w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true, blocked);
     if (w.n_cand == 0) {
       brake_position(in, w.brake, true);
       s = w.brake.end();
-      w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true);
+      w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true, blocked);
     } else if (blocked) {
       // direct motions that avoid an inevitable-looking overshoot keep a > 0 throughout and so
       // are bounded in duration; longer durations need the brake first
       brake_position(in, w.alt_brake, true);
       if (w.alt_brake.n > w.brake.n) {
-        w.n_alt = position_step1(in, w.alt_brake.end(), w.alt_cand.data(), DofWork::kMaxCand, false);
+        w.n_alt = position_step1(in, w.alt_brake.end(), w.alt_cand.data(), DofWork::kMaxCand, false, true);
         w.n_alt = sort_unique(w.alt_cand.data(), w.n_alt);
         w.has_alt = w.n_alt > 0;
       }

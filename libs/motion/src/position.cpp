@@ -827,7 +827,33 @@ void brake_position(const DofInput& in, Profile& b, bool inevitable) {
 bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& out,
                     bool allow_fallback);
 
-int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap, bool search) {
+namespace {
+// the shortest duration the fixed-duration families realize, by doubling from hi then bisection
+// (realizable durations form [t, inf) here); false if none below 2^80 hi
+bool shortest_fixed(const DofInput& in, const KinState& s, double hi, Candidate& out) {
+  int k = 0;
+  while (!position_step2(in, s, hi, out, false) && k < 80) {
+    hi *= 2.0;
+    ++k;
+  }
+  if (k == 80) return false;
+  double lo = k == 0 ? 0.0 : hi / 2.0;
+  Candidate c;
+  for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if (position_step2(in, s, mid, c, false)) {
+      hi = mid;
+      out = c;
+    } else {
+      lo = mid;
+    }
+  }
+  return true;
+}
+}  // namespace
+
+int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap, bool search,
+                   bool loops) {
   Sink sink{out, cap};
   const bool at_target = std::abs(s.p - in.pt) <= 1e-15 * (1.0 + std::abs(in.pt)) &&
                          std::abs(s.v - in.vt) <= 1e-15 * (1.0 + std::abs(in.vt)) &&
@@ -839,12 +865,16 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
   if (at_target) {
     // at the target but moving: zero duration, or a loop that returns to the same state
     out[0] = Candidate{};
+    if (!loops) return 1;
     Sink loop{out + 1, cap - 1};
     for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), loop);
     int m = 1;
     for (int k = 0; k < loop.n; ++k) {
       if (out[1 + k].duration > 1e-12) out[m++] = out[1 + k];
     }
+    // the shortest loop is not always an extremal profile of the step-1 families (it can be
+    // UDUD-shaped): search it (from 1 us up: shorter "loops" would only be rounding)
+    if (m == 1 && cap > 1 && shortest_fixed(in, s, 1e-6, out[1])) m = 2;
     return m;
   }
   for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), sink);
@@ -853,27 +883,8 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
   const double vz = s.v + s.a * std::abs(s.a) / (2.0 * in.jmax);
   const bool overshoots = (s.a > 0.0 && vz > in.vmax) || (s.a < 0.0 && vz < in.vmin);
   if (sink.n == 0 && search && !overshoots) {
-    // numerically degenerate (e.g. a target within 1e-10 of the start): the shortest duration
-    // the fixed-duration families realize, by doubling then bisection
-    double hi = 1e-9;
-    int k = 0;
-    while (!position_step2(in, s, hi, out[0], false) && k < 80) {
-      hi *= 2.0;
-      ++k;
-    }
-    if (k == 80) return 0;
-    double lo = k == 0 ? 0.0 : hi / 2.0;
-    Candidate c;
-    for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      if (position_step2(in, s, mid, c, false)) {
-        hi = mid;
-        out[0] = c;
-      } else {
-        lo = mid;
-      }
-    }
-    return 1;
+    // numerically degenerate (e.g. a target within 1e-10 of the start)
+    return shortest_fixed(in, s, 1e-9, out[0]) ? 1 : 0;
   }
   return sink.n;
 }

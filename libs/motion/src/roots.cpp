@@ -45,8 +45,11 @@ double solve_bracket(const double* c, int deg, double a, double b, double fa, do
     }
     double xn = (d != 0.0) ? x - f / d : 0.5 * (a + b);
     if (!(xn > std::min(a, b) && xn < std::max(a, b))) xn = 0.5 * (a + b);
+    // relative tolerance, but never coarser than 1e-16 absolute near zero: roots of badly
+    // scaled polynomials can sit at 1e-11 inside a unit domain
     const double scale = std::max(1.0, std::abs(x));
-    if (std::abs(xn - x) <= tol * scale || std::abs(b - a) <= 4e-16 * scale) return xn;
+    if (std::abs(xn - x) <= tol * std::abs(x) + 1e-16 * scale || std::abs(b - a) <= 4e-16 * scale)
+      return xn;
     x = xn;
   }
   return x;
