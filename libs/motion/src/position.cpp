@@ -504,11 +504,9 @@ struct S2Cruise {
   }
 };
 
-// a0 / x -- \ a2 / at : plateau at free level x, second peak a2 = x + sigma w
-struct S2PlateauFirst {
-  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauFirst(c, o); }
+// one plateau at a free level x in [-Am, A], the other ramp pair meets at x + sigma w
+struct S2FreePlateau {
   static constexpr auto kPattern = kUddu;
-  static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(6);
   static constexpr bool kHasW = true;
   static constexpr bool kHasInv = false;
   bool domain(const Ctx& c, double& lo, double& hi) const {
@@ -516,6 +514,12 @@ struct S2PlateauFirst {
     hi = c.A;
     return true;
   }
+};
+
+// a0 / x -- \ a2 / at : plateau at free level x, second peak a2 = x + sigma w
+struct S2PlateauFirst : S2FreePlateau {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauFirst(c, o); }
+  static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(6);
   Lau w2(const Ctx& c) const {
     return Lau::monomial(1, c.J * c.T - (c.at - c.a0)) +
            Lau::constant((c.at * c.at - c.a0 * c.a0) / 2.0 - c.J * c.dv);
@@ -532,17 +536,9 @@ struct S2PlateauFirst {
 };
 
 // a0 / a1 \ x -- / at : plateau at free level x, first peak a1 = x + sigma w
-struct S2PlateauSecond {
+struct S2PlateauSecond : S2FreePlateau {
   static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauSecond(c, o); }
-  static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(2) | b(5) | b(6);
-  static constexpr bool kHasW = true;
-  static constexpr bool kHasInv = false;
-  bool domain(const Ctx& c, double& lo, double& hi) const {
-    lo = -c.Am;
-    hi = c.A;
-    return true;
-  }
   Lau w2(const Ctx& c) const {
     return Lau::monomial(1, (c.at - c.a0) - c.J * c.T) +
            Lau::constant(-(c.at * c.at - c.a0 * c.a0) / 2.0 + c.J * c.dv);
@@ -558,9 +554,9 @@ struct S2PlateauSecond {
   }
 };
 
-// a0 / a1 -- \ -Am -- / at : first plateau at a free level a1 = y - Am, second at the limit
-struct S2PlateauFreeLimit {
-  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauFreeLimit(c, o); }
+// two plateaus, one at its limit, the other at a free level: y = the level's distance from the
+// other plateau (A + Am at most)
+struct S2TwoPlateaus {
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(5) | b(6);
   static constexpr bool kHasW = false;
@@ -571,6 +567,11 @@ struct S2PlateauFreeLimit {
     return true;
   }
   Lau w2(const Ctx&) const { return Lau{}; }
+};
+
+// a0 / a1 -- \ -Am -- / at : first plateau at a free level a1 = y - Am, second at the limit
+struct S2PlateauFreeLimit : S2TwoPlateaus {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauFreeLimit(c, o); }
   template <class T>
   void dur(const Ctx& c, const T& y, const T&, const T& yi, T* t) const {
     const double J = c.J, Am = c.Am;
@@ -588,18 +589,8 @@ struct S2PlateauFreeLimit {
 };
 
 // a0 / A -- \ a2 -- / at : first plateau at the limit, second at a free level a2 = A - y
-struct S2PlateauLimitFree {
+struct S2PlateauLimitFree : S2TwoPlateaus {
   static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauLimitFree(c, o); }
-  static constexpr auto kPattern = kUddu;
-  static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(5) | b(6);
-  static constexpr bool kHasW = false;
-  static constexpr bool kHasInv = true;
-  bool domain(const Ctx& c, double& lo, double& hi) const {
-    lo = 1e-9 * (c.A + c.Am);
-    hi = c.A + c.Am;
-    return true;
-  }
-  Lau w2(const Ctx&) const { return Lau{}; }
   template <class T>
   void dur(const Ctx& c, const T& y, const T&, const T& yi, T* t) const {
     const double J = c.J, A = c.A;
