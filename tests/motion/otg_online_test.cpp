@@ -70,10 +70,10 @@ void online_consistency(std::uint64_t seed, int problems, Synchronization sync) 
 }
 
 TEST(OtgOnline, ReplanGivesRemainingDuration1Dof) {
-  online_consistency<1>(trackpick::test::test_seed(31), 60, Synchronization::Time);
+  online_consistency<1>(trackpick::test::test_seed(31), static_cast<int>(trackpick::test::test_scale(300)), Synchronization::Time);
 }
 TEST(OtgOnline, ReplanGivesRemainingDuration7DofTimeSync) {
-  online_consistency<7>(trackpick::test::test_seed(37), 20, Synchronization::Time);
+  online_consistency<7>(trackpick::test::test_seed(37), static_cast<int>(trackpick::test::test_scale(60)), Synchronization::Time);
 }
 
 // A start that overshoots vmax unless it reaches the target first (a0 > 0 with v0 + a0^2/2j >

@@ -273,7 +273,17 @@ bool match_or_solve(const DofInput& in, Interface interface, const Profile& brak
 
 }  // namespace
 
-bool step1(const DofInput& in, Interface interface, DofWork& w, bool blocked) noexcept {
+bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked) noexcept {
+  // a state on a limit up to rounding (e.g. fed back from a plateau at the limit) is on it: a
+  // 1e-16 excess must not start a brake prefix
+  DofInput in = in_raw;
+  auto snap = [](double& x, double lo, double hi) {
+    const double tol = 1e-12 * (1.0 + std::max(hi, -lo));
+    if (x > hi && x <= hi + tol) x = hi;
+    if (x < lo && x >= lo - tol) x = lo;
+  };
+  snap(in.a0, in.amin, in.amax);
+  if (interface == Interface::Position) snap(in.v0, in.vmin, in.vmax);
   w.n_cand = 0;
   w.n_blocked = 0;
   w.has_alt = false;
