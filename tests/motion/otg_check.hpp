@@ -9,18 +9,35 @@
 
 namespace trackpick::motion::test {
 
-enum class Category { Normal, Zero, High, Discrete, OutsideLimits, NearTarget, OnMovingTarget, kCount };
+enum class Category {
+  Normal,
+  Zero,
+  High,
+  Discrete,
+  OutsideLimits,
+  NearTarget,
+  OnMovingTarget,
+  kCount
+};
 
 inline const char* name(Category c) {
   switch (c) {
-    case Category::Normal: return "normal";
-    case Category::Zero: return "zero";
-    case Category::High: return "high";
-    case Category::Discrete: return "discrete";
-    case Category::OutsideLimits: return "outside";
-    case Category::NearTarget: return "near";
-    case Category::OnMovingTarget: return "on-moving-target";
-    default: return "?";
+    case Category::Normal:
+      return "normal";
+    case Category::Zero:
+      return "zero";
+    case Category::High:
+      return "high";
+    case Category::Discrete:
+      return "discrete";
+    case Category::OutsideLimits:
+      return "outside";
+    case Category::NearTarget:
+      return "near";
+    case Category::OnMovingTarget:
+      return "on-moving-target";
+    default:
+      return "?";
   }
 }
 
@@ -46,8 +63,12 @@ inline detail::DofInput random_dof(std::mt19937_64& rng, Category cat) {
     const double ps = cat == Category::High ? 10.0 : 1.0;
     d.p0 = ps * U(rng);
     d.pt = ps * U(rng);
-    auto in_v = [&] { return U(rng) > 0 ? d.vmax * (0.5 + 0.5 * U(rng)) : d.vmin * (0.5 + 0.5 * U(rng)); };
-    auto in_a = [&] { return U(rng) > 0 ? d.amax * (0.5 + 0.5 * U(rng)) : d.amin * (0.5 + 0.5 * U(rng)); };
+    auto in_v = [&] {
+      return U(rng) > 0 ? d.vmax * (0.5 + 0.5 * U(rng)) : d.vmin * (0.5 + 0.5 * U(rng));
+    };
+    auto in_a = [&] {
+      return U(rng) > 0 ? d.amax * (0.5 + 0.5 * U(rng)) : d.amin * (0.5 + 0.5 * U(rng));
+    };
     d.v0 = in_v();
     d.a0 = in_a();
     d.vt = in_v();
@@ -86,7 +107,8 @@ inline detail::DofInput random_dof(std::mt19937_64& rng, Category cat) {
         d.at = std::clamp(d.a0 + e * U(rng), d.amin, d.amax);
         break;
       }
-      default: break;
+      default:
+        break;
     }
     if (cat == Category::OnMovingTarget) {
       // exactly on a moving target: zero duration alone, any longer one needs a loop back to
@@ -137,7 +159,8 @@ inline std::string check_profile(const Profile& p, const detail::DofInput& d, In
       std::abs(e.p - d.pt) > 1e-8 * std::max(1.0, std::abs(d.pt)) + 1e-13 * vpk * p.duration)
     return fmt("final p", e.p, d.pt);
   if (std::abs(e.v - d.vt) > 1e-8 * std::max(1.0, std::abs(d.vt))) return fmt("final v", e.v, d.vt);
-  if (std::abs(e.a - d.at) > 1e-10 * std::max(1.0, std::abs(d.at))) return fmt("final a", e.a, d.at);
+  if (std::abs(e.a - d.at) > 1e-10 * std::max(1.0, std::abs(d.at)))
+    return fmt("final a", e.a, d.at);
   for (std::size_t i = 0; i < p.n; ++i) {
     if (std::abs(p.j[i]) > d.jmax * (1 + 1e-12)) return fmt("jerk", p.j[i], d.jmax);
     if (!(p.t[i] >= 0.0)) return fmt("phase duration", p.t[i], 0.0);

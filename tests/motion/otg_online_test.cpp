@@ -51,8 +51,8 @@ void online_consistency(std::uint64_t seed, int problems, Synchronization sync) 
         ++checked;
         if (is_error(rr) || std::abs(tr.duration() - (T - out.time)) > 1e-9) {
           ++mismatches;
-          ADD_FAILURE() << "problem " << k << " cycle " << cycles << ": re-plan "
-                        << tr.duration() << " vs remaining " << T - out.time;
+          ADD_FAILURE() << "problem " << k << " cycle " << cycles << ": re-plan " << tr.duration()
+                        << " vs remaining " << T - out.time;
         }
       }
       r = otg.update(in, out);
@@ -70,41 +70,47 @@ void online_consistency(std::uint64_t seed, int problems, Synchronization sync) 
 }
 
 TEST(OtgOnline, ReplanGivesRemainingDuration1Dof) {
-  online_consistency<1>(trackpick::test::test_seed(31), static_cast<int>(trackpick::test::test_scale(300)), Synchronization::Time);
+  online_consistency<1>(trackpick::test::test_seed(31),
+                        static_cast<int>(trackpick::test::test_scale(300)), Synchronization::Time);
 }
 TEST(OtgOnline, ReplanGivesRemainingDuration7DofTimeSync) {
-  online_consistency<7>(trackpick::test::test_seed(37), static_cast<int>(trackpick::test::test_scale(60)), Synchronization::Time);
+  online_consistency<7>(trackpick::test::test_seed(37),
+                        static_cast<int>(trackpick::test::test_scale(60)), Synchronization::Time);
 }
 
 // A start that overshoots vmax unless it reaches the target first (a0 > 0 with v0 + a0^2/2j >
 // vmax): the direct motions end at a bounded duration, longer ones need the brake first. Time
 // sync with a slower DoF must use the braked motion, not fail (3-DoF suite, seed 13, problem 8251).
 TEST(OtgOnline, InevitableOvershootIsBlockedThenBrakes) {
-  const detail::DofInput d{3.1694625632582318, -669.34125193470481, 816.02889941998581,
-                           -8.0561152801235618, 657.07256845341033, 721.01669080502199,
+  const detail::DofInput d{3.1694625632582318,  -669.34125193470481, 816.02889941998581,
+                           -8.0561152801235618, 657.07256845341033,  721.01669080502199,
                            705.55894832343574,  -705.55894832343574, 888.22829945603576,
                            -888.22829945603576, 204.50876546543122};
   detail::DofWork w;
   ASSERT_TRUE(detail::step1(d, Interface::Position, w));
   ASSERT_GE(w.n_blocked, 1);
-  for (const double T : {w.t_min, w.blocked_hi[w.n_blocked - 1], w.blocked_hi[w.n_blocked - 1] + 3.0}) {
+  for (const double T :
+       {w.t_min, w.blocked_hi[w.n_blocked - 1], w.blocked_hi[w.n_blocked - 1] + 3.0}) {
     Profile p;
     ASSERT_TRUE(detail::step2(d, Interface::Position, w, T, p)) << "T = " << T;
     EXPECT_EQ(test::check_profile(p, d, Interface::Position, T), "") << "T = " << T;
   }
   Profile p;
-  EXPECT_FALSE(detail::step2(d, Interface::Position, w,
-                             0.5 * (w.blocked_lo[0] + w.blocked_hi[0]), p));
+  EXPECT_FALSE(
+      detail::step2(d, Interface::Position, w, 0.5 * (w.blocked_lo[0] + w.blocked_hi[0]), p));
   // with a DoF that needs 30 s
-  std::array<detail::DofInput, 2> in{d, detail::DofInput{0, 0, 0, 3000, 0, 0, 100, -100, 100, -100, 100}};
+  std::array<detail::DofInput, 2> in{
+      d, detail::DofInput{0, 0, 0, 3000, 0, 0, 100, -100, 100, -100, 100}};
   std::array<detail::DofWork, 2> work;
   std::array<Profile, 2> out;
   double indep[2], T = 0.0;
   OtgError err;
-  ASSERT_EQ(detail::plan(in.data(), 2, detail::PlanOptions{}, work.data(), out.data(), indep, T, err),
-            Result::Working);
+  ASSERT_EQ(
+      detail::plan(in.data(), 2, detail::PlanOptions{}, work.data(), out.data(), indep, T, err),
+      Result::Working);
   EXPECT_GT(T, w.blocked_hi[w.n_blocked - 1]);
-  for (int i = 0; i < 2; ++i) EXPECT_EQ(test::check_profile(out[i], in[i], Interface::Position, T), "");
+  for (int i = 0; i < 2; ++i)
+    EXPECT_EQ(test::check_profile(out[i], in[i], Interface::Position, T), "");
 }
 
 TEST(OtgOnline, UpdateAllocatesNothing) {
@@ -167,14 +173,19 @@ TEST(OtgOnline, InvalidInputNamesDofAndField) {
     void (*mutate)(OtgInput<3>&, std::size_t);
   };
   const Case cases[] = {
-      {1, Field::CurrentPosition, [](OtgInput<3>& in, std::size_t i) { in.current_position[i] = NAN; }},
-      {2, Field::TargetVelocity, [](OtgInput<3>& in, std::size_t i) { in.target_velocity[i] = 1.5; }},
-      {0, Field::TargetAcceleration, [](OtgInput<3>& in, std::size_t i) { in.target_acceleration[i] = -2.0; }},
+      {1, Field::CurrentPosition,
+       [](OtgInput<3>& in, std::size_t i) { in.current_position[i] = NAN; }},
+      {2, Field::TargetVelocity,
+       [](OtgInput<3>& in, std::size_t i) { in.target_velocity[i] = 1.5; }},
+      {0, Field::TargetAcceleration,
+       [](OtgInput<3>& in, std::size_t i) { in.target_acceleration[i] = -2.0; }},
       {1, Field::MaxJerk, [](OtgInput<3>& in, std::size_t i) { in.max_jerk[i] = 0.0; }},
       {2, Field::MaxVelocity, [](OtgInput<3>& in, std::size_t i) { in.max_velocity[i] = -1.0; }},
-      {0, Field::MaxAcceleration, [](OtgInput<3>& in, std::size_t i) { in.max_acceleration[i] = NAN; }},
+      {0, Field::MaxAcceleration,
+       [](OtgInput<3>& in, std::size_t i) { in.max_acceleration[i] = NAN; }},
       // reaching v = 1 = vmax with a < 0 means coming from above the limit
-      {1, Field::TargetAcceleration, [](OtgInput<3>& in, std::size_t i) {
+      {1, Field::TargetAcceleration,
+       [](OtgInput<3>& in, std::size_t i) {
          in.target_velocity[i] = 1.0;
          in.target_acceleration[i] = -0.5;
        }},
@@ -204,7 +215,7 @@ TEST(OtgOnline, StartOutsideLimitsIsBroughtBack) {
   Otg<1> otg(0.001);
   OtgOutput<1> out;
   OtgInput<1> in;
-  in.current_velocity[0] = 2.0;  // limit lowered to 1
+  in.current_velocity[0] = 2.0;      // limit lowered to 1
   in.current_acceleration[0] = 1.5;  // above the limit 1
   in.target_position[0] = 3.0;
   in.max_velocity[0] = 1.0;
@@ -222,8 +233,9 @@ TEST(OtgOnline, StartOutsideLimitsIsBroughtBack) {
   while (r == Result::Working) {
     out.pass_to_input(in);
     t = out.time;
-    const bool now_inside = out.new_velocity[0] <= 1.0 + 1e-9 && out.new_acceleration[0] <= 1.0 + 1e-9 &&
-                            out.new_acceleration[0] >= -1.0 - 1e-9 && out.new_velocity[0] >= -1.0 - 1e-9;
+    const bool now_inside =
+        out.new_velocity[0] <= 1.0 + 1e-9 && out.new_acceleration[0] <= 1.0 + 1e-9 &&
+        out.new_acceleration[0] >= -1.0 - 1e-9 && out.new_velocity[0] >= -1.0 - 1e-9;
     if (t > t_brake + 1e-9) {
       EXPECT_TRUE(now_inside) << "t = " << t;
     }
@@ -262,9 +274,12 @@ TEST(OtgOnline, PhaseSyncIsAStraightLine) {
     const auto& tr = out.trajectory;
     DofVector<3> p, v, a, j;
     double dev = 0.0;
-    const double L = std::sqrt((in.target_position[0] - in.current_position[0]) * (in.target_position[0] - in.current_position[0]) +
-                               (in.target_position[1] - in.current_position[1]) * (in.target_position[1] - in.current_position[1]) +
-                               (in.target_position[2] - in.current_position[2]) * (in.target_position[2] - in.current_position[2]));
+    const double L = std::sqrt((in.target_position[0] - in.current_position[0]) *
+                                   (in.target_position[0] - in.current_position[0]) +
+                               (in.target_position[1] - in.current_position[1]) *
+                                   (in.target_position[1] - in.current_position[1]) +
+                               (in.target_position[2] - in.current_position[2]) *
+                                   (in.target_position[2] - in.current_position[2]));
     if (L < 1e-6) continue;
     for (int s = 0; s <= 200; ++s) {
       tr.at_time(tr.duration() * s / 200.0, p, v, a, j);
@@ -279,10 +294,11 @@ TEST(OtgOnline, PhaseSyncIsAStraightLine) {
     }
     EXPECT_LE(dev, 1e-9) << "problem " << k;
     for (std::size_t i = 0; i < 3; ++i) {
-      detail::DofInput d{in.current_position[i], in.current_velocity[i], in.current_acceleration[i],
-                         in.target_position[i], in.target_velocity[i], in.target_acceleration[i],
-                         in.max_velocity[i], -in.max_velocity[i], in.max_acceleration[i],
-                         -in.max_acceleration[i], in.max_jerk[i]};
+      detail::DofInput d{
+          in.current_position[i],  in.current_velocity[i], in.current_acceleration[i],
+          in.target_position[i],   in.target_velocity[i],  in.target_acceleration[i],
+          in.max_velocity[i],      -in.max_velocity[i],    in.max_acceleration[i],
+          -in.max_acceleration[i], in.max_jerk[i]};
       EXPECT_EQ(test::check_profile(tr.profile(i), d, Interface::Position, tr.duration()), "");
     }
     ++straight;
@@ -329,7 +345,8 @@ TEST(OtgOnline, MinimumDurationAndDiscretization) {
   EXPECT_NEAR(cycles, std::round(cycles), 1e-6);
   EXPECT_GE(tr.duration(), tmin);
   EXPECT_LT(tr.duration(), tmin + 0.001 + 1e-12);
-  for (std::size_t i = 0; i < 2; ++i) EXPECT_NEAR(tr.profile(i).end().p, in.target_position[i], 1e-8);
+  for (std::size_t i = 0; i < 2; ++i)
+    EXPECT_NEAR(tr.profile(i).end().p, in.target_position[i], 1e-8);
 }
 
 TEST(OtgOnline, PositionExtremaAndQueries) {

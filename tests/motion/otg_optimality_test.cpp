@@ -2,8 +2,8 @@
 // constant jerk on N equal steps, limits at the knots, exact final state), solved by a small
 // dense phase-1 simplex written here. The OTG's 1-DoF minimum duration T must be infeasible for
 // the LP at T (1 - 2%) (no discretized trajectory is faster) and feasible at T (1 + 10%)
-// (the LP is fine enough to see the optimum; checked on 80% of the problems). Time-sync durations are checked to lie outside
-// every DoF's blocked intervals and to be realizable by every DoF.
+// (the LP is fine enough to see the optimum; checked on 80% of the problems). Time-sync durations
+// are checked to lie outside every DoF's blocked intervals and to be realizable by every DoF.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -78,7 +78,8 @@ class Feasibility {
       for (int i = 0; i < m; ++i) {
         if (at(i, pc) > 1e-12) {
           const double ratio = at(i, cols - 1) / at(i, pc);
-          if (pr < 0 || ratio < best - 1e-15 || (std::abs(ratio - best) <= 1e-15 && basis[i] < basis[pr])) {
+          if (pr < 0 || ratio < best - 1e-15 ||
+              (std::abs(ratio - best) <= 1e-15 && basis[i] < basis[pr])) {
             pr = i;
             best = ratio;
           }
@@ -172,13 +173,16 @@ void lp_shard(std::uint64_t seed, int n) {
     const double T = w.t_min;
     if (discretized_feasible(d, 0.98 * T, 48)) {
       ++faster_found;
-      std::printf("faster discretized trajectory at %.6f < %.6f: %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
-                  0.98 * T, T, d.p0, d.v0, d.a0, d.pt, d.vt, d.at, d.vmax, d.amax, d.jmax);
+      std::printf(
+          "faster discretized trajectory at %.6f < %.6f: %.17g %.17g %.17g %.17g %.17g %.17g %.17g "
+          "%.17g %.17g\n",
+          0.98 * T, T, d.p0, d.v0, d.a0, d.pt, d.vt, d.at, d.vmax, d.amax, d.jmax);
     }
     if (discretized_feasible(d, 1.10 * T, 48)) ++lp_sane;
   }
-  std::printf("optimality (seed %llu): %d problems, %d beaten by the LP at -2%%, %d LP-feasible at +10%%\n",
-              static_cast<unsigned long long>(seed), tested, faster_found, lp_sane);
+  std::printf(
+      "optimality (seed %llu): %d problems, %d beaten by the LP at -2%%, %d LP-feasible at +10%%\n",
+      static_cast<unsigned long long>(seed), tested, faster_found, lp_sane);
   EXPECT_EQ(faster_found, 0);
   EXPECT_GE(lp_sane, tested * 8 / 10);  // the LP itself sees the optimum region
 }
@@ -210,8 +214,8 @@ TEST(OtgOptimality, TimeSyncDurationAvoidsBlockedIntervals) {
     std::array<Profile, 3> out;
     double indep[3], T = 0.0;
     OtgError err;
-    const Result r = detail::plan(in.data(), 3, detail::PlanOptions{}, work.data(), out.data(),
-                                  indep, T, err);
+    const Result r =
+        detail::plan(in.data(), 3, detail::PlanOptions{}, work.data(), out.data(), indep, T, err);
     ASSERT_FALSE(is_error(r)) << to_string(r);
     double tmax = 0.0;
     for (int i = 0; i < 3; ++i) tmax = std::max(tmax, indep[i]);

@@ -44,8 +44,10 @@ void run_suite(std::uint64_t seed, std::size_t count, Synchronization sync, Inte
         for (std::size_t i = 0; i < N; ++i) {
           const auto& q = dofs[i];
           char buf[600];
-          std::snprintf(buf, sizeof buf, "\n  dof %zu: %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g",
-                        i, q.p0, q.v0, q.a0, q.pt, q.vt, q.at, q.vmax, q.vmin, q.amax, q.amin, q.jmax);
+          std::snprintf(
+              buf, sizeof buf,
+              "\n  dof %zu: %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g", i,
+              q.p0, q.v0, q.a0, q.pt, q.vt, q.at, q.vmax, q.vmin, q.amax, q.amin, q.jmax);
           all += buf;
         }
         ADD_FAILURE() << "problem " << k << " (" << test::name(cat) << "): " << to_string(r)
@@ -64,7 +66,8 @@ void run_suite(std::uint64_t seed, std::size_t count, Synchronization sync, Inte
         if (st.failures++ < 5) {
           char buf[600];
           std::snprintf(buf, sizeof buf,
-                        "problem %zu (%s) dof %zu: %s\n  in: %.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g",
+                        "problem %zu (%s) dof %zu: %s\n  in: "
+                        "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g",
                         k, test::name(cat), i, msg.c_str(), dofs[i].p0, dofs[i].v0, dofs[i].a0,
                         dofs[i].pt, dofs[i].vt, dofs[i].at, dofs[i].vmax, dofs[i].vmin,
                         dofs[i].amax, dofs[i].amin, dofs[i].jmax);
@@ -76,7 +79,8 @@ void run_suite(std::uint64_t seed, std::size_t count, Synchronization sync, Inte
     if (sync == Synchronization::Time) {
       // the common duration is the largest minimum unless blocked intervals push it further
       double tmax = 0.0;
-      for (std::size_t i = 0; i < N; ++i) tmax = std::max(tmax, traj.independent_min_durations()[i]);
+      for (std::size_t i = 0; i < N; ++i)
+        tmax = std::max(tmax, traj.independent_min_durations()[i]);
       if (T < tmax - 1e-12) {
         if (st.failures++ < 5) ADD_FAILURE() << "sync duration below a DoF's minimum";
       }
@@ -97,10 +101,10 @@ void run_shard(const char* what, std::uint64_t seed, std::size_t count, Synchron
 // CI: 1,000,000 position-interface problems over 1, 3 and 7 DoF (plus 180,000 velocity
 // interface), split into shards that ctest runs in parallel; TRACKPICK_SCALE=100 for a soak.
 // Shard k of a suite uses seed test_seed(base) + k.
-#define OTG_SHARD(Name, N, base, k, count, sync, itf)                                         \
+#define OTG_SHARD(Name, N, base, k, count, sync, itf)                                        \
   TEST(OtgProperty, Name) {                                                                  \
-    run_shard<N>(#Name, trackpick::test::test_seed(base) + (k), trackpick::test::test_scale(count), \
-                 Synchronization::sync, Interface::itf);                                     \
+    run_shard<N>(#Name, trackpick::test::test_seed(base) + (k),                              \
+                 trackpick::test::test_scale(count), Synchronization::sync, Interface::itf); \
   }
 
 OTG_SHARD(OneDofPosition0, 1, 11, 0, 150000, Time, Position)

@@ -14,7 +14,7 @@ inline constexpr int kE = 6;           // largest |exponent| a Laurent polynomia
 inline constexpr int kN = 2 * kE + 1;  // number of coefficients
 
 struct Lau {
-  double c[kN];  // c[i] multiplies x^(i - kE)
+  double c[kN];              // c[i] multiplies x^(i - kE)
   int lo = kE, hi = kE - 1;  // used index range [lo, hi]; empty when hi < lo
 
   Lau() = default;

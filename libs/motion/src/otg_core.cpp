@@ -9,32 +9,52 @@ namespace trackpick::motion {
 
 const char* to_string(Result r) noexcept {
   switch (r) {
-    case Result::Working: return "working";
-    case Result::Finished: return "finished";
-    case Result::ErrorInvalidInput: return "invalid input";
-    case Result::ErrorTrajectoryDuration: return "trajectory duration beyond 1e7 s";
-    case Result::ErrorSynchronization: return "synchronization impossible";
-    case Result::ErrorNumerical: return "numerical failure";
+    case Result::Working:
+      return "working";
+    case Result::Finished:
+      return "finished";
+    case Result::ErrorInvalidInput:
+      return "invalid input";
+    case Result::ErrorTrajectoryDuration:
+      return "trajectory duration beyond 1e7 s";
+    case Result::ErrorSynchronization:
+      return "synchronization impossible";
+    case Result::ErrorNumerical:
+      return "numerical failure";
   }
   return "unknown";
 }
 
 const char* to_string(Field f) noexcept {
   switch (f) {
-    case Field::None: return "none";
-    case Field::CurrentPosition: return "current_position";
-    case Field::CurrentVelocity: return "current_velocity";
-    case Field::CurrentAcceleration: return "current_acceleration";
-    case Field::TargetPosition: return "target_position";
-    case Field::TargetVelocity: return "target_velocity";
-    case Field::TargetAcceleration: return "target_acceleration";
-    case Field::MaxVelocity: return "max_velocity";
-    case Field::MinVelocity: return "min_velocity";
-    case Field::MaxAcceleration: return "max_acceleration";
-    case Field::MinAcceleration: return "min_acceleration";
-    case Field::MaxJerk: return "max_jerk";
-    case Field::MinimumDuration: return "minimum_duration";
-    case Field::CycleTime: return "cycle_time";
+    case Field::None:
+      return "none";
+    case Field::CurrentPosition:
+      return "current_position";
+    case Field::CurrentVelocity:
+      return "current_velocity";
+    case Field::CurrentAcceleration:
+      return "current_acceleration";
+    case Field::TargetPosition:
+      return "target_position";
+    case Field::TargetVelocity:
+      return "target_velocity";
+    case Field::TargetAcceleration:
+      return "target_acceleration";
+    case Field::MaxVelocity:
+      return "max_velocity";
+    case Field::MinVelocity:
+      return "min_velocity";
+    case Field::MaxAcceleration:
+      return "max_acceleration";
+    case Field::MinAcceleration:
+      return "min_acceleration";
+    case Field::MaxJerk:
+      return "max_jerk";
+    case Field::MinimumDuration:
+      return "minimum_duration";
+    case Field::CycleTime:
+      return "cycle_time";
   }
   return "unknown";
 }
@@ -89,7 +109,8 @@ bool velocity_fixed(const DofInput& in, const KinState& s, double T, Candidate& 
   const double tol = 1e-12 * (1.0 + T);
   for (int combo = 0; combo < 4; ++combo) {
     const double s1 = (combo & 1) ? -1.0 : 1.0, s2 = (combo & 2) ? -1.0 : 1.0;
-    // dv = s1 (al^2 - a0^2)/2J + al t2 + s2 (at^2 - al^2)/2J, t2 = T - s1 (al - a0)/J - s2 (at - al)/J
+    // dv = s1 (al^2 - a0^2)/2J + al t2 + s2 (at^2 - al^2)/2J, t2 = T - s1 (al - a0)/J - s2 (at -
+    // al)/J
     const double qa = (s2 - s1) / (2.0 * J);
     const double qb = T + s1 * a0 / J - s2 * at / J;
     const double qc = -s1 * a0 * a0 / (2.0 * J) + s2 * at * at / (2.0 * J) - dv;
@@ -155,8 +176,10 @@ Field validate(const DofInput& in, Interface interface) noexcept {
     // the target must be reachable without crossing a velocity limit: arriving with a > 0
     // means coming from a lower velocity, at least vt - at^2 / 2j
     const double dv = in.at * in.at / (2.0 * in.jmax);
-    if (in.at > 0.0 && in.vt - dv < in.vmin - 1e-12 * (1.0 - in.vmin)) return Field::TargetAcceleration;
-    if (in.at < 0.0 && in.vt + dv > in.vmax + 1e-12 * (1.0 + in.vmax)) return Field::TargetAcceleration;
+    if (in.at > 0.0 && in.vt - dv < in.vmin - 1e-12 * (1.0 - in.vmin))
+      return Field::TargetAcceleration;
+    if (in.at < 0.0 && in.vt + dv > in.vmax + 1e-12 * (1.0 + in.vmax))
+      return Field::TargetAcceleration;
   }
   return Field::None;
 }
@@ -200,7 +223,8 @@ constexpr double match_tol(double T) { return 1e-10 + 1e-12 * T; }
 
 // sorts candidates by duration and drops duplicates; returns the new count
 int sort_unique(Candidate* c, int n) {
-  std::sort(c, c + n, [](const Candidate& a, const Candidate& b) { return a.duration < b.duration; });
+  std::sort(c, c + n,
+            [](const Candidate& a, const Candidate& b) { return a.duration < b.duration; });
   int m = n > 0 ? 1 : 0;
   for (int i = 1; i < n; ++i) {
     if (c[i].duration - c[m - 1].duration > 1e-9 * (1.0 + c[i].duration)) c[m++] = c[i];
@@ -251,7 +275,8 @@ void blocked_between(const DofInput& in, Interface interface, const KinState& s,
     const double lo = ends[i], hi = ends[i + 1];
     if (hi - lo <= 1e-9 * (1.0 + hi)) continue;
     Candidate c;
-    if (!fixed_duration(in, interface, s, 0.5 * (lo + hi), c, true)) add_blocked(w, tb + lo, tb + hi);
+    if (!fixed_duration(in, interface, s, 0.5 * (lo + hi), c, true))
+      add_blocked(w, tb + lo, tb + hi);
   }
 }
 
@@ -309,7 +334,8 @@ bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked
       // are bounded in duration; longer durations need the brake first
       brake_position(in, w.alt_brake, true);
       if (w.alt_brake.n > w.brake.n) {
-        w.n_alt = position_step1(in, w.alt_brake.end(), w.alt_cand.data(), DofWork::kMaxCand, false, true);
+        w.n_alt = position_step1(in, w.alt_brake.end(), w.alt_cand.data(), DofWork::kMaxCand, false,
+                                 true);
         w.n_alt = sort_unique(w.alt_cand.data(), w.n_alt);
         w.has_alt = w.n_alt > 0;
       }
@@ -324,7 +350,8 @@ bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked
   const int m = w.n_cand = sort_unique(w.cand.data(), w.n_cand);
   const double tb = w.brake.duration;
   w.t_min = tb + w.cand[0].duration;
-  if (blocked) blocked_between(in, interface, s, tb, w.cand.data(), m, bounds, n_bound, w.has_alt, w);
+  if (blocked)
+    blocked_between(in, interface, s, tb, w.cand.data(), m, bounds, n_bound, w.has_alt, w);
   if (w.has_alt) {
     const double last = tb + w.cand[m - 1].duration;
     const double tba = w.alt_brake.duration;
@@ -446,7 +473,8 @@ bool plan_phase(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWo
     out[i].n_brake = line.n_brake;
     // collinear but with components whose start is not on the scaled line (e.g. v0_i != u_i v0)
     const KinState e = out[i].end();
-    if (opt.interface == Interface::Position && std::abs(e.p - in[i].pt) > 1e-9 * (1 + std::abs(in[i].pt)))
+    if (opt.interface == Interface::Position &&
+        std::abs(e.p - in[i].pt) > 1e-9 * (1 + std::abs(in[i].pt)))
       return false;
   }
   duration = line.duration;
@@ -455,8 +483,8 @@ bool plan_phase(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWo
 
 }  // namespace
 
-Result plan(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* work,
-            Profile* out, double* independent, double& duration, OtgError& err) noexcept {
+Result plan(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* work, Profile* out,
+            double* independent, double& duration, OtgError& err) noexcept {
   err = {};
   duration = 0.0;
   if (!(opt.cycle > 0.0) || !std::isfinite(opt.cycle)) {

@@ -126,7 +126,6 @@ struct Sink {
   bool done() const { return n >= cap || (first_only && n > 0); }
 };
 
-
 // checks a numeric profile (oriented) and stores it (original orientation)
 bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, bool fixed_T) {
   double sum = 0.0;
@@ -315,8 +314,8 @@ struct S1Acc0 {
   void dur(const Ctx& c, const T& x, const T&, const T&, T* t) const {
     const double A = c.A, J = c.J;
     t[0] = cst<T>((A - c.a0) / J, x);
-    t[1] = (c.dv - (2 * A * A - c.a0 * c.a0 + c.at * c.at) / (2 * J) + x * x * (1.0 / J)) *
-           (1.0 / A);
+    t[1] =
+        (c.dv - (2 * A * A - c.a0 * c.a0 + c.at * c.at) / (2 * J) + x * x * (1.0 / J)) * (1.0 / A);
     t[2] = (A - x) * (1.0 / J);
     t[6] = (c.at - x) * (1.0 / J);
   }
@@ -365,9 +364,10 @@ struct S1Acc01 {
     t[0] = cst<T>((A - c.a0) / J, x);
     t[1] = x;
     t[2] = cst<T>((A + Am) / J, x);
-    t[5] = (A * x + ((A * A - c.a0 * c.a0) + (A * A - Am * Am) + (c.at * c.at - Am * Am)) / (2 * J) -
-            c.dv) *
-           (1.0 / Am);
+    t[5] =
+        (A * x + ((A * A - c.a0 * c.a0) + (A * A - Am * Am) + (c.at * c.at - Am * Am)) / (2 * J) -
+         c.dv) *
+        (1.0 / Am);
     t[6] = cst<T>((c.at + Am) / J, x);
   }
 };
@@ -581,8 +581,8 @@ struct S2PlateauFreeLimit : S2TwoPlateaus {
     t[6] = cst<T>((c.at + Am) / J, y);
     const T rest = c.T - (t[0] + t[2] + t[6]);  // = t2 + t6
     // dv = (a1^2 - a0^2)/2J + a1 t2 + (a1^2 - Am^2)/2J - Am t6 + (at^2 - Am^2)/2J, t6 = rest - t2
-    const T stuff = (2.0 * (a1 * a1) - c.a0 * c.a0 - 2 * Am * Am + c.at * c.at) * (1.0 / (2 * J)) -
-                    Am * rest;
+    const T stuff =
+        (2.0 * (a1 * a1) - c.a0 * c.a0 - 2 * Am * Am + c.at * c.at) * (1.0 / (2 * J)) - Am * rest;
     t[1] = (c.dv - stuff) * yi;
     t[5] = rest - t[1];
   }
@@ -600,8 +600,8 @@ struct S2PlateauLimitFree : S2TwoPlateaus {
     t[6] = (c.at - a2) * (1.0 / J);
     const T rest = c.T - (t[0] + t[2] + t[6]);  // = t2 + t6
     // dv = (A^2 - a0^2)/2J + A t2 + (A^2 - a2^2)/2J + a2 t6 + (at^2 - a2^2)/2J, t2 = rest - t6
-    const T stuff = (2 * A * A - c.a0 * c.a0 + c.at * c.at - 2.0 * (a2 * a2)) * (1.0 / (2 * J)) +
-                    A * rest;
+    const T stuff =
+        (2 * A * A - c.a0 * c.a0 + c.at * c.at - 2.0 * (a2 * a2)) * (1.0 / (2 * J)) + A * rest;
     t[5] = (stuff - c.dv) * yi;
     t[1] = rest - t[5];
   }
@@ -627,8 +627,8 @@ struct S2FourRamps {
     const double J = c.J, kk = k(c);
     const T a1 = kk - y;
     // 2 a1^2 + 4 a2 y + 2 y^2 = 2 J dv + a0^2 + at^2
-    const T a2 = (2 * J * c.dv + c.a0 * c.a0 + c.at * c.at - 2.0 * (a1 * a1) - 2.0 * (y * y)) *
-                 (0.25 * yi);
+    const T a2 =
+        (2 * J * c.dv + c.a0 * c.a0 + c.at * c.at - 2.0 * (a1 * a1) - 2.0 * (y * y)) * (0.25 * yi);
     const T a3 = a2 + y;  // a2 - a1 + k
     t[0] = (a1 - c.a0) * (1.0 / J);
     t[2] = (a1 - a2) * (1.0 / J);
@@ -769,8 +769,8 @@ void run_step2(const Ctx& up, const Ctx& down, Sink& s) {
 // brings one side back inside the limits (oriented: upper side) as fast as the jerk allows:
 // -J (then hold at -Am) until ramping the acceleration back to zero ends at V, then +J until the
 // velocity is at or below V. Phases are pushed in the original orientation o.
-void brake_upper(double v, double a, double V, double A, double Am, double J, double o,
-                 Profile& b, bool inevitable) {
+void brake_upper(double v, double a, double V, double A, double Am, double J, double o, Profile& b,
+                 bool inevitable) {
   const bool over_a = a > A;
   const bool over_v = v > V || (inevitable && a > 0.0 && v + a * a / (2.0 * J) > V);
   if (!over_a && !over_v) return;
@@ -935,7 +935,10 @@ bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& 
       out.duration = T;
       return true;
     }
-    if (tm > T) lo = mid; else hi = mid;
+    if (tm > T)
+      lo = mid;
+    else
+      hi = mid;
     if (hi - lo <= 1e-16) break;
   }
   const double tm = scaled_min(in, s, hi, c);

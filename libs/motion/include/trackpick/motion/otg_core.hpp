@@ -9,13 +9,13 @@
 namespace trackpick::motion {
 
 /// Result of an OTG call. Errors are negative (the CLI prints these values).
-enum class [[nodiscard]] Result : int {
-  Working = 0,                  ///< trajectory running, output valid
-  Finished = 1,                 ///< target reached at the end of this cycle
-  ErrorInvalidInput = -100,     ///< see OtgError for the DoF and field
-  ErrorTrajectoryDuration = -101,  ///< duration beyond the supported 1e7 s
-  ErrorSynchronization = -110,  ///< no common duration could be realized by every DoF
-  ErrorNumerical = -111,        ///< no valid profile found (numerical failure)
+enum class [[nodiscard]] Result : int{
+    Working = 0,                     ///< trajectory running, output valid
+    Finished = 1,                    ///< target reached at the end of this cycle
+    ErrorInvalidInput = -100,        ///< see OtgError for the DoF and field
+    ErrorTrajectoryDuration = -101,  ///< duration beyond the supported 1e7 s
+    ErrorSynchronization = -110,     ///< no common duration could be realized by every DoF
+    ErrorNumerical = -111,           ///< no valid profile found (numerical failure)
 };
 
 /// True for error results.
@@ -112,8 +112,8 @@ bool step2(const DofInput& in, Interface interface, const DofWork& w, double tot
 
 /// Plans all DoFs. `work` and `out` have n entries; `independent` receives per-DoF minimum
 /// durations. Real-time safe.
-Result plan(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* work,
-            Profile* out, double* independent, double& duration, OtgError& err) noexcept;
+Result plan(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* work, Profile* out,
+            double* independent, double& duration, OtgError& err) noexcept;
 
 }  // namespace detail
 }  // namespace trackpick::motion
