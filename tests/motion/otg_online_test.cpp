@@ -14,24 +14,10 @@ namespace trackpick::motion {
 namespace {
 
 template <std::size_t N>
-void set_dof(OtgInput<N>& in, std::size_t i, const detail::DofInput& d) {
-  in.current_position[i] = d.p0;
-  in.current_velocity[i] = d.v0;
-  in.current_acceleration[i] = d.a0;
-  in.target_position[i] = d.pt;
-  in.target_velocity[i] = d.vt;
-  in.target_acceleration[i] = d.at;
-  in.max_velocity[i] = d.vmax;
-  in.max_acceleration[i] = d.amax;
-  in.max_jerk[i] = d.jmax;
-}
-
-template <std::size_t N>
 OtgInput<N> random_input(std::mt19937_64& rng, test::Category cat) {
   OtgInput<N> in;
   for (std::size_t i = 0; i < N; ++i) {
-    detail::DofInput d = test::random_dof(rng, cat);
-    set_dof(in, i, d);
+    test::set_dof(in, i, test::random_dof(rng, cat));
   }
   return in;
 }
@@ -39,7 +25,7 @@ OtgInput<N> random_input(std::mt19937_64& rng, test::Category cat) {
 // Re-planning from a cycle's output gives the remaining duration; feeding the output back
 // reaches Finished after exactly ceil(T / dt) cycles.
 template <std::size_t N>
-void online_consistency(std::uint64_t seed, int problems, Synchronization sync, bool strict) {
+void online_consistency(std::uint64_t seed, int problems, Synchronization sync) {
   int mismatches = 0;
   std::mt19937_64 rng(seed);
   const double dt = 0.001;
@@ -61,16 +47,12 @@ void online_consistency(std::uint64_t seed, int problems, Synchronization sync, 
       // every 97th cycle: a fresh plan from this state must need exactly the remaining time
       if (cycles % 97 == 0) {
         const Result rr = replan.calculate(in, tr, err);
-        if (strict) {
-          ASSERT_FALSE(is_error(rr)) << to_string(rr);
-        }
+        ASSERT_FALSE(is_error(rr)) << to_string(rr);
         ++checked;
         if (is_error(rr) || std::abs(tr.duration() - (T - out.time)) > 1e-9) {
           ++mismatches;
-          if (strict) {
-            ADD_FAILURE() << "problem " << k << " cycle " << cycles << ": re-plan "
-                          << tr.duration() << " vs remaining " << T - out.time;
-          }
+          ADD_FAILURE() << "problem " << k << " cycle " << cycles << ": re-plan " << tr.duration()
+                        << " vs remaining " << T - out.time;
         }
       }
       r = otg.update(in, out);
@@ -84,18 +66,51 @@ void online_consistency(std::uint64_t seed, int problems, Synchronization sync, 
   }
   EXPECT_GT(checked, problems);
   std::printf("re-plan checks: %d, mismatches beyond 1e-9: %d\n", checked, mismatches);
-  // multi-DoF: a synchronized DoF part-way along its step-2 profile can be in a state from which
-  // step 1 misses its own minimum (known gap, see the README); bounded here, strict for 1 DoF
-  if (!strict) {
-    EXPECT_LE(mismatches, checked / 4);
-  }
+  EXPECT_EQ(mismatches, 0);
 }
 
 TEST(OtgOnline, ReplanGivesRemainingDuration1Dof) {
-  online_consistency<1>(trackpick::test::test_seed(31), 60, Synchronization::Time, true);
+  online_consistency<1>(trackpick::test::test_seed(31),
+                        static_cast<int>(trackpick::test::test_scale(300)), Synchronization::Time);
 }
 TEST(OtgOnline, ReplanGivesRemainingDuration7DofTimeSync) {
-  online_consistency<7>(trackpick::test::test_seed(37), 20, Synchronization::Time, false);
+  online_consistency<7>(trackpick::test::test_seed(37),
+                        static_cast<int>(trackpick::test::test_scale(60)), Synchronization::Time);
+}
+
+// A start that overshoots vmax unless it reaches the target first (a0 > 0 with v0 + a0^2/2j >
+// vmax): the direct motions end at a bounded duration, longer ones need the brake first. Time
+// sync with a slower DoF must use the braked motion, not fail (3-DoF suite, seed 13, problem 8251).
+TEST(OtgOnline, InevitableOvershootIsBlockedThenBrakes) {
+  const detail::DofInput d{3.1694625632582318,  -669.34125193470481, 816.02889941998581,
+                           -8.0561152801235618, 657.07256845341033,  721.01669080502199,
+                           705.55894832343574,  -705.55894832343574, 888.22829945603576,
+                           -888.22829945603576, 204.50876546543122};
+  detail::DofWork w;
+  ASSERT_TRUE(detail::step1(d, Interface::Position, w));
+  ASSERT_GE(w.n_blocked, 1);
+  for (const double T :
+       {w.t_min, w.blocked_hi[w.n_blocked - 1], w.blocked_hi[w.n_blocked - 1] + 3.0}) {
+    Profile p;
+    ASSERT_TRUE(detail::step2(d, Interface::Position, w, T, p)) << "T = " << T;
+    EXPECT_EQ(test::check_profile(p, d, Interface::Position, T), "") << "T = " << T;
+  }
+  Profile p;
+  EXPECT_FALSE(
+      detail::step2(d, Interface::Position, w, 0.5 * (w.blocked_lo[0] + w.blocked_hi[0]), p));
+  // with a DoF that needs 30 s
+  std::array<detail::DofInput, 2> in{
+      d, detail::DofInput{0, 0, 0, 3000, 0, 0, 100, -100, 100, -100, 100}};
+  std::array<detail::DofWork, 2> work;
+  std::array<Profile, 2> out;
+  double indep[2], T = 0.0;
+  OtgError err;
+  ASSERT_EQ(
+      detail::plan(in.data(), 2, detail::PlanOptions{}, work.data(), out.data(), indep, T, err),
+      Result::Working);
+  EXPECT_GT(T, w.blocked_hi[w.n_blocked - 1]);
+  for (int i = 0; i < 2; ++i)
+    EXPECT_EQ(test::check_profile(out[i], in[i], Interface::Position, T), "");
 }
 
 TEST(OtgOnline, UpdateAllocatesNothing) {
@@ -128,18 +143,12 @@ TEST(OtgOnline, RuntimeDofVariantMatchesFixed) {
   OtgOutput<3> of;
   OtgOutput<0> od(3);
   for (int k = 0; k < 50; ++k) {
-    OtgInput<3> in = random_input<3>(rng, test::Category::Normal);
+    OtgInput<3> in;
     OtgInput<0> ind(3);
     for (std::size_t i = 0; i < 3; ++i) {
-      ind.current_position[i] = in.current_position[i];
-      ind.current_velocity[i] = in.current_velocity[i];
-      ind.current_acceleration[i] = in.current_acceleration[i];
-      ind.target_position[i] = in.target_position[i];
-      ind.target_velocity[i] = in.target_velocity[i];
-      ind.target_acceleration[i] = in.target_acceleration[i];
-      ind.max_velocity[i] = in.max_velocity[i];
-      ind.max_acceleration[i] = in.max_acceleration[i];
-      ind.max_jerk[i] = in.max_jerk[i];
+      const detail::DofInput d = test::random_dof(rng, test::Category::Normal);
+      test::set_dof(in, i, d);
+      test::set_dof(ind, i, d);
     }
     ASSERT_FALSE(is_error(fixed.update(in, of)));
     ASSERT_FALSE(is_error(dyn.update(ind, od)));
@@ -164,14 +173,19 @@ TEST(OtgOnline, InvalidInputNamesDofAndField) {
     void (*mutate)(OtgInput<3>&, std::size_t);
   };
   const Case cases[] = {
-      {1, Field::CurrentPosition, [](OtgInput<3>& in, std::size_t i) { in.current_position[i] = NAN; }},
-      {2, Field::TargetVelocity, [](OtgInput<3>& in, std::size_t i) { in.target_velocity[i] = 1.5; }},
-      {0, Field::TargetAcceleration, [](OtgInput<3>& in, std::size_t i) { in.target_acceleration[i] = -2.0; }},
+      {1, Field::CurrentPosition,
+       [](OtgInput<3>& in, std::size_t i) { in.current_position[i] = NAN; }},
+      {2, Field::TargetVelocity,
+       [](OtgInput<3>& in, std::size_t i) { in.target_velocity[i] = 1.5; }},
+      {0, Field::TargetAcceleration,
+       [](OtgInput<3>& in, std::size_t i) { in.target_acceleration[i] = -2.0; }},
       {1, Field::MaxJerk, [](OtgInput<3>& in, std::size_t i) { in.max_jerk[i] = 0.0; }},
       {2, Field::MaxVelocity, [](OtgInput<3>& in, std::size_t i) { in.max_velocity[i] = -1.0; }},
-      {0, Field::MaxAcceleration, [](OtgInput<3>& in, std::size_t i) { in.max_acceleration[i] = NAN; }},
+      {0, Field::MaxAcceleration,
+       [](OtgInput<3>& in, std::size_t i) { in.max_acceleration[i] = NAN; }},
       // reaching v = 1 = vmax with a < 0 means coming from above the limit
-      {1, Field::TargetAcceleration, [](OtgInput<3>& in, std::size_t i) {
+      {1, Field::TargetAcceleration,
+       [](OtgInput<3>& in, std::size_t i) {
          in.target_velocity[i] = 1.0;
          in.target_acceleration[i] = -0.5;
        }},
@@ -201,7 +215,7 @@ TEST(OtgOnline, StartOutsideLimitsIsBroughtBack) {
   Otg<1> otg(0.001);
   OtgOutput<1> out;
   OtgInput<1> in;
-  in.current_velocity[0] = 2.0;  // limit lowered to 1
+  in.current_velocity[0] = 2.0;      // limit lowered to 1
   in.current_acceleration[0] = 1.5;  // above the limit 1
   in.target_position[0] = 3.0;
   in.max_velocity[0] = 1.0;
@@ -219,8 +233,9 @@ TEST(OtgOnline, StartOutsideLimitsIsBroughtBack) {
   while (r == Result::Working) {
     out.pass_to_input(in);
     t = out.time;
-    const bool now_inside = out.new_velocity[0] <= 1.0 + 1e-9 && out.new_acceleration[0] <= 1.0 + 1e-9 &&
-                            out.new_acceleration[0] >= -1.0 - 1e-9 && out.new_velocity[0] >= -1.0 - 1e-9;
+    const bool now_inside =
+        out.new_velocity[0] <= 1.0 + 1e-9 && out.new_acceleration[0] <= 1.0 + 1e-9 &&
+        out.new_acceleration[0] >= -1.0 - 1e-9 && out.new_velocity[0] >= -1.0 - 1e-9;
     if (t > t_brake + 1e-9) {
       EXPECT_TRUE(now_inside) << "t = " << t;
     }
@@ -259,9 +274,12 @@ TEST(OtgOnline, PhaseSyncIsAStraightLine) {
     const auto& tr = out.trajectory;
     DofVector<3> p, v, a, j;
     double dev = 0.0;
-    const double L = std::sqrt((in.target_position[0] - in.current_position[0]) * (in.target_position[0] - in.current_position[0]) +
-                               (in.target_position[1] - in.current_position[1]) * (in.target_position[1] - in.current_position[1]) +
-                               (in.target_position[2] - in.current_position[2]) * (in.target_position[2] - in.current_position[2]));
+    const double L = std::sqrt((in.target_position[0] - in.current_position[0]) *
+                                   (in.target_position[0] - in.current_position[0]) +
+                               (in.target_position[1] - in.current_position[1]) *
+                                   (in.target_position[1] - in.current_position[1]) +
+                               (in.target_position[2] - in.current_position[2]) *
+                                   (in.target_position[2] - in.current_position[2]));
     if (L < 1e-6) continue;
     for (int s = 0; s <= 200; ++s) {
       tr.at_time(tr.duration() * s / 200.0, p, v, a, j);
@@ -276,10 +294,11 @@ TEST(OtgOnline, PhaseSyncIsAStraightLine) {
     }
     EXPECT_LE(dev, 1e-9) << "problem " << k;
     for (std::size_t i = 0; i < 3; ++i) {
-      detail::DofInput d{in.current_position[i], in.current_velocity[i], in.current_acceleration[i],
-                         in.target_position[i], in.target_velocity[i], in.target_acceleration[i],
-                         in.max_velocity[i], -in.max_velocity[i], in.max_acceleration[i],
-                         -in.max_acceleration[i], in.max_jerk[i]};
+      detail::DofInput d{
+          in.current_position[i],  in.current_velocity[i], in.current_acceleration[i],
+          in.target_position[i],   in.target_velocity[i],  in.target_acceleration[i],
+          in.max_velocity[i],      -in.max_velocity[i],    in.max_acceleration[i],
+          -in.max_acceleration[i], in.max_jerk[i]};
       EXPECT_EQ(test::check_profile(tr.profile(i), d, Interface::Position, tr.duration()), "");
     }
     ++straight;
@@ -326,7 +345,8 @@ TEST(OtgOnline, MinimumDurationAndDiscretization) {
   EXPECT_NEAR(cycles, std::round(cycles), 1e-6);
   EXPECT_GE(tr.duration(), tmin);
   EXPECT_LT(tr.duration(), tmin + 0.001 + 1e-12);
-  for (std::size_t i = 0; i < 2; ++i) EXPECT_NEAR(tr.profile(i).end().p, in.target_position[i], 1e-8);
+  for (std::size_t i = 0; i < 2; ++i)
+    EXPECT_NEAR(tr.profile(i).end().p, in.target_position[i], 1e-8);
 }
 
 TEST(OtgOnline, PositionExtremaAndQueries) {

@@ -2,8 +2,8 @@
 // constant jerk on N equal steps, limits at the knots, exact final state), solved by a small
 // dense phase-1 simplex written here. The OTG's 1-DoF minimum duration T must be infeasible for
 // the LP at T (1 - 2%) (no discretized trajectory is faster) and feasible at T (1 + 10%)
-// (the LP is fine enough to see the optimum; checked on 80% of the problems). Time-sync durations are checked to lie outside
-// every DoF's blocked intervals and to be realizable by every DoF.
+// (the LP is fine enough to see the optimum; checked on 80% of the problems). Time-sync durations
+// are checked to lie outside every DoF's blocked intervals and to be realizable by every DoF.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -61,11 +61,15 @@ class Feasibility {
     }
     for (int j = n_ + n_slack; j < cols - 1; ++j) at(m, j) = 0.0;
     for (int it = 0; it < 50000; ++it) {
+      // Dantzig (most negative reduced cost); Bland (first improving column, cannot cycle)
+      // after many iterations
       int pc = -1;
+      double most = -1e-11;
       for (int j = 0; j < cols - 1; ++j) {
-        if (at(m, j) < -1e-11) {
-          pc = j;  // Bland: first improving column
-          break;
+        if (at(m, j) < most) {
+          pc = j;
+          if (it > 2000) break;
+          most = at(m, j);
         }
       }
       if (pc < 0) break;
@@ -74,7 +78,8 @@ class Feasibility {
       for (int i = 0; i < m; ++i) {
         if (at(i, pc) > 1e-12) {
           const double ratio = at(i, cols - 1) / at(i, pc);
-          if (pr < 0 || ratio < best - 1e-15 || (std::abs(ratio - best) <= 1e-15 && basis[i] < basis[pr])) {
+          if (pr < 0 || ratio < best - 1e-15 ||
+              (std::abs(ratio - best) <= 1e-15 && basis[i] < basis[pr])) {
             pr = i;
             best = ratio;
           }
@@ -154,9 +159,8 @@ bool discretized_feasible(const detail::DofInput& d, double T, int N) {
   return lp.feasible();
 }
 
-TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp) {
-  std::mt19937_64 rng(trackpick::test::test_seed(61));
-  const int n = static_cast<int>(trackpick::test::test_scale(200));
+void lp_shard(std::uint64_t seed, int n) {
+  std::mt19937_64 rng(seed);
   int faster_found = 0, lp_sane = 0, tested = 0;
   for (int k = 0; k < n; ++k) {
     // normal and zero-component problems with starts inside the limits (no brake prefix)
@@ -169,15 +173,32 @@ TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp) {
     const double T = w.t_min;
     if (discretized_feasible(d, 0.98 * T, 48)) {
       ++faster_found;
-      std::printf("faster discretized trajectory at %.6f < %.6f: %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
-                  0.98 * T, T, d.p0, d.v0, d.a0, d.pt, d.vt, d.at, d.vmax, d.amax, d.jmax);
+      std::printf(
+          "faster discretized trajectory at %.6f < %.6f: %.17g %.17g %.17g %.17g %.17g %.17g %.17g "
+          "%.17g %.17g\n",
+          0.98 * T, T, d.p0, d.v0, d.a0, d.pt, d.vt, d.at, d.vmax, d.amax, d.jmax);
     }
     if (discretized_feasible(d, 1.10 * T, 48)) ++lp_sane;
   }
-  std::printf("optimality: %d problems, %d beaten by the LP at -2%%, %d LP-feasible at +10%%\n",
-              tested, faster_found, lp_sane);
+  std::printf(
+      "optimality (seed %llu): %d problems, %d beaten by the LP at -2%%, %d LP-feasible at +10%%\n",
+      static_cast<unsigned long long>(seed), tested, faster_found, lp_sane);
   EXPECT_EQ(faster_found, 0);
   EXPECT_GE(lp_sane, tested * 8 / 10);  // the LP itself sees the optimum region
+}
+
+// 4 x 600 sampled problems (about 2,200 tested after skipping braked and very short ones)
+TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp0) {
+  lp_shard(trackpick::test::test_seed(61), static_cast<int>(trackpick::test::test_scale(600)));
+}
+TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp1) {
+  lp_shard(trackpick::test::test_seed(61) + 1, static_cast<int>(trackpick::test::test_scale(600)));
+}
+TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp2) {
+  lp_shard(trackpick::test::test_seed(61) + 2, static_cast<int>(trackpick::test::test_scale(600)));
+}
+TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp3) {
+  lp_shard(trackpick::test::test_seed(61) + 3, static_cast<int>(trackpick::test::test_scale(600)));
 }
 
 // Time sync: the common duration is realizable by every DoF (outside its blocked intervals),
@@ -193,8 +214,8 @@ TEST(OtgOptimality, TimeSyncDurationAvoidsBlockedIntervals) {
     std::array<Profile, 3> out;
     double indep[3], T = 0.0;
     OtgError err;
-    const Result r = detail::plan(in.data(), 3, detail::PlanOptions{}, work.data(), out.data(),
-                                  indep, T, err);
+    const Result r =
+        detail::plan(in.data(), 3, detail::PlanOptions{}, work.data(), out.data(), indep, T, err);
     ASSERT_FALSE(is_error(r)) << to_string(r);
     double tmax = 0.0;
     for (int i = 0; i < 3; ++i) tmax = std::max(tmax, indep[i]);
@@ -220,6 +241,17 @@ TEST(OtgOptimality, TimeSyncDurationAvoidsBlockedIntervals) {
     }
     if (tmax_blocked) {
       EXPECT_GT(T, tmax);
+      // no smaller common duration: at sampled durations in [tmax, T) some DoF has no profile
+      // (step 2 here includes the reduced-jerk search, a method independent of the intervals)
+      for (int s = 0; s < 6; ++s) {
+        const double tau = tmax + (T - tmax) * (s + 0.5) / 6.0;
+        bool all = true;
+        for (int i = 0; i < 3 && all; ++i) {
+          Profile p;
+          all = detail::step2(in[i], Interface::Position, work[i], tau, p);
+        }
+        EXPECT_FALSE(all) << "problem " << k << ": all DoFs realize " << tau << " < " << T;
+      }
     } else {
       EXPECT_NEAR(T, tmax, 1e-12);
     }

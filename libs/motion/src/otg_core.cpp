@@ -9,32 +9,52 @@ namespace trackpick::motion {
 
 const char* to_string(Result r) noexcept {
   switch (r) {
-    case Result::Working: return "working";
-    case Result::Finished: return "finished";
-    case Result::ErrorInvalidInput: return "invalid input";
-    case Result::ErrorTrajectoryDuration: return "trajectory duration beyond 1e7 s";
-    case Result::ErrorSynchronization: return "synchronization impossible";
-    case Result::ErrorNumerical: return "numerical failure";
+    case Result::Working:
+      return "working";
+    case Result::Finished:
+      return "finished";
+    case Result::ErrorInvalidInput:
+      return "invalid input";
+    case Result::ErrorTrajectoryDuration:
+      return "trajectory duration beyond 1e7 s";
+    case Result::ErrorSynchronization:
+      return "synchronization impossible";
+    case Result::ErrorNumerical:
+      return "numerical failure";
   }
   return "unknown";
 }
 
 const char* to_string(Field f) noexcept {
   switch (f) {
-    case Field::None: return "none";
-    case Field::CurrentPosition: return "current_position";
-    case Field::CurrentVelocity: return "current_velocity";
-    case Field::CurrentAcceleration: return "current_acceleration";
-    case Field::TargetPosition: return "target_position";
-    case Field::TargetVelocity: return "target_velocity";
-    case Field::TargetAcceleration: return "target_acceleration";
-    case Field::MaxVelocity: return "max_velocity";
-    case Field::MinVelocity: return "min_velocity";
-    case Field::MaxAcceleration: return "max_acceleration";
-    case Field::MinAcceleration: return "min_acceleration";
-    case Field::MaxJerk: return "max_jerk";
-    case Field::MinimumDuration: return "minimum_duration";
-    case Field::CycleTime: return "cycle_time";
+    case Field::None:
+      return "none";
+    case Field::CurrentPosition:
+      return "current_position";
+    case Field::CurrentVelocity:
+      return "current_velocity";
+    case Field::CurrentAcceleration:
+      return "current_acceleration";
+    case Field::TargetPosition:
+      return "target_position";
+    case Field::TargetVelocity:
+      return "target_velocity";
+    case Field::TargetAcceleration:
+      return "target_acceleration";
+    case Field::MaxVelocity:
+      return "max_velocity";
+    case Field::MinVelocity:
+      return "min_velocity";
+    case Field::MaxAcceleration:
+      return "max_acceleration";
+    case Field::MinAcceleration:
+      return "min_acceleration";
+    case Field::MaxJerk:
+      return "max_jerk";
+    case Field::MinimumDuration:
+      return "minimum_duration";
+    case Field::CycleTime:
+      return "cycle_time";
   }
   return "unknown";
 }
@@ -42,7 +62,8 @@ const char* to_string(Field f) noexcept {
 namespace detail {
 
 void brake_position(const DofInput& in, Profile& b, bool inevitable);
-int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap);
+int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap, bool search,
+                   bool loops);
 bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& out,
                     bool allow_fallback);
 
@@ -88,7 +109,8 @@ bool velocity_fixed(const DofInput& in, const KinState& s, double T, Candidate& 
   const double tol = 1e-12 * (1.0 + T);
   for (int combo = 0; combo < 4; ++combo) {
     const double s1 = (combo & 1) ? -1.0 : 1.0, s2 = (combo & 2) ? -1.0 : 1.0;
-    // dv = s1 (al^2 - a0^2)/2J + al t2 + s2 (at^2 - al^2)/2J, t2 = T - s1 (al - a0)/J - s2 (at - al)/J
+    // dv = s1 (al^2 - a0^2)/2J + al t2 + s2 (at^2 - al^2)/2J, t2 = T - s1 (al - a0)/J - s2 (at -
+    // al)/J
     const double qa = (s2 - s1) / (2.0 * J);
     const double qb = T + s1 * a0 / J - s2 * at / J;
     const double qc = -s1 * a0 * a0 / (2.0 * J) + s2 * at * at / (2.0 * J) - dv;
@@ -154,8 +176,10 @@ Field validate(const DofInput& in, Interface interface) noexcept {
     // the target must be reachable without crossing a velocity limit: arriving with a > 0
     // means coming from a lower velocity, at least vt - at^2 / 2j
     const double dv = in.at * in.at / (2.0 * in.jmax);
-    if (in.at > 0.0 && in.vt - dv < in.vmin - 1e-12 * (1.0 - in.vmin)) return Field::TargetAcceleration;
-    if (in.at < 0.0 && in.vt + dv > in.vmax + 1e-12 * (1.0 + in.vmax)) return Field::TargetAcceleration;
+    if (in.at > 0.0 && in.vt - dv < in.vmin - 1e-12 * (1.0 - in.vmin))
+      return Field::TargetAcceleration;
+    if (in.at < 0.0 && in.vt + dv > in.vmax + 1e-12 * (1.0 + in.vmax))
+      return Field::TargetAcceleration;
   }
   return Field::None;
 }
@@ -191,9 +215,104 @@ bool fixed_duration(const DofInput& in, Interface interface, const KinState& s, 
 
 }  // namespace
 
-bool step1(const DofInput& in, Interface interface, DofWork& w, bool blocked) noexcept {
+namespace {
+
+// durations this close to an extremal profile's are realized by that profile: minima of
+// different DoFs (or of a re-plan) that agree up to the solver's rounding must not be told apart
+constexpr double match_tol(double T) { return 1e-10 + 1e-12 * T; }
+
+// sorts candidates by duration and drops duplicates; returns the new count
+int sort_unique(Candidate* c, int n) {
+  std::sort(c, c + n,
+            [](const Candidate& a, const Candidate& b) { return a.duration < b.duration; });
+  int m = n > 0 ? 1 : 0;
+  for (int i = 1; i < n; ++i) {
+    if (c[i].duration - c[m - 1].duration > 1e-9 * (1.0 + c[i].duration)) c[m++] = c[i];
+  }
+  return m;
+}
+
+void add_blocked(DofWork& w, double lo, double hi) {
+  if (w.n_blocked > 0 && std::abs(w.blocked_hi[w.n_blocked - 1] - lo) <= 1e-12 * (1 + lo)) {
+    w.blocked_hi[w.n_blocked - 1] = hi;  // merge adjacent blocked pieces
+  } else if (w.n_blocked < DofWork::kMaxBlocked) {
+    w.blocked_lo[w.n_blocked] = lo;
+    w.blocked_hi[w.n_blocked] = hi;
+    ++w.n_blocked;
+  }
+}
+
+// the realizable durations are intervals whose ends are extremal profiles (or boundary
+// durations); an interval between two consecutive ends is blocked when its midpoint is not
+// realizable. tb: brake duration before the part starting in state s.
+void blocked_between(const DofInput& in, Interface interface, const KinState& s, double tb,
+                     const Candidate* cand, int m, const Candidate* bounds, int n_bound,
+                     bool bounded, DofWork& w) {
+  int first = 0;
+  if (interface == Interface::Position && m > 1 && cand[0].duration == 0.0) {
+    // on a moving target: zero duration, or a loop back to the same state (none shorter than
+    // the shortest loop)
+    add_blocked(w, tb, tb + cand[1].duration);
+    first = 1;
+  }
+  if (interface == Interface::Position && ((m - first) % 2 == 1 || bounded)) {
+    // the position interface's extremal durations alternate: the realizable set is
+    // [d0, d1] u [d2, d3] u ... u [d_last, inf) (bounded: ends at the last), so (d1, d2),
+    // (d3, d4), ... are blocked
+    for (int i = first + 1; i + 1 < m; i += 2) {
+      add_blocked(w, tb + cand[i].duration, tb + cand[i + 1].duration);
+    }
+    return;
+  }
+  double ends[DofWork::kMaxCand + 4];
+  int ne = 0;
+  for (int i = first; i < m; ++i) ends[ne++] = cand[i].duration;
+  for (int i = 0; i < n_bound; ++i) {
+    if (bounds[i].duration > cand[0].duration) ends[ne++] = bounds[i].duration;
+  }
+  std::sort(ends, ends + ne);
+  for (int i = 0; i + 1 < ne; ++i) {
+    const double lo = ends[i], hi = ends[i + 1];
+    if (hi - lo <= 1e-9 * (1.0 + hi)) continue;
+    Candidate c;
+    if (!fixed_duration(in, interface, s, 0.5 * (lo + hi), c, true))
+      add_blocked(w, tb + lo, tb + hi);
+  }
+}
+
+bool match_or_solve(const DofInput& in, Interface interface, const Profile& brake,
+                    const Candidate* cand, int n, double total, Profile& out) {
+  const double T = total - brake.duration;
+  if (T < -1e-12) return false;
+  for (int i = 0; i < n; ++i) {
+    if (std::abs(cand[i].duration - T) <= match_tol(T)) {
+      build(brake, cand[i], out);
+      return true;
+    }
+  }
+  Candidate c;
+  if (!fixed_duration(in, interface, brake.end(), std::max(T, 0.0), c, true)) return false;
+  build(brake, c, out);
+  return true;
+}
+
+}  // namespace
+
+bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked) noexcept {
+  // a state on a limit up to rounding (e.g. fed back from a plateau at the limit) is on it: a
+  // 1e-16 excess must not start a brake prefix
+  DofInput in = in_raw;
+  auto snap = [](double& x, double lo, double hi) {
+    const double tol = 1e-12 * (1.0 + std::max(hi, -lo));
+    if (x > hi && x <= hi + tol) x = hi;
+    if (x < lo && x >= lo - tol) x = lo;
+  };
+  snap(in.a0, in.amin, in.amax);
+  if (interface == Interface::Position) snap(in.v0, in.vmin, in.vmax);
   w.n_cand = 0;
   w.n_blocked = 0;
+  w.has_alt = false;
+  w.n_alt = 0;
   if (interface == Interface::Position) {
     // brake only where the start is outside the limits; a velocity overshoot that looks
     // inevitable may still be avoided by reaching the target first, so that brake comes second
@@ -205,11 +324,21 @@ bool step1(const DofInput& in, Interface interface, DofWork& w, bool blocked) no
   int n_bound = 0;  // boundary durations that are not profiles themselves (velocity interface)
   Candidate bounds[4];
   if (interface == Interface::Position) {
-    w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand);
+    w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true, blocked);
     if (w.n_cand == 0) {
       brake_position(in, w.brake, true);
       s = w.brake.end();
-      w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand);
+      w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true, blocked);
+    } else if (blocked) {
+      // direct motions that avoid an inevitable-looking overshoot keep a > 0 throughout and so
+      // are bounded in duration; longer durations need the brake first
+      brake_position(in, w.alt_brake, true);
+      if (w.alt_brake.n > w.brake.n) {
+        w.n_alt = position_step1(in, w.alt_brake.end(), w.alt_cand.data(), DofWork::kMaxCand, false,
+                                 true);
+        w.n_alt = sort_unique(w.alt_cand.data(), w.n_alt);
+        w.has_alt = w.n_alt > 0;
+      }
     }
   } else {
     for (int d = 0; d < 2 && w.n_cand < DofWork::kMaxCand; ++d) {
@@ -218,61 +347,28 @@ bool step1(const DofInput& in, Interface interface, DofWork& w, bool blocked) no
     n_bound = velocity_boundaries(in, s, bounds, 4);
   }
   if (w.n_cand == 0) return false;
-  std::sort(w.cand.begin(), w.cand.begin() + w.n_cand,
-            [](const Candidate& a, const Candidate& b) { return a.duration < b.duration; });
-  // distinct durations
-  int m = 1;
-  for (int i = 1; i < w.n_cand; ++i) {
-    if (w.cand[i].duration - w.cand[m - 1].duration > 1e-9 * (1.0 + w.cand[i].duration)) {
-      w.cand[m++] = w.cand[i];
-    }
-  }
-  w.n_cand = m;
+  const int m = w.n_cand = sort_unique(w.cand.data(), w.n_cand);
   const double tb = w.brake.duration;
   w.t_min = tb + w.cand[0].duration;
-  // the realizable durations are intervals whose ends are extremal profiles (or boundary
-  // durations); an interval between two consecutive ends is blocked when its midpoint is not
-  // realizable
-  double ends[DofWork::kMaxCand + 4];
-  int ne = 0;
-  for (int i = 0; i < m; ++i) ends[ne++] = w.cand[i].duration;
-  for (int i = 0; i < n_bound; ++i) {
-    if (bounds[i].duration > w.cand[0].duration) ends[ne++] = bounds[i].duration;
-  }
-  std::sort(ends, ends + ne);
-  for (int i = 0; blocked && i + 1 < ne && w.n_blocked < 4; ++i) {
-    const double lo = ends[i], hi = ends[i + 1];
-    if (hi - lo <= 1e-9 * (1.0 + hi)) continue;
-    Candidate c;
-    if (!fixed_duration(in, interface, s, 0.5 * (lo + hi), c, true)) {
-      if (w.n_blocked > 0 && std::abs(w.blocked_hi[w.n_blocked - 1] - lo) <= 1e-12 * (1 + lo)) {
-        w.blocked_hi[w.n_blocked - 1] = tb + hi;  // merge adjacent blocked pieces
-      } else {
-        w.blocked_lo[w.n_blocked] = tb + lo;
-        w.blocked_hi[w.n_blocked] = tb + hi;
-        ++w.n_blocked;
-      }
-    }
+  if (blocked)
+    blocked_between(in, interface, s, tb, w.cand.data(), m, bounds, n_bound, w.has_alt, w);
+  if (w.has_alt) {
+    const double last = tb + w.cand[m - 1].duration;
+    const double tba = w.alt_brake.duration;
+    const double alt_min = tba + w.alt_cand[0].duration;
+    w.alt_from = std::min(last, alt_min);
+    if (alt_min > last * (1 + 1e-12)) add_blocked(w, last, alt_min);
+    blocked_between(in, interface, w.alt_brake.end(), tba, w.alt_cand.data(), w.n_alt, bounds, 0,
+                    false, w);
   }
   return true;
 }
 
 bool step2(const DofInput& in, Interface interface, const DofWork& w, double total,
            Profile& out) noexcept {
-  const double T = total - w.brake.duration;
-  if (T < -1e-12) return false;
-  for (int i = 0; i < w.n_cand; ++i) {
-    if (std::abs(w.cand[i].duration - T) <= 1e-12 * (1.0 + T)) {
-      build(w.brake, w.cand[i], out);
-      return true;
-    }
-  }
-  Candidate c;
-  const KinState s = w.brake.end();
-  const bool ok = fixed_duration(in, interface, s, std::max(T, 0.0), c, true);
-  if (!ok) return false;
-  build(w.brake, c, out);
-  return true;
+  if (match_or_solve(in, interface, w.brake, w.cand.data(), w.n_cand, total, out)) return true;
+  return w.has_alt && total >= w.alt_from * (1 - 1e-12) &&
+         match_or_solve(in, interface, w.alt_brake, w.alt_cand.data(), w.n_alt, total, out);
 }
 
 namespace {
@@ -283,7 +379,11 @@ double next_realizable(const DofWork* work, std::size_t n, double T, const PlanO
     bool moved = false;
     for (std::size_t i = 0; i < n; ++i) {
       for (int k = 0; k < work[i].n_blocked; ++k) {
-        if (T > work[i].blocked_lo[k] && T < work[i].blocked_hi[k]) {
+        // within rounding of an end, the end's own extremal profile realizes T (matched in
+        // step 2 with the same tolerance): DoFs that reach equal minima by different arithmetic
+        // must not jump over a blocked interval
+        const double lo = work[i].blocked_lo[k], hi = work[i].blocked_hi[k];
+        if (T > lo + match_tol(lo) && T < hi - match_tol(hi)) {
           T = work[i].blocked_hi[k];
           moved = true;
         }
@@ -373,7 +473,8 @@ bool plan_phase(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWo
     out[i].n_brake = line.n_brake;
     // collinear but with components whose start is not on the scaled line (e.g. v0_i != u_i v0)
     const KinState e = out[i].end();
-    if (opt.interface == Interface::Position && std::abs(e.p - in[i].pt) > 1e-9 * (1 + std::abs(in[i].pt)))
+    if (opt.interface == Interface::Position &&
+        std::abs(e.p - in[i].pt) > 1e-9 * (1 + std::abs(in[i].pt)))
       return false;
   }
   duration = line.duration;
@@ -382,8 +483,8 @@ bool plan_phase(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWo
 
 }  // namespace
 
-Result plan(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* work,
-            Profile* out, double* independent, double& duration, OtgError& err) noexcept {
+Result plan(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* work, Profile* out,
+            double* independent, double& duration, OtgError& err) noexcept {
   err = {};
   duration = 0.0;
   if (!(opt.cycle > 0.0) || !std::isfinite(opt.cycle)) {

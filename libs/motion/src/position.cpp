@@ -8,12 +8,15 @@
 // expressed through one parameter x (and possibly w = sqrt(W(x))) after eliminating the
 // velocity (and, in step 2, the duration) equation by hand. The position equation then is a
 // polynomial in x, whose real roots are the family's profiles (Berscheid & Kroeger, RSS 2021,
-// profile families; the algebra here is ours). Each root is Newton-polished on the exact
-// integrated residual and the profile is checked against limits and the target before use.
+// profile families; the algebra here is ours). Its coefficients are closed-form expressions of
+// the inputs, expanded once by scripts/gen_otg_families.py into families_gen.hpp (the script
+// mirrors the dur() functions below). Each root is Newton-polished on the exact integrated
+// residual and the profile is checked against limits and the target before use.
 #include <algorithm>
 #include <cmath>
 
 #include "algebra.hpp"
+#include "families_gen.hpp"
 #include "trackpick/motion/otg_core.hpp"
 
 namespace trackpick::motion::detail {
@@ -66,10 +69,6 @@ template <>
 template <>
 Dual cst<Dual>(double v, const Dual&) {
   return {v, 0.0};
-}
-template <>
-Alg cst<Alg>(double v, const Alg& like) {
-  return {Lau::constant(v), Lau{}, like.w2};
 }
 
 template <class T>
@@ -126,7 +125,6 @@ struct Sink {
   bool first_only = false;  // step 2: stop at the first valid profile
   bool done() const { return n >= cap || (first_only && n > 0); }
 };
-
 
 // checks a numeric profile (oriented) and stores it (original orientation)
 bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, bool fixed_T) {
@@ -185,68 +183,88 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   hi += margin;
   Lau W;
   if constexpr (F::kHasW) W = f.w2(c);
-  const Alg x{Lau::monomial(1), Lau{}, &W};
-  const Alg w{Lau{}, Lau::constant(1.0), &W};
-  const Alg xi{Lau::monomial(-1), Lau{}, &W};
-  Alg t[7];
-  for (auto& e : t) e = cst<Alg>(0.0, x);
-  f.dur(c, x, w, xi, t);
-  const Alg r = end_position(c, F::kPattern, t, F::kActive, x) - c.pt;
-  Lau R = r.p;
-  if constexpr (F::kHasW) R = r.p * r.p - (r.q * r.q) * W;
-  if (R.hi < R.lo) return;
+  // the position residual P + Q w as polynomials (families_gen.hpp), squared out when w occurs:
+  // R = P^2 - Q^2 W
+  FamilyPoly fp;
+  F::poly(c, fp);
   double coef[kMaxDeg + 1];
-  const int deg = R.hi - R.lo;
-  for (int i = 0; i <= deg; ++i) coef[i] = R.c[R.lo + i];
+  int deg = fp.np - 1;
+  if (fp.nq > 0) {
+    const double wc[3] = {W.at(kE), W.at(kE + 1), W.at(kE + 2)};
+    deg = std::max(2 * fp.np - 2, 2 * fp.nq - 2 + 2);
+    for (int i = 0; i <= deg; ++i) coef[i] = 0.0;
+    for (int i = 0; i < fp.np; ++i) {
+      for (int k = 0; k < fp.np; ++k) coef[i + k] += fp.P[i] * fp.P[k];
+    }
+    for (int i = 0; i < fp.nq; ++i) {
+      for (int k = 0; k < fp.nq; ++k) {
+        const double qq = fp.Q[i] * fp.Q[k];
+        for (int m = 0; m < 3; ++m) coef[i + k + m] -= qq * wc[m];
+      }
+    }
+  } else {
+    for (int i = 0; i <= deg; ++i) coef[i] = fp.P[i];
+  }
+  if (deg < 0) return;
   double roots[kMaxDeg];
   const int nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
+  // exact residual (dual numbers: value and derivative) at x on branch sigma; fills the durations
+  auto eval = [&](double xv, double sigma, double& res, double& der, double* tn) {
+    Dual xd{xv, 1.0}, wd{0.0, 0.0}, xid{0.0, 0.0};
+    if constexpr (F::kHasW) {
+      const double wv = lau_eval(W, xv);
+      if (wv < -1e-9 * (1.0 + lau_mag(W, xv))) return false;
+      const double s = std::sqrt(std::max(0.0, wv));
+      wd = {sigma * s, s > 1e-150 ? sigma * lau_deriv(W, xv) / (2.0 * s) : 0.0};
+    }
+    if (xv != 0.0) xid = {1.0 / xv, -1.0 / (xv * xv)};
+    Dual td[7];
+    for (auto& e : td) e = {0.0, 0.0};
+    f.dur(c, xd, wd, xid, td);
+    const Dual pe = end_position(c, F::kPattern, td, F::kActive, xd);
+    res = pe.v - c.pt;
+    der = pe.d;
+    for (int i = 0; i < 7; ++i) tn[i] = td[i].v;
+    return true;
+  };
   for (int k = 0; k < nr && !sink.done(); ++k) {
-    for (int br = 0; br < (F::kHasW ? 2 : 1) && !sink.done(); ++br) {
-      const double sigma = br == 0 ? 1.0 : -1.0;
+    // the branch of w on which the root lies: P + sigma Q w = 0 (both when Q w vanishes there)
+    double s_first = 1.0;
+    int n_br = 1;
+    if constexpr (F::kHasW) {
+      const double xr = roots[k];
+      const double pv = poly_eval(fp.P, fp.np - 1, xr), qv = poly_eval(fp.Q, fp.nq - 1, xr);
+      const double qw = qv * std::sqrt(std::max(0.0, lau_eval(W, xr)));
+      const double rp = std::abs(pv + qw), rm = std::abs(pv - qw);
+      s_first = rp <= rm ? 1.0 : -1.0;
+      n_br = std::min(rp, rm) * 1e3 < std::max(rp, rm) ? 1 : 2;
+    }
+    for (int br = 0; br < n_br && !sink.done(); ++br) {
+      const double sigma = br == 0 ? s_first : -s_first;
       double xv = roots[k];
-      // Newton polish on the exact residual (dual numbers)
-      double tn[7];
-      bool ok = true;
-      for (int it = 0; it < 16; ++it) {
-        Dual xd{xv, 1.0}, wd{0.0, 0.0}, xid{0.0, 0.0};
-        if constexpr (F::kHasW) {
-          const double wv = lau_eval(W, xv);
-          if (wv < -1e-9 * (1.0 + lau_mag(W, xv))) {
-            ok = false;
-            break;
-          }
-          const double s = std::sqrt(std::max(0.0, wv));
-          wd = {sigma * s, s > 1e-150 ? sigma * lau_deriv(W, xv) / (2.0 * s) : 0.0};
-        }
-        if (xv != 0.0) xid = {1.0 / xv, -1.0 / (xv * xv)};
-        Dual td[7];
-        for (auto& e : td) e = {0.0, 0.0};
-        f.dur(c, xd, wd, xid, td);
-        const Dual pe = end_position(c, F::kPattern, td, F::kActive, xd);
-        const double res = pe.v - c.pt;
-        for (int i = 0; i < 7; ++i) tn[i] = td[i].v;
-        if (res == 0.0 || pe.d == 0.0 || !std::isfinite(pe.d)) break;
-        const double step = res / pe.d;
-        // damped Newton: halve the step until the exact residual improves
-        bool improved = false;
+      // damped Newton on the exact residual; stops when a full step no longer halves it
+      double tn[7], res, der;
+      if (!eval(xv, sigma, res, der, tn)) continue;
+      for (int it = 0; it < 12 && res != 0.0; ++it) {
+        if (der == 0.0 || !std::isfinite(der)) break;
+        const double step = res / der;
+        bool improved = false, fast = false;
         for (double damp = 1.0; damp > 1e-3 && !improved; damp *= 0.5) {
           const double xn = std::clamp(xv - damp * step, lo, hi);
           if (std::abs(xn - xv) <= 1e-16 * (1.0 + std::abs(xv))) break;
-          Dual xd2{xn, 0.0}, wd2{0.0, 0.0}, xid2{xn != 0.0 ? 1.0 / xn : 0.0, 0.0};
-          if constexpr (F::kHasW) wd2 = {sigma * std::sqrt(std::max(0.0, lau_eval(W, xn))), 0.0};
-          Dual td2[7];
-          for (auto& e : td2) e = {0.0, 0.0};
-          f.dur(c, xd2, wd2, xid2, td2);
-          const double res2 = end_position(c, F::kPattern, td2, F::kActive, xd2).v - c.pt;
+          double tn2[7], res2, der2;
+          if (!eval(xn, sigma, res2, der2, tn2)) continue;
           if (std::abs(res2) < std::abs(res)) {
             improved = true;
+            fast = damp == 1.0 && std::abs(res2) < 0.5 * std::abs(res);
             xv = xn;
-            for (int i = 0; i < 7; ++i) tn[i] = td2[i].v;
+            res = res2;
+            der = der2;
+            for (int i = 0; i < 7; ++i) tn[i] = tn2[i];
           }
         }
-        if (!improved) break;
+        if (!improved || !fast) break;
       }
-      if (!ok) continue;
       accept(c, F::kPattern, tn, sink, fixed_T);
     }
   }
@@ -258,6 +276,7 @@ constexpr unsigned b(int i) { return 1u << i; }
 
 // UDDU, no zero-jerk phase: a0 /x \ w2 / at   (x = first peak, second peak = sigma*w)
 struct S1None {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S1None(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(2) | b(6);
   static constexpr bool kHasW = true;
@@ -280,6 +299,7 @@ struct S1None {
 
 // UDDU, plateau at +A: a0 / A -- \ x / at   (x = second peak)
 struct S1Acc0 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S1Acc0(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(6);
   static constexpr bool kHasW = false;
@@ -294,8 +314,8 @@ struct S1Acc0 {
   void dur(const Ctx& c, const T& x, const T&, const T&, T* t) const {
     const double A = c.A, J = c.J;
     t[0] = cst<T>((A - c.a0) / J, x);
-    t[1] = (c.dv - (2 * A * A - c.a0 * c.a0 + c.at * c.at) / (2 * J) + x * x * (1.0 / J)) *
-           (1.0 / A);
+    t[1] =
+        (c.dv - (2 * A * A - c.a0 * c.a0 + c.at * c.at) / (2 * J) + x * x * (1.0 / J)) * (1.0 / A);
     t[2] = (A - x) * (1.0 / J);
     t[6] = (c.at - x) * (1.0 / J);
   }
@@ -303,6 +323,7 @@ struct S1Acc0 {
 
 // UDDU, plateau at -Am: a0 / x \ -Am -- / at   (x = first peak)
 struct S1Acc1 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S1Acc1(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(2) | b(5) | b(6);
   static constexpr bool kHasW = false;
@@ -326,6 +347,7 @@ struct S1Acc1 {
 
 // UDDU, both plateaus: a0 / A -- \ -Am -- / at   (x = first plateau duration)
 struct S1Acc01 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S1Acc01(c, o); }
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(5) | b(6);
   static constexpr bool kHasW = false;
@@ -342,9 +364,10 @@ struct S1Acc01 {
     t[0] = cst<T>((A - c.a0) / J, x);
     t[1] = x;
     t[2] = cst<T>((A + Am) / J, x);
-    t[5] = (A * x + ((A * A - c.a0 * c.a0) + (A * A - Am * Am) + (c.at * c.at - Am * Am)) / (2 * J) -
-            c.dv) *
-           (1.0 / Am);
+    t[5] =
+        (A * x + ((A * A - c.a0 * c.a0) + (A * A - Am * Am) + (c.at * c.at - Am * Am)) / (2 * J) -
+         c.dv) *
+        (1.0 / Am);
     t[6] = cst<T>((c.at + Am) / J, x);
   }
 };
@@ -397,6 +420,16 @@ void s1_vel(const Ctx& c, Sink& sink) {
 // \ h2 / (UDDU) or / h2 \ (UDUD); each h either a vertex or a plateau at the limit.
 template <bool kF1, bool kF2, bool kUdud2>
 struct S2Cruise {
+  static void poly(const Ctx& c, FamilyPoly& o) {
+    if constexpr (kF1 && kF2 && !kUdud2) poly_S2Cruise_110(c, o);
+    if constexpr (kF1 && kF2 && kUdud2) poly_S2Cruise_111(c, o);
+    if constexpr (kF1 && !kF2 && !kUdud2) poly_S2Cruise_100(c, o);
+    if constexpr (kF1 && !kF2 && kUdud2) poly_S2Cruise_101(c, o);
+    if constexpr (!kF1 && kF2 && !kUdud2) poly_S2Cruise_010(c, o);
+    if constexpr (!kF1 && kF2 && kUdud2) poly_S2Cruise_011(c, o);
+    if constexpr (!kF1 && !kF2 && !kUdud2) poly_S2Cruise_000(c, o);
+    if constexpr (!kF1 && !kF2 && kUdud2) poly_S2Cruise_001(c, o);
+  }
   static constexpr auto kPattern = kUdud2 ? kUdud : kUddu;
   static constexpr unsigned kActive =
       b(0) | b(2) | b(3) | b(4) | b(6) | (kF1 ? b(1) : 0u) | (kF2 ? b(5) : 0u);
@@ -471,10 +504,9 @@ struct S2Cruise {
   }
 };
 
-// a0 / x -- \ a2 / at : plateau at free level x, second peak a2 = x + sigma w
-struct S2PlateauFirst {
+// one plateau at a free level x in [-Am, A], the other ramp pair meets at x + sigma w
+struct S2FreePlateau {
   static constexpr auto kPattern = kUddu;
-  static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(6);
   static constexpr bool kHasW = true;
   static constexpr bool kHasInv = false;
   bool domain(const Ctx& c, double& lo, double& hi) const {
@@ -482,6 +514,12 @@ struct S2PlateauFirst {
     hi = c.A;
     return true;
   }
+};
+
+// a0 / x -- \ a2 / at : plateau at free level x, second peak a2 = x + sigma w
+struct S2PlateauFirst : S2FreePlateau {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauFirst(c, o); }
+  static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(6);
   Lau w2(const Ctx& c) const {
     return Lau::monomial(1, c.J * c.T - (c.at - c.a0)) +
            Lau::constant((c.at * c.at - c.a0 * c.a0) / 2.0 - c.J * c.dv);
@@ -498,16 +536,9 @@ struct S2PlateauFirst {
 };
 
 // a0 / a1 \ x -- / at : plateau at free level x, first peak a1 = x + sigma w
-struct S2PlateauSecond {
-  static constexpr auto kPattern = kUddu;
+struct S2PlateauSecond : S2FreePlateau {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauSecond(c, o); }
   static constexpr unsigned kActive = b(0) | b(2) | b(5) | b(6);
-  static constexpr bool kHasW = true;
-  static constexpr bool kHasInv = false;
-  bool domain(const Ctx& c, double& lo, double& hi) const {
-    lo = -c.Am;
-    hi = c.A;
-    return true;
-  }
   Lau w2(const Ctx& c) const {
     return Lau::monomial(1, (c.at - c.a0) - c.J * c.T) +
            Lau::constant(-(c.at * c.at - c.a0 * c.a0) / 2.0 + c.J * c.dv);
@@ -523,8 +554,9 @@ struct S2PlateauSecond {
   }
 };
 
-// a0 / a1 -- \ -Am -- / at : first plateau at a free level a1 = y - Am, second at the limit
-struct S2PlateauFreeLimit {
+// two plateaus, one at its limit, the other at a free level: y = the level's distance from the
+// other plateau (A + Am at most)
+struct S2TwoPlateaus {
   static constexpr auto kPattern = kUddu;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(5) | b(6);
   static constexpr bool kHasW = false;
@@ -535,6 +567,11 @@ struct S2PlateauFreeLimit {
     return true;
   }
   Lau w2(const Ctx&) const { return Lau{}; }
+};
+
+// a0 / a1 -- \ -Am -- / at : first plateau at a free level a1 = y - Am, second at the limit
+struct S2PlateauFreeLimit : S2TwoPlateaus {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauFreeLimit(c, o); }
   template <class T>
   void dur(const Ctx& c, const T& y, const T&, const T& yi, T* t) const {
     const double J = c.J, Am = c.Am;
@@ -544,25 +581,16 @@ struct S2PlateauFreeLimit {
     t[6] = cst<T>((c.at + Am) / J, y);
     const T rest = c.T - (t[0] + t[2] + t[6]);  // = t2 + t6
     // dv = (a1^2 - a0^2)/2J + a1 t2 + (a1^2 - Am^2)/2J - Am t6 + (at^2 - Am^2)/2J, t6 = rest - t2
-    const T stuff = (2.0 * (a1 * a1) - c.a0 * c.a0 - 2 * Am * Am + c.at * c.at) * (1.0 / (2 * J)) -
-                    Am * rest;
+    const T stuff =
+        (2.0 * (a1 * a1) - c.a0 * c.a0 - 2 * Am * Am + c.at * c.at) * (1.0 / (2 * J)) - Am * rest;
     t[1] = (c.dv - stuff) * yi;
     t[5] = rest - t[1];
   }
 };
 
 // a0 / A -- \ a2 -- / at : first plateau at the limit, second at a free level a2 = A - y
-struct S2PlateauLimitFree {
-  static constexpr auto kPattern = kUddu;
-  static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(5) | b(6);
-  static constexpr bool kHasW = false;
-  static constexpr bool kHasInv = true;
-  bool domain(const Ctx& c, double& lo, double& hi) const {
-    lo = 1e-9 * (c.A + c.Am);
-    hi = c.A + c.Am;
-    return true;
-  }
-  Lau w2(const Ctx&) const { return Lau{}; }
+struct S2PlateauLimitFree : S2TwoPlateaus {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2PlateauLimitFree(c, o); }
   template <class T>
   void dur(const Ctx& c, const T& y, const T&, const T& yi, T* t) const {
     const double J = c.J, A = c.A;
@@ -572,8 +600,8 @@ struct S2PlateauLimitFree {
     t[6] = (c.at - a2) * (1.0 / J);
     const T rest = c.T - (t[0] + t[2] + t[6]);  // = t2 + t6
     // dv = (A^2 - a0^2)/2J + A t2 + (A^2 - a2^2)/2J + a2 t6 + (at^2 - a2^2)/2J, t2 = rest - t6
-    const T stuff = (2 * A * A - c.a0 * c.a0 + c.at * c.at - 2.0 * (a2 * a2)) * (1.0 / (2 * J)) +
-                    A * rest;
+    const T stuff =
+        (2 * A * A - c.a0 * c.a0 + c.at * c.at - 2.0 * (a2 * a2)) * (1.0 / (2 * J)) + A * rest;
     t[5] = (stuff - c.dv) * yi;
     t[1] = rest - t[5];
   }
@@ -582,6 +610,7 @@ struct S2PlateauLimitFree {
 // four ramps, UDUD: a0 / a1 \ a2 / a3 \ at. The duration fixes a3 = a2 - a1 + k, and the
 // velocity equation is then linear in a2; parameter y = k - a1.
 struct S2FourRamps {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2FourRamps(c, o); }
   static constexpr auto kPattern = kUdud;
   static constexpr unsigned kActive = b(0) | b(2) | b(4) | b(6);
   static constexpr bool kHasW = false;
@@ -598,8 +627,8 @@ struct S2FourRamps {
     const double J = c.J, kk = k(c);
     const T a1 = kk - y;
     // 2 a1^2 + 4 a2 y + 2 y^2 = 2 J dv + a0^2 + at^2
-    const T a2 = (2 * J * c.dv + c.a0 * c.a0 + c.at * c.at - 2.0 * (a1 * a1) - 2.0 * (y * y)) *
-                 (0.25 * yi);
+    const T a2 =
+        (2 * J * c.dv + c.a0 * c.a0 + c.at * c.at - 2.0 * (a1 * a1) - 2.0 * (y * y)) * (0.25 * yi);
     const T a3 = a2 + y;  // a2 - a1 + k
     t[0] = (a1 - c.a0) * (1.0 / J);
     t[2] = (a1 - a2) * (1.0 / J);
@@ -610,6 +639,7 @@ struct S2FourRamps {
 
 // UDUD with the first plateau at +A: a0 / A -- \ x / a3 \ at ; (a3 - A)^2 = (x - A)^2 - K/2
 struct S2UdudAcc0 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2UdudAcc0(c, o); }
   static constexpr auto kPattern = kUdud;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(4) | b(6);
   static constexpr bool kHasW = true;
@@ -641,6 +671,7 @@ struct S2UdudAcc0 {
 
 // UDUD with the second plateau at +A: a0 / x \ a2 / A -- \ at ; (a2 - A)^2 = (x - A)^2 + K/2
 struct S2UdudAcc1 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2UdudAcc1(c, o); }
   static constexpr auto kPattern = kUdud;
   static constexpr unsigned kActive = b(0) | b(2) | b(4) | b(5) | b(6);
   static constexpr bool kHasW = true;
@@ -673,6 +704,7 @@ struct S2UdudAcc1 {
 // UDUD with both plateaus at +A: a0 / A -- \ a2 / A -- \ at ; x = first plateau duration,
 // (a2 - A)^2 = K2 + A^2 fixed by velocity and duration
 struct S2UdudAcc01 {
+  static void poly(const Ctx& c, FamilyPoly& o) { poly_S2UdudAcc01(c, o); }
   static constexpr auto kPattern = kUdud;
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(4) | b(5) | b(6);
   static constexpr bool kHasW = true;
@@ -709,30 +741,36 @@ void run_step1(const Ctx& c, Sink& s) {
   solve_family(c, S1Acc01{}, s, false);
 }
 
-void run_step2(const Ctx& c, Sink& s) {
-  solve_family(c, S2Cruise<true, true, false>{}, s, true);
-  solve_family(c, S2Cruise<false, true, false>{}, s, true);
-  solve_family(c, S2Cruise<true, false, false>{}, s, true);
-  solve_family(c, S2Cruise<false, false, false>{}, s, true);
-  solve_family(c, S2Cruise<true, true, true>{}, s, true);
-  solve_family(c, S2Cruise<false, true, true>{}, s, true);
-  solve_family(c, S2Cruise<true, false, true>{}, s, true);
-  solve_family(c, S2Cruise<false, false, true>{}, s, true);
-  solve_family(c, S2PlateauFirst{}, s, true);
-  solve_family(c, S2PlateauSecond{}, s, true);
-  solve_family(c, S2PlateauFreeLimit{}, s, true);
-  solve_family(c, S2PlateauLimitFree{}, s, true);
-  solve_family(c, S2FourRamps{}, s, true);
-  solve_family(c, S2UdudAcc0{}, s, true);
-  solve_family(c, S2UdudAcc1{}, s, true);
-  solve_family(c, S2UdudAcc01{}, s, true);
+// both directions family by family, the families that succeed most often first (counted on
+// the benchmark's 7-DoF problems); the first valid profile is taken
+void run_step2(const Ctx& up, const Ctx& down, Sink& s) {
+  auto both = [&](const auto& f) {
+    solve_family(up, f, s, true);
+    solve_family(down, f, s, true);
+  };
+  both(S2Cruise<false, false, false>{});
+  both(S2Cruise<true, true, false>{});
+  both(S2Cruise<true, true, true>{});
+  both(S2Cruise<false, false, true>{});
+  both(S2Cruise<false, true, false>{});
+  both(S2Cruise<true, false, false>{});
+  both(S2Cruise<true, false, true>{});
+  both(S2Cruise<false, true, true>{});
+  both(S2PlateauFirst{});
+  both(S2PlateauSecond{});
+  both(S2PlateauFreeLimit{});
+  both(S2PlateauLimitFree{});
+  both(S2FourRamps{});
+  both(S2UdudAcc1{});
+  both(S2UdudAcc0{});
+  both(S2UdudAcc01{});
 }
 
 // brings one side back inside the limits (oriented: upper side) as fast as the jerk allows:
 // -J (then hold at -Am) until ramping the acceleration back to zero ends at V, then +J until the
 // velocity is at or below V. Phases are pushed in the original orientation o.
-void brake_upper(double v, double a, double V, double A, double Am, double J, double o,
-                 Profile& b, bool inevitable) {
+void brake_upper(double v, double a, double V, double A, double Am, double J, double o, Profile& b,
+                 bool inevitable) {
   const bool over_a = a > A;
   const bool over_v = v > V || (inevitable && a > 0.0 && v + a * a / (2.0 * J) > V);
   if (!over_a && !over_v) return;
@@ -780,7 +818,33 @@ void brake_position(const DofInput& in, Profile& b, bool inevitable) {
 bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& out,
                     bool allow_fallback);
 
-int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap) {
+namespace {
+// the shortest duration the fixed-duration families realize, by doubling from hi then bisection
+// (realizable durations form [t, inf) here); false if none below 2^80 hi
+bool shortest_fixed(const DofInput& in, const KinState& s, double hi, Candidate& out) {
+  int k = 0;
+  while (!position_step2(in, s, hi, out, false) && k < 80) {
+    hi *= 2.0;
+    ++k;
+  }
+  if (k == 80) return false;
+  double lo = k == 0 ? 0.0 : hi / 2.0;
+  Candidate c;
+  for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if (position_step2(in, s, mid, c, false)) {
+      hi = mid;
+      out = c;
+    } else {
+      lo = mid;
+    }
+  }
+  return true;
+}
+}  // namespace
+
+int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap, bool search,
+                   bool loops) {
   Sink sink{out, cap};
   const bool at_target = std::abs(s.p - in.pt) <= 1e-15 * (1.0 + std::abs(in.pt)) &&
                          std::abs(s.v - in.vt) <= 1e-15 * (1.0 + std::abs(in.vt)) &&
@@ -792,37 +856,26 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
   if (at_target) {
     // at the target but moving: zero duration, or a loop that returns to the same state
     out[0] = Candidate{};
+    if (!loops) return 1;
     Sink loop{out + 1, cap - 1};
     for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), loop);
     int m = 1;
     for (int k = 0; k < loop.n; ++k) {
       if (out[1 + k].duration > 1e-12) out[m++] = out[1 + k];
     }
+    // the shortest loop is not always an extremal profile of the step-1 families (it can be
+    // UDUD-shaped): search it (from 1 us up: shorter "loops" would only be rounding)
+    if (m == 1 && cap > 1 && shortest_fixed(in, s, 1e-6, out[1])) m = 2;
     return m;
   }
   for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), sink);
-  if (sink.n == 0) {
-    // numerically degenerate (e.g. a target within 1e-10 of the start): the shortest duration
-    // the fixed-duration families realize, by doubling then bisection
-    double hi = 1e-9;
-    int k = 0;
-    while (!position_step2(in, s, hi, out[0], false) && k < 80) {
-      hi *= 2.0;
-      ++k;
-    }
-    if (k == 80) return 0;
-    double lo = k == 0 ? 0.0 : hi / 2.0;
-    Candidate c;
-    for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      if (position_step2(in, s, mid, c, false)) {
-        hi = mid;
-        out[0] = c;
-      } else {
-        lo = mid;
-      }
-    }
-    return 1;
+  // a start that overshoots a velocity limit once a is ramped to zero has no direct motion
+  // except the families' (a stays of one sign); the caller brakes first
+  const double vz = s.v + s.a * std::abs(s.a) / (2.0 * in.jmax);
+  const bool overshoots = (s.a > 0.0 && vz > in.vmax) || (s.a < 0.0 && vz < in.vmin);
+  if (sink.n == 0 && search && !overshoots) {
+    // numerically degenerate (e.g. a target within 1e-10 of the start)
+    return shortest_fixed(in, s, 1e-9, out[0]) ? 1 : 0;
   }
   return sink.n;
 }
@@ -854,12 +907,12 @@ bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& 
     out.duration = T;
     return true;
   }
-  for (int dir = 0; dir < 2; ++dir) {
+  {
     Sink sink{&out, 1};
     sink.first_only = true;
-    Ctx c = make_ctx(in, s, dir == 0);
-    c.T = T;
-    run_step2(c, sink);
+    Ctx up = make_ctx(in, s, true), down = make_ctx(in, s, false);
+    up.T = down.T = T;
+    run_step2(up, down, sink);
     if (sink.n > 0) return true;
   }
   if (!allow_fallback) return false;
@@ -882,7 +935,10 @@ bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& 
       out.duration = T;
       return true;
     }
-    if (tm > T) lo = mid; else hi = mid;
+    if (tm > T)
+      lo = mid;
+    else
+      hi = mid;
     if (hi - lo <= 1e-16) break;
   }
   const double tm = scaled_min(in, s, hi, c);

@@ -9,13 +9,13 @@
 namespace trackpick::motion {
 
 /// Result of an OTG call. Errors are negative (the CLI prints these values).
-enum class [[nodiscard]] Result : int {
-  Working = 0,                  ///< trajectory running, output valid
-  Finished = 1,                 ///< target reached at the end of this cycle
-  ErrorInvalidInput = -100,     ///< see OtgError for the DoF and field
-  ErrorTrajectoryDuration = -101,  ///< duration beyond the supported 1e7 s
-  ErrorSynchronization = -110,  ///< no common duration could be realized by every DoF
-  ErrorNumerical = -111,        ///< no valid profile found (numerical failure)
+enum class [[nodiscard]] Result : int{
+    Working = 0,                     ///< trajectory running, output valid
+    Finished = 1,                    ///< target reached at the end of this cycle
+    ErrorInvalidInput = -100,        ///< see OtgError for the DoF and field
+    ErrorTrajectoryDuration = -101,  ///< duration beyond the supported 1e7 s
+    ErrorSynchronization = -110,     ///< no common duration could be realized by every DoF
+    ErrorNumerical = -111,           ///< no valid profile found (numerical failure)
 };
 
 /// True for error results.
@@ -77,9 +77,18 @@ struct DofWork {
   Profile brake;  // brake prefix only (may be empty), ends at the main part's start
   int n_cand = 0;
   std::array<Candidate, kMaxCand> cand;  // sorted by duration after step 1
+  static constexpr int kMaxBlocked = 6;
   int n_blocked = 0;
-  std::array<double, 4> blocked_lo{}, blocked_hi{};  // total-duration blocked intervals (lo, hi)
+  std::array<double, kMaxBlocked> blocked_lo{}, blocked_hi{};  // total-duration blocked (lo, hi)
   double t_min = 0.0;  // total minimum duration (brake + main)
+  // a start that will inevitably overshoot a velocity limit unless it reaches the target first:
+  // the direct motions above are bounded in duration, longer ones brake first (alternative part,
+  // used for total durations >= alt_from)
+  bool has_alt = false;
+  double alt_from = 0.0;
+  Profile alt_brake;
+  int n_alt = 0;
+  std::array<Candidate, kMaxCand> alt_cand;
 };
 
 struct PlanOptions {
@@ -103,8 +112,8 @@ bool step2(const DofInput& in, Interface interface, const DofWork& w, double tot
 
 /// Plans all DoFs. `work` and `out` have n entries; `independent` receives per-DoF minimum
 /// durations. Real-time safe.
-Result plan(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* work,
-            Profile* out, double* independent, double& duration, OtgError& err) noexcept;
+Result plan(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* work, Profile* out,
+            double* independent, double& duration, OtgError& err) noexcept;
 
 }  // namespace detail
 }  // namespace trackpick::motion
