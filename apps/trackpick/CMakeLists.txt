@@ -1,6 +1,6 @@
 # one CLI, one source file per subcommand group (cmd_*.cpp), each registering itself
 file(GLOB TRACKPICK_CMD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(trackpick main.cpp command.cpp ${TRACKPICK_CMD_SOURCES})
+add_executable(trackpick main.cpp command.cpp sim_scenes.cpp ${TRACKPICK_CMD_SOURCES})
 target_include_directories(trackpick PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(trackpick PRIVATE trackpick_warnings CLI11::CLI11 nlohmann_json::nlohmann_json)
 foreach(layer IN LISTS TRACKPICK_LAYERS)

@@ -11,6 +11,7 @@
 #include <numbers>
 
 #include "command.hpp"
+#include "sim_scenes.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/perception/calibration.hpp"
 #include "trackpick/perception/evaluation.hpp"
@@ -47,7 +48,11 @@ struct BuildDbArgs {
 };
 
 struct RecognizeArgs {
-  std::string db, snapshot, overlay, json;
+  std::string db, snapshot, overlay, json, cell;
+  bool sim = false, no_belt_prior = false;
+  std::uint64_t seed = 1;
+  std::size_t index = 0;
+  int min_parts = 1, max_parts = 1;
 };
 
 struct EvalArgs {
@@ -55,6 +60,8 @@ struct EvalArgs {
   std::size_t scenes = 200;
   std::uint64_t seed = 1;
   int min_parts = 1, max_parts = 3;
+  bool sim = false, no_belt_prior = false;
+  std::string cell;
 };
 
 struct CalibArgs {
@@ -95,20 +102,40 @@ void run_build_db(const BuildDbArgs& a) {
 void run_recognize(const RecognizeArgs& a) {
   const tp::ModelDb db = tp::load_model_db(a.db);
   namespace fs = std::filesystem;
-  const fs::path dir(a.snapshot);
-  const std::string cam_path = fs::exists(dir / "camera.yaml") ? (dir / "camera.yaml").string() : (dir / "kinect.yaml").string();
-  if (!fs::exists(cam_path)) throw trackpick::Error(a.snapshot + ": no camera.yaml (intrinsics, T_base_camera)");
-  const tp::CameraFile cam = tp::load_camera_file(cam_path);
   tp::RgbdFrame frame;
-  frame.depth = tp::read_depth_png_mm((dir / "kinect_depth.png").string());
-  if (fs::exists(dir / "kinect_rgb.png")) frame.rgb = tp::read_rgb((dir / "kinect_rgb.png").string());
-  frame.intrinsics = cam.intrinsics;
-  frame.T_base_camera = cam.T_base_camera;
   tp::RecognizerConfig cfg;
-  if (cam.has_working_area) {
-    cfg.area_min = cam.area_min;
-    cfg.area_max = cam.area_max;
+  fs::path dir;
+  if (a.sim) {
+    trackpick::app::SimSceneConfig sc;
+    sc.cell_file = a.cell;
+    sc.min_parts = a.min_parts;
+    sc.max_parts = std::max(a.min_parts, a.max_parts);
+    trackpick::app::SimSceneSource source(db.models, sc, a.seed);
+    const tp::LabelledScene s = source.scene(a.index);
+    for (const auto& p : s.parts) {
+      const Eigen::Vector3d t = p.T_base_part.translation(), r = trackpick::rotation_vector(p.T_base_part.linear());
+      std::printf("placed %-16s stable pose %d p = (%.4f, %.4f, %.4f) m rotvec = (%.4f, %.4f, %.4f) rad\n", p.type.c_str(),
+                  p.stable_pose_id, t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
+    }
+    frame = s.frame;
+    cfg = source.recognizer_config();
+    dir = fs::current_path();
+  } else {
+    if (a.snapshot.empty()) throw trackpick::Error("recognize: give --snapshot DIR or --sim");
+    dir = fs::path(a.snapshot);
+    const std::string cam_path = fs::exists(dir / "camera.yaml") ? (dir / "camera.yaml").string() : (dir / "kinect.yaml").string();
+    if (!fs::exists(cam_path)) throw trackpick::Error(a.snapshot + ": no camera.yaml (intrinsics, T_base_camera)");
+    const tp::CameraFile cam = tp::load_camera_file(cam_path);
+    frame.depth = tp::read_depth_png_mm((dir / "kinect_depth.png").string());
+    if (fs::exists(dir / "kinect_rgb.png")) frame.rgb = tp::read_rgb((dir / "kinect_rgb.png").string());
+    frame.intrinsics = cam.intrinsics;
+    frame.T_base_camera = cam.T_base_camera;
+    if (cam.has_working_area) {
+      cfg.area_min = cam.area_min;
+      cfg.area_max = cam.area_max;
+    }
   }
+  cfg.belt_prior = !a.no_belt_prior;
   tp::Recognizer rec(db, cfg);
   const tp::RecognitionResult res = rec.recognize(frame, true);
   std::printf("%zu detections in %.1f ms (segmentation %.1f ms, belt plane %s)\n", res.detections.size(), res.processing_time_ms,
@@ -162,18 +189,33 @@ void print_metrics(const char* name, const tp::RecognitionMetrics& m) {
 void run_eval(const EvalArgs& a) {
   const tp::ModelDb db = tp::load_model_db(a.db);
   const tp::MeshUnits units = tp::parse_units(a.units);
-  if (units != db.params.units) {
+  if (!a.sim && units != db.params.units) {
     std::fprintf(stderr, "note: DB was built with --units %s, scenes use --units %s\n", tp::units_name(db.params.units), a.units.c_str());
   }
-  tp::SyntheticSceneConfig sc;
-  sc.min_parts = a.min_parts;
-  sc.max_parts = a.max_parts;
-  tp::SyntheticSceneSource source(tp::scene_models(a.models, units), sc, a.seed);
-  tp::Recognizer rec(db, tp::RecognizerConfig{});
-  const tp::EvaluationReport rep = tp::evaluate_recognition(rec, source, a.scenes, [](std::size_t d, std::size_t n) {
+  std::unique_ptr<tp::SceneSource> source;
+  tp::RecognizerConfig cfg;
+  if (a.sim) {
+    trackpick::app::SimSceneConfig sc;
+    sc.cell_file = a.cell;
+    sc.min_parts = a.min_parts;
+    sc.max_parts = a.max_parts;
+    auto sim = std::make_unique<trackpick::app::SimSceneSource>(db.models, sc, a.seed);
+    cfg = sim->recognizer_config();
+    source = std::move(sim);
+  } else {
+    if (a.models.empty()) throw trackpick::Error("eval recognition: give --models DIR (synthetic scenes) or --sim");
+    tp::SyntheticSceneConfig sc;
+    sc.min_parts = a.min_parts;
+    sc.max_parts = a.max_parts;
+    source = std::make_unique<tp::SyntheticSceneSource>(tp::scene_models(a.models, units), sc, a.seed);
+  }
+  cfg.belt_prior = !a.no_belt_prior;
+  tp::Recognizer rec(db, cfg);
+  const tp::EvaluationReport rep = tp::evaluate_recognition(rec, *source, a.scenes, [](std::size_t d, std::size_t n) {
     progress_bar(d, n, "scenes");
   });
-  std::printf("source: %s\nscenes: %zu, descriptor %s\n", rep.source.c_str(), rep.scenes, tp::descriptor_name(db.params.descriptor));
+  std::printf("source: %s\nscenes: %zu, descriptor %s, belt prior %s\n", rep.source.c_str(), rep.scenes,
+              tp::descriptor_name(db.params.descriptor), cfg.belt_prior ? "on" : "off");
   print_metrics("all", rep.overall);
   for (const auto& [name, m] : rep.per_type) print_metrics(name.c_str(), m);
   std::printf("latency per frame: p50 %.1f ms, p99 %.1f ms, max %.1f ms (single thread)\n", rep.latency_ms.p50, rep.latency_ms.p99,
@@ -294,9 +336,17 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
   }
   {
     auto args = std::make_shared<RecognizeArgs>();
-    auto* c = root.add_subcommand("recognize", "recognize parts in a Kinect snapshot (kinect_depth.png, kinect_rgb.png, camera.yaml)");
+    auto* c = root.add_subcommand("recognize", "recognize parts in a Kinect snapshot (kinect_depth.png, kinect_rgb.png, camera.yaml) or in the simulated cell");
     c->add_option("--db", args->db, "model DB")->required();
-    c->add_option("--snapshot", args->snapshot, "snapshot folder")->required();
+    auto* snap = c->add_option("--snapshot", args->snapshot, "snapshot folder");
+    auto* simf = c->add_flag("--sim", args->sim, "render a scene in the simulated cell (MuJoCo Kinect) instead");
+    snap->excludes(simf);
+    c->add_option("--seed", args->seed, "scene seed (--sim)");
+    c->add_option("--parts", args->min_parts, "parts on the belt (--sim; default 1)")->check(CLI::Range(1, 3));
+    c->add_option("--index", args->index, "scene index (--sim; `eval recognition --sim --seed S` scene N is --seed S --index N --parts 1 --max-parts 3)");
+    c->add_option("--max-parts", args->max_parts, "up to this many parts (--sim; default --parts)")->check(CLI::Range(1, 3));
+    c->add_option("--cell", args->cell, "cell file (--sim; default $TRACKPICK_DATA/cell.yaml)");
+    c->add_flag("--no-belt-prior", args->no_belt_prior, "descriptor hypotheses only (no stable-pose search on the belt)");
     c->add_option("--overlay", args->overlay, "overlay PNG (default SNAPSHOT/recognition_overlay.png)");
     c->add_option("--json", args->json, "write detections as JSON");
     c->callback([args] { run_recognize(*args); });
@@ -306,7 +356,10 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
     auto args = std::make_shared<EvalArgs>();
     auto* c = ev->add_subcommand("recognition", "recognition accuracy and latency on rendered scenes");
     c->add_option("--db", args->db, "model DB")->required();
-    c->add_option("--models", args->models, "folder of the meshes to place in the scenes")->required();
+    c->add_option("--models", args->models, "folder of the meshes to place in the synthetic scenes");
+    c->add_flag("--sim", args->sim, "render the scenes in the simulated cell (MuJoCo Kinect, the cell's parts)");
+    c->add_option("--cell", args->cell, "cell file (--sim; default $TRACKPICK_DATA/cell.yaml)");
+    c->add_flag("--no-belt-prior", args->no_belt_prior, "descriptor hypotheses only (no stable-pose search on the belt)");
     c->add_option("--units", args->units, "mesh units: mm | m")->check(CLI::IsMember({"mm", "m"}));
     c->add_option("--scenes", args->scenes, "number of scenes")->required();
     c->add_option("--seed", args->seed, "scene seed")->required();

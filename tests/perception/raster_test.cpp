@@ -57,7 +57,7 @@ TEST(Raster, BackProjectedViewMatchesTheMesh) {
 
   // with the Kinect noise model the error is of the noise's size: σ_z(0.9 m) ≈ 1.2 mm + quantization
   DepthImage noisy = d;
-  apply_kinect_noise(noisy, KinectNoiseModel{}, 42);
+  apply_kinect_noise(noisy, K, KinectNoiseModel{}, 42);
   const auto np = back_project(noisy, K);
   ASSERT_GT(np.size(), pts.size() / 2);
   std::vector<double> err;

@@ -6,6 +6,7 @@
 #include "support/seed.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/perception/evaluation.hpp"
+#include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/perception/recognizer.hpp"
 #include "trackpick/perception/scene_source.hpp"
 
@@ -42,7 +43,7 @@ RgbdFrame belt_only_frame(bool noise) {
   f.T_base_camera = default_synthetic_camera();
   RasterDepthRenderer r;
   r.render({{&belt, Pose::Identity()}}, f.intrinsics, f.T_base_camera, f.depth);
-  if (noise) apply_kinect_noise(f.depth, KinectNoiseModel{}, 5);
+  if (noise) apply_kinect_noise(f.depth, f.intrinsics, KinectNoiseModel{}, 5);
   return f;
 }
 }  // namespace
@@ -74,9 +75,9 @@ TEST_F(Recognition, RecognizesTypeAndPoseInSyntheticScenes) {
   const std::size_t n = test::test_scale(6);
   const EvaluationReport rep = evaluate_recognition(*rec_, source, n);
   ASSERT_GE(rep.overall.parts, n);
-  // measured 10/13 on this seed (the misses are boxes seen face-on, reported "unknown"); the
-  // issue's 99% goal is not reached yet, see the README. Never a wrong type:
-  EXPECT_GE(rep.overall.type_accuracy, 0.7) << rep.json();
+  // measured 11/13 on this seed with the belt prior (the misses are L-brackets reported
+  // "unknown"). Never a wrong type:
+  EXPECT_GE(rep.overall.type_accuracy, 0.8) << rep.json();
   EXPECT_EQ(rep.overall.wrong_type, 0u) << rep.json();
   EXPECT_LT(rep.overall.translation_error_mm.p50, 4.0) << rep.json();
   EXPECT_LT(rep.overall.rotation_error_deg.p50, 3.0) << rep.json();
@@ -109,4 +110,31 @@ TEST_F(Recognition, MismatchedIntrinsicsAreRefused) {
   RgbdFrame f = belt_only_frame(false);
   f.intrinsics.width = 320;
   EXPECT_THROW((void)rec_->recognize(f), Error);
+}
+
+TEST_F(Recognition, HalFrameKeepsDepthIntrinsicsAndExtrinsics) {
+  hal::RgbdFrame in;
+  in.intrinsics = {4, 3, 500.0, 501.0, 1.5, 1.0};
+  in.depth.resize(4, 3);
+  in.depth.data[5] = 1.25f;
+  in.stamp_ns = 2'000'000'000;
+  const Pose T = Pose(Eigen::Translation3d(0.1, 0.2, 0.9)) * Pose(Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitX()));
+  const RgbdFrame f = from_hal(in, T);
+  EXPECT_EQ(f.depth.width, 4);
+  EXPECT_EQ(f.depth.height, 3);
+  EXPECT_FLOAT_EQ(f.depth.at(1, 1), 1.25f);
+  EXPECT_DOUBLE_EQ(f.intrinsics.fy, 501.0);
+  EXPECT_EQ(f.intrinsics.width, 4);
+  EXPECT_DOUBLE_EQ(f.stamp_s, 2.0);
+  EXPECT_TRUE(f.T_base_camera.isApprox(T));
+}
+
+TEST_F(Recognition, BeltConfigBoxesTheBeltTop) {
+  const Pose T_base_belt = Pose(Eigen::Translation3d(0.0, 0.42, 0.30));
+  const RecognizerConfig c = belt_recognizer_config(T_base_belt, -0.5, 0.5, 0.14);
+  EXPECT_NEAR(c.area_min.y(), 0.28, 1e-12);
+  EXPECT_NEAR(c.area_max.y(), 0.56, 1e-12);
+  EXPECT_LT(c.area_min.z(), 0.30);  // the belt plane itself is inside (RANSAC needs it)
+  EXPECT_NEAR(c.area_max.z(), 0.50, 1e-12);
+  EXPECT_TRUE(c.belt_normal_base.isApprox(Eigen::Vector3d::UnitZ()));
 }

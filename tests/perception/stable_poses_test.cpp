@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdlib>
 #include <numbers>
+#include <string>
 
 #include "trackpick/perception/stable_poses.hpp"
 
@@ -61,4 +64,17 @@ TEST(Symmetry, RotationErrorIsMinimumOverSymmetries) {
   EXPECT_LT(symmetric_rotation_error(box, flipped, R), 1e-6);
   const Eigen::Matrix3d off = R * Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   EXPECT_NEAR(symmetric_rotation_error(box, off, R), 0.05, 1e-6);
+}
+
+TEST(Symmetry, HexagonalBarHasTwelveRotations) {
+  // the shipped hex bar (data/parts): 6 turns about its axis times the half turn across it; a
+  // square-ish near miss (36° or 72° about the axis) must not count
+  const std::string path = std::string(std::getenv("TRACKPICK_DATA") ? std::getenv("TRACKPICK_DATA") : "data") + "/parts/hexbar.stl";
+  const Symmetry hex = find_symmetries(load_mesh(path, MeshUnits::metres));
+  EXPECT_FALSE(hex.continuous);
+  ASSERT_EQ(hex.discrete.size(), 12u);
+  for (const auto& S : hex.discrete) {
+    const double deg = Eigen::AngleAxisd(S).angle() * 180.0 / std::numbers::pi;
+    EXPECT_NEAR(std::remainder(deg, 60.0), 0.0, 1e-3) << deg;
+  }
 }

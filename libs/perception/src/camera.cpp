@@ -1,4 +1,5 @@
 #include "trackpick/perception/camera.hpp"
+#include "trackpick/perception/hal_frame.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -98,6 +99,39 @@ void save_camera_file(const std::string& path, const CameraFile& cam) {
       << "]\n  max: [" << cam.area_max.x() << ", " << cam.area_max.y() << ", " << cam.area_max.z() << "]\n";
   }
   if (!f) throw Error(path + ": write failed");
+}
+
+}  // namespace trackpick::perception
+
+namespace trackpick::perception {
+
+Intrinsics from_hal(const hal::Intrinsics& K) {
+  Intrinsics out;
+  out.fx = K.fx;
+  out.fy = K.fy;
+  out.cx = K.cx;
+  out.cy = K.cy;
+  out.width = K.width;
+  out.height = K.height;
+  return out;
+}
+
+void from_hal(const hal::RgbdFrame& in, const Pose& T_base_kinect, RgbdFrame& out) {
+  out.intrinsics = from_hal(in.intrinsics);
+  out.T_base_camera = T_base_kinect;
+  out.stamp_s = static_cast<double>(in.stamp_ns) * 1e-9;
+  out.depth.width = in.depth.width;
+  out.depth.height = in.depth.height;
+  out.depth.z_m.assign(in.depth.data.begin(), in.depth.data.end());
+  out.rgb.width = in.rgb.width;
+  out.rgb.height = in.rgb.height;
+  out.rgb.rgb.assign(in.rgb.data.begin(), in.rgb.data.end());
+}
+
+RgbdFrame from_hal(const hal::RgbdFrame& in, const Pose& T_base_kinect) {
+  RgbdFrame out;
+  from_hal(in, T_base_kinect, out);
+  return out;
 }
 
 }  // namespace trackpick::perception

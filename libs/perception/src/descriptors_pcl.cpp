@@ -75,6 +75,22 @@ std::vector<float> normalized(const Sig& s) {
   }
   return v;
 }
+// CVFH and OUR-CVFH share their smooth-region settings (assumed: one normal radius, 5°)
+template <typename Estimator>
+void clustered_vfh(Estimator& est, const pcl::PointCloud<pcl::PointXYZ>::Ptr& pts, const pcl::PointCloud<pcl::Normal>::Ptr& nrm,
+                   const pcl::search::KdTree<pcl::PointXYZ>::Ptr& tree, double normal_radius_m, std::vector<std::vector<float>>& out) {
+  est.setInputCloud(pts);
+  est.setInputNormals(nrm);
+  est.setSearchMethod(tree);
+  est.setViewPoint(0, 0, 0);
+  est.setClusterTolerance(static_cast<float>(normal_radius_m));
+  est.setEPSAngleThreshold(static_cast<float>(5.0 * std::numbers::pi / 180.0));
+  est.setCurvatureThreshold(1.0f);
+  est.setNormalizeBins(false);
+  pcl::PointCloud<pcl::VFHSignature308> sig;
+  est.compute(sig);
+  for (const auto& s : sig) out.push_back(normalized<pcl::VFHSignature308, 308>(s));
+}
 }  // namespace
 
 std::vector<std::vector<float>> compute_descriptors(const OrientedCloud& cloud, DescriptorType type,
@@ -107,33 +123,13 @@ std::vector<std::vector<float>> compute_descriptors(const OrientedCloud& cloud, 
     }
     case DescriptorType::cvfh: {
       pcl::CVFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> est;
-      est.setInputCloud(pts);
-      est.setInputNormals(nrm);
-      est.setSearchMethod(tree);
-      est.setViewPoint(0, 0, 0);
-      est.setClusterTolerance(static_cast<float>(normal_radius_m));  // assumed: one normal radius
-      est.setEPSAngleThreshold(static_cast<float>(5.0 * std::numbers::pi / 180.0));
-      est.setCurvatureThreshold(1.0f);
-      est.setNormalizeBins(false);
-      pcl::PointCloud<pcl::VFHSignature308> sig;
-      est.compute(sig);
-      for (const auto& s : sig) out.push_back(normalized<pcl::VFHSignature308, 308>(s));
+      clustered_vfh(est, pts, nrm, tree, normal_radius_m, out);
       break;
     }
     case DescriptorType::our_cvfh: {
       pcl::OURCVFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::VFHSignature308> est;
-      est.setInputCloud(pts);
-      est.setInputNormals(nrm);
-      est.setSearchMethod(tree);
-      est.setViewPoint(0, 0, 0);
-      est.setClusterTolerance(static_cast<float>(normal_radius_m));
-      est.setEPSAngleThreshold(static_cast<float>(5.0 * std::numbers::pi / 180.0));
-      est.setCurvatureThreshold(1.0f);
-      est.setNormalizeBins(false);
       est.setAxisRatio(0.8f);
-      pcl::PointCloud<pcl::VFHSignature308> sig;
-      est.compute(sig);
-      for (const auto& s : sig) out.push_back(normalized<pcl::VFHSignature308, 308>(s));
+      clustered_vfh(est, pts, nrm, tree, normal_radius_m, out);
       break;
     }
     case DescriptorType::esf: {

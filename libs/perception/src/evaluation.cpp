@@ -3,6 +3,8 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "trackpick/common/error.hpp"
 #include <limits>
@@ -19,6 +21,21 @@ void finish(RecognitionMetrics& m, const Samples& s) {
   m.type_accuracy = m.parts > 0 ? static_cast<double>(m.correct_type) / static_cast<double>(m.parts) : 0.0;
   m.translation_error_mm = summarize(s.t_mm);
   m.rotation_error_deg = summarize(s.r_deg);
+}
+
+// the same face rests on the belt, up to the part's symmetry
+bool same_stable_pose(const ModelEntry& e, int a, int b) {
+  if (a == b) return true;
+  const int n = static_cast<int>(e.stable_poses.size());
+  if (a < 0 || b < 0 || a >= n || b >= n) return false;
+  const Eigen::Vector3d na = e.stable_poses[static_cast<std::size_t>(a)].normal_part.normalized();
+  const Eigen::Vector3d nb = e.stable_poses[static_cast<std::size_t>(b)].normal_part.normalized();
+  const Eigen::Vector3d axis = e.symmetry.axis.normalized();
+  for (const auto& S : e.symmetry.discrete) {
+    const Eigen::Vector3d m = S * na;
+    if (e.symmetry.continuous ? std::abs(m.dot(axis) - nb.dot(axis)) < 1e-3 : m.dot(nb) > 1.0 - 1e-6) return true;
+  }
+  return false;
 }
 
 nlohmann::json summary_json(const Summary& s) {
@@ -60,6 +77,7 @@ EvaluationReport evaluate_recognition(Recognizer& recognizer, SceneSource& sourc
   std::map<std::string, Samples> per;
   std::vector<double> latency;
   for (const auto& m : db.models) rep.per_type[m.name];
+  static const bool debug = std::getenv("TRACKPICK_PERCEPTION_DEBUG") != nullptr;
   for (std::size_t s = 0; s < scenes; ++s) {
     const LabelledScene sc = source.scene(s);
     const RecognitionResult res = recognizer.recognize(sc.frame);
@@ -95,6 +113,7 @@ EvaluationReport evaluate_recognition(Recognizer& recognizer, SceneSource& sourc
       used[static_cast<std::size_t>(best)] = true;
       const Detection& d = res.detections[static_cast<std::size_t>(best)];
       if (d.model_index < 0) {
+        if (debug) std::fprintf(stderr, "scene %zu: %s (stable pose %d) unknown, confidence %.2f\n", s, e.name.c_str(), p.stable_pose_id, d.confidence);
         ++rep.overall.unknown;
         ++mt.unknown;
         continue;
@@ -106,13 +125,14 @@ EvaluationReport evaluate_recognition(Recognizer& recognizer, SceneSource& sourc
       }
       ++rep.overall.correct_type;
       ++mt.correct_type;
-      if (d.stable_pose_id == p.stable_pose_id) {
+      if (same_stable_pose(e, d.stable_pose_id, p.stable_pose_id)) {
         ++rep.overall.stable_pose_correct;
         ++mt.stable_pose_correct;
       }
       const double t_mm = 1000.0 * (d.T_base_part * e.mass.com - com_true).norm();
       const double r_deg = 180.0 / std::numbers::pi *
                            symmetric_rotation_error(e.symmetry, d.T_base_part.linear(), p.T_base_part.linear());
+      if (debug && (t_mm > 5.0 || r_deg > 5.0)) std::fprintf(stderr, "scene %zu: %s pose error %.1f mm %.1f deg\n", s, e.name.c_str(), t_mm, r_deg);
       all.t_mm.push_back(t_mm);
       all.r_deg.push_back(r_deg);
       per[e.name].t_mm.push_back(t_mm);

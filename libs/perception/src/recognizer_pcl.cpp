@@ -20,6 +20,7 @@
 #include "trackpick/common/error.hpp"
 #include "trackpick/perception/depth_renderer.hpp"
 #include "trackpick/perception/descriptors.hpp"
+#include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/perception/recognizer.hpp"
 
 namespace trackpick::perception {
@@ -33,6 +34,7 @@ struct ModelSearch {
   float cell = 0.002f;  // assumed: 2 mm cells (the point-to-plane residual uses the exact normal)
   Eigen::Vector3i dims = Eigen::Vector3i::Zero();
   std::vector<std::int32_t> nearest;  // sample index per cell
+  std::vector<Eigen::Vector3f> check_points, check_normals;  // sparse surface samples for a quick visibility check
 };
 
 struct Hypothesis {
@@ -48,12 +50,78 @@ Pose exp_se3(const Vector6d& x) {  // (ω, t) small update
   T.translation() = x.tail<3>();
   return T;
 }
+
+// one stable pose per class of poses equal up to the part's symmetry (they differ by a yaw only)
+struct BeltPose {
+  int stable_id = -1;
+  Pose T_plane_part = Pose::Identity();
+  double top_m = 0;       // highest point above the belt
+  bool yaw_free = false;  // continuous symmetry about the vertical: one yaw is enough
+};
+
+std::vector<BeltPose> belt_poses(const ModelEntry& e) {
+  std::vector<BeltPose> out;
+  std::vector<Eigen::Matrix3d> syms = e.symmetry.discrete;
+  if (syms.empty()) syms.push_back(Eigen::Matrix3d::Identity());
+  const Eigen::Vector3d a = e.symmetry.axis.normalized();
+  for (std::size_t i = 0; i < e.stable_poses.size(); ++i) {
+    const Eigen::Vector3d n = e.stable_poses[i].normal_part.normalized();
+    bool dup = false;
+    for (const BeltPose& r : out) {
+      const Eigen::Vector3d nr = e.stable_poses[static_cast<std::size_t>(r.stable_id)].normal_part.normalized();
+      for (const auto& S : syms) {
+        const Eigen::Vector3d m = S * nr;
+        dup = dup || (e.symmetry.continuous ? std::abs(m.dot(a) - n.dot(a)) < 1e-3 : m.dot(n) > 1.0 - 1e-6);
+      }
+    }
+    if (dup) continue;
+    BeltPose b;
+    b.stable_id = static_cast<int>(i);
+    b.T_plane_part = e.stable_poses[i].T_plane_part;
+    b.top_m = -1e9;
+    for (const auto& v : e.mesh.vertices) b.top_m = std::max(b.top_m, (b.T_plane_part * v.cast<double>()).z());
+    b.yaw_free = e.symmetry.continuous && std::abs((b.T_plane_part.linear() * a).z()) > 0.9999;
+    out.push_back(b);
+  }
+  return out;
+}
+
+// voxel-grid average of points (sort by cell key; no PCL, no normals)
+std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>& pts, double voxel_m) {
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keys;
+  keys.reserve(pts.size());
+  const float inv = static_cast<float>(1.0 / voxel_m);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Eigen::Vector3f g = (pts[i] * inv).array().floor();
+    const auto k = [](float x) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(x) + (1 << 20)) & 0x1FFFFFu; };
+    keys.emplace_back((k(g.x()) << 42) | (k(g.y()) << 21) | k(g.z()), static_cast<std::uint32_t>(i));
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<Eigen::Vector3f> out;
+  for (std::size_t i = 0; i < keys.size();) {
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+    std::size_t j = i;
+    for (; j < keys.size() && keys[j].first == keys[i].first; ++j) sum += pts[keys[j].second];
+    out.push_back(sum / static_cast<float>(j - i));
+    i = j;
+  }
+  return out;
+}
+
+struct PlanarHypothesis {
+  int model = -1;
+  int belt_pose = -1;
+  Pose T_belt_part = Pose::Identity();
+  double score = 0;
+};
 }  // namespace
 
 struct Recognizer::Impl {
   const ModelDb& db;
   RecognizerConfig cfg;
   std::vector<ModelSearch> models;
+  std::vector<std::vector<BeltPose>> belt;  // per model
+  RgbdFrame hal_buffer;
   std::vector<float> desc_data;
   std::size_t desc_dim = 0;
   std::vector<std::pair<int, int>> desc_owner;  // (model, view)
@@ -89,7 +157,9 @@ struct Recognizer::Impl {
             tree.nearestKSearch(pcl::PointXYZ(c.x(), c.y(), c.z()), 1, idx, d2);
             s.nearest[static_cast<std::size_t>((z * s.dims.y() + y) * s.dims.x() + x)] = idx[0];
           }
+      sample_surface(e.mesh, 0.005, 5u + static_cast<unsigned>(m), s.check_points, s.check_normals);  // assumed: 5 mm
       models.push_back(std::move(s));
+      belt.push_back(belt_poses(e));
       for (std::size_t v = 0; v < e.views.size(); ++v) {
         for (const auto& dsc : e.views[v].descriptors) {
           if (desc_dim == 0) desc_dim = dsc.size();
@@ -153,6 +223,61 @@ struct Recognizer::Impl {
     return inlier_ratio(model, scene, T_camera_part, nullptr);
   }
 
+  // ICP of scene points given in a belt frame (z up, plane z = 0) over the part's (x, y, yaw) only:
+  // tilt and height stay those of its stable pose. Returns the inlier fraction.
+  double icp_planar(int model, const std::vector<Eigen::Vector3f>& scene_belt, Pose& T_belt_part, int iterations) const {
+    const ModelSearch& s = models[static_cast<std::size_t>(model)];
+    const Eigen::Vector3d com = db.models[static_cast<std::size_t>(model)].mass.com;
+    double max_d = cfg.icp_max_distance_m;
+    for (int it = 0; it < iterations; ++it) {
+      const Pose T_part_belt = T_belt_part.inverse();
+      const Eigen::Matrix3f Rf = T_part_belt.linear().cast<float>();
+      const Eigen::Vector3f tf = T_part_belt.translation().cast<float>();
+      const Eigen::Matrix3d R_belt_part = T_belt_part.linear();
+      const Eigen::Vector3d c = T_belt_part * com;
+      Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d g = Eigen::Vector3d::Zero();
+      int used = 0;
+      const float lim2 = static_cast<float>(max_d * max_d);
+      for (const auto& pb : scene_belt) {
+        const Eigen::Vector3f p = Rf * pb + tf;
+        int idx;
+        float d2;
+        if (!nearest(s, p, idx, d2) || d2 > lim2) continue;
+        const Eigen::Vector3f& n = s.normals[static_cast<std::size_t>(idx)];
+        const Eigen::Vector3f e = p - (*s.samples)[static_cast<std::size_t>(idx)].getVector3fMap();
+        const double r = n.dot(e);
+        const Eigen::Vector3d nb = R_belt_part * n.cast<double>();
+        const Eigen::Vector3d eb = R_belt_part * e.cast<double>();
+        const Eigen::Vector3d q = pb.cast<double>() - c;
+        // moving the part by a yaw ω about its COM and (tx, ty) changes r by -n·(ω z×q + t)
+        const Eigen::Vector3d J(-(q.x() * nb.y() - q.y() * nb.x()), -nb.x(), -nb.y());
+        const double w = std::abs(r) < 0.002 ? 1.0 : 0.002 / std::abs(r);  // Huber
+        H += w * J * J.transpose();
+        g += w * J * r;
+        // plus half-weight point-to-point in the belt plane: a part lying on a broad face shows
+        // mostly horizontal surface, whose normals say nothing about (x, y, yaw)
+        const Eigen::Vector3d Jx(q.y(), -1.0, 0.0), Jy(-q.x(), 0.0, -1.0);
+        const double ww = 0.5 * (eb.head<2>().norm() < 0.002 ? 1.0 : 0.002 / eb.head<2>().norm());
+        H += ww * (Jx * Jx.transpose() + Jy * Jy.transpose());
+        g += ww * (Jx * eb.x() + Jy * eb.y());
+        ++used;
+      }
+      if (used < 6) return 0.0;
+      H(0, 0) += 1e-6 * used;  // yaw of a part symmetric about the vertical is unobservable
+      Eigen::Vector3d x = H.ldlt().solve(-g);
+      if (!x.allFinite()) return 0.0;
+      x[0] = std::clamp(x[0], -0.3, 0.3);
+      Pose D = Pose::Identity();
+      D.linear() = Eigen::AngleAxisd(x[0], Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      D.translation() = c + Eigen::Vector3d(x[1], x[2], 0.0) - D.linear() * c;
+      T_belt_part = D * T_belt_part;
+      max_d = std::max(3.0 * cfg.inlier_distance_m, 0.7 * max_d);
+      if (std::abs(x[0]) < 1e-5 && x.tail<2>().norm() < 1e-5) break;
+    }
+    return inlier_ratio(model, scene_belt, T_belt_part, nullptr);
+  }
+
   double inlier_ratio(int model, const std::vector<Eigen::Vector3f>& scene, const Pose& T_camera_part, double* rms) const {
     const ModelSearch& s = models[static_cast<std::size_t>(model)];
     const Pose T_part_camera = T_camera_part.inverse();
@@ -169,6 +294,29 @@ struct Recognizer::Impl {
     }
     if (rms != nullptr) *rms = in > 0 ? std::sqrt(sum / in) : 0.0;
     return scene.empty() ? 0.0 : static_cast<double>(in) / static_cast<double>(scene.size());
+  }
+
+  // the same as explained_ratio() on sparse surface samples facing the camera instead of a
+  // rendering (self-occluded samples lie behind the scene surface: no evidence), ~10x cheaper
+  double explained_points(int model, const Pose& T_camera_part, const RgbdFrame& frame) const {
+    const ModelSearch& s = models[static_cast<std::size_t>(model)];
+    const Eigen::Matrix3f R = T_camera_part.linear().cast<float>();
+    const Eigen::Vector3f t = T_camera_part.translation().cast<float>();
+    const Intrinsics& K = frame.intrinsics;
+    const float tol = static_cast<float>(cfg.depth_tolerance_m);
+    int ok = 0, bad = 0;
+    for (std::size_t i = 0; i < s.check_points.size(); ++i) {
+      const Eigen::Vector3f p = R * s.check_points[i] + t;
+      if (p.z() < 0.05f || (R * s.check_normals[i]).dot(p) >= 0.0f) continue;
+      const int u = static_cast<int>(std::lround(K.fx * p.x() / p.z() + K.cx));
+      const int v = static_cast<int>(std::lround(K.fy * p.y() / p.z() + K.cy));
+      if (u < 0 || v < 0 || u >= frame.depth.width || v >= frame.depth.height) continue;
+      const float zs = frame.depth.at(u, v);
+      if (!(zs > 0.0f)) continue;
+      if (std::abs(zs - p.z()) < tol) ++ok;
+      else if (zs > p.z() + tol) ++bad;
+    }
+    return ok + bad > 0 ? static_cast<double>(ok) / (ok + bad) : 0.0;
   }
 
   // fraction of the model's rendered pixels that the scene depth confirms (not contradicted)
@@ -210,6 +358,98 @@ struct Recognizer::Impl {
       }
     }
     return ok + bad > 0 ? static_cast<double>(ok) / (ok + bad) : 0.0;
+  }
+
+  // hypotheses from the belt prior: each stable pose whose top height matches the cluster's, from
+  // evenly spaced yaws, planar ICP on a subsample; the best few refined on the whole cluster and
+  // verified (scene inliers, rendered model explained by the scene depth)
+  Detection belt_search(const Detection& det, const std::vector<Eigen::Vector3f>& pts_camera, const Eigen::Vector3d& n,
+                        double d, const RgbdFrame& frame) {
+    Pose T_base_belt = Pose::Identity();
+    Eigen::Vector3d x = Eigen::Vector3d::UnitX() - n.x() * n;
+    if (x.norm() < 1e-6) x = n.unitOrthogonal();
+    x.normalize();
+    T_base_belt.linear().col(0) = x;
+    T_base_belt.linear().col(1) = n.cross(x);
+    T_base_belt.linear().col(2) = n;
+    T_base_belt.translation() = -d * n;
+    const Pose T_belt_camera = T_base_belt.inverse() * frame.T_base_camera;
+    std::vector<Eigen::Vector3f> belt_pts;
+    belt_pts.reserve(pts_camera.size());
+    const Eigen::Matrix3f R = T_belt_camera.linear().cast<float>();
+    const Eigen::Vector3f t = T_belt_camera.translation().cast<float>();
+    for (const auto& p : pts_camera) belt_pts.push_back(R * p + t);
+    const std::vector<Eigen::Vector3f> fine = voxel_downsample(belt_pts, cfg.voxel_m);
+    if (static_cast<int>(fine.size()) < cfg.min_voxel_points) return det;  // a fragment fits anything
+    std::vector<Eigen::Vector3f> coarse;
+    const std::size_t step = std::max<std::size_t>(1, fine.size() / static_cast<std::size_t>(std::max(1, cfg.coarse_points)));
+    for (std::size_t i = 0; i < fine.size(); i += step) coarse.push_back(fine[i]);
+    std::vector<float> z;
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (const auto& p : fine) {
+      z.push_back(p.z());
+      c += p.head<2>().cast<double>();
+    }
+    c /= static_cast<double>(fine.size());
+    const auto top_it = z.begin() + static_cast<std::ptrdiff_t>(0.98 * static_cast<double>(z.size() - 1));
+    std::nth_element(z.begin(), top_it, z.end());
+    const double top = *top_it;
+    std::vector<PlanarHypothesis> hyps;
+    for (std::size_t m = 0; m < belt.size(); ++m) {
+      for (std::size_t b = 0; b < belt[m].size(); ++b) {
+        const BeltPose& bp = belt[m][b];
+        if (std::abs(top - bp.top_m) > cfg.belt_height_tolerance_m) continue;
+        const int seeds = bp.yaw_free ? 1 : std::max(1, cfg.belt_yaw_seeds);
+        for (int k = 0; k < seeds; ++k) {
+          PlanarHypothesis h;
+          h.model = static_cast<int>(m);
+          h.belt_pose = static_cast<int>(b);
+          const double yaw = 2.0 * std::numbers::pi * k / seeds;
+          h.T_belt_part = Pose(Eigen::Translation3d(c.x(), c.y(), 0.0)) * Pose(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) *
+                          bp.T_plane_part;
+          h.score = icp_planar(h.model, coarse, h.T_belt_part, cfg.icp_coarse_iterations);
+          if (h.score > 0.3) h.score = std::min(h.score, explained_points(h.model, T_belt_camera.inverse() * h.T_belt_part, frame));
+          hyps.push_back(h);
+        }
+      }
+    }
+    std::sort(hyps.begin(), hyps.end(), [](const PlanarHypothesis& a, const PlanarHypothesis& b) { return a.score > b.score; });
+    // refine the best yaw of each (model, stable pose), best first, at most `belt_refine` of them
+    // (mirror-image poses of a part score alike on the coarse inliers; the rendering tells them apart)
+    // up to two yaws per (model, stable pose) (a local minimum of the coarse ICP), 20° apart
+    Detection best = det;
+    std::vector<const PlanarHypothesis*> done;
+    for (const PlanarHypothesis& h0 : hyps) {
+      if (static_cast<int>(done.size()) >= cfg.belt_refine || h0.score < 0.5 * hyps.front().score) break;
+      int same = 0;
+      bool near = false;
+      for (const PlanarHypothesis* o : done) {
+        if (o->model != h0.model || o->belt_pose != h0.belt_pose) continue;
+        ++same;
+        near = near || Eigen::AngleAxisd(o->T_belt_part.linear().transpose() * h0.T_belt_part.linear()).angle() < 0.35;
+      }
+      if (same >= 2 || near) continue;
+      done.push_back(&h0);
+      PlanarHypothesis h = h0;
+      icp_planar(h.model, fine, h.T_belt_part, cfg.icp_fine_iterations);
+      Detection out = det;
+      out.inlier_ratio = inlier_ratio(h.model, fine, h.T_belt_part, &out.rms_m);
+      out.T_camera_part = T_belt_camera.inverse() * h.T_belt_part;
+      out.explained_ratio = explained_ratio(h.model, out.T_camera_part, frame);
+      out.confidence = std::min(out.inlier_ratio, out.explained_ratio);
+      if (std::getenv("TRACKPICK_PERCEPTION_DEBUG") != nullptr) {
+        std::fprintf(stderr, "belt: cluster %zu pts top %.1f mm: %s pose %d coarse %.2f inl %.2f expl %.2f\n", fine.size(), top * 1e3,
+                     db.models[static_cast<std::size_t>(h.model)].name.c_str(), belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].stable_id,
+                     h0.score, out.inlier_ratio, out.explained_ratio);
+      }
+      if (out.confidence <= best.confidence) continue;
+      out.model_index = h.model;
+      out.type = db.models[static_cast<std::size_t>(h.model)].name;
+      out.T_base_part = frame.T_base_camera * out.T_camera_part;
+      out.stable_pose_id = belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].stable_id;
+      best = out;
+    }
+    return best;
   }
 
   // rotation within the stable poses: closest stable pose, keep yaw and position
@@ -255,6 +495,26 @@ Recognizer::Recognizer(const ModelDb& db, RecognizerConfig config) : impl_(std::
 Recognizer::~Recognizer() = default;
 const ModelDb& Recognizer::db() const { return impl_->db; }
 const RecognizerConfig& Recognizer::config() const { return impl_->cfg; }
+
+RecognitionResult Recognizer::recognize(const hal::RgbdFrame& frame, const Pose& T_base_kinect, bool keep_clusters) {
+  from_hal(frame, T_base_kinect, impl_->hal_buffer);
+  return recognize(impl_->hal_buffer, keep_clusters);
+}
+
+RecognizerConfig belt_recognizer_config(const Pose& T_base_belt, double x_min_m, double x_max_m, double half_width_m,
+                                        double max_height_m) {
+  RecognizerConfig c;
+  c.area_min = Eigen::Vector3d::Constant(1e9);
+  c.area_max = Eigen::Vector3d::Constant(-1e9);
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d corner((i & 1) ? x_max_m : x_min_m, (i & 2) ? half_width_m : -half_width_m, (i & 4) ? max_height_m : -0.03);
+    const Eigen::Vector3d b = T_base_belt * corner;
+    c.area_min = c.area_min.cwiseMin(b);
+    c.area_max = c.area_max.cwiseMax(b);
+  }
+  c.belt_normal_base = T_base_belt.linear().col(2);
+  return c;
+}
 
 RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_clusters) {
   Impl& I = *impl_;
@@ -388,8 +648,17 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
     det.cluster_centroid_base = centroid_base;
     det.T_base_part = Pose(Eigen::Translation3d(centroid_base));
     det.T_camera_part = frame.T_base_camera.inverse() * det.T_base_part;
+    Detection belt_best = det;
+    if (cfg.belt_prior && result.plane_found) {
+      belt_best = I.belt_search(det, pts, plane_n, plane_d, frame);
+      if (belt_best.confidence >= cfg.min_confidence) {
+        result.detections.push_back(belt_best);
+        continue;
+      }
+    }
     const OrientedCloud cloud = prepare_cloud(pts, I.db.params.voxel_m, I.db.params.normal_radius_m);
     if (cloud.points.size() < 10 || !I.index) {
+      if (belt_best.confidence > det.confidence) det.confidence = belt_best.confidence;
       result.detections.push_back(det);
       continue;
     }
@@ -488,6 +757,7 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
       d.stable_pose_id = stable_id;
       best = d;
     }
+    if (belt_best.confidence > best.confidence) best = belt_best;
     if (best.confidence < cfg.min_confidence) {
       det.confidence = best.confidence;
       best = det;

@@ -90,7 +90,7 @@ LabelledScene SyntheticSceneSource::scene(std::size_t index) {
   s.frame.T_base_camera = config_.T_base_camera;
   s.frame.stamp_s = static_cast<double>(index) / 30.0;
   renderer_.render(inst, config_.camera, config_.T_base_camera, s.frame.depth);
-  if (config_.add_noise) apply_kinect_noise(s.frame.depth, config_.noise, rng());
+  if (config_.add_noise) apply_kinect_noise(s.frame.depth, config_.camera, config_.noise, rng());
   return s;
 }
 

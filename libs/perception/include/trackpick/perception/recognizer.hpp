@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "trackpick/hal/camera.hpp"
 #include "trackpick/perception/camera.hpp"
 #include "trackpick/perception/model_db.hpp"
 
@@ -29,8 +30,26 @@ struct RecognizerConfig {
   double depth_tolerance_m = 0.008;   ///< rendered model pixel explained by the scene depth
   double min_confidence = 0.8;    ///< below: "unknown" (assumed: rather unknown than a wrong guess)
   bool snap_to_stable_pose = true;  ///< refine within the part's stable poses when on the belt
+  /// Hypotheses from the belt prior: a part resting on the belt has one of its stable poses, so
+  /// only (stable pose, yaw, x, y) is searched (planar ICP from `belt_yaw_seeds` yaws) among the
+  /// stable poses whose top height matches the cluster's. When it finds nothing confident (or no
+  /// belt plane), the descriptor path (k-NN views, roll, 6-DoF ICP) runs.
+  bool belt_prior = true;
+  int belt_yaw_seeds = 24;            ///< initial yaws, evenly spaced (assumed: 15° apart; 30° leaves local minima on the bracket)
+  double belt_height_tolerance_m = 0.008;  ///< cluster top vs stable-pose top (assumed: ~5σ at 1 m)
+  double voxel_m = 0.003;             ///< downsampling of a cluster for the belt search (assumed)
+  int min_voxel_points = 50;          ///< smaller clusters (after the voxel grid) stay unknown (assumed: ~4.5 cm²)
+  int coarse_points = 120;            ///< points of the coarse (hypothesis ranking) ICP
+  int belt_refine = 6;                ///< hypotheses refined and verified per cluster (≤ 2 per stable pose)
   Eigen::Vector3d belt_normal_base = Eigen::Vector3d::UnitZ();  ///< expected plane normal
 };
+
+/// Settings for a belt: the working area is the box over the belt top (belt frame: origin at the
+/// centre of the top surface, x along travel, z up) from `x_min_m` to `x_max_m` along the belt,
+/// `half_width_m` across it, from 3 cm below the top (the belt plane must be in view for RANSAC)
+/// to `max_height_m` above it; the expected plane normal is the belt's z axis.
+RecognizerConfig belt_recognizer_config(const Pose& T_base_belt, double x_min_m, double x_max_m, double half_width_m,
+                                        double max_height_m = 0.2);
 
 /// One recognized part.
 struct Detection {
@@ -66,6 +85,9 @@ class Recognizer {
 
   /// Recognize the parts in one frame. Empty, all-invalid or part-free frames give no detections.
   RecognitionResult recognize(const RgbdFrame& frame, bool keep_clusters = false);
+  /// Recognize in a device frame; `T_base_kinect` is the camera's extrinsics (optical frame in the
+  /// robot base frame). Copies the frame into a reused buffer (not thread-safe per Recognizer).
+  RecognitionResult recognize(const hal::RgbdFrame& frame, const Pose& T_base_kinect, bool keep_clusters = false);
 
   const ModelDb& db() const;
   const RecognizerConfig& config() const;
