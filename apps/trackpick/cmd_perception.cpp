@@ -138,7 +138,8 @@ void run_recognize(const RecognizeArgs& a) {
   cfg.belt_prior = !a.no_belt_prior;
   tp::Recognizer rec(db, cfg);
   const tp::RecognitionResult res = rec.recognize(frame, true);
-  std::printf("%zu detections in %.1f ms (segmentation %.1f ms, belt plane %s)\n", res.detections.size(), res.processing_time_ms,
+  std::printf("%zu detections in %.1f ms wall, %.1f ms CPU (segmentation %.1f ms, belt plane %s)\n", res.detections.size(),
+              res.processing_time_ms, res.cpu_time_ms,
               res.segmentation_time_ms, res.plane_found ? "found" : "not found");
   nlohmann::json jd = nlohmann::json::array();
   std::vector<tp::OverlayPoints> layers;
@@ -218,8 +219,8 @@ void run_eval(const EvalArgs& a) {
               tp::descriptor_name(db.params.descriptor), cfg.belt_prior ? "on" : "off");
   print_metrics("all", rep.overall);
   for (const auto& [name, m] : rep.per_type) print_metrics(name.c_str(), m);
-  std::printf("latency per frame: p50 %.1f ms, p99 %.1f ms, max %.1f ms (single thread)\n", rep.latency_ms.p50, rep.latency_ms.p99,
-              rep.latency_ms.max);
+  std::printf("latency per frame: p50 %.1f ms, p99 %.1f ms, max %.1f ms wall; CPU p50 %.1f ms, p99 %.1f ms (single thread)\n",
+              rep.latency_ms.p50, rep.latency_ms.p99, rep.latency_ms.max, rep.cpu_ms.p50, rep.cpu_ms.p99);
   if (!a.json.empty()) write_text(a.json, rep.json());
 }
 

@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <cmath>
 #include <numbers>
+#include <ctime>
 
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
@@ -42,6 +43,12 @@ struct Hypothesis {
   Pose T_camera_part = Pose::Identity();
   double score = 0;  // coarse inlier fraction
 };
+
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
 
 Pose exp_se3(const Vector6d& x) {  // (ω, t) small update
   Pose T = Pose::Identity();
@@ -520,11 +527,13 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
   Impl& I = *impl_;
   const RecognizerConfig& cfg = I.cfg;
   const Stopwatch total;
+  const double cpu0 = thread_cpu_ms();
   RecognitionResult result;
   static const bool debug = std::getenv("TRACKPICK_PERCEPTION_DEBUG") != nullptr;
   const DepthImage& depth = frame.depth;
   if (depth.width <= 0 || depth.height <= 0 || depth.z_m.size() != static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height)) {
     result.processing_time_ms = total.micros() * 1e-3;
+    result.cpu_time_ms = thread_cpu_ms() - cpu0;
     return result;
   }
   if (depth.width != frame.intrinsics.width || depth.height != frame.intrinsics.height) {
@@ -533,7 +542,48 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
                 std::to_string(frame.intrinsics.height));
   }
   // 1. back-project and crop to the working area (base frame)
-  const auto cam_pts = back_project(depth, frame.intrinsics, cfg.stride);
+  // only the pixels whose rays can reach the working area: the image rectangle of its corners
+  // (all of it when a corner lies behind the camera)
+  const auto cam_pts = [&] {
+    const Intrinsics& K = frame.intrinsics;
+    const Pose T_camera_base = frame.T_base_camera.inverse();
+    double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
+    bool behind = false;
+    for (int i = 0; i < 8; ++i) {
+      const Eigen::Vector3d b((i & 1) ? cfg.area_max.x() : cfg.area_min.x(), (i & 2) ? cfg.area_max.y() : cfg.area_min.y(),
+                              (i & 4) ? cfg.area_max.z() : cfg.area_min.z());
+      const Eigen::Vector3d c = T_camera_base * b;
+      if (c.z() < 0.05) {
+        behind = true;
+        break;
+      }
+      const Eigen::Vector2d px = project(K, c);
+      u0 = std::min(u0, px.x());
+      v0 = std::min(v0, px.y());
+      u1 = std::max(u1, px.x());
+      v1 = std::max(v1, px.y());
+    }
+    std::vector<Eigen::Vector3f> out;
+    const int s = std::max(1, cfg.stride);
+    int iu0 = 0, iv0 = 0, iu1 = depth.width - 1, iv1 = depth.height - 1;
+    if (!behind) {
+      iu0 = std::clamp(static_cast<int>(std::floor(u0)), 0, depth.width - 1) / s * s;
+      iv0 = std::clamp(static_cast<int>(std::floor(v0)), 0, depth.height - 1) / s * s;
+      iu1 = std::clamp(static_cast<int>(std::ceil(u1)), 0, depth.width - 1);
+      iv1 = std::clamp(static_cast<int>(std::ceil(v1)), 0, depth.height - 1);
+    }
+    out.reserve(static_cast<std::size_t>((iu1 - iu0) / s + 1) * static_cast<std::size_t>((iv1 - iv0) / s + 1));
+    const float ifx = static_cast<float>(1.0 / K.fx), ify = static_cast<float>(1.0 / K.fy);
+    for (int v = iv0; v <= iv1; v += s) {
+      for (int u = iu0; u <= iu1; u += s) {
+        const float z = depth.at(u, v);
+        if (!(z > 0.0f) || !std::isfinite(z)) continue;
+        out.emplace_back((static_cast<float>(u) - static_cast<float>(K.cx)) * z * ifx,
+                         (static_cast<float>(v) - static_cast<float>(K.cy)) * z * ify, z);
+      }
+    }
+    return out;
+  }();
   const Eigen::Matrix3f R = frame.T_base_camera.linear().cast<float>();
   const Eigen::Vector3f t = frame.T_base_camera.translation().cast<float>();
   const Eigen::Vector3f lo = cfg.area_min.cast<float>(), hi = cfg.area_max.cast<float>();
@@ -548,6 +598,7 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
   }
   if (base->size() < static_cast<std::size_t>(cfg.min_cluster_points)) {
     result.processing_time_ms = total.micros() * 1e-3;
+    result.cpu_time_ms = thread_cpu_ms() - cpu0;
     return result;
   }
   // 2. belt plane by RANSAC on a subsample, then classify all points
@@ -765,6 +816,7 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
     result.detections.push_back(best);
   }
   result.processing_time_ms = total.micros() * 1e-3;
+  result.cpu_time_ms = thread_cpu_ms() - cpu0;
   return result;
 }
 

@@ -25,7 +25,8 @@ struct EvaluationReport {
   std::size_t scenes = 0;
   RecognitionMetrics overall;
   std::map<std::string, RecognitionMetrics> per_type;
-  Summary latency_ms;  ///< per frame
+  Summary latency_ms;  ///< per frame, wall
+  Summary cpu_ms;      ///< per frame, CPU time of the recognizing thread (what one free core would take)
   std::string json() const;  ///< the report as JSON text
 };
 

@@ -69,7 +69,8 @@ struct Detection {
 /// All detections of a frame and the time it took.
 struct RecognitionResult {
   std::vector<Detection> detections;
-  double processing_time_ms = 0;
+  double processing_time_ms = 0;  ///< wall time of recognize()
+  double cpu_time_ms = 0;         ///< CPU time of the calling thread in recognize() (load-independent)
   double segmentation_time_ms = 0;
   bool plane_found = false;
   std::vector<std::vector<Eigen::Vector3f>> clusters_base;  ///< filled when asked (overlay)
