@@ -19,11 +19,14 @@ Pose far_away(int i) {  // parked out of every camera's view (never stepped)
 }
 }  // namespace
 
-SimSceneSource::SimSceneSource(const std::vector<perception::ModelEntry>& models, SimSceneConfig config, std::uint64_t seed)
+SimSceneSource::SimSceneSource(const std::vector<perception::ModelEntry>& models,
+                               SimSceneConfig config, std::uint64_t seed)
     : models_(models), config_(std::move(config)), seed_(seed) {
   for (auto& m : models_) m.views.clear();
   const std::string path =
-      config_.cell_file.empty() ? (std::filesystem::path(sim::default_data_dir()) / "cell.yaml").string() : config_.cell_file;
+      config_.cell_file.empty()
+          ? (std::filesystem::path(sim::default_data_dir()) / "cell.yaml").string()
+          : config_.cell_file;
   cell_ = sim::load_cell_config(path);
   cell_.spawner.enabled = false;
   cell_.conveyor.start_running = false;
@@ -31,7 +34,8 @@ SimSceneSource::SimSceneSource(const std::vector<perception::ModelEntry>& models
   cell_.seed = seed;
   world_ = sim::World::create(cell_, true);
   if (!cell_.robot_file.empty()) {
-    const robot::RobotModel rm = robot::load_robot((std::filesystem::path(cell_.data_dir) / cell_.robot_file).string());
+    const robot::RobotModel rm =
+        robot::load_robot((std::filesystem::path(cell_.data_dir) / cell_.robot_file).string());
     T_base_world_ = rm.T_world_base.inverse();
   }
   bool any = false;
@@ -44,21 +48,24 @@ SimSceneSource::SimSceneSource(const std::vector<perception::ModelEntry>& models
     any = any || idx >= 0;
   }
   if (!any) throw Error("sim scenes: none of the DB's models is a part of the cell (" + path + ")");
-  if (config_.min_parts < 1 || config_.max_parts < config_.min_parts) throw Error("sim scenes: bad part count range");
+  if (config_.min_parts < 1 || config_.max_parts < config_.min_parts)
+    throw Error("sim scenes: bad part count range");
 }
 
 SimSceneSource::~SimSceneSource() = default;
 
 std::string SimSceneSource::describe() const {
   std::ostringstream os;
-  os << "sim (MuJoCo cell " << cell_.source << ", Kinect rendered with the sim depth model, " << config_.min_parts << "-"
-     << config_.max_parts << " parts at belt x in [" << config_.x_min_m << ", " << config_.x_max_m << "] m, seed " << seed_ << ")";
+  os << "sim (MuJoCo cell " << cell_.source << ", Kinect rendered with the sim depth model, "
+     << config_.min_parts << "-" << config_.max_parts << " parts at belt x in [" << config_.x_min_m
+     << ", " << config_.x_max_m << "] m, seed " << seed_ << ")";
   return os.str();
 }
 
 perception::RecognizerConfig SimSceneSource::recognizer_config() const {
   const auto& c = cell_.conveyor;
-  return perception::belt_recognizer_config(T_base_world_ * world_->T_world_belt(), -0.5 * c.length_m, 0.5 * c.length_m,
+  return perception::belt_recognizer_config(T_base_world_ * world_->T_world_belt(),
+                                            -0.5 * c.length_m, 0.5 * c.length_m,
                                             0.5 * c.width_m - 0.01);  // 1 cm inside the side rails
 }
 
@@ -67,28 +74,37 @@ perception::LabelledScene SimSceneSource::scene(std::size_t index) {
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   const auto& types = world_->part_types();
   const auto& pool = world_->parts();
-  for (std::size_t i = 0; i < pool.size(); ++i) world_->place_part(static_cast<int>(i), far_away(static_cast<int>(i)));
+  for (std::size_t i = 0; i < pool.size(); ++i)
+    world_->place_part(static_cast<int>(i), far_away(static_cast<int>(i)));
   std::vector<int> usable;
   for (std::size_t t = 0; t < types.size(); ++t) {
-    if (model_of_type_[t] >= 0 && !types[t].stable_poses.empty()) usable.push_back(static_cast<int>(t));
+    if (model_of_type_[t] >= 0 && !types[t].stable_poses.empty())
+      usable.push_back(static_cast<int>(t));
   }
   perception::LabelledScene s;
-  const int n = config_.min_parts + static_cast<int>(uni(rng) * (config_.max_parts - config_.min_parts + 1) - 1e-9);
+  const int n = config_.min_parts +
+                static_cast<int>(uni(rng) * (config_.max_parts - config_.min_parts + 1) - 1e-9);
   std::vector<std::pair<Eigen::Vector2d, double>> placed;
   std::vector<bool> taken(pool.size(), false);
   const Pose T_world_belt = world_->T_world_belt();
   for (int k = 0; k < n; ++k) {
-    const int t = usable[std::min(usable.size() - 1, static_cast<std::size_t>(uni(rng) * static_cast<double>(usable.size())))];
+    const int t =
+        usable[std::min(usable.size() - 1,
+                        static_cast<std::size_t>(uni(rng) * static_cast<double>(usable.size())))];
     const sim::PartType& pt = types[static_cast<std::size_t>(t)];
-    const int sp = std::min(static_cast<int>(pt.stable_poses.size()) - 1, static_cast<int>(uni(rng) * static_cast<double>(pt.stable_poses.size())));
+    const int sp =
+        std::min(static_cast<int>(pt.stable_poses.size()) - 1,
+                 static_cast<int>(uni(rng) * static_cast<double>(pt.stable_poses.size())));
     const double yaw = (2.0 * uni(rng) - 1.0) * std::numbers::pi;
     const double radius = 0.5 * pt.extent.norm();
     bool ok = false;
     Eigen::Vector2d c;
     for (int attempt = 0; attempt < 50 && !ok; ++attempt) {
-      c = Eigen::Vector2d(config_.x_min_m + (config_.x_max_m - config_.x_min_m) * uni(rng), (2.0 * uni(rng) - 1.0) * config_.lateral_m);
+      c = Eigen::Vector2d(config_.x_min_m + (config_.x_max_m - config_.x_min_m) * uni(rng),
+                          (2.0 * uni(rng) - 1.0) * config_.lateral_m);
       ok = true;
-      for (const auto& [pc, pr] : placed) ok = ok && (pc - c).norm() > pr + radius + config_.min_gap_m;
+      for (const auto& [pc, pr] : placed)
+        ok = ok && (pc - c).norm() > pr + radius + config_.min_gap_m;
     }
     if (!ok) continue;
     int slot = -1;
@@ -100,7 +116,8 @@ perception::LabelledScene SimSceneSource::scene(std::size_t index) {
     placed.emplace_back(c, radius);
     // the COM at (c, com height) in the belt frame: origin offset by the rotated COM
     const sim::StablePose& st = pt.stable_poses[static_cast<std::size_t>(sp)];
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * st.R_rest_part.toRotationMatrix();
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                              st.R_rest_part.toRotationMatrix();
     Pose T_belt_part = Pose::Identity();
     T_belt_part.linear() = R;
     T_belt_part.translation() = Eigen::Vector3d(c.x(), c.y(), st.com_height_m) - R * pt.com;
@@ -112,7 +129,8 @@ perception::LabelledScene SimSceneSource::scene(std::size_t index) {
     p.type = e.name;
     p.T_base_part = T_base_world_ * T_world_part;
     // the DB's stable pose with the same face down
-    const Eigen::Vector3d down_part = st.R_rest_part.toRotationMatrix().transpose() * -Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d down_part =
+        st.R_rest_part.toRotationMatrix().transpose() * -Eigen::Vector3d::UnitZ();
     double best = -2.0;
     for (std::size_t i = 0; i < e.stable_poses.size(); ++i) {
       const double d = e.stable_poses[i].normal_part.dot(down_part);

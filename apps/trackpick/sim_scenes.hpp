@@ -21,7 +21,8 @@ struct SimSceneConfig {
   /// Part COM range along the belt from its centre [m]: around the light sensor (x = -0.15) where
   /// the static case stops the part; assumed ±0.12 m, inside the Kinect's view of the belt.
   double x_min_m = -0.27, x_max_m = -0.03;
-  double lateral_m = 0.08;  ///< |offset across the belt| of the COM (belt half width 0.15, assumed margin)
+  double lateral_m =
+      0.08;  ///< |offset across the belt| of the COM (belt half width 0.15, assumed margin)
   double min_gap_m = 0.02;  ///< clearance between parts' bounding circles (assumed)
 };
 
@@ -30,14 +31,17 @@ class SimSceneSource final : public perception::SceneSource {
  public:
   /// `models`: the DB's models (names matched to the cell's part types; stable pose ids mapped to
   /// the DB's by the face that rests on the belt). @throws Error when no DB model is a cell part.
-  SimSceneSource(const std::vector<perception::ModelEntry>& models, SimSceneConfig config, std::uint64_t seed);
+  SimSceneSource(const std::vector<perception::ModelEntry>& models, SimSceneConfig config,
+                 std::uint64_t seed);
   ~SimSceneSource() override;
   perception::LabelledScene scene(std::size_t index) override;
   std::string describe() const override;
 
   sim::World& world() { return *world_; }
   Pose T_base_world() const { return T_base_world_; }
-  Pose T_base_kinect() const { return T_base_world_ * world_->T_world_camera(sim::CameraId::kKinect); }
+  Pose T_base_kinect() const {
+    return T_base_world_ * world_->T_world_camera(sim::CameraId::kKinect);
+  }
   /// Recognizer settings for this cell's working area (belt top and Kinect of the cell file).
   perception::RecognizerConfig recognizer_config() const;
 

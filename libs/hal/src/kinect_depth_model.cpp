@@ -17,7 +17,9 @@ struct SplitMix64 {
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     return z ^ (z >> 31);
   }
-  double uniform() noexcept { return (static_cast<double>(next() >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
+  double uniform() noexcept {
+    return (static_cast<double>(next() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+  }
 };
 
 // standard normal quantiles at (i + 0.5) / N: exact distribution, one table look-up per pixel
@@ -47,12 +49,15 @@ const std::vector<float>& gaussian_table() {
 
 }  // namespace
 
-double kinect_sigma_m(const KinectDepthModel& cam, double z_m) noexcept { return cam.noise_at_1m_m * z_m * z_m; }
+double kinect_sigma_m(const KinectDepthModel& cam, double z_m) noexcept {
+  return cam.noise_at_1m_m * z_m * z_m;
+}
 
-void apply_kinect_depth_model(const KinectDepthModel& cam, double fx_px, int w, int h, const float* z, float* o,
-                              std::uint64_t seed) {
-  const double fb = fx_px * cam.baseline_m;                // [px m]
-  const double sigma_d = cam.noise_at_1m_m * fb;           // disparity sigma [px]: sigma_z = z^2 sigma_d / (f b)
+void apply_kinect_depth_model(const KinectDepthModel& cam, double fx_px, int w, int h,
+                              const float* z, float* o, std::uint64_t seed) {
+  const double fb = fx_px * cam.baseline_m;  // [px m]
+  const double sigma_d =
+      cam.noise_at_1m_m * fb;  // disparity sigma [px]: sigma_z = z^2 sigma_d / (f b)
   const double tan_max = std::tan(cam.max_incidence_deg * 3.14159265358979 / 180.0);
   SplitMix64 rng{seed};
   const auto& table = gaussian_table();
@@ -69,8 +74,10 @@ void apply_kinect_depth_model(const KinectDepthModel& cam, double fx_px, int w, 
       // about z tan(a) / f per pixel; depth edges look like grazing surfaces and drop out too
       const int ul = u > 0 ? u - 1 : u, ur = u + 1 < w ? u + 1 : u;
       const int vu = v > 0 ? v - 1 : v, vd = v + 1 < h ? v + 1 : v;
-      const double zl = z[static_cast<std::size_t>(v) * w + ul], zr = z[static_cast<std::size_t>(v) * w + ur];
-      const double zu = z[static_cast<std::size_t>(vu) * w + u], zd = z[static_cast<std::size_t>(vd) * w + u];
+      const double zl = z[static_cast<std::size_t>(v) * w + ul],
+                   zr = z[static_cast<std::size_t>(v) * w + ur];
+      const double zu = z[static_cast<std::size_t>(vu) * w + u],
+                   zd = z[static_cast<std::size_t>(vd) * w + u];
       const double gu = (zr - zl) / std::max(1, ur - ul), gv = (zd - zu) / std::max(1, vd - vu);
       const double tan_inc = std::sqrt(gu * gu + gv * gv) * fx_px / zi;
       if (tan_inc > tan_max) {
@@ -79,7 +86,8 @@ void apply_kinect_depth_model(const KinectDepthModel& cam, double fx_px, int w, 
       }
       double d = fb / zi;
       if (cam.depth_noise) d += sigma_d * gauss();
-      if (cam.disparity_step_px > 0.0) d = std::round(d / cam.disparity_step_px) * cam.disparity_step_px;
+      if (cam.disparity_step_px > 0.0)
+        d = std::round(d / cam.disparity_step_px) * cam.disparity_step_px;
       const double zo = d > 0.0 ? fb / d : 0.0;
       o[i] = (zo >= cam.min_range_m && zo <= cam.max_range_m) ? static_cast<float>(zo) : 0.f;
     }

@@ -18,12 +18,15 @@ hal::KinectDepthModel model_of(const CameraConfig& cam) noexcept {
 }
 }  // namespace
 
-double kinect_sigma_m(const CameraConfig& cam, double z_m) noexcept { return hal::kinect_sigma_m(model_of(cam), z_m); }
+double kinect_sigma_m(const CameraConfig& cam, double z_m) noexcept {
+  return hal::kinect_sigma_m(model_of(cam), z_m);
+}
 
-void apply_kinect_model(const CameraConfig& cam, const hal::Intrinsics& K, const hal::DepthImage& raw,
-                        hal::DepthImage& out, std::uint64_t seed) {
+void apply_kinect_model(const CameraConfig& cam, const hal::Intrinsics& K,
+                        const hal::DepthImage& raw, hal::DepthImage& out, std::uint64_t seed) {
   if (out.width != raw.width || out.height != raw.height) out.resize(raw.width, raw.height);
-  hal::apply_kinect_depth_model(model_of(cam), K.fx, raw.width, raw.height, raw.data.data(), out.data.data(), seed);
+  hal::apply_kinect_depth_model(model_of(cam), K.fx, raw.width, raw.height, raw.data.data(),
+                                out.data.data(), seed);
 }
 
 }  // namespace trackpick::sim

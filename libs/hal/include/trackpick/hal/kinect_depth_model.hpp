@@ -11,20 +11,21 @@ namespace trackpick::hal {
 
 /// Parameters (defaults: Kinect v1, see the sources cited per field).
 struct KinectDepthModel {
-  double min_range_m = 0.5;          ///< Kinect v1 valid range (sensor specification)
+  double min_range_m = 0.5;  ///< Kinect v1 valid range (sensor specification)
   double max_range_m = 4.0;
   bool depth_noise = true;
-  double noise_at_1m_m = 0.0015;     ///< axial sigma at 1 m (Khoshelham & Elberink 2012)
-  double disparity_step_px = 0.125;  ///< 1/8 px disparity quantization (Khoshelham & Elberink 2012 §2)
-  double baseline_m = 0.075;         ///< IR projector-camera baseline (Khoshelham & Elberink 2012: 7.5 cm)
-  double max_incidence_deg = 78.0;   ///< grazing surfaces beyond this return no depth (assumed)
+  double noise_at_1m_m = 0.0015;  ///< axial sigma at 1 m (Khoshelham & Elberink 2012)
+  double disparity_step_px =
+      0.125;                  ///< 1/8 px disparity quantization (Khoshelham & Elberink 2012 §2)
+  double baseline_m = 0.075;  ///< IR projector-camera baseline (Khoshelham & Elberink 2012: 7.5 cm)
+  double max_incidence_deg = 78.0;  ///< grazing surfaces beyond this return no depth (assumed)
 };
 
 /// Apply the model to `raw` (w x h metric depth along the optical axis, row-major, 0 = nothing)
 /// into `out` (w x h, may not alias `raw`), for a camera of focal length `fx_px`. Deterministic
 /// for a `seed`; no allocation (after the first call builds a static quantile table).
-void apply_kinect_depth_model(const KinectDepthModel& model, double fx_px, int w, int h, const float* raw, float* out,
-                              std::uint64_t seed);
+void apply_kinect_depth_model(const KinectDepthModel& model, double fx_px, int w, int h,
+                              const float* raw, float* out, std::uint64_t seed);
 
 /// Axial standard deviation of the model at depth z [m] (before quantization).
 double kinect_sigma_m(const KinectDepthModel& model, double z_m) noexcept;

@@ -11,6 +11,7 @@ namespace trackpick::perception {
 using KinectNoiseModel = hal::KinectDepthModel;
 
 /// Apply the model in place for a camera with intrinsics `K` (deterministic for `seed`).
-void apply_kinect_noise(DepthImage& depth, const Intrinsics& K, const KinectNoiseModel& model, std::uint64_t seed);
+void apply_kinect_noise(DepthImage& depth, const Intrinsics& K, const KinectNoiseModel& model,
+                        std::uint64_t seed);
 
 }  // namespace trackpick::perception
