@@ -44,6 +44,14 @@ struct WorldCounters {
   int warnings = 0;        ///< MuJoCo numeric warnings (counted, not fatal)
 };
 
+/// A contact episode of the arm or gripper with something it must not touch: the floor, the belt,
+/// the conveyor frame (rails, legs), a platform, or a part other than the grasped one.
+struct ArmContact {
+  double t_s = 0;          ///< simulated time the contact began [s]
+  std::string arm_body;    ///< arm/gripper body ("link4", "palm", "finger_a", ...)
+  std::string other;       ///< the other geom or body ("belt", "platform_a", "floor", "part3", ...)
+};
+
 /// Camera ids.
 enum class CameraId : std::uint8_t { kKinect = 0, kWebcam = 1, kOverview = 2 };
 
@@ -118,6 +126,14 @@ class World {
 
   /// Centre of the green calibration ball on the palm (world) [m]; radius 12 mm.
   Eigen::Vector3d marker_position() const noexcept;
+
+  // --- contacts
+  /// Contact episodes of the arm/gripper (ArmContact) since construction: a (arm body, other)
+  /// pair counts once when it starts touching and again only after it separated. The grasped
+  /// part is exempt: the part nearest the tool centre within 8 cm may touch the fingers and the
+  /// palm (it is being grasped, held or released). Updated every step.
+  int collision_episodes() const noexcept;
+  const std::vector<ArmContact>& collision_log() const noexcept;
 
   // --- cameras
   hal::Intrinsics intrinsics(CameraId id) const noexcept;

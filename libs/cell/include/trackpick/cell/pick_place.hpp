@@ -1,0 +1,124 @@
+#pragma once
+/// @file The pick-and-place sequence of thesis §5.4 on a CellBackend, with the via points of the
+/// fixed environment (§2.3.1) from the `sequence:` section of data/cell.yaml:
+///   1 pre-pick  (CartesianMove to the grasp moved back by the approach distance along the
+///               approach axis; from the initial point)
+///   2 pick      (CartesianMove along the approach axis to the grasp, GripperAction close; "no
+///               object" when the gripper closes on nothing)
+///   3 post-pick (CartesianMove back along the approach axis)
+///   4 initial   (JointMove to the initial joint configuration)
+///   5 pre-place (JointMove above the platform of the part's type)
+///   6 place     (CartesianMove down, GripperAction open)
+///   7 post-place (CartesianMove up), then back to the initial point (JointMove).
+/// Every motion goes through the control core (OTG, IK, joint control, safety).
+///
+/// `sequence:` section of the cell file (SI units; angles in degrees):
+/// ```
+/// sequence:
+///   initial_q_deg: [q1 .. q7]          # initial point (joint space)
+///   pre_place_height_m: 0.10           # pre-place / post-place above the place pose
+///   release_clearance_m: 0.004         # part bottom above the platform top when released
+///   speed_factor: 1.0                  # of the joint and tool limits, (0, 1]
+///   place:                             # per part type: platform and spot on it
+///     - {type: bracket, platform: platform_a, offset_xy: [0, 0], yaw_deg: 0}
+/// ```
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "trackpick/cell/backend.hpp"
+#include "trackpick/control/types.hpp"
+#include "trackpick/grasp/operation_db.hpp"
+#include "trackpick/sim/cell_config.hpp"
+
+namespace trackpick::cell {
+
+/// Where a type is placed.
+struct PlaceSpot {
+  std::string type;
+  std::string platform;                        ///< platform name (cell config)
+  Eigen::Vector2d offset_xy = Eigen::Vector2d::Zero();  ///< from the platform centre [m]
+  double yaw_rad = 0;                          ///< part yaw about the vertical on the platform
+};
+
+/// The via points and settings of the sequence.
+struct SequenceConfig {
+  control::JointVector initial_q = control::JointVector::Zero();  ///< initial point [rad]
+  double pre_place_height_m = 0.10;
+  double release_clearance_m = 0.004;
+  double speed_factor = 1.0;
+  std::vector<PlaceSpot> place;
+  const PlaceSpot* spot(const std::string& type) const noexcept;
+};
+
+/// Read the `sequence:` section of a cell file (strict: unknown keys, missing fields, platform
+/// names not in the cell's platforms are refused). @throws ConfigError naming file and field.
+SequenceConfig load_sequence_config(const std::string& cell_yaml, const sim::CellConfig& cell);
+
+/// The step a sequence reached (the last one started).
+enum class PickStep { none, pre_pick, pick, post_pick, initial, pre_place, place, post_place, back_to_initial, done };
+const char* to_string(PickStep s) noexcept;
+
+/// Why a sequence stopped early.
+enum class PickFailure {
+  none,
+  no_grasp,         ///< the operation database has no grasp for the type / stable pose
+  no_place,         ///< no place spot for the type
+  unreachable,      ///< IK of a via point failed (or a target outside the joint limits)
+  motion_failed,    ///< a motion skill failed or timed out
+  safety_stop,      ///< the core went to fault (reason in `safety_flags`)
+  no_object,        ///< the gripper closed on nothing
+  object_lost,      ///< the object was no longer detected after the transfer
+  gripper_failed,   ///< the gripper action failed or timed out
+};
+const char* to_string(PickFailure f) noexcept;
+
+/// Result of one pick-and-place.
+struct PickOutcome {
+  bool success = false;
+  PickStep reached = PickStep::none;
+  PickFailure failure = PickFailure::none;
+  std::string reason;                  ///< readable detail (skill error, safety flags, ...)
+  bool object_detected = false;        ///< gripper reported an object after closing
+  std::uint32_t safety_flags = 0;
+  int stable_pose = -1;                ///< of the grasp used
+  double pick_duration_s = 0;          ///< start to post-pick done (cell time)
+  double place_duration_s = 0;         ///< post-pick done to post-place done
+  double total_duration_s = 0;         ///< start to back at the initial point
+  double peak_following_error_rad = 0; ///< over every motion of the sequence
+  double peak_tool_speed_mps = 0;      ///< measured, where the backend knows it (sim), else 0
+  double wrist_rotation_rad = 0;       ///< rotation of the tool to the chosen grasp equivalent
+};
+
+/// The sequence runner (application thread; allocates; not real-time).
+class PickPlace {
+ public:
+  /// `db` and `backend` must outlive the runner. `stable_up_part`: per part type name, the up
+  /// axis of each stable pose in the part frame (see part_stable_up()).
+  PickPlace(CellBackend& backend, const grasp::OperationDb& db, SequenceConfig config, const sim::CellConfig& cell,
+            std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_part);
+
+  /// JointMove to the initial point. @return false (and `reason`) when that fails.
+  bool go_initial(std::string* reason = nullptr);
+  /// The whole sequence for a part of `type` at `T_base_part` (from recognition, or the true
+  /// pose in tests), starting from wherever the arm is (normally the initial point).
+  /// `stable_pose` >= 0 forces that stable pose, else it is chosen from the part's up axis.
+  PickOutcome run(const std::string& type, const Pose& T_base_part, int stable_pose = -1);
+
+  /// Tool pose where a part of `type` is released for the grasp `choice` (base frame).
+  Pose place_pose(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
+  const SequenceConfig& config() const noexcept { return config_; }
+
+ private:
+  CellBackend& backend_;
+  const grasp::OperationDb& db_;
+  SequenceConfig config_;
+  sim::CellConfig cell_;
+  std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_;
+};
+
+/// Up axes of the stable poses of every part type (from the parts' R_rest_part: the rest-frame
+/// z axis expressed in the part frame).
+std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_stable_up(const sim::CellConfig& cell);
+
+}  // namespace trackpick::cell

@@ -1,0 +1,114 @@
+#pragma once
+/// @file The simulated cell as a CellBackend: one sim::World (MuJoCo arm, gripper, belt, parts,
+/// cameras), the sim HAL devices, and the control core (ControlCore + PassiveSkills + Logger)
+/// driven by the Executive in lockstep: every 1 ms control cycle is followed by one physics step.
+/// Deterministic for a seed (no wall clock anywhere in the loop); runs as fast as the machine
+/// allows. Poses handed out are in the robot base frame.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "trackpick/cell/backend.hpp"
+#include "trackpick/control/control_core.hpp"
+#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/sim/world.hpp"
+
+namespace trackpick::cell {
+
+/// How the simulated cell is built.
+struct SimBackendOptions {
+  /// Seed of the world (spawner, sensor noise); 0 keeps the config's seed.
+  std::uint64_t seed = 0;
+  /// Directory for the binary control log (`control.tplog`, see control/logger.hpp); empty:
+  /// no log.
+  std::string out_dir;
+  /// Offscreen rendering and 30 Hz camera streaming (Kinect RGB-D, webcam). Off: no GL context,
+  /// kinect()/webcam() stay inactive (grab() returns kInvalidState) and the sim runs faster.
+  bool cameras = true;
+  /// Safety file (tolerances, workspace, capsules); empty: <data_dir>/control/safety.yaml.
+  /// Its fixed obstacles are replaced by the ones of the cell config (floor, conveyor with
+  /// rails, platforms, in the base frame): the cell file is the one description of the cell.
+  std::string safety_yaml;
+  /// Full core configuration (gains, monitors, safety) instead of
+  /// sim_core_config(model, safety_yaml); the obstacles are still taken from the cell.
+  std::optional<control::ControlCoreConfig> core_config;
+};
+
+/// Controller settings tuned for the simulated arm: load_core_config() with the gains of the
+/// sim (see sim_backend.cpp for the tuning and the measured following errors).
+control::ControlCoreConfig sim_core_config(const robot::RobotModel& model, const std::string& safety_yaml);
+
+/// The cell's fixed obstacles (floor, conveyor body and rails, platforms) as boxes in the robot
+/// base frame, for the control core's collision checks.
+std::vector<control::Obstacle> cell_obstacles(const sim::CellConfig& cell, const Pose& T_world_base);
+
+/// The simulated cell. Construct, then advance()/run_skill() from one application thread.
+/// Not copyable.
+class SimBackend final : public CellBackend, public GroundTruth {
+ public:
+  /// Build everything and activate the devices. The arm starts at the config's initial
+  /// configuration (robot.initial_q, else the model's home) and holds it.
+  /// @throws Error / ConfigError naming what failed (robot file, parts, GL, log directory).
+  explicit SimBackend(sim::CellConfig config, SimBackendOptions options = {});
+  ~SimBackend() override;
+  SimBackend(const SimBackend&) = delete;
+  SimBackend& operator=(const SimBackend&) = delete;
+
+  // ---- CellBackend
+  const robot::RobotModel& model() const override;
+  control::ControlCore& core() override;
+  hal::Gripper& gripper() override;
+  hal::Conveyor& conveyor() override;
+  hal::RgbdCamera& kinect() override;
+  hal::RgbCamera& webcam() override;
+  /// The sim's true mounting (config camera pose); set_T_base_kinect() overrides it with a
+  /// calibration.
+  Pose T_base_kinect() const override;
+  Pose T_flange_webcam() const override;
+  double time_s() const override;
+  /// Lockstep cycles until `seconds` more of simulated time passed (rounded to whole 1 ms
+  /// cycles). Each cycle: conveyor read, control cycle (joints read, skill, IK, control, joints
+  /// write), conveyor write, one physics step (cameras render inside when due), passive tick.
+  void advance(double seconds) override;
+  /// Starts `skill`, then advances in 1 ms cycles until the core reports it finished (done or
+  /// failed), faults, or `timeout_s` passed (then request_stop() and the stop is run out).
+  control::SkillStatus run_skill(control::ActiveSkill& skill, double timeout_s) override;
+  const GroundTruth* ground_truth() const override { return this; }
+
+  // ---- GroundTruth
+  /// Every non-parked part, in the base frame.
+  std::vector<TruePart> parts() const override;
+  /// Contact episodes so far (see sim::World::collision_episodes()).
+  int collisions() const override;
+
+  // ---- sim extras (tests, tools)
+  sim::World& world();
+  const sim::World& world() const;
+  const sim::CellConfig& cell_config() const;
+  /// Pose of the world frame in the base frame (robot model's T_world_base inverted).
+  Pose T_base_world() const;
+  void set_T_base_kinect(const Pose& T) { T_base_kinect_override_ = T; }
+  /// The collision episodes with names and times.
+  const std::vector<sim::ArmContact>& collision_events() const;
+  /// Path of the control log ("" when none).
+  std::string control_log_path() const;
+  /// Stop the logger thread and write the log trailer (idempotent; the destructor calls it).
+  void finish();
+  /// Simulated seconds per wall-clock second spent inside advance()/run_skill() so far.
+  double real_time_factor() const;
+  /// Peak following error of any joint during the last run_skill() [rad].
+  double last_peak_following_error() const { return last_peak_following_; }
+  /// Tool speed peak [m/s] (measured, from FK of the measured joints) during the last
+  /// run_skill().
+  double last_peak_tool_speed() const { return last_peak_tool_speed_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::optional<Pose> T_base_kinect_override_;
+  double last_peak_following_ = 0;
+  double last_peak_tool_speed_ = 0;
+};
+
+}  // namespace trackpick::cell
