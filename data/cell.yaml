@@ -90,3 +90,15 @@ spawner:
 rendering:
   shadows: false                # shadows cost ~4x render time
   antialias: false              # 4x MSAA costs ~4x fill on llvmpipe
+sequence:                       # pick-and-place via points (thesis §5.4, fixed environment §2.3.1); libs/cell/pick_place.hpp
+  # initial point: tool down at (0.35, 0.15, 0.42) m, beside the belt and out of the Kinect's working
+  # area (assumed). Tool-down reach of this arm ends ~0.43 m above the floor at 0.45 m radius (joint 6
+  # within +-99 deg), so the via points stay low: approach 0.06 m (data/grasps.yaml), pre-place 0.06 m.
+  initial_q_deg: [40.3, -3.9, -15.9, 89.4, -1.1, 94.4, -155.6]
+  pre_place_height_m: 0.06      # above the release pose (assumed, see above)
+  release_clearance_m: 0.004    # part bottom above the platform top at release (assumed)
+  speed_factor: 1.0
+  place:                        # 3 types on the 2 platforms (issue #4): bracket alone, hub and hexbar side by side
+    - {type: bracket, platform: platform_a, offset_xy: [0.0, 0.0], yaw_deg: 0}
+    - {type: hub, platform: platform_b, offset_xy: [0.0, 0.055], yaw_deg: 0}
+    - {type: hexbar, platform: platform_b, offset_xy: [0.0, -0.06], yaw_deg: 0}

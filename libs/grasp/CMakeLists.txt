@@ -1,5 +1,5 @@
 # grasp layer. The verifier part (wrist-webcam HOG + LibSVM grasp check, thesis §6.3.3, §7.3.2)
-# lives in verifier*/hog*/svm*/loo* files; the operation database joins this library later.
+# lives in verifier*/hog*/svm*/loo* files; the operation database (thesis §5.4) in operation_db.cpp.
 # OpenCV and libsvm stay private: no public header includes them.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs objdetect)
 find_path(LIBSVM_INCLUDE_DIR libsvm/svm.h REQUIRED)
@@ -15,6 +15,7 @@ trackpick_library(grasp
     src/verifier_image.cpp
     src/verifier_pipeline.cpp
     src/verifier_synthetic.cpp
+    src/operation_db.cpp
   PUBLIC_DEPS trackpick::common
   PRIVATE_DEPS ${OpenCV_LIBS} ${LIBSVM_LIBRARY} nlohmann_json::nlohmann_json)
 target_include_directories(trackpick_grasp SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${LIBSVM_INCLUDE_DIR})

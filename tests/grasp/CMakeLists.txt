@@ -3,3 +3,4 @@ trackpick_test(grasp_verifier_test
           verifier_model_test.cpp
   DEPS trackpick::grasp nlohmann_json::nlohmann_json
   TIMEOUT 180)
+trackpick_test(grasp_operation_db_test SOURCES operation_db_test.cpp DEPS trackpick::grasp trackpick::sim TIMEOUT 60)

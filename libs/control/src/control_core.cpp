@@ -121,6 +121,7 @@ ControlCore::ControlCore(const robot::RobotModel& model, ControlCoreConfig confi
       stop_skill_(stop_skill),
       hold_skill_(std::make_unique<HoldSkill>()) {
   config_.safety.validate("control core safety config");
+  if (!(config_.friction_speed > 0)) throw ConfigError("control core config", "friction_speed", "must be > 0");
 }
 
 ControlCore::~ControlCore() = default;
@@ -291,7 +292,7 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
   // 5. joint control: computed torque with the model's dynamics and friction
   kin_.dynamics(meas_.q, meas_.qd, M_, h_);
   for (int i = 0; i < kDof; ++i) {
-    h_[i] += config_.damping[i] * ref_.qd[i] + config_.friction[i] * std::tanh(ref_.qd[i] / 0.05) + out.tau_extra[i];
+    h_[i] += config_.damping[i] * ref_.qd[i] + config_.friction[i] * std::tanh(ref_.qd[i] / config_.friction_speed) + out.tau_extra[i];
   }
   (void)controller_.update(ref_, meas_, M_, h_, dt, tau_);
   if (following_.update(ref_, meas_) != FollowingFault::none && !out.compliant) latch(kFollowingError);

@@ -57,6 +57,16 @@ bool GripperAction::set_request(bool close, hal::GripperMode mode, double force_
   return true;
 }
 
+bool GripperAction::set_opening(double opening_m, hal::GripperMode mode, double force_n, std::uint8_t speed) noexcept {
+  if (!(opening_m >= 0.0 && opening_m <= hal::kGripperMaxWidthM)) {
+    error_ = "gripper opening outside 0-155 mm (Table 4-4)";
+    return false;
+  }
+  if (!set_request(false, mode, force_n, speed)) return false;
+  request_.position = hal::gripper_position_for_opening(opening_m);
+  return true;
+}
+
 bool GripperAction::start(const SkillContext& ctx) noexcept {
   hold_q_ = ctx.last_ref->q;
   start_ns_ = ctx.t_ns;

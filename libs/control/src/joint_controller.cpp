@@ -100,7 +100,7 @@ FollowingFault FollowingErrorMonitor::update(const JointReference& ref, const Jo
     // from it too, but along the commanded velocity)
     const double signed_e = ref.q[i] - meas.q[i], vm = meas.qd[i], vc = ref.qd[i];
     const bool against_command = std::abs(vc) < config_.reverse_min_speed || (vc > 0) != (vm > 0);
-    const bool opposite = std::abs(vm) > config_.reverse_min_speed &&
+    const bool opposite = std::abs(vm) > config_.reverse_min_speed && e > config_.reverse_min_error &&
                           (vm > 0) != (signed_e > 0) && against_command;
     reverse_count_[i] = (opposite && growing) ? reverse_count_[i] + 1 : 0;
     if (fault == FollowingFault::none) {

@@ -71,7 +71,8 @@ std::string default_data_dir() {
 
 CellConfig load_cell_config(const std::string& path, const std::string& data_dir) {
   const ConfigNode root = ConfigNode::load_file(path);
-  root.allow_only({"seed", "physics", "robot", "carrier", "parts", "conveyor", "gripper", "cameras", "platforms", "spawner", "rendering"});
+  // `sequence:` (pick-and-place via points) belongs to libs/cell (load_sequence_config), not to the sim
+  root.allow_only({"seed", "physics", "robot", "carrier", "parts", "conveyor", "gripper", "cameras", "platforms", "spawner", "rendering", "sequence"});
   CellConfig c;
   c.source = path;
   if (!data_dir.empty()) {

@@ -13,6 +13,8 @@ ArmDescription arm_description(const robot::RobotModel& model, double rotor_iner
   a.T_world_base = model.T_world_base;
   a.T_flange_tool = model.T_flange_tool;
   a.tool_mass_kg = model.tool.mass;
+  a.tool_com = model.tool.com;
+  a.tool_inertia = model.tool.inertia;
   for (Eigen::Index i = 0; i < model.home.size(); ++i) a.home.push_back(model.home[i]);
   for (int i = 0; i < model.dof(); ++i) {
     const auto& j = model.joints[static_cast<std::size_t>(i)];

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <sstream>
 
+#include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
 #include "trackpick/common/error.hpp"
@@ -60,17 +61,71 @@ void camera_xml(std::ostringstream& x, const CameraConfig& c) {
   x << fmt::format("<camera name=\"{}\" pos=\"{}\" quat=\"{}\" fovy=\"{:.6g}\"/>\n", c.name, v3(c.position), q4(camera_quat(c)), c.fovy_deg);
 }
 
-void gripper_xml(std::ostringstream& x, const CellConfig& cfg, const GripperGeometry& g, double tool_mass_kg = 0.0) {
+// The palm's inertial such that palm + fingers (open, at the initial spread) have the tool's mass,
+// COM and inertia (palm frame; inertia about the COM). The control core's model then matches the
+// simulated gripper. Empty when the tool inertia is not given or the remainder is not physical.
+std::string palm_inertial(const GripperGeometry& g, const CellConfig& cfg, double tool_mass, const Eigen::Vector3d& tool_com,
+                          const Eigen::Matrix3d& tool_inertia, double finger_mass, double spread_mass) {
+  if (!(tool_mass > 0) || tool_inertia.isZero()) return {};
+  const double link_len = g.tcp - g.palm_depth;
+  const double z = g.palm_depth + link_len / 2;
+  const double s = cfg.gripper.basic_spread_m;
+  struct Piece {
+    double m;
+    Eigen::Vector3d c;
+    Eigen::Vector3d diag;
+  };
+  // must mirror the bodies written by gripper_xml()
+  const Piece pieces[] = {{finger_mass, {g.half_open + 0.012, 0, z}, {2e-4, 2e-4, 5e-5}},
+                          {finger_mass, {-g.half_open - 0.012, s, z}, {2e-4, 2e-4, 5e-5}},
+                          {finger_mass, {-g.half_open - 0.012, -s, z}, {2e-4, 2e-4, 5e-5}},
+                          {spread_mass, {-g.half_open, s, 0.08}, {1e-5, 1e-5, 1e-5}},
+                          {spread_mass, {-g.half_open, -s, 0.08}, {1e-5, 1e-5, 1e-5}}};
+  auto about_origin = [](double m, const Eigen::Vector3d& c, const Eigen::Matrix3d& Ic) {
+    return Eigen::Matrix3d(Ic + m * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose()));
+  };
+  double m = tool_mass;
+  Eigen::Vector3d mc = tool_mass * tool_com;
+  Eigen::Matrix3d I = about_origin(tool_mass, tool_com, tool_inertia);
+  for (const Piece& p : pieces) {
+    m -= p.m;
+    mc -= p.m * p.c;
+    I -= about_origin(p.m, p.c, p.diag.asDiagonal());
+  }
+  if (m <= 0.1) return {};
+  const Eigen::Vector3d c = mc / m;
+  Eigen::Matrix3d Ic = I - m * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(Ic);
+  Eigen::Vector3d ev = es.eigenvalues();  // ascending
+  if (ev[0] <= 1e-6) return {};
+  // the principal moments of a body obey ev0 + ev1 >= ev2; the model's cylinder tool with these
+  // fingers sits on that edge: raise the two smaller moments just enough (a few 1e-5 kg m^2)
+  if (ev[0] + ev[1] < 1.001 * ev[2]) {
+    const double k = 1.001 * ev[2] / (ev[0] + ev[1]);
+    if (k > 1.5) return {};
+    ev[0] *= k;
+    ev[1] *= k;
+    Ic = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+  }
+  return fmt::format("<inertial pos=\"{}\" mass=\"{:.9g}\" fullinertia=\"{:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\"/>\n", v3(c), m, Ic(0, 0),
+                     Ic(1, 1), Ic(2, 2), Ic(0, 1), Ic(0, 2), Ic(1, 2));
+}
+
+void gripper_xml(std::ostringstream& x, const CellConfig& cfg, const GripperGeometry& g, double tool_mass_kg = 0.0,
+                 const Eigen::Vector3d& tool_com = Eigen::Vector3d::Zero(), const Eigen::Matrix3d& tool_inertia = Eigen::Matrix3d::Zero()) {
   const auto& gc = cfg.gripper;
   const double finger_mass = 0.1;  // assumed, per finger
+  const double spread_mass = 0.02;  // assumed, per spread carriage
   const double palm_mass = (tool_mass_kg > 0.0 ? tool_mass_kg : gc.mass_kg) - 3 * finger_mass;
+  const std::string matched = palm_inertial(g, cfg, tool_mass_kg, tool_com, tool_inertia, finger_mass, spread_mass);
   const std::string pad = fmt::format(
       "type=\"box\" priority=\"2\" condim=\"3\" friction=\"{:.4g} 0.005 0.0001\" solref=\"0.005 1\" solimp=\"0.95 0.99 0.001\" {} "
       "rgba=\"0.1 0.1 0.1 1\" density=\"0\"",
       gc.pad_friction, collide(kGrip, kGripAff));
   const double link_len = g.tcp - g.palm_depth;
   x << "<body name=\"palm\">\n";
-  x << fmt::format("<inertial pos=\"0 0 0.045\" mass=\"{:.6g}\" diaginertia=\"0.006 0.006 0.005\"/>\n", palm_mass);
+  if (!matched.empty()) x << matched;
+  else x << fmt::format("<inertial pos=\"0 0 0.045\" mass=\"{:.6g}\" diaginertia=\"0.006 0.006 0.005\"/>\n", palm_mass);
   x << fmt::format("<geom name=\"palm\" type=\"box\" size=\"0.07 0.065 0.045\" pos=\"0 0 0.045\" rgba=\"0.25 0.25 0.28 1\" {} density=\"0\"/>\n",
                    collide(kGrip, kGripAff));
   x << "<geom type=\"cylinder\" size=\"0.045 0.006\" pos=\"0 0 0.006\" rgba=\"0.6 0.6 0.62 1\" " << kVisual << "/>\n";
@@ -96,7 +151,7 @@ void gripper_xml(std::ostringstream& x, const CellConfig& cfg, const GripperGeom
     const char* n = k == 0 ? "b" : "c";
     x << fmt::format("<body name=\"spread_{}\" pos=\"{:.6g} 0 0\">\n", n, -g.half_open);
     x << fmt::format("<joint name=\"spread_{}\" type=\"slide\" axis=\"0 {} 0\" range=\"0 {:.6g}\" damping=\"5\"/>\n", n, k == 0 ? 1 : -1, g.spread_max);
-    x << "<inertial pos=\"0 0 0.08\" mass=\"0.02\" diaginertia=\"1e-5 1e-5 1e-5\"/>\n";
+    x << fmt::format("<inertial pos=\"0 0 0.08\" mass=\"{:.6g}\" diaginertia=\"1e-5 1e-5 1e-5\"/>\n", spread_mass);
     x << fmt::format("<body name=\"finger_{}\">\n", n);
     x << fmt::format("<joint name=\"finger_{}\" type=\"slide\" axis=\"1 0 0\" range=\"0 {:.6g}\" damping=\"5\"/>\n", n, g.bc_travel_max);
     finger(n, 1.0);
@@ -146,7 +201,10 @@ void arm_xml(std::ostringstream& x, const ArmDescription& arm, const CellConfig&
   // the palm sits on the tool axis so that the pads' centre is the model's tool frame
   const Pose T_flange_palm = arm.T_flange_tool * Eigen::Translation3d(0, 0, -g.tcp);
   x << fmt::format("<body name=\"gripper_mount\" {}>\n", pose_attr(T_flange_palm));
-  gripper_xml(x, cfg, g, arm.tool_mass_kg);
+  // the model's tool inertia, from the flange frame into the palm frame
+  const Pose T_palm_flange = T_flange_palm.inverse();
+  const Eigen::Matrix3d R = T_palm_flange.rotation();
+  gripper_xml(x, cfg, g, arm.tool_mass_kg, T_palm_flange * arm.tool_com, R * arm.tool_inertia * R.transpose());
   x << "</body>\n</body>\n";
   for (std::size_t i = 0; i < arm.joints.size(); ++i) x << "</body>\n";
   x << "</body>\n";

@@ -109,6 +109,10 @@ struct World::Impl {
   hal::RgbFrame webcam_frame;
   std::uint64_t seq[kNumCameras] = {};
   int last_warning_total = 0;
+  // arm contacts: pairs (arm body, other) touching at the last step, and the episodes
+  std::vector<std::int64_t> touching, touching_prev;
+  std::vector<ArmContact> contact_log;
+  std::vector<int> body_part;  // body id -> part slot (-1: not a part)
 
   ~Impl() {
     if (render_ready) {
@@ -186,6 +190,10 @@ struct World::Impl {
       parts.push_back(ps);
       missed_since.push_back(-1.0);
     }
+    body_part.assign(static_cast<std::size_t>(m->nbody), -1);
+    for (std::size_t s = 0; s < part_body.size(); ++s) body_part[static_cast<std::size_t>(part_body[s])] = static_cast<int>(s);
+    touching.reserve(256);
+    touching_prev.reserve(256);
     for (int c = 0; c < kNumCameras; ++c) {
       cam_id[c] = must_id(m, mjOBJ_CAMERA, cfg.cameras[static_cast<std::size_t>(c)].name);
       tick_ns[c] = std::llround(1e9 / cfg.cameras[static_cast<std::size_t>(c)].rate_hz);
@@ -544,6 +552,55 @@ struct World::Impl {
     }
   }
 
+  // contacts of arm (contype 4) / gripper (8) geoms with the environment (1) or a part (2) other
+  // than the one being grasped (the part nearest the tool centre within 8 cm)
+  void count_arm_contacts() {
+    constexpr int kArmBits = 4 | 8;
+    const Eigen::Vector3d tool(d->site_xpos[3 * tool_site], d->site_xpos[3 * tool_site + 1], d->site_xpos[3 * tool_site + 2]);
+    int exempt = -1;
+    double best = 0.08;
+    for (std::size_t s = 0; s < parts.size(); ++s) {
+      if (parts[s].phase == PartPhase::kParked) continue;
+      const double dist = (parts[s].T_world_part.translation() - tool).norm();
+      if (dist < best) {
+        best = dist;
+        exempt = static_cast<int>(s);
+      }
+    }
+    touching_prev.swap(touching);
+    touching.clear();
+    for (int i = 0; i < d->ncon; ++i) {
+      const mjContact& c = d->contact[i];
+      if (c.dist > 1e-4) continue;  // within the margin but not touching
+      int ga = c.geom1, gb = c.geom2;
+      if ((m->geom_contype[ga] & kArmBits) == 0) std::swap(ga, gb);
+      if ((m->geom_contype[ga] & kArmBits) == 0 || (m->geom_contype[gb] & kArmBits) != 0) continue;
+      const int arm_body = m->geom_bodyid[ga];
+      const int other_body = m->geom_bodyid[gb];
+      // the first link turns on the base, which stands on the floor: their touch is the mounting
+      if (m->body_weldid[m->body_parentid[arm_body]] == 0 && m->geom_type[gb] == mjGEOM_PLANE) continue;
+      const int slot = body_part[static_cast<std::size_t>(other_body)];
+      if (slot >= 0 && slot == exempt) continue;
+      // parts are keyed by body, the fixed cell by geom (the world body holds them all)
+      const std::int64_t other = slot >= 0 ? 100000 + other_body : gb;
+      const std::int64_t key = static_cast<std::int64_t>(arm_body) * 1000000 + other;
+      if (std::find(touching.begin(), touching.end(), key) != touching.end()) continue;
+      if (touching.size() < touching.capacity()) touching.push_back(key);
+      if (std::find(touching_prev.begin(), touching_prev.end(), key) != touching_prev.end()) continue;
+      ArmContact e;
+      e.t_s = d->time;
+      const char* an = mj_id2name(m, mjOBJ_BODY, arm_body);
+      e.arm_body = an ? an : fmt::format("body{}", arm_body);
+      if (slot >= 0) {
+        e.other = fmt::format("part{} ({})", slot, types[static_cast<std::size_t>(parts[static_cast<std::size_t>(slot)].type)].name);
+      } else {
+        const char* gn = mj_id2name(m, mjOBJ_GEOM, gb);
+        e.other = gn ? gn : (other_body == 0 ? "conveyor_frame" : fmt::format("geom{}", gb));
+      }
+      contact_log.push_back(std::move(e));
+    }
+  }
+
   void stream_cameras() {
     const std::int64_t now = steps * dt_ns;
     if (streaming[0] && now >= next_tick[0]) {
@@ -578,6 +635,7 @@ struct World::Impl {
     for (int i = 0; i < mjNWARNING; ++i) total += d->warning[i].number;
     counters.warnings = total;
     classify_parts();
+    count_arm_contacts();
     light_sensor();
     run_spawner();
     if (render_ready) stream_cameras();
@@ -694,6 +752,19 @@ void World::arm_bias_torque(Eigen::VectorXd& tau) const noexcept {
   for (int i = 0; i < arm_dof() && i < tau.size(); ++i) tau[i] = impl_->d->qfrc_bias[impl_->arm_dadr[static_cast<std::size_t>(i)]];
 }
 
+Eigen::MatrixXd World::arm_mass_matrix() const {
+  const mjModel* m = impl_->m;
+  mjData* d = impl_->d;
+  std::vector<mjtNum> full(static_cast<std::size_t>(m->nv) * m->nv);
+  mj_fullM(m, full.data(), d->qM);
+  const auto n = static_cast<Eigen::Index>(impl_->arm_dadr.size());
+  Eigen::MatrixXd M(n, n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < n; ++j)
+      M(i, j) = full[static_cast<std::size_t>(impl_->arm_dadr[static_cast<std::size_t>(i)]) * m->nv + impl_->arm_dadr[static_cast<std::size_t>(j)]];
+  return M;
+}
+
 void World::set_belt_speed(double v) noexcept {
   impl_->belt_cmd = std::isfinite(v) ? std::clamp(v, 0.0, impl_->cfg.conveyor.max_speed_mps) : 0.0;
 }
@@ -747,6 +818,20 @@ void World::place_part(int part, const Pose& T) {
   impl_->parts[static_cast<std::size_t>(part)].phase = PartPhase::kOnBelt;
   mj_kinematics(impl_->m, impl_->d);
 }
+int World::clear_platforms() noexcept {
+  int n = 0;
+  for (std::size_t s = 0; s < impl_->parts.size(); ++s) {
+    if (impl_->parts[s].phase != PartPhase::kOnPlatform) continue;
+    impl_->parts[s].phase = PartPhase::kParked;
+    impl_->park(static_cast<int>(s));
+    ++n;
+  }
+  if (n > 0) mj_forward(impl_->m, impl_->d);
+  return n;
+}
+
+int World::collision_episodes() const noexcept { return static_cast<int>(impl_->contact_log.size()); }
+const std::vector<ArmContact>& World::collision_log() const noexcept { return impl_->contact_log; }
 Pose World::T_world_belt() const noexcept { return impl_->T_world_belt(); }
 Eigen::Vector3d World::marker_position() const noexcept {
   const int g = mj_name2id(impl_->m, mjOBJ_GEOM, "marker");

@@ -1,8 +1,8 @@
 #pragma once
 /// @file The pick-and-place sequence of thesis §5.4 on a CellBackend, with the via points of the
 /// fixed environment (§2.3.1) from the `sequence:` section of data/cell.yaml:
-///   1 pre-pick  (CartesianMove to the grasp moved back by the approach distance along the
-///               approach axis; from the initial point)
+///   1 pre-pick  (open to the taught opening in the grasp's mode; CartesianMove from the initial
+///               point to the grasp moved back by the approach distance along the approach axis)
 ///   2 pick      (CartesianMove along the approach axis to the grasp, GripperAction close; "no
 ///               object" when the gripper closes on nothing)
 ///   3 post-pick (CartesianMove back along the approach axis)
@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "trackpick/cell/backend.hpp"
+#include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/types.hpp"
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/sim/cell_config.hpp"
@@ -116,6 +117,12 @@ class PickPlace {
   sim::CellConfig cell_;
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_;
 };
+
+/// IK for a via point: ArmKinematics::solve() from `prefer` and from tool-down postures around
+/// the target (elbow up, wrist bent), keeping the solution closest to `prefer` whose joints stay
+/// `margin_rad` inside their limits. @return false when none converged.
+bool solve_via_point(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool,
+                     const control::JointVector& prefer, control::JointVector& q, double margin_rad = 0.035);
 
 /// Up axes of the stable poses of every part type (from the parts' R_rest_part: the rest-frame
 /// z axis expressed in the part frame).

@@ -71,6 +71,8 @@ struct ControlCoreConfig {
   JointVector damping = JointVector::Zero();   ///< viscous friction fed forward [N m s/rad] (model)
   JointVector friction = JointVector::Zero();  ///< static friction fed forward along the
                                                ///< reference velocity [N m] (model)
+  double friction_speed = 0.05;  ///< joint speed [rad/s] over which the static friction feed-forward
+                                 ///< ramps in (tanh(qd_ref / friction_speed)); assumed
 };
 
 /// Controller settings for the iCeiRA arm: torque limits = table 4-3 continuous joint torques

@@ -63,6 +63,9 @@ struct FollowingErrorConfig {
                                                         ///< 2.9 deg, 6x the 0.5 deg tuning goal)
   double reverse_min_speed = 0.05;  ///< [rad/s] joint speed above which its direction is judged
                                     ///< (assumed: well above encoder noise)
+  double reverse_min_error = 0.0087;  ///< [rad] error below which no reversal is judged (assumed:
+                                      ///< the 0.5 deg tuning goal; a joint leading its slowly
+                                      ///< accelerating reference by less is following well)
   int reverse_cycles = 10;          ///< consecutive cycles moving away from the reference with a
                                     ///< growing error (assumed: 10 ms, longer than the overshoot
                                     ///< of a well-damped joint at that speed)

@@ -36,6 +36,9 @@ struct ArmDescription {
   Pose T_last_flange = Pose::Identity();  ///< last link frame -> flange
   Pose T_flange_tool = Pose::Identity();  ///< flange -> tool centre point (between the pads)
   double tool_mass_kg = 0.0;              ///< gripper mass from the robot model (0: use the cell's)
+  Eigen::Vector3d tool_com = Eigen::Vector3d::Zero();          ///< gripper COM, flange frame [m]
+  Eigen::Matrix3d tool_inertia = Eigen::Matrix3d::Zero();      ///< about the COM, flange axes
+                                                               ///< [kg m^2] (zero: not given)
   std::vector<double> home;               ///< initial joint positions (the model's home)
 };
 

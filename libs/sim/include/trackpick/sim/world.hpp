@@ -92,6 +92,9 @@ class World {
   /// Jacobian, from `q` as the start; joint limits respected). Setup/tools only (allocates).
   /// @return false when the residual stays above 1 mm / 0.01 rad.
   bool solve_tool_pose(const Pose& T_world_tool, Eigen::VectorXd& q) const;
+  /// Joint-space inertia of the arm joints at the current state [kg m^2] (MuJoCo's, with the
+  /// gripper and anything held; diagnostics and model checks).
+  Eigen::MatrixXd arm_mass_matrix() const;
   /// Gravity + bias torques at the current state (for a PD holding the arm in tests).
   void arm_bias_torque(Eigen::VectorXd& tau) const noexcept;
 
@@ -122,6 +125,9 @@ class World {
   int spawn_part(int type, double x_m, double lateral_m, double yaw_rad, int pose_index);
   /// Put a part at an arbitrary pose at rest (tests, teaching).
   void place_part(int part, const Pose& T_world_part);
+  /// Park every part resting on a platform (an operator emptying the trays), so the pool can
+  /// feed them again; they stay counted as placed. @return how many were parked.
+  int clear_platforms() noexcept;
   Pose T_world_belt() const noexcept;               ///< belt frame: centre of the top surface, x along travel
 
   /// Centre of the green calibration ball on the palm (world) [m]; radius 12 mm.

@@ -1,0 +1,401 @@
+#include "trackpick/cell/pick_place.hpp"
+
+#include "trackpick/cell/sim_backend.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include "trackpick/common/config.hpp"
+#include "trackpick/common/error.hpp"
+#include "trackpick/control/hal_io.hpp"
+#include "trackpick/control/motion_skills.hpp"
+#include "trackpick/control/safety.hpp"
+#include "trackpick/robot/model.hpp"
+#include "trackpick/sim/parts.hpp"
+
+namespace trackpick::cell {
+
+using control::JointVector;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+// skill timeouts: generous bounds on motions of a few seconds (assumed)
+constexpr double kMotionTimeout = 15.0;
+constexpr double kGripperTimeout = 4.0;
+
+hal::GripperMode hal_mode(grasp::GraspMode m) {
+  switch (m) {
+    case grasp::GraspMode::basic: return hal::GripperMode::kBasic;
+    case grasp::GraspMode::pinch: return hal::GripperMode::kPinch;
+    case grasp::GraspMode::wide: return hal::GripperMode::kWide;
+    case grasp::GraspMode::scissor: return hal::GripperMode::kScissor;
+  }
+  return hal::GripperMode::kBasic;
+}
+
+JointVector measured_q(CellBackend& b) {
+  const control::RobotState s = b.core().state();
+  JointVector q;
+  for (int i = 0; i < control::kDof; ++i) q[i] = s.q[i];
+  return q;
+}
+
+Pose measured_tool(CellBackend& b) {
+  const control::RobotState s = b.core().state();
+  Pose T = Pose::Identity();
+  T.translation() = Eigen::Vector3d(s.tool_position[0], s.tool_position[1], s.tool_position[2]);
+  T.linear() = Eigen::Quaterniond(s.tool_quaternion[0], s.tool_quaternion[1], s.tool_quaternion[2], s.tool_quaternion[3])
+                   .normalized()
+                   .toRotationMatrix();
+  return T;
+}
+
+}  // namespace
+
+const PlaceSpot* SequenceConfig::spot(const std::string& type) const noexcept {
+  for (const PlaceSpot& s : place)
+    if (s.type == type) return &s;
+  return nullptr;
+}
+
+SequenceConfig load_sequence_config(const std::string& cell_yaml, const sim::CellConfig& cell) {
+  const ConfigNode root = ConfigNode::load_file(cell_yaml);
+  const ConfigNode n = root.at("sequence");
+  n.allow_only({"initial_q_deg", "pre_place_height_m", "release_clearance_m", "speed_factor", "place"});
+  SequenceConfig c;
+  const auto q = n.at("initial_q_deg").as_doubles(control::kDof);
+  for (int i = 0; i < control::kDof; ++i) {
+    if (!std::isfinite(q[static_cast<std::size_t>(i)]) || std::abs(q[static_cast<std::size_t>(i)]) > 360.0)
+      n.at("initial_q_deg").fail("values must be in [-360, 360] deg");
+    c.initial_q[i] = q[static_cast<std::size_t>(i)] * kDeg;
+  }
+  c.pre_place_height_m = n.get_double("pre_place_height_m", 0.0, 0.5);
+  c.release_clearance_m = n.get_double("release_clearance_m", 0.0, 0.05);
+  c.speed_factor = n.get_double("speed_factor", 0.05, 1.0);
+  const ConfigNode list = n.at("place");
+  if (!list.is_sequence()) list.fail("must be a list of {type, platform, offset_xy, yaw_deg}");
+  for (const ConfigNode& e : list.elements()) {
+    e.allow_only({"type", "platform", "offset_xy", "yaw_deg"});
+    PlaceSpot s;
+    s.type = e.get_string("type");
+    s.platform = e.get_string("platform");
+    bool known = false;
+    for (const auto& p : cell.platforms) known |= p.name == s.platform;
+    if (!known) e.at("platform").fail("unknown platform '" + s.platform + "' (not in platforms:)");
+    if (e.has("offset_xy")) {
+      const auto o = e.at("offset_xy").as_doubles(2);
+      for (double v : o)
+        if (!std::isfinite(v) || std::abs(v) > 0.5) e.at("offset_xy").fail("values must be in [-0.5, 0.5] m");
+      s.offset_xy = Eigen::Vector2d(o[0], o[1]);
+    }
+    s.yaw_rad = e.get_double("yaw_deg", -360.0, 360.0, 0.0) * kDeg;
+    if (c.spot(s.type)) e.at("type").fail("duplicate place spot for type '" + s.type + "'");
+    c.place.push_back(s);
+  }
+  return c;
+}
+
+const char* to_string(PickStep s) noexcept {
+  switch (s) {
+    case PickStep::none: return "none";
+    case PickStep::pre_pick: return "pre_pick";
+    case PickStep::pick: return "pick";
+    case PickStep::post_pick: return "post_pick";
+    case PickStep::initial: return "initial";
+    case PickStep::pre_place: return "pre_place";
+    case PickStep::place: return "place";
+    case PickStep::post_place: return "post_place";
+    case PickStep::back_to_initial: return "back_to_initial";
+    case PickStep::done: return "done";
+  }
+  return "unknown";
+}
+
+const char* to_string(PickFailure f) noexcept {
+  switch (f) {
+    case PickFailure::none: return "none";
+    case PickFailure::no_grasp: return "no_grasp";
+    case PickFailure::no_place: return "no_place";
+    case PickFailure::unreachable: return "unreachable";
+    case PickFailure::motion_failed: return "motion_failed";
+    case PickFailure::safety_stop: return "safety_stop";
+    case PickFailure::no_object: return "no_object";
+    case PickFailure::object_lost: return "object_lost";
+    case PickFailure::gripper_failed: return "gripper_failed";
+  }
+  return "unknown";
+}
+
+bool solve_via_point(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool, const JointVector& prefer,
+                     JointVector& q, double margin_rad) {
+  const Eigen::Vector3d p = T_base_tool.translation();
+  const double azimuth = std::atan2(p.y(), p.x());
+  // the tool's rotation about the vertical relative to the azimuth, for the wrist seed
+  const Eigen::Vector3d x_tool = T_base_tool.linear().col(0);
+  const double tool_yaw = std::atan2(x_tool.y(), x_tool.x());
+  std::vector<JointVector> seeds{prefer};
+  for (double q2 : {5.0, 20.0, 35.0})
+    for (double q4 : {60.0, 90.0, 115.0}) {
+      JointVector s;
+      const double q6 = std::clamp(180.0 - q2 - q4, 20.0, 95.0);
+      s << azimuth, q2 * kDeg, 0.0, q4 * kDeg, 0.0, q6 * kDeg, azimuth - tool_yaw;
+      seeds.push_back(s);
+    }
+  bool found = false;
+  double best = 1e9;
+  for (const JointVector& seed : seeds) {
+    JointVector sol;
+    if (kin.solve(T_base_tool, seed, sol) != control::IkOutcome::ok) continue;
+    bool inside = true;
+    for (int i = 0; i < control::kDof; ++i) {
+      const auto& j = model.joints[static_cast<std::size_t>(i)];
+      // joint 7 is wound into the turn closest to the preference
+      if (i == control::kDof - 1) {
+        while (sol[i] - prefer[i] > M_PI && sol[i] - 2 * M_PI >= j.lower + margin_rad) sol[i] -= 2 * M_PI;
+        while (prefer[i] - sol[i] > M_PI && sol[i] + 2 * M_PI <= j.upper - margin_rad) sol[i] += 2 * M_PI;
+      }
+      if (sol[i] < j.lower + margin_rad || sol[i] > j.upper - margin_rad) inside = false;
+    }
+    if (!inside) continue;
+    const double d = (sol - prefer).cwiseAbs().maxCoeff();
+    if (d < best) {
+      best = d;
+      q = sol;
+      found = true;
+    }
+  }
+  return found;
+}
+
+std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_stable_up(const sim::CellConfig& cell) {
+  const auto parts = sim::load_parts((std::filesystem::path(cell.data_dir) / cell.parts_dir).string());
+  std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> out;
+  for (const auto& p : parts) {
+    std::vector<Eigen::Vector3d> ups;
+    for (const auto& sp : p.stable_poses) ups.push_back(sp.R_rest_part.conjugate() * Eigen::Vector3d::UnitZ());
+    out.emplace_back(p.name, ups);
+  }
+  return out;
+}
+
+PickPlace::PickPlace(CellBackend& backend, const grasp::OperationDb& db, SequenceConfig config, const sim::CellConfig& cell,
+                     std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_part)
+    : backend_(backend), db_(db), config_(std::move(config)), cell_(cell), stable_up_(std::move(stable_up_part)) {}
+
+namespace {
+
+// runs the motions and gripper actions of one sequence, accumulating the outcome
+struct Runner {
+  CellBackend& b;
+  const SequenceConfig& cfg;
+  PickOutcome& out;
+  control::JointMotionLimits limits;
+  control::ArmKinematics kin;
+
+  Runner(CellBackend& backend, const SequenceConfig& c, PickOutcome& o)
+      : b(backend), cfg(c), out(o), limits(control::JointMotionLimits::from_model(backend.model())), kin(backend.model()) {}
+
+  bool check_status(control::SkillStatus st, const char* what, const char* error) {
+    for (double e : b.core().state().peak_following_error) out.peak_following_error_rad = std::max(out.peak_following_error_rad, e);
+    if (b.core().core_state() == control::CoreState::fault) {
+      out.failure = PickFailure::safety_stop;
+      out.safety_flags = b.core().faults();
+      const control::SafetyReport rep = b.core().last_fault_report();
+      out.reason = std::string(what) + ": safety stop (" + control::describe_safety_flags(out.safety_flags) +
+                   (rep.flags != 0 ? ", joint " + std::to_string(rep.joint + 1) + " value " + std::to_string(rep.value) + " limit " +
+                                         std::to_string(rep.limit)
+                                   : std::string()) +
+                   ")";
+      return false;
+    }
+    if (st != control::SkillStatus::done) {
+      out.failure = PickFailure::motion_failed;
+      out.reason = std::string(what) + (st == control::SkillStatus::running ? ": timed out" : ": failed") +
+                   (error && *error ? std::string(" (") + error + ")" : std::string());
+      return false;
+    }
+    return true;
+  }
+
+  bool joint_move(const JointVector& target, const char* what) {
+    control::JointMove mv(limits);
+    if (!mv.set_target(target, cfg.speed_factor)) {
+      out.failure = PickFailure::unreachable;
+      out.reason = std::string(what) + ": " + mv.error();
+      return false;
+    }
+    return check_status(b.run_skill(mv, kMotionTimeout), what, mv.error());
+  }
+
+  bool joint_move_to_pose(const Pose& T, const char* what) {
+    JointVector q;
+    if (!solve_via_point(kin, b.model(), T, measured_q(b), q)) {
+      out.failure = PickFailure::unreachable;
+      out.reason = std::string(what) + ": no IK solution inside the joint limits";
+      return false;
+    }
+    return joint_move(q, what);
+  }
+
+  bool line(const Pose& T, const char* what) {
+    control::CartesianMove mv(limits);
+    if (!mv.set_target(T, cfg.speed_factor)) {
+      out.failure = PickFailure::unreachable;
+      out.reason = std::string(what) + ": " + mv.error();
+      return false;
+    }
+    return check_status(b.run_skill(mv, kMotionTimeout), what, mv.error());
+  }
+
+  bool gripper(control::GripperAction& g, const char* what) {
+    const control::SkillStatus st = b.run_skill(g, kGripperTimeout);
+    if (b.core().core_state() == control::CoreState::fault) return check_status(st, what, g.error());
+    if (st != control::SkillStatus::done) {
+      out.failure = PickFailure::gripper_failed;
+      out.reason = std::string(what) + ": " + (g.error() && *g.error() ? g.error() : "did not finish");
+      return false;
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
+bool PickPlace::go_initial(std::string* reason) {
+  PickOutcome o;
+  Runner r(backend_, config_, o);
+  const bool ok = r.joint_move(config_.initial_q, "initial");
+  if (!ok && reason) *reason = o.reason;
+  return ok;
+}
+
+Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
+  const PlaceSpot* s = config_.spot(type);
+  if (!s || !choice.grasp) return choice.T_tool;
+  const sim::PlatformConfig* pl = nullptr;
+  for (const auto& p : cell_.platforms)
+    if (p.name == s->platform) pl = &p;
+  if (!pl) return choice.T_tool;
+  const Pose T_base_world = backend_.model().T_world_base.inverse();
+  const Eigen::Vector3d spot = T_base_world * Eigen::Vector3d(pl->center.x() + s->offset_xy.x(), pl->center.y() + s->offset_xy.y(), pl->center.z());
+  const Eigen::Vector3d part = T_base_part.translation();
+  // the part keeps its pose relative to the tool: move it rigidly, turned about the vertical by the
+  // base rotation between pick and place (the wrist stays as it was) plus the spot's yaw
+  const double dpsi = std::atan2(spot.y(), spot.x()) - std::atan2(part.y(), part.x()) + s->yaw_rad;
+  const double belt_top = (T_base_world * Eigen::Vector3d(0, 0, cell_.conveyor.top_height_m)).z();
+  const double dz = spot.z() - belt_top + config_.release_clearance_m;
+  const Eigen::Vector3d target(spot.x(), spot.y(), part.z() + dz);
+  const Pose D = Eigen::Translation3d(target) * Eigen::AngleAxisd(dpsi, Eigen::Vector3d::UnitZ()) * Eigen::Translation3d(-part);
+  return D * choice.T_tool;
+}
+
+PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int stable_pose) {
+  PickOutcome out;
+  const double t0 = backend_.time_s();
+  Runner r(backend_, config_, out);
+  const Eigen::Matrix3d R_now = measured_tool(backend_).linear();
+  grasp::GraspChoice choice;
+  if (stable_pose >= 0) {
+    choice = db_.select(type, stable_pose, T_base_part, R_now);
+  } else {
+    for (const auto& [name, ups] : stable_up_)
+      if (name == type) choice = db_.select(type, T_base_part, ups, R_now);
+  }
+  if (!choice.grasp) {
+    out.failure = PickFailure::no_grasp;
+    out.reason = "no grasp for " + type + (stable_pose >= 0 ? " stable pose " + std::to_string(stable_pose) : std::string());
+    return out;
+  }
+  out.stable_pose = choice.grasp->stable_pose;
+  out.wrist_rotation_rad = choice.wrist_rotation_rad;
+  if (!config_.spot(type)) {
+    out.failure = PickFailure::no_place;
+    out.reason = "no place spot for type " + type;
+    return out;
+  }
+  const grasp::Grasp& g = *choice.grasp;
+  const hal::GripperMode mode = hal_mode(g.mode);
+  const Pose T_place = place_pose(type, choice, T_base_part);
+  Pose T_pre_place = T_place;
+  T_pre_place.translation().z() += config_.pre_place_height_m;
+  double peak_speed = 0;
+  // measured tool speed of the last motion, where the backend knows it (the sim)
+  auto last_tool_speed = [this] {
+    const auto* sb = dynamic_cast<const SimBackend*>(&backend_);
+    return sb ? sb->last_peak_tool_speed() : 0.0;
+  };
+
+  // 1 pre-pick: open to the taught opening in the grasp's mode, then to the approach point
+  out.reached = PickStep::pre_pick;
+  {
+    control::GripperAction open(backend_.gripper(), kGripperTimeout);
+    if (!open.set_opening(g.opening_m, mode, g.force_n)) {
+      out.failure = PickFailure::gripper_failed;
+      out.reason = std::string("pre-pick open: ") + open.error();
+      return out;
+    }
+    if (!r.gripper(open, "pre-pick open")) return out;
+  }
+  // a straight line at the via-point height: a joint-space path from the initial point dips the
+  // open fingers into the belt rails
+  if (!r.line(choice.T_pre, "pre-pick")) return out;
+  // 2 pick: along the approach axis, close
+  out.reached = PickStep::pick;
+  if (!r.line(choice.T_tool, "pick approach")) return out;
+  control::GripperAction close(backend_.gripper(), kGripperTimeout);
+  (void)close.set_request(true, mode, g.force_n);
+  if (!r.gripper(close, "pick close")) return out;
+  out.object_detected = close.object_detected();
+  // 3 post-pick: back along the approach axis
+  out.reached = PickStep::post_pick;
+  if (!r.line(choice.T_pre, "post-pick")) return out;
+  if (!out.object_detected) {
+    out.failure = PickFailure::no_object;
+    out.reason = "the gripper closed on nothing";
+    // leave the gripper open for the retry
+    control::GripperAction open(backend_.gripper(), kGripperTimeout);
+    if (open.set_opening(g.opening_m, mode, g.force_n)) (void)r.gripper(open, "reopen");
+    out.pick_duration_s = backend_.time_s() - t0;
+    return out;
+  }
+  out.pick_duration_s = backend_.time_s() - t0;
+  const double t_pick = backend_.time_s();
+  // 4 initial point
+  out.reached = PickStep::initial;
+  if (!r.joint_move(config_.initial_q, "initial")) return out;
+  peak_speed = std::max(peak_speed, last_tool_speed());
+  // 5 pre-place
+  out.reached = PickStep::pre_place;
+  if (!r.joint_move_to_pose(T_pre_place, "pre-place")) return out;
+  peak_speed = std::max(peak_speed, last_tool_speed());
+  // the part must still be in the hand after the transfer
+  if (backend_.gripper().read(static_cast<hal::TimeNs>(backend_.time_s() * 1e9), 1e-3) == hal::Result::kOk &&
+      !backend_.gripper().status().object_detected) {
+    out.failure = PickFailure::object_lost;
+    out.reason = "the object was lost during the transfer";
+    return out;
+  }
+  // 6 place: down, open
+  out.reached = PickStep::place;
+  if (!r.line(T_place, "place")) return out;
+  {
+    control::GripperAction open(backend_.gripper(), kGripperTimeout);
+    (void)open.set_opening(g.opening_m, mode, g.force_n);
+    if (!r.gripper(open, "place open")) return out;
+  }
+  // 7 post-place, back to the initial point
+  out.reached = PickStep::post_place;
+  if (!r.line(T_pre_place, "post-place")) return out;
+  out.place_duration_s = backend_.time_s() - t_pick;
+  out.reached = PickStep::back_to_initial;
+  if (!r.joint_move(config_.initial_q, "back to initial")) return out;
+  peak_speed = std::max(peak_speed, last_tool_speed());
+  out.peak_tool_speed_mps = peak_speed;
+  out.reached = PickStep::done;
+  out.success = true;
+  out.total_duration_s = backend_.time_s() - t0;
+  return out;
+}
+
+}  // namespace trackpick::cell

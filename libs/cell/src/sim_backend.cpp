@@ -1,0 +1,316 @@
+#include "trackpick/cell/sim_backend.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include "trackpick/common/error.hpp"
+#include "trackpick/control/hal_io.hpp"
+#include "trackpick/control/logger.hpp"
+#include "trackpick/control/motion_skills.hpp"
+#include "trackpick/robot/model.hpp"
+#include "trackpick/sim/sim_devices.hpp"
+
+namespace trackpick::cell {
+
+namespace {
+
+double wall_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+control::Obstacle box_obstacle(const std::string& name, const Pose& T_base_world, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  control::Obstacle o;
+  o.name = name;
+  o.box.T_base_box = T_base_world * Eigen::Translation3d(0.5 * (lo + hi));
+  o.box.half = 0.5 * (hi - lo);
+  return o;
+}
+
+TruePart::Phase to_phase(sim::PartPhase p) {
+  switch (p) {
+    case sim::PartPhase::kParked: return TruePart::Phase::parked;
+    case sim::PartPhase::kOnBelt: return TruePart::Phase::on_belt;
+    case sim::PartPhase::kHeld: return TruePart::Phase::held;
+    case sim::PartPhase::kOnPlatform: return TruePart::Phase::on_platform;
+    case sim::PartPhase::kMissed: return TruePart::Phase::missed;
+  }
+  return TruePart::Phase::parked;
+}
+
+}  // namespace
+
+control::ControlCoreConfig sim_core_config(const robot::RobotModel& model, const std::string& safety_yaml) {
+  control::ControlCoreConfig c = control::load_core_config(model, safety_yaml);
+  // Computed-torque PID at 200 rad/s bandwidth (critically damped, integral corner 2 rad/s) instead
+  // of the default 50 rad/s. Why: the tool-down postures over the belt have joint 2 near 0, where
+  // joints 1 and 3 are nearly coaxial and their counter-rotation has only ~0.009 kg m^2 of inertia;
+  // the joints' static friction (0.4 N m, MuJoCo frictionloss vs. the tanh feed-forward) then moves
+  // that mode by 0.5 deg at 50 rad/s. At 200 rad/s (kp dt^2 = 0.04, stable for the 1 ms lockstep)
+  // the peak following error in full-speed JointMoves is 0.2 deg and 0.1 deg in CartesianMoves
+  // (tests/cell/motion_test.cpp). Tuned for the simulated arm only: a real drive with encoder
+  // noise and compliance needs its own tuning.
+  constexpr double kBandwidth = 200.0;  // [rad/s]
+  constexpr double kIntegralCorner = 2.0;  // [rad/s]
+  for (int i = 0; i < control::kDof; ++i) {
+    c.controller.kp[i] = kBandwidth * kBandwidth;
+    c.controller.kd[i] = 2.0 * kBandwidth;
+    c.controller.ki[i] = kIntegralCorner * c.controller.kp[i];
+  }
+  return c;
+}
+
+std::vector<control::Obstacle> cell_obstacles(const sim::CellConfig& cell, const Pose& T_world_base) {
+  const Pose T_base_world = T_world_base.inverse();
+  std::vector<control::Obstacle> out;
+  // the order matters: safety.yaml's `ignore` pairs name obstacles by index (floor first)
+  out.push_back(box_obstacle("floor", T_base_world, {-3.0, -3.0, -0.1}, {3.0, 3.0, 0.0}));
+  const auto& cv = cell.conveyor;
+  // belt, rails (15 mm above the belt, 30 mm wide, see sim/mjcf.cpp) and legs as one box
+  const double rail_top = cv.top_height_m + 0.015;
+  out.push_back(box_obstacle("conveyor", T_base_world,
+                             {cv.center_xy.x() - cv.length_m / 2 - 0.03, cv.center_xy.y() - cv.width_m / 2 - 0.03, 0.0},
+                             {cv.center_xy.x() + cv.length_m / 2 + 0.03, cv.center_xy.y() + cv.width_m / 2 + 0.03, rail_top}));
+  for (const auto& p : cell.platforms) {
+    out.push_back(box_obstacle(p.name, T_base_world,
+                               {p.center.x() - p.size_xy.x() / 2, p.center.y() - p.size_xy.y() / 2, 0.0},
+                               {p.center.x() + p.size_xy.x() / 2, p.center.y() + p.size_xy.y() / 2, p.center.z()}));
+  }
+  return out;
+}
+
+struct SimBackend::Impl : control::LockstepPlant {
+  sim::CellConfig cfg;
+  robot::RobotModel model;
+  std::unique_ptr<sim::World> world;
+  std::unique_ptr<sim::SimJointGroup> joints;
+  std::unique_ptr<sim::SimGripper> gripper;
+  std::unique_ptr<sim::SimConveyor> conveyor;
+  std::unique_ptr<sim::SimRgbdCamera> kinect;
+  std::unique_ptr<sim::SimRgbCamera> webcam;
+  std::unique_ptr<control::HalJointIo> io;
+  std::unique_ptr<control::StopSkill> stop;
+  std::unique_ptr<control::Logger> logger;
+  std::unique_ptr<control::ControlCore> core;
+  std::unique_ptr<control::PassiveSkills> passive;
+  std::unique_ptr<control::Executive> exec;
+  Pose T_base_world = Pose::Identity();
+  Pose T_base_kinect = Pose::Identity();
+  Pose T_flange_webcam = Pose::Identity();
+  bool cameras = false;
+  double sim_spent_s = 0, wall_spent_s = 0;
+  // peak tool speed bookkeeping (measured tool site)
+  bool track_speed = false;
+  Eigen::Vector3d last_tool = Eigen::Vector3d::Zero();
+  double peak_speed = 0;
+  bool finished = false;
+
+  void advance(std::int64_t /*dt_ns*/) noexcept override {
+    const std::int64_t t = world->time_ns();
+    (void)conveyor->write(t, world->timestep_s());
+    world->step();
+    (void)conveyor->read(world->time_ns(), world->timestep_s());
+    if (track_speed) {
+      const Eigen::Vector3d p = world->T_world_tool().translation();
+      peak_speed = std::max(peak_speed, (p - last_tool).norm() / world->timestep_s());
+      last_tool = p;
+    }
+  }
+
+  void cycles(std::uint64_t n) {
+    const double w0 = wall_s();
+    exec->run_lockstep(n, this);
+    wall_spent_s += wall_s() - w0;
+    sim_spent_s += static_cast<double>(n) * world->timestep_s();
+  }
+};
+
+SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  if (options.seed != 0) config.seed = options.seed;
+  m.cfg = std::move(config);
+  if (m.cfg.robot_file.empty()) throw ConfigError(m.cfg.source, "robot.file", "the sim backend needs an arm (robot.file is empty)");
+  const std::string robot_path = (std::filesystem::path(m.cfg.data_dir) / m.cfg.robot_file).string();
+  if (!std::filesystem::exists(robot_path)) throw ConfigError(m.cfg.source, "robot.file", "robot file not found: " + robot_path);
+  m.model = robot::load_robot(robot_path);
+  if (m.model.dof() != control::kDof)
+    throw ConfigError(robot_path, "joints", "the control core needs " + std::to_string(control::kDof) + " joints");
+  m.cameras = options.cameras;
+  m.world = std::make_unique<sim::World>(m.cfg, sim::arm_description(m.model, m.cfg.robot_rotor_inertia_kgm2), options.cameras);
+  m.T_base_world = m.model.T_world_base.inverse();
+
+  // devices
+  m.joints = std::make_unique<sim::SimJointGroup>(*m.world);
+  m.gripper = std::make_unique<sim::SimGripper>(*m.world);
+  m.conveyor = std::make_unique<sim::SimConveyor>(*m.world);
+  m.kinect = std::make_unique<sim::SimRgbdCamera>(*m.world);
+  m.webcam = std::make_unique<sim::SimRgbCamera>(*m.world);
+  auto bring_up = [](hal::Device& d, bool activate) {
+    if (d.configure() != hal::Result::kOk) throw Error("sim backend: cannot configure device " + d.name());
+    if (activate && d.activate() != hal::Result::kOk) throw Error("sim backend: cannot activate device " + d.name());
+  };
+  bring_up(*m.joints, true);
+  m.joints->command().mode = hal::CommandMode::kTorque;
+  bring_up(*m.gripper, true);
+  // activate at start-up, open in basic mode (a cell's boot sequence): unpowered fingers would
+  // slide under gravity as the wrist turns and snap back on the first command, kicking the wrist
+  {
+    hal::GripperCommand& g = m.gripper->command();
+    g.activate = true;
+    g.mode = hal::GripperMode::kBasic;
+    g.position = 0;
+    g.speed = 255;
+    g.force = 128;
+    g.go = true;
+    (void)m.gripper->write(0, m.world->timestep_s());
+  }
+  bring_up(*m.conveyor, true);
+  // the belt keeps what the cell file says until someone commands it
+  if (m.cfg.conveyor.start_running) {
+    (void)m.conveyor->set_speed(m.cfg.conveyor.initial_speed_mps);
+    m.conveyor->start();
+  }
+  bring_up(*m.kinect, options.cameras);
+  bring_up(*m.webcam, options.cameras);
+
+  // the true camera mountings
+  m.T_base_kinect = m.T_base_world * m.world->T_world_camera(sim::CameraId::kKinect);
+  m.T_flange_webcam = m.world->T_world_flange().inverse() * m.world->T_world_camera(sim::CameraId::kWebcam);
+
+  // control core
+  const std::string safety = options.safety_yaml.empty()
+                                 ? (std::filesystem::path(m.cfg.data_dir) / "control" / "safety.yaml").string()
+                                 : options.safety_yaml;
+  control::ControlCoreConfig cc = options.core_config ? *options.core_config : sim_core_config(m.model, safety);
+  cc.safety.obstacles = cell_obstacles(m.cfg, m.model.T_world_base);
+  m.io = std::make_unique<control::HalJointIo>(*m.joints);
+  m.stop = std::make_unique<control::StopSkill>(control::JointMotionLimits::from_model(m.model));
+  if (!options.out_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(options.out_dir, ec);
+    if (ec) throw Error("sim backend: cannot create the output directory " + options.out_dir + ": " + ec.message());
+    m.logger = std::make_unique<control::Logger>((std::filesystem::path(options.out_dir) / "control.tplog").string());
+  }
+  m.core = std::make_unique<control::ControlCore>(m.model, cc, *m.io, *m.stop, m.logger.get());
+  m.passive = std::make_unique<control::PassiveSkills>(m.model, *m.core);
+  control::ExecutiveConfig ec;
+  ec.request_realtime = false;  // lockstep: simulated time, no RT scheduling
+  ec.lock_memory = false;
+  m.exec = std::make_unique<control::Executive>(*m.core, m.passive.get(), m.logger.get(), ec);
+  // read the devices once so the first cycle sees the real state
+  (void)m.conveyor->read(m.world->time_ns(), m.world->timestep_s());
+  m.last_tool = m.world->T_world_tool().translation();
+}
+
+SimBackend::~SimBackend() {
+  try {
+    finish();
+  } catch (...) {  // a destructor must not throw; finish() reported nothing we can act on
+  }
+}
+
+const robot::RobotModel& SimBackend::model() const { return impl_->model; }
+control::ControlCore& SimBackend::core() { return *impl_->core; }
+hal::Gripper& SimBackend::gripper() { return *impl_->gripper; }
+hal::Conveyor& SimBackend::conveyor() { return *impl_->conveyor; }
+hal::RgbdCamera& SimBackend::kinect() { return *impl_->kinect; }
+hal::RgbCamera& SimBackend::webcam() { return *impl_->webcam; }
+Pose SimBackend::T_base_kinect() const { return T_base_kinect_override_ ? *T_base_kinect_override_ : impl_->T_base_kinect; }
+Pose SimBackend::T_flange_webcam() const { return impl_->T_flange_webcam; }
+double SimBackend::time_s() const { return impl_->world->time_s(); }
+
+void SimBackend::advance(double seconds) {
+  if (!(seconds > 0)) return;
+  const auto n = static_cast<std::uint64_t>(std::llround(seconds / impl_->world->timestep_s()));
+  impl_->cycles(n);
+}
+
+control::SkillStatus SimBackend::run_skill(control::ActiveSkill& skill, double timeout_s) {
+  Impl& m = *impl_;
+  control::ControlCore& core = *m.core;
+  last_peak_following_ = 0;
+  m.peak_speed = 0;
+  m.track_speed = true;
+  m.last_tool = m.world->T_world_tool().translation();
+  const std::uint64_t finished0 = core.skills_finished();
+  if (!core.start(skill)) {
+    m.track_speed = false;
+    return control::SkillStatus::failed;
+  }
+  const auto limit = static_cast<std::uint64_t>(std::llround(timeout_s / m.world->timestep_s()));
+  control::SkillStatus status = control::SkillStatus::running;
+  bool ended = false;
+  double peak = 0;
+  for (std::uint64_t i = 0; i < limit; ++i) {
+    m.cycles(1);
+    const control::RobotState s = core.state();
+    for (double e : s.following_error) peak = std::max(peak, e);
+    if (s.skills_finished > finished0) {
+      // refused at start: the hold skill already ran in that cycle and reports running
+      status = s.last_skill_status == control::SkillStatus::running ? control::SkillStatus::failed : s.last_skill_status;
+      if (s.state == control::CoreState::fault) status = control::SkillStatus::failed;
+      ended = true;
+      break;
+    }
+  }
+  if (!ended) {
+    core.request_stop();
+    status = control::SkillStatus::running;
+  }
+  // let a controlled stop (timeout, failure, fault) run out so the arm is at rest
+  for (int i = 0; i < 5000 && core.core_state() == control::CoreState::stopping; ++i) {
+    m.cycles(1);
+    ended = true;
+  }
+  if (!ended) m.cycles(1);  // the stop request is taken at the next cycle
+  for (int i = 0; i < 5000 && core.core_state() == control::CoreState::stopping; ++i) m.cycles(1);
+  last_peak_following_ = peak;
+  last_peak_tool_speed_ = m.peak_speed;
+  m.track_speed = false;
+  return status;
+}
+
+std::vector<TruePart> SimBackend::parts() const {
+  const sim::World& w = *impl_->world;
+  std::vector<TruePart> out;
+  for (std::size_t i = 0; i < w.parts().size(); ++i) {
+    const sim::PartState& p = w.parts()[i];
+    if (p.phase == sim::PartPhase::kParked) continue;
+    TruePart t;
+    t.id = static_cast<int>(i);
+    t.type = w.part_types()[static_cast<std::size_t>(p.type)].name;
+    t.phase = to_phase(p.phase);
+    t.T_base_part = impl_->T_base_world * p.T_world_part;
+    t.stable_pose = p.stable_pose;
+    if (p.phase == sim::PartPhase::kOnPlatform) {
+      const Eigen::Vector3d x = p.T_world_part.translation();
+      for (std::size_t k = 0; k < impl_->cfg.platforms.size(); ++k) {
+        const auto& pl = impl_->cfg.platforms[k];
+        if (std::abs(x.x() - pl.center.x()) < pl.size_xy.x() / 2 && std::abs(x.y() - pl.center.y()) < pl.size_xy.y() / 2)
+          t.platform = static_cast<int>(k);
+      }
+    }
+    out.push_back(t);
+  }
+  return out;
+}
+
+int SimBackend::collisions() const { return impl_->world->collision_episodes(); }
+sim::World& SimBackend::world() { return *impl_->world; }
+const sim::World& SimBackend::world() const { return *impl_->world; }
+const sim::CellConfig& SimBackend::cell_config() const { return impl_->cfg; }
+Pose SimBackend::T_base_world() const { return impl_->T_base_world; }
+const std::vector<sim::ArmContact>& SimBackend::collision_events() const { return impl_->world->collision_log(); }
+std::string SimBackend::control_log_path() const { return impl_->logger ? impl_->logger->path() : std::string(); }
+
+void SimBackend::finish() {
+  if (impl_->finished) return;
+  impl_->finished = true;
+  if (impl_->logger) impl_->logger->stop();
+}
+
+double SimBackend::real_time_factor() const {
+  return impl_->wall_spent_s > 0 ? impl_->sim_spent_s / impl_->wall_spent_s : 0.0;
+}
+
+}  // namespace trackpick::cell

@@ -1,0 +1,6 @@
+# The cell layer on the simulated cell (lockstep MuJoCo + control core). Each test binary runs a
+# few seconds to a minute of simulated time; pick/place cases are separate ctest tests so they
+# run in parallel.
+trackpick_test(cell_sim_backend_test SOURCES sim_backend_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
+trackpick_test(cell_motion_test SOURCES motion_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
+trackpick_test(cell_pick_place_test SOURCES pick_place_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)

@@ -1,0 +1,145 @@
+// SimBackend: the lockstep cell (world + devices + control core) is deterministic for a seed,
+// streams Kinect frames at 30 Hz of simulated time, drives the conveyor through the HAL, reports
+// the true parts in the base frame and writes the control log without gaps.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <unistd.h>
+
+#include "sim_test_cell.hpp"
+#include "trackpick/cell/sim_backend.hpp"
+#include "trackpick/control/arm_kinematics.hpp"
+#include "trackpick/control/logger.hpp"
+#include "trackpick/control/motion_skills.hpp"
+#include "trackpick/robot/model.hpp"
+
+namespace trackpick::cell {
+namespace {
+
+using control::JointVector;
+
+std::uint64_t run_and_hash(std::uint64_t seed) {
+  sim::CellConfig c = sim::load_cell_config(test::cell_file());
+  c.spawner.first_at_s = 0.05;
+  SimBackend b(c, test::options(false, seed));
+  control::JointMove mv(control::JointMotionLimits::from_model(b.model()));
+  JointVector q = JointVector::Zero();
+  q << 0.6, 0.7, 0.0, 1.0, 0.2, 0.6, 0.3;
+  EXPECT_TRUE(mv.set_target(q));
+  EXPECT_EQ(b.run_skill(mv, 10.0), control::SkillStatus::done);
+  b.advance(0.5);
+  return b.world().state_hash();
+}
+
+TEST(SimBackend, SameSeedSameRunDifferentSeedDifferentParts) {
+  const std::uint64_t a = run_and_hash(3), b = run_and_hash(3), c = run_and_hash(4);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
+TEST(SimBackend, HoldsTheInitialConfigurationAndDrivesTheConveyorThroughTheHal) {
+  SimBackend b(test::quiet_cell(), test::options());
+  const control::JointVector home = b.model().home;
+  b.advance(1.0);
+  const control::RobotState s = b.core().state();
+  for (int j = 0; j < control::kDof; ++j) EXPECT_NEAR(s.q[j], home[j], 1e-3);
+  EXPECT_EQ(s.state, control::CoreState::idle);
+  EXPECT_EQ(s.faults, 0u);
+  EXPECT_NEAR(b.time_s(), 1.0, 1e-9);
+  ASSERT_EQ(b.conveyor().set_speed(0.2), hal::Result::kOk);
+  b.conveyor().start();
+  b.advance(1.0);
+  EXPECT_NEAR(b.world().belt_speed(), 0.2, 0.01);
+  const double counts_per_m = b.conveyor().status().counts_per_metre;
+  const double travelled = static_cast<double>(b.conveyor().status().encoder_counts) / counts_per_m;
+  EXPECT_NEAR(travelled, b.world().belt_travel_m(), 1e-3);
+  b.conveyor().stop();
+  b.advance(0.5);
+  EXPECT_NEAR(b.world().belt_speed(), 0.0, 0.01);
+}
+
+TEST(SimBackend, TruePartsAreInTheBaseFrameAndTheLightSensorFires) {
+  sim::CellConfig c = test::quiet_cell();
+  SimBackend b(c, test::options());
+  const int type = b.world().part_type_index("bracket");
+  ASSERT_GE(type, 0);
+  const int slot = b.world().spawn_part(type, -0.35, 0.0, 0.0, 0);
+  ASSERT_GE(slot, 0);
+  b.advance(0.3);
+  auto parts = b.parts();
+  ASSERT_EQ(parts.size(), 1u);
+  EXPECT_EQ(parts[0].id, slot);
+  EXPECT_EQ(parts[0].type, "bracket");
+  EXPECT_EQ(parts[0].phase, TruePart::Phase::on_belt);
+  const Pose expect = b.T_base_world() * b.world().parts()[static_cast<std::size_t>(slot)].T_world_part;
+  EXPECT_LT((parts[0].T_base_part.translation() - expect.translation()).norm(), 1e-9);
+  // resting on the belt top (the part frame is on its bottom face)
+  EXPECT_NEAR((b.T_base_world().inverse() * parts[0].T_base_part).translation().z(), c.conveyor.top_height_m, 0.005);
+  b.world().place_part(slot, Eigen::Translation3d(c.conveyor.center_xy.x() - 0.35, c.conveyor.center_xy.y(), c.conveyor.top_height_m) *
+                                 Pose::Identity());
+  ASSERT_EQ(b.conveyor().set_speed(0.3), hal::Result::kOk);
+  b.conveyor().start();
+  bool blocked = false;
+  for (int i = 0; i < 300 && !blocked; ++i) {
+    b.advance(0.01);
+    hal::LightEdge e;
+    while (b.conveyor().pop_edge(e)) blocked |= e.blocked;
+  }
+  EXPECT_TRUE(blocked);
+}
+
+TEST(SimBackend, TheCoreModelsInertiaMatchesTheSimulatedArmWithItsGripper) {
+  SimBackend b(test::quiet_cell(), test::options());
+  b.advance(0.01);
+  control::ArmKinematics kin(b.model());
+  const control::RobotState s = b.core().state();
+  control::JointVector q;
+  for (int j = 0; j < control::kDof; ++j) q[j] = s.q[j];
+  const control::JointMatrix Mm = kin.mass_matrix(q);
+  const Eigen::MatrixXd Ms = b.world().arm_mass_matrix();
+  // the gripper's fingers and palm together carry the model's tool mass, COM and inertia
+  for (int i = 0; i < control::kDof; ++i)
+    for (int j = 0; j < control::kDof; ++j) EXPECT_NEAR(Mm(i, j), Ms(i, j), 0.02 * std::sqrt(Ms(i, i) * Ms(j, j))) << i << "," << j;
+}
+
+TEST(SimBackend, ControlLogHasEveryCycle) {
+  const std::string dir = (std::filesystem::temp_directory_path() / ("trackpick_simbackend_log_" + std::to_string(::getpid()))).string();
+  std::filesystem::remove_all(dir);
+  std::string path;
+  {
+    SimBackend b(test::quiet_cell(), test::options(false, 0, dir));
+    b.advance(2.0);
+    path = b.control_log_path();
+    b.finish();
+  }
+  const control::LogFileInfo info = control::read_log(path);
+  EXPECT_TRUE(info.has_trailer);
+  EXPECT_EQ(info.records, 2000u);
+  EXPECT_EQ(info.dropped, 0u);
+  EXPECT_EQ(info.sequence_gaps, 0u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SimBackend, KinectStreamsAt30HzOfSimulatedTime) {
+  SimBackend b(test::quiet_cell(), test::options(true));
+  hal::RgbdFrame f;
+  int frames = 0;
+  std::uint64_t last = 0;
+  for (int i = 0; i < 1000; ++i) {
+    b.advance(0.001);
+    if (b.kinect().grab(f) == hal::FrameResult::kNewFrame) {
+      ++frames;
+      EXPECT_GT(f.sequence, last);
+      last = f.sequence;
+      EXPECT_EQ(f.depth.width, 640);
+    }
+  }
+  EXPECT_GE(frames, 29);
+  EXPECT_LE(frames, 31);
+  // the mounting reported is where the camera is
+  const Pose T = b.T_base_world() * b.world().T_world_camera(sim::CameraId::kKinect);
+  EXPECT_LT((T.translation() - b.T_base_kinect().translation()).norm(), 1e-9);
+}
+
+}  // namespace
+}  // namespace trackpick::cell
