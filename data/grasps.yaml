@@ -129,7 +129,7 @@ grasps:
     rpy_deg: [0.000, -90.000, 0.000]
     mode: pinch
     opening_m: 0.090
-    force_n: 40
+    force_n: 60   # the standing bar (80 mm tall, 36 mm across flats) needs the full force through the 1 m/s transfer
     approach_m: 0.06
     symmetry_order: 6
   - part: hexbar   # pose 7 (class 1): standing: across flats (36 mm); hexagonal about the approach axis
@@ -138,6 +138,6 @@ grasps:
     rpy_deg: [180.000, -90.000, 0.000]
     mode: pinch
     opening_m: 0.090
-    force_n: 40
+    force_n: 60   # the standing bar (80 mm tall, 36 mm across flats) needs the full force through the 1 m/s transfer
     approach_m: 0.06
     symmetry_order: 6

@@ -186,8 +186,11 @@ void arm_xml(std::ostringstream& x, const ArmDescription& arm, const CellConfig&
                      I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2));
     // a capsule from this joint to the next joint (or the flange), in this body's (joint) frame
     const Pose T_next = i + 1 < arm.joints.size() ? j.T_after * arm.joints[i + 1].T_before : j.T_after * arm.T_last_flange;
-    const Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = T_next.translation();
+    const Eigen::Vector3d b = T_next.translation();
     const double r = j.visual_radius_m;
+    // the first link's capsule starts one radius up its axis: from the joint origin on the floor
+    // it would press into the floor for ever (a standing contact the solver carries every step)
+    const Eigen::Vector3d a = (i == 0 && b.norm() > 2 * r + 0.02) ? Eigen::Vector3d(b.normalized() * (r + 0.01)) : Eigen::Vector3d::Zero();
     const float shade = (i % 2 == 0) ? 0.85f : 0.55f;
     if ((b - a).norm() > 1e-3)
       x << fmt::format("<geom type=\"capsule\" fromto=\"{} {}\" size=\"{:.4g}\" rgba=\"{} {} {} 1\" {} density=\"0\"/>\n", v3(a), v3(b), r, shade,

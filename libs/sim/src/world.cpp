@@ -527,25 +527,27 @@ struct World::Impl {
         }
         continue;
       }
+      // on a platform: over its top (platforms may be higher than belt - 0.1 m, e.g. 0.25 vs 0.30)
+      bool on_platform = false;
+      for (const auto& pl : cfg.platforms)
+        on_platform |= std::abs(p.x() - pl.center.x()) < pl.size_xy.x() / 2 && std::abs(p.y() - pl.center.y()) < pl.size_xy.y() / 2 &&
+                       p.z() > pl.center.z() - 0.01 && p.z() < pl.center.z() + 0.1;
+      const bool near_tool_now = (p - tool).norm() < 0.08;
+      if (on_platform && ps.phase != PartPhase::kOnPlatform && ps.velocity.norm() < 0.01 && !(gstat.object_detected && near_tool_now)) {
+        ps.phase = PartPhase::kOnPlatform;
+        ++counters.placed;
+        continue;
+      }
+      if (ps.phase == PartPhase::kOnPlatform) continue;
       if (p.z() < cv.top_height_m - 0.1) {
-        bool on_platform = false;
-        for (const auto& pl : cfg.platforms)
-          on_platform |= std::abs(p.x() - pl.center.x()) < pl.size_xy.x() / 2 && std::abs(p.y() - pl.center.y()) < pl.size_xy.y() / 2 &&
-                         p.z() > pl.center.z() - 0.01 && p.z() < pl.center.z() + 0.1;
         if (!on_platform && p.z() < 0.2) {
           ps.phase = PartPhase::kMissed;
           missed_since[s] = d->time;
           ++counters.missed;
           continue;
         }
-        if (on_platform && ps.phase != PartPhase::kOnPlatform && ps.velocity.norm() < 0.01) {
-          ps.phase = PartPhase::kOnPlatform;
-          ++counters.placed;
-          continue;
-        }
       }
-      const bool near_tool = (p - tool).norm() < 0.08;
-      if (gstat.object_detected && near_tool) ps.phase = PartPhase::kHeld;
+      if (gstat.object_detected && near_tool_now) ps.phase = PartPhase::kHeld;
       else if (ps.phase == PartPhase::kHeld) ps.phase = PartPhase::kOnBelt;  // released (classified again below)
       if (ps.phase == PartPhase::kOnPlatform || ps.phase == PartPhase::kHeld) continue;
       ps.phase = PartPhase::kOnBelt;
@@ -558,7 +560,7 @@ struct World::Impl {
     constexpr int kArmBits = 4 | 8;
     const Eigen::Vector3d tool(d->site_xpos[3 * tool_site], d->site_xpos[3 * tool_site + 1], d->site_xpos[3 * tool_site + 2]);
     int exempt = -1;
-    double best = 0.08;
+    double best = 0.15;  // the grasp target: parts on the belt are >= 0.24 m apart (spawner interval x speed)
     for (std::size_t s = 0; s < parts.size(); ++s) {
       if (parts[s].phase == PartPhase::kParked) continue;
       const double dist = (parts[s].T_world_part.translation() - tool).norm();

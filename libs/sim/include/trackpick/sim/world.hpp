@@ -136,7 +136,7 @@ class World {
   // --- contacts
   /// Contact episodes of the arm/gripper (ArmContact) since construction: a (arm body, other)
   /// pair counts once when it starts touching and again only after it separated. The grasped
-  /// part is exempt: the part nearest the tool centre within 8 cm may touch the fingers and the
+  /// part is exempt: the part nearest the tool centre within 15 cm may touch the fingers and the
   /// palm (it is being grasped, held or released). Updated every step.
   int collision_episodes() const noexcept;
   const std::vector<ArmContact>& collision_log() const noexcept;
