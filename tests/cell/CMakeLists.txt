@@ -1,2 +1,8 @@
+# The cell layer on the simulated cell (lockstep MuJoCo + control core). Each test binary runs a
+# few seconds to a minute of simulated time; pick/place cases are separate ctest tests so they
+# run in parallel.
+trackpick_test(cell_sim_backend_test SOURCES sim_backend_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
+trackpick_test(cell_motion_test SOURCES motion_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
+trackpick_test(cell_pick_place_test SOURCES pick_place_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
 trackpick_test(cell_report_test SOURCES run_summary_test.cpp report_test.cpp DEPS trackpick::cell nlohmann_json::nlohmann_json)
 trackpick_test(cell_sim_grasp_renderer_test SOURCES sim_grasp_renderer_test.cpp DEPS trackpick::cell TIMEOUT 300)

@@ -55,6 +55,14 @@ struct WorldCounters {
   int warnings = 0;        ///< MuJoCo numeric warnings (counted, not fatal)
 };
 
+/// A contact episode of the arm or gripper with something it must not touch: the floor, the belt,
+/// the conveyor frame (rails, legs), a platform, or a part other than the grasped one.
+struct ArmContact {
+  double t_s = 0;          ///< simulated time the contact began [s]
+  std::string arm_body;    ///< arm/gripper body ("link4", "palm", "finger_a", ...)
+  std::string other;       ///< the other geom or body ("belt", "platform_a", "floor", "part3", ...)
+};
+
 /// Camera ids.
 enum class CameraId : std::uint8_t { kKinect = 0, kWebcam = 1, kOverview = 2 };
 
@@ -95,6 +103,9 @@ class World {
   /// Jacobian, from `q` as the start; joint limits respected). Setup/tools only (allocates).
   /// @return false when the residual stays above 1 mm / 0.01 rad.
   bool solve_tool_pose(const Pose& T_world_tool, Eigen::VectorXd& q) const;
+  /// Joint-space inertia of the arm joints at the current state [kg m^2] (MuJoCo's, with the
+  /// gripper and anything held; diagnostics and model checks).
+  Eigen::MatrixXd arm_mass_matrix() const;
   /// Gravity + bias torques at the current state (for a PD holding the arm in tests).
   void arm_bias_torque(Eigen::VectorXd& tau) const noexcept;
 
@@ -129,10 +140,21 @@ class World {
   int spawn_part(int type, double x_m, double lateral_m, double yaw_rad, int pose_index);
   /// Put a part at an arbitrary pose at rest (tests, teaching).
   void place_part(int part, const Pose& T_world_part);
+  /// Park every part resting on a platform (an operator emptying the trays), so the pool can
+  /// feed them again; they stay counted as placed. @return how many were parked.
+  int clear_platforms() noexcept;
   Pose T_world_belt() const noexcept;               ///< belt frame: centre of the top surface, x along travel
 
   /// Centre of the green calibration ball on the palm (world) [m]; radius 12 mm.
   Eigen::Vector3d marker_position() const noexcept;
+
+  // --- contacts
+  /// Contact episodes of the arm/gripper (ArmContact) since construction: a (arm body, other)
+  /// pair counts once when it starts touching and again only after it separated. The grasped
+  /// part is exempt: the part nearest the tool centre within 15 cm may touch the fingers and the
+  /// palm (it is being grasped, held or released). Updated every step.
+  int collision_episodes() const noexcept;
+  const std::vector<ArmContact>& collision_log() const noexcept;
 
   // --- cameras
   hal::Intrinsics intrinsics(CameraId id) const noexcept;
