@@ -87,6 +87,9 @@ spawner:
   entry_x_m: -0.42
   types: [bracket, hub, hexbar]
   pool_per_type: 4
+  entry_clearance_m: 0.28        # singulating feeder: the next part waits until the entry is this clear, so the
+                                # open fingers at the pick never reach the next part (assumed)
+  clear_platforms_after_s: 2.0  # the downstream station empties the platforms (assumed)
 rendering:
   shadows: false                # shadows cost ~4x render time
   antialias: false              # 4x MSAA costs ~4x fill on llvmpipe

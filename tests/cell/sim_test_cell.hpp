@@ -13,6 +13,7 @@ inline sim::CellConfig quiet_cell() {
   sim::CellConfig c = sim::load_cell_config(cell_file());
   c.spawner.enabled = false;
   c.conveyor.start_running = false;
+  c.spawner.clear_platforms_after_s = 0.0;  // the tests inspect and clear the platforms themselves
   return c;
 }
 

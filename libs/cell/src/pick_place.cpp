@@ -270,7 +270,8 @@ bool PickPlace::go_initial(std::string* reason) {
   return ok;
 }
 
-Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
+Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part,
+                           double extra_yaw_rad) const {
   const PlaceSpot* s = config_.spot(type);
   if (!s || !choice.grasp) return choice.T_tool;
   const sim::PlatformConfig* pl = nullptr;
@@ -282,7 +283,7 @@ Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& ch
   const Eigen::Vector3d part = T_base_part.translation();
   // the part keeps its pose relative to the tool: move it rigidly, turned about the vertical by the
   // base rotation between pick and place (the wrist stays as it was) plus the spot's yaw
-  const double dpsi = std::atan2(spot.y(), spot.x()) - std::atan2(part.y(), part.x()) + s->yaw_rad;
+  const double dpsi = std::atan2(spot.y(), spot.x()) - std::atan2(part.y(), part.x()) + s->yaw_rad + extra_yaw_rad;
   const double belt_top = (T_base_world * Eigen::Vector3d(0, 0, cell_.conveyor.top_height_m)).z();
   const double dz = spot.z() - belt_top + config_.release_clearance_m;
   const Eigen::Vector3d target(spot.x(), spot.y(), part.z() + dz);
@@ -316,9 +317,27 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int
   }
   const grasp::Grasp& g = *choice.grasp;
   const hal::GripperMode mode = hal_mode(g.mode);
-  const Pose T_place = place_pose(type, choice, T_base_part);
-  Pose T_pre_place = T_place;
-  T_pre_place.translation().z() += config_.pre_place_height_m;
+  // the place and pre-place poses must be reachable before the part is picked: the part's yaw
+  // on the platform is free, so other yaws are tried when the nominal one is out of reach (a
+  // symmetric equivalent of the recognized pose can turn the wrist beyond its limits)
+  Pose T_place = Pose::Identity(), T_pre_place = Pose::Identity();
+  bool place_ok = false;
+  for (const double off_deg : {0.0, 90.0, -90.0, 180.0, 45.0, -45.0, 135.0, -135.0}) {
+    T_place = place_pose(type, choice, T_base_part, off_deg * M_PI / 180.0);
+    T_pre_place = T_place;
+    T_pre_place.translation().z() += config_.pre_place_height_m;
+    JointVector q_pre, q_place;
+    if (solve_via_point(r.kin, backend_.model(), T_pre_place, config_.initial_q, q_pre) &&
+        solve_via_point(r.kin, backend_.model(), T_place, q_pre, q_place)) {
+      place_ok = true;
+      break;
+    }
+  }
+  if (!place_ok) {
+    out.failure = PickFailure::unreachable;
+    out.reason = "place: no reachable yaw on the platform for this grasp";
+    return out;
+  }
   double peak_speed = 0;
   // measured tool speed of the last motion, where the backend knows it (the sim)
   auto last_tool_speed = [this] {

@@ -107,7 +107,10 @@ class PickPlace {
   PickOutcome run(const std::string& type, const Pose& T_base_part, int stable_pose = -1);
 
   /// Tool pose where a part of `type` is released for the grasp `choice` (base frame).
-  Pose place_pose(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
+  /// `extra_yaw_rad` turns the placed part about the vertical through the spot (the cell tries
+  /// several when the nominal one is out of reach: the part's yaw on the platform is free).
+  Pose place_pose(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part,
+                  double extra_yaw_rad = 0.0) const;
   const SequenceConfig& config() const noexcept { return config_; }
 
  private:

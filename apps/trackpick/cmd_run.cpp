@@ -1,0 +1,81 @@
+// `trackpick run`: the main job — the embedded simulated cell runs a scenario and leaves a
+// summary, a report and the control log in the output folder.
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <string>
+#include <unistd.h>
+
+#include "command.hpp"
+#include "trackpick/cell/run.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_sigint(int) {
+  g_stop.store(true);
+  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends at once
+}
+
+void print_progress(const trackpick::cell::RunSummary& s, bool tty) {
+  const int n = s.parts_requested;
+  const int done = static_cast<int>(s.parts.size());
+  if (tty) {
+    constexpr int kWidth = 30;
+    const int fill = n > 0 ? done * kWidth / n : 0;
+    std::fprintf(stderr, "\r[%-*s] %d/%d parts  placed %d  missed %d  t = %.0f s ", kWidth,
+                 std::string(static_cast<std::size_t>(fill), '#').c_str(), done, n, s.parts_placed_correct, s.parts_missed,
+                 s.sim_time_s);
+    std::fflush(stderr);
+  } else if (done > 0) {
+    static int last = 0;
+    if (done != last) {
+      last = done;
+      const auto& p = s.parts.back();
+      std::fprintf(stderr, "part %d/%d: %s -> %s (%.1f s)%s%s\n", done, n,
+                   p.true_type.empty() ? p.recognized_type.c_str() : p.true_type.c_str(), to_string(p.outcome), p.cycle_s,
+                   p.failure.empty() ? "" : " — ", p.failure.c_str());
+    }
+  }
+}
+
+const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
+  auto* run = root.add_subcommand("run", "run the cell on the embedded simulation (the main job)");
+  static std::string scenario = "static";
+  static trackpick::cell::RunOptions opt;
+  run->add_option("--scenario", scenario, "static | eye-to-hand | eye-in-hand")->capture_default_str();
+  run->add_option("--parts", opt.parts, "parts to handle")->capture_default_str();
+  run->add_option("--seed", opt.seed, "seed of the cell (feeder order, poses, sensor noise)")->capture_default_str();
+  run->add_option("--config", opt.config, "cell file (default data/cell.yaml)");
+  run->add_option("--grasps", opt.grasps, "operation database (default data/grasps.yaml)");
+  run->add_option("--out", opt.out_dir, "output folder")->capture_default_str();
+  run->add_flag("--video", opt.video, "record the overview camera to cell.mp4");
+  run->add_flag("!--no-report", opt.report, "skip report.html and its plots");
+  run->add_flag("-v,--verbose", opt.verbose, "log every look, grasp and step");
+  run->callback([] {
+    opt.scenario = trackpick::cell::parse_scenario(scenario);
+    const bool tty = ::isatty(STDERR_FILENO) != 0;
+    std::signal(SIGINT, on_sigint);
+    trackpick::cell::RunArtifacts art;
+    const auto s = trackpick::cell::run_cell(opt, &g_stop, [tty](const auto& sum) { print_progress(sum, tty); }, &art);
+    std::signal(SIGINT, SIG_DFL);
+    if (tty) std::fprintf(stderr, "\n");
+    std::printf("scenario %s, seed %llu: %d/%d parts placed on the correct platform, %d wrong, %d missed, %d dropped\n",
+                to_string(s.scenario), static_cast<unsigned long long>(s.seed), s.parts_placed_correct,
+                static_cast<int>(s.parts.size()), s.parts_placed_wrong, s.parts_missed, s.parts_dropped);
+    std::printf("picked %d, grasp retries %d, recognition retries %d, safety stops %d, collisions %d\n", s.parts_picked,
+                s.grasp_retries, s.recognition_retries, s.safety_stops, s.collisions);
+    std::printf("mean cycle %.2f s; cell time %.1f s in %.1f s wall (%.2fx real time)\n", s.mean_cycle_s, s.sim_time_s,
+                s.wall_time_s, s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0);
+    for (const auto& [reason, n] : s.failures) std::printf("  failure: %s x%d\n", reason.c_str(), n);
+    if (s.interrupted) std::printf("stopped early: %s\n", s.stop_reason.c_str());
+    for (const auto& w : art.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    std::printf("summary: %s\n", art.summary_json.c_str());
+    if (!art.report_html.empty()) std::printf("report:  %s\n", art.report_html.c_str());
+    if (!art.control_log.empty()) std::printf("control log: %s\n", art.control_log.c_str());
+    if (g_stop.load()) trackpick::app::exit_code() = 130;
+  });
+});
+
+}  // namespace

@@ -1,0 +1,47 @@
+#pragma once
+/// @file `trackpick run`: the main job on the embedded simulated cell. Builds the cell from the
+/// cell file, the model database (cached), the operation database and the sequence, runs the
+/// scenario, and leaves in the output folder summary.json (rewritten after every part, so an
+/// interrupted run still has a valid one), report.html with its plots, the Kinect overlay,
+/// the control log and, with video, cell.mp4.
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "trackpick/cell/run_summary.hpp"
+#include "trackpick/cell/static_cell.hpp"
+
+namespace trackpick::cell {
+
+struct RunOptions {
+  Scenario scenario = Scenario::static_fetch;
+  int parts = 10;
+  std::uint64_t seed = 1;
+  std::string config;          ///< cell file ("" → <data>/cell.yaml)
+  std::string grasps;          ///< operation database ("" → <data>/grasps.yaml)
+  std::string out_dir = "runs/latest";
+  bool video = false;          ///< overview camera → cell.mp4 (ffmpeg)
+  bool report = true;          ///< report.html and plots
+  std::string cache_dir;       ///< model DB cache ("" → default_cache_dir())
+  bool verbose = false;        ///< log every look and every step
+};
+
+/// What the run left behind.
+struct RunArtifacts {
+  std::string summary_json, report_html, control_log, overlay_png, video;
+  std::vector<std::string> warnings;
+};
+
+/// Refuse bad options before anything is built (unknown scenario handled by parse_scenario;
+/// scenarios not implemented yet, parts out of 1..10000, an output path that is a file or
+/// cannot be created or written). @throws Error naming the problem.
+void validate_run_options(const RunOptions& options);
+
+/// Run the scenario. `stop` (e.g. set by SIGINT) ends it early with a valid summary;
+/// `progress` is called after every part and about once per simulated second.
+/// @throws Error / ConfigError naming the problem (config, data files, GL, output folder).
+RunSummary run_cell(const RunOptions& options, const std::atomic<bool>* stop, const RunProgress& progress,
+                    RunArtifacts* artifacts = nullptr);
+
+}  // namespace trackpick::cell

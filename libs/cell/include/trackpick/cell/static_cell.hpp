@@ -1,0 +1,78 @@
+#pragma once
+/// @file Static fetching (thesis §2.2, §5.4, Fig. 7.5): the belt runs, the light sensor fires,
+/// the belt stops, the Kinect recognizes type and pose, the operation database gives the grasp,
+/// the arm picks the part and places it on its type's platform, the belt restarts. Failures are
+/// handled: "unknown" or low confidence → one more look, then the part is let pass; a grasp
+/// that closes on nothing → retreat, look again, one retry; a safety stop → recorded, reset,
+/// continue. Runs on any CellBackend (the simulated cell or real devices).
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/pick_place.hpp"
+#include "trackpick/cell/run_summary.hpp"
+#include "trackpick/perception/recognizer.hpp"
+
+namespace trackpick::cell {
+
+/// Settings of the static cycle. Values without a thesis source are assumed (reason given).
+struct StaticCellConfig {
+  double belt_speed_mps = 0.08;        ///< belt speed while parts come in [m/s] (the cell file's)
+  double settle_s = 0.4;               ///< wait after the belt stopped before looking (assumed:
+                                       ///< the belt stops within ~0.1 s, parts settle after)
+  int recognition_attempts = 2;        ///< issue #7: retry once
+  int grasp_attempts = 2;              ///< issue #7: one retry after a close on nothing
+  double min_confidence = 0.8;         ///< below: treated as unknown
+  Eigen::Vector3d pick_point_base = Eigen::Vector3d::Zero();  ///< belt top under the light
+                                       ///< sensor beam, base frame: a part stopped by the sensor
+                                       ///< lies near it [m]
+  double pick_zone_radius_m = 0.15;    ///< detections farther from pick_point are other parts
+  double arrival_timeout_s = 30.0;     ///< no part at the sensor this long → the run ends (assumed:
+                                       ///< several feeder intervals plus the belt travel)
+  double frame_timeout_s = 1.0;        ///< no new Kinect frame this long → camera failure
+  double beam_clear_timeout_s = 15.0;  ///< after restarting, the part must leave the beam
+  std::vector<std::string> platform_names;  ///< platform index → name (ground-truth check)
+  bool verbose = false;                ///< log every look and every step (diagnostics)
+};
+
+/// Called after every part and about once per second of cell time.
+using RunProgress = std::function<void(const RunSummary&)>;
+
+class StaticCell {
+ public:
+  /// All references must outlive the cell.
+  StaticCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place, StaticCellConfig config);
+
+  /// Handle `parts` parts (or until `stop` turns true, or no more parts arrive), filling
+  /// `summary` as it goes (its records are valid after every part).
+  void run(int parts, RunSummary& summary, const std::atomic<bool>* stop = nullptr, const RunProgress& progress = {});
+
+  /// The last Kinect frame recognized and its result (for the report overlay).
+  const perception::RgbdFrame& last_frame() const noexcept { return last_frame_; }
+  const perception::RecognitionResult& last_result() const noexcept { return last_result_; }
+  /// Cell time window of the first part placed correctly ([-1, -1] when none), for the plots.
+  double example_cycle_t0() const noexcept { return example_t0_; }
+  double example_cycle_t1() const noexcept { return example_t1_; }
+
+ private:
+  enum class Look { found, unknown, no_frame };
+  Look look(PartRecord& rec, perception::Detection& det);
+  bool wait_for_frame(perception::RgbdFrame& frame);
+  void recover_from_safety_stop(RunSummary& summary);
+  void restart_belt_and_clear_beam(RunSummary& summary);
+  void resolve_placement(PartRecord& rec, int true_id, double since_s);
+
+  CellBackend& backend_;
+  perception::Recognizer& recognizer_;
+  PickPlace& pick_place_;
+  StaticCellConfig config_;
+  hal::RgbdFrame hal_frame_;
+  perception::RgbdFrame last_frame_;
+  perception::RecognitionResult last_result_;
+  double example_t0_ = -1.0, example_t1_ = -1.0;
+  int fell_seen_ = 0;  // verbose: parts seen fallen so far
+};
+
+}  // namespace trackpick::cell

@@ -1,0 +1,154 @@
+#include "trackpick/cell/run.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "trackpick/cell/model_cache.hpp"
+#include "trackpick/cell/pick_place.hpp"
+#include "trackpick/cell/report.hpp"
+#include "trackpick/cell/sim_backend.hpp"
+#include "trackpick/common/error.hpp"
+#include "trackpick/grasp/operation_db.hpp"
+#include "trackpick/perception/overlay.hpp"
+#include "trackpick/robot/data_path.hpp"
+#include "trackpick/sim/cell_config.hpp"
+
+namespace trackpick::cell {
+
+namespace fs = std::filesystem;
+
+void validate_run_options(const RunOptions& o) {
+  if (o.scenario != Scenario::static_fetch)
+    throw Error(fmt::format("scenario '{}' is not available yet (it comes with the tracking issue #8); run --scenario static",
+                            to_string(o.scenario)));
+  if (o.parts < 1 || o.parts > 10000) throw Error(fmt::format("--parts {} out of range 1..10000", o.parts));
+  if (o.out_dir.empty()) throw Error("--out: empty output folder");
+  const fs::path out(o.out_dir);
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec)) throw Error("--out " + o.out_dir + ": exists and is not a folder");
+  fs::create_directories(out, ec);
+  if (ec) throw Error("--out " + o.out_dir + ": cannot create the folder (" + ec.message() + ")");
+  const fs::path probe = out / (".write-test." + std::to_string(::getpid()));
+  {
+    std::ofstream f(probe);
+    if (!f || !(f << "x")) throw Error("--out " + o.out_dir + ": folder is not writable");
+  }
+  fs::remove(probe, ec);
+  if (!o.config.empty() && !fs::exists(o.config)) throw Error("--config " + o.config + ": no such file");
+  if (!o.grasps.empty() && !fs::exists(o.grasps)) throw Error("--grasps " + o.grasps + ": no such file");
+}
+
+namespace {
+
+// the recognizer's working area: the belt top (1 cm inside its sides: the rails stay out)
+perception::RecognizerConfig recognizer_config(const sim::CellConfig& cell, const Pose& T_base_belt) {
+  return perception::belt_recognizer_config(T_base_belt, -cell.conveyor.length_m / 2, cell.conveyor.length_m / 2,
+                                            cell.conveyor.width_m / 2 - 0.01);
+}
+
+}  // namespace
+
+RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const RunProgress& progress, RunArtifacts* artifacts) {
+  validate_run_options(o);
+  const auto wall0 = std::chrono::steady_clock::now();
+  const fs::path out(o.out_dir);
+  RunArtifacts art;
+  art.summary_json = (out / "summary.json").string();
+
+  const std::string cell_file = o.config.empty() ? robot::data_path("cell.yaml") : o.config;
+  sim::CellConfig cell = sim::load_cell_config(cell_file);
+  cell.seed = o.seed;
+  const std::string grasps_file = o.grasps.empty() ? robot::data_path("grasps.yaml") : o.grasps;
+  const grasp::OperationDb opdb = grasp::OperationDb::load(grasps_file);
+  const SequenceConfig sequence = load_sequence_config(cell_file, cell);
+
+  // the model database of the cell's parts (cached after the first run)
+  perception::DbParams params;
+  params.units = perception::MeshUnits::metres;
+  const std::string parts_dir = (fs::path(cell.data_dir) / cell.parts_dir).string();
+  bool built = false;
+  const perception::ModelDb db = load_or_build_model_db(
+      parts_dir, params, o.cache_dir.empty() ? default_cache_dir() : o.cache_dir,
+      [](std::size_t done, std::size_t total, const std::string& name) {
+        spdlog::info("model DB: {}/{} {}", done, total, name);
+      },
+      &built);
+  if (built) spdlog::info("model DB built and cached");
+
+  SimBackendOptions bo;
+  bo.seed = o.seed;
+  bo.out_dir = o.out_dir;
+  SimBackend backend(cell, bo);
+  const Pose T_base_world = backend.T_base_world();
+  perception::Recognizer recognizer(db, recognizer_config(cell, T_base_world * backend.world().T_world_belt()));
+  PickPlace pick_place(backend, opdb, sequence, cell, part_stable_up(cell));
+
+  StaticCellConfig sc;
+  sc.belt_speed_mps = cell.conveyor.initial_speed_mps > 0 ? cell.conveyor.initial_speed_mps : 0.08;
+  sc.pick_point_base = T_base_world * Eigen::Vector3d(cell.conveyor.center_xy.x() + cell.conveyor.light_sensor_x_m,
+                                                     cell.conveyor.center_xy.y(), cell.conveyor.top_height_m);
+  for (const auto& p : cell.platforms) sc.platform_names.push_back(p.name);
+  sc.verbose = o.verbose;
+  StaticCell static_cell(backend, recognizer, pick_place, sc);
+
+  RunSummary summary;
+  summary.scenario = o.scenario;
+  summary.seed = o.seed;
+  summary.parts_requested = o.parts;
+  write_summary(art.summary_json, summary);
+  std::size_t written_parts = 0;
+  auto on_progress = [&](const RunSummary& s) {
+    if (s.parts.size() != written_parts) {  // after every part: the summary on disk follows
+      RunSummary copy = s;
+      copy.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      write_summary(art.summary_json, copy);
+      written_parts = s.parts.size();
+    }
+    if (progress) progress(s);
+  };
+  static_cell.run(o.parts, summary, stop, on_progress);
+  if (o.verbose) {
+    spdlog::info("fed {}, missed {}", backend.parts_fed(), backend.parts_missed());
+    for (const auto& p : backend.parts())
+      spdlog::info("part body {} {} phase {} at ({:.3f}, {:.3f}, {:.3f})", p.id, p.type, static_cast<int>(p.phase),
+                   p.T_base_part.translation().x(), p.T_base_part.translation().y(), p.T_base_part.translation().z());
+  }
+  if (o.verbose)
+    for (const auto& c : backend.collision_events()) spdlog::info("collision at {:.3f} s: {} with {}", c.t_s, c.arm_body, c.other);
+  backend.finish();
+  summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  finalize_counts(summary);
+  write_summary(art.summary_json, summary);
+
+  art.control_log = backend.control_log_path();
+  if (!static_cell.last_frame().depth.z_m.empty()) {
+    art.overlay_png = "kinect_overlay.png";
+    try {
+      perception::write_recognition_overlay((out / art.overlay_png).string(), static_cell.last_frame(),
+                                            static_cell.last_result(), db);
+    } catch (const std::exception& e) {
+      art.warnings.push_back(std::string("overlay: ") + e.what());
+      art.overlay_png.clear();
+    }
+  }
+  if (o.report) {
+    ReportInputs ri;
+    ri.out_dir = out;
+    ri.control_log = art.control_log;
+    ri.cycle_t0_s = static_cell.example_cycle_t0();
+    ri.cycle_t1_s = static_cell.example_cycle_t1();
+    ri.overlay_png = art.overlay_png;
+    ri.video = art.video;
+    for (auto& w : write_report(summary, ri)) art.warnings.push_back(std::move(w));
+    art.report_html = (out / "report.html").string();
+  }
+  if (artifacts) *artifacts = std::move(art);
+  return summary;
+}
+
+}  // namespace trackpick::cell

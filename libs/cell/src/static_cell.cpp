@@ -1,0 +1,335 @@
+#include "trackpick/cell/static_cell.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+
+#include "trackpick/perception/hal_frame.hpp"
+#include "trackpick/perception/stable_poses.hpp"
+
+namespace trackpick::cell {
+
+StaticCell::StaticCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place, StaticCellConfig config)
+    : backend_(backend), recognizer_(recognizer), pick_place_(pick_place), config_(std::move(config)) {}
+
+namespace {
+
+// the true part nearest to `p` among those on the belt (-1 when none within 0.25 m)
+int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart* out) {
+  if (!gt) return -1;
+  int best = -1;
+  double best_d = 0.25;
+  for (const auto& tp : gt->parts()) {
+    if (tp.phase != TruePart::Phase::on_belt) continue;
+    const double d = (tp.T_base_part.translation() - p).head<2>().norm();
+    if (d < best_d) {
+      best_d = d;
+      best = tp.id;
+      if (out) *out = tp;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+bool StaticCell::wait_for_frame(perception::RgbdFrame& frame) {
+  auto& cam = backend_.kinect();
+  if (!cam.active() && cam.activate() != hal::Result::kOk) return false;
+  const double t_asked = backend_.time_s();
+  const double step = 1.0 / std::max(1.0, cam.rate_hz()) / 2;
+  while (backend_.time_s() - t_asked < config_.frame_timeout_s) {
+    const hal::FrameResult r = cam.grab(hal_frame_);
+    if (r == hal::FrameResult::kNewFrame && static_cast<double>(hal_frame_.stamp_ns) * 1e-9 >= t_asked) {
+      perception::from_hal(hal_frame_, backend_.T_base_kinect(), frame);
+      (void)cam.deactivate();  // the static cell looks only when a part stands (saves rendering)
+      return true;
+    }
+    if (r == hal::FrameResult::kFault) {
+      spdlog::warn("Kinect fault: {}", cam.fault_message());
+      (void)cam.reset_fault();
+      (void)cam.activate();
+    }
+    backend_.advance(step);
+  }
+  (void)cam.deactivate();
+  return false;
+}
+
+StaticCell::Look StaticCell::look(PartRecord& rec, perception::Detection& det) {
+  ++rec.recognition_attempts;
+  if (!wait_for_frame(last_frame_)) return Look::no_frame;
+  last_result_ = recognizer_.recognize(last_frame_, true);
+  rec.recognition_ms = last_result_.processing_time_ms;
+  const perception::Detection* best = nullptr;
+  double best_d = config_.pick_zone_radius_m;
+  const perception::Detection* best_any = nullptr;
+  double best_any_d = config_.pick_zone_radius_m;
+  for (const auto& d : last_result_.detections) {
+    const double dist = (d.T_base_part.translation() - config_.pick_point_base).head<2>().norm();
+    if (config_.verbose) {
+      const Eigen::Vector3d p = d.T_base_part.translation();
+      spdlog::info("part {} look {}: {} conf {:.2f} (inliers {:.2f} explained {:.2f}) pose {} at ({:.3f}, {:.3f}, {:.3f}), {:.0f} mm from the pick point",
+                   rec.index, rec.recognition_attempts, d.type, d.confidence, d.inlier_ratio, d.explained_ratio, d.stable_pose_id,
+                   p.x(), p.y(), p.z(), dist * 1000);
+    }
+    if (dist < best_any_d) {
+      best_any_d = dist;
+      best_any = &d;
+    }
+    if (d.type == "unknown" || d.model_index < 0 || d.confidence < config_.min_confidence) continue;
+    if (dist < best_d) {
+      best_d = dist;
+      best = &d;
+    }
+  }
+  if (!best) {
+    rec.recognized_type = "unknown";
+    rec.confidence = best_any ? best_any->confidence : 0.0;
+    return Look::unknown;
+  }
+  det = *best;
+  rec.recognized_type = det.type;
+  rec.stable_pose = det.stable_pose_id;
+  rec.confidence = det.confidence;
+  return Look::found;
+}
+
+void StaticCell::recover_from_safety_stop(RunSummary& summary) {
+  ++summary.safety_stops;
+  auto& core = backend_.core();
+  spdlog::warn("safety stop (faults 0x{:x}); resetting", core.faults());
+  for (int i = 0; i < 20 && core.core_state() != control::CoreState::idle; ++i) {
+    core.reset();
+    backend_.advance(0.05);
+  }
+  std::string why;
+  if (!pick_place_.go_initial(&why)) spdlog::warn("back to the initial point after the stop failed: {}", why);
+}
+
+void StaticCell::restart_belt_and_clear_beam(RunSummary& summary) {
+  auto& conv = backend_.conveyor();
+  (void)conv.set_speed(config_.belt_speed_mps);
+  conv.start();
+  const double t0 = backend_.time_s();
+  // wait until the beam is clear (the picked part left it, or a passed part rode through)
+  while (backend_.time_s() - t0 < config_.beam_clear_timeout_s) {
+    if (!conv.status().beam_blocked) return;
+    backend_.advance(0.01);
+  }
+  ++summary.failures["beam stays blocked after restart"];
+}
+
+void StaticCell::resolve_placement(PartRecord& rec, int true_id, double since_s) {
+  const GroundTruth* gt = backend_.ground_truth();
+  if (!gt) {
+    rec.outcome = PartOutcome::placed_correct;  // a real cell trusts the sequence (no truth)
+    return;
+  }
+  // the part comes to rest on the platform shortly after the release
+  for (int tries = 0; tries < 30; ++tries) {
+    for (const auto& pl : gt->placements()) {
+      if (pl.id != true_id || pl.time_s < since_s) continue;
+      const PlaceSpot* spot = pick_place_.config().spot(rec.true_type);
+      const std::string want = spot ? spot->platform : "";
+      const std::string got = pl.platform >= 0 && pl.platform < static_cast<int>(config_.platform_names.size())
+                                  ? config_.platform_names[static_cast<std::size_t>(pl.platform)]
+                                  : "";
+      rec.outcome = (!want.empty() && want == got) ? PartOutcome::placed_correct : PartOutcome::placed_wrong;
+      if (rec.outcome == PartOutcome::placed_wrong) rec.failure = "placed on " + got + " instead of " + want;
+      return;
+    }
+    backend_.advance(0.1);
+  }
+  rec.outcome = PartOutcome::dropped;
+  rec.failure = "not on a platform after the place";
+}
+
+void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop, const RunProgress& progress) {
+  GroundTruth* gt = const_cast<GroundTruth*>(backend_.ground_truth());
+  if (gt) gt->set_feed_limit(parts);
+  auto& conv = backend_.conveyor();
+  {
+    std::string why;
+    if (!pick_place_.go_initial(&why)) {
+      summary.stop_reason = "cannot reach the initial point: " + why;
+      summary.interrupted = true;
+      return;
+    }
+  }
+  (void)conv.set_speed(config_.belt_speed_mps);
+  conv.start();
+  hal::LightEdge edge;
+  while (conv.pop_edge(edge)) {
+  }
+  double last_progress = backend_.time_s();
+  int handled = 0;
+  while (handled < parts) {
+    if (stop && stop->load()) {
+      summary.interrupted = true;
+      summary.stop_reason = "interrupted";
+      break;
+    }
+    // 1. wait for a part at the light sensor
+    const double wait0 = backend_.time_s();
+    bool arrived = false;
+    while (backend_.time_s() - wait0 < config_.arrival_timeout_s) {
+      if (stop && stop->load()) break;
+      backend_.advance(0.01);
+      while (conv.pop_edge(edge)) {
+        if (edge.blocked) {
+          arrived = true;
+          break;
+        }
+      }
+      if (arrived) break;
+      if (config_.verbose && gt) {
+        if (gt->parts_missed() != fell_seen_) {
+          fell_seen_ = gt->parts_missed();
+          for (const auto& tp : gt->parts())
+            if (tp.phase == TruePart::Phase::missed)
+              spdlog::info("   {:.2f} s: {} body {} fell, now at ({:.3f}, {:.3f}, {:.3f})", backend_.time_s(), tp.type, tp.id,
+                           tp.T_base_part.translation().x(), tp.T_base_part.translation().y(), tp.T_base_part.translation().z());
+        }
+      }
+      if (progress && backend_.time_s() - last_progress > 1.0) {
+        last_progress = backend_.time_s();
+        if (gt) summary.parts_fed = gt->parts_fed();
+        summary.sim_time_s = backend_.time_s();
+        progress(summary);
+      }
+    }
+    if (!arrived) {
+      summary.interrupted = true;
+      summary.stop_reason = (stop && stop->load())
+                                ? std::string("interrupted")
+                                : fmt::format("no part reached the light sensor for {:.0f} s", config_.arrival_timeout_s);
+      break;
+    }
+    // 2. stop the belt, let the part settle
+    conv.stop();
+    PartRecord rec;
+    rec.index = static_cast<int>(summary.parts.size()) + 1;
+    rec.arrival_s = static_cast<double>(edge.stamp_ns) * 1e-9;
+    backend_.advance(config_.settle_s);
+    TruePart truth;
+    const int true_id = nearest_true_part(gt, config_.pick_point_base, &truth);
+    if (true_id >= 0) rec.true_type = truth.type;
+    if (config_.verbose && true_id >= 0) {
+      const Eigen::Vector3d p = truth.T_base_part.translation();
+      spdlog::info("part {} arrives at {:.1f} s: truly {} (body {}, stable pose {}) at ({:.3f}, {:.3f}, {:.3f}); fed {}, fell {}",
+                   rec.index, backend_.time_s(), truth.type, true_id, truth.stable_pose, p.x(), p.y(), p.z(), gt->parts_fed(),
+                   gt->parts_missed());
+      for (const auto& tp : gt->parts())
+        if (tp.phase == TruePart::Phase::on_belt)
+          spdlog::info("   on the belt: {} body {} at ({:.3f}, {:.3f}, {:.3f})", tp.type, tp.id, tp.T_base_part.translation().x(),
+                       tp.T_base_part.translation().y(), tp.T_base_part.translation().z());
+    }
+
+    // 3. recognize (and re-recognize after a failed grasp)
+    bool done = false;
+    while (!done) {
+      perception::Detection det;
+      Look seen = look(rec, det);
+      while (seen != Look::found && rec.recognition_attempts < config_.recognition_attempts) {
+        ++summary.recognition_retries;
+        seen = look(rec, det);
+      }
+      if (seen != Look::found) {
+        rec.outcome = PartOutcome::passed;
+        rec.failure = seen == Look::no_frame ? "no Kinect frame" : "recognition: unknown or low confidence";
+        ++summary.failures[rec.failure];
+        break;
+      }
+      if (true_id >= 0 && det.model_index >= 0) {
+        rec.translation_error_mm = 1000.0 * (det.T_base_part.translation() - truth.T_base_part.translation()).norm();
+        const auto& sym = recognizer_.db().models[static_cast<std::size_t>(det.model_index)].symmetry;
+        rec.rotation_error_deg =
+            perception::symmetric_rotation_error(sym, det.T_base_part.linear(), truth.T_base_part.linear()) * 180.0 / M_PI;
+      }
+      // 4. pick and place
+      ++rec.grasp_attempts;
+      const double t_pick = backend_.time_s();
+      const PickOutcome out = pick_place_.run(det.type, det.T_base_part, -1);  // stable pose from the part's up axis
+      if (config_.verbose)
+        spdlog::info("part {} grasp {}: {} reached {} ({}), object {}, {:.1f} s", rec.index, rec.grasp_attempts,
+                     out.success ? "success" : to_string(out.failure), to_string(out.reached), out.reason, out.object_detected,
+                     out.total_duration_s);
+      if (out.object_detected) ++summary.parts_picked;
+      if (out.success) {
+        resolve_placement(rec, true_id, t_pick);
+        if (rec.outcome != PartOutcome::placed_correct) ++summary.failures[rec.failure];
+        done = true;
+        break;
+      }
+      const std::string reason = std::string(to_string(out.failure)) + (out.reason.empty() ? "" : ": " + out.reason);
+      if (out.failure == PickFailure::safety_stop) {
+        ++summary.failures["safety stop"];
+        recover_from_safety_stop(summary);
+      }
+      if (out.failure == PickFailure::object_lost) {
+        rec.outcome = PartOutcome::dropped;
+        rec.failure = reason;
+        ++summary.failures["object lost during the transfer"];
+        std::string why;
+        (void)pick_place_.go_initial(&why);
+        break;
+      }
+      const bool retry = rec.grasp_attempts < config_.grasp_attempts &&
+                         (out.failure == PickFailure::no_object || out.failure == PickFailure::safety_stop ||
+                          out.failure == PickFailure::motion_failed || out.failure == PickFailure::gripper_failed);
+      if (!retry) {
+        rec.outcome = PartOutcome::passed;
+        rec.failure = reason;
+        ++summary.failures[std::string("grasp: ") + to_string(out.failure)];
+        std::string why;
+        (void)pick_place_.go_initial(&why);
+        break;
+      }
+      ++summary.grasp_retries;
+      std::string why;
+      (void)pick_place_.go_initial(&why);
+      rec.recognition_attempts = 0;  // a fresh look (with its own retry) for the new grasp
+    }
+    if (backend_.core().core_state() == control::CoreState::fault) recover_from_safety_stop(summary);
+
+    // 5. the cell signals the belt
+    restart_belt_and_clear_beam(summary);
+    rec.cycle_s = backend_.time_s() - rec.arrival_s;
+    if (rec.outcome == PartOutcome::placed_correct && example_t0_ < 0) {
+      example_t0_ = rec.arrival_s;
+      example_t1_ = backend_.time_s();
+    }
+    summary.parts.push_back(rec);
+    ++handled;
+    if (gt) {
+      summary.parts_fed = gt->parts_fed();
+      summary.collisions = gt->collisions();
+    }
+    summary.sim_time_s = backend_.time_s();
+    finalize_counts(summary);
+    if (progress) progress(summary);
+  }
+  conv.stop();
+  backend_.advance(0.05);
+  if (gt) {
+    summary.parts_fed = gt->parts_fed();
+    summary.collisions = gt->collisions();
+    // parts fed that never reached the light sensor (fell off the belt, or still on it)
+    const int seen = static_cast<int>(summary.parts.size());
+    for (int k = seen; k < summary.parts_fed; ++k) {
+      PartRecord r;
+      r.index = k + 1;
+      r.outcome = PartOutcome::pending;
+      r.failure = "did not reach the light sensor before the run ended";
+      summary.parts.push_back(r);
+    }
+  }
+  summary.sim_time_s = backend_.time_s();
+  finalize_counts(summary);
+}
+
+}  // namespace trackpick::cell

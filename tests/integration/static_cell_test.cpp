@@ -1,0 +1,110 @@
+// The static cell end to end on the simulated cell (issue #7): parts of the three types in random
+// order and yaw are recognized and placed on their platforms without collision or safety stop;
+// an interrupted run leaves a valid summary; bad options are refused. (The issue's 10-part
+// acceptance run is `trackpick run --parts 10`; its figures are in the README.)
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <unistd.h>
+
+#include "support/seed.hpp"
+#include "trackpick/cell/run.hpp"
+#include "trackpick/common/error.hpp"
+
+namespace trackpick::cell {
+namespace {
+
+std::filesystem::path out_dir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("tp_run_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  return d;
+}
+
+TEST(StaticCell, ThreePartsOfThreeTypesArePlacedOnTheirPlatformsWithoutCollisionOrSafetyStop) {
+  RunOptions o;
+  o.parts = 3;
+  o.seed = trackpick::test::test_seed(1);
+  o.out_dir = out_dir("ten").string();
+  o.report = true;
+  RunArtifacts art;
+  const RunSummary s = run_cell(o, nullptr, {}, &art);
+  std::set<std::string> types;
+  for (const auto& p : s.parts) types.insert(p.true_type);
+  EXPECT_EQ(types.size(), 3u) << "the feeder must bring all three types";
+  EXPECT_EQ(static_cast<int>(s.parts.size()), 3);
+  EXPECT_GE(s.parts_placed_correct, 2);
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_EQ(s.safety_stops, 0);
+  EXPECT_EQ(s.parts_placed_wrong, 0);
+  for (const auto& p : s.parts) {
+    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type);
+    if (p.outcome != PartOutcome::placed_correct) continue;
+    EXPECT_EQ(p.recognized_type, p.true_type);
+    EXPECT_GT(p.cycle_s, 1.0);
+  }
+  // the summary on disk is the returned one, and the report exists
+  std::ifstream in(art.summary_json);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["parts_placed_correct"], s.parts_placed_correct);
+  EXPECT_EQ(j["seed"], o.seed);
+  EXPECT_TRUE(std::filesystem::exists(art.report_html));
+  EXPECT_TRUE(std::filesystem::exists(art.control_log));
+  std::filesystem::remove_all(o.out_dir);
+}
+
+TEST(StaticCell, AnInterruptedRunLeavesAValidSummaryOfWhatWasDone) {
+  RunOptions o;
+  o.parts = 50;
+  o.seed = 1;
+  o.out_dir = out_dir("interrupt").string();
+  o.report = false;
+  std::atomic<bool> stop{false};
+  const RunSummary s = run_cell(o, &stop, [&](const RunSummary& sum) {
+    if (!sum.parts.empty()) stop = true;  // Ctrl-C after the first part
+  });
+  EXPECT_TRUE(s.interrupted);
+  EXPECT_GE(s.parts.size(), 1u);
+  EXPECT_LT(static_cast<int>(s.parts.size()), 50);
+  std::ifstream in(std::filesystem::path(o.out_dir) / "summary.json");
+  const auto j = nlohmann::json::parse(in);  // valid JSON
+  EXPECT_TRUE(j["interrupted"].get<bool>());
+  EXPECT_EQ(j["parts"].size(), s.parts.size());
+  std::filesystem::remove_all(o.out_dir);
+}
+
+TEST(StaticCell, BadOptionsAreRefusedWithAClearMessage) {
+  RunOptions o;
+  o.out_dir = out_dir("bad").string();
+  o.scenario = Scenario::eye_in_hand;
+  EXPECT_THROW(validate_run_options(o), Error);
+  o.scenario = Scenario::static_fetch;
+  o.parts = 0;
+  EXPECT_THROW(validate_run_options(o), Error);
+  o.parts = 3;
+  o.config = "/no/such/cell.yaml";
+  try {
+    validate_run_options(o);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/no/such/cell.yaml"), std::string::npos);
+  }
+  o.config.clear();
+  // an output path that is a file
+  const auto file = std::filesystem::temp_directory_path() / ("tp_run_file_" + std::to_string(::getpid()));
+  std::ofstream(file) << "x";
+  o.out_dir = file.string();
+  try {
+    validate_run_options(o);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not a folder"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(file);
+}
+
+}  // namespace
+}  // namespace trackpick::cell
