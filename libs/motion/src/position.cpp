@@ -117,6 +117,13 @@ double lau_deriv(const Lau& l, double x) {
   return r;
 }
 
+// the largest x^2 over [lo, hi] widened by solve_family()'s margin
+double sq_max(double lo, double hi) {
+  const double mg = 1e-10 * (1.0 + std::abs(lo) + std::abs(hi));
+  const double m = std::max(std::abs(lo), std::abs(hi)) + mg;
+  return m * m;
+}
+
 // --- candidate collection ------------------------------------------------------------------
 struct Sink {
   Candidate* out;
@@ -182,7 +189,23 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   if (lo != 0.0 || !F::kHasInv) lo -= margin;
   hi += margin;
   Lau W;
-  if constexpr (F::kHasW) W = f.w2(c);
+  if constexpr (F::kHasW) {
+    W = f.w2(c);
+    // eval() rejects x where W(x) < -1e-9 (1 + |terms|): skip the family when that holds on the
+    // whole domain (W is at most quadratic)
+    const double w0 = W.at(kE), w1 = W.at(kE + 1), w2 = W.at(kE + 2);
+    auto wv = [&](double x) { return w0 + x * (w1 + x * w2); };
+    double wmax = std::max(wv(lo), wv(hi));
+    if (w2 < 0.0) {
+      const double xv = -w1 / (2.0 * w2);
+      if (xv > lo && xv < hi) wmax = std::max(wmax, wv(xv));
+    }
+    const double X = std::max(std::abs(lo), std::abs(hi));
+    if (W.lo >= kE && W.hi <= kE + 2 &&
+        wmax < -1e-9 * (1.0 + std::abs(w0) + std::abs(w1) * X + std::abs(w2) * X * X) -
+                   1e-12 * (std::abs(w1) * X + std::abs(w2) * X * X))
+      return;
+  }
   // the position residual P + Q w as polynomials (families_gen.hpp), squared out when w occurs:
   // R = P^2 - Q^2 W
   FamilyPoly fp;
@@ -209,6 +232,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   double roots[kMaxDeg];
   const int nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
   // exact residual (dual numbers: value and derivative) at x on branch sigma; fills the durations
+  double dtn[7];  // d t_i / dx at the last evaluation
   auto eval = [&](double xv, double sigma, double& res, double& der, double* tn) {
     Dual xd{xv, 1.0}, wd{0.0, 0.0}, xid{0.0, 0.0};
     if constexpr (F::kHasW) {
@@ -224,8 +248,24 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
     const Dual pe = end_position(c, F::kPattern, td, F::kActive, xd);
     res = pe.v - c.pt;
     der = pe.d;
-    for (int i = 0; i < 7; ++i) tn[i] = td[i].v;
+    for (int i = 0; i < 7; ++i) {
+      tn[i] = td[i].v;
+      dtn[i] = td[i].d;
+    }
     return true;
+  };
+  // a phase far below zero cannot be repaired by the polish, which moves x by much less than
+  // dx_polish (the polynomial root is accurate far beyond that): skip such roots before Newton
+  const double dx_polish = 1e-4 * (hi - lo) + 1e-8 * (std::abs(lo) + std::abs(hi));
+  auto hopeless = [&](const double* tn) {
+    double sum = 0.0;
+    for (int i = 0; i < 7; ++i) sum += std::abs(tn[i]) + std::abs(dtn[i]) * dx_polish;
+    const double tt = 1e-10 * (1.0 + sum);
+    for (int i = 0; i < 7; ++i) {
+      if (!((F::kActive >> i) & 1u)) continue;
+      if (tn[i] + std::abs(dtn[i]) * dx_polish < -tt) return true;
+    }
+    return false;
   };
   for (int k = 0; k < nr && !sink.done(); ++k) {
     // the branch of w on which the root lies: P + sigma Q w = 0 (both when Q w vanishes there)
@@ -245,6 +285,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       // damped Newton on the exact residual; stops when a full step no longer halves it
       double tn[7], res, der;
       if (!eval(xv, sigma, res, der, tn)) continue;
+      if (hopeless(tn)) continue;
       for (int it = 0; it < 12 && res != 0.0; ++it) {
         if (der == 0.0 || !std::isfinite(der)) break;
         const double step = res / der;
@@ -284,6 +325,14 @@ struct S1None {
   bool domain(const Ctx& c, double& lo, double& hi) const {
     lo = c.a0;
     hi = c.A;
+    // the velocity at the first peak, v0 + (x^2 - a0^2) / 2J, stays within V (and accept()'s
+    // tolerance)
+    const double vtol = 2e-12 * (1.0 + std::max(c.V, -c.Vmin));
+    const double x2 = 2.0 * c.J * (c.V + vtol - c.v0) + c.a0 * c.a0;
+    if (x2 < 0.0) return true;  // start above V up to rounding: leave it to accept()
+    const double xm = std::sqrt(x2) * (1.0 + 1e-12);
+    hi = std::min(hi, xm);
+    lo = std::max(lo, -xm);
     return true;
   }
   Lau w2(const Ctx& c) const {
@@ -307,7 +356,13 @@ struct S1Acc0 {
   bool domain(const Ctx& c, double& lo, double& hi) const {
     lo = -c.Am;
     hi = std::min(c.A, c.at);
-    return true;
+    // t1 = (x^2 - K1) / (J A) must not be negative beyond accept()'s tolerance somewhere
+    const double K1 = (2 * c.A * c.A - c.a0 * c.a0 + c.at * c.at) / 2.0 - c.J * c.dv;
+    const double x2max = sq_max(lo, hi);
+    const double x2min = (lo <= 0.0 && hi >= 0.0) ? 0.0 : std::min(lo * lo, hi * hi);
+    const double t1max = (x2max - K1) / (c.J * c.A), t1mag = std::abs(x2min - K1) / (c.J * c.A);
+    const double sum = std::abs(c.A - c.a0) / c.J + (2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
+    return !(t1max < -2e-10 * (1.0 + sum + t1mag) - 1e-14 * t1mag);
   }
   Lau w2(const Ctx&) const { return Lau{}; }
   template <class T>
@@ -331,7 +386,13 @@ struct S1Acc1 {
   bool domain(const Ctx& c, double& lo, double& hi) const {
     lo = c.a0;
     hi = c.A;
-    return true;
+    // t5 = (x^2 - K2) / (J Am) must not be negative beyond accept()'s tolerance somewhere
+    const double K2 = (c.a0 * c.a0 + 2 * c.Am * c.Am - c.at * c.at) / 2.0 + c.J * c.dv;
+    const double x2max = sq_max(lo, hi);
+    const double x2min = (lo <= 0.0 && hi >= 0.0) ? 0.0 : std::min(lo * lo, hi * hi);
+    const double t5max = (x2max - K2) / (c.J * c.Am), t5mag = std::abs(x2min - K2) / (c.J * c.Am);
+    const double sum = (std::abs(c.A - c.a0) + 2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
+    return !(t5max < -2e-10 * (1.0 + sum + t5mag) - 1e-14 * t5mag);
   }
   Lau w2(const Ctx&) const { return Lau{}; }
   template <class T>
@@ -444,6 +505,12 @@ struct S2Cruise {
     if constexpr (!kF1) {
       lo = std::max(c.a0, 0.0);
       hi = c.A;
+      // the cruise velocity vp = v0 + (2 x^2 - a0^2) / 2J stays within V (and accept()'s
+      // tolerance): x^2 <= J (V + tol - v0) + a0^2 / 2
+      const double vtol = 2e-12 * (1.0 + std::max(c.V, -c.Vmin));
+      const double x2 = c.J * (c.V + vtol - c.v0) + c.a0 * c.a0 / 2.0;
+      if (x2 < 0.0) return false;
+      hi = std::min(hi, std::sqrt(x2) * (1.0 + 1e-12));
     } else if constexpr (!kF2) {
       if (kUdud2) {
         lo = std::max(0.0, c.at);
