@@ -333,6 +333,23 @@ struct S1None {
     const double xm = std::sqrt(x2) * (1.0 + 1e-12);
     hi = std::min(hi, xm);
     lo = std::max(lo, -xm);
+    // w^2 = x^2 + C. The second peak w <= min(x, at) (t2, t6 >= 0) allows w = +sqrt only when
+    // C <= 0 up to accept()'s tolerance; otherwise w = -sqrt >= -Am bounds x^2 <= Am^2 - C
+    const double C = (c.at * c.at - c.a0 * c.a0) / 2.0 - c.J * c.dv;
+    const double X = std::max(std::abs(lo), std::abs(hi));
+    const double sum = (std::abs(c.A - c.a0) + 2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
+    const double d = 4e-10 * (1.0 + sum) * c.J;  // twice accept()'s slack on t2, in acceleration
+    const double rnd = 1e-12 * (c.at * c.at + c.a0 * c.a0 + std::abs(c.J * c.dv));
+    if (C > 2.0 * X * d + d * d + rnd) {
+      // (accept() checks w >= -Am - atol where the falling ramp exists; where it is rounded
+      // away, w is within the t2 slack of x >= a0 >= -Am)
+      const double am = c.Am + 2e-12 * (1.0 + std::max(c.A, c.Am)) + d;
+      const double x2w = am * am - C + rnd + 1e-12 * am * am;
+      if (x2w < 0.0) return false;
+      const double xw = std::sqrt(x2w) * (1.0 + 1e-12);
+      hi = std::min(hi, xw);
+      lo = std::max(lo, -xw);
+    }
     return true;
   }
   Lau w2(const Ctx& c) const {
@@ -356,6 +373,14 @@ struct S1Acc0 {
   bool domain(const Ctx& c, double& lo, double& hi) const {
     lo = -c.Am;
     hi = std::min(c.A, c.at);
+    // a valley x < 0 is passed from +A through a = 0 at the velocity peak
+    // vt + (x^2 - at^2 / 2) / J, which stays within V (and accept()'s tolerance)
+    {
+      const double vtol = 2e-12 * (1.0 + std::max(c.V, -c.Vmin));
+      const double x2 = c.J * (c.V + vtol - c.vt) + c.at * c.at / 2.0;
+      lo = std::max(lo, x2 > 0.0 ? -std::sqrt(x2) * (1.0 + 1e-12) : 0.0);
+      if (!(lo <= hi)) return false;
+    }
     // t1 = (x^2 - K1) / (J A) must not be negative beyond accept()'s tolerance somewhere
     const double K1 = (2 * c.A * c.A - c.a0 * c.a0 + c.at * c.at) / 2.0 - c.J * c.dv;
     const double x2max = sq_max(lo, hi);
@@ -386,6 +411,14 @@ struct S1Acc1 {
   bool domain(const Ctx& c, double& lo, double& hi) const {
     lo = c.a0;
     hi = c.A;
+    // a first peak x > 0 ramps through a = 0 down to -Am: the velocity there,
+    // v0 + (2 x^2 - a0^2) / 2J, stays within V (and accept()'s tolerance)
+    {
+      const double vtol = 2e-12 * (1.0 + std::max(c.V, -c.Vmin));
+      const double x2 = c.J * (c.V + vtol - c.v0) + c.a0 * c.a0 / 2.0;
+      hi = std::min(hi, x2 > 0.0 ? std::sqrt(x2) * (1.0 + 1e-12) : 0.0);
+      if (!(lo <= hi)) return false;
+    }
     // t5 = (x^2 - K2) / (J Am) must not be negative beyond accept()'s tolerance somewhere
     const double K2 = (c.a0 * c.a0 + 2 * c.Am * c.Am - c.at * c.at) / 2.0 + c.J * c.dv;
     const double x2max = sq_max(lo, hi);
@@ -413,10 +446,17 @@ struct S1Acc01 {
   static constexpr unsigned kActive = b(0) | b(1) | b(2) | b(5) | b(6);
   static constexpr bool kHasW = false;
   static constexpr bool kHasInv = false;
-  bool domain(const Ctx&, double& lo, double& hi) const {
+  bool domain(const Ctx& c, double& lo, double& hi) const {
     lo = 0.0;
     hi = kMaxDuration;
-    return true;
+    // the ramp from +A to -Am passes a = 0 at the velocity peak
+    // v0 + (2 A^2 - a0^2) / 2J + A x, which stays within V (and accept()'s tolerance)
+    const double vtol = 2e-12 * (1.0 + std::max(c.V, -c.Vmin));
+    const double rest = c.V + vtol - c.v0 - (2 * c.A * c.A - c.a0 * c.a0) / (2 * c.J);
+    const double xb = rest / c.A;
+    const double mag = std::abs(c.V) + std::abs(c.v0) + (2 * c.A * c.A + c.a0 * c.a0) / (2 * c.J);
+    hi = std::min(hi, xb + 1e-12 * (std::abs(xb) + mag / c.A));
+    return hi >= 0.0;
   }
   Lau w2(const Ctx&) const { return Lau{}; }
   template <class T>
@@ -511,6 +551,28 @@ struct S2Cruise {
       const double x2 = c.J * (c.V + vtol - c.v0) + c.a0 * c.a0 / 2.0;
       if (x2 < 0.0) return false;
       hi = std::min(hi, std::sqrt(x2) * (1.0 + 1e-12));
+      if constexpr (!kF2 && !kUdud2) {
+        // UDDU second half: valley -w >= -Am (accept()'s acceleration check), w^2 = x^2 + C
+        const double C = c.J * (c.v0 - c.vt) - c.a0 * c.a0 / 2.0 + c.at * c.at / 2.0;
+        const double am = c.Am + 2e-12 * (1.0 + std::max(c.A, c.Am));
+        const double rnd = 1e-12 * (std::abs(c.J * (c.v0 - c.vt)) + c.a0 * c.a0 + c.at * c.at);
+        const double x2w = am * am * (1.0 + 1e-12) - C + rnd;
+        if (x2w < 0.0) return false;
+        hi = std::min(hi, std::sqrt(x2w) * (1.0 + 1e-12));
+      }
+      if constexpr (!kF2 && kUdud2) {
+        // UDUD second half: peak w <= A (accept()'s acceleration check) and w^2 = C - x^2 >= 0
+        // (eval()'s rejection), so C - A^2 <= x^2 <= C within the tolerances
+        const double C = c.J * (c.vt - c.v0) + c.a0 * c.a0 / 2.0 + c.at * c.at / 2.0;
+        const double rnd = 1e-12 * (std::abs(c.J * (c.vt - c.v0)) + c.a0 * c.a0 + c.at * c.at);
+        const double X = std::max(std::abs(lo), std::abs(hi));
+        const double x2w = (C + 2e-9 * (1.0 + std::abs(C) + X * X)) + rnd;
+        if (x2w < 0.0) return false;
+        hi = std::min(hi, std::sqrt(x2w) * (1.0 + 1e-12));
+        const double am = c.A + 2e-12 * (1.0 + std::max(c.A, c.Am));
+        const double x2l = C - am * am * (1.0 + 1e-12) - rnd;
+        if (x2l > 0.0) lo = std::max(lo, std::sqrt(x2l) * (1.0 - 1e-12));
+      }
     } else if constexpr (!kF2) {
       if (kUdud2) {
         lo = std::max(0.0, c.at);
