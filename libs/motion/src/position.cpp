@@ -545,12 +545,6 @@ struct S2Cruise {
     if constexpr (!kF1) {
       lo = std::max(c.a0, 0.0);
       hi = c.A;
-      // the cruise velocity vp = v0 + (2 x^2 - a0^2) / 2J stays within V (and accept()'s
-      // tolerance): x^2 <= J (V + tol - v0) + a0^2 / 2
-      const double vtol = 2e-12 * (1.0 + std::max(c.V, -c.Vmin));
-      const double x2 = c.J * (c.V + vtol - c.v0) + c.a0 * c.a0 / 2.0;
-      if (x2 < 0.0) return false;
-      hi = std::min(hi, std::sqrt(x2) * (1.0 + 1e-12));
       if constexpr (!kF2 && !kUdud2) {
         // UDDU second half: valley -w >= -Am (accept()'s acceleration check), w^2 = x^2 + C
         const double C = c.J * (c.v0 - c.vt) - c.a0 * c.a0 / 2.0 + c.at * c.at / 2.0;
@@ -559,19 +553,6 @@ struct S2Cruise {
         const double x2w = am * am * (1.0 + 1e-12) - C + rnd;
         if (x2w < 0.0) return false;
         hi = std::min(hi, std::sqrt(x2w) * (1.0 + 1e-12));
-      }
-      if constexpr (!kF2 && kUdud2) {
-        // UDUD second half: peak w <= A (accept()'s acceleration check) and w^2 = C - x^2 >= 0
-        // (eval()'s rejection), so C - A^2 <= x^2 <= C within the tolerances
-        const double C = c.J * (c.vt - c.v0) + c.a0 * c.a0 / 2.0 + c.at * c.at / 2.0;
-        const double rnd = 1e-12 * (std::abs(c.J * (c.vt - c.v0)) + c.a0 * c.a0 + c.at * c.at);
-        const double X = std::max(std::abs(lo), std::abs(hi));
-        const double x2w = (C + 2e-9 * (1.0 + std::abs(C) + X * X)) + rnd;
-        if (x2w < 0.0) return false;
-        hi = std::min(hi, std::sqrt(x2w) * (1.0 + 1e-12));
-        const double am = c.A + 2e-12 * (1.0 + std::max(c.A, c.Am));
-        const double x2l = C - am * am * (1.0 + 1e-12) - rnd;
-        if (x2l > 0.0) lo = std::max(lo, std::sqrt(x2l) * (1.0 - 1e-12));
       }
     } else if constexpr (!kF2) {
       if (kUdud2) {
