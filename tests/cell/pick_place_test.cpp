@@ -2,12 +2,11 @@
 // (recognition is tested elsewhere): every part type in every stable pose at two yaws, from the
 // stopped belt at the light sensor, onto its platform; the part stays in the hand through the
 // transfer and the arm touches nothing but the part it grasps. One ctest test per (type, pose).
+// The transfers keep the tool within the arm's Cartesian speed (table 4-1, 0.5 m/s).
 //
-// Known gap: hexbar stable pose 6 (standing on an end face) loses the part during the transfer
-// at yaw -2.0 since the OTG's new profiles changed the trajectories slightly (a marginal grasp,
-// open); it is left out like pose 7.
-// Known gap: hexbar stable pose 7 (standing on its other end face) is lost during the transfer in
-// some runs even at 60 N and is left out below; see the report of branch simcell.
+// Known gap: hexbar stable poses 6 and 7 (the bar standing on an end face, pinched across flats at
+// 60 N) lose the part during the transfer in 2 of 3 runs, at 0.5 m/s and at 0.2 m/s alike (so it is
+// not the transfer's inertia); they are left out below until the grasp is re-taught.
 
 #include <gtest/gtest.h>
 
@@ -80,9 +79,10 @@ TEST_P(PickPlaceOnSim, PicksFromTheStoppedBeltAndPlacesOnItsPlatform) {
     EXPECT_EQ(after.phase, TruePart::Phase::on_platform);
     EXPECT_EQ(after.platform, platform);
     EXPECT_EQ(b.core().faults(), 0u) << control::describe_safety_flags(b.core().faults());
-    // the transfer runs at full joint speed with the part held: measured tool peaks 0.46 m/s (hub, to
-    // the nearer platform) to 1.24 m/s; 0.4 m/s proves the part stays in the hand at speed
+    // the transfer runs up to the arm's tool speed with the part held (0.4 m/s proves the part stays
+    // in the hand at speed), and not beyond it (the cap samples the plan; 10 % for the following error)
     EXPECT_GE(o.peak_tool_speed_mps, 0.4);
+    EXPECT_LE(o.peak_tool_speed_mps, 1.1 * b.model().max_tool_speed);
     EXPECT_GT(b.time_s() - t0, 1.0);
     if (!o.success) break;
   }

@@ -164,3 +164,42 @@ TEST(Conveyor, PlacedPartsAreRecordedWithTheirPlatformAndTakenAway) {
 
 }  // namespace
 }  // namespace trackpick::sim
+
+namespace trackpick::sim {
+namespace {
+
+// the feeder drops parts at the entry while the belt stands for a pick: every type in every
+// stable pose, at the extreme lateral offsets and two yaws, must stay where it was dropped.
+// (With a 10 mm thin belt slab the hub's flange disk, dropped 4 cm from the belt end, was shot
+// off the entry end at 1.7 m/s: a box-cylinder contact artefact near the slab's end face.)
+TEST(Conveyor, PartsDroppedAtTheEntryOfTheStoppedBeltStayOnIt) {
+  const CellConfig cfg = test::quiet_cell();
+  World w(cfg, std::nullopt, false);
+  HoldController hold(w);
+  w.set_belt_speed(0.0);
+  const double x = cfg.spawner.entry_x_m;
+  for (int t = 0; t < static_cast<int>(w.part_types().size()); ++t) {
+    const int poses = static_cast<int>(w.part_types()[static_cast<std::size_t>(t)].stable_poses.size());
+    for (int pose = 0; pose < poses; ++pose)
+      for (const double lateral : {-cfg.spawner.lateral_offset_m, cfg.spawner.lateral_offset_m})
+        for (const double yaw : {0.0, 1.6}) {
+          const int slot = w.spawn_part(t, x, lateral, yaw, pose);
+          ASSERT_GE(slot, 0);
+          run(w, hold, 0.002);  // the part state follows the physics from the next step
+          const Eigen::Vector3d p0 = w.parts()[static_cast<std::size_t>(slot)].T_world_part.translation();
+          run(w, hold, 1.0);
+          const auto& p = w.parts()[static_cast<std::size_t>(slot)];
+          SCOPED_TRACE(w.part_types()[static_cast<std::size_t>(t)].name + " pose " + std::to_string(pose) + " lateral " +
+                       std::to_string(lateral) + " yaw " + std::to_string(yaw));
+          EXPECT_EQ(p.phase, PartPhase::kOnBelt);
+          EXPECT_LT((p.T_world_part.translation() - p0).head<2>().norm(), 0.01);
+          // off to the floor, far away: the pool takes it back as a missed part
+          Pose away = Pose::Identity();
+          away.translation() = Eigen::Vector3d(3.0 + 0.3 * slot, 3.0, 0.05);
+          w.place_part(slot, away);
+        }
+  }
+}
+
+}  // namespace
+}  // namespace trackpick::sim

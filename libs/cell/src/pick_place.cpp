@@ -220,6 +220,9 @@ struct Runner {
 
   bool joint_move(const JointVector& target, const char* what) {
     control::JointMove mv(limits);
+    // joint-space transfers keep the tool within the arm's Cartesian speed (table 4-1, ~0.5 m/s):
+    // at full joint speed the tool peaked at 1.24 m/s and shook marginal grasps loose
+    mv.set_tool_speed_limit(b.model().max_tool_speed);
     if (!mv.set_target(target, cfg.speed_factor)) {
       out.failure = PickFailure::unreachable;
       out.reason = std::string(what) + ": " + mv.error();
@@ -380,9 +383,14 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int
   }
   out.pick_duration_s = backend_.time_s() - t0;
   const double t_pick = backend_.time_s();
-  // 4 initial point
+  // 4 initial point: a clearance via point for the arm; the wrist (joint 7) keeps its angle so
+  // the held part is not swung round twice (pick -> initial -> place turned it ~2.4 rad)
   out.reached = PickStep::initial;
-  if (!r.joint_move(config_.initial_q, "initial")) return out;
+  {
+    JointVector q_via = config_.initial_q;
+    q_via[control::kDof - 1] = measured_q(backend_)[control::kDof - 1];
+    if (!r.joint_move(q_via, "initial")) return out;
+  }
   peak_speed = std::max(peak_speed, last_tool_speed());
   // 5 pre-place
   out.reached = PickStep::pre_place;

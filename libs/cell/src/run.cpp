@@ -83,6 +83,7 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   SimBackendOptions bo;
   bo.seed = o.seed;
   bo.out_dir = o.out_dir;
+  if (o.video) bo.video_path = (out / "cell.mp4").string();
   SimBackend backend(cell, bo);
   const Pose T_base_world = backend.T_base_world();
   perception::Recognizer recognizer(db, recognizer_config(cell, T_base_world * backend.world().T_world_belt()));
@@ -120,7 +121,16 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   }
   if (o.verbose)
     for (const auto& c : backend.collision_events()) spdlog::info("collision at {:.3f} s: {} with {}", c.t_s, c.arm_body, c.other);
-  backend.finish();
+  try {
+    backend.finish();
+  } catch (const std::exception& e) {  // the video failed: the run and its summary stand
+    art.warnings.push_back(std::string("video: ") + e.what());
+  }
+  if (o.video) {
+    if (!backend.video_error().empty()) art.warnings.push_back("video stopped early: " + backend.video_error());
+    if (fs::exists(out / "cell.mp4")) art.video = "cell.mp4";
+    spdlog::info("video: {} frames of the overview camera", backend.video_frames());
+  }
   summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   finalize_counts(summary);
   write_summary(art.summary_json, summary);

@@ -7,6 +7,7 @@
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/logger.hpp"
+#include "trackpick/sim/image_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/robot/model.hpp"
 #include "trackpick/sim/sim_devices.hpp"
@@ -104,12 +105,32 @@ struct SimBackend::Impl : control::LockstepPlant {
   Eigen::Vector3d last_tool = Eigen::Vector3d::Zero();
   double peak_speed = 0;
   bool finished = false;
+  // overview video (--video)
+  std::unique_ptr<sim::VideoWriter> video;
+  hal::RgbImage video_frame;
+  double video_period_s = 0, next_video_s = 0;
+  int video_frames = 0;
+  std::string video_error;
+
+  void record_video() noexcept {
+    if (!video || world->time_s() + 1e-9 < next_video_s) return;
+    next_video_s += video_period_s;
+    try {
+      world->render(sim::CameraId::kOverview, &video_frame, nullptr, nullptr);
+      video->write(video_frame);
+      ++video_frames;
+    } catch (const std::exception& e) {  // the run goes on without its video
+      video_error = e.what();
+      video.reset();
+    }
+  }
 
   void advance(std::int64_t /*dt_ns*/) noexcept override {
     const std::int64_t t = world->time_ns();
     (void)conveyor->write(t, world->timestep_s());
     world->step();
     (void)conveyor->read(world->time_ns(), world->timestep_s());
+    record_video();
     if (track_speed) {
       const Eigen::Vector3d p = world->T_world_tool().translation();
       peak_speed = std::max(peak_speed, (p - last_tool).norm() / world->timestep_s());
@@ -136,6 +157,7 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl
   if (m.model.dof() != control::kDof)
     throw ConfigError(robot_path, "joints", "the control core needs " + std::to_string(control::kDof) + " joints");
   m.cameras = options.cameras;
+  if (!options.video_path.empty() && !options.cameras) throw Error("sim backend: the overview video needs the cameras (rendering) on");
   m.world = std::make_unique<sim::World>(m.cfg, sim::arm_description(m.model, m.cfg.robot_rotor_inertia_kgm2), options.cameras);
   m.T_base_world = m.model.T_world_base.inverse();
 
@@ -197,6 +219,15 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl
   ec.request_realtime = false;  // lockstep: simulated time, no RT scheduling
   ec.lock_memory = false;
   m.exec = std::make_unique<control::Executive>(*m.core, m.passive.get(), m.logger.get(), ec);
+  if (!options.video_path.empty()) {
+    const sim::CameraConfig* ov = nullptr;
+    for (const auto& c : m.cfg.cameras)
+      if (c.name == "overview") ov = &c;
+    if (!ov) throw ConfigError(m.cfg.source, "cameras.overview", "the video needs an overview camera");
+    m.video = std::make_unique<sim::VideoWriter>(options.video_path, ov->width, ov->height, options.video_fps);
+    m.video_period_s = 1.0 / options.video_fps;
+    m.next_video_s = m.world->time_s();
+  }
   // read the devices once so the first cycle sees the real state
   (void)m.conveyor->read(m.world->time_ns(), m.world->timestep_s());
   m.last_tool = m.world->T_world_tool().translation();
@@ -313,7 +344,14 @@ void SimBackend::finish() {
   if (impl_->finished) return;
   impl_->finished = true;
   if (impl_->logger) impl_->logger->stop();
+  if (impl_->video) {
+    std::unique_ptr<sim::VideoWriter> v = std::move(impl_->video);
+    v->close();
+  }
 }
+
+int SimBackend::video_frames() const { return impl_->video_frames; }
+std::string SimBackend::video_error() const { return impl_->video_error; }
 
 double SimBackend::real_time_factor() const {
   return impl_->wall_spent_s > 0 ? impl_->sim_spent_s / impl_->wall_spent_s : 0.0;

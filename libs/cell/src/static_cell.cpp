@@ -98,6 +98,16 @@ StaticCell::Look StaticCell::look(PartRecord& rec, perception::Detection& det) {
   return Look::found;
 }
 
+void StaticCell::log_falls() {
+  const GroundTruth* gt = backend_.ground_truth();
+  if (!config_.verbose || !gt || gt->parts_missed() == fell_seen_) return;
+  fell_seen_ = gt->parts_missed();
+  for (const auto& tp : gt->parts())
+    if (tp.phase == TruePart::Phase::missed)
+      spdlog::info("   {:.2f} s: {} body {} fell, now at ({:.3f}, {:.3f}, {:.3f})", backend_.time_s(), tp.type, tp.id,
+                   tp.T_base_part.translation().x(), tp.T_base_part.translation().y(), tp.T_base_part.translation().z());
+}
+
 void StaticCell::recover_from_safety_stop(RunSummary& summary) {
   ++summary.safety_stops;
   auto& core = backend_.core();
@@ -186,15 +196,7 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
         }
       }
       if (arrived) break;
-      if (config_.verbose && gt) {
-        if (gt->parts_missed() != fell_seen_) {
-          fell_seen_ = gt->parts_missed();
-          for (const auto& tp : gt->parts())
-            if (tp.phase == TruePart::Phase::missed)
-              spdlog::info("   {:.2f} s: {} body {} fell, now at ({:.3f}, {:.3f}, {:.3f})", backend_.time_s(), tp.type, tp.id,
-                           tp.T_base_part.translation().x(), tp.T_base_part.translation().y(), tp.T_base_part.translation().z());
-        }
-      }
+      log_falls();
       if (progress && backend_.time_s() - last_progress > 1.0) {
         last_progress = backend_.time_s();
         if (gt) summary.parts_fed = gt->parts_fed();
@@ -254,6 +256,7 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       ++rec.grasp_attempts;
       const double t_pick = backend_.time_s();
       const PickOutcome out = pick_place_.run(det.type, det.T_base_part, -1);  // stable pose from the part's up axis
+      log_falls();
       if (config_.verbose)
         spdlog::info("part {} grasp {}: {} reached {} ({}), object {}, {:.1f} s", rec.index, rec.grasp_attempts,
                      out.success ? "success" : to_string(out.failure), to_string(out.reached), out.reason, out.object_detected,

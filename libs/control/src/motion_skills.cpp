@@ -124,6 +124,34 @@ bool JointMove::set_target(const JointVector& q_target, double speed_factor) noe
   return true;
 }
 
+void JointMove::set_limits(double c) noexcept {
+  // the speed factor scales v, a and j alike (as CartesianMove does); the tool-speed cap c is a
+  // time scaling on top: v x c, a x c^2, j x c^3 keeps the path and slows it uniformly
+  for (int i = 0; i < kDof; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    in_.max_velocity[k] = limits_.v_max[i] * speed_ * c;
+    in_.max_acceleration[k] = limits_.a_max[i] * speed_ * c * c;
+    in_.max_jerk[k] = limits_.j_max[i] * speed_ * c * c * c;
+  }
+}
+
+double JointMove::peak_tool_speed(ArmKinematics& kin) noexcept {
+  motion::OtgError err;
+  if (motion::is_error(otg_.calculate(in_, plan_, err))) return 0.0;
+  const double T = plan_.duration();
+  constexpr int kSamples = 32;
+  double peak = 0;
+  motion::DofVector<kDof> p, v, a, j;
+  for (int k = 1; k < kSamples; ++k) {
+    plan_.at_time(T * k / kSamples, p, v, a, j);
+    Pose X;
+    Jacobian J;
+    kin.tool_and_jacobian_at(to_eigen<kDof>(p), X, J);
+    peak = std::max(peak, (J.topRows<3>() * to_eigen<kDof>(v)).norm());
+  }
+  return peak;
+}
+
 bool JointMove::start(const SkillContext& ctx) noexcept {
   const JointReference& r = *ctx.last_ref;
   set_state<kDof>(in_, r.q, r.qd, r.qdd);
@@ -132,12 +160,22 @@ bool JointMove::start(const SkillContext& ctx) noexcept {
     in_.target_position[k] = target_[i];
     in_.target_velocity[k] = 0;
     in_.target_acceleration[k] = 0;
-    in_.max_velocity[k] = limits_.v_max[i] * speed_;
-    in_.max_acceleration[k] = limits_.a_max[i] * speed_;
-    in_.max_jerk[k] = limits_.j_max[i] * speed_;
   }
   in_.control_interface = motion::Interface::Position;
   in_.synchronization = motion::Synchronization::Time;
+  double c = 1.0;
+  set_limits(c);
+  planned_tool_speed_ = 0;
+  if (tool_speed_limit_ > 0 && ctx.kinematics) {
+    // the peak tool speed scales with c (time scaling); a second round absorbs the sampling
+    for (int round = 0; round < 3; ++round) {
+      planned_tool_speed_ = peak_tool_speed(*ctx.kinematics);
+      if (planned_tool_speed_ <= tool_speed_limit_) break;
+      c = std::max(0.05, c * 0.98 * tool_speed_limit_ / planned_tool_speed_);
+      set_limits(c);
+    }
+  }
+  applied_speed_ = speed_ * c;
   duration_ = 0;
   return true;
 }

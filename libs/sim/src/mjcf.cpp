@@ -282,12 +282,14 @@ MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
   x << "<light directional=\"true\" pos=\"0 0 4\" dir=\"0.2 0.3 -1\" diffuse=\"0.5 0.5 0.5\" specular=\"0.1 0.1 0.1\" castshadow=\"true\"/>\n";
   x << "<light directional=\"true\" pos=\"0 0 4\" dir=\"-0.3 -0.2 -1\" diffuse=\"0.25 0.25 0.25\" specular=\"0 0 0\" castshadow=\"false\"/>\n";
   x << fmt::format("<geom name=\"floor\" type=\"plane\" size=\"6 6 0.1\" material=\"floor\" {}/>\n", collide(kEnv, kEnvAff));
-  // conveyor: belt on a slide joint (friction drive), aluminium side rails, legs, rollers
+  // conveyor: belt on a slide joint (friction drive), aluminium side rails, legs, rollers. The
+  // belt and its bed are one 40 mm slab: on a 10 mm slab, a cylinder dropped near the slab's end
+  // got a sideways contact impulse and shot off the belt (tests/sim/conveyor_test.cpp)
   const double L = cv.length_m, W = cv.width_m, top = cv.top_height_m;
   const double cx = cv.center_xy.x(), cy = cv.center_xy.y();
-  x << fmt::format("<body name=\"belt\" pos=\"{} {} {}\">\n", cx, cy, top - 0.005);
+  x << fmt::format("<body name=\"belt\" pos=\"{} {} {}\">\n", cx, cy, top - 0.02);
   x << "<joint name=\"belt\" type=\"slide\" axis=\"1 0 0\"/>\n<inertial pos=\"0 0 0\" mass=\"5\" diaginertia=\"0.5 0.5 0.5\"/>\n";
-  x << fmt::format("<geom name=\"belt\" type=\"box\" size=\"{} {} 0.005\" priority=\"1\" friction=\"{:.4g} 0.005 0.0001\" rgba=\"0.13 0.13 0.14 1\" {}/>\n",
+  x << fmt::format("<geom name=\"belt\" type=\"box\" size=\"{} {} 0.02\" priority=\"1\" friction=\"{:.4g} 0.005 0.0001\" rgba=\"0.13 0.13 0.14 1\" {}/>\n",
                    L / 2, W / 2, cv.belt_friction, collide(kEnv, kEnvAff));
   x << "</body>\n";
   const double rail_h = 0.035, rail_top = top + 0.015;

@@ -23,6 +23,10 @@ struct SimBackendOptions {
   /// Directory for the binary control log (`control.tplog`, see control/logger.hpp); empty:
   /// no log.
   std::string out_dir;
+  /// Overview camera video (cameras.overview of the cell file) written to this MP4 file while
+  /// the cell runs, at `video_fps` of simulated time; empty: none. Needs `cameras`.
+  std::string video_path;
+  double video_fps = 15.0;
   /// Offscreen rendering and 30 Hz camera streaming (Kinect RGB-D, webcam). Off: no GL context,
   /// kinect()/webcam() stay inactive (grab() returns kInvalidState) and the sim runs faster.
   bool cameras = true;
@@ -101,6 +105,9 @@ class SimBackend final : public CellBackend, public GroundTruth {
   void finish();
   /// Simulated seconds per wall-clock second spent inside advance()/run_skill() so far.
   double real_time_factor() const;
+  /// Frames written to the overview video so far, and why the video stopped ("" = fine).
+  int video_frames() const;
+  std::string video_error() const;
   /// Peak following error of any joint during the last run_skill() [rad].
   double last_peak_following_error() const { return last_peak_following_; }
   /// Tool speed peak [m/s] (measured, from FK of the measured joints) during the last

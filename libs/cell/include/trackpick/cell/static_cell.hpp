@@ -60,6 +60,7 @@ class StaticCell {
   enum class Look { found, unknown, no_frame };
   Look look(PartRecord& rec, perception::Detection& det);
   bool wait_for_frame(perception::RgbdFrame& frame);
+  void log_falls();  // -v: parts that fell off the belt since the last call
   void recover_from_safety_stop(RunSummary& summary);
   void restart_belt_and_clear_beam(RunSummary& summary);
   void resolve_placement(PartRecord& rec, int true_id, double since_s);

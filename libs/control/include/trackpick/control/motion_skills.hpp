@@ -9,6 +9,7 @@
 /// Within one motion r stays small, so its rate equals the angular velocity to first order and
 /// a phase-synchronized r(t) is a rotation about one fixed axis.
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 
 #include "trackpick/common/mailbox.hpp"
@@ -54,17 +55,32 @@ class JointMove final : public ActiveSkill {
   /// Application thread, before ControlCore::start(): target [rad] and speed factor (0, 1].
   /// @return false (with error()) if the target is outside the joint limits or not finite.
   bool set_target(const JointVector& q_target, double speed_factor = 1.0) noexcept;
+  /// Application thread: cap the tool's linear speed [m/s] along the joint-space motion (0 = no
+  /// cap; table 4-1 gives ~0.5 m/s). start() samples the planned trajectory and slows the whole
+  /// motion (time scaling of v, a, j) until its peak tool speed is within the cap.
+  void set_tool_speed_limit(double v_mps) noexcept { tool_speed_limit_ = v_mps > 0 && std::isfinite(v_mps) ? v_mps : 0.0; }
   SkillId id() const noexcept override { return SkillId::joint_move; }
   bool start(const SkillContext& ctx) noexcept override;
   SkillStatus update(const SkillContext& ctx, SkillOutput& out) noexcept override;
   const char* error() const noexcept override { return error_; }
   /// Planned duration of the motion [s] (after start()).
   double duration() const noexcept { return duration_; }
+  /// Velocity scale used after the tool speed cap: speed factor x cap factor (after start()).
+  double applied_speed_factor() const noexcept { return applied_speed_; }
+  /// Peak tool speed of the planned motion [m/s] (sampled; after start() with a cap set).
+  double planned_peak_tool_speed() const noexcept { return planned_tool_speed_; }
 
  private:
+  void set_limits(double s) noexcept;
+  double peak_tool_speed(ArmKinematics& kin) noexcept;
+
   JointMotionLimits limits_;
   JointVector target_ = JointVector::Zero();
   double speed_ = 1.0;
+  double applied_speed_ = 1.0;
+  double tool_speed_limit_ = 0.0;
+  double planned_tool_speed_ = 0.0;
+  motion::Trajectory<kDof> plan_;
   double duration_ = 0;
   const char* error_ = "";
   motion::Otg<kDof> otg_;

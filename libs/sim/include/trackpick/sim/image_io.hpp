@@ -18,7 +18,8 @@ hal::DepthImage read_depth_png_mm(const std::string& path);
 /// Streams RGB frames into an MP4 file with ffmpeg (libx264, yuv420p).
 class VideoWriter {
  public:
-  /// @throws Error when ffmpeg cannot be started.
+  /// Encodes H.264 through Debian's ffmpeg into "<path>.part", renamed to `path` by close().
+  /// @throws Error when the size/rate is invalid or ffmpeg cannot be started.
   VideoWriter(const std::string& path, int width, int height, double fps);
   ~VideoWriter();
   VideoWriter(const VideoWriter&) = delete;
@@ -30,7 +31,7 @@ class VideoWriter {
 
  private:
   std::FILE* pipe_ = nullptr;
-  std::string path_;
+  std::string path_, part_path_;
   int width_, height_;
   int frames_ = 0;
 };
