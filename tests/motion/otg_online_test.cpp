@@ -113,6 +113,110 @@ TEST(OtgOnline, InevitableOvershootIsBlockedThenBrakes) {
     EXPECT_EQ(test::check_profile(out[i], in[i], Interface::Position, T), "");
 }
 
+// Re-plans that the consistency suite got wrong with some TRACKPICK_SEED values, captured as
+// explicit states (the remaining duration T - t of the followed trajectory is known):
+//  - inside a brake's last ramp (the discriminant of "ramp a to zero lands on the limit" is
+//    rounding noise there: it must still be the double root, not an earlier crossing with a != 0;
+//    seed 1, 1-DoF problem 168, cycle 17169);
+//  - inside a profile's last ramp, where the ramps before and after it have zero length and the
+//    family root is ill-conditioned (seed 1 7-DoF problem 3 DoF 6; seed 12 problem 52; seed 777
+//    problem 12; seed 42 problem 3 with the cruise step 2).
+TEST(OtgOnline, ReplanFromInsideTheLastRampOrBrakeGivesRemainingDuration) {
+  struct Case {
+    detail::DofInput d;
+    double remaining;
+  };
+  const Case cases[] = {
+      {{-90.457817397416107, -2.1390708005412238, 0.00053431610617127312, -0.15891104739768336,
+        -0.86795161307070956, -0.091164745931618718, 2.1390701648595649, -2.1390701648595649,
+        1.702525285141268, -1.702525285141268, 0.22455713236078828},
+       72.736142152930213 - 17.168999999998},
+      {{0.98930649078850996, 0.053059859678363852, -0.50860697337425265, 0.97959150273818985,
+        -0.15157488742760933, -1.0609013436220376, 0.6483676513862664, -0.6483676513862664,
+        1.5942791809412493, -1.5942791809412493, 2.1179946704877692},
+       67.093762870581457 - 66.832999999955064},
+      {{0.90079606847948102, 0.23773898773151186, 0.48767387997928319, 0.90365065703379277,
+        0.24341168939782304, 0.46855454561515864, 1.184886680522206, -1.184886680522206,
+        1.7221628032136607, -1.7221628032136607, 1.611441256112093},
+       65.777864741709323 - 65.765999999949969},
+      {{0.09952489129775216, 0.40021271671867131, -0.83616832123432117, 0.10207385126879265,
+        0.39480542437315946, -0.85039316305353041, 0.96436975039673722, -0.96436975039673722,
+        2.1767914091785792, -2.1767914091785792, 2.2183995981167799},
+       60.53441220892735 - 60.527999999949635},
+      {{-0.68167364511037121, -0.17402957201562863, 0.21669855136567329, -0.682785041362449,
+        -0.17261067536759556, 0.22586239852586198, 0.8067022427591457, -0.8067022427591457,
+        0.81929927779970102, -0.81929927779970102, 1.4291248448139584},
+       60.53441220892735 - 60.527999999949635},
+      {{-0.14923138068249031, 0.31779965303066748, -0.94420966498247716, -0.14920238676871134,
+        0.31771348608291261, -0.94447042904723888, 0.87888490230685634, -0.87888490230685634,
+        1.6034404462757827, -1.6034404462757827, 2.8578237432138085},
+       5.4320912456780466 - 5.4320000000001487},
+  };
+  for (const Case& c : cases) {
+    detail::DofWork w;
+    ASSERT_TRUE(detail::step1(c.d, Interface::Position, w));
+    EXPECT_NEAR(w.t_min, c.remaining, 1e-9) << "p0 = " << c.d.p0;
+    Profile p;
+    ASSERT_TRUE(detail::step2(c.d, Interface::Position, w, c.remaining, p));
+    EXPECT_EQ(test::check_profile(p, c.d, Interface::Position, c.remaining), "");
+  }
+  // the whole 7-DoF re-plan of seed 1, problem 3, cycle 66833 (DoF 6 is the one above)
+  std::array<detail::DofInput, 7> in{{
+      {-0.72989180670189591, 0.20114657941010494, -0.11163948238851729, -0.68662949728969302,
+       0.10998268087742835, -0.58756971341203112, 0.71088562478918815, -0.71088562478918815,
+       2.1589139881048793, -2.1589139881048793, 1.8251456960887575},
+      {0.14392008952279717, -0.1606700026515494, -0.13951644362207538, 0.096514499412768684,
+       -0.20585698799949215, -0.20705885860095474, 0.36589148849374536, -0.36589148849374536,
+       1.2057406280901317, -1.2057406280901317, 0.25901852827679478},
+      {0.035910003683997466, -0.30402960955478642, -0.27608091103179278, -0.052014219273555318,
+       -0.36748723613731527, -0.21062662083501546, 1.16257377865627, -1.16257377865627,
+       0.62552669627930579, -0.62552669627930579, 0.2510107748068105},
+      {0.059665800778431477, -0.52981864881246632, 0.029413927179757549, -0.067747488333021355,
+       -0.41005008484997468, 0.88918743408605649, 1.2724489835942632, -1.2724489835942632,
+       1.1332039954316127, -1.1332039954316127, 3.2971469628363885},
+      {0.50098201837532019, -0.88754495046214499, -1.4836430331414039, 0.22812487942932624,
+       -1.1706115846983782, -0.68742245295524984, 1.5974859177688476, -1.5974859177688476,
+       1.5845708565461607, -1.5845708565461607, 3.0534277302344695},
+      {-1.0118902534871606, 0.76634896594240787, 0.27049709600399563, -0.81070665165859979,
+       0.74659233435212813, -0.42202657980530167, 1.8848781967896928, -1.8848781967896928,
+       0.42660213743563319, -0.42660213743563319, 2.655760285755826},
+      cases[1].d,
+  }};
+  std::array<detail::DofWork, 7> work;
+  std::array<Profile, 7> out;
+  double indep[7], T = 0.0;
+  OtgError err;
+  ASSERT_EQ(
+      detail::plan(in.data(), 7, detail::PlanOptions{}, work.data(), out.data(), indep, T, err),
+      Result::Working);
+  EXPECT_NEAR(T, cases[1].remaining, 1e-9);
+  for (int i = 0; i < 7; ++i)
+    EXPECT_EQ(test::check_profile(out[i], in[i], Interface::Position, T), "") << "DoF " << i;
+}
+
+// A micro-scale motion exactly on a moving target (|v| = 5e-7) next to slower DoFs: only the
+// zero duration and loops of at least the shortest one are realizable, although accept()'s
+// absolute position tolerance would pass a shorter profile that misses the target by 1e-11
+// (3-DoF property suite, seed 13, problem 48535, with the corner retry of step 1)
+TEST(OtgOnline, MicroScaleMovingTargetKeepsItsShortestLoop) {
+  std::array<detail::DofInput, 3> in{{
+      {5e-07, -5e-07, -5e-07, 5e-07, 0, 0, 1, -1, 1, -1, 4},
+      {0, 0, 0, 0, -5e-07, -5e-07, 0.5, -0.5, 2, -2, 1},
+      {0, -5e-07, 0, 0, -5e-07, 0, 0.5, -0.5, 0.5, -0.5, 0.5},
+  }};
+  std::array<detail::DofWork, 3> work;
+  std::array<Profile, 3> out;
+  double indep[3], T = 0.0;
+  OtgError err;
+  ASSERT_EQ(
+      detail::plan(in.data(), 3, detail::PlanOptions{}, work.data(), out.data(), indep, T, err),
+      Result::Working);
+  // the shortest loop of DoF 2: four ramps of T/4 raise the velocity by 1e-6 and back
+  EXPECT_NEAR(T, 4.0 * std::sqrt(1e-6 / 0.5), 1e-9);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(test::check_profile(out[i], in[i], Interface::Position, T), "") << "DoF " << i;
+}
+
 TEST(OtgOnline, UpdateAllocatesNothing) {
   if (!trackpick::test::alloc_guard_available()) GTEST_SKIP() << "sanitizer build";
   std::mt19937_64 rng(trackpick::test::test_seed(41));

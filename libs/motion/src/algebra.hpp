@@ -34,11 +34,11 @@ struct Lau {
 };
 
 inline Lau operator+(const Lau& a, const Lau& b) {
-  if (a.hi < a.lo) return b;
-  if (b.hi < b.lo) return a;
+  const bool ea = a.hi < a.lo, eb = b.hi < b.lo;
   Lau r;
-  r.lo = std::min(a.lo, b.lo);
-  r.hi = std::max(a.hi, b.hi);
+  if (ea && eb) return r;
+  r.lo = ea ? b.lo : eb ? a.lo : std::min(a.lo, b.lo);
+  r.hi = ea ? b.hi : eb ? a.hi : std::max(a.hi, b.hi);
   for (int i = r.lo; i <= r.hi; ++i) r.c[i] = a.at(i) + b.at(i);
   return r;
 }

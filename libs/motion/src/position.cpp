@@ -133,6 +133,28 @@ struct Sink {
   bool done() const { return n >= cap || (first_only && n > 0); }
 };
 
+// up to seven phases integrated exactly as Profile::push does, without Profile's zeroed storage
+// (accept() runs for every candidate root)
+struct Phases {
+  double t[7], j[7], p[8], v[8], a[8];
+  int n = 0;
+  double duration = 0.0;
+  Phases(double p0, double v0, double a0) {
+    p[0] = p0;
+    v[0] = v0;
+    a[0] = a0;
+  }
+  void push(double dt, double jerk) {
+    if (!(dt > 0.0)) return;
+    t[n] = dt;
+    j[n] = jerk;
+    integrate_phase(p[n], v[n], a[n], dt, jerk, p[n + 1], v[n + 1], a[n + 1]);
+    duration += dt;
+    ++n;
+  }
+  KinState end() const { return {p[n], v[n], a[n], 0.0}; }
+};
+
 // checks a numeric profile (oriented) and stores it (original orientation)
 bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, bool fixed_T) {
   double sum = 0.0;
@@ -142,14 +164,13 @@ bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, boo
     if (!(t[i] >= -tt) || !std::isfinite(t[i])) return false;
     if (t[i] < 0.0) t[i] = 0.0;
   }
-  Profile pr;
-  pr.reset(c.p0, c.v0, c.a0);
+  Phases pr(c.p0, c.v0, c.a0);
   for (int i = 0; i < 7; ++i) pr.push(t[i], pat[i] * c.J);
   if (pr.duration > kMaxDuration) return false;
   if (fixed_T && std::abs(pr.duration - c.T) > 1e-12 * (1.0 + c.T)) return false;
   const KinState e = pr.end();
   double vpk = 0.0;
-  for (std::size_t i = 0; i <= pr.n; ++i) vpk = std::max(vpk, std::abs(pr.v[i]));
+  for (int i = 0; i <= pr.n; ++i) vpk = std::max(vpk, std::abs(pr.v[i]));
   if (std::abs(e.p - c.pt) > 8e-9 * std::max(1.0, std::abs(c.pt)) + 1e-13 * vpk * pr.duration)
     return false;
   if (std::abs(e.v - c.vt) > 1e-9 * (1.0 + std::abs(c.vt) + std::abs(c.v0))) return false;
@@ -157,7 +178,7 @@ bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, boo
   // limits on every phase (analytic extrema)
   const double vtol = 1e-12 * (1.0 + std::max(c.V, -c.Vmin));
   const double atol = 1e-12 * (1.0 + std::max(c.A, c.Am));
-  for (std::size_t i = 0; i < pr.n; ++i) {
+  for (int i = 0; i < pr.n; ++i) {
     if (pr.a[i + 1] > c.A + atol || pr.a[i + 1] < -c.Am - atol) return false;
     if (pr.v[i + 1] > c.V + vtol || pr.v[i + 1] < c.Vmin - vtol) return false;
     if (pr.j[i] != 0.0) {
@@ -257,6 +278,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   // a phase far below zero cannot be repaired by the polish, which moves x by much less than
   // dx_polish (the polynomial root is accurate far beyond that): skip such roots before Newton
   const double dx_polish = 1e-4 * (hi - lo) + 1e-8 * (std::abs(lo) + std::abs(hi));
+  const double pscale = std::abs(c.p0) + std::abs(c.pt);
   auto hopeless = [&](const double* tn) {
     double sum = 0.0;
     for (int i = 0; i < 7; ++i) sum += std::abs(tn[i]) + std::abs(dtn[i]) * dx_polish;
@@ -306,7 +328,35 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
         }
         if (!improved || !fast) break;
       }
-      accept(c, F::kPattern, tn, sink, fixed_T);
+      double tc[7];
+      for (int i = 0; i < 7; ++i) tc[i] = tn[i];
+      if (accept(c, F::kPattern, tc, sink, fixed_T)) continue;
+      // where two phases vanish at once (e.g. a re-plan from inside a profile's last ramp: the
+      // ramps before and after it have zero length) the root is ill-conditioned, and clamping
+      // the slightly negative phase that rounding left misses the target: move x to where that
+      // phase is exactly zero instead
+      if (!eval(xv, sigma, res, der, tn)) continue;
+      int worst = -1;
+      double tw = 0.0;
+      for (int i = 0; i < 7; ++i) {
+        if (((F::kActive >> i) & 1u) && tn[i] < tw) {
+          tw = tn[i];
+          worst = i;
+        }
+      }
+      if (worst < 0 || !(std::abs(dtn[worst]) > 0.0)) continue;
+      const double xz = std::clamp(xv - tn[worst] / dtn[worst], lo, hi);
+      const double res_before = res;
+      if (!eval(xz, sigma, res, der, tn)) continue;
+      // only a true corner: the residual stays tiny against the motion's own extent (accept()'s
+      // absolute position tolerance would let a micro-scale problem pass a profile that misses
+      // its target)
+      double d = 0.0;
+      for (int i = 0; i < 7; ++i) d += std::max(0.0, tn[i]);
+      const double extent = (std::abs(c.v0) + std::abs(c.vt)) * d +
+                            0.5 * std::abs(c.a0) * d * d + c.J * d * d * d / 6.0;
+      if (std::abs(res) <= std::abs(res_before) + 1e-13 * pscale + 1e-8 * extent)
+        accept(c, F::kPattern, tn, sink, fixed_T);
     }
   }
 }
@@ -509,8 +559,7 @@ void s1_vel(const Ctx& c, Sink& sink) {
     t[6] = (c.at - a2) / J;
   }
   for (double& e : t) e = std::max(0.0, e);
-  Profile pr;
-  pr.reset(c.p0, c.v0, c.a0);
+  Phases pr(c.p0, c.v0, c.a0);
   for (int i = 0; i < 7; ++i) pr.push(t[i], kUddu[i] * J);
   t[3] = (c.pt - pr.end().p) / c.V;
   accept(c, kUddu, t, sink, false);
@@ -843,6 +892,192 @@ struct S2UdudAcc01 {
   }
 };
 
+// --- step 2, every cruise family of both orientations at once --------------------------------
+// A cruise profile is two velocity changes with the cruise between: (v0, a0) -> (vp, 0) and
+// (vp, 0) -> (vt, at), each one ramp pair (a vertex, or a plateau at the limit). For a given
+// cruise velocity vp exactly one direction fits each half, so the eight cruise families in both
+// orientations are one function of vp: the position error
+//   f(vp) = d1(vp) + vp t3(vp) + d2(vp) - (pt - p0),  t3 = T - t1(vp) - t2(vp).
+// Its derivative is f' = t3 + (r1 + r2) / 2 (r1: half 1's ramp into the cruise, r2: half 2's
+// ramp out of it; the rest of each half does not move with vp), so f is non-decreasing where
+// t3 >= 0, and between the breakpoints below (direction or plateau switches of a half, and
+// where t1 + t2 is largest) t3 is monotone. Every piece with t3 >= 0 therefore holds at most one
+// root, bracketed by the sign of f at its ends.
+struct CruiseHalf {
+  double r1 = 0, plat = 0, r2 = 0;  // ramp, plateau, ramp durations
+  double j1 = 0;                    // jerk of the first ramp (the second has -j1)
+  double level = 0;                 // magnitude of the vertex or plateau acceleration
+  double dur() const { return r1 + plat + r2; }
+};
+
+// the velocity change (vs, as) -> (ve, ae), one of as and ae zero
+CruiseHalf cruise_half(double vs, double as, double ve, double ae, double J, double Ahi,
+                       double Alo) {
+  CruiseHalf h;
+  const double s2 = 0.5 * (as * as + ae * ae);
+  const double q = J * (ve - vs) + s2;  // vertex^2 going up
+  const double m = std::max(as, ae);
+  if (q >= m * m) {
+    h.j1 = J;
+    const double al = std::sqrt(q);
+    if (al > Ahi) {
+      h.level = Ahi;
+      h.r1 = (Ahi - as) / J;
+      h.r2 = (Ahi - ae) / J;
+      h.plat = (ve - vs - (2.0 * Ahi * Ahi - as * as - ae * ae) / (2.0 * J)) / Ahi;
+    } else {
+      h.level = al;
+      h.r1 = (al - as) / J;
+      h.r2 = (al - ae) / J;
+    }
+  } else {
+    h.j1 = -J;
+    const double be = std::sqrt(std::max(0.0, 2.0 * s2 - q));
+    if (be > Alo) {
+      h.level = Alo;
+      h.r1 = (as + Alo) / J;
+      h.r2 = (ae + Alo) / J;
+      h.plat = ((as * as + ae * ae - 2.0 * Alo * Alo) / (2.0 * J) - (ve - vs)) / Alo;
+    } else {
+      h.level = be;
+      h.r1 = (as + be) / J;
+      h.r2 = (ae + be) / J;
+    }
+  }
+  return h;
+}
+
+// displacement over a half starting at velocity v, acceleration a
+double half_distance(const CruiseHalf& h, double v, double a) {
+  const double d[3] = {h.r1, h.plat, h.r2}, jj[3] = {h.j1, 0.0, -h.j1};
+  double p = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    const double t = d[i];
+    p += t * (v + t * (0.5 * a + t * (jj[i] / 6.0)));
+    v += t * (a + t * (0.5 * jj[i]));
+    a += jj[i] * t;
+  }
+  return p;
+}
+
+struct CruiseEval {
+  CruiseHalf h1, h2;
+  double t3 = 0, f = 0;
+};
+
+struct CruiseProblem {
+  double p0, v0, a0, pt, vt, at, J, Ahi, Alo, T;
+  CruiseEval at_vp(double vp, bool with_f = true) const {
+    CruiseEval e;
+    e.h1 = cruise_half(v0, a0, vp, 0.0, J, Ahi, Alo);
+    e.h2 = cruise_half(vp, 0.0, vt, at, J, Ahi, Alo);
+    e.t3 = T - e.h1.dur() - e.h2.dur();
+    if (with_f) e.f = half_distance(e.h1, v0, a0) + vp * e.t3 + half_distance(e.h2, vp, 0.0) + p0 - pt;
+    return e;
+  }
+  // d t3 / d vp
+  static double t3_slope(const CruiseEval& e) {
+    const double s1 = e.h1.j1 > 0 ? 1.0 / e.h1.level : -1.0 / e.h1.level;
+    const double s2 = e.h2.j1 > 0 ? -1.0 / e.h2.level : 1.0 / e.h2.level;
+    return -(s1 + s2);
+  }
+};
+
+// the root of a monotone g on [a, b] with g(a), g(b) of opposite signs (safeguarded Newton)
+template <class G>
+double monotone_root(const G& g, double a, double b, double ga, double gb) {
+  double x = a - ga * (b - a) / (gb - ga);
+  if (!(x > std::min(a, b) && x < std::max(a, b))) x = 0.5 * (a + b);
+  const double scale = std::max({1.0, std::abs(a), std::abs(b)});
+  for (int it = 0; it < 80; ++it) {
+    double gx, dx;
+    g(x, gx, dx);
+    if (gx == 0.0) return x;
+    if ((gx < 0.0) == (ga < 0.0)) {
+      a = x;
+      ga = gx;
+    } else {
+      b = x;
+    }
+    double xn = dx != 0.0 && std::isfinite(dx) ? x - gx / dx : 0.5 * (a + b);
+    if (!(xn > std::min(a, b) && xn < std::max(a, b))) xn = 0.5 * (a + b);
+    if (std::abs(xn - x) <= 1e-16 * scale || std::abs(b - a) <= 4e-16 * scale) return xn;
+    x = xn;
+  }
+  return x;
+}
+
+bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
+  const CruiseProblem P{s.p, s.v, s.a, in.pt, in.vt, in.at, in.jmax, in.amax, -in.amin, T};
+  const double J = P.J, lo = in.vmin, hi = in.vmax;
+  if (!(T > 0.0)) return false;
+  // t3 is monotone between the breakpoints: each half's direction switch (where its duration is
+  // smallest; a plateau threshold keeps it smooth and on the same side) and, between the two
+  // switches, where t1 + t2 is largest (t1' = -t2', i.e. equal vertex magnitudes)
+  double bp[5];
+  int nb = 0;
+  bp[nb++] = lo;
+  const double vz1 = P.v0 + P.a0 * std::abs(P.a0) / (2.0 * J);
+  const double vz2 = P.vt - P.at * std::abs(P.at) / (2.0 * J);
+  const double vm = 0.5 * (P.v0 + P.vt) +
+                    (vz1 < vz2 ? 1.0 : -1.0) * (P.at * P.at - P.a0 * P.a0) / (4.0 * J);
+  const double u1 = std::min(vz1, vz2), u2 = std::max(vz1, vz2);
+  if (u1 > lo && u1 < hi) bp[nb++] = u1;
+  if (vm > u1 && vm < u2 && vm > lo && vm < hi) bp[nb++] = vm;
+  if (u2 > lo && u2 < hi && u2 > u1) bp[nb++] = u2;
+  bp[nb++] = hi;
+  double t3[5];
+  for (int i = 0; i < nb; ++i) t3[i] = P.at_vp(bp[i], false).t3;
+  auto f_of = [&](double vp, double& f, double& d) {
+    const CruiseEval e = P.at_vp(vp);
+    f = e.f;
+    d = e.t3 + 0.5 * (e.h1.r2 + e.h2.r1);
+  };
+  auto t3_of = [&](double vp, double& g, double& d) {
+    const CruiseEval e = P.at_vp(vp, false);
+    g = e.t3;
+    d = CruiseProblem::t3_slope(e);
+  };
+  auto try_vp = [&](double vp) {
+    const CruiseEval e = P.at_vp(vp);
+    // a true root only: accept()'s absolute position tolerance is loose for micro-scale motions
+    const double scale =
+        std::abs(P.p0) + std::abs(P.pt) + (std::abs(P.v0) + std::abs(P.vt) + std::abs(vp)) * T;
+    if (!(std::abs(e.f) <= 1e-12 * scale)) return false;
+    const bool up = e.h1.j1 > 0;
+    const bool udud = (e.h2.j1 > 0) == up;
+    Ctx c = make_ctx(in, s, up);
+    c.T = T;
+    double t[7] = {e.h1.r1, e.h1.plat, e.h1.r2, e.t3, e.h2.r1, e.h2.plat, e.h2.r2};
+    return accept(c, udud ? kUdud : kUddu, t, sink, true);
+  };
+  // f is non-decreasing on each run of vp with t3 >= 0 (at most two: t3 is convex between the
+  // direction switches, monotone outside): one bracket per run
+  auto try_run = [&](double a, double b) {
+    if (!(b >= a)) return false;
+    const double fa = P.at_vp(a).f, fb = P.at_vp(b).f;
+    if (fa > 0.0 || fb < 0.0) return false;
+    const double vp = fa == 0.0 ? a : fb == 0.0 ? b : monotone_root(f_of, a, b, fa, fb);
+    return try_vp(vp);
+  };
+  bool in_run = t3[0] >= 0.0;
+  double run_lo = bp[0];
+  for (int i = 0; i + 1 < nb; ++i) {
+    const double a = bp[i], b = bp[i + 1];
+    if (!(b > a)) continue;
+    const bool ok_b = t3[i + 1] >= 0.0;
+    if (in_run && !ok_b) {  // the run ends inside this piece
+      if (try_run(run_lo, monotone_root(t3_of, a, b, t3[i], t3[i + 1]))) return true;
+      in_run = false;
+    } else if (!in_run && ok_b) {  // a run starts inside this piece
+      run_lo = t3[i] < 0.0 ? monotone_root(t3_of, a, b, t3[i], t3[i + 1]) : a;
+      in_run = true;
+    }
+  }
+  if (in_run && try_run(run_lo, bp[nb - 1])) return true;
+  return false;
+}
+
 void run_step1(const Ctx& c, Sink& s) {
   s1_vel(c, s);
   solve_family(c, S1None{}, s, false);
@@ -908,9 +1143,12 @@ void brake_upper(double v, double a, double V, double A, double Am, double J, do
   }
   if (v1 > V && a1 < 0.0) {
     // +J ramp: v1 + a1 t + J t^2 / 2 = V, first root
-    // usually a double root (phase 1 ended where ramping a to zero lands on V): ramp to a = 0
+    // usually a double root (phase 1 ended where ramping a to zero lands on V): ramp to a = 0.
+    // The discriminant is constant along this ramp, so a re-plan from inside it (a1 small) must
+    // see the same double root: its rounding is that of v1 - V, not a fraction of a1^2
     const double disc = a1 * a1 - 2.0 * J * (v1 - V);
-    const double t3 = disc > 1e-9 * a1 * a1 ? (-a1 - std::sqrt(disc)) / J : -a1 / J;
+    const double tol = 1e-9 * a1 * a1 + 1e-13 * 2.0 * J * (std::abs(v1) + std::abs(V));
+    const double t3 = disc > tol ? (-a1 - std::sqrt(disc)) / J : -a1 / J;
     b.push(std::max(0.0, t3), o * J);
   }
 }
@@ -1020,6 +1258,7 @@ bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& 
   {
     Sink sink{&out, 1};
     sink.first_only = true;
+    if (cruise_any(in, s, T, sink)) return true;
     Ctx up = make_ctx(in, s, true), down = make_ctx(in, s, false);
     up.T = down.T = T;
     run_step2(up, down, sink);

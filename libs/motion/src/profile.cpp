@@ -15,18 +15,6 @@ void Profile::reset(double p0, double v0, double a0) noexcept {
   a[0] = a0;
 }
 
-void Profile::push(double dt, double jerk) noexcept {
-  if (!(dt > 0.0) || n >= kMaxPhases) return;
-  t[n] = dt;
-  j[n] = jerk;
-  const double a0 = a[n], v0 = v[n], p0 = p[n];
-  a[n + 1] = a0 + jerk * dt;
-  v[n + 1] = v0 + dt * (a0 + dt * jerk / 2.0);
-  p[n + 1] = p0 + dt * (v0 + dt * (a0 / 2.0 + dt * jerk / 6.0));
-  duration += dt;
-  ++n;
-}
-
 KinState Profile::at(double time) const noexcept {
   double tl = std::max(0.0, time);
   for (std::size_t i = 0; i < n; ++i) {

@@ -17,6 +17,15 @@ struct PositionExtrema {
   double min = 0.0, max = 0.0, t_min = 0.0, t_max = 0.0;
 };
 
+/// End state of one constant-jerk phase of length dt from (p0, v0, a0); the one integration
+/// every profile and candidate check uses (bitwise the same everywhere).
+inline void integrate_phase(double p0, double v0, double a0, double dt, double jerk, double& p1,
+                            double& v1, double& a1) noexcept {
+  a1 = a0 + jerk * dt;
+  v1 = v0 + dt * (a0 + dt * jerk / 2.0);
+  p1 = p0 + dt * (v0 + dt * (a0 / 2.0 + dt * jerk / 6.0));
+}
+
 /// Piecewise-constant-jerk trajectory of one DoF. Times are relative to the trajectory start.
 struct Profile {
   static constexpr std::size_t kMaxPhases = 12;
@@ -32,7 +41,14 @@ struct Profile {
   /// Resets to an empty profile starting at (p0, v0, a0).
   void reset(double p0, double v0, double a0) noexcept;
   /// Appends a phase (ignored when dt <= 0) and integrates its end state.
-  void push(double dt, double jerk) noexcept;
+  void push(double dt, double jerk) noexcept {
+    if (!(dt > 0.0) || n >= kMaxPhases) return;
+    t[n] = dt;
+    j[n] = jerk;
+    integrate_phase(p[n], v[n], a[n], dt, jerk, p[n + 1], v[n + 1], a[n + 1]);
+    duration += dt;
+    ++n;
+  }
   /// State at time t (clamped to [0, duration]; beyond the end the motion continues with the
   /// final acceleration, as a real axis would, so a and j stay continuous in the sampled output).
   KinState at(double time) const noexcept;
