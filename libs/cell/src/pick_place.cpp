@@ -295,14 +295,7 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int
   PickOutcome out;
   const double t0 = backend_.time_s();
   Runner r(backend_, config_, out);
-  const Eigen::Matrix3d R_now = measured_tool(backend_).linear();
-  grasp::GraspChoice choice;
-  if (stable_pose >= 0) {
-    choice = db_.select(type, stable_pose, T_base_part, R_now);
-  } else {
-    for (const auto& [name, ups] : stable_up_)
-      if (name == type) choice = db_.select(type, T_base_part, ups, R_now);
-  }
+  const grasp::GraspChoice choice = select_grasp(type, T_base_part, stable_pose);
   if (!choice.grasp) {
     out.failure = PickFailure::no_grasp;
     out.reason = "no grasp for " + type + (stable_pose >= 0 ? " stable pose " + std::to_string(stable_pose) : std::string());
@@ -310,41 +303,10 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int
   }
   out.stable_pose = choice.grasp->stable_pose;
   out.wrist_rotation_rad = choice.wrist_rotation_rad;
-  if (!config_.spot(type)) {
-    out.failure = PickFailure::no_place;
-    out.reason = "no place spot for type " + type;
-    return out;
-  }
   const grasp::Grasp& g = *choice.grasp;
   const hal::GripperMode mode = hal_mode(g.mode);
-  // the place and pre-place poses must be reachable before the part is picked: the part's yaw
-  // on the platform is free, so other yaws are tried when the nominal one is out of reach (a
-  // symmetric equivalent of the recognized pose can turn the wrist beyond its limits)
-  Pose T_place = Pose::Identity(), T_pre_place = Pose::Identity();
-  bool place_ok = false;
-  for (const double off_deg : {0.0, 90.0, -90.0, 180.0, 45.0, -45.0, 135.0, -135.0}) {
-    T_place = place_pose(type, choice, T_base_part, off_deg * M_PI / 180.0);
-    T_pre_place = T_place;
-    T_pre_place.translation().z() += config_.pre_place_height_m;
-    JointVector q_pre, q_place;
-    if (solve_via_point(r.kin, backend_.model(), T_pre_place, config_.initial_q, q_pre) &&
-        solve_via_point(r.kin, backend_.model(), T_place, q_pre, q_place)) {
-      place_ok = true;
-      break;
-    }
-  }
-  if (!place_ok) {
-    out.failure = PickFailure::unreachable;
-    out.reason = "place: no reachable yaw on the platform for this grasp";
-    return out;
-  }
-  double peak_speed = 0;
-  // measured tool speed of the last motion, where the backend knows it (the sim)
-  auto last_tool_speed = [this] {
-    const auto* sb = dynamic_cast<const SimBackend*>(&backend_);
-    return sb ? sb->last_peak_tool_speed() : 0.0;
-  };
-
+  PlacePlan plan;
+  if (!plan_place(type, choice, T_base_part, plan, out)) return out;
   // 1 pre-pick: open to the taught opening in the grasp's mode, then to the approach point
   out.reached = PickStep::pre_pick;
   {
@@ -379,42 +341,92 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int
     return out;
   }
   out.pick_duration_s = backend_.time_s() - t0;
+  if (!place_held(g, plan, out)) return out;
+  out.total_duration_s = backend_.time_s() - t0;
+  return out;
+}
+
+grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& T_base_part, int stable_pose) const {
+  const Eigen::Matrix3d R_now = measured_tool(backend_).linear();
+  grasp::GraspChoice choice;
+  if (stable_pose >= 0) {
+    choice = db_.select(type, stable_pose, T_base_part, R_now);
+  } else {
+    for (const auto& [name, ups] : stable_up_)
+      if (name == type) choice = db_.select(type, T_base_part, ups, R_now);
+  }
+  return choice;
+}
+
+bool PickPlace::plan_place(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, PlacePlan& plan,
+                           PickOutcome& out) {
+  if (!config_.spot(type)) {
+    out.failure = PickFailure::no_place;
+    out.reason = "no place spot for type " + type;
+    return false;
+  }
+  control::ArmKinematics kin(backend_.model());
+  // the place and pre-place poses must be reachable before the part is picked: the part's yaw
+  // on the platform is free, so other yaws are tried when the nominal one is out of reach (a
+  // symmetric equivalent of the recognized pose can turn the wrist beyond its limits)
+  for (const double off_deg : {0.0, 90.0, -90.0, 180.0, 45.0, -45.0, 135.0, -135.0}) {
+    plan.T_place = place_pose(type, choice, T_base_part, off_deg * M_PI / 180.0);
+    plan.T_pre_place = plan.T_place;
+    plan.T_pre_place.translation().z() += config_.pre_place_height_m;
+    JointVector q_pre, q_place;
+    if (solve_via_point(kin, backend_.model(), plan.T_pre_place, config_.initial_q, q_pre) &&
+        solve_via_point(kin, backend_.model(), plan.T_place, q_pre, q_place))
+      return true;
+  }
+  out.failure = PickFailure::unreachable;
+  out.reason = "place: no reachable yaw on the platform for this grasp";
+  return false;
+}
+
+bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOutcome& out) {
+  Runner r(backend_, config_, out);
+  const hal::GripperMode mode = hal_mode(g.mode);
+  double peak_speed = 0;
+  // measured tool speed of the last motion, where the backend knows it (the sim)
+  auto last_tool_speed = [this] {
+    const auto* sb = dynamic_cast<const SimBackend*>(&backend_);
+    return sb ? sb->last_peak_tool_speed() : 0.0;
+  };
   const double t_pick = backend_.time_s();
   // 4 initial point
   out.reached = PickStep::initial;
-  if (!r.joint_move(config_.initial_q, "initial")) return out;
+  if (!r.joint_move(config_.initial_q, "initial")) return false;
   peak_speed = std::max(peak_speed, last_tool_speed());
   // 5 pre-place
   out.reached = PickStep::pre_place;
-  if (!r.joint_move_to_pose(T_pre_place, "pre-place")) return out;
+  if (!r.joint_move_to_pose(plan.T_pre_place, "pre-place")) return false;
   peak_speed = std::max(peak_speed, last_tool_speed());
   // the part must still be in the hand after the transfer
   if (backend_.gripper().read(static_cast<hal::TimeNs>(backend_.time_s() * 1e9), 1e-3) == hal::Result::kOk &&
       !backend_.gripper().status().object_detected) {
     out.failure = PickFailure::object_lost;
     out.reason = "the object was lost during the transfer";
-    return out;
+    return false;
   }
   // 6 place: down, open
   out.reached = PickStep::place;
-  if (!r.line(T_place, "place")) return out;
+  if (!r.line(plan.T_place, "place")) return false;
   {
     control::GripperAction open(backend_.gripper(), kGripperTimeout);
     (void)open.set_opening(g.opening_m, mode, g.force_n);
-    if (!r.gripper(open, "place open")) return out;
+    if (!r.gripper(open, "place open")) return false;
   }
   // 7 post-place, back to the initial point
   out.reached = PickStep::post_place;
-  if (!r.line(T_pre_place, "post-place")) return out;
+  if (!r.line(plan.T_pre_place, "post-place")) return false;
   out.place_duration_s = backend_.time_s() - t_pick;
   out.reached = PickStep::back_to_initial;
-  if (!r.joint_move(config_.initial_q, "back to initial")) return out;
+  if (!r.joint_move(config_.initial_q, "back to initial")) return false;
   peak_speed = std::max(peak_speed, last_tool_speed());
   out.peak_tool_speed_mps = peak_speed;
   out.reached = PickStep::done;
   out.success = true;
-  out.total_duration_s = backend_.time_s() - t0;
-  return out;
+  return true;
 }
 
 }  // namespace trackpick::cell

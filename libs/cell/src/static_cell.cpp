@@ -15,8 +15,6 @@ namespace trackpick::cell {
 StaticCell::StaticCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place, StaticCellConfig config)
     : backend_(backend), recognizer_(recognizer), pick_place_(pick_place), config_(std::move(config)) {}
 
-namespace {
-
 // the true part nearest to `p` among those on the belt (-1 when none within 0.25 m)
 int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart* out) {
   if (!gt) return -1;
@@ -33,8 +31,6 @@ int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart*
   }
   return best;
 }
-
-}  // namespace
 
 bool StaticCell::wait_for_frame(perception::RgbdFrame& frame) {
   auto& cam = backend_.kinect();

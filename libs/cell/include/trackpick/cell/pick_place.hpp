@@ -113,6 +113,27 @@ class PickPlace {
                   double extra_yaw_rad = 0.0) const;
   const SequenceConfig& config() const noexcept { return config_; }
 
+  // ---- the halves of run(), for scenarios that pick differently (the tracking cell picks from
+  // the moving belt, then places as the static cell does)
+
+  /// The grasp run() would use for a part of `type` at `T_base_part` from the current tool
+  /// orientation (`stable_pose` as in run()). `choice.grasp` is null when there is none.
+  grasp::GraspChoice select_grasp(const std::string& type, const Pose& T_base_part, int stable_pose = -1) const;
+  /// Release and pre-release poses of a place, found before the pick.
+  struct PlacePlan {
+    Pose T_place = Pose::Identity();
+    Pose T_pre_place = Pose::Identity();
+  };
+  /// Find a reachable place for `choice` (the part's yaw on the platform is free, several are
+  /// tried). @return false with `out.failure` / `out.reason` set when there is no place spot or
+  /// no reachable yaw.
+  bool plan_place(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, PlacePlan& plan,
+                  PickOutcome& out);
+  /// Steps 4-7 with the part in the hand (from wherever the arm is): initial point, pre-place,
+  /// the hold check, place, open, post-place, back to the initial point. Fills `out` (reached,
+  /// failure, place duration, peak tool speed); `out.success` on the way back done.
+  bool place_held(const grasp::Grasp& grasp, const PlacePlan& plan, PickOutcome& out);
+
  private:
   CellBackend& backend_;
   const grasp::OperationDb& db_;

@@ -37,6 +37,10 @@ struct StaticCellConfig {
   bool verbose = false;                ///< log every look and every step (diagnostics)
 };
 
+/// The true part on the belt nearest to `p` (horizontally, within 0.25 m), or -1 (also when
+/// `gt` is null); `out` gets it.
+int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart* out);
+
 /// Called after every part and about once per second of cell time.
 using RunProgress = std::function<void(const RunSummary&)>;
 
@@ -56,13 +60,23 @@ class StaticCell {
   double example_cycle_t0() const noexcept { return example_t0_; }
   double example_cycle_t1() const noexcept { return example_t1_; }
 
- private:
+  // ---- the steps of the cycle, shared with the tracking cell (tracking_cell.hpp)
+
+  /// Outcome of one look.
   enum class Look { found, unknown, no_frame };
+  /// One Kinect frame recognized (the belt stands): the best detection near the pick point
+  /// with enough confidence goes to `det`; `rec` gets the attempt, type, pose and confidence.
   Look look(PartRecord& rec, perception::Detection& det);
-  bool wait_for_frame(perception::RgbdFrame& frame);
+  /// Count a safety stop, reset the core and go back to the initial point.
   void recover_from_safety_stop(RunSummary& summary);
-  void restart_belt_and_clear_beam(RunSummary& summary);
+  /// After a place started at `since_s`: the part `true_id` on its type's platform (correct or
+  /// wrong) or dropped, from the ground truth (a real cell trusts the sequence).
   void resolve_placement(PartRecord& rec, int true_id, double since_s);
+  const StaticCellConfig& config() const noexcept { return config_; }
+
+ private:
+  bool wait_for_frame(perception::RgbdFrame& frame);
+  void restart_belt_and_clear_beam(RunSummary& summary);
 
   CellBackend& backend_;
   perception::Recognizer& recognizer_;
