@@ -53,6 +53,10 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
   run->add_flag("--video", opt.video, "record the overview camera to cell.mp4");
   run->add_flag("!--no-report", opt.report, "skip report.html and its plots");
   run->add_flag("-v,--verbose", opt.verbose, "log every look, grasp and step");
+  run->add_option("--strategy", opt.strategy, "interception on the moving belt (tracking scenarios): thesis | rendezvous")
+      ->capture_default_str();
+  run->add_option("--belt-speed", opt.belt_speed_mps, "belt speed [m/s] (tracking scenarios; 0 = the cell file's)")
+      ->capture_default_str();
   run->callback([] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
     const bool tty = ::isatty(STDERR_FILENO) != 0;
@@ -68,6 +72,9 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                 s.grasp_retries, s.recognition_retries, s.safety_stops, s.collisions);
     std::printf("mean cycle %.2f s; cell time %.1f s in %.1f s wall (%.2fx real time)\n", s.mean_cycle_s, s.sim_time_s,
                 s.wall_time_s, s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0);
+    if (s.scenario != trackpick::cell::Scenario::static_fetch)
+      std::printf("strategy %s, belt %.3f m/s, velocity ratio %.2f (max tool speed / belt speed)\n", s.strategy.c_str(),
+                  s.belt_speed_mps, s.velocity_ratio);
     for (const auto& [reason, n] : s.failures) std::printf("  failure: %s x%d\n", reason.c_str(), n);
     if (s.interrupted) std::printf("stopped early: %s\n", s.stop_reason.c_str());
     for (const auto& w : art.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());

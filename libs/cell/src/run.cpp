@@ -4,8 +4,10 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <unistd.h>
 
 #include "trackpick/cell/model_cache.hpp"
@@ -23,9 +25,12 @@ namespace trackpick::cell {
 namespace fs = std::filesystem;
 
 void validate_run_options(const RunOptions& o) {
-  if (o.scenario != Scenario::static_fetch)
-    throw Error(fmt::format("scenario '{}' is not available yet (it comes with the tracking issue #8); run --scenario static",
+  if (o.scenario == Scenario::eye_in_hand)
+    throw Error(fmt::format("scenario '{}' is not available yet (issue #8); run --scenario static or eye-to-hand",
                             to_string(o.scenario)));
+  (void)parse_strategy(o.strategy);
+  if (!std::isfinite(o.belt_speed_mps) || o.belt_speed_mps < 0 || o.belt_speed_mps > 0.5)
+    throw Error(fmt::format("--belt-speed {} out of range: (0, 0.5] m/s (the conveyor's limit), 0 = the cell file's", o.belt_speed_mps));
   if (o.parts < 1 || o.parts > 10000) throw Error(fmt::format("--parts {} out of range 1..10000", o.parts));
   if (o.out_dir.empty()) throw Error("--out: empty output folder");
   const fs::path out(o.out_dir);
@@ -49,6 +54,30 @@ namespace {
 perception::RecognizerConfig recognizer_config(const sim::CellConfig& cell, const Pose& T_base_belt) {
   return perception::belt_recognizer_config(T_base_belt, -cell.conveyor.length_m / 2, cell.conveyor.length_m / 2,
                                             cell.conveyor.width_m / 2 - 0.01);
+}
+
+// the eye-to-hand cell on this cell: the belt frame in the base frame, the tracking window from
+// just upstream of the light sensor to 5 cm before the belt end (each part's window also ends
+// where its grasp leaves the arm's reach), the strike threshold 10 cm past the sensor (assumed)
+TrackingCellConfig tracking_config(const sim::CellConfig& cell, SimBackend& backend, const StaticCellConfig& sc,
+                                   InterceptStrategy strategy) {
+  TrackingCellConfig tc;
+  tc.base = sc;
+  tc.strategy = strategy;
+  const Pose T_base_world = backend.T_base_world();
+  const auto& cv = cell.conveyor;
+  tc.belt.origin = T_base_world * Eigen::Vector3d(cv.center_xy.x(), cv.center_xy.y(), cv.top_height_m);
+  tc.belt.direction = (T_base_world.linear() * Eigen::Vector3d::UnitX()).normalized();
+  tc.belt.surface_z = tc.belt.origin.z();
+  tc.belt.half_width = cv.width_m / 2;
+  tc.belt.s_start = cv.light_sensor_x_m - 0.10;
+  tc.belt.s_exit = cv.length_m / 2 - 0.05;
+  tc.thesis.strike_s_m = cv.light_sensor_x_m + 0.10;
+  tc.min_tool_height_m = cell.gripper.pad_length_m / 2 + 0.012;
+
+  // the encoder carries the estimate while the hand hides the part: no "lost" for coasting on it
+  tc.queue.max_coast_s = 30.0;
+  return tc;
 }
 
 }  // namespace
@@ -90,11 +119,23 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
 
   StaticCellConfig sc;
   sc.belt_speed_mps = cell.conveyor.initial_speed_mps > 0 ? cell.conveyor.initial_speed_mps : 0.08;
+  if (o.belt_speed_mps > 0) {
+    if (o.belt_speed_mps > cell.conveyor.max_speed_mps)
+      throw Error(fmt::format("--belt-speed {} above the conveyor's max_speed_mps {} ({})", o.belt_speed_mps,
+                              cell.conveyor.max_speed_mps, cell_file));
+    sc.belt_speed_mps = o.belt_speed_mps;
+  }
   sc.pick_point_base = T_base_world * Eigen::Vector3d(cell.conveyor.center_xy.x() + cell.conveyor.light_sensor_x_m,
                                                      cell.conveyor.center_xy.y(), cell.conveyor.top_height_m);
   for (const auto& p : cell.platforms) sc.platform_names.push_back(p.name);
   sc.verbose = o.verbose;
-  StaticCell static_cell(backend, recognizer, pick_place, sc);
+  std::optional<StaticCell> static_cell;
+  std::optional<TrackingCell> tracking_cell;
+  if (o.scenario == Scenario::static_fetch) {
+    static_cell.emplace(backend, recognizer, pick_place, sc);
+  } else {
+    tracking_cell.emplace(backend, recognizer, pick_place, tracking_config(cell, backend, sc, parse_strategy(o.strategy)));
+  }
 
   RunSummary summary;
   summary.scenario = o.scenario;
@@ -111,7 +152,10 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
     }
     if (progress) progress(s);
   };
-  static_cell.run(o.parts, summary, stop, on_progress);
+  if (static_cell) static_cell->run(o.parts, summary, stop, on_progress);
+  else tracking_cell->run(o.parts, summary, stop, on_progress);
+  const perception::RgbdFrame& last_frame = static_cell ? static_cell->last_frame() : tracking_cell->last_frame();
+  const perception::RecognitionResult& last_result = static_cell ? static_cell->last_result() : tracking_cell->last_result();
   if (o.verbose) {
     spdlog::info("fed {}, missed {}", backend.parts_fed(), backend.parts_missed());
     for (const auto& p : backend.parts())
@@ -126,11 +170,10 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   write_summary(art.summary_json, summary);
 
   art.control_log = backend.control_log_path();
-  if (!static_cell.last_frame().depth.z_m.empty()) {
+  if (!last_frame.depth.z_m.empty()) {
     art.overlay_png = "kinect_overlay.png";
     try {
-      perception::write_recognition_overlay((out / art.overlay_png).string(), static_cell.last_frame(),
-                                            static_cell.last_result(), db);
+      perception::write_recognition_overlay((out / art.overlay_png).string(), last_frame, last_result, db);
     } catch (const std::exception& e) {
       art.warnings.push_back(std::string("overlay: ") + e.what());
       art.overlay_png.clear();
@@ -140,8 +183,8 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
     ReportInputs ri;
     ri.out_dir = out;
     ri.control_log = art.control_log;
-    ri.cycle_t0_s = static_cell.example_cycle_t0();
-    ri.cycle_t1_s = static_cell.example_cycle_t1();
+    ri.cycle_t0_s = static_cell ? static_cell->example_cycle_t0() : tracking_cell->example_cycle_t0();
+    ri.cycle_t1_s = static_cell ? static_cell->example_cycle_t1() : tracking_cell->example_cycle_t1();
     ri.overlay_png = art.overlay_png;
     ri.video = art.video;
     for (auto& w : write_report(summary, ri)) art.warnings.push_back(std::move(w));

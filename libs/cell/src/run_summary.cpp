@@ -90,6 +90,12 @@ std::string summary_json(const RunSummary& s) {
   j["verified_correct"] = s.verified_correct;
   j["verified_skewed"] = s.verified_skewed;
   j["corrected"] = s.corrected;
+  const bool tracking = s.scenario != Scenario::static_fetch;
+  if (tracking) {
+    j["belt_speed_mps"] = s.belt_speed_mps;
+    j["velocity_ratio"] = s.velocity_ratio;
+    j["strategy"] = s.strategy;
+  }
   auto& parts = j["parts"] = nlohmann::json::array();
   for (const auto& p : s.parts) {
     parts.push_back({{"index", p.index},
@@ -107,6 +113,11 @@ std::string summary_json(const RunSummary& s) {
                      {"cycle_s", p.cycle_s},
                      {"recognition_ms", p.recognition_ms},
                      {"verification", p.verification}});
+    if (tracking) {
+      parts.back()["peak_tool_speed_mps"] = optional_number(p.peak_tool_speed_mps);
+      parts.back()["grasp_travel_m"] = optional_number(p.grasp_travel_m);
+      parts.back()["track_s"] = optional_number(p.track_s);
+    }
   }
   return j.dump(2) + "\n";
 }

@@ -11,6 +11,7 @@
 
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/cell/static_cell.hpp"
+#include "trackpick/cell/tracking_cell.hpp"
 
 namespace trackpick::cell {
 
@@ -25,6 +26,9 @@ struct RunOptions {
   bool report = true;          ///< report.html and plots
   std::string cache_dir;       ///< model DB cache ("" → default_cache_dir())
   bool verbose = false;        ///< log every look and every step
+  /// Tracking scenarios: interception strategy and belt speed [m/s] (0: the cell file's).
+  std::string strategy = "rendezvous";
+  double belt_speed_mps = 0.0;
 };
 
 /// What the run left behind.
@@ -34,8 +38,9 @@ struct RunArtifacts {
 };
 
 /// Refuse bad options before anything is built (unknown scenario handled by parse_scenario;
-/// scenarios not implemented yet, parts out of 1..10000, an output path that is a file or
-/// cannot be created or written). @throws Error naming the problem.
+/// scenarios not implemented yet, parts out of 1..10000, an unknown strategy, a belt speed out of
+/// range, an output path that is a file or cannot be created or written). @throws Error naming
+/// the problem.
 void validate_run_options(const RunOptions& options);
 
 /// Run the scenario. `stop` (e.g. set by SIGINT) ends it early with a valid summary;

@@ -44,6 +44,10 @@ struct PartRecord {
   double cycle_s = 0.0;           ///< light sensor -> belt restarted [s]
   double recognition_ms = 0.0;    ///< processing time of the last recognition
   std::string verification;       ///< grasp verifier label ("" when not run)
+  // tracking scenarios (-1 / "" otherwise)
+  double peak_tool_speed_mps = -1.0;   ///< measured tool speed peak during the interception [m/s]
+  double grasp_travel_m = -1.0;        ///< part travel from the light sensor to where the gripper closed [m]
+  double track_s = -1.0;               ///< belt restart to lifted clear (or abort) [s]
 };
 
 /// The run.
@@ -69,6 +73,10 @@ struct RunSummary {
   std::map<std::string, int> failures;  ///< reason -> count
   std::vector<PartRecord> parts;
   int verified_correct = 0, verified_skewed = 0, corrected = 0;
+  // tracking scenarios (written for them only)
+  double belt_speed_mps = 0.0;    ///< belt speed while parts are tracked [m/s]
+  double velocity_ratio = 0.0;    ///< largest measured tool speed of any interception ÷ belt speed
+  std::string strategy;           ///< interception strategy ("thesis" | "rendezvous")
 };
 
 /// Recompute the counters derived from `parts` (placed/missed/dropped, mean cycle time).

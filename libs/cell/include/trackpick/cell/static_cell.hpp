@@ -73,6 +73,9 @@ class StaticCell {
   /// wrong) or dropped, from the ground truth (a real cell trusts the sequence).
   void resolve_placement(PartRecord& rec, int true_id, double since_s);
   const StaticCellConfig& config() const noexcept { return config_; }
+  /// Where look() expects the part (the tracking cell recognizes parts that moved past the
+  /// light sensor while the arm was busy).
+  void set_pick_point(const Eigen::Vector3d& p_base) noexcept { config_.pick_point_base = p_base; }
 
  private:
   bool wait_for_frame(perception::RgbdFrame& frame);

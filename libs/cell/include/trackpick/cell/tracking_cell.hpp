@@ -1,0 +1,148 @@
+#pragma once
+/// @file Dynamic fetching, eye to hand (thesis ch. 6.2, §7.2, Fig. 7.7): the part is recognized
+/// at the light sensor with the belt stopped once (type, pose, grasp: the static cell's look),
+/// then the belt moves on and the part is tracked with the Kinect (background segmentation →
+/// localization → belt Kalman filter fused with the encoder, libs/tracking) and grasped on the
+/// fly by the selected interception strategy through the control core's TrackTarget skill:
+///
+/// - `thesis` (§7.2): follow above the part; once it passes the strike coordinate, move to the
+///   predicted position with the v_arm / v_conveyor compensation, go down, close when the part
+///   arrives, lift straight up.
+/// - `rendezvous` (ours): the target state is the predicted grasp pose with the belt velocity as
+///   target velocity, refreshed every cycle; descend velocity-matched, close when aligned, lift
+///   with the belt velocity blended out; abort and retreat when the rendezvous cannot complete
+///   inside the window.
+///
+/// Then the part is placed as the static cell places it (PickPlace::place_held). A part past the
+/// exit boundary of its tracking window — the belt span where this part's grasp, hover and lift
+/// poses are reachable, found by IK before the belt restarts — is released as missed: the arm
+/// never chases it off the reachable area, and no target goes below the belt surface.
+///
+/// One part at a time: the belt stops at the light sensor for the recognition, runs during the
+/// interception, and stands while the arm places (the next part then waits upstream, as in the
+/// static cell). Runs on any CellBackend (the sim, or real devices).
+#include <atomic>
+#include <deque>
+#include <optional>
+#include <vector>
+#include <string>
+
+#include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/pick_place.hpp"
+#include "trackpick/cell/run_summary.hpp"
+#include "trackpick/cell/static_cell.hpp"
+#include "trackpick/control/arm_kinematics.hpp"
+#include "trackpick/perception/recognizer.hpp"
+#include "trackpick/tracking/belt_kalman.hpp"
+#include "trackpick/tracking/interception.hpp"
+#include "trackpick/tracking/localization.hpp"
+#include "trackpick/tracking/part_queue.hpp"
+#include "trackpick/tracking/segmentation.hpp"
+#include "trackpick/tracking/types.hpp"
+
+namespace trackpick::cell {
+
+/// Interception strategies of the tracking scenarios.
+enum class InterceptStrategy { thesis, rendezvous };
+/// "thesis" | "rendezvous". @throws Error naming the valid values otherwise.
+InterceptStrategy parse_strategy(const std::string& text);
+const char* to_string(InterceptStrategy s) noexcept;
+
+/// Settings of the tracking cycle. Values without a thesis source are assumed (reason given).
+struct TrackingCellConfig {
+  /// Recognition at the light sensor, retries, pick point, platform names; its belt speed is the
+  /// tracking speed.
+  StaticCellConfig base;
+  InterceptStrategy strategy = InterceptStrategy::rendezvous;
+  /// The belt in the base frame; `s_start` .. `s_exit` bound every window (the per-part exit is
+  /// the end of the reachable span, never beyond this one).
+  tracking::BeltFrame belt;
+  tracking::ThesisParams thesis;
+  tracking::RendezvousParams rendezvous;
+  tracking::SegmenterParams segmenter;  ///< roi is set from the belt window at start-up
+  tracking::LocalizerParams localizer;
+  tracking::KalmanParams kalman;
+  tracking::QueueParams queue;
+  double hover_height_m = 0.06;   ///< above the grasp while following [m]; assumed: the static
+                                  ///< approach distance (the arm's tool-down reach over the belt)
+  double lift_height_m = 0.06;    ///< lift above the grasp before the place [m]; same reason
+  double close_time_s = 0.7;      ///< gripper closing while the motion stays matched [s]; assumed:
+                                  ///< the 3-finger gripper at full speed closes ~40 mm in 0.4 s
+  double min_tool_height_m = 0.028;  ///< tool centre above the belt surface at least [m]: half the
+                                     ///< finger pad (0.02 m) plus 8 mm (assumed: the following
+                                     ///< error and the descent's dip stay below it)
+  double descent_step_m = 0.01;      ///< the vertical target is at most this below the tool [m]:
+                                     ///< a slow, dip-free descent (assumed)
+  double reach_step_m = 0.01;     ///< resolution of the reachable-span scan along the belt [m]
+  double track_timeout_s = 20.0;  ///< an interception taking longer is aborted [s]; assumed
+  double step_s = 0.005;          ///< application loop period while tracking [s] (targets are
+                                  ///< extrapolated by TrackTarget between posts)
+  double encoder_window_s = 0.1;  ///< encoder speed from the counts over this window [s]; assumed:
+                                  ///< 1 % quantization at 0.1 m/s with 10 000 counts/m
+  double reference_settle_s = 0.1;  ///< Kinect warm-up before the background frames [s]
+  double occlusion_radius_m = 0.10;  ///< part measurements this close (horizontally) to the tool
+                                     ///< are not fused: the hand merges with or hides the part's
+                                     ///< top (the encoder carries the estimate meanwhile); assumed:
+                                     ///< the open hand's half span
+};
+
+/// What one interception did (for the record and the tests).
+struct InterceptOutcome {
+  bool lifted = false;           ///< lifted clear with the gripper closed
+  bool object_detected = false;  ///< gripper reported an object after the lift
+  std::string failure;           ///< "" when lifted with the object
+  double peak_tool_speed_mps = 0;
+  double grasp_travel_m = -1;    ///< belt travel of the part from the sensor at the close [m]
+  double duration_s = 0;         ///< belt restart to the end of the interception [s]
+  int frames = 0, fused = 0;     ///< Kinect frames segmented, part measurements fused
+};
+
+class TrackingCell {
+ public:
+  /// All references must outlive the cell. @throws Error on an invalid belt frame or params.
+  TrackingCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place, TrackingCellConfig config);
+
+  /// Handle `parts` parts (or until `stop` turns true, or no more parts arrive), filling
+  /// `summary` as it goes (its records are valid after every part).
+  void run(int parts, RunSummary& summary, const std::atomic<bool>* stop = nullptr, const RunProgress& progress = {});
+
+  const perception::RgbdFrame& last_frame() const noexcept { return statics_.last_frame(); }
+  const perception::RecognitionResult& last_result() const noexcept { return statics_.last_result(); }
+  double example_cycle_t0() const noexcept { return example_t0_; }
+  double example_cycle_t1() const noexcept { return example_t1_; }
+
+ private:
+  bool capture_reference();
+  /// Belt coordinate up to which the part's grasp, hover and lift poses stay reachable when the
+  /// part (now at `s0`) moves along the belt.
+  double reachable_exit(const Pose& T_base_tool_grasp, double s0);
+  /// One Kinect frame segmented and localized into `dets_` (false when none new).
+  bool kinect_frame(double t_min);
+  InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit);
+  void set_gripper(bool close, const grasp::Grasp& g);
+  tracking::ToolState tool_state();
+  /// Pop the light-sensor edges: every arrival is remembered with the encoder count then.
+  void poll_arrivals();
+
+  struct Arrival {
+    double t = 0;              // edge time [s]
+    std::int64_t counts = 0;   // encoder counts when it was seen
+  };
+  std::deque<Arrival> arrivals_;
+
+  CellBackend& backend_;
+  perception::Recognizer& recognizer_;
+  PickPlace& pick_place_;
+  TrackingCellConfig config_;
+  StaticCell statics_;
+  control::ArmKinematics kin_;
+  tracking::BackgroundSegmenter seg_;
+  tracking::CameraIntrinsics K_;
+  std::optional<tracking::Localizer> loc_;  // made with the first frame's intrinsics
+  hal::RgbdFrame frame_;
+  double frame_t_ = 0;  // capture time of the last frame [s]
+  std::vector<tracking::Detection> dets_;
+  double example_t0_ = -1.0, example_t1_ = -1.0;
+};
+
+}  // namespace trackpick::cell

@@ -1,0 +1,678 @@
+#include "trackpick/cell/tracking_cell.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+#include "trackpick/common/error.hpp"
+#include "trackpick/control/hal_io.hpp"
+#include "trackpick/control/motion_skills.hpp"
+#include "trackpick/perception/stable_poses.hpp"
+#include "trackpick/robot/model.hpp"
+
+namespace trackpick::cell {
+
+namespace {
+
+constexpr double kGripperTimeout = 4.0;  // as the static sequence (pick_place.cpp)
+constexpr double kMotionTimeout = 15.0;
+constexpr double kRetreatTimeout = 3.0;  // retreat straight up: well under a second (assumed)
+
+hal::GripperMode hal_mode(grasp::GraspMode m) {
+  switch (m) {
+    case grasp::GraspMode::basic: return hal::GripperMode::kBasic;
+    case grasp::GraspMode::pinch: return hal::GripperMode::kPinch;
+    case grasp::GraspMode::wide: return hal::GripperMode::kWide;
+    case grasp::GraspMode::scissor: return hal::GripperMode::kScissor;
+  }
+  return hal::GripperMode::kBasic;
+}
+
+control::JointVector measured_q(const control::RobotState& s) {
+  control::JointVector q;
+  for (int i = 0; i < control::kDof; ++i) q[i] = s.q[i];
+  return q;
+}
+
+Pose translated(const Pose& T, const Eigen::Vector3d& d) {
+  Pose out = T;
+  out.translation() += d;
+  return out;
+}
+
+// the tracking target as a TrackTarget message at cell time t
+control::TrackTargetMsg to_msg(const tracking::MotionTarget& m, double t) {
+  control::TrackTargetMsg msg;
+  msg.stamp_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
+  const Eigen::Vector3d r = rotation_vector(m.pose.linear());
+  for (int i = 0; i < 3; ++i) {
+    msg.position[i] = m.pose.translation()[i];
+    msg.rotvec[i] = r[i];
+    msg.velocity[i] = m.velocity[i];
+  }
+  return msg;
+}
+
+}  // namespace
+
+InterceptStrategy parse_strategy(const std::string& text) {
+  if (text == "thesis") return InterceptStrategy::thesis;
+  if (text == "rendezvous") return InterceptStrategy::rendezvous;
+  throw Error("unknown strategy '" + text + "' (valid: thesis, rendezvous)");
+}
+
+const char* to_string(InterceptStrategy s) noexcept {
+  switch (s) {
+    case InterceptStrategy::thesis: return "thesis";
+    case InterceptStrategy::rendezvous: return "rendezvous";
+  }
+  return "?";
+}
+
+TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place,
+                           TrackingCellConfig config)
+    : backend_(backend),
+      recognizer_(recognizer),
+      pick_place_(pick_place),
+      config_(std::move(config)),
+      statics_(backend, recognizer, pick_place, config_.base),
+      kin_(backend.model()),
+      seg_(config_.segmenter) {
+  config_.belt.validate();
+  if (!(config_.base.belt_speed_mps > 0)) throw Error("tracking cell: the belt speed must be > 0 m/s");
+  if (!(config_.hover_height_m > 0) || !(config_.lift_height_m > 0))
+    throw Error("tracking cell: hover and lift heights must be > 0 m");
+  if (!(config_.step_s > 0) || config_.step_s > 0.05) throw Error("tracking cell: step_s must be in (0, 0.05] s");
+}
+
+tracking::ToolState TrackingCell::tool_state() {
+  const control::RobotState s = backend_.core().state();
+  tracking::ToolState tool;
+  Pose T;
+  control::Jacobian J;
+  control::JointVector qd;
+  for (int i = 0; i < control::kDof; ++i) qd[i] = s.qd[i];
+  kin_.tool_and_jacobian_at(measured_q(s), T, J);
+  tool.T_base_tool = T;
+  const Vector6d twist = J * qd;
+  tool.v = twist.head<3>();
+  tool.t = backend_.time_s();
+  return tool;
+}
+
+void TrackingCell::set_gripper(bool close, const grasp::Grasp& g) {
+  // written from the application thread: the core runs TrackTarget meanwhile (a GripperAction
+  // skill would replace it and hold the joints still)
+  auto& gr = backend_.gripper();
+  hal::GripperCommand& c = gr.command();
+  c.activate = true;
+  c.mode = hal_mode(g.mode);
+  c.position = close ? 255 : hal::gripper_position_for_opening(g.opening_m);
+  c.speed = 255;
+  c.force = static_cast<std::uint8_t>(
+      std::lround(255.0 * (g.force_n - hal::kGripperMinForceN) / (hal::kGripperMaxForceN - hal::kGripperMinForceN)));
+  c.go = true;
+  (void)gr.write(static_cast<hal::TimeNs>(backend_.time_s() * 1e9), 1e-3);
+}
+
+void TrackingCell::poll_arrivals() {
+  auto& conv = backend_.conveyor();
+  hal::LightEdge e;
+  while (conv.pop_edge(e))
+    if (e.blocked) arrivals_.push_back({static_cast<double>(e.stamp_ns) * 1e-9, conv.status().encoder_counts});
+}
+
+bool TrackingCell::kinect_frame(double t_min) {
+  auto& cam = backend_.kinect();
+  const hal::FrameResult r = cam.grab(frame_);
+  if (r == hal::FrameResult::kFault) {
+    spdlog::warn("Kinect fault: {}", cam.fault_message());
+    (void)cam.reset_fault();
+    (void)cam.activate();
+    return false;
+  }
+  if (r != hal::FrameResult::kNewFrame) return false;
+  const double t = static_cast<double>(frame_.stamp_ns) * 1e-9;
+  if (t < t_min) return false;
+  frame_t_ = t;
+  dets_.clear();
+  const int w = frame_.rgb.width, h = frame_.rgb.height;
+  if (w <= 0 || h <= 0 || frame_.depth.width != w || frame_.depth.height != h) return false;
+  if (!loc_) {
+    K_.fx = frame_.intrinsics.fx;
+    K_.fy = frame_.intrinsics.fy;
+    K_.cx = frame_.intrinsics.cx;
+    K_.cy = frame_.intrinsics.cy;
+    K_.width = w;
+    K_.height = h;
+    loc_.emplace(config_.localizer, K_, config_.belt);
+  }
+  // views on the device buffers (no copy); the colour difference is channel-order blind, so the
+  // RGB frame goes in as it is
+  const cv::Mat rgb(h, w, CV_8UC3, frame_.rgb.data.data());
+  const cv::Mat depth(h, w, CV_32FC1, frame_.depth.data.data());
+  if (seg_.feed(rgb, depth) != tracking::SegmentStatus::kOk) return seg_.reference_ready();
+  loc_->localize_all(seg_, depth, backend_.T_base_kinect(), t, dets_);
+  return true;
+}
+
+bool TrackingCell::capture_reference() {
+  auto& cam = backend_.kinect();
+  if (!cam.active() && cam.activate() != hal::Result::kOk) return false;
+  // the segmentation window: the belt from just upstream of the light sensor to its exit end,
+  // up to 0.2 m above it (parts upstream stay out of the reference and the tracking)
+  const hal::Intrinsics in = cam.intrinsics();
+  if (in.width <= 0 || in.height <= 0) return false;
+  const Pose T_kinect_base = backend_.T_base_kinect().inverse();
+  double u0 = in.width, u1 = 0, v0 = in.height, v1 = 0;
+  for (double s : {config_.belt.s_start, config_.belt.s_exit})
+    for (double l : {-config_.belt.half_width, config_.belt.half_width})
+      for (double z : {0.0, 0.2}) {
+        const Eigen::Vector3d p = T_kinect_base * (config_.belt.point_at(s, l) + Eigen::Vector3d(0, 0, z));
+        if (p.z() <= 0.05) continue;
+        const double u = in.fx * p.x() / p.z() + in.cx, v = in.fy * p.y() / p.z() + in.cy;
+        u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+      }
+  const int x0 = std::clamp(static_cast<int>(std::floor(u0)), 0, in.width - 1);
+  const int y0 = std::clamp(static_cast<int>(std::floor(v0)), 0, in.height - 1);
+  const int x1 = std::clamp(static_cast<int>(std::ceil(u1)), x0 + 1, in.width);
+  const int y1 = std::clamp(static_cast<int>(std::ceil(v1)), y0 + 1, in.height);
+  tracking::SegmenterParams sp = config_.segmenter;
+  sp.roi = cv::Rect(x0, y0, x1 - x0, y1 - y0);
+  seg_ = tracking::BackgroundSegmenter(sp);
+  const double t0 = backend_.time_s() + config_.reference_settle_s;
+  const double deadline = t0 + 2.0 + sp.reference_frames / std::max(1.0, cam.rate_hz());
+  while (!seg_.reference_ready() && backend_.time_s() < deadline) {
+    backend_.advance(1.0 / std::max(1.0, cam.rate_hz()) / 2);
+    (void)kinect_frame(t0);
+  }
+  (void)cam.deactivate();
+  return seg_.reference_ready();
+}
+
+double TrackingCell::reachable_exit(const Pose& T_grasp, double s0) {
+  const Eigen::Vector3d dir = config_.belt.direction;
+  control::JointVector prefer = measured_q(backend_.core().state()), q;
+  double s_ok = s0 - config_.reach_step_m;
+  for (double ds = 0; s0 + ds <= config_.belt.s_exit + 1e-9; ds += config_.reach_step_m) {
+    const Pose G = translated(T_grasp, ds * dir);
+    bool ok = true;
+    for (double h : {config_.hover_height_m, 0.0, config_.lift_height_m}) {
+      if (!solve_via_point(kin_, backend_.model(), translated(G, Eigen::Vector3d(0, 0, h)), prefer, q)) {
+        ok = false;
+        break;
+      }
+      prefer = q;
+    }
+    if (!ok) break;
+    s_ok = s0 + ds;
+  }
+  return s_ok;
+}
+
+InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit) {
+  InterceptOutcome io;
+  const grasp::Grasp& g = *choice.grasp;
+  auto& core = backend_.core();
+  auto& conv = backend_.conveyor();
+  auto& cam = backend_.kinect();
+  const double v_belt = config_.base.belt_speed_mps;
+  tracking::BeltFrame belt = config_.belt;
+  belt.s_exit = s_exit;
+  // the grasp raised where it would bring the fingertips too close to the belt: the moving belt
+  // drags fingers that touch it (a stopped belt does not)
+  Pose T_grasp = choice.T_tool;
+  T_grasp.translation().z() = std::max(T_grasp.translation().z(), belt.surface_z + config_.min_tool_height_m);
+  const Pose T_part_tool = T_base_part.inverse() * T_grasp;
+  const Eigen::Quaterniond q_part(T_base_part.linear());
+  const double s_sensor = belt.s_of(config_.base.pick_point_base);
+
+  // 1. the part where it stands, as the Kinect tracker sees it (arm away, belt stopped): the
+  // offset from that point to the recognized part origin is kept (the orientation does not change)
+  if (!cam.active() && cam.activate() != hal::Result::kOk) {
+    io.failure = "Kinect cannot be activated";
+    return io;
+  }
+  Eigen::Vector3d p_seen = Eigen::Vector3d::Constant(NAN);
+  {
+    const double t_asked = backend_.time_s();
+    double best = 0.08;  // assumed: the part's footprint centre is within 8 cm of its origin
+    while (!p_seen.allFinite() && backend_.time_s() - t_asked < config_.base.frame_timeout_s) {
+      backend_.advance(0.01);
+      if (!kinect_frame(t_asked)) continue;
+      for (const auto& d : dets_) {
+        if (d.kind != tracking::DetectionKind::kTarget) continue;
+        const double dist = (d.p_base - T_base_part.translation()).head<2>().norm();
+        if (dist < best) {
+          best = dist;
+          p_seen = d.p_base;
+        }
+      }
+    }
+  }
+  if (!p_seen.allFinite()) {
+    io.failure = "the Kinect tracker does not see the recognized part";
+    (void)cam.deactivate();
+    return io;
+  }
+  const Eigen::Vector3d offset = T_base_part.translation() - p_seen;
+  (void)cam.deactivate();  // no rendering while the arm gets ready
+
+  // 2. open to the grasp's opening before the track (its first move kicks the wrist), then go
+  // above the part
+  {
+    control::GripperAction open(backend_.gripper(), kGripperTimeout);
+    if (!open.set_opening(g.opening_m, hal_mode(g.mode), g.force_n) ||
+        backend_.run_skill(open, kGripperTimeout) != control::SkillStatus::done) {
+      io.failure = std::string("gripper open: ") + (*open.error() ? open.error() : "did not finish");
+      return io;
+    }
+    control::CartesianMove mv(control::JointMotionLimits::from_model(backend_.model()));
+    const Pose T_hover = translated(T_grasp, Eigen::Vector3d(0, 0, config_.hover_height_m));
+    if (!mv.set_target(T_hover, pick_place_.config().speed_factor) ||
+        backend_.run_skill(mv, kMotionTimeout) != control::SkillStatus::done) {
+      io.failure = std::string("to the hover point: ") + (*mv.error() ? mv.error() : "failed");
+      return io;
+    }
+  }
+
+  // 3. the belt moves on; track and intercept
+  tracking::QueueParams qp = config_.queue;
+  qp.nominal_belt_speed_mps = v_belt;
+  qp.auto_register = false;  // one part at a time: only the recognized one is tracked
+  tracking::PartQueue queue(qp, belt, config_.kalman);
+  tracking::PartInfo info;
+  info.q_base_part = q_part;
+  int id = -1;
+  if (cam.activate() != hal::Result::kOk) {
+    io.failure = "Kinect cannot be activated";
+    return io;
+  }
+  (void)conv.set_speed(v_belt);
+  conv.start();
+  const double t_start = backend_.time_s();
+  if (queue.register_part(1, t_start, p_seen, info, false, &id) != tracking::RegisterStatus::kRegistered) {
+    io.failure = "the part is outside its tracking window";
+    return io;
+  }
+  control::ToolMotionLimits tool_limits;
+  tool_limits.v_max = config_.rendezvous.limits.v_max_mps;
+  tool_limits.a_max = config_.rendezvous.limits.a_max_mps2;
+  control::TrackTarget track(control::JointMotionLimits::from_model(backend_.model()), tool_limits, 0.5);
+  if (!core.start(track)) {
+    io.failure = "the core refused the tracking skill";
+    return io;
+  }
+  tracking::RendezvousParams rp = config_.rendezvous;
+  rp.hover_height_m = config_.hover_height_m;
+  rp.lift_height_m = config_.lift_height_m;
+  rp.close_time_s = config_.close_time_s;
+  rp.min_tool_height_m = config_.min_tool_height_m;
+  tracking::RendezvousPlanner planner(rp, belt);
+  planner.start(T_part_tool, t_start);
+  tracking::ThesisParams tp = config_.thesis;
+  tp.hover_height_m = config_.hover_height_m;
+  // the strike threshold inside this part's window (halfway when the window is short)
+  tp.strike_s_m = std::min(tp.strike_s_m, 0.5 * (belt.s_of(T_base_part.translation()) + s_exit));
+  // thesis after the close: move with the part while the fingers close, then straight up
+  enum class ThesisPhase { track, close, lift } th = ThesisPhase::track;
+  double t_closed = 0;
+  Pose T_lift = Pose::Identity();
+
+  std::deque<std::pair<double, std::int64_t>> enc;  // (t, counts) over the encoder window
+  bool closed = false, retreating = false;
+  double t_trace = -1;
+  double t_retreat = 0;
+  tracking::MotionTarget target;
+  target.pose = translated(T_grasp, Eigen::Vector3d(0, 0, config_.hover_height_m));
+  while (true) {
+    backend_.advance(config_.step_s);
+    const double t = backend_.time_s();
+    if (core.core_state() == control::CoreState::fault) {
+      conv.stop();  // the cell's stop takes the belt with it (a touching hand is not dragged on)
+      io.failure = "safety stop";
+      break;
+    }
+    // Kinect: part measurements, except while the hand is over the part (their blobs merge, or
+    // the hand hides the part's top: those points would pull the estimate)
+    const tracking::ToolState tool = tool_state();
+    while (kinect_frame(t_start)) {
+      ++io.frames;
+      std::vector<tracking::Detection> keep;
+      for (const auto& d : dets_)
+        if (d.kind == tracking::DetectionKind::kTarget &&
+            (d.p_base - tool.T_base_tool.translation()).head<2>().norm() > config_.occlusion_radius_m)
+          keep.push_back(d);
+      const tracking::AssociationStats st = queue.update(frame_t_, keep);
+      io.fused += st.fused;
+    }
+    poll_arrivals();  // the next part may pass the sensor meanwhile
+    // encoder: belt speed over the window
+    const auto& cs = conv.status();
+    enc.emplace_back(t, cs.encoder_counts);
+    while (enc.size() > 2 && t - enc[1].first >= config_.encoder_window_s) enc.pop_front();
+    if (cs.counts_per_metre > 0 && t - enc.front().first >= 0.5 * config_.encoder_window_s) {
+      const double v = static_cast<double>(enc.back().second - enc.front().second) / cs.counts_per_metre /
+                       (enc.back().first - enc.front().first);
+      queue.update_encoder(0.5 * (enc.back().first + enc.front().first), v);
+    }
+    queue.advance(t);
+    tracking::QueueEvent ev;
+    bool gone = false;
+    while (queue.pop_event(ev))
+      if (ev.id == id && (ev.kind == tracking::QueueEventKind::kMissed || ev.kind == tracking::QueueEventKind::kLost))
+        gone = true;
+    const tracking::Track* tr = queue.find(id);
+    tracking::PartEstimate est;
+    if (tr) {
+      est = tracking::make_estimate(tr->kf.predicted(t), q_part);
+      est.p += offset;
+    }
+    io.peak_tool_speed_mps = std::max(io.peak_tool_speed_mps, tool.v.norm());
+
+    tracking::InterceptStatus status = tracking::InterceptStatus::kTracking;
+    if (retreating) {
+      status = tracking::InterceptStatus::kAborted;
+    } else if (config_.strategy == InterceptStrategy::rendezvous) {
+      if (gone && !closed) planner.abort();
+      // time to go along the belt only: TrackTarget's OTG joins every axis on its own
+      // (unsynchronized), so only the along-belt axis needs the lead v·T; the slowest axis' time
+      // (the descent) would put the target ahead of the part and the tool would overshoot it
+      double t_go = 1e-6;
+      if (est.valid) {
+        Pose T_bp = Pose::Identity();
+        T_bp.linear() = q_part.toRotationMatrix();
+        T_bp.translation() = est.p;
+        const Eigen::Vector3d& d = belt.direction;
+        const double s_g = d.dot((T_bp * T_part_tool).translation()), s_t = d.dot(tool.T_base_tool.translation());
+        t_go = std::max(t_go, tracking::intercept_time(d * s_t, d * d.dot(tool.v), d * s_g, d * d.dot(est.v), rp.limits));
+      }
+      status = planner.update(est, tool, t, t_go, target);
+    } else if (th == ThesisPhase::track) {
+      status = gone ? tracking::InterceptStatus::kAborted
+                    : tracking::thesis_target(est, tool, T_part_tool, tp, belt, t, target);
+      if (status == tracking::InterceptStatus::kGrasping) {
+        th = ThesisPhase::close;
+        t_closed = t;
+      }
+    } else if (th == ThesisPhase::close) {
+      // the fingers close while the arm moves with the part (aim-off, §6.2.3)
+      const Eigen::Vector3d v = est.valid ? est.v : Eigen::Vector3d(belt.direction * v_belt);
+      target.pose = tool.T_base_tool;
+      if (est.valid) {
+        Pose T_bp = Pose::Identity();
+        T_bp.linear() = q_part.toRotationMatrix();
+        T_bp.translation() = est.p;
+        target.pose = T_bp * T_part_tool;
+      }
+      target.velocity.setZero();
+      target.velocity.head<3>() = v;
+      target.close_gripper = true;
+      status = tracking::InterceptStatus::kGrasping;
+      if (t - t_closed >= config_.close_time_s) {
+        th = ThesisPhase::lift;
+        T_lift = translated(tool.T_base_tool, Eigen::Vector3d(0, 0, config_.lift_height_m));
+      }
+    } else {
+      target.pose = T_lift;
+      target.velocity.setZero();
+      target.close_gripper = true;
+      status = (tool.T_base_tool.translation() - T_lift.translation()).norm() < 0.01 && tool.v.norm() < 0.02
+                   ? tracking::InterceptStatus::kDone
+                   : tracking::InterceptStatus::kLifting;
+    }
+
+    // down in steps: TrackTarget re-shares its speed limit among the axes every cycle, and a
+    // far target below makes the vertical axis brake late and dip under it (into the belt)
+    {
+      const double z_tool = tool.T_base_tool.translation().z();
+      double& z = target.pose.translation().z();
+      z = std::max(z, z_tool - config_.descent_step_m);
+    }
+    if (target.close_gripper && !closed) {
+      closed = true;
+      set_gripper(true, g);
+      if (est.valid) io.grasp_travel_m = belt.s_of(est.p) - s_sensor;
+    }
+    if (status == tracking::InterceptStatus::kAborted || status == tracking::InterceptStatus::kBadInput) {
+      if (!retreating) {
+        retreating = true;
+        t_retreat = t;
+        io.failure = gone ? "missed: the part passed its exit boundary"
+                 : config_.strategy == InterceptStrategy::rendezvous
+                     ? "missed: the rendezvous is not feasible inside the window"
+                     : "missed: the strike point lies past the exit margin, or the part passed it";
+        // straight up to the hover height from where the tool is, at rest (never towards the belt;
+        // the hover height was found reachable along the window)
+        target.pose = tool.T_base_tool;
+        target.pose.translation().z() =
+            std::max(tool.T_base_tool.translation().z(), T_grasp.translation().z() + config_.hover_height_m);
+        target.velocity.setZero();
+        target.close_gripper = false;
+      }
+      track.post_target(to_msg(target, t));
+      if (t - t_retreat > kRetreatTimeout ||
+          ((tool.T_base_tool.translation() - target.pose.translation()).norm() < 0.01 && tool.v.norm() < 0.02))
+        break;
+      continue;
+    }
+    track.post_target(to_msg(target, t));
+    if (config_.base.verbose && t - t_trace >= 0.1) {
+      t_trace = t;
+      const Eigen::Vector3d pt = tool.T_base_tool.translation(), pg = target.pose.translation();
+      spdlog::info("  {:.2f} s phase {} st {}: tool ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, target ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, part s {:.3f}",
+                   t - t_start, static_cast<int>(target.phase), static_cast<int>(status), pt.x(), pt.y(), pt.z(), tool.v.norm(), pg.x(),
+                   pg.y(), pg.z(), target.velocity.head<3>().norm(), est.valid ? belt.s_of(est.p) : -9.0);
+    }
+    if (status == tracking::InterceptStatus::kDone) {
+      io.lifted = true;
+      break;
+    }
+    if (t - t_start > config_.track_timeout_s) {
+      io.failure = "interception timed out";
+      break;
+    }
+  }
+  io.duration_s = backend_.time_s() - t_start;
+  (void)cam.deactivate();
+  // end the tracking skill with a controlled stop (the OTG's target was at rest for a lift or a
+  // retreat), then hand over
+  if (core.core_state() != control::CoreState::fault) {
+    core.request_stop();
+    for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
+  }
+  if (backend_.gripper().read(static_cast<hal::TimeNs>(backend_.time_s() * 1e9), 1e-3) == hal::Result::kOk)
+    io.object_detected = backend_.gripper().status().object_detected;
+  if (io.lifted && !io.object_detected) io.failure = "the gripper closed on nothing";
+  if (!io.lifted && closed) set_gripper(false, g);
+  return io;
+}
+
+void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop, const RunProgress& progress) {
+  GroundTruth* gt = const_cast<GroundTruth*>(backend_.ground_truth());
+  if (gt) gt->set_feed_limit(parts);
+  auto& conv = backend_.conveyor();
+  const double v_belt = config_.base.belt_speed_mps;
+  summary.belt_speed_mps = v_belt;
+  summary.strategy = to_string(config_.strategy);
+  auto end_early = [&](const std::string& why) {
+    summary.stop_reason = why;
+    summary.interrupted = true;
+  };
+  {
+    std::string why;
+    if (!pick_place_.go_initial(&why)) return end_early("cannot reach the initial point: " + why);
+  }
+  // the background reference of the empty tracking window (the belt stands meanwhile)
+  conv.stop();
+  if (!capture_reference()) return end_early("no Kinect background reference (camera inactive or no frames)");
+  (void)conv.set_speed(v_belt);
+  conv.start();
+  poll_arrivals();
+  arrivals_.clear();
+  double last_progress = backend_.time_s();
+  int handled = 0;
+  while (handled < parts) {
+    if (stop && stop->load()) {
+      end_early("interrupted");
+      break;
+    }
+    // 1. wait for a part at the light sensor
+    const double wait0 = backend_.time_s();
+    while (arrivals_.empty() && backend_.time_s() - wait0 < config_.base.arrival_timeout_s) {
+      if (stop && stop->load()) break;
+      backend_.advance(0.01);
+      poll_arrivals();
+      if (progress && backend_.time_s() - last_progress > 1.0) {
+        last_progress = backend_.time_s();
+        if (gt) summary.parts_fed = gt->parts_fed();
+        summary.sim_time_s = backend_.time_s();
+        progress(summary);
+      }
+    }
+    if (arrivals_.empty()) {
+      end_early((stop && stop->load()) ? std::string("interrupted")
+                                       : fmt::format("no part reached the light sensor for {:.0f} s", config_.base.arrival_timeout_s));
+      break;
+    }
+    // 2. stop the belt once for the static recognition, where the part is by now (it passed the
+    // sensor while the arm was busy, or just now)
+    conv.stop();
+    const Arrival arrival = arrivals_.front();
+    arrivals_.pop_front();
+    PartRecord rec;
+    rec.index = static_cast<int>(summary.parts.size()) + 1;
+    rec.arrival_s = arrival.t;
+    backend_.advance(config_.base.settle_s);
+    const auto& cs = conv.status();
+    const double travel = cs.counts_per_metre > 0 ? static_cast<double>(cs.encoder_counts - arrival.counts) / cs.counts_per_metre : 0.0;
+    const Eigen::Vector3d pick_point = config_.base.pick_point_base + travel * config_.belt.direction;
+    statics_.set_pick_point(pick_point);
+    TruePart truth;
+    const int true_id = nearest_true_part(gt, pick_point, &truth);
+    if (true_id >= 0) rec.true_type = truth.type;
+    perception::Detection det;
+    StaticCell::Look seen = statics_.look(rec, det);
+    while (seen != StaticCell::Look::found && rec.recognition_attempts < config_.base.recognition_attempts) {
+      ++summary.recognition_retries;
+      seen = statics_.look(rec, det);
+    }
+    auto let_pass = [&](const std::string& why, const std::string& key) {
+      rec.outcome = PartOutcome::passed;
+      rec.failure = why;
+      ++summary.failures[key];
+    };
+    grasp::GraspChoice choice;
+    PickPlace::PlacePlan plan;
+    PickOutcome out;
+    double s_exit = 0;
+    if (seen != StaticCell::Look::found) {
+      let_pass(seen == StaticCell::Look::no_frame ? "no Kinect frame" : "recognition: unknown or low confidence",
+               seen == StaticCell::Look::no_frame ? "no Kinect frame" : "recognition: unknown or low confidence");
+    } else {
+      if (true_id >= 0 && det.model_index >= 0) {
+        rec.translation_error_mm = 1000.0 * (det.T_base_part.translation() - truth.T_base_part.translation()).norm();
+        const auto& sym = recognizer_.db().models[static_cast<std::size_t>(det.model_index)].symmetry;
+        rec.rotation_error_deg =
+            perception::symmetric_rotation_error(sym, det.T_base_part.linear(), truth.T_base_part.linear()) * 180.0 / M_PI;
+      }
+      choice = pick_place_.select_grasp(det.type, det.T_base_part, -1);
+      if (!choice.grasp) {
+        let_pass("no grasp for " + det.type, "grasp: no_grasp");
+      } else if (!pick_place_.plan_place(det.type, choice, det.T_base_part, plan, out)) {
+        let_pass(out.reason, std::string("grasp: ") + to_string(out.failure));
+      } else {
+        const double s0 = config_.belt.s_of(det.T_base_part.translation());
+        s_exit = reachable_exit(choice.T_tool, s0);
+        if (config_.base.verbose)
+          spdlog::info("part {}: {} recognized at s = {:.3f} m, grasp z {:.3f} m; reachable up to s = {:.3f} m", rec.index,
+                       det.type, s0, choice.T_tool.translation().z(), s_exit);
+        if (s_exit - s0 < 2 * config_.reach_step_m) let_pass("the grasp is out of reach on the belt", "grasp: out of reach");
+      }
+    }
+    if (rec.failure.empty()) {
+      // 3. track and intercept on the moving belt
+      ++rec.grasp_attempts;
+      const InterceptOutcome io = intercept(det.T_base_part, choice, s_exit);
+      rec.peak_tool_speed_mps = io.peak_tool_speed_mps;
+      rec.grasp_travel_m = io.grasp_travel_m;
+      rec.track_s = io.duration_s;
+      summary.velocity_ratio = std::max(summary.velocity_ratio, io.peak_tool_speed_mps / v_belt);
+      if (config_.base.verbose)
+        spdlog::info("part {} {}: {} after {:.2f} s, {} frames, {} fused, peak tool {:.3f} m/s, closed at +{:.3f} m", rec.index,
+                     det.type, io.failure.empty() ? "lifted" : io.failure, io.duration_s, io.frames, io.fused,
+                     io.peak_tool_speed_mps, io.grasp_travel_m);
+      if (io.object_detected) ++summary.parts_picked;
+      if (io.lifted && io.object_detected) {
+        // 4. the place as the static cell does it; the belt stands meanwhile (one part at a time)
+        conv.stop();
+        const double t_place = backend_.time_s();
+        PickOutcome po;
+        if (pick_place_.place_held(*choice.grasp, plan, po)) {
+          statics_.resolve_placement(rec, true_id, t_place);
+          if (rec.outcome != PartOutcome::placed_correct) ++summary.failures[rec.failure];
+        } else if (po.failure == PickFailure::object_lost) {
+          rec.outcome = PartOutcome::dropped;
+          rec.failure = po.reason;
+          ++summary.failures["object lost during the transfer"];
+        } else {
+          rec.outcome = PartOutcome::dropped;
+          rec.failure = std::string("place: ") + to_string(po.failure) + (po.reason.empty() ? "" : ": " + po.reason);
+          ++summary.failures[std::string("place: ") + to_string(po.failure)];
+          if (po.failure == PickFailure::safety_stop) statics_.recover_from_safety_stop(summary);
+        }
+      } else {
+        rec.outcome = io.failure.rfind("missed", 0) == 0 ? PartOutcome::missed : PartOutcome::passed;
+        rec.failure = io.failure;
+        ++summary.failures[io.failure];
+        if (backend_.core().core_state() == control::CoreState::fault) {
+          statics_.recover_from_safety_stop(summary);
+        } else {
+          std::string why;
+          if (!pick_place_.go_initial(&why)) spdlog::warn("back to the initial point failed: {}", why);
+        }
+      }
+    }
+    if (backend_.core().core_state() == control::CoreState::fault) statics_.recover_from_safety_stop(summary);
+    poll_arrivals();
+    // 5. the belt runs for the next part
+    (void)conv.set_speed(v_belt);
+    conv.start();
+    rec.cycle_s = backend_.time_s() - rec.arrival_s;
+    if (rec.outcome == PartOutcome::placed_correct && example_t0_ < 0) {
+      example_t0_ = rec.arrival_s;
+      example_t1_ = backend_.time_s();
+    }
+    summary.parts.push_back(rec);
+    ++handled;
+    if (gt) {
+      summary.parts_fed = gt->parts_fed();
+      summary.collisions = gt->collisions();
+    }
+    summary.sim_time_s = backend_.time_s();
+    finalize_counts(summary);
+    if (progress) progress(summary);
+  }
+  conv.stop();
+  backend_.advance(0.05);
+  if (gt) {
+    summary.parts_fed = gt->parts_fed();
+    summary.collisions = gt->collisions();
+    for (int k = static_cast<int>(summary.parts.size()); k < summary.parts_fed; ++k) {
+      PartRecord r;
+      r.index = k + 1;
+      r.outcome = PartOutcome::pending;
+      r.failure = "did not reach the light sensor before the run ended";
+      summary.parts.push_back(r);
+    }
+  }
+  summary.sim_time_s = backend_.time_s();
+  finalize_counts(summary);
+}
+
+}  // namespace trackpick::cell

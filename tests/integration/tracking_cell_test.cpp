@@ -1,0 +1,100 @@
+// The eye-to-hand cell end to end on the simulated cell (issue #8): parts recognized at the light
+// sensor are tracked with the Kinect while the belt moves, grasped on the fly and placed on their
+// type's platform, without collision, safety stop (a joint-limit, speed, workspace or collision
+// violation stops the core) or a tool speed above the tool limit; bad options are refused. (The
+// success rate against the belt speed is measured by the runs in the README.)
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "support/seed.hpp"
+#include "trackpick/cell/run.hpp"
+#include "trackpick/common/error.hpp"
+
+namespace trackpick::cell {
+namespace {
+
+std::filesystem::path out_dir(const std::string& name) {
+  auto d = std::filesystem::temp_directory_path() / ("tp_track_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  return d;
+}
+
+// `min_placed`: parts that must be placed of `parts` (the success rate itself is measured by the
+// evaluation runs; here the safety properties hold for every part, placed or missed)
+void run_and_check(const std::string& strategy, double belt_speed, int parts, int min_placed) {
+  RunOptions o;
+  o.scenario = Scenario::eye_to_hand;
+  o.strategy = strategy;
+  o.belt_speed_mps = belt_speed;
+  o.parts = parts;
+  o.seed = trackpick::test::test_seed(1);
+  o.out_dir = out_dir(strategy).string();
+  o.report = false;
+  RunArtifacts art;
+  const RunSummary s = run_cell(o, nullptr, {}, &art);
+  EXPECT_EQ(static_cast<int>(s.parts.size()), parts);
+  EXPECT_GE(s.parts_placed_correct, min_placed);
+  EXPECT_EQ(s.parts_placed_wrong, 0);
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_EQ(s.safety_stops, 0);
+  EXPECT_EQ(s.strategy, strategy);
+  EXPECT_DOUBLE_EQ(s.belt_speed_mps, belt_speed);
+  for (const auto& p : s.parts) {
+    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.failure);
+    if (p.outcome != PartOutcome::placed_correct) continue;
+    EXPECT_EQ(p.recognized_type, p.true_type);
+    // grasped on the moving belt: downstream of the light sensor, with the tool moving
+    EXPECT_GT(p.grasp_travel_m, 0.01);
+    EXPECT_GT(p.peak_tool_speed_mps, 0.5 * belt_speed);
+    EXPECT_LE(p.peak_tool_speed_mps, 0.5 * 1.05);  // the tool limit (table 4-1), 5 % measurement slack
+  }
+  EXPECT_GT(s.velocity_ratio, 0.0);
+  std::ifstream in(art.summary_json);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["scenario"], "eye-to-hand");
+  EXPECT_EQ(j["strategy"], strategy);
+  EXPECT_DOUBLE_EQ(j["belt_speed_mps"].get<double>(), belt_speed);
+  EXPECT_DOUBLE_EQ(j["velocity_ratio"].get<double>(), s.velocity_ratio);
+  std::filesystem::remove_all(o.out_dir);
+}
+
+TEST(TrackingCell, RendezvousGraspsAPartFromTheMovingBeltAndPlacesItOnItsPlatform) {
+  run_and_check("rendezvous", 0.10, 2, 1);
+}
+
+// the thesis strategy does not grasp at this speed yet (see the README figures): only the safety
+// properties are asserted
+TEST(TrackingCell, ThesisStrategyNeverCollidesNorStopsOnTheMovingBelt) { run_and_check("thesis", 0.10, 1, 0); }
+
+TEST(TrackingCell, BadTrackingOptionsAreRefusedWithAClearMessage) {
+  RunOptions o;
+  o.out_dir = out_dir("bad").string();
+  o.scenario = Scenario::eye_to_hand;
+  o.strategy = "fastest";
+  try {
+    validate_run_options(o);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("fastest"), std::string::npos) << e.what();
+  }
+  o.strategy = "thesis";
+  o.belt_speed_mps = 0.9;
+  try {
+    validate_run_options(o);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--belt-speed"), std::string::npos) << e.what();
+  }
+  o.belt_speed_mps = 0.1;
+  EXPECT_NO_THROW(validate_run_options(o));
+  o.scenario = Scenario::eye_in_hand;
+  EXPECT_THROW(validate_run_options(o), Error);
+  std::filesystem::remove_all(o.out_dir);
+}
+
+}  // namespace
+}  // namespace trackpick::cell
