@@ -1,9 +1,14 @@
 // bench_control: compute time of the 1 kHz RT cycle of the control core (CartesianMove and
 // TrackTarget: OTG + IK + dynamics + joint control + logging, plus the passive safety check),
-// and a wall-clock run of the three-thread executive (jitter, overruns).
+// and a wall-clock run of the three-thread executive (jitter, overruns, the log read back).
 //
-//   bench_control [--cycles N]            lockstep figures (default 20000 cycles per skill)
-//   bench_control --wall SECONDS          wall-clock executive run (default 60 s)
+//   bench_control [--cycles N]            lockstep figures on the rigid-body arm (default 20000
+//                                         cycles per skill)
+//   bench_control --sim [--cycles N]      the same skills on the MuJoCo cell (SimBackend, lockstep);
+//                                         the core's own compute time per cycle from its log
+//   bench_control --wall SECONDS          wall-clock executive run (default 60 s) of CartesianMoves
+//                                         back and forth; the log is read back and checked for
+//                                         missing sequence numbers
 //
 // The plant is the in-test rigid-body arm (tests/control/rigid_arm.hpp); its step is not part
 // of the measured cycle in lockstep. In wall-clock mode it runs inside the cycle's write.
@@ -11,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <functional>
 #include <string>
 #include <thread>
@@ -22,6 +28,13 @@
 #include "trackpick/control/logger.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/robot/data_path.hpp"
+#ifdef TRACKPICK_BENCH_SIM
+#include <random>
+
+#include "trackpick/cell/pick_place.hpp"
+#include "trackpick/cell/sim_backend.hpp"
+#include "trackpick/sim/cell_config.hpp"
+#endif
 
 namespace tc = trackpick::control;
 
@@ -151,14 +164,14 @@ int wall(double seconds) {
   tc::PassiveSkills passive(model, core);
   tc::ExecutiveConfig ec;  // SCHED_FIFO + mlockall requested (warned and best effort if refused)
   tc::Executive exec(core, &passive, &log, ec);
+  // CartesianMoves (OTG + IK every cycle) back and forth between the start pose and one 0.29 m away
+  const trackpick::Pose T0 = tc::ArmKinematics(model).tool_at(arm.q());
+  trackpick::Pose P1 = T0;
+  P1.translation() += Eigen::Vector3d(-0.15, -0.20, 0.15);
+  tc::CartesianMove a(limits), b(limits);
+  (void)a.set_target(P1);
+  (void)b.set_target(T0);
   exec.start();
-  tc::JointMove a(limits), b(limits);
-  tc::JointVector qa, qb;
-  for (int i = 0; i < tc::kDof; ++i) qa[i] = qb[i] = model.home[i];
-  qa[6] += 1.5;
-  qb[6] -= 1.5;
-  (void)a.set_target(qa);
-  (void)b.set_target(qb);
   bool toggle = false;
   const trackpick::Stopwatch sw;
   while (sw.seconds() < seconds) {
@@ -180,23 +193,145 @@ int wall(double seconds) {
   std::printf("  log: %llu records written, %llu dropped, %llu sequence gaps; core faults: %s\n",
               static_cast<unsigned long long>(log.written()), static_cast<unsigned long long>(log.dropped()),
               static_cast<unsigned long long>(log.sequence_gaps()), tc::describe_safety_flags(core.faults()).c_str());
+  // read the file back: every cycle run is there, in order
+  std::uint64_t expect = 0, missing = 0, moves = 0;
+  std::vector<double> core_us;
+  core_us.reserve(static_cast<std::size_t>(st.cycles()));
+  const auto info = tc::read_log(path, [&](const unsigned char* p) {
+    const tc::LogRecord r = tc::decode_record(p);
+    if (r.seq != expect) missing += r.seq > expect ? r.seq - expect : 1;
+    expect = r.seq + 1;
+    moves += r.skill_id == static_cast<std::uint32_t>(tc::SkillId::cartesian_move) ? 1 : 0;
+    if (r.seq > 0) core_us.push_back(1e-3 * r.compute_ns);
+  });
+  std::printf("  log read back: %llu records (executive ran %llu cycles), %llu missing sequence numbers, trailer %s, "
+              "%llu cycles in CartesianMove\n",
+              static_cast<unsigned long long>(info.records), static_cast<unsigned long long>(st.cycles()),
+              static_cast<unsigned long long>(missing), info.has_trailer ? "present" : "MISSING",
+              static_cast<unsigned long long>(moves));
+  print("  core compute (from the log)", trackpick::summarize(core_us));
+  std::filesystem::remove(path);
+  return missing == 0 && info.records == st.cycles() && info.has_trailer ? 0 : 1;
+}
+
+#ifdef TRACKPICK_BENCH_SIM
+// The skills on the MuJoCo cell in lockstep; the core's compute time per cycle (read devices ..
+// write devices, without the physics step) from its control log, by skill.
+int sim_bench(int cycles) {
+  namespace cell = trackpick::cell;
+  const std::string cell_file = trackpick::sim::default_data_dir() + "/cell.yaml";
+  trackpick::sim::CellConfig c = trackpick::sim::load_cell_config(cell_file);
+  c.spawner.enabled = false;
+  c.conveyor.start_running = false;
+  cell::SimBackendOptions o;
+  o.cameras = false;
+  o.out_dir = (std::filesystem::temp_directory_path() / "trackpick_bench_control_sim").string();
+  std::string log_path;
+  {
+    cell::SimBackend b(c, o);
+    b.advance(0.3);
+    const auto limits = tc::JointMotionLimits::from_model(b.model());
+    const cell::SequenceConfig seq = cell::load_sequence_config(cell_file, b.cell_config());
+    tc::ArmKinematics kin(b.model());
+    auto tool_down = [&](double x, double y, double z) {
+      trackpick::Pose T = trackpick::Pose::Identity();
+      T.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+      T.translation() = b.T_base_world() * Eigen::Vector3d(x, y, z);
+      return T;
+    };
+    tc::JointVector q0;
+    if (!cell::solve_via_point(kin, b.model(), tool_down(-0.30, 0.38, 0.42), seq.initial_q, q0)) {
+      std::fprintf(stderr, "no IK for the start pose\n");
+      return 1;
+    }
+    tc::JointMove jm(limits);
+    (void)jm.set_target(q0);
+    (void)b.run_skill(jm, 10);
+    // CartesianMoves along the belt and back until `cycles` cycles passed
+    const double t_end = b.time_s() + 1e-3 * cycles;
+    bool there = false;
+    while (b.time_s() < t_end) {
+      tc::CartesianMove mv(limits);
+      (void)mv.set_target(there ? tool_down(-0.30, 0.38, 0.42) : tool_down(0.20, 0.38, 0.36));
+      (void)b.run_skill(mv, 10);
+      there = !there;
+    }
+    // TrackTarget: 0.3 m/s back and forth along the belt, 30 Hz with 30 % dropped
+    tc::TrackTarget track(limits);
+    (void)b.core().start(track);
+    std::mt19937_64 rng(1);
+    std::uniform_real_distribution<double> uni(0, 1);
+    const Eigen::Vector3d rv = trackpick::rotation_vector(tool_down(0, 0, 0).linear());
+    for (int k = 0; k < cycles; ++k) {
+      if (k % 33 == 0 && uni(rng) >= 0.3) {
+        const double t = 1e-3 * k, phase = std::fmod(t, 1.6);
+        const double dir = (static_cast<int>(t / 1.6) % 2 == 0) ? 1.0 : -1.0;
+        const double x = dir > 0 ? -0.30 + 0.3 * phase : 0.18 - 0.3 * phase;
+        const trackpick::Pose T = tool_down(x, 0.38, 0.42);
+        tc::TrackTargetMsg m;
+        m.stamp_ns = std::llround(b.time_s() * 1e9);
+        const Eigen::Vector3d v = b.T_base_world().linear() * Eigen::Vector3d(0.3 * dir, 0, 0);
+        for (int i = 0; i < 3; ++i) {
+          m.position[i] = T.translation()[i];
+          m.rotvec[i] = rv[i];
+          m.velocity[i] = v[i];
+        }
+        track.post_target(m);
+      }
+      b.advance(0.001);
+    }
+    b.core().request_stop();
+    b.advance(0.5);
+    std::printf("MuJoCo cell, lockstep: faults %s, real-time factor %.2f\n", tc::describe_safety_flags(b.core().faults()).c_str(),
+                b.real_time_factor());
+    log_path = b.control_log_path();
+    b.finish();
+  }
+  // record k carries the compute time of cycle k-1: attribute it to that cycle's skill
+  std::vector<double> cart, trk;
+  std::uint32_t prev_skill = 0;
+  bool first = true;
+  tc::read_log(log_path, [&](const unsigned char* p) {
+    const tc::LogRecord r = tc::decode_record(p);
+    if (!first) {
+      if (prev_skill == static_cast<std::uint32_t>(tc::SkillId::cartesian_move)) cart.push_back(1e-3 * r.compute_ns);
+      if (prev_skill == static_cast<std::uint32_t>(tc::SkillId::track_target)) trk.push_back(1e-3 * r.compute_ns);
+    }
+    first = false;
+    prev_skill = r.skill_id;
+  });
+  print("  RT cycle, CartesianMove", trackpick::summarize(cart));
+  print("  RT cycle, TrackTarget", trackpick::summarize(trk));
+  std::filesystem::remove_all(o.out_dir);
   return 0;
 }
+#endif
 
 }  // namespace
 
 int main(int argc, char** argv) {
   int cycles = 20000;
+  bool sim = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--cycles") == 0 && i + 1 < argc) {
       cycles = std::stoi(argv[++i]);
+    } else if (std::strcmp(argv[i], "--sim") == 0) {
+      sim = true;
     } else if (std::strcmp(argv[i], "--wall") == 0) {
       const double s = (i + 1 < argc) ? std::stod(argv[i + 1]) : 60.0;
       return wall(s);
     } else {
-      std::fprintf(stderr, "usage: bench_control [--cycles N] | [--wall SECONDS]\n");
+      std::fprintf(stderr, "usage: bench_control [--sim] [--cycles N] | [--wall SECONDS]\n");
       return 2;
     }
+  }
+  if (sim) {
+#ifdef TRACKPICK_BENCH_SIM
+    return sim_bench(cycles);
+#else
+    std::fprintf(stderr, "bench_control: built without the cell layer (--sim unavailable)\n");
+    return 2;
+#endif
   }
   return lockstep(cycles);
 }

@@ -6,3 +6,6 @@ trackpick_test(cell_motion_test SOURCES motion_test.cpp DEPS trackpick::cell tra
 trackpick_test(cell_pick_place_test SOURCES pick_place_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
 trackpick_test(cell_report_test SOURCES run_summary_test.cpp report_test.cpp DEPS trackpick::cell nlohmann_json::nlohmann_json)
 trackpick_test(cell_sim_grasp_renderer_test SOURCES sim_grasp_renderer_test.cpp DEPS trackpick::cell TIMEOUT 300)
+trackpick_test(cell_hand_guide_test SOURCES hand_guide_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
+trackpick_test(cell_track_target_test SOURCES track_target_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
+trackpick_test(cell_tools_test SOURCES tools_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)

@@ -143,3 +143,27 @@ TEST(SimBackend, KinectStreamsAt30HzOfSimulatedTime) {
 
 }  // namespace
 }  // namespace trackpick::cell
+
+namespace trackpick::cell {
+namespace {
+
+// data/control/safety.yaml lists the cell's obstacles for cores built without a cell; the sim
+// derives them from data/cell.yaml. Both must describe the same cell.
+TEST(SimBackend, SafetyFileObstaclesAreTheCellFileObstacles) {
+  const sim::CellConfig cell = sim::load_cell_config(test::cell_file());
+  const robot::RobotModel model = robot::load_robot((std::filesystem::path(cell.data_dir) / cell.robot_file).string());
+  const control::SafetyConfig file = control::SafetyConfig::load_file(cell.data_dir + "/control/safety.yaml");
+  const std::vector<control::Obstacle> derived = cell_obstacles(cell, model.T_world_base);
+  ASSERT_EQ(file.obstacles.size(), derived.size());
+  for (std::size_t i = 0; i < derived.size(); ++i) {
+    const auto& a = file.obstacles[i];
+    const auto& b = derived[i];
+    EXPECT_EQ(a.name, b.name) << "obstacle " << i;
+    EXPECT_LT((a.box.T_base_box.translation() - b.box.T_base_box.translation()).norm(), 1e-9) << a.name;
+    EXPECT_LT((a.box.T_base_box.linear() - b.box.T_base_box.linear()).norm(), 1e-9) << a.name;
+    EXPECT_LT((a.box.half - b.box.half).norm(), 1e-9) << a.name;
+  }
+}
+
+}  // namespace
+}  // namespace trackpick::cell

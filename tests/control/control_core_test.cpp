@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <random>
+#include <thread>
 
 #include "rigid_arm.hpp"
 #include "support/alloc_guard.hpp"
@@ -287,9 +288,14 @@ TEST(ControlCoreSafety, WorkspaceStops) {
 }
 
 TEST(ControlCoreSafety, CollisionCourseStopsBeforeContact) {
-  Rig rig;
+  Rig rig([](tc::ControlCoreConfig& c) {
+    c.safety.obstacles[3].box.T_base_box = Pose::Identity();
+    c.safety.obstacles[3].box.T_base_box.translation() = Eigen::Vector3d(0.35, -0.30, 0.30);
+    c.safety.obstacles[3].box.half = Eigen::Vector3d(0.125, 0.125, 0.30);
+  });
   rig.run(0.05);
-  // a straight move of the tool into platform_b (top 0.60 m, x 0.225..0.475, y -0.425..-0.175)
+  // a straight move of the tool into a platform of this test's own (top 0.60 m, x 0.225..0.475,
+  // y -0.425..-0.175: within the rigid arm's reach from home, unlike the cell's low platforms)
   const Pose T0 = rig.tool_at(rig.arm.q());
   tc::CartesianMove into(rig.limits);
   Pose inside = T0;
@@ -346,6 +352,68 @@ TEST(ControlCore, SixtySecondsLoggedWithoutMissingSequence) {
   EXPECT_EQ(info.dropped, 0u);
   EXPECT_EQ(info.sequence_gaps, 0u);
   EXPECT_TRUE(saw_move);
+  std::filesystem::remove(path);
+}
+
+// the plant stepped inside the cycle's write, for wall-clock runs of the executive
+class SteppedArm final : public tc::JointIo {
+ public:
+  explicit SteppedArm(tc::test::RigidArm& arm) : arm_(arm) {}
+  bool read(std::int64_t t, double p, tc::JointSample& out) noexcept override { return arm_.read(t, p, out); }
+  bool write(std::int64_t t, double p, const JointVector& tau) noexcept override {
+    const bool ok = arm_.write(t, p, tau);
+    arm_.advance(tc::kPeriodNs);
+    return ok;
+  }
+
+ private:
+  tc::test::RigidArm& arm_;
+};
+
+// The wall-clock executive (RT, passive and logger threads) running the whole core for 2 s: every
+// cycle it ran is in the log, in order, none dropped (bench_control --wall runs the 60 s
+// version and prints jitter and overruns; timing itself is not asserted here).
+TEST(ControlCore, WallClockRunOfTheThreeThreadsLogsEveryCycle) {
+  const std::string path = (std::filesystem::temp_directory_path() / "trackpick_core_wall.tplog").string();
+  std::uint64_t cycles = 0;
+  {
+    const auto model = trackpick::robot::load_robot(trackpick::robot::default_robot_path());
+    const auto cfg = tc::load_core_config(model, safety_yaml());
+    tc::test::RigidArm arm(model);
+    SteppedArm io(arm);
+    const auto limits = tc::JointMotionLimits::from_model(model);
+    tc::StopSkill stop(limits);
+    tc::Logger log(path);
+    tc::ControlCore core(model, cfg, io, stop, &log);
+    tc::PassiveSkills passive(model, core);
+    tc::Executive exec(core, &passive, &log, lockstep_config());
+    JointVector target;
+    for (int i = 0; i < tc::kDof; ++i) target[i] = model.home[i];
+    target[6] += 0.5;
+    tc::JointMove move(limits);
+    ASSERT_TRUE(move.set_target(target));
+    exec.start();
+    (void)core.start(move);
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+    exec.stop();
+    cycles = exec.cycles();
+    EXPECT_EQ(log.dropped(), 0u);
+    EXPECT_EQ(log.sequence_gaps(), 0u);
+    std::printf("wall-clock 2 s: %llu cycles, %llu overruns, %llu skipped periods\n", static_cast<unsigned long long>(cycles),
+                static_cast<unsigned long long>(exec.stats().overruns()), static_cast<unsigned long long>(exec.stats().skipped_periods()));
+  }
+  std::uint64_t expect = 0, missing = 0;
+  const auto info = tc::read_log(path, [&](const unsigned char* p) {
+    const auto r = tc::decode_record(p);
+    if (r.seq != expect) missing += r.seq > expect ? r.seq - expect : 1;
+    expect = r.seq + 1;
+  });
+  EXPECT_GT(cycles, 100u);  // it ran (how many of the 2000 periods depends on the load: not asserted)
+  EXPECT_EQ(info.records, cycles);
+  EXPECT_EQ(missing, 0u);
+  EXPECT_TRUE(info.has_trailer);
+  EXPECT_EQ(info.dropped, 0u);
+  EXPECT_EQ(info.sequence_gaps, 0u);
   std::filesystem::remove(path);
 }
 

@@ -301,6 +301,12 @@ std::vector<TruePart> SimBackend::parts() const {
   return out;
 }
 
+void SimBackend::set_tool_wrench(const Eigen::Vector3d& force_base_N, const Eigen::Vector3d& torque_base_Nm) {
+  const Eigen::Matrix3d R_world_base = impl_->T_base_world.linear().transpose();
+  if (!impl_->world->set_tool_wrench(R_world_base * force_base_N, R_world_base * torque_base_Nm))
+    throw Error("sim backend: the tool wrench must be finite");
+}
+
 int SimBackend::collisions() const { return impl_->world->collision_episodes(); }
 sim::World& SimBackend::world() { return *impl_->world; }
 const sim::World& SimBackend::world() const { return *impl_->world; }

@@ -294,7 +294,11 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
   for (int i = 0; i < kDof; ++i) {
     h_[i] += config_.damping[i] * ref_.qd[i] + config_.friction[i] * std::tanh(ref_.qd[i] / config_.friction_speed) + out.tau_extra[i];
   }
-  (void)controller_.update(ref_, meas_, M_, h_, dt, tau_);
+  if (out.compliant) {
+    (void)controller_.update_compliant(ref_, meas_, M_, h_, dt, out.compliant_stiffness, tau_);
+  } else {
+    (void)controller_.update(ref_, meas_, M_, h_, dt, tau_);
+  }
   if (following_.update(ref_, meas_) != FollowingFault::none && !out.compliant) latch(kFollowingError);
 
   // 6. write devices

@@ -13,8 +13,9 @@ namespace trackpick::control {
 
 HandGuide::HandGuide(const HandGuideConfig& config) : config_(config), otg_(1e-9 * static_cast<double>(kPeriodNs)) {
   if (!(config.threshold_m > 0 && config.threshold_rad > 0 && config.v_max > 0 && config.a_max > 0 &&
-        config.j_max > 0 && config.w_max > 0 && config.dw_max > 0 && config.jw_max > 0)) {
-    throw Error("hand guide: thresholds and limits must be > 0");
+        config.j_max > 0 && config.w_max > 0 && config.dw_max > 0 && config.jw_max > 0 && (config.translation_stiffness.array() >= 0).all() &&
+        (config.rotation_stiffness.array() >= 0).all())) {
+    throw Error("hand guide: thresholds and limits must be > 0 (stiffnesses >= 0)");
   }
 }
 
@@ -60,7 +61,27 @@ SkillStatus HandGuide::update(const SkillContext& ctx, SkillOutput& out) noexcep
     // follow the push: the guided part goes where the operator pushed it (minus the threshold
     // dead band), the other part stays held
     in_.control_interface = motion::Interface::Position;
-    const Eigen::Vector3d d = (translation ? dx.head<3>() : dx.tail<3>()) * ((mag - thr) / mag);
+    Eigen::Vector3d d = (translation ? dx.head<3>() : dx.tail<3>()) * ((mag - thr) / mag);
+    {
+      // the joints' compliance is not isotropic at the tool: go along the push itself, the force
+      // (translation) or torque (rotation) that the softened joints' torques K dq balance (least
+      // squares of tau = J^T w on the guided rows; joints left at the core's stiffness are out)
+      const JointVector& K = translation ? config_.translation_stiffness : config_.rotation_stiffness;
+      Eigen::Matrix<double, 3, kDof> Jg = translation ? Eigen::Matrix<double, 3, kDof>(ctx.J->topRows<3>())
+                                                      : Eigen::Matrix<double, 3, kDof>(ctx.J->bottomRows<3>());
+      JointVector tau = JointVector::Zero();
+      for (int i = 0; i < kDof; ++i) {
+        if (K[i] > 0) {
+          tau[i] = K[i] * dq[i];
+        } else {
+          Jg.col(i).setZero();
+        }
+      }
+      const Eigen::Matrix3d A = Jg * Jg.transpose() + 1e-9 * Eigen::Matrix3d::Identity();
+      const Eigen::Vector3d w = A.ldlt().solve(Jg * tau);
+      const Eigen::Vector3d seen = translation ? Eigen::Vector3d(dx.head<3>()) : Eigen::Vector3d(dx.tail<3>());
+      if (w.norm() > 1e-9 && w.dot(seen) > 0) d = w.normalized() * (mag - thr);
+    }
     for (int i = 0; i < 3; ++i) {
       in_.target_position[static_cast<std::size_t>(moving + i)] = in_.current_position[static_cast<std::size_t>(moving + i)] + d[i];
       in_.target_velocity[static_cast<std::size_t>(moving + i)] = 0;
@@ -85,6 +106,7 @@ SkillStatus HandGuide::update(const SkillContext& ctx, SkillOutput& out) noexcep
   }
   out.cartesian = true;
   out.compliant = true;
+  out.compliant_stiffness = translation ? config_.translation_stiffness : config_.rotation_stiffness;
   out.cart.T_base_tool = tool_pose_from_coordinates(x, R_ref_);
   for (std::size_t k = 0; k < 6; ++k) out.cart.twist[static_cast<int>(k)] = out_.new_velocity[k];
   out_.pass_to_input(in_);

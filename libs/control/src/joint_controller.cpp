@@ -31,6 +31,31 @@ JointController::JointController(const JointControllerConfig& config) : config_(
 ControlResult JointController::update(const JointReference& ref, const JointSample& meas,
                                       const JointMatrix& M, const JointVector& h, double dt,
                                       JointVector& tau) noexcept {
+  return run(ref, meas, M, h, dt, config_.kp, config_.kd, true, tau);
+}
+
+ControlResult JointController::update_compliant(const JointReference& ref, const JointSample& meas,
+                                                const JointMatrix& M, const JointVector& h, double dt,
+                                                const JointVector& stiffness, JointVector& tau) noexcept {
+  if (!stiffness.allFinite() || !meas.q.allFinite() || !meas.qd.allFinite() || !ref.q.allFinite() || !ref.qd.allFinite()) {
+    return update(ref, meas, M, h, dt, tau);  // reports the invalid input with bounded torque
+  }
+  JointVector pd;
+  for (int i = 0; i < kDof; ++i) {
+    const double m = std::max(M(i, i), 1e-9);
+    const double k = stiffness[i] > 0 ? stiffness[i] : m * config_.kp[i];
+    const double zeta = config_.kp[i] > 0 ? config_.kd[i] / (2.0 * std::sqrt(config_.kp[i])) : 1.0;
+    pd[i] = k * (ref.q[i] - meas.q[i]) + 2.0 * zeta * std::sqrt(k * m) * (ref.qd[i] - meas.qd[i]);
+  }
+  // run() with zero acceleration gains: M (qdd_ref + ki int) + h + pd, validation and saturation;
+  // the integral stays as it is
+  const JointVector zero = JointVector::Zero();
+  return run(ref, meas, M, h + pd, dt, zero, zero, false, tau);
+}
+
+ControlResult JointController::run(const JointReference& ref, const JointSample& meas, const JointMatrix& M,
+                                   const JointVector& h, double dt, const JointVector& kp, const JointVector& kd,
+                                   bool integrate, JointVector& tau) noexcept {
   saturated_mask_ = 0;
   const bool h_ok = h.allFinite();
   if (!ref.q.allFinite() || !ref.qd.allFinite() || !ref.qdd.allFinite() || !meas.q.allFinite() ||
@@ -46,7 +71,7 @@ ControlResult JointController::update(const JointReference& ref, const JointSamp
   JointVector a;
   for (int i = 0; i < kDof; ++i) {
     const double i_term = config_.ki[i] * integral_[i];
-    a[i] = ref.qdd[i] + config_.kp[i] * e[i] + config_.kd[i] * (ref.qd[i] - meas.qd[i]) + i_term;
+    a[i] = ref.qdd[i] + kp[i] * e[i] + kd[i] * (ref.qd[i] - meas.qd[i]) + i_term;
   }
   tau.noalias() = M * a;
   tau += h;
@@ -58,8 +83,8 @@ ControlResult JointController::update(const JointReference& ref, const JointSamp
       saturated = true;
       saturated_mask_ |= 1u << i;
       // anti-windup: integrate only when it drives the output back inside the limit
-      if ((tau[i] > 0) != (e[i] > 0)) integral_[i] += e[i] * dt;
-    } else {
+      if (integrate && (tau[i] > 0) != (e[i] > 0)) integral_[i] += e[i] * dt;
+    } else if (integrate) {
       integral_[i] += e[i] * dt;
     }
     if (config_.ki[i] > 0) {

@@ -321,6 +321,7 @@ bool TrackTarget::start(const SkillContext& ctx) noexcept {
   // (the per-axis limits still bound the tool speed by their norm)
   in_.synchronization = motion::Synchronization::None;
   have_target_ = false;
+  horizon_s_ = 0;
   (void)mailbox_.read(target_);  // discard targets older than this start
   peak_speed_.store(0, std::memory_order_relaxed);
   peak_jerk_.store(0, std::memory_order_relaxed);
@@ -359,9 +360,13 @@ SkillStatus TrackTarget::update(const SkillContext& ctx, SkillOutput& out) noexc
     const Eigen::Vector3d r_target =
         rotation_vector(rotation_from_vector(Eigen::Vector3d(target_.rotvec[0], target_.rotvec[1], target_.rotvec[2])) *
                         R_ref_.transpose());
+    // aim where the target will be when the OTG arrives (the last plan's remaining time): joining
+    // a moving target state where it is now makes the time-optimal plan back up for a run-up
+    // when the tool starts from rest behind it
+    const Eigen::Vector3d p_aim = p_target + v * std::min(horizon_s_, kMaxHorizon);
     for (int i = 0; i < 3; ++i) {
       const auto k = static_cast<std::size_t>(i);
-      in_.target_position[k] = p_target[i];
+      in_.target_position[k] = p_aim[i];
       // a target faster than the axis can go is followed at 95 % of the axis limit
       in_.target_velocity[k] = std::clamp(v[i], -0.95 * in_.max_velocity[k], 0.95 * in_.max_velocity[k]);
       in_.target_position[k + 3] = r_target[i];
@@ -374,6 +379,7 @@ SkillStatus TrackTarget::update(const SkillContext& ctx, SkillOutput& out) noexc
     error_ = "trajectory generation failed";
     return SkillStatus::failed;
   }
+  if (out_.new_calculation) horizon_s_ = out_.trajectory.duration();
   const Vector6d x = to_eigen<6>(out_.new_position);
   out.cartesian = true;
   out.cart.T_base_tool = tool_pose_from_coordinates(x, R_ref_);

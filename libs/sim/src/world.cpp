@@ -63,7 +63,9 @@ struct World::Impl {
   // arm / carrier
   std::vector<int> arm_qadr, arm_dadr, arm_act;
   Eigen::VectorXd arm_limit;
-  int flange_body = -1, tool_site = -1;
+  int flange_body = -1, tool_site = -1, tool_body = -1;
+  // external wrench at the tool point, world frame (force, torque)
+  Eigen::Vector3d push_force = Eigen::Vector3d::Zero(), push_torque = Eigen::Vector3d::Zero();
   // belt
   int belt_qadr = -1, belt_dadr = -1, belt_act = -1;
   double belt_cmd = 0.0, travel = 0.0;
@@ -175,6 +177,7 @@ struct World::Impl {
     }
     flange_body = must_id(m, mjOBJ_BODY, "flange");
     tool_site = must_id(m, mjOBJ_SITE, "tool");
+    tool_body = m->site_bodyid[tool_site];
     const char* gn[5] = {"finger_a", "spread_b", "finger_b", "spread_c", "finger_c"};
     for (int k = 0; k < 5; ++k) {
       const int j = must_id(m, mjOBJ_JOINT, gn[k]);
@@ -661,9 +664,23 @@ struct World::Impl {
     }
   }
 
+  // xfrc_applied acts at the body's centre of mass: the force at the tool point adds the moment
+  // (p_tool - p_com) x F; positions are those of the last step's kinematics
+  void apply_tool_wrench() noexcept {
+    mjtNum* f = d->xfrc_applied + 6 * tool_body;
+    const Eigen::Vector3d p_tool(d->site_xpos[3 * tool_site], d->site_xpos[3 * tool_site + 1], d->site_xpos[3 * tool_site + 2]);
+    const Eigen::Vector3d p_com(d->xipos[3 * tool_body], d->xipos[3 * tool_body + 1], d->xipos[3 * tool_body + 2]);
+    const Eigen::Vector3d moment = push_torque + (p_tool - p_com).cross(push_force);
+    for (int i = 0; i < 3; ++i) {
+      f[i] = push_force[i];
+      f[3 + i] = moment[i];
+    }
+  }
+
   void step() {
     d->ctrl[belt_act] = belt_cmd;
     gripper_control();
+    apply_tool_wrench();
     mj_step(m, d);
     ++steps;
     // the belt body slides by v dt each step; that is the travel, then it returns to 0
@@ -727,6 +744,17 @@ void World::set_arm_configuration(const Eigen::VectorXd& q) {
     impl_->d->qvel[impl_->arm_dadr[static_cast<std::size_t>(i)]] = 0.0;
   }
   mj_forward(impl_->m, impl_->d);
+}
+bool World::set_tool_wrench(const Eigen::Vector3d& force_world_N, const Eigen::Vector3d& torque_world_Nm) noexcept {
+  if (!force_world_N.allFinite() || !torque_world_Nm.allFinite()) return false;
+  impl_->push_force = force_world_N;
+  impl_->push_torque = torque_world_Nm;
+  return true;
+}
+Vector6d World::tool_wrench() const noexcept {
+  Vector6d w;
+  w << impl_->push_force, impl_->push_torque;
+  return w;
 }
 Pose World::T_world_flange() const noexcept { return impl_->body_pose(impl_->flange_body); }
 Pose World::T_world_tool() const noexcept {

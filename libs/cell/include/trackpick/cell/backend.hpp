@@ -53,6 +53,19 @@ class GroundTruth {
   virtual int collisions() const = 0;
 };
 
+/// External forces on the arm: simulation only (a scripted operator's push for hand guiding,
+/// disturbance tests). Not a device and not part of the HAL: a real cell has none.
+class Disturbance {
+ public:
+  virtual ~Disturbance() = default;
+  /// Force [N] and torque [N m] in the robot base frame acting at the tool centre point, held
+  /// from the next cycle on until changed; zeros release it.
+  /// @throws Error when a value is not finite.
+  virtual void set_tool_wrench(const Eigen::Vector3d& force_base_N, const Eigen::Vector3d& torque_base_Nm) = 0;
+  /// Release the push (zero wrench).
+  void release() { set_tool_wrench(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()); }
+};
+
 /// The cell's devices and control core, behind one interface.
 class CellBackend {
  public:
@@ -84,6 +97,8 @@ class CellBackend {
 
   /// Ground truth for metrics (nullptr on a real cell).
   virtual const GroundTruth* ground_truth() const { return nullptr; }
+  /// External forces on the arm (nullptr on a real cell).
+  virtual Disturbance* disturbance() { return nullptr; }
 };
 
 }  // namespace trackpick::cell

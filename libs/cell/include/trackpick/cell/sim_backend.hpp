@@ -45,7 +45,7 @@ std::vector<control::Obstacle> cell_obstacles(const sim::CellConfig& cell, const
 
 /// The simulated cell. Construct, then advance()/run_skill() from one application thread.
 /// Not copyable.
-class SimBackend final : public CellBackend, public GroundTruth {
+class SimBackend final : public CellBackend, public GroundTruth, public Disturbance {
  public:
   /// Build everything and activate the devices. The arm starts at the config's initial
   /// configuration (robot.initial_q, else the model's home) and holds it.
@@ -75,6 +75,7 @@ class SimBackend final : public CellBackend, public GroundTruth {
   /// failed), faults, or `timeout_s` passed (then request_stop() and the stop is run out).
   control::SkillStatus run_skill(control::ActiveSkill& skill, double timeout_s) override;
   const GroundTruth* ground_truth() const override { return this; }
+  Disturbance* disturbance() override { return this; }
 
   // ---- GroundTruth
   /// Every non-parked part, in the base frame.
@@ -85,6 +86,10 @@ class SimBackend final : public CellBackend, public GroundTruth {
   int parts_fed() const override;
   int parts_missed() const override;
   void set_feed_limit(int n) override;
+
+  // ---- Disturbance
+  /// Applied to the MuJoCo palm body at the tool point (sim::World::set_tool_wrench()).
+  void set_tool_wrench(const Eigen::Vector3d& force_base_N, const Eigen::Vector3d& torque_base_Nm) override;
 
   // ---- sim extras (tests, tools)
   sim::World& world();

@@ -29,6 +29,18 @@ struct HandGuideConfig {
   JointVector friction = JointVector::Zero();  ///< static friction compensation [N m] (robot model)
   double friction_speed = 0.01;   ///< joint reference speed below which the push gets static
                                   ///< friction help [rad/s] (assumed)
+  /// Joint stiffness while guiding [N m/rad], per joint (0: as stiff as the core's gains; see
+  /// JointController::update_compliant). Only the joints that carry the guided part are
+  /// softened: the first four (shoulder, elbow: the tool position) in translation mode, the
+  /// wrist (5-7: the orientation) in rotation mode; the others stay stiff so that the held part
+  /// is not deflected (with every joint soft a 15 N push tilts the light wrist by ~3 deg).
+  /// (The stiff joints of rotation mode are given explicitly: at the core's stiffness a torque-
+  /// level PD excites the light counter-rotation of the coaxial joints 1 and 3 at 1 kHz.)
+  /// Assumed values: soft enough that a 30 N push (18 N m at the shoulder) or a 2.5 N m twist
+  /// deflects the tool beyond the thresholds, stiff enough that the joints' static friction
+  /// (table in data/robot, up to 3 N m) cannot hold a released joint deflected beyond them.
+  JointVector translation_stiffness = (JointVector() << 5000, 5000, 3000, 3000, 0, 0, 0).finished();
+  JointVector rotation_stiffness = (JointVector() << 5000, 5000, 3000, 3000, 150, 150, 100).finished();
 };
 
 /// The hand-guiding skill; runs until stopped.

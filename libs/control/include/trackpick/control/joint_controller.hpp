@@ -45,12 +45,24 @@ class JointController {
   /// One cycle: M mass matrix [kg m^2], h bias torque [N m] at the measured state, dt [s].
   ControlResult update(const JointReference& ref, const JointSample& meas, const JointMatrix& M,
                        const JointVector& h, double dt, JointVector& tau) noexcept;
+  /// One compliant cycle (hand guiding): a PD at the torque level with a diagonal joint
+  /// stiffness, so the tool's compliance J K^-1 J^T is symmetric and positive definite (a push
+  /// always yields along itself; a computed-torque PD with joint-dependent gains does not):
+  ///   tau = M (qdd_ref + ki int(e)) + h + K e + D de,  K_i = stiffness[i] [N m/rad] or, when 0,
+  ///   M_ii kp_i (as stiff as the normal gains), D_i = 2 zeta_i sqrt(K_i M_ii) with the damping
+  ///   ratio zeta_i of the configured kp/kd.
+  /// The integral is frozen (it keeps compensating what it learned while holding and does not
+  /// absorb the push).
+  ControlResult update_compliant(const JointReference& ref, const JointSample& meas, const JointMatrix& M,
+                                 const JointVector& h, double dt, const JointVector& stiffness, JointVector& tau) noexcept;
 
   const JointControllerConfig& config() const noexcept { return config_; }
   /// Joints clipped in the last update (bit i = joint i).
   std::uint32_t saturated_mask() const noexcept { return saturated_mask_; }
 
  private:
+  ControlResult run(const JointReference& ref, const JointSample& meas, const JointMatrix& M, const JointVector& h,
+                    double dt, const JointVector& kp, const JointVector& kd, bool integrate, JointVector& tau) noexcept;
   JointControllerConfig config_;
   JointVector integral_ = JointVector::Zero();  // int(e) dt [rad s]
   std::uint32_t saturated_mask_ = 0;

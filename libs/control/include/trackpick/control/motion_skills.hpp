@@ -161,6 +161,8 @@ class TrackTarget final : public ActiveSkill {
   std::atomic<double> peak_speed_{0};
   std::atomic<double> peak_jerk_{0};
   double prev_accel_[3] = {};
+  double horizon_s_ = 0;                        // remaining time of the last plan [s]
+  static constexpr double kMaxHorizon = 2.0;    // aim at most this far ahead [s]
   motion::Otg<6> otg_;
   motion::OtgInput<6> in_;
   motion::OtgOutput<6> out_;

@@ -56,7 +56,12 @@ struct SkillOutput {
   CartesianReference cart;
   JointVector tau_extra = JointVector::Zero();  ///< added feed-forward torque [N m]
   bool compliant = false;  ///< the skill expects the arm to be pushed off its reference (hand
-                           ///< guiding): the following-error fault is not raised
+                           ///< guiding): the following-error fault is not raised and the
+                           ///< controller's integral is frozen (it would absorb the push)
+  /// While compliant: joint stiffness per joint [N m/rad] of the torque-level PD the controller
+  /// switches to (JointController::update_compliant); 0 keeps that joint as stiff as the core's
+  /// gains make it.
+  JointVector compliant_stiffness = JointVector::Zero();
 };
 
 /// An active skill. Implementations keep all their state preallocated.

@@ -109,6 +109,16 @@ class World {
   /// Gravity + bias torques at the current state (for a PD holding the arm in tests).
   void arm_bias_torque(Eigen::VectorXd& tau) const noexcept;
 
+  // --- external disturbance (simulation only: an operator's push, disturbance tests)
+  /// Force [N] and torque [N m], world frame, acting at the tool centre point (the tool site on
+  /// the gripper's palm body) from the next step on, until changed; zeros remove it. Applied
+  /// through MuJoCo's xfrc_applied on the palm body (the force moved from the tool point to the
+  /// body's centre of mass each step). Real-time safe.
+  /// @return false (and nothing changed) when a value is not finite.
+  bool set_tool_wrench(const Eigen::Vector3d& force_world_N, const Eigen::Vector3d& torque_world_Nm) noexcept;
+  /// The wrench of set_tool_wrench(): force [N] then torque [N m], world frame.
+  Vector6d tool_wrench() const noexcept;
+
   // --- conveyor
   void set_belt_speed(double speed_mps) noexcept;   ///< command (clamped to 0..max)
   double belt_speed_command() const noexcept;

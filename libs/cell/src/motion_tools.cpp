@@ -1,0 +1,136 @@
+#include "trackpick/cell/motion_tools.hpp"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "trackpick/cell/pick_place.hpp"
+#include "trackpick/cell/sim_backend.hpp"
+#include "trackpick/common/error.hpp"
+#include "trackpick/control/arm_kinematics.hpp"
+#include "trackpick/control/motion_skills.hpp"
+#include "trackpick/robot/model.hpp"
+
+namespace trackpick::cell {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+control::JointVector measured_q(control::ControlCore& core) {
+  const control::RobotState s = core.state();
+  control::JointVector q;
+  for (int i = 0; i < control::kDof; ++i) q[i] = s.q[i];
+  return q;
+}
+
+Pose measured_tool(control::ControlCore& core) {
+  const control::RobotState s = core.state();
+  Pose T = Pose::Identity();
+  T.translation() = Eigen::Vector3d(s.tool_position[0], s.tool_position[1], s.tool_position[2]);
+  T.linear() = Eigen::Quaterniond(s.tool_quaternion[0], s.tool_quaternion[1], s.tool_quaternion[2], s.tool_quaternion[3])
+                   .toRotationMatrix();
+  return T;
+}
+
+void check_speed(double speed) {
+  if (!(speed > 0 && speed <= 1)) throw Error(fmt::format("speed factor {} outside (0, 1]", speed));
+}
+
+// run `skill`, settle 50 ms, fill the figures
+MoveReport run(CellBackend& b, control::ActiveSkill& skill, double timeout_s) {
+  MoveReport r;
+  const double t0 = b.time_s();
+  r.status = b.run_skill(skill, timeout_s);
+  r.duration_s = b.time_s() - t0;
+  const control::RobotState s = b.core().state();
+  for (int i = 0; i < control::kDof; ++i) r.peak_following_rad = std::max(r.peak_following_rad, s.peak_following_error[i]);
+  if (auto* sim = dynamic_cast<SimBackend*>(&b)) {
+    r.peak_following_rad = sim->last_peak_following_error();
+    r.peak_tool_speed_mps = sim->last_peak_tool_speed();
+  }
+  r.faults = control::describe_safety_flags(b.core().faults());
+  if (r.status == control::SkillStatus::running) r.error = fmt::format("timed out after {:.1f} s (stopped)", timeout_s);
+  else if (r.status == control::SkillStatus::failed) {
+    r.error = skill.error()[0] != '\0' ? skill.error() : "the skill failed";
+    if (b.core().faults() != 0) r.error += " (safety fault: " + r.faults + ")";
+  }
+  b.advance(0.05);
+  return r;
+}
+
+}  // namespace
+
+MoveReport move_joints(CellBackend& b, const control::JointVector& q_target, double speed, double timeout_s) {
+  check_speed(speed);
+  const robot::RobotModel& model = b.model();
+  for (int i = 0; i < control::kDof; ++i) {
+    const auto& j = model.joints[static_cast<std::size_t>(i)];
+    if (!std::isfinite(q_target[i])) throw Error(fmt::format("joint {} target is not a number", i + 1));
+    if (q_target[i] < j.lower || q_target[i] > j.upper)
+      throw Error(fmt::format("joint {} target {:.2f} deg outside its limits [{:.1f}, {:.1f}] deg", i + 1, q_target[i] / kDeg,
+                              j.lower / kDeg, j.upper / kDeg));
+  }
+  control::JointMove mv(control::JointMotionLimits::from_model(model));
+  if (!mv.set_target(q_target, speed)) throw Error(std::string("joint move: ") + mv.error());
+  MoveReport r = run(b, mv, timeout_s);
+  const control::JointVector q = measured_q(b.core());
+  r.joint_error_rad = (q - q_target).cwiseAbs().maxCoeff();
+  control::ArmKinematics kin(model);
+  const Pose T_target = kin.tool_at(q_target), T = measured_tool(b.core());
+  r.position_error_m = (T.translation() - T_target.translation()).norm();
+  r.rotation_error_rad = Eigen::AngleAxisd(T.linear() * T_target.linear().transpose()).angle();
+  return r;
+}
+
+MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, double speed, double timeout_s) {
+  check_speed(speed);
+  if (!T_target.matrix().allFinite()) throw Error("target pose is not a number");
+  const robot::RobotModel& model = b.model();
+  control::ArmKinematics kin(model);
+  const control::JointVector q_now = measured_q(b.core());
+  control::JointVector q_goal;
+  const Eigen::Vector3d p = T_target.translation();
+  if (!solve_via_point(kin, model, T_target, q_now, q_goal, 0.0))
+    throw Error(fmt::format("unreachable pose ({:.3f}, {:.3f}, {:.3f}) m: no IK solution inside the joint limits", p.x(), p.y(),
+                            p.z()));
+  MoveReport r;
+  if (how == PoseMotion::joint_space) {
+    control::JointMove mv(control::JointMotionLimits::from_model(model));
+    if (!mv.set_target(q_goal, speed)) throw Error(std::string("joint move: ") + mv.error());
+    r = run(b, mv, timeout_s);
+  } else {
+    // the straight line must stay solvable: IK at 1 cm steps, warm-started like the core's
+    const Pose T0 = measured_tool(b.core());
+    const Eigen::AngleAxisd turn(T_target.linear() * T0.linear().transpose());
+    const double length = (p - T0.translation()).norm();
+    const int n = std::max(2, static_cast<int>(std::ceil(std::max(length / 0.01, turn.angle() / (2 * kDeg)))));
+    control::JointVector q = q_now;
+    for (int k = 1; k <= n; ++k) {
+      const double s = static_cast<double>(k) / n;
+      Pose T = Pose::Identity();
+      T.translation() = T0.translation() + s * (p - T0.translation());
+      T.linear() = Eigen::AngleAxisd(s * turn.angle(), turn.axis()).toRotationMatrix() * T0.linear();
+      control::JointVector next;
+      bool inside = kin.solve(T, q, next) == control::IkOutcome::ok;
+      for (int i = 0; inside && i < control::kDof; ++i) {
+        const auto& j = model.joints[static_cast<std::size_t>(i)];
+        inside = next[i] >= j.lower && next[i] <= j.upper && std::abs(next[i] - q[i]) < 20 * kDeg;
+      }
+      if (!inside)
+        throw Error(fmt::format("unreachable along a straight line: the line to ({:.3f}, {:.3f}, {:.3f}) m leaves the arm's reach "
+                                "{:.0f} % of the way (joint limits or a jump of the IK); try the joint-space motion",
+                                p.x(), p.y(), p.z(), 100.0 * s));
+      q = next;
+    }
+    control::CartesianMove mv(control::JointMotionLimits::from_model(model));
+    if (!mv.set_target(T_target, speed)) throw Error(std::string("cartesian move: ") + mv.error());
+    r = run(b, mv, timeout_s);
+  }
+  const Pose T = measured_tool(b.core());
+  r.position_error_m = (T.translation() - p).norm();
+  r.rotation_error_rad = Eigen::AngleAxisd(T.linear() * T_target.linear().transpose()).angle();
+  if (how == PoseMotion::joint_space) r.joint_error_rad = (measured_q(b.core()) - q_goal).cwiseAbs().maxCoeff();
+  return r;
+}
+
+}  // namespace trackpick::cell
