@@ -7,3 +7,6 @@ trackpick_test(cell_pick_place_test SOURCES pick_place_test.cpp DEPS trackpick::
 trackpick_test(cell_report_test SOURCES run_summary_test.cpp report_test.cpp DEPS trackpick::cell nlohmann_json::nlohmann_json)
 trackpick_test(cell_sim_grasp_renderer_test SOURCES sim_grasp_renderer_test.cpp DEPS trackpick::cell TIMEOUT 300)
 trackpick_test(cell_belt_transport_test SOURCES belt_transport_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
+trackpick_test(cell_hand_guide_test SOURCES hand_guide_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
+trackpick_test(cell_track_target_test SOURCES track_target_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
+trackpick_test(cell_tools_test SOURCES tools_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
