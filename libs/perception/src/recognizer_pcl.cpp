@@ -192,6 +192,14 @@ struct Recognizer::Impl {
     d2 = ((*s.samples)[static_cast<std::size_t>(idx)].getVector3fMap() - p).squaredNorm();
     return true;
   }
+  // the same, only when that sample faces the camera at `eye` (part frame): a scene point is seen
+  // on a surface facing the camera, so matching it to a back face (the far side of a plate, a
+  // thickness away) is a false minimum of the fit
+  bool nearest_facing(const ModelSearch& s, const Eigen::Vector3f& p, const Eigen::Vector3f& eye, int& idx, float& d2) const {
+    if (!nearest(s, p, idx, d2)) return false;
+    const auto i = static_cast<std::size_t>(idx);
+    return s.normals[i].dot((*s.samples)[i].getVector3fMap() - eye) < 0.0f;
+  }
 
   // point-to-plane ICP of scene points (camera frame) onto the model surface; returns inlier fraction
   double icp(int model, const std::vector<Eigen::Vector3f>& scene, Pose& T_camera_part, int iterations) const {
@@ -227,12 +235,13 @@ struct Recognizer::Impl {
       max_d = std::max(3.0 * cfg.inlier_distance_m, 0.7 * max_d);
       if (x.head<3>().norm() < 1e-5 && x.tail<3>().norm() < 1e-5) break;
     }
-    return inlier_ratio(model, scene, T_camera_part, nullptr);
+    return inlier_ratio(model, scene, T_camera_part, nullptr, nullptr);
   }
 
   // ICP of scene points given in a belt frame (z up, plane z = 0) over the part's (x, y, yaw) only:
   // tilt and height stay those of its stable pose. Returns the inlier fraction.
-  double icp_planar(int model, const std::vector<Eigen::Vector3f>& scene_belt, Pose& T_belt_part, int iterations) const {
+  double icp_planar(int model, const std::vector<Eigen::Vector3f>& scene_belt, const Eigen::Vector3d& eye_belt, Pose& T_belt_part,
+                    int iterations) const {
     const ModelSearch& s = models[static_cast<std::size_t>(model)];
     const Eigen::Vector3d com = db.models[static_cast<std::size_t>(model)].mass.com;
     double max_d = cfg.icp_max_distance_m;
@@ -240,6 +249,7 @@ struct Recognizer::Impl {
       const Pose T_part_belt = T_belt_part.inverse();
       const Eigen::Matrix3f Rf = T_part_belt.linear().cast<float>();
       const Eigen::Vector3f tf = T_part_belt.translation().cast<float>();
+      const Eigen::Vector3f eye = (T_part_belt * eye_belt).cast<float>();
       const Eigen::Matrix3d R_belt_part = T_belt_part.linear();
       const Eigen::Vector3d c = T_belt_part * com;
       Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
@@ -250,7 +260,7 @@ struct Recognizer::Impl {
         const Eigen::Vector3f p = Rf * pb + tf;
         int idx;
         float d2;
-        if (!nearest(s, p, idx, d2) || d2 > lim2) continue;
+        if (!nearest_facing(s, p, eye, idx, d2) || d2 > lim2) continue;
         const Eigen::Vector3f& n = s.normals[static_cast<std::size_t>(idx)];
         const Eigen::Vector3f e = p - (*s.samples)[static_cast<std::size_t>(idx)].getVector3fMap();
         const double r = n.dot(e);
@@ -282,19 +292,24 @@ struct Recognizer::Impl {
       max_d = std::max(3.0 * cfg.inlier_distance_m, 0.7 * max_d);
       if (std::abs(x[0]) < 1e-5 && x.tail<2>().norm() < 1e-5) break;
     }
-    return inlier_ratio(model, scene_belt, T_belt_part, nullptr);
+    return inlier_ratio(model, scene_belt, T_belt_part, &eye_belt, nullptr);
   }
 
-  double inlier_ratio(int model, const std::vector<Eigen::Vector3f>& scene, const Pose& T_camera_part, double* rms) const {
+  // fraction of the scene points within the inlier distance of the model surface; with `eye_scene`
+  // (the camera centre in the scene points' frame) only of a model surface facing the camera
+  double inlier_ratio(int model, const std::vector<Eigen::Vector3f>& scene, const Pose& T_camera_part, const Eigen::Vector3d* eye_scene,
+                      double* rms) const {
     const ModelSearch& s = models[static_cast<std::size_t>(model)];
     const Pose T_part_camera = T_camera_part.inverse();
+    const Eigen::Vector3f eye = eye_scene != nullptr ? Eigen::Vector3f((T_part_camera * *eye_scene).cast<float>()) : Eigen::Vector3f::Zero();
     int in = 0;
     double sum = 0;
     const double lim2 = cfg.inlier_distance_m * cfg.inlier_distance_m;
     for (const auto& pc : scene) {
       int idx;
       float d2;
-      if (nearest(s, (T_part_camera * pc.cast<double>()).cast<float>(), idx, d2) && d2 < lim2) {
+      const Eigen::Vector3f p = (T_part_camera * pc.cast<double>()).cast<float>();
+      if ((eye_scene != nullptr ? nearest_facing(s, p, eye, idx, d2) : nearest(s, p, idx, d2)) && d2 < lim2) {
         ++in;
         sum += d2;
       }
@@ -367,6 +382,26 @@ struct Recognizer::Impl {
     return ok + bad > 0 ? static_cast<double>(ok) / (ok + bad) : 0.0;
   }
 
+  // where the camera sees the part's surface on average relative to its COM, in the belt plane:
+  // the centroid of the surface samples facing the camera, weighted by their projected area
+  // (self-occlusion ignored). A cluster's centroid is that of its visible points, not the COM.
+  Eigen::Vector2d visible_centroid_offset(int model, const Pose& T_belt_part, const Eigen::Vector3d& camera_belt) const {
+    const ModelSearch& s = models[static_cast<std::size_t>(model)];
+    const Eigen::Matrix3d R = T_belt_part.linear();
+    const Eigen::Vector3d com = T_belt_part * db.models[static_cast<std::size_t>(model)].mass.com;
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    double wsum = 0;
+    for (std::size_t i = 0; i < s.check_points.size(); ++i) {
+      const Eigen::Vector3d p = R * s.check_points[i].cast<double>() + T_belt_part.translation();
+      const Eigen::Vector3d v = p - camera_belt;
+      const double w = -(R * s.check_normals[i].cast<double>()).dot(v) / v.norm();
+      if (w <= 0) continue;
+      sum += w * (p - com).head<2>();
+      wsum += w;
+    }
+    return wsum > 0 ? Eigen::Vector2d(sum / wsum) : Eigen::Vector2d::Zero();
+  }
+
   // hypotheses from the belt prior: each stable pose whose top height matches the cluster's, from
   // evenly spaced yaws, planar ICP on a subsample; the best few refined on the whole cluster and
   // verified (scene inliers, rendered model explained by the scene depth)
@@ -381,6 +416,7 @@ struct Recognizer::Impl {
     T_base_belt.linear().col(2) = n;
     T_base_belt.translation() = -d * n;
     const Pose T_belt_camera = T_base_belt.inverse() * frame.T_base_camera;
+    const Eigen::Vector3d eye_belt = T_belt_camera.translation();
     std::vector<Eigen::Vector3f> belt_pts;
     belt_pts.reserve(pts_camera.size());
     const Eigen::Matrix3f R = T_belt_camera.linear().cast<float>();
@@ -414,7 +450,9 @@ struct Recognizer::Impl {
           const double yaw = 2.0 * std::numbers::pi * k / seeds;
           h.T_belt_part = Pose(Eigen::Translation3d(c.x(), c.y(), 0.0)) * Pose(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) *
                           bp.T_plane_part;
-          h.score = icp_planar(h.model, coarse, h.T_belt_part, cfg.icp_coarse_iterations);
+          // the cluster centroid is that of the visible surface: put the model's there
+          h.T_belt_part.translation().head<2>() -= visible_centroid_offset(h.model, h.T_belt_part, eye_belt);
+          h.score = icp_planar(h.model, coarse, eye_belt, h.T_belt_part, cfg.icp_coarse_iterations);
           if (h.score > 0.3) h.score = std::min(h.score, explained_points(h.model, T_belt_camera.inverse() * h.T_belt_part, frame));
           hyps.push_back(h);
         }
@@ -438,9 +476,9 @@ struct Recognizer::Impl {
       if (same >= 2 || near) continue;
       done.push_back(&h0);
       PlanarHypothesis h = h0;
-      icp_planar(h.model, fine, h.T_belt_part, cfg.icp_fine_iterations);
+      icp_planar(h.model, fine, eye_belt, h.T_belt_part, cfg.icp_fine_iterations);
       Detection out = det;
-      out.inlier_ratio = inlier_ratio(h.model, fine, h.T_belt_part, &out.rms_m);
+      out.inlier_ratio = inlier_ratio(h.model, fine, h.T_belt_part, &eye_belt, &out.rms_m);
       out.T_camera_part = T_belt_camera.inverse() * h.T_belt_part;
       out.explained_ratio = explained_ratio(h.model, out.T_camera_part, frame);
       out.confidence = std::min(out.inlier_ratio, out.explained_ratio);
@@ -793,7 +831,7 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
         }
       }
       Detection d = det;
-      d.inlier_ratio = I.inlier_ratio(h.model, cloud.points, h.T_camera_part, &d.rms_m);
+      d.inlier_ratio = I.inlier_ratio(h.model, cloud.points, h.T_camera_part, nullptr, &d.rms_m);
       d.explained_ratio = I.explained_ratio(h.model, h.T_camera_part, frame);
       d.confidence = std::min(d.inlier_ratio, d.explained_ratio);
       if (debug) {
