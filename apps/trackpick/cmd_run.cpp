@@ -53,6 +53,12 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
   run->add_flag("--video", opt.video, "record the overview camera to cell.mp4");
   run->add_flag("!--no-report", opt.report, "skip report.html and its plots");
   run->add_flag("-v,--verbose", opt.verbose, "log every look, grasp and step");
+  run->add_flag("!--no-verify", opt.verify_grasps, "skip the wrist-webcam grasp check after each grasp");
+  run->add_option("--verifier-model", opt.verifier_model, "grasp verifier model (default data/verifier/grasp_verifier.model)");
+  run->add_flag("--webcam-frames", opt.webcam_frames, "save each grasp check's webcam frame to OUT/webcam/");
+  run->add_option("--grasp-yaw-error-deg", opt.grasp_yaw_error_deg,
+                  "fault injection: each grasp closes turned by a uniform error in +-DEG about the tool axis")
+      ->check(CLI::Range(0.0, 45.0));
   run->callback([] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
     const bool tty = ::isatty(STDERR_FILENO) != 0;
@@ -68,6 +74,7 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                 s.grasp_retries, s.recognition_retries, s.safety_stops, s.collisions);
     std::printf("mean cycle %.2f s; cell time %.1f s in %.1f s wall (%.2fx real time)\n", s.mean_cycle_s, s.sim_time_s,
                 s.wall_time_s, s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0);
+    std::printf("grasp check: %d correct, %d skewed, %d corrected\n", s.verified_correct, s.verified_skewed, s.corrected);
     for (const auto& [reason, n] : s.failures) std::printf("  failure: %s x%d\n", reason.c_str(), n);
     if (s.interrupted) std::printf("stopped early: %s\n", s.stop_reason.c_str());
     for (const auto& w : art.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());

@@ -13,6 +13,7 @@
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/grasp/loo_eval.hpp"
+#include "trackpick/grasp/skew_estimator.hpp"
 #include "trackpick/grasp/svm_model.hpp"
 #include "trackpick/grasp/verifier_dataset.hpp"
 #include "trackpick/grasp/verifier_pipeline.hpp"
@@ -123,6 +124,16 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
       std::printf("      cv:%s\n", grid.c_str());
     }
     std::printf("model written to %s\n", ta->out.c_str());
+    // how far a skewed part is turned (the cell's yaw correction): ridge regression on the same HOG
+    std::vector<double> skew;
+    for (const auto& s : d.samples) skew.push_back(s.skew_deg);
+    const g::SkewEstimator est = g::SkewEstimator::train(f, gram, skew);
+    const std::string est_path = g::skew_estimator_path(ta->out);
+    est.save(est_path);
+    for (const auto& r : est.regressors())
+      std::printf("  skew %-8s ridge lambda %.3g on %d held images (|skew| <= %.1f deg): LOO RMSE %.2f deg, max %.2f deg\n",
+                  r.part_type.c_str(), r.lambda, r.n_train, r.range_deg, r.loo_rmse_deg, r.loo_max_deg);
+    std::printf("skew estimator written to %s\n", est_path.c_str());
   });
 
   auto va = std::make_shared<VerifyArgs>();

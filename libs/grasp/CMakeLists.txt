@@ -12,6 +12,7 @@ trackpick_library(grasp
   SOURCES
     src/grasp_check.cpp
     src/hog_features.cpp
+    src/skew_estimator.cpp
     src/svm_model.cpp
     src/svm_train.cpp
     src/loo_eval.cpp

@@ -2,8 +2,11 @@
 
 #include "trackpick/cell/sim_backend.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+
+#include <fmt/format.h>
 
 #include "trackpick/common/config.hpp"
 #include "trackpick/common/error.hpp"
@@ -123,6 +126,7 @@ const char* to_string(PickFailure f) noexcept {
     case PickFailure::no_object: return "no_object";
     case PickFailure::object_lost: return "object_lost";
     case PickFailure::gripper_failed: return "gripper_failed";
+    case PickFailure::regrasp: return "regrasp";
   }
   return "unknown";
 }
@@ -263,7 +267,56 @@ struct Runner {
   }
 };
 
+// --- grasp check (issue #9): what PickPlace does with the post-pick hook's decision ---
+
+// a skew is cancelled by turning the tool about its axis at pre-place and place (when both stay
+// reachable); otherwise, or when asked, the part is put back where it was picked for a new grasp.
+// @return false when the sequence ends here (re-grasp, or a motion failed)
+bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice& choice, hal::GripperMode mode, Pose& T_pre_place,
+                           Pose& T_place) {
+  PostPickCheck& c = out.check;
+  if (c.action == PostPickCheck::Action::place && c.place_yaw_correction_rad != 0.0) {
+    const Pose turn(Eigen::AngleAxisd(c.place_yaw_correction_rad, Eigen::Vector3d::UnitZ()));
+    const Pose place = T_place * turn, pre = T_pre_place * turn;
+    JointVector q_pre, q_place;
+    if (solve_via_point(r.kin, r.b.model(), pre, r.cfg.initial_q, q_pre) && solve_via_point(r.kin, r.b.model(), place, q_pre, q_place)) {
+      T_place = place;
+      T_pre_place = pre;
+      c.corrected = true;
+      return true;
+    }
+    c.action = PostPickCheck::Action::regrasp;  // the turned place pose is out of reach
+  }
+  if (c.action != PostPickCheck::Action::regrasp) return true;
+  c.corrected = true;
+  if (!r.line(choice.T_tool, "re-grasp: put back")) return false;
+  control::GripperAction open(r.b.gripper(), kGripperTimeout);
+  (void)open.set_opening(choice.grasp->opening_m, mode, choice.grasp->force_n);
+  if (!r.gripper(open, "re-grasp: open")) return false;
+  if (!r.line(choice.T_pre, "re-grasp: retreat")) return false;
+  out.failure = PickFailure::regrasp;
+  out.reason = std::isfinite(c.skew_estimate_rad)
+                   ? fmt::format("{} grasp ({:+.1f} deg): put back for a new grasp", c.verdict, c.skew_estimate_rad * 180.0 / M_PI)
+                   : c.verdict + " grasp: put back for a new grasp";
+  return false;
+}
+
 }  // namespace
+
+Pose PickPlace::with_yaw_error(const std::string& type, const Pose& T_base_part, int stable_pose, PickOutcome& out) const {
+  if (!grasp_yaw_error_) return T_base_part;
+  const double e = grasp_yaw_error_(type);
+  if (e == 0.0) return T_base_part;
+  // the part believed turned by e about the tool axis of its grasp (the grasp's centre stays)
+  const auto ups = std::find_if(stable_up_.begin(), stable_up_.end(), [&](const auto& u) { return u.first == type; });
+  const Eigen::Matrix3d R_now = measured_tool(backend_).linear();
+  const grasp::GraspChoice choice = stable_pose >= 0 ? db_.select(type, stable_pose, T_base_part, R_now)
+                                    : ups != stable_up_.end() ? db_.select(type, T_base_part, ups->second, R_now)
+                                                              : grasp::GraspChoice{};
+  if (!choice.grasp) return T_base_part;
+  out.injected_yaw_error_rad = e;
+  return choice.T_tool * Eigen::AngleAxisd(e, Eigen::Vector3d::UnitZ()) * choice.T_tool.inverse() * T_base_part;
+}
 
 bool PickPlace::go_initial(std::string* reason) {
   PickOutcome o;
@@ -294,8 +347,9 @@ Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& ch
   return D * choice.T_tool;
 }
 
-PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int stable_pose) {
+PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen, int stable_pose) {
   PickOutcome out;
+  const Pose T_base_part = with_yaw_error(type, T_base_part_seen, stable_pose, out);
   const double t0 = backend_.time_s();
   Runner r(backend_, config_, out);
   const Eigen::Matrix3d R_now = measured_tool(backend_).linear();
@@ -341,6 +395,7 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int
     out.reason = "place: no reachable yaw on the platform for this grasp";
     return out;
   }
+  out.T_base_part_placed = T_place * choice.T_tool.inverse() * T_base_part;
   double peak_speed = 0;
   // measured tool speed of the last motion, where the backend knows it (the sim)
   auto last_tool_speed = [this] {
@@ -382,6 +437,11 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int
     return out;
   }
   out.pick_duration_s = backend_.time_s() - t0;
+  // 3b grasp check (issue #9): the hook looks at the held part
+  if (post_pick_hook_) {
+    out.check = post_pick_hook_(PostPickContext{type, out.stable_pose, T_base_part, choice.T_tool});
+    if (!apply_post_pick_check(r, out, choice, mode, T_pre_place, T_place)) return out;
+  }
   const double t_pick = backend_.time_s();
   // 4 initial point: a clearance via point for the arm; the wrist (joint 7) keeps its angle so
   // the held part is not swung round twice (pick -> initial -> place turned it ~2.4 rad)

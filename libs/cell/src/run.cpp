@@ -8,6 +8,7 @@
 #include <fstream>
 #include <unistd.h>
 
+#include "trackpick/cell/grasp_check.hpp"
 #include "trackpick/cell/model_cache.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/report.hpp"
@@ -88,6 +89,7 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   const Pose T_base_world = backend.T_base_world();
   perception::Recognizer recognizer(db, recognizer_config(cell, T_base_world * backend.world().T_world_belt()));
   PickPlace pick_place(backend, opdb, sequence, cell, part_stable_up(cell));
+  const std::unique_ptr<GraspChecker> grasp_check = install_grasp_check(backend, cell, pick_place, o);  // issue #9
 
   StaticCellConfig sc;
   sc.belt_speed_mps = cell.conveyor.initial_speed_mps > 0 ? cell.conveyor.initial_speed_mps : 0.08;

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <fstream>
 #include <system_error>
 #include <unistd.h>
@@ -106,7 +107,9 @@ std::string summary_json(const RunSummary& s) {
                      {"arrival_s", p.arrival_s},
                      {"cycle_s", p.cycle_s},
                      {"recognition_ms", p.recognition_ms},
-                     {"verification", p.verification}});
+                     {"verification", p.verification},
+                     {"verification_skew_deg", std::isfinite(p.verification_skew_deg) ? nlohmann::json(p.verification_skew_deg) : nlohmann::json(nullptr)},
+                     {"corrected", p.corrected}});
   }
   return j.dump(2) + "\n";
 }

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <limits>
 
+#include "trackpick/cell/grasp_check.hpp"
 #include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/perception/stable_poses.hpp"
 
@@ -257,6 +258,7 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       const double t_pick = backend_.time_s();
       const PickOutcome out = pick_place_.run(det.type, det.T_base_part, -1);  // stable pose from the part's up axis
       log_falls();
+      record_grasp_check(out, rec, summary);
       if (config_.verbose)
         spdlog::info("part {} grasp {}: {} reached {} ({}), object {}, {:.1f} s", rec.index, rec.grasp_attempts,
                      out.success ? "success" : to_string(out.failure), to_string(out.reached), out.reason, out.object_detected,

@@ -3,10 +3,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <random>
 
 #include "trackpick/common/error.hpp"
+#include "trackpick/robot/model.hpp"
 #include "trackpick/sim/hold.hpp"
 #include "trackpick/sim/world.hpp"
 
@@ -248,9 +250,23 @@ struct GraspScene::Impl {
   }
 };
 
+int grasp_scene_stable_pose(const std::string& part_type) noexcept {
+  for (const auto& t : kTaught)
+    if (part_type == t.part) return t.stable_pose;
+  return -1;
+}
+
 GraspScene::GraspScene(const CellConfig& config) : impl_(std::make_unique<Impl>()) {
   CellConfig c = config;
-  c.robot_file.clear();  // the gantry carrier: the webcam and gripper are the same on the palm
+  // the gantry carrier: the webcam and gripper are the same on the palm, and so is the pads'
+  // distance from it (the arm's tool depth: 0.20 m on the shipped arm, where the carrier's default
+  // 0.19 m held every part 1 cm nearer the webcam than the arm does)
+  if (!c.robot_file.empty()) {
+    const std::string path = (std::filesystem::path(c.data_dir) / c.robot_file).string();
+    const Pose T = robot::load_robot(path).T_flange_tool;
+    c.carrier.tool_depth_m = (T.rotation().transpose() * T.translation()).z();
+  }
+  c.robot_file.clear();
   c.spawner.enabled = false;
   c.conveyor.start_running = false;
   c.conveyor.initial_speed_mps = 0.0;

@@ -241,6 +241,11 @@ MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
     if (out.gripper.tcp < out.gripper.palm_depth + 0.03 || out.gripper.tcp > 0.4)
       throw ConfigError(arm->name, "T_flange_tool", fmt::format("tool depth {:.3f} m along the tool axis is outside the gripper's [{:.2f}, 0.40] m",
                                                                 out.gripper.tcp, out.gripper.palm_depth + 0.03));
+  } else if (cfg.carrier.tool_depth_m > 0.0) {
+    out.gripper.tcp = cfg.carrier.tool_depth_m;
+    if (out.gripper.tcp < out.gripper.palm_depth + 0.03 || out.gripper.tcp > 0.4)
+      throw ConfigError(cfg.source, "carrier tool depth", fmt::format("{:.3f} m is outside the gripper's [{:.2f}, 0.40] m", out.gripper.tcp,
+                                                                      out.gripper.palm_depth + 0.03));
   }
   const auto& cv = cfg.conveyor;
   int max_w = 0, max_h = 0;

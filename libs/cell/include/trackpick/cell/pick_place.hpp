@@ -5,7 +5,9 @@
 ///               point to the grasp moved back by the approach distance along the approach axis)
 ///   2 pick      (CartesianMove along the approach axis to the grasp, GripperAction close; "no
 ///               object" when the gripper closes on nothing)
-///   3 post-pick (CartesianMove back along the approach axis)
+///   3 post-pick (CartesianMove back along the approach axis); then the post-pick hook (grasp
+///               check, issue #9) may turn the place pose about the tool axis or ask for a
+///               re-grasp (the part is put back where it was picked, the gripper opens)
 ///   4 initial   (JointMove to the initial joint configuration)
 ///   5 pre-place (JointMove above the platform of the part's type)
 ///   6 place     (CartesianMove down, GripperAction open)
@@ -22,6 +24,8 @@
 ///   place:                             # per part type: platform and spot on it
 ///     - {type: bracket, platform: platform_a, offset_xy: [0, 0], yaw_deg: 0}
 /// ```
+#include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -71,8 +75,36 @@ enum class PickFailure {
   no_object,        ///< the gripper closed on nothing
   object_lost,      ///< the object was no longer detected after the transfer
   gripper_failed,   ///< the gripper action failed or timed out
+  regrasp,          ///< the grasp check found the part skewed: put back on the belt for a new grasp
 };
 const char* to_string(PickFailure f) noexcept;
+
+/// What the post-pick hook (the grasp check, issue #9) is told: the grasp as planned.
+struct PostPickContext {
+  std::string type;
+  int stable_pose = -1;
+  Pose T_base_part = Pose::Identity();          ///< the part where it was picked (recognition)
+  Pose T_base_tool_planned = Pose::Identity();  ///< the grasp as planned (tool frame, base)
+};
+
+/// What the post-pick hook saw and wants done before the transfer.
+struct PostPickCheck {
+  enum class Action { place, regrasp };
+  Action action = Action::place;
+  /// turn of the tool about its own z axis at pre-place and place [rad] (cancels a skew:
+  /// -estimated skew); applied when both via points stay reachable, else the part is re-grasped
+  double place_yaw_correction_rad = 0.0;
+  std::string verdict;  ///< "" when no check ran: correct | skewed_cw | skewed_ccw | no_part | no webcam frame
+  double skew_estimate_rad = std::numeric_limits<double>::quiet_NaN();  ///< + = clockwise in the image
+  double calculation_ms = 0.0;  ///< the check's own time (classification + estimate)
+  bool corrected = false;       ///< set by PickPlace: the yaw correction was applied, or the re-grasp begun
+};
+
+/// Called once the part is lifted (post-pick done, object detected), before the transfer.
+using PostPickHook = std::function<PostPickCheck(const PostPickContext&)>;
+/// Fault injection for tests and evaluation: a yaw error [rad] of the tool about its axis at
+/// closing for a grasp of `type` (a tracking/recognition yaw error: how real skew arises).
+using GraspYawError = std::function<double(const std::string& type)>;
 
 /// Result of one pick-and-place.
 struct PickOutcome {
@@ -89,6 +121,9 @@ struct PickOutcome {
   double peak_following_error_rad = 0; ///< over every motion of the sequence
   double peak_tool_speed_mps = 0;      ///< measured, where the backend knows it (sim), else 0
   double wrist_rotation_rad = 0;       ///< rotation of the tool to the chosen grasp equivalent
+  double injected_yaw_error_rad = 0;   ///< from the GraspYawError injection (0 without)
+  PostPickCheck check;                 ///< the post-pick hook's result (verdict "" without a hook)
+  Pose T_base_part_placed = Pose::Identity();  ///< where the part is meant to be released (base)
 };
 
 /// The sequence runner (application thread; allocates; not real-time).
@@ -112,6 +147,10 @@ class PickPlace {
   Pose place_pose(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part,
                   double extra_yaw_rad = 0.0) const;
   const SequenceConfig& config() const noexcept { return config_; }
+  /// The grasp check between post-pick and the transfer (empty: none).
+  void set_post_pick_hook(PostPickHook hook) { post_pick_hook_ = std::move(hook); }
+  /// Yaw error injected at every grasp (empty: none).
+  void set_grasp_yaw_error(GraspYawError error) { grasp_yaw_error_ = std::move(error); }
 
  private:
   CellBackend& backend_;
@@ -119,6 +158,9 @@ class PickPlace {
   SequenceConfig config_;
   sim::CellConfig cell_;
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_;
+  PostPickHook post_pick_hook_;
+  GraspYawError grasp_yaw_error_;
+  Pose with_yaw_error(const std::string& type, const Pose& T_base_part, int stable_pose, PickOutcome& out) const;
 };
 
 /// IK for a via point: ArmKinematics::solve() from `prefer` and from tool-down postures around

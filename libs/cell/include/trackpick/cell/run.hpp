@@ -25,6 +25,10 @@ struct RunOptions {
   bool report = true;          ///< report.html and plots
   std::string cache_dir;       ///< model DB cache ("" → default_cache_dir())
   bool verbose = false;        ///< log every look and every step
+  bool verify_grasps = true;   ///< grasp check after every grasp (issue #9; shipped verifier model)
+  std::string verifier_model;  ///< "" → data/verifier/grasp_verifier.model (and its .skew)
+  bool webcam_frames = false;  ///< save every grasp check's webcam frame to OUT/webcam/
+  double grasp_yaw_error_deg = 0.0;  ///< fault injection: every grasp closes turned by U(-x, x) deg
 };
 
 /// What the run left behind.

@@ -4,6 +4,7 @@
 /// still leaves the summary of what was done).
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -43,7 +44,10 @@ struct PartRecord {
   double arrival_s = 0.0;         ///< light-sensor time [s]
   double cycle_s = 0.0;           ///< light sensor -> belt restarted [s]
   double recognition_ms = 0.0;    ///< processing time of the last recognition
-  std::string verification;       ///< grasp verifier label ("" when not run)
+  std::string verification;       ///< grasp check verdict of each grasp, in order, ", "-separated
+                                  ///< (correct | skewed_cw | skewed_ccw | no_part | no webcam frame); "" when none ran
+  double verification_skew_deg = std::numeric_limits<double>::quiet_NaN();  ///< estimated skew of a skewed grasp
+  bool corrected = false;         ///< a skewed grasp was corrected (place yaw turned, or re-grasped)
 };
 
 /// The run.
@@ -68,7 +72,9 @@ struct RunSummary {
   std::string stop_reason;        ///< "" when it ran to the end
   std::map<std::string, int> failures;  ///< reason -> count
   std::vector<PartRecord> parts;
-  int verified_correct = 0, verified_skewed = 0, corrected = 0;
+  int verified_correct = 0;       ///< grasp checks that found the part held correctly
+  int verified_skewed = 0;        ///< grasp checks that found it skewed (cw or ccw)
+  int corrected = 0;              ///< skewed grasps corrected (place yaw turned, or re-grasped)
 };
 
 /// Recompute the counters derived from `parts` (placed/missed/dropped, mean cycle time).

@@ -87,6 +87,9 @@ struct SpawnerConfig {
 struct CarrierConfig {
   Eigen::Vector3d home{0.0, 0.45, 1.05};  ///< tool centre at home [m]
   double mass_kg = 4.0;
+  /// palm (flange) to pad centres of the carrier's gripper [m]; 0: the gripper's default. The
+  /// grasp scene sets the arm's tool depth so that its webcam sees the fingers as the arm's does.
+  double tool_depth_m = 0.0;
 };
 
 struct CellConfig {

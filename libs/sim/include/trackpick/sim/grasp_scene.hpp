@@ -48,6 +48,11 @@ struct GraspTruth {
   double sim_time_s = 0;  ///< simulated time the shot took
 };
 
+/// The stable pose (index into the part's stable_poses) the scene grasps `part_type` in, -1 when it
+/// has no taught grasp for it: the verifier trained on its images knows only grasps of that pose
+/// (and of poses of the same class, which look the same in the hand).
+int grasp_scene_stable_pose(const std::string& part_type) noexcept;
+
 /// A simulated cell dedicated to grasp images (its own World; deterministic for the same
 /// config and shots in the same order).
 class GraspScene {

@@ -1,0 +1,91 @@
+#pragma once
+/// @file The cell's grasp check after every grasp (thesis §3.3, §6.3.2, issue #9): once the part
+/// is lifted (PickPlace's post-pick hook) the wrist webcam is activated for one fresh frame, the
+/// verifier classifies it (correct / skewed_cw / skewed_ccw / no_part) and, for a skewed part,
+/// the skew estimator gives the angle. A skew is cancelled by turning the tool about its axis at
+/// the place pose by -skew (PickPlace falls back to a re-grasp when that pose is out of reach, or
+/// when no angle is known); every skew is recorded as a revision of the grasp in the revision
+/// database (libs/tracking, per type x stable pose). A missing webcam frame is a verdict ("no
+/// webcam frame"): the part is placed unverified. Application thread (allocates, I/O).
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+#include <utility>
+#include <vector>
+
+#include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/pick_place.hpp"
+#include "trackpick/cell/run_summary.hpp"
+#include "trackpick/grasp/grasp_check.hpp"
+#include "trackpick/grasp/hog_features.hpp"
+#include "trackpick/grasp/skew_estimator.hpp"
+#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/tracking/revision_db.hpp"
+
+namespace trackpick::cell {
+
+/// Settings of the check (values without a source are assumed; reason given).
+struct GraspCheckConfig {
+  double frame_timeout_s = 1.0;  ///< no fresh webcam frame this long → "no webcam frame"
+  double settle_s = 0.2;         ///< wait after post-pick before looking (the part stops swinging)
+  /// skewed estimates beyond this are not trusted for a yaw fix: re-grasp instead (the
+  /// estimator's training range is 25 deg)
+  double max_yaw_correction_deg = 30.0;
+  std::string revision_db_path;  ///< "" → revisions kept in memory only
+  std::string frame_dir;  ///< "" → webcam frames not saved; else DIR/grasp_NNN_<verdict>.png
+  /// per part type, the stable poses whose grasps the verifier was trained on; a grasp of
+  /// another pose is not looked at (verdict "not verified", placed as planned). Empty: all.
+  std::vector<std::pair<std::string, std::vector<int>>> verified_poses;
+};
+
+/// The poses the shipped verifier knows: per type, every stable pose of the class of the pose
+/// the dataset's grasp scene grasps (sim::grasp_scene_stable_pose), from the cell's parts.
+std::vector<std::pair<std::string, std::vector<int>>> verified_stable_poses(
+    const sim::CellConfig& cell);
+
+/// The post-pick hook (install with `pick_place.set_post_pick_hook(std::ref(checker))`).
+class GraspChecker {
+ public:
+  /// `backend` must outlive the checker. The webcam is deactivated here and activated only for
+  /// each look. `skew`: the estimator (nullopt → a skewed part is always re-grasped).
+  GraspChecker(CellBackend& backend, grasp::GraspVerifier verifier,
+               std::optional<grasp::SkewEstimator> skew, GraspCheckConfig config);
+
+  PostPickCheck operator()(const PostPickContext& context);
+
+  const tracking::RevisionDb& revisions() const noexcept { return revisions_; }
+  /// One fresh webcam frame (stamped after the call). @return false on timeout or fault.
+  bool grab_frame(hal::RgbFrame& frame);
+
+ private:
+  CellBackend& backend_;
+  grasp::GraspVerifier verifier_;
+  std::optional<grasp::SkewEstimator> skew_;
+  grasp::HogExtractor hog_;
+  GraspCheckConfig config_;
+  tracking::RevisionDb revisions_;
+  hal::RgbFrame frame_;
+  std::vector<float> descriptor_;
+  int looks_ = 0;
+};
+
+/// The shipped verifier and, when present next to it, its skew estimator (`MODEL.skew`).
+/// @throws Error naming the file when the model is missing or corrupt (or the estimator corrupt).
+GraspChecker make_grasp_checker(CellBackend& backend, GraspCheckConfig config,
+                                const std::string& model_path = "");
+
+struct RunOptions;
+/// `trackpick run`'s wiring: the checker of `options` (nullptr when verify_grasps is off)
+/// installed as `pick_place`'s post-pick hook, revisions in OUT/revisions.json, and the
+/// `grasp_yaw_error_deg` injection (seeded by the run's seed).
+std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend, const sim::CellConfig& cell,
+                                                  PickPlace& pick_place, const RunOptions& options);
+
+/// Adds one finished pick's check to the part's record and the run's counters
+/// (`verified_correct`, `verified_skewed`, `corrected`, failures "no webcam frame").
+void record_grasp_check(const PickOutcome& outcome, PartRecord& record, RunSummary& summary);
+
+}  // namespace trackpick::cell

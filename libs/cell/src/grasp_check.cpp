@@ -1,0 +1,219 @@
+// The cell's grasp check after every grasp (see grasp_check.hpp).
+#include "trackpick/cell/grasp_check.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <limits>
+#include <random>
+
+#include "trackpick/cell/grasp_verifier.hpp"
+#include "trackpick/cell/run.hpp"
+#include "trackpick/common/clock.hpp"
+#include "trackpick/common/error.hpp"
+#include "trackpick/grasp/verifier_types.hpp"
+#include "trackpick/sim/grasp_scene.hpp"
+#include "trackpick/sim/parts.hpp"
+
+namespace trackpick::cell {
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+}  // namespace
+
+GraspChecker::GraspChecker(CellBackend& backend, grasp::GraspVerifier verifier,
+                           std::optional<grasp::SkewEstimator> skew, GraspCheckConfig config)
+    : backend_(backend),
+      verifier_(std::move(verifier)),
+      skew_(std::move(skew)),
+      hog_(verifier_.model().hog_layout()),
+      config_(std::move(config)) {
+  // the webcam looks only after a grasp (saves rendering in the sim, bandwidth on a real cell)
+  if (backend_.webcam().active()) (void)backend_.webcam().deactivate();
+  if (!config_.frame_dir.empty()) std::filesystem::create_directories(config_.frame_dir);
+}
+
+bool GraspChecker::grab_frame(hal::RgbFrame& frame) {
+  auto& cam = backend_.webcam();
+  if (!cam.active() && cam.activate() != hal::Result::kOk) return false;
+  const double t_asked = backend_.time_s();
+  const double step = 1.0 / std::max(1.0, cam.rate_hz()) / 2;
+  bool got = false;
+  while (backend_.time_s() - t_asked < config_.frame_timeout_s) {
+    const hal::FrameResult r = cam.grab(frame);
+    if (r == hal::FrameResult::kNewFrame && static_cast<double>(frame.stamp_ns) * 1e-9 >= t_asked) {
+      got = true;
+      break;
+    }
+    if (r == hal::FrameResult::kFault) {
+      spdlog::warn("webcam fault: {}", cam.fault_message());
+      (void)cam.reset_fault();
+      (void)cam.activate();
+    }
+    backend_.advance(step);
+  }
+  (void)cam.deactivate();
+  return got;
+}
+
+PostPickCheck GraspChecker::operator()(const PostPickContext& ctx) {
+  PostPickCheck c;
+  if (!config_.verified_poses.empty()) {
+    const auto it = std::find_if(config_.verified_poses.begin(), config_.verified_poses.end(),
+                                 [&](const auto& v) { return v.first == ctx.type; });
+    if (it == config_.verified_poses.end() ||
+        std::find(it->second.begin(), it->second.end(), ctx.stable_pose) == it->second.end()) {
+      c.verdict = "not verified";  // a grasp the verifier never saw: its verdict would be a guess
+      return c;
+    }
+  }
+  ++looks_;
+  backend_.advance(config_.settle_s);
+  if (!grab_frame(frame_)) {
+    c.verdict = "no webcam frame";
+    return c;  // placed unverified
+  }
+  const Stopwatch sw;
+  grasp::GraspCheckResult result = grasp::GraspCheckResult::no_part;
+  try {
+    grasp::check_webcam_frame({frame_.rgb.data.data(), frame_.rgb.width, frame_.rgb.height, 3,
+                               static_cast<std::size_t>(frame_.rgb.width) * 3},
+                              "webcam frame");
+    hog_.compute({frame_.rgb.data.data(), frame_.rgb.width, frame_.rgb.height, 3,
+                  static_cast<std::size_t>(frame_.rgb.width) * 3},
+                 descriptor_);
+    const std::vector<std::string> own = verifier_.part_types();
+    const bool has_own = std::find(own.begin(), own.end(), ctx.type) != own.end();
+    const grasp::VerifierVerdict v =
+        verifier_.model().classify_hog(descriptor_, has_own ? ctx.type : std::string());
+    result = static_cast<grasp::GraspCheckResult>(static_cast<int>(v.label));
+  } catch (const Error& e) {
+    spdlog::warn("grasp check: {}", e.what());
+    c.verdict = "bad webcam frame";
+    return c;
+  }
+  c.verdict = grasp::to_string(result);
+  const bool skewed =
+      result == grasp::GraspCheckResult::skewed_cw || result == grasp::GraspCheckResult::skewed_ccw;
+  if (skewed) {
+    if (skew_ && skew_->find(ctx.type)) {
+      double s = skew_->estimate_deg(descriptor_, ctx.type);
+      // the estimate must agree with the classifier's side; a contradicting one is not used
+      if ((result == grasp::GraspCheckResult::skewed_cw) != (s > 0))
+        s = std::numeric_limits<double>::quiet_NaN();
+      c.skew_estimate_rad = s * kDeg;
+    }
+    if (std::isfinite(c.skew_estimate_rad) &&
+        std::abs(c.skew_estimate_rad) <= config_.max_yaw_correction_deg * kDeg) {
+      // the part sits turned by s about the tool axis: turning the tool by -s at the place pose
+      // puts it where it was meant to go
+      c.action = PostPickCheck::Action::place;
+      c.place_yaw_correction_rad = -c.skew_estimate_rad;
+    } else {
+      c.action = PostPickCheck::Action::regrasp;
+    }
+    // the revision of this grasp: what actually held the part is the planned tool turned by -s
+    // relative to the part (thesis §6.3.2: recorded per type and stable pose)
+    if (std::isfinite(c.skew_estimate_rad) && ctx.stable_pose >= 0) {
+      const Pose actual = ctx.T_base_tool_planned *
+                          Eigen::AngleAxisd(-c.skew_estimate_rad, Eigen::Vector3d::UnitZ());
+      revisions_.add(
+          {ctx.type, ctx.stable_pose},
+          tracking::revision_from_grasp(ctx.T_base_part, ctx.T_base_tool_planned, actual));
+      if (!config_.revision_db_path.empty()) {
+        try {
+          revisions_.save(config_.revision_db_path);
+        } catch (const Error& e) {
+          spdlog::warn("revision database: {}", e.what());
+        }
+      }
+    }
+  }
+  c.calculation_ms = sw.micros() * 1e-3;
+  if (!config_.frame_dir.empty()) {
+    grasp::Image8 img(frame_.rgb.width, frame_.rgb.height, 3);
+    std::memcpy(img.pixels.data(), frame_.rgb.data.data(), frame_.rgb.data.size());
+    const std::string file = (std::filesystem::path(config_.frame_dir) /
+                              fmt::format("grasp_{:03d}_{}_{}.png", looks_, ctx.type, c.verdict))
+                                 .string();
+    try {
+      grasp::save_image(file, img);
+    } catch (const Error& e) {
+      spdlog::warn("grasp check: {}", e.what());
+    }
+  }
+  return c;
+}
+
+GraspChecker make_grasp_checker(CellBackend& backend, GraspCheckConfig config,
+                                const std::string& model_path) {
+  const std::string model = model_path.empty() ? default_grasp_verifier_path() : model_path;
+  grasp::GraspVerifier verifier = load_grasp_verifier(model);
+  std::optional<grasp::SkewEstimator> skew;
+  const std::string skew_path = grasp::skew_estimator_path(model);
+  if (std::filesystem::exists(skew_path))
+    skew = grasp::SkewEstimator::load(skew_path);
+  else
+    spdlog::warn("no skew estimator {}: skewed grasps are re-grasped, not turned", skew_path);
+  return GraspChecker(backend, std::move(verifier), std::move(skew), std::move(config));
+}
+
+std::vector<std::pair<std::string, std::vector<int>>> verified_stable_poses(
+    const sim::CellConfig& cell) {
+  std::vector<std::pair<std::string, std::vector<int>>> out;
+  for (const auto& p :
+       sim::load_parts((std::filesystem::path(cell.data_dir) / cell.parts_dir).string())) {
+    const int taught = sim::grasp_scene_stable_pose(p.name);
+    if (taught < 0 || taught >= static_cast<int>(p.stable_poses.size())) continue;
+    std::vector<int> poses;
+    for (std::size_t k = 0; k < p.stable_poses.size(); ++k)
+      if (p.stable_poses[k].pose_class ==
+          p.stable_poses[static_cast<std::size_t>(taught)].pose_class)
+        poses.push_back(static_cast<int>(k));
+    out.emplace_back(p.name, poses);
+  }
+  return out;
+}
+
+std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend, const sim::CellConfig& cell,
+                                                  PickPlace& pick_place, const RunOptions& o) {
+  if (o.grasp_yaw_error_deg > 0) {
+    auto rng = std::make_shared<std::mt19937_64>(o.seed ^ 0x5EE3A11ull);
+    const double max_rad = o.grasp_yaw_error_deg * kDeg;
+    pick_place.set_grasp_yaw_error([rng, max_rad](const std::string&) {
+      return std::uniform_real_distribution<double>(-max_rad, max_rad)(*rng);
+    });
+  }
+  if (!o.verify_grasps) return nullptr;
+  GraspCheckConfig gc;
+  gc.verified_poses = verified_stable_poses(cell);
+  gc.revision_db_path = (std::filesystem::path(o.out_dir) / "revisions.json").string();
+  if (o.webcam_frames) gc.frame_dir = (std::filesystem::path(o.out_dir) / "webcam").string();
+  auto checker = std::make_unique<GraspChecker>(make_grasp_checker(backend, gc, o.verifier_model));
+  pick_place.set_post_pick_hook(std::ref(*checker));
+  return checker;
+}
+
+void record_grasp_check(const PickOutcome& out, PartRecord& rec, RunSummary& summary) {
+  const PostPickCheck& c = out.check;
+  if (c.verdict.empty()) return;
+  rec.verification += (rec.verification.empty() ? "" : ", ") + c.verdict;
+  if (c.verdict == "correct") ++summary.verified_correct;
+  if (c.verdict == "skewed_cw" || c.verdict == "skewed_ccw") {
+    ++summary.verified_skewed;
+    if (std::isfinite(c.skew_estimate_rad)) rec.verification_skew_deg = c.skew_estimate_rad / kDeg;
+  }
+  if (c.corrected) {
+    ++summary.corrected;
+    rec.corrected = true;
+  }
+  if (c.verdict == "no webcam frame" || c.verdict == "bad webcam frame")
+    ++summary.failures[c.verdict];
+}
+
+}  // namespace trackpick::cell

@@ -1,0 +1,226 @@
+// The grasp check in the cell (issue #9) on the simulated cell, with the shipped verifier model:
+// a normal grasp is classified correct and placed as planned; a grasp that closes turned about the
+// tool axis (how real skew arises: a yaw error at closing) holds the part skewed, is classified
+// skewed on the side the physics left it, and is corrected: the part lands on its platform at the
+// planned yaw. The truth (held part vs tool, placed part) comes from the sim, never from the check.
+// A webcam that delivers no frame gives the verdict "no webcam frame", not a crash.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "sim_test_cell.hpp"
+#include "trackpick/cell/grasp_check.hpp"
+#include "trackpick/cell/pick_place.hpp"
+#include "trackpick/cell/sim_backend.hpp"
+#include "trackpick/grasp/operation_db.hpp"
+#include "trackpick/sim/sim_devices.hpp"
+
+namespace trackpick::cell {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+Pose measured_tool(SimBackend& b) {
+  const control::RobotState s = b.core().state();
+  Pose T = Pose::Identity();
+  T.translation() = Eigen::Vector3d(s.tool_position[0], s.tool_position[1], s.tool_position[2]);
+  T.linear() = Eigen::Quaterniond(s.tool_quaternion[0], s.tool_quaternion[1], s.tool_quaternion[2],
+                                  s.tool_quaternion[3])
+                   .normalized()
+                   .toRotationMatrix();
+  return T;
+}
+
+TruePart true_part(const SimBackend& b, int id) {
+  for (const TruePart& p : b.parts())
+    if (p.id == id) return p;
+  return {};
+}
+
+// yaw of R_a R_b^T about the vertical, folded into (-90, 90] deg (the hexbar and the bracket's
+// grasp are 2-fold symmetric about the vertical in these poses)
+double yaw_between_deg(const Eigen::Matrix3d& Ra, const Eigen::Matrix3d& Rb, int fold) {
+  const Eigen::Matrix3d R = Ra * Rb.transpose();
+  const double y = std::atan2(R(1, 0), R(0, 0)) / kDeg;
+  const double period = 360.0 / fold;
+  return std::remainder(y, period);
+}
+
+struct Shot {
+  PickOutcome out;
+  double true_skew_deg = NAN;  // held part about the tool axis vs the plan (+ = the checker's sign)
+  double placed_yaw_error_deg = NAN;  // placed part vs the planned placement, about the vertical
+  int platform = -1;
+  int slot = -1;
+  TruePart::Phase phase_after = TruePart::Phase::parked;
+};
+
+class GraspCheckOnSim : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const sim::CellConfig cell = test::quiet_cell();
+    backend_ = std::make_unique<SimBackend>(cell, test::options(true));
+    (void)backend_->kinect().deactivate();  // only the webcam is needed
+    db_ = std::make_unique<grasp::OperationDb>(
+        grasp::OperationDb::load(sim::default_data_dir() + "/grasps.yaml"));
+    seq_ = load_sequence_config(test::cell_file(), backend_->cell_config());
+    pp_ = std::make_unique<PickPlace>(*backend_, *db_, seq_, backend_->cell_config(),
+                                      part_stable_up(backend_->cell_config()));
+    GraspCheckConfig gc;
+    if (const char* dir = std::getenv("TRACKPICK_TEST_FRAMES")) gc.frame_dir = dir;  // to look at the frames
+    checker_ = std::make_unique<GraspChecker>(make_grasp_checker(*backend_, gc));
+    std::string reason;
+    ASSERT_TRUE(pp_->go_initial(&reason)) << reason;
+  }
+
+  Shot pick(const char* type, int pose, double yaw, double yaw_error_deg) {
+    Shot s;
+    SimBackend& b = *backend_;
+    b.world().clear_platforms();
+    const int slot = b.world().spawn_part(
+        b.world().part_type_index(type), b.cell_config().conveyor.light_sensor_x_m, 0.0, yaw, pose);
+    EXPECT_GE(slot, 0);
+    s.slot = slot;
+    b.advance(1.0);
+    const TruePart before = true_part(b, slot);
+    EXPECT_EQ(before.phase, TruePart::Phase::on_belt);
+    pp_->set_grasp_yaw_error([yaw_error_deg](const std::string&) { return yaw_error_deg * kDeg; });
+    // the truth of the hold, taken where the checker looks
+    pp_->set_post_pick_hook([&](const PostPickContext& ctx) {
+      PostPickCheck c = (*checker_)(ctx);
+      const Pose T_tool_part_planned = ctx.T_base_tool_planned.inverse() * ctx.T_base_part;
+      const Pose T_tool_part_held = measured_tool(b).inverse() * true_part(b, slot).T_base_part;
+      const Eigen::Matrix3d R =
+          T_tool_part_held.linear() * T_tool_part_planned.linear().transpose();
+      s.true_skew_deg = std::atan2(R(1, 0), R(0, 0)) / kDeg;
+      return c;
+    });
+    s.out = pp_->run(type, before.T_base_part, pose);
+    b.advance(0.5);
+    const TruePart after = true_part(b, slot);
+    s.platform = after.platform;
+    s.phase_after = after.phase;
+    if (after.phase != TruePart::Phase::on_platform) {  // out of the way of the next shot
+      Pose park = Pose::Identity();
+      park.translation() = Eigen::Vector3d(-3.0 - 0.3 * slot, -3.0, 0.05);
+      b.world().place_part(slot, park);
+    }
+    if (after.phase == TruePart::Phase::on_platform)
+      s.placed_yaw_error_deg =
+          yaw_between_deg(after.T_base_part.linear(), s.out.T_base_part_placed.linear(), 2);
+    std::printf(
+        "%s pose %d yaw error %+.1f deg: true skew %+.2f deg, verdict %s, estimate %+.2f deg, "
+        "%s%s, corrected %d, "
+        "check %.1f ms, placed yaw error %+.2f deg, platform %d\n",
+        type, pose, yaw_error_deg, s.true_skew_deg, s.out.check.verdict.c_str(),
+        s.out.check.skew_estimate_rad / kDeg, s.out.success ? "placed" : to_string(s.out.failure),
+        s.out.reason.empty() ? "" : (": " + s.out.reason).c_str(), s.out.check.corrected,
+        s.out.check.calculation_ms, s.placed_yaw_error_deg, s.platform);
+    return s;
+  }
+
+  int platform_of(const char* type) const {
+    const PlaceSpot* spot = seq_.spot(type);
+    for (std::size_t k = 0; k < backend_->cell_config().platforms.size(); ++k)
+      if (spot && backend_->cell_config().platforms[k].name == spot->platform)
+        return static_cast<int>(k);
+    return -1;
+  }
+
+  std::unique_ptr<SimBackend> backend_;
+  std::unique_ptr<grasp::OperationDb> db_;
+  SequenceConfig seq_;
+  std::unique_ptr<PickPlace> pp_;
+  std::unique_ptr<GraspChecker> checker_;
+};
+
+TEST_F(GraspCheckOnSim, NormalGraspIsCorrectAndASkewedOneIsCorrected) {
+  for (const char* type : {"hexbar", "bracket"}) {
+    SCOPED_TRACE(type);
+    // a normal grasp: held as planned, classified correct, placed as planned
+    const Shot ok = pick(type, 0, 0.5, 0.0);
+    EXPECT_TRUE(ok.out.success) << ok.out.reason;
+    EXPECT_LT(std::abs(ok.true_skew_deg), 2.0);
+    EXPECT_EQ(ok.out.check.verdict, "correct");
+    EXPECT_FALSE(ok.out.check.corrected);
+    EXPECT_EQ(ok.platform, platform_of(type));
+    EXPECT_LT(std::abs(ok.placed_yaw_error_deg), 2.5);
+
+    // closing turned by 14 deg about the tool axis: the part stays skewed in the fingers
+    const Shot sk = pick(type, 0, 0.5, 14.0);
+    EXPECT_GE(std::abs(sk.true_skew_deg), 5.0) << "the injected yaw error did not skew the hold";
+    const std::string side = sk.true_skew_deg > 0 ? "skewed_cw" : "skewed_ccw";
+    EXPECT_EQ(sk.out.check.verdict, side);
+    EXPECT_TRUE(sk.out.check.corrected);
+    if (sk.out.failure == PickFailure::regrasp) {
+      // re-grasp: the part was put back on the belt
+      EXPECT_EQ(sk.phase_after, TruePart::Phase::on_belt);
+      std::string reason;
+      EXPECT_TRUE(pp_->go_initial(&reason)) << reason;
+    } else {
+      EXPECT_TRUE(sk.out.success) << sk.out.reason;
+      // measured: bracket held -14.3 deg, estimated -15.0 (placed 0.9 deg off); hexbar held
+      // -13.3 deg, estimated -18.3 (placed 6.0 deg off: the estimator's error on this frame is
+      // larger than its 1.75 deg LOO RMSE on the dataset, see docs/verifier.md)
+      EXPECT_NEAR(sk.out.check.skew_estimate_rad / kDeg, sk.true_skew_deg, 6.0);
+      EXPECT_EQ(sk.platform, platform_of(type));
+      // the yaw correction takes out most of the skew on the platform
+      EXPECT_LT(std::abs(sk.placed_yaw_error_deg), 0.5 * std::abs(sk.true_skew_deg))
+          << "skew held " << sk.true_skew_deg;
+    }
+  }
+  // each skew is a revision of its grasp (type x stable pose)
+  const auto& rev = checker_->revisions();
+  EXPECT_EQ(rev.average({"hexbar", 0}).count, 1);
+  EXPECT_EQ(rev.average({"bracket", 0}).count, 1);
+  EXPECT_EQ(rev.average({"hub", 0}).count, 0);
+  EXPECT_EQ(backend_->collisions(), 0);
+}
+
+TEST_F(GraspCheckOnSim, MissingWebcamFrameIsAVerdictNotACrash) {
+  auto* cam = dynamic_cast<sim::SimRgbCamera*>(&backend_->webcam());
+  ASSERT_NE(cam, nullptr);
+  hal::FaultPlan drop_all;
+  drop_all.drop_probability = 1.0;
+  cam->set_fault_plan(drop_all);
+  PostPickContext ctx;
+  ctx.type = "hexbar";
+  ctx.stable_pose = 0;
+  const double t0 = backend_->time_s();
+  const PostPickCheck c = (*checker_)(ctx);
+  EXPECT_EQ(c.verdict, "no webcam frame");
+  EXPECT_EQ(c.action, PostPickCheck::Action::place);
+  EXPECT_EQ(c.place_yaw_correction_rad, 0.0);
+  EXPECT_GE(backend_->time_s() - t0, 1.0);    // waited the frame timeout
+  EXPECT_FALSE(backend_->webcam().active());  // the webcam is off again
+
+  PickOutcome out;
+  out.check = c;
+  PartRecord rec;
+  RunSummary sum;
+  record_grasp_check(out, rec, sum);
+  EXPECT_EQ(rec.verification, "no webcam frame");
+  EXPECT_EQ(sum.failures["no webcam frame"], 1);
+  EXPECT_EQ(sum.verified_correct + sum.verified_skewed + sum.corrected, 0);
+}
+
+// the shipped verifier knows the grasps of the dataset's poses (and their class) only
+TEST(GraspCheckPoses, OnlyGraspsOfTheTrainedPoseClassAreLookedAt) {
+  const auto poses = verified_stable_poses(test::quiet_cell());
+  auto has = [&](const std::string& type, int pose) {
+    for (const auto& [t, list] : poses)
+      if (t == type) return std::find(list.begin(), list.end(), pose) != list.end();
+    return false;
+  };
+  EXPECT_TRUE(has("bracket", 0));
+  EXPECT_FALSE(has("bracket", 1));  // on its upright back: another view in the hand
+  EXPECT_TRUE(has("hexbar", 0));
+  EXPECT_TRUE(has("hexbar", 2));  // lying on another face: the same (hexagonal) view
+  EXPECT_TRUE(has("hub", 0));
+}
+
+}  // namespace
+}  // namespace trackpick::cell
