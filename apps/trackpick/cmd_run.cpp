@@ -57,6 +57,12 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
       ->capture_default_str();
   run->add_option("--belt-speed", opt.belt_speed_mps, "belt speed [m/s] (tracking scenarios; 0 = the cell file's)")
       ->capture_default_str();
+  run->add_flag("!--no-verify", opt.verify_grasps, "skip the wrist-webcam grasp check after each grasp");
+  run->add_option("--verifier-model", opt.verifier_model, "grasp verifier model (default data/verifier/grasp_verifier.model)");
+  run->add_flag("--webcam-frames", opt.webcam_frames, "save each grasp check's webcam frame to OUT/webcam/");
+  run->add_option("--grasp-yaw-error-deg", opt.grasp_yaw_error_deg,
+                  "fault injection: each grasp closes turned by a uniform error in +-DEG about the tool axis")
+      ->check(CLI::Range(0.0, 45.0));
   run->callback([] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
     const bool tty = ::isatty(STDERR_FILENO) != 0;
@@ -75,6 +81,7 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
     if (s.scenario != trackpick::cell::Scenario::static_fetch)
       std::printf("strategy %s, belt %.3f m/s, velocity ratio %.2f (max tool speed / belt speed)\n", s.strategy.c_str(),
                   s.belt_speed_mps, s.velocity_ratio);
+    std::printf("grasp check: %d correct, %d skewed, %d corrected\n", s.verified_correct, s.verified_skewed, s.corrected);
     for (const auto& [reason, n] : s.failures) std::printf("  failure: %s x%d\n", reason.c_str(), n);
     if (s.interrupted) std::printf("stopped early: %s\n", s.stop_reason.c_str());
     for (const auto& w : art.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());

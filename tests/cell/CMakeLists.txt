@@ -10,3 +10,4 @@ trackpick_test(cell_belt_transport_test SOURCES belt_transport_test.cpp DEPS tra
 trackpick_test(cell_hand_guide_test SOURCES hand_guide_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
 trackpick_test(cell_track_target_test SOURCES track_target_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
 trackpick_test(cell_tools_test SOURCES tools_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
+trackpick_test(cell_grasp_check_test SOURCES grasp_check_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <fstream>
 #include <system_error>
 #include <unistd.h>
@@ -112,7 +113,9 @@ std::string summary_json(const RunSummary& s) {
                      {"arrival_s", p.arrival_s},
                      {"cycle_s", p.cycle_s},
                      {"recognition_ms", p.recognition_ms},
-                     {"verification", p.verification}});
+                     {"verification", p.verification},
+                     {"verification_skew_deg", std::isfinite(p.verification_skew_deg) ? nlohmann::json(p.verification_skew_deg) : nlohmann::json(nullptr)},
+                     {"corrected", p.corrected}});
     if (tracking) {
       parts.back()["peak_tool_speed_mps"] = optional_number(p.peak_tool_speed_mps);
       parts.back()["grasp_travel_m"] = optional_number(p.grasp_travel_m);

@@ -29,6 +29,10 @@ struct RunOptions {
   /// Tracking scenarios: interception strategy and belt speed [m/s] (0: the cell file's).
   std::string strategy = "rendezvous";
   double belt_speed_mps = 0.0;
+  bool verify_grasps = true;   ///< grasp check after every grasp (issue #9; shipped verifier model)
+  std::string verifier_model;  ///< "" → data/verifier/grasp_verifier.model (and its .skew)
+  bool webcam_frames = false;  ///< save every grasp check's webcam frame to OUT/webcam/
+  double grasp_yaw_error_deg = 0.0;  ///< fault injection: every grasp closes turned by U(-x, x) deg
 };
 
 /// What the run left behind.
