@@ -7,7 +7,7 @@ robot:
   file: robot/iceira_arm_one.yaml   # the one arm description (libs/robot); "" = a gantry carrier holds the gripper
   rotor_inertia_kgm2: 0.0       # reflected motor inertia off: the robot model has none (RE50 rotor ~5.4e-5, maxon catalogue)
 carrier:
-  home: [0.0, 0.42, 0.45]       # tool centre at home [m], above the belt (assumed)
+  home: [0.0, 0.42, 0.55]       # tool centre at home [m], above the belt (assumed)
   mass_kg: 4.0                  # assumed
 parts:
   directory: parts              # written by `trackpick sim parts`
@@ -15,8 +15,8 @@ parts:
 conveyor:
   length_m: 1.0                 # §7.2: "the distance on the conveyor is only 1 meter"
   width_m: 0.30                 # assumed
-  top_height_m: 0.20            # assumed: the floor-mounted arm reaches 0.13-0.23 m above it with the tool pointing down
-                                # (joint 6 +-100 deg caps the tool-down height at 0.33-0.43 m over the belt; tracking needs the room)
+  top_height_m: 0.30            # assumed: the floor-mounted arm reaches 0.03-0.13 m above it with the tool pointing down
+                                # (joint 6 +-100 deg caps the tool-down height at 0.33-0.43 m over the belt)
   center_xy: [0.0, 0.42]        # belt centre in front of the robot base (assumed)
   max_speed_mps: 0.5            # issue #4: 0-0.5 m/s
   initial_speed_mps: 0.08       # assumed default
@@ -41,8 +41,8 @@ gripper:                        # Robotiq 3-finger (§4.1.3, Table 4-4)
 cameras:
   kinect:                       # eye to hand, beside the conveyor (Fig. 6.1), looking at the working area
     mount: world
-    position: [-0.10, 1.07, 0.80]
-    look_at: [-0.12, 0.42, 0.20]   # the same view of the belt as before the belt was lowered by 0.10 m
+    position: [-0.10, 1.07, 0.90]
+    look_at: [-0.12, 0.42, 0.30]
     fovy_deg: 43.0              # Kinect v1 57 x 43 deg; square pixels give 55.5 deg horizontal
     width: 640
     height: 480
@@ -67,17 +67,17 @@ cameras:
   overview:                     # for videos
     mount: world
     position: [1.55, -1.20, 1.45]
-    look_at: [-0.05, 0.10, 0.30]
+    look_at: [-0.05, 0.10, 0.40]
     fovy_deg: 45.0
     width: 1280
     height: 720
     rate_hz: 30.0
 platforms:                      # two place platforms (thesis §7, Fig. 7.1)
   - name: platform_a
-    center: [-0.45, -0.25, 0.15]
+    center: [-0.45, -0.25, 0.25]
     size_xy: [0.25, 0.25]
   - name: platform_b
-    center: [0.45, -0.25, 0.15]
+    center: [0.45, -0.25, 0.25]
     size_xy: [0.25, 0.25]
 spawner:
   enabled: true

@@ -72,7 +72,7 @@ TEST(CellConfig, NonNumberAndNanAreRefused) {
 TEST(CellConfig, CrossFieldAndCountChecks) {
   EXPECT_NE(load_with("entry_x_m: -0.42", "entry_x_m: -0.10").find("spawner.entry_x_m"), std::string::npos);
   EXPECT_NE(load_with("mount: flange", "mount: world").find("cameras.webcam.mount"), std::string::npos);
-  const auto e = load_with("  - name: platform_b\n    center: [0.45, -0.25, 0.15]\n    size_xy: [0.25, 0.25]\n", "");
+  const auto e = load_with("  - name: platform_b\n    center: [0.45, -0.25, 0.25]\n    size_xy: [0.25, 0.25]\n", "");
   EXPECT_NE(e.find("two place platforms"), std::string::npos) << e;
   EXPECT_NE(load_with("x_m: -0.15", "x_m: -0.65").find("conveyor.light_sensor.x_m"), std::string::npos);
 }
