@@ -17,7 +17,10 @@
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/grasp/operation_db.hpp"
+#include "trackpick/control/motion_skills.hpp"
+#include "trackpick/control/safety.hpp"
 #include "trackpick/robot/model.hpp"
+#include "trackpick/sim/gripper_geometry.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -29,13 +32,22 @@ struct Case {
 
 class PickPlaceOnSim : public ::testing::TestWithParam<Case> {};
 
+// the quiet cell (no feeder, belt stopped) with the shipped operation database and sequence
+struct PickCell {
+  sim::CellConfig cell = test::quiet_cell();
+  SimBackend b{cell, test::options()};
+  grasp::OperationDb db = grasp::OperationDb::load(sim::default_data_dir() + "/grasps.yaml");
+  SequenceConfig seq = load_sequence_config(test::cell_file(), b.cell_config());
+  PickPlace pp{b, db, seq, b.cell_config(), part_stable_up(b.cell_config())};
+};
+
 TEST_P(PickPlaceOnSim, PicksFromTheStoppedBeltAndPlacesOnItsPlatform) {
   const Case c = GetParam();
-  const sim::CellConfig cell = test::quiet_cell();
-  SimBackend b(cell, test::options());
-  const grasp::OperationDb db = grasp::OperationDb::load(sim::default_data_dir() + "/grasps.yaml");
-  const SequenceConfig seq = load_sequence_config(test::cell_file(), b.cell_config());
-  PickPlace pp(b, db, seq, b.cell_config(), part_stable_up(b.cell_config()));
+  PickCell pc;
+  const sim::CellConfig& cell = pc.cell;
+  SimBackend& b = pc.b;
+  const SequenceConfig& seq = pc.seq;
+  PickPlace& pp = pc.pp;
   std::string reason;
   ASSERT_TRUE(pp.go_initial(&reason)) << reason;
   const int type = b.world().part_type_index(c.type);
@@ -88,6 +100,96 @@ TEST_P(PickPlaceOnSim, PicksFromTheStoppedBeltAndPlacesOnItsPlatform) {
   }
   EXPECT_EQ(b.collisions(), 0);
   for (const auto& e : b.collision_events()) std::printf("collision at %.3f s: %s - %s\n", e.t_s, e.arm_body.c_str(), e.other.c_str());
+}
+
+// A safety stop with the fingers pressed onto a conveyor rail (the seed-1 50-part run stopped
+// like this at a bracket near the rail): the recovery resets the core, lifts the tool straight
+// off the rail and brings the arm home; the core is then ready for the next part.
+TEST(PickPlaceRecovery, AStopWithTheFingersOnARailIsRecoveredAndTheArmGetsHome) {
+  PickCell pc;
+  const sim::CellConfig& cell = pc.cell;
+  SimBackend& b = pc.b;
+  const SequenceConfig& seq = pc.seq;
+  PickPlace& pp = pc.pp;
+  std::string reason;
+  ASSERT_TRUE(pp.go_initial(&reason)) << reason;
+  // tool down over the near rail, pads 15 mm below the rail top
+  const Pose T_base_world = b.model().T_world_base.inverse();
+  const sim::OrientedBox rail = sim::rail_boxes(cell.conveyor).front();
+  ASSERT_EQ(rail.name, "rail_near");
+  const Eigen::Vector3d top = T_base_world * (rail.T.translation() + Eigen::Vector3d(cell.conveyor.light_sensor_x_m, 0, rail.half.z()));
+  const control::RobotState s0 = b.core().state();
+  Pose T = Pose::Identity();
+  T.linear() = Eigen::Quaterniond(s0.tool_quaternion[0], s0.tool_quaternion[1], s0.tool_quaternion[2], s0.tool_quaternion[3])
+                   .normalized()
+                   .toRotationMatrix();
+  const control::JointMotionLimits limits = control::JointMotionLimits::from_model(b.model());
+  T.translation() = top + Eigen::Vector3d(0, 0, 0.06);
+  control::CartesianMove above(limits);
+  ASSERT_TRUE(above.set_target(T, 0.5)) << above.error();
+  ASSERT_EQ(b.run_skill(above, 20.0), control::SkillStatus::done);
+  T.translation() = top + Eigen::Vector3d(0, 0, 0.005);
+  control::CartesianMove press(limits);
+  ASSERT_TRUE(press.set_target(T, 0.3)) << press.error();
+  (void)b.run_skill(press, 10.0);
+  b.advance(0.5);
+  ASSERT_EQ(b.core().core_state(), control::CoreState::fault) << "pressing onto the rail did not stop the arm";
+  ASSERT_GT(b.collisions(), 0);
+  const int contacts_at_stop = b.collisions();
+  EXPECT_TRUE(pp.recover_from_stop(0.08, &reason)) << reason;
+  EXPECT_EQ(b.core().core_state(), control::CoreState::idle);
+  EXPECT_EQ(b.core().faults(), 0u) << control::describe_safety_flags(b.core().faults());
+  const control::RobotState s1 = b.core().state();
+  for (int i = 0; i < control::kDof; ++i) EXPECT_NEAR(s1.q[i], seq.initial_q[i], 2e-3) << "joint " << i + 1;
+  EXPECT_LE(b.collisions(), contacts_at_stop) << "the recovery dragged the fingers through something";
+  EXPECT_TRUE(pp.go_initial(&reason)) << reason;  // ready for the next part
+}
+
+// A bracket on its side at the edge of the feeder's lateral range: with the taught grasp the open
+// scissor fingers would land on a rail (this stopped the seed-1 50-part run). The planner turns
+// the grasp about its approach axis or narrows the opening where that clears the rail, and
+// refuses (no motion, no contact) where nothing does; both cases are from bench/cell/pick_sweep.
+TEST(PickPlaceRails, APartNextToARailIsPickedWithTheFingersClearOfItOrRefused) {
+  PickCell pc;
+  const sim::CellConfig& cell = pc.cell;
+  SimBackend& b = pc.b;
+  PickPlace& pp = pc.pp;
+  std::string reason;
+  ASSERT_TRUE(pp.go_initial(&reason)) << reason;
+  const int type = b.world().part_type_index("bracket");
+  struct Spot {
+    double lateral, yaw_deg;
+    bool pickable;
+  };
+  for (const Spot sp : {Spot{0.05, -120.0, true}, Spot{-0.05, 0.0, false}}) {
+    SCOPED_TRACE("lateral " + std::to_string(sp.lateral) + " yaw " + std::to_string(sp.yaw_deg));
+    b.world().clear_platforms();
+    const int slot = b.world().spawn_part(type, cell.conveyor.light_sensor_x_m, sp.lateral, sp.yaw_deg * M_PI / 180, 3);
+    ASSERT_GE(slot, 0);
+    b.advance(1.0);
+    TruePart before;
+    for (const TruePart& p : b.parts())
+      if (p.id == slot) before = p;
+    ASSERT_EQ(before.phase, TruePart::Phase::on_belt);
+    bool clear = false;
+    double opening = 0;
+    const grasp::GraspChoice choice = pp.select_grasp("bracket", before.T_base_part, -1, &clear, &opening);
+    ASSERT_NE(choice.grasp, nullptr);
+    const int contacts = b.collisions();
+    const PickOutcome o = pp.run("bracket", before.T_base_part);
+    EXPECT_EQ(clear, sp.pickable);
+    if (sp.pickable) {
+      EXPECT_TRUE(pp.fingers_clear_of_rails(choice, opening));
+      EXPECT_GE(opening, pp.min_opening("bracket", choice, before.T_base_part) - 1e-9);
+      EXPECT_TRUE(o.success) << to_string(o.failure) << ": " << o.reason;
+    } else {
+      EXPECT_FALSE(o.success);
+      EXPECT_EQ(o.failure, PickFailure::unreachable) << o.reason;
+      EXPECT_EQ(o.reached, PickStep::none);  // the refused part stays for the belt (the last case)
+    }
+    EXPECT_EQ(b.collisions(), contacts);
+    EXPECT_EQ(b.core().faults(), 0u) << control::describe_safety_flags(b.core().faults());
+  }
 }
 
 std::string case_name(const ::testing::TestParamInfo<Case>& info) {

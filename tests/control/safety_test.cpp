@@ -54,6 +54,36 @@ tc::SafetyInput upright() {
 
 }  // namespace
 
+// After a stop that left a joint past its soft limit (margin 0.01 before the limit 2), a reset
+// lets it stay and move back in, never further out; once back in range the limit is whole again.
+TEST(Safety, AResetAllowsAnOverrunJointOnlyBackIntoRange) {
+  tc::SafetyMonitor mon(config());
+  auto in = upright();
+  in.meas.q[2] = 1.996;
+  in.meas.q[4] = -1.997;
+  EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+  mon.allow_overrun(in.meas.q);
+  EXPECT_EQ(mon.check(in).flags, 0u);
+  in.meas.q[2] = 2.001;  // further out, past the hard limit (the 0.5 deg slack ends there)
+  EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+  in.meas.q[2] = 1.993;  // back in, still past the soft limit
+  EXPECT_EQ(mon.check(in).flags, 0u);
+  in.meas.q[4] = -2.0005;  // further out, past the hard limit
+  EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+  in.meas.q[4] = -1.9;  // back in range: the allowance ends
+  in.meas.q[2] = 1.9;
+  EXPECT_EQ(mon.check(in).flags, 0u);
+  in.meas.q[2] = 1.993;
+  const auto r = mon.check(in);
+  EXPECT_EQ(r.flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+  EXPECT_EQ(r.joint, 2);
+  // a reset with every joint in range grants nothing
+  in = upright();
+  mon.allow_overrun(in.meas.q);
+  in.meas.q[1] = 1.995;
+  EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+}
+
 TEST(Safety, HealthyStateRaisesNothing) {
   tc::SafetyMonitor mon(config());
   const auto r = mon.check(upright());

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "sim_test_util.hpp"
+#include "trackpick/sim/gripper_geometry.hpp"
 #include "trackpick/sim/hold.hpp"
 #include "trackpick/sim/world.hpp"
 
@@ -171,6 +172,49 @@ TEST(Gripper, ModesSetTheFingerSpreadAndClosingWithoutObjectIsNotADetection) {
   EXPECT_LT(rig.w.gripper_joints()[0], 1e-3);
   EXPECT_GT(rig.w.gripper_joints()[2], 0.075);
   EXPECT_NEAR(rig.w.gripper_status().opening_m, 2 * (0.07 - cfg.gripper.pad_width_m / 2), 3e-3);
+}
+
+// The shared geometry (what planners check the open fingers against) is the simulated one: the
+// pads MuJoCo collides sit where finger_boxes() puts them for every mode and opening, and the
+// rails are rail_boxes().
+TEST(Gripper, SharedFingerAndRailGeometryMatchesTheSimulatedBodies) {
+  const CellConfig cfg = test::quiet_cell();
+  Rig rig(cfg);
+  GripperGeometry g;
+  if (cfg.carrier.tool_depth_m > 0) g.tcp = cfg.carrier.tool_depth_m;
+  for (const hal::GripperMode mode : {hal::GripperMode::kBasic, hal::GripperMode::kWide, hal::GripperMode::kPinch, hal::GripperMode::kScissor}) {
+    for (const std::uint8_t pos : {std::uint8_t{0}, std::uint8_t{90}, std::uint8_t{170}}) {
+      SCOPED_TRACE("mode " + std::to_string(static_cast<int>(mode)) + " position " + std::to_string(pos));
+      rig.grip(pos, mode);
+      rig.wait(1.5);
+      const FingerJoints q = finger_targets(cfg.gripper, g, mode, hal::gripper_opening_m(pos));
+      const Pose T_tool = rig.w.T_world_tool();
+      int pads = 0;
+      for (const OrientedBox& b : finger_boxes(cfg.gripper, g, q)) {
+        if (b.name.rfind("pad_", 0) != 0) continue;
+        Pose T_sim;
+        ASSERT_TRUE(rig.w.geom_pose(b.name, T_sim)) << b.name;
+        EXPECT_LT(((T_tool * b.T).translation() - T_sim.translation()).norm(), 1.5e-3) << b.name;
+        ++pads;
+      }
+      EXPECT_EQ(pads, 3);
+    }
+  }
+  for (const OrientedBox& r : rail_boxes(cfg.conveyor)) {
+    Pose T_sim;
+    ASSERT_TRUE(rig.w.geom_pose(r.name, T_sim)) << r.name;
+    EXPECT_LT((r.T.translation() - T_sim.translation()).norm(), 1e-9) << r.name;
+  }
+  // the overlap test itself: a pad against a rail, touching, apart, and apart by less than a margin
+  OrientedBox a, b;
+  a.half = b.half = Eigen::Vector3d(0.01, 0.01, 0.01);
+  b.T = Eigen::Translation3d(0.019, 0, 0) * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ());
+  EXPECT_TRUE(boxes_overlap(a, b, 0.0));
+  b.T = Eigen::Translation3d(0.025, 0.0, 0.0);
+  EXPECT_FALSE(boxes_overlap(a, b, 0.0));
+  EXPECT_TRUE(boxes_overlap(a, b, 0.006));
+  b.T = Eigen::Translation3d(0.03, 0.03, 0.0) * Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ());
+  EXPECT_FALSE(boxes_overlap(a, b, 0.0));  // turned, apart along the diagonal
 }
 
 TEST(Gripper, UnactivatedGripperDoesNotMove) {

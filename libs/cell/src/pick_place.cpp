@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "trackpick/common/config.hpp"
 #include "trackpick/common/error.hpp"
@@ -185,7 +186,21 @@ std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_stable_up
 
 PickPlace::PickPlace(CellBackend& backend, const grasp::OperationDb& db, SequenceConfig config, const sim::CellConfig& cell,
                      std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_part)
-    : backend_(backend), db_(db), config_(std::move(config)), cell_(cell), stable_up_(std::move(stable_up_part)) {}
+    : backend_(backend), db_(db), config_(std::move(config)), cell_(cell), stable_up_(std::move(stable_up_part)) {
+  // the sim gripper's pad centres sit at the robot's tool point (sim/mjcf.cpp does the same)
+  const Pose& F = backend_.model().T_flange_tool;
+  gripper_geometry_.tcp = (F.rotation().transpose() * F.translation()).z();
+  const Pose T_base_world = backend_.model().T_world_base.inverse();
+  for (sim::OrientedBox r : sim::rail_boxes(cell_.conveyor)) {
+    r.T = T_base_world * r.T;
+    rails_base_.push_back(r);
+  }
+  for (const auto& p : sim::load_parts((std::filesystem::path(cell_.data_dir) / cell_.parts_dir).string())) {
+    std::vector<Eigen::Vector3d> v;
+    for (const auto& x : sim::part_mesh(p, 24).vertices) v.push_back(x.cast<double>());
+    part_vertices_.emplace_back(p.name, std::move(v));
+  }
+}
 
 namespace {
 
@@ -291,7 +306,7 @@ bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice
   c.corrected = true;
   if (!r.line(choice.T_tool, "re-grasp: put back")) return false;
   control::GripperAction open(r.b.gripper(), kGripperTimeout);
-  (void)open.set_opening(choice.grasp->opening_m, mode, choice.grasp->force_n);
+  (void)open.set_opening(out.opening_m > 0 ? out.opening_m : choice.grasp->opening_m, mode, choice.grasp->force_n);
   if (!r.gripper(open, "re-grasp: open")) return false;
   if (!r.line(choice.T_pre, "re-grasp: retreat")) return false;
   out.failure = PickFailure::regrasp;
@@ -326,6 +341,47 @@ bool PickPlace::go_initial(std::string* reason) {
   return ok;
 }
 
+bool PickPlace::lift(double dz_m, std::string* reason) {
+  PickOutcome o;
+  Runner r(backend_, config_, o);
+  Pose T = measured_tool(backend_);
+  T.translation().z() += dz_m;
+  const bool ok = r.line(T, "lift");
+  if (!ok && reason) *reason = o.reason;
+  return ok;
+}
+
+bool PickPlace::recover_from_stop(double lift_m, std::string* reason) {
+  auto& core = backend_.core();
+  auto reset = [&] {
+    for (int i = 0; i < 20 && core.core_state() != control::CoreState::idle; ++i) {
+      core.reset();
+      backend_.advance(0.05);
+    }
+    return core.core_state() == control::CoreState::idle;
+  };
+  if (!reset()) {
+    if (reason) *reason = "the fault does not clear (" + control::describe_safety_flags(core.faults()) + ")";
+    return false;
+  }
+  // a stop near the belt may leave a finger against a rail or the part: first straight up, then
+  // the joint-space move home (which would otherwise drag the fingers through what they touch)
+  std::string why;
+  if (!lift(lift_m, &why)) {
+    spdlog::warn("lifting the tool after the stop failed: {}", why);
+    if (!reset()) {
+      if (reason) *reason = "the fault after the lift does not clear (" + control::describe_safety_flags(core.faults()) + ")";
+      return false;
+    }
+  }
+  if (!go_initial(&why)) {
+    if (reason) *reason = why;
+    (void)reset();
+    return false;
+  }
+  return true;
+}
+
 Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part,
                            double extra_yaw_rad) const {
   const PlaceSpot* s = config_.spot(type);
@@ -352,10 +408,17 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
   const Pose T_base_part = with_yaw_error(type, T_base_part_seen, stable_pose, out);
   const double t0 = backend_.time_s();
   Runner r(backend_, config_, out);
-  const grasp::GraspChoice choice = select_grasp(type, T_base_part, stable_pose);
+  bool clear = true;
+  const grasp::GraspChoice choice = select_grasp(type, T_base_part, stable_pose, &clear, &out.opening_m);
   if (!choice.grasp) {
     out.failure = PickFailure::no_grasp;
     out.reason = "no grasp for " + type + (stable_pose >= 0 ? " stable pose " + std::to_string(stable_pose) : std::string());
+    return out;
+  }
+  if (!clear) {
+    out.failure = PickFailure::unreachable;
+    out.reason = "every equivalent grasp brings an open finger within " + fmt::format("{:.0f}", config_.finger_clearance_m * 1000) +
+                 " mm of a conveyor rail";
     return out;
   }
   out.stable_pose = choice.grasp->stable_pose;
@@ -369,7 +432,7 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
   out.reached = PickStep::pre_pick;
   {
     control::GripperAction open(backend_.gripper(), kGripperTimeout);
-    if (!open.set_opening(g.opening_m, mode, g.force_n)) {
+    if (!open.set_opening(out.opening_m, mode, g.force_n)) {
       out.failure = PickFailure::gripper_failed;
       out.reason = std::string("pre-pick open: ") + open.error();
       return out;
@@ -394,7 +457,7 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
     out.reason = "the gripper closed on nothing";
     // leave the gripper open for the retry
     control::GripperAction open(backend_.gripper(), kGripperTimeout);
-    if (open.set_opening(g.opening_m, mode, g.force_n)) (void)r.gripper(open, "reopen");
+    if (open.set_opening(out.opening_m, mode, g.force_n)) (void)r.gripper(open, "reopen");
     out.pick_duration_s = backend_.time_s() - t0;
     return out;
   }
@@ -409,7 +472,42 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
   return out;
 }
 
-grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& T_base_part, int stable_pose) const {
+double PickPlace::min_opening(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
+  if (!choice.grasp) return 0.0;
+  const auto it = std::find_if(part_vertices_.begin(), part_vertices_.end(), [&](const auto& e) { return e.first == type; });
+  if (it == part_vertices_.end()) return 0.0;
+  const int axis = choice.grasp->mode == grasp::GraspMode::scissor ? 1 : 0;  // the closing axis of the tool
+  const Pose T_tool_part = choice.T_tool.inverse() * T_base_part;
+  const double band = cell_.gripper.pad_length_m / 2 + config_.part_clearance_m;  // below the pads' lower end: free
+  double half = 0.0;
+  for (const Eigen::Vector3d& v : it->second) {
+    const Eigen::Vector3d p = T_tool_part * v;
+    if (p.z() <= band) half = std::max(half, std::abs(p[axis]));
+  }
+  return 2.0 * (half + config_.part_clearance_m);
+}
+
+bool PickPlace::fingers_clear_of_rails(const grasp::GraspChoice& choice, double opening_m) const {
+  if (!choice.grasp) return true;
+  const sim::FingerJoints q = sim::finger_targets(cell_.gripper, gripper_geometry_, hal_mode(choice.grasp->mode), opening_m);
+  const std::vector<sim::OrientedBox> fingers = sim::finger_boxes(cell_.gripper, gripper_geometry_, q);
+  constexpr int kSamples = 6;  // the rails are 15 mm proud of the belt: the lower end matters
+  for (int k = 0; k <= kSamples; ++k) {
+    Pose T = choice.T_tool;
+    const double s = static_cast<double>(k) / kSamples;
+    T.translation() = (1 - s) * choice.T_pre.translation() + s * choice.T_tool.translation();
+    for (const sim::OrientedBox& f : fingers) {
+      sim::OrientedBox fb = f;
+      fb.T = T * f.T;
+      for (const sim::OrientedBox& r : rails_base_)
+        if (sim::boxes_overlap(r, fb, config_.finger_clearance_m)) return false;
+    }
+  }
+  return true;
+}
+
+grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& T_base_part, int stable_pose, bool* fingers_clear,
+                                           double* opening_m) const {
   const Eigen::Matrix3d R_now = measured_tool(backend_).linear();
   grasp::GraspChoice choice;
   if (stable_pose >= 0) {
@@ -418,6 +516,27 @@ grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& 
     for (const auto& [name, ups] : stable_up_)
       if (name == type) choice = db_.select(type, T_base_part, ups, R_now);
   }
+  if (fingers_clear) *fingers_clear = true;
+  if (opening_m) *opening_m = choice.grasp ? choice.grasp->opening_m : 0.0;
+  if (!choice.grasp || fingers_clear_of_rails(choice, choice.grasp->opening_m)) return choice;
+  // a part near a rail: an equivalent grasp turned about the approach axis (the single finger A
+  // on the belt's side rather than over the rail), or a narrower opening that still clears the
+  // part, may keep the open fingers off the rail
+  const double taught = choice.grasp->opening_m;
+  for (const bool narrow : {false, true}) {
+    for (const grasp::GraspChoice& c : grasp::OperationDb::equivalents(choice, R_now)) {
+      const double lo = narrow ? std::max(min_opening(type, c, T_base_part), hal::kGripperMinWidthM) : taught;
+      for (double w = narrow ? taught - 0.005 : taught; w >= lo - 1e-9; w -= 0.005) {
+        if (!fingers_clear_of_rails(c, w)) continue;
+        const double err = choice.stable_pose_error_rad;
+        choice = c;
+        choice.stable_pose_error_rad = err;
+        if (opening_m) *opening_m = w;
+        return choice;
+      }
+    }
+  }
+  if (fingers_clear) *fingers_clear = false;
   return choice;
 }
 

@@ -77,7 +77,8 @@ StaticCell::Look StaticCell::look(PartRecord& rec, perception::Detection& det) {
       best_any_d = dist;
       best_any = &d;
     }
-    if (d.type == "unknown" || d.model_index < 0 || d.confidence < config_.min_confidence) continue;
+    // the recognizer already reports a detection below its confidence threshold as "unknown"
+    if (d.type == "unknown" || d.model_index < 0) continue;
     if (dist < best_d) {
       best_d = dist;
       best = &d;
@@ -107,14 +108,9 @@ void StaticCell::log_falls() {
 
 void StaticCell::recover_from_safety_stop(RunSummary& summary) {
   ++summary.safety_stops;
-  auto& core = backend_.core();
-  spdlog::warn("safety stop (faults 0x{:x}); resetting", core.faults());
-  for (int i = 0; i < 20 && core.core_state() != control::CoreState::idle; ++i) {
-    core.reset();
-    backend_.advance(0.05);
-  }
+  spdlog::warn("safety stop (faults 0x{:x}); resetting", backend_.core().faults());
   std::string why;
-  if (!pick_place_.go_initial(&why)) spdlog::warn("back to the initial point after the stop failed: {}", why);
+  if (!pick_place_.recover_from_stop(config_.recovery_lift_m, &why)) spdlog::warn("recovery after the safety stop failed: {}", why);
 }
 
 void StaticCell::restart_belt_and_clear_beam(RunSummary& summary) {

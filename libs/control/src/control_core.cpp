@@ -133,7 +133,10 @@ bool ControlCore::start(ActiveSkill& skill) {
 }
 
 void ControlCore::request_stop() noexcept { stop_request_.store(true, std::memory_order_release); }
-void ControlCore::reset() noexcept { reset_request_.store(true, std::memory_order_release); }
+void ControlCore::reset() noexcept {
+  resets_.fetch_add(1, std::memory_order_acq_rel);
+  reset_request_.store(true, std::memory_order_release);
+}
 
 RobotState ControlCore::state() noexcept {
   (void)to_app_.read(app_state_);
@@ -156,6 +159,15 @@ void ControlCore::report_safety(const SafetyReport& report) noexcept {
 void ControlCore::on_overrun_fault(std::uint32_t) noexcept { raise_fault(kOverrun); }
 
 void ControlCore::latch(std::uint32_t flags) noexcept { latched_ |= flags; }
+
+void ControlCore::hold_measured(const SkillContext& ctx) noexcept {
+  ref_.q = meas_.q;
+  ref_.qd.setZero();
+  ref_.qdd.setZero();
+  active_ = hold_skill_.get();
+  (void)active_->start(ctx);
+  controller_.reset();
+}
 
 void ControlCore::switch_to(ActiveSkill& skill, const SkillContext& ctx) noexcept {
   if (active_ != nullptr && active_ != hold_skill_.get() && active_ != &skill) {
@@ -206,19 +218,17 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
   ctx.kinematics = &kin_;
 
   if (!initialized_) {
-    // first cycle: hold where the arm is
-    ref_.q = meas_.q;
-    ref_.qd.setZero();
-    ref_.qdd.setZero();
-    active_ = hold_skill_.get();
-    (void)active_->start(ctx);
-    controller_.reset();
+    hold_measured(ctx);  // first cycle: hold where the arm is
     initialized_ = true;
   }
 
   // 2. faults raised by other threads; requests of the application
   latch(pending_faults_.exchange(0, std::memory_order_acq_rel));
   if (reset_request_.exchange(false, std::memory_order_acq_rel) && state_ == CoreState::fault) {
+    // the servo comes back on where the arm IS: a stop that ended pressed against an obstacle
+    // (the reference inside it) would otherwise keep the drives saturated, and the torque check
+    // failing, for ever; holding the measured position ends the push, so a later reset succeeds
+    hold_measured(ctx);
     if (passive_faults_now_.load(std::memory_order_acquire) == 0) {
       latched_ = 0;
       state_ = CoreState::idle;
@@ -384,6 +394,10 @@ void PassiveSkills::passive_tick(std::int64_t) noexcept {
     core_.report_safety(safety_.check(input_));  // reports invalid_state
     return;
   }
+  // a reset of a stop that left a joint past its soft limit: it may be moved back in
+  const std::uint32_t resets = core_.reset_count();
+  if (resets != resets_seen_ && core_.core_state() == CoreState::fault) safety_.allow_overrun(q);
+  resets_seen_ = resets;
   kin_.arm_points_at(q, input_.points);
   // stopping course: where each joint ends when braking at its deceleration limit
   const JointVector& dec = core_.config().stop_deceleration;

@@ -1,5 +1,6 @@
 #include "trackpick/control/safety.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "trackpick/common/config.hpp"
@@ -190,6 +191,23 @@ void SafetyMonitor::check_geometry(const ArmPoints& pts, bool predicted, SafetyR
   }
 }
 
+void SafetyMonitor::allow_overrun(const JointVector& q) noexcept {
+  const auto& c = config_;
+  constexpr double kSlack = 0.5 * M_PI / 180;
+  for (int i = 0; i < kDof; ++i) {
+    if (!std::isfinite(q[i])) continue;
+    const double lo = c.q_lower[i] + c.position_margin, hi = c.q_upper[i] - c.position_margin;
+    if (q[i] < lo && q[i] > c.q_lower[i]) {
+      overrun_[0][i] = true;
+      overrun_lo_[i] = std::max(c.q_lower[i], q[i] - kSlack);
+    }
+    if (q[i] > hi && q[i] < c.q_upper[i]) {
+      overrun_[1][i] = true;
+      overrun_hi_[i] = std::min(c.q_upper[i], q[i] + kSlack);
+    }
+  }
+}
+
 SafetyReport SafetyMonitor::check(const SafetyInput& in) noexcept {
   SafetyReport r;
   auto joint_fault = [&r](std::uint32_t flag, int joint, double value, double limit) {
@@ -207,7 +225,15 @@ SafetyReport SafetyMonitor::check(const SafetyInput& in) noexcept {
   }
   const auto& c = config_;
   for (int i = 0; i < kDof; ++i) {
-    const double lo = c.q_lower[i] + c.position_margin, hi = c.q_upper[i] - c.position_margin;
+    double lo = c.q_lower[i] + c.position_margin, hi = c.q_upper[i] - c.position_margin;
+    if (overrun_[0][i]) {
+      if (m.q[i] >= lo) overrun_[0][i] = false;  // back in range: the allowance ends
+      else lo = overrun_lo_[i];
+    }
+    if (overrun_[1][i]) {
+      if (m.q[i] <= hi) overrun_[1][i] = false;
+      else hi = overrun_hi_[i];
+    }
     if (m.q[i] < lo) joint_fault(kPositionLimit, i, m.q[i], lo);
     if (m.q[i] > hi) joint_fault(kPositionLimit, i, m.q[i], hi);
     const double vmax = c.v_max[i] * (1 + c.velocity_tolerance);

@@ -1,5 +1,6 @@
 #include "trackpick/grasp/operation_db.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
@@ -103,6 +104,24 @@ GraspChoice OperationDb::select(const std::string& type, int stable_pose, const 
   c.T_tool = closest_equivalent(*c.grasp, T_part, R_tool_now, &c.wrist_rotation_rad);
   c.T_pre = c.T_tool * Eigen::Translation3d(0, 0, -c.grasp->approach_m);
   return c;
+}
+
+std::vector<GraspChoice> OperationDb::equivalents(const GraspChoice& choice, const Eigen::Matrix3d& R_tool_now) {
+  std::vector<GraspChoice> out;
+  if (!choice.grasp) return out;
+  const Grasp& g = *choice.grasp;
+  // the closest one first (select()'s choice), then the other rotations about the approach axis
+  const int n = g.symmetry_order == 0 ? 12 : g.symmetry_order;
+  for (int k = 0; k < n; ++k) {
+    GraspChoice c = choice;
+    c.T_tool.linear() = choice.T_tool.linear() * Eigen::AngleAxisd(2.0 * M_PI * k / n, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    c.T_pre = c.T_tool * Eigen::Translation3d(0, 0, -g.approach_m);
+    c.wrist_rotation_rad = Eigen::AngleAxisd(R_tool_now.transpose() * c.T_tool.linear()).angle();
+    out.push_back(c);
+  }
+  std::stable_sort(out.begin() + 1, out.end(),
+                   [](const GraspChoice& a, const GraspChoice& b) { return a.wrist_rotation_rad < b.wrist_rotation_rad; });
+  return out;
 }
 
 GraspChoice OperationDb::select(const std::string& type, const Pose& T_part, const std::vector<Eigen::Vector3d>& stable_up_part,

@@ -136,8 +136,9 @@ void gripper_xml(std::ostringstream& x, const CellConfig& cfg, const GripperGeom
     // finger body frame: pad contact face at x = 0, facing dir (+1: faces +x, -1: faces -x)
     x << fmt::format("<inertial pos=\"{:.6g} 0 {:.6g}\" mass=\"{:.6g}\" diaginertia=\"2e-4 2e-4 5e-5\"/>\n", -dir * 0.012,
                      g.palm_depth + link_len / 2, finger_mass);
-    x << fmt::format("<geom type=\"box\" size=\"0.008 0.014 {:.6g}\" pos=\"{:.6g} 0 {:.6g}\" rgba=\"0.35 0.35 0.38 1\" {}/>\n", link_len / 2,
-                     -dir * (g.pad_thickness + 0.008), g.palm_depth + link_len / 2 - gc.pad_length_m / 4, kVisual);
+    x << fmt::format("<geom type=\"box\" size=\"{:.6g} {:.6g} {:.6g}\" pos=\"{:.6g} 0 {:.6g}\" rgba=\"0.35 0.35 0.38 1\" {}/>\n",
+                     g.link_half_thickness, g.link_half_width, link_len / 2, -dir * (g.pad_thickness + g.link_half_thickness),
+                     g.palm_depth + link_len / 2 - gc.pad_length_m / 4, kVisual);
     x << fmt::format("<geom name=\"pad_{}\" size=\"{:.6g} {:.6g} {:.6g}\" pos=\"{:.6g} 0 {:.6g}\" {}/>\n", name, g.pad_thickness / 2,
                      gc.pad_width_m / 2, gc.pad_length_m / 2, -dir * g.pad_thickness / 2, g.tcp, pad);
   };
@@ -297,10 +298,10 @@ MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
   x << fmt::format("<geom name=\"belt\" type=\"box\" size=\"{} {} 0.02\" priority=\"1\" friction=\"{:.4g} 0.005 0.0001\" rgba=\"0.13 0.13 0.14 1\" {}/>\n",
                    L / 2, W / 2, cv.belt_friction, collide(kEnv, kEnvAff));
   x << "</body>\n";
-  const double rail_h = 0.035, rail_top = top + 0.015;
+  for (const OrientedBox& r : rail_boxes(cv))
+    x << fmt::format("<geom name=\"{}\" type=\"box\" size=\"{}\" pos=\"{}\" rgba=\"0.78 0.78 0.80 1\" {}/>\n", r.name, v3(r.half),
+                     v3(r.T.translation()), collide(kEnv, kEnvAff));
   for (int s = -1; s <= 1; s += 2) {
-    x << fmt::format("<geom name=\"rail_{}\" type=\"box\" size=\"{} 0.015 {}\" pos=\"{} {} {}\" rgba=\"0.78 0.78 0.80 1\" {}/>\n",
-                     s < 0 ? "near" : "far", L / 2 + 0.03, rail_h, cx, cy + s * (W / 2 + 0.015), rail_top - rail_h, collide(kEnv, kEnvAff));
     for (int e = -1; e <= 1; e += 2)
       x << fmt::format("<geom type=\"box\" size=\"0.02 0.02 {}\" pos=\"{} {} {}\" rgba=\"0.5 0.5 0.52 1\" {}/>\n", (top - 0.07) / 2,
                        cx + e * (L / 2 - 0.02), cy + s * (W / 2 + 0.015), (top - 0.07) / 2, collide(kEnv, kEnvAff));
@@ -310,6 +311,7 @@ MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
                      cx + e * L / 2, cy, top - 0.026, kVisual);
   // light sensor: emitter and reflector on the rails (Fig. 2.2)
   const double lx = cx + cv.light_sensor_x_m;
+  const double rail_top = top + 0.015;  // rail_boxes()
   for (int s = -1; s <= 1; s += 2)
     x << fmt::format("<geom type=\"box\" size=\"0.012 0.012 0.02\" pos=\"{} {} {}\" rgba=\"0.95 0.55 0.05 1\" {}/>\n", lx,
                      cy + s * (W / 2 + 0.015), rail_top + 0.02, kVisual);

@@ -424,22 +424,18 @@ struct World::Impl {
     const double F = hal::gripper_force_newton(gcmd.force);
     const double v = hal::gripper_speed_mps(gcmd.speed);
     const hal::GripperMode mode = gstat.activated ? gcmd.mode : gstat.mode;
-    double spread = gc.basic_spread_m;
-    if (mode == hal::GripperMode::kWide) spread = gc.wide_spread_m;
-    if (mode == hal::GripperMode::kPinch) spread = gc.pinch_spread_m;
     const double opening = hal::gripper_opening_m(gstat.activated && gcmd.go ? gcmd.position : 0);
-    const double travel = std::clamp((2 * g.half_open - opening) / 2, 0.0, g.half_open);
+    const FingerJoints ft = finger_targets(gc, g, mode, opening);
+    target[0] = ft.a;
+    target[1] = ft.spread_b;
+    target[2] = ft.b;
+    target[3] = ft.spread_c;
+    target[4] = ft.c;
     if (mode == hal::GripperMode::kScissor) {
-      const double s = std::clamp(gc.pad_width_m / 2 + opening / 2, gc.pad_width_m / 2, g.spread_max);
-      target[0] = 0.0;
-      target[1] = target[3] = s;
-      target[2] = target[4] = g.bc_travel_max;
       fmax[0] = F;
       fmax[1] = fmax[3] = F / 2;
       fmax[2] = fmax[4] = 100.0;
     } else {
-      target[0] = target[2] = target[4] = travel;
-      target[1] = target[3] = spread;
       // the single finger pushes with twice the force of each of the two opposing ones
       fmax[0] = F;
       fmax[2] = fmax[4] = F / 2;
@@ -757,6 +753,19 @@ Vector6d World::tool_wrench() const noexcept {
   return w;
 }
 Pose World::T_world_flange() const noexcept { return impl_->body_pose(impl_->flange_body); }
+bool World::geom_pose(const std::string& name, Pose& T_world_geom) const {
+  const int g = mj_name2id(impl_->m, mjOBJ_GEOM, name.c_str());
+  if (g < 0) return false;
+  const auto* d = impl_->d;
+  T_world_geom = Pose::Identity();
+  T_world_geom.translation() = Eigen::Vector3d(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
+  Eigen::Matrix3d R;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R(i, j) = d->geom_xmat[9 * g + 3 * i + j];
+  T_world_geom.linear() = R;
+  return true;
+}
+
 Pose World::T_world_tool() const noexcept {
   const auto* d = impl_->d;
   const int s = impl_->tool_site;

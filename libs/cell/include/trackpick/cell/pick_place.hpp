@@ -35,6 +35,7 @@
 #include "trackpick/control/types.hpp"
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/sim/cell_config.hpp"
+#include "trackpick/sim/gripper_geometry.hpp"
 
 namespace trackpick::cell {
 
@@ -52,6 +53,8 @@ struct SequenceConfig {
   double pre_place_height_m = 0.10;
   double release_clearance_m = 0.004;
   double speed_factor = 1.0;
+  double finger_clearance_m = 0.003;  ///< open fingers to the conveyor rails on the approach (assumed)
+  double part_clearance_m = 0.008;    ///< a narrowed pre-grasp opening still clears the part by this a side (assumed)
   std::vector<PlaceSpot> place;
   const PlaceSpot* spot(const std::string& type) const noexcept;
 };
@@ -122,6 +125,7 @@ struct PickOutcome {
   double peak_tool_speed_mps = 0;      ///< measured, where the backend knows it (sim), else 0
   double wrist_rotation_rad = 0;       ///< rotation of the tool to the chosen grasp equivalent
   double injected_yaw_error_rad = 0;   ///< from the GraspYawError injection (0 without)
+  double opening_m = 0;                ///< pre-grasp opening used (the taught one, or narrower by a rail)
   PostPickCheck check;                 ///< the post-pick hook's result (verdict "" without a hook)
   Pose T_base_part_placed = Pose::Identity();  ///< where the part is meant to be released (base)
 };
@@ -136,6 +140,13 @@ class PickPlace {
 
   /// JointMove to the initial point. @return false (and `reason`) when that fails.
   bool go_initial(std::string* reason = nullptr);
+  /// Straight line up by `dz_m` from where the tool is, orientation kept (after a safety stop:
+  /// out of the belt rails or a part before any joint-space move). @return false (and `reason`).
+  bool lift(double dz_m, std::string* reason = nullptr);
+  /// After a safety stop: reset the core (repeatedly, until the cause is gone), lift the tool
+  /// straight up by `lift_m`, then go to the initial point. @return false (and `reason`) when
+  /// the fault does not clear or the arm cannot get home.
+  bool recover_from_stop(double lift_m, std::string* reason = nullptr);
   /// The whole sequence for a part of `type` at `T_base_part` (from recognition, or the true
   /// pose in tests), starting from wherever the arm is (normally the initial point).
   /// `stable_pose` >= 0 forces that stable pose, else it is chosen from the part's up axis.
@@ -157,7 +168,20 @@ class PickPlace {
 
   /// The grasp run() would use for a part of `type` at `T_base_part` from the current tool
   /// orientation (`stable_pose` as in run()). `choice.grasp` is null when there is none.
-  grasp::GraspChoice select_grasp(const std::string& type, const Pose& T_base_part, int stable_pose = -1) const;
+  /// Among the grasp's equivalents (symmetry), the one closest to the current wrist whose open
+  /// fingers stay clear of the conveyor rails from pre-pick down to the grasp, at the taught
+  /// opening or, next to a rail, a narrower one that still clears the part (`*opening_m`); when
+  /// none is clear, the closest one at the taught opening with `*fingers_clear` false.
+  grasp::GraspChoice select_grasp(const std::string& type, const Pose& T_base_part, int stable_pose = -1,
+                                  bool* fingers_clear = nullptr, double* opening_m = nullptr) const;
+  /// True when the fingers, open by `opening_m` in `choice`'s mode, stay
+  /// `config().finger_clearance_m` clear of the conveyor rails along the straight approach from
+  /// choice.T_pre to choice.T_tool.
+  bool fingers_clear_of_rails(const grasp::GraspChoice& choice, double opening_m) const;
+  /// The narrowest pre-grasp opening that clears the part of `type` at `T_base_part` by
+  /// `config().part_clearance_m` a side along the closing axis of `choice` (the part's mesh
+  /// where the pads and fingers pass). 0 when the type's mesh is unknown.
+  double min_opening(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
   /// Release and pre-release poses of a place, found before the pick.
   struct PlacePlan {
     Pose T_place = Pose::Identity();
@@ -178,6 +202,9 @@ class PickPlace {
   const grasp::OperationDb& db_;
   SequenceConfig config_;
   sim::CellConfig cell_;
+  sim::GripperGeometry gripper_geometry_;  ///< the tool depth from the robot's T_flange_tool
+  std::vector<sim::OrientedBox> rails_base_;  ///< conveyor rails, base frame
+  std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_vertices_;  ///< mesh vertices, part frame
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_;
   PostPickHook post_pick_hook_;
   GraspYawError grasp_yaw_error_;

@@ -24,7 +24,6 @@ struct StaticCellConfig {
                                        ///< the belt stops within ~0.1 s, parts settle after)
   int recognition_attempts = 2;        ///< issue #7: retry once
   int grasp_attempts = 2;              ///< issue #7: one retry after a close on nothing
-  double min_confidence = 0.8;         ///< below: treated as unknown
   Eigen::Vector3d pick_point_base = Eigen::Vector3d::Zero();  ///< belt top under the light
                                        ///< sensor beam, base frame: a part stopped by the sensor
                                        ///< lies near it [m]
@@ -33,6 +32,8 @@ struct StaticCellConfig {
                                        ///< several feeder intervals plus the belt travel)
   double frame_timeout_s = 1.0;        ///< no new Kinect frame this long → camera failure
   double beam_clear_timeout_s = 15.0;  ///< after restarting, the part must leave the beam
+  double recovery_lift_m = 0.08;       ///< after a safety stop the tool first rises this much
+                                       ///< (assumed: clears the 15 mm rails and a standing part)
   std::vector<std::string> platform_names;  ///< platform index → name (ground-truth check)
   bool verbose = false;                ///< log every look and every step (diagnostics)
 };

@@ -102,12 +102,17 @@ class ControlCore : public RtCycle {
   /// Controlled stop of the running skill, then idle (no fault).
   void request_stop() noexcept;
   /// Leave the fault state (takes effect at the next cycle if no safety check still fails).
+  /// Every reset in the fault state first re-references the hold to the measured position, so a
+  /// fault that persists only because the stopped reference pushes into an obstacle (torque
+  /// saturation) clears, and a repeated reset then leaves the fault state.
   void reset() noexcept;
   /// Latest robot state (published every cycle; `seq` tells its age).
   RobotState state() noexcept;
   /// Latest safety report (the check that raised the current fault).
   SafetyReport last_fault_report() noexcept;
 
+  /// How many times reset() was called (any thread may read it).
+  std::uint32_t reset_count() const noexcept { return resets_.load(std::memory_order_acquire); }
   CoreState core_state() const noexcept { return state_pub_.load(std::memory_order_acquire); }
   std::uint32_t faults() const noexcept { return faults_pub_.load(std::memory_order_acquire); }
   std::uint64_t skills_finished() const noexcept { return finished_pub_.load(std::memory_order_acquire); }
@@ -132,6 +137,8 @@ class ControlCore : public RtCycle {
  private:
   void latch(std::uint32_t flags) noexcept;
   void begin_stop() noexcept;
+  /// The reference to the measured state at rest, held by the hold skill (controller reset).
+  void hold_measured(const SkillContext& ctx) noexcept;
   void switch_to(ActiveSkill& skill, const SkillContext& ctx) noexcept;
   void publish(const CycleTiming& t, std::int64_t compute_ns) noexcept;
 
@@ -165,6 +172,7 @@ class ControlCore : public RtCycle {
   std::atomic<std::uint32_t> pending_faults_{0};
   std::atomic<bool> stop_request_{false};
   std::atomic<bool> reset_request_{false};
+  std::atomic<std::uint32_t> resets_{0};  // reset() calls (the passive skills grant an overrun allowance)
   std::atomic<CoreState> state_pub_{CoreState::idle};
   std::atomic<std::uint32_t> faults_pub_{0};
   std::atomic<std::uint64_t> finished_pub_{0};
@@ -196,6 +204,7 @@ class PassiveSkills : public PassiveTask {
   SafetyInput input_;
   std::atomic<std::uint64_t> checks_{0};
   std::atomic<double> min_clearance_{1e9};
+  std::uint32_t resets_seen_ = 0;
 };
 
 }  // namespace trackpick::control

@@ -108,6 +108,12 @@ class SafetyMonitor {
   explicit SafetyMonitor(SafetyConfig config);
   /// Run every check on `in`. Flags are not latched here (the core latches them).
   SafetyReport check(const SafetyInput& in) noexcept;
+  /// At a fault reset: a joint that the stop (or a push) left past its soft limit but inside the
+  /// hard limit may stay there, and move back in, without a position fault; it faults again only
+  /// if it goes further out than `q` (plus 0.5 deg). The allowance ends once the joint is back
+  /// inside its soft limit. (Industrial practice: after a soft-limit overrun the arm may only be
+  /// moved back into range.)
+  void allow_overrun(const JointVector& q) noexcept;
   const SafetyConfig& config() const noexcept { return config_; }
 
  private:
@@ -115,6 +121,9 @@ class SafetyMonitor {
   SafetyConfig config_;
   std::vector<std::uint8_t> ignore_;  // capsules x obstacles
   int saturated_cycles_[kDof] = {};
+  bool overrun_[2][kDof] = {};     // an allowance past the lower [0] / upper [1] soft limit
+  double overrun_lo_[kDof] = {};  // the lowest position allowed while overrun_[0][i]
+  double overrun_hi_[kDof] = {};  // the highest while overrun_[1][i]
 };
 
 }  // namespace trackpick::control

@@ -74,6 +74,10 @@ class OperationDb {
                      const Eigen::Matrix3d& R_tool_now) const;
   /// The grasp of (type, stable_pose) at `T_part`, equivalent closest to `R_tool_now`.
   GraspChoice select(const std::string& type, int stable_pose, const Pose& T_part, const Eigen::Matrix3d& R_tool_now) const;
+  /// Every equivalent tool pose of `choice` (symmetry_order of them; 12,
+  /// 30 deg apart, for a continuous symmetry), the closest to `R_tool_now` first, then by
+  /// increasing wrist rotation. For a caller that must reject some (e.g. fingers into a rail).
+  static std::vector<GraspChoice> equivalents(const GraspChoice& choice, const Eigen::Matrix3d& R_tool_now);
 
   /// @throws ConfigError naming the file, the entry index and field on bad content.
   static OperationDb load(const std::string& path);

@@ -99,6 +99,8 @@ class World {
   void set_arm_configuration(const Eigen::VectorXd& q);
   Pose T_world_flange() const noexcept;
   Pose T_world_tool() const noexcept;
+  /// World pose of the geom called `name` at the current state. @return false when no such geom.
+  bool geom_pose(const std::string& name, Pose& T_world_geom) const;
   /// Joint positions that put the tool at `T_world_tool` (damped least squares on MuJoCo's site
   /// Jacobian, from `q` as the start; joint limits respected). Setup/tools only (allocates).
   /// @return false when the residual stays above 1 mm / 0.01 rad.

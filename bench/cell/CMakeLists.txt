@@ -1,0 +1,7 @@
+# Pick-and-place sweep of the simulated cell over the feeder's lateral range and yaws (prints figures)
+if(TARGET trackpick_cell)
+  add_executable(pick_sweep pick_sweep.cpp)
+  target_include_directories(pick_sweep PRIVATE ${PROJECT_SOURCE_DIR}/tests/cell)
+  target_link_libraries(pick_sweep PRIVATE trackpick_warnings trackpick::cell trackpick::sim CLI11::CLI11)
+  set_target_properties(pick_sweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+endif()
