@@ -22,6 +22,26 @@ OtgInput<N> random_input(std::mt19937_64& rng, test::Category cat) {
   return in;
 }
 
+// Plans the DoFs with the default options (time synchronization), checks every profile against
+// its problem and returns the common duration (NaN when the plan fails); `indep` receives the
+// per-DoF minima when given.
+template <std::size_t N>
+double plan_checked(const std::array<detail::DofInput, N>& in, double* indep = nullptr) {
+  std::array<detail::DofWork, N> work;
+  std::array<Profile, N> out;
+  double own[N], T = 0.0;
+  OtgError err;
+  const Result r =
+      detail::plan(in.data(), N, detail::PlanOptions{}, work.data(), out.data(), own, T, err);
+  EXPECT_EQ(r, Result::Working) << to_string(r) << " dof " << err.dof;
+  if (r != Result::Working) return NAN;
+  for (std::size_t i = 0; i < N; ++i) {
+    EXPECT_EQ(test::check_profile(out[i], in[i], Interface::Position, T), "") << "DoF " << i;
+    if (indep) indep[i] = own[i];
+  }
+  return T;
+}
+
 // Re-planning from a cycle's output gives the remaining duration; feeding the output back
 // reaches Finished after exactly ceil(T / dt) cycles.
 template <std::size_t N>
@@ -101,16 +121,7 @@ TEST(OtgOnline, InevitableOvershootIsBlockedThenBrakes) {
   // with a DoF that needs 30 s
   std::array<detail::DofInput, 2> in{
       d, detail::DofInput{0, 0, 0, 3000, 0, 0, 100, -100, 100, -100, 100}};
-  std::array<detail::DofWork, 2> work;
-  std::array<Profile, 2> out;
-  double indep[2], T = 0.0;
-  OtgError err;
-  ASSERT_EQ(
-      detail::plan(in.data(), 2, detail::PlanOptions{}, work.data(), out.data(), indep, T, err),
-      Result::Working);
-  EXPECT_GT(T, w.blocked_hi[w.n_blocked - 1]);
-  for (int i = 0; i < 2; ++i)
-    EXPECT_EQ(test::check_profile(out[i], in[i], Interface::Position, T), "");
+  EXPECT_GT(plan_checked(in), w.blocked_hi[w.n_blocked - 1]);
 }
 
 // Re-plans that the consistency suite got wrong with some TRACKPICK_SEED values, captured as
@@ -182,16 +193,51 @@ TEST(OtgOnline, ReplanFromInsideTheLastRampOrBrakeGivesRemainingDuration) {
        0.42660213743563319, -0.42660213743563319, 2.655760285755826},
       cases[1].d,
   }};
-  std::array<detail::DofWork, 7> work;
-  std::array<Profile, 7> out;
-  double indep[7], T = 0.0;
-  OtgError err;
-  ASSERT_EQ(
-      detail::plan(in.data(), 7, detail::PlanOptions{}, work.data(), out.data(), indep, T, err),
-      Result::Working);
-  EXPECT_NEAR(T, cases[1].remaining, 1e-9);
-  for (int i = 0; i < 7; ++i)
-    EXPECT_EQ(test::check_profile(out[i], in[i], Interface::Position, T), "") << "DoF " << i;
+  EXPECT_NEAR(plan_checked(in), cases[1].remaining, 1e-9);
+}
+
+// A re-plan with 3.8e-5 s left inside every DoF's last ramp (seed 1 at TRACKPICK_SCALE=5, 7-DoF
+// problem 98, cycle 16878): the jerk's share of DoF 1's remaining motion (1e-14) is below the
+// rounding of its family polynomial's coefficients, so the family lost the single-ramp corner and
+// DoF 1's minimum was a 4.8 s loop. The single ramp is the shortest motion and must be found.
+TEST(OtgOnline, ReplanWithMicrosecondsLeftInTheLastRampIsTheRamp) {
+  const double remaining = 3.8105571849911257e-05;
+  std::array<detail::DofInput, 7> in{{
+      {-0.08273045685849717, -0.57299895310152493, -0.10597061952504211, -0.0827522913882075,
+       -0.57300299088974249, -0.10595577452064973, 1.1939052788061204, -1.1939052788061204,
+       0.56161067990844171, -0.56161067990844171, 0.38957568858820563},
+      {0.1409825321821272, 0.4812903297653599, -0.77961830343841942, 0.1410008714593296,
+       0.48126062113185386, -0.77966198341255577, 1.1469825269832576, -1.1469825269832576,
+       0.93511724139629049, -0.93511724139629049, 1.1462883776086532},
+      {0.20085028223519497, -0.86978440354092734, 0.18340171413559375, 0.20081713873627893,
+       -0.86977741373960649, 0.18346333901240286, 0.98696840597410818, -0.98696840597410818,
+       0.34051982104763762, -0.34051982104763762, 1.6172143289744194},
+      {0.50861498558008877, 0.47436857779571123, -0.22665691993758452, 0.50863306150142629,
+       0.47435993970404444, -0.22671990900770578, 0.74712578305465849, -0.74712578305465849,
+       1.4413121355958252, -1.4413121355958252, 1.6530146921920901},
+      {0.24455568073594192, 0.23453130203187428, 0.11045327885842521, 0.24456461776549032,
+       0.23453550951063162, 0.11037945259511638, 1.2983154324738759, -1.2983154324738759,
+       2.0511148496152458, -2.0511148496152458, 1.9374138668692655},
+      {0.061471140792371953, 0.92489494396663008, 0.57782066962562517, 0.06150638486257165,
+       0.92491696064564199, 0.57774151964162057, 1.2865986931177467, -1.2865986931177467,
+       1.1574732601600186, -1.1574732601600186, 2.0771236373028916},
+      {0.10559776817169206, 0.95921844709888116, 0.077703904106350807, 0.10563431979553939,
+       0.9592214059635551, 0.077594364885204728, 1.9776954848866024, -1.9776954848866024,
+       0.24450250074213359, -0.24450250074213359, 2.8746247811437082},
+  }};
+  // DoF 1 alone: the ramp is its minimum, and durations between it and the next profile are
+  // blocked (there is no time to spare inside a single ramp)
+  detail::DofWork w;
+  ASSERT_TRUE(detail::step1(in[1], Interface::Position, w));
+  EXPECT_NEAR(w.t_min, remaining, 1e-9);
+  ASSERT_GE(w.n_blocked, 1);
+  EXPECT_NEAR(w.blocked_lo[0], w.t_min, 1e-12);
+  EXPECT_GT(w.blocked_hi[0], 1.0);
+  Profile p;
+  EXPECT_FALSE(detail::step2(in[1], Interface::Position, w, 0.5, p));
+  double indep[7];
+  EXPECT_NEAR(plan_checked(in, indep), remaining, 1e-9);
+  for (int i = 0; i < 7; ++i) EXPECT_NEAR(indep[i], remaining, 1e-9) << "DoF " << i;
 }
 
 // A micro-scale motion exactly on a moving target (|v| = 5e-7) next to slower DoFs: only the
@@ -204,17 +250,8 @@ TEST(OtgOnline, MicroScaleMovingTargetKeepsItsShortestLoop) {
       {0, 0, 0, 0, -5e-07, -5e-07, 0.5, -0.5, 2, -2, 1},
       {0, -5e-07, 0, 0, -5e-07, 0, 0.5, -0.5, 0.5, -0.5, 0.5},
   }};
-  std::array<detail::DofWork, 3> work;
-  std::array<Profile, 3> out;
-  double indep[3], T = 0.0;
-  OtgError err;
-  ASSERT_EQ(
-      detail::plan(in.data(), 3, detail::PlanOptions{}, work.data(), out.data(), indep, T, err),
-      Result::Working);
   // the shortest loop of DoF 2: four ramps of T/4 raise the velocity by 1e-6 and back
-  EXPECT_NEAR(T, 4.0 * std::sqrt(1e-6 / 0.5), 1e-9);
-  for (int i = 0; i < 3; ++i)
-    EXPECT_EQ(test::check_profile(out[i], in[i], Interface::Position, T), "") << "DoF " << i;
+  EXPECT_NEAR(plan_checked(in), 4.0 * std::sqrt(1e-6 / 0.5), 1e-9);
 }
 
 TEST(OtgOnline, UpdateAllocatesNothing) {

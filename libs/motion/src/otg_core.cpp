@@ -63,7 +63,7 @@ namespace detail {
 
 void brake_position(const DofInput& in, Profile& b, bool inevitable);
 int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap, bool search,
-                   bool loops);
+                   bool loops, bool* off_family);
 bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& out,
                     bool allow_fallback);
 
@@ -244,10 +244,12 @@ void add_blocked(DofWork& w, double lo, double hi) {
 
 // the realizable durations are intervals whose ends are extremal profiles (or boundary
 // durations); an interval between two consecutive ends is blocked when its midpoint is not
-// realizable. tb: brake duration before the part starting in state s.
+// realizable. tb: brake duration before the part starting in state s. off_family: a candidate
+// the families missed was added (a single ramp), so their count no longer tells the alternation:
+// every gap is checked.
 void blocked_between(const DofInput& in, Interface interface, const KinState& s, double tb,
                      const Candidate* cand, int m, const Candidate* bounds, int n_bound,
-                     bool bounded, DofWork& w) {
+                     bool bounded, bool off_family, DofWork& w) {
   int first = 0;
   if (interface == Interface::Position && m > 1 && cand[0].duration == 0.0) {
     // on a moving target: zero duration, or a loop back to the same state (none shorter than
@@ -255,7 +257,7 @@ void blocked_between(const DofInput& in, Interface interface, const KinState& s,
     add_blocked(w, tb, tb + cand[1].duration);
     first = 1;
   }
-  if (interface == Interface::Position && ((m - first) % 2 == 1 || bounded)) {
+  if (interface == Interface::Position && !off_family && ((m - first) % 2 == 1 || bounded)) {
     // the position interface's extremal durations alternate: the realizable set is
     // [d0, d1] u [d2, d3] u ... u [d_last, inf) (bounded: ends at the last), so (d1, d2),
     // (d3, d4), ... are blocked
@@ -321,21 +323,23 @@ bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked
     brake_velocity(in, w.brake);
   }
   KinState s = w.brake.end();
+  bool off_family = false, alt_off_family = false;
   int n_bound = 0;  // boundary durations that are not profiles themselves (velocity interface)
   Candidate bounds[4];
   if (interface == Interface::Position) {
-    w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true, blocked);
+    w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true, blocked, &off_family);
     if (w.n_cand == 0) {
       brake_position(in, w.brake, true);
       s = w.brake.end();
-      w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true, blocked);
+      w.n_cand =
+          position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true, blocked, &off_family);
     } else if (blocked) {
       // direct motions that avoid an inevitable-looking overshoot keep a > 0 throughout and so
       // are bounded in duration; longer durations need the brake first
       brake_position(in, w.alt_brake, true);
       if (w.alt_brake.n > w.brake.n) {
         w.n_alt = position_step1(in, w.alt_brake.end(), w.alt_cand.data(), DofWork::kMaxCand, false,
-                                 true);
+                                 true, &alt_off_family);
         w.n_alt = sort_unique(w.alt_cand.data(), w.n_alt);
         w.has_alt = w.n_alt > 0;
       }
@@ -351,7 +355,8 @@ bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked
   const double tb = w.brake.duration;
   w.t_min = tb + w.cand[0].duration;
   if (blocked)
-    blocked_between(in, interface, s, tb, w.cand.data(), m, bounds, n_bound, w.has_alt, w);
+    blocked_between(in, interface, s, tb, w.cand.data(), m, bounds, n_bound, w.has_alt, off_family,
+                    w);
   if (w.has_alt) {
     const double last = tb + w.cand[m - 1].duration;
     const double tba = w.alt_brake.duration;
@@ -359,7 +364,7 @@ bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked
     w.alt_from = std::min(last, alt_min);
     if (alt_min > last * (1 + 1e-12)) add_blocked(w, last, alt_min);
     blocked_between(in, interface, w.alt_brake.end(), tba, w.alt_cand.data(), w.n_alt, bounds, 0,
-                    false, w);
+                    false, alt_off_family, w);
   }
   return true;
 }

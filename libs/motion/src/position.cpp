@@ -353,8 +353,8 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       // its target)
       double d = 0.0;
       for (int i = 0; i < 7; ++i) d += std::max(0.0, tn[i]);
-      const double extent = (std::abs(c.v0) + std::abs(c.vt)) * d +
-                            0.5 * std::abs(c.a0) * d * d + c.J * d * d * d / 6.0;
+      const double extent = (std::abs(c.v0) + std::abs(c.vt)) * d + 0.5 * std::abs(c.a0) * d * d +
+                            c.J * d * d * d / 6.0;
       if (std::abs(res) <= std::abs(res_before) + 1e-13 * pscale + 1e-8 * extent)
         accept(c, F::kPattern, tn, sink, fixed_T);
     }
@@ -972,7 +972,8 @@ struct CruiseProblem {
     e.h1 = cruise_half(v0, a0, vp, 0.0, J, Ahi, Alo);
     e.h2 = cruise_half(vp, 0.0, vt, at, J, Ahi, Alo);
     e.t3 = T - e.h1.dur() - e.h2.dur();
-    if (with_f) e.f = half_distance(e.h1, v0, a0) + vp * e.t3 + half_distance(e.h2, vp, 0.0) + p0 - pt;
+    if (with_f)
+      e.f = half_distance(e.h1, v0, a0) + vp * e.t3 + half_distance(e.h2, vp, 0.0) + p0 - pt;
     return e;
   }
   // d t3 / d vp
@@ -1019,8 +1020,8 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   bp[nb++] = lo;
   const double vz1 = P.v0 + P.a0 * std::abs(P.a0) / (2.0 * J);
   const double vz2 = P.vt - P.at * std::abs(P.at) / (2.0 * J);
-  const double vm = 0.5 * (P.v0 + P.vt) +
-                    (vz1 < vz2 ? 1.0 : -1.0) * (P.at * P.at - P.a0 * P.a0) / (4.0 * J);
+  const double vm =
+      0.5 * (P.v0 + P.vt) + (vz1 < vz2 ? 1.0 : -1.0) * (P.at * P.at - P.a0 * P.a0) / (4.0 * J);
   const double u1 = std::min(vz1, vz2), u2 = std::max(vz1, vz2);
   if (u1 > lo && u1 < hi) bp[nb++] = u1;
   if (vm > u1 && vm < u2 && vm > lo && vm < hi) bp[nb++] = vm;
@@ -1167,6 +1168,45 @@ bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& 
                     bool allow_fallback);
 
 namespace {
+// A single jerk ramp from a0 to at, the shortest motion whenever it reaches the target: a re-plan
+// from inside a profile's last ramp. The families contain it as a corner (two phases of zero
+// length), but when the remaining motion is far below the rounding of their polynomial
+// coefficients (3.8e-5 s left: the jerk's share of the position is 1e-14) the polynomial has
+// lost that root. Taken only beside other family candidates (so the realizable durations after
+// it are known), when none has its duration, and only as a true solution: the residuals within
+// 1e-6 of the motion's own extent (a target within 1e-12 of the start has ramps that miss it by
+// as much as they move: no profile). True when added.
+bool single_ramp(const DofInput& in, const KinState& s, Sink& sink) {
+  if (sink.n == 0 || sink.n >= sink.cap || s.a == in.at) return false;
+  const double jerk = in.at > s.a ? in.jmax : -in.jmax;
+  const double t = (in.at - s.a) / jerk;
+  if (!(t > 0.0) || !std::isfinite(t)) return false;
+  for (int k = 0; k < sink.n; ++k) {
+    if (std::abs(sink.out[k].duration - t) <= 1e-9 * (1.0 + t)) return false;
+  }
+  double p1, v1, a1;
+  integrate_phase(s.p, s.v, s.a, t, jerk, p1, v1, a1);
+  const double extent = (std::abs(s.v) + std::abs(in.vt)) * t + 0.5 * std::abs(s.a) * t * t +
+                        in.jmax * t * t * t / 6.0;
+  if (!(std::abs(p1 - in.pt) <= 1e-6 * extent)) return false;
+  if (!(std::abs(v1 - in.vt) <= 1e-6 * (std::abs(s.a) + std::abs(in.at)) * t)) return false;
+  // velocity within the limits (the accelerations are: both ends are)
+  const double vtol = 1e-12 * (1.0 + std::max(in.vmax, -in.vmin));
+  double vlo = std::min(s.v, v1), vhi = std::max(s.v, v1);
+  if ((s.a < 0.0) != (in.at < 0.0) && s.a != 0.0) {
+    const double ve = s.v - s.a * s.a / (2.0 * jerk);
+    vlo = std::min(vlo, ve);
+    vhi = std::max(vhi, ve);
+  }
+  if (vhi > in.vmax + vtol || vlo < in.vmin - vtol) return false;
+  Candidate& c = sink.out[sink.n++];
+  c = Candidate{};
+  c.t[0] = t;
+  c.j[0] = jerk;
+  c.duration = t;
+  return true;
+}
+
 // the shortest duration the fixed-duration families realize, by doubling from hi then bisection
 // (realizable durations form [t, inf) here); false if none below 2^80 hi
 bool shortest_fixed(const DofInput& in, const KinState& s, double hi, Candidate& out) {
@@ -1192,7 +1232,8 @@ bool shortest_fixed(const DofInput& in, const KinState& s, double hi, Candidate&
 }  // namespace
 
 int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap, bool search,
-                   bool loops) {
+                   bool loops, bool* off_family) {
+  *off_family = false;
   Sink sink{out, cap};
   const bool at_target = std::abs(s.p - in.pt) <= 1e-15 * (1.0 + std::abs(in.pt)) &&
                          std::abs(s.v - in.vt) <= 1e-15 * (1.0 + std::abs(in.vt)) &&
@@ -1217,6 +1258,7 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
     return m;
   }
   for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), sink);
+  if (single_ramp(in, s, sink)) *off_family = true;
   // a start that overshoots a velocity limit once a is ramped to zero has no direct motion
   // except the families' (a stays of one sign); the caller brakes first
   const double vz = s.v + s.a * std::abs(s.a) / (2.0 * in.jmax);
