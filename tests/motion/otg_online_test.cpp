@@ -132,11 +132,13 @@ TEST(OtgOnline, InevitableOvershootIsBlockedThenBrakes) {
 //  - inside a profile's last ramp, where the ramps before and after it have zero length and the
 //    family root is ill-conditioned (seed 1 7-DoF problem 3 DoF 6; seed 12 problem 52; seed 777
 //    problem 12; seed 42 problem 3 with the cruise step 2).
+// one DoF's re-plan and the remaining duration of the trajectory it was taken from
+struct Case {
+  detail::DofInput d;
+  double remaining;
+};
+
 TEST(OtgOnline, ReplanFromInsideTheLastRampOrBrakeGivesRemainingDuration) {
-  struct Case {
-    detail::DofInput d;
-    double remaining;
-  };
   const Case cases[] = {
       {{-90.457817397416107, -2.1390708005412238, 0.00053431610617127312, -0.15891104739768336,
         -0.86795161307070956, -0.091164745931618718, 2.1390701648595649, -2.1390701648595649,
@@ -235,6 +237,25 @@ TEST(OtgOnline, ReplanWithMicrosecondsLeftInTheLastRampIsTheRamp) {
   EXPECT_GT(w.blocked_hi[0], 1.0);
   Profile p;
   EXPECT_FALSE(detail::step2(in[1], Interface::Position, w, 0.5, p));
+  // the same with no family profile at all (seed 5 at scale 5, problem 197, DoF 4: 1.4e-4 s
+  // left); and 3.6e-7 s before the last switch, where the ramp misses the target by 1e-6 and
+  // the exact two-ramp profile is the minimum (seed 3 at scale 5, problem 49, DoF 1)
+  const Case more[] = {
+      {{0.81719568568492384, -0.14230488813506786, 1.1344616928704139, 0.81717593000841515,
+        -0.14214728263992601, 1.1348215873389671, 1.9105963356939866, -1.9105963356939866,
+        2.1503550492181316, -2.1503550492181316, 2.5909708904172328},
+       0.00013890332380483983},
+      {{0.53780576889816312, -0.33270016479870262, -1.2550519869156935, 0.11261765076260088,
+        -0.37956383195289528, 1.1405331755308685, 1.3220440483280642, -1.3220440483280642,
+        1.7897902286876581, -1.7897902286876581, 2.927053262215471},
+       0.81842968779879399},
+  };
+  for (const Case& c : more) {
+    ASSERT_TRUE(detail::step1(c.d, Interface::Position, w));
+    EXPECT_NEAR(w.t_min, c.remaining, 1e-9) << "p0 = " << c.d.p0;
+    ASSERT_TRUE(detail::step2(c.d, Interface::Position, w, c.remaining, p));
+    EXPECT_EQ(test::check_profile(p, c.d, Interface::Position, c.remaining), "");
+  }
   double indep[7];
   EXPECT_NEAR(plan_checked(in, indep), remaining, 1e-9);
   for (int i = 0; i < 7; ++i) EXPECT_NEAR(indep[i], remaining, 1e-9) << "DoF " << i;

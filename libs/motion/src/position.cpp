@@ -1172,24 +1172,35 @@ namespace {
 // from inside a profile's last ramp. The families contain it as a corner (two phases of zero
 // length), but when the remaining motion is far below the rounding of their polynomial
 // coefficients (3.8e-5 s left: the jerk's share of the position is 1e-14) the polynomial has
-// lost that root. Taken only beside other family candidates (so the realizable durations after
-// it are known), when none has its duration, and only as a true solution: the residuals within
-// 1e-6 of the motion's own extent (a target within 1e-12 of the start has ramps that miss it by
-// as much as they move: no profile). True when added.
-bool single_ramp(const DofInput& in, const KinState& s, Sink& sink) {
-  if (sink.n == 0 || sink.n >= sink.cap || s.a == in.at) return false;
+// lost that root. Taken only
+//  - as a solution up to rounding: residuals within 1e-11 absolute and 1e-6 of the motion's own
+//    extent (a target within 1e-12 of the start has ramps that miss it by as much as they move);
+//  - when no family candidate is near it: at a corner the duration moves with the square
+//    (cube) root of a velocity (position) error, so an exact family profile just longer than the
+//    ramp is the same motion and the ramp only its rounded neighbour (a re-plan 3.6e-7 s before
+//    the last switch).
+// Without any family candidate (seen too), longer durations are searched above it.
+// True when added; `after`: the ramp's duration and that neighbourhood.
+bool single_ramp(const DofInput& in, const KinState& s, Sink& sink, double& after) {
+  if (sink.n >= sink.cap || s.a == in.at) return false;
   const double jerk = in.at > s.a ? in.jmax : -in.jmax;
   const double t = (in.at - s.a) / jerk;
   if (!(t > 0.0) || !std::isfinite(t)) return false;
-  for (int k = 0; k < sink.n; ++k) {
-    if (std::abs(sink.out[k].duration - t) <= 1e-9 * (1.0 + t)) return false;
-  }
   double p1, v1, a1;
   integrate_phase(s.p, s.v, s.a, t, jerk, p1, v1, a1);
+  const double dp = std::abs(p1 - in.pt), dv = std::abs(v1 - in.vt);
   const double extent = (std::abs(s.v) + std::abs(in.vt)) * t + 0.5 * std::abs(s.a) * t * t +
                         in.jmax * t * t * t / 6.0;
-  if (!(std::abs(p1 - in.pt) <= 1e-6 * extent)) return false;
-  if (!(std::abs(v1 - in.vt) <= 1e-6 * (std::abs(s.a) + std::abs(in.at)) * t)) return false;
+  if (!(dp <= 1e-11 * std::max(1.0, std::abs(in.pt)) && dp <= 1e-6 * extent)) return false;
+  if (!(dv <= 1e-11 * (1.0 + std::abs(in.vt)) &&
+        dv <= 1e-6 * (std::abs(s.a) + std::abs(in.at)) * t))
+    return false;
+  const double near =
+      std::max(1e-6 * (1.0 + t), 4.0 * (std::cbrt(dp / in.jmax) + std::sqrt(dv / in.jmax)));
+  after = t + near;
+  for (int k = 0; k < sink.n; ++k) {
+    if (sink.out[k].duration <= after) return false;
+  }
   // velocity within the limits (the accelerations are: both ends are)
   const double vtol = 1e-12 * (1.0 + std::max(in.vmax, -in.vmin));
   double vlo = std::min(s.v, v1), vhi = std::max(s.v, v1);
@@ -1207,16 +1218,16 @@ bool single_ramp(const DofInput& in, const KinState& s, Sink& sink) {
   return true;
 }
 
-// the shortest duration the fixed-duration families realize, by doubling from hi then bisection
-// (realizable durations form [t, inf) here); false if none below 2^80 hi
-bool shortest_fixed(const DofInput& in, const KinState& s, double hi, Candidate& out) {
+// the shortest duration above lo the fixed-duration families realize, by doubling from hi then
+// bisection (realizable durations form [t, inf) here); false if none below 2^80 hi
+bool shortest_fixed(const DofInput& in, const KinState& s, double lo, double hi, Candidate& out) {
   int k = 0;
   while (!position_step2(in, s, hi, out, false) && k < 80) {
     hi *= 2.0;
     ++k;
   }
   if (k == 80) return false;
-  double lo = k == 0 ? 0.0 : hi / 2.0;
+  if (k > 0) lo = hi / 2.0;
   Candidate c;
   for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
     const double mid = 0.5 * (lo + hi);
@@ -1254,18 +1265,27 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
     }
     // the shortest loop is not always an extremal profile of the step-1 families (it can be
     // UDUD-shaped): search it (from 1 us up: shorter "loops" would only be rounding)
-    if (m == 1 && cap > 1 && shortest_fixed(in, s, 1e-6, out[1])) m = 2;
+    if (m == 1 && cap > 1 && shortest_fixed(in, s, 0.0, 1e-6, out[1])) m = 2;
     return m;
   }
   for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), sink);
-  if (single_ramp(in, s, sink)) *off_family = true;
+  const int n_family = sink.n;
+  double after = 0.0;
+  if (single_ramp(in, s, sink, after)) {
+    *off_family = true;
+    // no family profile at all: longer durations are realizable from where the fixed-duration
+    // families start (searched above the ramp; the gap between is checked by the caller)
+    if (n_family == 0 && search && sink.n < cap &&
+        shortest_fixed(in, s, after, 2.0 * after, out[sink.n]))
+      ++sink.n;
+  }
   // a start that overshoots a velocity limit once a is ramped to zero has no direct motion
   // except the families' (a stays of one sign); the caller brakes first
   const double vz = s.v + s.a * std::abs(s.a) / (2.0 * in.jmax);
   const bool overshoots = (s.a > 0.0 && vz > in.vmax) || (s.a < 0.0 && vz < in.vmin);
   if (sink.n == 0 && search && !overshoots) {
     // numerically degenerate (e.g. a target within 1e-10 of the start)
-    return shortest_fixed(in, s, 1e-9, out[0]) ? 1 : 0;
+    return shortest_fixed(in, s, 0.0, 1e-9, out[0]) ? 1 : 0;
   }
   return sink.n;
 }
