@@ -161,7 +161,8 @@ bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, boo
   for (int i = 0; i < 7; ++i) sum += std::abs(t[i]);
   const double tt = 1e-10 * (1.0 + sum);
   for (int i = 0; i < 7; ++i) {
-    if (!(t[i] >= -tt) || !std::isfinite(t[i])) return false;
+    // NaN fails here, +inf at the duration bound below
+    if (!(t[i] >= -tt)) return false;
     if (t[i] < 0.0) t[i] = 0.0;
   }
   Phases pr(c.p0, c.v0, c.a0);
@@ -262,7 +263,9 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       const double s = std::sqrt(std::max(0.0, wv));
       wd = {sigma * s, s > 1e-150 ? sigma * lau_deriv(W, xv) / (2.0 * s) : 0.0};
     }
-    if (xv != 0.0) xid = {1.0 / xv, -1.0 / (xv * xv)};
+    if constexpr (F::kHasInv) {
+      if (xv != 0.0) xid = {1.0 / xv, -1.0 / (xv * xv)};
+    }
     Dual td[7];
     for (auto& e : td) e = {0.0, 0.0};
     f.dur(c, xd, wd, xid, td);
@@ -949,11 +952,13 @@ CruiseHalf cruise_half(double vs, double as, double ve, double ae, double J, dou
 
 // displacement over a half starting at velocity v, acceleration a
 double half_distance(const CruiseHalf& h, double v, double a) {
-  const double d[3] = {h.r1, h.plat, h.r2}, jj[3] = {h.j1, 0.0, -h.j1};
+  // jerk / 6 once (-(j / 6) == -j / 6 and 0 / 6 == 0 exactly: the same bits as per phase)
+  const double j6 = h.j1 / 6.0;
+  const double d[3] = {h.r1, h.plat, h.r2}, jj[3] = {h.j1, 0.0, -h.j1}, jj6[3] = {j6, 0.0, -j6};
   double p = 0.0;
   for (int i = 0; i < 3; ++i) {
     const double t = d[i];
-    p += t * (v + t * (0.5 * a + t * (jj[i] / 6.0)));
+    p += t * (v + t * (0.5 * a + t * jj6[i]));
     v += t * (a + t * (0.5 * jj[i]));
     a += jj[i] * t;
   }
@@ -1000,8 +1005,13 @@ double monotone_root(const G& g, double a, double b, double ga, double gb) {
     } else {
       b = x;
     }
-    double xn = dx != 0.0 && std::isfinite(dx) ? x - gx / dx : 0.5 * (a + b);
-    if (!(xn > std::min(a, b) && xn < std::max(a, b))) xn = 0.5 * (a + b);
+    const bool newton = dx != 0.0 && std::isfinite(dx);
+    double xn = newton ? x - gx / dx : 0.5 * (a + b);
+    const bool inside = xn > std::min(a, b) && xn < std::max(a, b);
+    // converged: a Newton step at rounding level ends here even when it points just outside the
+    // bracket (x is then one of its ends; bisecting would throw the root away and crawl back)
+    if (newton && std::abs(xn - x) <= 1e-16 * scale) return inside ? xn : x;
+    if (!inside) xn = 0.5 * (a + b);
     if (std::abs(xn - x) <= 1e-16 * scale || std::abs(b - a) <= 4e-16 * scale) return xn;
     x = xn;
   }

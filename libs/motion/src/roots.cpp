@@ -44,12 +44,16 @@ double solve_bracket(const double* c, int deg, double a, double b, double fa, do
       b = x;
     }
     double xn = (d != 0.0) ? x - f / d : 0.5 * (a + b);
-    if (!(xn > std::min(a, b) && xn < std::max(a, b))) xn = 0.5 * (a + b);
+    const bool inside = xn > std::min(a, b) && xn < std::max(a, b);
     // relative tolerance, but never coarser than 1e-16 absolute near zero: roots of badly
     // scaled polynomials can sit at 1e-11 inside a unit domain
     const double scale = std::max(1.0, std::abs(x));
-    if (std::abs(xn - x) <= tol * std::abs(x) + 1e-16 * scale || std::abs(b - a) <= 4e-16 * scale)
-      return xn;
+    const double step_tol = tol * std::abs(x) + 1e-16 * scale;
+    // converged: a Newton step within the tolerance ends here even when it points just outside
+    // the bracket (x is then one of its ends; bisecting would throw the root away)
+    if (d != 0.0 && std::abs(xn - x) <= step_tol) return inside ? xn : x;
+    if (!inside) xn = 0.5 * (a + b);
+    if (std::abs(xn - x) <= step_tol || std::abs(b - a) <= 4e-16 * scale) return xn;
     x = xn;
   }
   return x;
