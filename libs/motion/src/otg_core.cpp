@@ -136,12 +136,14 @@ bool velocity_fixed(const DofInput& in, const KinState& s, double T, Candidate& 
       out.t = {std::max(0.0, t1), std::max(0.0, t2), std::max(0.0, t3), 0, 0, 0, 0};
       out.j = {s1 * J, 0.0, s2 * J, 0, 0, 0, 0};
       out.duration = T;
-      // verify (the clamping of tiny negative phases must not move the final state)
-      Profile pr;
-      pr.reset(0.0, s.v, s.a);
-      for (int i = 0; i < 3; ++i) pr.push(out.t[i], out.j[i]);
-      if (std::abs(pr.end().v - in.vt) > 1e-9 * (1 + std::abs(in.vt)) ||
-          std::abs(pr.end().a - in.at) > 1e-11 * (1 + std::abs(in.at)))
+      // verify (the clamping of tiny negative phases must not move the final state), integrated
+      // as Profile::push does, without a Profile's zeroed storage
+      double p = 0.0, v = s.v, a = s.a;
+      for (int i = 0; i < 3; ++i) {
+        if (out.t[i] > 0.0) integrate_phase(p, v, a, out.t[i], out.j[i], p, v, a);
+      }
+      if (std::abs(v - in.vt) > 1e-9 * (1 + std::abs(in.vt)) ||
+          std::abs(a - in.at) > 1e-11 * (1 + std::abs(in.at)))
         continue;
       return true;
     }
@@ -149,8 +151,20 @@ bool velocity_fixed(const DofInput& in, const KinState& s, double T, Candidate& 
   return false;
 }
 
+// brake prefix, then the candidate's phases (only the used part of the brake is copied: nothing
+// reads a profile beyond its n phases)
 void build(const Profile& brake, const Candidate& c, Profile& out) {
-  out = brake;
+  out.reset(brake.p[0], brake.v[0], brake.a[0]);
+  for (std::size_t k = 0; k < brake.n; ++k) {
+    out.t[k] = brake.t[k];
+    out.j[k] = brake.j[k];
+    out.p[k + 1] = brake.p[k + 1];
+    out.v[k + 1] = brake.v[k + 1];
+    out.a[k + 1] = brake.a[k + 1];
+  }
+  out.n = brake.n;
+  out.n_brake = brake.n_brake;
+  out.duration = brake.duration;
   for (int i = 0; i < 7; ++i) out.push(c.t[i], c.j[i]);
 }
 
@@ -187,7 +201,7 @@ Field validate(const DofInput& in, Interface interface) noexcept {
 namespace {
 
 // extra boundary durations of the velocity interface: plateau at the start or target level
-int velocity_boundaries(const DofInput& in, const KinState& s, Candidate* out, int cap) {
+int velocity_boundaries(const DofInput& in, const KinState& s, double* out, int cap) {
   const double J = in.jmax, a0 = s.a, at = in.at, dv = in.vt - s.v;
   int n = 0;
   for (int k = 0; k < 2 && n < cap; ++k) {
@@ -197,11 +211,11 @@ int velocity_boundaries(const DofInput& in, const KinState& s, Candidate* out, i
     (void)sg;
     if (k == 0 && a0 != 0.0) {  // plateau at a0, then ramp to at
       const double t2 = (dv - sr * (at * at - a0 * a0) / (2 * J)) / a0;
-      if (t2 >= 0.0) out[n++].duration = t2 + ramp;
+      if (t2 >= 0.0) out[n++] = t2 + ramp;
     }
     if (k == 1 && at != 0.0) {  // ramp to at, then plateau at at
       const double t2 = (dv - sr * (at * at - a0 * a0) / (2 * J)) / at;
-      if (t2 >= 0.0) out[n++].duration = t2 + ramp;
+      if (t2 >= 0.0) out[n++] = t2 + ramp;
     }
   }
   return n;
@@ -248,8 +262,8 @@ void add_blocked(DofWork& w, double lo, double hi) {
 // the families missed was added (a single ramp), so their count no longer tells the alternation:
 // every gap is checked.
 void blocked_between(const DofInput& in, Interface interface, const KinState& s, double tb,
-                     const Candidate* cand, int m, const Candidate* bounds, int n_bound,
-                     bool bounded, bool off_family, DofWork& w) {
+                     const Candidate* cand, int m, const double* bounds, int n_bound, bool bounded,
+                     bool off_family, DofWork& w) {
   int first = 0;
   if (interface == Interface::Position && m > 1 && cand[0].duration == 0.0) {
     // on a moving target: zero duration, or a loop back to the same state (none shorter than
@@ -270,7 +284,7 @@ void blocked_between(const DofInput& in, Interface interface, const KinState& s,
   int ne = 0;
   for (int i = first; i < m; ++i) ends[ne++] = cand[i].duration;
   for (int i = 0; i < n_bound; ++i) {
-    if (bounds[i].duration > cand[0].duration) ends[ne++] = bounds[i].duration;
+    if (bounds[i] > cand[0].duration) ends[ne++] = bounds[i];
   }
   std::sort(ends, ends + ne);
   for (int i = 0; i + 1 < ne; ++i) {
@@ -325,7 +339,7 @@ bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked
   KinState s = w.brake.end();
   bool off_family = false, alt_off_family = false;
   int n_bound = 0;  // boundary durations that are not profiles themselves (velocity interface)
-  Candidate bounds[4];
+  double bounds[4];
   if (interface == Interface::Position) {
     w.n_cand = position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true, blocked, &off_family);
     if (w.n_cand == 0) {
