@@ -7,31 +7,15 @@
 #include <random>
 #include <vector>
 
-#include "motion/otg_check.hpp"
+#include "otg_problems.hpp"
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/stats.hpp"
 
 namespace {
 
 using namespace trackpick::motion;
-
-enum class Kind { Arbitrary, Rest, Velocity };
-
-std::vector<OtgInput<7>> problems(Kind kind, std::size_t n) {
-  std::mt19937_64 rng(2024);  // fixed seed: the same problem set on every run
-  std::vector<OtgInput<7>> v;
-  for (std::size_t k = 0; k < n; ++k) {
-    OtgInput<7> in;
-    for (std::size_t i = 0; i < 7; ++i) {
-      detail::DofInput d = test::random_dof(rng, test::Category::Normal);
-      if (kind == Kind::Rest) d.vt = d.at = 0.0;
-      test::set_dof(in, i, d);
-    }
-    if (kind == Kind::Velocity) in.control_interface = Interface::Velocity;
-    v.push_back(in);
-  }
-  return v;
-}
+using bench::Kind;
+using bench::problems;
 
 void run(benchmark::State& st, Kind kind) {
   const auto set = problems(kind, 300);
