@@ -161,7 +161,8 @@ bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, boo
   for (int i = 0; i < 7; ++i) sum += std::abs(t[i]);
   const double tt = 1e-10 * (1.0 + sum);
   for (int i = 0; i < 7; ++i) {
-    if (!(t[i] >= -tt) || !std::isfinite(t[i])) return false;
+    // NaN fails here, +inf at the duration bound below
+    if (!(t[i] >= -tt)) return false;
     if (t[i] < 0.0) t[i] = 0.0;
   }
   Phases pr(c.p0, c.v0, c.a0);
@@ -262,7 +263,9 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       const double s = std::sqrt(std::max(0.0, wv));
       wd = {sigma * s, s > 1e-150 ? sigma * lau_deriv(W, xv) / (2.0 * s) : 0.0};
     }
-    if (xv != 0.0) xid = {1.0 / xv, -1.0 / (xv * xv)};
+    if constexpr (F::kHasInv) {
+      if (xv != 0.0) xid = {1.0 / xv, -1.0 / (xv * xv)};
+    }
     Dual td[7];
     for (auto& e : td) e = {0.0, 0.0};
     f.dur(c, xd, wd, xid, td);
@@ -353,8 +356,8 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       // its target)
       double d = 0.0;
       for (int i = 0; i < 7; ++i) d += std::max(0.0, tn[i]);
-      const double extent = (std::abs(c.v0) + std::abs(c.vt)) * d +
-                            0.5 * std::abs(c.a0) * d * d + c.J * d * d * d / 6.0;
+      const double extent = (std::abs(c.v0) + std::abs(c.vt)) * d + 0.5 * std::abs(c.a0) * d * d +
+                            c.J * d * d * d / 6.0;
       if (std::abs(res) <= std::abs(res_before) + 1e-13 * pscale + 1e-8 * extent)
         accept(c, F::kPattern, tn, sink, fixed_T);
     }
@@ -949,11 +952,13 @@ CruiseHalf cruise_half(double vs, double as, double ve, double ae, double J, dou
 
 // displacement over a half starting at velocity v, acceleration a
 double half_distance(const CruiseHalf& h, double v, double a) {
-  const double d[3] = {h.r1, h.plat, h.r2}, jj[3] = {h.j1, 0.0, -h.j1};
+  // jerk / 6 once (-(j / 6) == -j / 6 and 0 / 6 == 0 exactly: the same bits as per phase)
+  const double j6 = h.j1 / 6.0;
+  const double d[3] = {h.r1, h.plat, h.r2}, jj[3] = {h.j1, 0.0, -h.j1}, jj6[3] = {j6, 0.0, -j6};
   double p = 0.0;
   for (int i = 0; i < 3; ++i) {
     const double t = d[i];
-    p += t * (v + t * (0.5 * a + t * (jj[i] / 6.0)));
+    p += t * (v + t * (0.5 * a + t * jj6[i]));
     v += t * (a + t * (0.5 * jj[i]));
     a += jj[i] * t;
   }
@@ -972,7 +977,8 @@ struct CruiseProblem {
     e.h1 = cruise_half(v0, a0, vp, 0.0, J, Ahi, Alo);
     e.h2 = cruise_half(vp, 0.0, vt, at, J, Ahi, Alo);
     e.t3 = T - e.h1.dur() - e.h2.dur();
-    if (with_f) e.f = half_distance(e.h1, v0, a0) + vp * e.t3 + half_distance(e.h2, vp, 0.0) + p0 - pt;
+    if (with_f)
+      e.f = half_distance(e.h1, v0, a0) + vp * e.t3 + half_distance(e.h2, vp, 0.0) + p0 - pt;
     return e;
   }
   // d t3 / d vp
@@ -999,8 +1005,13 @@ double monotone_root(const G& g, double a, double b, double ga, double gb) {
     } else {
       b = x;
     }
-    double xn = dx != 0.0 && std::isfinite(dx) ? x - gx / dx : 0.5 * (a + b);
-    if (!(xn > std::min(a, b) && xn < std::max(a, b))) xn = 0.5 * (a + b);
+    const bool newton = dx != 0.0 && std::isfinite(dx);
+    double xn = newton ? x - gx / dx : 0.5 * (a + b);
+    const bool inside = xn > std::min(a, b) && xn < std::max(a, b);
+    // converged: a Newton step at rounding level ends here even when it points just outside the
+    // bracket (x is then one of its ends; bisecting would throw the root away and crawl back)
+    if (newton && std::abs(xn - x) <= 1e-16 * scale) return inside ? xn : x;
+    if (!inside) xn = 0.5 * (a + b);
     if (std::abs(xn - x) <= 1e-16 * scale || std::abs(b - a) <= 4e-16 * scale) return xn;
     x = xn;
   }
@@ -1019,8 +1030,8 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   bp[nb++] = lo;
   const double vz1 = P.v0 + P.a0 * std::abs(P.a0) / (2.0 * J);
   const double vz2 = P.vt - P.at * std::abs(P.at) / (2.0 * J);
-  const double vm = 0.5 * (P.v0 + P.vt) +
-                    (vz1 < vz2 ? 1.0 : -1.0) * (P.at * P.at - P.a0 * P.a0) / (4.0 * J);
+  const double vm =
+      0.5 * (P.v0 + P.vt) + (vz1 < vz2 ? 1.0 : -1.0) * (P.at * P.at - P.a0 * P.a0) / (4.0 * J);
   const double u1 = std::min(vz1, vz2), u2 = std::max(vz1, vz2);
   if (u1 > lo && u1 < hi) bp[nb++] = u1;
   if (vm > u1 && vm < u2 && vm > lo && vm < hi) bp[nb++] = vm;
@@ -1167,16 +1178,66 @@ bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& 
                     bool allow_fallback);
 
 namespace {
-// the shortest duration the fixed-duration families realize, by doubling from hi then bisection
-// (realizable durations form [t, inf) here); false if none below 2^80 hi
-bool shortest_fixed(const DofInput& in, const KinState& s, double hi, Candidate& out) {
+// A single jerk ramp from a0 to at, the shortest motion whenever it reaches the target: a re-plan
+// from inside a profile's last ramp. The families contain it as a corner (two phases of zero
+// length), but when the remaining motion is far below the rounding of their polynomial
+// coefficients (3.8e-5 s left: the jerk's share of the position is 1e-14) the polynomial has
+// lost that root. Taken only
+//  - as a solution up to rounding: residuals within 1e-11 absolute and 1e-6 of the motion's own
+//    extent (a target within 1e-12 of the start has ramps that miss it by as much as they move);
+//  - when no family candidate is near it: at a corner the duration moves with the square
+//    (cube) root of a velocity (position) error, so an exact family profile just longer than the
+//    ramp is the same motion and the ramp only its rounded neighbour (a re-plan 3.6e-7 s before
+//    the last switch).
+// Without any family candidate (seen too), longer durations are searched above it.
+// True when added; `after`: the ramp's duration and that neighbourhood.
+bool single_ramp(const DofInput& in, const KinState& s, Sink& sink, double& after) {
+  if (sink.n >= sink.cap || s.a == in.at) return false;
+  const double jerk = in.at > s.a ? in.jmax : -in.jmax;
+  const double t = (in.at - s.a) / jerk;
+  if (!(t > 0.0) || !std::isfinite(t)) return false;
+  double p1, v1, a1;
+  integrate_phase(s.p, s.v, s.a, t, jerk, p1, v1, a1);
+  const double dp = std::abs(p1 - in.pt), dv = std::abs(v1 - in.vt);
+  const double extent = (std::abs(s.v) + std::abs(in.vt)) * t + 0.5 * std::abs(s.a) * t * t +
+                        in.jmax * t * t * t / 6.0;
+  if (!(dp <= 1e-11 * std::max(1.0, std::abs(in.pt)) && dp <= 1e-6 * extent)) return false;
+  if (!(dv <= 1e-11 * (1.0 + std::abs(in.vt)) &&
+        dv <= 1e-6 * (std::abs(s.a) + std::abs(in.at)) * t))
+    return false;
+  const double near =
+      std::max(1e-6 * (1.0 + t), 4.0 * (std::cbrt(dp / in.jmax) + std::sqrt(dv / in.jmax)));
+  after = t + near;
+  for (int k = 0; k < sink.n; ++k) {
+    if (sink.out[k].duration <= after) return false;
+  }
+  // velocity within the limits (the accelerations are: both ends are)
+  const double vtol = 1e-12 * (1.0 + std::max(in.vmax, -in.vmin));
+  double vlo = std::min(s.v, v1), vhi = std::max(s.v, v1);
+  if ((s.a < 0.0) != (in.at < 0.0) && s.a != 0.0) {
+    const double ve = s.v - s.a * s.a / (2.0 * jerk);
+    vlo = std::min(vlo, ve);
+    vhi = std::max(vhi, ve);
+  }
+  if (vhi > in.vmax + vtol || vlo < in.vmin - vtol) return false;
+  Candidate& c = sink.out[sink.n++];
+  c = Candidate{};
+  c.t[0] = t;
+  c.j[0] = jerk;
+  c.duration = t;
+  return true;
+}
+
+// the shortest duration above lo the fixed-duration families realize, by doubling from hi then
+// bisection (realizable durations form [t, inf) here); false if none below 2^80 hi
+bool shortest_fixed(const DofInput& in, const KinState& s, double lo, double hi, Candidate& out) {
   int k = 0;
   while (!position_step2(in, s, hi, out, false) && k < 80) {
     hi *= 2.0;
     ++k;
   }
   if (k == 80) return false;
-  double lo = k == 0 ? 0.0 : hi / 2.0;
+  if (k > 0) lo = hi / 2.0;
   Candidate c;
   for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
     const double mid = 0.5 * (lo + hi);
@@ -1192,7 +1253,8 @@ bool shortest_fixed(const DofInput& in, const KinState& s, double hi, Candidate&
 }  // namespace
 
 int position_step1(const DofInput& in, const KinState& s, Candidate* out, int cap, bool search,
-                   bool loops) {
+                   bool loops, bool* off_family) {
+  *off_family = false;
   Sink sink{out, cap};
   const bool at_target = std::abs(s.p - in.pt) <= 1e-15 * (1.0 + std::abs(in.pt)) &&
                          std::abs(s.v - in.vt) <= 1e-15 * (1.0 + std::abs(in.vt)) &&
@@ -1213,17 +1275,27 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
     }
     // the shortest loop is not always an extremal profile of the step-1 families (it can be
     // UDUD-shaped): search it (from 1 us up: shorter "loops" would only be rounding)
-    if (m == 1 && cap > 1 && shortest_fixed(in, s, 1e-6, out[1])) m = 2;
+    if (m == 1 && cap > 1 && shortest_fixed(in, s, 0.0, 1e-6, out[1])) m = 2;
     return m;
   }
   for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), sink);
+  const int n_family = sink.n;
+  double after = 0.0;
+  if (single_ramp(in, s, sink, after)) {
+    *off_family = true;
+    // no family profile at all: longer durations are realizable from where the fixed-duration
+    // families start (searched above the ramp; the gap between is checked by the caller)
+    if (n_family == 0 && search && sink.n < cap &&
+        shortest_fixed(in, s, after, 2.0 * after, out[sink.n]))
+      ++sink.n;
+  }
   // a start that overshoots a velocity limit once a is ramped to zero has no direct motion
   // except the families' (a stays of one sign); the caller brakes first
   const double vz = s.v + s.a * std::abs(s.a) / (2.0 * in.jmax);
   const bool overshoots = (s.a > 0.0 && vz > in.vmax) || (s.a < 0.0 && vz < in.vmin);
   if (sink.n == 0 && search && !overshoots) {
     // numerically degenerate (e.g. a target within 1e-10 of the start)
-    return shortest_fixed(in, s, 1e-9, out[0]) ? 1 : 0;
+    return shortest_fixed(in, s, 0.0, 1e-9, out[0]) ? 1 : 0;
   }
   return sink.n;
 }
