@@ -59,37 +59,58 @@ void apply_kinect_depth_model(const KinectDepthModel& cam, double fx_px, int w, 
   const double sigma_d =
       cam.noise_at_1m_m * fb;  // disparity sigma [px]: sigma_z = z^2 sigma_d / (f b)
   const double tan_max = std::tan(cam.max_incidence_deg * 3.14159265358979 / 180.0);
+  // incidence from the depth gradient: a plane seen at angle a from the ray changes depth by
+  // about z tan(a) / f per pixel, so tan(a) > tan_max  <=>  |grad z|^2 f^2 > tan_max^2 z^2 (no
+  // sqrt or division per pixel); depth edges look like grazing surfaces and drop out too
+  const double k2 = tan_max * tan_max / (fx_px * fx_px);
+  const bool quantize = cam.disparity_step_px > 0.0;
+  const double step = quantize ? cam.disparity_step_px : 1.0, inv_step = 1.0 / step;
+  const double zmin = cam.min_range_m, zmax = cam.max_range_m;
   SplitMix64 rng{seed};
-  const auto& table = gaussian_table();
-  auto gauss = [&]() { return table[rng.next() >> (64 - kTableBits)]; };
+  const float* table = gaussian_table().data();
+  // quantized disparities n * step inside the range map to depths through a table (no division)
+  const double n_lo = quantize ? std::ceil(fb / zmax * inv_step) : 0.0, n_hi = quantize ? std::floor(fb / zmin * inv_step) : -1.0;
+  const bool use_table = quantize && n_hi >= n_lo && n_hi - n_lo < 65536.0;
+  thread_local std::vector<float> depth_of;
+  if (use_table) {
+    depth_of.resize(static_cast<std::size_t>(n_hi - n_lo) + 1);
+    for (std::size_t i = 0; i < depth_of.size(); ++i) {
+      const double zo = fb / ((n_lo + static_cast<double>(i)) * step);
+      depth_of[i] = (zo >= zmin && zo <= zmax) ? static_cast<float>(zo) : 0.f;
+    }
+  }
+  const auto n0 = static_cast<std::int64_t>(n_lo), n1 = static_cast<std::int64_t>(n_hi);
+  const std::size_t W = static_cast<std::size_t>(w);
   for (int v = 0; v < h; ++v) {
+    const float* row = z + static_cast<std::size_t>(v) * W;
+    const float* up = z + static_cast<std::size_t>(v > 0 ? v - 1 : v) * W;
+    const float* down = z + static_cast<std::size_t>(v + 1 < h ? v + 1 : v) * W;
+    const double sv = (v > 0 && v + 1 < h) ? 0.5 : 1.0;  // central difference inside, one-sided at the border
+    float* out = o + static_cast<std::size_t>(v) * W;
     for (int u = 0; u < w; ++u) {
-      const std::size_t i = static_cast<std::size_t>(v) * w + u;
-      const double zi = z[i];
-      if (!(zi >= cam.min_range_m && zi <= cam.max_range_m)) {
-        o[i] = 0.f;
+      const double zi = row[u];
+      if (!(zi >= zmin && zi <= zmax)) {
+        out[u] = 0.f;
         continue;
       }
-      // incidence from the depth gradient: a plane seen at angle a from the ray changes depth by
-      // about z tan(a) / f per pixel; depth edges look like grazing surfaces and drop out too
       const int ul = u > 0 ? u - 1 : u, ur = u + 1 < w ? u + 1 : u;
-      const int vu = v > 0 ? v - 1 : v, vd = v + 1 < h ? v + 1 : v;
-      const double zl = z[static_cast<std::size_t>(v) * w + ul],
-                   zr = z[static_cast<std::size_t>(v) * w + ur];
-      const double zu = z[static_cast<std::size_t>(vu) * w + u],
-                   zd = z[static_cast<std::size_t>(vd) * w + u];
-      const double gu = (zr - zl) / std::max(1, ur - ul), gv = (zd - zu) / std::max(1, vd - vu);
-      const double tan_inc = std::sqrt(gu * gu + gv * gv) * fx_px / zi;
-      if (tan_inc > tan_max) {
-        o[i] = 0.f;
+      const double gu = (static_cast<double>(row[ur]) - row[ul]) * (ur - ul == 2 ? 0.5 : 1.0);
+      const double gv = (static_cast<double>(down[u]) - up[u]) * sv;
+      if (gu * gu + gv * gv > k2 * zi * zi) {
+        out[u] = 0.f;
         continue;
       }
       double d = fb / zi;
-      if (cam.depth_noise) d += sigma_d * gauss();
-      if (cam.disparity_step_px > 0.0)
-        d = std::round(d / cam.disparity_step_px) * cam.disparity_step_px;
+      if (cam.depth_noise) d += sigma_d * table[rng.next() >> (64 - kTableBits)];
+      if (use_table) {
+        // round half up (d > 0 but for absurd noise: then n is out of the table, invalid)
+        const auto n = static_cast<std::int64_t>(d * inv_step + 0.5);
+        out[u] = (n >= n0 && n <= n1) ? depth_of[static_cast<std::size_t>(n - n0)] : 0.f;
+        continue;
+      }
+      if (quantize) d = std::round(d * inv_step) * step;
       const double zo = d > 0.0 ? fb / d : 0.0;
-      o[i] = (zo >= cam.min_range_m && zo <= cam.max_range_m) ? static_cast<float>(zo) : 0.f;
+      out[u] = (zo >= zmin && zo <= zmax) ? static_cast<float>(zo) : 0.f;
     }
   }
 }

@@ -61,6 +61,7 @@ class EglContext final : public GlContext {
     if (!eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx_)) throw Error("EGL: eglMakeCurrent failed");
   }
   std::string backend() const override { return "egl"; }
+  void* proc(const char* name) const override { return reinterpret_cast<void*>(eglGetProcAddress(name)); }
 
  private:
   EglContext(EGLDisplay d, EGLContext c) : dpy_(d), ctx_(c) {}
@@ -105,6 +106,7 @@ class OsMesaContext final : public GlContext {
     if (!make_(ctx_, buffer_.data(), kUnsignedByte, w_, h_)) throw Error("OSMesa: OSMesaMakeCurrent failed");
   }
   std::string backend() const override { return "osmesa"; }
+  void* proc(const char* name) const override { return dlsym(lib_, name); }
 
  private:
   OsMesaContext(void* lib, void* ctx, MakeCurrentFn m, DestroyFn d, int w, int h)
@@ -118,6 +120,26 @@ class OsMesaContext final : public GlContext {
 };
 
 }  // namespace
+
+void GlContext::load_entry_points() {
+  enable_ = reinterpret_cast<void (*)(unsigned)>(proc("glEnable"));
+  scissor_ = reinterpret_cast<void (*)(int, int, int, int)>(proc("glScissor"));
+  finish_ = reinterpret_cast<void (*)()>(proc("glFinish"));
+  if (!enable_ || !scissor_ || !finish_) throw Error("GL backend " + backend() + " lacks glEnable/glScissor/glFinish");
+  loaded_ = true;
+}
+
+void GlContext::scissor(int w, int h) {
+  if (!loaded_) load_entry_points();
+  constexpr unsigned kScissorTest = 0x0C11;  // GL_SCISSOR_TEST
+  enable_(kScissorTest);
+  scissor_(0, 0, w, h);
+}
+
+void GlContext::finish() {
+  if (!loaded_) load_entry_points();
+  finish_();
+}
 
 std::unique_ptr<GlContext> GlContext::create(int max_width, int max_height) {
   const char* force = std::getenv("TRACKPICK_GL");

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -15,6 +16,7 @@
 
 #include "gl_context.hpp"
 #include "mjcf.hpp"
+#include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/sim/depth_model.hpp"
 
@@ -113,6 +115,8 @@ struct World::Impl {
   hal::RgbdFrame kinect_frame;
   hal::RgbFrame webcam_frame;
   std::uint64_t seq[kNumCameras] = {};
+  bool profiling = false;
+  RenderProfile profile[kNumCameras];
   int last_warning_total = 0;
   // arm contacts: pairs (arm body, other) touching at the last step, and the episodes
   std::vector<std::int64_t> touching, touching_prev;
@@ -273,8 +277,30 @@ struct World::Impl {
     return K;
   }
 
+  // wall and process CPU time since the last lap [ms], only while profiling
+  struct Lap {
+    bool on;
+    std::int64_t t = on ? monotonic_ns() : 0;
+    std::int64_t c = on ? process_cpu_ns() : 0;
+    static std::int64_t process_cpu_ns() noexcept {
+      timespec ts{};
+      clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+      return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000LL + ts.tv_nsec;
+    }
+    void add(RenderPhase& sum) noexcept {
+      if (!on) return;
+      const std::int64_t now = monotonic_ns(), cpu = process_cpu_ns();
+      sum.wall_ms += 1e-6 * static_cast<double>(now - t);
+      sum.cpu_ms += 1e-6 * static_cast<double>(cpu - c);
+      t = now;
+      c = cpu;
+    }
+  };
+
   void render(CameraId id, hal::RgbImage* rgb, hal::DepthImage* raw, hal::DepthImage* sensor, std::uint64_t noise_seed) {
     if (!render_ready) throw Error("rendering was not enabled for this world");
+    RenderProfile& prof = profile[static_cast<int>(id)];
+    Lap lap{profiling};
     gl->make_current();
     const auto& c = cam_cfg(id);
     const int w = c.width, h = c.height;
@@ -283,10 +309,17 @@ struct World::Impl {
     cam.type = mjCAMERA_FIXED;
     cam.fixedcamid = cam_id[static_cast<int>(id)];
     mjv_updateScene(m, d, &opt, nullptr, &cam, mjCAT_ALL, &scn);
+    lap.add(prof.scene);
     const mjrRect rect{0, 0, w, h};
+    // MuJoCo clears the whole offscreen buffer (sized for the largest camera, the 1280x720
+    // overview); the scissor keeps the clear to this camera's rectangle
+    gl->scissor(w, h);
     mjr_render(rect, &scn, &con);
+    if (profiling) gl->finish();
+    lap.add(prof.raster);
     const bool want_depth = raw || sensor;
     mjr_readPixels(rgb ? rgb_buf.data() : nullptr, want_depth ? depth_buf.data() : nullptr, rect, &con);
+    lap.add(prof.readback);
     if (rgb) {
       if (rgb->width != w || rgb->height != h) rgb->resize(w, h);
       for (int r = 0; r < h; ++r)
@@ -305,8 +338,13 @@ struct World::Impl {
           dst[u] = dv >= 1.0 ? 0.f : static_cast<float>(zn / (1.0 - dv * (1.0 - zn / zf)));
         }
       }
+      lap.add(prof.convert);
       if (sensor) apply_kinect_model(c, intrinsics(id), z, *sensor, noise_seed);
+      lap.add(prof.model);
+    } else {
+      lap.add(prof.convert);
     }
+    if (profiling) ++prof.frames;
   }
 
   Pose T_world_camera(CameraId id) const {
@@ -948,6 +986,15 @@ bool World::latest_rgb(CameraId id, hal::RgbFrame& out, std::uint64_t since) con
   return true;
 }
 std::string World::gl_backend() const { return impl_->gl ? impl_->gl->backend() : "none"; }
+void World::set_render_profiling(bool on) noexcept {
+  std::lock_guard<std::mutex> lock(impl_->frame_mutex);
+  impl_->profiling = on;
+  for (auto& p : impl_->profile) p = RenderProfile{};
+}
+RenderProfile World::render_profile(CameraId id) const noexcept {
+  std::lock_guard<std::mutex> lock(impl_->frame_mutex);
+  return impl_->profile[static_cast<int>(id)];
+}
 
 const std::string& World::mjcf() const noexcept { return impl_->mj.xml; }
 std::uint64_t World::state_hash() const noexcept {

@@ -17,10 +17,13 @@ struct RealtimeBenchResult {
   int webcam_frames = 0;
   Summary physics_step_us;          ///< steps without a camera frame
   Summary frame_step_us;            ///< steps that rendered at least one camera
+  RenderProfile kinect, webcam;     ///< where the render time went (World::render_profile)
+  double copy_out_ms = 0.0;         ///< consumer side: latest_rgbd/latest_rgb copies, summed
   std::string gl_backend;
 };
 
-/// Run `seconds` of simulated time with the belt running, parts spawning and the arm held.
+/// Run `seconds` of simulated time with the belt running, parts spawning and the arm held
+/// (render profiling on: the raster is waited for before each read-back).
 RealtimeBenchResult run_realtime_bench(World& world, double seconds);
 /// Human-readable lines.
 std::string format(const RealtimeBenchResult& r);

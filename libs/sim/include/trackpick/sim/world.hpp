@@ -66,6 +66,23 @@ struct ArmContact {
 /// Camera ids.
 enum class CameraId : std::uint8_t { kKinect = 0, kWebcam = 1, kOverview = 2 };
 
+/// Where a camera's render time goes, summed over its frames since profiling was enabled: wall
+/// time and process CPU time (all threads: llvmpipe rasterizes on worker threads) [ms]. With
+/// profiling on, the raster is waited for (glFinish) before the read-back, so the two separate;
+/// off, no timer runs.
+struct RenderPhase {
+  double wall_ms = 0;
+  double cpu_ms = 0;
+};
+struct RenderProfile {
+  int frames = 0;
+  RenderPhase scene;     ///< mjv_updateScene
+  RenderPhase raster;    ///< mjr_render + glFinish
+  RenderPhase readback;  ///< mjr_readPixels
+  RenderPhase convert;   ///< row flip (RGB), z-buffer to metric depth
+  RenderPhase model;     ///< Kinect depth model
+};
+
 class World {
  public:
   /// Build the world. `arm` empty -> a Cartesian gantry carrier (x, y, z, yaw; torque driven)
@@ -180,6 +197,9 @@ class World {
   bool latest_rgb(CameraId id, hal::RgbFrame& out, std::uint64_t since_sequence) const;
   /// Which GL backend rendered ("egl", "osmesa" or "none").
   std::string gl_backend() const;
+  /// Time the phases of every render (resets the sums). Off by default.
+  void set_render_profiling(bool on) noexcept;
+  RenderProfile render_profile(CameraId id) const noexcept;
 
   // --- diagnostics
   /// The generated MJCF text.
