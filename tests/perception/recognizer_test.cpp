@@ -138,3 +138,56 @@ TEST_F(Recognition, BeltConfigBoxesTheBeltTop) {
   EXPECT_NEAR(c.area_max.z(), 0.50, 1e-12);
   EXPECT_TRUE(c.belt_normal_base.isApprox(Eigen::Vector3d::UnitZ()));
 }
+
+// A band of invalid depth across a part (grazing surfaces, a thin web) splits it into two clusters:
+// it is still one part, reported once, not once per fragment (issue #6: hub fragments twice).
+TEST_F(Recognition, APartSplitByAnInvalidBandIsReportedOnce) {
+  SyntheticSceneConfig cfg;
+  cfg.min_parts = cfg.max_parts = 1;
+  cfg.area_min = {-0.05, -0.05};
+  cfg.area_max = {0.05, 0.05};
+  SyntheticSceneSource source(scene_parts(), cfg, test::test_seed(11));
+  RecognizerConfig no_merge;
+  no_merge.fragment_on_surface = 2.0;  // never merge: shows that the band really splits the part
+  Recognizer split(*db_, no_merge);
+  int tried = 0, split_scenes = 0;
+  for (std::size_t i = 0; i < 16 && split_scenes < 3; ++i) {
+    LabelledScene s = source.scene(i);
+    ASSERT_EQ(s.parts.size(), 1u);
+    const RecognitionResult whole = rec_->recognize(s.frame);
+    if (whole.detections.size() != 1 || whole.detections[0].type != s.parts[0].type) continue;
+    ++tried;
+    // an invalid band 10 px wide (~1.9 cm at 1 m, over the clustering distance) beside the COM
+    const ModelEntry* e = nullptr;
+    for (const auto& m : db_->models)
+      if (m.name == s.parts[0].type) e = &m;
+    ASSERT_NE(e, nullptr);
+    const Eigen::Vector3d com_c = s.frame.T_base_camera.inverse() * (s.parts[0].T_base_part * e->mass.com);
+    const int u0 = static_cast<int>(std::lround(project(s.frame.intrinsics, com_c).x()));
+    for (int v = 0; v < s.frame.depth.height; ++v)
+      for (int u = std::max(0, u0 + 2); u < std::min(s.frame.depth.width, u0 + 12); ++u) s.frame.depth.at(u, v) = 0.0f;
+    const RecognitionResult fragments = split.recognize(s.frame);
+    int known = 0;
+    for (const auto& f : fragments.detections) known += f.model_index >= 0;
+    // one side too small to be a cluster, or no fragment big enough to be recognized
+    if (fragments.detections.size() < 2 || known == 0) continue;
+    ++split_scenes;
+    const RecognitionResult merged = rec_->recognize(s.frame, true);
+    std::string what;
+    for (const auto& f : merged.detections)
+      what += " [" + f.type + " conf " + std::to_string(f.confidence) + " pts " + std::to_string(f.cluster_points) + " com " +
+              std::to_string(1e3 * ((f.T_base_part * e->mass.com) - s.parts[0].T_base_part * e->mass.com).norm()) + " mm]";
+    ASSERT_EQ(merged.detections.size(), 1u) << s.parts[0].type << " in scene " << i << what;
+    const Detection& d = merged.detections[0];
+    EXPECT_EQ(d.type, s.parts[0].type);
+    // the merged detection covers both fragments, and its centroid lies between them
+    int all = 0;
+    for (const auto& f : fragments.detections) all += f.cluster_points;
+    EXPECT_EQ(d.cluster_points, all);
+    ASSERT_EQ(merged.clusters_base.size(), 1u);
+    EXPECT_EQ(static_cast<int>(merged.clusters_base[0].size()), all);
+    EXPECT_LT((d.T_base_part * e->mass.com - s.parts[0].T_base_part * e->mass.com).norm(), 0.005);
+  }
+  EXPECT_GE(tried, 3);
+  EXPECT_GE(split_scenes, 2);
+}

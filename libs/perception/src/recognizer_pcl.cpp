@@ -497,6 +497,62 @@ struct Recognizer::Impl {
     return best;
   }
 
+  // One part seen as several clusters (a gap of invalid depth pixels across it: a grazing band, a
+  // thin web between a hub's rim and boss) gives one detection per fragment, all of the same part,
+  // or a known part plus "unknown" fragments. A cluster whose points lie on the surface of a larger
+  // known detection's model (at its pose) is that part: it is merged into it (points, centroid)
+  // instead of being reported again.
+  void merge_fragments(RecognitionResult& result, const std::vector<std::vector<Eigen::Vector3f>>& points, bool keep_clusters) const {
+    auto& dets = result.detections;
+    const std::size_t n = dets.size();
+    if (n < 2) return;
+    std::vector<std::size_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) order[i] = i;
+    // known detections first, the largest cluster first (its pose is the best constrained; all
+    // of them passed the confidence threshold)
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      const bool ka = dets[a].model_index >= 0, kb = dets[b].model_index >= 0;
+      if (ka != kb) return ka;
+      return dets[a].cluster_points > dets[b].cluster_points;
+    });
+    std::vector<int> into(n, -1);  // detection a fragment is merged into
+    std::vector<std::size_t> kept;
+    for (const std::size_t j : order) {
+      for (const std::size_t i : kept) {
+        if (dets[i].model_index < 0) continue;
+        const double on_surface = inlier_ratio(dets[i].model_index, points[j], dets[i].T_camera_part, nullptr, nullptr);
+        if (on_surface >= cfg.fragment_on_surface) {
+          into[j] = static_cast<int>(i);
+          break;
+        }
+      }
+      if (into[j] < 0) kept.push_back(j);
+    }
+    if (kept.size() == n) return;
+    std::vector<Detection> out;
+    std::vector<std::vector<Eigen::Vector3f>> clusters_out;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (into[i] >= 0) continue;
+      Detection d = dets[i];
+      Eigen::Vector3d sum = d.cluster_centroid_base * d.cluster_points;
+      int count = d.cluster_points;
+      std::vector<Eigen::Vector3f> cl;
+      if (keep_clusters) cl = result.clusters_base[i];
+      for (std::size_t j = 0; j < n; ++j) {
+        if (into[j] != static_cast<int>(i)) continue;
+        sum += dets[j].cluster_centroid_base * dets[j].cluster_points;
+        count += dets[j].cluster_points;
+        if (keep_clusters) cl.insert(cl.end(), result.clusters_base[j].begin(), result.clusters_base[j].end());
+      }
+      d.cluster_points = count;
+      d.cluster_centroid_base = sum / static_cast<double>(std::max(1, count));
+      out.push_back(std::move(d));
+      if (keep_clusters) clusters_out.push_back(std::move(cl));
+    }
+    dets = std::move(out);
+    if (keep_clusters) result.clusters_base = std::move(clusters_out);
+  }
+
   // rotation within the stable poses: closest stable pose, keep yaw and position
   bool snap(int model, const Pose& T_base_camera, const Eigen::Vector3d& plane_n, double plane_d, Pose& T_camera_part,
             int& stable_id) const {
@@ -717,6 +773,7 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
   }
   result.segmentation_time_ms = total.micros() * 1e-3;
   // 4. per cluster: descriptors -> k-NN views -> roll -> ICP -> verification
+  std::vector<std::vector<Eigen::Vector3f>> det_points;  // camera-frame points of each detection's cluster
   for (const auto& cl : clusters) {
     std::vector<Eigen::Vector3f> pts;
     pts.reserve(cl.indices.size());
@@ -742,6 +799,7 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
       belt_best = I.belt_search(det, pts, plane_n, plane_d, frame);
       if (belt_best.confidence >= cfg.min_confidence) {
         result.detections.push_back(belt_best);
+        det_points.push_back(std::move(pts));
         continue;
       }
     }
@@ -749,6 +807,7 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
     if (cloud.points.size() < 10 || !I.index) {
       if (belt_best.confidence > det.confidence) det.confidence = belt_best.confidence;
       result.detections.push_back(det);
+      det_points.push_back(std::move(pts));
       continue;
     }
     Eigen::Vector3f c = Eigen::Vector3f::Zero();
@@ -852,7 +911,9 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
       best = det;
     }
     result.detections.push_back(best);
+    det_points.push_back(std::move(pts));
   }
+  I.merge_fragments(result, det_points, keep_clusters);
   result.processing_time_ms = total.micros() * 1e-3;
   result.cpu_time_ms = thread_cpu_ms() - cpu0;
   return result;

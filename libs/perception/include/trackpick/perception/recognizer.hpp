@@ -42,6 +42,10 @@ struct RecognizerConfig {
   int coarse_points = 120;            ///< points of the coarse (hypothesis ranking) ICP
   int belt_refine = 6;                ///< hypotheses refined and verified per cluster (≤ 2 per stable pose)
   Eigen::Vector3d belt_normal_base = Eigen::Vector3d::UnitZ();  ///< expected plane normal
+  /// A cluster with at least this fraction of its points within `inlier_distance_m` of the model surface
+  /// of a known detection from a larger cluster is a fragment of that part: merged into it, not reported
+  /// again (assumed: a neighbouring part touches another's surface with few of its points).
+  double fragment_on_surface = 0.6;
 };
 
 /// Settings for a belt: the working area is the box over the belt top (belt frame: origin at the
