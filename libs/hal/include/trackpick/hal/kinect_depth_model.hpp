@@ -23,7 +23,8 @@ struct KinectDepthModel {
 
 /// Apply the model to `raw` (w x h metric depth along the optical axis, row-major, 0 = nothing)
 /// into `out` (w x h, may not alias `raw`), for a camera of focal length `fx_px`. Deterministic
-/// for a `seed`; no allocation (after the first call builds a static quantile table).
+/// for a `seed`; no allocation once the first call has built the static quantile table and, per
+/// thread, the disparity-to-depth table (rebuilt only when a call needs a larger one).
 void apply_kinect_depth_model(const KinectDepthModel& model, double fx_px, int w, int h,
                               const float* raw, float* out, std::uint64_t seed);
 
