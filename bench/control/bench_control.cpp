@@ -3,15 +3,20 @@
 // and a wall-clock run of the three-thread executive (jitter, overruns, the log read back).
 //
 //   bench_control [--cycles N]            lockstep figures on the rigid-body arm (default 20000
-//                                         cycles per skill)
+//                                         cycles per skill): CartesianMove, TrackTarget, and
+//                                         JointMove with the tool-speed cap (the cycles that start
+//                                         a move: cap planned ahead vs planned on the RT thread)
 //   bench_control --sim [--cycles N]      the same skills on the MuJoCo cell (SimBackend, lockstep);
 //                                         the core's own compute time per cycle from its log
-//   bench_control --wall SECONDS          wall-clock executive run (default 60 s) of CartesianMoves
-//                                         back and forth; the log is read back and checked for
-//                                         missing sequence numbers
+//   bench_control --wall SECONDS          wall-clock executive run (default 60 s): CartesianMove,
+//                                         capped JointMove back, 3 s of TrackTarget, stop, again;
+//                                         the log is read back and checked for missing sequence
+//                                         numbers, and gives the compute time per skill
 //
 // The plant is the in-test rigid-body arm (tests/control/rigid_arm.hpp); its step is not part
-// of the measured cycle in lockstep. In wall-clock mode it runs inside the cycle's write.
+// of the measured cycle in lockstep. In wall-clock mode it runs inside the cycle's write and its
+// time is measured there and taken off the per-skill compute figures.
+// Exit status 1 when a run ends in a fault or the log misses a cycle.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -82,6 +87,54 @@ void timed(Setup& s, int cycles, std::vector<double>& rt_us, std::vector<double>
   }
 }
 
+// JointMoves with the tool-speed cap (0.5 m/s, as PickPlace sets it) back and forth between the
+// settled home and a far configuration. Started while the core holds, the cap is planned in
+// ControlCore::start() (application thread); preempting a moving skill, start() plans it on the
+// RT thread. Returns the faults of both runs.
+std::uint32_t joint_move_cap(int cycles) {
+  std::uint32_t faults = 0;
+  for (const bool preempt : {false, true}) {
+    Setup s;
+    std::vector<double> rt, pas, start_us;
+    timed(s, 100, rt, pas, {});
+    rt.clear();
+    pas.clear();
+    tc::JointVector far;
+    far << 0.6, 0.5, -0.4, 1.2, 0.5, -0.3, 0.8;
+    tc::JointMove a(s.limits), b(s.limits);
+    (void)a.set_target(far);
+    (void)b.set_target(s.arm.q());
+    a.set_tool_speed_limit(0.5);
+    b.set_tool_speed_limit(0.5);
+    bool toggle = false;
+    int since = 0, starts = 0, ahead = 0;
+    std::vector<int> start_cycles;
+    tc::JointMove* last = nullptr;
+    timed(s, cycles, rt, pas, [&](int k, std::int64_t) {
+      if (last != nullptr && since == 1) ahead += last->cap_planned_ahead() ? 1 : 0;
+      ++since;
+      if (s.core.core_state() == tc::CoreState::idle || (preempt && since > 400)) {
+        tc::JointMove& m = toggle ? b : a;
+        if (s.core.start(m)) {
+          start_cycles.push_back(k);
+          last = &m;
+          toggle = !toggle;
+          since = 0;
+          ++starts;
+        }
+      }
+    });
+    for (int k : start_cycles) start_us.push_back(rt[static_cast<std::size_t>(k)]);
+    std::printf("JointMove, tool-speed cap 0.5 m/s, %s (faults: %s): %d starts, %d with the cap planned ahead\n",
+                preempt ? "each preempting the moving one after 0.4 s" : "started while holding",
+                tc::describe_safety_flags(s.core.faults()).c_str(), starts, ahead);
+    print("  RT cycle (read..write)", trackpick::summarize(rt));
+    print("  RT cycle that starts the move", trackpick::summarize(start_us));
+    faults |= s.core.faults();
+  }
+  return faults;
+}
+
 int lockstep(int cycles) {
   Setup s;
   std::vector<double> rt, pas;
@@ -133,29 +186,38 @@ int lockstep(int cycles) {
   std::printf("TrackTarget 0.3 m/s, 30 Hz (faults: %s)\n", tc::describe_safety_flags(t.core.faults()).c_str());
   print("  RT cycle (read..write, IK)", trackpick::summarize(rt));
   print("  passive safety tick", trackpick::summarize(pas));
-  return 0;
+  const std::uint32_t faults = s.core.faults() | t.core.faults() | joint_move_cap(cycles);
+  return faults == 0 ? 0 : 1;
 }
 
-// plant stepped inside the cycle for the wall-clock run
+// plant stepped inside the cycle for the wall-clock run; the time of every step is kept (one
+// write per cycle: entry k is cycle k's) to take it off the core's compute time
 class SteppedArm final : public tc::JointIo {
  public:
-  explicit SteppedArm(tc::test::RigidArm& arm) : arm_(arm) {}
+  SteppedArm(tc::test::RigidArm& arm, std::size_t cycles) : arm_(arm), step_ns_(cycles, 0) {}
   bool read(std::int64_t t, double p, tc::JointSample& out) noexcept override { return arm_.read(t, p, out); }
   bool write(std::int64_t t, double p, const tc::JointVector& tau) noexcept override {
+    const std::int64_t a = trackpick::monotonic_ns();
     const bool ok = arm_.write(t, p, tau);
     arm_.advance(tc::kPeriodNs);
+    if (n_ < step_ns_.size()) step_ns_[n_] = trackpick::monotonic_ns() - a;
+    ++n_;
     return ok;
   }
+  // plant step of cycle k [ns] (0 past the preallocated range)
+  std::int64_t step_ns(std::uint64_t k) const noexcept { return k < step_ns_.size() ? step_ns_[k] : 0; }
 
  private:
   tc::test::RigidArm& arm_;
+  std::vector<std::int64_t> step_ns_;
+  std::size_t n_ = 0;
 };
 
 int wall(double seconds) {
   auto model = trackpick::robot::load_robot(trackpick::robot::default_robot_path());
   auto cfg = tc::load_core_config(model, trackpick::robot::data_path("control/safety.yaml"));
   tc::test::RigidArm arm(model);
-  SteppedArm io(arm);
+  SteppedArm io(arm, static_cast<std::size_t>(seconds * 1000 * 1.1) + 10'000);
   auto limits = tc::JointMotionLimits::from_model(model);
   tc::StopSkill stop(limits);
   const std::string path = "/tmp/trackpick_bench_control.bin";
@@ -164,27 +226,76 @@ int wall(double seconds) {
   tc::PassiveSkills passive(model, core);
   tc::ExecutiveConfig ec;  // SCHED_FIFO + mlockall requested (warned and best effort if refused)
   tc::Executive exec(core, &passive, &log, ec);
-  // CartesianMoves (OTG + IK every cycle) back and forth between the start pose and one 0.29 m away
+  // a round: CartesianMove (OTG + IK every cycle) to a pose 0.29 m away, JointMove back with the
+  // tool-speed cap, TrackTarget of a target going back and forth at 0.3 m/s (posted at 30 Hz)
+  // for 3 s, controlled stop
   const trackpick::Pose T0 = tc::ArmKinematics(model).tool_at(arm.q());
+  const tc::JointVector q0 = arm.q();
   trackpick::Pose P1 = T0;
   P1.translation() += Eigen::Vector3d(-0.15, -0.20, 0.15);
-  tc::CartesianMove a(limits), b(limits);
-  (void)a.set_target(P1);
-  (void)b.set_target(T0);
+  tc::CartesianMove out(limits);
+  tc::JointMove back(limits);
+  tc::TrackTarget track(limits);
+  (void)out.set_target(P1);
+  (void)back.set_target(q0);
+  back.set_tool_speed_limit(0.5);
+  const Eigen::Vector3d rv = trackpick::rotation_vector(T0.linear());
+  const std::int64_t t0 = trackpick::monotonic_ns();  // ~ the core's clock origin
   exec.start();
-  bool toggle = false;
+  int phase = 2;  // the last one started
+  int rounds = 0, backs = 0, ahead = 0;
+  bool tracking = false;
+  double track_start = 0, last_post = -1;
   const trackpick::Stopwatch sw;
-  while (sw.seconds() < seconds) {
-    if (core.core_state() == tc::CoreState::idle) {
-      (void)core.start(toggle ? b : a);
-      toggle = !toggle;
+  while (sw.seconds() < seconds && core.core_state() != tc::CoreState::fault) {
+    const double now = sw.seconds();
+    if (tracking) {
+      if (now - track_start < 3.0) {
+        if (now - last_post >= 1.0 / 30) {
+          const double tt = now - track_start, ph = std::fmod(tt, 1.0);
+          const double dir = (static_cast<int>(tt) % 2 == 0) ? -1.0 : 1.0;
+          tc::TrackTargetMsg m;
+          m.stamp_ns = trackpick::monotonic_ns() - t0;
+          const Eigen::Vector3d p =
+              T0.translation() + Eigen::Vector3d(dir < 0 ? -0.3 * ph : -0.3 + 0.3 * ph, 0, 0.1);
+          for (int i = 0; i < 3; ++i) {
+            m.position[i] = p[i];
+            m.rotvec[i] = rv[i];
+          }
+          m.velocity[0] = 0.3 * dir;
+          track.post_target(m);
+          last_post = now;
+        }
+      } else {
+        core.request_stop();
+        tracking = false;
+      }
+    } else if (core.core_state() == tc::CoreState::idle) {
+      if (phase == 1) {  // `back` finished: safe to read
+        ++backs;
+        ahead += back.cap_planned_ahead() ? 1 : 0;
+      }
+      phase = (phase + 1) % 3;
+      if (phase == 0) {
+        (void)core.start(out);
+        ++rounds;
+      } else if (phase == 1) {
+        (void)core.start(back);
+      } else {
+        (void)core.start(track);
+        tracking = true;
+        track_start = now;
+        last_post = -1;
+      }
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::milliseconds(tracking ? 5 : 10));
   }
   exec.stop();
   const auto& st = exec.stats();
-  std::printf("wall-clock executive %.1f s: SCHED_FIFO %s, mlockall %s\n", seconds,
-              exec.realtime_status().fifo ? "yes" : "no", exec.realtime_status().memory_locked ? "yes" : "no");
+  std::printf("wall-clock executive %.1f s: SCHED_FIFO %s, mlockall %s; %d rounds, %d capped JointMoves done, %d of "
+              "them with the cap planned ahead\n",
+              seconds, exec.realtime_status().fifo ? "yes" : "no", exec.realtime_status().memory_locked ? "yes" : "no",
+              rounds, backs, ahead);
   std::printf("  cycles %llu, overruns %llu, skipped periods %llu, max consecutive overruns %u\n",
               static_cast<unsigned long long>(st.cycles()), static_cast<unsigned long long>(st.overruns()),
               static_cast<unsigned long long>(st.skipped_periods()), exec.max_consecutive_overruns());
@@ -193,25 +304,38 @@ int wall(double seconds) {
   std::printf("  log: %llu records written, %llu dropped, %llu sequence gaps; core faults: %s\n",
               static_cast<unsigned long long>(log.written()), static_cast<unsigned long long>(log.dropped()),
               static_cast<unsigned long long>(log.sequence_gaps()), tc::describe_safety_flags(core.faults()).c_str());
-  // read the file back: every cycle run is there, in order
-  std::uint64_t expect = 0, missing = 0, moves = 0;
-  std::vector<double> core_us;
-  core_us.reserve(static_cast<std::size_t>(st.cycles()));
+  // read the file back: every cycle run is there, in order. Record k carries the compute time of
+  // cycle k-1 (read devices .. publish, plant step included: taken off with its own timing)
+  std::uint64_t expect = 0, missing = 0;
+  std::vector<double> all_us, cart_us, jm_us, jm_start_us, trk_us;
+  all_us.reserve(static_cast<std::size_t>(st.cycles()));
+  std::uint32_t prev_skill = 0, prev_prev_skill = 0;
+  const auto jm_id = static_cast<std::uint32_t>(tc::SkillId::joint_move);
   const auto info = tc::read_log(path, [&](const unsigned char* p) {
     const tc::LogRecord r = tc::decode_record(p);
     if (r.seq != expect) missing += r.seq > expect ? r.seq - expect : 1;
     expect = r.seq + 1;
-    moves += r.skill_id == static_cast<std::uint32_t>(tc::SkillId::cartesian_move) ? 1 : 0;
-    if (r.seq > 0) core_us.push_back(1e-3 * r.compute_ns);
+    if (r.seq > 0) {
+      const double us = 1e-3 * static_cast<double>(static_cast<std::int64_t>(r.compute_ns) - io.step_ns(r.seq - 1));
+      all_us.push_back(us);
+      if (prev_skill == static_cast<std::uint32_t>(tc::SkillId::cartesian_move)) cart_us.push_back(us);
+      if (prev_skill == static_cast<std::uint32_t>(tc::SkillId::track_target)) trk_us.push_back(us);
+      if (prev_skill == jm_id) (prev_prev_skill == jm_id ? jm_us : jm_start_us).push_back(us);
+    }
+    prev_prev_skill = prev_skill;
+    prev_skill = r.skill_id;
   });
-  std::printf("  log read back: %llu records (executive ran %llu cycles), %llu missing sequence numbers, trailer %s, "
-              "%llu cycles in CartesianMove\n",
+  std::printf("  log read back: %llu records (executive ran %llu cycles), %llu missing sequence numbers, trailer %s\n",
               static_cast<unsigned long long>(info.records), static_cast<unsigned long long>(st.cycles()),
-              static_cast<unsigned long long>(missing), info.has_trailer ? "present" : "MISSING",
-              static_cast<unsigned long long>(moves));
-  print("  core compute (from the log)", trackpick::summarize(core_us));
+              static_cast<unsigned long long>(missing), info.has_trailer ? "present" : "MISSING");
+  std::printf("  core compute per cycle from the log, plant step taken off (read devices .. publish):\n");
+  print("    every cycle", trackpick::summarize(all_us));
+  print("    CartesianMove", trackpick::summarize(cart_us));
+  print("    TrackTarget", trackpick::summarize(trk_us));
+  print("    JointMove (capped)", trackpick::summarize(jm_us));
+  print("    the cycle that starts a JointMove", trackpick::summarize(jm_start_us));
   std::filesystem::remove(path);
-  return missing == 0 && info.records == st.cycles() && info.has_trailer ? 0 : 1;
+  return missing == 0 && info.records == st.cycles() && info.has_trailer && core.faults() == 0 ? 0 : 1;
 }
 
 #ifdef TRACKPICK_BENCH_SIM
@@ -227,6 +351,7 @@ int sim_bench(int cycles) {
   o.cameras = false;
   o.out_dir = (std::filesystem::temp_directory_path() / "trackpick_bench_control_sim").string();
   std::string log_path;
+  std::uint32_t faults = 0;
   {
     cell::SimBackend b(c, o);
     b.advance(0.3);
@@ -282,8 +407,14 @@ int sim_bench(int cycles) {
     }
     b.core().request_stop();
     b.advance(0.5);
-    std::printf("MuJoCo cell, lockstep: faults %s, real-time factor %.2f\n", tc::describe_safety_flags(b.core().faults()).c_str(),
+    faults = b.core().faults();
+    std::printf("MuJoCo cell, lockstep: faults %s, real-time factor %.2f\n", tc::describe_safety_flags(faults).c_str(),
                 b.real_time_factor());
+    if (faults != 0) {
+      const tc::SafetyReport r = b.core().last_fault_report();
+      std::printf("  fault report: %s, joint %d, value %.4f, limit %.4f\n", tc::describe_safety_flags(r.flags).c_str(),
+                  r.joint, r.value, r.limit);
+    }
     log_path = b.control_log_path();
     b.finish();
   }
@@ -303,7 +434,7 @@ int sim_bench(int cycles) {
   print("  RT cycle, CartesianMove", trackpick::summarize(cart));
   print("  RT cycle, TrackTarget", trackpick::summarize(trk));
   std::filesystem::remove_all(o.out_dir);
-  return 0;
+  return faults == 0 ? 0 : 1;
 }
 #endif
 

@@ -8,6 +8,7 @@
 #include <functional>
 #include <random>
 #include <thread>
+#include <vector>
 
 #include "rigid_arm.hpp"
 #include "support/alloc_guard.hpp"
@@ -120,11 +121,15 @@ TEST(ControlCore, JointMoveReachesTargetWithinLimits) {
   ASSERT_TRUE(move.set_target(target));
   rig.run(0.05);
   ASSERT_TRUE(rig.core.start(move));
-  double peak_ratio_v = 0, peak_fe = 0;
+  double peak_ratio_v = 0, peak_ratio_a = 0, peak_ratio_j = 0, peak_fe = 0;
+  JointVector prev_qdd = JointVector::Zero();
   ASSERT_TRUE(rig.run_until_finished(0, 20.0, [&](const tc::RobotState& s) {
     for (int i = 0; i < tc::kDof; ++i) {
       peak_ratio_v = std::max(peak_ratio_v, std::abs(s.qd_ref[i]) / rig.limits.v_max[i]);
+      peak_ratio_a = std::max(peak_ratio_a, std::abs(s.qdd_ref[i]) / rig.limits.a_max[i]);
+      peak_ratio_j = std::max(peak_ratio_j, std::abs(s.qdd_ref[i] - prev_qdd[i]) / 1e-3 / rig.limits.j_max[i]);
       peak_fe = std::max(peak_fe, s.following_error[i]);
+      prev_qdd[i] = s.qdd_ref[i];
     }
   }));
   rig.run(0.3);  // settle
@@ -132,6 +137,8 @@ TEST(ControlCore, JointMoveReachesTargetWithinLimits) {
   EXPECT_LT((T.translation() - T_goal.translation()).norm(), 1e-3);
   EXPECT_LT(angle_between(T.linear(), T_goal.linear()), 0.1 * kDeg);
   EXPECT_LE(peak_ratio_v, 1.0 + 1e-9);
+  EXPECT_LE(peak_ratio_a, 1.0 + 1e-9);
+  EXPECT_LE(peak_ratio_j, 1.0 + 1e-6);  // finite difference of the sampled acceleration
   EXPECT_LT(peak_fe, 0.5 * kDeg) << "peak following error " << peak_fe / kDeg << " deg";
   for (int i = 0; i < tc::kDof; ++i) EXPECT_LE(rig.arm.max_abs_tau_[i], rig.cfg.controller.torque_limit[i] + 1e-9);
   EXPECT_EQ(rig.core.faults(), 0u) << tc::describe_safety_flags(rig.core.faults());
@@ -169,6 +176,177 @@ TEST(ControlCore, CartesianMoveIsAStraightLineWithinTheSpeedLimit) {
 
 namespace {
 
+// every reference of a JointMove run to the end from `from` (update() on its own, no core)
+std::vector<tc::JointReference> run_out(tc::JointMove& m, const tc::SkillContext& ctx) {
+  std::vector<tc::JointReference> refs;
+  tc::SkillOutput out;
+  for (int k = 0; k < 60'000; ++k) {
+    const tc::SkillStatus st = m.update(ctx, out);
+    refs.push_back(out.joint);
+    if (st != tc::SkillStatus::running) break;
+  }
+  return refs;
+}
+
+}  // namespace
+
+// The tool-speed cap is planned by prepare() (application thread) and start() on the RT thread
+// only takes it when it starts from the very reference it was planned from; otherwise start()
+// plans it itself. Both give the same motion, within the cap.
+TEST(JointMoveCap, PlannedAheadOnlyForItsOwnStartReferenceAndTheSameMotionEitherWay) {
+  Rig rig;
+  tc::ArmKinematics kin(rig.model), app_kin(rig.model);
+  tc::JointReference from;
+  from.q = home_of(rig);
+  JointVector target;
+  target << 0.6, 0.5, -0.4, 1.2, 0.5, -0.3, 0.8;
+  constexpr double kCap = 0.5;
+  tc::JointMove ahead(rig.limits), on_rt(rig.limits);
+  for (tc::JointMove* m : {&ahead, &on_rt}) {
+    ASSERT_TRUE(m->set_target(target));
+    m->set_tool_speed_limit(kCap);
+  }
+  tc::SkillContext ctx;
+  ctx.last_ref = &from;
+  ctx.kinematics = &kin;
+  ahead.prepare(&from, app_kin);
+  ASSERT_TRUE(ahead.start(ctx));
+  EXPECT_TRUE(ahead.cap_planned_ahead());
+  ASSERT_TRUE(on_rt.start(ctx));
+  EXPECT_FALSE(on_rt.cap_planned_ahead());
+  EXPECT_LT(ahead.applied_speed_factor(), 0.9) << "the cap must bind for this motion";
+  EXPECT_EQ(ahead.applied_speed_factor(), on_rt.applied_speed_factor());
+  EXPECT_EQ(ahead.planned_peak_tool_speed(), on_rt.planned_peak_tool_speed());
+  const auto a = run_out(ahead, ctx), b = run_out(on_rt, ctx);
+  ASSERT_EQ(a.size(), b.size());
+  double peak = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ASSERT_TRUE(a[k].q == b[k].q && a[k].qd == b[k].qd) << "cycle " << k;
+    Pose T;
+    tc::Jacobian J;
+    kin.tool_and_jacobian_at(a[k].q, T, J);
+    peak = std::max(peak, (J.topRows<3>() * a[k].qd).norm());
+  }
+  EXPECT_LE(peak, kCap * 1.02) << "tool speed along the capped motion";
+  EXPECT_LT((a.back().q - target).cwiseAbs().maxCoeff(), 1e-9);
+
+  // another start reference (the arm moved since prepare()): planned on the RT thread
+  tc::JointReference moved = from;
+  moved.q[0] += 1e-6;
+  ahead.prepare(&from, app_kin);
+  ctx.last_ref = &moved;
+  ASSERT_TRUE(ahead.start(ctx));
+  EXPECT_FALSE(ahead.cap_planned_ahead());
+  // unknown start reference, or a new target or cap after prepare(): planned on the RT thread
+  ctx.last_ref = &from;
+  ahead.prepare(nullptr, app_kin);
+  ASSERT_TRUE(ahead.start(ctx));
+  EXPECT_FALSE(ahead.cap_planned_ahead());
+  ahead.prepare(&from, app_kin);
+  ASSERT_TRUE(ahead.set_target(home_of(rig)));
+  ASSERT_TRUE(ahead.start(ctx));
+  EXPECT_FALSE(ahead.cap_planned_ahead());
+  ahead.prepare(&from, app_kin);
+  ahead.set_tool_speed_limit(0.3);
+  ASSERT_TRUE(ahead.start(ctx));
+  EXPECT_FALSE(ahead.cap_planned_ahead());
+}
+
+// A capped JointMove that takes over a fast motion (the arm moving at the joint's full speed)
+// brakes it within about the controlled stop's distance and gets back: the cap's time scaling
+// (a x c^2, j x c^3) applies to motions from rest only; with it, the OTG could not plan the
+// braking (the skill failed on its first cycle).
+TEST(JointMoveCap, APreemptingCappedMoveBrakesWithinTheStoppingDistance) {
+  Rig rig;
+  tc::ArmKinematics kin(rig.model);
+  tc::JointReference rest;
+  rest.q = home_of(rig);
+  tc::SkillContext ctx;
+  ctx.last_ref = &rest;
+  ctx.kinematics = &kin;
+  // joint 6 swinging up at full speed
+  tc::JointMove swing(rig.limits);
+  JointVector far = rest.q;
+  far[5] = rig.limits.q_upper[5] - 0.2;
+  ASSERT_TRUE(swing.set_target(far));
+  ASSERT_TRUE(swing.start(ctx));
+  tc::SkillOutput out;
+  for (int k = 0; k < 400; ++k) (void)swing.update(ctx, out);
+  const tc::JointReference moving = out.joint;
+  ASSERT_GT(moving.qd[5], 0.5 * rig.limits.v_max[5]);
+  // the controlled stop's overshoot from that state
+  tc::StopSkill stop(rig.limits);
+  ctx.last_ref = &moving;
+  ASSERT_TRUE(stop.start(ctx));
+  double stop_q = moving.q[5];
+  for (int k = 0; k < 5000; ++k) {
+    const tc::SkillStatus st = stop.update(ctx, out);
+    stop_q = std::max(stop_q, out.joint.q[5]);
+    if (st != tc::SkillStatus::running) break;
+  }
+  const double stop_dist = stop_q - moving.q[5];
+  // a capped move back down, started from the moving reference
+  tc::JointMove back(rig.limits);
+  ASSERT_TRUE(back.set_target(rest.q));
+  back.set_tool_speed_limit(0.2);
+  ASSERT_TRUE(back.start(ctx));
+  EXPECT_LT(back.applied_speed_factor(), 0.9) << "the cap must bind";
+  double peak_q = moving.q[5];
+  const auto refs = run_out(back, ctx);
+  for (const auto& r : refs) peak_q = std::max(peak_q, r.q[5]);
+  EXPECT_STREQ(back.error(), "");
+  EXPECT_LT((refs.back().q - rest.q).cwiseAbs().maxCoeff(), 1e-9) << "did not get back";
+  EXPECT_LE(peak_q - moving.q[5], 1.5 * stop_dist + 1e-3)
+      << "overshoot " << (peak_q - moving.q[5]) / kDeg << " deg, controlled stop " << stop_dist / kDeg << " deg";
+  EXPECT_LT(peak_q, rig.limits.q_upper[5]);
+}
+
+// Through the core: a capped JointMove started while the core holds (also in the cycle right
+// after another skill finished, as SimBackend::run_skill does) takes the cap planned in
+// ControlCore::start(); one that preempts a moving skill plans it on the RT thread. Both reach
+// their targets within the cap.
+TEST(JointMoveCap, TheCoreHandsTheHeldReferenceToPrepare) {
+  Rig rig;
+  rig.run(0.05);
+  const JointVector home = home_of(rig);
+  JointVector target = home;
+  target << 0.6, 0.5, -0.4, 1.2, 0.5, -0.3, 0.8;
+  constexpr double kCap = 0.5;
+  auto capped = [&](tc::JointMove& m, const JointVector& q) {
+    ASSERT_TRUE(m.set_target(q));
+    m.set_tool_speed_limit(kCap);
+  };
+  double peak = 0;
+  Eigen::Vector3d prev = rig.tool_at(rig.arm.q()).translation();
+  auto probe = [&](const tc::RobotState& s) {
+    const Eigen::Vector3d p(s.tool_position[0], s.tool_position[1], s.tool_position[2]);
+    peak = std::max(peak, (p - prev).norm() / 1e-3);
+    prev = p;
+  };
+  tc::JointMove out(rig.limits), back(rig.limits), again(rig.limits);
+  capped(out, target);
+  capped(back, home);
+  capped(again, target);
+  ASSERT_TRUE(rig.core.start(out));
+  ASSERT_TRUE(rig.run_until_finished(0, 20.0, probe));
+  EXPECT_TRUE(out.cap_planned_ahead());
+  EXPECT_LT(out.applied_speed_factor(), 0.9);
+  // started in the very next cycle after `out` finished
+  ASSERT_TRUE(rig.core.start(back));
+  rig.run(0.5, probe);
+  EXPECT_TRUE(back.cap_planned_ahead());
+  // preempts `back` while the arm moves
+  ASSERT_TRUE(rig.core.start(again));
+  ASSERT_TRUE(rig.run_until_finished(2, 20.0, probe));
+  EXPECT_FALSE(again.cap_planned_ahead());
+  rig.run(0.3, probe);
+  EXPECT_LT((rig.tool_at(rig.arm.q()).translation() - rig.tool_at(target).translation()).norm(), 1e-3);
+  EXPECT_LT(peak, kCap * 1.05) << "measured tool speed";
+  EXPECT_EQ(rig.core.faults(), 0u) << tc::describe_safety_flags(rig.core.faults());
+}
+
+namespace {
+
 // start a joint move, then check the controlled stop that `trigger` causes
 struct StopObservation {
   bool stopped = false;            // went through stopping into fault
@@ -200,6 +378,14 @@ StopObservation observe_stop(Rig& rig, double seconds) {
   o.faults = rig.core.faults();
   o.final_speed = rig.arm.qd().cwiseAbs().maxCoeff();
   return o;
+}
+
+// start a JointMove of `joint` by `delta` [rad] from home
+void start_joint_offset(Rig& rig, tc::JointMove& move, int joint, double delta) {
+  JointVector target = home_of(rig);
+  target[joint] += delta;
+  ASSERT_TRUE(move.set_target(target));
+  ASSERT_TRUE(rig.core.start(move));
 }
 
 void expect_controlled_stop(Rig& rig, const StopObservation& o, std::uint32_t flag, bool at_rest = true) {
@@ -254,12 +440,22 @@ TEST(ControlCoreSafety, PositionLimitStops) {
 TEST(ControlCoreSafety, VelocityLimitStops) {
   Rig rig([](tc::ControlCoreConfig& c) { c.safety.v_max *= 0.5; });  // safety stricter than the motion
   tc::JointMove move(rig.limits);
-  JointVector target = home_of(rig);
-  target[2] += 1.5;
-  ASSERT_TRUE(move.set_target(target));
-  ASSERT_TRUE(rig.core.start(move));
+  start_joint_offset(rig, move, 2, 1.5);
   const auto o = observe_stop(rig, 3.0);
   expect_controlled_stop(rig, o, tc::kVelocityLimit);
+}
+
+TEST(ControlCoreSafety, TorqueLimitStops) {
+  // safety's torque limit of the wrist roll far below what accelerating it takes (holding
+  // needs next to none: no fault at rest)
+  Rig rig([](tc::ControlCoreConfig& c) { c.safety.tau_max[6] *= 0.02; });
+  rig.run(0.2);
+  ASSERT_EQ(rig.core.faults(), 0u) << tc::describe_safety_flags(rig.core.faults());
+  tc::JointMove move(rig.limits);
+  start_joint_offset(rig, move, 6, 2.0);
+  const auto o = observe_stop(rig, 2.0);
+  expect_controlled_stop(rig, o, tc::kTorqueLimit);
+  EXPECT_EQ(rig.core.last_fault_report().flags & tc::kTorqueLimit, tc::kTorqueLimit);
 }
 
 TEST(ControlCoreSafety, FollowingErrorStops) {
@@ -445,6 +641,20 @@ TEST(ControlCore, EverySkillRunsWithoutAllocation) {
   EXPECT_EQ(cycles(2000), 0u);
   // joint move (start happens inside the RT cycle)
   EXPECT_EQ(cycles(3000, [&](int k) { if (k == 0) (void)rig.core.start(jmove); }), 0u);
+  // joint moves with the tool-speed cap: planned ahead (started while holding; prepare() runs
+  // inside the guard too) and planned on the RT thread (preempting a moving skill)
+  tc::JointMove capped_out(rig.limits), capped_back(rig.limits);
+  ASSERT_TRUE(capped_out.set_target(home_of(rig)));
+  ASSERT_TRUE(capped_back.set_target(target));
+  capped_out.set_tool_speed_limit(0.5);
+  capped_back.set_tool_speed_limit(0.5);
+  EXPECT_EQ(cycles(3000, [&](int k) {
+              if (k == 0) (void)rig.core.start(capped_out);
+              if (k == 300) (void)rig.core.start(capped_back);
+            }),
+            0u);
+  EXPECT_TRUE(capped_out.cap_planned_ahead());
+  EXPECT_FALSE(capped_back.cap_planned_ahead());
   // cartesian move with IK every cycle
   EXPECT_EQ(cycles(3000, [&](int k) { if (k == 0) (void)rig.core.start(cmove); }), 0u);
   // track target with 30 Hz posts from "another thread" (same thread here)

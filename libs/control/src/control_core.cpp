@@ -116,6 +116,7 @@ ControlCore::ControlCore(const robot::RobotModel& model, ControlCoreConfig confi
       io_(io),
       logger_(logger),
       kin_(model),
+      app_kin_(model),
       controller_(config_.controller),
       following_(config_.following),
       stop_skill_(stop_skill),
@@ -129,6 +130,19 @@ ControlCore::~ControlCore() = default;
 bool ControlCore::start(ActiveSkill& skill) {
   const CoreState s = core_state();
   if (s == CoreState::fault || s == CoreState::stopping) return false;
+  // idle: the hold skill keeps the last reference, which the skill will start from
+  const RobotState st = state();
+  if (have_app_state_ && st.state == CoreState::idle) {
+    JointReference from;
+    for (int i = 0; i < kDof; ++i) {
+      from.q[i] = st.q_ref[i];
+      from.qd[i] = st.qd_ref[i];
+      from.qdd[i] = st.qdd_ref[i];
+    }
+    skill.prepare(&from, app_kin_);
+  } else {
+    skill.prepare(nullptr, app_kin_);
+  }
   return requests_.push(&skill);
 }
 
@@ -136,7 +150,7 @@ void ControlCore::request_stop() noexcept { stop_request_.store(true, std::memor
 void ControlCore::reset() noexcept { reset_request_.store(true, std::memory_order_release); }
 
 RobotState ControlCore::state() noexcept {
-  (void)to_app_.read(app_state_);
+  if (to_app_.read(app_state_)) have_app_state_ = true;
   return app_state_;
 }
 
@@ -318,6 +332,7 @@ void ControlCore::publish(const CycleTiming& t, std::int64_t compute_ns) noexcep
     s.tau[i] = meas_.tau[i];
     s.q_ref[i] = ref_.q[i];
     s.qd_ref[i] = ref_.qd[i];
+    s.qdd_ref[i] = ref_.qdd[i];
     s.tau_cmd[i] = tau_[i];
     s.following_error[i] = following_.error()[i];
     s.peak_following_error[i] = following_.peak()[i];

@@ -103,9 +103,10 @@ JointMotionLimits JointMotionLimits::from_model(const robot::RobotModel& model) 
 
 // ---------------------------------------------------------------- JointMove
 
-JointMove::JointMove(const JointMotionLimits& limits) : limits_(limits), otg_(kDt) {}
+JointMove::JointMove(const JointMotionLimits& limits) : limits_(limits), otg_(kDt), ahead_otg_(kDt) {}
 
 bool JointMove::set_target(const JointVector& q_target, double speed_factor) noexcept {
+  ahead_.valid = false;
   if (!q_target.allFinite()) {
     error_ = "target not finite";
     return false;
@@ -124,57 +125,97 @@ bool JointMove::set_target(const JointVector& q_target, double speed_factor) noe
   return true;
 }
 
-void JointMove::set_limits(double c) noexcept {
-  // the speed factor scales v, a and j alike (as CartesianMove does); the tool-speed cap c is a
-  // time scaling on top: v x c, a x c^2, j x c^3 keeps the path and slows it uniformly
+void JointMove::init_input(motion::OtgInput<kDof>& in, const JointReference& from) const noexcept {
+  set_state<kDof>(in, from.q, from.qd, from.qdd);
   for (int i = 0; i < kDof; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    in_.max_velocity[k] = limits_.v_max[i] * speed_ * c;
-    in_.max_acceleration[k] = limits_.a_max[i] * speed_ * c * c;
-    in_.max_jerk[k] = limits_.j_max[i] * speed_ * c * c * c;
+    in.target_position[k] = target_[i];
+    in.target_velocity[k] = 0;
+    in.target_acceleration[k] = 0;
+  }
+  in.control_interface = motion::Interface::Position;
+  in.synchronization = motion::Synchronization::Time;
+}
+
+void JointMove::set_limits(motion::OtgInput<kDof>& in, double c) const noexcept {
+  // the speed factor scales v, a and j alike (as CartesianMove does); the tool-speed cap c is a
+  // time scaling on top: v x c, a x c^2, j x c^3 keeps the path and slows it uniformly. That holds
+  // for a motion from rest only: from a moving reference (a JointMove preempting a running skill)
+  // a and j cut by c^2, c^3 would brake the arm far past where it goes (tens of degrees), so
+  // there the cap scales v alone
+  bool moving = false;
+  for (int i = 0; i < kDof; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    moving = moving || std::abs(in.current_velocity[k]) > 1e-3 * limits_.v_max[i] ||
+             std::abs(in.current_acceleration[k]) > 1e-2 * limits_.a_max[i];
+  }
+  const double ca = moving ? 1.0 : c * c, cj = moving ? 1.0 : c * c * c;
+  for (int i = 0; i < kDof; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    in.max_velocity[k] = limits_.v_max[i] * speed_ * c;
+    in.max_acceleration[k] = limits_.a_max[i] * speed_ * ca;
+    in.max_jerk[k] = limits_.j_max[i] * speed_ * cj;
   }
 }
 
-double JointMove::peak_tool_speed(ArmKinematics& kin) noexcept {
-  motion::OtgError err;
-  if (motion::is_error(otg_.calculate(in_, plan_, err))) return 0.0;
-  const double T = plan_.duration();
-  constexpr int kSamples = 32;
-  double peak = 0;
-  motion::DofVector<kDof> p, v, a, j;
-  for (int k = 1; k < kSamples; ++k) {
-    plan_.at_time(T * k / kSamples, p, v, a, j);
-    Pose X;
-    Jacobian J;
-    kin.tool_and_jacobian_at(to_eigen<kDof>(p), X, J);
-    peak = std::max(peak, (J.topRows<3>() * to_eigen<kDof>(v)).norm());
+double JointMove::plan_cap(motion::Otg<kDof>& otg, motion::OtgInput<kDof>& in, motion::Trajectory<kDof>& plan,
+                           ArmKinematics& kin, double& peak) const noexcept {
+  // peak tool speed of the planned motion, sampled at 31 inner points
+  auto sample_peak = [&]() noexcept {
+    motion::OtgError err;
+    if (motion::is_error(otg.calculate(in, plan, err))) return 0.0;
+    const double T = plan.duration();
+    constexpr int kSamples = 32;
+    double p_max = 0;
+    motion::DofVector<kDof> p, v, a, j;
+    for (int k = 1; k < kSamples; ++k) {
+      plan.at_time(T * k / kSamples, p, v, a, j);
+      Pose X;
+      Jacobian J;
+      kin.tool_and_jacobian_at(to_eigen<kDof>(p), X, J);
+      p_max = std::max(p_max, (J.topRows<3>() * to_eigen<kDof>(v)).norm());
+    }
+    return p_max;
+  };
+  double c = 1.0;
+  set_limits(in, c);
+  peak = 0;
+  // the peak tool speed scales with c (time scaling); a second round absorbs the sampling
+  for (int round = 0; round < 3; ++round) {
+    peak = sample_peak();
+    if (peak <= tool_speed_limit_) break;
+    c = std::max(0.05, c * 0.98 * tool_speed_limit_ / peak);
+    set_limits(in, c);
   }
-  return peak;
+  return c;
+}
+
+void JointMove::prepare(const JointReference* from, ArmKinematics& kin) noexcept {
+  ahead_.valid = false;
+  if (from == nullptr || !(tool_speed_limit_ > 0)) return;
+  init_input(ahead_in_, *from);
+  ahead_.from = *from;
+  ahead_.c = plan_cap(ahead_otg_, ahead_in_, ahead_plan_, kin, ahead_.peak);
+  ahead_.valid = true;
 }
 
 bool JointMove::start(const SkillContext& ctx) noexcept {
   const JointReference& r = *ctx.last_ref;
-  set_state<kDof>(in_, r.q, r.qd, r.qdd);
-  for (int i = 0; i < kDof; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    in_.target_position[k] = target_[i];
-    in_.target_velocity[k] = 0;
-    in_.target_acceleration[k] = 0;
-  }
-  in_.control_interface = motion::Interface::Position;
-  in_.synchronization = motion::Synchronization::Time;
+  init_input(in_, r);
   double c = 1.0;
-  set_limits(c);
   planned_tool_speed_ = 0;
-  if (tool_speed_limit_ > 0 && ctx.kinematics) {
-    // the peak tool speed scales with c (time scaling); a second round absorbs the sampling
-    for (int round = 0; round < 3; ++round) {
-      planned_tool_speed_ = peak_tool_speed(*ctx.kinematics);
-      if (planned_tool_speed_ <= tool_speed_limit_) break;
-      c = std::max(0.05, c * 0.98 * tool_speed_limit_ / planned_tool_speed_);
-      set_limits(c);
+  cap_ahead_ = false;
+  if (tool_speed_limit_ > 0) {
+    // the cap planned off the RT thread holds for exactly the reference it was planned from
+    if (ahead_.valid && ahead_.from.q == r.q && ahead_.from.qd == r.qd && ahead_.from.qdd == r.qdd) {
+      c = ahead_.c;
+      planned_tool_speed_ = ahead_.peak;
+      cap_ahead_ = true;
+    } else if (ctx.kinematics != nullptr) {
+      c = plan_cap(otg_, in_, plan_, *ctx.kinematics, planned_tool_speed_);
     }
   }
+  set_limits(in_, c);
   applied_speed_ = speed_ * c;
   duration_ = 0;
   return true;

@@ -48,6 +48,7 @@ struct RobotState {
   std::uint64_t seq = 0;
   double q[kDof] = {}, qd[kDof] = {}, tau[kDof] = {};     ///< measured [rad, rad/s, N m]
   double q_ref[kDof] = {}, qd_ref[kDof] = {};             ///< reference [rad, rad/s]
+  double qdd_ref[kDof] = {};                              ///< reference acceleration [rad/s^2]
   double tau_cmd[kDof] = {};                              ///< commanded torque [N m]
   double tool_position[3] = {};                           ///< measured tool position, base [m]
   double tool_quaternion[4] = {1, 0, 0, 0};               ///< w x y z
@@ -96,7 +97,8 @@ class ControlCore : public RtCycle {
 
   // ---- application thread (one) ----
   /// Queue `skill` to run next (it replaces the running skill at the next cycle, continuing from
-  /// the current reference). The skill must stay alive and untouched until it finished.
+  /// the current reference). The skill must stay alive and untouched until it finished. First
+  /// calls skill.prepare() here, with the held reference when the core is idle.
   /// @return false when the core is in fault or stopping, or the request queue is full.
   bool start(ActiveSkill& skill);
   /// Controlled stop of the running skill, then idle (no fault).
@@ -139,6 +141,8 @@ class ControlCore : public RtCycle {
   JointIo& io_;
   Logger* logger_;
   ArmKinematics kin_;
+  ArmKinematics app_kin_;  // application thread: ActiveSkill::prepare()
+  bool have_app_state_ = false;
   JointController controller_;
   FollowingErrorMonitor following_;
   ActiveSkill& stop_skill_;

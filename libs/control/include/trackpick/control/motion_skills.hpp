@@ -56,10 +56,17 @@ class JointMove final : public ActiveSkill {
   /// @return false (with error()) if the target is outside the joint limits or not finite.
   bool set_target(const JointVector& q_target, double speed_factor = 1.0) noexcept;
   /// Application thread: cap the tool's linear speed [m/s] along the joint-space motion (0 = no
-  /// cap; table 4-1 gives ~0.5 m/s). start() samples the planned trajectory and slows the whole
-  /// motion (time scaling of v, a, j) until its peak tool speed is within the cap.
-  void set_tool_speed_limit(double v_mps) noexcept { tool_speed_limit_ = v_mps > 0 && std::isfinite(v_mps) ? v_mps : 0.0; }
+  /// cap; table 4-1 gives ~0.5 m/s). The planned trajectory is sampled and the whole motion slowed
+  /// (time scaling of v, a, j) until its peak tool speed is within the cap. That planning (up to
+  /// three plans and 31 Jacobians each) runs in prepare(), on the application thread, from the
+  /// reference the core holds; start() reuses it when it starts from that very reference and
+  /// plans on the RT thread only otherwise (started while another skill moves the arm).
+  void set_tool_speed_limit(double v_mps) noexcept {
+    tool_speed_limit_ = v_mps > 0 && std::isfinite(v_mps) ? v_mps : 0.0;
+    ahead_.valid = false;
+  }
   SkillId id() const noexcept override { return SkillId::joint_move; }
+  void prepare(const JointReference* from, ArmKinematics& kin) noexcept override;
   bool start(const SkillContext& ctx) noexcept override;
   SkillStatus update(const SkillContext& ctx, SkillOutput& out) noexcept override;
   const char* error() const noexcept override { return error_; }
@@ -69,10 +76,18 @@ class JointMove final : public ActiveSkill {
   double applied_speed_factor() const noexcept { return applied_speed_; }
   /// Peak tool speed of the planned motion [m/s] (sampled; after start() with a cap set).
   double planned_peak_tool_speed() const noexcept { return planned_tool_speed_; }
+  /// Whether the last start() took the tool-speed cap planned by prepare() (false: it planned
+  /// the cap itself on the RT thread, or no cap is set).
+  bool cap_planned_ahead() const noexcept { return cap_ahead_; }
 
  private:
-  void set_limits(double s) noexcept;
-  double peak_tool_speed(ArmKinematics& kin) noexcept;
+  // the OTG input of a motion from `from` to the target, without limits
+  void init_input(motion::OtgInput<kDof>& in, const JointReference& from) const noexcept;
+  // limits for speed factor x cap factor c
+  void set_limits(motion::OtgInput<kDof>& in, double c) const noexcept;
+  // the cap factor c for `in` (its limits are left at c), and the planned peak tool speed
+  double plan_cap(motion::Otg<kDof>& otg, motion::OtgInput<kDof>& in, motion::Trajectory<kDof>& plan,
+                  ArmKinematics& kin, double& peak) const noexcept;
 
   JointMotionLimits limits_;
   JointVector target_ = JointVector::Zero();
@@ -80,12 +95,23 @@ class JointMove final : public ActiveSkill {
   double applied_speed_ = 1.0;
   double tool_speed_limit_ = 0.0;
   double planned_tool_speed_ = 0.0;
+  bool cap_ahead_ = false;
   motion::Trajectory<kDof> plan_;
   double duration_ = 0;
   const char* error_ = "";
   motion::Otg<kDof> otg_;
   motion::OtgInput<kDof> in_;
   motion::OtgOutput<kDof> out_;
+  // written by prepare() (application thread) before the skill is queued, read by start()
+  struct Ahead {
+    bool valid = false;
+    JointReference from;   // the reference it was planned from
+    double c = 1.0;        // cap factor
+    double peak = 0.0;     // planned peak tool speed [m/s]
+  } ahead_;
+  motion::Otg<kDof> ahead_otg_;
+  motion::OtgInput<kDof> ahead_in_;
+  motion::Trajectory<kDof> ahead_plan_;
 };
 
 /// Straight-line tool motion to a target pose: OTG on the 6-D tool coordinates with phase

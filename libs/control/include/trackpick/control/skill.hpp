@@ -69,6 +69,16 @@ class ActiveSkill {
  public:
   virtual ~ActiveSkill() = default;
   virtual SkillId id() const noexcept = 0;
+  /// Application thread, inside ControlCore::start() before the skill is handed to the RT thread:
+  /// `from` is the joint reference the skill will start from if the core still holds it when the
+  /// RT thread takes the skill (nullptr when not known: a skill is moving the arm). A skill may
+  /// plan here what its start() would otherwise compute on the RT thread, with `kin` (the
+  /// application thread's kinematics); start() must then check that its context's reference is
+  /// `from` and compute it itself otherwise.
+  virtual void prepare(const JointReference* from, ArmKinematics& kin) noexcept {
+    (void)from;
+    (void)kin;
+  }
   /// Called once on the RT thread when the skill becomes active; starts from the context's
   /// state (last reference) so that the motion continues without a jump. Returns false if the
   /// skill cannot start (bad target); the core then stays in hold and records the failure.
