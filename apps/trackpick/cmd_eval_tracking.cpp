@@ -67,7 +67,6 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
                 "stops", "collis.");
     for (const double v : speeds) {
       trackpick::cell::RunOptions o;
-      o.experimental = true;  // an evaluation of the experimental scenario (issue #8)
       o.scenario = scenario;
       o.strategy = a->strategy;
       o.belt_speed_mps = v;

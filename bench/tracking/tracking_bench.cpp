@@ -128,7 +128,7 @@ void BM_RendezvousUpdate(benchmark::State& st) {
   us.reserve(1 << 22);
   for (auto _ : st) {
     trackpick::Stopwatch sw;
-    benchmark::DoNotOptimize(pl.update(e, tool, 0.0, 0.0, tg));
+    benchmark::DoNotOptimize(pl.update(e, tool, 0.0, tg));
     us.push_back(sw.micros());
   }
   report(st, us);

@@ -1,7 +1,8 @@
 // TrackTarget on the simulated arm through the whole control core (issue #5): a target moving at
 // 0.3 m/s along the belt is followed with a bounded, shrinking lag, with targets every cycle and with
 // targets at 30 Hz of which 30 % are dropped; no joint limit is broken, and the commanded tool
-// motion (FK of the core's joint reference, every cycle) stays within the tool jerk limit.
+// motion (FK of the core's joint reference, every cycle) stays within the tool jerk limit; the
+// gripper closes through the core's gripper channel while TrackTarget keeps running.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -172,6 +173,41 @@ TEST(CellTrackTarget, FollowsThirtyHertzTargetsWithThirtyPercentDropped) {
   EXPECT_LT(f.peak_lag, 0.1);
   EXPECT_LT(f.end_lag, 0.85 * f.peak_lag);
   EXPECT_LT(f.final_lag, 0.5e-3);
+}
+
+TEST(CellTrackTarget, GripperClosesBesideTheRunningTrackingSkill) {
+  SimBackend b(test::quiet_cell(), test::options());
+  b.advance(0.3);
+  control::TrackTarget tracker(control::JointMotionLimits::from_model(b.model()));
+  ASSERT_TRUE(b.core().start(tracker));
+  b.advance(0.01);
+  ASSERT_EQ(b.core().state().skill, control::SkillId::track_target);
+  const double opening0 = b.gripper().status().opening_m;
+  hal::GripperCommand close;
+  close.activate = true;
+  close.position = 255;
+  close.speed = 255;
+  close.force = 0;
+  close.go = true;
+  ASSERT_TRUE(b.core().command_gripper(close));
+  b.advance(0.05);
+  control::RobotState s = b.core().state();
+  EXPECT_EQ(s.gripper_commands, 1u);
+  EXPECT_TRUE(s.gripper_moving);
+  // the fingers close while the tracking skill stays the active one
+  for (int k = 0; k < 40 && s.gripper_moving; ++k) {
+    b.advance(0.05);
+    s = b.core().state();
+    ASSERT_EQ(s.state, control::CoreState::active);
+    ASSERT_EQ(s.skill, control::SkillId::track_target);
+  }
+  EXPECT_FALSE(s.gripper_moving);
+  EXPECT_FALSE(s.gripper_fault);
+  EXPECT_FALSE(s.gripper_object_detected);  // nothing between the fingers
+  EXPECT_LT(b.gripper().status().opening_m, opening0 - 0.05);
+  EXPECT_EQ(s.faults, 0u);
+  b.core().request_stop();
+  b.advance(0.3);
 }
 
 }  // namespace

@@ -29,7 +29,6 @@ void run_and_check(const std::string& strategy, double belt_speed, int parts, in
   RunOptions o;
   o.scenario = Scenario::eye_to_hand;
   o.strategy = strategy;
-  o.experimental = true;
   o.belt_speed_mps = belt_speed;
   o.parts = parts;
   o.seed = trackpick::test::test_seed(1);
@@ -63,10 +62,7 @@ void run_and_check(const std::string& strategy, double belt_speed, int parts, in
   std::filesystem::remove_all(o.out_dir);
 }
 
-// Disabled: since the merge with the TrackTarget change of the control core (it now aims at the
-// intercept), this run collides with the belt and trips a safety stop; the scenario is behind
-// --experimental until it is fixed (issue #8).
-TEST(TrackingCell, DISABLED_RendezvousGraspsAPartFromTheMovingBeltAndPlacesItOnItsPlatform) {
+TEST(TrackingCell, RendezvousGraspsAPartFromTheMovingBeltAndPlacesItOnItsPlatform) {
   run_and_check("rendezvous", 0.10, 2, 1);
 }
 
@@ -78,13 +74,7 @@ TEST(TrackingCell, BadTrackingOptionsAreRefusedWithAClearMessage) {
   RunOptions o;
   o.out_dir = out_dir("bad").string();
   o.scenario = Scenario::eye_to_hand;
-  try {  // not yet safe: refused unless asked for
-    validate_run_options(o);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("--experimental"), std::string::npos) << e.what();
-  }
-  o.experimental = true;
+  EXPECT_NO_THROW(validate_run_options(o));
   o.strategy = "fastest";
   try {
     validate_run_options(o);

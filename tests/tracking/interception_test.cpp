@@ -86,7 +86,7 @@ TEST(Rendezvous, DescendsMatchingVelocityClosesAlignedAndLiftsInsideTheWindow) {
   for (int k = 0; k < 8000 && !done; ++k) {
     const double t = k * dt;
     const tt::PartEstimate part = part_at(b, 0.1, v, t);
-    const auto st = planner.update(part, tool.state(t), t, 0.0, tg);
+    const auto st = planner.update(part, tool.state(t), t, tg);
     ASSERT_NE(st, tt::InterceptStatus::kAborted) << "aborted at t = " << t;
     ASSERT_NE(st, tt::InterceptStatus::kBadInput);
     const Eigen::Vector3d g = part.p + Eigen::Vector3d(0, 0, 0.02);
@@ -126,7 +126,7 @@ TEST(Rendezvous, AbortsAndRetreatsWhenInfeasible) {
   tt::MotionTarget tg;
   // part close to the exit, tool far away
   planner.start(grasp(), 0.0);
-  EXPECT_EQ(planner.update(part_at(b, 0.8, 0.2, 0.0), tool.state(0.0), 0.0, 0.0, tg),
+  EXPECT_EQ(planner.update(part_at(b, 0.8, 0.2, 0.0), tool.state(0.0), 0.0, tg),
             tt::InterceptStatus::kAborted);
   EXPECT_EQ(tg.phase, tt::InterceptPhase::kRetreat);
   EXPECT_FALSE(tg.close_gripper);
@@ -134,16 +134,16 @@ TEST(Rendezvous, AbortsAndRetreatsWhenInfeasible) {
   EXPECT_GE(tg.pose.translation().z(),
             b.surface_z + tt::RendezvousParams{}.retreat_height_m - 1e-12);
   // stays retreating even if the part looks fine later
-  EXPECT_EQ(planner.update(part_at(b, 0.2, 0.2, 0.1), tool.state(0.1), 0.1, 0.0, tg),
+  EXPECT_EQ(planner.update(part_at(b, 0.2, 0.2, 0.1), tool.state(0.1), 0.1, tg),
             tt::InterceptStatus::kAborted);
   // belt faster than the tool can move: never feasible
   planner.start(grasp(), 0.0);
-  EXPECT_EQ(planner.update(part_at(b, 0.1, 0.6, 0.0), tool.state(0.0), 0.0, 0.0, tg),
+  EXPECT_EQ(planner.update(part_at(b, 0.1, 0.6, 0.0), tool.state(0.0), 0.0, tg),
             tt::InterceptStatus::kAborted);
   // lost estimate during the approach
   planner.start(grasp(), 0.0);
   tt::PartEstimate lost;
-  EXPECT_EQ(planner.update(lost, tool.state(0.0), 0.0, 0.0, tg), tt::InterceptStatus::kAborted);
+  EXPECT_EQ(planner.update(lost, tool.state(0.0), 0.0, tg), tt::InterceptStatus::kAborted);
 }
 
 TEST(Rendezvous, FeasibilityBoundIsTheBangBangTimeAtRestAndGrowsWithBeltSpeed) {
@@ -255,7 +255,7 @@ TEST(Interception, TargetGeneratorsDoNotAllocate) {
   for (int k = 0; k < 2000; ++k) {
     const double t = k * 0.001;
     const auto part = part_at(b, 0.1, 0.2, t);
-    (void)planner.update(part, tool.state(t), t, 0.0, tg);
+    (void)planner.update(part, tool.state(t), t, tg);
     acc += tg.pose.translation().x();
     (void)tt::thesis_target(part, tool.state(t), grasp(), tt::ThesisParams{}, b, t, tg);
     tool.step(tg, 0.001);

@@ -27,16 +27,6 @@ constexpr double kDeg = M_PI / 180.0;
 constexpr double kMotionTimeout = 15.0;
 constexpr double kGripperTimeout = 4.0;
 
-hal::GripperMode hal_mode(grasp::GraspMode m) {
-  switch (m) {
-    case grasp::GraspMode::basic: return hal::GripperMode::kBasic;
-    case grasp::GraspMode::pinch: return hal::GripperMode::kPinch;
-    case grasp::GraspMode::wide: return hal::GripperMode::kWide;
-    case grasp::GraspMode::scissor: return hal::GripperMode::kScissor;
-  }
-  return hal::GripperMode::kBasic;
-}
-
 JointVector measured_q(CellBackend& b) {
   const control::RobotState s = b.core().state();
   JointVector q;
@@ -55,6 +45,16 @@ Pose measured_tool(CellBackend& b) {
 }
 
 }  // namespace
+
+hal::GripperMode hal_mode(grasp::GraspMode m) noexcept {
+  switch (m) {
+    case grasp::GraspMode::basic: return hal::GripperMode::kBasic;
+    case grasp::GraspMode::pinch: return hal::GripperMode::kPinch;
+    case grasp::GraspMode::wide: return hal::GripperMode::kWide;
+    case grasp::GraspMode::scissor: return hal::GripperMode::kScissor;
+  }
+  return hal::GripperMode::kBasic;
+}
 
 const PlaceSpot* SequenceConfig::spot(const std::string& type) const noexcept {
   for (const PlaceSpot& s : place)

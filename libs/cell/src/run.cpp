@@ -26,9 +26,6 @@ namespace trackpick::cell {
 namespace fs = std::filesystem;
 
 void validate_run_options(const RunOptions& o) {
-  if (o.scenario == Scenario::eye_to_hand && !o.experimental)
-    throw Error("scenario 'eye-to-hand' is experimental: on this build the rendezvous still touches the belt and trips safety stops "
-                "(issue #8); add --experimental to run it anyway, or run --scenario static");
   if (o.scenario == Scenario::eye_in_hand)
     throw Error(fmt::format("scenario '{}' is not available yet (issue #8); run --scenario static or eye-to-hand",
                             to_string(o.scenario)));

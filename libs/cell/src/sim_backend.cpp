@@ -214,6 +214,7 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl
     m.logger = std::make_unique<control::Logger>((std::filesystem::path(options.out_dir) / "control.tplog").string());
   }
   m.core = std::make_unique<control::ControlCore>(m.model, cc, *m.io, *m.stop, m.logger.get());
+  m.core->attach_gripper(m.gripper.get());  // commands beside the active skill (tracking grasps)
   m.passive = std::make_unique<control::PassiveSkills>(m.model, *m.core);
   control::ExecutiveConfig ec;
   ec.request_realtime = false;  // lockstep: simulated time, no RT scheduling

@@ -299,24 +299,32 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
 
     // 5. the cell signals the belt
     restart_belt_and_clear_beam(summary);
-    rec.cycle_s = backend_.time_s() - rec.arrival_s;
-    if (rec.outcome == PartOutcome::placed_correct && example_t0_ < 0) {
-      example_t0_ = rec.arrival_s;
-      example_t1_ = backend_.time_s();
-    }
-    summary.parts.push_back(rec);
+    finish_part(summary, rec);
     ++handled;
-    if (gt) {
-      summary.parts_fed = gt->parts_fed();
-      summary.collisions = gt->collisions();
-    }
-    summary.sim_time_s = backend_.time_s();
-    finalize_counts(summary);
     if (progress) progress(summary);
   }
-  conv.stop();
+  finish_run(summary);
+}
+
+void StaticCell::finish_part(RunSummary& summary, PartRecord& rec) {
+  rec.cycle_s = backend_.time_s() - rec.arrival_s;
+  if (rec.outcome == PartOutcome::placed_correct && example_t0_ < 0) {
+    example_t0_ = rec.arrival_s;
+    example_t1_ = backend_.time_s();
+  }
+  summary.parts.push_back(rec);
+  if (const GroundTruth* gt = backend_.ground_truth()) {
+    summary.parts_fed = gt->parts_fed();
+    summary.collisions = gt->collisions();
+  }
+  summary.sim_time_s = backend_.time_s();
+  finalize_counts(summary);
+}
+
+void StaticCell::finish_run(RunSummary& summary) {
+  backend_.conveyor().stop();
   backend_.advance(0.05);
-  if (gt) {
+  if (const GroundTruth* gt = backend_.ground_truth()) {
     summary.parts_fed = gt->parts_fed();
     summary.collisions = gt->collisions();
     // parts fed that never reached the light sensor (fell off the belt, or still on it)

@@ -23,16 +23,6 @@ constexpr double kGripperTimeout = 4.0;  // as the static sequence (pick_place.c
 constexpr double kMotionTimeout = 15.0;
 constexpr double kRetreatTimeout = 3.0;  // retreat straight up: well under a second (assumed)
 
-hal::GripperMode hal_mode(grasp::GraspMode m) {
-  switch (m) {
-    case grasp::GraspMode::basic: return hal::GripperMode::kBasic;
-    case grasp::GraspMode::pinch: return hal::GripperMode::kPinch;
-    case grasp::GraspMode::wide: return hal::GripperMode::kWide;
-    case grasp::GraspMode::scissor: return hal::GripperMode::kScissor;
-  }
-  return hal::GripperMode::kBasic;
-}
-
 control::JointVector measured_q(const control::RobotState& s) {
   control::JointVector q;
   for (int i = 0; i < control::kDof; ++i) q[i] = s.q[i];
@@ -105,11 +95,9 @@ tracking::ToolState TrackingCell::tool_state() {
   return tool;
 }
 
-void TrackingCell::set_gripper(bool close, const grasp::Grasp& g) {
-  // written from the application thread: the core runs TrackTarget meanwhile (a GripperAction
-  // skill would replace it and hold the joints still)
-  auto& gr = backend_.gripper();
-  hal::GripperCommand& c = gr.command();
+bool TrackingCell::set_gripper(bool close, const grasp::Grasp& g) {
+  // beside the running TrackTarget (a GripperAction skill would replace it and hold the joints)
+  hal::GripperCommand c;
   c.activate = true;
   c.mode = hal_mode(g.mode);
   c.position = close ? 255 : hal::gripper_position_for_opening(g.opening_m);
@@ -117,7 +105,7 @@ void TrackingCell::set_gripper(bool close, const grasp::Grasp& g) {
   c.force = static_cast<std::uint8_t>(
       std::lround(255.0 * (g.force_n - hal::kGripperMinForceN) / (hal::kGripperMaxForceN - hal::kGripperMinForceN)));
   c.go = true;
-  (void)gr.write(static_cast<hal::TimeNs>(backend_.time_s() * 1e9), 1e-3);
+  return backend_.core().command_gripper(c);
 }
 
 void TrackingCell::poll_arrivals() {
@@ -338,6 +326,10 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       io.failure = "safety stop";
       break;
     }
+    if (core.core_state() != control::CoreState::active) {  // the skill failed (the core stopped the arm)
+      io.failure = std::string("tracking skill ended: ") + (*track.error() ? track.error() : "stopped");
+      break;
+    }
     // Kinect: part measurements, except while the hand is over the part (their blobs merge, or
     // the hand hides the part's top: those points would pull the estimate)
     const tracking::ToolState tool = tool_state();
@@ -380,19 +372,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       status = tracking::InterceptStatus::kAborted;
     } else if (config_.strategy == InterceptStrategy::rendezvous) {
       if (gone && !closed) planner.abort();
-      // time to go along the belt only: TrackTarget's OTG joins every axis on its own
-      // (unsynchronized), so only the along-belt axis needs the lead v·T; the slowest axis' time
-      // (the descent) would put the target ahead of the part and the tool would overshoot it
-      double t_go = 1e-6;
-      if (est.valid) {
-        Pose T_bp = Pose::Identity();
-        T_bp.linear() = q_part.toRotationMatrix();
-        T_bp.translation() = est.p;
-        const Eigen::Vector3d& d = belt.direction;
-        const double s_g = d.dot((T_bp * T_part_tool).translation()), s_t = d.dot(tool.T_base_tool.translation());
-        t_go = std::max(t_go, tracking::intercept_time(d * s_t, d * d.dot(tool.v), d * s_g, d * d.dot(est.v), rp.limits));
-      }
-      status = planner.update(est, tool, t, t_go, target);
+      // the point to meet as it is now: TrackTarget leads it (one intercept model, the skill's)
+      status = planner.update(est, tool, t, target);
     } else if (th == ThesisPhase::track) {
       status = gone ? tracking::InterceptStatus::kAborted
                     : tracking::thesis_target(est, tool, T_part_tool, tp, belt, t, target);
@@ -427,16 +408,12 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
                    : tracking::InterceptStatus::kLifting;
     }
 
-    // down in steps: TrackTarget re-shares its speed limit among the axes every cycle, and a
-    // far target below makes the vertical axis brake late and dip under it (into the belt)
-    {
-      const double z_tool = tool.T_base_tool.translation().z();
-      double& z = target.pose.translation().z();
-      z = std::max(z, z_tool - config_.descent_step_m);
-    }
     if (target.close_gripper && !closed) {
       closed = true;
-      set_gripper(true, g);
+      if (!set_gripper(true, g)) {
+        io.failure = "the control core has no gripper attached";
+        break;
+      }
       if (est.valid) io.grasp_travel_m = belt.s_of(est.p) - s_sensor;
     }
     if (status == tracking::InterceptStatus::kAborted || status == tracking::InterceptStatus::kBadInput) {
@@ -486,10 +463,12 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     core.request_stop();
     for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
   }
-  if (backend_.gripper().read(static_cast<hal::TimeNs>(backend_.time_s() * 1e9), 1e-3) == hal::Result::kOk)
-    io.object_detected = backend_.gripper().status().object_detected;
+  {
+    const control::RobotState st = core.state();
+    io.object_detected = !st.gripper_fault && st.gripper_object_detected;
+  }
   if (io.lifted && !io.object_detected) io.failure = "the gripper closed on nothing";
-  if (!io.lifted && closed) set_gripper(false, g);
+  if (!io.lifted && closed) (void)set_gripper(false, g);
   return io;
 }
 
@@ -643,36 +622,11 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     // 5. the belt runs for the next part
     (void)conv.set_speed(v_belt);
     conv.start();
-    rec.cycle_s = backend_.time_s() - rec.arrival_s;
-    if (rec.outcome == PartOutcome::placed_correct && example_t0_ < 0) {
-      example_t0_ = rec.arrival_s;
-      example_t1_ = backend_.time_s();
-    }
-    summary.parts.push_back(rec);
+    statics_.finish_part(summary, rec);
     ++handled;
-    if (gt) {
-      summary.parts_fed = gt->parts_fed();
-      summary.collisions = gt->collisions();
-    }
-    summary.sim_time_s = backend_.time_s();
-    finalize_counts(summary);
     if (progress) progress(summary);
   }
-  conv.stop();
-  backend_.advance(0.05);
-  if (gt) {
-    summary.parts_fed = gt->parts_fed();
-    summary.collisions = gt->collisions();
-    for (int k = static_cast<int>(summary.parts.size()); k < summary.parts_fed; ++k) {
-      PartRecord r;
-      r.index = k + 1;
-      r.outcome = PartOutcome::pending;
-      r.failure = "did not reach the light sensor before the run ended";
-      summary.parts.push_back(r);
-    }
-  }
-  summary.sim_time_s = backend_.time_s();
-  finalize_counts(summary);
+  statics_.finish_run(summary);
 }
 
 }  // namespace trackpick::cell

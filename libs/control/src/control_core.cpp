@@ -132,6 +132,12 @@ bool ControlCore::start(ActiveSkill& skill) {
   return requests_.push(&skill);
 }
 
+bool ControlCore::command_gripper(const hal::GripperCommand& cmd) noexcept {
+  if (gripper_ == nullptr) return false;
+  gripper_cmd_.write(cmd);
+  return true;
+}
+
 void ControlCore::request_stop() noexcept { stop_request_.store(true, std::memory_order_release); }
 void ControlCore::reset() noexcept { reset_request_.store(true, std::memory_order_release); }
 
@@ -194,6 +200,7 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
     last_valid_meas_ = meas_;
   }
   kin_.update(meas_.q);
+  if (gripper_ != nullptr) gripper_fault_ = gripper_->read(timing.t_ns, dt) != hal::Result::kOk;
 
   SkillContext ctx;
   ctx.t_ns = timing.t_ns;
@@ -303,6 +310,12 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
 
   // 6. write devices
   if (!io_.write(timing.t_ns, dt, tau_)) latch(kDeviceFault);
+  hal::GripperCommand gcmd;
+  if (gripper_ != nullptr && gripper_cmd_.read(gcmd)) {
+    gripper_->command() = gcmd;
+    gripper_fault_ = gripper_->write(timing.t_ns, dt) != hal::Result::kOk;
+    ++gripper_sent_;
+  }
 
   publish(timing, last_compute_ns_);
   last_compute_ns_ = monotonic_ns() - start_ns;
@@ -335,6 +348,13 @@ void ControlCore::publish(const CycleTiming& t, std::int64_t compute_ns) noexcep
   s.faults = latched_;
   s.skills_finished = finished_;
   s.last_skill_status = active_status_;
+  if (gripper_ != nullptr) {
+    const hal::GripperStatus& g = gripper_->status();
+    s.gripper_object_detected = g.object_detected;
+    s.gripper_moving = g.moving;
+  }
+  s.gripper_commands = gripper_sent_;
+  s.gripper_fault = gripper_fault_;
   to_passive_.write(s);
   to_app_.write(s);
   state_pub_.store(state_, std::memory_order_release);

@@ -307,17 +307,22 @@ TrackTarget::TrackTarget(const JointMotionLimits& joints, const ToolMotionLimits
 }
 
 void TrackTarget::set_axis_limits(const Eigen::Vector3d& direction) noexcept {
-  const Eigen::Vector3d v = share_along(direction, limits_.v_max), a = share_along(direction, limits_.a_max),
-                        j = share_along(direction, limits_.j_max);
+  // the speed limit is shared out along where the tool has to go (a straight-line tool speed up
+  // to v_max); acceleration and jerk are fixed per-axis limits (each axis within the tool's): an
+  // axis limit that shrank while the axis brakes would make it overshoot (e.g. dip into the belt
+  // at the end of a descent)
+  const Eigen::Vector3d v = share_along(direction, limits_.v_max);
+  const double c = 1.0 / std::sqrt(3.0);
   for (int i = 0; i < 3; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    in_.max_velocity[k] = v[i];
-    in_.max_acceleration[k] = a[i];
-    in_.max_jerk[k] = j[i];
+    axis_v_max_[i] = v[i];
+    in_.max_acceleration[k] = limits_.a_max;
+    in_.max_jerk[k] = limits_.j_max;
     // orientation: per-axis share of the angular limits (small corrections while tracking)
-    in_.max_velocity[k + 3] = limits_.w_max / std::sqrt(3.0);
-    in_.max_acceleration[k + 3] = limits_.dw_max / std::sqrt(3.0);
-    in_.max_jerk[k + 3] = limits_.jw_max / std::sqrt(3.0);
+    in_.max_velocity[k + 3] = limits_.w_max * c;
+    (*in_.min_velocity)[k + 3] = -limits_.w_max * c;
+    in_.max_acceleration[k + 3] = limits_.dw_max * c;
+    in_.max_jerk[k + 3] = limits_.jw_max * c;
   }
 }
 
@@ -344,26 +349,19 @@ bool TrackTarget::start(const SkillContext& ctx) noexcept {
   }
   limits_ = nominal_;
   limits_.v_max = nominal_.v_max * f;
-  Vector6d x, xd, xdd;
-  tool_state(*ctx.kinematics, *ctx.last_ref, R_ref_, x, xd, xdd);
-  set_state<6>(in_, x, xd, xdd);
-  // until a target arrives: come to rest where we are
-  for (std::size_t k = 0; k < 6; ++k) {
-    in_.target_position[k] = x[static_cast<int>(k)];
-    in_.target_velocity[k] = 0;
-    in_.target_acceleration[k] = 0;
-  }
-  set_axis_limits(xd.head<3>());
+  tool_state(*ctx.kinematics, *ctx.last_ref, R_ref_, x_, xd_, xdd_);
+  hold_ = x_;  // until a target arrives: come to rest where we are
+  in_.min_velocity.emplace();
   in_.control_interface = motion::Interface::Position;
   // tracking needs no common arrival time: each coordinate joins the target time-optimally
   // (the per-axis limits still bound the tool speed by their norm)
   in_.synchronization = motion::Synchronization::None;
+  set_axis_limits(xd_.head<3>());
   have_target_ = false;
-  horizon_s_ = 0;
   (void)mailbox_.read(target_);  // discard targets older than this start
   peak_speed_.store(0, std::memory_order_relaxed);
   peak_jerk_.store(0, std::memory_order_relaxed);
-  for (std::size_t k = 0; k < 3; ++k) prev_accel_[k] = xdd[static_cast<int>(k)];
+  for (std::size_t k = 0; k < 3; ++k) prev_accel_[k] = xdd_[static_cast<int>(k)];
   error_ = "";
   return true;
 }
@@ -381,59 +379,81 @@ SkillStatus TrackTarget::update(const SkillContext& ctx, SkillOutput& out) noexc
       received_.fetch_add(1, std::memory_order_relaxed);
     }
   }
-  Eigen::Vector3d p_now(in_.current_position[0], in_.current_position[1], in_.current_position[2]);
+  // the target now: position (extrapolated with its velocity), velocity, orientation
+  Eigen::Vector3d p_target = hold_.head<3>(), v = Eigen::Vector3d::Zero();
+  Eigen::Vector3d r_target = hold_.tail<3>();
   if (have_target_) {
     const Eigen::Vector3d p(target_.position[0], target_.position[1], target_.position[2]);
-    Eigen::Vector3d v(target_.velocity[0], target_.velocity[1], target_.velocity[2]);
-    double age = 1e-9 * static_cast<double>(ctx.t_ns - target_.stamp_ns);
-    age = std::max(age, 0.0);
+    v = Eigen::Vector3d(target_.velocity[0], target_.velocity[1], target_.velocity[2]);
+    double age = std::max(1e-9 * static_cast<double>(ctx.t_ns - target_.stamp_ns), 0.0);
     if (age > timeout_s_) {
       // stale: freeze where the target should be by now, at rest
-      age = timeout_s_;
+      p_target = p + v * timeout_s_;
       v.setZero();
+    } else {
+      p_target = p + v * age;
     }
-    const Eigen::Vector3d p_target = p + Eigen::Vector3d(target_.velocity[0], target_.velocity[1], target_.velocity[2]) * age;
-    // share the speed limit along where the tool has to go (catch-up plus target motion)
-    set_axis_limits((p_target - p_now) + 0.5 * v);
-    const Eigen::Vector3d r_target =
-        rotation_vector(rotation_from_vector(Eigen::Vector3d(target_.rotvec[0], target_.rotvec[1], target_.rotvec[2])) *
-                        R_ref_.transpose());
-    // aim where the target will be when the OTG arrives (the last plan's remaining time): joining
-    // a moving target state where it is now makes the time-optimal plan back up for a run-up
-    // when the tool starts from rest behind it
-    const Eigen::Vector3d p_aim = p_target + v * std::min(horizon_s_, kMaxHorizon);
-    for (int i = 0; i < 3; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      in_.target_position[k] = p_aim[i];
-      // a target faster than the axis can go is followed at 95 % of the axis limit
-      in_.target_velocity[k] = std::clamp(v[i], -0.95 * in_.max_velocity[k], 0.95 * in_.max_velocity[k]);
-      in_.target_position[k + 3] = r_target[i];
-      in_.target_velocity[k + 3] = 0;
-    }
-    lag_.store((p_target - p_now).norm(), std::memory_order_relaxed);
+    r_target = rotation_vector(rotation_from_vector(Eigen::Vector3d(target_.rotvec[0], target_.rotvec[1], target_.rotvec[2])) *
+                               R_ref_.transpose());
   }
+  const Eigen::Vector3d p_now = x_.head<3>();
+  // share the speed limit along where the tool has to go (catch-up plus target motion)
+  set_axis_limits((p_target - p_now) + 0.5 * v);
+  // position: the OTG plans in the frame moving with the target (constant velocity vf), where
+  // the target is a point at rest: the time-optimal intercept, exactly and without iteration
+  // (acceleration and jerk are the same in both frames; the speed limits shift by vf). A target
+  // faster than an axis can go is followed at 95 % of that axis' limit.
+  Eigen::Vector3d vf;
+  for (int i = 0; i < 3; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const double V = axis_v_max_[i];
+    vf[i] = std::clamp(v[i], -0.95 * V, 0.95 * V);
+    in_.current_position[k] = x_[i] - p_target[i];
+    in_.current_velocity[k] = xd_[i] - vf[i];
+    in_.current_acceleration[k] = xdd_[i];
+    in_.target_position[k] = 0;
+    in_.target_velocity[k] = 0;
+    in_.target_acceleration[k] = 0;
+    in_.max_velocity[k] = V - vf[i];
+    (*in_.min_velocity)[k] = -(V + vf[i]);
+    // orientation: absolute coordinates (the target orientation is at rest)
+    in_.current_position[k + 3] = x_[i + 3];
+    in_.current_velocity[k + 3] = xd_[i + 3];
+    in_.current_acceleration[k + 3] = xdd_[i + 3];
+    in_.target_position[k + 3] = r_target[i];
+    in_.target_velocity[k + 3] = 0;
+    in_.target_acceleration[k + 3] = 0;
+  }
+  lag_.store((p_target - p_now).norm(), std::memory_order_relaxed);
   const motion::Result r = otg_.update(in_, out_);
   if (motion::is_error(r)) {
     error_ = "trajectory generation failed";
     return SkillStatus::failed;
   }
-  if (out_.new_calculation) horizon_s_ = out_.trajectory.duration();
-  const Vector6d x = to_eigen<6>(out_.new_position);
+  // back to the base frame: the frame has moved on by vf dt during the cycle
+  for (int i = 0; i < 3; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    x_[i] = out_.new_position[k] + p_target[i] + vf[i] * ctx.dt;
+    xd_[i] = out_.new_velocity[k] + vf[i];
+    xdd_[i] = out_.new_acceleration[k];
+    x_[i + 3] = out_.new_position[k + 3];
+    xd_[i + 3] = out_.new_velocity[k + 3];
+    xdd_[i + 3] = out_.new_acceleration[k + 3];
+  }
   out.cartesian = true;
-  out.cart.T_base_tool = tool_pose_from_coordinates(x, R_ref_);
-  out.cart.twist = to_eigen<6>(out_.new_velocity);
-  out.cart.accel = to_eigen<6>(out_.new_acceleration);
-  const double speed = out.cart.twist.head<3>().norm();
+  out.cart.T_base_tool = tool_pose_from_coordinates(x_, R_ref_);
+  out.cart.twist = xd_;
+  out.cart.accel = xdd_;
+  const double speed = xd_.head<3>().norm();
   // jerk of the commanded motion by finite differences: a re-plan that did not start from the
   // current state would show here as a jump in acceleration
   double jerk = 0;
   for (std::size_t k = 0; k < 3; ++k) {
-    jerk = std::max(jerk, std::abs(out_.new_acceleration[k] - prev_accel_[k]) / ctx.dt);
-    prev_accel_[k] = out_.new_acceleration[k];
+    jerk = std::max(jerk, std::abs(xdd_[static_cast<int>(k)] - prev_accel_[k]) / ctx.dt);
+    prev_accel_[k] = xdd_[static_cast<int>(k)];
   }
   if (speed > peak_speed_.load(std::memory_order_relaxed)) peak_speed_.store(speed, std::memory_order_relaxed);
   if (jerk > peak_jerk_.load(std::memory_order_relaxed)) peak_jerk_.store(jerk, std::memory_order_relaxed);
-  out_.pass_to_input(in_);
   return SkillStatus::running;
 }
 

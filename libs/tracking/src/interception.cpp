@@ -246,7 +246,7 @@ InterceptStatus RendezvousPlanner::retreat(const ToolState& tool, MotionTarget& 
 }
 
 InterceptStatus RendezvousPlanner::update(const PartEstimate& part, const ToolState& tool, double t,
-                                          double otg_time_to_go_s, MotionTarget& out) noexcept {
+                                          MotionTarget& out) noexcept {
   if (phase_ == InterceptPhase::kRetreat) return retreat(tool, out);
   if (!finite_tool(tool) || !std::isfinite(t)) {
     (void)retreat(tool, out);
@@ -317,19 +317,13 @@ InterceptStatus RendezvousPlanner::update(const PartEstimate& part, const ToolSt
   if (phase_ != InterceptPhase::kClose && !f.feasible) return retreat(tool, out);
   last_bound_s_ = f.t_bound_s;
 
-  // where the part will be when the tool gets there: the OTG's own duration when known, else
-  // the fixed-point intercept estimate (the conservative bound would aim too far ahead)
-  double t_go = otg_time_to_go_s > 0 ? otg_time_to_go_s
-                                     : intercept_time(p_tool, tool.v, via, v, params_.limits);
-  // lead only while the tool is behind the rendezvous point along the belt: a tool already
-  // ahead would otherwise ride in front of the part at belt speed, target and tool coinciding
-  if (belt_.direction.dot(p_tool - via) >= 0) t_go = 0;
-  out.time_to_go_s = t_go;
+  // the point to meet as it is now; the follower leads it (see update()'s contract)
+  out.time_to_go_s = intercept_time(p_tool, tool.v, via, v, params_.limits);
   out.close_gripper = false;
   set_linear_velocity(out, v);
 
   if (phase_ == InterceptPhase::kApproach) {
-    Eigen::Vector3d target = hover + v * t_go;
+    Eigen::Vector3d target = hover;
     target.z() = std::max(target.z(), z_floor);
     out.pose = with_position(G, target);
     if ((p_tool - hover).norm() < params_.hover_pos_tol_m &&
@@ -339,7 +333,7 @@ InterceptStatus RendezvousPlanner::update(const PartEstimate& part, const ToolSt
     return InterceptStatus::kTracking;
   }
   if (phase_ == InterceptPhase::kDescend) {
-    Eigen::Vector3d target = g + v * t_go;
+    Eigen::Vector3d target = g;
     target.z() = std::max(g.z(), z_floor);  // the grasp height itself; never into the belt
     out.pose = with_position(G, target);
     if ((p_tool - g).norm() < params_.pos_tol_m && (tool.v - v).norm() < params_.vel_tol_mps) {

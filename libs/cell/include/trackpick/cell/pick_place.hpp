@@ -60,6 +60,9 @@ struct SequenceConfig {
 /// names not in the cell's platforms are refused). @throws ConfigError naming file and field.
 SequenceConfig load_sequence_config(const std::string& cell_yaml, const sim::CellConfig& cell);
 
+/// The gripper mode of a grasp mode (the operation DB's names for the Robotiq modes).
+hal::GripperMode hal_mode(grasp::GraspMode m) noexcept;
+
 /// The step a sequence reached (the last one started).
 enum class PickStep { none, pre_pick, pick, post_pick, initial, pre_place, place, post_place, back_to_initial, done };
 const char* to_string(PickStep s) noexcept;

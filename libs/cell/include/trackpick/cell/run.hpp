@@ -28,7 +28,6 @@ struct RunOptions {
   bool verbose = false;        ///< log every look and every step
   /// Tracking scenarios: interception strategy and belt speed [m/s] (0: the cell file's).
   std::string strategy = "rendezvous";
-  bool experimental = false;   ///< allow the eye-to-hand scenario (not yet safe: issue #8)
   double belt_speed_mps = 0.0;
   bool verify_grasps = true;   ///< grasp check after every grasp (issue #9; shipped verifier model)
   std::string verifier_model;  ///< "" → data/verifier/grasp_verifier.model (and its .skew)

@@ -72,6 +72,13 @@ class StaticCell {
   /// After a place started at `since_s`: the part `true_id` on its type's platform (correct or
   /// wrong) or dropped, from the ground truth (a real cell trusts the sequence).
   void resolve_placement(PartRecord& rec, int true_id, double since_s);
+  /// End of one part's cycle: its cycle time (light sensor to now), the example cycle (the first
+  /// part placed correctly), the record appended, fed and collision counts from the ground
+  /// truth, cell time and counts.
+  void finish_part(RunSummary& summary, PartRecord& rec);
+  /// End of a run: the belt stopped, fed and collision counts, a pending record for every part
+  /// fed that never reached the light sensor, cell time and counts.
+  void finish_run(RunSummary& summary);
   const StaticCellConfig& config() const noexcept { return config_; }
   /// Where look() expects the part (the tracking cell recognizes parts that moved past the
   /// light sensor while the arm was busy).

@@ -71,8 +71,6 @@ struct TrackingCellConfig {
   double min_tool_height_m = 0.028;  ///< tool centre above the belt surface at least [m]: half the
                                      ///< finger pad (0.02 m) plus 8 mm (assumed: the following
                                      ///< error and the descent's dip stay below it)
-  double descent_step_m = 0.01;      ///< the vertical target is at most this below the tool [m]:
-                                     ///< a slow, dip-free descent (assumed)
   double reach_step_m = 0.01;     ///< resolution of the reachable-span scan along the belt [m]
   double track_timeout_s = 20.0;  ///< an interception taking longer is aborted [s]; assumed
   double step_s = 0.005;          ///< application loop period while tracking [s] (targets are
@@ -108,8 +106,8 @@ class TrackingCell {
 
   const perception::RgbdFrame& last_frame() const noexcept { return statics_.last_frame(); }
   const perception::RecognitionResult& last_result() const noexcept { return statics_.last_result(); }
-  double example_cycle_t0() const noexcept { return example_t0_; }
-  double example_cycle_t1() const noexcept { return example_t1_; }
+  double example_cycle_t0() const noexcept { return statics_.example_cycle_t0(); }
+  double example_cycle_t1() const noexcept { return statics_.example_cycle_t1(); }
 
  private:
   bool capture_reference();
@@ -119,7 +117,9 @@ class TrackingCell {
   /// One Kinect frame segmented and localized into `dets_` (false when none new).
   bool kinect_frame(double t_min);
   InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit);
-  void set_gripper(bool close, const grasp::Grasp& g);
+  /// Close, or open to the grasp's opening, through the core's gripper channel (beside the
+  /// active skill). False when the core has no gripper attached.
+  bool set_gripper(bool close, const grasp::Grasp& g);
   tracking::ToolState tool_state();
   /// Pop the light-sensor edges: every arrival is remembered with the encoder count then.
   void poll_arrivals();
@@ -142,7 +142,6 @@ class TrackingCell {
   hal::RgbdFrame frame_;
   double frame_t_ = 0;  // capture time of the last frame [s]
   std::vector<tracking::Detection> dets_;
-  double example_t0_ = -1.0, example_t1_ = -1.0;
 };
 
 }  // namespace trackpick::cell

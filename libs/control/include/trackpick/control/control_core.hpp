@@ -18,6 +18,7 @@
 #include "trackpick/control/joint_controller.hpp"
 #include "trackpick/control/safety.hpp"
 #include "trackpick/control/skill.hpp"
+#include "trackpick/hal/gripper.hpp"
 
 namespace trackpick::robot {
 struct RobotModel;
@@ -59,6 +60,11 @@ struct RobotState {
   std::uint32_t faults = 0;                               ///< latched SafetyFlag bits
   std::uint64_t skills_finished = 0;                      ///< skills that ended (done or failed)
   SkillStatus last_skill_status = SkillStatus::running;
+  // the attached gripper (ControlCore::attach_gripper), read by the core every cycle
+  bool gripper_object_detected = false;                   ///< fingers stopped on an object
+  bool gripper_moving = false;                            ///< fingers moving to the request
+  std::uint64_t gripper_commands = 0;                     ///< command_gripper() commands sent
+  bool gripper_fault = false;                             ///< the last read or send failed
 };
 
 /// Settings of the core (gains, monitors, safety).
@@ -94,7 +100,18 @@ class ControlCore : public RtCycle {
               ActiveSkill& stop_skill, Logger* logger = nullptr);
   ~ControlCore() override;
 
+  // ---- setup thread, before the executive runs ----
+  /// The gripper the core drives beside the active skill (command_gripper()) and reports in the
+  /// robot state; nullptr detaches. It must outlive the core.
+  void attach_gripper(hal::Gripper* gripper) noexcept { gripper_ = gripper; }
+
   // ---- application thread (one) ----
+  /// Send `cmd` to the attached gripper at the next cycle, whatever skill is active: e.g. close
+  /// the fingers while TrackTarget keeps the tool matched to a moving part (a GripperAction skill
+  /// would replace the motion and hold the joints). Wait-free; a newer command replaces one not
+  /// yet sent. A device failure sets RobotState::gripper_fault (the arm is not stopped for it).
+  /// @return false when no gripper is attached.
+  bool command_gripper(const hal::GripperCommand& cmd) noexcept;
   /// Queue `skill` to run next (it replaces the running skill at the next cycle, continuing from
   /// the current reference). The skill must stay alive and untouched until it finished.
   /// @return false when the core is in fault or stopping, or the request queue is full.
@@ -169,6 +186,10 @@ class ControlCore : public RtCycle {
   std::atomic<std::uint32_t> faults_pub_{0};
   std::atomic<std::uint64_t> finished_pub_{0};
   std::atomic<std::uint32_t> passive_faults_now_{0};  // what the passive checks see right now
+  hal::Gripper* gripper_ = nullptr;
+  Mailbox<hal::GripperCommand> gripper_cmd_;
+  std::uint64_t gripper_sent_ = 0;  // RT-owned
+  bool gripper_fault_ = false;      // RT-owned
   Mailbox<RobotState> to_passive_;
   Mailbox<RobotState> to_app_;
   Mailbox<SafetyReport> fault_report_;

@@ -128,7 +128,10 @@ class CartesianMove final : public ActiveSkill {
 double joint_speed_factor(ArmKinematics& kin, const JointVector& q, const Vector6d& twist,
                           const JointVector& v_max, double fraction) noexcept;
 
-/// A tracking target: tool pose and tool velocity at time stamp_ns (on the core's clock).
+/// A tracking target: the state of the moving point the tool has to join — its tool pose and
+/// velocity at time stamp_ns (on the core's clock) — never an aim point ahead of it. The
+/// intercept is TrackTarget's (the one intercept model of the cell): senders post where the
+/// target is, the skill extrapolates it to now and plans the time-optimal intercept of it.
 struct TrackTargetMsg {
   std::int64_t stamp_ns = 0;
   double position[3] = {};      ///< [m], base frame
@@ -141,6 +144,13 @@ struct TrackTargetMsg {
 /// the newest target extrapolated to now with its velocity, and joins it from the current state:
 /// jerk-limited and continuous whatever the updates do. When no update arrives for `timeout`,
 /// the target is frozen at its extrapolated pose at rest (smooth stop). Runs until stopped.
+///
+/// Intercept model: the position is planned in the frame moving with the target (its velocity
+/// held constant until the next update), where the target is a point at rest; acceleration and
+/// jerk limits are the same there, the speed limits shift by the target velocity. So the OTG's
+/// plan is the time-optimal intercept itself, re-planned every cycle from the commanded state
+/// (no lead heuristics, no back-up for a run-up, no overshoot of a joined axis); each coordinate
+/// joins on its own (no synchronization).
 class TrackTarget final : public ActiveSkill {
  public:
   /// At start() the tool limits are scaled so that no joint can exceed 90 % of its velocity
@@ -177,8 +187,9 @@ class TrackTarget final : public ActiveSkill {
   std::atomic<double> peak_speed_{0};
   std::atomic<double> peak_jerk_{0};
   double prev_accel_[3] = {};
-  double horizon_s_ = 0;                        // remaining time of the last plan [s]
-  static constexpr double kMaxHorizon = 2.0;    // aim at most this far ahead [s]
+  Vector6d x_ = Vector6d::Zero(), xd_ = Vector6d::Zero(), xdd_ = Vector6d::Zero();  // commanded state
+  Vector6d hold_ = Vector6d::Zero();            // where to rest before the first target
+  Eigen::Vector3d axis_v_max_ = Eigen::Vector3d::Zero();  // this cycle's per-axis speed limits
   motion::Otg<6> otg_;
   motion::OtgInput<6> in_;
   motion::OtgOutput<6> out_;

@@ -8,7 +8,8 @@
 ///   coordinate passes a threshold, move fast to the predicted position with a compensation
 ///   that depends on v_arm, v_conveyor and their ratio, then go down and grasp (Fig. 7.7).
 /// - RendezvousPlanner: ours: the target state is the predicted grasp pose with the belt
-///   velocity as target velocity, refreshed per frame; approach above → descend matching the
+///   velocity as target velocity, refreshed per frame (the state of the point to meet, not an
+///   aim point: the follower leads it); approach above → descend matching the
 ///   velocity → close when aligned → lift with the belt velocity blended out; a feasibility
 ///   bound aborts and retreats when the rendezvous cannot complete inside the window.
 #include <Eigen/Core>
@@ -170,11 +171,13 @@ class RendezvousPlanner {
 
   /// Begin an interception with the grasp T_part_tool (from the operation DB) at time t.
   void start(const Pose& T_part_tool, double t) noexcept;
-  /// One step at time t: part estimate (predicted to t), tool state; `otg_time_to_go_s` is the
-  /// OTG's last synchronized duration (≤ 0: use the feasibility bound) used to predict the
-  /// rendezvous point. Writes the target to `out`.
+  /// One step at time t: part estimate (predicted to t), tool state. Writes the target to
+  /// `out`: the state of the point to meet *now* (above the part's grasp, then the grasp itself,
+  /// with the part's velocity) — no lead: the follower (control::TrackTarget) aims each axis at
+  /// where that point will be when the axis joins it. `out.time_to_go_s` is the intercept-time
+  /// estimate (for the record; intercept_time()).
   InterceptStatus update(const PartEstimate& part, const ToolState& tool, double t,
-                         double otg_time_to_go_s, MotionTarget& out) noexcept;
+                         MotionTarget& out) noexcept;
   /// Abort now (external reason); the next update() retreats.
   void abort() noexcept {
     phase_ = InterceptPhase::kRetreat;
