@@ -1,7 +1,7 @@
 // Grasp verifier commands (thesis §6.3.3, §7.3.2):
 //   trackpick dataset grasp --per-class N --out DIR [--seed S] [--renderer sim|synthetic-opencv]
 //   trackpick train-verifier --data DIR --out MODEL
-//   trackpick verify --model MODEL IMAGE [--type T]
+//   trackpick verify --model MODEL IMAGE [--type T] [--pose P]
 //   trackpick eval verifier --data DIR [--json FILE]
 #include <cstdio>
 #include <fstream>
@@ -29,6 +29,13 @@ void progress_line(const char* what, int done, int total) {
     std::fprintf(stderr, "%s %d/%d\r%s", what, done, total, done == total ? "\n" : "");
 }
 
+// "hexbar poses 0,1,2" (a classifier's or regressor's part type and pose class)
+std::string with_poses(const std::string& type, const std::vector<int>& poses) {
+  std::string out = type;
+  for (std::size_t k = 0; k < poses.size(); ++k) out += (k ? "," : " poses ") + std::to_string(poses[k]);
+  return out;
+}
+
 struct DatasetArgs {
   int per_class = 240;
   std::string out;
@@ -38,13 +45,14 @@ struct DatasetArgs {
 };
 
 struct TrainArgs {
-  std::string data, out;
+  std::string data, out, kernel;
   int folds = 5;
   std::uint64_t seed = 1;
 };
 
 struct VerifyArgs {
   std::string model, image, type;
+  int pose = -1;
 };
 
 struct EvalArgs {
@@ -85,6 +93,7 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     std::printf("wrote %zu images (%zu part types, generator %s%s) to %s in %.1f s\n",
                 d.samples.size(), d.part_types().size(), d.generator.c_str(),
                 d.synthetic ? ", SYNTHETIC" : "", da->out.c_str(), sw.seconds());
+    for (const auto& k : d.skipped) std::printf("skipped (not realised): %s\n", k.c_str());
   });
 
   auto ta = std::make_shared<TrainArgs>();
@@ -93,6 +102,8 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
   tr->add_option("--out", ta->out, "model file to write")->required();
   tr->add_option("--folds", ta->folds, "cross-validation folds for model selection")
       ->check(CLI::Range(2, 50));
+  tr->add_option("--kernel", ta->kernel,
+                 "select among this kernel's candidates only (linear | rbf; default: both)");
   tr->add_option("--seed", ta->seed, "fold-assignment seed");
   tr->callback([ta] {
     const g::GraspDataset d = g::load_grasp_dataset(ta->data);
@@ -102,6 +113,10 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     const double hog_s = sw.seconds();
     const Eigen::MatrixXd gram = g::linear_gram(f.X);
     g::TrainOptions opt;
+    if (!ta->kernel.empty()) {
+      const g::KernelType k = g::parse_kernel(ta->kernel);
+      std::erase_if(opt.grid, [k](const g::SvmParams& p) { return p.kernel != k; });
+    }
     opt.folds = ta->folds;
     opt.seed = ta->seed;
     g::TrainReport rep;
@@ -112,8 +127,9 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
                 ta->folds, rep.seconds);
     for (std::size_t i = 0; i < rep.chosen.size(); ++i) {
       const auto& c = rep.chosen[i];
-      std::printf("  %-12s %-26s cv accuracy %.2f%%  (%d train, %d SV)\n", c.part_type.c_str(),
-                  g::describe(c.params).c_str(), 100 * c.cv_accuracy, c.n_train, c.n_sv);
+      std::printf("  %-22s %-26s cv accuracy %.2f%%  (%d train, %d SV)\n",
+                  with_poses(c.part_type, c.stable_poses).c_str(), g::describe(c.params).c_str(),
+                  100 * c.cv_accuracy, c.n_train, c.n_sv);
       std::string grid;
       for (const auto& s : rep.scores[i]) {
         char b[64];
@@ -131,8 +147,8 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     const std::string est_path = g::skew_estimator_path(ta->out);
     est.save(est_path);
     for (const auto& r : est.regressors())
-      std::printf("  skew %-8s ridge lambda %.3g on %d held images (|skew| <= %.1f deg): LOO RMSE %.2f deg, max %.2f deg\n",
-                  r.part_type.c_str(), r.lambda, r.n_train, r.range_deg, r.loo_rmse_deg, r.loo_max_deg);
+      std::printf("  skew %-22s ridge lambda %.3g on %d held images (|skew| <= %.1f deg): LOO RMSE %.2f deg, max %.2f deg\n",
+                  with_poses(r.part_type, r.stable_poses).c_str(), r.lambda, r.n_train, r.range_deg, r.loo_rmse_deg, r.loo_max_deg);
     std::printf("skew estimator written to %s\n", est_path.c_str());
   });
 
@@ -142,13 +158,16 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
   ve->add_option("--model", va->model, "model file from train-verifier")->required();
   ve->add_option("IMAGE", va->image, "webcam image")->required();
   ve->add_option("--type", va->type, "part type (default: the pooled classifier)");
+  ve->add_option("--pose", va->pose,
+                 "stable pose the part was grasped in (parts.yaml index; default: the type's "
+                 "first classifier)");
   ve->callback([va] {
     const g::VerifierModel model = g::VerifierModel::load(va->model);
     const g::Image8 img = g::load_image(va->image);
-    const g::VerifierVerdict v = model.classify(img.view(), va->type);
+    const g::VerifierVerdict v = model.classify(img.view(), va->type, va->pose);
     std::printf("class %s score %.3f (classifier %s, HOG %.2f ms, predict %.3f ms)\n",
-                std::string(g::to_string(v.label)).c_str(), v.score, v.classifier.c_str(), v.hog_ms,
-                v.predict_ms);
+                std::string(g::to_string(v.label)).c_str(), v.score,
+                with_poses(v.classifier, v.stable_poses).c_str(), v.hog_ms, v.predict_ms);
   });
 
   auto* ev = group(root, "eval", "evaluations that print figures");
