@@ -4,6 +4,7 @@
 //   trackpick verify --model MODEL IMAGE [--type T] [--pose P]
 //   trackpick eval verifier --data DIR [--json FILE]
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -168,6 +169,16 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     std::printf("class %s score %.3f (classifier %s, HOG %.2f ms, predict %.3f ms)\n",
                 std::string(g::to_string(v.label)).c_str(), v.score,
                 with_poses(v.classifier, v.stable_poses).c_str(), v.hog_ms, v.predict_ms);
+    // the skew estimate when the model has an estimator for the type (MODEL.skew)
+    const std::string skew_path = g::skew_estimator_path(va->model);
+    if (!va->type.empty() && std::filesystem::exists(skew_path)) {
+      const g::SkewEstimator est = g::SkewEstimator::load(skew_path);
+      if (est.find(va->type, va->pose)) {
+        std::vector<float> hog;
+        g::HogExtractor(model.hog_layout()).compute(img.view(), hog);
+        std::printf("skew estimate %+.2f deg\n", est.estimate_deg(hog, va->type, va->pose));
+      }
+    }
   });
 
   auto* ev = group(root, "eval", "evaluations that print figures");

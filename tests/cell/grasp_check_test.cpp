@@ -13,6 +13,7 @@
 
 #include "sim_test_cell.hpp"
 #include "trackpick/cell/grasp_check.hpp"
+#include "trackpick/cell/grasp_verifier.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/grasp/operation_db.hpp"
@@ -76,7 +77,7 @@ class GraspCheckOnSim : public ::testing::Test {
     ASSERT_TRUE(pp_->go_initial(&reason)) << reason;
   }
 
-  Shot pick(const char* type, int pose, double yaw, double yaw_error_deg) {
+  Shot pick(const char* type, int pose, double yaw, double yaw_error_deg, bool revise = false) {
     Shot s;
     SimBackend& b = *backend_;
     b.world().clear_platforms();
@@ -88,10 +89,15 @@ class GraspCheckOnSim : public ::testing::Test {
     const TruePart before = true_part(b, slot);
     EXPECT_EQ(before.phase, TruePart::Phase::on_belt);
     pp_->set_grasp_yaw_error([yaw_error_deg](const std::string&) { return yaw_error_deg * kDeg; });
+    if (revise)
+      pp_->set_grasp_revision([this](const PostPickContext& ctx) { return checker_->revise(ctx); });
+    else
+      pp_->set_grasp_revision({});
     // the truth of the hold, taken where the checker looks
     pp_->set_post_pick_hook([&](const PostPickContext& ctx) {
       PostPickCheck c = (*checker_)(ctx);
-      const Pose T_tool_part_planned = ctx.T_base_tool_planned.inverse() * ctx.T_base_part;
+      // vs the taught grasp: what the place plan assumes
+      const Pose T_tool_part_planned = ctx.T_base_tool_taught.inverse() * ctx.T_base_part;
       const Pose T_tool_part_held = measured_tool(b).inverse() * true_part(b, slot).T_base_part;
       const Eigen::Matrix3d R =
           T_tool_part_held.linear() * T_tool_part_planned.linear().transpose();
@@ -112,10 +118,11 @@ class GraspCheckOnSim : public ::testing::Test {
       s.placed_yaw_error_deg =
           yaw_between_deg(after.T_base_part.linear(), s.out.T_base_part_placed.linear(), 2);
     std::printf(
-        "%s pose %d yaw error %+.1f deg: true skew %+.2f deg, verdict %s, estimate %+.2f deg, "
-        "%s%s, corrected %d, "
+        "%s pose %d yaw error %+.1f deg: true skew %+.2f deg (vs the taught grasp), revision "
+        "%+.2f deg, verdict %s, estimate %+.2f deg, %s%s, corrected %d, "
         "check %.1f ms, placed yaw error %+.2f deg, platform %d\n",
-        type, pose, yaw_error_deg, s.true_skew_deg, s.out.check.verdict.c_str(),
+        type, pose, yaw_error_deg, s.true_skew_deg, s.out.check.revision_yaw_rad / kDeg,
+        s.out.check.verdict.c_str(),
         s.out.check.skew_estimate_rad / kDeg, s.out.success ? "placed" : to_string(s.out.failure),
         s.out.reason.empty() ? "" : (": " + s.out.reason).c_str(), s.out.check.corrected,
         s.out.check.calculation_ms, s.placed_yaw_error_deg, s.platform);
@@ -172,11 +179,46 @@ TEST_F(GraspCheckOnSim, NormalGraspIsCorrectAndASkewedOneIsCorrected) {
           << "skew held " << sk.true_skew_deg;
     }
   }
-  // each skew is a revision of its grasp (type x stable pose)
+  // each verified grasp is a revision of its grasp (type x stable pose): the correct one adds
+  // the (zero) revision it was made with, the skewed one the turn that would have held it straight
   const auto& rev = checker_->revisions();
-  EXPECT_EQ(rev.average({"hexbar", 0}).count, 1);
-  EXPECT_EQ(rev.average({"bracket", 0}).count, 1);
+  EXPECT_EQ(rev.average({"hexbar", 0}).count, 2);
+  EXPECT_EQ(rev.average({"bracket", 0}).count, 2);
   EXPECT_EQ(rev.average({"hub", 0}).count, 0);
+  EXPECT_EQ(backend_->collisions(), 0);
+}
+
+// thesis §6.3.2: the revision recorded for a (type, stable pose) corrects the next grasp of it. A
+// systematic yaw error (a calibration error of 14 deg at every grasp) skews the first grasp; the
+// second is made with the averaged revision and holds the part nearly straight.
+TEST_F(GraspCheckOnSim, ARecordedRevisionStraightensTheNextGraspOfTheSamePose) {
+  const Shot first = pick("hexbar", 0, 0.5, 14.0, true);
+  ASSERT_GE(std::abs(first.true_skew_deg), 5.0);
+  ASSERT_TRUE(std::isfinite(first.out.check.skew_estimate_rad)) << first.out.check.verdict;
+  EXPECT_NEAR(first.out.check.revision_yaw_rad, 0.0, 1e-9);  // nothing recorded yet
+  if (first.out.failure == PickFailure::regrasp) {
+    std::string reason;
+    ASSERT_TRUE(pp_->go_initial(&reason)) << reason;
+  }
+  const tracking::RevisionAverage avg = checker_->revisions().average({"hexbar", 0});
+  ASSERT_EQ(avg.count, 1);
+  const Shot second = pick("hexbar", 0, 0.5, 14.0, true);
+  // the grasp was turned by the recorded revision (the first skew estimate, opposite sign to the
+  // tool's turn that left the part skewed)
+  EXPECT_NEAR(std::abs(second.out.check.revision_yaw_rad), std::abs(first.out.check.skew_estimate_rad),
+              0.5 * kDeg);
+  // the part now sits much straighter relative to the taught grasp's plan ... (true skew here is
+  // vs the taught grasp: the revision's turn plus what the fingers left)
+  EXPECT_TRUE(second.out.success) << second.out.reason;
+  EXPECT_EQ(second.platform, platform_of("hexbar"));
+  EXPECT_LT(std::abs(second.placed_yaw_error_deg), 0.5 * std::abs(first.true_skew_deg));
+  // a revised grasp that holds straight is "correct"; one the estimate got partly wrong is still
+  // far less skewed than the first
+  if (second.out.check.verdict != "correct") {
+    EXPECT_LT(std::abs(second.out.check.skew_estimate_rad),
+              std::abs(first.out.check.skew_estimate_rad));
+  }
+  EXPECT_EQ(checker_->revisions().average({"hexbar", 0}).count, 2);
   EXPECT_EQ(backend_->collisions(), 0);
 }
 
@@ -207,8 +249,25 @@ TEST_F(GraspCheckOnSim, MissingWebcamFrameIsAVerdictNotACrash) {
   EXPECT_EQ(sum.verified_correct + sum.verified_skewed + sum.corrected, 0);
 }
 
-// the shipped verifier knows the grasps of the dataset's poses (and their class) only
-TEST(GraspCheckPoses, OnlyGraspsOfTheTrainedPoseClassAreLookedAt) {
+// the shipped verifier has a classifier for every (type, stable pose) the operation database
+// grasps, and a skew estimator for every one that can be skewed (not the round hub)
+TEST(GraspCheckPoses, TheShippedModelKnowsEveryTaughtGrasp) {
+  const grasp::GraspVerifier v = load_grasp_verifier();
+  const grasp::SkewEstimator skew =
+      grasp::SkewEstimator::load(grasp::skew_estimator_path(default_grasp_verifier_path()));
+  const grasp::OperationDb db = grasp::OperationDb::load(sim::default_data_dir() + "/grasps.yaml");
+  for (const grasp::Grasp& g : db.grasps()) {
+    SCOPED_TRACE(g.part + " pose " + std::to_string(g.stable_pose));
+    EXPECT_TRUE(v.model().knows(g.part, g.stable_pose));
+    if (g.symmetry_order != 0) {
+      EXPECT_NE(skew.find(g.part, g.stable_pose), nullptr);
+    }
+  }
+  EXPECT_FALSE(v.model().knows("hexbar", 99));
+}
+
+// a model trained on one pose class per type (the scene's default grasps) knows that class only
+TEST(GraspCheckPoses, TheDefaultSceneGraspsCoverOnePoseClassPerType) {
   const auto poses = verified_stable_poses(test::quiet_cell());
   auto has = [&](const std::string& type, int pose) {
     for (const auto& [t, list] : poses)

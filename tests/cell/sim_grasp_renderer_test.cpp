@@ -14,6 +14,8 @@
 
 #include "support/seed.hpp"
 #include "trackpick/grasp/grasp_check.hpp"
+#include "trackpick/grasp/operation_db.hpp"
+#include "trackpick/sim/cell_config.hpp"
 #include "trackpick/grasp/verifier_pipeline.hpp"
 
 namespace tg = trackpick::grasp;
@@ -35,14 +37,25 @@ TEST(SimGraspRenderer, ASmallDatasetTrainsAVerifierThatTellsHeldOutGraspsApart) 
   const fs::path dir =
       fs::temp_directory_path() / ("trackpick_sim_grasp_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  auto renderer = trackpick::cell::make_sim_grasp_renderer(std::string());
+  // the taught grasp of pose 0 of each type only (the pipeline, not the pose classes, is tested)
+  fs::create_directories(dir);
+  trackpick::grasp::OperationDb pose0;
+  for (const auto& g :
+       trackpick::grasp::OperationDb::load(trackpick::sim::default_data_dir() + "/grasps.yaml")
+           .grasps())
+    if (g.stable_pose == 0) pose0.set(g);
+  pose0.save((dir / "grasps.yaml").string());
+  auto renderer = trackpick::cell::make_sim_grasp_renderer(
+      trackpick::sim::load_cell_config(trackpick::sim::default_data_dir() + "/cell.yaml"),
+      (dir / "grasps.yaml").string());
+  fs::create_directories(dir / "data");
   EXPECT_EQ(renderer->name(), "sim");
   EXPECT_FALSE(renderer->synthetic());
   tg::GraspDatasetSpec spec;
   spec.per_type = 16;        // 2 negatives, 14 poses per type
   spec.skew_min_deg = 10.0;  // clear skews only: this tests the pipeline, not the margin
   spec.seed = trackpick::test::test_seed(21);
-  const tg::GraspDataset ds = tg::render_grasp_dataset(*renderer, spec, dir.string());
+  const tg::GraspDataset ds = tg::render_grasp_dataset(*renderer, spec, (dir / "data").string());
   ASSERT_EQ(ds.samples.size(), 3u * 16u);
   for (const auto& s : ds.samples) {
     SCOPED_TRACE(s.file);
@@ -61,7 +74,7 @@ TEST(SimGraspRenderer, ASmallDatasetTrainsAVerifierThatTellsHeldOutGraspsApart) 
     }
     EXPECT_LE(std::abs(s.skew_deg), spec.skew_max_deg);
   }
-  const tg::GraspDataset loaded = tg::load_grasp_dataset(dir.string());
+  const tg::GraspDataset loaded = tg::load_grasp_dataset((dir / "data").string());
   EXPECT_EQ(loaded.generator, "sim");
 
   const tg::DatasetFeatures f = tg::extract_features(loaded);
@@ -105,26 +118,33 @@ TEST(SimGraspRenderer, TheShippedModelTellsFreshSimGraspsApart) {
   auto renderer = trackpick::cell::make_sim_grasp_renderer(std::string());
   struct Case {
     const char* type;
+    int pose;
     tg::GraspLabel label;
     double skew_deg;
     tg::GraspCheckResult want;
   };
   const Case cases[] = {
-      {"bracket", tg::GraspLabel::clockwise, 12.0, tg::GraspCheckResult::skewed_cw},
-      {"bracket", tg::GraspLabel::correct, 0.0, tg::GraspCheckResult::correct},
-      {"hexbar", tg::GraspLabel::counter_clockwise, -15.0, tg::GraspCheckResult::skewed_ccw},
-      {"hub", tg::GraspLabel::correct, 14.0, tg::GraspCheckResult::correct},  // yaw-symmetric
-      {"hub", tg::GraspLabel::negative, 0.0, tg::GraspCheckResult::no_part}};
+      {"bracket", 0, tg::GraspLabel::clockwise, 12.0, tg::GraspCheckResult::skewed_cw},
+      {"bracket", 0, tg::GraspLabel::correct, 0.0, tg::GraspCheckResult::correct},
+      {"hexbar", 0, tg::GraspLabel::counter_clockwise, -15.0, tg::GraspCheckResult::skewed_ccw},
+      {"hub", 0, tg::GraspLabel::correct, 14.0, tg::GraspCheckResult::correct},  // yaw-symmetric
+      {"hub", 0, tg::GraspLabel::negative, 0.0, tg::GraspCheckResult::no_part},
+      // poses of the other classes (issue #9: every taught grasp is verified)
+      {"hub", 1, tg::GraspLabel::correct, 0.0, tg::GraspCheckResult::correct},
+      {"hexbar", 6, tg::GraspLabel::correct, 0.0, tg::GraspCheckResult::correct},
+      {"bracket", 1, tg::GraspLabel::correct, 0.0, tg::GraspCheckResult::correct}};
   std::uint64_t seed = trackpick::test::test_seed(5) * 1000;
   for (const Case& c : cases) {
-    SCOPED_TRACE(std::string(c.type) + " " + std::string(tg::to_string(c.label)));
+    SCOPED_TRACE(std::string(c.type) + " pose " + std::to_string(c.pose) + " " +
+                 std::string(tg::to_string(c.label)));
     tg::GraspRenderRequest rq;
     rq.part_type = c.type;
+    rq.stable_pose = c.pose;
     rq.label = c.label;
     rq.negative = tg::NegativeKind::part_outside_fingers;
     rq.skew_rad = c.skew_deg * kDeg;
     rq.seed = ++seed;
-    const tg::GraspCheck r = verifier.check(frame_of(renderer->render(rq)), c.type);
+    const tg::GraspCheck r = verifier.check(frame_of(renderer->render(rq)), c.type, c.pose);
     EXPECT_EQ(r.result, c.want) << tg::to_string(r.result) << " score " << r.score;
   }
 }

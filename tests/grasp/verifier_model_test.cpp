@@ -2,6 +2,7 @@
 // file round trip and the errors for wrong frames and missing/corrupt models.
 #include "trackpick/grasp/svm_model.hpp"
 
+#include <algorithm>
 #include <cstring>
 
 #include <gtest/gtest.h>
@@ -14,6 +15,7 @@
 #include "support/seed.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/grasp/grasp_check.hpp"
+#include "trackpick/grasp/loo_eval.hpp"
 #include "trackpick/grasp/verifier_pipeline.hpp"
 #include "trackpick/grasp/verifier_synthetic.hpp"
 
@@ -282,3 +284,74 @@ TEST_F(VerifierModelFile, RbfClassifierRoundTripsThroughLibsvmFormat) {
 }
 
 }  // namespace
+
+namespace {
+
+// two stable-pose classes of one type whose views differ: in class 0 (poses 0) label k lights
+// block k, in class 1 (poses 3, 4) block (k + 2) mod 4, so a label's look depends on the pose
+tg::DatasetFeatures two_pose_features() {
+  tg::DatasetFeatures f;
+  f.types = {"toy"};
+  const int n = 64, dim = static_cast<int>(f.layout.size());
+  f.scale = tg::hog_scale_factor(f.layout);
+  f.X = tg::FeatureMatrix::Zero(n, dim);
+  std::mt19937_64 rng(trackpick::test::test_seed(9));
+  std::uniform_real_distribution<float> u(0.0f, 0.01f);
+  const int lab[4] = {-1, 1, 2, 3};
+  std::vector<int> pose_class;
+  for (int i = 0; i < n; ++i) {
+    const int k = i % 4, cls = (i / 4) % 2;
+    f.labels.push_back(lab[k]);
+    f.type_of.push_back(0);
+    f.hog_ms.push_back(0);
+    f.stable_pose_of.push_back(cls == 0 ? 0 : 3 + (i / 8) % 2);
+    pose_class.push_back(cls);
+    for (int d = 0; d < dim; d += 97) f.X(i, d) = u(rng);
+    const int block = k == 0 ? 0 : (cls == 0 ? k : 1 + (k + 1) % 3);
+    for (int d = 0; d < 200; ++d) f.X(i, 1000 * block + 5000 * cls + d) += 0.02f;
+  }
+  tg::assign_groups(f, pose_class);
+  return f;
+}
+
+}  // namespace
+
+TEST(VerifierPoseClasses, OneClassifierPerStablePoseClassChosenByThePose) {
+  const tg::DatasetFeatures f = two_pose_features();
+  ASSERT_EQ(f.groups.size(), 2u);
+  EXPECT_EQ(f.groups[0].stable_poses, (std::vector<int>{0}));
+  EXPECT_EQ(f.groups[1].stable_poses, (std::vector<int>{3, 4}));
+  // a group's training set: its held images and every negative of the type, never the held-out
+  const tg::Grouping G = tg::grouping(f);
+  for (const tg::LooFold& fold : tg::intra_class_folds(f, G)) {
+    EXPECT_EQ(std::count(fold.train.begin(), fold.train.end(), fold.test), 0);
+    for (int j : fold.train)
+      EXPECT_TRUE(G.group_of[j] == G.group_of[fold.test] || f.labels[j] == -1) << j;
+  }
+  const Eigen::MatrixXd gram = tg::linear_gram(f.X);
+  tg::TrainOptions opt;
+  opt.grid = {{tg::KernelType::linear, 10, 0, 1e-3}};
+  opt.folds = 2;
+  opt.pooled = false;
+  const tg::VerifierModel m = tg::train_verifier(f, gram, opt, nullptr);
+  ASSERT_EQ(m.classifiers().size(), 2u);
+  EXPECT_TRUE(m.knows("toy", 0));
+  EXPECT_TRUE(m.knows("toy", 4));
+  EXPECT_FALSE(m.knows("toy", 2));
+  const std::string path =
+      (fs::temp_directory_path() / ("trackpick_poses_" + std::to_string(::getpid()))).string();
+  m.save(path);
+  const tg::VerifierModel back = tg::VerifierModel::load(path);
+  fs::remove(path);
+  EXPECT_EQ(back.classifiers()[1].stable_poses, (std::vector<int>{3, 4}));
+  std::vector<float> raw(f.X.cols());
+  for (int i = 0; i < static_cast<int>(f.labels.size()); ++i) {
+    for (Eigen::Index d = 0; d < f.X.cols(); ++d)
+      raw[d] = f.X(i, d) / static_cast<float>(f.scale);
+    const auto v = back.classify_hog(raw, "toy", f.stable_pose_of[i]);
+    EXPECT_EQ(static_cast<int>(v.label), f.labels[i]) << "sample " << i;
+    EXPECT_EQ(v.stable_poses, f.groups[f.group_of[i]].stable_poses);
+  }
+  EXPECT_NE(error_of([&] { (void)back.classify_hog(raw, "toy", 2); }).find("stable pose 2"),
+            std::string::npos);
+}
