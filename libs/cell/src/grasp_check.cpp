@@ -12,6 +12,7 @@
 #include <limits>
 #include <random>
 
+#include "trackpick/cell/camera_wait.hpp"
 #include "trackpick/cell/grasp_verifier.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/clock.hpp"
@@ -39,39 +40,60 @@ GraspChecker::GraspChecker(CellBackend& backend, grasp::GraspVerifier verifier,
 }
 
 bool GraspChecker::grab_frame(hal::RgbFrame& frame) {
-  auto& cam = backend_.webcam();
-  if (!cam.active() && cam.activate() != hal::Result::kOk) return false;
-  const double t_asked = backend_.time_s();
-  const double step = 1.0 / std::max(1.0, cam.rate_hz()) / 2;
-  bool got = false;
-  while (backend_.time_s() - t_asked < config_.frame_timeout_s) {
-    const hal::FrameResult r = cam.grab(frame);
-    if (r == hal::FrameResult::kNewFrame && static_cast<double>(frame.stamp_ns) * 1e-9 >= t_asked) {
-      got = true;
-      break;
+  return wait_for_fresh_frame(backend_, backend_.webcam(), frame, config_.frame_timeout_s);
+}
+
+namespace {
+// yaw of `T` about its own z axis (rotation part only) [rad]
+double yaw_about_z(const Pose& T) {
+  const Eigen::Vector3d x = T.linear().col(0);
+  return std::atan2(x.y(), x.x());
+}
+}  // namespace
+
+Pose GraspChecker::revise(const PostPickContext& ctx) const {
+  if (!config_.apply_revisions || ctx.stable_pose < 0) return ctx.T_base_tool_planned;
+  const tracking::RevisionKey key{ctx.type, ctx.stable_pose};
+  if (revisions_.average(key).count == 0) return ctx.T_base_tool_planned;
+  const Pose T_part_tool = ctx.T_base_part.inverse() * ctx.T_base_tool_planned;
+  return ctx.T_base_part * revisions_.apply(key, T_part_tool);
+}
+
+void GraspChecker::record_revision(const PostPickContext& ctx, double residual_rad) {
+  if (ctx.stable_pose < 0 || !std::isfinite(residual_rad)) return;
+  // the grasp that would have held the part as taught: the tool as it grasped, turned by the
+  // skew it left (the part sits turned by s about the tool axis, so T_tool Rz(s) holds it
+  // straight); relative to the taught grasp, so that the average over all past grasps of the
+  // type and pose is the revision to apply (a verified correct grasp adds the one in force)
+  const Pose held_right =
+      ctx.T_base_tool_planned * Eigen::AngleAxisd(residual_rad, Eigen::Vector3d::UnitZ());
+  revisions_.add({ctx.type, ctx.stable_pose},
+                 tracking::revision_from_grasp(ctx.T_base_part, ctx.T_base_tool_taught, held_right));
+  if (!config_.revision_db_path.empty()) {
+    try {
+      revisions_.save(config_.revision_db_path);
+    } catch (const Error& e) {
+      spdlog::warn("revision database: {}", e.what());
     }
-    if (r == hal::FrameResult::kFault) {
-      spdlog::warn("webcam fault: {}", cam.fault_message());
-      (void)cam.reset_fault();
-      (void)cam.activate();
-    }
-    backend_.advance(step);
   }
-  (void)cam.deactivate();
-  return got;
 }
 
 PostPickCheck GraspChecker::operator()(const PostPickContext& ctx) {
   PostPickCheck c;
-  if (!config_.verified_poses.empty()) {
+  // a grasp the verifier never saw (no classifier for the type's pose): its verdict would be a
+  // guess
+  bool known = verifier_.model().knows(ctx.type, ctx.stable_pose);
+  if (known && !config_.verified_poses.empty()) {
     const auto it = std::find_if(config_.verified_poses.begin(), config_.verified_poses.end(),
                                  [&](const auto& v) { return v.first == ctx.type; });
-    if (it == config_.verified_poses.end() ||
-        std::find(it->second.begin(), it->second.end(), ctx.stable_pose) == it->second.end()) {
-      c.verdict = "not verified";  // a grasp the verifier never saw: its verdict would be a guess
-      return c;
-    }
+    known = it != config_.verified_poses.end() &&
+            std::find(it->second.begin(), it->second.end(), ctx.stable_pose) != it->second.end();
   }
+  if (!known) {
+    c.verdict = "not verified";
+    return c;
+  }
+  c.revision_yaw_rad = yaw_about_z(ctx.T_base_tool_taught.inverse() * ctx.T_base_tool_planned);
   ++looks_;
   backend_.advance(config_.settle_s);
   if (!grab_frame(frame_)) {
@@ -87,10 +109,8 @@ PostPickCheck GraspChecker::operator()(const PostPickContext& ctx) {
     hog_.compute({frame_.rgb.data.data(), frame_.rgb.width, frame_.rgb.height, 3,
                   static_cast<std::size_t>(frame_.rgb.width) * 3},
                  descriptor_);
-    const std::vector<std::string> own = verifier_.part_types();
-    const bool has_own = std::find(own.begin(), own.end(), ctx.type) != own.end();
     const grasp::VerifierVerdict v =
-        verifier_.model().classify_hog(descriptor_, has_own ? ctx.type : std::string());
+        verifier_.model().classify_hog(descriptor_, ctx.type, ctx.stable_pose);
     result = static_cast<grasp::GraspCheckResult>(static_cast<int>(v.label));
   } catch (const Error& e) {
     spdlog::warn("grasp check: {}", e.what());
@@ -101,8 +121,8 @@ PostPickCheck GraspChecker::operator()(const PostPickContext& ctx) {
   const bool skewed =
       result == grasp::GraspCheckResult::skewed_cw || result == grasp::GraspCheckResult::skewed_ccw;
   if (skewed) {
-    if (skew_ && skew_->find(ctx.type)) {
-      double s = skew_->estimate_deg(descriptor_, ctx.type);
+    if (skew_ && skew_->find(ctx.type, ctx.stable_pose)) {
+      double s = skew_->estimate_deg(descriptor_, ctx.type, ctx.stable_pose);
       // the estimate must agree with the classifier's side; a contradicting one is not used
       if ((result == grasp::GraspCheckResult::skewed_cw) != (s > 0))
         s = std::numeric_limits<double>::quiet_NaN();
@@ -117,22 +137,9 @@ PostPickCheck GraspChecker::operator()(const PostPickContext& ctx) {
     } else {
       c.action = PostPickCheck::Action::regrasp;
     }
-    // the revision of this grasp: what actually held the part is the planned tool turned by -s
-    // relative to the part (thesis §6.3.2: recorded per type and stable pose)
-    if (std::isfinite(c.skew_estimate_rad) && ctx.stable_pose >= 0) {
-      const Pose actual = ctx.T_base_tool_planned *
-                          Eigen::AngleAxisd(-c.skew_estimate_rad, Eigen::Vector3d::UnitZ());
-      revisions_.add(
-          {ctx.type, ctx.stable_pose},
-          tracking::revision_from_grasp(ctx.T_base_part, ctx.T_base_tool_planned, actual));
-      if (!config_.revision_db_path.empty()) {
-        try {
-          revisions_.save(config_.revision_db_path);
-        } catch (const Error& e) {
-          spdlog::warn("revision database: {}", e.what());
-        }
-      }
-    }
+    record_revision(ctx, c.skew_estimate_rad);  // thesis §6.3.2: per type and stable pose
+  } else if (result == grasp::GraspCheckResult::correct) {
+    record_revision(ctx, 0.0);
   }
   c.calculation_ms = sw.micros() * 1e-3;
   if (!config_.frame_dir.empty()) {
@@ -180,7 +187,7 @@ std::vector<std::pair<std::string, std::vector<int>>> verified_stable_poses(
   return out;
 }
 
-std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend, const sim::CellConfig& cell,
+std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend, const sim::CellConfig& /*cell*/,
                                                   PickPlace& pick_place, const RunOptions& o) {
   if (o.grasp_yaw_error_deg > 0) {
     auto rng = std::make_shared<std::mt19937_64>(o.seed ^ 0x5EE3A11ull);
@@ -191,11 +198,12 @@ std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend, const si
   }
   if (!o.verify_grasps) return nullptr;
   GraspCheckConfig gc;
-  gc.verified_poses = verified_stable_poses(cell);
   gc.revision_db_path = (std::filesystem::path(o.out_dir) / "revisions.json").string();
   if (o.webcam_frames) gc.frame_dir = (std::filesystem::path(o.out_dir) / "webcam").string();
   auto checker = std::make_unique<GraspChecker>(make_grasp_checker(backend, gc, o.verifier_model));
   pick_place.set_post_pick_hook(std::ref(*checker));
+  GraspChecker* raw = checker.get();
+  pick_place.set_grasp_revision([raw](const PostPickContext& ctx) { return raw->revise(ctx); });
   return checker;
 }
 
@@ -203,6 +211,8 @@ void record_grasp_check(const PickOutcome& out, PartRecord& rec, RunSummary& sum
   const PostPickCheck& c = out.check;
   if (c.verdict.empty()) return;
   rec.verification += (rec.verification.empty() ? "" : ", ") + c.verdict;
+  if (std::abs(c.revision_yaw_rad) > 0.05 * kDeg)
+    rec.verification += fmt::format(" (grasp revised {:+.1f} deg)", c.revision_yaw_rad / kDeg);
   if (c.verdict == "correct") ++summary.verified_correct;
   if (c.verdict == "skewed_cw" || c.verdict == "skewed_ccw") {
     ++summary.verified_skewed;

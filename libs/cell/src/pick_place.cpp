@@ -352,19 +352,26 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
   const Pose T_base_part = with_yaw_error(type, T_base_part_seen, stable_pose, out);
   const double t0 = backend_.time_s();
   Runner r(backend_, config_, out);
-  const grasp::GraspChoice choice = select_grasp(type, T_base_part, stable_pose);
-  if (!choice.grasp) {
+  const grasp::GraspChoice taught = select_grasp(type, T_base_part, stable_pose);
+  if (!taught.grasp) {
     out.failure = PickFailure::no_grasp;
     out.reason = "no grasp for " + type + (stable_pose >= 0 ? " stable pose " + std::to_string(stable_pose) : std::string());
     return out;
   }
-  out.stable_pose = choice.grasp->stable_pose;
-  out.wrist_rotation_rad = choice.wrist_rotation_rad;
-  const grasp::Grasp& g = *choice.grasp;
+  out.stable_pose = taught.grasp->stable_pose;
+  out.wrist_rotation_rad = taught.wrist_rotation_rad;
+  const grasp::Grasp& g = *taught.grasp;
   const hal::GripperMode mode = hal_mode(g.mode);
   PlacePlan plan;
-  if (!plan_place(type, choice, T_base_part, plan, out)) return out;
-  out.T_base_part_placed = plan.T_place * choice.T_tool.inverse() * T_base_part;
+  if (!plan_place(type, taught, T_base_part, plan, out)) return out;
+  out.T_base_part_placed = plan.T_place * taught.T_tool.inverse() * T_base_part;
+  // the grasp revised by past grasps (issue #9): the part then sits in the fingers as taught, so
+  // the taught place plan holds
+  grasp::GraspChoice choice = taught;
+  if (grasp_revision_) {
+    choice.T_tool = grasp_revision_(PostPickContext{type, out.stable_pose, T_base_part, taught.T_tool, taught.T_tool});
+    choice.T_pre = choice.T_tool * Eigen::Translation3d(0, 0, -g.approach_m);
+  }
   // 1 pre-pick: open to the taught opening in the grasp's mode, then to the approach point
   out.reached = PickStep::pre_pick;
   {
@@ -401,7 +408,7 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
   out.pick_duration_s = backend_.time_s() - t0;
   // 3b grasp check (issue #9): the hook looks at the held part
   if (post_pick_hook_) {
-    out.check = post_pick_hook_(PostPickContext{type, out.stable_pose, T_base_part, choice.T_tool});
+    out.check = post_pick_hook_(PostPickContext{type, out.stable_pose, T_base_part, choice.T_tool, taught.T_tool});
     if (!apply_post_pick_check(r, out, choice, mode, plan.T_pre_place, plan.T_place)) return out;
   }
   if (!place_held(g, plan, out)) return out;

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "trackpick/common/error.hpp"
+#include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/sim/grasp_scene.hpp"
 
 namespace trackpick::cell {
@@ -30,16 +31,85 @@ std::uint64_t mix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
+hal::GripperMode to_hal(g::GraspMode m) {
+  switch (m) {
+    case g::GraspMode::basic:
+      return hal::GripperMode::kBasic;
+    case g::GraspMode::pinch:
+      return hal::GripperMode::kPinch;
+    case g::GraspMode::wide:
+      return hal::GripperMode::kWide;
+    case g::GraspMode::scissor:
+      return hal::GripperMode::kScissor;
+  }
+  return hal::GripperMode::kBasic;
+}
+
+// the operation database's grasps of the cell's part types: the ones the arm performs
+std::vector<sim::SceneGrasp> scene_grasps(const g::OperationDb& db) {
+  std::vector<sim::SceneGrasp> out;
+  for (const g::Grasp& gr : db.grasps()) {
+    sim::SceneGrasp s;
+    s.part_type = gr.part;
+    s.stable_pose = gr.stable_pose;
+    s.T_part_tool = gr.T_part_tool;
+    s.mode = to_hal(gr.mode);
+    s.symmetry_order = gr.symmetry_order;
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
 class SimGraspRenderer final : public g::GraspImageRenderer {
  public:
-  explicit SimGraspRenderer(const sim::CellConfig& c) : scene_(c) {}
+  SimGraspRenderer(const sim::CellConfig& c, const std::string& grasps_file)
+      : opdb_(g::OperationDb::load(grasps_file)), scene_(c, scene_grasps(opdb_)) {}
   std::vector<std::string> part_types() const override { return scene_.part_types(); }
+  std::vector<std::vector<int>> pose_classes(const std::string& type) const override {
+    std::vector<std::pair<int, std::vector<int>>> by_class;
+    for (const int p : scene_.stable_poses(type)) {
+      const int c = scene_.pose_class(type, p);
+      auto it = std::find_if(by_class.begin(), by_class.end(),
+                             [&](const auto& e) { return e.first == c; });
+      if (it == by_class.end())
+        by_class.emplace_back(c, std::vector<int>{p});
+      else
+        it->second.push_back(p);
+    }
+    std::sort(by_class.begin(), by_class.end());
+    std::vector<std::vector<int>> out;
+    for (auto& [c, poses] : by_class) out.push_back(std::move(poses));
+    return out;
+  }
+  int pose_class(const std::string& type, int stable_pose) const override {
+    return scene_.pose_class(type, stable_pose);
+  }
+  int equivalents(const std::string& type, int stable_pose) const override {
+    return scene_.equivalents(type, stable_pose);
+  }
   std::string name() const override { return "sim"; }
   bool synthetic() const override { return false; }
 
   g::Image8 render(const g::GraspRenderRequest& rq) override {
     sim::GraspShot shot;
     shot.part_type = rq.part_type;
+    shot.stable_pose = rq.stable_pose;
+    shot.equivalent = rq.equivalent;
+    // the cell looks at the post-pick pose, the grasp's approach distance up (the belt behind the
+    // part is then as far as in the cell's frames); +-1 cm (assumed: a real post-pick varies)
+    const g::Grasp* taught = rq.stable_pose >= 0 ? opdb_.find(rq.part_type, rq.stable_pose)
+                                                 : nullptr;
+    if (!taught)
+      for (const auto& gr : opdb_.grasps())
+        if (gr.part == rq.part_type) {
+          taught = &gr;
+          break;
+        }
+    if (taught)
+      shot.lift_m = taught->approach_m +
+                    0.01 * (2.0 * static_cast<double>(mix(rq.seed ^ 0x11F7ull) >> 11) /
+                                9007199254740992.0 -
+                            1.0);
     shot.light = rq.light;
     shot.offset_x_m = rq.offset_x_m;
     shot.offset_y_m = rq.offset_y_m;
@@ -75,14 +145,19 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
                         std::hypot(t.offset_x_m, t.offset_y_m) < kMaxOffset &&
                         std::abs(s) <= rq.skew_max_rad;
       const double correct_max =
-          scene_.yaw_symmetric(rq.part_type) ? rq.skew_max_rad : rq.correct_max_rad;
+          scene_.yaw_symmetric(rq.part_type, rq.stable_pose) ? rq.skew_max_rad
+                                                              : rq.correct_max_rad;
       const g::GraspLabel got = !sane                        ? g::GraspLabel::negative
                                 : std::abs(s) <= correct_max ? g::GraspLabel::correct
                                 : s >= rq.skew_min_rad       ? g::GraspLabel::clockwise
                                 : s <= -rq.skew_min_rad      ? g::GraspLabel::counter_clockwise
                                                              : g::GraspLabel::negative;
-      tried += fmt::format("{}[cmd {:.1f} -> {} {:.1f} deg]", tried.empty() ? "" : " ",
-                           command / kDeg, t.held ? "held" : "dropped", s / kDeg);
+      tried += fmt::format("{}[cmd {:.1f} -> {} {:.1f} deg{}]", tried.empty() ? "" : " ",
+                           command / kDeg, t.held ? "held" : "dropped", s / kDeg,
+                           t.held && !sane ? fmt::format(" tilt {:.1f} deg off {:.1f} mm",
+                                                         t.tilt_rad / kDeg,
+                                                         1e3 * std::hypot(t.offset_x_m, t.offset_y_m))
+                                           : "");
       if (got == rq.label) {
         truth_.skew_rad = s;
         truth_.offset_x_m = t.offset_x_m;
@@ -105,12 +180,13 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
       }
     }
     throw Error(fmt::format(
-        "sim grasp renderer: no {} grasp of '{}' realised for a wanted skew of {:.1f} deg: {}",
-        g::to_string(rq.label), rq.part_type, want / kDeg, tried));
+        "sim grasp renderer: no {} grasp of '{}' stable pose {} realised for a wanted skew of "
+        "{:.1f} deg: {}",
+        g::to_string(rq.label), rq.part_type, rq.stable_pose, want / kDeg, tried));
   }
 
-  bool yaw_symmetric(const std::string& part_type) const override {
-    return scene_.yaw_symmetric(part_type);
+  bool yaw_symmetric(const std::string& part_type, int stable_pose) const override {
+    return scene_.yaw_symmetric(part_type, stable_pose);
   }
 
   bool last_truth(g::GraspRenderTruth& t) const override {
@@ -124,6 +200,7 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
     std::memcpy(img.pixels.data(), f.data.data(), f.data.size());
     return img;
   }
+  g::OperationDb opdb_;
   sim::GraspScene scene_;
   hal::RgbImage frame_;
   g::GraspRenderTruth truth_;
@@ -131,8 +208,12 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
 
 }  // namespace
 
-std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const sim::CellConfig& config) {
-  return std::make_unique<SimGraspRenderer>(config);
+std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const sim::CellConfig& config,
+                                                                   const std::string& grasps_file) {
+  const std::string file =
+      grasps_file.empty() ? (std::filesystem::path(config.data_dir) / "grasps.yaml").string()
+                          : grasps_file;
+  return std::make_unique<SimGraspRenderer>(config, file);
 }
 
 std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const std::string& config_path) {

@@ -34,26 +34,10 @@ int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart*
 }
 
 bool StaticCell::wait_for_frame(perception::RgbdFrame& frame) {
-  auto& cam = backend_.kinect();
-  if (!cam.active() && cam.activate() != hal::Result::kOk) return false;
-  const double t_asked = backend_.time_s();
-  const double step = 1.0 / std::max(1.0, cam.rate_hz()) / 2;
-  while (backend_.time_s() - t_asked < config_.frame_timeout_s) {
-    const hal::FrameResult r = cam.grab(hal_frame_);
-    if (r == hal::FrameResult::kNewFrame && static_cast<double>(hal_frame_.stamp_ns) * 1e-9 >= t_asked) {
-      perception::from_hal(hal_frame_, backend_.T_base_kinect(), frame);
-      (void)cam.deactivate();  // the static cell looks only when a part stands (saves rendering)
-      return true;
-    }
-    if (r == hal::FrameResult::kFault) {
-      spdlog::warn("Kinect fault: {}", cam.fault_message());
-      (void)cam.reset_fault();
-      (void)cam.activate();
-    }
-    backend_.advance(step);
-  }
-  (void)cam.deactivate();
-  return false;
+  // the static cell looks only when a part stands (saves rendering): on for one fresh frame
+  if (!wait_for_fresh_frame(backend_, backend_.kinect(), hal_frame_, config_.frame_timeout_s)) return false;
+  perception::from_hal(hal_frame_, backend_.T_base_kinect(), frame);
+  return true;
 }
 
 StaticCell::Look StaticCell::look(PartRecord& rec, perception::Detection& det) {

@@ -35,7 +35,8 @@ std::vector<std::string> GraspVerifier::part_types() const {
   return out;
 }
 
-GraspCheck GraspVerifier::check(const hal::RgbFrame& frame, const std::string& part_type) const {
+GraspCheck GraspVerifier::check(const hal::RgbFrame& frame, const std::string& part_type,
+                                int stable_pose) const {
   const Stopwatch sw;
   const ImageView view{frame.rgb.data.data(), frame.rgb.width, frame.rgb.height, 3,
                        static_cast<std::size_t>(frame.rgb.width) * 3};
@@ -44,7 +45,8 @@ GraspCheck GraspVerifier::check(const hal::RgbFrame& frame, const std::string& p
                 std::to_string(frame.rgb.data.size()) + " bytes, not width x height x 3");
   const std::vector<std::string> own = part_types();
   const bool has_own = std::find(own.begin(), own.end(), part_type) != own.end();
-  const VerifierVerdict v = model_.classify(view, has_own ? part_type : std::string());
+  const VerifierVerdict v =
+      model_.classify(view, has_own ? part_type : std::string(), has_own ? stable_pose : -1);
   GraspCheck c;
   c.result = static_cast<GraspCheckResult>(static_cast<int>(v.label));
   c.score = v.score;

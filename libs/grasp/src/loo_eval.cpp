@@ -24,6 +24,15 @@ std::vector<LooFold> intra_class_folds(std::span<const int> type_of) {
   return folds;
 }
 
+std::vector<LooFold> intra_class_folds(const DatasetFeatures& f, const Grouping& G) {
+  std::vector<LooFold> folds(f.type_of.size());
+  for (std::size_t i = 0; i < folds.size(); ++i) {
+    folds[i].test = static_cast<int>(i);
+    folds[i].train = group_subset(f, G, G.group_of[i], static_cast<int>(i));
+  }
+  return folds;
+}
+
 std::vector<LooFold> inter_class_folds(std::size_t n) {
   std::vector<LooFold> folds(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -98,10 +107,21 @@ VerifierEvaluation evaluate_loo(const DatasetFeatures& f, const Eigen::MatrixXd&
       }
     }
   };
+  const Grouping G = grouping(f);
+  for (const FeatureGroup& g : G.groups) {
+    std::string name = f.types[static_cast<std::size_t>(g.type)];
+    for (std::size_t k = 0; k < g.stable_poses.size(); ++k)
+      name += (k ? "," : " poses ") + std::to_string(g.stable_poses[k]);
+    ev.groups.push_back(name);
+  }
+  ev.intra_by_group.assign(G.groups.size(), {});
+  const std::vector<LooFold> intra_folds = intra_class_folds(f, G);
   Stopwatch sw;
   say("intra-class leave-one-out (" + std::to_string(n) + " folds)");
-  run(intra_class_folds(f.type_of), f.labels, [&](int i, int pred) {
+  run(intra_folds, f.labels, [&](int i, int pred) {
     ev.intra[f.type_of[i]].add(static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred));
+    ev.intra_by_group[static_cast<std::size_t>(G.group_of[i])].add(
+        static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred));
     if (pred != f.labels[i])
       ev.intra_misses.push_back({i, static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred)});
   });
@@ -116,7 +136,7 @@ VerifierEvaluation evaluate_loo(const DatasetFeatures& f, const Eigen::MatrixXd&
   ev.inter_s = sw.seconds();
   sw.reset();
   if (options.single_class) {
-    const auto folds = intra_class_folds(f.type_of);
+    const auto& folds = intra_folds;
     for (int p = 0; p < 3; ++p) {
       const int pose = static_cast<int>(kPoseLabels[p]);
       std::vector<int> bin(f.labels.size());
@@ -131,20 +151,22 @@ VerifierEvaluation evaluate_loo(const DatasetFeatures& f, const Eigen::MatrixXd&
   }
   ev.single_s = sw.seconds();
 
-  // time per image: HOG (measured at extraction) + prediction with the final per-type classifier
+  // time per image: HOG (measured at extraction) + prediction with the final per-group classifier
   std::vector<double> pred_ms, total_ms, pred_cpu, total_cpu;
-  for (std::size_t t = 0; t < nt && options.time_per_image; ++t) {
-    std::vector<int> subset;
-    for (int i = 0; i < n; ++i)
-      if (f.type_of[i] == static_cast<int>(t)) subset.push_back(i);
+  for (std::size_t g = 0; g < G.groups.size() && options.time_per_image; ++g) {
+    const FeatureGroup& grp = G.groups[g];
+    const std::string& type = f.types[static_cast<std::size_t>(grp.type)];
     VerifierModel model;
-    add_classifier(model, f, gram, subset, f.types[t], params, 0.0);
+    add_classifier(model, f, gram, group_subset(f, G, static_cast<int>(g)), type, params, 0.0,
+                   grp.stable_poses);
     std::vector<float> raw(f.X.cols());
-    for (int i : subset) {
+    for (int i = 0; i < n; ++i) {
+      if (G.group_of[i] != static_cast<int>(g)) continue;
       for (Eigen::Index d = 0; d < f.X.cols(); ++d)
         raw[d] = f.X(i, d) / static_cast<float>(f.scale);
       const double cpu0 = process_cpu_ms();
-      const VerifierVerdict v = model.classify_hog(raw, f.types[t]);
+      const VerifierVerdict v = model.classify_hog(
+          raw, type, grp.stable_poses.empty() ? -1 : grp.stable_poses.front());
       const double cpu = process_cpu_ms() - cpu0;
       pred_ms.push_back(v.predict_ms);
       total_ms.push_back(v.predict_ms + f.hog_ms[i]);
@@ -255,6 +277,17 @@ std::string format_tables(const VerifierEvaluation& ev) {
   out += table("Intra-class statistics (cf. table 7-2)", ev.types, ev.intra);
   out += '\n';
   out += table("Inter-class statistics (cf. table 7-3)", ev.types, ev.inter);
+  if (ev.groups.size() > ev.types.size()) {
+    out += "\nIntra-class per stable-pose class (one classifier each):\n";
+    for (std::size_t g = 0; g < ev.groups.size(); ++g) {
+      const PoseStats& s = ev.intra_by_group[g];
+      std::snprintf(b, sizeof b,
+                    "  %-24s total %3d  TP %3d TN %3d FP %2d FN %2d NS %2d  accuracy %s  strict %s\n",
+                    ev.groups[g].c_str(), s.total, s.tp, s.tn, s.fp, s.fn, s.ns,
+                    pct(s.accuracy()).c_str(), pct(s.strict_accuracy()).c_str());
+      out += b;
+    }
+  }
   std::snprintf(
       b, sizeof b,
       "\ntime per image [ms]: HOG p50 %.2f p99 %.2f max %.2f | predict p50 %.3f p99 %.3f | "
@@ -284,6 +317,7 @@ std::string evaluation_json(const VerifierEvaluation& ev) {
                      {"gamma", ev.params.gamma}};
   j["intra"] = stats_json(ev.types, ev.intra);
   j["inter"] = stats_json(ev.types, ev.inter);
+  j["intra_by_pose_class"] = stats_json(ev.groups, ev.intra_by_group);
   nlohmann::json sc = nlohmann::json::object();
   for (std::size_t t = 0; t < ev.types.size(); ++t) {
     const auto& s = ev.single[t];

@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -40,11 +41,13 @@ SkewEstimator SkewEstimator::train(const DatasetFeatures& f, const Eigen::Matrix
   SkewEstimator est;
   est.scale_ = f.scale;
   est.dim_ = static_cast<std::size_t>(f.X.cols());
-  for (std::size_t t = 0; t < f.types.size(); ++t) {
+  const Grouping G = grouping(f);
+  for (std::size_t g = 0; g < G.groups.size(); ++g) {
+    const std::size_t t = static_cast<std::size_t>(G.groups[g].type);
     std::vector<int> S;
     bool skewed = false;
     for (std::size_t i = 0; i < n_all; ++i) {
-      if (f.type_of[i] != static_cast<int>(t) || !std::isfinite(skew_deg[i])) continue;
+      if (G.group_of[i] != static_cast<int>(g) || !std::isfinite(skew_deg[i])) continue;
       const auto label = static_cast<GraspLabel>(f.labels[i]);
       if (label == GraspLabel::negative) continue;
       skewed |= label == GraspLabel::clockwise || label == GraspLabel::counter_clockwise;
@@ -107,6 +110,7 @@ SkewEstimator SkewEstimator::train(const DatasetFeatures& f, const Eigen::Matrix
     }
     x_mean /= static_cast<float>(n);
     best.part_type = f.types[t];
+    best.stable_poses = G.groups[g].stable_poses;
     best.w.assign(w.data(), w.data() + w.size());
     best.bias = y_mean - static_cast<double>(w.dot(x_mean));
     best.n_train = static_cast<int>(n);
@@ -116,15 +120,24 @@ SkewEstimator SkewEstimator::train(const DatasetFeatures& f, const Eigen::Matrix
   return est;
 }
 
-const SkewRegressor* SkewEstimator::find(const std::string& part_type) const {
+const SkewRegressor* SkewEstimator::find(const std::string& part_type, int stable_pose) const {
+  if (stable_pose >= 0)
+    for (const auto& r : regressors_)
+      if (r.part_type == part_type &&
+          std::find(r.stable_poses.begin(), r.stable_poses.end(), stable_pose) !=
+              r.stable_poses.end())
+        return &r;
   for (const auto& r : regressors_)
-    if (r.part_type == part_type) return &r;
+    if (r.part_type == part_type && (stable_pose < 0 || r.stable_poses.empty())) return &r;
   return nullptr;
 }
 
-double SkewEstimator::estimate_deg(std::span<const float> hog, const std::string& part_type) const {
-  const SkewRegressor* r = find(part_type);
-  if (!r) throw Error("skew estimator: no regressor for part type '" + part_type + "'");
+double SkewEstimator::estimate_deg(std::span<const float> hog, const std::string& part_type,
+                                   int stable_pose) const {
+  const SkewRegressor* r = find(part_type, stable_pose);
+  if (!r)
+    throw Error("skew estimator: no regressor for part type '" + part_type + "'" +
+                (stable_pose >= 0 ? " stable pose " + std::to_string(stable_pose) : ""));
   if (hog.size() != r->w.size())
     throw Error("skew estimator: HOG of " + std::to_string(hog.size()) +
                 " values, the regressor has " + std::to_string(r->w.size()));
@@ -145,6 +158,7 @@ void SkewEstimator::save(const std::string& path) const {
   h["regressors"] = nlohmann::json::array();
   for (const auto& r : regressors_)
     h["regressors"].push_back({{"part_type", r.part_type},
+                               {"stable_poses", r.stable_poses},
                                {"bias", r.bias},
                                {"lambda", r.lambda},
                                {"n_train", r.n_train},
@@ -191,6 +205,7 @@ SkewEstimator SkewEstimator::load(const std::string& path) {
     for (const auto& j : h.at("regressors")) {
       SkewRegressor r;
       r.part_type = j.at("part_type").get<std::string>();
+      if (j.contains("stable_poses")) r.stable_poses = j.at("stable_poses").get<std::vector<int>>();
       r.bias = j.at("bias").get<double>();
       r.lambda = j.at("lambda").get<double>();
       r.n_train = j.at("n_train").get<int>();

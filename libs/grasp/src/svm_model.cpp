@@ -80,14 +80,42 @@ struct VerifierModel::Impl {
   double scale = hog_scale_factor(layout);
   std::vector<Classifier> classifiers;
 
-  const Classifier& find(const std::string& type) const {
+  const Classifier* lookup(const std::string& type, int pose) const {
     const std::string key = type.empty() ? "*" : type;
+    if (pose >= 0)
+      for (const auto& c : classifiers)
+        if (c.info.part_type == key && std::find(c.info.stable_poses.begin(),
+                                                 c.info.stable_poses.end(),
+                                                 pose) != c.info.stable_poses.end())
+          return &c;
     for (const auto& c : classifiers)
-      if (c.info.part_type == key) return c;
-    std::string known;
-    for (const auto& c : classifiers) known += (known.empty() ? "" : ", ") + c.info.part_type;
-    throw Error("verifier model has no classifier for part type '" + key + "' (has: " + known +
-                ")");
+      if (c.info.part_type == key && c.info.stable_poses.empty()) return &c;
+    if (pose < 0)  // no pose given: the type's first classifier
+      for (const auto& c : classifiers)
+        if (c.info.part_type == key) return &c;
+    return nullptr;
+  }
+  const Classifier& find(const std::string& type, int pose) const {
+    if (const Classifier* c = lookup(type, pose)) return *c;
+    std::string msg = "verifier model has no classifier for part type '";
+    msg += type.empty() ? std::string("*") : type;
+    msg += '\'';
+    if (pose >= 0) {
+      msg += " stable pose ";
+      msg += std::to_string(pose);
+    }
+    msg += " (has:";
+    for (const auto& c : classifiers) {
+      msg += ' ';
+      msg += c.info.part_type;
+      for (std::size_t k = 0; k < c.info.stable_poses.size(); ++k) {
+        msg += k ? "," : " poses ";
+        msg += std::to_string(c.info.stable_poses[k]);
+      }
+      msg += ';';
+    }
+    msg += ')';
+    throw Error(msg);
   }
 };
 
@@ -210,6 +238,7 @@ void VerifierModel::save(const std::string& path) const {
     const Classifier& c = impl_->classifiers[i];
     json o;
     o["part_type"] = c.info.part_type;
+    if (!c.info.stable_poses.empty()) o["stable_poses"] = c.info.stable_poses;
     o["kernel"] = std::string(to_string(c.info.params.kernel));
     o["C"] = c.info.params.C;
     o["gamma"] = c.info.params.gamma;
@@ -303,6 +332,7 @@ VerifierModel VerifierModel::load(const std::string& path) {
     for (const json& o : h.at("classifiers")) {
       ClassifierInfo info;
       info.part_type = o.at("part_type");
+      if (o.contains("stable_poses")) info.stable_poses = o.at("stable_poses").get<std::vector<int>>();
       info.params.kernel = parse_kernel(o.at("kernel").get<std::string>());
       info.params.C = o.at("C");
       info.params.gamma = o.at("gamma");
@@ -357,27 +387,35 @@ VerifierModel VerifierModel::load(const std::string& path) {
   return m;
 }
 
-VerifierVerdict VerifierModel::classify(const ImageView& frame,
-                                        const std::string& part_type) const {
+bool VerifierModel::knows(const std::string& part_type, int stable_pose) const {
+  const Classifier* c = impl_->lookup(part_type, stable_pose);
+  return c && (stable_pose < 0 || c->info.stable_poses.empty() ||
+               std::find(c->info.stable_poses.begin(), c->info.stable_poses.end(), stable_pose) !=
+                   c->info.stable_poses.end());
+}
+
+VerifierVerdict VerifierModel::classify(const ImageView& frame, const std::string& part_type,
+                                        int stable_pose) const {
   check_webcam_frame(frame, "verify");
   const Stopwatch sw;
   std::vector<float> hog;
   impl_->hog.compute(frame, hog);
   const double hog_ms = sw.micros() * 1e-3;
-  VerifierVerdict v = classify_hog(hog, part_type);
+  VerifierVerdict v = classify_hog(hog, part_type, stable_pose);
   v.hog_ms = hog_ms;
   return v;
 }
 
 VerifierVerdict VerifierModel::classify_hog(std::span<const float> hog,
-                                            const std::string& part_type) const {
+                                            const std::string& part_type, int stable_pose) const {
   if (hog.size() != impl_->layout.size())
     throw Error("verify: HOG descriptor has " + std::to_string(hog.size()) +
                 " values, model expects " + std::to_string(impl_->layout.size()));
-  const Classifier& c = impl_->find(part_type);
+  const Classifier& c = impl_->find(part_type, stable_pose);
   const Stopwatch sw;
   VerifierVerdict v;
   v.classifier = c.info.part_type;
+  v.stable_poses = c.info.stable_poses;
   int label = 0;
   if (c.info.params.kernel == KernelType::linear) {
     // scaling folded in: w . (s x) = s (w . x)

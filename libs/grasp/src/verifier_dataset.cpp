@@ -18,6 +18,7 @@ using nlohmann::json;
 
 namespace {
 constexpr const char* kFormat = "trackpick-grasp-dataset";
+constexpr int kRenderDraws = 3;  // draws of one request before it is skipped
 
 std::uint64_t mix(std::uint64_t x) {  // splitmix64 finaliser: independent per-image seeds
   x += 0x9e3779b97f4a7c15ULL;
@@ -85,6 +86,11 @@ GraspDataset load_grasp_dataset(const std::string& dir) {
       g.file = need(s, "file", where).get<std::string>();
       g.part_type = need(s, "part_type", where).get<std::string>();
       if (g.part_type.empty()) throw ConfigError(file, where + "part_type", "empty");
+      g.stable_pose = s.value("stable_pose", -1);
+      g.pose_class = s.value("pose_class", -1);
+      if ((g.stable_pose < 0) != (g.pose_class < 0))
+        throw ConfigError(file, where + "pose_class",
+                          "stable_pose and pose_class must both be given (>= 0) or both omitted");
       try {
         g.label = parse_grasp_label(need(s, "label", where).get<std::string>());
       } catch (const ConfigError&) {
@@ -147,6 +153,10 @@ void save_grasp_manifest(const GraspDataset& ds) {
     json o;
     o["file"] = s.file;
     o["part_type"] = s.part_type;
+    if (s.stable_pose >= 0) {
+      o["stable_pose"] = s.stable_pose;
+      o["pose_class"] = s.pose_class;
+    }
     o["label"] = std::string(to_string(s.label));
     o["skew_deg"] = std::isfinite(s.skew_deg) ? json(s.skew_deg) : json(nullptr);
     o["offset_m"] = {s.offset_x_m, s.offset_y_m};
@@ -159,6 +169,7 @@ void save_grasp_manifest(const GraspDataset& ds) {
     arr.push_back(std::move(o));
   }
   j["samples"] = std::move(arr);
+  if (!ds.skipped.empty()) j["skipped"] = ds.skipped;
   const std::string file = (fs::path(ds.dir) / "manifest.json").string();
   std::ofstream out(file);
   if (!out) throw Error(file + ": cannot write manifest");
@@ -217,15 +228,28 @@ GraspDataset render_grasp_dataset(GraspImageRenderer& renderer, const GraspDatas
   constexpr double kDeg = 3.14159265358979323846 / 180.0;
   for (const std::string& type : types) {
     fs::create_directories(fs::path(out_dir) / type);
+    // every pose class the renderer grasps gets the same share of each label (negatives too:
+    // a negative is a grasp of some pose that holds nothing)
+    const std::vector<std::vector<int>> classes = renderer.pose_classes(type);
+    const int n_classes = std::max<int>(1, static_cast<int>(classes.size()));
+    for (const auto& c : classes)
+      if (c.empty()) throw Error("dataset: renderer gives an empty pose class for " + type);
     for (int i = 0; i < spec.per_type; ++i, ++serial) {
       GraspRenderRequest rq;
       rq.part_type = type;
       rq.label = i < n_neg ? GraspLabel::negative : kPoseLabels[(i - n_neg) % 3];
+      const int cls = i < n_neg ? i % n_classes : ((i - n_neg) / 3) % n_classes;
       rq.seed = mix(spec.seed * 0x100000001b3ULL + serial);
       std::mt19937_64 rng(rq.seed);
       auto uni = [&](double a, double b) {
         return std::uniform_real_distribution<double>(a, b)(rng);
       };
+      if (!classes.empty()) {
+        const auto& poses = classes[static_cast<std::size_t>(cls)];
+        rq.stable_pose = poses[std::uniform_int_distribution<std::size_t>(0, poses.size() - 1)(rng)];
+        const int n_eq = std::max(1, renderer.equivalents(type, rq.stable_pose));
+        rq.equivalent = std::uniform_int_distribution<int>(0, n_eq - 1)(rng);
+      }
       double skew_deg = std::numeric_limits<double>::quiet_NaN();
       switch (rq.label) {
         case GraspLabel::negative:
@@ -243,7 +267,8 @@ GraspDataset render_grasp_dataset(GraspImageRenderer& renderer, const GraspDatas
           break;
       }
       rq.skew_rad = std::isfinite(skew_deg) ? skew_deg * kDeg : 0.0;
-      if (is_pose(rq.label) && renderer.yaw_symmetric(type)) rq.label = GraspLabel::correct;
+      if (is_pose(rq.label) && renderer.yaw_symmetric(type, rq.stable_pose))
+        rq.label = GraspLabel::correct;
       rq.offset_x_m = uni(-spec.offset_max_m, spec.offset_max_m);
       rq.offset_y_m = uni(-spec.offset_max_m, spec.offset_max_m);
       rq.light = uni(spec.light_min, spec.light_max);
@@ -252,14 +277,43 @@ GraspDataset render_grasp_dataset(GraspImageRenderer& renderer, const GraspDatas
       rq.skew_min_rad = spec.skew_min_deg * kDeg;
       rq.skew_max_rad = spec.skew_max_deg * kDeg;
       const double sigma = uni(spec.noise_min, spec.noise_max);
-      Image8 img = renderer.render(rq);
+      // a physical renderer may fail to realise a request (the fingers knock the part into
+      // another hold): new draws of the part's place on the belt, then the request is skipped
+      // and listed in the manifest
+      Image8 img;
+      std::string failures;
+      for (int draw = 0; draw < kRenderDraws && img.pixels.empty(); ++draw) {
+        try {
+          img = renderer.render(rq);
+        } catch (const Error& e) {
+          failures += (failures.empty() ? "" : " | ") + std::string(e.what());
+          rq.seed = mix(rq.seed ^ 0xD1A7ull);
+          rq.belt_phase_m = uni(0.0, 1.0);
+        }
+      }
+      if (img.pixels.empty()) {
+        ds.skipped.push_back(type + " pose " + std::to_string(rq.stable_pose) + " " +
+                             std::string(to_string(rq.label)) + ": " + failures);
+        if (progress) progress(++done, total);
+        continue;
+      }
       check_webcam_frame(img.view(), "renderer '" + renderer.name() + "'");
       add_gaussian_noise(img, sigma, rng());
       char name[64];
-      std::snprintf(name, sizeof name, "%s_%04d.png", std::string(to_string(rq.label)).c_str(), i);
+      if (rq.stable_pose >= 0)
+        std::snprintf(name, sizeof name, "p%d_%s_%04d.png", rq.stable_pose,
+                      std::string(to_string(rq.label)).c_str(), i);
+      else
+        std::snprintf(name, sizeof name, "%s_%04d.png", std::string(to_string(rq.label)).c_str(),
+                      i);
       GraspSample s;
       s.file = (fs::path(type) / name).string();
       s.part_type = type;
+      s.stable_pose = rq.stable_pose;
+      s.pose_class = rq.stable_pose >= 0 ? renderer.pose_class(type, rq.stable_pose) : -1;
+      if (rq.stable_pose >= 0 && s.pose_class < 0)
+        throw Error("dataset: renderer gives no pose class for " + type + " stable pose " +
+                    std::to_string(rq.stable_pose));
       s.label = rq.label;
       s.skew_deg = skew_deg;
       s.offset_x_m = rq.offset_x_m;

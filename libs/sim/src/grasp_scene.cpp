@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <random>
+#include <tuple>
 
 #include "trackpick/common/error.hpp"
 #include "trackpick/robot/model.hpp"
@@ -44,7 +45,6 @@ const Taught kTaught[] = {
                                                                                    // faces
 };
 
-constexpr double kLift = 0.12;  // lift after closing [m] (assumed: clear of the belt)
 constexpr double kPadClear =
     0.023;  // pads (40 mm) stay this far above the belt [m] (as gripper_test)
 
@@ -61,16 +61,48 @@ struct GraspScene::Impl {
   CellConfig cfg;
   std::unique_ptr<World> world;
   std::unique_ptr<HoldController> hold;
-  std::map<std::string, int> slot;     // pool slot used per type
-  std::map<std::string, Pose> taught;  // settled T_tool_part of a perfect grasp
+  std::vector<SceneGrasp> grasps;
+  std::map<std::string, int> slot;                           // pool slot used per type
+  std::map<std::tuple<std::string, int, int>, Pose> taught;  // (type, pose, equivalent) -> settled
+                                                             // T_tool_part of a perfect grasp
   hal::GripperCommand cmd;
 
-  const Taught& find(const std::string& type) const {
-    for (const auto& t : kTaught)
-      if (type == t.part && world->part_type_index(type) >= 0) return t;
+  const SceneGrasp& find(const std::string& type, int stable_pose = -1) const {
+    for (const auto& g : grasps)
+      if (type == g.part_type && (stable_pose < 0 || g.stable_pose == stable_pose) &&
+          world->part_type_index(type) >= 0)
+        return g;
     std::string known;
-    for (const auto& t : kTaught) known += std::string(known.empty() ? "" : ", ") + t.part;
-    throw Error("grasp scene: no taught grasp for part type '" + type + "' (known: " + known + ")");
+    for (const auto& g : grasps)
+      known += (known.empty() ? "" : ", ") + g.part_type + " pose " + std::to_string(g.stable_pose);
+    throw Error("grasp scene: no taught grasp for part type '" + type + "'" +
+                (stable_pose >= 0 ? " stable pose " + std::to_string(stable_pose) : "") +
+                " (known: " + known + ")");
+  }
+
+  const PartType& part_type(const std::string& type) const {
+    return world->part_types()[static_cast<std::size_t>(world->part_type_index(type))];
+  }
+
+  // the built-in grasps (pose 0 of each type) as tool poses in the part frame
+  SceneGrasp builtin(const Taught& t) const {
+    SceneGrasp g;
+    g.part_type = t.part;
+    g.stable_pose = t.stable_pose;
+    g.mode = t.mode;
+    g.symmetry_order = t.yaw_symmetric ? 0 : 1;
+    const auto& sp = part_type(t.part).stable_poses.at(static_cast<std::size_t>(t.stable_pose));
+    const Eigen::Matrix3d R_rest = sp.R_rest_part.toRotationMatrix();
+    const Eigen::Vector3d a = R_rest * t.axis;  // closing axis, resting part at yaw 0
+    const double yaw = std::atan2(a.y(), a.x()) - (t.mode == M::kScissor ? M_PI / 2 : 0.0);
+    const Eigen::Matrix3d R_tool = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                                    Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))
+                                       .toRotationMatrix();
+    Eigen::Vector3d p = R_rest * t.point + Eigen::Vector3d(0, 0, sp.origin_height_m);
+    p.z() = std::max(p.z(), kPadClear);
+    g.T_part_tool.linear() = R_rest.transpose() * R_tool;
+    g.T_part_tool.translation() = R_rest.transpose() * (p - Eigen::Vector3d(0, 0, sp.origin_height_m));
+    return g;
   }
 
   void step(double seconds) {
@@ -133,10 +165,9 @@ struct GraspScene::Impl {
   }
 
   // the part at rest on the belt in the taught stable pose, yawed by `yaw` about the vertical
-  Pose on_belt(const std::string& type, const Taught& g, double x, double lateral,
+  Pose on_belt(const std::string& type, int stable_pose, double x, double lateral,
                double yaw) const {
-    const auto& pt = world->part_types()[static_cast<std::size_t>(world->part_type_index(type))];
-    const auto& sp = pt.stable_poses.at(static_cast<std::size_t>(g.stable_pose));
+    const auto& sp = part_type(type).stable_poses.at(static_cast<std::size_t>(stable_pose));
     Pose T = world->T_world_belt();
     T.translate(Eigen::Vector3d(x, lateral, sp.origin_height_m + 0.0005));
     T.rotate(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
@@ -156,7 +187,10 @@ struct GraspScene::Impl {
   }
 
   GraspTruth run(const GraspShot& shot, bool with_skew) {
-    const Taught& g = find(shot.part_type);
+    const SceneGrasp& g = find(shot.part_type, shot.stable_pose);
+    const int n_eq = std::max(1, g.symmetry_order);
+    const int k = ((shot.equivalent % n_eq) + n_eq) % n_eq;
+    const auto key = std::make_tuple(shot.part_type, g.stable_pose, k);
     const int s = slot_for(shot.part_type);
     for (const auto& [name, other] : slot)
       if (other != s) park(other);
@@ -170,13 +204,16 @@ struct GraspScene::Impl {
     const double t0 = world->time_s();
     GraspTruth truth;
 
-    const Pose T_part = on_belt(shot.part_type, g, shot.belt_x_m, lateral, part_yaw);
-    const Eigen::Vector3d p = T_part * g.point;
-    const Eigen::Vector3d a = T_part.rotation() * g.axis;
-    // the fingers close along tool x (scissor: tool y); tool x = world x rotated by the yaw
-    // (not folded into +-90 deg: the tool meets the part always from the same side, so the
-    // bracket, which a half turn would mirror in the image, always looks the same when correct)
-    const double taught_yaw = std::atan2(a.y(), a.x()) - (g.mode == M::kScissor ? M_PI / 2 : 0.0);
+    const Pose T_part = on_belt(shot.part_type, g.stable_pose, shot.belt_x_m, lateral, part_yaw);
+    // the taught tool (its k-th equivalent about the approach axis): it points straight down, so
+    // only its yaw about the world vertical matters (a half turn mirrors the bracket in the image:
+    // both equivalents are separate views with their own reference grasp)
+    const Pose T_taught =
+        T_part * g.T_part_tool *
+        Eigen::AngleAxisd(2 * M_PI * k / n_eq, Eigen::Vector3d::UnitZ());
+    const Eigen::Vector3d p = T_taught.translation();
+    const Eigen::Vector3d tx = T_taught.rotation().col(0);
+    const double taught_yaw = std::atan2(tx.y(), tx.x());
     // tool z points down, so +skew about the tool axis (clockwise in the image) = +yaw of the tool
     // about the world vertical relative to the part
     const double skew = with_skew ? shot.yaw_misalignment_rad : 0.0;
@@ -201,7 +238,8 @@ struct GraspScene::Impl {
     grip(255, g.mode, shot.force);
     for (int i = 0; i < 200 && !world->gripper_status().object_detected; ++i) step(0.01);
     step(0.1);
-    move(carrier_q(grasp + Eigen::Vector3d(0, 0, kLift), yaw), 0.4);
+    const double lift = std::clamp(shot.lift_m, 0.03, 0.30);
+    move(carrier_q(grasp + Eigen::Vector3d(0, 0, lift), yaw), 0.4);
     step(0.3);
 
     if (with_part) {
@@ -209,8 +247,8 @@ struct GraspScene::Impl {
                                world->parts()[static_cast<std::size_t>(s)].T_world_part;
       truth.held = world->gripper_status().object_detected &&
                    world->parts()[static_cast<std::size_t>(s)].T_world_part.translation().z() >
-                       T_part.translation().z() + 0.6 * kLift;
-      auto it = taught.find(shot.part_type);
+                       T_part.translation().z() + 0.6 * lift;
+      auto it = taught.find(key);
       const Pose ref = it != taught.end() ? it->second : T_tool_part;
       const Eigen::Matrix3d R_delta = T_tool_part.rotation() * ref.rotation().transpose();
       const Eigen::Vector3d x = R_delta * Eigen::Vector3d::UnitX();
@@ -219,7 +257,7 @@ struct GraspScene::Impl {
       const Eigen::Vector3d d = T_tool_part.translation() - ref.translation();
       truth.offset_x_m = d.x();
       truth.offset_y_m = d.y();
-      if (!with_skew) taught[shot.part_type] = T_tool_part;
+      if (!with_skew) taught[key] = T_tool_part;
     } else if (shot.kind == GraspShot::Kind::kPartOnBelt) {
       // a missed grasp: the part lies on the belt where the webcam looks
       const Pose T_cam = world->T_world_camera(CameraId::kWebcam);
@@ -231,22 +269,28 @@ struct GraspScene::Impl {
           std::clamp(hit.x() - T_belt.translation().x() + uni(-0.02, 0.02), -0.45, 0.45);
       const double by =
           std::clamp(hit.y() - T_belt.translation().y() + uni(-0.02, 0.02), -0.09, 0.09);
-      world->place_part(s, on_belt(shot.part_type, g, bx, by, uni(-M_PI, M_PI)));
+      world->place_part(s, on_belt(shot.part_type, g.stable_pose, bx, by, uni(-M_PI, M_PI)));
       step(0.2);
     }
     truth.sim_time_s = world->time_s() - t0;
     return truth;
   }
 
-  void ensure_taught(const std::string& type) {
-    if (taught.count(type)) return;
+  void ensure_taught(const std::string& type, int stable_pose, int equivalent) {
+    const SceneGrasp& g = find(type, stable_pose);
+    const int n_eq = std::max(1, g.symmetry_order);
+    const int k = ((equivalent % n_eq) + n_eq) % n_eq;
+    if (taught.count(std::make_tuple(type, g.stable_pose, k))) return;
     GraspShot ref;
     ref.part_type = type;
+    ref.stable_pose = g.stable_pose;
+    ref.equivalent = k;
     ref.force = 0.6;
     ref.seed = 0x7A06487ull;
     const GraspTruth t = run(ref, false);
     if (!t.held)
-      throw Error("grasp scene: the taught grasp of '" + type + "' does not hold the part");
+      throw Error("grasp scene: the taught grasp of '" + type + "' stable pose " +
+                  std::to_string(g.stable_pose) + " does not hold the part");
   }
 };
 
@@ -256,7 +300,8 @@ int grasp_scene_stable_pose(const std::string& part_type) noexcept {
   return -1;
 }
 
-GraspScene::GraspScene(const CellConfig& config) : impl_(std::make_unique<Impl>()) {
+GraspScene::GraspScene(const CellConfig& config, std::vector<SceneGrasp> grasps)
+    : impl_(std::make_unique<Impl>()) {
   CellConfig c = config;
   // the gantry carrier: the webcam and gripper are the same on the palm, and so is the pads'
   // distance from it (the arm's tool depth: 0.20 m on the shipped arm, where the carrier's default
@@ -270,13 +315,34 @@ GraspScene::GraspScene(const CellConfig& config) : impl_(std::make_unique<Impl>(
   c.spawner.enabled = false;
   c.conveyor.start_running = false;
   c.conveyor.initial_speed_mps = 0.0;
-  for (const auto& t : kTaught)
-    if (std::find(c.spawner.types.begin(), c.spawner.types.end(), t.part) == c.spawner.types.end())
-      c.spawner.types.push_back(t.part);
+  std::vector<std::string> types;
+  for (const auto& t : kTaught) types.emplace_back(t.part);
+  for (const auto& g : grasps) types.push_back(g.part_type);
+  for (const auto& t : types)
+    if (std::find(c.spawner.types.begin(), c.spawner.types.end(), t) == c.spawner.types.end())
+      c.spawner.types.push_back(t);
   c.spawner.pool_per_type = 1;
   impl_->cfg = c;
   impl_->world = std::make_unique<World>(c, std::nullopt, true);
   impl_->hold = std::make_unique<HoldController>(*impl_->world);
+  if (grasps.empty())
+    for (const auto& t : kTaught)
+      if (impl_->world->part_type_index(t.part) >= 0) grasps.push_back(impl_->builtin(t));
+  for (const auto& g : grasps) {
+    const int t = impl_->world->part_type_index(g.part_type);
+    if (t < 0) throw Error("grasp scene: grasp of unknown part type '" + g.part_type + "'");
+    const auto& poses = impl_->world->part_types()[static_cast<std::size_t>(t)].stable_poses;
+    if (g.stable_pose < 0 || g.stable_pose >= static_cast<int>(poses.size()))
+      throw Error("grasp scene: '" + g.part_type + "' has no stable pose " +
+                  std::to_string(g.stable_pose));
+    const Eigen::Vector3d z = poses[static_cast<std::size_t>(g.stable_pose)].R_rest_part *
+                              g.T_part_tool.rotation().col(2);
+    if (z.z() > -0.995)
+      throw Error("grasp scene: the grasp of '" + g.part_type + "' stable pose " +
+                  std::to_string(g.stable_pose) + " does not come straight down (tool z . down = " +
+                  std::to_string(-z.z()) + "): the carrier only turns about the vertical");
+  }
+  impl_->grasps = std::move(grasps);
   impl_->grip(0, M::kBasic, 0.5);
   impl_->step(0.6);  // activation
 }
@@ -285,18 +351,35 @@ GraspScene::~GraspScene() = default;
 
 std::vector<std::string> GraspScene::part_types() const {
   std::vector<std::string> out;
-  for (const auto& t : kTaught)
-    if (impl_->world->part_type_index(t.part) >= 0) out.push_back(t.part);
+  for (const auto& g : impl_->grasps)
+    if (std::find(out.begin(), out.end(), g.part_type) == out.end()) out.push_back(g.part_type);
   return out;
 }
 
-bool GraspScene::yaw_symmetric(const std::string& part_type) const {
-  return impl_->find(part_type).yaw_symmetric;
+std::vector<int> GraspScene::stable_poses(const std::string& part_type) const {
+  std::vector<int> out;
+  for (const auto& g : impl_->grasps)
+    if (g.part_type == part_type) out.push_back(g.stable_pose);
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+int GraspScene::pose_class(const std::string& part_type, int stable_pose) const {
+  const SceneGrasp& g = impl_->find(part_type, stable_pose);
+  return impl_->part_type(part_type).stable_poses.at(static_cast<std::size_t>(g.stable_pose)).pose_class;
+}
+
+int GraspScene::equivalents(const std::string& part_type, int stable_pose) const {
+  return std::max(1, impl_->find(part_type, stable_pose).symmetry_order);
+}
+
+bool GraspScene::yaw_symmetric(const std::string& part_type, int stable_pose) const {
+  return impl_->find(part_type, stable_pose).symmetry_order == 0;
 }
 
 GraspTruth GraspScene::shoot(const GraspShot& shot, hal::RgbImage& out) {
-  impl_->find(shot.part_type);
-  impl_->ensure_taught(shot.part_type);
+  impl_->ensure_taught(shot.part_type, shot.stable_pose, shot.equivalent);
   const GraspTruth t = impl_->run(shot, true);
   impl_->world->render(CameraId::kWebcam, &out, nullptr, nullptr);
   if (shot.light != 1.0)
@@ -305,9 +388,10 @@ GraspTruth GraspScene::shoot(const GraspShot& shot, hal::RgbImage& out) {
   return t;
 }
 
-Pose GraspScene::taught_T_tool_part(const std::string& part_type) const {
-  impl_->ensure_taught(part_type);
-  return impl_->taught.at(part_type);
+Pose GraspScene::taught_T_tool_part(const std::string& part_type, int stable_pose) const {
+  const int pose = impl_->find(part_type, stable_pose).stable_pose;
+  impl_->ensure_taught(part_type, pose, 0);
+  return impl_->taught.at(std::make_tuple(part_type, pose, 0));
 }
 
 }  // namespace trackpick::sim

@@ -12,16 +12,14 @@
 #include <string>
 #include <utility>
 #include <vector>
-#include <utility>
-#include <vector>
 
 #include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/camera_wait.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/grasp/grasp_check.hpp"
 #include "trackpick/grasp/hog_features.hpp"
 #include "trackpick/grasp/skew_estimator.hpp"
-#include "trackpick/sim/cell_config.hpp"
 #include "trackpick/sim/cell_config.hpp"
 #include "trackpick/tracking/revision_db.hpp"
 
@@ -36,13 +34,16 @@ struct GraspCheckConfig {
   double max_yaw_correction_deg = 30.0;
   std::string revision_db_path;  ///< "" → revisions kept in memory only
   std::string frame_dir;  ///< "" → webcam frames not saved; else DIR/grasp_NNN_<verdict>.png
-  /// per part type, the stable poses whose grasps the verifier was trained on; a grasp of
-  /// another pose is not looked at (verdict "not verified", placed as planned). Empty: all.
+  /// a grasp whose (type, stable pose) the model has no classifier for is not looked at (verdict
+  /// "not verified", placed as planned); this list restricts it further (per part type, the
+  /// stable poses to look at; empty: every pose the model knows)
   std::vector<std::pair<std::string, std::vector<int>>> verified_poses;
+  /// revise later grasps of a (type, stable pose) by the average of its recorded revisions
+  bool apply_revisions = true;
 };
 
-/// The poses the shipped verifier knows: per type, every stable pose of the class of the pose
-/// the dataset's grasp scene grasps (sim::grasp_scene_stable_pose), from the cell's parts.
+/// The poses of the class the grasp scene grasps by default (sim::grasp_scene_stable_pose), per
+/// type from the cell's parts: what a model trained on a one-pose-per-type dataset knows.
 std::vector<std::pair<std::string, std::vector<int>>> verified_stable_poses(
     const sim::CellConfig& cell);
 
@@ -56,11 +57,19 @@ class GraspChecker {
 
   PostPickCheck operator()(const PostPickContext& context);
 
+  /// PickPlace's grasp-revision hook: the taught grasp (context.T_base_tool_planned) revised by
+  /// the average of the revisions recorded for (type, stable pose) (thesis §6.3.2, the equation
+  /// after 6-8); unchanged while none is recorded or apply_revisions is off.
+  Pose revise(const PostPickContext& context) const;
   const tracking::RevisionDb& revisions() const noexcept { return revisions_; }
+  tracking::RevisionDb& revisions() noexcept { return revisions_; }
   /// One fresh webcam frame (stamped after the call). @return false on timeout or fault.
   bool grab_frame(hal::RgbFrame& frame);
 
  private:
+  /// records the grasp that would have held the part straight (the grasp made turned by the
+  /// residual skew), relative to the taught one
+  void record_revision(const PostPickContext& context, double residual_skew_rad);
   CellBackend& backend_;
   grasp::GraspVerifier verifier_;
   std::optional<grasp::SkewEstimator> skew_;

@@ -85,6 +85,8 @@ struct PostPickContext {
   int stable_pose = -1;
   Pose T_base_part = Pose::Identity();          ///< the part where it was picked (recognition)
   Pose T_base_tool_planned = Pose::Identity();  ///< the grasp as planned (tool frame, base)
+  /// the taught grasp before any revision (== T_base_tool_planned when none was applied)
+  Pose T_base_tool_taught = Pose::Identity();
 };
 
 /// What the post-pick hook saw and wants done before the transfer.
@@ -98,6 +100,7 @@ struct PostPickCheck {
   double skew_estimate_rad = std::numeric_limits<double>::quiet_NaN();  ///< + = clockwise in the image
   double calculation_ms = 0.0;  ///< the check's own time (classification + estimate)
   bool corrected = false;       ///< set by PickPlace: the yaw correction was applied, or the re-grasp begun
+  double revision_yaw_rad = 0.0;  ///< the revision the grasp was made with (about the tool axis)
 };
 
 /// Called once the part is lifted (post-pick done, object detected), before the transfer.
@@ -105,6 +108,10 @@ using PostPickHook = std::function<PostPickCheck(const PostPickContext&)>;
 /// Fault injection for tests and evaluation: a yaw error [rad] of the tool about its axis at
 /// closing for a grasp of `type` (a tracking/recognition yaw error: how real skew arises).
 using GraspYawError = std::function<double(const std::string& type)>;
+/// The grasp revised by past grasps of the same type and stable pose (the revision database,
+/// thesis §6.3.2): given the taught grasp (context.T_base_tool_planned), the tool pose to grasp
+/// with. The place plan stays the taught one (the revision makes the part sit as taught).
+using GraspRevisionHook = std::function<Pose(const PostPickContext& context)>;
 
 /// Result of one pick-and-place.
 struct PickOutcome {
@@ -151,6 +158,8 @@ class PickPlace {
   void set_post_pick_hook(PostPickHook hook) { post_pick_hook_ = std::move(hook); }
   /// Yaw error injected at every grasp (empty: none).
   void set_grasp_yaw_error(GraspYawError error) { grasp_yaw_error_ = std::move(error); }
+  /// Revision of every grasp of run() before it is made (empty: the taught grasp).
+  void set_grasp_revision(GraspRevisionHook hook) { grasp_revision_ = std::move(hook); }
 
   // ---- the halves of run(), for scenarios that pick differently (the tracking cell picks from
   // the moving belt, then places as the static cell does)
@@ -181,6 +190,7 @@ class PickPlace {
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_;
   PostPickHook post_pick_hook_;
   GraspYawError grasp_yaw_error_;
+  GraspRevisionHook grasp_revision_;
   Pose with_yaw_error(const std::string& type, const Pose& T_base_part, int stable_pose, PickOutcome& out) const;
 };
 

@@ -15,8 +15,11 @@ namespace trackpick::cell {
 /// Attempts per image before the renderer gives up with an Error naming the request.
 inline constexpr int kMaxGraspAttempts = 8;
 
-/// A renderer over the given cell (its webcam pose, gripper and parts).
-std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const sim::CellConfig& config);
+/// A renderer over the given cell (its webcam pose, gripper and parts) performing every grasp of
+/// the operation database `grasps_file` (empty: the cell's data dir grasps.yaml): one image
+/// class per (part type, stable-pose class).
+std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(
+    const sim::CellConfig& config, const std::string& grasps_file = {});
 /// The same from a cell file (empty: $TRACKPICK_DATA/cell.yaml).
 std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const std::string& config_path);
 /// Registers make_sim_grasp_renderer as grasp renderer "sim".

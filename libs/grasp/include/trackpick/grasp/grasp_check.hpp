@@ -41,7 +41,10 @@ class GraspVerifier {
   /// Classifies a webcam frame taken after a grasp of `part_type` (the type recognition found;
   /// empty or unknown to the model: the pooled classifier). @throws Error when the frame is not
   /// 640x480 RGB.
-  GraspCheck check(const hal::RgbFrame& frame, const std::string& part_type) const;
+  /// `stable_pose`: the pose it was grasped in (the classifier of its pose class; -1: the type's
+  /// first).
+  GraspCheck check(const hal::RgbFrame& frame, const std::string& part_type,
+                   int stable_pose = -1) const;
   /// Part types with their own classifier.
   std::vector<std::string> part_types() const;
   const VerifierModel& model() const { return model_; }

@@ -38,6 +38,10 @@ struct LooFold {
 
 /// Intra-class folds: for every sample, train = the other samples of its part type.
 std::vector<LooFold> intra_class_folds(std::span<const int> type_of);
+/// Intra-class folds with stable-pose classes: for every sample, train = the other samples its
+/// classifier is trained on (group_subset: the held images of its type and pose class, every
+/// negative of its type).
+std::vector<LooFold> intra_class_folds(const DatasetFeatures& f, const Grouping& G);
 /// Inter-class folds: for every sample, train = every other sample (all types).
 std::vector<LooFold> inter_class_folds(std::size_t n);
 
@@ -64,6 +68,8 @@ struct VerifierEvaluation {
   SvmParams params;
   std::vector<std::string> types;
   std::vector<PoseStats> intra, inter;               ///< per type
+  std::vector<std::string> groups;                   ///< "type poses a,b" per classifier group
+  std::vector<PoseStats> intra_by_group;             ///< intra-class, per group
   std::vector<std::array<BinaryRate, 3>> single;     ///< per type: correct, cw, ccw models
   Summary hog_ms, predict_ms, total_ms;              ///< per image, wall clock
   Summary hog_cpu_ms, predict_cpu_ms, total_cpu_ms;  ///< per image, process CPU time

@@ -1,7 +1,7 @@
 #pragma once
 /// @file How far a held part is skewed: a linear ridge regression from the same HOG features the
 /// verifier classifies (thesis §6.3.2 needs the angle to revise the grasp; the classifier only
-/// gives its side). One regressor per part type, trained on the held images of a dataset against
+/// gives its side). One regressor per part type and stable-pose class, trained on the held images of a dataset against
 /// their measured skew (`skew_deg` of the manifest), the ridge weight chosen by exact
 /// leave-one-out error (closed form of the hat matrix). Types without skewed images (the hub:
 /// a solid of revolution about its grasp axis) get none.
@@ -21,6 +21,7 @@ namespace trackpick::grasp {
 /// One type's regressor: skew_deg = w . x' + bias over the scaled HOG x'.
 struct SkewRegressor {
   std::string part_type;
+  std::vector<int> stable_poses;  ///< the stable-pose class it is for (empty: any pose)
   std::vector<float> w;
   double bias = 0;
   double lambda = 0;  ///< ridge weight chosen by leave-one-out
@@ -43,11 +44,13 @@ class SkewEstimator {
   /// @throws Error on I/O failure.
   void save(const std::string& path) const;
 
-  /// The regressor of `part_type`, nullptr when it has none.
-  const SkewRegressor* find(const std::string& part_type) const;
+  /// The regressor of `part_type` in `stable_pose` (one listing the pose, else one without a pose
+  /// list; pose -1: the type's first), nullptr when it has none.
+  const SkewRegressor* find(const std::string& part_type, int stable_pose = -1) const;
   /// Estimated skew [deg] (+ = clockwise in the image) from a raw (unscaled) HOG descriptor.
-  /// @pre find(part_type) != nullptr and hog.size() == feature size.
-  double estimate_deg(std::span<const float> hog, const std::string& part_type) const;
+  /// @throws Error when find(part_type, stable_pose) is null or hog has the wrong size.
+  double estimate_deg(std::span<const float> hog, const std::string& part_type,
+                      int stable_pose = -1) const;
   const std::vector<SkewRegressor>& regressors() const { return regressors_; }
   double scale_factor() const { return scale_; }
 

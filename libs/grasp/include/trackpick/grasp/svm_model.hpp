@@ -37,6 +37,7 @@ struct VerifierVerdict {
   GraspLabel label = GraspLabel::negative;
   double score = 0;        ///< mean one-vs-one decision value of the winner (> 0: confident)
   std::string classifier;  ///< part type of the classifier used ("*" = pooled)
+  std::vector<int> stable_poses;  ///< the poses of the classifier used (empty: any)
   double hog_ms = 0;       ///< resize + HOG time [ms]
   double predict_ms = 0;   ///< SVM time [ms]
 };
@@ -44,6 +45,8 @@ struct VerifierVerdict {
 /// What one classifier of the file was trained with.
 struct ClassifierInfo {
   std::string part_type;  ///< "*" = pooled over all part types
+  /// the stable poses (parts.yaml indices) whose grasps it knows, one pose class; empty: any pose
+  std::vector<int> stable_poses;
   SvmParams params;
   double cv_accuracy = 0;  ///< model-selection cross-validation accuracy
   int n_train = 0;
@@ -74,11 +77,17 @@ class VerifierModel {
   double scale_factor() const;
   std::vector<ClassifierInfo> classifiers() const;
 
-  /// Classifies a 640x480 webcam frame with the classifier of `part_type` (empty: the pooled one).
-  /// Throws Error on a frame of another size or an unknown part type.
-  VerifierVerdict classify(const ImageView& frame, const std::string& part_type = {}) const;
+  /// True when a classifier of `part_type` knows grasps of `stable_pose` (one listing it, or one
+  /// of the type without a pose list).
+  bool knows(const std::string& part_type, int stable_pose) const;
+  /// Classifies a 640x480 webcam frame with the classifier of `part_type` and `stable_pose` (the
+  /// one listing the pose; pose -1 or no listing: the type's classifier without a pose list; type
+  /// empty: the pooled one). Throws Error on a frame of another size or an unknown type / pose.
+  VerifierVerdict classify(const ImageView& frame, const std::string& part_type = {},
+                           int stable_pose = -1) const;
   /// Classifies a raw (unscaled) HOG descriptor.
-  VerifierVerdict classify_hog(std::span<const float> hog, const std::string& part_type = {}) const;
+  VerifierVerdict classify_hog(std::span<const float> hog, const std::string& part_type = {},
+                               int stable_pose = -1) const;
 
  private:
   struct Impl;

@@ -29,6 +29,10 @@ namespace trackpick::grasp {
 struct GraspSample {
   std::string file;       ///< relative to the dataset folder
   std::string part_type;  ///< part type name (the cell's part types)
+  /// the stable pose the part was grasped in (parts.yaml index; for negatives the grasp that was
+  /// tried) and its class (poses equal up to symmetry); -1: not recorded (one class per type)
+  int stable_pose = -1;
+  int pose_class = -1;
   GraspLabel label = GraspLabel::negative;
   double skew_deg = 0;     ///< true skew [deg], + = clockwise in the image; NaN for negatives
   double offset_x_m = 0;   ///< part offset in the gripper along image x [m]
@@ -49,6 +53,8 @@ struct GraspDataset {
   bool synthetic = false;  ///< true: OpenCV-drawn test images, not the simulated cell
   std::uint64_t seed = 0;
   std::vector<GraspSample> samples;
+  /// requests the renderer could not realise in any of its draws (rendering only; not read back)
+  std::vector<std::string> skipped;
 
   /// Distinct part types in first-appearance order.
   std::vector<std::string> part_types() const;
@@ -67,6 +73,8 @@ enum class NegativeKind { empty_gripper, part_outside_fingers };
 /// What one dataset image must show. Frames: image x right, y down, as seen by the webcam.
 struct GraspRenderRequest {
   std::string part_type;
+  int stable_pose = -1;  ///< the stable pose grasped (-1: the renderer's only one)
+  int equivalent = 0;    ///< which of the grasp's equivalent tool yaws (symmetry order)
   GraspLabel label = GraspLabel::correct;
   NegativeKind negative = NegativeKind::empty_gripper;  ///< for label negative only
   double skew_rad = 0;    ///< part yaw in the gripper vs the taught grasp, + = clockwise in image
@@ -110,7 +118,20 @@ class GraspImageRenderer {
   /// True when the part is a solid of revolution about the grasp axis (the sim's hub): its yaw
   /// in the fingers changes neither the image nor the placing, so every held image of it is
   /// "correct" and the dataset renders it at the full skew range under that label.
-  virtual bool yaw_symmetric(const std::string& /*part_type*/) const { return false; }
+  virtual bool yaw_symmetric(const std::string& /*part_type*/, int /*stable_pose*/ = -1) const {
+    return false;
+  }
+  /// The stable poses the renderer grasps `part_type` in, grouped by pose class (poses equal up
+  /// to the part's symmetry look the same in the hand). Empty (default): one unnamed pose.
+  virtual std::vector<std::vector<int>> pose_classes(const std::string& /*part_type*/) const {
+    return {};
+  }
+  /// The class index of a stable pose (pose_classes' numbering of the part file), -1 unknown.
+  virtual int pose_class(const std::string& /*part_type*/, int /*stable_pose*/) const { return -1; }
+  /// Equivalent tool yaws of the grasp of (type, pose) (its symmetry order; 1: one).
+  virtual int equivalents(const std::string& /*part_type*/, int /*stable_pose*/) const {
+    return 1;
+  }
 };
 
 /// Builds a renderer; `config` is the cell configuration file (may be empty: the default cell).

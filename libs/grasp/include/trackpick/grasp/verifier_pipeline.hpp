@@ -13,12 +13,23 @@
 
 namespace trackpick::grasp {
 
+/// The images one classifier is for: a part type in one stable-pose class (every pose of the
+/// class looks the same in the hand); pose_class -1 when the dataset records no poses.
+struct FeatureGroup {
+  int type = 0;                   ///< index into DatasetFeatures::types
+  int pose_class = -1;
+  std::vector<int> stable_poses;  ///< the poses of the class seen in the dataset, ascending
+};
+
 /// HOG of every dataset image, computed once and scaled (hog_scale_factor).
 struct DatasetFeatures {
   FeatureMatrix X;                 ///< samples x 45,900, scaled
   std::vector<int> labels;         ///< libsvm label per sample (GraspLabel value)
   std::vector<int> type_of;        ///< index into `types` per sample
   std::vector<std::string> types;  ///< part types, first-appearance order
+  std::vector<int> group_of;           ///< index into `groups` per sample
+  std::vector<FeatureGroup> groups;    ///< (type, pose class), first-appearance order
+  std::vector<int> stable_pose_of;     ///< stable pose per sample (-1: not recorded)
   std::vector<double> hog_ms;      ///< resize + HOG time per image [ms] (image decoding excluded)
   std::vector<double> hog_cpu_ms;  ///< the same as process CPU time [ms] (all threads of OpenCV)
   double scale = 1;
@@ -32,6 +43,22 @@ double process_cpu_ms();
 /// `progress(done, total)` may be empty. Throws Error naming a bad image.
 DatasetFeatures extract_features(const GraspDataset& dataset, const HogLayout& layout = {},
                                  const std::function<void(int, int)>& progress = {});
+
+/// Builds group_of / groups from per-sample type indices, pose classes and stable poses.
+void assign_groups(DatasetFeatures& f, const std::vector<int>& pose_class_of);
+
+/// The groups of `f`: its own, or one per type when none were assigned (hand-built features).
+struct Grouping {
+  std::vector<int> group_of;
+  std::vector<FeatureGroup> groups;
+};
+Grouping grouping(const DatasetFeatures& f);
+
+/// The training images of group `g`'s classifier: the held images of its (type, pose class) and
+/// every negative of its type (a negative holds nothing, whichever pose was tried), except
+/// sample `without` (-1: none).
+std::vector<int> group_subset(const DatasetFeatures& f, const Grouping& G, int g,
+                              int without = -1);
 
 /// How train_verifier picks kernel and parameters.
 struct TrainOptions {
@@ -54,9 +81,11 @@ struct TrainReport {
 VerifierModel train_verifier(const DatasetFeatures& features, const Eigen::MatrixXd& gram,
                              const TrainOptions& options, TrainReport* report = nullptr);
 
-/// Trains one classifier with fixed parameters on `subset` and adds it to `model`.
+/// Trains one classifier with fixed parameters on `subset` and adds it to `model`
+/// (`stable_poses`: the poses it knows, empty = any).
 void add_classifier(VerifierModel& model, const DatasetFeatures& features,
                     const Eigen::MatrixXd& gram, const std::vector<int>& subset,
-                    const std::string& part_type, const SvmParams& params, double cv_accuracy);
+                    const std::string& part_type, const SvmParams& params, double cv_accuracy,
+                    const std::vector<int>& stable_poses = {});
 
 }  // namespace trackpick::grasp

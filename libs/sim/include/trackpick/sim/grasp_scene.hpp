@@ -20,6 +20,16 @@ namespace trackpick::sim {
 class World;
 class HoldController;
 
+/// A taught grasp the scene performs (an entry of the operation database, data/grasps.yaml): the
+/// part lies in `stable_pose`, the tool comes straight down onto it.
+struct SceneGrasp {
+  std::string part_type;
+  int stable_pose = 0;                  ///< index into the part's stable_poses
+  Pose T_part_tool = Pose::Identity();  ///< tool at the grasp in the part frame (z = approach)
+  hal::GripperMode mode = hal::GripperMode::kPinch;
+  int symmetry_order = 1;  ///< equivalent tool yaws 360/N deg apart; 0: any yaw (round part)
+};
+
 /// What to do for one image.
 struct GraspShot {
   enum class Kind : std::uint8_t {
@@ -28,11 +38,16 @@ struct GraspShot {
     kPartOnBelt,    ///< fingers closed beside the part (a missed grasp); the part lies in view
   };
   std::string part_type;
+  int stable_pose = -1;  ///< the part's stable pose (a SceneGrasp of it); -1: the type's first
+  int equivalent = 0;    ///< which equivalent tool yaw (k * 360/N deg about the approach axis)
   Kind kind = Kind::kHeld;
   double yaw_misalignment_rad = 0;  ///< gripper yaw error at closing, + = clockwise in the image
   double offset_x_m = 0;            ///< tool offset at closing along image x (tool x) [m]
   double offset_y_m = 0;            ///< along image y (tool y) [m]
   double belt_x_m = 0;              ///< where along the belt the grasp happens (background) [m]
+  /// lift after closing, where the webcam looks [m] (the cell looks at its post-pick pose: the
+  /// grasp's approach distance up; clamped to 0.03..0.30)
+  double lift_m = 0.12;
   double force = 0.6;               ///< grip force register share 0..1 (15..60 N)
   double light = 1;                 ///< exposure gain applied to the rendered frame
   std::uint64_t seed = 0;           ///< part's yaw on the belt and other draws
@@ -59,22 +74,30 @@ class GraspScene {
  public:
   /// `config`: the cell (its webcam pose and gripper are used); the carrier holds the gripper
   /// whatever `robot.file` says (the webcam sits on the palm, so the view is the arm's).
-  /// @throws Error when no GL context can be made.
-  explicit GraspScene(const CellConfig& config);
+  /// `grasps`: the taught grasps (every one must come straight down onto the resting part); empty:
+  /// one built-in grasp per type (bracket flat, hub upright, hexbar lying, pose 0).
+  /// @throws Error when no GL context can be made or a grasp is not a top-down one.
+  explicit GraspScene(const CellConfig& config, std::vector<SceneGrasp> grasps = {});
   ~GraspScene();
   GraspScene(const GraspScene&) = delete;
   GraspScene& operator=(const GraspScene&) = delete;
 
   /// Part types the scene has a taught grasp for (bracket, hub, hexbar).
   std::vector<std::string> part_types() const;
-  /// True when the part is a solid of revolution about its taught grasp axis (hub): its yaw in
-  /// the fingers is unobservable and harmless.
-  bool yaw_symmetric(const std::string& part_type) const;
+  /// Stable poses of `part_type` with a grasp, ascending.
+  std::vector<int> stable_poses(const std::string& part_type) const;
+  /// The class of a stable pose (poses equal up to the part's symmetry share one).
+  int pose_class(const std::string& part_type, int stable_pose) const;
+  /// Equivalent tool yaws of the grasp of (type, pose): its symmetry order, 1 for a round one.
+  int equivalents(const std::string& part_type, int stable_pose) const;
+  /// True when the part is a solid of revolution about the grasp axis (hub; symmetry order 0):
+  /// its yaw in the fingers is unobservable and harmless. stable_pose -1: the type's first grasp.
+  bool yaw_symmetric(const std::string& part_type, int stable_pose = -1) const;
   /// Runs the shot and renders the webcam (640x480 RGB) into `out`. @throws Error on an
   /// unknown part type.
   GraspTruth shoot(const GraspShot& shot, hal::RgbImage& out);
   /// Pose of the part in the tool frame of the taught grasp (tests).
-  Pose taught_T_tool_part(const std::string& part_type) const;
+  Pose taught_T_tool_part(const std::string& part_type, int stable_pose = -1) const;
 
  private:
   struct Impl;
