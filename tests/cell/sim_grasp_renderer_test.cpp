@@ -40,9 +40,9 @@ TEST(SimGraspRenderer, ASmallDatasetTrainsAVerifierThatTellsHeldOutGraspsApart) 
   // the taught grasp of pose 0 of each type only (the pipeline, not the pose classes, is tested)
   fs::create_directories(dir);
   trackpick::grasp::OperationDb pose0;
-  for (const auto& g :
-       trackpick::grasp::OperationDb::load(trackpick::sim::default_data_dir() + "/grasps.yaml")
-           .grasps())
+  const trackpick::grasp::OperationDb all =
+      trackpick::grasp::OperationDb::load(trackpick::sim::default_data_dir() + "/grasps.yaml");
+  for (const auto& g : all.grasps())
     if (g.stable_pose == 0) pose0.set(g);
   pose0.save((dir / "grasps.yaml").string());
   auto renderer = trackpick::cell::make_sim_grasp_renderer(
