@@ -31,7 +31,8 @@ GraspVerifier::GraspVerifier(VerifierModel model) : model_(std::move(model)) {}
 std::vector<std::string> GraspVerifier::part_types() const {
   std::vector<std::string> out;
   for (const auto& c : model_.classifiers())
-    if (c.part_type != "*") out.push_back(c.part_type);
+    if (c.part_type != "*" && std::find(out.begin(), out.end(), c.part_type) == out.end())
+      out.push_back(c.part_type);
   return out;
 }
 
