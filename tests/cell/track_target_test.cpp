@@ -177,7 +177,9 @@ TEST(CellTrackTarget, FollowsThirtyHertzTargetsWithThirtyPercentDropped) {
 
 TEST(CellTrackTarget, GripperClosesBesideTheRunningTrackingSkill) {
   SimBackend b(test::quiet_cell(), test::options());
-  b.advance(0.3);
+  // the backend activates the gripper at start-up; the fingers answer once it reports activated
+  for (int k = 0; k < 40 && !b.gripper().status().activated; ++k) b.advance(0.05);
+  ASSERT_TRUE(b.gripper().status().activated);
   control::TrackTarget tracker(control::JointMotionLimits::from_model(b.model()));
   ASSERT_TRUE(b.core().start(tracker));
   b.advance(0.01);
