@@ -149,47 +149,81 @@ TEST(PickPlaceRecovery, AStopWithTheFingersOnARailIsRecoveredAndTheArmGetsHome) 
 // scissor fingers would land on a rail (this stopped the seed-1 50-part run). The planner turns
 // the grasp about its approach axis or narrows the opening where that clears the rail, and
 // refuses (no motion, no contact) where nothing does; both cases are from bench/cell/pick_sweep.
-TEST(PickPlaceRails, APartNextToARailIsPickedWithTheFingersClearOfItOrRefused) {
+// a part spawned under the light sensor and left 1 s to settle (phase parked when the spawn failed)
+TruePart settled_at_sensor(SimBackend& b, const sim::CellConfig& cell, int type, double lateral, double yaw_rad, int pose) {
+  const int slot = b.world().spawn_part(type, cell.conveyor.light_sensor_x_m, lateral, yaw_rad, pose);
+  TruePart out;
+  if (slot < 0) return out;
+  b.advance(1.0);
+  for (const TruePart& p : b.parts())
+    if (p.id == slot) out = p;
+  return out;
+}
+
+TEST(PickPlaceRails, APartNextToARailIsPickedWithTheFingersClearOfIt) {
   PickCell pc;
   const sim::CellConfig& cell = pc.cell;
   SimBackend& b = pc.b;
   PickPlace& pp = pc.pp;
+  // the same planner without the raise: a part close to a rail is refused
+  SequenceConfig flat = pc.seq;
+  flat.max_grasp_raise_m = 0.0;
+  const PickPlace no_raise{b, pc.db, flat, b.cell_config(), part_stable_up(b.cell_config())};
   std::string reason;
   ASSERT_TRUE(pp.go_initial(&reason)) << reason;
   const int type = b.world().part_type_index("bracket");
   struct Spot {
     double lateral, yaw_deg;
-    bool pickable;
+    bool needs_raise;  // clear of the rail only with the grasp raised along the approach
   };
-  for (const Spot sp : {Spot{0.05, -120.0, true}, Spot{-0.05, 0.0, false}}) {
+  for (const Spot sp : {Spot{0.05, -120.0, false}, Spot{-0.05, 0.0, true}}) {
     SCOPED_TRACE("lateral " + std::to_string(sp.lateral) + " yaw " + std::to_string(sp.yaw_deg));
     b.world().clear_platforms();
-    const int slot = b.world().spawn_part(type, cell.conveyor.light_sensor_x_m, sp.lateral, sp.yaw_deg * M_PI / 180, 3);
-    ASSERT_GE(slot, 0);
-    b.advance(1.0);
-    TruePart before;
-    for (const TruePart& p : b.parts())
-      if (p.id == slot) before = p;
+    const TruePart before = settled_at_sensor(b, cell, type, sp.lateral, sp.yaw_deg * M_PI / 180, 3);
     ASSERT_EQ(before.phase, TruePart::Phase::on_belt);
-    bool clear = false;
-    double opening = 0;
+    bool clear_flat = false, clear = false;
+    double opening_flat = 0, opening = 0;
+    (void)no_raise.select_grasp("bracket", before.T_base_part, -1, &clear_flat, &opening_flat);
     const grasp::GraspChoice choice = pp.select_grasp("bracket", before.T_base_part, -1, &clear, &opening);
     ASSERT_NE(choice.grasp, nullptr);
+    EXPECT_EQ(clear_flat, !sp.needs_raise);
+    EXPECT_TRUE(clear);
+    EXPECT_TRUE(pp.fingers_clear_of_rails(choice, opening));
+    EXPECT_GE(opening, pp.min_opening("bracket", choice, before.T_base_part) - 1e-9);
+    // how far up the approach axis the chosen grasp sits relative to the taught one
+    const grasp::GraspChoice taught = pc.db.select("bracket", choice.grasp->stable_pose, before.T_base_part, choice.T_tool.linear());
+    const double raise = (choice.T_tool.translation() - taught.T_tool.translation()).dot(-choice.T_tool.linear().col(2));
+    if (sp.needs_raise) {
+      EXPECT_GT(raise, 0.001);
+      EXPECT_LE(raise, pc.seq.max_grasp_raise_m + 1e-9);
+      EXPECT_GE(pp.pad_contact("bracket", choice, before.T_base_part), pc.seq.min_pad_contact);
+    } else {
+      EXPECT_NEAR(raise, 0.0, 1e-9);
+    }
     const int contacts = b.collisions();
     const PickOutcome o = pp.run("bracket", before.T_base_part);
-    EXPECT_EQ(clear, sp.pickable);
-    if (sp.pickable) {
-      EXPECT_TRUE(pp.fingers_clear_of_rails(choice, opening));
-      EXPECT_GE(opening, pp.min_opening("bracket", choice, before.T_base_part) - 1e-9);
-      EXPECT_TRUE(o.success) << to_string(o.failure) << ": " << o.reason;
-    } else {
-      EXPECT_FALSE(o.success);
-      EXPECT_EQ(o.failure, PickFailure::unreachable) << o.reason;
-      EXPECT_EQ(o.reached, PickStep::none);  // the refused part stays for the belt (the last case)
-    }
+    EXPECT_TRUE(o.success) << to_string(o.failure) << ": " << o.reason;
     EXPECT_EQ(b.collisions(), contacts);
     EXPECT_EQ(b.core().faults(), 0u) << control::describe_safety_flags(b.core().faults());
   }
+}
+
+TEST(PickPlaceRails, APartWhoseEveryGraspTouchesARailIsRefusedWithoutMotion) {
+  PickCell pc;
+  SimBackend& b = pc.b;
+  SequenceConfig flat = pc.seq;
+  flat.max_grasp_raise_m = 0.0;
+  PickPlace no_raise{b, pc.db, flat, b.cell_config(), part_stable_up(b.cell_config())};
+  std::string reason;
+  ASSERT_TRUE(no_raise.go_initial(&reason)) << reason;
+  const TruePart before = settled_at_sensor(b, pc.cell, b.world().part_type_index("bracket"), -0.05, 0.0, 3);
+  ASSERT_EQ(before.phase, TruePart::Phase::on_belt);
+  const Eigen::Vector3d tool0 = b.world().T_world_tool().translation();
+  const PickOutcome o = no_raise.run("bracket", before.T_base_part);
+  EXPECT_FALSE(o.success);
+  EXPECT_EQ(o.failure, PickFailure::unreachable) << o.reason;
+  EXPECT_EQ(o.reached, PickStep::none);
+  EXPECT_LT((b.world().T_world_tool().translation() - tool0).norm(), 1e-3);  // no motion
 }
 
 std::string case_name(const ::testing::TestParamInfo<Case>& info) {

@@ -191,3 +191,39 @@ TEST_F(Recognition, APartSplitByAnInvalidBandIsReportedOnce) {
   EXPECT_GE(tried, 3);
   EXPECT_GE(split_scenes, 2);
 }
+
+// A bracket lying flat with its upright toward an oblique camera (the cell's Kinect looks at the
+// belt from ~45°) hides most of its base plate: the cluster is the upright, and the far end of the
+// plate is a separate small cluster. The same upright points fit the bracket turned round (plate
+// toward the camera), which the rendering contradicts; the recognizer must find the true side.
+TEST_F(Recognition, ABracketWhosePlateHidesBehindItsUprightIsFoundTheRightWayRound) {
+  const ModelEntry* e = nullptr;
+  for (const auto& m : db_->models)
+    if (m.name == "l_bracket") e = &m;
+  ASSERT_NE(e, nullptr);
+  const TriangleMesh belt = transformed(make_box(2.0, 2.0, 0.02), Pose(Eigen::Translation3d(0, 0, -0.01)));
+  RgbdFrame f;
+  f.T_base_camera = look_at(Eigen::Vector3d(0.0, -0.75, 0.75), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ());
+  RasterDepthRenderer r;
+  int found = 0, cases = 0;
+  for (const double yaw_deg : {90.0, 75.0, 105.0}) {
+    SCOPED_TRACE("yaw " + std::to_string(yaw_deg));
+    // flat on its base plate (the mesh's own frame), the plate pointing away from the camera (+y)
+    const Pose T_base_part = Pose(Eigen::Translation3d(0.01, -0.01, 0.0)) * Pose(Eigen::AngleAxisd(yaw_deg * std::numbers::pi / 180, Eigen::Vector3d::UnitZ()));
+    r.render({{&belt, Pose::Identity()}, {&e->mesh, T_base_part}}, f.intrinsics, f.T_base_camera, f.depth);
+    apply_kinect_noise(f.depth, f.intrinsics, KinectNoiseModel{}, 17 + static_cast<std::uint64_t>(yaw_deg));
+    const RecognitionResult res = rec_->recognize(f);
+    ++cases;
+    const Eigen::Vector3d com = T_base_part * e->mass.com;
+    for (const Detection& d : res.detections) {
+      if (d.type != "l_bracket") continue;
+      const Eigen::Vector3d x_true = T_base_part.linear().col(0), x_seen = d.T_base_part.linear().col(0);
+      const double yaw_err = std::abs(std::remainder(std::atan2(x_seen.y(), x_seen.x()) - std::atan2(x_true.y(), x_true.x()), 2 * std::numbers::pi));
+      const double t_err = (d.T_base_part * e->mass.com - com).norm();
+      EXPECT_LT(yaw_err, 5.0 * std::numbers::pi / 180) << "turned round: t err " << t_err * 1e3 << " mm";
+      EXPECT_LT(t_err, 0.005);
+      found += yaw_err < 5.0 * std::numbers::pi / 180 && t_err < 0.005;
+    }
+  }
+  EXPECT_EQ(found, cases);
+}

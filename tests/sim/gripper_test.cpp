@@ -18,6 +18,7 @@ struct Rig {
   HoldController hold;
   Eigen::Vector3d home;
   double peak_accel = 0.0;
+  int steps_without_detection = 0;  // steps in which the gripper did not report the object
   Eigen::Vector3d last_v = Eigen::Vector3d::Zero();
   explicit Rig(const CellConfig& c) : w(c, std::nullopt, false), hold(w), home(c.carrier.home) {}
   Eigen::Vector3d tool() const { return w.T_world_tool().translation(); }
@@ -25,6 +26,7 @@ struct Rig {
     hold.apply();
     const Eigen::Vector3d p0 = tool();
     w.step();
+    steps_without_detection += !w.gripper_status().object_detected;
     const Eigen::Vector3d v = (tool() - p0) / w.timestep_s();
     peak_accel = std::max(peak_accel, ((v - last_v) / w.timestep_s()).norm());
     last_v = v;
@@ -116,6 +118,7 @@ TEST(Gripper, GraspsLiftsAndHoldsEveryPartInEveryStablePoseClassThroughAFastMove
     EXPECT_EQ(part.phase, PartPhase::kHeld);
     const Pose before = rig.w.T_world_tool().inverse() * part.T_world_part;
     rig.peak_accel = 0.0;
+    rig.steps_without_detection = 0;
     const Eigen::Vector3d up = rig.tool();
     rig.move_to(up + Eigen::Vector3d(0.30, -0.15, 0.0), 0.5, yaw);  // peak ~1.2 m/s, ~7 m/s^2
     rig.move_to(up, 0.5, yaw);
@@ -126,6 +129,8 @@ TEST(Gripper, GraspsLiftsAndHoldsEveryPartInEveryStablePoseClassThroughAFastMove
     EXPECT_LT(slip, 0.002);
     EXPECT_LT(Eigen::AngleAxisd(after.rotation() * before.rotation().transpose()).angle(), 0.035);
     EXPECT_TRUE(rig.w.gripper_status().object_detected);
+    // the status is latched: the part working in the grasp during the move never clears it
+    EXPECT_EQ(rig.steps_without_detection, 0);
     EXPECT_EQ(rig.w.counters().warnings, 0);
     std::printf("%-8s class %d: slip %.3f mm through a %.1f m/s^2 move, opening %.1f mm\n", g.part, g.pose_class, slip * 1e3, rig.peak_accel,
                 rig.w.gripper_status().opening_m * 1e3);
@@ -139,6 +144,38 @@ TEST(Gripper, GraspsLiftsAndHoldsEveryPartInEveryStablePoseClassThroughAFastMove
       EXPECT_TRUE(taught) << type.name << " class " << sp.pose_class;
     }
   }
+}
+
+TEST(Gripper, AnObjectTakenOutOfTheClosedHandIsReportedLost) {
+  const CellConfig cfg = test::quiet_cell();
+  Rig rig(cfg);
+  const int t = rig.w.part_type_index("hexbar");
+  ASSERT_GE(t, 0);
+  const int s = rig.w.spawn_part(t, 0.0, 0.0, 0.0, 0);  // lying along the belt: pinch its end faces
+  ASSERT_GE(s, 0);
+  rig.grip(0, M::kPinch);
+  rig.wait(0.9);
+  const auto& part = rig.w.parts()[static_cast<std::size_t>(s)];
+  const Eigen::Vector3d p = part.T_world_part * Eigen::Vector3d(0.0, 0.0, 0.018);
+  const Eigen::Vector3d a = part.T_world_part.rotation() * Eigen::Vector3d::UnitX();
+  double yaw = std::atan2(a.y(), a.x());
+  if (yaw > M_PI / 2) yaw -= M_PI;
+  if (yaw < -M_PI / 2) yaw += M_PI;
+  const double grasp_z = std::max(p.z(), cfg.conveyor.top_height_m + 0.023);
+  rig.move_to({p.x(), p.y(), grasp_z + 0.15}, 0.8, yaw);
+  rig.move_to({p.x(), p.y(), grasp_z}, 0.8, yaw);
+  rig.grip(255, M::kPinch);
+  rig.wait(1.2);
+  ASSERT_TRUE(rig.w.gripper_status().object_detected);
+  rig.move_to({p.x(), p.y(), grasp_z + 0.10}, 0.6, yaw);
+  ASSERT_TRUE(rig.w.gripper_status().object_detected);
+  // the part leaves the hand (taken out sideways): the fingers run on, and the status drops
+  Pose away = part.T_world_part;
+  away.translation() += Eigen::Vector3d(0.0, 0.25, 0.0);
+  rig.w.place_part(s, away);
+  rig.wait(0.3);
+  EXPECT_FALSE(rig.w.gripper_status().object_detected);
+  EXPECT_NE(part.phase, PartPhase::kHeld);
 }
 
 TEST(Gripper, ModesSetTheFingerSpreadAndClosingWithoutObjectIsNotADetection) {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <filesystem>
 
 #include <fmt/format.h>
@@ -495,6 +496,21 @@ double PickPlace::min_opening(const std::string& type, const grasp::GraspChoice&
   return 2.0 * (half + config_.part_clearance_m);
 }
 
+double PickPlace::pad_contact(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
+  if (!choice.grasp) return 0.0;
+  const auto it = std::find_if(part_vertices_.begin(), part_vertices_.end(), [&](const auto& e) { return e.first == type; });
+  if (it == part_vertices_.end() || it->second.empty()) return 0.0;
+  const Pose T_tool_part = choice.T_tool.inverse() * T_base_part;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const Eigen::Vector3d& v : it->second) {
+    const double z = (T_tool_part * v).z();
+    lo = std::min(lo, z);
+    hi = std::max(hi, z);
+  }
+  const double half = cell_.gripper.pad_length_m / 2;  // the pads are centred on the tool centre
+  return std::max(0.0, std::min(half, hi) - std::max(-half, lo)) / (2 * half);
+}
+
 bool PickPlace::fingers_clear_of_rails(const grasp::GraspChoice& choice, double opening_m) const {
   if (!choice.grasp) return true;
   const sim::FingerJoints q = sim::finger_targets(cell_.gripper, gripper_geometry_, hal_mode(choice.grasp->mode), opening_m);
@@ -527,20 +543,33 @@ grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& 
   if (fingers_clear) *fingers_clear = true;
   if (opening_m) *opening_m = choice.grasp ? choice.grasp->opening_m : 0.0;
   if (!choice.grasp || fingers_clear_of_rails(choice, choice.grasp->opening_m)) return choice;
-  // a part near a rail: an equivalent grasp turned about the approach axis (the single finger A
-  // on the belt's side rather than over the rail), or a narrower opening that still clears the
-  // part, may keep the open fingers off the rail
+  // a part near a rail, in order of preference: an equivalent grasp turned about the approach axis
+  // (the single finger A on the belt's side rather than over the rail) at the taught opening;
+  // then narrower openings that still clear the part; then the same a little higher up the part
+  // (the pads' lower ends over the rail top) while the pads keep most of their length on it
   const double taught = choice.grasp->opening_m;
-  for (const bool narrow : {false, true}) {
-    for (const grasp::GraspChoice& c : grasp::OperationDb::equivalents(choice, R_now)) {
-      const double lo = narrow ? std::max(min_opening(type, c, T_base_part), hal::kGripperMinWidthM) : taught;
-      for (double w = narrow ? taught - 0.005 : taught; w >= lo - 1e-9; w -= 0.005) {
-        if (!fingers_clear_of_rails(c, w)) continue;
-        const double err = choice.stable_pose_error_rad;
-        choice = c;
-        choice.stable_pose_error_rad = err;
-        if (opening_m) *opening_m = w;
-        return choice;
+  const std::vector<grasp::GraspChoice> eq = grasp::OperationDb::equivalents(choice, R_now);
+  const double step_m = 0.002;
+  const int raises = static_cast<int>(std::floor(config_.max_grasp_raise_m / step_m + 1e-9));
+  for (int k = 0; k <= raises; ++k) {
+    const double raise = k * step_m;
+    for (const bool narrow : {false, true}) {
+      for (const grasp::GraspChoice& c0 : eq) {
+        grasp::GraspChoice c = c0;
+        if (raise > 0) {
+          c.T_tool = c0.T_tool * Eigen::Translation3d(0, 0, -raise);  // back along the approach axis
+          c.T_pre = c0.T_pre * Eigen::Translation3d(0, 0, -raise);
+          if (pad_contact(type, c, T_base_part) < config_.min_pad_contact) continue;
+        }
+        const double lo = narrow ? std::max(min_opening(type, c, T_base_part), hal::kGripperMinWidthM) : taught;
+        for (double w = narrow ? taught - 0.005 : taught; w >= lo - 1e-9; w -= 0.005) {
+          if (!fingers_clear_of_rails(c, w)) continue;
+          const double err = choice.stable_pose_error_rad;
+          choice = c;
+          choice.stable_pose_error_rad = err;
+          if (opening_m) *opening_m = w;
+          return choice;
+        }
       }
     }
   }

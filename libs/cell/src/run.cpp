@@ -132,6 +132,7 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
                                                      cell.conveyor.center_xy.y(), cell.conveyor.top_height_m);
   for (const auto& p : cell.platforms) sc.platform_names.push_back(p.name);
   sc.verbose = o.verbose;
+  sc.unknown_frames_dir = (out / "unknown_frames").string();  // the frames a look could not recognize
   std::optional<StaticCell> static_cell;
   std::optional<TrackingCell> tracking_cell;
   if (o.scenario == Scenario::static_fetch) {

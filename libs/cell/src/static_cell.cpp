@@ -4,10 +4,13 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <cstdlib>
 #include <limits>
 
 #include "trackpick/cell/grasp_check.hpp"
+#include "trackpick/perception/image_io.hpp"
 #include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/perception/stable_poses.hpp"
 
@@ -71,6 +74,7 @@ StaticCell::Look StaticCell::look(PartRecord& rec, perception::Detection& det) {
   if (!best) {
     rec.recognized_type = "unknown";
     rec.confidence = best_any ? best_any->confidence : 0.0;
+    save_unknown_frame(rec);  // a diagnostic for `trackpick recognize --snapshot`
     return Look::unknown;
   }
   det = *best;
@@ -78,6 +82,36 @@ StaticCell::Look StaticCell::look(PartRecord& rec, perception::Detection& det) {
   rec.stable_pose = det.stable_pose_id;
   rec.confidence = det.confidence;
   return Look::found;
+}
+
+void StaticCell::save_unknown_frame(const PartRecord& rec) const {
+  if (config_.unknown_frames_dir.empty()) return;
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(config_.unknown_frames_dir) / fmt::format("part{}_look{}", rec.index, rec.recognition_attempts);
+  try {
+    fs::create_directories(dir);
+    perception::write_depth_png_mm((dir / "kinect_depth.png").string(), last_frame_.depth);
+    if (!last_frame_.rgb.rgb.empty()) perception::write_rgb((dir / "kinect_rgb.png").string(), last_frame_.rgb);
+    perception::CameraFile cam;
+    cam.intrinsics = last_frame_.intrinsics;
+    cam.T_base_camera = last_frame_.T_base_camera;
+    cam.has_working_area = true;
+    cam.area_min = recognizer_.config().area_min;
+    cam.area_max = recognizer_.config().area_max;
+    perception::save_camera_file((dir / "camera.yaml").string(), cam);
+    if (const GroundTruth* gt = backend_.ground_truth()) {  // the sim knows what lay there
+      std::ofstream f(dir / "truth.txt");
+      for (const TruePart& tp : gt->parts()) {
+        if (tp.phase != TruePart::Phase::on_belt) continue;
+        const Eigen::Vector3d t = tp.T_base_part.translation(), r = rotation_vector(tp.T_base_part.linear());
+        f << fmt::format("{} stable pose {} p = ({:.4f}, {:.4f}, {:.4f}) m rotvec = ({:.4f}, {:.4f}, {:.4f}) rad\n", tp.type,
+                         tp.stable_pose, t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
+      }
+    }
+  } catch (const std::exception& e) {
+    // a diagnostic: the run goes on without it, and says so
+    spdlog::warn("part {}: could not save the unknown frame to {}: {}", rec.index, dir.string(), e.what());
+  }
 }
 
 void StaticCell::log_falls() {
@@ -261,7 +295,8 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       }
       const bool retry = rec.grasp_attempts < config_.grasp_attempts &&
                          (out.failure == PickFailure::no_object || out.failure == PickFailure::safety_stop ||
-                          out.failure == PickFailure::motion_failed || out.failure == PickFailure::gripper_failed);
+                          out.failure == PickFailure::motion_failed || out.failure == PickFailure::gripper_failed ||
+                          out.failure == PickFailure::regrasp);  // put back skewed: grasp it anew
       if (!retry) {
         rec.outcome = PartOutcome::passed;
         rec.failure = reason;

@@ -464,6 +464,7 @@ struct Recognizer::Impl {
     // up to two yaws per (model, stable pose) (a local minimum of the coarse ICP), 20° apart
     Detection best = det;
     std::vector<const PlanarHypothesis*> done;
+    std::vector<PlanarHypothesis> refined;  // after the fine ICP, for the turned-round pass below
     for (const PlanarHypothesis& h0 : hyps) {
       if (static_cast<int>(done.size()) >= cfg.belt_refine || h0.score < 0.5 * hyps.front().score) break;
       int same = 0;
@@ -477,24 +478,49 @@ struct Recognizer::Impl {
       done.push_back(&h0);
       PlanarHypothesis h = h0;
       icp_planar(h.model, fine, eye_belt, h.T_belt_part, cfg.icp_fine_iterations);
-      Detection out = det;
-      out.inlier_ratio = inlier_ratio(h.model, fine, h.T_belt_part, &eye_belt, &out.rms_m);
-      out.T_camera_part = T_belt_camera.inverse() * h.T_belt_part;
-      out.explained_ratio = explained_ratio(h.model, out.T_camera_part, frame);
-      out.confidence = std::min(out.inlier_ratio, out.explained_ratio);
-      if (std::getenv("TRACKPICK_PERCEPTION_DEBUG") != nullptr) {
-        std::fprintf(stderr, "belt: cluster %zu pts top %.1f mm: %s pose %d coarse %.2f inl %.2f expl %.2f\n", fine.size(), top * 1e3,
-                     db.models[static_cast<std::size_t>(h.model)].name.c_str(), belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].stable_id,
-                     h0.score, out.inlier_ratio, out.explained_ratio);
+      refined.push_back(h);
+      verify_planar(h, det, fine, eye_belt, T_belt_camera, frame, top, best);
+    }
+    // a part whose far side hides behind its near side (a bracket's base plate behind its upright)
+    // shows only the near side: the same points fit the part turned round about the vertical
+    // through them, and the coarse ranking may keep only the wrong one of the two. When nothing is
+    // confident, try each refined hypothesis turned by half a turn about the cluster's centre.
+    if (best.confidence < cfg.min_confidence) {
+      const Pose turn = Pose(Eigen::Translation3d(c.x(), c.y(), 0.0)) * Pose(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ())) *
+                        Pose(Eigen::Translation3d(-c.x(), -c.y(), 0.0));
+      for (PlanarHypothesis h : refined) {
+        if (belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].yaw_free) continue;  // round: no other side
+        h.T_belt_part = turn * h.T_belt_part;
+        icp_planar(h.model, fine, eye_belt, h.T_belt_part, cfg.icp_fine_iterations);
+        verify_planar(h, det, fine, eye_belt, T_belt_camera, frame, top, best);
       }
-      if (out.confidence <= best.confidence) continue;
-      out.model_index = h.model;
-      out.type = db.models[static_cast<std::size_t>(h.model)].name;
-      out.T_base_part = frame.T_base_camera * out.T_camera_part;
-      out.stable_pose_id = belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].stable_id;
-      best = out;
     }
     return best;
+  }
+
+  // scene inliers and rendered model explained of a refined belt hypothesis; `best` takes it when
+  // more confident
+  void verify_planar(const PlanarHypothesis& h, const Detection& det, const std::vector<Eigen::Vector3f>& fine, const Eigen::Vector3d& eye_belt,
+                     const Pose& T_belt_camera, const RgbdFrame& frame, double top, Detection& best) {
+    Detection out = det;
+    out.inlier_ratio = inlier_ratio(h.model, fine, h.T_belt_part, &eye_belt, &out.rms_m);
+    out.T_camera_part = T_belt_camera.inverse() * h.T_belt_part;
+    out.explained_ratio = explained_ratio(h.model, out.T_camera_part, frame);
+    out.confidence = std::min(out.inlier_ratio, out.explained_ratio);
+    if (std::getenv("TRACKPICK_PERCEPTION_DEBUG") != nullptr) {
+      const Pose Tb = frame.T_base_camera * out.T_camera_part;
+      const Eigen::Vector3d xb = Tb.linear().col(0);
+      std::fprintf(stderr, "belt: cluster %zu pts top %.1f mm: %s pose %d coarse %.2f inl %.2f expl %.2f at (%.4f, %.4f, %.4f) x axis yaw %.1f deg\n",
+                   fine.size(), top * 1e3, db.models[static_cast<std::size_t>(h.model)].name.c_str(),
+                   belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].stable_id, h.score, out.inlier_ratio,
+                   out.explained_ratio, Tb.translation().x(), Tb.translation().y(), Tb.translation().z(), std::atan2(xb.y(), xb.x()) * 180 / std::numbers::pi);
+    }
+    if (out.confidence <= best.confidence) return;
+    out.model_index = h.model;
+    out.type = db.models[static_cast<std::size_t>(h.model)].name;
+    out.T_base_part = frame.T_base_camera * out.T_camera_part;
+    out.stable_pose_id = belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].stable_id;
+    best = out;
   }
 
   // One part seen as several clusters (a gap of invalid depth pixels across it: a grazing band, a

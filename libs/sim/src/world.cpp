@@ -84,6 +84,7 @@ struct World::Impl {
   double g_ramp[5] = {};
   bool g_locked[5] = {};       // finger stalled on an object and held by the linkage
   double g_lock_for[5] = {};   // the request the lock belongs to
+  double g_lock_q[5] = {};     // where the finger stalled
   double activation_until = -1.0;
   // parts
   std::vector<PartState> parts;
@@ -501,6 +502,7 @@ struct World::Impl {
       if (!g_locked[k] && grips && at_target && short_by > 0.002 && std::abs(qd) < 0.005 && gstat.activated && gcmd.go) {
         g_locked[k] = true;
         g_lock_for[k] = target[k];
+        g_lock_q[k] = q;
         g_ramp[k] = q + (closing_down ? -1.0 : 1.0) * fmax[k] / kp;
       }
       double u = kp * (g_ramp[k] - q) - kd * qd;
@@ -512,11 +514,21 @@ struct World::Impl {
     bool slow = true;
     for (int k : {0, 1, 2, 3, 4})
       if (std::abs(d->qvel[g_dadr[k]]) > 0.005) slow = false;
-    const bool stalled_short = scissor ? (g_locked[1] && g_locked[3]) : (g_locked[0] && (g_locked[2] || g_locked[4]));
+    // a stalled finger that has advanced most of the way its grip force would take it without
+    // the object (F / kp) has lost the object; a part working in the grasp moves it far less
+    auto holds = [&](int k) {
+      if (!g_locked[k]) return false;
+      const double adv = (scissor ? -1.0 : 1.0) * (d->qpos[g_qadr[k]] - g_lock_q[k]);
+      return adv < 0.6 * fmax[k] / kp;
+    };
+    const bool stalled_short = scissor ? (holds(1) && holds(3)) : (holds(0) && (holds(2) || holds(4)));
     gstat.stamp_ns = steps * dt_ns;
     gstat.mode = mode;
     gstat.mode_changing = std::abs(d->qpos[g_qadr[1]] - target[1]) > 0.002 && !scissor;
-    gstat.object_detected = gstat.activated && gcmd.go && ramp_done && slow && stalled_short;
+    // latched like the Robotiq gOBJ status: once the fingers stalled on the object it stays
+    // reported (the fingers may jiggle with the held part) until a finger runs on (object lost)
+    // or a new request comes
+    gstat.object_detected = gstat.activated && gcmd.go && ramp_done && stalled_short;
     gstat.moving = gstat.activated && !gstat.object_detected && (!ramp_done || !slow);
     gstat.fault = false;
     // the pad opening: between A and the less advanced of B and C (scissor: between B and C)

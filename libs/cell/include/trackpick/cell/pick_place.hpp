@@ -55,6 +55,11 @@ struct SequenceConfig {
   double speed_factor = 1.0;
   double finger_clearance_m = 0.003;  ///< open fingers to the conveyor rails on the approach (assumed)
   double part_clearance_m = 0.008;    ///< a narrowed pre-grasp opening still clears the part by this a side (assumed)
+  /// Next to a rail the grasp may move up to this far back along the approach axis, in 2 mm steps
+  /// (assumed: the pads' lower ends over the 15 mm rail top for the parts lying on their side)...
+  double max_grasp_raise_m = 0.012;
+  /// ... while the pads keep at least this fraction of their length on the part (assumed).
+  double min_pad_contact = 0.75;
   std::vector<PlaceSpot> place;
   const PlaceSpot* spot(const std::string& type) const noexcept;
 };
@@ -182,7 +187,8 @@ class PickPlace {
   /// orientation (`stable_pose` as in run()). `choice.grasp` is null when there is none.
   /// Among the grasp's equivalents (symmetry), the one closest to the current wrist whose open
   /// fingers stay clear of the conveyor rails from pre-pick down to the grasp, at the taught
-  /// opening or, next to a rail, a narrower one that still clears the part (`*opening_m`); when
+  /// opening or, next to a rail, a narrower one that still clears the part (`*opening_m`), then
+  /// the same up to `config().max_grasp_raise_m` higher along the approach axis; when
   /// none is clear, the closest one at the taught opening with `*fingers_clear` false.
   grasp::GraspChoice select_grasp(const std::string& type, const Pose& T_base_part, int stable_pose = -1,
                                   bool* fingers_clear = nullptr, double* opening_m = nullptr) const;
@@ -194,6 +200,9 @@ class PickPlace {
   /// `config().part_clearance_m` a side along the closing axis of `choice` (the part's mesh
   /// where the pads and fingers pass). 0 when the type's mesh is unknown.
   double min_opening(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
+  /// The fraction of the pads' length along the approach axis that the part of `type` at
+  /// `T_base_part` spans in `choice` (its mesh extent; 0 when the mesh is unknown).
+  double pad_contact(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
   /// Release and pre-release poses of a place, found before the pick.
   struct PlacePlan {
     Pose T_place = Pose::Identity();

@@ -36,6 +36,10 @@ struct StaticCellConfig {
                                        ///< (assumed: clears the 15 mm rails and a standing part)
   std::vector<std::string> platform_names;  ///< platform index → name (ground-truth check)
   bool verbose = false;                ///< log every look and every step (diagnostics)
+  /// When set, every look that ends "unknown" leaves its Kinect frame there as a snapshot that
+  /// `trackpick recognize --snapshot` replays: `part<N>_look<K>/` with kinect_depth.png (16-bit
+  /// mm), kinect_rgb.png and camera.yaml (intrinsics, T_base_camera, the working area).
+  std::string unknown_frames_dir;
 };
 
 /// The true part on the belt nearest to `p` (horizontally, within 0.25 m), or -1 (also when
@@ -88,6 +92,7 @@ class StaticCell {
  private:
   bool wait_for_frame(perception::RgbdFrame& frame);
   void restart_belt_and_clear_beam(RunSummary& summary);
+  void save_unknown_frame(const PartRecord& rec) const;  // config_.unknown_frames_dir
   void log_falls();  // -v: parts that fell off the belt since the last call
 
   CellBackend& backend_;
