@@ -307,7 +307,7 @@ bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice
   c.corrected = true;
   if (!r.line(choice.T_tool, "re-grasp: put back")) return false;
   control::GripperAction open(r.b.gripper(), kGripperTimeout);
-  (void)open.set_opening(out.opening_m > 0 ? out.opening_m : choice.grasp->opening_m, mode, choice.grasp->force_n);
+  (void)open.set_opening(out.opening_m, mode, choice.grasp->force_n);  // the opening select_grasp chose
   if (!r.gripper(open, "re-grasp: open")) return false;
   if (!r.line(choice.T_pre, "re-grasp: retreat")) return false;
   out.failure = PickFailure::regrasp;

@@ -7,6 +7,7 @@
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/logger.hpp"
+#include "trackpick/sim/gripper_geometry.hpp"
 #include "trackpick/sim/image_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/robot/model.hpp"
@@ -67,8 +68,8 @@ std::vector<control::Obstacle> cell_obstacles(const sim::CellConfig& cell, const
   // the order matters: safety.yaml's `ignore` pairs name obstacles by index (floor first)
   out.push_back(box_obstacle("floor", T_base_world, {-3.0, -3.0, -0.1}, {3.0, 3.0, 0.0}));
   const auto& cv = cell.conveyor;
-  // belt, rails (15 mm above the belt, 30 mm wide, see sim/mjcf.cpp) and legs as one box
-  const double rail_top = cv.top_height_m + 0.015;
+  // belt, rails (30 mm wide, see sim::rail_boxes) and legs as one box
+  const double rail_top = sim::rail_top_height(cv);
   out.push_back(box_obstacle("conveyor", T_base_world,
                              {cv.center_xy.x() - cv.length_m / 2 - 0.03, cv.center_xy.y() - cv.width_m / 2 - 0.03, 0.0},
                              {cv.center_xy.x() + cv.length_m / 2 + 0.03, cv.center_xy.y() + cv.width_m / 2 + 0.03, rail_top}));

@@ -47,8 +47,8 @@ std::vector<OrientedBox> finger_boxes(const GripperConfig& gc, const GripperGeom
 }
 
 std::vector<OrientedBox> rail_boxes(const ConveyorConfig& cv) {
-  // 30 mm wide, 15 mm above the belt top, 70 mm tall, 3 cm past each belt end (see mjcf.cpp)
-  const double rail_h = 0.035, rail_top = cv.top_height_m + 0.015;
+  // 30 mm wide, kRailProudM above the belt top, 70 mm tall, 3 cm past each belt end (see mjcf.cpp)
+  const double rail_h = 0.035, rail_top = rail_top_height(cv);
   std::vector<OrientedBox> out;
   for (int s = -1; s <= 1; s += 2) {
     OrientedBox b;

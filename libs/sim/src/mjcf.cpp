@@ -311,7 +311,7 @@ MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
                      cx + e * L / 2, cy, top - 0.026, kVisual);
   // light sensor: emitter and reflector on the rails (Fig. 2.2)
   const double lx = cx + cv.light_sensor_x_m;
-  const double rail_top = top + 0.015;  // rail_boxes()
+  const double rail_top = rail_top_height(cv);
   for (int s = -1; s <= 1; s += 2)
     x << fmt::format("<geom type=\"box\" size=\"0.012 0.012 0.02\" pos=\"{} {} {}\" rgba=\"0.95 0.55 0.05 1\" {}/>\n", lx,
                      cy + s * (W / 2 + 0.015), rail_top + 0.02, kVisual);

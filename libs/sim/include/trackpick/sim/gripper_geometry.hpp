@@ -45,6 +45,10 @@ struct OrientedBox {
 
 /// The finger links and pads at joint positions `q`, in the TOOL frame.
 std::vector<OrientedBox> finger_boxes(const GripperConfig& gc, const GripperGeometry& g, const FingerJoints& q);
+/// The rails stand this far proud of the belt top [m] (assumed).
+inline constexpr double kRailProudM = 0.015;
+/// Height of the rails' top edge above the world floor [m].
+inline double rail_top_height(const ConveyorConfig& cv) noexcept { return cv.top_height_m + kRailProudM; }
 /// The conveyor's side rails ("rail_near" at -y, "rail_far" at +y), world frame.
 std::vector<OrientedBox> rail_boxes(const ConveyorConfig& cv);
 /// True when the boxes come closer than `margin_m` (separating-axis test on the boxes grown by
