@@ -146,14 +146,16 @@ struct GraspScene::Impl {
     world->set_gripper_command(cmd);
   }
 
-  // open the fingers in `mode` high above the belt, away from any part
+  // open the fingers in `mode` high above the belt, away from any part: until they stand still at
+  // the request (the mode's widest opening: 155 mm in pinch, the spread limit in scissor, where
+  // the pads never pass 150 mm; waiting for that alone ran the bracket's 30 s time-out per shot)
   void open_high(M mode, const Eigen::Vector3d& above, double yaw) {
     teleport(carrier_q(above, yaw));
     grip(0, mode, 0.5);
     for (int i = 0; i < 3000; ++i) {
       step(0.01);
       const auto& st = world->gripper_status();
-      if (st.activated && !st.moving && !st.mode_changing && st.opening_m > 0.15) break;
+      if (st.activated && !st.moving && !st.mode_changing) break;
     }
   }
 
