@@ -200,8 +200,10 @@ struct GraspScene::Impl {
     auto uni = [&](double a, double b) {
       return std::uniform_real_distribution<double>(a, b)(rng);
     };
-    const double part_yaw = uni(-M_PI, M_PI);
-    const double lateral = uni(-0.04, 0.04);
+    const double yaw_draw = uni(-M_PI, M_PI);
+    const double lateral_draw = uni(-0.04, 0.04);
+    const double part_yaw = std::isfinite(shot.part_yaw_rad) ? shot.part_yaw_rad : yaw_draw;
+    const double lateral = std::isfinite(shot.lateral_m) ? shot.lateral_m : lateral_draw;
     const double belt_z = cfg.conveyor.top_height_m;
     const double t0 = world->time_s();
     GraspTruth truth;

@@ -6,6 +6,7 @@
 /// and C stall independently, so a yawed part stays yawed), measured from the settled pose, not
 /// assumed. Tools and dataset generation only (allocates, renders). No MuJoCo type leaks.
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -45,6 +46,10 @@ struct GraspShot {
   double offset_x_m = 0;            ///< tool offset at closing along image x (tool x) [m]
   double offset_y_m = 0;            ///< along image y (tool y) [m]
   double belt_x_m = 0;              ///< where along the belt the grasp happens (background) [m]
+  /// the part's yaw on the belt [rad] and its offset across the belt [m]; NaN: drawn from `seed`
+  /// (uniform yaw, +-4 cm across)
+  double part_yaw_rad = std::numeric_limits<double>::quiet_NaN();
+  double lateral_m = std::numeric_limits<double>::quiet_NaN();
   /// lift after closing, where the webcam looks [m] (the cell looks at its post-pick pose: the
   /// grasp's approach distance up; clamped to 0.03..0.30)
   double lift_m = 0.12;
