@@ -103,7 +103,7 @@ void expect_pose_near(const Pose& a, const Pose& b, double mm, double deg) {
 TEST(Calibration, EyeToHandExtrinsicsWithin2mmAnd0_2deg) {
   std::mt19937 rng(static_cast<unsigned>(test::test_seed(5)));
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const Intrinsics K;
+  const Intrinsics K = kKinectV1Intrinsics;
   const Board board{7, 5, 0.03};
   // truth: Kinect 1 m above the belt, board 5 cm in front of the flange
   const Pose T_base_camera = Pose(Eigen::Translation3d(0.55, 0.05, 1.0)) * Pose(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()));
@@ -127,7 +127,7 @@ TEST(Calibration, EyeToHandExtrinsicsWithin2mmAnd0_2deg) {
 TEST(Calibration, EyeInHandWithin2mmAnd0_2deg) {
   std::mt19937 rng(static_cast<unsigned>(test::test_seed(6)));
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const Intrinsics K;
+  const Intrinsics K = kKinectV1Intrinsics;
   const Board board{7, 5, 0.03};
   const Pose T_flange_camera = Pose(Eigen::Translation3d(0.0, 0.07, 0.04)) * Pose(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()));
   const Pose T_base_board = Pose(Eigen::Translation3d(0.5, -0.1, 0.0));

@@ -22,7 +22,7 @@ TEST(Raster, PlaneDepthIsExact) {
   const TriangleMesh plane = transformed(make_box(2.0, 2.0, 0.02), Pose(Eigen::Translation3d(0, 0, -0.01)));
   RasterDepthRenderer r;
   DepthImage d;
-  Intrinsics K;
+  const Intrinsics K = kKinectV1Intrinsics;
   const Pose T_world_camera = look_at({0, 0, 1.2}, {0, 0, 0}, Eigen::Vector3d::UnitY());
   r.render({{&plane, Pose::Identity()}}, K, T_world_camera, d);
   int valid = 0;
@@ -41,7 +41,7 @@ TEST(Raster, BackProjectedViewMatchesTheMesh) {
   const Pose T_world_camera = look_at({0.3, -0.4, 0.8}, {0, 0, 0}, Eigen::Vector3d::UnitZ());
   RasterDepthRenderer r;
   DepthImage d;
-  Intrinsics K;
+  const Intrinsics K = kKinectV1Intrinsics;
   std::vector<std::uint16_t> ids;
   r.render({{&box, T_world_box}}, K, T_world_camera, d, &ids);
   const auto pts = back_project(d, K);
@@ -73,7 +73,7 @@ TEST(Raster, NearerSurfaceWins) {
   const TriangleMesh a = make_box(0.1, 0.1, 0.1);
   RasterDepthRenderer r;
   DepthImage d;
-  Intrinsics K;
+  const Intrinsics K = kKinectV1Intrinsics;
   const Pose T_world_camera = look_at({0, 0, 1.0}, {0, 0, 0}, Eigen::Vector3d::UnitY());
   std::vector<std::uint16_t> ids;
   r.render({{&a, Pose(Eigen::Translation3d(0, 0, 0))}, {&a, Pose(Eigen::Translation3d(0, 0, 0.3))}}, K, T_world_camera, d, &ids);

@@ -114,7 +114,7 @@ TEST_F(Recognition, MismatchedIntrinsicsAreRefused) {
 
 TEST_F(Recognition, HalFrameKeepsDepthIntrinsicsAndExtrinsics) {
   hal::RgbdFrame in;
-  in.intrinsics = {4, 3, 500.0, 501.0, 1.5, 1.0};
+  in.intrinsics = {500.0, 501.0, 1.5, 1.0, 4, 3};
   in.depth.resize(4, 3);
   in.depth.data[5] = 1.25f;
   in.stamp_ns = 2'000'000'000;

@@ -105,19 +105,8 @@ void save_camera_file(const std::string& path, const CameraFile& cam) {
 
 namespace trackpick::perception {
 
-Intrinsics from_hal(const hal::Intrinsics& K) {
-  Intrinsics out;
-  out.fx = K.fx;
-  out.fy = K.fy;
-  out.cx = K.cx;
-  out.cy = K.cy;
-  out.width = K.width;
-  out.height = K.height;
-  return out;
-}
-
 void from_hal(const hal::RgbdFrame& in, const Pose& T_base_kinect, RgbdFrame& out) {
-  out.intrinsics = from_hal(in.intrinsics);
+  out.intrinsics = in.intrinsics;
   out.T_base_camera = T_base_kinect;
   out.stamp_s = static_cast<double>(in.stamp_ns) * 1e-9;
   out.depth.width = in.depth.width;

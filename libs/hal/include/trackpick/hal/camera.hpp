@@ -9,12 +9,15 @@
 
 namespace trackpick::hal {
 
-/// Pinhole intrinsics in pixels; pixel (0,0) is the centre of the top-left pixel.
-/// u = fx * x / z + cx, v = fy * y / z + cy in the optical frame (x right, y down, z forward).
+/// Pinhole intrinsics in pixels; pixel (0,0) is the centre of the top-left pixel (OpenCV
+/// convention). u = fx * x / z + cx, v = fy * y / z + cy in the optical frame (x right, y down,
+/// z forward). All zero until a device or a calibration fills them. The one intrinsics type of
+/// the stack: devices report it, calibration produces it, perception uses it (as
+/// perception::Intrinsics).
 struct Intrinsics {
-  int width = 0;
-  int height = 0;
   double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+  int width = 0, height = 0;
+  bool operator==(const Intrinsics&) const = default;
 };
 
 /// An 8-bit RGB image, row-major, top row first, 3 bytes per pixel.

@@ -18,7 +18,7 @@ Board parse_board(const std::string& text, double square_m);
 
 /// Result of an intrinsics calibration.
 struct IntrinsicsCalibration {
-  Intrinsics K;
+  Intrinsics K = kKinectV1Intrinsics;
   std::vector<double> dist;  ///< k1 k2 p1 p2 k3
   double rms_px = 0;
   std::vector<std::string> images_used, images_rejected;

@@ -7,15 +7,17 @@
 #include <Eigen/Core>
 
 #include "trackpick/common/pose.hpp"
+#include "trackpick/hal/camera.hpp"
 
 namespace trackpick::perception {
 
-/// Pinhole intrinsics [px]; pixel (u, v) centres sit at integer coordinates (OpenCV convention).
-struct Intrinsics {
-  double fx = 525.0, fy = 525.0, cx = 319.5, cy = 239.5;  // assumed Kinect v1 defaults (ROS/OpenNI)
-  int width = 640, height = 480;
-  bool operator==(const Intrinsics&) const = default;
-};
+/// Pinhole intrinsics [px]: the HAL's type (pixel (u, v) centres at integer coordinates, OpenCV
+/// convention), so device frames, calibrations and the model DB share one definition.
+using Intrinsics = hal::Intrinsics;
+
+/// Nominal Kinect v1 depth camera (assumed: the ROS/OpenNI defaults), 640x480: the virtual camera
+/// of model DBs and synthetic scenes, and what a frame or camera file holds until it is filled.
+inline constexpr Intrinsics kKinectV1Intrinsics{525.0, 525.0, 319.5, 239.5, 640, 480};
 
 /// Depth image in metres, row-major; 0 marks an invalid pixel.
 struct DepthImage {
@@ -40,7 +42,7 @@ struct RgbImage {
 struct RgbdFrame {
   DepthImage depth;
   RgbImage rgb;
-  Intrinsics intrinsics;
+  Intrinsics intrinsics = kKinectV1Intrinsics;
   Pose T_base_camera = Pose::Identity();  ///< camera pose in the robot base frame (extrinsics)
   double stamp_s = 0.0;
 };
@@ -61,7 +63,7 @@ Pose look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Ei
 /// area. Keys: fx fy cx cy width height; T_base_camera: {position: [x,y,z] m, rotvec: [rx,ry,rz]
 /// rad} or a 16-element row-major matrix; optional working_area: {min: [..], max: [..]} in base.
 struct CameraFile {
-  Intrinsics intrinsics;
+  Intrinsics intrinsics = kKinectV1Intrinsics;
   Pose T_base_camera = Pose::Identity();
   bool has_working_area = false;
   Eigen::Vector3d area_min = Eigen::Vector3d::Zero(), area_max = Eigen::Vector3d::Zero();

@@ -6,9 +6,6 @@
 
 namespace trackpick::perception {
 
-/// Intrinsics of a device (pixel conventions are the same: pixel centres at integer coordinates).
-Intrinsics from_hal(const hal::Intrinsics& K);
-
 /// Copy `in` into `out` (buffers reused once sized), attaching `T_base_kinect` (the Kinect optical
 /// frame in the robot base frame, from the extrinsics calibration). Stamp in seconds.
 void from_hal(const hal::RgbdFrame& in, const Pose& T_base_kinect, RgbdFrame& out);

@@ -27,7 +27,7 @@ struct DbParams {
   double voxel_m = 0.003;    ///< downsampling of view clouds before descriptors (assumed: 3 mm,
                              ///< about twice the Kinect's axial noise at 1 m)
   double normal_radius_m = 0.01;  ///< normal estimation radius (assumed: 3 voxels)
-  Intrinsics camera;         ///< virtual camera for the views (Kinect-like by default)
+  Intrinsics camera = kKinectV1Intrinsics;  ///< virtual camera for the views
   bool operator==(const DbParams&) const = default;
 };
 

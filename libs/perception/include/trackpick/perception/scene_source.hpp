@@ -39,7 +39,7 @@ class SceneSource {
 
 /// Settings of the synthetic cell: a belt plane z = 0 in the base frame and a Kinect above it.
 struct SyntheticSceneConfig {
-  Intrinsics camera;
+  Intrinsics camera = kKinectV1Intrinsics;
   Pose T_base_camera = Pose::Identity();  ///< default set by default_synthetic_camera()
   Eigen::Vector2d area_min{-0.25, -0.18}, area_max{0.25, 0.18};  ///< part COM range on the belt
   int min_parts = 1, max_parts = 3;
