@@ -55,6 +55,7 @@ cameras:
     disparity_step_px: 0.125    # 1/8 px disparity quantization
     baseline_m: 0.075
     max_incidence_deg: 78.0     # assumed
+    floor_texture: false        # the floor in its checker's mean grey: the texture fill was most of the raster time
   webcam:                       # eye in hand on the flange (Fig. 2.4, 7.9), 640 x 480
     mount: flange
     position: [0.0, -0.05, 0.095]   # beside the palm front (flange frame, z toward the object); the held part shows in the lower image

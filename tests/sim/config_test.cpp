@@ -45,6 +45,8 @@ TEST(CellConfig, DefaultCellLoads) {
   EXPECT_EQ(c.spawner.types.size(), 3u);
   EXPECT_TRUE(c.camera("kinect").depth);
   EXPECT_EQ(c.camera("webcam").mount, "flange");
+  EXPECT_FALSE(c.camera("kinect").floor_texture);  // the plain floor: raster time (README, #4)
+  EXPECT_TRUE(c.camera("webcam").floor_texture);   // the grasp verifier's images keep the checker
 }
 
 TEST(CellConfig, OutOfRangeValueNamesKeyAndRange) {

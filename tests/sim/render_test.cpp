@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "sim_test_util.hpp"
 #include "trackpick/sim/depth_model.hpp"
@@ -67,6 +68,55 @@ TEST(Render, KinectDepthOfTheBeltPlaneMatchesGeometry) {
   EXPECT_GT(n_valid, 0.95 * n);
   // the sensor model's spread matches its prediction (noise + quantization)
   EXPECT_NEAR(std::sqrt(s2 / n_valid), std::sqrt(pred2 / n_valid), 0.25 * std::sqrt(pred2 / n_valid));
+}
+
+TEST(Render, AnUntexturedFloorKeepsTheDepthTheRestOfTheImageAndTheCheckerMeanBrightness) {
+  CellConfig cfg = test::quiet_cell();
+  Pose T = Pose::Identity();
+  hal::Intrinsics K;
+  auto kinect = [&](bool floor_texture, hal::RgbImage& rgb, hal::DepthImage& raw) {
+    for (auto& c : cfg.cameras)
+      if (c.name == "kinect") c.floor_texture = floor_texture;
+    auto w = make_world(cfg);
+    if (!w) return;
+    w->render(CameraId::kKinect, &rgb, &raw, nullptr);
+    T = w->T_world_camera(CameraId::kKinect);
+    K = w->intrinsics(CameraId::kKinect);
+  };
+  hal::RgbImage tex, plain;
+  hal::DepthImage z_tex, z_plain;
+  kinect(true, tex, z_tex);
+  kinect(false, plain, z_plain);
+  ASSERT_EQ(tex.data.size(), plain.data.size());
+  ASSERT_EQ(tex.data.size(), static_cast<std::size_t>(K.width) * K.height * 3);
+  EXPECT_EQ(z_tex.data, z_plain.data);  // the same geometry
+  int floor_px = 0, other_differ = 0;
+  double sum_tex = 0, sum_plain = 0, sum2_tex = 0, sum2_plain = 0;
+  for (int v = 0; v < K.height; ++v)
+    for (int u = 0; u < K.width; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * K.width + u;
+      const double z = z_tex.data[i];
+      const Eigen::Vector3d p = z > 0 ? Eigen::Vector3d(T * Eigen::Vector3d((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z)) : Eigen::Vector3d::Zero();
+      const bool on_floor = z > 0 && std::abs(p.z()) < 0.003;
+      for (int k = 0; k < 3; ++k) {
+        const double a = tex.data[3 * i + k], b = plain.data[3 * i + k];
+        if (!on_floor) {
+          other_differ += a != b;
+          continue;
+        }
+        sum_tex += a, sum_plain += b, sum2_tex += a * a, sum2_plain += b * b;
+      }
+      floor_px += on_floor;
+    }
+  ASSERT_GT(floor_px, 20000);  // the floor fills a good part of the Kinect's image
+  EXPECT_EQ(other_differ, 0);  // belt, rails, parts, arm: untouched
+  const double n = 3.0 * floor_px;
+  const double mean_tex = sum_tex / n, mean_plain = sum_plain / n;
+  const double sd_tex = std::sqrt(sum2_tex / n - mean_tex * mean_tex), sd_plain = std::sqrt(sum2_plain / n - mean_plain * mean_plain);
+  EXPECT_NEAR(mean_plain, mean_tex, 0.04 * mean_tex);  // the checker's brightness on average
+  EXPECT_GT(sd_tex, 8.0);                              // the checker...
+  EXPECT_LT(sd_plain, 0.5 * sd_tex);                   // ...is gone (specular shading, the tint)
+  std::printf("floor %d px: textured mean %.1f sd %.1f, untextured mean %.1f sd %.1f\n", floor_px, mean_tex, sd_tex, mean_plain, sd_plain);
 }
 
 TEST(Render, AKnownPointProjectsWhereTheIntrinsicsSay) {

@@ -26,7 +26,8 @@ Eigen::Vector2d vec2(const ConfigNode& n, double lo, double hi) {
 
 CameraConfig read_camera(const std::string& name, const ConfigNode& n) {
   n.allow_only({"mount", "position", "look_at", "up", "fovy_deg", "width", "height", "rate_hz", "depth", "min_range_m",
-                "max_range_m", "depth_noise", "noise_at_1m_m", "disparity_step_px", "baseline_m", "max_incidence_deg"});
+                "max_range_m", "depth_noise", "noise_at_1m_m", "disparity_step_px", "baseline_m", "max_incidence_deg",
+                "floor_texture"});
   CameraConfig c;
   c.name = name;
   c.mount = n.at("mount").as_choice({"world", "flange"});
@@ -39,6 +40,7 @@ CameraConfig read_camera(const std::string& name, const ConfigNode& n) {
   c.height = static_cast<int>(n.get_int("height", 16, 1080));
   c.rate_hz = n.get_double("rate_hz", 1.0, 100.0);
   c.depth = n.get_bool("depth", false);
+  c.floor_texture = n.get_bool("floor_texture", true);
   if (c.depth) {
     c.min_range_m = n.get_double("min_range_m", 0.1, 2.0);
     c.max_range_m = n.get_double("max_range_m", 0.5, 10.0);

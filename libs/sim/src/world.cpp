@@ -3,6 +3,7 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <ctime>
@@ -105,6 +106,7 @@ struct World::Impl {
   mjvOption opt;
   mjrContext con;
   int cam_id[kNumCameras] = {-1, -1, -1};
+  std::vector<std::array<float, 3>> tex_mean_rgb;  // per texture: mean texel colour [0, 1]
   std::vector<unsigned char> rgb_buf;
   std::vector<float> depth_buf;
   hal::DepthImage raw_tmp;
@@ -252,6 +254,16 @@ struct World::Impl {
     scn.flags[mjRND_SHADOW] = cfg.shadows ? 1 : 0;
     scn.flags[mjRND_REFLECTION] = 0;
     scn.flags[mjRND_SKYBOX] = 0;
+    tex_mean_rgb.assign(static_cast<std::size_t>(m->ntex), {1.f, 1.f, 1.f});
+    for (int t = 0; t < m->ntex; ++t) {
+      const std::size_t n = static_cast<std::size_t>(m->tex_width[t]) * static_cast<std::size_t>(m->tex_height[t]);
+      if (n == 0) continue;
+      const mjtByte* px = m->tex_rgb + m->tex_adr[t];
+      double sum[3] = {0, 0, 0};
+      for (std::size_t i = 0; i < n; ++i)
+        for (int k = 0; k < 3; ++k) sum[k] += px[3 * i + static_cast<std::size_t>(k)];
+      for (int k = 0; k < 3; ++k) tex_mean_rgb[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)] = static_cast<float>(sum[k] / (255.0 * static_cast<double>(n)));
+    }
     rgb_buf.resize(static_cast<std::size_t>(w) * h * 3);
     depth_buf.resize(static_cast<std::size_t>(w) * h);
     const auto& kc = cam_cfg(CameraId::kKinect);
@@ -297,6 +309,46 @@ struct World::Impl {
     }
   };
 
+  // mjr_render draws the opaque geoms in scene order, and the floor plane is the model's first
+  // geom: every pixel it covers was textured, then mostly drawn over by the belt, the arm and the
+  // parts. Drawn last, the depth test rejects its hidden fragments before they are textured. The
+  // image is the same (an opaque pixel keeps the nearest fragment whatever the order; only exact
+  // depth ties can differ: none in the Kinect and webcam frames compared, one pixel of the
+  // 1280x720 overview where something stands on the floor).
+  void draw_planes_last() noexcept {
+    int end = scn.ngeom;
+    for (int i = end - 1; i >= 0; --i) {
+      if (scn.geoms[i].type != mjGEOM_PLANE) continue;
+      std::rotate(scn.geoms + i, scn.geoms + i + 1, scn.geoms + end);
+      --end;
+    }
+  }
+
+  // A textured plane drawn untextured in its texture's mean colour (CameraConfig::floor_texture).
+  // Fixed-function lighting clamps the lit colour to 1 before the texture modulates it, but an
+  // untextured colour is multiplied first: with the cell's lights summing to L > 1 on the floor,
+  // the colour is divided by L so the plain floor has the brightness of the texels' mean.
+  void untextured_planes() noexcept {
+    for (int i = 0; i < scn.ngeom; ++i) {
+      mjvGeom& g = scn.geoms[i];
+      if (g.type != mjGEOM_PLANE || g.texid < 0 || g.texid >= m->ntex) continue;
+      const float n[3] = {g.mat[2], g.mat[5], g.mat[8]};  // the plane's normal (its z axis)
+      float L = 0.f;
+      for (int l = 0; l < scn.nlight; ++l) {
+        const mjvLight& li = scn.lights[l];
+        if (!li.directional) continue;
+        // mjr_render points the headlight along the camera's view
+        const float* dir = li.headlight ? scn.camera[0].forward : li.dir;
+        const float cosine = -(n[0] * dir[0] + n[1] * dir[1] + n[2] * dir[2]);
+        L += li.ambient[0] + li.diffuse[0] * std::max(0.f, cosine);
+      }
+      const float gain = L > 1.f ? 1.f / L : 1.f;
+      const auto& mean = tex_mean_rgb[static_cast<std::size_t>(g.texid)];
+      for (int k = 0; k < 3; ++k) g.rgba[k] *= mean[static_cast<std::size_t>(k)] * gain;
+      g.texid = -1;
+    }
+  }
+
   void render(CameraId id, hal::RgbImage* rgb, hal::DepthImage* raw, hal::DepthImage* sensor, std::uint64_t noise_seed) {
     if (!render_ready) throw Error("rendering was not enabled for this world");
     RenderProfile& prof = profile[static_cast<int>(id)];
@@ -309,6 +361,8 @@ struct World::Impl {
     cam.type = mjCAMERA_FIXED;
     cam.fixedcamid = cam_id[static_cast<int>(id)];
     mjv_updateScene(m, d, &opt, nullptr, &cam, mjCAT_ALL, &scn);
+    draw_planes_last();
+    if (!c.floor_texture) untextured_planes();
     lap.add(prof.scene);
     const mjrRect rect{0, 0, w, h};
     // MuJoCo clears the whole offscreen buffer (sized for the largest camera, the 1280x720

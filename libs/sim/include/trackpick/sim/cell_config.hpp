@@ -57,6 +57,9 @@ struct CameraConfig {
   double disparity_step_px = 0.125;  ///< Kinect v1 disparity quantization (1/8 px)
   double baseline_m = 0.075;         ///< Kinect v1 IR projector-camera baseline
   double max_incidence_deg = 78.0;   ///< grazing surfaces beyond this return no depth, assumed
+  /// The floor's checker texture in this camera's images; false draws the floor untextured in the
+  /// texture's mean colour (the texture fill is most of llvmpipe's raster time; depth unchanged).
+  bool floor_texture = true;
 };
 
 struct PlatformConfig {
