@@ -1,5 +1,5 @@
-// `trackpick eval tracking`: success rate of the eye-to-hand cell against the belt speed (issue
-// #8): one `trackpick run --scenario eye-to-hand` per speed with the same seed (so the same parts
+// `trackpick eval tracking`: success rate of the tracking cell (eye to hand or eye in hand) against
+// the belt speed (issue #8): one `trackpick run --scenario MODE` per speed with the same seed (so the same parts
 // in the same order), the table printed, the results as JSON.
 #include <nlohmann/json.hpp>
 
@@ -51,7 +51,7 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
   auto* ev = trackpick::app::group(root, "eval", "evaluations that print figures");
   auto a = std::make_shared<EvalTrackingArgs>();
   auto* c = ev->add_subcommand("tracking", "success rate vs belt speed of the tracking cell (issue #8)");
-  c->add_option("--mode", a->mode, "eye-to-hand (eye-in-hand is not available yet)")->capture_default_str();
+  c->add_option("--mode", a->mode, "eye-to-hand | eye-in-hand")->capture_default_str();
   c->add_option("--strategy", a->strategy, "thesis | rendezvous")->capture_default_str();
   c->add_option("--speeds", a->speeds, "belt speeds [m/s], comma separated")->capture_default_str();
   c->add_option("--parts", a->parts, "parts per speed")->capture_default_str();
@@ -74,7 +74,8 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
       o.seed = a->seed;
       o.config = a->config;
       o.report = false;
-      o.out_dir = (std::filesystem::path(a->out) / (a->strategy + "_" + std::to_string(static_cast<int>(v * 1000 + 0.5)) + "mmps")).string();
+      const std::string prefix = scenario == trackpick::cell::Scenario::eye_in_hand ? "eye-in-hand_" : "";
+      o.out_dir = (std::filesystem::path(a->out) / (prefix + a->strategy + "_" + std::to_string(static_cast<int>(v * 1000 + 0.5)) + "mmps")).string();
       const trackpick::cell::RunSummary s = trackpick::cell::run_cell(o, nullptr, {});
       int handled = 0;
       for (const auto& p : s.parts)

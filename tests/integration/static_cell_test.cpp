@@ -80,7 +80,9 @@ TEST(StaticCell, BadOptionsAreRefusedWithAClearMessage) {
   RunOptions o;
   o.out_dir = out_dir("bad").string();
   o.scenario = Scenario::eye_in_hand;
+  o.strategy = "thesis";  // eye in hand descends by the rendezvous planner only
   EXPECT_THROW(validate_run_options(o), Error);
+  o.strategy = "rendezvous";
   o.scenario = Scenario::static_fetch;
   o.parts = 0;
   EXPECT_THROW(validate_run_options(o), Error);

@@ -93,7 +93,9 @@ TEST(TrackingCell, BadTrackingOptionsAreRefusedWithAClearMessage) {
   o.belt_speed_mps = 0.1;
   EXPECT_NO_THROW(validate_run_options(o));
   o.scenario = Scenario::eye_in_hand;
-  EXPECT_THROW(validate_run_options(o), Error);
+  EXPECT_THROW(validate_run_options(o), Error);  // --strategy thesis: eye to hand only
+  o.strategy = "rendezvous";
+  EXPECT_NO_THROW(validate_run_options(o));
   std::filesystem::remove_all(o.out_dir);
 }
 

@@ -288,7 +288,7 @@ struct Runner {
 // reachable); otherwise, or when asked, the part is put back where it was picked for a new grasp.
 // @return false when the sequence ends here (re-grasp, or a motion failed)
 bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice& choice, hal::GripperMode mode, Pose& T_pre_place,
-                           Pose& T_place) {
+                           Pose& T_place, bool allow_regrasp = true) {
   PostPickCheck& c = out.check;
   if (c.action == PostPickCheck::Action::place && c.place_yaw_correction_rad != 0.0) {
     const Pose turn(Eigen::AngleAxisd(c.place_yaw_correction_rad, Eigen::Vector3d::UnitZ()));
@@ -302,7 +302,7 @@ bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice
     }
     c.action = PostPickCheck::Action::regrasp;  // the turned place pose is out of reach
   }
-  if (c.action != PostPickCheck::Action::regrasp) return true;
+  if (c.action != PostPickCheck::Action::regrasp || !allow_regrasp) return true;
   c.corrected = true;
   if (!r.line(choice.T_tool, "re-grasp: put back")) return false;
   control::GripperAction open(r.b.gripper(), kGripperTimeout);
@@ -571,6 +571,13 @@ bool PickPlace::plan_place(const std::string& type, const grasp::GraspChoice& ch
   out.failure = PickFailure::unreachable;
   out.reason = "place: no reachable yaw on the platform for this grasp";
   return false;
+}
+
+bool PickPlace::check_held(const PostPickContext& ctx, PlacePlan& plan, PickOutcome& out) {
+  if (!post_pick_hook_) return false;
+  Runner r(backend_, config_, out);
+  out.check = post_pick_hook_(ctx);
+  return apply_post_pick_check(r, out, grasp::GraspChoice{}, hal::GripperMode::kBasic, plan.T_pre_place, plan.T_place, false);
 }
 
 bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOutcome& out) {

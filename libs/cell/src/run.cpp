@@ -7,9 +7,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <unistd.h>
 
+#include "trackpick/cell/eye_in_hand_cell.hpp"
 #include "trackpick/cell/grasp_check.hpp"
 #include "trackpick/cell/model_cache.hpp"
 #include "trackpick/cell/pick_place.hpp"
@@ -26,9 +28,10 @@ namespace trackpick::cell {
 namespace fs = std::filesystem;
 
 void validate_run_options(const RunOptions& o) {
-  if (o.scenario == Scenario::eye_in_hand)
-    throw Error(fmt::format("scenario '{}' is not available yet (issue #8); run --scenario static or eye-to-hand",
-                            to_string(o.scenario)));
+  if (o.scenario == Scenario::eye_in_hand && parse_strategy(o.strategy) != InterceptStrategy::rendezvous)
+    throw Error(fmt::format("--strategy {} with --scenario eye-in-hand: the eye-in-hand cell descends by the rendezvous "
+                            "planner after its webcam updates (the thesis strategy is eye-to-hand only)",
+                            o.strategy));
   (void)parse_strategy(o.strategy);
   if (!std::isfinite(o.belt_speed_mps) || o.belt_speed_mps < 0 || o.belt_speed_mps > 0.5)
     throw Error(fmt::format("--belt-speed {} out of range: (0, 0.5] m/s (the conveyor's limit), 0 = the cell file's", o.belt_speed_mps));
@@ -133,11 +136,16 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   for (const auto& p : cell.platforms) sc.platform_names.push_back(p.name);
   sc.verbose = o.verbose;
   std::optional<StaticCell> static_cell;
-  std::optional<TrackingCell> tracking_cell;
+  std::unique_ptr<TrackingCell> tracking_cell;  // eye to hand, or eye in hand (derived)
   if (o.scenario == Scenario::static_fetch) {
     static_cell.emplace(backend, recognizer, pick_place, sc);
+  } else if (o.scenario == Scenario::eye_to_hand) {
+    tracking_cell = std::make_unique<TrackingCell>(backend, recognizer, pick_place, tracking_config(cell, backend, sc, parse_strategy(o.strategy)));
   } else {
-    tracking_cell.emplace(backend, recognizer, pick_place, tracking_config(cell, backend, sc, parse_strategy(o.strategy)));
+    EyeInHandConfig eih;
+    if (o.webcam_frames) eih.frame_dir = (out / "webcam_tracking").string();
+    tracking_cell = std::make_unique<EyeInHandCell>(backend, recognizer, pick_place,
+                                                    tracking_config(cell, backend, sc, parse_strategy(o.strategy)), eih);
   }
 
   RunSummary summary;

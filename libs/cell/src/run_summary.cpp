@@ -121,6 +121,11 @@ std::string summary_json(const RunSummary& s) {
       parts.back()["grasp_travel_m"] = optional_number(p.grasp_travel_m);
       parts.back()["track_s"] = optional_number(p.track_s);
     }
+    if (s.scenario == Scenario::eye_in_hand) {
+      parts.back()["webcam_updates"] = p.webcam_updates;
+      parts.back()["belt_yaw_correction_deg"] =
+          std::isfinite(p.belt_yaw_correction_deg) ? nlohmann::json(p.belt_yaw_correction_deg) : nlohmann::json(nullptr);
+    }
   }
   return j.dump(2) + "\n";
 }

@@ -581,6 +581,8 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       rec.peak_tool_speed_mps = io.peak_tool_speed_mps;
       rec.grasp_travel_m = io.grasp_travel_m;
       rec.track_s = io.duration_s;
+      rec.webcam_updates = io.webcam_updates;
+      rec.belt_yaw_correction_deg = io.belt_yaw_correction_deg;
       summary.velocity_ratio = std::max(summary.velocity_ratio, io.peak_tool_speed_mps / v_belt);
       if (config_.base.verbose)
         spdlog::info("part {} {}: {} after {:.2f} s, {} frames, {} fused, peak tool {:.3f} m/s, closed at +{:.3f} m", rec.index,
@@ -592,6 +594,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
         conv.stop();
         const double t_place = backend_.time_s();
         PickOutcome po;
+        check_held(rec, plan, po, summary);
         if (pick_place_.place_held(*choice.grasp, plan, po)) {
           statics_.resolve_placement(rec, true_id, t_place);
           if (rec.outcome != PartOutcome::placed_correct) ++summary.failures[rec.failure];

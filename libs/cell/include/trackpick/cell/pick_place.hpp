@@ -208,6 +208,17 @@ class PickPlace {
   /// the hold check, place, open, post-place, back to the initial point. Fills `out` (reached,
   /// failure, place duration, peak tool speed); `out.success` on the way back done.
   bool place_held(const grasp::Grasp& grasp, const PlacePlan& plan, PickOutcome& out);
+  /// The grasp check (the post-pick hook) of a part another scenario lifted (the eye-in-hand
+  /// cell grasps on the moving belt): `out.check` gets the verdict, and a place-yaw correction
+  /// turns `plan` when both its via points stay reachable. No re-grasp (the part came off the
+  /// moving belt): a part the check would put back is placed as it is held. False when no hook
+  /// is installed.
+  bool check_held(const PostPickContext& ctx, PlacePlan& plan, PickOutcome& out);
+  /// The grasp `ctx.T_base_tool_planned` revised as run() revises it (the grasp-revision hook,
+  /// the revision database); unchanged without a hook.
+  Pose revised_grasp(const PostPickContext& ctx) const {
+    return grasp_revision_ ? grasp_revision_(ctx) : ctx.T_base_tool_planned;
+  }
 
  private:
   CellBackend& backend_;

@@ -23,6 +23,7 @@
 /// static cell). Runs on any CellBackend (the sim, or real devices).
 #include <atomic>
 #include <deque>
+#include <limits>
 #include <optional>
 #include <vector>
 #include <string>
@@ -93,12 +94,15 @@ struct InterceptOutcome {
   double grasp_travel_m = -1;    ///< belt travel of the part from the sensor at the close [m]
   double duration_s = 0;         ///< belt restart to the end of the interception [s]
   int frames = 0, fused = 0;     ///< Kinect frames segmented, part measurements fused
+  int webcam_updates = -1;       ///< eye in hand: webcam updates fused before the grasp
+  double belt_yaw_correction_deg = std::numeric_limits<double>::quiet_NaN();  ///< eye in hand: R_c
 };
 
 class TrackingCell {
  public:
   /// All references must outlive the cell. @throws Error on an invalid belt frame or params.
   TrackingCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place, TrackingCellConfig config);
+  virtual ~TrackingCell() = default;
 
   /// Handle `parts` parts (or until `stop` turns true, or no more parts arrive), filling
   /// `summary` as it goes (its records are valid after every part).
@@ -109,14 +113,20 @@ class TrackingCell {
   double example_cycle_t0() const noexcept { return statics_.example_cycle_t0(); }
   double example_cycle_t1() const noexcept { return statics_.example_cycle_t1(); }
 
- private:
+ protected:
   bool capture_reference();
   /// Belt coordinate up to which the part's grasp, hover and lift poses stay reachable when the
   /// part (now at `s0`) moves along the belt.
   double reachable_exit(const Pose& T_base_tool_grasp, double s0);
   /// One Kinect frame segmented and localized into `dets_` (false when none new).
   bool kinect_frame(double t_min);
-  InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit);
+  /// Track and grasp the recognized part on the moving belt (the Kinect, eye to hand; the
+  /// eye-in-hand cell overrides it with the wrist webcam).
+  virtual InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit);
+  /// After a lift with the part, the belt stopped, before the place: the eye-in-hand cell runs
+  /// the grasp check here (it may turn `plan`); nothing in eye to hand.
+  virtual void check_held(PartRecord& /*rec*/, PickPlace::PlacePlan& /*plan*/, PickOutcome& /*out*/,
+                          RunSummary& /*summary*/) {}
   /// Close, or open to the grasp's opening, through the core's gripper channel (beside the
   /// active skill). False when the core has no gripper attached.
   bool set_gripper(bool close, const grasp::Grasp& g);

@@ -42,6 +42,8 @@ class WebcamSegmenter {
   /// Largest foreground blob of a CV_8UC3 BGR image.
   WebcamStatus segment(const cv::Mat& bgr, WebcamBlob& out);
   const cv::Mat& mask() const noexcept { return mask_; }
+  /// Region of interest of the next segment() calls (empty = whole image).
+  void set_roi(const cv::Rect& roi) noexcept { params_.roi = roi; }
 
  private:
   WebcamParams params_;

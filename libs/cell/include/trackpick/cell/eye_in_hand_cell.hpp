@@ -1,0 +1,72 @@
+#pragma once
+/// @file Dynamic fetching, eye in hand (thesis §6.3, Fig. 7.8): the part is recognized at the
+/// light sensor with the belt stopped once (type, pose, grasp: the static cell's look, as in the
+/// eye-to-hand cell), then the belt moves on and the arm goes straight over the part (no pre-pick
+/// pose) and tracks it with the 640×480 wrist webcam:
+///
+/// - segmentation of the part against the belt in a region of interest around where the part's
+///   mesh projects (§2.2), its position from the blob centroid on the plane of its top surface
+///   through T_base_flange·T_flange_webcam (the flange pose at the frame's capture time), fused
+///   into a belt Kalman filter started at the recognized position and carried by the encoder;
+///   the first sighting registers the blob-to-origin offset, then at least three tracking
+///   updates (EyeInHandPolicy, "three times on tracking") before the descent;
+/// - moving calibration (§6.3.1): the Hough conveyor edge in the upper image gives the belt
+///   direction; its yaw against the belt direction of the cell file is the calibration rotation
+///   R_c (the mean of the edges seen), applied to the grasp while the arm follows (the gripper's
+///   yaw follows the belt) and in the descent;
+/// - pose modification (§6.3.2): the commanded grasp P(t+1) = R_c·R_t·P(t) + ΔP with the aim-off
+///   ΔP = V_c·Δt from the last webcam update to the command time (tracking::next_command);
+/// - the descent, close and lift through the rendezvous planner and the TrackTarget skill, the
+///   gripper closed beside it (as the eye-to-hand cell); the belt stops, the grasp check looks at
+///   the held part (it records the revision, the offset and R_c of this grasp relative to the
+///   taught one, in the revision database per type and stable pose, §6.3.2), then the place.
+///
+/// A part that reaches the end of its reachable window before three updates and the grasp is
+/// released as missed (the arm retreats straight up).
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "trackpick/cell/tracking_cell.hpp"
+#include "trackpick/tracking/belt_edge.hpp"
+#include "trackpick/tracking/webcam_tracker.hpp"
+
+namespace trackpick::cell {
+
+/// Eye-in-hand settings (assumed values, reason given).
+struct EyeInHandConfig {
+  tracking::WebcamParams webcam;  ///< roi is set per frame from the part's projected mesh
+  tracking::EyeInHandPolicyParams policy;
+  tracking::BeltEdgeParams edge;
+  double roi_margin_px = 12;          ///< around the projected part [px]; assumed: 1 cm at 0.2 m
+  double sigma_webcam_m = 0.002;      ///< webcam position noise fed to the filter [m]; assumed
+  double max_yaw_correction_deg = 5;  ///< a belt-edge yaw further from the cell file's is clutter
+                                      ///< (a part edge, a rail end); assumed: the 1° extrinsic
+                                      ///< error of issue #8 with margin
+  double view_tol_m = 0.03;  ///< webcam updates once the tool is this close (horizontally) to
+                             ///< the point above the part [m]; assumed: the part fills the ROI
+  std::string frame_dir;     ///< "" or a folder: every tracking frame with its ROI (diagnostics)
+};
+
+class EyeInHandCell : public TrackingCell {
+ public:
+  /// All references must outlive the cell. @throws Error on invalid parameters.
+  EyeInHandCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place, TrackingCellConfig config,
+                EyeInHandConfig eih);
+
+ protected:
+  InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit) override;
+  void check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out, RunSummary& summary) override;
+
+ private:
+  EyeInHandConfig eih_;
+  tracking::WebcamSegmenter webcam_seg_;
+  tracking::BeltEdgeDetector edge_;
+  hal::RgbFrame webcam_frame_;
+  std::vector<Eigen::Vector3d> part_points_;  // mesh vertices of the part tracked, part frame
+  PostPickContext last_grasp_;                // the grasp of the last interception (for the check)
+  bool last_grasp_valid_ = false;
+  int frames_written_ = 0;
+};
+
+}  // namespace trackpick::cell

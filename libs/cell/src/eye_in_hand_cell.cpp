@@ -1,0 +1,456 @@
+#include "trackpick/cell/eye_in_hand_cell.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <filesystem>
+
+#include "trackpick/cell/grasp_check.hpp"
+#include "trackpick/common/error.hpp"
+#include "trackpick/control/hal_io.hpp"
+#include "trackpick/control/motion_skills.hpp"
+#include "trackpick/robot/model.hpp"
+#include "trackpick/tracking/pose_modification.hpp"
+
+namespace trackpick::cell {
+
+namespace {
+
+constexpr double kGripperTimeout = 4.0;  // as the static sequence (pick_place.cpp)
+constexpr double kRetreatTimeout = 3.0;  // retreat straight up: well under a second (assumed)
+constexpr std::size_t kMaxPartPoints = 400;  // mesh vertices projected for the ROI
+constexpr int kMaxFramesWritten = 300;       // diagnostics
+
+control::TrackTargetMsg track_msg(const tracking::MotionTarget& m, double t) {
+  control::TrackTargetMsg msg;
+  msg.stamp_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
+  const Eigen::Vector3d r = rotation_vector(m.pose.linear());
+  for (int i = 0; i < 3; ++i) {
+    msg.position[i] = m.pose.translation()[i];
+    msg.rotvec[i] = r[i];
+    msg.velocity[i] = m.velocity[i];
+  }
+  return msg;
+}
+
+Pose part_pose(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
+  Pose T = Pose::Identity();
+  T.linear() = q.toRotationMatrix();
+  T.translation() = p;
+  return T;
+}
+
+}  // namespace
+
+EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place,
+                             TrackingCellConfig config, EyeInHandConfig eih)
+    : TrackingCell(backend, recognizer, pick_place, std::move(config)),
+      eih_(std::move(eih)),
+      webcam_seg_(eih_.webcam),
+      edge_(eih_.edge) {
+  if (!(eih_.roi_margin_px >= 0) || !(eih_.sigma_webcam_m > 0) || !(eih_.max_yaw_correction_deg > 0) ||
+      !(eih_.view_tol_m > 0) || eih_.policy.min_updates < 1)
+    throw Error("eye-in-hand cell: roi_margin_px >= 0, sigma_webcam_m > 0, max_yaw_correction_deg > 0, view_tol_m > 0, "
+                "policy.min_updates >= 1");
+  if (!eih_.frame_dir.empty()) std::filesystem::create_directories(eih_.frame_dir);
+}
+
+InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit) {
+  InterceptOutcome io;
+  io.webcam_updates = 0;
+  last_grasp_valid_ = false;
+  const grasp::Grasp& g = *choice.grasp;
+  auto& core = backend_.core();
+  auto& conv = backend_.conveyor();
+  auto& cam = backend_.webcam();
+  const double v_belt = config_.base.belt_speed_mps;
+  tracking::BeltFrame belt = config_.belt;
+  belt.s_exit = s_exit;
+  // the taught grasp, raised where the fingertips would come too close to the moving belt (as
+  // the eye-to-hand cell), then revised by the revision database (past grasps of this type and
+  // stable pose, §6.3.2)
+  Pose T_taught = choice.T_tool;
+  T_taught.translation().z() = std::max(T_taught.translation().z(), belt.surface_z + config_.min_tool_height_m);
+  Pose T_grasp = pick_place_.revised_grasp(PostPickContext{g.part, g.stable_pose, T_base_part, T_taught, T_taught});
+  T_grasp.translation().z() = std::max(T_grasp.translation().z(), belt.surface_z + config_.min_tool_height_m);
+  const Pose T_part_tool = T_base_part.inverse() * T_grasp;
+  const Pose T_part_tool_taught = T_base_part.inverse() * T_taught;
+  const Eigen::Quaterniond q_part(T_base_part.linear());
+  const Eigen::Matrix3d R_part = T_base_part.linear();
+  const double s_sensor = belt.s_of(config_.base.pick_point_base);
+  const double belt_yaw = std::atan2(belt.direction.y(), belt.direction.x());
+
+  // the part's mesh (for the ROI) and its top above the belt (the plane of the webcam's blob)
+  part_points_.clear();
+  double top_z = belt.surface_z;
+  for (const auto& m : recognizer_.db().models) {
+    if (m.name != g.part) continue;
+    const std::size_t stride = std::max<std::size_t>(1, m.mesh.vertices.size() / kMaxPartPoints);
+    for (std::size_t i = 0; i < m.mesh.vertices.size(); i += stride) {
+      part_points_.push_back(m.mesh.vertices[i].cast<double>());
+      top_z = std::max(top_z, (T_base_part * part_points_.back()).z());
+    }
+  }
+  if (part_points_.empty()) {
+    io.failure = "eye in hand: no mesh of " + g.part + " in the model database";
+    return io;
+  }
+  const double part_height = top_z - belt.surface_z;
+  const hal::Intrinsics in = cam.intrinsics();
+  tracking::CameraIntrinsics K;
+  K.fx = in.fx, K.fy = in.fy, K.cx = in.cx, K.cy = in.cy, K.width = in.width, K.height = in.height;
+  if (!K.valid()) {
+    io.failure = "webcam: no valid intrinsics";
+    return io;
+  }
+  const Pose T_flange_webcam = backend_.T_flange_webcam();
+  const Pose T_tool_flange = backend_.model().T_flange_tool.inverse();
+  const cv::Rect full(0, 0, K.width, K.height);
+
+  // the follow pose over the part at `p` (origin) with the calibration rotation: the grasp raised
+  // by the hover height, shifted so that the webcam's optical axis meets the part's centre (the
+  // webcam sits beside the palm: over the grasp the part would show at the lower image border)
+  auto view_pose = [&](const Pose& T_cmd, const Eigen::Vector3d& p) {
+    Pose T = T_cmd;
+    T.translation().z() += config_.hover_height_m;
+    Eigen::Vector3d hit;
+    if (tracking::intersect_plane(K, T * T_tool_flange * T_flange_webcam, K.cx, K.cy, top_z, hit)) {
+      const Pose T_bp = part_pose(q_part, p);
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (const auto& q : part_points_) c += T_bp * q;
+      c /= static_cast<double>(part_points_.size());
+      T.translation().head<2>() += (c - hit).head<2>();
+    }
+    return T;
+  };
+
+  // 1. open to the grasp's opening (the belt still stands)
+  {
+    control::GripperAction open(backend_.gripper(), kGripperTimeout);
+    if (!open.set_opening(g.opening_m, hal_mode(g.mode), g.force_n) ||
+        backend_.run_skill(open, kGripperTimeout) != control::SkillStatus::done) {
+      io.failure = std::string("gripper open: ") + (*open.error() ? open.error() : "did not finish");
+      return io;
+    }
+  }
+  // 2. the belt moves on; the arm goes straight over the part (no pre-pick pose) and follows it
+  if (!cam.active() && cam.activate() != hal::Result::kOk) {
+    io.failure = "webcam cannot be activated";
+    return io;
+  }
+  (void)conv.set_speed(v_belt);
+  conv.start();
+  const double t_start = backend_.time_s();
+  // the part's state: the recognized position (belt stopped), the encoder's speed, the webcam
+  tracking::BeltKalman kf(config_.kalman, belt.direction);
+  kf.init(t_start, T_base_part.translation(), Eigen::Vector3d::Zero(), 0.003);
+  std::deque<std::pair<double, std::int64_t>> enc;  // (t, counts) over the encoder window
+  auto feed_encoder = [&](double t) {
+    const auto& cs = conv.status();
+    enc.emplace_back(t, cs.encoder_counts);
+    while (enc.size() > 2 && t - enc[1].first >= config_.encoder_window_s) enc.pop_front();
+    if (cs.counts_per_metre > 0 && t - enc.front().first >= 0.5 * config_.encoder_window_s) {
+      const double v = static_cast<double>(enc.back().second - enc.front().second) / cs.counts_per_metre /
+                       (enc.back().first - enc.front().first);
+      (void)kf.update_encoder(0.5 * (enc.back().first + enc.front().first), v);
+    }
+  };
+  // the move overhead: a straight line to the follow pose where the part will be when the arm
+  // arrives (the time from the distance at a third of the tool limit, assumed: the line's speed
+  // profile with its joint-speed cap), as the eye-to-hand cell goes to its hover point; the
+  // tracking skill then takes up the part (a long TrackTarget move from the initial point drives
+  // the wrist into its limit)
+  {
+    const Eigen::Vector3d p_tool = tool_state().T_base_tool.translation();
+    Pose T_view = view_pose(T_grasp, T_base_part.translation());
+    for (int i = 0; i < 2; ++i) {
+      const double lead = tracking::rest_to_rest_time((T_view.translation() - p_tool).norm(),
+                                                      config_.rendezvous.limits.v_max_mps / 3,
+                                                      config_.rendezvous.limits.a_max_mps2 / 2);
+      const Eigen::Vector3d p = T_base_part.translation() + lead * v_belt * belt.direction;
+      T_view = view_pose(part_pose(q_part, p) * T_part_tool, p);
+    }
+    control::CartesianMove mv(control::JointMotionLimits::from_model(backend_.model()));
+    const std::uint64_t finished0 = core.skills_finished();
+    if (!mv.set_target(T_view, pick_place_.config().speed_factor) || !core.start(mv)) {
+      io.failure = std::string("to the part: ") + (*mv.error() ? mv.error() : "refused");
+      (void)cam.deactivate();
+      return io;
+    }
+    control::SkillStatus st = control::SkillStatus::running;
+    while (backend_.time_s() - t_start < config_.track_timeout_s) {
+      backend_.advance(config_.step_s);
+      feed_encoder(backend_.time_s());
+      const control::RobotState rs = core.state();
+      if (rs.skills_finished > finished0 || rs.state == control::CoreState::fault) {
+        // the core holds after the move (its status is the hold's by the next cycles): done when
+        // the tool is at the target
+        st = rs.state != control::CoreState::fault &&
+                     (tool_state().T_base_tool.translation() - T_view.translation()).norm() < 0.005
+                 ? control::SkillStatus::done
+                 : control::SkillStatus::failed;
+        break;
+      }
+    }
+    if (st != control::SkillStatus::done) {
+      io.failure = std::string("to the part: ") + (*mv.error() ? mv.error() : "did not finish") +
+                   fmt::format(" (status {}, after {:.2f} s)", static_cast<int>(st), backend_.time_s() - t_start);
+      (void)cam.deactivate();
+      return io;
+    }
+    if (config_.base.verbose) spdlog::info("  over the part after {:.2f} s", backend_.time_s() - t_start);
+  }
+  control::ToolMotionLimits tool_limits;
+  tool_limits.v_max = config_.rendezvous.limits.v_max_mps;
+  tool_limits.a_max = config_.rendezvous.limits.a_max_mps2;
+  control::TrackTarget track(control::JointMotionLimits::from_model(backend_.model()), tool_limits, 0.5);
+  if (!core.start(track)) {
+    (void)cam.deactivate();
+    io.failure = "the core refused the tracking skill";
+    return io;
+  }
+  tracking::RendezvousParams rp = config_.rendezvous;
+  rp.hover_height_m = config_.hover_height_m;
+  rp.lift_height_m = config_.lift_height_m;
+  rp.close_time_s = config_.close_time_s;
+  rp.min_tool_height_m = config_.min_tool_height_m;
+  tracking::RendezvousPlanner planner(rp, belt);
+  bool planner_on = false;
+  tracking::EyeInHandPolicy policy(eih_.policy);
+  Eigen::Vector3d offset = Eigen::Vector3d::Constant(NAN);  // blob point → part origin (first sighting)
+  std::vector<double> yaw_corrections;
+  Eigen::Matrix3d R_c = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d view_offset = Eigen::Vector3d::Constant(1e3);  // follow pose − part origin (none yet)
+  std::deque<tracking::ToolState> history;  // the tool over the last second (flange at capture)
+  bool closed = false, retreating = false;
+  double t_retreat = 0, t_trace = -1;
+  Pose T_close_part = T_base_part, T_close_cmd = T_grasp;
+  tracking::MotionTarget target;
+  target.pose = T_grasp;
+  target.pose.translation().z() += config_.hover_height_m;
+
+  // one webcam frame: segment the part in the ROI of its projected mesh, locate it, offer the
+  // update; the Hough belt edge in the upper image → R_c
+  auto process_frame = [&](double tf) {
+    const tracking::BeltState sf = kf.predicted(tf);
+    const tracking::ToolState* tool_f = nullptr;
+    for (const auto& h : history)
+      if (!tool_f || std::abs(h.t - tf) < std::abs(tool_f->t - tf)) tool_f = &h;
+    if (!tool_f || std::abs(tool_f->t - tf) > 0.02) return;
+    const Pose T_bp_f = part_pose(q_part, sf.p);
+    // the tool near the follow pose (the view over the part), in the frame moving with the part
+    if ((tool_f->T_base_tool.translation() - (sf.p + view_offset)).head<2>().norm() > eih_.view_tol_m) return;
+    const Pose T_base_flange = tool_f->T_base_tool * T_tool_flange;
+    const Pose T_base_webcam = T_base_flange * T_flange_webcam;
+    const Pose T_webcam_base = T_base_webcam.inverse();
+    double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
+    for (const auto& p : part_points_) {
+      const Eigen::Vector3d pc = T_webcam_base * (T_bp_f * p);
+      if (pc.z() < 0.02) return;
+      const Eigen::Vector2d uv = K.project(pc);
+      u0 = std::min(u0, uv.x()), v0 = std::min(v0, uv.y()), u1 = std::max(u1, uv.x()), v1 = std::max(v1, uv.y());
+    }
+    const double m = eih_.roi_margin_px;
+    const cv::Rect roi(static_cast<int>(std::floor(u0 - m)), static_cast<int>(std::floor(v0 - m)),
+                       static_cast<int>(std::ceil(u1 - u0 + 2 * m)), static_cast<int>(std::ceil(v1 - v0 + 2 * m)));
+    const cv::Rect inside = roi & full;
+    const cv::Mat rgb(K.height, K.width, CV_8UC3, webcam_frame_.rgb.data.data());
+    bool used = false;
+    // the whole part in view (a cut part's centroid moves with the image border)
+    if (inside.area() >= 0.95 * roi.area() && inside.area() > 0) {
+      webcam_seg_.set_roi(inside);
+      tracking::WebcamBlob blob;
+      tracking::Detection d;
+      if (webcam_seg_.segment(rgb, blob) == tracking::WebcamStatus::kOk &&
+          tracking::locate_from_webcam(blob, K, T_base_flange, T_flange_webcam, belt.surface_z, part_height, tf, d) ==
+              tracking::WebcamStatus::kOk) {
+        ++io.frames;
+        if (!offset.allFinite()) {
+          offset = sf.p - d.p_base;  // registration: where the blob's point sits on the part
+        } else {
+          const Eigen::Vector3d z = d.p_base + offset;
+          if (policy.update_due(tf) && policy.offer(tf, (z - sf.p).norm()) &&
+              kf.update_position(tf, z, eih_.sigma_webcam_m) == tracking::KalmanStatus::kFused) {
+            ++io.webcam_updates;
+            ++io.fused;
+            used = true;
+          }
+        }
+      }
+    }
+    // moving calibration: the belt direction in the image as the cell file has it, to pick the
+    // conveyor edge among the Hough lines
+    const Eigen::Vector3d a = T_webcam_base * belt.point_at(belt.s_of(sf.p));
+    const Eigen::Vector3d b = T_webcam_base * belt.point_at(belt.s_of(sf.p) + 0.1);
+    if (a.z() > 0.02 && b.z() > 0.02) {
+      const Eigen::Vector2d du = K.project(b) - K.project(a);
+      edge_.params().expected_angle_rad = tracking::wrap_line_angle(std::atan2(du.y(), du.x()));
+      tracking::BeltEdge edge;
+      double yaw = 0;
+      if (edge_.detect(rgb, edge) == tracking::BeltEdgeStatus::kOk &&
+          tracking::belt_yaw_from_edge(edge, K, T_base_webcam, belt.surface_z, yaw)) {
+        const double c = tracking::yaw_correction(yaw, belt_yaw);
+        if (std::abs(c) <= eih_.max_yaw_correction_deg * M_PI / 180.0) {
+          yaw_corrections.push_back(c);
+          double mean = 0;
+          for (double y : yaw_corrections) mean += y;
+          mean /= static_cast<double>(yaw_corrections.size());
+          R_c = tracking::yaw_rotation(mean);
+          io.belt_yaw_correction_deg = mean * 180.0 / M_PI;
+        }
+      }
+    }
+    if (!eih_.frame_dir.empty() && frames_written_ < kMaxFramesWritten) {
+      cv::Mat bgr;
+      cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+      cv::rectangle(bgr, inside, used ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 1);
+      cv::imwrite((std::filesystem::path(eih_.frame_dir) / fmt::format("track_{:04d}.png", frames_written_++)).string(), bgr);
+    }
+  };
+
+  while (true) {
+    backend_.advance(config_.step_s);
+    const double t = backend_.time_s();
+    if (core.core_state() == control::CoreState::fault) {
+      conv.stop();
+      io.failure = "safety stop";
+      break;
+    }
+    if (core.core_state() != control::CoreState::active) {
+      io.failure = std::string("tracking skill ended: ") + (*track.error() ? track.error() : "stopped");
+      break;
+    }
+    const tracking::ToolState tool = tool_state();
+    history.push_back(tool);
+    while (history.size() > 2 && t - history.front().t > 1.0) history.pop_front();
+    io.peak_tool_speed_mps = std::max(io.peak_tool_speed_mps, tool.v.norm());
+    feed_encoder(t);
+    // webcam: every new frame until the descent (then the hand fills the view)
+    for (hal::FrameResult r = cam.grab(webcam_frame_); r != hal::FrameResult::kNoNewFrame; r = cam.grab(webcam_frame_)) {
+      if (r == hal::FrameResult::kFault) {
+        spdlog::warn("webcam fault: {}", cam.fault_message());
+        (void)cam.reset_fault();
+        (void)cam.activate();
+        break;
+      }
+      if (r != hal::FrameResult::kNewFrame) break;
+      const double tf = static_cast<double>(webcam_frame_.stamp_ns) * 1e-9;
+      if (!planner_on && tf >= t_start && webcam_frame_.rgb.width == K.width && webcam_frame_.rgb.height == K.height)
+        process_frame(tf);
+    }
+    poll_arrivals();
+    // pose modification (§6.3.2): the part as the filter had it at its last update, the aim-off
+    // ΔP = V_c·Δt to the command time, the calibration rotation R_c
+    const tracking::BeltState s = kf.predicted(kf.time());
+    const Eigen::Vector3d dP = tracking::aim_off(s.v, t - kf.time());
+    const Pose T_cmd = tracking::next_command(part_pose(q_part, s.p) * T_part_tool, R_c, dP);
+    tracking::PartEstimate est;
+    est.p = s.p + dP;
+    est.v = s.v;
+    est.q_base_part = q_part;
+    est.t = t;
+    est.valid = true;
+    const double s_part = belt.s_of(est.p);
+
+    tracking::InterceptStatus status = tracking::InterceptStatus::kTracking;
+    if (!planner_on) {
+      const bool ready = policy.grasp_allowed();
+      const bool late = s_part > s_exit - rp.exit_margin_m;
+      if (ready || late) {
+        // the grasp as the planner meets it: T_part_tool re-oriented by R_c about the tool point
+        Pose T_pt = T_part_tool;
+        T_pt.linear() = R_part.transpose() * R_c * R_part * T_part_tool.linear();
+        planner.start(T_pt, t);
+        planner_on = true;
+        (void)cam.deactivate();
+        if (!ready) {
+          planner.abort();
+          io.failure = fmt::format("missed: {} of {} webcam updates before the end of the window", policy.updates(),
+                                   eih_.policy.min_updates);
+        }
+      } else {
+        // follow over the part, the gripper's yaw on the belt's (R_c)
+        target.pose = view_pose(T_cmd, est.p);
+        view_offset = target.pose.translation() - est.p;
+        target.velocity.setZero();
+        target.velocity.head<3>() = s.v;
+        target.close_gripper = false;
+        target.phase = tracking::InterceptPhase::kApproach;
+      }
+    }
+    if (planner_on) status = planner.update(est, tool, t, target);
+
+    if (target.close_gripper && !closed) {
+      closed = true;
+      if (!set_gripper(true, g)) {
+        io.failure = "the control core has no gripper attached";
+        break;
+      }
+      io.grasp_travel_m = s_part - s_sensor;
+      T_close_part = part_pose(q_part, est.p);
+      T_close_cmd = target.pose;
+    }
+    if (status == tracking::InterceptStatus::kAborted || status == tracking::InterceptStatus::kBadInput) {
+      if (!retreating) {
+        retreating = true;
+        t_retreat = t;
+        if (io.failure.empty()) io.failure = "missed: the rendezvous is not feasible inside the window";
+      }
+      track.post_target(track_msg(target, t));
+      if (t - t_retreat > kRetreatTimeout ||
+          ((tool.T_base_tool.translation() - target.pose.translation()).norm() < 0.01 && tool.v.norm() < 0.02))
+        break;
+      continue;
+    }
+    track.post_target(track_msg(target, t));
+    if (config_.base.verbose && t - t_trace >= 0.1) {
+      t_trace = t;
+      const Eigen::Vector3d pt = tool.T_base_tool.translation(), pg = target.pose.translation();
+      spdlog::info("  {:.2f} s phase {} updates {}: tool ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, target ({:.3f}, {:.3f}, {:.3f}), part s {:.3f}",
+                   t - t_start, static_cast<int>(target.phase), io.webcam_updates, pt.x(), pt.y(), pt.z(), tool.v.norm(),
+                   pg.x(), pg.y(), pg.z(), s_part);
+    }
+    if (status == tracking::InterceptStatus::kDone) {
+      io.lifted = true;
+      break;
+    }
+    if (t - t_start > config_.track_timeout_s) {
+      io.failure = "interception timed out";
+      break;
+    }
+  }
+  io.duration_s = backend_.time_s() - t_start;
+  (void)cam.deactivate();
+  if (core.core_state() != control::CoreState::fault) {
+    core.request_stop();
+    for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
+  }
+  {
+    const control::RobotState st = core.state();
+    io.object_detected = !st.gripper_fault && st.gripper_object_detected;
+  }
+  if (io.lifted && !io.object_detected) io.failure = "the gripper closed on nothing";
+  if (!io.lifted && closed) (void)set_gripper(false, g);
+  if (io.lifted && io.object_detected) {
+    // for the grasp check: the part where it was grasped, the grasp commanded (revision, R_c,
+    // aim-off) and the taught one there
+    last_grasp_ = PostPickContext{g.part, g.stable_pose, T_close_part, T_close_cmd, T_close_part * T_part_tool_taught};
+    last_grasp_valid_ = true;
+  }
+  return io;
+}
+
+void EyeInHandCell::check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out, RunSummary& summary) {
+  if (!last_grasp_valid_) return;
+  if (pick_place_.check_held(last_grasp_, plan, out)) record_grasp_check(out, rec, summary);
+  last_grasp_valid_ = false;
+}
+
+}  // namespace trackpick::cell
