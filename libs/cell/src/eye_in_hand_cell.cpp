@@ -89,9 +89,11 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
 
   // the part's mesh (for the ROI) and its top above the belt (the plane of the webcam's blob)
   part_points_.clear();
+  part_mesh_ = nullptr;
   double top_z = belt.surface_z;
   for (const auto& m : recognizer_.db().models) {
     if (m.name != g.part) continue;
+    part_mesh_ = &m.mesh;
     const std::size_t stride = std::max<std::size_t>(1, m.mesh.vertices.size() / kMaxPartPoints);
     for (std::size_t i = 0; i < m.mesh.vertices.size(); i += stride) {
       part_points_.push_back(m.mesh.vertices[i].cast<double>());
@@ -130,6 +132,12 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     }
     return T;
   };
+
+  tracking::RendezvousParams rp = config_.rendezvous;
+  rp.hover_height_m = config_.hover_height_m;
+  rp.lift_height_m = config_.lift_height_m;
+  rp.close_time_s = config_.close_time_s;
+  rp.min_tool_height_m = config_.min_tool_height_m;
 
   // 1. open to the grasp's opening (the belt still stands)
   {
@@ -170,12 +178,31 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   {
     const Eigen::Vector3d p_tool = tool_state().T_base_tool.translation();
     Pose T_view = view_pose(T_grasp, T_base_part.translation());
+    double lead = 0;
     for (int i = 0; i < 2; ++i) {
-      const double lead = tracking::rest_to_rest_time((T_view.translation() - p_tool).norm(),
-                                                      config_.rendezvous.limits.v_max_mps / 3,
-                                                      config_.rendezvous.limits.a_max_mps2 / 2);
+      lead = tracking::rest_to_rest_time((T_view.translation() - p_tool).norm(), config_.rendezvous.limits.v_max_mps / 3,
+                                         config_.rendezvous.limits.a_max_mps2 / 2);
       const Eigen::Vector3d p = T_base_part.translation() + lead * v_belt * belt.direction;
       T_view = view_pose(part_pose(q_part, p) * T_part_tool, p);
+    }
+    // enough window left for the updates and the grasp, and the follow pose within reach; else
+    // the arm does not move and the part passes
+    const double s_arrive = belt.s_of(T_base_part.translation()) + lead * v_belt;
+    const double t_after = eih_.policy.min_updates * eih_.policy.min_interval_s + eih_.grasp_time_s;
+    control::JointVector q_view;
+    const control::RobotState rs0 = core.state();
+    control::JointVector q_now;
+    for (int i = 0; i < control::kDof; ++i) q_now[i] = rs0.q[i];
+    if (s_arrive + v_belt * t_after > s_exit - rp.exit_margin_m) {
+      io.failure = fmt::format("missed: the window is too short for the webcam tracking (over the part at s = {:.2f} m, "
+                               "reachable up to {:.2f} m)", s_arrive, s_exit);
+    } else if (!solve_via_point(kin_, backend_.model(), T_view, q_now, q_view)) {
+      io.failure = "missed: the follow pose over the part is out of reach";
+    }
+    if (!io.failure.empty()) {
+      conv.stop();
+      (void)cam.deactivate();
+      return io;
     }
     control::CartesianMove mv(control::JointMotionLimits::from_model(backend_.model()));
     const std::uint64_t finished0 = core.skills_finished();
@@ -216,15 +243,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     io.failure = "the core refused the tracking skill";
     return io;
   }
-  tracking::RendezvousParams rp = config_.rendezvous;
-  rp.hover_height_m = config_.hover_height_m;
-  rp.lift_height_m = config_.lift_height_m;
-  rp.close_time_s = config_.close_time_s;
-  rp.min_tool_height_m = config_.min_tool_height_m;
   tracking::RendezvousPlanner planner(rp, belt);
   bool planner_on = false;
   tracking::EyeInHandPolicy policy(eih_.policy);
-  Eigen::Vector3d offset = Eigen::Vector3d::Constant(NAN);  // blob point → part origin (first sighting)
   std::vector<double> yaw_corrections;
   Eigen::Matrix3d R_c = Eigen::Matrix3d::Identity();
   Eigen::Vector3d view_offset = Eigen::Vector3d::Constant(1e3);  // follow pose − part origin (none yet)
@@ -272,9 +293,16 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           tracking::locate_from_webcam(blob, K, T_base_flange, T_flange_webcam, belt.surface_z, part_height, tf, d) ==
               tracking::WebcamStatus::kOk) {
         ++io.frames;
-        if (!offset.allFinite()) {
-          offset = sf.p - d.p_base;  // registration: where the blob's point sits on the part
-        } else {
+        // where the blob's point sits on the part: the part's mesh as the webcam sees it at the
+        // predicted pose (its silhouette's centroid on the same plane); the vector to the origin
+        // does not depend on the prediction's error, only on the view
+        Eigen::Vector2d c_px;
+        Eigen::Vector3d p_blob;
+        Eigen::Vector3d offset = Eigen::Vector3d::Constant(NAN);
+        if (silhouette_centroid(K, T_webcam_base, T_bp_f, inside, c_px) &&
+            tracking::intersect_plane(K, T_base_webcam, c_px.x(), c_px.y(), top_z, p_blob))
+          offset = sf.p - p_blob;
+        if (offset.allFinite()) {
           const Eigen::Vector3d z = d.p_base + offset;
           if (policy.update_due(tf) && policy.offer(tf, (z - sf.p).norm()) &&
               kf.update_position(tf, z, eih_.sigma_webcam_m) == tracking::KalmanStatus::kFused) {
@@ -445,6 +473,28 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     last_grasp_valid_ = true;
   }
   return io;
+}
+
+bool EyeInHandCell::silhouette_centroid(const tracking::CameraIntrinsics& K, const Pose& T_webcam_base, const Pose& T_base_part,
+                                        const cv::Rect& roi, Eigen::Vector2d& centroid_px) {
+  if (!part_mesh_ || roi.area() <= 0) return false;
+  silhouette_.create(roi.height, roi.width, CV_8UC1);
+  silhouette_.setTo(0);
+  const Pose T = T_webcam_base * T_base_part;
+  cv::Point tri[3];
+  for (const auto& f : part_mesh_->triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d pc = T * part_mesh_->vertices[static_cast<std::size_t>(f[k])].cast<double>();
+      if (pc.z() < 0.02) return false;
+      const Eigen::Vector2d uv = K.project(pc);
+      tri[k] = cv::Point(static_cast<int>(std::lround(uv.x())) - roi.x, static_cast<int>(std::lround(uv.y())) - roi.y);
+    }
+    cv::fillConvexPoly(silhouette_, tri, 3, cv::Scalar(255));
+  }
+  const cv::Moments m = cv::moments(silhouette_, true);
+  if (m.m00 <= 0) return false;
+  centroid_px = {m.m10 / m.m00 + roi.x, m.m01 / m.m00 + roi.y};
+  return true;
 }
 
 void EyeInHandCell::check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out, RunSummary& summary) {

@@ -7,9 +7,10 @@
 /// - segmentation of the part against the belt in a region of interest around where the part's
 ///   mesh projects (§2.2), its position from the blob centroid on the plane of its top surface
 ///   through T_base_flange·T_flange_webcam (the flange pose at the frame's capture time), fused
-///   into a belt Kalman filter started at the recognized position and carried by the encoder;
-///   the first sighting registers the blob-to-origin offset, then at least three tracking
-///   updates (EyeInHandPolicy, "three times on tracking") before the descent;
+///   into a belt Kalman filter started at the recognized position and carried by the encoder
+///   (the blob's point on the part from the mesh's silhouette at the predicted pose); at least
+///   three tracking updates (EyeInHandPolicy, "three times on tracking") before the descent; a
+///   part whose window is too short for them is let pass before the arm moves;
 /// - moving calibration (§6.3.1): the Hough conveyor edge in the upper image gives the belt
 ///   direction; its yaw against the belt direction of the cell file is the calibration rotation
 ///   R_c (the mean of the edges seen), applied to the grasp while the arm follows (the gripper's
@@ -45,6 +46,9 @@ struct EyeInHandConfig {
                                       ///< error of issue #8 with margin
   double view_tol_m = 0.03;  ///< webcam updates once the tool is this close (horizontally) to
                              ///< the point above the part [m]; assumed: the part fills the ROI
+  double grasp_time_s = 1.5;  ///< from the last update to the close [s]: the approach from the
+                              ///< follow pose and the descent (measured ~1.0-1.4 s at 0.05-0.10
+                              ///< m/s); with the updates it bounds the window a part needs
   std::string frame_dir;     ///< "" or a folder: every tracking frame with its ROI (diagnostics)
 };
 
@@ -59,11 +63,18 @@ class EyeInHandCell : public TrackingCell {
   void check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out, RunSummary& summary) override;
 
  private:
+  /// Centroid [px] of the part's mesh silhouette at T_base_part as the webcam sees it, rendered
+  /// into `roi`. False when a vertex is behind the camera or nothing falls inside.
+  bool silhouette_centroid(const tracking::CameraIntrinsics& K, const Pose& T_webcam_base, const Pose& T_base_part,
+                           const cv::Rect& roi, Eigen::Vector2d& centroid_px);
+
   EyeInHandConfig eih_;
   tracking::WebcamSegmenter webcam_seg_;
   tracking::BeltEdgeDetector edge_;
   hal::RgbFrame webcam_frame_;
   std::vector<Eigen::Vector3d> part_points_;  // mesh vertices of the part tracked, part frame
+  const perception::TriangleMesh* part_mesh_ = nullptr;  // its mesh (the model database's)
+  cv::Mat silhouette_;
   PostPickContext last_grasp_;                // the grasp of the last interception (for the check)
   bool last_grasp_valid_ = false;
   int frames_written_ = 0;
