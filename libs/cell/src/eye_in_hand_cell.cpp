@@ -10,7 +10,9 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <array>
 #include <filesystem>
+#include <optional>
 
 #include "trackpick/cell/grasp_check.hpp"
 #include "trackpick/common/error.hpp"
@@ -204,10 +206,37 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       (void)cam.deactivate();
       return io;
     }
-    control::CartesianMove mv(control::JointMotionLimits::from_model(backend_.model()));
-    const std::uint64_t finished0 = core.skills_finished();
-    if (!mv.set_target(T_view, pick_place_.config().speed_factor) || !core.start(mv)) {
-      io.failure = std::string("to the part: ") + (*mv.error() ? mv.error() : "refused");
+    // the line's own duration (planned at its start) refines the lead: restarted once to the
+    // follow pose where the part will be then, from where the tool is (it barely moved)
+    std::array<std::optional<control::CartesianMove>, 2> moves;
+    std::uint64_t finished0 = 0;
+    control::CartesianMove* last = nullptr;
+    for (std::size_t k = 0; k < moves.size(); ++k) {
+      auto& mv = moves[k].emplace(control::JointMotionLimits::from_model(backend_.model()));
+      finished0 = core.skills_finished();
+      const double t_k = backend_.time_s();
+      if (!mv.set_target(T_view, pick_place_.config().speed_factor) || !core.start(mv)) {
+        io.failure = std::string("to the part: ") + (*mv.error() ? mv.error() : "refused");
+        conv.stop();
+        (void)cam.deactivate();
+        return io;
+      }
+      backend_.advance(0.002);
+      feed_encoder(backend_.time_s());
+      finished0 = core.skills_finished();  // a preempted first line counts as finished
+      last = &mv;
+      const double arrive = t_k + mv.duration();
+      if (k + 1 == moves.size() || std::abs(arrive - (t_start + lead)) * v_belt < 0.005) break;
+      lead = arrive - t_start;
+      const Eigen::Vector3d p = T_base_part.translation() + lead * v_belt * belt.direction;
+      T_view = view_pose(part_pose(q_part, p) * T_part_tool, p);
+    }
+    if (belt.s_of(T_base_part.translation()) + lead * v_belt + v_belt * t_after > s_exit - rp.exit_margin_m) {
+      core.request_stop();  // the line is longer than first thought: the part would be gone
+      for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
+      io.failure = fmt::format("missed: the window is too short for the webcam tracking (over the part after {:.1f} s)", lead);
+      io.duration_s = backend_.time_s() - t_start;
+      conv.stop();
       (void)cam.deactivate();
       return io;
     }
@@ -227,7 +256,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       }
     }
     if (st != control::SkillStatus::done) {
-      io.failure = std::string("to the part: ") + (*mv.error() ? mv.error() : "did not finish") +
+      io.failure = std::string("to the part: ") + (*last->error() ? last->error() : "did not finish") +
                    fmt::format(" (status {}, after {:.2f} s)", static_cast<int>(st), backend_.time_s() - t_start);
       (void)cam.deactivate();
       return io;
@@ -304,6 +333,10 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           offset = sf.p - p_blob;
         if (offset.allFinite()) {
           const Eigen::Vector3d z = d.p_base + offset;
+          if (config_.base.verbose)
+            spdlog::info("  webcam {:.3f} s: innovation ({:+.1f}, {:+.1f}, {:+.1f}) mm, blob {:.0f} px (mesh {:.0f}, {:.0f} / blob {:.0f}, {:.0f})",
+                         tf - t_start, 1e3 * (z - sf.p).x(), 1e3 * (z - sf.p).y(), 1e3 * (z - sf.p).z(), blob.area_px, c_px.x(),
+                         c_px.y(), blob.centroid_px.x(), blob.centroid_px.y());
           if (policy.update_due(tf) && policy.offer(tf, (z - sf.p).norm()) &&
               kf.update_position(tf, z, eih_.sigma_webcam_m) == tracking::KalmanStatus::kFused) {
             ++io.webcam_updates;
@@ -390,7 +423,11 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     tracking::InterceptStatus status = tracking::InterceptStatus::kTracking;
     if (!planner_on) {
       const bool ready = policy.grasp_allowed();
-      const bool late = s_part > s_exit - rp.exit_margin_m;
+      // too late once the updates still due and the grasp would end past the window (never
+      // chase the part towards the end of the reach)
+      const int due = std::max(0, eih_.policy.min_updates - policy.updates());
+      const bool late =
+          s_part + v_belt * (due * eih_.policy.min_interval_s + eih_.grasp_time_s) > s_exit - rp.exit_margin_m;
       if (ready || late) {
         // the grasp as the planner meets it: T_part_tool re-oriented by R_c about the tool point
         Pose T_pt = T_part_tool;
@@ -400,7 +437,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         (void)cam.deactivate();
         if (!ready) {
           planner.abort();
-          io.failure = fmt::format("missed: {} of {} webcam updates before the end of the window", policy.updates(),
+          io.failure = fmt::format("missed: {} of {} webcam updates when the window ran out", policy.updates(),
                                    eih_.policy.min_updates);
         }
       } else {
