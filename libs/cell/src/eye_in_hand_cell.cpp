@@ -29,6 +29,9 @@ constexpr double kGripperTimeout = 4.0;  // as the static sequence (pick_place.c
 constexpr double kRetreatTimeout = 3.0;  // retreat straight up: well under a second (assumed)
 constexpr std::size_t kMaxPartPoints = 400;  // mesh vertices projected for the ROI
 constexpr int kMaxFramesWritten = 300;       // diagnostics
+// joint 6: its ±100° caps the tool-down height over the belt (data/cell.yaml), the joint the
+// tracking skill's catch-up drives into its limit when the follow pose is high
+constexpr int kTiltJoint = 5;
 
 control::TrackTargetMsg track_msg(const tracking::MotionTarget& m, double t) {
   control::TrackTargetMsg msg;
@@ -121,9 +124,10 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   // the follow pose over the part at `p` (origin) with the calibration rotation: the grasp raised
   // by the hover height, shifted so that the webcam's optical axis meets the part's centre (the
   // webcam sits beside the palm: over the grasp the part would show at the lower image border)
+  double follow_h = config_.hover_height_m;  // lowered below where the wrist nears its limit
   auto view_pose = [&](const Pose& T_cmd, const Eigen::Vector3d& p) {
     Pose T = T_cmd;
-    T.translation().z() += config_.hover_height_m;
+    T.translation().z() += follow_h;
     Eigen::Vector3d hit;
     if (tracking::intersect_plane(K, T * T_tool_flange * T_flange_webcam, K.cx, K.cy, top_z, hit)) {
       const Pose T_bp = part_pose(q_part, p);
@@ -179,13 +183,15 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   // the wrist into its limit)
   {
     const Eigen::Vector3d p_tool = tool_state().T_base_tool.translation();
-    Pose T_view = view_pose(T_grasp, T_base_part.translation());
+    Pose T_view = view_pose(T_grasp, T_base_part.translation()), T_view_grasp = T_grasp;
+    Eigen::Vector3d p_view = T_base_part.translation();
     double lead = 0;
     for (int i = 0; i < 2; ++i) {
       lead = tracking::rest_to_rest_time((T_view.translation() - p_tool).norm(), config_.rendezvous.limits.v_max_mps / 3,
                                          config_.rendezvous.limits.a_max_mps2 / 2);
-      const Eigen::Vector3d p = T_base_part.translation() + lead * v_belt * belt.direction;
-      T_view = view_pose(part_pose(q_part, p) * T_part_tool, p);
+      p_view = T_base_part.translation() + lead * v_belt * belt.direction;
+      T_view_grasp = part_pose(q_part, p_view) * T_part_tool;
+      T_view = view_pose(T_view_grasp, p_view);
     }
     // enough window left for the updates and the grasp, and the follow pose within reach; else
     // the arm does not move and the part passes
@@ -198,8 +204,28 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     if (s_arrive + v_belt * t_after > s_exit - rp.exit_margin_m) {
       io.failure = fmt::format("missed: the window is too short for the webcam tracking (over the part at s = {:.2f} m, "
                                "reachable up to {:.2f} m)", s_arrive, s_exit);
-    } else if (!solve_via_point(kin_, backend_.model(), T_view, q_now, q_view)) {
-      io.failure = "missed: the follow pose over the part is out of reach";
+    } else {
+      // the follow pose with a wide joint margin (the tracking skill's catch-up overshoots a
+      // joint near its limit: tool down high over the belt brings joint 6 to its ±100°), lower
+      // over the grasp where needed
+      // (the lowest reachable one when none keeps the margin)
+      bool ok = false;
+      double h_ok = -1;
+      control::JointVector q;
+      const auto& j6 = backend_.model().joints[kTiltJoint];
+      for (double h = config_.hover_height_m; h >= eih_.min_follow_height_m - 1e-9; h -= 0.01) {
+        follow_h = h;
+        if (!solve_via_point(kin_, backend_.model(), view_pose(T_view_grasp, p_view), q_now, q)) continue;
+        h_ok = h;
+        q_view = q;
+        if ((ok = q[kTiltJoint] <= j6.upper - eih_.follow_joint_margin_rad &&
+                  q[kTiltJoint] >= j6.lower + eih_.follow_joint_margin_rad))
+          break;
+      }
+      follow_h = h_ok;
+      T_view = view_pose(T_view_grasp, p_view);
+      if (h_ok < 0) io.failure = "missed: the follow pose over the part is out of reach";
+      rp.hover_height_m = follow_h;
     }
     if (!io.failure.empty()) {
       conv.stop();
@@ -261,7 +287,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       (void)cam.deactivate();
       return io;
     }
-    if (config_.base.verbose) spdlog::info("  over the part after {:.2f} s", backend_.time_s() - t_start);
+    if (config_.base.verbose)
+      spdlog::info("  over the part after {:.2f} s, follow height {:.3f} m, joint 6 {:.3f} rad (IK {:.3f})", backend_.time_s() - t_start,
+                   follow_h, core.state().q[5], q_view[5]);
   }
   control::ToolMotionLimits tool_limits;
   tool_limits.v_max = config_.rendezvous.limits.v_max_mps;
@@ -284,7 +312,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   Pose T_close_part = T_base_part, T_close_cmd = T_grasp;
   tracking::MotionTarget target;
   target.pose = T_grasp;
-  target.pose.translation().z() += config_.hover_height_m;
+  target.pose.translation().z() += follow_h;
 
   // one webcam frame: segment the part in the ROI of its projected mesh, locate it, offer the
   // update; the Hough belt edge in the upper image → R_c

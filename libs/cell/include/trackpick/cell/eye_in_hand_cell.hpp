@@ -49,6 +49,12 @@ struct EyeInHandConfig {
   double grasp_time_s = 1.5;  ///< from the last update to the close [s]: the approach from the
                               ///< follow pose and the descent (measured ~1.0-1.4 s at 0.05-0.10
                               ///< m/s); with the updates it bounds the window a part needs
+  double follow_joint_margin_rad = 0.15;  ///< the follow pose keeps joint 6 (the tool-down
+                                         ///< height's limit) this far inside its limits [rad];
+                                         ///< assumed: the catch-up from rest
+                                         ///< took joint 6 0.14 rad further at 0.125 m/s
+  double min_follow_height_m = 0.03;     ///< the follow height above the grasp is lowered from
+                                         ///< the cell's hover height down to this for that [m]
   std::string frame_dir;     ///< "" or a folder: every tracking frame with its ROI (diagnostics)
 };
 
