@@ -16,7 +16,8 @@
 ///   R_c (the mean of the edges seen), applied to the grasp while the arm follows (the gripper's
 ///   yaw follows the belt) and in the descent;
 /// - pose modification (§6.3.2): the commanded grasp P(t+1) = R_c·R_t·P(t) + ΔP with the aim-off
-///   ΔP = V_c·Δt from the last webcam update to the command time (tracking::next_command);
+///   ΔP = V_c·Δt from the filter's last update (webcam position or encoder speed) to the
+///   command time (tracking::next_command), on the grasp revised by the revision database;
 /// - the descent, close and lift through the rendezvous planner and the TrackTarget skill, the
 ///   gripper closed beside it (as the eye-to-hand cell); the belt stops, the grasp check looks at
 ///   the held part (it records the revision, the offset and R_c of this grasp relative to the
