@@ -136,9 +136,16 @@ void StaticCell::restart_belt_and_clear_beam(RunSummary& summary) {
   (void)conv.set_speed(config_.belt_speed_mps);
   conv.start();
   const double t0 = backend_.time_s();
-  // wait until the beam is clear (the picked part left it, or a passed part rode through)
+  // wait until the beam is clear (the picked part left it, or a passed part rode through); the
+  // edges queued until then belong to the part just handled (lifted, put back for a re-grasp,
+  // lifted again), never to a new arrival
   while (backend_.time_s() - t0 < config_.beam_clear_timeout_s) {
-    if (!conv.status().beam_blocked) return;
+    if (!conv.status().beam_blocked) {
+      hal::LightEdge edge;
+      while (conv.pop_edge(edge)) {
+      }
+      return;
+    }
     backend_.advance(0.01);
   }
   ++summary.failures["beam stays blocked after restart"];
