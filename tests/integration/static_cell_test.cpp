@@ -1,7 +1,7 @@
 // The static cell end to end on the simulated cell (issue #7): parts of the three types in random
 // order and yaw are recognized and placed on their platforms without collision or safety stop;
-// an interrupted run leaves a valid summary; bad options are refused. (The issue's 10-part
-// acceptance run is `trackpick run --parts 10`; its figures are in the README.)
+// an interrupted run leaves a valid summary; bad options are refused. (The 50-part benchmark run
+// is `trackpick run --parts 50 --seed 1`; its figures are in the README.)
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -24,9 +24,11 @@ std::filesystem::path out_dir(const std::string& name) {
   return d;
 }
 
-TEST(StaticCell, ThreePartsOfThreeTypesArePlacedOnTheirPlatformsWithoutCollisionOrSafetyStop) {
+// issue #7's acceptance: 10 parts of the three types in random order and yaw -> >= 9 placed on the
+// right platform, no collision, no safety stop
+TEST(StaticCell, TenPartsOfThreeTypesArePlacedOnTheirPlatformsWithoutCollisionOrSafetyStop) {
   RunOptions o;
-  o.parts = 3;
+  o.parts = 10;
   o.seed = trackpick::test::test_seed(1);
   o.out_dir = out_dir("ten").string();
   o.report = true;
@@ -35,8 +37,8 @@ TEST(StaticCell, ThreePartsOfThreeTypesArePlacedOnTheirPlatformsWithoutCollision
   std::set<std::string> types;
   for (const auto& p : s.parts) types.insert(p.true_type);
   EXPECT_EQ(types.size(), 3u) << "the feeder must bring all three types";
-  EXPECT_EQ(static_cast<int>(s.parts.size()), 3);
-  EXPECT_GE(s.parts_placed_correct, 2);
+  EXPECT_EQ(static_cast<int>(s.parts.size()), 10);
+  EXPECT_GE(s.parts_placed_correct, 9);
   EXPECT_EQ(s.collisions, 0);
   EXPECT_EQ(s.safety_stops, 0);
   EXPECT_EQ(s.parts_placed_wrong, 0);
