@@ -45,21 +45,6 @@ hal::GripperMode to_hal(g::GraspMode m) {
   return hal::GripperMode::kBasic;
 }
 
-// the operation database's grasps of the cell's part types: the ones the arm performs
-std::vector<sim::SceneGrasp> scene_grasps(const g::OperationDb& db) {
-  std::vector<sim::SceneGrasp> out;
-  for (const g::Grasp& gr : db.grasps()) {
-    sim::SceneGrasp s;
-    s.part_type = gr.part;
-    s.stable_pose = gr.stable_pose;
-    s.T_part_tool = gr.T_part_tool;
-    s.mode = to_hal(gr.mode);
-    s.symmetry_order = gr.symmetry_order;
-    out.push_back(std::move(s));
-  }
-  return out;
-}
-
 class SimGraspRenderer final : public g::GraspImageRenderer {
  public:
   SimGraspRenderer(const sim::CellConfig& c, const std::string& grasps_file)
@@ -207,6 +192,20 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
 };
 
 }  // namespace
+
+std::vector<sim::SceneGrasp> scene_grasps(const g::OperationDb& db) {
+  std::vector<sim::SceneGrasp> out;
+  for (const g::Grasp& gr : db.grasps()) {
+    sim::SceneGrasp s;
+    s.part_type = gr.part;
+    s.stable_pose = gr.stable_pose;
+    s.T_part_tool = gr.T_part_tool;
+    s.mode = to_hal(gr.mode);
+    s.symmetry_order = gr.symmetry_order;
+    out.push_back(std::move(s));
+  }
+  return out;
+}
 
 std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const sim::CellConfig& config,
                                                                    const std::string& grasps_file) {

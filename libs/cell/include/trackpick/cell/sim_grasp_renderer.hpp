@@ -6,8 +6,11 @@
 /// redone (at most kMaxAttempts), so every label matches the measured skew.
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/grasp/verifier_dataset.hpp"
+#include "trackpick/sim/grasp_scene.hpp"
 #include "trackpick/sim/cell_config.hpp"
 
 namespace trackpick::cell {
@@ -20,6 +23,8 @@ inline constexpr int kMaxGraspAttempts = 8;
 /// class per (part type, stable-pose class).
 std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(
     const sim::CellConfig& config, const std::string& grasps_file = {});
+/// The operation database's grasps as the grasp scene performs them (the gripper mode of each).
+std::vector<sim::SceneGrasp> scene_grasps(const grasp::OperationDb& db);
 /// The same from a cell file (empty: $TRACKPICK_DATA/cell.yaml).
 std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const std::string& config_path);
 /// Registers make_sim_grasp_renderer as grasp renderer "sim".
