@@ -16,6 +16,7 @@
 #include "trackpick/perception/calibration.hpp"
 #include "trackpick/perception/evaluation.hpp"
 #include "trackpick/perception/image_io.hpp"
+#include "trackpick/perception/snapshot.hpp"
 #include "trackpick/perception/overlay.hpp"
 #include "trackpick/perception/model_db.hpp"
 #include "trackpick/perception/recognizer.hpp"
@@ -124,16 +125,16 @@ void run_recognize(const RecognizeArgs& a) {
   } else {
     if (a.snapshot.empty()) throw trackpick::Error("recognize: give --snapshot DIR or --sim");
     dir = fs::path(a.snapshot);
-    const std::string cam_path = fs::exists(dir / "camera.yaml") ? (dir / "camera.yaml").string() : (dir / "kinect.yaml").string();
-    if (!fs::exists(cam_path)) throw trackpick::Error(a.snapshot + ": no camera.yaml (intrinsics, T_base_camera)");
-    const tp::CameraFile cam = tp::load_camera_file(cam_path);
-    frame.depth = tp::read_depth_png_mm((dir / "kinect_depth.png").string());
-    if (fs::exists(dir / "kinect_rgb.png")) frame.rgb = tp::read_rgb((dir / "kinect_rgb.png").string());
-    frame.intrinsics = cam.intrinsics;
-    frame.T_base_camera = cam.T_base_camera;
-    if (cam.has_working_area) {
-      cfg.area_min = cam.area_min;
-      cfg.area_max = cam.area_max;
+    const tp::Snapshot snap = tp::read_snapshot(a.snapshot);
+    frame = snap.frame;
+    if (snap.has_working_area) {
+      cfg.area_min = snap.area_min;
+      cfg.area_max = snap.area_max;
+    }
+    for (const auto& p : snap.truth) {
+      const Eigen::Vector3d t = p.T_base_part.translation(), r = trackpick::rotation_vector(p.T_base_part.linear());
+      std::printf("truth  %-16s stable pose %d p = (%.4f, %.4f, %.4f) m rotvec = (%.4f, %.4f, %.4f) rad\n", p.type.c_str(),
+                  p.stable_pose_id, t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
     }
   }
   cfg.belt_prior = !a.no_belt_prior;
@@ -294,23 +295,19 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
       tp::SyntheticSceneSource source(tp::scene_models(args->models, tp::parse_units(args->units)), sc, args->seed);
       const tp::LabelledScene s = source.scene(0);
       const std::filesystem::path dir(args->json);
-      std::filesystem::create_directories(dir);
-      tp::write_depth_png_mm((dir / "kinect_depth.png").string(), s.frame.depth);
-      tp::CameraFile cam;
-      cam.intrinsics = s.frame.intrinsics;
-      cam.T_base_camera = s.frame.T_base_camera;
+      tp::Snapshot snap;
+      snap.frame = s.frame;
       const tp::RecognizerConfig rc;
-      cam.has_working_area = true;
-      cam.area_min = rc.area_min;
-      cam.area_max = rc.area_max;
-      tp::save_camera_file((dir / "camera.yaml").string(), cam);
-      std::ofstream truth(dir / "truth.txt");
+      snap.has_working_area = true;
+      snap.area_min = rc.area_min;
+      snap.area_max = rc.area_max;
+      snap.truth = s.parts;
       for (const auto& p : s.parts) {
         const Eigen::Vector3d t = p.T_base_part.translation(), r = trackpick::rotation_vector(p.T_base_part.linear());
-        truth << p.type << " stable_pose " << p.stable_pose_id << " p " << t.transpose() << " rotvec " << r.transpose() << "\n";
         std::printf("placed %-16s stable pose %d p = (%.4f, %.4f, %.4f) m rotvec = (%.4f, %.4f, %.4f)\n", p.type.c_str(),
                     p.stable_pose_id, t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
       }
+      tp::write_snapshot(dir.string(), snap);
       std::printf("wrote %s (synthetic: kinect_depth.png, camera.yaml, truth.txt)\n", dir.string().c_str());
     });
   }

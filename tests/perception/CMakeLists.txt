@@ -3,3 +3,4 @@ trackpick_test(perception_geometry_test SOURCES mesh_test.cpp raster_test.cpp st
 trackpick_test(perception_db_test SOURCES model_db_test.cpp DEPS trackpick::perception TIMEOUT 240)
 trackpick_test(perception_recognizer_test SOURCES recognizer_test.cpp DEPS trackpick::perception TIMEOUT 300)
 trackpick_test(perception_calibration_test SOURCES calibration_test.cpp DEPS trackpick::perception TIMEOUT 240)
+trackpick_test(perception_snapshot_test SOURCES snapshot_test.cpp DEPS trackpick::perception TIMEOUT 60)

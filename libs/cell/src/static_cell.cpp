@@ -10,8 +10,8 @@
 #include <limits>
 
 #include "trackpick/cell/grasp_check.hpp"
-#include "trackpick/perception/image_io.hpp"
 #include "trackpick/perception/hal_frame.hpp"
+#include "trackpick/perception/snapshot.hpp"
 #include "trackpick/perception/stable_poses.hpp"
 
 namespace trackpick::cell {
@@ -89,25 +89,21 @@ void StaticCell::save_unknown_frame(const PartRecord& rec) const {
   namespace fs = std::filesystem;
   const fs::path dir = fs::path(config_.unknown_frames_dir) / fmt::format("part{}_look{}", rec.index, rec.recognition_attempts);
   try {
-    fs::create_directories(dir);
-    perception::write_depth_png_mm((dir / "kinect_depth.png").string(), last_frame_.depth);
-    if (!last_frame_.rgb.rgb.empty()) perception::write_rgb((dir / "kinect_rgb.png").string(), last_frame_.rgb);
-    perception::CameraFile cam;
-    cam.intrinsics = last_frame_.intrinsics;
-    cam.T_base_camera = last_frame_.T_base_camera;
-    cam.has_working_area = true;
-    cam.area_min = recognizer_.config().area_min;
-    cam.area_max = recognizer_.config().area_max;
-    perception::save_camera_file((dir / "camera.yaml").string(), cam);
-    if (const GroundTruth* gt = backend_.ground_truth()) {  // the sim knows what lay there
-      std::ofstream f(dir / "truth.txt");
-      for (const TruePart& tp : gt->parts()) {
-        if (tp.phase != TruePart::Phase::on_belt) continue;
-        const Eigen::Vector3d t = tp.T_base_part.translation(), r = rotation_vector(tp.T_base_part.linear());
-        f << fmt::format("{} stable pose {} p = ({:.4f}, {:.4f}, {:.4f}) m rotvec = ({:.4f}, {:.4f}, {:.4f}) rad\n", tp.type,
-                         tp.stable_pose, t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
-      }
-    }
+    perception::Snapshot snap;
+    snap.frame = last_frame_;
+    snap.has_working_area = true;
+    snap.area_min = recognizer_.config().area_min;
+    snap.area_max = recognizer_.config().area_max;
+    if (const GroundTruth* gt = backend_.ground_truth())  // the sim knows what lay there
+      for (const TruePart& tp : gt->parts())
+        if (tp.phase == TruePart::Phase::on_belt) {
+          perception::PlacedPart p;
+          p.type = tp.type;
+          p.stable_pose_id = tp.stable_pose;
+          p.T_base_part = tp.T_base_part;
+          snap.truth.push_back(std::move(p));
+        }
+    perception::write_snapshot(dir.string(), snap);
   } catch (const std::exception& e) {
     // a diagnostic: the run goes on without it, and says so
     spdlog::warn("part {}: could not save the unknown frame to {}: {}", rec.index, dir.string(), e.what());
