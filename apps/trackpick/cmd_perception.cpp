@@ -26,6 +26,13 @@ namespace tp = trackpick::perception;
 
 namespace {
 
+// one placed part, as `recognize` and `synth-snapshot` print it
+void print_part(const char* label, const tp::PlacedPart& p) {
+  const Eigen::Vector3d t = p.T_base_part.translation(), r = trackpick::rotation_vector(p.T_base_part.linear());
+  std::printf("%-6s %-16s stable pose %d p = (%.4f, %.4f, %.4f) m rotvec = (%.4f, %.4f, %.4f) rad\n", label,
+              p.type.c_str(), p.stable_pose_id, t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
+}
+
 // one-line progress bar on stderr
 void progress_bar(std::size_t done, std::size_t total, const std::string& label) {
   const int width = 30;
@@ -114,11 +121,7 @@ void run_recognize(const RecognizeArgs& a) {
     sc.max_parts = std::max(a.min_parts, a.max_parts);
     trackpick::app::SimSceneSource source(db.models, sc, a.seed);
     const tp::LabelledScene s = source.scene(a.index);
-    for (const auto& p : s.parts) {
-      const Eigen::Vector3d t = p.T_base_part.translation(), r = trackpick::rotation_vector(p.T_base_part.linear());
-      std::printf("placed %-16s stable pose %d p = (%.4f, %.4f, %.4f) m rotvec = (%.4f, %.4f, %.4f) rad\n", p.type.c_str(),
-                  p.stable_pose_id, t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
-    }
+    for (const auto& p : s.parts) print_part("placed", p);
     frame = s.frame;
     cfg = source.recognizer_config();
     dir = fs::current_path();
@@ -131,11 +134,7 @@ void run_recognize(const RecognizeArgs& a) {
       cfg.area_min = snap.area_min;
       cfg.area_max = snap.area_max;
     }
-    for (const auto& p : snap.truth) {
-      const Eigen::Vector3d t = p.T_base_part.translation(), r = trackpick::rotation_vector(p.T_base_part.linear());
-      std::printf("truth  %-16s stable pose %d p = (%.4f, %.4f, %.4f) m rotvec = (%.4f, %.4f, %.4f) rad\n", p.type.c_str(),
-                  p.stable_pose_id, t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
-    }
+    for (const auto& p : snap.truth) print_part("truth", p);
   }
   cfg.belt_prior = !a.no_belt_prior;
   tp::Recognizer rec(db, cfg);
@@ -302,11 +301,7 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
       snap.area_min = rc.area_min;
       snap.area_max = rc.area_max;
       snap.truth = s.parts;
-      for (const auto& p : s.parts) {
-        const Eigen::Vector3d t = p.T_base_part.translation(), r = trackpick::rotation_vector(p.T_base_part.linear());
-        std::printf("placed %-16s stable pose %d p = (%.4f, %.4f, %.4f) m rotvec = (%.4f, %.4f, %.4f)\n", p.type.c_str(),
-                    p.stable_pose_id, t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
-      }
+      for (const auto& p : s.parts) print_part("placed", p);
       tp::write_snapshot(dir.string(), snap);
       std::printf("wrote %s (synthetic: kinect_depth.png, camera.yaml, truth.txt)\n", dir.string().c_str());
     });
