@@ -481,15 +481,19 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
   return out;
 }
 
-double PickPlace::min_opening(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
-  if (!choice.grasp) return 0.0;
+const std::vector<Eigen::Vector3d>* PickPlace::part_mesh(const std::string& type) const {
   const auto it = std::find_if(part_vertices_.begin(), part_vertices_.end(), [&](const auto& e) { return e.first == type; });
-  if (it == part_vertices_.end()) return 0.0;
+  return it == part_vertices_.end() ? nullptr : &it->second;
+}
+
+double PickPlace::min_opening(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
+  const std::vector<Eigen::Vector3d>* mesh = part_mesh(type);
+  if (!choice.grasp || !mesh) return 0.0;
   const int axis = choice.grasp->mode == grasp::GraspMode::scissor ? 1 : 0;  // the closing axis of the tool
   const Pose T_tool_part = choice.T_tool.inverse() * T_base_part;
   const double band = cell_.gripper.pad_length_m / 2 + config_.part_clearance_m;  // below the pads' lower end: free
   double half = 0.0;
-  for (const Eigen::Vector3d& v : it->second) {
+  for (const Eigen::Vector3d& v : *mesh) {
     const Eigen::Vector3d p = T_tool_part * v;
     if (p.z() <= band) half = std::max(half, std::abs(p[axis]));
   }
@@ -497,12 +501,11 @@ double PickPlace::min_opening(const std::string& type, const grasp::GraspChoice&
 }
 
 double PickPlace::pad_contact(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
-  if (!choice.grasp) return 0.0;
-  const auto it = std::find_if(part_vertices_.begin(), part_vertices_.end(), [&](const auto& e) { return e.first == type; });
-  if (it == part_vertices_.end() || it->second.empty()) return 0.0;
+  const std::vector<Eigen::Vector3d>* mesh = part_mesh(type);
+  if (!choice.grasp || !mesh || mesh->empty()) return 0.0;
   const Pose T_tool_part = choice.T_tool.inverse() * T_base_part;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (const Eigen::Vector3d& v : it->second) {
+  for (const Eigen::Vector3d& v : *mesh) {
     const double z = (T_tool_part * v).z();
     lo = std::min(lo, z);
     hi = std::max(hi, z);
@@ -553,14 +556,18 @@ grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& 
   const int raises = static_cast<int>(std::floor(config_.max_grasp_raise_m / step_m + 1e-9));
   for (int k = 0; k <= raises; ++k) {
     const double raise = k * step_m;
+    std::vector<grasp::GraspChoice> raised;  // the equivalents this much higher with the pads on the part
+    for (const grasp::GraspChoice& c0 : eq) {
+      grasp::GraspChoice c = c0;
+      if (raise > 0) {
+        c.T_tool = c0.T_tool * Eigen::Translation3d(0, 0, -raise);  // back along the approach axis
+        c.T_pre = c0.T_pre * Eigen::Translation3d(0, 0, -raise);
+        if (pad_contact(type, c, T_base_part) < config_.min_pad_contact) continue;
+      }
+      raised.push_back(c);
+    }
     for (const bool narrow : {false, true}) {
-      for (const grasp::GraspChoice& c0 : eq) {
-        grasp::GraspChoice c = c0;
-        if (raise > 0) {
-          c.T_tool = c0.T_tool * Eigen::Translation3d(0, 0, -raise);  // back along the approach axis
-          c.T_pre = c0.T_pre * Eigen::Translation3d(0, 0, -raise);
-          if (pad_contact(type, c, T_base_part) < config_.min_pad_contact) continue;
-        }
+      for (const grasp::GraspChoice& c : raised) {
         const double lo = narrow ? std::max(min_opening(type, c, T_base_part), hal::kGripperMinWidthM) : taught;
         for (double w = narrow ? taught - 0.005 : taught; w >= lo - 1e-9; w -= 0.005) {
           if (!fingers_clear_of_rails(c, w)) continue;

@@ -203,6 +203,8 @@ class PickPlace {
   /// The fraction of the pads' length along the approach axis that the part of `type` at
   /// `T_base_part` spans in `choice` (its mesh extent; 0 when the mesh is unknown).
   double pad_contact(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
+  /// The mesh vertices of `type` in its part frame (nullptr when the type's mesh is unknown).
+  const std::vector<Eigen::Vector3d>* part_mesh(const std::string& type) const;
   /// Release and pre-release poses of a place, found before the pick.
   struct PlacePlan {
     Pose T_place = Pose::Identity();
