@@ -63,6 +63,10 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
   run->add_option("--grasp-yaw-error-deg", opt.grasp_yaw_error_deg,
                   "fault injection: each grasp closes turned by a uniform error in +-DEG about the tool axis")
       ->check(CLI::Range(0.0, 45.0));
+  run->add_option("--max-yaw-correction-deg", opt.max_yaw_correction_deg,
+                  "a skewed grasp estimated within DEG is turned out at the place pose, beyond it re-grasped (0: always re-grasp)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 45.0));
   run->callback([] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
     const bool tty = ::isatty(STDERR_FILENO) != 0;

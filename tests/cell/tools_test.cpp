@@ -12,6 +12,7 @@
 #include "trackpick/cell/motion_tools.hpp"
 #include "trackpick/cell/teach.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/robot/data_path.hpp"
 #include "trackpick/robot/model.hpp"
 
 namespace trackpick::cell {
@@ -84,6 +85,35 @@ TEST(CellTools, BadTargetsAreRefusedBeforeAnythingMoves) {
   EXPECT_NE(error_of([&] { move_pose(b, nan, PoseMotion::line, 1.0); }).find("not a number"), std::string::npos);
   // nothing moved
   EXPECT_LT((measured_q(b) - q0).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// A straight line is checked before it runs, the way the core follows it (warm-started IK at
+// small steps): a line that drives the wrist past its limit is refused naming the joint, a short
+// one inside the limits passes with its speed factor, and a NaN target is refused.
+TEST(CellTools, AStraightLineThatCrossesAJointLimitIsFoundBeforeItRuns) {
+  const robot::RobotModel model = robot::load_robot(robot::default_robot_path());
+  control::ArmKinematics kin(model);
+  control::JointVector q;
+  q << 0.2, 20 * kDeg, 0.0, 90 * kDeg, 0.0, 60 * kDeg, 0.3;
+  const double upper6 = model.joints[5].upper;
+  control::JointVector q_ok = q, q_far = q;
+  q_ok[5] = 66 * kDeg;
+  q_far[5] = upper6 - 0.5 * kDeg;  // inside the stop, inside the safety monitor's 1 deg: beyond the margin
+  const LineCheck ok = check_line(kin, model, q, kin.tool_at(q_ok), {}, 2 * kDeg);
+  EXPECT_TRUE(ok.reachable) << ok.why;
+  EXPECT_GT(ok.speed_factor, 0.0);
+  EXPECT_LE(ok.speed_factor, 1.0);
+  EXPECT_DOUBLE_EQ(ok.fraction, 1.0);
+  const LineCheck far = check_line(kin, model, q, kin.tool_at(q_far), {}, 2 * kDeg);
+  EXPECT_FALSE(far.reachable);
+  EXPECT_NE(far.why.find("joint 6"), std::string::npos) << far.why;
+  EXPECT_GT(far.fraction, 0.5);  // most of the way is fine: the end is not
+  EXPECT_LT(far.fraction, 1.0);
+  Pose nan = kin.tool_at(q);
+  nan.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  const LineCheck bad = check_line(kin, model, q, nan);
+  EXPECT_FALSE(bad.reachable);
+  EXPECT_NE(bad.why.find("not a number"), std::string::npos) << bad.why;
 }
 
 TEST(CellTools, TeachScriptErrorsNameTheLineAndTheField) {

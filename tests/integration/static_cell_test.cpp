@@ -8,6 +8,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <unistd.h>
 
@@ -78,6 +79,38 @@ TEST(StaticCell, AnInterruptedRunLeavesAValidSummaryOfWhatWasDone) {
   std::filesystem::remove_all(o.out_dir);
 }
 
+// The re-grasp path of issue #9 in the cell: grasps closed turned by up to 12 deg (fault
+// injection) and every skewed verdict re-grasped rather than turned out at the place pose
+// (--max-yaw-correction-deg 0). A re-grasped part is put back on the stopped belt, looked at and
+// grasped anew, and placed; its put-back breaks the light beam again, which must not register a
+// new part. (Seed 4 re-grasps its third part, a hexbar; another seed may re-grasp none.)
+TEST(StaticCell, ASkewedGraspIsPutBackGraspedAnewAndPlaced) {
+  RunOptions o;
+  o.parts = 3;
+  o.seed = 4;
+  o.grasp_yaw_error_deg = 12.0;
+  o.max_yaw_correction_deg = 0.0;
+  o.out_dir = out_dir("regrasp").string();
+  o.report = false;
+  const RunSummary s = run_cell(o, nullptr, {});
+  EXPECT_EQ(static_cast<int>(s.parts.size()), 3) << "one record per part fed: no phantom arrival";
+  int regrasped = 0;
+  for (const auto& p : s.parts) {
+    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.verification);
+    if (p.grasp_attempts < 2 || p.verification.find("skewed") == std::string::npos) continue;
+    ++regrasped;
+    EXPECT_EQ(p.outcome, PartOutcome::placed_correct) << p.failure;
+    // the last grasp was seen correct: the part was placed as planned, not turned
+    EXPECT_EQ(p.verification.substr(p.verification.rfind(", ") + 2).rfind("correct", 0), 0u);
+  }
+  EXPECT_GE(regrasped, 1) << "no part was re-grasped: the test does not exercise the path";
+  EXPECT_GE(s.grasp_retries, regrasped);
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_EQ(s.safety_stops, 0);
+  EXPECT_EQ(s.parts_placed_wrong, 0);
+  std::filesystem::remove_all(o.out_dir);
+}
+
 TEST(StaticCell, BadOptionsAreRefusedWithAClearMessage) {
   RunOptions o;
   o.out_dir = out_dir("bad").string();
@@ -89,6 +122,11 @@ TEST(StaticCell, BadOptionsAreRefusedWithAClearMessage) {
   o.parts = 0;
   EXPECT_THROW(validate_run_options(o), Error);
   o.parts = 3;
+  o.max_yaw_correction_deg = -1.0;
+  EXPECT_THROW(validate_run_options(o), Error);
+  o.max_yaw_correction_deg = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(validate_run_options(o), Error);
+  o.max_yaw_correction_deg = 30.0;
   o.config = "/no/such/cell.yaml";
   try {
     validate_run_options(o);

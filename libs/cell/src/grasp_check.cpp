@@ -198,6 +198,7 @@ std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend, const si
   }
   if (!o.verify_grasps) return nullptr;
   GraspCheckConfig gc;
+  gc.max_yaw_correction_deg = o.max_yaw_correction_deg;
   gc.revision_db_path = (std::filesystem::path(o.out_dir) / "revisions.json").string();
   if (o.webcam_frames) gc.frame_dir = (std::filesystem::path(o.out_dir) / "webcam").string();
   auto checker = std::make_unique<GraspChecker>(make_grasp_checker(backend, gc, o.verifier_model));

@@ -1,6 +1,8 @@
 #include "trackpick/cell/motion_tools.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -82,6 +84,66 @@ MoveReport move_joints(CellBackend& b, const control::JointVector& q_target, dou
   return r;
 }
 
+LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model, const control::JointVector& q_from,
+                     const Pose& T_to, const control::ToolMotionLimits& limits, double margin_rad) {
+  LineCheck r;
+  if (!T_to.matrix().allFinite() || !q_from.allFinite()) {
+    r.fraction = 0.0;
+    r.why = "the line's end or start is not a number";
+    return r;
+  }
+  const Pose T0 = kin.tool_at(q_from);
+  const Eigen::Vector3d p0 = T0.translation(), dp = T_to.translation() - p0;
+  const Eigen::AngleAxisd turn(T_to.linear() * T0.linear().transpose());
+  const double length = dp.norm(), angle = turn.angle();
+  const int n = std::max(2, static_cast<int>(std::ceil(std::max(length / 0.005, angle / kDeg))));
+  control::JointVector q = q_from;
+  double du_dt_max = std::numeric_limits<double>::infinity();  // path parameter rate the joints allow
+  for (int k = 1; k <= n; ++k) {
+    const double u = static_cast<double>(k) / n;
+    Pose T = Pose::Identity();
+    T.translation() = p0 + u * dp;
+    T.linear() = Eigen::AngleAxisd(u * angle, turn.axis()).toRotationMatrix() * T0.linear();
+    control::JointVector next;
+    const auto fail = [&](std::string why) {
+      r.fraction = static_cast<double>(k - 1) / n;
+      r.why = fmt::format("{} {:.0f} % of the way", why, 100.0 * u);
+      return r;
+    };
+    if (kin.solve(T, q, next) != control::IkOutcome::ok) return fail("has no IK solution");
+    for (int i = 0; i < control::kDof; ++i) {
+      const auto& j = model.joints[static_cast<std::size_t>(i)];
+      if (next[i] < j.lower + margin_rad || next[i] > j.upper - margin_rad)
+        return fail(fmt::format("brings joint {} to {:.1f} deg, beyond its limit [{:.0f}, {:.0f}] deg less {:.1f} deg,", i + 1,
+                                next[i] / kDeg, j.lower / kDeg, j.upper / kDeg, margin_rad / kDeg));
+      const double dq = std::abs(next[i] - q[i]);
+      if (dq > 10 * kDeg)  // a 5 mm / 1 deg step: another IK branch, not a motion
+        return fail(fmt::format("makes the IK jump {:.0f} deg on joint {}", dq / kDeg, i + 1));
+      if (dq > 1e-12) du_dt_max = std::min(du_dt_max, 0.9 * j.max_velocity / (dq * n));
+    }
+    q = next;
+  }
+  r.reachable = true;
+  // the peak rate of the path parameter u of the phase-synchronized line at speed factor s (s
+  // scales the speed, acceleration and jerk limits): min(s v / L, sqrt(s a / L)) for the
+  // translation (the jerk only lowers it) and likewise for the rotation; the slower of the two
+  // sets the pace. The largest s whose peak rate stays within du_dt_max:
+  if (std::isfinite(du_dt_max)) {
+    const double D = du_dt_max;
+    auto factor = [D](double extent, double v, double a) {
+      return extent > 0 ? std::max(D * extent / v, D * D * extent / a) : 0.0;
+    };
+    r.speed_factor = std::min(1.0, std::max(factor(length, limits.v_max, limits.a_max),
+                                            factor(angle, limits.w_max, limits.dw_max)));
+  }
+  if (r.speed_factor < 0.02) {  // through a singularity: the line would crawl
+    r.reachable = false;
+    r.why = fmt::format("passes so close to a singularity that the joints allow {:.1f} % of the line speed",
+                        100.0 * r.speed_factor);
+  }
+  return r;
+}
+
 MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, double speed, double timeout_s) {
   check_speed(speed);
   if (!T_target.matrix().allFinite()) throw Error("target pose is not a number");
@@ -99,29 +161,11 @@ MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, doubl
     if (!mv.set_target(q_goal, speed)) throw Error(std::string("joint move: ") + mv.error());
     r = run(b, mv, timeout_s);
   } else {
-    // the straight line must stay solvable: IK at 1 cm steps, warm-started like the core's
-    const Pose T0 = measured_tool(b.core());
-    const Eigen::AngleAxisd turn(T_target.linear() * T0.linear().transpose());
-    const double length = (p - T0.translation()).norm();
-    const int n = std::max(2, static_cast<int>(std::ceil(std::max(length / 0.01, turn.angle() / (2 * kDeg)))));
-    control::JointVector q = q_now;
-    for (int k = 1; k <= n; ++k) {
-      const double s = static_cast<double>(k) / n;
-      Pose T = Pose::Identity();
-      T.translation() = T0.translation() + s * (p - T0.translation());
-      T.linear() = Eigen::AngleAxisd(s * turn.angle(), turn.axis()).toRotationMatrix() * T0.linear();
-      control::JointVector next;
-      bool inside = kin.solve(T, q, next) == control::IkOutcome::ok;
-      for (int i = 0; inside && i < control::kDof; ++i) {
-        const auto& j = model.joints[static_cast<std::size_t>(i)];
-        inside = next[i] >= j.lower && next[i] <= j.upper && std::abs(next[i] - q[i]) < 20 * kDeg;
-      }
-      if (!inside)
-        throw Error(fmt::format("unreachable along a straight line: the line to ({:.3f}, {:.3f}, {:.3f}) m leaves the arm's reach "
-                                "{:.0f} % of the way (joint limits or a jump of the IK); try the joint-space motion",
-                                p.x(), p.y(), p.z(), 100.0 * s));
-      q = next;
-    }
+    const LineCheck lc = check_line(kin, model, q_now, T_target);
+    if (!lc.reachable)
+      throw Error(fmt::format("unreachable along a straight line to ({:.3f}, {:.3f}, {:.3f}) m: {}; try the joint-space motion",
+                              p.x(), p.y(), p.z(), lc.why));
+    speed = std::min(speed, lc.speed_factor);
     control::CartesianMove mv(control::JointMotionLimits::from_model(model));
     if (!mv.set_target(T_target, speed)) throw Error(std::string("cartesian move: ") + mv.error());
     r = run(b, mv, timeout_s);

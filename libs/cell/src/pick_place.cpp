@@ -1,5 +1,7 @@
 #include "trackpick/cell/pick_place.hpp"
 
+#include "trackpick/cell/motion_tools.hpp"
+
 #include "trackpick/cell/sim_backend.hpp"
 
 #include <algorithm>
@@ -206,6 +208,9 @@ PickPlace::PickPlace(CellBackend& backend, const grasp::OperationDb& db, Sequenc
 namespace {
 
 // runs the motions and gripper actions of one sequence, accumulating the outcome
+// the margin a checked line keeps from the joint limits: the safety monitor faults 1 deg before them
+constexpr double kLineLimitMargin = 1.5 * M_PI / 180.0;
+
 struct Runner {
   CellBackend& b;
   const SequenceConfig& cfg;
@@ -262,8 +267,17 @@ struct Runner {
   }
 
   bool line(const Pose& T, const char* what) {
-    control::CartesianMove mv(limits);
-    if (!mv.set_target(T, cfg.speed_factor)) {
+    // checked before it runs: out of the limits, an IK jump or a crawl past a singularity is an
+    // unreachable line, not a safety stop (CartesianMove checks the joint speeds at five points
+    // only: a wrist turned by a grasp's yaw ran joint 7 past its velocity limit between them)
+    const LineCheck lc = check_line(kin, b.model(), measured_q(b), T, {}, kLineLimitMargin);
+    if (!lc.reachable) {
+      out.failure = PickFailure::unreachable;
+      out.reason = std::string(what) + ": the straight line " + lc.why;
+      return false;
+    }
+    control::CartesianMove mv(limits);  // slowed where the joints need it anywhere on the line
+    if (!mv.set_target(T, std::min(cfg.speed_factor, lc.speed_factor))) {
       out.failure = PickFailure::unreachable;
       out.reason = std::string(what) + ": " + mv.error();
       return false;

@@ -35,6 +35,8 @@ void validate_run_options(const RunOptions& o) {
   (void)parse_strategy(o.strategy);
   if (!std::isfinite(o.belt_speed_mps) || o.belt_speed_mps < 0 || o.belt_speed_mps > 0.5)
     throw Error(fmt::format("--belt-speed {} out of range: (0, 0.5] m/s (the conveyor's limit), 0 = the cell file's", o.belt_speed_mps));
+  if (!(o.max_yaw_correction_deg >= 0 && o.max_yaw_correction_deg <= 45))
+    throw Error(fmt::format("--max-yaw-correction-deg {} out of range [0, 45] deg", o.max_yaw_correction_deg));
   if (o.parts < 1 || o.parts > 10000) throw Error(fmt::format("--parts {} out of range 1..10000", o.parts));
   if (o.out_dir.empty()) throw Error("--out: empty output folder");
   const fs::path out(o.out_dir);

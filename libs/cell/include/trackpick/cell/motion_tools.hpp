@@ -5,6 +5,8 @@
 #include <string>
 
 #include "trackpick/cell/backend.hpp"
+#include "trackpick/control/arm_kinematics.hpp"
+#include "trackpick/control/motion_skills.hpp"
 #include "trackpick/control/types.hpp"
 
 namespace trackpick::cell {
@@ -27,6 +29,21 @@ struct MoveReport {
   double peak_tool_speed_mps = 0;   ///< measured tool speed peak
   std::string faults;               ///< safety faults raised ("none")
 };
+
+/// A straight tool line (control::CartesianMove) checked before it runs: the core solves the IK
+/// every cycle warm-started from the last solution, so the line is followed here the same way at
+/// steps of at most 5 mm / 1 deg from `q_from`.
+struct LineCheck {
+  bool reachable = false;     ///< every step solved within the joint limits (less the margin), no IK jump
+  /// the largest factor of the full line speed (the tool limits) at which no joint needs more than
+  /// 90 % of its velocity limit anywhere on the line (near a wrist singularity the line is slowed)
+  double speed_factor = 1.0;
+  double fraction = 1.0;      ///< how far along the line it stays reachable (0..1)
+  std::string why;            ///< what fails and where ("" when reachable)
+};
+/// `margin_rad` is kept from every joint limit (the safety monitor faults 1 deg before the stop).
+LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model, const control::JointVector& q_from,
+                     const Pose& T_to, const control::ToolMotionLimits& limits = {}, double margin_rad = 2.0 * M_PI / 180.0);
 
 /// Joint move to `q_target` [rad] at `speed` in (0, 1] of the joint limits, then 50 ms of
 /// settling before the final errors are measured.

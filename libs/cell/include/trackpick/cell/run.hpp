@@ -33,6 +33,9 @@ struct RunOptions {
   std::string verifier_model;  ///< "" → data/verifier/grasp_verifier.model (and its .skew)
   bool webcam_frames = false;  ///< save every grasp check's webcam frame to OUT/webcam/
   double grasp_yaw_error_deg = 0.0;  ///< fault injection: every grasp closes turned by U(-x, x) deg
+  /// a skewed grasp whose estimate is within this is turned out at the place pose, beyond it the
+  /// part is put back and grasped anew (0: every skewed grasp is re-grasped)
+  double max_yaw_correction_deg = 30.0;  // GraspCheckConfig's default
 };
 
 /// What the run left behind.
