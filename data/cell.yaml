@@ -92,6 +92,14 @@ spawner:
   entry_clearance_m: 0.28        # singulating feeder: the next part waits until the entry is this clear, so the
                                 # open fingers at the pick never reach the next part (assumed)
   clear_platforms_after_s: 2.0  # the downstream station empties the platforms (assumed)
+faults:                         # fault injection to qualify the cell (issue #8, libs/sim/faults.hpp); all 0 = none.
+                                # `trackpick run --faults drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1` replaces it
+  drop_fraction: 0.0            # camera frames lost (Kinect and webcam, each frame independently), [0, 0.9]
+  latency_s: 0.0                # frames delivered this long after capture, capture stamp kept [s], [0, 0.5]
+  belt_speed_change: 0.0        # belt speed off its set-point by up to +- this fraction (steps and ramps), [0, 0.5]
+  extrinsic_translation_m: 0.0  # Kinect extrinsics used off the true mounting by this distance [m], [0, 0.05]
+  extrinsic_rotation_deg: 0.0   # ... and this rotation [deg], [0, 5] (seeded directions)
+  seed: 0                       # 0: the run's seed
 rendering:
   shadows: false                # shadows cost ~4x render time
   antialias: false              # 4x MSAA costs ~4x fill on llvmpipe

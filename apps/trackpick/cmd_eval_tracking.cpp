@@ -13,6 +13,7 @@
 #include "command.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/sim/faults.hpp"
 
 namespace {
 
@@ -25,6 +26,7 @@ struct EvalTrackingArgs {
   std::string json;
   std::string out = "runs/eval_tracking";
   std::string config;
+  std::string faults;
 };
 
 std::vector<double> parse_speeds(const std::string& text) {
@@ -59,9 +61,14 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
   c->add_option("--json", a->json, "write the results as JSON");
   c->add_option("--out", a->out, "folder of the runs (one sub-folder per speed)")->capture_default_str();
   c->add_option("--config", a->config, "cell file (default data/cell.yaml)");
+  c->add_option("--faults", a->faults,
+                "fault injection of every run, as `trackpick run --faults` (e.g. drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1)");
   c->callback([a] {
     const auto scenario = trackpick::cell::parse_scenario(a->mode);
     const std::vector<double> speeds = parse_speeds(a->speeds);
+    if (!a->faults.empty())  // refused before the first run
+      std::printf("faults: %s\n", trackpick::sim::to_spec(trackpick::sim::parse_fault_spec(a->faults)).c_str());
+    std::string faults_spec = "none";
     nlohmann::json results = nlohmann::json::array();
     std::printf("%-10s %-10s %8s %8s %10s %8s %8s %8s\n", "strategy", "belt m/s", "ratio", "placed", "success", "cycle s",
                 "stops", "collis.");
@@ -74,9 +81,13 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
       o.seed = a->seed;
       o.config = a->config;
       o.report = false;
+      o.faults = a->faults;
       const std::string prefix = scenario == trackpick::cell::Scenario::eye_in_hand ? "eye-in-hand_" : "";
       o.out_dir = (std::filesystem::path(a->out) / (prefix + a->strategy + "_" + std::to_string(static_cast<int>(v * 1000 + 0.5)) + "mmps")).string();
       const trackpick::cell::RunSummary s = trackpick::cell::run_cell(o, nullptr, {});
+      // the faults as applied in this run (spec, settings, frames dropped, belt factors, extrinsic error)
+      const nlohmann::json applied = nlohmann::json::parse(trackpick::cell::summary_json(s))["faults"];
+      faults_spec = s.faults.spec;
       int handled = 0;
       for (const auto& p : s.parts)
         if (p.outcome != trackpick::cell::PartOutcome::pending) ++handled;
@@ -92,10 +103,12 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
                          {"placed_correct", s.parts_placed_correct},
                          {"safety_stops", s.safety_stops},
                          {"collisions", s.collisions},
+                         {"faults", applied},
                          {"failures", s.failures}});
     }
     if (!a->json.empty()) {
-      nlohmann::json j{{"mode", a->mode}, {"strategy", a->strategy}, {"seed", a->seed}, {"parts", a->parts}, {"results", results}};
+      nlohmann::json j{{"mode", a->mode}, {"strategy", a->strategy}, {"seed", a->seed}, {"parts", a->parts},
+                       {"faults", faults_spec}, {"results", results}};
       std::ofstream out(a->json);
       out << j.dump(2) << "\n";
       if (!out) throw trackpick::Error(a->json + ": cannot write JSON");

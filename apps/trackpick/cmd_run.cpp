@@ -63,6 +63,10 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
   run->add_option("--grasp-yaw-error-deg", opt.grasp_yaw_error_deg,
                   "fault injection: each grasp closes turned by a uniform error in +-DEG about the tool axis")
       ->check(CLI::Range(0.0, 45.0));
+  run->add_option("--faults", opt.faults,
+                  "fault injection, e.g. drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1[,seed=N]: camera frames dropped "
+                  "(fraction) and delivered late [s], belt speed off its set-point by up to +-fraction, Kinect extrinsics "
+                  "off by METRES/DEGREES; 'none' turns off the cell file's faults: section");
   run->callback([] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
     const bool tty = ::isatty(STDERR_FILENO) != 0;
@@ -81,6 +85,12 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
     if (s.scenario != trackpick::cell::Scenario::static_fetch)
       std::printf("strategy %s, belt %.3f m/s, velocity ratio %.2f (max tool speed / belt speed)\n", s.strategy.c_str(),
                   s.belt_speed_mps, s.velocity_ratio);
+    if (s.faults.spec != "none")
+      std::printf("faults %s: Kinect %llu/%llu frames dropped, webcam %llu/%llu, belt factor %.2f..%.2f, extrinsic error %.1f mm / %.2f deg\n",
+                  s.faults.spec.c_str(), static_cast<unsigned long long>(s.faults.kinect_dropped),
+                  static_cast<unsigned long long>(s.faults.kinect_frames), static_cast<unsigned long long>(s.faults.webcam_dropped),
+                  static_cast<unsigned long long>(s.faults.webcam_frames), s.faults.belt_factor_min, s.faults.belt_factor_max,
+                  s.faults.extrinsic_applied_mm, s.faults.extrinsic_applied_deg);
     std::printf("grasp check: %d correct, %d skewed, %d corrected\n", s.verified_correct, s.verified_skewed, s.corrected);
     for (const auto& [reason, n] : s.failures) std::printf("  failure: %s x%d\n", reason.c_str(), n);
     if (s.interrupted) std::printf("stopped early: %s\n", s.stop_reason.c_str());

@@ -1,3 +1,5 @@
 trackpick_test(hal_device_test SOURCES device_test.cpp DEPS trackpick::hal TIMEOUT 60)
 trackpick_test(hal_fake_joint_group_test SOURCES fake_joint_group_test.cpp DEPS trackpick::hal TIMEOUT 60)
 trackpick_test(hal_conveyor_gripper_test SOURCES conveyor_gripper_test.cpp DEPS trackpick::hal TIMEOUT 60)
+trackpick_test(hal_camera_faults_test SOURCES camera_faults_test.cpp DEPS trackpick::hal TIMEOUT 60)
+trackpick_test(hal_belt_speed_profile_test SOURCES belt_speed_profile_test.cpp DEPS trackpick::hal TIMEOUT 60)

@@ -5,3 +5,5 @@ trackpick_test(integration_tracking_cell_test SOURCES tracking_cell_test.cpp DEP
                TIMEOUT 1500 LABELS integration)
 trackpick_test(integration_eye_in_hand_cell_test SOURCES eye_in_hand_cell_test.cpp DEPS trackpick::cell nlohmann_json::nlohmann_json
                TIMEOUT 600 LABELS integration)
+trackpick_test(integration_faults_cell_test SOURCES faults_cell_test.cpp DEPS trackpick::cell nlohmann_json::nlohmann_json
+               TIMEOUT 600 LABELS integration)

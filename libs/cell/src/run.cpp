@@ -35,6 +35,7 @@ void validate_run_options(const RunOptions& o) {
   (void)parse_strategy(o.strategy);
   if (!std::isfinite(o.belt_speed_mps) || o.belt_speed_mps < 0 || o.belt_speed_mps > 0.5)
     throw Error(fmt::format("--belt-speed {} out of range: (0, 0.5] m/s (the conveyor's limit), 0 = the cell file's", o.belt_speed_mps));
+  if (!o.faults.empty()) (void)sim::parse_fault_spec(o.faults);
   if (o.parts < 1 || o.parts > 10000) throw Error(fmt::format("--parts {} out of range 1..10000", o.parts));
   if (o.out_dir.empty()) throw Error("--out: empty output folder");
   const fs::path out(o.out_dir);
@@ -84,6 +85,29 @@ TrackingCellConfig tracking_config(const sim::CellConfig& cell, SimBackend& back
   return tc;
 }
 
+// the faults of the backend and what they did so far
+void record_faults(SimBackend& b, FaultRecord& r) {
+  const sim::FaultConfig& f = b.faults();
+  r.spec = sim::to_spec(f);
+  r.drop_fraction = f.drop_fraction;
+  r.latency_s = f.latency_s;
+  r.belt_speed_change = f.belt_speed_change;
+  r.extrinsic_translation_m = f.extrinsic_translation_m;
+  r.extrinsic_rotation_deg = f.extrinsic_rotation_deg;
+  r.seed = sim::fault_seed(f, b.cell_config().seed);
+  const hal::CameraFaultCounters k = b.kinect_fault_counters(), w = b.webcam_fault_counters();
+  r.kinect_frames = k.received;
+  r.kinect_dropped = k.dropped;
+  r.webcam_frames = w.received;
+  r.webcam_dropped = w.dropped;
+  const hal::Conveyor& conv = b.conveyor();
+  r.belt_factor_min = conv.min_speed_factor();
+  r.belt_factor_max = conv.max_speed_factor();
+  const Pose E = b.T_base_kinect_true().inverse() * b.T_base_kinect();
+  r.extrinsic_applied_mm = 1000.0 * E.translation().norm();
+  r.extrinsic_applied_deg = Eigen::AngleAxisd(E.linear()).angle() * 180.0 / M_PI;
+}
+
 }  // namespace
 
 RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const RunProgress& progress, RunArtifacts* artifacts) {
@@ -96,6 +120,8 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   const std::string cell_file = o.config.empty() ? robot::data_path("cell.yaml") : o.config;
   sim::CellConfig cell = sim::load_cell_config(cell_file);
   cell.seed = o.seed;
+  if (!o.faults.empty()) cell.faults = sim::parse_fault_spec(o.faults);
+  if (cell.faults.any()) spdlog::info("faults: {}", sim::to_spec(cell.faults));
   const std::string grasps_file = o.grasps.empty() ? robot::data_path("grasps.yaml") : o.grasps;
   const grasp::OperationDb opdb = grasp::OperationDb::load(grasps_file);
   const SequenceConfig sequence = load_sequence_config(cell_file, cell);
@@ -153,6 +179,7 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   summary.scenario = o.scenario;
   summary.seed = o.seed;
   summary.parts_requested = o.parts;
+  record_faults(backend, summary.faults);
   write_summary(art.summary_json, summary);
   std::size_t written_parts = 0;
   auto on_progress = [&](const RunSummary& s) {
@@ -187,6 +214,7 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
     spdlog::info("video: {} frames of the overview camera", backend.video_frames());
   }
   summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  record_faults(backend, summary.faults);
   finalize_counts(summary);
   write_summary(art.summary_json, summary);
 

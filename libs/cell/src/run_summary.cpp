@@ -97,6 +97,24 @@ std::string summary_json(const RunSummary& s) {
     j["velocity_ratio"] = s.velocity_ratio;
     j["strategy"] = s.strategy;
   }
+  {
+    const FaultRecord& f = s.faults;
+    j["faults"] = {{"spec", f.spec},
+                   {"drop_fraction", f.drop_fraction},
+                   {"latency_s", f.latency_s},
+                   {"belt_speed_change", f.belt_speed_change},
+                   {"extrinsic_translation_m", f.extrinsic_translation_m},
+                   {"extrinsic_rotation_deg", f.extrinsic_rotation_deg},
+                   {"seed", f.seed},
+                   {"kinect_frames", f.kinect_frames},
+                   {"kinect_dropped", f.kinect_dropped},
+                   {"webcam_frames", f.webcam_frames},
+                   {"webcam_dropped", f.webcam_dropped},
+                   {"belt_factor_min", f.belt_factor_min},
+                   {"belt_factor_max", f.belt_factor_max},
+                   {"extrinsic_applied_mm", f.extrinsic_applied_mm},
+                   {"extrinsic_applied_deg", f.extrinsic_applied_deg}};
+  }
   auto& parts = j["parts"] = nlohmann::json::array();
   for (const auto& p : s.parts) {
     parts.push_back({{"index", p.index},

@@ -12,6 +12,7 @@
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/robot/model.hpp"
 #include "trackpick/sim/sim_devices.hpp"
+#include "trackpick/hal/camera_faults.hpp"
 
 namespace trackpick::cell {
 
@@ -90,6 +91,11 @@ struct SimBackend::Impl : control::LockstepPlant {
   std::unique_ptr<sim::SimConveyor> conveyor;
   std::unique_ptr<sim::SimRgbdCamera> kinect;
   std::unique_ptr<sim::SimRgbCamera> webcam;
+  // fault injection (the cell file's faults: section): the cameras the cell sees, the extrinsic
+  // error on top of whatever Kinect pose the cell uses
+  std::unique_ptr<hal::FaultyRgbdCamera> faulty_kinect;
+  std::unique_ptr<hal::FaultyRgbCamera> faulty_webcam;
+  Pose T_kinect_error = Pose::Identity();
   std::unique_ptr<control::HalJointIo> io;
   std::unique_ptr<control::StopSkill> stop;
   std::unique_ptr<control::Logger> logger;
@@ -195,6 +201,17 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl
   }
   bring_up(*m.kinect, options.cameras);
   bring_up(*m.webcam, options.cameras);
+  {
+    const sim::FaultConfig& f = m.cfg.faults;
+    const std::uint64_t seed = sim::fault_seed(f, m.cfg.seed);
+    if (f.cameras()) {
+      auto now = [w = m.world.get()] { return w->time_ns(); };
+      m.faulty_kinect = std::make_unique<hal::FaultyRgbdCamera>(*m.kinect, sim::camera_faults(f, seed, 0), now);
+      m.faulty_webcam = std::make_unique<hal::FaultyRgbCamera>(*m.webcam, sim::camera_faults(f, seed, 1), now);
+    }
+    if (f.belt_speed_change > 0) m.conveyor->set_speed_faults(sim::belt_faults(f, seed));
+    m.T_kinect_error = sim::extrinsic_error(f, seed);
+  }
 
   // the true camera mountings
   m.T_base_kinect = m.T_base_world * m.world->T_world_camera(sim::CameraId::kKinect);
@@ -246,9 +263,26 @@ const robot::RobotModel& SimBackend::model() const { return impl_->model; }
 control::ControlCore& SimBackend::core() { return *impl_->core; }
 hal::Gripper& SimBackend::gripper() { return *impl_->gripper; }
 hal::Conveyor& SimBackend::conveyor() { return *impl_->conveyor; }
-hal::RgbdCamera& SimBackend::kinect() { return *impl_->kinect; }
-hal::RgbCamera& SimBackend::webcam() { return *impl_->webcam; }
-Pose SimBackend::T_base_kinect() const { return T_base_kinect_override_ ? *T_base_kinect_override_ : impl_->T_base_kinect; }
+hal::RgbdCamera& SimBackend::kinect() {
+  if (impl_->faulty_kinect) return *impl_->faulty_kinect;
+  return *impl_->kinect;
+}
+hal::RgbCamera& SimBackend::webcam() {
+  if (impl_->faulty_webcam) return *impl_->faulty_webcam;
+  return *impl_->webcam;
+}
+Pose SimBackend::T_base_kinect() const {
+  // the one place the extrinsic fault is applied: on top of the calibration or the true mounting
+  return (T_base_kinect_override_ ? *T_base_kinect_override_ : impl_->T_base_kinect) * impl_->T_kinect_error;
+}
+Pose SimBackend::T_base_kinect_true() const { return impl_->T_base_kinect; }
+const sim::FaultConfig& SimBackend::faults() const { return impl_->cfg.faults; }
+hal::CameraFaultCounters SimBackend::kinect_fault_counters() const {
+  return impl_->faulty_kinect ? impl_->faulty_kinect->counters() : hal::CameraFaultCounters{};
+}
+hal::CameraFaultCounters SimBackend::webcam_fault_counters() const {
+  return impl_->faulty_webcam ? impl_->faulty_webcam->counters() : hal::CameraFaultCounters{};
+}
 Pose SimBackend::T_flange_webcam() const { return impl_->T_flange_webcam; }
 double SimBackend::time_s() const { return impl_->world->time_s(); }
 

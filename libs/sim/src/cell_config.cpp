@@ -74,7 +74,7 @@ std::string default_data_dir() {
 CellConfig load_cell_config(const std::string& path, const std::string& data_dir) {
   const ConfigNode root = ConfigNode::load_file(path);
   // `sequence:` (pick-and-place via points) belongs to libs/cell (load_sequence_config), not to the sim
-  root.allow_only({"seed", "physics", "robot", "carrier", "parts", "conveyor", "gripper", "cameras", "platforms", "spawner", "rendering", "sequence"});
+  root.allow_only({"seed", "physics", "robot", "carrier", "parts", "conveyor", "gripper", "cameras", "platforms", "spawner", "rendering", "sequence", "faults"});
   CellConfig c;
   c.source = path;
   if (!data_dir.empty()) {
@@ -188,6 +188,7 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
     c.shadows = n.get_bool("shadows", false);
     c.antialias = n.get_bool("antialias", false);
   }
+  if (root.has("faults")) c.faults = read_fault_config(root.at("faults"));
   validate(c);
   return c;
 }

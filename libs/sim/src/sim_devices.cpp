@@ -101,10 +101,10 @@ Result SimConveyor::read(hal::TimeNs time_ns, double /*period_s*/) noexcept {
   return Result::kOk;
 }
 
-Result SimConveyor::write(hal::TimeNs /*time_ns*/, double /*period_s*/) noexcept {
+Result SimConveyor::write(hal::TimeNs time_ns, double /*period_s*/) noexcept {
   if (state() == hal::State::kFault) return Result::kFault;
   if (!active()) return Result::kInvalidState;
-  world_.set_belt_speed(run_request_ ? speed_request_mps_ : 0.0);
+  world_.set_belt_speed(drive_speed_mps(time_ns));
   return Result::kOk;
 }
 

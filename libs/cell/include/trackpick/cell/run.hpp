@@ -33,6 +33,9 @@ struct RunOptions {
   std::string verifier_model;  ///< "" → data/verifier/grasp_verifier.model (and its .skew)
   bool webcam_frames = false;  ///< save every grasp check's webcam frame to OUT/webcam/
   double grasp_yaw_error_deg = 0.0;  ///< fault injection: every grasp closes turned by U(-x, x) deg
+  /// Fault injection (sim/faults.hpp), as `--faults` takes it: "" keeps the cell file's
+  /// `faults:` section, "none" turns it off, else this spec replaces it.
+  std::string faults;
 };
 
 /// What the run left behind.
@@ -43,8 +46,8 @@ struct RunArtifacts {
 
 /// Refuse bad options before anything is built (unknown scenario handled by parse_scenario;
 /// the thesis strategy in eye in hand, parts out of 1..10000, an unknown strategy, a belt speed out of
-/// range, an output path that is a file or cannot be created or written). @throws Error naming
-/// the problem.
+/// range, a bad fault spec, an output path that is a file or cannot be created or written).
+/// @throws Error naming the problem.
 void validate_run_options(const RunOptions& options);
 
 /// Run the scenario. `stop` (e.g. set by SIGINT) ends it early with a valid summary;

@@ -57,6 +57,20 @@ struct PartRecord {
                                        ///< the Hough belt-edge yaw correction R_c applied (NaN: no edge seen)
 };
 
+/// The faults the run was made under (`faults:` of the cell file or `--faults`) and what they
+/// did: frames the camera decorators dropped, the belt speed factors applied, the extrinsic
+/// error of the Kinect pose the cell used.
+struct FaultRecord {
+  std::string spec = "none";            ///< as `--faults` takes it
+  double drop_fraction = 0.0, latency_s = 0.0, belt_speed_change = 0.0;
+  double extrinsic_translation_m = 0.0, extrinsic_rotation_deg = 0.0;
+  std::uint64_t seed = 0;               ///< the seed used (the run's when the spec has none)
+  std::uint64_t kinect_frames = 0, kinect_dropped = 0;  ///< frames through the Kinect decorator
+  std::uint64_t webcam_frames = 0, webcam_dropped = 0;
+  double belt_factor_min = 1.0, belt_factor_max = 1.0;  ///< belt speed / set-point while running
+  double extrinsic_applied_mm = 0.0, extrinsic_applied_deg = 0.0;  ///< used vs true Kinect pose
+};
+
 /// The run.
 struct RunSummary {
   Scenario scenario = Scenario::static_fetch;
@@ -86,6 +100,7 @@ struct RunSummary {
   double belt_speed_mps = 0.0;    ///< belt speed while parts are tracked [m/s]
   double velocity_ratio = 0.0;    ///< largest measured tool speed of any interception ÷ belt speed
   std::string strategy;           ///< interception strategy ("thesis" | "rendezvous")
+  FaultRecord faults;             ///< written as "faults" in every summary
 };
 
 /// Recompute the counters derived from `parts` (placed/missed/dropped, mean cycle time).

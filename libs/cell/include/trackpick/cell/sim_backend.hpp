@@ -3,7 +3,10 @@
 /// cameras), the sim HAL devices, and the control core (ControlCore + PassiveSkills + Logger)
 /// driven by the Executive in lockstep: every 1 ms control cycle is followed by one physics step.
 /// Deterministic for a seed (no wall clock anywhere in the loop); runs as fast as the machine
-/// allows. Poses handed out are in the robot base frame.
+/// allows. Poses handed out are in the robot base frame. The cell file's `faults:` section
+/// (sim/faults.hpp) is applied here: kinect()/webcam() are then the HAL fault decorators around
+/// the sim cameras, the conveyor runs the belt speed profile, T_base_kinect() carries the
+/// extrinsic error.
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -11,6 +14,7 @@
 
 #include "trackpick/cell/backend.hpp"
 #include "trackpick/control/control_core.hpp"
+#include "trackpick/hal/camera_faults.hpp"
 #include "trackpick/sim/cell_config.hpp"
 #include "trackpick/sim/world.hpp"
 
@@ -66,8 +70,9 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
   hal::Conveyor& conveyor() override;
   hal::RgbdCamera& kinect() override;
   hal::RgbCamera& webcam() override;
-  /// The sim's true mounting (config camera pose); set_T_base_kinect() overrides it with a
-  /// calibration.
+  /// The Kinect pose the cell uses: the sim's true mounting (config camera pose), or the
+  /// calibration set by set_T_base_kinect(); times the extrinsic error of the faults (identity
+  /// without).
   Pose T_base_kinect() const override;
   Pose T_flange_webcam() const override;
   double time_s() const override;
@@ -102,6 +107,13 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
   /// Pose of the world frame in the base frame (robot model's T_world_base inverted).
   Pose T_base_world() const;
   void set_T_base_kinect(const Pose& T) { T_base_kinect_override_ = T; }
+  /// The Kinect's true mounting (no calibration, no extrinsic error).
+  Pose T_base_kinect_true() const;
+  /// The faults applied (cell config's `faults:`), and what the camera decorators did so far
+  /// (zeros without camera faults).
+  const sim::FaultConfig& faults() const;
+  hal::CameraFaultCounters kinect_fault_counters() const;
+  hal::CameraFaultCounters webcam_fault_counters() const;
   /// The collision episodes with names and times.
   const std::vector<sim::ArmContact>& collision_events() const;
   /// Path of the control log ("" when none).

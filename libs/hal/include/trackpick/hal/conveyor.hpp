@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 
+#include "trackpick/hal/belt_speed_profile.hpp"
 #include "trackpick/hal/device.hpp"
 
 namespace trackpick::hal {
@@ -44,7 +45,21 @@ class Conveyor : public Device {
   /// Edges lost because the queue was full.
   std::uint64_t dropped_edges() const noexcept { return dropped_edges_; }
 
+  /// Fault injection: while the belt runs, the drive is commanded the set-point times a seeded
+  /// speed profile (belt_speed_profile.hpp), restarted at every start; the status keeps the
+  /// set-point (the encoder shows the real speed). Not real-time safe (call before running).
+  /// @throws Error on out-of-range values.
+  void set_speed_faults(const BeltSpeedFaults& faults);
+  /// The factor applied by the last drive_speed_mps() while running (1 without faults), and the
+  /// smallest and largest factor applied so far.
+  double speed_factor() const noexcept { return factor_; }
+  double min_speed_factor() const noexcept { return min_factor_; }
+  double max_speed_factor() const noexcept { return max_factor_; }
+
  protected:
+  /// The speed a backend commands to its drive at `time_ns` [m/s]: 0 when stopped, else the
+  /// set-point (times the fault profile, clamped to 0..max_speed_mps()). RT safe.
+  double drive_speed_mps(TimeNs time_ns) noexcept;
   /// Backends push edges from read().
   void push_edge(const LightEdge& e) noexcept;
   ConveyorStatus status_;
@@ -56,6 +71,10 @@ class Conveyor : public Device {
   int head_ = 0;
   int count_ = 0;
   std::uint64_t dropped_edges_ = 0;
+  BeltSpeedProfile profile_;
+  bool profiled_ = false, was_running_ = false;
+  TimeNs started_ns_ = 0;
+  double factor_ = 1.0, min_factor_ = 1.0, max_factor_ = 1.0;
 };
 
 }  // namespace trackpick::hal

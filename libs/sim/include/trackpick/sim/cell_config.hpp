@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "trackpick/sim/faults.hpp"
+
 namespace trackpick::sim {
 
 struct ConveyorConfig {
@@ -113,6 +115,7 @@ struct CellConfig {
   bool shadows = false;
   bool antialias = false;            ///< 4x MSAA; off by default: ~4x the fill cost on llvmpipe
   double part_friction = 0.5;        ///< parts against floor, platforms and each other (aluminium), assumed
+  FaultConfig faults;                ///< `faults:` (optional): what the cell is qualified under (faults.hpp)
   const CameraConfig& camera(const std::string& name) const;
 };
 

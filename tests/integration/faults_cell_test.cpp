@@ -1,0 +1,79 @@
+// The tracking cell under the faults of issue #8 (`--faults drop=0.3,latency=0.1,belt=0.3,
+// extrinsic=0.005/1`): a short eye-to-hand run keeps every part clear of a limit violation (the
+// core's safety stop: joint limits, speeds, workspace, collisions) and of the belt (no collision
+// episode), whatever it grasps; the summary records the faults as applied (frames dropped, belt
+// factors, the extrinsic error of the Kinect pose used). The success rate under faults is measured
+// by `trackpick eval tracking --faults` (README).
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "support/seed.hpp"
+#include "trackpick/cell/run.hpp"
+#include "trackpick/common/error.hpp"
+
+namespace trackpick::cell {
+namespace {
+
+TEST(FaultsCell, EyeToHandUnderAllFaultsNeverViolatesALimitNorTouchesTheBelt) {
+  RunOptions o;
+  o.scenario = Scenario::eye_to_hand;
+  o.strategy = "rendezvous";
+  o.belt_speed_mps = 0.10;
+  o.parts = 2;
+  o.seed = trackpick::test::test_seed(1);
+  o.faults = "drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1";
+  o.out_dir = (std::filesystem::temp_directory_path() / ("tp_faults_" + std::to_string(::getpid()))).string();
+  o.report = false;
+  RunArtifacts art;
+  const RunSummary s = run_cell(o, nullptr, {}, &art);
+  EXPECT_EQ(static_cast<int>(s.parts.size()), o.parts);
+  EXPECT_EQ(s.safety_stops, 0);
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_EQ(s.parts_placed_wrong, 0);
+  for (const auto& p : s.parts) {
+    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.failure);
+    if (p.peak_tool_speed_mps >= 0) {
+      EXPECT_LE(p.peak_tool_speed_mps, 0.5 * 1.05);  // the tool limit (table 4-1), 5 % measurement slack
+    }
+  }
+  // the faults as applied
+  const FaultRecord& f = s.faults;
+  EXPECT_EQ(f.spec, "drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1");
+  EXPECT_EQ(f.seed, o.seed);
+  ASSERT_GT(f.kinect_frames, 100u);
+  EXPECT_NEAR(static_cast<double>(f.kinect_dropped) / static_cast<double>(f.kinect_frames), 0.3, 0.1);
+  EXPECT_GE(f.belt_factor_min, 0.7 - 1e-9);
+  EXPECT_LE(f.belt_factor_max, 1.3 + 1e-9);
+  EXPECT_GT(f.belt_factor_max - f.belt_factor_min, 0.1) << "the belt speed changed during the tracks";
+  EXPECT_NEAR(f.extrinsic_applied_mm, 5.0, 1e-6);
+  EXPECT_NEAR(f.extrinsic_applied_deg, 1.0, 1e-6);
+  std::ifstream in(art.summary_json);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["faults"]["spec"], f.spec);
+  EXPECT_DOUBLE_EQ(j["faults"]["latency_s"].get<double>(), 0.1);
+  std::filesystem::remove_all(o.out_dir);
+}
+
+TEST(FaultsCell, BadFaultSpecsAreRefusedBeforeTheRun) {
+  RunOptions o;
+  o.out_dir = (std::filesystem::temp_directory_path() / ("tp_faults_bad_" + std::to_string(::getpid()))).string();
+  o.scenario = Scenario::eye_to_hand;
+  o.faults = "drop=0.3,latency=2";
+  try {
+    validate_run_options(o);
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("latency"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("[0, 0.5] s"), std::string::npos) << e.what();
+  }
+  o.faults = "none";
+  EXPECT_NO_THROW(validate_run_options(o));
+  std::filesystem::remove_all(o.out_dir);
+}
+
+}  // namespace
+}  // namespace trackpick::cell
