@@ -36,6 +36,9 @@ struct RunOptions {
   /// a skewed grasp whose estimate is within this is turned out at the place pose, beyond it the
   /// part is put back and grasped anew (0: every skewed grasp is re-grasped)
   double max_yaw_correction_deg = 30.0;  // GraspCheckConfig's default
+  /// Fault injection (sim/faults.hpp), as `--faults` takes it: "" keeps the cell file's
+  /// `faults:` section, "none" turns it off, else this spec replaces it.
+  std::string faults;
 };
 
 /// What the run left behind.
@@ -46,8 +49,8 @@ struct RunArtifacts {
 
 /// Refuse bad options before anything is built (unknown scenario handled by parse_scenario;
 /// the thesis strategy in eye in hand, parts out of 1..10000, an unknown strategy, a belt speed out of
-/// range, an output path that is a file or cannot be created or written). @throws Error naming
-/// the problem.
+/// range, a bad fault spec, an output path that is a file or cannot be created or written).
+/// @throws Error naming the problem.
 void validate_run_options(const RunOptions& options);
 
 /// Run the scenario. `stop` (e.g. set by SIGINT) ends it early with a valid summary;
