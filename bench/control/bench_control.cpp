@@ -184,6 +184,11 @@ int lockstep(int cycles) {
     track.post_target(m);
   });
   std::printf("TrackTarget 0.3 m/s, 30 Hz (faults: %s)\n", tc::describe_safety_flags(t.core.faults()).c_str());
+  if (t.core.faults() != 0) {
+    const tc::SafetyReport r = t.core.last_fault_report();
+    std::printf("  fault report: %s, joint %d, value %.4f, limit %.4f\n", tc::describe_safety_flags(r.flags).c_str(), r.joint,
+                r.value, r.limit);
+  }
   print("  RT cycle (read..write, IK)", trackpick::summarize(rt));
   print("  passive safety tick", trackpick::summarize(pas));
   const std::uint32_t faults = s.core.faults() | t.core.faults() | joint_move_cap(cycles);

@@ -31,6 +31,16 @@ Pose tool_down(const SimBackend& b, const Eigen::Vector3d& p_world) {
   return T;
 }
 
+// JointMove to the tool-down pose at p_world (through the sequence's via-point IK)
+bool move_tool_down(SimBackend& b, const Eigen::Vector3d& p_world) {
+  const SequenceConfig seq = load_sequence_config(test::cell_file(), b.cell_config());
+  control::ArmKinematics kin(b.model());
+  JointVector q0;
+  if (!solve_via_point(kin, b.model(), tool_down(b, p_world), seq.initial_q, q0)) return false;
+  control::JointMove mv(control::JointMotionLimits::from_model(b.model()));
+  return mv.set_target(q0) && b.run_skill(mv, 10.0) == control::SkillStatus::done;
+}
+
 struct Figures {
   double peak_lag = 0;          // |target - measured tool| over the whole run [m]
   double end_lag = 0;           // the same when the target stops (end of its travel) [m]
@@ -50,19 +60,11 @@ Figures track(int period_ms, double drop, std::uint64_t seed) {
   SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.3);
   const auto limits = control::JointMotionLimits::from_model(b.model());
-  const SequenceConfig seq = load_sequence_config(test::cell_file(), b.cell_config());
   control::ArmKinematics kin(b.model());
-  // over the near half of the belt, 7 cm above it: there the tracker's any-direction joint speed
-  // bound leaves ~0.37 m/s of tool speed (farther out, joint 4 caps it below 0.3 m/s)
+  // over the near half of the belt, 7 cm above it
   const Eigen::Vector3d p0(-0.15, 0.30, 0.37), v(kSpeed, 0, 0);
   const double travel_s = 1.5;
-  {
-    JointVector q0;
-    EXPECT_TRUE(solve_via_point(kin, b.model(), tool_down(b, p0), seq.initial_q, q0));
-    control::JointMove mv(limits);
-    EXPECT_TRUE(mv.set_target(q0));
-    EXPECT_EQ(b.run_skill(mv, 10.0), control::SkillStatus::done);
-  }
+  EXPECT_TRUE(move_tool_down(b, p0));
   control::TrackTarget tracker(limits);
   EXPECT_TRUE(b.core().start(tracker));
   std::mt19937_64 rng(seed);
@@ -148,7 +150,7 @@ void expect_within_limits(const Figures& f) {
   EXPECT_LE(f.peak_qd_ratio, 1.05);  // safety.yaml velocity tolerance
   EXPECT_LE(f.peak_tau_ratio, 1.0);
   EXPECT_LE(f.peak_ref_speed, tool.v_max * 1.001);
-  // per-axis jerk: the tracker shares j_max between the axes, so no axis exceeds it
+  // per-axis jerk: every axis has j_max
   EXPECT_LE(f.peak_ref_jerk, tool.j_max * 1.05);
   EXPECT_LE(f.otg_jerk, tool.j_max * (1 + 1e-6));
   EXPECT_LT(f.peak_rot, 0.5 * kDeg);
@@ -157,11 +159,11 @@ void expect_within_limits(const Figures& f) {
 TEST(CellTrackTarget, FollowsATargetMovingAtPointThreeMetresPerSecond) {
   const Figures f = track(1, 0.0, 1);
   expect_within_limits(f);
-  // the lag is bounded (starting from rest behind a target already at speed) and shrinking; the
-  // tracker's any-direction speed cap (0.33 m/s here) closes it at only ~0.03 m/s, so it is not
-  // zero within the 1.5 s travel (a direction-aware cap would close it faster: not done)
+  // the lag is bounded (starting from rest behind a target already at speed) and closed within the
+  // 1.5 s travel: the speed the joints allow along the belt here (~0.47 m/s) leaves room to catch
+  // up (the any-direction joint bound of before, 0.33 m/s, closed it at only ~0.03 m/s)
   EXPECT_LT(f.peak_lag, 0.1);
-  EXPECT_LT(f.end_lag, 0.75 * f.peak_lag);
+  EXPECT_LT(f.end_lag, 0.002);
   EXPECT_LT(f.final_lag, 0.5e-3);  // settled on the stopped target
 }
 
@@ -169,10 +171,63 @@ TEST(CellTrackTarget, FollowsThirtyHertzTargetsWithThirtyPercentDropped) {
   const Figures f = track(33, 0.3, trackpick::test::test_seed(5));
   expect_within_limits(f);
   EXPECT_LT(f.received, f.posted);
-  // between updates the target is extrapolated with its velocity: bounded and shrinking as above
+  // between updates the target is extrapolated with its velocity: bounded and closed as above
   EXPECT_LT(f.peak_lag, 0.1);
-  EXPECT_LT(f.end_lag, 0.85 * f.peak_lag);
+  EXPECT_LT(f.end_lag, 0.002);
   EXPECT_LT(f.final_lag, 0.5e-3);
+}
+
+// The rendezvous' descent: matched with a target moving along the belt at 0.3 m/s, the target
+// steps 60 mm down, and 150 ms later (the tool moving down fast) its estimate is corrected 40 mm
+// along the belt. The tool must not pass below the new height. Regression: with the limits
+// re-shared along the motion every cycle, the correction took the vertical axis' share of the
+// acceleration (to ~15 %) while it was braking, and the tool went far below the target.
+TEST(CellTrackTarget, DescentCorrectedAlongTheBeltDoesNotPassBelowTheTarget) {
+  SimBackend b(test::quiet_cell(), test::options());
+  b.advance(0.3);
+  const auto limits = control::JointMotionLimits::from_model(b.model());
+  control::ArmKinematics kin(b.model());
+  const Eigen::Vector3d p0(-0.25, 0.32, 0.42);
+  ASSERT_TRUE(move_tool_down(b, p0));
+  control::TrackTarget tracker(limits);
+  ASSERT_TRUE(b.core().start(tracker));
+  const Eigen::Vector3d rv = rotation_vector(tool_down(b, p0).linear());
+  const double t0 = b.time_s();
+  const double z_low = tool_down(b, p0 - Eigen::Vector3d(0, 0, 0.06)).translation().z();
+  double lowest = 1e9, lowest_ref = 1e9;
+  std::uint32_t faults = 0;
+  for (int k = 0; k < 1600; ++k) {
+    const double t = 1e-3 * k;
+    Eigen::Vector3d p = p0 + Eigen::Vector3d(0.3 * t, 0, 0);
+    if (t >= 0.6) p.z() -= 0.06;          // down to the grasp
+    if (t >= 0.75) p.x() += 0.04;         // the estimate corrected along the belt
+    const Pose T = tool_down(b, p);
+    control::TrackTargetMsg m;
+    m.stamp_ns = std::llround((t0 + t) * 1e9);
+    const Eigen::Vector3d v = b.T_base_world().linear() * Eigen::Vector3d(0.3, 0, 0);
+    for (int i = 0; i < 3; ++i) {
+      m.position[i] = T.translation()[i];
+      m.rotvec[i] = rv[i];
+      m.velocity[i] = v[i];
+    }
+    tracker.post_target(m);
+    b.advance(0.001);
+    faults |= b.core().state().faults;
+    if (faults != 0) break;
+    const Pose Tm = b.T_base_world() * b.world().T_world_tool();
+    lowest = std::min(lowest, Tm.translation().z());
+    const control::RobotState s = b.core().state();
+    JointVector q_ref;
+    for (int j = 0; j < control::kDof; ++j) q_ref[j] = s.q_ref[j];
+    lowest_ref = std::min(lowest_ref, kin.tool_at(q_ref).translation().z());
+  }
+  std::printf("descent corrected along the belt: lowest tool height %.2f mm relative to the target (commanded %.3f mm)\n",
+              (lowest - z_low) * 1e3, (lowest_ref - z_low) * 1e3);
+  EXPECT_EQ(faults, 0u) << control::describe_safety_flags(faults);
+  EXPECT_GT(lowest_ref, z_low - 0.5e-3);  // the commanded motion does not overshoot
+  EXPECT_GT(lowest, z_low - 0.003);       // the measured one by the following error only
+  b.core().request_stop();
+  b.advance(0.3);
 }
 
 TEST(CellTrackTarget, GripperClosesBesideTheRunningTrackingSkill) {

@@ -18,6 +18,7 @@ ArmKinematics::ArmKinematics(const robot::RobotModel& model) {
   data_ = std::make_unique<robot::ChainData<kDof>>(*chain_);
   scratch_ = std::make_unique<robot::ChainData<kDof>>(*chain_);
   ik_ = std::make_unique<robot::IkData<kDof>>(*chain_);
+  ik_tracking_ = std::make_unique<robot::IkData<kDof>>(*chain_, robot::IkOptions::tracking());
   g_base_ = robot::gravity_in_base(model);
   update(chain_->home());
 }
@@ -58,8 +59,9 @@ void ArmKinematics::arm_points_at(const JointVector& q, ArmPoints& out) noexcept
   points_of(*scratch_, out);
 }
 
-IkOutcome ArmKinematics::solve(const Pose& target, const JointVector& seed, JointVector& q) noexcept {
-  const robot::IkResult r = robot::solve_ik(*chain_, *ik_, target, seed, q);
+IkOutcome ArmKinematics::solve(const Pose& target, const JointVector& seed, JointVector& q, IkBudget budget) noexcept {
+  const robot::IkResult r =
+      robot::solve_ik(*chain_, budget == IkBudget::tracking ? *ik_tracking_ : *ik_, target, seed, q);
   switch (r.status) {
     case robot::IkStatus::ok: return IkOutcome::ok;
     case robot::IkStatus::unreachable: return IkOutcome::unreachable;

@@ -287,7 +287,9 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
   JointReference next = out.joint;
   if (out.cartesian) {
     JointVector q;
-    if (kin_.solve(out.cart.T_base_tool, ref_.q, q) == IkOutcome::ok) {
+    // bounded per-cycle solve from the last reference (one cycle's motion away): a failure costs
+    // at most 12 iterations, and is a fault (the controlled stop), never a jump to a restart
+    if (kin_.solve(out.cart.T_base_tool, ref_.q, q, IkBudget::tracking) == IkOutcome::ok) {
       next.q = q;
       next.qd = (q - ref_.q) / dt;
       next.qdd = (next.qd - ref_.qd) / dt;

@@ -347,23 +347,108 @@ TrackTarget::TrackTarget(const JointMotionLimits& joints, const ToolMotionLimits
   if (!(timeout_s > 0)) throw Error("track target: timeout must be > 0");
 }
 
-void TrackTarget::set_axis_limits(const Eigen::Vector3d& direction) noexcept {
-  // the speed limit is shared out along where the tool has to go (a straight-line tool speed up
-  // to v_max); acceleration and jerk are fixed per-axis limits (each axis within the tool's): an
-  // axis limit that shrank while the axis brakes would make it overshoot (e.g. dip into the belt
-  // at the end of a descent)
-  const Eigen::Vector3d v = share_along(direction, limits_.v_max);
-  const double c = 1.0 / std::sqrt(3.0);
+namespace {
+// |J^+| of the linear motion (damped least squares, as the IK's minimum-norm step): joint k moves
+// at most sum_i |P_ki| V_i for any tool velocity inside the per-axis box |v_i| <= V_i
+Eigen::Matrix<double, kDof, 3> abs_linear_pinv(const Jacobian& J) noexcept {
+  const Matrix6d A = J * J.transpose() + 1e-6 * Matrix6d::Identity();
+  const auto ldlt = A.ldlt();
+  Eigen::Matrix<double, kDof, 3> P;
+  for (int axis = 0; axis < 3; ++axis) P.col(axis) = (J.transpose() * ldlt.solve(Vector6d::Unit(axis))).cwiseAbs();
+  return P;
+}
+}  // namespace
+
+void TrackTarget::update_joint_budget(ArmKinematics& kin, const JointReference& ref) noexcept {
+  Pose T;
+  Jacobian J;
+  kin.tool_and_jacobian_at(ref.q, T, J);
+  p_abs_ = abs_linear_pinv(J);
+  // and where the reference gets within the tool's braking time (at most 0.2 s ahead): a budget of
+  // the configuration now alone comes late when the joints' share of the tool speed grows along
+  // the motion (towards a stretched arm), as the tool brakes only at a_max
+  p_ahead_ = p_abs_;
+  const double tau = std::min(xd_.head<3>().norm() / limits_.a_max, 0.2);
+  if (tau > 1e-3) {
+    const JointVector q_ahead = (ref.q + ref.qd * tau).cwiseMax(joints_.q_lower).cwiseMin(joints_.q_upper);
+    kin.tool_and_jacobian_at(q_ahead, T, J);
+    p_ahead_ = p_abs_.cwiseMax(abs_linear_pinv(J));
+  }
+}
+
+void TrackTarget::set_axis_limits(const Eigen::Vector3d& error, const Eigen::Vector3d& v_target) noexcept {
+  // per-axis speed limits V = |v_target| + r u: the target's own velocity on every axis plus a
+  // catch-up share r u along the position error (u: unit weights, floored so that no axis is
+  // left without a limit); r as large as the tool speed limit |V| <= v_max and the joints
+  // (sum_i |P_ki| V_i <= 90 % of joint k's limit, at this configuration) allow: the speed the
+  // joints actually give along where the tool has to go, not the any-direction worst case.
+  // Acceleration and jerk are fixed per-axis limits (each axis within the tool's): an axis limit
+  // that shrank while the axis brakes would make it overshoot (e.g. dip into the belt at the end
+  // of a descent, or rise off a constant-height target)
+  constexpr double floor_share = 0.02;
+  // of each joint's velocity limit for the box: 80 %, as the budget is that of the configuration
+  // now and the tool brakes only at a_max when the arm moves to where joints need more per m/s
+  constexpr double kJointFraction = 0.8;
+  const double n = error.norm();
+  Eigen::Vector3d u = n > 1e-9 ? Eigen::Vector3d(error.cwiseAbs() / n) : Eigen::Vector3d::Constant(1.0);
+  u = u.cwiseMax(floor_share);
+  u /= u.norm();
+  const Eigen::Vector3d va = v_target.cwiseAbs();
+  const double vmax = nominal_.v_max;
+  // braking reserve: no axis limit below the axis' commanded speed now, so a re-share never
+  // forces an axis to brake harder than its own plan does (a limit dropping under the speed of
+  // an axis about to stop made it overshoot the target by millimetres)
+  const Eigen::Vector3d keep = xd_.head<3>().cwiseAbs();
+  const double v_floor = 1e-3 * vmax;  // keeps the OTG input valid (target at rest, no speed left)
+  // in this order, as much as the tool speed limit and the joints' budget allow (each constraint
+  // is monotone in mu, lambda and r): the reserve (scale mu <= 1: the joints come first), the
+  // target's velocity (scale lambda <= 1), the catch-up r >= 0
+  auto box = [&](double mu, double lambda, double r) noexcept {
+    return Eigen::Vector3d((lambda * va + r * u).cwiseMax(mu * keep).cwiseMax(v_floor));
+  };
+  // the reserve is checked at the configuration now, what comes on top of it also ahead
+  const Eigen::Matrix<double, kDof, 3>* P = &p_abs_;
+  auto fits = [&](const Eigen::Vector3d& V) noexcept {
+    if (V.squaredNorm() > vmax * vmax * (1 + 1e-9)) return false;
+    for (int k = 0; k < kDof; ++k)
+      if (P->row(k).dot(V) > kJointFraction * joints_.v_max[k]) return false;
+    return true;
+  };
+  auto largest = [&](double hi, auto&& at) noexcept {  // largest x in [0, hi] with fits(at(x))
+    if (fits(at(hi))) return hi;
+    double lo = 0;
+    for (int it = 0; it < 16; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (fits(at(mid)) ? lo : hi) = mid;
+    }
+    return lo;
+  };
+  double mu = 1.0, lambda = 1.0, r = 0.0;
+  mu = largest(1.0, [&](double x) noexcept { return box(x, 0.0, 0.0); });
+  P = &p_ahead_;
+  if (mu < 1.0) {
+    lambda = 0.0;
+  } else {
+    lambda = largest(1.0, [&](double x) noexcept { return box(1.0, x, 0.0); });
+    if (lambda >= 1.0) {
+      // upper bound on r: the tool speed limit alone (|va + r u| = vmax)
+      const double bq = va.dot(u), cq = va.squaredNorm() - vmax * vmax;
+      const double r_hi = cq < 0 ? -bq + std::sqrt(bq * bq - cq) : 0.0;
+      r = largest(r_hi, [&](double x) noexcept { return box(1.0, 1.0, x); });
+    }
+  }
+  axis_v_max_ = box(mu, lambda, r);
+  speed_limit_.store(axis_v_max_.norm(), std::memory_order_relaxed);
+  const double cw = 1.0 / std::sqrt(3.0);
   for (int i = 0; i < 3; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    axis_v_max_[i] = v[i];
     in_.max_acceleration[k] = limits_.a_max;
     in_.max_jerk[k] = limits_.j_max;
     // orientation: per-axis share of the angular limits (small corrections while tracking)
-    in_.max_velocity[k + 3] = limits_.w_max * c;
-    (*in_.min_velocity)[k + 3] = -limits_.w_max * c;
-    in_.max_acceleration[k + 3] = limits_.dw_max * c;
-    in_.max_jerk[k + 3] = limits_.jw_max * c;
+    in_.max_velocity[k + 3] = limits_.w_max * cw;
+    (*in_.min_velocity)[k + 3] = -limits_.w_max * cw;
+    in_.max_acceleration[k + 3] = limits_.dw_max * cw;
+    in_.max_jerk[k + 3] = limits_.jw_max * cw;
   }
 }
 
@@ -372,32 +457,16 @@ bool TrackTarget::start(const SkillContext& ctx) noexcept {
   Jacobian J;
   ctx.kinematics->tool_and_jacobian_at(ctx.last_ref->q, T0, J);
   R_ref_ = T0.linear();
-  // joint i moves at most |row_i(J^+_linear)| |v| for a tool velocity v in any direction: the
-  // rows come from the joint velocities of the three unit axis motions
-  JointVector row2 = JointVector::Zero();
-  {
-    const Matrix6d A = J * J.transpose() + 1e-6 * Matrix6d::Identity();
-    const auto ldlt = A.ldlt();
-    for (int axis = 0; axis < 3; ++axis) {
-      const JointVector col = J.transpose() * ldlt.solve(Vector6d::Unit(axis));
-      row2 += col.cwiseAbs2();
-    }
-  }
-  double f = 1.0;
-  for (int i = 0; i < kDof; ++i) {
-    const double per_speed = std::sqrt(row2[i]);  // [rad/s per m/s]
-    if (per_speed > 1e-12) f = std::min(f, 0.9 * joints_.v_max[i] / (per_speed * nominal_.v_max));
-  }
   limits_ = nominal_;
-  limits_.v_max = nominal_.v_max * f;
   tool_state(*ctx.kinematics, *ctx.last_ref, R_ref_, x_, xd_, xdd_);
+  update_joint_budget(*ctx.kinematics, *ctx.last_ref);
   hold_ = x_;  // until a target arrives: come to rest where we are
   in_.min_velocity.emplace();
   in_.control_interface = motion::Interface::Position;
   // tracking needs no common arrival time: each coordinate joins the target time-optimally
   // (the per-axis limits still bound the tool speed by their norm)
   in_.synchronization = motion::Synchronization::None;
-  set_axis_limits(xd_.head<3>());
+  set_axis_limits(xd_.head<3>(), Eigen::Vector3d::Zero());
   have_target_ = false;
   (void)mailbox_.read(target_);  // discard targets older than this start
   peak_speed_.store(0, std::memory_order_relaxed);
@@ -438,8 +507,9 @@ SkillStatus TrackTarget::update(const SkillContext& ctx, SkillOutput& out) noexc
                                R_ref_.transpose());
   }
   const Eigen::Vector3d p_now = x_.head<3>();
-  // share the speed limit along where the tool has to go (catch-up plus target motion)
-  set_axis_limits((p_target - p_now) + 0.5 * v);
+  // the speed limits along where the tool has to go, at the arm's configuration now
+  update_joint_budget(*ctx.kinematics, *ctx.last_ref);
+  set_axis_limits(p_target - p_now, v);
   // position: the OTG plans in the frame moving with the target (constant velocity vf), where
   // the target is a point at rest: the time-optimal intercept, exactly and without iteration
   // (acceleration and jerk are the same in both frames; the speed limits shift by vf). A target

@@ -21,6 +21,12 @@ namespace trackpick::control {
 /// Result of ArmKinematics::solve().
 enum class [[nodiscard]] IkOutcome : std::uint8_t { ok, unreachable, not_converged, invalid_input };
 
+/// Iteration budget of ArmKinematics::solve(): `full` = the default IK options (seeded restarts,
+/// up to 1500 iterations: for planning, off the 1 kHz cycle or once per motion); `tracking` =
+/// robot::IkOptions::tracking() (no restarts, 12 iterations from the seed: the bounded per-cycle
+/// solve of a reference that moved by one cycle's motion).
+enum class IkBudget : std::uint8_t { full, tracking };
+
 /// Kinematics of the 7-DoF arm on preallocated data (one instance per thread). Every call after
 /// construction is real-time safe (no allocation, no throw).
 class ArmKinematics {
@@ -47,7 +53,8 @@ class ArmKinematics {
   void arm_points_at(const JointVector& q, ArmPoints& out) noexcept;
 
   /// IK for the tool pose `target` (base frame) starting at `seed`; q = seed on failure.
-  IkOutcome solve(const Pose& target, const JointVector& seed, JointVector& q) noexcept;
+  IkOutcome solve(const Pose& target, const JointVector& seed, JointVector& q,
+                  IkBudget budget = IkBudget::full) noexcept;
 
   /// Joint-space mass matrix at q [kg m^2] (recursive Newton-Euler, one column per joint).
   JointMatrix mass_matrix(const JointVector& q) noexcept;
@@ -68,6 +75,7 @@ class ArmKinematics {
   std::unique_ptr<robot::ChainData<kDof>> data_;
   std::unique_ptr<robot::ChainData<kDof>> scratch_;
   std::unique_ptr<robot::IkData<kDof>> ik_;
+  std::unique_ptr<robot::IkData<kDof>> ik_tracking_;  // IkOptions::tracking()
   Eigen::Vector3d g_base_;
   Pose tool_ = Pose::Identity();
   Jacobian J_ = Jacobian::Zero();

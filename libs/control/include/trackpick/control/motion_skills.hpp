@@ -177,10 +177,16 @@ struct TrackTargetMsg {
 /// plan is the time-optimal intercept itself, re-planned every cycle from the commanded state
 /// (no lead heuristics, no back-up for a run-up, no overshoot of a joined axis); each coordinate
 /// joins on its own (no synchronization).
+///
+/// Speed limits, every cycle: per axis V = |v_target| + r u, the target's velocity plus a
+/// catch-up share along the position error (u), with r as large as the tool speed limit
+/// (|V| <= v_max, table 4-1) and the joints allow: for every tool velocity inside that box no
+/// joint exceeds 80 % of its velocity limit (|J^+| of the linear motion) at the reference
+/// configuration and, beyond the axes' current speeds, at the one it reaches within the tool's
+/// braking time (<= 0.2 s). So the tool gets what the joints give along the direction it needs, not the
+/// any-direction worst case. Acceleration and jerk are fixed per-axis limits (a_max, j_max each).
 class TrackTarget final : public ActiveSkill {
  public:
-  /// At start() the tool limits are scaled so that no joint can exceed 90 % of its velocity
-  /// limit for a tool motion in any direction at the start configuration.
   TrackTarget(const JointMotionLimits& joints, const ToolMotionLimits& limits = {}, double timeout_s = 0.5);
   /// Any thread, any rate: publish a new target (wait-free).
   void post_target(const TrackTargetMsg& msg) noexcept { mailbox_.write(msg); }
@@ -196,9 +202,13 @@ class TrackTarget final : public ActiveSkill {
   /// since start() (atomic): what the OTG made of the updates.
   double peak_speed() const noexcept { return peak_speed_.load(std::memory_order_relaxed); }
   double peak_jerk() const noexcept { return peak_jerk_.load(std::memory_order_relaxed); }
+  /// Norm of the last cycle's per-axis speed limits [m/s] (atomic): the tool speed the joints
+  /// and the tool limit allowed along the needed direction.
+  double speed_limit() const noexcept { return speed_limit_.load(std::memory_order_relaxed); }
 
  private:
-  void set_axis_limits(const Eigen::Vector3d& direction) noexcept;
+  void update_joint_budget(ArmKinematics& kin, const JointReference& ref) noexcept;
+  void set_axis_limits(const Eigen::Vector3d& error, const Eigen::Vector3d& v_target) noexcept;
   JointMotionLimits joints_;
   ToolMotionLimits nominal_;
   ToolMotionLimits limits_;
@@ -212,6 +222,9 @@ class TrackTarget final : public ActiveSkill {
   std::atomic<double> lag_{0};
   std::atomic<double> peak_speed_{0};
   std::atomic<double> peak_jerk_{0};
+  std::atomic<double> speed_limit_{0};
+  Eigen::Matrix<double, kDof, 3> p_abs_ = Eigen::Matrix<double, kDof, 3>::Zero();  // |J^+| linear columns
+  Eigen::Matrix<double, kDof, 3> p_ahead_ = Eigen::Matrix<double, kDof, 3>::Zero();  // max of now and ahead
   double prev_accel_[3] = {};
   Vector6d x_ = Vector6d::Zero(), xd_ = Vector6d::Zero(), xdd_ = Vector6d::Zero();  // commanded state
   Vector6d hold_ = Vector6d::Zero();            // where to rest before the first target
