@@ -146,14 +146,16 @@ struct GraspScene::Impl {
     world->set_gripper_command(cmd);
   }
 
-  // open the fingers in `mode` high above the belt, away from any part
+  // open the fingers in `mode` high above the belt, away from any part: until they stand still at
+  // the request (the mode's widest opening: 155 mm in pinch, the spread limit in scissor, where
+  // the pads never pass 150 mm; waiting for that alone ran the bracket's 30 s time-out per shot)
   void open_high(M mode, const Eigen::Vector3d& above, double yaw) {
     teleport(carrier_q(above, yaw));
     grip(0, mode, 0.5);
     for (int i = 0; i < 3000; ++i) {
       step(0.01);
       const auto& st = world->gripper_status();
-      if (st.activated && !st.moving && !st.mode_changing && st.opening_m > 0.15) break;
+      if (st.activated && !st.moving && !st.mode_changing) break;
     }
   }
 
@@ -198,8 +200,10 @@ struct GraspScene::Impl {
     auto uni = [&](double a, double b) {
       return std::uniform_real_distribution<double>(a, b)(rng);
     };
-    const double part_yaw = uni(-M_PI, M_PI);
-    const double lateral = uni(-0.04, 0.04);
+    const double yaw_draw = uni(-M_PI, M_PI);
+    const double lateral_draw = uni(-0.04, 0.04);
+    const double part_yaw = std::isfinite(shot.part_yaw_rad) ? shot.part_yaw_rad : yaw_draw;
+    const double lateral = std::isfinite(shot.lateral_m) ? shot.lateral_m : lateral_draw;
     const double belt_z = cfg.conveyor.top_height_m;
     const double t0 = world->time_s();
     GraspTruth truth;
