@@ -168,20 +168,8 @@ int lockstep(int cycles) {
   tc::TrackTarget track(t.limits);
   (void)t.core.start(track);
   const trackpick::Pose S0 = t.core.rt_kinematics().tool_at(t.arm.q());
-  const Eigen::Vector3d rv = trackpick::rotation_vector(S0.linear());
   timed(t, cycles, rt, pas, [&](int k, std::int64_t t_ns) {
-    if (k % 33 != 0) return;
-    const double phase = std::fmod(1e-3 * k, 1.0);  // back and forth every second
-    const double dir = (static_cast<int>(1e-3 * k) % 2 == 0) ? -1.0 : 1.0;
-    tc::TrackTargetMsg m;
-    m.stamp_ns = t_ns;
-    const Eigen::Vector3d p = S0.translation() + Eigen::Vector3d(dir < 0 ? -0.3 * phase : -0.3 + 0.3 * phase, 0, 0.1);
-    for (int i = 0; i < 3; ++i) {
-      m.position[i] = p[i];
-      m.rotvec[i] = rv[i];
-    }
-    m.velocity[0] = 0.3 * dir;
-    track.post_target(m);
+    if (k % 33 == 0) track.post_target(tc::test::reversing_target(S0, k, t_ns));
   });
   std::printf("TrackTarget 0.3 m/s, 30 Hz (faults: %s)\n", tc::describe_safety_flags(t.core.faults()).c_str());
   if (t.core.faults() != 0) {

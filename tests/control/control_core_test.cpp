@@ -174,6 +174,31 @@ TEST(ControlCore, CartesianMoveIsAStraightLineWithinTheSpeedLimit) {
   EXPECT_EQ(rig.core.faults(), 0u) << tc::describe_safety_flags(rig.core.faults());
 }
 
+// A target reversing at 0.3 m/s in front of the arm (0.1 m above home, 0.3 m towards the base and
+// back every second): where the joints cannot take the tool's speed any more, TrackTarget brakes
+// at the tool's a_max. With a limit just under the speed the OTG stayed in its brake-to-the-limit
+// prefix, the tool slowed only as fast as the joints' budget shrank and overshot the reversal by
+// 0.1-0.3 m, into the elbow singularity (a joint-4 velocity fault within 3 s); braking at a_max
+// from ~0.37 m/s takes ~70 mm plus the jerk ramp.
+TEST(ControlCore, TrackTargetBrakesForAReversingTargetWhereTheJointsRunOutOfSpeed) {
+  Rig rig;
+  rig.run(0.05);
+  const Pose S0 = rig.tool_at(rig.arm.q());
+  tc::TrackTarget track(rig.limits);
+  ASSERT_TRUE(rig.core.start(track));
+  double past = 0;  // furthest the tool went beyond the target's span along x [m]
+  int k = 0;
+  rig.run(6.0, [&](const tc::RobotState& s) {
+    if (k % 33 == 0)
+      track.post_target(tc::test::reversing_target(S0, k, static_cast<std::int64_t>(rig.exec.cycles()) * tc::kPeriodNs));
+    const double x = s.tool_position[0] - S0.translation().x();
+    past = std::max({past, x, -0.3 - x});
+    ++k;
+  });
+  EXPECT_EQ(rig.core.faults(), 0u) << tc::describe_safety_flags(rig.core.faults());
+  EXPECT_LT(past, 0.08) << "overshoot past the target's span " << past * 1e3 << " mm";
+}
+
 namespace {
 
 // every reference of a JointMove run to the end from `from` (update() on its own, no core)

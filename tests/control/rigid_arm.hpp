@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "trackpick/control/control_core.hpp"
+#include "trackpick/control/motion_skills.hpp"
 #include "trackpick/robot/chain.hpp"
 #include "trackpick/robot/dynamics.hpp"
 #include "trackpick/robot/kinematics.hpp"
@@ -89,5 +90,22 @@ class RigidArm final : public JointIo, public LockstepPlant {
   JointVector q_ = JointVector::Zero(), qd_ = JointVector::Zero(), tau_ = JointVector::Zero();
   JointVector damping_ = JointVector::Zero(), friction_ = JointVector::Zero();
 };
+
+/// The reversing target of the TrackTarget bench and test at cycle k (time t_ns): 0.1 m above the
+/// start pose S0, 0.3 m towards -x and back every second at 0.3 m/s, S0's orientation.
+inline TrackTargetMsg reversing_target(const Pose& S0, int k, std::int64_t t_ns) {
+  const double phase = std::fmod(1e-3 * k, 1.0);
+  const double dir = (static_cast<int>(1e-3 * k) % 2 == 0) ? -1.0 : 1.0;
+  const Eigen::Vector3d p = S0.translation() + Eigen::Vector3d(dir < 0 ? -0.3 * phase : -0.3 + 0.3 * phase, 0, 0.1);
+  const Eigen::Vector3d rv = rotation_vector(S0.linear());
+  TrackTargetMsg m;
+  m.stamp_ns = t_ns;
+  for (int i = 0; i < 3; ++i) {
+    m.position[i] = p[i];
+    m.rotvec[i] = rv[i];
+  }
+  m.velocity[0] = 0.3 * dir;
+  return m;
+}
 
 }  // namespace trackpick::control::test

@@ -260,9 +260,20 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       io.failure = std::string("gripper open: ") + (*open.error() ? open.error() : "did not finish");
       return io;
     }
-    control::CartesianMove mv(control::JointMotionLimits::from_model(backend_.model()));
+    // a transfer in joint space to the via-point solution of the hover pose (as the static cell's
+    // transfers): a straight line from the initial point (0.6 m and 60 deg of tool turn away)
+    // leaves the redundancy to the per-cycle IK, which drove the arm through the shoulder
+    // singularity (joint 2 through 0; joint 7 past its speed limit, then joint 6 past its
+    // position limit in the lift of the recovery)
     const Pose T_hover = translated(T_grasp, Eigen::Vector3d(0, 0, config_.hover_height_m));
-    if (!mv.set_target(T_hover, pick_place_.config().speed_factor) ||
+    control::JointVector q_hover;
+    if (!solve_via_point(kin_, backend_.model(), T_hover, measured_q(backend_.core().state()), q_hover)) {
+      io.failure = "to the hover point: no IK solution inside the joint limits";
+      return io;
+    }
+    control::JointMove mv(control::JointMotionLimits::from_model(backend_.model()));
+    mv.set_tool_speed_limit(backend_.model().max_tool_speed);
+    if (!mv.set_target(q_hover, pick_place_.config().speed_factor) ||
         backend_.run_skill(mv, kMotionTimeout) != control::SkillStatus::done) {
       io.failure = std::string("to the hover point: ") + (*mv.error() ? mv.error() : "failed");
       return io;

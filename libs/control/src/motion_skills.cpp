@@ -438,6 +438,15 @@ void TrackTarget::set_axis_limits(const Eigen::Vector3d& error, const Eigen::Vec
     }
   }
   axis_v_max_ = box(mu, lambda, r);
+  if (mu < 1.0) {
+    // the joints cannot take the current speed: a limit just under it would keep the OTG in its
+    // brake-to-the-limit prefix, which ends at zero acceleration, every cycle (the tool then slows
+    // only as fast as the joints' budget shrinks, and overshoots a reversing target by 0.1-0.3 m
+    // into the elbow singularity); a limit below the speed by what a full brake sheds while its
+    // deceleration builds up makes that prefix brake at a_max
+    const double dv = limits_.a_max * limits_.a_max / (2.0 * limits_.j_max);
+    axis_v_max_ = axis_v_max_.cwiseMin((keep.array() - dv).cwiseMax(v_floor).matrix()).cwiseMax(v_floor);
+  }
   speed_limit_.store(axis_v_max_.norm(), std::memory_order_relaxed);
   const double cw = 1.0 / std::sqrt(3.0);
   for (int i = 0; i < 3; ++i) {
