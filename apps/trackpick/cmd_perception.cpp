@@ -1,6 +1,5 @@
-// Perception subcommands: build-db, recognize, eval recognition, calibrate intrinsics|hand-eye.
+// Perception subcommands: build-db, recognize, eval recognition (calibrate: cmd_calibrate.cpp).
 #include <nlohmann/json.hpp>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 
@@ -13,7 +12,6 @@
 #include "command.hpp"
 #include "sim_scenes.hpp"
 #include "trackpick/common/error.hpp"
-#include "trackpick/perception/calibration.hpp"
 #include "trackpick/perception/evaluation.hpp"
 #include "trackpick/perception/image_io.hpp"
 #include "trackpick/perception/overlay.hpp"
@@ -41,7 +39,6 @@ void write_text(const std::string& path, const std::string& text) {
   f << text << "\n";
 }
 
-double deg(double rad) { return rad * 180.0 / std::numbers::pi; }
 
 struct BuildDbArgs {
   std::string models, out, units = "mm", descriptor = "vfh";
@@ -63,17 +60,6 @@ struct EvalArgs {
   int min_parts = 1, max_parts = 3;
   bool sim = false, no_belt_prior = false;
   std::string cell;
-};
-
-struct CalibArgs {
-  std::string images, board = "9x6", out, json;
-  double square = 0.025;
-  bool fix_aspect = false;
-};
-
-struct HandEyeArgs {
-  std::string images, poses, intrinsics, board = "9x6", out, mode = "eye-to-hand";
-  double square = 0.025;
 };
 
 void run_build_db(const BuildDbArgs& a) {
@@ -203,59 +189,6 @@ void run_eval(const EvalArgs& a) {
   if (!a.json.empty()) write_text(a.json, rep.json());
 }
 
-void run_calibrate(const CalibArgs& a) {
-  const tp::Board board = tp::parse_board(a.board, a.square);
-  const auto images = tp::read_images(a.images);
-  const tp::IntrinsicsCalibration cal = tp::calibrate_intrinsics(images, board, a.fix_aspect);
-  for (const auto& n : cal.images_rejected) std::printf("board not found: %s\n", n.c_str());
-  std::printf("images used: %zu of %zu (%dx%d)\n", cal.images_used.size(), images.size(), cal.K.width, cal.K.height);
-  std::printf("fx %.4f fy %.4f cx %.4f cy %.4f\ndist", cal.K.fx, cal.K.fy, cal.K.cx, cal.K.cy);
-  for (double d : cal.dist) std::printf(" %.6f", d);
-  std::printf("\nrms %.4f px\n", cal.rms_px);
-  if (!a.out.empty()) {
-    tp::save_intrinsics_yaml(a.out, cal);
-    std::printf("wrote %s\n", a.out.c_str());
-  }
-  if (!a.json.empty()) {
-    write_text(a.json, nlohmann::json{{"fx", cal.K.fx}, {"fy", cal.K.fy}, {"cx", cal.K.cx}, {"cy", cal.K.cy}, {"dist", cal.dist},
-                                      {"rms", cal.rms_px}, {"images_used", cal.images_used.size()},
-                                      {"images_rejected", cal.images_rejected}}
-                           .dump(2));
-  }
-}
-
-void run_hand_eye(const HandEyeArgs& a) {
-  // poses file (YAML): one entry per image: {image: name, T_base_flange: [16 row-major]}
-  const tp::Board board = tp::parse_board(a.board, a.square);
-  const tp::IntrinsicsCalibration K = tp::load_intrinsics_yaml(a.intrinsics);
-  const auto images = tp::read_images(a.images);
-  const YAML::Node root = YAML::LoadFile(a.poses);
-  if (!root.IsSequence()) throw trackpick::ConfigError(a.poses, "", "expected a list of {image, T_base_flange}");
-  std::vector<trackpick::Pose> robot, board_poses;
-  for (std::size_t i = 0; i < root.size(); ++i) {
-    const std::string name = root[i]["image"].as<std::string>();
-    const auto m = root[i]["T_base_flange"].as<std::vector<double>>();
-    if (m.size() != 16) throw trackpick::ConfigError(a.poses, "[" + std::to_string(i) + "].T_base_flange", "needs 16 numbers");
-    trackpick::Pose T = trackpick::Pose::Identity();
-    for (int k = 0; k < 16; ++k) T.matrix()(k / 4, k % 4) = m[static_cast<std::size_t>(k)];
-    const auto it = std::find_if(images.begin(), images.end(), [&](const tp::GreyImage& g) { return g.name == name; });
-    if (it == images.end()) throw trackpick::ConfigError(a.poses, "[" + std::to_string(i) + "].image", name + " not in " + a.images);
-    trackpick::Pose Tcb;
-    if (!tp::board_pose(*it, board, K.K, K.dist, Tcb)) {
-      std::printf("board not found: %s\n", name.c_str());
-      continue;
-    }
-    robot.push_back(T);
-    board_poses.push_back(Tcb);
-  }
-  const trackpick::Pose X = a.mode == "eye-in-hand" ? tp::solve_eye_in_hand(robot, board_poses) : tp::solve_eye_to_hand(robot, board_poses);
-  const std::string name = a.mode == "eye-in-hand" ? "T_flange_camera" : "T_base_camera";
-  const Eigen::Vector3d p = X.translation(), r = trackpick::rotation_vector(X.linear());
-  std::printf("%s from %zu poses: p = (%.4f, %.4f, %.4f) m, rotvec = (%.4f, %.4f, %.4f) rad (%.2f deg)\n", name.c_str(), robot.size(),
-              p.x(), p.y(), p.z(), r.x(), r.y(), r.z(), deg(r.norm()));
-  if (!a.out.empty()) tp::save_pose_yaml(a.out, name, X);
-}
-
 const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
   {
     auto out = std::make_shared<std::string>();
@@ -347,30 +280,6 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
     c->add_option("--max-parts", args->max_parts, "parts per scene, maximum");
     c->add_option("--json", args->json, "write the report as JSON");
     c->callback([args] { run_eval(*args); });
-  }
-  {
-    auto* cal = root.add_subcommand("calibrate", "camera calibration");
-    cal->require_subcommand(1);
-    auto args = std::make_shared<CalibArgs>();
-    auto* c = cal->add_subcommand("intrinsics", "checkerboard intrinsics (Zhang) from a folder of images");
-    c->add_option("--images", args->images, "folder of JPEG/PNG images")->required();
-    c->add_option("--board", args->board, "inner corners COLSxROWS")->required();
-    c->add_option("--square", args->square, "square size [m]")->required();
-    c->add_flag("--fix-aspect", args->fix_aspect, "fix fx/fy = 1");
-    c->add_option("--out", args->out, "write OpenCV FileStorage YAML");
-    c->add_option("--json", args->json, "write JSON (fx, fy, cx, cy, dist, rms, images_used)");
-    c->callback([args] { run_calibrate(*args); });
-    auto he = std::make_shared<HandEyeArgs>();
-    auto* h = cal->add_subcommand("hand-eye", "camera-robot calibration from board images and robot flange poses");
-    h->add_option("--images", he->images, "folder of board images")->required();
-    h->add_option("--poses", he->poses, "YAML list of {image, T_base_flange: [16]}")->required();
-    h->add_option("--intrinsics", he->intrinsics, "intrinsics FileStorage YAML")->required();
-    h->add_option("--board", he->board, "inner corners COLSxROWS")->required();
-    h->add_option("--square", he->square, "square size [m]")->required();
-    h->add_option("--mode", he->mode, "eye-to-hand (fixed camera, board on flange) | eye-in-hand")
-        ->check(CLI::IsMember({"eye-to-hand", "eye-in-hand"}));
-    h->add_option("--out", he->out, "write the pose as FileStorage YAML");
-    h->callback([he] { run_hand_eye(*he); });
   }
 });
 

@@ -97,8 +97,9 @@ struct SimBackend::Impl : control::LockstepPlant {
   std::unique_ptr<control::PassiveSkills> passive;
   std::unique_ptr<control::Executive> exec;
   Pose T_base_world = Pose::Identity();
-  Pose T_base_kinect = Pose::Identity();
-  Pose T_flange_webcam = Pose::Identity();
+  Pose T_base_kinect = Pose::Identity();    // true mounting
+  Pose T_flange_webcam = Pose::Identity();  // true mounting
+  CameraExtrinsics extrinsics;              // what the cell works with
   bool cameras = false;
   double sim_spent_s = 0, wall_spent_s = 0;
   // peak tool speed bookkeeping (measured tool site)
@@ -199,6 +200,13 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl
   // the true camera mountings
   m.T_base_kinect = m.T_base_world * m.world->T_world_camera(sim::CameraId::kKinect);
   m.T_flange_webcam = m.world->T_world_flange().inverse() * m.world->T_world_camera(sim::CameraId::kWebcam);
+  {
+    CameraExtrinsics truth;
+    truth.T_base_kinect = m.T_base_kinect;
+    truth.T_flange_webcam = m.T_flange_webcam;
+    truth.kinect_source = truth.webcam_source = "sim truth";
+    m.extrinsics = load_camera_extrinsics(m.cfg, truth);
+  }
 
   // control core
   const std::string safety = options.safety_yaml.empty()
@@ -248,8 +256,15 @@ hal::Gripper& SimBackend::gripper() { return *impl_->gripper; }
 hal::Conveyor& SimBackend::conveyor() { return *impl_->conveyor; }
 hal::RgbdCamera& SimBackend::kinect() { return *impl_->kinect; }
 hal::RgbCamera& SimBackend::webcam() { return *impl_->webcam; }
-Pose SimBackend::T_base_kinect() const { return T_base_kinect_override_ ? *T_base_kinect_override_ : impl_->T_base_kinect; }
-Pose SimBackend::T_flange_webcam() const { return impl_->T_flange_webcam; }
+Pose SimBackend::T_base_kinect() const {
+  return T_base_kinect_override_ ? *T_base_kinect_override_ : impl_->extrinsics.T_base_kinect;
+}
+Pose SimBackend::T_flange_webcam() const {
+  return T_flange_webcam_override_ ? *T_flange_webcam_override_ : impl_->extrinsics.T_flange_webcam;
+}
+const CameraExtrinsics& SimBackend::extrinsics() const { return impl_->extrinsics; }
+Pose SimBackend::true_T_base_kinect() const { return impl_->T_base_kinect; }
+Pose SimBackend::true_T_flange_webcam() const { return impl_->T_flange_webcam; }
 double SimBackend::time_s() const { return impl_->world->time_s(); }
 
 void SimBackend::advance(double seconds) {

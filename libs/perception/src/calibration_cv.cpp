@@ -66,6 +66,19 @@ void check_pairs(const std::vector<Pose>& a, const std::vector<Pose>& b) {
   if (a.size() != b.size()) throw Error("hand-eye: " + std::to_string(a.size()) + " robot poses but " + std::to_string(b.size()) + " board poses");
   if (a.size() < 3) throw Error("hand-eye: need at least 3 robot poses, got " + std::to_string(a.size()));
 }
+// cornerSubPix's half window: at most 11 px, and under half the smallest corner spacing so
+// that the window never reaches a neighbouring corner (small or foreshortened squares)
+cv::Size subpix_window(const std::vector<cv::Point2f>& c, const Board& b) {
+  double spacing = 1e9;
+  for (int r = 0; r < b.rows; ++r)
+    for (int k = 0; k < b.cols; ++k) {
+      const auto& p = c[static_cast<std::size_t>(r * b.cols + k)];
+      if (k + 1 < b.cols) spacing = std::min(spacing, static_cast<double>(cv::norm(p - c[static_cast<std::size_t>(r * b.cols + k + 1)])));
+      if (r + 1 < b.rows) spacing = std::min(spacing, static_cast<double>(cv::norm(p - c[static_cast<std::size_t>((r + 1) * b.cols + k)])));
+    }
+  const int w = std::clamp(static_cast<int>(0.4 * spacing), 2, 11);
+  return {w, w};
+}
 }  // namespace
 
 Board parse_board(const std::string& text, double square_m) {
@@ -130,7 +143,7 @@ IntrinsicsCalibration calibrate_intrinsics(const std::vector<GreyImage>& images,
       cal.images_rejected.push_back(im.name);
       continue;
     }
-    cv::cornerSubPix(m, corners, cv::Size(11, 11), cv::Size(-1, -1),
+    cv::cornerSubPix(m, corners, subpix_window(corners, board), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
     img_pts.push_back(corners);
     obj_pts.push_back(board_points(board));
@@ -202,13 +215,58 @@ GreyImage render_board_image(const Intrinsics& K, const std::vector<double>& dis
   return img;
 }
 
-bool board_pose(const GreyImage& image, const Board& board, const Intrinsics& K, const std::vector<double>& dist,
-                Pose& T_camera_board) {
+std::vector<Eigen::Vector3d> board_corner_points(const Board& b) {
+  std::vector<Eigen::Vector3d> p;
+  for (int r = 0; r < b.rows; ++r)
+    for (int c = 0; c < b.cols; ++c) p.emplace_back(c * b.square_m, r * b.square_m, 0.0);
+  return p;
+}
+
+bool find_board_corners(const GreyImage& image, const Board& board, std::vector<Eigen::Vector2d>& out) {
   cv::Mat m(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()));
   std::vector<cv::Point2f> corners;
-  if (!cv::findChessboardCorners(m, cv::Size(board.cols, board.rows), corners)) return false;
-  cv::cornerSubPix(m, corners, cv::Size(11, 11), cv::Size(-1, -1),
+  if (!cv::findChessboardCorners(m, cv::Size(board.cols, board.rows), corners,
+                                 cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
+    return false;
+  cv::cornerSubPix(m, corners, subpix_window(corners, board), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
+  out.clear();
+  for (const auto& c : corners) out.emplace_back(c.x, c.y);
+  // the square diagonally outside corner 0 must be black: compare it with its white neighbour
+  // (outside corner 0 along -y only), both extrapolated from the first corners
+  auto mean_at = [&](const Eigen::Vector2d& p) {
+    const int u = static_cast<int>(std::lround(p.x())), v = static_cast<int>(std::lround(p.y()));
+    double sum = 0;
+    int n = 0;
+    for (int dv = -1; dv <= 1; ++dv)
+      for (int du = -1; du <= 1; ++du)
+        if (u + du >= 0 && u + du < m.cols && v + dv >= 0 && v + dv < m.rows) {
+          sum += m.at<std::uint8_t>(v + dv, u + du);
+          ++n;
+        }
+    return n > 0 ? sum / n : 128.0;
+  };
+  const Eigen::Vector2d c0 = out[0], ex = out[1] - out[0], ey = out[static_cast<std::size_t>(board.cols)] - out[0];
+  const double diagonal = mean_at(c0 - 0.5 * ex - 0.5 * ey), side = mean_at(c0 + 0.5 * ex - 0.5 * ey);
+  if (diagonal > side) std::reverse(out.begin(), out.end());
+  return true;
+}
+
+Eigen::Vector2d project_point(const Intrinsics& K, const std::vector<double>& d, const Eigen::Vector3d& p) {
+  const double x = p.x() / p.z(), y = p.y() / p.z(), r2 = x * x + y * y;
+  auto k = [&](std::size_t i) { return i < d.size() ? d[i] : 0.0; };
+  const double radial = 1 + k(0) * r2 + k(1) * r2 * r2 + k(4) * r2 * r2 * r2;
+  const double xd = x * radial + 2 * k(2) * x * y + k(3) * (r2 + 2 * x * x);
+  const double yd = y * radial + k(2) * (r2 + 2 * y * y) + 2 * k(3) * x * y;
+  return {K.fx * xd + K.cx, K.fy * yd + K.cy};
+}
+
+bool board_pose(const GreyImage& image, const Board& board, const Intrinsics& K, const std::vector<double>& dist,
+                Pose& T_camera_board) {
+  std::vector<Eigen::Vector2d> c;
+  if (!find_board_corners(image, board, c)) return false;
+  std::vector<cv::Point2f> corners;
+  for (const auto& p : c) corners.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
   cv::Mat rv, tv;
   if (!cv::solvePnP(board_points(board), corners, camera_matrix(K), dist_mat(dist), rv, tv)) return false;
   T_camera_board = to_pose(rv, tv);
@@ -321,6 +379,50 @@ Pose load_pose_yaml(const std::string& path, const std::string& name) {
   Pose T = Pose::Identity();
   T.matrix() = m;
   return T;
+}
+
+void save_extrinsics_yaml(const std::string& path, const ExtrinsicsFile& e) {
+  if (e.parent != "base" && e.parent != "flange") throw Error(path + ": parent '" + e.parent + "' is not base or flange");
+  cv::FileStorage fs(path, cv::FileStorage::WRITE);
+  if (!fs.isOpened()) throw Error(path + ": cannot write");
+  cv::Mat M;
+  const Eigen::Matrix4d m = e.T_parent_camera.matrix();
+  cv::eigen2cv(m, M);
+  fs << "camera" << e.camera << "parent" << e.parent << ("T_" + e.parent + "_camera") << M << "rms_px" << e.rms_px << "views" << e.views;
+}
+
+ExtrinsicsFile load_extrinsics_yaml(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw Error(path + ": calibration file not found");
+  ExtrinsicsFile e;
+  cv::Mat M;
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ);
+    if (!fs.isOpened()) throw Error(path + ": cannot open as OpenCV FileStorage YAML");
+    if (fs["parent"].empty() || !fs["parent"].isString()) throw Error(path + ": parent: missing (base or flange)");
+    fs["parent"] >> e.parent;
+    if (e.parent != "base" && e.parent != "flange") throw Error(path + ": parent: '" + e.parent + "' is not base or flange");
+    if (!fs["camera"].empty()) fs["camera"] >> e.camera;
+    const std::string key = "T_" + e.parent + "_camera";
+    if (fs[key].empty()) throw Error(path + ": " + key + ": missing");
+    fs[key] >> M;
+    if (!fs["rms_px"].empty()) fs["rms_px"] >> e.rms_px;
+    if (!fs["views"].empty()) fs["views"] >> e.views;
+    if (M.rows != 4 || M.cols != 4) throw Error(path + ": " + key + ": not a 4x4 matrix");
+  } catch (const cv::Exception& x) {
+    throw Error(path + ": not a valid OpenCV FileStorage YAML file (" + x.msg + ")");
+  }
+  Eigen::Matrix4d m;
+  M.convertTo(M, CV_64F);
+  cv::cv2eigen(M, m);
+  const std::string key = "T_" + e.parent + "_camera";
+  if (!m.allFinite()) throw Error(path + ": " + key + ": not finite");
+  if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) throw Error(path + ": " + key + ": last row is not 0 0 0 1");
+  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() < 0)
+    throw Error(path + ": " + key + ": the rotation is not orthonormal with det +1");
+  e.T_parent_camera.matrix() = m;
+  return e;
 }
 
 }  // namespace trackpick::perception

@@ -24,10 +24,10 @@ Eigen::Vector2d vec2(const ConfigNode& n, double lo, double hi) {
   return {v[0], v[1]};
 }
 
-CameraConfig read_camera(const std::string& name, const ConfigNode& n) {
+CameraConfig read_camera(const std::string& name, const ConfigNode& n, const std::string& cell_dir) {
   n.allow_only({"mount", "position", "look_at", "up", "fovy_deg", "width", "height", "rate_hz", "depth", "min_range_m",
                 "max_range_m", "depth_noise", "noise_at_1m_m", "disparity_step_px", "baseline_m", "max_incidence_deg",
-                "floor_texture"});
+                "floor_texture", "calibration"});
   CameraConfig c;
   c.name = name;
   c.mount = n.at("mount").as_choice({"world", "flange"});
@@ -41,6 +41,14 @@ CameraConfig read_camera(const std::string& name, const ConfigNode& n) {
   c.rate_hz = n.get_double("rate_hz", 1.0, 100.0);
   c.depth = n.get_bool("depth", false);
   c.floor_texture = n.get_bool("floor_texture", true);
+  if (n.has("calibration")) {
+    const std::string file = n.at("calibration").as_string();
+    if (file.empty()) n.at("calibration").fail("empty path (leave the key out for none)");
+    const std::filesystem::path p(file);
+    c.calibration = p.is_absolute() ? file : (std::filesystem::path(cell_dir.empty() ? "." : cell_dir) / p).string();
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(c.calibration, ec)) n.at("calibration").fail("calibration file not found: " + c.calibration);
+  }
   if (c.depth) {
     c.min_range_m = n.get_double("min_range_m", 0.1, 2.0);
     c.max_range_m = n.get_double("max_range_m", 0.5, 10.0);
@@ -148,7 +156,7 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
   {
     const auto n = root.at("cameras");
     n.allow_only({"kinect", "webcam", "overview"});
-    for (const char* name : {"kinect", "webcam", "overview"}) c.cameras.push_back(read_camera(name, n.at(name)));
+    for (const char* name : {"kinect", "webcam", "overview"}) c.cameras.push_back(read_camera(name, n.at(name), std::filesystem::path(path).parent_path().string()));
     if (!c.camera("kinect").depth) n.at("kinect").fail("the kinect must be a depth camera (depth: true)");
     if (c.camera("webcam").mount != "flange") n.at("webcam").at("mount").fail("the webcam is eye-in-hand: mount must be 'flange'");
   }
@@ -195,6 +203,15 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
 void validate(const CellConfig& c) {
   if (c.spawner.entry_x_m >= c.conveyor.light_sensor_x_m)
     throw ConfigError(c.source, "spawner.entry_x_m", "parts must enter upstream of the light sensor (entry_x_m < conveyor.light_sensor.x_m)");
+  if (const auto& b = c.calibration_board) {
+    if (b->mount != "gripper" && b->mount != "world")
+      throw ConfigError(c.source, "calibration_board.mount", "'" + b->mount + "' is not gripper or world");
+    if (b->cols < 2 || b->rows < 2 || b->cols > 30 || b->rows > 30)
+      throw ConfigError(c.source, "calibration_board", "needs 2..30 inner corners per side");
+    if (!(b->square_m >= 0.005 && b->square_m <= 0.2)) throw ConfigError(c.source, "calibration_board.square_m", "outside [0.005, 0.2] m");
+    if (!(b->margin_m >= 0 && b->margin_m <= 0.1)) throw ConfigError(c.source, "calibration_board.margin_m", "outside [0, 0.1] m");
+    if (!b->T_mount_board.matrix().allFinite()) throw ConfigError(c.source, "calibration_board.T_mount_board", "not finite");
+  }
 }
 
 }  // namespace trackpick::sim

@@ -111,6 +111,25 @@ std::string palm_inertial(const GripperGeometry& g, const CellConfig& cfg, doubl
                      Ic(1, 1), Ic(2, 2), Ic(0, 1), Ic(0, 2), Ic(1, 2));
 }
 
+// The calibration board (CellConfig::calibration_board) as visual geoms in the frame T_parent_board:
+// a white plate behind the printed face, black squares whose front faces are the board plane z = 0
+// (0.1 mm proud of the plate, so the corners lie exactly on the plane), and for a board in the
+// gripper a handle between the pads.
+void board_xml(std::ostringstream& x, const CalibrationBoardConfig& b, const Pose& T_parent_board) {
+  const double sq = b.square_m, m = b.margin_m, t = 0.003, proud = 0.0001;
+  const Eigen::Quaterniond q(T_parent_board.linear());
+  auto box = [&](const Eigen::Vector3d& centre_board, const Eigen::Vector3d& half, const char* material) {
+    x << fmt::format("<geom type=\"box\" size=\"{}\" pos=\"{}\" quat=\"{}\" material=\"{}\" {}/>\n", v3(half),
+                     v3(T_parent_board * centre_board), q4(q), material, kVisual);
+  };
+  const double x0 = -sq - m, x1 = b.cols * sq + m, y0 = -sq - m, y1 = b.rows * sq + m;
+  box({0.5 * (x0 + x1), 0.5 * (y0 + y1), proud + 0.5 * t}, {0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * t}, "board_white");
+  for (int i = -1; i < b.cols; ++i)
+    for (int j = -1; j < b.rows; ++j)
+      if ((i + j + 2) % 2 == 0) box({(i + 0.5) * sq, (j + 0.5) * sq, 0.5 * proud}, {0.5 * sq, 0.5 * sq, 0.5 * proud}, "board_black");
+  if (b.mount == "gripper") box({x0 - 0.03, 0.5 * (y0 + y1), proud + 0.5 * t}, {0.03, 0.02, 0.5 * t}, "board_white");
+}
+
 void gripper_xml(std::ostringstream& x, const CellConfig& cfg, const GripperGeometry& g, double tool_mass_kg = 0.0,
                  const Eigen::Vector3d& tool_com = Eigen::Vector3d::Zero(), const Eigen::Matrix3d& tool_inertia = Eigen::Matrix3d::Zero()) {
   const auto& gc = cfg.gripper;
@@ -158,6 +177,9 @@ void gripper_xml(std::ostringstream& x, const CellConfig& cfg, const GripperGeom
     finger(n, 1.0);
     x << "</body>\n</body>\n";
   }
+  // a calibration board clamped between the fingers (palm frame = tool frame moved back by tcp)
+  if (cfg.calibration_board && cfg.calibration_board->mount == "gripper")
+    board_xml(x, *cfg.calibration_board, Eigen::Translation3d(0, 0, g.tcp) * cfg.calibration_board->T_mount_board);
   // webcam (eye in hand)
   const auto& wc = cfg.camera("webcam");
   x << fmt::format("<geom type=\"box\" size=\"0.015 0.03 0.012\" pos=\"{}\" rgba=\"0.05 0.05 0.05 1\" {}/>\n",
@@ -268,6 +290,10 @@ MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
   x << "<asset>\n";
   x << "<texture name=\"floor\" type=\"2d\" builtin=\"checker\" rgb1=\"0.62 0.62 0.60\" rgb2=\"0.52 0.52 0.50\" width=\"256\" height=\"256\"/>\n";
   x << "<material name=\"floor\" texture=\"floor\" texrepeat=\"10 10\" reflectance=\"0\"/>\n";
+  if (cfg.calibration_board) {  // matte print: no highlight moves a corner
+    x << "<material name=\"board_white\" rgba=\"0.92 0.92 0.92 1\" specular=\"0\" shininess=\"0\" reflectance=\"0\"/>\n";
+    x << "<material name=\"board_black\" rgba=\"0.04 0.04 0.04 1\" specular=\"0\" shininess=\"0\" reflectance=\"0\"/>\n";
+  }
   for (const auto& p : parts) {
     x << fmt::format("<mesh name=\"vis_{}\" file=\"{}\"/>\n", p.name, p.mesh_file);
     out.disk_meshes.push_back(p.mesh_file);
@@ -331,6 +357,7 @@ MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
                        back.z() / 2, kVisual);
     }
   }
+  if (cfg.calibration_board && cfg.calibration_board->mount == "world") board_xml(x, *cfg.calibration_board, cfg.calibration_board->T_mount_board);
   // the arm (or the gantry carrier)
   if (arm) arm_xml(x, *arm, cfg, out.gripper);
   else carrier_xml(x, cfg, out.gripper);

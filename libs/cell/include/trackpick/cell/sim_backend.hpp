@@ -10,6 +10,7 @@
 #include <string>
 
 #include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/camera_extrinsics.hpp"
 #include "trackpick/control/control_core.hpp"
 #include "trackpick/sim/cell_config.hpp"
 #include "trackpick/sim/world.hpp"
@@ -66,9 +67,11 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
   hal::Conveyor& conveyor() override;
   hal::RgbdCamera& kinect() override;
   hal::RgbCamera& webcam() override;
-  /// The sim's true mounting (config camera pose); set_T_base_kinect() overrides it with a
-  /// calibration.
+  /// The mounting the cell works with (camera_extrinsics.hpp): the calibration file of the cell
+  /// file (cameras.kinect.calibration) when given, else the sim's true mounting;
+  /// set_T_base_kinect() overrides it.
   Pose T_base_kinect() const override;
+  /// The same for the webcam (cameras.webcam.calibration); set_T_flange_webcam() overrides it.
   Pose T_flange_webcam() const override;
   double time_s() const override;
   /// Lockstep cycles until `seconds` more of simulated time passed (rounded to whole 1 ms
@@ -102,6 +105,12 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
   /// Pose of the world frame in the base frame (robot model's T_world_base inverted).
   Pose T_base_world() const;
   void set_T_base_kinect(const Pose& T) { T_base_kinect_override_ = T; }
+  void set_T_flange_webcam(const Pose& T) { T_flange_webcam_override_ = T; }
+  /// The mountings as loaded (with their sources), before any override.
+  const CameraExtrinsics& extrinsics() const;
+  /// The sim's true camera mountings (ground truth: calibration errors, never decisions).
+  Pose true_T_base_kinect() const;
+  Pose true_T_flange_webcam() const;
   /// The collision episodes with names and times.
   const std::vector<sim::ArmContact>& collision_events() const;
   /// Path of the control log ("" when none).
@@ -123,6 +132,7 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::optional<Pose> T_base_kinect_override_;
+  std::optional<Pose> T_flange_webcam_override_;
   double last_peak_following_ = 0;
   double last_peak_tool_speed_ = 0;
 };

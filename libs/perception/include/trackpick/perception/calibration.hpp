@@ -43,7 +43,18 @@ IntrinsicsCalibration calibrate_intrinsics(const std::vector<GreyImage>& images,
 GreyImage render_board_image(const Intrinsics& K, const std::vector<double>& dist, const Board& board,
                              const Pose& T_camera_board, double noise_sigma, unsigned seed);
 
-/// Board pose in the camera from one image (corners + solvePnP); false when not found.
+/// Inner corners of the board in an image, refined to sub-pixel, row-major (`cols` per row) and
+/// ordered so that the square diagonally outside corner 0 is black (the board frame of
+/// render_board_image and the simulated board). With cols + rows odd that order is unique; with
+/// an even sum the board looks the same turned by 180 deg and the order is OpenCV's.
+/// @return false when the board is not found.
+bool find_board_corners(const GreyImage& image, const Board& board, std::vector<Eigen::Vector2d>& corners);
+/// Board-frame positions of the inner corners in the order of find_board_corners() [m].
+std::vector<Eigen::Vector3d> board_corner_points(const Board& board);
+/// Project camera-frame points through the pinhole + distortion (k1 k2 p1 p2 k3) model [px].
+Eigen::Vector2d project_point(const Intrinsics& K, const std::vector<double>& dist, const Eigen::Vector3d& p_camera);
+
+/// Board pose in the camera from one image (find_board_corners + solvePnP); false when not found.
 bool board_pose(const GreyImage& image, const Board& board, const Intrinsics& K, const std::vector<double>& dist,
                 Pose& T_camera_board);
 
@@ -57,6 +68,15 @@ Pose solve_eye_in_hand(const std::vector<Pose>& T_base_flange, const std::vector
 /// T_base_camera and the board's pose on the flange.
 void solve_robot_world_hand_eye(const std::vector<Pose>& T_base_flange, const std::vector<Pose>& T_camera_board,
                                 Pose& T_base_camera, Pose& T_flange_board);
+/// Joint reprojection refinement of a hand-eye solution (Levenberg-Marquardt over both unknown
+/// poses, every corner of every view): the board seen in view i is at
+/// T_camera_board[i] = A^-1 * M[i] * B. Eye to hand: A = T_base_camera, M = T_base_flange,
+/// B = T_flange_board. Eye in hand: A = T_flange_camera, M = T_base_flange^-1, B = T_base_board.
+/// `A` and `B` hold the start (a closed-form solution) and receive the result.
+/// @return the RMS reprojection error [px]. @throws Error when the sizes differ or < 3 views.
+double refine_hand_eye(const std::vector<Pose>& M, const std::vector<std::vector<Eigen::Vector2d>>& corners, const Board& board,
+                       const Intrinsics& K, const std::vector<double>& dist, Pose& A, Pose& B);
+
 /// Extrinsics by PnP against board corners whose base-frame positions are known.
 Pose solve_extrinsics_pnp(const std::vector<Eigen::Vector3d>& points_base, const std::vector<Eigen::Vector2d>& pixels,
                           const Intrinsics& K, const std::vector<double>& dist);
@@ -68,5 +88,20 @@ IntrinsicsCalibration load_intrinsics_yaml(const std::string& path);
 /// Save / load a pose as FileStorage YAML (4×4 matrix under `name`).
 void save_pose_yaml(const std::string& path, const std::string& name, const Pose& T);
 Pose load_pose_yaml(const std::string& path, const std::string& name);
+
+/// A camera's calibrated mounting, as the cell loads it.
+struct ExtrinsicsFile {
+  std::string camera;                 ///< "kinect", "webcam", ...
+  std::string parent;                 ///< "base" (fixed camera) or "flange" (camera on the wrist)
+  Pose T_parent_camera = Pose::Identity();  ///< optical frame (x right, y down, z forward)
+  double rms_px = 0;                  ///< reprojection RMS of the calibration
+  int views = 0;                      ///< views it was solved from
+};
+/// Write as OpenCV FileStorage YAML: camera, parent, T_<parent>_camera (4x4), rms_px, views.
+void save_extrinsics_yaml(const std::string& path, const ExtrinsicsFile& e);
+/// Read and validate (a FileStorage file with the keys above, a finite rigid transform: rotation
+/// orthonormal with det +1 within 1e-6, last row 0 0 0 1). @throws Error naming the file and
+/// what is wrong.
+ExtrinsicsFile load_extrinsics_yaml(const std::string& path);
 
 }  // namespace trackpick::perception

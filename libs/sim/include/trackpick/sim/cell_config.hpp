@@ -6,8 +6,11 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "trackpick/common/pose.hpp"
 
 namespace trackpick::sim {
 
@@ -60,6 +63,10 @@ struct CameraConfig {
   /// The floor's checker texture in this camera's images; false draws the floor untextured in the
   /// texture's mean colour (the texture fill is most of llvmpipe's raster time; depth unchanged).
   bool floor_texture = true;
+  /// Calibrated mounting (`trackpick calibrate extrinsics | hand-eye --out`): an OpenCV
+  /// FileStorage file, a relative path taken from the cell file's directory; "" = none (the cell then uses
+  /// the mounting above). Checked to exist when the file is loaded; read by the cell backend.
+  std::string calibration;
 };
 
 struct PlatformConfig {
@@ -95,6 +102,20 @@ struct CarrierConfig {
   double tool_depth_m = 0.0;
 };
 
+/// A printed checkerboard in the cell for camera calibration (not in the cell file: the
+/// calibration tools add it). Visual only: no contact, no mass. Board frame: corner (0, 0) of the
+/// inner corners at the origin, corner (c, r) at (c, r, 0) * square_m, the printed face toward -z
+/// (OpenCV's board frame: z points away from a camera that sees the face).
+struct CalibrationBoardConfig {
+  /// "gripper": a plate clamped between the fingers (moves with the palm); "world": fixed.
+  std::string mount = "gripper";
+  int cols = 8, rows = 5;            ///< inner corners
+  double square_m = 0.03;
+  double margin_m = 0.015;           ///< white border around the outer squares
+  /// The board frame in the tool frame (mount "gripper") or in the world (mount "world").
+  Pose T_mount_board = Pose::Identity();
+};
+
 struct CellConfig {
   std::string source;                ///< file it was read from
   std::string data_dir;              ///< directory relative paths resolve against
@@ -113,6 +134,7 @@ struct CellConfig {
   bool shadows = false;
   bool antialias = false;            ///< 4x MSAA; off by default: ~4x the fill cost on llvmpipe
   double part_friction = 0.5;        ///< parts against floor, platforms and each other (aluminium), assumed
+  std::optional<CalibrationBoardConfig> calibration_board;  ///< none by default
   const CameraConfig& camera(const std::string& name) const;
 };
 
