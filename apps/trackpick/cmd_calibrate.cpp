@@ -42,7 +42,7 @@ struct SimArgs {
 struct CalibArgs {
   std::string images, board, out, json;
   double square = 0;
-  bool fix_aspect = false;
+  bool fix_aspect = false, fix_k3 = false;
   SimArgs sim;
 };
 
@@ -53,9 +53,9 @@ struct ExtrinsicsArgs {
   std::string images, poses, mode = "eye-to-hand";  // hand-eye from files
 };
 
-// default boards: the Kinect sees a 30 mm board at 0.6-0.95 m, the webcam a 20 mm one at 0.2-0.3 m
+// default boards: the Kinect sees a 30 mm board at 0.6-0.95 m, the webcam a 15 mm one at 0.15-0.3 m
 tp::Board board_of(const std::string& text, double square, tc::CalibCamera cam) {
-  return tp::parse_board(text.empty() ? "8x5" : text, square > 0 ? square : (cam == tc::CalibCamera::kinect ? 0.03 : 0.02));
+  return tp::parse_board(text.empty() ? "8x5" : text, square > 0 ? square : (cam == tc::CalibCamera::kinect ? 0.03 : 0.015));
 }
 
 void add_sim_options(CLI::App* c, SimArgs& s, bool camera_option) {
@@ -113,7 +113,7 @@ void run_calibrate(const CalibArgs& a) {
     board = board_of(a.board, a.square, cam);
     SimSession s = capture_in_sim(a.sim, cam, board, 20);
     for (auto& v : s.capture.views) images.push_back(std::move(v.image));
-    cal = tp::calibrate_intrinsics(images, board, a.fix_aspect);
+    cal = tp::calibrate_intrinsics(images, board, a.fix_aspect, a.fix_k3);
     print_intrinsics(cal, images.size());
     const tp::Intrinsics K = cam == tc::CalibCamera::kinect ? s.backend->kinect().intrinsics() : s.backend->webcam().intrinsics();
     auto pct = [](double got, double want) { return 100.0 * (got - want) / want; };
@@ -127,7 +127,7 @@ void run_calibrate(const CalibArgs& a) {
     if (a.board.empty() || !(a.square > 0)) throw trackpick::Error("calibrate intrinsics: --images needs --board COLSxROWS and --square METRES");
     board = tp::parse_board(a.board, a.square);
     images = tp::read_images(a.images);
-    cal = tp::calibrate_intrinsics(images, board, a.fix_aspect);
+    cal = tp::calibrate_intrinsics(images, board, a.fix_aspect, a.fix_k3);
     print_intrinsics(cal, images.size());
   }
   if (!a.out.empty()) {
@@ -243,8 +243,9 @@ const trackpick::app::CommandRegistrar reg(310, [](CLI::App& root) {
     auto* sim = c->add_flag("--sim", a->sim.sim, "capture the board on the simulated cell (Kinect: board in the gripper; webcam: board on the belt)");
     img->excludes(sim);
     c->add_option("--board", a->board, "inner corners COLSxROWS (--sim default 8x5)");
-    c->add_option("--square", a->square, "square size [m] (--sim default 0.03 Kinect, 0.02 webcam)");
+    c->add_option("--square", a->square, "square size [m] (--sim default 0.03 Kinect, 0.015 webcam)");
     c->add_flag("--fix-aspect", a->fix_aspect, "fix fx/fy = 1");
+    c->add_flag("--fix-k3", a->fix_k3, "no sixth-order radial distortion term (k3 = 0; lenses that are not wide-angle)");
     c->add_option("--out", a->out, "write OpenCV FileStorage YAML");
     c->add_option("--json", a->json, "write JSON (fx, fy, cx, cy, dist, rms, images_used; --sim: sim_truth)");
     add_sim_options(c, a->sim, true);
@@ -269,7 +270,7 @@ const trackpick::app::CommandRegistrar reg(310, [](CLI::App& root) {
     h->add_option("--poses", a->poses, "YAML list of {image, T_base_flange: [16]}")->excludes(sim);
     h->add_option("--intrinsics", a->intrinsics, "intrinsics FileStorage YAML (--sim: optional)");
     h->add_option("--board", a->board, "inner corners COLSxROWS (--sim default 8x5)");
-    h->add_option("--square", a->square, "square size [m] (--sim default 0.02)");
+    h->add_option("--square", a->square, "square size [m] (--sim default 0.015)");
     h->add_option("--mode", a->mode, "eye-to-hand (fixed camera, board on flange) | eye-in-hand")
         ->check(CLI::IsMember({"eye-to-hand", "eye-in-hand"}));
     h->add_option("--out", a->out, "write the pose as FileStorage YAML (cameras.<name>.calibration)");

@@ -11,3 +11,4 @@ trackpick_test(cell_hand_guide_test SOURCES hand_guide_test.cpp DEPS trackpick::
 trackpick_test(cell_track_target_test SOURCES track_target_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
 trackpick_test(cell_tools_test SOURCES tools_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
 trackpick_test(cell_grasp_check_test SOURCES grasp_check_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
+trackpick_test(cell_calibration_session_test SOURCES calibration_session_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)

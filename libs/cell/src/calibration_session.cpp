@@ -6,10 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <cstdio>
-#include <cstdlib>
 #include <random>
-#include <sstream>
 
 #include "trackpick/cell/camera_wait.hpp"
 #include "trackpick/cell/motion_tools.hpp"
@@ -196,19 +193,21 @@ CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera, cons
       T_base_tool = T_base_board * o.T_nominal_board.inverse();
       if (!shows_board(K, T_camera_board, board, 15, 0.97) || !low_ok(T_base_board, T_base_tool)) continue;
     } else {
-      // the webcam above the board, looking at a point near its centre, tilted and turned
-      const Eigen::Vector3d aim = o.T_nominal_board * (centre_board + Eigen::Vector3d(uni(-0.03, 0.03), uni(-0.02, 0.02), 0));
+      // the webcam above the board, tilted and turned, the board centre at a sampled pixel of the
+      // upper image (the fingers fill the lower image)
       const Eigen::Vector3d up = -o.T_nominal_board.linear().col(2);  // out of the printed face
-      const double tilt = uni(0, 25) * kDeg, az = uni(-M_PI, M_PI), d = uni(0.2, 0.32);
+      const double tilt = uni(0, 25) * kDeg, az = uni(-M_PI, M_PI), d = uni(0.15, 0.3);
       const Eigen::Vector3d tilt_axis = frame_with_z(up, Eigen::Vector3d::UnitX()) * Eigen::Vector3d(std::cos(az), std::sin(az), 0);
       const Eigen::Vector3d view = Eigen::AngleAxisd(tilt, tilt_axis) * (-up);
       Pose T_base_webcam = Pose::Identity();
       T_base_webcam.linear() = frame_with_z(view, Eigen::AngleAxisd(uni(-M_PI, M_PI), up) * Eigen::Vector3d::UnitX());
-      T_base_webcam.translation() = aim - d * view;
+      const double u = uni(0.3, 0.7) * K.width, v = uni(0.2, 0.35) * K.height;
+      const Eigen::Vector3d ray = Eigen::Vector3d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0).normalized();
+      T_base_webcam.translation() = o.T_nominal_board * centre_board - T_base_webcam.linear() * (d * ray);
       T_camera_board = T_base_webcam.inverse() * o.T_nominal_board;
       T_base_tool = T_base_webcam * T_flange_webcam.inverse() * model.T_flange_tool;
       // the fingers fill the lower image: keep the board in its upper 60 %
-      if (!shows_board(K, T_camera_board, board, 15, 0.6) || !low_ok(o.T_nominal_board, T_base_tool)) continue;
+      if (!shows_board(K, T_camera_board, board, 15, 0.6) || T_base_tool.translation().z() < o.min_height_base_m) continue;
     }
     control::JointVector q;
     if (!solve_via_point(kin, model, T_base_tool, q_start, q, 5 * kDeg) ||
@@ -254,16 +253,6 @@ CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera, cons
   (void)backend.webcam().deactivate();
   for (std::size_t i = 0; i < order.size(); ++i) {
     const std::string name = fmt::format("view_{:02d}", i);
-    if (std::getenv("TRACKPICK_CALIB_DEBUG")) {
-      const control::JointVector q0 = measured_q(backend);
-      auto str = [](const control::JointVector& q) {
-        std::string t;
-        for (int k = 0; k < control::kDof; ++k) t += fmt::format(" {:.1f}", q[k] / kDeg);
-        return t;
-      };
-      std::fprintf(stderr, "%s: q now%s -> target%s [deg] faults %u\n", name.c_str(), str(q0).c_str(), str(order[i].q).c_str(),
-                   static_cast<unsigned>(backend.core().faults()));
-    }
     if (!path_clear(monitor, kin, measured_q(backend), order[i].q)) {  // the direct line is not clear: via the start
       const MoveReport back = move_joints(backend, q_start, o.speed);
       if (back.status != control::SkillStatus::done) throw Error("calibration: the move back to the start failed: " + back.error);

@@ -124,7 +124,7 @@ std::vector<GreyImage> read_images(const std::string& dir) {
   return out;
 }
 
-IntrinsicsCalibration calibrate_intrinsics(const std::vector<GreyImage>& images, const Board& board, bool fix_aspect) {
+IntrinsicsCalibration calibrate_intrinsics(const std::vector<GreyImage>& images, const Board& board, bool fix_aspect, bool fix_k3) {
   IntrinsicsCalibration cal;
   std::vector<std::vector<cv::Point2f>> img_pts;
   std::vector<std::vector<cv::Point3f>> obj_pts;
@@ -157,6 +157,7 @@ IntrinsicsCalibration calibrate_intrinsics(const std::vector<GreyImage>& images,
   std::vector<cv::Mat> rv, tv;
   int flags = 0;
   if (fix_aspect) flags |= cv::CALIB_FIX_ASPECT_RATIO;  // initial K has fx/fy = 1
+  if (fix_k3) flags |= cv::CALIB_FIX_K3;
   cal.rms_px = cv::calibrateCamera(obj_pts, img_pts, size, K, D, rv, tv, flags);
   cal.K.fx = K.at<double>(0, 0);
   cal.K.fy = K.at<double>(1, 1);

@@ -33,10 +33,11 @@ struct GreyImage {
 /// Read every JPEG/PNG of a folder as grey (sorted by name). @throws Error when none.
 std::vector<GreyImage> read_images(const std::string& dir);
 
-/// Zhang calibration from checkerboard images (all of one size). @throws Error when fewer than
-/// 3 images show the board or sizes differ.
+/// Zhang calibration from checkerboard images (all of one size). `fix_k3`: no sixth-order radial
+/// term (OpenCV's advice for lenses that are not wide-angle; k3 = 0). @throws Error when fewer
+/// than 3 images show the board or sizes differ.
 IntrinsicsCalibration calibrate_intrinsics(const std::vector<GreyImage>& images, const Board& board,
-                                           bool fix_aspect);
+                                           bool fix_aspect, bool fix_k3 = false);
 
 /// Render a checkerboard image seen through a pinhole + distortion camera (synthetic tests, sim):
 /// `T_camera_board` places the board (corner (0,0) at the origin, z out of the board plane).
