@@ -54,7 +54,7 @@ TEST(CalibrationInSim, KinectIntrinsicsWithinHalfAPercentAndExtrinsicsWithin2mm)
   ASSERT_EQ(c.report.views.size(), 20u);
   std::vector<perception::GreyImage> images;
   for (const auto& v : c.report.views) images.push_back(v.image);
-  const perception::IntrinsicsCalibration cal = perception::calibrate_intrinsics(images, board, false, true);
+  const perception::IntrinsicsCalibration cal = perception::calibrate_intrinsics(images, board, false);
   const hal::Intrinsics K = c.backend->kinect().intrinsics();
   EXPECT_GE(cal.images_used.size(), 16u);
   EXPECT_LT(cal.rms_px, 0.3);
