@@ -56,11 +56,13 @@ cameras:
     baseline_m: 0.075
     max_incidence_deg: 78.0     # assumed
     floor_texture: false        # the floor in its checker's mean grey: the texture fill was most of the raster time
+    # calibration: kinect_cal.yaml  # optional: `trackpick calibrate extrinsics --out` file (relative to this file's folder); used instead of the pose above
   webcam:                       # eye in hand on the flange (Fig. 2.4, 7.9), 640 x 480
     mount: flange
     position: [0.0, -0.05, 0.095]   # beside the palm front (flange frame, z toward the object); the held part shows in the lower image
     look_at: [0.0, -0.02, 0.40]     # tilted slightly outward so the conveyor edge shows in the upper image (Fig. 7.9)
     up: [0.0, -1.0, 0.0]
+    # calibration: webcam_cal.yaml  # optional: `trackpick calibrate hand-eye --sim --out` file (T_flange_camera)
     fovy_deg: 55.0              # assumed wide-angle webcam (~70 deg horizontal): fingers, held part and belt edge in one view
     width: 640
     height: 480
