@@ -164,3 +164,67 @@ TEST(Calibration, FileStorageRoundTripAndBadInput) {
   EXPECT_THROW((void)parse_board("9x6", -1), Error);
   EXPECT_EQ(parse_board("9x6", 0.025).rows, 6);
 }
+
+TEST(Calibration, BoardCornersAreOrderedFromTheBlackCornerSquareWhicheverWayTheBoardTurns) {
+  // 8x5 inner corners (cols + rows odd): the board turned by 180 deg about its normal must give
+  // corner 0 at the same physical corner, not OpenCV's order
+  const Intrinsics K{600.0, 600.0, 319.5, 239.5, 640, 480};
+  const Board board{8, 5, 0.025};
+  for (const double turn : {0.0, std::numbers::pi, 0.4, std::numbers::pi + 0.4}) {
+    Pose T = Pose::Identity();
+    const Eigen::Vector3d centre((board.cols - 1) * board.square_m / 2, (board.rows - 1) * board.square_m / 2, 0);
+    T.linear() = Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(0, 0, 0.5) - T.linear() * centre;
+    const GreyImage img = render_board_image(K, {}, board, T, 1.0, 3);
+    std::vector<Eigen::Vector2d> c;
+    ASSERT_TRUE(find_board_corners(img, board, c)) << turn;
+    const auto P = board_corner_points(board);
+    for (const std::size_t i : {std::size_t{0}, std::size_t{1}, P.size() - 1})
+      EXPECT_LT((c[i] - project_point(K, {}, T * P[i])).norm(), 0.3) << "turn " << turn << " corner " << i;
+  }
+}
+
+TEST(Calibration, HandEyeRefinementRecoversBothPosesFromAPerturbedStart) {
+  const Intrinsics K{600.0, 600.0, 319.5, 239.5, 640, 480};
+  const Board board{8, 5, 0.03};
+  std::mt19937 rng(static_cast<unsigned>(test::test_seed(5)));
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.1);  // px
+  Pose T_base_camera = Pose::Identity();
+  T_base_camera.linear() = Eigen::AngleAxisd(2.5, Eigen::Vector3d(0.1, 1, 0.4).normalized()).toRotationMatrix();
+  T_base_camera.translation() = Eigen::Vector3d(-0.1, 1.0, 0.9);
+  Pose T_flange_board = Pose::Identity();
+  T_flange_board.translation() = Eigen::Vector3d(0.02, -0.06, 0.25);
+  std::vector<Pose> flange;
+  std::vector<std::vector<Eigen::Vector2d>> corners;
+  const auto P = board_corner_points(board);
+  const Eigen::Vector3d centre((board.cols - 1) * board.square_m / 2, (board.rows - 1) * board.square_m / 2, 0);
+  for (int i = 0; i < 8; ++i) {
+    // the board 0.8 m in front of the camera, tilted; the flange follows from the mount
+    Pose T_camera_board = Pose::Identity();
+    T_camera_board.linear() = (Eigen::AngleAxisd(0.6 * u(rng), Eigen::Vector3d::UnitX()) *
+                               Eigen::AngleAxisd(0.6 * u(rng), Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d::UnitZ())).toRotationMatrix();
+    T_camera_board.translation() = Eigen::Vector3d(0.1 * u(rng), 0.08 * u(rng), 0.8) - T_camera_board.linear() * centre;
+    flange.push_back(T_base_camera * T_camera_board * T_flange_board.inverse());
+    std::vector<Eigen::Vector2d> c;
+    for (const auto& p : P) c.push_back(project_point(K, {}, T_camera_board * p) + Eigen::Vector2d(noise(rng), noise(rng)));
+    corners.push_back(c);
+  }
+  Pose A = Eigen::Translation3d(0.005, -0.004, 0.003) * Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()) * T_base_camera;
+  Pose B = Eigen::Translation3d(-0.004, 0.003, 0.0) * Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitX()) * T_flange_board;
+  const double rms = refine_hand_eye(flange, corners, board, K, {}, A, B);
+  // the same optimum as a start at the truth (the noise sets how far that is from the truth)
+  Pose A_truth = T_base_camera, B_truth = T_flange_board;
+  const double rms_truth = refine_hand_eye(flange, corners, board, K, {}, A_truth, B_truth);
+  EXPECT_NEAR(rms, rms_truth, 1e-6);
+  EXPECT_LT(rms, 0.15);
+  EXPECT_LT((A.translation() - A_truth.translation()).norm(), 1e-6);
+  EXPECT_LT(Eigen::AngleAxisd(A.linear() * A_truth.linear().transpose()).angle(), 1e-6);
+  EXPECT_LT((B.translation() - B_truth.translation()).norm(), 1e-6);
+  // and within the acceptance of issue #6 of the truth
+  EXPECT_LT((A.translation() - T_base_camera.translation()).norm(), 0.002);
+  EXPECT_LT(Eigen::AngleAxisd(A.linear() * T_base_camera.linear().transpose()).angle(), 0.2 * std::numbers::pi / 180);
+  flange.pop_back();
+  EXPECT_THROW((void)refine_hand_eye(flange, corners, board, K, {}, A, B), Error);
+}
