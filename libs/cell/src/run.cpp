@@ -105,7 +105,7 @@ void record_faults(SimBackend& b, FaultRecord& r) {
   const hal::Conveyor& conv = b.conveyor();
   r.belt_factor_min = conv.min_speed_factor();
   r.belt_factor_max = conv.max_speed_factor();
-  const Pose E = b.T_base_kinect_true().inverse() * b.T_base_kinect();
+  const Pose E = b.true_T_base_kinect().inverse() * b.T_base_kinect();
   r.extrinsic_applied_mm = 1000.0 * E.translation().norm();
   r.extrinsic_applied_deg = Eigen::AngleAxisd(E.linear()).angle() * 180.0 / M_PI;
 }
