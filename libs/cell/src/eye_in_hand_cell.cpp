@@ -32,6 +32,7 @@ constexpr int kMaxFramesWritten = 300;       // diagnostics
 // joint 6: its ±100° caps the tool-down height over the belt (data/cell.yaml), the joint the
 // tracking skill's catch-up drives into its limit when the follow pose is high
 constexpr int kTiltJoint = 5;
+constexpr double kDeg = M_PI / 180.0;
 
 control::TrackTargetMsg track_msg(const tracking::MotionTarget& m, double t) {
   control::TrackTargetMsg msg;
@@ -144,6 +145,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   rp.lift_height_m = config_.lift_height_m;
   rp.close_time_s = config_.close_time_s;
   rp.min_tool_height_m = config_.min_tool_height_m;
+  rp.bound_slack = eih_.bound_slack;
 
   // 1. open to the grasp's opening (the belt still stands)
   {
@@ -176,95 +178,183 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       (void)kf.update_encoder(0.5 * (enc.back().first + enc.front().first), v);
     }
   };
-  // the move overhead: a straight line to the follow pose where the part will be when the arm
-  // arrives (the time from the distance at a third of the tool limit, assumed: the line's speed
-  // profile with its joint-speed cap), as the eye-to-hand cell goes to its hover point; the
-  // tracking skill then takes up the part (a long TrackTarget move from the initial point drives
-  // the wrist into its limit)
+  // the move overhead (no pre-pick pose): as soon as the recognition gives the part, a joint move
+  // at the full tool speed (table 4-1, the static transfers' cap) to the follow pose over where
+  // the part will be when the arm arrives, aimed a little downstream of it (the part catches up
+  // while the tool takes up the belt speed from rest: v²/2a plus the jerk ramp); the lead from the
+  // move's own planned duration (restarted with the refined lead until it agrees). Before the arm
+  // moves: the follow pose keeps joint 6 inside its limit by a margin (lowered over the grasp
+  // where needed), the follow poses stay reachable without a jump along the belt up to the end of
+  // the grasp, and the joint-space path stays above the belt (else the straight line)
   {
-    const Eigen::Vector3d p_tool = tool_state().T_base_tool.translation();
-    Pose T_view = view_pose(T_grasp, T_base_part.translation()), T_view_grasp = T_grasp;
-    Eigen::Vector3d p_view = T_base_part.translation();
-    double lead = 0;
-    for (int i = 0; i < 2; ++i) {
-      lead = tracking::rest_to_rest_time((T_view.translation() - p_tool).norm(), config_.rendezvous.limits.v_max_mps / 3,
-                                         config_.rendezvous.limits.a_max_mps2 / 2);
-      p_view = T_base_part.translation() + lead * v_belt * belt.direction;
-      T_view_grasp = part_pose(q_part, p_view) * T_part_tool;
-      T_view = view_pose(T_view_grasp, p_view);
-    }
-    // enough window left for the updates and the grasp, and the follow pose within reach; else
-    // the arm does not move and the part passes
-    const double s_arrive = belt.s_of(T_base_part.translation()) + lead * v_belt;
+    const Eigen::Vector3d p0 = T_base_part.translation();
+    const double a_tool = config_.rendezvous.limits.a_max_mps2;
+    const double x_ahead = v_belt * v_belt / (2 * a_tool) + eih_.takeover_lead_s * v_belt;
     const double t_after = eih_.policy.min_updates * eih_.policy.min_interval_s + eih_.grasp_time_s;
-    control::JointVector q_view;
-    const control::RobotState rs0 = core.state();
+    const control::JointMotionLimits jl = control::JointMotionLimits::from_model(backend_.model());
+    const robot::RobotModel& model = backend_.model();
     control::JointVector q_now;
-    for (int i = 0; i < control::kDof; ++i) q_now[i] = rs0.q[i];
-    if (s_arrive + v_belt * t_after > s_exit - rp.exit_margin_m) {
-      io.failure = fmt::format("missed: the window is too short for the webcam tracking (over the part at s = {:.2f} m, "
-                               "reachable up to {:.2f} m)", s_arrive, s_exit);
-    } else {
-      // the follow pose with a wide joint margin (the tracking skill's catch-up overshoots a
-      // joint near its limit: tool down high over the belt brings joint 6 to its ±100°), lower
-      // over the grasp where needed
-      // (the lowest reachable one when none keeps the margin)
-      bool ok = false;
-      double h_ok = -1;
-      control::JointVector q;
-      const auto& j6 = backend_.model().joints[kTiltJoint];
+    {
+      const control::RobotState rs0 = core.state();
+      for (int i = 0; i < control::kDof; ++i) q_now[i] = rs0.q[i];
+    }
+    const double z_now = kin_.tool_at(q_now).translation().z();
+    auto inside = [&](const control::JointVector& q, double margin) {
+      for (int i = 0; i < control::kDof; ++i) {
+        const auto& j = model.joints[static_cast<std::size_t>(i)];
+        const double m = i == kTiltJoint ? std::max(margin, eih_.track_joint_margin_rad) : eih_.track_joint_margin_rad;
+        if (q[i] < j.lower + m || q[i] > j.upper - m) return false;
+      }
+      return true;
+    };
+    // the follow poses as the part goes on from the arrival to the end of the grasp, IK warm-started
+    // like the tracking skill's: no joint near its limit, no jump
+    auto track_ok = [&](const control::JointVector& q_arrive, const Eigen::Vector3d& p_aim) {
+      control::JointVector q = q_arrive, next;
+      const double travel = v_belt * t_after;
+      const int n = std::max(1, static_cast<int>(std::ceil(travel / 0.02)));
+      for (int k = 1; k <= n; ++k) {
+        const Eigen::Vector3d p = p_aim + (travel * k / n) * belt.direction;
+        if (kin_.solve(view_pose(part_pose(q_part, p) * T_part_tool, p), q, next) != control::IkOutcome::ok ||
+            !inside(next, 0.0) || (next - q).cwiseAbs().maxCoeff() > 0.3) {
+          if (config_.base.verbose) {
+            std::string qs;
+            for (int i = 0; i < control::kDof; ++i) qs += fmt::format(" {:+.3f}", next[i]);
+            spdlog::info("  follow track fails {} cm on (h {:.2f}): q{} jump {:.3f}", 100 * travel * k / n, follow_h, qs, (next - q).cwiseAbs().maxCoeff());
+          }
+          return false;
+        }
+        q = next;
+      }
+      return true;
+    };
+    struct ViewPlan {
+      Pose T = Pose::Identity();
+      control::JointVector q = control::JointVector::Zero();
+      double s_arrive = 0;
+    };
+    std::string why;
+    auto plan_view = [&](double lead, ViewPlan& vp) {
+      const Eigen::Vector3d p_arr = p0 + lead * v_belt * belt.direction, p_aim = p_arr + x_ahead * belt.direction;
+      vp.s_arrive = belt.s_of(p_arr);
+      if (vp.s_arrive + v_belt * t_after > s_exit - rp.exit_margin_m) {
+        why = fmt::format("missed: the window is too short for the webcam tracking (over the part at s = {:.2f} m after {:.1f} s, "
+                          "reachable up to {:.2f} m)", vp.s_arrive, lead, s_exit);
+        return false;
+      }
+      // the follow pose over the part at the arrival; of its IK solutions (the wrist configurations
+      // the seeds of solve_via_point lead to) the quickest to reach from here that keeps joint 6
+      // the follow margin inside its limits, at the highest follow height that has one, else the
+      // one with the most joint-6 margin; and the follow track along the belt from it
+      const Pose T_g = part_pose(q_part, p_aim) * T_part_tool;
+      const Eigen::Vector3d p_g = T_g.translation();
+      const Eigen::Vector3d x_g = T_g.linear().col(0);
+      const double azimuth = std::atan2(p_g.y(), p_g.x()), tool_yaw = std::atan2(x_g.y(), x_g.x());
+      const auto& j6 = model.joints[kTiltJoint];
+      const auto& j7 = model.joints[control::kDof - 1];
+      double best_margin = -1, fallback_h = -1;
+      ViewPlan fallback;
       for (double h = config_.hover_height_m; h >= eih_.min_follow_height_m - 1e-9; h -= 0.01) {
         follow_h = h;
-        if (!solve_via_point(kin_, backend_.model(), view_pose(T_view_grasp, p_view), q_now, q)) continue;
-        h_ok = h;
-        q_view = q;
-        if ((ok = q[kTiltJoint] <= j6.upper - eih_.follow_joint_margin_rad &&
-                  q[kTiltJoint] >= j6.lower + eih_.follow_joint_margin_rad))
-          break;
+        const Pose T = view_pose(T_g, p_aim);
+        double best_t = std::numeric_limits<double>::infinity();
+        for (int k = -1; k < 9; ++k) {
+          control::JointVector seed = q_now, q;
+          if (k >= 0) {
+            const double q2 = 5.0 + 15.0 * (k / 3), q4 = 60.0 + 27.5 * (k % 3);
+            seed << azimuth, q2 * kDeg, 0.0, q4 * kDeg, 0.0, std::clamp(180.0 - q2 - q4, 20.0, 95.0) * kDeg, azimuth - tool_yaw;
+          }
+          if (kin_.solve(T, seed, q) != control::IkOutcome::ok) continue;
+          // joint 7 wound into the turn closest to where it is
+          while (q[6] - q_now[6] > M_PI && q[6] - 2 * M_PI >= j7.lower) q[6] -= 2 * M_PI;
+          while (q_now[6] - q[6] > M_PI && q[6] + 2 * M_PI <= j7.upper) q[6] += 2 * M_PI;
+          if (!inside(q, 0.0) || !track_ok(q, p_aim)) continue;
+          const double margin = std::min(j6.upper - q[kTiltJoint], q[kTiltJoint] - j6.lower);
+          double t_move = 0;
+          for (int i = 0; i < control::kDof; ++i)
+            t_move = std::max(t_move, tracking::rest_to_rest_time(std::abs(q[i] - q_now[i]), jl.v_max[i], jl.a_max[i]));
+          if (margin >= eih_.follow_joint_margin_rad && t_move < best_t) {
+            best_t = t_move;
+            vp.T = T;
+            vp.q = q;
+          }
+          if (margin > best_margin) {
+            best_margin = margin;
+            fallback_h = h;
+            fallback.T = T;
+            fallback.q = q;
+          }
+        }
+        if (std::isfinite(best_t)) return true;
       }
-      follow_h = h_ok;
-      T_view = view_pose(T_view_grasp, p_view);
-      if (h_ok < 0) io.failure = "missed: the follow pose over the part is out of reach";
-      rp.hover_height_m = follow_h;
-    }
-    if (!io.failure.empty()) {
-      conv.stop();
-      (void)cam.deactivate();
-      return io;
-    }
-    // the line's own duration (planned at its start) refines the lead: restarted once to the
-    // follow pose where the part will be then, from where the tool is (it barely moved)
-    std::array<std::optional<control::CartesianMove>, 2> moves;
-    std::uint64_t finished0 = 0;
-    control::CartesianMove* last = nullptr;
-    for (std::size_t k = 0; k < moves.size(); ++k) {
-      auto& mv = moves[k].emplace(control::JointMotionLimits::from_model(backend_.model()));
-      finished0 = core.skills_finished();
-      const double t_k = backend_.time_s();
-      if (!mv.set_target(T_view, pick_place_.config().speed_factor) || !core.start(mv)) {
-        io.failure = std::string("to the part: ") + (*mv.error() ? mv.error() : "refused");
-        conv.stop();
-        (void)cam.deactivate();
-        return io;
+      if (fallback_h < 0) {
+        why = "missed: no follow pose over the part keeps the joints inside their limits along the belt";
+        return false;
       }
-      backend_.advance(0.002);
-      feed_encoder(backend_.time_s());
-      finished0 = core.skills_finished();  // a preempted first line counts as finished
-      last = &mv;
-      const double arrive = t_k + mv.duration();
-      if (k + 1 == moves.size() || std::abs(arrive - (t_start + lead)) * v_belt < 0.005) break;
-      lead = arrive - t_start;
-      const Eigen::Vector3d p = T_base_part.translation() + lead * v_belt * belt.direction;
-      T_view = view_pose(part_pose(q_part, p) * T_part_tool, p);
-    }
-    if (belt.s_of(T_base_part.translation()) + lead * v_belt + v_belt * t_after > s_exit - rp.exit_margin_m) {
-      core.request_stop();  // the line is longer than first thought: the part would be gone
-      for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
-      io.failure = fmt::format("missed: the window is too short for the webcam tracking (over the part after {:.1f} s)", lead);
+      follow_h = fallback_h;
+      vp.T = fallback.T;
+      vp.q = fallback.q;
+      return true;
+    };
+    auto give_up = [&](const std::string& reason) {
+      if (core.core_state() == control::CoreState::active) {
+        core.request_stop();
+        for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
+      }
+      io.failure = reason;
       io.duration_s = backend_.time_s() - t_start;
       conv.stop();
       (void)cam.deactivate();
-      return io;
+    };
+    // first lead: the slowest joint rest to rest, or the tool at its limit, to the pose over the part now
+    double lead = 0;
+    {
+      ViewPlan now;
+      if (!plan_view(0.0, now)) return give_up(why), io;
+      for (int i = 0; i < control::kDof; ++i)
+        lead = std::max(lead, tracking::rest_to_rest_time(std::abs(now.q[i] - q_now[i]), jl.v_max[i], jl.a_max[i]));
+      lead = std::max(lead, tracking::rest_to_rest_time((now.T.translation() - tool_state().T_base_tool.translation()).norm(),
+                                                        config_.rendezvous.limits.v_max_mps, a_tool));
+    }
+    ViewPlan vp;
+    if (!plan_view(lead, vp)) return give_up(why), io;
+    if (config_.base.verbose) {
+      std::string dq;
+      for (int i = 0; i < control::kDof; ++i)
+        dq += fmt::format(" {:+.2f}/{:.2f}", vp.q[i] - q_now[i], tracking::rest_to_rest_time(std::abs(vp.q[i] - q_now[i]), jl.v_max[i], jl.a_max[i]));
+      spdlog::info("  to the part: first lead {:.2f} s, dq/t{}, tool {:.3f} m", lead, dq, (vp.T.translation() - tool_state().T_base_tool.translation()).norm());
+    }
+    // the joint-space path above the belt: the tool never below the lower of its two ends
+    bool joint_path = true;
+    for (int k = 1; k < 20 && joint_path; ++k) {
+      const control::JointVector q = q_now + (static_cast<double>(k) / 20) * (vp.q - q_now);
+      joint_path = kin_.tool_at(q).translation().z() >= std::min(z_now, vp.T.translation().z()) - 0.01;
+    }
+    std::array<std::optional<control::JointMove>, 3> jmoves;
+    std::array<std::optional<control::CartesianMove>, 3> lmoves;
+    std::uint64_t finished0 = 0;
+    const char* move_error = "";
+    for (std::size_t k = 0; k < jmoves.size(); ++k) {
+      const double t_k = backend_.time_s();
+      bool ok = false;
+      if (joint_path) {
+        auto& mv = jmoves[k].emplace(jl);
+        mv.set_tool_speed_limit(config_.rendezvous.limits.v_max_mps);
+        ok = mv.set_target(vp.q, pick_place_.config().speed_factor) && core.start(mv);
+        move_error = mv.error();
+      } else {
+        auto& mv = lmoves[k].emplace(jl);
+        ok = mv.set_target(vp.T, pick_place_.config().speed_factor) && core.start(mv);
+        move_error = mv.error();
+      }
+      if (!ok) return give_up(std::string("to the part: ") + (*move_error ? move_error : "refused")), io;
+      backend_.advance(0.002);
+      feed_encoder(backend_.time_s());
+      finished0 = core.skills_finished();  // a preempted move counts as finished
+      const double arrive = t_k + (joint_path ? jmoves[k]->duration() : lmoves[k]->duration());
+      if (k + 1 == jmoves.size() || std::abs(arrive - (t_start + lead)) * v_belt < 0.003) break;
+      lead = arrive - t_start;
+      if (!plan_view(lead, vp)) return give_up(why), io;
     }
     control::SkillStatus st = control::SkillStatus::running;
     while (backend_.time_s() - t_start < config_.track_timeout_s) {
@@ -275,21 +365,25 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         // the core holds after the move (its status is the hold's by the next cycles): done when
         // the tool is at the target
         st = rs.state != control::CoreState::fault &&
-                     (tool_state().T_base_tool.translation() - T_view.translation()).norm() < 0.005
+                     (tool_state().T_base_tool.translation() - vp.T.translation()).norm() < 0.005
                  ? control::SkillStatus::done
                  : control::SkillStatus::failed;
         break;
       }
     }
     if (st != control::SkillStatus::done) {
-      io.failure = std::string("to the part: ") + (*last->error() ? last->error() : "did not finish") +
+      io.failure = std::string("to the part: ") + (*move_error ? move_error : "did not finish") +
                    fmt::format(" (status {}, after {:.2f} s)", static_cast<int>(st), backend_.time_s() - t_start);
       (void)cam.deactivate();
       return io;
     }
+    // an abort retreats straight up to the follow height (reachable along the belt), never to the
+    // planner's default retreat height (above the arm's tool-down reach over the belt)
+    rp.hover_height_m = follow_h;
+    rp.retreat_height_m = vp.T.translation().z() - belt.surface_z;
     if (config_.base.verbose)
-      spdlog::info("  over the part after {:.2f} s, follow height {:.3f} m, joint 6 {:.3f} rad (IK {:.3f})", backend_.time_s() - t_start,
-                   follow_h, core.state().q[5], q_view[5]);
+      spdlog::info("  over the part after {:.2f} s ({}, lead {:.2f} s), follow height {:.3f} m, joint 6 {:.3f} rad (IK {:.3f})",
+                   backend_.time_s() - t_start, joint_path ? "joint move" : "line", lead, follow_h, core.state().q[5], vp.q[5]);
   }
   control::ToolMotionLimits tool_limits;
   tool_limits.v_max = config_.rendezvous.limits.v_max_mps;
@@ -494,6 +588,10 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       if (!retreating) {
         retreating = true;
         t_retreat = t;
+        if (config_.base.verbose)
+          spdlog::info("  {:.2f} s abort (status {}): tool ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, part s {:.3f} of {:.3f}, bound {:.2f} s",
+                       t - t_start, static_cast<int>(status), tool.T_base_tool.translation().x(), tool.T_base_tool.translation().y(),
+                       tool.T_base_tool.translation().z(), tool.v.norm(), s_part, s_exit, planner.last_bound_s());
         if (io.failure.empty()) io.failure = "missed: the rendezvous is not feasible inside the window";
       }
       track.post_target(track_msg(target, t));

@@ -38,7 +38,8 @@ namespace trackpick::cell {
 /// Eye-in-hand settings (assumed values, reason given).
 struct EyeInHandConfig {
   tracking::WebcamParams webcam;  ///< roi is set per frame from the part's projected mesh
-  tracking::EyeInHandPolicyParams policy;
+  /// three updates at least, one per fresh webcam frame (30 Hz: 0.03 s apart at the least)
+  tracking::EyeInHandPolicyParams policy{3, 0.03, 0.03};
   tracking::BeltEdgeParams edge;
   double roi_margin_px = 12;          ///< around the projected part [px]; assumed: 1 cm at 0.2 m
   double sigma_webcam_m = 0.002;      ///< webcam position noise fed to the filter [m]; assumed
@@ -50,12 +51,19 @@ struct EyeInHandConfig {
   double grasp_time_s = 1.5;  ///< from the last update to the close [s]: the approach from the
                               ///< follow pose and the descent (measured ~1.0-1.4 s at 0.05-0.10
                               ///< m/s); with the updates it bounds the window a part needs
-  double follow_joint_margin_rad = 0.15;  ///< the follow pose keeps joint 6 (the tool-down
-                                         ///< height's limit) this far inside its limits [rad];
-                                         ///< assumed: the catch-up from rest
-                                         ///< took joint 6 0.14 rad further at 0.125 m/s
+  double follow_joint_margin_rad = 0.10;  ///< the follow pose keeps joint 6 (the tool-down
+                                         ///< height's limit) this far inside its limits where a
+                                         ///< wrist configuration at some follow height does
+                                         ///< [rad]; else the one with the most margin; assumed
   double min_follow_height_m = 0.03;     ///< the follow height above the grasp is lowered from
                                          ///< the cell's hover height down to this for that [m]
+  double track_joint_margin_rad = 0.05;  ///< every joint this far inside its limits at the follow
+                                         ///< poses along the belt up to the grasp [rad]; assumed
+  double takeover_lead_s = 0.05;  ///< the follow pose at the arrival is aimed v²/2a + v·this
+                                  ///< downstream of the part [s] (it catches up while the tool
+                                  ///< takes up the belt speed; the jerk ramp); assumed
+  double bound_slack = 1.0;  ///< the rendezvous feasibility bound's multiplier (the planner's
+                             ///< 1.2 aborted parts the descent then had 0.5 s to spare for)
   std::string frame_dir;     ///< "" or a folder: every tracking frame with its ROI (diagnostics)
 };
 
