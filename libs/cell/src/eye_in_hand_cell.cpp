@@ -126,6 +126,10 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   // by the hover height, shifted so that the webcam's optical axis meets the part's centre (the
   // webcam sits beside the palm: over the grasp the part would show at the lower image border)
   double follow_h = config_.hover_height_m;  // lowered below where the wrist nears its limit
+  // (the share of that shift: the least of 0, 1/4 .. 1 that keeps the whole part inside the image
+  // with a border, chosen at the arrival: the less the tool is off the grasp, the shorter the way
+  // to it under the velocity-ratio cap)
+  double view_share = 1.0;
   auto view_pose = [&](const Pose& T_cmd, const Eigen::Vector3d& p) {
     Pose T = T_cmd;
     T.translation().z() += follow_h;
@@ -135,9 +139,28 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       Eigen::Vector3d c = Eigen::Vector3d::Zero();
       for (const auto& q : part_points_) c += T_bp * q;
       c /= static_cast<double>(part_points_.size());
-      T.translation().head<2>() += (c - hit).head<2>();
+      T.translation().head<2>() += view_share * (c - hit).head<2>();
     }
     return T;
+  };
+  auto choose_view_share = [&](const Pose& T_cmd, const Eigen::Vector3d& p) {
+    const Pose T_bp = part_pose(q_part, p);
+    const double b = eih_.view_border_px;
+    for (double share : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+      view_share = share;
+      const Pose T_webcam_base = (view_pose(T_cmd, p) * T_tool_flange * T_flange_webcam).inverse();
+      bool in_view = true;
+      for (const auto& q : part_points_) {
+        const Eigen::Vector3d pc = T_webcam_base * (T_bp * q);
+        const Eigen::Vector2d uv = pc.z() > 0.02 ? K.project(pc) : Eigen::Vector2d(-1e9, -1e9);
+        if (uv.x() < b || uv.y() < b || uv.x() > K.width - 1 - b || uv.y() > K.height - 1 - b) {
+          in_view = false;
+          break;
+        }
+      }
+      if (in_view) return;
+    }
+    view_share = 1.0;
   };
 
   tracking::RendezvousParams rp = config_.rendezvous;
@@ -146,6 +169,21 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   rp.close_time_s = config_.close_time_s;
   rp.min_tool_height_m = config_.min_tool_height_m;
   rp.bound_slack = eih_.bound_slack;
+  // the tool speed while tracking: the table 4-1 limit, capped at the velocity ratio × the belt
+  // speed; the planner's bound takes one relative speed for every direction, the one across the
+  // belt (the descent), sqrt(v_track² − v²)
+  double v_track = config_.rendezvous.limits.v_max_mps;
+  if (eih_.velocity_ratio > 0) v_track = std::min(v_track, eih_.velocity_ratio * v_belt);
+  const double v_across = std::sqrt(std::max(0.0, v_track * v_track - v_belt * v_belt));
+  if (!(v_across > 0)) {
+    io.failure = fmt::format("missed: a tool speed of {:.3f} m/s does not catch up with the belt at {:.3f} m/s", v_track, v_belt);
+    return io;
+  }
+  rp.limits.v_max_mps = v_belt + v_across;
+  // from the last update to the end of the close: the descent from the follow height across the
+  // belt's motion, the velocity matching, the close
+  const double t_grasp = tracking::rest_to_rest_time(config_.hover_height_m, v_across, config_.rendezvous.limits.a_max_mps2) +
+                         eih_.grasp_slack_s + config_.close_time_s;
 
   // 1. open to the grasp's opening (the belt still stands)
   {
@@ -190,7 +228,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     const Eigen::Vector3d p0 = T_base_part.translation();
     const double a_tool = config_.rendezvous.limits.a_max_mps2;
     const double x_ahead = v_belt * v_belt / (2 * a_tool) + eih_.takeover_lead_s * v_belt;
-    const double t_after = eih_.policy.min_updates * eih_.policy.min_interval_s + eih_.grasp_time_s;
+    const double t_after = eih_.policy.min_updates * eih_.policy.min_interval_s + t_grasp;
     const control::JointMotionLimits jl = control::JointMotionLimits::from_model(backend_.model());
     const robot::RobotModel& model = backend_.model();
     control::JointVector q_now;
@@ -252,10 +290,11 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       const double azimuth = std::atan2(p_g.y(), p_g.x()), tool_yaw = std::atan2(x_g.y(), x_g.x());
       const auto& j6 = model.joints[kTiltJoint];
       const auto& j7 = model.joints[control::kDof - 1];
-      double best_margin = -1, fallback_h = -1;
+      double best_margin = -1, fallback_h = -1, fallback_share = 1.0;
       ViewPlan fallback;
       for (double h = config_.hover_height_m; h >= eih_.min_follow_height_m - 1e-9; h -= 0.01) {
         follow_h = h;
+        choose_view_share(T_g, p_aim);
         const Pose T = view_pose(T_g, p_aim);
         double best_t = std::numeric_limits<double>::infinity();
         for (int k = -1; k < 9; ++k) {
@@ -281,6 +320,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           if (margin > best_margin) {
             best_margin = margin;
             fallback_h = h;
+            fallback_share = view_share;
             fallback.T = T;
             fallback.q = q;
           }
@@ -292,6 +332,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         return false;
       }
       follow_h = fallback_h;
+      view_share = fallback_share;
       vp.T = fallback.T;
       vp.q = fallback.q;
       return true;
@@ -382,11 +423,11 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     rp.hover_height_m = follow_h;
     rp.retreat_height_m = vp.T.translation().z() - belt.surface_z;
     if (config_.base.verbose)
-      spdlog::info("  over the part after {:.2f} s ({}, lead {:.2f} s), follow height {:.3f} m, joint 6 {:.3f} rad (IK {:.3f})",
-                   backend_.time_s() - t_start, joint_path ? "joint move" : "line", lead, follow_h, core.state().q[5], vp.q[5]);
+      spdlog::info("  over the part after {:.2f} s ({}, lead {:.2f} s), follow height {:.3f} m, view shift share {:.2f}, joint 6 {:.3f} rad (IK {:.3f})",
+                   backend_.time_s() - t_start, joint_path ? "joint move" : "line", lead, follow_h, view_share, core.state().q[5], vp.q[5]);
   }
   control::ToolMotionLimits tool_limits;
-  tool_limits.v_max = config_.rendezvous.limits.v_max_mps;
+  tool_limits.v_max = v_track;
   tool_limits.a_max = config_.rendezvous.limits.a_max_mps2;
   control::TrackTarget track(control::JointMotionLimits::from_model(backend_.model()), tool_limits, 0.5);
   if (!core.start(track)) {
@@ -549,13 +590,18 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       // chase the part towards the end of the reach)
       const int due = std::max(0, eih_.policy.min_updates - policy.updates());
       const bool late =
-          s_part + v_belt * (due * eih_.policy.min_interval_s + eih_.grasp_time_s) > s_exit - rp.exit_margin_m;
+          s_part + v_belt * (due * eih_.policy.min_interval_s + t_grasp) > s_exit - rp.exit_margin_m;
       if (ready || late) {
         // the grasp as the planner meets it: T_part_tool re-oriented by R_c about the tool point
         Pose T_pt = T_part_tool;
         T_pt.linear() = R_part.transpose() * R_c * R_part * T_part_tool.linear();
         planner.start(T_pt, t);
         planner_on = true;
+        if (config_.base.verbose) {
+          const Eigen::Vector3d d = tool.T_base_tool.translation() - T_cmd.translation();
+          spdlog::info("  {:.2f} s grasp starts: tool - grasp ({:+.3f}, {:+.3f}, {:+.3f}) m, along the belt {:+.3f} m, tool v {:.3f}",
+                       t - t_start, d.x(), d.y(), d.z(), d.dot(belt.direction), tool.v.norm());
+        }
         (void)cam.deactivate();
         if (!ready) {
           planner.abort();

@@ -46,11 +46,16 @@ struct EyeInHandConfig {
   double max_yaw_correction_deg = 5;  ///< a belt-edge yaw further from the cell file's is clutter
                                       ///< (a part edge, a rail end); assumed: the 1° extrinsic
                                       ///< error of issue #8 with margin
+  double view_border_px = 24;  ///< the part this far inside the image at the follow pose [px];
+                               ///< assumed: the ROI margin plus 1 cm of prediction error
   double view_tol_m = 0.03;  ///< webcam updates once the tool is this close (horizontally) to
                              ///< the point above the part [m]; assumed: the part fills the ROI
-  double grasp_time_s = 1.5;  ///< from the last update to the close [s]: the approach from the
-                              ///< follow pose and the descent (measured ~1.0-1.4 s at 0.05-0.10
-                              ///< m/s); with the updates it bounds the window a part needs
+  double grasp_slack_s = 0.4;  ///< from the last update to the close beyond the descent's rest-to-
+                               ///< rest time [s]: the velocity matching and the jerk ramps
+                               ///< (measured 0.2-0.3 s at 0.05 m/s, ratio 1.4); with the close
+                               ///< and the updates it bounds the window a part needs
+  double velocity_ratio = 0;   ///< > 0: the tool speed while tracking capped at this × the belt
+                               ///< speed (issue #8's velocity ratio); 0: the tool limit only
   double follow_joint_margin_rad = 0.10;  ///< the follow pose keeps joint 6 (the tool-down
                                          ///< height's limit) this far inside its limits where a
                                          ///< wrist configuration at some follow height does
