@@ -1,9 +1,16 @@
 #pragma once
 /// @file Dynamic fetching, eye in hand (thesis §6.3, Fig. 7.8): the part is recognized at the
 /// light sensor with the belt stopped once (type, pose, grasp: the static cell's look, as in the
-/// eye-to-hand cell), then the belt moves on and the arm goes straight over the part (no pre-pick
-/// pose) and tracks it with the 640×480 wrist webcam:
+/// eye-to-hand cell), then the belt moves on and the arm goes over the part (no pre-pick pose)
+/// and tracks it with the 640×480 wrist webcam:
 ///
+/// - the move overhead: a joint move at the full tool speed (table 4-1) to the follow pose over
+///   where the part will be when the arm arrives (the lead from the move's planned duration), a
+///   little downstream of it; the follow pose directly over the grasp where the whole part stays
+///   in the image (else shifted towards centring it); of the wrist configurations the quickest
+///   to reach that keeps joint 6 inside its limit by a margin (the follow height lowered where
+///   needed), its IK followed along the belt to the end of the grasp before the arm moves (no
+///   joint near a limit, no jump), the joint path above the belt (else a straight line);
 /// - segmentation of the part against the belt in a region of interest around where the part's
 ///   mesh projects (§2.2), its position from the blob centroid on the plane of its top surface
 ///   through T_base_flange·T_flange_webcam (the flange pose at the frame's capture time), fused
@@ -23,8 +30,11 @@
 ///   the held part (it records the revision, the offset and R_c of this grasp relative to the
 ///   taught one, in the revision database per type and stable pose, §6.3.2), then the place.
 ///
-/// A part that reaches the end of its reachable window before three updates and the grasp is
-/// released as missed (the arm retreats straight up).
+/// While tracking the tool speed is capped at EyeInHandConfig::velocity_ratio × the belt speed
+/// (when set). A part that reaches the end of its reachable window before three updates and the
+/// grasp is released as missed (the arm retreats straight up to the follow height: never above
+/// the arm's tool-down reach over the belt, where the planner's default retreat drove joint 6
+/// past its limit).
 #include <limits>
 #include <string>
 #include <vector>
