@@ -33,6 +33,8 @@ constexpr int kMaxFramesWritten = 300;       // diagnostics
 // tracking skill's catch-up drives into its limit when the follow pose is high
 constexpr int kTiltJoint = 5;
 constexpr double kDeg = M_PI / 180.0;
+constexpr double kTailMargin = 0.02;  // the part's upstream end this far past the beam [m]; assumed
+constexpr double kBeltStartup = 0.2;  // the belt up to speed after its restart [s]; assumed
 
 control::TrackTargetMsg track_msg(const tracking::MotionTarget& m, double t) {
   control::TrackTargetMsg msg;
@@ -202,6 +204,18 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   (void)conv.set_speed(v_belt);
   conv.start();
   const double t_start = backend_.time_s();
+  // the light-sensor edges this part makes itself as the rest of it passes the beam (a bracket's
+  // legs break it twice) are no arrivals: those until its upstream end is past the sensor
+  double s_tail = std::numeric_limits<double>::infinity();
+  for (const auto& q : part_points_) s_tail = std::min(s_tail, belt.s_of(T_base_part * q));
+  const double t_tail_clear = t_start + kBeltStartup + std::max(0.0, s_sensor - s_tail + kTailMargin) / v_belt;
+  auto poll_new_arrivals = [&] {
+    poll_arrivals();
+    while (!arrivals_.empty() && arrivals_.front().t < t_tail_clear) {
+      if (config_.base.verbose) spdlog::info("  light-sensor edge at {:.2f} s: the tracked part itself", arrivals_.front().t - t_start);
+      arrivals_.pop_front();
+    }
+  };
   // the part's state: the recognized position (belt stopped), the encoder's speed, the webcam
   tracking::BeltKalman kf(config_.kalman, belt.direction);
   kf.init(t_start, T_base_part.translation(), Eigen::Vector3d::Zero(), 0.003);
@@ -401,6 +415,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     while (backend_.time_s() - t_start < config_.track_timeout_s) {
       backend_.advance(config_.step_s);
       feed_encoder(backend_.time_s());
+      poll_new_arrivals();
       const control::RobotState rs = core.state();
       if (rs.skills_finished > finished0 || rs.state == control::CoreState::fault) {
         // the core holds after the move (its status is the hold's by the next cycles): done when
@@ -569,7 +584,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       if (!planner_on && tf >= t_start && webcam_frame_.rgb.width == K.width && webcam_frame_.rgb.height == K.height)
         process_frame(tf);
     }
-    poll_arrivals();
+    poll_new_arrivals();
     // pose modification (§6.3.2): the part as the filter had it at its last update, the aim-off
     // ΔP = V_c·Δt to the command time, the calibration rotation R_c
     const tracking::BeltState s = kf.predicted(kf.time());
@@ -665,6 +680,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   }
   io.duration_s = backend_.time_s() - t_start;
   (void)cam.deactivate();
+  poll_new_arrivals();
   if (core.core_state() != control::CoreState::fault) {
     core.request_stop();
     for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
