@@ -171,6 +171,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   rp.close_time_s = config_.close_time_s;
   rp.min_tool_height_m = config_.min_tool_height_m;
   rp.bound_slack = eih_.bound_slack;
+  rp.hover_pos_tol_m = eih_.descend_pos_tol_m;
   // the tool speed while tracking: the table 4-1 limit, capped at the velocity ratio × the belt
   // speed; the planner's bound takes one relative speed for every direction, the one across the
   // belt (the descent), sqrt(v_track² − v²)

@@ -77,6 +77,9 @@ struct EyeInHandConfig {
   double takeover_lead_s = 0.05;  ///< the follow pose at the arrival is aimed v²/2a + v·this
                                   ///< downstream of the part [s] (it catches up while the tool
                                   ///< takes up the belt speed; the jerk ramp); assumed
+  double descend_pos_tol_m = 0.005;  ///< the descent starts this close to the point over the grasp
+                                     ///< [m] (the planner's 15 mm let a finger land on a bracket
+                                     ///< in stable pose 4: torque and following-error stop)
   double bound_slack = 1.0;  ///< the rendezvous feasibility bound's multiplier (the planner's
                              ///< 1.2 aborted parts the descent then had 0.5 s to spare for)
   std::string frame_dir;     ///< "" or a folder: every tracking frame with its ROI (diagnostics)
