@@ -1,9 +1,16 @@
 #pragma once
 /// @file Dynamic fetching, eye in hand (thesis §6.3, Fig. 7.8): the part is recognized at the
 /// light sensor with the belt stopped once (type, pose, grasp: the static cell's look, as in the
-/// eye-to-hand cell), then the belt moves on and the arm goes straight over the part (no pre-pick
-/// pose) and tracks it with the 640×480 wrist webcam:
+/// eye-to-hand cell), then the belt moves on and the arm goes over the part (no pre-pick pose)
+/// and tracks it with the 640×480 wrist webcam:
 ///
+/// - the move overhead: a joint move at the full tool speed (table 4-1) to the follow pose over
+///   where the part will be when the arm arrives (the lead from the move's planned duration), a
+///   little downstream of it; the follow pose directly over the grasp where the whole part stays
+///   in the image (else shifted towards centring it); of the wrist configurations the quickest
+///   to reach that keeps joint 6 inside its limit by a margin (the follow height lowered where
+///   needed), its IK followed along the belt to the end of the grasp before the arm moves (no
+///   joint near a limit, no jump), the joint path above the belt (else a straight line);
 /// - segmentation of the part against the belt in a region of interest around where the part's
 ///   mesh projects (§2.2), its position from the blob centroid on the plane of its top surface
 ///   through T_base_flange·T_flange_webcam (the flange pose at the frame's capture time), fused
@@ -23,8 +30,11 @@
 ///   the held part (it records the revision, the offset and R_c of this grasp relative to the
 ///   taught one, in the revision database per type and stable pose, §6.3.2), then the place.
 ///
-/// A part that reaches the end of its reachable window before three updates and the grasp is
-/// released as missed (the arm retreats straight up).
+/// While tracking the tool speed is capped at EyeInHandConfig::velocity_ratio × the belt speed
+/// (when set). A part that reaches the end of its reachable window before three updates and the
+/// grasp is released as missed (the arm retreats straight up to the follow height: never above
+/// the arm's tool-down reach over the belt, where the planner's default retreat drove joint 6
+/// past its limit).
 #include <limits>
 #include <string>
 #include <vector>
@@ -38,24 +48,40 @@ namespace trackpick::cell {
 /// Eye-in-hand settings (assumed values, reason given).
 struct EyeInHandConfig {
   tracking::WebcamParams webcam;  ///< roi is set per frame from the part's projected mesh
-  tracking::EyeInHandPolicyParams policy;
+  /// three updates at least, one per fresh webcam frame (30 Hz: 0.03 s apart at the least)
+  tracking::EyeInHandPolicyParams policy{3, 0.03, 0.03};
   tracking::BeltEdgeParams edge;
   double roi_margin_px = 12;          ///< around the projected part [px]; assumed: 1 cm at 0.2 m
   double sigma_webcam_m = 0.002;      ///< webcam position noise fed to the filter [m]; assumed
   double max_yaw_correction_deg = 5;  ///< a belt-edge yaw further from the cell file's is clutter
                                       ///< (a part edge, a rail end); assumed: the 1° extrinsic
                                       ///< error of issue #8 with margin
+  double view_border_px = 24;  ///< the part this far inside the image at the follow pose [px];
+                               ///< assumed: the ROI margin plus 1 cm of prediction error
   double view_tol_m = 0.03;  ///< webcam updates once the tool is this close (horizontally) to
                              ///< the point above the part [m]; assumed: the part fills the ROI
-  double grasp_time_s = 1.5;  ///< from the last update to the close [s]: the approach from the
-                              ///< follow pose and the descent (measured ~1.0-1.4 s at 0.05-0.10
-                              ///< m/s); with the updates it bounds the window a part needs
-  double follow_joint_margin_rad = 0.15;  ///< the follow pose keeps joint 6 (the tool-down
-                                         ///< height's limit) this far inside its limits [rad];
-                                         ///< assumed: the catch-up from rest
-                                         ///< took joint 6 0.14 rad further at 0.125 m/s
+  double grasp_slack_s = 0.4;  ///< from the last update to the close beyond the descent's rest-to-
+                               ///< rest time [s]: the velocity matching and the jerk ramps
+                               ///< (measured 0.2-0.3 s at 0.05 m/s, ratio 1.4); with the close
+                               ///< and the updates it bounds the window a part needs
+  double velocity_ratio = 0;   ///< > 0: the tool speed while tracking capped at this × the belt
+                               ///< speed (issue #8's velocity ratio); 0: the tool limit only
+  double follow_joint_margin_rad = 0.10;  ///< the follow pose keeps joint 6 (the tool-down
+                                         ///< height's limit) this far inside its limits where a
+                                         ///< wrist configuration at some follow height does
+                                         ///< [rad]; else the one with the most margin; assumed
   double min_follow_height_m = 0.03;     ///< the follow height above the grasp is lowered from
                                          ///< the cell's hover height down to this for that [m]
+  double track_joint_margin_rad = 0.05;  ///< every joint this far inside its limits at the follow
+                                         ///< poses along the belt up to the grasp [rad]; assumed
+  double takeover_lead_s = 0.05;  ///< the follow pose at the arrival is aimed v²/2a + v·this
+                                  ///< downstream of the part [s] (it catches up while the tool
+                                  ///< takes up the belt speed; the jerk ramp); assumed
+  double descend_pos_tol_m = 0.005;  ///< the descent starts this close to the point over the grasp
+                                     ///< [m] (the planner's 15 mm let a finger land on a bracket
+                                     ///< in stable pose 4: torque and following-error stop)
+  double bound_slack = 1.0;  ///< the rendezvous feasibility bound's multiplier (the planner's
+                             ///< 1.2 aborted parts the descent then had 0.5 s to spare for)
   std::string frame_dir;     ///< "" or a folder: every tracking frame with its ROI (diagnostics)
 };
 
