@@ -27,6 +27,7 @@ struct EvalTrackingArgs {
   std::string out = "runs/eval_tracking";
   std::string config;
   std::string faults;
+  double velocity_ratio = 0.0;
 };
 
 std::vector<double> parse_speeds(const std::string& text) {
@@ -61,6 +62,9 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
   c->add_option("--json", a->json, "write the results as JSON");
   c->add_option("--out", a->out, "folder of the runs (one sub-folder per speed)")->capture_default_str();
   c->add_option("--config", a->config, "cell file (default data/cell.yaml)");
+  c->add_option("--velocity-ratio", a->velocity_ratio,
+                "cap the tool speed while tracking at RATIO x the belt speed in every run (as `trackpick run`; 0 = none)")
+      ->capture_default_str();
   c->add_option("--faults", a->faults,
                 "fault injection of every run, as `trackpick run --faults` (e.g. drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1)");
   c->callback([a] {
@@ -82,8 +86,10 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
       o.config = a->config;
       o.report = false;
       o.faults = a->faults;
+      o.velocity_ratio = a->velocity_ratio;
       const std::string prefix = scenario == trackpick::cell::Scenario::eye_in_hand ? "eye-in-hand_" : "";
-      o.out_dir = (std::filesystem::path(a->out) / (prefix + a->strategy + "_" + std::to_string(static_cast<int>(v * 1000 + 0.5)) + "mmps")).string();
+      o.out_dir = (std::filesystem::path(a->out) / (prefix + a->strategy + "_" + std::to_string(static_cast<int>(v * 1000 + 0.5)) + "mmps" +
+                                                         (a->velocity_ratio > 0 ? "_ratio" + std::to_string(static_cast<int>(a->velocity_ratio * 100 + 0.5)) : std::string()))).string();
       const trackpick::cell::RunSummary s = trackpick::cell::run_cell(o, nullptr, {});
       // the faults as applied in this run (spec, settings, frames dropped, belt factors, extrinsic error)
       const nlohmann::json applied = nlohmann::json::parse(trackpick::cell::summary_json(s))["faults"];
@@ -97,6 +103,7 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
       std::fflush(stdout);
       results.push_back({{"belt_speed_mps", v},
                          {"velocity_ratio", s.velocity_ratio},
+                         {"velocity_ratio_cap", a->velocity_ratio},
                          {"success_rate", rate},
                          {"mean_cycle_s", s.mean_cycle_s},
                          {"parts", handled},

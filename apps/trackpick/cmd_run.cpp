@@ -57,6 +57,10 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
       ->capture_default_str();
   run->add_option("--belt-speed", opt.belt_speed_mps, "belt speed [m/s] (tracking scenarios; 0 = the cell file's)")
       ->capture_default_str();
+  run->add_option("--velocity-ratio", opt.velocity_ratio,
+                  "tracking scenarios: cap the tool speed while tracking at RATIO x the belt speed (thesis 7.2: v_arm / "
+                  "v_conveyor, working limit 1.4; 0 = the 0.5 m/s tool limit)")
+      ->capture_default_str();
   run->add_flag("!--no-verify", opt.verify_grasps, "skip the wrist-webcam grasp check after each grasp");
   run->add_option("--verifier-model", opt.verifier_model, "grasp verifier model (default data/verifier/grasp_verifier.model)");
   run->add_flag("--webcam-frames", opt.webcam_frames, "save each grasp check's webcam frame to OUT/webcam/");

@@ -38,6 +38,8 @@ void validate_run_options(const RunOptions& o) {
   if (!(o.max_yaw_correction_deg >= 0 && o.max_yaw_correction_deg <= 45))
     throw Error(fmt::format("--max-yaw-correction-deg {} out of range [0, 45] deg", o.max_yaw_correction_deg));
   if (!o.faults.empty()) (void)sim::parse_fault_spec(o.faults);
+  if (!(o.velocity_ratio == 0 || (o.velocity_ratio > 1 && o.velocity_ratio <= 50)))
+    throw Error(fmt::format("--velocity-ratio {} out of range: (1, 50] (the arm must outrun the belt), 0 = no cap", o.velocity_ratio));
   if (o.parts < 1 || o.parts > 10000) throw Error(fmt::format("--parts {} out of range 1..10000", o.parts));
   if (o.out_dir.empty()) throw Error("--out: empty output folder");
   const fs::path out(o.out_dir);
@@ -67,8 +69,9 @@ perception::RecognizerConfig recognizer_config(const sim::CellConfig& cell, cons
 // just upstream of the light sensor to 5 cm before the belt end (each part's window also ends
 // where its grasp leaves the arm's reach), the strike threshold 10 cm past the sensor (assumed)
 TrackingCellConfig tracking_config(const sim::CellConfig& cell, SimBackend& backend, const StaticCellConfig& sc,
-                                   InterceptStrategy strategy) {
+                                   InterceptStrategy strategy, double velocity_ratio) {
   TrackingCellConfig tc;
+  tc.velocity_ratio = velocity_ratio;
   tc.base = sc;
   tc.strategy = strategy;
   const Pose T_base_world = backend.T_base_world();
@@ -169,12 +172,12 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   if (o.scenario == Scenario::static_fetch) {
     static_cell.emplace(backend, recognizer, pick_place, sc);
   } else if (o.scenario == Scenario::eye_to_hand) {
-    tracking_cell = std::make_unique<TrackingCell>(backend, recognizer, pick_place, tracking_config(cell, backend, sc, parse_strategy(o.strategy)));
+    tracking_cell = std::make_unique<TrackingCell>(backend, recognizer, pick_place, tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio));
   } else {
     EyeInHandConfig eih;
     if (o.webcam_frames) eih.frame_dir = (out / "webcam_tracking").string();
     tracking_cell = std::make_unique<EyeInHandCell>(backend, recognizer, pick_place,
-                                                    tracking_config(cell, backend, sc, parse_strategy(o.strategy)), eih);
+                                                    tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio), eih);
   }
 
   RunSummary summary;

@@ -95,6 +95,7 @@ std::string summary_json(const RunSummary& s) {
   if (tracking) {
     j["belt_speed_mps"] = s.belt_speed_mps;
     j["velocity_ratio"] = s.velocity_ratio;
+    j["velocity_ratio_cap"] = s.velocity_ratio_cap;
     j["strategy"] = s.strategy;
   }
   {

@@ -299,8 +299,12 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     io.failure = "the part is outside its tracking window";
     return io;
   }
+  // the tool speed while tracking: the table 4-1 limit, or the velocity ratio × the belt speed
+  const double v_track = config_.velocity_ratio > 0
+                             ? std::min(config_.rendezvous.limits.v_max_mps, config_.velocity_ratio * v_belt)
+                             : config_.rendezvous.limits.v_max_mps;
   control::ToolMotionLimits tool_limits;
-  tool_limits.v_max = config_.rendezvous.limits.v_max_mps;
+  tool_limits.v_max = v_track;
   tool_limits.a_max = config_.rendezvous.limits.a_max_mps2;
   control::TrackTarget track(control::JointMotionLimits::from_model(backend_.model()), tool_limits, 0.5);
   if (!core.start(track)) {
@@ -312,10 +316,12 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   rp.lift_height_m = config_.lift_height_m;
   rp.close_time_s = config_.close_time_s;
   rp.min_tool_height_m = config_.min_tool_height_m;
+  rp.limits.v_max_mps = v_track;
   tracking::RendezvousPlanner planner(rp, belt);
   planner.start(T_part_tool, t_start);
   tracking::ThesisParams tp = config_.thesis;
   tp.hover_height_m = config_.hover_height_m;
+  tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
   // the strike threshold inside this part's window (halfway when the window is short)
   tp.strike_s_m = std::min(tp.strike_s_m, 0.5 * (belt.s_of(T_base_part.translation()) + s_exit));
   // thesis after the close: move with the part while the fingers close, then straight up
@@ -489,6 +495,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
   auto& conv = backend_.conveyor();
   const double v_belt = config_.base.belt_speed_mps;
   summary.belt_speed_mps = v_belt;
+  summary.velocity_ratio_cap = config_.velocity_ratio;
   summary.strategy = to_string(config_.strategy);
   auto end_early = [&](const std::string& why) {
     summary.stop_reason = why;

@@ -30,7 +30,7 @@
 ///   the held part (it records the revision, the offset and R_c of this grasp relative to the
 ///   taught one, in the revision database per type and stable pose, §6.3.2), then the place.
 ///
-/// While tracking the tool speed is capped at EyeInHandConfig::velocity_ratio × the belt speed
+/// While tracking the tool speed is capped at TrackingCellConfig::velocity_ratio × the belt speed
 /// (when set). A part that reaches the end of its reachable window before three updates and the
 /// grasp is released as missed (the arm retreats straight up to the follow height: never above
 /// the arm's tool-down reach over the belt, where the planner's default retreat drove joint 6
@@ -64,8 +64,6 @@ struct EyeInHandConfig {
                                ///< rest time [s]: the velocity matching and the jerk ramps
                                ///< (measured 0.2-0.3 s at 0.05 m/s, ratio 1.4); with the close
                                ///< and the updates it bounds the window a part needs
-  double velocity_ratio = 0;   ///< > 0: the tool speed while tracking capped at this × the belt
-                               ///< speed (issue #8's velocity ratio); 0: the tool limit only
   double follow_joint_margin_rad = 0.10;  ///< the follow pose keeps joint 6 (the tool-down
                                          ///< height's limit) this far inside its limits where a
                                          ///< wrist configuration at some follow height does

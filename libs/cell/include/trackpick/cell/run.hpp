@@ -29,6 +29,8 @@ struct RunOptions {
   /// Tracking scenarios: interception strategy and belt speed [m/s] (0: the cell file's).
   std::string strategy = "rendezvous";
   double belt_speed_mps = 0.0;
+  /// Tracking scenarios: the tool speed while tracking capped at this × the belt speed (0: none)
+  double velocity_ratio = 0.0;
   bool verify_grasps = true;   ///< grasp check after every grasp (issue #9; shipped verifier model)
   std::string verifier_model;  ///< "" → data/verifier/grasp_verifier.model (and its .skew)
   bool webcam_frames = false;  ///< save every grasp check's webcam frame to OUT/webcam/

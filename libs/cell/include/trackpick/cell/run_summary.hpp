@@ -98,6 +98,7 @@ struct RunSummary {
   int corrected = 0;              ///< skewed grasps corrected (place yaw turned, or re-grasped)
   // tracking scenarios (written for them only)
   double belt_speed_mps = 0.0;    ///< belt speed while parts are tracked [m/s]
+  double velocity_ratio_cap = 0.0;  ///< the set cap (TrackingCellConfig::velocity_ratio; 0 = none)
   double velocity_ratio = 0.0;    ///< largest measured tool speed of any interception ÷ belt speed
   std::string strategy;           ///< interception strategy ("thesis" | "rendezvous")
   FaultRecord faults;             ///< written as "faults" in every summary

@@ -64,6 +64,10 @@ struct TrackingCellConfig {
   tracking::LocalizerParams localizer;
   tracking::KalmanParams kalman;
   tracking::QueueParams queue;
+  /// The velocity ratio of the thesis (§7.2, v_arm / v_conveyor; its working limit 1.4) as a
+  /// setting: > 0 caps the tool speed while tracking (the rendezvous and the thesis strategy's
+  /// fast move) at this × the belt speed; 0 = the table 4-1 tool speed.
+  double velocity_ratio = 0.0;
   double hover_height_m = 0.06;   ///< above the grasp while following [m]; assumed: the static
                                   ///< approach distance (the arm's tool-down reach over the belt)
   double lift_height_m = 0.06;    ///< lift above the grasp before the place [m]; same reason
