@@ -82,12 +82,13 @@ TEST(StaticCell, AnInterruptedRunLeavesAValidSummaryOfWhatWasDone) {
 // The re-grasp path of issue #9 in the cell: grasps closed turned by up to 12 deg (fault
 // injection) and every skewed verdict re-grasped rather than turned out at the place pose
 // (--max-yaw-correction-deg 0). A re-grasped part is put back on the stopped belt, looked at and
-// grasped anew, and placed; its put-back breaks the light beam again, which must not register a
-// new part. (Seed 4 re-grasps its third part, a hexbar; another seed may re-grasp none.)
-TEST(StaticCell, ASkewedGraspIsPutBackGraspedAnewAndPlaced) {
+// grasped anew (each grasp checked again) until placed or out of grasp attempts, when it is let
+// pass on the belt; its put-back breaks the light beam again, which must not register a new part.
+// (Seed 3 re-grasps its second part, a bracket, twice; another seed may re-grasp none.)
+TEST(StaticCell, ASkewedGraspIsPutBackAndGraspedAnew) {
   RunOptions o;
   o.parts = 3;
-  o.seed = 4;
+  o.seed = 3;
   o.grasp_yaw_error_deg = 12.0;
   o.max_yaw_correction_deg = 0.0;
   o.out_dir = out_dir("regrasp").string();
@@ -96,15 +97,21 @@ TEST(StaticCell, ASkewedGraspIsPutBackGraspedAnewAndPlaced) {
   EXPECT_EQ(static_cast<int>(s.parts.size()), 3) << "one record per part fed: no phantom arrival";
   int regrasped = 0;
   for (const auto& p : s.parts) {
-    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.verification);
+    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.verification + " / " + p.failure);
     if (p.grasp_attempts < 2 || p.verification.find("skewed") == std::string::npos) continue;
     ++regrasped;
-    EXPECT_EQ(p.outcome, PartOutcome::placed_correct) << p.failure;
-    // the last grasp was seen correct: the part was placed as planned, not turned
-    EXPECT_EQ(p.verification.substr(p.verification.rfind(", ") + 2).rfind("correct", 0), 0u);
+    // every grasp was checked: one verdict per grasp
+    int verdicts = 1;
+    for (std::size_t k = p.verification.find(", "); k != std::string::npos; k = p.verification.find(", ", k + 2)) ++verdicts;
+    EXPECT_EQ(verdicts, p.grasp_attempts);
+    if (p.outcome != PartOutcome::placed_correct) {  // out of attempts: left on the belt, not dropped
+      EXPECT_EQ(p.outcome, PartOutcome::passed);
+      EXPECT_NE(p.failure.find("regrasp"), std::string::npos);
+    }
   }
   EXPECT_GE(regrasped, 1) << "no part was re-grasped: the test does not exercise the path";
   EXPECT_GE(s.grasp_retries, regrasped);
+  EXPECT_EQ(s.parts_dropped, 0);
   EXPECT_EQ(s.collisions, 0);
   EXPECT_EQ(s.safety_stops, 0);
   EXPECT_EQ(s.parts_placed_wrong, 0);

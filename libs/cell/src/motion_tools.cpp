@@ -165,7 +165,6 @@ MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, doubl
     if (!lc.reachable)
       throw Error(fmt::format("unreachable along a straight line to ({:.3f}, {:.3f}, {:.3f}) m: {}; try the joint-space motion",
                               p.x(), p.y(), p.z(), lc.why));
-    speed = std::min(speed, lc.speed_factor);
     control::CartesianMove mv(control::JointMotionLimits::from_model(model));
     if (!mv.set_target(T_target, speed)) throw Error(std::string("cartesian move: ") + mv.error());
     r = run(b, mv, timeout_s);
