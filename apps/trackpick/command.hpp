@@ -20,6 +20,15 @@ void add_all_commands(CLI::App& root);
 /// cmd_*.cpp added it already, otherwise added (requiring one subcommand).
 CLI::App* group(CLI::App& root, const std::string& name, const std::string& help);
 
+/// The items of a comma-separated option value, blanks trimmed. @throws Error naming `option`
+/// when the text or an item is empty.
+std::vector<std::string> split_list(const std::string& text, const std::string& option);
+
+/// A comma-separated list of numbers, each in (lo, hi] (or exactly `also`, when given, e.g. 0 for
+/// "none"). @throws Error naming `option`, the item and the range (`unit` e.g. "m/s").
+std::vector<double> parse_number_list(const std::string& text, const std::string& option, double lo, double hi,
+                                      const std::string& unit, const double* also = nullptr);
+
 /// Exit status a subcommand sets (0 by default); main() returns it.
 int& exit_code();
 

@@ -100,6 +100,38 @@ bool write_trace(const std::filesystem::path& log, double t0, double t1, const s
 
 }  // namespace
 
+void write_tracking_plot(const std::vector<std::filesystem::path>& results_json, const std::filesystem::path& out) {
+  if (results_json.empty()) throw Error("tracking plot: no results file given");
+  const std::filesystem::path script = std::filesystem::path(report_script_path()).parent_path() / "tracking_plot.py";
+  if (!std::filesystem::exists(script)) throw Error("tracking plot: script not found (" + script.string() + ")");
+  // drawn beside its name (same suffix: matplotlib picks the format by it), renamed into place
+  const std::filesystem::path tmp = out.parent_path() / (".tmp." + out.filename().string());
+  const std::filesystem::path log = out.parent_path() / (out.stem().string() + ".plot.log");
+  std::string cmd = fmt::format("{} {} {}", shell_quote(python_interpreter()), shell_quote(script.string()), shell_quote(tmp.string()));
+  for (const auto& j : results_json) cmd += fmt::format(" {}", shell_quote(j.string()));
+  cmd += fmt::format(" 2>{}", shell_quote(log.string()));
+  const int rc = std::system(cmd.c_str());
+  std::error_code ec;
+  if (rc != 0 || !std::filesystem::exists(tmp)) {
+    std::filesystem::remove(tmp, ec);
+    std::string why;
+    {
+      std::ifstream in(log);
+      std::getline(in, why, '\0');
+    }
+    while (!why.empty() && (why.back() == '\n' || why.back() == '\r')) why.pop_back();
+    if (const auto nl = why.rfind('\n'); nl != std::string::npos) why = why.substr(nl + 1);  // the last line says why
+    throw Error(fmt::format("tracking plot: {} failed{} (log {})", script.filename().string(), why.empty() ? "" : ": " + why,
+                            log.string()));
+  }
+  std::filesystem::rename(tmp, out, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw Error("tracking plot: cannot write " + out.string());
+  }
+  std::filesystem::remove(log, ec);
+}
+
 std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& in) {
   std::vector<std::string> warnings;
   const auto& dir = in.out_dir;

@@ -29,4 +29,10 @@ std::vector<std::string> write_report(const RunSummary& summary, const ReportInp
 /// Path of the plotting script (env TRACKPICK_REPORT_SCRIPT overrides the source tree's).
 std::string report_script_path();
 
+/// Plot success rate against velocity ratio from `trackpick eval tracking --json` files
+/// (tracking_plot.py beside the report script) into `out` (.svg or .png). @throws Error naming
+/// the problem (script missing, matplotlib failing, a bad results file) and leaves no partial
+/// `out`: the plot is drawn beside it and renamed into place.
+void write_tracking_plot(const std::vector<std::filesystem::path>& results_json, const std::filesystem::path& out);
+
 }  // namespace trackpick::cell
