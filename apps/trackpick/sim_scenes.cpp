@@ -5,6 +5,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "trackpick/cell/camera_extrinsics.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/robot/model.hpp"
@@ -38,6 +39,13 @@ SimSceneSource::SimSceneSource(const std::vector<perception::ModelEntry>& models
         robot::load_robot((std::filesystem::path(cell_.data_dir) / cell_.robot_file).string());
     T_base_world_ = rm.T_world_base.inverse();
   }
+  {
+    cell::CameraExtrinsics truth;
+    truth.T_base_kinect = true_T_base_kinect();
+    const cell::CameraExtrinsics e = cell::load_camera_extrinsics(cell_, truth);
+    T_base_kinect_ = e.T_base_kinect;
+    kinect_source_ = e.kinect_source;
+  }
   bool any = false;
   for (const auto& t : world_->part_types()) {
     int idx = -1;
@@ -56,7 +64,8 @@ SimSceneSource::~SimSceneSource() = default;
 
 std::string SimSceneSource::describe() const {
   std::ostringstream os;
-  os << "sim (MuJoCo cell " << cell_.source << ", Kinect rendered with the sim depth model, "
+  os << "sim (MuJoCo cell " << cell_.source << ", Kinect rendered with the sim depth model, mounting "
+     << (kinect_source_ == "nominal" ? std::string("the true one") : "calibrated (" + kinect_source_ + ")") << ", "
      << config_.min_parts << "-" << config_.max_parts << " parts at belt x in [" << config_.x_min_m
      << ", " << config_.x_max_m << "] m, seed " << seed_ << ")";
   return os.str();

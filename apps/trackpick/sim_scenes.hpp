@@ -39,9 +39,13 @@ class SimSceneSource final : public perception::SceneSource {
 
   sim::World& world() { return *world_; }
   Pose T_base_world() const { return T_base_world_; }
-  Pose T_base_kinect() const {
-    return T_base_world_ * world_->T_world_camera(sim::CameraId::kKinect);
-  }
+  /// The Kinect mounting the recognition uses: the cell file's calibration when it names one
+  /// (cell::load_camera_extrinsics, as every cell scenario), else the sim's true mounting. The
+  /// ground truth of the scenes stays in the true base frame, so a calibration's error shows.
+  Pose T_base_kinect() const { return T_base_kinect_; }
+  Pose true_T_base_kinect() const { return T_base_world_ * world_->T_world_camera(sim::CameraId::kKinect); }
+  /// Where T_base_kinect() comes from: the calibration file, or "nominal" (the true mounting).
+  const std::string& kinect_source() const { return kinect_source_; }
   /// Recognizer settings for this cell's working area (belt top and Kinect of the cell file).
   perception::RecognizerConfig recognizer_config() const;
 
@@ -52,6 +56,8 @@ class SimSceneSource final : public perception::SceneSource {
   sim::CellConfig cell_;
   std::unique_ptr<sim::World> world_;
   Pose T_base_world_ = Pose::Identity();
+  Pose T_base_kinect_ = Pose::Identity();
+  std::string kinect_source_ = "nominal";
   std::vector<int> model_of_type_;  ///< DB model index per sim part type (-1: not in the DB)
   hal::RgbdFrame hal_frame_;
 };
