@@ -11,6 +11,7 @@
 #include <random>
 
 #include "trackpick/common/error.hpp"
+#include "trackpick/common/seed.hpp"
 
 namespace trackpick::grasp {
 namespace fs = std::filesystem;
@@ -20,12 +21,7 @@ namespace {
 constexpr const char* kFormat = "trackpick-grasp-dataset";
 constexpr int kRenderDraws = 3;  // draws of one request before it is skipped
 
-std::uint64_t mix(std::uint64_t x) {  // splitmix64 finaliser: independent per-image seeds
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
+constexpr std::uint64_t mix(std::uint64_t x) { return splitmix64(x); }  // independent per-image seeds
 // webcam sensor noise, seeded (OpenCV's RNG is fast enough for 300k pixels a frame)
 void add_gaussian_noise(Image8& img, double sigma, std::uint64_t seed) {
   cv::Mat m(1, static_cast<int>(img.pixels.size()), CV_8UC1, img.pixels.data());

@@ -8,6 +8,7 @@
 
 #include "trackpick/common/config.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/common/seed.hpp"
 
 namespace trackpick::sim {
 
@@ -16,12 +17,7 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 // independent streams per use from one seed (splitmix64 of the seed and a salt)
-std::uint64_t mix(std::uint64_t seed, std::uint64_t salt) noexcept {
-  std::uint64_t z = seed + 0x9E3779B97F4A7C15ull * (salt + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
+constexpr std::uint64_t mix(std::uint64_t seed, std::uint64_t salt) noexcept { return stream_seed(seed, salt); }
 
 Eigen::Vector3d random_unit(std::mt19937_64& rng) {
   std::normal_distribution<double> n(0.0, 1.0);

@@ -19,6 +19,7 @@
 #include "mjcf.hpp"
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/common/seed.hpp"
 #include "trackpick/sim/depth_model.hpp"
 
 namespace trackpick::sim {
@@ -27,12 +28,7 @@ namespace {
 constexpr int kNumCameras = 3;
 constexpr int kEdgeQueue = 64;
 
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+constexpr std::uint64_t mix(std::uint64_t x) noexcept { return splitmix64(x); }
 
 template <class T>
 void fnv(std::uint64_t& h, const T* p, std::size_t n) {
