@@ -173,7 +173,7 @@ void StaticCell::resolve_placement(PartRecord& rec, int true_id, double since_s)
 }
 
 void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop, const RunProgress& progress) {
-  GroundTruth* gt = const_cast<GroundTruth*>(backend_.ground_truth());
+  GroundTruth* gt = backend_.ground_truth();
   if (gt) gt->set_feed_limit(parts);
   auto& conv = backend_.conveyor();
   {

@@ -490,7 +490,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
 }
 
 void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop, const RunProgress& progress) {
-  GroundTruth* gt = const_cast<GroundTruth*>(backend_.ground_truth());
+  GroundTruth* gt = backend_.ground_truth();
   if (gt) gt->set_feed_limit(parts);
   auto& conv = backend_.conveyor();
   const double v_belt = config_.base.belt_speed_mps;

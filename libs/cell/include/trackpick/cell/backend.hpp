@@ -97,6 +97,8 @@ class CellBackend {
 
   /// Ground truth for metrics (nullptr on a real cell).
   virtual const GroundTruth* ground_truth() const { return nullptr; }
+  /// The same, writable for the simulation's own settings (the feed limit).
+  virtual GroundTruth* ground_truth() { return nullptr; }
   /// External forces on the arm (nullptr on a real cell).
   virtual Disturbance* disturbance() { return nullptr; }
 };

@@ -86,6 +86,7 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
   /// failed), faults, or `timeout_s` passed (then request_stop() and the stop is run out).
   control::SkillStatus run_skill(control::ActiveSkill& skill, double timeout_s) override;
   const GroundTruth* ground_truth() const override { return this; }
+  GroundTruth* ground_truth() override { return this; }
   Disturbance* disturbance() override { return this; }
 
   // ---- GroundTruth
