@@ -165,82 +165,121 @@ TEST(Rendezvous, FeasibilityBoundIsTheBangBangTimeAtRestAndGrowsWithBeltSpeed) {
   EXPECT_FALSE(f.feasible);
 }
 
-TEST(ThesisStrategy, FollowsAboveThenStrikesWithRatioDependentCompensation) {
-  const tt::BeltFrame b = belt();
-  tt::ThesisParams tp;
-  ToolSim tool{b.point_at(0.2, -0.15) + Eigen::Vector3d(0, 0, 0.3)};
-  tt::MotionTarget tg;
-  // below the threshold: follow above with the part's velocity
-  const tt::PartEstimate early = part_at(b, 0.1, 0.2, 0.0);
-  EXPECT_EQ(tt::thesis_target(early, tool.state(0), grasp(), tp, b, 0.0, tg),
-            tt::InterceptStatus::kTracking);
-  EXPECT_EQ(tg.phase, tt::InterceptPhase::kFollow);
-  EXPECT_NEAR(tg.pose.translation().z(), early.p.z() + 0.02 + tp.hover_height_m, 1e-12);
-  EXPECT_NEAR(tg.velocity.x(), 0.2, 1e-12);
-  // past the threshold: a fixed strike point = grasp at the crossing + v T with
-  // T = rest_to_rest(v T) + rest_to_rest(h) + t_settle
-  const tt::PartEstimate late = part_at(b, 0.35, 0.2, 0.0);
-  EXPECT_EQ(tt::thesis_target(late, tool.state(0), grasp(), tp, b, 0.0, tg),
-            tt::InterceptStatus::kTracking);
-  EXPECT_EQ(tg.phase, tt::InterceptPhase::kStrike);
-  const double T = (b.s_of(tg.pose.translation()) - tp.strike_s_m) / 0.2;
-  // over: from 0.2 m/s to a stop after 0.2 T (accelerate to 0.5, cruise, brake at 1 m/s²)
-  const double L = 0.2 * T;
-  const double over = (0.5 - 0.2) / 1.0 + 0.5 / 1.0 + (L - (0.25 - 0.04) / 2.0 - 0.25 / 2.0) / 0.5;
-  EXPECT_NEAR(T,
-              over + tt::rest_to_rest_time(tp.hover_height_m, tp.v_arm_mps, tp.a_arm_mps2) +
-                  tp.settle_time_s,
-              1e-6);
-  EXPECT_NEAR(tg.pose.translation().z(), late.p.z() + 0.02 + tp.hover_height_m, 1e-9);
-  // the same strike point whatever the moment it is computed (pure in the estimate)
-  tt::MotionTarget tg2;
-  const tt::PartEstimate later = part_at(b, 0.36, 0.2, 0.05);
-  ASSERT_EQ(tt::thesis_target(later, tool.state(0.05), grasp(), tp, b, 0.05, tg2),
-            tt::InterceptStatus::kTracking);
-  EXPECT_NEAR((tg2.pose.translation() - tg.pose.translation()).norm(), 0, 1e-9);
-  // a faster arm (larger ratio) needs less compensation (until acceleration dominates)
+TEST(ThesisStrategy, CompensationDependsOnArmAndBeltSpeedAndTheirRatio) {
+  // the tool following directly above the grasp at the belt speed, hover height h
+  const double h = 0.06, vc = 0.1;
+  const Eigen::Vector3d g(0.3, 0.6, 0.1), v(vc, 0, 0), above = g + Eigen::Vector3d(0, 0, h);
   std::vector<double> comps;
-  for (double va : {0.35, 0.45, 0.6, 1.0}) {
-    tp.v_arm_mps = va;
-    ASSERT_EQ(tt::thesis_target(late, tool.state(0), grasp(), tp, b, 0.0, tg),
-              tt::InterceptStatus::kTracking);
-    comps.push_back(b.s_of(tg.pose.translation()) - tp.strike_s_m);
+  for (double r : {1.2, 1.4, 2.0, 3.0}) {
+    // very large acceleration: the straight line h·(−z) + v T covered at v_arm: h / √(r² − 1)
+    const tt::ThesisStrike ideal = tt::thesis_strike(above, v, g, v, r * vc, 1e6);
+    ASSERT_TRUE(ideal.feasible);
+    EXPECT_NEAR(ideal.compensation_m, h / std::sqrt(r * r - 1), 1e-4) << "r = " << r;
+    EXPECT_NEAR(ideal.compensation_m, tt::thesis_compensation_ideal(h, r * vc, vc), 1e-4);
+    // the strike point: ahead of the grasp along the belt by the compensation, at grasp height
+    EXPECT_NEAR((ideal.point - (g + ideal.compensation_m * Eigen::Vector3d::UnitX())).norm(), 0,
+                1e-9);
+    EXPECT_NEAR(ideal.compensation_m, vc * ideal.move_time_s, 1e-12);
+    // 1 m/s²: speed-up and braking on top (the move ends at rest)
+    const tt::ThesisStrike real = tt::thesis_strike(above, v, g, v, r * vc, 1.0);
+    ASSERT_TRUE(real.feasible);
+    EXPECT_GT(real.compensation_m, ideal.compensation_m);
+    // at most the speed-up and braking time v_arm / a, lengthened by the fixed point's 1/(1 − 1/r)
+    EXPECT_LT(real.compensation_m, ideal.compensation_m + vc * (r * vc / 1.0) / (1 - 1 / r));
+    comps.push_back(real.compensation_m);
   }
-  for (std::size_t i = 1; i < comps.size(); ++i) EXPECT_LE(comps[i], comps[i - 1] + 1e-12);
-  EXPECT_GT(comps.front(), comps.back() + 0.01);
-  // ratio ≤ 1 and the part running away: no interception, retreat
-  tp.v_arm_mps = 0.15;
-  tt::ToolState behind = tool.state(0);
-  behind.T_base_tool.translation() = b.point_at(0.1) + Eigen::Vector3d(0, 0, 0.3);
-  EXPECT_EQ(tt::thesis_target(late, behind, grasp(), tp, b, 0.0, tg),
-            tt::InterceptStatus::kAborted);
-  EXPECT_EQ(tg.phase, tt::InterceptPhase::kRetreat);
+  // a larger ratio needs less compensation
+  for (std::size_t i = 1; i < comps.size(); ++i) EXPECT_LT(comps[i], comps[i - 1]);
+  // the same ratio at twice the belt speed: the constant-speed part is the ratio's alone
+  EXPECT_NEAR(tt::thesis_compensation_ideal(h, 0.28, 0.2),
+              tt::thesis_compensation_ideal(h, 0.14, 0.1), 1e-12);
+  // ratio ≤ 1: no strike (the arm cannot outrun the belt)
+  EXPECT_FALSE(tt::thesis_strike(above, v, g, v, vc, 1.0).feasible);
+  EXPECT_FALSE(std::isfinite(tt::thesis_compensation_ideal(h, 0.9 * vc, vc)));
+  EXPECT_FALSE(tt::thesis_strike(above, v, g, Eigen::Vector3d(NAN, 0, 0), 0.5, 1.0).feasible);
 }
 
-TEST(ThesisStrategy, ClosedLoopGraspsBeforeTheExit) {
+TEST(ThesisStrategy, FollowsAboveUntilTheThresholdThenOnePredictionKept) {
   const tt::BeltFrame b = belt();
   tt::ThesisParams tp;
-  // the thesis arm moves one axis at a time (over, then down): per-axis limits 0.5 m/s, 1 m/s²
-  ToolSim tool{b.point_at(0.25, -0.15) + Eigen::Vector3d(0, 0, 0.3)};
-  tool.per_axis_scale = 1.0;
-  const double v = 0.2, dt = 0.001;
+  tp.v_arm_mps = 0.28;  // ratio 1.4 at 0.2 m/s
+  tt::ThesisInterceptor th(tp, b);
+  th.start(grasp());
+  ToolSim tool{b.point_at(0.2, 0.02) + Eigen::Vector3d(0, 0, 0.3)};
   tt::MotionTarget tg;
-  bool grasped = false;
-  double s_grasp = 0;
-  for (int k = 0; k < 6000 && !grasped; ++k) {
-    const double t = k * dt;
-    const tt::PartEstimate part = part_at(b, 0.1, v, t);
-    const auto st = tt::thesis_target(part, tool.state(t), grasp(), tp, b, t, tg);
-    ASSERT_NE(st, tt::InterceptStatus::kAborted) << "t = " << t;
-    if (st == tt::InterceptStatus::kGrasping) {
-      grasped = true;
-      s_grasp = b.s_of(part.p);
+  // below the threshold: directly above the grasp, the part's velocity as target velocity
+  const tt::PartEstimate early = part_at(b, 0.25, 0.2, 0.0);
+  EXPECT_EQ(th.update(early, tool.state(0), 0.0, tg), tt::InterceptStatus::kTracking);
+  EXPECT_EQ(tg.phase, tt::InterceptPhase::kFollow);
+  EXPECT_NEAR(tg.pose.translation().z(), early.p.z() + 0.02 + tp.hover_height_m, 1e-12);
+  EXPECT_NEAR(tg.pose.translation().x(), early.p.x(), 1e-12);
+  EXPECT_NEAR(tg.velocity.x(), 0.2, 1e-12);
+  EXPECT_FALSE(th.strike().feasible);
+  // past it: the strike point from the tool state then, at rest, ahead by the compensation
+  tool.p = b.point_at(0.31, 0.02) + Eigen::Vector3d(0, 0, 0.02 + 0.03 + tp.hover_height_m);
+  tool.v = Eigen::Vector3d(0.2, 0, 0);
+  const tt::PartEstimate cross = part_at(b, 0.31, 0.2, 0.0);
+  EXPECT_EQ(th.update(cross, tool.state(0), 0.0, tg), tt::InterceptStatus::kTracking);
+  EXPECT_EQ(tg.phase, tt::InterceptPhase::kStrike);
+  ASSERT_TRUE(th.strike().feasible);
+  const tt::ThesisStrike expect = tt::thesis_strike(
+      tool.p, tool.v, cross.p + Eigen::Vector3d(0, 0, 0.02), cross.v, tp.v_arm_mps, tp.a_arm_mps2);
+  EXPECT_NEAR((tg.pose.translation() - expect.point).norm(), 0, 1e-9);
+  EXPECT_NEAR(b.s_of(tg.pose.translation()) - 0.31, expect.compensation_m, 1e-9);
+  EXPECT_NEAR(tg.velocity.norm(), 0, 1e-12);
+  // kept: a later, different estimate (belt 10 % faster) moves nothing
+  tt::PartEstimate later = part_at(b, 0.33, 0.22, 0.1);
+  EXPECT_EQ(th.update(later, tool.state(0.1), 0.1, tg), tt::InterceptStatus::kTracking);
+  EXPECT_NEAR((tg.pose.translation() - expect.point).norm(), 0, 1e-12);
+  // the part past the strike point with the tool elsewhere: missed, retreat up
+  later = part_at(b, 0.31 + expect.compensation_m + 0.02, 0.2, 0.2);
+  EXPECT_EQ(th.update(later, tool.state(0.2), 0.2, tg), tt::InterceptStatus::kAborted);
+  EXPECT_EQ(tg.phase, tt::InterceptPhase::kRetreat);
+  EXPECT_STREQ(th.abort_reason(), "the part passed the strike point");
+  // a strike point past the exit margin: no strike
+  tt::ThesisInterceptor late(tp, b);
+  late.start(grasp());
+  EXPECT_EQ(late.update(part_at(b, 0.82, 0.2, 0.0), tool.state(0), 0.0, tg),
+            tt::InterceptStatus::kAborted);
+  EXPECT_STREQ(late.abort_reason(), "the strike point lies past the exit margin");
+}
+
+TEST(ThesisStrategy, ClosedLoopClosesAsThePartArrivesBeforeTheExit) {
+  const tt::BeltFrame b = belt();
+  for (double r : {1.2, 1.4, 2.0}) {
+    tt::ThesisParams tp;
+    const double v = 0.1, dt = 0.001;
+    tp.v_arm_mps = r * v;
+    tt::ThesisInterceptor th(tp, b);
+    th.start(grasp());
+    // from rest above the part; the stand-in tool's limits: the arm's
+    ToolSim tool{b.point_at(0.15, 0.02) + Eigen::Vector3d(0, 0, 0.05 + tp.hover_height_m)};
+    tool.v_max = tp.v_arm_mps;
+    tool.per_axis_scale = 1.0;
+    bool closed = false;
+    double miss = 1, s_close = 0;
+    for (int k = 0; k < 10000 && !closed; ++k) {
+      const double t = k * dt;
+      const tt::PartEstimate part = part_at(b, 0.15, v, t);
+      tt::MotionTarget tg;
+      const auto st = th.update(part, tool.state(t), t, tg);
+      ASSERT_NE(st, tt::InterceptStatus::kAborted)
+          << "r = " << r << ", t = " << t << ": " << th.abort_reason();
+      if (st == tt::InterceptStatus::kGrasping) {
+        closed = true;
+        miss = (tool.p - (part.p + Eigen::Vector3d(0, 0, 0.02))).norm();
+        s_close = b.s_of(part.p);
+      }
+      tool.step(tg, dt);
     }
-    tool.step(tg, dt);
+    std::printf(
+        "[figure] thesis strategy r = %.1f: compensation %.3f m, close at s = %.3f m, %.1f mm "
+        "off\n",
+        r, th.strike().compensation_m, s_close, 1000 * miss);
+    EXPECT_TRUE(closed) << "r = " << r;
+    EXPECT_LT(miss, tp.close_lead_m + 0.001);
+    EXPECT_LT(s_close, b.s_exit - tp.exit_margin_m);
   }
-  std::printf("[figure] thesis strategy: grasp at s = %.3f m (exit %.1f m)\n", s_grasp, b.s_exit);
-  EXPECT_TRUE(grasped);
-  EXPECT_LT(s_grasp, b.s_exit - tp.exit_margin_m);
 }
 
 TEST(Interception, TargetGeneratorsDoNotAllocate) {
@@ -249,6 +288,8 @@ TEST(Interception, TargetGeneratorsDoNotAllocate) {
   tt::RendezvousPlanner planner(tt::RendezvousParams{}, b);
   ToolSim tool{b.point_at(0.3, -0.1) + Eigen::Vector3d(0, 0, 0.3)};
   planner.start(grasp(), 0.0);
+  tt::ThesisInterceptor thesis(tt::ThesisParams{}, b);
+  thesis.start(grasp());
   tt::MotionTarget tg;
   double acc = 0;
   trackpick::test::AllocGuard g;
@@ -257,7 +298,7 @@ TEST(Interception, TargetGeneratorsDoNotAllocate) {
     const auto part = part_at(b, 0.1, 0.2, t);
     (void)planner.update(part, tool.state(t), t, tg);
     acc += tg.pose.translation().x();
-    (void)tt::thesis_target(part, tool.state(t), grasp(), tt::ThesisParams{}, b, t, tg);
+    (void)thesis.update(part, tool.state(t), t, tg);
     tool.step(tg, 0.001);
   }
   EXPECT_EQ(g.count(), 0u);

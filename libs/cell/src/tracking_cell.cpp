@@ -324,6 +324,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
   // the strike threshold inside this part's window (halfway when the window is short)
   tp.strike_s_m = std::min(tp.strike_s_m, 0.5 * (belt.s_of(T_base_part.translation()) + s_exit));
+  tracking::ThesisInterceptor thesis(tp, belt);
+  thesis.start(T_part_tool);
   // thesis after the close: move with the part while the fingers close, then straight up
   enum class ThesisPhase { track, close, lift } th = ThesisPhase::track;
   double t_closed = 0;
@@ -392,8 +394,12 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       // the point to meet as it is now: TrackTarget leads it (one intercept model, the skill's)
       status = planner.update(est, tool, t, target);
     } else if (th == ThesisPhase::track) {
+      const bool striking = thesis.phase() == tracking::InterceptPhase::kStrike;
       status = gone ? tracking::InterceptStatus::kAborted
-                    : tracking::thesis_target(est, tool, T_part_tool, tp, belt, t, target);
+                    : thesis.update(est, tool, t, target);
+      if (config_.base.verbose && !striking && thesis.phase() == tracking::InterceptPhase::kStrike)
+        spdlog::info("  {:.2f} s strike at part s {:.3f}: compensation {:.3f} m, move {:.2f} s, v_arm {:.3f} m/s", t - t_start,
+                     thesis.strike_made_s(), thesis.strike().compensation_m, thesis.strike().move_time_s, tp.v_arm_mps);
       if (status == tracking::InterceptStatus::kGrasping) {
         th = ThesisPhase::close;
         t_closed = t;
@@ -440,7 +446,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
         io.failure = gone ? "missed: the part passed its exit boundary"
                  : config_.strategy == InterceptStrategy::rendezvous
                      ? "missed: the rendezvous is not feasible inside the window"
-                     : "missed: the strike point lies past the exit margin, or the part passed it";
+                     : std::string("missed: ") + (*thesis.abort_reason() ? thesis.abort_reason() : "aborted");
         // straight up to the hover height from where the tool is, at rest (never towards the belt;
         // the hover height was found reachable along the window)
         target.pose = tool.T_base_tool;

@@ -40,6 +40,26 @@ double smoothstep_integral(double tau) noexcept {  // ∫0^tau smoothstep
   tau = std::clamp(tau, 0.0, 1.0);
   return tau * tau * tau - 0.5 * tau * tau * tau * tau;
 }
+// the retreat: straight up to at least `height` above the belt from where the tool was at the
+// abort (kept in p, q once `set`), orientation held, at rest
+void retreat_target(const ToolState& tool, const BeltFrame& belt, double height, bool& set,
+                    Eigen::Vector3d& p, Eigen::Quaterniond& q, MotionTarget& out) noexcept {
+  if (!set) {
+    p = tool.T_base_tool.translation();
+    if (!p.allFinite()) p = belt.point_at(0.0);
+    p.z() = std::max(p.z(), belt.surface_z + height);
+    q = tool.T_base_tool.matrix().allFinite() ? Eigen::Quaterniond(tool.T_base_tool.linear())
+                                              : Eigen::Quaterniond::Identity();
+    set = true;
+  }
+  out.pose = Pose::Identity();
+  out.pose.linear() = q.normalized().toRotationMatrix();
+  out.pose.translation() = p;
+  out.velocity.setZero();
+  out.close_gripper = false;
+  out.phase = InterceptPhase::kRetreat;
+  out.time_to_go_s = 0;
+}
 }  // namespace
 
 double rest_to_rest_time(double distance_m, double v_max, double a_max) noexcept {
@@ -139,79 +159,128 @@ Feasibility rendezvous_feasibility(const Eigen::Vector3d& p_tool, const Eigen::V
   return f;
 }
 
-InterceptStatus thesis_target(const PartEstimate& part, const ToolState& tool,
-                              const Pose& T_part_tool, const ThesisParams& params,
-                              const BeltFrame& belt, double t, MotionTarget& out) noexcept {
+double thesis_compensation_ideal(double hover_height_m, double v_arm, double v_cnvr) noexcept {
+  const double r = v_cnvr > 0 ? v_arm / v_cnvr : kInf;
+  if (!(r > 1)) return kInf;
+  return std::isfinite(r) ? hover_height_m / std::sqrt(r * r - 1.0) : 0.0;
+}
+
+ThesisStrike thesis_strike(const Eigen::Vector3d& p_tool, const Eigen::Vector3d& v_tool,
+                           const Eigen::Vector3d& g, const Eigen::Vector3d& v_cnvr, double v_arm,
+                           double a_arm) noexcept {
+  ThesisStrike st;
+  const double vc = v_cnvr.norm();
+  if (!p_tool.allFinite() || !v_tool.allFinite() || !g.allFinite() || !v_cnvr.allFinite() ||
+      !(a_arm > 0) || !(v_arm > vc))
+    return st;
+  // the straight line from the tool to P(T) = g + v T: its speed component along the line at
+  // the start, speed-up to v_arm, cruise, braking to rest (1-D time-optimal); the part covers
+  // v T meanwhile. g(T) = line_time(T) − T ≥ 0 at T = 0 and < 0 for large T (its slope is
+  // ≤ |v|/v_arm − 1 < 0 once cruising): the smallest root by bisection
+  const auto line_time = [&](double T) noexcept {
+    const Eigen::Vector3d d = g + v_cnvr * T - p_tool;
+    const double D = d.norm();
+    if (D < 1e-12) return 0.0;
+    const double w0 = std::max(0.0, v_tool.dot(d) / D);
+    return axis_time(0.0, w0, D, 0.0, v_arm, a_arm);
+  };
+  double lo = 0, hi = 10.0;  // [s]: far longer than any move over a 1 m belt
+  if (!(line_time(hi) - hi < 0)) return st;
+  for (int i = 0; i < 50; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (line_time(mid) - mid > 0 ? lo : hi) = mid;
+  }
+  st.feasible = true;
+  st.move_time_s = hi;
+  st.point = g + v_cnvr * hi;
+  st.compensation_m = vc * hi;
+  return st;
+}
+
+ThesisInterceptor::ThesisInterceptor(const ThesisParams& params, const BeltFrame& belt) noexcept
+    : params_(params), belt_(belt) {}
+
+void ThesisInterceptor::start(const Pose& T_part_tool) noexcept {
+  T_part_tool_ = T_part_tool;
+  phase_ = InterceptPhase::kFollow;
+  strike_ = ThesisStrike{};
+  s_strike_ = t_strike_ = 0;
+  retreat_set_ = false;
+  why_ = "";
+}
+
+InterceptStatus ThesisInterceptor::retreat(const ToolState& tool, MotionTarget& out,
+                                           InterceptStatus st, const char* why) noexcept {
+  if (!retreat_set_) why_ = why;
+  phase_ = InterceptPhase::kRetreat;
+  retreat_target(tool, belt_, params_.retreat_height_m, retreat_set_, p_retreat_, q_hold_, out);
+  return st;
+}
+
+InterceptStatus ThesisInterceptor::update(const PartEstimate& part, const ToolState& tool, double t,
+                                          MotionTarget& out) noexcept {
+  if (phase_ == InterceptPhase::kRetreat) return retreat(tool, out, InterceptStatus::kAborted, "");
+  if (!finite_tool(tool) || !finite_part(part) || !std::isfinite(t))
+    return retreat(tool, out, InterceptStatus::kBadInput, "no valid part estimate or tool state");
   out.velocity.setZero();
   out.close_gripper = false;
-  const auto retreat = [&](InterceptStatus st) noexcept {
-    Eigen::Vector3d p = tool.T_base_tool.translation();
-    if (!p.allFinite()) p = belt.point_at(0.0);
-    p.z() = std::max(p.z(), belt.surface_z + params.retreat_height_m);
-    out.pose = with_position(
-        tool.T_base_tool.matrix().allFinite() ? tool.T_base_tool : Pose::Identity(), p);
-    out.phase = InterceptPhase::kRetreat;
-    out.time_to_go_s = 0;
-    return st;
-  };
-  if (!finite_tool(tool) || !finite_part(part) || !std::isfinite(t))
-    return retreat(InterceptStatus::kBadInput);
 
   // the estimate is extrapolated to t (the command time)
   PartEstimate now = part;
   now.p = part.p + (t - part.t) * part.v;
-  const Pose G = grasp_pose(now, T_part_tool);
+  const Pose G = grasp_pose(now, T_part_tool_);
   const Eigen::Vector3d g = G.translation();
   const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-  const double s = belt.s_of(now.p);
-  if (s > belt.s_exit - params.exit_margin_m) return retreat(InterceptStatus::kAborted);
-
   const Eigen::Vector3d p_tool = tool.T_base_tool.translation();
-  if (s < params.strike_s_m) {
-    // follow directly above the part with its velocity
-    out.pose = with_position(G, g + params.hover_height_m * up);
-    set_linear_velocity(out, now.v);
-    out.phase = InterceptPhase::kFollow;
-    out.time_to_go_s = 0;
-    return InterceptStatus::kTracking;
+  const double s = belt_.s_of(now.p);
+
+  if (phase_ == InterceptPhase::kFollow) {
+    if (s > belt_.s_exit - params_.exit_margin_m)
+      return retreat(tool, out, InterceptStatus::kAborted,
+                     "the part reached the exit margin before the threshold");
+    if (s < params_.strike_s_m) {
+      // directly above the part with its velocity
+      out.pose = with_position(G, g + params_.hover_height_m * up);
+      set_linear_velocity(out, now.v);
+      out.phase = phase_;
+      out.time_to_go_s = 0;
+      return InterceptStatus::kTracking;
+    }
+    // past the threshold: the one prediction
+    strike_ = thesis_strike(p_tool, tool.v, g, now.v, params_.v_arm_mps, params_.a_arm_mps2);
+    s_strike_ = s;
+    t_strike_ = t;
+    q_strike_ = Eigen::Quaterniond(G.linear());
+    if (!strike_.feasible || belt_.direction.dot(now.v) <= 0)
+      return retreat(tool, out, InterceptStatus::kAborted, "no strike: velocity ratio <= 1");
+    if (s + strike_.compensation_m > belt_.s_exit - params_.exit_margin_m)
+      return retreat(tool, out, InterceptStatus::kAborted,
+                     "the strike point lies past the exit margin");
+    phase_ = InterceptPhase::kStrike;
   }
 
-  // strike (pure in the estimate): where the part crossed the threshold, and the intercept
-  // point fixed in space from there: the arm, following at hover height, reaches the grasp
-  // height while the part moves on: |h·(−z) + v t| = v_arm t gives t_c = h / √(v_arm² − v²);
-  // the compensation is v·(t_c + t_settle)
-  const double v_along = belt.direction.dot(now.v);
-  const double va = params.v_arm_mps, vc = now.v.norm();
-  if (!(va > vc) || !(v_along > 1e-6)) return retreat(InterceptStatus::kAborted);  // ratio ≤ 1
-  const double t_cross = t - (s - params.strike_s_m) / v_along;
-  PartEstimate at_cross = now;
-  at_cross.p = now.p - (t - t_cross) * now.v;
-  // T = over(v T) + down(h) + t_settle: the arm, moving with the part when it crosses, goes
-  // over the lead v T to a stop, then down the hover height, while the part travels v T
-  // (a contraction for v < v_arm)
-  const double t_down = rest_to_rest_time(params.hover_height_m, va, params.a_arm_mps2);
-  double t_comp = t_down + params.settle_time_s;
-  for (int i = 0; i < 60; ++i)
-    t_comp =
-        axis_time(0.0, vc, vc * t_comp, 0.0, va, params.a_arm_mps2) + t_down + params.settle_time_s;
-  const Eigen::Vector3d strike = grasp_pose(at_cross, T_part_tool).translation() + now.v * t_comp;
-  if (belt.s_of(at_cross.p + now.v * t_comp) > belt.s_exit - params.exit_margin_m)
-    return retreat(InterceptStatus::kAborted);
-  // the part has passed the strike point: missed (the thesis arm would have to re-track)
-  if (belt.direction.dot(g - strike) > params.miss_distance_m)
-    return retreat(InterceptStatus::kAborted);
-
-  out.time_to_go_s = std::max(0.0, belt.direction.dot(strike - g) / v_along);
-  out.phase = InterceptPhase::kStrike;
-  const Eigen::Vector3d d = strike - p_tool;
-  const Eigen::Vector3d dxy = d - up * up.dot(d);
-  const bool above = dxy.norm() < params.above_tol_m;
-  out.pose =
-      with_position(G, above ? strike : Eigen::Vector3d(strike + params.hover_height_m * up));
-  if ((p_tool - g).norm() < params.grasp_tol_m) {
+  // kStrike / kClose: to the predicted point, at rest
+  out.pose = Pose::Identity();
+  out.pose.linear() = q_strike_.normalized().toRotationMatrix();
+  out.pose.translation() = strike_.point;
+  out.phase = phase_;
+  const double ahead = belt_.direction.dot(strike_.point - g);  // part's grasp still to come [m]
+  out.time_to_go_s = std::max(0.0, ahead / std::max(1e-9, belt_.direction.dot(now.v)));
+  if (phase_ == InterceptPhase::kClose) {
     out.close_gripper = true;
     return InterceptStatus::kGrasping;
   }
+  const bool arrived = (p_tool - strike_.point).norm() < params_.arrive_tol_m;
+  if (arrived && (g - p_tool).norm() < params_.capture_tol_m &&
+      belt_.direction.dot(p_tool - g) < params_.close_lead_m) {
+    phase_ = InterceptPhase::kClose;
+    out.phase = phase_;
+    out.close_gripper = true;
+    return InterceptStatus::kGrasping;
+  }
+  // the part passed the strike point: missed (the thesis arm has no second prediction)
+  if (-ahead > params_.capture_tol_m)
+    return retreat(tool, out, InterceptStatus::kAborted, "the part passed the strike point");
   return InterceptStatus::kTracking;
 }
 
@@ -226,22 +295,8 @@ void RendezvousPlanner::start(const Pose& T_part_tool, double t) noexcept {
 }
 
 InterceptStatus RendezvousPlanner::retreat(const ToolState& tool, MotionTarget& out) noexcept {
-  if (!retreat_set_) {
-    p_retreat_ = tool.T_base_tool.translation();
-    if (!p_retreat_.allFinite()) p_retreat_ = belt_.point_at(0.0);
-    p_retreat_.z() = std::max(p_retreat_.z(), belt_.surface_z + params_.retreat_height_m);
-    q_hold_ = tool.T_base_tool.matrix().allFinite() ? Eigen::Quaterniond(tool.T_base_tool.linear())
-                                                    : Eigen::Quaterniond::Identity();
-    retreat_set_ = true;
-  }
   phase_ = InterceptPhase::kRetreat;
-  out.pose = Pose::Identity();
-  out.pose.linear() = q_hold_.normalized().toRotationMatrix();
-  out.pose.translation() = p_retreat_;
-  out.velocity.setZero();
-  out.close_gripper = false;
-  out.phase = phase_;
-  out.time_to_go_s = 0;
+  retreat_target(tool, belt_, params_.retreat_height_m, retreat_set_, p_retreat_, q_hold_, out);
   return InterceptStatus::kAborted;
 }
 

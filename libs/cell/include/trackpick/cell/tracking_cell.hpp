@@ -5,9 +5,10 @@
 /// localization → belt Kalman filter fused with the encoder, libs/tracking) and grasped on the
 /// fly by the selected interception strategy through the control core's TrackTarget skill:
 ///
-/// - `thesis` (§7.2): follow above the part; once it passes the strike coordinate, move to the
-///   predicted position with the v_arm / v_conveyor compensation, go down, close when the part
-///   arrives, lift straight up.
+/// - `thesis` (§7.2): follow above the part; once it passes the strike coordinate, one
+///   prediction: a fast move from above the part down to the predicted grasp (the compensation
+///   from v_arm, v_conveyor and their ratio), close as the part arrives, move with it while the
+///   fingers close, lift straight up.
 /// - `rendezvous` (ours): the target state is the predicted grasp pose with the belt velocity as
 ///   target velocity, refreshed every cycle; descend velocity-matched, close when aligned, lift
 ///   with the belt velocity blended out; abort and retreat when the rendezvous cannot complete

@@ -4,9 +4,9 @@
 /// TrackTarget skill feeds to the OTG (arbitrary target state); both are real-time safe
 /// (fixed-size Eigen, no allocation, no exceptions) and cheap enough to call every cycle.
 ///
-/// - thesis_target(): the thesis strategy (§7.2): follow above the part; once its belt
+/// - ThesisInterceptor: the thesis strategy (§7.2): follow above the part; once its belt
 ///   coordinate passes a threshold, move fast to the predicted position with a compensation
-///   that depends on v_arm, v_conveyor and their ratio, then go down and grasp (Fig. 7.7).
+///   that depends on v_arm, v_conveyor and their ratio, and grasp as the part arrives (Fig. 7.7).
 /// - RendezvousPlanner: ours: the target state is the predicted grasp pose with the belt
 ///   velocity as target velocity, refreshed per frame (the state of the point to meet, not an
 ///   aim point: the follower leads it); approach above → descend matching the
@@ -45,7 +45,7 @@ struct ToolState {
 /// Phase of an interception.
 enum class InterceptPhase : std::uint8_t {
   kFollow,    ///< thesis: following above the part
-  kStrike,    ///< thesis: fast move to the predicted position (then down)
+  kStrike,    ///< thesis: fast move from above the part down to the predicted position
   kApproach,  ///< ours: to the point above the rendezvous, matching belt velocity
   kDescend,   ///< ours: down to the grasp pose, matching belt velocity
   kClose,     ///< gripper closing while velocity stays matched
@@ -121,30 +121,81 @@ struct ThesisParams {
   double strike_s_m = 0.3;         ///< "threshold value in the y-axis" (§7.2) as a belt coordinate
                                    ///< [m]; assumed (middle of the 1 m belt's tracking half)
   double v_arm_mps = 0.5;          ///< arm speed of the fast move (§4.1 table: ~50 cm/s)
+  double a_arm_mps2 = 1.0;         ///< arm acceleration of the fast move [m/s²]; assumed (the
+                                   ///< OTG's tool acceleration)
   double hover_height_m = 0.10;    ///< follow height above the grasp pose [m]; assumed
-  double grasp_tol_m = 0.005;      ///< close when the tool is this close to the grasp [m]; assumed
-  double above_tol_m = 0.01;       ///< go down once horizontally this close [m]; assumed
+  double arrive_tol_m = 0.01;      ///< the tool is at the strike point within this [m]; assumed
+  double capture_tol_m = 0.012;    ///< the part's grasp point this close to the tool can be
+                                   ///< closed on [m] (farther past it: missed); assumed
+  double close_lead_m = 0.003;     ///< close once the part's grasp is at most this short of the
+                                   ///< tool along the belt [m]; assumed
   double exit_margin_m = 0.05;     ///< never strike past s_exit − margin [m]; assumed
   double retreat_height_m = 0.15;  ///< retreat height above the belt [m]; assumed
-  double a_arm_mps2 = 1.0;         ///< arm acceleration for the compensation [m/s²]; assumed
-  double settle_time_s = 0.2;      ///< extra lead so the arm is down before the part arrives
-                                   ///< [s]; assumed
-  double miss_distance_m = 0.01;   ///< the part this far past the strike point is missed [m]
 };
 
-/// Thesis target generator (pure function of its inputs): kFollow above the part (its velocity
-/// as target velocity) while its belt coordinate s is below the threshold; then kStrike to a
-/// point fixed in space: the grasp where the part crossed the threshold plus the compensation
-/// v·T, T = over(v T) + down(h) + t_settle (limits v_arm, a_arm; "over" starts at the belt
-/// speed and stops, "down" is rest to rest) the time the arm needs to go over the lead and
-/// then down the hover height h while the part moves on — it grows with v_conveyor
-/// and shrinks as the ratio v_arm / v_conveyor grows (none for ratio ≤ 1). The arm goes above that
-/// point with zero target velocity (point-to-point, as the thesis arm does), down once above, and
-/// closes when the part's grasp point arrives within grasp_tol. Aborts (retreat) when the strike
-/// point lies past the exit margin or the part passed it (missed).
-InterceptStatus thesis_target(const PartEstimate& part, const ToolState& tool,
-                              const Pose& T_part_tool, const ThesisParams& params,
-                              const BeltFrame& belt, double t, MotionTarget& out) noexcept;
+/// The thesis's predicted compensation (§7.2) for a fast move that starts at the tool state
+/// (p_tool, v_tool) and goes on a straight line, at most v_arm and a_arm, to rest at the
+/// predicted grasp: P = g + v_cnvr·T, where g is the part's grasp point now and T the move's
+/// duration (its fixed point: the part arrives as the arm does). For a tool following above
+/// the part at height h (v_tool = v_cnvr) and a_arm → ∞ it is h / √(r² − 1) with the ratio
+/// r = v_arm / v_cnvr (the straight line |h·(−z) + v_cnvr T| = v_arm T), finite acceleration
+/// adds the speed-up and braking; none exists for r ≤ 1. Real-time safe.
+struct ThesisStrike {
+  bool feasible = false;                            ///< false: r ≤ 1 or bad input
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< P [m], base
+  double move_time_s = 0;                           ///< T [s]
+  double compensation_m = 0;                        ///< |v_cnvr|·T [m]: P ahead of g
+};
+ThesisStrike thesis_strike(const Eigen::Vector3d& p_tool, const Eigen::Vector3d& v_tool,
+                           const Eigen::Vector3d& g, const Eigen::Vector3d& v_cnvr, double v_arm,
+                           double a_arm) noexcept;
+
+/// The ideal compensation h / √(r² − 1), r = v_arm / v_cnvr (infinite for r ≤ 1) [m].
+double thesis_compensation_ideal(double hover_height_m, double v_arm, double v_cnvr) noexcept;
+
+/// The thesis strategy (§7.2, Fig. 7.7): kFollow directly above the part's grasp (hover height,
+/// the part's velocity as target velocity) while the part's belt coordinate is below the
+/// threshold; at the first update past it, one prediction: the strike point
+/// thesis_strike(tool, grasp now, v, v_arm, a_arm), kept from then on (the arm gets one
+/// command, no further re-tracking); kStrike: the arm moves fast to it (target at rest); the
+/// gripper closes (kClose, `close_gripper`) once the tool is at the strike point and the part's
+/// grasp point has arrived (within close_lead short of the tool, within capture_tol of it). Aborts
+/// (retreat) when the strike point lies past the exit margin, the ratio is ≤ 1, or the part passed
+/// the strike point without the close (missed). The motion while the fingers close and the lift are
+/// the caller's. RT-safe.
+class ThesisInterceptor {
+ public:
+  ThesisInterceptor() = default;
+  ThesisInterceptor(const ThesisParams& params, const BeltFrame& belt) noexcept;
+  /// Begin with the grasp T_part_tool (from the operation DB).
+  void start(const Pose& T_part_tool) noexcept;
+  InterceptStatus update(const PartEstimate& part, const ToolState& tool, double t,
+                         MotionTarget& out) noexcept;
+  InterceptPhase phase() const noexcept { return phase_; }
+  /// The prediction made at the threshold (feasible = false before it).
+  const ThesisStrike& strike() const noexcept { return strike_; }
+  /// Part belt coordinate and time when the prediction was made.
+  double strike_made_s() const noexcept { return s_strike_; }
+  double strike_made_t() const noexcept { return t_strike_; }
+  const ThesisParams& params() const noexcept { return params_; }
+  /// Why it aborted ("" while it has not): a static string.
+  const char* abort_reason() const noexcept { return why_; }
+
+ private:
+  InterceptStatus retreat(const ToolState& tool, MotionTarget& out, InterceptStatus st,
+                          const char* why) noexcept;
+  ThesisParams params_{};
+  BeltFrame belt_{};
+  Pose T_part_tool_ = Pose::Identity();
+  InterceptPhase phase_ = InterceptPhase::kFollow;
+  ThesisStrike strike_{};
+  Eigen::Quaterniond q_strike_ = Eigen::Quaterniond::Identity();
+  double s_strike_ = 0, t_strike_ = 0;
+  Eigen::Vector3d p_retreat_ = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_hold_ = Eigen::Quaterniond::Identity();
+  bool retreat_set_ = false;
+  const char* why_ = "";
+};
 
 /// Rendezvous parameters (assumed values).
 struct RendezvousParams {
