@@ -4,7 +4,11 @@
 # position/velocity/torque limits come from data/robot/iceira_arm_one.yaml (tables 4-2, 4-3);
 # the following-error bounds are FollowingErrorConfig defaults (control/joint_controller.hpp),
 # not read from here. Every number here is assumed (the thesis gives none); reasons inline.
-position_margin_deg: 1.0      # position fault 1 deg before the joint stop (table 4-2 limits), assumed
+position_margin_deg: 1.0      # position fault 1 deg before the joint stop (table 4-2 limits), assumed;
+                              # a joint moving toward a limit faults once the controlled stop from
+                              # its reference (jerk-limited, at the stop's limits) would end closer
+stop_reaction_ms: 2           # that stop may start this much after the checked reference (threads:
+                              # the passive tick's age + the RT cycle that latches it), assumed
 velocity_tolerance: 0.05      # 5 % over max velocity tolerated (tracking noise), assumed
 torque_tolerance: 0.10        # measured torque 10 % over the continuous limit (table 4-3), assumed
 saturation_max_ms: 100        # clipped torque held this long = torque fault (1 cycle = 1 ms), assumed

@@ -387,10 +387,10 @@ StopObservation observe_stop(Rig& rig, double seconds) {
   int stopping_cycles = 0;
   rig.run(seconds, [&](const tc::RobotState& s) {
     const JointVector qd = vec(s.qd_ref);
-    // the stop starts from whatever acceleration the motion had; the jerk-limited stop takes
-    // up to 0.1 s to bring an out-of-limit acceleration back within the limit
+    // the stop starts within the acceleration limit (an acceleration beyond it is cut), so from
+    // its second cycle on (the first differences against the motion's last velocity)
     stopping_cycles = s.state == tc::CoreState::stopping ? stopping_cycles + 1 : 0;
-    if (s.state == tc::CoreState::stopping && have_prev && stopping_cycles > 100) {
+    if (s.state == tc::CoreState::stopping && have_prev && stopping_cycles > 1) {
       for (int i = 0; i < tc::kDof; ++i) {
         o.peak_decel_ratio = std::max(o.peak_decel_ratio, std::abs(qd[i] - prev[i]) / 1e-3 / rig.limits.a_max[i]);
       }
@@ -544,6 +544,132 @@ TEST(ControlCoreSafety, DeviceFaultStops) {
   const auto o = observe_stop(rig, 0.5);
   EXPECT_NE(o.faults & tc::kDeviceFault, 0u);
   EXPECT_EQ(rig.core.core_state(), tc::CoreState::fault);
+}
+
+// The controlled stop is what the braking check assumes: from any reference state (an
+// acceleration beyond the limit too) every joint stops on its own, exactly as far as
+// stopping_extent() says (sampled at 1 ms).
+TEST(ControlCoreSafety, TheStopEndsWhereTheBrakingCheckPredicts) {
+  const auto model = trackpick::robot::load_robot(trackpick::robot::default_robot_path());
+  const auto limits = tc::JointMotionLimits::from_model(model);
+  tc::StopSkill stop(limits);
+  std::mt19937_64 rng(trackpick::test::test_seed(5));
+  std::uniform_real_distribution<double> u(-1, 1);
+  const int n = static_cast<int>(trackpick::test::test_scale(20));
+  for (int trial = 0; trial < n; ++trial) {
+    tc::JointReference ref;
+    for (int i = 0; i < tc::kDof; ++i) {
+      ref.q[i] = u(rng);
+      ref.qd[i] = u(rng) * limits.v_max[i];
+      ref.qdd[i] = (trial % 4 == 3 ? 4 : 1) * u(rng) * limits.a_max[i];  // some beyond the limit
+    }
+    tc::SkillContext ctx;
+    ctx.last_ref = &ref;
+    ASSERT_TRUE(stop.start(ctx));
+    JointVector hi = ref.q, lo = ref.q;
+    tc::SkillOutput out;
+    tc::SkillStatus st = tc::SkillStatus::running;
+    for (int k = 0; k < 5000 && st == tc::SkillStatus::running; ++k) {
+      st = stop.update(ctx, out);
+      hi = hi.cwiseMax(out.joint.q);
+      lo = lo.cwiseMin(out.joint.q);
+    }
+    ASSERT_EQ(st, tc::SkillStatus::done) << stop.error();
+    for (int i = 0; i < tc::kDof; ++i) {
+      const auto e = tc::stopping_extent(ref.qd[i], ref.qdd[i], limits.a_max[i], limits.j_max[i]);
+      EXPECT_NEAR(out.joint.q[i] - ref.q[i], e.end, 1e-5) << "trial " << trial << " joint " << i;
+      EXPECT_NEAR(hi[i] - ref.q[i], e.max, 1e-5) << "trial " << trial << " joint " << i;
+      EXPECT_NEAR(lo[i] - ref.q[i], e.min, 1e-5) << "trial " << trial << " joint " << i;
+    }
+  }
+}
+
+// A fast move toward a joint limit (the safety's, tighter than the motion's) is stopped by the
+// braking check in time to end inside the limit, at every speed; a reset then clears at once and
+// a normal motion runs.
+TEST(ControlCoreSafety, AFastMoveTowardAJointLimitStopsInsideIt) {
+  constexpr int kJ = 6;  // wrist roll: no collision course
+  for (const double speed : {0.3, 0.6, 1.0}) {
+    SCOPED_TRACE("speed factor " + std::to_string(speed));
+    double limit = 0;
+    Rig rig([&](tc::ControlCoreConfig& c) {
+      c.safety.q_upper[kJ] = c.safety.q_lower[kJ] + 0.5 * (c.safety.q_upper[kJ] - c.safety.q_lower[kJ]) + 1.2;
+      limit = c.safety.q_upper[kJ];
+    });
+    ASSERT_LT(home_of(rig)[kJ], limit - 1.0);
+    tc::JointMove move(rig.limits);
+    JointVector target = home_of(rig);
+    target[kJ] = limit + 1.0;  // inside the motion's limits, past the safety's
+    ASSERT_TRUE(move.set_target(target, speed));
+    ASSERT_TRUE(rig.core.start(move));
+    double q_at_stop = 0, v_at_stop = 0;
+    rig.run(6.0, [&](const tc::RobotState& s) {
+      if (v_at_stop == 0 && s.state == tc::CoreState::stopping) {
+        q_at_stop = s.q[kJ];
+        v_at_stop = s.qd[kJ];
+      }
+    }, [&] { return rig.core.core_state() == tc::CoreState::fault; });
+    rig.run(0.2);
+    ASSERT_EQ(rig.core.core_state(), tc::CoreState::fault);
+    EXPECT_NE(rig.core.faults() & tc::kPositionLimit, 0u) << tc::describe_safety_flags(rig.core.faults());
+    const auto rep = rig.core.last_fault_report();
+    EXPECT_EQ(rep.joint, kJ);
+    EXPECT_TRUE(rep.predicted);
+    EXPECT_GT(v_at_stop, 0.2 * speed);
+    // braked from well before the margin (1 deg), and ended inside it
+    EXPECT_LT(q_at_stop, limit - rig.cfg.safety.position_margin - 0.5 * v_at_stop * v_at_stop / rig.limits.a_max[kJ]);
+    EXPECT_LT(rig.arm.q()[kJ], limit - rig.cfg.safety.position_margin + 0.05 * kDeg);
+    EXPECT_LT(rig.arm.qd().cwiseAbs().maxCoeff(), 0.02);
+    rig.core.reset();
+    rig.run(0.05);
+    ASSERT_EQ(rig.core.core_state(), tc::CoreState::idle) << tc::describe_safety_flags(rig.core.faults());
+    EXPECT_EQ(rig.core.recovery_joints(), 0u);
+    tc::JointMove back(rig.limits);
+    ASSERT_TRUE(back.set_target(home_of(rig)));
+    const auto finished = rig.core.skills_finished();
+    ASSERT_TRUE(rig.core.start(back));
+    ASSERT_TRUE(rig.run_until_finished(finished, 10.0));
+    EXPECT_EQ(rig.core.faults(), 0u) << tc::describe_safety_flags(rig.core.faults());
+    EXPECT_LT((rig.arm.q() - home_of(rig)).cwiseAbs().maxCoeff(), 0.2 * kDeg);
+  }
+}
+
+// A joint past its hard limit (started there; a stop may leave one there too): the position
+// fault; one reset clears it into the recovery allowance, the recovery motion back into range
+// runs and ends it, and a normal motion follows.
+TEST(ControlCoreSafety, AResetPastTheHardLimitAllowsTheRecoveryThenNormalMotion) {
+  constexpr int kJ = 5;
+  Rig rig;
+  JointVector q0 = home_of(rig);
+  q0[kJ] = rig.cfg.safety.q_upper[kJ] + 0.5 * kDeg;
+  rig.arm.set_state(q0);
+  rig.run(0.1);
+  ASSERT_EQ(rig.core.core_state(), tc::CoreState::fault);
+  EXPECT_NE(rig.core.faults() & tc::kPositionLimit, 0u);
+  rig.run(0.5);
+  EXPECT_EQ(rig.core.core_state(), tc::CoreState::fault) << "the fault stays without a reset";
+  rig.core.reset();
+  rig.run(0.01);
+  ASSERT_EQ(rig.core.core_state(), tc::CoreState::idle) << tc::describe_safety_flags(rig.core.faults());
+  EXPECT_EQ(rig.core.recovery_joints(), 1u << kJ);
+  JointVector target;
+  ASSERT_TRUE(tc::recovery_target(rig.cfg.safety, rig.arm.q(), 1 * kDeg, target));
+  EXPECT_NEAR(target[kJ], rig.cfg.safety.q_upper[kJ] - rig.cfg.safety.position_margin - 1 * kDeg, 1e-12);
+  tc::JointMove recover(rig.limits);
+  ASSERT_TRUE(recover.set_target(target, 0.3));
+  auto finished = rig.core.skills_finished();
+  ASSERT_TRUE(rig.core.start(recover));
+  ASSERT_TRUE(rig.run_until_finished(finished, 5.0));
+  rig.run(0.05);
+  EXPECT_EQ(rig.core.faults(), 0u) << tc::describe_safety_flags(rig.core.faults());
+  EXPECT_EQ(rig.core.recovery_joints(), 0u);
+  tc::JointMove home(rig.limits);
+  ASSERT_TRUE(home.set_target(home_of(rig)));
+  finished = rig.core.skills_finished();
+  ASSERT_TRUE(rig.core.start(home));
+  ASSERT_TRUE(rig.run_until_finished(finished, 10.0));
+  EXPECT_EQ(rig.core.faults(), 0u) << tc::describe_safety_flags(rig.core.faults());
+  EXPECT_EQ(rig.core.core_state(), tc::CoreState::idle);
 }
 
 TEST(ControlCore, SixtySecondsLoggedWithoutMissingSequence) {

@@ -64,11 +64,13 @@ TEST(Safety, AResetAllowsAnOverrunJointOnlyBackIntoRange) {
   EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
   mon.allow_overrun(in.meas.q);
   EXPECT_EQ(mon.check(in).flags, 0u);
-  in.meas.q[2] = 2.001;  // further out, past the hard limit (the 0.5 deg slack ends there)
+  in.meas.q[2] = 2.006;  // further out than the 0.5 deg slack (past the hard limit too)
   EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+  in.meas.q[2] = 2.003;  // within the slack: past the hard limit, but no further than allowed
+  EXPECT_EQ(mon.check(in).flags, 0u);
   in.meas.q[2] = 1.993;  // back in, still past the soft limit
   EXPECT_EQ(mon.check(in).flags, 0u);
-  in.meas.q[4] = -2.0005;  // further out, past the hard limit
+  in.meas.q[4] = -2.0065;  // further out than the slack
   EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
   in.meas.q[4] = -1.9;  // back in range: the allowance ends
   in.meas.q[2] = 1.9;
@@ -82,6 +84,116 @@ TEST(Safety, AResetAllowsAnOverrunJointOnlyBackIntoRange) {
   mon.allow_overrun(in.meas.q);
   in.meas.q[1] = 1.995;
   EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+}
+
+// A joint past its hard limit at the reset (a stop that braked past it, a start there) gets the
+// allowance too: the fault clears and the joint may only come back in.
+TEST(Safety, AResetAllowsAJointPastItsHardLimitBackIntoRange) {
+  tc::SafetyMonitor mon(config());
+  auto in = upright();
+  in.meas.q[1] = 2.05;  // 0.05 rad past the hard limit 2
+  EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+  mon.allow_overrun(in.meas.q);
+  auto r = mon.check(in);
+  EXPECT_EQ(r.flags, 0u);
+  EXPECT_EQ(r.recovery_mask, 1u << 1);
+  in.meas.q[1] = 2.06;  // further out
+  EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+  in.meas.q[1] = 2.0;  // on the way in
+  EXPECT_EQ(mon.check(in).flags, 0u);
+  in.meas.q[1] = 1.98;  // in range: the allowance ends
+  r = mon.check(in);
+  EXPECT_EQ(r.flags, 0u);
+  EXPECT_EQ(r.recovery_mask, 0u);
+  in.meas.q[1] = 1.995;
+  EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+}
+
+TEST(Safety, RecoveryTargetMovesOnlyTheJointsOutOfRange) {
+  const auto c = config();  // limits +-2, margin 0.01
+  JointVector q = JointVector::Constant(0.5), target;
+  EXPECT_FALSE(tc::recovery_target(c, q, 0.02, target));
+  EXPECT_EQ(target, q);
+  q[2] = 2.05;
+  q[5] = -1.995;
+  ASSERT_TRUE(tc::recovery_target(c, q, 0.02, target));
+  EXPECT_NEAR(target[2], 2 - 0.01 - 0.02, 1e-12);
+  EXPECT_NEAR(target[5], -2 + 0.01 + 0.02, 1e-12);
+  for (int i : {0, 1, 3, 4, 6}) EXPECT_EQ(target[i], q[i]);
+}
+
+// The stopping distance of the braking check, against closed forms: from rest nothing; at
+// constant velocity with the acceleration limit reached v^2/(2a) + v a/(2j); a joint already
+// braking at the limit goes less far, one accelerating farther; mirror symmetric.
+TEST(Safety, StoppingExtentMatchesTheJerkLimitedBrake) {
+  const double A = 2.5, J = 25;
+  auto e = tc::stopping_extent(0, 0, A, J);
+  EXPECT_EQ(e.max, 0);
+  EXPECT_EQ(e.min, 0);
+  e = tc::stopping_extent(1.0, 0, A, J);  // 1.0 > A^2/J = 0.25: the deceleration saturates
+  EXPECT_NEAR(e.end, 1.0 / (2 * A) + 1.0 * A / (2 * J), 1e-12);
+  EXPECT_NEAR(e.max, e.end, 1e-12);
+  EXPECT_EQ(e.min, 0);
+  // small speed: triangular deceleration, peak sqrt(v J), distance v sqrt(v / J)
+  e = tc::stopping_extent(0.1, 0, A, J);
+  EXPECT_NEAR(e.end, 0.1 * std::sqrt(0.1 / J), 1e-12);
+  const double braking = tc::stopping_extent(1.0, -A, A, J).end;
+  const double accelerating = tc::stopping_extent(1.0, A, A, J).end;
+  EXPECT_NEAR(braking, 1.0 / (2 * A) + A * A * A / (24 * J * J), 1e-12);  // no jerk phase into the brake
+  EXPECT_GT(accelerating, 1.0 / (2 * A) + A / J);
+  const auto m = tc::stopping_extent(-1.0, -A, A, J);
+  EXPECT_NEAR(m.min, -accelerating, 1e-12);
+  EXPECT_EQ(m.max, 0);
+  // an acceleration beyond the limit is taken at the limit (as the stop starts)
+  EXPECT_NEAR(tc::stopping_extent(1.0, 5 * A, A, J).end, accelerating, 1e-12);
+  EXPECT_NEAR(tc::stopping_extent(1.0, -5 * A, A, J).end, braking, 1e-12);
+  // moving away from + while accelerating toward it: the stop turns it, the turn goes past the start
+  e = tc::stopping_extent(-0.05, A, A, J);
+  EXPECT_GT(e.end, 0);
+  EXPECT_LT(e.min, 0);
+  EXPECT_NEAR(e.max, e.end, 1e-12);
+}
+
+// A joint toward its limit faults once the controlled stop from its reference would end within
+// the margin, long before it reaches the margin; moving away or slow enough it does not.
+TEST(Safety, BrakingDistanceToTheLimitFaultsInTime) {
+  auto c = config();  // limits +-2, margin 0.01
+  c.stop_acceleration.setConstant(2.5);
+  c.stop_jerk.setConstant(25);
+  tc::SafetyMonitor mon(c);
+  auto in = upright();
+  in.have_ref = true;
+  const double d = tc::stopping_extent(1.0, 0, 2.5, 25).end;  // 0.25 rad
+  in.ref.q[3] = in.meas.q[3] = 2 - 0.01 - d + 1e-3;              // the stop would end 1 mrad past
+  in.ref.qd[3] = in.meas.qd[3] = 1.0;
+  auto r = mon.check(in);
+  EXPECT_EQ(r.flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+  EXPECT_EQ(r.joint, 3);
+  EXPECT_TRUE(r.predicted);
+  EXPECT_NEAR(r.value, 2 - 0.01 + 1e-3, 1e-9);
+  EXPECT_NEAR(r.limit, 2 - 0.01, 1e-12);
+  in.ref.q[3] = in.meas.q[3] = 2 - 0.01 - d - 1e-3;  // 1 mrad short
+  EXPECT_EQ(mon.check(in).flags, 0u);
+  in.ref.q[3] = in.meas.q[3] = 2 - 0.01 - d + 1e-3;
+  in.ref.qd[3] = in.meas.qd[3] = -1.0;  // away from it
+  EXPECT_EQ(mon.check(in).flags, 0u);
+  // the lower limit likewise
+  in = upright();
+  in.have_ref = true;
+  in.ref.q[0] = -2 + 0.01 + d - 1e-3;
+  in.ref.qd[0] = -1.0;
+  EXPECT_EQ(mon.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+  // the stop may start late: the reaction time adds its travel
+  c.stop_reaction_time = 0.002;
+  tc::SafetyMonitor late(c);
+  in = upright();
+  in.have_ref = true;
+  in.ref.q[3] = 2 - 0.01 - d - 1e-3;
+  in.ref.qd[3] = 1.0;
+  EXPECT_EQ(late.check(in).flags, static_cast<std::uint32_t>(tc::kPositionLimit));
+  // without stop limits only the position is checked
+  tc::SafetyMonitor plain(config());
+  EXPECT_EQ(plain.check(in).flags, 0u);
 }
 
 TEST(Safety, HealthyStateRaisesNothing) {
@@ -180,14 +292,19 @@ TEST(Safety, SelfCollisionBetweenNonAdjacentLinks) {
 }
 
 TEST(Safety, CheckAllocatesNothing) {
-  tc::SafetyMonitor mon(config());
+  auto c = config();
+  c.stop_acceleration.setConstant(2.5);
+  c.stop_jerk.setConstant(25);
+  tc::SafetyMonitor mon(c);
   auto in = upright();
   in.stop_points = in.points;
   in.have_stop_points = true;
+  in.have_ref = true;
   std::uint32_t any = 0;
   trackpick::test::AllocGuard guard;
   for (int k = 0; k < 5000; ++k) {
-    in.meas.q[0] = 0.0004 * k;
+    in.meas.q[0] = in.ref.q[0] = 0.0004 * k;
+    in.ref.qd[0] = 0.5;
     any |= mon.check(in).flags;
   }
   if (trackpick::test::alloc_guard_available()) {

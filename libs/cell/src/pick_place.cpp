@@ -210,6 +210,8 @@ namespace {
 // runs the motions and gripper actions of one sequence, accumulating the outcome
 // the margin a checked line keeps from the joint limits: the safety monitor faults 1 deg before them
 constexpr double kLineLimitMargin = 1.1 * M_PI / 180.0;
+// after a stop that left a joint out of range: how far inside its soft limit it is moved back
+constexpr double kRecoveryClearance = 1.0 * M_PI / 180.0;
 
 struct Runner {
   CellBackend& b;
@@ -376,9 +378,34 @@ bool PickPlace::recover_from_stop(double lift_m, std::string* reason) {
     }
     return core.core_state() == control::CoreState::idle;
   };
+  auto not_cleared = [&](const char* what) {
+    const control::SafetyReport rep = core.last_fault_report();
+    std::string s = std::string(what) + " (" + control::describe_safety_flags(core.faults());
+    if (rep.joint >= 0) s += fmt::format(", joint {} at {:.2f} deg, limit {:.2f} deg", rep.joint + 1, rep.value * 180 / M_PI, rep.limit * 180 / M_PI);
+    return s + ")";
+  };
   if (!reset()) {
-    if (reason) *reason = "the fault does not clear (" + control::describe_safety_flags(core.faults()) + ")";
+    if (reason) *reason = not_cleared("the fault does not clear");
     return false;
+  }
+  // a joint out of its range (the stop braked it past its limit, or whatever faulted left it
+  // there): the reset cleared the fault into the monitor's recovery allowance, where that joint
+  // may only move back in; so first that joint alone back inside its range, then the lift
+  {
+    const control::RobotState st = core.state();
+    control::JointVector q, back;
+    for (int i = 0; i < control::kDof; ++i) q[i] = st.q[i];
+    if (control::recovery_target(core.config().safety, q, kRecoveryClearance, back)) {
+      for (int i = 0; i < control::kDof; ++i)
+        if (back[i] != q[i]) spdlog::warn("joint {} at {:.2f} deg is out of its range: moving it back to {:.2f} deg", i + 1, q[i] * 180 / M_PI, back[i] * 180 / M_PI);
+      PickOutcome o;
+      Runner r(backend_, config_, o);
+      if (!r.joint_move(back, "back into the joint range")) {
+        if (reason) *reason = o.reason;
+        (void)reset();
+        return false;
+      }
+    }
   }
   // a stop near the belt may leave a finger against a rail or the part: first straight up, then
   // the joint-space move home (which would otherwise drag the fingers through what they touch)

@@ -6,6 +6,7 @@
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/logger.hpp"
+#include "trackpick/control/motion_skills.hpp"
 #include "trackpick/robot/model.hpp"
 
 namespace trackpick::control {
@@ -94,6 +95,10 @@ ControlCoreConfig default_core_config(const robot::RobotModel& model) {
   c.safety.tau_max = c.controller.torque_limit;
   for (int i = 0; i < kDof; ++i) {
     c.stop_deceleration[i] = model.joints[static_cast<std::size_t>(i)].max_acceleration;
+    // the braking check: the limits of the StopSkill on JointMotionLimits::from_model (the core
+    // takes them from its stop skill itself when it is a StopSkill)
+    c.safety.stop_acceleration[i] = model.joints[static_cast<std::size_t>(i)].max_acceleration;
+    c.safety.stop_jerk[i] = model.joints[static_cast<std::size_t>(i)].max_jerk;
   }
   return c;
 }
@@ -105,6 +110,8 @@ ControlCoreConfig load_core_config(const robot::RobotModel& model, const std::st
   geo.q_upper = c.safety.q_upper;
   geo.v_max = c.safety.v_max;
   geo.tau_max = c.safety.tau_max;
+  geo.stop_acceleration = c.safety.stop_acceleration;
+  geo.stop_jerk = c.safety.stop_jerk;
   geo.validate(safety_yaml);
   c.safety = geo;
   return c;
@@ -121,6 +128,11 @@ ControlCore::ControlCore(const robot::RobotModel& model, ControlCoreConfig confi
       following_(config_.following),
       stop_skill_(stop_skill),
       hold_skill_(std::make_unique<HoldSkill>()) {
+  // the braking check predicts the stop this core performs: with its own limits
+  if (const auto* stop = dynamic_cast<const StopSkill*>(&stop_skill)) {
+    config_.safety.stop_acceleration = stop->limits().a_max;
+    config_.safety.stop_jerk = stop->limits().j_max;
+  }
   config_.safety.validate("control core safety config");
   if (!(config_.friction_speed > 0)) throw ConfigError("control core config", "friction_speed", "must be > 0");
 }
@@ -169,6 +181,7 @@ SafetyReport ControlCore::last_fault_report() noexcept {
 }
 
 void ControlCore::report_safety(const SafetyReport& report) noexcept {
+  recovery_mask_.store(report.recovery_mask, std::memory_order_release);
   passive_faults_now_.store(report.flags, std::memory_order_release);
   if (report.flags != 0) {
     fault_report_.write(report);
@@ -244,17 +257,30 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
   }
 
   // 2. faults raised by other threads; requests of the application
-  latch(pending_faults_.exchange(0, std::memory_order_acq_rel));
   if (reset_request_.exchange(false, std::memory_order_acq_rel) && state_ == CoreState::fault) {
     // the servo comes back on where the arm IS: a stop that ended pressed against an obstacle
     // (the reference inside it) would otherwise keep the drives saturated, and the torque check
     // failing, for ever; holding the measured position ends the push, so a later reset succeeds
     hold_measured(ctx);
-    if (passive_faults_now_.load(std::memory_order_acquire) == 0) {
-      latched_ = 0;
-      state_ = CoreState::idle;
-      following_.reset();
-    }
+    reset_waiting_ = true;
+    reset_wait_for_ = resets_.load(std::memory_order_acquire);
+    reset_wait_cycles_ = 0;
+  }
+  // the reset decides on the first passive check that saw it (it grants the recovery allowance
+  // of a joint out of range first), or after kResetWaitCycles without passive skills; the ack
+  // is read before the pending faults, so every fault raised before that check is latched now
+  // and cleared with the reset
+  bool reset_decides = false;
+  if (reset_waiting_) {
+    const auto acked = static_cast<std::int32_t>(reset_ack_.load(std::memory_order_acquire) - reset_wait_for_) >= 0;
+    reset_decides = state_ == CoreState::fault && (acked || ++reset_wait_cycles_ >= kResetWaitCycles);
+    if (reset_decides || state_ != CoreState::fault) reset_waiting_ = false;
+  }
+  latch(pending_faults_.exchange(0, std::memory_order_acq_rel));
+  if (reset_decides && passive_faults_now_.load(std::memory_order_acquire) == 0) {
+    latched_ = 0;
+    state_ = CoreState::idle;
+    following_.reset();
   }
   ActiveSkill* requested = nullptr;
   while (requests_.pop(requested)) {
@@ -427,14 +453,22 @@ void PassiveSkills::passive_tick(std::int64_t) noexcept {
     input_.meas.tau[i] = state_.tau[i];
   }
   input_.saturated_mask = state_.saturated_mask;
+  // a reset with a joint out of range (a stop or a push left it there, or it started there): it
+  // may be moved back in; this check then tells the core whether the reset clears the fault
+  const std::uint32_t resets = core_.reset_count();
   if (!q.allFinite() || !qd.allFinite()) {
     core_.report_safety(safety_.check(input_));  // reports invalid_state
+    core_.acknowledge_reset(resets);
     return;
   }
-  // a reset of a stop that left a joint past its soft limit: it may be moved back in
-  const std::uint32_t resets = core_.reset_count();
   if (resets != resets_seen_ && core_.core_state() == CoreState::fault) safety_.allow_overrun(q);
   resets_seen_ = resets;
+  for (int i = 0; i < kDof; ++i) {
+    input_.ref.q[i] = state_.q_ref[i];
+    input_.ref.qd[i] = state_.qd_ref[i];
+    input_.ref.qdd[i] = state_.qdd_ref[i];
+  }
+  input_.have_ref = input_.ref.q.allFinite() && input_.ref.qd.allFinite() && input_.ref.qdd.allFinite();
   kin_.arm_points_at(q, input_.points);
   // stopping course: where each joint ends when braking at its deceleration limit
   const JointVector& dec = core_.config().stop_deceleration;
@@ -449,6 +483,7 @@ void PassiveSkills::passive_tick(std::int64_t) noexcept {
     min_clearance_.store(r.min_clearance, std::memory_order_relaxed);
   }
   core_.report_safety(r);
+  core_.acknowledge_reset(resets);
 }
 
 }  // namespace trackpick::control

@@ -586,6 +586,11 @@ bool StopSkill::start(const SkillContext& ctx) noexcept {
   set_state<kDof>(in_, r.q, r.qd, r.qdd);
   for (int i = 0; i < kDof; ++i) {
     const auto k = static_cast<std::size_t>(i);
+    // a reference acceleration beyond the limit (the per-cycle IK of a Cartesian skill near a
+    // singularity: 5x the limit seen) is cut to the limit: brought down at the jerk limit it kept
+    // accelerating the joint for a_ref / j_max seconds - 2.9 rad/s more in one eye-to-hand stop,
+    // which then ran away (the safety monitor's braking check assumes the cut, stopping_extent)
+    in_.current_acceleration[k] = std::clamp(r.qdd[i], -limits_.a_max[i], limits_.a_max[i]);
     in_.target_position[k] = r.q[i];
     in_.target_velocity[k] = 0;
     in_.target_acceleration[k] = 0;
@@ -595,7 +600,10 @@ bool StopSkill::start(const SkillContext& ctx) noexcept {
     in_.max_jerk[k] = limits_.j_max[i];
   }
   in_.control_interface = motion::Interface::Velocity;
-  in_.synchronization = motion::Synchronization::Time;
+  // every joint stops as quickly as it can on its own (time synchronization would stretch the
+  // slower joints' stops to the longest one, farther than the braking distance the safety
+  // monitor allows for: safety.hpp, stopping_extent)
+  in_.synchronization = motion::Synchronization::None;
   failed_ = false;
   error_ = "";
   return true;

@@ -38,11 +38,12 @@ std::string describe_safety_flags(std::uint32_t flags) {
 
 SafetyConfig SafetyConfig::load_file(const std::string& path) {
   const ConfigNode root = ConfigNode::load_file(path);
-  root.allow_only({"position_margin_deg", "velocity_tolerance", "torque_tolerance",
+  root.allow_only({"position_margin_deg", "stop_reaction_ms", "velocity_tolerance", "torque_tolerance",
                    "saturation_max_ms", "workspace", "collision_margin", "capsules", "obstacles",
                    "ignore", "self_pairs"});
   SafetyConfig c;
   c.position_margin = root.get_double("position_margin_deg", 0, 10) * M_PI / 180;
+  if (root.has("stop_reaction_ms")) c.stop_reaction_time = root.get_double("stop_reaction_ms", 0, 100) * 1e-3;
   c.velocity_tolerance = root.get_double("velocity_tolerance", 0, 1);
   c.torque_tolerance = root.get_double("torque_tolerance", 0, 1);
   c.saturation_max_cycles = static_cast<int>(root.get_int("saturation_max_ms", 1, 10000));
@@ -133,10 +134,71 @@ void SafetyConfig::validate(const std::string& origin) const {
   if (!(v_max.array() > 0).all() || !(tau_max.array() > 0).all()) {
     fail("joint limits", "velocity and torque limits must be > 0");
   }
+  const bool no_braking = (stop_acceleration.array() == 0).all() && (stop_jerk.array() == 0).all();
+  if (!no_braking && !((stop_acceleration.array() > 0).all() && (stop_jerk.array() > 0).all())) {
+    fail("stop limits", "the controlled stop's acceleration and jerk limits must all be > 0 (or all 0: no braking check)");
+  }
+  if (!(stop_reaction_time >= 0)) fail("stop_reaction_ms", "must be >= 0");
+}
+
+namespace {
+// the largest and smallest position within one constant-jerk piece of `t` seconds from (p, v, a)
+void piece_extent(double& p, double& v, double& a, double j, double t, StopExtent& e) noexcept {
+  auto pos = [&](double s) noexcept { return p + s * (v + s * (a / 2 + s * j / 6)); };
+  auto visit = [&](double s) noexcept {
+    if (s > 0 && s < t) {
+      const double x = pos(s);
+      e.max = std::max(e.max, x);
+      e.min = std::min(e.min, x);
+    }
+  };
+  // turning points: v + a s + j s^2 / 2 = 0
+  if (j != 0) {
+    const double disc = a * a - 2 * j * v;
+    if (disc >= 0) {
+      const double r = std::sqrt(disc);
+      visit((-a + r) / j);
+      visit((-a - r) / j);
+    }
+  } else if (a != 0) {
+    visit(-v / a);
+  }
+  const double p_end = pos(t);
+  v += t * (a + t * j / 2);
+  a += t * j;
+  p = p_end;
+  e.max = std::max(e.max, p);
+  e.min = std::min(e.min, p);
+}
+}  // namespace
+
+StopExtent stopping_extent(double v, double a, double a_max, double j_max) noexcept {
+  StopExtent e;
+  a = std::clamp(a, -a_max, a_max);  // the stop starts within the limit (StopSkill::start)
+  // mirror so that the velocity left once the acceleration is brought to zero (the quickest way)
+  // is >= 0: then the stop decelerates to -ap (<= a_max), perhaps holds it, and comes back to 0
+  const double s = v + a * std::abs(a) / (2 * j_max) >= 0 ? 1.0 : -1.0;
+  v *= s;
+  a *= s;
+  const double rest = v + a * a / (2 * j_max);  // >= a^2 / j_max: ap >= |a| when a < 0
+  double ap = std::sqrt(std::max(0.0, j_max * rest));
+  double t_hold = 0;
+  if (ap > a_max) {
+    ap = a_max;
+    t_hold = (rest - a_max * a_max / j_max) / a_max;
+  }
+  double p = 0;
+  piece_extent(p, v, a, -j_max, (a + ap) / j_max, e);
+  piece_extent(p, v, a, 0, t_hold, e);
+  piece_extent(p, v, a, j_max, ap / j_max, e);
+  e.end = p;
+  if (s < 0) e = StopExtent{-e.min, -e.max, -e.end};
+  return e;
 }
 
 SafetyMonitor::SafetyMonitor(SafetyConfig config) : config_(std::move(config)) {
   config_.validate("safety config");
+  braking_ = (config_.stop_acceleration.array() > 0).all();
   ignore_.assign(config_.capsules.size() * std::max<std::size_t>(config_.obstacles.size(), 1), 0);
   for (const auto& [cap, obs] : config_.ignore_obstacle) {
     ignore_[static_cast<std::size_t>(cap) * config_.obstacles.size() + static_cast<std::size_t>(obs)] = 1;
@@ -191,19 +253,32 @@ void SafetyMonitor::check_geometry(const ArmPoints& pts, bool predicted, SafetyR
   }
 }
 
+bool recovery_target(const SafetyConfig& c, const JointVector& q, double clearance, JointVector& target) noexcept {
+  target = q;
+  bool out = false;
+  for (int i = 0; i < kDof; ++i) {
+    const double lo = c.q_lower[i] + c.position_margin, hi = c.q_upper[i] - c.position_margin;
+    if (q[i] < lo) target[i] = std::min(lo + clearance, 0.5 * (c.q_lower[i] + c.q_upper[i]));
+    if (q[i] > hi) target[i] = std::max(hi - clearance, 0.5 * (c.q_lower[i] + c.q_upper[i]));
+    out = out || target[i] != q[i];
+  }
+  return out;
+}
+
 void SafetyMonitor::allow_overrun(const JointVector& q) noexcept {
   const auto& c = config_;
   constexpr double kSlack = 0.5 * M_PI / 180;
   for (int i = 0; i < kDof; ++i) {
     if (!std::isfinite(q[i])) continue;
-    const double lo = c.q_lower[i] + c.position_margin, hi = c.q_upper[i] - c.position_margin;
-    if (q[i] < lo && q[i] > c.q_lower[i]) {
+    // past the soft limit, and also past the hard one (a stop that ended there, a start there):
+    // moving back in is the only way out
+    if (q[i] < c.q_lower[i] + c.position_margin) {
       overrun_[0][i] = true;
-      overrun_lo_[i] = std::max(c.q_lower[i], q[i] - kSlack);
+      overrun_lo_[i] = q[i] - kSlack;
     }
-    if (q[i] > hi && q[i] < c.q_upper[i]) {
+    if (q[i] > c.q_upper[i] - c.position_margin) {
       overrun_[1][i] = true;
-      overrun_hi_[i] = std::min(c.q_upper[i], q[i] + kSlack);
+      overrun_hi_[i] = q[i] + kSlack;
     }
   }
 }
@@ -234,8 +309,23 @@ SafetyReport SafetyMonitor::check(const SafetyInput& in) noexcept {
       if (m.q[i] <= hi) overrun_[1][i] = false;
       else hi = overrun_hi_[i];
     }
+    if (overrun_[0][i] || overrun_[1][i]) r.recovery_mask |= 1u << i;
     if (m.q[i] < lo) joint_fault(kPositionLimit, i, m.q[i], lo);
     if (m.q[i] > hi) joint_fault(kPositionLimit, i, m.q[i], hi);
+    if (braking_) {
+      // braking distance: where the controlled stop from the reference (started up to the
+      // reaction time later) would take the joint; it must end inside the same limits
+      const double q0 = in.have_ref ? in.ref.q[i] : m.q[i];
+      const double v0 = in.have_ref ? in.ref.qd[i] : m.qd[i];
+      const double a0 = in.have_ref ? in.ref.qdd[i] : 0.0;
+      const StopExtent e = stopping_extent(v0, a0, c.stop_acceleration[i], c.stop_jerk[i]);
+      const double late = v0 * c.stop_reaction_time;
+      const double q_hi = q0 + e.max + std::max(0.0, late), q_lo = q0 + e.min + std::min(0.0, late);
+      if ((r.flags & kPositionLimit) == 0 && (q_hi > hi || q_lo < lo)) {
+        if (r.joint < 0) r.predicted = true;
+        joint_fault(kPositionLimit, i, q_hi > hi ? q_hi : q_lo, q_hi > hi ? hi : lo);
+      }
+    }
     const double vmax = c.v_max[i] * (1 + c.velocity_tolerance);
     if (std::abs(m.qd[i]) > vmax) joint_fault(kVelocityLimit, i, m.qd[i], vmax);
     const double tmax = c.tau_max[i] * (1 + c.torque_tolerance);

@@ -120,11 +120,19 @@ class ControlCore : public RtCycle {
   bool start(ActiveSkill& skill);
   /// Controlled stop of the running skill, then idle (no fault).
   void request_stop() noexcept;
-  /// Leave the fault state (takes effect at the next cycle if no safety check still fails).
+  /// Leave the fault state: decided at the first passive safety check after the call (a cycle or
+  /// two; at most kResetWaitCycles without passive skills), and only if that check finds nothing.
   /// Every reset in the fault state first re-references the hold to the measured position, so a
   /// fault that persists only because the stopped reference pushes into an obstacle (torque
   /// saturation) clears, and a repeated reset then leaves the fault state.
+  /// A joint out of its soft range at the reset (past its hard limit too) gets the recovery
+  /// allowance (SafetyMonitor::allow_overrun): the fault clears, and that joint may only move
+  /// back toward its range until it is inside again (recovery_joints(); recovery_target()
+  /// gives the configuration to move to first).
   void reset() noexcept;
+  /// Joints under the recovery allowance of a reset (bit i = joint i), as the last passive
+  /// check found them; 0 once every joint is back in range.
+  std::uint32_t recovery_joints() const noexcept { return recovery_mask_.load(std::memory_order_acquire); }
   /// Latest robot state (published every cycle; `seq` tells its age).
   RobotState state() noexcept;
   /// Latest safety report (the check that raised the current fault).
@@ -149,6 +157,10 @@ class ControlCore : public RtCycle {
   bool take_state_for_passive(RobotState& out) noexcept { return to_passive_.read(out); }
   /// Passive-thread access: report a safety finding.
   void report_safety(const SafetyReport& report) noexcept;
+  /// Passive-thread access: the checks reported so far saw `resets` reset() calls.
+  void acknowledge_reset(std::uint32_t resets) noexcept { reset_ack_.store(resets, std::memory_order_release); }
+  /// Cycles a reset waits for the passive check that saw it.
+  static constexpr int kResetWaitCycles = 20;
 
   const ControlCoreConfig& config() const noexcept { return config_; }
   ArmKinematics& rt_kinematics() noexcept { return kin_; }
@@ -187,6 +199,9 @@ class ControlCore : public RtCycle {
   bool initialized_ = false;
   bool stop_is_fault_ = false;
   std::int64_t last_compute_ns_ = 0;
+  bool reset_waiting_ = false;          // a reset waits for the passive check that saw it
+  std::uint32_t reset_wait_for_ = 0;    // the reset count that check must have seen
+  int reset_wait_cycles_ = 0;
 
   // cross-thread
   SpscRing<ActiveSkill*, 8> requests_;
@@ -198,6 +213,8 @@ class ControlCore : public RtCycle {
   std::atomic<std::uint32_t> faults_pub_{0};
   std::atomic<std::uint64_t> finished_pub_{0};
   std::atomic<std::uint32_t> passive_faults_now_{0};  // what the passive checks see right now
+  std::atomic<std::uint32_t> recovery_mask_{0};       // joints under a reset's recovery allowance
+  std::atomic<std::uint32_t> reset_ack_{0};           // reset() calls the passive checks saw
   hal::Gripper* gripper_ = nullptr;
   Mailbox<hal::GripperCommand> gripper_cmd_;
   std::uint64_t gripper_sent_ = 0;  // RT-owned

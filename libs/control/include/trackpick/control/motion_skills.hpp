@@ -235,7 +235,9 @@ class TrackTarget final : public ActiveSkill {
 };
 
 /// Controlled stop: every joint from its current reference (velocity, acceleration) to zero
-/// velocity within the acceleration and jerk limits (OTG velocity interface), then done.
+/// velocity within the acceleration and jerk limits (OTG velocity interface, each joint on its
+/// own: the time-optimal stop, whose distance the safety monitor's braking check predicts with
+/// stopping_extent()), then done. A starting acceleration beyond the limit is cut to it.
 class StopSkill final : public ActiveSkill {
  public:
   explicit StopSkill(const JointMotionLimits& limits);
@@ -243,6 +245,8 @@ class StopSkill final : public ActiveSkill {
   bool start(const SkillContext& ctx) noexcept override;
   SkillStatus update(const SkillContext& ctx, SkillOutput& out) noexcept override;
   const char* error() const noexcept override { return error_; }
+  /// The limits it stops within (the control core hands them to the safety monitor).
+  const JointMotionLimits& limits() const noexcept { return limits_; }
 
  private:
   JointMotionLimits limits_;

@@ -59,6 +59,16 @@ struct SafetyConfig {
   JointVector v_max = JointVector::Constant(1e9);    ///< [rad/s]
   JointVector tau_max = JointVector::Constant(1e9);  ///< [N m]
   double position_margin = 0;     ///< the limit is reached this far before the joint stop [rad]
+  /// The controlled stop's per-joint acceleration and jerk limits (the StopSkill's; the control
+  /// core fills them from its stop skill). A joint moving toward a limit faults once the stop
+  /// from its reference would end within position_margin of that limit. 0 = no braking check
+  /// (position only).
+  JointVector stop_acceleration = JointVector::Zero();  ///< [rad/s^2]
+  JointVector stop_jerk = JointVector::Zero();          ///< [rad/s^3]
+  /// How much later than the checked reference the stop may start [s]: the reference moves on at
+  /// its velocity meanwhile (lockstep: 0 cycles late; threads: the passive tick's age plus the
+  /// RT cycle that latches the fault)
+  double stop_reaction_time = 0;
   double velocity_tolerance = 0;  ///< fraction over v_max tolerated
   double torque_tolerance = 0;    ///< fraction over tau_max tolerated (measured torque)
   int saturation_max_cycles = 50; ///< consecutive cycles of clipped torque tolerated
@@ -86,7 +96,21 @@ struct SafetyInput {
   ArmPoints points{};                ///< arm points at the measured configuration
   ArmPoints stop_points{};           ///< arm points where the arm would stop from here
   bool have_stop_points = false;
+  JointReference ref;                ///< the reference the controlled stop would start from
+  bool have_ref = false;             ///< else the braking check starts from `meas` (at a = 0)
 };
+
+/// Where one joint's controlled stop goes: the time-optimal jerk-limited profile from velocity
+/// `v` and acceleration `a` to rest (v = a = 0) within |a| <= a_max, |j| <= j_max, as the OTG's
+/// unsynchronized velocity interface plans it for StopSkill (which starts from an acceleration
+/// clamped to the limit, as here). Displacements from the start [rad].
+struct StopExtent {
+  double max = 0;  ///< the farthest it gets in the + direction (>= 0)
+  double min = 0;  ///< in the - direction (<= 0)
+  double end = 0;  ///< where it comes to rest
+};
+/// Real-time safe. `a_max`, `j_max` > 0.
+StopExtent stopping_extent(double v, double a, double a_max, double j_max) noexcept;
 
 /// What the last check found (the first violation of each kind names its joint or pair).
 struct SafetyReport {
@@ -94,11 +118,18 @@ struct SafetyReport {
   int joint = -1;          ///< joint of the first joint-space violation
   int capsule = -1;        ///< capsule of the first collision
   int other = -1;          ///< obstacle (kCollision) or capsule (kSelfCollision)
-  bool predicted = false;  ///< the collision is on the stopping course, not yet present
+  bool predicted = false;  ///< the collision (or the position limit: `value` is then where the
+                           ///< stop would end) is on the stopping course, not yet present
   double value = 0;        ///< offending value (rad, rad/s, N m, m)
   double limit = 0;        ///< the limit it broke
   double min_clearance = 1e9;  ///< smallest clearance of all checked pairs [m]
+  std::uint32_t recovery_mask = 0;  ///< joints under a reset's recovery allowance (allow_overrun)
 };
+
+/// After a reset left joints out of range (ControlCore::recovery_joints()): `q` with every joint
+/// past its soft limit moved to `clearance` inside it, the others where they are - the first
+/// motion of a recovery. @return false (target = q) when every joint is in range.
+bool recovery_target(const SafetyConfig& config, const JointVector& q, double clearance, JointVector& target) noexcept;
 
 /// The checks. check() is real-time safe (no allocation, no throw, no lock).
 class SafetyMonitor {
@@ -108,11 +139,12 @@ class SafetyMonitor {
   explicit SafetyMonitor(SafetyConfig config);
   /// Run every check on `in`. Flags are not latched here (the core latches them).
   SafetyReport check(const SafetyInput& in) noexcept;
-  /// At a fault reset: a joint that the stop (or a push) left past its soft limit but inside the
-  /// hard limit may stay there, and move back in, without a position fault; it faults again only
-  /// if it goes further out than `q` (plus 0.5 deg). The allowance ends once the joint is back
-  /// inside its soft limit. (Industrial practice: after a soft-limit overrun the arm may only be
-  /// moved back into range.)
+  /// At a fault reset (the recovery allowance): a joint that is past its soft limit - whatever
+  /// put it there: a stop, a push, a start out of range, even past the hard limit - may stay
+  /// there and move back in without a position fault; it faults again if it goes further out
+  /// than `q` (plus 0.5 deg), or its stop would. The allowance ends once the joint is back inside
+  /// its soft limit. (Industrial practice: after an overtravel the axis may only be jogged back
+  /// into range.) Joints in range get none.
   void allow_overrun(const JointVector& q) noexcept;
   const SafetyConfig& config() const noexcept { return config_; }
 
@@ -121,6 +153,7 @@ class SafetyMonitor {
   SafetyConfig config_;
   std::vector<std::uint8_t> ignore_;  // capsules x obstacles
   int saturated_cycles_[kDof] = {};
+  bool braking_ = false;           // stop_acceleration and stop_jerk set: the braking check runs
   bool overrun_[2][kDof] = {};     // an allowance past the lower [0] / upper [1] soft limit
   double overrun_lo_[kDof] = {};  // the lowest position allowed while overrun_[0][i]
   double overrun_hi_[kDof] = {};  // the highest while overrun_[1][i]
