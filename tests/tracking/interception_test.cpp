@@ -165,6 +165,39 @@ TEST(Rendezvous, FeasibilityBoundIsTheBangBangTimeAtRestAndGrowsWithBeltSpeed) {
   EXPECT_FALSE(f.feasible);
 }
 
+TEST(Rendezvous, RelativeSpeedKeepsTheAbsoluteSpeedAtTheLimit) {
+  // a tool limited to |v| <= 0.12 m/s beside a part at 0.1 m/s (velocity ratio 1.2): 0.02
+  // downstream, 0.22 upstream, sqrt(0.12² - 0.1²) across; none at or above the limit
+  const Eigen::Vector3d v(0.1, 0, 0);
+  EXPECT_NEAR(tt::relative_speed(v, {1, 0, 0}, 0.12), 0.02, 1e-12);
+  EXPECT_NEAR(tt::relative_speed(v, {-1, 0, 0}, 0.12), 0.22, 1e-12);
+  EXPECT_NEAR(tt::relative_speed(v, {0, 0, -1}, 0.12), std::sqrt(0.12 * 0.12 - 0.01), 1e-12);
+  EXPECT_EQ(tt::relative_speed(v, {0, 1, 0}, 0.1), 0.0);
+  EXPECT_EQ(tt::relative_speed(v, {0, 1, 0}, 0.05), 0.0);
+  // any direction: |v + s d| is the limit
+  for (int k = 0; k < 12; ++k) {
+    const double a = 0.5 * k;
+    const Eigen::Vector3d d = Eigen::Vector3d(std::cos(a), std::sin(a) * 0.6, std::sin(a) * 0.8).normalized();
+    EXPECT_NEAR((v + tt::relative_speed(v, d, 0.14) * d).norm(), 0.14, 1e-12);
+  }
+}
+
+TEST(Rendezvous, FeasibilityBoundUsesTheSpeedLeftAlongTheWay) {
+  // a tool waiting at rest 5 cm ahead of a part at 0.1 m/s, ratio cap 1.2: the part comes to it
+  // (the bound is the braking of the relative 0.1 m/s, then what is left upstream at 0.22 m/s),
+  // far quicker than behind the part, where only 0.02 m/s is left to catch up
+  const tt::BeltFrame b = belt();
+  tt::ToolLimits lim;
+  lim.v_max_mps = 0.12;
+  const Eigen::Vector3d z = Eigen::Vector3d::Zero(), v(0.1, 0, 0);
+  const auto ahead = tt::rendezvous_feasibility({0.05, 0, 0}, z, z, v, b, 0.3, lim, 0, 0);
+  const auto behind = tt::rendezvous_feasibility({-0.05, 0, 0}, v, z, v, b, 0.3, lim, 0, 0);
+  EXPECT_TRUE(ahead.feasible);
+  EXPECT_NEAR(ahead.t_bound_s, 0.1 + tt::rest_to_rest_time(0.05 - 0.005, 0.22, 1.0), 1e-12);
+  EXPECT_NEAR(behind.t_bound_s, tt::rest_to_rest_time(0.05, 0.02, 1.0), 1e-12);
+  EXPECT_GT(behind.t_bound_s, 4 * ahead.t_bound_s);
+}
+
 TEST(ThesisStrategy, FollowsAboveThenStrikesWithRatioDependentCompensation) {
   const tt::BeltFrame b = belt();
   tt::ThesisParams tp;

@@ -172,7 +172,11 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   if (o.scenario == Scenario::static_fetch) {
     static_cell.emplace(backend, recognizer, pick_place, sc);
   } else if (o.scenario == Scenario::eye_to_hand) {
-    tracking_cell = std::make_unique<TrackingCell>(backend, recognizer, pick_place, tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio));
+  {
+    TrackingCellConfig tc = tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio);
+    tc.belt_plane_correction = true;
+    tracking_cell = std::make_unique<TrackingCell>(backend, recognizer, pick_place, tc);
+  }
   } else {
     EyeInHandConfig eih;
     if (o.webcam_frames) eih.frame_dir = (out / "webcam_tracking").string();

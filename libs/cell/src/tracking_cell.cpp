@@ -8,11 +8,13 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/perception/stable_poses.hpp"
+#include "trackpick/robot/ik.hpp"
 #include "trackpick/robot/model.hpp"
 
 namespace trackpick::cell {
@@ -22,6 +24,10 @@ namespace {
 constexpr double kGripperTimeout = 4.0;  // as the static sequence (pick_place.cpp)
 constexpr double kMotionTimeout = 15.0;
 constexpr double kRetreatTimeout = 3.0;  // retreat straight up: well under a second (assumed)
+// a part's own light-sensor edges: within its length along the belt (plus this) of its first
+constexpr double kEdgeMargin = 0.02;  // [m]; assumed: the beam's width and the encoder's delay
+constexpr double kUnknownPartLength = 0.15;  // [m] when not recognized: below the feeder's 0.28 m
+                                              // entry clearance, above the parts' lengths (assumed)
 
 control::JointVector measured_q(const control::RobotState& s) {
   control::JointVector q;
@@ -46,6 +52,119 @@ control::TrackTargetMsg to_msg(const tracking::MotionTarget& m, double t) {
     msg.velocity[i] = m.velocity[i];
   }
   return msg;
+}
+
+// The IK chain of a track: from the solution q at the hover pose over the grasp G0, the hover,
+// grasp and lift poses stepped along the belt (each solve warm-started from the last, as the RT
+// IK follows the track). Records how far the chain stays inside the joint limits without jumps,
+// and over the first `span_m` the smallest clearance of joints 1-5 from the band next to their
+// limits where the IK's limit avoidance acts (negative inside it: there the per-cycle IK drifts in
+// the null space), of joint 6 from its limit, and of joint 2 from its singular 0.
+struct TrackChain {
+  control::JointVector q = control::JointVector::Zero();  // at the hover pose over G0
+  double reach_m = -1;   // chain inside the limits up to this belt travel from G0 [m]
+  double limit_clearance = 1e9;     // min over the span, joints 1-6: distance to the avoidance band [rad]
+  double shoulder_clearance = 1e9;  // min over the span of |q2| [rad]
+  double joint_rate = 0;  // max over the span and the joints of |dq/ds| / v_max [s/m]: x the tool's
+                          // speed along the belt = the share of a joint's speed limit the track takes
+                          // (large where it passes near a singularity: joint 2 through 0 with joint 3
+                          // at 90 deg turns joints 1 and 3 at several rad/s: part 5 of seed 1 under
+                          // the faults, part 13 fault-free)
+  double t_move = 0;                // rest-to-rest joint move to q [s]
+};
+
+void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& G0, const Eigen::Vector3d& dir,
+                const double (&heights)[3], double max_travel_m, double step_m, double span_m, TrackChain& c) {
+  const robot::IkOptions ik_opts;
+  control::JointVector q = c.q;
+  control::JointVector last[3];  // the solution at each height one step back
+  c.reach_m = -1;
+  for (double ds = 0; ds <= max_travel_m + 1e-9; ds += step_m) {
+    for (int k = 0; k < 3; ++k) {
+      const double h = heights[k];
+      control::JointVector next;
+      const Pose T = translated(translated(G0, ds * dir), Eigen::Vector3d(0, 0, h));
+      if (kin.solve(T, q, next) != control::IkOutcome::ok || (next - q).cwiseAbs().maxCoeff() > 0.3) return;
+      for (int i = 0; i < control::kDof; ++i) {
+        const auto& j = model.joints[static_cast<std::size_t>(i)];
+        if (next[i] < j.lower + 0.03 || next[i] > j.upper - 0.03) return;  // the safety's 1 deg, and some
+        if (ds <= span_m && i < control::kDof - 1) {
+          // joint 6 tilts the hand down over the belt: it works inside its band (about 90 deg of its
+          // +-100 deg) on every solution; 0.1 rad from its limit then (the eye-in-hand follow margin)
+          const double band = i == 5 ? 0.1 : ik_opts.limit_margin * (j.upper - j.lower);
+          c.limit_clearance = std::min(c.limit_clearance, std::min(next[i] - j.lower, j.upper - next[i]) - band);
+        }
+      }
+      if (ds <= span_m) {
+        c.shoulder_clearance = std::min(c.shoulder_clearance, std::abs(next[1]));
+        if (ds > 0)
+          for (int i = 0; i < control::kDof; ++i) {
+            const double vmax = model.joints[static_cast<std::size_t>(i)].max_velocity;
+            if (vmax > 0) c.joint_rate = std::max(c.joint_rate, std::abs(next[i] - last[k][i]) / (step_m * vmax));
+          }
+      }
+      last[k] = next;
+      q = next;
+    }
+    c.reach_m = ds;
+  }
+}
+
+// The correction C (base <- base as the Kinect puts it) that brings the empty belt's points in
+// a depth frame onto the belt's known top surface: a plane z = a x + b y + c fitted to the belt
+// points (trimmed least squares), turned level about the Kinect's centre (a camera tilt turns
+// the scene about it) and moved to the surface height. False when too few points or the
+// correction is implausibly large (then none).
+bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect, const tracking::BeltFrame& belt,
+                           const cv::Rect& roi, Pose& C, double& tilt_deg, double& dz_m) {
+  const int w = f.depth.width, h = f.depth.height;
+  if (w <= 0 || h <= 0 || f.depth.data.size() < static_cast<std::size_t>(w) * static_cast<std::size_t>(h)) return false;
+  const double fx = f.intrinsics.fx, fy = f.intrinsics.fy, cx = f.intrinsics.cx, cy = f.intrinsics.cy;
+  std::vector<Eigen::Vector3d> pts;
+  for (int v = std::max(0, roi.y); v < std::min(h, roi.y + roi.height); v += 3)
+    for (int u = std::max(0, roi.x); u < std::min(w, roi.x + roi.width); u += 3) {
+      const double z = f.depth.data[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)];
+      if (!(z > 0.1)) continue;
+      const Eigen::Vector3d p = T_base_kinect * Eigen::Vector3d((u - cx) * z / fx, (v - cy) * z / fy, z);
+      const double s = belt.s_of(p);
+      // the belt top well inside its sides (the rails stay out), within 3 cm of its height
+      if (std::abs(belt.lateral_of(p)) > belt.half_width - 0.03 || s < belt.s_start || s > belt.s_exit ||
+          std::abs(p.z() - belt.surface_z) > 0.03)
+        continue;
+      pts.push_back(p);
+    }
+  if (pts.size() < 200) return false;
+  Eigen::Vector3d abc(0, 0, belt.surface_z);
+  double tol = 0.03;
+  for (int it = 0; it < 4; ++it) {
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (const auto& p : pts) {
+      const double r = p.z() - (abc[0] * p.x() + abc[1] * p.y() + abc[2]);
+      if (std::abs(r) > tol) continue;
+      const Eigen::Vector3d x(p.x(), p.y(), 1.0);
+      A += x * x.transpose();
+      b += x * p.z();
+      ++n;
+    }
+    if (n < 200) return false;
+    abc = A.ldlt().solve(b);
+    tol = std::max(0.004, tol / 2);
+  }
+  const Eigen::Vector3d n_seen = Eigen::Vector3d(-abc[0], -abc[1], 1.0).normalized();
+  const Eigen::Quaterniond level = Eigen::Quaterniond::FromTwoVectors(n_seen, Eigen::Vector3d::UnitZ());
+  const Eigen::Vector3d c = T_base_kinect.translation();
+  Pose R = Pose::Identity();
+  R.linear() = level.toRotationMatrix();
+  R.translation() = c - R.linear() * c;
+  // the seen plane's point over the belt origin, levelled: its height error
+  const Eigen::Vector3d o(belt.origin.x(), belt.origin.y(), abc[0] * belt.origin.x() + abc[1] * belt.origin.y() + abc[2]);
+  dz_m = belt.surface_z - (R * o).z();
+  tilt_deg = Eigen::AngleAxisd(level).angle() * 180.0 / M_PI;
+  if (tilt_deg > 3.0 || std::abs(dz_m) > 0.03) return false;
+  C = Eigen::Translation3d(0, 0, dz_m) * R;
+  return true;
 }
 
 }  // namespace
@@ -145,7 +264,7 @@ bool TrackingCell::kinect_frame(double t_min) {
   const cv::Mat rgb(h, w, CV_8UC3, frame_.rgb.data.data());
   const cv::Mat depth(h, w, CV_32FC1, frame_.depth.data.data());
   if (seg_.feed(rgb, depth) != tracking::SegmentStatus::kOk) return seg_.reference_ready();
-  loc_->localize_all(seg_, depth, backend_.T_base_kinect(), t, dets_);
+  loc_->localize_all(seg_, depth, kinect_correction_ * backend_.T_base_kinect(), t, dets_);
   return true;
 }
 
@@ -180,6 +299,17 @@ bool TrackingCell::capture_reference() {
     (void)kinect_frame(t0);
   }
   (void)cam.deactivate();
+  if (seg_.reference_ready() && config_.belt_plane_correction) {
+    // the last background frame (the empty belt) against the belt's known top surface
+    Pose C;
+    double tilt = 0, dz = 0;
+    if (belt_plane_correction(frame_, backend_.T_base_kinect(), config_.belt, sp.roi, C, tilt, dz)) {
+      kinect_correction_ = C;
+      spdlog::info("Kinect pose corrected from the belt plane: tilt {:.2f} deg, height {:+.1f} mm", tilt, 1000 * dz);
+    } else {
+      spdlog::warn("no belt-plane correction of the Kinect pose (too few belt points, or implausible)");
+    }
+  }
   return seg_.reference_ready();
 }
 
@@ -251,6 +381,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   const Eigen::Vector3d offset = T_base_part.translation() - p_seen;
   (void)cam.deactivate();  // no rendering while the arm gets ready
 
+  double lead_m = 0;  // the hover point's lead along the belt over the part [m]
   // 2. open to the grasp's opening before the track (its first move kicks the wrist), then go
   // above the part
   {
@@ -260,20 +391,76 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       io.failure = std::string("gripper open: ") + (*open.error() ? open.error() : "did not finish");
       return io;
     }
-    // a transfer in joint space to the via-point solution of the hover pose (as the static cell's
+    // a transfer in joint space to an IK solution of the hover pose (as the static cell's
     // transfers): a straight line from the initial point (0.6 m and 60 deg of tool turn away)
     // leaves the redundancy to the per-cycle IK, which drove the arm through the shoulder
     // singularity (joint 2 through 0; joint 7 past its speed limit, then joint 6 past its
-    // position limit in the lift of the recovery)
-    const Pose T_hover = translated(T_grasp, Eigen::Vector3d(0, 0, config_.hover_height_m));
-    control::JointVector q_hover;
-    if (!solve_via_point(kin_, backend_.model(), T_hover, measured_q(backend_.core().state()), q_hover)) {
-      io.failure = "to the hover point: no IK solution inside the joint limits";
+    // position limit in the lift of the recovery).
+    // The rendezvous waits ahead of the part, over its path (a conveyor-tracking robot's wait
+    // position): the part arrives under the hand while the tool takes up the belt speed, so the
+    // intercept needs no catch-up from behind (at a velocity-ratio cap of 1.2 only 0.2 x the belt
+    // speed would be left for it).
+    if (config_.strategy == InterceptStrategy::rendezvous) {
+      const double a_tool = config_.rendezvous.limits.a_max_mps2;
+      lead_m = v_belt * config_.rendezvous_lead_s + (a_tool > 0 ? v_belt * v_belt / (2.0 * a_tool) : 0.0);
+    }
+    const double v_track = config_.velocity_ratio > 0
+                               ? std::min(config_.rendezvous.limits.v_max_mps, config_.velocity_ratio * v_belt)
+                               : config_.rendezvous.limits.v_max_mps;
+    const Pose G_meet = translated(T_grasp, lead_m * belt.direction);
+    const Pose T_hover = translated(G_meet, Eigen::Vector3d(0, 0, config_.hover_height_m));
+    const control::JointVector q_now = measured_q(backend_.core().state());
+    // of the hover pose's IK solutions (from here and from the via-point seeds), the quickest to
+    // reach whose track along the belt keeps every joint out of the IK's limit-avoidance band and
+    // joint 2 off its singular 0, else the one farthest from both
+    const double heights[3] = {config_.hover_height_m, 0.0, config_.lift_height_m};
+    const double travel = std::max(0.0, s_exit - (belt.s_of(T_base_part.translation()) + lead_m));
+    const control::JointMotionLimits jl = control::JointMotionLimits::from_model(backend_.model());
+    const Eigen::Vector3d p_h = T_hover.translation(), x_h = T_hover.linear().col(0);
+    const double azimuth = std::atan2(p_h.y(), p_h.x()), tool_yaw = std::atan2(x_h.y(), x_h.x());
+    TrackChain best, fallback;
+    bool have_best = false, have_fallback = false;
+    double best_t = std::numeric_limits<double>::infinity(), fallback_score = -1e9;
+    for (int k = -1; k < 9; ++k) {
+      control::JointVector seed = q_now;
+      if (k >= 0) {
+        const double q2 = 5.0 + 15.0 * (k / 3), q4 = 60.0 + 27.5 * (k % 3);
+        seed << azimuth, q2 * M_PI / 180, 0.0, q4 * M_PI / 180, 0.0, std::clamp(180.0 - q2 - q4, 20.0, 95.0) * M_PI / 180,
+            azimuth - tool_yaw;
+      }
+      TrackChain c;
+      if (kin_.solve(T_hover, seed, c.q) != control::IkOutcome::ok) continue;
+      const auto& j7 = backend_.model().joints[control::kDof - 1];
+      while (c.q[6] - q_now[6] > M_PI && c.q[6] - 2 * M_PI >= j7.lower) c.q[6] -= 2 * M_PI;
+      while (q_now[6] - c.q[6] > M_PI && c.q[6] + 2 * M_PI <= j7.upper) c.q[6] += 2 * M_PI;
+      walk_track(kin_, backend_.model(), G_meet, belt.direction, heights, travel, config_.reach_step_m, config_.track_span_m, c);
+      if (c.reach_m < std::min(travel, config_.track_span_m) - 1e-9) continue;  // not along the whole track
+      for (int i = 0; i < control::kDof; ++i)
+        c.t_move = std::max(c.t_move, tracking::rest_to_rest_time(std::abs(c.q[i] - q_now[i]), jl.v_max[i], jl.a_max[i]));
+      const double share = c.joint_rate * v_track;  // of a joint's speed limit along the track
+      if (config_.base.verbose)
+        spdlog::info("  hover seed {}: reach {:.2f} m, limit clearance {:+.3f} rad, |q2| >= {:.3f} rad, joint speed share {:.2f}, move {:.2f} s",
+                     k, c.reach_m, c.limit_clearance, c.shoulder_clearance, share, c.t_move);
+      if (c.limit_clearance >= 0 && share <= config_.track_joint_speed_share) {
+        if (c.t_move < best_t) best_t = c.t_move, best = c, have_best = true;
+      } else {
+        const double score = std::min(c.limit_clearance, config_.track_joint_speed_share - share);
+        if (score > fallback_score) fallback_score = score, fallback = c, have_fallback = true;
+      }
+    }
+    if (!have_best && !have_fallback) {
+      io.failure = "to the hover point: no IK solution whose track along the belt stays inside the joint limits";
       return io;
     }
-    control::JointMove mv(control::JointMotionLimits::from_model(backend_.model()));
+    const TrackChain& chosen = have_best ? best : fallback;
+    if (config_.base.verbose)
+      spdlog::info("  hover {:.3f} m ahead: q2 {:+.3f}, q3 {:+.3f}, q6 {:+.3f} rad ({}), track reachable {:.2f} m", lead_m,
+                   chosen.q[1], chosen.q[2], chosen.q[5], have_best ? "clear" : "best available", chosen.reach_m);
+    s_exit = std::min(s_exit, belt.s_of(T_base_part.translation()) + lead_m + chosen.reach_m);
+    belt.s_exit = s_exit;
+    control::JointMove mv(jl);
     mv.set_tool_speed_limit(backend_.model().max_tool_speed);
-    if (!mv.set_target(q_hover, pick_place_.config().speed_factor) ||
+    if (!mv.set_target(chosen.q, pick_place_.config().speed_factor) ||
         backend_.run_skill(mv, kMotionTimeout) != control::SkillStatus::done) {
       io.failure = std::string("to the hover point: ") + (*mv.error() ? mv.error() : "failed");
       return io;
@@ -338,13 +525,16 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   while (true) {
     backend_.advance(config_.step_s);
     const double t = backend_.time_s();
-    if (core.core_state() == control::CoreState::fault) {
-      conv.stop();  // the cell's stop takes the belt with it (a touching hand is not dragged on)
-      io.failure = "safety stop";
-      break;
-    }
-    if (core.core_state() != control::CoreState::active) {  // the skill failed (the core stopped the arm)
-      io.failure = std::string("tracking skill ended: ") + (*track.error() ? track.error() : "stopped");
+    if (core.core_state() != control::CoreState::active) {
+      // a safety stop (the core brakes, then latches the fault) or the skill failed: the cell's
+      // stop takes the belt with it (a touching hand is not dragged on), and waits for the arm
+      // to stand
+      conv.stop();
+      for (int i = 0; i < 600 && core.core_state() == control::CoreState::stopping; ++i) backend_.advance(0.005);
+      if (core.core_state() == control::CoreState::fault)
+        io.failure = "safety stop: " + control::describe_safety_flags(core.faults());
+      else
+        io.failure = std::string("tracking skill ended: ") + (*track.error() ? track.error() : "stopped");
       break;
     }
     // Kinect: part measurements, except while the hand is over the part (their blobs merge, or
@@ -501,6 +691,24 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     summary.stop_reason = why;
     summary.interrupted = true;
   };
+  // after a stop while tracking: the belt stands, the fault is reset, the hand lets the part go
+  // where it is (it is missed; it rides on when the belt restarts), then straight up and home
+  auto recover = [&](RunSummary& sum, const grasp::Grasp& g) {
+    auto& core = backend_.core();
+    conv.stop();
+    for (int i = 0; i < 200 && core.core_state() == control::CoreState::stopping; ++i) backend_.advance(0.005);
+    for (int i = 0; i < 20 && core.core_state() == control::CoreState::fault; ++i) {
+      core.reset();
+      backend_.advance(0.05);
+    }
+    if (core.core_state() == control::CoreState::idle) {
+      control::GripperAction open(backend_.gripper(), kGripperTimeout);
+      if (!open.set_opening(g.opening_m, hal_mode(g.mode), g.force_n) ||
+          backend_.run_skill(open, kGripperTimeout) != control::SkillStatus::done)
+        spdlog::warn("opening the hand after the stop failed: {}", *open.error() ? open.error() : "did not finish");
+    }
+    statics_.recover_from_safety_stop(sum);
+  };
   {
     std::string why;
     if (!pick_place_.go_initial(&why)) return end_early("cannot reach the initial point: " + why);
@@ -514,17 +722,32 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
   arrivals_.clear();
   double last_progress = backend_.time_s();
   int handled = 0;
+  bool have_last = false;
+  std::int64_t last_arrival_counts = 0;
+  double last_length_m = 0;
   while (handled < parts) {
     if (stop && stop->load()) {
       end_early("interrupted");
       break;
     }
-    // 1. wait for a part at the light sensor
+    // 1. wait for a part at the light sensor; the edges the last part makes itself as the rest of
+    // it passes the beam (a bracket's legs break it twice; a missed part rides through) are no
+    // arrivals: those within its length along the belt of its own edge
     const double wait0 = backend_.time_s();
+    auto drop_own_edges = [&] {
+      const auto& cs = conv.status();
+      while (!arrivals_.empty() && have_last && cs.counts_per_metre > 0 &&
+             static_cast<double>(arrivals_.front().counts - last_arrival_counts) / cs.counts_per_metre < last_length_m) {
+        if (config_.base.verbose) spdlog::info("light-sensor edge at {:.2f} s: the last part itself", arrivals_.front().t);
+        arrivals_.pop_front();
+      }
+    };
+    drop_own_edges();
     while (arrivals_.empty() && backend_.time_s() - wait0 < config_.base.arrival_timeout_s) {
       if (stop && stop->load()) break;
       backend_.advance(0.01);
       poll_arrivals();
+      drop_own_edges();
       if (progress && backend_.time_s() - last_progress > 1.0) {
         last_progress = backend_.time_s();
         if (gt) summary.parts_fed = gt->parts_fed();
@@ -542,6 +765,9 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     conv.stop();
     const Arrival arrival = arrivals_.front();
     arrivals_.pop_front();
+    have_last = true;
+    last_arrival_counts = arrival.counts;
+    last_length_m = kUnknownPartLength;
     PartRecord rec;
     rec.index = static_cast<int>(summary.parts.size()) + 1;
     rec.arrival_s = arrival.t;
@@ -568,6 +794,18 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     PickPlace::PlacePlan plan;
     PickOutcome out;
     double s_exit = 0;
+    if (seen == StaticCell::Look::found) {
+      det.T_base_part = kinect_correction_ * det.T_base_part;
+      if (det.model_index >= 0) {  // the part's length along the belt from its mesh
+        const auto& m = recognizer_.db().models[static_cast<std::size_t>(det.model_index)];
+        double lo = 1e9, hi = -1e9;
+        for (const auto& v : m.mesh.vertices) {
+          const double sv = config_.belt.s_of(det.T_base_part * v.cast<double>());
+          lo = std::min(lo, sv), hi = std::max(hi, sv);
+        }
+        if (hi > lo) last_length_m = hi - lo + kEdgeMargin;
+      }
+    }
     if (seen != StaticCell::Look::found) {
       let_pass(seen == StaticCell::Look::no_frame ? "no Kinect frame" : "recognition: unknown or low confidence",
                seen == StaticCell::Look::no_frame ? "no Kinect frame" : "recognition: unknown or low confidence");
@@ -631,14 +869,29 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
         rec.failure = io.failure;
         ++summary.failures[io.failure];
         if (backend_.core().core_state() == control::CoreState::fault) {
-          statics_.recover_from_safety_stop(summary);
+          recover(summary, *choice.grasp);
         } else {
           std::string why;
-          if (!pick_place_.go_initial(&why)) spdlog::warn("back to the initial point failed: {}", why);
+          if (!pick_place_.go_initial(&why)) {
+            spdlog::warn("back to the initial point failed: {}", why);
+            if (backend_.core().core_state() != control::CoreState::idle) recover(summary, *choice.grasp);
+          }
         }
       }
     }
-    if (backend_.core().core_state() == control::CoreState::fault) statics_.recover_from_safety_stop(summary);
+    if (backend_.core().core_state() == control::CoreState::fault) {
+      if (choice.grasp)
+        recover(summary, *choice.grasp);
+      else
+        statics_.recover_from_safety_stop(summary);
+    }
+    if (backend_.core().core_state() != control::CoreState::idle) {
+      end_early(fmt::format("the cell does not recover from the stop (core {}, faults: {})",
+                            control::to_string(backend_.core().core_state()),
+                            control::describe_safety_flags(backend_.core().faults())));
+      statics_.finish_part(summary, rec);
+      break;
+    }
     poll_arrivals();
     // 5. the belt runs for the next part
     (void)conv.set_speed(v_belt);

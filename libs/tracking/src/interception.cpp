@@ -111,6 +111,16 @@ PartEstimate make_estimate(const BeltState& s, const Eigen::Quaterniond& q_base_
   return e;
 }
 
+double relative_speed(const Eigen::Vector3d& v_part, const Eigen::Vector3d& d,
+                      double v_max) noexcept {
+  // largest s with |v_part + s d| <= v_max (d a unit vector): the positive root of
+  // s² + 2 (v·d) s + |v|² − v_max² = 0
+  const double vd = v_part.dot(d);
+  const double disc = vd * vd + v_max * v_max - v_part.squaredNorm();
+  if (!(disc > 0)) return 0.0;
+  return std::max(0.0, -vd + std::sqrt(disc));
+}
+
 Feasibility rendezvous_feasibility(const Eigen::Vector3d& p_tool, const Eigen::Vector3d& v_tool,
                                    const Eigen::Vector3d& p_target, const Eigen::Vector3d& v_part,
                                    const BeltFrame& belt, double s_part, const ToolLimits& limits,
@@ -126,13 +136,18 @@ Feasibility rendezvous_feasibility(const Eigen::Vector3d& p_tool, const Eigen::V
     return f;
   }
   // strategy whose duration bounds the optimum: brake the relative velocity w (time w/a,
-  // drift w²/2a along w), then rest-to-rest over the remaining distance
+  // drift w²/2a along w), then rest-to-rest over the remaining distance along its direction at
+  // the relative speed the tool speed limit leaves along it
   const Eigen::Vector3d w_vec = v_tool - v_part;
   const double w = w_vec.norm();
   const double t1 = w / a;
   const Eigen::Vector3d drift =
       w > 0 ? Eigen::Vector3d(w_vec * (w / (2.0 * a))) : Eigen::Vector3d::Zero();
-  const double T2 = rest_to_rest_time((p_target - p_tool - drift).norm(), vr, a);
+  const Eigen::Vector3d rest = p_target - p_tool - drift;
+  const double D = rest.norm();
+  const double T2 = D > 0 ? rest_to_rest_time(
+                                D, relative_speed(v_part, rest / D, limits.v_max_mps), a)
+                          : 0.0;
   f.t_bound_s = t1 + T2;
   f.s_end_m = s_part + belt.direction.dot(v_part) * (f.t_bound_s + t_extra_s);
   f.feasible = f.s_end_m <= belt.s_exit - exit_margin_m;
@@ -308,9 +323,10 @@ InterceptStatus RendezvousPlanner::update(const PartEstimate& part, const ToolSt
   const Eigen::Vector3d via = phase_ == InterceptPhase::kApproach ? hover : g;
   Feasibility f = rendezvous_feasibility(p_tool, tool.v, via, v, belt_, s, params_.limits, 0.0,
                                          params_.exit_margin_m);
-  const double vr = params_.limits.v_max_mps - v.norm();
   if (phase_ == InterceptPhase::kApproach)  // then down the hover height, rest to rest
-    f.t_bound_s += rest_to_rest_time(params_.hover_height_m, vr, params_.limits.a_max_mps2);
+    f.t_bound_s += rest_to_rest_time(params_.hover_height_m,
+                                     relative_speed(v, -up, params_.limits.v_max_mps),
+                                     params_.limits.a_max_mps2);
   f.t_bound_s *= params_.bound_slack;
   f.s_end_m = s + belt_.direction.dot(v) * (f.t_bound_s + extra);
   f.feasible = std::isfinite(f.t_bound_s) && f.s_end_m <= belt_.s_exit - params_.exit_margin_m;

@@ -77,12 +77,30 @@ struct TrackingCellConfig {
                                      ///< finger pad (0.02 m) plus 8 mm (assumed: the following
                                      ///< error and the descent's dip stay below it)
   double reach_step_m = 0.01;     ///< resolution of the reachable-span scan along the belt [m]
+  /// Eye to hand, rendezvous: the arm waits over the part's path this long (× belt speed, plus the
+  /// tool's v²/2a to take up the belt speed) ahead of where it was recognized [s]; assumed: the
+  /// belt's start and the first frames
+  double rendezvous_lead_s = 0.2;
+  /// Eye to hand: the track's IK chain (hover, grasp, lift along the belt) is checked clear of the
+  /// IK's limit-avoidance bands and of joint 2's singular 0 over this belt travel from the hover
+  /// point [m]; assumed: an interception's travel (about 0.25 m at 0.1 m/s)
+  double track_span_m = 0.35;
+  /// ... and the joint speeds it takes at the tracking tool speed within this share of their
+  /// limits (the IK chain's |dq/ds| x tool speed; a track near a singularity needs several times
+  /// the limits); assumed: TrackTarget's own joint budget is 80 %, the rest is for the descent
+  double track_joint_speed_share = 0.4;
   double track_timeout_s = 20.0;  ///< an interception taking longer is aborted [s]; assumed
   double step_s = 0.005;          ///< application loop period while tracking [s] (targets are
                                   ///< extrapolated by TrackTarget between posts)
   double encoder_window_s = 0.1;  ///< encoder speed from the counts over this window [s]; assumed:
                                   ///< 1 % quantization at 0.1 m/s with 10 000 counts/m
   double reference_settle_s = 0.1;  ///< Kinect warm-up before the background frames [s]
+  /// Eye to hand: correct the Kinect pose from the empty belt in the background frame (its
+  /// points fitted to a plane, which must be the belt's known top surface: the tilt of the
+  /// Kinect about the two horizontal axes and its height error), applied to the recognized pose
+  /// and every tracking measurement. A 1 deg tilt moves the belt points ~16 mm sideways at the
+  /// Kinect's 0.9 m; the belt plane sees the tilt, not the shifts along the belt surface.
+  bool belt_plane_correction = false;
   double occlusion_radius_m = 0.10;  ///< part measurements this close (horizontally) to the tool
                                      ///< are not fused: the hand merges with or hides the part's
                                      ///< top (the encoder carries the estimate meanwhile); assumed:
@@ -156,6 +174,7 @@ class TrackingCell {
   hal::RgbdFrame frame_;
   double frame_t_ = 0;  // capture time of the last frame [s]
   std::vector<tracking::Detection> dets_;
+  Pose kinect_correction_ = Pose::Identity();  // base <- base as the Kinect pose puts it (belt plane)
 };
 
 }  // namespace trackpick::cell

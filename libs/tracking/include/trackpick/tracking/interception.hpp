@@ -76,10 +76,18 @@ struct Feasibility {
   double s_end_m = 0;    ///< part belt coordinate when the rendezvous (plus extra) completes
 };
 
+/// Relative speed a tool limited to |v| <= v_max has along the unit direction d in the frame
+/// moving with v_part: the largest s with |v_part + s d| <= v_max (v_max − |v| downstream,
+/// √(v_max² − |v|²) across, v_max + |v| upstream; 0 when |v_part| >= v_max). Real-time safe.
+double relative_speed(const Eigen::Vector3d& v_part, const Eigen::Vector3d& d,
+                      double v_max) noexcept;
+
 /// Conservative rendezvous bound: in the frame moving with the part (constant velocity, so the
 /// tool's acceleration limit is unchanged) the tool first cancels its relative velocity
 /// w = v_tool − v_part (time |w|/a, drift w|w|/2a), then covers the remaining distance rest to
-/// rest with speed v_max − |v_part| (keeps the tool's absolute speed ≤ v_max) and accel a.
+/// rest along its direction d with speed relative_speed(v_part, d, v_max) (every relative
+/// velocity on the way keeps the tool's absolute speed ≤ v_max: the allowed set is a ball about
+/// −v_part, which holds 0) and accel a.
 /// That strategy is feasible, so its duration bounds the optimal (OTG) time from above.
 /// Feasible when v_max > |v_part| and the part is still ≤ s_exit − exit_margin after
 /// t_bound + t_extra. Real-time safe.
