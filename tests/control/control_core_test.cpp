@@ -201,6 +201,87 @@ TEST(ControlCore, TrackTargetBrakesForAReversingTargetWhereTheJointsRunOutOfSpee
 
 namespace {
 
+struct CapRun {
+  double peak = 0;        // commanded tool speed, FK of the joint reference per cycle [m/s]
+  double skill_peak = 0;  // TrackTarget's own figure [m/s]
+  double lag_end = 0;     // |target - commanded tool| at the end [m]
+  std::uint64_t faults = 0;
+};
+
+// TrackTarget capped at `cap` from rest at the start pose S0: a target at S0 + offset moving at v,
+// posted at 30 Hz, which steps by `step` at t_step (a descent starting while the tool still
+// takes up the target's speed), run for `seconds`
+CapRun capped_track(double cap, const Eigen::Vector3d& offset, const Eigen::Vector3d& v, const Eigen::Vector3d& step,
+                    double t_step, double seconds) {
+  Rig rig;
+  rig.run(0.05);
+  const Pose S0 = rig.tool_at(rig.arm.q());
+  tc::ToolMotionLimits lim;
+  lim.v_max = cap;
+  tc::TrackTarget track(rig.limits, lim);
+  CapRun out;
+  if (!rig.core.start(track)) return out;
+  const Eigen::Vector3d p0 = S0.translation() + offset, rv = trackpick::rotation_vector(S0.linear());
+  auto target_at = [&](double t) { return Eigen::Vector3d(p0 + v * t + (t >= t_step ? step : Eigen::Vector3d::Zero())); };
+  Eigen::Vector3d x_prev = S0.translation();
+  int k = 0;
+  rig.run(seconds, [&](const tc::RobotState& s) {
+    const double t = 1e-3 * k;
+    if (k % 33 == 0) {
+      tc::TrackTargetMsg m;
+      m.stamp_ns = static_cast<std::int64_t>(rig.exec.cycles()) * tc::kPeriodNs;
+      const Eigen::Vector3d p = target_at(t);
+      for (int i = 0; i < 3; ++i) {
+        m.position[i] = p[i];
+        m.rotvec[i] = rv[i];
+        m.velocity[i] = v[i];
+      }
+      track.post_target(m);
+    }
+    const Eigen::Vector3d x = rig.tool_at(vec(s.q_ref)).translation();
+    if (k > 0) out.peak = std::max(out.peak, (x - x_prev).norm() / (1e-9 * static_cast<double>(tc::kPeriodNs)));
+    x_prev = x;
+    out.lag_end = (target_at(t) - x).norm();
+    ++k;
+  });
+  out.skill_peak = track.peak_speed();
+  out.faults = rig.core.faults();
+  return out;
+}
+
+}  // namespace
+
+// The velocity-ratio cap of the tracking cells (TrackingCellConfig::velocity_ratio) is
+// TrackTarget's tool speed limit, and it holds in norm. Two targets the tool joins from rest: one
+// moving diagonally (-x and +y at 0.05 m/s each, 0.14 m away) under a 0.1 m/s cap, one moving at
+// 0.05 m/s along -x under 0.07 m/s (ratio 1.4, the eye-in-hand acceptance setting); each steps
+// down (the descent) while the tool still takes up its speed, so the per-axis shares of the speed
+// change while an axis accelerates. Before the reserve for the accelerating axes (v + a|a|/2j)
+// the commanded speed went 3 % over the cap in both (5 % in the cell). The tool ends on the target.
+TEST(ControlCore, TrackTargetKeepsTheToolSpeedNormWithinItsCap) {
+  struct Case {
+    const char* name;
+    double cap;
+    Eigen::Vector3d offset, v, step;
+    double t_step;
+  };
+  const Case cases[] = {
+      {"diagonal", 0.10, {0.0, -0.1, 0.1}, {-0.05, 0.05, 0.0}, {-0.03, 0.0, -0.08}, 0.10},
+      {"belt, ratio 1.4", 0.07, {0.0, 0.0, 0.0}, {-0.05, 0.0, 0.0}, {0.0, 0.0, -0.06}, 0.09},
+  };
+  for (const Case& c : cases) {
+    const CapRun r = capped_track(c.cap, c.offset, c.v, c.step, c.t_step, 3.5);
+    std::printf("[figure] %s, cap %.3f m/s: peak commanded tool speed %.5f m/s (the skill's figure %.5f), lag at the end %.3f mm\n",
+                c.name, c.cap, r.peak, r.skill_peak, 1e3 * r.lag_end);
+    EXPECT_EQ(r.faults, 0u) << c.name << ": " << tc::describe_safety_flags(r.faults);
+    EXPECT_LE(r.peak, c.cap * 1.01) << c.name << ": commanded tool speed over the cap";
+    EXPECT_LE(r.skill_peak, c.cap * 1.01) << c.name;
+    EXPECT_LT(r.lag_end, 1e-3) << c.name << ": not on the target at the end";
+  }
+}
+
+namespace {
+
 // every reference of a JointMove run to the end from `from` (update() on its own, no core)
 std::vector<tc::JointReference> run_out(tc::JointMove& m, const tc::SkillContext& ctx) {
   std::vector<tc::JointReference> refs;

@@ -397,8 +397,16 @@ void TrackTarget::set_axis_limits(const Eigen::Vector3d& error, const Eigen::Vec
   const double vmax = nominal_.v_max;
   // braking reserve: no axis limit below the axis' commanded speed now, so a re-share never
   // forces an axis to brake harder than its own plan does (a limit dropping under the speed of
-  // an axis about to stop made it overshoot the target by millimetres)
-  const Eigen::Vector3d keep = xd_.head<3>().cwiseAbs();
+  // an axis about to stop made it overshoot the target by millimetres); nor below the speed it
+  // reaches anyway while its acceleration ramps to zero at the jerk limit (v + a|a|/2j): an
+  // axis accelerating towards its last share, whose share then shrank (a descent starting while
+  // the tool still takes up the target's speed), ran past its new limit by up to a²/2j, and the
+  // tool's speed norm past the cap (5 % at a velocity ratio of 1.4). The other axes' shares make
+  // room for it, so the box, and with it the tool's speed, stays within v_max in norm
+  const Eigen::Vector3d now = xd_.head<3>().cwiseAbs();
+  Eigen::Vector3d keep;
+  for (int i = 0; i < 3; ++i)
+    keep[i] = std::max(now[i], std::abs(xd_[i] + xdd_[i] * std::abs(xdd_[i]) / (2.0 * limits_.j_max)));
   const double v_floor = 1e-3 * vmax;  // keeps the OTG input valid (target at rest, no speed left)
   // in this order, as much as the tool speed limit and the joints' budget allow (each constraint
   // is monotone in mu, lambda and r): the reserve (scale mu <= 1: the joints come first), the
@@ -445,7 +453,7 @@ void TrackTarget::set_axis_limits(const Eigen::Vector3d& error, const Eigen::Vec
     // into the elbow singularity); a limit below the speed by what a full brake sheds while its
     // deceleration builds up makes that prefix brake at a_max
     const double dv = limits_.a_max * limits_.a_max / (2.0 * limits_.j_max);
-    axis_v_max_ = axis_v_max_.cwiseMin((keep.array() - dv).cwiseMax(v_floor).matrix()).cwiseMax(v_floor);
+    axis_v_max_ = axis_v_max_.cwiseMin((now.array() - dv).cwiseMax(v_floor).matrix()).cwiseMax(v_floor);
   }
   speed_limit_.store(axis_v_max_.norm(), std::memory_order_relaxed);
   const double cw = 1.0 / std::sqrt(3.0);

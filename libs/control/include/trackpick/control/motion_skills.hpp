@@ -184,7 +184,11 @@ struct TrackTargetMsg {
 /// joint exceeds 80 % of its velocity limit (|J^+| of the linear motion) at the reference
 /// configuration and, beyond the axes' current speeds, at the one it reaches within the tool's
 /// braking time (<= 0.2 s). So the tool gets what the joints give along the direction it needs, not the
-/// any-direction worst case. Acceleration and jerk are fixed per-axis limits (a_max, j_max each).
+/// any-direction worst case. No axis limit falls below the speed the axis reaches anyway while its
+/// acceleration ramps out at the jerk limit (|v + a|a|/2j|, the braking reserve): so the commanded
+/// tool speed stays within v_max in norm (the tracking cells' velocity-ratio cap) also when the
+/// shares change while an axis accelerates. Acceleration and jerk are fixed per-axis limits
+/// (a_max, j_max each).
 class TrackTarget final : public ActiveSkill {
  public:
   TrackTarget(const JointMotionLimits& joints, const ToolMotionLimits& limits = {}, double timeout_s = 0.5);
