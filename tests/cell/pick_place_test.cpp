@@ -145,6 +145,33 @@ TEST(PickPlaceRecovery, AStopWithTheFingersOnARailIsRecoveredAndTheArmGetsHome) 
   EXPECT_TRUE(pp.go_initial(&reason)) << reason;  // ready for the next part
 }
 
+// A joint past its hard limit (issue #5: a stop that braked past it, whatever else put it there):
+// the reset clears into the safety monitor's recovery allowance, the recovery moves that joint
+// back into its range first, then lifts and goes home; the core is then ready for the next part.
+TEST(PickPlaceRecovery, AJointPastItsHardLimitIsMovedBackAndTheArmGetsHome) {
+  PickCell pc;
+  SimBackend& b = pc.b;
+  std::string reason;
+  ASSERT_TRUE(pc.pp.go_initial(&reason)) << reason;
+  const control::SafetyConfig& safety = b.core().config().safety;
+  constexpr int kJ = 5;  // joint 6
+  Eigen::VectorXd q(control::kDof);
+  for (int i = 0; i < control::kDof; ++i) q[i] = pc.seq.initial_q[i];
+  q[kJ] = safety.q_upper[kJ] + 0.3 * M_PI / 180;
+  b.world().set_arm_configuration(q);
+  // the fault at once; recover before the stop's hold (at the reference in range) pulls it back
+  b.advance(0.005);
+  ASSERT_EQ(b.core().core_state(), control::CoreState::fault);
+  ASSERT_NE(b.core().faults() & control::kPositionLimit, 0u) << control::describe_safety_flags(b.core().faults());
+  EXPECT_TRUE(pc.pp.recover_from_stop(0.08, &reason)) << reason;
+  EXPECT_EQ(b.core().core_state(), control::CoreState::idle);
+  EXPECT_EQ(b.core().faults(), 0u) << control::describe_safety_flags(b.core().faults());
+  EXPECT_EQ(b.core().recovery_joints(), 0u);
+  const control::RobotState s1 = b.core().state();
+  for (int i = 0; i < control::kDof; ++i) EXPECT_NEAR(s1.q[i], pc.seq.initial_q[i], 2e-3) << "joint " << i + 1;
+  EXPECT_TRUE(pc.pp.go_initial(&reason)) << reason;
+}
+
 // A bracket on its side at the edge of the feeder's lateral range: with the taught grasp the open
 // scissor fingers would land on a rail (this stopped the seed-1 50-part run). The planner turns
 // the grasp about its approach axis or narrows the opening where that clears the rail, and
