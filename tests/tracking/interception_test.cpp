@@ -217,10 +217,6 @@ TEST(ThesisStrategy, FollowsAboveUntilTheThresholdThenOnePredictionKept) {
   EXPECT_FALSE(th.strike().feasible);
   // past it: the strike point from the tool state then, at rest, ahead by the compensation
   tool.p = b.point_at(0.31, 0.02) + Eigen::Vector3d(0, 0, 0.02 + 0.03 + tp.hover_height_m);
-  // past it with the tool not caught up (at rest): still following
-  EXPECT_EQ(th.update(part_at(b, 0.31, 0.2, 0.0), tool.state(0), 0.0, tg),
-            tt::InterceptStatus::kTracking);
-  EXPECT_EQ(tg.phase, tt::InterceptPhase::kFollow);
   tool.v = Eigen::Vector3d(0.2, 0, 0);
   const tt::PartEstimate cross = part_at(b, 0.31, 0.2, 0.0);
   EXPECT_EQ(th.update(cross, tool.state(0), 0.0, tg), tt::InterceptStatus::kTracking);
@@ -243,7 +239,6 @@ TEST(ThesisStrategy, FollowsAboveUntilTheThresholdThenOnePredictionKept) {
   // a strike point past the exit margin: no strike
   tt::ThesisInterceptor late(tp, b);
   late.start(grasp());
-  tool.p = b.point_at(0.82, 0.02) + Eigen::Vector3d(0, 0, 0.02 + 0.03 + tp.hover_height_m);
   EXPECT_EQ(late.update(part_at(b, 0.82, 0.2, 0.0), tool.state(0), 0.0, tg),
             tt::InterceptStatus::kAborted);
   EXPECT_STREQ(late.abort_reason(), "the strike point lies past the exit margin");

@@ -238,10 +238,7 @@ InterceptStatus ThesisInterceptor::update(const PartEstimate& part, const ToolSt
     if (s > belt_.s_exit - params_.exit_margin_m)
       return retreat(tool, out, InterceptStatus::kAborted,
                      "the part reached the exit margin before the threshold");
-    const Eigen::Vector3d over = g + params_.hover_height_m * up - p_tool;
-    const bool caught_up = (tool.v - now.v).norm() < params_.follow_tol_mps &&
-                           (over - up * up.dot(over)).norm() < params_.arrive_tol_m;
-    if (s < params_.strike_s_m || !caught_up) {
+    if (s < params_.strike_s_m) {
       // directly above the part with its velocity
       out.pose = with_position(G, g + params_.hover_height_m * up);
       set_linear_velocity(out, now.v);

@@ -125,11 +125,6 @@ struct ThesisParams {
                                    ///< OTG's tool acceleration)
   double hover_height_m = 0.10;    ///< follow height above the grasp pose [m]; assumed
   double arrive_tol_m = 0.01;      ///< the tool is at the strike point within this [m]; assumed
-  double follow_tol_mps = 0.02;    ///< following: the tool's velocity within this of the part's
-                                   ///< and the tool within arrive_tol over the grasp before the
-                                   ///< strike [m/s]; assumed (the follow must have caught up: a
-                                   ///< tool still catching up at the speed cap keeps that speed
-                                   ///< along the belt and reaches the strike point late)
   double capture_tol_m = 0.012;    ///< the part's grasp point this close to the tool can be
                                    ///< closed on [m] (farther past it: missed); assumed
   double close_lead_m = 0.003;     ///< close once the part's grasp is at most this short of the
@@ -160,8 +155,7 @@ double thesis_compensation_ideal(double hover_height_m, double v_arm, double v_c
 
 /// The thesis strategy (§7.2, Fig. 7.7): kFollow directly above the part's grasp (hover height,
 /// the part's velocity as target velocity) while the part's belt coordinate is below the
-/// threshold or the tool has not caught up with it (follow_tol); at the first update past it
-/// with the follow caught up, one prediction: the strike point
+/// threshold; at the first update past it, one prediction: the strike point
 /// thesis_strike(tool, grasp now, v, v_arm, a_arm), kept from then on (the arm gets one
 /// command, no further re-tracking); kStrike: the arm moves fast to it (target at rest); the
 /// gripper closes (kClose, `close_gripper`) once the tool is at the strike point and the part's
