@@ -12,3 +12,4 @@ trackpick_test(cell_track_target_test SOURCES track_target_test.cpp DEPS trackpi
 trackpick_test(cell_tools_test SOURCES tools_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
 trackpick_test(cell_grasp_check_test SOURCES grasp_check_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
 trackpick_test(cell_calibration_session_test SOURCES calibration_session_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
+trackpick_test(cell_belt_plane_test SOURCES belt_plane_test.cpp DEPS trackpick::cell)

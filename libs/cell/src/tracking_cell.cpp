@@ -110,11 +110,8 @@ void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, con
   }
 }
 
-// The correction C (base <- base as the Kinect puts it) that brings the empty belt's points in
-// a depth frame onto the belt's known top surface: a plane z = a x + b y + c fitted to the belt
-// points (trimmed least squares), turned level about the Kinect's centre (a camera tilt turns
-// the scene about it) and moved to the surface height. False when too few points or the
-// correction is implausibly large (then none).
+}  // namespace
+
 bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect, const tracking::BeltFrame& belt,
                            const cv::Rect& roi, Pose& C, double& tilt_deg, double& dz_m) {
   const int w = f.depth.width, h = f.depth.height;
@@ -167,7 +164,6 @@ bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect, c
   return true;
 }
 
-}  // namespace
 
 InterceptStrategy parse_strategy(const std::string& text) {
   if (text == "thesis") return InterceptStrategy::thesis;
@@ -418,7 +414,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     const control::JointMotionLimits jl = control::JointMotionLimits::from_model(backend_.model());
     const Eigen::Vector3d p_h = T_hover.translation(), x_h = T_hover.linear().col(0);
     const double azimuth = std::atan2(p_h.y(), p_h.x()), tool_yaw = std::atan2(x_h.y(), x_h.x());
-    TrackChain best, fallback;
+    TrackChain best, fallback, longest;
     bool have_best = false, have_fallback = false;
     double best_t = std::numeric_limits<double>::infinity(), fallback_score = -1e9;
     for (int k = -1; k < 9; ++k) {
@@ -434,7 +430,10 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       while (c.q[6] - q_now[6] > M_PI && c.q[6] - 2 * M_PI >= j7.lower) c.q[6] -= 2 * M_PI;
       while (q_now[6] - c.q[6] > M_PI && c.q[6] + 2 * M_PI <= j7.upper) c.q[6] += 2 * M_PI;
       walk_track(kin_, backend_.model(), G_meet, belt.direction, heights, travel, config_.reach_step_m, config_.track_span_m, c);
-      if (c.reach_m < std::min(travel, config_.track_span_m) - 1e-9) continue;  // not along the whole track
+      if (c.reach_m < std::min(travel, config_.track_span_m) - 1e-9) {  // not along the whole track
+        if (c.reach_m > longest.reach_m) longest = c;
+        continue;
+      }
       for (int i = 0; i < control::kDof; ++i)
         c.t_move = std::max(c.t_move, tracking::rest_to_rest_time(std::abs(c.q[i] - q_now[i]), jl.v_max[i], jl.a_max[i]));
       const double share = c.joint_rate * v_track;  // of a joint's speed limit along the track
@@ -447,6 +446,12 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
         const double score = std::min(c.limit_clearance, config_.track_joint_speed_share - share);
         if (score > fallback_score) fallback_score = score, fallback = c, have_fallback = true;
       }
+    }
+    if (!have_best && !have_fallback && longest.reach_m >= 2 * config_.reach_step_m) {
+      // none along the whole track: the one reaching farthest (the window ends there; the planner
+      // refuses when the rendezvous does not fit in it)
+      fallback = longest;
+      have_fallback = true;
     }
     if (!have_best && !have_fallback) {
       io.failure = "to the hover point: no IK solution whose track along the belt stays inside the joint limits";

@@ -49,6 +49,16 @@ enum class InterceptStrategy { thesis, rendezvous };
 InterceptStrategy parse_strategy(const std::string& text);
 const char* to_string(InterceptStrategy s) noexcept;
 
+/// The correction C (base <- base as the Kinect pose puts it) that brings the empty belt's points
+/// of a depth frame (inside `roi`, seen through `T_base_kinect`) onto the belt's known top
+/// surface: a plane z = a x + b y + c fitted to the belt points (trimmed least squares), levelled
+/// about the Kinect's centre (a camera tilt turns the scene about it) and moved to the surface
+/// height. Only the tilt about the horizontal axes and the height are observable this way (not
+/// the shifts along the surface nor the turn about the vertical). False (C untouched) with
+/// fewer than 200 belt points or a correction over 3 deg / 30 mm.
+bool belt_plane_correction(const hal::RgbdFrame& frame, const Pose& T_base_kinect, const tracking::BeltFrame& belt,
+                           const cv::Rect& roi, Pose& C, double& tilt_deg, double& dz_m);
+
 /// Settings of the tracking cycle. Values without a thesis source are assumed (reason given).
 struct TrackingCellConfig {
   /// Recognition at the light sensor, retries, pick point, platform names; its belt speed is the
