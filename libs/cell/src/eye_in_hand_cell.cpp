@@ -175,8 +175,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   // the tool speed while tracking: the table 4-1 limit, capped at the velocity ratio × the belt
   // speed; the planner's bound takes one relative speed for every direction, the one across the
   // belt (the descent), sqrt(v_track² − v²)
-  double v_track = config_.rendezvous.limits.v_max_mps;
-  if (config_.velocity_ratio > 0) v_track = std::min(v_track, config_.velocity_ratio * v_belt);
+  const double v_track = config_.tracking_speed(v_belt);
   const double v_across = std::sqrt(std::max(0.0, v_track * v_track - v_belt * v_belt));
   if (!(v_across > 0)) {
     io.failure = fmt::format("missed: a tool speed of {:.3f} m/s does not catch up with the belt at {:.3f} m/s", v_track, v_belt);

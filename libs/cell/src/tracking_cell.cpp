@@ -400,9 +400,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       const double a_tool = config_.rendezvous.limits.a_max_mps2;
       lead_m = v_belt * config_.rendezvous_lead_s + (a_tool > 0 ? v_belt * v_belt / (2.0 * a_tool) : 0.0);
     }
-    const double v_track = config_.velocity_ratio > 0
-                               ? std::min(config_.rendezvous.limits.v_max_mps, config_.velocity_ratio * v_belt)
-                               : config_.rendezvous.limits.v_max_mps;
+    const double v_track = config_.tracking_speed(v_belt);
     const Pose G_meet = translated(T_grasp, lead_m * belt.direction);
     const Pose T_hover = translated(G_meet, Eigen::Vector3d(0, 0, config_.hover_height_m));
     const control::JointVector q_now = measured_q(backend_.core().state());
@@ -492,9 +490,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     return io;
   }
   // the tool speed while tracking: the table 4-1 limit, or the velocity ratio × the belt speed
-  const double v_track = config_.velocity_ratio > 0
-                             ? std::min(config_.rendezvous.limits.v_max_mps, config_.velocity_ratio * v_belt)
-                             : config_.rendezvous.limits.v_max_mps;
+  const double v_track = config_.tracking_speed(v_belt);
   control::ToolMotionLimits tool_limits;
   tool_limits.v_max = v_track;
   tool_limits.a_max = config_.rendezvous.limits.a_max_mps2;

@@ -22,6 +22,7 @@
 /// One part at a time: the belt stops at the light sensor for the recognition, runs during the
 /// interception, and stands while the arm places (the next part then waits upstream, as in the
 /// static cell). Runs on any CellBackend (the sim, or real devices).
+#include <algorithm>
 #include <atomic>
 #include <deque>
 #include <limits>
@@ -79,6 +80,11 @@ struct TrackingCellConfig {
   /// setting: > 0 caps the tool speed while tracking (the rendezvous and the thesis strategy's
   /// fast move) at this × the belt speed; 0 = the table 4-1 tool speed.
   double velocity_ratio = 0.0;
+  /// The tool speed while tracking a belt at `v_belt`: the rendezvous limit (table 4-1), capped
+  /// at velocity_ratio × v_belt when a ratio is set.
+  double tracking_speed(double v_belt) const {
+    return velocity_ratio > 0 ? std::min(rendezvous.limits.v_max_mps, velocity_ratio * v_belt) : rendezvous.limits.v_max_mps;
+  }
   double hover_height_m = 0.06;   ///< above the grasp while following [m]; assumed: the static
                                   ///< approach distance (the arm's tool-down reach over the belt)
   double lift_height_m = 0.06;    ///< lift above the grasp before the place [m]; same reason
