@@ -232,6 +232,39 @@ TEST(ThesisStrategy, CompensationDependsOnArmAndBeltSpeedAndTheirRatio) {
   EXPECT_FALSE(tt::thesis_strike(above, v, g, Eigen::Vector3d(NAN, 0, 0), 0.5, 1.0).feasible);
 }
 
+TEST(ThesisStrategy, StrikeLineProfileStartsAtTheToolSpeedAndEndsAtRestWithinTheLimits) {
+  const double V = 0.14, A = 1.0, J = 10.0, dt = 1e-4;
+  for (const double w0 : {0.0, 0.06, 0.1}) {
+    for (const double D : {0.01, 0.03, 0.12}) {  // longer than the braking distance w0²/2a
+      SCOPED_TRACE("w0 " + std::to_string(w0) + ", D " + std::to_string(D));
+      // its duration is what the strike predicts (tool at rest at the line's start, no belt)
+      const Eigen::Vector3d p0 = Eigen::Vector3d::Zero(), end(D, 0, 0);
+      const tt::ThesisStrike st =
+          tt::thesis_strike(p0, Eigen::Vector3d(w0, 0, 0), end, Eigen::Vector3d(1e-12, 0, 0), V, A, J);
+      ASSERT_TRUE(st.feasible);
+      double s = 0, sd = 0, s_prev = 0, v_prev = w0, a_prev = 0, peak_a = 0, peak_j = 0;
+      tt::line_profile(0.0, D, w0, V, A, J, s, sd);
+      EXPECT_NEAR(s, 0, 1e-12);
+      EXPECT_NEAR(sd, w0, 1e-9);
+      for (double t = dt; t < st.move_time_s + 0.05; t += dt) {
+        tt::line_profile(t, D, w0, V, A, J, s, sd);
+        EXPECT_GE(s, s_prev - 1e-12);
+        EXPECT_LE(sd, V + 1e-9);
+        const double a = (sd - v_prev) / dt;
+        peak_a = std::max(peak_a, std::abs(a));
+        if (t > 2 * dt) peak_j = std::max(peak_j, std::abs(a - a_prev) / dt);
+        s_prev = s, v_prev = sd, a_prev = a;
+      }
+      EXPECT_NEAR(s, D, 1e-9);
+      EXPECT_NEAR(sd, 0, 1e-12);
+      EXPECT_LE(peak_a, A * 1.01);
+      EXPECT_LE(peak_j, 2 * J * 1.05);  // a/j window: 2 j where speed-up meets braking
+      tt::line_profile(st.move_time_s - 1e-3, D, w0, V, A, J, s, sd);
+      EXPECT_LT(D - s, 1e-4);  // at the end when the prediction says
+    }
+  }
+}
+
 TEST(ThesisStrategy, FollowsAboveUntilTheThresholdThenOnePredictionKept) {
   const tt::BeltFrame b = belt();
   tt::ThesisParams tp;
@@ -255,15 +288,39 @@ TEST(ThesisStrategy, FollowsAboveUntilTheThresholdThenOnePredictionKept) {
   EXPECT_EQ(th.update(cross, tool.state(0), 0.0, tg), tt::InterceptStatus::kTracking);
   EXPECT_EQ(tg.phase, tt::InterceptPhase::kStrike);
   ASSERT_TRUE(th.strike().feasible);
+  // the arm stands there when the part is the speed-up distance short of it
+  const double join = tt::speed_up_distance(0.2, tp.a_arm_mps2, tp.j_arm_mps3);
+  EXPECT_NEAR(join, 0.5 * 0.2 * (0.2 / tp.a_arm_mps2 + tp.a_arm_mps2 / tp.j_arm_mps3), 1e-12);
+  const Eigen::Vector3d p0 = tool.p;
   const tt::ThesisStrike expect = tt::thesis_strike(
-      tool.p, tool.v, cross.p + Eigen::Vector3d(0, 0, 0.02), cross.v, tp.v_arm_mps, tp.a_arm_mps2);
-  EXPECT_NEAR((tg.pose.translation() - expect.point).norm(), 0, 1e-9);
-  EXPECT_NEAR(b.s_of(tg.pose.translation()) - 0.31, expect.compensation_m, 1e-9);
-  EXPECT_NEAR(tg.velocity.norm(), 0, 1e-12);
-  // kept: a later, different estimate (belt 10 % faster) moves nothing
+      p0, tool.v, cross.p + Eigen::Vector3d(0, 0, 0.02), cross.v, tp.v_arm_mps, tp.a_arm_mps2,
+      tp.j_arm_mps3, join);
+  ASSERT_TRUE(expect.feasible);
+  EXPECT_NEAR((th.strike().point - expect.point).norm(), 0, 1e-9);
+  EXPECT_NEAR(b.s_of(expect.point) - 0.31, expect.compensation_m, 1e-9);
+  EXPECT_NEAR(expect.compensation_m, 0.2 * expect.move_time_s + join, 1e-9);
+  // the command is the straight line to it as the prediction timed it: from the tool, with the
+  // tool's speed along the line, ...
+  const Eigen::Vector3d dir = (expect.point - p0).normalized();
+  EXPECT_NEAR((tg.pose.translation() - p0).norm(), 0, 1e-9);
+  EXPECT_NEAR((tg.velocity.head<3>() - expect.start_speed_mps * dir).norm(), 0, 1e-9);
+  EXPECT_NEAR(expect.start_speed_mps, 0.2 * dir.x(), 1e-9);
+  // ... kept: a later, different estimate (belt 10 % faster) moves nothing but the line point
   tt::PartEstimate later = part_at(b, 0.33, 0.22, 0.1);
   EXPECT_EQ(th.update(later, tool.state(0.1), 0.1, tg), tt::InterceptStatus::kTracking);
+  EXPECT_NEAR((th.strike().point - expect.point).norm(), 0, 1e-12);
+  double sl = 0, sdl = 0;
+  tt::line_profile(0.1, (expect.point - p0).norm(), expect.start_speed_mps, tp.v_arm_mps,
+                   tp.a_arm_mps2, tp.j_arm_mps3, sl, sdl);
+  EXPECT_NEAR((tg.pose.translation() - (p0 + sl * dir)).norm(), 0, 1e-9);
+  EXPECT_NEAR((tg.velocity.head<3>() - sdl * dir).norm(), 0, 1e-9);
+  EXPECT_GT(sdl, expect.start_speed_mps);  // speeding up
+  // ... at rest at the strike point once the move's time is up
+  const double t_end = expect.move_time_s + 0.01;
+  later = part_at(b, 0.31, 0.2, t_end);
+  EXPECT_EQ(th.update(later, tool.state(t_end), t_end, tg), tt::InterceptStatus::kTracking);
   EXPECT_NEAR((tg.pose.translation() - expect.point).norm(), 0, 1e-12);
+  EXPECT_NEAR(tg.velocity.norm(), 0, 1e-12);
   // the part past the strike point with the tool elsewhere: missed, retreat up
   later = part_at(b, 0.31 + expect.compensation_m + 0.02, 0.2, 0.2);
   EXPECT_EQ(th.update(later, tool.state(0.2), 0.2, tg), tt::InterceptStatus::kAborted);
@@ -277,12 +334,13 @@ TEST(ThesisStrategy, FollowsAboveUntilTheThresholdThenOnePredictionKept) {
   EXPECT_STREQ(late.abort_reason(), "the strike point lies past the exit margin");
 }
 
-TEST(ThesisStrategy, ClosedLoopClosesAsThePartArrivesBeforeTheExit) {
+TEST(ThesisStrategy, ClosedLoopClosesAsThePartArrivesBeforeTheExitWithoutACatchUp) {
   const tt::BeltFrame b = belt();
   for (double r : {1.2, 1.4, 2.0}) {
     tt::ThesisParams tp;
     const double v = 0.1, dt = 0.001;
     tp.v_arm_mps = r * v;
+    tp.j_arm_mps3 = 1e6;  // the stand-in tool has no jerk limit
     tt::ThesisInterceptor th(tp, b);
     th.start(grasp());
     // from rest above the part; the stand-in tool's limits: the arm's
@@ -290,27 +348,38 @@ TEST(ThesisStrategy, ClosedLoopClosesAsThePartArrivesBeforeTheExit) {
     tool.v_max = tp.v_arm_mps;
     tool.per_axis_scale = 1.0;
     bool closed = false;
-    double miss = 1, s_close = 0;
-    for (int k = 0; k < 10000 && !closed; ++k) {
+    double miss = 1, s_close = 0, t_closed = 0, peak_with_part = 0, peak_lag = 0;
+    for (int k = 0; k < 10000 && !(closed && k * dt > t_closed + 0.5); ++k) {
       const double t = k * dt;
       const tt::PartEstimate part = part_at(b, 0.15, v, t);
       tt::MotionTarget tg;
       const auto st = th.update(part, tool.state(t), t, tg);
       ASSERT_NE(st, tt::InterceptStatus::kAborted)
           << "r = " << r << ", t = " << t << ": " << th.abort_reason();
-      if (st == tt::InterceptStatus::kGrasping) {
+      const Eigen::Vector3d g = part.p + Eigen::Vector3d(0, 0, 0.02);
+      if (st == tt::InterceptStatus::kGrasping && !closed) {
         closed = true;
-        miss = (tool.p - (part.p + Eigen::Vector3d(0, 0, 0.02))).norm();
+        t_closed = t;
+        miss = (tool.p - g).norm();
         s_close = b.s_of(part.p);
+      }
+      if (tg.phase == tt::InterceptPhase::kClose) {
+        // moving with the part: the tool takes up the belt speed as the part comes under it
+        peak_with_part = std::max(peak_with_part, tool.v.norm());
+        if (closed) peak_lag = std::max(peak_lag, (tool.p - g).norm());
       }
       tool.step(tg, dt);
     }
     std::printf(
         "[figure] thesis strategy r = %.1f: compensation %.3f m, close at s = %.3f m, %.1f mm "
-        "off\n",
-        r, th.strike().compensation_m, s_close, 1000 * miss);
+        "off, then at most %.1f mm; tool speed with the part %.3f m/s (belt %.3f)\n",
+        r, th.strike().compensation_m, s_close, 1000 * miss, 1000 * peak_lag, peak_with_part, v);
     EXPECT_TRUE(closed) << "r = " << r;
-    EXPECT_LT(miss, tp.close_lead_m + 0.001);
+    EXPECT_LT(miss, tp.close_tol_m + 0.001);
+    EXPECT_LT(peak_lag, tp.close_tol_m + 0.001);  // the fingers close on a part under the hand
+    // no catch-up: with the part the tool is hardly faster than the belt, well below the cap
+    // (the stand-in's tracker overshoots by a few %); the cap is then the strike's alone
+    EXPECT_LT(peak_with_part, 1.1 * v);
     EXPECT_LT(s_close, b.s_exit - tp.exit_margin_m);
   }
 }

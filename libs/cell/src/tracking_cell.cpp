@@ -510,6 +510,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   tracking::ThesisParams tp = config_.thesis;
   tp.hover_height_m = config_.hover_height_m;
   tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
+  tp.a_arm_mps2 = tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
+  tp.j_arm_mps3 = tool_limits.j_max;
   // the strike threshold inside this part's window (halfway when the window is short)
   tp.strike_s_m = std::min(tp.strike_s_m, 0.5 * (belt.s_of(T_base_part.translation()) + s_exit));
   tracking::ThesisInterceptor thesis(tp, belt);
@@ -520,6 +522,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   Pose T_lift = Pose::Identity();
 
   std::deque<std::pair<double, std::int64_t>> enc;  // (t, counts) over the encoder window
+  double t_peak = 0;  // when the measured tool speed peaked, and in which phase (diagnostics)
+  int phase_peak = -1;
   bool closed = false, retreating = false;
   double t_trace = -1;
   double t_retreat = 0;
@@ -575,7 +579,11 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       est = tracking::make_estimate(tr->kf.predicted(t), q_part);
       est.p += offset;
     }
-    io.peak_tool_speed_mps = std::max(io.peak_tool_speed_mps, tool.v.norm());
+    if (tool.v.norm() > io.peak_tool_speed_mps) {
+      io.peak_tool_speed_mps = tool.v.norm();
+      t_peak = t - t_start;
+      phase_peak = static_cast<int>(target.phase) + 10 * static_cast<int>(th);
+    }
 
     tracking::InterceptStatus status = tracking::InterceptStatus::kTracking;
     if (retreating) {
@@ -670,6 +678,9 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     }
   }
   io.duration_s = backend_.time_s() - t_start;
+  if (config_.base.verbose)
+    spdlog::info("  tool speed: measured peak {:.4f} m/s at {:.2f} s (phase {}), commanded peak {:.4f} m/s, cap {:.4f} m/s",
+                 io.peak_tool_speed_mps, t_peak, phase_peak, track.peak_speed(), v_track);
   (void)cam.deactivate();
   // end the tracking skill with a controlled stop (the OTG's target was at rest for a lift or a
   // retreat), then hand over

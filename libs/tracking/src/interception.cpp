@@ -180,24 +180,117 @@ double thesis_compensation_ideal(double hover_height_m, double v_arm, double v_c
   return std::isfinite(r) ? hover_height_m / std::sqrt(r * r - 1.0) : 0.0;
 }
 
+double speed_up_distance(double v, double a, double j) noexcept {
+  if (!(v > 0) || !(a > 0) || !(j > 0)) return 0.0;
+  const double t = v >= a * a / j ? v / a + a / j : 2.0 * std::sqrt(v / j);
+  return 0.5 * v * t;
+}
+
+namespace {
+// the straight-line profile of line_profile(): an acceleration-limited base profile (speed-up
+// from w0, cruise, braking to rest) averaged over a window tau_j = a/j, which limits the jerk
+// (the average of a speed is within its bounds, so are speed and acceleration); the base
+// starts w0·tau_j/2 ahead (so the average is 0 at the start with speed w0 and no acceleration)
+// and covers D − w0·tau_j/2; the average ends at D, tau_j after the base
+struct LineProfile {
+  double w0 = 0, vp = 0, a_up = 0, a_brake = 0, t1 = 0, t2 = 0, t3 = 0, d1 = 0, d2 = 0;
+  double offset = 0, length = 0, tau_j = 0;
+  bool valid = false;
+  double base_end() const noexcept { return t1 + t2 + t3; }
+  double duration() const noexcept { return base_end() + tau_j; }
+  // the base profile's position at u (u < 0: at the start speed)
+  double base(double u) const noexcept {
+    if (u <= 0) return offset + w0 * u;
+    if (u < t1) return offset + w0 * u + 0.5 * a_up * u * u;
+    if (u < t1 + t2) return offset + d1 + vp * (u - t1);
+    if (u < base_end()) {
+      const double r = u - t1 - t2;
+      return offset + d1 + d2 + vp * r - 0.5 * a_brake * r * r;
+    }
+    return offset + length;
+  }
+};
+LineProfile plan_line(double D, double w0, double v_max, double a_max, double j_max) noexcept {
+  LineProfile p;
+  if (!(D > 0) || !(v_max > 0) || !(a_max > 0)) return p;
+  p.w0 = std::clamp(w0, 0.0, v_max);
+  p.tau_j = j_max > 0 && std::isfinite(j_max) ? a_max / j_max : 0.0;
+  p.offset = std::min(0.5 * p.w0 * p.tau_j, 0.5 * D);
+  p.length = D - p.offset;
+  p.a_up = p.a_brake = a_max;
+  double vp = std::sqrt(a_max * p.length + 0.5 * p.w0 * p.w0);
+  if (vp < p.w0) {  // too short to speed up: braking from the start, to rest at the end
+    vp = p.w0;
+    p.a_brake = p.w0 * p.w0 / (2.0 * p.length);
+  }
+  p.vp = std::min(vp, v_max);
+  p.t1 = (p.vp - p.w0) / p.a_up;
+  p.d1 = (p.vp * p.vp - p.w0 * p.w0) / (2.0 * p.a_up);
+  const double d3 = p.vp * p.vp / (2.0 * p.a_brake);
+  p.d2 = std::max(0.0, p.length - p.d1 - d3);
+  p.t2 = p.vp > 0 ? p.d2 / p.vp : 0.0;
+  p.t3 = p.vp > 0 ? p.vp / p.a_brake : 0.0;
+  p.valid = p.vp > 0;
+  return p;
+}
+double line_duration(double D, double w0, double v_max, double a_max, double j_max) noexcept {
+  if (!(D > 0)) return 0.0;
+  const LineProfile p = plan_line(D, w0, v_max, a_max, j_max);
+  return p.valid ? p.duration() : kInf;
+}
+}  // namespace
+
+void line_profile(double tau, double D, double w0, double v_max, double a_max, double j_max,
+                  double& s, double& sd) noexcept {
+  s = 0;
+  sd = 0;
+  if (!(D > 0)) return;
+  const LineProfile p = plan_line(D, w0, v_max, a_max, j_max);
+  if (!p.valid || !(tau < p.duration())) {
+    s = D;
+    return;
+  }
+  if (!(p.tau_j > 0)) {  // no jerk limit: the base itself
+    const double h = 1e-6;
+    s = p.base(tau);
+    sd = tau <= 0 ? p.w0 : (p.base(tau + h) - p.base(tau - h)) / (2 * h);
+    return;
+  }
+  tau = std::max(tau, 0.0);
+  // the average of the base over [tau − tau_j, tau]: Simpson's rule between its breakpoints is
+  // exact (the base is piecewise quadratic)
+  const double lo = tau - p.tau_j;
+  const double cuts[4] = {0.0, p.t1, p.t1 + p.t2, p.base_end()};
+  double a = lo, sum = 0;
+  for (int i = 0; i <= 4; ++i) {
+    const double b = i < 4 ? std::clamp(cuts[i], lo, tau) : tau;
+    if (b > a) {
+      sum += (b - a) / 6.0 * (p.base(a) + 4.0 * p.base(0.5 * (a + b)) + p.base(b));
+      a = b;
+    }
+  }
+  s = std::clamp(sum / p.tau_j, 0.0, D);
+  sd = std::max(0.0, (p.base(tau) - p.base(lo)) / p.tau_j);
+}
+
 ThesisStrike thesis_strike(const Eigen::Vector3d& p_tool, const Eigen::Vector3d& v_tool,
                            const Eigen::Vector3d& g, const Eigen::Vector3d& v_cnvr, double v_arm,
-                           double a_arm) noexcept {
+                           double a_arm, double j_arm, double join_m) noexcept {
   ThesisStrike st;
   const double vc = v_cnvr.norm();
   if (!p_tool.allFinite() || !v_tool.allFinite() || !g.allFinite() || !v_cnvr.allFinite() ||
-      !(a_arm > 0) || !(v_arm > vc))
+      !(a_arm > 0) || !(v_arm > vc) || !std::isfinite(join_m) || join_m < 0)
     return st;
-  // the straight line from the tool to P(T) = g + v T: its speed component along the line at
-  // the start, speed-up to v_arm, cruise, braking to rest (1-D time-optimal); the part covers
-  // v T meanwhile. g(T) = line_time(T) − T ≥ 0 at T = 0 and < 0 for large T (its slope is
-  // ≤ |v|/v_arm − 1 < 0 once cruising): the smallest root by bisection
+  const Eigen::Vector3d ahead = vc > 0 ? Eigen::Vector3d(v_cnvr / vc * join_m) : Eigen::Vector3d::Zero();
+  // the straight line from the tool to P(T) = g + v T + join: its speed component along the
+  // line at the start, speed-up to v_arm, cruise, braking to rest (line_profile); the part
+  // covers v T meanwhile. g(T) = line_time(T) − T ≥ 0 at T = 0 and < 0 for large T (its slope
+  // is ≤ |v|/v_arm − 1 < 0 once cruising): the smallest root by bisection
   const auto line_time = [&](double T) noexcept {
-    const Eigen::Vector3d d = g + v_cnvr * T - p_tool;
+    const Eigen::Vector3d d = g + ahead + v_cnvr * T - p_tool;
     const double D = d.norm();
     if (D < 1e-12) return 0.0;
-    const double w0 = std::max(0.0, v_tool.dot(d) / D);
-    return axis_time(0.0, w0, D, 0.0, v_arm, a_arm);
+    return line_duration(D, std::max(0.0, v_tool.dot(d) / D), v_arm, a_arm, j_arm);
   };
   double lo = 0, hi = 10.0;  // [s]: far longer than any move over a 1 m belt
   if (!(line_time(hi) - hi < 0)) return st;
@@ -207,8 +300,10 @@ ThesisStrike thesis_strike(const Eigen::Vector3d& p_tool, const Eigen::Vector3d&
   }
   st.feasible = true;
   st.move_time_s = hi;
-  st.point = g + v_cnvr * hi;
-  st.compensation_m = vc * hi;
+  st.point = g + ahead + v_cnvr * hi;
+  st.compensation_m = vc * hi + (vc > 0 ? join_m : 0.0);
+  const Eigen::Vector3d d = st.point - p_tool;
+  st.start_speed_mps = d.norm() > 1e-12 ? std::clamp(v_tool.dot(d) / d.norm(), 0.0, v_arm) : 0.0;
   return st;
 }
 
@@ -219,7 +314,8 @@ void ThesisInterceptor::start(const Pose& T_part_tool) noexcept {
   T_part_tool_ = T_part_tool;
   phase_ = InterceptPhase::kFollow;
   strike_ = ThesisStrike{};
-  s_strike_ = t_strike_ = 0;
+  s_strike_ = t_strike_ = t_join_ = join_time_ = line_length_ = t_brake_ = 0;
+  closing_ = false;
   retreat_set_ = false;
   why_ = "";
 }
@@ -261,42 +357,75 @@ InterceptStatus ThesisInterceptor::update(const PartEstimate& part, const ToolSt
       out.time_to_go_s = 0;
       return InterceptStatus::kTracking;
     }
-    // past the threshold: the one prediction
-    strike_ = thesis_strike(p_tool, tool.v, g, now.v, params_.v_arm_mps, params_.a_arm_mps2);
+    // past the threshold: the one prediction; the arm will stand at the strike point when the
+    // part's grasp is the speed-up distance short of it
+    const double v_along = belt_.direction.dot(now.v);
+    const double join = speed_up_distance(v_along, params_.a_arm_mps2, params_.j_arm_mps3);
+    strike_ = thesis_strike(p_tool, tool.v, g, now.v, params_.v_arm_mps, params_.a_arm_mps2,
+                            params_.j_arm_mps3, join);
     s_strike_ = s;
     t_strike_ = t;
     q_strike_ = Eigen::Quaterniond(G.linear());
-    if (!strike_.feasible || belt_.direction.dot(now.v) <= 0)
+    if (!strike_.feasible || v_along <= 0)
       return retreat(tool, out, InterceptStatus::kAborted, "no strike: velocity ratio <= 1");
     if (s + strike_.compensation_m > belt_.s_exit - params_.exit_margin_m)
       return retreat(tool, out, InterceptStatus::kAborted,
                      "the strike point lies past the exit margin");
+    line_p0_ = p_tool;
+    line_length_ = (strike_.point - p_tool).norm();
+    line_dir_ = line_length_ > 1e-12 ? Eigen::Vector3d((strike_.point - p_tool) / line_length_)
+                                     : Eigen::Vector3d::Zero();
+    {
+      const LineProfile lp = plan_line(line_length_, strike_.start_speed_mps, params_.v_arm_mps,
+                                       params_.a_arm_mps2, params_.j_arm_mps3);
+      t_brake_ = lp.valid ? lp.t1 + lp.t2 : 0.0;  // the base profile's braking begins
+    }
     phase_ = InterceptPhase::kStrike;
   }
 
-  // kStrike / kClose: to the predicted point, at rest
-  out.pose = Pose::Identity();
-  out.pose.linear() = q_strike_.normalized().toRotationMatrix();
-  out.pose.translation() = strike_.point;
-  out.phase = phase_;
-  const double ahead = belt_.direction.dot(strike_.point - g);  // part's grasp still to come [m]
-  out.time_to_go_s = std::max(0.0, ahead / std::max(1e-9, belt_.direction.dot(now.v)));
-  if (phase_ == InterceptPhase::kClose) {
-    out.close_gripper = true;
-    return InterceptStatus::kGrasping;
-  }
-  const bool arrived = (p_tool - strike_.point).norm() < params_.arrive_tol_m;
-  if (arrived && (g - p_tool).norm() < params_.capture_tol_m &&
-      belt_.direction.dot(p_tool - g) < params_.close_lead_m) {
-    phase_ = InterceptPhase::kClose;
+  if (phase_ == InterceptPhase::kStrike) {
+    // along the straight line to the predicted point as the prediction timed it, then at rest
+    // there
+    // (the braking itself with the point at rest: the follower plans a stop there, where a
+    // point that slows down is joined late, past it, and then from behind)
+    double sl = line_length_, sdl = 0;
+    if (t - t_strike_ < t_brake_)
+      line_profile(t - t_strike_, line_length_, strike_.start_speed_mps, params_.v_arm_mps,
+                   params_.a_arm_mps2, params_.j_arm_mps3, sl, sdl);
+    out.pose = Pose::Identity();
+    out.pose.linear() = q_strike_.normalized().toRotationMatrix();
+    out.pose.translation() = line_p0_ + line_dir_ * sl;
+    set_linear_velocity(out, line_dir_ * sdl);
     out.phase = phase_;
-    out.close_gripper = true;
-    return InterceptStatus::kGrasping;
+    const double ahead = belt_.direction.dot(strike_.point - g);  // part's grasp still to come
+    out.time_to_go_s = std::max(0.0, ahead / std::max(1e-9, belt_.direction.dot(now.v)));
+    // at the strike point with the part the speed-up distance short of the tool: move with it
+    const double short_of_tool = belt_.direction.dot(p_tool - g);
+    const Eigen::Vector3d across = (p_tool - g) - short_of_tool * belt_.direction;
+    const double v_rel = std::max(0.0, belt_.direction.dot(now.v - tool.v));
+    const double join = speed_up_distance(v_rel, params_.a_arm_mps2, params_.j_arm_mps3);
+    const bool arrived = (p_tool - strike_.point).norm() < params_.arrive_tol_m;
+    if (!(arrived && short_of_tool <= join && short_of_tool > -params_.capture_tol_m &&
+          across.norm() < params_.capture_tol_m)) {
+      // the part passed the strike point: missed (the thesis arm has no second prediction)
+      if (-ahead > params_.capture_tol_m)
+        return retreat(tool, out, InterceptStatus::kAborted, "the part passed the strike point");
+      return InterceptStatus::kTracking;
+    }
+    phase_ = InterceptPhase::kClose;
+    t_join_ = t;
+    join_time_ = v_rel > 0 ? 2.0 * join / v_rel : 0.0;  // the speed-up's duration
   }
-  // the part passed the strike point: missed (the thesis arm has no second prediction)
-  if (-ahead > params_.capture_tol_m)
-    return retreat(tool, out, InterceptStatus::kAborted, "the part passed the strike point");
-  return InterceptStatus::kTracking;
+
+  // kClose: with the part (its grasp pose and velocity); the fingers close once over it
+  out.pose = G;
+  set_linear_velocity(out, now.v);
+  out.phase = phase_;
+  out.time_to_go_s = 0;
+  if (!closing_ && ((g - p_tool).norm() < params_.close_tol_m || t - t_join_ >= join_time_))
+    closing_ = true;
+  out.close_gripper = closing_;
+  return closing_ ? InterceptStatus::kGrasping : InterceptStatus::kTracking;
 }
 
 RendezvousPlanner::RendezvousPlanner(const RendezvousParams& params, const BeltFrame& belt) noexcept

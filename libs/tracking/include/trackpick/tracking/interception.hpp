@@ -131,32 +131,51 @@ struct ThesisParams {
   double v_arm_mps = 0.5;          ///< arm speed of the fast move (§4.1 table: ~50 cm/s)
   double a_arm_mps2 = 1.0;         ///< arm acceleration of the fast move [m/s²]; assumed (the
                                    ///< OTG's tool acceleration)
+  double j_arm_mps3 = 10.0;        ///< arm jerk [m/s³] for the speed-up under the part; assumed
+                                   ///< (the OTG's tool jerk)
   double hover_height_m = 0.10;    ///< follow height above the grasp pose [m]; assumed
   double arrive_tol_m = 0.01;      ///< the tool is at the strike point within this [m]; assumed
   double capture_tol_m = 0.012;    ///< the part's grasp point this close to the tool can be
                                    ///< closed on [m] (farther past it: missed); assumed
-  double close_lead_m = 0.003;     ///< close once the part's grasp is at most this short of the
-                                   ///< tool along the belt [m]; assumed
+  double close_tol_m = 0.003;      ///< the fingers close once the tool is over the grasp within
+                                   ///< this [m] (or the speed-up time has passed); assumed
   double exit_margin_m = 0.05;     ///< never strike past s_exit − margin [m]; assumed
   double retreat_height_m = 0.15;  ///< retreat height above the belt [m]; assumed
 };
 
+/// The distance a part at speed v gains on a tool that takes up v from rest with acceleration
+/// a and jerk j (v·t/2, t = v/a + a/j, or 2√(v/j) when a is not reached) [m]: the tool at rest
+/// starts moving with the part when the part is this far short of it, and is over it, at its
+/// speed, without a catch-up. 0 for v ≤ 0. Real-time safe.
+double speed_up_distance(double v, double a, double j) noexcept;
+
+/// Position s and speed ṡ at time tau along a straight 1-D move of length D that starts at
+/// speed w0 ≥ 0 without acceleration and ends at rest, within v_max, a_max and about j_max
+/// (speed-up, cruise, braking; the acceleration-limited profile averaged over a/j, which ramps
+/// the acceleration; a/j longer): the profile whose duration thesis_strike() predicts and the
+/// thesis strategy commands. j_max ≤ 0 or infinite: no jerk limit. Real-time safe.
+void line_profile(double tau, double D, double w0, double v_max, double a_max, double j_max,
+                  double& s, double& sd) noexcept;
+
 /// The thesis's predicted compensation (§7.2) for a fast move that starts at the tool state
-/// (p_tool, v_tool) and goes on a straight line, at most v_arm and a_arm, to rest at the
-/// predicted grasp: P = g + v_cnvr·T, where g is the part's grasp point now and T the move's
-/// duration (its fixed point: the part arrives as the arm does). For a tool following above
-/// the part at height h (v_tool = v_cnvr) and a_arm → ∞ it is h / √(r² − 1) with the ratio
-/// r = v_arm / v_cnvr (the straight line |h·(−z) + v_cnvr T| = v_arm T), finite acceleration
-/// adds the speed-up and braking; none exists for r ≤ 1. Real-time safe.
+/// (p_tool, v_tool) and goes on a straight line, at most v_arm, a_arm, j_arm (line_profile), to rest
+/// at the predicted grasp: P = g + v_cnvr·T + join·v̂, where g is the part's grasp point now, T
+/// the move's duration (its fixed point) and join the distance the part is still short of P when
+/// the arm stands there (speed_up_distance(): the arm then takes up the belt speed under it).
+/// For a tool following above the part at height h (v_tool = v_cnvr), join = 0 and
+/// a_arm → ∞ it is h / √(r² − 1) with the ratio r = v_arm / v_cnvr (the straight line
+/// |h·(−z) + v_cnvr T| = v_arm T), finite acceleration adds the speed-up and braking; none
+/// exists for r ≤ 1. Real-time safe.
 struct ThesisStrike {
   bool feasible = false;                            ///< false: r ≤ 1 or bad input
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< P [m], base
   double move_time_s = 0;                           ///< T [s]
-  double compensation_m = 0;                        ///< |v_cnvr|·T [m]: P ahead of g
+  double compensation_m = 0;                        ///< |v_cnvr|·T + join [m]: P ahead of g
+  double start_speed_mps = 0;                       ///< the tool's speed along the line at the start
 };
 ThesisStrike thesis_strike(const Eigen::Vector3d& p_tool, const Eigen::Vector3d& v_tool,
                            const Eigen::Vector3d& g, const Eigen::Vector3d& v_cnvr, double v_arm,
-                           double a_arm) noexcept;
+                           double a_arm, double j_arm = 0, double join_m = 0) noexcept;
 
 /// The ideal compensation h / √(r² − 1), r = v_arm / v_cnvr (infinite for r ≤ 1) [m].
 double thesis_compensation_ideal(double hover_height_m, double v_arm, double v_cnvr) noexcept;
@@ -164,12 +183,15 @@ double thesis_compensation_ideal(double hover_height_m, double v_arm, double v_c
 /// The thesis strategy (§7.2, Fig. 7.7): kFollow directly above the part's grasp (hover height,
 /// the part's velocity as target velocity) while the part's belt coordinate is below the
 /// threshold; at the first update past it, one prediction: the strike point
-/// thesis_strike(tool, grasp now, v, v_arm, a_arm), kept from then on (the arm gets one
-/// command, no further re-tracking); kStrike: the arm moves fast to it (target at rest); the
-/// gripper closes (kClose, `close_gripper`) once the tool is at the strike point and the part's
-/// grasp point has arrived (within close_lead short of the tool, within capture_tol of it). Aborts
-/// (retreat) when the strike point lies past the exit margin, the ratio is ≤ 1, or the part passed
-/// the strike point without the close (missed). The motion while the fingers close and the lift are
+/// thesis_strike(tool, grasp now, v, v_arm, a_arm, j_arm, speed_up_distance(v)), kept from then on (the
+/// arm gets one command, no further re-tracking); kStrike: the arm moves fast on the straight
+/// line to it (the target is the line_profile point the prediction assumed, so the move takes the
+/// predicted time; from the braking on the strike point itself, at rest). kClose once the tool is at the strike point and the
+/// part's grasp is the speed-up distance short of it: the target is the part's grasp with its
+/// velocity (the arm takes up the belt speed as the part comes under it: no catch-up above the
+/// belt speed), and the gripper closes (`close_gripper`, status kGrasping) once the tool is over
+/// the grasp within close_tol. Aborts (retreat) when the strike point lies past the exit margin,
+/// the ratio is ≤ 1, or the part passed the strike point without the close (missed). The lift is
 /// the caller's. RT-safe.
 class ThesisInterceptor {
  public:
@@ -199,6 +221,9 @@ class ThesisInterceptor {
   ThesisStrike strike_{};
   Eigen::Quaterniond q_strike_ = Eigen::Quaterniond::Identity();
   double s_strike_ = 0, t_strike_ = 0;
+  Eigen::Vector3d line_p0_ = Eigen::Vector3d::Zero(), line_dir_ = Eigen::Vector3d::Zero();
+  double line_length_ = 0, t_join_ = 0, join_time_ = 0, t_brake_ = 0;
+  bool closing_ = false;
   Eigen::Vector3d p_retreat_ = Eigen::Vector3d::Zero();
   Eigen::Quaterniond q_hold_ = Eigen::Quaterniond::Identity();
   bool retreat_set_ = false;
