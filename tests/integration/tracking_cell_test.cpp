@@ -24,13 +24,17 @@ std::filesystem::path out_dir(const std::string& name) {
 }
 
 // `min_placed`: parts that must be placed of `parts` (the success rate itself is measured by the
-// evaluation runs; here the safety properties hold for every part, placed or missed)
-void run_and_check(const std::string& strategy, double belt_speed, int parts, int min_placed) {
+// evaluation runs; here the safety properties hold for every part, placed or missed). A
+// `velocity_ratio` cap > 0 must hold for every part: the peak measured tool speed while tracking
+// within 2 % of cap x belt speed (the servo's following error at the cap: up to 1.3 % measured)
+RunSummary run_and_check(const std::string& strategy, double belt_speed, int parts, int min_placed,
+                         double velocity_ratio = 0, Scenario scenario = Scenario::eye_to_hand) {
   RunOptions o;
-  o.scenario = Scenario::eye_to_hand;
+  o.scenario = scenario;
   o.strategy = strategy;
   o.belt_speed_mps = belt_speed;
   o.parts = parts;
+  o.velocity_ratio = velocity_ratio;
   o.seed = trackpick::test::test_seed(1);
   o.out_dir = out_dir(strategy).string();
   o.report = false;
@@ -52,23 +56,41 @@ void run_and_check(const std::string& strategy, double belt_speed, int parts, in
     EXPECT_GT(p.peak_tool_speed_mps, 0.5 * belt_speed);
     EXPECT_LE(p.peak_tool_speed_mps, 0.5 * 1.05);  // the tool limit (table 4-1), 5 % measurement slack
   }
+  if (velocity_ratio > 0)
+    for (const auto& p : s.parts) {
+      SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.failure);
+      EXPECT_LE(p.peak_tool_speed_mps, 1.02 * velocity_ratio * belt_speed);
+    }
   EXPECT_GT(s.velocity_ratio, 0.0);
   std::ifstream in(art.summary_json);
   const auto j = nlohmann::json::parse(in);
-  EXPECT_EQ(j["scenario"], "eye-to-hand");
+  EXPECT_EQ(j["scenario"], scenario == Scenario::eye_to_hand ? "eye-to-hand" : "eye-in-hand");
   EXPECT_EQ(j["strategy"], strategy);
   EXPECT_DOUBLE_EQ(j["belt_speed_mps"].get<double>(), belt_speed);
   EXPECT_DOUBLE_EQ(j["velocity_ratio"].get<double>(), s.velocity_ratio);
   std::filesystem::remove_all(o.out_dir);
+  return s;
 }
 
 TEST(TrackingCell, RendezvousGraspsAPartFromTheMovingBeltAndPlacesItOnItsPlatform) {
   run_and_check("rendezvous", 0.10, 2, 1);
 }
 
-// the thesis strategy does not grasp at this speed yet (see the README figures): only the safety
-// properties are asserted
-TEST(TrackingCell, ThesisStrategyNeverCollidesNorStopsOnTheMovingBelt) { run_and_check("thesis", 0.10, 1, 0); }
+// the thesis strategy at the thesis's working ratio: the cap holds as for the rendezvous (the
+// close used to start with the arm at rest and catch the part up at the cap while the fingers
+// closed: 1.44-1.56 measured on seed 1's first parts)
+TEST(TrackingCell, ThesisStrategyGraspsFromTheMovingBeltWithinTheVelocityRatioCap) {
+  run_and_check("thesis", 0.10, 2, 2, 1.4);
+}
+
+// eye in hand: the strike after the webcam updates (Fig. 7.8), the same cap
+TEST(TrackingCell, ThesisStrategyEyeInHandStrikesAfterTheWebcamUpdatesWithinTheCap) {
+  const RunSummary s = run_and_check("thesis", 0.05, 2, 2, 1.4, Scenario::eye_in_hand);
+  for (const auto& p : s.parts)
+    if (p.outcome == PartOutcome::placed_correct) {
+      EXPECT_GE(p.webcam_updates, 3);
+    }
+}
 
 TEST(TrackingCell, BadTrackingOptionsAreRefusedWithAClearMessage) {
   RunOptions o;
@@ -93,7 +115,7 @@ TEST(TrackingCell, BadTrackingOptionsAreRefusedWithAClearMessage) {
   o.belt_speed_mps = 0.1;
   EXPECT_NO_THROW(validate_run_options(o));
   o.scenario = Scenario::eye_in_hand;
-  EXPECT_THROW(validate_run_options(o), Error);  // --strategy thesis: eye to hand only
+  EXPECT_NO_THROW(validate_run_options(o));  // the thesis strategy in both modes
   o.strategy = "rendezvous";
   EXPECT_NO_THROW(validate_run_options(o));
   std::filesystem::remove_all(o.out_dir);

@@ -12,6 +12,7 @@
 #include <deque>
 #include <array>
 #include <filesystem>
+#include <limits>
 #include <optional>
 
 #include "trackpick/cell/grasp_check.hpp"
@@ -452,6 +453,54 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   }
   tracking::RendezvousPlanner planner(rp, belt);
   bool planner_on = false;
+  // the thesis strategy (§7.2, Fig. 7.8): after the webcam updates (the part's y decides when they
+  // end) one prediction and the fast move to hold it, as eye to hand; then the close moving with
+  // the part and the lift straight up (the eye-to-hand cell's)
+  const bool thesis_mode = config_.strategy == InterceptStrategy::thesis;
+  tracking::ThesisParams tp = config_.thesis;
+  tp.strike_s_m = -std::numeric_limits<double>::infinity();  // the strike at the last update
+  tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
+  tp.a_arm_mps2 = tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
+  tp.j_arm_mps3 = tool_limits.j_max;
+  tp.exit_margin_m = rp.exit_margin_m;
+  tp.retreat_height_m = rp.retreat_height_m;
+  tracking::ThesisInterceptor thesis(tp, belt);
+  enum class ThesisStage { off, strike, close, lift } th_stage = ThesisStage::off;
+  double th_t_closed = 0;
+  Pose th_T_lift = Pose::Identity();
+  auto thesis_step = [&](const tracking::PartEstimate& e, const tracking::ToolState& tl, double tn,
+                         tracking::MotionTarget& target) {
+    if (th_stage == ThesisStage::strike) {
+      const tracking::InterceptStatus st = thesis.update(e, tl, tn, target);
+      if (st == tracking::InterceptStatus::kGrasping) {
+        th_stage = ThesisStage::close;
+        th_t_closed = tn;
+      }
+      if (st == tracking::InterceptStatus::kAborted || st == tracking::InterceptStatus::kBadInput)
+        if (io.failure.empty()) io.failure = std::string("missed: ") + (*thesis.abort_reason() ? thesis.abort_reason() : "aborted");
+      if (config_.base.verbose && st != tracking::InterceptStatus::kAborted && thesis.strike_made_t() == tn)
+        spdlog::info("  {:.2f} s strike at part s {:.3f}: compensation {:.3f} m, move {:.2f} s, v_arm {:.3f} m/s", tn - t_start,
+                     thesis.strike_made_s(), thesis.strike().compensation_m, thesis.strike().move_time_s, tp.v_arm_mps);
+      return st;
+    }
+    if (th_stage == ThesisStage::close) {  // with the part while the fingers close
+      const tracking::InterceptStatus st = thesis.update(e, tl, tn, target);
+      if (st != tracking::InterceptStatus::kGrasping) return st;
+      if (tn - th_t_closed >= config_.close_time_s) {
+        th_stage = ThesisStage::lift;
+        th_T_lift = tl.T_base_tool;
+        th_T_lift.translation().z() += config_.lift_height_m;
+      }
+      return tracking::InterceptStatus::kGrasping;
+    }
+    target.pose = th_T_lift;
+    target.velocity.setZero();
+    target.close_gripper = true;
+    target.phase = tracking::InterceptPhase::kLift;
+    return (tl.T_base_tool.translation() - th_T_lift.translation()).norm() < 0.01 && tl.v.norm() < 0.02
+               ? tracking::InterceptStatus::kDone
+               : tracking::InterceptStatus::kLifting;
+  };
   tracking::EyeInHandPolicy policy(eih_.policy);
   std::vector<double> yaw_corrections;
   Eigen::Matrix3d R_c = Eigen::Matrix3d::Identity();
@@ -616,7 +665,12 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         // the grasp as the planner meets it: T_part_tool re-oriented by R_c about the tool point
         Pose T_pt = T_part_tool;
         T_pt.linear() = R_part.transpose() * R_c * R_part * T_part_tool.linear();
-        planner.start(T_pt, t);
+        if (thesis_mode) {
+          thesis.start(T_pt);
+          th_stage = ThesisStage::strike;
+        } else {
+          planner.start(T_pt, t);
+        }
         planner_on = true;
         if (config_.base.verbose) {
           const Eigen::Vector3d d = tool.T_base_tool.translation() - T_cmd.translation();
@@ -626,6 +680,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         (void)cam.deactivate();
         if (!ready) {
           planner.abort();
+          th_stage = ThesisStage::off;
           io.failure = fmt::format("missed: {} of {} webcam updates when the window ran out", policy.updates(),
                                    eih_.policy.min_updates);
         }
@@ -639,7 +694,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         target.phase = tracking::InterceptPhase::kApproach;
       }
     }
-    if (planner_on) status = planner.update(est, tool, t, target);
+    if (planner_on) status = th_stage != ThesisStage::off ? thesis_step(est, tool, t, target) : planner.update(est, tool, t, target);
 
     if (target.close_gripper && !closed) {
       closed = true;

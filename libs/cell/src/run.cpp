@@ -28,10 +28,6 @@ namespace trackpick::cell {
 namespace fs = std::filesystem;
 
 void validate_run_options(const RunOptions& o) {
-  if (o.scenario == Scenario::eye_in_hand && parse_strategy(o.strategy) != InterceptStrategy::rendezvous)
-    throw Error(fmt::format("--strategy {} with --scenario eye-in-hand: the eye-in-hand cell descends by the rendezvous "
-                            "planner after its webcam updates (the thesis strategy is eye-to-hand only)",
-                            o.strategy));
   (void)parse_strategy(o.strategy);
   if (!std::isfinite(o.belt_speed_mps) || o.belt_speed_mps < 0 || o.belt_speed_mps > 0.5)
     throw Error(fmt::format("--belt-speed {} out of range: (0, 0.5] m/s (the conveyor's limit), 0 = the cell file's", o.belt_speed_mps));

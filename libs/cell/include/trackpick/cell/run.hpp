@@ -50,7 +50,7 @@ struct RunArtifacts {
 };
 
 /// Refuse bad options before anything is built (unknown scenario handled by parse_scenario;
-/// the thesis strategy in eye in hand, parts out of 1..10000, an unknown strategy, a belt speed out of
+/// parts out of 1..10000, an unknown strategy, a belt speed out of
 /// range, a bad fault spec, an output path that is a file or cannot be created or written).
 /// @throws Error naming the problem.
 void validate_run_options(const RunOptions& options);
