@@ -116,6 +116,54 @@ TEST(CellTools, AStraightLineThatCrossesAJointLimitIsFoundBeforeItRuns) {
   EXPECT_NE(bad.why.find("not a number"), std::string::npos) << bad.why;
 }
 
+// The IK choices the tracking cells share: every tool-down solution reaches the pose with joint 7
+// in the turn nearest the start, the move time is the slowest joint's, and the choice takes the
+// quickest clear candidate over any better-scored unclear one, else the best-scored.
+TEST(CellTools, ToolDownSolutionsAndTheQuickestChoice) {
+  const robot::RobotModel model = robot::load_robot(robot::default_robot_path());
+  control::ArmKinematics kin(model);
+  control::JointVector q_from;
+  q_from << 0.2, 20 * kDeg, 0.0, 90 * kDeg, 0.0, 60 * kDeg, 0.3;
+  control::JointVector q_pose = q_from;
+  q_pose[0] = -0.4;
+  q_pose[3] = 70 * kDeg;
+  const Pose T = kin.tool_at(q_pose);
+  const ToolDownSolutions sols = tool_down_solutions(kin, model, T, q_from);
+  ASSERT_GE(sols.count, 2);
+  int last_seed = -2;
+  for (const SeededIk& s : sols) {
+    const Pose T_s = kin.tool_at(s.q);
+    EXPECT_LT((T_s.translation() - T.translation()).norm(), 1e-4) << "seed " << s.seed;
+    EXPECT_LT(Eigen::AngleAxisd(T_s.linear() * T.linear().transpose()).angle(), 1e-3) << "seed " << s.seed;
+    EXPECT_LE(std::abs(s.q[6] - q_from[6]), M_PI + 1e-9) << "seed " << s.seed;  // the 7th joint's span is over a turn
+    EXPECT_GT(s.seed, last_seed);
+    last_seed = s.seed;
+  }
+  const control::JointMotionLimits jl = control::JointMotionLimits::from_model(model);
+  EXPECT_DOUBLE_EQ(joint_move_time(jl, q_from, q_from), 0.0);
+  control::JointVector q_far = q_from;
+  q_far[0] += 1.0;
+  const double t1 = joint_move_time(jl, q_from, q_far);
+  q_far[1] += 0.1;  // a shorter move of another joint does not add to it
+  EXPECT_GT(t1, 0.0);
+  EXPECT_LE(joint_move_time(jl, q_from, q_far), t1 + 1e-12);
+
+  QuickestChoice<int> c;
+  EXPECT_FALSE(c.found());
+  c.offer(1, 2.0, false, 0.5);
+  c.offer(2, 3.0, true, -1.0);
+  c.offer(3, 1.0, false, 0.9);
+  c.offer(4, 2.5, true, -2.0);
+  c.offer(5, 2.5, true, 0.0);  // a tie on time keeps the first
+  ASSERT_TRUE(c.found());
+  EXPECT_EQ(c.chosen(), 4);
+  QuickestChoice<int> f;
+  f.offer(1, 2.0, false, 0.5);
+  f.offer(2, 1.0, false, 0.7);
+  f.offer(3, 0.5, false, 0.7);
+  EXPECT_EQ(f.chosen(), 2);
+}
+
 TEST(CellTools, TeachScriptErrorsNameTheLineAndTheField) {
   auto err = [](const std::string& text) { return error_of([&] { parse_teach_script(text, "script.yaml"); }); };
   EXPECT_NE(err("steps:\n  - {wait_s: 0.5}\n  - {push: [1, 2], for_s: 0.5}\n").find("script.yaml: line 3: steps[1].push: expected 3"),

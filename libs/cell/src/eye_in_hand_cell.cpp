@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "trackpick/cell/grasp_check.hpp"
+#include "trackpick/cell/motion_tools.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
@@ -25,28 +26,13 @@ namespace trackpick::cell {
 
 namespace {
 
-constexpr double kGripperTimeout = 4.0;  // as the static sequence (pick_place.cpp)
-constexpr double kRetreatTimeout = 3.0;  // retreat straight up: well under a second (assumed)
 constexpr std::size_t kMaxPartPoints = 400;  // mesh vertices projected for the ROI
 constexpr int kMaxFramesWritten = 300;       // diagnostics
 // joint 6: its ±100° caps the tool-down height over the belt (data/cell.yaml), the joint the
 // tracking skill's catch-up drives into its limit when the follow pose is high
 constexpr int kTiltJoint = 5;
-constexpr double kDeg = M_PI / 180.0;
 constexpr double kTailMargin = 0.02;  // the part's upstream end this far past the beam [m]; assumed
 constexpr double kBeltStartup = 0.2;  // the belt up to speed after its restart [s]; assumed
-
-control::TrackTargetMsg track_msg(const tracking::MotionTarget& m, double t) {
-  control::TrackTargetMsg msg;
-  msg.stamp_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
-  const Eigen::Vector3d r = rotation_vector(m.pose.linear());
-  for (int i = 0; i < 3; ++i) {
-    msg.position[i] = m.pose.translation()[i];
-    msg.rotvec[i] = r[i];
-    msg.velocity[i] = m.velocity[i];
-  }
-  return msg;
-}
 
 Pose part_pose(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
   Pose T = Pose::Identity();
@@ -165,11 +151,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     view_share = 1.0;
   };
 
-  tracking::RendezvousParams rp = config_.rendezvous;
-  rp.hover_height_m = config_.hover_height_m;
-  rp.lift_height_m = config_.lift_height_m;
-  rp.close_time_s = config_.close_time_s;
-  rp.min_tool_height_m = config_.min_tool_height_m;
+  tracking::RendezvousParams rp = rendezvous_params();
   rp.bound_slack = eih_.bound_slack;
   rp.hover_pos_tol_m = eih_.descend_pos_tol_m;
   // the tool speed while tracking: the table 4-1 limit, capped at the velocity ratio × the belt
@@ -189,10 +171,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
 
   // 1. open to the grasp's opening (the belt still stands)
   {
-    control::GripperAction open(backend_.gripper(), kGripperTimeout);
-    if (!open.set_opening(g.opening_m, hal_mode(g.mode), g.force_n) ||
-        backend_.run_skill(open, kGripperTimeout) != control::SkillStatus::done) {
-      io.failure = std::string("gripper open: ") + (*open.error() ? open.error() : "did not finish");
+    std::string why;
+    if (!open_hand(g, why)) {
+      io.failure = "gripper open: " + why;
       return io;
     }
   }
@@ -245,11 +226,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     const double t_after = eih_.policy.min_updates * eih_.policy.min_interval_s + t_grasp;
     const control::JointMotionLimits jl = control::JointMotionLimits::from_model(backend_.model());
     const robot::RobotModel& model = backend_.model();
-    control::JointVector q_now;
-    {
-      const control::RobotState rs0 = core.state();
-      for (int i = 0; i < control::kDof; ++i) q_now[i] = rs0.q[i];
-    }
+    const control::JointVector q_now = measured_q(core.state());
     const double z_now = kin_.tool_at(q_now).translation().z();
     auto inside = [&](const control::JointVector& q, double margin) {
       for (int i = 0; i < control::kDof; ++i) {
@@ -299,56 +276,34 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       // the follow margin inside its limits, at the highest follow height that has one, else the
       // one with the most joint-6 margin; and the follow track along the belt from it
       const Pose T_g = part_pose(q_part, p_aim) * T_part_tool;
-      const Eigen::Vector3d p_g = T_g.translation();
-      const Eigen::Vector3d x_g = T_g.linear().col(0);
-      const double azimuth = std::atan2(p_g.y(), p_g.x()), tool_yaw = std::atan2(x_g.y(), x_g.x());
       const auto& j6 = model.joints[kTiltJoint];
-      const auto& j7 = model.joints[control::kDof - 1];
-      double best_margin = -1, fallback_h = -1, fallback_share = 1.0;
-      ViewPlan fallback;
+      struct Candidate {
+        ViewPlan plan;
+        double h = -1, share = 1.0;
+      };
+      QuickestChoice<Candidate> choice;
       for (double h = config_.hover_height_m; h >= eih_.min_follow_height_m - 1e-9; h -= 0.01) {
         follow_h = h;
         choose_view_share(T_g, p_aim);
         const Pose T = view_pose(T_g, p_aim);
-        double best_t = std::numeric_limits<double>::infinity();
-        for (int k = -1; k < 9; ++k) {
-          control::JointVector seed = q_now, q;
-          if (k >= 0) {
-            const double q2 = 5.0 + 15.0 * (k / 3), q4 = 60.0 + 27.5 * (k % 3);
-            seed << azimuth, q2 * kDeg, 0.0, q4 * kDeg, 0.0, std::clamp(180.0 - q2 - q4, 20.0, 95.0) * kDeg, azimuth - tool_yaw;
-          }
-          if (kin_.solve(T, seed, q) != control::IkOutcome::ok) continue;
-          // joint 7 wound into the turn closest to where it is
-          while (q[6] - q_now[6] > M_PI && q[6] - 2 * M_PI >= j7.lower) q[6] -= 2 * M_PI;
-          while (q_now[6] - q[6] > M_PI && q[6] + 2 * M_PI <= j7.upper) q[6] += 2 * M_PI;
+        for (const SeededIk& sol : tool_down_solutions(kin_, model, T, q_now)) {
+          const control::JointVector& q = sol.q;
           if (!inside(q, 0.0) || !track_ok(q, p_aim)) continue;
           const double margin = std::min(j6.upper - q[kTiltJoint], q[kTiltJoint] - j6.lower);
-          double t_move = 0;
-          for (int i = 0; i < control::kDof; ++i)
-            t_move = std::max(t_move, tracking::rest_to_rest_time(std::abs(q[i] - q_now[i]), jl.v_max[i], jl.a_max[i]));
-          if (margin >= eih_.follow_joint_margin_rad && t_move < best_t) {
-            best_t = t_move;
-            vp.T = T;
-            vp.q = q;
-          }
-          if (margin > best_margin) {
-            best_margin = margin;
-            fallback_h = h;
-            fallback_share = view_share;
-            fallback.T = T;
-            fallback.q = q;
-          }
+          choice.offer({{T, q, vp.s_arrive}, h, view_share}, joint_move_time(jl, q_now, q),
+                       margin >= eih_.follow_joint_margin_rad, margin);
         }
-        if (std::isfinite(best_t)) return true;
+        if (choice.have_best) break;
       }
-      if (fallback_h < 0) {
+      if (!choice.found()) {
         why = "missed: no follow pose over the part keeps the joints inside their limits along the belt";
         return false;
       }
-      follow_h = fallback_h;
-      view_share = fallback_share;
-      vp.T = fallback.T;
-      vp.q = fallback.q;
+      // the quickest at the first height that has one (the heights go down), else the most joint-6 margin
+      follow_h = choice.chosen().h;
+      view_share = choice.chosen().share;
+      vp.T = choice.chosen().plan.T;
+      vp.q = choice.chosen().plan.q;
       return true;
     };
     auto give_up = [&](const std::string& reason) {
@@ -366,8 +321,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     {
       ViewPlan now;
       if (!plan_view(0.0, now)) return give_up(why), io;
-      for (int i = 0; i < control::kDof; ++i)
-        lead = std::max(lead, tracking::rest_to_rest_time(std::abs(now.q[i] - q_now[i]), jl.v_max[i], jl.a_max[i]));
+      lead = joint_move_time(jl, q_now, now.q);
       lead = std::max(lead, tracking::rest_to_rest_time((now.T.translation() - tool_state().T_base_tool.translation()).norm(),
                                                         config_.rendezvous.limits.v_max_mps, a_tool));
     }
@@ -661,13 +615,13 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
                        tool.T_base_tool.translation().z(), tool.v.norm(), s_part, s_exit, planner.last_bound_s());
         if (io.failure.empty()) io.failure = "missed: the rendezvous is not feasible inside the window";
       }
-      track.post_target(track_msg(target, t));
+      track.post_target(to_msg(target, t));
       if (t - t_retreat > kRetreatTimeout ||
           ((tool.T_base_tool.translation() - target.pose.translation()).norm() < 0.01 && tool.v.norm() < 0.02))
         break;
       continue;
     }
-    track.post_target(track_msg(target, t));
+    track.post_target(to_msg(target, t));
     if (config_.base.verbose && t - t_trace >= 0.1) {
       t_trace = t;
       const Eigen::Vector3d pt = tool.T_base_tool.translation(), pg = target.pose.translation();
@@ -690,16 +644,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
                  io.peak_tool_speed_mps, t_peak, phase_peak, track.peak_speed(), v_track);
   (void)cam.deactivate();
   poll_new_arrivals();
-  if (core.core_state() != control::CoreState::fault) {
-    core.request_stop();
-    for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
-  }
-  {
-    const control::RobotState st = core.state();
-    io.object_detected = !st.gripper_fault && st.gripper_object_detected;
-  }
-  if (io.lifted && !io.object_detected) io.failure = "the gripper closed on nothing";
-  if (!io.lifted && closed) (void)set_gripper(false, g);
+  end_intercept(io, closed, g);
   if (io.lifted && io.object_detected) {
     // for the grasp check: the part where it was grasped, the grasp commanded (revision, R_c,
     // aim-off) and the taught one there

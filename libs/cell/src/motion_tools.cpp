@@ -12,18 +12,12 @@
 #include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/robot/model.hpp"
+#include "trackpick/tracking/interception.hpp"
 
 namespace trackpick::cell {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
-
-control::JointVector measured_q(control::ControlCore& core) {
-  const control::RobotState s = core.state();
-  control::JointVector q;
-  for (int i = 0; i < control::kDof; ++i) q[i] = s.q[i];
-  return q;
-}
 
 Pose measured_tool(control::ControlCore& core) {
   const control::RobotState s = core.state();
@@ -62,6 +56,43 @@ MoveReport run(CellBackend& b, control::ActiveSkill& skill, double timeout_s) {
 
 }  // namespace
 
+control::JointVector measured_q(const control::RobotState& s) noexcept {
+  control::JointVector q;
+  for (int i = 0; i < control::kDof; ++i) q[i] = s.q[i];
+  return q;
+}
+
+ToolDownSolutions tool_down_solutions(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool,
+                                      const control::JointVector& q_from) {
+  ToolDownSolutions out;
+  const Eigen::Vector3d p = T_base_tool.translation(), x_tool = T_base_tool.linear().col(0);
+  const double azimuth = std::atan2(p.y(), p.x()), tool_yaw = std::atan2(x_tool.y(), x_tool.x());
+  const auto& j7 = model.joints[control::kDof - 1];
+  for (int k = -1; k < ToolDownSolutions::kMaxSeeds - 1; ++k) {
+    control::JointVector seed = q_from;
+    if (k >= 0) {
+      const double q2 = 5.0 + 15.0 * (k / 3), q4 = 60.0 + 27.5 * (k % 3);
+      seed << azimuth, q2 * kDeg, 0.0, q4 * kDeg, 0.0, std::clamp(180.0 - q2 - q4, 20.0, 95.0) * kDeg, azimuth - tool_yaw;
+    }
+    SeededIk& s = out.solutions[static_cast<std::size_t>(out.count)];
+    if (kin.solve(T_base_tool, seed, s.q) != control::IkOutcome::ok) continue;
+    // joint 7 wound into the turn closest to where it is
+    while (s.q[6] - q_from[6] > M_PI && s.q[6] - 2 * M_PI >= j7.lower) s.q[6] -= 2 * M_PI;
+    while (q_from[6] - s.q[6] > M_PI && s.q[6] + 2 * M_PI <= j7.upper) s.q[6] += 2 * M_PI;
+    s.seed = k;
+    ++out.count;
+  }
+  return out;
+}
+
+double joint_move_time(const control::JointMotionLimits& limits, const control::JointVector& from,
+                       const control::JointVector& to) noexcept {
+  double t = 0;
+  for (int i = 0; i < control::kDof; ++i)
+    t = std::max(t, tracking::rest_to_rest_time(std::abs(to[i] - from[i]), limits.v_max[i], limits.a_max[i]));
+  return t;
+}
+
 MoveReport move_joints(CellBackend& b, const control::JointVector& q_target, double speed, double timeout_s) {
   check_speed(speed);
   const robot::RobotModel& model = b.model();
@@ -75,7 +106,7 @@ MoveReport move_joints(CellBackend& b, const control::JointVector& q_target, dou
   control::JointMove mv(control::JointMotionLimits::from_model(model));
   if (!mv.set_target(q_target, speed)) throw Error(std::string("joint move: ") + mv.error());
   MoveReport r = run(b, mv, timeout_s);
-  const control::JointVector q = measured_q(b.core());
+  const control::JointVector q = measured_q(b.core().state());
   r.joint_error_rad = (q - q_target).cwiseAbs().maxCoeff();
   control::ArmKinematics kin(model);
   const Pose T_target = kin.tool_at(q_target), T = measured_tool(b.core());
@@ -149,7 +180,7 @@ MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, doubl
   if (!T_target.matrix().allFinite()) throw Error("target pose is not a number");
   const robot::RobotModel& model = b.model();
   control::ArmKinematics kin(model);
-  const control::JointVector q_now = measured_q(b.core());
+  const control::JointVector q_now = measured_q(b.core().state());
   control::JointVector q_goal;
   const Eigen::Vector3d p = T_target.translation();
   if (!solve_via_point(kin, model, T_target, q_now, q_goal, 0.0))
@@ -172,7 +203,7 @@ MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, doubl
   const Pose T = measured_tool(b.core());
   r.position_error_m = (T.translation() - p).norm();
   r.rotation_error_rad = Eigen::AngleAxisd(T.linear() * T_target.linear().transpose()).angle();
-  if (how == PoseMotion::joint_space) r.joint_error_rad = (measured_q(b.core()) - q_goal).cwiseAbs().maxCoeff();
+  if (how == PoseMotion::joint_space) r.joint_error_rad = (measured_q(b.core().state()) - q_goal).cwiseAbs().maxCoeff();
   return r;
 }
 

@@ -10,6 +10,7 @@
 #include <deque>
 #include <limits>
 
+#include "trackpick/cell/motion_tools.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
@@ -21,37 +22,16 @@ namespace trackpick::cell {
 
 namespace {
 
-constexpr double kGripperTimeout = 4.0;  // as the static sequence (pick_place.cpp)
 constexpr double kMotionTimeout = 15.0;
-constexpr double kRetreatTimeout = 3.0;  // retreat straight up: well under a second (assumed)
 // a part's own light-sensor edges: within its length along the belt (plus this) of its first
 constexpr double kEdgeMargin = 0.02;  // [m]; assumed: the beam's width and the encoder's delay
 constexpr double kUnknownPartLength = 0.15;  // [m] when not recognized: below the feeder's 0.28 m
                                               // entry clearance, above the parts' lengths (assumed)
 
-control::JointVector measured_q(const control::RobotState& s) {
-  control::JointVector q;
-  for (int i = 0; i < control::kDof; ++i) q[i] = s.q[i];
-  return q;
-}
-
 Pose translated(const Pose& T, const Eigen::Vector3d& d) {
   Pose out = T;
   out.translation() += d;
   return out;
-}
-
-// the tracking target as a TrackTarget message at cell time t
-control::TrackTargetMsg to_msg(const tracking::MotionTarget& m, double t) {
-  control::TrackTargetMsg msg;
-  msg.stamp_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
-  const Eigen::Vector3d r = rotation_vector(m.pose.linear());
-  for (int i = 0; i < 3; ++i) {
-    msg.position[i] = m.pose.translation()[i];
-    msg.rotvec[i] = r[i];
-    msg.velocity[i] = m.velocity[i];
-  }
-  return msg;
 }
 
 // The IK chain of a track: from the solution q at the hover pose over the grasp G0, the hover,
@@ -193,6 +173,52 @@ TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recogni
   if (!(config_.hover_height_m > 0) || !(config_.lift_height_m > 0))
     throw Error("tracking cell: hover and lift heights must be > 0 m");
   if (!(config_.step_s > 0) || config_.step_s > 0.05) throw Error("tracking cell: step_s must be in (0, 0.05] s");
+}
+
+control::TrackTargetMsg TrackingCell::to_msg(const tracking::MotionTarget& m, double t) {
+  control::TrackTargetMsg msg;
+  msg.stamp_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
+  const Eigen::Vector3d r = rotation_vector(m.pose.linear());
+  for (int i = 0; i < 3; ++i) {
+    msg.position[i] = m.pose.translation()[i];
+    msg.rotvec[i] = r[i];
+    msg.velocity[i] = m.velocity[i];
+  }
+  return msg;
+}
+
+bool TrackingCell::open_hand(const grasp::Grasp& g, std::string& why) {
+  control::GripperAction open(backend_.gripper(), kGripperTimeout);
+  if (open.set_opening(g.opening_m, hal_mode(g.mode), g.force_n) &&
+      backend_.run_skill(open, kGripperTimeout) == control::SkillStatus::done)
+    return true;
+  why = *open.error() ? open.error() : "did not finish";
+  return false;
+}
+
+void TrackingCell::end_intercept(InterceptOutcome& io, bool closed, const grasp::Grasp& g) {
+  auto& core = backend_.core();
+  // end the tracking skill with a controlled stop (the OTG's target was at rest for a lift or a
+  // retreat), then hand over
+  if (core.core_state() != control::CoreState::fault) {
+    core.request_stop();
+    for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
+  }
+  {
+    const control::RobotState st = core.state();
+    io.object_detected = !st.gripper_fault && st.gripper_object_detected;
+  }
+  if (io.lifted && !io.object_detected) io.failure = "the gripper closed on nothing";
+  if (!io.lifted && closed) (void)set_gripper(false, g);
+}
+
+tracking::RendezvousParams TrackingCell::rendezvous_params() const {
+  tracking::RendezvousParams rp = config_.rendezvous;
+  rp.hover_height_m = config_.hover_height_m;
+  rp.lift_height_m = config_.lift_height_m;
+  rp.close_time_s = config_.close_time_s;
+  rp.min_tool_height_m = config_.min_tool_height_m;
+  return rp;
 }
 
 tracking::ToolState TrackingCell::tool_state() {
@@ -381,10 +407,9 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   // 2. open to the grasp's opening before the track (its first move kicks the wrist), then go
   // above the part
   {
-    control::GripperAction open(backend_.gripper(), kGripperTimeout);
-    if (!open.set_opening(g.opening_m, hal_mode(g.mode), g.force_n) ||
-        backend_.run_skill(open, kGripperTimeout) != control::SkillStatus::done) {
-      io.failure = std::string("gripper open: ") + (*open.error() ? open.error() : "did not finish");
+    std::string why;
+    if (!open_hand(g, why)) {
+      io.failure = "gripper open: " + why;
       return io;
     }
     // a transfer in joint space to an IK solution of the hover pose (as the static cell's
@@ -410,55 +435,38 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     const double heights[3] = {config_.hover_height_m, 0.0, config_.lift_height_m};
     const double travel = std::max(0.0, s_exit - (belt.s_of(T_base_part.translation()) + lead_m));
     const control::JointMotionLimits jl = control::JointMotionLimits::from_model(backend_.model());
-    const Eigen::Vector3d p_h = T_hover.translation(), x_h = T_hover.linear().col(0);
-    const double azimuth = std::atan2(p_h.y(), p_h.x()), tool_yaw = std::atan2(x_h.y(), x_h.x());
-    TrackChain best, fallback, longest;
-    bool have_best = false, have_fallback = false;
-    double best_t = std::numeric_limits<double>::infinity(), fallback_score = -1e9;
-    for (int k = -1; k < 9; ++k) {
-      control::JointVector seed = q_now;
-      if (k >= 0) {
-        const double q2 = 5.0 + 15.0 * (k / 3), q4 = 60.0 + 27.5 * (k % 3);
-        seed << azimuth, q2 * M_PI / 180, 0.0, q4 * M_PI / 180, 0.0, std::clamp(180.0 - q2 - q4, 20.0, 95.0) * M_PI / 180,
-            azimuth - tool_yaw;
-      }
+    TrackChain longest;
+    QuickestChoice<TrackChain> choice;
+    for (const SeededIk& sol : tool_down_solutions(kin_, backend_.model(), T_hover, q_now)) {
       TrackChain c;
-      if (kin_.solve(T_hover, seed, c.q) != control::IkOutcome::ok) continue;
-      const auto& j7 = backend_.model().joints[control::kDof - 1];
-      while (c.q[6] - q_now[6] > M_PI && c.q[6] - 2 * M_PI >= j7.lower) c.q[6] -= 2 * M_PI;
-      while (q_now[6] - c.q[6] > M_PI && c.q[6] + 2 * M_PI <= j7.upper) c.q[6] += 2 * M_PI;
+      c.q = sol.q;
       walk_track(kin_, backend_.model(), G_meet, belt.direction, heights, travel, config_.reach_step_m, config_.track_span_m, c);
       if (c.reach_m < std::min(travel, config_.track_span_m) - 1e-9) {  // not along the whole track
         if (c.reach_m > longest.reach_m) longest = c;
         continue;
       }
-      for (int i = 0; i < control::kDof; ++i)
-        c.t_move = std::max(c.t_move, tracking::rest_to_rest_time(std::abs(c.q[i] - q_now[i]), jl.v_max[i], jl.a_max[i]));
+      c.t_move = joint_move_time(jl, q_now, c.q);
       const double share = c.joint_rate * v_track;  // of a joint's speed limit along the track
       if (config_.base.verbose)
         spdlog::info("  hover seed {}: reach {:.2f} m, limit clearance {:+.3f} rad, |q2| >= {:.3f} rad, joint speed share {:.2f}, move {:.2f} s",
-                     k, c.reach_m, c.limit_clearance, c.shoulder_clearance, share, c.t_move);
-      if (c.limit_clearance >= 0 && share <= config_.track_joint_speed_share) {
-        if (c.t_move < best_t) best_t = c.t_move, best = c, have_best = true;
-      } else {
-        const double score = std::min(c.limit_clearance, config_.track_joint_speed_share - share);
-        if (score > fallback_score) fallback_score = score, fallback = c, have_fallback = true;
-      }
+                     sol.seed, c.reach_m, c.limit_clearance, c.shoulder_clearance, share, c.t_move);
+      choice.offer(c, c.t_move, c.limit_clearance >= 0 && share <= config_.track_joint_speed_share,
+                   std::min(c.limit_clearance, config_.track_joint_speed_share - share));
     }
-    if (!have_best && !have_fallback && longest.reach_m >= 2 * config_.reach_step_m) {
+    if (!choice.found() && longest.reach_m >= 2 * config_.reach_step_m) {
       // none along the whole track: the one reaching farthest (the window ends there; the planner
       // refuses when the rendezvous does not fit in it)
-      fallback = longest;
-      have_fallback = true;
+      choice.fallback = longest;
+      choice.have_fallback = true;
     }
-    if (!have_best && !have_fallback) {
+    if (!choice.found()) {
       io.failure = "to the hover point: no IK solution whose track along the belt stays inside the joint limits";
       return io;
     }
-    const TrackChain& chosen = have_best ? best : fallback;
+    const TrackChain& chosen = choice.chosen();
     if (config_.base.verbose)
       spdlog::info("  hover {:.3f} m ahead: q2 {:+.3f}, q3 {:+.3f}, q6 {:+.3f} rad ({}), track reachable {:.2f} m", lead_m,
-                   chosen.q[1], chosen.q[2], chosen.q[5], have_best ? "clear" : "best available", chosen.reach_m);
+                   chosen.q[1], chosen.q[2], chosen.q[5], choice.have_best ? "clear" : "best available", chosen.reach_m);
     s_exit = std::min(s_exit, belt.s_of(T_base_part.translation()) + lead_m + chosen.reach_m);
     belt.s_exit = s_exit;
     control::JointMove mv(jl);
@@ -499,11 +507,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     io.failure = "the core refused the tracking skill";
     return io;
   }
-  tracking::RendezvousParams rp = config_.rendezvous;
-  rp.hover_height_m = config_.hover_height_m;
-  rp.lift_height_m = config_.lift_height_m;
-  rp.close_time_s = config_.close_time_s;
-  rp.min_tool_height_m = config_.min_tool_height_m;
+  tracking::RendezvousParams rp = rendezvous_params();
   rp.limits.v_max_mps = v_track;
   tracking::RendezvousPlanner planner(rp, belt);
   planner.start(T_part_tool, t_start);
@@ -671,18 +675,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   }
   io.duration_s = backend_.time_s() - t_start;
   (void)cam.deactivate();
-  // end the tracking skill with a controlled stop (the OTG's target was at rest for a lift or a
-  // retreat), then hand over
-  if (core.core_state() != control::CoreState::fault) {
-    core.request_stop();
-    for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
-  }
-  {
-    const control::RobotState st = core.state();
-    io.object_detected = !st.gripper_fault && st.gripper_object_detected;
-  }
-  if (io.lifted && !io.object_detected) io.failure = "the gripper closed on nothing";
-  if (!io.lifted && closed) (void)set_gripper(false, g);
+  end_intercept(io, closed, g);
   return io;
 }
 
@@ -708,12 +701,9 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       core.reset();
       backend_.advance(0.05);
     }
-    if (core.core_state() == control::CoreState::idle) {
-      control::GripperAction open(backend_.gripper(), kGripperTimeout);
-      if (!open.set_opening(g.opening_m, hal_mode(g.mode), g.force_n) ||
-          backend_.run_skill(open, kGripperTimeout) != control::SkillStatus::done)
-        spdlog::warn("opening the hand after the stop failed: {}", *open.error() ? open.error() : "did not finish");
-    }
+    std::string why;
+    if (core.core_state() == control::CoreState::idle && !open_hand(g, why))
+      spdlog::warn("opening the hand after the stop failed: {}", why);
     statics_.recover_from_safety_stop(sum);
   };
   {

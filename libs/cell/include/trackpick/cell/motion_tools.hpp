@@ -1,7 +1,10 @@
 #pragma once
 /// @file One-off motions on a cell backend for the tools (`trackpick move`): a joint move to a
-/// configuration or a move to a tool pose, with the figures of the motion. Not real-time
+/// configuration or a move to a tool pose, with the figures of the motion; and the IK choices
+/// the cells share (the tool-down seeds, the quickest solution to reach). Not real-time
 /// (application thread); the motion itself runs on the backend's control core.
+#include <array>
+#include <limits>
 #include <string>
 
 #include "trackpick/cell/backend.hpp"
@@ -55,5 +58,58 @@ MoveReport move_joints(CellBackend& backend, const control::JointVector& q_targe
 /// solution inside the joint limits and, for `PoseMotion::line`, IK along the whole line from
 /// the current pose. @throws Error "unreachable ..." naming what failed.
 MoveReport move_pose(CellBackend& backend, const Pose& T_base_tool, PoseMotion how, double speed, double timeout_s = 30);
+
+/// Joint angles of a robot state [rad].
+control::JointVector measured_q(const control::RobotState& s) noexcept;
+
+/// One IK solution of a tool pose and the seed it came from (-1: the start configuration,
+/// 0..8: the tool-down postures of tool_down_solutions()).
+struct SeededIk {
+  control::JointVector q = control::JointVector::Zero();  ///< [rad]
+  int seed = -1;
+};
+
+/// The IK solutions tool_down_solutions() found, in the order of their seeds.
+struct ToolDownSolutions {
+  static constexpr int kMaxSeeds = 10;
+  std::array<SeededIk, kMaxSeeds> solutions{};
+  int count = 0;
+  const SeededIk* begin() const noexcept { return solutions.data(); }
+  const SeededIk* end() const noexcept { return solutions.data() + count; }
+};
+
+/// Every converged IK solution of the tool-down pose `T_base_tool`, solved from `q_from` and from 9
+/// tool-down postures (joint 2 at 5/20/35 deg, joint 4 at 60/87.5/115 deg, joint 6 = 180 deg less
+/// both, clamped to [20, 95] deg; joint 1 at the pose's azimuth, joint 7 against the tool's yaw).
+/// Joint 7 of each is wound by whole turns into the turn closest to `q_from[6]` inside its limits.
+/// The limits of the other joints are not checked (each caller has its own margins); unlike
+/// solve_via_point() every solution is kept, not only the closest.
+ToolDownSolutions tool_down_solutions(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool,
+                                      const control::JointVector& q_from);
+
+/// Rest-to-rest time of a joint move from `from` to `to` [s]: the slowest joint's at its velocity
+/// and acceleration limits (jerk neglected).
+double joint_move_time(const control::JointMotionLimits& limits, const control::JointVector& from,
+                       const control::JointVector& to) noexcept;
+
+/// Choice among candidate targets: the quickest to reach of the clear ones (strictly the least
+/// move time; the first on a tie), else the highest-scored of the others (the first on a tie).
+template <class Candidate>
+struct QuickestChoice {
+  Candidate best{}, fallback{};
+  bool have_best = false, have_fallback = false;
+  double best_time_s = std::numeric_limits<double>::infinity();
+  double fallback_score = -std::numeric_limits<double>::infinity();
+
+  void offer(const Candidate& c, double move_time_s, bool clear, double score) {
+    if (clear) {
+      if (move_time_s < best_time_s) best_time_s = move_time_s, best = c, have_best = true;
+    } else if (score > fallback_score) {
+      fallback_score = score, fallback = c, have_fallback = true;
+    }
+  }
+  bool found() const noexcept { return have_best || have_fallback; }
+  const Candidate& chosen() const noexcept { return have_best ? best : fallback; }
+};
 
 }  // namespace trackpick::cell

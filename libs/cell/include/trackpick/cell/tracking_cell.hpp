@@ -35,6 +35,7 @@
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/cell/static_cell.hpp"
 #include "trackpick/control/arm_kinematics.hpp"
+#include "trackpick/control/motion_skills.hpp"
 #include "trackpick/perception/recognizer.hpp"
 #include "trackpick/tracking/belt_kalman.hpp"
 #include "trackpick/tracking/interception.hpp"
@@ -153,6 +154,19 @@ class TrackingCell {
   double example_cycle_t1() const noexcept { return statics_.example_cycle_t1(); }
 
  protected:
+  static constexpr double kGripperTimeout = 4.0;  // [s] as the static sequence (pick_place.cpp)
+  static constexpr double kRetreatTimeout = 3.0;  // [s] retreat straight up: well under a second (assumed)
+
+  /// The tracking target as a TrackTarget message at cell time `t` [s].
+  static control::TrackTargetMsg to_msg(const tracking::MotionTarget& m, double t);
+  /// Open the hand to the grasp's opening (a GripperAction skill, the arm holding); false with
+  /// `why` when it did not finish.
+  bool open_hand(const grasp::Grasp& g, std::string& why);
+  /// The end of an interception: the tracking skill stopped (unless faulted), the gripper's
+  /// object flag into `io`, the hand opened again when it `closed` without a lift.
+  void end_intercept(InterceptOutcome& io, bool closed, const grasp::Grasp& g);
+  /// The rendezvous parameters with the cell's hover and lift heights, close time and lowest tool height.
+  tracking::RendezvousParams rendezvous_params() const;
   bool capture_reference();
   /// Belt coordinate up to which the part's grasp, hover and lift poses stay reachable when the
   /// part (now at `s0`) moves along the belt.
