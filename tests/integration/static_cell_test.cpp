@@ -122,8 +122,10 @@ TEST(StaticCell, BadOptionsAreRefusedWithAClearMessage) {
   RunOptions o;
   o.out_dir = out_dir("bad").string();
   o.scenario = Scenario::eye_in_hand;
-  o.strategy = "thesis";  // eye in hand descends by the rendezvous planner only
+  o.strategy = "chase";  // neither thesis nor rendezvous
   EXPECT_THROW(validate_run_options(o), Error);
+  o.strategy = "thesis";  // both strategies run in both tracking scenarios
+  EXPECT_NO_THROW(validate_run_options(o));
   o.strategy = "rendezvous";
   o.scenario = Scenario::static_fetch;
   o.parts = 0;
