@@ -89,7 +89,7 @@ TEST(CellTools, BadTargetsAreRefusedBeforeAnythingMoves) {
 
 // A straight line is checked before it runs, the way the core follows it (warm-started IK at
 // small steps): a line that drives the wrist past its limit is refused naming the joint, a short
-// one inside the limits passes with its speed factor, and a NaN target is refused.
+// one inside the limits passes, and a NaN target is refused.
 TEST(CellTools, AStraightLineThatCrossesAJointLimitIsFoundBeforeItRuns) {
   const robot::RobotModel model = robot::load_robot(robot::default_robot_path());
   control::ArmKinematics kin(model);
@@ -101,8 +101,6 @@ TEST(CellTools, AStraightLineThatCrossesAJointLimitIsFoundBeforeItRuns) {
   q_far[5] = upper6 - 0.5 * kDeg;  // inside the stop, inside the safety monitor's 1 deg: beyond the margin
   const LineCheck ok = check_line(kin, model, q, kin.tool_at(q_ok), {}, 2 * kDeg);
   EXPECT_TRUE(ok.reachable) << ok.why;
-  EXPECT_GT(ok.speed_factor, 0.0);
-  EXPECT_LE(ok.speed_factor, 1.0);
   EXPECT_DOUBLE_EQ(ok.fraction, 1.0);
   const LineCheck far = check_line(kin, model, q, kin.tool_at(q_far), {}, 2 * kDeg);
   EXPECT_FALSE(far.reachable);

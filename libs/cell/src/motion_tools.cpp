@@ -115,6 +115,29 @@ MoveReport move_joints(CellBackend& b, const control::JointVector& q_target, dou
   return r;
 }
 
+IkStep ik_chain_step(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool,
+                     const control::JointVector& q, control::JointVector& next, double margin_rad, double max_jump_rad) {
+  IkStep st;
+  if (kin.solve(T_base_tool, q, next) != control::IkOutcome::ok) {
+    st.stop = IkStepStop::no_ik;
+    return st;
+  }
+  for (int i = 0; i < control::kDof; ++i) {
+    const auto& j = model.joints[static_cast<std::size_t>(i)];
+    const double dq = std::abs(next[i] - q[i]);
+    if (next[i] < j.lower + margin_rad || next[i] > j.upper - margin_rad)
+      st.stop = IkStepStop::limit;
+    else if (dq > max_jump_rad)
+      st.stop = IkStepStop::jump;
+    if (st.stop != IkStepStop::none) {
+      st.joint = i;
+      st.dq_rad = dq;
+      return st;
+    }
+  }
+  return st;
+}
+
 LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model, const control::JointVector& q_from,
                      const Pose& T_to, const control::ToolMotionLimits& limits, double margin_rad) {
   LineCheck r;
@@ -141,16 +164,19 @@ LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model
       r.why = fmt::format("{} {:.0f} % of the way", why, 100.0 * u);
       return r;
     };
-    if (kin.solve(T, q, next) != control::IkOutcome::ok) return fail("has no IK solution");
+    // a 5 mm / 1 deg step: a joint moving more than 10 deg is on another IK branch
+    const IkStep st = ik_chain_step(kin, model, T, q, next, margin_rad, 10 * kDeg);
+    if (st.stop == IkStepStop::no_ik) return fail("has no IK solution");
+    if (st.stop == IkStepStop::limit) {
+      const auto& j = model.joints[static_cast<std::size_t>(st.joint)];
+      return fail(fmt::format("brings joint {} to {:.1f} deg, beyond its limit [{:.0f}, {:.0f}] deg less {:.1f} deg,", st.joint + 1,
+                              next[st.joint] / kDeg, j.lower / kDeg, j.upper / kDeg, margin_rad / kDeg));
+    }
+    if (st.stop == IkStepStop::jump)
+      return fail(fmt::format("makes the IK jump {:.0f} deg on joint {}", st.dq_rad / kDeg, st.joint + 1));
     for (int i = 0; i < control::kDof; ++i) {
-      const auto& j = model.joints[static_cast<std::size_t>(i)];
-      if (next[i] < j.lower + margin_rad || next[i] > j.upper - margin_rad)
-        return fail(fmt::format("brings joint {} to {:.1f} deg, beyond its limit [{:.0f}, {:.0f}] deg less {:.1f} deg,", i + 1,
-                                next[i] / kDeg, j.lower / kDeg, j.upper / kDeg, margin_rad / kDeg));
       const double dq = std::abs(next[i] - q[i]);
-      if (dq > 10 * kDeg)  // a 5 mm / 1 deg step: another IK branch, not a motion
-        return fail(fmt::format("makes the IK jump {:.0f} deg on joint {}", dq / kDeg, i + 1));
-      if (dq > 1e-12) du_dt_max = std::min(du_dt_max, 0.9 * j.max_velocity / (dq * n));
+      if (dq > 1e-12) du_dt_max = std::min(du_dt_max, 0.9 * model.joints[static_cast<std::size_t>(i)].max_velocity / (dq * n));
     }
     q = next;
   }
@@ -159,18 +185,19 @@ LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model
   // scales the speed, acceleration and jerk limits): min(s v / L, sqrt(s a / L)) for the
   // translation (the jerk only lowers it) and likewise for the rotation; the slower of the two
   // sets the pace. The largest s whose peak rate stays within du_dt_max:
+  double speed_factor = 1.0;
   if (std::isfinite(du_dt_max)) {
     const double D = du_dt_max;
     auto factor = [D](double extent, double v, double a) {
       return extent > 0 ? std::max(D * extent / v, D * D * extent / a) : 0.0;
     };
-    r.speed_factor = std::min(1.0, std::max(factor(length, limits.v_max, limits.a_max),
-                                            factor(angle, limits.w_max, limits.dw_max)));
+    speed_factor = std::min(1.0, std::max(factor(length, limits.v_max, limits.a_max),
+                                          factor(angle, limits.w_max, limits.dw_max)));
   }
-  if (r.speed_factor < 0.02) {  // through a singularity: the line would crawl
+  if (speed_factor < 0.02) {  // through a singularity: the line would crawl
     r.reachable = false;
     r.why = fmt::format("passes so close to a singularity that the joints allow {:.1f} % of the line speed",
-                        100.0 * r.speed_factor);
+                        100.0 * speed_factor);
   }
   return r;
 }

@@ -64,10 +64,10 @@ void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, con
       const double h = heights[k];
       control::JointVector next;
       const Pose T = translated(translated(G0, ds * dir), Eigen::Vector3d(0, 0, h));
-      if (kin.solve(T, q, next) != control::IkOutcome::ok || (next - q).cwiseAbs().maxCoeff() > 0.3) return;
+      // 0.03 rad from the limits: the safety's 1 deg, and some
+      if (ik_chain_step(kin, model, T, q, next, 0.03, 0.3).stop != IkStepStop::none) return;
       for (int i = 0; i < control::kDof; ++i) {
         const auto& j = model.joints[static_cast<std::size_t>(i)];
-        if (next[i] < j.lower + 0.03 || next[i] > j.upper - 0.03) return;  // the safety's 1 deg, and some
         if (ds <= span_m && i < control::kDof - 1) {
           // joint 6 tilts the hand down over the belt: it works inside its band (about 90 deg of its
           // +-100 deg) on every solution; 0.1 rad from its limit then (the eye-in-hand follow margin)

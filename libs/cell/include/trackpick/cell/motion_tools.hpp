@@ -35,15 +35,37 @@ struct MoveReport {
 
 /// A straight tool line (control::CartesianMove) checked before it runs: the core solves the IK
 /// every cycle warm-started from the last solution, so the line is followed here the same way at
-/// steps of at most 5 mm / 1 deg from `q_from`.
+/// steps of at most 5 mm / 1 deg from `q_from`. A line is also unreachable where the joints would
+/// allow less than 2 % of the full line speed (the tool limits) anywhere on it, each joint at 90 %
+/// of its velocity limit (it passes through a singularity). The speed the line then runs at is
+/// CartesianMove's own (its joint check at five points along the line).
 struct LineCheck {
   bool reachable = false;     ///< every step solved within the joint limits (less the margin), no IK jump
-  /// the largest factor of the full line speed (the tool limits) at which no joint needs more than
-  /// 90 % of its velocity limit anywhere on the line (near a wrist singularity the line is slowed)
-  double speed_factor = 1.0;
   double fraction = 1.0;      ///< how far along the line it stays reachable (0..1)
   std::string why;            ///< what fails and where ("" when reachable)
 };
+/// Why a step of an IK chain (ik_chain_step()) stopped it.
+enum class IkStepStop : std::uint8_t {
+  none,   ///< the step is fine
+  no_ik,  ///< the IK did not converge
+  limit,  ///< a joint within the margin of its limit
+  jump,   ///< a joint moved more than the jump allowed: another IK branch, not a motion
+};
+
+/// One step of a chain of tool poses.
+struct IkStep {
+  IkStepStop stop = IkStepStop::none;
+  int joint = -1;     ///< the joint (0-based) that stopped it (limit, jump)
+  double dq_rad = 0;  ///< its move over the step (jump) [rad]
+};
+
+/// One step of a chain of tool poses followed the way the core's per-cycle IK follows a motion:
+/// `T_base_tool` solved warm-started from `q` into `next`; the joints are checked in order, each
+/// for `margin_rad` inside its limits and then for a move of at most `max_jump_rad`, and the first
+/// that fails is named. Used by check_line() and by the tracking cell's belt-track check.
+IkStep ik_chain_step(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool,
+                     const control::JointVector& q, control::JointVector& next, double margin_rad, double max_jump_rad);
+
 /// `margin_rad` is kept from every joint limit (the safety monitor faults 1 deg before the stop).
 LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model, const control::JointVector& q_from,
                      const Pose& T_to, const control::ToolMotionLimits& limits = {}, double margin_rad = 2.0 * M_PI / 180.0);
