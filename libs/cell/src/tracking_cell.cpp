@@ -14,6 +14,7 @@
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
+#include "trackpick/perception/plane_fit.hpp"
 #include "trackpick/perception/stable_poses.hpp"
 #include "trackpick/robot/ik.hpp"
 #include "trackpick/robot/model.hpp"
@@ -111,32 +112,22 @@ bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect, c
       pts.push_back(p);
     }
   if (pts.size() < 200) return false;
-  Eigen::Vector3d abc(0, 0, belt.surface_z);
-  double tol = 0.03;
-  for (int it = 0; it < 4; ++it) {
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d b = Eigen::Vector3d::Zero();
-    int n = 0;
-    for (const auto& p : pts) {
-      const double r = p.z() - (abc[0] * p.x() + abc[1] * p.y() + abc[2]);
-      if (std::abs(r) > tol) continue;
-      const Eigen::Vector3d x(p.x(), p.y(), 1.0);
-      A += x * x.transpose();
-      b += x * p.z();
-      ++n;
-    }
-    if (n < 200) return false;
-    abc = A.ldlt().solve(b);
-    tol = std::max(0.004, tol / 2);
-  }
-  const Eigen::Vector3d n_seen = Eigen::Vector3d(-abc[0], -abc[1], 1.0).normalized();
+  // the belt top as the Kinect sees it (perception's plane fit: RANSAC, then the least-squares
+  // refit), within 10 deg of level; its inliers within 4 mm (about 2.5 sigma of the depth noise)
+  perception::PlaneFitParams pp;
+  pp.max_angle_rad = 10.0 * M_PI / 180.0;
+  pp.threshold_m = 0.004;
+  const perception::PlaneFit plane = perception::fit_plane(pts, pp);
+  if (!plane.found || plane.inliers < 200) return false;
+  const Eigen::Vector3d n_seen = plane.normal;
   const Eigen::Quaterniond level = Eigen::Quaterniond::FromTwoVectors(n_seen, Eigen::Vector3d::UnitZ());
   const Eigen::Vector3d c = T_base_kinect.translation();
   Pose R = Pose::Identity();
   R.linear() = level.toRotationMatrix();
   R.translation() = c - R.linear() * c;
   // the seen plane's point over the belt origin, levelled: its height error
-  const Eigen::Vector3d o(belt.origin.x(), belt.origin.y(), abc[0] * belt.origin.x() + abc[1] * belt.origin.y() + abc[2]);
+  const Eigen::Vector3d o(belt.origin.x(), belt.origin.y(),
+                          -(n_seen.x() * belt.origin.x() + n_seen.y() * belt.origin.y() + plane.d) / n_seen.z());
   dz_m = belt.surface_z - (R * o).z();
   tilt_deg = Eigen::AngleAxisd(level).angle() * 180.0 / M_PI;
   if (tilt_deg > 3.0 || std::abs(dz_m) > 0.03) return false;

@@ -1,12 +1,10 @@
 // Recognition pipeline (§5.4): crop, RANSAC belt plane, Euclidean clusters, descriptor k-NN
 // (FLANN), roll from CRH-like histograms, point-to-plane ICP, hypothesis verification.
 #include <flann/flann.hpp>
-#include <pcl/ModelCoefficients.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_types.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
-#include <pcl/segmentation/sac_segmentation.h>
 
 #include <Eigen/Eigenvalues>
 
@@ -23,6 +21,7 @@
 #include "trackpick/perception/descriptors.hpp"
 #include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/perception/recognizer.hpp"
+#include "plane_fit_pcl.hpp"
 
 namespace trackpick::perception {
 
@@ -721,60 +720,15 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
     result.cpu_time_ms = thread_cpu_ms() - cpu0;
     return result;
   }
-  // 2. belt plane by RANSAC on a subsample, then classify all points
-  Eigen::Vector3d plane_n = cfg.belt_normal_base.normalized();
-  double plane_d = 0;
-  {
-    pcl::PointCloud<pcl::PointXYZ>::Ptr sub(new pcl::PointCloud<pcl::PointXYZ>);
-    const std::size_t step = std::max<std::size_t>(1, base->size() / 4000);
-    for (std::size_t i = 0; i < base->size(); i += step) sub->push_back((*base)[i]);
-    pcl::SACSegmentation<pcl::PointXYZ> seg;
-    seg.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
-    seg.setAxis(cfg.belt_normal_base.cast<float>());
-    seg.setEpsAngle(20.0 * std::numbers::pi / 180.0);
-    seg.setMethodType(pcl::SAC_RANSAC);
-    seg.setDistanceThreshold(cfg.plane_threshold_m);
-    seg.setMaxIterations(200);
-    seg.setInputCloud(sub);
-    pcl::PointIndices inl;
-    pcl::ModelCoefficients coef;
-    seg.segment(inl, coef);
-    if (coef.values.size() == 4 && inl.indices.size() > sub->size() / 5) {
-      Eigen::Vector3d n(coef.values[0], coef.values[1], coef.values[2]);
-      double d = coef.values[3];
-      const double len = n.norm();
-      n /= len;
-      d /= len;
-      if (n.dot(cfg.belt_normal_base) < 0) {
-        n = -n;
-        d = -d;
-      }
-      // least-squares refit on the inliers of the full cloud
-      Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-      int cnt = 0;
-      for (const auto& p : *base) {
-        const Eigen::Vector3d q = p.getVector3fMap().cast<double>();
-        if (std::abs(n.dot(q) + d) < cfg.plane_threshold_m) {
-          c += q;
-          C += q * q.transpose();
-          ++cnt;
-        }
-      }
-      if (cnt > 10) {
-        c /= cnt;
-        C = C / cnt - c * c.transpose();
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
-        Eigen::Vector3d n2 = es.eigenvectors().col(0);
-        if (n2.dot(n) < 0) n2 = -n2;
-        n = n2;
-        d = -n.dot(c);
-      }
-      plane_n = n;
-      plane_d = d;
-      result.plane_found = true;
-    }
-  }
+  // 2. belt plane by RANSAC on a subsample (at most ~4000 points, within 20 deg of the expected
+  // normal, 1/5 of them inliers), refitted on all inliers; then classify all points
+  PlaneFitParams pp;
+  pp.expected_normal = cfg.belt_normal_base;
+  pp.threshold_m = cfg.plane_threshold_m;
+  const PlaneFit plane = fit_plane(*base, pp);
+  const Eigen::Vector3d plane_n = plane.normal;
+  const double plane_d = plane.d;
+  result.plane_found = plane.found;
   pcl::PointCloud<pcl::PointXYZ>::Ptr above(new pcl::PointCloud<pcl::PointXYZ>);
   std::vector<std::size_t> above_to_cam;
   for (std::size_t i = 0; i < base->size(); ++i) {

@@ -54,7 +54,8 @@ const char* to_string(InterceptStrategy s) noexcept;
 
 /// The correction C (base <- base as the Kinect pose puts it) that brings the empty belt's points
 /// of a depth frame (inside `roi`, seen through `T_base_kinect`) onto the belt's known top
-/// surface: a plane z = a x + b y + c fitted to the belt points (trimmed least squares), levelled
+/// surface: a plane fitted to the belt points (perception::fit_plane: RANSAC, then a least-squares
+/// refit on its inliers within 4 mm), levelled
 /// about the Kinect's centre (a camera tilt turns the scene about it) and moved to the surface
 /// height. Only the tilt about the horizontal axes and the height are observable this way (not
 /// the shifts along the surface nor the turn about the vertical). False (C untouched) with
