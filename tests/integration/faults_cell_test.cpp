@@ -58,6 +58,33 @@ TEST(FaultsCell, EyeToHandUnderAllFaultsNeverViolatesALimitNorTouchesTheBelt) {
   std::filesystem::remove_all(o.out_dir);
 }
 
+TEST(FaultsCell, EyeInHandUnderAllFaultsGraspsAfterThreeFusedWebcamUpdates) {
+  RunOptions o;
+  o.scenario = Scenario::eye_in_hand;
+  o.belt_speed_mps = 0.05;
+  o.velocity_ratio = 1.4;  // issue #8's acceptance setting
+  o.parts = 2;
+  o.seed = trackpick::test::test_seed(1);
+  o.faults = "drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1";
+  o.out_dir = (std::filesystem::temp_directory_path() / ("tp_faults_eih_" + std::to_string(::getpid()))).string();
+  o.report = false;
+  const RunSummary s = run_cell(o, nullptr, {}, nullptr);
+  EXPECT_EQ(static_cast<int>(s.parts.size()), o.parts);
+  EXPECT_EQ(s.safety_stops, 0);
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_EQ(s.parts_placed_wrong, 0);
+  EXPECT_GE(s.parts_placed_correct, 1);
+  for (const auto& p : s.parts) {
+    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.failure);
+    // a webcam frame the filter's gate refused is no tracking update (seed 1 part 8 went down on two)
+    if (p.outcome == PartOutcome::placed_correct) {
+      EXPECT_GE(p.webcam_updates, 3);
+    }
+  }
+  EXPECT_NEAR(s.faults.extrinsic_applied_deg, 1.0, 1e-6);
+  std::filesystem::remove_all(o.out_dir);
+}
+
 TEST(FaultsCell, BadFaultSpecsAreRefusedBeforeTheRun) {
   RunOptions o;
   o.out_dir = (std::filesystem::temp_directory_path() / ("tp_faults_bad_" + std::to_string(::getpid()))).string();

@@ -57,6 +57,13 @@ Pose part_pose(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
 
 }  // namespace
 
+tracking::KalmanParams eye_in_hand_kalman(const tracking::KalmanParams& base, const EyeInHandConfig& eih) {
+  tracking::KalmanParams kp = base;
+  kp.sigma_v0_lateral_mps = eih.sigma_v_lateral_mps;
+  kp.q_lateral = std::min(kp.q_lateral, eih.sigma_v_lateral_mps * eih.sigma_v_lateral_mps);
+  return kp;
+}
+
 EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place,
                              TrackingCellConfig config, EyeInHandConfig eih)
     : TrackingCell(backend, recognizer, pick_place, std::move(config)),
@@ -64,9 +71,10 @@ EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recog
       webcam_seg_(eih_.webcam),
       edge_(eih_.edge) {
   if (!(eih_.roi_margin_px >= 0) || !(eih_.sigma_webcam_m > 0) || !(eih_.max_yaw_correction_deg > 0) ||
-      !(eih_.view_tol_m > 0) || eih_.policy.min_updates < 1)
+      !(eih_.view_tol_m > 0) || !(eih_.sigma_recognized_m > 0) || !(eih_.sigma_v_lateral_mps > 0) ||
+      !(eih_.follow_lead_m >= 0) || eih_.policy.min_updates < 1)
     throw Error("eye-in-hand cell: roi_margin_px >= 0, sigma_webcam_m > 0, max_yaw_correction_deg > 0, view_tol_m > 0, "
-                "policy.min_updates >= 1");
+                "sigma_recognized_m > 0, sigma_v_lateral_mps > 0, follow_lead_m >= 0, policy.min_updates >= 1");
   if (!eih_.frame_dir.empty()) std::filesystem::create_directories(eih_.frame_dir);
 }
 
@@ -126,7 +134,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
 
   // the follow pose over the part at `p` (origin) with the calibration rotation: the grasp raised
   // by the hover height, shifted so that the webcam's optical axis meets the part's centre (the
-  // webcam sits beside the palm: over the grasp the part would show at the lower image border)
+  // webcam sits beside the palm: over the grasp the part would show at the lower image border),
+  // and led downstream along the belt by the follow lead (the part comes to the hand)
   double follow_h = config_.hover_height_m;  // lowered below where the wrist nears its limit
   // (the share of that shift: the least of 0, 1/4 .. 1 that keeps the whole part inside the image
   // with a border, chosen at the arrival: the less the tool is off the grasp, the shorter the way
@@ -143,6 +152,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       c /= static_cast<double>(part_points_.size());
       T.translation().head<2>() += view_share * (c - hit).head<2>();
     }
+    T.translation() += eih_.follow_lead_m * belt.direction;
     return T;
   };
   auto choose_view_share = [&](const Pose& T_cmd, const Eigen::Vector3d& p) {
@@ -217,8 +227,30 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     }
   };
   // the part's state: the recognized position (belt stopped), the encoder's speed, the webcam
-  tracking::BeltKalman kf(config_.kalman, belt.direction);
-  kf.init(t_start, T_base_part.translation(), Eigen::Vector3d::Zero(), 0.003);
+  // a part carried by the belt does not move across it: its velocity is the belt's, along the
+  // belt (the encoder's); the webcam's corrections go to the position, never to a lateral drift
+  // that the seconds without updates during the descent would integrate (seed 1 under the
+  // faults: 10-20 mm across the belt at the close)
+  tracking::BeltKalman kf(eye_in_hand_kalman(config_.kalman, eih_), belt.direction);
+  kf.init(t_start, T_base_part.translation(), Eigen::Vector3d::Zero(), eih_.sigma_recognized_m);
+  // diagnostics (-v, simulation only): the estimate against the true part nearest to it
+  auto log_truth = [&](const char* what, const Eigen::Vector3d& p_est, double t_rel) {
+    const GroundTruth* gt = backend_.ground_truth();
+    if (!gt) return;
+    double best = 1e9, angle = 0;
+    int id = -1;
+    Eigen::Vector3d d = Eigen::Vector3d::Zero();
+    for (const auto& tp : gt->parts()) {
+      if (tp.phase != TruePart::Phase::on_belt && tp.phase != TruePart::Phase::held) continue;
+      const Eigen::Vector3d e = p_est - tp.T_base_part.translation();
+      if (e.norm() < best) {
+        best = e.norm(), d = e, id = tp.id;
+        angle = Eigen::AngleAxisd(R_part.transpose() * tp.T_base_part.linear()).angle() / kDeg;
+      }
+    }
+    spdlog::info("  {} {:.2f} s: estimate - truth ({:+.1f}, {:+.1f}, {:+.1f}) mm, {:.1f} deg (body {}), filter speed {:.4f} m/s",
+                 what, t_rel, 1e3 * d.x(), 1e3 * d.y(), 1e3 * d.z(), angle, id, kf.predicted(kf.time()).v.norm());
+  };
   std::deque<std::pair<double, std::int64_t>> enc;  // (t, counts) over the encoder window
   auto feed_encoder = [&](double t) {
     const auto& cs = conv.status();
@@ -517,8 +549,11 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
             spdlog::info("  webcam {:.3f} s: innovation ({:+.1f}, {:+.1f}, {:+.1f}) mm, blob {:.0f} px (mesh {:.0f}, {:.0f} / blob {:.0f}, {:.0f})",
                          tf - t_start, 1e3 * (z - sf.p).x(), 1e3 * (z - sf.p).y(), 1e3 * (z - sf.p).z(), blob.area_px, c_px.x(),
                          c_px.y(), blob.centroid_px.x(), blob.centroid_px.y());
-          if (policy.update_due(tf) && policy.offer(tf, (z - sf.p).norm()) &&
-              kf.update_position(tf, z, eih_.sigma_webcam_m) == tracking::KalmanStatus::kFused) {
+          // an update counts once the filter fused it (one its gate refused is no tracking update:
+          // seed 1 part 8 under the faults went down on two)
+          const double jump = (z - sf.p).norm();
+          if (policy.update_due(tf) && jump <= eih_.policy.max_jump_m &&
+              kf.update_position(tf, z, eih_.sigma_webcam_m) == tracking::KalmanStatus::kFused && policy.offer(tf, jump)) {
             ++io.webcam_updates;
             ++io.fused;
             used = true;
@@ -612,6 +647,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       const int due = std::max(0, eih_.policy.min_updates - policy.updates());
       const bool late =
           s_part + v_belt * (due * eih_.policy.min_interval_s + t_grasp) > s_exit - rp.exit_margin_m;
+      if ((ready || late) && config_.base.verbose) log_truth("grasp start", est.p, t - t_start);
       if (ready || late) {
         // the grasp as the planner meets it: T_part_tool re-oriented by R_c about the tool point
         Pose T_pt = T_part_tool;
@@ -650,6 +686,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       io.grasp_travel_m = s_part - s_sensor;
       T_close_part = part_pose(q_part, est.p);
       T_close_cmd = target.pose;
+      if (config_.base.verbose) log_truth("close", est.p, t - t_start);
     }
     if (status == tracking::InterceptStatus::kAborted || status == tracking::InterceptStatus::kBadInput) {
       if (!retreating) {

@@ -180,8 +180,11 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   } else {
     EyeInHandConfig eih;
     if (o.webcam_frames) eih.frame_dir = (out / "webcam_tracking").string();
-    tracking_cell = std::make_unique<EyeInHandCell>(backend, recognizer, pick_place,
-                                                    tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio), eih);
+    // the Kinect levelled from the empty belt's plane as for eye to hand: the recognized pose the
+    // webcam tracking starts from, and its height (the webcam corrects the position on the belt only)
+    TrackingCellConfig tc = tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio);
+    tc.belt_plane_correction = true;
+    tracking_cell = std::make_unique<EyeInHandCell>(backend, recognizer, pick_place, tc, eih);
   }
 
   RunSummary summary;

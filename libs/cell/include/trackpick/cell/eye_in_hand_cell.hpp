@@ -53,6 +53,14 @@ struct EyeInHandConfig {
   tracking::BeltEdgeParams edge;
   double roi_margin_px = 12;          ///< around the projected part [px]; assumed: 1 cm at 0.2 m
   double sigma_webcam_m = 0.002;      ///< webcam position noise fed to the filter [m]; assumed
+  double sigma_recognized_m = 0.015;  ///< std of the recognized position the filter starts from
+                                      ///< [m]; assumed: the Kinect's look with issue #8's 5 mm /
+                                      ///< 1° extrinsic error (webcam innovations up to 21 mm on
+                                      ///< seed 1; 3 mm gated them, then a maneuver reset threw the
+                                      ///< offset into the speed)
+  double sigma_v_lateral_mps = 1e-4;  ///< the part's velocity across the belt and vertically:
+                                      ///< initial std and process-noise bound [m/s, m²/s³];
+                                      ///< assumed: a part on the belt moves with it
   double max_yaw_correction_deg = 5;  ///< a belt-edge yaw further from the cell file's is clutter
                                       ///< (a part edge, a rail end); assumed: the 1° extrinsic
                                       ///< error of issue #8 with margin
@@ -72,6 +80,12 @@ struct EyeInHandConfig {
                                          ///< the cell's hover height down to this for that [m]
   double track_joint_margin_rad = 0.05;  ///< every joint this far inside its limits at the follow
                                          ///< poses along the belt up to the grasp [rad]; assumed
+  double follow_lead_m = 0.015;  ///< the follow pose leads the part this far downstream while the
+                                 ///< webcam updates come [m]: a tool behind the part catches up at
+                                 ///< the cap minus the belt speed only (5 mm/s at ratio 1.4 with
+                                 ///< the belt 30 % fast), one ahead lets the part come; assumed:
+                                 ///< the first update's correction along the belt (the Kinect's
+                                 ///< 5 mm / 1° extrinsic error: up to ~15 mm on seed 1)
   double takeover_lead_s = 0.05;  ///< the follow pose at the arrival is aimed v²/2a + v·this
                                   ///< downstream of the part [s] (it catches up while the tool
                                   ///< takes up the belt speed; the jerk ramp); assumed
@@ -82,6 +96,13 @@ struct EyeInHandConfig {
                              ///< 1.2 aborted parts the descent then had 0.5 s to spare for)
   std::string frame_dir;     ///< "" or a folder: every tracking frame with its ROI (diagnostics)
 };
+
+/// The belt Kalman filter's parameters for the webcam tracking: `base` with the part's velocity
+/// across the belt and vertically held at zero (EyeInHandConfig::sigma_v_lateral_mps as its
+/// initial std and the bound of its process noise): the part moves with the belt, so a webcam
+/// correction of the recognized position goes to the position, not into a drift the seconds of
+/// descent without updates would integrate. The filter starts with sigma_recognized_m.
+tracking::KalmanParams eye_in_hand_kalman(const tracking::KalmanParams& base, const EyeInHandConfig& eih);
 
 class EyeInHandCell : public TrackingCell {
  public:
