@@ -58,9 +58,9 @@ EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recog
       edge_(eih_.edge) {
   if (!(eih_.roi_margin_px >= 0) || !(eih_.sigma_webcam_m > 0) || !(eih_.max_yaw_correction_deg > 0) ||
       !(eih_.view_tol_m > 0) || !(eih_.sigma_recognized_m > 0) || !(eih_.sigma_v_lateral_mps > 0) ||
-      !(eih_.follow_lead_m >= 0) || eih_.policy.min_updates < 1)
+      !(eih_.follow_lead_m >= 0) || !(eih_.blob_area_ratio > 0 && eih_.blob_area_ratio <= 1) || eih_.policy.min_updates < 1)
     throw Error("eye-in-hand cell: roi_margin_px >= 0, sigma_webcam_m > 0, max_yaw_correction_deg > 0, view_tol_m > 0, "
-                "sigma_recognized_m > 0, sigma_v_lateral_mps > 0, follow_lead_m >= 0, policy.min_updates >= 1");
+                "sigma_recognized_m > 0, sigma_v_lateral_mps > 0, follow_lead_m >= 0, blob_area_ratio in (0, 1], policy.min_updates >= 1");
   if (!eih_.frame_dir.empty()) std::filesystem::create_directories(eih_.frame_dir);
 }
 
@@ -174,10 +174,12 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     return io;
   }
   rp.limits.v_max_mps = v_belt + v_across;
-  // from the last update to the end of the close: the descent from the follow height across the
+  // from the last update to the end of the close: the descent from the follow height h across the
   // belt's motion, the velocity matching, the close
-  const double t_grasp = tracking::rest_to_rest_time(config_.hover_height_m, v_across, config_.rendezvous.limits.a_max_mps2) +
-                         eih_.grasp_slack_s + config_.close_time_s;
+  auto t_grasp = [&](double h) {
+    return tracking::rest_to_rest_time(h, v_across, config_.rendezvous.limits.a_max_mps2) + eih_.grasp_slack_s +
+           config_.close_time_s;
+  };
 
   // 1. open to the grasp's opening (the belt still stands)
   {
@@ -226,7 +228,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       const Eigen::Vector3d e = p_est - tp.T_base_part.translation();
       if (e.norm() < best) {
         best = e.norm(), d = e, id = tp.id;
-        angle = Eigen::AngleAxisd(R_part.transpose() * tp.T_base_part.linear()).angle() / kDeg;
+        angle = Eigen::AngleAxisd(R_part.transpose() * tp.T_base_part.linear()).angle() * 180.0 / M_PI;
       }
     }
     spdlog::info("  {} {:.2f} s: estimate - truth ({:+.1f}, {:+.1f}, {:+.1f}) mm, {:.1f} deg (body {}), filter speed {:.4f} m/s",
@@ -255,7 +257,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     const Eigen::Vector3d p0 = T_base_part.translation();
     const double a_tool = config_.rendezvous.limits.a_max_mps2;
     const double x_ahead = v_belt * v_belt / (2 * a_tool) + eih_.takeover_lead_s * v_belt;
-    const double t_after = eih_.policy.min_updates * eih_.policy.min_interval_s + t_grasp;
+    // from the arrival to the end of the close, following at height h
+    auto t_after = [&](double h) { return eih_.policy.min_updates * eih_.policy.min_interval_s + t_grasp(h); };
     const control::JointMotionLimits jl = control::JointMotionLimits::from_model(backend_.model());
     const robot::RobotModel& model = backend_.model();
     const control::JointVector q_now = measured_q(core.state());
@@ -272,7 +275,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     // like the tracking skill's: no joint near its limit, no jump
     auto track_ok = [&](const control::JointVector& q_arrive, const Eigen::Vector3d& p_aim) {
       control::JointVector q = q_arrive, next;
-      const double travel = v_belt * t_after;
+      const double travel = v_belt * t_after(follow_h);
       const int n = std::max(1, static_cast<int>(std::ceil(travel / 0.02)));
       for (int k = 1; k <= n; ++k) {
         const Eigen::Vector3d p = p_aim + (travel * k / n) * belt.direction;
@@ -298,7 +301,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     auto plan_view = [&](double lead, ViewPlan& vp) {
       const Eigen::Vector3d p_arr = p0 + lead * v_belt * belt.direction, p_aim = p_arr + x_ahead * belt.direction;
       vp.s_arrive = belt.s_of(p_arr);
-      if (vp.s_arrive + v_belt * t_after > s_exit - rp.exit_margin_m) {
+      // the window must hold the updates and the grasp from the lowest follow height at least
+      auto fits = [&](double h) { return vp.s_arrive + v_belt * t_after(h) <= s_exit - rp.exit_margin_m; };
+      if (!fits(eih_.min_follow_height_m)) {
         why = fmt::format("missed: the window is too short for the webcam tracking (over the part at s = {:.2f} m after {:.1f} s, "
                           "reachable up to {:.2f} m)", vp.s_arrive, lead, s_exit);
         return false;
@@ -306,7 +311,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       // the follow pose over the part at the arrival; of its IK solutions (the wrist configurations
       // the seeds of solve_via_point lead to) the quickest to reach from here that keeps joint 6
       // the follow margin inside its limits, at the highest follow height that has one, else the
-      // one with the most joint-6 margin; and the follow track along the belt from it
+      // one with the most joint-6 margin; and the follow track along the belt from it; a height
+      // whose descent the window cannot hold is skipped (a part recognized downstream after a
+      // long cycle is followed lower: at ratio 1.2 the 6 cm descent takes 1.9 s)
       const Pose T_g = part_pose(q_part, p_aim) * T_part_tool;
       const auto& j6 = model.joints[kTiltJoint];
       struct Candidate {
@@ -315,6 +322,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       };
       QuickestChoice<Candidate> choice;
       for (double h = config_.hover_height_m; h >= eih_.min_follow_height_m - 1e-9; h -= 0.01) {
+        if (!fits(h)) continue;
         follow_h = h;
         choose_view_share(T_g, p_aim);
         const Pose T = view_pose(T_g, p_aim);
@@ -494,14 +502,22 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         Eigen::Vector2d c_px;
         Eigen::Vector3d p_blob;
         Eigen::Vector3d offset = Eigen::Vector3d::Constant(NAN);
-        if (silhouette_centroid(K, T_webcam_base, T_bp_f, inside, c_px) &&
+        double sil_area = 0;
+        // a blob far from the area the part's silhouette has there is a part of it (the segment
+        // of an edge, a part cut by the fingers' shadow): its centroid is not the part's (seed 1
+        // part 8 at ratio 1.2: 358 px against ~10^4, 30 mm off)
+        if (silhouette_centroid(K, T_webcam_base, T_bp_f, inside, c_px, sil_area) &&
+            blob.area_px >= eih_.blob_area_ratio * sil_area && blob.area_px * eih_.blob_area_ratio <= sil_area &&
             tracking::intersect_plane(K, T_base_webcam, c_px.x(), c_px.y(), top_z, p_blob))
           offset = sf.p - p_blob;
+        else if (config_.base.verbose)
+          spdlog::info("  webcam {:.3f} s: blob {:.0f} px against the silhouette's {:.0f} px: no measurement", tf - t_start,
+                       blob.area_px, sil_area);
         if (offset.allFinite()) {
           const Eigen::Vector3d z = d.p_base + offset;
           if (config_.base.verbose)
-            spdlog::info("  webcam {:.3f} s: innovation ({:+.1f}, {:+.1f}, {:+.1f}) mm, blob {:.0f} px (mesh {:.0f}, {:.0f} / blob {:.0f}, {:.0f})",
-                         tf - t_start, 1e3 * (z - sf.p).x(), 1e3 * (z - sf.p).y(), 1e3 * (z - sf.p).z(), blob.area_px, c_px.x(),
+            spdlog::info("  webcam {:.3f} s: innovation ({:+.1f}, {:+.1f}, {:+.1f}) mm, blob {:.0f} px / {:.0f} (mesh {:.0f}, {:.0f} / blob {:.0f}, {:.0f})",
+                         tf - t_start, 1e3 * (z - sf.p).x(), 1e3 * (z - sf.p).y(), 1e3 * (z - sf.p).z(), blob.area_px, sil_area, c_px.x(),
                          c_px.y(), blob.centroid_px.x(), blob.centroid_px.y());
           // an update counts once the filter fused it (one its gate refused is no tracking update:
           // seed 1 part 8 under the faults went down on two)
@@ -600,7 +616,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       // chase the part towards the end of the reach)
       const int due = std::max(0, eih_.policy.min_updates - policy.updates());
       const bool late =
-          s_part + v_belt * (due * eih_.policy.min_interval_s + t_grasp) > s_exit - rp.exit_margin_m;
+          s_part + v_belt * (due * eih_.policy.min_interval_s + t_grasp(follow_h)) > s_exit - rp.exit_margin_m;
       if ((ready || late) && config_.base.verbose) log_truth("grasp start", est.p, t - t_start);
       if (ready || late) {
         // the grasp as the planner meets it: T_part_tool re-oriented by R_c about the tool point
@@ -692,7 +708,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
 }
 
 bool EyeInHandCell::silhouette_centroid(const tracking::CameraIntrinsics& K, const Pose& T_webcam_base, const Pose& T_base_part,
-                                        const cv::Rect& roi, Eigen::Vector2d& centroid_px) {
+                                        const cv::Rect& roi, Eigen::Vector2d& centroid_px, double& area_px) {
   if (!part_mesh_ || roi.area() <= 0) return false;
   silhouette_.create(roi.height, roi.width, CV_8UC1);
   silhouette_.setTo(0);
@@ -710,6 +726,7 @@ bool EyeInHandCell::silhouette_centroid(const tracking::CameraIntrinsics& K, con
   const cv::Moments m = cv::moments(silhouette_, true);
   if (m.m00 <= 0) return false;
   centroid_px = {m.m10 / m.m00 + roi.x, m.m01 / m.m00 + roi.y};
+  area_px = m.m00;
   return true;
 }
 

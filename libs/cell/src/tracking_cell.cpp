@@ -821,6 +821,24 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       } else {
         const double s0 = config_.belt.s_of(det.T_base_part.translation());
         s_exit = reachable_exit(choice.T_tool, s0);
+        if (s_exit - s0 < 2 * config_.reach_step_m) {
+          // the grasp's other equivalents (its symmetry: the hand turned about the approach axis)
+          // when the one closest to the wrist now is out of reach here (seed 1 part 29, a bracket
+          // flat on its base, in eye in hand); the fingers still clear of the rails, the place replanned
+          const Eigen::Matrix3d R_now = kin_.tool_at(measured_q(backend_.core().state())).linear();
+          for (const grasp::GraspChoice& c : grasp::OperationDb::equivalents(choice, R_now)) {
+            if (!pick_place_.fingers_clear_of_rails(c, c.grasp->opening_m)) continue;
+            const double s_c = reachable_exit(c.T_tool, s0);
+            PickPlace::PlacePlan plan_c;
+            PickOutcome out_c;
+            if (s_c - s0 >= 2 * config_.reach_step_m && s_c > s_exit &&
+                pick_place_.plan_place(det.type, c, det.T_base_part, plan_c, out_c)) {
+              choice = c;
+              plan = plan_c;
+              s_exit = s_c;
+            }
+          }
+        }
         if (config_.base.verbose)
           spdlog::info("part {}: {} recognized at s = {:.3f} m, grasp z {:.3f} m; reachable up to s = {:.3f} m", rec.index,
                        det.type, s0, choice.T_tool.translation().z(), s_exit);

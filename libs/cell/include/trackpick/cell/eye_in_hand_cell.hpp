@@ -53,6 +53,9 @@ struct EyeInHandConfig {
   tracking::BeltEdgeParams edge;
   double roi_margin_px = 12;          ///< around the projected part [px]; assumed: 1 cm at 0.2 m
   double sigma_webcam_m = 0.002;      ///< webcam position noise fed to the filter [m]; assumed
+  double blob_area_ratio = 0.5;  ///< a webcam blob is a measurement when its area is within this
+                                 ///< ratio (and its inverse) of the part's projected silhouette;
+                                 ///< assumed
   double sigma_recognized_m = 0.015;  ///< std of the recognized position the filter starts from
                                       ///< [m]; assumed: the Kinect's look with issue #8's 5 mm /
                                       ///< 1° extrinsic error (webcam innovations up to 21 mm on
@@ -116,9 +119,9 @@ class EyeInHandCell : public TrackingCell {
 
  private:
   /// Centroid [px] of the part's mesh silhouette at T_base_part as the webcam sees it, rendered
-  /// into `roi`. False when a vertex is behind the camera or nothing falls inside.
+  /// into `roi`, and its area [px]. False when a vertex is behind the camera or nothing falls inside.
   bool silhouette_centroid(const tracking::CameraIntrinsics& K, const Pose& T_webcam_base, const Pose& T_base_part,
-                           const cv::Rect& roi, Eigen::Vector2d& centroid_px);
+                           const cv::Rect& roi, Eigen::Vector2d& centroid_px, double& area_px);
 
   EyeInHandConfig eih_;
   tracking::WebcamSegmenter webcam_seg_;
