@@ -14,6 +14,7 @@
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
+#include "trackpick/perception/plane_fit.hpp"
 #include "trackpick/perception/stable_poses.hpp"
 #include "trackpick/robot/ik.hpp"
 #include "trackpick/robot/model.hpp"
@@ -64,10 +65,10 @@ void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, con
       const double h = heights[k];
       control::JointVector next;
       const Pose T = translated(translated(G0, ds * dir), Eigen::Vector3d(0, 0, h));
-      if (kin.solve(T, q, next) != control::IkOutcome::ok || (next - q).cwiseAbs().maxCoeff() > 0.3) return;
+      // 0.03 rad from the limits: the safety's 1 deg, and some
+      if (ik_chain_step(kin, model, T, q, next, 0.03, 0.3).stop != IkStepStop::none) return;
       for (int i = 0; i < control::kDof; ++i) {
         const auto& j = model.joints[static_cast<std::size_t>(i)];
-        if (next[i] < j.lower + 0.03 || next[i] > j.upper - 0.03) return;  // the safety's 1 deg, and some
         if (ds <= span_m && i < control::kDof - 1) {
           // joint 6 tilts the hand down over the belt: it works inside its band (about 90 deg of its
           // +-100 deg) on every solution; 0.1 rad from its limit then (the eye-in-hand follow margin)
@@ -111,32 +112,22 @@ bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect, c
       pts.push_back(p);
     }
   if (pts.size() < 200) return false;
-  Eigen::Vector3d abc(0, 0, belt.surface_z);
-  double tol = 0.03;
-  for (int it = 0; it < 4; ++it) {
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d b = Eigen::Vector3d::Zero();
-    int n = 0;
-    for (const auto& p : pts) {
-      const double r = p.z() - (abc[0] * p.x() + abc[1] * p.y() + abc[2]);
-      if (std::abs(r) > tol) continue;
-      const Eigen::Vector3d x(p.x(), p.y(), 1.0);
-      A += x * x.transpose();
-      b += x * p.z();
-      ++n;
-    }
-    if (n < 200) return false;
-    abc = A.ldlt().solve(b);
-    tol = std::max(0.004, tol / 2);
-  }
-  const Eigen::Vector3d n_seen = Eigen::Vector3d(-abc[0], -abc[1], 1.0).normalized();
+  // the belt top as the Kinect sees it (perception's plane fit: RANSAC, then the least-squares
+  // refit), within 10 deg of level; its inliers within 4 mm (about 2.5 sigma of the depth noise)
+  perception::PlaneFitParams pp;
+  pp.max_angle_rad = 10.0 * M_PI / 180.0;
+  pp.threshold_m = 0.004;
+  const perception::PlaneFit plane = perception::fit_plane(pts, pp);
+  if (!plane.found || plane.inliers < 200) return false;
+  const Eigen::Vector3d n_seen = plane.normal;
   const Eigen::Quaterniond level = Eigen::Quaterniond::FromTwoVectors(n_seen, Eigen::Vector3d::UnitZ());
   const Eigen::Vector3d c = T_base_kinect.translation();
   Pose R = Pose::Identity();
   R.linear() = level.toRotationMatrix();
   R.translation() = c - R.linear() * c;
   // the seen plane's point over the belt origin, levelled: its height error
-  const Eigen::Vector3d o(belt.origin.x(), belt.origin.y(), abc[0] * belt.origin.x() + abc[1] * belt.origin.y() + abc[2]);
+  const Eigen::Vector3d o(belt.origin.x(), belt.origin.y(),
+                          -(n_seen.x() * belt.origin.x() + n_seen.y() * belt.origin.y() + plane.d) / n_seen.z());
   dz_m = belt.surface_z - (R * o).z();
   tilt_deg = Eigen::AngleAxisd(level).angle() * 180.0 / M_PI;
   if (tilt_deg > 3.0 || std::abs(dz_m) > 0.03) return false;
@@ -514,6 +505,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   tracking::ThesisParams tp = config_.thesis;
   tp.hover_height_m = config_.hover_height_m;
   tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
+  tp.a_arm_mps2 = tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
+  tp.j_arm_mps3 = tool_limits.j_max;
   // the strike threshold inside this part's window (halfway when the window is short)
   tp.strike_s_m = std::min(tp.strike_s_m, 0.5 * (belt.s_of(T_base_part.translation()) + s_exit));
   tracking::ThesisInterceptor thesis(tp, belt);
@@ -524,6 +517,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   Pose T_lift = Pose::Identity();
 
   std::deque<std::pair<double, std::int64_t>> enc;  // (t, counts) over the encoder window
+  double t_peak = 0;  // when the measured tool speed peaked, and in which phase (diagnostics)
+  int phase_peak = -1;
   bool closed = false, retreating = false;
   double t_trace = -1;
   double t_retreat = 0;
@@ -579,7 +574,11 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       est = tracking::make_estimate(tr->kf.predicted(t), q_part);
       est.p += offset;
     }
-    io.peak_tool_speed_mps = std::max(io.peak_tool_speed_mps, tool.v.norm());
+    if (tool.v.norm() > io.peak_tool_speed_mps) {
+      io.peak_tool_speed_mps = tool.v.norm();
+      t_peak = t - t_start;
+      phase_peak = static_cast<int>(target.phase) + 10 * static_cast<int>(th);
+    }
 
     tracking::InterceptStatus status = tracking::InterceptStatus::kTracking;
     if (retreating) {
@@ -674,6 +673,9 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     }
   }
   io.duration_s = backend_.time_s() - t_start;
+  if (config_.base.verbose)
+    spdlog::info("  tool speed: measured peak {:.4f} m/s at {:.2f} s (phase {}), commanded peak {:.4f} m/s, cap {:.4f} m/s",
+                 io.peak_tool_speed_mps, t_peak, phase_peak, track.peak_speed(), v_track);
   (void)cam.deactivate();
   end_intercept(io, closed, g);
   return io;
