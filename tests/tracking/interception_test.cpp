@@ -384,6 +384,83 @@ TEST(ThesisStrategy, ClosedLoopClosesAsThePartArrivesBeforeTheExitWithoutACatchU
   }
 }
 
+TEST(ThesisStrategy, ClosesForTheCloseTimeWithThePartThenLiftsStraightUpToRest) {
+  const tt::BeltFrame b = belt();
+  const double v = 0.1, dt = 0.001;
+  for (bool lose_part : {false, true}) {
+    tt::ThesisParams tp;
+    tp.v_arm_mps = 1.4 * v;
+    tp.j_arm_mps3 = 1e6;
+    tp.close_time_s = 0.4;
+    tp.lift_height_m = 0.05;
+    tt::ThesisInterceptor th(tp, b);
+    th.start(grasp());
+    ToolSim tool{b.point_at(0.15, 0.02) + Eigen::Vector3d(0, 0, 0.05 + tp.hover_height_m)};
+    tool.v_max = tp.v_arm_mps;
+    tool.per_axis_scale = 1.0;
+    double t_closing = -1, t_lift = -1, t_done = -1;
+    Eigen::Vector3d p_close_end = Eigen::Vector3d::Zero(), lift_target = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 20000 && t_done < 0; ++k) {
+      const double t = k * dt;
+      tt::PartEstimate part = part_at(b, 0.15, v, t);
+      // the estimate lost once the fingers close: they go on closing, the arm on with the part
+      if (lose_part && t_closing >= 0) part.valid = false;
+      const tt::ToolState ts = tool.state(t);
+      tt::MotionTarget tg;
+      const auto st = th.update(part, ts, t, tg);
+      ASSERT_NE(st, tt::InterceptStatus::kAborted) << th.abort_reason();
+      ASSERT_NE(st, tt::InterceptStatus::kBadInput);
+      if (st == tt::InterceptStatus::kGrasping && t_closing < 0) t_closing = t;
+      if (t_closing >= 0) {
+        EXPECT_TRUE(th.closing());
+        EXPECT_TRUE(tg.close_gripper);  // never opened again
+      }
+      if (tg.phase == tt::InterceptPhase::kClose && t_closing >= 0) {
+        EXPECT_EQ(st, tt::InterceptStatus::kGrasping);
+        EXPECT_NEAR(tg.velocity.head<3>().dot(b.direction), v, 1e-9);  // with the part
+        p_close_end = ts.T_base_tool.translation();
+      }
+      if (tg.phase == tt::InterceptPhase::kLift) {
+        if (t_lift < 0) {
+          t_lift = t;
+          lift_target = tg.pose.translation();
+        }
+        EXPECT_TRUE(tg.velocity.isZero());
+        EXPECT_TRUE(tg.pose.translation().isApprox(lift_target));  // one target, at rest
+      }
+      if (st == tt::InterceptStatus::kDone) t_done = t;
+      tool.step(tg, dt);
+    }
+    ASSERT_GE(t_closing, 0) << "lose_part " << lose_part;
+    ASSERT_GE(t_lift, 0);
+    ASSERT_GE(t_done, 0);
+    // the close lasts close_time_s (the first lift cycle the one after it; a cycle more where
+    // the rounding of t puts the end just short of it)
+    EXPECT_GE(t_lift - t_closing, tp.close_time_s);
+    EXPECT_LE(t_lift - t_closing, tp.close_time_s + 2.5 * dt);
+    // straight up lift_height_m from where the close ended
+    EXPECT_NEAR((lift_target - p_close_end).head<2>().norm(), 0.0, 1e-9);
+    EXPECT_NEAR(lift_target.z() - p_close_end.z(), tp.lift_height_m, 1e-9);
+    // done only at rest at the lift target
+    EXPECT_TRUE(tt::at_rest_at(tool.state(t_done), lift_target));
+    tt::MotionTarget tg;
+    EXPECT_EQ(th.update(part_at(b, 0.15, v, t_done + dt), tool.state(t_done + dt), t_done + dt, tg),
+              tt::InterceptStatus::kDone);
+  }
+}
+
+TEST(Interception, AtRestAtNeedsBothThePositionAndTheSpeed) {
+  tt::ToolState s;
+  s.T_base_tool = Pose::Identity();
+  s.T_base_tool.translation() = Eigen::Vector3d(0.005, 0, 0);
+  EXPECT_TRUE(tt::at_rest_at(s, Eigen::Vector3d::Zero()));
+  s.v = Eigen::Vector3d(0.03, 0, 0);
+  EXPECT_FALSE(tt::at_rest_at(s, Eigen::Vector3d::Zero()));  // still moving
+  s.v.setZero();
+  s.T_base_tool.translation() = Eigen::Vector3d(0.011, 0, 0);
+  EXPECT_FALSE(tt::at_rest_at(s, Eigen::Vector3d::Zero()));  // not there
+}
+
 TEST(Interception, TargetGeneratorsDoNotAllocate) {
   if (!trackpick::test::alloc_guard_available()) GTEST_SKIP() << "sanitizer build";
   const tt::BeltFrame b = belt();

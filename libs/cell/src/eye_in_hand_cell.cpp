@@ -458,42 +458,19 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   tp.j_arm_mps3 = tool_limits.j_max;
   tp.exit_margin_m = rp.exit_margin_m;
   tp.retreat_height_m = rp.retreat_height_m;
+  tp.close_time_s = config_.close_time_s;
+  tp.lift_height_m = config_.lift_height_m;
   tracking::ThesisInterceptor thesis(tp, belt);
-  enum class ThesisStage { off, strike, close, lift } th_stage = ThesisStage::off;
-  double th_t_closed = 0;
-  Pose th_T_lift = Pose::Identity();
+  bool thesis_on = false;  // the thesis strategy has the arm (strike, close, lift)
   auto thesis_step = [&](const tracking::PartEstimate& e, const tracking::ToolState& tl, double tn,
                          tracking::MotionTarget& target) {
-    if (th_stage == ThesisStage::strike) {
-      const tracking::InterceptStatus st = thesis.update(e, tl, tn, target);
-      if (st == tracking::InterceptStatus::kGrasping) {
-        th_stage = ThesisStage::close;
-        th_t_closed = tn;
-      }
-      if (st == tracking::InterceptStatus::kAborted || st == tracking::InterceptStatus::kBadInput)
-        if (io.failure.empty()) io.failure = std::string("missed: ") + (*thesis.abort_reason() ? thesis.abort_reason() : "aborted");
-      if (config_.base.verbose && st != tracking::InterceptStatus::kAborted && thesis.strike_made_t() == tn)
-        spdlog::info("  {:.2f} s strike at part s {:.3f}: compensation {:.3f} m, move {:.2f} s, v_arm {:.3f} m/s", tn - t_start,
-                     thesis.strike_made_s(), thesis.strike().compensation_m, thesis.strike().move_time_s, tp.v_arm_mps);
-      return st;
-    }
-    if (th_stage == ThesisStage::close) {  // with the part while the fingers close
-      const tracking::InterceptStatus st = thesis.update(e, tl, tn, target);
-      if (st != tracking::InterceptStatus::kGrasping) return st;
-      if (tn - th_t_closed >= config_.close_time_s) {
-        th_stage = ThesisStage::lift;
-        th_T_lift = tl.T_base_tool;
-        th_T_lift.translation().z() += config_.lift_height_m;
-      }
-      return tracking::InterceptStatus::kGrasping;
-    }
-    target.pose = th_T_lift;
-    target.velocity.setZero();
-    target.close_gripper = true;
-    target.phase = tracking::InterceptPhase::kLift;
-    return (tl.T_base_tool.translation() - th_T_lift.translation()).norm() < 0.01 && tl.v.norm() < 0.02
-               ? tracking::InterceptStatus::kDone
-               : tracking::InterceptStatus::kLifting;
+    const tracking::InterceptStatus st = thesis.update(e, tl, tn, target);
+    if (st == tracking::InterceptStatus::kAborted || st == tracking::InterceptStatus::kBadInput)
+      if (io.failure.empty()) io.failure = std::string("missed: ") + (*thesis.abort_reason() ? thesis.abort_reason() : "aborted");
+    if (config_.base.verbose && st != tracking::InterceptStatus::kAborted && thesis.strike_made_t() == tn)
+      spdlog::info("  {:.2f} s strike at part s {:.3f}: compensation {:.3f} m, move {:.2f} s, v_arm {:.3f} m/s", tn - t_start,
+                   thesis.strike_made_s(), thesis.strike().compensation_m, thesis.strike().move_time_s, tp.v_arm_mps);
+    return st;
   };
   tracking::EyeInHandPolicy policy(eih_.policy);
   std::vector<double> yaw_corrections;
@@ -673,7 +650,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         T_pt.linear() = R_part.transpose() * R_c * R_part * T_part_tool.linear();
         if (thesis_mode) {
           thesis.start(T_pt);
-          th_stage = ThesisStage::strike;
+          thesis_on = true;
         } else {
           planner.start(T_pt, t);
         }
@@ -686,7 +663,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         (void)cam.deactivate();
         if (!ready) {
           planner.abort();
-          th_stage = ThesisStage::off;
+          thesis_on = false;
           io.failure = fmt::format("missed: {} of {} webcam updates when the window ran out", policy.updates(),
                                    eih_.policy.min_updates);
         }
@@ -700,7 +677,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         target.phase = tracking::InterceptPhase::kApproach;
       }
     }
-    if (planner_on) status = th_stage != ThesisStage::off ? thesis_step(est, tool, t, target) : planner.update(est, tool, t, target);
+    if (planner_on) status = thesis_on ? thesis_step(est, tool, t, target) : planner.update(est, tool, t, target);
 
     if (target.close_gripper && !closed) {
       closed = true;
@@ -724,9 +701,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         if (io.failure.empty()) io.failure = "missed: the rendezvous is not feasible inside the window";
       }
       track.post_target(to_msg(target, t));
-      if (t - t_retreat > kRetreatTimeout ||
-          ((tool.T_base_tool.translation() - target.pose.translation()).norm() < 0.01 && tool.v.norm() < 0.02))
-        break;
+      if (t - t_retreat > kRetreatTimeout || tracking::at_rest_at(tool, target.pose.translation())) break;
       continue;
     }
     track.post_target(to_msg(target, t));

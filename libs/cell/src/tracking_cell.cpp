@@ -507,14 +507,12 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
   tp.a_arm_mps2 = tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
   tp.j_arm_mps3 = tool_limits.j_max;
+  tp.close_time_s = config_.close_time_s;
+  tp.lift_height_m = config_.lift_height_m;
   // the strike threshold inside this part's window (halfway when the window is short)
   tp.strike_s_m = std::min(tp.strike_s_m, 0.5 * (belt.s_of(T_base_part.translation()) + s_exit));
   tracking::ThesisInterceptor thesis(tp, belt);
   thesis.start(T_part_tool);
-  // thesis after the close: move with the part while the fingers close, then straight up
-  enum class ThesisPhase { track, close, lift } th = ThesisPhase::track;
-  double t_closed = 0;
-  Pose T_lift = Pose::Identity();
 
   std::deque<std::pair<double, std::int64_t>> enc;  // (t, counts) over the encoder window
   double t_peak = 0;  // when the measured tool speed peaked, and in which phase (diagnostics)
@@ -577,7 +575,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     if (tool.v.norm() > io.peak_tool_speed_mps) {
       io.peak_tool_speed_mps = tool.v.norm();
       t_peak = t - t_start;
-      phase_peak = static_cast<int>(target.phase) + 10 * static_cast<int>(th);
+      phase_peak = static_cast<int>(target.phase) +
+                   10 * (thesis.phase() == tracking::InterceptPhase::kLift ? 2 : thesis.closing() ? 1 : 0);
     }
 
     tracking::InterceptStatus status = tracking::InterceptStatus::kTracking;
@@ -587,42 +586,14 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       if (gone && !closed) planner.abort();
       // the point to meet as it is now: TrackTarget leads it (one intercept model, the skill's)
       status = planner.update(est, tool, t, target);
-    } else if (th == ThesisPhase::track) {
+    } else {
+      // the thesis strategy through the close (moving with the part) and the lift straight up;
+      // the part gone past its window before the fingers close on it: missed
       const bool striking = thesis.phase() == tracking::InterceptPhase::kStrike;
-      status = gone ? tracking::InterceptStatus::kAborted
-                    : thesis.update(est, tool, t, target);
+      status = gone && !thesis.closing() ? tracking::InterceptStatus::kAborted : thesis.update(est, tool, t, target);
       if (config_.base.verbose && !striking && thesis.phase() == tracking::InterceptPhase::kStrike)
         spdlog::info("  {:.2f} s strike at part s {:.3f}: compensation {:.3f} m, move {:.2f} s, v_arm {:.3f} m/s", t - t_start,
                      thesis.strike_made_s(), thesis.strike().compensation_m, thesis.strike().move_time_s, tp.v_arm_mps);
-      if (status == tracking::InterceptStatus::kGrasping) {
-        th = ThesisPhase::close;
-        t_closed = t;
-      }
-    } else if (th == ThesisPhase::close) {
-      // the fingers close while the arm moves with the part (aim-off, §6.2.3)
-      const Eigen::Vector3d v = est.valid ? est.v : Eigen::Vector3d(belt.direction * v_belt);
-      target.pose = tool.T_base_tool;
-      if (est.valid) {
-        Pose T_bp = Pose::Identity();
-        T_bp.linear() = q_part.toRotationMatrix();
-        T_bp.translation() = est.p;
-        target.pose = T_bp * T_part_tool;
-      }
-      target.velocity.setZero();
-      target.velocity.head<3>() = v;
-      target.close_gripper = true;
-      status = tracking::InterceptStatus::kGrasping;
-      if (t - t_closed >= config_.close_time_s) {
-        th = ThesisPhase::lift;
-        T_lift = translated(tool.T_base_tool, Eigen::Vector3d(0, 0, config_.lift_height_m));
-      }
-    } else {
-      target.pose = T_lift;
-      target.velocity.setZero();
-      target.close_gripper = true;
-      status = (tool.T_base_tool.translation() - T_lift.translation()).norm() < 0.01 && tool.v.norm() < 0.02
-                   ? tracking::InterceptStatus::kDone
-                   : tracking::InterceptStatus::kLifting;
     }
 
     if (target.close_gripper && !closed) {
@@ -650,9 +621,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
         target.close_gripper = false;
       }
       track.post_target(to_msg(target, t));
-      if (t - t_retreat > kRetreatTimeout ||
-          ((tool.T_base_tool.translation() - target.pose.translation()).norm() < 0.01 && tool.v.norm() < 0.02))
-        break;
+      if (t - t_retreat > kRetreatTimeout || tracking::at_rest_at(tool, target.pose.translation())) break;
       continue;
     }
     track.post_target(to_msg(target, t));

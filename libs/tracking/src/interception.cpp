@@ -307,6 +307,11 @@ ThesisStrike thesis_strike(const Eigen::Vector3d& p_tool, const Eigen::Vector3d&
   return st;
 }
 
+bool at_rest_at(const ToolState& tool, const Eigen::Vector3d& p, double pos_tol_m,
+                double speed_tol_mps) noexcept {
+  return (tool.T_base_tool.translation() - p).norm() < pos_tol_m && tool.v.norm() < speed_tol_mps;
+}
+
 ThesisInterceptor::ThesisInterceptor(const ThesisParams& params, const BeltFrame& belt) noexcept
     : params_(params), belt_(belt) {}
 
@@ -316,6 +321,7 @@ void ThesisInterceptor::start(const Pose& T_part_tool) noexcept {
   strike_ = ThesisStrike{};
   s_strike_ = t_strike_ = t_join_ = join_time_ = line_length_ = t_brake_ = 0;
   closing_ = false;
+  t_closing_ = 0;
   retreat_set_ = false;
   why_ = "";
 }
@@ -331,8 +337,38 @@ InterceptStatus ThesisInterceptor::retreat(const ToolState& tool, MotionTarget& 
 InterceptStatus ThesisInterceptor::update(const PartEstimate& part, const ToolState& tool, double t,
                                           MotionTarget& out) noexcept {
   if (phase_ == InterceptPhase::kRetreat) return retreat(tool, out, InterceptStatus::kAborted, "");
-  if (!finite_tool(tool) || !finite_part(part) || !std::isfinite(t))
+  if (!finite_tool(tool) || !std::isfinite(t))
     return retreat(tool, out, InterceptStatus::kBadInput, "no valid part estimate or tool state");
+  if (phase_ == InterceptPhase::kLift || phase_ == InterceptPhase::kDone) {
+    // straight up from where the close ended, at rest there (the part no longer matters)
+    out.pose = T_lift_;
+    out.velocity.setZero();
+    out.close_gripper = true;
+    out.phase = InterceptPhase::kLift;
+    out.time_to_go_s = 0;
+    if (phase_ == InterceptPhase::kDone || at_rest_at(tool, T_lift_.translation())) {
+      phase_ = InterceptPhase::kDone;
+      return InterceptStatus::kDone;
+    }
+    return InterceptStatus::kLifting;
+  }
+  if (!finite_part(part)) {
+    if (!closing_)
+      return retreat(tool, out, InterceptStatus::kBadInput, "no valid part estimate or tool state");
+    // lost while the fingers close on it: they go on closing, the arm on with the part's last
+    // velocity from where it is
+    out.pose = tool.T_base_tool;
+    set_linear_velocity(out, v_close_);
+    out.close_gripper = true;
+    out.phase = phase_;
+    out.time_to_go_s = 0;
+    if (t - t_closing_ >= params_.close_time_s) {
+      phase_ = InterceptPhase::kLift;
+      T_lift_ = tool.T_base_tool;
+      T_lift_.translation().z() += params_.lift_height_m;
+    }
+    return InterceptStatus::kGrasping;
+  }
   out.velocity.setZero();
   out.close_gripper = false;
 
@@ -422,8 +458,16 @@ InterceptStatus ThesisInterceptor::update(const PartEstimate& part, const ToolSt
   set_linear_velocity(out, now.v);
   out.phase = phase_;
   out.time_to_go_s = 0;
-  if (!closing_ && ((g - p_tool).norm() < params_.close_tol_m || t - t_join_ >= join_time_))
+  v_close_ = now.v;
+  if (closing_ && t - t_closing_ >= params_.close_time_s) {
+    // closed: this cycle still with the part, the next ones the lift
+    phase_ = InterceptPhase::kLift;
+    T_lift_ = tool.T_base_tool;
+    T_lift_.translation().z() += params_.lift_height_m;
+  } else if (!closing_ && ((g - p_tool).norm() < params_.close_tol_m || t - t_join_ >= join_time_)) {
     closing_ = true;
+    t_closing_ = t;
+  }
   out.close_gripper = closing_;
   return closing_ ? InterceptStatus::kGrasping : InterceptStatus::kTracking;
 }

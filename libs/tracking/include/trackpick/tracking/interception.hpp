@@ -141,7 +141,16 @@ struct ThesisParams {
                                    ///< this [m] (or the speed-up time has passed); assumed
   double exit_margin_m = 0.05;     ///< never strike past s_exit − margin [m]; assumed
   double retreat_height_m = 0.15;  ///< retreat height above the belt [m]; assumed
+  double close_time_s = 0.7;       ///< the fingers close this long while the arm moves with the
+                                   ///< part, then the lift [s]; assumed (the cells set theirs)
+  double lift_height_m = 0.06;     ///< straight up this far from where the close ended [m];
+                                   ///< assumed (the cells set theirs)
 };
+
+/// The tool stands at `p`: within `pos_tol_m` of it and slower than `speed_tol_mps` (the end of
+/// a lift or a retreat to a target at rest). Real-time safe.
+bool at_rest_at(const ToolState& tool, const Eigen::Vector3d& p, double pos_tol_m = 0.01,
+                double speed_tol_mps = 0.02) noexcept;
 
 /// The distance a part at speed v gains on a tool that takes up v from rest with acceleration
 /// a and jerk j (v·t/2, t = v/a + a/j, or 2√(v/j) when a is not reached) [m]: the tool at rest
@@ -190,9 +199,11 @@ double thesis_compensation_ideal(double hover_height_m, double v_arm, double v_c
 /// part's grasp is the speed-up distance short of it: the target is the part's grasp with its
 /// velocity (the arm takes up the belt speed as the part comes under it: no catch-up above the
 /// belt speed), and the gripper closes (`close_gripper`, status kGrasping) once the tool is over
-/// the grasp within close_tol. Aborts (retreat) when the strike point lies past the exit margin,
-/// the ratio is ≤ 1, or the part passed the strike point without the close (missed). The lift is
-/// the caller's. RT-safe.
+/// the grasp within close_tol; it goes on moving with the part for close_time_s (a part estimate
+/// lost meanwhile: on from where the tool is with the part's last velocity), then kLift: straight
+/// up lift_height_m from where the close ended, at rest there (status kLifting, then kDone once
+/// at_rest_at() it). Aborts (retreat) when the strike point lies past the exit margin, the ratio
+/// is ≤ 1, or the part passed the strike point without the close (missed). RT-safe.
 class ThesisInterceptor {
  public:
   ThesisInterceptor() = default;
@@ -210,6 +221,8 @@ class ThesisInterceptor {
   const ThesisParams& params() const noexcept { return params_; }
   /// Why it aborted ("" while it has not): a static string.
   const char* abort_reason() const noexcept { return why_; }
+  /// The gripper has been commanded closed (the close, the lift or done).
+  bool closing() const noexcept { return closing_; }
 
  private:
   InterceptStatus retreat(const ToolState& tool, MotionTarget& out, InterceptStatus st,
@@ -224,6 +237,9 @@ class ThesisInterceptor {
   Eigen::Vector3d line_p0_ = Eigen::Vector3d::Zero(), line_dir_ = Eigen::Vector3d::Zero();
   double line_length_ = 0, t_join_ = 0, join_time_ = 0, t_brake_ = 0;
   bool closing_ = false;
+  double t_closing_ = 0;                            // when the fingers began to close [s]
+  Eigen::Vector3d v_close_ = Eigen::Vector3d::Zero();  // the part's last velocity in the close
+  Pose T_lift_ = Pose::Identity();                  // the lift's target
   Eigen::Vector3d p_retreat_ = Eigen::Vector3d::Zero();
   Eigen::Quaterniond q_hold_ = Eigen::Quaterniond::Identity();
   bool retreat_set_ = false;
