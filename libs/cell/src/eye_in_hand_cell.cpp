@@ -479,8 +479,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   std::deque<tracking::ToolState> history;  // the tool over the last second (flange at capture)
   bool closed = false, retreating = false;
   double t_retreat = 0, t_trace = -1;
-  double t_peak = 0;  // when the measured tool speed peaked, and in which phase (diagnostics)
-  int phase_peak = -1;
+  SpeedPeak peak;
   Pose T_close_part = T_base_part, T_close_cmd = T_grasp;
   tracking::MotionTarget target;
   target.pose = T_grasp;
@@ -602,11 +601,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     const tracking::ToolState tool = tool_state();
     history.push_back(tool);
     while (history.size() > 2 && t - history.front().t > 1.0) history.pop_front();
-    if (tool.v.norm() > io.peak_tool_speed_mps) {
-      io.peak_tool_speed_mps = tool.v.norm();
-      t_peak = t - t_start;
-      phase_peak = static_cast<int>(target.phase);
-    }
+    peak.offer(tool.v.norm(), t - t_start, target.phase, thesis_on ? &thesis : nullptr);
     feed_encoder(t);
     // webcam: every new frame until the descent (then the hand fills the view)
     for (hal::FrameResult r = cam.grab(webcam_frame_); r != hal::FrameResult::kNoNewFrame; r = cam.grab(webcam_frame_)) {
@@ -722,9 +717,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     }
   }
   io.duration_s = backend_.time_s() - t_start;
-  if (config_.base.verbose)
-    spdlog::info("  tool speed: measured peak {:.4f} m/s at {:.2f} s (phase {}), commanded peak {:.4f} m/s, cap {:.4f} m/s",
-                 io.peak_tool_speed_mps, t_peak, phase_peak, track.peak_speed(), v_track);
+  io.peak_tool_speed_mps = peak.speed_mps;
+  if (config_.base.verbose) peak.log(track.peak_speed(), v_track);
   (void)cam.deactivate();
   poll_new_arrivals();
   end_intercept(io, closed, g);

@@ -166,6 +166,13 @@ TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recogni
   if (!(config_.step_s > 0) || config_.step_s > 0.05) throw Error("tracking cell: step_s must be in (0, 0.05] s");
 }
 
+void TrackingCell::SpeedPeak::log(double commanded_peak_mps, double cap_mps) const {
+  spdlog::info("  tool speed: measured peak {:.4f} m/s at {:.2f} s (target phase {}, thesis phase {}), commanded peak {:.4f} m/s, "
+               "cap {:.4f} m/s",
+               speed_mps, t_s, seen ? tracking::to_string(target_phase) : "-",
+               seen && thesis ? tracking::to_string(thesis_phase) : "-", commanded_peak_mps, cap_mps);
+}
+
 control::TrackTargetMsg TrackingCell::to_msg(const tracking::MotionTarget& m, double t) {
   control::TrackTargetMsg msg;
   msg.stamp_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
@@ -515,8 +522,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   thesis.start(T_part_tool);
 
   std::deque<std::pair<double, std::int64_t>> enc;  // (t, counts) over the encoder window
-  double t_peak = 0;  // when the measured tool speed peaked, and in which phase (diagnostics)
-  int phase_peak = -1;
+  SpeedPeak peak;
   bool closed = false, retreating = false;
   double t_trace = -1;
   double t_retreat = 0;
@@ -572,12 +578,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       est = tracking::make_estimate(tr->kf.predicted(t), q_part);
       est.p += offset;
     }
-    if (tool.v.norm() > io.peak_tool_speed_mps) {
-      io.peak_tool_speed_mps = tool.v.norm();
-      t_peak = t - t_start;
-      phase_peak = static_cast<int>(target.phase) +
-                   10 * (thesis.phase() == tracking::InterceptPhase::kLift ? 2 : thesis.closing() ? 1 : 0);
-    }
+    peak.offer(tool.v.norm(), t - t_start, target.phase,
+               config_.strategy == InterceptStrategy::thesis ? &thesis : nullptr);
 
     tracking::InterceptStatus status = tracking::InterceptStatus::kTracking;
     if (retreating) {
@@ -642,9 +644,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     }
   }
   io.duration_s = backend_.time_s() - t_start;
-  if (config_.base.verbose)
-    spdlog::info("  tool speed: measured peak {:.4f} m/s at {:.2f} s (phase {}), commanded peak {:.4f} m/s, cap {:.4f} m/s",
-                 io.peak_tool_speed_mps, t_peak, phase_peak, track.peak_speed(), v_track);
+  io.peak_tool_speed_mps = peak.speed_mps;
+  if (config_.base.verbose) peak.log(track.peak_speed(), v_track);
   (void)cam.deactivate();
   end_intercept(io, closed, g);
   return io;

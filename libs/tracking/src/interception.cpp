@@ -307,6 +307,20 @@ ThesisStrike thesis_strike(const Eigen::Vector3d& p_tool, const Eigen::Vector3d&
   return st;
 }
 
+const char* to_string(InterceptPhase p) noexcept {
+  switch (p) {
+    case InterceptPhase::kFollow: return "follow";
+    case InterceptPhase::kStrike: return "strike";
+    case InterceptPhase::kApproach: return "approach";
+    case InterceptPhase::kDescend: return "descend";
+    case InterceptPhase::kClose: return "close";
+    case InterceptPhase::kLift: return "lift";
+    case InterceptPhase::kDone: return "done";
+    case InterceptPhase::kRetreat: return "retreat";
+  }
+  return "?";
+}
+
 bool at_rest_at(const ToolState& tool, const Eigen::Vector3d& p, double pos_tol_m,
                 double speed_tol_mps) noexcept {
   return (tool.T_base_tool.translation() - p).norm() < pos_tol_m && tool.v.norm() < speed_tol_mps;

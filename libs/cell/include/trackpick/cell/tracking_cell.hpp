@@ -158,6 +158,31 @@ class TrackingCell {
   static constexpr double kGripperTimeout = 4.0;  // [s] as the static sequence (pick_place.cpp)
   static constexpr double kRetreatTimeout = 3.0;  // [s] retreat straight up: well under a second (assumed)
 
+  /// The measured tool speed's peak over an interception (diagnostics): when, the phase of the
+  /// target commanded then (the cell's own follow and retreat targets included), and the thesis
+  /// strategy's phase while it has the arm.
+  struct SpeedPeak {
+    double speed_mps = 0;
+    double t_s = 0;  ///< since the belt restart [s]
+    tracking::InterceptPhase target_phase = tracking::InterceptPhase::kFollow;
+    bool seen = false;        ///< a speed was offered
+    bool thesis = false;      ///< thesis_phase is set (the thesis strategy had the arm)
+    tracking::InterceptPhase thesis_phase = tracking::InterceptPhase::kFollow;
+    /// Keep (speed, t, phases) when faster than the peak so far; `th` the thesis interceptor
+    /// while it has the arm, else null.
+    void offer(double speed, double t, tracking::InterceptPhase target, const tracking::ThesisInterceptor* th) noexcept {
+      if (!(speed > speed_mps)) return;
+      speed_mps = speed;
+      t_s = t;
+      target_phase = target;
+      seen = true;
+      thesis = th != nullptr;
+      if (th) thesis_phase = th->phase();
+    }
+    /// The verbose log line: the peak against the commanded peak and the cap [m/s].
+    void log(double commanded_peak_mps, double cap_mps) const;
+  };
+
   /// The tracking target as a TrackTarget message at cell time `t` [s].
   static control::TrackTargetMsg to_msg(const tracking::MotionTarget& m, double t);
   /// Open the hand to the grasp's opening (a GripperAction skill, the arm holding); false with

@@ -54,6 +54,9 @@ enum class InterceptPhase : std::uint8_t {
   kRetreat,   ///< aborted: straight up to a safe height, zero velocity
 };
 
+/// "follow", "strike", "approach", "descend", "close", "lift", "done", "retreat".
+const char* to_string(InterceptPhase p) noexcept;
+
 /// Target for the OTG (arbitrary target state) and the gripper.
 struct MotionTarget {
   Pose pose = Pose::Identity();          ///< T_base_tool target
