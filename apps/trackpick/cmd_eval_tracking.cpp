@@ -97,8 +97,8 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
       std::printf("faults: %s\n", trackpick::sim::to_spec(trackpick::sim::parse_fault_spec(a->faults)).c_str());
     std::string faults_spec = "none";
     nlohmann::json results = nlohmann::json::array();
-    std::printf("%-10s %-10s %6s %8s %8s %10s %8s %8s %8s\n", "strategy", "belt m/s", "cap", "ratio", "placed", "success",
-                "cycle s", "stops", "collis.");
+    std::printf("%-10s %-10s %6s %8s %8s %10s %8s %8s %8s %8s\n", "strategy", "belt m/s", "cap", "ratio", "placed", "success",
+                "cycle s", "stops", "collis.", "p.cont.");
     const std::string prefix = scenario == trackpick::cell::Scenario::eye_in_hand ? "eye-in-hand_" : "";
     for (const auto& strategy : strategies) {
       for (const double v : speeds) {
@@ -122,9 +122,15 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
           for (const auto& p : s.parts)
             if (p.outcome != trackpick::cell::PartOutcome::pending) ++handled;
           const double rate = handled > 0 ? static_cast<double>(s.parts_placed_correct) / handled : 0.0;
-          std::printf("%-10s %-10.3f %6s %8.2f %5d/%-2d %10.3f %8.2f %8d %8d\n", strategy.c_str(), v,
+          std::printf("%-10s %-10.3f %6s %8.2f %5d/%-2d %10.3f %8.2f %8d %8d %8d\n", strategy.c_str(), v,
                       cap > 0 ? fmt::format("{:.2f}", cap).c_str() : "none", s.velocity_ratio, s.parts_placed_correct, handled,
-                      rate, s.mean_cycle_s, s.safety_stops, s.collisions);
+                      rate, s.mean_cycle_s, s.safety_stops, s.collisions, s.part_contacts);
+          // the parts whose handling had unplanned part contacts (record index, true type, pose)
+          nlohmann::json by_part = nlohmann::json::array();
+          for (const auto& p : s.parts)
+            if (p.part_contacts > 0)
+              by_part.push_back({{"index", p.index}, {"true_type", p.true_type}, {"stable_pose", p.stable_pose},
+                                 {"outcome", trackpick::cell::to_string(p.outcome)}, {"part_contacts", p.part_contacts}});
           std::fflush(stdout);
           results.push_back({{"strategy", strategy},
                              {"belt_speed_mps", v},
@@ -136,6 +142,8 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
                              {"placed_correct", s.parts_placed_correct},
                              {"safety_stops", s.safety_stops},
                              {"collisions", s.collisions},
+                             {"part_contacts", s.part_contacts},
+                             {"part_contacts_by_part", by_part},
                              {"faults", applied},
                              {"failures", s.failures}});
         }

@@ -4,6 +4,7 @@
 trackpick_test(cell_sim_backend_test SOURCES sim_backend_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
 trackpick_test(cell_motion_test SOURCES motion_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
 trackpick_test(cell_pick_place_test SOURCES pick_place_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)
+trackpick_test(cell_part_contact_test SOURCES part_contact_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 120)
 trackpick_test(cell_report_test SOURCES run_summary_test.cpp report_test.cpp DEPS trackpick::cell nlohmann_json::nlohmann_json)
 trackpick_test(cell_sim_grasp_renderer_test SOURCES sim_grasp_renderer_test.cpp DEPS trackpick::cell TIMEOUT 300)
 trackpick_test(cell_belt_transport_test SOURCES belt_transport_test.cpp DEPS trackpick::cell trackpick::sim TIMEOUT 300)

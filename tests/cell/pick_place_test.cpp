@@ -13,7 +13,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "sim_test_cell.hpp"
+#include "pick_cell.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/grasp/operation_db.hpp"
@@ -32,14 +32,7 @@ struct Case {
 
 class PickPlaceOnSim : public ::testing::TestWithParam<Case> {};
 
-// the quiet cell (no feeder, belt stopped) with the shipped operation database and sequence
-struct PickCell {
-  sim::CellConfig cell = test::quiet_cell();
-  SimBackend b{cell, test::options()};
-  grasp::OperationDb db = grasp::OperationDb::load(sim::default_data_dir() + "/grasps.yaml");
-  SequenceConfig seq = load_sequence_config(test::cell_file(), b.cell_config());
-  PickPlace pp{b, db, seq, b.cell_config(), part_stable_up(b.cell_config())};
-};
+using test::PickCell;
 
 TEST_P(PickPlaceOnSim, PicksFromTheStoppedBeltAndPlacesOnItsPlatform) {
   const Case c = GetParam();
@@ -176,16 +169,7 @@ TEST(PickPlaceRecovery, AJointPastItsHardLimitIsMovedBackAndTheArmGetsHome) {
 // scissor fingers would land on a rail (this stopped the seed-1 50-part run). The planner turns
 // the grasp about its approach axis or narrows the opening where that clears the rail, and
 // refuses (no motion, no contact) where nothing does; both cases are from bench/cell/pick_sweep.
-// a part spawned under the light sensor and left 1 s to settle (phase parked when the spawn failed)
-TruePart settled_at_sensor(SimBackend& b, const sim::CellConfig& cell, int type, double lateral, double yaw_rad, int pose) {
-  const int slot = b.world().spawn_part(type, cell.conveyor.light_sensor_x_m, lateral, yaw_rad, pose);
-  TruePart out;
-  if (slot < 0) return out;
-  b.advance(1.0);
-  for (const TruePart& p : b.parts())
-    if (p.id == slot) out = p;
-  return out;
-}
+using test::settled_at_sensor;
 
 TEST(PickPlaceRails, APartNextToARailIsPickedWithTheFingersClearOfIt) {
   PickCell pc;

@@ -67,6 +67,7 @@ EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recog
 
 InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit) {
   InterceptOutcome io;
+  GroundTruth* labels = backend_.ground_truth();  // the phase labels of the part contacts (sim)
   io.webcam_updates = 0;
   last_grasp_valid_ = false;
   const grasp::Grasp& g = *choice.grasp;
@@ -723,12 +724,14 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
                        tool.T_base_tool.translation().z(), tool.v.norm(), s_part, s_exit, planner.last_bound_s());
         if (io.failure.empty()) io.failure = "missed: the rendezvous is not feasible inside the window";
       }
+      if (labels) labels->label_phase("retreat");
       track.post_target(to_msg(target, t));
       if (t - t_retreat > kRetreatTimeout ||
           ((tool.T_base_tool.translation() - target.pose.translation()).norm() < 0.01 && tool.v.norm() < 0.02))
         break;
       continue;
     }
+    if (labels) labels->label_phase(tracking::to_string(target.phase));
     track.post_target(to_msg(target, t));
     if (config_.base.verbose && t - t_trace >= 0.1) {
       t_trace = t;

@@ -179,6 +179,7 @@ std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& i
   row("recognition retries", std::to_string(s.recognition_retries));
   row("safety stops", std::to_string(s.safety_stops));
   row("collisions", std::to_string(s.collisions));
+  row("unplanned part contacts", std::to_string(s.part_contacts));
   row("mean cycle time", fmt::format("{:.2f} s", s.mean_cycle_s));
   row("cell time / wall time", fmt::format("{:.1f} s / {:.1f} s", s.sim_time_s, s.wall_time_s));
   h << "</table>\n";

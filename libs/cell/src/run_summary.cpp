@@ -81,6 +81,7 @@ std::string summary_json(const RunSummary& s) {
   j["recognition_retries"] = s.recognition_retries;
   j["safety_stops"] = s.safety_stops;
   j["collisions"] = s.collisions;
+  j["part_contacts"] = s.part_contacts;
   j["mean_cycle_s"] = s.mean_cycle_s;
   j["sim_time_s"] = s.sim_time_s;
   j["wall_time_s"] = s.wall_time_s;
@@ -134,7 +135,8 @@ std::string summary_json(const RunSummary& s) {
                      {"recognition_ms", p.recognition_ms},
                      {"verification", p.verification},
                      {"verification_skew_deg", std::isfinite(p.verification_skew_deg) ? nlohmann::json(p.verification_skew_deg) : nlohmann::json(nullptr)},
-                     {"corrected", p.corrected}});
+                     {"corrected", p.corrected},
+                     {"part_contacts", p.part_contacts}});
     if (tracking) {
       parts.back()["peak_tool_speed_mps"] = optional_number(p.peak_tool_speed_mps);
       parts.back()["grasp_travel_m"] = optional_number(p.grasp_travel_m);

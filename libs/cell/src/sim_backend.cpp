@@ -387,6 +387,28 @@ void SimBackend::set_tool_wrench(const Eigen::Vector3d& force_base_N, const Eige
 }
 
 int SimBackend::collisions() const { return impl_->world->collision_episodes(); }
+int SimBackend::part_contacts() const { return impl_->world->part_contact_episodes(); }
+void SimBackend::label_phase(const char* label) { impl_->world->set_contact_label(label); }
+
+std::vector<TruePartContact> SimBackend::part_contact_events(std::size_t from) const {
+  const sim::World& w = *impl_->world;
+  const auto& log = w.part_contact_log();
+  std::vector<TruePartContact> out;
+  for (std::size_t i = from; i < log.size(); ++i) {
+    const sim::PartContact& c = log[i];
+    TruePartContact t;
+    t.t_s = c.t_s;
+    t.part = c.part;
+    t.part_type = w.part_types()[static_cast<std::size_t>(w.parts()[static_cast<std::size_t>(c.part)].type)].name;
+    t.arm_geom = w.geom_name(c.arm_geom);
+    t.part_geom = w.geom_name(c.part_geom);
+    t.gripper = sim::to_string(c.grip);
+    t.phase = c.label;
+    t.target = c.target;
+    out.push_back(std::move(t));
+  }
+  return out;
+}
 sim::World& SimBackend::world() { return *impl_->world; }
 const sim::World& SimBackend::world() const { return *impl_->world; }
 const sim::CellConfig& SimBackend::cell_config() const { return impl_->cfg; }

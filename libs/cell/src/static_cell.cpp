@@ -330,13 +330,31 @@ void StaticCell::finish_part(RunSummary& summary, PartRecord& rec) {
     example_t0_ = rec.arrival_s;
     example_t1_ = backend_.time_s();
   }
-  summary.parts.push_back(rec);
   if (const GroundTruth* gt = backend_.ground_truth()) {
+    rec.part_contacts = gt->part_contacts() - part_contacts_seen_;
+    part_contacts_seen_ = gt->part_contacts();
+    log_part_contacts(rec.index);
+  }
+  summary.parts.push_back(rec);
+  if (GroundTruth* gt = backend_.ground_truth()) {
     summary.parts_fed = gt->parts_fed();
     summary.collisions = gt->collisions();
+    summary.part_contacts = gt->part_contacts();
+    gt->label_phase("wait");
   }
   summary.sim_time_s = backend_.time_s();
   finalize_counts(summary);
+}
+
+void StaticCell::log_part_contacts(int index) {
+  const GroundTruth* gt = backend_.ground_truth();
+  if (!gt) return;
+  const std::vector<TruePartContact> ev = gt->part_contact_events(part_contacts_logged_);
+  part_contacts_logged_ += ev.size();
+  if (!config_.verbose) return;
+  for (const TruePartContact& c : ev)
+    spdlog::info("part contact (record {}) at {:.3f} s: {} with part body {} ({}, {}){}, gripper {}, phase {}", index, c.t_s, c.arm_geom,
+                 c.part, c.part_type, c.part_geom, c.target ? " the target" : "", c.gripper, c.phase.empty() ? "-" : c.phase);
 }
 
 void StaticCell::finish_run(RunSummary& summary) {
@@ -345,6 +363,8 @@ void StaticCell::finish_run(RunSummary& summary) {
   if (const GroundTruth* gt = backend_.ground_truth()) {
     summary.parts_fed = gt->parts_fed();
     summary.collisions = gt->collisions();
+    summary.part_contacts = gt->part_contacts();
+    log_part_contacts(-1);
     // parts fed that never reached the light sensor (fell off the belt, or still on it)
     const int seen = static_cast<int>(summary.parts.size());
     for (int k = seen; k < summary.parts_fed; ++k) {

@@ -348,6 +348,7 @@ double TrackingCell::reachable_exit(const Pose& T_grasp, double s0) {
 
 InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit) {
   InterceptOutcome io;
+  GroundTruth* labels = backend_.ground_truth();  // the phase labels of the part contacts (sim)
   const grasp::Grasp& g = *choice.grasp;
   auto& core = backend_.core();
   auto& conv = backend_.conveyor();
@@ -649,12 +650,14 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
         target.velocity.setZero();
         target.close_gripper = false;
       }
+      if (labels) labels->label_phase("retreat");
       track.post_target(to_msg(target, t));
       if (t - t_retreat > kRetreatTimeout ||
           ((tool.T_base_tool.translation() - target.pose.translation()).norm() < 0.01 && tool.v.norm() < 0.02))
         break;
       continue;
     }
+    if (labels) labels->label_phase(th == ThesisPhase::track ? tracking::to_string(target.phase) : th == ThesisPhase::close ? "thesis close" : "thesis lift");
     track.post_target(to_msg(target, t));
     if (config_.base.verbose && t - t_trace >= 0.1) {
       t_trace = t;
@@ -850,7 +853,9 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     if (rec.failure.empty()) {
       // 3. track and intercept on the moving belt
       ++rec.grasp_attempts;
+      if (gt) gt->label_phase("track start");
       const InterceptOutcome io = intercept(det.T_base_part, choice, s_exit);
+      if (gt) gt->label_phase(io.lifted && io.object_detected ? "place" : "return");
       rec.peak_tool_speed_mps = io.peak_tool_speed_mps;
       rec.grasp_travel_m = io.grasp_travel_m;
       rec.track_s = io.duration_s;

@@ -121,6 +121,15 @@ struct World::Impl {
   std::vector<std::int64_t> touching, touching_prev;
   std::vector<ArmContact> contact_log;
   std::vector<int> body_part;  // body id -> part slot (-1: not a part)
+  // unplanned part contacts: pairs (arm geom, part body) touching within the last kPartContactGap
+  // and when they last touched, the episodes
+  std::vector<std::pair<std::int64_t, double>> part_touching;
+  std::vector<PartContact> part_contact_log;
+  int part_contacts = 0;
+  const char* contact_label = "";
+  int grasp_part = -1;          // the part a close request is (was) on
+  double release_until = -1.0;  // the release grace after a close request ended [s]
+  bool close_request = false;
 
   ~Impl() {
     if (render_ready) {
@@ -203,6 +212,8 @@ struct World::Impl {
     body_part.assign(static_cast<std::size_t>(m->nbody), -1);
     for (std::size_t s = 0; s < part_body.size(); ++s) body_part[static_cast<std::size_t>(part_body[s])] = static_cast<int>(s);
     touching.reserve(256);
+    part_touching.reserve(256);
+    part_contact_log.reserve(World::kPartContactLogCapacity);
     touching_prev.reserve(256);
     for (int c = 0; c < kNumCameras; ++c) {
       cam_id[c] = must_id(m, mjOBJ_CAMERA, cfg.cameras[static_cast<std::size_t>(c)].name);
@@ -690,29 +701,43 @@ struct World::Impl {
     }
   }
 
-  // contacts of arm (contype 4) / gripper (8) geoms with the environment (1) or a part (2) other
-  // than the one being grasped (the part nearest the tool centre within 8 cm)
-  void count_arm_contacts() {
-    constexpr int kArmBits = 4 | 8;
+  // the grasp target: the part nearest the tool centre within 15 cm (parts on the belt are >= 0.24 m
+  // apart: spawner interval x speed); -1 when none
+  int grasp_target() const noexcept {
     const Eigen::Vector3d tool(d->site_xpos[3 * tool_site], d->site_xpos[3 * tool_site + 1], d->site_xpos[3 * tool_site + 2]);
-    int exempt = -1;
-    double best = 0.15;  // the grasp target: parts on the belt are >= 0.24 m apart (spawner interval x speed)
+    int target = -1;
+    double best = 0.15;
     for (std::size_t s = 0; s < parts.size(); ++s) {
       if (parts[s].phase == PartPhase::kParked) continue;
       const double dist = (parts[s].T_world_part.translation() - tool).norm();
       if (dist < best) {
         best = dist;
-        exempt = static_cast<int>(s);
+        target = static_cast<int>(s);
       }
     }
+    return target;
+  }
+
+  // contact `i` touching (not just within the margin) between an arm (contype 4) / gripper (8)
+  // geom `ga` and a geom `gb` of anything else
+  bool arm_touch(int i, int& ga, int& gb) const noexcept {
+    constexpr int kArmBits = 4 | 8;
+    const mjContact& c = d->contact[i];
+    if (c.dist > 1e-4) return false;
+    ga = c.geom1, gb = c.geom2;
+    if ((m->geom_contype[ga] & kArmBits) == 0) std::swap(ga, gb);
+    return (m->geom_contype[ga] & kArmBits) != 0 && (m->geom_contype[gb] & kArmBits) == 0;
+  }
+
+  // contacts of arm (contype 4) / gripper (8) geoms with the environment (1) or a part (2) other
+  // than the one being grasped (grasp_target())
+  void count_arm_contacts() {
+    const int exempt = grasp_target();
     touching_prev.swap(touching);
     touching.clear();
     for (int i = 0; i < d->ncon; ++i) {
-      const mjContact& c = d->contact[i];
-      if (c.dist > 1e-4) continue;  // within the margin but not touching
-      int ga = c.geom1, gb = c.geom2;
-      if ((m->geom_contype[ga] & kArmBits) == 0) std::swap(ga, gb);
-      if ((m->geom_contype[ga] & kArmBits) == 0 || (m->geom_contype[gb] & kArmBits) != 0) continue;
+      int ga = 0, gb = 0;
+      if (!arm_touch(i, ga, gb)) continue;
       const int arm_body = m->geom_bodyid[ga];
       const int other_body = m->geom_bodyid[gb];
       // the first link turns on the base, which stands on the floor: their touch is the mounting
@@ -736,6 +761,51 @@ struct World::Impl {
         e.other = gn ? gn : (other_body == 0 ? "conveyor_frame" : fmt::format("geom{}", gb));
       }
       contact_log.push_back(std::move(e));
+    }
+  }
+
+  // unplanned contacts of arm (contype 4) / gripper (8) geoms with parts (see
+  // World::part_contact_episodes); no allocation: the keys and the log have reserved capacity
+  void count_part_contacts() {
+    constexpr double kReleaseGrace = 1.0;  // [s] the fingers open and the released part drops
+    const int target = grasp_target();
+    // every close command is position 255 (hal::GripperAction::set(true), the tracking cells)
+    const bool closing = gstat.activated && gcmd.go && gcmd.position == 255;
+    if (closing && !close_request) grasp_part = target;  // the part the close is on
+    if (!closing && close_request) release_until = d->time + kReleaseGrace;
+    close_request = closing;
+    const bool releasing = !closing && d->time < release_until;
+    GripState grip = GripState::kOpen;
+    if (closing) grip = gstat.object_detected ? GripState::kHolding : GripState::kClosing;
+    else if (releasing) grip = GripState::kReleasing;
+    // a pair apart for less than kGap is the same episode (a sliding pad chatters on and off)
+    constexpr double kGap = 0.1;  // [s]
+    for (std::size_t k = 0; k < part_touching.size();) {
+      if (d->time - part_touching[k].second > kGap) {
+        part_touching[k] = part_touching.back();
+        part_touching.pop_back();
+      } else {
+        ++k;
+      }
+    }
+    for (int i = 0; i < d->ncon; ++i) {
+      int ga = 0, gb = 0;
+      if (!arm_touch(i, ga, gb)) continue;
+      const int part_body_id = m->geom_bodyid[gb];
+      const int slot = body_part[static_cast<std::size_t>(part_body_id)];
+      if (slot < 0) continue;
+      const bool hand = (m->geom_contype[ga] & 8) != 0;
+      if (hand && slot == grasp_part && (closing || releasing)) continue;  // the planned grasp and release
+      const std::int64_t key = static_cast<std::int64_t>(ga) * 1000000 + part_body_id;
+      const auto it = std::find_if(part_touching.begin(), part_touching.end(), [key](const auto& e) { return e.first == key; });
+      if (it != part_touching.end()) {
+        it->second = d->time;
+        continue;
+      }
+      if (part_touching.size() < part_touching.capacity()) part_touching.emplace_back(key, d->time);
+      ++part_contacts;
+      if (part_contact_log.size() < World::kPartContactLogCapacity)
+        part_contact_log.push_back({d->time, slot, ga, gb, slot == target, grip, contact_label});
     }
   }
 
@@ -788,6 +858,7 @@ struct World::Impl {
     counters.warnings = total;
     classify_parts();
     count_arm_contacts();
+    count_part_contacts();
     light_sensor();
     run_spawner();
     if (render_ready) stream_cameras();
@@ -1010,6 +1081,23 @@ int World::clear_platforms() noexcept {
 
 int World::collision_episodes() const noexcept { return static_cast<int>(impl_->contact_log.size()); }
 const std::vector<ArmContact>& World::collision_log() const noexcept { return impl_->contact_log; }
+int World::part_contact_episodes() const noexcept { return impl_->part_contacts; }
+const std::vector<PartContact>& World::part_contact_log() const noexcept { return impl_->part_contact_log; }
+void World::set_contact_label(const char* label) noexcept { impl_->contact_label = label ? label : ""; }
+std::string World::geom_name(int geom) const {
+  const char* n = geom >= 0 && geom < impl_->m->ngeom ? mj_id2name(impl_->m, mjOBJ_GEOM, geom) : nullptr;
+  return n ? std::string(n) : fmt::format("geom{}", geom);
+}
+
+const char* to_string(GripState g) noexcept {
+  switch (g) {
+    case GripState::kOpen: return "open";
+    case GripState::kClosing: return "closing";
+    case GripState::kHolding: return "holding";
+    case GripState::kReleasing: return "releasing";
+  }
+  return "?";
+}
 Pose World::T_world_belt() const noexcept { return impl_->T_world_belt(); }
 Eigen::Vector3d World::marker_position() const noexcept {
   const int g = mj_name2id(impl_->m, mjOBJ_GEOM, "marker");

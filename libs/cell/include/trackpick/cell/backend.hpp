@@ -37,6 +37,18 @@ struct TruePlacement {
   double time_s = 0.0;        ///< when it came to rest [s, cell time]
 };
 
+/// An unplanned contact of the arm or gripper with a part (sim::World::part_contact_log()).
+struct TruePartContact {
+  double t_s = 0.0;       ///< when it began [s, cell time]
+  int part = -1;          ///< pooled body index (TruePart::id)
+  std::string part_type;
+  std::string arm_geom;   ///< "pad_a", "link6", "palm", ...
+  std::string part_geom;
+  std::string gripper;    ///< "open" | "closing" | "holding" | "releasing"
+  std::string phase;      ///< the cell's phase label then ("" when none was set)
+  bool target = false;    ///< the part nearest the tool centre (the one being grasped)
+};
+
 /// Evaluation-only view of the truth (simulation).
 class GroundTruth {
  public:
@@ -51,6 +63,15 @@ class GroundTruth {
   virtual void set_feed_limit(int n) = 0;
   /// Contacts between the arm/gripper and anything but the part being grasped, so far.
   virtual int collisions() const = 0;
+  /// Unplanned arm/gripper contacts with parts so far: any arm link touching a part, the hand
+  /// touching a part other than the grasped one, or the grasped one before the close (a finger
+  /// sweeping into it on the descent). Also counts those of collisions() that were with parts.
+  virtual int part_contacts() const = 0;
+  /// The recorded ones from index `from` on (in order; the record may stop before the count).
+  virtual std::vector<TruePartContact> part_contact_events(std::size_t from) const = 0;
+  /// Label the part contacts beginning from now on with the cell's phase; `label` must outlive
+  /// the backend (a string literal).
+  virtual void label_phase(const char* label) = 0;
 };
 
 /// External forces on the arm: simulation only (a scripted operator's push for hand guiding,

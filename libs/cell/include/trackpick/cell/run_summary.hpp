@@ -48,6 +48,8 @@ struct PartRecord {
                                   ///< (correct | skewed_cw | skewed_ccw | no_part | no webcam frame); "" when none ran
   double verification_skew_deg = std::numeric_limits<double>::quiet_NaN();  ///< estimated skew of a skewed grasp
   bool corrected = false;         ///< a skewed grasp was corrected (place yaw turned, or re-grasped)
+  int part_contacts = 0;          ///< unplanned arm/gripper-part contacts while this part was handled
+                                  ///< (since the last part's record; GroundTruth::part_contacts)
   // tracking scenarios (-1 / "" otherwise)
   double peak_tool_speed_mps = -1.0;   ///< measured tool speed peak during the interception [m/s]
   double grasp_travel_m = -1.0;        ///< part travel from the light sensor to where the gripper closed [m]
@@ -86,6 +88,7 @@ struct RunSummary {
   int recognition_retries = 0;
   int safety_stops = 0;
   int collisions = 0;
+  int part_contacts = 0;          ///< unplanned arm/gripper-part contacts (GroundTruth::part_contacts)
   double mean_cycle_s = 0.0;      ///< mean light-sensor-to-restart time of placed parts [s]
   double sim_time_s = 0.0;        ///< cell time of the run [s]
   double wall_time_s = 0.0;

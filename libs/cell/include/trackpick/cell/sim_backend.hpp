@@ -94,6 +94,10 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
   std::vector<TruePart> parts() const override;
   /// Contact episodes so far (see sim::World::collision_episodes()).
   int collisions() const override;
+  /// Unplanned part contact episodes (see sim::World::part_contact_episodes()).
+  int part_contacts() const override;
+  std::vector<TruePartContact> part_contact_events(std::size_t from) const override;
+  void label_phase(const char* label) override;
   std::vector<TruePlacement> placements() const override;
   int parts_fed() const override;
   int parts_missed() const override;

@@ -84,6 +84,9 @@ class StaticCell {
   /// End of a run: the belt stopped, fed and collision counts, a pending record for every part
   /// fed that never reached the light sensor, cell time and counts.
   void finish_run(RunSummary& summary);
+  /// Verbose: the part contact events since the last call (time, geoms, gripper state, phase),
+  /// under the record `index` (-1: after the last part).
+  void log_part_contacts(int index);
   const StaticCellConfig& config() const noexcept { return config_; }
   /// Where look() expects the part (the tracking cell recognizes parts that moved past the
   /// light sensor while the arm was busy).
@@ -104,6 +107,8 @@ class StaticCell {
   perception::RecognitionResult last_result_;
   double example_t0_ = -1.0, example_t1_ = -1.0;
   int fell_seen_ = 0;  // verbose: parts seen fallen so far
+  int part_contacts_seen_ = 0;             // part contacts counted into the records so far
+  std::size_t part_contacts_logged_ = 0;   // verbose: part contact events printed so far
 };
 
 }  // namespace trackpick::cell

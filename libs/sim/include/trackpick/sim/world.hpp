@@ -63,6 +63,29 @@ struct ArmContact {
   std::string other;       ///< the other geom or body ("belt", "platform_a", "floor", "part3", ...)
 };
 
+/// What the gripper was doing when a part contact began.
+enum class GripState : std::uint8_t {
+  kOpen,       ///< no close request: open, pre-shaping or opening
+  kClosing,    ///< a close request (position 255), no object reported yet
+  kHolding,    ///< the gripper reports an object
+  kReleasing,  ///< within the release grace after a close request ended
+};
+const char* to_string(GripState g) noexcept;
+
+/// An unplanned contact episode of the arm or gripper with a part: an arm link touching any
+/// part; a finger or the palm touching a part other than the one being grasped, or touching that
+/// one while no close request is on (a finger sweeping into it on the approach or the descent,
+/// the palm pushing it). Plain data (no allocation when recorded); names via World::geom_name.
+struct PartContact {
+  double t_s = 0;            ///< simulated time the contact began [s]
+  int part = -1;             ///< pooled part slot
+  int arm_geom = -1;         ///< arm/gripper geom id
+  int part_geom = -1;        ///< the part's geom id
+  bool target = false;       ///< the part nearest the tool centre (the one being grasped)
+  GripState grip = GripState::kOpen;
+  const char* label = "";    ///< the cell's phase label at the time (set_contact_label)
+};
+
 /// Camera ids.
 enum class CameraId : std::uint8_t { kKinect = 0, kWebcam = 1, kOverview = 2 };
 
@@ -184,6 +207,21 @@ class World {
   /// palm (it is being grasped, held or released). Updated every step.
   int collision_episodes() const noexcept;
   const std::vector<ArmContact>& collision_log() const noexcept;
+  /// Unplanned part contact episodes (PartContact) since construction, counted every step: a
+  /// (arm geom, part) pair counts once when it starts touching and again only after it was apart
+  /// for more than 0.1 s (a sliding pad chatters on and off).
+  /// The grasped part may touch the fingers and the palm from a close request on, while it is
+  /// held, and for 1 s after the request ended (the release). Arm-link and other-part contacts
+  /// are also in collision_episodes() (by body); the target part's are only here. The log keeps
+  /// the first kPartContactLogCapacity episodes; the count goes on.
+  static constexpr std::size_t kPartContactLogCapacity = 4096;
+  int part_contact_episodes() const noexcept;
+  const std::vector<PartContact>& part_contact_log() const noexcept;
+  /// A label recorded with the part contacts that begin from now on (the cell's phase); it must
+  /// outlive the world (a string literal). nullptr clears it.
+  void set_contact_label(const char* label) noexcept;
+  /// A geom's name ("pad_a", "link5", ...; "geomN" when it has none).
+  std::string geom_name(int geom) const;
 
   // --- cameras
   hal::Intrinsics intrinsics(CameraId id) const noexcept;

@@ -53,6 +53,8 @@ enum class InterceptPhase : std::uint8_t {
   kDone,      ///< lifted clear; hand over to place
   kRetreat,   ///< aborted: straight up to a safe height, zero velocity
 };
+/// "follow", "strike", "approach", "descend", "close", "lift", "done", "retreat" (static strings).
+const char* to_string(InterceptPhase p) noexcept;
 
 /// Target for the OTG (arbitrary target state) and the gripper.
 struct MotionTarget {
