@@ -628,7 +628,12 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       if (t - t_retreat > kRetreatTimeout || tracking::at_rest_at(tool, target.pose.translation())) break;
       continue;
     }
-    if (labels) labels->label_phase(th == ThesisPhase::track ? tracking::to_string(target.phase) : th == ThesisPhase::close ? "thesis close" : "thesis lift");
+    const bool thesis_closing = config_.strategy == InterceptStrategy::thesis && thesis.closing();
+    if (labels)
+      labels->label_phase(!thesis_closing ? tracking::to_string(target.phase)
+                          : thesis.phase() == tracking::InterceptPhase::kLift || thesis.phase() == tracking::InterceptPhase::kDone
+                              ? "thesis lift"
+                              : "thesis close");
     track.post_target(to_msg(target, t));
     if (config_.base.verbose && t - t_trace >= 0.1) {
       t_trace = t;

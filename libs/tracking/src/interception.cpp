@@ -627,18 +627,4 @@ InterceptStatus RendezvousPlanner::update(const PartEstimate& part, const ToolSt
   return InterceptStatus::kGrasping;
 }
 
-const char* to_string(InterceptPhase p) noexcept {
-  switch (p) {
-    case InterceptPhase::kFollow: return "follow";
-    case InterceptPhase::kStrike: return "strike";
-    case InterceptPhase::kApproach: return "approach";
-    case InterceptPhase::kDescend: return "descend";
-    case InterceptPhase::kClose: return "close";
-    case InterceptPhase::kLift: return "lift";
-    case InterceptPhase::kDone: return "done";
-    case InterceptPhase::kRetreat: return "retreat";
-  }
-  return "?";
-}
-
 }  // namespace trackpick::tracking

@@ -56,9 +56,6 @@ enum class InterceptPhase : std::uint8_t {
 /// "follow", "strike", "approach", "descend", "close", "lift", "done", "retreat" (static strings).
 const char* to_string(InterceptPhase p) noexcept;
 
-/// "follow", "strike", "approach", "descend", "close", "lift", "done", "retreat".
-const char* to_string(InterceptPhase p) noexcept;
-
 /// Target for the OTG (arbitrary target state) and the gripper.
 struct MotionTarget {
   Pose pose = Pose::Identity();          ///< T_base_tool target
