@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <vector>
 
 #include "support/alloc_guard.hpp"
@@ -447,6 +448,51 @@ TEST(ThesisStrategy, ClosesForTheCloseTimeWithThePartThenLiftsStraightUpToRest) 
     EXPECT_EQ(th.update(part_at(b, 0.15, v, t_done + dt), tool.state(t_done + dt), t_done + dt, tg),
               tt::InterceptStatus::kDone);
   }
+}
+
+TEST(ThesisStrategy, StrikesFromDirectlyOverTheGraspWhenTheFollowPoseIsBesideIt) {
+  // eye in hand: the follow pose is the webcam's view pose, beside the grasp (2.6 cm across the
+  // belt on seed 1 part 27); a straight strike from there swept a finger sideways onto the
+  // bracket's leg as it came down. With align_tol the strike waits over the grasp.
+  const tt::BeltFrame b = belt();
+  const double v = 0.05, dt = 0.001, across0 = 0.026, align = 0.005;
+  tt::ThesisParams tp;
+  tp.v_arm_mps = 1.4 * v;
+  tp.j_arm_mps3 = 1e6;
+  tp.hover_height_m = 0.05;
+  tp.strike_s_m = -std::numeric_limits<double>::infinity();  // the strike at once (eye in hand)
+  tp.align_tol_m = align;  // infinite (the strike at once, as before): 26 mm across on the way down
+  tt::ThesisInterceptor th(tp, b);
+  th.start(grasp());
+  const Eigen::Vector3d g0 = part_at(b, 0.15, v, 0).p + Eigen::Vector3d(0, 0, 0.02);
+  ToolSim tool{g0 + Eigen::Vector3d(0, 0, tp.hover_height_m) + across0 * Eigen::Vector3d(-b.direction.y(), b.direction.x(), 0)};
+  tool.v = v * b.direction;
+  tool.v_max = tp.v_arm_mps;
+  tool.per_axis_scale = 1.0;
+  bool struck = false, closed = false;
+  double worst_across = 0;
+  for (int k = 0; k < 10000 && !closed; ++k) {
+    const double t = k * dt;
+    const tt::PartEstimate part = part_at(b, 0.15, v, t);
+    const Eigen::Vector3d g = part.p + Eigen::Vector3d(0, 0, 0.02);
+    tt::MotionTarget tg;
+    const auto st = th.update(part, tool.state(t), t, tg);
+    ASSERT_NE(st, tt::InterceptStatus::kAborted) << th.abort_reason();
+    const double across = std::abs(b.lateral_of(tool.p) - b.lateral_of(g));
+    if (!struck && th.phase() == tt::InterceptPhase::kStrike) {
+      struck = true;
+      // the one prediction made over the grasp, not beside it
+      EXPECT_LT((tool.p - (g + Eigen::Vector3d(0, 0, tp.hover_height_m))).head<2>().norm(), align + 1e-9);
+    }
+    if (struck) worst_across = std::max(worst_across, across);  // the fingers coming down
+    closed = st == tt::InterceptStatus::kGrasping;
+    tool.step(tg, dt);
+  }
+  std::printf("[figure] thesis strike from a follow pose %.0f mm beside the grasp: at most %.1f mm across the belt from it "
+              "on the way down\n", 1000 * across0, 1000 * worst_across);
+  EXPECT_TRUE(struck);
+  EXPECT_TRUE(closed);
+  EXPECT_LT(worst_across, align + 0.002);
 }
 
 TEST(Interception, AtRestAtNeedsBothThePositionAndTheSpeed) {

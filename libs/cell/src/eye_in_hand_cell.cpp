@@ -452,7 +452,11 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   // the part and the lift straight up (the eye-to-hand cell's)
   const bool thesis_mode = config_.strategy == InterceptStrategy::thesis;
   tracking::ThesisParams tp = config_.thesis;
-  tp.strike_s_m = -std::numeric_limits<double>::infinity();  // the strike at the last update
+  tp.strike_s_m = -std::numeric_limits<double>::infinity();  // the strike at the last update,
+  // from directly over the grasp at the follow height (the view pose is beside it: the straight
+  // strike from there swept a finger onto a bracket's leg, a following-error stop)
+  tp.hover_height_m = follow_h;
+  tp.align_tol_m = eih_.descend_pos_tol_m;
   tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
   tp.a_arm_mps2 = tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
   tp.j_arm_mps3 = tool_limits.j_max;

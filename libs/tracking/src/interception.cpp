@@ -399,9 +399,10 @@ InterceptStatus ThesisInterceptor::update(const PartEstimate& part, const ToolSt
     if (s > belt_.s_exit - params_.exit_margin_m)
       return retreat(tool, out, InterceptStatus::kAborted,
                      "the part reached the exit margin before the threshold");
-    if (s < params_.strike_s_m) {
+    const Eigen::Vector3d above = g + params_.hover_height_m * up;
+    if (s < params_.strike_s_m || (p_tool - above).head<2>().norm() > params_.align_tol_m) {
       // directly above the part with its velocity
-      out.pose = with_position(G, g + params_.hover_height_m * up);
+      out.pose = with_position(G, above);
       set_linear_velocity(out, now.v);
       out.phase = phase_;
       out.time_to_go_s = 0;

@@ -94,7 +94,8 @@ struct EyeInHandConfig {
                                   ///< takes up the belt speed; the jerk ramp); assumed
   double descend_pos_tol_m = 0.005;  ///< the descent starts this close to the point over the grasp
                                      ///< [m] (the planner's 15 mm let a finger land on a bracket
-                                     ///< in stable pose 4: torque and following-error stop)
+                                     ///< in stable pose 4: torque and following-error stop);
+                                     ///< the thesis strategy's strike too (horizontally)
   double bound_slack = 1.0;  ///< the rendezvous feasibility bound's multiplier (the planner's
                              ///< 1.2 aborted parts the descent then had 0.5 s to spare for)
   std::string frame_dir;     ///< "" or a folder: every tracking frame with its ROI (diagnostics)

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 
 #include "trackpick/common/pose.hpp"
 #include "trackpick/tracking/belt_kalman.hpp"
@@ -137,6 +138,11 @@ struct ThesisParams {
   double j_arm_mps3 = 10.0;        ///< arm jerk [m/s³] for the speed-up under the part; assumed
                                    ///< (the OTG's tool jerk)
   double hover_height_m = 0.10;    ///< follow height above the grasp pose [m]; assumed
+  /// Past the threshold the strike waits, following, until the tool is this close horizontally
+  /// to the point above the grasp [m]; infinite: at once. The straight strike from a follow pose
+  /// beside the grasp (eye in hand: the webcam's view pose, 2-3 cm across the belt) sweeps the
+  /// fingers sideways as they come down: one landed on a bracket's leg (seed 1, part 27).
+  double align_tol_m = std::numeric_limits<double>::infinity();
   double arrive_tol_m = 0.01;      ///< the tool is at the strike point within this [m]; assumed
   double capture_tol_m = 0.012;    ///< the part's grasp point this close to the tool can be
                                    ///< closed on [m] (farther past it: missed); assumed
@@ -194,7 +200,8 @@ double thesis_compensation_ideal(double hover_height_m, double v_arm, double v_c
 
 /// The thesis strategy (§7.2, Fig. 7.7): kFollow directly above the part's grasp (hover height,
 /// the part's velocity as target velocity) while the part's belt coordinate is below the
-/// threshold; at the first update past it, one prediction: the strike point
+/// threshold (or the tool is not yet over the grasp within align_tol); at the first update past
+/// it, one prediction: the strike point
 /// thesis_strike(tool, grasp now, v, v_arm, a_arm, j_arm, speed_up_distance(v)), kept from then on (the
 /// arm gets one command, no further re-tracking); kStrike: the arm moves fast on the straight
 /// line to it (the target is the line_profile point the prediction assumed, so the move takes the
