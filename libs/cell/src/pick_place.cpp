@@ -556,6 +556,42 @@ double PickPlace::pad_contact(const std::string& type, const grasp::GraspChoice&
   return std::max(0.0, std::min(half, hi) - std::max(-half, lo)) / (2 * half);
 }
 
+double PickPlace::part_top_above_fingertips(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
+  const std::vector<Eigen::Vector3d>* mesh = part_mesh(type);
+  if (!choice.grasp || !mesh || mesh->empty()) return 0.0;
+  const Pose T_tool_part = choice.T_tool.inverse() * T_base_part;
+  double top = std::numeric_limits<double>::infinity();  // tool z runs from the palm into the part
+  for (const Eigen::Vector3d& v : *mesh) top = std::min(top, (T_tool_part * v).z());
+  return cell_.gripper.pad_length_m / 2 - top;
+}
+
+bool PickPlace::part_passes_fingers(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, double hover_m,
+                                    const Eigen::Vector3d& dir, double travel_m, double clearance_m) const {
+  const std::vector<Eigen::Vector3d>* mesh = part_mesh(type);
+  if (!choice.grasp || !mesh) return true;
+  const sim::FingerJoints q = sim::finger_targets(cell_.gripper, gripper_geometry_, hal_mode(choice.grasp->mode), choice.grasp->opening_m);
+  Pose T_hover = choice.T_tool;
+  T_hover.translation().z() += hover_m;
+  std::vector<Pose> T_finger_base;  // base -> each finger box
+  std::vector<Eigen::Vector3d> half;
+  for (const sim::OrientedBox& f : sim::finger_boxes(cell_.gripper, gripper_geometry_, q)) {
+    T_finger_base.push_back((T_hover * f.T).inverse());
+    half.push_back(f.half + Eigen::Vector3d::Constant(clearance_m));
+  }
+  constexpr double kStep = 0.005;
+  for (const Eigen::Vector3d& v : *mesh) {
+    const Eigen::Vector3d p = T_base_part * v;
+    for (double back = 0; back <= travel_m + 1e-9; back += kStep) {
+      const Eigen::Vector3d x = p - back * dir;
+      for (std::size_t k = 0; k < T_finger_base.size(); ++k) {
+        const Eigen::Vector3d l = T_finger_base[k] * x;
+        if (std::abs(l.x()) <= half[k].x() && std::abs(l.y()) <= half[k].y() && std::abs(l.z()) <= half[k].z()) return false;
+      }
+    }
+  }
+  return true;
+}
+
 bool PickPlace::fingers_clear_of_rails(const grasp::GraspChoice& choice, double opening_m) const {
   if (!choice.grasp) return true;
   const sim::FingerJoints q = sim::finger_targets(cell_.gripper, gripper_geometry_, hal_mode(choice.grasp->mode), opening_m);

@@ -163,6 +163,7 @@ TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recogni
   if (!(config_.base.belt_speed_mps > 0)) throw Error("tracking cell: the belt speed must be > 0 m/s");
   if (!(config_.hover_height_m > 0) || !(config_.lift_height_m > 0))
     throw Error("tracking cell: hover and lift heights must be > 0 m");
+  if (!(config_.hover_clearance_m >= 0)) throw Error("tracking cell: hover_clearance_m must be >= 0 m");
   if (!(config_.step_s > 0) || config_.step_s > 0.05) throw Error("tracking cell: step_s must be in (0, 0.05] s");
 }
 
@@ -326,14 +327,23 @@ bool TrackingCell::capture_reference() {
   return seg_.reference_ready();
 }
 
-double TrackingCell::reachable_exit(const Pose& T_grasp, double s0) {
+double TrackingCell::hover_height(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
+  // the part comes under the hand from upstream (the rendezvous waits ahead of it; 0.3 m: beyond
+  // the hand's reach along the belt)
+  if (pick_place_.part_passes_fingers(type, choice, T_base_part, config_.hover_height_m, config_.belt.direction, 0.3,
+                                      config_.hover_clearance_m))
+    return config_.hover_height_m;
+  return std::max(config_.hover_height_m, pick_place_.part_top_above_fingertips(type, choice, T_base_part) + config_.hover_clearance_m);
+}
+
+double TrackingCell::reachable_exit(const Pose& T_grasp, double s0, double hover_m) {
   const Eigen::Vector3d dir = config_.belt.direction;
   control::JointVector prefer = measured_q(backend_.core().state()), q;
   double s_ok = s0 - config_.reach_step_m;
   for (double ds = 0; s0 + ds <= config_.belt.s_exit + 1e-9; ds += config_.reach_step_m) {
     const Pose G = translated(T_grasp, ds * dir);
     bool ok = true;
-    for (double h : {config_.hover_height_m, 0.0, config_.lift_height_m}) {
+    for (double h : {hover_m, 0.0, config_.lift_height_m}) {
       if (!solve_via_point(kin_, backend_.model(), translated(G, Eigen::Vector3d(0, 0, h)), prefer, q)) {
         ok = false;
         break;
@@ -363,6 +373,11 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   const Pose T_part_tool = T_base_part.inverse() * T_grasp;
   const Eigen::Quaterniond q_part(T_base_part.linear());
   const double s_sensor = belt.s_of(config_.base.pick_point_base);
+  // above the grasp with the open fingertips clear of the part's top (a standing hexbar)
+  const double hover_m = hover_height(g.part, choice, T_base_part);
+  if (config_.base.verbose && hover_m > config_.hover_height_m + 1e-9)
+    spdlog::info("  hover raised to {:.3f} m above the grasp: the part's top would run into an open finger at {:.3f} m", hover_m,
+                 config_.hover_height_m);
 
   // 1. the part where it stands, as the Kinect tracker sees it (arm away, belt stopped): the
   // offset from that point to the recognized part origin is kept (the orientation does not change)
@@ -419,12 +434,12 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     }
     const double v_track = config_.tracking_speed(v_belt);
     const Pose G_meet = translated(T_grasp, lead_m * belt.direction);
-    const Pose T_hover = translated(G_meet, Eigen::Vector3d(0, 0, config_.hover_height_m));
+    const Pose T_hover = translated(G_meet, Eigen::Vector3d(0, 0, hover_m));
     const control::JointVector q_now = measured_q(backend_.core().state());
     // of the hover pose's IK solutions (from here and from the via-point seeds), the quickest to
     // reach whose track along the belt keeps every joint out of the IK's limit-avoidance band and
     // joint 2 off its singular 0, else the one farthest from both
-    const double heights[3] = {config_.hover_height_m, 0.0, config_.lift_height_m};
+    const double heights[3] = {hover_m, 0.0, config_.lift_height_m};
     const double travel = std::max(0.0, s_exit - (belt.s_of(T_base_part.translation()) + lead_m));
     const control::JointMotionLimits jl = control::JointMotionLimits::from_model(backend_.model());
     TrackChain longest;
@@ -500,11 +515,12 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     return io;
   }
   tracking::RendezvousParams rp = rendezvous_params();
+  rp.hover_height_m = hover_m;
   rp.limits.v_max_mps = v_track;
   tracking::RendezvousPlanner planner(rp, belt);
   planner.start(T_part_tool, t_start);
   tracking::ThesisParams tp = config_.thesis;
-  tp.hover_height_m = config_.hover_height_m;
+  tp.hover_height_m = hover_m;
   tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
   tp.a_arm_mps2 = tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
   tp.j_arm_mps3 = tool_limits.j_max;
@@ -524,7 +540,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   double t_trace = -1;
   double t_retreat = 0;
   tracking::MotionTarget target;
-  target.pose = translated(T_grasp, Eigen::Vector3d(0, 0, config_.hover_height_m));
+  target.pose = translated(T_grasp, Eigen::Vector3d(0, 0, hover_m));
   while (true) {
     backend_.advance(config_.step_s);
     const double t = backend_.time_s();
@@ -646,7 +662,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
         // the hover height was found reachable along the window)
         target.pose = tool.T_base_tool;
         target.pose.translation().z() =
-            std::max(tool.T_base_tool.translation().z(), T_grasp.translation().z() + config_.hover_height_m);
+            std::max(tool.T_base_tool.translation().z(), T_grasp.translation().z() + hover_m);
         target.velocity.setZero();
         target.close_gripper = false;
       }
@@ -825,7 +841,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
         let_pass(out.reason, std::string("grasp: ") + to_string(out.failure));
       } else {
         const double s0 = config_.belt.s_of(det.T_base_part.translation());
-        s_exit = reachable_exit(choice.T_tool, s0);
+        s_exit = reachable_exit(choice.T_tool, s0, hover_height(det.type, choice, det.T_base_part));
         if (s_exit - s0 < 2 * config_.reach_step_m) {
           // the grasp's other equivalents (its symmetry: the hand turned about the approach axis)
           // when the one closest to the wrist now is out of reach here (seed 1 part 29, a bracket
@@ -833,7 +849,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
           const Eigen::Matrix3d R_now = kin_.tool_at(measured_q(backend_.core().state())).linear();
           for (const grasp::GraspChoice& c : grasp::OperationDb::equivalents(choice, R_now)) {
             if (!pick_place_.fingers_clear_of_rails(c, c.grasp->opening_m)) continue;
-            const double s_c = reachable_exit(c.T_tool, s0);
+            const double s_c = reachable_exit(c.T_tool, s0, hover_height(det.type, c, det.T_base_part));
             PickPlace::PlacePlan plan_c;
             PickOutcome out_c;
             if (s_c - s0 >= 2 * config_.reach_step_m && s_c > s_exit &&

@@ -115,6 +115,8 @@ class EyeInHandCell : public TrackingCell {
 
  protected:
   InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit) override;
+  /// The configured hover height (the webcam's follow height is set in intercept()).
+  double hover_height(const std::string&, const grasp::GraspChoice&, const Pose&) const override { return config_.hover_height_m; }
   void check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out, RunSummary& summary) override;
 
  private:

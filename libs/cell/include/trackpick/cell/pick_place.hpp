@@ -203,6 +203,16 @@ class PickPlace {
   /// The fraction of the pads' length along the approach axis that the part of `type` at
   /// `T_base_part` spans in `choice` (its mesh extent; 0 when the mesh is unknown).
   double pad_contact(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
+  /// How far above the pads' lower ends the top of the part of `type` at `T_base_part` sits in
+  /// `choice` (along the approach axis, from its mesh): the tool must be this much higher than
+  /// the grasp for the fingertips to be level with the part's top. 0 when the mesh is unknown.
+  double part_top_above_fingertips(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
+  /// Whether the part of `type` at `T_base_part`, carried along `dir` (base frame, unit) from up
+  /// to `travel_m` behind that pose, passes the open fingers (the grasp's opening) of the hand
+  /// waiting `hover_m` above the grasp `choice` without touching them (by `clearance_m`; the
+  /// part's mesh vertices against the finger boxes, 5 mm steps). True when the mesh is unknown.
+  bool part_passes_fingers(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, double hover_m,
+                           const Eigen::Vector3d& dir, double travel_m, double clearance_m) const;
   /// The mesh vertices of `type` in its part frame (nullptr when the type's mesh is unknown).
   const std::vector<Eigen::Vector3d>* part_mesh(const std::string& type) const;
   /// Release and pre-release poses of a place, found before the pick.

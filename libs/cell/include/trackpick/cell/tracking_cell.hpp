@@ -90,6 +90,9 @@ struct TrackingCellConfig {
   double hover_height_m = 0.06;   ///< above the grasp while following [m]; assumed: the static
                                   ///< approach distance (the arm's tool-down reach over the belt)
   double lift_height_m = 0.06;    ///< lift above the grasp before the place [m]; same reason
+  double hover_clearance_m = 0.015;  ///< the part's top below the open fingertips at the hover at
+                                     ///< least [m]; assumed: recognition height error, following
+                                     ///< error and the approach's dip stay below it
   double close_time_s = 0.7;      ///< gripper closing while the motion stays matched [s]; assumed:
                                   ///< the 3-finger gripper at full speed closes ~40 mm in 0.4 s
   double min_tool_height_m = 0.028;  ///< tool centre above the belt surface at least [m]: half the
@@ -171,7 +174,13 @@ class TrackingCell {
   bool capture_reference();
   /// Belt coordinate up to which the part's grasp, hover and lift poses stay reachable when the
   /// part (now at `s0`) moves along the belt.
-  double reachable_exit(const Pose& T_base_tool_grasp, double s0);
+  double reachable_exit(const Pose& T_base_tool_grasp, double s0, double hover_m);
+  /// The hover height above the grasp for the part of `type` at `T_base_part` in `choice`: the
+  /// configured one; where the part carried under the waiting hand would touch an open finger
+  /// there (within hover_clearance_m), raised until the part's top is hover_clearance_m below the
+  /// fingertips (a standing hexbar, 80 mm tall, ran into a finger as it came under the hand and
+  /// was pushed over: seed 1 part 35). The eye-in-hand cell keeps its follow height (its own).
+  virtual double hover_height(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
   /// One Kinect frame segmented and localized into `dets_` (false when none new).
   bool kinect_frame(double t_min);
   /// Track and grasp the recognized part on the moving belt (the Kinect, eye to hand; the
