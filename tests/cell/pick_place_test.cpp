@@ -237,6 +237,26 @@ TEST(PickPlaceRails, APartWhoseEveryGraspTouchesARailIsRefusedWithoutMotion) {
   EXPECT_LT((b.world().T_world_tool().translation() - tool0).norm(), 1e-3);  // no motion
 }
 
+// The hover check: a part carried toward the waiting hand along the grasp's closing axis runs into
+// a finger when the hand waits at the grasp height, and passes under the fingertips when the hand
+// waits higher than the part's top; sitting still between the open fingers it touches nothing.
+TEST(PickPlaceHover, APartCarriedAcrossTheClosingAxisHitsAFingerUnlessTheHandWaitsAboveIt) {
+  PickCell pc;
+  const TruePart before = settled_at_sensor(pc.b, pc.cell, pc.b.world().part_type_index("bracket"), 0.05, -120.0 * M_PI / 180, 3);
+  ASSERT_EQ(before.phase, TruePart::Phase::on_belt);
+  const grasp::GraspChoice choice = pc.pp.select_grasp("bracket", before.T_base_part, -1);
+  ASSERT_NE(choice.grasp, nullptr);
+  // the fingers' closing axis: tool y for the scissor grasp (B and C pinch), else tool x
+  const Eigen::Vector3d across = choice.T_tool.linear().col(choice.grasp->mode == grasp::GraspMode::scissor ? 1 : 0);
+  const double above = pc.pp.part_top_above_fingertips("bracket", choice, before.T_base_part);
+  EXPECT_TRUE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, 0.0, across, 0.0, 0.0));
+  EXPECT_FALSE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, 0.0, across, 0.3, 0.0));
+  EXPECT_FALSE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, 0.0, -across, 0.3, 0.0));
+  EXPECT_TRUE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, above + 0.01, across, 0.3, 0.005));
+  EXPECT_FALSE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, above + 0.01, across, 0.3, 0.02));  // within the clearance
+  EXPECT_TRUE(pc.pp.part_passes_fingers("nonesuch", choice, before.T_base_part, 0.0, across, 0.3, 0.0));  // no mesh: no check
+}
+
 std::string case_name(const ::testing::TestParamInfo<Case>& info) {
   return std::string(info.param.type) + "_pose" + std::to_string(info.param.pose);
 }

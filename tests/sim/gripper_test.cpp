@@ -252,6 +252,12 @@ TEST(Gripper, SharedFingerAndRailGeometryMatchesTheSimulatedBodies) {
   EXPECT_TRUE(boxes_overlap(a, b, 0.006));
   b.T = Eigen::Translation3d(0.03, 0.03, 0.0) * Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ());
   EXPECT_FALSE(boxes_overlap(a, b, 0.0));  // turned, apart along the diagonal
+  // a point against a turned box: inside, outside along the box's own axis, inside by the margin
+  EXPECT_TRUE(point_in_box(b, Eigen::Vector3d(0.03, 0.03, 0.0), 0.0));
+  EXPECT_TRUE(point_in_box(b, b.T * Eigen::Vector3d(0.0099, -0.0099, 0.0099), 0.0));
+  EXPECT_FALSE(point_in_box(b, b.T * Eigen::Vector3d(0.0101, 0.0, 0.0), 0.0));
+  EXPECT_TRUE(point_in_box(b, b.T * Eigen::Vector3d(0.0101, 0.0, 0.0), 0.0005));
+  EXPECT_TRUE(point_in_box(b, Eigen::Vector3d(0.03 + 0.013, 0.03, 0.0), 0.0));  // toward a corner of the turned box
 }
 
 TEST(Gripper, UnactivatedGripperDoesNotMove) {

@@ -572,21 +572,15 @@ bool PickPlace::part_passes_fingers(const std::string& type, const grasp::GraspC
   const sim::FingerJoints q = sim::finger_targets(cell_.gripper, gripper_geometry_, hal_mode(choice.grasp->mode), choice.grasp->opening_m);
   Pose T_hover = choice.T_tool;
   T_hover.translation().z() += hover_m;
-  std::vector<Pose> T_finger_base;  // base -> each finger box
-  std::vector<Eigen::Vector3d> half;
-  for (const sim::OrientedBox& f : sim::finger_boxes(cell_.gripper, gripper_geometry_, q)) {
-    T_finger_base.push_back((T_hover * f.T).inverse());
-    half.push_back(f.half + Eigen::Vector3d::Constant(clearance_m));
-  }
+  sim::FingerBoxes fingers = sim::finger_boxes(cell_.gripper, gripper_geometry_, q);
+  for (sim::OrientedBox& f : fingers) f.T = T_hover * f.T;  // tool -> base frame
   constexpr double kStep = 0.005;
   for (const Eigen::Vector3d& v : *mesh) {
     const Eigen::Vector3d p = T_base_part * v;
     for (double back = 0; back <= travel_m + 1e-9; back += kStep) {
       const Eigen::Vector3d x = p - back * dir;
-      for (std::size_t k = 0; k < T_finger_base.size(); ++k) {
-        const Eigen::Vector3d l = T_finger_base[k] * x;
-        if (std::abs(l.x()) <= half[k].x() && std::abs(l.y()) <= half[k].y() && std::abs(l.z()) <= half[k].z()) return false;
-      }
+      for (const sim::OrientedBox& f : fingers)
+        if (sim::point_in_box(f, x, clearance_m)) return false;
     }
   }
   return true;
@@ -595,7 +589,7 @@ bool PickPlace::part_passes_fingers(const std::string& type, const grasp::GraspC
 bool PickPlace::fingers_clear_of_rails(const grasp::GraspChoice& choice, double opening_m) const {
   if (!choice.grasp) return true;
   const sim::FingerJoints q = sim::finger_targets(cell_.gripper, gripper_geometry_, hal_mode(choice.grasp->mode), opening_m);
-  const std::vector<sim::OrientedBox> fingers = sim::finger_boxes(cell_.gripper, gripper_geometry_, q);
+  const sim::FingerBoxes fingers = sim::finger_boxes(cell_.gripper, gripper_geometry_, q);
   constexpr int kSamples = 6;  // the rails are 15 mm proud of the belt: the lower end matters
   for (int k = 0; k <= kSamples; ++k) {
     Pose T = choice.T_tool;

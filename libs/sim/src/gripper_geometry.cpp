@@ -23,26 +23,25 @@ FingerJoints finger_targets(const GripperConfig& gc, const GripperGeometry& g, h
   return q;
 }
 
-std::vector<OrientedBox> finger_boxes(const GripperConfig& gc, const GripperGeometry& g, const FingerJoints& q) {
-  std::vector<OrientedBox> out;
+FingerBoxes finger_boxes(const GripperConfig& gc, const GripperGeometry& g, const FingerJoints& q) {
+  FingerBoxes out;
+  std::size_t n = 0;
   const double link_len = g.tcp - g.palm_depth;
   // finger body origin in the palm frame; `dir`: the side the pad faces (+1: +x)
-  auto add = [&](const char* name, const Eigen::Vector3d& origin, double dir) {
-    OrientedBox link;
-    link.name = std::string("finger_") + name;
+  auto add = [&](const char* link_name, const char* pad_name, const Eigen::Vector3d& origin, double dir) {
+    OrientedBox& link = out[n++];
+    link.name = link_name;
     link.half = Eigen::Vector3d(g.link_half_thickness, g.link_half_width, link_len / 2);
     link.T = Eigen::Translation3d(origin + Eigen::Vector3d(-dir * (g.pad_thickness + g.link_half_thickness), 0,
                                                            g.palm_depth + link_len / 2 - gc.pad_length_m / 4 - g.tcp));
-    out.push_back(link);
-    OrientedBox pad;
-    pad.name = std::string("pad_") + name;
+    OrientedBox& pad = out[n++];
+    pad.name = pad_name;
     pad.half = Eigen::Vector3d(g.pad_thickness / 2, gc.pad_width_m / 2, gc.pad_length_m / 2);
     pad.T = Eigen::Translation3d(origin + Eigen::Vector3d(-dir * g.pad_thickness / 2, 0, 0));
-    out.push_back(pad);
   };
-  add("a", Eigen::Vector3d(g.half_open - q.a, 0, 0), -1.0);
-  add("b", Eigen::Vector3d(-g.half_open + q.b, q.spread_b, 0), 1.0);
-  add("c", Eigen::Vector3d(-g.half_open + q.c, -q.spread_c, 0), 1.0);
+  add("finger_a", "pad_a", Eigen::Vector3d(g.half_open - q.a, 0, 0), -1.0);
+  add("finger_b", "pad_b", Eigen::Vector3d(-g.half_open + q.b, q.spread_b, 0), 1.0);
+  add("finger_c", "pad_c", Eigen::Vector3d(-g.half_open + q.c, -q.spread_c, 0), 1.0);
   return out;
 }
 
@@ -80,6 +79,12 @@ bool boxes_overlap(const OrientedBox& a, const OrientedBox& b, double margin_m) 
     }
   }
   return true;
+}
+
+bool point_in_box(const OrientedBox& box, const Eigen::Vector3d& p, double margin_m) noexcept {
+  const Eigen::Vector3d l = box.T.inverse() * p;
+  const Eigen::Vector3d half = box.half + Eigen::Vector3d::Constant(margin_m);
+  return std::abs(l.x()) <= half.x() && std::abs(l.y()) <= half.y() && std::abs(l.z()) <= half.z();
 }
 
 }  // namespace trackpick::sim

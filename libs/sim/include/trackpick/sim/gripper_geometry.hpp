@@ -6,6 +6,8 @@
 /// Gripper frames: the palm frame is the tool frame moved back by `tcp` along the tool z axis
 /// (same orientation). Finger A sits on +x and closes along -x; fingers B and C sit on -x, close
 /// along +x and spread along +-y (B on +y). In scissor mode A stays open and B, C pinch along y.
+#include <array>
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -43,8 +45,12 @@ struct OrientedBox {
   Eigen::Vector3d half = Eigen::Vector3d::Zero();
 };
 
-/// The finger links and pads at joint positions `q`, in the TOOL frame.
-std::vector<OrientedBox> finger_boxes(const GripperConfig& gc, const GripperGeometry& g, const FingerJoints& q);
+/// The finger boxes: a link and a pad for each of fingers A, B and C.
+inline constexpr std::size_t kFingerBoxCount = 6;
+using FingerBoxes = std::array<OrientedBox, kFingerBoxCount>;
+/// The finger links and pads at joint positions `q`, in the TOOL frame (no heap allocation: the
+/// names are short).
+FingerBoxes finger_boxes(const GripperConfig& gc, const GripperGeometry& g, const FingerJoints& q);
 /// The rails stand this far proud of the belt top [m] (assumed).
 inline constexpr double kRailProudM = 0.015;
 /// Height of the rails' top edge above the world floor [m].
@@ -54,5 +60,7 @@ std::vector<OrientedBox> rail_boxes(const ConveyorConfig& cv);
 /// True when the boxes come closer than `margin_m` (separating-axis test on the boxes grown by
 /// the margin; exact for boxes, conservative by up to the margin at edges and corners).
 bool boxes_overlap(const OrientedBox& a, const OrientedBox& b, double margin_m) noexcept;
+/// True when the point `p` (the box's parent frame) lies inside the box grown by `margin_m` a side.
+bool point_in_box(const OrientedBox& box, const Eigen::Vector3d& p, double margin_m) noexcept;
 
 }  // namespace trackpick::sim
