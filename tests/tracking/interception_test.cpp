@@ -120,6 +120,33 @@ TEST(Rendezvous, DescendsMatchingVelocityClosesAlignedAndLiftsInsideTheWindow) {
   EXPECT_LT(s_done, b.s_exit);
 }
 
+TEST(Rendezvous, ASetHoverHeightIsTheApproachPointAndABadOneIsIgnored) {
+  const tt::BeltFrame b = belt();
+  tt::RendezvousParams rp;
+  rp.hover_height_m = 0.08;
+  tt::RendezvousPlanner planner(rp, b);
+  const tt::PartEstimate part = part_at(b, 0.3, 0.1, 0.0);
+  const Eigen::Vector3d g = part.p + Eigen::Vector3d(0, 0, 0.02);
+  ToolSim tool{g + Eigen::Vector3d(0.02, 0.0, 0.08)};
+  tt::MotionTarget tg;
+  auto approach_height = [&] {
+    planner.start(grasp(), 0.0);
+    EXPECT_EQ(planner.update(part, tool.state(0.0), 0.0, tg), tt::InterceptStatus::kTracking);
+    EXPECT_EQ(planner.phase(), tt::InterceptPhase::kApproach);
+    return tg.pose.translation().z() - g.z();
+  };
+  EXPECT_NEAR(approach_height(), 0.08, 1e-9);
+  planner.set_hover_height(0.015);
+  EXPECT_NEAR(approach_height(), 0.015, 1e-9);
+  EXPECT_DOUBLE_EQ(planner.params().hover_height_m, 0.015);
+  planner.set_hover_height(std::numeric_limits<double>::quiet_NaN());
+  planner.set_hover_height(-0.01);
+  EXPECT_NEAR(approach_height(), 0.015, 1e-9);
+  // straight at the grasp: the descent phase starts at the grasp height
+  planner.set_hover_height(0.0);
+  EXPECT_NEAR(approach_height(), 0.0, 1e-9);
+}
+
 TEST(Rendezvous, AbortsAndRetreatsWhenInfeasible) {
   const tt::BeltFrame b = belt();
   tt::RendezvousPlanner planner(tt::RendezvousParams{}, b);

@@ -59,9 +59,9 @@ EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recog
       edge_(eih_.edge) {
   if (!(eih_.roi_margin_px >= 0) || !(eih_.sigma_webcam_m > 0) || !(eih_.max_yaw_correction_deg > 0) ||
       !(eih_.view_tol_m > 0) || !(eih_.sigma_recognized_m > 0) || !(eih_.sigma_v_lateral_mps > 0) ||
-      !(eih_.follow_lead_m >= 0) || !(eih_.blob_area_ratio > 0 && eih_.blob_area_ratio <= 1) || eih_.policy.min_updates < 1)
+      !(eih_.follow_lead_m >= 0) || !(eih_.finger_clearance_m >= 0) || !(eih_.blob_area_ratio > 0 && eih_.blob_area_ratio <= 1) || eih_.policy.min_updates < 1)
     throw Error("eye-in-hand cell: roi_margin_px >= 0, sigma_webcam_m > 0, max_yaw_correction_deg > 0, view_tol_m > 0, "
-                "sigma_recognized_m > 0, sigma_v_lateral_mps > 0, follow_lead_m >= 0, blob_area_ratio in (0, 1], policy.min_updates >= 1");
+                "sigma_recognized_m > 0, sigma_v_lateral_mps > 0, follow_lead_m >= 0, finger_clearance_m >= 0, blob_area_ratio in (0, 1], policy.min_updates >= 1");
   if (!eih_.frame_dir.empty()) std::filesystem::create_directories(eih_.frame_dir);
 }
 
@@ -71,6 +71,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   io.webcam_updates = 0;
   last_grasp_valid_ = false;
   const grasp::Grasp& g = *choice.grasp;
+  const grasp::GraspChoice& chosen = choice;  // (plan_view's own `choice` is its candidates')
   auto& core = backend_.core();
   auto& conv = backend_.conveyor();
   auto& cam = backend_.webcam();
@@ -90,6 +91,25 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   const Eigen::Matrix3d R_part = T_base_part.linear();
   const double s_sensor = belt.s_of(config_.base.pick_point_base);
   const double belt_yaw = std::atan2(belt.direction.y(), belt.direction.x());
+  // whether the open fingers of the hand `h` above the grasp `c` (of the part at T_bp) clear the
+  // part wherever the hand is between `d` aside (horizontal, from the grasp) and over the grasp:
+  // the follower's axes join the target each at its own time, so the hand moves anywhere in the
+  // rectangle of d's components along and across the belt, not on the straight line (a finger
+  // met a bracket's leg in stable pose 4 9 mm across, 3 mm along from the grasp, 36 mm above it,
+  // off the line from 13 mm across, 14 mm along)
+  auto clear_aside = [&](const grasp::GraspChoice& c, const Pose& T_bp, double h, Eigen::Vector3d d) {
+    d.z() = 0;
+    const double along = d.dot(belt.direction);
+    const Eigen::Vector3d across = d - along * belt.direction;
+    const Eigen::Vector3d dir = along >= 0 ? belt.direction : Eigen::Vector3d(-belt.direction);
+    constexpr int kAcross = 4;
+    for (int i = 0; i <= kAcross; ++i) {
+      Pose T_shifted = T_bp;  // the part as the hand sees it this far across from over the grasp
+      T_shifted.translation() -= (static_cast<double>(i) / kAcross) * across;
+      if (!fingers_clear_at(g.part, c, T_shifted, h, dir, std::abs(along), eih_.finger_clearance_m)) return false;
+    }
+    return true;
+  };
 
   // the part's mesh (for the ROI) and its top above the belt (the plane of the webcam's blob)
   part_points_.clear();
@@ -294,6 +314,12 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       }
       return true;
     };
+    // the first follow height tried: the cell's hover height, or where the open fingertips are
+    // hover_clearance_m above the part's top if that is higher (a hexbar standing on end)
+    grasp::GraspChoice c_part = chosen;
+    c_part.T_tool = T_base_part * T_part_tool;
+    const double h_top = pick_place_.part_top_above_fingertips(g.part, c_part, T_base_part) + eih_.finger_clearance_m;
+    const double h_first = std::max(config_.hover_height_m, std::ceil(h_top / 0.005 - 1e-6) * 0.005);
     struct ViewPlan {
       Pose T = Pose::Identity();
       control::JointVector q = control::JointVector::Zero();
@@ -323,14 +349,40 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         double h = -1, share = 1.0;
       };
       QuickestChoice<Candidate> choice;
-      for (double h = config_.hover_height_m; h >= eih_.min_follow_height_m - 1e-9; h -= 0.01) {
+      for (double h = h_first; h >= eih_.min_follow_height_m - 1e-9; h -= 0.01) {
         if (!fits(h)) continue;
         follow_h = h;
         choose_view_share(T_g, p_aim);
         const Pose T = view_pose(T_g, p_aim);
+        // the open fingers clear the part (a hexbar standing on end reaches above them at the
+        // lowered heights: seed 1 parts 8, 23, 35 at ratio 1.2 were pushed over) at the view pose
+        // and on the way from it to over the grasp
+        const Pose T_bp_arr = part_pose(q_part, p_arr);
+        grasp::GraspChoice c_arr = chosen;
+        c_arr.T_tool = T_bp_arr * T_part_tool;
+        const Eigen::Vector3d d = T.translation() - c_arr.T_tool.translation();
+        if (!clear_aside(c_arr, T_bp_arr, d.z(), d)) {
+          if (config_.base.verbose)
+            spdlog::info("  follow height {:.3f} m: the open fingers would come within {:.3f} m of the part (its top {:.3f} m above the fingertips)",
+                         h, eih_.finger_clearance_m, h_top - eih_.finger_clearance_m);
+          continue;
+        }
+        // ... and on the last third of the joint move there
+        auto arrival_clear = [&](const control::JointVector& q) {
+          for (int k = 14; k < 20; ++k) {
+            grasp::GraspChoice c_k = chosen;
+            c_k.T_tool = kin_.tool_at(q_now + (static_cast<double>(k) / 20) * (q - q_now));
+            if (!fingers_clear_at(g.part, c_k, T_bp_arr, 0.0, belt.direction, 0.0, eih_.finger_clearance_m)) return false;
+          }
+          return true;
+        };
         for (const SeededIk& sol : tool_down_solutions(kin_, model, T, q_now)) {
           const control::JointVector& q = sol.q;
           if (!inside(q, 0.0) || !track_ok(q, p_aim)) continue;
+          if (!arrival_clear(q)) {
+            if (config_.base.verbose) spdlog::info("  follow height {:.3f} m: an open finger would touch the part on the way there", h);
+            continue;
+          }
           const double margin = std::min(j6.upper - q[kTiltJoint], q[kTiltJoint] - j6.lower);
           choice.offer({{T, q, vp.s_arrive}, h, view_share}, joint_move_time(jl, q_now, q),
                        margin >= eih_.follow_joint_margin_rad, margin);
@@ -652,7 +704,27 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           thesis.start(T_pt);
           thesis_on = true;
         } else {
+          // the descent starts with the move over the grasp: straight to the lowest height down
+          // to which the open fingers clear the part, at every height on the way, on its way from
+          // where it is now to under the hand (the follower's axes join the target each at its
+          // own time: the tool may be low while still aside; a bracket's leg in stable pose 4
+          // met a finger 36 mm above the grasp, 9 mm aside, where the grasp height itself was clear)
+          const Pose T_bp_now = part_pose(q_part, est.p);
+          grasp::GraspChoice c_now = chosen;
+          c_now.T_tool = T_bp_now * T_pt;
+          Eigen::Vector3d d = tool.T_base_tool.translation() - c_now.T_tool.translation();
+          d.z() = 0;
+          const double dn = d.norm();
+          if (dn > 1e-9) d *= (dn + eih_.descend_pos_tol_m) / dn;  // with the follower's error
+          double h_clear = follow_h;
+          for (double h = follow_h - 0.005; h > -1e-9; h -= 0.005) {
+            if (!clear_aside(c_now, T_bp_now, h, d)) break;
+            h_clear = std::max(0.0, h);
+          }
+          planner.set_hover_height(h_clear);
           planner.start(T_pt, t);
+          if (config_.base.verbose)
+            spdlog::info("  descent from the follow height {:.3f} m straight to {:.3f} m over the grasp, {:.3f} m aside", follow_h, h_clear, dn);
         }
         planner_on = true;
         if (config_.base.verbose) {

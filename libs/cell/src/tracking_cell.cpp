@@ -337,10 +337,15 @@ bool TrackingCell::capture_reference() {
 double TrackingCell::hover_height(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
   // the part comes under the hand from upstream (the rendezvous waits ahead of it; 0.3 m: beyond
   // the hand's reach along the belt)
-  if (pick_place_.part_passes_fingers(type, choice, T_base_part, config_.hover_height_m, config_.belt.direction, 0.3,
-                                      config_.hover_clearance_m))
+  if (fingers_clear_at(type, choice, T_base_part, config_.hover_height_m, config_.belt.direction, 0.3, config_.hover_clearance_m))
     return config_.hover_height_m;
-  return std::max(config_.hover_height_m, pick_place_.part_top_above_fingertips(type, choice, T_base_part) + config_.hover_clearance_m);
+  return pick_place_.part_top_above_fingertips(type, choice, T_base_part) + config_.hover_clearance_m;
+}
+
+bool TrackingCell::fingers_clear_at(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, double h_m,
+                                    const Eigen::Vector3d& dir, double travel_m, double clearance_m) const {
+  return h_m >= pick_place_.part_top_above_fingertips(type, choice, T_base_part) + clearance_m ||
+         pick_place_.part_passes_fingers(type, choice, T_base_part, h_m, dir, travel_m, clearance_m);
 }
 
 double TrackingCell::reachable_exit(const Pose& T_grasp, double s0, double hover_m) {

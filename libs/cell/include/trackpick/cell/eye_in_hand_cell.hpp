@@ -79,6 +79,15 @@ struct EyeInHandConfig {
                                          ///< height's limit) this far inside its limits where a
                                          ///< wrist configuration at some follow height does
                                          ///< [rad]; else the one with the most margin; assumed
+  double finger_clearance_m = 0.005;  ///< the open fingers keep this far from the part at the
+                                     ///< follow pose, on the joint move's last third to it and
+                                     ///< on the way over the grasp; the follow height starts
+                                     ///< where the fingertips are this far above the part's
+                                     ///< top when that is above the hover height [m]; assumed:
+                                     ///< the recognized pose's error without faults (~1 mm)
+                                     ///< with margin (the cell's 15 mm hover clearance kept the
+                                     ///< brackets and standing hexbars, followed at 6 cm
+                                     ///< untouched on seed 1, from every follow height)
   double min_follow_height_m = 0.03;     ///< the follow height above the grasp is lowered from
                                          ///< the cell's hover height down to this for that [m]
   double track_joint_margin_rad = 0.05;  ///< every joint this far inside its limits at the follow

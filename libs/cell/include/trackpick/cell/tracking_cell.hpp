@@ -204,8 +204,15 @@ class TrackingCell {
   /// configured one; where the part carried under the waiting hand would touch an open finger
   /// there (within hover_clearance_m), raised until the part's top is hover_clearance_m below the
   /// fingertips (a standing hexbar, 80 mm tall, ran into a finger as it came under the hand and
-  /// was pushed over: seed 1 part 35). The eye-in-hand cell keeps its follow height (its own).
+  /// was pushed over: seed 1 part 35). The eye-in-hand cell chooses its follow height and the
+  /// height its descent starts from with fingers_clear_at (EyeInHandCell::intercept).
   virtual double hover_height(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
+  /// Whether the open fingers of the hand `h_m` above the grasp `choice` keep `clearance_m` from
+  /// the part of `type` at `T_base_part` while it comes `travel_m` along `dir` (base frame, unit)
+  /// to under the hand (PickPlace::part_passes_fingers), or ride that much above its top. The one
+  /// test of every height the hand waits, follows or descends at over a part.
+  bool fingers_clear_at(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, double h_m,
+                        const Eigen::Vector3d& dir, double travel_m, double clearance_m) const;
   /// One Kinect frame segmented and localized into `dets_` (false when none new).
   bool kinect_frame(double t_min);
   /// Track and grasp the recognized part on the moving belt (the Kinect, eye to hand; the

@@ -14,6 +14,7 @@
 ///   bound aborts and retreats when the rendezvous cannot complete inside the window.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 
@@ -280,6 +281,13 @@ class RendezvousPlanner {
 
   /// Begin an interception with the grasp T_part_tool (from the operation DB) at time t.
   void start(const Pose& T_part_tool, double t) noexcept;
+  /// The approach height above the grasp from the next start() on (params' hover_height_m; a
+  /// negative or non-finite height is ignored): a cell that knows the open fingers clear the part
+  /// lower down approaches that point straight from where it follows, the descent starting
+  /// during the move over the grasp.
+  void set_hover_height(double hover_height_m) noexcept {
+    if (std::isfinite(hover_height_m) && hover_height_m >= 0) params_.hover_height_m = hover_height_m;
+  }
   /// One step at time t: part estimate (predicted to t), tool state. Writes the target to
   /// `out`: the state of the point to meet *now* (above the part's grasp, then the grasp itself,
   /// with the part's velocity) — no lead: the follower (control::TrackTarget) aims each axis at
