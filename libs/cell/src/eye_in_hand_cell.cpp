@@ -705,7 +705,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       if (t - t_retreat > kRetreatTimeout || tracking::at_rest_at(tool, target.pose.translation())) break;
       continue;
     }
-    if (labels) labels->label_phase(tracking::to_string(target.phase));
+    if (labels) labels->label_phase(contact_phase_label(target, thesis_on ? &thesis : nullptr));
     track.post_target(to_msg(target, t));
     if (config_.base.verbose && t - t_trace >= 0.1) {
       t_trace = t;

@@ -174,6 +174,21 @@ void TrackingCell::SpeedPeak::log(double commanded_peak_mps, double cap_mps) con
                seen && thesis ? tracking::to_string(thesis_phase) : "-", commanded_peak_mps, cap_mps);
 }
 
+const char* TrackingCell::contact_phase_label(const tracking::MotionTarget& target, const tracking::ThesisInterceptor* thesis) noexcept {
+  if (!thesis) return tracking::to_string(target.phase);
+  switch (thesis->phase()) {
+    case tracking::InterceptPhase::kFollow: return "thesis follow";
+    case tracking::InterceptPhase::kStrike: return "thesis strike";
+    case tracking::InterceptPhase::kApproach: return "thesis approach";
+    case tracking::InterceptPhase::kDescend: return "thesis descend";
+    case tracking::InterceptPhase::kClose: return "thesis close";
+    case tracking::InterceptPhase::kLift: return "thesis lift";
+    case tracking::InterceptPhase::kDone: return "thesis done";
+    case tracking::InterceptPhase::kRetreat: return "thesis retreat";
+  }
+  return "thesis ?";
+}
+
 control::TrackTargetMsg TrackingCell::to_msg(const tracking::MotionTarget& m, double t) {
   control::TrackTargetMsg msg;
   msg.stamp_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
@@ -644,12 +659,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       if (t - t_retreat > kRetreatTimeout || tracking::at_rest_at(tool, target.pose.translation())) break;
       continue;
     }
-    const bool thesis_closing = config_.strategy == InterceptStrategy::thesis && thesis.closing();
-    if (labels)
-      labels->label_phase(!thesis_closing ? tracking::to_string(target.phase)
-                          : thesis.phase() == tracking::InterceptPhase::kLift || thesis.phase() == tracking::InterceptPhase::kDone
-                              ? "thesis lift"
-                              : "thesis close");
+    if (labels) labels->label_phase(contact_phase_label(target, config_.strategy == InterceptStrategy::thesis ? &thesis : nullptr));
     track.post_target(to_msg(target, t));
     if (config_.base.verbose && t - t_trace >= 0.1) {
       t_trace = t;

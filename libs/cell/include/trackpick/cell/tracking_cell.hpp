@@ -186,6 +186,10 @@ class TrackingCell {
     void log(double commanded_peak_mps, double cap_mps) const;
   };
 
+  /// The phase a part contact is attributed to while intercepting (SimBackend::label_phase): the
+  /// target's phase ("approach", "descend", ...), or "thesis <phase>" from the thesis interceptor's
+  /// own phase while it has the arm (`thesis` non-null). Static strings.
+  static const char* contact_phase_label(const tracking::MotionTarget& target, const tracking::ThesisInterceptor* thesis) noexcept;
   /// The tracking target as a TrackTarget message at cell time `t` [s].
   static control::TrackTargetMsg to_msg(const tracking::MotionTarget& m, double t);
   /// Open the hand to the grasp's opening (a GripperAction skill, the arm holding); false with
