@@ -330,18 +330,16 @@ void StaticCell::finish_part(RunSummary& summary, PartRecord& rec) {
     example_t0_ = rec.arrival_s;
     example_t1_ = backend_.time_s();
   }
-  if (const GroundTruth* gt = backend_.ground_truth()) {
+  if (GroundTruth* gt = backend_.ground_truth()) {
     rec.part_contacts = gt->part_contacts() - part_contacts_seen_;
     part_contacts_seen_ = gt->part_contacts();
     log_part_contacts(rec.index);
-  }
-  summary.parts.push_back(rec);
-  if (GroundTruth* gt = backend_.ground_truth()) {
     summary.parts_fed = gt->parts_fed();
     summary.collisions = gt->collisions();
     summary.part_contacts = gt->part_contacts();
     gt->label_phase("wait");
   }
+  summary.parts.push_back(rec);
   summary.sim_time_s = backend_.time_s();
   finalize_counts(summary);
 }
