@@ -594,13 +594,16 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   while (true) {
     backend_.advance(config_.step_s);
     const double t = backend_.time_s();
-    if (core.core_state() == control::CoreState::fault) {
-      conv.stop();
-      io.failure = "safety stop";
-      break;
-    }
     if (core.core_state() != control::CoreState::active) {
-      io.failure = std::string("tracking skill ended: ") + (*track.error() ? track.error() : "stopped");
+      // a safety stop brakes first (stopping), then latches the fault: the belt stops with it,
+      // and the reason is read once the arm stands (as eye to hand does)
+      if (core.core_state() != control::CoreState::idle) conv.stop();
+      for (int i = 0; i < 600 && core.core_state() == control::CoreState::stopping; ++i) backend_.advance(0.005);
+      if (core.core_state() == control::CoreState::fault)
+        io.failure = "safety stop: " + control::describe_safety_flags(core.faults());
+      else
+        io.failure = std::string("tracking skill ended: ") +
+                     (*track.error() ? track.error() : fmt::format("stopped (core {})", control::to_string(core.core_state())));
       break;
     }
     const tracking::ToolState tool = tool_state();

@@ -120,9 +120,9 @@ void StaticCell::log_falls() {
                    tp.T_base_part.translation().x(), tp.T_base_part.translation().y(), tp.T_base_part.translation().z());
 }
 
-void StaticCell::recover_from_safety_stop(RunSummary& summary) {
+void StaticCell::recover_from_safety_stop(RunSummary& summary, std::uint32_t faults) {
   ++summary.safety_stops;
-  spdlog::warn("safety stop (faults 0x{:x}); resetting", backend_.core().faults());
+  spdlog::warn("safety stop (faults 0x{:x}: {}); resetting", faults, control::describe_safety_flags(faults));
   std::string why;
   if (!pick_place_.recover_from_stop(config_.recovery_lift_m, &why)) spdlog::warn("recovery after the safety stop failed: {}", why);
 }
@@ -286,7 +286,7 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       const std::string reason = std::string(to_string(out.failure)) + (out.reason.empty() ? "" : ": " + out.reason);
       if (out.failure == PickFailure::safety_stop) {
         ++summary.failures["safety stop"];
-        recover_from_safety_stop(summary);
+        recover_from_safety_stop(summary, out.safety_flags);
       }
       if (out.failure == PickFailure::object_lost) {
         rec.outcome = PartOutcome::dropped;
@@ -313,7 +313,7 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       (void)pick_place_.go_initial(&why);
       rec.recognition_attempts = 0;  // a fresh look (with its own retry) for the new grasp
     }
-    if (backend_.core().core_state() == control::CoreState::fault) recover_from_safety_stop(summary);
+    if (backend_.core().core_state() == control::CoreState::fault) recover_from_safety_stop(summary, backend_.core().faults());
 
     // 5. the cell signals the belt
     restart_belt_and_clear_beam(summary);

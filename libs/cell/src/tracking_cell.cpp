@@ -703,6 +703,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     auto& core = backend_.core();
     conv.stop();
     for (int i = 0; i < 200 && core.core_state() == control::CoreState::stopping; ++i) backend_.advance(0.005);
+    const std::uint32_t faults = core.faults();  // the stop's, before the reset clears them
     for (int i = 0; i < 20 && core.core_state() == control::CoreState::fault; ++i) {
       core.reset();
       backend_.advance(0.05);
@@ -710,7 +711,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     std::string why;
     if (core.core_state() == control::CoreState::idle && !open_hand(g, why))
       spdlog::warn("opening the hand after the stop failed: {}", why);
-    statics_.recover_from_safety_stop(sum);
+    statics_.recover_from_safety_stop(sum, faults);
   };
   {
     std::string why;
@@ -885,7 +886,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
           rec.outcome = PartOutcome::dropped;
           rec.failure = std::string("place: ") + to_string(po.failure) + (po.reason.empty() ? "" : ": " + po.reason);
           ++summary.failures[std::string("place: ") + to_string(po.failure)];
-          if (po.failure == PickFailure::safety_stop) statics_.recover_from_safety_stop(summary);
+          if (po.failure == PickFailure::safety_stop) statics_.recover_from_safety_stop(summary, po.safety_flags);
         }
       } else {
         rec.outcome = io.failure.rfind("missed", 0) == 0 ? PartOutcome::missed : PartOutcome::passed;
@@ -906,7 +907,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       if (choice.grasp)
         recover(summary, *choice.grasp);
       else
-        statics_.recover_from_safety_stop(summary);
+        statics_.recover_from_safety_stop(summary, backend_.core().faults());
     }
     if (backend_.core().core_state() != control::CoreState::idle) {
       end_early(fmt::format("the cell does not recover from the stop (core {}, faults: {})",

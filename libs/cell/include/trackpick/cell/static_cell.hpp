@@ -6,6 +6,7 @@
 /// that closes on nothing → retreat, look again, one retry; a safety stop → recorded, reset,
 /// continue. Runs on any CellBackend (the simulated cell or real devices).
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -72,8 +73,9 @@ class StaticCell {
   /// One Kinect frame recognized (the belt stands): the best detection near the pick point
   /// with enough confidence goes to `det`; `rec` gets the attempt, type, pose and confidence.
   Look look(PartRecord& rec, perception::Detection& det);
-  /// Count a safety stop, reset the core and go back to the initial point.
-  void recover_from_safety_stop(RunSummary& summary);
+  /// Count a safety stop, reset the core and go back to the initial point. `faults`: the stop's
+  /// fault bits (for the log), read before anything reset the core.
+  void recover_from_safety_stop(RunSummary& summary, std::uint32_t faults);
   /// After a place started at `since_s`: the part `true_id` on its type's platform (correct or
   /// wrong) or dropped, from the ground truth (a real cell trusts the sequence).
   void resolve_placement(PartRecord& rec, int true_id, double since_s);
