@@ -120,9 +120,9 @@ void StaticCell::log_falls() {
                    tp.T_base_part.translation().x(), tp.T_base_part.translation().y(), tp.T_base_part.translation().z());
 }
 
-void StaticCell::recover_from_safety_stop(RunSummary& summary) {
+void StaticCell::recover_from_safety_stop(RunSummary& summary, std::uint32_t faults) {
   ++summary.safety_stops;
-  spdlog::warn("safety stop (faults 0x{:x}); resetting", backend_.core().faults());
+  spdlog::warn("safety stop (faults 0x{:x}: {}); resetting", faults, control::describe_safety_flags(faults));
   std::string why;
   if (!pick_place_.recover_from_stop(config_.recovery_lift_m, &why)) spdlog::warn("recovery after the safety stop failed: {}", why);
 }
@@ -286,7 +286,7 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       const std::string reason = std::string(to_string(out.failure)) + (out.reason.empty() ? "" : ": " + out.reason);
       if (out.failure == PickFailure::safety_stop) {
         ++summary.failures["safety stop"];
-        recover_from_safety_stop(summary);
+        recover_from_safety_stop(summary, out.safety_flags);
       }
       if (out.failure == PickFailure::object_lost) {
         rec.outcome = PartOutcome::dropped;
@@ -313,7 +313,7 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       (void)pick_place_.go_initial(&why);
       rec.recognition_attempts = 0;  // a fresh look (with its own retry) for the new grasp
     }
-    if (backend_.core().core_state() == control::CoreState::fault) recover_from_safety_stop(summary);
+    if (backend_.core().core_state() == control::CoreState::fault) recover_from_safety_stop(summary, backend_.core().faults());
 
     // 5. the cell signals the belt
     restart_belt_and_clear_beam(summary);
@@ -330,18 +330,16 @@ void StaticCell::finish_part(RunSummary& summary, PartRecord& rec) {
     example_t0_ = rec.arrival_s;
     example_t1_ = backend_.time_s();
   }
-  if (const GroundTruth* gt = backend_.ground_truth()) {
+  if (GroundTruth* gt = backend_.ground_truth()) {
     rec.part_contacts = gt->part_contacts() - part_contacts_seen_;
     part_contacts_seen_ = gt->part_contacts();
     log_part_contacts(rec.index);
-  }
-  summary.parts.push_back(rec);
-  if (GroundTruth* gt = backend_.ground_truth()) {
     summary.parts_fed = gt->parts_fed();
     summary.collisions = gt->collisions();
     summary.part_contacts = gt->part_contacts();
     gt->label_phase("wait");
   }
+  summary.parts.push_back(rec);
   summary.sim_time_s = backend_.time_s();
   finalize_counts(summary);
 }

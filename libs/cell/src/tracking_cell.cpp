@@ -174,6 +174,21 @@ void TrackingCell::SpeedPeak::log(double commanded_peak_mps, double cap_mps) con
                seen && thesis ? tracking::to_string(thesis_phase) : "-", commanded_peak_mps, cap_mps);
 }
 
+const char* TrackingCell::contact_phase_label(const tracking::MotionTarget& target, const tracking::ThesisInterceptor* thesis) noexcept {
+  if (!thesis) return tracking::to_string(target.phase);
+  switch (thesis->phase()) {
+    case tracking::InterceptPhase::kFollow: return "thesis follow";
+    case tracking::InterceptPhase::kStrike: return "thesis strike";
+    case tracking::InterceptPhase::kApproach: return "thesis approach";
+    case tracking::InterceptPhase::kDescend: return "thesis descend";
+    case tracking::InterceptPhase::kClose: return "thesis close";
+    case tracking::InterceptPhase::kLift: return "thesis lift";
+    case tracking::InterceptPhase::kDone: return "thesis done";
+    case tracking::InterceptPhase::kRetreat: return "thesis retreat";
+  }
+  return "thesis ?";
+}
+
 control::TrackTargetMsg TrackingCell::to_msg(const tracking::MotionTarget& m, double t) {
   control::TrackTargetMsg msg;
   msg.stamp_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
@@ -649,12 +664,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       if (t - t_retreat > kRetreatTimeout || tracking::at_rest_at(tool, target.pose.translation())) break;
       continue;
     }
-    const bool thesis_closing = config_.strategy == InterceptStrategy::thesis && thesis.closing();
-    if (labels)
-      labels->label_phase(!thesis_closing ? tracking::to_string(target.phase)
-                          : thesis.phase() == tracking::InterceptPhase::kLift || thesis.phase() == tracking::InterceptPhase::kDone
-                              ? "thesis lift"
-                              : "thesis close");
+    if (labels) labels->label_phase(contact_phase_label(target, config_.strategy == InterceptStrategy::thesis ? &thesis : nullptr));
     track.post_target(to_msg(target, t));
     if (config_.base.verbose && t - t_trace >= 0.1) {
       t_trace = t;
@@ -698,6 +708,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     auto& core = backend_.core();
     conv.stop();
     for (int i = 0; i < 200 && core.core_state() == control::CoreState::stopping; ++i) backend_.advance(0.005);
+    const std::uint32_t faults = core.faults();  // the stop's, before the reset clears them
     for (int i = 0; i < 20 && core.core_state() == control::CoreState::fault; ++i) {
       core.reset();
       backend_.advance(0.05);
@@ -705,7 +716,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     std::string why;
     if (core.core_state() == control::CoreState::idle && !open_hand(g, why))
       spdlog::warn("opening the hand after the stop failed: {}", why);
-    statics_.recover_from_safety_stop(sum);
+    statics_.recover_from_safety_stop(sum, faults);
   };
   {
     std::string why;
@@ -880,7 +891,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
           rec.outcome = PartOutcome::dropped;
           rec.failure = std::string("place: ") + to_string(po.failure) + (po.reason.empty() ? "" : ": " + po.reason);
           ++summary.failures[std::string("place: ") + to_string(po.failure)];
-          if (po.failure == PickFailure::safety_stop) statics_.recover_from_safety_stop(summary);
+          if (po.failure == PickFailure::safety_stop) statics_.recover_from_safety_stop(summary, po.safety_flags);
         }
       } else {
         rec.outcome = io.failure.rfind("missed", 0) == 0 ? PartOutcome::missed : PartOutcome::passed;
@@ -901,7 +912,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       if (choice.grasp)
         recover(summary, *choice.grasp);
       else
-        statics_.recover_from_safety_stop(summary);
+        statics_.recover_from_safety_stop(summary, backend_.core().faults());
     }
     if (backend_.core().core_state() != control::CoreState::idle) {
       end_early(fmt::format("the cell does not recover from the stop (core {}, faults: {})",
