@@ -385,6 +385,51 @@ TEST(ThesisStrategy, ClosedLoopClosesAsThePartArrivesBeforeTheExitWithoutACatchU
   }
 }
 
+TEST(ThesisStrategy, FingersCloseOnlyOnceTheToolMovesWithThePart) {
+  // a tool slower to take up speed than the prediction assumed (eye in hand seed 1 part 46: still
+  // braking at the strike point as the part came) has the grasp pass under it at rest, within
+  // close_tol, and then catches the part up at the cap: the fingers closed at once and met the
+  // part at the cap
+  const tt::BeltFrame b = belt();
+  const double v = 0.05, dt = 0.001;
+  tt::ThesisParams tp;
+  tp.v_arm_mps = 1.4 * v;
+  tp.j_arm_mps3 = 1e6;
+  tt::ThesisInterceptor th(tp, b);
+  th.start(grasp());
+  ToolSim tool{b.point_at(0.15, 0.02) + Eigen::Vector3d(0, 0, 0.05 + tp.hover_height_m)};
+  tool.v_max = tp.v_arm_mps;
+  tool.per_axis_scale = 1.0;
+  tool.a_max = 0.25 * tp.a_arm_mps2;
+  bool closed = false, caught_up = false;
+  double t_join = -1, peak_with_part = 0;
+  for (int k = 0; k < 20000 && !closed; ++k) {
+    const double t = k * dt;
+    const tt::PartEstimate part = part_at(b, 0.15, v, t);
+    tt::MotionTarget tg;
+    const tt::ToolState ts = tool.state(t);
+    const auto st = th.update(part, ts, t, tg);
+    ASSERT_NE(st, tt::InterceptStatus::kAborted) << th.abort_reason();
+    if (th.phase() == tt::InterceptPhase::kClose && t_join < 0) t_join = t;
+    if (t_join >= 0) {
+      peak_with_part = std::max(peak_with_part, ts.v.norm());
+      caught_up = caught_up || ts.v.norm() > 1.1 * v;
+    }
+    if (st == tt::InterceptStatus::kGrasping) {
+      closed = true;
+      const Eigen::Vector3d g = part.p + Eigen::Vector3d(0, 0, 0.02);
+      EXPECT_LT((ts.v - part.v).norm(), tp.close_speed_tol_mps) << "t = " << t;
+      EXPECT_LT((ts.T_base_tool.translation() - g).norm(), tp.close_tol_m + 0.001);
+    }
+    tool.step(tg, dt);
+  }
+  std::printf("[figure] thesis close after a late arrival: catch-up peak %.4f m/s (belt %.3f, cap %.3f), fingers "
+              "closing %s\n", peak_with_part, v, tp.v_arm_mps, closed ? "once with the part" : "never");
+  ASSERT_GE(t_join, 0);
+  EXPECT_TRUE(caught_up);  // the case: a catch-up above the belt speed after the join
+  EXPECT_TRUE(closed);
+}
+
 TEST(ThesisStrategy, ClosesForTheCloseTimeWithThePartThenLiftsStraightUpToRest) {
   const tt::BeltFrame b = belt();
   const double v = 0.1, dt = 0.001;

@@ -479,9 +479,16 @@ InterceptStatus ThesisInterceptor::update(const PartEstimate& part, const ToolSt
     phase_ = InterceptPhase::kLift;
     T_lift_ = tool.T_base_tool;
     T_lift_.translation().z() += params_.lift_height_m;
-  } else if (!closing_ && ((g - p_tool).norm() < params_.close_tol_m || t - t_join_ >= join_time_)) {
-    closing_ = true;
-    t_closing_ = t;
+  } else if (!closing_) {
+    // over the grasp and moving with it: the fingers meet the part without a relative motion (a
+    // tool at rest that the grasp passes under is within close_tol too, and catches up at the
+    // cap); at the latest close_wait_s after the join
+    const bool over = (g - p_tool).norm() < params_.close_tol_m || t - t_join_ >= join_time_;
+    const bool with_part = (tool.v - now.v).norm() < params_.close_speed_tol_mps;
+    if ((over && with_part) || t - t_join_ >= params_.close_wait_s) {
+      closing_ = true;
+      t_closing_ = t;
+    }
   }
   out.close_gripper = closing_;
   return closing_ ? InterceptStatus::kGrasping : InterceptStatus::kTracking;

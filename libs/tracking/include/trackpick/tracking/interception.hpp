@@ -147,6 +147,15 @@ struct ThesisParams {
                                    ///< closed on [m] (farther past it: missed); assumed
   double close_tol_m = 0.003;      ///< the fingers close once the tool is over the grasp within
                                    ///< this [m] (or the speed-up time has passed); assumed
+  /// ... and moves with the part: its velocity within this of the part's [m/s]; assumed (10 %
+  /// of 0.05 m/s). A tool that reached the strike point late, the part's grasp passing under
+  /// it at rest, catches up at the velocity-ratio cap: fingers closing then met the part at
+  /// the cap, and the contact pushed the measured tool speed past it (seed 1 part 46 eye in
+  /// hand: 0.0774 m/s at cap 0.070).
+  double close_speed_tol_mps = 0.005;
+  /// The fingers close at the latest this long after the join, matched or not [s]; assumed (the
+  /// catch-up of part 46 took 0.3 s at cap 1.4).
+  double close_wait_s = 0.6;
   double exit_margin_m = 0.05;     ///< never strike past s_exit − margin [m]; assumed
   double retreat_height_m = 0.15;  ///< retreat height above the belt [m]; assumed
   double close_time_s = 0.7;       ///< the fingers close this long while the arm moves with the
@@ -208,7 +217,8 @@ double thesis_compensation_ideal(double hover_height_m, double v_arm, double v_c
 /// part's grasp is the speed-up distance short of it: the target is the part's grasp with its
 /// velocity (the arm takes up the belt speed as the part comes under it: no catch-up above the
 /// belt speed), and the gripper closes (`close_gripper`, status kGrasping) once the tool is over
-/// the grasp within close_tol; it goes on moving with the part for close_time_s (a part estimate
+/// the grasp within close_tol (or the speed-up time has passed) and moves with the part within
+/// close_speed_tol (at the latest close_wait_s after the join); it goes on moving with the part for close_time_s (a part estimate
 /// lost meanwhile: on from where the tool is with the part's last velocity), then kLift: straight
 /// up lift_height_m from where the close ended, at rest there (status kLifting, then kDone once
 /// at_rest_at() it). Aborts (retreat) when the strike point lies past the exit margin, the ratio
