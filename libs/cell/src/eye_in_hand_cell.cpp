@@ -349,8 +349,12 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         double h = -1, share = 1.0;
       };
       QuickestChoice<Candidate> choice;
+      int n_fit = 0, n_finger = 0;  // heights the window holds; of them, those a finger blocks
+      double h_fit = -1;            // the highest of them
       for (double h = h_first; h >= eih_.min_follow_height_m - 1e-9; h -= 0.01) {
         if (!fits(h)) continue;
+        ++n_fit;
+        if (h_fit < 0) h_fit = h;
         follow_h = h;
         choose_view_share(T_g, p_aim);
         const Pose T = view_pose(T_g, p_aim);
@@ -365,6 +369,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           if (config_.base.verbose)
             spdlog::info("  follow height {:.3f} m: the open fingers would come within {:.3f} m of the part (its top {:.3f} m above the fingertips)",
                          h, eih_.finger_clearance_m, h_top - eih_.finger_clearance_m);
+          ++n_finger;
           continue;
         }
         // ... and on the last third of the joint move there
@@ -376,21 +381,29 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           }
           return true;
         };
+        bool joints_ok = false, arrival_blocked = false;
         for (const SeededIk& sol : tool_down_solutions(kin_, model, T, q_now)) {
           const control::JointVector& q = sol.q;
           if (!inside(q, 0.0) || !track_ok(q, p_aim)) continue;
+          joints_ok = true;
           if (!arrival_clear(q)) {
             if (config_.base.verbose) spdlog::info("  follow height {:.3f} m: an open finger would touch the part on the way there", h);
+            arrival_blocked = true;
             continue;
           }
           const double margin = std::min(j6.upper - q[kTiltJoint], q[kTiltJoint] - j6.lower);
           choice.offer({{T, q, vp.s_arrive}, h, view_share}, joint_move_time(jl, q_now, q),
                        margin >= eih_.follow_joint_margin_rad, margin);
         }
+        if (joints_ok && arrival_blocked && !choice.found()) ++n_finger;
         if (choice.have_best) break;
       }
       if (!choice.found()) {
-        why = "missed: no follow pose over the part keeps the joints inside their limits along the belt";
+        why = n_finger > 0 && n_finger == n_fit
+                  ? fmt::format("missed: an open finger would touch the part at every follow height the window holds "
+                                "({:.2f} m down to {:.2f} m over the grasp)",
+                                h_fit, eih_.min_follow_height_m)
+                  : "missed: no follow pose over the part keeps the joints inside their limits along the belt";
         return false;
       }
       // the quickest at the first height that has one (the heights go down), else the most joint-6 margin
