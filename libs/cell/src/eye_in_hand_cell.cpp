@@ -15,6 +15,7 @@
 #include <limits>
 #include <optional>
 
+#include "trackpick/cell/encoder_speed.hpp"
 #include "trackpick/cell/grasp_check.hpp"
 #include "trackpick/cell/motion_tools.hpp"
 #include "trackpick/common/error.hpp"
@@ -236,16 +237,11 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     spdlog::info("  {} {:.2f} s: estimate - truth ({:+.1f}, {:+.1f}, {:+.1f}) mm, {:.1f} deg (body {}), filter speed {:.4f} m/s",
                  what, t_rel, 1e3 * d.x(), 1e3 * d.y(), 1e3 * d.z(), angle, id, kf.predicted(kf.time()).v.norm());
   };
-  std::deque<std::pair<double, std::int64_t>> enc;  // (t, counts) over the encoder window
+  EncoderSpeed enc(config_.encoder_window_s);
   auto feed_encoder = [&](double t) {
     const auto& cs = conv.status();
-    enc.emplace_back(t, cs.encoder_counts);
-    while (enc.size() > 2 && t - enc[1].first >= config_.encoder_window_s) enc.pop_front();
-    if (cs.counts_per_metre > 0 && t - enc.front().first >= 0.5 * config_.encoder_window_s) {
-      const double v = static_cast<double>(enc.back().second - enc.front().second) / cs.counts_per_metre /
-                       (enc.back().first - enc.front().first);
-      (void)kf.update_encoder(0.5 * (enc.back().first + enc.front().first), v);
-    }
+    double t_mid = 0, v = 0;
+    if (enc.add(t, cs.encoder_counts, cs.counts_per_metre, t_mid, v)) (void)kf.update_encoder(t_mid, v);
   };
   // the move overhead (no pre-pick pose): as soon as the recognition gives the part, a joint move
   // at the full tool speed (table 4-1, the static transfers' cap) to the follow pose over where

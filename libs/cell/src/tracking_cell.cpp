@@ -10,6 +10,7 @@
 #include <deque>
 #include <limits>
 
+#include "trackpick/cell/encoder_speed.hpp"
 #include "trackpick/cell/motion_tools.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
@@ -553,7 +554,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   tracking::ThesisInterceptor thesis(tp, belt);
   thesis.start(T_part_tool);
 
-  std::deque<std::pair<double, std::int64_t>> enc;  // (t, counts) over the encoder window
+  EncoderSpeed enc(config_.encoder_window_s);
   SpeedPeak peak;
   bool closed = false, retreating = false;
   double t_trace = -1;
@@ -590,13 +591,10 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     }
     poll_arrivals();  // the next part may pass the sensor meanwhile
     // encoder: belt speed over the window
-    const auto& cs = conv.status();
-    enc.emplace_back(t, cs.encoder_counts);
-    while (enc.size() > 2 && t - enc[1].first >= config_.encoder_window_s) enc.pop_front();
-    if (cs.counts_per_metre > 0 && t - enc.front().first >= 0.5 * config_.encoder_window_s) {
-      const double v = static_cast<double>(enc.back().second - enc.front().second) / cs.counts_per_metre /
-                       (enc.back().first - enc.front().first);
-      queue.update_encoder(0.5 * (enc.back().first + enc.front().first), v);
+    {
+      const auto& cs = conv.status();
+      double t_mid = 0, v = 0;
+      if (enc.add(t, cs.encoder_counts, cs.counts_per_metre, t_mid, v)) queue.update_encoder(t_mid, v);
     }
     queue.advance(t);
     tracking::QueueEvent ev;
