@@ -360,6 +360,16 @@ TEST(ThesisStrategy, FollowsAboveUntilTheThresholdThenOnePredictionKept) {
   EXPECT_EQ(late.update(part_at(b, 0.82, 0.2, 0.0), tool.state(0), 0.0, tg),
             tt::InterceptStatus::kAborted);
   EXPECT_STREQ(late.abort_reason(), "the strike point lies past the exit margin");
+  // a strike point inside the margin whose close would end past the reach: no strike either
+  const double s_late = b.s_exit - tp.exit_margin_m - expect.compensation_m - 0.005;
+  ASSERT_GT(join + 0.2 * tp.close_time_s, tp.exit_margin_m + 0.005);
+  tt::ThesisInterceptor closing_late(tp, b);
+  closing_late.start(grasp());
+  tool.p = b.point_at(s_late, 0.02) + Eigen::Vector3d(0, 0, 0.02 + 0.03 + tp.hover_height_m);
+  tool.v = Eigen::Vector3d(0.2, 0, 0);
+  EXPECT_EQ(closing_late.update(part_at(b, s_late, 0.2, 0.0), tool.state(0), 0.0, tg),
+            tt::InterceptStatus::kAborted);
+  EXPECT_STREQ(closing_late.abort_reason(), "the close would end past the reach");
 }
 
 TEST(ThesisStrategy, ClosedLoopClosesAsThePartArrivesBeforeTheExitWithoutACatchUp) {

@@ -422,6 +422,12 @@ InterceptStatus ThesisInterceptor::update(const PartEstimate& part, const ToolSt
     if (s + strike_.compensation_m > belt_.s_exit - params_.exit_margin_m)
       return retreat(tool, out, InterceptStatus::kAborted,
                      "the strike point lies past the exit margin");
+    // the close (from the join, the speed-up distance past the strike point, for close_time_s
+    // with the part) and the lift straight up from where it ends: inside the reach (seed 1 eye
+    // to hand part 48, recognized downstream: the close ended past it, and the lift ran joint 6
+    // into its limit — a safety stop)
+    if (s + strike_.compensation_m + join + v_along * params_.close_time_s > belt_.s_exit)
+      return retreat(tool, out, InterceptStatus::kAborted, "the close would end past the reach");
     line_p0_ = p_tool;
     line_length_ = (strike_.point - p_tool).norm();
     line_dir_ = line_length_ > 1e-12 ? Eigen::Vector3d((strike_.point - p_tool) / line_length_)
