@@ -55,6 +55,11 @@ RunSummary run_and_check(const std::string& strategy, double belt_speed, int par
     EXPECT_GT(p.grasp_travel_m, 0.01);
     EXPECT_GT(p.peak_tool_speed_mps, 0.5 * belt_speed);
     EXPECT_LE(p.peak_tool_speed_mps, 0.5 * 1.05);  // the tool limit (table 4-1), 5 % measurement slack
+    // the belt stops once the held part is lifted 1 cm clear (TrackingCell::BeltStopOnLift): its
+    // travel from the lift's start is that rise and the belt's stop, 0.2-0.25 s of belt speed
+    // measured; running on through the whole lift, ~0.6 s
+    EXPECT_GE(p.belt_travel_lifting_m, 0.0);
+    EXPECT_LE(p.belt_travel_lifting_m, 0.35 * belt_speed);
   }
   if (velocity_ratio > 0)
     for (const auto& p : s.parts) {
@@ -68,6 +73,9 @@ RunSummary run_and_check(const std::string& strategy, double belt_speed, int par
   EXPECT_EQ(j["strategy"], strategy);
   EXPECT_DOUBLE_EQ(j["belt_speed_mps"].get<double>(), belt_speed);
   EXPECT_DOUBLE_EQ(j["velocity_ratio"].get<double>(), s.velocity_ratio);
+  if (!s.parts.empty() && s.parts[0].belt_travel_lifting_m >= 0) {
+    EXPECT_DOUBLE_EQ(j["parts"][0]["belt_travel_lifting_m"].get<double>(), s.parts[0].belt_travel_lifting_m);
+  }
   std::filesystem::remove_all(o.out_dir);
   return s;
 }

@@ -544,6 +544,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   Eigen::Vector3d view_offset = Eigen::Vector3d::Constant(1e3);  // follow pose − part origin (none yet)
   std::deque<tracking::ToolState> history;  // the tool over the last second (flange at capture)
   bool closed = false, retreating = false;
+  BeltStopOnLift belt_stop;
   double t_retreat = 0, t_trace = -1;
   SpeedPeak peak;
   Pose T_close_part = T_base_part, T_close_cmd = T_grasp;
@@ -798,6 +799,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
                    t - t_start, static_cast<int>(target.phase), io.webcam_updates, pt.x(), pt.y(), pt.z(), tool.v.norm(),
                    pg.x(), pg.y(), pg.z(), s_part);
     }
+    // the belt stops once the part is lifted clear (as in eye to hand)
+    belt_stop.update(conv, closed && (status == tracking::InterceptStatus::kLifting || status == tracking::InterceptStatus::kDone),
+                     tool.T_base_tool.translation().z() - T_close_cmd.translation().z());
     if (status == tracking::InterceptStatus::kDone) {
       io.lifted = true;
       break;
@@ -809,6 +813,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   }
   io.duration_s = backend_.time_s() - t_start;
   io.peak_tool_speed_mps = peak.speed_mps;
+  io.belt_travel_lifting_m = belt_stop.travel_m(conv);
   if (config_.base.verbose) peak.log(track.peak_speed(), v_track);
   (void)cam.deactivate();
   poll_new_arrivals();

@@ -63,7 +63,9 @@ perception::RecognizerConfig recognizer_config(const sim::CellConfig& cell, cons
 
 // the eye-to-hand cell on this cell: the belt frame in the base frame, the tracking window from
 // just upstream of the light sensor to 5 cm before the belt end (each part's window also ends
-// where its grasp leaves the arm's reach), the strike threshold 10 cm past the sensor (assumed)
+// where its grasp leaves the arm's reach), the strike threshold at the sensor (assumed: at 10 cm
+// past it, seed 1 at ratio 1.4 placed 44/50, at 5 cm 47/50, at 0 cm 48/50: each part's strike
+// then ends sooner, and the next part, which passed the sensor meanwhile, is seen less far down)
 TrackingCellConfig tracking_config(const sim::CellConfig& cell, SimBackend& backend, const StaticCellConfig& sc,
                                    InterceptStrategy strategy, double velocity_ratio) {
   TrackingCellConfig tc;
@@ -78,7 +80,7 @@ TrackingCellConfig tracking_config(const sim::CellConfig& cell, SimBackend& back
   tc.belt.half_width = cv.width_m / 2;
   tc.belt.s_start = cv.light_sensor_x_m - 0.10;
   tc.belt.s_exit = cv.length_m / 2 - 0.05;
-  tc.thesis.strike_s_m = cv.light_sensor_x_m + 0.10;
+  tc.thesis.strike_s_m = cv.light_sensor_x_m;
   tc.min_tool_height_m = cell.gripper.pad_length_m / 2 + 0.012;
 
   // the encoder carries the estimate while the hand hides the part: no "lost" for coasting on it

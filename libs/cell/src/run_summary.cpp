@@ -141,6 +141,7 @@ std::string summary_json(const RunSummary& s) {
       parts.back()["peak_tool_speed_mps"] = optional_number(p.peak_tool_speed_mps);
       parts.back()["grasp_travel_m"] = optional_number(p.grasp_travel_m);
       parts.back()["track_s"] = optional_number(p.track_s);
+      parts.back()["belt_travel_lifting_m"] = optional_number(p.belt_travel_lifting_m);
     }
     if (s.scenario == Scenario::eye_in_hand) {
       parts.back()["webcam_updates"] = p.webcam_updates;

@@ -29,6 +29,9 @@ constexpr double kMotionTimeout = 15.0;
 constexpr double kEdgeMargin = 0.02;  // [m]; assumed: the beam's width and the encoder's delay
 constexpr double kUnknownPartLength = 0.15;  // [m] when not recognized: below the feeder's 0.28 m
                                               // entry clearance, above the parts' lengths (assumed)
+// a part not recognized where it stands is moved on this far for another look [m]; assumed: a
+// different view of it, well inside the window (0.3-0.5 m)
+constexpr double kRelookNudgeM = 0.04;
 
 Pose translated(const Pose& T, const Eigen::Vector3d& d) {
   Pose out = T;
@@ -364,6 +367,24 @@ bool TrackingCell::fingers_clear_at(const std::string& type, const grasp::GraspC
          pick_place_.part_passes_fingers(type, choice, T_base_part, h_m, dir, travel_m, clearance_m);
 }
 
+void TrackingCell::BeltStopOnLift::update(hal::Conveyor& conv, bool lifting_now, double lift_m) noexcept {
+  if (!lifting_now || stopped) return;
+  if (!lifting) {
+    lifting = true;
+    counts_at_lift = conv.status().encoder_counts;
+  }
+  if (lift_m > kLiftM) {
+    conv.stop();
+    stopped = true;
+  }
+}
+
+double TrackingCell::BeltStopOnLift::travel_m(const hal::Conveyor& conv) const noexcept {
+  const auto& cs = conv.status();
+  if (!lifting || !(cs.counts_per_metre > 0)) return -1.0;
+  return static_cast<double>(cs.encoder_counts - counts_at_lift) / cs.counts_per_metre;
+}
+
 double TrackingCell::reachable_exit(const Pose& T_grasp, double s0, double hover_m) {
   const Eigen::Vector3d dir = config_.belt.direction;
   control::JointVector prefer = measured_q(backend_.core().state()), q;
@@ -568,6 +589,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   EncoderSpeed enc(config_.encoder_window_s);
   SpeedPeak peak;
   bool closed = false, retreating = false;
+  BeltStopOnLift belt_stop;
   double t_trace = -1;
   double t_retreat = 0;
   tracking::MotionTarget target;
@@ -677,6 +699,11 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
                    t - t_start, static_cast<int>(target.phase), static_cast<int>(status), pt.x(), pt.y(), pt.z(), tool.v.norm(), pg.x(),
                    pg.y(), pg.z(), target.velocity.head<3>().norm(), est.valid ? belt.s_of(est.p) : -9.0);
     }
+    // the belt stops once the part is lifted clear: running on through the lift, at 0.1 m/s the
+    // thesis's 2.8 s track carried the belt 0.28 m, the feeder's spacing, and each next part was
+    // seen farther downstream until one was out of reach (seed 1 at ratio 1.4: parts 23 and 27)
+    belt_stop.update(conv, closed && (status == tracking::InterceptStatus::kLifting || status == tracking::InterceptStatus::kDone),
+                     tool.T_base_tool.translation().z() - T_grasp.translation().z());
     if (status == tracking::InterceptStatus::kDone) {
       io.lifted = true;
       break;
@@ -688,6 +715,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   }
   io.duration_s = backend_.time_s() - t_start;
   io.peak_tool_speed_mps = peak.speed_mps;
+  io.belt_travel_lifting_m = belt_stop.travel_m(conv);
   if (config_.base.verbose) peak.log(track.peak_speed(), v_track);
   (void)cam.deactivate();
   end_intercept(io, closed, g);
@@ -790,12 +818,32 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     const Eigen::Vector3d pick_point = config_.base.pick_point_base + travel * config_.belt.direction;
     statics_.set_pick_point(pick_point);
     TruePart truth;
-    const int true_id = nearest_true_part(gt, pick_point, &truth);
+    int true_id = nearest_true_part(gt, pick_point, &truth);
     if (true_id >= 0) rec.true_type = truth.type;
     perception::Detection det;
     StaticCell::Look seen = statics_.look(rec, det);
     while (seen != StaticCell::Look::found && rec.recognition_attempts < config_.base.recognition_attempts) {
       ++summary.recognition_retries;
+      if (seen == StaticCell::Look::unknown && v_belt > 0) {
+        // not recognized where it stands: the belt moves it on a little for another view (seed 1
+        // part 29, a bracket on its side at the sensor: the Kinect saw its front face and a sliver
+        // of its top as two clusters, twice; 4 cm on, a different view)
+        conv.start();
+        const auto& cn = conv.status();
+        const std::int64_t c0 = cn.encoder_counts;
+        for (int i = 0; i < 200 && cn.counts_per_metre > 0 &&
+                        static_cast<double>(cn.encoder_counts - c0) / cn.counts_per_metre < kRelookNudgeM;
+             ++i)
+          backend_.advance(0.01);
+        conv.stop();
+        backend_.advance(config_.base.settle_s);
+        const double moved =
+            cn.counts_per_metre > 0 ? static_cast<double>(cn.encoder_counts - arrival.counts) / cn.counts_per_metre : 0.0;
+        const Eigen::Vector3d pick_now = config_.base.pick_point_base + moved * config_.belt.direction;
+        statics_.set_pick_point(pick_now);
+        true_id = nearest_true_part(gt, pick_now, &truth);
+        if (config_.base.verbose) spdlog::info("part {}: belt on {:.3f} m for another look", rec.index, moved - travel);
+      }
       seen = statics_.look(rec, det);
     }
     auto let_pass = [&](const std::string& why, const std::string& key) {
@@ -870,6 +918,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       rec.peak_tool_speed_mps = io.peak_tool_speed_mps;
       rec.grasp_travel_m = io.grasp_travel_m;
       rec.track_s = io.duration_s;
+      rec.belt_travel_lifting_m = io.belt_travel_lifting_m;
       rec.webcam_updates = io.webcam_updates;
       rec.belt_yaw_correction_deg = io.belt_yaw_correction_deg;
       summary.velocity_ratio = std::max(summary.velocity_ratio, io.peak_tool_speed_mps / v_belt);

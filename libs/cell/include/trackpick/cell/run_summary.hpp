@@ -54,6 +54,8 @@ struct PartRecord {
   double peak_tool_speed_mps = -1.0;   ///< measured tool speed peak during the interception [m/s]
   double grasp_travel_m = -1.0;        ///< part travel from the light sensor to where the gripper closed [m]
   double track_s = -1.0;               ///< belt restart to lifted clear (or abort) [s]
+  double belt_travel_lifting_m = -1.0;  ///< belt travel while the held part was lifted [m]: the
+                                       ///< belt stops once it is clear (TrackingCell::BeltStopOnLift)
   int webcam_updates = -1;             ///< eye in hand: webcam tracking updates before the grasp
   double belt_yaw_correction_deg = std::numeric_limits<double>::quiet_NaN();  ///< eye in hand:
                                        ///< the Hough belt-edge yaw correction R_c applied (NaN: no edge seen)

@@ -140,6 +140,7 @@ struct InterceptOutcome {
   int frames = 0, fused = 0;     ///< Kinect frames segmented, part measurements fused
   int webcam_updates = -1;       ///< eye in hand: webcam updates fused before the grasp
   double belt_yaw_correction_deg = std::numeric_limits<double>::quiet_NaN();  ///< eye in hand: R_c
+  double belt_travel_lifting_m = -1;  ///< belt travel from the lift's start to the intercept's end [m]
 };
 
 class TrackingCell {
@@ -190,6 +191,19 @@ class TrackingCell {
   /// target's phase ("approach", "descend", ...), or "thesis <phase>" from the thesis interceptor's
   /// own phase while it has the arm (`thesis` non-null). Static strings.
   static const char* contact_phase_label(const tracking::MotionTarget& target, const tracking::ThesisInterceptor* thesis) noexcept;
+  /// The belt runs only while a part is intercepted: it stops once the closed hand has lifted the
+  /// part `kLiftM` clear (so the next part, which may have passed the light sensor meanwhile,
+  /// waits there for its recognition), and the belt's travel from the lift's start is kept.
+  struct BeltStopOnLift {
+    static constexpr double kLiftM = 0.01;  ///< [m] assumed: above the contact margin, well under the 0.06 m lift
+    bool stopped = false;
+    std::int64_t counts_at_lift = 0;
+    bool lifting = false;
+    /// Once per cycle: `lifting` the interceptor lifts the closed hand, `lift_m` the tool above the grasp [m].
+    void update(hal::Conveyor& conv, bool lifting_now, double lift_m) noexcept;
+    /// The belt's travel since the lift began [m]; -1 when it never began.
+    double travel_m(const hal::Conveyor& conv) const noexcept;
+  };
   /// The tracking target as a TrackTarget message at cell time `t` [s].
   static control::TrackTargetMsg to_msg(const tracking::MotionTarget& m, double t);
   /// Open the hand to the grasp's opening (a GripperAction skill, the arm holding); false with
