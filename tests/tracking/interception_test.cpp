@@ -72,6 +72,24 @@ tt::PartEstimate part_at(const tt::BeltFrame& b, double s0, double v, double t) 
   return e;
 }
 
+// the thesis strategy at velocity ratio r on a belt at v, without a jerk limit (the stand-in tool
+// has none)
+tt::ThesisParams thesis_at_ratio(double r, double v) {
+  tt::ThesisParams tp;
+  tp.v_arm_mps = r * v;
+  tp.j_arm_mps3 = 1e6;
+  return tp;
+}
+
+// the stand-in tool at rest above a part from s = 0.15 (part_at) at tp's follow height, with the
+// arm's limits
+ToolSim tool_above_the_part(const tt::BeltFrame& b, const tt::ThesisParams& tp) {
+  ToolSim tool{b.point_at(0.15, 0.02) + Eigen::Vector3d(0, 0, 0.05 + tp.hover_height_m)};
+  tool.v_max = tp.v_arm_mps;
+  tool.per_axis_scale = 1.0;
+  return tool;
+}
+
 }  // namespace
 
 TEST(Rendezvous, DescendsMatchingVelocityClosesAlignedAndLiftsInsideTheWindow) {
@@ -375,16 +393,11 @@ TEST(ThesisStrategy, FollowsAboveUntilTheThresholdThenOnePredictionKept) {
 TEST(ThesisStrategy, ClosedLoopClosesAsThePartArrivesBeforeTheExitWithoutACatchUp) {
   const tt::BeltFrame b = belt();
   for (double r : {1.2, 1.4, 2.0}) {
-    tt::ThesisParams tp;
     const double v = 0.1, dt = 0.001;
-    tp.v_arm_mps = r * v;
-    tp.j_arm_mps3 = 1e6;  // the stand-in tool has no jerk limit
+    const tt::ThesisParams tp = thesis_at_ratio(r, v);
     tt::ThesisInterceptor th(tp, b);
     th.start(grasp());
-    // from rest above the part; the stand-in tool's limits: the arm's
-    ToolSim tool{b.point_at(0.15, 0.02) + Eigen::Vector3d(0, 0, 0.05 + tp.hover_height_m)};
-    tool.v_max = tp.v_arm_mps;
-    tool.per_axis_scale = 1.0;
+    ToolSim tool = tool_above_the_part(b, tp);
     bool closed = false;
     double miss = 1, s_close = 0, t_closed = 0, peak_with_part = 0, peak_lag = 0;
     for (int k = 0; k < 10000 && !(closed && k * dt > t_closed + 0.5); ++k) {
@@ -429,14 +442,12 @@ TEST(ThesisStrategy, FingersCloseOnlyOnceTheToolMovesWithThePart) {
   // part at the cap
   const tt::BeltFrame b = belt();
   const double v = 0.05, dt = 0.001;
-  tt::ThesisParams tp;
-  tp.v_arm_mps = 1.4 * v;
-  tp.j_arm_mps3 = 1e6;
+  tt::ThesisParams tp = thesis_at_ratio(1.4, v);
+  tp.close_speed_tol_mps = 0.005;  // the check on (off by default; the eye-in-hand cell's values)
+  tp.close_wait_s = 0.6;
   tt::ThesisInterceptor th(tp, b);
   th.start(grasp());
-  ToolSim tool{b.point_at(0.15, 0.02) + Eigen::Vector3d(0, 0, 0.05 + tp.hover_height_m)};
-  tool.v_max = tp.v_arm_mps;
-  tool.per_axis_scale = 1.0;
+  ToolSim tool = tool_above_the_part(b, tp);
   tool.a_max = 0.25 * tp.a_arm_mps2;
   bool closed = false, caught_up = false;
   double t_join = -1, peak_with_part = 0;
@@ -471,16 +482,12 @@ TEST(ThesisStrategy, ClosesForTheCloseTimeWithThePartThenLiftsStraightUpToRest) 
   const tt::BeltFrame b = belt();
   const double v = 0.1, dt = 0.001;
   for (bool lose_part : {false, true}) {
-    tt::ThesisParams tp;
-    tp.v_arm_mps = 1.4 * v;
-    tp.j_arm_mps3 = 1e6;
+    tt::ThesisParams tp = thesis_at_ratio(1.4, v);
     tp.close_time_s = 0.4;
     tp.lift_height_m = 0.05;
     tt::ThesisInterceptor th(tp, b);
     th.start(grasp());
-    ToolSim tool{b.point_at(0.15, 0.02) + Eigen::Vector3d(0, 0, 0.05 + tp.hover_height_m)};
-    tool.v_max = tp.v_arm_mps;
-    tool.per_axis_scale = 1.0;
+    ToolSim tool = tool_above_the_part(b, tp);
     double t_closing = -1, t_lift = -1, t_done = -1;
     Eigen::Vector3d p_close_end = Eigen::Vector3d::Zero(), lift_target = Eigen::Vector3d::Zero();
     for (int k = 0; k < 20000 && t_done < 0; ++k) {

@@ -60,9 +60,11 @@ EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recog
       edge_(eih_.edge) {
   if (!(eih_.roi_margin_px >= 0) || !(eih_.sigma_webcam_m > 0) || !(eih_.max_yaw_correction_deg > 0) ||
       !(eih_.view_tol_m > 0) || !(eih_.sigma_recognized_m > 0) || !(eih_.sigma_v_lateral_mps > 0) ||
-      !(eih_.follow_lead_m >= 0) || !(eih_.finger_clearance_m >= 0) || !(eih_.blob_area_ratio > 0 && eih_.blob_area_ratio <= 1) || eih_.policy.min_updates < 1)
+      !(eih_.follow_lead_m >= 0) || !(eih_.finger_clearance_m >= 0) || !(eih_.blob_area_ratio > 0 && eih_.blob_area_ratio <= 1) || eih_.policy.min_updates < 1 ||
+      !(eih_.close_speed_tol_mps > 0) || !(eih_.close_wait_s >= 0))
     throw Error("eye-in-hand cell: roi_margin_px >= 0, sigma_webcam_m > 0, max_yaw_correction_deg > 0, view_tol_m > 0, "
-                "sigma_recognized_m > 0, sigma_v_lateral_mps > 0, follow_lead_m >= 0, finger_clearance_m >= 0, blob_area_ratio in (0, 1], policy.min_updates >= 1");
+                "sigma_recognized_m > 0, sigma_v_lateral_mps > 0, follow_lead_m >= 0, finger_clearance_m >= 0, blob_area_ratio in (0, 1], policy.min_updates >= 1, "
+                "close_speed_tol_mps > 0, close_wait_s >= 0");
   if (!eih_.frame_dir.empty()) std::filesystem::create_directories(eih_.frame_dir);
 }
 
@@ -519,6 +521,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   // strike from there swept a finger onto a bracket's leg, a following-error stop)
   tp.hover_height_m = follow_h;
   tp.align_tol_m = eih_.descend_pos_tol_m;
+  tp.close_speed_tol_mps = eih_.close_speed_tol_mps;  // the close once the tool moves with the part
+  tp.close_wait_s = eih_.close_wait_s;
   tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
   tp.a_arm_mps2 = tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
   tp.j_arm_mps3 = tool_limits.j_max;

@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
-#include <limits>
 
 #include "trackpick/cell/encoder_speed.hpp"
 #include "trackpick/cell/motion_tools.hpp"
@@ -555,11 +554,9 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   tp.close_time_s = config_.close_time_s;
   tp.lift_height_m = config_.lift_height_m;
   // eye to hand closes once the tool is over the grasp (as the strike's speed-up ends there), not
-  // waiting for it to move with the part (the eye-in-hand cell's check, ThesisParams'
-  // close_speed_tol_mps): the later close adds to the strategy's downstream drift, and cost 5 of
-  // 50 parts and a stop at cap 1.4 (seed 1, 0.10 m/s: 43/50 against 48/50)
-  tp.close_speed_tol_mps = std::numeric_limits<double>::infinity();
-  tp.close_wait_s = std::numeric_limits<double>::infinity();
+  // waiting for it to move with the part (ThesisParams' default; the eye-in-hand cell's check,
+  // close_speed_tol_mps, is off here): the later close adds to the strategy's downstream drift,
+  // and cost 5 of 50 parts and a stop at cap 1.4 (seed 1, 0.10 m/s: 43/50 against 48/50)
   // the strike threshold inside this part's window (halfway when the window is short)
   tp.strike_s_m = std::min(tp.strike_s_m, 0.5 * (belt.s_of(T_base_part.translation()) + s_exit));
   tracking::ThesisInterceptor thesis(tp, belt);

@@ -105,6 +105,17 @@ struct EyeInHandConfig {
                                      ///< [m] (the planner's 15 mm let a finger land on a bracket
                                      ///< in stable pose 4: torque and following-error stop);
                                      ///< the thesis strategy's strike too (horizontally)
+  /// The thesis strategy's fingers close once the tool also moves with the part: its velocity
+  /// within this of the part's [m/s] (tracking::ThesisParams::close_speed_tol_mps; eye to hand
+  /// keeps its default, none); assumed (10 % of 0.05 m/s). A tool that reached the strike point
+  /// late, the part's grasp passing under it at rest, catches up at the velocity-ratio cap:
+  /// fingers closing then met the part at the cap, and the contact pushed the measured tool
+  /// speed past it (seed 1 part 46: 0.0774 m/s at cap 0.070).
+  double close_speed_tol_mps = 0.005;
+  /// ... at the latest this long after the join, matched or not [s]
+  /// (tracking::ThesisParams::close_wait_s); assumed (the catch-up of part 46 took 0.3 s at cap
+  /// 1.4).
+  double close_wait_s = 0.6;
   double bound_slack = 1.0;  ///< the rendezvous feasibility bound's multiplier (the planner's
                              ///< 1.2 aborted parts the descent then had 0.5 s to spare for)
   std::string frame_dir;     ///< "" or a folder: every tracking frame with its ROI (diagnostics)

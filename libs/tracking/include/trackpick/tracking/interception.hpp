@@ -148,15 +148,15 @@ struct ThesisParams {
                                    ///< closed on [m] (farther past it: missed); assumed
   double close_tol_m = 0.003;      ///< the fingers close once the tool is over the grasp within
                                    ///< this [m] (or the speed-up time has passed); assumed
-  /// ... and moves with the part: its velocity within this of the part's [m/s]; assumed (10 %
-  /// of 0.05 m/s). A tool that reached the strike point late, the part's grasp passing under
-  /// it at rest, catches up at the velocity-ratio cap: fingers closing then met the part at
-  /// the cap, and the contact pushed the measured tool speed past it (seed 1 part 46 eye in
-  /// hand: 0.0774 m/s at cap 0.070).
-  double close_speed_tol_mps = 0.005;
-  /// The fingers close at the latest this long after the join, matched or not [s]; assumed (the
-  /// catch-up of part 46 took 0.3 s at cap 1.4).
-  double close_wait_s = 0.6;
+  /// ... and moves with the part: its velocity within this of the part's [m/s]; infinite (the
+  /// default): once over the grasp, moving or not. A tool that reached the strike point late,
+  /// the part's grasp passing under it at rest, catches up at the velocity-ratio cap: fingers
+  /// closing then meet the part at the cap (the eye-in-hand cell sets it:
+  /// cell::EyeInHandConfig::close_speed_tol_mps).
+  double close_speed_tol_mps = std::numeric_limits<double>::infinity();
+  /// The fingers close at the latest this long after the join, matched or not [s]; infinite (the
+  /// default): no limit (set with a finite close_speed_tol_mps).
+  double close_wait_s = std::numeric_limits<double>::infinity();
   double exit_margin_m = 0.05;     ///< never strike past s_exit − margin [m]; assumed
   double retreat_height_m = 0.15;  ///< retreat height above the belt [m]; assumed
   double close_time_s = 0.7;       ///< the fingers close this long while the arm moves with the
