@@ -94,26 +94,6 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   const Eigen::Matrix3d R_part = T_base_part.linear();
   const double s_sensor = belt.s_of(config_.base.pick_point_base);
   const double belt_yaw = std::atan2(belt.direction.y(), belt.direction.x());
-  // whether the open fingers of the hand `h` above the grasp `c` (of the part at T_bp) clear the
-  // part wherever the hand is between `d` aside (horizontal, from the grasp) and over the grasp:
-  // the follower's axes join the target each at its own time, so the hand moves anywhere in the
-  // rectangle of d's components along and across the belt, not on the straight line (a finger
-  // met a bracket's leg in stable pose 4 9 mm across, 3 mm along from the grasp, 36 mm above it,
-  // off the line from 13 mm across, 14 mm along)
-  auto clear_aside = [&](const grasp::GraspChoice& c, const Pose& T_bp, double h, Eigen::Vector3d d) {
-    d.z() = 0;
-    const double along = d.dot(belt.direction);
-    const Eigen::Vector3d across = d - along * belt.direction;
-    const Eigen::Vector3d dir = along >= 0 ? belt.direction : Eigen::Vector3d(-belt.direction);
-    constexpr int kAcross = 4;
-    for (int i = 0; i <= kAcross; ++i) {
-      Pose T_shifted = T_bp;  // the part as the hand sees it this far across from over the grasp
-      T_shifted.translation() -= (static_cast<double>(i) / kAcross) * across;
-      if (!fingers_clear_at(g.part, c, T_shifted, h, dir, std::abs(along), eih_.finger_clearance_m)) return false;
-    }
-    return true;
-  };
-
   // the part's mesh (for the ROI) and its top above the belt (the plane of the webcam's blob)
   part_points_.clear();
   part_mesh_ = nullptr;
@@ -363,7 +343,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         grasp::GraspChoice c_arr = chosen;
         c_arr.T_tool = T_bp_arr * T_part_tool;
         const Eigen::Vector3d d = T.translation() - c_arr.T_tool.translation();
-        if (!clear_aside(c_arr, T_bp_arr, d.z(), d)) {
+        if (!fingers_clear_aside(g.part, c_arr, T_bp_arr, d.z(), d, eih_.finger_clearance_m)) {
           if (config_.base.verbose)
             spdlog::info("  follow height {:.3f} m: the open fingers would come within {:.3f} m of the part (its top {:.3f} m above the fingertips)",
                          h, eih_.finger_clearance_m, h_top - eih_.finger_clearance_m);
@@ -734,7 +714,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           if (dn > 1e-9) d *= (dn + eih_.descend_pos_tol_m) / dn;  // with the follower's error
           double h_clear = follow_h;
           for (double h = follow_h - 0.005; h > -1e-9; h -= 0.005) {
-            if (!clear_aside(c_now, T_bp_now, h, d)) break;
+            if (!fingers_clear_aside(g.part, c_now, T_bp_now, h, d, eih_.finger_clearance_m)) break;
             h_clear = std::max(0.0, h);
           }
           planner.set_hover_height(h_clear);

@@ -209,7 +209,7 @@ class TrackingCell {
   /// there (within hover_clearance_m), raised until the part's top is hover_clearance_m below the
   /// fingertips (a standing hexbar, 80 mm tall, ran into a finger as it came under the hand and
   /// was pushed over: seed 1 part 35). The eye-in-hand cell chooses its follow height and the
-  /// height its descent starts from with fingers_clear_at (EyeInHandCell::intercept).
+  /// height its descent starts from with fingers_clear_aside (EyeInHandCell::intercept).
   virtual double hover_height(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
   /// Whether the open fingers of the hand `h_m` above the grasp `choice` keep `clearance_m` from
   /// the part of `type` at `T_base_part` while it comes `travel_m` along `dir` (base frame, unit)
@@ -217,6 +217,15 @@ class TrackingCell {
   /// test of every height the hand waits, follows or descends at over a part.
   bool fingers_clear_at(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, double h_m,
                         const Eigen::Vector3d& dir, double travel_m, double clearance_m) const;
+  /// Whether the open fingers of the hand `h_m` above the grasp `choice` (of the part of `type`
+  /// at `T_base_part`) keep `clearance_m` from the part wherever the hand is between `d` aside
+  /// (its horizontal part, from the grasp) and over the grasp: the follower's axes join the
+  /// target each at its own time, so the hand moves anywhere in the rectangle of d's components
+  /// along and across the belt, not on the straight line (a finger met a bracket's leg in stable
+  /// pose 4 9 mm across, 3 mm along from the grasp, 36 mm above it, off the line from 13 mm
+  /// across, 14 mm along). fingers_clear_at along the belt at 5 shifts across, 0 to d's.
+  bool fingers_clear_aside(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, double h_m,
+                           Eigen::Vector3d d, double clearance_m) const;
   /// One Kinect frame segmented and localized into `dets_` (false when none new).
   bool kinect_frame(double t_min);
   /// Track and grasp the recognized part on the moving belt (the Kinect, eye to hand; the
