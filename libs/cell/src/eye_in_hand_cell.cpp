@@ -43,6 +43,17 @@ Pose part_pose(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
   return T;
 }
 
+// whether `ok(T_base_tool)` holds for the tool along a joint move from q0 to q1, sampled as a
+// straight line in joint space at q0 + (k / n)·(q1 − q0), k = k_begin .. k_end − 1 (the
+// first sample that fails ends it)
+template <class Ok>
+bool holds_on_joint_line(control::ArmKinematics& kin, const control::JointVector& q0, const control::JointVector& q1,
+                         int n, int k_begin, int k_end, Ok&& ok) {
+  for (int k = k_begin; k < k_end; ++k)
+    if (!ok(kin.tool_at(q0 + (static_cast<double>(k) / n) * (q1 - q0)))) return false;
+  return true;
+}
+
 }  // namespace
 
 tracking::KalmanParams eye_in_hand_kalman(const tracking::KalmanParams& base, const EyeInHandConfig& eih) {
@@ -352,12 +363,11 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         }
         // ... and on the last third of the joint move there
         auto arrival_clear = [&](const control::JointVector& q) {
-          for (int k = 14; k < 20; ++k) {
+          return holds_on_joint_line(kin_, q_now, q, 20, 14, 20, [&](const Pose& T_tool) {
             grasp::GraspChoice c_k = chosen;
-            c_k.T_tool = kin_.tool_at(q_now + (static_cast<double>(k) / 20) * (q - q_now));
-            if (!fingers_clear_at(g.part, c_k, T_bp_arr, 0.0, belt.direction, 0.0, eih_.finger_clearance_m)) return false;
-          }
-          return true;
+            c_k.T_tool = T_tool;
+            return fingers_clear_at(g.part, c_k, T_bp_arr, 0.0, belt.direction, 0.0, eih_.finger_clearance_m);
+          });
         };
         bool joints_ok = false, arrival_blocked = false;
         for (const SeededIk& sol : tool_down_solutions(kin_, model, T, q_now)) {
@@ -419,11 +429,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       spdlog::info("  to the part: first lead {:.2f} s, dq/t{}, tool {:.3f} m", lead, dq, (vp.T.translation() - tool_state().T_base_tool.translation()).norm());
     }
     // the joint-space path above the belt: the tool never below the lower of its two ends
-    bool joint_path = true;
-    for (int k = 1; k < 20 && joint_path; ++k) {
-      const control::JointVector q = q_now + (static_cast<double>(k) / 20) * (vp.q - q_now);
-      joint_path = kin_.tool_at(q).translation().z() >= std::min(z_now, vp.T.translation().z()) - 0.01;
-    }
+    const double z_low = std::min(z_now, vp.T.translation().z()) - 0.01;
+    const bool joint_path =
+        holds_on_joint_line(kin_, q_now, vp.q, 20, 1, 20, [&](const Pose& T_tool) { return T_tool.translation().z() >= z_low; });
     std::array<std::optional<control::JointMove>, 3> jmoves;
     std::array<std::optional<control::CartesianMove>, 3> lmoves;
     std::uint64_t finished0 = 0;
