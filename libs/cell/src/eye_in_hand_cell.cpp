@@ -43,6 +43,17 @@ Pose part_pose(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
   return T;
 }
 
+// whether `ok(T_base_tool)` holds for the tool along a joint move from q0 to q1, sampled as a
+// straight line in joint space at q0 + (k / n)·(q1 − q0), k = k_begin .. k_end − 1 (the
+// first sample that fails ends it)
+template <class Ok>
+bool holds_on_joint_line(control::ArmKinematics& kin, const control::JointVector& q0, const control::JointVector& q1,
+                         int n, int k_begin, int k_end, Ok&& ok) {
+  for (int k = k_begin; k < k_end; ++k)
+    if (!ok(kin.tool_at(q0 + (static_cast<double>(k) / n) * (q1 - q0)))) return false;
+  return true;
+}
+
 }  // namespace
 
 tracking::KalmanParams eye_in_hand_kalman(const tracking::KalmanParams& base, const EyeInHandConfig& eih) {
@@ -60,9 +71,11 @@ EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recog
       edge_(eih_.edge) {
   if (!(eih_.roi_margin_px >= 0) || !(eih_.sigma_webcam_m > 0) || !(eih_.max_yaw_correction_deg > 0) ||
       !(eih_.view_tol_m > 0) || !(eih_.sigma_recognized_m > 0) || !(eih_.sigma_v_lateral_mps > 0) ||
-      !(eih_.follow_lead_m >= 0) || !(eih_.finger_clearance_m >= 0) || !(eih_.blob_area_ratio > 0 && eih_.blob_area_ratio <= 1) || eih_.policy.min_updates < 1)
+      !(eih_.follow_lead_m >= 0) || !(eih_.finger_clearance_m >= 0) || !(eih_.blob_area_ratio > 0 && eih_.blob_area_ratio <= 1) || eih_.policy.min_updates < 1 ||
+      !(eih_.close_speed_tol_mps > 0) || !(eih_.close_wait_s >= 0))
     throw Error("eye-in-hand cell: roi_margin_px >= 0, sigma_webcam_m > 0, max_yaw_correction_deg > 0, view_tol_m > 0, "
-                "sigma_recognized_m > 0, sigma_v_lateral_mps > 0, follow_lead_m >= 0, finger_clearance_m >= 0, blob_area_ratio in (0, 1], policy.min_updates >= 1");
+                "sigma_recognized_m > 0, sigma_v_lateral_mps > 0, follow_lead_m >= 0, finger_clearance_m >= 0, blob_area_ratio in (0, 1], policy.min_updates >= 1, "
+                "close_speed_tol_mps > 0, close_wait_s >= 0");
   if (!eih_.frame_dir.empty()) std::filesystem::create_directories(eih_.frame_dir);
 }
 
@@ -92,26 +105,6 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   const Eigen::Matrix3d R_part = T_base_part.linear();
   const double s_sensor = belt.s_of(config_.base.pick_point_base);
   const double belt_yaw = std::atan2(belt.direction.y(), belt.direction.x());
-  // whether the open fingers of the hand `h` above the grasp `c` (of the part at T_bp) clear the
-  // part wherever the hand is between `d` aside (horizontal, from the grasp) and over the grasp:
-  // the follower's axes join the target each at its own time, so the hand moves anywhere in the
-  // rectangle of d's components along and across the belt, not on the straight line (a finger
-  // met a bracket's leg in stable pose 4 9 mm across, 3 mm along from the grasp, 36 mm above it,
-  // off the line from 13 mm across, 14 mm along)
-  auto clear_aside = [&](const grasp::GraspChoice& c, const Pose& T_bp, double h, Eigen::Vector3d d) {
-    d.z() = 0;
-    const double along = d.dot(belt.direction);
-    const Eigen::Vector3d across = d - along * belt.direction;
-    const Eigen::Vector3d dir = along >= 0 ? belt.direction : Eigen::Vector3d(-belt.direction);
-    constexpr int kAcross = 4;
-    for (int i = 0; i <= kAcross; ++i) {
-      Pose T_shifted = T_bp;  // the part as the hand sees it this far across from over the grasp
-      T_shifted.translation() -= (static_cast<double>(i) / kAcross) * across;
-      if (!fingers_clear_at(g.part, c, T_shifted, h, dir, std::abs(along), eih_.finger_clearance_m)) return false;
-    }
-    return true;
-  };
-
   // the part's mesh (for the ROI) and its top above the belt (the plane of the webcam's blob)
   part_points_.clear();
   part_mesh_ = nullptr;
@@ -361,7 +354,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         grasp::GraspChoice c_arr = chosen;
         c_arr.T_tool = T_bp_arr * T_part_tool;
         const Eigen::Vector3d d = T.translation() - c_arr.T_tool.translation();
-        if (!clear_aside(c_arr, T_bp_arr, d.z(), d)) {
+        if (!fingers_clear_aside(g.part, c_arr, T_bp_arr, d.z(), d, eih_.finger_clearance_m)) {
           if (config_.base.verbose)
             spdlog::info("  follow height {:.3f} m: the open fingers would come within {:.3f} m of the part (its top {:.3f} m above the fingertips)",
                          h, eih_.finger_clearance_m, h_top - eih_.finger_clearance_m);
@@ -370,12 +363,11 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         }
         // ... and on the last third of the joint move there
         auto arrival_clear = [&](const control::JointVector& q) {
-          for (int k = 14; k < 20; ++k) {
+          return holds_on_joint_line(kin_, q_now, q, 20, 14, 20, [&](const Pose& T_tool) {
             grasp::GraspChoice c_k = chosen;
-            c_k.T_tool = kin_.tool_at(q_now + (static_cast<double>(k) / 20) * (q - q_now));
-            if (!fingers_clear_at(g.part, c_k, T_bp_arr, 0.0, belt.direction, 0.0, eih_.finger_clearance_m)) return false;
-          }
-          return true;
+            c_k.T_tool = T_tool;
+            return fingers_clear_at(g.part, c_k, T_bp_arr, 0.0, belt.direction, 0.0, eih_.finger_clearance_m);
+          });
         };
         bool joints_ok = false, arrival_blocked = false;
         for (const SeededIk& sol : tool_down_solutions(kin_, model, T, q_now)) {
@@ -437,11 +429,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       spdlog::info("  to the part: first lead {:.2f} s, dq/t{}, tool {:.3f} m", lead, dq, (vp.T.translation() - tool_state().T_base_tool.translation()).norm());
     }
     // the joint-space path above the belt: the tool never below the lower of its two ends
-    bool joint_path = true;
-    for (int k = 1; k < 20 && joint_path; ++k) {
-      const control::JointVector q = q_now + (static_cast<double>(k) / 20) * (vp.q - q_now);
-      joint_path = kin_.tool_at(q).translation().z() >= std::min(z_now, vp.T.translation().z()) - 0.01;
-    }
+    const double z_low = std::min(z_now, vp.T.translation().z()) - 0.01;
+    const bool joint_path =
+        holds_on_joint_line(kin_, q_now, vp.q, 20, 1, 20, [&](const Pose& T_tool) { return T_tool.translation().z() >= z_low; });
     std::array<std::optional<control::JointMove>, 3> jmoves;
     std::array<std::optional<control::CartesianMove>, 3> lmoves;
     std::uint64_t finished0 = 0;
@@ -519,6 +509,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   // strike from there swept a finger onto a bracket's leg, a following-error stop)
   tp.hover_height_m = follow_h;
   tp.align_tol_m = eih_.descend_pos_tol_m;
+  tp.close_speed_tol_mps = eih_.close_speed_tol_mps;  // the close once the tool moves with the part
+  tp.close_wait_s = eih_.close_wait_s;
   tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
   tp.a_arm_mps2 = tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
   tp.j_arm_mps3 = tool_limits.j_max;
@@ -731,7 +723,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           if (dn > 1e-9) d *= (dn + eih_.descend_pos_tol_m) / dn;  // with the follower's error
           double h_clear = follow_h;
           for (double h = follow_h - 0.005; h > -1e-9; h -= 0.005) {
-            if (!clear_aside(c_now, T_bp_now, h, d)) break;
+            if (!fingers_clear_aside(g.part, c_now, T_bp_now, h, d, eih_.finger_clearance_m)) break;
             h_clear = std::max(0.0, h);
           }
           planner.set_hover_height(h_clear);
