@@ -792,8 +792,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
                    pg.x(), pg.y(), pg.z(), s_part);
     }
     // the belt stops once the part is lifted clear (as in eye to hand)
-    belt_stop.update(conv, closed && (status == tracking::InterceptStatus::kLifting || status == tracking::InterceptStatus::kDone),
-                     tool.T_base_tool.translation().z() - T_close_cmd.translation().z());
+    belt_stop.update(conv, closed, status, tool.T_base_tool.translation().z() - T_close_cmd.translation().z());
     if (status == tracking::InterceptStatus::kDone) {
       io.lifted = true;
       break;

@@ -63,9 +63,9 @@ perception::RecognizerConfig recognizer_config(const sim::CellConfig& cell, cons
 
 // the eye-to-hand cell on this cell: the belt frame in the base frame, the tracking window from
 // just upstream of the light sensor to 5 cm before the belt end (each part's window also ends
-// where its grasp leaves the arm's reach), the strike threshold at the sensor (assumed: at 10 cm
-// past it, seed 1 at ratio 1.4 placed 44/50, at 5 cm 47/50, at 0 cm 48/50: each part's strike
-// then ends sooner, and the next part, which passed the sensor meanwhile, is seen less far down)
+// where its grasp leaves the arm's reach), the strike threshold at the sensor (assumed: seed 1
+// at ratio 1.4 placed 50/50 there, 49/50 at 10 cm past it; before the belt stopped at each
+// lift, 48/50 and 44/50)
 TrackingCellConfig tracking_config(const sim::CellConfig& cell, SimBackend& backend, const StaticCellConfig& sc,
                                    InterceptStrategy strategy, double velocity_ratio) {
   TrackingCellConfig tc;

@@ -384,7 +384,10 @@ bool TrackingCell::fingers_clear_aside(const std::string& type, const grasp::Gra
   return true;
 }
 
-void TrackingCell::BeltStopOnLift::update(hal::Conveyor& conv, bool lifting_now, double lift_m) noexcept {
+void TrackingCell::BeltStopOnLift::update(hal::Conveyor& conv, bool closed, tracking::InterceptStatus status,
+                                          double lift_m) noexcept {
+  const bool lifting_now =
+      closed && (status == tracking::InterceptStatus::kLifting || status == tracking::InterceptStatus::kDone);
   if (!lifting_now || stopped) return;
   if (!lifting) {
     lifting = true;
@@ -594,8 +597,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   tp.lift_height_m = config_.lift_height_m;
   // eye to hand closes once the tool is over the grasp (as the strike's speed-up ends there), not
   // waiting for it to move with the part (ThesisParams' default; the eye-in-hand cell's check,
-  // close_speed_tol_mps, is off here): the later close adds to the strategy's downstream drift,
-  // and cost 5 of 50 parts and a stop at cap 1.4 (seed 1, 0.10 m/s: 43/50 against 48/50)
+  // close_speed_tol_mps, is off here): with it, seed 1 at cap 1.4 and 0.10 m/s placed 48/50
+  // against 50/50 (measured ratio 1.41 against 1.45: part 45's close during the catch-up)
   // the strike threshold inside this part's window (halfway when the window is short)
   tp.strike_s_m = std::min(tp.strike_s_m, 0.5 * (belt.s_of(T_base_part.translation()) + s_exit));
   tracking::ThesisInterceptor thesis(tp, belt);
@@ -717,8 +720,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     // the belt stops once the part is lifted clear: running on through the lift, at 0.1 m/s the
     // thesis's 2.8 s track carried the belt 0.28 m, the feeder's spacing, and each next part was
     // seen farther downstream until one was out of reach (seed 1 at ratio 1.4: parts 23 and 27)
-    belt_stop.update(conv, closed && (status == tracking::InterceptStatus::kLifting || status == tracking::InterceptStatus::kDone),
-                     tool.T_base_tool.translation().z() - T_grasp.translation().z());
+    belt_stop.update(conv, closed, status, tool.T_base_tool.translation().z() - T_grasp.translation().z());
     if (status == tracking::InterceptStatus::kDone) {
       io.lifted = true;
       break;
@@ -828,8 +830,12 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     rec.index = static_cast<int>(summary.parts.size()) + 1;
     rec.arrival_s = arrival.t;
     backend_.advance(config_.base.settle_s);
-    const auto& cs = conv.status();
-    const double travel = cs.counts_per_metre > 0 ? static_cast<double>(cs.encoder_counts - arrival.counts) / cs.counts_per_metre : 0.0;
+    // the belt's travel since the encoder showed `counts` [m] (0 while its scale is unknown)
+    auto travel_since = [&conv](std::int64_t counts) {
+      const auto& cs = conv.status();
+      return cs.counts_per_metre > 0 ? static_cast<double>(cs.encoder_counts - counts) / cs.counts_per_metre : 0.0;
+    };
+    const double travel = travel_since(arrival.counts);
     const Eigen::Vector3d pick_point = config_.base.pick_point_base + travel * config_.belt.direction;
     statics_.set_pick_point(pick_point);
     TruePart truth;
@@ -844,16 +850,12 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
         // part 29, a bracket on its side at the sensor: the Kinect saw its front face and a sliver
         // of its top as two clusters, twice; 4 cm on, a different view)
         conv.start();
-        const auto& cn = conv.status();
-        const std::int64_t c0 = cn.encoder_counts;
-        for (int i = 0; i < 200 && cn.counts_per_metre > 0 &&
-                        static_cast<double>(cn.encoder_counts - c0) / cn.counts_per_metre < kRelookNudgeM;
-             ++i)
+        const std::int64_t c0 = conv.status().encoder_counts;
+        for (int i = 0; i < 200 && conv.status().counts_per_metre > 0 && travel_since(c0) < kRelookNudgeM; ++i)
           backend_.advance(0.01);
         conv.stop();
         backend_.advance(config_.base.settle_s);
-        const double moved =
-            cn.counts_per_metre > 0 ? static_cast<double>(cn.encoder_counts - arrival.counts) / cn.counts_per_metre : 0.0;
+        const double moved = travel_since(arrival.counts);
         const Eigen::Vector3d pick_now = config_.base.pick_point_base + moved * config_.belt.direction;
         statics_.set_pick_point(pick_now);
         true_id = nearest_true_part(gt, pick_now, &truth);

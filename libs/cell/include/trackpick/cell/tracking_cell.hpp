@@ -199,8 +199,9 @@ class TrackingCell {
     bool stopped = false;
     std::int64_t counts_at_lift = 0;
     bool lifting = false;
-    /// Once per cycle: `lifting` the interceptor lifts the closed hand, `lift_m` the tool above the grasp [m].
-    void update(hal::Conveyor& conv, bool lifting_now, double lift_m) noexcept;
+    /// Once per cycle: the hand `closed`, the interceptor's `status` (lifting once it is kLifting
+    /// or kDone), `lift_m` the tool above the grasp [m].
+    void update(hal::Conveyor& conv, bool closed, tracking::InterceptStatus status, double lift_m) noexcept;
     /// The belt's travel since the lift began [m]; -1 when it never began.
     double travel_m(const hal::Conveyor& conv) const noexcept;
   };
