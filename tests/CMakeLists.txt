@@ -35,3 +35,6 @@ endforeach()
 if(NOT TRACKPICK_ONLY_LAYERS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
+
+# every tracked C++ file is clang-format clean (.clang-format); `scripts/format-check --fix` mends
+add_test(NAME format_check COMMAND ${CMAKE_SOURCE_DIR}/scripts/format-check)

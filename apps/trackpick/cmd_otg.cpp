@@ -89,13 +89,15 @@ std::string verify(const OtgInput<0>& start, const Options& o, const Trajectory<
   const double over = std::max(0.0, out.time - traj.duration());
   for (std::size_t i = 0; i < in.dofs(); ++i) {
     const double vt = start.target_velocity[i], at = start.target_acceleration[i];
-    const double ep = out.new_position[i] - (start.target_position[i] + vt * over + 0.5 * at * over * over);
+    const double ep =
+        out.new_position[i] - (start.target_position[i] + vt * over + 0.5 * at * over * over);
     const double ev = out.new_velocity[i] - (vt + at * over);
     const double ea = out.new_acceleration[i] - at;
     if ((pos && std::abs(ep) > 1e-8 * std::max(1.0, std::abs(start.target_position[i]))) ||
         std::abs(ev) > 1e-8 * std::max(1.0, std::abs(start.target_velocity[i])) ||
         std::abs(ea) > 1e-10 * std::max(1.0, std::abs(start.target_acceleration[i]))) {
-      std::snprintf(buf, sizeof buf, "dof %zu final state off by p %.3g v %.3g a %.3g", i, ep, ev, ea);
+      std::snprintf(buf, sizeof buf, "dof %zu final state off by p %.3g v %.3g a %.3g", i, ep, ev,
+                    ea);
       return buf;
     }
   }
@@ -182,7 +184,8 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
       "solve problems from stdin: 'dof, then per DoF p0,v0,a0,pt,vt,at,vmax,amax,jmax' per line;"
       " prints 'duration,code'");
   auto opt = std::make_shared<Options>();
-  s->add_option("--sync", opt->sync, "synchronization")->check(CLI::IsMember({"time", "phase", "none"}));
+  s->add_option("--sync", opt->sync, "synchronization")
+      ->check(CLI::IsMember({"time", "phase", "none"}));
   s->add_option("--interface", opt->interface, "control interface")
       ->check(CLI::IsMember({"position", "velocity"}));
   s->add_flag("--verify", opt->verify, "integrate at 1 ms and check the final state and limits");

@@ -1,10 +1,10 @@
 // `trackpick run`: the main job — the embedded simulated cell runs a scenario and leaves a
 // summary, a report and the control log in the output folder.
+#include <unistd.h>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <string>
-#include <unistd.h>
 
 #include "command.hpp"
 #include "trackpick/cell/run.hpp"
@@ -25,8 +25,8 @@ void print_progress(const trackpick::cell::RunSummary& s, bool tty) {
     constexpr int kWidth = 30;
     const int fill = n > 0 ? done * kWidth / n : 0;
     std::fprintf(stderr, "\r[%-*s] %d/%d parts  placed %d  missed %d  t = %.0f s ", kWidth,
-                 std::string(static_cast<std::size_t>(fill), '#').c_str(), done, n, s.parts_placed_correct, s.parts_missed,
-                 s.sim_time_s);
+                 std::string(static_cast<std::size_t>(fill), '#').c_str(), done, n,
+                 s.parts_placed_correct, s.parts_missed, s.sim_time_s);
     std::fflush(stderr);
   } else if (done > 0) {
     static int last = 0;
@@ -34,8 +34,9 @@ void print_progress(const trackpick::cell::RunSummary& s, bool tty) {
       last = done;
       const auto& p = s.parts.back();
       std::fprintf(stderr, "part %d/%d: %s -> %s (%.1f s)%s%s\n", done, n,
-                   p.true_type.empty() ? p.recognized_type.c_str() : p.true_type.c_str(), to_string(p.outcome), p.cycle_s,
-                   p.failure.empty() ? "" : " — ", p.failure.c_str());
+                   p.true_type.empty() ? p.recognized_type.c_str() : p.true_type.c_str(),
+                   to_string(p.outcome), p.cycle_s, p.failure.empty() ? "" : " — ",
+                   p.failure.c_str());
     }
   }
 }
@@ -44,63 +45,85 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
   auto* run = root.add_subcommand("run", "run the cell on the embedded simulation (the main job)");
   static std::string scenario = "static";
   static trackpick::cell::RunOptions opt;
-  run->add_option("--scenario", scenario, "static | eye-to-hand | eye-in-hand")->capture_default_str();
+  run->add_option("--scenario", scenario, "static | eye-to-hand | eye-in-hand")
+      ->capture_default_str();
   run->add_option("--parts", opt.parts, "parts to handle")->capture_default_str();
-  run->add_option("--seed", opt.seed, "seed of the cell (feeder order, poses, sensor noise)")->capture_default_str();
+  run->add_option("--seed", opt.seed, "seed of the cell (feeder order, poses, sensor noise)")
+      ->capture_default_str();
   run->add_option("--config", opt.config, "cell file (default data/cell.yaml)");
   run->add_option("--grasps", opt.grasps, "operation database (default data/grasps.yaml)");
   run->add_option("--out", opt.out_dir, "output folder")->capture_default_str();
   run->add_flag("--video", opt.video, "record the overview camera to cell.mp4");
   run->add_flag("!--no-report", opt.report, "skip report.html and its plots");
   run->add_flag("-v,--verbose", opt.verbose, "log every look, grasp and step");
-  run->add_option("--strategy", opt.strategy, "interception on the moving belt (tracking scenarios): thesis | rendezvous")
+  run->add_option("--strategy", opt.strategy,
+                  "interception on the moving belt (tracking scenarios): thesis | rendezvous")
       ->capture_default_str();
-  run->add_option("--belt-speed", opt.belt_speed_mps, "belt speed [m/s] (tracking scenarios; 0 = the cell file's)")
+  run->add_option("--belt-speed", opt.belt_speed_mps,
+                  "belt speed [m/s] (tracking scenarios; 0 = the cell file's)")
       ->capture_default_str();
   run->add_option("--velocity-ratio", opt.velocity_ratio,
-                  "tracking scenarios: cap the tool speed while tracking at RATIO x the belt speed (thesis 7.2: v_arm / "
+                  "tracking scenarios: cap the tool speed while tracking at RATIO x the belt speed "
+                  "(thesis 7.2: v_arm / "
                   "v_conveyor, working limit 1.4; 0 = the 0.5 m/s tool limit)")
       ->capture_default_str();
-  run->add_flag("!--no-verify", opt.verify_grasps, "skip the wrist-webcam grasp check after each grasp");
-  run->add_option("--verifier-model", opt.verifier_model, "grasp verifier model (default data/verifier/grasp_verifier.model)");
-  run->add_flag("--webcam-frames", opt.webcam_frames, "save each grasp check's webcam frame to OUT/webcam/");
+  run->add_flag("!--no-verify", opt.verify_grasps,
+                "skip the wrist-webcam grasp check after each grasp");
+  run->add_option("--verifier-model", opt.verifier_model,
+                  "grasp verifier model (default data/verifier/grasp_verifier.model)");
+  run->add_flag("--webcam-frames", opt.webcam_frames,
+                "save each grasp check's webcam frame to OUT/webcam/");
   run->add_option("--grasp-yaw-error-deg", opt.grasp_yaw_error_deg,
-                  "fault injection: each grasp closes turned by a uniform error in +-DEG about the tool axis")
+                  "fault injection: each grasp closes turned by a uniform error in +-DEG about the "
+                  "tool axis")
       ->check(CLI::Range(0.0, 45.0));
   run->add_option("--max-yaw-correction-deg", opt.max_yaw_correction_deg,
-                  "a skewed grasp estimated within DEG is turned out at the place pose, beyond it re-grasped (0: always re-grasp)")
+                  "a skewed grasp estimated within DEG is turned out at the place pose, beyond it "
+                  "re-grasped (0: always re-grasp)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 45.0));
   run->add_option("--faults", opt.faults,
-                  "fault injection, e.g. drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1[,seed=N]: camera frames dropped "
-                  "(fraction) and delivered late [s], belt speed off its set-point by up to +-fraction, Kinect extrinsics "
+                  "fault injection, e.g. drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1[,seed=N]: "
+                  "camera frames dropped "
+                  "(fraction) and delivered late [s], belt speed off its set-point by up to "
+                  "+-fraction, Kinect extrinsics "
                   "off by METRES/DEGREES; 'none' turns off the cell file's faults: section");
   run->callback([] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     std::signal(SIGINT, on_sigint);
     trackpick::cell::RunArtifacts art;
-    const auto s = trackpick::cell::run_cell(opt, &g_stop, [tty](const auto& sum) { print_progress(sum, tty); }, &art);
+    const auto s = trackpick::cell::run_cell(
+        opt, &g_stop, [tty](const auto& sum) { print_progress(sum, tty); }, &art);
     std::signal(SIGINT, SIG_DFL);
     if (tty) std::fprintf(stderr, "\n");
-    std::printf("scenario %s, seed %llu: %d/%d parts placed on the correct platform, %d wrong, %d missed, %d dropped\n",
-                to_string(s.scenario), static_cast<unsigned long long>(s.seed), s.parts_placed_correct,
-                static_cast<int>(s.parts.size()), s.parts_placed_wrong, s.parts_missed, s.parts_dropped);
-    std::printf("picked %d, grasp retries %d, recognition retries %d, safety stops %d, collisions %d\n", s.parts_picked,
-                s.grasp_retries, s.recognition_retries, s.safety_stops, s.collisions);
-    std::printf("mean cycle %.2f s; cell time %.1f s in %.1f s wall (%.2fx real time)\n", s.mean_cycle_s, s.sim_time_s,
-                s.wall_time_s, s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0);
+    std::printf(
+        "scenario %s, seed %llu: %d/%d parts placed on the correct platform, %d wrong, %d missed, "
+        "%d dropped\n",
+        to_string(s.scenario), static_cast<unsigned long long>(s.seed), s.parts_placed_correct,
+        static_cast<int>(s.parts.size()), s.parts_placed_wrong, s.parts_missed, s.parts_dropped);
+    std::printf(
+        "picked %d, grasp retries %d, recognition retries %d, safety stops %d, collisions %d\n",
+        s.parts_picked, s.grasp_retries, s.recognition_retries, s.safety_stops, s.collisions);
+    std::printf("mean cycle %.2f s; cell time %.1f s in %.1f s wall (%.2fx real time)\n",
+                s.mean_cycle_s, s.sim_time_s, s.wall_time_s,
+                s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0);
     if (s.scenario != trackpick::cell::Scenario::static_fetch)
-      std::printf("strategy %s, belt %.3f m/s, velocity ratio %.2f (max tool speed / belt speed)\n", s.strategy.c_str(),
-                  s.belt_speed_mps, s.velocity_ratio);
+      std::printf("strategy %s, belt %.3f m/s, velocity ratio %.2f (max tool speed / belt speed)\n",
+                  s.strategy.c_str(), s.belt_speed_mps, s.velocity_ratio);
     if (s.faults.spec != "none")
-      std::printf("faults %s: Kinect %llu/%llu frames dropped, webcam %llu/%llu, belt factor %.2f..%.2f, extrinsic error %.1f mm / %.2f deg\n",
-                  s.faults.spec.c_str(), static_cast<unsigned long long>(s.faults.kinect_dropped),
-                  static_cast<unsigned long long>(s.faults.kinect_frames), static_cast<unsigned long long>(s.faults.webcam_dropped),
-                  static_cast<unsigned long long>(s.faults.webcam_frames), s.faults.belt_factor_min, s.faults.belt_factor_max,
-                  s.faults.extrinsic_applied_mm, s.faults.extrinsic_applied_deg);
-    std::printf("grasp check: %d correct, %d skewed, %d corrected\n", s.verified_correct, s.verified_skewed, s.corrected);
-    for (const auto& [reason, n] : s.failures) std::printf("  failure: %s x%d\n", reason.c_str(), n);
+      std::printf(
+          "faults %s: Kinect %llu/%llu frames dropped, webcam %llu/%llu, belt factor %.2f..%.2f, "
+          "extrinsic error %.1f mm / %.2f deg\n",
+          s.faults.spec.c_str(), static_cast<unsigned long long>(s.faults.kinect_dropped),
+          static_cast<unsigned long long>(s.faults.kinect_frames),
+          static_cast<unsigned long long>(s.faults.webcam_dropped),
+          static_cast<unsigned long long>(s.faults.webcam_frames), s.faults.belt_factor_min,
+          s.faults.belt_factor_max, s.faults.extrinsic_applied_mm, s.faults.extrinsic_applied_deg);
+    std::printf("grasp check: %d correct, %d skewed, %d corrected\n", s.verified_correct,
+                s.verified_skewed, s.corrected);
+    for (const auto& [reason, n] : s.failures)
+      std::printf("  failure: %s x%d\n", reason.c_str(), n);
     if (s.interrupted) std::printf("stopped early: %s\n", s.stop_reason.c_str());
     for (const auto& w : art.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
     std::printf("summary: %s\n", art.summary_json.c_str());

@@ -25,7 +25,9 @@ struct SimOptions {
 };
 
 sim::CellConfig load(const SimOptions& o) {
-  const std::string path = o.config.empty() ? (std::filesystem::path(sim::default_data_dir()) / "cell.yaml").string() : o.config;
+  const std::string path =
+      o.config.empty() ? (std::filesystem::path(sim::default_data_dir()) / "cell.yaml").string()
+                       : o.config;
   sim::CellConfig c = sim::load_cell_config(path);
   if (o.seed >= 0) c.seed = static_cast<std::uint64_t>(o.seed);
   if (o.gantry) c.robot_file.clear();
@@ -42,9 +44,11 @@ void cmd_parts(const std::string& out) {
   const auto parts = sim::design_parts();
   sim::write_parts(parts, out);
   for (const auto& p : parts) {
-    std::printf("%-8s %6.1f g  %5.1f x %5.1f x %5.1f mm  %zu stable poses (%d classes) -> %s/%s\n", p.name.c_str(), p.mass_kg * 1e3,
-                p.extent.x() * 1e3, p.extent.y() * 1e3, p.extent.z() * 1e3, p.stable_poses.size(),
-                p.stable_poses.empty() ? 0 : 1 + p.stable_poses.back().pose_class, out.c_str(), p.mesh_file.c_str());
+    std::printf("%-8s %6.1f g  %5.1f x %5.1f x %5.1f mm  %zu stable poses (%d classes) -> %s/%s\n",
+                p.name.c_str(), p.mass_kg * 1e3, p.extent.x() * 1e3, p.extent.y() * 1e3,
+                p.extent.z() * 1e3, p.stable_poses.size(),
+                p.stable_poses.empty() ? 0 : 1 + p.stable_poses.back().pose_class, out.c_str(),
+                p.mesh_file.c_str());
   }
   std::printf("wrote %s/parts.yaml\n", out.c_str());
 }
@@ -56,7 +60,8 @@ void cmd_snapshot(const SimOptions& o, const std::string& out, double max_wait) 
   if (world->has_arm()) {
     Pose T = Pose::Identity();
     T.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
-    T.translation() = world->T_world_belt() * Eigen::Vector3d(cfg.conveyor.light_sensor_x_m + 0.1, 0.0, 0.11);
+    T.translation() =
+        world->T_world_belt() * Eigen::Vector3d(cfg.conveyor.light_sensor_x_m + 0.1, 0.0, 0.11);
     const int n = world->arm_dof();
     Eigen::VectorXd q0(n), qd(n), tau(n);
     world->arm_state(q0, qd, tau);
@@ -72,8 +77,12 @@ void cmd_snapshot(const SimOptions& o, const std::string& out, double max_wait) 
         for (int i = 0; i < n; ++i) q[i] += std::uniform_real_distribution<double>(-1.0, 1.0)(rng);
       found = world->solve_tool_pose(Ty, q);
     }
-    if (found) world->set_arm_configuration(q);
-    else std::fprintf(stderr, "trackpick: warning: no arm configuration found with the tool over the belt; the arm stays at home\n");
+    if (found)
+      world->set_arm_configuration(q);
+    else
+      std::fprintf(stderr,
+                   "trackpick: warning: no arm configuration found with the tool over the belt; "
+                   "the arm stays at home\n");
   }
   sim::HoldController hold(*world);
   if (world->belt_speed_command() <= 0.0) world->set_belt_speed(0.1);
@@ -86,7 +95,9 @@ void cmd_snapshot(const SimOptions& o, const std::string& out, double max_wait) 
     if (arrived_at < 0 && world->counters().light_edges >= 1) arrived_at = world->time_s();
     if (arrived_at >= 0 && world->time_s() - arrived_at > 0.4) break;
   }
-  if (arrived_at < 0) throw Error("no part reached the light sensor within " + std::to_string(max_wait) + " s (spawner off or belt stopped?)");
+  if (arrived_at < 0)
+    throw Error("no part reached the light sensor within " + std::to_string(max_wait) +
+                " s (spawner off or belt stopped?)");
   (void)entry;
   std::filesystem::create_directories(out);
   hal::RgbImage rgb;
@@ -100,8 +111,10 @@ void cmd_snapshot(const SimOptions& o, const std::string& out, double max_wait) 
   sim::write_png(out + "/overview_rgb.png", rgb);
   int on_belt = 0;
   for (const auto& p : world->parts()) on_belt += p.phase == sim::PartPhase::kOnBelt;
-  std::printf("t = %.3f s, %d part(s) on the belt, GL %s: wrote %s/{kinect_rgb,kinect_depth,webcam_rgb,overview_rgb}.png\n", world->time_s(),
-              on_belt, world->gl_backend().c_str(), out.c_str());
+  std::printf(
+      "t = %.3f s, %d part(s) on the belt, GL %s: wrote "
+      "%s/{kinect_rgb,kinect_depth,webcam_rgb,overview_rgb}.png\n",
+      world->time_s(), on_belt, world->gl_backend().c_str(), out.c_str());
 }
 
 void cmd_record(const SimOptions& o, const std::string& out, double seconds) {
@@ -122,8 +135,8 @@ void cmd_record(const SimOptions& o, const std::string& out, double seconds) {
     }
   }
   video.close();
-  std::printf("wrote %s: %d frames (%.1f s), %d parts spawned, %d missed\n", out.c_str(), video.frames(), seconds, world->counters().spawned,
-              world->counters().missed);
+  std::printf("wrote %s: %d frames (%.1f s), %d parts spawned, %d missed\n", out.c_str(),
+              video.frames(), seconds, world->counters().spawned, world->counters().missed);
 }
 
 void cmd_bench(const SimOptions& o, double seconds) {
@@ -138,14 +151,21 @@ const trackpick::app::CommandRegistrar reg(40, [](CLI::App& root) {
   sim->require_subcommand(1);
 
   static std::string parts_out;
-  auto* parts = sim->add_subcommand("parts", "generate the part meshes (STL), mass properties and stable poses");
+  auto* parts = sim->add_subcommand(
+      "parts", "generate the part meshes (STL), mass properties and stable poses");
   parts->add_option("--out", parts_out, "output directory (default: $TRACKPICK_DATA/parts)");
-  parts->callback([] { cmd_parts(parts_out.empty() ? (std::filesystem::path(sim::default_data_dir()) / "parts").string() : parts_out); });
+  parts->callback([] {
+    cmd_parts(parts_out.empty()
+                  ? (std::filesystem::path(sim::default_data_dir()) / "parts").string()
+                  : parts_out);
+  });
 
   static SimOptions snap_opt;
   static std::string snap_out;
   static double snap_wait = 30.0;
-  auto* snap = sim->add_subcommand("snapshot", "write kinect_rgb.png, kinect_depth.png (16-bit mm), webcam_rgb.png after the first parts arrive");
+  auto* snap = sim->add_subcommand("snapshot",
+                                   "write kinect_rgb.png, kinect_depth.png (16-bit mm), "
+                                   "webcam_rgb.png after the first parts arrive");
   snap->add_option("--out", snap_out, "output directory")->required();
   snap->add_option("--max-wait", snap_wait, "give up after this many simulated seconds");
   add_common(snap, snap_opt);
@@ -154,7 +174,8 @@ const trackpick::app::CommandRegistrar reg(40, [](CLI::App& root) {
   static SimOptions rec_opt;
   static std::string rec_out;
   static double rec_seconds = 10.0;
-  auto* rec = sim->add_subcommand("record", "record the overview camera to an MP4 with the belt running");
+  auto* rec =
+      sim->add_subcommand("record", "record the overview camera to an MP4 with the belt running");
   rec->add_option("--out", rec_out, "output .mp4")->required();
   rec->add_option("--seconds", rec_seconds, "simulated seconds")->check(CLI::Range(0.1, 3600.0));
   add_common(rec, rec_opt);
@@ -162,8 +183,10 @@ const trackpick::app::CommandRegistrar reg(40, [](CLI::App& root) {
 
   static SimOptions bench_opt;
   static double bench_seconds = 10.0;
-  auto* bench = sim->add_subcommand("bench", "real-time factor of physics at 1 kHz with the Kinect and webcam at 30 Hz");
-  bench->add_option("--seconds", bench_seconds, "simulated seconds")->check(CLI::Range(0.1, 3600.0));
+  auto* bench = sim->add_subcommand(
+      "bench", "real-time factor of physics at 1 kHz with the Kinect and webcam at 30 Hz");
+  bench->add_option("--seconds", bench_seconds, "simulated seconds")
+      ->check(CLI::Range(0.1, 3600.0));
   add_common(bench, bench_opt);
   bench->callback([] { cmd_bench(bench_opt, bench_seconds); });
 });

@@ -33,7 +33,8 @@ void progress_line(const char* what, int done, int total) {
 // "hexbar poses 0,1,2" (a classifier's or regressor's part type and pose class)
 std::string with_poses(const std::string& type, const std::vector<int>& poses) {
   std::string out = type;
-  for (std::size_t k = 0; k < poses.size(); ++k) out += (k ? "," : " poses ") + std::to_string(poses[k]);
+  for (std::size_t k = 0; k < poses.size(); ++k)
+    out += (k ? "," : " poses ") + std::to_string(poses[k]);
   return out;
 }
 
@@ -59,7 +60,8 @@ struct VerifyArgs {
 struct EvalArgs {
   std::string data, json;
   std::string kernel = "linear";
-  double C = 10;  // chosen by 5-fold CV (train-verifier) on a sim dataset of another seed (docs/verifier.md)
+  double C = 10;  // chosen by 5-fold CV (train-verifier) on a sim dataset of another seed
+                  // (docs/verifier.md)
   double gamma = 1.0;
   bool no_single = false;
   std::string params_from;
@@ -148,8 +150,11 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     const std::string est_path = g::skew_estimator_path(ta->out);
     est.save(est_path);
     for (const auto& r : est.regressors())
-      std::printf("  skew %-22s ridge lambda %.3g on %d held images (|skew| <= %.1f deg): LOO RMSE %.2f deg, max %.2f deg\n",
-                  with_poses(r.part_type, r.stable_poses).c_str(), r.lambda, r.n_train, r.range_deg, r.loo_rmse_deg, r.loo_max_deg);
+      std::printf(
+          "  skew %-22s ridge lambda %.3g on %d held images (|skew| <= %.1f deg): LOO RMSE %.2f "
+          "deg, max %.2f deg\n",
+          with_poses(r.part_type, r.stable_poses).c_str(), r.lambda, r.n_train, r.range_deg,
+          r.loo_rmse_deg, r.loo_max_deg);
     std::printf("skew estimator written to %s\n", est_path.c_str());
   });
 
@@ -225,11 +230,12 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     for (const auto* list : {&e.intra_misses, &e.inter_misses})
       for (const auto& m : *list) {
         const g::GraspSample& s = d.samples[static_cast<std::size_t>(m.sample)];
-        std::printf("%s miss: %s %s -> %s (skew %.2f deg, offset %.1f/%.1f mm, light %.2f, noise %.1f)\n",
-                    list == &e.intra_misses ? "intra" : "inter", s.file.c_str(),
-                    std::string(g::to_string(m.truth)).c_str(),
-                    std::string(g::to_string(m.predicted)).c_str(), s.skew_deg, 1e3 * s.offset_x_m,
-                    1e3 * s.offset_y_m, s.light, s.noise_sigma);
+        std::printf(
+            "%s miss: %s %s -> %s (skew %.2f deg, offset %.1f/%.1f mm, light %.2f, noise %.1f)\n",
+            list == &e.intra_misses ? "intra" : "inter", s.file.c_str(),
+            std::string(g::to_string(m.truth)).c_str(),
+            std::string(g::to_string(m.predicted)).c_str(), s.skew_deg, 1e3 * s.offset_x_m,
+            1e3 * s.offset_y_m, s.light, s.noise_sigma);
       }
     if (!ea->json.empty()) {
       std::ofstream out(ea->json);

@@ -26,7 +26,8 @@ CommandRegistrar::CommandRegistrar(int order, std::function<void(CLI::App&)> add
 
 void add_all_commands(CLI::App& root) {
   auto& r = registry();
-  std::stable_sort(r.begin(), r.end(), [](const Entry& a, const Entry& b) { return a.order < b.order; });
+  std::stable_sort(r.begin(), r.end(),
+                   [](const Entry& a, const Entry& b) { return a.order < b.order; });
   for (auto& e : r) e.add(root);
 }
 
@@ -43,7 +44,8 @@ std::vector<std::string> split_list(const std::string& text, const std::string& 
   std::size_t begin = 0;
   while (true) {
     const std::size_t end = text.find(',', begin);
-    std::string item = text.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+    std::string item =
+        text.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
     const auto b = item.find_first_not_of(" \t");
     const auto e = item.find_last_not_of(" \t");
     if (b == std::string::npos) throw Error(option + ": empty item in '" + text + "'");
@@ -54,15 +56,16 @@ std::vector<std::string> split_list(const std::string& text, const std::string& 
   return out;
 }
 
-std::vector<double> parse_number_list(const std::string& text, const std::string& option, double lo, double hi,
-                                      const std::string& unit, const double* also) {
+std::vector<double> parse_number_list(const std::string& text, const std::string& option, double lo,
+                                      double hi, const std::string& unit, const double* also) {
   std::vector<double> out;
   for (const std::string& item : split_list(text, option)) {
     char* end = nullptr;
     const double v = std::strtod(item.c_str(), &end);
     const bool number = end != item.c_str() && *end == '\0';
     if (!number || !((v > lo && v <= hi) || (also && v == *also)))
-      throw Error(fmt::format("{}: '{}' is not in ({:g}, {:g}]{}{}", option, item, lo, hi, unit.empty() ? "" : " " + unit,
+      throw Error(fmt::format("{}: '{}' is not in ({:g}, {:g}]{}{}", option, item, lo, hi,
+                              unit.empty() ? "" : " " + unit,
                               also ? fmt::format(" (or {:g})", *also) : std::string()));
     out.push_back(v);
   }

@@ -26,8 +26,9 @@ std::vector<std::string> split_list(const std::string& text, const std::string& 
 
 /// A comma-separated list of numbers, each in (lo, hi] (or exactly `also`, when given, e.g. 0 for
 /// "none"). @throws Error naming `option`, the item and the range (`unit` e.g. "m/s").
-std::vector<double> parse_number_list(const std::string& text, const std::string& option, double lo, double hi,
-                                      const std::string& unit, const double* also = nullptr);
+std::vector<double> parse_number_list(const std::string& text, const std::string& option, double lo,
+                                      double hi, const std::string& unit,
+                                      const double* also = nullptr);
 
 /// Exit status a subcommand sets (0 by default); main() returns it.
 int& exit_code();

@@ -64,10 +64,12 @@ SimSceneSource::~SimSceneSource() = default;
 
 std::string SimSceneSource::describe() const {
   std::ostringstream os;
-  os << "sim (MuJoCo cell " << cell_.source << ", Kinect rendered with the sim depth model, mounting "
-     << (kinect_source_ == "nominal" ? std::string("the true one") : "calibrated (" + kinect_source_ + ")") << ", "
-     << config_.min_parts << "-" << config_.max_parts << " parts at belt x in [" << config_.x_min_m
-     << ", " << config_.x_max_m << "] m, seed " << seed_ << ")";
+  os << "sim (MuJoCo cell " << cell_.source
+     << ", Kinect rendered with the sim depth model, mounting "
+     << (kinect_source_ == "nominal" ? std::string("the true one")
+                                     : "calibrated (" + kinect_source_ + ")")
+     << ", " << config_.min_parts << "-" << config_.max_parts << " parts at belt x in ["
+     << config_.x_min_m << ", " << config_.x_max_m << "] m, seed " << seed_ << ")";
   return os.str();
 }
 

@@ -43,7 +43,9 @@ class SimSceneSource final : public perception::SceneSource {
   /// (cell::load_camera_extrinsics, as every cell scenario), else the sim's true mounting. The
   /// ground truth of the scenes stays in the true base frame, so a calibration's error shows.
   Pose T_base_kinect() const { return T_base_kinect_; }
-  Pose true_T_base_kinect() const { return T_base_world_ * world_->T_world_camera(sim::CameraId::kKinect); }
+  Pose true_T_base_kinect() const {
+    return T_base_world_ * world_->T_world_camera(sim::CameraId::kKinect);
+  }
   /// Where T_base_kinect() comes from: the calibration file, or "nominal" (the true mounting).
   const std::string& kinect_source() const { return kinect_source_; }
   /// Recognizer settings for this cell's working area (belt top and Kinect of the cell file).

@@ -5,8 +5,8 @@
 // (lateral, yaw) corners the 2-yaw pick/place test does not visit.
 //
 //   build/bin/pick_sweep [--types bracket,hub] [--poses 3] [--laterals -0.05,0,0.05] [--yaws 8]
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -57,7 +57,8 @@ int main(int argc, char** argv) {
   app.add_option("--types", types_s, "part types (default all)");
   app.add_option("--poses", poses_s, "stable pose indices (default all)");
   app.add_option("--laterals", laterals_s, "lateral offsets from the belt centre [m]");
-  app.add_option("--yaws", yaws, "yaws per (pose, lateral), evenly in [-pi, pi)")->check(CLI::Range(1, 64));
+  app.add_option("--yaws", yaws, "yaws per (pose, lateral), evenly in [-pi, pi)")
+      ->check(CLI::Range(1, 64));
   app.add_flag("--collisions", show_collisions, "list every arm contact");
   app.add_option("--grasps", grasps, "operation database");
   CLI11_PARSE(app, argc, argv);
@@ -69,7 +70,8 @@ int main(int argc, char** argv) {
   auto fresh = [&] {
     c.pp.reset();
     c.b = std::make_unique<SimBackend>(cell, test::options());
-    c.pp = std::make_unique<PickPlace>(*c.b, db, seq, c.b->cell_config(), part_stable_up(c.b->cell_config()));
+    c.pp = std::make_unique<PickPlace>(*c.b, db, seq, c.b->cell_config(),
+                                       part_stable_up(c.b->cell_config()));
     std::string why;
     if (!c.pp->go_initial(&why)) {
       std::fprintf(stderr, "cannot reach the initial point: %s\n", why.c_str());
@@ -83,11 +85,16 @@ int main(int argc, char** argv) {
   std::map<std::string, std::pair<int, int>> table;  // "type pose" -> (ok, total)
   int ok_all = 0, total_all = 0;
   const auto wall0 = std::chrono::steady_clock::now();
-  const std::vector<sim::PartType> part_types = c.b->world().part_types();  // a copy: fresh() replaces the world
+  const std::vector<sim::PartType> part_types =
+      c.b->world().part_types();  // a copy: fresh() replaces the world
   for (const auto& pt : part_types) {
-    if (!want_types.empty() && std::find(want_types.begin(), want_types.end(), pt.name) == want_types.end()) continue;
+    if (!want_types.empty() &&
+        std::find(want_types.begin(), want_types.end(), pt.name) == want_types.end())
+      continue;
     for (int pose = 0; pose < static_cast<int>(pt.stable_poses.size()); ++pose) {
-      if (!want_poses.empty() && std::find(want_poses.begin(), want_poses.end(), pose) == want_poses.end()) continue;
+      if (!want_poses.empty() &&
+          std::find(want_poses.begin(), want_poses.end(), pose) == want_poses.end())
+        continue;
       if (!db.find(pt.name, pose)) continue;  // no taught grasp for this pose
       for (const double lat : laterals) {
         for (int k = 0; k < yaws; ++k) {
@@ -97,7 +104,8 @@ int main(int argc, char** argv) {
           const int type = b.world().part_type_index(pt.name);
           const int collisions0 = b.collisions();
           const std::size_t events0 = b.collision_events().size();
-          const int slot = b.world().spawn_part(type, cell.conveyor.light_sensor_x_m, lat, yaw, pose);
+          const int slot =
+              b.world().spawn_part(type, cell.conveyor.light_sensor_x_m, lat, yaw, pose);
           b.advance(1.0);
           TruePart before;
           for (const TruePart& p : b.parts())
@@ -108,10 +116,14 @@ int main(int argc, char** argv) {
           if (before.phase == TruePart::Phase::on_belt && show_collisions) {
             const grasp::GraspChoice ch = c.pp->select_grasp(pt.name, before.T_base_part, -1);
             if (ch.grasp) {
-              const Eigen::Vector3d p = ch.T_tool.translation(), x = ch.T_tool.linear().col(0), y = ch.T_tool.linear().col(1);
-              std::printf("    part at (%.3f, %.3f, %.3f); tool at (%.3f, %.3f, %.3f) x (%.2f, %.2f, %.2f) y (%.2f, %.2f, %.2f), mode %s\n",
-                          before.T_base_part.translation().x(), before.T_base_part.translation().y(), before.T_base_part.translation().z(),
-                          p.x(), p.y(), p.z(), x.x(), x.y(), x.z(), y.x(), y.y(), y.z(), grasp::to_string(ch.grasp->mode));
+              const Eigen::Vector3d p = ch.T_tool.translation(), x = ch.T_tool.linear().col(0),
+                                    y = ch.T_tool.linear().col(1);
+              std::printf(
+                  "    part at (%.3f, %.3f, %.3f); tool at (%.3f, %.3f, %.3f) x (%.2f, %.2f, %.2f) "
+                  "y (%.2f, %.2f, %.2f), mode %s\n",
+                  before.T_base_part.translation().x(), before.T_base_part.translation().y(),
+                  before.T_base_part.translation().z(), p.x(), p.y(), p.z(), x.x(), x.y(), x.z(),
+                  y.x(), y.y(), y.z(), grasp::to_string(ch.grasp->mode));
             }
           }
           if (before.phase == TruePart::Phase::on_belt) {
@@ -128,13 +140,18 @@ int main(int argc, char** argv) {
           }
           const int coll = b.collisions() - collisions0;
           const bool ok = o.success && placed && coll == 0 && b.core().faults() == 0;
-          std::printf("%-7s pose %d lateral %+.3f yaw %+6.1f deg: %s%s%s%s, collisions %d, peak tool %.2f m/s, part %s\n", pt.name.c_str(),
-                      pose, lat, yaw * 180 / M_PI, ok ? "ok" : "FAILED",
-                      o.success ? "" : fmt::format(" ({} at {})", to_string(o.failure), to_string(o.reached)).c_str(),
-                      o.reason.empty() ? "" : ": ", o.reason.c_str(), coll, o.peak_tool_speed_mps, phase);
+          std::printf(
+              "%-7s pose %d lateral %+.3f yaw %+6.1f deg: %s%s%s%s, collisions %d, peak tool %.2f "
+              "m/s, part %s\n",
+              pt.name.c_str(), pose, lat, yaw * 180 / M_PI, ok ? "ok" : "FAILED",
+              o.success
+                  ? ""
+                  : fmt::format(" ({} at {})", to_string(o.failure), to_string(o.reached)).c_str(),
+              o.reason.empty() ? "" : ": ", o.reason.c_str(), coll, o.peak_tool_speed_mps, phase);
           if (show_collisions || !ok)
             for (std::size_t e = events0; e < b.collision_events().size(); ++e)
-              std::printf("    contact at %.3f s: %s - %s\n", b.collision_events()[e].t_s, b.collision_events()[e].arm_body.c_str(),
+              std::printf("    contact at %.3f s: %s - %s\n", b.collision_events()[e].t_s,
+                          b.collision_events()[e].arm_body.c_str(),
                           b.collision_events()[e].other.c_str());
           std::fflush(stdout);
           auto& row = table[fmt::format("{} pose {}", pt.name, pose)];
@@ -142,12 +159,14 @@ int main(int argc, char** argv) {
           ++row.second;
           ok_all += ok;
           ++total_all;
-          if (!ok) fresh();  // a clean cell for the next case (a failed case may leave the arm stuck)
+          if (!ok)
+            fresh();  // a clean cell for the next case (a failed case may leave the arm stuck)
         }
       }
     }
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   std::printf("\n%-16s %s\n", "type pose", "ok / cases");
   for (const auto& [k, v] : table) std::printf("%-16s %d / %d\n", k.c_str(), v.first, v.second);
   std::printf("all              %d / %d   (%.0f s wall)\n", ok_all, total_all, wall);

@@ -1,5 +1,6 @@
 // Measurements, not checks (issue #9's skew estimate on the arm's frames vs the dataset's): run
-//   build/bench/cell/skew_sweep [--gtest_filter=...]   (TRACKPICK_SWEEP_TYPE=bracket, TRACKPICK_TEST_FRAMES=DIR)
+//   build/bench/cell/skew_sweep [--gtest_filter=...]   (TRACKPICK_SWEEP_TYPE=bracket,
+//   TRACKPICK_TEST_FRAMES=DIR)
 // The two sweeps are separate gtest cases because a second GL context beside the cell's is refused:
 // run one per process (--gtest_filter=GraspCheckOnSim.* or GraspCheckSweep.*).
 #include <gtest/gtest.h>
@@ -80,10 +81,14 @@ TEST(GraspCheckSweep, SceneFramesOfTheSweep) {
         shot.yaw_misalignment_rad = -err * kDeg;
         shot.seed = 1;
         const sim::GraspTruth t = scene.shoot(shot, img);
-        hog.compute({img.data.data(), img.width, img.height, 3, static_cast<std::size_t>(img.width) * 3}, d);
-        std::printf("SCENE %s equivalent %d yaw_error %+.1f skew %+.2f tilt %.2f offset %+.1f %+.1f mm estimate %+.2f\n",
-                    type, k, err, t.skew_rad / kDeg, t.tilt_rad / kDeg, 1e3 * t.offset_x_m,
-                    1e3 * t.offset_y_m, skew.estimate_deg(d, type, 0));
+        hog.compute(
+            {img.data.data(), img.width, img.height, 3, static_cast<std::size_t>(img.width) * 3},
+            d);
+        std::printf(
+            "SCENE %s equivalent %d yaw_error %+.1f skew %+.2f tilt %.2f offset %+.1f %+.1f mm "
+            "estimate %+.2f\n",
+            type, k, err, t.skew_rad / kDeg, t.tilt_rad / kDeg, 1e3 * t.offset_x_m,
+            1e3 * t.offset_y_m, skew.estimate_deg(d, type, 0));
         if (const char* dir = std::getenv("TRACKPICK_TEST_FRAMES")) {
           grasp::Image8 out(img.width, img.height, 3);
           std::memcpy(out.pixels.data(), img.data.data(), img.data.size());

@@ -6,7 +6,8 @@
 //                                         cycles per skill): CartesianMove, TrackTarget, and
 //                                         JointMove with the tool-speed cap (the cycles that start
 //                                         a move: cap planned ahead vs planned on the RT thread)
-//   bench_control --sim [--cycles N]      the same skills on the MuJoCo cell (SimBackend, lockstep);
+//   bench_control --sim [--cycles N]      the same skills on the MuJoCo cell (SimBackend,
+//   lockstep);
 //                                         the core's own compute time per cycle from its log
 //   bench_control --wall SECONDS          wall-clock executive run (default 60 s): CartesianMove,
 //                                         capped JointMove back, 3 s of TrackTarget, stop, again;
@@ -46,7 +47,8 @@ namespace tc = trackpick::control;
 namespace {
 
 void print(const char* what, const trackpick::Summary& s) {
-  std::printf("%-34s n=%zu  mean %.1f  p50 %.1f  p99 %.1f  max %.1f us\n", what, s.n, s.mean, s.p50, s.p99, s.max);
+  std::printf("%-34s n=%zu  mean %.1f  p50 %.1f  p99 %.1f  max %.1f us\n", what, s.n, s.mean, s.p50,
+              s.p99, s.max);
 }
 
 struct Setup {
@@ -125,9 +127,11 @@ std::uint32_t joint_move_cap(int cycles) {
       }
     });
     for (int k : start_cycles) start_us.push_back(rt[static_cast<std::size_t>(k)]);
-    std::printf("JointMove, tool-speed cap 0.5 m/s, %s (faults: %s): %d starts, %d with the cap planned ahead\n",
-                preempt ? "each preempting the moving one after 0.4 s" : "started while holding",
-                tc::describe_safety_flags(s.core.faults()).c_str(), starts, ahead);
+    std::printf(
+        "JointMove, tool-speed cap 0.5 m/s, %s (faults: %s): %d starts, %d with the cap planned "
+        "ahead\n",
+        preempt ? "each preempting the moving one after 0.4 s" : "started while holding",
+        tc::describe_safety_flags(s.core.faults()).c_str(), starts, ahead);
     print("  RT cycle (read..write)", trackpick::summarize(rt));
     print("  RT cycle that starts the move", trackpick::summarize(start_us));
     faults |= s.core.faults();
@@ -155,7 +159,8 @@ int lockstep(int cycles) {
       toggle = !toggle;
     }
   });
-  std::printf("CartesianMove (%s faults: %s)\n", toggle ? "moving," : "", tc::describe_safety_flags(s.core.faults()).c_str());
+  std::printf("CartesianMove (%s faults: %s)\n", toggle ? "moving," : "",
+              tc::describe_safety_flags(s.core.faults()).c_str());
   print("  RT cycle (read..write, IK)", trackpick::summarize(rt));
   print("  passive safety tick", trackpick::summarize(pas));
   // TrackTarget: a target moving at 0.3 m/s, posted at 30 Hz
@@ -171,11 +176,12 @@ int lockstep(int cycles) {
   timed(t, cycles, rt, pas, [&](int k, std::int64_t t_ns) {
     if (k % 33 == 0) track.post_target(tc::test::reversing_target(S0, k, t_ns));
   });
-  std::printf("TrackTarget 0.3 m/s, 30 Hz (faults: %s)\n", tc::describe_safety_flags(t.core.faults()).c_str());
+  std::printf("TrackTarget 0.3 m/s, 30 Hz (faults: %s)\n",
+              tc::describe_safety_flags(t.core.faults()).c_str());
   if (t.core.faults() != 0) {
     const tc::SafetyReport r = t.core.last_fault_report();
-    std::printf("  fault report: %s, joint %d, value %.4f, limit %.4f\n", tc::describe_safety_flags(r.flags).c_str(), r.joint,
-                r.value, r.limit);
+    std::printf("  fault report: %s, joint %d, value %.4f, limit %.4f\n",
+                tc::describe_safety_flags(r.flags).c_str(), r.joint, r.value, r.limit);
   }
   print("  RT cycle (read..write, IK)", trackpick::summarize(rt));
   print("  passive safety tick", trackpick::summarize(pas));
@@ -188,7 +194,9 @@ int lockstep(int cycles) {
 class SteppedArm final : public tc::JointIo {
  public:
   SteppedArm(tc::test::RigidArm& arm, std::size_t cycles) : arm_(arm), step_ns_(cycles, 0) {}
-  bool read(std::int64_t t, double p, tc::JointSample& out) noexcept override { return arm_.read(t, p, out); }
+  bool read(std::int64_t t, double p, tc::JointSample& out) noexcept override {
+    return arm_.read(t, p, out);
+  }
   bool write(std::int64_t t, double p, const tc::JointVector& tau) noexcept override {
     const std::int64_t a = trackpick::monotonic_ns();
     const bool ok = arm_.write(t, p, tau);
@@ -198,7 +206,9 @@ class SteppedArm final : public tc::JointIo {
     return ok;
   }
   // plant step of cycle k [ns] (0 past the preallocated range)
-  std::int64_t step_ns(std::uint64_t k) const noexcept { return k < step_ns_.size() ? step_ns_[k] : 0; }
+  std::int64_t step_ns(std::uint64_t k) const noexcept {
+    return k < step_ns_.size() ? step_ns_[k] : 0;
+  }
 
  private:
   tc::test::RigidArm& arm_;
@@ -285,18 +295,23 @@ int wall(double seconds) {
   }
   exec.stop();
   const auto& st = exec.stats();
-  std::printf("wall-clock executive %.1f s: SCHED_FIFO %s, mlockall %s; %d rounds, %d capped JointMoves done, %d of "
-              "them with the cap planned ahead\n",
-              seconds, exec.realtime_status().fifo ? "yes" : "no", exec.realtime_status().memory_locked ? "yes" : "no",
-              rounds, backs, ahead);
-  std::printf("  cycles %llu, overruns %llu, skipped periods %llu, max consecutive overruns %u\n",
-              static_cast<unsigned long long>(st.cycles()), static_cast<unsigned long long>(st.overruns()),
-              static_cast<unsigned long long>(st.skipped_periods()), exec.max_consecutive_overruns());
+  std::printf(
+      "wall-clock executive %.1f s: SCHED_FIFO %s, mlockall %s; %d rounds, %d capped JointMoves "
+      "done, %d of "
+      "them with the cap planned ahead\n",
+      seconds, exec.realtime_status().fifo ? "yes" : "no",
+      exec.realtime_status().memory_locked ? "yes" : "no", rounds, backs, ahead);
+  std::printf(
+      "  cycles %llu, overruns %llu, skipped periods %llu, max consecutive overruns %u\n",
+      static_cast<unsigned long long>(st.cycles()), static_cast<unsigned long long>(st.overruns()),
+      static_cast<unsigned long long>(st.skipped_periods()), exec.max_consecutive_overruns());
   print("  wake-up jitter", st.jitter_us());
   print("  cycle compute (incl. plant step)", st.compute_us());
   std::printf("  log: %llu records written, %llu dropped, %llu sequence gaps; core faults: %s\n",
-              static_cast<unsigned long long>(log.written()), static_cast<unsigned long long>(log.dropped()),
-              static_cast<unsigned long long>(log.sequence_gaps()), tc::describe_safety_flags(core.faults()).c_str());
+              static_cast<unsigned long long>(log.written()),
+              static_cast<unsigned long long>(log.dropped()),
+              static_cast<unsigned long long>(log.sequence_gaps()),
+              tc::describe_safety_flags(core.faults()).c_str());
   // read the file back: every cycle run is there, in order. Record k carries the compute time of
   // cycle k-1 (read devices .. publish, plant step included: taken off with its own timing)
   std::uint64_t expect = 0, missing = 0;
@@ -309,26 +324,32 @@ int wall(double seconds) {
     if (r.seq != expect) missing += r.seq > expect ? r.seq - expect : 1;
     expect = r.seq + 1;
     if (r.seq > 0) {
-      const double us = 1e-3 * static_cast<double>(static_cast<std::int64_t>(r.compute_ns) - io.step_ns(r.seq - 1));
+      const double us = 1e-3 * static_cast<double>(static_cast<std::int64_t>(r.compute_ns) -
+                                                   io.step_ns(r.seq - 1));
       all_us.push_back(us);
-      if (prev_skill == static_cast<std::uint32_t>(tc::SkillId::cartesian_move)) cart_us.push_back(us);
+      if (prev_skill == static_cast<std::uint32_t>(tc::SkillId::cartesian_move))
+        cart_us.push_back(us);
       if (prev_skill == static_cast<std::uint32_t>(tc::SkillId::track_target)) trk_us.push_back(us);
       if (prev_skill == jm_id) (prev_prev_skill == jm_id ? jm_us : jm_start_us).push_back(us);
     }
     prev_prev_skill = prev_skill;
     prev_skill = r.skill_id;
   });
-  std::printf("  log read back: %llu records (executive ran %llu cycles), %llu missing sequence numbers, trailer %s\n",
-              static_cast<unsigned long long>(info.records), static_cast<unsigned long long>(st.cycles()),
-              static_cast<unsigned long long>(missing), info.has_trailer ? "present" : "MISSING");
-  std::printf("  core compute per cycle from the log, plant step taken off (read devices .. publish):\n");
+  std::printf(
+      "  log read back: %llu records (executive ran %llu cycles), %llu missing sequence numbers, "
+      "trailer %s\n",
+      static_cast<unsigned long long>(info.records), static_cast<unsigned long long>(st.cycles()),
+      static_cast<unsigned long long>(missing), info.has_trailer ? "present" : "MISSING");
+  std::printf(
+      "  core compute per cycle from the log, plant step taken off (read devices .. publish):\n");
   print("    every cycle", trackpick::summarize(all_us));
   print("    CartesianMove", trackpick::summarize(cart_us));
   print("    TrackTarget", trackpick::summarize(trk_us));
   print("    JointMove (capped)", trackpick::summarize(jm_us));
   print("    the cycle that starts a JointMove", trackpick::summarize(jm_start_us));
   std::filesystem::remove(path);
-  return missing == 0 && info.records == st.cycles() && info.has_trailer && core.faults() == 0 ? 0 : 1;
+  return missing == 0 && info.records == st.cycles() && info.has_trailer && core.faults() == 0 ? 0
+                                                                                               : 1;
 }
 
 #ifdef TRACKPICK_BENCH_SIM
@@ -401,12 +422,12 @@ int sim_bench(int cycles) {
     b.core().request_stop();
     b.advance(0.5);
     faults = b.core().faults();
-    std::printf("MuJoCo cell, lockstep: faults %s, real-time factor %.2f\n", tc::describe_safety_flags(faults).c_str(),
-                b.real_time_factor());
+    std::printf("MuJoCo cell, lockstep: faults %s, real-time factor %.2f\n",
+                tc::describe_safety_flags(faults).c_str(), b.real_time_factor());
     if (faults != 0) {
       const tc::SafetyReport r = b.core().last_fault_report();
-      std::printf("  fault report: %s, joint %d, value %.4f, limit %.4f\n", tc::describe_safety_flags(r.flags).c_str(),
-                  r.joint, r.value, r.limit);
+      std::printf("  fault report: %s, joint %d, value %.4f, limit %.4f\n",
+                  tc::describe_safety_flags(r.flags).c_str(), r.joint, r.value, r.limit);
     }
     log_path = b.control_log_path();
     b.finish();
@@ -418,8 +439,10 @@ int sim_bench(int cycles) {
   tc::read_log(log_path, [&](const unsigned char* p) {
     const tc::LogRecord r = tc::decode_record(p);
     if (!first) {
-      if (prev_skill == static_cast<std::uint32_t>(tc::SkillId::cartesian_move)) cart.push_back(1e-3 * r.compute_ns);
-      if (prev_skill == static_cast<std::uint32_t>(tc::SkillId::track_target)) trk.push_back(1e-3 * r.compute_ns);
+      if (prev_skill == static_cast<std::uint32_t>(tc::SkillId::cartesian_move))
+        cart.push_back(1e-3 * r.compute_ns);
+      if (prev_skill == static_cast<std::uint32_t>(tc::SkillId::track_target))
+        trk.push_back(1e-3 * r.compute_ns);
     }
     first = false;
     prev_skill = r.skill_id;

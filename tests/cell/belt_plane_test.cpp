@@ -24,7 +24,8 @@ struct Scene {
     belt.s_start = -0.4;
     belt.s_exit = 0.4;
     // 0.9 m above the belt, looking down (camera z = -base z), slightly pitched
-    T_true.linear() = (Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(8 * kDeg, Eigen::Vector3d::UnitX()))
+    T_true.linear() = (Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *
+                       Eigen::AngleAxisd(8 * kDeg, Eigen::Vector3d::UnitX()))
                           .toRotationMatrix();
     T_true.translation() = Eigen::Vector3d(0.0, 0.45, 1.20);
     f.intrinsics = {525.0, 525.0, 319.5, 239.5, 640, 480};
@@ -33,7 +34,8 @@ struct Scene {
     const Eigen::Vector3d c = T_true.translation();
     for (int v = 0; v < 480; ++v)
       for (int u = 0; u < 640; ++u) {
-        const Eigen::Vector3d ray = T_true.linear() * Eigen::Vector3d((u - 319.5) / 525.0, (v - 239.5) / 525.0, 1.0);
+        const Eigen::Vector3d ray =
+            T_true.linear() * Eigen::Vector3d((u - 319.5) / 525.0, (v - 239.5) / 525.0, 1.0);
         const double z = (belt.surface_z - c.z()) / ray.z();  // ray's camera z is 1: depth = scale
         f.depth.data[static_cast<std::size_t>(v) * 640 + u] = z > 0 ? static_cast<float>(z) : 0.f;
       }
@@ -78,7 +80,8 @@ TEST(BeltPlaneCorrection, TooFewBeltPointsRefuse) {
   double tilt = 0, dz = 0;
   EXPECT_FALSE(belt_plane_correction(sc.f, sc.T_true, sc.belt, cv::Rect(0, 0, 8, 8), C, tilt, dz));
   std::fill(sc.f.depth.data.begin(), sc.f.depth.data.end(), 0.f);
-  EXPECT_FALSE(belt_plane_correction(sc.f, sc.T_true, sc.belt, cv::Rect(0, 0, 640, 480), C, tilt, dz));
+  EXPECT_FALSE(
+      belt_plane_correction(sc.f, sc.T_true, sc.belt, cv::Rect(0, 0, 640, 480), C, tilt, dz));
   EXPECT_TRUE(C.isApprox(Pose::Identity()));
 }
 

@@ -25,12 +25,14 @@ void check_speed(double v_belt) {
   std::vector<Fed> fed;
   double x = -0.44;
   for (int t = 0; t < static_cast<int>(w.part_types().size()); ++t) {
-    const int poses = static_cast<int>(w.part_types()[static_cast<std::size_t>(t)].stable_poses.size());
+    const int poses =
+        static_cast<int>(w.part_types()[static_cast<std::size_t>(t)].stable_poses.size());
     for (int k = 0; k < std::min(poses, 2); ++k) {
       if (x > 0.13) break;
       const int id = w.spawn_part(t, x, 0.0, 0.3 * k, k);
       ASSERT_GE(id, 0);
-      fed.push_back({id, w.part_types()[static_cast<std::size_t>(t)].name + " pose " + std::to_string(k)});
+      fed.push_back(
+          {id, w.part_types()[static_cast<std::size_t>(t)].name + " pose " + std::to_string(k)});
       x += 0.11;  // the largest part is 0.09 m across
     }
   }
@@ -39,7 +41,8 @@ void check_speed(double v_belt) {
   b.conveyor().start();
   b.advance(0.3);  // the drive and the parts reach the speed
   std::vector<Eigen::Vector3d> p0;
-  for (const auto& f : fed) p0.push_back(w.parts()[static_cast<std::size_t>(f.part)].T_world_part.translation());
+  for (const auto& f : fed)
+    p0.push_back(w.parts()[static_cast<std::size_t>(f.part)].T_world_part.translation());
   const double dt = std::min(1.5, 0.3 / v_belt);  // ~0.3 m of travel, staying on the 1 m belt
   b.advance(dt);
   for (std::size_t i = 0; i < fed.size(); ++i) {

@@ -39,8 +39,11 @@ Capture capture(CalibCamera cam, const perception::Board& board, int views) {
   o.views = views;
   o.seed = 1;
   const Pose T_base_world = c.backend->T_base_world();
-  o.T_nominal_board = cam == CalibCamera::kinect ? cell.calibration_board->T_mount_board : T_base_world * cell.calibration_board->T_mount_board;
-  o.min_height_base_m = (T_base_world * Eigen::Vector3d(0, 0, sim::rail_top_height(cell.conveyor) + 0.03)).z();
+  o.T_nominal_board = cam == CalibCamera::kinect
+                          ? cell.calibration_board->T_mount_board
+                          : T_base_world * cell.calibration_board->T_mount_board;
+  o.min_height_base_m =
+      (T_base_world * Eigen::Vector3d(0, 0, sim::rail_top_height(cell.conveyor) + 0.03)).z();
   o.q_start = load_sequence_config(test::cell_file(), cell).initial_q;
   o.move_to_start = true;
   c.report = capture_board_views(*c.backend, cam, board, o);
@@ -54,7 +57,8 @@ TEST(CalibrationInSim, KinectIntrinsicsWithinHalfAPercentAndExtrinsicsWithin2mm)
   ASSERT_EQ(c.report.views.size(), 20u);
   std::vector<perception::GreyImage> images;
   for (const auto& v : c.report.views) images.push_back(v.image);
-  const perception::IntrinsicsCalibration cal = perception::calibrate_intrinsics(images, board, false);
+  const perception::IntrinsicsCalibration cal =
+      perception::calibrate_intrinsics(images, board, false);
   const hal::Intrinsics K = c.backend->kinect().intrinsics();
   EXPECT_GE(cal.images_used.size(), 16u);
   EXPECT_LT(cal.rms_px, 0.3);
@@ -62,19 +66,25 @@ TEST(CalibrationInSim, KinectIntrinsicsWithinHalfAPercentAndExtrinsicsWithin2mm)
   EXPECT_NEAR(cal.K.fy, K.fy, 0.005 * K.fy);
   EXPECT_NEAR(cal.K.cx, K.cx, 0.005 * K.cx);
   EXPECT_NEAR(cal.K.cy, K.cy, 0.005 * K.cy);
-  std::printf("[figure] kinect intrinsics from %zu views: fx %+.3f %% fy %+.3f %% cx %+.3f %% cy %+.3f %%, rms %.3f px\n",
-              cal.images_used.size(), 100 * (cal.K.fx / K.fx - 1), 100 * (cal.K.fy / K.fy - 1), 100 * (cal.K.cx / K.cx - 1),
-              100 * (cal.K.cy / K.cy - 1), cal.rms_px);
+  std::printf(
+      "[figure] kinect intrinsics from %zu views: fx %+.3f %% fy %+.3f %% cx %+.3f %% cy %+.3f %%, "
+      "rms %.3f px\n",
+      cal.images_used.size(), 100 * (cal.K.fx / K.fx - 1), 100 * (cal.K.fy / K.fy - 1),
+      100 * (cal.K.cx / K.cx - 1), 100 * (cal.K.cy / K.cy - 1), cal.rms_px);
 
   // extrinsics with the camera's intrinsics and with the ones just calibrated
   for (const bool calibrated : {false, true}) {
-    const ExtrinsicsResult r = solve_extrinsics(CalibCamera::kinect, c.report.views, board, calibrated ? cal.K : K,
-                                                calibrated ? cal.dist : std::vector<double>{});
+    const ExtrinsicsResult r =
+        solve_extrinsics(CalibCamera::kinect, c.report.views, board, calibrated ? cal.K : K,
+                         calibrated ? cal.dist : std::vector<double>{});
     const PoseError e = pose_error(r.T_parent_camera, c.backend->true_T_base_kinect());
-    EXPECT_LT(e.position_m, 0.002) << (calibrated ? "calibrated intrinsics" : "reported intrinsics");
-    EXPECT_LT(e.angle_rad, 0.2 * kDeg) << (calibrated ? "calibrated intrinsics" : "reported intrinsics");
-    std::printf("[figure] kinect -> base (%s intrinsics): %.3f mm, %.4f deg from truth, rms %.3f px\n", calibrated ? "calibrated" : "reported",
-                e.position_m * 1e3, e.angle_rad / kDeg, r.rms_px);
+    EXPECT_LT(e.position_m, 0.002)
+        << (calibrated ? "calibrated intrinsics" : "reported intrinsics");
+    EXPECT_LT(e.angle_rad, 0.2 * kDeg)
+        << (calibrated ? "calibrated intrinsics" : "reported intrinsics");
+    std::printf(
+        "[figure] kinect -> base (%s intrinsics): %.3f mm, %.4f deg from truth, rms %.3f px\n",
+        calibrated ? "calibrated" : "reported", e.position_m * 1e3, e.angle_rad / kDeg, r.rms_px);
   }
 }
 
@@ -82,17 +92,20 @@ TEST(CalibrationInSim, WebcamToFlangeWithin2mm) {
   const perception::Board board = perception::parse_board("8x5", 0.015);
   Capture c = capture(CalibCamera::webcam, board, 8);
   ASSERT_EQ(c.report.views.size(), 8u);
-  const ExtrinsicsResult r = solve_extrinsics(CalibCamera::webcam, c.report.views, board, c.backend->webcam().intrinsics(), {});
+  const ExtrinsicsResult r = solve_extrinsics(CalibCamera::webcam, c.report.views, board,
+                                              c.backend->webcam().intrinsics(), {});
   const PoseError e = pose_error(r.T_parent_camera, c.backend->true_T_flange_webcam());
   EXPECT_LT(e.position_m, 0.002);
   EXPECT_LT(e.angle_rad, 0.2 * kDeg);
-  std::printf("[figure] webcam -> flange from %d views: %.3f mm, %.4f deg from truth\n", r.views_used, e.position_m * 1e3, e.angle_rad / kDeg);
+  std::printf("[figure] webcam -> flange from %d views: %.3f mm, %.4f deg from truth\n",
+              r.views_used, e.position_m * 1e3, e.angle_rad / kDeg);
 }
 
 // ---- the calibration file the cell loads
 
 struct TempDir {
-  std::filesystem::path dir = std::filesystem::temp_directory_path() / ("trackpick_extrinsics_" + std::to_string(::getpid()));
+  std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                              ("trackpick_extrinsics_" + std::to_string(::getpid()));
   TempDir() { std::filesystem::create_directories(dir); }
   ~TempDir() { std::filesystem::remove_all(dir); }
   std::string file(const std::string& name) const { return (dir / name).string(); }
@@ -100,13 +113,15 @@ struct TempDir {
 
 Pose offset(const Pose& T, double mm, double deg) {
   Pose D = Pose::Identity();
-  D.linear() = Eigen::AngleAxisd(deg * kDeg, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  D.linear() =
+      Eigen::AngleAxisd(deg * kDeg, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   D.translation() = Eigen::Vector3d(mm * 1e-3, 0, 0);
   return D * T;
 }
 
 // the default cell file with `calibration:` keys added, written beside the calibration files
-std::string cell_with_calibration(const TempDir& t, const std::string& kinect_file, const std::string& webcam_file) {
+std::string cell_with_calibration(const TempDir& t, const std::string& kinect_file,
+                                  const std::string& webcam_file) {
   std::ifstream in(test::cell_file());
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   auto add_after = [&](const std::string& anchor, const std::string& line) {
@@ -115,8 +130,10 @@ std::string cell_with_calibration(const TempDir& t, const std::string& kinect_fi
     const auto eol = text.find('\n', at);
     text.insert(eol + 1, line);
   };
-  if (!kinect_file.empty()) add_after("    mount: world\n    position: [-0.10", "    calibration: " + kinect_file + "\n");
-  if (!webcam_file.empty()) add_after("    mount: flange", "    calibration: " + webcam_file + "\n");
+  if (!kinect_file.empty())
+    add_after("    mount: world\n    position: [-0.10", "    calibration: " + kinect_file + "\n");
+  if (!webcam_file.empty())
+    add_after("    mount: flange", "    calibration: " + webcam_file + "\n");
   const std::string path = t.file("cell.yaml");
   std::ofstream(path) << text;
   return path;
@@ -138,12 +155,14 @@ TEST(CameraExtrinsics, CalibrationFileRoundTripsIntoTheCell) {
   perception::ExtrinsicsFile w{"webcam", "flange", offset(truth_webcam, 2, 0.5), 0.1, 12};
   perception::save_extrinsics_yaml(t.file("kinect_cal.yaml"), k);
   perception::save_extrinsics_yaml(t.file("webcam_cal.yaml"), w);
-  const perception::ExtrinsicsFile back = perception::load_extrinsics_yaml(t.file("kinect_cal.yaml"));
+  const perception::ExtrinsicsFile back =
+      perception::load_extrinsics_yaml(t.file("kinect_cal.yaml"));
   EXPECT_TRUE(back.T_parent_camera.isApprox(k.T_parent_camera, 1e-14));
   EXPECT_EQ(back.views, 15);
 
   // relative paths are taken from the cell file's folder
-  sim::CellConfig cell = sim::load_cell_config(cell_with_calibration(t, "kinect_cal.yaml", "webcam_cal.yaml"), plain.data_dir);
+  sim::CellConfig cell = sim::load_cell_config(
+      cell_with_calibration(t, "kinect_cal.yaml", "webcam_cal.yaml"), plain.data_dir);
   cell.spawner.enabled = false;
   SimBackend b(cell, test::options());
   EXPECT_TRUE(b.T_base_kinect().isApprox(k.T_parent_camera, 1e-14));
@@ -152,7 +171,8 @@ TEST(CameraExtrinsics, CalibrationFileRoundTripsIntoTheCell) {
   EXPECT_EQ(b.extrinsics().kinect_source, t.file("kinect_cal.yaml"));
 }
 
-void expect_refused(const sim::CellConfig& cell, const CameraExtrinsics& nominal, const std::string& file, const std::string& what) {
+void expect_refused(const sim::CellConfig& cell, const CameraExtrinsics& nominal,
+                    const std::string& file, const std::string& what) {
   try {
     (void)load_camera_extrinsics(cell, nominal);
     ADD_FAILURE() << "accepted " << file;
@@ -171,7 +191,8 @@ TEST(CameraExtrinsics, BadFilesAreRefusedNamingTheFile) {
     (void)sim::load_cell_config(cell_with_calibration(t, "missing.yaml", ""), plain.data_dir);
     ADD_FAILURE() << "a missing calibration file was accepted";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("calibration file not found"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("calibration file not found"), std::string::npos)
+        << e.what();
   }
   CameraExtrinsics nominal;
   nominal.T_base_kinect.translation() = Eigen::Vector3d(-0.1, 1.07, 0.9);
@@ -191,11 +212,13 @@ TEST(CameraExtrinsics, BadFilesAreRefusedNamingTheFile) {
   use(not_rigid);
   expect_refused(cell, nominal, not_rigid, "not orthonormal");
   const std::string far = t.file("far.yaml");
-  perception::save_extrinsics_yaml(far, {"kinect", "base", offset(nominal.T_base_kinect, 300, 0), 0, 1});
+  perception::save_extrinsics_yaml(far,
+                                   {"kinect", "base", offset(nominal.T_base_kinect, 300, 0), 0, 1});
   use(far);
   expect_refused(cell, nominal, far, "not a calibration of this cell");
   const std::string turned = t.file("turned.yaml");
-  perception::save_extrinsics_yaml(turned, {"kinect", "base", offset(nominal.T_base_kinect, 0, 25), 0, 1});
+  perception::save_extrinsics_yaml(turned,
+                                   {"kinect", "base", offset(nominal.T_base_kinect, 0, 25), 0, 1});
   use(turned);
   expect_refused(cell, nominal, turned, "not a calibration of this cell");
   const std::string webcam_file = t.file("webcam.yaml");
@@ -207,9 +230,11 @@ TEST(CameraExtrinsics, BadFilesAreRefusedNamingTheFile) {
   use(other);
   expect_refused(cell, nominal, other, "not 'kinect'");
   const std::string ok = t.file("ok.yaml");
-  perception::save_extrinsics_yaml(ok, {"kinect", "base", offset(nominal.T_base_kinect, 8, 2), 0, 1});
+  perception::save_extrinsics_yaml(ok,
+                                   {"kinect", "base", offset(nominal.T_base_kinect, 8, 2), 0, 1});
   use(ok);
-  EXPECT_TRUE(load_camera_extrinsics(cell, nominal).T_base_kinect.isApprox(offset(nominal.T_base_kinect, 8, 2), 1e-12));
+  EXPECT_TRUE(load_camera_extrinsics(cell, nominal)
+                  .T_base_kinect.isApprox(offset(nominal.T_base_kinect, 8, 2), 1e-12));
 }
 
 }  // namespace

@@ -12,7 +12,9 @@ namespace {
 
 constexpr double kCountsPerMetre = 10000.0;
 
-std::int64_t counts_at(double s_m) { return static_cast<std::int64_t>(std::llround(s_m * kCountsPerMetre)); }
+std::int64_t counts_at(double s_m) {
+  return static_cast<std::int64_t>(std::llround(s_m * kCountsPerMetre));
+}
 
 TEST(EncoderSpeed, ASteadyBeltGivesItsSpeedOnceHalfTheWindowIsCovered) {
   EncoderSpeed enc(0.1);
@@ -27,8 +29,10 @@ TEST(EncoderSpeed, ASteadyBeltGivesItsSpeedOnceHalfTheWindowIsCovered) {
       continue;
     }
     if (first < 0) first = k;
-    EXPECT_NEAR(v, v_belt, 1.0 / kCountsPerMetre / 0.05);  // one count of quantization over half the window
-    EXPECT_LE(t - t_mid, 0.5 * (0.1 + step) + 1e-9);         // the window slid: it spans at most a window and a step
+    EXPECT_NEAR(v, v_belt,
+                1.0 / kCountsPerMetre / 0.05);  // one count of quantization over half the window
+    EXPECT_LE(t - t_mid,
+              0.5 * (0.1 + step) + 1e-9);  // the window slid: it spans at most a window and a step
     EXPECT_GT(t_mid, 0.0 - 1e-12);
   }
   EXPECT_EQ(first, 10);  // 0.05 s: half the window

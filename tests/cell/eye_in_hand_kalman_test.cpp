@@ -28,7 +28,8 @@ Track track(const tracking::KalmanParams& kp, double sigma_p0, const Eigen::Vect
     const double t = 0.01 * k;
     (void)kf.update_encoder(t, v);
     for (double tf : {1.30, 1.34, 1.37})  // three webcam frames of the true position
-      if (std::abs(t - tf) < 0.005 && kf.update_position(tf, dir * v * tf, 0.002) == tracking::KalmanStatus::kFused)
+      if (std::abs(t - tf) < 0.005 &&
+          kf.update_position(tf, dir * v * tf, 0.002) == tracking::KalmanStatus::kFused)
         ++out.fused;
   }
   out.end_error = kf.predicted(4.5).p - dir * v * 4.5;

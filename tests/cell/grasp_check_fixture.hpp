@@ -19,7 +19,6 @@
 
 namespace trackpick::cell::test {
 
-
 inline constexpr double kDeg = M_PI / 180.0;
 
 inline Pose measured_tool(SimBackend& b) {
@@ -71,7 +70,8 @@ class GraspCheckOnSim : public ::testing::Test {
     pp_ = std::make_unique<PickPlace>(*backend_, *db_, seq_, backend_->cell_config(),
                                       part_stable_up(backend_->cell_config()));
     GraspCheckConfig gc;
-    if (const char* dir = std::getenv("TRACKPICK_TEST_FRAMES")) gc.frame_dir = dir;  // to look at the frames
+    if (const char* dir = std::getenv("TRACKPICK_TEST_FRAMES"))
+      gc.frame_dir = dir;  // to look at the frames
     checker_ = std::make_unique<GraspChecker>(make_grasp_checker(*backend_, gc));
     std::string reason;
     ASSERT_TRUE(pp_->go_initial(&reason)) << reason;
@@ -124,8 +124,8 @@ class GraspCheckOnSim : public ::testing::Test {
         "%+.2f deg, verdict %s, estimate %+.2f deg, %s%s, corrected %d, "
         "check %.1f ms, placed yaw error %+.2f deg, platform %d\n",
         type, pose, yaw_error_deg, s.true_skew_deg, s.out.check.revision_yaw_rad / kDeg,
-        s.out.check.verdict.c_str(),
-        s.out.check.skew_estimate_rad / kDeg, s.out.success ? "placed" : to_string(s.out.failure),
+        s.out.check.verdict.c_str(), s.out.check.skew_estimate_rad / kDeg,
+        s.out.success ? "placed" : to_string(s.out.failure),
         s.out.reason.empty() ? "" : (": " + s.out.reason).c_str(), s.out.check.corrected,
         s.out.check.calculation_ms, s.placed_yaw_error_deg, s.platform);
     return s;

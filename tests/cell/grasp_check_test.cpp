@@ -83,8 +83,8 @@ TEST_F(GraspCheckOnSim, ARecordedRevisionStraightensTheNextGraspOfTheSamePose) {
   const Shot second = pick("hexbar", 0, 0.5, 14.0, true);
   // the grasp was turned by the recorded revision (the first skew estimate, opposite sign to the
   // tool's turn that left the part skewed)
-  EXPECT_NEAR(std::abs(second.out.check.revision_yaw_rad), std::abs(first.out.check.skew_estimate_rad),
-              0.5 * kDeg);
+  EXPECT_NEAR(std::abs(second.out.check.revision_yaw_rad),
+              std::abs(first.out.check.skew_estimate_rad), 0.5 * kDeg);
   // the part now sits much straighter relative to the taught grasp's plan ... (true skew here is
   // vs the taught grasp: the revision's turn plus what the fingers left)
   EXPECT_TRUE(second.out.success) << second.out.reason;

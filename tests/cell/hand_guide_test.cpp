@@ -19,11 +19,13 @@ constexpr double kDeg = M_PI / 180.0;
 
 Pose measured_tool(const SimBackend& b) { return b.T_base_world() * b.world().T_world_tool(); }
 
-double angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) { return Eigen::AngleAxisd(a * b.transpose()).angle(); }
+double angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a * b.transpose()).angle();
+}
 
 struct Excursion {
-  double max_rot = 0;   // largest orientation change from the start [rad]
-  double max_pos = 0;   // largest position change from the start [m]
+  double max_rot = 0;  // largest orientation change from the start [rad]
+  double max_pos = 0;  // largest position change from the start [m]
   double max_speed = 0;
 };
 
@@ -83,14 +85,18 @@ TEST(CellHandGuide, TranslationFollowsThePushHoldsTheOrientationAndStopsOnReleas
 
   const Eigen::Vector3d moved = T_rest.translation() - T0.translation();
   const double along = moved.dot(dir), across = (moved - along * dir).norm();
-  std::printf("translation push 30 N x 0.6 s: moved %.1f mm along the push, %.1f mm across (%.1f mm at release), "
-              "peak tool speed %.3f m/s, orientation held within %.3f deg; after rest: %.3f mm drift in 0.5 s\n",
-              along * 1e3, across * 1e3, (T_release.translation() - T0.translation()).norm() * 1e3,
-              std::max(push.max_speed, after.max_speed), std::max(push.max_rot, after.max_rot) / kDeg, rest.max_pos * 1e3);
-  EXPECT_GT(along, 0.01);               // it moved along the push
-  EXPECT_LT(across, 0.2 * along);       // and not much elsewhere
+  std::printf(
+      "translation push 30 N x 0.6 s: moved %.1f mm along the push, %.1f mm across (%.1f mm at "
+      "release), "
+      "peak tool speed %.3f m/s, orientation held within %.3f deg; after rest: %.3f mm drift in "
+      "0.5 s\n",
+      along * 1e3, across * 1e3, (T_release.translation() - T0.translation()).norm() * 1e3,
+      std::max(push.max_speed, after.max_speed), std::max(push.max_rot, after.max_rot) / kDeg,
+      rest.max_pos * 1e3);
+  EXPECT_GT(along, 0.01);          // it moved along the push
+  EXPECT_LT(across, 0.2 * along);  // and not much elsewhere
   EXPECT_LT(std::max(push.max_rot, after.max_rot), 1.0 * kDeg);
-  EXPECT_LT(rest.max_pos, 0.2e-3);      // at rest after the release
+  EXPECT_LT(rest.max_pos, 0.2e-3);  // at rest after the release
   EXPECT_LT(rest.max_rot, 0.05 * kDeg);
   EXPECT_FALSE(guide.pushed());
   b.core().request_stop();
@@ -125,13 +131,15 @@ TEST(CellHandGuide, RotationFollowsTheTwistAndHoldsThePosition) {
 
   const Eigen::AngleAxisd turn(T_rest.linear() * T0.linear().transpose());
   const double pos_err = (T_rest.translation() - T0.translation()).norm();
-  std::printf("rotation twist 2.5 N m x 0.6 s: turned %.2f deg about (%.2f %.2f %.2f); position held within %.2f mm while "
-              "pushed, %.3f mm at rest; after rest: %.4f deg drift in 0.5 s\n",
-              turn.angle() / kDeg, turn.axis().x(), turn.axis().y(), turn.axis().z(), std::max(push.max_pos, after.max_pos) * 1e3,
-              pos_err * 1e3, rest.max_rot / kDeg);
+  std::printf(
+      "rotation twist 2.5 N m x 0.6 s: turned %.2f deg about (%.2f %.2f %.2f); position held "
+      "within %.2f mm while "
+      "pushed, %.3f mm at rest; after rest: %.4f deg drift in 0.5 s\n",
+      turn.angle() / kDeg, turn.axis().x(), turn.axis().y(), turn.axis().z(),
+      std::max(push.max_pos, after.max_pos) * 1e3, pos_err * 1e3, rest.max_rot / kDeg);
   EXPECT_GT(turn.angle(), 2.0 * kDeg);
   EXPECT_GT(turn.axis().z() * (turn.angle() > 0 ? 1 : -1), 0.9);  // about the twist's axis
-  EXPECT_LT(pos_err, 1e-3);                                         // the position is held
+  EXPECT_LT(pos_err, 1e-3);                                       // the position is held
   EXPECT_LT(rest.max_rot, 0.05 * kDeg);
   EXPECT_LT(rest.max_pos, 0.2e-3);
   EXPECT_EQ(b.collisions(), 0);

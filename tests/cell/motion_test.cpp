@@ -29,8 +29,9 @@ struct Watch {
 };
 
 // run `skill` one cycle at a time, checking the limits of the model every cycle
-control::SkillStatus run_watched(SimBackend& b, control::ActiveSkill& skill, double timeout_s, Watch& w,
-                                 const Eigen::Vector3d* line_a = nullptr, const Eigen::Vector3d* line_b = nullptr) {
+control::SkillStatus run_watched(SimBackend& b, control::ActiveSkill& skill, double timeout_s,
+                                 Watch& w, const Eigen::Vector3d* line_a = nullptr,
+                                 const Eigen::Vector3d* line_b = nullptr) {
   const auto& model = b.model();
   const std::uint64_t f0 = b.core().skills_finished();
   EXPECT_TRUE(b.core().start(skill));
@@ -42,7 +43,8 @@ control::SkillStatus run_watched(SimBackend& b, control::ActiveSkill& skill, dou
       const auto& jm = model.joints[static_cast<std::size_t>(j)];
       w.peak_following = std::max(w.peak_following, s.following_error[j]);
       w.peak_qd_ratio[j] = std::max(w.peak_qd_ratio[j], std::abs(s.qd[j]) / jm.max_velocity);
-      w.peak_qd_ref_ratio[j] = std::max(w.peak_qd_ref_ratio[j], std::abs(s.qd_ref[j]) / jm.max_velocity);
+      w.peak_qd_ref_ratio[j] =
+          std::max(w.peak_qd_ref_ratio[j], std::abs(s.qd_ref[j]) / jm.max_velocity);
       w.peak_tau_ratio = std::max(w.peak_tau_ratio, std::abs(s.tau_cmd[j]) / jm.max_torque);
       if (s.q[j] < jm.lower || s.q[j] > jm.upper) ++w.violations;
     }
@@ -57,8 +59,9 @@ control::SkillStatus run_watched(SimBackend& b, control::ActiveSkill& skill, dou
     }
     if (s.faults != 0) {
       const control::SafetyReport r = b.core().last_fault_report();
-      ADD_FAILURE() << "safety fault " << control::describe_safety_flags(s.faults) << " at " << i << " ms; passive report "
-                    << control::describe_safety_flags(r.flags) << " joint " << r.joint << " value " << r.value << " limit " << r.limit;
+      ADD_FAILURE() << "safety fault " << control::describe_safety_flags(s.faults) << " at " << i
+                    << " ms; passive report " << control::describe_safety_flags(r.flags)
+                    << " joint " << r.joint << " value " << r.value << " limit " << r.limit;
       return control::SkillStatus::failed;
     }
     if (s.skills_finished > f0) return s.last_skill_status;
@@ -75,7 +78,9 @@ JointVector measured_q(SimBackend& b) {
 
 Pose tool_down(const SimBackend& b, double x, double y, double z, double yaw = 0) {
   Pose T = Pose::Identity();
-  T.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())).toRotationMatrix();
+  T.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
   T.translation() = b.T_base_world() * Eigen::Vector3d(x, y, z);
   return T;
 }
@@ -106,10 +111,12 @@ TEST(CellMotion, JointMoveAtFullSpeedReachesTheTargetWithinTheLimits) {
     const double err = (measured_q(b) - target).cwiseAbs().maxCoeff();
     b.advance(0.05);
     const double err_settled = (measured_q(b) - target).cwiseAbs().maxCoeff();
-    std::printf("joint move %.2f s: final error %.4f deg (%.4f deg after 50 ms), peak following %.3f deg, peak |qd|/vmax %.2f, "
-                "peak |tau|/limit %.2f, tool speed %.2f m/s\n",
-                mv.duration(), err / kDeg, err_settled / kDeg, w.peak_following / kDeg, w.peak_qd_ratio.maxCoeff(), w.peak_tau_ratio,
-                w.peak_tool_speed);
+    std::printf(
+        "joint move %.2f s: final error %.4f deg (%.4f deg after 50 ms), peak following %.3f deg, "
+        "peak |qd|/vmax %.2f, "
+        "peak |tau|/limit %.2f, tool speed %.2f m/s\n",
+        mv.duration(), err / kDeg, err_settled / kDeg, w.peak_following / kDeg,
+        w.peak_qd_ratio.maxCoeff(), w.peak_tau_ratio, w.peak_tool_speed);
     EXPECT_LT(err_settled, 0.1 * kDeg);
     EXPECT_LE(w.peak_following, 0.5 * kDeg);
     // the commanded motion stays within the velocity limits; the measured one within the safety
@@ -121,7 +128,8 @@ TEST(CellMotion, JointMoveAtFullSpeedReachesTheTargetWithinTheLimits) {
     EXPECT_EQ(b.core().faults(), 0u);
   }
   EXPECT_EQ(b.collisions(), 0);
-  for (const auto& c : b.collision_events()) std::printf("collision at %.3f s: %s - %s\n", c.t_s, c.arm_body.c_str(), c.other.c_str());
+  for (const auto& c : b.collision_events())
+    std::printf("collision at %.3f s: %s - %s\n", c.t_s, c.arm_body.c_str(), c.other.c_str());
 }
 
 TEST(CellMotion, CartesianMoveAtHalfAMetrePerSecondKeepsTheLineAndReachesThePose) {
@@ -138,8 +146,8 @@ TEST(CellMotion, CartesianMoveAtHalfAMetrePerSecondKeepsTheLineAndReachesThePose
   }
   // lines: along the belt (0.65 m: long enough for 0.5 m/s), up/down over it, diagonally with a
   // 20 deg wrist turn
-  const Pose targets[] = {tool_down(b, 0.25, 0.35, 0.36), tool_down(b, 0.25, 0.35, 0.40), tool_down(b, 0.25, 0.35, 0.34),
-                          tool_down(b, 0.0, 0.40, 0.36, 20 * kDeg)};
+  const Pose targets[] = {tool_down(b, 0.25, 0.35, 0.36), tool_down(b, 0.25, 0.35, 0.40),
+                          tool_down(b, 0.25, 0.35, 0.34), tool_down(b, 0.0, 0.40, 0.36, 20 * kDeg)};
   for (const Pose& target : targets) {
     const control::RobotState s0 = b.core().state();
     const Eigen::Vector3d a(s0.tool_position[0], s0.tool_position[1], s0.tool_position[2]);
@@ -152,10 +160,12 @@ TEST(CellMotion, CartesianMoveAtHalfAMetrePerSecondKeepsTheLineAndReachesThePose
     const Pose T = b.T_base_world() * b.world().T_world_tool();
     const double pos_err = (T.translation() - target.translation()).norm();
     const double rot_err = Eigen::AngleAxisd(T.linear() * target.linear().transpose()).angle();
-    std::printf("cartesian move %.2f m in %.2f s (line speed %.2f m/s, measured peak %.3f m/s): final error %.3f mm / %.4f deg, "
-                "line deviation %.3f mm, peak following %.3f deg\n",
-                (bpos - a).norm(), mv.duration(), mv.line_speed(), w.peak_tool_speed, pos_err * 1e3, rot_err / kDeg,
-                w.peak_line_dev * 1e3, w.peak_following / kDeg);
+    std::printf(
+        "cartesian move %.2f m in %.2f s (line speed %.2f m/s, measured peak %.3f m/s): final "
+        "error %.3f mm / %.4f deg, "
+        "line deviation %.3f mm, peak following %.3f deg\n",
+        (bpos - a).norm(), mv.duration(), mv.line_speed(), w.peak_tool_speed, pos_err * 1e3,
+        rot_err / kDeg, w.peak_line_dev * 1e3, w.peak_following / kDeg);
     EXPECT_LT(pos_err, 1e-3);
     EXPECT_LT(rot_err, 0.1 * kDeg);
     EXPECT_LT(w.peak_line_dev, 1e-3);
@@ -169,7 +179,8 @@ TEST(CellMotion, CartesianMoveAtHalfAMetrePerSecondKeepsTheLineAndReachesThePose
     EXPECT_EQ(w.violations, 0);
   }
   EXPECT_EQ(b.collisions(), 0);
-  for (const auto& c : b.collision_events()) std::printf("collision at %.3f s: %s - %s\n", c.t_s, c.arm_body.c_str(), c.other.c_str());
+  for (const auto& c : b.collision_events())
+    std::printf("collision at %.3f s: %s - %s\n", c.t_s, c.arm_body.c_str(), c.other.c_str());
 }
 
 }  // namespace

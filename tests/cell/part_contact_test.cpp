@@ -20,15 +20,17 @@ using test::PickCell;
 
 void print(const SimBackend& b) {
   for (const TruePartContact& c : b.part_contact_events(0))
-    std::printf("part contact at %.3f s: %s with part %d (%s, %s)%s, gripper %s, phase %s\n", c.t_s, c.arm_geom.c_str(), c.part,
-                c.part_type.c_str(), c.part_geom.c_str(), c.target ? " target" : "", c.gripper.c_str(), c.phase.c_str());
+    std::printf("part contact at %.3f s: %s with part %d (%s, %s)%s, gripper %s, phase %s\n", c.t_s,
+                c.arm_geom.c_str(), c.part, c.part_type.c_str(), c.part_geom.c_str(),
+                c.target ? " target" : "", c.gripper.c_str(), c.phase.c_str());
 }
 
 TEST(PartContacts, ACleanStaticPickAndPlaceHasNone) {
   PickCell pc;
   std::string reason;
   ASSERT_TRUE(pc.pp.go_initial(&reason)) << reason;
-  const TruePart part = test::settled_at_sensor(pc.b, pc.cell, pc.b.world().part_type_index("hub"), 0.0, 0.5, 0);
+  const TruePart part =
+      test::settled_at_sensor(pc.b, pc.cell, pc.b.world().part_type_index("hub"), 0.0, 0.5, 0);
   ASSERT_EQ(part.phase, TruePart::Phase::on_belt);
   ASSERT_EQ(pc.b.part_contacts(), 0);
   const PickOutcome o = pc.pp.run("hub", part.T_base_part);
@@ -45,13 +47,15 @@ TEST(PartContacts, AnOpenFingerSweptIntoARestingPartCounts) {
   std::string reason;
   ASSERT_TRUE(pc.pp.go_initial(&reason)) << reason;
   b.label_phase("sweep test");
-  const TruePart part = test::settled_at_sensor(b, pc.cell, b.world().part_type_index("hub"), 0.0, 0.5, 0);
+  const TruePart part =
+      test::settled_at_sensor(b, pc.cell, b.world().part_type_index("hub"), 0.0, 0.5, 0);
   ASSERT_EQ(part.phase, TruePart::Phase::on_belt);
   // the open hand tool-down beside the part, along its opening axis (tool x), pads at the part's
   // top half; then across to the part's centre: the far finger runs into it
   const control::RobotState s0 = b.core().state();
   Pose T = Pose::Identity();
-  T.linear() = Eigen::Quaterniond(s0.tool_quaternion[0], s0.tool_quaternion[1], s0.tool_quaternion[2], s0.tool_quaternion[3])
+  T.linear() = Eigen::Quaterniond(s0.tool_quaternion[0], s0.tool_quaternion[1],
+                                  s0.tool_quaternion[2], s0.tool_quaternion[3])
                    .normalized()
                    .toRotationMatrix();
   Eigen::Vector3d side = T.linear().col(0);

@@ -17,8 +17,10 @@ struct PickCell {
 };
 
 // a part spawned under the light sensor and left 1 s to settle (phase parked when the spawn failed)
-inline TruePart settled_at_sensor(SimBackend& b, const sim::CellConfig& cell, int type, double lateral, double yaw_rad, int pose) {
-  const int slot = b.world().spawn_part(type, cell.conveyor.light_sensor_x_m, lateral, yaw_rad, pose);
+inline TruePart settled_at_sensor(SimBackend& b, const sim::CellConfig& cell, int type,
+                                  double lateral, double yaw_rad, int pose) {
+  const int slot =
+      b.world().spawn_part(type, cell.conveyor.light_sensor_x_m, lateral, yaw_rad, pose);
   TruePart out;
   if (slot < 0) return out;
   b.advance(1.0);

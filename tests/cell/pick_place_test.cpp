@@ -16,9 +16,9 @@
 #include "pick_cell.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/sim_backend.hpp"
-#include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/control/safety.hpp"
+#include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/robot/model.hpp"
 #include "trackpick/sim/gripper_geometry.hpp"
 
@@ -51,7 +51,8 @@ TEST_P(PickPlaceOnSim, PicksFromTheStoppedBeltAndPlacesOnItsPlatform) {
   for (std::size_t k = 0; k < cell.platforms.size(); ++k)
     if (cell.platforms[k].name == spot->platform) platform = static_cast<int>(k);
   for (const double yaw : {0.5, -2.0}) {
-    SCOPED_TRACE(std::string(c.type) + " pose " + std::to_string(c.pose) + " yaw " + std::to_string(yaw));
+    SCOPED_TRACE(std::string(c.type) + " pose " + std::to_string(c.pose) + " yaw " +
+                 std::to_string(yaw));
     b.world().clear_platforms();
     // where the light sensor stops the belt (its beam is at light_sensor_x_m)
     const int slot = b.world().spawn_part(type, cell.conveyor.light_sensor_x_m, 0.0, yaw, c.pose);
@@ -65,34 +66,40 @@ TEST_P(PickPlaceOnSim, PicksFromTheStoppedBeltAndPlacesOnItsPlatform) {
     const TruePart before = truth();
     {
       const control::SafetyReport r = b.core().last_fault_report();
-      ASSERT_EQ(b.core().faults(), 0u) << control::describe_safety_flags(b.core().faults()) << " joint " << r.joint << " value " << r.value
-                                       << " limit " << r.limit;
+      ASSERT_EQ(b.core().faults(), 0u)
+          << control::describe_safety_flags(b.core().faults()) << " joint " << r.joint << " value "
+          << r.value << " limit " << r.limit;
     }
     ASSERT_EQ(before.phase, TruePart::Phase::on_belt);
     const double t0 = b.time_s();
     const PickOutcome o = pp.run(c.type, before.T_base_part);
     b.advance(0.5);  // the released part comes to rest
     const TruePart after = truth();
-    std::printf("%-7s pose %d yaw %+.1f: %s reached %s%s%s, grasp pose %d, cycle %.2f s (pick %.2f, place %.2f), peak following %.3f deg, "
-                "peak tool speed %.2f m/s, wrist turn %.0f deg, on platform %d\n",
-                c.type, c.pose, yaw, o.success ? "ok" : "FAILED", to_string(o.reached), o.reason.empty() ? "" : ": ", o.reason.c_str(),
-                o.stable_pose, o.total_duration_s, o.pick_duration_s, o.place_duration_s, o.peak_following_error_rad * 180 / M_PI,
-                o.peak_tool_speed_mps, o.wrist_rotation_rad * 180 / M_PI, after.platform);
+    std::printf(
+        "%-7s pose %d yaw %+.1f: %s reached %s%s%s, grasp pose %d, cycle %.2f s (pick %.2f, place "
+        "%.2f), peak following %.3f deg, "
+        "peak tool speed %.2f m/s, wrist turn %.0f deg, on platform %d\n",
+        c.type, c.pose, yaw, o.success ? "ok" : "FAILED", to_string(o.reached),
+        o.reason.empty() ? "" : ": ", o.reason.c_str(), o.stable_pose, o.total_duration_s,
+        o.pick_duration_s, o.place_duration_s, o.peak_following_error_rad * 180 / M_PI,
+        o.peak_tool_speed_mps, o.wrist_rotation_rad * 180 / M_PI, after.platform);
     EXPECT_TRUE(o.success) << to_string(o.failure) << ": " << o.reason;
     EXPECT_TRUE(o.object_detected);
     EXPECT_EQ(o.stable_pose, c.pose);
     EXPECT_EQ(after.phase, TruePart::Phase::on_platform);
     EXPECT_EQ(after.platform, platform);
     EXPECT_EQ(b.core().faults(), 0u) << control::describe_safety_flags(b.core().faults());
-    // the transfer runs up to the arm's tool speed with the part held (0.4 m/s proves the part stays
-    // in the hand at speed), and not beyond it (the cap samples the plan; 10 % for the following error)
+    // the transfer runs up to the arm's tool speed with the part held (0.4 m/s proves the part
+    // stays in the hand at speed), and not beyond it (the cap samples the plan; 10 % for the
+    // following error)
     EXPECT_GE(o.peak_tool_speed_mps, 0.4);
     EXPECT_LE(o.peak_tool_speed_mps, 1.1 * b.model().max_tool_speed);
     EXPECT_GT(b.time_s() - t0, 1.0);
     if (!o.success) break;
   }
   EXPECT_EQ(b.collisions(), 0);
-  for (const auto& e : b.collision_events()) std::printf("collision at %.3f s: %s - %s\n", e.t_s, e.arm_body.c_str(), e.other.c_str());
+  for (const auto& e : b.collision_events())
+    std::printf("collision at %.3f s: %s - %s\n", e.t_s, e.arm_body.c_str(), e.other.c_str());
 }
 
 // A safety stop with the fingers pressed onto a conveyor rail (the seed-1 50-part run stopped
@@ -110,10 +117,13 @@ TEST(PickPlaceRecovery, AStopWithTheFingersOnARailIsRecoveredAndTheArmGetsHome) 
   const Pose T_base_world = b.model().T_world_base.inverse();
   const sim::OrientedBox rail = sim::rail_boxes(cell.conveyor).front();
   ASSERT_EQ(rail.name, "rail_near");
-  const Eigen::Vector3d top = T_base_world * (rail.T.translation() + Eigen::Vector3d(cell.conveyor.light_sensor_x_m, 0, rail.half.z()));
+  const Eigen::Vector3d top =
+      T_base_world *
+      (rail.T.translation() + Eigen::Vector3d(cell.conveyor.light_sensor_x_m, 0, rail.half.z()));
   const control::RobotState s0 = b.core().state();
   Pose T = Pose::Identity();
-  T.linear() = Eigen::Quaterniond(s0.tool_quaternion[0], s0.tool_quaternion[1], s0.tool_quaternion[2], s0.tool_quaternion[3])
+  T.linear() = Eigen::Quaterniond(s0.tool_quaternion[0], s0.tool_quaternion[1],
+                                  s0.tool_quaternion[2], s0.tool_quaternion[3])
                    .normalized()
                    .toRotationMatrix();
   const control::JointMotionLimits limits = control::JointMotionLimits::from_model(b.model());
@@ -126,15 +136,18 @@ TEST(PickPlaceRecovery, AStopWithTheFingersOnARailIsRecoveredAndTheArmGetsHome) 
   ASSERT_TRUE(press.set_target(T, 0.3)) << press.error();
   (void)b.run_skill(press, 10.0);
   b.advance(0.5);
-  ASSERT_EQ(b.core().core_state(), control::CoreState::fault) << "pressing onto the rail did not stop the arm";
+  ASSERT_EQ(b.core().core_state(), control::CoreState::fault)
+      << "pressing onto the rail did not stop the arm";
   ASSERT_GT(b.collisions(), 0);
   const int contacts_at_stop = b.collisions();
   EXPECT_TRUE(pp.recover_from_stop(0.08, &reason)) << reason;
   EXPECT_EQ(b.core().core_state(), control::CoreState::idle);
   EXPECT_EQ(b.core().faults(), 0u) << control::describe_safety_flags(b.core().faults());
   const control::RobotState s1 = b.core().state();
-  for (int i = 0; i < control::kDof; ++i) EXPECT_NEAR(s1.q[i], seq.initial_q[i], 2e-3) << "joint " << i + 1;
-  EXPECT_LE(b.collisions(), contacts_at_stop) << "the recovery dragged the fingers through something";
+  for (int i = 0; i < control::kDof; ++i)
+    EXPECT_NEAR(s1.q[i], seq.initial_q[i], 2e-3) << "joint " << i + 1;
+  EXPECT_LE(b.collisions(), contacts_at_stop)
+      << "the recovery dragged the fingers through something";
   EXPECT_TRUE(pp.go_initial(&reason)) << reason;  // ready for the next part
 }
 
@@ -155,13 +168,15 @@ TEST(PickPlaceRecovery, AJointPastItsHardLimitIsMovedBackAndTheArmGetsHome) {
   // the fault at once; recover before the stop's hold (at the reference in range) pulls it back
   b.advance(0.005);
   ASSERT_EQ(b.core().core_state(), control::CoreState::fault);
-  ASSERT_NE(b.core().faults() & control::kPositionLimit, 0u) << control::describe_safety_flags(b.core().faults());
+  ASSERT_NE(b.core().faults() & control::kPositionLimit, 0u)
+      << control::describe_safety_flags(b.core().faults());
   EXPECT_TRUE(pc.pp.recover_from_stop(0.08, &reason)) << reason;
   EXPECT_EQ(b.core().core_state(), control::CoreState::idle);
   EXPECT_EQ(b.core().faults(), 0u) << control::describe_safety_flags(b.core().faults());
   EXPECT_EQ(b.core().recovery_joints(), 0u);
   const control::RobotState s1 = b.core().state();
-  for (int i = 0; i < control::kDof; ++i) EXPECT_NEAR(s1.q[i], pc.seq.initial_q[i], 2e-3) << "joint " << i + 1;
+  for (int i = 0; i < control::kDof; ++i)
+    EXPECT_NEAR(s1.q[i], pc.seq.initial_q[i], 2e-3) << "joint " << i + 1;
   EXPECT_TRUE(pc.pp.go_initial(&reason)) << reason;
 }
 
@@ -190,20 +205,24 @@ TEST(PickPlaceRails, APartNextToARailIsPickedWithTheFingersClearOfIt) {
   for (const Spot sp : {Spot{0.05, -120.0, false}, Spot{-0.05, 0.0, true}}) {
     SCOPED_TRACE("lateral " + std::to_string(sp.lateral) + " yaw " + std::to_string(sp.yaw_deg));
     b.world().clear_platforms();
-    const TruePart before = settled_at_sensor(b, cell, type, sp.lateral, sp.yaw_deg * M_PI / 180, 3);
+    const TruePart before =
+        settled_at_sensor(b, cell, type, sp.lateral, sp.yaw_deg * M_PI / 180, 3);
     ASSERT_EQ(before.phase, TruePart::Phase::on_belt);
     bool clear_flat = false, clear = false;
     double opening_flat = 0, opening = 0;
     (void)no_raise.select_grasp("bracket", before.T_base_part, -1, &clear_flat, &opening_flat);
-    const grasp::GraspChoice choice = pp.select_grasp("bracket", before.T_base_part, -1, &clear, &opening);
+    const grasp::GraspChoice choice =
+        pp.select_grasp("bracket", before.T_base_part, -1, &clear, &opening);
     ASSERT_NE(choice.grasp, nullptr);
     EXPECT_EQ(clear_flat, !sp.needs_raise);
     EXPECT_TRUE(clear);
     EXPECT_TRUE(pp.fingers_clear_of_rails(choice, opening));
     EXPECT_GE(opening, pp.min_opening("bracket", choice, before.T_base_part) - 1e-9);
     // how far up the approach axis the chosen grasp sits relative to the taught one
-    const grasp::GraspChoice taught = pc.db.select("bracket", choice.grasp->stable_pose, before.T_base_part, choice.T_tool.linear());
-    const double raise = (choice.T_tool.translation() - taught.T_tool.translation()).dot(-choice.T_tool.linear().col(2));
+    const grasp::GraspChoice taught = pc.db.select("bracket", choice.grasp->stable_pose,
+                                                   before.T_base_part, choice.T_tool.linear());
+    const double raise = (choice.T_tool.translation() - taught.T_tool.translation())
+                             .dot(-choice.T_tool.linear().col(2));
     if (sp.needs_raise) {
       EXPECT_GT(raise, 0.001);
       EXPECT_LE(raise, pc.seq.max_grasp_raise_m + 1e-9);
@@ -227,7 +246,8 @@ TEST(PickPlaceRails, APartWhoseEveryGraspTouchesARailIsRefusedWithoutMotion) {
   PickPlace no_raise{b, pc.db, flat, b.cell_config(), part_stable_up(b.cell_config())};
   std::string reason;
   ASSERT_TRUE(no_raise.go_initial(&reason)) << reason;
-  const TruePart before = settled_at_sensor(b, pc.cell, b.world().part_type_index("bracket"), -0.05, 0.0, 3);
+  const TruePart before =
+      settled_at_sensor(b, pc.cell, b.world().part_type_index("bracket"), -0.05, 0.0, 3);
   ASSERT_EQ(before.phase, TruePart::Phase::on_belt);
   const Eigen::Vector3d tool0 = b.world().T_world_tool().translation();
   const PickOutcome o = no_raise.run("bracket", before.T_base_part);
@@ -242,19 +262,27 @@ TEST(PickPlaceRails, APartWhoseEveryGraspTouchesARailIsRefusedWithoutMotion) {
 // waits higher than the part's top; sitting still between the open fingers it touches nothing.
 TEST(PickPlaceHover, APartCarriedAcrossTheClosingAxisHitsAFingerUnlessTheHandWaitsAboveIt) {
   PickCell pc;
-  const TruePart before = settled_at_sensor(pc.b, pc.cell, pc.b.world().part_type_index("bracket"), 0.05, -120.0 * M_PI / 180, 3);
+  const TruePart before = settled_at_sensor(pc.b, pc.cell, pc.b.world().part_type_index("bracket"),
+                                            0.05, -120.0 * M_PI / 180, 3);
   ASSERT_EQ(before.phase, TruePart::Phase::on_belt);
   const grasp::GraspChoice choice = pc.pp.select_grasp("bracket", before.T_base_part, -1);
   ASSERT_NE(choice.grasp, nullptr);
   // the fingers' closing axis: tool y for the scissor grasp (B and C pinch), else tool x
-  const Eigen::Vector3d across = choice.T_tool.linear().col(choice.grasp->mode == grasp::GraspMode::scissor ? 1 : 0);
+  const Eigen::Vector3d across =
+      choice.T_tool.linear().col(choice.grasp->mode == grasp::GraspMode::scissor ? 1 : 0);
   const double above = pc.pp.part_top_above_fingertips("bracket", choice, before.T_base_part);
-  EXPECT_TRUE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, 0.0, across, 0.0, 0.0));
-  EXPECT_FALSE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, 0.0, across, 0.3, 0.0));
-  EXPECT_FALSE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, 0.0, -across, 0.3, 0.0));
-  EXPECT_TRUE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, above + 0.01, across, 0.3, 0.005));
-  EXPECT_FALSE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, above + 0.01, across, 0.3, 0.02));  // within the clearance
-  EXPECT_TRUE(pc.pp.part_passes_fingers("nonesuch", choice, before.T_base_part, 0.0, across, 0.3, 0.0));  // no mesh: no check
+  EXPECT_TRUE(
+      pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, 0.0, across, 0.0, 0.0));
+  EXPECT_FALSE(
+      pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, 0.0, across, 0.3, 0.0));
+  EXPECT_FALSE(
+      pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, 0.0, -across, 0.3, 0.0));
+  EXPECT_TRUE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, above + 0.01, across,
+                                        0.3, 0.005));
+  EXPECT_FALSE(pc.pp.part_passes_fingers("bracket", choice, before.T_base_part, above + 0.01,
+                                         across, 0.3, 0.02));  // within the clearance
+  EXPECT_TRUE(pc.pp.part_passes_fingers("nonesuch", choice, before.T_base_part, 0.0, across, 0.3,
+                                        0.0));  // no mesh: no check
 }
 
 std::string case_name(const ::testing::TestParamInfo<Case>& info) {
@@ -262,12 +290,15 @@ std::string case_name(const ::testing::TestParamInfo<Case>& info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Bracket, PickPlaceOnSim,
-                         ::testing::Values(Case{"bracket", 0}, Case{"bracket", 1}, Case{"bracket", 2}, Case{"bracket", 3}, Case{"bracket", 4}),
+                         ::testing::Values(Case{"bracket", 0}, Case{"bracket", 1},
+                                           Case{"bracket", 2}, Case{"bracket", 3},
+                                           Case{"bracket", 4}),
                          case_name);
-INSTANTIATE_TEST_SUITE_P(Hub, PickPlaceOnSim, ::testing::Values(Case{"hub", 0}, Case{"hub", 1}), case_name);
+INSTANTIATE_TEST_SUITE_P(Hub, PickPlaceOnSim, ::testing::Values(Case{"hub", 0}, Case{"hub", 1}),
+                         case_name);
 INSTANTIATE_TEST_SUITE_P(Hexbar, PickPlaceOnSim,
-                         ::testing::Values(Case{"hexbar", 0}, Case{"hexbar", 1}, Case{"hexbar", 2}, Case{"hexbar", 3}, Case{"hexbar", 4},
-                                           Case{"hexbar", 5}),
+                         ::testing::Values(Case{"hexbar", 0}, Case{"hexbar", 1}, Case{"hexbar", 2},
+                                           Case{"hexbar", 3}, Case{"hexbar", 4}, Case{"hexbar", 5}),
                          case_name);
 
 }  // namespace

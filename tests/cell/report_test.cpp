@@ -1,9 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
 #include "trackpick/cell/report.hpp"
 #include "trackpick/common/error.hpp"
@@ -19,7 +19,8 @@ std::string slurp(const std::filesystem::path& p) {
 }
 
 TEST(Report, HtmlListsEveryPartAndThePlotsExist) {
-  const auto dir = std::filesystem::temp_directory_path() / ("tp_report_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("tp_report_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   RunSummary s;
@@ -56,7 +57,8 @@ void write_text(const std::filesystem::path& p, const std::string& text) {
 }
 
 TEST(TrackingPlot, DrawsTheSuccessAgainstTheRatioOfEveryResultsFile) {
-  const auto dir = std::filesystem::temp_directory_path() / ("tp_tplot_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("tp_tplot_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   // the shape `trackpick eval tracking --json` writes; the second file has no cap (measured ratio)
@@ -76,7 +78,8 @@ TEST(TrackingPlot, DrawsTheSuccessAgainstTheRatioOfEveryResultsFile) {
 }
 
 TEST(TrackingPlot, RefusesABadResultsFileByNameAndLeavesTheOldPlot) {
-  const auto dir = std::filesystem::temp_directory_path() / ("tp_tplot_bad_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("tp_tplot_bad_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   write_text(dir / "ratio.svg", "old");

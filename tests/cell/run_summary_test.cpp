@@ -1,9 +1,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/common/error.hpp"
@@ -28,8 +28,8 @@ RunSummary example() {
   s.parts_picked = 3;
   s.collisions = 0;
   s.failures["recognition: unknown or low confidence"] = 1;
-  const PartOutcome outcomes[] = {PartOutcome::placed_correct, PartOutcome::placed_correct, PartOutcome::passed,
-                                  PartOutcome::dropped};
+  const PartOutcome outcomes[] = {PartOutcome::placed_correct, PartOutcome::placed_correct,
+                                  PartOutcome::passed, PartOutcome::dropped};
   for (int i = 0; i < 4; ++i) {
     PartRecord p;
     p.index = i + 1;
@@ -47,7 +47,7 @@ TEST(RunSummary, CountsFollowThePartRecords) {
   RunSummary s = example();
   finalize_counts(s);
   EXPECT_EQ(s.parts_placed_correct, 2);
-  EXPECT_EQ(s.parts_missed, 1);   // the part let pass
+  EXPECT_EQ(s.parts_missed, 1);  // the part let pass
   EXPECT_EQ(s.parts_dropped, 1);
   EXPECT_DOUBLE_EQ(s.mean_cycle_s, 10.5);  // mean over the parts placed correctly only
 }
@@ -56,8 +56,9 @@ TEST(RunSummary, JsonHasTheDocumentedKeysAndValues) {
   RunSummary s = example();
   finalize_counts(s);
   const auto j = nlohmann::json::parse(summary_json(s));
-  for (const char* key : {"scenario", "seed", "parts_fed", "parts_picked", "parts_placed_correct", "parts_missed",
-                          "grasp_retries", "safety_stops", "collisions", "mean_cycle_s", "failures"})
+  for (const char* key :
+       {"scenario", "seed", "parts_fed", "parts_picked", "parts_placed_correct", "parts_missed",
+        "grasp_retries", "safety_stops", "collisions", "mean_cycle_s", "failures"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["scenario"], "static");
   EXPECT_EQ(j["seed"], 42);
@@ -98,7 +99,8 @@ TEST(RunSummary, ScenarioNamesRoundTripAndUnknownOnesAreRefused) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("dynamic"), std::string::npos);
-    EXPECT_NE(std::string(e.what()).find("eye-to-hand"), std::string::npos);  // lists the valid ones
+    EXPECT_NE(std::string(e.what()).find("eye-to-hand"),
+              std::string::npos);  // lists the valid ones
   }
 }
 

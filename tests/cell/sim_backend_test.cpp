@@ -3,8 +3,8 @@
 // the true parts in the base frame and writes the control log without gaps.
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <unistd.h>
+#include <filesystem>
 
 #include "sim_test_cell.hpp"
 #include "trackpick/cell/sim_backend.hpp"
@@ -71,12 +71,16 @@ TEST(SimBackend, TruePartsAreInTheBaseFrameAndTheLightSensorFires) {
   EXPECT_EQ(parts[0].id, slot);
   EXPECT_EQ(parts[0].type, "bracket");
   EXPECT_EQ(parts[0].phase, TruePart::Phase::on_belt);
-  const Pose expect = b.T_base_world() * b.world().parts()[static_cast<std::size_t>(slot)].T_world_part;
+  const Pose expect =
+      b.T_base_world() * b.world().parts()[static_cast<std::size_t>(slot)].T_world_part;
   EXPECT_LT((parts[0].T_base_part.translation() - expect.translation()).norm(), 1e-9);
   // resting on the belt top (the part frame is on its bottom face)
-  EXPECT_NEAR((b.T_base_world().inverse() * parts[0].T_base_part).translation().z(), c.conveyor.top_height_m, 0.005);
-  b.world().place_part(slot, Eigen::Translation3d(c.conveyor.center_xy.x() - 0.35, c.conveyor.center_xy.y(), c.conveyor.top_height_m) *
-                                 Pose::Identity());
+  EXPECT_NEAR((b.T_base_world().inverse() * parts[0].T_base_part).translation().z(),
+              c.conveyor.top_height_m, 0.005);
+  b.world().place_part(
+      slot, Eigen::Translation3d(c.conveyor.center_xy.x() - 0.35, c.conveyor.center_xy.y(),
+                                 c.conveyor.top_height_m) *
+                Pose::Identity());
   ASSERT_EQ(b.conveyor().set_speed(0.3), hal::Result::kOk);
   b.conveyor().start();
   bool blocked = false;
@@ -99,11 +103,14 @@ TEST(SimBackend, TheCoreModelsInertiaMatchesTheSimulatedArmWithItsGripper) {
   const Eigen::MatrixXd Ms = b.world().arm_mass_matrix();
   // the gripper's fingers and palm together carry the model's tool mass, COM and inertia
   for (int i = 0; i < control::kDof; ++i)
-    for (int j = 0; j < control::kDof; ++j) EXPECT_NEAR(Mm(i, j), Ms(i, j), 0.02 * std::sqrt(Ms(i, i) * Ms(j, j))) << i << "," << j;
+    for (int j = 0; j < control::kDof; ++j)
+      EXPECT_NEAR(Mm(i, j), Ms(i, j), 0.02 * std::sqrt(Ms(i, i) * Ms(j, j))) << i << "," << j;
 }
 
 TEST(SimBackend, ControlLogHasEveryCycle) {
-  const std::string dir = (std::filesystem::temp_directory_path() / ("trackpick_simbackend_log_" + std::to_string(::getpid()))).string();
+  const std::string dir = (std::filesystem::temp_directory_path() /
+                           ("trackpick_simbackend_log_" + std::to_string(::getpid())))
+                              .string();
   std::filesystem::remove_all(dir);
   std::string path;
   {
@@ -151,15 +158,18 @@ namespace {
 // derives them from data/cell.yaml. Both must describe the same cell.
 TEST(SimBackend, SafetyFileObstaclesAreTheCellFileObstacles) {
   const sim::CellConfig cell = sim::load_cell_config(test::cell_file());
-  const robot::RobotModel model = robot::load_robot((std::filesystem::path(cell.data_dir) / cell.robot_file).string());
-  const control::SafetyConfig file = control::SafetyConfig::load_file(cell.data_dir + "/control/safety.yaml");
+  const robot::RobotModel model =
+      robot::load_robot((std::filesystem::path(cell.data_dir) / cell.robot_file).string());
+  const control::SafetyConfig file =
+      control::SafetyConfig::load_file(cell.data_dir + "/control/safety.yaml");
   const std::vector<control::Obstacle> derived = cell_obstacles(cell, model.T_world_base);
   ASSERT_EQ(file.obstacles.size(), derived.size());
   for (std::size_t i = 0; i < derived.size(); ++i) {
     const auto& a = file.obstacles[i];
     const auto& b = derived[i];
     EXPECT_EQ(a.name, b.name) << "obstacle " << i;
-    EXPECT_LT((a.box.T_base_box.translation() - b.box.T_base_box.translation()).norm(), 1e-9) << a.name;
+    EXPECT_LT((a.box.T_base_box.translation() - b.box.T_base_box.translation()).norm(), 1e-9)
+        << a.name;
     EXPECT_LT((a.box.T_base_box.linear() - b.box.T_base_box.linear()).norm(), 1e-9) << a.name;
     EXPECT_LT((a.box.half - b.box.half).norm(), 1e-9) << a.name;
   }

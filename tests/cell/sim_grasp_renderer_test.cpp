@@ -15,8 +15,8 @@
 #include "support/seed.hpp"
 #include "trackpick/grasp/grasp_check.hpp"
 #include "trackpick/grasp/operation_db.hpp"
-#include "trackpick/sim/cell_config.hpp"
 #include "trackpick/grasp/verifier_pipeline.hpp"
+#include "trackpick/sim/cell_config.hpp"
 
 namespace tg = trackpick::grasp;
 namespace fs = std::filesystem;

@@ -18,7 +18,8 @@ inline sim::CellConfig quiet_cell() {
 }
 
 // backend options: no cameras (faster), optional seed and log directory
-inline SimBackendOptions options(bool cameras = false, std::uint64_t seed = 0, const std::string& out_dir = "") {
+inline SimBackendOptions options(bool cameras = false, std::uint64_t seed = 0,
+                                 const std::string& out_dir = "") {
   SimBackendOptions o;
   o.cameras = cameras;
   o.seed = seed;

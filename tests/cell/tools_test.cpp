@@ -45,8 +45,8 @@ TEST(CellTools, MoveToJointsAndToAPoseReportTheirFigures) {
   q[0] += 20 * kDeg;
   q[3] -= 15 * kDeg;
   const MoveReport j = move_joints(b, q, 1.0);
-  std::printf("move --joints: %.3f s, joint error %.4f deg, peak following %.3f deg\n", j.duration_s, j.joint_error_rad / kDeg,
-              j.peak_following_rad / kDeg);
+  std::printf("move --joints: %.3f s, joint error %.4f deg, peak following %.3f deg\n",
+              j.duration_s, j.joint_error_rad / kDeg, j.peak_following_rad / kDeg);
   EXPECT_EQ(j.status, control::SkillStatus::done);
   EXPECT_LT(j.joint_error_rad, 0.1 * kDeg);
   EXPECT_GT(j.duration_s, 0.3);
@@ -55,10 +55,12 @@ TEST(CellTools, MoveToJointsAndToAPoseReportTheirFigures) {
 
   Pose T = measured_tool(b);
   T.translation() += Eigen::Vector3d(-0.05, -0.04, 0.03);  // inwards: the start is near full reach
-  T.linear() = Eigen::AngleAxisd(10 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix() * T.linear();
+  T.linear() =
+      Eigen::AngleAxisd(10 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix() * T.linear();
   const MoveReport p = move_pose(b, T, PoseMotion::line, 1.0);
-  std::printf("move --pose: %.3f s, tool error %.3f mm / %.4f deg, peak following %.3f deg\n", p.duration_s, p.position_error_m * 1e3,
-              p.rotation_error_rad / kDeg, p.peak_following_rad / kDeg);
+  std::printf("move --pose: %.3f s, tool error %.3f mm / %.4f deg, peak following %.3f deg\n",
+              p.duration_s, p.position_error_m * 1e3, p.rotation_error_rad / kDeg,
+              p.peak_following_rad / kDeg);
   EXPECT_EQ(p.status, control::SkillStatus::done);
   EXPECT_LT(p.position_error_m, 1e-3);
   EXPECT_LT(p.rotation_error_rad, 0.1 * kDeg);
@@ -71,18 +73,24 @@ TEST(CellTools, BadTargetsAreRefusedBeforeAnythingMoves) {
   const control::JointVector q0 = measured_q(b);
   control::JointVector q = q0;
   q[2] = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_NE(error_of([&] { move_joints(b, q, 1.0); }).find("joint 3 target is not a number"), std::string::npos);
+  EXPECT_NE(error_of([&] { move_joints(b, q, 1.0); }).find("joint 3 target is not a number"),
+            std::string::npos);
   q = q0;
   q[1] = 200 * kDeg;
-  EXPECT_NE(error_of([&] { move_joints(b, q, 1.0); }).find("joint 2 target 200.00 deg outside its limits"), std::string::npos);
+  EXPECT_NE(error_of([&] {
+              move_joints(b, q, 1.0);
+            }).find("joint 2 target 200.00 deg outside its limits"),
+            std::string::npos);
   EXPECT_NE(error_of([&] { move_joints(b, q0, 1.5); }).find("speed factor"), std::string::npos);
   // 3 m away: no IK solution
   Pose far = measured_tool(b);
   far.translation() = Eigen::Vector3d(3.0, 0, 0.5);
-  EXPECT_NE(error_of([&] { move_pose(b, far, PoseMotion::line, 1.0); }).find("unreachable pose"), std::string::npos);
+  EXPECT_NE(error_of([&] { move_pose(b, far, PoseMotion::line, 1.0); }).find("unreachable pose"),
+            std::string::npos);
   Pose nan = far;
   nan.translation().x() = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_NE(error_of([&] { move_pose(b, nan, PoseMotion::line, 1.0); }).find("not a number"), std::string::npos);
+  EXPECT_NE(error_of([&] { move_pose(b, nan, PoseMotion::line, 1.0); }).find("not a number"),
+            std::string::npos);
   // nothing moved
   EXPECT_LT((measured_q(b) - q0).cwiseAbs().maxCoeff(), 1e-4);
 }
@@ -98,7 +106,8 @@ TEST(CellTools, AStraightLineThatCrossesAJointLimitIsFoundBeforeItRuns) {
   const double upper6 = model.joints[5].upper;
   control::JointVector q_ok = q, q_far = q;
   q_ok[5] = 66 * kDeg;
-  q_far[5] = upper6 - 0.5 * kDeg;  // inside the stop, inside the safety monitor's 1 deg: beyond the margin
+  q_far[5] =
+      upper6 - 0.5 * kDeg;  // inside the stop, inside the safety monitor's 1 deg: beyond the margin
   const LineCheck ok = check_line(kin, model, q, kin.tool_at(q_ok), {}, 2 * kDeg);
   EXPECT_TRUE(ok.reachable) << ok.why;
   EXPECT_DOUBLE_EQ(ok.fraction, 1.0);
@@ -132,8 +141,10 @@ TEST(CellTools, ToolDownSolutionsAndTheQuickestChoice) {
   for (const SeededIk& s : sols) {
     const Pose T_s = kin.tool_at(s.q);
     EXPECT_LT((T_s.translation() - T.translation()).norm(), 1e-4) << "seed " << s.seed;
-    EXPECT_LT(Eigen::AngleAxisd(T_s.linear() * T.linear().transpose()).angle(), 1e-3) << "seed " << s.seed;
-    EXPECT_LE(std::abs(s.q[6] - q_from[6]), M_PI + 1e-9) << "seed " << s.seed;  // the 7th joint's span is over a turn
+    EXPECT_LT(Eigen::AngleAxisd(T_s.linear() * T.linear().transpose()).angle(), 1e-3)
+        << "seed " << s.seed;
+    EXPECT_LE(std::abs(s.q[6] - q_from[6]), M_PI + 1e-9)
+        << "seed " << s.seed;  // the 7th joint's span is over a turn
     EXPECT_GT(s.seed, last_seed);
     last_seed = s.seed;
   }
@@ -163,21 +174,30 @@ TEST(CellTools, ToolDownSolutionsAndTheQuickestChoice) {
 }
 
 TEST(CellTools, TeachScriptErrorsNameTheLineAndTheField) {
-  auto err = [](const std::string& text) { return error_of([&] { parse_teach_script(text, "script.yaml"); }); };
-  EXPECT_NE(err("steps:\n  - {wait_s: 0.5}\n  - {push: [1, 2], for_s: 0.5}\n").find("script.yaml: line 3: steps[1].push: expected 3"),
+  auto err = [](const std::string& text) {
+    return error_of([&] { parse_teach_script(text, "script.yaml"); });
+  };
+  EXPECT_NE(err("steps:\n  - {wait_s: 0.5}\n  - {push: [1, 2], for_s: 0.5}\n")
+                .find("script.yaml: line 3: steps[1].push: expected 3"),
             std::string::npos)
       << err("steps:\n  - {wait_s: 0.5}\n  - {push: [1, 2], for_s: 0.5}\n");
-  EXPECT_NE(err("steps:\n  - {push: [1, .nan, 0], for_s: 0.5}\n").find("line 2: steps[0].push[1]: expected a number"), std::string::npos)
+  EXPECT_NE(err("steps:\n  - {push: [1, .nan, 0], for_s: 0.5}\n")
+                .find("line 2: steps[0].push[1]: expected a number"),
+            std::string::npos)
       << err("steps:\n  - {push: [1, .nan, 0], for_s: 0.5}\n");  // YAML .nan is refused as a number
-  EXPECT_NE(err("steps:\n  - {push: [1, 0, 0]}\n").find("line 2: steps[0].for_s: missing field"), std::string::npos);
-  EXPECT_NE(err("steps:\n  - {push: [500, 0, 0], for_s: 1}\n").find("over the 200 N allowed"), std::string::npos);
+  EXPECT_NE(err("steps:\n  - {push: [1, 0, 0]}\n").find("line 2: steps[0].for_s: missing field"),
+            std::string::npos);
+  EXPECT_NE(err("steps:\n  - {push: [500, 0, 0], for_s: 1}\n").find("over the 200 N allowed"),
+            std::string::npos);
   EXPECT_NE(err("steps:\n  - {wait_s: 1, record: a}\n").find("exactly one of"), std::string::npos);
   EXPECT_NE(err("steps:\n  - {pull: [1, 0, 0]}\n").find("line 2: steps[0]"), std::string::npos);
-  EXPECT_NE(err("steps:\n  - {mode: sideways}\n").find("'sideways' is not one of"), std::string::npos);
+  EXPECT_NE(err("steps:\n  - {mode: sideways}\n").find("'sideways' is not one of"),
+            std::string::npos);
   EXPECT_NE(err("steps:\n  - {record: ''}\n").find("needs a name"), std::string::npos);
   EXPECT_NE(err("mode: translation\nsteps: [\n").find("malformed YAML at line"), std::string::npos);
   EXPECT_NE(err("steps: []\n").find("no steps"), std::string::npos);
-  const TeachScript ok = parse_teach_script("mode: rotation\nsteps:\n  - {twist: [0, 0, 1], for_s: 0.2}\n  - {record: a}\n", "s.yaml");
+  const TeachScript ok = parse_teach_script(
+      "mode: rotation\nsteps:\n  - {twist: [0, 0, 1], for_s: 0.2}\n  - {record: a}\n", "s.yaml");
   ASSERT_EQ(ok.steps.size(), 2u);
   EXPECT_EQ(ok.mode, control::GuideMode::rotation);
   EXPECT_EQ(ok.steps[0].kind, TeachStep::Kind::push);
@@ -191,25 +211,31 @@ TEST(CellTools, ScriptedTeachingRecordsThePosesByName) {
   b.advance(0.3);
   const Pose T0 = measured_tool(b);
   const TeachScript s = load_teach_script(sim::default_data_dir() + "/control/teach_example.yaml");
-  const TeachResult r = run_teach(b, s, default_guide_config(b), [](const std::string& l) { std::printf("%s\n", l.c_str()); });
+  const TeachResult r = run_teach(b, s, default_guide_config(b),
+                                  [](const std::string& l) { std::printf("%s\n", l.c_str()); });
   ASSERT_EQ(r.db.poses().size(), 3u);
   const Pose& a = r.db.at("pushed_x").T_base_tool;
   const Pose& c = r.db.at("raised").T_base_tool;
   const Pose& t = r.db.at("turned").T_base_tool;
-  const Eigen::Vector3d d1 = a.translation() - T0.translation(), d2 = c.translation() - a.translation();
-  std::printf("teach: pushed_x moved (%.1f, %.1f, %.1f) mm, raised (%.1f, %.1f, %.1f) mm, turned %.2f deg; %.2f s\n", d1.x() * 1e3,
-              d1.y() * 1e3, d1.z() * 1e3, d2.x() * 1e3, d2.y() * 1e3, d2.z() * 1e3,
-              Eigen::AngleAxisd(t.linear() * c.linear().transpose()).angle() / kDeg, r.duration_s);
-  EXPECT_LT(d1.x(), -0.002);                                                 // along -x (radially: stiff)
+  const Eigen::Vector3d d1 = a.translation() - T0.translation(),
+                        d2 = c.translation() - a.translation();
+  std::printf(
+      "teach: pushed_x moved (%.1f, %.1f, %.1f) mm, raised (%.1f, %.1f, %.1f) mm, turned %.2f deg; "
+      "%.2f s\n",
+      d1.x() * 1e3, d1.y() * 1e3, d1.z() * 1e3, d2.x() * 1e3, d2.y() * 1e3, d2.z() * 1e3,
+      Eigen::AngleAxisd(t.linear() * c.linear().transpose()).angle() / kDeg, r.duration_s);
+  EXPECT_LT(d1.x(), -0.002);  // along -x (radially: stiff)
   EXPECT_LT(std::hypot(d1.y(), d1.z()), -0.3 * d1.x());
-  EXPECT_LT(Eigen::AngleAxisd(a.linear() * T0.linear().transpose()).angle(), 1 * kDeg);  // orientation held
-  EXPECT_LT(d2.y(), -0.003);                                                 // back and up
+  EXPECT_LT(Eigen::AngleAxisd(a.linear() * T0.linear().transpose()).angle(),
+            1 * kDeg);        // orientation held
+  EXPECT_LT(d2.y(), -0.003);  // back and up
   EXPECT_GT(d2.z(), 0.002);
   EXPECT_GT(Eigen::AngleAxisd(t.linear() * c.linear().transpose()).angle(), 1 * kDeg);  // turned
-  EXPECT_LT((t.translation() - c.translation()).norm(), 1e-3);              // in place
+  EXPECT_LT((t.translation() - c.translation()).norm(), 1e-3);                          // in place
   EXPECT_EQ(r.faults, "none");
   // the database round-trips through its file
-  const std::string path = (std::filesystem::temp_directory_path() / "trackpick_teach_test.yaml").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "trackpick_teach_test.yaml").string();
   r.db.save(path);
   const control::TeachDb back = control::TeachDb::load(path);
   EXPECT_LT((back.at("turned").T_base_tool.translation() - t.translation()).norm(), 1e-9);

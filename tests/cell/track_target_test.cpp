@@ -1,6 +1,6 @@
 // TrackTarget on the simulated arm through the whole control core (issue #5): a target moving at
-// 0.3 m/s along the belt is followed with a bounded, shrinking lag, with targets every cycle and with
-// targets at 30 Hz of which 30 % are dropped; no joint limit is broken, and the commanded tool
+// 0.3 m/s along the belt is followed with a bounded, shrinking lag, with targets every cycle and
+// with targets at 30 Hz of which 30 % are dropped; no joint limit is broken, and the commanded tool
 // motion (FK of the core's joint reference, every cycle) stays within the tool jerk limit; the
 // gripper closes through the core's gripper channel while TrackTarget keeps running.
 #include <gtest/gtest.h>
@@ -42,14 +42,14 @@ bool move_tool_down(SimBackend& b, const Eigen::Vector3d& p_world) {
 }
 
 struct Figures {
-  double peak_lag = 0;          // |target - measured tool| over the whole run [m]
-  double end_lag = 0;           // the same when the target stops (end of its travel) [m]
-  double final_lag = 0;         // after the target stopped and 1.4 s passed [m]
-  double peak_rot = 0;          // orientation error to the target's [rad]
-  double peak_ref_speed = 0;    // commanded tool speed [m/s]
-  double peak_ref_jerk = 0;     // per-axis jerk of the commanded tool position [m/s^3]
+  double peak_lag = 0;        // |target - measured tool| over the whole run [m]
+  double end_lag = 0;         // the same when the target stops (end of its travel) [m]
+  double final_lag = 0;       // after the target stopped and 1.4 s passed [m]
+  double peak_rot = 0;        // orientation error to the target's [rad]
+  double peak_ref_speed = 0;  // commanded tool speed [m/s]
+  double peak_ref_jerk = 0;   // per-axis jerk of the commanded tool position [m/s^3]
   double peak_qd_ref_ratio = 0, peak_qd_ratio = 0, peak_tau_ratio = 0;
-  double otg_jerk = 0;          // the tracker's own per-cycle jerk figure [m/s^3]
+  double otg_jerk = 0;  // the tracker's own per-cycle jerk figure [m/s^3]
   int position_violations = 0;
   std::uint64_t received = 0, posted = 0;
 };
@@ -88,7 +88,8 @@ Figures track(int period_ms, double drop, std::uint64_t seed) {
       if (uni(rng) >= drop) {
         control::TrackTargetMsg m;
         m.stamp_ns = std::llround((t_start + t) * 1e9);
-        const Eigen::Vector3d vb = b.T_base_world().linear() * (moving ? v : Eigen::Vector3d::Zero());
+        const Eigen::Vector3d vb =
+            b.T_base_world().linear() * (moving ? v : Eigen::Vector3d::Zero());
         for (int i = 0; i < 3; ++i) {
           m.position[i] = T_target.translation()[i];
           m.rotvec[i] = rv[i];
@@ -117,7 +118,9 @@ Figures track(int period_ms, double drop, std::uint64_t seed) {
     if (n >= 2) f.peak_ref_speed = std::max(f.peak_ref_speed, (p - hist[n - 2]).norm() / 1e-3);
     if (n > 3 * kH) {
       const double h = kH * 1e-3;
-      const Eigen::Vector3d jerk = (p - 3 * hist[n - 1 - kH] + 3 * hist[n - 1 - 2 * kH] - hist[n - 1 - 3 * kH]) / (h * h * h);
+      const Eigen::Vector3d jerk =
+          (p - 3 * hist[n - 1 - kH] + 3 * hist[n - 1 - 2 * kH] - hist[n - 1 - 3 * kH]) /
+          (h * h * h);
       f.peak_ref_jerk = std::max(f.peak_ref_jerk, jerk.cwiseAbs().maxCoeff());
     }
     // lag of the measured tool behind the true target (where the target is at this time)
@@ -127,16 +130,21 @@ Figures track(int period_ms, double drop, std::uint64_t seed) {
     f.peak_lag = std::max(f.peak_lag, lag);
     if (t < travel_s) f.end_lag = lag;  // the last moving cycle's
     if (t >= travel_s + 1.4) f.final_lag = std::max(f.final_lag, lag);
-    f.peak_rot = std::max(f.peak_rot, Eigen::AngleAxisd(T.linear() * T_true.linear().transpose()).angle());
+    f.peak_rot =
+        std::max(f.peak_rot, Eigen::AngleAxisd(T.linear() * T_true.linear().transpose()).angle());
   }
   f.received = tracker.targets_received();
   f.otg_jerk = tracker.peak_jerk();
-  std::printf("track %.1f m/s, update every %d ms, %.0f %% dropped (%llu of %llu received): lag peak %.1f mm, at the end of the travel %.2f mm, "
-              "1.4 s after the stop %.3f mm; orientation %.3f deg; commanded tool speed %.3f m/s, jerk (10 ms) %.2f m/s^3 (OTG's own per cycle %.2f); "
-              "peak |qd_ref|/vmax %.2f, |qd|/vmax %.2f, |tau|/limit %.2f\n",
-              kSpeed, period_ms, drop * 100, static_cast<unsigned long long>(f.received), static_cast<unsigned long long>(f.posted),
-              f.peak_lag * 1e3, f.end_lag * 1e3, f.final_lag * 1e3, f.peak_rot / kDeg, f.peak_ref_speed, f.peak_ref_jerk,
-              tracker.peak_jerk(), f.peak_qd_ref_ratio, f.peak_qd_ratio, f.peak_tau_ratio);
+  std::printf(
+      "track %.1f m/s, update every %d ms, %.0f %% dropped (%llu of %llu received): lag peak %.1f "
+      "mm, at the end of the travel %.2f mm, "
+      "1.4 s after the stop %.3f mm; orientation %.3f deg; commanded tool speed %.3f m/s, jerk (10 "
+      "ms) %.2f m/s^3 (OTG's own per cycle %.2f); "
+      "peak |qd_ref|/vmax %.2f, |qd|/vmax %.2f, |tau|/limit %.2f\n",
+      kSpeed, period_ms, drop * 100, static_cast<unsigned long long>(f.received),
+      static_cast<unsigned long long>(f.posted), f.peak_lag * 1e3, f.end_lag * 1e3,
+      f.final_lag * 1e3, f.peak_rot / kDeg, f.peak_ref_speed, f.peak_ref_jerk, tracker.peak_jerk(),
+      f.peak_qd_ref_ratio, f.peak_qd_ratio, f.peak_tau_ratio);
   b.core().request_stop();
   b.advance(0.3);
   EXPECT_EQ(b.collisions(), 0);
@@ -199,8 +207,8 @@ TEST(CellTrackTarget, DescentCorrectedAlongTheBeltDoesNotPassBelowTheTarget) {
   for (int k = 0; k < 1600; ++k) {
     const double t = 1e-3 * k;
     Eigen::Vector3d p = p0 + Eigen::Vector3d(0.3 * t, 0, 0);
-    if (t >= 0.6) p.z() -= 0.06;          // down to the grasp
-    if (t >= 0.75) p.x() += 0.04;         // the estimate corrected along the belt
+    if (t >= 0.6) p.z() -= 0.06;   // down to the grasp
+    if (t >= 0.75) p.x() += 0.04;  // the estimate corrected along the belt
     const Pose T = tool_down(b, p);
     control::TrackTargetMsg m;
     m.stamp_ns = std::llround((t0 + t) * 1e9);
@@ -221,8 +229,10 @@ TEST(CellTrackTarget, DescentCorrectedAlongTheBeltDoesNotPassBelowTheTarget) {
     for (int j = 0; j < control::kDof; ++j) q_ref[j] = s.q_ref[j];
     lowest_ref = std::min(lowest_ref, kin.tool_at(q_ref).translation().z());
   }
-  std::printf("descent corrected along the belt: lowest tool height %.2f mm relative to the target (commanded %.3f mm)\n",
-              (lowest - z_low) * 1e3, (lowest_ref - z_low) * 1e3);
+  std::printf(
+      "descent corrected along the belt: lowest tool height %.2f mm relative to the target "
+      "(commanded %.3f mm)\n",
+      (lowest - z_low) * 1e3, (lowest_ref - z_low) * 1e3);
   EXPECT_EQ(faults, 0u) << control::describe_safety_flags(faults);
   EXPECT_GT(lowest_ref, z_low - 0.5e-3);  // the commanded motion does not overshoot
   EXPECT_GT(lowest, z_low - 0.003);       // the measured one by the following error only

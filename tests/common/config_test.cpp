@@ -6,7 +6,8 @@ using trackpick::ConfigError;
 using trackpick::ConfigNode;
 
 TEST(Config, ReadsTypedValuesWithRanges) {
-  auto c = ConfigNode::load_string("belt:\n  speed_mps: 0.25\n  parts: 3\n  name: main\n", "cell.yaml");
+  auto c =
+      ConfigNode::load_string("belt:\n  speed_mps: 0.25\n  parts: 3\n  name: main\n", "cell.yaml");
   EXPECT_DOUBLE_EQ(c.at("belt").get_double("speed_mps", 0.0, 0.5), 0.25);
   EXPECT_EQ(c.at("belt").get_int("parts", 1, 10), 3);
   EXPECT_EQ(c.at("belt").get_string("name"), "main");

@@ -19,7 +19,8 @@ TEST(Seed, StreamsOfOneSeedAreTheGeneratorsSuccessiveOutputsAndDistinct) {
   EXPECT_EQ(stream_seed(42, 1), splitmix64(42 + 0x9E3779B97F4A7C15ull));
   std::set<std::uint64_t> seen;
   for (std::uint64_t seed = 0; seed < 50; ++seed)
-    for (std::uint64_t salt = 0; salt < 50; ++salt) seen.insert(stream_seed(seed * 0x100000001B3ull, salt));
+    for (std::uint64_t salt = 0; salt < 50; ++salt)
+      seen.insert(stream_seed(seed * 0x100000001B3ull, salt));
   EXPECT_EQ(seen.size(), 2500u);
 }
 

@@ -47,8 +47,9 @@ struct Rig {
         passive(model, core),
         exec(core, &passive, logger, lockstep_config()) {}
 
-  static tc::ControlCoreConfig make_config(const trackpick::robot::RobotModel& m,
-                                           const std::function<void(tc::ControlCoreConfig&)>& tweak) {
+  static tc::ControlCoreConfig make_config(
+      const trackpick::robot::RobotModel& m,
+      const std::function<void(tc::ControlCoreConfig&)>& tweak) {
     auto c = tc::load_core_config(m, safety_yaml());
     if (tweak) tweak(c);
     return c;
@@ -127,7 +128,8 @@ TEST(ControlCore, JointMoveReachesTargetWithinLimits) {
     for (int i = 0; i < tc::kDof; ++i) {
       peak_ratio_v = std::max(peak_ratio_v, std::abs(s.qd_ref[i]) / rig.limits.v_max[i]);
       peak_ratio_a = std::max(peak_ratio_a, std::abs(s.qdd_ref[i]) / rig.limits.a_max[i]);
-      peak_ratio_j = std::max(peak_ratio_j, std::abs(s.qdd_ref[i] - prev_qdd[i]) / 1e-3 / rig.limits.j_max[i]);
+      peak_ratio_j =
+          std::max(peak_ratio_j, std::abs(s.qdd_ref[i] - prev_qdd[i]) / 1e-3 / rig.limits.j_max[i]);
       peak_fe = std::max(peak_fe, s.following_error[i]);
       prev_qdd[i] = s.qdd_ref[i];
     }
@@ -140,7 +142,8 @@ TEST(ControlCore, JointMoveReachesTargetWithinLimits) {
   EXPECT_LE(peak_ratio_a, 1.0 + 1e-9);
   EXPECT_LE(peak_ratio_j, 1.0 + 1e-6);  // finite difference of the sampled acceleration
   EXPECT_LT(peak_fe, 0.5 * kDeg) << "peak following error " << peak_fe / kDeg << " deg";
-  for (int i = 0; i < tc::kDof; ++i) EXPECT_LE(rig.arm.max_abs_tau_[i], rig.cfg.controller.torque_limit[i] + 1e-9);
+  for (int i = 0; i < tc::kDof; ++i)
+    EXPECT_LE(rig.arm.max_abs_tau_[i], rig.cfg.controller.torque_limit[i] + 1e-9);
   EXPECT_EQ(rig.core.faults(), 0u) << tc::describe_safety_flags(rig.core.faults());
   EXPECT_GT(move.duration(), 0.5);
 }
@@ -190,7 +193,8 @@ TEST(ControlCore, TrackTargetBrakesForAReversingTargetWhereTheJointsRunOutOfSpee
   int k = 0;
   rig.run(6.0, [&](const tc::RobotState& s) {
     if (k % 33 == 0)
-      track.post_target(tc::test::reversing_target(S0, k, static_cast<std::int64_t>(rig.exec.cycles()) * tc::kPeriodNs));
+      track.post_target(tc::test::reversing_target(
+          S0, k, static_cast<std::int64_t>(rig.exec.cycles()) * tc::kPeriodNs));
     const double x = s.tool_position[0] - S0.translation().x();
     past = std::max({past, x, -0.3 - x});
     ++k;
@@ -211,8 +215,8 @@ struct CapRun {
 // TrackTarget capped at `cap` from rest at the start pose S0: a target at S0 + offset moving at v,
 // posted at 30 Hz, which steps by `step` at t_step (a descent starting while the tool still
 // takes up the target's speed), run for `seconds`
-CapRun capped_track(double cap, const Eigen::Vector3d& offset, const Eigen::Vector3d& v, const Eigen::Vector3d& step,
-                    double t_step, double seconds) {
+CapRun capped_track(double cap, const Eigen::Vector3d& offset, const Eigen::Vector3d& v,
+                    const Eigen::Vector3d& step, double t_step, double seconds) {
   Rig rig;
   rig.run(0.05);
   const Pose S0 = rig.tool_at(rig.arm.q());
@@ -221,8 +225,11 @@ CapRun capped_track(double cap, const Eigen::Vector3d& offset, const Eigen::Vect
   tc::TrackTarget track(rig.limits, lim);
   CapRun out;
   if (!rig.core.start(track)) return out;
-  const Eigen::Vector3d p0 = S0.translation() + offset, rv = trackpick::rotation_vector(S0.linear());
-  auto target_at = [&](double t) { return Eigen::Vector3d(p0 + v * t + (t >= t_step ? step : Eigen::Vector3d::Zero())); };
+  const Eigen::Vector3d p0 = S0.translation() + offset,
+                        rv = trackpick::rotation_vector(S0.linear());
+  auto target_at = [&](double t) {
+    return Eigen::Vector3d(p0 + v * t + (t >= t_step ? step : Eigen::Vector3d::Zero()));
+  };
   Eigen::Vector3d x_prev = S0.translation();
   int k = 0;
   rig.run(seconds, [&](const tc::RobotState& s) {
@@ -239,7 +246,9 @@ CapRun capped_track(double cap, const Eigen::Vector3d& offset, const Eigen::Vect
       track.post_target(m);
     }
     const Eigen::Vector3d x = rig.tool_at(vec(s.q_ref)).translation();
-    if (k > 0) out.peak = std::max(out.peak, (x - x_prev).norm() / (1e-9 * static_cast<double>(tc::kPeriodNs)));
+    if (k > 0)
+      out.peak =
+          std::max(out.peak, (x - x_prev).norm() / (1e-9 * static_cast<double>(tc::kPeriodNs)));
     x_prev = x;
     out.lag_end = (target_at(t) - x).norm();
     ++k;
@@ -271,8 +280,10 @@ TEST(ControlCore, TrackTargetKeepsTheToolSpeedNormWithinItsCap) {
   };
   for (const Case& c : cases) {
     const CapRun r = capped_track(c.cap, c.offset, c.v, c.step, c.t_step, 3.5);
-    std::printf("[figure] %s, cap %.3f m/s: peak commanded tool speed %.5f m/s (the skill's figure %.5f), lag at the end %.3f mm\n",
-                c.name, c.cap, r.peak, r.skill_peak, 1e3 * r.lag_end);
+    std::printf(
+        "[figure] %s, cap %.3f m/s: peak commanded tool speed %.5f m/s (the skill's figure %.5f), "
+        "lag at the end %.3f mm\n",
+        c.name, c.cap, r.peak, r.skill_peak, 1e3 * r.lag_end);
     EXPECT_EQ(r.faults, 0u) << c.name << ": " << tc::describe_safety_flags(r.faults);
     EXPECT_LE(r.peak, c.cap * 1.01) << c.name << ": commanded tool speed over the cap";
     EXPECT_LE(r.skill_peak, c.cap * 1.01) << c.name;
@@ -403,7 +414,8 @@ TEST(JointMoveCap, APreemptingCappedMoveBrakesWithinTheStoppingDistance) {
   EXPECT_STREQ(back.error(), "");
   EXPECT_LT((refs.back().q - rest.q).cwiseAbs().maxCoeff(), 1e-9) << "did not get back";
   EXPECT_LE(peak_q - moving.q[5], 1.5 * stop_dist + 1e-3)
-      << "overshoot " << (peak_q - moving.q[5]) / kDeg << " deg, controlled stop " << stop_dist / kDeg << " deg";
+      << "overshoot " << (peak_q - moving.q[5]) / kDeg << " deg, controlled stop "
+      << stop_dist / kDeg << " deg";
   EXPECT_LT(peak_q, rig.limits.q_upper[5]);
 }
 
@@ -446,7 +458,8 @@ TEST(JointMoveCap, TheCoreHandsTheHeldReferenceToPrepare) {
   ASSERT_TRUE(rig.run_until_finished(2, 20.0, probe));
   EXPECT_FALSE(again.cap_planned_ahead());
   rig.run(0.3, probe);
-  EXPECT_LT((rig.tool_at(rig.arm.q()).translation() - rig.tool_at(target).translation()).norm(), 1e-3);
+  EXPECT_LT((rig.tool_at(rig.arm.q()).translation() - rig.tool_at(target).translation()).norm(),
+            1e-3);
   EXPECT_LT(peak, kCap * 1.05) << "measured tool speed";
   EXPECT_EQ(rig.core.faults(), 0u) << tc::describe_safety_flags(rig.core.faults());
 }
@@ -455,9 +468,9 @@ namespace {
 
 // start a joint move, then check the controlled stop that `trigger` causes
 struct StopObservation {
-  bool stopped = false;            // went through stopping into fault
+  bool stopped = false;  // went through stopping into fault
   std::uint32_t faults = 0;
-  double peak_decel_ratio = 0;     // max |d qd_ref / dt| / a_max during the stop
+  double peak_decel_ratio = 0;  // max |d qd_ref / dt| / a_max during the stop
   double final_speed = 0;
 };
 
@@ -473,7 +486,8 @@ StopObservation observe_stop(Rig& rig, double seconds) {
     stopping_cycles = s.state == tc::CoreState::stopping ? stopping_cycles + 1 : 0;
     if (s.state == tc::CoreState::stopping && have_prev && stopping_cycles > 1) {
       for (int i = 0; i < tc::kDof; ++i) {
-        o.peak_decel_ratio = std::max(o.peak_decel_ratio, std::abs(qd[i] - prev[i]) / 1e-3 / rig.limits.a_max[i]);
+        o.peak_decel_ratio =
+            std::max(o.peak_decel_ratio, std::abs(qd[i] - prev[i]) / 1e-3 / rig.limits.a_max[i]);
       }
     }
     // (a stop from rest finishes in its first cycle and goes straight to fault)
@@ -494,7 +508,8 @@ void start_joint_offset(Rig& rig, tc::JointMove& move, int joint, double delta) 
   ASSERT_TRUE(rig.core.start(move));
 }
 
-void expect_controlled_stop(Rig& rig, const StopObservation& o, std::uint32_t flag, bool at_rest = true) {
+void expect_controlled_stop(Rig& rig, const StopObservation& o, std::uint32_t flag,
+                            bool at_rest = true) {
   EXPECT_TRUE(o.stopped);
   EXPECT_NE(o.faults & flag, 0u) << "got " << tc::describe_safety_flags(o.faults);
   EXPECT_EQ(rig.core.core_state(), tc::CoreState::fault);
@@ -544,7 +559,8 @@ TEST(ControlCoreSafety, PositionLimitStops) {
 }
 
 TEST(ControlCoreSafety, VelocityLimitStops) {
-  Rig rig([](tc::ControlCoreConfig& c) { c.safety.v_max *= 0.5; });  // safety stricter than the motion
+  Rig rig(
+      [](tc::ControlCoreConfig& c) { c.safety.v_max *= 0.5; });  // safety stricter than the motion
   tc::JointMove move(rig.limits);
   start_joint_offset(rig, move, 2, 1.5);
   const auto o = observe_stop(rig, 3.0);
@@ -576,7 +592,8 @@ TEST(ControlCoreSafety, WorkspaceStops) {
   Rig rig;
   rig.run(0.05);
   const Pose T0 = rig.tool_at(rig.arm.q());
-  Rig strict([&](tc::ControlCoreConfig& c) { c.safety.workspace_min.x() = T0.translation().x() - 0.02; });
+  Rig strict(
+      [&](tc::ControlCoreConfig& c) { c.safety.workspace_min.x() = T0.translation().x() - 0.02; });
   strict.run(0.05);
   tc::CartesianMove move(strict.limits);
   Pose goal = T0;
@@ -613,7 +630,8 @@ TEST(ControlCoreSafety, CollisionCourseStopsBeforeContact) {
   rig.core.rt_kinematics().arm_points_at(rig.arm.q(), pts);
   const Eigen::Vector3d palm_end = pts[7] + 0.5 * (pts[8] - pts[7]);
   const auto& platform = rig.cfg.safety.obstacles[3].box;
-  EXPECT_GT(tc::segment_box_distance(pts[7], palm_end, platform), 0.06) << "palm reached the platform";
+  EXPECT_GT(tc::segment_box_distance(pts[7], palm_end, platform), 0.06)
+      << "palm reached the platform";
 }
 
 TEST(ControlCoreSafety, DeviceFaultStops) {
@@ -674,7 +692,8 @@ TEST(ControlCoreSafety, AFastMoveTowardAJointLimitStopsInsideIt) {
     SCOPED_TRACE("speed factor " + std::to_string(speed));
     double limit = 0;
     Rig rig([&](tc::ControlCoreConfig& c) {
-      c.safety.q_upper[kJ] = c.safety.q_lower[kJ] + 0.5 * (c.safety.q_upper[kJ] - c.safety.q_lower[kJ]) + 1.2;
+      c.safety.q_upper[kJ] =
+          c.safety.q_lower[kJ] + 0.5 * (c.safety.q_upper[kJ] - c.safety.q_lower[kJ]) + 1.2;
       limit = c.safety.q_upper[kJ];
     });
     ASSERT_LT(home_of(rig)[kJ], limit - 1.0);
@@ -684,26 +703,32 @@ TEST(ControlCoreSafety, AFastMoveTowardAJointLimitStopsInsideIt) {
     ASSERT_TRUE(move.set_target(target, speed));
     ASSERT_TRUE(rig.core.start(move));
     double q_at_stop = 0, v_at_stop = 0;
-    rig.run(6.0, [&](const tc::RobotState& s) {
-      if (v_at_stop == 0 && s.state == tc::CoreState::stopping) {
-        q_at_stop = s.q[kJ];
-        v_at_stop = s.qd[kJ];
-      }
-    }, [&] { return rig.core.core_state() == tc::CoreState::fault; });
+    rig.run(
+        6.0,
+        [&](const tc::RobotState& s) {
+          if (v_at_stop == 0 && s.state == tc::CoreState::stopping) {
+            q_at_stop = s.q[kJ];
+            v_at_stop = s.qd[kJ];
+          }
+        },
+        [&] { return rig.core.core_state() == tc::CoreState::fault; });
     rig.run(0.2);
     ASSERT_EQ(rig.core.core_state(), tc::CoreState::fault);
-    EXPECT_NE(rig.core.faults() & tc::kPositionLimit, 0u) << tc::describe_safety_flags(rig.core.faults());
+    EXPECT_NE(rig.core.faults() & tc::kPositionLimit, 0u)
+        << tc::describe_safety_flags(rig.core.faults());
     const auto rep = rig.core.last_fault_report();
     EXPECT_EQ(rep.joint, kJ);
     EXPECT_TRUE(rep.predicted);
     EXPECT_GT(v_at_stop, 0.2 * speed);
     // braked from well before the margin (1 deg), and ended inside it
-    EXPECT_LT(q_at_stop, limit - rig.cfg.safety.position_margin - 0.5 * v_at_stop * v_at_stop / rig.limits.a_max[kJ]);
+    EXPECT_LT(q_at_stop, limit - rig.cfg.safety.position_margin -
+                             0.5 * v_at_stop * v_at_stop / rig.limits.a_max[kJ]);
     EXPECT_LT(rig.arm.q()[kJ], limit - rig.cfg.safety.position_margin + 0.05 * kDeg);
     EXPECT_LT(rig.arm.qd().cwiseAbs().maxCoeff(), 0.02);
     rig.core.reset();
     rig.run(0.05);
-    ASSERT_EQ(rig.core.core_state(), tc::CoreState::idle) << tc::describe_safety_flags(rig.core.faults());
+    ASSERT_EQ(rig.core.core_state(), tc::CoreState::idle)
+        << tc::describe_safety_flags(rig.core.faults());
     EXPECT_EQ(rig.core.recovery_joints(), 0u);
     tc::JointMove back(rig.limits);
     ASSERT_TRUE(back.set_target(home_of(rig)));
@@ -731,11 +756,13 @@ TEST(ControlCoreSafety, AResetPastTheHardLimitAllowsTheRecoveryThenNormalMotion)
   EXPECT_EQ(rig.core.core_state(), tc::CoreState::fault) << "the fault stays without a reset";
   rig.core.reset();
   rig.run(0.01);
-  ASSERT_EQ(rig.core.core_state(), tc::CoreState::idle) << tc::describe_safety_flags(rig.core.faults());
+  ASSERT_EQ(rig.core.core_state(), tc::CoreState::idle)
+      << tc::describe_safety_flags(rig.core.faults());
   EXPECT_EQ(rig.core.recovery_joints(), 1u << kJ);
   JointVector target;
   ASSERT_TRUE(tc::recovery_target(rig.cfg.safety, rig.arm.q(), 1 * kDeg, target));
-  EXPECT_NEAR(target[kJ], rig.cfg.safety.q_upper[kJ] - rig.cfg.safety.position_margin - 1 * kDeg, 1e-12);
+  EXPECT_NEAR(target[kJ], rig.cfg.safety.q_upper[kJ] - rig.cfg.safety.position_margin - 1 * kDeg,
+              1e-12);
   tc::JointMove recover(rig.limits);
   ASSERT_TRUE(recover.set_target(target, 0.3));
   auto finished = rig.core.skills_finished();
@@ -754,7 +781,8 @@ TEST(ControlCoreSafety, AResetPastTheHardLimitAllowsTheRecoveryThenNormalMotion)
 }
 
 TEST(ControlCore, SixtySecondsLoggedWithoutMissingSequence) {
-  const std::string path = (std::filesystem::temp_directory_path() / "trackpick_core60.bin").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "trackpick_core60.bin").string();
   {
     tc::Logger log(path);
     Rig rig({}, &log);
@@ -787,7 +815,9 @@ TEST(ControlCore, SixtySecondsLoggedWithoutMissingSequence) {
 class SteppedArm final : public tc::JointIo {
  public:
   explicit SteppedArm(tc::test::RigidArm& arm) : arm_(arm) {}
-  bool read(std::int64_t t, double p, tc::JointSample& out) noexcept override { return arm_.read(t, p, out); }
+  bool read(std::int64_t t, double p, tc::JointSample& out) noexcept override {
+    return arm_.read(t, p, out);
+  }
   bool write(std::int64_t t, double p, const JointVector& tau) noexcept override {
     const bool ok = arm_.write(t, p, tau);
     arm_.advance(tc::kPeriodNs);
@@ -802,7 +832,8 @@ class SteppedArm final : public tc::JointIo {
 // cycle it ran is in the log, in order, none dropped (bench_control --wall runs the 60 s
 // version and prints jitter and overruns; timing itself is not asserted here).
 TEST(ControlCore, WallClockRunOfTheThreeThreadsLogsEveryCycle) {
-  const std::string path = (std::filesystem::temp_directory_path() / "trackpick_core_wall.tplog").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "trackpick_core_wall.tplog").string();
   std::uint64_t cycles = 0;
   {
     const auto model = trackpick::robot::load_robot(trackpick::robot::default_robot_path());
@@ -827,8 +858,10 @@ TEST(ControlCore, WallClockRunOfTheThreeThreadsLogsEveryCycle) {
     cycles = exec.cycles();
     EXPECT_EQ(log.dropped(), 0u);
     EXPECT_EQ(log.sequence_gaps(), 0u);
-    std::printf("wall-clock 2 s: %llu cycles, %llu overruns, %llu skipped periods\n", static_cast<unsigned long long>(cycles),
-                static_cast<unsigned long long>(exec.stats().overruns()), static_cast<unsigned long long>(exec.stats().skipped_periods()));
+    std::printf("wall-clock 2 s: %llu cycles, %llu overruns, %llu skipped periods\n",
+                static_cast<unsigned long long>(cycles),
+                static_cast<unsigned long long>(exec.stats().overruns()),
+                static_cast<unsigned long long>(exec.stats().skipped_periods()));
   }
   std::uint64_t expect = 0, missing = 0;
   const auto info = tc::read_log(path, [&](const unsigned char* p) {
@@ -836,7 +869,8 @@ TEST(ControlCore, WallClockRunOfTheThreeThreadsLogsEveryCycle) {
     if (r.seq != expect) missing += r.seq > expect ? r.seq - expect : 1;
     expect = r.seq + 1;
   });
-  EXPECT_GT(cycles, 100u);  // it ran (how many of the 2000 periods depends on the load: not asserted)
+  EXPECT_GT(cycles,
+            100u);  // it ran (how many of the 2000 periods depends on the load: not asserted)
   EXPECT_EQ(info.records, cycles);
   EXPECT_EQ(missing, 0u);
   EXPECT_TRUE(info.has_trailer);
@@ -872,7 +906,11 @@ TEST(ControlCore, EverySkillRunsWithoutAllocation) {
   // hold
   EXPECT_EQ(cycles(2000), 0u);
   // joint move (start happens inside the RT cycle)
-  EXPECT_EQ(cycles(3000, [&](int k) { if (k == 0) (void)rig.core.start(jmove); }), 0u);
+  EXPECT_EQ(cycles(3000,
+                   [&](int k) {
+                     if (k == 0) (void)rig.core.start(jmove);
+                   }),
+            0u);
   // joint moves with the tool-speed cap: planned ahead (started while holding; prepare() runs
   // inside the guard too) and planned on the RT thread (preempting a moving skill)
   tc::JointMove capped_out(rig.limits), capped_back(rig.limits);
@@ -880,41 +918,57 @@ TEST(ControlCore, EverySkillRunsWithoutAllocation) {
   ASSERT_TRUE(capped_back.set_target(target));
   capped_out.set_tool_speed_limit(0.5);
   capped_back.set_tool_speed_limit(0.5);
-  EXPECT_EQ(cycles(3000, [&](int k) {
-              if (k == 0) (void)rig.core.start(capped_out);
-              if (k == 300) (void)rig.core.start(capped_back);
-            }),
+  EXPECT_EQ(cycles(3000,
+                   [&](int k) {
+                     if (k == 0) (void)rig.core.start(capped_out);
+                     if (k == 300) (void)rig.core.start(capped_back);
+                   }),
             0u);
   EXPECT_TRUE(capped_out.cap_planned_ahead());
   EXPECT_FALSE(capped_back.cap_planned_ahead());
   // cartesian move with IK every cycle
-  EXPECT_EQ(cycles(3000, [&](int k) { if (k == 0) (void)rig.core.start(cmove); }), 0u);
+  EXPECT_EQ(cycles(3000,
+                   [&](int k) {
+                     if (k == 0) (void)rig.core.start(cmove);
+                   }),
+            0u);
   // track target with 30 Hz posts from "another thread" (same thread here)
-  EXPECT_EQ(cycles(3000, [&](int k) {
-              if (k == 0) (void)rig.core.start(track);
-              if (k % 33 == 0) {
-                tc::TrackTargetMsg m;
-                m.stamp_ns = static_cast<std::int64_t>(rig.exec.cycles()) * tc::kPeriodNs;
-                const Eigen::Vector3d p = goal.translation() + Eigen::Vector3d(0.1e-3 * k, 0, 0);
-                const Eigen::Vector3d r = trackpick::rotation_vector(goal.linear());
-                for (int i = 0; i < 3; ++i) {
-                  m.position[i] = p[i];
-                  m.rotvec[i] = r[i];
-                }
-                m.velocity[0] = 0.1;
-                track.post_target(m);
-              }
-            }),
+  EXPECT_EQ(cycles(3000,
+                   [&](int k) {
+                     if (k == 0) (void)rig.core.start(track);
+                     if (k % 33 == 0) {
+                       tc::TrackTargetMsg m;
+                       m.stamp_ns = static_cast<std::int64_t>(rig.exec.cycles()) * tc::kPeriodNs;
+                       const Eigen::Vector3d p =
+                           goal.translation() + Eigen::Vector3d(0.1e-3 * k, 0, 0);
+                       const Eigen::Vector3d r = trackpick::rotation_vector(goal.linear());
+                       for (int i = 0; i < 3; ++i) {
+                         m.position[i] = p[i];
+                         m.rotvec[i] = r[i];
+                       }
+                       m.velocity[0] = 0.1;
+                       track.post_target(m);
+                     }
+                   }),
             0u);
   // controlled stop
-  EXPECT_EQ(cycles(2000, [&](int k) { if (k == 0) rig.core.request_stop(); }), 0u);
+  EXPECT_EQ(cycles(2000,
+                   [&](int k) {
+                     if (k == 0) rig.core.request_stop();
+                   }),
+            0u);
   // hand guiding with a push
-  EXPECT_EQ(cycles(3000, [&](int k) {
-              if (k == 0) (void)rig.core.start(guide);
-              rig.arm.tool_wrench_[0] = (k > 500 && k < 2000) ? 20 : 0;
-            }),
+  EXPECT_EQ(cycles(3000,
+                   [&](int k) {
+                     if (k == 0) (void)rig.core.start(guide);
+                     rig.arm.tool_wrench_[0] = (k > 500 && k < 2000) ? 20 : 0;
+                   }),
             0u);
   // a fault and its stop
-  EXPECT_EQ(cycles(2000, [&](int k) { if (k == 0) rig.core.on_overrun_fault(5); }), 0u);
+  EXPECT_EQ(cycles(2000,
+                   [&](int k) {
+                     if (k == 0) rig.core.on_overrun_fault(5);
+                   }),
+            0u);
   EXPECT_EQ(rig.core.core_state(), tc::CoreState::fault);
 }

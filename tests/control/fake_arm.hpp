@@ -9,12 +9,12 @@
 namespace trackpick::control::test {
 
 struct FakeArm {
-  JointVector inertia = JointVector::Constant(0.5);     // [kg m^2]
-  JointVector damping = JointVector::Constant(0.5);     // [N m s/rad]
-  JointVector coulomb = JointVector::Zero();            // [N m]
+  JointVector inertia = JointVector::Constant(0.5);      // [kg m^2]
+  JointVector damping = JointVector::Constant(0.5);      // [N m s/rad]
+  JointVector coulomb = JointVector::Zero();             // [N m]
   JointVector gravity_load = JointVector::Constant(20);  // m g l [N m]
-  JointVector polarity = JointVector::Ones();           // -1 = reversed wiring (§6.3.3 case 1)
-  JointVector external = JointVector::Zero();           // external torque [N m]
+  JointVector polarity = JointVector::Ones();            // -1 = reversed wiring (§6.3.3 case 1)
+  JointVector external = JointVector::Zero();            // external torque [N m]
   JointVector q = JointVector::Zero(), qd = JointVector::Zero(), tau_applied = JointVector::Zero();
 
   // gravity torque the model predicts (what a controller feeds forward)
@@ -26,7 +26,8 @@ struct FakeArm {
     const double h = dt / substeps;
     for (int s = 0; s < substeps; ++s) {
       for (int i = 0; i < kDof; ++i) {
-        double t = tau_applied[i] + external[i] - gravity_load[i] * std::sin(q[i]) - damping[i] * qd[i];
+        double t =
+            tau_applied[i] + external[i] - gravity_load[i] * std::sin(q[i]) - damping[i] * qd[i];
         if (std::abs(qd[i]) > 1e-6) {
           t -= coulomb[i] * (qd[i] > 0 ? 1 : -1);
         } else if (std::abs(t) <= coulomb[i]) {

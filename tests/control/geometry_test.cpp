@@ -21,7 +21,8 @@ double sampled_segment_distance(const Vector3d& p0, const Vector3d& p1, const Ve
     const Vector3d p = p0 + (p1 - p0) * (double(i) / n);
     // distance from p to segment q is exact in closed form
     const Vector3d d = q1 - q0;
-    const double t = d.squaredNorm() > 0 ? std::clamp((p - q0).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
+    const double t =
+        d.squaredNorm() > 0 ? std::clamp((p - q0).dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
     best = std::min(best, (p - (q0 + t * d)).norm());
   }
   return best;
@@ -30,7 +31,8 @@ double sampled_segment_distance(const Vector3d& p0, const Vector3d& p1, const Ve
 tc::Box rotated_box(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-1, 1), h(0.05, 0.5);
   tc::Box b;
-  b.T_base_box = trackpick::make_pose(Vector3d(u(rng), u(rng), u(rng)), Vector3d(u(rng), u(rng), u(rng)) * 2);
+  b.T_base_box =
+      trackpick::make_pose(Vector3d(u(rng), u(rng), u(rng)), Vector3d(u(rng), u(rng), u(rng)) * 2);
   b.half = Vector3d(h(rng), h(rng), h(rng));
   return b;
 }
@@ -41,7 +43,8 @@ TEST(Geometry, SegmentSegmentKnownCases) {
   // parallel segments 1 m apart
   EXPECT_NEAR(tc::segment_segment_distance({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}), 1.0, 1e-12);
   // crossing at right angles, 0.5 apart in z
-  EXPECT_NEAR(tc::segment_segment_distance({-1, 0, 0}, {1, 0, 0}, {0, -1, 0.5}, {0, 1, 0.5}), 0.5, 1e-12);
+  EXPECT_NEAR(tc::segment_segment_distance({-1, 0, 0}, {1, 0, 0}, {0, -1, 0.5}, {0, 1, 0.5}), 0.5,
+              1e-12);
   // end-to-end
   EXPECT_NEAR(tc::segment_segment_distance({0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}), 1.0, 1e-12);
   // points
@@ -84,7 +87,8 @@ TEST(Geometry, SegmentBoxMatchesBruteForce) {
     const tc::Box b = rotated_box(rng);
     const Vector3d a(u(rng), u(rng), u(rng)), c(u(rng), u(rng), u(rng));
     double sampled = 1e9;
-    for (int i = 0; i <= 2000; ++i) sampled = std::min(sampled, tc::point_box_distance(a + (c - a) * (i / 2000.0), b));
+    for (int i = 0; i <= 2000; ++i)
+      sampled = std::min(sampled, tc::point_box_distance(a + (c - a) * (i / 2000.0), b));
     const double exact = tc::segment_box_distance(a, c, b);
     EXPECT_LE(exact, sampled + 1e-9);
     EXPECT_GE(exact, sampled - (c - a).norm() / 2000.0 - 1e-9);

@@ -35,8 +35,8 @@ struct RunResult {
   int saturated_cycles = 0;
 };
 
-RunResult run(tc::JointController& ctl, tc::test::FakeArm& arm, const JointVector& goal,
-              double T, double t_end, bool gravity_ff) {
+RunResult run(tc::JointController& ctl, tc::test::FakeArm& arm, const JointVector& goal, double T,
+              double t_end, bool gravity_ff) {
   RunResult r;
   const JointVector start = arm.q;
   const double dt = 1e-3;
@@ -150,7 +150,8 @@ TEST(JointController, NanInputGivesInvalidAndBoundedTorque) {
   EXPECT_TRUE(tau.allFinite());
   EXPECT_LE(tau.cwiseAbs().maxCoeff(), 100.0);
   ff[0] = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(ctl.update(tc::JointReference{}, meas, M, ff, 1e-3, tau), tc::ControlResult::invalid_input);
+  EXPECT_EQ(ctl.update(tc::JointReference{}, meas, M, ff, 1e-3, tau),
+            tc::ControlResult::invalid_input);
   EXPECT_EQ(tau, JointVector::Zero());
 }
 

@@ -96,7 +96,8 @@ class RigidArm final : public JointIo, public LockstepPlant {
 inline TrackTargetMsg reversing_target(const Pose& S0, int k, std::int64_t t_ns) {
   const double phase = std::fmod(1e-3 * k, 1.0);
   const double dir = (static_cast<int>(1e-3 * k) % 2 == 0) ? -1.0 : 1.0;
-  const Eigen::Vector3d p = S0.translation() + Eigen::Vector3d(dir < 0 ? -0.3 * phase : -0.3 + 0.3 * phase, 0, 0.1);
+  const Eigen::Vector3d p =
+      S0.translation() + Eigen::Vector3d(dir < 0 ? -0.3 * phase : -0.3 + 0.3 * phase, 0, 0.1);
   const Eigen::Vector3d rv = rotation_vector(S0.linear());
   TrackTargetMsg m;
   m.stamp_ns = t_ns;

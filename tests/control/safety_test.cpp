@@ -48,7 +48,8 @@ tc::SafetyConfig config() {
 // arm standing straight up from the base, 0.15 m between points
 tc::SafetyInput upright() {
   tc::SafetyInput in;
-  for (int i = 0; i < tc::kArmPoints; ++i) in.points[static_cast<std::size_t>(i)] = Vector3d(0, 0, 0.15 * i);
+  for (int i = 0; i < tc::kArmPoints; ++i)
+    in.points[static_cast<std::size_t>(i)] = Vector3d(0, 0, 0.15 * i);
   return in;
 }
 
@@ -139,7 +140,8 @@ TEST(Safety, StoppingExtentMatchesTheJerkLimitedBrake) {
   EXPECT_NEAR(e.end, 0.1 * std::sqrt(0.1 / J), 1e-12);
   const double braking = tc::stopping_extent(1.0, -A, A, J).end;
   const double accelerating = tc::stopping_extent(1.0, A, A, J).end;
-  EXPECT_NEAR(braking, 1.0 / (2 * A) + A * A * A / (24 * J * J), 1e-12);  // no jerk phase into the brake
+  EXPECT_NEAR(braking, 1.0 / (2 * A) + A * A * A / (24 * J * J),
+              1e-12);  // no jerk phase into the brake
   EXPECT_GT(accelerating, 1.0 / (2 * A) + A / J);
   const auto m = tc::stopping_extent(-1.0, -A, A, J);
   EXPECT_NEAR(m.min, -accelerating, 1e-12);
@@ -147,7 +149,8 @@ TEST(Safety, StoppingExtentMatchesTheJerkLimitedBrake) {
   // an acceleration beyond the limit is taken at the limit (as the stop starts)
   EXPECT_NEAR(tc::stopping_extent(1.0, 5 * A, A, J).end, accelerating, 1e-12);
   EXPECT_NEAR(tc::stopping_extent(1.0, -5 * A, A, J).end, braking, 1e-12);
-  // moving away from + while accelerating toward it: the stop turns it, the turn goes past the start
+  // moving away from + while accelerating toward it: the stop turns it, the turn goes past the
+  // start
   e = tc::stopping_extent(-0.05, A, A, J);
   EXPECT_GT(e.end, 0);
   EXPECT_LT(e.min, 0);
@@ -164,7 +167,7 @@ TEST(Safety, BrakingDistanceToTheLimitFaultsInTime) {
   auto in = upright();
   in.have_ref = true;
   const double d = tc::stopping_extent(1.0, 0, 2.5, 25).end;  // 0.25 rad
-  in.ref.q[3] = in.meas.q[3] = 2 - 0.01 - d + 1e-3;              // the stop would end 1 mrad past
+  in.ref.q[3] = in.meas.q[3] = 2 - 0.01 - d + 1e-3;           // the stop would end 1 mrad past
   in.ref.qd[3] = in.meas.qd[3] = 1.0;
   auto r = mon.check(in);
   EXPECT_EQ(r.flags, static_cast<std::uint32_t>(tc::kPositionLimit));

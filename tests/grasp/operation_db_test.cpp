@@ -3,10 +3,10 @@
 // wrist is chosen.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "trackpick/common/error.hpp"
 #include "trackpick/grasp/operation_db.hpp"
@@ -17,7 +17,9 @@ namespace trackpick::grasp {
 namespace {
 
 std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("trackpick_opdb_" + std::to_string(::getpid()) + "_" + name)).string();
+  return (std::filesystem::temp_directory_path() /
+          ("trackpick_opdb_" + std::to_string(::getpid()) + "_" + name))
+      .string();
 }
 
 TEST(OperationDb, ShippedGraspsCoverEveryStablePoseOfThePartsAndPointDown) {
@@ -73,26 +75,37 @@ TEST(OperationDb, BadFilesNameTheFileAndField) {
       EXPECT_NE(m.find(field), std::string::npos) << m;
     }
   };
-  const std::string ok = "  - {part: hub, stable_pose: 0, position: [0, 0, 0.03], rpy_deg: [180, 0, 0], mode: pinch, opening_m: 0.1, ";
+  const std::string ok =
+      "  - {part: hub, stable_pose: 0, position: [0, 0, 0.03], rpy_deg: [180, 0, 0], mode: pinch, "
+      "opening_m: 0.1, ";
   expect_error("grasps:\n" + ok + "force_n: 70, approach_m: 0.06}\n", "force_n");
   expect_error("grasps:\n" + ok + "force_n: 40, approach_m: 0.06, colour: red}\n", "colour");
-  expect_error("grasps:\n  - {part: hub, stable_pose: 0, position: [0, 0], rpy_deg: [180, 0, 0], mode: pinch, opening_m: 0.1, force_n: 40, approach_m: 0.06}\n",
-               "position");
-  expect_error("grasps:\n  - {part: hub, stable_pose: 0, position: [0, 0, 0.03], rpy_deg: [180, 0, 0], mode: squeeze, opening_m: 0.1, force_n: 40, approach_m: 0.06}\n",
-               "mode");
-  expect_error("grasps:\n" + ok + "force_n: 40, approach_m: 0.06}\n" + ok + "force_n: 40, approach_m: 0.06}\n", "duplicate");
+  expect_error(
+      "grasps:\n  - {part: hub, stable_pose: 0, position: [0, 0], rpy_deg: [180, 0, 0], mode: "
+      "pinch, opening_m: 0.1, force_n: 40, approach_m: 0.06}\n",
+      "position");
+  expect_error(
+      "grasps:\n  - {part: hub, stable_pose: 0, position: [0, 0, 0.03], rpy_deg: [180, 0, 0], "
+      "mode: squeeze, opening_m: 0.1, force_n: 40, approach_m: 0.06}\n",
+      "mode");
+  expect_error("grasps:\n" + ok + "force_n: 40, approach_m: 0.06}\n" + ok +
+                   "force_n: 40, approach_m: 0.06}\n",
+               "duplicate");
   std::filesystem::remove(path);
 }
 
 TEST(OperationDb, ChoosesTheEquivalentClosestToTheWrist) {
   Grasp g;
   g.part = "bar";
-  g.T_part_tool.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();  // tool down
+  g.T_part_tool.linear() =
+      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();  // tool down
   g.T_part_tool.translation() = Eigen::Vector3d(0, 0, 0.02);
   const Pose T_part = Pose::Identity();
   const Eigen::Matrix3d down = g.T_part_tool.linear();
   for (const double wrist_deg : {0.0, 30.0, 100.0, 170.0, -120.0}) {
-    const Eigen::Matrix3d R_now = Eigen::AngleAxisd(wrist_deg * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix() * down;
+    const Eigen::Matrix3d R_now =
+        Eigen::AngleAxisd(wrist_deg * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+        down;
     // no symmetry: always the taught pose
     g.symmetry_order = 1;
     double rot = 0;
@@ -102,7 +115,8 @@ TEST(OperationDb, ChoosesTheEquivalentClosestToTheWrist) {
     g.symmetry_order = 2;
     T = closest_equivalent(g, T_part, R_now, &rot);
     EXPECT_LE(rot, M_PI / 2 + 1e-9) << wrist_deg;
-    EXPECT_LT((T.translation() - g.T_part_tool.translation()).norm(), 1e-12);  // about the tool centre
+    EXPECT_LT((T.translation() - g.T_part_tool.translation()).norm(),
+              1e-12);  // about the tool centre
     // six-fold: within 30 deg; continuous: the wrist itself
     g.symmetry_order = 6;
     (void)closest_equivalent(g, T_part, R_now, &rot);
@@ -120,17 +134,24 @@ TEST(OperationDb, SelectsTheStablePoseFromThePartsUpAxis) {
   const auto parts = sim::load_parts(data + "/parts");
   for (const auto& p : parts) {
     std::vector<Eigen::Vector3d> ups;
-    for (const auto& sp : p.stable_poses) ups.push_back(sp.R_rest_part.conjugate() * Eigen::Vector3d::UnitZ());
+    for (const auto& sp : p.stable_poses)
+      ups.push_back(sp.R_rest_part.conjugate() * Eigen::Vector3d::UnitZ());
     for (std::size_t k = 0; k < p.stable_poses.size(); ++k) {
       Pose T = Pose::Identity();
-      T.linear() = (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()) * p.stable_poses[k].R_rest_part).toRotationMatrix();
+      T.linear() =
+          (Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()) * p.stable_poses[k].R_rest_part)
+              .toRotationMatrix();
       T.translation() = Eigen::Vector3d(-0.15, 0.42, 0.30 + p.stable_poses[k].origin_height_m);
-      const GraspChoice c = db.select(p.name, T, ups, Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix());
+      const GraspChoice c = db.select(
+          p.name, T, ups, Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix());
       ASSERT_NE(c.grasp, nullptr);
       EXPECT_EQ(c.grasp->stable_pose, static_cast<int>(k)) << p.name;
       EXPECT_LT(c.stable_pose_error_rad, 1e-6);
       // pre-pick: straight above the grasp by the approach distance
-      EXPECT_LT((c.T_pre.translation() - c.T_tool.translation() - Eigen::Vector3d(0, 0, c.grasp->approach_m)).norm(), 1e-5);
+      EXPECT_LT((c.T_pre.translation() - c.T_tool.translation() -
+                 Eigen::Vector3d(0, 0, c.grasp->approach_m))
+                    .norm(),
+                1e-5);
     }
   }
   EXPECT_EQ(db.select("gear", Pose::Identity(), {}, Eigen::Matrix3d::Identity()).grasp, nullptr);

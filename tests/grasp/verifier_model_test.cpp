@@ -156,7 +156,8 @@ TEST_F(VerifierModelTest, GraspCheckMapsWebcamFramesToTheFourResultsAndRejectsBa
   EXPECT_STREQ(tg::to_string(tg::GraspCheckResult::skewed_ccw), "skewed_ccw");
   trackpick::hal::RgbFrame small;
   small.rgb.resize(320, 240);
-  EXPECT_NE(error_of([&] { (void)v.check(small, "synthetic0"); }).find("640x480"), std::string::npos);
+  EXPECT_NE(error_of([&] { (void)v.check(small, "synthetic0"); }).find("640x480"),
+            std::string::npos);
   trackpick::hal::RgbFrame torn = rgb(frame(GraspLabel::correct, 0, 1));
   torn.rgb.data.resize(100);
   EXPECT_NE(error_of([&] { (void)v.check(torn, "synthetic0"); }).find("bytes"), std::string::npos);
@@ -346,8 +347,7 @@ TEST(VerifierPoseClasses, OneClassifierPerStablePoseClassChosenByThePose) {
   EXPECT_EQ(back.classifiers()[1].stable_poses, (std::vector<int>{3, 4}));
   std::vector<float> raw(f.X.cols());
   for (int i = 0; i < static_cast<int>(f.labels.size()); ++i) {
-    for (Eigen::Index d = 0; d < f.X.cols(); ++d)
-      raw[d] = f.X(i, d) / static_cast<float>(f.scale);
+    for (Eigen::Index d = 0; d < f.X.cols(); ++d) raw[d] = f.X(i, d) / static_cast<float>(f.scale);
     const auto v = back.classify_hog(raw, "toy", f.stable_pose_of[i]);
     EXPECT_EQ(static_cast<int>(v.label), f.labels[i]) << "sample " << i;
     EXPECT_EQ(v.stable_poses, f.groups[f.group_of[i]].stable_poses);

@@ -36,7 +36,8 @@ TEST(BeltSpeedProfile, StaysWithinTheBandAndChangesDuringEveryTrack) {
       EXPECT_LE(*hi, 1.0 + x + 1e-12);
       EXPECT_GE(*hi - *lo, 0.4 * x) << "the speed changes during the track";
       // the first change comes within first_hold_s
-      const auto first = std::find_if(v.begin(), v.end(), [](double y) { return std::abs(y - 1.0) > 1e-9; });
+      const auto first =
+          std::find_if(v.begin(), v.end(), [](double y) { return std::abs(y - 1.0) > 1e-9; });
       ASSERT_NE(first, v.end());
       EXPECT_LE(static_cast<double>(first - v.begin()) * 1e-3, f.first_hold_s + f.max_ramp_s);
     }
@@ -53,8 +54,10 @@ TEST(BeltSpeedProfile, HasStepsAndRampsAndIsDeterministicPerSeed) {
   int steps = 0, ramp_ms = 0;
   for (std::size_t i = 1; i < va.size(); ++i) {
     const double d = std::abs(va[i] - va[i - 1]);
-    if (d > 0.4 * f.change - 1e-9) ++steps;                 // a jump of a whole change in 1 ms
-    else if (d > 1e-12) ++ramp_ms;                          // a ramp's millisecond
+    if (d > 0.4 * f.change - 1e-9)
+      ++steps;  // a jump of a whole change in 1 ms
+    else if (d > 1e-12)
+      ++ramp_ms;  // a ramp's millisecond
   }
   EXPECT_GE(steps, 3);
   EXPECT_GE(ramp_ms, 300);

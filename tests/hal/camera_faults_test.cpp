@@ -66,7 +66,8 @@ struct Delivered {
 
 // `frames` frames at 30 Hz, polled every 5 ms (and 0.5 s after the last one)
 template <class Fake, class Faulty, class Frame>
-std::vector<Delivered> run(const CameraFaults& f, int frames, CameraFaultCounters* counters = nullptr) {
+std::vector<Delivered> run(const CameraFaults& f, int frames,
+                           CameraFaultCounters* counters = nullptr) {
   Fake cam;
   EXPECT_EQ(cam.configure(), Result::kOk);
   EXPECT_EQ(cam.activate(), Result::kOk);
@@ -85,7 +86,8 @@ std::vector<Delivered> run(const CameraFaults& f, int frames, CameraFaultCounter
       ++captured;
     }
     if (faulty.grab(frame) == FrameResult::kNewFrame)
-      out.push_back({frame.sequence, frame.stamp_ns, now, frame.rgb.data.empty() ? -1 : frame.rgb.data[0]});
+      out.push_back(
+          {frame.sequence, frame.stamp_ns, now, frame.rgb.data.empty() ? -1 : frame.rgb.data[0]});
   }
   if (counters) *counters = faulty.counters();
   return out;
@@ -146,7 +148,8 @@ TYPED_TEST(CameraFaultsTest, DelayedFramesKeepTheirCaptureStampAndArriveAtLeastT
     for (std::size_t i = 0; i < got.size(); ++i) {
       const Delivered& d = got[i];
       EXPECT_EQ(d.sequence, i + 1);
-      EXPECT_EQ(d.stamp, static_cast<TimeNs>(i) * kFramePeriod) << "the capture stamp, not the delivery time";
+      EXPECT_EQ(d.stamp, static_cast<TimeNs>(i) * kFramePeriod)
+          << "the capture stamp, not the delivery time";
       EXPECT_EQ(d.pixel, static_cast<int>(d.sequence % 256)) << "the frame's own content";
       EXPECT_GE(d.at - d.stamp, latency);
       EXPECT_LT(d.at - d.stamp, latency + kPoll) << "due frames go out at the next poll";

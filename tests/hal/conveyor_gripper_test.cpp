@@ -45,7 +45,8 @@ TEST(Gripper, RegisterConversionsFollowTable44) {
   EXPECT_DOUBLE_EQ(gripper_force_newton(255), 60.0);
   EXPECT_DOUBLE_EQ(gripper_opening_m(0), 0.155);
   EXPECT_DOUBLE_EQ(gripper_opening_m(255), 0.0);
-  for (int p = 0; p < 256; ++p) EXPECT_EQ(gripper_position_for_opening(gripper_opening_m(static_cast<std::uint8_t>(p))), p);
+  for (int p = 0; p < 256; ++p)
+    EXPECT_EQ(gripper_position_for_opening(gripper_opening_m(static_cast<std::uint8_t>(p))), p);
   EXPECT_EQ(gripper_position_for_opening(1.0), 0);
   EXPECT_EQ(gripper_position_for_opening(-1.0), 255);
   EXPECT_LT(gripper_speed_mps(0), gripper_speed_mps(255));

@@ -7,9 +7,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
@@ -24,7 +24,8 @@ TEST(EyeInHandCell, TracksPartsWithTheWristWebcamAndPlacesThemFromTheMovingBelt)
   o.belt_speed_mps = 0.05;
   o.parts = 2;
   o.seed = trackpick::test::test_seed(1);
-  o.out_dir = (std::filesystem::temp_directory_path() / ("tp_eih_" + std::to_string(::getpid()))).string();
+  o.out_dir =
+      (std::filesystem::temp_directory_path() / ("tp_eih_" + std::to_string(::getpid()))).string();
   std::filesystem::remove_all(o.out_dir);
   o.report = false;
   RunArtifacts art;
@@ -38,9 +39,10 @@ TEST(EyeInHandCell, TracksPartsWithTheWristWebcamAndPlacesThemFromTheMovingBelt)
   for (const auto& p : s.parts) {
     SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.failure);
     if (p.outcome != PartOutcome::placed_correct) continue;
-    EXPECT_GE(p.webcam_updates, 3);  // "three times on tracking" before the grasp
+    EXPECT_GE(p.webcam_updates, 3);     // "three times on tracking" before the grasp
     EXPECT_GT(p.grasp_travel_m, 0.01);  // grasped downstream of the light sensor
-    EXPECT_LE(p.peak_tool_speed_mps, 0.5 * 1.05);  // the tool limit (table 4-1), 5 % measurement slack
+    EXPECT_LE(p.peak_tool_speed_mps,
+              0.5 * 1.05);  // the tool limit (table 4-1), 5 % measurement slack
   }
   std::ifstream in(art.summary_json);
   const auto j = nlohmann::json::parse(in);

@@ -7,9 +7,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
@@ -26,7 +26,8 @@ TEST(FaultsCell, EyeToHandUnderAllFaultsNeverViolatesALimitNorTouchesTheBelt) {
   o.parts = 2;
   o.seed = trackpick::test::test_seed(1);
   o.faults = "drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1";
-  o.out_dir = (std::filesystem::temp_directory_path() / ("tp_faults_" + std::to_string(::getpid()))).string();
+  o.out_dir = (std::filesystem::temp_directory_path() / ("tp_faults_" + std::to_string(::getpid())))
+                  .string();
   o.report = false;
   RunArtifacts art;
   const RunSummary s = run_cell(o, nullptr, {}, &art);
@@ -37,7 +38,8 @@ TEST(FaultsCell, EyeToHandUnderAllFaultsNeverViolatesALimitNorTouchesTheBelt) {
   for (const auto& p : s.parts) {
     SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.failure);
     if (p.peak_tool_speed_mps >= 0) {
-      EXPECT_LE(p.peak_tool_speed_mps, 0.5 * 1.05);  // the tool limit (table 4-1), 5 % measurement slack
+      EXPECT_LE(p.peak_tool_speed_mps,
+                0.5 * 1.05);  // the tool limit (table 4-1), 5 % measurement slack
     }
   }
   // the faults as applied
@@ -45,10 +47,12 @@ TEST(FaultsCell, EyeToHandUnderAllFaultsNeverViolatesALimitNorTouchesTheBelt) {
   EXPECT_EQ(f.spec, "drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1");
   EXPECT_EQ(f.seed, o.seed);
   ASSERT_GT(f.kinect_frames, 100u);
-  EXPECT_NEAR(static_cast<double>(f.kinect_dropped) / static_cast<double>(f.kinect_frames), 0.3, 0.1);
+  EXPECT_NEAR(static_cast<double>(f.kinect_dropped) / static_cast<double>(f.kinect_frames), 0.3,
+              0.1);
   EXPECT_GE(f.belt_factor_min, 0.7 - 1e-9);
   EXPECT_LE(f.belt_factor_max, 1.3 + 1e-9);
-  EXPECT_GT(f.belt_factor_max - f.belt_factor_min, 0.1) << "the belt speed changed during the tracks";
+  EXPECT_GT(f.belt_factor_max - f.belt_factor_min, 0.1)
+      << "the belt speed changed during the tracks";
   EXPECT_NEAR(f.extrinsic_applied_mm, 5.0, 1e-6);
   EXPECT_NEAR(f.extrinsic_applied_deg, 1.0, 1e-6);
   std::ifstream in(art.summary_json);
@@ -66,7 +70,9 @@ TEST(FaultsCell, EyeInHandUnderAllFaultsGraspsAfterThreeFusedWebcamUpdates) {
   o.parts = 2;
   o.seed = trackpick::test::test_seed(1);
   o.faults = "drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1";
-  o.out_dir = (std::filesystem::temp_directory_path() / ("tp_faults_eih_" + std::to_string(::getpid()))).string();
+  o.out_dir =
+      (std::filesystem::temp_directory_path() / ("tp_faults_eih_" + std::to_string(::getpid())))
+          .string();
   o.report = false;
   const RunSummary s = run_cell(o, nullptr, {}, nullptr);
   EXPECT_EQ(static_cast<int>(s.parts.size()), o.parts);
@@ -76,7 +82,8 @@ TEST(FaultsCell, EyeInHandUnderAllFaultsGraspsAfterThreeFusedWebcamUpdates) {
   EXPECT_GE(s.parts_placed_correct, 1);
   for (const auto& p : s.parts) {
     SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.failure);
-    // a webcam frame the filter's gate refused is no tracking update (seed 1 part 8 went down on two)
+    // a webcam frame the filter's gate refused is no tracking update (seed 1 part 8 went down on
+    // two)
     if (p.outcome == PartOutcome::placed_correct) {
       EXPECT_GE(p.webcam_updates, 3);
     }
@@ -87,7 +94,9 @@ TEST(FaultsCell, EyeInHandUnderAllFaultsGraspsAfterThreeFusedWebcamUpdates) {
 
 TEST(FaultsCell, BadFaultSpecsAreRefusedBeforeTheRun) {
   RunOptions o;
-  o.out_dir = (std::filesystem::temp_directory_path() / ("tp_faults_bad_" + std::to_string(::getpid()))).string();
+  o.out_dir =
+      (std::filesystem::temp_directory_path() / ("tp_faults_bad_" + std::to_string(::getpid())))
+          .string();
   o.scenario = Scenario::eye_to_hand;
   o.faults = "drop=0.3,latency=2";
   try {

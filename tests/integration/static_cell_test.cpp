@@ -5,12 +5,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <set>
-#include <unistd.h>
 
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
@@ -20,7 +20,8 @@ namespace trackpick::cell {
 namespace {
 
 std::filesystem::path out_dir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("tp_run_" + name + "_" + std::to_string(::getpid()));
+  auto d = std::filesystem::temp_directory_path() /
+           ("tp_run_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
   return d;
 }
@@ -97,14 +98,18 @@ TEST(StaticCell, ASkewedGraspIsPutBackAndGraspedAnew) {
   EXPECT_EQ(static_cast<int>(s.parts.size()), 3) << "one record per part fed: no phantom arrival";
   int regrasped = 0;
   for (const auto& p : s.parts) {
-    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.verification + " / " + p.failure);
+    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.verification +
+                 " / " + p.failure);
     if (p.grasp_attempts < 2 || p.verification.find("skewed") == std::string::npos) continue;
     ++regrasped;
     // every grasp was checked: one verdict per grasp
     int verdicts = 1;
-    for (std::size_t k = p.verification.find(", "); k != std::string::npos; k = p.verification.find(", ", k + 2)) ++verdicts;
+    for (std::size_t k = p.verification.find(", "); k != std::string::npos;
+         k = p.verification.find(", ", k + 2))
+      ++verdicts;
     EXPECT_EQ(verdicts, p.grasp_attempts);
-    if (p.outcome != PartOutcome::placed_correct) {  // out of attempts: left on the belt, not dropped
+    if (p.outcome !=
+        PartOutcome::placed_correct) {  // out of attempts: left on the belt, not dropped
       EXPECT_EQ(p.outcome, PartOutcome::passed);
       EXPECT_NE(p.failure.find("regrasp"), std::string::npos);
     }
@@ -145,7 +150,8 @@ TEST(StaticCell, BadOptionsAreRefusedWithAClearMessage) {
   }
   o.config.clear();
   // an output path that is a file
-  const auto file = std::filesystem::temp_directory_path() / ("tp_run_file_" + std::to_string(::getpid()));
+  const auto file =
+      std::filesystem::temp_directory_path() / ("tp_run_file_" + std::to_string(::getpid()));
   std::ofstream(file) << "x";
   o.out_dir = file.string();
   try {

@@ -6,9 +6,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
@@ -18,7 +18,8 @@ namespace trackpick::cell {
 namespace {
 
 std::filesystem::path out_dir(const std::string& name) {
-  auto d = std::filesystem::temp_directory_path() / ("tp_track_" + name + "_" + std::to_string(::getpid()));
+  auto d = std::filesystem::temp_directory_path() /
+           ("tp_track_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
   return d;
 }
@@ -54,7 +55,8 @@ RunSummary run_and_check(const std::string& strategy, double belt_speed, int par
     // grasped on the moving belt: downstream of the light sensor, with the tool moving
     EXPECT_GT(p.grasp_travel_m, 0.01);
     EXPECT_GT(p.peak_tool_speed_mps, 0.5 * belt_speed);
-    EXPECT_LE(p.peak_tool_speed_mps, 0.5 * 1.05);  // the tool limit (table 4-1), 5 % measurement slack
+    EXPECT_LE(p.peak_tool_speed_mps,
+              0.5 * 1.05);  // the tool limit (table 4-1), 5 % measurement slack
     // the belt stops once the held part is lifted 1 cm clear (TrackingCell::BeltStopOnLift): its
     // travel from the lift's start is that rise and the belt's stop, 0.2-0.25 s of belt speed
     // measured; running on through the whole lift, ~0.6 s
@@ -74,7 +76,8 @@ RunSummary run_and_check(const std::string& strategy, double belt_speed, int par
   EXPECT_DOUBLE_EQ(j["belt_speed_mps"].get<double>(), belt_speed);
   EXPECT_DOUBLE_EQ(j["velocity_ratio"].get<double>(), s.velocity_ratio);
   if (!s.parts.empty() && s.parts[0].belt_travel_lifting_m >= 0) {
-    EXPECT_DOUBLE_EQ(j["parts"][0]["belt_travel_lifting_m"].get<double>(), s.parts[0].belt_travel_lifting_m);
+    EXPECT_DOUBLE_EQ(j["parts"][0]["belt_travel_lifting_m"].get<double>(),
+                     s.parts[0].belt_travel_lifting_m);
   }
   std::filesystem::remove_all(o.out_dir);
   return s;

@@ -19,8 +19,9 @@ TEST(CartesianOtg, StraightLineWithFixedAxisRotation) {
     CartesianOtg otg(0.001, lim);
     const Pose start = make_pose({U(rng), U(rng), U(rng)}, {U(rng), U(rng), U(rng)});
     const Eigen::Vector3d axis = Eigen::Vector3d(U(rng), U(rng), U(rng)).normalized();
-    const Pose target = make_pose(start.translation() + 0.3 * Eigen::Vector3d(U(rng), U(rng), U(rng)),
-                                  rotation_vector(rotation_from_vector(0.8 * U(rng) * axis) * start.linear()));
+    const Pose target =
+        make_pose(start.translation() + 0.3 * Eigen::Vector3d(U(rng), U(rng), U(rng)),
+                  rotation_vector(rotation_from_vector(0.8 * U(rng) * axis) * start.linear()));
     otg.reset(start);
     otg.set_target(target);
     const Eigen::Vector3d d = target.translation() - start.translation();

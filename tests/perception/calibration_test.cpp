@@ -20,11 +20,13 @@ Pose random_board_pose(std::mt19937& rng, const Board& b) {
   const Eigen::Vector3d centre(0.06 * u(rng), 0.04 * u(rng), 0.45 + 0.1 * u(rng));
   const Eigen::Matrix3d R = (Eigen::AngleAxisd(0.45 * u(rng), Eigen::Vector3d::UnitX()) *
                              Eigen::AngleAxisd(0.45 * u(rng), Eigen::Vector3d::UnitY()) *
-                             Eigen::AngleAxisd(0.3 * u(rng), Eigen::Vector3d::UnitZ())).toRotationMatrix();
+                             Eigen::AngleAxisd(0.3 * u(rng), Eigen::Vector3d::UnitZ()))
+                                .toRotationMatrix();
   Pose T = Pose::Identity();
   T.linear() = R;
   // board centre at `centre`
-  T.translation() = centre - R * Eigen::Vector3d((b.cols - 1) * b.square_m / 2, (b.rows - 1) * b.square_m / 2, 0);
+  T.translation() =
+      centre - R * Eigen::Vector3d((b.cols - 1) * b.square_m / 2, (b.rows - 1) * b.square_m / 2, 0);
   return T;
 }
 }  // namespace
@@ -36,7 +38,8 @@ TEST(Calibration, RecoversSyntheticIntrinsicsWithinHalfAPercent) {
   std::mt19937 rng(static_cast<unsigned>(test::test_seed(11)));
   std::vector<GreyImage> images;
   for (int i = 0; i < 12; ++i) {
-    GreyImage g = render_board_image(K, dist, board, random_board_pose(rng, board), 2.0, static_cast<unsigned>(i));
+    GreyImage g = render_board_image(K, dist, board, random_board_pose(rng, board), 2.0,
+                                     static_cast<unsigned>(i));
     g.name = "synthetic" + std::to_string(i);
     images.push_back(std::move(g));
   }
@@ -60,12 +63,14 @@ TEST(Calibration, OpenCvSamplePhotographsMatchTheirReference) {
   // the reference calibration OpenCV computed for them (left_intrinsics.yml: 13 images, fixed
   // aspect ratio, 25 mm squares).
   const std::string dir = "/usr/share/doc/opencv-doc/examples/data";
-  ASSERT_TRUE(std::filesystem::exists(dir + "/left_intrinsics.yml")) << "install opencv-doc (scripts/packages.txt)";
+  ASSERT_TRUE(std::filesystem::exists(dir + "/left_intrinsics.yml"))
+      << "install opencv-doc (scripts/packages.txt)";
   const IntrinsicsCalibration ref = load_intrinsics_yaml(dir + "/left_intrinsics.yml");
   ASSERT_GT(ref.K.fx, 0);
   std::vector<GreyImage> images;
   for (const auto& g : read_images(dir)) {
-    if (g.name.rfind("left", 0) == 0 && g.name.size() == 10 && g.name.ends_with(".jpg")) images.push_back(g);  // leftNN.jpg
+    if (g.name.rfind("left", 0) == 0 && g.name.size() == 10 && g.name.ends_with(".jpg"))
+      images.push_back(g);  // leftNN.jpg
   }
   ASSERT_GE(images.size(), 13u);
   const IntrinsicsCalibration cal = calibrate_intrinsics(images, Board{9, 6, 0.025}, true);
@@ -78,7 +83,8 @@ TEST(Calibration, OpenCvSamplePhotographsMatchTheirReference) {
 
 namespace {
 // board corner observations through a camera, with pixel noise, solved back to T_camera_board
-Pose observe(const Pose& T_camera_board, const Board& b, const Intrinsics& K, std::mt19937& rng, double px_sigma) {
+Pose observe(const Pose& T_camera_board, const Board& b, const Intrinsics& K, std::mt19937& rng,
+             double px_sigma) {
   std::normal_distribution<double> g(0.0, px_sigma);
   std::vector<Eigen::Vector3d> P;
   std::vector<Eigen::Vector2d> p;
@@ -87,7 +93,8 @@ Pose observe(const Pose& T_camera_board, const Board& b, const Intrinsics& K, st
       const Eigen::Vector3d q(c * b.square_m, r * b.square_m, 0);
       const Eigen::Vector3d qc = T_camera_board * q;
       P.push_back(q);
-      p.emplace_back(K.fx * qc.x() / qc.z() + K.cx + g(rng), K.fy * qc.y() / qc.z() + K.cy + g(rng));
+      p.emplace_back(K.fx * qc.x() / qc.z() + K.cx + g(rng),
+                     K.fy * qc.y() / qc.z() + K.cy + g(rng));
     }
   }
   // solve_extrinsics_pnp returns the camera in the points' frame: T_board_camera
@@ -96,7 +103,8 @@ Pose observe(const Pose& T_camera_board, const Board& b, const Intrinsics& K, st
 
 void expect_pose_near(const Pose& a, const Pose& b, double mm, double deg) {
   EXPECT_LT((a.translation() - b.translation()).norm() * 1000, mm);
-  EXPECT_LT(Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180 / std::numbers::pi, deg);
+  EXPECT_LT(Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() * 180 / std::numbers::pi,
+            deg);
 }
 }  // namespace
 
@@ -106,15 +114,21 @@ TEST(Calibration, EyeToHandExtrinsicsWithin2mmAnd0_2deg) {
   const Intrinsics K = kKinectV1Intrinsics;
   const Board board{7, 5, 0.03};
   // truth: Kinect 1 m above the belt, board 5 cm in front of the flange
-  const Pose T_base_camera = Pose(Eigen::Translation3d(0.55, 0.05, 1.0)) * Pose(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()));
+  const Pose T_base_camera = Pose(Eigen::Translation3d(0.55, 0.05, 1.0)) *
+                             Pose(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()));
   const Pose T_flange_board = Pose(Eigen::Translation3d(-0.09, -0.06, 0.05));
   std::vector<Pose> robot, seen;
   for (int i = 0; i < 15; ++i) {
-    Pose T_base_flange = Pose(Eigen::Translation3d(0.55 + 0.15 * u(rng), 0.05 + 0.15 * u(rng), 0.45 + 0.1 * u(rng)));
-    T_base_flange.linear() = (Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d::UnitY()) *
-                              Eigen::AngleAxisd(std::numbers::pi * u(rng), Eigen::Vector3d::UnitZ())).toRotationMatrix();
+    Pose T_base_flange =
+        Pose(Eigen::Translation3d(0.55 + 0.15 * u(rng), 0.05 + 0.15 * u(rng), 0.45 + 0.1 * u(rng)));
+    T_base_flange.linear() =
+        (Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d::UnitX()) *
+         Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(std::numbers::pi * u(rng), Eigen::Vector3d::UnitZ()))
+            .toRotationMatrix();
     robot.push_back(T_base_flange);
-    seen.push_back(observe(T_base_camera.inverse() * T_base_flange * T_flange_board, board, K, rng, 0.2));
+    seen.push_back(
+        observe(T_base_camera.inverse() * T_base_flange * T_flange_board, board, K, rng, 0.2));
   }
   expect_pose_near(solve_eye_to_hand(robot, seen), T_base_camera, 2.0, 0.2);
   Pose Tbc, Tfb;
@@ -129,18 +143,24 @@ TEST(Calibration, EyeInHandWithin2mmAnd0_2deg) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const Intrinsics K = kKinectV1Intrinsics;
   const Board board{7, 5, 0.03};
-  const Pose T_flange_camera = Pose(Eigen::Translation3d(0.0, 0.07, 0.04)) * Pose(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()));
+  const Pose T_flange_camera = Pose(Eigen::Translation3d(0.0, 0.07, 0.04)) *
+                               Pose(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()));
   const Pose T_base_board = Pose(Eigen::Translation3d(0.5, -0.1, 0.0));
   std::vector<Pose> robot, seen;
   for (int i = 0; i < 20; ++i) {
     // varied orientations (the rotation of AX = XB is only as good as the spread of the motions)
-    Pose T_base_flange = Pose(Eigen::Translation3d(0.6 + 0.1 * u(rng), -0.02 + 0.1 * u(rng), 0.4 + 0.08 * u(rng)));
-    T_base_flange.linear() = (Eigen::AngleAxisd(std::numbers::pi + 0.45 * u(rng), Eigen::Vector3d::UnitX()) *
-                              Eigen::AngleAxisd(0.45 * u(rng), Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(1.5 * u(rng), Eigen::Vector3d::UnitZ()))
-                                 .toRotationMatrix();
-    // keep the board in view: aim the camera axis roughly at it by construction of the motion ranges
+    Pose T_base_flange =
+        Pose(Eigen::Translation3d(0.6 + 0.1 * u(rng), -0.02 + 0.1 * u(rng), 0.4 + 0.08 * u(rng)));
+    T_base_flange.linear() =
+        (Eigen::AngleAxisd(std::numbers::pi + 0.45 * u(rng), Eigen::Vector3d::UnitX()) *
+         Eigen::AngleAxisd(0.45 * u(rng), Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(1.5 * u(rng), Eigen::Vector3d::UnitZ()))
+            .toRotationMatrix();
+    // keep the board in view: aim the camera axis roughly at it by construction of the motion
+    // ranges
     robot.push_back(T_base_flange);
-    seen.push_back(observe((T_base_flange * T_flange_camera).inverse() * T_base_board, board, K, rng, 0.2));
+    seen.push_back(
+        observe((T_base_flange * T_flange_camera).inverse() * T_base_board, board, K, rng, 0.2));
   }
   expect_pose_near(solve_eye_in_hand(robot, seen), T_flange_camera, 2.0, 0.2);
 }
@@ -150,7 +170,8 @@ TEST(Calibration, FileStorageRoundTripAndBadInput) {
   cal.K = Intrinsics{600, 601, 320, 240, 640, 480};
   cal.dist = {0.1, -0.2, 0.001, 0.002, 0.05};
   cal.rms_px = 0.21;
-  const std::string path = (std::filesystem::temp_directory_path() / "trackpick_intr.yaml").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "trackpick_intr.yaml").string();
   save_intrinsics_yaml(path, cal);
   const IntrinsicsCalibration back = load_intrinsics_yaml(path);
   EXPECT_EQ(back.K.fx, 600);
@@ -172,7 +193,8 @@ TEST(Calibration, BoardCornersAreOrderedFromTheBlackCornerSquareWhicheverWayTheB
   const Board board{8, 5, 0.025};
   for (const double turn : {0.0, std::numbers::pi, 0.4, std::numbers::pi + 0.4}) {
     Pose T = Pose::Identity();
-    const Eigen::Vector3d centre((board.cols - 1) * board.square_m / 2, (board.rows - 1) * board.square_m / 2, 0);
+    const Eigen::Vector3d centre((board.cols - 1) * board.square_m / 2,
+                                 (board.rows - 1) * board.square_m / 2, 0);
     T.linear() = Eigen::AngleAxisd(turn, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T.translation() = Eigen::Vector3d(0, 0, 0.5) - T.linear() * centre;
     const GreyImage img = render_board_image(K, {}, board, T, 1.0, 3);
@@ -180,7 +202,8 @@ TEST(Calibration, BoardCornersAreOrderedFromTheBlackCornerSquareWhicheverWayTheB
     ASSERT_TRUE(find_board_corners(img, board, c)) << turn;
     const auto P = board_corner_points(board);
     for (const std::size_t i : {std::size_t{0}, std::size_t{1}, P.size() - 1})
-      EXPECT_LT((c[i] - project_point(K, {}, T * P[i])).norm(), 0.3) << "turn " << turn << " corner " << i;
+      EXPECT_LT((c[i] - project_point(K, {}, T * P[i])).norm(), 0.3)
+          << "turn " << turn << " corner " << i;
   }
 }
 
@@ -191,28 +214,36 @@ TEST(Calibration, HandEyeRefinementRecoversBothPosesFromAPerturbedStart) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::normal_distribution<double> noise(0.0, 0.1);  // px
   Pose T_base_camera = Pose::Identity();
-  T_base_camera.linear() = Eigen::AngleAxisd(2.5, Eigen::Vector3d(0.1, 1, 0.4).normalized()).toRotationMatrix();
+  T_base_camera.linear() =
+      Eigen::AngleAxisd(2.5, Eigen::Vector3d(0.1, 1, 0.4).normalized()).toRotationMatrix();
   T_base_camera.translation() = Eigen::Vector3d(-0.1, 1.0, 0.9);
   Pose T_flange_board = Pose::Identity();
   T_flange_board.translation() = Eigen::Vector3d(0.02, -0.06, 0.25);
   std::vector<Pose> flange;
   std::vector<std::vector<Eigen::Vector2d>> corners;
   const auto P = board_corner_points(board);
-  const Eigen::Vector3d centre((board.cols - 1) * board.square_m / 2, (board.rows - 1) * board.square_m / 2, 0);
+  const Eigen::Vector3d centre((board.cols - 1) * board.square_m / 2,
+                               (board.rows - 1) * board.square_m / 2, 0);
   for (int i = 0; i < 8; ++i) {
     // the board 0.8 m in front of the camera, tilted; the flange follows from the mount
     Pose T_camera_board = Pose::Identity();
     T_camera_board.linear() = (Eigen::AngleAxisd(0.6 * u(rng), Eigen::Vector3d::UnitX()) *
                                Eigen::AngleAxisd(0.6 * u(rng), Eigen::Vector3d::UnitY()) *
-                               Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d::UnitZ())).toRotationMatrix();
-    T_camera_board.translation() = Eigen::Vector3d(0.1 * u(rng), 0.08 * u(rng), 0.8) - T_camera_board.linear() * centre;
+                               Eigen::AngleAxisd(0.4 * u(rng), Eigen::Vector3d::UnitZ()))
+                                  .toRotationMatrix();
+    T_camera_board.translation() =
+        Eigen::Vector3d(0.1 * u(rng), 0.08 * u(rng), 0.8) - T_camera_board.linear() * centre;
     flange.push_back(T_base_camera * T_camera_board * T_flange_board.inverse());
     std::vector<Eigen::Vector2d> c;
-    for (const auto& p : P) c.push_back(project_point(K, {}, T_camera_board * p) + Eigen::Vector2d(noise(rng), noise(rng)));
+    for (const auto& p : P)
+      c.push_back(project_point(K, {}, T_camera_board * p) +
+                  Eigen::Vector2d(noise(rng), noise(rng)));
     corners.push_back(c);
   }
-  Pose A = Eigen::Translation3d(0.005, -0.004, 0.003) * Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()) * T_base_camera;
-  Pose B = Eigen::Translation3d(-0.004, 0.003, 0.0) * Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitX()) * T_flange_board;
+  Pose A = Eigen::Translation3d(0.005, -0.004, 0.003) *
+           Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()) * T_base_camera;
+  Pose B = Eigen::Translation3d(-0.004, 0.003, 0.0) *
+           Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitX()) * T_flange_board;
   const double rms = refine_hand_eye(flange, corners, board, K, {}, A, B);
   // the same optimum as a start at the truth (the noise sets how far that is from the truth)
   Pose A_truth = T_base_camera, B_truth = T_flange_board;
@@ -224,7 +255,8 @@ TEST(Calibration, HandEyeRefinementRecoversBothPosesFromAPerturbedStart) {
   EXPECT_LT((B.translation() - B_truth.translation()).norm(), 1e-6);
   // and within the acceptance of issue #6 of the truth
   EXPECT_LT((A.translation() - T_base_camera.translation()).norm(), 0.002);
-  EXPECT_LT(Eigen::AngleAxisd(A.linear() * T_base_camera.linear().transpose()).angle(), 0.2 * std::numbers::pi / 180);
+  EXPECT_LT(Eigen::AngleAxisd(A.linear() * T_base_camera.linear().transpose()).angle(),
+            0.2 * std::numbers::pi / 180);
   flange.pop_back();
   EXPECT_THROW((void)refine_hand_eye(flange, corners, board, K, {}, A, B), Error);
 }

@@ -158,12 +158,15 @@ TEST(Descriptors, EveryTypeGivesNormalizedSignatures) {
   sample_surface(make_box(0.08, 0.05, 0.03), 0.002, 3u, pts, nrm);
   std::vector<Eigen::Vector3f> visible;
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    if (nrm[i].z() < -0.5f || nrm[i].x() < -0.5f) visible.push_back(pts[i] + Eigen::Vector3f(0, 0, 1.0f));
+    if (nrm[i].z() < -0.5f || nrm[i].x() < -0.5f)
+      visible.push_back(pts[i] + Eigen::Vector3f(0, 0, 1.0f));
   }
   const OrientedCloud c = prepare_cloud(visible, 0.003, 0.01);
   ASSERT_GT(c.points.size(), 200u);
-  for (const auto& n : c.normals) EXPECT_LE(n.dot(Eigen::Vector3f(0, 0, 1)), 0.2f);  // facing the camera
-  for (DescriptorType t : {DescriptorType::vfh, DescriptorType::cvfh, DescriptorType::our_cvfh, DescriptorType::esf}) {
+  for (const auto& n : c.normals)
+    EXPECT_LE(n.dot(Eigen::Vector3f(0, 0, 1)), 0.2f);  // facing the camera
+  for (DescriptorType t :
+       {DescriptorType::vfh, DescriptorType::cvfh, DescriptorType::our_cvfh, DescriptorType::esf}) {
     const auto d = compute_descriptors(c, t, 0.01);
     ASSERT_FALSE(d.empty()) << descriptor_name(t);
     double s = 0;
@@ -178,7 +181,8 @@ TEST(Descriptors, RollHistogramRecoversAKnownRoll) {
   sample_surface(make_l_bracket(0.09, 0.04, 0.06, 0.008), 0.002, 3u, pts, nrm);
   OrientedCloud a;
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    if (nrm[i].z() > 0.5f) continue;  // the camera at the origin sees the faces not pointing along +z
+    if (nrm[i].z() > 0.5f)
+      continue;  // the camera at the origin sees the faces not pointing along +z
     a.points.push_back(pts[i] + Eigen::Vector3f(0, 0, 1.0f));
     a.normals.push_back(nrm[i]);
   }
@@ -187,7 +191,10 @@ TEST(Descriptors, RollHistogramRecoversAKnownRoll) {
   c /= static_cast<float>(a.points.size());
   const double roll = 1.1;
   const Pose F = view_frame(c);
-  const Eigen::Matrix3f Rw = (F.linear() * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix() * F.linear().transpose()).cast<float>();
+  const Eigen::Matrix3f Rw =
+      (F.linear() * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+       F.linear().transpose())
+          .cast<float>();
   OrientedCloud b = a;
   for (auto& n : b.normals) n = Rw * n;
   for (auto& p : b.points) p = Rw * (p - c) + c;

@@ -17,7 +17,8 @@ constexpr double kDeg = M_PI / 180.0;
 
 // points of the plane through (0, 0, z0) with normal n over a 0.6 m square, Gaussian noise along
 // the normal, and `clutter` points up to 10 cm above it
-std::vector<Eigen::Vector3d> plane_points(const Eigen::Vector3d& n, double z0, double sigma, int clutter, std::uint32_t seed) {
+std::vector<Eigen::Vector3d> plane_points(const Eigen::Vector3d& n, double z0, double sigma,
+                                          int clutter, std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-0.3, 0.3), up(0.01, 0.1);
   std::normal_distribution<double> noise(0.0, sigma);
@@ -35,7 +36,9 @@ std::vector<Eigen::Vector3d> plane_points(const Eigen::Vector3d& n, double z0, d
 }
 
 TEST(PlaneFit, FindsATiltedNoisyPlaneUnderClutter) {
-  const Eigen::Vector3d n = (Eigen::AngleAxisd(2 * kDeg, Eigen::Vector3d(0.6, 0.8, 0)) * Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d n =
+      (Eigen::AngleAxisd(2 * kDeg, Eigen::Vector3d(0.6, 0.8, 0)) * Eigen::Vector3d::UnitZ())
+          .normalized();
   PlaneFitParams p;
   p.threshold_m = 0.004;
   const PlaneFit f = fit_plane(plane_points(n, 0.3, 0.0015, 2000, 1), p);
@@ -48,7 +51,9 @@ TEST(PlaneFit, FindsATiltedNoisyPlaneUnderClutter) {
 }
 
 TEST(PlaneFit, AnExpectedNormalAwayFromThePlaneOrTooFewPointsFindNothing) {
-  const Eigen::Vector3d n = (Eigen::AngleAxisd(30 * kDeg, Eigen::Vector3d::UnitX()) * Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d n =
+      (Eigen::AngleAxisd(30 * kDeg, Eigen::Vector3d::UnitX()) * Eigen::Vector3d::UnitZ())
+          .normalized();
   PlaneFitParams p;
   p.max_angle_rad = 10 * kDeg;
   const PlaneFit steep = fit_plane(plane_points(n, 0.0, 0.001, 0, 2), p);

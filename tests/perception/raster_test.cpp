@@ -19,7 +19,8 @@ double box_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& half) {
 }  // namespace
 
 TEST(Raster, PlaneDepthIsExact) {
-  const TriangleMesh plane = transformed(make_box(2.0, 2.0, 0.02), Pose(Eigen::Translation3d(0, 0, -0.01)));
+  const TriangleMesh plane =
+      transformed(make_box(2.0, 2.0, 0.02), Pose(Eigen::Translation3d(0, 0, -0.01)));
   RasterDepthRenderer r;
   DepthImage d;
   const Intrinsics K = kKinectV1Intrinsics;
@@ -37,7 +38,8 @@ TEST(Raster, PlaneDepthIsExact) {
 
 TEST(Raster, BackProjectedViewMatchesTheMesh) {
   const TriangleMesh box = make_box(0.08, 0.05, 0.03);
-  const Pose T_world_box = Pose(Eigen::Translation3d(0.02, -0.01, 0.015)) * Pose(Eigen::AngleAxisd(0.6, Eigen::Vector3d(1, 2, 3).normalized()));
+  const Pose T_world_box = Pose(Eigen::Translation3d(0.02, -0.01, 0.015)) *
+                           Pose(Eigen::AngleAxisd(0.6, Eigen::Vector3d(1, 2, 3).normalized()));
   const Pose T_world_camera = look_at({0.3, -0.4, 0.8}, {0, 0, 0}, Eigen::Vector3d::UnitZ());
   RasterDepthRenderer r;
   DepthImage d;
@@ -49,13 +51,15 @@ TEST(Raster, BackProjectedViewMatchesTheMesh) {
   const Pose T_box_camera = T_world_box.inverse() * T_world_camera;
   const Eigen::Vector3d half(0.04, 0.025, 0.015);
   double worst = 0;
-  for (const auto& p : pts) worst = std::max(worst, box_distance(T_box_camera * p.cast<double>(), half));
+  for (const auto& p : pts)
+    worst = std::max(worst, box_distance(T_box_camera * p.cast<double>(), half));
   EXPECT_LT(worst, 2e-5);  // exact up to float rounding
   std::size_t hit = 0;
   for (auto id : ids) hit += id == 1;
   EXPECT_EQ(hit, pts.size());
 
-  // with the Kinect noise model the error is of the noise's size: σ_z(0.9 m) ≈ 1.2 mm + quantization
+  // with the Kinect noise model the error is of the noise's size: σ_z(0.9 m) ≈ 1.2 mm +
+  // quantization
   DepthImage noisy = d;
   apply_kinect_noise(noisy, K, KinectNoiseModel{}, 42);
   const auto np = back_project(noisy, K);
@@ -76,7 +80,8 @@ TEST(Raster, NearerSurfaceWins) {
   const Intrinsics K = kKinectV1Intrinsics;
   const Pose T_world_camera = look_at({0, 0, 1.0}, {0, 0, 0}, Eigen::Vector3d::UnitY());
   std::vector<std::uint16_t> ids;
-  r.render({{&a, Pose(Eigen::Translation3d(0, 0, 0))}, {&a, Pose(Eigen::Translation3d(0, 0, 0.3))}}, K, T_world_camera, d, &ids);
+  r.render({{&a, Pose(Eigen::Translation3d(0, 0, 0))}, {&a, Pose(Eigen::Translation3d(0, 0, 0.3))}},
+           K, T_world_camera, d, &ids);
   EXPECT_NEAR(d.at(320, 240), 1.0f - 0.35f, 1e-5f);
   EXPECT_EQ(ids[240 * 640 + 320], 2);
 }

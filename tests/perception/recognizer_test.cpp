@@ -19,7 +19,8 @@ struct Recognition : ::testing::Test {
     db_ = new ModelDb;
     db_->params = DbParams{};
     view_directions(db_->params.step_deg, &db_->realised_step_deg);
-    for (const auto& [name, mesh] : test_parts()) db_->models.push_back(build_model_entry(name, mesh, db_->params));
+    for (const auto& [name, mesh] : test_parts())
+      db_->models.push_back(build_model_entry(name, mesh, db_->params));
     rec_ = new Recognizer(*db_, RecognizerConfig{});
   }
   static void TearDownTestSuite() {
@@ -38,7 +39,8 @@ ModelDb* Recognition::db_ = nullptr;
 Recognizer* Recognition::rec_ = nullptr;
 
 RgbdFrame belt_only_frame(bool noise) {
-  const TriangleMesh belt = transformed(make_box(2.0, 2.0, 0.02), Pose(Eigen::Translation3d(0, 0, -0.01)));
+  const TriangleMesh belt =
+      transformed(make_box(2.0, 2.0, 0.02), Pose(Eigen::Translation3d(0, 0, -0.01)));
   RgbdFrame f;
   f.T_base_camera = default_synthetic_camera();
   RasterDepthRenderer r;
@@ -118,7 +120,8 @@ TEST_F(Recognition, HalFrameKeepsDepthIntrinsicsAndExtrinsics) {
   in.depth.resize(4, 3);
   in.depth.data[5] = 1.25f;
   in.stamp_ns = 2'000'000'000;
-  const Pose T = Pose(Eigen::Translation3d(0.1, 0.2, 0.9)) * Pose(Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitX()));
+  const Pose T = Pose(Eigen::Translation3d(0.1, 0.2, 0.9)) *
+                 Pose(Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitX()));
   const RgbdFrame f = from_hal(in, T);
   EXPECT_EQ(f.depth.width, 4);
   EXPECT_EQ(f.depth.height, 3);
@@ -162,10 +165,12 @@ TEST_F(Recognition, APartSplitByAnInvalidBandIsReportedOnce) {
     for (const auto& m : db_->models)
       if (m.name == s.parts[0].type) e = &m;
     ASSERT_NE(e, nullptr);
-    const Eigen::Vector3d com_c = s.frame.T_base_camera.inverse() * (s.parts[0].T_base_part * e->mass.com);
+    const Eigen::Vector3d com_c =
+        s.frame.T_base_camera.inverse() * (s.parts[0].T_base_part * e->mass.com);
     const int u0 = static_cast<int>(std::lround(project(s.frame.intrinsics, com_c).x()));
     for (int v = 0; v < s.frame.depth.height; ++v)
-      for (int u = std::max(0, u0 + 2); u < std::min(s.frame.depth.width, u0 + 12); ++u) s.frame.depth.at(u, v) = 0.0f;
+      for (int u = std::max(0, u0 + 2); u < std::min(s.frame.depth.width, u0 + 12); ++u)
+        s.frame.depth.at(u, v) = 0.0f;
     const RecognitionResult fragments = split.recognize(s.frame);
     int known = 0;
     for (const auto& f : fragments.detections) known += f.model_index >= 0;
@@ -175,8 +180,12 @@ TEST_F(Recognition, APartSplitByAnInvalidBandIsReportedOnce) {
     const RecognitionResult merged = rec_->recognize(s.frame, true);
     std::string what;
     for (const auto& f : merged.detections)
-      what += " [" + f.type + " conf " + std::to_string(f.confidence) + " pts " + std::to_string(f.cluster_points) + " com " +
-              std::to_string(1e3 * ((f.T_base_part * e->mass.com) - s.parts[0].T_base_part * e->mass.com).norm()) + " mm]";
+      what +=
+          " [" + f.type + " conf " + std::to_string(f.confidence) + " pts " +
+          std::to_string(f.cluster_points) + " com " +
+          std::to_string(
+              1e3 * ((f.T_base_part * e->mass.com) - s.parts[0].T_base_part * e->mass.com).norm()) +
+          " mm]";
     ASSERT_EQ(merged.detections.size(), 1u) << s.parts[0].type << " in scene " << i << what;
     const Detection& d = merged.detections[0];
     EXPECT_EQ(d.type, s.parts[0].type);
@@ -201,26 +210,36 @@ TEST_F(Recognition, ABracketWhosePlateHidesBehindItsUprightIsFoundTheRightWayRou
   for (const auto& m : db_->models)
     if (m.name == "l_bracket") e = &m;
   ASSERT_NE(e, nullptr);
-  const TriangleMesh belt = transformed(make_box(2.0, 2.0, 0.02), Pose(Eigen::Translation3d(0, 0, -0.01)));
+  const TriangleMesh belt =
+      transformed(make_box(2.0, 2.0, 0.02), Pose(Eigen::Translation3d(0, 0, -0.01)));
   RgbdFrame f;
-  f.T_base_camera = look_at(Eigen::Vector3d(0.0, -0.75, 0.75), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ());
+  f.T_base_camera =
+      look_at(Eigen::Vector3d(0.0, -0.75, 0.75), Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ());
   RasterDepthRenderer r;
   int found = 0, cases = 0;
   for (const double yaw_deg : {90.0, 75.0, 105.0}) {
     SCOPED_TRACE("yaw " + std::to_string(yaw_deg));
     // flat on its base plate (the mesh's own frame), the plate pointing away from the camera (+y)
-    const Pose T_base_part = Pose(Eigen::Translation3d(0.01, -0.01, 0.0)) * Pose(Eigen::AngleAxisd(yaw_deg * std::numbers::pi / 180, Eigen::Vector3d::UnitZ()));
-    r.render({{&belt, Pose::Identity()}, {&e->mesh, T_base_part}}, f.intrinsics, f.T_base_camera, f.depth);
-    apply_kinect_noise(f.depth, f.intrinsics, KinectNoiseModel{}, 17 + static_cast<std::uint64_t>(yaw_deg));
+    const Pose T_base_part =
+        Pose(Eigen::Translation3d(0.01, -0.01, 0.0)) *
+        Pose(Eigen::AngleAxisd(yaw_deg * std::numbers::pi / 180, Eigen::Vector3d::UnitZ()));
+    r.render({{&belt, Pose::Identity()}, {&e->mesh, T_base_part}}, f.intrinsics, f.T_base_camera,
+             f.depth);
+    apply_kinect_noise(f.depth, f.intrinsics, KinectNoiseModel{},
+                       17 + static_cast<std::uint64_t>(yaw_deg));
     const RecognitionResult res = rec_->recognize(f);
     ++cases;
     const Eigen::Vector3d com = T_base_part * e->mass.com;
     for (const Detection& d : res.detections) {
       if (d.type != "l_bracket") continue;
-      const Eigen::Vector3d x_true = T_base_part.linear().col(0), x_seen = d.T_base_part.linear().col(0);
-      const double yaw_err = std::abs(std::remainder(std::atan2(x_seen.y(), x_seen.x()) - std::atan2(x_true.y(), x_true.x()), 2 * std::numbers::pi));
+      const Eigen::Vector3d x_true = T_base_part.linear().col(0),
+                            x_seen = d.T_base_part.linear().col(0);
+      const double yaw_err = std::abs(
+          std::remainder(std::atan2(x_seen.y(), x_seen.x()) - std::atan2(x_true.y(), x_true.x()),
+                         2 * std::numbers::pi));
       const double t_err = (d.T_base_part * e->mass.com - com).norm();
-      EXPECT_LT(yaw_err, 5.0 * std::numbers::pi / 180) << "turned round: t err " << t_err * 1e3 << " mm";
+      EXPECT_LT(yaw_err, 5.0 * std::numbers::pi / 180)
+          << "turned round: t err " << t_err * 1e3 << " mm";
       EXPECT_LT(t_err, 0.005);
       found += yaw_err < 5.0 * std::numbers::pi / 180 && t_err < 0.005;
     }

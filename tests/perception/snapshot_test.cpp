@@ -27,11 +27,13 @@ Snapshot sample() {
   s.frame.depth.resize(K.width, K.height);
   for (int v = 0; v < K.height; ++v)
     for (int u = 0; u < K.width; ++u)
-      s.frame.depth.at(u, v) = (u + v) % 7 == 0 ? 0.0f : 0.001f * static_cast<float>(700 + (u * 3 + v) % 900);
+      s.frame.depth.at(u, v) =
+          (u + v) % 7 == 0 ? 0.0f : 0.001f * static_cast<float>(700 + (u * 3 + v) % 900);
   s.frame.rgb.width = K.width;
   s.frame.rgb.height = K.height;
   s.frame.rgb.rgb.resize(static_cast<std::size_t>(K.width) * K.height * 3);
-  for (std::size_t i = 0; i < s.frame.rgb.rgb.size(); ++i) s.frame.rgb.rgb[i] = static_cast<std::uint8_t>(i * 31 % 251);
+  for (std::size_t i = 0; i < s.frame.rgb.rgb.size(); ++i)
+    s.frame.rgb.rgb[i] = static_cast<std::uint8_t>(i * 31 % 251);
   s.frame.T_base_camera = Pose::Identity();
   s.frame.T_base_camera.translation() = Eigen::Vector3d(0.4, -0.9, 0.8);
   s.frame.T_base_camera.linear() = rotation_from_vector(Eigen::Vector3d(-2.0, 0.3, 0.1));
@@ -96,7 +98,8 @@ TEST(Snapshot, AFolderWithAMissingOrInconsistentFileIsRefusedByName) {
     Snapshot small = s;
     small.frame.depth.resize(320, 240);
     write_snapshot((d / "small").string(), small);
-    fs::copy_file(d / "camera.yaml", d / "small" / "camera.yaml", fs::copy_options::overwrite_existing);
+    fs::copy_file(d / "camera.yaml", d / "small" / "camera.yaml",
+                  fs::copy_options::overwrite_existing);
     try {
       (void)read_snapshot((d / "small").string());
       ADD_FAILURE() << "a 320x240 depth image with 640x480 intrinsics was accepted";

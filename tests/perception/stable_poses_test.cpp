@@ -31,8 +31,8 @@ TEST(StablePoses, BoxRestsOnItsSixFaces) {
 
 TEST(StablePoses, LBracketOnlyHasFacesUnderItsCom) {
   const auto poses = compute_stable_poses(make_l_bracket(0.09, 0.04, 0.06, 0.008));
-  // hull faces: bottom, back (upright outer), two sides, top of upright, end of plate, slanted face;
-  // the slanted hull face and the tip faces do not hold the COM
+  // hull faces: bottom, back (upright outer), two sides, top of upright, end of plate, slanted
+  // face; the slanted hull face and the tip faces do not hold the COM
   EXPECT_GE(poses.size(), 3u);
   EXPECT_LE(poses.size(), 5u);
   for (const auto& p : poses) EXPECT_GT(p.com_height_m, 0.0);
@@ -51,25 +51,32 @@ TEST(Symmetry, BoxHasFourCylinderIsContinuousBracketHasOne) {
   EXPECT_TRUE(cyl.continuous);
   EXPECT_NEAR(std::abs(cyl.axis.z()), 1.0, 1e-6);
   bool flips_axis = false;  // besides the identity, a half turn that turns the axis over
-  for (const auto& S : cyl.discrete) flips_axis = flips_axis || (S * cyl.axis).dot(cyl.axis) < -0.999;
+  for (const auto& S : cyl.discrete)
+    flips_axis = flips_axis || (S * cyl.axis).dot(cyl.axis) < -0.999;
   EXPECT_TRUE(flips_axis);
   const Symmetry l = find_symmetries(make_l_bracket(0.09, 0.04, 0.06, 0.008));
-  EXPECT_EQ(l.discrete.size(), 1u);  // a mirror plane, but no proper rotation maps the L onto itself
+  EXPECT_EQ(l.discrete.size(),
+            1u);  // a mirror plane, but no proper rotation maps the L onto itself
 }
 
 TEST(Symmetry, RotationErrorIsMinimumOverSymmetries) {
   const Symmetry box = find_symmetries(make_box(0.08, 0.05, 0.03));
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 0.5, 1).normalized()).toRotationMatrix();
-  const Eigen::Matrix3d flipped = R * Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 0.5, 1).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d flipped =
+      R * Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
   EXPECT_LT(symmetric_rotation_error(box, flipped, R), 1e-6);
-  const Eigen::Matrix3d off = R * Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d off =
+      R * Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   EXPECT_NEAR(symmetric_rotation_error(box, off, R), 0.05, 1e-6);
 }
 
 TEST(Symmetry, HexagonalBarHasTwelveRotations) {
   // the shipped hex bar (data/parts): 6 turns about its axis times the half turn across it; a
   // square-ish near miss (36° or 72° about the axis) must not count
-  const std::string path = std::string(std::getenv("TRACKPICK_DATA") ? std::getenv("TRACKPICK_DATA") : "data") + "/parts/hexbar.stl";
+  const std::string path =
+      std::string(std::getenv("TRACKPICK_DATA") ? std::getenv("TRACKPICK_DATA") : "data") +
+      "/parts/hexbar.stl";
   const Symmetry hex = find_symmetries(load_mesh(path, MeshUnits::metres));
   EXPECT_FALSE(hex.continuous);
   ASSERT_EQ(hex.discrete.size(), 12u);

@@ -30,7 +30,9 @@ TEST(Arm, GeneratedFromTheRobotModel) {
   w->arm_state(q, qd, tau);
   EXPECT_TRUE(q.isApprox(model.home, 1e-12));  // starts at the model's home
   // forward kinematics agree with the model's transforms, at home and elsewhere
-  for (const Eigen::VectorXd& qt : {Eigen::VectorXd(model.home), Eigen::VectorXd(model.home + Eigen::VectorXd::Constant(7, 0.2))}) {
+  for (const Eigen::VectorXd& qt :
+       {Eigen::VectorXd(model.home),
+        Eigen::VectorXd(model.home + Eigen::VectorXd::Constant(7, 0.2))}) {
     w->set_arm_configuration(qt);
     const Pose a = w->T_world_flange(), b = model_flange(model, qt);
     EXPECT_LT((a.translation() - b.translation()).norm(), 1e-6);

@@ -2,9 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 #include <regex>
 
 #include "trackpick/common/error.hpp"
@@ -67,16 +67,22 @@ TEST(CellConfig, MissingFieldIsNamed) {
 }
 
 TEST(CellConfig, NonNumberAndNanAreRefused) {
-  EXPECT_NE(load_with("pad_friction: 0.4", "pad_friction: rubber").find("gripper.pad_friction"), std::string::npos);
-  EXPECT_NE(load_with("pad_friction: 0.4", "pad_friction: .nan").find("gripper.pad_friction"), std::string::npos);
+  EXPECT_NE(load_with("pad_friction: 0.4", "pad_friction: rubber").find("gripper.pad_friction"),
+            std::string::npos);
+  EXPECT_NE(load_with("pad_friction: 0.4", "pad_friction: .nan").find("gripper.pad_friction"),
+            std::string::npos);
 }
 
 TEST(CellConfig, CrossFieldAndCountChecks) {
-  EXPECT_NE(load_with("entry_x_m: -0.42", "entry_x_m: -0.10").find("spawner.entry_x_m"), std::string::npos);
-  EXPECT_NE(load_with("mount: flange", "mount: world").find("cameras.webcam.mount"), std::string::npos);
-  const auto e = load_with("  - name: platform_b\n    center: [0.45, -0.25, 0.25]\n    size_xy: [0.25, 0.25]\n", "");
+  EXPECT_NE(load_with("entry_x_m: -0.42", "entry_x_m: -0.10").find("spawner.entry_x_m"),
+            std::string::npos);
+  EXPECT_NE(load_with("mount: flange", "mount: world").find("cameras.webcam.mount"),
+            std::string::npos);
+  const auto e = load_with(
+      "  - name: platform_b\n    center: [0.45, -0.25, 0.25]\n    size_xy: [0.25, 0.25]\n", "");
   EXPECT_NE(e.find("two place platforms"), std::string::npos) << e;
-  EXPECT_NE(load_with("x_m: -0.15", "x_m: -0.65").find("conveyor.light_sensor.x_m"), std::string::npos);
+  EXPECT_NE(load_with("x_m: -0.15", "x_m: -0.65").find("conveyor.light_sensor.x_m"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -27,20 +27,24 @@ TEST(Conveyor, EveryPartRidesAtTheCommandedSpeedAndEncoderMatchesItsTravel) {
     HoldController hold(w);
     w.set_belt_speed(v);
     std::vector<int> slots;
-    for (int t = 0; t < 3; ++t) slots.push_back(w.spawn_part(t, -0.40 + 0.13 * t, 0.04 * (t - 1), 0.4 * t, 0));
+    for (int t = 0; t < 3; ++t)
+      slots.push_back(w.spawn_part(t, -0.40 + 0.13 * t, 0.04 * (t - 1), 0.4 * t, 0));
     run(w, hold, 0.3);  // settle: parts reach belt speed within ~0.1 s
     std::vector<double> x0;
-    for (int s : slots) x0.push_back(w.parts()[static_cast<std::size_t>(s)].T_world_part.translation().x());
+    for (int s : slots)
+      x0.push_back(w.parts()[static_cast<std::size_t>(s)].T_world_part.translation().x());
     const auto c0 = w.encoder_counts();
     const double T = 0.8;
     run(w, hold, T);
-    const double enc_m = static_cast<double>(w.encoder_counts() - c0) / cfg.conveyor.encoder_counts_per_metre;
+    const double enc_m =
+        static_cast<double>(w.encoder_counts() - c0) / cfg.conveyor.encoder_counts_per_metre;
     for (std::size_t k = 0; k < slots.size(); ++k) {
       const auto& p = w.parts()[static_cast<std::size_t>(slots[k])];
-      SCOPED_TRACE(w.part_types()[static_cast<std::size_t>(p.type)].name + " at " + std::to_string(v) + " m/s");
+      SCOPED_TRACE(w.part_types()[static_cast<std::size_t>(p.type)].name + " at " +
+                   std::to_string(v) + " m/s");
       ASSERT_EQ(p.phase, PartPhase::kOnBelt);
       const double travel = p.T_world_part.translation().x() - x0[k];
-      EXPECT_NEAR(travel / T, v, 0.02 * v);        // commanded speed +-2 %
+      EXPECT_NEAR(travel / T, v, 0.02 * v);  // commanded speed +-2 %
       EXPECT_NEAR(p.velocity.x(), v, 0.02 * v);
       EXPECT_NEAR(std::abs(p.velocity.y()), 0.0, 0.01 * v);
       EXPECT_NEAR(enc_m, travel, 0.005 * travel);  // encoder within 0.5 % of the part's travel
@@ -62,7 +66,8 @@ TEST(Conveyor, LightSensorFiresOncePerPartAndMissedPartsAreCounted) {
   std::vector<std::int64_t> rising, falling;
   for (int i = 0; i < n_parts; ++i) {
     const int type = i % 3;
-    const int poses = static_cast<int>(w.part_types()[static_cast<std::size_t>(type)].stable_poses.size());
+    const int poses =
+        static_cast<int>(w.part_types()[static_cast<std::size_t>(type)].stable_poses.size());
     const int pose = std::uniform_int_distribution<int>(0, poses - 1)(rng);
     const double yaw = std::uniform_real_distribution<double>(-3.14, 3.14)(rng);
     const double lat = std::uniform_real_distribution<double>(-0.05, 0.05)(rng);
@@ -71,25 +76,29 @@ TEST(Conveyor, LightSensorFiresOncePerPartAndMissedPartsAreCounted) {
     run(w, hold, 1.2);
     std::int64_t st[16];
     bool bl[16];
-    for (int k = w.pop_light_edges(st, bl, 16), j = 0; j < k; ++j) (bl[j] ? rising : falling).push_back(st[j]);
+    for (int k = w.pop_light_edges(st, bl, 16), j = 0; j < k; ++j)
+      (bl[j] ? rising : falling).push_back(st[j]);
   }
   run(w, hold, 6.0);
   std::int64_t st[16];
   bool bl[16];
-  for (int k = w.pop_light_edges(st, bl, 16), j = 0; j < k; ++j) (bl[j] ? rising : falling).push_back(st[j]);
+  for (int k = w.pop_light_edges(st, bl, 16), j = 0; j < k; ++j)
+    (bl[j] ? rising : falling).push_back(st[j]);
   ASSERT_EQ(rising.size(), static_cast<std::size_t>(n_parts));
   ASSERT_EQ(falling.size(), static_cast<std::size_t>(n_parts));
   const double path = cfg.conveyor.light_sensor_x_m - cfg.spawner.entry_x_m;  // origin to beam [m]
   for (int i = 0; i < n_parts; ++i) {
     const double t_edge = static_cast<double>(rising[static_cast<std::size_t>(i)]) * 1e-9;
-    EXPECT_GT(t_edge, spawn_t[static_cast<std::size_t>(i)] + (path - 0.06) / v) << i;  // the leading edge is at most 60 mm ahead
+    EXPECT_GT(t_edge, spawn_t[static_cast<std::size_t>(i)] + (path - 0.06) / v)
+        << i;  // the leading edge is at most 60 mm ahead
     EXPECT_LT(t_edge, spawn_t[static_cast<std::size_t>(i)] + (path + 0.06) / v + 0.1) << i;
     EXPECT_LT(rising[static_cast<std::size_t>(i)], falling[static_cast<std::size_t>(i)]);
   }
   EXPECT_EQ(w.counters().light_edges, n_parts);
   // all parts rode off the end onto the floor
   EXPECT_EQ(w.counters().missed, n_parts);
-  for (const auto& p : w.parts()) EXPECT_TRUE(p.phase == PartPhase::kMissed || p.phase == PartPhase::kParked);
+  for (const auto& p : w.parts())
+    EXPECT_TRUE(p.phase == PartPhase::kMissed || p.phase == PartPhase::kParked);
 }
 
 TEST(Conveyor, SpawnerIsSeededAndFeedsAllTypes) {
@@ -120,7 +129,8 @@ TEST(Conveyor, FeederStopsAtTheLimitAndNeverDropsAPartOnAnotherWhileTheBeltStand
   CellConfig cfg = test::quiet_cell();
   cfg.spawner.enabled = true;
   cfg.spawner.first_at_s = 0.1;
-  cfg.spawner.interval_min_s = cfg.spawner.interval_max_s = 0.5;  // faster than parts clear the entry
+  cfg.spawner.interval_min_s = cfg.spawner.interval_max_s =
+      0.5;  // faster than parts clear the entry
   cfg.spawner.max_parts = 4;
   World w(cfg, std::nullopt, false);
   HoldController hold(w);
@@ -136,7 +146,8 @@ TEST(Conveyor, FeederStopsAtTheLimitAndNeverDropsAPartOnAnotherWhileTheBeltStand
   for (const auto& p : w.parts())
     if (p.phase == PartPhase::kOnBelt) xs.push_back(p.T_world_part.translation().x());
   std::sort(xs.begin(), xs.end());
-  for (std::size_t k = 1; k < xs.size(); ++k) EXPECT_GT(xs[k] - xs[k - 1], cfg.spawner.entry_clearance_m - 0.02);
+  for (std::size_t k = 1; k < xs.size(); ++k)
+    EXPECT_GT(xs[k] - xs[k - 1], cfg.spawner.entry_clearance_m - 0.02);
 }
 
 TEST(Conveyor, PlacedPartsAreRecordedWithTheirPlatformAndTakenAway) {
@@ -179,18 +190,21 @@ TEST(Conveyor, PartsDroppedAtTheEntryOfTheStoppedBeltStayOnIt) {
   w.set_belt_speed(0.0);
   const double x = cfg.spawner.entry_x_m;
   for (int t = 0; t < static_cast<int>(w.part_types().size()); ++t) {
-    const int poses = static_cast<int>(w.part_types()[static_cast<std::size_t>(t)].stable_poses.size());
+    const int poses =
+        static_cast<int>(w.part_types()[static_cast<std::size_t>(t)].stable_poses.size());
     for (int pose = 0; pose < poses; ++pose)
       for (const double lateral : {-cfg.spawner.lateral_offset_m, cfg.spawner.lateral_offset_m})
         for (const double yaw : {0.0, 1.6}) {
           const int slot = w.spawn_part(t, x, lateral, yaw, pose);
           ASSERT_GE(slot, 0);
           run(w, hold, 0.002);  // the part state follows the physics from the next step
-          const Eigen::Vector3d p0 = w.parts()[static_cast<std::size_t>(slot)].T_world_part.translation();
+          const Eigen::Vector3d p0 =
+              w.parts()[static_cast<std::size_t>(slot)].T_world_part.translation();
           run(w, hold, 1.0);
           const auto& p = w.parts()[static_cast<std::size_t>(slot)];
-          SCOPED_TRACE(w.part_types()[static_cast<std::size_t>(t)].name + " pose " + std::to_string(pose) + " lateral " +
-                       std::to_string(lateral) + " yaw " + std::to_string(yaw));
+          SCOPED_TRACE(w.part_types()[static_cast<std::size_t>(t)].name + " pose " +
+                       std::to_string(pose) + " lateral " + std::to_string(lateral) + " yaw " +
+                       std::to_string(yaw));
           EXPECT_EQ(p.phase, PartPhase::kOnBelt);
           EXPECT_LT((p.T_world_part.translation() - p0).head<2>().norm(), 0.01);
           // off to the floor, far away: the pool takes it back as a missed part

@@ -71,7 +71,9 @@ TEST(KinectModel, OutOfRangeGrazingAndEdgesAreInvalid) {
   // a plane tilted 85 deg from the view direction: depth changes ~z tan(85)/f per pixel
   hal::DepthImage tilted = f.plane(1.0);
   for (int v = 0; v < 480; ++v)
-    for (int u = 0; u < 640; ++u) tilted.data[static_cast<std::size_t>(v) * 640 + u] = static_cast<float>(1.0 + u * std::tan(85 * M_PI / 180) / f.K.fx);
+    for (int u = 0; u < 640; ++u)
+      tilted.data[static_cast<std::size_t>(v) * 640 + u] =
+          static_cast<float>(1.0 + u * std::tan(85 * M_PI / 180) / f.K.fx);
   apply_kinect_model(f.cam, f.K, tilted, out, 3);
   EXPECT_EQ(out.at(5, 100), 0.f);  // z = 1.09 m: incidence ~84 deg
   // a step edge: the pixels at the jump drop out, the flat parts stay

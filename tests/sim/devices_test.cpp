@@ -52,7 +52,8 @@ TEST(SimDevices, LifecycleAndRealTimeSafeCyclicCalls) {
   EXPECT_TRUE(grip.status().activated);
   EXPECT_EQ(arm.state_measured().sequence, 1000u);
   // encoder through the HAL: ~0.2 m in 1 s minus the spin-up
-  EXPECT_NEAR(static_cast<double>(conv.status().encoder_counts) / conv.status().counts_per_metre, 0.2, 0.01);
+  EXPECT_NEAR(static_cast<double>(conv.status().encoder_counts) / conv.status().counts_per_metre,
+              0.2, 0.01);
   EXPECT_DOUBLE_EQ(conv.status().counts_per_metre, 10000.0);
 }
 

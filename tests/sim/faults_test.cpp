@@ -5,10 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "trackpick/common/error.hpp"
 #include "trackpick/sim/cell_config.hpp"
@@ -67,7 +67,8 @@ TEST(FaultSpec, BadSpecsAreRefusedNamingTheKeyAndRange) {
     const std::string e = error_of(c.spec);
     ASSERT_FALSE(e.empty()) << c.spec << " was accepted";
     EXPECT_NE(e.find("--faults"), std::string::npos) << e;
-    for (const char* want : c.expect) EXPECT_NE(e.find(want), std::string::npos) << c.spec << ": " << e;
+    for (const char* want : c.expect)
+      EXPECT_NE(e.find(want), std::string::npos) << c.spec << ": " << e;
   }
 }
 
@@ -78,13 +79,15 @@ std::string load_with_faults(const std::string& section, FaultConfig* out = null
   // drop a section the shipped file may have, then append ours
   if (const auto pos = text.find("\nfaults:"); pos != std::string::npos) {
     auto end = text.find("\n", pos + 1);
-    while (end != std::string::npos && end + 1 < text.size() && (text[end + 1] == ' ' || text[end + 1] == '#'))
+    while (end != std::string::npos && end + 1 < text.size() &&
+           (text[end + 1] == ' ' || text[end + 1] == '#'))
       end = text.find("\n", end + 1);
     text.erase(pos, end == std::string::npos ? std::string::npos : end - pos);
   }
   text += "\nfaults:\n" + section;
   const std::string name = std::string("trackpick_faults_test_") +
-                           ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + std::to_string(::getpid()) + ".yaml";
+                           ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
+                           std::to_string(::getpid()) + ".yaml";
   const auto path = (std::filesystem::temp_directory_path() / name).string();
   std::ofstream(path) << text;
   std::string err;
@@ -100,9 +103,10 @@ std::string load_with_faults(const std::string& section, FaultConfig* out = null
 
 TEST(FaultSection, TheCellFileFaultsSectionIsReadAndValidated) {
   FaultConfig f;
-  ASSERT_EQ(load_with_faults("  drop_fraction: 0.3\n  latency_s: 0.1\n  belt_speed_change: 0.3\n"
-                             "  extrinsic_translation_m: 0.005\n  extrinsic_rotation_deg: 1.0\n  seed: 4\n",
-                             &f),
+  ASSERT_EQ(load_with_faults(
+                "  drop_fraction: 0.3\n  latency_s: 0.1\n  belt_speed_change: 0.3\n"
+                "  extrinsic_translation_m: 0.005\n  extrinsic_rotation_deg: 1.0\n  seed: 4\n",
+                &f),
             "");
   EXPECT_EQ(f, parse_fault_spec("drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1,seed=4"));
   std::string e = load_with_faults("  drop_fraction: 0.95\n");
@@ -137,10 +141,13 @@ TEST(ExtrinsicError, HasTheRequestedMagnitudeInASeededDirection) {
   // applied on the camera pose: the used camera is off the true one by exactly that much
   Eigen::Isometry3d T_true = Eigen::Isometry3d::Identity();
   T_true.translation() = Eigen::Vector3d(-0.1, 1.07, 0.9);
-  T_true.linear() = Eigen::AngleAxisd(2.0, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  T_true.linear() =
+      Eigen::AngleAxisd(2.0, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   const Eigen::Isometry3d T_used = T_true * extrinsic_error(f, 3);
   EXPECT_NEAR((T_used.translation() - T_true.translation()).norm(), 0.005, 1e-12);
-  EXPECT_NEAR(Eigen::AngleAxisd(T_true.linear().transpose() * T_used.linear()).angle() * 180.0 / M_PI, 1.0, 1e-9);
+  EXPECT_NEAR(
+      Eigen::AngleAxisd(T_true.linear().transpose() * T_used.linear()).angle() * 180.0 / M_PI, 1.0,
+      1e-9);
   EXPECT_TRUE(extrinsic_error(FaultConfig{}, 3).isApprox(Eigen::Isometry3d::Identity()));
 }
 

@@ -46,7 +46,8 @@ struct Rig {
       step_once();
     }
   }
-  void grip(std::uint8_t pos, hal::GripperMode mode = hal::GripperMode::kBasic, std::uint8_t force = 128) {
+  void grip(std::uint8_t pos, hal::GripperMode mode = hal::GripperMode::kBasic,
+            std::uint8_t force = 128) {
     hal::GripperCommand c;
     c.activate = true;
     c.mode = mode;
@@ -69,14 +70,46 @@ struct Taught {
 };
 using M = hal::GripperMode;
 const Taught kTaught[] = {
-    {"bracket", 0, {-0.039, 0.0, 0.041}, Eigen::Vector3d::UnitY(), M::kScissor},  // flat: the upright's 60 mm sides
-    {"bracket", 1, {0.0, 0.0, 0.006}, Eigen::Vector3d::UnitY(), M::kScissor},      // on the upright's back: the base plate's sides
-    {"bracket", 2, {-0.010, 0.0, 0.006}, Eigen::Vector3d::UnitY(), M::kScissor},   // leaning on its hull face
-    {"bracket", 3, {-0.039, 0.0, 0.035}, Eigen::Vector3d::UnitZ(), M::kScissor},   // on its side: the upright end to end (70 mm)
-    {"hub", 0, {0.0, 0.0, 0.033}, Eigen::Vector3d::UnitX(), M::kPinch},            // upright: around the hub (44 mm)
-    {"hub", 1, {0.0, 0.0, 0.005}, Eigen::Vector3d::UnitX(), M::kBasic},            // inverted: the flange rim (84 mm)
-    {"hexbar", 0, {0.0, 0.0, 0.018}, Eigen::Vector3d::UnitX(), M::kPinch},         // lying: end faces (80 mm)
-    {"hexbar", 1, {0.0, 0.0, 0.018}, Eigen::Vector3d::UnitZ(), M::kPinch},         // standing: across flats (36 mm)
+    {"bracket",
+     0,
+     {-0.039, 0.0, 0.041},
+     Eigen::Vector3d::UnitY(),
+     M::kScissor},  // flat: the upright's 60 mm sides
+    {"bracket",
+     1,
+     {0.0, 0.0, 0.006},
+     Eigen::Vector3d::UnitY(),
+     M::kScissor},  // on the upright's back: the base plate's sides
+    {"bracket",
+     2,
+     {-0.010, 0.0, 0.006},
+     Eigen::Vector3d::UnitY(),
+     M::kScissor},  // leaning on its hull face
+    {"bracket",
+     3,
+     {-0.039, 0.0, 0.035},
+     Eigen::Vector3d::UnitZ(),
+     M::kScissor},  // on its side: the upright end to end (70 mm)
+    {"hub",
+     0,
+     {0.0, 0.0, 0.033},
+     Eigen::Vector3d::UnitX(),
+     M::kPinch},  // upright: around the hub (44 mm)
+    {"hub",
+     1,
+     {0.0, 0.0, 0.005},
+     Eigen::Vector3d::UnitX(),
+     M::kBasic},  // inverted: the flange rim (84 mm)
+    {"hexbar",
+     0,
+     {0.0, 0.0, 0.018},
+     Eigen::Vector3d::UnitX(),
+     M::kPinch},  // lying: end faces (80 mm)
+    {"hexbar",
+     1,
+     {0.0, 0.0, 0.018},
+     Eigen::Vector3d::UnitZ(),
+     M::kPinch},  // standing: across flats (36 mm)
 };
 
 TEST(Gripper, GraspsLiftsAndHoldsEveryPartInEveryStablePoseClassThroughAFastMove) {
@@ -110,7 +143,8 @@ TEST(Gripper, GraspsLiftsAndHoldsEveryPartInEveryStablePoseClassThroughAFastMove
     rig.move_to({p.x(), p.y(), grasp_z}, 0.8, yaw);
     rig.grip(255, g.mode);
     rig.wait(1.2);
-    EXPECT_TRUE(rig.w.gripper_status().object_detected) << "opening " << rig.w.gripper_status().opening_m;
+    EXPECT_TRUE(rig.w.gripper_status().object_detected)
+        << "opening " << rig.w.gripper_status().opening_m;
     const double z0 = part.T_world_part.translation().z();
     rig.move_to({p.x(), p.y(), grasp_z + 0.15}, 0.8, yaw);
     rig.wait(0.2);
@@ -132,15 +166,16 @@ TEST(Gripper, GraspsLiftsAndHoldsEveryPartInEveryStablePoseClassThroughAFastMove
     // the status is latched: the part working in the grasp during the move never clears it
     EXPECT_EQ(rig.steps_without_detection, 0);
     EXPECT_EQ(rig.w.counters().warnings, 0);
-    std::printf("%-8s class %d: slip %.3f mm through a %.1f m/s^2 move, opening %.1f mm\n", g.part, g.pose_class, slip * 1e3, rig.peak_accel,
-                rig.w.gripper_status().opening_m * 1e3);
+    std::printf("%-8s class %d: slip %.3f mm through a %.1f m/s^2 move, opening %.1f mm\n", g.part,
+                g.pose_class, slip * 1e3, rig.peak_accel, rig.w.gripper_status().opening_m * 1e3);
     ++cases;
   }
-  EXPECT_EQ(cases, 8);  // bracket 4 classes, hub 2, hexbar 2
+  EXPECT_EQ(cases, 8);              // bracket 4 classes, hub 2, hexbar 2
   for (const auto& type : parts) {  // every class of every part has a taught grasp
     for (const auto& sp : type.stable_poses) {
       bool taught = false;
-      for (const Taught& g : kTaught) taught |= type.name == g.part && sp.pose_class == g.pose_class;
+      for (const Taught& g : kTaught)
+        taught |= type.name == g.part && sp.pose_class == g.pose_class;
       EXPECT_TRUE(taught) << type.name << " class " << sp.pose_class;
     }
   }
@@ -185,7 +220,8 @@ TEST(Gripper, ModesSetTheFingerSpreadAndClosingWithoutObjectIsNotADetection) {
     hal::GripperMode mode;
     double spread;
   };
-  for (const Case c : {Case{hal::GripperMode::kBasic, cfg.gripper.basic_spread_m}, Case{hal::GripperMode::kWide, cfg.gripper.wide_spread_m},
+  for (const Case c : {Case{hal::GripperMode::kBasic, cfg.gripper.basic_spread_m},
+                       Case{hal::GripperMode::kWide, cfg.gripper.wide_spread_m},
                        Case{hal::GripperMode::kPinch, cfg.gripper.pinch_spread_m}}) {
     rig.grip(0, c.mode);
     rig.wait(1.2);
@@ -219,9 +255,11 @@ TEST(Gripper, SharedFingerAndRailGeometryMatchesTheSimulatedBodies) {
   Rig rig(cfg);
   GripperGeometry g;
   if (cfg.carrier.tool_depth_m > 0) g.tcp = cfg.carrier.tool_depth_m;
-  for (const hal::GripperMode mode : {hal::GripperMode::kBasic, hal::GripperMode::kWide, hal::GripperMode::kPinch, hal::GripperMode::kScissor}) {
+  for (const hal::GripperMode mode : {hal::GripperMode::kBasic, hal::GripperMode::kWide,
+                                      hal::GripperMode::kPinch, hal::GripperMode::kScissor}) {
     for (const std::uint8_t pos : {std::uint8_t{0}, std::uint8_t{90}, std::uint8_t{170}}) {
-      SCOPED_TRACE("mode " + std::to_string(static_cast<int>(mode)) + " position " + std::to_string(pos));
+      SCOPED_TRACE("mode " + std::to_string(static_cast<int>(mode)) + " position " +
+                   std::to_string(pos));
       rig.grip(pos, mode);
       rig.wait(1.5);
       const FingerJoints q = finger_targets(cfg.gripper, g, mode, hal::gripper_opening_m(pos));
@@ -250,14 +288,16 @@ TEST(Gripper, SharedFingerAndRailGeometryMatchesTheSimulatedBodies) {
   b.T = Eigen::Translation3d(0.025, 0.0, 0.0);
   EXPECT_FALSE(boxes_overlap(a, b, 0.0));
   EXPECT_TRUE(boxes_overlap(a, b, 0.006));
-  b.T = Eigen::Translation3d(0.03, 0.03, 0.0) * Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ());
+  b.T =
+      Eigen::Translation3d(0.03, 0.03, 0.0) * Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ());
   EXPECT_FALSE(boxes_overlap(a, b, 0.0));  // turned, apart along the diagonal
   // a point against a turned box: inside, outside along the box's own axis, inside by the margin
   EXPECT_TRUE(point_in_box(b, Eigen::Vector3d(0.03, 0.03, 0.0), 0.0));
   EXPECT_TRUE(point_in_box(b, b.T * Eigen::Vector3d(0.0099, -0.0099, 0.0099), 0.0));
   EXPECT_FALSE(point_in_box(b, b.T * Eigen::Vector3d(0.0101, 0.0, 0.0), 0.0));
   EXPECT_TRUE(point_in_box(b, b.T * Eigen::Vector3d(0.0101, 0.0, 0.0), 0.0005));
-  EXPECT_TRUE(point_in_box(b, Eigen::Vector3d(0.03 + 0.013, 0.03, 0.0), 0.0));  // toward a corner of the turned box
+  EXPECT_TRUE(point_in_box(b, Eigen::Vector3d(0.03 + 0.013, 0.03, 0.0),
+                           0.0));  // toward a corner of the turned box
 }
 
 TEST(Gripper, UnactivatedGripperDoesNotMove) {

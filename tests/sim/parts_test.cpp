@@ -30,7 +30,8 @@ TEST(Parts, StablePosesRestOnThePlaneWithTheComInside) {
     for (const auto& s : p.stable_poses) {
       SCOPED_TRACE(p.name);
       double zmin = 1e9;
-      for (const auto& v : mesh.vertices) zmin = std::min(zmin, (s.R_rest_part * v.cast<double>()).z() + s.origin_height_m);
+      for (const auto& v : mesh.vertices)
+        zmin = std::min(zmin, (s.R_rest_part * v.cast<double>()).z() + s.origin_height_m);
       EXPECT_NEAR(zmin, 0.0, 1e-6);  // touches the plane, never below it
       EXPECT_NEAR((s.R_rest_part * p.com).z() + s.origin_height_m, s.com_height_m, 1e-6);
       EXPECT_GE(s.stability_margin_m, 0.002);

@@ -45,7 +45,9 @@ TEST(Render, KinectDepthOfTheBeltPlaneMatchesGeometry) {
       const double t = (cv.top_height_m - T.translation().z()) / ray_w.z();
       if (t <= 0) continue;
       const Eigen::Vector3d p = T.translation() + t * ray_w;
-      if (std::abs(p.x() - cv.center_xy.x()) > cv.length_m / 2 - 0.02 || std::abs(p.y() - cv.center_xy.y()) > cv.width_m / 2 - 0.02) continue;
+      if (std::abs(p.x() - cv.center_xy.x()) > cv.length_m / 2 - 0.02 ||
+          std::abs(p.y() - cv.center_xy.y()) > cv.width_m / 2 - 0.02)
+        continue;
       ++n;
       // t is the depth along the optical axis (ray z = 1); nearer pixels see something in front of
       // the belt (rails, light-sensor heads) and are counted, not compared
@@ -67,7 +69,8 @@ TEST(Render, KinectDepthOfTheBeltPlaneMatchesGeometry) {
   EXPECT_LT(max_err, 0.002);  // before noise, within 2 mm everywhere the belt is seen
   EXPECT_GT(n_valid, 0.95 * n);
   // the sensor model's spread matches its prediction (noise + quantization)
-  EXPECT_NEAR(std::sqrt(s2 / n_valid), std::sqrt(pred2 / n_valid), 0.25 * std::sqrt(pred2 / n_valid));
+  EXPECT_NEAR(std::sqrt(s2 / n_valid), std::sqrt(pred2 / n_valid),
+              0.25 * std::sqrt(pred2 / n_valid));
 }
 
 TEST(Render, AnUntexturedFloorKeepsTheDepthTheRestOfTheImageAndTheCheckerMeanBrightness) {
@@ -96,7 +99,10 @@ TEST(Render, AnUntexturedFloorKeepsTheDepthTheRestOfTheImageAndTheCheckerMeanBri
     for (int u = 0; u < K.width; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * K.width + u;
       const double z = z_tex.data[i];
-      const Eigen::Vector3d p = z > 0 ? Eigen::Vector3d(T * Eigen::Vector3d((u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z)) : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d p = z > 0
+                                    ? Eigen::Vector3d(T * Eigen::Vector3d((u - K.cx) / K.fx * z,
+                                                                          (v - K.cy) / K.fy * z, z))
+                                    : Eigen::Vector3d::Zero();
       const bool on_floor = z > 0 && std::abs(p.z()) < 0.003;
       for (int k = 0; k < 3; ++k) {
         const double a = tex.data[3 * i + k], b = plain.data[3 * i + k];
@@ -112,18 +118,21 @@ TEST(Render, AnUntexturedFloorKeepsTheDepthTheRestOfTheImageAndTheCheckerMeanBri
   EXPECT_EQ(other_differ, 0);  // belt, rails, parts, arm: untouched
   const double n = 3.0 * floor_px;
   const double mean_tex = sum_tex / n, mean_plain = sum_plain / n;
-  const double sd_tex = std::sqrt(sum2_tex / n - mean_tex * mean_tex), sd_plain = std::sqrt(sum2_plain / n - mean_plain * mean_plain);
+  const double sd_tex = std::sqrt(sum2_tex / n - mean_tex * mean_tex),
+               sd_plain = std::sqrt(sum2_plain / n - mean_plain * mean_plain);
   EXPECT_NEAR(mean_plain, mean_tex, 0.04 * mean_tex);  // the checker's brightness on average
   EXPECT_GT(sd_tex, 8.0);                              // the checker...
   EXPECT_LT(sd_plain, 0.5 * sd_tex);                   // ...is gone (specular shading, the tint)
-  std::printf("floor %d px: textured mean %.1f sd %.1f, untextured mean %.1f sd %.1f\n", floor_px, mean_tex, sd_tex, mean_plain, sd_plain);
+  std::printf("floor %d px: textured mean %.1f sd %.1f, untextured mean %.1f sd %.1f\n", floor_px,
+              mean_tex, sd_tex, mean_plain, sd_plain);
 }
 
 TEST(Render, AKnownPointProjectsWhereTheIntrinsicsSay) {
   const CellConfig cfg = test::quiet_cell();
   auto w = make_world(cfg);
   ASSERT_TRUE(w);
-  for (const auto& q : {Eigen::Vector4d(-0.1, 0.1, -0.2, 0.0), Eigen::Vector4d(0.15, 0.05, -0.15, 0.3)}) {
+  for (const auto& q :
+       {Eigen::Vector4d(-0.1, 0.1, -0.2, 0.0), Eigen::Vector4d(0.15, 0.05, -0.15, 0.3)}) {
     w->set_arm_configuration(q);
     hal::RgbImage rgb;
     w->render(CameraId::kKinect, &rgb, nullptr, nullptr);

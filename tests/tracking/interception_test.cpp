@@ -223,7 +223,8 @@ TEST(Rendezvous, RelativeSpeedKeepsTheAbsoluteSpeedAtTheLimit) {
   // any direction: |v + s d| is the limit
   for (int k = 0; k < 12; ++k) {
     const double a = 0.5 * k;
-    const Eigen::Vector3d d = Eigen::Vector3d(std::cos(a), std::sin(a) * 0.6, std::sin(a) * 0.8).normalized();
+    const Eigen::Vector3d d =
+        Eigen::Vector3d(std::cos(a), std::sin(a) * 0.6, std::sin(a) * 0.8).normalized();
     EXPECT_NEAR((v + tt::relative_speed(v, d, 0.14) * d).norm(), 0.14, 1e-12);
   }
 }
@@ -285,8 +286,8 @@ TEST(ThesisStrategy, StrikeLineProfileStartsAtTheToolSpeedAndEndsAtRestWithinThe
       SCOPED_TRACE("w0 " + std::to_string(w0) + ", D " + std::to_string(D));
       // its duration is what the strike predicts (tool at rest at the line's start, no belt)
       const Eigen::Vector3d p0 = Eigen::Vector3d::Zero(), end(D, 0, 0);
-      const tt::ThesisStrike st =
-          tt::thesis_strike(p0, Eigen::Vector3d(w0, 0, 0), end, Eigen::Vector3d(1e-12, 0, 0), V, A, J);
+      const tt::ThesisStrike st = tt::thesis_strike(p0, Eigen::Vector3d(w0, 0, 0), end,
+                                                    Eigen::Vector3d(1e-12, 0, 0), V, A, J);
       ASSERT_TRUE(st.feasible);
       double s = 0, sd = 0, s_prev = 0, v_prev = w0, a_prev = 0, peak_a = 0, peak_j = 0;
       tt::line_profile(0.0, D, w0, V, A, J, s, sd);
@@ -338,9 +339,9 @@ TEST(ThesisStrategy, FollowsAboveUntilTheThresholdThenOnePredictionKept) {
   const double join = tt::speed_up_distance(0.2, tp.a_arm_mps2, tp.j_arm_mps3);
   EXPECT_NEAR(join, 0.5 * 0.2 * (0.2 / tp.a_arm_mps2 + tp.a_arm_mps2 / tp.j_arm_mps3), 1e-12);
   const Eigen::Vector3d p0 = tool.p;
-  const tt::ThesisStrike expect = tt::thesis_strike(
-      p0, tool.v, cross.p + Eigen::Vector3d(0, 0, 0.02), cross.v, tp.v_arm_mps, tp.a_arm_mps2,
-      tp.j_arm_mps3, join);
+  const tt::ThesisStrike expect =
+      tt::thesis_strike(p0, tool.v, cross.p + Eigen::Vector3d(0, 0, 0.02), cross.v, tp.v_arm_mps,
+                        tp.a_arm_mps2, tp.j_arm_mps3, join);
   ASSERT_TRUE(expect.feasible);
   EXPECT_NEAR((th.strike().point - expect.point).norm(), 0, 1e-9);
   EXPECT_NEAR(b.s_of(expect.point) - 0.31, expect.compensation_m, 1e-9);
@@ -471,8 +472,11 @@ TEST(ThesisStrategy, FingersCloseOnlyOnceTheToolMovesWithThePart) {
     }
     tool.step(tg, dt);
   }
-  std::printf("[figure] thesis close after a late arrival: catch-up peak %.4f m/s (belt %.3f, cap %.3f), fingers "
-              "closing %s\n", peak_with_part, v, tp.v_arm_mps, closed ? "once with the part" : "never");
+  std::printf(
+      "[figure] thesis close after a late arrival: catch-up peak %.4f m/s (belt %.3f, cap %.3f), "
+      "fingers "
+      "closing %s\n",
+      peak_with_part, v, tp.v_arm_mps, closed ? "once with the part" : "never");
   ASSERT_GE(t_join, 0);
   EXPECT_TRUE(caught_up);  // the case: a catch-up above the belt speed after the join
   EXPECT_TRUE(closed);
@@ -554,7 +558,8 @@ TEST(ThesisStrategy, StrikesFromDirectlyOverTheGraspWhenTheFollowPoseIsBesideIt)
   tt::ThesisInterceptor th(tp, b);
   th.start(grasp());
   const Eigen::Vector3d g0 = part_at(b, 0.15, v, 0).p + Eigen::Vector3d(0, 0, 0.02);
-  ToolSim tool{g0 + Eigen::Vector3d(0, 0, tp.hover_height_m) + across0 * Eigen::Vector3d(-b.direction.y(), b.direction.x(), 0)};
+  ToolSim tool{g0 + Eigen::Vector3d(0, 0, tp.hover_height_m) +
+               across0 * Eigen::Vector3d(-b.direction.y(), b.direction.x(), 0)};
   tool.v = v * b.direction;
   tool.v_max = tp.v_arm_mps;
   tool.per_axis_scale = 1.0;
@@ -571,14 +576,18 @@ TEST(ThesisStrategy, StrikesFromDirectlyOverTheGraspWhenTheFollowPoseIsBesideIt)
     if (!struck && th.phase() == tt::InterceptPhase::kStrike) {
       struck = true;
       // the one prediction made over the grasp, not beside it
-      EXPECT_LT((tool.p - (g + Eigen::Vector3d(0, 0, tp.hover_height_m))).head<2>().norm(), align + 1e-9);
+      EXPECT_LT((tool.p - (g + Eigen::Vector3d(0, 0, tp.hover_height_m))).head<2>().norm(),
+                align + 1e-9);
     }
     if (struck) worst_across = std::max(worst_across, across);  // the fingers coming down
     closed = st == tt::InterceptStatus::kGrasping;
     tool.step(tg, dt);
   }
-  std::printf("[figure] thesis strike from a follow pose %.0f mm beside the grasp: at most %.1f mm across the belt from it "
-              "on the way down\n", 1000 * across0, 1000 * worst_across);
+  std::printf(
+      "[figure] thesis strike from a follow pose %.0f mm beside the grasp: at most %.1f mm across "
+      "the belt from it "
+      "on the way down\n",
+      1000 * across0, 1000 * worst_across);
   EXPECT_TRUE(struck);
   EXPECT_TRUE(closed);
   EXPECT_LT(worst_across, align + 0.002);

@@ -30,7 +30,8 @@ perception::GreyImage to_grey(const hal::RgbImage& rgb, const std::string& name)
   g.name = name;
   g.pixels.resize(static_cast<std::size_t>(rgb.width) * rgb.height);
   for (std::size_t i = 0; i < g.pixels.size(); ++i) {
-    const double y = 0.299 * rgb.data[3 * i] + 0.587 * rgb.data[3 * i + 1] + 0.114 * rgb.data[3 * i + 2];
+    const double y =
+        0.299 * rgb.data[3 * i] + 0.587 * rgb.data[3 * i + 1] + 0.114 * rgb.data[3 * i + 2];
     g.pixels[i] = static_cast<std::uint8_t>(std::clamp(std::lround(y), 0L, 255L));
   }
   return g;
@@ -54,19 +55,24 @@ std::vector<Eigen::Vector3d> outer_corners(const perception::Board& b) {
   return {{-s, -s, 0}, {b.cols * s, -s, 0}, {-s, b.rows * s, 0}, {b.cols * s, b.rows * s, 0}};
 }
 
-bool shows_board(const perception::Intrinsics& K, const Pose& T_camera_board, const perception::Board& b, double margin_px,
-                 double max_v_fraction) {
-  if ((T_camera_board.linear().col(2)).dot(T_camera_board.translation().normalized()) < std::cos(65 * kDeg)) return false;
+bool shows_board(const perception::Intrinsics& K, const Pose& T_camera_board,
+                 const perception::Board& b, double margin_px, double max_v_fraction) {
+  if ((T_camera_board.linear().col(2)).dot(T_camera_board.translation().normalized()) <
+      std::cos(65 * kDeg))
+    return false;
   for (const auto& p : outer_corners(b)) {
     const Eigen::Vector3d c = T_camera_board * p;
     if (c.z() < 0.1) return false;
     const Eigen::Vector2d px = perception::project_point(K, {}, c);
-    if (px.x() < margin_px || px.x() > K.width - 1 - margin_px || px.y() < margin_px || px.y() > max_v_fraction * K.height) return false;
+    if (px.x() < margin_px || px.x() > K.width - 1 - margin_px || px.y() < margin_px ||
+        px.y() > max_v_fraction * K.height)
+      return false;
   }
   return true;
 }
 
-Pose flange_of(const robot::RobotModel& model, control::ArmKinematics& kin, const control::JointVector& q) {
+Pose flange_of(const robot::RobotModel& model, control::ArmKinematics& kin,
+               const control::JointVector& q) {
   return kin.tool_at(q) * model.T_flange_tool.inverse();
 }
 
@@ -79,10 +85,12 @@ control::JointVector measured_q(CellBackend& b) {
 
 // the joint-space line qa -> qb stays clear of the cell and of the arm itself (the core's safety
 // geometry with 2 cm more margin), checked at 2 deg steps of the largest joint
-bool path_clear(control::SafetyMonitor& monitor, control::ArmKinematics& kin, const control::JointVector& qa,
-                const control::JointVector& qb) {
-  const int n = std::max(2, static_cast<int>(std::ceil((qb - qa).cwiseAbs().maxCoeff() / (2 * kDeg))));
-  constexpr std::uint32_t kGeometry = control::kCollision | control::kSelfCollision | control::kWorkspace | control::kPositionLimit;
+bool path_clear(control::SafetyMonitor& monitor, control::ArmKinematics& kin,
+                const control::JointVector& qa, const control::JointVector& qb) {
+  const int n =
+      std::max(2, static_cast<int>(std::ceil((qb - qa).cwiseAbs().maxCoeff() / (2 * kDeg))));
+  constexpr std::uint32_t kGeometry =
+      control::kCollision | control::kSelfCollision | control::kWorkspace | control::kPositionLimit;
   for (int k = 0; k <= n; ++k) {
     control::SafetyInput in;
     in.meas.q = qa + (qb - qa) * (static_cast<double>(k) / n);
@@ -107,28 +115,34 @@ Pose gripper_board_pose(const perception::Board& b) {
   T.linear().col(1) = Eigen::Vector3d::UnitY();
   T.linear().col(2) = -Eigen::Vector3d::UnitX();
   const double margin = 0.015;
-  T.translation() = Eigen::Vector3d(0.0, -0.5 * (b.rows - 1) * b.square_m, 0.035 + b.square_m + margin);
+  T.translation() =
+      Eigen::Vector3d(0.0, -0.5 * (b.rows - 1) * b.square_m, 0.035 + b.square_m + margin);
   return T;
 }
 
-Pose belt_board_pose(const sim::CellConfig& cell, const perception::Board& b, double x_along_belt_m) {
+Pose belt_board_pose(const sim::CellConfig& cell, const perception::Board& b,
+                     double x_along_belt_m) {
   // face up: board z down; board x along the belt, y across it; plate resting on the belt top
   Pose T = Pose::Identity();
   T.linear().col(0) = Eigen::Vector3d::UnitX();
   T.linear().col(1) = -Eigen::Vector3d::UnitY();
   T.linear().col(2) = -Eigen::Vector3d::UnitZ();
-  const Eigen::Vector3d centre(cell.conveyor.center_xy.x() + x_along_belt_m, cell.conveyor.center_xy.y(), cell.conveyor.top_height_m + 0.0032);
-  T.translation() = centre - T.linear() * Eigen::Vector3d(0.5 * (b.cols - 1) * b.square_m, 0.5 * (b.rows - 1) * b.square_m, 0.0);
+  const Eigen::Vector3d centre(cell.conveyor.center_xy.x() + x_along_belt_m,
+                               cell.conveyor.center_xy.y(), cell.conveyor.top_height_m + 0.0032);
+  T.translation() = centre - T.linear() * Eigen::Vector3d(0.5 * (b.cols - 1) * b.square_m,
+                                                          0.5 * (b.rows - 1) * b.square_m, 0.0);
   return T;
 }
 
-sim::CellConfig with_calibration_board(sim::CellConfig cell, CalibCamera camera, const perception::Board& board) {
+sim::CellConfig with_calibration_board(sim::CellConfig cell, CalibCamera camera,
+                                       const perception::Board& board) {
   sim::CalibrationBoardConfig bc;
   bc.cols = board.cols;
   bc.rows = board.rows;
   bc.square_m = board.square_m;
   bc.mount = camera == CalibCamera::kinect ? "gripper" : "world";
-  bc.T_mount_board = camera == CalibCamera::kinect ? gripper_board_pose(board) : belt_board_pose(cell, board);
+  bc.T_mount_board =
+      camera == CalibCamera::kinect ? gripper_board_pose(board) : belt_board_pose(cell, board);
   cell.calibration_board = bc;
   cell.spawner.enabled = false;
   cell.conveyor.start_running = false;
@@ -138,16 +152,19 @@ sim::CellConfig with_calibration_board(sim::CellConfig cell, CalibCamera camera,
   return cell;
 }
 
-CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera, const perception::Board& board,
-                                  const CaptureOptions& o) {
+CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera,
+                                  const perception::Board& board, const CaptureOptions& o) {
   if (o.views < 3 || o.views > 200) throw Error(fmt::format("views: {} outside [3, 200]", o.views));
   const robot::RobotModel& model = backend.model();
   control::ArmKinematics kin(model);
   const bool kinect = camera == CalibCamera::kinect;
-  const perception::Intrinsics K = kinect ? backend.kinect().intrinsics() : backend.webcam().intrinsics();
-  if (K.width <= 0 || K.fx <= 0) throw Error("calibration: the camera reports no intrinsics (is it configured?)");
+  const perception::Intrinsics K =
+      kinect ? backend.kinect().intrinsics() : backend.webcam().intrinsics();
+  if (K.width <= 0 || K.fx <= 0)
+    throw Error("calibration: the camera reports no intrinsics (is it configured?)");
   const Pose T_base_kinect = backend.T_base_kinect(), T_flange_webcam = backend.T_flange_webcam();
-  const Eigen::Vector3d centre_board(0.5 * (board.cols - 1) * board.square_m, 0.5 * (board.rows - 1) * board.square_m, 0.0);
+  const Eigen::Vector3d centre_board(0.5 * (board.cols - 1) * board.square_m,
+                                     0.5 * (board.rows - 1) * board.square_m, 0.0);
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   auto uni = [&](double lo, double hi) { return lo + (hi - lo) * U(rng); };
@@ -155,12 +172,14 @@ CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera, cons
   CaptureReport rep;
   struct Planned {
     control::JointVector q;
-    Eigen::Vector4d feature;  // board centre in the image (fractions), board normal x, y in the camera
+    Eigen::Vector4d
+        feature;  // board centre in the image (fractions), board normal x, y in the camera
   };
   std::vector<Planned> plan;
   if (o.move_to_start) {
     const MoveReport mr = move_joints(backend, o.q_start, o.speed);
-    if (mr.status != control::SkillStatus::done) throw Error("calibration: the move to the start configuration failed: " + mr.error);
+    if (mr.status != control::SkillStatus::done)
+      throw Error("calibration: the move to the start configuration failed: " + mr.error);
   }
   const control::JointVector q_start = measured_q(backend);
   control::SafetyConfig planning_safety = backend.core().config().safety;
@@ -181,37 +200,47 @@ CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera, cons
     if (kinect) {
       // board centre on a ray through the middle of the image, facing the camera, tilted
       const double u = uni(0.2, 0.8) * K.width, v = uni(0.2, 0.8) * K.height, d = uni(0.6, 0.95);
-      const Eigen::Vector3d ray = Eigen::Vector3d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0).normalized();
-      const Eigen::Matrix3d R = frame_with_z(ray, Eigen::Vector3d::UnitX()) *
-                                Eigen::AngleAxisd(uni(-25, 25) * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
-                                Eigen::AngleAxisd(uni(-50, 50) * kDeg, Eigen::Vector3d::UnitX()).toRotationMatrix() *
-                                Eigen::AngleAxisd(uni(-50, 50) * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix();
+      const Eigen::Vector3d ray =
+          Eigen::Vector3d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0).normalized();
+      const Eigen::Matrix3d R =
+          frame_with_z(ray, Eigen::Vector3d::UnitX()) *
+          Eigen::AngleAxisd(uni(-25, 25) * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+          Eigen::AngleAxisd(uni(-50, 50) * kDeg, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+          Eigen::AngleAxisd(uni(-50, 50) * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix();
       T_camera_board = Pose::Identity();
       T_camera_board.linear() = R;
       T_camera_board.translation() = d * ray - R * centre_board;
       const Pose T_base_board = T_base_kinect * T_camera_board;
       T_base_tool = T_base_board * o.T_nominal_board.inverse();
-      if (!shows_board(K, T_camera_board, board, 15, 0.97) || !low_ok(T_base_board, T_base_tool)) continue;
+      if (!shows_board(K, T_camera_board, board, 15, 0.97) || !low_ok(T_base_board, T_base_tool))
+        continue;
     } else {
       // the webcam above the board, tilted and turned, the board centre at a sampled pixel of the
       // upper image (the fingers fill the lower image)
       const Eigen::Vector3d up = -o.T_nominal_board.linear().col(2);  // out of the printed face
       const double tilt = uni(0, 25) * kDeg, az = uni(-M_PI, M_PI), d = uni(0.15, 0.3);
-      const Eigen::Vector3d tilt_axis = frame_with_z(up, Eigen::Vector3d::UnitX()) * Eigen::Vector3d(std::cos(az), std::sin(az), 0);
+      const Eigen::Vector3d tilt_axis = frame_with_z(up, Eigen::Vector3d::UnitX()) *
+                                        Eigen::Vector3d(std::cos(az), std::sin(az), 0);
       const Eigen::Vector3d view = Eigen::AngleAxisd(tilt, tilt_axis) * (-up);
       Pose T_base_webcam = Pose::Identity();
-      T_base_webcam.linear() = frame_with_z(view, Eigen::AngleAxisd(uni(-M_PI, M_PI), up) * Eigen::Vector3d::UnitX());
+      T_base_webcam.linear() =
+          frame_with_z(view, Eigen::AngleAxisd(uni(-M_PI, M_PI), up) * Eigen::Vector3d::UnitX());
       const double u = uni(0.3, 0.7) * K.width, v = uni(0.2, 0.35) * K.height;
-      const Eigen::Vector3d ray = Eigen::Vector3d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0).normalized();
-      T_base_webcam.translation() = o.T_nominal_board * centre_board - T_base_webcam.linear() * (d * ray);
+      const Eigen::Vector3d ray =
+          Eigen::Vector3d((u - K.cx) / K.fx, (v - K.cy) / K.fy, 1.0).normalized();
+      T_base_webcam.translation() =
+          o.T_nominal_board * centre_board - T_base_webcam.linear() * (d * ray);
       T_camera_board = T_base_webcam.inverse() * o.T_nominal_board;
       T_base_tool = T_base_webcam * T_flange_webcam.inverse() * model.T_flange_tool;
       // the fingers fill the lower image: keep the board in its upper 60 %
-      if (!shows_board(K, T_camera_board, board, 15, 0.6) || T_base_tool.translation().z() < o.min_height_base_m) continue;
+      if (!shows_board(K, T_camera_board, board, 15, 0.6) ||
+          T_base_tool.translation().z() < o.min_height_base_m)
+        continue;
     }
     control::JointVector q;
     if (!solve_via_point(kin, model, T_base_tool, q_start, q, 5 * kDeg) ||
-        (q - q_start).cwiseAbs().maxCoeff() > o.max_joint_offset_rad || !path_clear(monitor, kin, q_start, q)) {
+        (q - q_start).cwiseAbs().maxCoeff() > o.max_joint_offset_rad ||
+        !path_clear(monitor, kin, q_start, q)) {
       ++rep.unreachable;
       continue;
     }
@@ -224,18 +253,21 @@ CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera, cons
     std::vector<double> gap(plan.size(), 1e9);
     std::size_t next = 0;
     for (std::size_t i = 1; i < plan.size(); ++i)
-      if ((plan[i].feature.head<2>() - Eigen::Vector2d(0.5, 0.5)).norm() < (plan[next].feature.head<2>() - Eigen::Vector2d(0.5, 0.5)).norm())
+      if ((plan[i].feature.head<2>() - Eigen::Vector2d(0.5, 0.5)).norm() <
+          (plan[next].feature.head<2>() - Eigen::Vector2d(0.5, 0.5)).norm())
         next = i;
     while (static_cast<int>(picked.size()) < o.views) {
       picked.push_back(plan[next]);
-      for (std::size_t i = 0; i < plan.size(); ++i) gap[i] = std::min(gap[i], (plan[i].feature - plan[next].feature).norm());
+      for (std::size_t i = 0; i < plan.size(); ++i)
+        gap[i] = std::min(gap[i], (plan[i].feature - plan[next].feature).norm());
       next = static_cast<std::size_t>(std::max_element(gap.begin(), gap.end()) - gap.begin());
     }
     plan = std::move(picked);
   }
   if (static_cast<int>(plan.size()) < o.views)
-    throw Error(fmt::format("calibration: only {} of {} board poses are reachable and show the whole board ({} tried)", plan.size(),
-                            o.views, rep.candidates_tried));
+    throw Error(fmt::format(
+        "calibration: only {} of {} board poses are reachable and show the whole board ({} tried)",
+        plan.size(), o.views, rep.candidates_tried));
   // visit them nearest first (joint space)
   std::vector<Planned> order;
   control::JointVector at = q_start;
@@ -253,14 +285,17 @@ CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera, cons
   (void)backend.webcam().deactivate();
   for (std::size_t i = 0; i < order.size(); ++i) {
     const std::string name = fmt::format("view_{:02d}", i);
-    if (!path_clear(monitor, kin, measured_q(backend), order[i].q)) {  // the direct line is not clear: via the start
+    if (!path_clear(monitor, kin, measured_q(backend),
+                    order[i].q)) {  // the direct line is not clear: via the start
       const MoveReport back = move_joints(backend, q_start, o.speed);
-      if (back.status != control::SkillStatus::done) throw Error("calibration: the move back to the start failed: " + back.error);
+      if (back.status != control::SkillStatus::done)
+        throw Error("calibration: the move back to the start failed: " + back.error);
     }
     const MoveReport mr = move_joints(backend, order[i].q, o.speed);
     if (mr.status != control::SkillStatus::done) {
       rep.failed_moves.push_back(name + ": " + mr.error);
-      if (backend.core().faults() != 0) throw Error("calibration: the arm faulted moving to " + name + ": " + mr.error);
+      if (backend.core().faults() != 0)
+        throw Error("calibration: the arm faulted moving to " + name + ": " + mr.error);
       continue;
     }
     backend.advance(0.2);  // settle
@@ -284,15 +319,17 @@ CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera, cons
     view.T_base_flange = flange_of(model, kin, measured_q(backend));
     view.image = to_grey(rgb, name);
     view.found = perception::find_board_corners(view.image, board, view.corners);
-    if (!o.save_dir.empty()) sim::write_png((std::filesystem::path(o.save_dir) / (name + ".png")).string(), rgb);
+    if (!o.save_dir.empty())
+      sim::write_png((std::filesystem::path(o.save_dir) / (name + ".png")).string(), rgb);
     rep.views.push_back(std::move(view));
   }
   rep.cell_time_s = backend.time_s() - t0;
   return rep;
 }
 
-ExtrinsicsResult solve_extrinsics(CalibCamera camera, const std::vector<CalibrationView>& views, const perception::Board& board,
-                                  const perception::Intrinsics& K, const std::vector<double>& dist) {
+ExtrinsicsResult solve_extrinsics(CalibCamera camera, const std::vector<CalibrationView>& views,
+                                  const perception::Board& board, const perception::Intrinsics& K,
+                                  const std::vector<double>& dist) {
   std::vector<Pose> flange, cam_board;
   std::vector<std::vector<Eigen::Vector2d>> corners;
   for (const auto& v : views) {
@@ -303,7 +340,8 @@ ExtrinsicsResult solve_extrinsics(CalibCamera camera, const std::vector<Calibrat
     cam_board.push_back(T);
     corners.push_back(v.corners);
   }
-  if (flange.size() < 3) throw Error(fmt::format("extrinsics: the board was found in {} views (need 3)", flange.size()));
+  if (flange.size() < 3)
+    throw Error(fmt::format("extrinsics: the board was found in {} views (need 3)", flange.size()));
   ExtrinsicsResult r;
   r.views_used = static_cast<int>(flange.size());
   std::vector<Pose> M;
@@ -312,7 +350,8 @@ ExtrinsicsResult solve_extrinsics(CalibCamera camera, const std::vector<Calibrat
     M = flange;
   } else {
     r.T_parent_camera = perception::solve_eye_in_hand(flange, cam_board);
-    // the fixed board in the base frame, averaged over the views (translation mean, rotation via quaternion mean)
+    // the fixed board in the base frame, averaged over the views (translation mean, rotation via
+    // quaternion mean)
     Eigen::Vector3d t = Eigen::Vector3d::Zero();
     Eigen::Vector4d q = Eigen::Vector4d::Zero();
     Eigen::Quaterniond q0;

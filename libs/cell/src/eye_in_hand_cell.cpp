@@ -8,9 +8,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <deque>
-#include <array>
 #include <filesystem>
 #include <limits>
 #include <optional>
@@ -47,8 +47,8 @@ Pose part_pose(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
 // straight line in joint space at q0 + (k / n)·(q1 − q0), k = k_begin .. k_end − 1 (the
 // first sample that fails ends it)
 template <class Ok>
-bool holds_on_joint_line(control::ArmKinematics& kin, const control::JointVector& q0, const control::JointVector& q1,
-                         int n, int k_begin, int k_end, Ok&& ok) {
+bool holds_on_joint_line(control::ArmKinematics& kin, const control::JointVector& q0,
+                         const control::JointVector& q1, int n, int k_begin, int k_end, Ok&& ok) {
   for (int k = k_begin; k < k_end; ++k)
     if (!ok(kin.tool_at(q0 + (static_cast<double>(k) / n) * (q1 - q0)))) return false;
   return true;
@@ -56,30 +56,37 @@ bool holds_on_joint_line(control::ArmKinematics& kin, const control::JointVector
 
 }  // namespace
 
-tracking::KalmanParams eye_in_hand_kalman(const tracking::KalmanParams& base, const EyeInHandConfig& eih) {
+tracking::KalmanParams eye_in_hand_kalman(const tracking::KalmanParams& base,
+                                          const EyeInHandConfig& eih) {
   tracking::KalmanParams kp = base;
   kp.sigma_v0_lateral_mps = eih.sigma_v_lateral_mps;
   kp.q_lateral = std::min(kp.q_lateral, eih.sigma_v_lateral_mps * eih.sigma_v_lateral_mps);
   return kp;
 }
 
-EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place,
-                             TrackingCellConfig config, EyeInHandConfig eih)
+EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recognizer,
+                             PickPlace& pick_place, TrackingCellConfig config, EyeInHandConfig eih)
     : TrackingCell(backend, recognizer, pick_place, std::move(config)),
       eih_(std::move(eih)),
       webcam_seg_(eih_.webcam),
       edge_(eih_.edge) {
-  if (!(eih_.roi_margin_px >= 0) || !(eih_.sigma_webcam_m > 0) || !(eih_.max_yaw_correction_deg > 0) ||
-      !(eih_.view_tol_m > 0) || !(eih_.sigma_recognized_m > 0) || !(eih_.sigma_v_lateral_mps > 0) ||
-      !(eih_.follow_lead_m >= 0) || !(eih_.finger_clearance_m >= 0) || !(eih_.blob_area_ratio > 0 && eih_.blob_area_ratio <= 1) || eih_.policy.min_updates < 1 ||
+  if (!(eih_.roi_margin_px >= 0) || !(eih_.sigma_webcam_m > 0) ||
+      !(eih_.max_yaw_correction_deg > 0) || !(eih_.view_tol_m > 0) ||
+      !(eih_.sigma_recognized_m > 0) || !(eih_.sigma_v_lateral_mps > 0) ||
+      !(eih_.follow_lead_m >= 0) || !(eih_.finger_clearance_m >= 0) ||
+      !(eih_.blob_area_ratio > 0 && eih_.blob_area_ratio <= 1) || eih_.policy.min_updates < 1 ||
       !(eih_.close_speed_tol_mps > 0) || !(eih_.close_wait_s >= 0))
-    throw Error("eye-in-hand cell: roi_margin_px >= 0, sigma_webcam_m > 0, max_yaw_correction_deg > 0, view_tol_m > 0, "
-                "sigma_recognized_m > 0, sigma_v_lateral_mps > 0, follow_lead_m >= 0, finger_clearance_m >= 0, blob_area_ratio in (0, 1], policy.min_updates >= 1, "
-                "close_speed_tol_mps > 0, close_wait_s >= 0");
+    throw Error(
+        "eye-in-hand cell: roi_margin_px >= 0, sigma_webcam_m > 0, max_yaw_correction_deg > 0, "
+        "view_tol_m > 0, "
+        "sigma_recognized_m > 0, sigma_v_lateral_mps > 0, follow_lead_m >= 0, finger_clearance_m "
+        ">= 0, blob_area_ratio in (0, 1], policy.min_updates >= 1, "
+        "close_speed_tol_mps > 0, close_wait_s >= 0");
   if (!eih_.frame_dir.empty()) std::filesystem::create_directories(eih_.frame_dir);
 }
 
-InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit) {
+InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
+                                          double s_exit) {
   InterceptOutcome io;
   GroundTruth* labels = backend_.ground_truth();  // the phase labels of the part contacts (sim)
   io.webcam_updates = 0;
@@ -96,9 +103,12 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   // the eye-to-hand cell), then revised by the revision database (past grasps of this type and
   // stable pose, §6.3.2)
   Pose T_taught = choice.T_tool;
-  T_taught.translation().z() = std::max(T_taught.translation().z(), belt.surface_z + config_.min_tool_height_m);
-  Pose T_grasp = pick_place_.revised_grasp(PostPickContext{g.part, g.stable_pose, T_base_part, T_taught, T_taught});
-  T_grasp.translation().z() = std::max(T_grasp.translation().z(), belt.surface_z + config_.min_tool_height_m);
+  T_taught.translation().z() =
+      std::max(T_taught.translation().z(), belt.surface_z + config_.min_tool_height_m);
+  Pose T_grasp = pick_place_.revised_grasp(
+      PostPickContext{g.part, g.stable_pose, T_base_part, T_taught, T_taught});
+  T_grasp.translation().z() =
+      std::max(T_grasp.translation().z(), belt.surface_z + config_.min_tool_height_m);
   const Pose T_part_tool = T_base_part.inverse() * T_grasp;
   const Pose T_part_tool_taught = T_base_part.inverse() * T_taught;
   const Eigen::Quaterniond q_part(T_base_part.linear());
@@ -186,15 +196,17 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   const double v_track = config_.tracking_speed(v_belt);
   const double v_across = std::sqrt(std::max(0.0, v_track * v_track - v_belt * v_belt));
   if (!(v_across > 0)) {
-    io.failure = fmt::format("missed: a tool speed of {:.3f} m/s does not catch up with the belt at {:.3f} m/s", v_track, v_belt);
+    io.failure = fmt::format(
+        "missed: a tool speed of {:.3f} m/s does not catch up with the belt at {:.3f} m/s", v_track,
+        v_belt);
     return io;
   }
   rp.limits.v_max_mps = v_belt + v_across;
   // from the last update to the end of the close: the descent from the follow height h across the
   // belt's motion, the velocity matching, the close
   auto t_grasp = [&](double h) {
-    return tracking::rest_to_rest_time(h, v_across, config_.rendezvous.limits.a_max_mps2) + eih_.grasp_slack_s +
-           config_.close_time_s;
+    return tracking::rest_to_rest_time(h, v_across, config_.rendezvous.limits.a_max_mps2) +
+           eih_.grasp_slack_s + config_.close_time_s;
   };
 
   // 1. open to the grasp's opening (the belt still stands)
@@ -217,11 +229,14 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   // legs break it twice) are no arrivals: those until its upstream end is past the sensor
   double s_tail = std::numeric_limits<double>::infinity();
   for (const auto& q : part_points_) s_tail = std::min(s_tail, belt.s_of(T_base_part * q));
-  const double t_tail_clear = t_start + kBeltStartup + std::max(0.0, s_sensor - s_tail + kTailMargin) / v_belt;
+  const double t_tail_clear =
+      t_start + kBeltStartup + std::max(0.0, s_sensor - s_tail + kTailMargin) / v_belt;
   auto poll_new_arrivals = [&] {
     poll_arrivals();
     while (!arrivals_.empty() && arrivals_.front().t < t_tail_clear) {
-      if (config_.base.verbose) spdlog::info("  light-sensor edge at {:.2f} s: the tracked part itself", arrivals_.front().t - t_start);
+      if (config_.base.verbose)
+        spdlog::info("  light-sensor edge at {:.2f} s: the tracked part itself",
+                     arrivals_.front().t - t_start);
       arrivals_.pop_front();
     }
   };
@@ -244,17 +259,22 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       const Eigen::Vector3d e = p_est - tp.T_base_part.translation();
       if (e.norm() < best) {
         best = e.norm(), d = e, id = tp.id;
-        angle = Eigen::AngleAxisd(R_part.transpose() * tp.T_base_part.linear()).angle() * 180.0 / M_PI;
+        angle =
+            Eigen::AngleAxisd(R_part.transpose() * tp.T_base_part.linear()).angle() * 180.0 / M_PI;
       }
     }
-    spdlog::info("  {} {:.2f} s: estimate - truth ({:+.1f}, {:+.1f}, {:+.1f}) mm, {:.1f} deg (body {}), filter speed {:.4f} m/s",
-                 what, t_rel, 1e3 * d.x(), 1e3 * d.y(), 1e3 * d.z(), angle, id, kf.predicted(kf.time()).v.norm());
+    spdlog::info(
+        "  {} {:.2f} s: estimate - truth ({:+.1f}, {:+.1f}, {:+.1f}) mm, {:.1f} deg (body {}), "
+        "filter speed {:.4f} m/s",
+        what, t_rel, 1e3 * d.x(), 1e3 * d.y(), 1e3 * d.z(), angle, id,
+        kf.predicted(kf.time()).v.norm());
   };
   EncoderSpeed enc(config_.encoder_window_s);
   auto feed_encoder = [&](double t) {
     const auto& cs = conv.status();
     double t_mid = 0, v = 0;
-    if (enc.add(t, cs.encoder_counts, cs.counts_per_metre, t_mid, v)) (void)kf.update_encoder(t_mid, v);
+    if (enc.add(t, cs.encoder_counts, cs.counts_per_metre, t_mid, v))
+      (void)kf.update_encoder(t_mid, v);
   };
   // the move overhead (no pre-pick pose): as soon as the recognition gives the part, a joint move
   // at the full tool speed (table 4-1, the static transfers' cap) to the follow pose over where
@@ -269,7 +289,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     const double a_tool = config_.rendezvous.limits.a_max_mps2;
     const double x_ahead = v_belt * v_belt / (2 * a_tool) + eih_.takeover_lead_s * v_belt;
     // from the arrival to the end of the close, following at height h
-    auto t_after = [&](double h) { return eih_.policy.min_updates * eih_.policy.min_interval_s + t_grasp(h); };
+    auto t_after = [&](double h) {
+      return eih_.policy.min_updates * eih_.policy.min_interval_s + t_grasp(h);
+    };
     const control::JointMotionLimits jl = control::JointMotionLimits::from_model(backend_.model());
     const robot::RobotModel& model = backend_.model();
     const control::JointVector q_now = measured_q(core.state());
@@ -277,25 +299,28 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     auto inside = [&](const control::JointVector& q, double margin) {
       for (int i = 0; i < control::kDof; ++i) {
         const auto& j = model.joints[static_cast<std::size_t>(i)];
-        const double m = i == kTiltJoint ? std::max(margin, eih_.track_joint_margin_rad) : eih_.track_joint_margin_rad;
+        const double m = i == kTiltJoint ? std::max(margin, eih_.track_joint_margin_rad)
+                                         : eih_.track_joint_margin_rad;
         if (q[i] < j.lower + m || q[i] > j.upper - m) return false;
       }
       return true;
     };
-    // the follow poses as the part goes on from the arrival to the end of the grasp, IK warm-started
-    // like the tracking skill's: no joint near its limit, no jump
+    // the follow poses as the part goes on from the arrival to the end of the grasp, IK
+    // warm-started like the tracking skill's: no joint near its limit, no jump
     auto track_ok = [&](const control::JointVector& q_arrive, const Eigen::Vector3d& p_aim) {
       control::JointVector q = q_arrive, next;
       const double travel = v_belt * t_after(follow_h);
       const int n = std::max(1, static_cast<int>(std::ceil(travel / 0.02)));
       for (int k = 1; k <= n; ++k) {
         const Eigen::Vector3d p = p_aim + (travel * k / n) * belt.direction;
-        if (kin_.solve(view_pose(part_pose(q_part, p) * T_part_tool, p), q, next) != control::IkOutcome::ok ||
+        if (kin_.solve(view_pose(part_pose(q_part, p) * T_part_tool, p), q, next) !=
+                control::IkOutcome::ok ||
             !inside(next, 0.0) || (next - q).cwiseAbs().maxCoeff() > 0.3) {
           if (config_.base.verbose) {
             std::string qs;
             for (int i = 0; i < control::kDof; ++i) qs += fmt::format(" {:+.3f}", next[i]);
-            spdlog::info("  follow track fails {} cm on (h {:.2f}): q{} jump {:.3f}", 100 * travel * k / n, follow_h, qs, (next - q).cwiseAbs().maxCoeff());
+            spdlog::info("  follow track fails {} cm on (h {:.2f}): q{} jump {:.3f}",
+                         100 * travel * k / n, follow_h, qs, (next - q).cwiseAbs().maxCoeff());
           }
           return false;
         }
@@ -307,8 +332,10 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     // hover_clearance_m above the part's top if that is higher (a hexbar standing on end)
     grasp::GraspChoice c_part = chosen;
     c_part.T_tool = T_base_part * T_part_tool;
-    const double h_top = pick_place_.part_top_above_fingertips(g.part, c_part, T_base_part) + eih_.finger_clearance_m;
-    const double h_first = std::max(config_.hover_height_m, std::ceil(h_top / 0.005 - 1e-6) * 0.005);
+    const double h_top = pick_place_.part_top_above_fingertips(g.part, c_part, T_base_part) +
+                         eih_.finger_clearance_m;
+    const double h_first =
+        std::max(config_.hover_height_m, std::ceil(h_top / 0.005 - 1e-6) * 0.005);
     struct ViewPlan {
       Pose T = Pose::Identity();
       control::JointVector q = control::JointVector::Zero();
@@ -316,13 +343,19 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     };
     std::string why;
     auto plan_view = [&](double lead, ViewPlan& vp) {
-      const Eigen::Vector3d p_arr = p0 + lead * v_belt * belt.direction, p_aim = p_arr + x_ahead * belt.direction;
+      const Eigen::Vector3d p_arr = p0 + lead * v_belt * belt.direction,
+                            p_aim = p_arr + x_ahead * belt.direction;
       vp.s_arrive = belt.s_of(p_arr);
       // the window must hold the updates and the grasp from the lowest follow height at least
-      auto fits = [&](double h) { return vp.s_arrive + v_belt * t_after(h) <= s_exit - rp.exit_margin_m; };
+      auto fits = [&](double h) {
+        return vp.s_arrive + v_belt * t_after(h) <= s_exit - rp.exit_margin_m;
+      };
       if (!fits(eih_.min_follow_height_m)) {
-        why = fmt::format("missed: the window is too short for the webcam tracking (over the part at s = {:.2f} m after {:.1f} s, "
-                          "reachable up to {:.2f} m)", vp.s_arrive, lead, s_exit);
+        why = fmt::format(
+            "missed: the window is too short for the webcam tracking (over the part at s = {:.2f} "
+            "m after {:.1f} s, "
+            "reachable up to {:.2f} m)",
+            vp.s_arrive, lead, s_exit);
         return false;
       }
       // the follow pose over the part at the arrival; of its IK solutions (the wrist configurations
@@ -356,8 +389,10 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         const Eigen::Vector3d d = T.translation() - c_arr.T_tool.translation();
         if (!fingers_clear_aside(g.part, c_arr, T_bp_arr, d.z(), d, eih_.finger_clearance_m)) {
           if (config_.base.verbose)
-            spdlog::info("  follow height {:.3f} m: the open fingers would come within {:.3f} m of the part (its top {:.3f} m above the fingertips)",
-                         h, eih_.finger_clearance_m, h_top - eih_.finger_clearance_m);
+            spdlog::info(
+                "  follow height {:.3f} m: the open fingers would come within {:.3f} m of the part "
+                "(its top {:.3f} m above the fingertips)",
+                h, eih_.finger_clearance_m, h_top - eih_.finger_clearance_m);
           ++n_finger;
           continue;
         }
@@ -366,7 +401,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           return holds_on_joint_line(kin_, q_now, q, 20, 14, 20, [&](const Pose& T_tool) {
             grasp::GraspChoice c_k = chosen;
             c_k.T_tool = T_tool;
-            return fingers_clear_at(g.part, c_k, T_bp_arr, 0.0, belt.direction, 0.0, eih_.finger_clearance_m);
+            return fingers_clear_at(g.part, c_k, T_bp_arr, 0.0, belt.direction, 0.0,
+                                    eih_.finger_clearance_m);
           });
         };
         bool joints_ok = false, arrival_blocked = false;
@@ -375,7 +411,10 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           if (!inside(q, 0.0) || !track_ok(q, p_aim)) continue;
           joints_ok = true;
           if (!arrival_clear(q)) {
-            if (config_.base.verbose) spdlog::info("  follow height {:.3f} m: an open finger would touch the part on the way there", h);
+            if (config_.base.verbose)
+              spdlog::info(
+                  "  follow height {:.3f} m: an open finger would touch the part on the way there",
+                  h);
             arrival_blocked = true;
             continue;
           }
@@ -387,14 +426,17 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         if (choice.have_best) break;
       }
       if (!choice.found()) {
-        why = n_finger > 0 && n_finger == n_fit
-                  ? fmt::format("missed: an open finger would touch the part at every follow height the window holds "
-                                "({:.2f} m down to {:.2f} m over the grasp)",
-                                h_fit, eih_.min_follow_height_m)
-                  : "missed: no follow pose over the part keeps the joints inside their limits along the belt";
+        why = n_finger > 0 && n_finger == n_fit ? fmt::format(
+                                                      "missed: an open finger would touch the part "
+                                                      "at every follow height the window holds "
+                                                      "({:.2f} m down to {:.2f} m over the grasp)",
+                                                      h_fit, eih_.min_follow_height_m)
+                                                : "missed: no follow pose over the part keeps the "
+                                                  "joints inside their limits along the belt";
         return false;
       }
-      // the quickest at the first height that has one (the heights go down), else the most joint-6 margin
+      // the quickest at the first height that has one (the heights go down), else the most joint-6
+      // margin
       follow_h = choice.chosen().h;
       view_share = choice.chosen().share;
       vp.T = choice.chosen().plan.T;
@@ -404,34 +446,42 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     auto give_up = [&](const std::string& reason) {
       if (core.core_state() == control::CoreState::active) {
         core.request_stop();
-        for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
+        for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i)
+          backend_.advance(0.005);
       }
       io.failure = reason;
       io.duration_s = backend_.time_s() - t_start;
       conv.stop();
       (void)cam.deactivate();
     };
-    // first lead: the slowest joint rest to rest, or the tool at its limit, to the pose over the part now
+    // first lead: the slowest joint rest to rest, or the tool at its limit, to the pose over the
+    // part now
     double lead = 0;
     {
       ViewPlan now;
       if (!plan_view(0.0, now)) return give_up(why), io;
       lead = joint_move_time(jl, q_now, now.q);
-      lead = std::max(lead, tracking::rest_to_rest_time((now.T.translation() - tool_state().T_base_tool.translation()).norm(),
-                                                        config_.rendezvous.limits.v_max_mps, a_tool));
+      lead =
+          std::max(lead, tracking::rest_to_rest_time(
+                             (now.T.translation() - tool_state().T_base_tool.translation()).norm(),
+                             config_.rendezvous.limits.v_max_mps, a_tool));
     }
     ViewPlan vp;
     if (!plan_view(lead, vp)) return give_up(why), io;
     if (config_.base.verbose) {
       std::string dq;
       for (int i = 0; i < control::kDof; ++i)
-        dq += fmt::format(" {:+.2f}/{:.2f}", vp.q[i] - q_now[i], tracking::rest_to_rest_time(std::abs(vp.q[i] - q_now[i]), jl.v_max[i], jl.a_max[i]));
-      spdlog::info("  to the part: first lead {:.2f} s, dq/t{}, tool {:.3f} m", lead, dq, (vp.T.translation() - tool_state().T_base_tool.translation()).norm());
+        dq += fmt::format(
+            " {:+.2f}/{:.2f}", vp.q[i] - q_now[i],
+            tracking::rest_to_rest_time(std::abs(vp.q[i] - q_now[i]), jl.v_max[i], jl.a_max[i]));
+      spdlog::info("  to the part: first lead {:.2f} s, dq/t{}, tool {:.3f} m", lead, dq,
+                   (vp.T.translation() - tool_state().T_base_tool.translation()).norm());
     }
     // the joint-space path above the belt: the tool never below the lower of its two ends
     const double z_low = std::min(z_now, vp.T.translation().z()) - 0.01;
     const bool joint_path =
-        holds_on_joint_line(kin_, q_now, vp.q, 20, 1, 20, [&](const Pose& T_tool) { return T_tool.translation().z() >= z_low; });
+        holds_on_joint_line(kin_, q_now, vp.q, 20, 1, 20,
+                            [&](const Pose& T_tool) { return T_tool.translation().z() >= z_low; });
     std::array<std::optional<control::JointMove>, 3> jmoves;
     std::array<std::optional<control::CartesianMove>, 3> lmoves;
     std::uint64_t finished0 = 0;
@@ -449,7 +499,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         ok = mv.set_target(vp.T, pick_place_.config().speed_factor) && core.start(mv);
         move_error = mv.error();
       }
-      if (!ok) return give_up(std::string("to the part: ") + (*move_error ? move_error : "refused")), io;
+      if (!ok)
+        return give_up(std::string("to the part: ") + (*move_error ? move_error : "refused")), io;
       backend_.advance(0.002);
       feed_encoder(backend_.time_s());
       finished0 = core.skills_finished();  // a preempted move counts as finished
@@ -476,7 +527,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     }
     if (st != control::SkillStatus::done) {
       io.failure = std::string("to the part: ") + (*move_error ? move_error : "did not finish") +
-                   fmt::format(" (status {}, after {:.2f} s)", static_cast<int>(st), backend_.time_s() - t_start);
+                   fmt::format(" (status {}, after {:.2f} s)", static_cast<int>(st),
+                               backend_.time_s() - t_start);
       (void)cam.deactivate();
       return io;
     }
@@ -485,13 +537,17 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     rp.hover_height_m = follow_h;
     rp.retreat_height_m = vp.T.translation().z() - belt.surface_z;
     if (config_.base.verbose)
-      spdlog::info("  over the part after {:.2f} s ({}, lead {:.2f} s), follow height {:.3f} m, view shift share {:.2f}, joint 6 {:.3f} rad (IK {:.3f})",
-                   backend_.time_s() - t_start, joint_path ? "joint move" : "line", lead, follow_h, view_share, core.state().q[5], vp.q[5]);
+      spdlog::info(
+          "  over the part after {:.2f} s ({}, lead {:.2f} s), follow height {:.3f} m, view shift "
+          "share {:.2f}, joint 6 {:.3f} rad (IK {:.3f})",
+          backend_.time_s() - t_start, joint_path ? "joint move" : "line", lead, follow_h,
+          view_share, core.state().q[5], vp.q[5]);
   }
   control::ToolMotionLimits tool_limits;
   tool_limits.v_max = v_track;
   tool_limits.a_max = config_.rendezvous.limits.a_max_mps2;
-  control::TrackTarget track(control::JointMotionLimits::from_model(backend_.model()), tool_limits, 0.5);
+  control::TrackTarget track(control::JointMotionLimits::from_model(backend_.model()), tool_limits,
+                             0.5);
   if (!core.start(track)) {
     (void)cam.deactivate();
     io.failure = "the core refused the tracking skill";
@@ -512,7 +568,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   tp.close_speed_tol_mps = eih_.close_speed_tol_mps;  // the close once the tool moves with the part
   tp.close_wait_s = eih_.close_wait_s;
   tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
-  tp.a_arm_mps2 = tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
+  tp.a_arm_mps2 =
+      tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
   tp.j_arm_mps3 = tool_limits.j_max;
   tp.exit_margin_m = rp.exit_margin_m;
   tp.retreat_height_m = rp.retreat_height_m;
@@ -524,16 +581,23 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
                          tracking::MotionTarget& target) {
     const tracking::InterceptStatus st = thesis.update(e, tl, tn, target);
     if (st == tracking::InterceptStatus::kAborted || st == tracking::InterceptStatus::kBadInput)
-      if (io.failure.empty()) io.failure = std::string("missed: ") + (*thesis.abort_reason() ? thesis.abort_reason() : "aborted");
-    if (config_.base.verbose && st != tracking::InterceptStatus::kAborted && thesis.strike_made_t() == tn)
-      spdlog::info("  {:.2f} s strike at part s {:.3f}: compensation {:.3f} m, move {:.2f} s, v_arm {:.3f} m/s", tn - t_start,
-                   thesis.strike_made_s(), thesis.strike().compensation_m, thesis.strike().move_time_s, tp.v_arm_mps);
+      if (io.failure.empty())
+        io.failure =
+            std::string("missed: ") + (*thesis.abort_reason() ? thesis.abort_reason() : "aborted");
+    if (config_.base.verbose && st != tracking::InterceptStatus::kAborted &&
+        thesis.strike_made_t() == tn)
+      spdlog::info(
+          "  {:.2f} s strike at part s {:.3f}: compensation {:.3f} m, move {:.2f} s, v_arm {:.3f} "
+          "m/s",
+          tn - t_start, thesis.strike_made_s(), thesis.strike().compensation_m,
+          thesis.strike().move_time_s, tp.v_arm_mps);
     return st;
   };
   tracking::EyeInHandPolicy policy(eih_.policy);
   std::vector<double> yaw_corrections;
   Eigen::Matrix3d R_c = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d view_offset = Eigen::Vector3d::Constant(1e3);  // follow pose − part origin (none yet)
+  Eigen::Vector3d view_offset =
+      Eigen::Vector3d::Constant(1e3);       // follow pose − part origin (none yet)
   std::deque<tracking::ToolState> history;  // the tool over the last second (flange at capture)
   bool closed = false, retreating = false;
   BeltStopOnLift belt_stop;
@@ -554,7 +618,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     if (!tool_f || std::abs(tool_f->t - tf) > 0.02) return;
     const Pose T_bp_f = part_pose(q_part, sf.p);
     // the tool near the follow pose (the view over the part), in the frame moving with the part
-    if ((tool_f->T_base_tool.translation() - (sf.p + view_offset)).head<2>().norm() > eih_.view_tol_m) return;
+    if ((tool_f->T_base_tool.translation() - (sf.p + view_offset)).head<2>().norm() >
+        eih_.view_tol_m)
+      return;
     const Pose T_base_flange = tool_f->T_base_tool * T_tool_flange;
     const Pose T_base_webcam = T_base_flange * T_flange_webcam;
     const Pose T_webcam_base = T_base_webcam.inverse();
@@ -563,11 +629,13 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       const Eigen::Vector3d pc = T_webcam_base * (T_bp_f * p);
       if (pc.z() < 0.02) return;
       const Eigen::Vector2d uv = K.project(pc);
-      u0 = std::min(u0, uv.x()), v0 = std::min(v0, uv.y()), u1 = std::max(u1, uv.x()), v1 = std::max(v1, uv.y());
+      u0 = std::min(u0, uv.x()), v0 = std::min(v0, uv.y()), u1 = std::max(u1, uv.x()),
+      v1 = std::max(v1, uv.y());
     }
     const double m = eih_.roi_margin_px;
     const cv::Rect roi(static_cast<int>(std::floor(u0 - m)), static_cast<int>(std::floor(v0 - m)),
-                       static_cast<int>(std::ceil(u1 - u0 + 2 * m)), static_cast<int>(std::ceil(v1 - v0 + 2 * m)));
+                       static_cast<int>(std::ceil(u1 - u0 + 2 * m)),
+                       static_cast<int>(std::ceil(v1 - v0 + 2 * m)));
     const cv::Rect inside = roi & full;
     const cv::Mat rgb(K.height, K.width, CV_8UC3, webcam_frame_.rgb.data.data());
     bool used = false;
@@ -577,8 +645,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       tracking::WebcamBlob blob;
       tracking::Detection d;
       if (webcam_seg_.segment(rgb, blob) == tracking::WebcamStatus::kOk &&
-          tracking::locate_from_webcam(blob, K, T_base_flange, T_flange_webcam, belt.surface_z, part_height, tf, d) ==
-              tracking::WebcamStatus::kOk) {
+          tracking::locate_from_webcam(blob, K, T_base_flange, T_flange_webcam, belt.surface_z,
+                                       part_height, tf, d) == tracking::WebcamStatus::kOk) {
         ++io.frames;
         // where the blob's point sits on the part: the part's mesh as the webcam sees it at the
         // predicted pose (its silhouette's centroid on the same plane); the vector to the origin
@@ -591,23 +659,30 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         // of an edge, a part cut by the fingers' shadow): its centroid is not the part's (seed 1
         // part 8 at ratio 1.2: 358 px against ~10^4, 30 mm off)
         if (silhouette_centroid(K, T_webcam_base, T_bp_f, inside, c_px, sil_area) &&
-            blob.area_px >= eih_.blob_area_ratio * sil_area && blob.area_px * eih_.blob_area_ratio <= sil_area &&
+            blob.area_px >= eih_.blob_area_ratio * sil_area &&
+            blob.area_px * eih_.blob_area_ratio <= sil_area &&
             tracking::intersect_plane(K, T_base_webcam, c_px.x(), c_px.y(), top_z, p_blob))
           offset = sf.p - p_blob;
         else if (config_.base.verbose)
-          spdlog::info("  webcam {:.3f} s: blob {:.0f} px against the silhouette's {:.0f} px: no measurement", tf - t_start,
-                       blob.area_px, sil_area);
+          spdlog::info(
+              "  webcam {:.3f} s: blob {:.0f} px against the silhouette's {:.0f} px: no "
+              "measurement",
+              tf - t_start, blob.area_px, sil_area);
         if (offset.allFinite()) {
           const Eigen::Vector3d z = d.p_base + offset;
           if (config_.base.verbose)
-            spdlog::info("  webcam {:.3f} s: innovation ({:+.1f}, {:+.1f}, {:+.1f}) mm, blob {:.0f} px / {:.0f} (mesh {:.0f}, {:.0f} / blob {:.0f}, {:.0f})",
-                         tf - t_start, 1e3 * (z - sf.p).x(), 1e3 * (z - sf.p).y(), 1e3 * (z - sf.p).z(), blob.area_px, sil_area, c_px.x(),
-                         c_px.y(), blob.centroid_px.x(), blob.centroid_px.y());
+            spdlog::info(
+                "  webcam {:.3f} s: innovation ({:+.1f}, {:+.1f}, {:+.1f}) mm, blob {:.0f} px / "
+                "{:.0f} (mesh {:.0f}, {:.0f} / blob {:.0f}, {:.0f})",
+                tf - t_start, 1e3 * (z - sf.p).x(), 1e3 * (z - sf.p).y(), 1e3 * (z - sf.p).z(),
+                blob.area_px, sil_area, c_px.x(), c_px.y(), blob.centroid_px.x(),
+                blob.centroid_px.y());
           // an update counts once the filter fused it (one its gate refused is no tracking update:
           // seed 1 part 8 under the faults went down on two)
           const double jump = (z - sf.p).norm();
           if (policy.update_due(tf) && jump <= eih_.policy.max_jump_m &&
-              kf.update_position(tf, z, eih_.sigma_webcam_m) == tracking::KalmanStatus::kFused && policy.offer(tf, jump)) {
+              kf.update_position(tf, z, eih_.sigma_webcam_m) == tracking::KalmanStatus::kFused &&
+              policy.offer(tf, jump)) {
             ++io.webcam_updates;
             ++io.fused;
             used = true;
@@ -641,7 +716,10 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       cv::Mat bgr;
       cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
       cv::rectangle(bgr, inside, used ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 1);
-      cv::imwrite((std::filesystem::path(eih_.frame_dir) / fmt::format("track_{:04d}.png", frames_written_++)).string(), bgr);
+      cv::imwrite((std::filesystem::path(eih_.frame_dir) /
+                   fmt::format("track_{:04d}.png", frames_written_++))
+                      .string(),
+                  bgr);
     }
   };
 
@@ -652,12 +730,15 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       // a safety stop brakes first (stopping), then latches the fault: the belt stops with it,
       // and the reason is read once the arm stands (as eye to hand does)
       if (core.core_state() != control::CoreState::idle) conv.stop();
-      for (int i = 0; i < 600 && core.core_state() == control::CoreState::stopping; ++i) backend_.advance(0.005);
+      for (int i = 0; i < 600 && core.core_state() == control::CoreState::stopping; ++i)
+        backend_.advance(0.005);
       if (core.core_state() == control::CoreState::fault)
         io.failure = "safety stop: " + control::describe_safety_flags(core.faults());
       else
         io.failure = std::string("tracking skill ended: ") +
-                     (*track.error() ? track.error() : fmt::format("stopped (core {})", control::to_string(core.core_state())));
+                     (*track.error() ? track.error()
+                                     : fmt::format("stopped (core {})",
+                                                   control::to_string(core.core_state())));
       break;
     }
     const tracking::ToolState tool = tool_state();
@@ -666,7 +747,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     peak.offer(tool.v.norm(), t - t_start, target.phase, thesis_on ? &thesis : nullptr);
     feed_encoder(t);
     // webcam: every new frame until the descent (then the hand fills the view)
-    for (hal::FrameResult r = cam.grab(webcam_frame_); r != hal::FrameResult::kNoNewFrame; r = cam.grab(webcam_frame_)) {
+    for (hal::FrameResult r = cam.grab(webcam_frame_); r != hal::FrameResult::kNoNewFrame;
+         r = cam.grab(webcam_frame_)) {
       if (r == hal::FrameResult::kFault) {
         spdlog::warn("webcam fault: {}", cam.fault_message());
         (void)cam.reset_fault();
@@ -675,7 +757,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       }
       if (r != hal::FrameResult::kNewFrame) break;
       const double tf = static_cast<double>(webcam_frame_.stamp_ns) * 1e-9;
-      if (!planner_on && tf >= t_start && webcam_frame_.rgb.width == K.width && webcam_frame_.rgb.height == K.height)
+      if (!planner_on && tf >= t_start && webcam_frame_.rgb.width == K.width &&
+          webcam_frame_.rgb.height == K.height)
         process_frame(tf);
     }
     poll_new_arrivals();
@@ -698,8 +781,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       // too late once the updates still due and the grasp would end past the window (never
       // chase the part towards the end of the reach)
       const int due = std::max(0, eih_.policy.min_updates - policy.updates());
-      const bool late =
-          s_part + v_belt * (due * eih_.policy.min_interval_s + t_grasp(follow_h)) > s_exit - rp.exit_margin_m;
+      const bool late = s_part + v_belt * (due * eih_.policy.min_interval_s + t_grasp(follow_h)) >
+                        s_exit - rp.exit_margin_m;
       if ((ready || late) && config_.base.verbose) log_truth("grasp start", est.p, t - t_start);
       if (ready || late) {
         // the grasp as the planner meets it: T_part_tool re-oriented by R_c about the tool point
@@ -713,7 +796,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           // to which the open fingers clear the part, at every height on the way, on its way from
           // where it is now to under the hand (the follower's axes join the target each at its
           // own time: the tool may be low while still aside; a bracket's leg in stable pose 4
-          // met a finger 36 mm above the grasp, 9 mm aside, where the grasp height itself was clear)
+          // met a finger 36 mm above the grasp, 9 mm aside, where the grasp height itself was
+          // clear)
           const Pose T_bp_now = part_pose(q_part, est.p);
           grasp::GraspChoice c_now = chosen;
           c_now.T_tool = T_bp_now * T_pt;
@@ -729,20 +813,25 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           planner.set_hover_height(h_clear);
           planner.start(T_pt, t);
           if (config_.base.verbose)
-            spdlog::info("  descent from the follow height {:.3f} m straight to {:.3f} m over the grasp, {:.3f} m aside", follow_h, h_clear, dn);
+            spdlog::info(
+                "  descent from the follow height {:.3f} m straight to {:.3f} m over the grasp, "
+                "{:.3f} m aside",
+                follow_h, h_clear, dn);
         }
         planner_on = true;
         if (config_.base.verbose) {
           const Eigen::Vector3d d = tool.T_base_tool.translation() - T_cmd.translation();
-          spdlog::info("  {:.2f} s grasp starts: tool - grasp ({:+.3f}, {:+.3f}, {:+.3f}) m, along the belt {:+.3f} m, tool v {:.3f}",
-                       t - t_start, d.x(), d.y(), d.z(), d.dot(belt.direction), tool.v.norm());
+          spdlog::info(
+              "  {:.2f} s grasp starts: tool - grasp ({:+.3f}, {:+.3f}, {:+.3f}) m, along the belt "
+              "{:+.3f} m, tool v {:.3f}",
+              t - t_start, d.x(), d.y(), d.z(), d.dot(belt.direction), tool.v.norm());
         }
         (void)cam.deactivate();
         if (!ready) {
           planner.abort();
           thesis_on = false;
-          io.failure = fmt::format("missed: {} of {} webcam updates when the window ran out", policy.updates(),
-                                   eih_.policy.min_updates);
+          io.failure = fmt::format("missed: {} of {} webcam updates when the window ran out",
+                                   policy.updates(), eih_.policy.min_updates);
         }
       } else {
         // follow over the part, the gripper's yaw on the belt's (R_c)
@@ -754,7 +843,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         target.phase = tracking::InterceptPhase::kApproach;
       }
     }
-    if (planner_on) status = thesis_on ? thesis_step(est, tool, t, target) : planner.update(est, tool, t, target);
+    if (planner_on)
+      status = thesis_on ? thesis_step(est, tool, t, target) : planner.update(est, tool, t, target);
 
     if (target.close_gripper && !closed) {
       closed = true;
@@ -767,19 +857,25 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       T_close_cmd = target.pose;
       if (config_.base.verbose) log_truth("close", est.p, t - t_start);
     }
-    if (status == tracking::InterceptStatus::kAborted || status == tracking::InterceptStatus::kBadInput) {
+    if (status == tracking::InterceptStatus::kAborted ||
+        status == tracking::InterceptStatus::kBadInput) {
       if (!retreating) {
         retreating = true;
         t_retreat = t;
         if (config_.base.verbose)
-          spdlog::info("  {:.2f} s abort (status {}): tool ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, part s {:.3f} of {:.3f}, bound {:.2f} s",
-                       t - t_start, static_cast<int>(status), tool.T_base_tool.translation().x(), tool.T_base_tool.translation().y(),
-                       tool.T_base_tool.translation().z(), tool.v.norm(), s_part, s_exit, planner.last_bound_s());
-        if (io.failure.empty()) io.failure = "missed: the rendezvous is not feasible inside the window";
+          spdlog::info(
+              "  {:.2f} s abort (status {}): tool ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, part s {:.3f} "
+              "of {:.3f}, bound {:.2f} s",
+              t - t_start, static_cast<int>(status), tool.T_base_tool.translation().x(),
+              tool.T_base_tool.translation().y(), tool.T_base_tool.translation().z(), tool.v.norm(),
+              s_part, s_exit, planner.last_bound_s());
+        if (io.failure.empty())
+          io.failure = "missed: the rendezvous is not feasible inside the window";
       }
       if (labels) labels->label_phase("retreat");
       track.post_target(to_msg(target, t));
-      if (t - t_retreat > kRetreatTimeout || tracking::at_rest_at(tool, target.pose.translation())) break;
+      if (t - t_retreat > kRetreatTimeout || tracking::at_rest_at(tool, target.pose.translation()))
+        break;
       continue;
     }
     if (labels) labels->label_phase(contact_phase_label(target, thesis_on ? &thesis : nullptr));
@@ -787,12 +883,15 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     if (config_.base.verbose && t - t_trace >= 0.1) {
       t_trace = t;
       const Eigen::Vector3d pt = tool.T_base_tool.translation(), pg = target.pose.translation();
-      spdlog::info("  {:.2f} s phase {} updates {}: tool ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, target ({:.3f}, {:.3f}, {:.3f}), part s {:.3f}",
-                   t - t_start, static_cast<int>(target.phase), io.webcam_updates, pt.x(), pt.y(), pt.z(), tool.v.norm(),
-                   pg.x(), pg.y(), pg.z(), s_part);
+      spdlog::info(
+          "  {:.2f} s phase {} updates {}: tool ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, target ({:.3f}, "
+          "{:.3f}, {:.3f}), part s {:.3f}",
+          t - t_start, static_cast<int>(target.phase), io.webcam_updates, pt.x(), pt.y(), pt.z(),
+          tool.v.norm(), pg.x(), pg.y(), pg.z(), s_part);
     }
     // the belt stops once the part is lifted clear (as in eye to hand)
-    belt_stop.update(conv, closed, status, tool.T_base_tool.translation().z() - T_close_cmd.translation().z());
+    belt_stop.update(conv, closed, status,
+                     tool.T_base_tool.translation().z() - T_close_cmd.translation().z());
     if (status == tracking::InterceptStatus::kDone) {
       io.lifted = true;
       break;
@@ -812,14 +911,17 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   if (io.lifted && io.object_detected) {
     // for the grasp check: the part where it was grasped, the grasp commanded (revision, R_c,
     // aim-off) and the taught one there
-    last_grasp_ = PostPickContext{g.part, g.stable_pose, T_close_part, T_close_cmd, T_close_part * T_part_tool_taught};
+    last_grasp_ = PostPickContext{g.part, g.stable_pose, T_close_part, T_close_cmd,
+                                  T_close_part * T_part_tool_taught};
     last_grasp_valid_ = true;
   }
   return io;
 }
 
-bool EyeInHandCell::silhouette_centroid(const tracking::CameraIntrinsics& K, const Pose& T_webcam_base, const Pose& T_base_part,
-                                        const cv::Rect& roi, Eigen::Vector2d& centroid_px, double& area_px) {
+bool EyeInHandCell::silhouette_centroid(const tracking::CameraIntrinsics& K,
+                                        const Pose& T_webcam_base, const Pose& T_base_part,
+                                        const cv::Rect& roi, Eigen::Vector2d& centroid_px,
+                                        double& area_px) {
   if (!part_mesh_ || roi.area() <= 0) return false;
   silhouette_.create(roi.height, roi.width, CV_8UC1);
   silhouette_.setTo(0);
@@ -827,10 +929,12 @@ bool EyeInHandCell::silhouette_centroid(const tracking::CameraIntrinsics& K, con
   cv::Point tri[3];
   for (const auto& f : part_mesh_->triangles) {
     for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3d pc = T * part_mesh_->vertices[static_cast<std::size_t>(f[k])].cast<double>();
+      const Eigen::Vector3d pc =
+          T * part_mesh_->vertices[static_cast<std::size_t>(f[k])].cast<double>();
       if (pc.z() < 0.02) return false;
       const Eigen::Vector2d uv = K.project(pc);
-      tri[k] = cv::Point(static_cast<int>(std::lround(uv.x())) - roi.x, static_cast<int>(std::lround(uv.y())) - roi.y);
+      tri[k] = cv::Point(static_cast<int>(std::lround(uv.x())) - roi.x,
+                         static_cast<int>(std::lround(uv.y())) - roi.y);
     }
     cv::fillConvexPoly(silhouette_, tri, 3, cv::Scalar(255));
   }
@@ -841,7 +945,8 @@ bool EyeInHandCell::silhouette_centroid(const tracking::CameraIntrinsics& K, con
   return true;
 }
 
-void EyeInHandCell::check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out, RunSummary& summary) {
+void EyeInHandCell::check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out,
+                               RunSummary& summary) {
   if (!last_grasp_valid_) return;
   if (pick_place_.check_held(last_grasp_, plan, out)) record_grasp_check(out, rec, summary);
   last_grasp_valid_ = false;

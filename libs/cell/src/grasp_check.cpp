@@ -67,8 +67,9 @@ void GraspChecker::record_revision(const PostPickContext& ctx, double residual_r
   // type and pose is the revision to apply (a verified correct grasp adds the one in force)
   const Pose held_right =
       ctx.T_base_tool_planned * Eigen::AngleAxisd(residual_rad, Eigen::Vector3d::UnitZ());
-  revisions_.add({ctx.type, ctx.stable_pose},
-                 tracking::revision_from_grasp(ctx.T_base_part, ctx.T_base_tool_taught, held_right));
+  revisions_.add(
+      {ctx.type, ctx.stable_pose},
+      tracking::revision_from_grasp(ctx.T_base_part, ctx.T_base_tool_taught, held_right));
   if (!config_.revision_db_path.empty()) {
     try {
       revisions_.save(config_.revision_db_path);
@@ -187,7 +188,8 @@ std::vector<std::pair<std::string, std::vector<int>>> verified_stable_poses(
   return out;
 }
 
-std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend, const sim::CellConfig& /*cell*/,
+std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend,
+                                                  const sim::CellConfig& /*cell*/,
                                                   PickPlace& pick_place, const RunOptions& o) {
   if (o.grasp_yaw_error_deg > 0) {
     auto rng = std::make_shared<std::mt19937_64>(o.seed ^ 0x5EE3A11ull);

@@ -3,11 +3,11 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <unistd.h>
 
 #include "trackpick/common/error.hpp"
 
@@ -33,10 +33,12 @@ void mix(std::uint64_t& h, const void* data, std::size_t n) {
 
 std::uint64_t cache_key(const std::vector<std::string>& files, const perception::DbParams& params) {
   std::uint64_t h = 1469598103934665603ull;
-  const std::string p = fmt::format("v{} r{} s{} d{} u{} vox{} n{} K{} {} {} {} {}x{}", perception::ModelDb::kFormatVersion,
-                                    params.radius_m, params.step_deg, perception::descriptor_name(params.descriptor),
-                                    static_cast<int>(params.units), params.voxel_m, params.normal_radius_m, params.camera.fx,
-                                    params.camera.fy, params.camera.cx, params.camera.cy, params.camera.width, params.camera.height);
+  const std::string p =
+      fmt::format("v{} r{} s{} d{} u{} vox{} n{} K{} {} {} {} {}x{}",
+                  perception::ModelDb::kFormatVersion, params.radius_m, params.step_deg,
+                  perception::descriptor_name(params.descriptor), static_cast<int>(params.units),
+                  params.voxel_m, params.normal_radius_m, params.camera.fx, params.camera.fy,
+                  params.camera.cx, params.camera.cy, params.camera.width, params.camera.height);
   mix(h, p.data(), p.size());
   for (const auto& f : files) {
     const std::string name = std::filesystem::path(f).filename().string();
@@ -51,8 +53,10 @@ std::uint64_t cache_key(const std::vector<std::string>& files, const perception:
 
 }  // namespace
 
-perception::ModelDb load_or_build_model_db(const std::string& models_dir, const perception::DbParams& params,
-                                           const std::string& cache_dir, const perception::ProgressFn& progress, bool* built) {
+perception::ModelDb load_or_build_model_db(const std::string& models_dir,
+                                           const perception::DbParams& params,
+                                           const std::string& cache_dir,
+                                           const perception::ProgressFn& progress, bool* built) {
   const auto files = perception::list_mesh_files(models_dir);
   if (files.empty()) throw Error("no CAD meshes (STL, PLY, OBJ) in " + models_dir);
   const std::string key = fmt::format("{:016x}", cache_key(files, params));

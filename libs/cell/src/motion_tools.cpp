@@ -23,7 +23,8 @@ Pose measured_tool(control::ControlCore& core) {
   const control::RobotState s = core.state();
   Pose T = Pose::Identity();
   T.translation() = Eigen::Vector3d(s.tool_position[0], s.tool_position[1], s.tool_position[2]);
-  T.linear() = Eigen::Quaterniond(s.tool_quaternion[0], s.tool_quaternion[1], s.tool_quaternion[2], s.tool_quaternion[3])
+  T.linear() = Eigen::Quaterniond(s.tool_quaternion[0], s.tool_quaternion[1], s.tool_quaternion[2],
+                                  s.tool_quaternion[3])
                    .toRotationMatrix();
   return T;
 }
@@ -39,13 +40,15 @@ MoveReport run(CellBackend& b, control::ActiveSkill& skill, double timeout_s) {
   r.status = b.run_skill(skill, timeout_s);
   r.duration_s = b.time_s() - t0;
   const control::RobotState s = b.core().state();
-  for (int i = 0; i < control::kDof; ++i) r.peak_following_rad = std::max(r.peak_following_rad, s.peak_following_error[i]);
+  for (int i = 0; i < control::kDof; ++i)
+    r.peak_following_rad = std::max(r.peak_following_rad, s.peak_following_error[i]);
   if (auto* sim = dynamic_cast<SimBackend*>(&b)) {
     r.peak_following_rad = sim->last_peak_following_error();
     r.peak_tool_speed_mps = sim->last_peak_tool_speed();
   }
   r.faults = control::describe_safety_flags(b.core().faults());
-  if (r.status == control::SkillStatus::running) r.error = fmt::format("timed out after {:.1f} s (stopped)", timeout_s);
+  if (r.status == control::SkillStatus::running)
+    r.error = fmt::format("timed out after {:.1f} s (stopped)", timeout_s);
   else if (r.status == control::SkillStatus::failed) {
     r.error = skill.error()[0] != '\0' ? skill.error() : "the skill failed";
     if (b.core().faults() != 0) r.error += " (safety fault: " + r.faults + ")";
@@ -62,8 +65,8 @@ control::JointVector measured_q(const control::RobotState& s) noexcept {
   return q;
 }
 
-ToolDownSolutions tool_down_solutions(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool,
-                                      const control::JointVector& q_from) {
+ToolDownSolutions tool_down_solutions(control::ArmKinematics& kin, const robot::RobotModel& model,
+                                      const Pose& T_base_tool, const control::JointVector& q_from) {
   ToolDownSolutions out;
   const Eigen::Vector3d p = T_base_tool.translation(), x_tool = T_base_tool.linear().col(0);
   const double azimuth = std::atan2(p.y(), p.x()), tool_yaw = std::atan2(x_tool.y(), x_tool.x());
@@ -72,7 +75,8 @@ ToolDownSolutions tool_down_solutions(control::ArmKinematics& kin, const robot::
     control::JointVector seed = q_from;
     if (k >= 0) {
       const double q2 = 5.0 + 15.0 * (k / 3), q4 = 60.0 + 27.5 * (k % 3);
-      seed << azimuth, q2 * kDeg, 0.0, q4 * kDeg, 0.0, std::clamp(180.0 - q2 - q4, 20.0, 95.0) * kDeg, azimuth - tool_yaw;
+      seed << azimuth, q2 * kDeg, 0.0, q4 * kDeg, 0.0,
+          std::clamp(180.0 - q2 - q4, 20.0, 95.0) * kDeg, azimuth - tool_yaw;
     }
     SeededIk& s = out.solutions[static_cast<std::size_t>(out.count)];
     if (kin.solve(T_base_tool, seed, s.q) != control::IkOutcome::ok) continue;
@@ -89,19 +93,22 @@ double joint_move_time(const control::JointMotionLimits& limits, const control::
                        const control::JointVector& to) noexcept {
   double t = 0;
   for (int i = 0; i < control::kDof; ++i)
-    t = std::max(t, tracking::rest_to_rest_time(std::abs(to[i] - from[i]), limits.v_max[i], limits.a_max[i]));
+    t = std::max(t, tracking::rest_to_rest_time(std::abs(to[i] - from[i]), limits.v_max[i],
+                                                limits.a_max[i]));
   return t;
 }
 
-MoveReport move_joints(CellBackend& b, const control::JointVector& q_target, double speed, double timeout_s) {
+MoveReport move_joints(CellBackend& b, const control::JointVector& q_target, double speed,
+                       double timeout_s) {
   check_speed(speed);
   const robot::RobotModel& model = b.model();
   for (int i = 0; i < control::kDof; ++i) {
     const auto& j = model.joints[static_cast<std::size_t>(i)];
-    if (!std::isfinite(q_target[i])) throw Error(fmt::format("joint {} target is not a number", i + 1));
+    if (!std::isfinite(q_target[i]))
+      throw Error(fmt::format("joint {} target is not a number", i + 1));
     if (q_target[i] < j.lower || q_target[i] > j.upper)
-      throw Error(fmt::format("joint {} target {:.2f} deg outside its limits [{:.1f}, {:.1f}] deg", i + 1, q_target[i] / kDeg,
-                              j.lower / kDeg, j.upper / kDeg));
+      throw Error(fmt::format("joint {} target {:.2f} deg outside its limits [{:.1f}, {:.1f}] deg",
+                              i + 1, q_target[i] / kDeg, j.lower / kDeg, j.upper / kDeg));
   }
   control::JointMove mv(control::JointMotionLimits::from_model(model));
   if (!mv.set_target(q_target, speed)) throw Error(std::string("joint move: ") + mv.error());
@@ -115,8 +122,9 @@ MoveReport move_joints(CellBackend& b, const control::JointVector& q_target, dou
   return r;
 }
 
-IkStep ik_chain_step(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool,
-                     const control::JointVector& q, control::JointVector& next, double margin_rad, double max_jump_rad) {
+IkStep ik_chain_step(control::ArmKinematics& kin, const robot::RobotModel& model,
+                     const Pose& T_base_tool, const control::JointVector& q,
+                     control::JointVector& next, double margin_rad, double max_jump_rad) {
   IkStep st;
   if (kin.solve(T_base_tool, q, next) != control::IkOutcome::ok) {
     st.stop = IkStepStop::no_ik;
@@ -138,8 +146,9 @@ IkStep ik_chain_step(control::ArmKinematics& kin, const robot::RobotModel& model
   return st;
 }
 
-LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model, const control::JointVector& q_from,
-                     const Pose& T_to, const control::ToolMotionLimits& limits, double margin_rad) {
+LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model,
+                     const control::JointVector& q_from, const Pose& T_to,
+                     const control::ToolMotionLimits& limits, double margin_rad) {
   LineCheck r;
   if (!T_to.matrix().allFinite() || !q_from.allFinite()) {
     r.fraction = 0.0;
@@ -152,7 +161,8 @@ LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model
   const double length = dp.norm(), angle = turn.angle();
   const int n = std::max(2, static_cast<int>(std::ceil(std::max(length / 0.005, angle / kDeg))));
   control::JointVector q = q_from;
-  double du_dt_max = std::numeric_limits<double>::infinity();  // path parameter rate the joints allow
+  double du_dt_max =
+      std::numeric_limits<double>::infinity();  // path parameter rate the joints allow
   for (int k = 1; k <= n; ++k) {
     const double u = static_cast<double>(k) / n;
     Pose T = Pose::Identity();
@@ -169,14 +179,18 @@ LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model
     if (st.stop == IkStepStop::no_ik) return fail("has no IK solution");
     if (st.stop == IkStepStop::limit) {
       const auto& j = model.joints[static_cast<std::size_t>(st.joint)];
-      return fail(fmt::format("brings joint {} to {:.1f} deg, beyond its limit [{:.0f}, {:.0f}] deg less {:.1f} deg,", st.joint + 1,
-                              next[st.joint] / kDeg, j.lower / kDeg, j.upper / kDeg, margin_rad / kDeg));
+      return fail(fmt::format(
+          "brings joint {} to {:.1f} deg, beyond its limit [{:.0f}, {:.0f}] deg less {:.1f} deg,",
+          st.joint + 1, next[st.joint] / kDeg, j.lower / kDeg, j.upper / kDeg, margin_rad / kDeg));
     }
     if (st.stop == IkStepStop::jump)
-      return fail(fmt::format("makes the IK jump {:.0f} deg on joint {}", st.dq_rad / kDeg, st.joint + 1));
+      return fail(
+          fmt::format("makes the IK jump {:.0f} deg on joint {}", st.dq_rad / kDeg, st.joint + 1));
     for (int i = 0; i < control::kDof; ++i) {
       const double dq = std::abs(next[i] - q[i]);
-      if (dq > 1e-12) du_dt_max = std::min(du_dt_max, 0.9 * model.joints[static_cast<std::size_t>(i)].max_velocity / (dq * n));
+      if (dq > 1e-12)
+        du_dt_max = std::min(
+            du_dt_max, 0.9 * model.joints[static_cast<std::size_t>(i)].max_velocity / (dq * n));
     }
     q = next;
   }
@@ -196,13 +210,15 @@ LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model
   }
   if (speed_factor < 0.02) {  // through a singularity: the line would crawl
     r.reachable = false;
-    r.why = fmt::format("passes so close to a singularity that the joints allow {:.1f} % of the line speed",
-                        100.0 * speed_factor);
+    r.why = fmt::format(
+        "passes so close to a singularity that the joints allow {:.1f} % of the line speed",
+        100.0 * speed_factor);
   }
   return r;
 }
 
-MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, double speed, double timeout_s) {
+MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, double speed,
+                     double timeout_s) {
   check_speed(speed);
   if (!T_target.matrix().allFinite()) throw Error("target pose is not a number");
   const robot::RobotModel& model = b.model();
@@ -211,8 +227,9 @@ MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, doubl
   control::JointVector q_goal;
   const Eigen::Vector3d p = T_target.translation();
   if (!solve_via_point(kin, model, T_target, q_now, q_goal, 0.0))
-    throw Error(fmt::format("unreachable pose ({:.3f}, {:.3f}, {:.3f}) m: no IK solution inside the joint limits", p.x(), p.y(),
-                            p.z()));
+    throw Error(fmt::format(
+        "unreachable pose ({:.3f}, {:.3f}, {:.3f}) m: no IK solution inside the joint limits",
+        p.x(), p.y(), p.z()));
   MoveReport r;
   if (how == PoseMotion::joint_space) {
     control::JointMove mv(control::JointMotionLimits::from_model(model));
@@ -221,8 +238,10 @@ MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, doubl
   } else {
     const LineCheck lc = check_line(kin, model, q_now, T_target);
     if (!lc.reachable)
-      throw Error(fmt::format("unreachable along a straight line to ({:.3f}, {:.3f}, {:.3f}) m: {}; try the joint-space motion",
-                              p.x(), p.y(), p.z(), lc.why));
+      throw Error(
+          fmt::format("unreachable along a straight line to ({:.3f}, {:.3f}, {:.3f}) m: {}; try "
+                      "the joint-space motion",
+                      p.x(), p.y(), p.z(), lc.why));
     control::CartesianMove mv(control::JointMotionLimits::from_model(model));
     if (!mv.set_target(T_target, speed)) throw Error(std::string("cartesian move: ") + mv.error());
     r = run(b, mv, timeout_s);
@@ -230,7 +249,8 @@ MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, doubl
   const Pose T = measured_tool(b.core());
   r.position_error_m = (T.translation() - p).norm();
   r.rotation_error_rad = Eigen::AngleAxisd(T.linear() * T_target.linear().transpose()).angle();
-  if (how == PoseMotion::joint_space) r.joint_error_rad = (measured_q(b.core().state()) - q_goal).cwiseAbs().maxCoeff();
+  if (how == PoseMotion::joint_space)
+    r.joint_error_rad = (measured_q(b.core().state()) - q_goal).cwiseAbs().maxCoeff();
   return r;
 }
 

@@ -6,8 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <filesystem>
+#include <limits>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -42,7 +42,8 @@ Pose measured_tool(CellBackend& b) {
   const control::RobotState s = b.core().state();
   Pose T = Pose::Identity();
   T.translation() = Eigen::Vector3d(s.tool_position[0], s.tool_position[1], s.tool_position[2]);
-  T.linear() = Eigen::Quaterniond(s.tool_quaternion[0], s.tool_quaternion[1], s.tool_quaternion[2], s.tool_quaternion[3])
+  T.linear() = Eigen::Quaterniond(s.tool_quaternion[0], s.tool_quaternion[1], s.tool_quaternion[2],
+                                  s.tool_quaternion[3])
                    .normalized()
                    .toRotationMatrix();
   return T;
@@ -52,10 +53,14 @@ Pose measured_tool(CellBackend& b) {
 
 hal::GripperMode hal_mode(grasp::GraspMode m) noexcept {
   switch (m) {
-    case grasp::GraspMode::basic: return hal::GripperMode::kBasic;
-    case grasp::GraspMode::pinch: return hal::GripperMode::kPinch;
-    case grasp::GraspMode::wide: return hal::GripperMode::kWide;
-    case grasp::GraspMode::scissor: return hal::GripperMode::kScissor;
+    case grasp::GraspMode::basic:
+      return hal::GripperMode::kBasic;
+    case grasp::GraspMode::pinch:
+      return hal::GripperMode::kPinch;
+    case grasp::GraspMode::wide:
+      return hal::GripperMode::kWide;
+    case grasp::GraspMode::scissor:
+      return hal::GripperMode::kScissor;
   }
   return hal::GripperMode::kBasic;
 }
@@ -69,11 +74,13 @@ const PlaceSpot* SequenceConfig::spot(const std::string& type) const noexcept {
 SequenceConfig load_sequence_config(const std::string& cell_yaml, const sim::CellConfig& cell) {
   const ConfigNode root = ConfigNode::load_file(cell_yaml);
   const ConfigNode n = root.at("sequence");
-  n.allow_only({"initial_q_deg", "pre_place_height_m", "release_clearance_m", "speed_factor", "place"});
+  n.allow_only(
+      {"initial_q_deg", "pre_place_height_m", "release_clearance_m", "speed_factor", "place"});
   SequenceConfig c;
   const auto q = n.at("initial_q_deg").as_doubles(control::kDof);
   for (int i = 0; i < control::kDof; ++i) {
-    if (!std::isfinite(q[static_cast<std::size_t>(i)]) || std::abs(q[static_cast<std::size_t>(i)]) > 360.0)
+    if (!std::isfinite(q[static_cast<std::size_t>(i)]) ||
+        std::abs(q[static_cast<std::size_t>(i)]) > 360.0)
       n.at("initial_q_deg").fail("values must be in [-360, 360] deg");
     c.initial_q[i] = q[static_cast<std::size_t>(i)] * kDeg;
   }
@@ -93,7 +100,8 @@ SequenceConfig load_sequence_config(const std::string& cell_yaml, const sim::Cel
     if (e.has("offset_xy")) {
       const auto o = e.at("offset_xy").as_doubles(2);
       for (double v : o)
-        if (!std::isfinite(v) || std::abs(v) > 0.5) e.at("offset_xy").fail("values must be in [-0.5, 0.5] m");
+        if (!std::isfinite(v) || std::abs(v) > 0.5)
+          e.at("offset_xy").fail("values must be in [-0.5, 0.5] m");
       s.offset_xy = Eigen::Vector2d(o[0], o[1]);
     }
     s.yaw_rad = e.get_double("yaw_deg", -360.0, 360.0, 0.0) * kDeg;
@@ -105,38 +113,59 @@ SequenceConfig load_sequence_config(const std::string& cell_yaml, const sim::Cel
 
 const char* to_string(PickStep s) noexcept {
   switch (s) {
-    case PickStep::none: return "none";
-    case PickStep::pre_pick: return "pre_pick";
-    case PickStep::pick: return "pick";
-    case PickStep::post_pick: return "post_pick";
-    case PickStep::initial: return "initial";
-    case PickStep::pre_place: return "pre_place";
-    case PickStep::place: return "place";
-    case PickStep::post_place: return "post_place";
-    case PickStep::back_to_initial: return "back_to_initial";
-    case PickStep::done: return "done";
+    case PickStep::none:
+      return "none";
+    case PickStep::pre_pick:
+      return "pre_pick";
+    case PickStep::pick:
+      return "pick";
+    case PickStep::post_pick:
+      return "post_pick";
+    case PickStep::initial:
+      return "initial";
+    case PickStep::pre_place:
+      return "pre_place";
+    case PickStep::place:
+      return "place";
+    case PickStep::post_place:
+      return "post_place";
+    case PickStep::back_to_initial:
+      return "back_to_initial";
+    case PickStep::done:
+      return "done";
   }
   return "unknown";
 }
 
 const char* to_string(PickFailure f) noexcept {
   switch (f) {
-    case PickFailure::none: return "none";
-    case PickFailure::no_grasp: return "no_grasp";
-    case PickFailure::no_place: return "no_place";
-    case PickFailure::unreachable: return "unreachable";
-    case PickFailure::motion_failed: return "motion_failed";
-    case PickFailure::safety_stop: return "safety_stop";
-    case PickFailure::no_object: return "no_object";
-    case PickFailure::object_lost: return "object_lost";
-    case PickFailure::gripper_failed: return "gripper_failed";
-    case PickFailure::regrasp: return "regrasp";
+    case PickFailure::none:
+      return "none";
+    case PickFailure::no_grasp:
+      return "no_grasp";
+    case PickFailure::no_place:
+      return "no_place";
+    case PickFailure::unreachable:
+      return "unreachable";
+    case PickFailure::motion_failed:
+      return "motion_failed";
+    case PickFailure::safety_stop:
+      return "safety_stop";
+    case PickFailure::no_object:
+      return "no_object";
+    case PickFailure::object_lost:
+      return "object_lost";
+    case PickFailure::gripper_failed:
+      return "gripper_failed";
+    case PickFailure::regrasp:
+      return "regrasp";
   }
   return "unknown";
 }
 
-bool solve_via_point(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool, const JointVector& prefer,
-                     JointVector& q, double margin_rad) {
+bool solve_via_point(control::ArmKinematics& kin, const robot::RobotModel& model,
+                     const Pose& T_base_tool, const JointVector& prefer, JointVector& q,
+                     double margin_rad) {
   const Eigen::Vector3d p = T_base_tool.translation();
   const double azimuth = std::atan2(p.y(), p.x());
   // the tool's rotation about the vertical relative to the azimuth, for the wrist seed
@@ -160,8 +189,10 @@ bool solve_via_point(control::ArmKinematics& kin, const robot::RobotModel& model
       const auto& j = model.joints[static_cast<std::size_t>(i)];
       // joint 7 is wound into the turn closest to the preference
       if (i == control::kDof - 1) {
-        while (sol[i] - prefer[i] > M_PI && sol[i] - 2 * M_PI >= j.lower + margin_rad) sol[i] -= 2 * M_PI;
-        while (prefer[i] - sol[i] > M_PI && sol[i] + 2 * M_PI <= j.upper - margin_rad) sol[i] += 2 * M_PI;
+        while (sol[i] - prefer[i] > M_PI && sol[i] - 2 * M_PI >= j.lower + margin_rad)
+          sol[i] -= 2 * M_PI;
+        while (prefer[i] - sol[i] > M_PI && sol[i] + 2 * M_PI <= j.upper - margin_rad)
+          sol[i] += 2 * M_PI;
       }
       if (sol[i] < j.lower + margin_rad || sol[i] > j.upper - margin_rad) inside = false;
     }
@@ -176,20 +207,29 @@ bool solve_via_point(control::ArmKinematics& kin, const robot::RobotModel& model
   return found;
 }
 
-std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_stable_up(const sim::CellConfig& cell) {
-  const auto parts = sim::load_parts((std::filesystem::path(cell.data_dir) / cell.parts_dir).string());
+std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_stable_up(
+    const sim::CellConfig& cell) {
+  const auto parts =
+      sim::load_parts((std::filesystem::path(cell.data_dir) / cell.parts_dir).string());
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> out;
   for (const auto& p : parts) {
     std::vector<Eigen::Vector3d> ups;
-    for (const auto& sp : p.stable_poses) ups.push_back(sp.R_rest_part.conjugate() * Eigen::Vector3d::UnitZ());
+    for (const auto& sp : p.stable_poses)
+      ups.push_back(sp.R_rest_part.conjugate() * Eigen::Vector3d::UnitZ());
     out.emplace_back(p.name, ups);
   }
   return out;
 }
 
-PickPlace::PickPlace(CellBackend& backend, const grasp::OperationDb& db, SequenceConfig config, const sim::CellConfig& cell,
-                     std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_part)
-    : backend_(backend), db_(db), config_(std::move(config)), cell_(cell), stable_up_(std::move(stable_up_part)) {
+PickPlace::PickPlace(
+    CellBackend& backend, const grasp::OperationDb& db, SequenceConfig config,
+    const sim::CellConfig& cell,
+    std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_part)
+    : backend_(backend),
+      db_(db),
+      config_(std::move(config)),
+      cell_(cell),
+      stable_up_(std::move(stable_up_part)) {
   // the sim gripper's pad centres sit at the robot's tool point (sim/mjcf.cpp does the same)
   const Pose& F = backend_.model().T_flange_tool;
   gripper_geometry_.tcp = (F.rotation().transpose() * F.translation()).z();
@@ -198,7 +238,8 @@ PickPlace::PickPlace(CellBackend& backend, const grasp::OperationDb& db, Sequenc
     r.T = T_base_world * r.T;
     rails_base_.push_back(r);
   }
-  for (const auto& p : sim::load_parts((std::filesystem::path(cell_.data_dir) / cell_.parts_dir).string())) {
+  for (const auto& p :
+       sim::load_parts((std::filesystem::path(cell_.data_dir) / cell_.parts_dir).string())) {
     std::vector<Eigen::Vector3d> v;
     for (const auto& x : sim::part_mesh(p, 24).vertices) v.push_back(x.cast<double>());
     part_vertices_.emplace_back(p.name, std::move(v));
@@ -208,7 +249,8 @@ PickPlace::PickPlace(CellBackend& backend, const grasp::OperationDb& db, Sequenc
 namespace {
 
 // runs the motions and gripper actions of one sequence, accumulating the outcome
-// the margin a checked line keeps from the joint limits: the safety monitor faults 1 deg before them
+// the margin a checked line keeps from the joint limits: the safety monitor faults 1 deg before
+// them
 constexpr double kLineLimitMargin = 1.1 * M_PI / 180.0;
 // after a stop that left a joint out of range: how far inside its soft limit it is moved back
 constexpr double kRecoveryClearance = 1.0 * M_PI / 180.0;
@@ -221,24 +263,31 @@ struct Runner {
   control::ArmKinematics kin;
 
   Runner(CellBackend& backend, const SequenceConfig& c, PickOutcome& o)
-      : b(backend), cfg(c), out(o), limits(control::JointMotionLimits::from_model(backend.model())), kin(backend.model()) {}
+      : b(backend),
+        cfg(c),
+        out(o),
+        limits(control::JointMotionLimits::from_model(backend.model())),
+        kin(backend.model()) {}
 
   bool check_status(control::SkillStatus st, const char* what, const char* error) {
-    for (double e : b.core().state().peak_following_error) out.peak_following_error_rad = std::max(out.peak_following_error_rad, e);
+    for (double e : b.core().state().peak_following_error)
+      out.peak_following_error_rad = std::max(out.peak_following_error_rad, e);
     if (b.core().core_state() == control::CoreState::fault) {
       out.failure = PickFailure::safety_stop;
       out.safety_flags = b.core().faults();
       const control::SafetyReport rep = b.core().last_fault_report();
-      out.reason = std::string(what) + ": safety stop (" + control::describe_safety_flags(out.safety_flags) +
-                   (rep.flags != 0 ? ", joint " + std::to_string(rep.joint + 1) + " value " + std::to_string(rep.value) + " limit " +
-                                         std::to_string(rep.limit)
-                                   : std::string()) +
-                   ")";
+      out.reason =
+          std::string(what) + ": safety stop (" + control::describe_safety_flags(out.safety_flags) +
+          (rep.flags != 0 ? ", joint " + std::to_string(rep.joint + 1) + " value " +
+                                std::to_string(rep.value) + " limit " + std::to_string(rep.limit)
+                          : std::string()) +
+          ")";
       return false;
     }
     if (st != control::SkillStatus::done) {
       out.failure = PickFailure::motion_failed;
-      out.reason = std::string(what) + (st == control::SkillStatus::running ? ": timed out" : ": failed") +
+      out.reason = std::string(what) +
+                   (st == control::SkillStatus::running ? ": timed out" : ": failed") +
                    (error && *error ? std::string(" (") + error + ")" : std::string());
       return false;
     }
@@ -290,10 +339,12 @@ struct Runner {
 
   bool gripper(control::GripperAction& g, const char* what) {
     const control::SkillStatus st = b.run_skill(g, kGripperTimeout);
-    if (b.core().core_state() == control::CoreState::fault) return check_status(st, what, g.error());
+    if (b.core().core_state() == control::CoreState::fault)
+      return check_status(st, what, g.error());
     if (st != control::SkillStatus::done) {
       out.failure = PickFailure::gripper_failed;
-      out.reason = std::string(what) + ": " + (g.error() && *g.error() ? g.error() : "did not finish");
+      out.reason =
+          std::string(what) + ": " + (g.error() && *g.error() ? g.error() : "did not finish");
       return false;
     }
     return true;
@@ -305,14 +356,16 @@ struct Runner {
 // a skew is cancelled by turning the tool about its axis at pre-place and place (when both stay
 // reachable); otherwise, or when asked, the part is put back where it was picked for a new grasp.
 // @return false when the sequence ends here (re-grasp, or a motion failed)
-bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice& choice, hal::GripperMode mode, Pose& T_pre_place,
-                           Pose& T_place, bool allow_regrasp = true) {
+bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice& choice,
+                           hal::GripperMode mode, Pose& T_pre_place, Pose& T_place,
+                           bool allow_regrasp = true) {
   PostPickCheck& c = out.check;
   if (c.action == PostPickCheck::Action::place && c.place_yaw_correction_rad != 0.0) {
     const Pose turn(Eigen::AngleAxisd(c.place_yaw_correction_rad, Eigen::Vector3d::UnitZ()));
     const Pose place = T_place * turn, pre = T_pre_place * turn;
     JointVector q_pre, q_place;
-    if (solve_via_point(r.kin, r.b.model(), pre, r.cfg.initial_q, q_pre) && solve_via_point(r.kin, r.b.model(), place, q_pre, q_place)) {
+    if (solve_via_point(r.kin, r.b.model(), pre, r.cfg.initial_q, q_pre) &&
+        solve_via_point(r.kin, r.b.model(), place, q_pre, q_place)) {
       T_place = place;
       T_pre_place = pre;
       c.corrected = true;
@@ -324,31 +377,37 @@ bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice
   c.corrected = true;
   if (!r.line(choice.T_tool, "re-grasp: put back")) return false;
   control::GripperAction open(r.b.gripper(), kGripperTimeout);
-  (void)open.set_opening(out.opening_m, mode, choice.grasp->force_n);  // the opening select_grasp chose
+  (void)open.set_opening(out.opening_m, mode,
+                         choice.grasp->force_n);  // the opening select_grasp chose
   if (!r.gripper(open, "re-grasp: open")) return false;
   if (!r.line(choice.T_pre, "re-grasp: retreat")) return false;
   out.failure = PickFailure::regrasp;
   out.reason = std::isfinite(c.skew_estimate_rad)
-                   ? fmt::format("{} grasp ({:+.1f} deg): put back for a new grasp", c.verdict, c.skew_estimate_rad * 180.0 / M_PI)
+                   ? fmt::format("{} grasp ({:+.1f} deg): put back for a new grasp", c.verdict,
+                                 c.skew_estimate_rad * 180.0 / M_PI)
                    : c.verdict + " grasp: put back for a new grasp";
   return false;
 }
 
 }  // namespace
 
-Pose PickPlace::with_yaw_error(const std::string& type, const Pose& T_base_part, int stable_pose, PickOutcome& out) const {
+Pose PickPlace::with_yaw_error(const std::string& type, const Pose& T_base_part, int stable_pose,
+                               PickOutcome& out) const {
   if (!grasp_yaw_error_) return T_base_part;
   const double e = grasp_yaw_error_(type);
   if (e == 0.0) return T_base_part;
   // the part believed turned by e about the tool axis of its grasp (the grasp's centre stays)
-  const auto ups = std::find_if(stable_up_.begin(), stable_up_.end(), [&](const auto& u) { return u.first == type; });
+  const auto ups = std::find_if(stable_up_.begin(), stable_up_.end(),
+                                [&](const auto& u) { return u.first == type; });
   const Eigen::Matrix3d R_now = measured_tool(backend_).linear();
-  const grasp::GraspChoice choice = stable_pose >= 0 ? db_.select(type, stable_pose, T_base_part, R_now)
-                                    : ups != stable_up_.end() ? db_.select(type, T_base_part, ups->second, R_now)
-                                                              : grasp::GraspChoice{};
+  const grasp::GraspChoice choice =
+      stable_pose >= 0          ? db_.select(type, stable_pose, T_base_part, R_now)
+      : ups != stable_up_.end() ? db_.select(type, T_base_part, ups->second, R_now)
+                                : grasp::GraspChoice{};
   if (!choice.grasp) return T_base_part;
   out.injected_yaw_error_rad = e;
-  return choice.T_tool * Eigen::AngleAxisd(e, Eigen::Vector3d::UnitZ()) * choice.T_tool.inverse() * T_base_part;
+  return choice.T_tool * Eigen::AngleAxisd(e, Eigen::Vector3d::UnitZ()) * choice.T_tool.inverse() *
+         T_base_part;
 }
 
 bool PickPlace::go_initial(std::string* reason) {
@@ -381,7 +440,9 @@ bool PickPlace::recover_from_stop(double lift_m, std::string* reason) {
   auto not_cleared = [&](const char* what) {
     const control::SafetyReport rep = core.last_fault_report();
     std::string s = std::string(what) + " (" + control::describe_safety_flags(core.faults());
-    if (rep.joint >= 0) s += fmt::format(", joint {} at {:.2f} deg, limit {:.2f} deg", rep.joint + 1, rep.value * 180 / M_PI, rep.limit * 180 / M_PI);
+    if (rep.joint >= 0)
+      s += fmt::format(", joint {} at {:.2f} deg, limit {:.2f} deg", rep.joint + 1,
+                       rep.value * 180 / M_PI, rep.limit * 180 / M_PI);
     return s + ")";
   };
   if (!reset()) {
@@ -397,7 +458,9 @@ bool PickPlace::recover_from_stop(double lift_m, std::string* reason) {
     for (int i = 0; i < control::kDof; ++i) q[i] = st.q[i];
     if (control::recovery_target(core.config().safety, q, kRecoveryClearance, back)) {
       for (int i = 0; i < control::kDof; ++i)
-        if (back[i] != q[i]) spdlog::warn("joint {} at {:.2f} deg is out of its range: moving it back to {:.2f} deg", i + 1, q[i] * 180 / M_PI, back[i] * 180 / M_PI);
+        if (back[i] != q[i])
+          spdlog::warn("joint {} at {:.2f} deg is out of its range: moving it back to {:.2f} deg",
+                       i + 1, q[i] * 180 / M_PI, back[i] * 180 / M_PI);
       PickOutcome o;
       Runner r(backend_, config_, o);
       if (!r.joint_move(back, "back into the joint range")) {
@@ -413,7 +476,9 @@ bool PickPlace::recover_from_stop(double lift_m, std::string* reason) {
   if (!lift(lift_m, &why)) {
     spdlog::warn("lifting the tool after the stop failed: {}", why);
     if (!reset()) {
-      if (reason) *reason = "the fault after the lift does not clear (" + control::describe_safety_flags(core.faults()) + ")";
+      if (reason)
+        *reason = "the fault after the lift does not clear (" +
+                  control::describe_safety_flags(core.faults()) + ")";
       return false;
     }
   }
@@ -425,8 +490,8 @@ bool PickPlace::recover_from_stop(double lift_m, std::string* reason) {
   return true;
 }
 
-Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part,
-                           double extra_yaw_rad) const {
+Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& choice,
+                           const Pose& T_base_part, double extra_yaw_rad) const {
   const PlaceSpot* s = config_.spot(type);
   if (!s || !choice.grasp) return choice.T_tool;
   const sim::PlatformConfig* pl = nullptr;
@@ -434,15 +499,19 @@ Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& ch
     if (p.name == s->platform) pl = &p;
   if (!pl) return choice.T_tool;
   const Pose T_base_world = backend_.model().T_world_base.inverse();
-  const Eigen::Vector3d spot = T_base_world * Eigen::Vector3d(pl->center.x() + s->offset_xy.x(), pl->center.y() + s->offset_xy.y(), pl->center.z());
+  const Eigen::Vector3d spot =
+      T_base_world * Eigen::Vector3d(pl->center.x() + s->offset_xy.x(),
+                                     pl->center.y() + s->offset_xy.y(), pl->center.z());
   const Eigen::Vector3d part = T_base_part.translation();
   // the part keeps its pose relative to the tool: move it rigidly, turned about the vertical by the
   // base rotation between pick and place (the wrist stays as it was) plus the spot's yaw
-  const double dpsi = std::atan2(spot.y(), spot.x()) - std::atan2(part.y(), part.x()) + s->yaw_rad + extra_yaw_rad;
+  const double dpsi =
+      std::atan2(spot.y(), spot.x()) - std::atan2(part.y(), part.x()) + s->yaw_rad + extra_yaw_rad;
   const double belt_top = (T_base_world * Eigen::Vector3d(0, 0, cell_.conveyor.top_height_m)).z();
   const double dz = spot.z() - belt_top + config_.release_clearance_m;
   const Eigen::Vector3d target(spot.x(), spot.y(), part.z() + dz);
-  const Pose D = Eigen::Translation3d(target) * Eigen::AngleAxisd(dpsi, Eigen::Vector3d::UnitZ()) * Eigen::Translation3d(-part);
+  const Pose D = Eigen::Translation3d(target) * Eigen::AngleAxisd(dpsi, Eigen::Vector3d::UnitZ()) *
+                 Eigen::Translation3d(-part);
   return D * choice.T_tool;
 }
 
@@ -452,15 +521,18 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
   const double t0 = backend_.time_s();
   Runner r(backend_, config_, out);
   bool clear = true;
-  const grasp::GraspChoice taught = select_grasp(type, T_base_part, stable_pose, &clear, &out.opening_m);
+  const grasp::GraspChoice taught =
+      select_grasp(type, T_base_part, stable_pose, &clear, &out.opening_m);
   if (!taught.grasp) {
     out.failure = PickFailure::no_grasp;
-    out.reason = "no grasp for " + type + (stable_pose >= 0 ? " stable pose " + std::to_string(stable_pose) : std::string());
+    out.reason = "no grasp for " + type +
+                 (stable_pose >= 0 ? " stable pose " + std::to_string(stable_pose) : std::string());
     return out;
   }
   if (!clear) {
     out.failure = PickFailure::unreachable;
-    out.reason = "every equivalent grasp brings an open finger within " + fmt::format("{:.0f}", config_.finger_clearance_m * 1000) +
+    out.reason = "every equivalent grasp brings an open finger within " +
+                 fmt::format("{:.0f}", config_.finger_clearance_m * 1000) +
                  " mm of a conveyor rail";
     return out;
   }
@@ -475,9 +547,11 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
   // the taught place plan holds
   grasp::GraspChoice choice = taught;
   if (grasp_revision_) {
-    choice.T_tool = grasp_revision_(PostPickContext{type, out.stable_pose, T_base_part, taught.T_tool, taught.T_tool});
+    choice.T_tool = grasp_revision_(
+        PostPickContext{type, out.stable_pose, T_base_part, taught.T_tool, taught.T_tool});
     choice.T_pre = choice.T_tool * Eigen::Translation3d(0, 0, -g.approach_m);
-    if (!fingers_clear_of_rails(choice, out.opening_m)) choice = taught;  // the revision would touch a rail
+    if (!fingers_clear_of_rails(choice, out.opening_m))
+      choice = taught;  // the revision would touch a rail
   }
   // 1 pre-pick: open to the taught opening in the grasp's mode, then to the approach point
   out.reached = PickStep::pre_pick;
@@ -515,7 +589,8 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
   out.pick_duration_s = backend_.time_s() - t0;
   // 3b grasp check (issue #9): the hook looks at the held part
   if (post_pick_hook_) {
-    out.check = post_pick_hook_(PostPickContext{type, out.stable_pose, T_base_part, choice.T_tool, taught.T_tool});
+    out.check = post_pick_hook_(
+        PostPickContext{type, out.stable_pose, T_base_part, choice.T_tool, taught.T_tool});
     if (!apply_post_pick_check(r, out, choice, mode, plan.T_pre_place, plan.T_place)) return out;
   }
   if (!place_held(g, plan, out)) return out;
@@ -524,16 +599,20 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
 }
 
 const std::vector<Eigen::Vector3d>* PickPlace::part_mesh(const std::string& type) const {
-  const auto it = std::find_if(part_vertices_.begin(), part_vertices_.end(), [&](const auto& e) { return e.first == type; });
+  const auto it = std::find_if(part_vertices_.begin(), part_vertices_.end(),
+                               [&](const auto& e) { return e.first == type; });
   return it == part_vertices_.end() ? nullptr : &it->second;
 }
 
-double PickPlace::min_opening(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
+double PickPlace::min_opening(const std::string& type, const grasp::GraspChoice& choice,
+                              const Pose& T_base_part) const {
   const std::vector<Eigen::Vector3d>* mesh = part_mesh(type);
   if (!choice.grasp || !mesh) return 0.0;
-  const int axis = choice.grasp->mode == grasp::GraspMode::scissor ? 1 : 0;  // the closing axis of the tool
+  const int axis =
+      choice.grasp->mode == grasp::GraspMode::scissor ? 1 : 0;  // the closing axis of the tool
   const Pose T_tool_part = choice.T_tool.inverse() * T_base_part;
-  const double band = cell_.gripper.pad_length_m / 2 + config_.part_clearance_m;  // below the pads' lower end: free
+  const double band =
+      cell_.gripper.pad_length_m / 2 + config_.part_clearance_m;  // below the pads' lower end: free
   double half = 0.0;
   for (const Eigen::Vector3d& v : *mesh) {
     const Eigen::Vector3d p = T_tool_part * v;
@@ -542,7 +621,8 @@ double PickPlace::min_opening(const std::string& type, const grasp::GraspChoice&
   return 2.0 * (half + config_.part_clearance_m);
 }
 
-double PickPlace::pad_contact(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
+double PickPlace::pad_contact(const std::string& type, const grasp::GraspChoice& choice,
+                              const Pose& T_base_part) const {
   const std::vector<Eigen::Vector3d>* mesh = part_mesh(type);
   if (!choice.grasp || !mesh || mesh->empty()) return 0.0;
   const Pose T_tool_part = choice.T_tool.inverse() * T_base_part;
@@ -556,7 +636,9 @@ double PickPlace::pad_contact(const std::string& type, const grasp::GraspChoice&
   return std::max(0.0, std::min(half, hi) - std::max(-half, lo)) / (2 * half);
 }
 
-double PickPlace::part_top_above_fingertips(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
+double PickPlace::part_top_above_fingertips(const std::string& type,
+                                            const grasp::GraspChoice& choice,
+                                            const Pose& T_base_part) const {
   const std::vector<Eigen::Vector3d>* mesh = part_mesh(type);
   if (!choice.grasp || !mesh || mesh->empty()) return 0.0;
   const Pose T_tool_part = choice.T_tool.inverse() * T_base_part;
@@ -565,11 +647,14 @@ double PickPlace::part_top_above_fingertips(const std::string& type, const grasp
   return cell_.gripper.pad_length_m / 2 - top;
 }
 
-bool PickPlace::part_passes_fingers(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, double hover_m,
-                                    const Eigen::Vector3d& dir, double travel_m, double clearance_m) const {
+bool PickPlace::part_passes_fingers(const std::string& type, const grasp::GraspChoice& choice,
+                                    const Pose& T_base_part, double hover_m,
+                                    const Eigen::Vector3d& dir, double travel_m,
+                                    double clearance_m) const {
   const std::vector<Eigen::Vector3d>* mesh = part_mesh(type);
   if (!choice.grasp || !mesh) return true;
-  const sim::FingerJoints q = sim::finger_targets(cell_.gripper, gripper_geometry_, hal_mode(choice.grasp->mode), choice.grasp->opening_m);
+  const sim::FingerJoints q = sim::finger_targets(
+      cell_.gripper, gripper_geometry_, hal_mode(choice.grasp->mode), choice.grasp->opening_m);
   Pose T_hover = choice.T_tool;
   T_hover.translation().z() += hover_m;
   sim::FingerBoxes fingers = sim::finger_boxes(cell_.gripper, gripper_geometry_, q);
@@ -588,7 +673,8 @@ bool PickPlace::part_passes_fingers(const std::string& type, const grasp::GraspC
 
 bool PickPlace::fingers_clear_of_rails(const grasp::GraspChoice& choice, double opening_m) const {
   if (!choice.grasp) return true;
-  const sim::FingerJoints q = sim::finger_targets(cell_.gripper, gripper_geometry_, hal_mode(choice.grasp->mode), opening_m);
+  const sim::FingerJoints q = sim::finger_targets(cell_.gripper, gripper_geometry_,
+                                                  hal_mode(choice.grasp->mode), opening_m);
   const sim::FingerBoxes fingers = sim::finger_boxes(cell_.gripper, gripper_geometry_, q);
   constexpr int kSamples = 6;  // the rails are 15 mm proud of the belt: the lower end matters
   for (int k = 0; k <= kSamples; ++k) {
@@ -605,7 +691,8 @@ bool PickPlace::fingers_clear_of_rails(const grasp::GraspChoice& choice, double 
   return true;
 }
 
-grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& T_base_part, int stable_pose, bool* fingers_clear,
+grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& T_base_part,
+                                           int stable_pose, bool* fingers_clear,
                                            double* opening_m) const {
   const Eigen::Matrix3d R_now = measured_tool(backend_).linear();
   grasp::GraspChoice choice;
@@ -628,7 +715,8 @@ grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& 
   const int raises = static_cast<int>(std::floor(config_.max_grasp_raise_m / step_m + 1e-9));
   for (int k = 0; k <= raises; ++k) {
     const double raise = k * step_m;
-    std::vector<grasp::GraspChoice> raised;  // the equivalents this much higher with the pads on the part
+    std::vector<grasp::GraspChoice>
+        raised;  // the equivalents this much higher with the pads on the part
     for (const grasp::GraspChoice& c0 : eq) {
       grasp::GraspChoice c = c0;
       if (raise > 0) {
@@ -640,7 +728,8 @@ grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& 
     }
     for (const bool narrow : {false, true}) {
       for (const grasp::GraspChoice& c : raised) {
-        const double lo = narrow ? std::max(min_opening(type, c, T_base_part), hal::kGripperMinWidthM) : taught;
+        const double lo =
+            narrow ? std::max(min_opening(type, c, T_base_part), hal::kGripperMinWidthM) : taught;
         for (double w = narrow ? taught - 0.005 : taught; w >= lo - 1e-9; w -= 0.005) {
           if (!fingers_clear_of_rails(c, w)) continue;
           const double err = choice.stable_pose_error_rad;
@@ -656,8 +745,8 @@ grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& 
   return choice;
 }
 
-bool PickPlace::plan_place(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, PlacePlan& plan,
-                           PickOutcome& out) {
+bool PickPlace::plan_place(const std::string& type, const grasp::GraspChoice& choice,
+                           const Pose& T_base_part, PlacePlan& plan, PickOutcome& out) {
   if (!config_.spot(type)) {
     out.failure = PickFailure::no_place;
     out.reason = "no place spot for type " + type;
@@ -685,7 +774,8 @@ bool PickPlace::check_held(const PostPickContext& ctx, PlacePlan& plan, PickOutc
   if (!post_pick_hook_) return false;
   Runner r(backend_, config_, out);
   out.check = post_pick_hook_(ctx);
-  return apply_post_pick_check(r, out, grasp::GraspChoice{}, hal::GripperMode::kBasic, plan.T_pre_place, plan.T_place, false);
+  return apply_post_pick_check(r, out, grasp::GraspChoice{}, hal::GripperMode::kBasic,
+                               plan.T_pre_place, plan.T_place, false);
 }
 
 bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOutcome& out) {
@@ -712,7 +802,8 @@ bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOut
   if (!r.joint_move_to_pose(plan.T_pre_place, "pre-place")) return false;
   peak_speed = std::max(peak_speed, last_tool_speed());
   // the part must still be in the hand after the transfer
-  if (backend_.gripper().read(static_cast<hal::TimeNs>(backend_.time_s() * 1e9), 1e-3) == hal::Result::kOk &&
+  if (backend_.gripper().read(static_cast<hal::TimeNs>(backend_.time_s() * 1e9), 1e-3) ==
+          hal::Result::kOk &&
       !backend_.gripper().status().object_detected) {
     out.failure = PickFailure::object_lost;
     out.reason = "the object was lost during the transfer";

@@ -34,8 +34,10 @@ std::string python_interpreter() {
 std::string shell_quote(const std::string& s) {
   std::string out = "'";
   for (char c : s) {
-    if (c == '\'') out += "'\\''";
-    else out += c;
+    if (c == '\'')
+      out += "'\\''";
+    else
+      out += c;
   }
   return out + "'";
 }
@@ -44,19 +46,28 @@ std::string html_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
 }
 
 // one cycle of the control log, decimated to 100 Hz: t, q, qd, tool speed
-bool write_trace(const std::filesystem::path& log, double t0, double t1, const std::filesystem::path& csv,
-                 std::string& warning) {
+bool write_trace(const std::filesystem::path& log, double t0, double t1,
+                 const std::filesystem::path& csv, std::string& warning) {
   std::ofstream out(csv);
   if (!out) {
     warning = "cannot write " + csv.string();
@@ -79,7 +90,8 @@ bool write_trace(const std::filesystem::path& log, double t0, double t1, const s
       const double t = static_cast<double>(r.t_ns) * 1e-9;
       double speed = 0;
       if (have_prev && t > prev_t) {
-        const double dx = r.tool_pose[0] - prev_p[0], dy = r.tool_pose[1] - prev_p[1], dz = r.tool_pose[2] - prev_p[2];
+        const double dx = r.tool_pose[0] - prev_p[0], dy = r.tool_pose[1] - prev_p[1],
+                     dz = r.tool_pose[2] - prev_p[2];
         speed = std::sqrt(dx * dx + dy * dy + dz * dz) / (t - prev_t);
       }
       prev_t = t;
@@ -100,14 +112,18 @@ bool write_trace(const std::filesystem::path& log, double t0, double t1, const s
 
 }  // namespace
 
-void write_tracking_plot(const std::vector<std::filesystem::path>& results_json, const std::filesystem::path& out) {
+void write_tracking_plot(const std::vector<std::filesystem::path>& results_json,
+                         const std::filesystem::path& out) {
   if (results_json.empty()) throw Error("tracking plot: no results file given");
-  const std::filesystem::path script = std::filesystem::path(report_script_path()).parent_path() / "tracking_plot.py";
-  if (!std::filesystem::exists(script)) throw Error("tracking plot: script not found (" + script.string() + ")");
+  const std::filesystem::path script =
+      std::filesystem::path(report_script_path()).parent_path() / "tracking_plot.py";
+  if (!std::filesystem::exists(script))
+    throw Error("tracking plot: script not found (" + script.string() + ")");
   // drawn beside its name (same suffix: matplotlib picks the format by it), renamed into place
   const std::filesystem::path tmp = out.parent_path() / (".tmp." + out.filename().string());
   const std::filesystem::path log = out.parent_path() / (out.stem().string() + ".plot.log");
-  std::string cmd = fmt::format("{} {} {}", shell_quote(python_interpreter()), shell_quote(script.string()), shell_quote(tmp.string()));
+  std::string cmd = fmt::format("{} {} {}", shell_quote(python_interpreter()),
+                                shell_quote(script.string()), shell_quote(tmp.string()));
   for (const auto& j : results_json) cmd += fmt::format(" {}", shell_quote(j.string()));
   cmd += fmt::format(" 2>{}", shell_quote(log.string()));
   const int rc = std::system(cmd.c_str());
@@ -120,9 +136,10 @@ void write_tracking_plot(const std::vector<std::filesystem::path>& results_json,
       std::getline(in, why, '\0');
     }
     while (!why.empty() && (why.back() == '\n' || why.back() == '\r')) why.pop_back();
-    if (const auto nl = why.rfind('\n'); nl != std::string::npos) why = why.substr(nl + 1);  // the last line says why
-    throw Error(fmt::format("tracking plot: {} failed{} (log {})", script.filename().string(), why.empty() ? "" : ": " + why,
-                            log.string()));
+    if (const auto nl = why.rfind('\n'); nl != std::string::npos)
+      why = why.substr(nl + 1);  // the last line says why
+    throw Error(fmt::format("tracking plot: {} failed{} (log {})", script.filename().string(),
+                            why.empty() ? "" : ": " + why, log.string()));
   }
   std::filesystem::rename(tmp, out, ec);
   if (ec) {
@@ -137,37 +154,48 @@ std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& i
   const auto& dir = in.out_dir;
   // data for the plots
   std::string w;
-  const bool trace_ok = write_trace(in.control_log, in.cycle_t0_s, in.cycle_t1_s, dir / "cycle_trace.csv", w);
+  const bool trace_ok =
+      write_trace(in.control_log, in.cycle_t0_s, in.cycle_t1_s, dir / "cycle_trace.csv", w);
   if (!w.empty()) warnings.push_back(w);
   {
     std::ofstream cyc(dir / "cycles.csv");
     cyc << "index,type,outcome,cycle_s\n";
     for (const auto& p : s.parts)
-      cyc << p.index << ',' << (p.true_type.empty() ? p.recognized_type : p.true_type) << ',' << to_string(p.outcome) << ','
-          << fmt::format("{:.3f}", p.cycle_s) << '\n';
+      cyc << p.index << ',' << (p.true_type.empty() ? p.recognized_type : p.true_type) << ','
+          << to_string(p.outcome) << ',' << fmt::format("{:.3f}", p.cycle_s) << '\n';
   }
   bool plots = false;
   const std::string script = report_script_path();
   if (script.empty() || !std::filesystem::exists(script)) {
     warnings.push_back("plot script not found (" + script + "); report without plots");
   } else if (trace_ok) {
-    const std::string cmd = shell_quote(python_interpreter()) + " " + shell_quote(script) + " " + shell_quote((dir / "cycle_trace.csv").string()) + " " +
-                            shell_quote((dir / "cycles.csv").string()) + " " + shell_quote(dir.string()) + " 2>" +
+    const std::string cmd = shell_quote(python_interpreter()) + " " + shell_quote(script) + " " +
+                            shell_quote((dir / "cycle_trace.csv").string()) + " " +
+                            shell_quote((dir / "cycles.csv").string()) + " " +
+                            shell_quote(dir.string()) + " 2>" +
                             shell_quote((dir / "plots.log").string());
     const int rc = std::system(cmd.c_str());
-    if (rc != 0) warnings.push_back("python3 with matplotlib failed (see " + (dir / "plots.log").string() + "); report without plots");
-    else plots = true;
+    if (rc != 0)
+      warnings.push_back("python3 with matplotlib failed (see " + (dir / "plots.log").string() +
+                         "); report without plots");
+    else
+      plots = true;
   }
 
   std::ostringstream h;
   h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>trackpick run</title>\n"
        "<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}"
-       "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"
+       "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px "
+       "8px;text-align:right}"
        "th{background:#eee}td.l{text-align:left}.bad{color:#b00}</style></head><body>\n";
   h << "<h1>trackpick run — " << to_string(s.scenario) << " scenario, seed " << s.seed << "</h1>\n";
-  if (s.interrupted) h << "<p class=\"bad\">Interrupted: " << html_escape(s.stop_reason) << " — the figures cover what was done.</p>\n";
+  if (s.interrupted)
+    h << "<p class=\"bad\">Interrupted: " << html_escape(s.stop_reason)
+      << " — the figures cover what was done.</p>\n";
   h << "<table>\n";
-  auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << v << "</td></tr>\n"; };
+  auto row = [&](const std::string& k, const std::string& v) {
+    h << "<tr><th>" << k << "</th><td>" << v << "</td></tr>\n";
+  };
   row("parts requested", std::to_string(s.parts_requested));
   row("parts fed", std::to_string(s.parts_fed));
   row("parts picked", std::to_string(s.parts_picked));
@@ -185,31 +213,43 @@ std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& i
   h << "</table>\n";
   if (!s.failures.empty()) {
     h << "<h2>Failures</h2><table><tr><th>reason</th><th>count</th></tr>\n";
-    for (const auto& [reason, n] : s.failures) h << "<tr><td class=\"l\">" << html_escape(reason) << "</td><td>" << n << "</td></tr>\n";
+    for (const auto& [reason, n] : s.failures)
+      h << "<tr><td class=\"l\">" << html_escape(reason) << "</td><td>" << n << "</td></tr>\n";
     h << "</table>\n";
   }
   if (!in.overlay_png.empty()) {
-    h << "<h2>Recognition (Kinect frame, recognized models overlaid; cf. thesis Fig. 7.4)</h2>\n<img src=\""
+    h << "<h2>Recognition (Kinect frame, recognized models overlaid; cf. thesis Fig. "
+         "7.4)</h2>\n<img src=\""
       << html_escape(in.overlay_png) << "\" width=\"640\">\n";
   }
   if (plots && in.cycle_t0_s >= 0 && !in.control_log.empty())
-    h << "<h2>One cycle (from the control log)</h2>\n<img src=\"joints.png\"><br><img src=\"tool_speed.png\">\n";
+    h << "<h2>One cycle (from the control log)</h2>\n<img src=\"joints.png\"><br><img "
+         "src=\"tool_speed.png\">\n";
   if (plots) h << "<h2>Cycle times</h2>\n<img src=\"cycles.png\">\n";
-  if (!in.video.empty()) h << "<p>Overview video: <a href=\"" << html_escape(in.video) << "\">" << html_escape(in.video) << "</a></p>\n";
-  h << "<h2>Parts</h2>\n<table><tr><th>#</th><th>type</th><th>recognized</th><th>pose</th><th>confidence</th>"
-       "<th>t err [mm]</th><th>R err [°]</th><th>attempts (rec/grasp)</th><th>outcome</th><th>cycle [s]</th><th>failure</th></tr>\n";
+  if (!in.video.empty())
+    h << "<p>Overview video: <a href=\"" << html_escape(in.video) << "\">" << html_escape(in.video)
+      << "</a></p>\n";
+  h << "<h2>Parts</h2>\n<table><tr><th>#</th><th>type</th><th>recognized</th><th>pose</"
+       "th><th>confidence</th>"
+       "<th>t err [mm]</th><th>R err [°]</th><th>attempts "
+       "(rec/grasp)</th><th>outcome</th><th>cycle [s]</th><th>failure</th></tr>\n";
   for (const auto& p : s.parts) {
     const bool ok = p.outcome == PartOutcome::placed_correct;
-    h << "<tr><td>" << p.index << "</td><td class=\"l\">" << html_escape(p.true_type) << "</td><td class=\"l\">"
-      << html_escape(p.recognized_type) << "</td><td>" << p.stable_pose << "</td><td>" << fmt::format("{:.2f}", p.confidence)
-      << "</td><td>" << (p.translation_error_mm < 0 ? std::string("–") : fmt::format("{:.2f}", p.translation_error_mm))
-      << "</td><td>" << (p.rotation_error_deg < 0 ? std::string("–") : fmt::format("{:.2f}", p.rotation_error_deg))
-      << "</td><td>" << p.recognition_attempts << " / " << p.grasp_attempts << "</td><td class=\"l" << (ok ? "" : " bad")
-      << "\">" << to_string(p.outcome) << "</td><td>" << fmt::format("{:.2f}", p.cycle_s) << "</td><td class=\"l\">"
-      << html_escape(p.failure) << "</td></tr>\n";
+    h << "<tr><td>" << p.index << "</td><td class=\"l\">" << html_escape(p.true_type)
+      << "</td><td class=\"l\">" << html_escape(p.recognized_type) << "</td><td>" << p.stable_pose
+      << "</td><td>" << fmt::format("{:.2f}", p.confidence) << "</td><td>"
+      << (p.translation_error_mm < 0 ? std::string("–")
+                                     : fmt::format("{:.2f}", p.translation_error_mm))
+      << "</td><td>"
+      << (p.rotation_error_deg < 0 ? std::string("–") : fmt::format("{:.2f}", p.rotation_error_deg))
+      << "</td><td>" << p.recognition_attempts << " / " << p.grasp_attempts << "</td><td class=\"l"
+      << (ok ? "" : " bad") << "\">" << to_string(p.outcome) << "</td><td>"
+      << fmt::format("{:.2f}", p.cycle_s) << "</td><td class=\"l\">" << html_escape(p.failure)
+      << "</td></tr>\n";
   }
   h << "</table>\n";
-  h << "<p>Files: <a href=\"summary.json\">summary.json</a>, control log <code>control.tplog</code> "
+  h << "<p>Files: <a href=\"summary.json\">summary.json</a>, control log "
+       "<code>control.tplog</code> "
        "(<code>trackpick log to-csv</code> converts it).</p>\n</body></html>\n";
 
   const auto path = dir / "report.html";

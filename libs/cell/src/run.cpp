@@ -3,13 +3,13 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <optional>
-#include <unistd.h>
 
 #include "trackpick/cell/eye_in_hand_cell.hpp"
 #include "trackpick/cell/grasp_check.hpp"
@@ -30,17 +30,24 @@ namespace fs = std::filesystem;
 void validate_run_options(const RunOptions& o) {
   (void)parse_strategy(o.strategy);
   if (!std::isfinite(o.belt_speed_mps) || o.belt_speed_mps < 0 || o.belt_speed_mps > 0.5)
-    throw Error(fmt::format("--belt-speed {} out of range: (0, 0.5] m/s (the conveyor's limit), 0 = the cell file's", o.belt_speed_mps));
+    throw Error(fmt::format(
+        "--belt-speed {} out of range: (0, 0.5] m/s (the conveyor's limit), 0 = the cell file's",
+        o.belt_speed_mps));
   if (!(o.max_yaw_correction_deg >= 0 && o.max_yaw_correction_deg <= 45))
-    throw Error(fmt::format("--max-yaw-correction-deg {} out of range [0, 45] deg", o.max_yaw_correction_deg));
+    throw Error(fmt::format("--max-yaw-correction-deg {} out of range [0, 45] deg",
+                            o.max_yaw_correction_deg));
   if (!o.faults.empty()) (void)sim::parse_fault_spec(o.faults);
   if (!(o.velocity_ratio == 0 || (o.velocity_ratio > 1 && o.velocity_ratio <= 50)))
-    throw Error(fmt::format("--velocity-ratio {} out of range: (1, 50] (the arm must outrun the belt), 0 = no cap", o.velocity_ratio));
-  if (o.parts < 1 || o.parts > 10000) throw Error(fmt::format("--parts {} out of range 1..10000", o.parts));
+    throw Error(fmt::format(
+        "--velocity-ratio {} out of range: (1, 50] (the arm must outrun the belt), 0 = no cap",
+        o.velocity_ratio));
+  if (o.parts < 1 || o.parts > 10000)
+    throw Error(fmt::format("--parts {} out of range 1..10000", o.parts));
   if (o.out_dir.empty()) throw Error("--out: empty output folder");
   const fs::path out(o.out_dir);
   std::error_code ec;
-  if (fs::exists(out, ec) && !fs::is_directory(out, ec)) throw Error("--out " + o.out_dir + ": exists and is not a folder");
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    throw Error("--out " + o.out_dir + ": exists and is not a folder");
   fs::create_directories(out, ec);
   if (ec) throw Error("--out " + o.out_dir + ": cannot create the folder (" + ec.message() + ")");
   const fs::path probe = out / (".write-test." + std::to_string(::getpid()));
@@ -49,15 +56,19 @@ void validate_run_options(const RunOptions& o) {
     if (!f || !(f << "x")) throw Error("--out " + o.out_dir + ": folder is not writable");
   }
   fs::remove(probe, ec);
-  if (!o.config.empty() && !fs::exists(o.config)) throw Error("--config " + o.config + ": no such file");
-  if (!o.grasps.empty() && !fs::exists(o.grasps)) throw Error("--grasps " + o.grasps + ": no such file");
+  if (!o.config.empty() && !fs::exists(o.config))
+    throw Error("--config " + o.config + ": no such file");
+  if (!o.grasps.empty() && !fs::exists(o.grasps))
+    throw Error("--grasps " + o.grasps + ": no such file");
 }
 
 namespace {
 
 // the recognizer's working area: the belt top (1 cm inside its sides: the rails stay out)
-perception::RecognizerConfig recognizer_config(const sim::CellConfig& cell, const Pose& T_base_belt) {
-  return perception::belt_recognizer_config(T_base_belt, -cell.conveyor.length_m / 2, cell.conveyor.length_m / 2,
+perception::RecognizerConfig recognizer_config(const sim::CellConfig& cell,
+                                               const Pose& T_base_belt) {
+  return perception::belt_recognizer_config(T_base_belt, -cell.conveyor.length_m / 2,
+                                            cell.conveyor.length_m / 2,
                                             cell.conveyor.width_m / 2 - 0.01);
 }
 
@@ -66,15 +77,17 @@ perception::RecognizerConfig recognizer_config(const sim::CellConfig& cell, cons
 // where its grasp leaves the arm's reach), the strike threshold at the sensor (assumed: seed 1
 // at ratio 1.4 placed 50/50 there, 49/50 at 10 cm past it; before the belt stopped at each
 // lift, 48/50 and 44/50)
-TrackingCellConfig tracking_config(const sim::CellConfig& cell, SimBackend& backend, const StaticCellConfig& sc,
-                                   InterceptStrategy strategy, double velocity_ratio) {
+TrackingCellConfig tracking_config(const sim::CellConfig& cell, SimBackend& backend,
+                                   const StaticCellConfig& sc, InterceptStrategy strategy,
+                                   double velocity_ratio) {
   TrackingCellConfig tc;
   tc.velocity_ratio = velocity_ratio;
   tc.base = sc;
   tc.strategy = strategy;
   const Pose T_base_world = backend.T_base_world();
   const auto& cv = cell.conveyor;
-  tc.belt.origin = T_base_world * Eigen::Vector3d(cv.center_xy.x(), cv.center_xy.y(), cv.top_height_m);
+  tc.belt.origin =
+      T_base_world * Eigen::Vector3d(cv.center_xy.x(), cv.center_xy.y(), cv.top_height_m);
   tc.belt.direction = (T_base_world.linear() * Eigen::Vector3d::UnitX()).normalized();
   tc.belt.surface_z = tc.belt.origin.z();
   tc.belt.half_width = cv.width_m / 2;
@@ -113,7 +126,8 @@ void record_faults(SimBackend& b, FaultRecord& r) {
 
 }  // namespace
 
-RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const RunProgress& progress, RunArtifacts* artifacts) {
+RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const RunProgress& progress,
+                    RunArtifacts* artifacts) {
   validate_run_options(o);
   const auto wall0 = std::chrono::steady_clock::now();
   const fs::path out(o.out_dir);
@@ -148,39 +162,46 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   if (o.video) bo.video_path = (out / "cell.mp4").string();
   SimBackend backend(cell, bo);
   const Pose T_base_world = backend.T_base_world();
-  perception::Recognizer recognizer(db, recognizer_config(cell, T_base_world * backend.world().T_world_belt()));
+  perception::Recognizer recognizer(
+      db, recognizer_config(cell, T_base_world * backend.world().T_world_belt()));
   PickPlace pick_place(backend, opdb, sequence, cell, part_stable_up(cell));
-  const std::unique_ptr<GraspChecker> grasp_check = install_grasp_check(backend, cell, pick_place, o);  // issue #9
+  const std::unique_ptr<GraspChecker> grasp_check =
+      install_grasp_check(backend, cell, pick_place, o);  // issue #9
 
   StaticCellConfig sc;
   sc.belt_speed_mps = cell.conveyor.initial_speed_mps > 0 ? cell.conveyor.initial_speed_mps : 0.08;
   if (o.belt_speed_mps > 0) {
     if (o.belt_speed_mps > cell.conveyor.max_speed_mps)
-      throw Error(fmt::format("--belt-speed {} above the conveyor's max_speed_mps {} ({})", o.belt_speed_mps,
-                              cell.conveyor.max_speed_mps, cell_file));
+      throw Error(fmt::format("--belt-speed {} above the conveyor's max_speed_mps {} ({})",
+                              o.belt_speed_mps, cell.conveyor.max_speed_mps, cell_file));
     sc.belt_speed_mps = o.belt_speed_mps;
   }
-  sc.pick_point_base = T_base_world * Eigen::Vector3d(cell.conveyor.center_xy.x() + cell.conveyor.light_sensor_x_m,
-                                                     cell.conveyor.center_xy.y(), cell.conveyor.top_height_m);
+  sc.pick_point_base =
+      T_base_world * Eigen::Vector3d(cell.conveyor.center_xy.x() + cell.conveyor.light_sensor_x_m,
+                                     cell.conveyor.center_xy.y(), cell.conveyor.top_height_m);
   for (const auto& p : cell.platforms) sc.platform_names.push_back(p.name);
   sc.verbose = o.verbose;
-  sc.unknown_frames_dir = (out / "unknown_frames").string();  // the frames a look could not recognize
+  sc.unknown_frames_dir =
+      (out / "unknown_frames").string();  // the frames a look could not recognize
   std::optional<StaticCell> static_cell;
   std::unique_ptr<TrackingCell> tracking_cell;  // eye to hand, or eye in hand (derived)
   if (o.scenario == Scenario::static_fetch) {
     static_cell.emplace(backend, recognizer, pick_place, sc);
   } else if (o.scenario == Scenario::eye_to_hand) {
-  {
-    TrackingCellConfig tc = tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio);
-    tc.belt_plane_correction = true;
-    tracking_cell = std::make_unique<TrackingCell>(backend, recognizer, pick_place, tc);
-  }
+    {
+      TrackingCellConfig tc =
+          tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio);
+      tc.belt_plane_correction = true;
+      tracking_cell = std::make_unique<TrackingCell>(backend, recognizer, pick_place, tc);
+    }
   } else {
     EyeInHandConfig eih;
     if (o.webcam_frames) eih.frame_dir = (out / "webcam_tracking").string();
     // the Kinect levelled from the empty belt's plane as for eye to hand: the recognized pose the
-    // webcam tracking starts from, and its height (the webcam corrects the position on the belt only)
-    TrackingCellConfig tc = tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio);
+    // webcam tracking starts from, and its height (the webcam corrects the position on the belt
+    // only)
+    TrackingCellConfig tc =
+        tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio);
     tc.belt_plane_correction = true;
     tracking_cell = std::make_unique<EyeInHandCell>(backend, recognizer, pick_place, tc, eih);
   }
@@ -195,35 +216,44 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   auto on_progress = [&](const RunSummary& s) {
     if (s.parts.size() != written_parts) {  // after every part: the summary on disk follows
       RunSummary copy = s;
-      copy.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      copy.wall_time_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
       write_summary(art.summary_json, copy);
       written_parts = s.parts.size();
     }
     if (progress) progress(s);
   };
-  if (static_cell) static_cell->run(o.parts, summary, stop, on_progress);
-  else tracking_cell->run(o.parts, summary, stop, on_progress);
-  const perception::RgbdFrame& last_frame = static_cell ? static_cell->last_frame() : tracking_cell->last_frame();
-  const perception::RecognitionResult& last_result = static_cell ? static_cell->last_result() : tracking_cell->last_result();
+  if (static_cell)
+    static_cell->run(o.parts, summary, stop, on_progress);
+  else
+    tracking_cell->run(o.parts, summary, stop, on_progress);
+  const perception::RgbdFrame& last_frame =
+      static_cell ? static_cell->last_frame() : tracking_cell->last_frame();
+  const perception::RecognitionResult& last_result =
+      static_cell ? static_cell->last_result() : tracking_cell->last_result();
   if (o.verbose) {
     spdlog::info("fed {}, missed {}", backend.parts_fed(), backend.parts_missed());
     for (const auto& p : backend.parts())
-      spdlog::info("part body {} {} phase {} at ({:.3f}, {:.3f}, {:.3f})", p.id, p.type, static_cast<int>(p.phase),
-                   p.T_base_part.translation().x(), p.T_base_part.translation().y(), p.T_base_part.translation().z());
+      spdlog::info("part body {} {} phase {} at ({:.3f}, {:.3f}, {:.3f})", p.id, p.type,
+                   static_cast<int>(p.phase), p.T_base_part.translation().x(),
+                   p.T_base_part.translation().y(), p.T_base_part.translation().z());
   }
   if (o.verbose)
-    for (const auto& c : backend.collision_events()) spdlog::info("collision at {:.3f} s: {} with {}", c.t_s, c.arm_body, c.other);
+    for (const auto& c : backend.collision_events())
+      spdlog::info("collision at {:.3f} s: {} with {}", c.t_s, c.arm_body, c.other);
   try {
     backend.finish();
   } catch (const std::exception& e) {  // the video failed: the run and its summary stand
     art.warnings.push_back(std::string("video: ") + e.what());
   }
   if (o.video) {
-    if (!backend.video_error().empty()) art.warnings.push_back("video stopped early: " + backend.video_error());
+    if (!backend.video_error().empty())
+      art.warnings.push_back("video stopped early: " + backend.video_error());
     if (fs::exists(out / "cell.mp4")) art.video = "cell.mp4";
     spdlog::info("video: {} frames of the overview camera", backend.video_frames());
   }
-  summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  summary.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   record_faults(backend, summary.faults);
   finalize_counts(summary);
   write_summary(art.summary_json, summary);
@@ -232,7 +262,8 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   if (!last_frame.depth.z_m.empty()) {
     art.overlay_png = "kinect_overlay.png";
     try {
-      perception::write_recognition_overlay((out / art.overlay_png).string(), last_frame, last_result, db);
+      perception::write_recognition_overlay((out / art.overlay_png).string(), last_frame,
+                                            last_result, db);
     } catch (const std::exception& e) {
       art.warnings.push_back(std::string("overlay: ") + e.what());
       art.overlay_png.clear();
@@ -242,8 +273,10 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
     ReportInputs ri;
     ri.out_dir = out;
     ri.control_log = art.control_log;
-    ri.cycle_t0_s = static_cell ? static_cell->example_cycle_t0() : tracking_cell->example_cycle_t0();
-    ri.cycle_t1_s = static_cell ? static_cell->example_cycle_t1() : tracking_cell->example_cycle_t1();
+    ri.cycle_t0_s =
+        static_cell ? static_cell->example_cycle_t0() : tracking_cell->example_cycle_t0();
+    ri.cycle_t1_s =
+        static_cell ? static_cell->example_cycle_t1() : tracking_cell->example_cycle_t1();
     ri.overlay_png = art.overlay_png;
     ri.video = art.video;
     for (auto& w : write_report(summary, ri)) art.warnings.push_back(std::move(w));

@@ -2,10 +2,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <cmath>
 #include <fstream>
 #include <system_error>
-#include <unistd.h>
 
 #include "trackpick/common/error.hpp"
 
@@ -20,21 +20,30 @@ Scenario parse_scenario(const std::string& text) {
 
 const char* to_string(Scenario s) noexcept {
   switch (s) {
-    case Scenario::static_fetch: return "static";
-    case Scenario::eye_to_hand: return "eye-to-hand";
-    case Scenario::eye_in_hand: return "eye-in-hand";
+    case Scenario::static_fetch:
+      return "static";
+    case Scenario::eye_to_hand:
+      return "eye-to-hand";
+    case Scenario::eye_in_hand:
+      return "eye-in-hand";
   }
   return "?";
 }
 
 const char* to_string(PartOutcome o) noexcept {
   switch (o) {
-    case PartOutcome::placed_correct: return "placed_correct";
-    case PartOutcome::placed_wrong: return "placed_wrong";
-    case PartOutcome::passed: return "passed";
-    case PartOutcome::dropped: return "dropped";
-    case PartOutcome::missed: return "missed";
-    case PartOutcome::pending: return "pending";
+    case PartOutcome::placed_correct:
+      return "placed_correct";
+    case PartOutcome::placed_wrong:
+      return "placed_wrong";
+    case PartOutcome::passed:
+      return "passed";
+    case PartOutcome::dropped:
+      return "dropped";
+    case PartOutcome::missed:
+      return "missed";
+    case PartOutcome::pending:
+      return "pending";
   }
   return "?";
 }
@@ -50,11 +59,18 @@ void finalize_counts(RunSummary& s) {
         cycle_sum += p.cycle_s;
         ++cycles;
         break;
-      case PartOutcome::placed_wrong: ++s.parts_placed_wrong; break;
+      case PartOutcome::placed_wrong:
+        ++s.parts_placed_wrong;
+        break;
       case PartOutcome::passed:
-      case PartOutcome::missed: ++s.parts_missed; break;
-      case PartOutcome::dropped: ++s.parts_dropped; break;
-      case PartOutcome::pending: break;
+      case PartOutcome::missed:
+        ++s.parts_missed;
+        break;
+      case PartOutcome::dropped:
+        ++s.parts_dropped;
+        break;
+      case PartOutcome::pending:
+        break;
     }
   }
   s.mean_cycle_s = cycles > 0 ? cycle_sum / cycles : 0.0;
@@ -62,7 +78,9 @@ void finalize_counts(RunSummary& s) {
 
 namespace {
 
-nlohmann::json optional_number(double v) { return v < 0 ? nlohmann::json(nullptr) : nlohmann::json(v); }
+nlohmann::json optional_number(double v) {
+  return v < 0 ? nlohmann::json(nullptr) : nlohmann::json(v);
+}
 
 }  // namespace
 
@@ -134,7 +152,9 @@ std::string summary_json(const RunSummary& s) {
                      {"cycle_s", p.cycle_s},
                      {"recognition_ms", p.recognition_ms},
                      {"verification", p.verification},
-                     {"verification_skew_deg", std::isfinite(p.verification_skew_deg) ? nlohmann::json(p.verification_skew_deg) : nlohmann::json(nullptr)},
+                     {"verification_skew_deg", std::isfinite(p.verification_skew_deg)
+                                                   ? nlohmann::json(p.verification_skew_deg)
+                                                   : nlohmann::json(nullptr)},
                      {"corrected", p.corrected},
                      {"part_contacts", p.part_contacts}});
     if (tracking) {
@@ -145,8 +165,9 @@ std::string summary_json(const RunSummary& s) {
     }
     if (s.scenario == Scenario::eye_in_hand) {
       parts.back()["webcam_updates"] = p.webcam_updates;
-      parts.back()["belt_yaw_correction_deg"] =
-          std::isfinite(p.belt_yaw_correction_deg) ? nlohmann::json(p.belt_yaw_correction_deg) : nlohmann::json(nullptr);
+      parts.back()["belt_yaw_correction_deg"] = std::isfinite(p.belt_yaw_correction_deg)
+                                                    ? nlohmann::json(p.belt_yaw_correction_deg)
+                                                    : nlohmann::json(nullptr);
     }
   }
   return j.dump(2) + "\n";

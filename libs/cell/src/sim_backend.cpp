@@ -7,12 +7,12 @@
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/logger.hpp"
+#include "trackpick/control/motion_skills.hpp"
+#include "trackpick/hal/camera_faults.hpp"
+#include "trackpick/robot/model.hpp"
 #include "trackpick/sim/gripper_geometry.hpp"
 #include "trackpick/sim/image_io.hpp"
-#include "trackpick/control/motion_skills.hpp"
-#include "trackpick/robot/model.hpp"
 #include "trackpick/sim/sim_devices.hpp"
-#include "trackpick/hal/camera_faults.hpp"
 
 namespace trackpick::cell {
 
@@ -22,7 +22,8 @@ double wall_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-control::Obstacle box_obstacle(const std::string& name, const Pose& T_base_world, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+control::Obstacle box_obstacle(const std::string& name, const Pose& T_base_world,
+                               const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   control::Obstacle o;
   o.name = name;
   o.box.T_base_box = T_base_world * Eigen::Translation3d(0.5 * (lo + hi));
@@ -32,18 +33,24 @@ control::Obstacle box_obstacle(const std::string& name, const Pose& T_base_world
 
 TruePart::Phase to_phase(sim::PartPhase p) {
   switch (p) {
-    case sim::PartPhase::kParked: return TruePart::Phase::parked;
-    case sim::PartPhase::kOnBelt: return TruePart::Phase::on_belt;
-    case sim::PartPhase::kHeld: return TruePart::Phase::held;
-    case sim::PartPhase::kOnPlatform: return TruePart::Phase::on_platform;
-    case sim::PartPhase::kMissed: return TruePart::Phase::missed;
+    case sim::PartPhase::kParked:
+      return TruePart::Phase::parked;
+    case sim::PartPhase::kOnBelt:
+      return TruePart::Phase::on_belt;
+    case sim::PartPhase::kHeld:
+      return TruePart::Phase::held;
+    case sim::PartPhase::kOnPlatform:
+      return TruePart::Phase::on_platform;
+    case sim::PartPhase::kMissed:
+      return TruePart::Phase::missed;
   }
   return TruePart::Phase::parked;
 }
 
 }  // namespace
 
-control::ControlCoreConfig sim_core_config(const robot::RobotModel& model, const std::string& safety_yaml) {
+control::ControlCoreConfig sim_core_config(const robot::RobotModel& model,
+                                           const std::string& safety_yaml) {
   control::ControlCoreConfig c = control::load_core_config(model, safety_yaml);
   // Computed-torque PID at 200 rad/s bandwidth (critically damped, integral corner 2 rad/s) instead
   // of the default 50 rad/s. Why: the tool-down postures over the belt have joint 2 near 0, where
@@ -53,7 +60,7 @@ control::ControlCoreConfig sim_core_config(const robot::RobotModel& model, const
   // the peak following error in full-speed JointMoves is 0.2 deg and 0.1 deg in CartesianMoves
   // (tests/cell/motion_test.cpp). Tuned for the simulated arm only: a real drive with encoder
   // noise and compliance needs its own tuning.
-  constexpr double kBandwidth = 200.0;  // [rad/s]
+  constexpr double kBandwidth = 200.0;     // [rad/s]
   constexpr double kIntegralCorner = 2.0;  // [rad/s]
   for (int i = 0; i < control::kDof; ++i) {
     c.controller.kp[i] = kBandwidth * kBandwidth;
@@ -63,7 +70,8 @@ control::ControlCoreConfig sim_core_config(const robot::RobotModel& model, const
   return c;
 }
 
-std::vector<control::Obstacle> cell_obstacles(const sim::CellConfig& cell, const Pose& T_world_base) {
+std::vector<control::Obstacle> cell_obstacles(const sim::CellConfig& cell,
+                                              const Pose& T_world_base) {
   const Pose T_base_world = T_world_base.inverse();
   std::vector<control::Obstacle> out;
   // the order matters: safety.yaml's `ignore` pairs name obstacles by index (floor first)
@@ -71,13 +79,16 @@ std::vector<control::Obstacle> cell_obstacles(const sim::CellConfig& cell, const
   const auto& cv = cell.conveyor;
   // belt, rails (30 mm wide, see sim::rail_boxes) and legs as one box
   const double rail_top = sim::rail_top_height(cv);
-  out.push_back(box_obstacle("conveyor", T_base_world,
-                             {cv.center_xy.x() - cv.length_m / 2 - 0.03, cv.center_xy.y() - cv.width_m / 2 - 0.03, 0.0},
-                             {cv.center_xy.x() + cv.length_m / 2 + 0.03, cv.center_xy.y() + cv.width_m / 2 + 0.03, rail_top}));
+  out.push_back(box_obstacle(
+      "conveyor", T_base_world,
+      {cv.center_xy.x() - cv.length_m / 2 - 0.03, cv.center_xy.y() - cv.width_m / 2 - 0.03, 0.0},
+      {cv.center_xy.x() + cv.length_m / 2 + 0.03, cv.center_xy.y() + cv.width_m / 2 + 0.03,
+       rail_top}));
   for (const auto& p : cell.platforms) {
-    out.push_back(box_obstacle(p.name, T_base_world,
-                               {p.center.x() - p.size_xy.x() / 2, p.center.y() - p.size_xy.y() / 2, 0.0},
-                               {p.center.x() + p.size_xy.x() / 2, p.center.y() + p.size_xy.y() / 2, p.center.z()}));
+    out.push_back(box_obstacle(
+        p.name, T_base_world,
+        {p.center.x() - p.size_xy.x() / 2, p.center.y() - p.size_xy.y() / 2, 0.0},
+        {p.center.x() + p.size_xy.x() / 2, p.center.y() + p.size_xy.y() / 2, p.center.z()}));
   }
   return out;
 }
@@ -154,19 +165,27 @@ struct SimBackend::Impl : control::LockstepPlant {
   }
 };
 
-SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl_(std::make_unique<Impl>()) {
+SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options)
+    : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   if (options.seed != 0) config.seed = options.seed;
   m.cfg = std::move(config);
-  if (m.cfg.robot_file.empty()) throw ConfigError(m.cfg.source, "robot.file", "the sim backend needs an arm (robot.file is empty)");
-  const std::string robot_path = (std::filesystem::path(m.cfg.data_dir) / m.cfg.robot_file).string();
-  if (!std::filesystem::exists(robot_path)) throw ConfigError(m.cfg.source, "robot.file", "robot file not found: " + robot_path);
+  if (m.cfg.robot_file.empty())
+    throw ConfigError(m.cfg.source, "robot.file",
+                      "the sim backend needs an arm (robot.file is empty)");
+  const std::string robot_path =
+      (std::filesystem::path(m.cfg.data_dir) / m.cfg.robot_file).string();
+  if (!std::filesystem::exists(robot_path))
+    throw ConfigError(m.cfg.source, "robot.file", "robot file not found: " + robot_path);
   m.model = robot::load_robot(robot_path);
   if (m.model.dof() != control::kDof)
-    throw ConfigError(robot_path, "joints", "the control core needs " + std::to_string(control::kDof) + " joints");
+    throw ConfigError(robot_path, "joints",
+                      "the control core needs " + std::to_string(control::kDof) + " joints");
   m.cameras = options.cameras;
-  if (!options.video_path.empty() && !options.cameras) throw Error("sim backend: the overview video needs the cameras (rendering) on");
-  m.world = std::make_unique<sim::World>(m.cfg, sim::arm_description(m.model, m.cfg.robot_rotor_inertia_kgm2), options.cameras);
+  if (!options.video_path.empty() && !options.cameras)
+    throw Error("sim backend: the overview video needs the cameras (rendering) on");
+  m.world = std::make_unique<sim::World>(
+      m.cfg, sim::arm_description(m.model, m.cfg.robot_rotor_inertia_kgm2), options.cameras);
   m.T_base_world = m.model.T_world_base.inverse();
 
   // devices
@@ -176,8 +195,10 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl
   m.kinect = std::make_unique<sim::SimRgbdCamera>(*m.world);
   m.webcam = std::make_unique<sim::SimRgbCamera>(*m.world);
   auto bring_up = [](hal::Device& d, bool activate) {
-    if (d.configure() != hal::Result::kOk) throw Error("sim backend: cannot configure device " + d.name());
-    if (activate && d.activate() != hal::Result::kOk) throw Error("sim backend: cannot activate device " + d.name());
+    if (d.configure() != hal::Result::kOk)
+      throw Error("sim backend: cannot configure device " + d.name());
+    if (activate && d.activate() != hal::Result::kOk)
+      throw Error("sim backend: cannot activate device " + d.name());
   };
   bring_up(*m.joints, true);
   m.joints->command().mode = hal::CommandMode::kTorque;
@@ -207,8 +228,10 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl
     const std::uint64_t seed = sim::fault_seed(f, m.cfg.seed);
     if (f.cameras()) {
       auto now = [w = m.world.get()] { return w->time_ns(); };
-      m.faulty_kinect = std::make_unique<hal::FaultyRgbdCamera>(*m.kinect, sim::camera_faults(f, seed, 0), now);
-      m.faulty_webcam = std::make_unique<hal::FaultyRgbCamera>(*m.webcam, sim::camera_faults(f, seed, 1), now);
+      m.faulty_kinect =
+          std::make_unique<hal::FaultyRgbdCamera>(*m.kinect, sim::camera_faults(f, seed, 0), now);
+      m.faulty_webcam =
+          std::make_unique<hal::FaultyRgbCamera>(*m.webcam, sim::camera_faults(f, seed, 1), now);
     }
     if (f.belt_speed_change > 0) m.conveyor->set_speed_faults(sim::belt_faults(f, seed));
     m.T_kinect_error = sim::extrinsic_error(f, seed);
@@ -216,7 +239,8 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl
 
   // the true camera mountings
   m.T_base_kinect = m.T_base_world * m.world->T_world_camera(sim::CameraId::kKinect);
-  m.T_flange_webcam = m.world->T_world_flange().inverse() * m.world->T_world_camera(sim::CameraId::kWebcam);
+  m.T_flange_webcam =
+      m.world->T_world_flange().inverse() * m.world->T_world_camera(sim::CameraId::kWebcam);
   {
     CameraExtrinsics truth;
     truth.T_base_kinect = m.T_base_kinect;
@@ -226,18 +250,23 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl
   }
 
   // control core
-  const std::string safety = options.safety_yaml.empty()
-                                 ? (std::filesystem::path(m.cfg.data_dir) / "control" / "safety.yaml").string()
-                                 : options.safety_yaml;
-  control::ControlCoreConfig cc = options.core_config ? *options.core_config : sim_core_config(m.model, safety);
+  const std::string safety =
+      options.safety_yaml.empty()
+          ? (std::filesystem::path(m.cfg.data_dir) / "control" / "safety.yaml").string()
+          : options.safety_yaml;
+  control::ControlCoreConfig cc =
+      options.core_config ? *options.core_config : sim_core_config(m.model, safety);
   cc.safety.obstacles = cell_obstacles(m.cfg, m.model.T_world_base);
   m.io = std::make_unique<control::HalJointIo>(*m.joints);
   m.stop = std::make_unique<control::StopSkill>(control::JointMotionLimits::from_model(m.model));
   if (!options.out_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(options.out_dir, ec);
-    if (ec) throw Error("sim backend: cannot create the output directory " + options.out_dir + ": " + ec.message());
-    m.logger = std::make_unique<control::Logger>((std::filesystem::path(options.out_dir) / "control.tplog").string());
+    if (ec)
+      throw Error("sim backend: cannot create the output directory " + options.out_dir + ": " +
+                  ec.message());
+    m.logger = std::make_unique<control::Logger>(
+        (std::filesystem::path(options.out_dir) / "control.tplog").string());
   }
   m.core = std::make_unique<control::ControlCore>(m.model, cc, *m.io, *m.stop, m.logger.get());
   m.core->attach_gripper(m.gripper.get());  // commands beside the active skill (tracking grasps)
@@ -250,8 +279,10 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options) : impl
     const sim::CameraConfig* ov = nullptr;
     for (const auto& c : m.cfg.cameras)
       if (c.name == "overview") ov = &c;
-    if (!ov) throw ConfigError(m.cfg.source, "cameras.overview", "the video needs an overview camera");
-    m.video = std::make_unique<sim::VideoWriter>(options.video_path, ov->width, ov->height, options.video_fps);
+    if (!ov)
+      throw ConfigError(m.cfg.source, "cameras.overview", "the video needs an overview camera");
+    m.video = std::make_unique<sim::VideoWriter>(options.video_path, ov->width, ov->height,
+                                                 options.video_fps);
     m.video_period_s = 1.0 / options.video_fps;
     m.next_video_s = m.world->time_s();
   }
@@ -281,7 +312,8 @@ hal::RgbCamera& SimBackend::webcam() {
 }
 Pose SimBackend::T_base_kinect() const {
   // the one place the extrinsic fault is applied: on top of the calibration or the true mounting
-  return (T_base_kinect_override_ ? *T_base_kinect_override_ : impl_->extrinsics.T_base_kinect) * impl_->T_kinect_error;
+  return (T_base_kinect_override_ ? *T_base_kinect_override_ : impl_->extrinsics.T_base_kinect) *
+         impl_->T_kinect_error;
 }
 Pose SimBackend::T_flange_webcam() const {
   return T_flange_webcam_override_ ? *T_flange_webcam_override_ : impl_->extrinsics.T_flange_webcam;
@@ -326,7 +358,8 @@ control::SkillStatus SimBackend::run_skill(control::ActiveSkill& skill, double t
     for (double e : s.following_error) peak = std::max(peak, e);
     if (s.skills_finished > finished0) {
       // refused at start: the hold skill already ran in that cycle and reports running
-      status = s.last_skill_status == control::SkillStatus::running ? control::SkillStatus::failed : s.last_skill_status;
+      status = s.last_skill_status == control::SkillStatus::running ? control::SkillStatus::failed
+                                                                    : s.last_skill_status;
       if (s.state == control::CoreState::fault) status = control::SkillStatus::failed;
       ended = true;
       break;
@@ -354,7 +387,8 @@ std::vector<TruePlacement> SimBackend::placements() const {
   std::vector<TruePlacement> out;
   out.reserve(w.placements().size());
   for (const auto& e : w.placements())
-    out.push_back({e.part, w.part_types()[static_cast<std::size_t>(e.type)].name, e.platform, e.time_s});
+    out.push_back(
+        {e.part, w.part_types()[static_cast<std::size_t>(e.type)].name, e.platform, e.time_s});
   return out;
 }
 
@@ -380,7 +414,8 @@ std::vector<TruePart> SimBackend::parts() const {
   return out;
 }
 
-void SimBackend::set_tool_wrench(const Eigen::Vector3d& force_base_N, const Eigen::Vector3d& torque_base_Nm) {
+void SimBackend::set_tool_wrench(const Eigen::Vector3d& force_base_N,
+                                 const Eigen::Vector3d& torque_base_Nm) {
   const Eigen::Matrix3d R_world_base = impl_->T_base_world.linear().transpose();
   if (!impl_->world->set_tool_wrench(R_world_base * force_base_N, R_world_base * torque_base_Nm))
     throw Error("sim backend: the tool wrench must be finite");
@@ -399,7 +434,9 @@ std::vector<TruePartContact> SimBackend::part_contact_events(std::size_t from) c
     TruePartContact t;
     t.t_s = c.t_s;
     t.part = c.part;
-    t.part_type = w.part_types()[static_cast<std::size_t>(w.parts()[static_cast<std::size_t>(c.part)].type)].name;
+    t.part_type =
+        w.part_types()[static_cast<std::size_t>(w.parts()[static_cast<std::size_t>(c.part)].type)]
+            .name;
     t.arm_geom = w.geom_name(c.arm_geom);
     t.part_geom = w.geom_name(c.part_geom);
     t.gripper = sim::to_string(c.grip);
@@ -413,8 +450,12 @@ sim::World& SimBackend::world() { return *impl_->world; }
 const sim::World& SimBackend::world() const { return *impl_->world; }
 const sim::CellConfig& SimBackend::cell_config() const { return impl_->cfg; }
 Pose SimBackend::T_base_world() const { return impl_->T_base_world; }
-const std::vector<sim::ArmContact>& SimBackend::collision_events() const { return impl_->world->collision_log(); }
-std::string SimBackend::control_log_path() const { return impl_->logger ? impl_->logger->path() : std::string(); }
+const std::vector<sim::ArmContact>& SimBackend::collision_events() const {
+  return impl_->world->collision_log();
+}
+std::string SimBackend::control_log_path() const {
+  return impl_->logger ? impl_->logger->path() : std::string();
+}
 
 void SimBackend::finish() {
   if (impl_->finished) return;

@@ -82,8 +82,8 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
     shot.equivalent = rq.equivalent;
     // the cell looks at the post-pick pose, the grasp's approach distance up (the belt behind the
     // part is then as far as in the cell's frames); +-1 cm (assumed: a real post-pick varies)
-    const g::Grasp* taught = rq.stable_pose >= 0 ? opdb_.find(rq.part_type, rq.stable_pose)
-                                                 : nullptr;
+    const g::Grasp* taught =
+        rq.stable_pose >= 0 ? opdb_.find(rq.part_type, rq.stable_pose) : nullptr;
     if (!taught)
       for (const auto& gr : opdb_.grasps())
         if (gr.part == rq.part_type) {
@@ -91,10 +91,10 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
           break;
         }
     if (taught)
-      shot.lift_m = taught->approach_m +
-                    0.01 * (2.0 * static_cast<double>(mix(rq.seed ^ 0x11F7ull) >> 11) /
-                                9007199254740992.0 -
-                            1.0);
+      shot.lift_m =
+          taught->approach_m +
+          0.01 * (2.0 * static_cast<double>(mix(rq.seed ^ 0x11F7ull) >> 11) / 9007199254740992.0 -
+                  1.0);
     shot.light = rq.light;
     shot.offset_x_m = rq.offset_x_m;
     shot.offset_y_m = rq.offset_y_m;
@@ -130,8 +130,7 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
                         std::hypot(t.offset_x_m, t.offset_y_m) < kMaxOffset &&
                         std::abs(s) <= rq.skew_max_rad;
       const double correct_max =
-          scene_.yaw_symmetric(rq.part_type, rq.stable_pose) ? rq.skew_max_rad
-                                                              : rq.correct_max_rad;
+          scene_.yaw_symmetric(rq.part_type, rq.stable_pose) ? rq.skew_max_rad : rq.correct_max_rad;
       const g::GraspLabel got = !sane                        ? g::GraspLabel::negative
                                 : std::abs(s) <= correct_max ? g::GraspLabel::correct
                                 : s >= rq.skew_min_rad       ? g::GraspLabel::clockwise
@@ -139,10 +138,10 @@ class SimGraspRenderer final : public g::GraspImageRenderer {
                                                              : g::GraspLabel::negative;
       tried += fmt::format("{}[cmd {:.1f} -> {} {:.1f} deg{}]", tried.empty() ? "" : " ",
                            command / kDeg, t.held ? "held" : "dropped", s / kDeg,
-                           t.held && !sane ? fmt::format(" tilt {:.1f} deg off {:.1f} mm",
-                                                         t.tilt_rad / kDeg,
-                                                         1e3 * std::hypot(t.offset_x_m, t.offset_y_m))
-                                           : "");
+                           t.held && !sane
+                               ? fmt::format(" tilt {:.1f} deg off {:.1f} mm", t.tilt_rad / kDeg,
+                                             1e3 * std::hypot(t.offset_x_m, t.offset_y_m))
+                               : "");
       if (got == rq.label) {
         truth_.skew_rad = s;
         truth_.offset_x_m = t.offset_x_m;
@@ -209,9 +208,9 @@ std::vector<sim::SceneGrasp> scene_grasps(const g::OperationDb& db) {
 
 std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const sim::CellConfig& config,
                                                                    const std::string& grasps_file) {
-  const std::string file =
-      grasps_file.empty() ? (std::filesystem::path(config.data_dir) / "grasps.yaml").string()
-                          : grasps_file;
+  const std::string file = grasps_file.empty()
+                               ? (std::filesystem::path(config.data_dir) / "grasps.yaml").string()
+                               : grasps_file;
   return std::make_unique<SimGraspRenderer>(config, file);
 }
 

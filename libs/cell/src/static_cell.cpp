@@ -4,9 +4,9 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <cstdlib>
 #include <limits>
 
 #include "trackpick/cell/grasp_check.hpp"
@@ -16,8 +16,12 @@
 
 namespace trackpick::cell {
 
-StaticCell::StaticCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place, StaticCellConfig config)
-    : backend_(backend), recognizer_(recognizer), pick_place_(pick_place), config_(std::move(config)) {}
+StaticCell::StaticCell(CellBackend& backend, perception::Recognizer& recognizer,
+                       PickPlace& pick_place, StaticCellConfig config)
+    : backend_(backend),
+      recognizer_(recognizer),
+      pick_place_(pick_place),
+      config_(std::move(config)) {}
 
 // the true part nearest to `p` among those on the belt (-1 when none within 0.25 m)
 int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart* out) {
@@ -38,7 +42,8 @@ int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart*
 
 bool StaticCell::wait_for_frame(perception::RgbdFrame& frame) {
   // the static cell looks only when a part stands (saves rendering): on for one fresh frame
-  if (!wait_for_fresh_frame(backend_, backend_.kinect(), hal_frame_, config_.frame_timeout_s)) return false;
+  if (!wait_for_fresh_frame(backend_, backend_.kinect(), hal_frame_, config_.frame_timeout_s))
+    return false;
   perception::from_hal(hal_frame_, backend_.T_base_kinect(), frame);
   return true;
 }
@@ -56,9 +61,11 @@ StaticCell::Look StaticCell::look(PartRecord& rec, perception::Detection& det) {
     const double dist = (d.T_base_part.translation() - config_.pick_point_base).head<2>().norm();
     if (config_.verbose) {
       const Eigen::Vector3d p = d.T_base_part.translation();
-      spdlog::info("part {} look {}: {} conf {:.2f} (inliers {:.2f} explained {:.2f}) pose {} at ({:.3f}, {:.3f}, {:.3f}), {:.0f} mm from the pick point",
-                   rec.index, rec.recognition_attempts, d.type, d.confidence, d.inlier_ratio, d.explained_ratio, d.stable_pose_id,
-                   p.x(), p.y(), p.z(), dist * 1000);
+      spdlog::info(
+          "part {} look {}: {} conf {:.2f} (inliers {:.2f} explained {:.2f}) pose {} at ({:.3f}, "
+          "{:.3f}, {:.3f}), {:.0f} mm from the pick point",
+          rec.index, rec.recognition_attempts, d.type, d.confidence, d.inlier_ratio,
+          d.explained_ratio, d.stable_pose_id, p.x(), p.y(), p.z(), dist * 1000);
     }
     if (dist < best_any_d) {
       best_any_d = dist;
@@ -87,7 +94,8 @@ StaticCell::Look StaticCell::look(PartRecord& rec, perception::Detection& det) {
 void StaticCell::save_unknown_frame(const PartRecord& rec) const {
   if (config_.unknown_frames_dir.empty()) return;
   namespace fs = std::filesystem;
-  const fs::path dir = fs::path(config_.unknown_frames_dir) / fmt::format("part{}_look{}", rec.index, rec.recognition_attempts);
+  const fs::path dir = fs::path(config_.unknown_frames_dir) /
+                       fmt::format("part{}_look{}", rec.index, rec.recognition_attempts);
   try {
     perception::Snapshot snap;
     snap.frame = last_frame_;
@@ -106,7 +114,8 @@ void StaticCell::save_unknown_frame(const PartRecord& rec) const {
     perception::write_snapshot(dir.string(), snap);
   } catch (const std::exception& e) {
     // a diagnostic: the run goes on without it, and says so
-    spdlog::warn("part {}: could not save the unknown frame to {}: {}", rec.index, dir.string(), e.what());
+    spdlog::warn("part {}: could not save the unknown frame to {}: {}", rec.index, dir.string(),
+                 e.what());
   }
 }
 
@@ -116,15 +125,18 @@ void StaticCell::log_falls() {
   fell_seen_ = gt->parts_missed();
   for (const auto& tp : gt->parts())
     if (tp.phase == TruePart::Phase::missed)
-      spdlog::info("   {:.2f} s: {} body {} fell, now at ({:.3f}, {:.3f}, {:.3f})", backend_.time_s(), tp.type, tp.id,
-                   tp.T_base_part.translation().x(), tp.T_base_part.translation().y(), tp.T_base_part.translation().z());
+      spdlog::info("   {:.2f} s: {} body {} fell, now at ({:.3f}, {:.3f}, {:.3f})",
+                   backend_.time_s(), tp.type, tp.id, tp.T_base_part.translation().x(),
+                   tp.T_base_part.translation().y(), tp.T_base_part.translation().z());
 }
 
 void StaticCell::recover_from_safety_stop(RunSummary& summary, std::uint32_t faults) {
   ++summary.safety_stops;
-  spdlog::warn("safety stop (faults 0x{:x}: {}); resetting", faults, control::describe_safety_flags(faults));
+  spdlog::warn("safety stop (faults 0x{:x}: {}); resetting", faults,
+               control::describe_safety_flags(faults));
   std::string why;
-  if (!pick_place_.recover_from_stop(config_.recovery_lift_m, &why)) spdlog::warn("recovery after the safety stop failed: {}", why);
+  if (!pick_place_.recover_from_stop(config_.recovery_lift_m, &why))
+    spdlog::warn("recovery after the safety stop failed: {}", why);
 }
 
 void StaticCell::restart_belt_and_clear_beam(RunSummary& summary) {
@@ -159,11 +171,14 @@ void StaticCell::resolve_placement(PartRecord& rec, int true_id, double since_s)
       if (pl.id != true_id || pl.time_s < since_s) continue;
       const PlaceSpot* spot = pick_place_.config().spot(rec.true_type);
       const std::string want = spot ? spot->platform : "";
-      const std::string got = pl.platform >= 0 && pl.platform < static_cast<int>(config_.platform_names.size())
-                                  ? config_.platform_names[static_cast<std::size_t>(pl.platform)]
-                                  : "";
-      rec.outcome = (!want.empty() && want == got) ? PartOutcome::placed_correct : PartOutcome::placed_wrong;
-      if (rec.outcome == PartOutcome::placed_wrong) rec.failure = "placed on " + got + " instead of " + want;
+      const std::string got =
+          pl.platform >= 0 && pl.platform < static_cast<int>(config_.platform_names.size())
+              ? config_.platform_names[static_cast<std::size_t>(pl.platform)]
+              : "";
+      rec.outcome =
+          (!want.empty() && want == got) ? PartOutcome::placed_correct : PartOutcome::placed_wrong;
+      if (rec.outcome == PartOutcome::placed_wrong)
+        rec.failure = "placed on " + got + " instead of " + want;
       return;
     }
     backend_.advance(0.1);
@@ -172,7 +187,8 @@ void StaticCell::resolve_placement(PartRecord& rec, int true_id, double since_s)
   rec.failure = "not on a platform after the place";
 }
 
-void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop, const RunProgress& progress) {
+void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop,
+                     const RunProgress& progress) {
   GroundTruth* gt = backend_.ground_truth();
   if (gt) gt->set_feed_limit(parts);
   auto& conv = backend_.conveyor();
@@ -222,7 +238,8 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       summary.interrupted = true;
       summary.stop_reason = (stop && stop->load())
                                 ? std::string("interrupted")
-                                : fmt::format("no part reached the light sensor for {:.0f} s", config_.arrival_timeout_s);
+                                : fmt::format("no part reached the light sensor for {:.0f} s",
+                                              config_.arrival_timeout_s);
       break;
     }
     // 2. stop the belt, let the part settle
@@ -236,13 +253,16 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
     if (true_id >= 0) rec.true_type = truth.type;
     if (config_.verbose && true_id >= 0) {
       const Eigen::Vector3d p = truth.T_base_part.translation();
-      spdlog::info("part {} arrives at {:.1f} s: truly {} (body {}, stable pose {}) at ({:.3f}, {:.3f}, {:.3f}); fed {}, fell {}",
-                   rec.index, backend_.time_s(), truth.type, true_id, truth.stable_pose, p.x(), p.y(), p.z(), gt->parts_fed(),
-                   gt->parts_missed());
+      spdlog::info(
+          "part {} arrives at {:.1f} s: truly {} (body {}, stable pose {}) at ({:.3f}, {:.3f}, "
+          "{:.3f}); fed {}, fell {}",
+          rec.index, backend_.time_s(), truth.type, true_id, truth.stable_pose, p.x(), p.y(), p.z(),
+          gt->parts_fed(), gt->parts_missed());
       for (const auto& tp : gt->parts())
         if (tp.phase == TruePart::Phase::on_belt)
-          spdlog::info("   on the belt: {} body {} at ({:.3f}, {:.3f}, {:.3f})", tp.type, tp.id, tp.T_base_part.translation().x(),
-                       tp.T_base_part.translation().y(), tp.T_base_part.translation().z());
+          spdlog::info("   on the belt: {} body {} at ({:.3f}, {:.3f}, {:.3f})", tp.type, tp.id,
+                       tp.T_base_part.translation().x(), tp.T_base_part.translation().y(),
+                       tp.T_base_part.translation().z());
     }
 
     // 3. recognize (and re-recognize after a failed grasp)
@@ -256,26 +276,31 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       }
       if (seen != Look::found) {
         rec.outcome = PartOutcome::passed;
-        rec.failure = seen == Look::no_frame ? "no Kinect frame" : "recognition: unknown or low confidence";
+        rec.failure =
+            seen == Look::no_frame ? "no Kinect frame" : "recognition: unknown or low confidence";
         ++summary.failures[rec.failure];
         break;
       }
       if (true_id >= 0 && det.model_index >= 0) {
-        rec.translation_error_mm = 1000.0 * (det.T_base_part.translation() - truth.T_base_part.translation()).norm();
-        const auto& sym = recognizer_.db().models[static_cast<std::size_t>(det.model_index)].symmetry;
-        rec.rotation_error_deg =
-            perception::symmetric_rotation_error(sym, det.T_base_part.linear(), truth.T_base_part.linear()) * 180.0 / M_PI;
+        rec.translation_error_mm =
+            1000.0 * (det.T_base_part.translation() - truth.T_base_part.translation()).norm();
+        const auto& sym =
+            recognizer_.db().models[static_cast<std::size_t>(det.model_index)].symmetry;
+        rec.rotation_error_deg = perception::symmetric_rotation_error(sym, det.T_base_part.linear(),
+                                                                      truth.T_base_part.linear()) *
+                                 180.0 / M_PI;
       }
       // 4. pick and place
       ++rec.grasp_attempts;
       const double t_pick = backend_.time_s();
-      const PickOutcome out = pick_place_.run(det.type, det.T_base_part, -1);  // stable pose from the part's up axis
+      const PickOutcome out =
+          pick_place_.run(det.type, det.T_base_part, -1);  // stable pose from the part's up axis
       log_falls();
       record_grasp_check(out, rec, summary);
       if (config_.verbose)
-        spdlog::info("part {} grasp {}: {} reached {} ({}), object {}, {:.1f} s", rec.index, rec.grasp_attempts,
-                     out.success ? "success" : to_string(out.failure), to_string(out.reached), out.reason, out.object_detected,
-                     out.total_duration_s);
+        spdlog::info("part {} grasp {}: {} reached {} ({}), object {}, {:.1f} s", rec.index,
+                     rec.grasp_attempts, out.success ? "success" : to_string(out.failure),
+                     to_string(out.reached), out.reason, out.object_detected, out.total_duration_s);
       if (out.object_detected) ++summary.parts_picked;
       if (out.success) {
         resolve_placement(rec, true_id, t_pick);
@@ -283,7 +308,8 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
         done = true;
         break;
       }
-      const std::string reason = std::string(to_string(out.failure)) + (out.reason.empty() ? "" : ": " + out.reason);
+      const std::string reason =
+          std::string(to_string(out.failure)) + (out.reason.empty() ? "" : ": " + out.reason);
       if (out.failure == PickFailure::safety_stop) {
         ++summary.failures["safety stop"];
         recover_from_safety_stop(summary, out.safety_flags);
@@ -296,10 +322,12 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
         (void)pick_place_.go_initial(&why);
         break;
       }
-      const bool retry = rec.grasp_attempts < config_.grasp_attempts &&
-                         (out.failure == PickFailure::no_object || out.failure == PickFailure::safety_stop ||
-                          out.failure == PickFailure::motion_failed || out.failure == PickFailure::gripper_failed ||
-                          out.failure == PickFailure::regrasp);  // put back skewed: grasp it anew
+      const bool retry =
+          rec.grasp_attempts < config_.grasp_attempts &&
+          (out.failure == PickFailure::no_object || out.failure == PickFailure::safety_stop ||
+           out.failure == PickFailure::motion_failed ||
+           out.failure == PickFailure::gripper_failed ||
+           out.failure == PickFailure::regrasp);  // put back skewed: grasp it anew
       if (!retry) {
         rec.outcome = PartOutcome::passed;
         rec.failure = reason;
@@ -313,7 +341,8 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       (void)pick_place_.go_initial(&why);
       rec.recognition_attempts = 0;  // a fresh look (with its own retry) for the new grasp
     }
-    if (backend_.core().core_state() == control::CoreState::fault) recover_from_safety_stop(summary, backend_.core().faults());
+    if (backend_.core().core_state() == control::CoreState::fault)
+      recover_from_safety_stop(summary, backend_.core().faults());
 
     // 5. the cell signals the belt
     restart_belt_and_clear_beam(summary);
@@ -351,8 +380,11 @@ void StaticCell::log_part_contacts(int index) {
   part_contacts_logged_ += ev.size();
   if (!config_.verbose) return;
   for (const TruePartContact& c : ev)
-    spdlog::info("part contact (record {}) at {:.3f} s: {} with part body {} ({}, {}){}, gripper {}, phase {}", index, c.t_s, c.arm_geom,
-                 c.part, c.part_type, c.part_geom, c.target ? " the target" : "", c.gripper, c.phase.empty() ? "-" : c.phase);
+    spdlog::info(
+        "part contact (record {}) at {:.3f} s: {} with part body {} ({}, {}){}, gripper {}, phase "
+        "{}",
+        index, c.t_s, c.arm_geom, c.part, c.part_type, c.part_geom, c.target ? " the target" : "",
+        c.gripper, c.phase.empty() ? "-" : c.phase);
 }
 
 void StaticCell::finish_run(RunSummary& summary) {

@@ -11,9 +11,9 @@
 namespace trackpick::cell {
 namespace {
 
-constexpr double kMaxForce = 200.0;   // [N] well over an operator's push; a typo guard
-constexpr double kMaxTorque = 20.0;   // [N m]
-constexpr double kMaxStep = 60.0;     // [s]
+constexpr double kMaxForce = 200.0;  // [N] well over an operator's push; a typo guard
+constexpr double kMaxTorque = 20.0;  // [N m]
+constexpr double kMaxStep = 60.0;    // [s]
 
 Eigen::Vector3d vec3(const ConfigNode& n, double limit, const char* unit) {
   const auto v = n.as_doubles(3);
@@ -21,21 +21,28 @@ Eigen::Vector3d vec3(const ConfigNode& n, double limit, const char* unit) {
     if (!std::isfinite(x)) n.fail("values must be finite numbers");
   }
   const Eigen::Vector3d e(v[0], v[1], v[2]);
-  if (e.norm() > limit) n.fail(fmt::format("magnitude {:.1f} {} over the {:.0f} {} allowed", e.norm(), unit, limit, unit));
+  if (e.norm() > limit)
+    n.fail(
+        fmt::format("magnitude {:.1f} {} over the {:.0f} {} allowed", e.norm(), unit, limit, unit));
   return e;
 }
 
 control::GuideMode parse_mode(const ConfigNode& n) {
-  return n.as_choice({"translation", "rotation"}) == "rotation" ? control::GuideMode::rotation : control::GuideMode::translation;
+  return n.as_choice({"translation", "rotation"}) == "rotation" ? control::GuideMode::rotation
+                                                                : control::GuideMode::translation;
 }
 
 TeachStep parse_step(const ConfigNode& n) {
-  if (!n.is_map()) n.fail("a step is a map: {push: [..], for_s: ..}, {twist: ..}, {wait_s: ..}, {mode: ..} or {record: NAME}");
+  if (!n.is_map())
+    n.fail(
+        "a step is a map: {push: [..], for_s: ..}, {twist: ..}, {wait_s: ..}, {mode: ..} or "
+        "{record: NAME}");
   n.allow_only({"push", "twist", "for_s", "wait_s", "mode", "record"});
   TeachStep s;
-  const int kinds = (n.has("push") || n.has("twist") ? 1 : 0) + (n.has("wait_s") ? 1 : 0) + (n.has("mode") ? 1 : 0) +
-                    (n.has("record") ? 1 : 0);
-  if (kinds != 1) n.fail("a step needs exactly one of push/twist (with for_s), wait_s, mode, record");
+  const int kinds = (n.has("push") || n.has("twist") ? 1 : 0) + (n.has("wait_s") ? 1 : 0) +
+                    (n.has("mode") ? 1 : 0) + (n.has("record") ? 1 : 0);
+  if (kinds != 1)
+    n.fail("a step needs exactly one of push/twist (with for_s), wait_s, mode, record");
   if (n.has("push") || n.has("twist")) {
     s.kind = TeachStep::Kind::push;
     if (n.has("push")) s.force_N = vec3(n.at("push"), kMaxForce, "N");
@@ -73,9 +80,12 @@ TeachScript parse(const ConfigNode& root) {
     } catch (const ConfigError& e) {
       // the same error with the step's line in front of the field
       const std::string what = e.what();
-      const std::string prefix = (e.file().empty() ? std::string("<input>") : e.file()) + ": " + e.field() + ": ";
+      const std::string prefix =
+          (e.file().empty() ? std::string("<input>") : e.file()) + ": " + e.field() + ": ";
       const std::string message = what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what;
-      throw ConfigError(e.file(), fmt::format("line {}: {}", line, e.field().empty() ? fmt::format("steps[{}]", i) : e.field()),
+      throw ConfigError(e.file(),
+                        fmt::format("line {}: {}", line,
+                                    e.field().empty() ? fmt::format("steps[{}]", i) : e.field()),
                         message);
     }
     ++i;
@@ -84,11 +94,15 @@ TeachScript parse(const ConfigNode& root) {
   return t;
 }
 
-const char* mode_name(control::GuideMode m) { return m == control::GuideMode::rotation ? "rotation" : "translation"; }
+const char* mode_name(control::GuideMode m) {
+  return m == control::GuideMode::rotation ? "rotation" : "translation";
+}
 
 }  // namespace
 
-TeachScript load_teach_script(const std::string& path) { return parse(ConfigNode::load_file(path)); }
+TeachScript load_teach_script(const std::string& path) {
+  return parse(ConfigNode::load_file(path));
+}
 
 TeachScript parse_teach_script(const std::string& text, const std::string& origin) {
   return parse(ConfigNode::load_string(text, origin));
@@ -98,14 +112,18 @@ control::HandGuideConfig default_guide_config(const CellBackend& backend) {
   control::HandGuideConfig c;
   // half the model's static friction: the full value, added along the deflection, balances the
   // joint's stiction and holds a released joint deflected (the push would seem to go on)
-  for (int i = 0; i < control::kDof; ++i) c.friction[i] = 0.5 * backend.model().joints[static_cast<std::size_t>(i)].friction;
+  for (int i = 0; i < control::kDof; ++i)
+    c.friction[i] = 0.5 * backend.model().joints[static_cast<std::size_t>(i)].friction;
   return c;
 }
 
-TeachResult run_teach(CellBackend& b, const TeachScript& script, const control::HandGuideConfig& guide_cfg,
+TeachResult run_teach(CellBackend& b, const TeachScript& script,
+                      const control::HandGuideConfig& guide_cfg,
                       const std::function<void(const std::string&)>& progress) {
   Disturbance* push = b.disturbance();
-  if (push == nullptr) throw Error("teach: this cell has no way to push the arm (scripted pushes need the simulated cell)");
+  if (push == nullptr)
+    throw Error(
+        "teach: this cell has no way to push the arm (scripted pushes need the simulated cell)");
   auto say = [&](const std::string& s) {
     if (progress) progress(s);
   };
@@ -118,12 +136,16 @@ TeachResult run_teach(CellBackend& b, const TeachScript& script, const control::
   auto fail_if_faulted = [&](const TeachStep* step) {
     if (core.faults() == 0 && core.core_state() != control::CoreState::fault) return;
     push->release();
-    throw Error(fmt::format("teach: safety fault {}{}", control::describe_safety_flags(core.faults()),
-                            step ? fmt::format(" during the step at line {} of {}", step->line, script.source) : std::string()));
+    throw Error(fmt::format(
+        "teach: safety fault {}{}", control::describe_safety_flags(core.faults()),
+        step ? fmt::format(" during the step at line {} of {}", step->line, script.source)
+             : std::string()));
   };
   auto start_guiding = [&](const TeachStep* step) {
     const std::uint64_t f0 = core.skills_finished();
-    if (!core.start(guide)) throw Error("teach: the core refused hand guiding (state " + std::string(to_string(core.core_state())) + ")");
+    if (!core.start(guide))
+      throw Error("teach: the core refused hand guiding (state " +
+                  std::string(to_string(core.core_state())) + ")");
     b.advance(0.002);
     if (core.skills_finished() > f0 || core.state().skill != control::SkillId::hand_guide)
       throw Error(std::string("teach: hand guiding did not start: ") + guide.error());
@@ -141,7 +163,8 @@ TeachResult run_teach(CellBackend& b, const TeachScript& script, const control::
       out.max_push_speed_mps = std::max(out.max_push_speed_mps, (p - last).norm() / 0.001);
       last = p;
       fail_if_faulted(step);
-      if (s.skill != control::SkillId::hand_guide) throw Error(std::string("teach: hand guiding ended: ") + guide.error());
+      if (s.skill != control::SkillId::hand_guide)
+        throw Error(std::string("teach: hand guiding ended: ") + guide.error());
     }
   };
   say(fmt::format("guiding in {} mode", mode_name(cfg.mode)));
@@ -149,8 +172,10 @@ TeachResult run_teach(CellBackend& b, const TeachScript& script, const control::
   for (const TeachStep& step : script.steps) {
     switch (step.kind) {
       case TeachStep::Kind::push: {
-        say(fmt::format("line {}: push {:.1f} {:.1f} {:.1f} N, twist {:.2f} {:.2f} {:.2f} N m for {:.2f} s", step.line, step.force_N.x(),
-                        step.force_N.y(), step.force_N.z(), step.torque_Nm.x(), step.torque_Nm.y(), step.torque_Nm.z(), step.duration_s));
+        say(fmt::format(
+            "line {}: push {:.1f} {:.1f} {:.1f} N, twist {:.2f} {:.2f} {:.2f} N m for {:.2f} s",
+            step.line, step.force_N.x(), step.force_N.y(), step.force_N.z(), step.torque_Nm.x(),
+            step.torque_Nm.y(), step.torque_Nm.z(), step.duration_s));
         push->set_tool_wrench(step.force_N, step.torque_Nm);
         run_for(step.duration_s, &step);
         push->release();
@@ -186,11 +211,13 @@ TeachResult run_teach(CellBackend& b, const TeachScript& script, const control::
         }
         control::TaughtPose tp;
         tp.T_base_tool.translation() = last;
-        tp.T_base_tool.linear() =
-            Eigen::Quaterniond(s.tool_quaternion[0], s.tool_quaternion[1], s.tool_quaternion[2], s.tool_quaternion[3]).toRotationMatrix();
+        tp.T_base_tool.linear() = Eigen::Quaterniond(s.tool_quaternion[0], s.tool_quaternion[1],
+                                                     s.tool_quaternion[2], s.tool_quaternion[3])
+                                      .toRotationMatrix();
         for (int i = 0; i < control::kDof; ++i) tp.q[i] = s.q[i];
         out.db.record(step.name, tp);
-        say(fmt::format("line {}: recorded '{}' at ({:.4f}, {:.4f}, {:.4f}) m{}", step.line, step.name, last.x(), last.y(), last.z(),
+        say(fmt::format("line {}: recorded '{}' at ({:.4f}, {:.4f}, {:.4f}) m{}", step.line,
+                        step.name, last.x(), last.y(), last.z(),
                         still < 50 ? " (the arm was still moving)" : ""));
         break;
       }
@@ -198,8 +225,10 @@ TeachResult run_teach(CellBackend& b, const TeachScript& script, const control::
   }
   push->release();
   core.request_stop();
-  for (int k = 0; k < 5000 && core.core_state() == control::CoreState::active; ++k) b.advance(0.001);
-  for (int k = 0; k < 5000 && core.core_state() == control::CoreState::stopping; ++k) b.advance(0.001);
+  for (int k = 0; k < 5000 && core.core_state() == control::CoreState::active; ++k)
+    b.advance(0.001);
+  for (int k = 0; k < 5000 && core.core_state() == control::CoreState::stopping; ++k)
+    b.advance(0.001);
   out.duration_s = b.time_s() - t0;
   out.faults = control::describe_safety_flags(core.faults());
   return out;

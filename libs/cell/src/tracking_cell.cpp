@@ -27,7 +27,7 @@ constexpr double kMotionTimeout = 15.0;
 // a part's own light-sensor edges: within its length along the belt (plus this) of its first
 constexpr double kEdgeMargin = 0.02;  // [m]; assumed: the beam's width and the encoder's delay
 constexpr double kUnknownPartLength = 0.15;  // [m] when not recognized: below the feeder's 0.28 m
-                                              // entry clearance, above the parts' lengths (assumed)
+                                             // entry clearance, above the parts' lengths (assumed)
 // a part not recognized where it stands is moved on this far for another look [m]; assumed: a
 // different view of it, well inside the window (0.3-0.5 m)
 constexpr double kRelookNudgeM = 0.04;
@@ -46,19 +46,21 @@ Pose translated(const Pose& T, const Eigen::Vector3d& d) {
 // the null space), of joint 6 from its limit, and of joint 2 from its singular 0.
 struct TrackChain {
   control::JointVector q = control::JointVector::Zero();  // at the hover pose over G0
-  double reach_m = -1;   // chain inside the limits up to this belt travel from G0 [m]
-  double limit_clearance = 1e9;     // min over the span, joints 1-6: distance to the avoidance band [rad]
+  double reach_m = -1;  // chain inside the limits up to this belt travel from G0 [m]
+  double limit_clearance =
+      1e9;  // min over the span, joints 1-6: distance to the avoidance band [rad]
   double shoulder_clearance = 1e9;  // min over the span of |q2| [rad]
   double joint_rate = 0;  // max over the span and the joints of |dq/ds| / v_max [s/m]: x the tool's
-                          // speed along the belt = the share of a joint's speed limit the track takes
-                          // (large where it passes near a singularity: joint 2 through 0 with joint 3
-                          // at 90 deg turns joints 1 and 3 at several rad/s: part 5 of seed 1 under
-                          // the faults, part 13 fault-free)
-  double t_move = 0;                // rest-to-rest joint move to q [s]
+                          // speed along the belt = the share of a joint's speed limit the track
+                          // takes (large where it passes near a singularity: joint 2 through 0 with
+                          // joint 3 at 90 deg turns joints 1 and 3 at several rad/s: part 5 of seed
+                          // 1 under the faults, part 13 fault-free)
+  double t_move = 0;  // rest-to-rest joint move to q [s]
 };
 
-void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& G0, const Eigen::Vector3d& dir,
-                const double (&heights)[3], double max_travel_m, double step_m, double span_m, TrackChain& c) {
+void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& G0,
+                const Eigen::Vector3d& dir, const double (&heights)[3], double max_travel_m,
+                double step_m, double span_m, TrackChain& c) {
   const robot::IkOptions ik_opts;
   control::JointVector q = c.q;
   control::JointVector last[3];  // the solution at each height one step back
@@ -73,10 +75,13 @@ void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, con
       for (int i = 0; i < control::kDof; ++i) {
         const auto& j = model.joints[static_cast<std::size_t>(i)];
         if (ds <= span_m && i < control::kDof - 1) {
-          // joint 6 tilts the hand down over the belt: it works inside its band (about 90 deg of its
-          // +-100 deg) on every solution; 0.1 rad from its limit then (the eye-in-hand follow margin)
+          // joint 6 tilts the hand down over the belt: it works inside its band (about 90 deg of
+          // its
+          // +-100 deg) on every solution; 0.1 rad from its limit then (the eye-in-hand follow
+          // margin)
           const double band = i == 5 ? 0.1 : ik_opts.limit_margin * (j.upper - j.lower);
-          c.limit_clearance = std::min(c.limit_clearance, std::min(next[i] - j.lower, j.upper - next[i]) - band);
+          c.limit_clearance =
+              std::min(c.limit_clearance, std::min(next[i] - j.lower, j.upper - next[i]) - band);
         }
       }
       if (ds <= span_m) {
@@ -84,7 +89,9 @@ void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, con
         if (ds > 0)
           for (int i = 0; i < control::kDof; ++i) {
             const double vmax = model.joints[static_cast<std::size_t>(i)].max_velocity;
-            if (vmax > 0) c.joint_rate = std::max(c.joint_rate, std::abs(next[i] - last[k][i]) / (step_m * vmax));
+            if (vmax > 0)
+              c.joint_rate =
+                  std::max(c.joint_rate, std::abs(next[i] - last[k][i]) / (step_m * vmax));
           }
       }
       last[k] = next;
@@ -96,21 +103,27 @@ void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, con
 
 }  // namespace
 
-bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect, const tracking::BeltFrame& belt,
-                           const cv::Rect& roi, Pose& C, double& tilt_deg, double& dz_m) {
+bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect,
+                           const tracking::BeltFrame& belt, const cv::Rect& roi, Pose& C,
+                           double& tilt_deg, double& dz_m) {
   const int w = f.depth.width, h = f.depth.height;
-  if (w <= 0 || h <= 0 || f.depth.data.size() < static_cast<std::size_t>(w) * static_cast<std::size_t>(h)) return false;
-  const double fx = f.intrinsics.fx, fy = f.intrinsics.fy, cx = f.intrinsics.cx, cy = f.intrinsics.cy;
+  if (w <= 0 || h <= 0 ||
+      f.depth.data.size() < static_cast<std::size_t>(w) * static_cast<std::size_t>(h))
+    return false;
+  const double fx = f.intrinsics.fx, fy = f.intrinsics.fy, cx = f.intrinsics.cx,
+               cy = f.intrinsics.cy;
   std::vector<Eigen::Vector3d> pts;
   for (int v = std::max(0, roi.y); v < std::min(h, roi.y + roi.height); v += 3)
     for (int u = std::max(0, roi.x); u < std::min(w, roi.x + roi.width); u += 3) {
-      const double z = f.depth.data[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u)];
+      const double z = f.depth.data[static_cast<std::size_t>(v) * static_cast<std::size_t>(w) +
+                                    static_cast<std::size_t>(u)];
       if (!(z > 0.1)) continue;
-      const Eigen::Vector3d p = T_base_kinect * Eigen::Vector3d((u - cx) * z / fx, (v - cy) * z / fy, z);
+      const Eigen::Vector3d p =
+          T_base_kinect * Eigen::Vector3d((u - cx) * z / fx, (v - cy) * z / fy, z);
       const double s = belt.s_of(p);
       // the belt top well inside its sides (the rails stay out), within 3 cm of its height
-      if (std::abs(belt.lateral_of(p)) > belt.half_width - 0.03 || s < belt.s_start || s > belt.s_exit ||
-          std::abs(p.z() - belt.surface_z) > 0.03)
+      if (std::abs(belt.lateral_of(p)) > belt.half_width - 0.03 || s < belt.s_start ||
+          s > belt.s_exit || std::abs(p.z() - belt.surface_z) > 0.03)
         continue;
       pts.push_back(p);
     }
@@ -123,21 +136,22 @@ bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect, c
   const perception::PlaneFit plane = perception::fit_plane(pts, pp);
   if (!plane.found || plane.inliers < 200) return false;
   const Eigen::Vector3d n_seen = plane.normal;
-  const Eigen::Quaterniond level = Eigen::Quaterniond::FromTwoVectors(n_seen, Eigen::Vector3d::UnitZ());
+  const Eigen::Quaterniond level =
+      Eigen::Quaterniond::FromTwoVectors(n_seen, Eigen::Vector3d::UnitZ());
   const Eigen::Vector3d c = T_base_kinect.translation();
   Pose R = Pose::Identity();
   R.linear() = level.toRotationMatrix();
   R.translation() = c - R.linear() * c;
   // the seen plane's point over the belt origin, levelled: its height error
-  const Eigen::Vector3d o(belt.origin.x(), belt.origin.y(),
-                          -(n_seen.x() * belt.origin.x() + n_seen.y() * belt.origin.y() + plane.d) / n_seen.z());
+  const Eigen::Vector3d o(
+      belt.origin.x(), belt.origin.y(),
+      -(n_seen.x() * belt.origin.x() + n_seen.y() * belt.origin.y() + plane.d) / n_seen.z());
   dz_m = belt.surface_z - (R * o).z();
   tilt_deg = Eigen::AngleAxisd(level).angle() * 180.0 / M_PI;
   if (tilt_deg > 3.0 || std::abs(dz_m) > 0.03) return false;
   C = Eigen::Translation3d(0, 0, dz_m) * R;
   return true;
 }
-
 
 InterceptStrategy parse_strategy(const std::string& text) {
   if (text == "thesis") return InterceptStrategy::thesis;
@@ -147,14 +161,16 @@ InterceptStrategy parse_strategy(const std::string& text) {
 
 const char* to_string(InterceptStrategy s) noexcept {
   switch (s) {
-    case InterceptStrategy::thesis: return "thesis";
-    case InterceptStrategy::rendezvous: return "rendezvous";
+    case InterceptStrategy::thesis:
+      return "thesis";
+    case InterceptStrategy::rendezvous:
+      return "rendezvous";
   }
   return "?";
 }
 
-TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place,
-                           TrackingCellConfig config)
+TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recognizer,
+                           PickPlace& pick_place, TrackingCellConfig config)
     : backend_(backend),
       recognizer_(recognizer),
       pick_place_(pick_place),
@@ -163,31 +179,45 @@ TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recogni
       kin_(backend.model()),
       seg_(config_.segmenter) {
   config_.belt.validate();
-  if (!(config_.base.belt_speed_mps > 0)) throw Error("tracking cell: the belt speed must be > 0 m/s");
+  if (!(config_.base.belt_speed_mps > 0))
+    throw Error("tracking cell: the belt speed must be > 0 m/s");
   if (!(config_.hover_height_m > 0) || !(config_.lift_height_m > 0))
     throw Error("tracking cell: hover and lift heights must be > 0 m");
-  if (!(config_.hover_clearance_m >= 0)) throw Error("tracking cell: hover_clearance_m must be >= 0 m");
-  if (!(config_.step_s > 0) || config_.step_s > 0.05) throw Error("tracking cell: step_s must be in (0, 0.05] s");
+  if (!(config_.hover_clearance_m >= 0))
+    throw Error("tracking cell: hover_clearance_m must be >= 0 m");
+  if (!(config_.step_s > 0) || config_.step_s > 0.05)
+    throw Error("tracking cell: step_s must be in (0, 0.05] s");
 }
 
 void TrackingCell::SpeedPeak::log(double commanded_peak_mps, double cap_mps) const {
-  spdlog::info("  tool speed: measured peak {:.4f} m/s at {:.2f} s (target phase {}, thesis phase {}), commanded peak {:.4f} m/s, "
-               "cap {:.4f} m/s",
-               speed_mps, t_s, seen ? tracking::to_string(target_phase) : "-",
-               seen && thesis ? tracking::to_string(thesis_phase) : "-", commanded_peak_mps, cap_mps);
+  spdlog::info(
+      "  tool speed: measured peak {:.4f} m/s at {:.2f} s (target phase {}, thesis phase {}), "
+      "commanded peak {:.4f} m/s, "
+      "cap {:.4f} m/s",
+      speed_mps, t_s, seen ? tracking::to_string(target_phase) : "-",
+      seen && thesis ? tracking::to_string(thesis_phase) : "-", commanded_peak_mps, cap_mps);
 }
 
-const char* TrackingCell::contact_phase_label(const tracking::MotionTarget& target, const tracking::ThesisInterceptor* thesis) noexcept {
+const char* TrackingCell::contact_phase_label(const tracking::MotionTarget& target,
+                                              const tracking::ThesisInterceptor* thesis) noexcept {
   if (!thesis) return tracking::to_string(target.phase);
   switch (thesis->phase()) {
-    case tracking::InterceptPhase::kFollow: return "thesis follow";
-    case tracking::InterceptPhase::kStrike: return "thesis strike";
-    case tracking::InterceptPhase::kApproach: return "thesis approach";
-    case tracking::InterceptPhase::kDescend: return "thesis descend";
-    case tracking::InterceptPhase::kClose: return "thesis close";
-    case tracking::InterceptPhase::kLift: return "thesis lift";
-    case tracking::InterceptPhase::kDone: return "thesis done";
-    case tracking::InterceptPhase::kRetreat: return "thesis retreat";
+    case tracking::InterceptPhase::kFollow:
+      return "thesis follow";
+    case tracking::InterceptPhase::kStrike:
+      return "thesis strike";
+    case tracking::InterceptPhase::kApproach:
+      return "thesis approach";
+    case tracking::InterceptPhase::kDescend:
+      return "thesis descend";
+    case tracking::InterceptPhase::kClose:
+      return "thesis close";
+    case tracking::InterceptPhase::kLift:
+      return "thesis lift";
+    case tracking::InterceptPhase::kDone:
+      return "thesis done";
+    case tracking::InterceptPhase::kRetreat:
+      return "thesis retreat";
   }
   return "thesis ?";
 }
@@ -219,7 +249,8 @@ void TrackingCell::end_intercept(InterceptOutcome& io, bool closed, const grasp:
   // retreat), then hand over
   if (core.core_state() != control::CoreState::fault) {
     core.request_stop();
-    for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i) backend_.advance(0.005);
+    for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i)
+      backend_.advance(0.005);
   }
   {
     const control::RobotState st = core.state();
@@ -260,8 +291,9 @@ bool TrackingCell::set_gripper(bool close, const grasp::Grasp& g) {
   c.mode = hal_mode(g.mode);
   c.position = close ? 255 : hal::gripper_position_for_opening(g.opening_m);
   c.speed = 255;
-  c.force = static_cast<std::uint8_t>(
-      std::lround(255.0 * (g.force_n - hal::kGripperMinForceN) / (hal::kGripperMaxForceN - hal::kGripperMinForceN)));
+  c.force =
+      static_cast<std::uint8_t>(std::lround(255.0 * (g.force_n - hal::kGripperMinForceN) /
+                                            (hal::kGripperMaxForceN - hal::kGripperMinForceN)));
   c.go = true;
   return backend_.core().command_gripper(c);
 }
@@ -270,7 +302,8 @@ void TrackingCell::poll_arrivals() {
   auto& conv = backend_.conveyor();
   hal::LightEdge e;
   while (conv.pop_edge(e))
-    if (e.blocked) arrivals_.push_back({static_cast<double>(e.stamp_ns) * 1e-9, conv.status().encoder_counts});
+    if (e.blocked)
+      arrivals_.push_back({static_cast<double>(e.stamp_ns) * 1e-9, conv.status().encoder_counts});
 }
 
 bool TrackingCell::kinect_frame(double t_min) {
@@ -319,7 +352,8 @@ bool TrackingCell::capture_reference() {
   for (double s : {config_.belt.s_start, config_.belt.s_exit})
     for (double l : {-config_.belt.half_width, config_.belt.half_width})
       for (double z : {0.0, 0.2}) {
-        const Eigen::Vector3d p = T_kinect_base * (config_.belt.point_at(s, l) + Eigen::Vector3d(0, 0, z));
+        const Eigen::Vector3d p =
+            T_kinect_base * (config_.belt.point_at(s, l) + Eigen::Vector3d(0, 0, z));
         if (p.z() <= 0.05) continue;
         const double u = in.fx * p.x() / p.z() + in.cx, v = in.fy * p.y() / p.z() + in.cy;
         u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
@@ -342,34 +376,43 @@ bool TrackingCell::capture_reference() {
     // the last background frame (the empty belt) against the belt's known top surface
     Pose C;
     double tilt = 0, dz = 0;
-    if (belt_plane_correction(frame_, backend_.T_base_kinect(), config_.belt, sp.roi, C, tilt, dz)) {
+    if (belt_plane_correction(frame_, backend_.T_base_kinect(), config_.belt, sp.roi, C, tilt,
+                              dz)) {
       kinect_correction_ = C;
-      spdlog::info("Kinect pose corrected from the belt plane: tilt {:.2f} deg, height {:+.1f} mm", tilt, 1000 * dz);
+      spdlog::info("Kinect pose corrected from the belt plane: tilt {:.2f} deg, height {:+.1f} mm",
+                   tilt, 1000 * dz);
     } else {
-      spdlog::warn("no belt-plane correction of the Kinect pose (too few belt points, or implausible)");
+      spdlog::warn(
+          "no belt-plane correction of the Kinect pose (too few belt points, or implausible)");
     }
   }
   return seg_.reference_ready();
 }
 
-double TrackingCell::hover_height(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const {
+double TrackingCell::hover_height(const std::string& type, const grasp::GraspChoice& choice,
+                                  const Pose& T_base_part) const {
   // the part comes under the hand from upstream (the rendezvous waits ahead of it; 0.3 m: beyond
   // the hand's reach along the belt). Not fingers_clear_aside with d 0.3 m along the belt: that
   // one flattens d and takes the travel as d·direction and the shift across as the rest, equal
   // to this only for a level belt direction whose products round exactly, and five times over
-  if (fingers_clear_at(type, choice, T_base_part, config_.hover_height_m, config_.belt.direction, 0.3, config_.hover_clearance_m))
+  if (fingers_clear_at(type, choice, T_base_part, config_.hover_height_m, config_.belt.direction,
+                       0.3, config_.hover_clearance_m))
     return config_.hover_height_m;
-  return pick_place_.part_top_above_fingertips(type, choice, T_base_part) + config_.hover_clearance_m;
+  return pick_place_.part_top_above_fingertips(type, choice, T_base_part) +
+         config_.hover_clearance_m;
 }
 
-bool TrackingCell::fingers_clear_at(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, double h_m,
-                                    const Eigen::Vector3d& dir, double travel_m, double clearance_m) const {
+bool TrackingCell::fingers_clear_at(const std::string& type, const grasp::GraspChoice& choice,
+                                    const Pose& T_base_part, double h_m, const Eigen::Vector3d& dir,
+                                    double travel_m, double clearance_m) const {
   return h_m >= pick_place_.part_top_above_fingertips(type, choice, T_base_part) + clearance_m ||
-         pick_place_.part_passes_fingers(type, choice, T_base_part, h_m, dir, travel_m, clearance_m);
+         pick_place_.part_passes_fingers(type, choice, T_base_part, h_m, dir, travel_m,
+                                         clearance_m);
 }
 
-bool TrackingCell::fingers_clear_aside(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part,
-                                       double h_m, Eigen::Vector3d d, double clearance_m) const {
+bool TrackingCell::fingers_clear_aside(const std::string& type, const grasp::GraspChoice& choice,
+                                       const Pose& T_base_part, double h_m, Eigen::Vector3d d,
+                                       double clearance_m) const {
   const Eigen::Vector3d& belt_dir = config_.belt.direction;
   d.z() = 0;
   const double along = d.dot(belt_dir);
@@ -377,17 +420,20 @@ bool TrackingCell::fingers_clear_aside(const std::string& type, const grasp::Gra
   const Eigen::Vector3d dir = along >= 0 ? belt_dir : Eigen::Vector3d(-belt_dir);
   constexpr int kAcross = 4;
   for (int i = 0; i <= kAcross; ++i) {
-    Pose T_shifted = T_base_part;  // the part as the hand sees it this far across from over the grasp
+    Pose T_shifted =
+        T_base_part;  // the part as the hand sees it this far across from over the grasp
     T_shifted.translation() -= (static_cast<double>(i) / kAcross) * across;
-    if (!fingers_clear_at(type, choice, T_shifted, h_m, dir, std::abs(along), clearance_m)) return false;
+    if (!fingers_clear_at(type, choice, T_shifted, h_m, dir, std::abs(along), clearance_m))
+      return false;
   }
   return true;
 }
 
-void TrackingCell::BeltStopOnLift::update(hal::Conveyor& conv, bool closed, tracking::InterceptStatus status,
+void TrackingCell::BeltStopOnLift::update(hal::Conveyor& conv, bool closed,
+                                          tracking::InterceptStatus status,
                                           double lift_m) noexcept {
-  const bool lifting_now =
-      closed && (status == tracking::InterceptStatus::kLifting || status == tracking::InterceptStatus::kDone);
+  const bool lifting_now = closed && (status == tracking::InterceptStatus::kLifting ||
+                                      status == tracking::InterceptStatus::kDone);
   if (!lifting_now || stopped) return;
   if (!lifting) {
     lifting = true;
@@ -413,7 +459,8 @@ double TrackingCell::reachable_exit(const Pose& T_grasp, double s0, double hover
     const Pose G = translated(T_grasp, ds * dir);
     bool ok = true;
     for (double h : {hover_m, 0.0, config_.lift_height_m}) {
-      if (!solve_via_point(kin_, backend_.model(), translated(G, Eigen::Vector3d(0, 0, h)), prefer, q)) {
+      if (!solve_via_point(kin_, backend_.model(), translated(G, Eigen::Vector3d(0, 0, h)), prefer,
+                           q)) {
         ok = false;
         break;
       }
@@ -425,7 +472,8 @@ double TrackingCell::reachable_exit(const Pose& T_grasp, double s0, double hover
   return s_ok;
 }
 
-InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit) {
+InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
+                                         double s_exit) {
   InterceptOutcome io;
   GroundTruth* labels = backend_.ground_truth();  // the phase labels of the part contacts (sim)
   const grasp::Grasp& g = *choice.grasp;
@@ -438,15 +486,18 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   // the grasp raised where it would bring the fingertips too close to the belt: the moving belt
   // drags fingers that touch it (a stopped belt does not)
   Pose T_grasp = choice.T_tool;
-  T_grasp.translation().z() = std::max(T_grasp.translation().z(), belt.surface_z + config_.min_tool_height_m);
+  T_grasp.translation().z() =
+      std::max(T_grasp.translation().z(), belt.surface_z + config_.min_tool_height_m);
   const Pose T_part_tool = T_base_part.inverse() * T_grasp;
   const Eigen::Quaterniond q_part(T_base_part.linear());
   const double s_sensor = belt.s_of(config_.base.pick_point_base);
   // above the grasp with the open fingertips clear of the part's top (a standing hexbar)
   const double hover_m = hover_height(g.part, choice, T_base_part);
   if (config_.base.verbose && hover_m > config_.hover_height_m + 1e-9)
-    spdlog::info("  hover raised to {:.3f} m above the grasp: the part's top would run into an open finger at {:.3f} m", hover_m,
-                 config_.hover_height_m);
+    spdlog::info(
+        "  hover raised to {:.3f} m above the grasp: the part's top would run into an open finger "
+        "at {:.3f} m",
+        hover_m, config_.hover_height_m);
 
   // 1. the part where it stands, as the Kinect tracker sees it (arm away, belt stopped): the
   // offset from that point to the recognized part origin is kept (the orientation does not change)
@@ -499,7 +550,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     // speed would be left for it).
     if (config_.strategy == InterceptStrategy::rendezvous) {
       const double a_tool = config_.rendezvous.limits.a_max_mps2;
-      lead_m = v_belt * config_.rendezvous_lead_s + (a_tool > 0 ? v_belt * v_belt / (2.0 * a_tool) : 0.0);
+      lead_m = v_belt * config_.rendezvous_lead_s +
+               (a_tool > 0 ? v_belt * v_belt / (2.0 * a_tool) : 0.0);
     }
     const double v_track = config_.tracking_speed(v_belt);
     const Pose G_meet = translated(T_grasp, lead_m * belt.direction);
@@ -516,7 +568,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     for (const SeededIk& sol : tool_down_solutions(kin_, backend_.model(), T_hover, q_now)) {
       TrackChain c;
       c.q = sol.q;
-      walk_track(kin_, backend_.model(), G_meet, belt.direction, heights, travel, config_.reach_step_m, config_.track_span_m, c);
+      walk_track(kin_, backend_.model(), G_meet, belt.direction, heights, travel,
+                 config_.reach_step_m, config_.track_span_m, c);
       if (c.reach_m < std::min(travel, config_.track_span_m) - 1e-9) {  // not along the whole track
         if (c.reach_m > longest.reach_m) longest = c;
         continue;
@@ -524,8 +577,10 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       c.t_move = joint_move_time(jl, q_now, c.q);
       const double share = c.joint_rate * v_track;  // of a joint's speed limit along the track
       if (config_.base.verbose)
-        spdlog::info("  hover seed {}: reach {:.2f} m, limit clearance {:+.3f} rad, |q2| >= {:.3f} rad, joint speed share {:.2f}, move {:.2f} s",
-                     sol.seed, c.reach_m, c.limit_clearance, c.shoulder_clearance, share, c.t_move);
+        spdlog::info(
+            "  hover seed {}: reach {:.2f} m, limit clearance {:+.3f} rad, |q2| >= {:.3f} rad, "
+            "joint speed share {:.2f}, move {:.2f} s",
+            sol.seed, c.reach_m, c.limit_clearance, c.shoulder_clearance, share, c.t_move);
       choice.offer(c, c.t_move, c.limit_clearance >= 0 && share <= config_.track_joint_speed_share,
                    std::min(c.limit_clearance, config_.track_joint_speed_share - share));
     }
@@ -536,13 +591,18 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       choice.have_fallback = true;
     }
     if (!choice.found()) {
-      io.failure = "to the hover point: no IK solution whose track along the belt stays inside the joint limits";
+      io.failure =
+          "to the hover point: no IK solution whose track along the belt stays inside the joint "
+          "limits";
       return io;
     }
     const TrackChain& chosen = choice.chosen();
     if (config_.base.verbose)
-      spdlog::info("  hover {:.3f} m ahead: q2 {:+.3f}, q3 {:+.3f}, q6 {:+.3f} rad ({}), track reachable {:.2f} m", lead_m,
-                   chosen.q[1], chosen.q[2], chosen.q[5], choice.have_best ? "clear" : "best available", chosen.reach_m);
+      spdlog::info(
+          "  hover {:.3f} m ahead: q2 {:+.3f}, q3 {:+.3f}, q6 {:+.3f} rad ({}), track reachable "
+          "{:.2f} m",
+          lead_m, chosen.q[1], chosen.q[2], chosen.q[5],
+          choice.have_best ? "clear" : "best available", chosen.reach_m);
     s_exit = std::min(s_exit, belt.s_of(T_base_part.translation()) + lead_m + chosen.reach_m);
     belt.s_exit = s_exit;
     control::JointMove mv(jl);
@@ -569,7 +629,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   (void)conv.set_speed(v_belt);
   conv.start();
   const double t_start = backend_.time_s();
-  if (queue.register_part(1, t_start, p_seen, info, false, &id) != tracking::RegisterStatus::kRegistered) {
+  if (queue.register_part(1, t_start, p_seen, info, false, &id) !=
+      tracking::RegisterStatus::kRegistered) {
     io.failure = "the part is outside its tracking window";
     return io;
   }
@@ -578,7 +639,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   control::ToolMotionLimits tool_limits;
   tool_limits.v_max = v_track;
   tool_limits.a_max = config_.rendezvous.limits.a_max_mps2;
-  control::TrackTarget track(control::JointMotionLimits::from_model(backend_.model()), tool_limits, 0.5);
+  control::TrackTarget track(control::JointMotionLimits::from_model(backend_.model()), tool_limits,
+                             0.5);
   if (!core.start(track)) {
     io.failure = "the core refused the tracking skill";
     return io;
@@ -591,7 +653,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   tracking::ThesisParams tp = config_.thesis;
   tp.hover_height_m = hover_m;
   tp.v_arm_mps = std::min(tp.v_arm_mps, v_track);
-  tp.a_arm_mps2 = tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
+  tp.a_arm_mps2 =
+      tool_limits.a_max;  // the fast move and the speed-up under the part: TrackTarget's
   tp.j_arm_mps3 = tool_limits.j_max;
   tp.close_time_s = config_.close_time_s;
   tp.lift_height_m = config_.lift_height_m;
@@ -620,11 +683,13 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       // stop takes the belt with it (a touching hand is not dragged on), and waits for the arm
       // to stand
       conv.stop();
-      for (int i = 0; i < 600 && core.core_state() == control::CoreState::stopping; ++i) backend_.advance(0.005);
+      for (int i = 0; i < 600 && core.core_state() == control::CoreState::stopping; ++i)
+        backend_.advance(0.005);
       if (core.core_state() == control::CoreState::fault)
         io.failure = "safety stop: " + control::describe_safety_flags(core.faults());
       else
-        io.failure = std::string("tracking skill ended: ") + (*track.error() ? track.error() : "stopped");
+        io.failure =
+            std::string("tracking skill ended: ") + (*track.error() ? track.error() : "stopped");
       break;
     }
     // Kinect: part measurements, except while the hand is over the part (their blobs merge, or
@@ -635,7 +700,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       std::vector<tracking::Detection> keep;
       for (const auto& d : dets_)
         if (d.kind == tracking::DetectionKind::kTarget &&
-            (d.p_base - tool.T_base_tool.translation()).head<2>().norm() > config_.occlusion_radius_m)
+            (d.p_base - tool.T_base_tool.translation()).head<2>().norm() >
+                config_.occlusion_radius_m)
           keep.push_back(d);
       const tracking::AssociationStats st = queue.update(frame_t_, keep);
       io.fused += st.fused;
@@ -645,13 +711,15 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     {
       const auto& cs = conv.status();
       double t_mid = 0, v = 0;
-      if (enc.add(t, cs.encoder_counts, cs.counts_per_metre, t_mid, v)) queue.update_encoder(t_mid, v);
+      if (enc.add(t, cs.encoder_counts, cs.counts_per_metre, t_mid, v))
+        queue.update_encoder(t_mid, v);
     }
     queue.advance(t);
     tracking::QueueEvent ev;
     bool gone = false;
     while (queue.pop_event(ev))
-      if (ev.id == id && (ev.kind == tracking::QueueEventKind::kMissed || ev.kind == tracking::QueueEventKind::kLost))
+      if (ev.id == id && (ev.kind == tracking::QueueEventKind::kMissed ||
+                          ev.kind == tracking::QueueEventKind::kLost))
         gone = true;
     const tracking::Track* tr = queue.find(id);
     tracking::PartEstimate est;
@@ -673,10 +741,14 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       // the thesis strategy through the close (moving with the part) and the lift straight up;
       // the part gone past its window before the fingers close on it: missed
       const bool striking = thesis.phase() == tracking::InterceptPhase::kStrike;
-      status = gone && !thesis.closing() ? tracking::InterceptStatus::kAborted : thesis.update(est, tool, t, target);
+      status = gone && !thesis.closing() ? tracking::InterceptStatus::kAborted
+                                         : thesis.update(est, tool, t, target);
       if (config_.base.verbose && !striking && thesis.phase() == tracking::InterceptPhase::kStrike)
-        spdlog::info("  {:.2f} s strike at part s {:.3f}: compensation {:.3f} m, move {:.2f} s, v_arm {:.3f} m/s", t - t_start,
-                     thesis.strike_made_s(), thesis.strike().compensation_m, thesis.strike().move_time_s, tp.v_arm_mps);
+        spdlog::info(
+            "  {:.2f} s strike at part s {:.3f}: compensation {:.3f} m, move {:.2f} s, v_arm "
+            "{:.3f} m/s",
+            t - t_start, thesis.strike_made_s(), thesis.strike().compensation_m,
+            thesis.strike().move_time_s, tp.v_arm_mps);
     }
 
     if (target.close_gripper && !closed) {
@@ -687,14 +759,16 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       }
       if (est.valid) io.grasp_travel_m = belt.s_of(est.p) - s_sensor;
     }
-    if (status == tracking::InterceptStatus::kAborted || status == tracking::InterceptStatus::kBadInput) {
+    if (status == tracking::InterceptStatus::kAborted ||
+        status == tracking::InterceptStatus::kBadInput) {
       if (!retreating) {
         retreating = true;
         t_retreat = t;
         io.failure = gone ? "missed: the part passed its exit boundary"
-                 : config_.strategy == InterceptStrategy::rendezvous
-                     ? "missed: the rendezvous is not feasible inside the window"
-                     : std::string("missed: ") + (*thesis.abort_reason() ? thesis.abort_reason() : "aborted");
+                     : config_.strategy == InterceptStrategy::rendezvous
+                         ? "missed: the rendezvous is not feasible inside the window"
+                         : std::string("missed: ") +
+                               (*thesis.abort_reason() ? thesis.abort_reason() : "aborted");
         // straight up to the hover height from where the tool is, at rest (never towards the belt;
         // the hover height was found reachable along the window)
         target.pose = tool.T_base_tool;
@@ -705,22 +779,29 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       }
       if (labels) labels->label_phase("retreat");
       track.post_target(to_msg(target, t));
-      if (t - t_retreat > kRetreatTimeout || tracking::at_rest_at(tool, target.pose.translation())) break;
+      if (t - t_retreat > kRetreatTimeout || tracking::at_rest_at(tool, target.pose.translation()))
+        break;
       continue;
     }
-    if (labels) labels->label_phase(contact_phase_label(target, config_.strategy == InterceptStrategy::thesis ? &thesis : nullptr));
+    if (labels)
+      labels->label_phase(contact_phase_label(
+          target, config_.strategy == InterceptStrategy::thesis ? &thesis : nullptr));
     track.post_target(to_msg(target, t));
     if (config_.base.verbose && t - t_trace >= 0.1) {
       t_trace = t;
       const Eigen::Vector3d pt = tool.T_base_tool.translation(), pg = target.pose.translation();
-      spdlog::info("  {:.2f} s phase {} st {}: tool ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, target ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, part s {:.3f}",
-                   t - t_start, static_cast<int>(target.phase), static_cast<int>(status), pt.x(), pt.y(), pt.z(), tool.v.norm(), pg.x(),
-                   pg.y(), pg.z(), target.velocity.head<3>().norm(), est.valid ? belt.s_of(est.p) : -9.0);
+      spdlog::info(
+          "  {:.2f} s phase {} st {}: tool ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, target ({:.3f}, "
+          "{:.3f}, {:.3f}) v {:.3f}, part s {:.3f}",
+          t - t_start, static_cast<int>(target.phase), static_cast<int>(status), pt.x(), pt.y(),
+          pt.z(), tool.v.norm(), pg.x(), pg.y(), pg.z(), target.velocity.head<3>().norm(),
+          est.valid ? belt.s_of(est.p) : -9.0);
     }
     // the belt stops once the part is lifted clear: running on through the lift, at 0.1 m/s the
     // thesis's 2.8 s track carried the belt 0.28 m, the feeder's spacing, and each next part was
     // seen farther downstream until one was out of reach (seed 1 at ratio 1.4: parts 23 and 27)
-    belt_stop.update(conv, closed, status, tool.T_base_tool.translation().z() - T_grasp.translation().z());
+    belt_stop.update(conv, closed, status,
+                     tool.T_base_tool.translation().z() - T_grasp.translation().z());
     if (status == tracking::InterceptStatus::kDone) {
       io.lifted = true;
       break;
@@ -739,7 +820,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   return io;
 }
 
-void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop, const RunProgress& progress) {
+void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop,
+                       const RunProgress& progress) {
   GroundTruth* gt = backend_.ground_truth();
   if (gt) gt->set_feed_limit(parts);
   auto& conv = backend_.conveyor();
@@ -756,7 +838,8 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
   auto recover = [&](RunSummary& sum, const grasp::Grasp& g) {
     auto& core = backend_.core();
     conv.stop();
-    for (int i = 0; i < 200 && core.core_state() == control::CoreState::stopping; ++i) backend_.advance(0.005);
+    for (int i = 0; i < 200 && core.core_state() == control::CoreState::stopping; ++i)
+      backend_.advance(0.005);
     const std::uint32_t faults = core.faults();  // the stop's, before the reset clears them
     for (int i = 0; i < 20 && core.core_state() == control::CoreState::fault; ++i) {
       core.reset();
@@ -773,7 +856,8 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
   }
   // the background reference of the empty tracking window (the belt stands meanwhile)
   conv.stop();
-  if (!capture_reference()) return end_early("no Kinect background reference (camera inactive or no frames)");
+  if (!capture_reference())
+    return end_early("no Kinect background reference (camera inactive or no frames)");
   (void)conv.set_speed(v_belt);
   conv.start();
   poll_arrivals();
@@ -795,8 +879,11 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     auto drop_own_edges = [&] {
       const auto& cs = conv.status();
       while (!arrivals_.empty() && have_last && cs.counts_per_metre > 0 &&
-             static_cast<double>(arrivals_.front().counts - last_arrival_counts) / cs.counts_per_metre < last_length_m) {
-        if (config_.base.verbose) spdlog::info("light-sensor edge at {:.2f} s: the last part itself", arrivals_.front().t);
+             static_cast<double>(arrivals_.front().counts - last_arrival_counts) /
+                     cs.counts_per_metre <
+                 last_length_m) {
+        if (config_.base.verbose)
+          spdlog::info("light-sensor edge at {:.2f} s: the last part itself", arrivals_.front().t);
         arrivals_.pop_front();
       }
     };
@@ -814,8 +901,10 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       }
     }
     if (arrivals_.empty()) {
-      end_early((stop && stop->load()) ? std::string("interrupted")
-                                       : fmt::format("no part reached the light sensor for {:.0f} s", config_.base.arrival_timeout_s));
+      end_early((stop && stop->load())
+                    ? std::string("interrupted")
+                    : fmt::format("no part reached the light sensor for {:.0f} s",
+                                  config_.base.arrival_timeout_s));
       break;
     }
     // 2. stop the belt once for the static recognition, where the part is by now (it passed the
@@ -833,17 +922,21 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     // the belt's travel since the encoder showed `counts` [m] (0 while its scale is unknown)
     auto travel_since = [&conv](std::int64_t counts) {
       const auto& cs = conv.status();
-      return cs.counts_per_metre > 0 ? static_cast<double>(cs.encoder_counts - counts) / cs.counts_per_metre : 0.0;
+      return cs.counts_per_metre > 0
+                 ? static_cast<double>(cs.encoder_counts - counts) / cs.counts_per_metre
+                 : 0.0;
     };
     const double travel = travel_since(arrival.counts);
-    const Eigen::Vector3d pick_point = config_.base.pick_point_base + travel * config_.belt.direction;
+    const Eigen::Vector3d pick_point =
+        config_.base.pick_point_base + travel * config_.belt.direction;
     statics_.set_pick_point(pick_point);
     TruePart truth;
     int true_id = nearest_true_part(gt, pick_point, &truth);
     if (true_id >= 0) rec.true_type = truth.type;
     perception::Detection det;
     StaticCell::Look seen = statics_.look(rec, det);
-    while (seen != StaticCell::Look::found && rec.recognition_attempts < config_.base.recognition_attempts) {
+    while (seen != StaticCell::Look::found &&
+           rec.recognition_attempts < config_.base.recognition_attempts) {
       ++summary.recognition_retries;
       if (seen == StaticCell::Look::unknown && v_belt > 0) {
         // not recognized where it stands: the belt moves it on a little for another view (seed 1
@@ -851,15 +944,18 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
         // of its top as two clusters, twice; 4 cm on, a different view)
         conv.start();
         const std::int64_t c0 = conv.status().encoder_counts;
-        for (int i = 0; i < 200 && conv.status().counts_per_metre > 0 && travel_since(c0) < kRelookNudgeM; ++i)
+        for (int i = 0;
+             i < 200 && conv.status().counts_per_metre > 0 && travel_since(c0) < kRelookNudgeM; ++i)
           backend_.advance(0.01);
         conv.stop();
         backend_.advance(config_.base.settle_s);
         const double moved = travel_since(arrival.counts);
-        const Eigen::Vector3d pick_now = config_.base.pick_point_base + moved * config_.belt.direction;
+        const Eigen::Vector3d pick_now =
+            config_.base.pick_point_base + moved * config_.belt.direction;
         statics_.set_pick_point(pick_now);
         true_id = nearest_true_part(gt, pick_now, &truth);
-        if (config_.base.verbose) spdlog::info("part {}: belt on {:.3f} m for another look", rec.index, moved - travel);
+        if (config_.base.verbose)
+          spdlog::info("part {}: belt on {:.3f} m for another look", rec.index, moved - travel);
       }
       seen = statics_.look(rec, det);
     }
@@ -885,14 +981,19 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       }
     }
     if (seen != StaticCell::Look::found) {
-      let_pass(seen == StaticCell::Look::no_frame ? "no Kinect frame" : "recognition: unknown or low confidence",
-               seen == StaticCell::Look::no_frame ? "no Kinect frame" : "recognition: unknown or low confidence");
+      let_pass(seen == StaticCell::Look::no_frame ? "no Kinect frame"
+                                                  : "recognition: unknown or low confidence",
+               seen == StaticCell::Look::no_frame ? "no Kinect frame"
+                                                  : "recognition: unknown or low confidence");
     } else {
       if (true_id >= 0 && det.model_index >= 0) {
-        rec.translation_error_mm = 1000.0 * (det.T_base_part.translation() - truth.T_base_part.translation()).norm();
-        const auto& sym = recognizer_.db().models[static_cast<std::size_t>(det.model_index)].symmetry;
-        rec.rotation_error_deg =
-            perception::symmetric_rotation_error(sym, det.T_base_part.linear(), truth.T_base_part.linear()) * 180.0 / M_PI;
+        rec.translation_error_mm =
+            1000.0 * (det.T_base_part.translation() - truth.T_base_part.translation()).norm();
+        const auto& sym =
+            recognizer_.db().models[static_cast<std::size_t>(det.model_index)].symmetry;
+        rec.rotation_error_deg = perception::symmetric_rotation_error(sym, det.T_base_part.linear(),
+                                                                      truth.T_base_part.linear()) *
+                                 180.0 / M_PI;
       }
       choice = pick_place_.select_grasp(det.type, det.T_base_part, -1);
       if (!choice.grasp) {
@@ -905,11 +1006,13 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
         if (s_exit - s0 < 2 * config_.reach_step_m) {
           // the grasp's other equivalents (its symmetry: the hand turned about the approach axis)
           // when the one closest to the wrist now is out of reach here (seed 1 part 29, a bracket
-          // flat on its base, in eye in hand); the fingers still clear of the rails, the place replanned
+          // flat on its base, in eye in hand); the fingers still clear of the rails, the place
+          // replanned
           const Eigen::Matrix3d R_now = kin_.tool_at(measured_q(backend_.core().state())).linear();
           for (const grasp::GraspChoice& c : grasp::OperationDb::equivalents(choice, R_now)) {
             if (!pick_place_.fingers_clear_of_rails(c, c.grasp->opening_m)) continue;
-            const double s_c = reachable_exit(c.T_tool, s0, hover_height(det.type, c, det.T_base_part));
+            const double s_c =
+                reachable_exit(c.T_tool, s0, hover_height(det.type, c, det.T_base_part));
             PickPlace::PlacePlan plan_c;
             PickOutcome out_c;
             if (s_c - s0 >= 2 * config_.reach_step_m && s_c > s_exit &&
@@ -921,9 +1024,12 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
           }
         }
         if (config_.base.verbose)
-          spdlog::info("part {}: {} recognized at s = {:.3f} m, grasp z {:.3f} m; reachable up to s = {:.3f} m", rec.index,
-                       det.type, s0, choice.T_tool.translation().z(), s_exit);
-        if (s_exit - s0 < 2 * config_.reach_step_m) let_pass("the grasp is out of reach on the belt", "grasp: out of reach");
+          spdlog::info(
+              "part {}: {} recognized at s = {:.3f} m, grasp z {:.3f} m; reachable up to s = "
+              "{:.3f} m",
+              rec.index, det.type, s0, choice.T_tool.translation().z(), s_exit);
+        if (s_exit - s0 < 2 * config_.reach_step_m)
+          let_pass("the grasp is out of reach on the belt", "grasp: out of reach");
       }
     }
     if (rec.failure.empty()) {
@@ -940,9 +1046,11 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       rec.belt_yaw_correction_deg = io.belt_yaw_correction_deg;
       summary.velocity_ratio = std::max(summary.velocity_ratio, io.peak_tool_speed_mps / v_belt);
       if (config_.base.verbose)
-        spdlog::info("part {} {}: {} after {:.2f} s, {} frames, {} fused, peak tool {:.3f} m/s, closed at +{:.3f} m", rec.index,
-                     det.type, io.failure.empty() ? "lifted" : io.failure, io.duration_s, io.frames, io.fused,
-                     io.peak_tool_speed_mps, io.grasp_travel_m);
+        spdlog::info(
+            "part {} {}: {} after {:.2f} s, {} frames, {} fused, peak tool {:.3f} m/s, closed at "
+            "+{:.3f} m",
+            rec.index, det.type, io.failure.empty() ? "lifted" : io.failure, io.duration_s,
+            io.frames, io.fused, io.peak_tool_speed_mps, io.grasp_travel_m);
       if (io.object_detected) ++summary.parts_picked;
       if (io.lifted && io.object_detected) {
         // 4. the place as the static cell does it; the belt stands meanwhile (one part at a time)
@@ -959,12 +1067,15 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
           ++summary.failures["object lost during the transfer"];
         } else {
           rec.outcome = PartOutcome::dropped;
-          rec.failure = std::string("place: ") + to_string(po.failure) + (po.reason.empty() ? "" : ": " + po.reason);
+          rec.failure = std::string("place: ") + to_string(po.failure) +
+                        (po.reason.empty() ? "" : ": " + po.reason);
           ++summary.failures[std::string("place: ") + to_string(po.failure)];
-          if (po.failure == PickFailure::safety_stop) statics_.recover_from_safety_stop(summary, po.safety_flags);
+          if (po.failure == PickFailure::safety_stop)
+            statics_.recover_from_safety_stop(summary, po.safety_flags);
         }
       } else {
-        rec.outcome = io.failure.rfind("missed", 0) == 0 ? PartOutcome::missed : PartOutcome::passed;
+        rec.outcome =
+            io.failure.rfind("missed", 0) == 0 ? PartOutcome::missed : PartOutcome::passed;
         rec.failure = io.failure;
         ++summary.failures[io.failure];
         if (backend_.core().core_state() == control::CoreState::fault) {
@@ -973,7 +1084,8 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
           std::string why;
           if (!pick_place_.go_initial(&why)) {
             spdlog::warn("back to the initial point failed: {}", why);
-            if (backend_.core().core_state() != control::CoreState::idle) recover(summary, *choice.grasp);
+            if (backend_.core().core_state() != control::CoreState::idle)
+              recover(summary, *choice.grasp);
           }
         }
       }

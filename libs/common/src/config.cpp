@@ -26,8 +26,9 @@ ConfigNode ConfigNode::load_string(const std::string& text, const std::string& o
     if (!root.IsDefined() || root.IsNull()) throw ConfigError(origin, "", "empty document");
     return ConfigNode(root, file, "");
   } catch (const YAML::Exception& e) {
-    throw ConfigError(origin, "", fmt::format("malformed YAML at line {}, column {}: {}",
-                                              e.mark.line + 1, e.mark.column + 1, e.msg));
+    throw ConfigError(origin, "",
+                      fmt::format("malformed YAML at line {}, column {}: {}", e.mark.line + 1,
+                                  e.mark.column + 1, e.msg));
   }
 }
 

@@ -11,8 +11,8 @@ namespace trackpick::control {
 ArmKinematics::ArmKinematics(const robot::RobotModel& model) {
   if (model.dof() != kDof) {
     throw ConfigError(model.source, "joints",
-                      "the control core drives " + std::to_string(kDof) + " joints, the model has " +
-                          std::to_string(model.dof()));
+                      "the control core drives " + std::to_string(kDof) +
+                          " joints, the model has " + std::to_string(model.dof()));
   }
   chain_ = std::make_unique<robot::Chain<kDof>>(model);
   data_ = std::make_unique<robot::ChainData<kDof>>(*chain_);
@@ -35,7 +35,8 @@ void ArmKinematics::update(const JointVector& q) noexcept {
 
 namespace {
 void points_of(const robot::ChainData<kDof>& d, ArmPoints& out) noexcept {
-  for (int i = 0; i <= kDof; ++i) out[static_cast<std::size_t>(i)] = d.T_base_link[static_cast<std::size_t>(i)].translation();
+  for (int i = 0; i <= kDof; ++i)
+    out[static_cast<std::size_t>(i)] = d.T_base_link[static_cast<std::size_t>(i)].translation();
   out[kArmPoints - 1] = d.T_base_tool.translation();
 }
 }  // namespace
@@ -47,7 +48,8 @@ Pose ArmKinematics::tool_at(const JointVector& q) noexcept {
   return scratch_->T_base_tool;
 }
 
-void ArmKinematics::tool_and_jacobian_at(const JointVector& q, Pose& T_base_tool, Jacobian& J) noexcept {
+void ArmKinematics::tool_and_jacobian_at(const JointVector& q, Pose& T_base_tool,
+                                         Jacobian& J) noexcept {
   robot::forward_kinematics(*chain_, *scratch_, q);
   robot::tool_jacobian(*chain_, *scratch_);
   T_base_tool = scratch_->T_base_tool;
@@ -59,14 +61,19 @@ void ArmKinematics::arm_points_at(const JointVector& q, ArmPoints& out) noexcept
   points_of(*scratch_, out);
 }
 
-IkOutcome ArmKinematics::solve(const Pose& target, const JointVector& seed, JointVector& q, IkBudget budget) noexcept {
-  const robot::IkResult r =
-      robot::solve_ik(*chain_, budget == IkBudget::tracking ? *ik_tracking_ : *ik_, target, seed, q);
+IkOutcome ArmKinematics::solve(const Pose& target, const JointVector& seed, JointVector& q,
+                               IkBudget budget) noexcept {
+  const robot::IkResult r = robot::solve_ik(
+      *chain_, budget == IkBudget::tracking ? *ik_tracking_ : *ik_, target, seed, q);
   switch (r.status) {
-    case robot::IkStatus::ok: return IkOutcome::ok;
-    case robot::IkStatus::unreachable: return IkOutcome::unreachable;
-    case robot::IkStatus::not_converged: return IkOutcome::not_converged;
-    case robot::IkStatus::invalid_input: return IkOutcome::invalid_input;
+    case robot::IkStatus::ok:
+      return IkOutcome::ok;
+    case robot::IkStatus::unreachable:
+      return IkOutcome::unreachable;
+    case robot::IkStatus::not_converged:
+      return IkOutcome::not_converged;
+    case robot::IkStatus::invalid_input:
+      return IkOutcome::invalid_input;
   }
   return IkOutcome::invalid_input;
 }
@@ -84,7 +91,8 @@ JointMatrix ArmKinematics::mass_matrix(const JointVector& q) noexcept {
   return M;
 }
 
-void ArmKinematics::dynamics(const JointVector& q, const JointVector& qd, JointMatrix& M, JointVector& h) noexcept {
+void ArmKinematics::dynamics(const JointVector& q, const JointVector& qd, JointMatrix& M,
+                             JointVector& h) noexcept {
   M = mass_matrix(q);
   const JointVector zero = JointVector::Zero();
   robot::inverse_dynamics(*chain_, *scratch_, q, qd, zero, g_base_, h);

@@ -13,24 +13,36 @@ namespace trackpick::control {
 
 const char* to_string(SkillId id) noexcept {
   switch (id) {
-    case SkillId::none: return "none";
-    case SkillId::hold: return "hold";
-    case SkillId::stop: return "stop";
-    case SkillId::joint_move: return "joint_move";
-    case SkillId::cartesian_move: return "cartesian_move";
-    case SkillId::track_target: return "track_target";
-    case SkillId::gripper: return "gripper";
-    case SkillId::hand_guide: return "hand_guide";
+    case SkillId::none:
+      return "none";
+    case SkillId::hold:
+      return "hold";
+    case SkillId::stop:
+      return "stop";
+    case SkillId::joint_move:
+      return "joint_move";
+    case SkillId::cartesian_move:
+      return "cartesian_move";
+    case SkillId::track_target:
+      return "track_target";
+    case SkillId::gripper:
+      return "gripper";
+    case SkillId::hand_guide:
+      return "hand_guide";
   }
   return "unknown";
 }
 
 const char* to_string(CoreState s) noexcept {
   switch (s) {
-    case CoreState::idle: return "idle";
-    case CoreState::active: return "active";
-    case CoreState::stopping: return "stopping";
-    case CoreState::fault: return "fault";
+    case CoreState::idle:
+      return "idle";
+    case CoreState::active:
+      return "active";
+    case CoreState::stopping:
+      return "stopping";
+    case CoreState::fault:
+      return "fault";
   }
   return "unknown";
 }
@@ -67,7 +79,8 @@ JointVector to_vector(const Eigen::VectorXd& v) {
 
 ControlCoreConfig default_core_config(const robot::RobotModel& model) {
   if (model.dof() != kDof) {
-    throw ConfigError(model.source, "joints", "the control core needs " + std::to_string(kDof) + " joints");
+    throw ConfigError(model.source, "joints",
+                      "the control core needs " + std::to_string(kDof) + " joints");
   }
   ControlCoreConfig c;
   // torque limits: continuous joint torque of table 4-3 (gear ratio x motor nominal torque)
@@ -134,7 +147,8 @@ ControlCore::ControlCore(const robot::RobotModel& model, ControlCoreConfig confi
     config_.safety.stop_jerk = stop->limits().j_max;
   }
   config_.safety.validate("control core safety config");
-  if (!(config_.friction_speed > 0)) throw ConfigError("control core config", "friction_speed", "must be > 0");
+  if (!(config_.friction_speed > 0))
+    throw ConfigError("control core config", "friction_speed", "must be > 0");
 }
 
 ControlCore::~ControlCore() = default;
@@ -272,8 +286,10 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
   // and cleared with the reset
   bool reset_decides = false;
   if (reset_waiting_) {
-    const auto acked = static_cast<std::int32_t>(reset_ack_.load(std::memory_order_acquire) - reset_wait_for_) >= 0;
-    reset_decides = state_ == CoreState::fault && (acked || ++reset_wait_cycles_ >= kResetWaitCycles);
+    const auto acked = static_cast<std::int32_t>(reset_ack_.load(std::memory_order_acquire) -
+                                                 reset_wait_for_) >= 0;
+    reset_decides =
+        state_ == CoreState::fault && (acked || ++reset_wait_cycles_ >= kResetWaitCycles);
     if (reset_decides || state_ != CoreState::fault) reset_waiting_ = false;
   }
   latch(pending_faults_.exchange(0, std::memory_order_acq_rel));
@@ -296,7 +312,8 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
     stop_is_fault_ = true;
     begin_stop();
     (void)stop_skill_.start(ctx);
-  } else if (stop_request_.exchange(false, std::memory_order_acq_rel) && state_ == CoreState::active) {
+  } else if (stop_request_.exchange(false, std::memory_order_acq_rel) &&
+             state_ == CoreState::active) {
     ++finished_;
     stop_is_fault_ = false;
     begin_stop();
@@ -351,14 +368,17 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
   // 5. joint control: computed torque with the model's dynamics and friction
   kin_.dynamics(meas_.q, meas_.qd, M_, h_);
   for (int i = 0; i < kDof; ++i) {
-    h_[i] += config_.damping[i] * ref_.qd[i] + config_.friction[i] * std::tanh(ref_.qd[i] / config_.friction_speed) + out.tau_extra[i];
+    h_[i] += config_.damping[i] * ref_.qd[i] +
+             config_.friction[i] * std::tanh(ref_.qd[i] / config_.friction_speed) +
+             out.tau_extra[i];
   }
   if (out.compliant) {
     (void)controller_.update_compliant(ref_, meas_, M_, h_, dt, out.compliant_stiffness, tau_);
   } else {
     (void)controller_.update(ref_, meas_, M_, h_, dt, tau_);
   }
-  if (following_.update(ref_, meas_) != FollowingFault::none && !out.compliant) latch(kFollowingError);
+  if (following_.update(ref_, meas_) != FollowingFault::none && !out.compliant)
+    latch(kFollowingError);
 
   // 6. write devices
   if (!io_.write(timing.t_ns, dt, tau_)) latch(kDeviceFault);
@@ -468,7 +488,8 @@ void PassiveSkills::passive_tick(std::int64_t) noexcept {
     input_.ref.qd[i] = state_.qd_ref[i];
     input_.ref.qdd[i] = state_.qdd_ref[i];
   }
-  input_.have_ref = input_.ref.q.allFinite() && input_.ref.qd.allFinite() && input_.ref.qdd.allFinite();
+  input_.have_ref =
+      input_.ref.q.allFinite() && input_.ref.qd.allFinite() && input_.ref.qdd.allFinite();
   kin_.arm_points_at(q, input_.points);
   // stopping course: where each joint ends when braking at its deceleration limit
   const JointVector& dec = core_.config().stop_deceleration;

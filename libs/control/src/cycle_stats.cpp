@@ -4,7 +4,8 @@
 
 namespace trackpick::control {
 
-CycleStats::CycleStats(std::size_t capacity) : compute_(std::max<std::size_t>(capacity, 1)), jitter_(compute_.size()) {}
+CycleStats::CycleStats(std::size_t capacity)
+    : compute_(std::max<std::size_t>(capacity, 1)), jitter_(compute_.size()) {}
 
 void CycleStats::record(std::int64_t compute_ns, std::int64_t jitter_ns) noexcept {
   compute_[next_] = 1e-3f * static_cast<float>(compute_ns);

@@ -174,7 +174,8 @@ void Executive::run_lockstep(std::uint64_t cycles, LockstepPlant* plant) {
     if (plant != nullptr) plant->advance(period);
     sim_t_ns_ += period;
     seq_.store(timing.seq + 1, std::memory_order_relaxed);
-    if (passive_ != nullptr && timing.seq % static_cast<std::uint64_t>(config_.passive_divider) == 0) {
+    if (passive_ != nullptr &&
+        timing.seq % static_cast<std::uint64_t>(config_.passive_divider) == 0) {
       passive_->passive_tick(timing.t_ns);
     }
   }

@@ -41,7 +41,8 @@ double point_box_distance(const Eigen::Vector3d& p, const Box& box) noexcept {
   return outside.norm();
 }
 
-double segment_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Box& box) noexcept {
+double segment_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                            const Box& box) noexcept {
   const Pose inv = box.T_base_box.inverse();
   const Eigen::Vector3d la = inv * a, lb = inv * b;
   auto dist = [&](double t) {

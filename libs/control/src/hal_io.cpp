@@ -37,11 +37,13 @@ bool HalJointIo::write(std::int64_t t_ns, double period_s, const JointVector& ta
   return joints_.write(t_ns, period_s) == hal::Result::kOk;
 }
 
-GripperAction::GripperAction(hal::Gripper& gripper, double timeout_s) : gripper_(gripper), timeout_s_(timeout_s) {
+GripperAction::GripperAction(hal::Gripper& gripper, double timeout_s)
+    : gripper_(gripper), timeout_s_(timeout_s) {
   if (!(timeout_s > 0)) throw Error("gripper action: timeout must be > 0");
 }
 
-bool GripperAction::set_request(bool close, hal::GripperMode mode, double force_n, std::uint8_t speed) noexcept {
+bool GripperAction::set_request(bool close, hal::GripperMode mode, double force_n,
+                                std::uint8_t speed) noexcept {
   if (!(force_n >= hal::kGripperMinForceN && force_n <= hal::kGripperMaxForceN)) {
     error_ = "grip force outside 15-60 N (Table 4-4)";
     return false;
@@ -50,14 +52,16 @@ bool GripperAction::set_request(bool close, hal::GripperMode mode, double force_
   request_.mode = mode;
   request_.position = close ? 255 : 0;
   request_.speed = speed;
-  request_.force = static_cast<std::uint8_t>(std::lround(255.0 * (force_n - hal::kGripperMinForceN) /
-                                                          (hal::kGripperMaxForceN - hal::kGripperMinForceN)));
+  request_.force =
+      static_cast<std::uint8_t>(std::lround(255.0 * (force_n - hal::kGripperMinForceN) /
+                                            (hal::kGripperMaxForceN - hal::kGripperMinForceN)));
   request_.go = true;
   error_ = "";
   return true;
 }
 
-bool GripperAction::set_opening(double opening_m, hal::GripperMode mode, double force_n, std::uint8_t speed) noexcept {
+bool GripperAction::set_opening(double opening_m, hal::GripperMode mode, double force_n,
+                                std::uint8_t speed) noexcept {
   if (!(opening_m >= 0.0 && opening_m <= hal::kGripperMaxWidthM)) {
     error_ = "gripper opening outside 0-155 mm (Table 4-4)";
     return false;
@@ -82,7 +86,8 @@ SkillStatus GripperAction::update(const SkillContext& ctx, SkillOutput& out) noe
   out.joint.qd.setZero();
   out.joint.qdd.setZero();
   const double dt = ctx.dt;
-  if (gripper_.read(ctx.t_ns, dt) != hal::Result::kOk || gripper_.write(ctx.t_ns, dt) != hal::Result::kOk) {
+  if (gripper_.read(ctx.t_ns, dt) != hal::Result::kOk ||
+      gripper_.write(ctx.t_ns, dt) != hal::Result::kOk) {
     error_ = "gripper device fault";
     return SkillStatus::failed;
   }

@@ -11,9 +11,11 @@
 
 namespace trackpick::control {
 
-HandGuide::HandGuide(const HandGuideConfig& config) : config_(config), otg_(1e-9 * static_cast<double>(kPeriodNs)) {
-  if (!(config.threshold_m > 0 && config.threshold_rad > 0 && config.v_max > 0 && config.a_max > 0 &&
-        config.j_max > 0 && config.w_max > 0 && config.dw_max > 0 && config.jw_max > 0 && (config.translation_stiffness.array() >= 0).all() &&
+HandGuide::HandGuide(const HandGuideConfig& config)
+    : config_(config), otg_(1e-9 * static_cast<double>(kPeriodNs)) {
+  if (!(config.threshold_m > 0 && config.threshold_rad > 0 && config.v_max > 0 &&
+        config.a_max > 0 && config.j_max > 0 && config.w_max > 0 && config.dw_max > 0 &&
+        config.jw_max > 0 && (config.translation_stiffness.array() >= 0).all() &&
         (config.rotation_stiffness.array() >= 0).all())) {
     throw Error("hand guide: thresholds and limits must be > 0 (stiffnesses >= 0)");
   }
@@ -66,9 +68,11 @@ SkillStatus HandGuide::update(const SkillContext& ctx, SkillOutput& out) noexcep
       // the joints' compliance is not isotropic at the tool: go along the push itself, the force
       // (translation) or torque (rotation) that the softened joints' torques K dq balance (least
       // squares of tau = J^T w on the guided rows; joints left at the core's stiffness are out)
-      const JointVector& K = translation ? config_.translation_stiffness : config_.rotation_stiffness;
-      Eigen::Matrix<double, 3, kDof> Jg = translation ? Eigen::Matrix<double, 3, kDof>(ctx.J->topRows<3>())
-                                                      : Eigen::Matrix<double, 3, kDof>(ctx.J->bottomRows<3>());
+      const JointVector& K =
+          translation ? config_.translation_stiffness : config_.rotation_stiffness;
+      Eigen::Matrix<double, 3, kDof> Jg =
+          translation ? Eigen::Matrix<double, 3, kDof>(ctx.J->topRows<3>())
+                      : Eigen::Matrix<double, 3, kDof>(ctx.J->bottomRows<3>());
       JointVector tau = JointVector::Zero();
       for (int i = 0; i < kDof; ++i) {
         if (K[i] > 0) {
@@ -79,11 +83,13 @@ SkillStatus HandGuide::update(const SkillContext& ctx, SkillOutput& out) noexcep
       }
       const Eigen::Matrix3d A = Jg * Jg.transpose() + 1e-9 * Eigen::Matrix3d::Identity();
       const Eigen::Vector3d w = A.ldlt().solve(Jg * tau);
-      const Eigen::Vector3d seen = translation ? Eigen::Vector3d(dx.head<3>()) : Eigen::Vector3d(dx.tail<3>());
+      const Eigen::Vector3d seen =
+          translation ? Eigen::Vector3d(dx.head<3>()) : Eigen::Vector3d(dx.tail<3>());
       if (w.norm() > 1e-9 && w.dot(seen) > 0) d = w.normalized() * (mag - thr);
     }
     for (int i = 0; i < 3; ++i) {
-      in_.target_position[static_cast<std::size_t>(moving + i)] = in_.current_position[static_cast<std::size_t>(moving + i)] + d[i];
+      in_.target_position[static_cast<std::size_t>(moving + i)] =
+          in_.current_position[static_cast<std::size_t>(moving + i)] + d[i];
       in_.target_velocity[static_cast<std::size_t>(moving + i)] = 0;
       in_.target_position[static_cast<std::size_t>(held + i)] = held_[held + i];
       in_.target_velocity[static_cast<std::size_t>(held + i)] = 0;
@@ -106,7 +112,8 @@ SkillStatus HandGuide::update(const SkillContext& ctx, SkillOutput& out) noexcep
   }
   out.cartesian = true;
   out.compliant = true;
-  out.compliant_stiffness = translation ? config_.translation_stiffness : config_.rotation_stiffness;
+  out.compliant_stiffness =
+      translation ? config_.translation_stiffness : config_.rotation_stiffness;
   out.cart.T_base_tool = tool_pose_from_coordinates(x, R_ref_);
   for (std::size_t k = 0; k < 6; ++k) out.cart.twist[static_cast<int>(k)] = out_.new_velocity[k];
   out_.pass_to_input(in_);
@@ -115,9 +122,10 @@ SkillStatus HandGuide::update(const SkillContext& ctx, SkillOutput& out) noexcep
   // reference velocity once it moves)
   const JointVector& qd = ctx.last_ref->qd;
   for (int i = 0; i < kDof; ++i) {
-    out.tau_extra[i] = (pushed && std::abs(qd[i]) < config_.friction_speed && std::abs(dq[i]) > 1e-4)
-                           ? std::copysign(config_.friction[i], dq[i])
-                           : 0.0;
+    out.tau_extra[i] =
+        (pushed && std::abs(qd[i]) < config_.friction_speed && std::abs(dq[i]) > 1e-4)
+            ? std::copysign(config_.friction[i], dq[i])
+            : 0.0;
   }
   return SkillStatus::running;
 }
@@ -142,9 +150,12 @@ void TeachDb::save(const std::string& path) const {
     const Eigen::Vector3d t = p.T_base_tool.translation();
     const Eigen::Vector3d r = rotation_vector(p.T_base_tool.linear());
     y << YAML::Key << name << YAML::Value << YAML::BeginMap;
-    y << YAML::Key << "position" << YAML::Value << YAML::Flow << std::vector<double>{t.x(), t.y(), t.z()};
-    y << YAML::Key << "rotvec" << YAML::Value << YAML::Flow << std::vector<double>{r.x(), r.y(), r.z()};
-    y << YAML::Key << "q" << YAML::Value << YAML::Flow << std::vector<double>(p.q.data(), p.q.data() + kDof);
+    y << YAML::Key << "position" << YAML::Value << YAML::Flow
+      << std::vector<double>{t.x(), t.y(), t.z()};
+    y << YAML::Key << "rotvec" << YAML::Value << YAML::Flow
+      << std::vector<double>{r.x(), r.y(), r.z()};
+    y << YAML::Key << "q" << YAML::Value << YAML::Flow
+      << std::vector<double>(p.q.data(), p.q.data() + kDof);
     y << YAML::EndMap;
   }
   y << YAML::EndMap << YAML::EndMap;
@@ -163,7 +174,8 @@ TeachDb TeachDb::load(const std::string& path) {
   if (poses.yaml().IsNull()) return db;
   for (const auto& [name, n] : poses.items()) {
     n.allow_only({"position", "rotvec", "q"});
-    const auto p = n.at("position").as_doubles(3), r = n.at("rotvec").as_doubles(3), q = n.at("q").as_doubles(kDof);
+    const auto p = n.at("position").as_doubles(3), r = n.at("rotvec").as_doubles(3),
+               q = n.at("q").as_doubles(kDof);
     TaughtPose t;
     t.T_base_tool = make_pose(Eigen::Vector3d(p[0], p[1], p[2]), Eigen::Vector3d(r[0], r[1], r[2]));
     for (int i = 0; i < kDof; ++i) t.q[i] = q[static_cast<std::size_t>(i)];

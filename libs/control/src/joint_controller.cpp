@@ -12,8 +12,8 @@ namespace {
 void require_nonnegative(const JointVector& v, const char* name) {
   for (int i = 0; i < kDof; ++i) {
     if (!std::isfinite(v[i]) || v[i] < 0) {
-      throw Error(std::string("joint controller: ") + name + "[" + std::to_string(i) + "] = " +
-                  std::to_string(v[i]) + " must be finite and >= 0");
+      throw Error(std::string("joint controller: ") + name + "[" + std::to_string(i) +
+                  "] = " + std::to_string(v[i]) + " must be finite and >= 0");
     }
   }
 }
@@ -35,9 +35,11 @@ ControlResult JointController::update(const JointReference& ref, const JointSamp
 }
 
 ControlResult JointController::update_compliant(const JointReference& ref, const JointSample& meas,
-                                                const JointMatrix& M, const JointVector& h, double dt,
-                                                const JointVector& stiffness, JointVector& tau) noexcept {
-  if (!stiffness.allFinite() || !meas.q.allFinite() || !meas.qd.allFinite() || !ref.q.allFinite() || !ref.qd.allFinite()) {
+                                                const JointMatrix& M, const JointVector& h,
+                                                double dt, const JointVector& stiffness,
+                                                JointVector& tau) noexcept {
+  if (!stiffness.allFinite() || !meas.q.allFinite() || !meas.qd.allFinite() || !ref.q.allFinite() ||
+      !ref.qd.allFinite()) {
     return update(ref, meas, M, h, dt, tau);  // reports the invalid input with bounded torque
   }
   JointVector pd;
@@ -53,9 +55,10 @@ ControlResult JointController::update_compliant(const JointReference& ref, const
   return run(ref, meas, M, h + pd, dt, zero, zero, false, tau);
 }
 
-ControlResult JointController::run(const JointReference& ref, const JointSample& meas, const JointMatrix& M,
-                                   const JointVector& h, double dt, const JointVector& kp, const JointVector& kd,
-                                   bool integrate, JointVector& tau) noexcept {
+ControlResult JointController::run(const JointReference& ref, const JointSample& meas,
+                                   const JointMatrix& M, const JointVector& h, double dt,
+                                   const JointVector& kp, const JointVector& kd, bool integrate,
+                                   JointVector& tau) noexcept {
   saturated_mask_ = 0;
   const bool h_ok = h.allFinite();
   if (!ref.q.allFinite() || !ref.qd.allFinite() || !ref.qdd.allFinite() || !meas.q.allFinite() ||
@@ -109,7 +112,8 @@ void FollowingErrorMonitor::reset() noexcept {
   fault_joint_ = -1;
 }
 
-FollowingFault FollowingErrorMonitor::update(const JointReference& ref, const JointSample& meas) noexcept {
+FollowingFault FollowingErrorMonitor::update(const JointReference& ref,
+                                             const JointSample& meas) noexcept {
   FollowingFault fault = FollowingFault::none;
   for (int i = 0; i < kDof; ++i) {
     const double e = std::abs(ref.q[i] - meas.q[i]);
@@ -125,8 +129,9 @@ FollowingFault FollowingErrorMonitor::update(const JointReference& ref, const Jo
     // from it too, but along the commanded velocity)
     const double signed_e = ref.q[i] - meas.q[i], vm = meas.qd[i], vc = ref.qd[i];
     const bool against_command = std::abs(vc) < config_.reverse_min_speed || (vc > 0) != (vm > 0);
-    const bool opposite = std::abs(vm) > config_.reverse_min_speed && e > config_.reverse_min_error &&
-                          (vm > 0) != (signed_e > 0) && against_command;
+    const bool opposite = std::abs(vm) > config_.reverse_min_speed &&
+                          e > config_.reverse_min_error && (vm > 0) != (signed_e > 0) &&
+                          against_command;
     reverse_count_[i] = (opposite && growing) ? reverse_count_[i] + 1 : 0;
     if (fault == FollowingFault::none) {
       if (reverse_count_[i] >= config_.reverse_cycles) {

@@ -129,8 +129,11 @@ LogFileInfo read_log(const std::string& path,
                      const std::function<void(const unsigned char*)>& on_record) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("log file " + path + ": cannot open");
-  std::vector<unsigned char> data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto fail = [&](const std::string& what) -> Error { return Error("log file " + path + ": " + what); };
+  std::vector<unsigned char> data((std::istreambuf_iterator<char>(in)),
+                                  std::istreambuf_iterator<char>());
+  auto fail = [&](const std::string& what) -> Error {
+    return Error("log file " + path + ": " + what);
+  };
   if (data.size() < kFixedHeader || std::memcmp(data.data(), kMagic, 8) != 0) {
     throw fail("not a trackpick log (bad magic)");
   }
@@ -143,7 +146,8 @@ LogFileInfo read_log(const std::string& path,
     throw fail("format version " + std::to_string(info.version) + " unsupported (expected " +
                std::to_string(kLogFormatVersion) + ")");
   }
-  if (nfields == 0 || nfields > 256) throw fail("field count " + std::to_string(nfields) + " invalid");
+  if (nfields == 0 || nfields > 256)
+    throw fail("field count " + std::to_string(nfields) + " invalid");
   const std::size_t header = kFixedHeader + nfields * kFieldBytes;
   if (data.size() < header) throw fail("header truncated");
   info.field_names.reserve(nfields);
@@ -187,7 +191,8 @@ LogFileInfo read_log(const std::string& path,
                std::to_string(info.records));
   }
   if (on_record) {
-    for (std::uint64_t i = 0; i < info.records; ++i) on_record(&data[header + i * info.record_size]);
+    for (std::uint64_t i = 0; i < info.records; ++i)
+      on_record(&data[header + i * info.record_size]);
   }
   return info;
 }
@@ -195,7 +200,8 @@ LogFileInfo read_log(const std::string& path,
 LogFileInfo log_to_csv(const std::string& in_path, const std::string& out_path) {
   LogFileInfo probe = read_log(in_path);
   std::FILE* out = std::fopen(out_path.c_str(), "w");
-  if (out == nullptr) throw Error("csv file " + out_path + ": cannot create: " + std::strerror(errno));
+  if (out == nullptr)
+    throw Error("csv file " + out_path + ": cannot create: " + std::strerror(errno));
   bool first = true;
   for (const FieldInfo& f : probe.fields) {
     for (std::uint32_t k = 0; k < f.count; ++k) {
@@ -214,11 +220,22 @@ LogFileInfo log_to_csv(const std::string& in_path, const std::string& out_path) 
         const char* sep = first_col ? "" : ",";
         first_col = false;
         switch (f.type) {
-          case FieldType::f64: std::fprintf(out, "%s%.17g", sep, get<double>(p)); break;
-          case FieldType::i64: std::fprintf(out, "%s%lld", sep, static_cast<long long>(get<std::int64_t>(p))); break;
-          case FieldType::u64: std::fprintf(out, "%s%llu", sep, static_cast<unsigned long long>(get<std::uint64_t>(p))); break;
-          case FieldType::u32: std::fprintf(out, "%s%u", sep, get<std::uint32_t>(p)); break;
-          case FieldType::i32: std::fprintf(out, "%s%d", sep, get<std::int32_t>(p)); break;
+          case FieldType::f64:
+            std::fprintf(out, "%s%.17g", sep, get<double>(p));
+            break;
+          case FieldType::i64:
+            std::fprintf(out, "%s%lld", sep, static_cast<long long>(get<std::int64_t>(p)));
+            break;
+          case FieldType::u64:
+            std::fprintf(out, "%s%llu", sep,
+                         static_cast<unsigned long long>(get<std::uint64_t>(p)));
+            break;
+          case FieldType::u32:
+            std::fprintf(out, "%s%u", sep, get<std::uint32_t>(p));
+            break;
+          case FieldType::i32:
+            std::fprintf(out, "%s%d", sep, get<std::int32_t>(p));
+            break;
         }
       }
     }

@@ -103,7 +103,8 @@ JointMotionLimits JointMotionLimits::from_model(const robot::RobotModel& model) 
 
 // ---------------------------------------------------------------- JointMove
 
-JointMove::JointMove(const JointMotionLimits& limits) : limits_(limits), otg_(kDt), ahead_otg_(kDt) {}
+JointMove::JointMove(const JointMotionLimits& limits)
+    : limits_(limits), otg_(kDt), ahead_otg_(kDt) {}
 
 bool JointMove::set_target(const JointVector& q_target, double speed_factor) noexcept {
   ahead_.valid = false;
@@ -111,7 +112,8 @@ bool JointMove::set_target(const JointVector& q_target, double speed_factor) noe
     error_ = "target not finite";
     return false;
   }
-  if ((q_target.array() < limits_.q_lower.array()).any() || (q_target.array() > limits_.q_upper.array()).any()) {
+  if ((q_target.array() < limits_.q_lower.array()).any() ||
+      (q_target.array() > limits_.q_upper.array()).any()) {
     error_ = "target outside the joint limits";
     return false;
   }
@@ -158,8 +160,9 @@ void JointMove::set_limits(motion::OtgInput<kDof>& in, double c) const noexcept 
   }
 }
 
-double JointMove::plan_cap(motion::Otg<kDof>& otg, motion::OtgInput<kDof>& in, motion::Trajectory<kDof>& plan,
-                           ArmKinematics& kin, double& peak) const noexcept {
+double JointMove::plan_cap(motion::Otg<kDof>& otg, motion::OtgInput<kDof>& in,
+                           motion::Trajectory<kDof>& plan, ArmKinematics& kin,
+                           double& peak) const noexcept {
   // peak tool speed of the planned motion, sampled at 31 inner points
   auto sample_peak = [&]() noexcept {
     motion::OtgError err;
@@ -207,7 +210,8 @@ bool JointMove::start(const SkillContext& ctx) noexcept {
   cap_ahead_ = false;
   if (tool_speed_limit_ > 0) {
     // the cap planned off the RT thread holds for exactly the reference it was planned from
-    if (ahead_.valid && ahead_.from.q == r.q && ahead_.from.qd == r.qd && ahead_.from.qdd == r.qdd) {
+    if (ahead_.valid && ahead_.from.q == r.q && ahead_.from.qd == r.qd &&
+        ahead_.from.qdd == r.qdd) {
       c = ahead_.c;
       planned_tool_speed_ = ahead_.peak;
       cap_ahead_ = true;
@@ -247,7 +251,8 @@ bool CartesianMove::set_target(const Pose& T, double speed_factor) noexcept {
     return false;
   }
   const Eigen::Matrix3d R = T.linear();
-  if (!((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6) || R.determinant() < 0) {
+  if (!((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6) ||
+      R.determinant() < 0) {
     error_ = "target rotation not orthonormal";
     return false;
   }
@@ -291,7 +296,8 @@ bool CartesianMove::start(const SkillContext& ctx) noexcept {
       Vector6d xk = x;
       xk.head<3>() += u * dp;
       xk.tail<3>() += u * dr;
-      if (k > 0 && ctx.kinematics->solve(tool_pose_from_coordinates(xk, R_ref_), q, q_next) == IkOutcome::ok) {
+      if (k > 0 && ctx.kinematics->solve(tool_pose_from_coordinates(xk, R_ref_), q, q_next) ==
+                       IkOutcome::ok) {
         q = q_next;
       } else if (k > 0) {
         continue;  // the core's IK reports an unreachable point when the motion gets there
@@ -300,9 +306,11 @@ bool CartesianMove::start(const SkillContext& ctx) noexcept {
     }
   }
   line_speed_ = limits_.v_max * s;
-  const Eigen::Vector3d v = share_along(dp, limits_.v_max * s), a = share_along(dp, limits_.a_max * s),
+  const Eigen::Vector3d v = share_along(dp, limits_.v_max * s),
+                        a = share_along(dp, limits_.a_max * s),
                         j = share_along(dp, limits_.j_max * s);
-  const Eigen::Vector3d w = share_along(dr, limits_.w_max * s), dw = share_along(dr, limits_.dw_max * s),
+  const Eigen::Vector3d w = share_along(dr, limits_.w_max * s),
+                        dw = share_along(dr, limits_.dw_max * s),
                         jw = share_along(dr, limits_.jw_max * s);
   for (int i = 0; i < 3; ++i) {
     const auto k = static_cast<std::size_t>(i);
@@ -342,7 +350,8 @@ SkillStatus CartesianMove::update(const SkillContext&, SkillOutput& out) noexcep
 
 // ---------------------------------------------------------------- TrackTarget
 
-TrackTarget::TrackTarget(const JointMotionLimits& joints, const ToolMotionLimits& limits, double timeout_s)
+TrackTarget::TrackTarget(const JointMotionLimits& joints, const ToolMotionLimits& limits,
+                         double timeout_s)
     : joints_(joints), nominal_(limits), limits_(limits), timeout_s_(timeout_s), otg_(kDt) {
   if (!(timeout_s > 0)) throw Error("track target: timeout must be > 0");
 }
@@ -354,7 +363,8 @@ Eigen::Matrix<double, kDof, 3> abs_linear_pinv(const Jacobian& J) noexcept {
   const Matrix6d A = J * J.transpose() + 1e-6 * Matrix6d::Identity();
   const auto ldlt = A.ldlt();
   Eigen::Matrix<double, kDof, 3> P;
-  for (int axis = 0; axis < 3; ++axis) P.col(axis) = (J.transpose() * ldlt.solve(Vector6d::Unit(axis))).cwiseAbs();
+  for (int axis = 0; axis < 3; ++axis)
+    P.col(axis) = (J.transpose() * ldlt.solve(Vector6d::Unit(axis))).cwiseAbs();
   return P;
 }
 }  // namespace
@@ -370,13 +380,15 @@ void TrackTarget::update_joint_budget(ArmKinematics& kin, const JointReference& 
   p_ahead_ = p_abs_;
   const double tau = std::min(xd_.head<3>().norm() / limits_.a_max, 0.2);
   if (tau > 1e-3) {
-    const JointVector q_ahead = (ref.q + ref.qd * tau).cwiseMax(joints_.q_lower).cwiseMin(joints_.q_upper);
+    const JointVector q_ahead =
+        (ref.q + ref.qd * tau).cwiseMax(joints_.q_lower).cwiseMin(joints_.q_upper);
     kin.tool_and_jacobian_at(q_ahead, T, J);
     p_ahead_ = p_abs_.cwiseMax(abs_linear_pinv(J));
   }
 }
 
-void TrackTarget::set_axis_limits(const Eigen::Vector3d& error, const Eigen::Vector3d& v_target) noexcept {
+void TrackTarget::set_axis_limits(const Eigen::Vector3d& error,
+                                  const Eigen::Vector3d& v_target) noexcept {
   // per-axis speed limits V = |v_target| + r u: the target's own velocity on every axis plus a
   // catch-up share r u along the position error (u: unit weights, floored so that no axis is
   // left without a limit); r as large as the tool speed limit |V| <= v_max and the joints
@@ -390,7 +402,8 @@ void TrackTarget::set_axis_limits(const Eigen::Vector3d& error, const Eigen::Vec
   // now and the tool brakes only at a_max when the arm moves to where joints need more per m/s
   constexpr double kJointFraction = 0.8;
   const double n = error.norm();
-  Eigen::Vector3d u = n > 1e-9 ? Eigen::Vector3d(error.cwiseAbs() / n) : Eigen::Vector3d::Constant(1.0);
+  Eigen::Vector3d u =
+      n > 1e-9 ? Eigen::Vector3d(error.cwiseAbs() / n) : Eigen::Vector3d::Constant(1.0);
   u = u.cwiseMax(floor_share);
   u /= u.norm();
   const Eigen::Vector3d va = v_target.cwiseAbs();
@@ -406,7 +419,8 @@ void TrackTarget::set_axis_limits(const Eigen::Vector3d& error, const Eigen::Vec
   const Eigen::Vector3d now = xd_.head<3>().cwiseAbs();
   Eigen::Vector3d keep;
   for (int i = 0; i < 3; ++i)
-    keep[i] = std::max(now[i], std::abs(xd_[i] + xdd_[i] * std::abs(xdd_[i]) / (2.0 * limits_.j_max)));
+    keep[i] =
+        std::max(now[i], std::abs(xd_[i] + xdd_[i] * std::abs(xdd_[i]) / (2.0 * limits_.j_max)));
   const double v_floor = 1e-3 * vmax;  // keeps the OTG input valid (target at rest, no speed left)
   // in this order, as much as the tool speed limit and the joints' budget allow (each constraint
   // is monotone in mu, lambda and r): the reserve (scale mu <= 1: the joints come first), the
@@ -453,7 +467,8 @@ void TrackTarget::set_axis_limits(const Eigen::Vector3d& error, const Eigen::Vec
     // into the elbow singularity); a limit below the speed by what a full brake sheds while its
     // deceleration builds up makes that prefix brake at a_max
     const double dv = limits_.a_max * limits_.a_max / (2.0 * limits_.j_max);
-    axis_v_max_ = axis_v_max_.cwiseMin((now.array() - dv).cwiseMax(v_floor).matrix()).cwiseMax(v_floor);
+    axis_v_max_ =
+        axis_v_max_.cwiseMin((now.array() - dv).cwiseMax(v_floor).matrix()).cwiseMax(v_floor);
   }
   speed_limit_.store(axis_v_max_.norm(), std::memory_order_relaxed);
   const double cw = 1.0 / std::sqrt(3.0);
@@ -499,7 +514,8 @@ SkillStatus TrackTarget::update(const SkillContext& ctx, SkillOutput& out) noexc
     const bool finite = std::isfinite(msg.position[0]) && std::isfinite(msg.position[1]) &&
                         std::isfinite(msg.position[2]) && std::isfinite(msg.velocity[0]) &&
                         std::isfinite(msg.velocity[1]) && std::isfinite(msg.velocity[2]) &&
-                        std::isfinite(msg.rotvec[0]) && std::isfinite(msg.rotvec[1]) && std::isfinite(msg.rotvec[2]);
+                        std::isfinite(msg.rotvec[0]) && std::isfinite(msg.rotvec[1]) &&
+                        std::isfinite(msg.rotvec[2]);
     if (finite) {
       target_ = msg;
       have_target_ = true;
@@ -520,7 +536,8 @@ SkillStatus TrackTarget::update(const SkillContext& ctx, SkillOutput& out) noexc
     } else {
       p_target = p + v * age;
     }
-    r_target = rotation_vector(rotation_from_vector(Eigen::Vector3d(target_.rotvec[0], target_.rotvec[1], target_.rotvec[2])) *
+    r_target = rotation_vector(rotation_from_vector(Eigen::Vector3d(
+                                   target_.rotvec[0], target_.rotvec[1], target_.rotvec[2])) *
                                R_ref_.transpose());
   }
   const Eigen::Vector3d p_now = x_.head<3>();
@@ -580,8 +597,10 @@ SkillStatus TrackTarget::update(const SkillContext& ctx, SkillOutput& out) noexc
     jerk = std::max(jerk, std::abs(xdd_[static_cast<int>(k)] - prev_accel_[k]) / ctx.dt);
     prev_accel_[k] = xdd_[static_cast<int>(k)];
   }
-  if (speed > peak_speed_.load(std::memory_order_relaxed)) peak_speed_.store(speed, std::memory_order_relaxed);
-  if (jerk > peak_jerk_.load(std::memory_order_relaxed)) peak_jerk_.store(jerk, std::memory_order_relaxed);
+  if (speed > peak_speed_.load(std::memory_order_relaxed))
+    peak_speed_.store(speed, std::memory_order_relaxed);
+  if (jerk > peak_jerk_.load(std::memory_order_relaxed))
+    peak_jerk_.store(jerk, std::memory_order_relaxed);
   return SkillStatus::running;
 }
 

@@ -10,19 +10,32 @@ namespace trackpick::control {
 
 const char* safety_flag_name(std::uint32_t bit) noexcept {
   switch (bit) {
-    case kPositionLimit: return "position_limit";
-    case kVelocityLimit: return "velocity_limit";
-    case kTorqueLimit: return "torque_limit";
-    case kFollowingError: return "following_error";
-    case kWorkspace: return "workspace";
-    case kCollision: return "collision";
-    case kSelfCollision: return "self_collision";
-    case kOverrun: return "overrun";
-    case kInvalidState: return "invalid_state";
-    case kIkFailure: return "ik_failure";
-    case kDeviceFault: return "device_fault";
-    case kStopRequest: return "stop_request";
-    default: return "unknown";
+    case kPositionLimit:
+      return "position_limit";
+    case kVelocityLimit:
+      return "velocity_limit";
+    case kTorqueLimit:
+      return "torque_limit";
+    case kFollowingError:
+      return "following_error";
+    case kWorkspace:
+      return "workspace";
+    case kCollision:
+      return "collision";
+    case kSelfCollision:
+      return "self_collision";
+    case kOverrun:
+      return "overrun";
+    case kInvalidState:
+      return "invalid_state";
+    case kIkFailure:
+      return "ik_failure";
+    case kDeviceFault:
+      return "device_fault";
+    case kStopRequest:
+      return "stop_request";
+    default:
+      return "unknown";
   }
 }
 
@@ -38,12 +51,13 @@ std::string describe_safety_flags(std::uint32_t flags) {
 
 SafetyConfig SafetyConfig::load_file(const std::string& path) {
   const ConfigNode root = ConfigNode::load_file(path);
-  root.allow_only({"position_margin_deg", "stop_reaction_ms", "velocity_tolerance", "torque_tolerance",
-                   "saturation_max_ms", "workspace", "collision_margin", "capsules", "obstacles",
-                   "ignore", "self_pairs"});
+  root.allow_only({"position_margin_deg", "stop_reaction_ms", "velocity_tolerance",
+                   "torque_tolerance", "saturation_max_ms", "workspace", "collision_margin",
+                   "capsules", "obstacles", "ignore", "self_pairs"});
   SafetyConfig c;
   c.position_margin = root.get_double("position_margin_deg", 0, 10) * M_PI / 180;
-  if (root.has("stop_reaction_ms")) c.stop_reaction_time = root.get_double("stop_reaction_ms", 0, 100) * 1e-3;
+  if (root.has("stop_reaction_ms"))
+    c.stop_reaction_time = root.get_double("stop_reaction_ms", 0, 100) * 1e-3;
   c.velocity_tolerance = root.get_double("velocity_tolerance", 0, 1);
   c.torque_tolerance = root.get_double("torque_tolerance", 0, 1);
   c.saturation_max_cycles = static_cast<int>(root.get_int("saturation_max_ms", 1, 10000));
@@ -55,10 +69,10 @@ SafetyConfig SafetyConfig::load_file(const std::string& path) {
   c.collision_margin = root.get_double("collision_margin", 0, 0.5);
   for (const ConfigNode& n : root.at("capsules").elements()) {
     n.allow_only({"from", "to", "radius", "end_fraction"});
-    c.capsules.push_back(ArmCapsule{static_cast<int>(n.get_int("from", 0, kArmPoints - 1)),
-                                    static_cast<int>(n.get_int("to", 0, kArmPoints - 1)),
-                                    n.get_double("radius", 0, 0.5),
-                                    n.has("end_fraction") ? n.get_double("end_fraction", 0, 1) : 1.0});
+    c.capsules.push_back(ArmCapsule{
+        static_cast<int>(n.get_int("from", 0, kArmPoints - 1)),
+        static_cast<int>(n.get_int("to", 0, kArmPoints - 1)), n.get_double("radius", 0, 0.5),
+        n.has("end_fraction") ? n.get_double("end_fraction", 0, 1) : 1.0});
   }
   for (const ConfigNode& n : root.at("obstacles").elements()) {
     n.allow_only({"name", "center", "half_extents", "rpy_deg"});
@@ -110,7 +124,8 @@ void SafetyConfig::validate(const std::string& origin) const {
   for (std::size_t i = 0; i < capsules.size(); ++i) {
     const auto& c = capsules[i];
     if (c.from < 0 || c.from >= kArmPoints || c.to < 0 || c.to >= kArmPoints) {
-      fail("capsules[" + std::to_string(i) + "]", "point index outside 0.." + std::to_string(kArmPoints - 1));
+      fail("capsules[" + std::to_string(i) + "]",
+           "point index outside 0.." + std::to_string(kArmPoints - 1));
     }
     if (!(c.radius >= 0)) fail("capsules[" + std::to_string(i) + "].radius", "must be >= 0");
     if (!(c.end_fraction >= 0 && c.end_fraction <= 1)) {
@@ -121,22 +136,27 @@ void SafetyConfig::validate(const std::string& origin) const {
     if (cap < 0 || cap >= static_cast<int>(capsules.size())) {
       fail("ignore", "capsule index " + std::to_string(cap) + " outside the capsule list");
     }
-    if (obs < 0 || obs >= static_cast<int>(obstacles.size())) fail("ignore", "obstacle index invalid");
+    if (obs < 0 || obs >= static_cast<int>(obstacles.size()))
+      fail("ignore", "obstacle index invalid");
   }
   for (const auto& [a, b] : self_pairs) {
-    if (a < 0 || b < 0 || a >= static_cast<int>(capsules.size()) || b >= static_cast<int>(capsules.size()) || a == b) {
+    if (a < 0 || b < 0 || a >= static_cast<int>(capsules.size()) ||
+        b >= static_cast<int>(capsules.size()) || a == b) {
       fail("self_pairs", "pair (" + std::to_string(a) + ", " + std::to_string(b) +
                              ") must name two different capsules");
     }
   }
-  if ((workspace_min.array() >= workspace_max.array()).any()) fail("workspace", "min must be < max");
+  if ((workspace_min.array() >= workspace_max.array()).any())
+    fail("workspace", "min must be < max");
   if (!(q_lower.array() < q_upper.array()).all()) fail("joint limits", "lower must be < upper");
   if (!(v_max.array() > 0).all() || !(tau_max.array() > 0).all()) {
     fail("joint limits", "velocity and torque limits must be > 0");
   }
   const bool no_braking = (stop_acceleration.array() == 0).all() && (stop_jerk.array() == 0).all();
   if (!no_braking && !((stop_acceleration.array() > 0).all() && (stop_jerk.array() > 0).all())) {
-    fail("stop limits", "the controlled stop's acceleration and jerk limits must all be > 0 (or all 0: no braking check)");
+    fail("stop limits",
+         "the controlled stop's acceleration and jerk limits must all be > 0 (or all 0: no braking "
+         "check)");
   }
   if (!(stop_reaction_time >= 0)) fail("stop_reaction_ms", "must be >= 0");
 }
@@ -201,7 +221,8 @@ SafetyMonitor::SafetyMonitor(SafetyConfig config) : config_(std::move(config)) {
   braking_ = (config_.stop_acceleration.array() > 0).all();
   ignore_.assign(config_.capsules.size() * std::max<std::size_t>(config_.obstacles.size(), 1), 0);
   for (const auto& [cap, obs] : config_.ignore_obstacle) {
-    ignore_[static_cast<std::size_t>(cap) * config_.obstacles.size() + static_cast<std::size_t>(obs)] = 1;
+    ignore_[static_cast<std::size_t>(cap) * config_.obstacles.size() +
+            static_cast<std::size_t>(obs)] = 1;
   }
 }
 
@@ -213,7 +234,8 @@ Capsule capsule_of(const ArmCapsule& ac, const ArmPoints& pts) noexcept {
 }
 }  // namespace
 
-void SafetyMonitor::check_geometry(const ArmPoints& pts, bool predicted, SafetyReport& r) const noexcept {
+void SafetyMonitor::check_geometry(const ArmPoints& pts, bool predicted,
+                                   SafetyReport& r) const noexcept {
   const std::size_t nc = config_.capsules.size(), no = config_.obstacles.size();
   for (std::size_t i = 0; i < nc; ++i) {
     const ArmCapsule& ac = config_.capsules[i];
@@ -253,7 +275,8 @@ void SafetyMonitor::check_geometry(const ArmPoints& pts, bool predicted, SafetyR
   }
 }
 
-bool recovery_target(const SafetyConfig& c, const JointVector& q, double clearance, JointVector& target) noexcept {
+bool recovery_target(const SafetyConfig& c, const JointVector& q, double clearance,
+                     JointVector& target) noexcept {
   target = q;
   bool out = false;
   for (int i = 0; i < kDof; ++i) {
@@ -302,12 +325,16 @@ SafetyReport SafetyMonitor::check(const SafetyInput& in) noexcept {
   for (int i = 0; i < kDof; ++i) {
     double lo = c.q_lower[i] + c.position_margin, hi = c.q_upper[i] - c.position_margin;
     if (overrun_[0][i]) {
-      if (m.q[i] >= lo) overrun_[0][i] = false;  // back in range: the allowance ends
-      else lo = overrun_lo_[i];
+      if (m.q[i] >= lo)
+        overrun_[0][i] = false;  // back in range: the allowance ends
+      else
+        lo = overrun_lo_[i];
     }
     if (overrun_[1][i]) {
-      if (m.q[i] <= hi) overrun_[1][i] = false;
-      else hi = overrun_hi_[i];
+      if (m.q[i] <= hi)
+        overrun_[1][i] = false;
+      else
+        hi = overrun_hi_[i];
     }
     if (overrun_[0][i] || overrun_[1][i]) r.recovery_mask |= 1u << i;
     if (m.q[i] < lo) joint_fault(kPositionLimit, i, m.q[i], lo);
@@ -336,7 +363,8 @@ SafetyReport SafetyMonitor::check(const SafetyInput& in) noexcept {
     }
   }
   const Eigen::Vector3d& tool = in.points[kArmPoints - 1];
-  if ((tool.array() < c.workspace_min.array()).any() || (tool.array() > c.workspace_max.array()).any()) {
+  if ((tool.array() < c.workspace_min.array()).any() ||
+      (tool.array() > c.workspace_max.array()).any()) {
     r.flags |= kWorkspace;
     if (r.joint < 0) r.value = tool.norm();
   }

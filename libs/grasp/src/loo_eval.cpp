@@ -123,7 +123,8 @@ VerifierEvaluation evaluate_loo(const DatasetFeatures& f, const Eigen::MatrixXd&
     ev.intra_by_group[static_cast<std::size_t>(G.group_of[i])].add(
         static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred));
     if (pred != f.labels[i])
-      ev.intra_misses.push_back({i, static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred)});
+      ev.intra_misses.push_back(
+          {i, static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred)});
   });
   ev.intra_s = sw.seconds();
   sw.reset();
@@ -131,7 +132,8 @@ VerifierEvaluation evaluate_loo(const DatasetFeatures& f, const Eigen::MatrixXd&
   run(inter_class_folds(f.labels.size()), f.labels, [&](int i, int pred) {
     ev.inter[f.type_of[i]].add(static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred));
     if (pred != f.labels[i])
-      ev.inter_misses.push_back({i, static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred)});
+      ev.inter_misses.push_back(
+          {i, static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred)});
   });
   ev.inter_s = sw.seconds();
   sw.reset();
@@ -165,8 +167,8 @@ VerifierEvaluation evaluate_loo(const DatasetFeatures& f, const Eigen::MatrixXd&
       for (Eigen::Index d = 0; d < f.X.cols(); ++d)
         raw[d] = f.X(i, d) / static_cast<float>(f.scale);
       const double cpu0 = process_cpu_ms();
-      const VerifierVerdict v = model.classify_hog(
-          raw, type, grp.stable_poses.empty() ? -1 : grp.stable_poses.front());
+      const VerifierVerdict v =
+          model.classify_hog(raw, type, grp.stable_poses.empty() ? -1 : grp.stable_poses.front());
       const double cpu = process_cpu_ms() - cpu0;
       pred_ms.push_back(v.predict_ms);
       total_ms.push_back(v.predict_ms + f.hog_ms[i]);
@@ -281,10 +283,11 @@ std::string format_tables(const VerifierEvaluation& ev) {
     out += "\nIntra-class per stable-pose class (one classifier each):\n";
     for (std::size_t g = 0; g < ev.groups.size(); ++g) {
       const PoseStats& s = ev.intra_by_group[g];
-      std::snprintf(b, sizeof b,
-                    "  %-24s total %3d  TP %3d TN %3d FP %2d FN %2d NS %2d  accuracy %s  strict %s\n",
-                    ev.groups[g].c_str(), s.total, s.tp, s.tn, s.fp, s.fn, s.ns,
-                    pct(s.accuracy()).c_str(), pct(s.strict_accuracy()).c_str());
+      std::snprintf(
+          b, sizeof b,
+          "  %-24s total %3d  TP %3d TN %3d FP %2d FN %2d NS %2d  accuracy %s  strict %s\n",
+          ev.groups[g].c_str(), s.total, s.tp, s.tn, s.fp, s.fn, s.ns, pct(s.accuracy()).c_str(),
+          pct(s.strict_accuracy()).c_str());
       out += b;
     }
   }

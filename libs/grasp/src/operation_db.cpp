@@ -13,7 +13,8 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 Eigen::Matrix3d rpy_matrix(const Eigen::Vector3d& rpy_rad) {
-  return (Eigen::AngleAxisd(rpy_rad.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy_rad.y(), Eigen::Vector3d::UnitY()) *
+  return (Eigen::AngleAxisd(rpy_rad.z(), Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(rpy_rad.y(), Eigen::Vector3d::UnitY()) *
           Eigen::AngleAxisd(rpy_rad.x(), Eigen::Vector3d::UnitX()))
       .toRotationMatrix();
 }
@@ -21,7 +22,8 @@ Eigen::Matrix3d rpy_matrix(const Eigen::Vector3d& rpy_rad) {
 // inverse of rpy_matrix (R = Rz(yaw) Ry(pitch) Rx(roll))
 Eigen::Vector3d matrix_rpy(const Eigen::Matrix3d& R) {
   const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
-  if (std::abs(std::cos(pitch)) > 1e-6) return {std::atan2(R(2, 1), R(2, 2)), pitch, std::atan2(R(1, 0), R(0, 0))};
+  if (std::abs(std::cos(pitch)) > 1e-6)
+    return {std::atan2(R(2, 1), R(2, 2)), pitch, std::atan2(R(1, 0), R(0, 0))};
   return {std::atan2(-R(1, 2), R(1, 1)), pitch, 0.0};
 }
 
@@ -36,21 +38,30 @@ GraspMode parse_mode(const ConfigNode& n) {
 void check(const Grasp& g) {
   if (g.part.empty()) throw Error("operation db: grasp without a part name");
   if (g.stable_pose < 0) throw Error("operation db: " + g.part + ": stable_pose must be >= 0");
-  if (!(g.force_n >= 15.0 && g.force_n <= 60.0)) throw Error("operation db: " + g.part + ": force_n must be in [15, 60] N (table 4-4)");
-  if (!(g.opening_m >= 0.02 && g.opening_m <= 0.155)) throw Error("operation db: " + g.part + ": opening_m must be in [0.02, 0.155] m");
-  if (!(g.approach_m >= 0.0 && g.approach_m <= 0.5)) throw Error("operation db: " + g.part + ": approach_m must be in [0, 0.5] m");
-  if (g.symmetry_order < 0 || g.symmetry_order > 360) throw Error("operation db: " + g.part + ": symmetry_order must be in [0, 360]");
-  if (!g.T_part_tool.matrix().allFinite()) throw Error("operation db: " + g.part + ": pose not finite");
+  if (!(g.force_n >= 15.0 && g.force_n <= 60.0))
+    throw Error("operation db: " + g.part + ": force_n must be in [15, 60] N (table 4-4)");
+  if (!(g.opening_m >= 0.02 && g.opening_m <= 0.155))
+    throw Error("operation db: " + g.part + ": opening_m must be in [0.02, 0.155] m");
+  if (!(g.approach_m >= 0.0 && g.approach_m <= 0.5))
+    throw Error("operation db: " + g.part + ": approach_m must be in [0, 0.5] m");
+  if (g.symmetry_order < 0 || g.symmetry_order > 360)
+    throw Error("operation db: " + g.part + ": symmetry_order must be in [0, 360]");
+  if (!g.T_part_tool.matrix().allFinite())
+    throw Error("operation db: " + g.part + ": pose not finite");
 }
 
 }  // namespace
 
 const char* to_string(GraspMode m) noexcept {
   switch (m) {
-    case GraspMode::basic: return "basic";
-    case GraspMode::pinch: return "pinch";
-    case GraspMode::wide: return "wide";
-    case GraspMode::scissor: return "scissor";
+    case GraspMode::basic:
+      return "basic";
+    case GraspMode::pinch:
+      return "pinch";
+    case GraspMode::wide:
+      return "wide";
+    case GraspMode::scissor:
+      return "scissor";
   }
   return "unknown";
 }
@@ -72,7 +83,8 @@ const Grasp* OperationDb::find(const std::string& part, int stable_pose) const n
   return nullptr;
 }
 
-Pose closest_equivalent(const Grasp& g, const Pose& T_part, const Eigen::Matrix3d& R_tool_now, double* rotation_rad) {
+Pose closest_equivalent(const Grasp& g, const Pose& T_part, const Eigen::Matrix3d& R_tool_now,
+                        double* rotation_rad) {
   const Pose T0 = T_part * g.T_part_tool;
   // candidates: T0 rotated about its own z (the approach axis through the tool centre)
   const Eigen::Matrix3d M = R_tool_now.transpose() * T0.linear();
@@ -84,7 +96,8 @@ Pose closest_equivalent(const Grasp& g, const Pose& T_part, const Eigen::Matrix3
     double best_trace = -1e9;
     for (int k = 0; k < g.symmetry_order; ++k) {
       const double theta = 2.0 * M_PI * k / g.symmetry_order;
-      const double tr = (M(0, 0) + M(1, 1)) * std::cos(theta) + (M(0, 1) - M(1, 0)) * std::sin(theta) + M(2, 2);
+      const double tr =
+          (M(0, 0) + M(1, 1)) * std::cos(theta) + (M(0, 1) - M(1, 0)) * std::sin(theta) + M(2, 2);
       if (tr > best_trace + 1e-12) {
         best_trace = tr;
         best_theta = theta;
@@ -92,12 +105,14 @@ Pose closest_equivalent(const Grasp& g, const Pose& T_part, const Eigen::Matrix3
     }
   }
   Pose T = T0;
-  T.linear() = T0.linear() * Eigen::AngleAxisd(best_theta, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.linear() =
+      T0.linear() * Eigen::AngleAxisd(best_theta, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   if (rotation_rad) *rotation_rad = Eigen::AngleAxisd(R_tool_now.transpose() * T.linear()).angle();
   return T;
 }
 
-GraspChoice OperationDb::select(const std::string& type, int stable_pose, const Pose& T_part, const Eigen::Matrix3d& R_tool_now) const {
+GraspChoice OperationDb::select(const std::string& type, int stable_pose, const Pose& T_part,
+                                const Eigen::Matrix3d& R_tool_now) const {
   GraspChoice c;
   c.grasp = find(type, stable_pose);
   if (!c.grasp) return c;
@@ -106,7 +121,8 @@ GraspChoice OperationDb::select(const std::string& type, int stable_pose, const 
   return c;
 }
 
-std::vector<GraspChoice> OperationDb::equivalents(const GraspChoice& choice, const Eigen::Matrix3d& R_tool_now) {
+std::vector<GraspChoice> OperationDb::equivalents(const GraspChoice& choice,
+                                                  const Eigen::Matrix3d& R_tool_now) {
   std::vector<GraspChoice> out;
   if (!choice.grasp) return out;
   const Grasp& g = *choice.grasp;
@@ -114,17 +130,21 @@ std::vector<GraspChoice> OperationDb::equivalents(const GraspChoice& choice, con
   const int n = g.symmetry_order == 0 ? 12 : g.symmetry_order;
   for (int k = 0; k < n; ++k) {
     GraspChoice c = choice;
-    c.T_tool.linear() = choice.T_tool.linear() * Eigen::AngleAxisd(2.0 * M_PI * k / n, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    c.T_tool.linear() =
+        choice.T_tool.linear() *
+        Eigen::AngleAxisd(2.0 * M_PI * k / n, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     c.T_pre = c.T_tool * Eigen::Translation3d(0, 0, -g.approach_m);
     c.wrist_rotation_rad = Eigen::AngleAxisd(R_tool_now.transpose() * c.T_tool.linear()).angle();
     out.push_back(c);
   }
-  std::stable_sort(out.begin() + 1, out.end(),
-                   [](const GraspChoice& a, const GraspChoice& b) { return a.wrist_rotation_rad < b.wrist_rotation_rad; });
+  std::stable_sort(out.begin() + 1, out.end(), [](const GraspChoice& a, const GraspChoice& b) {
+    return a.wrist_rotation_rad < b.wrist_rotation_rad;
+  });
   return out;
 }
 
-GraspChoice OperationDb::select(const std::string& type, const Pose& T_part, const std::vector<Eigen::Vector3d>& stable_up_part,
+GraspChoice OperationDb::select(const std::string& type, const Pose& T_part,
+                                const std::vector<Eigen::Vector3d>& stable_up_part,
                                 const Eigen::Matrix3d& R_tool_now) const {
   // the part's up axis in its own frame, against each stable pose's
   const Eigen::Vector3d up = T_part.linear().transpose() * Eigen::Vector3d::UnitZ();
@@ -151,17 +171,20 @@ OperationDb OperationDb::load(const std::string& path) {
   if (!list.is_sequence()) list.fail("must be a list of grasps");
   OperationDb db;
   for (const ConfigNode& n : list.elements()) {
-    n.allow_only({"part", "stable_pose", "position", "rpy_deg", "mode", "opening_m", "force_n", "approach_m", "symmetry_order"});
+    n.allow_only({"part", "stable_pose", "position", "rpy_deg", "mode", "opening_m", "force_n",
+                  "approach_m", "symmetry_order"});
     Grasp g;
     g.part = n.get_string("part");
     if (g.part.empty()) n.at("part").fail("must not be empty");
     g.stable_pose = static_cast<int>(n.get_int("stable_pose", 0, 63));
     const auto p = n.at("position").as_doubles(3);
     for (double v : p)
-      if (!std::isfinite(v) || std::abs(v) > 1.0) n.at("position").fail("values must be in [-1, 1] m");
+      if (!std::isfinite(v) || std::abs(v) > 1.0)
+        n.at("position").fail("values must be in [-1, 1] m");
     const auto r = n.at("rpy_deg").as_doubles(3);
     for (double v : r)
-      if (!std::isfinite(v) || std::abs(v) > 360.0) n.at("rpy_deg").fail("values must be in [-360, 360] deg");
+      if (!std::isfinite(v) || std::abs(v) > 360.0)
+        n.at("rpy_deg").fail("values must be in [-360, 360] deg");
     g.T_part_tool = Pose::Identity();
     g.T_part_tool.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
     g.T_part_tool.linear() = rpy_matrix(Eigen::Vector3d(r[0], r[1], r[2]) * kDeg);
@@ -171,7 +194,8 @@ OperationDb OperationDb::load(const std::string& path) {
     g.approach_m = n.get_double("approach_m", 0.0, 0.5);
     g.symmetry_order = static_cast<int>(n.get_int("symmetry_order", 0, 360, 1));
     if (db.find(g.part, g.stable_pose))
-      n.fail("duplicate grasp for part '" + g.part + "' stable_pose " + std::to_string(g.stable_pose));
+      n.fail("duplicate grasp for part '" + g.part + "' stable_pose " +
+             std::to_string(g.stable_pose));
     db.grasps_.push_back(g);
   }
   return db;
@@ -180,7 +204,8 @@ OperationDb OperationDb::load(const std::string& path) {
 void OperationDb::save(const std::string& path) const {
   std::ofstream out(path);
   if (!out) throw Error("operation db: cannot write " + path);
-  out << "# Operation database (thesis §5.4): taught grasp per part type and stable pose, in the part frame.\n"
+  out << "# Operation database (thesis §5.4): taught grasp per part type and stable pose, in the "
+         "part frame.\n"
          "# Format: libs/grasp/include/trackpick/grasp/operation_db.hpp\n"
          "grasps:\n";
   char buf[256];
@@ -188,11 +213,14 @@ void OperationDb::save(const std::string& path) const {
     const Eigen::Vector3d p = g.T_part_tool.translation();
     const Eigen::Vector3d r = matrix_rpy(g.T_part_tool.linear()) / kDeg;
     out << "  - part: " << g.part << "\n    stable_pose: " << g.stable_pose << "\n";
-    std::snprintf(buf, sizeof(buf), "    position: [%.6f, %.6f, %.6f]\n    rpy_deg: [%.6f, %.6f, %.6f]\n", p.x(), p.y(), p.z(), r.x(),
-                  r.y(), r.z());
+    std::snprintf(buf, sizeof(buf),
+                  "    position: [%.6f, %.6f, %.6f]\n    rpy_deg: [%.6f, %.6f, %.6f]\n", p.x(),
+                  p.y(), p.z(), r.x(), r.y(), r.z());
     out << buf << "    mode: " << to_string(g.mode) << "\n";
-    std::snprintf(buf, sizeof(buf), "    opening_m: %.4f\n    force_n: %.2f\n    approach_m: %.4f\n    symmetry_order: %d\n", g.opening_m,
-                  g.force_n, g.approach_m, g.symmetry_order);
+    std::snprintf(
+        buf, sizeof(buf),
+        "    opening_m: %.4f\n    force_n: %.2f\n    approach_m: %.4f\n    symmetry_order: %d\n",
+        g.opening_m, g.force_n, g.approach_m, g.symmetry_order);
     out << buf;
   }
   if (!out) throw Error("operation db: write failed: " + path);

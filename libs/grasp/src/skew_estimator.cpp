@@ -123,9 +123,8 @@ SkewEstimator SkewEstimator::train(const DatasetFeatures& f, const Eigen::Matrix
 const SkewRegressor* SkewEstimator::find(const std::string& part_type, int stable_pose) const {
   if (stable_pose >= 0)
     for (const auto& r : regressors_)
-      if (r.part_type == part_type &&
-          std::find(r.stable_poses.begin(), r.stable_poses.end(), stable_pose) !=
-              r.stable_poses.end())
+      if (r.part_type == part_type && std::find(r.stable_poses.begin(), r.stable_poses.end(),
+                                                stable_pose) != r.stable_poses.end())
         return &r;
   for (const auto& r : regressors_)
     if (r.part_type == part_type && (stable_pose < 0 || r.stable_poses.empty())) return &r;

@@ -84,9 +84,9 @@ struct VerifierModel::Impl {
     const std::string key = type.empty() ? "*" : type;
     if (pose >= 0)
       for (const auto& c : classifiers)
-        if (c.info.part_type == key && std::find(c.info.stable_poses.begin(),
-                                                 c.info.stable_poses.end(),
-                                                 pose) != c.info.stable_poses.end())
+        if (c.info.part_type == key &&
+            std::find(c.info.stable_poses.begin(), c.info.stable_poses.end(), pose) !=
+                c.info.stable_poses.end())
           return &c;
     for (const auto& c : classifiers)
       if (c.info.part_type == key && c.info.stable_poses.empty()) return &c;
@@ -332,7 +332,8 @@ VerifierModel VerifierModel::load(const std::string& path) {
     for (const json& o : h.at("classifiers")) {
       ClassifierInfo info;
       info.part_type = o.at("part_type");
-      if (o.contains("stable_poses")) info.stable_poses = o.at("stable_poses").get<std::vector<int>>();
+      if (o.contains("stable_poses"))
+        info.stable_poses = o.at("stable_poses").get<std::vector<int>>();
       info.params.kernel = parse_kernel(o.at("kernel").get<std::string>());
       info.params.C = o.at("C");
       info.params.gamma = o.at("gamma");

@@ -21,7 +21,9 @@ namespace {
 constexpr const char* kFormat = "trackpick-grasp-dataset";
 constexpr int kRenderDraws = 3;  // draws of one request before it is skipped
 
-constexpr std::uint64_t mix(std::uint64_t x) { return splitmix64(x); }  // independent per-image seeds
+constexpr std::uint64_t mix(std::uint64_t x) {
+  return splitmix64(x);
+}  // independent per-image seeds
 // webcam sensor noise, seeded (OpenCV's RNG is fast enough for 300k pixels a frame)
 void add_gaussian_noise(Image8& img, double sigma, std::uint64_t seed) {
   cv::Mat m(1, static_cast<int>(img.pixels.size()), CV_8UC1, img.pixels.data());
@@ -242,7 +244,8 @@ GraspDataset render_grasp_dataset(GraspImageRenderer& renderer, const GraspDatas
       };
       if (!classes.empty()) {
         const auto& poses = classes[static_cast<std::size_t>(cls)];
-        rq.stable_pose = poses[std::uniform_int_distribution<std::size_t>(0, poses.size() - 1)(rng)];
+        rq.stable_pose =
+            poses[std::uniform_int_distribution<std::size_t>(0, poses.size() - 1)(rng)];
         const int n_eq = std::max(1, renderer.equivalents(type, rq.stable_pose));
         rq.equivalent = std::uniform_int_distribution<int>(0, n_eq - 1)(rng);
       }

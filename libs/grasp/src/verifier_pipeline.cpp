@@ -59,17 +59,16 @@ void assign_groups(DatasetFeatures& f, const std::vector<int>& pose_class_of) {
   f.group_of.assign(n, -1);
   for (std::size_t i = 0; i < n; ++i) {
     const int t = f.type_of[i], c = pose_class_of[i];
-    auto it = std::find_if(f.groups.begin(), f.groups.end(), [&](const FeatureGroup& g) {
-      return g.type == t && g.pose_class == c;
-    });
+    auto it = std::find_if(f.groups.begin(), f.groups.end(),
+                           [&](const FeatureGroup& g) { return g.type == t && g.pose_class == c; });
     if (it == f.groups.end()) {
       f.groups.push_back({t, c, {}});
       it = f.groups.end() - 1;
     }
     f.group_of[i] = static_cast<int>(it - f.groups.begin());
     const int p = f.stable_pose_of[i];
-    if (p >= 0 && std::find(it->stable_poses.begin(), it->stable_poses.end(), p) ==
-                      it->stable_poses.end())
+    if (p >= 0 &&
+        std::find(it->stable_poses.begin(), it->stable_poses.end(), p) == it->stable_poses.end())
       it->stable_poses.push_back(p);
   }
   for (auto& g : f.groups) std::sort(g.stable_poses.begin(), g.stable_poses.end());
@@ -78,7 +77,8 @@ void assign_groups(DatasetFeatures& f, const std::vector<int>& pose_class_of) {
 Grouping grouping(const DatasetFeatures& f) {
   if (f.group_of.size() == f.type_of.size() && !f.groups.empty()) return {f.group_of, f.groups};
   Grouping G;
-  for (std::size_t t = 0; t < f.types.size(); ++t) G.groups.push_back({static_cast<int>(t), -1, {}});
+  for (std::size_t t = 0; t < f.types.size(); ++t)
+    G.groups.push_back({static_cast<int>(t), -1, {}});
   G.group_of = f.type_of;
   return G;
 }
@@ -126,8 +126,8 @@ VerifierModel train_verifier(const DatasetFeatures& f, const Eigen::MatrixXd& gr
   const Grouping G = grouping(f);
   if (opt.per_type)
     for (std::size_t g = 0; g < G.groups.size(); ++g)
-      jobs.push_back({f.types[static_cast<std::size_t>(G.groups[g].type)],
-                      G.groups[g].stable_poses, group_subset(f, G, static_cast<int>(g))});
+      jobs.push_back({f.types[static_cast<std::size_t>(G.groups[g].type)], G.groups[g].stable_poses,
+                      group_subset(f, G, static_cast<int>(g))});
   if (opt.pooled) {
     std::vector<int> all(f.labels.size());
     for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);

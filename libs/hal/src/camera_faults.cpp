@@ -15,7 +15,8 @@ constexpr std::size_t kMaxSlots = 64;  // 2 s of 30 Hz frames in flight at most
 
 void check(const CameraFaults& f, const CameraClock& now, const std::string& camera) {
   if (!(f.drop_fraction >= 0.0 && f.drop_fraction < 1.0))
-    throw Error("camera faults of " + camera + ": drop fraction " + std::to_string(f.drop_fraction) + " outside [0, 1)");
+    throw Error("camera faults of " + camera + ": drop fraction " +
+                std::to_string(f.drop_fraction) + " outside [0, 1)");
   if (f.latency_ns < 0) throw Error("camera faults of " + camera + ": latency must be >= 0 ns");
   if (!now) throw Error("camera faults of " + camera + ": no clock");
 }
@@ -29,7 +30,8 @@ void FrameDelayLine<Frame>::reset(const CameraFaults& f, double rate_hz) {
   faults_ = f;
   rng_.seed(f.seed);
   const double rate = std::max(1.0, std::isfinite(rate_hz) ? rate_hz : 30.0);
-  const auto in_flight = static_cast<std::size_t>(std::ceil(static_cast<double>(f.latency_ns) * 1e-9 * rate));
+  const auto in_flight =
+      static_cast<std::size_t>(std::ceil(static_cast<double>(f.latency_ns) * 1e-9 * rate));
   slots_.resize(std::min(kMaxSlots, in_flight + 2));
   head_ = count_ = 0;
 }
@@ -37,7 +39,8 @@ void FrameDelayLine<Frame>::reset(const CameraFaults& f, double rate_hz) {
 template <class Frame>
 void FrameDelayLine<Frame>::push_scratch(CameraFaultCounters& c) {
   ++c.received;
-  if (faults_.drop_fraction > 0.0 && std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < faults_.drop_fraction) {
+  if (faults_.drop_fraction > 0.0 &&
+      std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < faults_.drop_fraction) {
     ++c.dropped;
     return;
   }
@@ -55,7 +58,9 @@ template <class Frame>
 bool FrameDelayLine<Frame>::pop_due(TimeNs now_ns, Frame& out, CameraFaultCounters& c) {
   // frames are queued in capture order: the due ones are a prefix
   std::size_t due = 0;
-  while (due < count_ && now_ns - slots_[(head_ + due) % slots_.size()].stamp_ns >= faults_.latency_ns) ++due;
+  while (due < count_ &&
+         now_ns - slots_[(head_ + due) % slots_.size()].stamp_ns >= faults_.latency_ns)
+    ++due;
   if (due == 0) return false;
   c.skipped += due - 1;
   const std::size_t newest = (head_ + due - 1) % slots_.size();

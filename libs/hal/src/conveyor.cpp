@@ -6,7 +6,8 @@
 namespace trackpick::hal {
 
 Result Conveyor::set_speed(double speed_mps) noexcept {
-  if (!std::isfinite(speed_mps) || speed_mps < 0.0 || speed_mps > max_speed_mps()) return Result::kInvalidValue;
+  if (!std::isfinite(speed_mps) || speed_mps < 0.0 || speed_mps > max_speed_mps())
+    return Result::kInvalidValue;
   speed_request_mps_ = speed_mps;
   return Result::kOk;
 }

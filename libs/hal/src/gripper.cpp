@@ -21,7 +21,8 @@ double gripper_opening_m(std::uint8_t position) noexcept {
 
 std::uint8_t gripper_position_for_opening(double opening_m) noexcept {
   if (!std::isfinite(opening_m)) return 0;
-  const double p = 255.0 * (1.0 - std::clamp(opening_m, 0.0, kGripperMaxWidthM) / kGripperMaxWidthM);
+  const double p =
+      255.0 * (1.0 - std::clamp(opening_m, 0.0, kGripperMaxWidthM) / kGripperMaxWidthM);
   return static_cast<std::uint8_t>(std::lround(p));
 }
 

@@ -69,7 +69,8 @@ void apply_kinect_depth_model(const KinectDepthModel& cam, double fx_px, int w, 
   SplitMix64 rng{seed};
   const float* table = gaussian_table().data();
   // quantized disparities n * step inside the range map to depths through a table (no division)
-  const double n_lo = quantize ? std::ceil(fb / zmax * inv_step) : 0.0, n_hi = quantize ? std::floor(fb / zmin * inv_step) : -1.0;
+  const double n_lo = quantize ? std::ceil(fb / zmax * inv_step) : 0.0,
+               n_hi = quantize ? std::floor(fb / zmin * inv_step) : -1.0;
   const bool use_table = quantize && n_hi >= n_lo && n_hi - n_lo < 65536.0;
   thread_local std::vector<float> depth_of;
   if (use_table) {
@@ -85,7 +86,8 @@ void apply_kinect_depth_model(const KinectDepthModel& cam, double fx_px, int w, 
     const float* row = z + static_cast<std::size_t>(v) * W;
     const float* up = z + static_cast<std::size_t>(v > 0 ? v - 1 : v) * W;
     const float* down = z + static_cast<std::size_t>(v + 1 < h ? v + 1 : v) * W;
-    const double sv = (v > 0 && v + 1 < h) ? 0.5 : 1.0;  // central difference inside, one-sided at the border
+    const double sv =
+        (v > 0 && v + 1 < h) ? 0.5 : 1.0;  // central difference inside, one-sided at the border
     float* out = o + static_cast<std::size_t>(v) * W;
     for (int u = 0; u < w; ++u) {
       const double zi = row[u];

@@ -28,7 +28,8 @@ cv::Mat dist_mat(const std::vector<double>& d) {
 std::vector<cv::Point3f> board_points(const Board& b) {
   std::vector<cv::Point3f> p;
   for (int r = 0; r < b.rows; ++r)
-    for (int c = 0; c < b.cols; ++c) p.emplace_back(static_cast<float>(c * b.square_m), static_cast<float>(r * b.square_m), 0.f);
+    for (int c = 0; c < b.cols; ++c)
+      p.emplace_back(static_cast<float>(c * b.square_m), static_cast<float>(r * b.square_m), 0.f);
   return p;
 }
 Pose to_pose(const cv::Mat& rvec, const cv::Mat& tvec) {
@@ -63,8 +64,11 @@ Pose join(const cv::Mat& R, const cv::Mat& t) {
   return T;
 }
 void check_pairs(const std::vector<Pose>& a, const std::vector<Pose>& b) {
-  if (a.size() != b.size()) throw Error("hand-eye: " + std::to_string(a.size()) + " robot poses but " + std::to_string(b.size()) + " board poses");
-  if (a.size() < 3) throw Error("hand-eye: need at least 3 robot poses, got " + std::to_string(a.size()));
+  if (a.size() != b.size())
+    throw Error("hand-eye: " + std::to_string(a.size()) + " robot poses but " +
+                std::to_string(b.size()) + " board poses");
+  if (a.size() < 3)
+    throw Error("hand-eye: need at least 3 robot poses, got " + std::to_string(a.size()));
 }
 // cornerSubPix's half window: at most 11 px, and under half the smallest corner spacing so
 // that the window never reaches a neighbouring corner (small or foreshortened squares)
@@ -73,8 +77,14 @@ cv::Size subpix_window(const std::vector<cv::Point2f>& c, const Board& b) {
   for (int r = 0; r < b.rows; ++r)
     for (int k = 0; k < b.cols; ++k) {
       const auto& p = c[static_cast<std::size_t>(r * b.cols + k)];
-      if (k + 1 < b.cols) spacing = std::min(spacing, static_cast<double>(cv::norm(p - c[static_cast<std::size_t>(r * b.cols + k + 1)])));
-      if (r + 1 < b.rows) spacing = std::min(spacing, static_cast<double>(cv::norm(p - c[static_cast<std::size_t>((r + 1) * b.cols + k)])));
+      if (k + 1 < b.cols)
+        spacing = std::min(
+            spacing,
+            static_cast<double>(cv::norm(p - c[static_cast<std::size_t>(r * b.cols + k + 1)])));
+      if (r + 1 < b.rows)
+        spacing = std::min(
+            spacing,
+            static_cast<double>(cv::norm(p - c[static_cast<std::size_t>((r + 1) * b.cols + k)])));
     }
   const int w = std::clamp(static_cast<int>(0.4 * spacing), 2, 11);
   return {w, w};
@@ -92,8 +102,10 @@ Board parse_board(const std::string& text, double square_m) {
   } catch (const std::exception&) {
     throw Error("board: '" + text + "' is not COLSxROWS (inner corners, e.g. 9x6)");
   }
-  if (b.cols < 2 || b.rows < 2 || b.cols > 100 || b.rows > 100) throw Error("board: '" + text + "' needs 2..100 inner corners per side");
-  if (!(square_m > 0 && square_m < 1)) throw Error("square: " + std::to_string(square_m) + " m is outside (0, 1)");
+  if (b.cols < 2 || b.rows < 2 || b.cols > 100 || b.rows > 100)
+    throw Error("board: '" + text + "' needs 2..100 inner corners per side");
+  if (!(square_m > 0 && square_m < 1))
+    throw Error("square: " + std::to_string(square_m) + " m is outside (0, 1)");
   b.square_m = square_m;
   return b;
 }
@@ -105,8 +117,10 @@ std::vector<GreyImage> read_images(const std::string& dir) {
   std::vector<std::string> files;
   for (const auto& e : fs::directory_iterator(dir)) {
     std::string ext = e.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (e.is_regular_file() && (ext == ".jpg" || ext == ".jpeg" || ext == ".png")) files.push_back(e.path().string());
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (e.is_regular_file() && (ext == ".jpg" || ext == ".jpeg" || ext == ".png"))
+      files.push_back(e.path().string());
   }
   std::sort(files.begin(), files.end());
   if (files.empty()) throw Error(dir + ": no JPEG or PNG images");
@@ -124,7 +138,8 @@ std::vector<GreyImage> read_images(const std::string& dir) {
   return out;
 }
 
-IntrinsicsCalibration calibrate_intrinsics(const std::vector<GreyImage>& images, const Board& board, bool fix_aspect, bool fix_k3) {
+IntrinsicsCalibration calibrate_intrinsics(const std::vector<GreyImage>& images, const Board& board,
+                                           bool fix_aspect, bool fix_k3) {
   IntrinsicsCalibration cal;
   std::vector<std::vector<cv::Point2f>> img_pts;
   std::vector<std::vector<cv::Point3f>> obj_pts;
@@ -133,12 +148,14 @@ IntrinsicsCalibration calibrate_intrinsics(const std::vector<GreyImage>& images,
     cv::Mat m(im.height, im.width, CV_8UC1, const_cast<std::uint8_t*>(im.pixels.data()));
     if (size.area() == 0) size = m.size();
     if (m.size() != size) {
-      throw Error(im.name + ": image is " + std::to_string(im.width) + "x" + std::to_string(im.height) +
-                  ", the first was " + std::to_string(size.width) + "x" + std::to_string(size.height));
+      throw Error(im.name + ": image is " + std::to_string(im.width) + "x" +
+                  std::to_string(im.height) + ", the first was " + std::to_string(size.width) +
+                  "x" + std::to_string(size.height));
     }
     std::vector<cv::Point2f> corners;
-    const bool found = cv::findChessboardCorners(m, cv::Size(board.cols, board.rows), corners,
-                                                 cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+    const bool found =
+        cv::findChessboardCorners(m, cv::Size(board.cols, board.rows), corners,
+                                  cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
     if (!found) {
       cal.images_rejected.push_back(im.name);
       continue;
@@ -150,8 +167,9 @@ IntrinsicsCalibration calibrate_intrinsics(const std::vector<GreyImage>& images,
     cal.images_used.push_back(im.name);
   }
   if (img_pts.size() < 3) {
-    throw Error("calibrate: the board was found in only " + std::to_string(img_pts.size()) + " of " +
-                std::to_string(images.size()) + " images (need 3); check --board COLSxROWS (inner corners)");
+    throw Error("calibrate: the board was found in only " + std::to_string(img_pts.size()) +
+                " of " + std::to_string(images.size()) +
+                " images (need 3); check --board COLSxROWS (inner corners)");
   }
   cv::Mat K = cv::Mat::eye(3, 3, CV_64F), D;
   std::vector<cv::Mat> rv, tv;
@@ -169,8 +187,9 @@ IntrinsicsCalibration calibrate_intrinsics(const std::vector<GreyImage>& images,
   return cal;
 }
 
-GreyImage render_board_image(const Intrinsics& K, const std::vector<double>& dist, const Board& board,
-                             const Pose& T_camera_board, double noise_sigma, unsigned seed) {
+GreyImage render_board_image(const Intrinsics& K, const std::vector<double>& dist,
+                             const Board& board, const Pose& T_camera_board, double noise_sigma,
+                             unsigned seed) {
   constexpr int ss = 2;  // supersampling per axis
   std::vector<cv::Point2f> px;
   px.reserve(static_cast<std::size_t>(K.width * K.height * ss * ss));
@@ -178,7 +197,8 @@ GreyImage render_board_image(const Intrinsics& K, const std::vector<double>& dis
     for (int u = 0; u < K.width; ++u)
       for (int a = 0; a < ss; ++a)
         for (int b = 0; b < ss; ++b)
-          px.emplace_back(static_cast<float>(u - 0.5 + (a + 0.5) / ss), static_cast<float>(v - 0.5 + (b + 0.5) / ss));
+          px.emplace_back(static_cast<float>(u - 0.5 + (a + 0.5) / ss),
+                          static_cast<float>(v - 0.5 + (b + 0.5) / ss));
   std::vector<cv::Point2f> norm;
   cv::undistortPoints(px, norm, camera_matrix(K), dist_mat(dist), cv::noArray(), cv::noArray(),
                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 1e-9));
@@ -203,15 +223,19 @@ GreyImage render_board_image(const Intrinsics& K, const std::vector<double>& dis
         if (t > 0) {
           const Eigen::Vector3d b = R.transpose() * (t * ray - o);
           const double ix = std::floor(b.x() / sq), iy = std::floor(b.y() / sq);
-          const bool on_squares = ix >= -1 && ix <= board.cols - 1 && iy >= -1 && iy <= board.rows - 1;
+          const bool on_squares =
+              ix >= -1 && ix <= board.cols - 1 && iy >= -1 && iy <= board.rows - 1;
           const bool on_margin = ix >= -2 && ix <= board.cols && iy >= -2 && iy <= board.rows;
-          if (on_squares) val = (static_cast<long>(ix + iy) % 2 == 0) ? 30 : 225;
-          else if (on_margin) val = 225;
+          if (on_squares)
+            val = (static_cast<long>(ix + iy) % 2 == 0) ? 30 : 225;
+          else if (on_margin)
+            val = 225;
         }
       }
       acc += val;
     }
-    img.pixels[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(std::clamp(acc / (ss * ss) + g(rng), 0.0, 255.0));
+    img.pixels[static_cast<std::size_t>(i)] =
+        static_cast<std::uint8_t>(std::clamp(acc / (ss * ss) + g(rng), 0.0, 255.0));
   }
   return img;
 }
@@ -223,7 +247,8 @@ std::vector<Eigen::Vector3d> board_corner_points(const Board& b) {
   return p;
 }
 
-bool find_board_corners(const GreyImage& image, const Board& board, std::vector<Eigen::Vector2d>& out) {
+bool find_board_corners(const GreyImage& image, const Board& board,
+                        std::vector<Eigen::Vector2d>& out) {
   cv::Mat m(image.height, image.width, CV_8UC1, const_cast<std::uint8_t*>(image.pixels.data()));
   std::vector<cv::Point2f> corners;
   if (!cv::findChessboardCorners(m, cv::Size(board.cols, board.rows), corners,
@@ -247,13 +272,16 @@ bool find_board_corners(const GreyImage& image, const Board& board, std::vector<
         }
     return n > 0 ? sum / n : 128.0;
   };
-  const Eigen::Vector2d c0 = out[0], ex = out[1] - out[0], ey = out[static_cast<std::size_t>(board.cols)] - out[0];
-  const double diagonal = mean_at(c0 - 0.5 * ex - 0.5 * ey), side = mean_at(c0 + 0.5 * ex - 0.5 * ey);
+  const Eigen::Vector2d c0 = out[0], ex = out[1] - out[0],
+                        ey = out[static_cast<std::size_t>(board.cols)] - out[0];
+  const double diagonal = mean_at(c0 - 0.5 * ex - 0.5 * ey),
+               side = mean_at(c0 + 0.5 * ex - 0.5 * ey);
   if (diagonal > side) std::reverse(out.begin(), out.end());
   return true;
 }
 
-Eigen::Vector2d project_point(const Intrinsics& K, const std::vector<double>& d, const Eigen::Vector3d& p) {
+Eigen::Vector2d project_point(const Intrinsics& K, const std::vector<double>& d,
+                              const Eigen::Vector3d& p) {
   const double x = p.x() / p.z(), y = p.y() / p.z(), r2 = x * x + y * y;
   auto k = [&](std::size_t i) { return i < d.size() ? d[i] : 0.0; };
   const double radial = 1 + k(0) * r2 + k(1) * r2 * r2 + k(4) * r2 * r2 * r2;
@@ -262,19 +290,22 @@ Eigen::Vector2d project_point(const Intrinsics& K, const std::vector<double>& d,
   return {K.fx * xd + K.cx, K.fy * yd + K.cy};
 }
 
-bool board_pose(const GreyImage& image, const Board& board, const Intrinsics& K, const std::vector<double>& dist,
-                Pose& T_camera_board) {
+bool board_pose(const GreyImage& image, const Board& board, const Intrinsics& K,
+                const std::vector<double>& dist, Pose& T_camera_board) {
   std::vector<Eigen::Vector2d> c;
   if (!find_board_corners(image, board, c)) return false;
   std::vector<cv::Point2f> corners;
-  for (const auto& p : c) corners.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+  for (const auto& p : c)
+    corners.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
   cv::Mat rv, tv;
-  if (!cv::solvePnP(board_points(board), corners, camera_matrix(K), dist_mat(dist), rv, tv)) return false;
+  if (!cv::solvePnP(board_points(board), corners, camera_matrix(K), dist_mat(dist), rv, tv))
+    return false;
   T_camera_board = to_pose(rv, tv);
   return true;
 }
 
-Pose solve_eye_to_hand(const std::vector<Pose>& T_base_flange, const std::vector<Pose>& T_camera_board) {
+Pose solve_eye_to_hand(const std::vector<Pose>& T_base_flange,
+                       const std::vector<Pose>& T_camera_board) {
   check_pairs(T_base_flange, T_camera_board);
   std::vector<Pose> inv;
   for (const auto& T : T_base_flange) inv.push_back(T.inverse());
@@ -286,7 +317,8 @@ Pose solve_eye_to_hand(const std::vector<Pose>& T_base_flange, const std::vector
   return join(R, t);
 }
 
-Pose solve_eye_in_hand(const std::vector<Pose>& T_base_flange, const std::vector<Pose>& T_camera_board) {
+Pose solve_eye_in_hand(const std::vector<Pose>& T_base_flange,
+                       const std::vector<Pose>& T_camera_board) {
   check_pairs(T_base_flange, T_camera_board);
   std::vector<cv::Mat> Rg, tg, Rt, tt;
   split(T_base_flange, Rg, tg);
@@ -296,8 +328,9 @@ Pose solve_eye_in_hand(const std::vector<Pose>& T_base_flange, const std::vector
   return join(R, t);
 }
 
-void solve_robot_world_hand_eye(const std::vector<Pose>& T_base_flange, const std::vector<Pose>& T_camera_board,
-                                Pose& T_base_camera, Pose& T_flange_board) {
+void solve_robot_world_hand_eye(const std::vector<Pose>& T_base_flange,
+                                const std::vector<Pose>& T_camera_board, Pose& T_base_camera,
+                                Pose& T_flange_board) {
   check_pairs(T_base_flange, T_camera_board);
   // the fixed camera plays OpenCV's "world", the board on the flange its "camera"
   std::vector<Pose> world2cam, base2gripper;
@@ -309,14 +342,17 @@ void solve_robot_world_hand_eye(const std::vector<Pose>& T_base_flange, const st
   split(world2cam, Rw, tw);
   split(base2gripper, Rb, tb);
   cv::Mat Rbw, tbw, Rgc, tgc;
-  cv::calibrateRobotWorldHandEye(Rw, tw, Rb, tb, Rbw, tbw, Rgc, tgc, cv::CALIB_ROBOT_WORLD_HAND_EYE_SHAH);
+  cv::calibrateRobotWorldHandEye(Rw, tw, Rb, tb, Rbw, tbw, Rgc, tgc,
+                                 cv::CALIB_ROBOT_WORLD_HAND_EYE_SHAH);
   T_base_camera = join(Rbw, tbw).inverse();
   T_flange_board = join(Rgc, tgc).inverse();
 }
 
-Pose solve_extrinsics_pnp(const std::vector<Eigen::Vector3d>& points_base, const std::vector<Eigen::Vector2d>& pixels,
-                          const Intrinsics& K, const std::vector<double>& dist) {
-  if (points_base.size() != pixels.size() || points_base.size() < 4) throw Error("PnP: need >= 4 matching points");
+Pose solve_extrinsics_pnp(const std::vector<Eigen::Vector3d>& points_base,
+                          const std::vector<Eigen::Vector2d>& pixels, const Intrinsics& K,
+                          const std::vector<double>& dist) {
+  if (points_base.size() != pixels.size() || points_base.size() < 4)
+    throw Error("PnP: need >= 4 matching points");
   std::vector<cv::Point3d> P;
   std::vector<cv::Point2d> p;
   for (std::size_t i = 0; i < pixels.size(); ++i) {
@@ -324,7 +360,8 @@ Pose solve_extrinsics_pnp(const std::vector<Eigen::Vector3d>& points_base, const
     p.emplace_back(pixels[i].x(), pixels[i].y());
   }
   cv::Mat rv, tv;
-  if (!cv::solvePnP(P, p, camera_matrix(K), dist_mat(dist), rv, tv, false, cv::SOLVEPNP_ITERATIVE)) throw Error("PnP failed");
+  if (!cv::solvePnP(P, p, camera_matrix(K), dist_mat(dist), rv, tv, false, cv::SOLVEPNP_ITERATIVE))
+    throw Error("PnP failed");
   return to_pose(rv, tv).inverse();  // solvePnP gives T_camera_base
 }
 
@@ -383,26 +420,31 @@ Pose load_pose_yaml(const std::string& path, const std::string& name) {
 }
 
 void save_extrinsics_yaml(const std::string& path, const ExtrinsicsFile& e) {
-  if (e.parent != "base" && e.parent != "flange") throw Error(path + ": parent '" + e.parent + "' is not base or flange");
+  if (e.parent != "base" && e.parent != "flange")
+    throw Error(path + ": parent '" + e.parent + "' is not base or flange");
   cv::FileStorage fs(path, cv::FileStorage::WRITE);
   if (!fs.isOpened()) throw Error(path + ": cannot write");
   cv::Mat M;
   const Eigen::Matrix4d m = e.T_parent_camera.matrix();
   cv::eigen2cv(m, M);
-  fs << "camera" << e.camera << "parent" << e.parent << ("T_" + e.parent + "_camera") << M << "rms_px" << e.rms_px << "views" << e.views;
+  fs << "camera" << e.camera << "parent" << e.parent << ("T_" + e.parent + "_camera") << M
+     << "rms_px" << e.rms_px << "views" << e.views;
 }
 
 ExtrinsicsFile load_extrinsics_yaml(const std::string& path) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw Error(path + ": calibration file not found");
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw Error(path + ": calibration file not found");
   ExtrinsicsFile e;
   cv::Mat M;
   try {
     cv::FileStorage fs(path, cv::FileStorage::READ);
     if (!fs.isOpened()) throw Error(path + ": cannot open as OpenCV FileStorage YAML");
-    if (fs["parent"].empty() || !fs["parent"].isString()) throw Error(path + ": parent: missing (base or flange)");
+    if (fs["parent"].empty() || !fs["parent"].isString())
+      throw Error(path + ": parent: missing (base or flange)");
     fs["parent"] >> e.parent;
-    if (e.parent != "base" && e.parent != "flange") throw Error(path + ": parent: '" + e.parent + "' is not base or flange");
+    if (e.parent != "base" && e.parent != "flange")
+      throw Error(path + ": parent: '" + e.parent + "' is not base or flange");
     if (!fs["camera"].empty()) fs["camera"] >> e.camera;
     const std::string key = "T_" + e.parent + "_camera";
     if (fs[key].empty()) throw Error(path + ": " + key + ": missing");
@@ -418,9 +460,11 @@ ExtrinsicsFile load_extrinsics_yaml(const std::string& path) {
   cv::cv2eigen(M, m);
   const std::string key = "T_" + e.parent + "_camera";
   if (!m.allFinite()) throw Error(path + ": " + key + ": not finite");
-  if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) throw Error(path + ": " + key + ": last row is not 0 0 0 1");
+  if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9)
+    throw Error(path + ": " + key + ": last row is not 0 0 0 1");
   const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
-  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 || R.determinant() < 0)
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+      R.determinant() < 0)
     throw Error(path + ": " + key + ": the rotation is not orthonormal with det +1");
   e.T_parent_camera.matrix() = m;
   return e;

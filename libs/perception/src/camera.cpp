@@ -9,7 +9,8 @@
 
 namespace trackpick::perception {
 
-std::vector<Eigen::Vector3f> back_project(const DepthImage& depth, const Intrinsics& K, int stride) {
+std::vector<Eigen::Vector3f> back_project(const DepthImage& depth, const Intrinsics& K,
+                                          int stride) {
   std::vector<Eigen::Vector3f> out;
   if (depth.width <= 0 || depth.height <= 0 || stride < 1) return out;
   out.reserve(depth.z_m.size() / static_cast<std::size_t>(stride * stride));
@@ -25,7 +26,8 @@ std::vector<Eigen::Vector3f> back_project(const DepthImage& depth, const Intrins
   return out;
 }
 
-Pose look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up_hint) {
+Pose look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
+             const Eigen::Vector3d& up_hint) {
   const Eigen::Vector3d z = (target - eye).normalized();
   Eigen::Vector3d down = -up_hint;
   down -= down.dot(z) * z;
@@ -44,7 +46,8 @@ Pose look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Ei
 
 CameraFile load_camera_file(const std::string& path) {
   const ConfigNode root = ConfigNode::load_file(path);
-  root.allow_only({"fx", "fy", "cx", "cy", "width", "height", "T_base_camera", "working_area", "depth_unit"});
+  root.allow_only(
+      {"fx", "fy", "cx", "cy", "width", "height", "T_base_camera", "working_area", "depth_unit"});
   CameraFile c;
   c.intrinsics.fx = root.get_double("fx", 1.0, 1e5);
   c.intrinsics.fy = root.get_double("fy", 1.0, 1e5);
@@ -62,12 +65,14 @@ CameraFile load_camera_file(const std::string& path) {
       Eigen::Matrix4d M;
       for (int i = 0; i < 16; ++i) M(i / 4, i % 4) = m[static_cast<std::size_t>(i)];
       const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
-      if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-4) t.fail("rotation part is not orthonormal");
+      if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-4)
+        t.fail("rotation part is not orthonormal");
       c.T_base_camera.linear() = R;
       c.T_base_camera.translation() = M.topRightCorner<3, 1>();
     } else {
       t.allow_only({"position", "rotvec"});
-      const std::vector<double> p = t.at("position").as_doubles(3), r = t.at("rotvec").as_doubles(3);
+      const std::vector<double> p = t.at("position").as_doubles(3),
+                                r = t.at("rotvec").as_doubles(3);
       c.T_base_camera = make_pose({p[0], p[1], p[2]}, {r[0], r[1], r[2]});
     }
   }
@@ -88,15 +93,16 @@ void save_camera_file(const std::string& path, const CameraFile& cam) {
   if (!f) throw Error(path + ": cannot write");
   f.precision(12);
   const Intrinsics& K = cam.intrinsics;
-  f << "fx: " << K.fx << "\nfy: " << K.fy << "\ncx: " << K.cx << "\ncy: " << K.cy << "\nwidth: " << K.width
-    << "\nheight: " << K.height << "\ndepth_unit: mm\n";
+  f << "fx: " << K.fx << "\nfy: " << K.fy << "\ncx: " << K.cx << "\ncy: " << K.cy
+    << "\nwidth: " << K.width << "\nheight: " << K.height << "\ndepth_unit: mm\n";
   const Eigen::Vector3d p = cam.T_base_camera.translation();
   const Eigen::Vector3d r = rotation_vector(cam.T_base_camera.linear());
-  f << "T_base_camera:\n  position: [" << p.x() << ", " << p.y() << ", " << p.z() << "]\n  rotvec: [" << r.x()
-    << ", " << r.y() << ", " << r.z() << "]\n";
+  f << "T_base_camera:\n  position: [" << p.x() << ", " << p.y() << ", " << p.z()
+    << "]\n  rotvec: [" << r.x() << ", " << r.y() << ", " << r.z() << "]\n";
   if (cam.has_working_area) {
-    f << "working_area:\n  min: [" << cam.area_min.x() << ", " << cam.area_min.y() << ", " << cam.area_min.z()
-      << "]\n  max: [" << cam.area_max.x() << ", " << cam.area_max.y() << ", " << cam.area_max.z() << "]\n";
+    f << "working_area:\n  min: [" << cam.area_min.x() << ", " << cam.area_min.y() << ", "
+      << cam.area_min.z() << "]\n  max: [" << cam.area_max.x() << ", " << cam.area_max.y() << ", "
+      << cam.area_max.z() << "]\n";
   }
   if (!f) throw Error(path + ": write failed");
 }

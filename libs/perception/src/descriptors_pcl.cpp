@@ -27,15 +27,20 @@ DescriptorType parse_descriptor(const std::string& text) {
 
 const char* descriptor_name(DescriptorType d) {
   switch (d) {
-    case DescriptorType::vfh: return "vfh";
-    case DescriptorType::cvfh: return "cvfh";
-    case DescriptorType::our_cvfh: return "our-cvfh";
-    case DescriptorType::esf: return "esf";
+    case DescriptorType::vfh:
+      return "vfh";
+    case DescriptorType::cvfh:
+      return "cvfh";
+    case DescriptorType::our_cvfh:
+      return "our-cvfh";
+    case DescriptorType::esf:
+      return "esf";
   }
   return "?";
 }
 
-OrientedCloud prepare_cloud(const std::vector<Eigen::Vector3f>& points, double voxel_m, double normal_radius_m) {
+OrientedCloud prepare_cloud(const std::vector<Eigen::Vector3f>& points, double voxel_m,
+                            double normal_radius_m) {
   OrientedCloud out;
   if (points.empty()) return out;
   pcl::PointCloud<pcl::PointXYZ>::Ptr in(new pcl::PointCloud<pcl::PointXYZ>);
@@ -44,7 +49,8 @@ OrientedCloud prepare_cloud(const std::vector<Eigen::Vector3f>& points, double v
   pcl::PointCloud<pcl::PointXYZ>::Ptr ds(new pcl::PointCloud<pcl::PointXYZ>);
   pcl::VoxelGrid<pcl::PointXYZ> vg;
   vg.setInputCloud(in);
-  vg.setLeafSize(static_cast<float>(voxel_m), static_cast<float>(voxel_m), static_cast<float>(voxel_m));
+  vg.setLeafSize(static_cast<float>(voxel_m), static_cast<float>(voxel_m),
+                 static_cast<float>(voxel_m));
   vg.filter(*ds);
   if (ds->size() < 3) return out;
   pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
@@ -77,8 +83,10 @@ std::vector<float> normalized(const Sig& s) {
 }
 // CVFH and OUR-CVFH share their smooth-region settings (assumed: one normal radius, 5°)
 template <typename Estimator>
-void clustered_vfh(Estimator& est, const pcl::PointCloud<pcl::PointXYZ>::Ptr& pts, const pcl::PointCloud<pcl::Normal>::Ptr& nrm,
-                   const pcl::search::KdTree<pcl::PointXYZ>::Ptr& tree, double normal_radius_m, std::vector<std::vector<float>>& out) {
+void clustered_vfh(Estimator& est, const pcl::PointCloud<pcl::PointXYZ>::Ptr& pts,
+                   const pcl::PointCloud<pcl::Normal>::Ptr& nrm,
+                   const pcl::search::KdTree<pcl::PointXYZ>::Ptr& tree, double normal_radius_m,
+                   std::vector<std::vector<float>>& out) {
   est.setInputCloud(pts);
   est.setInputNormals(nrm);
   est.setSearchMethod(tree);
@@ -169,7 +177,8 @@ Pose view_frame(const Eigen::Vector3f& centroid_camera) {
   return F;
 }
 
-std::vector<float> roll_histogram(const OrientedCloud& cloud, const Eigen::Vector3f& centroid_camera) {
+std::vector<float> roll_histogram(const OrientedCloud& cloud,
+                                  const Eigen::Vector3f& centroid_camera) {
   // two halves: normals' in-plane angle (CRH-like, weighted by in-plane length) and the points'
   // angle about the centroid (weighted by distance: the silhouette, which still carries roll when
   // the camera looks straight at a flat face)
@@ -192,13 +201,15 @@ std::vector<float> roll_histogram(const OrientedCloud& cloud, const Eigen::Vecto
     double sum = 0;
     for (int i = 0; i < kRollBins; ++i) sum += h[static_cast<std::size_t>(half * kRollBins + i)];
     if (sum > 0) {
-      for (int i = 0; i < kRollBins; ++i) h[static_cast<std::size_t>(half * kRollBins + i)] /= static_cast<float>(sum);
+      for (int i = 0; i < kRollBins; ++i)
+        h[static_cast<std::size_t>(half * kRollBins + i)] /= static_cast<float>(sum);
     }
   }
   return h;
 }
 
-std::vector<double> best_rolls(const std::vector<float>& scene, const std::vector<float>& model, int count) {
+std::vector<double> best_rolls(const std::vector<float>& scene, const std::vector<float>& model,
+                               int count) {
   const int B = kRollBins;
   std::vector<double> score(static_cast<std::size_t>(B), 0.0);
   if (scene.size() != model.size() || scene.size() % static_cast<std::size_t>(B) != 0) return {0.0};
@@ -207,14 +218,16 @@ std::vector<double> best_rolls(const std::vector<float>& scene, const std::vecto
     double acc = 0;
     for (int h = 0; h < halves; ++h) {
       for (int i = 0; i < B; ++i) {
-        acc += static_cast<double>(model[static_cast<std::size_t>(h * B + i)]) * scene[static_cast<std::size_t>(h * B + (i + s) % B)];
+        acc += static_cast<double>(model[static_cast<std::size_t>(h * B + i)]) *
+               scene[static_cast<std::size_t>(h * B + (i + s) % B)];
       }
     }
     score[static_cast<std::size_t>(s)] = acc;
   }
   std::vector<std::pair<double, double>> peaks;  // (score, angle)
   for (int s = 0; s < B; ++s) {
-    const double l = score[static_cast<std::size_t>((s + B - 1) % B)], c = score[static_cast<std::size_t>(s)],
+    const double l = score[static_cast<std::size_t>((s + B - 1) % B)],
+                 c = score[static_cast<std::size_t>(s)],
                  r = score[static_cast<std::size_t>((s + 1) % B)];
     if (c >= l && c > r) {
       // parabolic sub-bin refinement
@@ -224,9 +237,11 @@ std::vector<double> best_rolls(const std::vector<float>& scene, const std::vecto
     }
   }
   if (peaks.empty()) peaks.emplace_back(0.0, 0.0);
-  std::sort(peaks.begin(), peaks.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::sort(peaks.begin(), peaks.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first; });
   std::vector<double> out;
-  for (std::size_t i = 0; i < peaks.size() && static_cast<int>(i) < count; ++i) out.push_back(peaks[i].second);
+  for (std::size_t i = 0; i < peaks.size() && static_cast<int>(i) < count; ++i)
+    out.push_back(peaks[i].second);
   return out;
 }
 

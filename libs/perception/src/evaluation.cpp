@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "trackpick/common/error.hpp"
 #include <limits>
 #include <numbers>
+#include "trackpick/common/error.hpp"
 
 namespace trackpick::perception {
 
@@ -18,7 +18,8 @@ struct Samples {
 };
 
 void finish(RecognitionMetrics& m, const Samples& s) {
-  m.type_accuracy = m.parts > 0 ? static_cast<double>(m.correct_type) / static_cast<double>(m.parts) : 0.0;
+  m.type_accuracy =
+      m.parts > 0 ? static_cast<double>(m.correct_type) / static_cast<double>(m.parts) : 0.0;
   m.translation_error_mm = summarize(s.t_mm);
   m.rotation_error_deg = summarize(s.r_deg);
 }
@@ -33,7 +34,9 @@ bool same_stable_pose(const ModelEntry& e, int a, int b) {
   const Eigen::Vector3d axis = e.symmetry.axis.normalized();
   for (const auto& S : e.symmetry.discrete) {
     const Eigen::Vector3d m = S * na;
-    if (e.symmetry.continuous ? std::abs(m.dot(axis) - nb.dot(axis)) < 1e-3 : m.dot(nb) > 1.0 - 1e-6) return true;
+    if (e.symmetry.continuous ? std::abs(m.dot(axis) - nb.dot(axis)) < 1e-3
+                              : m.dot(nb) > 1.0 - 1e-6)
+      return true;
   }
   return false;
 }
@@ -68,8 +71,9 @@ std::string EvaluationReport::json() const {
   return j.dump(2);
 }
 
-EvaluationReport evaluate_recognition(Recognizer& recognizer, SceneSource& source, std::size_t scenes,
-                                      const std::function<void(std::size_t, std::size_t)>& progress) {
+EvaluationReport evaluate_recognition(
+    Recognizer& recognizer, SceneSource& source, std::size_t scenes,
+    const std::function<void(std::size_t, std::size_t)>& progress) {
   const ModelDb& db = recognizer.db();
   EvaluationReport rep;
   rep.source = source.describe();
@@ -90,13 +94,15 @@ EvaluationReport evaluate_recognition(Recognizer& recognizer, SceneSource& sourc
       for (std::size_t i = 0; i < db.models.size(); ++i) {
         if (db.models[i].name == p.type) db_index = static_cast<int>(i);
       }
-      if (db_index < 0) throw Error("evaluation: scene part '" + p.type + "' is not in the model DB");
+      if (db_index < 0)
+        throw Error("evaluation: scene part '" + p.type + "' is not in the model DB");
       const ModelEntry& e = db.models[static_cast<std::size_t>(db_index)];
       RecognitionMetrics& mt = rep.per_type[e.name];
       ++rep.overall.parts;
       ++mt.parts;
       const Eigen::Vector3d com_true = p.T_base_part * e.mass.com;
-      // nearest detection by cluster centroid (the part's visible surface centroid lies near its COM)
+      // nearest detection by cluster centroid (the part's visible surface centroid lies near its
+      // COM)
       int best = -1;
       double best_d = 0.04;  // assumed: 4 cm in the belt plane (parts are placed farther apart)
       for (std::size_t i = 0; i < res.detections.size(); ++i) {
@@ -115,7 +121,9 @@ EvaluationReport evaluate_recognition(Recognizer& recognizer, SceneSource& sourc
       used[static_cast<std::size_t>(best)] = true;
       const Detection& d = res.detections[static_cast<std::size_t>(best)];
       if (d.model_index < 0) {
-        if (debug) std::fprintf(stderr, "scene %zu: %s (stable pose %d) unknown, confidence %.2f\n", s, e.name.c_str(), p.stable_pose_id, d.confidence);
+        if (debug)
+          std::fprintf(stderr, "scene %zu: %s (stable pose %d) unknown, confidence %.2f\n", s,
+                       e.name.c_str(), p.stable_pose_id, d.confidence);
         ++rep.overall.unknown;
         ++mt.unknown;
         continue;
@@ -132,9 +140,12 @@ EvaluationReport evaluate_recognition(Recognizer& recognizer, SceneSource& sourc
         ++mt.stable_pose_correct;
       }
       const double t_mm = 1000.0 * (d.T_base_part * e.mass.com - com_true).norm();
-      const double r_deg = 180.0 / std::numbers::pi *
-                           symmetric_rotation_error(e.symmetry, d.T_base_part.linear(), p.T_base_part.linear());
-      if (debug && (t_mm > 5.0 || r_deg > 5.0)) std::fprintf(stderr, "scene %zu: %s pose error %.1f mm %.1f deg\n", s, e.name.c_str(), t_mm, r_deg);
+      const double r_deg =
+          180.0 / std::numbers::pi *
+          symmetric_rotation_error(e.symmetry, d.T_base_part.linear(), p.T_base_part.linear());
+      if (debug && (t_mm > 5.0 || r_deg > 5.0))
+        std::fprintf(stderr, "scene %zu: %s pose error %.1f mm %.1f deg\n", s, e.name.c_str(), t_mm,
+                     r_deg);
       all.t_mm.push_back(t_mm);
       all.r_deg.push_back(r_deg);
       per[e.name].t_mm.push_back(t_mm);

@@ -82,7 +82,8 @@ std::vector<StablePose> compute_stable_poses(const TriangleMesh& mesh, double me
     group[i] = static_cast<int>(groups.size());
     groups.push_back({i});
     for (std::size_t j = i + 1; j < faces.size(); ++j) {
-      if (group[j] < 0 && faces[i].n.dot(faces[j].n) > cos_merge && std::abs(faces[i].offset - faces[j].offset) < 5e-4) {
+      if (group[j] < 0 && faces[i].n.dot(faces[j].n) > cos_merge &&
+          std::abs(faces[i].offset - faces[j].offset) < 5e-4) {
         group[j] = group[i];
         groups.back().push_back(j);
       }
@@ -105,13 +106,17 @@ std::vector<StablePose> compute_stable_poses(const TriangleMesh& mesh, double me
     bool inside = false;
     for (std::size_t i : g) {
       // project the face onto the merged plane before testing
-      const auto proj = [&](const Eigen::Vector3d& q) { return Eigen::Vector3d(q - (n.dot(q) - offset) * n); };
-      inside = inside || inside_triangle(p, proj(faces[i].a), proj(faces[i].b), proj(faces[i].c), n, -1e-9);
+      const auto proj = [&](const Eigen::Vector3d& q) {
+        return Eigen::Vector3d(q - (n.dot(q) - offset) * n);
+      };
+      inside = inside ||
+               inside_triangle(p, proj(faces[i].a), proj(faces[i].b), proj(faces[i].c), n, -1e-9);
     }
     if (!inside) continue;
     StablePose sp;
     sp.normal_part = n;
-    const Eigen::Matrix3d R = Eigen::Quaterniond::FromTwoVectors(n, -Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d R =
+        Eigen::Quaterniond::FromTwoVectors(n, -Eigen::Vector3d::UnitZ()).toRotationMatrix();
     sp.T_plane_part.linear() = R;
     const Eigen::Vector3d rc = R * mp.com;
     sp.T_plane_part.translation() = Eigen::Vector3d(-rc.x(), -rc.y(), offset);
@@ -120,9 +125,13 @@ std::vector<StablePose> compute_stable_poses(const TriangleMesh& mesh, double me
     total += omega;
     out.push_back(sp);
   }
-  if (out.empty()) throw Error("stable poses: no hull face supports the centre of mass (open or degenerate mesh?)");
+  if (out.empty())
+    throw Error(
+        "stable poses: no hull face supports the centre of mass (open or degenerate mesh?)");
   for (auto& sp : out) sp.probability /= total;
-  std::stable_sort(out.begin(), out.end(), [](const StablePose& a, const StablePose& b) { return a.probability > b.probability; });
+  std::stable_sort(out.begin(), out.end(), [](const StablePose& a, const StablePose& b) {
+    return a.probability > b.probability;
+  });
   return out;
 }
 
@@ -150,7 +159,9 @@ Symmetry find_symmetries(const TriangleMesh& mesh, double tolerance_m) {
     double sum = 0;
     for (const auto& p : pts) {
       const Eigen::Vector3d q = mp.com + R * (p.cast<double>() - mp.com);
-      tree.nearestKSearch(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())), 1, idx, d2);
+      tree.nearestKSearch(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()),
+                                        static_cast<float>(q.z())),
+                          1, idx, d2);
       if (std::sqrt(d2[0]) > (strict ? 1.0 : 3.0) * limit) return false;
       sum += d2[0];
     }
@@ -161,7 +172,9 @@ Symmetry find_symmetries(const TriangleMesh& mesh, double tolerance_m) {
   Eigen::Matrix3d E = es.eigenvectors();
   if (E.determinant() < 0) E.col(2) = -E.col(2);
   const Eigen::Vector3d ev = es.eigenvalues();
-  const auto close = [](double a, double b) { return std::abs(a - b) <= 0.02 * std::max(std::abs(a), std::abs(b)); };
+  const auto close = [](double a, double b) {
+    return std::abs(a - b) <= 0.02 * std::max(std::abs(a), std::abs(b));
+  };
   // continuous symmetry about the distinct axis when the other two moments agree
   int distinct = -1;
   if (close(ev[0], ev[1]) && !close(ev[1], ev[2])) distinct = 2;
@@ -206,7 +219,8 @@ Symmetry find_symmetries(const TriangleMesh& mesh, double tolerance_m) {
         sym.discrete.push_back(R);
         continue;
       }
-      if (sym.continuous && std::abs((R * sym.axis).dot(sym.axis) - 1.0) < 1e-6) continue;  // covered
+      if (sym.continuous && std::abs((R * sym.axis).dot(sym.axis) - 1.0) < 1e-6)
+        continue;  // covered
       if (fits(R)) sym.discrete.push_back(R);
     }
   }
@@ -215,14 +229,17 @@ Symmetry find_symmetries(const TriangleMesh& mesh, double tolerance_m) {
   for (const auto& A : about_axis) {
     for (std::size_t i = 0; i < flips; ++i) {
       const Eigen::Matrix3d C = A * sym.discrete[i];
-      const bool known = std::any_of(sym.discrete.begin(), sym.discrete.end(), [&](const Eigen::Matrix3d& D) { return (D - C).norm() < 1e-6; });
+      const bool known =
+          std::any_of(sym.discrete.begin(), sym.discrete.end(),
+                      [&](const Eigen::Matrix3d& D) { return (D - C).norm() < 1e-6; });
       if (!known) sym.discrete.push_back(C);
     }
   }
   return sym;
 }
 
-double symmetric_rotation_error(const Symmetry& sym, const Eigen::Matrix3d& R_est, const Eigen::Matrix3d& R_true) {
+double symmetric_rotation_error(const Symmetry& sym, const Eigen::Matrix3d& R_est,
+                                const Eigen::Matrix3d& R_true) {
   double best = std::numbers::pi;
   const std::vector<Eigen::Matrix3d> ident{Eigen::Matrix3d::Identity()};
   const auto& set = sym.discrete.empty() ? ident : sym.discrete;

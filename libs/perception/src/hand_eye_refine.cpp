@@ -21,13 +21,19 @@ Pose perturb(const Pose& T, const Eigen::Matrix<double, 6, 1>& d) {
 
 }  // namespace
 
-double refine_hand_eye(const std::vector<Pose>& M, const std::vector<std::vector<Eigen::Vector2d>>& corners, const Board& board,
+double refine_hand_eye(const std::vector<Pose>& M,
+                       const std::vector<std::vector<Eigen::Vector2d>>& corners, const Board& board,
                        const Intrinsics& K, const std::vector<double>& dist, Pose& A, Pose& B) {
-  if (M.size() != corners.size()) throw Error("hand-eye refinement: " + std::to_string(M.size()) + " poses but " + std::to_string(corners.size()) + " corner sets");
-  if (M.size() < 3) throw Error("hand-eye refinement: need at least 3 views, got " + std::to_string(M.size()));
+  if (M.size() != corners.size())
+    throw Error("hand-eye refinement: " + std::to_string(M.size()) + " poses but " +
+                std::to_string(corners.size()) + " corner sets");
+  if (M.size() < 3)
+    throw Error("hand-eye refinement: need at least 3 views, got " + std::to_string(M.size()));
   const std::vector<Eigen::Vector3d> P = board_corner_points(board);
   for (const auto& c : corners)
-    if (c.size() != P.size()) throw Error("hand-eye refinement: a view has " + std::to_string(c.size()) + " corners, the board " + std::to_string(P.size()));
+    if (c.size() != P.size())
+      throw Error("hand-eye refinement: a view has " + std::to_string(c.size()) +
+                  " corners, the board " + std::to_string(P.size()));
   const std::size_t n_res = 2 * P.size() * M.size();
   auto residuals = [&](const Pose& a, const Pose& b, Eigen::VectorXd& r) {
     r.resize(static_cast<Eigen::Index>(n_res));
@@ -37,7 +43,9 @@ double refine_hand_eye(const std::vector<Pose>& M, const std::vector<std::vector
       const Pose T = a_inv * M[i] * b;
       for (std::size_t j = 0; j < P.size(); ++j) {
         const Eigen::Vector3d p = T * P[j];
-        const Eigen::Vector2d e = p.z() > 1e-6 ? Eigen::Vector2d(project_point(K, dist, p) - corners[i][j]) : Eigen::Vector2d(1e3, 1e3);
+        const Eigen::Vector2d e = p.z() > 1e-6
+                                      ? Eigen::Vector2d(project_point(K, dist, p) - corners[i][j])
+                                      : Eigen::Vector2d(1e3, 1e3);
         r[k++] = e.x();
         r[k++] = e.y();
       }

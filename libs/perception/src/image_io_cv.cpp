@@ -11,11 +11,13 @@ namespace trackpick::perception {
 DepthImage read_depth_png_mm(const std::string& path) {
   const cv::Mat m = cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
   if (m.empty()) throw Error(path + ": cannot read depth image");
-  if (m.type() != CV_16UC1) throw Error(path + ": depth image must be a single-channel 16-bit PNG in millimetres");
+  if (m.type() != CV_16UC1)
+    throw Error(path + ": depth image must be a single-channel 16-bit PNG in millimetres");
   DepthImage d;
   d.resize(m.cols, m.rows);
   for (int v = 0; v < m.rows; ++v)
-    for (int u = 0; u < m.cols; ++u) d.at(u, v) = 1e-3f * static_cast<float>(m.at<std::uint16_t>(v, u));
+    for (int u = 0; u < m.cols; ++u)
+      d.at(u, v) = 1e-3f * static_cast<float>(m.at<std::uint16_t>(v, u));
   return d;
 }
 
@@ -48,8 +50,8 @@ void write_rgb(const std::string& path, const RgbImage& img) {
   if (!cv::imwrite(path, bgr)) throw Error(path + ": cannot write image");
 }
 
-void write_overlay(const std::string& path, const DepthImage& depth, const RgbImage* rgb, const Intrinsics& K,
-                   const std::vector<OverlayPoints>& layers,
+void write_overlay(const std::string& path, const DepthImage& depth, const RgbImage* rgb,
+                   const Intrinsics& K, const std::vector<OverlayPoints>& layers,
                    const std::vector<std::pair<Eigen::Vector2d, std::string>>& labels) {
   cv::Mat img;
   if (rgb != nullptr && rgb->width == K.width && rgb->height == K.height && !rgb->rgb.empty()) {
@@ -77,13 +79,15 @@ void write_overlay(const std::string& path, const DepthImage& depth, const RgbIm
     for (const auto& p : layer.points_camera) {
       if (p.z() <= 0) continue;
       const Eigen::Vector2d px = project(K, p.cast<double>());
-      cv::circle(img, cv::Point(static_cast<int>(std::lround(px.x())), static_cast<int>(std::lround(px.y()))),
-                 layer.radius_px, cv::Scalar(layer.b, layer.g, layer.r), cv::FILLED);
+      cv::circle(
+          img,
+          cv::Point(static_cast<int>(std::lround(px.x())), static_cast<int>(std::lround(px.y()))),
+          layer.radius_px, cv::Scalar(layer.b, layer.g, layer.r), cv::FILLED);
     }
   }
   for (const auto& [px, text] : labels) {
-    cv::putText(img, text, cv::Point(static_cast<int>(px.x()), static_cast<int>(px.y())), cv::FONT_HERSHEY_SIMPLEX, 0.45,
-                cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
+    cv::putText(img, text, cv::Point(static_cast<int>(px.x()), static_cast<int>(px.y())),
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
   }
   if (!cv::imwrite(path, img)) throw Error(path + ": cannot write overlay image");
 }

@@ -26,9 +26,9 @@ static double unit_scale(MeshUnits u) { return u == MeshUnits::millimetres ? 1e-
 
 TriangleMesh load_mesh(const std::string& path, MeshUnits units) {
   Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
-                aiProcess_DropNormals);
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_PreTransformVertices | aiProcess_DropNormals);
   if (scene == nullptr) throw Error(path + ": cannot read mesh: " + importer.GetErrorString());
   TriangleMesh mesh;
   const float s = static_cast<float>(unit_scale(units));
@@ -45,7 +45,8 @@ TriangleMesh load_mesh(const std::string& path, MeshUnits units) {
     for (unsigned f = 0; f < am->mNumFaces; ++f) {
       const aiFace& face = am->mFaces[f];
       if (face.mNumIndices != 3) continue;  // points and lines
-      mesh.triangles.emplace_back(base + static_cast<int>(face.mIndices[0]), base + static_cast<int>(face.mIndices[1]),
+      mesh.triangles.emplace_back(base + static_cast<int>(face.mIndices[0]),
+                                  base + static_cast<int>(face.mIndices[1]),
                                   base + static_cast<int>(face.mIndices[2]));
     }
   }
@@ -58,8 +59,8 @@ TriangleMesh load_mesh(const std::string& path, MeshUnits units) {
   }
   const double extent = (hi - lo).maxCoeff();
   if (extent > 2.0 || extent < 0.005) {
-    throw Error(path + ": mesh is " + std::to_string(extent) + " m across with --units " + units_name(units) +
-                "; wrong units? (expected 5 mm .. 2 m)");
+    throw Error(path + ": mesh is " + std::to_string(extent) + " m across with --units " +
+                units_name(units) + "; wrong units? (expected 5 mm .. 2 m)");
   }
   return mesh;
 }
@@ -74,10 +75,11 @@ void write_stl(const std::string& path, const TriangleMesh& mesh, MeshUnits unit
   f.write(reinterpret_cast<const char*>(&n), 4);
   const float s = static_cast<float>(1.0 / unit_scale(units));
   for (const auto& t : mesh.triangles) {
-    const Eigen::Vector3f a = mesh.vertices[static_cast<std::size_t>(t[0])], b = mesh.vertices[static_cast<std::size_t>(t[1])],
+    const Eigen::Vector3f a = mesh.vertices[static_cast<std::size_t>(t[0])],
+                          b = mesh.vertices[static_cast<std::size_t>(t[1])],
                           c = mesh.vertices[static_cast<std::size_t>(t[2])];
     const Eigen::Vector3f nrm = (b - a).cross(c - a).normalized();
-    float rec[12] = {nrm.x(), nrm.y(), nrm.z(), s * a.x(), s * a.y(), s * a.z(),
+    float rec[12] = {nrm.x(),   nrm.y(),   nrm.z(),   s * a.x(), s * a.y(), s * a.z(),
                      s * b.x(), s * b.y(), s * b.z(), s * c.x(), s * c.y(), s * c.z()};
     f.write(reinterpret_cast<const char*>(rec), sizeof(rec));
     const std::uint16_t attr = 0;
@@ -125,8 +127,8 @@ MassProperties mass_properties(const TriangleMesh& mesh) {
   return mp;
 }
 
-void sample_surface(const TriangleMesh& mesh, double spacing_m, unsigned seed, std::vector<Eigen::Vector3f>& points,
-                    std::vector<Eigen::Vector3f>& normals) {
+void sample_surface(const TriangleMesh& mesh, double spacing_m, unsigned seed,
+                    std::vector<Eigen::Vector3f>& points, std::vector<Eigen::Vector3f>& normals) {
   points.clear();
   normals.clear();
   std::mt19937 rng(seed);
@@ -172,11 +174,13 @@ void append(TriangleMesh& a, const TriangleMesh& b) {
 TriangleMesh make_box(double sx, double sy, double sz) {
   TriangleMesh m;
   for (int i = 0; i < 8; ++i) {
-    m.vertices.emplace_back(static_cast<float>((i & 1 ? 0.5 : -0.5) * sx), static_cast<float>((i & 2 ? 0.5 : -0.5) * sy),
+    m.vertices.emplace_back(static_cast<float>((i & 1 ? 0.5 : -0.5) * sx),
+                            static_cast<float>((i & 2 ? 0.5 : -0.5) * sy),
                             static_cast<float>((i & 4 ? 0.5 : -0.5) * sz));
   }
   // outward-facing quads (counter-clockwise seen from outside)
-  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                       {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
   for (const auto& f : q) {
     m.triangles.emplace_back(f[0], f[1], f[2]);
     m.triangles.emplace_back(f[0], f[2], f[3]);
@@ -189,7 +193,8 @@ TriangleMesh make_cylinder(double radius, double height, int segments) {
   const auto h2 = static_cast<float>(height / 2);
   for (int i = 0; i < segments; ++i) {
     const double a = 2 * std::numbers::pi * i / segments;
-    const auto x = static_cast<float>(radius * std::cos(a)), y = static_cast<float>(radius * std::sin(a));
+    const auto x = static_cast<float>(radius * std::cos(a)),
+               y = static_cast<float>(radius * std::sin(a));
     m.vertices.emplace_back(x, y, -h2);
     m.vertices.emplace_back(x, y, h2);
   }
@@ -210,7 +215,8 @@ TriangleMesh make_cylinder(double radius, double height, int segments) {
 TriangleMesh make_l_bracket(double lx, double w, double hz, double t) {
   // base plate along x from 0..lx, upright at x in [0, t] up to hz; origin at the outer corner
   TriangleMesh base = transformed(make_box(lx, w, t), Pose(Eigen::Translation3d(lx / 2, 0, t / 2)));
-  TriangleMesh up = transformed(make_box(t, w, hz - t), Pose(Eigen::Translation3d(t / 2, 0, t + (hz - t) / 2)));
+  TriangleMesh up =
+      transformed(make_box(t, w, hz - t), Pose(Eigen::Translation3d(t / 2, 0, t + (hz - t) / 2)));
   append(base, up);  // two touching closed boxes: volume and hull are those of the L
   return base;
 }

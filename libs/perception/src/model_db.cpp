@@ -16,12 +16,14 @@ namespace {
 // icosahedron subdivided `level` times; returns face centres on the unit sphere
 std::vector<Eigen::Vector3d> icosphere_face_centres(int level) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
+                                    {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
+                                    {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
   for (auto& p : v) p.normalize();
-  std::vector<Eigen::Vector3i> f = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                                    {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                                    {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  std::vector<Eigen::Vector3i> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                    {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                    {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                    {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (int l = 0; l < level; ++l) {
     std::map<std::pair<int, int>, int> mid;
     const auto midpoint = [&](int a, int b) {
@@ -35,7 +37,8 @@ std::vector<Eigen::Vector3d> icosphere_face_centres(int level) {
     };
     std::vector<Eigen::Vector3i> nf;
     for (const auto& tri : f) {
-      const int a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
+      const int a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]),
+                c = midpoint(tri[2], tri[0]);
       nf.emplace_back(tri[0], a, c);
       nf.emplace_back(tri[1], b, a);
       nf.emplace_back(tri[2], c, b);
@@ -45,7 +48,9 @@ std::vector<Eigen::Vector3d> icosphere_face_centres(int level) {
   }
   std::vector<Eigen::Vector3d> centres;
   for (const auto& tri : f) {
-    centres.push_back((v[static_cast<std::size_t>(tri[0])] + v[static_cast<std::size_t>(tri[1])] + v[static_cast<std::size_t>(tri[2])]).normalized());
+    centres.push_back((v[static_cast<std::size_t>(tri[0])] + v[static_cast<std::size_t>(tri[1])] +
+                       v[static_cast<std::size_t>(tri[2])])
+                          .normalized());
   }
   return centres;
 }
@@ -83,8 +88,8 @@ std::vector<Eigen::Vector3d> view_directions(double step_deg, double* realised_s
   return best;
 }
 
-ModelEntry build_model_entry(const std::string& name, const TriangleMesh& mesh, const DbParams& params,
-                             const ProgressFn& progress) {
+ModelEntry build_model_entry(const std::string& name, const TriangleMesh& mesh,
+                             const DbParams& params, const ProgressFn& progress) {
   ModelEntry e;
   e.name = name;
   e.mesh = mesh;
@@ -97,7 +102,8 @@ ModelEntry build_model_entry(const std::string& name, const TriangleMesh& mesh, 
   const std::vector<MeshInstance> inst{{&e.mesh, Pose::Identity()}};
   for (std::size_t i = 0; i < dirs.size(); ++i) {
     const Eigen::Vector3d eye = e.mass.com + params.radius_m * dirs[i];
-    const Eigen::Vector3d up = std::abs(dirs[i].z()) > 0.95 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d up =
+        std::abs(dirs[i].z()) > 0.95 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ();
     const Pose T_world_camera = look_at(eye, e.mass.com, up);
     renderer.render(inst, params.camera, T_world_camera, depth);
     const auto pts = back_project(depth, params.camera);
@@ -126,7 +132,8 @@ std::vector<std::string> list_mesh_files(const std::string& dir) {
   for (const auto& entry : fs::directory_iterator(dir)) {
     if (!entry.is_regular_file()) continue;
     std::string ext = entry.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     if (ext == ".stl" || ext == ".ply" || ext == ".obj") files.push_back(entry.path().string());
   }
   std::sort(files.begin(), files.end());
@@ -142,7 +149,8 @@ ModelDb build_model_db(const std::string& dir, const DbParams& params, const Pro
   for (const auto& f : files) {
     const TriangleMesh mesh = load_mesh(f, params.units);
     try {
-      db.models.push_back(build_model_entry(std::filesystem::path(f).stem().string(), mesh, params, progress));
+      db.models.push_back(
+          build_model_entry(std::filesystem::path(f).stem().string(), mesh, params, progress));
     } catch (const Error& e) {
       throw Error(f + ": " + e.what());
     }

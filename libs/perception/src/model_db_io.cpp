@@ -186,16 +186,19 @@ ModelDb load_model_db(const std::string& path) {
   std::stringstream ss;
   ss << f.rdbuf();
   const std::string all = ss.str();
-  if (all.size() < 28 || std::memcmp(all.data(), kMagic, 8) != 0) throw Error(path + ": not a trackpick model DB (bad magic)");
+  if (all.size() < 28 || std::memcmp(all.data(), kMagic, 8) != 0)
+    throw Error(path + ": not a trackpick model DB (bad magic)");
   std::uint32_t version;
   std::memcpy(&version, all.data() + 8, 4);
   if (version != ModelDb::kFormatVersion) {
-    throw Error(path + ": model DB format version " + std::to_string(version) + ", this build reads version " +
-                std::to_string(ModelDb::kFormatVersion) + "; rebuild it with `trackpick build-db`");
+    throw Error(path + ": model DB format version " + std::to_string(version) +
+                ", this build reads version " + std::to_string(ModelDb::kFormatVersion) +
+                "; rebuild it with `trackpick build-db`");
   }
   std::uint64_t size;
   std::memcpy(&size, all.data() + 12, 8);
-  if (size != all.size() - 28) throw Error(path + ": corrupt model DB (size field does not match the file; truncated?)");
+  if (size != all.size() - 28)
+    throw Error(path + ": corrupt model DB (size field does not match the file; truncated?)");
   const std::string payload = all.substr(20, size);
   std::uint64_t sum;
   std::memcpy(&sum, all.data() + 20 + size, 8);
@@ -215,7 +218,8 @@ ModelDb load_model_db(const std::string& path) {
     m.mesh.triangles.resize(nt);
     for (auto& t : m.mesh.triangles) {
       t = r.pod<Eigen::Vector3i>();
-      if (t.minCoeff() < 0 || t.maxCoeff() >= static_cast<int>(nv)) r.fail("triangle index out of range");
+      if (t.minCoeff() < 0 || t.maxCoeff() >= static_cast<int>(nv))
+        r.fail("triangle index out of range");
     }
     m.mass.volume_m3 = r.pod<double>();
     m.mass.com = r.pod<Eigen::Vector3d>();
@@ -242,7 +246,8 @@ ModelDb load_model_db(const std::string& path) {
       for (std::uint32_t d = 0; d < ndesc; ++d) view.descriptors.push_back(r.floats());
       view.roll_histogram = r.floats();
       view.num_points = r.pod<std::uint32_t>();
-      if (!view.roll_histogram.empty() && view.roll_histogram.size() != static_cast<std::size_t>(2 * kRollBins)) {
+      if (!view.roll_histogram.empty() &&
+          view.roll_histogram.size() != static_cast<std::size_t>(2 * kRollBins)) {
         r.fail("roll histogram size");
       }
       m.views.push_back(std::move(view));
@@ -260,7 +265,8 @@ std::string describe_param_mismatch(const DbParams& a, const DbParams& b) {
   };
   cmp("radius_m", a.radius_m, b.radius_m);
   cmp("step_deg", a.step_deg, b.step_deg);
-  cmp("descriptor", std::string(descriptor_name(a.descriptor)), std::string(descriptor_name(b.descriptor)));
+  cmp("descriptor", std::string(descriptor_name(a.descriptor)),
+      std::string(descriptor_name(b.descriptor)));
   cmp("units", std::string(units_name(a.units)), std::string(units_name(b.units)));
   cmp("voxel_m", a.voxel_m, b.voxel_m);
   cmp("normal_radius_m", a.normal_radius_m, b.normal_radius_m);
@@ -276,7 +282,9 @@ std::string describe_param_mismatch(const DbParams& a, const DbParams& b) {
 ModelDb load_model_db(const std::string& path, const DbParams& expected) {
   ModelDb db = load_model_db(path);
   const std::string diff = describe_param_mismatch(db.params, expected);
-  if (!diff.empty()) throw Error(path + ": model DB was built with other parameters (DB vs requested: " + diff + ")");
+  if (!diff.empty())
+    throw Error(path + ": model DB was built with other parameters (DB vs requested: " + diff +
+                ")");
   return db;
 }
 

@@ -5,15 +5,16 @@
 
 namespace trackpick::perception {
 
-void write_recognition_overlay(const std::string& path, const RgbdFrame& frame, const RecognitionResult& result,
-                               const ModelDb& db) {
+void write_recognition_overlay(const std::string& path, const RgbdFrame& frame,
+                               const RecognitionResult& result, const ModelDb& db) {
   std::vector<OverlayPoints> layers;
   std::vector<std::pair<Eigen::Vector2d, std::string>> labels;
   const Pose T_camera_base = frame.T_base_camera.inverse();
   for (const auto& cluster : result.clusters_base) {
     OverlayPoints scene{{}, 90, 160, 255, 1};
     scene.points_camera.reserve(cluster.size());
-    for (const auto& p : cluster) scene.points_camera.push_back((T_camera_base * p.cast<double>()).cast<float>());
+    for (const auto& p : cluster)
+      scene.points_camera.push_back((T_camera_base * p.cast<double>()).cast<float>());
     layers.push_back(std::move(scene));
   }
   for (const Detection& d : result.detections) {
@@ -30,9 +31,11 @@ void write_recognition_overlay(const std::string& path, const RgbdFrame& frame, 
       layers.push_back(std::move(model));
     }
     const Eigen::Vector3d pc = d.T_camera_part.translation();
-    if (pc.z() > 0) labels.emplace_back(project(frame.intrinsics, pc) + Eigen::Vector2d(8, -8), d.type);
+    if (pc.z() > 0)
+      labels.emplace_back(project(frame.intrinsics, pc) + Eigen::Vector2d(8, -8), d.type);
   }
-  write_overlay(path, frame.depth, frame.rgb.rgb.empty() ? nullptr : &frame.rgb, frame.intrinsics, layers, labels);
+  write_overlay(path, frame.depth, frame.rgb.rgb.empty() ? nullptr : &frame.rgb, frame.intrinsics,
+                layers, labels);
 }
 
 }  // namespace trackpick::perception

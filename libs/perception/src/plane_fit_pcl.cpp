@@ -16,7 +16,8 @@ PlaneFit fit_plane(const pcl::PointCloud<pcl::PointXYZ>& cloud, const PlaneFitPa
   fit.normal = params.expected_normal.normalized();
   if (cloud.empty()) return fit;
   pcl::PointCloud<pcl::PointXYZ>::Ptr sub(new pcl::PointCloud<pcl::PointXYZ>);
-  const std::size_t step = std::max<std::size_t>(1, cloud.size() / std::max<std::size_t>(1, params.max_sample));
+  const std::size_t step =
+      std::max<std::size_t>(1, cloud.size() / std::max<std::size_t>(1, params.max_sample));
   for (std::size_t i = 0; i < cloud.size(); i += step) sub->push_back(cloud[i]);
   pcl::SACSegmentation<pcl::PointXYZ> seg;
   seg.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
@@ -29,7 +30,8 @@ PlaneFit fit_plane(const pcl::PointCloud<pcl::PointXYZ>& cloud, const PlaneFitPa
   pcl::PointIndices inl;
   pcl::ModelCoefficients coef;
   seg.segment(inl, coef);
-  if (coef.values.size() != 4 || !(static_cast<double>(inl.indices.size()) > params.min_inlier_share * static_cast<double>(sub->size())))
+  if (coef.values.size() != 4 || !(static_cast<double>(inl.indices.size()) >
+                                   params.min_inlier_share * static_cast<double>(sub->size())))
     return fit;
   Eigen::Vector3d n(coef.values[0], coef.values[1], coef.values[2]);
   double d = coef.values[3];
@@ -72,7 +74,8 @@ PlaneFit fit_plane(const std::vector<Eigen::Vector3d>& points, const PlaneFitPar
   pcl::PointCloud<pcl::PointXYZ> cloud;
   cloud.reserve(points.size());
   for (const auto& p : points)
-    cloud.push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
+    cloud.push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                  static_cast<float>(p.z())));
   return fit_plane(cloud, params);
 }
 

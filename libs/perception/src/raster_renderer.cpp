@@ -52,7 +52,8 @@ void RasterDepthRenderer::render(const std::vector<MeshInstance>& instances, con
           // top-left rule not needed for depth; a small epsilon closes seams between triangles
           if (w0 < -1e-6f || w1 < -1e-6f || w2 < -1e-6f) continue;
           const float iz = w0 * iza + w1 * izb + w2 * izc;  // 1/z is affine in screen space
-          const std::size_t idx = static_cast<std::size_t>(v) * static_cast<std::size_t>(K.width) + static_cast<std::size_t>(u);
+          const std::size_t idx = static_cast<std::size_t>(v) * static_cast<std::size_t>(K.width) +
+                                  static_cast<std::size_t>(u);
           if (iz > zbuf[idx]) {
             zbuf[idx] = iz;
             if (instance_id != nullptr) (*instance_id)[idx] = static_cast<std::uint16_t>(inst + 1);

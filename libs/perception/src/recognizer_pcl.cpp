@@ -1,27 +1,27 @@
 // Recognition pipeline (§5.4): crop, RANSAC belt plane, Euclidean clusters, descriptor k-NN
 // (FLANN), roll from CRH-like histograms, point-to-plane ICP, hypothesis verification.
-#include <flann/flann.hpp>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_types.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
+#include <flann/flann.hpp>
 
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cmath>
-#include <numbers>
 #include <ctime>
+#include <numbers>
 
+#include "plane_fit_pcl.hpp"
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/perception/depth_renderer.hpp"
 #include "trackpick/perception/descriptors.hpp"
 #include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/perception/recognizer.hpp"
-#include "plane_fit_pcl.hpp"
 
 namespace trackpick::perception {
 
@@ -34,7 +34,8 @@ struct ModelSearch {
   float cell = 0.002f;  // assumed: 2 mm cells (the point-to-plane residual uses the exact normal)
   Eigen::Vector3i dims = Eigen::Vector3i::Zero();
   std::vector<std::int32_t> nearest;  // sample index per cell
-  std::vector<Eigen::Vector3f> check_points, check_normals;  // sparse surface samples for a quick visibility check
+  std::vector<Eigen::Vector3f> check_points,
+      check_normals;  // sparse surface samples for a quick visibility check
 };
 
 struct Hypothesis {
@@ -74,10 +75,12 @@ std::vector<BeltPose> belt_poses(const ModelEntry& e) {
     const Eigen::Vector3d n = e.stable_poses[i].normal_part.normalized();
     bool dup = false;
     for (const BeltPose& r : out) {
-      const Eigen::Vector3d nr = e.stable_poses[static_cast<std::size_t>(r.stable_id)].normal_part.normalized();
+      const Eigen::Vector3d nr =
+          e.stable_poses[static_cast<std::size_t>(r.stable_id)].normal_part.normalized();
       for (const auto& S : syms) {
         const Eigen::Vector3d m = S * nr;
-        dup = dup || (e.symmetry.continuous ? std::abs(m.dot(a) - n.dot(a)) < 1e-3 : m.dot(n) > 1.0 - 1e-6);
+        dup = dup || (e.symmetry.continuous ? std::abs(m.dot(a) - n.dot(a)) < 1e-3
+                                            : m.dot(n) > 1.0 - 1e-6);
       }
     }
     if (dup) continue;
@@ -85,7 +88,8 @@ std::vector<BeltPose> belt_poses(const ModelEntry& e) {
     b.stable_id = static_cast<int>(i);
     b.T_plane_part = e.stable_poses[i].T_plane_part;
     b.top_m = -1e9;
-    for (const auto& v : e.mesh.vertices) b.top_m = std::max(b.top_m, (b.T_plane_part * v.cast<double>()).z());
+    for (const auto& v : e.mesh.vertices)
+      b.top_m = std::max(b.top_m, (b.T_plane_part * v.cast<double>()).z());
     b.yaw_free = e.symmetry.continuous && std::abs((b.T_plane_part.linear() * a).z()) > 0.9999;
     out.push_back(b);
   }
@@ -93,14 +97,18 @@ std::vector<BeltPose> belt_poses(const ModelEntry& e) {
 }
 
 // voxel-grid average of points (sort by cell key; no PCL, no normals)
-std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>& pts, double voxel_m) {
+std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>& pts,
+                                              double voxel_m) {
   std::vector<std::pair<std::uint64_t, std::uint32_t>> keys;
   keys.reserve(pts.size());
   const float inv = static_cast<float>(1.0 / voxel_m);
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const Eigen::Vector3f g = (pts[i] * inv).array().floor();
-    const auto k = [](float x) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(x) + (1 << 20)) & 0x1FFFFFu; };
-    keys.emplace_back((k(g.x()) << 42) | (k(g.y()) << 21) | k(g.z()), static_cast<std::uint32_t>(i));
+    const auto k = [](float x) {
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(x) + (1 << 20)) & 0x1FFFFFu;
+    };
+    keys.emplace_back((k(g.x()) << 42) | (k(g.y()) << 21) | k(g.z()),
+                      static_cast<std::uint32_t>(i));
   }
   std::sort(keys.begin(), keys.end());
   std::vector<Eigen::Vector3f> out;
@@ -139,7 +147,8 @@ struct Recognizer::Impl {
       const ModelEntry& e = db.models[m];
       ModelSearch s;
       std::vector<Eigen::Vector3f> pts;
-      sample_surface(e.mesh, 0.001, 3u + static_cast<unsigned>(m), pts, s.normals);  // 1 mm surface samples
+      sample_surface(e.mesh, 0.001, 3u + static_cast<unsigned>(m), pts,
+                     s.normals);  // 1 mm surface samples
       s.samples.reset(new pcl::PointCloud<pcl::PointXYZ>);
       for (const auto& p : pts) s.samples->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
       if (s.samples->empty()) throw Error("model " + e.name + ": empty surface");
@@ -159,11 +168,14 @@ struct Recognizer::Impl {
       for (int z = 0; z < s.dims.z(); ++z)
         for (int y = 0; y < s.dims.y(); ++y)
           for (int x = 0; x < s.dims.x(); ++x) {
-            const Eigen::Vector3f c = s.origin + s.cell * Eigen::Vector3f(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+            const Eigen::Vector3f c =
+                s.origin + s.cell * Eigen::Vector3f(static_cast<float>(x), static_cast<float>(y),
+                                                    static_cast<float>(z));
             tree.nearestKSearch(pcl::PointXYZ(c.x(), c.y(), c.z()), 1, idx, d2);
             s.nearest[static_cast<std::size_t>((z * s.dims.y() + y) * s.dims.x() + x)] = idx[0];
           }
-      sample_surface(e.mesh, 0.005, 5u + static_cast<unsigned>(m), s.check_points, s.check_normals);  // assumed: 5 mm
+      sample_surface(e.mesh, 0.005, 5u + static_cast<unsigned>(m), s.check_points,
+                     s.check_normals);  // assumed: 5 mm
       models.push_back(std::move(s));
       belt.push_back(belt_poses(e));
       for (std::size_t v = 0; v < e.views.size(); ++v) {
@@ -177,7 +189,8 @@ struct Recognizer::Impl {
     }
     if (!desc_owner.empty()) {
       flann::Matrix<float> data(desc_data.data(), desc_owner.size(), desc_dim);
-      index = std::make_unique<flann::Index<flann::L2<float>>>(data, flann::KDTreeSingleIndexParams(10));
+      index = std::make_unique<flann::Index<flann::L2<float>>>(data,
+                                                               flann::KDTreeSingleIndexParams(10));
       index->buildIndex();
     }
   }
@@ -185,8 +198,10 @@ struct Recognizer::Impl {
   // nearest model surface sample of a part-frame point
   bool nearest(const ModelSearch& s, const Eigen::Vector3f& p, int& idx, float& d2) const {
     const Eigen::Vector3f g = (p - s.origin) / s.cell;
-    const int x = static_cast<int>(std::lround(g.x())), y = static_cast<int>(std::lround(g.y())), z = static_cast<int>(std::lround(g.z()));
-    if (x < 0 || y < 0 || z < 0 || x >= s.dims.x() || y >= s.dims.y() || z >= s.dims.z()) return false;
+    const int x = static_cast<int>(std::lround(g.x())), y = static_cast<int>(std::lround(g.y())),
+              z = static_cast<int>(std::lround(g.z()));
+    if (x < 0 || y < 0 || z < 0 || x >= s.dims.x() || y >= s.dims.y() || z >= s.dims.z())
+      return false;
     idx = s.nearest[static_cast<std::size_t>((z * s.dims.y() + y) * s.dims.x() + x)];
     d2 = ((*s.samples)[static_cast<std::size_t>(idx)].getVector3fMap() - p).squaredNorm();
     return true;
@@ -194,14 +209,17 @@ struct Recognizer::Impl {
   // the same, only when that sample faces the camera at `eye` (part frame): a scene point is seen
   // on a surface facing the camera, so matching it to a back face (the far side of a plate, a
   // thickness away) is a false minimum of the fit
-  bool nearest_facing(const ModelSearch& s, const Eigen::Vector3f& p, const Eigen::Vector3f& eye, int& idx, float& d2) const {
+  bool nearest_facing(const ModelSearch& s, const Eigen::Vector3f& p, const Eigen::Vector3f& eye,
+                      int& idx, float& d2) const {
     if (!nearest(s, p, idx, d2)) return false;
     const auto i = static_cast<std::size_t>(idx);
     return s.normals[i].dot((*s.samples)[i].getVector3fMap() - eye) < 0.0f;
   }
 
-  // point-to-plane ICP of scene points (camera frame) onto the model surface; returns inlier fraction
-  double icp(int model, const std::vector<Eigen::Vector3f>& scene, Pose& T_camera_part, int iterations) const {
+  // point-to-plane ICP of scene points (camera frame) onto the model surface; returns inlier
+  // fraction
+  double icp(int model, const std::vector<Eigen::Vector3f>& scene, Pose& T_camera_part,
+             int iterations) const {
     const ModelSearch& s = models[static_cast<std::size_t>(model)];
     double max_d = cfg.icp_max_distance_m;
     for (int it = 0; it < iterations; ++it) {
@@ -214,7 +232,8 @@ struct Recognizer::Impl {
         int idx;
         float d2;
         if (!nearest(s, p, idx, d2) || d2 > max_d * max_d) continue;
-        const Eigen::Vector3d q = (*s.samples)[static_cast<std::size_t>(idx)].getVector3fMap().cast<double>();
+        const Eigen::Vector3d q =
+            (*s.samples)[static_cast<std::size_t>(idx)].getVector3fMap().cast<double>();
         const Eigen::Vector3d n = s.normals[static_cast<std::size_t>(idx)].cast<double>();
         const Eigen::Vector3d pd = p.cast<double>();
         const double r = n.dot(pd - q);
@@ -239,8 +258,8 @@ struct Recognizer::Impl {
 
   // ICP of scene points given in a belt frame (z up, plane z = 0) over the part's (x, y, yaw) only:
   // tilt and height stay those of its stable pose. Returns the inlier fraction.
-  double icp_planar(int model, const std::vector<Eigen::Vector3f>& scene_belt, const Eigen::Vector3d& eye_belt, Pose& T_belt_part,
-                    int iterations) const {
+  double icp_planar(int model, const std::vector<Eigen::Vector3f>& scene_belt,
+                    const Eigen::Vector3d& eye_belt, Pose& T_belt_part, int iterations) const {
     const ModelSearch& s = models[static_cast<std::size_t>(model)];
     const Eigen::Vector3d com = db.models[static_cast<std::size_t>(model)].mass.com;
     double max_d = cfg.icp_max_distance_m;
@@ -296,11 +315,14 @@ struct Recognizer::Impl {
 
   // fraction of the scene points within the inlier distance of the model surface; with `eye_scene`
   // (the camera centre in the scene points' frame) only of a model surface facing the camera
-  double inlier_ratio(int model, const std::vector<Eigen::Vector3f>& scene, const Pose& T_camera_part, const Eigen::Vector3d* eye_scene,
+  double inlier_ratio(int model, const std::vector<Eigen::Vector3f>& scene,
+                      const Pose& T_camera_part, const Eigen::Vector3d* eye_scene,
                       double* rms) const {
     const ModelSearch& s = models[static_cast<std::size_t>(model)];
     const Pose T_part_camera = T_camera_part.inverse();
-    const Eigen::Vector3f eye = eye_scene != nullptr ? Eigen::Vector3f((T_part_camera * *eye_scene).cast<float>()) : Eigen::Vector3f::Zero();
+    const Eigen::Vector3f eye = eye_scene != nullptr
+                                    ? Eigen::Vector3f((T_part_camera * *eye_scene).cast<float>())
+                                    : Eigen::Vector3f::Zero();
     int in = 0;
     double sum = 0;
     const double lim2 = cfg.inlier_distance_m * cfg.inlier_distance_m;
@@ -308,7 +330,8 @@ struct Recognizer::Impl {
       int idx;
       float d2;
       const Eigen::Vector3f p = (T_part_camera * pc.cast<double>()).cast<float>();
-      if ((eye_scene != nullptr ? nearest_facing(s, p, eye, idx, d2) : nearest(s, p, idx, d2)) && d2 < lim2) {
+      if ((eye_scene != nullptr ? nearest_facing(s, p, eye, idx, d2) : nearest(s, p, idx, d2)) &&
+          d2 < lim2) {
         ++in;
         sum += d2;
       }
@@ -334,8 +357,10 @@ struct Recognizer::Impl {
       if (u < 0 || v < 0 || u >= frame.depth.width || v >= frame.depth.height) continue;
       const float zs = frame.depth.at(u, v);
       if (!(zs > 0.0f)) continue;
-      if (std::abs(zs - p.z()) < tol) ++ok;
-      else if (zs > p.z() + tol) ++bad;
+      if (std::abs(zs - p.z()) < tol)
+        ++ok;
+      else if (zs > p.z() + tol)
+        ++bad;
     }
     return ok + bad > 0 ? static_cast<double>(ok) / (ok + bad) : 0.0;
   }
@@ -354,8 +379,10 @@ struct Recognizer::Impl {
       u1 = std::max(u1, px.x());
       v1 = std::max(v1, px.y());
     }
-    const int iu0 = std::max(0, static_cast<int>(std::floor(u0))), iv0 = std::max(0, static_cast<int>(std::floor(v0)));
-    const int iu1 = std::min(K.width - 1, static_cast<int>(std::ceil(u1))), iv1 = std::min(K.height - 1, static_cast<int>(std::ceil(v1)));
+    const int iu0 = std::max(0, static_cast<int>(std::floor(u0))),
+              iv0 = std::max(0, static_cast<int>(std::floor(v0)));
+    const int iu1 = std::min(K.width - 1, static_cast<int>(std::ceil(u1))),
+              iv1 = std::min(K.height - 1, static_cast<int>(std::ceil(v1)));
     if (iu0 > iu1 || iv0 > iv1) return 0.0;
     Intrinsics roi = K;
     roi.cx -= iu0;
@@ -372,9 +399,11 @@ struct Recognizer::Impl {
         const float zr = rendered.at(u, v);
         if (!(zr > 0)) continue;
         const float zs = frame.depth.at(u + iu0, v + iv0);
-        if (!(zs > 0)) continue;          // no measurement: neither for nor against
-        if (std::abs(zs - zr) < tol) ++ok;
-        else if (zs > zr + tol) ++bad;    // the scene is seen behind the model surface: contradiction
+        if (!(zs > 0)) continue;  // no measurement: neither for nor against
+        if (std::abs(zs - zr) < tol)
+          ++ok;
+        else if (zs > zr + tol)
+          ++bad;  // the scene is seen behind the model surface: contradiction
         // zs < zr - tol: something in front occludes the model: no evidence
       }
     }
@@ -384,7 +413,8 @@ struct Recognizer::Impl {
   // where the camera sees the part's surface on average relative to its COM, in the belt plane:
   // the centroid of the surface samples facing the camera, weighted by their projected area
   // (self-occlusion ignored). A cluster's centroid is that of its visible points, not the COM.
-  Eigen::Vector2d visible_centroid_offset(int model, const Pose& T_belt_part, const Eigen::Vector3d& camera_belt) const {
+  Eigen::Vector2d visible_centroid_offset(int model, const Pose& T_belt_part,
+                                          const Eigen::Vector3d& camera_belt) const {
     const ModelSearch& s = models[static_cast<std::size_t>(model)];
     const Eigen::Matrix3d R = T_belt_part.linear();
     const Eigen::Vector3d com = T_belt_part * db.models[static_cast<std::size_t>(model)].mass.com;
@@ -404,8 +434,8 @@ struct Recognizer::Impl {
   // hypotheses from the belt prior: each stable pose whose top height matches the cluster's, from
   // evenly spaced yaws, planar ICP on a subsample; the best few refined on the whole cluster and
   // verified (scene inliers, rendered model explained by the scene depth)
-  Detection belt_search(const Detection& det, const std::vector<Eigen::Vector3f>& pts_camera, const Eigen::Vector3d& n,
-                        double d, const RgbdFrame& frame) {
+  Detection belt_search(const Detection& det, const std::vector<Eigen::Vector3f>& pts_camera,
+                        const Eigen::Vector3d& n, double d, const RgbdFrame& frame) {
     Pose T_base_belt = Pose::Identity();
     Eigen::Vector3d x = Eigen::Vector3d::UnitX() - n.x() * n;
     if (x.norm() < 1e-6) x = n.unitOrthogonal();
@@ -422,9 +452,11 @@ struct Recognizer::Impl {
     const Eigen::Vector3f t = T_belt_camera.translation().cast<float>();
     for (const auto& p : pts_camera) belt_pts.push_back(R * p + t);
     const std::vector<Eigen::Vector3f> fine = voxel_downsample(belt_pts, cfg.voxel_m);
-    if (static_cast<int>(fine.size()) < cfg.min_voxel_points) return det;  // a fragment fits anything
+    if (static_cast<int>(fine.size()) < cfg.min_voxel_points)
+      return det;  // a fragment fits anything
     std::vector<Eigen::Vector3f> coarse;
-    const std::size_t step = std::max<std::size_t>(1, fine.size() / static_cast<std::size_t>(std::max(1, cfg.coarse_points)));
+    const std::size_t step = std::max<std::size_t>(
+        1, fine.size() / static_cast<std::size_t>(std::max(1, cfg.coarse_points)));
     for (std::size_t i = 0; i < fine.size(); i += step) coarse.push_back(fine[i]);
     std::vector<float> z;
     Eigen::Vector2d c = Eigen::Vector2d::Zero();
@@ -433,7 +465,8 @@ struct Recognizer::Impl {
       c += p.head<2>().cast<double>();
     }
     c /= static_cast<double>(fine.size());
-    const auto top_it = z.begin() + static_cast<std::ptrdiff_t>(0.98 * static_cast<double>(z.size() - 1));
+    const auto top_it =
+        z.begin() + static_cast<std::ptrdiff_t>(0.98 * static_cast<double>(z.size() - 1));
     std::nth_element(z.begin(), top_it, z.end());
     const double top = *top_it;
     std::vector<PlanarHypothesis> hyps;
@@ -447,31 +480,39 @@ struct Recognizer::Impl {
           h.model = static_cast<int>(m);
           h.belt_pose = static_cast<int>(b);
           const double yaw = 2.0 * std::numbers::pi * k / seeds;
-          h.T_belt_part = Pose(Eigen::Translation3d(c.x(), c.y(), 0.0)) * Pose(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) *
-                          bp.T_plane_part;
+          h.T_belt_part = Pose(Eigen::Translation3d(c.x(), c.y(), 0.0)) *
+                          Pose(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) * bp.T_plane_part;
           // the cluster centroid is that of the visible surface: put the model's there
-          h.T_belt_part.translation().head<2>() -= visible_centroid_offset(h.model, h.T_belt_part, eye_belt);
+          h.T_belt_part.translation().head<2>() -=
+              visible_centroid_offset(h.model, h.T_belt_part, eye_belt);
           h.score = icp_planar(h.model, coarse, eye_belt, h.T_belt_part, cfg.icp_coarse_iterations);
-          if (h.score > 0.3) h.score = std::min(h.score, explained_points(h.model, T_belt_camera.inverse() * h.T_belt_part, frame));
+          if (h.score > 0.3)
+            h.score = std::min(
+                h.score, explained_points(h.model, T_belt_camera.inverse() * h.T_belt_part, frame));
           hyps.push_back(h);
         }
       }
     }
-    std::sort(hyps.begin(), hyps.end(), [](const PlanarHypothesis& a, const PlanarHypothesis& b) { return a.score > b.score; });
+    std::sort(hyps.begin(), hyps.end(), [](const PlanarHypothesis& a, const PlanarHypothesis& b) {
+      return a.score > b.score;
+    });
     // refine the best yaw of each (model, stable pose), best first, at most `belt_refine` of them
-    // (mirror-image poses of a part score alike on the coarse inliers; the rendering tells them apart)
-    // up to two yaws per (model, stable pose) (a local minimum of the coarse ICP), 20° apart
+    // (mirror-image poses of a part score alike on the coarse inliers; the rendering tells them
+    // apart) up to two yaws per (model, stable pose) (a local minimum of the coarse ICP), 20° apart
     Detection best = det;
     std::vector<const PlanarHypothesis*> done;
     std::vector<PlanarHypothesis> refined;  // after the fine ICP, for the turned-round pass below
     for (const PlanarHypothesis& h0 : hyps) {
-      if (static_cast<int>(done.size()) >= cfg.belt_refine || h0.score < 0.5 * hyps.front().score) break;
+      if (static_cast<int>(done.size()) >= cfg.belt_refine || h0.score < 0.5 * hyps.front().score)
+        break;
       int same = 0;
       bool near = false;
       for (const PlanarHypothesis* o : done) {
         if (o->model != h0.model || o->belt_pose != h0.belt_pose) continue;
         ++same;
-        near = near || Eigen::AngleAxisd(o->T_belt_part.linear().transpose() * h0.T_belt_part.linear()).angle() < 0.35;
+        near =
+            near || Eigen::AngleAxisd(o->T_belt_part.linear().transpose() * h0.T_belt_part.linear())
+                            .angle() < 0.35;
       }
       if (same >= 2 || near) continue;
       done.push_back(&h0);
@@ -485,10 +526,12 @@ struct Recognizer::Impl {
     // through them, and the coarse ranking may keep only the wrong one of the two. When nothing is
     // confident, try each refined hypothesis turned by half a turn about the cluster's centre.
     if (best.confidence < cfg.min_confidence) {
-      const Pose turn = Pose(Eigen::Translation3d(c.x(), c.y(), 0.0)) * Pose(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ())) *
+      const Pose turn = Pose(Eigen::Translation3d(c.x(), c.y(), 0.0)) *
+                        Pose(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ())) *
                         Pose(Eigen::Translation3d(-c.x(), -c.y(), 0.0));
       for (PlanarHypothesis h : refined) {
-        if (belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].yaw_free) continue;  // round: no other side
+        if (belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].yaw_free)
+          continue;  // round: no other side
         h.T_belt_part = turn * h.T_belt_part;
         icp_planar(h.model, fine, eye_belt, h.T_belt_part, cfg.icp_fine_iterations);
         verify_planar(h, det, fine, eye_belt, T_belt_camera, frame, top, best);
@@ -499,8 +542,10 @@ struct Recognizer::Impl {
 
   // scene inliers and rendered model explained of a refined belt hypothesis; `best` takes it when
   // more confident
-  void verify_planar(const PlanarHypothesis& h, const Detection& det, const std::vector<Eigen::Vector3f>& fine, const Eigen::Vector3d& eye_belt,
-                     const Pose& T_belt_camera, const RgbdFrame& frame, double top, Detection& best) {
+  void verify_planar(const PlanarHypothesis& h, const Detection& det,
+                     const std::vector<Eigen::Vector3f>& fine, const Eigen::Vector3d& eye_belt,
+                     const Pose& T_belt_camera, const RgbdFrame& frame, double top,
+                     Detection& best) {
     Detection out = det;
     out.inlier_ratio = inlier_ratio(h.model, fine, h.T_belt_part, &eye_belt, &out.rms_m);
     out.T_camera_part = T_belt_camera.inverse() * h.T_belt_part;
@@ -509,16 +554,22 @@ struct Recognizer::Impl {
     if (std::getenv("TRACKPICK_PERCEPTION_DEBUG") != nullptr) {
       const Pose Tb = frame.T_base_camera * out.T_camera_part;
       const Eigen::Vector3d xb = Tb.linear().col(0);
-      std::fprintf(stderr, "belt: cluster %zu pts top %.1f mm: %s pose %d coarse %.2f inl %.2f expl %.2f at (%.4f, %.4f, %.4f) x axis yaw %.1f deg\n",
-                   fine.size(), top * 1e3, db.models[static_cast<std::size_t>(h.model)].name.c_str(),
-                   belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].stable_id, h.score, out.inlier_ratio,
-                   out.explained_ratio, Tb.translation().x(), Tb.translation().y(), Tb.translation().z(), std::atan2(xb.y(), xb.x()) * 180 / std::numbers::pi);
+      std::fprintf(
+          stderr,
+          "belt: cluster %zu pts top %.1f mm: %s pose %d coarse %.2f inl %.2f expl %.2f at (%.4f, "
+          "%.4f, %.4f) x axis yaw %.1f deg\n",
+          fine.size(), top * 1e3, db.models[static_cast<std::size_t>(h.model)].name.c_str(),
+          belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].stable_id,
+          h.score, out.inlier_ratio, out.explained_ratio, Tb.translation().x(),
+          Tb.translation().y(), Tb.translation().z(),
+          std::atan2(xb.y(), xb.x()) * 180 / std::numbers::pi);
     }
     if (out.confidence <= best.confidence) return;
     out.model_index = h.model;
     out.type = db.models[static_cast<std::size_t>(h.model)].name;
     out.T_base_part = frame.T_base_camera * out.T_camera_part;
-    out.stable_pose_id = belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].stable_id;
+    out.stable_pose_id =
+        belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].stable_id;
     best = out;
   }
 
@@ -527,7 +578,9 @@ struct Recognizer::Impl {
   // or a known part plus "unknown" fragments. A cluster whose points lie on the surface of a larger
   // known detection's model (at its pose) is that part: it is merged into it (points, centroid)
   // instead of being reported again.
-  void merge_fragments(RecognitionResult& result, const std::vector<std::vector<Eigen::Vector3f>>& points, bool keep_clusters) const {
+  void merge_fragments(RecognitionResult& result,
+                       const std::vector<std::vector<Eigen::Vector3f>>& points,
+                       bool keep_clusters) const {
     auto& dets = result.detections;
     const std::size_t n = dets.size();
     if (n < 2) return;
@@ -545,7 +598,8 @@ struct Recognizer::Impl {
     for (const std::size_t j : order) {
       for (const std::size_t i : kept) {
         if (dets[i].model_index < 0) continue;
-        const double on_surface = inlier_ratio(dets[i].model_index, points[j], dets[i].T_camera_part, nullptr, nullptr);
+        const double on_surface =
+            inlier_ratio(dets[i].model_index, points[j], dets[i].T_camera_part, nullptr, nullptr);
         if (on_surface >= cfg.fragment_on_surface) {
           into[j] = static_cast<int>(i);
           break;
@@ -567,7 +621,8 @@ struct Recognizer::Impl {
         if (into[j] != static_cast<int>(i)) continue;
         sum += dets[j].cluster_centroid_base * dets[j].cluster_points;
         count += dets[j].cluster_points;
-        if (keep_clusters) cl.insert(cl.end(), result.clusters_base[j].begin(), result.clusters_base[j].end());
+        if (keep_clusters)
+          cl.insert(cl.end(), result.clusters_base[j].begin(), result.clusters_base[j].end());
       }
       d.cluster_points = count;
       d.cluster_centroid_base = sum / static_cast<double>(std::max(1, count));
@@ -579,12 +634,13 @@ struct Recognizer::Impl {
   }
 
   // rotation within the stable poses: closest stable pose, keep yaw and position
-  bool snap(int model, const Pose& T_base_camera, const Eigen::Vector3d& plane_n, double plane_d, Pose& T_camera_part,
-            int& stable_id) const {
+  bool snap(int model, const Pose& T_base_camera, const Eigen::Vector3d& plane_n, double plane_d,
+            Pose& T_camera_part, int& stable_id) const {
     const ModelEntry& e = db.models[static_cast<std::size_t>(model)];
     const Pose T_base_part = T_base_camera * T_camera_part;
     // belt frame: z = plane normal
-    Eigen::Matrix3d R_base_belt = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), plane_n).toRotationMatrix();
+    Eigen::Matrix3d R_base_belt =
+        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), plane_n).toRotationMatrix();
     const Eigen::Matrix3d R_belt_part = R_base_belt.transpose() * T_base_part.linear();
     const Eigen::Vector3d down_part = R_belt_part.transpose() * -Eigen::Vector3d::UnitZ();
     double best = -2;
@@ -604,7 +660,9 @@ struct Recognizer::Impl {
     // R_belt_part ≈ Rz(yaw) * R_plane_part; find yaw
     const Eigen::Matrix3d M = R_belt_part * sp.T_plane_part.linear().transpose();
     const double yaw = std::atan2(M(1, 0) - M(0, 1), M(0, 0) + M(1, 1));
-    const Eigen::Matrix3d R_new = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * sp.T_plane_part.linear();
+    const Eigen::Matrix3d R_new =
+        Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+        sp.T_plane_part.linear();
     // keep the COM's belt position, set its height above the plane to the stable pose's
     const Eigen::Vector3d com_base = T_base_part * e.mass.com;
     const double height = plane_n.dot(com_base) + plane_d;
@@ -617,23 +675,27 @@ struct Recognizer::Impl {
   }
 };
 
-Recognizer::Recognizer(const ModelDb& db, RecognizerConfig config) : impl_(std::make_unique<Impl>(db, std::move(config))) {}
+Recognizer::Recognizer(const ModelDb& db, RecognizerConfig config)
+    : impl_(std::make_unique<Impl>(db, std::move(config))) {}
 Recognizer::~Recognizer() = default;
 const ModelDb& Recognizer::db() const { return impl_->db; }
 const RecognizerConfig& Recognizer::config() const { return impl_->cfg; }
 
-RecognitionResult Recognizer::recognize(const hal::RgbdFrame& frame, const Pose& T_base_kinect, bool keep_clusters) {
+RecognitionResult Recognizer::recognize(const hal::RgbdFrame& frame, const Pose& T_base_kinect,
+                                        bool keep_clusters) {
   from_hal(frame, T_base_kinect, impl_->hal_buffer);
   return recognize(impl_->hal_buffer, keep_clusters);
 }
 
-RecognizerConfig belt_recognizer_config(const Pose& T_base_belt, double x_min_m, double x_max_m, double half_width_m,
-                                        double max_height_m) {
+RecognizerConfig belt_recognizer_config(const Pose& T_base_belt, double x_min_m, double x_max_m,
+                                        double half_width_m, double max_height_m) {
   RecognizerConfig c;
   c.area_min = Eigen::Vector3d::Constant(1e9);
   c.area_max = Eigen::Vector3d::Constant(-1e9);
   for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d corner((i & 1) ? x_max_m : x_min_m, (i & 2) ? half_width_m : -half_width_m, (i & 4) ? max_height_m : -0.03);
+    const Eigen::Vector3d corner((i & 1) ? x_max_m : x_min_m,
+                                 (i & 2) ? half_width_m : -half_width_m,
+                                 (i & 4) ? max_height_m : -0.03);
     const Eigen::Vector3d b = T_base_belt * corner;
     c.area_min = c.area_min.cwiseMin(b);
     c.area_max = c.area_max.cwiseMax(b);
@@ -650,14 +712,17 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
   RecognitionResult result;
   static const bool debug = std::getenv("TRACKPICK_PERCEPTION_DEBUG") != nullptr;
   const DepthImage& depth = frame.depth;
-  if (depth.width <= 0 || depth.height <= 0 || depth.z_m.size() != static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height)) {
+  if (depth.width <= 0 || depth.height <= 0 ||
+      depth.z_m.size() !=
+          static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height)) {
     result.processing_time_ms = total.micros() * 1e-3;
     result.cpu_time_ms = thread_cpu_ms() - cpu0;
     return result;
   }
   if (depth.width != frame.intrinsics.width || depth.height != frame.intrinsics.height) {
-    throw Error("recognize: depth image is " + std::to_string(depth.width) + "x" + std::to_string(depth.height) +
-                " but the intrinsics are for " + std::to_string(frame.intrinsics.width) + "x" +
+    throw Error("recognize: depth image is " + std::to_string(depth.width) + "x" +
+                std::to_string(depth.height) + " but the intrinsics are for " +
+                std::to_string(frame.intrinsics.width) + "x" +
                 std::to_string(frame.intrinsics.height));
   }
   // 1. back-project and crop to the working area (base frame)
@@ -669,7 +734,8 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
     double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
     bool behind = false;
     for (int i = 0; i < 8; ++i) {
-      const Eigen::Vector3d b((i & 1) ? cfg.area_max.x() : cfg.area_min.x(), (i & 2) ? cfg.area_max.y() : cfg.area_min.y(),
+      const Eigen::Vector3d b((i & 1) ? cfg.area_max.x() : cfg.area_min.x(),
+                              (i & 2) ? cfg.area_max.y() : cfg.area_min.y(),
                               (i & 4) ? cfg.area_max.z() : cfg.area_min.z());
       const Eigen::Vector3d c = T_camera_base * b;
       if (c.z() < 0.05) {
@@ -691,7 +757,8 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
       iu1 = std::clamp(static_cast<int>(std::ceil(u1)), 0, depth.width - 1);
       iv1 = std::clamp(static_cast<int>(std::ceil(v1)), 0, depth.height - 1);
     }
-    out.reserve(static_cast<std::size_t>((iu1 - iu0) / s + 1) * static_cast<std::size_t>((iv1 - iv0) / s + 1));
+    out.reserve(static_cast<std::size_t>((iu1 - iu0) / s + 1) *
+                static_cast<std::size_t>((iv1 - iv0) / s + 1));
     const float ifx = static_cast<float>(1.0 / K.fx), ify = static_cast<float>(1.0 / K.fy);
     for (int v = iv0; v <= iv1; v += s) {
       for (int u = iu0; u <= iu1; u += s) {
@@ -753,7 +820,8 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
   }
   result.segmentation_time_ms = total.micros() * 1e-3;
   // 4. per cluster: descriptors -> k-NN views -> roll -> ICP -> verification
-  std::vector<std::vector<Eigen::Vector3f>> det_points;  // camera-frame points of each detection's cluster
+  std::vector<std::vector<Eigen::Vector3f>>
+      det_points;  // camera-frame points of each detection's cluster
   for (const auto& cl : clusters) {
     std::vector<Eigen::Vector3f> pts;
     pts.reserve(cl.indices.size());
@@ -783,7 +851,8 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
         continue;
       }
     }
-    const OrientedCloud cloud = prepare_cloud(pts, I.db.params.voxel_m, I.db.params.normal_radius_m);
+    const OrientedCloud cloud =
+        prepare_cloud(pts, I.db.params.voxel_m, I.db.params.normal_radius_m);
     if (cloud.points.size() < 10 || !I.index) {
       if (belt_best.confidence > det.confidence) det.confidence = belt_best.confidence;
       result.detections.push_back(det);
@@ -825,12 +894,14 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
     for (std::size_t i = 0; i < cloud.points.size(); i += cstep) coarse.push_back(cloud.points[i]);
     std::vector<Hypothesis> hyps;
     for (const auto& [m, v] : views) {
-      const ModelView& mv = I.db.models[static_cast<std::size_t>(m)].views[static_cast<std::size_t>(v)];
+      const ModelView& mv =
+          I.db.models[static_cast<std::size_t>(m)].views[static_cast<std::size_t>(v)];
       const Pose F_view = view_frame(mv.centroid_camera);
       for (double roll : best_rolls(roll_s, mv.roll_histogram, cfg.rolls_per_view)) {
         Hypothesis h;
         h.model = m;
-        h.T_camera_part = F_scene * Pose(Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ())) * F_view.inverse() * mv.T_camera_part;
+        h.T_camera_part = F_scene * Pose(Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ())) *
+                          F_view.inverse() * mv.T_camera_part;
         h.score = I.icp(m, coarse, h.T_camera_part, cfg.icp_coarse_iterations);
         if (cfg.snap_to_stable_pose && result.plane_found) {
           // parts rest on the belt: re-seed from the nearest stable pose and re-score
@@ -847,13 +918,15 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
         hyps.push_back(h);
       }
     }
-    std::sort(hyps.begin(), hyps.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
+    std::sort(hyps.begin(), hyps.end(),
+              [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
     // refine the best hypothesis of each model (at most 3 in all), verify, keep the most confident
     std::vector<int> refined_models;
     Detection best = det;
     for (const Hypothesis& h0 : hyps) {
       if (refined_models.size() >= 3) break;
-      if (std::find(refined_models.begin(), refined_models.end(), h0.model) != refined_models.end()) continue;
+      if (std::find(refined_models.begin(), refined_models.end(), h0.model) != refined_models.end())
+        continue;
       refined_models.push_back(h0.model);
       Hypothesis h = h0;
       I.icp(h.model, cloud.points, h.T_camera_part, cfg.icp_fine_iterations);
@@ -863,7 +936,8 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
         if (I.snap(h.model, frame.T_base_camera, plane_n, plane_d, snapped, stable_id)) {
           I.icp(h.model, cloud.points, snapped, cfg.icp_fine_iterations);
           int id2 = -1;
-          I.snap(h.model, frame.T_base_camera, plane_n, plane_d, snapped, id2);  // stay on the plane
+          I.snap(h.model, frame.T_base_camera, plane_n, plane_d, snapped,
+                 id2);  // stay on the plane
           I.icp(h.model, cloud.points, snapped, 3);
           if (id2 >= 0) stable_id = id2;
           h.T_camera_part = snapped;
@@ -874,8 +948,10 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
       d.explained_ratio = I.explained_ratio(h.model, h.T_camera_part, frame);
       d.confidence = std::min(d.inlier_ratio, d.explained_ratio);
       if (debug) {
-        std::fprintf(stderr, "cluster %zu pts: hyp %s coarse %.2f inl %.2f expl %.2f stable %d\n", cloud.points.size(),
-                     I.db.models[static_cast<std::size_t>(h.model)].name.c_str(), h0.score, d.inlier_ratio, d.explained_ratio, stable_id);
+        std::fprintf(stderr, "cluster %zu pts: hyp %s coarse %.2f inl %.2f expl %.2f stable %d\n",
+                     cloud.points.size(),
+                     I.db.models[static_cast<std::size_t>(h.model)].name.c_str(), h0.score,
+                     d.inlier_ratio, d.explained_ratio, stable_id);
       }
       if (d.confidence <= best.confidence) continue;
       d.model_index = h.model;

@@ -32,7 +32,8 @@ void write_then_rename(const fs::path& final_path, Write&& write) {
   }
 }
 
-constexpr const char* kTruthHeader = "# type stable_pose x y z [m] rx ry rz [rad, rotation vector], base frame";
+constexpr const char* kTruthHeader =
+    "# type stable_pose x y z [m] rx ry rz [rad, rotation vector], base frame";
 
 }  // namespace
 
@@ -41,9 +42,11 @@ void write_snapshot(const std::string& dir, const Snapshot& s) {
   std::error_code ec;
   fs::create_directories(d, ec);
   if (ec) throw Error(fmt::format("{}: cannot create the snapshot folder: {}", dir, ec.message()));
-  write_then_rename(d / "kinect_depth.png", [&](const std::string& p) { write_depth_png_mm(p, s.frame.depth); });
+  write_then_rename(d / "kinect_depth.png",
+                    [&](const std::string& p) { write_depth_png_mm(p, s.frame.depth); });
   if (!s.frame.rgb.rgb.empty())
-    write_then_rename(d / "kinect_rgb.png", [&](const std::string& p) { write_rgb(p, s.frame.rgb); });
+    write_then_rename(d / "kinect_rgb.png",
+                      [&](const std::string& p) { write_rgb(p, s.frame.rgb); });
   CameraFile cam;
   cam.intrinsics = s.frame.intrinsics;
   cam.T_base_camera = s.frame.T_base_camera;
@@ -57,9 +60,10 @@ void write_snapshot(const std::string& dir, const Snapshot& s) {
     if (!f) throw Error(p + ": cannot write");
     f << kTruthHeader << "\n";
     for (const PlacedPart& part : s.truth) {
-      const Eigen::Vector3d t = part.T_base_part.translation(), r = rotation_vector(part.T_base_part.linear());
-      f << fmt::format("{} {} {:.6f} {:.6f} {:.6f} {:.6f} {:.6f} {:.6f}\n", part.type, part.stable_pose_id, t.x(),
-                       t.y(), t.z(), r.x(), r.y(), r.z());
+      const Eigen::Vector3d t = part.T_base_part.translation(),
+                            r = rotation_vector(part.T_base_part.linear());
+      f << fmt::format("{} {} {:.6f} {:.6f} {:.6f} {:.6f} {:.6f} {:.6f}\n", part.type,
+                       part.stable_pose_id, t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
     }
     f.flush();
     if (!f) throw Error(p + ": write failed");
@@ -80,8 +84,9 @@ Snapshot read_snapshot(const std::string& dir) {
   s.area_max = cam.area_max;
   s.frame.depth = read_depth_png_mm((d / "kinect_depth.png").string());
   if (s.frame.depth.width != cam.intrinsics.width || s.frame.depth.height != cam.intrinsics.height)
-    throw Error(fmt::format("{}: kinect_depth.png is {}x{} but camera.yaml says {}x{}", dir, s.frame.depth.width,
-                            s.frame.depth.height, cam.intrinsics.width, cam.intrinsics.height));
+    throw Error(fmt::format("{}: kinect_depth.png is {}x{} but camera.yaml says {}x{}", dir,
+                            s.frame.depth.width, s.frame.depth.height, cam.intrinsics.width,
+                            cam.intrinsics.height));
   if (fs::exists(d / "kinect_rgb.png")) s.frame.rgb = read_rgb((d / "kinect_rgb.png").string());
   if (fs::exists(d / "truth.txt")) {
     std::ifstream f(d / "truth.txt");
@@ -95,8 +100,9 @@ Snapshot read_snapshot(const std::string& dir) {
       double x, y, z, rx, ry, rz;
       if (!(in >> p.type >> p.stable_pose_id >> x >> y >> z >> rx >> ry >> rz) ||
           !std::isfinite(x + y + z + rx + ry + rz))
-        throw Error(fmt::format("{}/truth.txt line {}: expected `type stable_pose x y z rx ry rz`, got `{}`", dir,
-                                n, line));
+        throw Error(fmt::format(
+            "{}/truth.txt line {}: expected `type stable_pose x y z rx ry rz`, got `{}`", dir, n,
+            line));
       p.T_base_part = Pose::Identity();
       p.T_base_part.translation() = Eigen::Vector3d(x, y, z);
       p.T_base_part.linear() = rotation_from_vector(Eigen::Vector3d(rx, ry, rz));

@@ -3,8 +3,8 @@
 #include <fstream>
 #include <sstream>
 
-#include <fmt/format.h>
 #include <console_bridge/console.h>
+#include <fmt/format.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include "trackpick/common/error.hpp"
@@ -47,7 +47,8 @@ class CaptureOutput : public console_bridge::OutputHandler {
   CaptureOutput(const CaptureOutput&) = delete;
   CaptureOutput& operator=(const CaptureOutput&) = delete;
   void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
-    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) text_ += (text_.empty() ? "" : "; ") + text;
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN)
+      text_ += (text_.empty() ? "" : "; ") + text;
   }
   const std::string& text() const { return text_; }
 
@@ -69,9 +70,10 @@ RobotModel load_robot_urdf_string(const std::string& xml, const std::string& ori
     throw ConfigError(origin, "<robot>", std::string("malformed URDF: ") + e.what());
   }
   if (!urdf || !urdf->getRoot())
-    throw ConfigError(origin, "<robot>",
-                      "malformed URDF" + (parser_says.empty() ? std::string(" (urdfdom could not parse it)")
-                                                              : ": " + parser_says));
+    throw ConfigError(
+        origin, "<robot>",
+        "malformed URDF" + (parser_says.empty() ? std::string(" (urdfdom could not parse it)")
+                                                : ": " + parser_says));
 
   // the tip: given, or the single leaf
   urdf::LinkConstSharedPtr tip;

@@ -14,26 +14,31 @@ namespace {
 Eigen::Vector3d vec3(const ConfigNode& n, double lo, double hi) {
   const auto v = n.as_doubles(3);
   for (double x : v)
-    if (!std::isfinite(x) || x < lo || x > hi) n.fail("values must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    if (!std::isfinite(x) || x < lo || x > hi)
+      n.fail("values must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return {v[0], v[1], v[2]};
 }
 Eigen::Vector2d vec2(const ConfigNode& n, double lo, double hi) {
   const auto v = n.as_doubles(2);
   for (double x : v)
-    if (!std::isfinite(x) || x < lo || x > hi) n.fail("values must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    if (!std::isfinite(x) || x < lo || x > hi)
+      n.fail("values must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return {v[0], v[1]};
 }
 
-CameraConfig read_camera(const std::string& name, const ConfigNode& n, const std::string& cell_dir) {
-  n.allow_only({"mount", "position", "look_at", "up", "fovy_deg", "width", "height", "rate_hz", "depth", "min_range_m",
-                "max_range_m", "depth_noise", "noise_at_1m_m", "disparity_step_px", "baseline_m", "max_incidence_deg",
-                "floor_texture", "calibration"});
+CameraConfig read_camera(const std::string& name, const ConfigNode& n,
+                         const std::string& cell_dir) {
+  n.allow_only({"mount", "position", "look_at", "up", "fovy_deg", "width", "height", "rate_hz",
+                "depth", "min_range_m", "max_range_m", "depth_noise", "noise_at_1m_m",
+                "disparity_step_px", "baseline_m", "max_incidence_deg", "floor_texture",
+                "calibration"});
   CameraConfig c;
   c.name = name;
   c.mount = n.at("mount").as_choice({"world", "flange"});
   c.position = vec3(n.at("position"), -10.0, 10.0);
   c.look_at = vec3(n.at("look_at"), -10.0, 10.0);
-  if ((c.look_at - c.position).norm() < 1e-3) n.at("look_at").fail("look_at must differ from position");
+  if ((c.look_at - c.position).norm() < 1e-3)
+    n.at("look_at").fail("look_at must differ from position");
   if (n.has("up")) c.up = vec3(n.at("up"), -1.0, 1.0);
   c.fovy_deg = n.get_double("fovy_deg", 10.0, 120.0);
   c.width = static_cast<int>(n.get_int("width", 16, 1920));
@@ -45,9 +50,12 @@ CameraConfig read_camera(const std::string& name, const ConfigNode& n, const std
     const std::string file = n.at("calibration").as_string();
     if (file.empty()) n.at("calibration").fail("empty path (leave the key out for none)");
     const std::filesystem::path p(file);
-    c.calibration = p.is_absolute() ? file : (std::filesystem::path(cell_dir.empty() ? "." : cell_dir) / p).string();
+    c.calibration = p.is_absolute()
+                        ? file
+                        : (std::filesystem::path(cell_dir.empty() ? "." : cell_dir) / p).string();
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(c.calibration, ec)) n.at("calibration").fail("calibration file not found: " + c.calibration);
+    if (!std::filesystem::is_regular_file(c.calibration, ec))
+      n.at("calibration").fail("calibration file not found: " + c.calibration);
   }
   if (c.depth) {
     c.min_range_m = n.get_double("min_range_m", 0.1, 2.0);
@@ -59,7 +67,8 @@ CameraConfig read_camera(const std::string& name, const ConfigNode& n, const std
     c.baseline_m = n.get_double("baseline_m", 0.01, 0.5);
     c.max_incidence_deg = n.get_double("max_incidence_deg", 30.0, 90.0);
   } else {
-    for (const char* k : {"min_range_m", "max_range_m", "depth_noise", "noise_at_1m_m", "disparity_step_px", "baseline_m", "max_incidence_deg"})
+    for (const char* k : {"min_range_m", "max_range_m", "depth_noise", "noise_at_1m_m",
+                          "disparity_step_px", "baseline_m", "max_incidence_deg"})
       if (n.has(k)) n.at(k).fail("only valid for a depth camera (depth: true)");
   }
   return c;
@@ -81,8 +90,10 @@ std::string default_data_dir() {
 
 CellConfig load_cell_config(const std::string& path, const std::string& data_dir) {
   const ConfigNode root = ConfigNode::load_file(path);
-  // `sequence:` (pick-and-place via points) belongs to libs/cell (load_sequence_config), not to the sim
-  root.allow_only({"seed", "physics", "robot", "carrier", "parts", "conveyor", "gripper", "cameras", "platforms", "spawner", "rendering", "sequence", "faults"});
+  // `sequence:` (pick-and-place via points) belongs to libs/cell (load_sequence_config), not to the
+  // sim
+  root.allow_only({"seed", "physics", "robot", "carrier", "parts", "conveyor", "gripper", "cameras",
+                   "platforms", "spawner", "rendering", "sequence", "faults"});
   CellConfig c;
   c.source = path;
   if (!data_dir.empty()) {
@@ -120,8 +131,9 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
   }
   {
     const auto n = root.at("conveyor");
-    n.allow_only({"length_m", "width_m", "top_height_m", "center_xy", "max_speed_mps", "initial_speed_mps", "start_running",
-                  "belt_friction", "drive_force_n", "drive_gain", "encoder_counts_per_metre", "light_sensor"});
+    n.allow_only({"length_m", "width_m", "top_height_m", "center_xy", "max_speed_mps",
+                  "initial_speed_mps", "start_running", "belt_friction", "drive_force_n",
+                  "drive_gain", "encoder_counts_per_metre", "light_sensor"});
     auto& v = c.conveyor;
     v.length_m = n.get_double("length_m", 0.3, 5.0);
     v.width_m = n.get_double("width_m", 0.1, 1.0);
@@ -142,7 +154,8 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
   }
   {
     const auto n = root.at("gripper");
-    n.allow_only({"mass_kg", "pad_friction", "finger_gain", "basic_spread_m", "wide_spread_m", "pinch_spread_m", "pad_length_m", "pad_width_m"});
+    n.allow_only({"mass_kg", "pad_friction", "finger_gain", "basic_spread_m", "wide_spread_m",
+                  "pinch_spread_m", "pad_length_m", "pad_width_m"});
     auto& g = c.gripper;
     g.mass_kg = n.get_double("mass_kg", 0.5, 10.0);
     g.pad_friction = n.get_double("pad_friction", 0.05, 2.0);
@@ -156,9 +169,13 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
   {
     const auto n = root.at("cameras");
     n.allow_only({"kinect", "webcam", "overview"});
-    for (const char* name : {"kinect", "webcam", "overview"}) c.cameras.push_back(read_camera(name, n.at(name), std::filesystem::path(path).parent_path().string()));
-    if (!c.camera("kinect").depth) n.at("kinect").fail("the kinect must be a depth camera (depth: true)");
-    if (c.camera("webcam").mount != "flange") n.at("webcam").at("mount").fail("the webcam is eye-in-hand: mount must be 'flange'");
+    for (const char* name : {"kinect", "webcam", "overview"})
+      c.cameras.push_back(
+          read_camera(name, n.at(name), std::filesystem::path(path).parent_path().string()));
+    if (!c.camera("kinect").depth)
+      n.at("kinect").fail("the kinect must be a depth camera (depth: true)");
+    if (c.camera("webcam").mount != "flange")
+      n.at("webcam").at("mount").fail("the webcam is eye-in-hand: mount must be 'flange'");
   }
   for (const auto& n : root.at("platforms").elements()) {
     n.allow_only({"name", "center", "size_xy"});
@@ -168,27 +185,35 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
     p.size_xy = vec2(n.at("size_xy"), 0.05, 2.0);
     c.platforms.push_back(p);
   }
-  if (c.platforms.size() != 2) root.at("platforms").fail("the cell has two place platforms (thesis §7), got " + std::to_string(c.platforms.size()));
+  if (c.platforms.size() != 2)
+    root.at("platforms")
+        .fail("the cell has two place platforms (thesis §7), got " +
+              std::to_string(c.platforms.size()));
   {
     const auto n = root.at("spawner");
-    n.allow_only({"enabled", "first_at_s", "interval_s", "lateral_offset_m", "yaw_range_rad", "entry_x_m", "types", "pool_per_type", "max_parts",
-                 "entry_clearance_m", "clear_platforms_after_s"});
+    n.allow_only({"enabled", "first_at_s", "interval_s", "lateral_offset_m", "yaw_range_rad",
+                  "entry_x_m", "types", "pool_per_type", "max_parts", "entry_clearance_m",
+                  "clear_platforms_after_s"});
     auto& s = c.spawner;
     s.enabled = n.get_bool("enabled", true);
     s.first_at_s = n.get_double("first_at_s", 0.0, 3600.0);
     const auto iv = n.at("interval_s").as_doubles(2);
-    if (!(iv[0] >= 0.5 && iv[1] >= iv[0] && iv[1] <= 600.0)) n.at("interval_s").fail("needs [min, max] with 0.5 <= min <= max <= 600 s");
+    if (!(iv[0] >= 0.5 && iv[1] >= iv[0] && iv[1] <= 600.0))
+      n.at("interval_s").fail("needs [min, max] with 0.5 <= min <= max <= 600 s");
     s.interval_min_s = iv[0];
     s.interval_max_s = iv[1];
     s.lateral_offset_m = n.get_double("lateral_offset_m", 0.0, c.conveyor.width_m / 2 - 0.04);
     s.yaw_range_rad = n.get_double("yaw_range_rad", 0.0, 3.1416);
-    s.entry_x_m = n.get_double("entry_x_m", -c.conveyor.length_m / 2 + 0.03, c.conveyor.length_m / 2 - 0.1);
+    s.entry_x_m =
+        n.get_double("entry_x_m", -c.conveyor.length_m / 2 + 0.03, c.conveyor.length_m / 2 - 0.1);
     for (const auto& t : n.at("types").elements()) s.types.push_back(t.as_string());
     if (s.types.empty()) n.at("types").fail("at least one part type");
     s.pool_per_type = static_cast<int>(n.get_int("pool_per_type", 1, 16));
     if (n.has("max_parts")) s.max_parts = static_cast<int>(n.get_int("max_parts", 0, 1000000));
-    if (n.has("entry_clearance_m")) s.entry_clearance_m = n.get_double("entry_clearance_m", 0.0, 0.5);
-    if (n.has("clear_platforms_after_s")) s.clear_platforms_after_s = n.get_double("clear_platforms_after_s", 0.0, 3600.0);
+    if (n.has("entry_clearance_m"))
+      s.entry_clearance_m = n.get_double("entry_clearance_m", 0.0, 0.5);
+    if (n.has("clear_platforms_after_s"))
+      s.clear_platforms_after_s = n.get_double("clear_platforms_after_s", 0.0, 3600.0);
   }
   if (root.has("rendering")) {
     const auto n = root.at("rendering");
@@ -203,15 +228,21 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
 
 void validate(const CellConfig& c) {
   if (c.spawner.entry_x_m >= c.conveyor.light_sensor_x_m)
-    throw ConfigError(c.source, "spawner.entry_x_m", "parts must enter upstream of the light sensor (entry_x_m < conveyor.light_sensor.x_m)");
+    throw ConfigError(
+        c.source, "spawner.entry_x_m",
+        "parts must enter upstream of the light sensor (entry_x_m < conveyor.light_sensor.x_m)");
   if (const auto& b = c.calibration_board) {
     if (b->mount != "gripper" && b->mount != "world")
-      throw ConfigError(c.source, "calibration_board.mount", "'" + b->mount + "' is not gripper or world");
+      throw ConfigError(c.source, "calibration_board.mount",
+                        "'" + b->mount + "' is not gripper or world");
     if (b->cols < 2 || b->rows < 2 || b->cols > 30 || b->rows > 30)
       throw ConfigError(c.source, "calibration_board", "needs 2..30 inner corners per side");
-    if (!(b->square_m >= 0.005 && b->square_m <= 0.2)) throw ConfigError(c.source, "calibration_board.square_m", "outside [0.005, 0.2] m");
-    if (!(b->margin_m >= 0 && b->margin_m <= 0.1)) throw ConfigError(c.source, "calibration_board.margin_m", "outside [0, 0.1] m");
-    if (!b->T_mount_board.matrix().allFinite()) throw ConfigError(c.source, "calibration_board.T_mount_board", "not finite");
+    if (!(b->square_m >= 0.005 && b->square_m <= 0.2))
+      throw ConfigError(c.source, "calibration_board.square_m", "outside [0.005, 0.2] m");
+    if (!(b->margin_m >= 0 && b->margin_m <= 0.1))
+      throw ConfigError(c.source, "calibration_board.margin_m", "outside [0, 0.1] m");
+    if (!b->T_mount_board.matrix().allFinite())
+      throw ConfigError(c.source, "calibration_board.T_mount_board", "not finite");
   }
 }
 

@@ -46,9 +46,11 @@ ArmDescription arm_description(const robot::RobotModel& model, double rotor_iner
 std::unique_ptr<World> World::create(const CellConfig& config, bool render) {
   if (config.robot_file.empty()) return std::make_unique<World>(config, std::nullopt, render);
   const std::string path = (std::filesystem::path(config.data_dir) / config.robot_file).string();
-  if (!std::filesystem::exists(path)) throw ConfigError(config.source, "robot.file", "robot file not found: " + path);
+  if (!std::filesystem::exists(path))
+    throw ConfigError(config.source, "robot.file", "robot file not found: " + path);
   const robot::RobotModel model = robot::load_robot(path);
-  return std::make_unique<World>(config, arm_description(model, config.robot_rotor_inertia_kgm2), render);
+  return std::make_unique<World>(config, arm_description(model, config.robot_rotor_inertia_kgm2),
+                                 render);
 }
 
 }  // namespace trackpick::sim

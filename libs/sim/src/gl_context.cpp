@@ -16,7 +16,8 @@ namespace {
 class EglContext final : public GlContext {
  public:
   static std::unique_ptr<GlContext> create(std::string& why) {
-    auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+    auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+        eglGetProcAddress("eglGetPlatformDisplayEXT"));
     if (!get_display) {
       why = "EGL: eglGetPlatformDisplayEXT unavailable";
       return nullptr;
@@ -27,8 +28,21 @@ class EglContext final : public GlContext {
       why = "EGL: no surfaceless Mesa display";
       return nullptr;
     }
-    const EGLint attribs[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_RED_SIZE, 8,
-                              EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_ALPHA_SIZE, 8, EGL_DEPTH_SIZE, 24, EGL_NONE};
+    const EGLint attribs[] = {EGL_SURFACE_TYPE,
+                              EGL_PBUFFER_BIT,
+                              EGL_RENDERABLE_TYPE,
+                              EGL_OPENGL_BIT,
+                              EGL_RED_SIZE,
+                              8,
+                              EGL_GREEN_SIZE,
+                              8,
+                              EGL_BLUE_SIZE,
+                              8,
+                              EGL_ALPHA_SIZE,
+                              8,
+                              EGL_DEPTH_SIZE,
+                              24,
+                              EGL_NONE};
     EGLConfig cfg;
     EGLint n = 0;
     if (!eglChooseConfig(dpy, attribs, &cfg, 1, &n) || n < 1) {
@@ -58,10 +72,13 @@ class EglContext final : public GlContext {
   }
   void make_current() override {
     if (eglGetCurrentContext() == ctx_) return;
-    if (!eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx_)) throw Error("EGL: eglMakeCurrent failed");
+    if (!eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx_))
+      throw Error("EGL: eglMakeCurrent failed");
   }
   std::string backend() const override { return "egl"; }
-  void* proc(const char* name) const override { return reinterpret_cast<void*>(eglGetProcAddress(name)); }
+  void* proc(const char* name) const override {
+    return reinterpret_cast<void*>(eglGetProcAddress(name));
+  }
 
  private:
   EglContext(EGLDisplay d, EGLContext c) : dpy_(d), ctx_(c) {}
@@ -103,14 +120,21 @@ class OsMesaContext final : public GlContext {
   ~OsMesaContext() override { destroy_(ctx_); }
   void make_current() override {
     constexpr unsigned kUnsignedByte = 0x1401;  // GL_UNSIGNED_BYTE
-    if (!make_(ctx_, buffer_.data(), kUnsignedByte, w_, h_)) throw Error("OSMesa: OSMesaMakeCurrent failed");
+    if (!make_(ctx_, buffer_.data(), kUnsignedByte, w_, h_))
+      throw Error("OSMesa: OSMesaMakeCurrent failed");
   }
   std::string backend() const override { return "osmesa"; }
   void* proc(const char* name) const override { return dlsym(lib_, name); }
 
  private:
   OsMesaContext(void* lib, void* ctx, MakeCurrentFn m, DestroyFn d, int w, int h)
-      : lib_(lib), ctx_(ctx), make_(m), destroy_(d), w_(w), h_(h), buffer_(static_cast<std::size_t>(w) * h * 4) {}
+      : lib_(lib),
+        ctx_(ctx),
+        make_(m),
+        destroy_(d),
+        w_(w),
+        h_(h),
+        buffer_(static_cast<std::size_t>(w) * h * 4) {}
   void* lib_;
   void* ctx_;
   MakeCurrentFn make_;
@@ -125,7 +149,8 @@ void GlContext::load_entry_points() {
   enable_ = reinterpret_cast<void (*)(unsigned)>(proc("glEnable"));
   scissor_ = reinterpret_cast<void (*)(int, int, int, int)>(proc("glScissor"));
   finish_ = reinterpret_cast<void (*)()>(proc("glFinish"));
-  if (!enable_ || !scissor_ || !finish_) throw Error("GL backend " + backend() + " lacks glEnable/glScissor/glFinish");
+  if (!enable_ || !scissor_ || !finish_)
+    throw Error("GL backend " + backend() + " lacks glEnable/glScissor/glFinish");
   loaded_ = true;
 }
 

@@ -101,7 +101,8 @@ struct GraspScene::Impl {
     Eigen::Vector3d p = R_rest * t.point + Eigen::Vector3d(0, 0, sp.origin_height_m);
     p.z() = std::max(p.z(), kPadClear);
     g.T_part_tool.linear() = R_rest.transpose() * R_tool;
-    g.T_part_tool.translation() = R_rest.transpose() * (p - Eigen::Vector3d(0, 0, sp.origin_height_m));
+    g.T_part_tool.translation() =
+        R_rest.transpose() * (p - Eigen::Vector3d(0, 0, sp.origin_height_m));
     return g;
   }
 
@@ -213,8 +214,7 @@ struct GraspScene::Impl {
     // only its yaw about the world vertical matters (a half turn mirrors the bracket in the image:
     // both equivalents are separate views with their own reference grasp)
     const Pose T_taught =
-        T_part * g.T_part_tool *
-        Eigen::AngleAxisd(2 * M_PI * k / n_eq, Eigen::Vector3d::UnitZ());
+        T_part * g.T_part_tool * Eigen::AngleAxisd(2 * M_PI * k / n_eq, Eigen::Vector3d::UnitZ());
     const Eigen::Vector3d p = T_taught.translation();
     const Eigen::Vector3d tx = T_taught.rotation().col(0);
     const double taught_yaw = std::atan2(tx.y(), tx.x());
@@ -371,7 +371,9 @@ std::vector<int> GraspScene::stable_poses(const std::string& part_type) const {
 
 int GraspScene::pose_class(const std::string& part_type, int stable_pose) const {
   const SceneGrasp& g = impl_->find(part_type, stable_pose);
-  return impl_->part_type(part_type).stable_poses.at(static_cast<std::size_t>(g.stable_pose)).pose_class;
+  return impl_->part_type(part_type)
+      .stable_poses.at(static_cast<std::size_t>(g.stable_pose))
+      .pose_class;
 }
 
 int GraspScene::equivalents(const std::string& part_type, int stable_pose) const {

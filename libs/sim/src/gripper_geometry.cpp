@@ -5,11 +5,13 @@
 
 namespace trackpick::sim {
 
-FingerJoints finger_targets(const GripperConfig& gc, const GripperGeometry& g, hal::GripperMode mode, double opening_m) {
+FingerJoints finger_targets(const GripperConfig& gc, const GripperGeometry& g,
+                            hal::GripperMode mode, double opening_m) {
   FingerJoints q;
   if (mode == hal::GripperMode::kScissor) {
     // A stays open; B and C move to the middle and pinch across y
-    const double s = std::clamp(gc.pad_width_m / 2 + opening_m / 2, gc.pad_width_m / 2, g.spread_max);
+    const double s =
+        std::clamp(gc.pad_width_m / 2 + opening_m / 2, gc.pad_width_m / 2, g.spread_max);
     q.a = 0.0;
     q.spread_b = q.spread_c = s;
     q.b = q.c = g.bc_travel_max;
@@ -28,12 +30,14 @@ FingerBoxes finger_boxes(const GripperConfig& gc, const GripperGeometry& g, cons
   std::size_t n = 0;
   const double link_len = g.tcp - g.palm_depth;
   // finger body origin in the palm frame; `dir`: the side the pad faces (+1: +x)
-  auto add = [&](const char* link_name, const char* pad_name, const Eigen::Vector3d& origin, double dir) {
+  auto add = [&](const char* link_name, const char* pad_name, const Eigen::Vector3d& origin,
+                 double dir) {
     OrientedBox& link = out[n++];
     link.name = link_name;
     link.half = Eigen::Vector3d(g.link_half_thickness, g.link_half_width, link_len / 2);
-    link.T = Eigen::Translation3d(origin + Eigen::Vector3d(-dir * (g.pad_thickness + g.link_half_thickness), 0,
-                                                           g.palm_depth + link_len / 2 - gc.pad_length_m / 4 - g.tcp));
+    link.T = Eigen::Translation3d(
+        origin + Eigen::Vector3d(-dir * (g.pad_thickness + g.link_half_thickness), 0,
+                                 g.palm_depth + link_len / 2 - gc.pad_length_m / 4 - g.tcp));
     OrientedBox& pad = out[n++];
     pad.name = pad_name;
     pad.half = Eigen::Vector3d(g.pad_thickness / 2, gc.pad_width_m / 2, gc.pad_length_m / 2);
@@ -53,7 +57,8 @@ std::vector<OrientedBox> rail_boxes(const ConveyorConfig& cv) {
     OrientedBox b;
     b.name = s < 0 ? "rail_near" : "rail_far";
     b.half = Eigen::Vector3d(cv.length_m / 2 + 0.03, 0.015, rail_h);
-    b.T = Eigen::Translation3d(cv.center_xy.x(), cv.center_xy.y() + s * (cv.width_m / 2 + 0.015), rail_top - rail_h);
+    b.T = Eigen::Translation3d(cv.center_xy.x(), cv.center_xy.y() + s * (cv.width_m / 2 + 0.015),
+                               rail_top - rail_h);
     out.push_back(b);
   }
   return out;

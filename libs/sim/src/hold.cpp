@@ -15,11 +15,14 @@ Eigen::VectorXd default_kd(const World& w) {
 }
 }  // namespace
 
-HoldController::HoldController(World& world) : HoldController(world, default_kp(world), default_kd(world)) {}
+HoldController::HoldController(World& world)
+    : HoldController(world, default_kp(world), default_kd(world)) {}
 
-HoldController::HoldController(World& world, const Eigen::VectorXd& kp, const Eigen::VectorXd& kd) : world_(world), kp_(kp), kd_(kd) {
+HoldController::HoldController(World& world, const Eigen::VectorXd& kp, const Eigen::VectorXd& kd)
+    : world_(world), kp_(kp), kd_(kd) {
   const int n = world.arm_dof();
-  if (kp.size() != n || kd.size() != n) throw Error("HoldController: gains need one value per joint");
+  if (kp.size() != n || kd.size() != n)
+    throw Error("HoldController: gains need one value per joint");
   target_.setZero(n);
   q_.setZero(n);
   qd_.setZero(n);

@@ -19,14 +19,15 @@ struct VfsFile {
 
 struct MjcfOutput {
   std::string xml;
-  std::vector<VfsFile> files;        // generated meshes (collision pieces)
+  std::vector<VfsFile> files;            // generated meshes (collision pieces)
   std::vector<std::string> disk_meshes;  // part visual STL files to add from the parts dir
   GripperGeometry gripper;
   int pool_size = 0;
-  std::vector<int> pool_types;       // part type per pool slot
+  std::vector<int> pool_types;  // part type per pool slot
 };
 
-MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts, const std::optional<ArmDescription>& arm);
+MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
+                      const std::optional<ArmDescription>& arm);
 
 /// Parking position of pool slot i (out of every camera's view, touching nothing).
 Eigen::Vector3d park_position(int slot);

@@ -44,7 +44,8 @@ PartPiece cylinder(double r, double half_len, const Eigen::Vector3d& pos,
 }
 
 // polygon prism (ccw polygon in piece xy, half length h along piece z) appended to mesh
-void add_prism(TriMesh& m, const std::vector<Eigen::Vector2d>& poly, double h, const PartPiece& piece) {
+void add_prism(TriMesh& m, const std::vector<Eigen::Vector2d>& poly, double h,
+               const PartPiece& piece) {
   const int n = static_cast<int>(poly.size());
   const int base = static_cast<int>(m.vertices.size());
   auto tf = [&](double x, double y, double z) -> Eigen::Vector3f {
@@ -71,7 +72,10 @@ std::vector<Eigen::Vector2d> piece_polygon(const PartPiece& p, int segments) {
   std::vector<Eigen::Vector2d> poly;
   switch (p.kind) {
     case PartPiece::Kind::kBox:
-      poly = {{-p.size.x(), -p.size.y()}, {p.size.x(), -p.size.y()}, {p.size.x(), p.size.y()}, {-p.size.x(), p.size.y()}};
+      poly = {{-p.size.x(), -p.size.y()},
+              {p.size.x(), -p.size.y()},
+              {p.size.x(), p.size.y()},
+              {-p.size.x(), p.size.y()}};
       break;
     case PartPiece::Kind::kCylinder:
       for (int i = 0; i < segments; ++i) {
@@ -91,11 +95,15 @@ std::vector<Eigen::Vector2d> piece_polygon(const PartPiece& p, int segments) {
   return poly;
 }
 
-double piece_half_length(const PartPiece& p) { return p.kind == PartPiece::Kind::kBox ? p.size.z() : p.size.y(); }
+double piece_half_length(const PartPiece& p) {
+  return p.kind == PartPiece::Kind::kBox ? p.size.z() : p.size.y();
+}
 
 // 2-D convex hull (monotone chain), ccw
 std::vector<Eigen::Vector2d> hull2d(std::vector<Eigen::Vector2d> pts) {
-  std::sort(pts.begin(), pts.end(), [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  std::sort(pts.begin(), pts.end(), [](const auto& a, const auto& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
   if (pts.size() < 3) return pts;
   auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
@@ -114,14 +122,21 @@ std::vector<Eigen::Vector2d> hull2d(std::vector<Eigen::Vector2d> pts) {
   return h;
 }
 
-std::string vec(const Eigen::Vector3d& v) { return fmt::format("[{:.6f}, {:.6f}, {:.6f}]", v.x(), v.y(), v.z()); }
-std::string quat(const Eigen::Quaterniond& q) { return fmt::format("[{:.9f}, {:.9f}, {:.9f}, {:.9f}]", q.w(), q.x(), q.y(), q.z()); }
+std::string vec(const Eigen::Vector3d& v) {
+  return fmt::format("[{:.6f}, {:.6f}, {:.6f}]", v.x(), v.y(), v.z());
+}
+std::string quat(const Eigen::Quaterniond& q) {
+  return fmt::format("[{:.9f}, {:.9f}, {:.9f}, {:.9f}]", q.w(), q.x(), q.y(), q.z());
+}
 
 const char* kind_name(PartPiece::Kind k) {
   switch (k) {
-    case PartPiece::Kind::kBox: return "box";
-    case PartPiece::Kind::kCylinder: return "cylinder";
-    case PartPiece::Kind::kHexPrism: return "hex_prism";
+    case PartPiece::Kind::kBox:
+      return "box";
+    case PartPiece::Kind::kCylinder:
+      return "cylinder";
+    case PartPiece::Kind::kHexPrism:
+      return "hex_prism";
   }
   return "?";
 }
@@ -168,7 +183,8 @@ std::vector<PartType> design_parts() {
     p.density_kg_m3 = kAluminium;
     p.rgb = {0.95f, 0.80f, 0.15f};
     // axis along part x; one flat down (the prism's flat normals are at 0, 60, ... deg)
-    const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitY())) ;
+    const Eigen::Quaterniond q =
+        Eigen::Quaterniond(Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitY()));
     p.pieces.push_back(cylinder(0.018, 0.040, {0.0, 0.0, 0.018}, PartPiece::Kind::kHexPrism, q));
     parts.push_back(p);
   }
@@ -182,7 +198,8 @@ std::vector<PartType> design_parts() {
 
 TriMesh part_mesh(const PartType& part, int cylinder_segments) {
   TriMesh m;
-  for (const auto& piece : part.pieces) add_prism(m, piece_polygon(piece, cylinder_segments), piece_half_length(piece), piece);
+  for (const auto& piece : part.pieces)
+    add_prism(m, piece_polygon(piece, cylinder_segments), piece_half_length(piece), piece);
   return m;
 }
 
@@ -193,9 +210,15 @@ void compute_mass_properties(PartType& part) {
   for (const auto& p : part.pieces) {
     double v = 0.0;
     switch (p.kind) {
-      case PartPiece::Kind::kBox: v = 8.0 * p.size.x() * p.size.y() * p.size.z(); break;
-      case PartPiece::Kind::kCylinder: v = kPi * p.size.x() * p.size.x() * 2.0 * p.size.y(); break;
-      case PartPiece::Kind::kHexPrism: v = 2.0 * std::sqrt(3.0) * p.size.x() * p.size.x() * 2.0 * p.size.y(); break;
+      case PartPiece::Kind::kBox:
+        v = 8.0 * p.size.x() * p.size.y() * p.size.z();
+        break;
+      case PartPiece::Kind::kCylinder:
+        v = kPi * p.size.x() * p.size.x() * 2.0 * p.size.y();
+        break;
+      case PartPiece::Kind::kHexPrism:
+        v = 2.0 * std::sqrt(3.0) * p.size.x() * p.size.x() * 2.0 * p.size.y();
+        break;
     }
     vol += v;
     moment += v * p.position;
@@ -230,7 +253,8 @@ std::vector<StablePose> compute_stable_poses(const PartType& part, double min_ma
     qhT* qh = &qh_qh;
     qh_zero(qh, stderr);
     char options[] = "qhull Qt";
-    const int rc = qh_new_qhull(qh, 3, static_cast<int>(mesh.vertices.size()), coords.data(), False, options, nullptr, stderr);
+    const int rc = qh_new_qhull(qh, 3, static_cast<int>(mesh.vertices.size()), coords.data(), False,
+                                options, nullptr, stderr);
     if (rc != 0) {
       qh_freeqhull(qh, !qh_ALL);
       throw Error("convex hull of part '" + part.name + "' failed");
@@ -246,7 +270,8 @@ std::vector<StablePose> compute_stable_poses(const PartType& part, double min_ma
         facets.push_back({n, facet->offset, {}});
         target = &facets.back();
       }
-      FOREACHvertex_(facet->vertices) target->pts.emplace_back(vertex->point[0], vertex->point[1], vertex->point[2]);
+      FOREACHvertex_(facet->vertices)
+          target->pts.emplace_back(vertex->point[0], vertex->point[1], vertex->point[2]);
     }
     qh_freeqhull(qh, !qh_ALL);
     int curlong = 0, totlong = 0;
@@ -266,7 +291,8 @@ std::vector<StablePose> compute_stable_poses(const PartType& part, double min_ma
     for (std::size_t i = 0; i < h.size(); ++i) {
       const Eigen::Vector2d a = h[i], b = h[(i + 1) % h.size()];
       const Eigen::Vector2d d = (b - a).normalized();
-      const double signed_dist = d.x() * (cp.y() - a.y()) - d.y() * (cp.x() - a.x());  // >0 left of ccw edge = inside
+      const double signed_dist =
+          d.x() * (cp.y() - a.y()) - d.y() * (cp.x() - a.x());  // >0 left of ccw edge = inside
       margin = std::min(margin, signed_dist);
       area += 0.5 * (a.x() * b.y() - b.x() * a.y());
     }
@@ -288,7 +314,8 @@ std::vector<StablePose> compute_stable_poses(const PartType& part, double min_ma
   for (auto& s : out) {
     int id = -1;
     for (std::size_t k = 0; k < classes.size(); ++k)
-      if (std::abs(classes[k].first - s.com_height_m) < 5e-4 && std::abs(classes[k].second - s.support_area_m2) < 1e-5 + 0.02 * s.support_area_m2)
+      if (std::abs(classes[k].first - s.com_height_m) < 5e-4 &&
+          std::abs(classes[k].second - s.support_area_m2) < 1e-5 + 0.02 * s.support_area_m2)
         id = static_cast<int>(k);
     if (id < 0) {
       id = static_cast<int>(classes.size());
@@ -308,10 +335,12 @@ void write_stl(const TriMesh& mesh, const std::string& path, const std::string& 
   const std::uint32_t n = static_cast<std::uint32_t>(mesh.triangles.size());
   out.write(reinterpret_cast<const char*>(&n), 4);
   for (const auto& t : mesh.triangles) {
-    const Eigen::Vector3f a = mesh.vertices[static_cast<std::size_t>(t[0])], b = mesh.vertices[static_cast<std::size_t>(t[1])],
+    const Eigen::Vector3f a = mesh.vertices[static_cast<std::size_t>(t[0])],
+                          b = mesh.vertices[static_cast<std::size_t>(t[1])],
                           c = mesh.vertices[static_cast<std::size_t>(t[2])];
     const Eigen::Vector3f nrm = (b - a).cross(c - a).normalized();
-    float buf[12] = {nrm.x(), nrm.y(), nrm.z(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z(), c.x(), c.y(), c.z()};
+    float buf[12] = {nrm.x(), nrm.y(), nrm.z(), a.x(), a.y(), a.z(),
+                     b.x(),   b.y(),   b.z(),   c.x(), c.y(), c.z()};
     out.write(reinterpret_cast<const char*>(buf), sizeof(buf));
     const std::uint16_t attr = 0;
     out.write(reinterpret_cast<const char*>(&attr), 2);
@@ -335,7 +364,8 @@ TriMesh read_stl(const std::string& path) {
     in.read(reinterpret_cast<char*>(buf), sizeof(buf));
     in.read(reinterpret_cast<char*>(&attr), 2);
     const int b = static_cast<int>(m.vertices.size());
-    for (int k = 0; k < 3; ++k) m.vertices.emplace_back(buf[3 + 3 * k], buf[4 + 3 * k], buf[5 + 3 * k]);
+    for (int k = 0; k < 3; ++k)
+      m.vertices.emplace_back(buf[3 + 3 * k], buf[4 + 3 * k], buf[5 + 3 * k]);
     m.triangles.emplace_back(b, b + 1, b + 2);
   }
   return m;
@@ -350,16 +380,24 @@ void write_parts(const std::vector<PartType>& parts, const std::string& dir) {
       "# hull and the centre of mass (quasi-static); quat_wxyz is R_rest_part (rest frame z up).\n"
       "parts:\n";
   for (const auto& p : parts) {
-    write_stl(part_mesh(p), (std::filesystem::path(dir) / p.mesh_file).string(), "trackpick part " + p.name + " [m]");
-    y += fmt::format("  - name: {}\n    mesh: {}\n    density_kg_m3: {:.1f}\n    mass_kg: {:.5f}\n    com_m: {}\n    extent_m: {}\n",
-                     p.name, p.mesh_file, p.density_kg_m3, p.mass_kg, vec(p.com), vec(p.extent));
-    y += fmt::format("    rgb: [{:.3f}, {:.3f}, {:.3f}]\n    pieces:\n", p.rgb.x(), p.rgb.y(), p.rgb.z());
+    write_stl(part_mesh(p), (std::filesystem::path(dir) / p.mesh_file).string(),
+              "trackpick part " + p.name + " [m]");
+    y += fmt::format(
+        "  - name: {}\n    mesh: {}\n    density_kg_m3: {:.1f}\n    mass_kg: {:.5f}\n    com_m: "
+        "{}\n    extent_m: {}\n",
+        p.name, p.mesh_file, p.density_kg_m3, p.mass_kg, vec(p.com), vec(p.extent));
+    y += fmt::format("    rgb: [{:.3f}, {:.3f}, {:.3f}]\n    pieces:\n", p.rgb.x(), p.rgb.y(),
+                     p.rgb.z());
     for (const auto& q : p.pieces)
-      y += fmt::format("      - {{kind: {}, size_m: {}, position_m: {}, quat_wxyz: {}}}\n", kind_name(q.kind), vec(q.size), vec(q.position), quat(q.rotation));
+      y += fmt::format("      - {{kind: {}, size_m: {}, position_m: {}, quat_wxyz: {}}}\n",
+                       kind_name(q.kind), vec(q.size), vec(q.position), quat(q.rotation));
     y += "    stable_poses:\n";
     for (const auto& s : p.stable_poses)
-      y += fmt::format("      - {{quat_wxyz: {}, origin_height_m: {:.6f}, com_height_m: {:.6f}, support_area_m2: {:.7f}, margin_m: {:.5f}, class: {}}}\n",
-                       quat(s.R_rest_part), s.origin_height_m, s.com_height_m, s.support_area_m2, s.stability_margin_m, s.pose_class);
+      y += fmt::format(
+          "      - {{quat_wxyz: {}, origin_height_m: {:.6f}, com_height_m: {:.6f}, "
+          "support_area_m2: {:.7f}, margin_m: {:.5f}, class: {}}}\n",
+          quat(s.R_rest_part), s.origin_height_m, s.com_height_m, s.support_area_m2,
+          s.stability_margin_m, s.pose_class);
   }
   const auto path = (std::filesystem::path(dir) / "parts.yaml").string();
   std::ofstream out(path);
@@ -373,11 +411,13 @@ std::vector<PartType> load_parts(const std::string& dir) {
   root.allow_only({"parts"});
   std::vector<PartType> parts;
   for (const auto& n : root.at("parts").elements()) {
-    n.allow_only({"name", "mesh", "density_kg_m3", "mass_kg", "com_m", "extent_m", "rgb", "pieces", "stable_poses"});
+    n.allow_only({"name", "mesh", "density_kg_m3", "mass_kg", "com_m", "extent_m", "rgb", "pieces",
+                  "stable_poses"});
     PartType p;
     p.name = n.get_string("name");
     p.mesh_file = n.get_string("mesh");
-    if (!std::filesystem::exists(std::filesystem::path(dir) / p.mesh_file)) n.at("mesh").fail("mesh file not found in " + dir);
+    if (!std::filesystem::exists(std::filesystem::path(dir) / p.mesh_file))
+      n.at("mesh").fail("mesh file not found in " + dir);
     p.density_kg_m3 = n.get_double("density_kg_m3", 100.0, 20000.0);
     // §4.1: the parts weigh 225-350 g
     p.mass_kg = n.get_double("mass_kg", 0.225, 0.350);
@@ -385,21 +425,26 @@ std::vector<PartType> load_parts(const std::string& dir) {
     p.extent = read_vec3(n.at("extent_m"));
     // Table 4-4: object size 20-155 mm
     for (int k = 0; k < 3; ++k)
-      if (p.extent[k] < 0.0 || p.extent[k] > 0.155) n.at("extent_m").fail("each extent must be in [0, 0.155] m");
+      if (p.extent[k] < 0.0 || p.extent[k] > 0.155)
+        n.at("extent_m").fail("each extent must be in [0, 0.155] m");
     const auto rgb = n.at("rgb").as_doubles(3);
-    p.rgb = Eigen::Vector3f(static_cast<float>(rgb[0]), static_cast<float>(rgb[1]), static_cast<float>(rgb[2]));
+    p.rgb = Eigen::Vector3f(static_cast<float>(rgb[0]), static_cast<float>(rgb[1]),
+                            static_cast<float>(rgb[2]));
     for (const auto& q : n.at("pieces").elements()) {
       q.allow_only({"kind", "size_m", "position_m", "quat_wxyz"});
       PartPiece piece;
       const std::string k = q.at("kind").as_choice({"box", "cylinder", "hex_prism"});
-      piece.kind = k == "box" ? PartPiece::Kind::kBox : k == "cylinder" ? PartPiece::Kind::kCylinder : PartPiece::Kind::kHexPrism;
+      piece.kind = k == "box"        ? PartPiece::Kind::kBox
+                   : k == "cylinder" ? PartPiece::Kind::kCylinder
+                                     : PartPiece::Kind::kHexPrism;
       piece.size = read_vec3(q.at("size_m"));
       piece.position = read_vec3(q.at("position_m"));
       piece.rotation = read_quat(q.at("quat_wxyz"));
       p.pieces.push_back(piece);
     }
     for (const auto& s : n.at("stable_poses").elements()) {
-      s.allow_only({"quat_wxyz", "origin_height_m", "com_height_m", "support_area_m2", "margin_m", "class"});
+      s.allow_only(
+          {"quat_wxyz", "origin_height_m", "com_height_m", "support_area_m2", "margin_m", "class"});
       StablePose sp;
       sp.R_rest_part = read_quat(s.at("quat_wxyz"));
       sp.origin_height_m = s.get_double("origin_height_m", -0.2, 0.2);

@@ -27,7 +27,8 @@ RealtimeBenchResult run_realtime_bench(World& world, double seconds) {
   auto cpu_now = [] {
     rusage u{};
     getrusage(RUSAGE_SELF, &u);
-    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
   };
   world.set_render_profiling(true);
   double copy_ms = 0.0;
@@ -74,23 +75,31 @@ RealtimeBenchResult run_realtime_bench(World& world, double seconds) {
 namespace {
 std::string phases(const char* name, const RenderProfile& p) {
   const double n = std::max(1, p.frames);
-  auto ph = [n](const RenderPhase& x) { return fmt::format("{:.2f} / {:.2f}", x.wall_ms / n, x.cpu_ms / n); };
-  return fmt::format("{} per frame, wall / CPU [ms]: scene {}, raster {}, read-back {}, flip+convert {}, depth model {} ({} frames)\n", name,
-                     ph(p.scene), ph(p.raster), ph(p.readback), ph(p.convert), ph(p.model), p.frames);
+  auto ph = [n](const RenderPhase& x) {
+    return fmt::format("{:.2f} / {:.2f}", x.wall_ms / n, x.cpu_ms / n);
+  };
+  return fmt::format(
+      "{} per frame, wall / CPU [ms]: scene {}, raster {}, read-back {}, flip+convert {}, depth "
+      "model {} ({} frames)\n",
+      name, ph(p.scene), ph(p.raster), ph(p.readback), ph(p.convert), ph(p.model), p.frames);
 }
 }  // namespace
 
 std::string format(const RealtimeBenchResult& r) {
   const int frames = r.kinect_frames + r.webcam_frames;
   return fmt::format(
-      "sim {:.2f} s in {:.2f} s wall: real-time factor {:.2f}x; process CPU time {:.2f} s: sim/CPU {:.2f}x\n(kinect {} frames, webcam {} frames, GL {})\n"
-      "physics-only step [us]: mean {:.1f} p50 {:.1f} p99 {:.1f} max {:.1f}\n"
-      "step with camera frame(s) [ms]: mean {:.2f} p50 {:.2f} p99 {:.2f} max {:.2f}\n",
-      r.sim_seconds, r.wall_seconds, r.realtime_factor, r.cpu_seconds, r.sim_seconds / r.cpu_seconds,
-      r.kinect_frames, r.webcam_frames, r.gl_backend, r.physics_step_us.mean, r.physics_step_us.p50, r.physics_step_us.p99, r.physics_step_us.max,
-      r.frame_step_us.mean / 1e3, r.frame_step_us.p50 / 1e3, r.frame_step_us.p99 / 1e3, r.frame_step_us.max / 1e3) +
+             "sim {:.2f} s in {:.2f} s wall: real-time factor {:.2f}x; process CPU time {:.2f} s: "
+             "sim/CPU {:.2f}x\n(kinect {} frames, webcam {} frames, GL {})\n"
+             "physics-only step [us]: mean {:.1f} p50 {:.1f} p99 {:.1f} max {:.1f}\n"
+             "step with camera frame(s) [ms]: mean {:.2f} p50 {:.2f} p99 {:.2f} max {:.2f}\n",
+             r.sim_seconds, r.wall_seconds, r.realtime_factor, r.cpu_seconds,
+             r.sim_seconds / r.cpu_seconds, r.kinect_frames, r.webcam_frames, r.gl_backend,
+             r.physics_step_us.mean, r.physics_step_us.p50, r.physics_step_us.p99,
+             r.physics_step_us.max, r.frame_step_us.mean / 1e3, r.frame_step_us.p50 / 1e3,
+             r.frame_step_us.p99 / 1e3, r.frame_step_us.max / 1e3) +
          phases("kinect (RGB-D)", r.kinect) + phases("webcam (RGB)", r.webcam) +
-         fmt::format("consumer copy per frame [ms]: {:.2f}\n", frames > 0 ? r.copy_out_ms / frames : 0.0);
+         fmt::format("consumer copy per frame [ms]: {:.2f}\n",
+                     frames > 0 ? r.copy_out_ms / frames : 0.0);
 }
 
 }  // namespace trackpick::sim

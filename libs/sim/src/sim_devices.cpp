@@ -133,7 +133,8 @@ hal::FrameResult SimRgbdCamera::grab(hal::RgbdFrame& out) {
       has_pending_ = true;
     }
   }
-  if (!has_pending_ || !faults_.deliverable(pending_.stamp_ns, world_.time_ns())) return hal::FrameResult::kNoNewFrame;
+  if (!has_pending_ || !faults_.deliverable(pending_.stamp_ns, world_.time_ns()))
+    return hal::FrameResult::kNoNewFrame;
   out.stamp_ns = pending_.stamp_ns;
   out.sequence = pending_.sequence;
   out.frame_id = pending_.frame_id;
@@ -168,7 +169,8 @@ hal::FrameResult SimRgbCamera::grab(hal::RgbFrame& out) {
     last_seq_ = pending_.sequence;
     has_pending_ = !faults_.drop();
   }
-  if (!has_pending_ || !faults_.deliverable(pending_.stamp_ns, world_.time_ns())) return hal::FrameResult::kNoNewFrame;
+  if (!has_pending_ || !faults_.deliverable(pending_.stamp_ns, world_.time_ns()))
+    return hal::FrameResult::kNoNewFrame;
   out.stamp_ns = pending_.stamp_ns;
   out.sequence = pending_.sequence;
   out.frame_id = pending_.frame_id;

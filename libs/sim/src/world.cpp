@@ -9,9 +9,9 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <mutex>
 #include <random>
+#include <sstream>
 
 #include <fmt/format.h>
 
@@ -75,13 +75,14 @@ struct World::Impl {
   bool edge_blocked[kEdgeQueue] = {};
   int edge_count = 0;
   // gripper
-  int g_qadr[5] = {}, g_dadr[5] = {}, g_act[5] = {};  // finger_a, spread_b, finger_b, spread_c, finger_c
+  int g_qadr[5] = {}, g_dadr[5] = {},
+      g_act[5] = {};  // finger_a, spread_b, finger_b, spread_c, finger_c
   hal::GripperCommand gcmd;
   hal::GripperStatus gstat;
   double g_ramp[5] = {};
-  bool g_locked[5] = {};       // finger stalled on an object and held by the linkage
-  double g_lock_for[5] = {};   // the request the lock belongs to
-  double g_lock_q[5] = {};     // where the finger stalled
+  bool g_locked[5] = {};      // finger stalled on an object and held by the linkage
+  double g_lock_for[5] = {};  // the request the lock belongs to
+  double g_lock_q[5] = {};    // where the finger stalled
   double activation_until = -1.0;
   // parts
   std::vector<PartState> parts;
@@ -144,14 +145,17 @@ struct World::Impl {
     }
   }
 
-  const CameraConfig& cam_cfg(CameraId id) const { return cfg.cameras[static_cast<std::size_t>(id)]; }
+  const CameraConfig& cam_cfg(CameraId id) const {
+    return cfg.cameras[static_cast<std::size_t>(id)];
+  }
 
   void build() {
     mj = build_mjcf(cfg, types, arm);
     vfs = new mjVFS;
     mj_defaultVFS(vfs);
     auto add_buffer = [&](const std::string& name, const std::string& bytes) {
-      if (mj_makeEmptyFileVFS(vfs, name.c_str(), static_cast<int>(bytes.size())) != 0) throw Error("MuJoCo VFS: cannot add " + name);
+      if (mj_makeEmptyFileVFS(vfs, name.c_str(), static_cast<int>(bytes.size())) != 0)
+        throw Error("MuJoCo VFS: cannot add " + name);
       const int i = mj_findFileVFS(vfs, name.c_str());
       std::memcpy(vfs->filedata[i], bytes.data(), bytes.size());
     };
@@ -176,8 +180,10 @@ struct World::Impl {
     belt_dadr = m->jnt_dofadr[must_id(m, mjOBJ_JOINT, "belt")];
     belt_act = must_id(m, mjOBJ_ACTUATOR, "belt");
     std::vector<std::string> arm_names;
-    if (arm) for (const auto& j : arm->joints) arm_names.push_back(j.name);
-    else arm_names = {"carrier_x", "carrier_y", "carrier_z", "carrier_yaw"};
+    if (arm)
+      for (const auto& j : arm->joints) arm_names.push_back(j.name);
+    else
+      arm_names = {"carrier_x", "carrier_y", "carrier_z", "carrier_yaw"};
     arm_limit.resize(static_cast<Eigen::Index>(arm_names.size()));
     for (std::size_t i = 0; i < arm_names.size(); ++i) {
       const int j = must_id(m, mjOBJ_JOINT, arm_names[i]);
@@ -210,7 +216,8 @@ struct World::Impl {
       placed_since.push_back(-1.0);
     }
     body_part.assign(static_cast<std::size_t>(m->nbody), -1);
-    for (std::size_t s = 0; s < part_body.size(); ++s) body_part[static_cast<std::size_t>(part_body[s])] = static_cast<int>(s);
+    for (std::size_t s = 0; s < part_body.size(); ++s)
+      body_part[static_cast<std::size_t>(part_body[s])] = static_cast<int>(s);
     touching.reserve(256);
     part_touching.reserve(256);
     part_contact_log.reserve(World::kPartContactLogCapacity);
@@ -223,7 +230,8 @@ struct World::Impl {
     if (arm) {
       const std::vector<double>& q0 = cfg.robot_initial_q.empty() ? arm->home : cfg.robot_initial_q;
       if (!q0.empty() && q0.size() != arm_qadr.size())
-        throw ConfigError(cfg.source, "robot.initial_q_rad", fmt::format("needs {} values", arm_qadr.size()));
+        throw ConfigError(cfg.source, "robot.initial_q_rad",
+                          fmt::format("needs {} values", arm_qadr.size()));
       for (std::size_t i = 0; i < q0.size(); ++i) d->qpos[arm_qadr[i]] = q0[i];
     }
     // gripper starts open at the basic-mode spread
@@ -253,24 +261,29 @@ struct World::Impl {
     try {
       mjr_makeContext(m, &con, mjFONTSCALE_100);
     } catch (const Error& e) {
-      throw Error(std::string(e.what()) + " (GL backend " + gl->backend() + "; MuJoCo 2.2.2 loads GL through libGL, so use EGL)");
+      throw Error(std::string(e.what()) + " (GL backend " + gl->backend() +
+                  "; MuJoCo 2.2.2 loads GL through libGL, so use EGL)");
     }
     mjr_setBuffer(mjFB_OFFSCREEN, &con);
     if (con.currentBuffer != mjFB_OFFSCREEN || con.offWidth < w || con.offHeight < h)
-      throw Error(fmt::format("offscreen buffer unavailable ({}x{}, backend {})", con.offWidth, con.offHeight, gl->backend()));
+      throw Error(fmt::format("offscreen buffer unavailable ({}x{}, backend {})", con.offWidth,
+                              con.offHeight, gl->backend()));
     opt.geomgroup[3] = 0;  // part collision pieces are drawn by their CAD mesh instead
     scn.flags[mjRND_SHADOW] = cfg.shadows ? 1 : 0;
     scn.flags[mjRND_REFLECTION] = 0;
     scn.flags[mjRND_SKYBOX] = 0;
     tex_mean_rgb.assign(static_cast<std::size_t>(m->ntex), {1.f, 1.f, 1.f});
     for (int t = 0; t < m->ntex; ++t) {
-      const std::size_t n = static_cast<std::size_t>(m->tex_width[t]) * static_cast<std::size_t>(m->tex_height[t]);
+      const std::size_t n =
+          static_cast<std::size_t>(m->tex_width[t]) * static_cast<std::size_t>(m->tex_height[t]);
       if (n == 0) continue;
       const mjtByte* px = m->tex_rgb + m->tex_adr[t];
       double sum[3] = {0, 0, 0};
       for (std::size_t i = 0; i < n; ++i)
         for (int k = 0; k < 3; ++k) sum[k] += px[3 * i + static_cast<std::size_t>(k)];
-      for (int k = 0; k < 3; ++k) tex_mean_rgb[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)] = static_cast<float>(sum[k] / (255.0 * static_cast<double>(n)));
+      for (int k = 0; k < 3; ++k)
+        tex_mean_rgb[static_cast<std::size_t>(t)][static_cast<std::size_t>(k)] =
+            static_cast<float>(sum[k] / (255.0 * static_cast<double>(n)));
     }
     rgb_buf.resize(static_cast<std::size_t>(w) * h * 3);
     depth_buf.resize(static_cast<std::size_t>(w) * h);
@@ -357,7 +370,8 @@ struct World::Impl {
     }
   }
 
-  void render(CameraId id, hal::RgbImage* rgb, hal::DepthImage* raw, hal::DepthImage* sensor, std::uint64_t noise_seed) {
+  void render(CameraId id, hal::RgbImage* rgb, hal::DepthImage* raw, hal::DepthImage* sensor,
+              std::uint64_t noise_seed) {
     if (!render_ready) throw Error("rendering was not enabled for this world");
     RenderProfile& prof = profile[static_cast<int>(id)];
     Lap lap{profiling};
@@ -380,12 +394,15 @@ struct World::Impl {
     if (profiling) gl->finish();
     lap.add(prof.raster);
     const bool want_depth = raw || sensor;
-    mjr_readPixels(rgb ? rgb_buf.data() : nullptr, want_depth ? depth_buf.data() : nullptr, rect, &con);
+    mjr_readPixels(rgb ? rgb_buf.data() : nullptr, want_depth ? depth_buf.data() : nullptr, rect,
+                   &con);
     lap.add(prof.readback);
     if (rgb) {
       if (rgb->width != w || rgb->height != h) rgb->resize(w, h);
       for (int r = 0; r < h; ++r)
-        std::memcpy(&rgb->data[static_cast<std::size_t>(r) * w * 3], &rgb_buf[static_cast<std::size_t>(h - 1 - r) * w * 3], static_cast<std::size_t>(w) * 3);
+        std::memcpy(&rgb->data[static_cast<std::size_t>(r) * w * 3],
+                    &rgb_buf[static_cast<std::size_t>(h - 1 - r) * w * 3],
+                    static_cast<std::size_t>(w) * 3);
     }
     if (want_depth) {
       hal::DepthImage& z = raw ? *raw : raw_tmp;
@@ -416,37 +433,51 @@ struct World::Impl {
       for (int j = 0; j < 3; ++j) R(i, j) = d->cam_xmat[9 * c + 3 * i + j];
     Pose T = Pose::Identity();
     T.linear() = R * Eigen::Vector3d(1, -1, -1).asDiagonal();
-    T.translation() = Eigen::Vector3d(d->cam_xpos[3 * c], d->cam_xpos[3 * c + 1], d->cam_xpos[3 * c + 2]);
+    T.translation() =
+        Eigen::Vector3d(d->cam_xpos[3 * c], d->cam_xpos[3 * c + 1], d->cam_xpos[3 * c + 2]);
     return T;
   }
 
   Pose body_pose(int b) const {
     Pose T = Pose::Identity();
     T.translation() = Eigen::Vector3d(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]);
-    T.linear() = Eigen::Quaterniond(d->xquat[4 * b], d->xquat[4 * b + 1], d->xquat[4 * b + 2], d->xquat[4 * b + 3]).toRotationMatrix();
+    T.linear() = Eigen::Quaterniond(d->xquat[4 * b], d->xquat[4 * b + 1], d->xquat[4 * b + 2],
+                                    d->xquat[4 * b + 3])
+                     .toRotationMatrix();
     return T;
   }
 
   Pose T_world_belt() const {
     Pose T = Pose::Identity();
-    T.translation() = Eigen::Vector3d(cfg.conveyor.center_xy.x(), cfg.conveyor.center_xy.y(), cfg.conveyor.top_height_m);
+    T.translation() = Eigen::Vector3d(cfg.conveyor.center_xy.x(), cfg.conveyor.center_xy.y(),
+                                      cfg.conveyor.top_height_m);
     return T;
   }
 
   void park(int s) {
     const Eigen::Vector3d p = park_position(s);
     double* q = d->qpos + part_qadr[static_cast<std::size_t>(s)];
-    q[0] = p.x(); q[1] = p.y(); q[2] = p.z();
-    q[3] = 1; q[4] = q[5] = q[6] = 0;
-    std::fill(d->qvel + part_dadr[static_cast<std::size_t>(s)], d->qvel + part_dadr[static_cast<std::size_t>(s)] + 6, 0.0);
+    q[0] = p.x();
+    q[1] = p.y();
+    q[2] = p.z();
+    q[3] = 1;
+    q[4] = q[5] = q[6] = 0;
+    std::fill(d->qvel + part_dadr[static_cast<std::size_t>(s)],
+              d->qvel + part_dadr[static_cast<std::size_t>(s)] + 6, 0.0);
   }
 
   void set_part_pose(int s, const Pose& T) {
     double* q = d->qpos + part_qadr[static_cast<std::size_t>(s)];
     const Eigen::Quaterniond qq(T.rotation());
-    q[0] = T.translation().x(); q[1] = T.translation().y(); q[2] = T.translation().z();
-    q[3] = qq.w(); q[4] = qq.x(); q[5] = qq.y(); q[6] = qq.z();
-    std::fill(d->qvel + part_dadr[static_cast<std::size_t>(s)], d->qvel + part_dadr[static_cast<std::size_t>(s)] + 6, 0.0);
+    q[0] = T.translation().x();
+    q[1] = T.translation().y();
+    q[2] = T.translation().z();
+    q[3] = qq.w();
+    q[4] = qq.x();
+    q[5] = qq.y();
+    q[6] = qq.z();
+    std::fill(d->qvel + part_dadr[static_cast<std::size_t>(s)],
+              d->qvel + part_dadr[static_cast<std::size_t>(s)] + 6, 0.0);
   }
 
   int spawn(int type, double x, double lateral, double yaw, int pose) {
@@ -454,14 +485,18 @@ struct World::Impl {
     double oldest = 1e300;
     for (std::size_t s = 0; s < parts.size(); ++s) {
       if (parts[s].type != type) continue;
-      if (parts[s].phase == PartPhase::kParked) { slot = static_cast<int>(s); break; }
+      if (parts[s].phase == PartPhase::kParked) {
+        slot = static_cast<int>(s);
+        break;
+      }
       if (parts[s].phase == PartPhase::kMissed && parts[s].spawn_time_s < oldest) {
         oldest = parts[s].spawn_time_s;
         slot = static_cast<int>(s);
       }
     }
     if (slot < 0) return -1;
-    const auto& sp = types[static_cast<std::size_t>(type)].stable_poses[static_cast<std::size_t>(pose)];
+    const auto& sp =
+        types[static_cast<std::size_t>(type)].stable_poses[static_cast<std::size_t>(pose)];
     Pose T = T_world_belt();
     T.translate(Eigen::Vector3d(x, lateral, sp.origin_height_m + 0.001));
     T.rotate(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
@@ -500,9 +535,12 @@ struct World::Impl {
     int type = -1;
     for (std::size_t t = 0; t < types.size(); ++t)
       if (types[t].name == name) type = static_cast<int>(t);
-    const double lateral = std::uniform_real_distribution<double>(-sc.lateral_offset_m, sc.lateral_offset_m)(rng);
-    const double yaw = std::uniform_real_distribution<double>(-sc.yaw_range_rad, sc.yaw_range_rad)(rng);
-    const int pose = static_cast<int>(std::uniform_int_distribution<std::size_t>(0, types[static_cast<std::size_t>(type)].stable_poses.size() - 1)(rng));
+    const double lateral =
+        std::uniform_real_distribution<double>(-sc.lateral_offset_m, sc.lateral_offset_m)(rng);
+    const double yaw =
+        std::uniform_real_distribution<double>(-sc.yaw_range_rad, sc.yaw_range_rad)(rng);
+    const int pose = static_cast<int>(std::uniform_int_distribution<std::size_t>(
+        0, types[static_cast<std::size_t>(type)].stable_poses.size() - 1)(rng));
     (void)spawn(type, sc.entry_x_m, lateral, yaw, pose);
     next_spawn += std::uniform_real_distribution<double>(sc.interval_min_s, sc.interval_max_s)(rng);
   }
@@ -550,7 +588,8 @@ struct World::Impl {
     bool ramp_done = true;
     for (int k = 0; k < 5; ++k) {
       const double q = d->qpos[g_qadr[k]], qd = d->qvel[g_dadr[k]];
-      if (g_locked[k] && std::abs(g_lock_for[k] - target[k]) > 1e-12) g_locked[k] = false;  // new request
+      if (g_locked[k] && std::abs(g_lock_for[k] - target[k]) > 1e-12)
+        g_locked[k] = false;  // new request
       const double step = (k == 1 || k == 3) && !scissor ? 0.1 * dt : v * dt;
       if (!g_locked[k]) g_ramp[k] += std::clamp(target[k] - g_ramp[k], -step, step);
       const bool at_target = std::abs(g_ramp[k] - target[k]) <= 1e-9;
@@ -560,7 +599,8 @@ struct World::Impl {
       const bool closing_down = scissor && (k == 1 || k == 3);
       const double short_by = closing_down ? q - target[k] : target[k] - q;
       const bool grips = scissor ? (k == 1 || k == 3) : (k == 0 || k == 2 || k == 4);
-      if (!g_locked[k] && grips && at_target && short_by > 0.002 && std::abs(qd) < 0.005 && gstat.activated && gcmd.go) {
+      if (!g_locked[k] && grips && at_target && short_by > 0.002 && std::abs(qd) < 0.005 &&
+          gstat.activated && gcmd.go) {
         g_locked[k] = true;
         g_lock_for[k] = target[k];
         g_lock_q[k] = q;
@@ -582,7 +622,8 @@ struct World::Impl {
       const double adv = (scissor ? -1.0 : 1.0) * (d->qpos[g_qadr[k]] - g_lock_q[k]);
       return adv < 0.6 * fmax[k] / kp;
     };
-    const bool stalled_short = scissor ? (holds(1) && holds(3)) : (holds(0) && (holds(2) || holds(4)));
+    const bool stalled_short =
+        scissor ? (holds(1) && holds(3)) : (holds(0) && (holds(2) || holds(4)));
     gstat.stamp_ns = steps * dt_ns;
     gstat.mode = mode;
     gstat.mode_changing = std::abs(d->qpos[g_qadr[1]] - target[1]) > 0.002 && !scissor;
@@ -594,14 +635,17 @@ struct World::Impl {
     gstat.fault = false;
     // the pad opening: between A and the less advanced of B and C (scissor: between B and C)
     const double open_now = scissor ? d->qpos[g_qadr[1]] + d->qpos[g_qadr[3]] - gc.pad_width_m
-                                    : 2 * g.half_open - d->qpos[g_qadr[0]] - std::min(d->qpos[g_qadr[2]], d->qpos[g_qadr[4]]);
+                                    : 2 * g.half_open - d->qpos[g_qadr[0]] -
+                                          std::min(d->qpos[g_qadr[2]], d->qpos[g_qadr[4]]);
     gstat.opening_m = std::max(0.0, open_now);
     gstat.position = hal::gripper_position_for_opening(gstat.opening_m);
   }
 
   void light_sensor() {
     const auto& cv = cfg.conveyor;
-    const mjtNum pnt[3] = {cv.center_xy.x() + cv.light_sensor_x_m, cv.center_xy.y() - cv.width_m / 2 - 0.001, cv.top_height_m + cv.light_sensor_height_m};
+    const mjtNum pnt[3] = {cv.center_xy.x() + cv.light_sensor_x_m,
+                           cv.center_xy.y() - cv.width_m / 2 - 0.001,
+                           cv.top_height_m + cv.light_sensor_height_m};
     const mjtNum dir[3] = {0, 1, 0};
     const mjtByte groups[mjNGROUP] = {0, 0, 0, 1, 0, 0};
     int geom = -1;
@@ -633,7 +677,8 @@ struct World::Impl {
 
   void classify_parts() {
     const auto& cv = cfg.conveyor;
-    const Eigen::Vector3d tool(d->site_xpos[3 * tool_site], d->site_xpos[3 * tool_site + 1], d->site_xpos[3 * tool_site + 2]);
+    const Eigen::Vector3d tool(d->site_xpos[3 * tool_site], d->site_xpos[3 * tool_site + 1],
+                               d->site_xpos[3 * tool_site + 2]);
     for (std::size_t s = 0; s < parts.size(); ++s) {
       auto& ps = parts[s];
       if (ps.phase == PartPhase::kParked) {
@@ -671,7 +716,8 @@ struct World::Impl {
         int platform = -1;
         for (std::size_t k = 0; k < cfg.platforms.size(); ++k) {
           const auto& pl = cfg.platforms[k];
-          if (std::abs(p.x() - pl.center.x()) < pl.size_xy.x() / 2 && std::abs(p.y() - pl.center.y()) < pl.size_xy.y() / 2 &&
+          if (std::abs(p.x() - pl.center.x()) < pl.size_xy.x() / 2 &&
+              std::abs(p.y() - pl.center.y()) < pl.size_xy.y() / 2 &&
               p.z() > pl.center.z() - 0.01 && p.z() < pl.center.z() + 0.1) {
             on_platform = true;
             platform = static_cast<int>(k);
@@ -694,17 +740,20 @@ struct World::Impl {
         }
         if (ps.phase == PartPhase::kOnPlatform) continue;
       }
-      if (gstat.object_detected && near_tool_now) ps.phase = PartPhase::kHeld;
-      else if (ps.phase == PartPhase::kHeld) ps.phase = PartPhase::kOnBelt;  // released (classified again below)
+      if (gstat.object_detected && near_tool_now)
+        ps.phase = PartPhase::kHeld;
+      else if (ps.phase == PartPhase::kHeld)
+        ps.phase = PartPhase::kOnBelt;  // released (classified again below)
       if (ps.phase == PartPhase::kOnPlatform || ps.phase == PartPhase::kHeld) continue;
       ps.phase = PartPhase::kOnBelt;
     }
   }
 
-  // the grasp target: the part nearest the tool centre within 15 cm (parts on the belt are >= 0.24 m
-  // apart: spawner interval x speed); -1 when none
+  // the grasp target: the part nearest the tool centre within 15 cm (parts on the belt are >= 0.24
+  // m apart: spawner interval x speed); -1 when none
   int grasp_target() const noexcept {
-    const Eigen::Vector3d tool(d->site_xpos[3 * tool_site], d->site_xpos[3 * tool_site + 1], d->site_xpos[3 * tool_site + 2]);
+    const Eigen::Vector3d tool(d->site_xpos[3 * tool_site], d->site_xpos[3 * tool_site + 1],
+                               d->site_xpos[3 * tool_site + 2]);
     int target = -1;
     double best = 0.15;
     for (std::size_t s = 0; s < parts.size(); ++s) {
@@ -741,7 +790,8 @@ struct World::Impl {
       const int arm_body = m->geom_bodyid[ga];
       const int other_body = m->geom_bodyid[gb];
       // the first link turns on the base, which stands on the floor: their touch is the mounting
-      if (m->body_weldid[m->body_parentid[arm_body]] == 0 && m->geom_type[gb] == mjGEOM_PLANE) continue;
+      if (m->body_weldid[m->body_parentid[arm_body]] == 0 && m->geom_type[gb] == mjGEOM_PLANE)
+        continue;
       const int slot = body_part[static_cast<std::size_t>(other_body)];
       if (slot >= 0 && slot == exempt) continue;
       // parts are keyed by body, the fixed cell by geom (the world body holds them all)
@@ -749,13 +799,16 @@ struct World::Impl {
       const std::int64_t key = static_cast<std::int64_t>(arm_body) * 1000000 + other;
       if (std::find(touching.begin(), touching.end(), key) != touching.end()) continue;
       if (touching.size() < touching.capacity()) touching.push_back(key);
-      if (std::find(touching_prev.begin(), touching_prev.end(), key) != touching_prev.end()) continue;
+      if (std::find(touching_prev.begin(), touching_prev.end(), key) != touching_prev.end())
+        continue;
       ArmContact e;
       e.t_s = d->time;
       const char* an = mj_id2name(m, mjOBJ_BODY, arm_body);
       e.arm_body = an ? an : fmt::format("body{}", arm_body);
       if (slot >= 0) {
-        e.other = fmt::format("part{} ({})", slot, types[static_cast<std::size_t>(parts[static_cast<std::size_t>(slot)].type)].name);
+        e.other = fmt::format(
+            "part{} ({})", slot,
+            types[static_cast<std::size_t>(parts[static_cast<std::size_t>(slot)].type)].name);
       } else {
         const char* gn = mj_id2name(m, mjOBJ_GEOM, gb);
         e.other = gn ? gn : (other_body == 0 ? "conveyor_frame" : fmt::format("geom{}", gb));
@@ -776,8 +829,10 @@ struct World::Impl {
     close_request = closing;
     const bool releasing = !closing && d->time < release_until;
     GripState grip = GripState::kOpen;
-    if (closing) grip = gstat.object_detected ? GripState::kHolding : GripState::kClosing;
-    else if (releasing) grip = GripState::kReleasing;
+    if (closing)
+      grip = gstat.object_detected ? GripState::kHolding : GripState::kClosing;
+    else if (releasing)
+      grip = GripState::kReleasing;
     // a pair apart for less than kGap is the same episode (a sliding pad chatters on and off)
     constexpr double kGap = 0.1;  // [s]
     for (std::size_t k = 0; k < part_touching.size();) {
@@ -795,9 +850,11 @@ struct World::Impl {
       const int slot = body_part[static_cast<std::size_t>(part_body_id)];
       if (slot < 0) continue;
       const bool hand = (m->geom_contype[ga] & 8) != 0;
-      if (hand && slot == grasp_part && (closing || releasing)) continue;  // the planned grasp and release
+      if (hand && slot == grasp_part && (closing || releasing))
+        continue;  // the planned grasp and release
       const std::int64_t key = static_cast<std::int64_t>(ga) * 1000000 + part_body_id;
-      const auto it = std::find_if(part_touching.begin(), part_touching.end(), [key](const auto& e) { return e.first == key; });
+      const auto it = std::find_if(part_touching.begin(), part_touching.end(),
+                                   [key](const auto& e) { return e.first == key; });
       if (it != part_touching.end()) {
         it->second = d->time;
         continue;
@@ -815,7 +872,8 @@ struct World::Impl {
       next_tick[0] += tick_ns[0];
       const std::uint64_t s = seq[0] + 1;
       std::lock_guard<std::mutex> lock(frame_mutex);
-      render(CameraId::kKinect, &kinect_frame.rgb, &raw_tmp, &kinect_frame.depth, mix(cfg.seed ^ (s * 0x100000001B3ull)));
+      render(CameraId::kKinect, &kinect_frame.rgb, &raw_tmp, &kinect_frame.depth,
+             mix(cfg.seed ^ (s * 0x100000001B3ull)));
       kinect_frame.stamp_ns = now;
       kinect_frame.sequence = seq[0] = s;
       kinect_frame.intrinsics = intrinsics(CameraId::kKinect);
@@ -834,8 +892,10 @@ struct World::Impl {
   // (p_tool - p_com) x F; positions are those of the last step's kinematics
   void apply_tool_wrench() noexcept {
     mjtNum* f = d->xfrc_applied + 6 * tool_body;
-    const Eigen::Vector3d p_tool(d->site_xpos[3 * tool_site], d->site_xpos[3 * tool_site + 1], d->site_xpos[3 * tool_site + 2]);
-    const Eigen::Vector3d p_com(d->xipos[3 * tool_body], d->xipos[3 * tool_body + 1], d->xipos[3 * tool_body + 2]);
+    const Eigen::Vector3d p_tool(d->site_xpos[3 * tool_site], d->site_xpos[3 * tool_site + 1],
+                                 d->site_xpos[3 * tool_site + 2]);
+    const Eigen::Vector3d p_com(d->xipos[3 * tool_body], d->xipos[3 * tool_body + 1],
+                                d->xipos[3 * tool_body + 2]);
     const Eigen::Vector3d moment = push_torque + (p_tool - p_com).cross(push_force);
     for (int i = 0; i < 3; ++i) {
       f[i] = push_force[i];
@@ -865,7 +925,8 @@ struct World::Impl {
   }
 };
 
-World::World(const CellConfig& config, const std::optional<ArmDescription>& arm, bool render) : impl_(std::make_unique<Impl>()) {
+World::World(const CellConfig& config, const std::optional<ArmDescription>& arm, bool render)
+    : impl_(std::make_unique<Impl>()) {
   mju_user_error = mujoco_error;
   impl_->cfg = config;
   impl_->arm = arm;
@@ -873,7 +934,10 @@ World::World(const CellConfig& config, const std::optional<ArmDescription>& arm,
   for (const auto& t : config.spawner.types) {
     bool found = false;
     for (const auto& p : impl_->types) found |= p.name == t;
-    if (!found) throw ConfigError(config.source, "spawner.types", "unknown part type '" + t + "' (not in " + config.parts_dir + "/parts.yaml)");
+    if (!found)
+      throw ConfigError(
+          config.source, "spawner.types",
+          "unknown part type '" + t + "' (not in " + config.parts_dir + "/parts.yaml)");
   }
   impl_->build();
   if (render) impl_->init_render();
@@ -882,7 +946,9 @@ World::World(const CellConfig& config, const std::optional<ArmDescription>& arm,
 World::~World() = default;
 
 void World::step() { impl_->step(); }
-double World::time_s() const noexcept { return static_cast<double>(impl_->steps) * impl_->m->opt.timestep; }
+double World::time_s() const noexcept {
+  return static_cast<double>(impl_->steps) * impl_->m->opt.timestep;
+}
 std::int64_t World::time_ns() const noexcept { return impl_->steps * impl_->dt_ns; }
 std::int64_t World::step_count() const noexcept { return impl_->steps; }
 double World::timestep_s() const noexcept { return impl_->m->opt.timestep; }
@@ -892,10 +958,12 @@ bool World::has_arm() const noexcept { return impl_->arm.has_value(); }
 bool World::set_arm_torque(const Eigen::VectorXd& tau) noexcept {
   if (tau.size() != arm_dof() || !tau.allFinite()) return false;
   for (int i = 0; i < arm_dof(); ++i)
-    impl_->d->ctrl[impl_->arm_act[static_cast<std::size_t>(i)]] = std::clamp(tau[i], -impl_->arm_limit[i], impl_->arm_limit[i]);
+    impl_->d->ctrl[impl_->arm_act[static_cast<std::size_t>(i)]] =
+        std::clamp(tau[i], -impl_->arm_limit[i], impl_->arm_limit[i]);
   return true;
 }
-void World::arm_state(Eigen::VectorXd& q, Eigen::VectorXd& qd, Eigen::VectorXd& tau) const noexcept {
+void World::arm_state(Eigen::VectorXd& q, Eigen::VectorXd& qd,
+                      Eigen::VectorXd& tau) const noexcept {
   const int n = arm_dof();
   for (int i = 0; i < n && i < q.size() && i < qd.size() && i < tau.size(); ++i) {
     q[i] = impl_->d->qpos[impl_->arm_qadr[static_cast<std::size_t>(i)]];
@@ -912,7 +980,8 @@ void World::set_arm_configuration(const Eigen::VectorXd& q) {
   }
   mj_forward(impl_->m, impl_->d);
 }
-bool World::set_tool_wrench(const Eigen::Vector3d& force_world_N, const Eigen::Vector3d& torque_world_Nm) noexcept {
+bool World::set_tool_wrench(const Eigen::Vector3d& force_world_N,
+                            const Eigen::Vector3d& torque_world_Nm) noexcept {
   if (!force_world_N.allFinite() || !torque_world_Nm.allFinite()) return false;
   impl_->push_force = force_world_N;
   impl_->push_torque = torque_world_Nm;
@@ -929,7 +998,8 @@ bool World::geom_pose(const std::string& name, Pose& T_world_geom) const {
   if (g < 0) return false;
   const auto* d = impl_->d;
   T_world_geom = Pose::Identity();
-  T_world_geom.translation() = Eigen::Vector3d(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
+  T_world_geom.translation() =
+      Eigen::Vector3d(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
   Eigen::Matrix3d R;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R(i, j) = d->geom_xmat[9 * g + 3 * i + j];
@@ -941,7 +1011,8 @@ Pose World::T_world_tool() const noexcept {
   const auto* d = impl_->d;
   const int s = impl_->tool_site;
   Pose T = Pose::Identity();
-  T.translation() = Eigen::Vector3d(d->site_xpos[3 * s], d->site_xpos[3 * s + 1], d->site_xpos[3 * s + 2]);
+  T.translation() =
+      Eigen::Vector3d(d->site_xpos[3 * s], d->site_xpos[3 * s + 1], d->site_xpos[3 * s + 2]);
   Eigen::Matrix3d R;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R(i, j) = d->site_xmat[9 * s + 3 * i + j];
@@ -954,7 +1025,8 @@ bool World::solve_tool_pose(const Pose& T_target, Eigen::VectorXd& q) const {
   mju_copy(d->qpos, impl_->d->qpos, m->nq);
   const int n = arm_dof();
   if (q.size() != n) q.setZero(n);
-  std::vector<mjtNum> jacp(3 * static_cast<std::size_t>(m->nv)), jacr(3 * static_cast<std::size_t>(m->nv));
+  std::vector<mjtNum> jacp(3 * static_cast<std::size_t>(m->nv)),
+      jacr(3 * static_cast<std::size_t>(m->nv));
   bool ok = false;
   for (int it = 0; it < 500 && !ok; ++it) {
     for (int i = 0; i < n; ++i) d->qpos[impl_->arm_qadr[static_cast<std::size_t>(i)]] = q[i];
@@ -996,7 +1068,8 @@ bool World::solve_tool_pose(const Pose& T_target, Eigen::VectorXd& q) const {
 }
 
 void World::arm_bias_torque(Eigen::VectorXd& tau) const noexcept {
-  for (int i = 0; i < arm_dof() && i < tau.size(); ++i) tau[i] = impl_->d->qfrc_bias[impl_->arm_dadr[static_cast<std::size_t>(i)]];
+  for (int i = 0; i < arm_dof() && i < tau.size(); ++i)
+    tau[i] = impl_->d->qfrc_bias[impl_->arm_dadr[static_cast<std::size_t>(i)]];
 }
 
 Eigen::MatrixXd World::arm_mass_matrix() const {
@@ -1008,7 +1081,9 @@ Eigen::MatrixXd World::arm_mass_matrix() const {
   Eigen::MatrixXd M(n, n);
   for (Eigen::Index i = 0; i < n; ++i)
     for (Eigen::Index j = 0; j < n; ++j)
-      M(i, j) = full[static_cast<std::size_t>(impl_->arm_dadr[static_cast<std::size_t>(i)]) * m->nv + impl_->arm_dadr[static_cast<std::size_t>(j)]];
+      M(i, j) =
+          full[static_cast<std::size_t>(impl_->arm_dadr[static_cast<std::size_t>(i)]) * m->nv +
+               impl_->arm_dadr[static_cast<std::size_t>(j)]];
   return M;
 }
 
@@ -1019,7 +1094,8 @@ double World::belt_speed_command() const noexcept { return impl_->belt_cmd; }
 double World::belt_speed() const noexcept { return impl_->d->qvel[impl_->belt_dadr]; }
 double World::belt_travel_m() const noexcept { return impl_->travel; }
 std::int64_t World::encoder_counts() const noexcept {
-  return static_cast<std::int64_t>(std::floor(impl_->travel * impl_->cfg.conveyor.encoder_counts_per_metre));
+  return static_cast<std::int64_t>(
+      std::floor(impl_->travel * impl_->cfg.conveyor.encoder_counts_per_metre));
 }
 bool World::beam_blocked() const noexcept { return impl_->beam; }
 int World::pop_light_edges(std::int64_t* stamps, bool* blocked, int capacity) noexcept {
@@ -1056,8 +1132,11 @@ void World::set_spawner_enabled(bool on) noexcept { impl_->spawner_on = on; }
 void World::set_spawn_limit(int n) noexcept { impl_->spawn_limit = n < 0 ? 0 : n; }
 const std::vector<PlacementEvent>& World::placements() const noexcept { return impl_->placements; }
 int World::spawn_part(int type, double x, double lateral, double yaw, int pose) {
-  if (type < 0 || type >= static_cast<int>(impl_->types.size())) throw Error("spawn_part: bad type index");
-  if (pose < 0 || pose >= static_cast<int>(impl_->types[static_cast<std::size_t>(type)].stable_poses.size())) throw Error("spawn_part: bad stable pose index");
+  if (type < 0 || type >= static_cast<int>(impl_->types.size()))
+    throw Error("spawn_part: bad type index");
+  if (pose < 0 ||
+      pose >= static_cast<int>(impl_->types[static_cast<std::size_t>(type)].stable_poses.size()))
+    throw Error("spawn_part: bad stable pose index");
   const int s = impl_->spawn(type, x, lateral, yaw, pose);
   mj_kinematics(impl_->m, impl_->d);
   return s;
@@ -1079,36 +1158,49 @@ int World::clear_platforms() noexcept {
   return n;
 }
 
-int World::collision_episodes() const noexcept { return static_cast<int>(impl_->contact_log.size()); }
+int World::collision_episodes() const noexcept {
+  return static_cast<int>(impl_->contact_log.size());
+}
 const std::vector<ArmContact>& World::collision_log() const noexcept { return impl_->contact_log; }
 int World::part_contact_episodes() const noexcept { return impl_->part_contacts; }
-const std::vector<PartContact>& World::part_contact_log() const noexcept { return impl_->part_contact_log; }
-void World::set_contact_label(const char* label) noexcept { impl_->contact_label = label ? label : ""; }
+const std::vector<PartContact>& World::part_contact_log() const noexcept {
+  return impl_->part_contact_log;
+}
+void World::set_contact_label(const char* label) noexcept {
+  impl_->contact_label = label ? label : "";
+}
 std::string World::geom_name(int geom) const {
-  const char* n = geom >= 0 && geom < impl_->m->ngeom ? mj_id2name(impl_->m, mjOBJ_GEOM, geom) : nullptr;
+  const char* n =
+      geom >= 0 && geom < impl_->m->ngeom ? mj_id2name(impl_->m, mjOBJ_GEOM, geom) : nullptr;
   return n ? std::string(n) : fmt::format("geom{}", geom);
 }
 
 const char* to_string(GripState g) noexcept {
   switch (g) {
-    case GripState::kOpen: return "open";
-    case GripState::kClosing: return "closing";
-    case GripState::kHolding: return "holding";
-    case GripState::kReleasing: return "releasing";
+    case GripState::kOpen:
+      return "open";
+    case GripState::kClosing:
+      return "closing";
+    case GripState::kHolding:
+      return "holding";
+    case GripState::kReleasing:
+      return "releasing";
   }
   return "?";
 }
 Pose World::T_world_belt() const noexcept { return impl_->T_world_belt(); }
 Eigen::Vector3d World::marker_position() const noexcept {
   const int g = mj_name2id(impl_->m, mjOBJ_GEOM, "marker");
-  return {impl_->d->geom_xpos[3 * g], impl_->d->geom_xpos[3 * g + 1], impl_->d->geom_xpos[3 * g + 2]};
+  return {impl_->d->geom_xpos[3 * g], impl_->d->geom_xpos[3 * g + 1],
+          impl_->d->geom_xpos[3 * g + 2]};
 }
 
 hal::Intrinsics World::intrinsics(CameraId id) const noexcept { return impl_->intrinsics(id); }
 Pose World::T_world_camera(CameraId id) const noexcept { return impl_->T_world_camera(id); }
 void World::render(CameraId id, hal::RgbImage* rgb, hal::DepthImage* raw, hal::DepthImage* sensor) {
   std::lock_guard<std::mutex> lock(impl_->frame_mutex);
-  impl_->render(id, rgb, raw, sensor, mix(impl_->cfg.seed ^ 0xC0FFEEull ^ static_cast<std::uint64_t>(impl_->steps)));
+  impl_->render(id, rgb, raw, sensor,
+                mix(impl_->cfg.seed ^ 0xC0FFEEull ^ static_cast<std::uint64_t>(impl_->steps)));
 }
 void World::set_camera_streaming(CameraId id, bool on) noexcept {
   const int c = static_cast<int>(id);

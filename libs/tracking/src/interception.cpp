@@ -165,9 +165,8 @@ Feasibility rendezvous_feasibility(const Eigen::Vector3d& p_tool, const Eigen::V
       w > 0 ? Eigen::Vector3d(w_vec * (w / (2.0 * a))) : Eigen::Vector3d::Zero();
   const Eigen::Vector3d rest = p_target - p_tool - drift;
   const double D = rest.norm();
-  const double T2 = D > 0 ? rest_to_rest_time(
-                                D, relative_speed(v_part, rest / D, limits.v_max_mps), a)
-                          : 0.0;
+  const double T2 =
+      D > 0 ? rest_to_rest_time(D, relative_speed(v_part, rest / D, limits.v_max_mps), a) : 0.0;
   f.t_bound_s = t1 + T2;
   f.s_end_m = s_part + belt.direction.dot(v_part) * (f.t_bound_s + t_extra_s);
   f.feasible = f.s_end_m <= belt.s_exit - exit_margin_m;
@@ -281,7 +280,8 @@ ThesisStrike thesis_strike(const Eigen::Vector3d& p_tool, const Eigen::Vector3d&
   if (!p_tool.allFinite() || !v_tool.allFinite() || !g.allFinite() || !v_cnvr.allFinite() ||
       !(a_arm > 0) || !(v_arm > vc) || !std::isfinite(join_m) || join_m < 0)
     return st;
-  const Eigen::Vector3d ahead = vc > 0 ? Eigen::Vector3d(v_cnvr / vc * join_m) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d ahead =
+      vc > 0 ? Eigen::Vector3d(v_cnvr / vc * join_m) : Eigen::Vector3d::Zero();
   // the straight line from the tool to P(T) = g + v T + join: its speed component along the
   // line at the start, speed-up to v_arm, cruise, braking to rest (line_profile); the part
   // covers v T meanwhile. g(T) = line_time(T) − T ≥ 0 at T = 0 and < 0 for large T (its slope
@@ -309,14 +309,22 @@ ThesisStrike thesis_strike(const Eigen::Vector3d& p_tool, const Eigen::Vector3d&
 
 const char* to_string(InterceptPhase p) noexcept {
   switch (p) {
-    case InterceptPhase::kFollow: return "follow";
-    case InterceptPhase::kStrike: return "strike";
-    case InterceptPhase::kApproach: return "approach";
-    case InterceptPhase::kDescend: return "descend";
-    case InterceptPhase::kClose: return "close";
-    case InterceptPhase::kLift: return "lift";
-    case InterceptPhase::kDone: return "done";
-    case InterceptPhase::kRetreat: return "retreat";
+    case InterceptPhase::kFollow:
+      return "follow";
+    case InterceptPhase::kStrike:
+      return "strike";
+    case InterceptPhase::kApproach:
+      return "approach";
+    case InterceptPhase::kDescend:
+      return "descend";
+    case InterceptPhase::kClose:
+      return "close";
+    case InterceptPhase::kLift:
+      return "lift";
+    case InterceptPhase::kDone:
+      return "done";
+    case InterceptPhase::kRetreat:
+      return "retreat";
   }
   return "?";
 }
@@ -580,9 +588,9 @@ InterceptStatus RendezvousPlanner::update(const PartEstimate& part, const ToolSt
   Feasibility f = rendezvous_feasibility(p_tool, tool.v, via, v, belt_, s, params_.limits, 0.0,
                                          params_.exit_margin_m);
   if (phase_ == InterceptPhase::kApproach)  // then down the hover height, rest to rest
-    f.t_bound_s += rest_to_rest_time(params_.hover_height_m,
-                                     relative_speed(v, -up, params_.limits.v_max_mps),
-                                     params_.limits.a_max_mps2);
+    f.t_bound_s +=
+        rest_to_rest_time(params_.hover_height_m, relative_speed(v, -up, params_.limits.v_max_mps),
+                          params_.limits.a_max_mps2);
   f.t_bound_s *= params_.bound_slack;
   f.s_end_m = s + belt_.direction.dot(v) * (f.t_bound_s + extra);
   f.feasible = std::isfinite(f.t_bound_s) && f.s_end_m <= belt_.s_exit - params_.exit_margin_m;

@@ -21,32 +21,32 @@ namespace trackpick::cell {
 /// Where a part really is (known to the simulated cell only; used for metrics, never for
 /// decisions).
 struct TruePart {
-  int id = -1;                ///< pooled body index
-  std::string type;           ///< part type name
+  int id = -1;       ///< pooled body index
+  std::string type;  ///< part type name
   enum class Phase { parked, on_belt, held, on_platform, missed } phase = Phase::parked;
   Pose T_base_part = Pose::Identity();
   int stable_pose = -1;
-  int platform = -1;          ///< platform index it rests on (on_platform), else -1
+  int platform = -1;  ///< platform index it rests on (on_platform), else -1
 };
 
 /// A part that came to rest on a platform (the record stays after the part is taken away).
 struct TruePlacement {
-  int id = -1;                ///< pooled body index
+  int id = -1;  ///< pooled body index
   std::string type;
-  int platform = -1;          ///< platform index (cell config order)
-  double time_s = 0.0;        ///< when it came to rest [s, cell time]
+  int platform = -1;    ///< platform index (cell config order)
+  double time_s = 0.0;  ///< when it came to rest [s, cell time]
 };
 
 /// An unplanned contact of the arm or gripper with a part (sim::World::part_contact_log()).
 struct TruePartContact {
-  double t_s = 0.0;       ///< when it began [s, cell time]
-  int part = -1;          ///< pooled body index (TruePart::id)
+  double t_s = 0.0;  ///< when it began [s, cell time]
+  int part = -1;     ///< pooled body index (TruePart::id)
   std::string part_type;
-  std::string arm_geom;   ///< "pad_a", "link6", "palm", ...
+  std::string arm_geom;  ///< "pad_a", "link6", "palm", ...
   std::string part_geom;
-  std::string gripper;    ///< "open" | "closing" | "holding" | "releasing"
-  std::string phase;      ///< the cell's phase label then ("" when none was set)
-  bool target = false;    ///< the part nearest the tool centre (the one being grasped)
+  std::string gripper;  ///< "open" | "closing" | "holding" | "releasing"
+  std::string phase;    ///< the cell's phase label then ("" when none was set)
+  bool target = false;  ///< the part nearest the tool centre (the one being grasped)
 };
 
 /// Evaluation-only view of the truth (simulation).
@@ -82,7 +82,8 @@ class Disturbance {
   /// Force [N] and torque [N m] in the robot base frame acting at the tool centre point, held
   /// from the next cycle on until changed; zeros release it.
   /// @throws Error when a value is not finite.
-  virtual void set_tool_wrench(const Eigen::Vector3d& force_base_N, const Eigen::Vector3d& torque_base_Nm) = 0;
+  virtual void set_tool_wrench(const Eigen::Vector3d& force_base_N,
+                               const Eigen::Vector3d& torque_base_Nm) = 0;
   /// Release the push (zero wrench).
   void release() { set_tool_wrench(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()); }
 };

@@ -51,11 +51,11 @@ struct EyeInHandConfig {
   /// three updates at least, one per fresh webcam frame (30 Hz: 0.03 s apart at the least)
   tracking::EyeInHandPolicyParams policy{3, 0.03, 0.03};
   tracking::BeltEdgeParams edge;
-  double roi_margin_px = 12;          ///< around the projected part [px]; assumed: 1 cm at 0.2 m
-  double sigma_webcam_m = 0.002;      ///< webcam position noise fed to the filter [m]; assumed
-  double blob_area_ratio = 0.5;  ///< a webcam blob is a measurement when its area is within this
-                                 ///< ratio (and its inverse) of the part's projected silhouette;
-                                 ///< assumed
+  double roi_margin_px = 12;      ///< around the projected part [px]; assumed: 1 cm at 0.2 m
+  double sigma_webcam_m = 0.002;  ///< webcam position noise fed to the filter [m]; assumed
+  double blob_area_ratio = 0.5;   ///< a webcam blob is a measurement when its area is within this
+                                  ///< ratio (and its inverse) of the part's projected silhouette;
+                                  ///< assumed
   double sigma_recognized_m = 0.015;  ///< std of the recognized position the filter starts from
                                       ///< [m]; assumed: the Kinect's look with issue #8's 5 mm /
                                       ///< 1° extrinsic error (webcam innovations up to 21 mm on
@@ -69,35 +69,35 @@ struct EyeInHandConfig {
                                       ///< error of issue #8 with margin
   double view_border_px = 24;  ///< the part this far inside the image at the follow pose [px];
                                ///< assumed: the ROI margin plus 1 cm of prediction error
-  double view_tol_m = 0.03;  ///< webcam updates once the tool is this close (horizontally) to
-                             ///< the point above the part [m]; assumed: the part fills the ROI
+  double view_tol_m = 0.03;    ///< webcam updates once the tool is this close (horizontally) to
+                               ///< the point above the part [m]; assumed: the part fills the ROI
   double grasp_slack_s = 0.4;  ///< from the last update to the close beyond the descent's rest-to-
                                ///< rest time [s]: the velocity matching and the jerk ramps
                                ///< (measured 0.2-0.3 s at 0.05 m/s, ratio 1.4); with the close
                                ///< and the updates it bounds the window a part needs
   double follow_joint_margin_rad = 0.10;  ///< the follow pose keeps joint 6 (the tool-down
-                                         ///< height's limit) this far inside its limits where a
-                                         ///< wrist configuration at some follow height does
-                                         ///< [rad]; else the one with the most margin; assumed
-  double finger_clearance_m = 0.005;  ///< the open fingers keep this far from the part at the
-                                     ///< follow pose, on the joint move's last third to it and
-                                     ///< on the way over the grasp; the follow height starts
-                                     ///< where the fingertips are this far above the part's
-                                     ///< top when that is above the hover height [m]; assumed:
-                                     ///< the recognized pose's error without faults (~1 mm)
-                                     ///< with margin (the cell's 15 mm hover clearance kept the
-                                     ///< brackets and standing hexbars, followed at 6 cm
-                                     ///< untouched on seed 1, from every follow height)
+                                          ///< height's limit) this far inside its limits where a
+                                          ///< wrist configuration at some follow height does
+                                          ///< [rad]; else the one with the most margin; assumed
+  double finger_clearance_m = 0.005;      ///< the open fingers keep this far from the part at the
+                                          ///< follow pose, on the joint move's last third to it and
+                                          ///< on the way over the grasp; the follow height starts
+                                          ///< where the fingertips are this far above the part's
+                                          ///< top when that is above the hover height [m]; assumed:
+                                          ///< the recognized pose's error without faults (~1 mm)
+                                      ///< with margin (the cell's 15 mm hover clearance kept the
+                                      ///< brackets and standing hexbars, followed at 6 cm
+                                      ///< untouched on seed 1, from every follow height)
   double min_follow_height_m = 0.03;     ///< the follow height above the grasp is lowered from
                                          ///< the cell's hover height down to this for that [m]
   double track_joint_margin_rad = 0.05;  ///< every joint this far inside its limits at the follow
                                          ///< poses along the belt up to the grasp [rad]; assumed
-  double follow_lead_m = 0.015;  ///< the follow pose leads the part this far downstream while the
-                                 ///< webcam updates come [m]: a tool behind the part catches up at
-                                 ///< the cap minus the belt speed only (5 mm/s at ratio 1.4 with
-                                 ///< the belt 30 % fast), one ahead lets the part come; assumed:
-                                 ///< the first update's correction along the belt (the Kinect's
-                                 ///< 5 mm / 1° extrinsic error: up to ~15 mm on seed 1)
+  double follow_lead_m = 0.015;   ///< the follow pose leads the part this far downstream while the
+                                  ///< webcam updates come [m]: a tool behind the part catches up at
+                                  ///< the cap minus the belt speed only (5 mm/s at ratio 1.4 with
+                                  ///< the belt 30 % fast), one ahead lets the part come; assumed:
+                                  ///< the first update's correction along the belt (the Kinect's
+                                  ///< 5 mm / 1° extrinsic error: up to ~15 mm on seed 1)
   double takeover_lead_s = 0.05;  ///< the follow pose at the arrival is aimed v²/2a + v·this
                                   ///< downstream of the part [s] (it catches up while the tool
                                   ///< takes up the belt speed; the jerk ramp); assumed
@@ -126,25 +126,32 @@ struct EyeInHandConfig {
 /// initial std and the bound of its process noise): the part moves with the belt, so a webcam
 /// correction of the recognized position goes to the position, not into a drift the seconds of
 /// descent without updates would integrate. The filter starts with sigma_recognized_m.
-tracking::KalmanParams eye_in_hand_kalman(const tracking::KalmanParams& base, const EyeInHandConfig& eih);
+tracking::KalmanParams eye_in_hand_kalman(const tracking::KalmanParams& base,
+                                          const EyeInHandConfig& eih);
 
 class EyeInHandCell : public TrackingCell {
  public:
   /// All references must outlive the cell. @throws Error on invalid parameters.
-  EyeInHandCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place, TrackingCellConfig config,
-                EyeInHandConfig eih);
+  EyeInHandCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place,
+                TrackingCellConfig config, EyeInHandConfig eih);
 
  protected:
-  InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit) override;
+  InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
+                             double s_exit) override;
   /// The configured hover height (the webcam's follow height is set in intercept()).
-  double hover_height(const std::string&, const grasp::GraspChoice&, const Pose&) const override { return config_.hover_height_m; }
-  void check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out, RunSummary& summary) override;
+  double hover_height(const std::string&, const grasp::GraspChoice&, const Pose&) const override {
+    return config_.hover_height_m;
+  }
+  void check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out,
+                  RunSummary& summary) override;
 
  private:
   /// Centroid [px] of the part's mesh silhouette at T_base_part as the webcam sees it, rendered
-  /// into `roi`, and its area [px]. False when a vertex is behind the camera or nothing falls inside.
-  bool silhouette_centroid(const tracking::CameraIntrinsics& K, const Pose& T_webcam_base, const Pose& T_base_part,
-                           const cv::Rect& roi, Eigen::Vector2d& centroid_px, double& area_px);
+  /// into `roi`, and its area [px]. False when a vertex is behind the camera or nothing falls
+  /// inside.
+  bool silhouette_centroid(const tracking::CameraIntrinsics& K, const Pose& T_webcam_base,
+                           const Pose& T_base_part, const cv::Rect& roi,
+                           Eigen::Vector2d& centroid_px, double& area_px);
 
   EyeInHandConfig eih_;
   tracking::WebcamSegmenter webcam_seg_;
@@ -153,7 +160,7 @@ class EyeInHandCell : public TrackingCell {
   std::vector<Eigen::Vector3d> part_points_;  // mesh vertices of the part tracked, part frame
   const perception::TriangleMesh* part_mesh_ = nullptr;  // its mesh (the model database's)
   cv::Mat silhouette_;
-  PostPickContext last_grasp_;                // the grasp of the last interception (for the check)
+  PostPickContext last_grasp_;  // the grasp of the last interception (for the check)
   bool last_grasp_valid_ = false;
   int frames_written_ = 0;
 };

@@ -15,8 +15,10 @@ std::string default_cache_dir();
 /// Load the DB for the meshes in `models_dir` built with `params` from `cache_dir`, or build it
 /// (calling `progress`) and store it there (atomically). `*built` tells which happened.
 /// @throws Error when the folder has no meshes or the DB cannot be built.
-perception::ModelDb load_or_build_model_db(const std::string& models_dir, const perception::DbParams& params,
-                                           const std::string& cache_dir, const perception::ProgressFn& progress = {},
+perception::ModelDb load_or_build_model_db(const std::string& models_dir,
+                                           const perception::DbParams& params,
+                                           const std::string& cache_dir,
+                                           const perception::ProgressFn& progress = {},
                                            bool* built = nullptr);
 
 }  // namespace trackpick::cell

@@ -23,14 +23,14 @@ enum class PoseMotion : std::uint8_t {
 /// Figures of one motion.
 struct MoveReport {
   control::SkillStatus status = control::SkillStatus::failed;
-  std::string error;                ///< why it failed ("" when done)
-  double duration_s = 0;            ///< from the start to the skill's end [s, cell time]
-  double joint_error_rad = 0;       ///< max |q - q_target| over the joints at the end (joint moves)
-  double position_error_m = 0;      ///< |p - p_target| of the measured tool at the end
-  double rotation_error_rad = 0;    ///< angle of R R_target^T at the end
-  double peak_following_rad = 0;    ///< largest |q_ref - q| of any joint during the motion
-  double peak_tool_speed_mps = 0;   ///< measured tool speed peak
-  std::string faults;               ///< safety faults raised ("none")
+  std::string error;               ///< why it failed ("" when done)
+  double duration_s = 0;           ///< from the start to the skill's end [s, cell time]
+  double joint_error_rad = 0;      ///< max |q - q_target| over the joints at the end (joint moves)
+  double position_error_m = 0;     ///< |p - p_target| of the measured tool at the end
+  double rotation_error_rad = 0;   ///< angle of R R_target^T at the end
+  double peak_following_rad = 0;   ///< largest |q_ref - q| of any joint during the motion
+  double peak_tool_speed_mps = 0;  ///< measured tool speed peak
+  std::string faults;              ///< safety faults raised ("none")
 };
 
 /// A straight tool line (control::CartesianMove) checked before it runs: the core solves the IK
@@ -40,9 +40,10 @@ struct MoveReport {
 /// of its velocity limit (it passes through a singularity). The speed the line then runs at is
 /// CartesianMove's own (its joint check at five points along the line).
 struct LineCheck {
-  bool reachable = false;     ///< every step solved within the joint limits (less the margin), no IK jump
-  double fraction = 1.0;      ///< how far along the line it stays reachable (0..1)
-  std::string why;            ///< what fails and where ("" when reachable)
+  bool reachable =
+      false;  ///< every step solved within the joint limits (less the margin), no IK jump
+  double fraction = 1.0;  ///< how far along the line it stays reachable (0..1)
+  std::string why;        ///< what fails and where ("" when reachable)
 };
 /// Why a step of an IK chain (ik_chain_step()) stopped it.
 enum class IkStepStop : std::uint8_t {
@@ -63,23 +64,28 @@ struct IkStep {
 /// `T_base_tool` solved warm-started from `q` into `next`; the joints are checked in order, each
 /// for `margin_rad` inside its limits and then for a move of at most `max_jump_rad`, and the first
 /// that fails is named. Used by check_line() and by the tracking cell's belt-track check.
-IkStep ik_chain_step(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool,
-                     const control::JointVector& q, control::JointVector& next, double margin_rad, double max_jump_rad);
+IkStep ik_chain_step(control::ArmKinematics& kin, const robot::RobotModel& model,
+                     const Pose& T_base_tool, const control::JointVector& q,
+                     control::JointVector& next, double margin_rad, double max_jump_rad);
 
 /// `margin_rad` is kept from every joint limit (the safety monitor faults 1 deg before the stop).
-LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model, const control::JointVector& q_from,
-                     const Pose& T_to, const control::ToolMotionLimits& limits = {}, double margin_rad = 2.0 * M_PI / 180.0);
+LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model,
+                     const control::JointVector& q_from, const Pose& T_to,
+                     const control::ToolMotionLimits& limits = {},
+                     double margin_rad = 2.0 * M_PI / 180.0);
 
 /// Joint move to `q_target` [rad] at `speed` in (0, 1] of the joint limits, then 50 ms of
 /// settling before the final errors are measured.
 /// @throws Error naming the joint and value when a target is not finite or outside its limits,
 /// or when the speed is outside (0, 1].
-MoveReport move_joints(CellBackend& backend, const control::JointVector& q_target, double speed, double timeout_s = 30);
+MoveReport move_joints(CellBackend& backend, const control::JointVector& q_target, double speed,
+                       double timeout_s = 30);
 
 /// Move the tool to `T_base_tool`. Before anything moves, the pose is checked: finite, an IK
 /// solution inside the joint limits and, for `PoseMotion::line`, IK along the whole line from
 /// the current pose. @throws Error "unreachable ..." naming what failed.
-MoveReport move_pose(CellBackend& backend, const Pose& T_base_tool, PoseMotion how, double speed, double timeout_s = 30);
+MoveReport move_pose(CellBackend& backend, const Pose& T_base_tool, PoseMotion how, double speed,
+                     double timeout_s = 30);
 
 /// Joint angles of a robot state [rad].
 control::JointVector measured_q(const control::RobotState& s) noexcept;
@@ -106,8 +112,8 @@ struct ToolDownSolutions {
 /// Joint 7 of each is wound by whole turns into the turn closest to `q_from[6]` inside its limits.
 /// The limits of the other joints are not checked (each caller has its own margins); unlike
 /// solve_via_point() every solution is kept, not only the closest.
-ToolDownSolutions tool_down_solutions(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool,
-                                      const control::JointVector& q_from);
+ToolDownSolutions tool_down_solutions(control::ArmKinematics& kin, const robot::RobotModel& model,
+                                      const Pose& T_base_tool, const control::JointVector& q_from);
 
 /// Rest-to-rest time of a joint move from `from` to `to` [s]: the slowest joint's at its velocity
 /// and acceleration limits (jerk neglected).

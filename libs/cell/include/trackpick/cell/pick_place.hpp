@@ -42,9 +42,9 @@ namespace trackpick::cell {
 /// Where a type is placed.
 struct PlaceSpot {
   std::string type;
-  std::string platform;                        ///< platform name (cell config)
+  std::string platform;                                 ///< platform name (cell config)
   Eigen::Vector2d offset_xy = Eigen::Vector2d::Zero();  ///< from the platform centre [m]
-  double yaw_rad = 0;                          ///< part yaw about the vertical on the platform
+  double yaw_rad = 0;  ///< part yaw about the vertical on the platform
 };
 
 /// The via points and settings of the sequence.
@@ -53,8 +53,10 @@ struct SequenceConfig {
   double pre_place_height_m = 0.10;
   double release_clearance_m = 0.004;
   double speed_factor = 1.0;
-  double finger_clearance_m = 0.003;  ///< open fingers to the conveyor rails on the approach (assumed)
-  double part_clearance_m = 0.008;    ///< a narrowed pre-grasp opening still clears the part by this a side (assumed)
+  double finger_clearance_m =
+      0.003;  ///< open fingers to the conveyor rails on the approach (assumed)
+  double part_clearance_m =
+      0.008;  ///< a narrowed pre-grasp opening still clears the part by this a side (assumed)
   /// Next to a rail the grasp may move up to this far back along the approach axis, in 2 mm steps
   /// (assumed: the pads' lower ends over the 15 mm rail top for the parts lying on their side)...
   double max_grasp_raise_m = 0.012;
@@ -72,21 +74,32 @@ SequenceConfig load_sequence_config(const std::string& cell_yaml, const sim::Cel
 hal::GripperMode hal_mode(grasp::GraspMode m) noexcept;
 
 /// The step a sequence reached (the last one started).
-enum class PickStep { none, pre_pick, pick, post_pick, initial, pre_place, place, post_place, back_to_initial, done };
+enum class PickStep {
+  none,
+  pre_pick,
+  pick,
+  post_pick,
+  initial,
+  pre_place,
+  place,
+  post_place,
+  back_to_initial,
+  done
+};
 const char* to_string(PickStep s) noexcept;
 
 /// Why a sequence stopped early.
 enum class PickFailure {
   none,
-  no_grasp,         ///< the operation database has no grasp for the type / stable pose
-  no_place,         ///< no place spot for the type
-  unreachable,      ///< IK of a via point failed (or a target outside the joint limits)
-  motion_failed,    ///< a motion skill failed or timed out
-  safety_stop,      ///< the core went to fault (reason in `safety_flags`)
-  no_object,        ///< the gripper closed on nothing
-  object_lost,      ///< the object was no longer detected after the transfer
-  gripper_failed,   ///< the gripper action failed or timed out
-  regrasp,          ///< the grasp check found the part skewed: put back on the belt for a new grasp
+  no_grasp,        ///< the operation database has no grasp for the type / stable pose
+  no_place,        ///< no place spot for the type
+  unreachable,     ///< IK of a via point failed (or a target outside the joint limits)
+  motion_failed,   ///< a motion skill failed or timed out
+  safety_stop,     ///< the core went to fault (reason in `safety_flags`)
+  no_object,       ///< the gripper closed on nothing
+  object_lost,     ///< the object was no longer detected after the transfer
+  gripper_failed,  ///< the gripper action failed or timed out
+  regrasp,         ///< the grasp check found the part skewed: put back on the belt for a new grasp
 };
 const char* to_string(PickFailure f) noexcept;
 
@@ -107,10 +120,13 @@ struct PostPickCheck {
   /// turn of the tool about its own z axis at pre-place and place [rad] (cancels a skew:
   /// -estimated skew); applied when both via points stay reachable, else the part is re-grasped
   double place_yaw_correction_rad = 0.0;
-  std::string verdict;  ///< "" when no check ran: correct | skewed_cw | skewed_ccw | no_part | no webcam frame
-  double skew_estimate_rad = std::numeric_limits<double>::quiet_NaN();  ///< + = clockwise in the image
+  std::string verdict;  ///< "" when no check ran: correct | skewed_cw | skewed_ccw | no_part | no
+                        ///< webcam frame
+  double skew_estimate_rad =
+      std::numeric_limits<double>::quiet_NaN();  ///< + = clockwise in the image
   double calculation_ms = 0.0;  ///< the check's own time (classification + estimate)
-  bool corrected = false;       ///< set by PickPlace: the yaw correction was applied, or the re-grasp begun
+  bool corrected =
+      false;  ///< set by PickPlace: the yaw correction was applied, or the re-grasp begun
   double revision_yaw_rad = 0.0;  ///< the revision the grasp was made with (about the tool axis)
 };
 
@@ -129,19 +145,19 @@ struct PickOutcome {
   bool success = false;
   PickStep reached = PickStep::none;
   PickFailure failure = PickFailure::none;
-  std::string reason;                  ///< readable detail (skill error, safety flags, ...)
-  bool object_detected = false;        ///< gripper reported an object after closing
+  std::string reason;            ///< readable detail (skill error, safety flags, ...)
+  bool object_detected = false;  ///< gripper reported an object after closing
   std::uint32_t safety_flags = 0;
-  int stable_pose = -1;                ///< of the grasp used
-  double pick_duration_s = 0;          ///< start to post-pick done (cell time)
-  double place_duration_s = 0;         ///< post-pick done to post-place done
-  double total_duration_s = 0;         ///< start to back at the initial point
-  double peak_following_error_rad = 0; ///< over every motion of the sequence
-  double peak_tool_speed_mps = 0;      ///< measured, where the backend knows it (sim), else 0
-  double wrist_rotation_rad = 0;       ///< rotation of the tool to the chosen grasp equivalent
-  double injected_yaw_error_rad = 0;   ///< from the GraspYawError injection (0 without)
-  double opening_m = 0;                ///< pre-grasp opening used (the taught one, or narrower by a rail)
-  PostPickCheck check;                 ///< the post-pick hook's result (verdict "" without a hook)
+  int stable_pose = -1;                 ///< of the grasp used
+  double pick_duration_s = 0;           ///< start to post-pick done (cell time)
+  double place_duration_s = 0;          ///< post-pick done to post-place done
+  double total_duration_s = 0;          ///< start to back at the initial point
+  double peak_following_error_rad = 0;  ///< over every motion of the sequence
+  double peak_tool_speed_mps = 0;       ///< measured, where the backend knows it (sim), else 0
+  double wrist_rotation_rad = 0;        ///< rotation of the tool to the chosen grasp equivalent
+  double injected_yaw_error_rad = 0;    ///< from the GraspYawError injection (0 without)
+  double opening_m = 0;  ///< pre-grasp opening used (the taught one, or narrower by a rail)
+  PostPickCheck check;   ///< the post-pick hook's result (verdict "" without a hook)
   Pose T_base_part_placed = Pose::Identity();  ///< where the part is meant to be released (base)
 };
 
@@ -150,7 +166,8 @@ class PickPlace {
  public:
   /// `db` and `backend` must outlive the runner. `stable_up_part`: per part type name, the up
   /// axis of each stable pose in the part frame (see part_stable_up()).
-  PickPlace(CellBackend& backend, const grasp::OperationDb& db, SequenceConfig config, const sim::CellConfig& cell,
+  PickPlace(CellBackend& backend, const grasp::OperationDb& db, SequenceConfig config,
+            const sim::CellConfig& cell,
             std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_part);
 
   /// JointMove to the initial point. @return false (and `reason`) when that fails.
@@ -170,8 +187,8 @@ class PickPlace {
   /// Tool pose where a part of `type` is released for the grasp `choice` (base frame).
   /// `extra_yaw_rad` turns the placed part about the vertical through the spot (the cell tries
   /// several when the nominal one is out of reach: the part's yaw on the platform is free).
-  Pose place_pose(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part,
-                  double extra_yaw_rad = 0.0) const;
+  Pose place_pose(const std::string& type, const grasp::GraspChoice& choice,
+                  const Pose& T_base_part, double extra_yaw_rad = 0.0) const;
   const SequenceConfig& config() const noexcept { return config_; }
   /// The grasp check between post-pick and the transfer (empty: none).
   void set_post_pick_hook(PostPickHook hook) { post_pick_hook_ = std::move(hook); }
@@ -190,8 +207,9 @@ class PickPlace {
   /// opening or, next to a rail, a narrower one that still clears the part (`*opening_m`), then
   /// the same up to `config().max_grasp_raise_m` higher along the approach axis; when
   /// none is clear, the closest one at the taught opening with `*fingers_clear` false.
-  grasp::GraspChoice select_grasp(const std::string& type, const Pose& T_base_part, int stable_pose = -1,
-                                  bool* fingers_clear = nullptr, double* opening_m = nullptr) const;
+  grasp::GraspChoice select_grasp(const std::string& type, const Pose& T_base_part,
+                                  int stable_pose = -1, bool* fingers_clear = nullptr,
+                                  double* opening_m = nullptr) const;
   /// True when the fingers, open by `opening_m` in `choice`'s mode, stay
   /// `config().finger_clearance_m` clear of the conveyor rails along the straight approach from
   /// choice.T_pre to choice.T_tool.
@@ -199,20 +217,24 @@ class PickPlace {
   /// The narrowest pre-grasp opening that clears the part of `type` at `T_base_part` by
   /// `config().part_clearance_m` a side along the closing axis of `choice` (the part's mesh
   /// where the pads and fingers pass). 0 when the type's mesh is unknown.
-  double min_opening(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
+  double min_opening(const std::string& type, const grasp::GraspChoice& choice,
+                     const Pose& T_base_part) const;
   /// The fraction of the pads' length along the approach axis that the part of `type` at
   /// `T_base_part` spans in `choice` (its mesh extent; 0 when the mesh is unknown).
-  double pad_contact(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
+  double pad_contact(const std::string& type, const grasp::GraspChoice& choice,
+                     const Pose& T_base_part) const;
   /// How far above the pads' lower ends the top of the part of `type` at `T_base_part` sits in
   /// `choice` (along the approach axis, from its mesh): the tool must be this much higher than
   /// the grasp for the fingertips to be level with the part's top. 0 when the mesh is unknown.
-  double part_top_above_fingertips(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
+  double part_top_above_fingertips(const std::string& type, const grasp::GraspChoice& choice,
+                                   const Pose& T_base_part) const;
   /// Whether the part of `type` at `T_base_part`, carried along `dir` (base frame, unit) from up
   /// to `travel_m` behind that pose, passes the open fingers (the grasp's opening) of the hand
   /// waiting `hover_m` above the grasp `choice` without touching them (by `clearance_m`; the
   /// part's mesh vertices against the finger boxes, 5 mm steps). True when the mesh is unknown.
-  bool part_passes_fingers(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, double hover_m,
-                           const Eigen::Vector3d& dir, double travel_m, double clearance_m) const;
+  bool part_passes_fingers(const std::string& type, const grasp::GraspChoice& choice,
+                           const Pose& T_base_part, double hover_m, const Eigen::Vector3d& dir,
+                           double travel_m, double clearance_m) const;
   /// The mesh vertices of `type` in its part frame (nullptr when the type's mesh is unknown).
   const std::vector<Eigen::Vector3d>* part_mesh(const std::string& type) const;
   /// Release and pre-release poses of a place, found before the pick.
@@ -223,8 +245,8 @@ class PickPlace {
   /// Find a reachable place for `choice` (the part's yaw on the platform is free, several are
   /// tried). @return false with `out.failure` / `out.reason` set when there is no place spot or
   /// no reachable yaw.
-  bool plan_place(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, PlacePlan& plan,
-                  PickOutcome& out);
+  bool plan_place(const std::string& type, const grasp::GraspChoice& choice,
+                  const Pose& T_base_part, PlacePlan& plan, PickOutcome& out);
   /// Steps 4-7 with the part in the hand (from wherever the arm is): initial point, pre-place,
   /// the hold check, place, open, post-place, back to the initial point. Fills `out` (reached,
   /// failure, place duration, peak tool speed); `out.success` on the way back done.
@@ -246,24 +268,28 @@ class PickPlace {
   const grasp::OperationDb& db_;
   SequenceConfig config_;
   sim::CellConfig cell_;
-  sim::GripperGeometry gripper_geometry_;  ///< the tool depth from the robot's T_flange_tool
+  sim::GripperGeometry gripper_geometry_;     ///< the tool depth from the robot's T_flange_tool
   std::vector<sim::OrientedBox> rails_base_;  ///< conveyor rails, base frame
-  std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_vertices_;  ///< mesh vertices, part frame
+  std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>>
+      part_vertices_;  ///< mesh vertices, part frame
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_;
   PostPickHook post_pick_hook_;
   GraspYawError grasp_yaw_error_;
   GraspRevisionHook grasp_revision_;
-  Pose with_yaw_error(const std::string& type, const Pose& T_base_part, int stable_pose, PickOutcome& out) const;
+  Pose with_yaw_error(const std::string& type, const Pose& T_base_part, int stable_pose,
+                      PickOutcome& out) const;
 };
 
 /// IK for a via point: ArmKinematics::solve() from `prefer` and from tool-down postures around
 /// the target (elbow up, wrist bent), keeping the solution closest to `prefer` whose joints stay
 /// `margin_rad` inside their limits. @return false when none converged.
-bool solve_via_point(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& T_base_tool,
-                     const control::JointVector& prefer, control::JointVector& q, double margin_rad = 0.035);
+bool solve_via_point(control::ArmKinematics& kin, const robot::RobotModel& model,
+                     const Pose& T_base_tool, const control::JointVector& prefer,
+                     control::JointVector& q, double margin_rad = 0.035);
 
 /// Up axes of the stable poses of every part type (from the parts' R_rest_part: the rest-frame
 /// z axis expressed in the part frame).
-std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_stable_up(const sim::CellConfig& cell);
+std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_stable_up(
+    const sim::CellConfig& cell);
 
 }  // namespace trackpick::cell

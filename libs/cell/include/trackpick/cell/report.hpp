@@ -17,8 +17,8 @@ struct ReportInputs {
   std::filesystem::path control_log;  ///< binary control log of the run ("" when none)
   double cycle_t0_s = -1.0;           ///< window of the cycle plotted [s, cell time] (-1: none)
   double cycle_t1_s = -1.0;
-  std::string overlay_png;            ///< file in out_dir: Kinect frame with the models ("" none)
-  std::string video;                  ///< file in out_dir: overview video ("" none)
+  std::string overlay_png;  ///< file in out_dir: Kinect frame with the models ("" none)
+  std::string video;        ///< file in out_dir: overview video ("" none)
 };
 
 /// Write report.html and its plots into `in.out_dir`. Plots need python3 with matplotlib; when
@@ -33,6 +33,7 @@ std::string report_script_path();
 /// (tracking_plot.py beside the report script) into `out` (.svg or .png). @throws Error naming
 /// the problem (script missing, matplotlib failing, a bad results file) and leaves no partial
 /// `out`: the plot is drawn beside it and renamed into place.
-void write_tracking_plot(const std::vector<std::filesystem::path>& results_json, const std::filesystem::path& out);
+void write_tracking_plot(const std::vector<std::filesystem::path>& results_json,
+                         const std::filesystem::path& out);
 
 }  // namespace trackpick::cell

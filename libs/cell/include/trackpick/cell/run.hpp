@@ -19,13 +19,13 @@ struct RunOptions {
   Scenario scenario = Scenario::static_fetch;
   int parts = 10;
   std::uint64_t seed = 1;
-  std::string config;          ///< cell file ("" → <data>/cell.yaml)
-  std::string grasps;          ///< operation database ("" → <data>/grasps.yaml)
+  std::string config;  ///< cell file ("" → <data>/cell.yaml)
+  std::string grasps;  ///< operation database ("" → <data>/grasps.yaml)
   std::string out_dir = "runs/latest";
-  bool video = false;          ///< overview camera → cell.mp4 (ffmpeg)
-  bool report = true;          ///< report.html and plots
-  std::string cache_dir;       ///< model DB cache ("" → default_cache_dir())
-  bool verbose = false;        ///< log every look and every step
+  bool video = false;     ///< overview camera → cell.mp4 (ffmpeg)
+  bool report = true;     ///< report.html and plots
+  std::string cache_dir;  ///< model DB cache ("" → default_cache_dir())
+  bool verbose = false;   ///< log every look and every step
   /// Tracking scenarios: interception strategy and belt speed [m/s] (0: the cell file's).
   std::string strategy = "rendezvous";
   double belt_speed_mps = 0.0;
@@ -58,7 +58,7 @@ void validate_run_options(const RunOptions& options);
 /// Run the scenario. `stop` (e.g. set by SIGINT) ends it early with a valid summary;
 /// `progress` is called after every part and about once per simulated second.
 /// @throws Error / ConfigError naming the problem (config, data files, GL, output folder).
-RunSummary run_cell(const RunOptions& options, const std::atomic<bool>* stop, const RunProgress& progress,
-                    RunArtifacts* artifacts = nullptr);
+RunSummary run_cell(const RunOptions& options, const std::atomic<bool>* stop,
+                    const RunProgress& progress, RunArtifacts* artifacts = nullptr);
 
 }  // namespace trackpick::cell

@@ -30,45 +30,51 @@ const char* to_string(PartOutcome o) noexcept;
 
 /// One part's story.
 struct PartRecord {
-  int index = 0;                  ///< 1, 2, ... in arrival order at the light sensor
-  std::string true_type;          ///< ground truth (sim); "" on a real cell
-  std::string recognized_type;    ///< "unknown" when recognition failed
-  int stable_pose = -1;           ///< recognized stable pose
+  int index = 0;                ///< 1, 2, ... in arrival order at the light sensor
+  std::string true_type;        ///< ground truth (sim); "" on a real cell
+  std::string recognized_type;  ///< "unknown" when recognition failed
+  int stable_pose = -1;         ///< recognized stable pose
   double confidence = 0.0;
   double translation_error_mm = -1.0;  ///< recognized vs true pose (symmetry-aware); -1 unknown
   double rotation_error_deg = -1.0;
   int recognition_attempts = 0;
   int grasp_attempts = 0;
   PartOutcome outcome = PartOutcome::pending;
-  std::string failure;            ///< reason when not placed correctly ("" otherwise)
-  double arrival_s = 0.0;         ///< light-sensor time [s]
-  double cycle_s = 0.0;           ///< light sensor -> belt restarted [s]
-  double recognition_ms = 0.0;    ///< processing time of the last recognition
-  std::string verification;       ///< grasp check verdict of each grasp, in order, ", "-separated
-                                  ///< (correct | skewed_cw | skewed_ccw | no_part | no webcam frame); "" when none ran
-  double verification_skew_deg = std::numeric_limits<double>::quiet_NaN();  ///< estimated skew of a skewed grasp
-  bool corrected = false;         ///< a skewed grasp was corrected (place yaw turned, or re-grasped)
-  int part_contacts = 0;          ///< unplanned arm/gripper-part contacts while this part was handled
-                                  ///< (since the last part's record; GroundTruth::part_contacts)
+  std::string failure;          ///< reason when not placed correctly ("" otherwise)
+  double arrival_s = 0.0;       ///< light-sensor time [s]
+  double cycle_s = 0.0;         ///< light sensor -> belt restarted [s]
+  double recognition_ms = 0.0;  ///< processing time of the last recognition
+  std::string verification;     ///< grasp check verdict of each grasp, in order, ", "-separated
+                             ///< (correct | skewed_cw | skewed_ccw | no_part | no webcam frame); ""
+                             ///< when none ran
+  double verification_skew_deg =
+      std::numeric_limits<double>::quiet_NaN();  ///< estimated skew of a skewed grasp
+  bool corrected = false;  ///< a skewed grasp was corrected (place yaw turned, or re-grasped)
+  int part_contacts = 0;   ///< unplanned arm/gripper-part contacts while this part was handled
+                           ///< (since the last part's record; GroundTruth::part_contacts)
   // tracking scenarios (-1 / "" otherwise)
-  double peak_tool_speed_mps = -1.0;   ///< measured tool speed peak during the interception [m/s]
-  double grasp_travel_m = -1.0;        ///< part travel from the light sensor to where the gripper closed [m]
-  double track_s = -1.0;               ///< belt restart to lifted clear (or abort) [s]
-  double belt_travel_lifting_m = -1.0;  ///< belt travel while the held part was lifted [m]: the
-                                       ///< belt stops once it is clear (TrackingCell::BeltStopOnLift)
-  int webcam_updates = -1;             ///< eye in hand: webcam tracking updates before the grasp
-  double belt_yaw_correction_deg = std::numeric_limits<double>::quiet_NaN();  ///< eye in hand:
-                                       ///< the Hough belt-edge yaw correction R_c applied (NaN: no edge seen)
+  double peak_tool_speed_mps = -1.0;  ///< measured tool speed peak during the interception [m/s]
+  double grasp_travel_m =
+      -1.0;               ///< part travel from the light sensor to where the gripper closed [m]
+  double track_s = -1.0;  ///< belt restart to lifted clear (or abort) [s]
+  double belt_travel_lifting_m =
+      -1.0;                 ///< belt travel while the held part was lifted [m]: the
+                            ///< belt stops once it is clear (TrackingCell::BeltStopOnLift)
+  int webcam_updates = -1;  ///< eye in hand: webcam tracking updates before the grasp
+  double belt_yaw_correction_deg =
+      std::numeric_limits<double>::quiet_NaN();  ///< eye in hand:
+                                                 ///< the Hough belt-edge yaw correction R_c applied
+                                                 ///< (NaN: no edge seen)
 };
 
 /// The faults the run was made under (`faults:` of the cell file or `--faults`) and what they
 /// did: frames the camera decorators dropped, the belt speed factors applied, the extrinsic
 /// error of the Kinect pose the cell used.
 struct FaultRecord {
-  std::string spec = "none";            ///< as `--faults` takes it
+  std::string spec = "none";  ///< as `--faults` takes it
   double drop_fraction = 0.0, latency_s = 0.0, belt_speed_change = 0.0;
   double extrinsic_translation_m = 0.0, extrinsic_rotation_deg = 0.0;
-  std::uint64_t seed = 0;               ///< the seed used (the run's when the spec has none)
+  std::uint64_t seed = 0;  ///< the seed used (the run's when the spec has none)
   std::uint64_t kinect_frames = 0, kinect_dropped = 0;  ///< frames through the Kinect decorator
   std::uint64_t webcam_frames = 0, webcam_dropped = 0;
   double belt_factor_min = 1.0, belt_factor_max = 1.0;  ///< belt speed / set-point while running
@@ -80,33 +86,33 @@ struct RunSummary {
   Scenario scenario = Scenario::static_fetch;
   std::uint64_t seed = 0;
   int parts_requested = 0;
-  int parts_fed = 0;              ///< parts the feeder put on the belt
-  int parts_picked = 0;           ///< grasps that held the part (gripper reported an object)
+  int parts_fed = 0;     ///< parts the feeder put on the belt
+  int parts_picked = 0;  ///< grasps that held the part (gripper reported an object)
   int parts_placed_correct = 0;
   int parts_placed_wrong = 0;
-  int parts_missed = 0;           ///< fell off the belt or were let pass
+  int parts_missed = 0;  ///< fell off the belt or were let pass
   int parts_dropped = 0;
   int grasp_retries = 0;
   int recognition_retries = 0;
   int safety_stops = 0;
   int collisions = 0;
-  int part_contacts = 0;          ///< unplanned arm/gripper-part contacts (GroundTruth::part_contacts)
-  double mean_cycle_s = 0.0;      ///< mean light-sensor-to-restart time of placed parts [s]
-  double sim_time_s = 0.0;        ///< cell time of the run [s]
+  int part_contacts = 0;      ///< unplanned arm/gripper-part contacts (GroundTruth::part_contacts)
+  double mean_cycle_s = 0.0;  ///< mean light-sensor-to-restart time of placed parts [s]
+  double sim_time_s = 0.0;    ///< cell time of the run [s]
   double wall_time_s = 0.0;
-  bool interrupted = false;       ///< stopped by the user (Ctrl-C) or the time limit
-  std::string stop_reason;        ///< "" when it ran to the end
+  bool interrupted = false;             ///< stopped by the user (Ctrl-C) or the time limit
+  std::string stop_reason;              ///< "" when it ran to the end
   std::map<std::string, int> failures;  ///< reason -> count
   std::vector<PartRecord> parts;
-  int verified_correct = 0;       ///< grasp checks that found the part held correctly
-  int verified_skewed = 0;        ///< grasp checks that found it skewed (cw or ccw)
-  int corrected = 0;              ///< skewed grasps corrected (place yaw turned, or re-grasped)
+  int verified_correct = 0;  ///< grasp checks that found the part held correctly
+  int verified_skewed = 0;   ///< grasp checks that found it skewed (cw or ccw)
+  int corrected = 0;         ///< skewed grasps corrected (place yaw turned, or re-grasped)
   // tracking scenarios (written for them only)
-  double belt_speed_mps = 0.0;    ///< belt speed while parts are tracked [m/s]
+  double belt_speed_mps = 0.0;      ///< belt speed while parts are tracked [m/s]
   double velocity_ratio_cap = 0.0;  ///< the set cap (TrackingCellConfig::velocity_ratio; 0 = none)
-  double velocity_ratio = 0.0;    ///< largest measured tool speed of any interception ÷ belt speed
-  std::string strategy;           ///< interception strategy ("thesis" | "rendezvous")
-  FaultRecord faults;             ///< written as "faults" in every summary
+  double velocity_ratio = 0.0;  ///< largest measured tool speed of any interception ÷ belt speed
+  std::string strategy;         ///< interception strategy ("thesis" | "rendezvous")
+  FaultRecord faults;           ///< written as "faults" in every summary
 };
 
 /// Recompute the counters derived from `parts` (placed/missed/dropped, mean cycle time).

@@ -46,11 +46,13 @@ struct SimBackendOptions {
 
 /// Controller settings tuned for the simulated arm: load_core_config() with the gains of the
 /// sim (see sim_backend.cpp for the tuning and the measured following errors).
-control::ControlCoreConfig sim_core_config(const robot::RobotModel& model, const std::string& safety_yaml);
+control::ControlCoreConfig sim_core_config(const robot::RobotModel& model,
+                                           const std::string& safety_yaml);
 
 /// The cell's fixed obstacles (floor, conveyor body and rails, platforms) as boxes in the robot
 /// base frame, for the control core's collision checks.
-std::vector<control::Obstacle> cell_obstacles(const sim::CellConfig& cell, const Pose& T_world_base);
+std::vector<control::Obstacle> cell_obstacles(const sim::CellConfig& cell,
+                                              const Pose& T_world_base);
 
 /// The simulated cell. Construct, then advance()/run_skill() from one application thread.
 /// Not copyable.
@@ -105,7 +107,8 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
 
   // ---- Disturbance
   /// Applied to the MuJoCo palm body at the tool point (sim::World::set_tool_wrench()).
-  void set_tool_wrench(const Eigen::Vector3d& force_base_N, const Eigen::Vector3d& torque_base_Nm) override;
+  void set_tool_wrench(const Eigen::Vector3d& force_base_N,
+                       const Eigen::Vector3d& torque_base_Nm) override;
 
   // ---- sim extras (tests, tools)
   sim::World& world();

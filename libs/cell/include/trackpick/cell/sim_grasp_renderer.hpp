@@ -10,8 +10,8 @@
 
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/grasp/verifier_dataset.hpp"
-#include "trackpick/sim/grasp_scene.hpp"
 #include "trackpick/sim/cell_config.hpp"
+#include "trackpick/sim/grasp_scene.hpp"
 
 namespace trackpick::cell {
 

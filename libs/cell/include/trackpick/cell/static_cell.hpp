@@ -20,23 +20,24 @@ namespace trackpick::cell {
 
 /// Settings of the static cycle. Values without a thesis source are assumed (reason given).
 struct StaticCellConfig {
-  double belt_speed_mps = 0.08;        ///< belt speed while parts come in [m/s] (the cell file's)
-  double settle_s = 0.4;               ///< wait after the belt stopped before looking (assumed:
-                                       ///< the belt stops within ~0.1 s, parts settle after)
-  int recognition_attempts = 2;        ///< issue #7: retry once
-  int grasp_attempts = 2;              ///< issue #7: one retry after a close on nothing
-  Eigen::Vector3d pick_point_base = Eigen::Vector3d::Zero();  ///< belt top under the light
-                                       ///< sensor beam, base frame: a part stopped by the sensor
-                                       ///< lies near it [m]
-  double pick_zone_radius_m = 0.15;    ///< detections farther from pick_point are other parts
-  double arrival_timeout_s = 30.0;     ///< no part at the sensor this long → the run ends (assumed:
-                                       ///< several feeder intervals plus the belt travel)
-  double frame_timeout_s = 1.0;        ///< no new Kinect frame this long → camera failure
+  double belt_speed_mps = 0.08;  ///< belt speed while parts come in [m/s] (the cell file's)
+  double settle_s = 0.4;         ///< wait after the belt stopped before looking (assumed:
+                                 ///< the belt stops within ~0.1 s, parts settle after)
+  int recognition_attempts = 2;  ///< issue #7: retry once
+  int grasp_attempts = 2;        ///< issue #7: one retry after a close on nothing
+  Eigen::Vector3d pick_point_base =
+      Eigen::Vector3d::Zero();       ///< belt top under the light
+                                     ///< sensor beam, base frame: a part stopped by the sensor
+                                     ///< lies near it [m]
+  double pick_zone_radius_m = 0.15;  ///< detections farther from pick_point are other parts
+  double arrival_timeout_s = 30.0;   ///< no part at the sensor this long → the run ends (assumed:
+                                     ///< several feeder intervals plus the belt travel)
+  double frame_timeout_s = 1.0;      ///< no new Kinect frame this long → camera failure
   double beam_clear_timeout_s = 15.0;  ///< after restarting, the part must leave the beam
   double recovery_lift_m = 0.08;       ///< after a safety stop the tool first rises this much
                                        ///< (assumed: clears the 15 mm rails and a standing part)
   std::vector<std::string> platform_names;  ///< platform index → name (ground-truth check)
-  bool verbose = false;                ///< log every look and every step (diagnostics)
+  bool verbose = false;                     ///< log every look and every step (diagnostics)
   /// When set, every look that ends "unknown" leaves its Kinect frame there as a snapshot that
   /// `trackpick recognize --snapshot` replays: `part<N>_look<K>/` with kinect_depth.png (16-bit
   /// mm), kinect_rgb.png and camera.yaml (intrinsics, T_base_camera, the working area).
@@ -53,11 +54,13 @@ using RunProgress = std::function<void(const RunSummary&)>;
 class StaticCell {
  public:
   /// All references must outlive the cell.
-  StaticCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place, StaticCellConfig config);
+  StaticCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place,
+             StaticCellConfig config);
 
   /// Handle `parts` parts (or until `stop` turns true, or no more parts arrive), filling
   /// `summary` as it goes (its records are valid after every part).
-  void run(int parts, RunSummary& summary, const std::atomic<bool>* stop = nullptr, const RunProgress& progress = {});
+  void run(int parts, RunSummary& summary, const std::atomic<bool>* stop = nullptr,
+           const RunProgress& progress = {});
 
   /// The last Kinect frame recognized and its result (for the report overlay).
   const perception::RgbdFrame& last_frame() const noexcept { return last_frame_; }
@@ -108,9 +111,9 @@ class StaticCell {
   perception::RgbdFrame last_frame_;
   perception::RecognitionResult last_result_;
   double example_t0_ = -1.0, example_t1_ = -1.0;
-  int fell_seen_ = 0;  // verbose: parts seen fallen so far
-  int part_contacts_seen_ = 0;             // part contacts counted into the records so far
-  std::size_t part_contacts_logged_ = 0;   // verbose: part contact events printed so far
+  int fell_seen_ = 0;                     // verbose: parts seen fallen so far
+  int part_contacts_seen_ = 0;            // part contacts counted into the records so far
+  std::size_t part_contacts_logged_ = 0;  // verbose: part contact events printed so far
 };
 
 }  // namespace trackpick::cell

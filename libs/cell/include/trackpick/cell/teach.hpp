@@ -29,8 +29,8 @@ struct TeachStep {
   Eigen::Vector3d torque_Nm = Eigen::Vector3d::Zero();  ///< push: torque at the tool, base frame
   double duration_s = 0;                                ///< push, wait
   control::GuideMode mode = control::GuideMode::translation;  ///< mode
-  std::string name;                                     ///< record
-  int line = 0;                                         ///< line in the script (1-based)
+  std::string name;                                           ///< record
+  int line = 0;                                               ///< line in the script (1-based)
 };
 
 /// A parsed teach script.
@@ -48,16 +48,17 @@ TeachScript parse_teach_script(const std::string& text, const std::string& origi
 
 /// What the session did.
 struct TeachResult {
-  control::TeachDb db;        ///< the recorded poses
-  double duration_s = 0;      ///< cell time of the session
+  control::TeachDb db;            ///< the recorded poses
+  double duration_s = 0;          ///< cell time of the session
   double max_push_speed_mps = 0;  ///< largest measured tool speed
-  std::string faults;         ///< safety faults raised ("none")
+  std::string faults;             ///< safety faults raised ("none")
 };
 
 /// Run `script` on `backend` (needs a Disturbance: the simulated cell). `progress` gets one
 /// line per step. @throws Error when the backend has no Disturbance, the core faults (naming
 /// the fault and the step) or the guiding skill fails.
-TeachResult run_teach(CellBackend& backend, const TeachScript& script, const control::HandGuideConfig& guide,
+TeachResult run_teach(CellBackend& backend, const TeachScript& script,
+                      const control::HandGuideConfig& guide,
                       const std::function<void(const std::string&)>& progress = {});
 
 /// HandGuide settings for the backend's arm (static friction compensation: half the model's).

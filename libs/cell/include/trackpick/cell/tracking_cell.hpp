@@ -27,8 +27,8 @@
 #include <deque>
 #include <limits>
 #include <optional>
-#include <vector>
 #include <string>
+#include <vector>
 
 #include "trackpick/cell/backend.hpp"
 #include "trackpick/cell/pick_place.hpp"
@@ -60,8 +60,9 @@ const char* to_string(InterceptStrategy s) noexcept;
 /// height. Only the tilt about the horizontal axes and the height are observable this way (not
 /// the shifts along the surface nor the turn about the vertical). False (C untouched) with
 /// fewer than 200 belt points or a correction over 3 deg / 30 mm.
-bool belt_plane_correction(const hal::RgbdFrame& frame, const Pose& T_base_kinect, const tracking::BeltFrame& belt,
-                           const cv::Rect& roi, Pose& C, double& tilt_deg, double& dz_m);
+bool belt_plane_correction(const hal::RgbdFrame& frame, const Pose& T_base_kinect,
+                           const tracking::BeltFrame& belt, const cv::Rect& roi, Pose& C,
+                           double& tilt_deg, double& dz_m);
 
 /// Settings of the tracking cycle. Values without a thesis source are assumed (reason given).
 struct TrackingCellConfig {
@@ -85,20 +86,21 @@ struct TrackingCellConfig {
   /// The tool speed while tracking a belt at `v_belt`: the rendezvous limit (table 4-1), capped
   /// at velocity_ratio × v_belt when a ratio is set.
   double tracking_speed(double v_belt) const {
-    return velocity_ratio > 0 ? std::min(rendezvous.limits.v_max_mps, velocity_ratio * v_belt) : rendezvous.limits.v_max_mps;
+    return velocity_ratio > 0 ? std::min(rendezvous.limits.v_max_mps, velocity_ratio * v_belt)
+                              : rendezvous.limits.v_max_mps;
   }
-  double hover_height_m = 0.06;   ///< above the grasp while following [m]; assumed: the static
-                                  ///< approach distance (the arm's tool-down reach over the belt)
-  double lift_height_m = 0.06;    ///< lift above the grasp before the place [m]; same reason
+  double hover_height_m = 0.06;  ///< above the grasp while following [m]; assumed: the static
+                                 ///< approach distance (the arm's tool-down reach over the belt)
+  double lift_height_m = 0.06;   ///< lift above the grasp before the place [m]; same reason
   double hover_clearance_m = 0.015;  ///< the part's top below the open fingertips at the hover at
                                      ///< least [m]; assumed: recognition height error, following
                                      ///< error and the approach's dip stay below it
-  double close_time_s = 0.7;      ///< gripper closing while the motion stays matched [s]; assumed:
-                                  ///< the 3-finger gripper at full speed closes ~40 mm in 0.4 s
+  double close_time_s = 0.7;  ///< gripper closing while the motion stays matched [s]; assumed:
+                              ///< the 3-finger gripper at full speed closes ~40 mm in 0.4 s
   double min_tool_height_m = 0.028;  ///< tool centre above the belt surface at least [m]: half the
                                      ///< finger pad (0.02 m) plus 8 mm (assumed: the following
                                      ///< error and the descent's dip stay below it)
-  double reach_step_m = 0.01;     ///< resolution of the reachable-span scan along the belt [m]
+  double reach_step_m = 0.01;        ///< resolution of the reachable-span scan along the belt [m]
   /// Eye to hand, rendezvous: the arm waits over the part's path this long (× belt speed, plus the
   /// tool's v²/2a to take up the belt speed) ahead of where it was recognized [s]; assumed: the
   /// belt's start and the first frames
@@ -135,32 +137,38 @@ struct InterceptOutcome {
   bool object_detected = false;  ///< gripper reported an object after the lift
   std::string failure;           ///< "" when lifted with the object
   double peak_tool_speed_mps = 0;
-  double grasp_travel_m = -1;    ///< belt travel of the part from the sensor at the close [m]
-  double duration_s = 0;         ///< belt restart to the end of the interception [s]
-  int frames = 0, fused = 0;     ///< Kinect frames segmented, part measurements fused
-  int webcam_updates = -1;       ///< eye in hand: webcam updates fused before the grasp
+  double grasp_travel_m = -1;  ///< belt travel of the part from the sensor at the close [m]
+  double duration_s = 0;       ///< belt restart to the end of the interception [s]
+  int frames = 0, fused = 0;   ///< Kinect frames segmented, part measurements fused
+  int webcam_updates = -1;     ///< eye in hand: webcam updates fused before the grasp
   double belt_yaw_correction_deg = std::numeric_limits<double>::quiet_NaN();  ///< eye in hand: R_c
-  double belt_travel_lifting_m = -1;  ///< belt travel from the lift's start to the intercept's end [m]
+  double belt_travel_lifting_m =
+      -1;  ///< belt travel from the lift's start to the intercept's end [m]
 };
 
 class TrackingCell {
  public:
   /// All references must outlive the cell. @throws Error on an invalid belt frame or params.
-  TrackingCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place, TrackingCellConfig config);
+  TrackingCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place,
+               TrackingCellConfig config);
   virtual ~TrackingCell() = default;
 
   /// Handle `parts` parts (or until `stop` turns true, or no more parts arrive), filling
   /// `summary` as it goes (its records are valid after every part).
-  void run(int parts, RunSummary& summary, const std::atomic<bool>* stop = nullptr, const RunProgress& progress = {});
+  void run(int parts, RunSummary& summary, const std::atomic<bool>* stop = nullptr,
+           const RunProgress& progress = {});
 
   const perception::RgbdFrame& last_frame() const noexcept { return statics_.last_frame(); }
-  const perception::RecognitionResult& last_result() const noexcept { return statics_.last_result(); }
+  const perception::RecognitionResult& last_result() const noexcept {
+    return statics_.last_result();
+  }
   double example_cycle_t0() const noexcept { return statics_.example_cycle_t0(); }
   double example_cycle_t1() const noexcept { return statics_.example_cycle_t1(); }
 
  protected:
   static constexpr double kGripperTimeout = 4.0;  // [s] as the static sequence (pick_place.cpp)
-  static constexpr double kRetreatTimeout = 3.0;  // [s] retreat straight up: well under a second (assumed)
+  static constexpr double kRetreatTimeout =
+      3.0;  // [s] retreat straight up: well under a second (assumed)
 
   /// The measured tool speed's peak over an interception (diagnostics): when, the phase of the
   /// target commanded then (the cell's own follow and retreat targets included), and the thesis
@@ -169,12 +177,13 @@ class TrackingCell {
     double speed_mps = 0;
     double t_s = 0;  ///< since the belt restart [s]
     tracking::InterceptPhase target_phase = tracking::InterceptPhase::kFollow;
-    bool seen = false;        ///< a speed was offered
-    bool thesis = false;      ///< thesis_phase is set (the thesis strategy had the arm)
+    bool seen = false;    ///< a speed was offered
+    bool thesis = false;  ///< thesis_phase is set (the thesis strategy had the arm)
     tracking::InterceptPhase thesis_phase = tracking::InterceptPhase::kFollow;
     /// Keep (speed, t, phases) when faster than the peak so far; `th` the thesis interceptor
     /// while it has the arm, else null.
-    void offer(double speed, double t, tracking::InterceptPhase target, const tracking::ThesisInterceptor* th) noexcept {
+    void offer(double speed, double t, tracking::InterceptPhase target,
+               const tracking::ThesisInterceptor* th) noexcept {
       if (!(speed > speed_mps)) return;
       speed_mps = speed;
       t_s = t;
@@ -190,18 +199,21 @@ class TrackingCell {
   /// The phase a part contact is attributed to while intercepting (SimBackend::label_phase): the
   /// target's phase ("approach", "descend", ...), or "thesis <phase>" from the thesis interceptor's
   /// own phase while it has the arm (`thesis` non-null). Static strings.
-  static const char* contact_phase_label(const tracking::MotionTarget& target, const tracking::ThesisInterceptor* thesis) noexcept;
+  static const char* contact_phase_label(const tracking::MotionTarget& target,
+                                         const tracking::ThesisInterceptor* thesis) noexcept;
   /// The belt runs only while a part is intercepted: it stops once the closed hand has lifted the
   /// part `kLiftM` clear (so the next part, which may have passed the light sensor meanwhile,
   /// waits there for its recognition), and the belt's travel from the lift's start is kept.
   struct BeltStopOnLift {
-    static constexpr double kLiftM = 0.01;  ///< [m] assumed: above the contact margin, well under the 0.06 m lift
+    static constexpr double kLiftM =
+        0.01;  ///< [m] assumed: above the contact margin, well under the 0.06 m lift
     bool stopped = false;
     std::int64_t counts_at_lift = 0;
     bool lifting = false;
     /// Once per cycle: the hand `closed`, the interceptor's `status` (lifting once it is kLifting
     /// or kDone), `lift_m` the tool above the grasp [m].
-    void update(hal::Conveyor& conv, bool closed, tracking::InterceptStatus status, double lift_m) noexcept;
+    void update(hal::Conveyor& conv, bool closed, tracking::InterceptStatus status,
+                double lift_m) noexcept;
     /// The belt's travel since the lift began [m]; -1 when it never began.
     double travel_m(const hal::Conveyor& conv) const noexcept;
   };
@@ -213,7 +225,8 @@ class TrackingCell {
   /// The end of an interception: the tracking skill stopped (unless faulted), the gripper's
   /// object flag into `io`, the hand opened again when it `closed` without a lift.
   void end_intercept(InterceptOutcome& io, bool closed, const grasp::Grasp& g);
-  /// The rendezvous parameters with the cell's hover and lift heights, close time and lowest tool height.
+  /// The rendezvous parameters with the cell's hover and lift heights, close time and lowest tool
+  /// height.
   tracking::RendezvousParams rendezvous_params() const;
   bool capture_reference();
   /// Belt coordinate up to which the part's grasp, hover and lift poses stay reachable when the
@@ -225,13 +238,15 @@ class TrackingCell {
   /// fingertips (a standing hexbar, 80 mm tall, ran into a finger as it came under the hand and
   /// was pushed over: seed 1 part 35). The eye-in-hand cell chooses its follow height and the
   /// height its descent starts from with fingers_clear_aside (EyeInHandCell::intercept).
-  virtual double hover_height(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part) const;
+  virtual double hover_height(const std::string& type, const grasp::GraspChoice& choice,
+                              const Pose& T_base_part) const;
   /// Whether the open fingers of the hand `h_m` above the grasp `choice` keep `clearance_m` from
   /// the part of `type` at `T_base_part` while it comes `travel_m` along `dir` (base frame, unit)
   /// to under the hand (PickPlace::part_passes_fingers), or ride that much above its top. The one
   /// test of every height the hand waits, follows or descends at over a part.
-  bool fingers_clear_at(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, double h_m,
-                        const Eigen::Vector3d& dir, double travel_m, double clearance_m) const;
+  bool fingers_clear_at(const std::string& type, const grasp::GraspChoice& choice,
+                        const Pose& T_base_part, double h_m, const Eigen::Vector3d& dir,
+                        double travel_m, double clearance_m) const;
   /// Whether the open fingers of the hand `h_m` above the grasp `choice` (of the part of `type`
   /// at `T_base_part`) keep `clearance_m` from the part wherever the hand is between `d` aside
   /// (its horizontal part, from the grasp) and over the grasp: the follower's axes join the
@@ -239,13 +254,15 @@ class TrackingCell {
   /// along and across the belt, not on the straight line (a finger met a bracket's leg in stable
   /// pose 4 9 mm across, 3 mm along from the grasp, 36 mm above it, off the line from 13 mm
   /// across, 14 mm along). fingers_clear_at along the belt at 5 shifts across, 0 to d's.
-  bool fingers_clear_aside(const std::string& type, const grasp::GraspChoice& choice, const Pose& T_base_part, double h_m,
-                           Eigen::Vector3d d, double clearance_m) const;
+  bool fingers_clear_aside(const std::string& type, const grasp::GraspChoice& choice,
+                           const Pose& T_base_part, double h_m, Eigen::Vector3d d,
+                           double clearance_m) const;
   /// One Kinect frame segmented and localized into `dets_` (false when none new).
   bool kinect_frame(double t_min);
   /// Track and grasp the recognized part on the moving belt (the Kinect, eye to hand; the
   /// eye-in-hand cell overrides it with the wrist webcam).
-  virtual InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice, double s_exit);
+  virtual InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
+                                     double s_exit);
   /// After a lift with the part, the belt stopped, before the place: the eye-in-hand cell runs
   /// the grasp check here (it may turn `plan`); nothing in eye to hand.
   virtual void check_held(PartRecord& /*rec*/, PickPlace::PlacePlan& /*plan*/, PickOutcome& /*out*/,
@@ -258,8 +275,8 @@ class TrackingCell {
   void poll_arrivals();
 
   struct Arrival {
-    double t = 0;              // edge time [s]
-    std::int64_t counts = 0;   // encoder counts when it was seen
+    double t = 0;             // edge time [s]
+    std::int64_t counts = 0;  // encoder counts when it was seen
   };
   std::deque<Arrival> arrivals_;
 
@@ -275,7 +292,8 @@ class TrackingCell {
   hal::RgbdFrame frame_;
   double frame_t_ = 0;  // capture time of the last frame [s]
   std::vector<tracking::Detection> dets_;
-  Pose kinect_correction_ = Pose::Identity();  // base <- base as the Kinect pose puts it (belt plane)
+  Pose kinect_correction_ =
+      Pose::Identity();  // base <- base as the Kinect pose puts it (belt plane)
 };
 
 }  // namespace trackpick::cell

@@ -12,8 +12,8 @@ namespace trackpick::detail {
 }  // namespace trackpick::detail
 
 /// Invariant that holds even in Release builds; aborts with a message when broken.
-#define TP_DEMAND(cond, msg)                                                   \
-  do {                                                                         \
+#define TP_DEMAND(cond, msg)                                                         \
+  do {                                                                               \
     if (!(cond)) ::trackpick::detail::demand_failed(#cond, msg, __FILE__, __LINE__); \
   } while (0)
 

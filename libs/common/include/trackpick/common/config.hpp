@@ -53,7 +53,9 @@ class ConfigNode {
   std::string as_choice(std::initializer_list<const char*> choices) const;
   std::vector<double> as_doubles(std::size_t expected_size = 0) const;
 
-  double get_double(const std::string& key, double lo, double hi) const { return at(key).as_double(lo, hi); }
+  double get_double(const std::string& key, double lo, double hi) const {
+    return at(key).as_double(lo, hi);
+  }
   double get_double(const std::string& key, double lo, double hi, double fallback) const;
   long get_int(const std::string& key, long lo, long hi) const { return at(key).as_int(lo, hi); }
   long get_int(const std::string& key, long lo, long hi, long fallback) const;

@@ -40,9 +40,9 @@ class Mailbox {
   static constexpr std::uint32_t kFresh = 4;
   static constexpr std::uint32_t kIndex = 3;
   std::array<T, 3> buffers_{};
-  std::uint32_t back_ = 0;                 // writer-owned
-  std::atomic<std::uint32_t> middle_{1};   // shared
-  std::uint32_t front_ = 2;                // reader-owned
+  std::uint32_t back_ = 0;                // writer-owned
+  std::atomic<std::uint32_t> middle_{1};  // shared
+  std::uint32_t front_ = 2;               // reader-owned
   std::atomic<std::uint64_t> writes_{0};
 };
 

@@ -19,7 +19,7 @@ struct IkData;
 namespace trackpick::control {
 
 /// Result of ArmKinematics::solve().
-enum class [[nodiscard]] IkOutcome : std::uint8_t { ok, unreachable, not_converged, invalid_input };
+enum class [[nodiscard]] IkOutcome : std::uint8_t{ok, unreachable, not_converged, invalid_input};
 
 /// Iteration budget of ArmKinematics::solve(): `full` = the default IK options (seeded restarts,
 /// up to 1500 iterations: for planning, off the 1 kHz cycle or once per motion); `tracking` =
@@ -59,9 +59,11 @@ class ArmKinematics {
   /// Joint-space mass matrix at q [kg m^2] (recursive Newton-Euler, one column per joint).
   JointMatrix mass_matrix(const JointVector& q) noexcept;
   /// Mass matrix M(q) and bias torque h = C(q, qd) qd + g(q) at the measured state [N m].
-  void dynamics(const JointVector& q, const JointVector& qd, JointMatrix& M, JointVector& h) noexcept;
+  void dynamics(const JointVector& q, const JointVector& qd, JointMatrix& M,
+                JointVector& h) noexcept;
   /// Inverse dynamics tau = M qdd + C qd + g at (q, qd, qdd) [N m] (payload included).
-  JointVector inverse_dynamics(const JointVector& q, const JointVector& qd, const JointVector& qdd) noexcept;
+  JointVector inverse_dynamics(const JointVector& q, const JointVector& qd,
+                               const JointVector& qdd) noexcept;
 
   /// Payload held by the gripper (added to gravity): mass [kg], COM in the flange frame [m].
   void set_payload(double mass, const Eigen::Vector3d& com_flange) noexcept;

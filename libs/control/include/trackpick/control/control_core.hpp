@@ -34,9 +34,11 @@ class JointIo {
  public:
   virtual ~JointIo() = default;
   /// Latch the measured joint state at `t_ns`.
-  [[nodiscard]] virtual bool read(std::int64_t t_ns, double period_s, JointSample& out) noexcept = 0;
+  [[nodiscard]] virtual bool read(std::int64_t t_ns, double period_s,
+                                  JointSample& out) noexcept = 0;
   /// Send joint torques [N m].
-  [[nodiscard]] virtual bool write(std::int64_t t_ns, double period_s, const JointVector& tau) noexcept = 0;
+  [[nodiscard]] virtual bool write(std::int64_t t_ns, double period_s,
+                                   const JointVector& tau) noexcept = 0;
 };
 
 /// State machine of the core.
@@ -47,39 +49,39 @@ const char* to_string(CoreState s) noexcept;
 struct RobotState {
   std::int64_t t_ns = 0;
   std::uint64_t seq = 0;
-  double q[kDof] = {}, qd[kDof] = {}, tau[kDof] = {};     ///< measured [rad, rad/s, N m]
-  double q_ref[kDof] = {}, qd_ref[kDof] = {};             ///< reference [rad, rad/s]
-  double qdd_ref[kDof] = {};                              ///< reference acceleration [rad/s^2]
-  double tau_cmd[kDof] = {};                              ///< commanded torque [N m]
-  double tool_position[3] = {};                           ///< measured tool position, base [m]
-  double tool_quaternion[4] = {1, 0, 0, 0};               ///< w x y z
-  double following_error[kDof] = {};                      ///< |q_ref - q| [rad]
-  double peak_following_error[kDof] = {};                 ///< since the last skill start [rad]
+  double q[kDof] = {}, qd[kDof] = {}, tau[kDof] = {};  ///< measured [rad, rad/s, N m]
+  double q_ref[kDof] = {}, qd_ref[kDof] = {};          ///< reference [rad, rad/s]
+  double qdd_ref[kDof] = {};                           ///< reference acceleration [rad/s^2]
+  double tau_cmd[kDof] = {};                           ///< commanded torque [N m]
+  double tool_position[3] = {};                        ///< measured tool position, base [m]
+  double tool_quaternion[4] = {1, 0, 0, 0};            ///< w x y z
+  double following_error[kDof] = {};                   ///< |q_ref - q| [rad]
+  double peak_following_error[kDof] = {};              ///< since the last skill start [rad]
   std::uint32_t saturated_mask = 0;
   CoreState state = CoreState::idle;
   SkillId skill = SkillId::none;
-  std::uint32_t faults = 0;                               ///< latched SafetyFlag bits
-  std::uint64_t skills_finished = 0;                      ///< skills that ended (done or failed)
+  std::uint32_t faults = 0;           ///< latched SafetyFlag bits
+  std::uint64_t skills_finished = 0;  ///< skills that ended (done or failed)
   SkillStatus last_skill_status = SkillStatus::running;
   // the attached gripper (ControlCore::attach_gripper), read by the core every cycle
-  bool gripper_object_detected = false;                   ///< fingers stopped on an object
-  bool gripper_moving = false;                            ///< fingers moving to the request
-  std::uint64_t gripper_commands = 0;                     ///< command_gripper() commands sent
-  bool gripper_fault = false;                             ///< the last read or send failed
+  bool gripper_object_detected = false;  ///< fingers stopped on an object
+  bool gripper_moving = false;           ///< fingers moving to the request
+  std::uint64_t gripper_commands = 0;    ///< command_gripper() commands sent
+  bool gripper_fault = false;            ///< the last read or send failed
 };
 
 /// Settings of the core (gains, monitors, safety).
 struct ControlCoreConfig {
   JointControllerConfig controller;
   FollowingErrorConfig following;
-  SafetyConfig safety;                 ///< joint limits are filled from the robot model
+  SafetyConfig safety;  ///< joint limits are filled from the robot model
   JointVector stop_deceleration = JointVector::Zero();  ///< for the stopping-course prediction
                                                         ///< [rad/s^2] (model max acceleration)
   JointVector damping = JointVector::Zero();   ///< viscous friction fed forward [N m s/rad] (model)
   JointVector friction = JointVector::Zero();  ///< static friction fed forward along the
                                                ///< reference velocity [N m] (model)
-  double friction_speed = 0.05;  ///< joint speed [rad/s] over which the static friction feed-forward
-                                 ///< ramps in (tanh(qd_ref / friction_speed)); assumed
+  double friction_speed = 0.05;  ///< joint speed [rad/s] over which the static friction
+                                 ///< feed-forward ramps in (tanh(qd_ref / friction_speed)); assumed
 };
 
 /// Controller settings for the iCeiRA arm: torque limits = table 4-3 continuous joint torques
@@ -132,7 +134,9 @@ class ControlCore : public RtCycle {
   void reset() noexcept;
   /// Joints under the recovery allowance of a reset (bit i = joint i), as the last passive
   /// check found them; 0 once every joint is back in range.
-  std::uint32_t recovery_joints() const noexcept { return recovery_mask_.load(std::memory_order_acquire); }
+  std::uint32_t recovery_joints() const noexcept {
+    return recovery_mask_.load(std::memory_order_acquire);
+  }
   /// Latest robot state (published every cycle; `seq` tells its age).
   RobotState state() noexcept;
   /// Latest safety report (the check that raised the current fault).
@@ -142,12 +146,16 @@ class ControlCore : public RtCycle {
   std::uint32_t reset_count() const noexcept { return resets_.load(std::memory_order_acquire); }
   CoreState core_state() const noexcept { return state_pub_.load(std::memory_order_acquire); }
   std::uint32_t faults() const noexcept { return faults_pub_.load(std::memory_order_acquire); }
-  std::uint64_t skills_finished() const noexcept { return finished_pub_.load(std::memory_order_acquire); }
+  std::uint64_t skills_finished() const noexcept {
+    return finished_pub_.load(std::memory_order_acquire);
+  }
 
   // ---- any thread (real-time safe) ----
   /// Raise fault bits (the passive thread and the executive use it); the RT thread latches them
   /// and starts the controlled stop.
-  void raise_fault(std::uint32_t flags) noexcept { pending_faults_.fetch_or(flags, std::memory_order_acq_rel); }
+  void raise_fault(std::uint32_t flags) noexcept {
+    pending_faults_.fetch_or(flags, std::memory_order_acq_rel);
+  }
 
   // ---- RT thread ----
   void rt_cycle(const CycleTiming& timing) noexcept override;
@@ -158,7 +166,9 @@ class ControlCore : public RtCycle {
   /// Passive-thread access: report a safety finding.
   void report_safety(const SafetyReport& report) noexcept;
   /// Passive-thread access: the checks reported so far saw `resets` reset() calls.
-  void acknowledge_reset(std::uint32_t resets) noexcept { reset_ack_.store(resets, std::memory_order_release); }
+  void acknowledge_reset(std::uint32_t resets) noexcept {
+    reset_ack_.store(resets, std::memory_order_release);
+  }
   /// Cycles a reset waits for the passive check that saw it.
   static constexpr int kResetWaitCycles = 20;
 
@@ -199,8 +209,8 @@ class ControlCore : public RtCycle {
   bool initialized_ = false;
   bool stop_is_fault_ = false;
   std::int64_t last_compute_ns_ = 0;
-  bool reset_waiting_ = false;          // a reset waits for the passive check that saw it
-  std::uint32_t reset_wait_for_ = 0;    // the reset count that check must have seen
+  bool reset_waiting_ = false;        // a reset waits for the passive check that saw it
+  std::uint32_t reset_wait_for_ = 0;  // the reset count that check must have seen
   int reset_wait_cycles_ = 0;
 
   // cross-thread
@@ -208,7 +218,8 @@ class ControlCore : public RtCycle {
   std::atomic<std::uint32_t> pending_faults_{0};
   std::atomic<bool> stop_request_{false};
   std::atomic<bool> reset_request_{false};
-  std::atomic<std::uint32_t> resets_{0};  // reset() calls (the passive skills grant an overrun allowance)
+  std::atomic<std::uint32_t> resets_{
+      0};  // reset() calls (the passive skills grant an overrun allowance)
   std::atomic<CoreState> state_pub_{CoreState::idle};
   std::atomic<std::uint32_t> faults_pub_{0};
   std::atomic<std::uint64_t> finished_pub_{0};

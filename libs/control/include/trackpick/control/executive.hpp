@@ -15,11 +15,11 @@ class Logger;
 
 /// Timing of one RT cycle handed to the cycle function.
 struct CycleTiming {
-  std::uint64_t seq = 0;            ///< cycle number since start (0, 1, 2, ...)
-  std::int64_t t_ns = 0;            ///< scheduled cycle time since start [ns] (simulated in lockstep)
+  std::uint64_t seq = 0;  ///< cycle number since start (0, 1, 2, ...)
+  std::int64_t t_ns = 0;  ///< scheduled cycle time since start [ns] (simulated in lockstep)
   std::int64_t period_ns = kPeriodNs;
-  std::int64_t jitter_ns = 0;       ///< wake-up lateness of this cycle [ns] (0 in lockstep)
-  bool previous_overrun = false;    ///< the previous cycle ran past its deadline
+  std::int64_t jitter_ns = 0;     ///< wake-up lateness of this cycle [ns] (0 in lockstep)
+  bool previous_overrun = false;  ///< the previous cycle ran past its deadline
 };
 
 /// The 1 kHz cycle: read devices, active skill, OTG, IK, joint control, write devices.
@@ -51,21 +51,21 @@ class LockstepPlant {
 
 /// Executive settings. Numbers without a thesis source are assumed (reason given).
 struct ExecutiveConfig {
-  std::int64_t period_ns = kPeriodNs;  ///< 1 kHz (thesis §4.2)
-  int passive_divider = 1;             ///< passive period = divider x period (assumed: 1 kHz too,
-                                       ///< thesis §4.3.5 makes it real-time for fast reactions)
+  std::int64_t period_ns = kPeriodNs;    ///< 1 kHz (thesis §4.2)
+  int passive_divider = 1;               ///< passive period = divider x period (assumed: 1 kHz too,
+                                         ///< thesis §4.3.5 makes it real-time for fast reactions)
   std::uint32_t overrun_stop_after = 5;  ///< consecutive overruns before a safety stop (assumed:
                                          ///< 5 ms of stale commands is the most we accept)
-  int rt_priority = 80;                ///< SCHED_FIFO priority of the RT thread (assumed)
-  int passive_priority = 70;           ///< SCHED_FIFO priority of the passive thread (assumed)
-  bool request_realtime = true;        ///< try SCHED_FIFO (warn once and go on if refused)
-  bool lock_memory = true;             ///< try mlockall (warn once and go on if refused)
+  int rt_priority = 80;                  ///< SCHED_FIFO priority of the RT thread (assumed)
+  int passive_priority = 70;             ///< SCHED_FIFO priority of the passive thread (assumed)
+  bool request_realtime = true;          ///< try SCHED_FIFO (warn once and go on if refused)
+  bool lock_memory = true;               ///< try mlockall (warn once and go on if refused)
 };
 
 /// Outcome of the real-time setup of the threads.
 struct RealtimeStatus {
-  bool fifo = false;          ///< RT thread runs SCHED_FIFO
-  bool memory_locked = false; ///< mlockall succeeded
+  bool fifo = false;           ///< RT thread runs SCHED_FIFO
+  bool memory_locked = false;  ///< mlockall succeeded
   int fifo_errno = 0;
   int lock_errno = 0;
 };

@@ -27,7 +27,8 @@ double segment_segment_distance(const Eigen::Vector3d& p0, const Eigen::Vector3d
 double point_box_distance(const Eigen::Vector3d& p, const Box& box) noexcept;
 /// Distance from segment a-b to a box [m]; 0 when they intersect. Exact to 1e-9 m (the
 /// distance along the segment is convex: golden-section search on the segment parameter).
-double segment_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Box& box) noexcept;
+double segment_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                            const Box& box) noexcept;
 /// Clearance between two capsules [m] (negative when they overlap).
 double capsule_capsule_clearance(const Capsule& c1, const Capsule& c2) noexcept;
 /// Clearance between a capsule and a box [m] (negative when the capsule axis is within radius).

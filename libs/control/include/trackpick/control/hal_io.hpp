@@ -35,10 +35,12 @@ class GripperAction final : public ActiveSkill {
   explicit GripperAction(hal::Gripper& gripper, double timeout_s = 3.0);
   /// Application thread, before start(): close (true) or open, with mode, force [N] (15-60,
   /// Table 4-4) and speed register (0-255).
-  bool set_request(bool close, hal::GripperMode mode, double force_n, std::uint8_t speed = 255) noexcept;
+  bool set_request(bool close, hal::GripperMode mode, double force_n,
+                   std::uint8_t speed = 255) noexcept;
   /// Application thread, before start(): move the fingers to `opening_m` [m] (0-0.155) with mode,
   /// force and speed (e.g. the pre-grasp opening of a taught grasp).
-  bool set_opening(double opening_m, hal::GripperMode mode, double force_n, std::uint8_t speed = 255) noexcept;
+  bool set_opening(double opening_m, hal::GripperMode mode, double force_n,
+                   std::uint8_t speed = 255) noexcept;
   SkillId id() const noexcept override { return SkillId::gripper; }
   bool start(const SkillContext& ctx) noexcept override;
   SkillStatus update(const SkillContext& ctx, SkillOutput& out) noexcept override;

@@ -27,8 +27,8 @@ struct HandGuideConfig {
   double a_max = 0.5, j_max = 5;  ///< [m/s^2], [m/s^3] (assumed)
   double w_max = 0.5, dw_max = 1.5, jw_max = 15;  ///< rotation limits (assumed)
   JointVector friction = JointVector::Zero();  ///< static friction compensation [N m] (robot model)
-  double friction_speed = 0.01;   ///< joint reference speed below which the push gets static
-                                  ///< friction help [rad/s] (assumed)
+  double friction_speed = 0.01;  ///< joint reference speed below which the push gets static
+                                 ///< friction help [rad/s] (assumed)
   /// Joint stiffness while guiding [N m/rad], per joint (0: as stiff as the core's gains; see
   /// JointController::update_compliant). Only the joints that carry the guided part are
   /// softened: the first four (shoulder, elbow: the tool position) in translation mode, the
@@ -40,7 +40,8 @@ struct HandGuideConfig {
   /// deflects the tool beyond the thresholds, stiff enough that the joints' static friction
   /// (table in data/robot, up to 3 N m) cannot hold a released joint deflected beyond them.
   JointVector translation_stiffness = (JointVector() << 5000, 5000, 3000, 3000, 0, 0, 0).finished();
-  JointVector rotation_stiffness = (JointVector() << 5000, 5000, 3000, 3000, 150, 150, 100).finished();
+  JointVector rotation_stiffness =
+      (JointVector() << 5000, 5000, 3000, 3000, 150, 150, 100).finished();
 };
 
 /// The hand-guiding skill; runs until stopped.

@@ -20,11 +20,11 @@ struct JointControllerConfig {
 };
 
 /// Outcome of one controller update.
-enum class [[nodiscard]] ControlResult : std::uint8_t {
-  ok,            ///< torques computed within the limits
-  saturated,     ///< at least one joint torque was clipped to its limit
-  invalid_input  ///< NaN/inf in the reference, the measurement or the model terms: the bias
-                 ///< torque h only (or zero torque if that is invalid too)
+enum class [[nodiscard]] ControlResult : std::uint8_t{
+    ok,            ///< torques computed within the limits
+    saturated,     ///< at least one joint torque was clipped to its limit
+    invalid_input  ///< NaN/inf in the reference, the measurement or the model terms: the bias
+                   ///< torque h only (or zero torque if that is invalid too)
 };
 
 /// Per-joint PID with model feed-forward (computed torque):
@@ -53,16 +53,18 @@ class JointController {
   ///   ratio zeta_i of the configured kp/kd.
   /// The integral is frozen (it keeps compensating what it learned while holding and does not
   /// absorb the push).
-  ControlResult update_compliant(const JointReference& ref, const JointSample& meas, const JointMatrix& M,
-                                 const JointVector& h, double dt, const JointVector& stiffness, JointVector& tau) noexcept;
+  ControlResult update_compliant(const JointReference& ref, const JointSample& meas,
+                                 const JointMatrix& M, const JointVector& h, double dt,
+                                 const JointVector& stiffness, JointVector& tau) noexcept;
 
   const JointControllerConfig& config() const noexcept { return config_; }
   /// Joints clipped in the last update (bit i = joint i).
   std::uint32_t saturated_mask() const noexcept { return saturated_mask_; }
 
  private:
-  ControlResult run(const JointReference& ref, const JointSample& meas, const JointMatrix& M, const JointVector& h,
-                    double dt, const JointVector& kp, const JointVector& kd, bool integrate, JointVector& tau) noexcept;
+  ControlResult run(const JointReference& ref, const JointSample& meas, const JointMatrix& M,
+                    const JointVector& h, double dt, const JointVector& kp, const JointVector& kd,
+                    bool integrate, JointVector& tau) noexcept;
   JointControllerConfig config_;
   JointVector integral_ = JointVector::Zero();  // int(e) dt [rad s]
   std::uint32_t saturated_mask_ = 0;
@@ -73,18 +75,18 @@ class JointController {
 struct FollowingErrorConfig {
   JointVector max_error = JointVector::Constant(0.05);  ///< |q_cmd - q| bound [rad] (assumed:
                                                         ///< 2.9 deg, 6x the 0.5 deg tuning goal)
-  double reverse_min_speed = 0.05;  ///< [rad/s] joint speed above which its direction is judged
-                                    ///< (assumed: well above encoder noise)
+  double reverse_min_speed = 0.05;    ///< [rad/s] joint speed above which its direction is judged
+                                      ///< (assumed: well above encoder noise)
   double reverse_min_error = 0.0087;  ///< [rad] error below which no reversal is judged (assumed:
                                       ///< the 0.5 deg tuning goal; a joint leading its slowly
                                       ///< accelerating reference by less is following well)
-  int reverse_cycles = 10;          ///< consecutive cycles moving away from the reference with a
-                                    ///< growing error (assumed: 10 ms, longer than the overshoot
-                                    ///< of a well-damped joint at that speed)
+  int reverse_cycles = 10;            ///< consecutive cycles moving away from the reference with a
+                                      ///< growing error (assumed: 10 ms, longer than the overshoot
+                                      ///< of a well-damped joint at that speed)
 };
 
 /// What the following-error monitor found.
-enum class [[nodiscard]] FollowingFault : std::uint8_t { none, too_large, reversed };
+enum class [[nodiscard]] FollowingFault : std::uint8_t{none, too_large, reversed};
 
 /// Tracks the following error per joint, its peak, and detects the §6.3.3 fault cases.
 /// update() is real-time safe.

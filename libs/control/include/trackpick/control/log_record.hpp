@@ -12,22 +12,22 @@ namespace trackpick::control {
 /// One cycle of the control core. Trivially copyable; written by the RT thread into a lock-free
 /// ring and by the logger thread to disk. SI units.
 struct LogRecord {
-  std::int64_t t_ns = 0;          ///< cycle time since start [ns]
-  std::uint64_t seq = 0;          ///< cycle sequence number
-  double q[kDof] = {};            ///< measured positions [rad]
-  double qd[kDof] = {};           ///< measured velocities [rad/s]
-  double q_cmd[kDof] = {};        ///< commanded positions [rad]
-  double qd_cmd[kDof] = {};       ///< commanded velocities [rad/s]
-  double tau_cmd[kDof] = {};      ///< commanded torques [N m]
-  double tau[kDof] = {};          ///< measured torques [N m]
-  double tool_pose[7] = {};       ///< measured tool pose: x y z [m], quaternion w x y z
-  double following_error = 0;     ///< largest |q_cmd - q| over the joints [rad]
-  std::uint32_t skill_id = 0;     ///< SkillId of the active skill
-  std::uint32_t skill_status = 0; ///< SkillStatus of the active skill
-  std::uint32_t safety_flags = 0; ///< SafetyFlag bits latched so far
-  std::uint32_t compute_ns = 0;   ///< compute time of the previous cycle [ns]
-  std::int32_t jitter_ns = 0;     ///< wake-up jitter of this cycle [ns]
-  std::uint32_t core_state = 0;   ///< CoreState of the control core
+  std::int64_t t_ns = 0;           ///< cycle time since start [ns]
+  std::uint64_t seq = 0;           ///< cycle sequence number
+  double q[kDof] = {};             ///< measured positions [rad]
+  double qd[kDof] = {};            ///< measured velocities [rad/s]
+  double q_cmd[kDof] = {};         ///< commanded positions [rad]
+  double qd_cmd[kDof] = {};        ///< commanded velocities [rad/s]
+  double tau_cmd[kDof] = {};       ///< commanded torques [N m]
+  double tau[kDof] = {};           ///< measured torques [N m]
+  double tool_pose[7] = {};        ///< measured tool pose: x y z [m], quaternion w x y z
+  double following_error = 0;      ///< largest |q_cmd - q| over the joints [rad]
+  std::uint32_t skill_id = 0;      ///< SkillId of the active skill
+  std::uint32_t skill_status = 0;  ///< SkillStatus of the active skill
+  std::uint32_t safety_flags = 0;  ///< SafetyFlag bits latched so far
+  std::uint32_t compute_ns = 0;    ///< compute time of the previous cycle [ns]
+  std::int32_t jitter_ns = 0;      ///< wake-up jitter of this cycle [ns]
+  std::uint32_t core_state = 0;    ///< CoreState of the control core
 };
 static_assert(std::is_trivially_copyable_v<LogRecord>);
 

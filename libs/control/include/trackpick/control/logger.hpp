@@ -81,13 +81,13 @@ struct LogFileInfo {
   std::uint32_t version = 0;
   std::uint32_t dof = 0;
   std::uint32_t record_size = 0;
-  std::vector<FieldInfo> fields;       ///< names point into `field_names`
+  std::vector<FieldInfo> fields;  ///< names point into `field_names`
   std::vector<std::string> field_names;
-  std::uint64_t records = 0;           ///< records present in the file
-  bool has_trailer = false;            ///< false when the writer did not finish (crash, kill)
+  std::uint64_t records = 0;  ///< records present in the file
+  bool has_trailer = false;   ///< false when the writer did not finish (crash, kill)
   std::uint64_t trailer_records = 0;
-  std::uint64_t dropped = 0;           ///< records lost to a full ring (from the trailer)
-  std::uint64_t sequence_gaps = 0;     ///< from the trailer
+  std::uint64_t dropped = 0;        ///< records lost to a full ring (from the trailer)
+  std::uint64_t sequence_gaps = 0;  ///< from the trailer
 };
 
 /// Read a log file: checks header, layout and size, calls `on_record` for each record (when

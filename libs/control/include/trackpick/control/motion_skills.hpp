@@ -24,9 +24,9 @@ namespace trackpick::control {
 
 /// Joint limits for the OTG (from the robot model), scaled by a speed factor.
 struct JointMotionLimits {
-  JointVector v_max = JointVector::Zero();  ///< [rad/s]
-  JointVector a_max = JointVector::Zero();  ///< [rad/s^2]
-  JointVector j_max = JointVector::Zero();  ///< [rad/s^3]
+  JointVector v_max = JointVector::Zero();                                   ///< [rad/s]
+  JointVector a_max = JointVector::Zero();                                   ///< [rad/s^2]
+  JointVector j_max = JointVector::Zero();                                   ///< [rad/s^3]
   JointVector q_lower = JointVector::Zero(), q_upper = JointVector::Zero();  ///< [rad]
   /// Limits of `model`: velocity, acceleration, jerk and position of every joint.
   static JointMotionLimits from_model(const robot::RobotModel& model);
@@ -86,8 +86,8 @@ class JointMove final : public ActiveSkill {
   // limits for speed factor x cap factor c
   void set_limits(motion::OtgInput<kDof>& in, double c) const noexcept;
   // the cap factor c for `in` (its limits are left at c), and the planned peak tool speed
-  double plan_cap(motion::Otg<kDof>& otg, motion::OtgInput<kDof>& in, motion::Trajectory<kDof>& plan,
-                  ArmKinematics& kin, double& peak) const noexcept;
+  double plan_cap(motion::Otg<kDof>& otg, motion::OtgInput<kDof>& in,
+                  motion::Trajectory<kDof>& plan, ArmKinematics& kin, double& peak) const noexcept;
 
   JointMotionLimits limits_;
   JointVector target_ = JointVector::Zero();
@@ -105,9 +105,9 @@ class JointMove final : public ActiveSkill {
   // written by prepare() (application thread) before the skill is queued, read by start()
   struct Ahead {
     bool valid = false;
-    JointReference from;   // the reference it was planned from
-    double c = 1.0;        // cap factor
-    double peak = 0.0;     // planned peak tool speed [m/s]
+    JointReference from;  // the reference it was planned from
+    double c = 1.0;       // cap factor
+    double peak = 0.0;    // planned peak tool speed [m/s]
   } ahead_;
   motion::Otg<kDof> ahead_otg_;
   motion::OtgInput<kDof> ahead_in_;
@@ -160,9 +160,9 @@ double joint_speed_factor(ArmKinematics& kin, const JointVector& q, const Vector
 /// target is, the skill extrapolates it to now and plans the time-optimal intercept of it.
 struct TrackTargetMsg {
   std::int64_t stamp_ns = 0;
-  double position[3] = {};      ///< [m], base frame
-  double rotvec[3] = {};        ///< tool orientation as a rotation vector [rad], base frame
-  double velocity[3] = {};      ///< linear velocity [m/s]
+  double position[3] = {};  ///< [m], base frame
+  double rotvec[3] = {};    ///< tool orientation as a rotation vector [rad], base frame
+  double velocity[3] = {};  ///< linear velocity [m/s]
 };
 
 /// Follows a moving target whose pose and velocity arrive asynchronously through a lock-free
@@ -183,15 +183,16 @@ struct TrackTargetMsg {
 /// (|V| <= v_max, table 4-1) and the joints allow: for every tool velocity inside that box no
 /// joint exceeds 80 % of its velocity limit (|J^+| of the linear motion) at the reference
 /// configuration and, beyond the axes' current speeds, at the one it reaches within the tool's
-/// braking time (<= 0.2 s). So the tool gets what the joints give along the direction it needs, not the
-/// any-direction worst case. No axis limit falls below the speed the axis reaches anyway while its
-/// acceleration ramps out at the jerk limit (|v + a|a|/2j|, the braking reserve): so the commanded
-/// tool speed stays within v_max in norm (the tracking cells' velocity-ratio cap) also when the
-/// shares change while an axis accelerates. Acceleration and jerk are fixed per-axis limits
-/// (a_max, j_max each).
+/// braking time (<= 0.2 s). So the tool gets what the joints give along the direction it needs, not
+/// the any-direction worst case. No axis limit falls below the speed the axis reaches anyway while
+/// its acceleration ramps out at the jerk limit (|v + a|a|/2j|, the braking reserve): so the
+/// commanded tool speed stays within v_max in norm (the tracking cells' velocity-ratio cap) also
+/// when the shares change while an axis accelerates. Acceleration and jerk are fixed per-axis
+/// limits (a_max, j_max each).
 class TrackTarget final : public ActiveSkill {
  public:
-  TrackTarget(const JointMotionLimits& joints, const ToolMotionLimits& limits = {}, double timeout_s = 0.5);
+  TrackTarget(const JointMotionLimits& joints, const ToolMotionLimits& limits = {},
+              double timeout_s = 0.5);
   /// Any thread, any rate: publish a new target (wait-free).
   void post_target(const TrackTargetMsg& msg) noexcept { mailbox_.write(msg); }
   SkillId id() const noexcept override { return SkillId::track_target; }
@@ -199,7 +200,9 @@ class TrackTarget final : public ActiveSkill {
   SkillStatus update(const SkillContext& ctx, SkillOutput& out) noexcept override;
   const char* error() const noexcept override { return error_; }
   /// Targets received by the RT side so far (atomic).
-  std::uint64_t targets_received() const noexcept { return received_.load(std::memory_order_relaxed); }
+  std::uint64_t targets_received() const noexcept {
+    return received_.load(std::memory_order_relaxed);
+  }
   /// Position lag |p_target(now) - p_reference| of the last cycle [m] (atomic).
   double lag() const noexcept { return lag_.load(std::memory_order_relaxed); }
   /// Largest tool speed [m/s] and largest per-axis jerk [m/s^3] of the commanded tool motion
@@ -227,11 +230,14 @@ class TrackTarget final : public ActiveSkill {
   std::atomic<double> peak_speed_{0};
   std::atomic<double> peak_jerk_{0};
   std::atomic<double> speed_limit_{0};
-  Eigen::Matrix<double, kDof, 3> p_abs_ = Eigen::Matrix<double, kDof, 3>::Zero();  // |J^+| linear columns
-  Eigen::Matrix<double, kDof, 3> p_ahead_ = Eigen::Matrix<double, kDof, 3>::Zero();  // max of now and ahead
+  Eigen::Matrix<double, kDof, 3> p_abs_ =
+      Eigen::Matrix<double, kDof, 3>::Zero();  // |J^+| linear columns
+  Eigen::Matrix<double, kDof, 3> p_ahead_ =
+      Eigen::Matrix<double, kDof, 3>::Zero();  // max of now and ahead
   double prev_accel_[3] = {};
-  Vector6d x_ = Vector6d::Zero(), xd_ = Vector6d::Zero(), xdd_ = Vector6d::Zero();  // commanded state
-  Vector6d hold_ = Vector6d::Zero();            // where to rest before the first target
+  Vector6d x_ = Vector6d::Zero(), xd_ = Vector6d::Zero(),
+           xdd_ = Vector6d::Zero();                       // commanded state
+  Vector6d hold_ = Vector6d::Zero();                      // where to rest before the first target
   Eigen::Vector3d axis_v_max_ = Eigen::Vector3d::Zero();  // this cycle's per-axis speed limits
   motion::Otg<6> otg_;
   motion::OtgInput<6> in_;

@@ -31,27 +31,27 @@ enum class SkillId : std::uint32_t {
 const char* to_string(SkillId id) noexcept;
 
 /// Result of a skill update.
-enum class [[nodiscard]] SkillStatus : std::uint8_t {
-  running,  ///< keep calling update()
-  done,     ///< finished; the output of this cycle is its final reference
-  failed,   ///< cannot continue (the core stops the arm and reports the skill's error)
+enum class [[nodiscard]] SkillStatus : std::uint8_t{
+    running,  ///< keep calling update()
+    done,     ///< finished; the output of this cycle is its final reference
+    failed,   ///< cannot continue (the core stops the arm and reports the skill's error)
 };
 
 /// Read-only view of the current cycle, filled by the core before update().
 struct SkillContext {
-  std::int64_t t_ns = 0;     ///< cycle time [ns]
-  double dt = 1e-3;          ///< period [s]
-  const JointSample* meas = nullptr;           ///< measured joints
-  const JointReference* last_ref = nullptr;    ///< joint reference of the previous cycle
-  const Pose* T_base_tool = nullptr;           ///< measured tool pose (FK of meas->q)
-  const Jacobian* J = nullptr;                 ///< tool Jacobian at meas->q
-  const JointVector* gravity = nullptr;        ///< gravity torques at meas->q [N m]
-  ArmKinematics* kinematics = nullptr;         ///< RT kinematics (FK/IK) for skills that need it
+  std::int64_t t_ns = 0;                     ///< cycle time [ns]
+  double dt = 1e-3;                          ///< period [s]
+  const JointSample* meas = nullptr;         ///< measured joints
+  const JointReference* last_ref = nullptr;  ///< joint reference of the previous cycle
+  const Pose* T_base_tool = nullptr;         ///< measured tool pose (FK of meas->q)
+  const Jacobian* J = nullptr;               ///< tool Jacobian at meas->q
+  const JointVector* gravity = nullptr;      ///< gravity torques at meas->q [N m]
+  ArmKinematics* kinematics = nullptr;       ///< RT kinematics (FK/IK) for skills that need it
 };
 
 /// Output of a skill update: one reference, joint or Cartesian, plus extra feed-forward torque.
 struct SkillOutput {
-  bool cartesian = false;            ///< true: `cart` is used (IK follows), else `joint`
+  bool cartesian = false;  ///< true: `cart` is used (IK follows), else `joint`
   JointReference joint;
   CartesianReference cart;
   JointVector tau_extra = JointVector::Zero();  ///< added feed-forward torque [N m]

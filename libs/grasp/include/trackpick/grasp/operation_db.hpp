@@ -14,13 +14,14 @@
 ///   - part: hub                     # part type name (data/parts/parts.yaml)
 ///     stable_pose: 0                # index into the part's stable_poses in parts.yaml
 ///     position: [0, 0, 0.033]       # tool centre in the part frame [m]
-///     rpy_deg: [180, 0, 0]          # tool orientation in the part frame (roll-pitch-yaw, XYZ fixed axes)
-///     mode: pinch                   # basic | pinch | wide | scissor
-///     opening_m: 0.070              # pre-grasp opening (before pre-pick) [m], 0.02-0.155
-///     force_n: 30                   # grip force [N], 15-60 (table 4-4)
-///     approach_m: 0.10              # pre-pick / post-pick distance along the approach axis [m]
-///     symmetry_order: 0             # equivalent tool poses: rotations by 360/N deg about the tool
-///                                   # approach axis through the tool centre (1: none, 0: any angle)
+///     rpy_deg: [180, 0, 0]          # tool orientation in the part frame (roll-pitch-yaw, XYZ
+///     fixed axes) mode: pinch                   # basic | pinch | wide | scissor opening_m: 0.070
+///     # pre-grasp opening (before pre-pick) [m], 0.02-0.155 force_n: 30                   # grip
+///     force [N], 15-60 (table 4-4) approach_m: 0.10              # pre-pick / post-pick distance
+///     along the approach axis [m] symmetry_order: 0             # equivalent tool poses: rotations
+///     by 360/N deg about the tool
+///                                   # approach axis through the tool centre (1: none, 0: any
+///                                   angle)
 /// ```
 #include <string>
 #include <vector>
@@ -35,23 +36,23 @@ const char* to_string(GraspMode m) noexcept;
 
 /// One taught grasp of a part type in one stable pose.
 struct Grasp {
-  std::string part;                      ///< part type name
-  int stable_pose = 0;                   ///< stable pose index (parts.yaml order)
-  Pose T_part_tool = Pose::Identity();   ///< tool pose at the grasp, part frame
+  std::string part;                     ///< part type name
+  int stable_pose = 0;                  ///< stable pose index (parts.yaml order)
+  Pose T_part_tool = Pose::Identity();  ///< tool pose at the grasp, part frame
   GraspMode mode = GraspMode::basic;
-  double opening_m = 0.155;              ///< opening before the approach [m]
-  double force_n = 30.0;                 ///< grip force [N] (15-60, table 4-4)
-  double approach_m = 0.10;              ///< pre-pick distance along the approach axis [m]
-  int symmetry_order = 1;                ///< see the file comment (0 = continuous)
+  double opening_m = 0.155;  ///< opening before the approach [m]
+  double force_n = 30.0;     ///< grip force [N] (15-60, table 4-4)
+  double approach_m = 0.10;  ///< pre-pick distance along the approach axis [m]
+  int symmetry_order = 1;    ///< see the file comment (0 = continuous)
 };
 
 /// What select() returns: the grasp and the tool poses it implies, in the frame of T_part.
 struct GraspChoice {
   const Grasp* grasp = nullptr;
-  Pose T_tool = Pose::Identity();        ///< tool pose at the grasp (the chosen equivalent)
-  Pose T_pre = Pose::Identity();         ///< pre-pick: T_tool moved back by approach_m along tool z
-  double wrist_rotation_rad = 0;         ///< rotation from the current tool orientation to T_tool
-  double stable_pose_error_rad = 0;      ///< angle between the part's up axis and the grasp's pose
+  Pose T_tool = Pose::Identity();    ///< tool pose at the grasp (the chosen equivalent)
+  Pose T_pre = Pose::Identity();     ///< pre-pick: T_tool moved back by approach_m along tool z
+  double wrist_rotation_rad = 0;     ///< rotation from the current tool orientation to T_tool
+  double stable_pose_error_rad = 0;  ///< angle between the part's up axis and the grasp's pose
 };
 
 /// The database. Loading and saving are not real-time (application thread).
@@ -70,14 +71,17 @@ class OperationDb {
   /// from the resting plane). Among the equivalent tool poses of that grasp, the one whose
   /// orientation is closest to `R_tool_now` (same frame as T_part).
   /// @return grasp == nullptr when the type has no grasp.
-  GraspChoice select(const std::string& type, const Pose& T_part, const std::vector<Eigen::Vector3d>& stable_up_part,
+  GraspChoice select(const std::string& type, const Pose& T_part,
+                     const std::vector<Eigen::Vector3d>& stable_up_part,
                      const Eigen::Matrix3d& R_tool_now) const;
   /// The grasp of (type, stable_pose) at `T_part`, equivalent closest to `R_tool_now`.
-  GraspChoice select(const std::string& type, int stable_pose, const Pose& T_part, const Eigen::Matrix3d& R_tool_now) const;
+  GraspChoice select(const std::string& type, int stable_pose, const Pose& T_part,
+                     const Eigen::Matrix3d& R_tool_now) const;
   /// Every equivalent tool pose of `choice` (symmetry_order of them; 12,
   /// 30 deg apart, for a continuous symmetry), the closest to `R_tool_now` first, then by
   /// increasing wrist rotation. For a caller that must reject some (e.g. fingers into a rail).
-  static std::vector<GraspChoice> equivalents(const GraspChoice& choice, const Eigen::Matrix3d& R_tool_now);
+  static std::vector<GraspChoice> equivalents(const GraspChoice& choice,
+                                              const Eigen::Matrix3d& R_tool_now);
 
   /// @throws ConfigError naming the file, the entry index and field on bad content.
   static OperationDb load(const std::string& path);
@@ -89,6 +93,7 @@ class OperationDb {
 };
 
 /// The equivalent tool pose of `g` at `T_part` whose orientation is closest to `R_tool_now`.
-Pose closest_equivalent(const Grasp& g, const Pose& T_part, const Eigen::Matrix3d& R_tool_now, double* rotation_rad = nullptr);
+Pose closest_equivalent(const Grasp& g, const Pose& T_part, const Eigen::Matrix3d& R_tool_now,
+                        double* rotation_rad = nullptr);
 
 }  // namespace trackpick::grasp

@@ -1,10 +1,10 @@
 #pragma once
 /// @file How far a held part is skewed: a linear ridge regression from the same HOG features the
 /// verifier classifies (thesis §6.3.2 needs the angle to revise the grasp; the classifier only
-/// gives its side). One regressor per part type and stable-pose class, trained on the held images of a dataset against
-/// their measured skew (`skew_deg` of the manifest), the ridge weight chosen by exact
-/// leave-one-out error (closed form of the hat matrix). Types without skewed images (the hub:
-/// a solid of revolution about its grasp axis) get none.
+/// gives its side). One regressor per part type and stable-pose class, trained on the held images
+/// of a dataset against their measured skew (`skew_deg` of the manifest), the ridge weight chosen
+/// by exact leave-one-out error (closed form of the hat matrix). Types without skewed images (the
+/// hub: a solid of revolution about its grasp axis) get none.
 ///
 /// File: line 1 "trackpick-skew 1", line 2 JSON header (feature size, scaling, per type: bias,
 /// ridge weight, training count, LOO RMSE; payload size and FNV-1a 64 checksum), then one float32
@@ -38,7 +38,8 @@ class SkewEstimator {
   /// `skew_deg` per sample (NaN for negatives). Lambda from `lambdas` by LOO RMSE.
   static SkewEstimator train(const DatasetFeatures& features, const Eigen::MatrixXd& gram,
                              const std::vector<double>& skew_deg,
-                             const std::vector<double>& lambdas = {1e-5, 1e-4, 1e-3, 1e-2, 0.1, 1.0});
+                             const std::vector<double>& lambdas = {1e-5, 1e-4, 1e-3, 1e-2, 0.1,
+                                                                   1.0});
   /// @throws Error naming the file when missing, truncated, corrupt or of another format.
   static SkewEstimator load(const std::string& path);
   /// @throws Error on I/O failure.

@@ -35,11 +35,11 @@ std::size_t write_libsvm_model(const std::string& path, const SvmSolution& solut
 /// Result of classifying one frame.
 struct VerifierVerdict {
   GraspLabel label = GraspLabel::negative;
-  double score = 0;        ///< mean one-vs-one decision value of the winner (> 0: confident)
-  std::string classifier;  ///< part type of the classifier used ("*" = pooled)
+  double score = 0;               ///< mean one-vs-one decision value of the winner (> 0: confident)
+  std::string classifier;         ///< part type of the classifier used ("*" = pooled)
   std::vector<int> stable_poses;  ///< the poses of the classifier used (empty: any)
-  double hog_ms = 0;       ///< resize + HOG time [ms]
-  double predict_ms = 0;   ///< SVM time [ms]
+  double hog_ms = 0;              ///< resize + HOG time [ms]
+  double predict_ms = 0;          ///< SVM time [ms]
 };
 
 /// What one classifier of the file was trained with.

@@ -86,18 +86,19 @@ struct GraspRenderRequest {
   /// the label thresholds of the dataset: |skew| <= correct_max is correct, >= skew_min skewed
   double correct_max_rad = 2.0 * 3.14159265358979323846 / 180.0;
   double skew_min_rad = 5.0 * 3.14159265358979323846 / 180.0;
-  double skew_max_rad = 25.0 * 3.14159265358979323846 / 180.0;  ///< largest |skew| of a skewed image
+  double skew_max_rad =
+      25.0 * 3.14159265358979323846 / 180.0;  ///< largest |skew| of a skewed image
 };
 
 /// What a physical renderer really showed: the held part's measured skew and offset can differ
 /// from the request (the fingers move the part while closing).
 struct GraspRenderTruth {
   GraspLabel label = GraspLabel::correct;
-  double skew_rad = 0;            ///< measured, + = clockwise in the image (poses only)
+  double skew_rad = 0;  ///< measured, + = clockwise in the image (poses only)
   double offset_x_m = 0, offset_y_m = 0;
   double commanded_skew_rad = 0;  ///< the misalignment the gripper closed with
   double tilt_rad = 0;
-  double grip_force = 0;          ///< force register share 0..1
+  double grip_force = 0;  ///< force register share 0..1
 };
 
 /// Renders a wrist-webcam frame of the gripper holding (or not) a part. The simulated cell
@@ -129,9 +130,7 @@ class GraspImageRenderer {
   /// The class index of a stable pose (pose_classes' numbering of the part file), -1 unknown.
   virtual int pose_class(const std::string& /*part_type*/, int /*stable_pose*/) const { return -1; }
   /// Equivalent tool yaws of the grasp of (type, pose) (its symmetry order; 1: one).
-  virtual int equivalents(const std::string& /*part_type*/, int /*stable_pose*/) const {
-    return 1;
-  }
+  virtual int equivalents(const std::string& /*part_type*/, int /*stable_pose*/) const { return 1; }
 };
 
 /// Builds a renderer; `config` is the cell configuration file (may be empty: the default cell).

@@ -16,22 +16,22 @@ namespace trackpick::grasp {
 /// The images one classifier is for: a part type in one stable-pose class (every pose of the
 /// class looks the same in the hand); pose_class -1 when the dataset records no poses.
 struct FeatureGroup {
-  int type = 0;                   ///< index into DatasetFeatures::types
+  int type = 0;  ///< index into DatasetFeatures::types
   int pose_class = -1;
   std::vector<int> stable_poses;  ///< the poses of the class seen in the dataset, ascending
 };
 
 /// HOG of every dataset image, computed once and scaled (hog_scale_factor).
 struct DatasetFeatures {
-  FeatureMatrix X;                 ///< samples x 45,900, scaled
-  std::vector<int> labels;         ///< libsvm label per sample (GraspLabel value)
-  std::vector<int> type_of;        ///< index into `types` per sample
-  std::vector<std::string> types;  ///< part types, first-appearance order
-  std::vector<int> group_of;           ///< index into `groups` per sample
-  std::vector<FeatureGroup> groups;    ///< (type, pose class), first-appearance order
-  std::vector<int> stable_pose_of;     ///< stable pose per sample (-1: not recorded)
-  std::vector<double> hog_ms;      ///< resize + HOG time per image [ms] (image decoding excluded)
-  std::vector<double> hog_cpu_ms;  ///< the same as process CPU time [ms] (all threads of OpenCV)
+  FeatureMatrix X;                   ///< samples x 45,900, scaled
+  std::vector<int> labels;           ///< libsvm label per sample (GraspLabel value)
+  std::vector<int> type_of;          ///< index into `types` per sample
+  std::vector<std::string> types;    ///< part types, first-appearance order
+  std::vector<int> group_of;         ///< index into `groups` per sample
+  std::vector<FeatureGroup> groups;  ///< (type, pose class), first-appearance order
+  std::vector<int> stable_pose_of;   ///< stable pose per sample (-1: not recorded)
+  std::vector<double> hog_ms;        ///< resize + HOG time per image [ms] (image decoding excluded)
+  std::vector<double> hog_cpu_ms;    ///< the same as process CPU time [ms] (all threads of OpenCV)
   double scale = 1;
   HogLayout layout;
 };
@@ -57,8 +57,7 @@ Grouping grouping(const DatasetFeatures& f);
 /// The training images of group `g`'s classifier: the held images of its (type, pose class) and
 /// every negative of its type (a negative holds nothing, whichever pose was tried), except
 /// sample `without` (-1: none).
-std::vector<int> group_subset(const DatasetFeatures& f, const Grouping& G, int g,
-                              int without = -1);
+std::vector<int> group_subset(const DatasetFeatures& f, const Grouping& G, int g, int without = -1);
 
 /// How train_verifier picks kernel and parameters.
 struct TrainOptions {

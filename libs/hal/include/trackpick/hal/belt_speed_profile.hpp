@@ -11,12 +11,12 @@ namespace trackpick::hal {
 
 /// What to inject.
 struct BeltSpeedFaults {
-  double change = 0.0;         ///< largest relative departure from the set-point, [0, 1)
-  std::uint64_t seed = 1;      ///< seed of the profile
-  double first_hold_s = 0.4;   ///< the set-point is held at most this long after a start [s]
-  double min_hold_s = 0.3;     ///< each new factor is held between min_hold_s and max_hold_s [s]
+  double change = 0.0;        ///< largest relative departure from the set-point, [0, 1)
+  std::uint64_t seed = 1;     ///< seed of the profile
+  double first_hold_s = 0.4;  ///< the set-point is held at most this long after a start [s]
+  double min_hold_s = 0.3;    ///< each new factor is held between min_hold_s and max_hold_s [s]
   double max_hold_s = 1.0;
-  double max_ramp_s = 0.8;     ///< a ramp lasts up to this long; half the changes are steps [s]
+  double max_ramp_s = 0.8;  ///< a ramp lasts up to this long; half the changes are steps [s]
   bool any() const noexcept { return change > 0.0; }
 };
 
@@ -38,9 +38,9 @@ class BeltSpeedProfile {
   void next_segment() noexcept;
   BeltSpeedFaults faults_;
   std::mt19937_64 rng_{1};
-  double t0_ = 0, f0_ = 1;        // ramp start
-  double t1_ = 0, f1_ = 1;        // ramp end (t1_ == t0_: a step)
-  double hold_until_ = 1e300;     // next change
+  double t0_ = 0, f0_ = 1;     // ramp start
+  double t1_ = 0, f1_ = 1;     // ramp end (t1_ == t0_: a step)
+  double hold_until_ = 1e300;  // next change
 };
 
 }  // namespace trackpick::hal

@@ -25,7 +25,11 @@ struct RgbImage {
   int width = 0;
   int height = 0;
   std::vector<std::uint8_t> data;
-  void resize(int w, int h) { width = w; height = h; data.assign(static_cast<std::size_t>(w) * h * 3, 0); }
+  void resize(int w, int h) {
+    width = w;
+    height = h;
+    data.assign(static_cast<std::size_t>(w) * h * 3, 0);
+  }
 };
 
 /// A depth image [m] registered to the RGB image; 0 = invalid (out of range, grazing, hole).
@@ -33,15 +37,19 @@ struct DepthImage {
   int width = 0;
   int height = 0;
   std::vector<float> data;
-  void resize(int w, int h) { width = w; height = h; data.assign(static_cast<std::size_t>(w) * h, 0.f); }
+  void resize(int w, int h) {
+    width = w;
+    height = h;
+    data.assign(static_cast<std::size_t>(w) * h, 0.f);
+  }
   float at(int u, int v) const { return data[static_cast<std::size_t>(v) * width + u]; }
 };
 
 /// One RGB-D frame.
 struct RgbdFrame {
-  TimeNs stamp_ns = 0;          ///< capture (exposure) time on the common clock
-  std::uint64_t sequence = 0;   ///< frame counter of the device
-  std::string frame_id;         ///< optical frame name, e.g. "kinect"
+  TimeNs stamp_ns = 0;         ///< capture (exposure) time on the common clock
+  std::uint64_t sequence = 0;  ///< frame counter of the device
+  std::string frame_id;        ///< optical frame name, e.g. "kinect"
   Intrinsics intrinsics;
   RgbImage rgb;
   DepthImage depth;
@@ -51,13 +59,13 @@ struct RgbdFrame {
 struct RgbFrame {
   TimeNs stamp_ns = 0;
   std::uint64_t sequence = 0;
-  std::string frame_id;         ///< e.g. "webcam"
+  std::string frame_id;  ///< e.g. "webcam"
   Intrinsics intrinsics;
   RgbImage rgb;
 };
 
 /// Result of polling a camera.
-enum class [[nodiscard]] FrameResult : std::uint8_t { kNewFrame, kNoNewFrame, kInvalidState, kFault };
+enum class [[nodiscard]] FrameResult : std::uint8_t{kNewFrame, kNoNewFrame, kInvalidState, kFault};
 
 /// RGB-D camera. grab() is called by a perception thread, not by the 1 kHz core.
 class RgbdCamera : public Device {

@@ -20,9 +20,9 @@ struct ConveyorStatus {
   TimeNs stamp_ns = 0;
   bool running = false;
   double speed_setpoint_mps = 0.0;
-  std::int64_t encoder_counts = 0;     ///< belt travel since activation [counts]
-  double counts_per_metre = 0.0;       ///< encoder scale [counts/m]
-  bool beam_blocked = false;           ///< current light-sensor state
+  std::int64_t encoder_counts = 0;  ///< belt travel since activation [counts]
+  double counts_per_metre = 0.0;    ///< encoder scale [counts/m]
+  bool beam_blocked = false;        ///< current light-sensor state
 };
 
 /// Conveyor device. Edge events are queued by the device and popped by the reader;

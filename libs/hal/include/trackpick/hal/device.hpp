@@ -16,11 +16,11 @@ using TimeNs = std::int64_t;
 enum class State : std::uint8_t { kUnconfigured, kInactive, kActive, kFault };
 
 /// Result of a lifecycle transition or of a cyclic read/write.
-enum class [[nodiscard]] Result : std::uint8_t {
-  kOk,            ///< done
-  kInvalidState,  ///< the call is not allowed in the current state (nothing changed)
-  kInvalidValue,  ///< a command value was out of range or not finite (nothing changed)
-  kFault,         ///< the device reports a fault (see fault_message())
+enum class [[nodiscard]] Result : std::uint8_t{
+    kOk,            ///< done
+    kInvalidState,  ///< the call is not allowed in the current state (nothing changed)
+    kInvalidValue,  ///< a command value was out of range or not finite (nothing changed)
+    kFault,         ///< the device reports a fault (see fault_message())
 };
 
 /// Name of a state / result for logs.

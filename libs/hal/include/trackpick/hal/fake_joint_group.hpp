@@ -9,7 +9,8 @@ namespace trackpick::hal {
 
 class FakeJointGroup final : public JointGroup {
  public:
-  /// `inertia` [kg m^2] of every joint in torque mode; `torque_limit` [N m] (|tau| above -> kInvalidValue).
+  /// `inertia` [kg m^2] of every joint in torque mode; `torque_limit` [N m] (|tau| above ->
+  /// kInvalidValue).
   FakeJointGroup(std::string name, int dof, double inertia = 1.0, double torque_limit = 1e3);
   int dof() const noexcept override { return dof_; }
   bool supports(CommandMode) const noexcept override { return true; }

@@ -10,10 +10,10 @@ namespace trackpick::hal {
 
 /// What to inject. All off by default.
 struct FaultPlan {
-  double drop_probability = 0.0;   ///< probability a frame/sample is lost, [0, 1]
-  TimeNs latency_ns = 0;           ///< delivery delay after capture [ns]
-  TimeNs fault_at_ns = -1;         ///< raise a device fault at this time (-1 = never)
-  std::uint64_t seed = 1;          ///< seed of the drop decisions
+  double drop_probability = 0.0;  ///< probability a frame/sample is lost, [0, 1]
+  TimeNs latency_ns = 0;          ///< delivery delay after capture [ns]
+  TimeNs fault_at_ns = -1;        ///< raise a device fault at this time (-1 = never)
+  std::uint64_t seed = 1;         ///< seed of the drop decisions
 };
 
 /// Decides, deterministically for a seed, which samples are dropped and when faults fire.
@@ -32,9 +32,13 @@ class FaultInjector {
     return std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < plan_.drop_probability;
   }
   /// True once time_ns has reached the planned fault time. RT safe.
-  bool fault_due(TimeNs time_ns) const noexcept { return plan_.fault_at_ns >= 0 && time_ns >= plan_.fault_at_ns; }
+  bool fault_due(TimeNs time_ns) const noexcept {
+    return plan_.fault_at_ns >= 0 && time_ns >= plan_.fault_at_ns;
+  }
   /// True when a sample captured at capture_ns may be delivered at now_ns.
-  bool deliverable(TimeNs capture_ns, TimeNs now_ns) const noexcept { return now_ns - capture_ns >= plan_.latency_ns; }
+  bool deliverable(TimeNs capture_ns, TimeNs now_ns) const noexcept {
+    return now_ns - capture_ns >= plan_.latency_ns;
+  }
 
  private:
   FaultPlan plan_;

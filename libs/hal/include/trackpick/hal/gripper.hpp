@@ -21,25 +21,25 @@ inline constexpr double kGripperMaxWidthM = 0.155;
 
 /// A gripper request, as on the Robotiq register map (0-255 each).
 struct GripperCommand {
-  bool activate = false;          ///< rACT: must be set (and activation completed) before moving
+  bool activate = false;  ///< rACT: must be set (and activation completed) before moving
   GripperMode mode = GripperMode::kBasic;
-  std::uint8_t position = 0;      ///< rPR: 0 = fully open, 255 = fully closed
-  std::uint8_t speed = 255;       ///< rSP: 0 = slowest, 255 = fastest
-  std::uint8_t force = 128;       ///< rFR: 0 = minimum force (15 N), 255 = maximum (60 N)
-  bool go = false;                ///< rGTO: move to the requested position
+  std::uint8_t position = 0;  ///< rPR: 0 = fully open, 255 = fully closed
+  std::uint8_t speed = 255;   ///< rSP: 0 = slowest, 255 = fastest
+  std::uint8_t force = 128;   ///< rFR: 0 = minimum force (15 N), 255 = maximum (60 N)
+  bool go = false;            ///< rGTO: move to the requested position
 };
 
 /// Gripper status (gSTA, gIMC, gOBJ, gFLT in Robotiq terms).
 struct GripperStatus {
   TimeNs stamp_ns = 0;
-  bool activated = false;         ///< activation complete
-  bool mode_changing = false;     ///< a mode change is in progress
+  bool activated = false;      ///< activation complete
+  bool mode_changing = false;  ///< a mode change is in progress
   GripperMode mode = GripperMode::kBasic;
-  bool moving = false;            ///< fingers are moving toward the request
-  bool object_detected = false;   ///< fingers stopped on an object before reaching the request
+  bool moving = false;           ///< fingers are moving toward the request
+  bool object_detected = false;  ///< fingers stopped on an object before reaching the request
   bool fault = false;
-  std::uint8_t position = 0;      ///< measured position 0-255 (mean of the closing fingers)
-  double opening_m = 0.0;         ///< measured pad opening [m]
+  std::uint8_t position = 0;  ///< measured position 0-255 (mean of the closing fingers)
+  double opening_m = 0.0;     ///< measured pad opening [m]
 };
 
 /// Force register -> grip force [N] (linear over Table 4-4's 15-60 N).

@@ -15,11 +15,11 @@ enum class CommandMode : std::uint8_t { kTorque, kPosition, kVelocity };
 
 /// Measured joint state, latched by read(). Joint-side (after the gear), SI units.
 struct JointState {
-  TimeNs stamp_ns = 0;            ///< time the state was measured (common clock)
-  Eigen::VectorXd position;       ///< [rad]
-  Eigen::VectorXd velocity;       ///< [rad/s]
-  Eigen::VectorXd torque;         ///< measured joint torque [N m] (motor current * k_t * gear)
-  std::uint64_t sequence = 0;     ///< increments on every successful read
+  TimeNs stamp_ns = 0;         ///< time the state was measured (common clock)
+  Eigen::VectorXd position;    ///< [rad]
+  Eigen::VectorXd velocity;    ///< [rad/s]
+  Eigen::VectorXd torque;      ///< measured joint torque [N m] (motor current * k_t * gear)
+  std::uint64_t sequence = 0;  ///< increments on every successful read
 };
 
 /// Joint command, sent by write(). Only the field matching mode is used.

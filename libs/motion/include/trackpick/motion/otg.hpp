@@ -137,16 +137,10 @@ template <std::size_t N>
 class Otg {
  public:
   /// @param cycle_s control cycle [s], > 0.
-  explicit Otg(double cycle_s)
-    requires(N > 0)
-      : cycle_(cycle_s), last_(N) {}
+  explicit Otg(double cycle_s) requires(N > 0) : cycle_(cycle_s), last_(N) {}
   /// Run-time DoF count; allocates here only.
-  Otg(std::size_t dofs, double cycle_s)
-    requires(N == 0)
-      : cycle_(cycle_s),
-        work_(dofs),
-        in_(dofs),
-        last_(dofs) {}
+  Otg(std::size_t dofs, double cycle_s) requires(N == 0)
+      : cycle_(cycle_s), work_(dofs), in_(dofs), last_(dofs) {}
 
   /// Plans a trajectory from the input's current state (offline use). Real-time safe.
   [[nodiscard]] Result calculate(const OtgInput<N>& in, Trajectory<N>& traj,

@@ -34,9 +34,9 @@ struct Profile {
   std::array<double, kMaxPhases + 1> p{};  ///< position at each phase start (last = end)
   std::array<double, kMaxPhases + 1> v{};  ///< velocity at each phase start
   std::array<double, kMaxPhases + 1> a{};  ///< acceleration at each phase start
-  std::size_t n = 0;        ///< number of phases
-  std::size_t n_brake = 0;  ///< leading phases that brake an out-of-limit start
-  double duration = 0.0;    ///< total duration [s]
+  std::size_t n = 0;                       ///< number of phases
+  std::size_t n_brake = 0;                 ///< leading phases that brake an out-of-limit start
+  double duration = 0.0;                   ///< total duration [s]
 
   /// Resets to an empty profile starting at (p0, v0, a0).
   void reset(double p0, double v0, double a0) noexcept;

@@ -28,8 +28,14 @@ struct DepthImage {
     height = h;
     z_m.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0.0f);
   }
-  float at(int u, int v) const { return z_m[static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u)]; }
-  float& at(int u, int v) { return z_m[static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u)]; }
+  float at(int u, int v) const {
+    return z_m[static_cast<std::size_t>(v) * static_cast<std::size_t>(width) +
+               static_cast<std::size_t>(u)];
+  }
+  float& at(int u, int v) {
+    return z_m[static_cast<std::size_t>(v) * static_cast<std::size_t>(width) +
+               static_cast<std::size_t>(u)];
+  }
 };
 
 /// 8-bit RGB image, row-major, 3 bytes per pixel (may be empty).
@@ -48,7 +54,8 @@ struct RgbdFrame {
 };
 
 /// Back-project every valid pixel (every `stride`-th row and column) to camera-frame points [m].
-std::vector<Eigen::Vector3f> back_project(const DepthImage& depth, const Intrinsics& K, int stride = 1);
+std::vector<Eigen::Vector3f> back_project(const DepthImage& depth, const Intrinsics& K,
+                                          int stride = 1);
 
 /// Project a camera-frame point to pixel coordinates (no distortion).
 inline Eigen::Vector2d project(const Intrinsics& K, const Eigen::Vector3d& p_camera) {
@@ -57,7 +64,8 @@ inline Eigen::Vector2d project(const Intrinsics& K, const Eigen::Vector3d& p_cam
 
 /// A camera pose looking from `eye` at `target` (camera z forward, y down in the image);
 /// `up_hint` picks the roll (image "up" direction as close as possible to it).
-Pose look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up_hint);
+Pose look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
+             const Eigen::Vector3d& up_hint);
 
 /// Camera description read from a YAML file: intrinsics, T_base_camera and (optional) working
 /// area. Keys: fx fy cx cy width height; T_base_camera: {position: [x,y,z] m, rotvec: [rx,ry,rz]

@@ -13,7 +13,8 @@ namespace trackpick::perception {
 
 /// Metrics of one group (all parts or one type).
 struct RecognitionMetrics {
-  std::size_t parts = 0, correct_type = 0, unknown = 0, wrong_type = 0, missed = 0, false_positives = 0;
+  std::size_t parts = 0, correct_type = 0, unknown = 0, wrong_type = 0, missed = 0,
+              false_positives = 0;
   std::size_t stable_pose_correct = 0;
   double type_accuracy = 0;
   Summary translation_error_mm;  ///< COM position error of correctly typed parts
@@ -26,13 +27,15 @@ struct EvaluationReport {
   RecognitionMetrics overall;
   std::map<std::string, RecognitionMetrics> per_type;
   Summary latency_ms;  ///< per frame, wall
-  Summary cpu_ms;      ///< per frame, CPU time of the recognizing thread (what one free core would take)
+  Summary
+      cpu_ms;  ///< per frame, CPU time of the recognizing thread (what one free core would take)
   std::string json() const;  ///< the report as JSON text
 };
 
 /// Run `recognizer` on `scenes` scenes of `source`; a detection matches the true part whose COM is
 /// nearest its cluster centroid in the belt plane (within 4 cm).
-EvaluationReport evaluate_recognition(Recognizer& recognizer, SceneSource& source, std::size_t scenes,
-                                      const std::function<void(std::size_t, std::size_t)>& progress = {});
+EvaluationReport evaluate_recognition(
+    Recognizer& recognizer, SceneSource& source, std::size_t scenes,
+    const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 }  // namespace trackpick::perception

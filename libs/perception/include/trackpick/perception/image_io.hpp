@@ -23,8 +23,8 @@ struct OverlayPoints {
 };
 /// Draw the scene (depth as grey, or the RGB image when given) and the point sets projected
 /// through `K`, plus text labels at given pixels. Writes a PNG.
-void write_overlay(const std::string& path, const DepthImage& depth, const RgbImage* rgb, const Intrinsics& K,
-                   const std::vector<OverlayPoints>& layers,
+void write_overlay(const std::string& path, const DepthImage& depth, const RgbImage* rgb,
+                   const Intrinsics& K, const std::vector<OverlayPoints>& layers,
                    const std::vector<std::pair<Eigen::Vector2d, std::string>>& labels);
 
 }  // namespace trackpick::perception

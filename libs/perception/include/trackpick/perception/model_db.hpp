@@ -20,13 +20,13 @@ const char* descriptor_name(DescriptorType d);
 
 /// Parameters of a DB build; a DB is only used with the parameters it was built with.
 struct DbParams {
-  double radius_m = 1.0;     ///< viewpoint sphere radius (§5.2; default 1 m from the issue)
-  double step_deg = 20.0;    ///< requested viewpoint spacing; realised by an icosphere level
+  double radius_m = 1.0;   ///< viewpoint sphere radius (§5.2; default 1 m from the issue)
+  double step_deg = 20.0;  ///< requested viewpoint spacing; realised by an icosphere level
   DescriptorType descriptor = DescriptorType::vfh;
   MeshUnits units = MeshUnits::millimetres;
-  double voxel_m = 0.003;    ///< downsampling of view clouds before descriptors (assumed: 3 mm,
-                             ///< about twice the Kinect's axial noise at 1 m)
-  double normal_radius_m = 0.01;  ///< normal estimation radius (assumed: 3 voxels)
+  double voxel_m = 0.003;  ///< downsampling of view clouds before descriptors (assumed: 3 mm,
+                           ///< about twice the Kinect's axial noise at 1 m)
+  double normal_radius_m = 0.01;            ///< normal estimation radius (assumed: 3 voxels)
   Intrinsics camera = kKinectV1Intrinsics;  ///< virtual camera for the views
   bool operator==(const DbParams&) const = default;
 };
@@ -39,15 +39,16 @@ struct ModelView {
   std::vector<float> roll_histogram;            ///< normals' roll about the view axis (CRH-like)
   std::uint32_t num_points = 0;
   bool operator==(const ModelView& o) const {
-    return T_camera_part.matrix() == o.T_camera_part.matrix() && centroid_camera == o.centroid_camera &&
-           descriptors == o.descriptors && roll_histogram == o.roll_histogram && num_points == o.num_points;
+    return T_camera_part.matrix() == o.T_camera_part.matrix() &&
+           centroid_camera == o.centroid_camera && descriptors == o.descriptors &&
+           roll_histogram == o.roll_histogram && num_points == o.num_points;
   }
 };
 
 /// One part type.
 struct ModelEntry {
-  std::string name;        ///< file stem
-  TriangleMesh mesh;       ///< metres, part frame as in the CAD file
+  std::string name;   ///< file stem
+  TriangleMesh mesh;  ///< metres, part frame as in the CAD file
   MassProperties mass;
   std::vector<StablePose> stable_poses;
   Symmetry symmetry;
@@ -69,10 +70,11 @@ std::vector<Eigen::Vector3d> view_directions(double step_deg, double* realised_s
 using ProgressFn = std::function<void(std::size_t, std::size_t, const std::string&)>;
 
 /// Build the entry of one mesh (views, descriptors, stable poses, symmetries).
-ModelEntry build_model_entry(const std::string& name, const TriangleMesh& mesh, const DbParams& params,
-                             const ProgressFn& progress = {});
+ModelEntry build_model_entry(const std::string& name, const TriangleMesh& mesh,
+                             const DbParams& params, const ProgressFn& progress = {});
 /// Build a DB from every STL/PLY/OBJ file in `dir` (sorted by name). @throws Error if none.
-ModelDb build_model_db(const std::string& dir, const DbParams& params, const ProgressFn& progress = {});
+ModelDb build_model_db(const std::string& dir, const DbParams& params,
+                       const ProgressFn& progress = {});
 /// List the mesh files (STL, PLY, OBJ, case-insensitive) of a folder, sorted.
 std::vector<std::string> list_mesh_files(const std::string& dir);
 

@@ -11,7 +11,7 @@ namespace trackpick::perception {
 
 /// Write the overlay PNG of `result` (recognized with keep_clusters for the blue layer) on
 /// `frame`. @throws Error naming the path when it cannot be written.
-void write_recognition_overlay(const std::string& path, const RgbdFrame& frame, const RecognitionResult& result,
-                               const ModelDb& db);
+void write_recognition_overlay(const std::string& path, const RgbdFrame& frame,
+                               const RecognitionResult& result, const ModelDb& db);
 
 }  // namespace trackpick::perception

@@ -13,12 +13,15 @@ namespace trackpick::perception {
 
 /// Settings of fit_plane(); distances in metres.
 struct PlaneFitParams {
-  Eigen::Vector3d expected_normal = Eigen::Vector3d::UnitZ();  ///< the plane's normal is within max_angle_rad of it
+  Eigen::Vector3d expected_normal =
+      Eigen::Vector3d::UnitZ();  ///< the plane's normal is within max_angle_rad of it
   double max_angle_rad = 20.0 * std::numbers::pi / 180.0;
-  double threshold_m = 0.006;       ///< inlier band: |distance to the plane| below it
-  int max_iterations = 200;         ///< RANSAC iterations
-  std::size_t max_sample = 4000;    ///< RANSAC on every k-th point so that at most about this many remain
-  double min_inlier_share = 0.2;    ///< found only with more than this share of the subsample inside the band
+  double threshold_m = 0.006;  ///< inlier band: |distance to the plane| below it
+  int max_iterations = 200;    ///< RANSAC iterations
+  std::size_t max_sample =
+      4000;  ///< RANSAC on every k-th point so that at most about this many remain
+  double min_inlier_share =
+      0.2;  ///< found only with more than this share of the subsample inside the band
 };
 
 /// A fitted plane n·p + d = 0.

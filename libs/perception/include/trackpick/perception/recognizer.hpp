@@ -15,36 +15,40 @@ namespace trackpick::perception {
 struct RecognizerConfig {
   Eigen::Vector3d area_min{-0.4, -0.3, -0.05};  ///< working area in the base frame (assumed)
   Eigen::Vector3d area_max{0.4, 0.3, 0.4};
-  int stride = 2;  ///< pixel stride when back-projecting (assumed: ~3.8 mm at 1 m, like the 3 mm voxel)
-  double plane_threshold_m = 0.006;   ///< RANSAC inlier band of the belt (assumed: 4σ at 1 m)
-  double plane_keep_above_m = 0.006;  ///< points this far above the plane are part candidates
-  double cluster_tolerance_m = 0.008; ///< Euclidean clustering distance (assumed)
+  int stride =
+      2;  ///< pixel stride when back-projecting (assumed: ~3.8 mm at 1 m, like the 3 mm voxel)
+  double plane_threshold_m = 0.006;    ///< RANSAC inlier band of the belt (assumed: 4σ at 1 m)
+  double plane_keep_above_m = 0.006;   ///< points this far above the plane are part candidates
+  double cluster_tolerance_m = 0.008;  ///< Euclidean clustering distance (assumed)
   int min_cluster_points = 60;
   int max_cluster_points = 200000;
-  int k_views = 5;                ///< nearest views per part type and descriptor
-  int rolls_per_view = 3;         ///< roll candidates per view
+  int k_views = 5;         ///< nearest views per part type and descriptor
+  int rolls_per_view = 3;  ///< roll candidates per view
   int icp_coarse_iterations = 12;
   int icp_fine_iterations = 30;
   double icp_max_distance_m = 0.02;
-  double inlier_distance_m = 0.004;   ///< scene point explained by the model (assumed: ~2.5σ)
-  double depth_tolerance_m = 0.008;   ///< rendered model pixel explained by the scene depth
-  double min_confidence = 0.8;    ///< below: "unknown" (assumed: rather unknown than a wrong guess)
+  double inlier_distance_m = 0.004;  ///< scene point explained by the model (assumed: ~2.5σ)
+  double depth_tolerance_m = 0.008;  ///< rendered model pixel explained by the scene depth
+  double min_confidence = 0.8;  ///< below: "unknown" (assumed: rather unknown than a wrong guess)
   bool snap_to_stable_pose = true;  ///< refine within the part's stable poses when on the belt
   /// Hypotheses from the belt prior: a part resting on the belt has one of its stable poses, so
   /// only (stable pose, yaw, x, y) is searched (planar ICP from `belt_yaw_seeds` yaws) among the
   /// stable poses whose top height matches the cluster's. When it finds nothing confident (or no
   /// belt plane), the descriptor path (k-NN views, roll, 6-DoF ICP) runs.
   bool belt_prior = true;
-  int belt_yaw_seeds = 24;            ///< initial yaws, evenly spaced (assumed: 15° apart; 30° leaves local minima on the bracket)
+  int belt_yaw_seeds = 24;  ///< initial yaws, evenly spaced (assumed: 15° apart; 30° leaves local
+                            ///< minima on the bracket)
   double belt_height_tolerance_m = 0.008;  ///< cluster top vs stable-pose top (assumed: ~5σ at 1 m)
-  double voxel_m = 0.003;             ///< downsampling of a cluster for the belt search (assumed)
-  int min_voxel_points = 50;          ///< smaller clusters (after the voxel grid) stay unknown (assumed: ~4.5 cm²)
-  int coarse_points = 120;            ///< points of the coarse (hypothesis ranking) ICP
-  int belt_refine = 6;                ///< hypotheses refined and verified per cluster (≤ 2 per stable pose)
+  double voxel_m = 0.003;  ///< downsampling of a cluster for the belt search (assumed)
+  int min_voxel_points =
+      50;  ///< smaller clusters (after the voxel grid) stay unknown (assumed: ~4.5 cm²)
+  int coarse_points = 120;  ///< points of the coarse (hypothesis ranking) ICP
+  int belt_refine = 6;      ///< hypotheses refined and verified per cluster (≤ 2 per stable pose)
   Eigen::Vector3d belt_normal_base = Eigen::Vector3d::UnitZ();  ///< expected plane normal
-  /// A cluster with at least this fraction of its points within `inlier_distance_m` of the model surface
-  /// of a known detection from a larger cluster is a fragment of that part: merged into it, not reported
-  /// again (assumed: a neighbouring part touches another's surface with few of its points).
+  /// A cluster with at least this fraction of its points within `inlier_distance_m` of the model
+  /// surface of a known detection from a larger cluster is a fragment of that part: merged into it,
+  /// not reported again (assumed: a neighbouring part touches another's surface with few of its
+  /// points).
   double fragment_on_surface = 0.6;
 };
 
@@ -52,20 +56,20 @@ struct RecognizerConfig {
 /// centre of the top surface, x along travel, z up) from `x_min_m` to `x_max_m` along the belt,
 /// `half_width_m` across it, from 3 cm below the top (the belt plane must be in view for RANSAC)
 /// to `max_height_m` above it; the expected plane normal is the belt's z axis.
-RecognizerConfig belt_recognizer_config(const Pose& T_base_belt, double x_min_m, double x_max_m, double half_width_m,
-                                        double max_height_m = 0.2);
+RecognizerConfig belt_recognizer_config(const Pose& T_base_belt, double x_min_m, double x_max_m,
+                                        double half_width_m, double max_height_m = 0.2);
 
 /// One recognized part.
 struct Detection {
-  std::string type;          ///< model name or "unknown"
-  int model_index = -1;      ///< index in the DB, -1 for unknown
+  std::string type;      ///< model name or "unknown"
+  int model_index = -1;  ///< index in the DB, -1 for unknown
   Pose T_base_part = Pose::Identity();
   Pose T_camera_part = Pose::Identity();
-  int stable_pose_id = -1;   ///< index into the model's stable poses (-1 when not resting on one)
-  double confidence = 0;     ///< min(scene inlier ratio, model explained ratio) in [0, 1]
+  int stable_pose_id = -1;  ///< index into the model's stable poses (-1 when not resting on one)
+  double confidence = 0;    ///< min(scene inlier ratio, model explained ratio) in [0, 1]
   double inlier_ratio = 0;
   double explained_ratio = 0;
-  double rms_m = 0;          ///< ICP point-to-surface RMS of the inliers
+  double rms_m = 0;  ///< ICP point-to-surface RMS of the inliers
   int cluster_points = 0;
   Eigen::Vector3d cluster_centroid_base = Eigen::Vector3d::Zero();
 };
@@ -74,7 +78,7 @@ struct Detection {
 struct RecognitionResult {
   std::vector<Detection> detections;
   double processing_time_ms = 0;  ///< wall time of recognize()
-  double cpu_time_ms = 0;         ///< CPU time of the calling thread in recognize() (load-independent)
+  double cpu_time_ms = 0;  ///< CPU time of the calling thread in recognize() (load-independent)
   double segmentation_time_ms = 0;
   bool plane_found = false;
   std::vector<std::vector<Eigen::Vector3f>> clusters_base;  ///< filled when asked (overlay)
@@ -92,7 +96,8 @@ class Recognizer {
   RecognitionResult recognize(const RgbdFrame& frame, bool keep_clusters = false);
   /// Recognize in a device frame; `T_base_kinect` is the camera's extrinsics (optical frame in the
   /// robot base frame). Copies the frame into a reused buffer (not thread-safe per Recognizer).
-  RecognitionResult recognize(const hal::RgbdFrame& frame, const Pose& T_base_kinect, bool keep_clusters = false);
+  RecognitionResult recognize(const hal::RgbdFrame& frame, const Pose& T_base_kinect,
+                              bool keep_clusters = false);
 
   const ModelDb& db() const;
   const RecognizerConfig& config() const;

@@ -1,6 +1,7 @@
 #pragma once
 /// @file Scene sources for evaluation: a frame plus ground truth. The simulated cell implements
-/// this in libs/sim; here a synthetic source built on the CPU rasterizer and the Kinect noise model.
+/// this in libs/sim; here a synthetic source built on the CPU rasterizer and the Kinect noise
+/// model.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -58,7 +59,8 @@ Pose default_synthetic_camera();
 class SyntheticSceneSource final : public SceneSource {
  public:
   /// `models` need mesh, mass, stable poses (views are not used); see scene_models().
-  SyntheticSceneSource(std::vector<ModelEntry> models, SyntheticSceneConfig config, std::uint64_t seed);
+  SyntheticSceneSource(std::vector<ModelEntry> models, SyntheticSceneConfig config,
+                       std::uint64_t seed);
   LabelledScene scene(std::size_t index) override;
   std::string describe() const override;
 

@@ -12,10 +12,10 @@
 namespace trackpick::perception {
 
 struct Snapshot {
-  RgbdFrame frame;                  ///< depth, RGB (empty: none), intrinsics, T_base_camera
-  bool has_working_area = false;    ///< the crop the recognizer used
+  RgbdFrame frame;                ///< depth, RGB (empty: none), intrinsics, T_base_camera
+  bool has_working_area = false;  ///< the crop the recognizer used
   Eigen::Vector3d area_min = Eigen::Vector3d::Zero(), area_max = Eigen::Vector3d::Zero();
-  std::vector<PlacedPart> truth;    ///< type, stable pose, T_base_part (model_index unused)
+  std::vector<PlacedPart> truth;  ///< type, stable pose, T_base_part (model_index unused)
 };
 
 /// Write `s` into folder `dir` (created if missing). Each file is written beside its final name

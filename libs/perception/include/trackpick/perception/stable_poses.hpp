@@ -31,6 +31,7 @@ struct Symmetry {
 Symmetry find_symmetries(const TriangleMesh& mesh, double tolerance_m = 0.001);
 
 /// Symmetry-aware rotation error [rad] between an estimated and a true part orientation.
-double symmetric_rotation_error(const Symmetry& sym, const Eigen::Matrix3d& R_est, const Eigen::Matrix3d& R_true);
+double symmetric_rotation_error(const Symmetry& sym, const Eigen::Matrix3d& R_est,
+                                const Eigen::Matrix3d& R_true);
 
 }  // namespace trackpick::perception

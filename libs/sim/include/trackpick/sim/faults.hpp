@@ -2,8 +2,9 @@
 /// @file The faults a cell is qualified under (issue #8): camera frames dropped and delivered
 /// late (both cameras, HAL decorators: hal/camera_faults.hpp), the belt not holding its speed
 /// (hal/belt_speed_profile.hpp), and an error in the Kinect extrinsics the cell uses. Set by the
-/// `faults:` section of the cell file or `--faults drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1`;
-/// the simulated cell applies them (cell::SimBackend). All off by default.
+/// `faults:` section of the cell file or `--faults
+/// drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1`; the simulated cell applies them
+/// (cell::SimBackend). All off by default.
 #include <Eigen/Geometry>
 
 #include <cstdint>
@@ -26,12 +27,14 @@ struct FaultConfig {
   static constexpr double kMaxExtrinsicM = 0.05;   ///< extrinsic translation range [0, 0.05] m
   static constexpr double kMaxExtrinsicDeg = 5.0;  ///< extrinsic rotation range [0, 5] deg
 
-  double drop_fraction = 0.0;           ///< camera frames lost, each with this probability
-  double latency_s = 0.0;               ///< camera frames delivered this long after capture [s]
-  double belt_speed_change = 0.0;       ///< belt speed departs from its set-point by up to ± this fraction
-  double extrinsic_translation_m = 0.0; ///< Kinect extrinsics used off the true mounting by this distance [m]
+  double drop_fraction = 0.0;  ///< camera frames lost, each with this probability
+  double latency_s = 0.0;      ///< camera frames delivered this long after capture [s]
+  double belt_speed_change =
+      0.0;  ///< belt speed departs from its set-point by up to ± this fraction
+  double extrinsic_translation_m =
+      0.0;  ///< Kinect extrinsics used off the true mounting by this distance [m]
   double extrinsic_rotation_deg = 0.0;  ///< ... and this rotation [deg] (seeded directions)
-  std::uint64_t seed = 0;               ///< seed of drops, belt profile and directions; 0: the cell's seed
+  std::uint64_t seed = 0;  ///< seed of drops, belt profile and directions; 0: the cell's seed
 
   bool any() const noexcept;
   bool cameras() const noexcept { return drop_fraction > 0 || latency_s > 0; }

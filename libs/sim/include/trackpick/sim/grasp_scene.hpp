@@ -53,9 +53,9 @@ struct GraspShot {
   /// lift after closing, where the webcam looks [m] (the cell looks at its post-pick pose: the
   /// grasp's approach distance up; clamped to 0.03..0.30)
   double lift_m = 0.12;
-  double force = 0.6;               ///< grip force register share 0..1 (15..60 N)
-  double light = 1;                 ///< exposure gain applied to the rendered frame
-  std::uint64_t seed = 0;           ///< part's yaw on the belt and other draws
+  double force = 0.6;      ///< grip force register share 0..1 (15..60 N)
+  double light = 1;        ///< exposure gain applied to the rendered frame
+  std::uint64_t seed = 0;  ///< part's yaw on the belt and other draws
 };
 
 /// What the physics made of a shot.

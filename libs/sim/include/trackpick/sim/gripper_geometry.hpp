@@ -19,7 +19,7 @@ namespace trackpick::sim {
 
 /// Gripper dimensions [m] (Table 4-4 where it gives them; the rest assumed).
 struct GripperGeometry {
-  double half_open = 0.0775;      ///< Table 4-4: 155 mm maximum opening
+  double half_open = 0.0775;  ///< Table 4-4: 155 mm maximum opening
   double pad_thickness = 0.008;
   double palm_depth = 0.09;       ///< flange to finger roots, assumed
   double tcp = 0.19;              ///< flange to pad centres (the robot's T_flange_tool sets it)
@@ -36,7 +36,8 @@ struct FingerJoints {
 
 /// Where the gripper controller drives the fingers for `mode` and a commanded `opening_m`
 /// (before anything stops them).
-FingerJoints finger_targets(const GripperConfig& gc, const GripperGeometry& g, hal::GripperMode mode, double opening_m);
+FingerJoints finger_targets(const GripperConfig& gc, const GripperGeometry& g,
+                            hal::GripperMode mode, double opening_m);
 
 /// An oriented box: centre pose and half extents.
 struct OrientedBox {
@@ -54,7 +55,9 @@ FingerBoxes finger_boxes(const GripperConfig& gc, const GripperGeometry& g, cons
 /// The rails stand this far proud of the belt top [m] (assumed).
 inline constexpr double kRailProudM = 0.015;
 /// Height of the rails' top edge above the world floor [m].
-inline double rail_top_height(const ConveyorConfig& cv) noexcept { return cv.top_height_m + kRailProudM; }
+inline double rail_top_height(const ConveyorConfig& cv) noexcept {
+  return cv.top_height_m + kRailProudM;
+}
 /// The conveyor's side rails ("rail_near" at -y, "rail_far" at +y), world frame.
 std::vector<OrientedBox> rail_boxes(const ConveyorConfig& cv);
 /// True when the boxes come closer than `margin_m` (separating-axis test on the boxes grown by

@@ -16,7 +16,8 @@ namespace trackpick::sim {
 struct PartPiece {
   enum class Kind { kBox, kCylinder, kHexPrism };
   Kind kind = Kind::kBox;
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< box: half extents; cyl/hex: (r, half length, 0) [m]
+  Eigen::Vector3d size =
+      Eigen::Vector3d::Zero();  ///< box: half extents; cyl/hex: (r, half length, 0) [m]
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< piece centre in the part frame [m]
   Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
 };
@@ -25,22 +26,22 @@ struct PartPiece {
 /// plane at z = 0) and its frame origin at height `origin_height_m`.
 struct StablePose {
   Eigen::Quaterniond R_rest_part = Eigen::Quaterniond::Identity();
-  double origin_height_m = 0.0;   ///< part origin above the plane [m]
-  double com_height_m = 0.0;      ///< centre of mass above the plane [m]
-  double support_area_m2 = 0.0;   ///< area of the contact facet [m^2]
+  double origin_height_m = 0.0;     ///< part origin above the plane [m]
+  double com_height_m = 0.0;        ///< centre of mass above the plane [m]
+  double support_area_m2 = 0.0;     ///< area of the contact facet [m^2]
   double stability_margin_m = 0.0;  ///< distance of the COM projection to the facet border [m]
-  int pose_class = 0;             ///< poses equal up to the part's symmetry share a class
+  int pose_class = 0;               ///< poses equal up to the part's symmetry share a class
 };
 
 /// One part type.
 struct PartType {
-  std::string name;               ///< e.g. "bracket"
-  std::string mesh_file;          ///< STL file name inside the parts directory
+  std::string name;       ///< e.g. "bracket"
+  std::string mesh_file;  ///< STL file name inside the parts directory
   double density_kg_m3 = 0.0;
   std::vector<PartPiece> pieces;
   double mass_kg = 0.0;
-  Eigen::Vector3d com = Eigen::Vector3d::Zero();   ///< in the part frame [m]
-  Eigen::Vector3d extent = Eigen::Vector3d::Zero();  ///< bounding box size [m]
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();            ///< in the part frame [m]
+  Eigen::Vector3d extent = Eigen::Vector3d::Zero();         ///< bounding box size [m]
   Eigen::Vector3f rgb = Eigen::Vector3f(0.7f, 0.7f, 0.7f);  ///< colour for rendering
   std::vector<StablePose> stable_poses;
 };

@@ -11,14 +11,14 @@ namespace trackpick::sim {
 struct RealtimeBenchResult {
   double sim_seconds = 0.0;
   double wall_seconds = 0.0;
-  double realtime_factor = 0.0;     ///< simulated time / wall time
-  double cpu_seconds = 0.0;         ///< process CPU time (all threads; independent of other load)
+  double realtime_factor = 0.0;  ///< simulated time / wall time
+  double cpu_seconds = 0.0;      ///< process CPU time (all threads; independent of other load)
   int kinect_frames = 0;
   int webcam_frames = 0;
-  Summary physics_step_us;          ///< steps without a camera frame
-  Summary frame_step_us;            ///< steps that rendered at least one camera
-  RenderProfile kinect, webcam;     ///< where the render time went (World::render_profile)
-  double copy_out_ms = 0.0;         ///< consumer side: latest_rgbd/latest_rgb copies, summed
+  Summary physics_step_us;       ///< steps without a camera frame
+  Summary frame_step_us;         ///< steps that rendered at least one camera
+  RenderProfile kinect, webcam;  ///< where the render time went (World::render_profile)
+  double copy_out_ms = 0.0;      ///< consumer side: latest_rgbd/latest_rgb copies, summed
   std::string gl_backend;
 };
 

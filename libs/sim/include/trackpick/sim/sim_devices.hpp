@@ -17,7 +17,9 @@ class SimJointGroup final : public hal::JointGroup {
  public:
   explicit SimJointGroup(World& world) : JointGroup("sim_arm"), world_(world) {}
   int dof() const noexcept override { return world_.arm_dof(); }
-  bool supports(hal::CommandMode m) const noexcept override { return m == hal::CommandMode::kTorque; }
+  bool supports(hal::CommandMode m) const noexcept override {
+    return m == hal::CommandMode::kTorque;
+  }
   hal::Result read(hal::TimeNs time_ns, double period_s) noexcept override;
   hal::Result write(hal::TimeNs time_ns, double period_s) noexcept override;
   void set_fault_plan(const hal::FaultPlan& p) { faults_.set_plan(p); }
@@ -65,7 +67,9 @@ class SimConveyor final : public hal::Conveyor {
 class SimRgbdCamera final : public hal::RgbdCamera {
  public:
   explicit SimRgbdCamera(World& world) : RgbdCamera("sim_kinect"), world_(world) {}
-  hal::Intrinsics intrinsics() const noexcept override { return world_.intrinsics(CameraId::kKinect); }
+  hal::Intrinsics intrinsics() const noexcept override {
+    return world_.intrinsics(CameraId::kKinect);
+  }
   double rate_hz() const noexcept override { return world_.config().camera("kinect").rate_hz; }
   /// Dropped frames are skipped; with latency a frame is returned only once the simulated time
   /// passed stamp + latency (latency below one frame period).
@@ -88,7 +92,9 @@ class SimRgbdCamera final : public hal::RgbdCamera {
 class SimRgbCamera final : public hal::RgbCamera {
  public:
   explicit SimRgbCamera(World& world) : RgbCamera("sim_webcam"), world_(world) {}
-  hal::Intrinsics intrinsics() const noexcept override { return world_.intrinsics(CameraId::kWebcam); }
+  hal::Intrinsics intrinsics() const noexcept override {
+    return world_.intrinsics(CameraId::kWebcam);
+  }
   double rate_hz() const noexcept override { return world_.config().camera("webcam").rate_hz; }
   hal::FrameResult grab(hal::RgbFrame& out) override;
   void set_fault_plan(const hal::FaultPlan& p) { faults_.set_plan(p); }

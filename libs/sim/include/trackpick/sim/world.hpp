@@ -26,11 +26,11 @@ enum class PartPhase : std::uint8_t { kParked, kOnBelt, kHeld, kOnPlatform, kMis
 
 /// State of one pooled part body.
 struct PartState {
-  int type = 0;                 ///< index into parts()
+  int type = 0;  ///< index into parts()
   PartPhase phase = PartPhase::kParked;
-  int stable_pose = -1;         ///< stable pose it was spawned in
-  int platform = -1;            ///< platform it rests on (kOnPlatform), else -1
-  int serial = 0;               ///< feed number (1, 2, ...) of its current trip; 0 when parked
+  int stable_pose = -1;  ///< stable pose it was spawned in
+  int platform = -1;     ///< platform it rests on (kOnPlatform), else -1
+  int serial = 0;        ///< feed number (1, 2, ...) of its current trip; 0 when parked
   double spawn_time_s = 0.0;
   Pose T_world_part = Pose::Identity();
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< linear, world [m/s]
@@ -40,27 +40,27 @@ struct PartState {
 /// Counters the cell keeps.
 /// A part that came to rest on a platform.
 struct PlacementEvent {
-  int part = -1;       ///< pooled part index
-  int type = 0;        ///< index into part_types()
-  int platform = -1;   ///< index into the config's platforms
+  int part = -1;      ///< pooled part index
+  int type = 0;       ///< index into part_types()
+  int platform = -1;  ///< index into the config's platforms
   double time_s = 0.0;
   Pose T_world_part = Pose::Identity();  ///< where it came to rest
 };
 
 struct WorldCounters {
   int spawned = 0;
-  int missed = 0;          ///< parts that fell off the belt end or the belt sides to the floor
-  int placed = 0;          ///< parts resting on a platform
-  int light_edges = 0;     ///< rising edges of the light sensor
-  int warnings = 0;        ///< MuJoCo numeric warnings (counted, not fatal)
+  int missed = 0;       ///< parts that fell off the belt end or the belt sides to the floor
+  int placed = 0;       ///< parts resting on a platform
+  int light_edges = 0;  ///< rising edges of the light sensor
+  int warnings = 0;     ///< MuJoCo numeric warnings (counted, not fatal)
 };
 
 /// A contact episode of the arm or gripper with something it must not touch: the floor, the belt,
 /// the conveyor frame (rails, legs), a platform, or a part other than the grasped one.
 struct ArmContact {
-  double t_s = 0;          ///< simulated time the contact began [s]
-  std::string arm_body;    ///< arm/gripper body ("link4", "palm", "finger_a", ...)
-  std::string other;       ///< the other geom or body ("belt", "platform_a", "floor", "part3", ...)
+  double t_s = 0;        ///< simulated time the contact began [s]
+  std::string arm_body;  ///< arm/gripper body ("link4", "palm", "finger_a", ...)
+  std::string other;     ///< the other geom or body ("belt", "platform_a", "floor", "part3", ...)
 };
 
 /// What the gripper was doing when a part contact began.
@@ -77,13 +77,13 @@ const char* to_string(GripState g) noexcept;
 /// one while no close request is on (a finger sweeping into it on the approach or the descent,
 /// the palm pushing it). Plain data (no allocation when recorded); names via World::geom_name.
 struct PartContact {
-  double t_s = 0;            ///< simulated time the contact began [s]
-  int part = -1;             ///< pooled part slot
-  int arm_geom = -1;         ///< arm/gripper geom id
-  int part_geom = -1;        ///< the part's geom id
-  bool target = false;       ///< the part nearest the tool centre (the one being grasped)
+  double t_s = 0;       ///< simulated time the contact began [s]
+  int part = -1;        ///< pooled part slot
+  int arm_geom = -1;    ///< arm/gripper geom id
+  int part_geom = -1;   ///< the part's geom id
+  bool target = false;  ///< the part nearest the tool centre (the one being grasped)
   GripState grip = GripState::kOpen;
-  const char* label = "";    ///< the cell's phase label at the time (set_contact_label)
+  const char* label = "";  ///< the cell's phase label at the time (set_contact_label)
 };
 
 /// Camera ids.
@@ -157,17 +157,18 @@ class World {
   /// through MuJoCo's xfrc_applied on the palm body (the force moved from the tool point to the
   /// body's centre of mass each step). Real-time safe.
   /// @return false (and nothing changed) when a value is not finite.
-  bool set_tool_wrench(const Eigen::Vector3d& force_world_N, const Eigen::Vector3d& torque_world_Nm) noexcept;
+  bool set_tool_wrench(const Eigen::Vector3d& force_world_N,
+                       const Eigen::Vector3d& torque_world_Nm) noexcept;
   /// The wrench of set_tool_wrench(): force [N] then torque [N m], world frame.
   Vector6d tool_wrench() const noexcept;
 
   // --- conveyor
-  void set_belt_speed(double speed_mps) noexcept;   ///< command (clamped to 0..max)
+  void set_belt_speed(double speed_mps) noexcept;  ///< command (clamped to 0..max)
   double belt_speed_command() const noexcept;
-  double belt_speed() const noexcept;               ///< measured belt velocity [m/s]
-  double belt_travel_m() const noexcept;            ///< integrated belt travel [m]
+  double belt_speed() const noexcept;     ///< measured belt velocity [m/s]
+  double belt_travel_m() const noexcept;  ///< integrated belt travel [m]
   std::int64_t encoder_counts() const noexcept;
-  bool beam_blocked() const noexcept;               ///< debounced light sensor output
+  bool beam_blocked() const noexcept;  ///< debounced light sensor output
   /// Light sensor edges since the last call (timestamps [ns], blocked flag); RT-safe.
   int pop_light_edges(std::int64_t* stamps_ns, bool* blocked, int capacity) noexcept;
 
@@ -195,7 +196,7 @@ class World {
   /// Park every part resting on a platform (an operator emptying the trays), so the pool can
   /// feed them again; they stay counted as placed. @return how many were parked.
   int clear_platforms() noexcept;
-  Pose T_world_belt() const noexcept;               ///< belt frame: centre of the top surface, x along travel
+  Pose T_world_belt() const noexcept;  ///< belt frame: centre of the top surface, x along travel
 
   /// Centre of the green calibration ball on the palm (world) [m]; radius 12 mm.
   Eigen::Vector3d marker_position() const noexcept;
@@ -229,7 +230,8 @@ class World {
   Pose T_world_camera(CameraId id) const noexcept;
   /// Render now. `depth_raw`: metric depth along the optical axis before the sensor model;
   /// `depth_sensor`: after the Kinect model (noise/quantization/invalid). Any may be null.
-  void render(CameraId id, hal::RgbImage* rgb, hal::DepthImage* depth_raw, hal::DepthImage* depth_sensor);
+  void render(CameraId id, hal::RgbImage* rgb, hal::DepthImage* depth_raw,
+              hal::DepthImage* depth_sensor);
   /// Enable periodic rendering inside step() at each camera's rate (lockstep).
   void set_camera_streaming(CameraId id, bool on) noexcept;
   /// Latest streamed frames (copied out); false when none yet. `since_sequence` filters old ones.

@@ -130,24 +130,24 @@ enum class [[nodiscard]] InterceptStatus{
 
 /// Thesis strategy parameters (§7.2).
 struct ThesisParams {
-  double strike_s_m = 0.3;         ///< "threshold value in the y-axis" (§7.2) as a belt coordinate
-                                   ///< [m]; assumed (middle of the 1 m belt's tracking half)
-  double v_arm_mps = 0.5;          ///< arm speed of the fast move (§4.1 table: ~50 cm/s)
-  double a_arm_mps2 = 1.0;         ///< arm acceleration of the fast move [m/s²]; assumed (the
-                                   ///< OTG's tool acceleration)
-  double j_arm_mps3 = 10.0;        ///< arm jerk [m/s³] for the speed-up under the part; assumed
-                                   ///< (the OTG's tool jerk)
-  double hover_height_m = 0.10;    ///< follow height above the grasp pose [m]; assumed
+  double strike_s_m = 0.3;       ///< "threshold value in the y-axis" (§7.2) as a belt coordinate
+                                 ///< [m]; assumed (middle of the 1 m belt's tracking half)
+  double v_arm_mps = 0.5;        ///< arm speed of the fast move (§4.1 table: ~50 cm/s)
+  double a_arm_mps2 = 1.0;       ///< arm acceleration of the fast move [m/s²]; assumed (the
+                                 ///< OTG's tool acceleration)
+  double j_arm_mps3 = 10.0;      ///< arm jerk [m/s³] for the speed-up under the part; assumed
+                                 ///< (the OTG's tool jerk)
+  double hover_height_m = 0.10;  ///< follow height above the grasp pose [m]; assumed
   /// Past the threshold the strike waits, following, until the tool is this close horizontally
   /// to the point above the grasp [m]; infinite: at once. The straight strike from a follow pose
   /// beside the grasp (eye in hand: the webcam's view pose, 2-3 cm across the belt) sweeps the
   /// fingers sideways as they come down: one landed on a bracket's leg (seed 1, part 27).
   double align_tol_m = std::numeric_limits<double>::infinity();
-  double arrive_tol_m = 0.01;      ///< the tool is at the strike point within this [m]; assumed
-  double capture_tol_m = 0.012;    ///< the part's grasp point this close to the tool can be
-                                   ///< closed on [m] (farther past it: missed); assumed
-  double close_tol_m = 0.003;      ///< the fingers close once the tool is over the grasp within
-                                   ///< this [m] (or the speed-up time has passed); assumed
+  double arrive_tol_m = 0.01;    ///< the tool is at the strike point within this [m]; assumed
+  double capture_tol_m = 0.012;  ///< the part's grasp point this close to the tool can be
+                                 ///< closed on [m] (farther past it: missed); assumed
+  double close_tol_m = 0.003;    ///< the fingers close once the tool is over the grasp within
+                                 ///< this [m] (or the speed-up time has passed); assumed
   /// ... and moves with the part: its velocity within this of the part's [m/s]; infinite (the
   /// default): once over the grasp, moving or not. A tool that reached the strike point late,
   /// the part's grasp passing under it at rest, catches up at the velocity-ratio cap: fingers
@@ -185,8 +185,8 @@ void line_profile(double tau, double D, double w0, double v_max, double a_max, d
                   double& s, double& sd) noexcept;
 
 /// The thesis's predicted compensation (§7.2) for a fast move that starts at the tool state
-/// (p_tool, v_tool) and goes on a straight line, at most v_arm, a_arm, j_arm (line_profile), to rest
-/// at the predicted grasp: P = g + v_cnvr·T + join·v̂, where g is the part's grasp point now, T
+/// (p_tool, v_tool) and goes on a straight line, at most v_arm, a_arm, j_arm (line_profile), to
+/// rest at the predicted grasp: P = g + v_cnvr·T + join·v̂, where g is the part's grasp point now, T
 /// the move's duration (its fixed point) and join the distance the part is still short of P when
 /// the arm stands there (speed_up_distance(): the arm then takes up the belt speed under it).
 /// For a tool following above the part at height h (v_tool = v_cnvr), join = 0 and
@@ -198,7 +198,7 @@ struct ThesisStrike {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  ///< P [m], base
   double move_time_s = 0;                           ///< T [s]
   double compensation_m = 0;                        ///< |v_cnvr|·T + join [m]: P ahead of g
-  double start_speed_mps = 0;                       ///< the tool's speed along the line at the start
+  double start_speed_mps = 0;  ///< the tool's speed along the line at the start
 };
 ThesisStrike thesis_strike(const Eigen::Vector3d& p_tool, const Eigen::Vector3d& v_tool,
                            const Eigen::Vector3d& g, const Eigen::Vector3d& v_cnvr, double v_arm,
@@ -211,19 +211,20 @@ double thesis_compensation_ideal(double hover_height_m, double v_arm, double v_c
 /// the part's velocity as target velocity) while the part's belt coordinate is below the
 /// threshold (or the tool is not yet over the grasp within align_tol); at the first update past
 /// it, one prediction: the strike point
-/// thesis_strike(tool, grasp now, v, v_arm, a_arm, j_arm, speed_up_distance(v)), kept from then on (the
-/// arm gets one command, no further re-tracking); kStrike: the arm moves fast on the straight
+/// thesis_strike(tool, grasp now, v, v_arm, a_arm, j_arm, speed_up_distance(v)), kept from then on
+/// (the arm gets one command, no further re-tracking); kStrike: the arm moves fast on the straight
 /// line to it (the target is the line_profile point the prediction assumed, so the move takes the
-/// predicted time; from the braking on the strike point itself, at rest). kClose once the tool is at the strike point and the
-/// part's grasp is the speed-up distance short of it: the target is the part's grasp with its
-/// velocity (the arm takes up the belt speed as the part comes under it: no catch-up above the
-/// belt speed), and the gripper closes (`close_gripper`, status kGrasping) once the tool is over
-/// the grasp within close_tol (or the speed-up time has passed) and moves with the part within
-/// close_speed_tol (at the latest close_wait_s after the join); it goes on moving with the part for close_time_s (a part estimate
-/// lost meanwhile: on from where the tool is with the part's last velocity), then kLift: straight
-/// up lift_height_m from where the close ended, at rest there (status kLifting, then kDone once
-/// at_rest_at() it). Aborts (retreat) when the strike point lies past the exit margin, the ratio
-/// is ≤ 1, or the part passed the strike point without the close (missed). RT-safe.
+/// predicted time; from the braking on the strike point itself, at rest). kClose once the tool is
+/// at the strike point and the part's grasp is the speed-up distance short of it: the target is the
+/// part's grasp with its velocity (the arm takes up the belt speed as the part comes under it: no
+/// catch-up above the belt speed), and the gripper closes (`close_gripper`, status kGrasping) once
+/// the tool is over the grasp within close_tol (or the speed-up time has passed) and moves with the
+/// part within close_speed_tol (at the latest close_wait_s after the join); it goes on moving with
+/// the part for close_time_s (a part estimate lost meanwhile: on from where the tool is with the
+/// part's last velocity), then kLift: straight up lift_height_m from where the close ended, at rest
+/// there (status kLifting, then kDone once at_rest_at() it). Aborts (retreat) when the strike point
+/// lies past the exit margin, the ratio is ≤ 1, or the part passed the strike point without the
+/// close (missed). RT-safe.
 class ThesisInterceptor {
  public:
   ThesisInterceptor() = default;
@@ -257,9 +258,9 @@ class ThesisInterceptor {
   Eigen::Vector3d line_p0_ = Eigen::Vector3d::Zero(), line_dir_ = Eigen::Vector3d::Zero();
   double line_length_ = 0, t_join_ = 0, join_time_ = 0, t_brake_ = 0;
   bool closing_ = false;
-  double t_closing_ = 0;                            // when the fingers began to close [s]
+  double t_closing_ = 0;                               // when the fingers began to close [s]
   Eigen::Vector3d v_close_ = Eigen::Vector3d::Zero();  // the part's last velocity in the close
-  Pose T_lift_ = Pose::Identity();                  // the lift's target
+  Pose T_lift_ = Pose::Identity();                     // the lift's target
   Eigen::Vector3d p_retreat_ = Eigen::Vector3d::Zero();
   Eigen::Quaterniond q_hold_ = Eigen::Quaterniond::Identity();
   bool retreat_set_ = false;
@@ -296,7 +297,8 @@ class RendezvousPlanner {
   /// lower down approaches that point straight from where it follows, the descent starting
   /// during the move over the grasp.
   void set_hover_height(double hover_height_m) noexcept {
-    if (std::isfinite(hover_height_m) && hover_height_m >= 0) params_.hover_height_m = hover_height_m;
+    if (std::isfinite(hover_height_m) && hover_height_m >= 0)
+      params_.hover_height_m = hover_height_m;
   }
   /// One step at time t: part estimate (predicted to t), tool state. Writes the target to
   /// `out`: the state of the point to meet *now* (above the part's grasp, then the grasp itself,
