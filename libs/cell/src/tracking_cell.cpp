@@ -55,7 +55,7 @@ struct TrackChain {
                           // takes (large where it passes near a singularity: joint 2 through 0 with
                           // joint 3 at 90 deg turns joints 1 and 3 at several rad/s: part 5 of seed
                           // 1 under the faults, part 13 fault-free)
-  double t_move = 0;  // rest-to-rest joint move to q [s]
+  double t_move = 0;      // rest-to-rest joint move to q [s]
 };
 
 void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, const Pose& G0,

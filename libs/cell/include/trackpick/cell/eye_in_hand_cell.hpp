@@ -85,9 +85,9 @@ struct EyeInHandConfig {
                                           ///< where the fingertips are this far above the part's
                                           ///< top when that is above the hover height [m]; assumed:
                                           ///< the recognized pose's error without faults (~1 mm)
-                                      ///< with margin (the cell's 15 mm hover clearance kept the
-                                      ///< brackets and standing hexbars, followed at 6 cm
-                                      ///< untouched on seed 1, from every follow height)
+  ///< with margin (the cell's 15 mm hover clearance kept the
+  ///< brackets and standing hexbars, followed at 6 cm
+  ///< untouched on seed 1, from every follow height)
   double min_follow_height_m = 0.03;     ///< the follow height above the grasp is lowered from
                                          ///< the cell's hover height down to this for that [m]
   double track_joint_margin_rad = 0.05;  ///< every joint this far inside its limits at the follow
