@@ -38,3 +38,5 @@ endif()
 
 # every tracked C++ file is clang-format clean (.clang-format); `scripts/format-check --fix` mends
 add_test(NAME format_check COMMAND ${CMAKE_SOURCE_DIR}/scripts/format-check)
+# every library includes only the layers it links; the cell layer never the simulator
+add_test(NAME layering_check COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/check-layers)

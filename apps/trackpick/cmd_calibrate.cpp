@@ -13,11 +13,11 @@
 #include "command.hpp"
 #include "trackpick/cell/calibration_session.hpp"
 #include "trackpick/cell/pick_place.hpp"
-#include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/model/gripper_geometry.hpp"
 #include "trackpick/perception/calibration.hpp"
-#include "trackpick/sim/cell_config.hpp"
-#include "trackpick/sim/gripper_geometry.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace tp = trackpick::perception;
 namespace tc = trackpick::cell;
@@ -71,7 +71,7 @@ void add_sim_options(CLI::App* c, SimArgs& s, bool camera_option) {
 }
 
 struct SimSession {
-  std::unique_ptr<tc::SimBackend> backend;
+  std::unique_ptr<trackpick::simcell::SimBackend> backend;
   tc::CaptureReport capture;
 };
 
@@ -79,12 +79,12 @@ SimSession capture_in_sim(const SimArgs& s, tc::CalibCamera cam, const tp::Board
                           int default_views) {
   const std::string path =
       s.config.empty()
-          ? (std::filesystem::path(trackpick::sim::default_data_dir()) / "cell.yaml").string()
+          ? (std::filesystem::path(trackpick::model::default_data_dir()) / "cell.yaml").string()
           : s.config;
-  trackpick::sim::CellConfig cell =
-      tc::with_calibration_board(trackpick::sim::load_cell_config(path), cam, board);
+  trackpick::model::CellConfig cell =
+      tc::with_calibration_board(trackpick::model::load_cell_config(path), cam, board);
   SimSession out;
-  out.backend = std::make_unique<tc::SimBackend>(cell);
+  out.backend = std::make_unique<trackpick::simcell::SimBackend>(cell);
   out.backend->advance(
       0.6);  // the core takes over and the gripper finishes its start-up activation
   tc::CaptureOptions o;
@@ -98,7 +98,8 @@ SimSession capture_in_sim(const SimArgs& s, tc::CalibCamera cam, const tp::Board
                           ? cell.calibration_board->T_mount_board
                           : T_base_world * cell.calibration_board->T_mount_board;
   o.min_height_base_m =
-      (T_base_world * Eigen::Vector3d(0, 0, trackpick::sim::rail_top_height(cell.conveyor) + 0.03))
+      (T_base_world *
+       Eigen::Vector3d(0, 0, trackpick::model::rail_top_height(cell.conveyor) + 0.03))
           .z();
   std::fprintf(stderr,
                "capturing %d views of a %dx%d board (%.0f mm squares) with the %s on the simulated "

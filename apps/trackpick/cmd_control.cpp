@@ -12,11 +12,11 @@
 
 #include "command.hpp"
 #include "trackpick/cell/motion_tools.hpp"
-#include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/cell/teach.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/logger.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace {
 
@@ -36,16 +36,16 @@ void add_cell_args(CLI::App* app, CellArgs& a) {
 }
 
 // the cell with the feeder off and the belt still: only the arm matters here
-std::unique_ptr<trackpick::cell::SimBackend> make_cell(const CellArgs& a) {
-  trackpick::sim::CellConfig c = trackpick::sim::load_cell_config(
-      a.config.empty() ? trackpick::sim::default_data_dir() + "/cell.yaml" : a.config);
+std::unique_ptr<trackpick::simcell::SimBackend> make_cell(const CellArgs& a) {
+  trackpick::model::CellConfig c = trackpick::model::load_cell_config(
+      a.config.empty() ? trackpick::model::default_data_dir() + "/cell.yaml" : a.config);
   c.spawner.enabled = false;
   c.conveyor.start_running = false;
-  trackpick::cell::SimBackendOptions o;
+  trackpick::simcell::SimBackendOptions o;
   o.cameras = false;
   o.seed = a.seed;
   o.out_dir = a.out_dir;
-  auto b = std::make_unique<trackpick::cell::SimBackend>(std::move(c), o);
+  auto b = std::make_unique<trackpick::simcell::SimBackend>(std::move(c), o);
   b->advance(0.3);  // the core takes over and holds the initial configuration
   return b;
 }

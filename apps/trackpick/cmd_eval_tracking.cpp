@@ -14,7 +14,8 @@
 #include "trackpick/cell/report.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
-#include "trackpick/sim/faults.hpp"
+#include "trackpick/model/faults.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace {
 
@@ -34,6 +35,13 @@ struct EvalTrackingArgs {
 };
 
 // the JSON written beside its name and renamed into place: a failed write leaves the old file
+// the run's failure counts by cause name
+nlohmann::json failure_counts(const trackpick::cell::RunSummary& s) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [cause, n] : s.failures) j[trackpick::cell::to_string(cause)] = n;
+  return j;
+}
+
 void write_json_atomically(const nlohmann::json& j, const std::filesystem::path& path) {
   const std::filesystem::path tmp = path.parent_path() / (".tmp." + path.filename().string());
   {
@@ -111,7 +119,7 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
     }
     if (!a->faults.empty())
       std::printf("faults: %s\n",
-                  trackpick::sim::to_spec(trackpick::sim::parse_fault_spec(a->faults)).c_str());
+                  trackpick::model::to_spec(trackpick::model::parse_fault_spec(a->faults)).c_str());
     std::string faults_spec = "none";
     nlohmann::json results = nlohmann::json::array();
     std::printf("%-10s %-10s %6s %8s %8s %10s %8s %8s %8s %8s\n", "strategy", "belt m/s", "cap",
@@ -133,7 +141,8 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
           o.velocity_ratio = cap;
           o.out_dir =
               (std::filesystem::path(a->out) / run_folder(prefix, strategy, v, cap)).string();
-          const trackpick::cell::RunSummary s = trackpick::cell::run_cell(o, nullptr, {});
+          const trackpick::cell::RunSummary s =
+              trackpick::cell::run_cell(o, trackpick::simcell::sim_backend_factory(), nullptr, {});
           // the faults as applied in this run (spec, settings, frames dropped, belt factors,
           // extrinsic error)
           const nlohmann::json applied =
@@ -171,7 +180,7 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
                              {"part_contacts", s.part_contacts},
                              {"part_contacts_by_part", by_part},
                              {"faults", applied},
-                             {"failures", s.failures}});
+                             {"failures", failure_counts(s)}});
         }
       }
     }

@@ -8,6 +8,7 @@
 
 #include "command.hpp"
 #include "trackpick/cell/run.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace {
 
@@ -94,7 +95,8 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
     std::signal(SIGINT, on_sigint);
     trackpick::cell::RunArtifacts art;
     const auto s = trackpick::cell::run_cell(
-        opt, &g_stop, [tty](const auto& sum) { print_progress(sum, tty); }, &art);
+        opt, trackpick::simcell::sim_backend_factory(), &g_stop,
+        [tty](const auto& sum) { print_progress(sum, tty); }, &art);
     std::signal(SIGINT, SIG_DFL);
     if (tty) std::fprintf(stderr, "\n");
     std::printf(
@@ -122,8 +124,8 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
           s.faults.belt_factor_max, s.faults.extrinsic_applied_mm, s.faults.extrinsic_applied_deg);
     std::printf("grasp check: %d correct, %d skewed, %d corrected\n", s.verified_correct,
                 s.verified_skewed, s.corrected);
-    for (const auto& [reason, n] : s.failures)
-      std::printf("  failure: %s x%d\n", reason.c_str(), n);
+    for (const auto& [cause, n] : s.failures)
+      std::printf("  failure: %s x%d\n", trackpick::cell::to_string(cause), n);
     if (s.interrupted) std::printf("stopped early: %s\n", s.stop_reason.c_str());
     for (const auto& w : art.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
     std::printf("summary: %s\n", art.summary_json.c_str());

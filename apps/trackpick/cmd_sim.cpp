@@ -8,10 +8,10 @@
 
 #include "command.hpp"
 #include "trackpick/common/error.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/model/parts.hpp"
 #include "trackpick/sim/hold.hpp"
 #include "trackpick/sim/image_io.hpp"
-#include "trackpick/sim/parts.hpp"
 #include "trackpick/sim/realtime_bench.hpp"
 #include "trackpick/sim/world.hpp"
 
@@ -24,11 +24,11 @@ struct SimOptions {
   bool gantry = false;
 };
 
-sim::CellConfig load(const SimOptions& o) {
+model::CellConfig load(const SimOptions& o) {
   const std::string path =
-      o.config.empty() ? (std::filesystem::path(sim::default_data_dir()) / "cell.yaml").string()
+      o.config.empty() ? (std::filesystem::path(model::default_data_dir()) / "cell.yaml").string()
                        : o.config;
-  sim::CellConfig c = sim::load_cell_config(path);
+  model::CellConfig c = model::load_cell_config(path);
   if (o.seed >= 0) c.seed = static_cast<std::uint64_t>(o.seed);
   if (o.gantry) c.robot_file.clear();
   return c;
@@ -41,8 +41,8 @@ void add_common(CLI::App* cmd, SimOptions& o) {
 }
 
 void cmd_parts(const std::string& out) {
-  const auto parts = sim::design_parts();
-  sim::write_parts(parts, out);
+  const auto parts = model::design_parts();
+  model::write_parts(parts, out);
   for (const auto& p : parts) {
     std::printf("%-8s %6.1f g  %5.1f x %5.1f x %5.1f mm  %zu stable poses (%d classes) -> %s/%s\n",
                 p.name.c_str(), p.mass_kg * 1e3, p.extent.x() * 1e3, p.extent.y() * 1e3,
@@ -156,7 +156,7 @@ const trackpick::app::CommandRegistrar reg(40, [](CLI::App& root) {
   parts->add_option("--out", parts_out, "output directory (default: $TRACKPICK_DATA/parts)");
   parts->callback([] {
     cmd_parts(parts_out.empty()
-                  ? (std::filesystem::path(sim::default_data_dir()) / "parts").string()
+                  ? (std::filesystem::path(model::default_data_dir()) / "parts").string()
                   : parts_out);
   });
 

@@ -10,7 +10,6 @@
 #include <string>
 
 #include "command.hpp"
-#include "trackpick/cell/sim_grasp_renderer.hpp"
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/grasp/loo_eval.hpp"
@@ -19,6 +18,7 @@
 #include "trackpick/grasp/verifier_dataset.hpp"
 #include "trackpick/grasp/verifier_pipeline.hpp"
 #include "trackpick/grasp/verifier_synthetic.hpp"
+#include "trackpick/simcell/sim_grasp_renderer.hpp"
 
 namespace {
 namespace g = trackpick::grasp;
@@ -69,7 +69,7 @@ struct EvalArgs {
 
 const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
   // "sim": real grasps in the simulated cell; the synthetic OpenCV drawing for tests
-  trackpick::cell::register_sim_grasp_renderer();
+  trackpick::simcell::register_sim_grasp_renderer();
   g::register_grasp_renderer("synthetic-opencv", [](const std::string&) {
     return std::make_unique<g::SyntheticGraspRenderer>();
   });

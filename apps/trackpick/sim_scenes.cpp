@@ -26,9 +26,9 @@ SimSceneSource::SimSceneSource(const std::vector<perception::ModelEntry>& models
   for (auto& m : models_) m.views.clear();
   const std::string path =
       config_.cell_file.empty()
-          ? (std::filesystem::path(sim::default_data_dir()) / "cell.yaml").string()
+          ? (std::filesystem::path(model::default_data_dir()) / "cell.yaml").string()
           : config_.cell_file;
-  cell_ = sim::load_cell_config(path);
+  cell_ = model::load_cell_config(path);
   cell_.spawner.enabled = false;
   cell_.conveyor.start_running = false;
   cell_.conveyor.initial_speed_mps = 0.0;
@@ -102,7 +102,7 @@ perception::LabelledScene SimSceneSource::scene(std::size_t index) {
     const int t =
         usable[std::min(usable.size() - 1,
                         static_cast<std::size_t>(uni(rng) * static_cast<double>(usable.size())))];
-    const sim::PartType& pt = types[static_cast<std::size_t>(t)];
+    const model::PartType& pt = types[static_cast<std::size_t>(t)];
     const int sp =
         std::min(static_cast<int>(pt.stable_poses.size()) - 1,
                  static_cast<int>(uni(rng) * static_cast<double>(pt.stable_poses.size())));
@@ -126,7 +126,7 @@ perception::LabelledScene SimSceneSource::scene(std::size_t index) {
     taken[static_cast<std::size_t>(slot)] = true;
     placed.emplace_back(c, radius);
     // the COM at (c, com height) in the belt frame: origin offset by the rotated COM
-    const sim::StablePose& st = pt.stable_poses[static_cast<std::size_t>(sp)];
+    const model::StablePose& st = pt.stable_poses[static_cast<std::size_t>(sp)];
     const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
                               st.R_rest_part.toRotationMatrix();
     Pose T_belt_part = Pose::Identity();

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "trackpick/model/cell_config.hpp"
 #include "trackpick/perception/recognizer.hpp"
 #include "trackpick/perception/scene_source.hpp"
-#include "trackpick/sim/cell_config.hpp"
 #include "trackpick/sim/world.hpp"
 
 namespace trackpick::app {
@@ -55,7 +55,7 @@ class SimSceneSource final : public perception::SceneSource {
   std::vector<perception::ModelEntry> models_;
   SimSceneConfig config_;
   std::uint64_t seed_;
-  sim::CellConfig cell_;
+  model::CellConfig cell_;
   std::unique_ptr<sim::World> world_;
   Pose T_base_world_ = Pose::Identity();
   Pose T_base_kinect_ = Pose::Identity();

@@ -17,8 +17,8 @@
 
 #include "sim_test_cell.hpp"
 #include "trackpick/cell/pick_place.hpp"
-#include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/grasp/operation_db.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 using namespace trackpick;
 using namespace trackpick::cell;
@@ -42,7 +42,7 @@ std::vector<std::string> parse_names(const std::string& s) {
 }
 
 struct Cell {
-  std::unique_ptr<SimBackend> b;
+  std::unique_ptr<simcell::SimBackend> b;
   std::unique_ptr<PickPlace> pp;
 };
 
@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   std::string types_s, poses_s, laterals_s = "-0.05,0,0.05";
   int yaws = 6;
   bool show_collisions = false;
-  std::string grasps = sim::default_data_dir() + "/grasps.yaml";
+  std::string grasps = model::default_data_dir() + "/grasps.yaml";
   app.add_option("--types", types_s, "part types (default all)");
   app.add_option("--poses", poses_s, "stable pose indices (default all)");
   app.add_option("--laterals", laterals_s, "lateral offsets from the belt centre [m]");
@@ -63,13 +63,13 @@ int main(int argc, char** argv) {
   app.add_option("--grasps", grasps, "operation database");
   CLI11_PARSE(app, argc, argv);
 
-  const sim::CellConfig cell = test::quiet_cell();
+  const model::CellConfig cell = test::quiet_cell();
   const grasp::OperationDb db = grasp::OperationDb::load(grasps);
   const SequenceConfig seq = load_sequence_config(test::cell_file(), cell);
   Cell c;
   auto fresh = [&] {
     c.pp.reset();
-    c.b = std::make_unique<SimBackend>(cell, test::options());
+    c.b = std::make_unique<simcell::SimBackend>(cell, test::options());
     c.pp = std::make_unique<PickPlace>(*c.b, db, seq, c.b->cell_config(),
                                        part_stable_up(c.b->cell_config()));
     std::string why;
@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
   std::map<std::string, std::pair<int, int>> table;  // "type pose" -> (ok, total)
   int ok_all = 0, total_all = 0;
   const auto wall0 = std::chrono::steady_clock::now();
-  const std::vector<sim::PartType> part_types =
+  const std::vector<model::PartType> part_types =
       c.b->world().part_types();  // a copy: fresh() replaces the world
   for (const auto& pt : part_types) {
     if (!want_types.empty() &&
@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
       for (const double lat : laterals) {
         for (int k = 0; k < yaws; ++k) {
           const double yaw = -M_PI + 2 * M_PI * k / yaws;
-          SimBackend& b = *c.b;
+          simcell::SimBackend& b = *c.b;
           b.world().clear_platforms();
           const int type = b.world().part_type_index(pt.name);
           const int collisions0 = b.collisions();

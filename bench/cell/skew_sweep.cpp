@@ -14,11 +14,11 @@
 #include <fmt/format.h>
 
 #include "grasp_check_fixture.hpp"
-#include "trackpick/cell/sim_grasp_renderer.hpp"
 #include "trackpick/grasp/hog_features.hpp"
 #include "trackpick/grasp/skew_estimator.hpp"
 #include "trackpick/grasp/verifier_types.hpp"
 #include "trackpick/sim/grasp_scene.hpp"
+#include "trackpick/simcell/sim_grasp_renderer.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -56,12 +56,13 @@ TEST(GraspCheckSweep, SceneFramesOfTheSweep) {
   const char* env = std::getenv("TRACKPICK_SWEEP_TYPE");
   const char* type = env ? env : "hexbar";
   const std::vector<double> errors = {-20.0, -14.0, -8.0, 0.0, 8.0, 14.0, 20.0};
-  const sim::CellConfig cell = test::quiet_cell();
-  const grasp::OperationDb db = grasp::OperationDb::load(sim::default_data_dir() + "/grasps.yaml");
+  const model::CellConfig cell = test::quiet_cell();
+  const grasp::OperationDb db =
+      grasp::OperationDb::load(model::default_data_dir() + "/grasps.yaml");
   // the grasp scene's frame of the same grasp (part at the light sensor, the same yaw on the belt,
   // the same tool turn; the scene's misalignment is about the world vertical: the opposite sign)
   {
-    sim::GraspScene scene(cell, scene_grasps(db));
+    sim::GraspScene scene(cell, simcell::scene_grasps(db));
     const grasp::GraspVerifier v = load_grasp_verifier();
     const grasp::SkewEstimator skew =
         grasp::SkewEstimator::load(grasp::skew_estimator_path(default_grasp_verifier_path()));

@@ -4,6 +4,6 @@ target_include_directories(bench_control PRIVATE ${PROJECT_SOURCE_DIR}/tests/con
 target_link_libraries(bench_control PRIVATE trackpick_warnings trackpick::control trackpick::robot)
 set_target_properties(bench_control PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 if(TARGET trackpick_cell)
-  target_link_libraries(bench_control PRIVATE trackpick::cell trackpick::sim)
+  target_link_libraries(bench_control PRIVATE trackpick::simcell)
   target_compile_definitions(bench_control PRIVATE TRACKPICK_BENCH_SIM)
 endif()

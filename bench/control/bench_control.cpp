@@ -6,7 +6,7 @@
 //                                         cycles per skill): CartesianMove, TrackTarget, and
 //                                         JointMove with the tool-speed cap (the cycles that start
 //                                         a move: cap planned ahead vs planned on the RT thread)
-//   bench_control --sim [--cycles N]      the same skills on the MuJoCo cell (SimBackend,
+//   bench_control --sim [--cycles N]      the same skills on the MuJoCo cell (simcell::SimBackend,
 //   lockstep);
 //                                         the core's own compute time per cycle from its log
 //   bench_control --wall SECONDS          wall-clock executive run (default 60 s): CartesianMove,
@@ -38,8 +38,8 @@
 #include <random>
 
 #include "trackpick/cell/pick_place.hpp"
-#include "trackpick/cell/sim_backend.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 #endif
 
 namespace tc = trackpick::control;
@@ -357,17 +357,17 @@ int wall(double seconds) {
 // write devices, without the physics step) from its control log, by skill.
 int sim_bench(int cycles) {
   namespace cell = trackpick::cell;
-  const std::string cell_file = trackpick::sim::default_data_dir() + "/cell.yaml";
-  trackpick::sim::CellConfig c = trackpick::sim::load_cell_config(cell_file);
+  const std::string cell_file = trackpick::model::default_data_dir() + "/cell.yaml";
+  trackpick::model::CellConfig c = trackpick::model::load_cell_config(cell_file);
   c.spawner.enabled = false;
   c.conveyor.start_running = false;
-  cell::SimBackendOptions o;
+  trackpick::simcell::SimBackendOptions o;
   o.cameras = false;
   o.out_dir = (std::filesystem::temp_directory_path() / "trackpick_bench_control_sim").string();
   std::string log_path;
   std::uint32_t faults = 0;
   {
-    cell::SimBackend b(c, o);
+    trackpick::simcell::SimBackend b(c, o);
     b.advance(0.3);
     const auto limits = tc::JointMotionLimits::from_model(b.model());
     const cell::SequenceConfig seq = cell::load_sequence_config(cell_file, b.cell_config());

@@ -4,7 +4,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 #include "trackpick/sim/realtime_bench.hpp"
 #include "trackpick/sim/world.hpp"
 

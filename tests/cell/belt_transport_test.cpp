@@ -14,8 +14,8 @@ namespace trackpick::cell {
 namespace {
 
 void check_speed(double v_belt) {
-  sim::CellConfig c = test::quiet_cell();
-  SimBackend b(c, test::options(false, 3));
+  model::CellConfig c = test::quiet_cell();
+  simcell::SimBackend b(c, test::options(false, 3));
   sim::World& w = b.world();
   // one part of each type in each of its first stable poses, spaced along the belt
   struct Fed {

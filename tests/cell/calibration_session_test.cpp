@@ -17,8 +17,8 @@
 #include "trackpick/cell/camera_extrinsics.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/model/gripper_geometry.hpp"
 #include "trackpick/perception/calibration.hpp"
-#include "trackpick/sim/gripper_geometry.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -26,14 +26,14 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 struct Capture {
-  std::unique_ptr<SimBackend> backend;
+  std::unique_ptr<simcell::SimBackend> backend;
   CaptureReport report;
 };
 
 Capture capture(CalibCamera cam, const perception::Board& board, int views) {
-  const sim::CellConfig cell = with_calibration_board(test::quiet_cell(), cam, board);
+  const model::CellConfig cell = with_calibration_board(test::quiet_cell(), cam, board);
   Capture c;
-  c.backend = std::make_unique<SimBackend>(cell, test::options(true));
+  c.backend = std::make_unique<simcell::SimBackend>(cell, test::options(true));
   c.backend->advance(0.6);
   CaptureOptions o;
   o.views = views;
@@ -43,7 +43,7 @@ Capture capture(CalibCamera cam, const perception::Board& board, int views) {
                           ? cell.calibration_board->T_mount_board
                           : T_base_world * cell.calibration_board->T_mount_board;
   o.min_height_base_m =
-      (T_base_world * Eigen::Vector3d(0, 0, sim::rail_top_height(cell.conveyor) + 0.03)).z();
+      (T_base_world * Eigen::Vector3d(0, 0, model::rail_top_height(cell.conveyor) + 0.03)).z();
   o.q_start = load_sequence_config(test::cell_file(), cell).initial_q;
   o.move_to_start = true;
   c.report = capture_board_views(*c.backend, cam, board, o);
@@ -142,10 +142,10 @@ std::string cell_with_calibration(const TempDir& t, const std::string& kinect_fi
 TEST(CameraExtrinsics, CalibrationFileRoundTripsIntoTheCell) {
   TempDir t;
   // the true mountings, moved by a few millimetres and a degree: the cell must use the file's
-  sim::CellConfig plain = test::quiet_cell();
+  model::CellConfig plain = test::quiet_cell();
   Pose truth_kinect, truth_webcam;
   {
-    SimBackend b(plain, test::options());
+    simcell::SimBackend b(plain, test::options());
     truth_kinect = b.true_T_base_kinect();
     truth_webcam = b.true_T_flange_webcam();
     EXPECT_TRUE(b.T_base_kinect().isApprox(truth_kinect, 1e-15));  // no file: the sim's truth
@@ -161,17 +161,17 @@ TEST(CameraExtrinsics, CalibrationFileRoundTripsIntoTheCell) {
   EXPECT_EQ(back.views, 15);
 
   // relative paths are taken from the cell file's folder
-  sim::CellConfig cell = sim::load_cell_config(
+  model::CellConfig cell = model::load_cell_config(
       cell_with_calibration(t, "kinect_cal.yaml", "webcam_cal.yaml"), plain.data_dir);
   cell.spawner.enabled = false;
-  SimBackend b(cell, test::options());
+  simcell::SimBackend b(cell, test::options());
   EXPECT_TRUE(b.T_base_kinect().isApprox(k.T_parent_camera, 1e-14));
   EXPECT_TRUE(b.T_flange_webcam().isApprox(w.T_parent_camera, 1e-14));
   EXPECT_TRUE(b.true_T_base_kinect().isApprox(truth_kinect, 1e-15));
   EXPECT_EQ(b.extrinsics().kinect_source, t.file("kinect_cal.yaml"));
 }
 
-void expect_refused(const sim::CellConfig& cell, const CameraExtrinsics& nominal,
+void expect_refused(const model::CellConfig& cell, const CameraExtrinsics& nominal,
                     const std::string& file, const std::string& what) {
   try {
     (void)load_camera_extrinsics(cell, nominal);
@@ -185,10 +185,10 @@ void expect_refused(const sim::CellConfig& cell, const CameraExtrinsics& nominal
 
 TEST(CameraExtrinsics, BadFilesAreRefusedNamingTheFile) {
   TempDir t;
-  sim::CellConfig plain = test::quiet_cell();
+  model::CellConfig plain = test::quiet_cell();
   // a missing file is a config error at load time
   try {
-    (void)sim::load_cell_config(cell_with_calibration(t, "missing.yaml", ""), plain.data_dir);
+    (void)model::load_cell_config(cell_with_calibration(t, "missing.yaml", ""), plain.data_dir);
     ADD_FAILURE() << "a missing calibration file was accepted";
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("calibration file not found"), std::string::npos)
@@ -196,7 +196,7 @@ TEST(CameraExtrinsics, BadFilesAreRefusedNamingTheFile) {
   }
   CameraExtrinsics nominal;
   nominal.T_base_kinect.translation() = Eigen::Vector3d(-0.1, 1.07, 0.9);
-  sim::CellConfig cell = plain;
+  model::CellConfig cell = plain;
   auto use = [&](const std::string& f) {
     for (auto& c : cell.cameras)
       if (c.name == "kinect") c.calibration = f;

@@ -14,14 +14,14 @@
 #include "trackpick/cell/grasp_check.hpp"
 #include "trackpick/cell/grasp_verifier.hpp"
 #include "trackpick/cell/pick_place.hpp"
-#include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/grasp/operation_db.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell::test {
 
 inline constexpr double kDeg = M_PI / 180.0;
 
-inline Pose measured_tool(SimBackend& b) {
+inline Pose measured_tool(simcell::SimBackend& b) {
   const control::RobotState s = b.core().state();
   Pose T = Pose::Identity();
   T.translation() = Eigen::Vector3d(s.tool_position[0], s.tool_position[1], s.tool_position[2]);
@@ -32,7 +32,7 @@ inline Pose measured_tool(SimBackend& b) {
   return T;
 }
 
-inline TruePart true_part(const SimBackend& b, int id) {
+inline TruePart true_part(const simcell::SimBackend& b, int id) {
   for (const TruePart& p : b.parts())
     if (p.id == id) return p;
   return {};
@@ -61,11 +61,11 @@ struct Shot {
 class GraspCheckOnSim : public ::testing::Test {
  protected:
   void SetUp() override {
-    const sim::CellConfig cell = test::quiet_cell();
-    backend_ = std::make_unique<SimBackend>(cell, test::options(true));
+    const model::CellConfig cell = test::quiet_cell();
+    backend_ = std::make_unique<simcell::SimBackend>(cell, test::options(true));
     (void)backend_->kinect().deactivate();  // only the webcam is needed
     db_ = std::make_unique<grasp::OperationDb>(
-        grasp::OperationDb::load(sim::default_data_dir() + "/grasps.yaml"));
+        grasp::OperationDb::load(model::default_data_dir() + "/grasps.yaml"));
     seq_ = load_sequence_config(test::cell_file(), backend_->cell_config());
     pp_ = std::make_unique<PickPlace>(*backend_, *db_, seq_, backend_->cell_config(),
                                       part_stable_up(backend_->cell_config()));
@@ -79,7 +79,7 @@ class GraspCheckOnSim : public ::testing::Test {
 
   Shot pick(const char* type, int pose, double yaw, double yaw_error_deg, bool revise = false) {
     Shot s;
-    SimBackend& b = *backend_;
+    simcell::SimBackend& b = *backend_;
     b.world().clear_platforms();
     const int slot = b.world().spawn_part(
         b.world().part_type_index(type), b.cell_config().conveyor.light_sensor_x_m, 0.0, yaw, pose);
@@ -139,7 +139,7 @@ class GraspCheckOnSim : public ::testing::Test {
     return -1;
   }
 
-  std::unique_ptr<SimBackend> backend_;
+  std::unique_ptr<simcell::SimBackend> backend_;
   std::unique_ptr<grasp::OperationDb> db_;
   SequenceConfig seq_;
   std::unique_ptr<PickPlace> pp_;

@@ -14,6 +14,7 @@
 #include "grasp_check_fixture.hpp"
 #include "trackpick/grasp/skew_estimator.hpp"
 #include "trackpick/sim/sim_devices.hpp"
+#include "trackpick/simcell/sim_grasp_renderer.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -123,7 +124,7 @@ TEST_F(GraspCheckOnSim, MissingWebcamFrameIsAVerdictNotACrash) {
   RunSummary sum;
   record_grasp_check(out, rec, sum);
   EXPECT_EQ(rec.verification, "no webcam frame");
-  EXPECT_EQ(sum.failures["no webcam frame"], 1);
+  EXPECT_EQ(sum.failures[FailureCause::no_webcam_frame], 1);
   EXPECT_EQ(sum.verified_correct + sum.verified_skewed + sum.corrected, 0);
 }
 
@@ -133,7 +134,8 @@ TEST(GraspCheckPoses, TheShippedModelKnowsEveryTaughtGrasp) {
   const grasp::GraspVerifier v = load_grasp_verifier();
   const grasp::SkewEstimator skew =
       grasp::SkewEstimator::load(grasp::skew_estimator_path(default_grasp_verifier_path()));
-  const grasp::OperationDb db = grasp::OperationDb::load(sim::default_data_dir() + "/grasps.yaml");
+  const grasp::OperationDb db =
+      grasp::OperationDb::load(model::default_data_dir() + "/grasps.yaml");
   for (const grasp::Grasp& g : db.grasps()) {
     SCOPED_TRACE(g.part + " pose " + std::to_string(g.stable_pose));
     EXPECT_TRUE(v.model().knows(g.part, g.stable_pose));
@@ -146,7 +148,7 @@ TEST(GraspCheckPoses, TheShippedModelKnowsEveryTaughtGrasp) {
 
 // a model trained on one pose class per type (the scene's default grasps) knows that class only
 TEST(GraspCheckPoses, TheDefaultSceneGraspsCoverOnePoseClassPerType) {
-  const auto poses = verified_stable_poses(test::quiet_cell());
+  const auto poses = simcell::verified_stable_poses(test::quiet_cell());
   auto has = [&](const std::string& type, int pose) {
     for (const auto& [t, list] : poses)
       if (t == type) return std::find(list.begin(), list.end(), pose) != list.end();

@@ -7,17 +7,19 @@
 #include <cstdio>
 
 #include "sim_test_cell.hpp"
-#include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/cell/teach.hpp"
 #include "trackpick/control/hand_guide.hpp"
 #include "trackpick/robot/model.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-Pose measured_tool(const SimBackend& b) { return b.T_base_world() * b.world().T_world_tool(); }
+Pose measured_tool(const simcell::SimBackend& b) {
+  return b.T_base_world() * b.world().T_world_tool();
+}
 
 double angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a * b.transpose()).angle();
@@ -30,7 +32,7 @@ struct Excursion {
 };
 
 // `ms` cycles, recording how far the measured tool strays from `T0`; fails on any fault
-void run(SimBackend& b, int ms, const Pose& T0, Excursion& e) {
+void run(simcell::SimBackend& b, int ms, const Pose& T0, Excursion& e) {
   Eigen::Vector3d last = measured_tool(b).translation();
   for (int i = 0; i < ms; ++i) {
     b.advance(0.001);
@@ -43,14 +45,14 @@ void run(SimBackend& b, int ms, const Pose& T0, Excursion& e) {
   }
 }
 
-control::HandGuideConfig guide_config(SimBackend& b, control::GuideMode mode) {
+control::HandGuideConfig guide_config(simcell::SimBackend& b, control::GuideMode mode) {
   control::HandGuideConfig c = default_guide_config(b);
   c.mode = mode;
   return c;
 }
 
 TEST(CellHandGuide, TranslationFollowsThePushHoldsTheOrientationAndStopsOnRelease) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.3);
   control::HandGuide guide(guide_config(b, control::GuideMode::translation));
   ASSERT_TRUE(b.core().start(guide));
@@ -106,7 +108,7 @@ TEST(CellHandGuide, TranslationFollowsThePushHoldsTheOrientationAndStopsOnReleas
 }
 
 TEST(CellHandGuide, RotationFollowsTheTwistAndHoldsThePosition) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.3);
   control::HandGuide guide(guide_config(b, control::GuideMode::rotation));
   ASSERT_TRUE(b.core().start(guide));

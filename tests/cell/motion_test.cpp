@@ -8,9 +8,9 @@
 
 #include "sim_test_cell.hpp"
 #include "trackpick/cell/pick_place.hpp"
-#include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/robot/model.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -29,8 +29,9 @@ struct Watch {
 };
 
 // run `skill` one cycle at a time, checking the limits of the model every cycle
-control::SkillStatus run_watched(SimBackend& b, control::ActiveSkill& skill, double timeout_s,
-                                 Watch& w, const Eigen::Vector3d* line_a = nullptr,
+control::SkillStatus run_watched(simcell::SimBackend& b, control::ActiveSkill& skill,
+                                 double timeout_s, Watch& w,
+                                 const Eigen::Vector3d* line_a = nullptr,
                                  const Eigen::Vector3d* line_b = nullptr) {
   const auto& model = b.model();
   const std::uint64_t f0 = b.core().skills_finished();
@@ -69,14 +70,14 @@ control::SkillStatus run_watched(SimBackend& b, control::ActiveSkill& skill, dou
   return control::SkillStatus::running;
 }
 
-JointVector measured_q(SimBackend& b) {
+JointVector measured_q(simcell::SimBackend& b) {
   const control::RobotState s = b.core().state();
   JointVector q;
   for (int j = 0; j < control::kDof; ++j) q[j] = s.q[j];
   return q;
 }
 
-Pose tool_down(const SimBackend& b, double x, double y, double z, double yaw = 0) {
+Pose tool_down(const simcell::SimBackend& b, double x, double y, double z, double yaw = 0) {
   Pose T = Pose::Identity();
   T.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
                 Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))
@@ -85,7 +86,7 @@ Pose tool_down(const SimBackend& b, double x, double y, double z, double yaw = 0
   return T;
 }
 
-JointVector ik(SimBackend& b, const Pose& T, const JointVector& prefer) {
+JointVector ik(simcell::SimBackend& b, const Pose& T, const JointVector& prefer) {
   control::ArmKinematics kin(b.model());
   JointVector q = prefer;
   EXPECT_TRUE(solve_via_point(kin, b.model(), T, prefer, q));
@@ -93,7 +94,7 @@ JointVector ik(SimBackend& b, const Pose& T, const JointVector& prefer) {
 }
 
 TEST(CellMotion, JointMoveAtFullSpeedReachesTheTargetWithinTheLimits) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.3);  // the core takes over and holds
   const auto limits = control::JointMotionLimits::from_model(b.model());
   const SequenceConfig seq = load_sequence_config(test::cell_file(), b.cell_config());
@@ -133,7 +134,7 @@ TEST(CellMotion, JointMoveAtFullSpeedReachesTheTargetWithinTheLimits) {
 }
 
 TEST(CellMotion, CartesianMoveAtHalfAMetrePerSecondKeepsTheLineAndReachesThePose) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.3);
   const auto limits = control::JointMotionLimits::from_model(b.model());
   const SequenceConfig seq = load_sequence_config(test::cell_file(), b.cell_config());

@@ -8,17 +8,17 @@
 
 #include "pick_cell.hpp"
 #include "trackpick/cell/pick_place.hpp"
-#include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/robot/model.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
 namespace {
 
 using test::PickCell;
 
-void print(const SimBackend& b) {
+void print(const simcell::SimBackend& b) {
   for (const TruePartContact& c : b.part_contact_events(0))
     std::printf("part contact at %.3f s: %s with part %d (%s, %s)%s, gripper %s, phase %s\n", c.t_s,
                 c.arm_geom.c_str(), c.part, c.part_type.c_str(), c.part_geom.c_str(),
@@ -43,7 +43,7 @@ TEST(PartContacts, ACleanStaticPickAndPlaceHasNone) {
 
 TEST(PartContacts, AnOpenFingerSweptIntoARestingPartCounts) {
   PickCell pc;
-  SimBackend& b = pc.b;
+  simcell::SimBackend& b = pc.b;
   std::string reason;
   ASSERT_TRUE(pc.pp.go_initial(&reason)) << reason;
   b.label_phase("sweep test");

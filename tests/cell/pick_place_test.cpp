@@ -15,12 +15,12 @@
 
 #include "pick_cell.hpp"
 #include "trackpick/cell/pick_place.hpp"
-#include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/control/safety.hpp"
 #include "trackpick/grasp/operation_db.hpp"
+#include "trackpick/model/gripper_geometry.hpp"
 #include "trackpick/robot/model.hpp"
-#include "trackpick/sim/gripper_geometry.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -37,8 +37,8 @@ using test::PickCell;
 TEST_P(PickPlaceOnSim, PicksFromTheStoppedBeltAndPlacesOnItsPlatform) {
   const Case c = GetParam();
   PickCell pc;
-  const sim::CellConfig& cell = pc.cell;
-  SimBackend& b = pc.b;
+  const model::CellConfig& cell = pc.cell;
+  simcell::SimBackend& b = pc.b;
   const SequenceConfig& seq = pc.seq;
   PickPlace& pp = pc.pp;
   std::string reason;
@@ -107,15 +107,15 @@ TEST_P(PickPlaceOnSim, PicksFromTheStoppedBeltAndPlacesOnItsPlatform) {
 // off the rail and brings the arm home; the core is then ready for the next part.
 TEST(PickPlaceRecovery, AStopWithTheFingersOnARailIsRecoveredAndTheArmGetsHome) {
   PickCell pc;
-  const sim::CellConfig& cell = pc.cell;
-  SimBackend& b = pc.b;
+  const model::CellConfig& cell = pc.cell;
+  simcell::SimBackend& b = pc.b;
   const SequenceConfig& seq = pc.seq;
   PickPlace& pp = pc.pp;
   std::string reason;
   ASSERT_TRUE(pp.go_initial(&reason)) << reason;
   // tool down over the near rail, pads 15 mm below the rail top
   const Pose T_base_world = b.model().T_world_base.inverse();
-  const sim::OrientedBox rail = sim::rail_boxes(cell.conveyor).front();
+  const model::OrientedBox rail = model::rail_boxes(cell.conveyor).front();
   ASSERT_EQ(rail.name, "rail_near");
   const Eigen::Vector3d top =
       T_base_world *
@@ -156,7 +156,7 @@ TEST(PickPlaceRecovery, AStopWithTheFingersOnARailIsRecoveredAndTheArmGetsHome) 
 // back into its range first, then lifts and goes home; the core is then ready for the next part.
 TEST(PickPlaceRecovery, AJointPastItsHardLimitIsMovedBackAndTheArmGetsHome) {
   PickCell pc;
-  SimBackend& b = pc.b;
+  simcell::SimBackend& b = pc.b;
   std::string reason;
   ASSERT_TRUE(pc.pp.go_initial(&reason)) << reason;
   const control::SafetyConfig& safety = b.core().config().safety;
@@ -188,8 +188,8 @@ using test::settled_at_sensor;
 
 TEST(PickPlaceRails, APartNextToARailIsPickedWithTheFingersClearOfIt) {
   PickCell pc;
-  const sim::CellConfig& cell = pc.cell;
-  SimBackend& b = pc.b;
+  const model::CellConfig& cell = pc.cell;
+  simcell::SimBackend& b = pc.b;
   PickPlace& pp = pc.pp;
   // the same planner without the raise: a part close to a rail is refused
   SequenceConfig flat = pc.seq;
@@ -240,7 +240,7 @@ TEST(PickPlaceRails, APartNextToARailIsPickedWithTheFingersClearOfIt) {
 
 TEST(PickPlaceRails, APartWhoseEveryGraspTouchesARailIsRefusedWithoutMotion) {
   PickCell pc;
-  SimBackend& b = pc.b;
+  simcell::SimBackend& b = pc.b;
   SequenceConfig flat = pc.seq;
   flat.max_grasp_raise_m = 0.0;
   PickPlace no_raise{b, pc.db, flat, b.cell_config(), part_stable_up(b.cell_config())};

@@ -4,6 +4,8 @@
 #include <unistd.h>
 #include <filesystem>
 #include <fstream>
+#include <set>
+#include <string>
 
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/common/error.hpp"
@@ -27,7 +29,6 @@ RunSummary example() {
   s.parts_fed = 4;
   s.parts_picked = 3;
   s.collisions = 0;
-  s.failures["recognition: unknown or low confidence"] = 1;
   const PartOutcome outcomes[] = {PartOutcome::placed_correct, PartOutcome::placed_correct,
                                   PartOutcome::passed, PartOutcome::dropped};
   for (int i = 0; i < 4; ++i) {
@@ -38,6 +39,8 @@ RunSummary example() {
     p.outcome = outcomes[i];
     p.cycle_s = 10.0 + i;
     p.translation_error_mm = i == 2 ? -1.0 : 1.5;
+    if (i == 2) record_failure(s, p, FailureCause::not_recognized, "unknown or low confidence");
+    if (i == 3) record_failure(s, p, FailureCause::object_lost, "");
     s.parts.push_back(p);
   }
   return s;
@@ -63,10 +66,29 @@ TEST(RunSummary, JsonHasTheDocumentedKeysAndValues) {
   EXPECT_EQ(j["scenario"], "static");
   EXPECT_EQ(j["seed"], 42);
   EXPECT_EQ(j["parts_placed_correct"], 2);
-  EXPECT_EQ(j["failures"]["recognition: unknown or low confidence"], 1);
+  // failures counted by cause, the detail kept on the part
+  EXPECT_EQ(j["failures"].size(), 2u);
+  EXPECT_EQ(j["failures"]["not_recognized"], 1);
+  EXPECT_EQ(j["failures"]["object_lost"], 1);
+  EXPECT_EQ(j["parts"][2]["cause"], "not_recognized");
+  EXPECT_EQ(j["parts"][2]["failure"], "unknown or low confidence");
+  EXPECT_EQ(j["parts"][3]["failure"], "object_lost");  // no detail: the cause's name
+  EXPECT_TRUE(j["parts"][0]["cause"].is_null());
   ASSERT_EQ(j["parts"].size(), 4u);
   EXPECT_EQ(j["parts"][3]["outcome"], "dropped");
   EXPECT_TRUE(j["parts"][2]["translation_error_mm"].is_null());  // unknown, not a fake 0
+}
+
+TEST(RunSummary, EveryFailureCauseHasItsOwnName) {
+  std::set<std::string> names;
+  for (int c = 0; c <= static_cast<int>(FailureCause::not_arrived); ++c) {
+    const std::string n = to_string(static_cast<FailureCause>(c));
+    EXPECT_NE(n, "?") << c;
+    EXPECT_TRUE(names.insert(n).second) << n;
+  }
+  EXPECT_TRUE(is_missed(FailureCause::window_too_short));
+  EXPECT_TRUE(is_missed(FailureCause::passed_exit));
+  EXPECT_FALSE(is_missed(FailureCause::not_recognized));
 }
 
 TEST(RunSummary, WriteReplacesTheFileWholeAndNamesAnUnwritablePath) {

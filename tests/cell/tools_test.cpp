@@ -20,14 +20,14 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-control::JointVector measured_q(SimBackend& b) {
+control::JointVector measured_q(simcell::SimBackend& b) {
   const control::RobotState s = b.core().state();
   control::JointVector q;
   for (int i = 0; i < control::kDof; ++i) q[i] = s.q[i];
   return q;
 }
 
-Pose measured_tool(SimBackend& b) { return b.T_base_world() * b.world().T_world_tool(); }
+Pose measured_tool(simcell::SimBackend& b) { return b.T_base_world() * b.world().T_world_tool(); }
 
 std::string error_of(const std::function<void()>& f) {
   try {
@@ -39,7 +39,7 @@ std::string error_of(const std::function<void()>& f) {
 }
 
 TEST(CellTools, MoveToJointsAndToAPoseReportTheirFigures) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.3);
   control::JointVector q = measured_q(b);
   q[0] += 20 * kDeg;
@@ -68,7 +68,7 @@ TEST(CellTools, MoveToJointsAndToAPoseReportTheirFigures) {
 }
 
 TEST(CellTools, BadTargetsAreRefusedBeforeAnythingMoves) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.1);
   const control::JointVector q0 = measured_q(b);
   control::JointVector q = q0;
@@ -207,10 +207,11 @@ TEST(CellTools, TeachScriptErrorsNameTheLineAndTheField) {
 }
 
 TEST(CellTools, ScriptedTeachingRecordsThePosesByName) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.3);
   const Pose T0 = measured_tool(b);
-  const TeachScript s = load_teach_script(sim::default_data_dir() + "/control/teach_example.yaml");
+  const TeachScript s =
+      load_teach_script(model::default_data_dir() + "/control/teach_example.yaml");
   const TeachResult r = run_teach(b, s, default_guide_config(b),
                                   [](const std::string& l) { std::printf("%s\n", l.c_str()); });
   ASSERT_EQ(r.db.poses().size(), 3u);

@@ -13,9 +13,9 @@
 #include "sim_test_cell.hpp"
 #include "support/seed.hpp"
 #include "trackpick/cell/pick_place.hpp"
-#include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/robot/model.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -24,7 +24,7 @@ using control::JointVector;
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kSpeed = 0.3;  // target speed [m/s]
 
-Pose tool_down(const SimBackend& b, const Eigen::Vector3d& p_world) {
+Pose tool_down(const simcell::SimBackend& b, const Eigen::Vector3d& p_world) {
   Pose T = Pose::Identity();
   T.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
   T.translation() = b.T_base_world() * p_world;
@@ -32,7 +32,7 @@ Pose tool_down(const SimBackend& b, const Eigen::Vector3d& p_world) {
 }
 
 // JointMove to the tool-down pose at p_world (through the sequence's via-point IK)
-bool move_tool_down(SimBackend& b, const Eigen::Vector3d& p_world) {
+bool move_tool_down(simcell::SimBackend& b, const Eigen::Vector3d& p_world) {
   const SequenceConfig seq = load_sequence_config(test::cell_file(), b.cell_config());
   control::ArmKinematics kin(b.model());
   JointVector q0;
@@ -57,7 +57,7 @@ struct Figures {
 // Starts TrackTarget at the first target pose, moves the target along +x (world) at kSpeed for
 // `travel_s`, then holds it still for 1.5 s. `period_ms`: update period; `drop`: drop fraction.
 Figures track(int period_ms, double drop, std::uint64_t seed) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.3);
   const auto limits = control::JointMotionLimits::from_model(b.model());
   control::ArmKinematics kin(b.model());
@@ -191,7 +191,7 @@ TEST(CellTrackTarget, FollowsThirtyHertzTargetsWithThirtyPercentDropped) {
 // re-shared along the motion every cycle, the correction took the vertical axis' share of the
 // acceleration (to ~15 %) while it was braking, and the tool went far below the target.
 TEST(CellTrackTarget, DescentCorrectedAlongTheBeltDoesNotPassBelowTheTarget) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.3);
   const auto limits = control::JointMotionLimits::from_model(b.model());
   control::ArmKinematics kin(b.model());
@@ -241,7 +241,7 @@ TEST(CellTrackTarget, DescentCorrectedAlongTheBeltDoesNotPassBelowTheTarget) {
 }
 
 TEST(CellTrackTarget, GripperClosesBesideTheRunningTrackingSkill) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   // the backend activates the gripper at start-up; the fingers answer once it reports activated
   for (int k = 0; k < 40 && !b.gripper().status().activated; ++k) b.advance(0.05);
   ASSERT_TRUE(b.gripper().status().activated);

@@ -420,7 +420,7 @@ TEST(JointMoveCap, APreemptingCappedMoveBrakesWithinTheStoppingDistance) {
 }
 
 // Through the core: a capped JointMove started while the core holds (also in the cycle right
-// after another skill finished, as SimBackend::run_skill does) takes the cap planned in
+// after another skill finished, as simcell::SimBackend::run_skill does) takes the cap planned in
 // ControlCore::start(); one that preempts a moving skill plans it on the RT thread. Both reach
 // their targets within the cap.
 TEST(JointMoveCap, TheCoreHandsTheHeldReferenceToPrepare) {

@@ -10,8 +10,8 @@
 
 #include "trackpick/common/error.hpp"
 #include "trackpick/grasp/operation_db.hpp"
-#include "trackpick/sim/cell_config.hpp"
-#include "trackpick/sim/parts.hpp"
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/model/parts.hpp"
 
 namespace trackpick::grasp {
 namespace {
@@ -23,9 +23,9 @@ std::string temp_path(const std::string& name) {
 }
 
 TEST(OperationDb, ShippedGraspsCoverEveryStablePoseOfThePartsAndPointDown) {
-  const std::string data = sim::default_data_dir();
+  const std::string data = model::default_data_dir();
   const OperationDb db = OperationDb::load(data + "/grasps.yaml");
-  const auto parts = sim::load_parts(data + "/parts");
+  const auto parts = model::load_parts(data + "/parts");
   std::size_t poses = 0;
   for (const auto& p : parts) {
     for (std::size_t k = 0; k < p.stable_poses.size(); ++k, ++poses) {
@@ -46,7 +46,7 @@ TEST(OperationDb, ShippedGraspsCoverEveryStablePoseOfThePartsAndPointDown) {
 }
 
 TEST(OperationDb, SaveLoadRoundTrips) {
-  const OperationDb db = OperationDb::load(sim::default_data_dir() + "/grasps.yaml");
+  const OperationDb db = OperationDb::load(model::default_data_dir() + "/grasps.yaml");
   const std::string path = temp_path("roundtrip.yaml");
   db.save(path);
   const OperationDb back = OperationDb::load(path);
@@ -129,9 +129,9 @@ TEST(OperationDb, ChoosesTheEquivalentClosestToTheWrist) {
 }
 
 TEST(OperationDb, SelectsTheStablePoseFromThePartsUpAxis) {
-  const std::string data = sim::default_data_dir();
+  const std::string data = model::default_data_dir();
   const OperationDb db = OperationDb::load(data + "/grasps.yaml");
-  const auto parts = sim::load_parts(data + "/parts");
+  const auto parts = model::load_parts(data + "/parts");
   for (const auto& p : parts) {
     std::vector<Eigen::Vector3d> ups;
     for (const auto& sp : p.stable_poses)

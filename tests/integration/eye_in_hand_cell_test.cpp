@@ -14,6 +14,7 @@
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -29,7 +30,7 @@ TEST(EyeInHandCell, TracksPartsWithTheWristWebcamAndPlacesThemFromTheMovingBelt)
   std::filesystem::remove_all(o.out_dir);
   o.report = false;
   RunArtifacts art;
-  const RunSummary s = run_cell(o, nullptr, {}, &art);
+  const RunSummary s = run_cell(o, simcell::sim_backend_factory(), nullptr, {}, &art);
   EXPECT_EQ(static_cast<int>(s.parts.size()), o.parts);
   EXPECT_GE(s.parts_placed_correct, 1);
   EXPECT_EQ(s.parts_placed_wrong, 0);

@@ -14,6 +14,7 @@
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -30,7 +31,7 @@ TEST(FaultsCell, EyeToHandUnderAllFaultsNeverViolatesALimitNorTouchesTheBelt) {
                   .string();
   o.report = false;
   RunArtifacts art;
-  const RunSummary s = run_cell(o, nullptr, {}, &art);
+  const RunSummary s = run_cell(o, simcell::sim_backend_factory(), nullptr, {}, &art);
   EXPECT_EQ(static_cast<int>(s.parts.size()), o.parts);
   EXPECT_EQ(s.safety_stops, 0);
   EXPECT_EQ(s.collisions, 0);
@@ -74,7 +75,7 @@ TEST(FaultsCell, EyeInHandUnderAllFaultsGraspsAfterThreeFusedWebcamUpdates) {
       (std::filesystem::temp_directory_path() / ("tp_faults_eih_" + std::to_string(::getpid())))
           .string();
   o.report = false;
-  const RunSummary s = run_cell(o, nullptr, {}, nullptr);
+  const RunSummary s = run_cell(o, simcell::sim_backend_factory(), nullptr, {}, nullptr);
   EXPECT_EQ(static_cast<int>(s.parts.size()), o.parts);
   EXPECT_EQ(s.safety_stops, 0);
   EXPECT_EQ(s.collisions, 0);

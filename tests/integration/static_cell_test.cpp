@@ -15,6 +15,7 @@
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -35,7 +36,7 @@ TEST(StaticCell, TenPartsOfThreeTypesArePlacedOnTheirPlatformsWithoutCollisionOr
   o.out_dir = out_dir("ten").string();
   o.report = true;
   RunArtifacts art;
-  const RunSummary s = run_cell(o, nullptr, {}, &art);
+  const RunSummary s = run_cell(o, simcell::sim_backend_factory(), nullptr, {}, &art);
   std::set<std::string> types;
   for (const auto& p : s.parts) types.insert(p.true_type);
   EXPECT_EQ(types.size(), 3u) << "the feeder must bring all three types";
@@ -67,9 +68,10 @@ TEST(StaticCell, AnInterruptedRunLeavesAValidSummaryOfWhatWasDone) {
   o.out_dir = out_dir("interrupt").string();
   o.report = false;
   std::atomic<bool> stop{false};
-  const RunSummary s = run_cell(o, &stop, [&](const RunSummary& sum) {
-    if (!sum.parts.empty()) stop = true;  // Ctrl-C after the first part
-  });
+  const RunSummary s =
+      run_cell(o, simcell::sim_backend_factory(), &stop, [&](const RunSummary& sum) {
+        if (!sum.parts.empty()) stop = true;  // Ctrl-C after the first part
+      });
   EXPECT_TRUE(s.interrupted);
   EXPECT_GE(s.parts.size(), 1u);
   EXPECT_LT(static_cast<int>(s.parts.size()), 50);
@@ -94,7 +96,7 @@ TEST(StaticCell, ASkewedGraspIsPutBackAndGraspedAnew) {
   o.max_yaw_correction_deg = 0.0;
   o.out_dir = out_dir("regrasp").string();
   o.report = false;
-  const RunSummary s = run_cell(o, nullptr, {});
+  const RunSummary s = run_cell(o, simcell::sim_backend_factory(), nullptr, {});
   EXPECT_EQ(static_cast<int>(s.parts.size()), 3) << "one record per part fed: no phantom arrival";
   int regrasped = 0;
   for (const auto& p : s.parts) {

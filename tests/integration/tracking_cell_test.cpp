@@ -13,6 +13,7 @@
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -40,7 +41,7 @@ RunSummary run_and_check(const std::string& strategy, double belt_speed, int par
   o.out_dir = out_dir(strategy).string();
   o.report = false;
   RunArtifacts art;
-  const RunSummary s = run_cell(o, nullptr, {}, &art);
+  const RunSummary s = run_cell(o, simcell::sim_backend_factory(), nullptr, {}, &art);
   EXPECT_EQ(static_cast<int>(s.parts.size()), parts);
   EXPECT_GE(s.parts_placed_correct, min_placed);
   EXPECT_EQ(s.parts_placed_wrong, 0);

@@ -1,6 +1,3 @@
-trackpick_test(sim_parts_test SOURCES parts_test.cpp DEPS trackpick::sim TIMEOUT 60)
-trackpick_test(sim_config_test SOURCES config_test.cpp DEPS trackpick::sim TIMEOUT 60)
-trackpick_test(sim_faults_test SOURCES faults_test.cpp DEPS trackpick::sim TIMEOUT 60)
 trackpick_test(sim_depth_model_test SOURCES depth_model_test.cpp DEPS trackpick::sim TIMEOUT 60)
 trackpick_test(sim_conveyor_test SOURCES conveyor_test.cpp DEPS trackpick::sim TIMEOUT 120)
 trackpick_test(sim_gripper_test SOURCES gripper_test.cpp DEPS trackpick::sim TIMEOUT 240)

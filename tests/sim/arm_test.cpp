@@ -19,9 +19,10 @@ Pose model_flange(const robot::RobotModel& m, const Eigen::VectorXd& q) {
 }
 
 TEST(Arm, GeneratedFromTheRobotModel) {
-  CellConfig cfg = test::quiet_cell();
+  model::CellConfig cfg = test::quiet_cell();
   ASSERT_FALSE(cfg.robot_file.empty());
-  const robot::RobotModel model = robot::load_robot(default_data_dir() + "/" + cfg.robot_file);
+  const robot::RobotModel model =
+      robot::load_robot(model::default_data_dir() + "/" + cfg.robot_file);
   auto w = World::create(cfg, false);
   ASSERT_TRUE(w->has_arm());
   ASSERT_EQ(w->arm_dof(), model.dof());
@@ -43,7 +44,7 @@ TEST(Arm, GeneratedFromTheRobotModel) {
 }
 
 TEST(Arm, TorquePdWithGravityFeedForwardHoldsHome) {
-  CellConfig cfg = test::quiet_cell();
+  model::CellConfig cfg = test::quiet_cell();
   auto w = World::create(cfg, false);
   HoldController hold(*w);
   for (int i = 0; i < 1500; ++i) {
@@ -64,7 +65,7 @@ namespace trackpick::sim {
 namespace {
 
 TEST(Arm, ToolPoseSolveRecoversAReachablePose) {
-  CellConfig cfg = test::quiet_cell();
+  model::CellConfig cfg = test::quiet_cell();
   auto w = World::create(cfg, false);
   Eigen::VectorXd q(7), qd(7), tau(7);
   w->arm_state(q, qd, tau);

@@ -21,7 +21,7 @@ void run(World& w, HoldController& hold, double seconds) {
 }
 
 TEST(Conveyor, EveryPartRidesAtTheCommandedSpeedAndEncoderMatchesItsTravel) {
-  const CellConfig cfg = test::quiet_cell();
+  const model::CellConfig cfg = test::quiet_cell();
   for (const double v : {0.1, 0.3}) {
     World w(cfg, std::nullopt, false);
     HoldController hold(w);
@@ -55,7 +55,7 @@ TEST(Conveyor, EveryPartRidesAtTheCommandedSpeedAndEncoderMatchesItsTravel) {
 }
 
 TEST(Conveyor, LightSensorFiresOncePerPartAndMissedPartsAreCounted) {
-  CellConfig cfg = test::quiet_cell();
+  model::CellConfig cfg = test::quiet_cell();
   World w(cfg, std::nullopt, false);
   HoldController hold(w);
   const double v = 0.25;
@@ -102,7 +102,7 @@ TEST(Conveyor, LightSensorFiresOncePerPartAndMissedPartsAreCounted) {
 }
 
 TEST(Conveyor, SpawnerIsSeededAndFeedsAllTypes) {
-  CellConfig cfg = load_cell_config(default_data_dir() + "/cell.yaml");
+  model::CellConfig cfg = model::load_cell_config(model::default_data_dir() + "/cell.yaml");
   cfg.spawner.interval_min_s = cfg.spawner.interval_max_s = 0.8;
   cfg.conveyor.initial_speed_mps = 0.4;
   auto run_hash = [&](std::uint64_t seed, std::vector<int>* types) {
@@ -126,7 +126,7 @@ TEST(Conveyor, SpawnerIsSeededAndFeedsAllTypes) {
 }
 
 TEST(Conveyor, FeederStopsAtTheLimitAndNeverDropsAPartOnAnotherWhileTheBeltStands) {
-  CellConfig cfg = test::quiet_cell();
+  model::CellConfig cfg = test::quiet_cell();
   cfg.spawner.enabled = true;
   cfg.spawner.first_at_s = 0.1;
   cfg.spawner.interval_min_s = cfg.spawner.interval_max_s =
@@ -151,7 +151,7 @@ TEST(Conveyor, FeederStopsAtTheLimitAndNeverDropsAPartOnAnotherWhileTheBeltStand
 }
 
 TEST(Conveyor, PlacedPartsAreRecordedWithTheirPlatformAndTakenAway) {
-  CellConfig cfg = test::quiet_cell();
+  model::CellConfig cfg = test::quiet_cell();
   cfg.spawner.clear_platforms_after_s = 1.0;
   World w(cfg, std::nullopt, false);
   HoldController hold(w);
@@ -184,7 +184,7 @@ namespace {
 // (With a 10 mm thin belt slab the hub's flange disk, dropped 4 cm from the belt end, was shot
 // off the entry end at 1.7 m/s: a box-cylinder contact artefact near the slab's end face.)
 TEST(Conveyor, PartsDroppedAtTheEntryOfTheStoppedBeltStayOnIt) {
-  const CellConfig cfg = test::quiet_cell();
+  const model::CellConfig cfg = test::quiet_cell();
   World w(cfg, std::nullopt, false);
   HoldController hold(w);
   w.set_belt_speed(0.0);

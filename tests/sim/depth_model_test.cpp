@@ -9,7 +9,7 @@ namespace trackpick::sim {
 namespace {
 
 struct Fixture {
-  CameraConfig cam;
+  model::CameraConfig cam;
   hal::Intrinsics K;
   Fixture() {
     cam.depth = true;

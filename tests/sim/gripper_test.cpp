@@ -5,7 +5,7 @@
 #include <set>
 
 #include "sim_test_util.hpp"
-#include "trackpick/sim/gripper_geometry.hpp"
+#include "trackpick/model/gripper_geometry.hpp"
 #include "trackpick/sim/hold.hpp"
 #include "trackpick/sim/world.hpp"
 
@@ -20,7 +20,8 @@ struct Rig {
   double peak_accel = 0.0;
   int steps_without_detection = 0;  // steps in which the gripper did not report the object
   Eigen::Vector3d last_v = Eigen::Vector3d::Zero();
-  explicit Rig(const CellConfig& c) : w(c, std::nullopt, false), hold(w), home(c.carrier.home) {}
+  explicit Rig(const model::CellConfig& c)
+      : w(c, std::nullopt, false), hold(w), home(c.carrier.home) {}
   Eigen::Vector3d tool() const { return w.T_world_tool().translation(); }
   void step_once() {
     hold.apply();
@@ -113,8 +114,8 @@ const Taught kTaught[] = {
 };
 
 TEST(Gripper, GraspsLiftsAndHoldsEveryPartInEveryStablePoseClassThroughAFastMove) {
-  const CellConfig cfg = test::quiet_cell();
-  const auto parts = load_parts(default_data_dir() + "/parts");
+  const model::CellConfig cfg = test::quiet_cell();
+  const auto parts = model::load_parts(model::default_data_dir() + "/parts");
   int cases = 0;
   for (const Taught& g : kTaught) {
     SCOPED_TRACE(std::string(g.part) + " pose class " + std::to_string(g.pose_class));
@@ -182,7 +183,7 @@ TEST(Gripper, GraspsLiftsAndHoldsEveryPartInEveryStablePoseClassThroughAFastMove
 }
 
 TEST(Gripper, AnObjectTakenOutOfTheClosedHandIsReportedLost) {
-  const CellConfig cfg = test::quiet_cell();
+  const model::CellConfig cfg = test::quiet_cell();
   Rig rig(cfg);
   const int t = rig.w.part_type_index("hexbar");
   ASSERT_GE(t, 0);
@@ -214,7 +215,7 @@ TEST(Gripper, AnObjectTakenOutOfTheClosedHandIsReportedLost) {
 }
 
 TEST(Gripper, ModesSetTheFingerSpreadAndClosingWithoutObjectIsNotADetection) {
-  const CellConfig cfg = test::quiet_cell();
+  const model::CellConfig cfg = test::quiet_cell();
   Rig rig(cfg);
   struct Case {
     hal::GripperMode mode;
@@ -248,12 +249,12 @@ TEST(Gripper, ModesSetTheFingerSpreadAndClosingWithoutObjectIsNotADetection) {
 }
 
 // The shared geometry (what planners check the open fingers against) is the simulated one: the
-// pads MuJoCo collides sit where finger_boxes() puts them for every mode and opening, and the
-// rails are rail_boxes().
+// pads MuJoCo collides sit where model::finger_boxes() puts them for every mode and opening, and
+// the rails are model::rail_boxes().
 TEST(Gripper, SharedFingerAndRailGeometryMatchesTheSimulatedBodies) {
-  const CellConfig cfg = test::quiet_cell();
+  const model::CellConfig cfg = test::quiet_cell();
   Rig rig(cfg);
-  GripperGeometry g;
+  model::GripperGeometry g;
   if (cfg.carrier.tool_depth_m > 0) g.tcp = cfg.carrier.tool_depth_m;
   for (const hal::GripperMode mode : {hal::GripperMode::kBasic, hal::GripperMode::kWide,
                                       hal::GripperMode::kPinch, hal::GripperMode::kScissor}) {
@@ -262,10 +263,11 @@ TEST(Gripper, SharedFingerAndRailGeometryMatchesTheSimulatedBodies) {
                    std::to_string(pos));
       rig.grip(pos, mode);
       rig.wait(1.5);
-      const FingerJoints q = finger_targets(cfg.gripper, g, mode, hal::gripper_opening_m(pos));
+      const model::FingerJoints q =
+          model::finger_targets(cfg.gripper, g, mode, hal::gripper_opening_m(pos));
       const Pose T_tool = rig.w.T_world_tool();
       int pads = 0;
-      for (const OrientedBox& b : finger_boxes(cfg.gripper, g, q)) {
+      for (const model::OrientedBox& b : model::finger_boxes(cfg.gripper, g, q)) {
         if (b.name.rfind("pad_", 0) != 0) continue;
         Pose T_sim;
         ASSERT_TRUE(rig.w.geom_pose(b.name, T_sim)) << b.name;
@@ -275,33 +277,33 @@ TEST(Gripper, SharedFingerAndRailGeometryMatchesTheSimulatedBodies) {
       EXPECT_EQ(pads, 3);
     }
   }
-  for (const OrientedBox& r : rail_boxes(cfg.conveyor)) {
+  for (const model::OrientedBox& r : model::rail_boxes(cfg.conveyor)) {
     Pose T_sim;
     ASSERT_TRUE(rig.w.geom_pose(r.name, T_sim)) << r.name;
     EXPECT_LT((r.T.translation() - T_sim.translation()).norm(), 1e-9) << r.name;
   }
   // the overlap test itself: a pad against a rail, touching, apart, and apart by less than a margin
-  OrientedBox a, b;
+  model::OrientedBox a, b;
   a.half = b.half = Eigen::Vector3d(0.01, 0.01, 0.01);
   b.T = Eigen::Translation3d(0.019, 0, 0) * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ());
-  EXPECT_TRUE(boxes_overlap(a, b, 0.0));
+  EXPECT_TRUE(model::boxes_overlap(a, b, 0.0));
   b.T = Eigen::Translation3d(0.025, 0.0, 0.0);
-  EXPECT_FALSE(boxes_overlap(a, b, 0.0));
-  EXPECT_TRUE(boxes_overlap(a, b, 0.006));
+  EXPECT_FALSE(model::boxes_overlap(a, b, 0.0));
+  EXPECT_TRUE(model::boxes_overlap(a, b, 0.006));
   b.T =
       Eigen::Translation3d(0.03, 0.03, 0.0) * Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ());
-  EXPECT_FALSE(boxes_overlap(a, b, 0.0));  // turned, apart along the diagonal
+  EXPECT_FALSE(model::boxes_overlap(a, b, 0.0));  // turned, apart along the diagonal
   // a point against a turned box: inside, outside along the box's own axis, inside by the margin
-  EXPECT_TRUE(point_in_box(b, Eigen::Vector3d(0.03, 0.03, 0.0), 0.0));
-  EXPECT_TRUE(point_in_box(b, b.T * Eigen::Vector3d(0.0099, -0.0099, 0.0099), 0.0));
-  EXPECT_FALSE(point_in_box(b, b.T * Eigen::Vector3d(0.0101, 0.0, 0.0), 0.0));
-  EXPECT_TRUE(point_in_box(b, b.T * Eigen::Vector3d(0.0101, 0.0, 0.0), 0.0005));
-  EXPECT_TRUE(point_in_box(b, Eigen::Vector3d(0.03 + 0.013, 0.03, 0.0),
-                           0.0));  // toward a corner of the turned box
+  EXPECT_TRUE(model::point_in_box(b, Eigen::Vector3d(0.03, 0.03, 0.0), 0.0));
+  EXPECT_TRUE(model::point_in_box(b, b.T * Eigen::Vector3d(0.0099, -0.0099, 0.0099), 0.0));
+  EXPECT_FALSE(model::point_in_box(b, b.T * Eigen::Vector3d(0.0101, 0.0, 0.0), 0.0));
+  EXPECT_TRUE(model::point_in_box(b, b.T * Eigen::Vector3d(0.0101, 0.0, 0.0), 0.0005));
+  EXPECT_TRUE(model::point_in_box(b, Eigen::Vector3d(0.03 + 0.013, 0.03, 0.0),
+                                  0.0));  // toward a corner of the turned box
 }
 
 TEST(Gripper, UnactivatedGripperDoesNotMove) {
-  const CellConfig cfg = test::quiet_cell();
+  const model::CellConfig cfg = test::quiet_cell();
   Rig rig(cfg);
   hal::GripperCommand c;
   c.activate = false;

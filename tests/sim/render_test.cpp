@@ -14,7 +14,7 @@
 namespace trackpick::sim {
 namespace {
 
-std::unique_ptr<World> make_world(const CellConfig& c) {
+std::unique_ptr<World> make_world(const model::CellConfig& c) {
   try {
     return std::make_unique<World>(c, std::nullopt, true);
   } catch (const std::exception& e) {
@@ -24,7 +24,7 @@ std::unique_ptr<World> make_world(const CellConfig& c) {
 }
 
 TEST(Render, KinectDepthOfTheBeltPlaneMatchesGeometry) {
-  const CellConfig cfg = test::quiet_cell();
+  const model::CellConfig cfg = test::quiet_cell();
   auto w = make_world(cfg);
   ASSERT_TRUE(w);
   Eigen::VectorXd away(4);
@@ -74,7 +74,7 @@ TEST(Render, KinectDepthOfTheBeltPlaneMatchesGeometry) {
 }
 
 TEST(Render, AnUntexturedFloorKeepsTheDepthTheRestOfTheImageAndTheCheckerMeanBrightness) {
-  CellConfig cfg = test::quiet_cell();
+  model::CellConfig cfg = test::quiet_cell();
   Pose T = Pose::Identity();
   hal::Intrinsics K;
   auto kinect = [&](bool floor_texture, hal::RgbImage& rgb, hal::DepthImage& raw) {
@@ -128,7 +128,7 @@ TEST(Render, AnUntexturedFloorKeepsTheDepthTheRestOfTheImageAndTheCheckerMeanBri
 }
 
 TEST(Render, AKnownPointProjectsWhereTheIntrinsicsSay) {
-  const CellConfig cfg = test::quiet_cell();
+  const model::CellConfig cfg = test::quiet_cell();
   auto w = make_world(cfg);
   ASSERT_TRUE(w);
   for (const auto& q :
@@ -157,7 +157,7 @@ TEST(Render, AKnownPointProjectsWhereTheIntrinsicsSay) {
 }
 
 TEST(Render, SameSeedGivesBitIdenticalFramesAndStates) {
-  CellConfig cfg = load_cell_config(default_data_dir() + "/cell.yaml");
+  model::CellConfig cfg = model::load_cell_config(model::default_data_dir() + "/cell.yaml");
   cfg.spawner.interval_min_s = cfg.spawner.interval_max_s = 0.6;
   cfg.conveyor.initial_speed_mps = 0.3;
   struct Out {
@@ -201,7 +201,7 @@ TEST(Render, SameSeedGivesBitIdenticalFramesAndStates) {
 }
 
 TEST(Render, CameraFaultInjectionDropsAndDelaysFrames) {
-  const CellConfig cfg = test::quiet_cell();
+  const model::CellConfig cfg = test::quiet_cell();
   auto w = make_world(cfg);
   ASSERT_TRUE(w);
   SimRgbdCamera kinect(*w);

@@ -2,12 +2,12 @@
 // Shared helpers for the sim tests: the default cell with the spawner off.
 #include <string>
 
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 
 namespace trackpick::sim::test {
 
-inline CellConfig quiet_cell() {
-  CellConfig c = load_cell_config(default_data_dir() + "/cell.yaml");
+inline model::CellConfig quiet_cell() {
+  model::CellConfig c = model::load_cell_config(model::default_data_dir() + "/cell.yaml");
   c.spawner.enabled = false;
   c.conveyor.start_running = false;
   return c;

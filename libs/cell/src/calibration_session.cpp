@@ -2,6 +2,8 @@
 #include "trackpick/cell/calibration_session.hpp"
 
 #include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -16,12 +18,18 @@
 #include "trackpick/control/control_core.hpp"
 #include "trackpick/control/safety.hpp"
 #include "trackpick/robot/model.hpp"
-#include "trackpick/sim/image_io.hpp"
 
 namespace trackpick::cell {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
+
+void write_png(const std::string& path, const hal::RgbImage& img) {
+  cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<std::uint8_t*>(img.data.data()));
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  if (!cv::imwrite(path, bgr)) throw Error("cannot write image " + path);
+}
 
 perception::GreyImage to_grey(const hal::RgbImage& rgb, const std::string& name) {
   perception::GreyImage g;
@@ -120,7 +128,7 @@ Pose gripper_board_pose(const perception::Board& b) {
   return T;
 }
 
-Pose belt_board_pose(const sim::CellConfig& cell, const perception::Board& b,
+Pose belt_board_pose(const model::CellConfig& cell, const perception::Board& b,
                      double x_along_belt_m) {
   // face up: board z down; board x along the belt, y across it; plate resting on the belt top
   Pose T = Pose::Identity();
@@ -134,9 +142,9 @@ Pose belt_board_pose(const sim::CellConfig& cell, const perception::Board& b,
   return T;
 }
 
-sim::CellConfig with_calibration_board(sim::CellConfig cell, CalibCamera camera,
-                                       const perception::Board& board) {
-  sim::CalibrationBoardConfig bc;
+model::CellConfig with_calibration_board(model::CellConfig cell, CalibCamera camera,
+                                         const perception::Board& board) {
+  model::CalibrationBoardConfig bc;
   bc.cols = board.cols;
   bc.rows = board.rows;
   bc.square_m = board.square_m;
@@ -148,7 +156,7 @@ sim::CellConfig with_calibration_board(sim::CellConfig cell, CalibCamera camera,
   cell.conveyor.start_running = false;
   // 4x MSAA: a real lens blurs edges over a pixel; aliased stair-step edges bias the corners
   cell.antialias = true;
-  sim::validate(cell);
+  model::validate(cell);
   return cell;
 }
 
@@ -320,7 +328,7 @@ CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera,
     view.image = to_grey(rgb, name);
     view.found = perception::find_board_corners(view.image, board, view.corners);
     if (!o.save_dir.empty())
-      sim::write_png((std::filesystem::path(o.save_dir) / (name + ".png")).string(), rgb);
+      write_png((std::filesystem::path(o.save_dir) / (name + ".png")).string(), rgb);
     rep.views.push_back(std::move(view));
   }
   rep.cell_time_s = backend.time_s() - t0;

@@ -11,7 +11,7 @@
 namespace trackpick::cell {
 namespace {
 
-Pose load_one(const sim::CameraConfig& cam, const std::string& parent, const Pose& nominal) {
+Pose load_one(const model::CameraConfig& cam, const std::string& parent, const Pose& nominal) {
   const perception::ExtrinsicsFile f = perception::load_extrinsics_yaml(cam.calibration);
   if (f.parent != parent)
     throw Error(fmt::format("{}: cameras.{} is mounted on the {}, but the file gives T_{}_camera",
@@ -35,7 +35,7 @@ Pose load_one(const sim::CameraConfig& cam, const std::string& parent, const Pos
 
 }  // namespace
 
-CameraExtrinsics load_camera_extrinsics(const sim::CellConfig& cell,
+CameraExtrinsics load_camera_extrinsics(const model::CellConfig& cell,
                                         const CameraExtrinsics& nominal) {
   CameraExtrinsics e = nominal;
   for (const auto& cam : cell.cameras) {

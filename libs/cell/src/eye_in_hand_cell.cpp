@@ -129,7 +129,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     }
   }
   if (part_points_.empty()) {
-    io.failure = "eye in hand: no mesh of " + g.part + " in the model database";
+    io.fail(FailureCause::no_grasp, "eye in hand: no mesh of " + g.part + " in the model database");
     return io;
   }
   const double part_height = top_z - belt.surface_z;
@@ -137,7 +137,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   tracking::CameraIntrinsics K;
   K.fx = in.fx, K.fy = in.fy, K.cx = in.cx, K.cy = in.cy, K.width = in.width, K.height = in.height;
   if (!K.valid()) {
-    io.failure = "webcam: no valid intrinsics";
+    io.fail(FailureCause::device_unavailable, "webcam: no valid intrinsics");
     return io;
   }
   const Pose T_flange_webcam = backend_.T_flange_webcam();
@@ -196,9 +196,10 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   const double v_track = config_.tracking_speed(v_belt);
   const double v_across = std::sqrt(std::max(0.0, v_track * v_track - v_belt * v_belt));
   if (!(v_across > 0)) {
-    io.failure = fmt::format(
-        "missed: a tool speed of {:.3f} m/s does not catch up with the belt at {:.3f} m/s", v_track,
-        v_belt);
+    io.fail(FailureCause::window_too_short,
+            fmt::format(
+                "missed: a tool speed of {:.3f} m/s does not catch up with the belt at {:.3f} m/s",
+                v_track, v_belt));
     return io;
   }
   rp.limits.v_max_mps = v_belt + v_across;
@@ -213,13 +214,13 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
   {
     std::string why;
     if (!open_hand(g, why)) {
-      io.failure = "gripper open: " + why;
+      io.fail(FailureCause::gripper_failed, "gripper open: " + why);
       return io;
     }
   }
   // 2. the belt moves on; the arm goes straight over the part (no pre-pick pose) and follows it
   if (!cam.active() && cam.activate() != hal::Result::kOk) {
-    io.failure = "webcam cannot be activated";
+    io.fail(FailureCause::device_unavailable, "webcam cannot be activated");
     return io;
   }
   (void)conv.set_speed(v_belt);
@@ -443,13 +444,13 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       vp.q = choice.chosen().plan.q;
       return true;
     };
-    auto give_up = [&](const std::string& reason) {
+    auto give_up = [&](const std::string& reason, FailureCause cause) {
       if (core.core_state() == control::CoreState::active) {
         core.request_stop();
         for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle; ++i)
           backend_.advance(0.005);
       }
-      io.failure = reason;
+      io.fail(cause, reason);
       io.duration_s = backend_.time_s() - t_start;
       conv.stop();
       (void)cam.deactivate();
@@ -459,7 +460,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     double lead = 0;
     {
       ViewPlan now;
-      if (!plan_view(0.0, now)) return give_up(why), io;
+      if (!plan_view(0.0, now)) return give_up(why, FailureCause::unreachable), io;
       lead = joint_move_time(jl, q_now, now.q);
       lead =
           std::max(lead, tracking::rest_to_rest_time(
@@ -467,7 +468,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
                              config_.rendezvous.limits.v_max_mps, a_tool));
     }
     ViewPlan vp;
-    if (!plan_view(lead, vp)) return give_up(why), io;
+    if (!plan_view(lead, vp)) return give_up(why, FailureCause::unreachable), io;
     if (config_.base.verbose) {
       std::string dq;
       for (int i = 0; i < control::kDof; ++i)
@@ -500,14 +501,16 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         move_error = mv.error();
       }
       if (!ok)
-        return give_up(std::string("to the part: ") + (*move_error ? move_error : "refused")), io;
+        return give_up(std::string("to the part: ") + (*move_error ? move_error : "refused"),
+                       FailureCause::motion_failed),
+               io;
       backend_.advance(0.002);
       feed_encoder(backend_.time_s());
       finished0 = core.skills_finished();  // a preempted move counts as finished
       const double arrive = t_k + (joint_path ? jmoves[k]->duration() : lmoves[k]->duration());
       if (k + 1 == jmoves.size() || std::abs(arrive - (t_start + lead)) * v_belt < 0.003) break;
       lead = arrive - t_start;
-      if (!plan_view(lead, vp)) return give_up(why), io;
+      if (!plan_view(lead, vp)) return give_up(why, FailureCause::unreachable), io;
     }
     control::SkillStatus st = control::SkillStatus::running;
     while (backend_.time_s() - t_start < config_.track_timeout_s) {
@@ -526,9 +529,13 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       }
     }
     if (st != control::SkillStatus::done) {
-      io.failure = std::string("to the part: ") + (*move_error ? move_error : "did not finish") +
-                   fmt::format(" (status {}, after {:.2f} s)", static_cast<int>(st),
-                               backend_.time_s() - t_start);
+      io.fail(FailureCause::motion_failed,
+              std::string("to the part: ") + (*move_error ? move_error : "did not finish") +
+                  fmt::format(" (status {}, after {:.2f} s)", static_cast<int>(st),
+                              backend_.time_s() - t_start));
+      // on the time-out the move still runs: the core must let go of it before it goes out of
+      // scope (a skill lives until it finished, ControlCore::start)
+      release_core();
       (void)cam.deactivate();
       return io;
     }
@@ -550,7 +557,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
                              0.5);
   if (!core.start(track)) {
     (void)cam.deactivate();
-    io.failure = "the core refused the tracking skill";
+    io.fail(FailureCause::motion_failed, "the core refused the tracking skill");
     return io;
   }
   tracking::RendezvousPlanner planner(rp, belt);
@@ -582,8 +589,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     const tracking::InterceptStatus st = thesis.update(e, tl, tn, target);
     if (st == tracking::InterceptStatus::kAborted || st == tracking::InterceptStatus::kBadInput)
       if (io.failure.empty())
-        io.failure =
-            std::string("missed: ") + (*thesis.abort_reason() ? thesis.abort_reason() : "aborted");
+        io.fail(
+            FailureCause::window_too_short,
+            std::string("missed: ") + (*thesis.abort_reason() ? thesis.abort_reason() : "aborted"));
     if (config_.base.verbose && st != tracking::InterceptStatus::kAborted &&
         thesis.strike_made_t() == tn)
       spdlog::info(
@@ -733,12 +741,14 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       for (int i = 0; i < 600 && core.core_state() == control::CoreState::stopping; ++i)
         backend_.advance(0.005);
       if (core.core_state() == control::CoreState::fault)
-        io.failure = "safety stop: " + control::describe_safety_flags(core.faults());
+        io.fail(FailureCause::safety_stop,
+                "safety stop: " + control::describe_safety_flags(core.faults()));
       else
-        io.failure = std::string("tracking skill ended: ") +
-                     (*track.error() ? track.error()
-                                     : fmt::format("stopped (core {})",
-                                                   control::to_string(core.core_state())));
+        io.fail(FailureCause::motion_failed,
+                std::string("tracking skill ended: ") +
+                    (*track.error() ? track.error()
+                                    : fmt::format("stopped (core {})",
+                                                  control::to_string(core.core_state()))));
       break;
     }
     const tracking::ToolState tool = tool_state();
@@ -830,8 +840,9 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
         if (!ready) {
           planner.abort();
           thesis_on = false;
-          io.failure = fmt::format("missed: {} of {} webcam updates when the window ran out",
-                                   policy.updates(), eih_.policy.min_updates);
+          io.fail(FailureCause::window_too_short,
+                  fmt::format("missed: {} of {} webcam updates when the window ran out",
+                              policy.updates(), eih_.policy.min_updates));
         }
       } else {
         // follow over the part, the gripper's yaw on the belt's (R_c)
@@ -849,7 +860,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
     if (target.close_gripper && !closed) {
       closed = true;
       if (!set_gripper(true, g)) {
-        io.failure = "the control core has no gripper attached";
+        io.fail(FailureCause::gripper_failed, "the control core has no gripper attached");
         break;
       }
       io.grasp_travel_m = s_part - s_sensor;
@@ -870,7 +881,8 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
               tool.T_base_tool.translation().y(), tool.T_base_tool.translation().z(), tool.v.norm(),
               s_part, s_exit, planner.last_bound_s());
         if (io.failure.empty())
-          io.failure = "missed: the rendezvous is not feasible inside the window";
+          io.fail(FailureCause::window_too_short,
+                  "missed: the rendezvous is not feasible inside the window");
       }
       if (labels) labels->label_phase("retreat");
       track.post_target(to_msg(target, t));
@@ -897,7 +909,7 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
       break;
     }
     if (t - t_start > config_.track_timeout_s) {
-      io.failure = "interception timed out";
+      io.fail(FailureCause::timed_out, "interception timed out");
       break;
     }
   }

@@ -18,8 +18,6 @@
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/grasp/verifier_types.hpp"
-#include "trackpick/sim/grasp_scene.hpp"
-#include "trackpick/sim/parts.hpp"
 
 namespace trackpick::cell {
 
@@ -171,25 +169,8 @@ GraspChecker make_grasp_checker(CellBackend& backend, GraspCheckConfig config,
   return GraspChecker(backend, std::move(verifier), std::move(skew), std::move(config));
 }
 
-std::vector<std::pair<std::string, std::vector<int>>> verified_stable_poses(
-    const sim::CellConfig& cell) {
-  std::vector<std::pair<std::string, std::vector<int>>> out;
-  for (const auto& p :
-       sim::load_parts((std::filesystem::path(cell.data_dir) / cell.parts_dir).string())) {
-    const int taught = sim::grasp_scene_stable_pose(p.name);
-    if (taught < 0 || taught >= static_cast<int>(p.stable_poses.size())) continue;
-    std::vector<int> poses;
-    for (std::size_t k = 0; k < p.stable_poses.size(); ++k)
-      if (p.stable_poses[k].pose_class ==
-          p.stable_poses[static_cast<std::size_t>(taught)].pose_class)
-        poses.push_back(static_cast<int>(k));
-    out.emplace_back(p.name, poses);
-  }
-  return out;
-}
-
 std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend,
-                                                  const sim::CellConfig& /*cell*/,
+                                                  const model::CellConfig& /*cell*/,
                                                   PickPlace& pick_place, const RunOptions& o) {
   if (o.grasp_yaw_error_deg > 0) {
     auto rng = std::make_shared<std::mt19937_64>(o.seed ^ 0x5EE3A11ull);
@@ -226,7 +207,7 @@ void record_grasp_check(const PickOutcome& out, PartRecord& rec, RunSummary& sum
     rec.corrected = true;
   }
   if (c.verdict == "no webcam frame" || c.verdict == "bad webcam frame")
-    ++summary.failures[c.verdict];
+    ++summary.failures[FailureCause::no_webcam_frame];
 }
 
 }  // namespace trackpick::cell

@@ -7,7 +7,6 @@
 #include <fmt/format.h>
 
 #include "trackpick/cell/pick_place.hpp"
-#include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/motion_skills.hpp"
@@ -42,9 +41,11 @@ MoveReport run(CellBackend& b, control::ActiveSkill& skill, double timeout_s) {
   const control::RobotState s = b.core().state();
   for (int i = 0; i < control::kDof; ++i)
     r.peak_following_rad = std::max(r.peak_following_rad, s.peak_following_error[i]);
-  if (auto* sim = dynamic_cast<SimBackend*>(&b)) {
-    r.peak_following_rad = sim->last_peak_following_error();
-    r.peak_tool_speed_mps = sim->last_peak_tool_speed();
+  // a backend that measures over the skill (the simulated cell) gives the skill's own peaks
+  const SkillPeaks peaks = b.last_skill_peaks();
+  if (peaks.following_error_rad > 0 || peaks.tool_speed_mps > 0) {
+    r.peak_following_rad = peaks.following_error_rad;
+    r.peak_tool_speed_mps = peaks.tool_speed_mps;
   }
   r.faults = control::describe_safety_flags(b.core().faults());
   if (r.status == control::SkillStatus::running)

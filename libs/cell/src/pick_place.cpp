@@ -2,8 +2,6 @@
 
 #include "trackpick/cell/motion_tools.hpp"
 
-#include "trackpick/cell/sim_backend.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -17,8 +15,8 @@
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/control/safety.hpp"
+#include "trackpick/model/parts.hpp"
 #include "trackpick/robot/model.hpp"
-#include "trackpick/sim/parts.hpp"
 
 namespace trackpick::cell {
 
@@ -71,7 +69,7 @@ const PlaceSpot* SequenceConfig::spot(const std::string& type) const noexcept {
   return nullptr;
 }
 
-SequenceConfig load_sequence_config(const std::string& cell_yaml, const sim::CellConfig& cell) {
+SequenceConfig load_sequence_config(const std::string& cell_yaml, const model::CellConfig& cell) {
   const ConfigNode root = ConfigNode::load_file(cell_yaml);
   const ConfigNode n = root.at("sequence");
   n.allow_only(
@@ -208,9 +206,9 @@ bool solve_via_point(control::ArmKinematics& kin, const robot::RobotModel& model
 }
 
 std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_stable_up(
-    const sim::CellConfig& cell) {
+    const model::CellConfig& cell) {
   const auto parts =
-      sim::load_parts((std::filesystem::path(cell.data_dir) / cell.parts_dir).string());
+      model::load_parts((std::filesystem::path(cell.data_dir) / cell.parts_dir).string());
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> out;
   for (const auto& p : parts) {
     std::vector<Eigen::Vector3d> ups;
@@ -223,7 +221,7 @@ std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_stable_up
 
 PickPlace::PickPlace(
     CellBackend& backend, const grasp::OperationDb& db, SequenceConfig config,
-    const sim::CellConfig& cell,
+    const model::CellConfig& cell,
     std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_part)
     : backend_(backend),
       db_(db),
@@ -234,14 +232,14 @@ PickPlace::PickPlace(
   const Pose& F = backend_.model().T_flange_tool;
   gripper_geometry_.tcp = (F.rotation().transpose() * F.translation()).z();
   const Pose T_base_world = backend_.model().T_world_base.inverse();
-  for (sim::OrientedBox r : sim::rail_boxes(cell_.conveyor)) {
+  for (model::OrientedBox r : model::rail_boxes(cell_.conveyor)) {
     r.T = T_base_world * r.T;
     rails_base_.push_back(r);
   }
   for (const auto& p :
-       sim::load_parts((std::filesystem::path(cell_.data_dir) / cell_.parts_dir).string())) {
+       model::load_parts((std::filesystem::path(cell_.data_dir) / cell_.parts_dir).string())) {
     std::vector<Eigen::Vector3d> v;
-    for (const auto& x : sim::part_mesh(p, 24).vertices) v.push_back(x.cast<double>());
+    for (const auto& x : model::part_mesh(p, 24).vertices) v.push_back(x.cast<double>());
     part_vertices_.emplace_back(p.name, std::move(v));
   }
 }
@@ -494,7 +492,7 @@ Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& ch
                            const Pose& T_base_part, double extra_yaw_rad) const {
   const PlaceSpot* s = config_.spot(type);
   if (!s || !choice.grasp) return choice.T_tool;
-  const sim::PlatformConfig* pl = nullptr;
+  const model::PlatformConfig* pl = nullptr;
   for (const auto& p : cell_.platforms)
     if (p.name == s->platform) pl = &p;
   if (!pl) return choice.T_tool;
@@ -653,19 +651,19 @@ bool PickPlace::part_passes_fingers(const std::string& type, const grasp::GraspC
                                     double clearance_m) const {
   const std::vector<Eigen::Vector3d>* mesh = part_mesh(type);
   if (!choice.grasp || !mesh) return true;
-  const sim::FingerJoints q = sim::finger_targets(
+  const model::FingerJoints q = model::finger_targets(
       cell_.gripper, gripper_geometry_, hal_mode(choice.grasp->mode), choice.grasp->opening_m);
   Pose T_hover = choice.T_tool;
   T_hover.translation().z() += hover_m;
-  sim::FingerBoxes fingers = sim::finger_boxes(cell_.gripper, gripper_geometry_, q);
-  for (sim::OrientedBox& f : fingers) f.T = T_hover * f.T;  // tool -> base frame
+  model::FingerBoxes fingers = model::finger_boxes(cell_.gripper, gripper_geometry_, q);
+  for (model::OrientedBox& f : fingers) f.T = T_hover * f.T;  // tool -> base frame
   constexpr double kStep = 0.005;
   for (const Eigen::Vector3d& v : *mesh) {
     const Eigen::Vector3d p = T_base_part * v;
     for (double back = 0; back <= travel_m + 1e-9; back += kStep) {
       const Eigen::Vector3d x = p - back * dir;
-      for (const sim::OrientedBox& f : fingers)
-        if (sim::point_in_box(f, x, clearance_m)) return false;
+      for (const model::OrientedBox& f : fingers)
+        if (model::point_in_box(f, x, clearance_m)) return false;
     }
   }
   return true;
@@ -673,19 +671,19 @@ bool PickPlace::part_passes_fingers(const std::string& type, const grasp::GraspC
 
 bool PickPlace::fingers_clear_of_rails(const grasp::GraspChoice& choice, double opening_m) const {
   if (!choice.grasp) return true;
-  const sim::FingerJoints q = sim::finger_targets(cell_.gripper, gripper_geometry_,
-                                                  hal_mode(choice.grasp->mode), opening_m);
-  const sim::FingerBoxes fingers = sim::finger_boxes(cell_.gripper, gripper_geometry_, q);
+  const model::FingerJoints q = model::finger_targets(cell_.gripper, gripper_geometry_,
+                                                      hal_mode(choice.grasp->mode), opening_m);
+  const model::FingerBoxes fingers = model::finger_boxes(cell_.gripper, gripper_geometry_, q);
   constexpr int kSamples = 6;  // the rails are 15 mm proud of the belt: the lower end matters
   for (int k = 0; k <= kSamples; ++k) {
     Pose T = choice.T_tool;
     const double s = static_cast<double>(k) / kSamples;
     T.translation() = (1 - s) * choice.T_pre.translation() + s * choice.T_tool.translation();
-    for (const sim::OrientedBox& f : fingers) {
-      sim::OrientedBox fb = f;
+    for (const model::OrientedBox& f : fingers) {
+      model::OrientedBox fb = f;
       fb.T = T * f.T;
-      for (const sim::OrientedBox& r : rails_base_)
-        if (sim::boxes_overlap(r, fb, config_.finger_clearance_m)) return false;
+      for (const model::OrientedBox& r : rails_base_)
+        if (model::boxes_overlap(r, fb, config_.finger_clearance_m)) return false;
     }
   }
   return true;
@@ -783,10 +781,7 @@ bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOut
   const hal::GripperMode mode = hal_mode(g.mode);
   double peak_speed = 0;
   // measured tool speed of the last motion, where the backend knows it (the sim)
-  auto last_tool_speed = [this] {
-    const auto* sb = dynamic_cast<const SimBackend*>(&backend_);
-    return sb ? sb->last_peak_tool_speed() : 0.0;
-  };
+  auto last_tool_speed = [this] { return backend_.last_skill_peaks().tool_speed_mps; };
   const double t_pick = backend_.time_s();
   // 4 initial point: a clearance via point for the arm; the wrist (joint 7) keeps its angle so
   // the held part is not swung round twice (pick -> initial -> place turned it ~2.4 rad)

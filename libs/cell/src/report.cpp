@@ -212,9 +212,10 @@ std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& i
   row("cell time / wall time", fmt::format("{:.1f} s / {:.1f} s", s.sim_time_s, s.wall_time_s));
   h << "</table>\n";
   if (!s.failures.empty()) {
-    h << "<h2>Failures</h2><table><tr><th>reason</th><th>count</th></tr>\n";
-    for (const auto& [reason, n] : s.failures)
-      h << "<tr><td class=\"l\">" << html_escape(reason) << "</td><td>" << n << "</td></tr>\n";
+    h << "<h2>Failures</h2><table><tr><th>cause</th><th>count</th></tr>\n";
+    for (const auto& [cause, n] : s.failures)
+      h << "<tr><td class=\"l\">" << html_escape(to_string(cause)) << "</td><td>" << n
+        << "</td></tr>\n";
     h << "</table>\n";
   }
   if (!in.overlay_png.empty()) {

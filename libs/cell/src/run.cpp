@@ -16,12 +16,13 @@
 #include "trackpick/cell/model_cache.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/report.hpp"
-#include "trackpick/cell/sim_backend.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/grasp/operation_db.hpp"
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/model/faults.hpp"
 #include "trackpick/perception/overlay.hpp"
 #include "trackpick/robot/data_path.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/robot/model.hpp"
 
 namespace trackpick::cell {
 
@@ -36,7 +37,7 @@ void validate_run_options(const RunOptions& o) {
   if (!(o.max_yaw_correction_deg >= 0 && o.max_yaw_correction_deg <= 45))
     throw Error(fmt::format("--max-yaw-correction-deg {} out of range [0, 45] deg",
                             o.max_yaw_correction_deg));
-  if (!o.faults.empty()) (void)sim::parse_fault_spec(o.faults);
+  if (!o.faults.empty()) (void)model::parse_fault_spec(o.faults);
   if (!(o.velocity_ratio == 0 || (o.velocity_ratio > 1 && o.velocity_ratio <= 50)))
     throw Error(fmt::format(
         "--velocity-ratio {} out of range: (1, 50] (the arm must outrun the belt), 0 = no cap",
@@ -62,11 +63,9 @@ void validate_run_options(const RunOptions& o) {
     throw Error("--grasps " + o.grasps + ": no such file");
 }
 
-namespace {
-
 // the recognizer's working area: the belt top (1 cm inside its sides: the rails stay out)
-perception::RecognizerConfig recognizer_config(const sim::CellConfig& cell,
-                                               const Pose& T_base_belt) {
+perception::RecognizerConfig run_recognizer_config(const model::CellConfig& cell,
+                                                   const Pose& T_base_belt) {
   return perception::belt_recognizer_config(T_base_belt, -cell.conveyor.length_m / 2,
                                             cell.conveyor.length_m / 2,
                                             cell.conveyor.width_m / 2 - 0.01);
@@ -77,14 +76,13 @@ perception::RecognizerConfig recognizer_config(const sim::CellConfig& cell,
 // where its grasp leaves the arm's reach), the strike threshold at the sensor (assumed: seed 1
 // at ratio 1.4 placed 50/50 there, 49/50 at 10 cm past it; before the belt stopped at each
 // lift, 48/50 and 44/50)
-TrackingCellConfig tracking_config(const sim::CellConfig& cell, SimBackend& backend,
-                                   const StaticCellConfig& sc, InterceptStrategy strategy,
-                                   double velocity_ratio) {
+TrackingCellConfig run_tracking_config(const model::CellConfig& cell, const Pose& T_base_world,
+                                       const StaticCellConfig& sc, InterceptStrategy strategy,
+                                       double velocity_ratio) {
   TrackingCellConfig tc;
   tc.velocity_ratio = velocity_ratio;
   tc.base = sc;
   tc.strategy = strategy;
-  const Pose T_base_world = backend.T_base_world();
   const auto& cv = cell.conveyor;
   tc.belt.origin =
       T_base_world * Eigen::Vector3d(cv.center_xy.x(), cv.center_xy.y(), cv.top_height_m);
@@ -101,17 +99,41 @@ TrackingCellConfig tracking_config(const sim::CellConfig& cell, SimBackend& back
   return tc;
 }
 
-// the faults of the backend and what they did so far
-void record_faults(SimBackend& b, FaultRecord& r) {
-  const sim::FaultConfig& f = b.faults();
-  r.spec = sim::to_spec(f);
+StaticCellConfig run_static_config(const model::CellConfig& cell, const std::string& cell_file,
+                                   const Pose& T_base_world, const RunOptions& o) {
+  StaticCellConfig sc;
+  sc.belt_speed_mps = cell.conveyor.initial_speed_mps > 0 ? cell.conveyor.initial_speed_mps : 0.08;
+  if (o.belt_speed_mps > 0) {
+    if (o.belt_speed_mps > cell.conveyor.max_speed_mps)
+      throw Error(fmt::format("--belt-speed {} above the conveyor's max_speed_mps {} ({})",
+                              o.belt_speed_mps, cell.conveyor.max_speed_mps, cell_file));
+    sc.belt_speed_mps = o.belt_speed_mps;
+  }
+  sc.pick_point_base =
+      T_base_world * Eigen::Vector3d(cell.conveyor.center_xy.x() + cell.conveyor.light_sensor_x_m,
+                                     cell.conveyor.center_xy.y(), cell.conveyor.top_height_m);
+  for (const auto& p : cell.platforms) sc.platform_names.push_back(p.name);
+  sc.verbose = o.verbose;
+  sc.unknown_frames_dir =
+      (fs::path(o.out_dir) / "unknown_frames").string();  // the frames a look could not recognize
+  return sc;
+}
+
+namespace {
+
+// the faults the backend injects and what they did so far (none: the record stays "none")
+void record_faults(CellBackend& b, FaultRecord& r) {
+  const FaultInjection* fi = b.fault_injection();
+  if (!fi) return;
+  const model::FaultConfig& f = fi->fault_config();
+  r.spec = model::to_spec(f);
   r.drop_fraction = f.drop_fraction;
   r.latency_s = f.latency_s;
   r.belt_speed_change = f.belt_speed_change;
   r.extrinsic_translation_m = f.extrinsic_translation_m;
   r.extrinsic_rotation_deg = f.extrinsic_rotation_deg;
-  r.seed = sim::fault_seed(f, b.cell_config().seed);
-  const hal::CameraFaultCounters k = b.kinect_fault_counters(), w = b.webcam_fault_counters();
+  r.seed = fi->fault_seed();
+  const hal::CameraFaultCounters k = fi->kinect_fault_counters(), w = fi->webcam_fault_counters();
   r.kinect_frames = k.received;
   r.kinect_dropped = k.dropped;
   r.webcam_frames = w.received;
@@ -119,14 +141,15 @@ void record_faults(SimBackend& b, FaultRecord& r) {
   const hal::Conveyor& conv = b.conveyor();
   r.belt_factor_min = conv.min_speed_factor();
   r.belt_factor_max = conv.max_speed_factor();
-  const Pose E = b.true_T_base_kinect().inverse() * b.T_base_kinect();
+  const Pose E = fi->kinect_extrinsic_error();
   r.extrinsic_applied_mm = 1000.0 * E.translation().norm();
   r.extrinsic_applied_deg = Eigen::AngleAxisd(E.linear()).angle() * 180.0 / M_PI;
 }
 
 }  // namespace
 
-RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const RunProgress& progress,
+RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
+                    const std::atomic<bool>* stop, const RunProgress& progress,
                     RunArtifacts* artifacts) {
   validate_run_options(o);
   const auto wall0 = std::chrono::steady_clock::now();
@@ -135,10 +158,10 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   art.summary_json = (out / "summary.json").string();
 
   const std::string cell_file = o.config.empty() ? robot::data_path("cell.yaml") : o.config;
-  sim::CellConfig cell = sim::load_cell_config(cell_file);
+  model::CellConfig cell = model::load_cell_config(cell_file);
   cell.seed = o.seed;
-  if (!o.faults.empty()) cell.faults = sim::parse_fault_spec(o.faults);
-  if (cell.faults.any()) spdlog::info("faults: {}", sim::to_spec(cell.faults));
+  if (!o.faults.empty()) cell.faults = model::parse_fault_spec(o.faults);
+  if (cell.faults.any()) spdlog::info("faults: {}", model::to_spec(cell.faults));
   const std::string grasps_file = o.grasps.empty() ? robot::data_path("grasps.yaml") : o.grasps;
   const grasp::OperationDb opdb = grasp::OperationDb::load(grasps_file);
   const SequenceConfig sequence = load_sequence_config(cell_file, cell);
@@ -156,33 +179,22 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
       &built);
   if (built) spdlog::info("model DB built and cached");
 
-  SimBackendOptions bo;
-  bo.seed = o.seed;
-  bo.out_dir = o.out_dir;
-  if (o.video) bo.video_path = (out / "cell.mp4").string();
-  SimBackend backend(cell, bo);
-  const Pose T_base_world = backend.T_base_world();
+  if (!make_backend) throw Error("run: no backend factory");
+  BackendRequest request;
+  request.seed = o.seed;
+  request.out_dir = o.out_dir;
+  if (o.video) request.video_path = (out / "cell.mp4").string();
+  const std::unique_ptr<CellBackend> backend_owner = make_backend(cell, request);
+  if (!backend_owner) throw Error("run: the backend factory built no backend");
+  CellBackend& backend = *backend_owner;
+  const Pose T_base_world = backend.model().T_world_base.inverse();
   perception::Recognizer recognizer(
-      db, recognizer_config(cell, T_base_world * backend.world().T_world_belt()));
+      db, run_recognizer_config(cell, T_base_world * model::T_world_belt(cell.conveyor)));
   PickPlace pick_place(backend, opdb, sequence, cell, part_stable_up(cell));
   const std::unique_ptr<GraspChecker> grasp_check =
       install_grasp_check(backend, cell, pick_place, o);  // issue #9
 
-  StaticCellConfig sc;
-  sc.belt_speed_mps = cell.conveyor.initial_speed_mps > 0 ? cell.conveyor.initial_speed_mps : 0.08;
-  if (o.belt_speed_mps > 0) {
-    if (o.belt_speed_mps > cell.conveyor.max_speed_mps)
-      throw Error(fmt::format("--belt-speed {} above the conveyor's max_speed_mps {} ({})",
-                              o.belt_speed_mps, cell.conveyor.max_speed_mps, cell_file));
-    sc.belt_speed_mps = o.belt_speed_mps;
-  }
-  sc.pick_point_base =
-      T_base_world * Eigen::Vector3d(cell.conveyor.center_xy.x() + cell.conveyor.light_sensor_x_m,
-                                     cell.conveyor.center_xy.y(), cell.conveyor.top_height_m);
-  for (const auto& p : cell.platforms) sc.platform_names.push_back(p.name);
-  sc.verbose = o.verbose;
-  sc.unknown_frames_dir =
-      (out / "unknown_frames").string();  // the frames a look could not recognize
+  const StaticCellConfig sc = run_static_config(cell, cell_file, T_base_world, o);
   std::optional<StaticCell> static_cell;
   std::unique_ptr<TrackingCell> tracking_cell;  // eye to hand, or eye in hand (derived)
   if (o.scenario == Scenario::static_fetch) {
@@ -190,7 +202,7 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   } else if (o.scenario == Scenario::eye_to_hand) {
     {
       TrackingCellConfig tc =
-          tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio);
+          run_tracking_config(cell, T_base_world, sc, parse_strategy(o.strategy), o.velocity_ratio);
       tc.belt_plane_correction = true;
       tracking_cell = std::make_unique<TrackingCell>(backend, recognizer, pick_place, tc);
     }
@@ -201,7 +213,7 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
     // webcam tracking starts from, and its height (the webcam corrects the position on the belt
     // only)
     TrackingCellConfig tc =
-        tracking_config(cell, backend, sc, parse_strategy(o.strategy), o.velocity_ratio);
+        run_tracking_config(cell, T_base_world, sc, parse_strategy(o.strategy), o.velocity_ratio);
     tc.belt_plane_correction = true;
     tracking_cell = std::make_unique<EyeInHandCell>(backend, recognizer, pick_place, tc, eih);
   }
@@ -232,25 +244,27 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   const perception::RecognitionResult& last_result =
       static_cell ? static_cell->last_result() : tracking_cell->last_result();
   if (o.verbose) {
-    spdlog::info("fed {}, missed {}", backend.parts_fed(), backend.parts_missed());
-    for (const auto& p : backend.parts())
-      spdlog::info("part body {} {} phase {} at ({:.3f}, {:.3f}, {:.3f})", p.id, p.type,
-                   static_cast<int>(p.phase), p.T_base_part.translation().x(),
-                   p.T_base_part.translation().y(), p.T_base_part.translation().z());
+    if (const GroundTruth* gt = backend.ground_truth()) {
+      spdlog::info("fed {}, missed {}", gt->parts_fed(), gt->parts_missed());
+      for (const auto& p : gt->parts())
+        spdlog::info("part body {} {} phase {} at ({:.3f}, {:.3f}, {:.3f})", p.id, p.type,
+                     static_cast<int>(p.phase), p.T_base_part.translation().x(),
+                     p.T_base_part.translation().y(), p.T_base_part.translation().z());
+      for (const auto& c : gt->collision_log())
+        spdlog::info("collision at {:.3f} s: {} with {}", c.t_s, c.arm_body, c.other);
+    }
   }
-  if (o.verbose)
-    for (const auto& c : backend.collision_events())
-      spdlog::info("collision at {:.3f} s: {} with {}", c.t_s, c.arm_body, c.other);
   try {
     backend.finish();
   } catch (const std::exception& e) {  // the video failed: the run and its summary stand
     art.warnings.push_back(std::string("video: ") + e.what());
   }
+  const BackendArtifacts made = backend.artifacts();
   if (o.video) {
-    if (!backend.video_error().empty())
-      art.warnings.push_back("video stopped early: " + backend.video_error());
+    if (!made.video_error.empty())
+      art.warnings.push_back("video stopped early: " + made.video_error);
     if (fs::exists(out / "cell.mp4")) art.video = "cell.mp4";
-    spdlog::info("video: {} frames of the overview camera", backend.video_frames());
+    spdlog::info("video: {} frames of the overview camera", made.video_frames);
   }
   summary.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -258,7 +272,7 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   finalize_counts(summary);
   write_summary(art.summary_json, summary);
 
-  art.control_log = backend.control_log_path();
+  art.control_log = made.control_log;
   if (!last_frame.depth.z_m.empty()) {
     art.overlay_png = "kinect_overlay.png";
     try {

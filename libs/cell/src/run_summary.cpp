@@ -48,6 +48,69 @@ const char* to_string(PartOutcome o) noexcept {
   return "?";
 }
 
+const char* to_string(FailureCause c) noexcept {
+  switch (c) {
+    case FailureCause::none:
+      return "none";
+    case FailureCause::no_kinect_frame:
+      return "no_kinect_frame";
+    case FailureCause::not_recognized:
+      return "not_recognized";
+    case FailureCause::no_grasp:
+      return "no_grasp";
+    case FailureCause::no_place:
+      return "no_place";
+    case FailureCause::unreachable:
+      return "unreachable";
+    case FailureCause::outside_window:
+      return "outside_window";
+    case FailureCause::window_too_short:
+      return "window_too_short";
+    case FailureCause::passed_exit:
+      return "passed_exit";
+    case FailureCause::part_lost:
+      return "part_lost";
+    case FailureCause::device_unavailable:
+      return "device_unavailable";
+    case FailureCause::motion_failed:
+      return "motion_failed";
+    case FailureCause::timed_out:
+      return "timed_out";
+    case FailureCause::safety_stop:
+      return "safety_stop";
+    case FailureCause::gripper_failed:
+      return "gripper_failed";
+    case FailureCause::closed_on_nothing:
+      return "closed_on_nothing";
+    case FailureCause::regrasp:
+      return "regrasp";
+    case FailureCause::object_lost:
+      return "object_lost";
+    case FailureCause::placed_wrong:
+      return "placed_wrong";
+    case FailureCause::not_on_platform:
+      return "not_on_platform";
+    case FailureCause::no_webcam_frame:
+      return "no_webcam_frame";
+    case FailureCause::beam_blocked:
+      return "beam_blocked";
+    case FailureCause::not_arrived:
+      return "not_arrived";
+  }
+  return "?";
+}
+
+bool is_missed(FailureCause c) noexcept {
+  return c == FailureCause::window_too_short || c == FailureCause::passed_exit;
+}
+
+void record_failure(RunSummary& summary, PartRecord& rec, FailureCause cause,
+                    const std::string& detail) {
+  rec.cause = cause;
+  rec.failure = detail.empty() ? to_string(cause) : detail;
+  ++summary.failures[cause];
+}
+
 void finalize_counts(RunSummary& s) {
   s.parts_placed_correct = s.parts_placed_wrong = s.parts_missed = s.parts_dropped = 0;
   double cycle_sum = 0;
@@ -106,7 +169,7 @@ std::string summary_json(const RunSummary& s) {
   j["interrupted"] = s.interrupted;
   j["stop_reason"] = s.stop_reason;
   j["failures"] = nlohmann::json::object();
-  for (const auto& [reason, n] : s.failures) j["failures"][reason] = n;
+  for (const auto& [cause, n] : s.failures) j["failures"][to_string(cause)] = n;
   j["verified_correct"] = s.verified_correct;
   j["verified_skewed"] = s.verified_skewed;
   j["corrected"] = s.corrected;
@@ -147,6 +210,8 @@ std::string summary_json(const RunSummary& s) {
                      {"recognition_attempts", p.recognition_attempts},
                      {"grasp_attempts", p.grasp_attempts},
                      {"outcome", to_string(p.outcome)},
+                     {"cause", p.cause == FailureCause::none ? nlohmann::json(nullptr)
+                                                             : nlohmann::json(to_string(p.cause))},
                      {"failure", p.failure},
                      {"arrival_s", p.arrival_s},
                      {"cycle_s", p.cycle_s},

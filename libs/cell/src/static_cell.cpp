@@ -156,7 +156,33 @@ void StaticCell::restart_belt_and_clear_beam(RunSummary& summary) {
     }
     backend_.advance(0.01);
   }
-  ++summary.failures["beam stays blocked after restart"];
+  ++summary.failures[FailureCause::beam_blocked];
+}
+
+FailureCause to_cause(PickFailure f) noexcept {
+  switch (f) {
+    case PickFailure::none:
+      return FailureCause::none;
+    case PickFailure::no_grasp:
+      return FailureCause::no_grasp;
+    case PickFailure::no_place:
+      return FailureCause::no_place;
+    case PickFailure::unreachable:
+      return FailureCause::unreachable;
+    case PickFailure::motion_failed:
+      return FailureCause::motion_failed;
+    case PickFailure::safety_stop:
+      return FailureCause::safety_stop;
+    case PickFailure::no_object:
+      return FailureCause::closed_on_nothing;
+    case PickFailure::object_lost:
+      return FailureCause::object_lost;
+    case PickFailure::gripper_failed:
+      return FailureCause::gripper_failed;
+    case PickFailure::regrasp:
+      return FailureCause::regrasp;
+  }
+  return FailureCause::none;
 }
 
 void StaticCell::resolve_placement(PartRecord& rec, int true_id, double since_s) {
@@ -177,13 +203,16 @@ void StaticCell::resolve_placement(PartRecord& rec, int true_id, double since_s)
               : "";
       rec.outcome =
           (!want.empty() && want == got) ? PartOutcome::placed_correct : PartOutcome::placed_wrong;
-      if (rec.outcome == PartOutcome::placed_wrong)
+      if (rec.outcome == PartOutcome::placed_wrong) {
+        rec.cause = FailureCause::placed_wrong;
         rec.failure = "placed on " + got + " instead of " + want;
+      }
       return;
     }
     backend_.advance(0.1);
   }
   rec.outcome = PartOutcome::dropped;
+  rec.cause = FailureCause::not_on_platform;
   rec.failure = "not on a platform after the place";
 }
 
@@ -276,9 +305,11 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       }
       if (seen != Look::found) {
         rec.outcome = PartOutcome::passed;
-        rec.failure =
-            seen == Look::no_frame ? "no Kinect frame" : "recognition: unknown or low confidence";
-        ++summary.failures[rec.failure];
+        if (seen == Look::no_frame)
+          record_failure(summary, rec, FailureCause::no_kinect_frame, "no Kinect frame");
+        else
+          record_failure(summary, rec, FailureCause::not_recognized,
+                         "recognition: unknown or low confidence");
         break;
       }
       if (true_id >= 0 && det.model_index >= 0) {
@@ -304,20 +335,19 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       if (out.object_detected) ++summary.parts_picked;
       if (out.success) {
         resolve_placement(rec, true_id, t_pick);
-        if (rec.outcome != PartOutcome::placed_correct) ++summary.failures[rec.failure];
+        if (rec.outcome != PartOutcome::placed_correct) ++summary.failures[rec.cause];
         done = true;
         break;
       }
       const std::string reason =
           std::string(to_string(out.failure)) + (out.reason.empty() ? "" : ": " + out.reason);
       if (out.failure == PickFailure::safety_stop) {
-        ++summary.failures["safety stop"];
+        ++summary.failures[FailureCause::safety_stop];
         recover_from_safety_stop(summary, out.safety_flags);
       }
       if (out.failure == PickFailure::object_lost) {
         rec.outcome = PartOutcome::dropped;
-        rec.failure = reason;
-        ++summary.failures["object lost during the transfer"];
+        record_failure(summary, rec, FailureCause::object_lost, reason);
         std::string why;
         (void)pick_place_.go_initial(&why);
         break;
@@ -330,8 +360,7 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
            out.failure == PickFailure::regrasp);  // put back skewed: grasp it anew
       if (!retry) {
         rec.outcome = PartOutcome::passed;
-        rec.failure = reason;
-        ++summary.failures[std::string("grasp: ") + to_string(out.failure)];
+        record_failure(summary, rec, to_cause(out.failure), reason);
         std::string why;
         (void)pick_place_.go_initial(&why);
         break;
@@ -401,6 +430,7 @@ void StaticCell::finish_run(RunSummary& summary) {
       PartRecord r;
       r.index = k + 1;
       r.outcome = PartOutcome::pending;
+      r.cause = FailureCause::not_arrived;
       r.failure = "did not reach the light sensor before the run ended";
       summary.parts.push_back(r);
     }

@@ -222,6 +222,18 @@ const char* TrackingCell::contact_phase_label(const tracking::MotionTarget& targ
   return "thesis ?";
 }
 
+void TrackingCell::release_core() {
+  control::ControlCore& core = backend_.core();
+  if (core.core_state() != control::CoreState::active) return;
+  core.request_stop();
+  // the stop skill (the core's own) takes over at the next cycle; wait for it to bring the arm
+  // to rest so the caller goes on from idle (a jerk-limited stop takes well under 2 s)
+  for (int i = 0; i < 400 && core.core_state() != control::CoreState::idle &&
+                  core.core_state() != control::CoreState::fault;
+       ++i)
+    backend_.advance(0.005);
+}
+
 control::TrackTargetMsg TrackingCell::to_msg(const tracking::MotionTarget& m, double t) {
   control::TrackTargetMsg msg;
   msg.stamp_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
@@ -256,7 +268,8 @@ void TrackingCell::end_intercept(InterceptOutcome& io, bool closed, const grasp:
     const control::RobotState st = core.state();
     io.object_detected = !st.gripper_fault && st.gripper_object_detected;
   }
-  if (io.lifted && !io.object_detected) io.failure = "the gripper closed on nothing";
+  if (io.lifted && !io.object_detected)
+    io.fail(FailureCause::closed_on_nothing, "the gripper closed on nothing");
   if (!io.lifted && closed) (void)set_gripper(false, g);
 }
 
@@ -502,7 +515,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   // 1. the part where it stands, as the Kinect tracker sees it (arm away, belt stopped): the
   // offset from that point to the recognized part origin is kept (the orientation does not change)
   if (!cam.active() && cam.activate() != hal::Result::kOk) {
-    io.failure = "Kinect cannot be activated";
+    io.fail(FailureCause::device_unavailable, "Kinect cannot be activated");
     return io;
   }
   Eigen::Vector3d p_seen = Eigen::Vector3d::Constant(NAN);
@@ -523,7 +536,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     }
   }
   if (!p_seen.allFinite()) {
-    io.failure = "the Kinect tracker does not see the recognized part";
+    io.fail(FailureCause::part_lost, "the Kinect tracker does not see the recognized part");
     (void)cam.deactivate();
     return io;
   }
@@ -536,7 +549,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   {
     std::string why;
     if (!open_hand(g, why)) {
-      io.failure = "gripper open: " + why;
+      io.fail(FailureCause::gripper_failed, "gripper open: " + why);
       return io;
     }
     // a transfer in joint space to an IK solution of the hover pose (as the static cell's
@@ -591,9 +604,9 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       choice.have_fallback = true;
     }
     if (!choice.found()) {
-      io.failure =
-          "to the hover point: no IK solution whose track along the belt stays inside the joint "
-          "limits";
+      io.fail(FailureCause::unreachable,
+              "to the hover point: no IK solution whose track along the belt stays inside the "
+              "joint limits");
       return io;
     }
     const TrackChain& chosen = choice.chosen();
@@ -609,7 +622,8 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     mv.set_tool_speed_limit(backend_.model().max_tool_speed);
     if (!mv.set_target(chosen.q, pick_place_.config().speed_factor) ||
         backend_.run_skill(mv, kMotionTimeout) != control::SkillStatus::done) {
-      io.failure = std::string("to the hover point: ") + (*mv.error() ? mv.error() : "failed");
+      io.fail(FailureCause::motion_failed,
+              std::string("to the hover point: ") + (*mv.error() ? mv.error() : "failed"));
       return io;
     }
   }
@@ -623,7 +637,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   info.q_base_part = q_part;
   int id = -1;
   if (cam.activate() != hal::Result::kOk) {
-    io.failure = "Kinect cannot be activated";
+    io.fail(FailureCause::device_unavailable, "Kinect cannot be activated");
     return io;
   }
   (void)conv.set_speed(v_belt);
@@ -631,7 +645,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   const double t_start = backend_.time_s();
   if (queue.register_part(1, t_start, p_seen, info, false, &id) !=
       tracking::RegisterStatus::kRegistered) {
-    io.failure = "the part is outside its tracking window";
+    io.fail(FailureCause::outside_window, "the part is outside its tracking window");
     return io;
   }
   // the tool speed while tracking: the table 4-1 limit, or the velocity ratio × the belt speed
@@ -642,7 +656,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
   control::TrackTarget track(control::JointMotionLimits::from_model(backend_.model()), tool_limits,
                              0.5);
   if (!core.start(track)) {
-    io.failure = "the core refused the tracking skill";
+    io.fail(FailureCause::motion_failed, "the core refused the tracking skill");
     return io;
   }
   tracking::RendezvousParams rp = rendezvous_params();
@@ -686,10 +700,11 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       for (int i = 0; i < 600 && core.core_state() == control::CoreState::stopping; ++i)
         backend_.advance(0.005);
       if (core.core_state() == control::CoreState::fault)
-        io.failure = "safety stop: " + control::describe_safety_flags(core.faults());
+        io.fail(FailureCause::safety_stop,
+                "safety stop: " + control::describe_safety_flags(core.faults()));
       else
-        io.failure =
-            std::string("tracking skill ended: ") + (*track.error() ? track.error() : "stopped");
+        io.fail(FailureCause::motion_failed, std::string("tracking skill ended: ") +
+                                                 (*track.error() ? track.error() : "stopped"));
       break;
     }
     // Kinect: part measurements, except while the hand is over the part (their blobs merge, or
@@ -754,7 +769,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
     if (target.close_gripper && !closed) {
       closed = true;
       if (!set_gripper(true, g)) {
-        io.failure = "the control core has no gripper attached";
+        io.fail(FailureCause::gripper_failed, "the control core has no gripper attached");
         break;
       }
       if (est.valid) io.grasp_travel_m = belt.s_of(est.p) - s_sensor;
@@ -764,11 +779,12 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       if (!retreating) {
         retreating = true;
         t_retreat = t;
-        io.failure = gone ? "missed: the part passed its exit boundary"
-                     : config_.strategy == InterceptStrategy::rendezvous
-                         ? "missed: the rendezvous is not feasible inside the window"
-                         : std::string("missed: ") +
-                               (*thesis.abort_reason() ? thesis.abort_reason() : "aborted");
+        io.fail(gone ? FailureCause::passed_exit : FailureCause::window_too_short,
+                gone ? "missed: the part passed its exit boundary"
+                : config_.strategy == InterceptStrategy::rendezvous
+                    ? "missed: the rendezvous is not feasible inside the window"
+                    : std::string("missed: ") +
+                          (*thesis.abort_reason() ? thesis.abort_reason() : "aborted"));
         // straight up to the hover height from where the tool is, at rest (never towards the belt;
         // the hover height was found reachable along the window)
         target.pose = tool.T_base_tool;
@@ -807,7 +823,7 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
       break;
     }
     if (t - t_start > config_.track_timeout_s) {
-      io.failure = "interception timed out";
+      io.fail(FailureCause::timed_out, "interception timed out");
       break;
     }
   }
@@ -959,10 +975,9 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       }
       seen = statics_.look(rec, det);
     }
-    auto let_pass = [&](const std::string& why, const std::string& key) {
+    auto let_pass = [&](FailureCause cause, const std::string& why) {
       rec.outcome = PartOutcome::passed;
-      rec.failure = why;
-      ++summary.failures[key];
+      record_failure(summary, rec, cause, why);
     };
     grasp::GraspChoice choice;
     PickPlace::PlacePlan plan;
@@ -981,10 +996,10 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       }
     }
     if (seen != StaticCell::Look::found) {
-      let_pass(seen == StaticCell::Look::no_frame ? "no Kinect frame"
-                                                  : "recognition: unknown or low confidence",
-               seen == StaticCell::Look::no_frame ? "no Kinect frame"
-                                                  : "recognition: unknown or low confidence");
+      if (seen == StaticCell::Look::no_frame)
+        let_pass(FailureCause::no_kinect_frame, "no Kinect frame");
+      else
+        let_pass(FailureCause::not_recognized, "recognition: unknown or low confidence");
     } else {
       if (true_id >= 0 && det.model_index >= 0) {
         rec.translation_error_mm =
@@ -997,9 +1012,9 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       }
       choice = pick_place_.select_grasp(det.type, det.T_base_part, -1);
       if (!choice.grasp) {
-        let_pass("no grasp for " + det.type, "grasp: no_grasp");
+        let_pass(FailureCause::no_grasp, "no grasp for " + det.type);
       } else if (!pick_place_.plan_place(det.type, choice, det.T_base_part, plan, out)) {
-        let_pass(out.reason, std::string("grasp: ") + to_string(out.failure));
+        let_pass(to_cause(out.failure), out.reason);
       } else {
         const double s0 = config_.belt.s_of(det.T_base_part.translation());
         s_exit = reachable_exit(choice.T_tool, s0, hover_height(det.type, choice, det.T_base_part));
@@ -1029,10 +1044,10 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
               "{:.3f} m",
               rec.index, det.type, s0, choice.T_tool.translation().z(), s_exit);
         if (s_exit - s0 < 2 * config_.reach_step_m)
-          let_pass("the grasp is out of reach on the belt", "grasp: out of reach");
+          let_pass(FailureCause::unreachable, "the grasp is out of reach on the belt");
       }
     }
-    if (rec.failure.empty()) {
+    if (rec.cause == FailureCause::none) {
       // 3. track and intercept on the moving belt
       ++rec.grasp_attempts;
       if (gt) gt->label_phase("track start");
@@ -1060,24 +1075,21 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
         check_held(rec, plan, po, summary);
         if (pick_place_.place_held(*choice.grasp, plan, po)) {
           statics_.resolve_placement(rec, true_id, t_place);
-          if (rec.outcome != PartOutcome::placed_correct) ++summary.failures[rec.failure];
+          if (rec.outcome != PartOutcome::placed_correct) ++summary.failures[rec.cause];
         } else if (po.failure == PickFailure::object_lost) {
           rec.outcome = PartOutcome::dropped;
-          rec.failure = po.reason;
-          ++summary.failures["object lost during the transfer"];
+          record_failure(summary, rec, FailureCause::object_lost, po.reason);
         } else {
           rec.outcome = PartOutcome::dropped;
-          rec.failure = std::string("place: ") + to_string(po.failure) +
-                        (po.reason.empty() ? "" : ": " + po.reason);
-          ++summary.failures[std::string("place: ") + to_string(po.failure)];
+          record_failure(summary, rec, to_cause(po.failure),
+                         std::string("place: ") + to_string(po.failure) +
+                             (po.reason.empty() ? "" : ": " + po.reason));
           if (po.failure == PickFailure::safety_stop)
             statics_.recover_from_safety_stop(summary, po.safety_flags);
         }
       } else {
-        rec.outcome =
-            io.failure.rfind("missed", 0) == 0 ? PartOutcome::missed : PartOutcome::passed;
-        rec.failure = io.failure;
-        ++summary.failures[io.failure];
+        rec.outcome = is_missed(io.cause) ? PartOutcome::missed : PartOutcome::passed;
+        record_failure(summary, rec, io.cause, io.failure);
         if (backend_.core().core_state() == control::CoreState::fault) {
           recover(summary, *choice.grasp);
         } else {

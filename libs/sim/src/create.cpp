@@ -43,7 +43,7 @@ ArmDescription arm_description(const robot::RobotModel& model, double rotor_iner
   return a;
 }
 
-std::unique_ptr<World> World::create(const CellConfig& config, bool render) {
+std::unique_ptr<World> World::create(const model::CellConfig& config, bool render) {
   if (config.robot_file.empty()) return std::make_unique<World>(config, std::nullopt, render);
   const std::string path = (std::filesystem::path(config.data_dir) / config.robot_file).string();
   if (!std::filesystem::exists(path))

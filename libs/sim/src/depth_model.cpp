@@ -5,7 +5,7 @@
 
 namespace trackpick::sim {
 namespace {
-hal::KinectDepthModel model_of(const CameraConfig& cam) noexcept {
+hal::KinectDepthModel model_of(const model::CameraConfig& cam) noexcept {
   hal::KinectDepthModel m;
   m.min_range_m = cam.min_range_m;
   m.max_range_m = cam.max_range_m;
@@ -18,11 +18,11 @@ hal::KinectDepthModel model_of(const CameraConfig& cam) noexcept {
 }
 }  // namespace
 
-double kinect_sigma_m(const CameraConfig& cam, double z_m) noexcept {
+double kinect_sigma_m(const model::CameraConfig& cam, double z_m) noexcept {
   return hal::kinect_sigma_m(model_of(cam), z_m);
 }
 
-void apply_kinect_model(const CameraConfig& cam, const hal::Intrinsics& K,
+void apply_kinect_model(const model::CameraConfig& cam, const hal::Intrinsics& K,
                         const hal::DepthImage& raw, hal::DepthImage& out, std::uint64_t seed) {
   if (out.width != raw.width || out.height != raw.height) out.resize(raw.width, raw.height);
   hal::apply_kinect_depth_model(model_of(cam), K.fx, raw.width, raw.height, raw.data.data(),

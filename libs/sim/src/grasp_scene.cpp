@@ -58,7 +58,7 @@ double min_jerk(double t) {
 }  // namespace
 
 struct GraspScene::Impl {
-  CellConfig cfg;
+  model::CellConfig cfg;
   std::unique_ptr<World> world;
   std::unique_ptr<HoldController> hold;
   std::vector<SceneGrasp> grasps;
@@ -80,7 +80,7 @@ struct GraspScene::Impl {
                 " (known: " + known + ")");
   }
 
-  const PartType& part_type(const std::string& type) const {
+  const model::PartType& part_type(const std::string& type) const {
     return world->part_types()[static_cast<std::size_t>(world->part_type_index(type))];
   }
 
@@ -304,9 +304,9 @@ int grasp_scene_stable_pose(const std::string& part_type) noexcept {
   return -1;
 }
 
-GraspScene::GraspScene(const CellConfig& config, std::vector<SceneGrasp> grasps)
+GraspScene::GraspScene(const model::CellConfig& config, std::vector<SceneGrasp> grasps)
     : impl_(std::make_unique<Impl>()) {
-  CellConfig c = config;
+  model::CellConfig c = config;
   // the gantry carrier: the webcam and gripper are the same on the palm, and so is the pads'
   // distance from it (the arm's tool depth: 0.20 m on the shipped arm, where the carrier's default
   // 0.19 m held every part 1 cm nearer the webcam than the arm does)

@@ -35,7 +35,7 @@ std::string collide(int type, int aff) {
 const char* kVisual = "contype=\"0\" conaffinity=\"0\" group=\"1\" density=\"0\"";
 
 // camera orientation (MuJoCo camera looks along -z with y up) from look-at
-Eigen::Quaterniond camera_quat(const CameraConfig& c) {
+Eigen::Quaterniond camera_quat(const model::CameraConfig& c) {
   const Eigen::Vector3d z = (c.look_at - c.position).normalized();  // optical forward
   Eigen::Vector3d x = z.cross(c.up);
   if (x.norm() < 1e-6) x = z.unitOrthogonal();
@@ -48,7 +48,7 @@ Eigen::Quaterniond camera_quat(const CameraConfig& c) {
   return Eigen::Quaterniond(R).normalized();
 }
 
-std::string stl_bytes(const TriMesh& m) {
+std::string stl_bytes(const model::TriMesh& m) {
   std::string s(84 + 50 * m.triangles.size(), '\0');
   const std::uint32_t n = static_cast<std::uint32_t>(m.triangles.size());
   std::memcpy(&s[80], &n, 4);
@@ -66,7 +66,7 @@ std::string stl_bytes(const TriMesh& m) {
   return s;
 }
 
-void camera_xml(std::ostringstream& x, const CameraConfig& c) {
+void camera_xml(std::ostringstream& x, const model::CameraConfig& c) {
   x << fmt::format("<camera name=\"{}\" pos=\"{}\" quat=\"{}\" fovy=\"{:.6g}\"/>\n", c.name,
                    v3(c.position), q4(camera_quat(c)), c.fovy_deg);
 }
@@ -74,9 +74,10 @@ void camera_xml(std::ostringstream& x, const CameraConfig& c) {
 // The palm's inertial such that palm + fingers (open, at the initial spread) have the tool's mass,
 // COM and inertia (palm frame; inertia about the COM). The control core's model then matches the
 // simulated gripper. Empty when the tool inertia is not given or the remainder is not physical.
-std::string palm_inertial(const GripperGeometry& g, const CellConfig& cfg, double tool_mass,
-                          const Eigen::Vector3d& tool_com, const Eigen::Matrix3d& tool_inertia,
-                          double finger_mass, double spread_mass) {
+std::string palm_inertial(const model::GripperGeometry& g, const model::CellConfig& cfg,
+                          double tool_mass, const Eigen::Vector3d& tool_com,
+                          const Eigen::Matrix3d& tool_inertia, double finger_mass,
+                          double spread_mass) {
   if (!(tool_mass > 0) || tool_inertia.isZero()) return {};
   const double link_len = g.tcp - g.palm_depth;
   const double z = g.palm_depth + link_len / 2;
@@ -125,11 +126,12 @@ std::string palm_inertial(const GripperGeometry& g, const CellConfig& cfg, doubl
       v3(c), m, Ic(0, 0), Ic(1, 1), Ic(2, 2), Ic(0, 1), Ic(0, 2), Ic(1, 2));
 }
 
-// The calibration board (CellConfig::calibration_board) as visual geoms in the frame
+// The calibration board (model::CellConfig::calibration_board) as visual geoms in the frame
 // T_parent_board: a white plate behind the printed face, black squares whose front faces are the
 // board plane z = 0 (0.1 mm proud of the plate, so the corners lie exactly on the plane), and for a
 // board in the gripper a handle between the pads.
-void board_xml(std::ostringstream& x, const CalibrationBoardConfig& b, const Pose& T_parent_board) {
+void board_xml(std::ostringstream& x, const model::CalibrationBoardConfig& b,
+               const Pose& T_parent_board) {
   const double sq = b.square_m, m = b.margin_m, t = 0.003, proud = 0.0001;
   const Eigen::Quaterniond q(T_parent_board.linear());
   auto box = [&](const Eigen::Vector3d& centre_board, const Eigen::Vector3d& half,
@@ -149,8 +151,8 @@ void board_xml(std::ostringstream& x, const CalibrationBoardConfig& b, const Pos
     box({x0 - 0.03, 0.5 * (y0 + y1), proud + 0.5 * t}, {0.03, 0.02, 0.5 * t}, "board_white");
 }
 
-void gripper_xml(std::ostringstream& x, const CellConfig& cfg, const GripperGeometry& g,
-                 double tool_mass_kg = 0.0,
+void gripper_xml(std::ostringstream& x, const model::CellConfig& cfg,
+                 const model::GripperGeometry& g, double tool_mass_kg = 0.0,
                  const Eigen::Vector3d& tool_com = Eigen::Vector3d::Zero(),
                  const Eigen::Matrix3d& tool_inertia = Eigen::Matrix3d::Zero()) {
   const auto& gc = cfg.gripper;
@@ -241,8 +243,8 @@ void gripper_xml(std::ostringstream& x, const CellConfig& cfg, const GripperGeom
   x << "</body>\n";
 }
 
-void arm_xml(std::ostringstream& x, const ArmDescription& arm, const CellConfig& cfg,
-             const GripperGeometry& g) {
+void arm_xml(std::ostringstream& x, const ArmDescription& arm, const model::CellConfig& cfg,
+             const model::GripperGeometry& g) {
   x << fmt::format("<body name=\"arm_base\" {}>\n", pose_attr(arm.T_world_base));
   x << fmt::format("<inertial pos=\"0 0 0.05\" mass=\"{:.6g}\" diaginertia=\"0.05 0.05 0.05\"/>\n",
                    arm.base_mass_kg);
@@ -309,7 +311,8 @@ void arm_xml(std::ostringstream& x, const ArmDescription& arm, const CellConfig&
   (void)T_parent_body;
 }
 
-void carrier_xml(std::ostringstream& x, const CellConfig& cfg, const GripperGeometry& g) {
+void carrier_xml(std::ostringstream& x, const model::CellConfig& cfg,
+                 const model::GripperGeometry& g) {
   // the tool points down: flange above the tool centre by tcp
   const Eigen::Vector3d p = cfg.carrier.home + Eigen::Vector3d(0, 0, g.tcp);
   x << fmt::format("<body name=\"carrier\" pos=\"{}\">\n", v3(p));
@@ -333,7 +336,7 @@ Eigen::Vector3d park_position(int slot) {
   return {-4.0 + 0.35 * (slot % 8), -4.0 - 0.35 * (slot / 8), 0.5};
 }
 
-MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
+MjcfOutput build_mjcf(const model::CellConfig& cfg, const std::vector<model::PartType>& parts,
                       const std::optional<ArmDescription>& arm) {
   MjcfOutput out;
   if (arm) {
@@ -392,9 +395,9 @@ MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
     out.disk_meshes.push_back(p.mesh_file);
     for (std::size_t k = 0; k < p.pieces.size(); ++k) {
       const auto& piece = p.pieces[k];
-      if (piece.kind != PartPiece::Kind::kHexPrism) continue;
-      PartType one;
-      PartPiece centred = piece;
+      if (piece.kind != model::PartPiece::Kind::kHexPrism) continue;
+      model::PartType one;
+      model::PartPiece centred = piece;
       centred.position.setZero();
       centred.rotation.setIdentity();
       one.pieces = {centred};
@@ -423,7 +426,7 @@ MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
       "0.0001\" rgba=\"0.13 0.13 0.14 1\" {}/>\n",
       L / 2, W / 2, cv.belt_friction, collide(kEnv, kEnvAff));
   x << "</body>\n";
-  for (const OrientedBox& r : rail_boxes(cv))
+  for (const model::OrientedBox& r : rail_boxes(cv))
     x << fmt::format(
         "<geom name=\"{}\" type=\"box\" size=\"{}\" pos=\"{}\" rgba=\"0.78 0.78 0.80 1\" {}/>\n",
         r.name, v3(r.half), v3(r.T.translation()), collide(kEnv, kEnvAff));
@@ -502,14 +505,14 @@ MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
             v3(piece.position), q4(piece.rotation), p.density_kg_m3, cfg.part_friction,
             collide(kPart, kPartAff));
         switch (piece.kind) {
-          case PartPiece::Kind::kBox:
+          case model::PartPiece::Kind::kBox:
             x << fmt::format("<geom type=\"box\" size=\"{}\" {}/>\n", v3(piece.size), common);
             break;
-          case PartPiece::Kind::kCylinder:
+          case model::PartPiece::Kind::kCylinder:
             x << fmt::format("<geom type=\"cylinder\" size=\"{:.9g} {:.9g}\" {}/>\n",
                              piece.size.x(), piece.size.y(), common);
             break;
-          case PartPiece::Kind::kHexPrism:
+          case model::PartPiece::Kind::kHexPrism:
             x << fmt::format("<geom type=\"mesh\" mesh=\"col_{}_{}\" {}/>\n", p.name, q, common);
             break;
         }

@@ -4,10 +4,10 @@
 #include <string>
 #include <vector>
 
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/model/gripper_geometry.hpp"
+#include "trackpick/model/parts.hpp"
 #include "trackpick/sim/arm_description.hpp"
-#include "trackpick/sim/cell_config.hpp"
-#include "trackpick/sim/gripper_geometry.hpp"
-#include "trackpick/sim/parts.hpp"
 
 namespace trackpick::sim {
 
@@ -21,12 +21,12 @@ struct MjcfOutput {
   std::string xml;
   std::vector<VfsFile> files;            // generated meshes (collision pieces)
   std::vector<std::string> disk_meshes;  // part visual STL files to add from the parts dir
-  GripperGeometry gripper;
+  model::GripperGeometry gripper;
   int pool_size = 0;
   std::vector<int> pool_types;  // part type per pool slot
 };
 
-MjcfOutput build_mjcf(const CellConfig& cfg, const std::vector<PartType>& parts,
+MjcfOutput build_mjcf(const model::CellConfig& cfg, const std::vector<model::PartType>& parts,
                       const std::optional<ArmDescription>& arm);
 
 /// Parking position of pool slot i (out of every camera's view, touching nothing).

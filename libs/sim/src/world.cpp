@@ -49,8 +49,8 @@ int must_id(const mjModel* m, mjtObj type, const std::string& name) {
 }  // namespace
 
 struct World::Impl {
-  CellConfig cfg;
-  std::vector<PartType> types;
+  model::CellConfig cfg;
+  std::vector<model::PartType> types;
   std::optional<ArmDescription> arm;
   MjcfOutput mj;
   mjVFS* vfs = nullptr;
@@ -145,7 +145,7 @@ struct World::Impl {
     }
   }
 
-  const CameraConfig& cam_cfg(CameraId id) const {
+  const model::CameraConfig& cam_cfg(CameraId id) const {
     return cfg.cameras[static_cast<std::size_t>(id)];
   }
 
@@ -345,10 +345,11 @@ struct World::Impl {
     }
   }
 
-  // A textured plane drawn untextured in its texture's mean colour (CameraConfig::floor_texture).
-  // Fixed-function lighting clamps the lit colour to 1 before the texture modulates it, but an
-  // untextured colour is multiplied first: with the cell's lights summing to L > 1 on the floor,
-  // the colour is divided by L so the plain floor has the brightness of the texels' mean.
+  // A textured plane drawn untextured in its texture's mean colour
+  // (model::CameraConfig::floor_texture). Fixed-function lighting clamps the lit colour to 1 before
+  // the texture modulates it, but an untextured colour is multiplied first: with the cell's lights
+  // summing to L > 1 on the floor, the colour is divided by L so the plain floor has the brightness
+  // of the texels' mean.
   void untextured_planes() noexcept {
     for (int i = 0; i < scn.ngeom; ++i) {
       mjvGeom& g = scn.geoms[i];
@@ -447,12 +448,7 @@ struct World::Impl {
     return T;
   }
 
-  Pose T_world_belt() const {
-    Pose T = Pose::Identity();
-    T.translation() = Eigen::Vector3d(cfg.conveyor.center_xy.x(), cfg.conveyor.center_xy.y(),
-                                      cfg.conveyor.top_height_m);
-    return T;
-  }
+  Pose T_world_belt() const { return model::T_world_belt(cfg.conveyor); }
 
   void park(int s) {
     const Eigen::Vector3d p = park_position(s);
@@ -563,7 +559,7 @@ struct World::Impl {
     const double v = hal::gripper_speed_mps(gcmd.speed);
     const hal::GripperMode mode = gstat.activated ? gcmd.mode : gstat.mode;
     const double opening = hal::gripper_opening_m(gstat.activated && gcmd.go ? gcmd.position : 0);
-    const FingerJoints ft = finger_targets(gc, g, mode, opening);
+    const model::FingerJoints ft = finger_targets(gc, g, mode, opening);
     target[0] = ft.a;
     target[1] = ft.spread_b;
     target[2] = ft.b;
@@ -925,12 +921,13 @@ struct World::Impl {
   }
 };
 
-World::World(const CellConfig& config, const std::optional<ArmDescription>& arm, bool render)
+World::World(const model::CellConfig& config, const std::optional<ArmDescription>& arm, bool render)
     : impl_(std::make_unique<Impl>()) {
   mju_user_error = mujoco_error;
   impl_->cfg = config;
   impl_->arm = arm;
-  impl_->types = load_parts((std::filesystem::path(config.data_dir) / config.parts_dir).string());
+  impl_->types =
+      model::load_parts((std::filesystem::path(config.data_dir) / config.parts_dir).string());
   for (const auto& t : config.spawner.types) {
     bool found = false;
     for (const auto& p : impl_->types) found |= p.name == t;
@@ -1120,7 +1117,7 @@ Eigen::VectorXd World::gripper_joints() const {
   return q;
 }
 
-const std::vector<PartType>& World::part_types() const noexcept { return impl_->types; }
+const std::vector<model::PartType>& World::part_types() const noexcept { return impl_->types; }
 int World::part_type_index(const std::string& name) const {
   for (std::size_t t = 0; t < impl_->types.size(); ++t)
     if (impl_->types[t].name == name) return static_cast<int>(t);
@@ -1259,6 +1256,6 @@ std::uint64_t World::state_hash() const noexcept {
   fnv(h, &d->time, 1);
   return h;
 }
-const CellConfig& World::config() const noexcept { return impl_->cfg; }
+const model::CellConfig& World::config() const noexcept { return impl_->cfg; }
 
 }  // namespace trackpick::sim

@@ -1,7 +1,11 @@
 #pragma once
-/// @file The devices and the control core a cell scenario runs on. The simulated cell
-/// (SimBackend, sim_backend.hpp) and a real cell implement the same interface; scenarios only
-/// see this. All poses are in the robot base frame.
+/// @file The devices and the control core a cell scenario runs on. The simulated cell (the
+/// `simcell` adapter library) and a real cell implement the same interface; scenarios only see
+/// this, and the application that runs them (the CLI) chooses and builds the backend. All poses
+/// are in the robot base frame.
+#include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -9,8 +13,11 @@
 #include "trackpick/control/control_core.hpp"
 #include "trackpick/control/skill.hpp"
 #include "trackpick/hal/camera.hpp"
+#include "trackpick/hal/camera_faults.hpp"
 #include "trackpick/hal/conveyor.hpp"
 #include "trackpick/hal/gripper.hpp"
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/model/faults.hpp"
 
 namespace trackpick::robot {
 struct RobotModel;
@@ -37,7 +44,7 @@ struct TruePlacement {
   double time_s = 0.0;  ///< when it came to rest [s, cell time]
 };
 
-/// An unplanned contact of the arm or gripper with a part (sim::World::part_contact_log()).
+/// An unplanned contact of the arm or gripper with a part.
 struct TruePartContact {
   double t_s = 0.0;  ///< when it began [s, cell time]
   int part = -1;     ///< pooled body index (TruePart::id)
@@ -47,6 +54,13 @@ struct TruePartContact {
   std::string gripper;  ///< "open" | "closing" | "holding" | "releasing"
   std::string phase;    ///< the cell's phase label then ("" when none was set)
   bool target = false;  ///< the part nearest the tool centre (the one being grasped)
+};
+
+/// A contact of the arm or gripper with anything but the part being grasped.
+struct TrueCollision {
+  double t_s = 0.0;      ///< when it began [s, cell time]
+  std::string arm_body;  ///< the arm's or gripper's body
+  std::string other;     ///< what it touched
 };
 
 /// Evaluation-only view of the truth (simulation).
@@ -63,6 +77,8 @@ class GroundTruth {
   virtual void set_feed_limit(int n) = 0;
   /// Contacts between the arm/gripper and anything but the part being grasped, so far.
   virtual int collisions() const = 0;
+  /// The collisions so far with names and times, in order.
+  virtual std::vector<TrueCollision> collision_log() const = 0;
   /// Unplanned arm/gripper contacts with parts so far: any arm link touching a part, the hand
   /// touching a part other than the grasped one, or the grasped one before the close (a finger
   /// sweeping into it on the descent). Also counts those of collisions() that were with parts.
@@ -86,6 +102,36 @@ class Disturbance {
                                const Eigen::Vector3d& torque_base_Nm) = 0;
   /// Release the push (zero wrench).
   void release() { set_tool_wrench(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()); }
+};
+
+/// The faults a backend injects for qualification (the simulated cell applies the cell file's
+/// `faults:` section; a real cell injects none) and what they did so far.
+class FaultInjection {
+ public:
+  virtual ~FaultInjection() = default;
+  virtual const model::FaultConfig& fault_config() const = 0;
+  /// The seed the faults use (the config's, or the run's when it has none).
+  virtual std::uint64_t fault_seed() const = 0;
+  /// Frames through the camera decorators, and those they dropped.
+  virtual hal::CameraFaultCounters kinect_fault_counters() const = 0;
+  virtual hal::CameraFaultCounters webcam_fault_counters() const = 0;
+  /// The Kinect pose the cell uses relative to the true mounting (T_true_used; identity
+  /// without an extrinsic error).
+  virtual Pose kinect_extrinsic_error() const = 0;
+};
+
+/// Peaks measured over the last CellBackend::run_skill() (0 where the backend cannot measure).
+struct SkillPeaks {
+  double following_error_rad = 0.0;  ///< any joint's
+  double tool_speed_mps = 0.0;       ///< from FK of the measured joints
+};
+
+/// What a backend leaves behind when it is finished.
+struct BackendArtifacts {
+  std::string control_log;  ///< binary control log path ("" none)
+  std::string video;        ///< overview video path ("" none)
+  int video_frames = 0;
+  std::string video_error;  ///< why the video stopped early ("" fine)
 };
 
 /// The cell's devices and control core, behind one interface.
@@ -123,6 +169,25 @@ class CellBackend {
   virtual GroundTruth* ground_truth() { return nullptr; }
   /// External forces on the arm (nullptr on a real cell).
   virtual Disturbance* disturbance() { return nullptr; }
+  /// Injected faults (nullptr when the backend injects none).
+  virtual const FaultInjection* fault_injection() const { return nullptr; }
+  /// Peaks of the last run_skill().
+  virtual SkillPeaks last_skill_peaks() const { return {}; }
+  /// Stop logging and recording and close their files (idempotent).
+  /// @throws Error when a recording could not be completed (the run's results stand).
+  virtual void finish() {}
+  /// The files the backend wrote (valid after finish()).
+  virtual BackendArtifacts artifacts() const { return {}; }
 };
+
+/// How the application wants the backend of a run built.
+struct BackendRequest {
+  std::uint64_t seed = 0;  ///< random seed of the run (feeder, sensor noise, faults)
+  std::string out_dir;     ///< folder for the control log ("" none)
+  std::string video_path;  ///< overview video ("" none; simulated cells only)
+};
+/// Builds the backend of a run from the cell model (the simulated cell, or real devices).
+using BackendFactory = std::function<std::unique_ptr<CellBackend>(const model::CellConfig& cell,
+                                                                  const BackendRequest& request)>;
 
 }  // namespace trackpick::cell

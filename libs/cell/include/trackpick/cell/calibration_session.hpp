@@ -10,8 +10,8 @@
 
 #include "trackpick/cell/backend.hpp"
 #include "trackpick/control/types.hpp"
+#include "trackpick/model/cell_config.hpp"
 #include "trackpick/perception/calibration.hpp"
-#include "trackpick/sim/cell_config.hpp"
 
 namespace trackpick::cell {
 
@@ -25,12 +25,12 @@ CalibCamera parse_calib_camera(const std::string& text);
 Pose gripper_board_pose(const perception::Board& board);
 /// A board lying face up on the belt in the working area (belt frame at its top centre, x along
 /// travel): its world pose, board centre at belt x = `x_along_belt_m`.
-Pose belt_board_pose(const sim::CellConfig& cell, const perception::Board& board,
+Pose belt_board_pose(const model::CellConfig& cell, const perception::Board& board,
                      double x_along_belt_m = -0.15);
 /// The cell config with the board added (mount "gripper" for the Kinect, "world" on the belt for
 /// the webcam), the spawner off and the belt stopped.
-sim::CellConfig with_calibration_board(sim::CellConfig cell, CalibCamera camera,
-                                       const perception::Board& board);
+model::CellConfig with_calibration_board(model::CellConfig cell, CalibCamera camera,
+                                         const perception::Board& board);
 
 /// One captured view.
 struct CalibrationView {

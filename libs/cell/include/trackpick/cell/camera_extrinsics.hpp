@@ -8,7 +8,7 @@
 #include <string>
 
 #include "trackpick/common/pose.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 
 namespace trackpick::cell {
 
@@ -28,7 +28,7 @@ inline constexpr double kMaxExtrinsicsOffsetRad = 10.0 * 3.14159265358979323846 
 /// perception::load_extrinsics_yaml, its parent frame must match the camera's mount, and it must
 /// lie within kMaxExtrinsicsOffsetM / kMaxExtrinsicsOffsetRad of `nominal`), else `nominal`'s.
 /// @throws Error naming the file and what is wrong.
-CameraExtrinsics load_camera_extrinsics(const sim::CellConfig& cell,
+CameraExtrinsics load_camera_extrinsics(const model::CellConfig& cell,
                                         const CameraExtrinsics& nominal);
 
 }  // namespace trackpick::cell

@@ -20,7 +20,7 @@
 #include "trackpick/grasp/grasp_check.hpp"
 #include "trackpick/grasp/hog_features.hpp"
 #include "trackpick/grasp/skew_estimator.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 #include "trackpick/tracking/revision_db.hpp"
 
 namespace trackpick::cell {
@@ -41,11 +41,6 @@ struct GraspCheckConfig {
   /// revise later grasps of a (type, stable pose) by the average of its recorded revisions
   bool apply_revisions = true;
 };
-
-/// The poses of the class the grasp scene grasps by default (sim::grasp_scene_stable_pose), per
-/// type from the cell's parts: what a model trained on a one-pose-per-type dataset knows.
-std::vector<std::pair<std::string, std::vector<int>>> verified_stable_poses(
-    const sim::CellConfig& cell);
 
 /// The post-pick hook (install with `pick_place.set_post_pick_hook(std::ref(checker))`).
 class GraspChecker {
@@ -90,7 +85,8 @@ struct RunOptions;
 /// `trackpick run`'s wiring: the checker of `options` (nullptr when verify_grasps is off)
 /// installed as `pick_place`'s post-pick hook, revisions in OUT/revisions.json, and the
 /// `grasp_yaw_error_deg` injection (seeded by the run's seed).
-std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend, const sim::CellConfig& cell,
+std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend,
+                                                  const model::CellConfig& cell,
                                                   PickPlace& pick_place, const RunOptions& options);
 
 /// Adds one finished pick's check to the part's record and the run's counters

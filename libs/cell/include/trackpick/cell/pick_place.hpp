@@ -34,8 +34,8 @@
 #include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/types.hpp"
 #include "trackpick/grasp/operation_db.hpp"
-#include "trackpick/sim/cell_config.hpp"
-#include "trackpick/sim/gripper_geometry.hpp"
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/model/gripper_geometry.hpp"
 
 namespace trackpick::cell {
 
@@ -68,7 +68,7 @@ struct SequenceConfig {
 
 /// Read the `sequence:` section of a cell file (strict: unknown keys, missing fields, platform
 /// names not in the cell's platforms are refused). @throws ConfigError naming file and field.
-SequenceConfig load_sequence_config(const std::string& cell_yaml, const sim::CellConfig& cell);
+SequenceConfig load_sequence_config(const std::string& cell_yaml, const model::CellConfig& cell);
 
 /// The gripper mode of a grasp mode (the operation DB's names for the Robotiq modes).
 hal::GripperMode hal_mode(grasp::GraspMode m) noexcept;
@@ -167,7 +167,7 @@ class PickPlace {
   /// `db` and `backend` must outlive the runner. `stable_up_part`: per part type name, the up
   /// axis of each stable pose in the part frame (see part_stable_up()).
   PickPlace(CellBackend& backend, const grasp::OperationDb& db, SequenceConfig config,
-            const sim::CellConfig& cell,
+            const model::CellConfig& cell,
             std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_part);
 
   /// JointMove to the initial point. @return false (and `reason`) when that fails.
@@ -267,9 +267,9 @@ class PickPlace {
   CellBackend& backend_;
   const grasp::OperationDb& db_;
   SequenceConfig config_;
-  sim::CellConfig cell_;
-  sim::GripperGeometry gripper_geometry_;     ///< the tool depth from the robot's T_flange_tool
-  std::vector<sim::OrientedBox> rails_base_;  ///< conveyor rails, base frame
+  model::CellConfig cell_;
+  model::GripperGeometry gripper_geometry_;     ///< the tool depth from the robot's T_flange_tool
+  std::vector<model::OrientedBox> rails_base_;  ///< conveyor rails, base frame
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>>
       part_vertices_;  ///< mesh vertices, part frame
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_;
@@ -290,6 +290,6 @@ bool solve_via_point(control::ArmKinematics& kin, const robot::RobotModel& model
 /// Up axes of the stable poses of every part type (from the parts' R_rest_part: the rest-frame
 /// z axis expressed in the part frame).
 std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> part_stable_up(
-    const sim::CellConfig& cell);
+    const model::CellConfig& cell);
 
 }  // namespace trackpick::cell

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "trackpick/cell/backend.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/cell/static_cell.hpp"
 #include "trackpick/cell/tracking_cell.hpp"
@@ -38,7 +39,7 @@ struct RunOptions {
   /// a skewed grasp whose estimate is within this is turned out at the place pose, beyond it the
   /// part is put back and grasped anew (0: every skewed grasp is re-grasped)
   double max_yaw_correction_deg = 30.0;  // GraspCheckConfig's default
-  /// Fault injection (sim/faults.hpp), as `--faults` takes it: "" keeps the cell file's
+  /// Fault injection (model/faults.hpp), as `--faults` takes it: "" keeps the cell file's
   /// `faults:` section, "none" turns it off, else this spec replaces it.
   std::string faults;
 };
@@ -55,10 +56,25 @@ struct RunArtifacts {
 /// @throws Error naming the problem.
 void validate_run_options(const RunOptions& options);
 
-/// Run the scenario. `stop` (e.g. set by SIGINT) ends it early with a valid summary;
-/// `progress` is called after every part and about once per simulated second.
-/// @throws Error / ConfigError naming the problem (config, data files, GL, output folder).
-RunSummary run_cell(const RunOptions& options, const std::atomic<bool>* stop,
-                    const RunProgress& progress, RunArtifacts* artifacts = nullptr);
+/// The pieces run_cell() builds a scenario from (tests build cells from them too):
+/// the recognizer's working area on the belt (`T_base_belt`: the belt frame in the base frame),
+perception::RecognizerConfig run_recognizer_config(const model::CellConfig& cell,
+                                                   const Pose& T_base_belt);
+/// the static look and place settings (the belt speed from the options or the cell file),
+/// @throws Error when the options' belt speed is over the conveyor's.
+StaticCellConfig run_static_config(const model::CellConfig& cell, const std::string& cell_file,
+                                   const Pose& T_base_world, const RunOptions& options);
+/// and the tracking scenarios' settings on this cell.
+TrackingCellConfig run_tracking_config(const model::CellConfig& cell, const Pose& T_base_world,
+                                       const StaticCellConfig& static_config,
+                                       InterceptStrategy strategy, double velocity_ratio);
+
+/// Run the scenario on the backend `make_backend` builds from the cell file (the simulated cell:
+/// simcell::sim_backend_factory()). `stop` (e.g. set by SIGINT) ends it early with a valid
+/// summary; `progress` is called after every part and about once per simulated second.
+/// @throws Error / ConfigError naming the problem (config, data files, backend, output folder).
+RunSummary run_cell(const RunOptions& options, const BackendFactory& make_backend,
+                    const std::atomic<bool>* stop, const RunProgress& progress,
+                    RunArtifacts* artifacts = nullptr);
 
 }  // namespace trackpick::cell

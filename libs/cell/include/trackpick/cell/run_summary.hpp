@@ -28,6 +28,39 @@ enum class PartOutcome {
 };
 const char* to_string(PartOutcome o) noexcept;
 
+/// Why a part was not placed correctly, or what else went wrong in a run (the summary counts
+/// them by cause; PartRecord::failure keeps the detail text).
+enum class FailureCause {
+  none,
+  no_kinect_frame,     ///< the Kinect gave no frame to recognize from
+  not_recognized,      ///< recognition: unknown or low confidence on every look
+  no_grasp,            ///< the operation database has no grasp for the type and stable pose
+  no_place,            ///< no place spot for the type
+  unreachable,         ///< no reachable pose or IK solution for a via point or a follow pose
+  outside_window,      ///< the part is outside its tracking window when tracking begins
+  window_too_short,    ///< the window ran out before the interception could complete
+  passed_exit,         ///< the part passed its exit boundary while being tracked
+  part_lost,           ///< the tracker does not see the part
+  device_unavailable,  ///< a camera could not be activated or has no valid intrinsics
+  motion_failed,       ///< a motion was refused, failed or did not finish
+  timed_out,           ///< the interception took longer than its time-out
+  safety_stop,         ///< the core went to fault
+  gripper_failed,      ///< the gripper action failed, or no gripper is attached
+  closed_on_nothing,   ///< the gripper closed on nothing
+  regrasp,             ///< the grasp check found the part skewed and it was not re-grasped
+  object_lost,         ///< the object was no longer held after the transfer
+  placed_wrong,        ///< placed on another platform than its type's
+  not_on_platform,     ///< released, but not at rest on a platform
+  no_webcam_frame,     ///< the grasp check had no (or a bad) webcam frame
+  beam_blocked,        ///< the light sensor stayed blocked after the belt restarted
+  not_arrived,         ///< fed, but did not reach the light sensor before the run ended
+};
+/// The cause's name as summary.json writes it (snake_case, e.g. "window_too_short").
+const char* to_string(FailureCause c) noexcept;
+/// Whether a part that ended with cause `c` was let pass by the belt (missed) rather than given
+/// up by the cell (passed): the window ran out or it passed its exit boundary.
+bool is_missed(FailureCause c) noexcept;
+
 /// One part's story.
 struct PartRecord {
   int index = 0;                ///< 1, 2, ... in arrival order at the light sensor
@@ -40,11 +73,12 @@ struct PartRecord {
   int recognition_attempts = 0;
   int grasp_attempts = 0;
   PartOutcome outcome = PartOutcome::pending;
-  std::string failure;          ///< reason when not placed correctly ("" otherwise)
-  double arrival_s = 0.0;       ///< light-sensor time [s]
-  double cycle_s = 0.0;         ///< light sensor -> belt restarted [s]
-  double recognition_ms = 0.0;  ///< processing time of the last recognition
-  std::string verification;     ///< grasp check verdict of each grasp, in order, ", "-separated
+  FailureCause cause = FailureCause::none;  ///< why it was not placed correctly
+  std::string failure;                      ///< the detail of `cause` ("" when placed correctly)
+  double arrival_s = 0.0;                   ///< light-sensor time [s]
+  double cycle_s = 0.0;                     ///< light sensor -> belt restarted [s]
+  double recognition_ms = 0.0;              ///< processing time of the last recognition
+  std::string verification;  ///< grasp check verdict of each grasp, in order, ", "-separated
                              ///< (correct | skewed_cw | skewed_ccw | no_part | no webcam frame); ""
                              ///< when none ran
   double verification_skew_deg =
@@ -100,9 +134,9 @@ struct RunSummary {
   double mean_cycle_s = 0.0;  ///< mean light-sensor-to-restart time of placed parts [s]
   double sim_time_s = 0.0;    ///< cell time of the run [s]
   double wall_time_s = 0.0;
-  bool interrupted = false;             ///< stopped by the user (Ctrl-C) or the time limit
-  std::string stop_reason;              ///< "" when it ran to the end
-  std::map<std::string, int> failures;  ///< reason -> count
+  bool interrupted = false;              ///< stopped by the user (Ctrl-C) or the time limit
+  std::string stop_reason;               ///< "" when it ran to the end
+  std::map<FailureCause, int> failures;  ///< cause -> count (part failures and run events)
   std::vector<PartRecord> parts;
   int verified_correct = 0;  ///< grasp checks that found the part held correctly
   int verified_skewed = 0;   ///< grasp checks that found it skewed (cw or ccw)
@@ -114,6 +148,11 @@ struct RunSummary {
   std::string strategy;         ///< interception strategy ("thesis" | "rendezvous")
   FaultRecord faults;           ///< written as "faults" in every summary
 };
+
+/// Record that `rec` ends with `cause` (its detail `detail`; the cause's name when empty) and
+/// count the cause in `summary.failures`.
+void record_failure(RunSummary& summary, PartRecord& rec, FailureCause cause,
+                    const std::string& detail);
 
 /// Recompute the counters derived from `parts` (placed/missed/dropped, mean cycle time).
 void finalize_counts(RunSummary& s);

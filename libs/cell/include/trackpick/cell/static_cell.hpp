@@ -18,6 +18,9 @@
 
 namespace trackpick::cell {
 
+/// The run's failure cause of a pick-and-place failure.
+FailureCause to_cause(PickFailure f) noexcept;
+
 /// Settings of the static cycle. Values without a thesis source are assumed (reason given).
 struct StaticCellConfig {
   double belt_speed_mps = 0.08;  ///< belt speed while parts come in [m/s] (the cell file's)

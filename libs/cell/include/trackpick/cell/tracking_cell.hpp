@@ -133,9 +133,15 @@ struct TrackingCellConfig {
 
 /// What one interception did (for the record and the tests).
 struct InterceptOutcome {
-  bool lifted = false;           ///< lifted clear with the gripper closed
-  bool object_detected = false;  ///< gripper reported an object after the lift
-  std::string failure;           ///< "" when lifted with the object
+  bool lifted = false;                      ///< lifted clear with the gripper closed
+  bool object_detected = false;             ///< gripper reported an object after the lift
+  FailureCause cause = FailureCause::none;  ///< why not lifted with the object
+  std::string failure;                      ///< its detail ("" when lifted with the object)
+  /// Set the cause and its detail.
+  void fail(FailureCause c, std::string detail) {
+    cause = c;
+    failure = std::move(detail);
+  }
   double peak_tool_speed_mps = 0;
   double grasp_travel_m = -1;  ///< belt travel of the part from the sensor at the close [m]
   double duration_s = 0;       ///< belt restart to the end of the interception [s]
@@ -217,6 +223,10 @@ class TrackingCell {
     /// The belt's travel since the lift began [m]; -1 when it never began.
     double travel_m(const hal::Conveyor& conv) const noexcept;
   };
+  /// Make the core let go of the skill it runs: a controlled stop when it runs one (the stop
+  /// skill is the core's own), advanced until the arm is at rest (idle) or the core faulted.
+  /// Call before a skill object the core may still run goes out of scope.
+  void release_core();
   /// The tracking target as a TrackTarget message at cell time `t` [s].
   static control::TrackTargetMsg to_msg(const tracking::MotionTarget& m, double t);
   /// Open the hand to the grasp's opening (a GripperAction skill, the arm holding); false with

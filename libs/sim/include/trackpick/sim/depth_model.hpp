@@ -7,16 +7,16 @@
 #include <cstdint>
 
 #include "trackpick/hal/camera.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 
 namespace trackpick::sim {
 
 /// Apply the model to `raw` (metric depth along the optical axis, 0 = nothing) into `out`
 /// (same size; resized if needed). Deterministic for a `seed`. No allocation once `out` is sized.
-void apply_kinect_model(const CameraConfig& cam, const hal::Intrinsics& K,
+void apply_kinect_model(const model::CameraConfig& cam, const hal::Intrinsics& K,
                         const hal::DepthImage& raw, hal::DepthImage& out, std::uint64_t seed);
 
 /// Axial standard deviation of the model at depth z [m] (before quantization).
-double kinect_sigma_m(const CameraConfig& cam, double z_m) noexcept;
+double kinect_sigma_m(const model::CameraConfig& cam, double z_m) noexcept;
 
 }  // namespace trackpick::sim

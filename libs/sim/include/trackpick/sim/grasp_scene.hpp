@@ -14,7 +14,7 @@
 #include "trackpick/common/pose.hpp"
 #include "trackpick/hal/camera.hpp"
 #include "trackpick/hal/gripper.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 
 namespace trackpick::sim {
 
@@ -82,7 +82,7 @@ class GraspScene {
   /// `grasps`: the taught grasps (every one must come straight down onto the resting part); empty:
   /// one built-in grasp per type (bracket flat, hub upright, hexbar lying, pose 0).
   /// @throws Error when no GL context can be made or a grasp is not a top-down one.
-  explicit GraspScene(const CellConfig& config, std::vector<SceneGrasp> grasps = {});
+  explicit GraspScene(const model::CellConfig& config, std::vector<SceneGrasp> grasps = {});
   ~GraspScene();
   GraspScene(const GraspScene&) = delete;
   GraspScene& operator=(const GraspScene&) = delete;

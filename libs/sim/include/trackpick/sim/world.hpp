@@ -1,5 +1,5 @@
 #pragma once
-/// @file The simulated cell: one MuJoCo world generated from a CellConfig (arm or gantry
+/// @file The simulated cell: one MuJoCo world generated from a model::CellConfig (arm or gantry
 /// carrier, 3-finger gripper, friction-driven belt with encoder and light sensor, parts with a
 /// seeded spawner, two platforms, Kinect/webcam/overview cameras rendered offscreen).
 /// Lockstep: step() advances exactly one physics step (1 ms by default). Deterministic: the
@@ -15,9 +15,9 @@
 #include "trackpick/common/pose.hpp"
 #include "trackpick/hal/camera.hpp"
 #include "trackpick/hal/gripper.hpp"
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/model/parts.hpp"
 #include "trackpick/sim/arm_description.hpp"
-#include "trackpick/sim/cell_config.hpp"
-#include "trackpick/sim/parts.hpp"
 
 namespace trackpick::sim {
 
@@ -111,9 +111,10 @@ class World {
   /// Build the world. `arm` empty -> a Cartesian gantry carrier (x, y, z, yaw; torque driven)
   /// holds the gripper. `render`: create the offscreen GL context (EGL surfaceless, else
   /// OSMesa); @throws Error naming what failed when no GL context can be made.
-  World(const CellConfig& config, const std::optional<ArmDescription>& arm, bool render = true);
+  World(const model::CellConfig& config, const std::optional<ArmDescription>& arm,
+        bool render = true);
   /// Build from config alone: loads the parts and the robot file named in it.
-  static std::unique_ptr<World> create(const CellConfig& config, bool render = true);
+  static std::unique_ptr<World> create(const model::CellConfig& config, bool render = true);
   ~World();
   World(const World&) = delete;
   World& operator=(const World&) = delete;
@@ -179,7 +180,7 @@ class World {
   Eigen::VectorXd gripper_joints() const;
 
   // --- parts
-  const std::vector<PartType>& part_types() const noexcept;
+  const std::vector<model::PartType>& part_types() const noexcept;
   int part_type_index(const std::string& name) const;  ///< -1 when unknown
   const std::vector<PartState>& parts() const noexcept;
   const WorldCounters& counters() const noexcept;
@@ -248,7 +249,7 @@ class World {
   const std::string& mjcf() const noexcept;
   /// FNV-1a hash of the full physics state (qpos, qvel, act, time) for determinism checks.
   std::uint64_t state_hash() const noexcept;
-  const CellConfig& config() const noexcept;
+  const model::CellConfig& config() const noexcept;
 
  private:
   struct Impl;

@@ -1,4 +1,4 @@
-#include "trackpick/sim/faults.hpp"
+#include "trackpick/model/faults.hpp"
 
 #include <fmt/format.h>
 
@@ -10,7 +10,7 @@
 #include "trackpick/common/error.hpp"
 #include "trackpick/common/seed.hpp"
 
-namespace trackpick::sim {
+namespace trackpick::model {
 
 namespace {
 
@@ -170,4 +170,4 @@ Eigen::Isometry3d extrinsic_error(const FaultConfig& f, std::uint64_t seed) {
   return T;
 }
 
-}  // namespace trackpick::sim
+}  // namespace trackpick::model

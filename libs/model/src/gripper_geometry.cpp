@@ -1,9 +1,9 @@
-#include "trackpick/sim/gripper_geometry.hpp"
+#include "trackpick/model/gripper_geometry.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace trackpick::sim {
+namespace trackpick::model {
 
 FingerJoints finger_targets(const GripperConfig& gc, const GripperGeometry& g,
                             hal::GripperMode mode, double opening_m) {
@@ -92,4 +92,4 @@ bool point_in_box(const OrientedBox& box, const Eigen::Vector3d& p, double margi
   return std::abs(l.x()) <= half.x() && std::abs(l.y()) <= half.y() && std::abs(l.z()) <= half.z();
 }
 
-}  // namespace trackpick::sim
+}  // namespace trackpick::model

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace trackpick::sim {
+namespace trackpick::model {
 
 /// A convex piece of a part, in the part frame. Box: half extents; cylinder: radius, half
 /// length (axis = piece z); hex prism: across-flats/2 as radius, half length (axis = piece z).
@@ -70,4 +70,4 @@ std::vector<PartType> load_parts(const std::string& dir);
 void write_stl(const TriMesh& mesh, const std::string& path, const std::string& header);
 TriMesh read_stl(const std::string& path);
 
-}  // namespace trackpick::sim
+}  // namespace trackpick::model

@@ -1,4 +1,4 @@
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 
 #include "trackpick/common/error.hpp"
 
-namespace trackpick::sim {
+namespace trackpick::model {
 namespace {
 
 std::string cell_text() {
@@ -86,4 +86,4 @@ TEST(CellConfig, CrossFieldAndCountChecks) {
 }
 
 }  // namespace
-}  // namespace trackpick::sim
+}  // namespace trackpick::model

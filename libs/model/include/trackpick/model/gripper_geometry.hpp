@@ -13,9 +13,9 @@
 
 #include "trackpick/common/pose.hpp"
 #include "trackpick/hal/gripper.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 
-namespace trackpick::sim {
+namespace trackpick::model {
 
 /// Gripper dimensions [m] (Table 4-4 where it gives them; the rest assumed).
 struct GripperGeometry {
@@ -66,4 +66,4 @@ bool boxes_overlap(const OrientedBox& a, const OrientedBox& b, double margin_m) 
 /// True when the point `p` (the box's parent frame) lies inside the box grown by `margin_m` a side.
 bool point_in_box(const OrientedBox& box, const Eigen::Vector3d& p, double margin_m) noexcept;
 
-}  // namespace trackpick::sim
+}  // namespace trackpick::model

@@ -1,20 +1,21 @@
-#include "trackpick/cell/sim_backend.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 
+#include "trackpick/cell/cell_obstacles.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/logger.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/hal/camera_faults.hpp"
+#include "trackpick/model/gripper_geometry.hpp"
 #include "trackpick/robot/model.hpp"
-#include "trackpick/sim/gripper_geometry.hpp"
 #include "trackpick/sim/image_io.hpp"
 #include "trackpick/sim/sim_devices.hpp"
 
-namespace trackpick::cell {
+namespace trackpick::simcell {
 
 namespace {
 
@@ -22,29 +23,20 @@ double wall_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-control::Obstacle box_obstacle(const std::string& name, const Pose& T_base_world,
-                               const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  control::Obstacle o;
-  o.name = name;
-  o.box.T_base_box = T_base_world * Eigen::Translation3d(0.5 * (lo + hi));
-  o.box.half = 0.5 * (hi - lo);
-  return o;
-}
-
-TruePart::Phase to_phase(sim::PartPhase p) {
+cell::TruePart::Phase to_phase(sim::PartPhase p) {
   switch (p) {
     case sim::PartPhase::kParked:
-      return TruePart::Phase::parked;
+      return cell::TruePart::Phase::parked;
     case sim::PartPhase::kOnBelt:
-      return TruePart::Phase::on_belt;
+      return cell::TruePart::Phase::on_belt;
     case sim::PartPhase::kHeld:
-      return TruePart::Phase::held;
+      return cell::TruePart::Phase::held;
     case sim::PartPhase::kOnPlatform:
-      return TruePart::Phase::on_platform;
+      return cell::TruePart::Phase::on_platform;
     case sim::PartPhase::kMissed:
-      return TruePart::Phase::missed;
+      return cell::TruePart::Phase::missed;
   }
-  return TruePart::Phase::parked;
+  return cell::TruePart::Phase::parked;
 }
 
 }  // namespace
@@ -70,31 +62,8 @@ control::ControlCoreConfig sim_core_config(const robot::RobotModel& model,
   return c;
 }
 
-std::vector<control::Obstacle> cell_obstacles(const sim::CellConfig& cell,
-                                              const Pose& T_world_base) {
-  const Pose T_base_world = T_world_base.inverse();
-  std::vector<control::Obstacle> out;
-  // the order matters: safety.yaml's `ignore` pairs name obstacles by index (floor first)
-  out.push_back(box_obstacle("floor", T_base_world, {-3.0, -3.0, -0.1}, {3.0, 3.0, 0.0}));
-  const auto& cv = cell.conveyor;
-  // belt, rails (30 mm wide, see sim::rail_boxes) and legs as one box
-  const double rail_top = sim::rail_top_height(cv);
-  out.push_back(box_obstacle(
-      "conveyor", T_base_world,
-      {cv.center_xy.x() - cv.length_m / 2 - 0.03, cv.center_xy.y() - cv.width_m / 2 - 0.03, 0.0},
-      {cv.center_xy.x() + cv.length_m / 2 + 0.03, cv.center_xy.y() + cv.width_m / 2 + 0.03,
-       rail_top}));
-  for (const auto& p : cell.platforms) {
-    out.push_back(box_obstacle(
-        p.name, T_base_world,
-        {p.center.x() - p.size_xy.x() / 2, p.center.y() - p.size_xy.y() / 2, 0.0},
-        {p.center.x() + p.size_xy.x() / 2, p.center.y() + p.size_xy.y() / 2, p.center.z()}));
-  }
-  return out;
-}
-
 struct SimBackend::Impl : control::LockstepPlant {
-  sim::CellConfig cfg;
+  model::CellConfig cfg;
   robot::RobotModel model;
   std::unique_ptr<sim::World> world;
   std::unique_ptr<sim::SimJointGroup> joints;
@@ -116,7 +85,7 @@ struct SimBackend::Impl : control::LockstepPlant {
   Pose T_base_world = Pose::Identity();
   Pose T_base_kinect = Pose::Identity();    // true mounting
   Pose T_flange_webcam = Pose::Identity();  // true mounting
-  CameraExtrinsics extrinsics;              // what the cell works with
+  cell::CameraExtrinsics extrinsics;        // what the cell works with
   bool cameras = false;
   double sim_spent_s = 0, wall_spent_s = 0;
   // peak tool speed bookkeeping (measured tool site)
@@ -126,6 +95,7 @@ struct SimBackend::Impl : control::LockstepPlant {
   bool finished = false;
   // overview video (--video)
   std::unique_ptr<sim::VideoWriter> video;
+  std::string video_path;
   hal::RgbImage video_frame;
   double video_period_s = 0, next_video_s = 0;
   int video_frames = 0;
@@ -165,7 +135,7 @@ struct SimBackend::Impl : control::LockstepPlant {
   }
 };
 
-SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options)
+SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   if (options.seed != 0) config.seed = options.seed;
@@ -224,17 +194,17 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options)
   bring_up(*m.kinect, options.cameras);
   bring_up(*m.webcam, options.cameras);
   {
-    const sim::FaultConfig& f = m.cfg.faults;
-    const std::uint64_t seed = sim::fault_seed(f, m.cfg.seed);
+    const model::FaultConfig& f = m.cfg.faults;
+    const std::uint64_t seed = model::fault_seed(f, m.cfg.seed);
     if (f.cameras()) {
       auto now = [w = m.world.get()] { return w->time_ns(); };
       m.faulty_kinect =
-          std::make_unique<hal::FaultyRgbdCamera>(*m.kinect, sim::camera_faults(f, seed, 0), now);
+          std::make_unique<hal::FaultyRgbdCamera>(*m.kinect, model::camera_faults(f, seed, 0), now);
       m.faulty_webcam =
-          std::make_unique<hal::FaultyRgbCamera>(*m.webcam, sim::camera_faults(f, seed, 1), now);
+          std::make_unique<hal::FaultyRgbCamera>(*m.webcam, model::camera_faults(f, seed, 1), now);
     }
-    if (f.belt_speed_change > 0) m.conveyor->set_speed_faults(sim::belt_faults(f, seed));
-    m.T_kinect_error = sim::extrinsic_error(f, seed);
+    if (f.belt_speed_change > 0) m.conveyor->set_speed_faults(model::belt_faults(f, seed));
+    m.T_kinect_error = model::extrinsic_error(f, seed);
   }
 
   // the true camera mountings
@@ -242,11 +212,11 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options)
   m.T_flange_webcam =
       m.world->T_world_flange().inverse() * m.world->T_world_camera(sim::CameraId::kWebcam);
   {
-    CameraExtrinsics truth;
+    cell::CameraExtrinsics truth;
     truth.T_base_kinect = m.T_base_kinect;
     truth.T_flange_webcam = m.T_flange_webcam;
     truth.kinect_source = truth.webcam_source = "sim truth";
-    m.extrinsics = load_camera_extrinsics(m.cfg, truth);
+    m.extrinsics = cell::load_camera_extrinsics(m.cfg, truth);
   }
 
   // control core
@@ -256,7 +226,7 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options)
           : options.safety_yaml;
   control::ControlCoreConfig cc =
       options.core_config ? *options.core_config : sim_core_config(m.model, safety);
-  cc.safety.obstacles = cell_obstacles(m.cfg, m.model.T_world_base);
+  cc.safety.obstacles = cell::cell_obstacles(m.cfg, m.model.T_world_base);
   m.io = std::make_unique<control::HalJointIo>(*m.joints);
   m.stop = std::make_unique<control::StopSkill>(control::JointMotionLimits::from_model(m.model));
   if (!options.out_dir.empty()) {
@@ -276,13 +246,14 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options)
   ec.lock_memory = false;
   m.exec = std::make_unique<control::Executive>(*m.core, m.passive.get(), m.logger.get(), ec);
   if (!options.video_path.empty()) {
-    const sim::CameraConfig* ov = nullptr;
+    const model::CameraConfig* ov = nullptr;
     for (const auto& c : m.cfg.cameras)
       if (c.name == "overview") ov = &c;
     if (!ov)
       throw ConfigError(m.cfg.source, "cameras.overview", "the video needs an overview camera");
     m.video = std::make_unique<sim::VideoWriter>(options.video_path, ov->width, ov->height,
                                                  options.video_fps);
+    m.video_path = options.video_path;
     m.video_period_s = 1.0 / options.video_fps;
     m.next_video_s = m.world->time_s();
   }
@@ -318,10 +289,10 @@ Pose SimBackend::T_base_kinect() const {
 Pose SimBackend::T_flange_webcam() const {
   return T_flange_webcam_override_ ? *T_flange_webcam_override_ : impl_->extrinsics.T_flange_webcam;
 }
-const CameraExtrinsics& SimBackend::extrinsics() const { return impl_->extrinsics; }
+const cell::CameraExtrinsics& SimBackend::extrinsics() const { return impl_->extrinsics; }
 Pose SimBackend::true_T_base_kinect() const { return impl_->T_base_kinect; }
 Pose SimBackend::true_T_flange_webcam() const { return impl_->T_flange_webcam; }
-const sim::FaultConfig& SimBackend::faults() const { return impl_->cfg.faults; }
+const model::FaultConfig& SimBackend::faults() const { return impl_->cfg.faults; }
 hal::CameraFaultCounters SimBackend::kinect_fault_counters() const {
   return impl_->faulty_kinect ? impl_->faulty_kinect->counters() : hal::CameraFaultCounters{};
 }
@@ -382,9 +353,9 @@ control::SkillStatus SimBackend::run_skill(control::ActiveSkill& skill, double t
   return status;
 }
 
-std::vector<TruePlacement> SimBackend::placements() const {
+std::vector<cell::TruePlacement> SimBackend::placements() const {
   const sim::World& w = *impl_->world;
-  std::vector<TruePlacement> out;
+  std::vector<cell::TruePlacement> out;
   out.reserve(w.placements().size());
   for (const auto& e : w.placements())
     out.push_back(
@@ -396,13 +367,13 @@ int SimBackend::parts_fed() const { return impl_->world->counters().spawned; }
 int SimBackend::parts_missed() const { return impl_->world->counters().missed; }
 void SimBackend::set_feed_limit(int n) { impl_->world->set_spawn_limit(n); }
 
-std::vector<TruePart> SimBackend::parts() const {
+std::vector<cell::TruePart> SimBackend::parts() const {
   const sim::World& w = *impl_->world;
-  std::vector<TruePart> out;
+  std::vector<cell::TruePart> out;
   for (std::size_t i = 0; i < w.parts().size(); ++i) {
     const sim::PartState& p = w.parts()[i];
     if (p.phase == sim::PartPhase::kParked) continue;
-    TruePart t;
+    cell::TruePart t;
     t.id = static_cast<int>(i);
     t.type = w.part_types()[static_cast<std::size_t>(p.type)].name;
     t.phase = to_phase(p.phase);
@@ -425,13 +396,13 @@ int SimBackend::collisions() const { return impl_->world->collision_episodes(); 
 int SimBackend::part_contacts() const { return impl_->world->part_contact_episodes(); }
 void SimBackend::label_phase(const char* label) { impl_->world->set_contact_label(label); }
 
-std::vector<TruePartContact> SimBackend::part_contact_events(std::size_t from) const {
+std::vector<cell::TruePartContact> SimBackend::part_contact_events(std::size_t from) const {
   const sim::World& w = *impl_->world;
   const auto& log = w.part_contact_log();
-  std::vector<TruePartContact> out;
+  std::vector<cell::TruePartContact> out;
   for (std::size_t i = from; i < log.size(); ++i) {
     const sim::PartContact& c = log[i];
-    TruePartContact t;
+    cell::TruePartContact t;
     t.t_s = c.t_s;
     t.part = c.part;
     t.part_type =
@@ -448,7 +419,7 @@ std::vector<TruePartContact> SimBackend::part_contact_events(std::size_t from) c
 }
 sim::World& SimBackend::world() { return *impl_->world; }
 const sim::World& SimBackend::world() const { return *impl_->world; }
-const sim::CellConfig& SimBackend::cell_config() const { return impl_->cfg; }
+const model::CellConfig& SimBackend::cell_config() const { return impl_->cfg; }
 Pose SimBackend::T_base_world() const { return impl_->T_base_world; }
 const std::vector<sim::ArmContact>& SimBackend::collision_events() const {
   return impl_->world->collision_log();
@@ -467,6 +438,30 @@ void SimBackend::finish() {
   }
 }
 
+cell::BackendArtifacts SimBackend::artifacts() const {
+  cell::BackendArtifacts a;
+  a.control_log = control_log_path();
+  a.video = impl_->video_path;
+  a.video_frames = impl_->video_frames;
+  a.video_error = impl_->video_error;
+  return a;
+}
+
+std::vector<cell::TrueCollision> SimBackend::collision_log() const {
+  std::vector<cell::TrueCollision> out;
+  for (const sim::ArmContact& c : impl_->world->collision_log())
+    out.push_back({c.t_s, c.arm_body, c.other});
+  return out;
+}
+
+std::uint64_t SimBackend::fault_seed() const {
+  return model::fault_seed(impl_->cfg.faults, impl_->cfg.seed);
+}
+
+Pose SimBackend::kinect_extrinsic_error() const {
+  return true_T_base_kinect().inverse() * T_base_kinect();
+}
+
 int SimBackend::video_frames() const { return impl_->video_frames; }
 std::string SimBackend::video_error() const { return impl_->video_error; }
 
@@ -474,4 +469,14 @@ double SimBackend::real_time_factor() const {
   return impl_->wall_spent_s > 0 ? impl_->sim_spent_s / impl_->wall_spent_s : 0.0;
 }
 
-}  // namespace trackpick::cell
+cell::BackendFactory sim_backend_factory() {
+  return [](const model::CellConfig& cell, const cell::BackendRequest& request) {
+    SimBackendOptions o;
+    o.seed = request.seed;
+    o.out_dir = request.out_dir;
+    o.video_path = request.video_path;
+    return std::unique_ptr<cell::CellBackend>(std::make_unique<SimBackend>(cell, o));
+  };
+}
+
+}  // namespace trackpick::simcell

@@ -1,4 +1,4 @@
-#include "trackpick/sim/parts.hpp"
+#include "trackpick/model/parts.hpp"
 
 #include <gtest/gtest.h>
 
@@ -6,9 +6,9 @@
 #include <fstream>
 
 #include "trackpick/common/error.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 
-namespace trackpick::sim {
+namespace trackpick::model {
 namespace {
 
 TEST(Parts, DesignsMatchThesisMassAndSizeRanges) {
@@ -88,4 +88,4 @@ TEST(Parts, LoaderRejectsOutOfRangeMassNamingTheField) {
 }
 
 }  // namespace
-}  // namespace trackpick::sim
+}  // namespace trackpick::model

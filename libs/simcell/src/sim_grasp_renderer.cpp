@@ -1,5 +1,5 @@
 // The simulated cell as the grasp-verifier dataset renderer (see sim_grasp_renderer.hpp).
-#include "trackpick/cell/sim_grasp_renderer.hpp"
+#include "trackpick/simcell/sim_grasp_renderer.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,9 +10,10 @@
 
 #include "trackpick/common/error.hpp"
 #include "trackpick/grasp/operation_db.hpp"
+#include "trackpick/model/parts.hpp"
 #include "trackpick/sim/grasp_scene.hpp"
 
-namespace trackpick::cell {
+namespace trackpick::simcell {
 namespace {
 namespace g = trackpick::grasp;
 
@@ -47,7 +48,7 @@ hal::GripperMode to_hal(g::GraspMode m) {
 
 class SimGraspRenderer final : public g::GraspImageRenderer {
  public:
-  SimGraspRenderer(const sim::CellConfig& c, const std::string& grasps_file)
+  SimGraspRenderer(const model::CellConfig& c, const std::string& grasps_file)
       : opdb_(g::OperationDb::load(grasps_file)), scene_(c, scene_grasps(opdb_)) {}
   std::vector<std::string> part_types() const override { return scene_.part_types(); }
   std::vector<std::vector<int>> pose_classes(const std::string& type) const override {
@@ -206,7 +207,7 @@ std::vector<sim::SceneGrasp> scene_grasps(const g::OperationDb& db) {
   return out;
 }
 
-std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const sim::CellConfig& config,
+std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const model::CellConfig& config,
                                                                    const std::string& grasps_file) {
   const std::string file = grasps_file.empty()
                                ? (std::filesystem::path(config.data_dir) / "grasps.yaml").string()
@@ -216,9 +217,10 @@ std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const sim::Ce
 
 std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const std::string& config_path) {
   const std::string path =
-      config_path.empty() ? (std::filesystem::path(sim::default_data_dir()) / "cell.yaml").string()
-                          : config_path;
-  return make_sim_grasp_renderer(sim::load_cell_config(path));
+      config_path.empty()
+          ? (std::filesystem::path(model::default_data_dir()) / "cell.yaml").string()
+          : config_path;
+  return make_sim_grasp_renderer(model::load_cell_config(path));
 }
 
 void register_sim_grasp_renderer() {
@@ -226,4 +228,21 @@ void register_sim_grasp_renderer() {
       "sim", [](const std::string& config) { return make_sim_grasp_renderer(config); });
 }
 
-}  // namespace trackpick::cell
+std::vector<std::pair<std::string, std::vector<int>>> verified_stable_poses(
+    const model::CellConfig& cell) {
+  std::vector<std::pair<std::string, std::vector<int>>> out;
+  for (const auto& p :
+       model::load_parts((std::filesystem::path(cell.data_dir) / cell.parts_dir).string())) {
+    const int taught = sim::grasp_scene_stable_pose(p.name);
+    if (taught < 0 || taught >= static_cast<int>(p.stable_poses.size())) continue;
+    std::vector<int> poses;
+    for (std::size_t k = 0; k < p.stable_poses.size(); ++k)
+      if (p.stable_poses[k].pose_class ==
+          p.stable_poses[static_cast<std::size_t>(taught)].pose_class)
+        poses.push_back(static_cast<int>(k));
+    out.emplace_back(p.name, poses);
+  }
+  return out;
+}
+
+}  // namespace trackpick::simcell

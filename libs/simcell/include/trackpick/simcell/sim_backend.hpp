@@ -1,8 +1,8 @@
 #pragma once
-/// @file The simulated cell as a CellBackend: one sim::World (MuJoCo arm, gripper, belt, parts,
-/// cameras), the sim HAL devices, and the control core (ControlCore + PassiveSkills + Logger)
-/// driven by the Executive in lockstep: every 1 ms control cycle is followed by one physics step.
-/// Deterministic for a seed (no wall clock anywhere in the loop); runs as fast as the machine
+/// @file The simulated cell as a cell::CellBackend: one sim::World (MuJoCo arm, gripper, belt,
+/// parts, cameras), the sim HAL devices, and the control core (ControlCore + PassiveSkills +
+/// Logger) driven by the Executive in lockstep: every 1 ms control cycle is followed by one physics
+/// step. Deterministic for a seed (no wall clock anywhere in the loop); runs as fast as the machine
 /// allows. Poses handed out are in the robot base frame. The cell file's `faults:` section
 /// (sim/faults.hpp) is applied here: kinect()/webcam() are then the HAL fault decorators around
 /// the sim cameras, the conveyor runs the belt speed profile, T_base_kinect() carries the
@@ -16,10 +16,10 @@
 #include "trackpick/cell/camera_extrinsics.hpp"
 #include "trackpick/control/control_core.hpp"
 #include "trackpick/hal/camera_faults.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 #include "trackpick/sim/world.hpp"
 
-namespace trackpick::cell {
+namespace trackpick::simcell {
 
 /// How the simulated cell is built.
 struct SimBackendOptions {
@@ -49,24 +49,26 @@ struct SimBackendOptions {
 control::ControlCoreConfig sim_core_config(const robot::RobotModel& model,
                                            const std::string& safety_yaml);
 
-/// The cell's fixed obstacles (floor, conveyor body and rails, platforms) as boxes in the robot
-/// base frame, for the control core's collision checks.
-std::vector<control::Obstacle> cell_obstacles(const sim::CellConfig& cell,
-                                              const Pose& T_world_base);
+/// The factory run_cell() takes: a SimBackend of the cell model with the request's seed, control
+/// log folder and video.
+cell::BackendFactory sim_backend_factory();
 
 /// The simulated cell. Construct, then advance()/run_skill() from one application thread.
 /// Not copyable.
-class SimBackend final : public CellBackend, public GroundTruth, public Disturbance {
+class SimBackend final : public cell::CellBackend,
+                         public cell::GroundTruth,
+                         public cell::Disturbance,
+                         public cell::FaultInjection {
  public:
   /// Build everything and activate the devices. The arm starts at the config's initial
   /// configuration (robot.initial_q, else the model's home) and holds it.
   /// @throws Error / ConfigError naming what failed (robot file, parts, GL, log directory).
-  explicit SimBackend(sim::CellConfig config, SimBackendOptions options = {});
+  explicit SimBackend(model::CellConfig config, SimBackendOptions options = {});
   ~SimBackend() override;
   SimBackend(const SimBackend&) = delete;
   SimBackend& operator=(const SimBackend&) = delete;
 
-  // ---- CellBackend
+  // ---- cell::CellBackend
   const robot::RobotModel& model() const override;
   control::ControlCore& core() override;
   hal::Gripper& gripper() override;
@@ -87,25 +89,31 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
   /// Starts `skill`, then advances in 1 ms cycles until the core reports it finished (done or
   /// failed), faults, or `timeout_s` passed (then request_stop() and the stop is run out).
   control::SkillStatus run_skill(control::ActiveSkill& skill, double timeout_s) override;
-  const GroundTruth* ground_truth() const override { return this; }
-  GroundTruth* ground_truth() override { return this; }
-  Disturbance* disturbance() override { return this; }
+  const cell::GroundTruth* ground_truth() const override { return this; }
+  cell::GroundTruth* ground_truth() override { return this; }
+  cell::Disturbance* disturbance() override { return this; }
+  const cell::FaultInjection* fault_injection() const override { return this; }
+  cell::SkillPeaks last_skill_peaks() const override {
+    return {last_peak_following_, last_peak_tool_speed_};
+  }
+  cell::BackendArtifacts artifacts() const override;
 
-  // ---- GroundTruth
+  // ---- cell::GroundTruth
   /// Every non-parked part, in the base frame.
-  std::vector<TruePart> parts() const override;
+  std::vector<cell::TruePart> parts() const override;
   /// Contact episodes so far (see sim::World::collision_episodes()).
   int collisions() const override;
+  std::vector<cell::TrueCollision> collision_log() const override;
   /// Unplanned part contact episodes (see sim::World::part_contact_episodes()).
   int part_contacts() const override;
-  std::vector<TruePartContact> part_contact_events(std::size_t from) const override;
+  std::vector<cell::TruePartContact> part_contact_events(std::size_t from) const override;
   void label_phase(const char* label) override;
-  std::vector<TruePlacement> placements() const override;
+  std::vector<cell::TruePlacement> placements() const override;
   int parts_fed() const override;
   int parts_missed() const override;
   void set_feed_limit(int n) override;
 
-  // ---- Disturbance
+  // ---- cell::Disturbance
   /// Applied to the MuJoCo palm body at the tool point (sim::World::set_tool_wrench()).
   void set_tool_wrench(const Eigen::Vector3d& force_base_N,
                        const Eigen::Vector3d& torque_base_Nm) override;
@@ -113,27 +121,35 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
   // ---- sim extras (tests, tools)
   sim::World& world();
   const sim::World& world() const;
-  const sim::CellConfig& cell_config() const;
+  const model::CellConfig& cell_config() const;
   /// Pose of the world frame in the base frame (robot model's T_world_base inverted).
   Pose T_base_world() const;
   void set_T_base_kinect(const Pose& T) { T_base_kinect_override_ = T; }
   void set_T_flange_webcam(const Pose& T) { T_flange_webcam_override_ = T; }
   /// The mountings as loaded (with their sources), before any override.
-  const CameraExtrinsics& extrinsics() const;
+  const cell::CameraExtrinsics& extrinsics() const;
   /// The sim's true camera mountings (ground truth: calibration errors, never decisions).
   Pose true_T_base_kinect() const;
   Pose true_T_flange_webcam() const;
   /// The faults applied (cell config's `faults:`), and what the camera decorators did so far
   /// (zeros without camera faults).
-  const sim::FaultConfig& faults() const;
-  hal::CameraFaultCounters kinect_fault_counters() const;
-  hal::CameraFaultCounters webcam_fault_counters() const;
+  const model::FaultConfig& faults() const;
+
+  // ---- cell::FaultInjection
+  const model::FaultConfig& fault_config() const override { return faults(); }
+  std::uint64_t fault_seed() const override;
+  hal::CameraFaultCounters kinect_fault_counters() const override;
+  hal::CameraFaultCounters webcam_fault_counters() const override;
+  Pose kinect_extrinsic_error() const override;
+
+  // ---- sim extras
   /// The collision episodes with names and times.
   const std::vector<sim::ArmContact>& collision_events() const;
   /// Path of the control log ("" when none).
   std::string control_log_path() const;
-  /// Stop the logger thread and write the log trailer (idempotent; the destructor calls it).
-  void finish();
+  /// Stop the logger thread and write the log trailer, close the video (idempotent; the
+  /// destructor calls it).
+  void finish() override;
   /// Simulated seconds per wall-clock second spent inside advance()/run_skill() so far.
   double real_time_factor() const;
   /// Frames written to the overview video so far, and why the video stopped ("" = fine).
@@ -154,4 +170,4 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
   double last_peak_tool_speed_ = 0;
 };
 
-}  // namespace trackpick::cell
+}  // namespace trackpick::simcell

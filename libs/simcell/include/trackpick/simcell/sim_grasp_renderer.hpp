@@ -10,10 +10,10 @@
 
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/grasp/verifier_dataset.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 #include "trackpick/sim/grasp_scene.hpp"
 
-namespace trackpick::cell {
+namespace trackpick::simcell {
 
 /// Attempts per image before the renderer gives up with an Error naming the request.
 inline constexpr int kMaxGraspAttempts = 8;
@@ -22,7 +22,7 @@ inline constexpr int kMaxGraspAttempts = 8;
 /// the operation database `grasps_file` (empty: the cell's data dir grasps.yaml): one image
 /// class per (part type, stable-pose class).
 std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(
-    const sim::CellConfig& config, const std::string& grasps_file = {});
+    const model::CellConfig& config, const std::string& grasps_file = {});
 /// The operation database's grasps as the grasp scene performs them (the gripper mode of each).
 std::vector<sim::SceneGrasp> scene_grasps(const grasp::OperationDb& db);
 /// The same from a cell file (empty: $TRACKPICK_DATA/cell.yaml).
@@ -30,4 +30,9 @@ std::unique_ptr<grasp::GraspImageRenderer> make_sim_grasp_renderer(const std::st
 /// Registers make_sim_grasp_renderer as grasp renderer "sim".
 void register_sim_grasp_renderer();
 
-}  // namespace trackpick::cell
+/// The poses of the class the grasp scene grasps by default (sim::grasp_scene_stable_pose), per
+/// type from the cell's parts: what a model trained on a one-pose-per-type dataset knows.
+std::vector<std::pair<std::string, std::vector<int>>> verified_stable_poses(
+    const model::CellConfig& cell);
+
+}  // namespace trackpick::simcell

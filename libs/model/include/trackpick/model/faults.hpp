@@ -4,7 +4,7 @@
 /// (hal/belt_speed_profile.hpp), and an error in the Kinect extrinsics the cell uses. Set by the
 /// `faults:` section of the cell file or `--faults
 /// drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1`; the simulated cell applies them
-/// (cell::SimBackend). All off by default.
+/// (trackpick::simcell::SimBackend). All off by default.
 #include <Eigen/Geometry>
 
 #include <cstdint>
@@ -17,7 +17,7 @@ namespace trackpick {
 class ConfigNode;
 }
 
-namespace trackpick::sim {
+namespace trackpick::model {
 
 /// What to inject, with the allowed ranges.
 struct FaultConfig {
@@ -63,4 +63,4 @@ hal::BeltSpeedFaults belt_faults(const FaultConfig& f, std::uint64_t seed);
 /// rotation exactly extrinsic_rotation_deg, along/about uniformly random (seeded) directions.
 Eigen::Isometry3d extrinsic_error(const FaultConfig& f, std::uint64_t seed);
 
-}  // namespace trackpick::sim
+}  // namespace trackpick::model

@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "trackpick/common/pose.hpp"
-#include "trackpick/sim/faults.hpp"
+#include "trackpick/model/faults.hpp"
 
-namespace trackpick::sim {
+namespace trackpick::model {
 
 struct ConveyorConfig {
   double length_m = 1.0;                 ///< §7.2: "the distance on the conveyor is only 1 meter"
@@ -150,5 +150,8 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
 void validate(const CellConfig& c);
 /// The data directory: TRACKPICK_DATA, else the source tree's data/ (where cell.yaml is).
 std::string default_data_dir();
+/// The belt frame in the world frame: origin at the belt's centre on its top surface, x along
+/// the travel, z up.
+Pose T_world_belt(const ConveyorConfig& conveyor);
 
-}  // namespace trackpick::sim
+}  // namespace trackpick::model

@@ -1,4 +1,4 @@
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 
 #include <cmath>
 #include <cstdlib>
@@ -8,7 +8,7 @@
 #include "trackpick/common/error.hpp"
 #include "trackpick/robot/data_path.hpp"
 
-namespace trackpick::sim {
+namespace trackpick::model {
 namespace {
 
 Eigen::Vector3d vec3(const ConfigNode& n, double lo, double hi) {
@@ -246,4 +246,10 @@ void validate(const CellConfig& c) {
   }
 }
 
-}  // namespace trackpick::sim
+Pose T_world_belt(const ConveyorConfig& cv) {
+  Pose T = Pose::Identity();
+  T.translation() = Eigen::Vector3d(cv.center_xy.x(), cv.center_xy.y(), cv.top_height_m);
+  return T;
+}
+
+}  // namespace trackpick::model

@@ -1,7 +1,7 @@
 // The fault settings (sim/faults.hpp): the `--faults` spec and the cell file's `faults:` section
 // parse, round-trip and refuse bad input with an error naming the key and its range; the
 // extrinsic error has exactly the requested magnitude, in a seeded direction.
-#include "trackpick/sim/faults.hpp"
+#include "trackpick/model/faults.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,9 +11,9 @@
 #include <fstream>
 
 #include "trackpick/common/error.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 
-namespace trackpick::sim {
+namespace trackpick::model {
 namespace {
 
 std::string error_of(const std::string& spec) {
@@ -164,4 +164,4 @@ TEST(FaultSeeds, CamerasAndBeltGetIndependentStreams) {
 }
 
 }  // namespace
-}  // namespace trackpick::sim
+}  // namespace trackpick::model

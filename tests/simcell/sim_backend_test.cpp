@@ -1,17 +1,18 @@
-// SimBackend: the lockstep cell (world + devices + control core) is deterministic for a seed,
-// streams Kinect frames at 30 Hz of simulated time, drives the conveyor through the HAL, reports
-// the true parts in the base frame and writes the control log without gaps.
+// simcell::SimBackend: the lockstep cell (world + devices + control core) is deterministic for a
+// seed, streams Kinect frames at 30 Hz of simulated time, drives the conveyor through the HAL,
+// reports the true parts in the base frame and writes the control log without gaps.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 #include <filesystem>
 
-#include "sim_test_cell.hpp"
-#include "trackpick/cell/sim_backend.hpp"
+#include "cell/sim_test_cell.hpp"
+#include "trackpick/cell/cell_obstacles.hpp"
 #include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/logger.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/robot/model.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -19,9 +20,9 @@ namespace {
 using control::JointVector;
 
 std::uint64_t run_and_hash(std::uint64_t seed) {
-  sim::CellConfig c = sim::load_cell_config(test::cell_file());
+  model::CellConfig c = model::load_cell_config(test::cell_file());
   c.spawner.first_at_s = 0.05;
-  SimBackend b(c, test::options(false, seed));
+  simcell::SimBackend b(c, test::options(false, seed));
   control::JointMove mv(control::JointMotionLimits::from_model(b.model()));
   JointVector q = JointVector::Zero();
   q << 0.6, 0.7, 0.0, 1.0, 0.2, 0.6, 0.3;
@@ -38,7 +39,7 @@ TEST(SimBackend, SameSeedSameRunDifferentSeedDifferentParts) {
 }
 
 TEST(SimBackend, HoldsTheInitialConfigurationAndDrivesTheConveyorThroughTheHal) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   const control::JointVector home = b.model().home;
   b.advance(1.0);
   const control::RobotState s = b.core().state();
@@ -59,8 +60,8 @@ TEST(SimBackend, HoldsTheInitialConfigurationAndDrivesTheConveyorThroughTheHal) 
 }
 
 TEST(SimBackend, TruePartsAreInTheBaseFrameAndTheLightSensorFires) {
-  sim::CellConfig c = test::quiet_cell();
-  SimBackend b(c, test::options());
+  model::CellConfig c = test::quiet_cell();
+  simcell::SimBackend b(c, test::options());
   const int type = b.world().part_type_index("bracket");
   ASSERT_GE(type, 0);
   const int slot = b.world().spawn_part(type, -0.35, 0.0, 0.0, 0);
@@ -93,7 +94,7 @@ TEST(SimBackend, TruePartsAreInTheBaseFrameAndTheLightSensorFires) {
 }
 
 TEST(SimBackend, TheCoreModelsInertiaMatchesTheSimulatedArmWithItsGripper) {
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.01);
   control::ArmKinematics kin(b.model());
   const control::RobotState s = b.core().state();
@@ -114,7 +115,7 @@ TEST(SimBackend, ControlLogHasEveryCycle) {
   std::filesystem::remove_all(dir);
   std::string path;
   {
-    SimBackend b(test::quiet_cell(), test::options(false, 0, dir));
+    simcell::SimBackend b(test::quiet_cell(), test::options(false, 0, dir));
     b.advance(2.0);
     path = b.control_log_path();
     b.finish();
@@ -128,7 +129,7 @@ TEST(SimBackend, ControlLogHasEveryCycle) {
 }
 
 TEST(SimBackend, KinectStreamsAt30HzOfSimulatedTime) {
-  SimBackend b(test::quiet_cell(), test::options(true));
+  simcell::SimBackend b(test::quiet_cell(), test::options(true));
   hal::RgbdFrame f;
   int frames = 0;
   std::uint64_t last = 0;
@@ -157,12 +158,12 @@ namespace {
 // data/control/safety.yaml lists the cell's obstacles for cores built without a cell; the sim
 // derives them from data/cell.yaml. Both must describe the same cell.
 TEST(SimBackend, SafetyFileObstaclesAreTheCellFileObstacles) {
-  const sim::CellConfig cell = sim::load_cell_config(test::cell_file());
+  const model::CellConfig cell = model::load_cell_config(test::cell_file());
   const robot::RobotModel model =
       robot::load_robot((std::filesystem::path(cell.data_dir) / cell.robot_file).string());
   const control::SafetyConfig file =
       control::SafetyConfig::load_file(cell.data_dir + "/control/safety.yaml");
-  const std::vector<control::Obstacle> derived = cell_obstacles(cell, model.T_world_base);
+  const std::vector<control::Obstacle> derived = cell::cell_obstacles(cell, model.T_world_base);
   ASSERT_EQ(file.obstacles.size(), derived.size());
   for (std::size_t i = 0; i < derived.size(); ++i) {
     const auto& a = file.obstacles[i];

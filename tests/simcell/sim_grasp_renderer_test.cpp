@@ -2,7 +2,7 @@
 // per class make a dataset whose labels match the measured skews; a verifier trained on it tells
 // held-out grasps of a clear skew, a straight one and an empty gripper apart through the cell's
 // API (one hal::RgbFrame -> correct / skewed_cw / skewed_ccw / no_part).
-#include "trackpick/cell/sim_grasp_renderer.hpp"
+#include "trackpick/simcell/sim_grasp_renderer.hpp"
 #include "trackpick/cell/grasp_verifier.hpp"
 
 #include <gtest/gtest.h>
@@ -16,7 +16,7 @@
 #include "trackpick/grasp/grasp_check.hpp"
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/grasp/verifier_pipeline.hpp"
-#include "trackpick/sim/cell_config.hpp"
+#include "trackpick/model/cell_config.hpp"
 
 namespace tg = trackpick::grasp;
 namespace fs = std::filesystem;
@@ -41,12 +41,12 @@ TEST(SimGraspRenderer, ASmallDatasetTrainsAVerifierThatTellsHeldOutGraspsApart) 
   fs::create_directories(dir);
   trackpick::grasp::OperationDb pose0;
   const trackpick::grasp::OperationDb all =
-      trackpick::grasp::OperationDb::load(trackpick::sim::default_data_dir() + "/grasps.yaml");
+      trackpick::grasp::OperationDb::load(trackpick::model::default_data_dir() + "/grasps.yaml");
   for (const auto& g : all.grasps())
     if (g.stable_pose == 0) pose0.set(g);
   pose0.save((dir / "grasps.yaml").string());
-  auto renderer = trackpick::cell::make_sim_grasp_renderer(
-      trackpick::sim::load_cell_config(trackpick::sim::default_data_dir() + "/cell.yaml"),
+  auto renderer = trackpick::simcell::make_sim_grasp_renderer(
+      trackpick::model::load_cell_config(trackpick::model::default_data_dir() + "/cell.yaml"),
       (dir / "grasps.yaml").string());
   fs::create_directories(dir / "data");
   EXPECT_EQ(renderer->name(), "sim");
@@ -115,7 +115,7 @@ TEST(SimGraspRenderer, ASmallDatasetTrainsAVerifierThatTellsHeldOutGraspsApart) 
 TEST(SimGraspRenderer, TheShippedModelTellsFreshSimGraspsApart) {
   const tg::GraspVerifier verifier = trackpick::cell::load_grasp_verifier();
   EXPECT_EQ(verifier.part_types(), (std::vector<std::string>{"bracket", "hub", "hexbar"}));
-  auto renderer = trackpick::cell::make_sim_grasp_renderer(std::string());
+  auto renderer = trackpick::simcell::make_sim_grasp_renderer(std::string());
   struct Case {
     const char* type;
     int pose;

@@ -1,4 +1,4 @@
-#include "trackpick/sim/parts.hpp"
+#include "trackpick/model/parts.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -17,7 +17,7 @@ extern "C" {
 #include <libqhull_r/qhull_ra.h>
 }
 
-namespace trackpick::sim {
+namespace trackpick::model {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -462,4 +462,4 @@ std::vector<PartType> load_parts(const std::string& dir) {
   return parts;
 }
 
-}  // namespace trackpick::sim
+}  // namespace trackpick::model
