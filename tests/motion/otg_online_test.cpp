@@ -126,9 +126,6 @@ TEST(OtgOnline, InevitableOvershootIsBlockedThenBrakes) {
 
 // Re-plans that the consistency suite got wrong with some TRACKPICK_SEED values, captured as
 // explicit states (the remaining duration T - t of the followed trajectory is known):
-//  - inside a brake's last ramp (the discriminant of "ramp a to zero lands on the limit" is
-//    rounding noise there: it must still be the double root, not an earlier crossing with a != 0;
-//    seed 1, 1-DoF problem 168, cycle 17169);
 //  - inside a profile's last ramp, where the ramps before and after it have zero length and the
 //    family root is ill-conditioned (seed 1 7-DoF problem 3 DoF 6; seed 12 problem 52; seed 777
 //    problem 12; seed 42 problem 3 with the cruise step 2).
@@ -140,10 +137,6 @@ struct Case {
 
 TEST(OtgOnline, ReplanFromInsideTheLastRampOrBrakeGivesRemainingDuration) {
   const Case cases[] = {
-      {{-90.457817397416107, -2.1390708005412238, 0.00053431610617127312, -0.15891104739768336,
-        -0.86795161307070956, -0.091164745931618718, 2.1390701648595649, -2.1390701648595649,
-        1.702525285141268, -1.702525285141268, 0.22455713236078828},
-       72.736142152930213 - 17.168999999998},
       {{0.98930649078850996, 0.053059859678363852, -0.50860697337425265, 0.97959150273818985,
         -0.15157488742760933, -1.0609013436220376, 0.6483676513862664, -0.6483676513862664,
         1.5942791809412493, -1.5942791809412493, 2.1179946704877692},
@@ -193,9 +186,80 @@ TEST(OtgOnline, ReplanFromInsideTheLastRampOrBrakeGivesRemainingDuration) {
       {-1.0118902534871606, 0.76634896594240787, 0.27049709600399563, -0.81070665165859979,
        0.74659233435212813, -0.42202657980530167, 1.8848781967896928, -1.8848781967896928,
        0.42660213743563319, -0.42660213743563319, 2.655760285755826},
-      cases[1].d,
+      cases[0].d,
   }};
-  EXPECT_NEAR(plan_checked(in), cases[1].remaining, 1e-9);
+  EXPECT_NEAR(plan_checked(in), cases[0].remaining, 1e-9);
+}
+
+// The brake prefix is the time-optimal return into the limits and the main part the time-optimal
+// motion from its end, so a re-plan from any state along the brake (still outside the limits, or
+// just back inside) needs exactly the remaining duration. Starts outside the limits (1-DoF and
+// 7-DoF time sync), re-planned at 16 points of the brake and 4 of the main part.
+std::string dof_text(const detail::DofInput& d) {
+  char buf[400];
+  std::snprintf(buf, sizeof buf,
+                "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g", d.p0, d.v0,
+                d.a0, d.pt, d.vt, d.at, d.vmax, d.vmin, d.amax, d.amin, d.jmax);
+  return buf;
+}
+
+template <std::size_t N>
+void replan_along_the_brake(std::uint64_t seed, int problems) {
+  std::mt19937_64 rng(seed);
+  int checked = 0, mismatches = 0, braked = 0;
+  for (int k = 0; k < problems; ++k) {
+    std::array<detail::DofInput, N> in;
+    for (auto& d : in) d = test::random_dof(rng, test::Category::OutsideLimits);
+    std::array<detail::DofWork, N> work;
+    std::array<Profile, N> out;
+    double indep[N], T = 0.0;
+    OtgError err;
+    ASSERT_EQ(
+        detail::plan(in.data(), N, detail::PlanOptions{}, work.data(), out.data(), indep, T, err),
+        Result::Working);
+    double tb = 0.0;
+    for (std::size_t i = 0; i < N; ++i) {
+      double b = 0.0;
+      for (std::size_t q = 0; q < out[i].n_brake; ++q) b += out[i].t[q];
+      tb = std::max(tb, b);
+    }
+    if (tb == 0.0) continue;
+    ++braked;
+    for (int q = 1; q <= 20; ++q) {
+      const double t = q <= 16 ? tb * q / 16.0 : tb + (T - tb) * (q - 16) / 5.0;
+      std::array<detail::DofInput, N> re = in;
+      for (std::size_t i = 0; i < N; ++i) {
+        const KinState st = out[i].at(t);
+        re[i].p0 = st.p;
+        re[i].v0 = st.v;
+        re[i].a0 = st.a;
+      }
+      std::array<detail::DofWork, N> w2;
+      std::array<Profile, N> o2;
+      double i2[N], T2 = 0.0;
+      const Result r =
+          detail::plan(re.data(), N, detail::PlanOptions{}, w2.data(), o2.data(), i2, T2, err);
+      ++checked;
+      if (r != Result::Working || std::abs(T2 - (T - t)) > 1e-8 * (1.0 + T)) {
+        ++mismatches;
+        ADD_FAILURE() << "problem " << k << " at " << t << " of brake " << tb << ": re-plan " << T2
+                      << " vs remaining " << T - t << "; DoF 0: " << dof_text(in[0]);
+      }
+    }
+  }
+  std::printf("brake re-plans (%zu DoF): %d problems braked, %d checks, %d mismatches\n", N, braked,
+              checked, mismatches);
+  EXPECT_GT(braked, problems / 2);
+  EXPECT_EQ(mismatches, 0);
+}
+
+TEST(OtgOnline, ReplanAlongTheBrakeGivesRemainingDuration1Dof) {
+  replan_along_the_brake<1>(trackpick::test::test_seed(71),
+                            static_cast<int>(trackpick::test::test_scale(600)));
+}
+TEST(OtgOnline, ReplanAlongTheBrakeGivesRemainingDuration7DofTimeSync) {
+  replan_along_the_brake<7>(trackpick::test::test_seed(73),
+                            static_cast<int>(trackpick::test::test_scale(100)));
 }
 
 // A re-plan with 3.8e-5 s left inside every DoF's last ramp (seed 1 at TRACKPICK_SCALE=5, 7-DoF

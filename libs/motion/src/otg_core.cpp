@@ -78,15 +78,20 @@ void brake_velocity(const DofInput& in, Profile& b) {
   b.n_brake = b.n;
 }
 
-// velocity change (v, a) -> (vt, at) with one vertex or plateau; dir +1: / \ , -1: \ /
-bool velocity_min(const DofInput& in, const KinState& s, double dir, Candidate& out) {
+// velocity change (v, a) -> (vt, at) with one vertex or plateau; dir +1: / \ , -1: \ /.
+// The vertex solves al^2 = J dv + (a0^2 + at^2)/2; both roots are profiles when they lie above a0
+// and at (root -1: the lower vertex, a shallow / \ that is longer than the \ / of the other
+// orientation's upper root): both are ends of the realizable durations (between them, and
+// beyond the longer, the fixed-duration family may have no profile)
+bool velocity_min(const DofInput& in, const KinState& s, double dir, double root, Candidate& out) {
   const double J = in.jmax;
   const double a0 = dir * s.a, at = dir * in.at, dv = dir * (in.vt - s.v);
   const double A = dir > 0 ? in.amax : -in.amin;
   const double q = J * dv + (a0 * a0 + at * at) / 2.0;
   if (q < 0.0) return false;
-  const double al = std::sqrt(q);
+  const double al = root * std::sqrt(q);
   if (al < std::max(a0, at) - 1e-12 * (1.0 + std::abs(al))) return false;
+  if (root < 0.0 && !(al < 0.0)) return false;  // a double root is the upper one
   out = Candidate{};
   if (al > A) {
     out.t[0] = (A - a0) / J;
@@ -354,13 +359,19 @@ bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked
       if (w.alt_brake.n > w.brake.n) {
         w.n_alt = position_step1(in, w.alt_brake.end(), w.alt_cand.data(), DofWork::kMaxCand, false,
                                  true, &alt_off_family);
+        // the brake ends on a velocity limit with a != 0, where the families' roots can sit on a
+        // domain end: then the fixed-duration search finds the minimum
+        if (w.n_alt == 0)
+          w.n_alt = position_step1(in, w.alt_brake.end(), w.alt_cand.data(), DofWork::kMaxCand,
+                                   true, true, &alt_off_family);
         w.n_alt = sort_unique(w.alt_cand.data(), w.n_alt);
         w.has_alt = w.n_alt > 0;
       }
     }
   } else {
-    for (int d = 0; d < 2 && w.n_cand < DofWork::kMaxCand; ++d) {
-      if (velocity_min(in, s, d == 0 ? 1.0 : -1.0, w.cand[w.n_cand])) ++w.n_cand;
+    for (int d = 0; d < 4 && w.n_cand < DofWork::kMaxCand; ++d) {
+      if (velocity_min(in, s, d % 2 == 0 ? 1.0 : -1.0, d < 2 ? 1.0 : -1.0, w.cand[w.n_cand]))
+        ++w.n_cand;
     }
     n_bound = velocity_boundaries(in, s, bounds, 4);
   }

@@ -1122,55 +1122,101 @@ void run_step2(const Ctx& up, const Ctx& down, Sink& s) {
   both(S2UdudAcc01{});
 }
 
-// brings one side back inside the limits (oriented: upper side) as fast as the jerk allows:
-// -J (then hold at -Am) until ramping the acceleration back to zero ends at V, then +J until the
-// velocity is at or below V. Phases are pushed in the original orientation o.
-void brake_upper(double v, double a, double V, double A, double Am, double J, double o, Profile& b,
-                 bool inevitable) {
-  const bool over_a = a > A;
-  const bool over_v = v > V || (inevitable && a > 0.0 && v + a * a / (2.0 * J) > V);
-  if (!over_a && !over_v) return;
-  const double vz = v + a * std::abs(a) / (2.0 * J);  // velocity once a is ramped to zero
-  double t1 = over_a ? (a - A) / J : 0.0;
-  if (vz > V) {
-    const double vc = v + a * a / (2.0 * J);  // peak of the -J ramp (virtual when a < 0)
-    t1 = std::max(t1, a / J + std::sqrt(std::max(0.0, vc - V) / J));
-  }
-  const double t_hold = (a + Am) / J;  // the -J ramp reaches -Am
-  double v1 = v, a1 = a;
-  if (t1 <= t_hold) {
-    b.push(t1, -o * J);
-    v1 = v + a * t1 - J * t1 * t1 / 2.0;
-    a1 = a - J * t1;
-  } else {
-    b.push(t_hold, -o * J);
-    v1 = v + a * t_hold - J * t_hold * t_hold / 2.0;
-    a1 = -Am;
-    const double th = (v1 - Am * Am / (2.0 * J) - V) / Am;
-    if (th > 0.0) {
-      b.push(th, 0.0);
-      v1 -= Am * th;
+// The brake prefix is the time-optimal return into the limits, taken lexicographically:
+//  1. the acceleration: a single ramp at full jerk to the violated acceleration limit (nothing
+//     returns a sooner);
+//  2. then, with a kept within [amin, amax], the earliest entry into the set of states from which
+//     the velocity limits can be kept: vmin <= v <= vmax, and ramping a to zero at full jerk ends
+//     within [vmin, vmax] (v + a^2/2J <= vmax for a > 0, v - a^2/2J >= vmin for a < 0). Outside
+//     that set on the upper side, -J (holding at amin once reached) lowers v and a as fast as
+//     possible; the brake ends where v comes down to vmax (a <= 0 there, the main part starts
+//     decelerating), or earlier where v - a^2/2J reaches vmin (more deceleration would make the
+//     lower limit inevitable): from there +J keeps v - a^2/2J = vmin and the brake ends where v
+//     reaches vmax.
+// The main part is the time-optimal (or synchronized) profile from the brake's end state.
+// brake_velocity_side works oriented on the upper side: (v, a) with a in [-Am, A], V the upper
+// and Vlo the lower velocity limit; phases are pushed in the original orientation o.
+void brake_velocity_side(double v, double a, double V, double Vlo, double Am, double J, double o,
+                         Profile& b) {
+  // rounding of v - a^2/2J along a followed brake (a re-plan from inside its last ramp sits on
+  // v - a^2/2J = Vlo up to this)
+  const double g_tol = 1e-12 * (1.0 + std::abs(v) + a * a / (2.0 * J) + std::abs(Vlo));
+  // time where v(t) = V on the falling branch of the -J ramp: J t^2/2 - a t - (v - V) = 0
+  auto ramp_cross = [&](double vv, double aa, double level) {
+    const double disc = aa * aa + 2.0 * J * (vv - level);
+    return (aa + std::sqrt(std::max(0.0, disc))) / J;
+  };
+  // time where v - a^2/2J = Vlo on the -J ramp (a < 0 there): J t^2 - 2 a t - (v - a^2/2J - Vlo)
+  auto ramp_guard = [&](double vv, double aa) {
+    const double disc = aa * aa / 2.0 + J * (vv - Vlo);
+    return (aa + std::sqrt(std::max(0.0, disc))) / J;
+  };
+  const double t_h = (a + Am) / J;  // the -J ramp reaches -Am
+  const bool guard_ok = !(a < 0.0 && v - a * a / (2.0 * J) < Vlo - g_tol);  // not hopeless
+  double t1 = ramp_cross(v, a, V), th = 0.0;
+  bool guarded = false;
+  if (t1 > t_h) {
+    t1 = t_h;
+    const double vh = v + a * t_h - J * t_h * t_h / 2.0;
+    th = std::max(0.0, (vh - V) / Am);
+    if (guard_ok) {
+      const double tg_ramp = ramp_guard(v, a);
+      if (tg_ramp < t_h) {
+        t1 = tg_ramp;
+        th = 0.0;
+        guarded = true;
+      } else {
+        const double tg_hold = (vh - Am * Am / (2.0 * J) - Vlo) / Am;
+        if (tg_hold < th) {
+          th = std::max(0.0, tg_hold);
+          guarded = true;
+        }
+      }
+    }
+  } else if (guard_ok) {
+    const double tg = ramp_guard(v, a);
+    if (tg < t1) {
+      t1 = tg;
+      guarded = true;
     }
   }
-  if (v1 > V && a1 < 0.0) {
-    // +J ramp: v1 + a1 t + J t^2 / 2 = V, first root
-    // usually a double root (phase 1 ended where ramping a to zero lands on V): ramp to a = 0.
-    // The discriminant is constant along this ramp, so a re-plan from inside it (a1 small) must
-    // see the same double root: its rounding is that of v1 - V, not a fraction of a1^2
-    const double disc = a1 * a1 - 2.0 * J * (v1 - V);
-    const double tol = 1e-9 * a1 * a1 + 1e-13 * 2.0 * J * (std::abs(v1) + std::abs(V));
-    const double t3 = disc > tol ? (-a1 - std::sqrt(disc)) / J : -a1 / J;
-    b.push(std::max(0.0, t3), o * J);
-  }
+  b.push(t1, -o * J);
+  if (th > 0.0) b.push(th, 0.0);
+  if (!guarded) return;
+  // +J along v - a^2/2J = Vlo until v = V: v1 + a1 t + J t^2/2 = V, first root (a1 < 0)
+  const KinState e = b.end();
+  const double v1 = o * e.v, a1 = o * e.a;
+  if (!(v1 > V) || !(a1 < 0.0)) return;
+  const double disc = a1 * a1 - 2.0 * J * (v1 - V);
+  const double t3 = disc > 0.0 ? (-a1 - std::sqrt(disc)) / J : -a1 / J;
+  b.push(std::max(0.0, t3), o * J);
+}
+
+// outside the velocity set on the upper side (oriented): over V, or (when the overshoot counts)
+// rising with a > 0 so far that ramping a to zero ends above V
+bool over_upper(double v, double a, double V, double J, bool inevitable) {
+  return v > V || (inevitable && a > 0.0 && v + a * a / (2.0 * J) > V);
 }
 
 }  // namespace
 
 void brake_position(const DofInput& in, Profile& b, bool inevitable) {
   b.reset(in.p0, in.v0, in.a0);
-  brake_upper(in.v0, in.a0, in.vmax, in.amax, -in.amin, in.jmax, 1.0, b, inevitable);
-  const KinState s = b.end();
-  brake_upper(-s.v, -s.a, -in.vmin, -in.amin, in.amax, in.jmax, -1.0, b, inevitable);
+  const double J = in.jmax;
+  // 1. acceleration back into [amin, amax]; a start outside them counts every later overshoot
+  const bool outside_a = in.a0 > in.amax || in.a0 < in.amin;
+  if (in.a0 > in.amax) b.push((in.a0 - in.amax) / J, -J);
+  if (in.a0 < in.amin) b.push((in.amin - in.a0) / J, J);
+  const bool count = inevitable || outside_a;
+  // 2. velocity: the upper side, then the lower side (mirrored)
+  KinState s = b.end();
+  if (over_upper(s.v, s.a, in.vmax, J, count || s.v < in.vmin)) {
+    brake_velocity_side(s.v, s.a, in.vmax, in.vmin, -in.amin, J, 1.0, b);
+    s = b.end();
+  }
+  if (over_upper(-s.v, -s.a, -in.vmin, J, count || s.v > in.vmax) && b.n + 3 <= 5) {
+    brake_velocity_side(-s.v, -s.a, -in.vmin, -in.vmax, in.amax, J, -1.0, b);
+  }
   b.n_brake = b.n;
 }
 
@@ -1291,8 +1337,11 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
   }
   // a start that overshoots a velocity limit once a is ramped to zero has no direct motion
   // except the families' (a stays of one sign); the caller brakes first
+  // (a brake that ends where v - a^2/2J reaches vmin sits on that boundary up to rounding)
   const double vz = s.v + s.a * std::abs(s.a) / (2.0 * in.jmax);
-  const bool overshoots = (s.a > 0.0 && vz > in.vmax) || (s.a < 0.0 && vz < in.vmin);
+  const double vz_tol = 1e-12 * (1.0 + std::abs(s.v) + std::abs(vz));
+  const bool overshoots =
+      (s.a > 0.0 && vz > in.vmax + vz_tol) || (s.a < 0.0 && vz < in.vmin - vz_tol);
   if (sink.n == 0 && search && !overshoots) {
     // numerically degenerate (e.g. a target within 1e-10 of the start)
     return shortest_fixed(in, s, 0.0, 1e-9, out[0]) ? 1 : 0;
