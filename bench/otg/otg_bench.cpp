@@ -1,6 +1,6 @@
-// OTG calculation time: 7-DoF arbitrary target states, 7-DoF targets at rest, velocity
-// interface. Reports the per-call mean (Google Benchmark) and, as counters, mean/p50/p99/worst
-// over a fixed problem set where each problem is re-timed min-of-5 to remove machine noise.
+// OTG calculation time on the sets of otg_problems.hpp (2,000 problems each). Reports the
+// per-call mean (Google Benchmark) and, as counters, mean/p50/p99/worst over the set where each
+// problem is re-timed min-of-5 to remove machine noise.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -17,10 +17,10 @@ using namespace trackpick::motion;
 using bench::Kind;
 using bench::problems;
 
-void run(benchmark::State& st, Kind kind) {
-  const auto set = problems(kind, 300);
-  Otg<7> otg(0.001);
-  Trajectory<7> tr;
+template <std::size_t N>
+void run_set(benchmark::State& st, const std::vector<OtgInput<N>>& set) {
+  Otg<N> otg(0.001);
+  Trajectory<N> tr;
   OtgError err;
   std::size_t k = 0;
   for (auto _ : st) {
@@ -48,13 +48,21 @@ void run(benchmark::State& st, Kind kind) {
   st.counters["worst_us"] = s.max;
 }
 
+void run(benchmark::State& st, Kind kind) { run_set(st, problems(kind, bench::kProblems)); }
+
 void BM_Otg7Arbitrary(benchmark::State& st) { run(st, Kind::Arbitrary); }
 void BM_Otg7TargetAtRest(benchmark::State& st) { run(st, Kind::Rest); }
+void BM_Otg7HighLimits(benchmark::State& st) { run(st, Kind::High); }
+void BM_Otg7PhaseSync(benchmark::State& st) { run(st, Kind::Phase); }
 void BM_Otg7Velocity(benchmark::State& st) { run(st, Kind::Velocity); }
+void BM_Otg1Arbitrary(benchmark::State& st) { run_set(st, bench::problems_1dof(bench::kProblems)); }
 
 BENCHMARK(BM_Otg7Arbitrary)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
 BENCHMARK(BM_Otg7TargetAtRest)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
+BENCHMARK(BM_Otg7HighLimits)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
+BENCHMARK(BM_Otg7PhaseSync)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
 BENCHMARK(BM_Otg7Velocity)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
+BENCHMARK(BM_Otg1Arbitrary)->Unit(benchmark::kMicrosecond)->MinTime(0.5);
 
 }  // namespace
 

@@ -1,28 +1,20 @@
-// Plans each problem of otg_bench's sets once: the driver for a load-independent instruction
-// count, e.g.
-//   valgrind --tool=callgrind build/bench/otg/otg_plans arbitrary
-//   callgrind_annotate --inclusive=yes callgrind.out.<pid> | grep 'detail::plan('
-// Prints the sum of the durations (a check that two builds plan the same trajectories).
+// Plans each problem of one of otg_bench's sets once: the driver for a load-independent
+// instruction count, e.g.
+//   valgrind --tool=callgrind build/bench/otg/otg_plans high
+//   callgrind_annotate --inclusive=yes callgrind.out.<pid> | grep 'Otg<7ul>::calculate'
+// Sets: arbitrary, rest, high, phase, velocity, one-dof (2,000 problems each). Prints the sum of
+// the durations (a check that two builds plan the same trajectories).
 #include <cstdio>
-#include <cstring>
 
 #include "otg_problems.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+template <std::size_t N>
+int plan_all(const char* what, const std::vector<trackpick::motion::OtgInput<N>>& set) {
   using namespace trackpick::motion;
-  const char* what = argc > 1 ? argv[1] : "arbitrary";
-  bench::Kind kind = bench::Kind::Arbitrary;
-  if (std::strcmp(what, "rest") == 0) {
-    kind = bench::Kind::Rest;
-  } else if (std::strcmp(what, "velocity") == 0) {
-    kind = bench::Kind::Velocity;
-  } else if (std::strcmp(what, "arbitrary") != 0) {
-    std::fprintf(stderr, "otg_plans: unknown set '%s' (arbitrary, rest or velocity)\n", what);
-    return 2;
-  }
-  const auto set = bench::problems(kind, 300);
-  Otg<7> otg(0.001);
-  Trajectory<7> tr;
+  Otg<N> otg(0.001);
+  Trajectory<N> tr;
   OtgError err;
   double sum = 0.0;
   int errors = 0;
@@ -36,4 +28,20 @@ int main(int argc, char** argv) {
   std::printf("%s: %zu plans, %d errors, sum of durations %.12f s\n", what, set.size(), errors,
               sum);
   return errors == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace trackpick::motion;
+  const char* what = argc > 1 ? argv[1] : "arbitrary";
+  bench::Kind kind;
+  if (!bench::parse(what, kind)) {
+    std::fprintf(stderr,
+                 "otg_plans: unknown set '%s' (arbitrary, rest, high, phase, velocity, one-dof)\n",
+                 what);
+    return 2;
+  }
+  if (kind == bench::Kind::OneDof) return plan_all(what, bench::problems_1dof(bench::kProblems));
+  return plan_all(what, bench::problems(kind, bench::kProblems));
 }
