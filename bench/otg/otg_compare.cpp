@@ -58,8 +58,8 @@ int main() {
     }
     const Summary so = summarize(to), sn = summarize(tn);
     std::printf("%-10s %8.3f / %6.3f / %7.3f %8.3f / %6.3f / %7.3f %7.3f %9d\n",
-                bench::name(bench::kKinds[k]), so.mean, so.p99, so.worst, sn.mean, sn.p99,
-                sn.worst, sn.mean / so.mean, differ);
+                bench::name(bench::kKinds[k]), so.mean, so.p99, so.worst, sn.mean, sn.p99, sn.worst,
+                sn.mean / so.mean, differ);
   }
   return 0;
 }

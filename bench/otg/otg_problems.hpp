@@ -61,9 +61,8 @@ inline detail::DofInput inside(std::mt19937_64& rng, test::Category cat) {
 }
 
 // limits 10..1e6 drawn independently (log-uniform) for velocity, acceleration and jerk, the states
-// scaled with them, positions in [-10, 10]; limits whose ratios would need more than 10 s to reach
-// vmax or amax are drawn again (such DoFs need minutes to hours: e.g. v0 = 2.4e5 with amax = 20
-// takes 5.5e4 s, and time synchronization to such durations fails for the other DoFs, open)
+// scaled with them, positions in [-10, 10]: a DoF with v0 = 2.4e5 and amax = 20 needs 5.5e4 s, and
+// the others must synchronize to that
 inline detail::DofInput high_limits(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> E(1.0, 6.0);
   for (;;) {
@@ -80,7 +79,6 @@ inline detail::DofInput high_limits(std::mt19937_64& rng) {
     d.jmax = std::pow(10.0, E(rng));
     d.p0 *= 10.0;
     d.pt *= 10.0;
-    if (d.vmax > 10.0 * d.amax || d.amax > 10.0 * d.jmax) continue;
     if (detail::validate(d, Interface::Position) == Field::None && inside(d)) return d;
   }
 }

@@ -150,8 +150,8 @@ class Discretized {
     }
   }
   // sum_k (cv_k + s ca_k) u_k + c0 <= hi: a linear combination of two states
-  void combo_le(const std::vector<double>& c1, const std::vector<double>& c2, double s,
-                double c0, double hi) {
+  void combo_le(const std::vector<double>& c1, const std::vector<double>& c2, double s, double c0,
+                double hi) {
     std::vector<double> c(c1.size());
     for (std::size_t k = 0; k < c.size(); ++k) c[k] = c1[k] + s * c2[k];
     bound(c, c0, -HUGE_VAL, hi);

@@ -262,6 +262,34 @@ TEST(OtgOnline, ReplanAlongTheBrakeGivesRemainingDuration7DofTimeSync) {
                             static_cast<int>(trackpick::test::test_scale(100)));
 }
 
+// Limits drawn independently over 10..1e6 (the high-limits benchmark set): a DoF at v0 = -2.4e5
+// with amax = 14 needs 5.5e4 s, and the others synchronize to that with a cruise of hours. The
+// ramp before the cruise ends at a = 0 only up to rounding (1e-13), which that long a phase
+// integrated into a 5e-5 position miss: the fixed-duration profile was rejected and time sync
+// failed (187 of the set's 2,000 problems). An end acceleration within the rounding of its ramp
+// is zero.
+TEST(OtgOnline, TimeSyncToHoursKeepsTheCruiseExact) {
+  const detail::DofInput fast{-8.539024745129689,  -120.4656029621985,  808.64261871154952,
+                              8.9553096926222686,  103.3968241644604,   2256.5917436969471,
+                              954.80754836555116,  -954.80754836555116, 4715.9282341927719,
+                              -4715.9282341927719, 3418.4065993112458};
+  const detail::DofInput slow{7.4628626787813124,  -239695.11064694246, -13.973949068354402,
+                              8.4034046192022753,  -307725.20513619884, -15.683766502251409,
+                              388897.63345286419,  -388897.63345286419, 20.160735795502916,
+                              -20.160735795502916, 788.29208519372582};
+  detail::DofWork w;
+  ASSERT_TRUE(detail::step1(fast, Interface::Position, w));
+  for (double T = 10.0; T < 2e5; T *= 1.7) {
+    Profile p;
+    ASSERT_TRUE(detail::step2(fast, Interface::Position, w, T, p)) << "T = " << T;
+    EXPECT_EQ(test::check_profile(p, fast, Interface::Position, T), "") << "T = " << T;
+  }
+  double indep[2];
+  const double T = plan_checked(std::array<detail::DofInput, 2>{fast, slow}, indep);
+  EXPECT_GT(indep[1], 5e4);
+  EXPECT_NEAR(T, indep[1], 1e-9 * indep[1]);
+}
+
 // A re-plan with 3.8e-5 s left inside every DoF's last ramp (seed 1 at TRACKPICK_SCALE=5, 7-DoF
 // problem 98, cycle 16878): the jerk's share of DoF 1's remaining motion (1e-14) is below the
 // rounding of its family polynomial's coefficients, so the family lost the single-ramp corner and

@@ -3,6 +3,7 @@
 /// brake prefix that brings an out-of-limit start back inside the limits, then up to seven
 /// phases of the time-optimal or time-synchronized profile). Real-time safe: fixed storage.
 #include <array>
+#include <cmath>
 #include <cstddef>
 
 namespace trackpick::motion {
@@ -18,10 +19,14 @@ struct PositionExtrema {
 };
 
 /// End state of one constant-jerk phase of length dt from (p0, v0, a0); the one integration
-/// every profile and candidate check uses (bitwise the same everywhere).
+/// every profile and candidate check uses (bitwise the same everywhere). An end acceleration
+/// within the rounding of a0 + jerk dt is zero: a ramp that ends a profile's acceleration (e.g.
+/// before a cruise) must not leave 1e-13 that a following hour-long phase integrates into a
+/// position error of 1e-4.
 inline void integrate_phase(double p0, double v0, double a0, double dt, double jerk, double& p1,
                             double& v1, double& a1) noexcept {
   a1 = a0 + jerk * dt;
+  if (std::abs(a1) <= 4e-16 * (std::abs(a0) + std::abs(jerk * dt))) a1 = 0.0;
   v1 = v0 + dt * (a0 + dt * jerk / 2.0);
   p1 = p0 + dt * (v0 + dt * (a0 / 2.0 + dt * jerk / 6.0));
 }
