@@ -1195,7 +1195,9 @@ void brake_velocity_side(double v, double a, double V, double Vlo, double Am, do
 // outside the velocity set on the upper side (oriented): over V, or (when the overshoot counts)
 // rising with a > 0 so far that ramping a to zero ends above V
 bool over_upper(double v, double a, double V, double J, bool inevitable) {
-  return v > V || (inevitable && a > 0.0 && v + a * a / (2.0 * J) > V);
+  // (a brake that ended on the boundary v + a^2/2J = V sits there up to rounding)
+  const double tol = 1e-12 * (1.0 + std::abs(v) + a * a / (2.0 * J) + std::abs(V));
+  return v > V || (inevitable && a > 0.0 && v + a * a / (2.0 * J) > V + tol);
 }
 
 }  // namespace
@@ -1208,15 +1210,25 @@ void brake_position(const DofInput& in, Profile& b, bool inevitable) {
   if (in.a0 > in.amax) b.push((in.a0 - in.amax) / J, -J);
   if (in.a0 < in.amin) b.push((in.amin - in.a0) / J, J);
   const bool count = inevitable || outside_a;
-  // 2. velocity: the upper side, then the lower side (mirrored)
+  // 2. velocity: the upper side, then the lower side (mirrored). A start that falls so fast that
+  // the lower limit is inevitable (a < 0, v - a^2/2J < vmin) is brought back on the lower side
+  // first: +J at once, passing vmax on the way down (decelerating more to reach vmax sooner only
+  // deepens the undershoot)
   KinState s = b.end();
-  if (over_upper(s.v, s.a, in.vmax, J, count || s.v < in.vmin)) {
-    brake_velocity_side(s.v, s.a, in.vmax, in.vmin, -in.amin, J, 1.0, b);
-    s = b.end();
-  }
+  const double g_tol = 1e-12 * (1.0 + std::abs(s.v) + s.a * s.a / (2.0 * J) + std::abs(in.vmin));
+  const bool lower_first = s.a < 0.0 && s.v - s.a * s.a / (2.0 * J) < in.vmin - g_tol;
+  auto upper = [&](int room) {
+    if (over_upper(s.v, s.a, in.vmax, J, count || s.v < in.vmin) && b.n + room <= 5) {
+      brake_velocity_side(s.v, s.a, in.vmax, in.vmin, -in.amin, J, 1.0, b);
+      s = b.end();
+    }
+  };
+  if (!lower_first) upper(0);
   if (over_upper(-s.v, -s.a, -in.vmin, J, count || s.v > in.vmax) && b.n + 3 <= 5) {
     brake_velocity_side(-s.v, -s.a, -in.vmin, -in.vmax, in.amax, J, -1.0, b);
+    s = b.end();
   }
+  if (lower_first) upper(3);
   b.n_brake = b.n;
 }
 
