@@ -192,7 +192,19 @@ bool viable(const detail::DofInput& d, double v, double a, double tol) {
 // The quadratic bounds v + a^2/2J <= vmax (a > 0) and v - a^2/2J >= vmin (a < 0) are replaced by
 // their secants over [0, amax] and [amin, 0], which lie above the parabola: an LP solution is a
 // real return.
-bool brake_feasible(const detail::DofInput& d, double tau, int N) {
+bool brake_feasible(const detail::DofInput& d_in, double tau_in, int N) {
+  // in units where amax = jmax = 1 (time amax/jmax, velocity amax^2/jmax): the simplex's
+  // tolerances are absolute, and limits of 1e6 made it see returns that do not exist
+  const double ts = d_in.amax / d_in.jmax, vs = d_in.amax * ts;
+  detail::DofInput d = d_in;
+  d.v0 /= vs;
+  d.vmax /= vs;
+  d.vmin /= vs;
+  d.a0 /= d_in.amax;
+  d.amax = 1.0;
+  d.amin /= d_in.amax;
+  d.jmax = 1.0;
+  const double tau = tau_in / ts;
   test::Discretized D(N, tau / N, d.jmax);
   const double J = d.jmax;
   const double tA = std::max({0.0, (d.a0 - d.amax) / J, (d.amin - d.a0) / J});
