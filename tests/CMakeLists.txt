@@ -38,3 +38,7 @@ endif()
 
 # every tracked C++ file is clang-format clean (.clang-format); `scripts/format-check --fix` mends
 add_test(NAME format_check COMMAND ${CMAKE_SOURCE_DIR}/scripts/format-check)
+
+# every Markdown link resolves inside the repository; no build history in the docs; README short
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME docs_check COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/check-docs ${CMAKE_SOURCE_DIR})
