@@ -39,6 +39,20 @@ endif()
 # every tracked C++ file is clang-format clean (.clang-format); `scripts/format-check --fix` mends
 add_test(NAME format_check COMMAND ${CMAKE_SOURCE_DIR}/scripts/format-check)
 
+# the CLI's conventions on the command tree trackpick builds (docs/cli.md)
+if(TARGET trackpick_cli)
+  trackpick_test(app_cli_conventions_test SOURCES app/cli_conventions_test.cpp DEPS trackpick_cli)
+endif()
+
 # every Markdown link resolves inside the repository; no build history in the docs; README short
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME docs_check COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/check-docs ${CMAKE_SOURCE_DIR})
+
+# cmake --install into a temporary prefix, a consumer built with find_package(trackpick), the
+# installed CLI run from another folder (about a minute)
+if(NOT TRACKPICK_ONLY_LAYERS AND NOT TRACKPICK_SANITIZE)
+  add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR}
+    -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DWORK_DIR=${CMAKE_BINARY_DIR}/install_test
+    -P ${CMAKE_SOURCE_DIR}/tests/install/install_test.cmake)
+  set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+endif()

@@ -63,8 +63,9 @@ void add_sim_options(CLI::App* c, SimArgs& s, bool camera_option) {
   if (camera_option)
     c->add_option("--camera", s.camera, "kinect | webcam (--sim)")
         ->check(CLI::IsMember({"kinect", "webcam"}));
-  c->add_option("--views", s.views, "robot poses (board views) to capture (--sim)");
-  c->add_option("--seed", s.seed, "seed of the pose sampling (--sim)");
+  c->add_option("--views", s.views, "robot poses (board views) to capture (--sim)")
+      ->capture_default_str();
+  c->add_option("--seed", s.seed, "seed of the pose sampling (--sim)")->capture_default_str();
   c->add_option("--config", s.config, "cell file (--sim; default data/cell.yaml)");
   c->add_option("--save-images", s.save_images,
                 "write the captured views as PNG to this folder (--sim)");
@@ -296,6 +297,13 @@ void run_hand_eye_files(const ExtrinsicsArgs& a) {
   }
 }
 
+// `--out DIR`: the folder is created and the file named `name` inside it is written
+std::string out_file(const std::string& dir, const std::string& name) {
+  if (dir.empty()) return {};
+  std::filesystem::create_directories(dir);
+  return (std::filesystem::path(dir) / name).string();
+}
+
 const trackpick::app::CommandRegistrar reg(310, [](CLI::App& root) {
   auto* cal = root.add_subcommand(
       "calibrate",
@@ -317,11 +325,22 @@ const trackpick::app::CommandRegistrar reg(310, [](CLI::App& root) {
     c->add_flag("--fix-aspect", a->fix_aspect, "fix fx/fy = 1");
     c->add_flag("--fix-k3", a->fix_k3,
                 "no sixth-order radial distortion term (k3 = 0; lenses that are not wide-angle)");
-    c->add_option("--out", a->out, "write OpenCV FileStorage YAML");
+    c->add_option("--out", a->out,
+                  "output folder: <camera>_intrinsics.yaml (OpenCV FileStorage; camera.yaml for "
+                  "--images)");
     c->add_option("--json", a->json,
-                  "write JSON (fx, fy, cx, cy, dist, rms, images_used; --sim: sim_truth)");
+                  "write JSON to this file (fx, fy, cx, cy, dist, rms, images_used; --sim: "
+                  "sim_truth)");
     add_sim_options(c, a->sim, true);
-    c->callback([a] { run_calibrate(*a); });
+    c->footer(
+        "Examples:\n"
+        "  trackpick calibrate intrinsics --sim --camera kinect --views 20 --out calib\n"
+        "  trackpick calibrate intrinsics --images photos --board 9x6 --square 0.025 --out calib");
+    c->callback([a] {
+      CalibArgs b = *a;
+      b.out = out_file(a->out, a->sim.sim ? a->sim.camera + "_intrinsics.yaml" : "camera.yaml");
+      run_calibrate(b);
+    });
   }
   {
     auto a = std::make_shared<ExtrinsicsArgs>();
@@ -334,10 +353,19 @@ const trackpick::app::CommandRegistrar reg(310, [](CLI::App& root) {
     c->add_option("--intrinsics", a->intrinsics,
                   "intrinsics FileStorage YAML (default: the camera's reported intrinsics)");
     c->add_option("--out", a->out,
-                  "write the extrinsics as FileStorage YAML (cameras.kinect.calibration)");
-    c->add_option("--json", a->json, "write JSON (pose, error against the sim's truth)");
+                  "output folder: kinect_extrinsics.yaml (FileStorage; a cell file's "
+                  "cameras.kinect.calibration)");
+    c->add_option("--json", a->json, "write JSON to this file (pose, error against the truth)");
     add_sim_options(c, a->sim, false);
-    c->callback([a] { run_sim_extrinsics(*a, tc::CalibCamera::kinect); });
+    c->footer(
+        "Examples:\n"
+        "  trackpick calibrate extrinsics --views 15 --out calib\n"
+        "  trackpick calibrate extrinsics --intrinsics calib/kinect_intrinsics.yaml --out calib");
+    c->callback([a] {
+      ExtrinsicsArgs b = *a;
+      b.out = out_file(a->out, "kinect_extrinsics.yaml");
+      run_sim_extrinsics(b, tc::CalibCamera::kinect);
+    });
   }
   {
     auto a = std::make_shared<ExtrinsicsArgs>();
@@ -355,14 +383,22 @@ const trackpick::app::CommandRegistrar reg(310, [](CLI::App& root) {
     h->add_option("--mode", a->mode, "eye-to-hand (fixed camera, board on flange) | eye-in-hand")
         ->check(CLI::IsMember({"eye-to-hand", "eye-in-hand"}));
     h->add_option("--out", a->out,
-                  "write the pose as FileStorage YAML (cameras.<name>.calibration)");
-    h->add_option("--json", a->json, "write JSON (--sim)");
+                  "output folder: webcam_hand_eye.yaml (--sim) or hand_eye.yaml (FileStorage; a "
+                  "cell file's cameras.<name>.calibration)");
+    h->add_option("--json", a->json, "write JSON to this file (--sim)");
     add_sim_options(h, a->sim, false);
+    h->footer(
+        "Examples:\n"
+        "  trackpick calibrate hand-eye --sim --views 12 --out calib\n"
+        "  trackpick calibrate hand-eye --images shots --poses poses.yaml --intrinsics cam.yaml "
+        "--mode eye-in-hand --out calib");
     h->callback([a] {
-      if (a->sim.sim)
-        run_sim_extrinsics(*a, tc::CalibCamera::webcam);
+      ExtrinsicsArgs b = *a;
+      b.out = out_file(a->out, a->sim.sim ? "webcam_hand_eye.yaml" : "hand_eye.yaml");
+      if (b.sim.sim)
+        run_sim_extrinsics(b, tc::CalibCamera::webcam);
       else
-        run_hand_eye_files(*a);
+        run_hand_eye_files(b);
     });
   }
 });

@@ -5,6 +5,7 @@
 // Degrees at this edge only; everything inside is in radians.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -31,8 +32,8 @@ struct CellArgs {
 void add_cell_args(CLI::App* app, CellArgs& a) {
   app->add_option("--config", a.config, "cell file (default data/cell.yaml)");
   app->add_option("--seed", a.seed, "seed of the cell (0: the file's)");
-  app->add_option("--log-dir", a.out_dir,
-                  "write the 1 kHz control log (control.tplog) into this folder");
+  app->add_option("--out", a.out_dir,
+                  "output folder: the 1 kHz control log (control.tplog) and the command's files");
 }
 
 // the cell with the feeder off and the belt still: only the arm matters here
@@ -92,6 +93,11 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
   move->add_option("--speed", speed, "fraction (0, 1] of the joint / tool speed limits")
       ->capture_default_str();
   add_cell_args(move, move_args);
+  move->footer(
+      "Examples:\n"
+      "  trackpick move --joints 0 30 0 60 0 45 0\n"
+      "  trackpick move --pose 0.45 0.10 0.30 180 0 0 --out runs/move     # straight line, logged\n"
+      "  trackpick move --pose 0.45 0.10 0.30 180 0 0 --joint-space --speed 0.5");
   move->callback([] {
     if (joints.empty() == pose.empty())
       throw trackpick::Error("move: give --joints q1..q7 [deg] or --pose x y z rx ry rz [m, deg]");
@@ -130,22 +136,31 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
       "teach",
       "teaching by touching on the simulated cell: a script of pushes at the tool drives "
       "hand guiding; the poses it records are saved by name");
-  static std::string script, out = "taught_poses.yaml";
+  static std::string script;
   static CellArgs teach_args;
+  teach_args.out_dir = "runs/teach";
   teach
       ->add_option("--script", script,
                    "teach script (YAML): mode and steps of push [N] / twist [N m] for_s [s], "
                    "wait_s, mode, record NAME "
                    "(see data/control/teach_example.yaml)")
       ->required();
-  teach
-      ->add_option("--out", out,
-                   "teach database to write (YAML: position [m], rotvec [rad], q [rad] per name)")
-      ->capture_default_str();
   add_cell_args(teach, teach_args);
+  teach->get_option("--out")
+      ->description(
+          "output folder: taught_poses.yaml (per name: position [m], rotation vector and joints, "
+          "stored in rad) and control.tplog")
+      ->capture_default_str();
+  teach->footer(
+      "Examples:\n"
+      "  trackpick teach --script data/control/teach_example.yaml\n"
+      "  trackpick teach --script my_pushes.yaml --out runs/teach2");
   teach->callback([] {
     const trackpick::cell::TeachScript s =
         trackpick::cell::load_teach_script(script);  // errors before any sim set-up
+    std::filesystem::create_directories(teach_args.out_dir);
+    const std::string out =
+        (std::filesystem::path(teach_args.out_dir) / "taught_poses.yaml").string();
     auto cell = make_cell(teach_args);
     const auto result = trackpick::cell::run_teach(
         *cell, s, trackpick::cell::default_guide_config(*cell),
@@ -172,6 +187,9 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
   static std::string in, csv;
   to_csv->add_option("IN", in, "binary log written by the control core")->required();
   to_csv->add_option("OUT", csv, "CSV file to write")->required();
+  to_csv->footer(
+      "Examples:\n"
+      "  trackpick log to-csv runs/demo/control.tplog control.csv");
   to_csv->callback([] {
     const auto info = trackpick::control::log_to_csv(in, csv);
     std::printf("%s: %llu records (dof %u, %zu fields), dropped %llu, sequence gaps %llu%s\n",

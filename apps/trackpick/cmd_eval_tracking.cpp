@@ -1,9 +1,14 @@
 // `trackpick eval tracking`: success rate of the tracking cell (eye to hand or eye in hand) against
-// the belt speed (issue #8): one `trackpick run --scenario MODE` per speed with the same seed (so
-// the same parts in the same order), the table printed, the results as JSON.
+// the belt speed and the velocity-ratio cap: one `trackpick run --scenario S` per strategy, speed
+// and cap with the same seed (so the same parts in the same order), a line per run and per part,
+// OUT/results.json rewritten after every run (Ctrl-C keeps the runs done).
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -19,19 +24,24 @@
 namespace {
 
 struct EvalTrackingArgs {
-  std::string mode = "eye-to-hand";
+  std::string scenario = "eye-to-hand";
   std::string strategy = "rendezvous";
-  std::string speeds = "0.05,0.10,0.15,0.20";
-  int parts = 10;
+  std::string speeds;  // "" = the tested speed of the scenario
+  std::string ratios = "1.4";
+  int parts = 50;
   std::uint64_t seed = 1;
-  std::string json;
-  std::string plot;
+  bool plot = false;
   std::string out = "runs/eval_tracking";
   std::string config;
   std::string faults;
-  double velocity_ratio = 0.0;
-  std::string ratios;
 };
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void eval_tracking_on_sigint(int) {
+  g_stop.store(true);
+  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends at once
+}
 
 // the JSON written beside its name and renamed into place: a failed write leaves the old file
 void write_json_atomically(const nlohmann::json& j, const std::filesystem::path& path) {
@@ -64,63 +74,81 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
   auto* ev = trackpick::app::group(root, "eval", "evaluations that print figures");
   auto a = std::make_shared<EvalTrackingArgs>();
   auto* c = ev->add_subcommand(
-      "tracking", "success rate vs belt speed and velocity ratio of the tracking cell (issue #8)");
-  c->add_option("--mode", a->mode, "eye-to-hand | eye-in-hand")->capture_default_str();
+      "tracking", "success rate of the tracking cell against belt speed and velocity-ratio cap");
+  c->add_option("--scenario", a->scenario, "eye-to-hand | eye-in-hand")->capture_default_str();
   c->add_option("--strategy", a->strategy,
                 "thesis | rendezvous, or both comma separated (same parts for each)")
       ->capture_default_str();
-  c->add_option("--speeds", a->speeds, "belt speeds [m/s], comma separated")->capture_default_str();
+  c->add_option("--belt-speeds", a->speeds,
+                "belt speeds [m/s], comma separated (default: the tested 0.10 eye to hand, 0.05 "
+                "eye in hand)");
+  c->add_option("--velocity-ratios", a->ratios,
+                "caps of the tool speed while tracking, x the belt speed, comma separated; one "
+                "run per cap (0 = no cap)")
+      ->capture_default_str();
   c->add_option("--parts", a->parts, "parts per run")->capture_default_str();
   c->add_option("--seed", a->seed,
                 "seed of every run (same parts at every speed, ratio and strategy)")
       ->capture_default_str();
-  c->add_option("--json", a->json, "write the results as JSON");
-  c->add_option("--plot", a->plot,
-                "draw success rate vs velocity ratio into this .svg or .png (python3-matplotlib)");
   c->add_option("--out", a->out,
-                "folder of the runs (one sub-folder per strategy, speed and ratio)")
+                "output folder: results.json (rewritten after every run), ratio.svg with --plot, "
+                "one sub-folder per run")
       ->capture_default_str();
+  c->add_flag("--plot", a->plot, "draw success rate vs velocity ratio into OUT/ratio.svg");
   c->add_option("--config", a->config, "cell file (default data/cell.yaml)");
-  auto* one = c->add_option("--velocity-ratio", a->velocity_ratio,
-                            "cap the tool speed while tracking at RATIO x the belt speed in every "
-                            "run (as `trackpick run`; 0 = none)")
-                  ->capture_default_str();
-  c->add_option("--ratios", a->ratios,
-                "sweep the velocity-ratio cap: one run per cap, comma separated (0 = no cap)")
-      ->excludes(one);
   c->add_option("--faults", a->faults,
                 "fault injection of every run, as `trackpick run --faults` (e.g. "
                 "drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1)");
+  c->footer(
+      "Examples:\n"
+      "  trackpick eval tracking --scenario eye-to-hand --parts 10 --out runs/e2h\n"
+      "  trackpick eval tracking --scenario eye-in-hand --strategy rendezvous,thesis \\\n"
+      "      --velocity-ratios 1.4,1.2 --parts 20 --out runs/eih --plot\n"
+      "  trackpick eval tracking --belt-speeds 0.05,0.10,0.15 --velocity-ratios 0 --parts 5\n"
+      "Progress goes to stderr; Ctrl-C stops after the current part and keeps results.json.");
   c->callback([a] {
     // every option checked before the first run
-    const auto scenario = trackpick::cell::parse_scenario(a->mode);
+    const auto scenario = trackpick::cell::parse_scenario(a->scenario);
+    if (scenario == trackpick::cell::Scenario::static_fetch)
+      throw trackpick::Error("--scenario static: eval tracking takes eye-to-hand or eye-in-hand");
+    const bool eih = scenario == trackpick::cell::Scenario::eye_in_hand;
     const std::vector<double> speeds =
-        trackpick::app::parse_number_list(a->speeds, "--speeds", 0.0, 0.5, "m/s");
+        a->speeds.empty()
+            ? std::vector<double>{trackpick::app::tested_belt_speed(eih)}
+            : trackpick::app::parse_number_list(a->speeds, "--belt-speeds", 0.0, 0.5, "m/s");
     std::vector<std::string> strategies = trackpick::app::split_list(a->strategy, "--strategy");
     for (const auto& st : strategies) (void)trackpick::cell::parse_strategy(st);
     const double none = 0.0;
-    const std::vector<double> ratios =
-        a->ratios.empty() ? std::vector<double>{a->velocity_ratio}
-                          : trackpick::app::parse_number_list(a->ratios, "--ratios", 1.0, 50.0,
-                                                              "(tool speed / belt speed)", &none);
+    const std::vector<double> ratios = trackpick::app::parse_number_list(
+        a->ratios, "--velocity-ratios", 1.0, 50.0, "(tool speed / belt speed)", &none);
     if (a->parts < 1) throw trackpick::Error("--parts must be at least 1");
-    if (!a->plot.empty()) {
-      const auto ext = std::filesystem::path(a->plot).extension();
-      if (ext != ".svg" && ext != ".png")
-        throw trackpick::Error("--plot " + a->plot + ": the file must end in .svg or .png");
-    }
     if (!a->faults.empty())
       std::printf("faults: %s\n",
                   trackpick::sim::to_spec(trackpick::sim::parse_fault_spec(a->faults)).c_str());
-    std::string faults_spec = "none";
+    std::filesystem::create_directories(a->out);
+    const std::filesystem::path json_path = std::filesystem::path(a->out) / "results.json";
+    std::string faults_spec = a->faults.empty() ? "none" : a->faults;
     nlohmann::json results = nlohmann::json::array();
+    const auto document = [&](bool complete) {
+      return nlohmann::json{{"mode", a->scenario},   {"strategies", strategies},
+                            {"seed", a->seed},       {"parts", a->parts},
+                            {"faults", faults_spec}, {"complete", complete},
+                            {"results", results}};
+    };
     std::printf("%-10s %-10s %6s %8s %8s %10s %8s %8s %8s %8s\n", "strategy", "belt m/s", "cap",
                 "ratio", "placed", "success", "cycle s", "stops", "collis.", "p.cont.");
-    const std::string prefix =
-        scenario == trackpick::cell::Scenario::eye_in_hand ? "eye-in-hand_" : "";
+    std::fflush(stdout);
+    const std::string prefix = eih ? "eye-in-hand_" : "";
+    const bool tty = ::isatty(STDERR_FILENO) != 0;
+    const int runs = static_cast<int>(strategies.size() * speeds.size() * ratios.size());
+    int run_no = 0;
+    g_stop.store(false);
+    std::signal(SIGINT, eval_tracking_on_sigint);
     for (const auto& strategy : strategies) {
       for (const double v : speeds) {
         for (const double cap : ratios) {
+          if (g_stop.load()) break;
+          ++run_no;
           trackpick::cell::RunOptions o;
           o.scenario = scenario;
           o.strategy = strategy;
@@ -133,7 +161,24 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
           o.velocity_ratio = cap;
           o.out_dir =
               (std::filesystem::path(a->out) / run_folder(prefix, strategy, v, cap)).string();
-          const trackpick::cell::RunSummary s = trackpick::cell::run_cell(o, nullptr, {});
+          // a line per part on stderr (one line rewritten in place on a terminal)
+          const std::string label =
+              fmt::format("run {}/{} {} {:.3f} m/s cap {}", run_no, runs, strategy, v,
+                          cap > 0 ? fmt::format("{:.2f}", cap) : std::string("none"));
+          std::size_t printed = 0;
+          const auto progress = [&](const trackpick::cell::RunSummary& sum) {
+            if (sum.parts.size() == printed) return;
+            printed = sum.parts.size();
+            const auto& p = sum.parts.back();
+            std::fprintf(stderr, "%s%s: part %zu/%d %s%s%s%s", tty ? "\r\033[K" : "", label.c_str(),
+                         printed, sum.parts_requested, to_string(p.outcome),
+                         p.failure.empty() ? "" : " (", p.failure.c_str(),
+                         p.failure.empty() ? "" : ")");
+            if (!tty) std::fprintf(stderr, "\n");
+            std::fflush(stderr);
+          };
+          const trackpick::cell::RunSummary s = trackpick::cell::run_cell(o, &g_stop, progress);
+          if (tty) std::fprintf(stderr, "\n");
           // the faults as applied in this run (spec, settings, frames dropped, belt factors,
           // extrinsic error)
           const nlohmann::json applied =
@@ -144,10 +189,11 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
             if (p.outcome != trackpick::cell::PartOutcome::pending) ++handled;
           const double rate =
               handled > 0 ? static_cast<double>(s.parts_placed_correct) / handled : 0.0;
-          std::printf("%-10s %-10.3f %6s %8.2f %5d/%-2d %10.3f %8.2f %8d %8d %8d\n",
+          std::printf("%-10s %-10.3f %6s %8.2f %5d/%-2d %10.3f %8.2f %8d %8d %8d%s\n",
                       strategy.c_str(), v, cap > 0 ? fmt::format("{:.2f}", cap).c_str() : "none",
                       s.velocity_ratio, s.parts_placed_correct, handled, rate, s.mean_cycle_s,
-                      s.safety_stops, s.collisions, s.part_contacts);
+                      s.safety_stops, s.collisions, s.part_contacts,
+                      s.interrupted ? "  (stopped early)" : "");
           // the parts whose handling had unplanned part contacts (record index, true type, pose)
           nlohmann::json by_part = nlohmann::json::array();
           for (const auto& p : s.parts)
@@ -170,11 +216,15 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
                              {"collisions", s.collisions},
                              {"part_contacts", s.part_contacts},
                              {"part_contacts_by_part", by_part},
+                             {"interrupted", s.interrupted},
                              {"faults", applied},
                              {"failures", s.failures}});
+          write_json_atomically(document(false), json_path);
         }
       }
     }
+    std::signal(SIGINT, SIG_DFL);
+    const bool stopped = g_stop.load();
     // the lowest cap with >= 90 % success, per strategy and speed (of the caps run)
     nlohmann::json lowest = nlohmann::json::array();
     if (ratios.size() > 1 || ratios.front() > 0) {
@@ -195,20 +245,19 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
                {"lowest_ratio_90", best > 0 ? nlohmann::json(best) : nlohmann::json()}});
         }
     }
-    const nlohmann::json j{{"mode", a->mode},          {"strategies", strategies},
-                           {"seed", a->seed},          {"parts", a->parts},
-                           {"faults", faults_spec},    {"results", results},
-                           {"lowest_ratio_90", lowest}};
-    std::filesystem::path json_path = a->json;
-    if (json_path.empty() && !a->plot.empty())
-      json_path = std::filesystem::path(a->out) / "results.json";
-    if (!json_path.empty()) {
-      write_json_atomically(j, json_path);
-      std::printf("results: %s\n", json_path.string().c_str());
+    nlohmann::json j = document(!stopped);
+    j["lowest_ratio_90"] = lowest;
+    write_json_atomically(j, json_path);
+    std::printf("results: %s\n", json_path.string().c_str());
+    if (a->plot && !results.empty()) {
+      const std::filesystem::path plot = std::filesystem::path(a->out) / "ratio.svg";
+      trackpick::cell::write_tracking_plot({json_path}, plot.string());
+      std::printf("plot: %s\n", plot.string().c_str());
     }
-    if (!a->plot.empty()) {
-      trackpick::cell::write_tracking_plot({json_path}, a->plot);
-      std::printf("plot: %s\n", a->plot.c_str());
+    if (stopped) {
+      std::printf("stopped early: %zu of %d runs in %s\n", results.size(), runs,
+                  json_path.string().c_str());
+      trackpick::app::exit_code() = 130;
     }
   });
 });

@@ -190,6 +190,10 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
       ->check(CLI::IsMember({"position", "velocity"}));
   s->add_flag("--verify", opt->verify, "integrate at 1 ms and check the final state and limits");
   s->add_flag("--time", opt->time, "print calculation time statistics on stderr");
+  s->footer(
+      "Examples:\n"
+      "  echo '1,0,0,0,1,0,0,1,2,20' | trackpick otg solve --verify\n"
+      "  trackpick otg solve --sync time --time < problems.csv");
   s->callback([opt] { solve(*opt); });
 });
 

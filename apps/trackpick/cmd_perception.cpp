@@ -219,7 +219,8 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
     auto out = std::make_shared<std::string>();
     auto* c = root.add_subcommand(
         "make-test-parts", "write three simple test parts (box, L-bracket, cylinder) as STL in mm");
-    c->add_option("--out", *out, "folder to create")->required();
+    c->add_option("--out", *out, "output folder: one STL file per part")->required();
+    c->footer("Examples:\n  trackpick make-test-parts --out meshes");
     c->callback([out] {
       std::filesystem::create_directories(*out);
       for (const auto& [name, mesh] : tp::test_parts()) {
@@ -234,13 +235,22 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
     auto* c = root.add_subcommand(
         "build-db", "build the recognition model DB from a folder of CAD meshes (STL/PLY/OBJ)");
     c->add_option("--models", args->models, "folder of meshes")->required();
-    c->add_option("--out", args->out, "DB file to write")->required();
+    c->add_option("--out", args->out, "output folder: parts.db")->required();
     c->add_option("--units", args->units, "mesh units: mm | m")->check(CLI::IsMember({"mm", "m"}));
     c->add_option("--radius", args->radius, "viewpoint sphere radius [m]");
     c->add_option("--step-deg", args->step, "viewpoint spacing [deg]");
     c->add_option("--descriptor", args->descriptor, "vfh | cvfh | our-cvfh | esf")
         ->check(CLI::IsMember({"vfh", "cvfh", "our-cvfh", "esf"}));
-    c->callback([args] { run_build_db(*args); });
+    c->footer(
+        "Examples:\n"
+        "  trackpick build-db --models data/parts --units m --out db        # db/parts.db\n"
+        "  trackpick build-db --models meshes --units mm --descriptor cvfh --out db_cvfh");
+    c->callback([args] {
+      std::filesystem::create_directories(args->out);
+      BuildDbArgs a = *args;
+      a.out = (std::filesystem::path(args->out) / "parts.db").string();
+      run_build_db(a);
+    });
   }
   {
     auto args = std::make_shared<EvalArgs>();
@@ -251,6 +261,10 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
     c->add_option("--units", args->units, "mesh units: mm | m")->check(CLI::IsMember({"mm", "m"}));
     c->add_option("--out", args->json, "snapshot folder to create")->required();
     c->add_option("--seed", args->seed, "scene seed")->required();
+    c->footer(
+        "Examples:\n"
+        "  trackpick synth-snapshot --models data/parts --units m --seed 1 --out snap\n"
+        "  trackpick recognize --db db/parts.db --snapshot snap");
     c->callback([args] {
       tp::SyntheticSceneConfig sc;
       sc.min_parts = 2;
@@ -289,12 +303,16 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
                   "--index N --parts 1 --max-parts 3)");
     c->add_option("--max-parts", args->max_parts, "up to this many parts (--sim; default --parts)")
         ->check(CLI::Range(1, 3));
-    c->add_option("--cell", args->cell, "cell file (--sim; default $TRACKPICK_DATA/cell.yaml)");
+    c->add_option("--config", args->cell, "cell file (--sim; default data/cell.yaml)");
     c->add_flag("--no-belt-prior", args->no_belt_prior,
                 "descriptor hypotheses only (no stable-pose search on the belt)");
     c->add_option("--overlay", args->overlay,
-                  "overlay PNG (default SNAPSHOT/recognition_overlay.png)");
-    c->add_option("--json", args->json, "write detections as JSON");
+                  "overlay PNG file (default SNAPSHOT/recognition_overlay.png)");
+    c->add_option("--json", args->json, "write detections as JSON to this file");
+    c->footer(
+        "Examples:\n"
+        "  trackpick recognize --db db/parts.db --sim --seed 3\n"
+        "  trackpick recognize --db db/parts.db --snapshot snap --json detections.json");
     c->callback([args] { run_recognize(*args); });
   }
   {
@@ -307,7 +325,7 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
                   "folder of the meshes to place in the synthetic scenes");
     c->add_flag("--sim", args->sim,
                 "render the scenes in the simulated cell (MuJoCo Kinect, the cell's parts)");
-    c->add_option("--cell", args->cell, "cell file (--sim; default $TRACKPICK_DATA/cell.yaml)");
+    c->add_option("--config", args->cell, "cell file (--sim; default data/cell.yaml)");
     c->add_flag("--no-belt-prior", args->no_belt_prior,
                 "descriptor hypotheses only (no stable-pose search on the belt)");
     c->add_option("--units", args->units, "mesh units: mm | m")->check(CLI::IsMember({"mm", "m"}));
@@ -315,7 +333,12 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
     c->add_option("--seed", args->seed, "scene seed")->required();
     c->add_option("--min-parts", args->min_parts, "parts per scene, minimum");
     c->add_option("--max-parts", args->max_parts, "parts per scene, maximum");
-    c->add_option("--json", args->json, "write the report as JSON");
+    c->add_option("--json", args->json, "write the report as JSON to this file");
+    c->footer(
+        "Examples:\n"
+        "  trackpick eval recognition --db db/parts.db --sim --scenes 50 --seed 1\n"
+        "  trackpick eval recognition --db db/parts.db --models data/parts --units m --scenes 100 "
+        "--seed 1");
     c->callback([args] { run_eval(*args); });
   }
 });

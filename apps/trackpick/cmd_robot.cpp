@@ -39,8 +39,9 @@ void add_robot_options(CLI::App* cmd, RobotArgs& a) {
 std::string fmt_pose(const Pose& T) {
   const Eigen::Vector3d r = rotation_vector(T.linear());
   char buf[160];
-  std::snprintf(buf, sizeof buf, "p = [%.4f %.4f %.4f] m, r = [%.4f %.4f %.4f] rad",
-                T.translation().x(), T.translation().y(), T.translation().z(), r.x(), r.y(), r.z());
+  std::snprintf(buf, sizeof buf, "p = [%.4f %.4f %.4f] m, r = [%.2f %.2f %.2f] deg",
+                T.translation().x(), T.translation().y(), T.translation().z(), r.x() * kDeg,
+                r.y() * kDeg, r.z() * kDeg);
   return buf;
 }
 
@@ -102,15 +103,16 @@ void ik_command(const RobotArgs& args, const std::vector<double>& pose,
   const ChainX chain(m);
   IkData<Eigen::Dynamic> ik(chain);
   if (pose.size() != 6)
-    throw Error("--pose needs 6 numbers: x y z [m] rx ry rz [rad, rotation vector]");
+    throw Error("--pose needs 6 numbers: x y z [m] rx ry rz [deg, rotation vector]");
   Eigen::VectorXd seed = chain.home();
   if (!seed_in.empty()) {
     if (static_cast<int>(seed_in.size()) != m.dof())
-      throw Error("--seed needs " + std::to_string(m.dof()) + " joint values, got " +
+      throw Error("--from-joints needs " + std::to_string(m.dof()) + " joint values [deg], got " +
                   std::to_string(seed_in.size()));
-    seed = parse_vector(seed_in);
+    seed = parse_vector(seed_in) / kDeg;
   }
-  const Pose target = make_pose({pose[0], pose[1], pose[2]}, {pose[3], pose[4], pose[5]});
+  const Pose target =
+      make_pose({pose[0], pose[1], pose[2]}, {pose[3] / kDeg, pose[4] / kDeg, pose[5] / kDeg});
   Eigen::VectorXd q(m.dof());
   const IkResult r = solve_ik(chain, ik, target, seed, q);
   if (!r.ok() && r.status == IkStatus::unreachable && r.iterations == 0) {
@@ -194,15 +196,23 @@ const trackpick::app::CommandRegistrar reg(100, [](CLI::App& root) {
   robot->require_subcommand(1);
   auto* info = robot->add_subcommand("info", "print joints, limits, D-H or URDF frames, reach");
   add_robot_options(info, info_args);
+  info->footer(
+      "Examples:\n"
+      "  trackpick robot info\n"
+      "  trackpick robot info --robot my_arm.urdf --tip tool0");
   info->callback([] { robot_info(info_args); });
 
   auto* ik = root.add_subcommand("ik", "inverse kinematics of a tool pose (base frame)");
   add_robot_options(ik, ik_args);
-  ik->add_option("--pose", pose, "x y z [m] rx ry rz [rad, rotation vector]")
+  ik->add_option("--pose", pose, "tool pose: x y z [m], rotation vector rx ry rz [deg]")
       ->required()
       ->expected(6);
-  ik->add_option("--seed", seed, "seed configuration q1..qn [rad] (default: home)")
+  ik->add_option("--from-joints", seed, "start configuration q1..qn [deg] (default: home)")
       ->expected(1, 64);
+  ik->footer(
+      "Examples:\n"
+      "  trackpick ik --pose 0.45 0.0 0.35 180 0 0          # tool down over the belt\n"
+      "  trackpick ik --pose 0.40 0.20 0.40 180 0 45 --from-joints 0 30 0 60 0 45 0");
   ik->callback([] { ik_command(ik_args, pose, seed); });
 
   auto* bench = trackpick::app::group(root, "bench", "benchmarks and evaluations");
@@ -212,10 +222,17 @@ const trackpick::app::CommandRegistrar reg(100, [](CLI::App& root) {
   add_robot_options(bik, bench_args);
   bik->add_option("--n", st.n, "number of random poses")->check(CLI::Range(1, 10000000));
   bik->add_option("--seed", st.seed, "sampler seed");
-  bik->add_option("--perturbation", st.perturbation, "near-seed joint offset bound [rad]")
-      ->check(CLI::Range(0.0, 3.2));
-  bik->add_option("--json", json_path, "write the figures as JSON");
+  static double perturbation_deg = st.perturbation * kDeg;
+  bik->add_option("--perturbation", perturbation_deg, "near-seed joint offset bound [deg]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 180.0));
+  bik->add_option("--json", json_path, "write the figures as JSON to this file");
+  bik->footer(
+      "Examples:\n"
+      "  trackpick bench ik --n 2000 --seed 1\n"
+      "  trackpick bench ik --n 10000 --seed 1 --json ik.json");
   bik->callback([] {
+    st.perturbation = perturbation_deg / kDeg;
     const RobotModel m = bench_args.load();
     if (m.dof() == 7)
       bench_ik_run<7>(m, st, json_path);

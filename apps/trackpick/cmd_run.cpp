@@ -59,14 +59,15 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
   run->add_option("--strategy", opt.strategy,
                   "interception on the moving belt (tracking scenarios): thesis | rendezvous")
       ->capture_default_str();
-  run->add_option("--belt-speed", opt.belt_speed_mps,
-                  "belt speed [m/s] (tracking scenarios; 0 = the cell file's)")
-      ->capture_default_str();
-  run->add_option("--velocity-ratio", opt.velocity_ratio,
-                  "tracking scenarios: cap the tool speed while tracking at RATIO x the belt speed "
-                  "(thesis 7.2: v_arm / "
-                  "v_conveyor, working limit 1.4; 0 = the 0.5 m/s tool limit)")
-      ->capture_default_str();
+  static CLI::Option* belt_speed =
+      run->add_option("--belt-speed", opt.belt_speed_mps,
+                      "belt speed [m/s] of the tracking scenarios (default: the tested 0.10 eye to "
+                      "hand, 0.05 eye in hand; 0 = the cell file's)");
+  static CLI::Option* ratio =
+      run->add_option("--velocity-ratio", opt.velocity_ratio,
+                      "tracking scenarios: cap the tool speed while tracking at RATIO x the belt "
+                      "speed (default: the tested 1.4, the thesis's working limit; 0 = only the "
+                      "0.5 m/s tool limit)");
   run->add_flag("!--no-verify", opt.verify_grasps,
                 "skip the wrist-webcam grasp check after each grasp");
   run->add_option("--verifier-model", opt.verifier_model,
@@ -88,8 +89,20 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                   "(fraction) and delivered late [s], belt speed off its set-point by up to "
                   "+-fraction, Kinect extrinsics "
                   "off by METRES/DEGREES; 'none' turns off the cell file's faults: section");
+  run->footer(
+      "Examples:\n"
+      "  trackpick run --scenario static --parts 10 --seed 1 --out runs/demo\n"
+      "  trackpick run --scenario eye-to-hand --parts 5 --out runs/e2h\n"
+      "  trackpick run --scenario eye-in-hand --strategy thesis --parts 5 --out runs/eih\n"
+      "  trackpick run --scenario eye-to-hand --faults drop=0.3,latency=0.1 --out runs/faults\n"
+      "Progress goes to stderr; Ctrl-C stops after the current part and keeps summary.json.");
   run->callback([] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
+    if (opt.scenario != trackpick::cell::Scenario::static_fetch) {
+      const bool eih = opt.scenario == trackpick::cell::Scenario::eye_in_hand;
+      if (belt_speed->count() == 0) opt.belt_speed_mps = trackpick::app::tested_belt_speed(eih);
+      if (ratio->count() == 0) opt.velocity_ratio = trackpick::app::kTestedVelocityRatio;
+    }
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     std::signal(SIGINT, on_sigint);
     trackpick::cell::RunArtifacts art;

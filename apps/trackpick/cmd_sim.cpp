@@ -153,7 +153,11 @@ const trackpick::app::CommandRegistrar reg(40, [](CLI::App& root) {
   static std::string parts_out;
   auto* parts = sim->add_subcommand(
       "parts", "generate the part meshes (STL), mass properties and stable poses");
-  parts->add_option("--out", parts_out, "output directory (default: $TRACKPICK_DATA/parts)");
+  parts->add_option("--out", parts_out,
+                    "output folder: STL files and parts.yaml (default: the data folder's parts/)");
+  parts->footer(
+      "Examples:\n"
+      "  trackpick sim parts --out parts      # then point the cell file's parts.directory there");
   parts->callback([] {
     cmd_parts(parts_out.empty()
                   ? (std::filesystem::path(sim::default_data_dir()) / "parts").string()
@@ -166,9 +170,14 @@ const trackpick::app::CommandRegistrar reg(40, [](CLI::App& root) {
   auto* snap = sim->add_subcommand("snapshot",
                                    "write kinect_rgb.png, kinect_depth.png (16-bit mm), "
                                    "webcam_rgb.png after the first parts arrive");
-  snap->add_option("--out", snap_out, "output directory")->required();
-  snap->add_option("--max-wait", snap_wait, "give up after this many simulated seconds");
+  snap->add_option("--out", snap_out, "output folder")->required();
+  snap->add_option("--max-wait", snap_wait, "give up after this many simulated seconds [s]")
+      ->capture_default_str();
   add_common(snap, snap_opt);
+  snap->footer(
+      "Examples:\n"
+      "  trackpick sim snapshot --out snap\n"
+      "  trackpick sim snapshot --out snap_gantry --gantry --seed 3");
   snap->callback([] { cmd_snapshot(snap_opt, snap_out, snap_wait); });
 
   static SimOptions rec_opt;
@@ -176,18 +185,26 @@ const trackpick::app::CommandRegistrar reg(40, [](CLI::App& root) {
   static double rec_seconds = 10.0;
   auto* rec =
       sim->add_subcommand("record", "record the overview camera to an MP4 with the belt running");
-  rec->add_option("--out", rec_out, "output .mp4")->required();
-  rec->add_option("--seconds", rec_seconds, "simulated seconds")->check(CLI::Range(0.1, 3600.0));
+  rec->add_option("--out", rec_out, "output folder: cell.mp4")->required();
+  rec->add_option("--seconds", rec_seconds, "simulated seconds [s]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 3600.0));
   add_common(rec, rec_opt);
-  rec->callback([] { cmd_record(rec_opt, rec_out, rec_seconds); });
+  rec->footer("Examples:\n  trackpick sim record --seconds 10 --out video      # video/cell.mp4");
+  rec->callback([] {
+    std::filesystem::create_directories(rec_out);
+    cmd_record(rec_opt, (std::filesystem::path(rec_out) / "cell.mp4").string(), rec_seconds);
+  });
 
   static SimOptions bench_opt;
   static double bench_seconds = 10.0;
   auto* bench = sim->add_subcommand(
       "bench", "real-time factor of physics at 1 kHz with the Kinect and webcam at 30 Hz");
-  bench->add_option("--seconds", bench_seconds, "simulated seconds")
+  bench->add_option("--seconds", bench_seconds, "simulated seconds [s]")
+      ->capture_default_str()
       ->check(CLI::Range(0.1, 3600.0));
   add_common(bench, bench_opt);
+  bench->footer("Examples:\n  trackpick sim bench --seconds 10");
   bench->callback([] { cmd_bench(bench_opt, bench_seconds); });
 });
 }  // namespace

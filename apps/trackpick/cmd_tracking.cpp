@@ -35,12 +35,16 @@ const trackpick::app::CommandRegistrar reg(60, [](CLI::App& root) {
   cmd->require_subcommand(1);
 
   auto eo = std::make_shared<EdgeOpts>();
-  auto* edge = cmd->add_subcommand("belt-edge", "Hough conveyor edge of a webcam image (§6.3.1)");
+  auto* edge = cmd->add_subcommand("belt-edge", "Hough conveyor edge of a webcam image");
   edge->add_option("--image", eo->image, "colour image (PNG/JPEG)")->required();
   edge->add_option("--upper-fraction", eo->upper_fraction, "search the upper fraction of the image")
       ->check(CLI::Range(0.05, 1.0));
   edge->add_option("--expected-deg", eo->expected_deg, "expected edge direction [deg]")
       ->check(CLI::Range(-90.0, 90.0));
+  edge->footer(
+      "Examples:\n"
+      "  trackpick tracking belt-edge --image snap/webcam_rgb.png\n"
+      "  trackpick tracking belt-edge --image frame.png --upper-fraction 0.4 --expected-deg 5");
   edge->callback([eo] {
     const cv::Mat img = trackpick::tracking::read_color_image(eo->image);
     trackpick::tracking::BeltEdgeParams p;
@@ -60,9 +64,13 @@ const trackpick::app::CommandRegistrar reg(60, [](CLI::App& root) {
   });
 
   auto ro = std::make_shared<RevOpts>();
-  auto* rev = cmd->add_subcommand("revisions", "summarize a revision database (§6.3.2)");
+  auto* rev = cmd->add_subcommand("revisions", "summarize a revision database of past grasps");
   rev->add_option("--db", ro->db, "revision database (JSON)")->required();
   rev->add_flag("--json", ro->json, "print JSON");
+  rev->footer(
+      "Examples:\n"
+      "  trackpick tracking revisions --db runs/demo/revisions.json\n"
+      "  trackpick tracking revisions --db runs/demo/revisions.json --json");
   rev->callback([ro] {
     const auto db = trackpick::tracking::RevisionDb::load(ro->db);
     nlohmann::json out = nlohmann::json::array();

@@ -80,11 +80,16 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
       "grasp", "render labelled wrist-webcam grasp images (correct / cw / ccw / negative)");
   dg->add_option("--per-class", da->per_class, "images per part type (thesis: 240)")
       ->check(CLI::Range(8, 100000));
-  dg->add_option("--out", da->out, "output folder")->required();
-  dg->add_option("--seed", da->seed, "seed");
+  dg->add_option("--out", da->out, "output folder: images and manifest.json")->required();
+  dg->add_option("--seed", da->seed, "seed of the grasps and noise")->capture_default_str();
   dg->add_option("--renderer", da->renderer,
-                 "sim (simulated cell) or synthetic-opencv (test drawing)");
-  dg->add_option("--config", da->config, "cell configuration for the sim renderer");
+                 "sim (simulated cell) or synthetic-opencv (test drawing)")
+      ->capture_default_str();
+  dg->add_option("--config", da->config, "cell file for the sim renderer (default data/cell.yaml)");
+  dg->footer(
+      "Examples:\n"
+      "  trackpick dataset grasp --per-class 24 --seed 7 --out vds_small\n"
+      "  trackpick dataset grasp --per-class 240 --seed 7 --out vds      # the default set");
   dg->callback([da] {
     auto renderer = g::make_grasp_renderer(da->renderer, da->config);
     g::GraspDatasetSpec spec;
@@ -102,13 +107,22 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
   auto ta = std::make_shared<TrainArgs>();
   auto* tr = root.add_subcommand("train-verifier", "train the HOG + LibSVM grasp verifier");
   tr->add_option("--data", ta->data, "dataset folder (manifest.json)")->required();
-  tr->add_option("--out", ta->out, "model file to write")->required();
+  tr->add_option("--out", ta->out,
+                 "output folder: grasp_verifier.model and grasp_verifier.model.skew")
+      ->required();
   tr->add_option("--folds", ta->folds, "cross-validation folds for model selection")
       ->check(CLI::Range(2, 50));
   tr->add_option("--kernel", ta->kernel,
                  "select among this kernel's candidates only (linear | rbf; default: both)");
-  tr->add_option("--seed", ta->seed, "fold-assignment seed");
+  tr->add_option("--seed", ta->seed, "fold-assignment seed")->capture_default_str();
+  tr->footer(
+      "Examples:\n"
+      "  trackpick train-verifier --data vds --out model\n"
+      "  trackpick train-verifier --data vds --kernel linear --folds 5 --out model_linear");
   tr->callback([ta] {
+    std::filesystem::create_directories(ta->out);
+    const std::string model_path =
+        (std::filesystem::path(ta->out) / "grasp_verifier.model").string();
     const g::GraspDataset d = g::load_grasp_dataset(ta->data);
     const trackpick::Stopwatch sw;
     const g::DatasetFeatures f =
@@ -124,7 +138,7 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     opt.seed = ta->seed;
     g::TrainReport rep;
     const g::VerifierModel model = g::train_verifier(f, gram, opt, &rep);
-    model.save(ta->out);
+    model.save(model_path);
     std::printf("%s%zu images, HOG %zu values, features %.1f s, training + %d-fold CV %.1f s\n",
                 d.synthetic ? "SYNTHETIC dataset: " : "", d.samples.size(), f.layout.size(), hog_s,
                 ta->folds, rep.seconds);
@@ -142,12 +156,12 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
       }
       std::printf("      cv:%s\n", grid.c_str());
     }
-    std::printf("model written to %s\n", ta->out.c_str());
+    std::printf("model written to %s\n", model_path.c_str());
     // how far a skewed part is turned (the cell's yaw correction): ridge regression on the same HOG
     std::vector<double> skew;
     for (const auto& s : d.samples) skew.push_back(s.skew_deg);
     const g::SkewEstimator est = g::SkewEstimator::train(f, gram, skew);
-    const std::string est_path = g::skew_estimator_path(ta->out);
+    const std::string est_path = g::skew_estimator_path(model_path);
     est.save(est_path);
     for (const auto& r : est.regressors())
       std::printf(
@@ -167,6 +181,10 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
   ve->add_option("--pose", va->pose,
                  "stable pose the part was grasped in (parts.yaml index; default: the type's "
                  "first classifier)");
+  ve->footer(
+      "Examples:\n"
+      "  trackpick verify --model data/verifier/grasp_verifier.model frame.png\n"
+      "  trackpick verify --model model/grasp_verifier.model --type hexbar --pose 0 frame.png");
   ve->callback([va] {
     const g::VerifierModel model = g::VerifierModel::load(va->model);
     const g::Image8 img = g::load_image(va->image);
@@ -188,10 +206,11 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
 
   auto* ev = group(root, "eval", "evaluations that print figures");
   auto ea = std::make_shared<EvalArgs>();
-  auto* evv = ev->add_subcommand("verifier",
-                                 "leave-one-out evaluation of the grasp verifier (thesis §7.3.2)");
+  auto* evv = ev->add_subcommand(
+      "verifier",
+      "leave-one-out evaluation of the grasp verifier (the thesis's tables 7-1 to 7-3)");
   evv->add_option("--data", ea->data, "dataset folder (manifest.json)")->required();
-  evv->add_option("--json", ea->json, "write the results as JSON");
+  evv->add_option("--json", ea->json, "write the results as JSON to this file");
   evv->add_option("--kernel", ea->kernel, "linear or rbf");
   evv->add_option("--C", ea->C, "SVM C")->check(CLI::PositiveNumber);
   evv->add_option("--gamma", ea->gamma, "RBF gamma")->check(CLI::PositiveNumber);
@@ -199,6 +218,11 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
       "--params-from", ea->params_from,
       "take kernel/C/gamma from the pooled classifier of a model trained on another dataset");
   evv->add_flag("--no-single", ea->no_single, "skip the single-class (table 7-1) evaluation");
+  evv->footer(
+      "Examples:\n"
+      "  trackpick eval verifier --data vds\n"
+      "  trackpick eval verifier --data vds --params-from model/grasp_verifier.model --json "
+      "eval.json");
   evv->callback([ea] {
     g::SvmParams params;
     params.kernel = g::parse_kernel(ea->kernel);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <filesystem>
 
 #include "trackpick/common/error.hpp"
 
@@ -70,6 +71,31 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
     out.push_back(v);
   }
   return out;
+}
+
+double tested_belt_speed(bool eye_in_hand) { return eye_in_hand ? 0.05 : 0.10; }
+
+void configure_app(CLI::App& app) {
+  app.description("trackpick - conveyor tracking and on-the-fly grasping of 3D industrial parts");
+  app.require_subcommand(1);
+  app.add_option_function<std::string>(
+         "--data-dir",
+         [](const std::string& dir) {
+           if (!std::filesystem::is_directory(dir))
+             throw Error("--data-dir " + dir + ": not a folder");
+           ::setenv("TRACKPICK_DATA", dir.c_str(), 1);
+         },
+         "data folder (cell.yaml, robot/, parts/, grasps.yaml, verifier/); default: "
+         "$TRACKPICK_DATA, else share/trackpick/data beside the executable")
+      ->type_name("DIR");
+  app.footer(
+      "Examples:\n"
+      "  trackpick run --scenario static --parts 10 --seed 1 --out runs/demo\n"
+      "  trackpick run --scenario eye-to-hand --parts 5 --out runs/e2h\n"
+      "  trackpick COMMAND --help\n"
+      "Conventions: lengths in m, angles in deg (rotations as rotation vectors), --config is the "
+      "cell file, --seed a random seed, --out a folder.");
+  add_all_commands(app);
 }
 
 int& exit_code() {

@@ -30,6 +30,15 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
                                       double hi, const std::string& unit,
                                       const double* also = nullptr);
 
+/// The tested settings the tracking commands default to: the belt speed [m/s] of eye to hand
+/// (0.10) or eye in hand (0.05), and the velocity-ratio cap.
+double tested_belt_speed(bool eye_in_hand);
+inline constexpr double kTestedVelocityRatio = 1.4;
+
+/// The root app as `trackpick` builds it: description, the global `--data DIR` option and every
+/// registered subcommand (parsing runs the chosen one). The CLI conventions test walks it.
+void configure_app(CLI::App& app);
+
 /// Exit status a subcommand sets (0 by default); main() returns it.
 int& exit_code();
 

@@ -7,9 +7,8 @@
 
 int main(int argc, char** argv) {
   trackpick::init_logging();
-  CLI::App app{"trackpick - conveyor tracking and on-the-fly grasping of 3D industrial parts"};
-  app.require_subcommand(1);
-  trackpick::app::add_all_commands(app);
+  CLI::App app;
+  trackpick::app::configure_app(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -9,4 +9,3 @@ trackpick_library(cell
               trackpick::perception trackpick::tracking trackpick::grasp trackpick::sim
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog)
 target_include_directories(trackpick_cell SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_compile_definitions(trackpick_cell PRIVATE TRACKPICK_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/report/plots.py")

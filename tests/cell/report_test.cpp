@@ -61,7 +61,8 @@ TEST(TrackingPlot, DrawsTheSuccessAgainstTheRatioOfEveryResultsFile) {
       std::filesystem::temp_directory_path() / ("tp_tplot_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  // the shape `trackpick eval tracking --json` writes; the second file has no cap (measured ratio)
+  // the shape `trackpick eval tracking` writes (OUT/results.json); the second file has no cap
+  // (measured ratio)
   write_text(dir / "a.json",
              R"({"mode":"eye-to-hand","faults":"none","results":[
                {"strategy":"rendezvous","belt_speed_mps":0.1,"velocity_ratio":1.41,"velocity_ratio_cap":1.4,"success_rate":0.98,"parts":50},

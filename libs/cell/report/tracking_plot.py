@@ -2,7 +2,7 @@
 """Success rate against velocity ratio of `trackpick eval tracking` results.
 
 usage: tracking_plot.py OUT.svg RESULTS.json [RESULTS.json ...]
-Each RESULTS.json is what `trackpick eval tracking --json` writes. One line per (mode, strategy,
+Each RESULTS.json is what `trackpick eval tracking` writes (OUT/results.json). One line per (mode, strategy,
 belt speed, faults); x is the velocity-ratio cap of the run (the measured ratio when the run had
 no cap), y the success rate. The 90 % level and the thesis's working ratio 1.4 are marked.
 Writes OUT.svg (or .png by the suffix) and exits non-zero with a message naming the bad file.

@@ -8,17 +8,15 @@
 #include <sstream>
 
 #include "trackpick/common/error.hpp"
+#include "trackpick/common/install_dirs.hpp"
 #include "trackpick/control/logger.hpp"
-
-#ifndef TRACKPICK_REPORT_SCRIPT
-#define TRACKPICK_REPORT_SCRIPT ""
-#endif
 
 namespace trackpick::cell {
 
 std::string report_script_path() {
   if (const char* env = std::getenv("TRACKPICK_REPORT_SCRIPT"); env && *env) return env;
-  return TRACKPICK_REPORT_SCRIPT;
+  const std::string dir = find_share_dir("report");
+  return dir.empty() ? std::string() : (std::filesystem::path(dir) / "plots.py").string();
 }
 
 namespace {

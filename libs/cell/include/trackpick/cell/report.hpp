@@ -26,7 +26,8 @@ struct ReportInputs {
 /// could not be made. @throws Error when report.html itself cannot be written.
 std::vector<std::string> write_report(const RunSummary& summary, const ReportInputs& in);
 
-/// Path of the plotting script (env TRACKPICK_REPORT_SCRIPT overrides the source tree's).
+/// Path of the plotting script: env TRACKPICK_REPORT_SCRIPT, else share/trackpick/report/plots.py
+/// above the executable (install prefix or build tree); "" when neither exists.
 std::string report_script_path();
 
 /// Plot success rate against velocity ratio from `trackpick eval tracking --json` files
