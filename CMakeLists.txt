@@ -93,8 +93,10 @@ foreach(layer IN LISTS TRACKPICK_LAYERS)
     list(APPEND TRACKPICK_INSTALLED_LAYERS ${layer})
   endif()
 endforeach()
+set(TRACKPICK_DATA_REL ${CMAKE_INSTALL_DATADIR}/trackpick/data)
 configure_package_config_file(cmake/trackpickConfig.cmake.in
-  ${CMAKE_CURRENT_BINARY_DIR}/trackpickConfig.cmake INSTALL_DESTINATION ${TRACKPICK_CMAKE_DIR})
+  ${CMAKE_CURRENT_BINARY_DIR}/trackpickConfig.cmake INSTALL_DESTINATION ${TRACKPICK_CMAKE_DIR}
+  PATH_VARS TRACKPICK_DATA_REL)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/trackpickConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/trackpickConfig.cmake
