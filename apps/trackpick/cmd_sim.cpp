@@ -35,7 +35,7 @@ sim::CellConfig load(const SimOptions& o) {
 }
 
 void add_common(CLI::App* cmd, SimOptions& o) {
-  cmd->add_option("--config", o.config, "cell file (default: $TRACKPICK_DATA/cell.yaml)");
+  cmd->add_option("--config", o.config, "cell file (default data/cell.yaml)");
   cmd->add_option("--seed", o.seed, "seed (overrides the file)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--gantry", o.gantry, "hold the gripper on the gantry carrier instead of the arm");
 }
