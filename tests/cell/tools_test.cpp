@@ -67,6 +67,23 @@ TEST(CellTools, MoveToJointsAndToAPoseReportTheirFigures) {
   EXPECT_EQ(p.faults, "none");
 }
 
+TEST(CellTools, AJointMoveKeepsTheToolWithinItsSpeedLimit) {
+  // joint 1 turned 90 deg from the start: uncapped, the joints' limits alone took the tool to
+  // about twice the 0.5 m/s of the arm's table 4-1 limit
+  SimBackend b(test::quiet_cell(), test::options());
+  b.advance(0.3);
+  control::JointVector q = measured_q(b);
+  q[0] += 90 * kDeg;
+  const MoveReport j = move_joints(b, q, 1.0);
+  const double limit = b.model().max_tool_speed;
+  std::printf("move --joints (joint 1 +90 deg): %.3f s, peak tool speed %.3f m/s (limit %.2f)\n",
+              j.duration_s, j.peak_tool_speed_mps, limit);
+  ASSERT_EQ(j.status, control::SkillStatus::done);
+  ASSERT_GT(limit, 0.0);
+  EXPECT_LE(j.peak_tool_speed_mps, 1.02 * limit);
+  EXPECT_GT(j.peak_tool_speed_mps, 0.8 * limit);  // capped, not crawling
+}
+
 TEST(CellTools, BadTargetsAreRefusedBeforeAnythingMoves) {
   SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.1);
