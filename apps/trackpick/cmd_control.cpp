@@ -34,6 +34,7 @@ void add_cell_args(CLI::App* app, CellArgs& a) {
   app->add_option("--seed", a.seed, "seed of the cell (0: the file's)");
   app->add_option("--out", a.out_dir,
                   "output folder: the 1 kHz control log (control.tplog) and the command's files");
+  trackpick::app::renamed_option(app, "--log-dir", "--out");
 }
 
 // the cell with the feeder off and the belt still: only the arm matters here

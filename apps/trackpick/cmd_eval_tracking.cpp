@@ -99,6 +99,11 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
   c->add_option("--faults", a->faults,
                 "fault injection of every run, as `trackpick run --faults` (e.g. "
                 "drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1)");
+  trackpick::app::renamed_option(c, "--mode", "--scenario");
+  trackpick::app::renamed_option(c, "--speeds", "--belt-speeds");
+  trackpick::app::renamed_option(c, "--ratios", "--velocity-ratios");
+  trackpick::app::renamed_option(c, "--velocity-ratio", "--velocity-ratios");
+  trackpick::app::renamed_option(c, "--json", "--out DIR (DIR/results.json)");
   c->footer(
       "Examples:\n"
       "  trackpick eval tracking --scenario eye-to-hand --parts 10 --out runs/e2h\n"

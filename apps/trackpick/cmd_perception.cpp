@@ -304,6 +304,7 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
     c->add_option("--max-parts", args->max_parts, "up to this many parts (--sim; default --parts)")
         ->check(CLI::Range(1, 3));
     c->add_option("--config", args->cell, "cell file (--sim; default data/cell.yaml)");
+    trackpick::app::renamed_option(c, "--cell", "--config");
     c->add_flag("--no-belt-prior", args->no_belt_prior,
                 "descriptor hypotheses only (no stable-pose search on the belt)");
     c->add_option("--overlay", args->overlay,
@@ -326,6 +327,7 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
     c->add_flag("--sim", args->sim,
                 "render the scenes in the simulated cell (MuJoCo Kinect, the cell's parts)");
     c->add_option("--config", args->cell, "cell file (--sim; default data/cell.yaml)");
+    trackpick::app::renamed_option(c, "--cell", "--config");
     c->add_flag("--no-belt-prior", args->no_belt_prior,
                 "descriptor hypotheses only (no stable-pose search on the belt)");
     c->add_option("--units", args->units, "mesh units: mm | m")->check(CLI::IsMember({"mm", "m"}));

@@ -209,6 +209,7 @@ const trackpick::app::CommandRegistrar reg(100, [](CLI::App& root) {
       ->expected(6);
   ik->add_option("--from-joints", seed, "start configuration q1..qn [deg] (default: home)")
       ->expected(1, 64);
+  trackpick::app::renamed_option(ik, "--seed", "--from-joints (in degrees)");
   ik->footer(
       "Examples:\n"
       "  trackpick ik --pose 0.45 0.0 0.35 180 0 0          # tool down over the belt\n"

@@ -59,11 +59,11 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
   run->add_option("--strategy", opt.strategy,
                   "interception on the moving belt (tracking scenarios): thesis | rendezvous")
       ->capture_default_str();
-  static CLI::Option* belt_speed =
+  CLI::Option* belt_speed =
       run->add_option("--belt-speed", opt.belt_speed_mps,
                       "belt speed [m/s] of the tracking scenarios (default: the tested 0.10 eye to "
                       "hand, 0.05 eye in hand; 0 = the cell file's)");
-  static CLI::Option* ratio =
+  CLI::Option* ratio =
       run->add_option("--velocity-ratio", opt.velocity_ratio,
                       "tracking scenarios: cap the tool speed while tracking at RATIO x the belt "
                       "speed (default: the tested 1.4, the thesis's working limit; 0 = only the "
@@ -96,7 +96,7 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
       "  trackpick run --scenario eye-in-hand --strategy thesis --parts 5 --out runs/eih\n"
       "  trackpick run --scenario eye-to-hand --faults drop=0.3,latency=0.1 --out runs/faults\n"
       "Progress goes to stderr; Ctrl-C stops after the current part and keeps summary.json.");
-  run->callback([] {
+  run->callback([belt_speed, ratio] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
     if (opt.scenario != trackpick::cell::Scenario::static_fetch) {
       const bool eih = opt.scenario == trackpick::cell::Scenario::eye_in_hand;

@@ -98,6 +98,17 @@ void configure_app(CLI::App& app) {
   add_all_commands(app);
 }
 
+void renamed_option(CLI::App* cmd, const std::string& old_name, const std::string& now) {
+  cmd->add_option_function<std::vector<std::string>>(
+         old_name,
+         [old_name, now](const std::vector<std::string>&) {
+           throw Error(old_name + " is now " + now + " (see trackpick " + "--help)");
+         },
+         "")
+      ->expected(0, 64)
+      ->group("");
+}
+
 int& exit_code() {
   static int code = 0;
   return code;

@@ -39,6 +39,10 @@ inline constexpr double kTestedVelocityRatio = 1.4;
 /// registered subcommand (parsing runs the chosen one). The CLI conventions test walks it.
 void configure_app(CLI::App& app);
 
+/// A renamed option: `old_name` stays accepted (hidden from --help) only to fail with a message
+/// naming `now` (e.g. "--cell is now --config"), so old scripts get a clear error.
+void renamed_option(CLI::App* cmd, const std::string& old_name, const std::string& now);
+
 /// Exit status a subcommand sets (0 by default); main() returns it.
 int& exit_code();
 

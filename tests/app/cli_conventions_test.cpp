@@ -41,8 +41,10 @@ class CliConventions : public ::testing::Test {
   }
   static std::vector<const CLI::Option*> options(const CLI::App* app) {
     std::vector<const CLI::Option*> out;
+    // the hidden options are old spellings that only fail with the new name
     for (const CLI::Option* o : app->get_options())
-      if (o != app->get_help_ptr() && o != app->get_help_all_ptr()) out.push_back(o);
+      if (o != app->get_help_ptr() && o != app->get_help_all_ptr() && !o->get_group().empty())
+        out.push_back(o);
     return out;
   }
   static bool has_long_name(const CLI::Option* o, const std::string& name) {
@@ -140,7 +142,23 @@ TEST_F(CliConventions, TheTrackingCommandsShareTheirOptionNames) {
   EXPECT_NE(eval->get_option_no_throw("--belt-speeds"), nullptr);
   EXPECT_NE(run->get_option_no_throw("--velocity-ratio"), nullptr);
   EXPECT_NE(eval->get_option_no_throw("--velocity-ratios"), nullptr);
-  EXPECT_EQ(eval->get_option_no_throw("--mode"), nullptr);
+  // --mode only survives as a hidden old spelling
+  const CLI::Option* mode = eval->get_option_no_throw("--mode");
+  EXPECT_TRUE(mode == nullptr || mode->get_group().empty());
+}
+
+TEST_F(CliConventions, AnOldSpellingFailsNamingTheNewOne) {
+  CLI::App app;
+  trackpick::app::configure_app(app);
+  try {
+    // reversed argv of `eval tracking --parts 0 --mode eye-to-hand`
+    app.parse(
+        std::vector<std::string>{"eye-to-hand", "--mode", "0", "--parts", "tracking", "eval"});
+    ADD_FAILURE() << "--mode was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("--mode is now --scenario"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST_F(CliConventions, TheDataFolderIsAGlobalOption) {
