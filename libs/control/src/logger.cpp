@@ -84,6 +84,7 @@ void Logger::stop() {
   while (drain_once() > 0) {
   }
   closed_ = true;
+  if (sink_ != nullptr) sink_->on_stop();
   write_trailer();
   if (write_failed_.load()) throw Error("log file " + path_ + ": write failed (disk full?)");
 }
@@ -103,6 +104,7 @@ std::size_t Logger::drain_once() {
     const std::size_t w = std::fwrite(batch_.data(), sizeof(LogRecord), n, file_);
     written_.fetch_add(w, std::memory_order_relaxed);
     if (w != n) write_failed_.store(true, std::memory_order_relaxed);
+    if (sink_ != nullptr) sink_->on_records(batch_.data(), n);
   }
   return n;
 }

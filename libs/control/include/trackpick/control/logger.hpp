@@ -25,6 +25,17 @@ namespace trackpick::control {
 
 inline constexpr std::uint32_t kLogFormatVersion = 1;
 
+/// Receives every record the logger thread drains, on the logger thread, after it is written to
+/// the file (the MCAP recording and the live view, record/control_channels.hpp). Never called
+/// on the RT side.
+class LogSink {
+ public:
+  virtual ~LogSink() = default;
+  virtual void on_records(const LogRecord* records, std::size_t n) noexcept = 0;
+  /// The logger stopped: no more records.
+  virtual void on_stop() noexcept {}
+};
+
 /// Writes LogRecords to disk from its own thread. push() is the only RT-side call.
 class Logger {
  public:
@@ -42,6 +53,9 @@ class Logger {
   bool push(const LogRecord& record) noexcept { return ring_->push(record); }
   /// Free slots in the ring (RT side, approximate).
   std::size_t free_slots() const noexcept { return Ring::capacity() - ring_->size(); }
+
+  /// Hand every drained record to `sink` as well (nullptr: none). Call before start().
+  void set_sink(LogSink* sink) noexcept { sink_ = sink; }
 
   /// Start the logger thread (idempotent).
   void start();
@@ -71,6 +85,7 @@ class Logger {
   std::atomic<std::uint64_t> written_{0};
   std::atomic<std::uint64_t> gaps_{0};
   std::atomic<bool> write_failed_{false};
+  LogSink* sink_ = nullptr;
   std::uint64_t expected_seq_ = 0;
   bool have_seq_ = false;
   bool closed_ = false;

@@ -1,0 +1,121 @@
+#include "trackpick/record/control_channels.hpp"
+
+#include <cmath>
+#include <iterator>
+
+#include "trackpick/record/schemas.hpp"
+
+namespace trackpick::record {
+namespace {
+
+void put_array(fmt::memory_buffer& b, const char* key, const double* v, std::size_t n) {
+  fmt::format_to(std::back_inserter(b), ",\"{}\":[", key);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i > 0) b.push_back(',');
+    fmt::format_to(std::back_inserter(b), "{:.6g}", v[i]);
+  }
+  b.push_back(']');
+}
+
+std::string_view view(const fmt::memory_buffer& b) { return {b.data(), b.size()}; }
+
+}  // namespace
+
+ControlChannels::ControlChannels(Recorder& recorder, ControlChannelOptions options)
+    : rec_(recorder), options_(std::move(options)) {
+  if (!(options_.rate_hz >= 1.0 && options_.rate_hz <= 1000.0))
+    throw Error(fmt::format("record rate {} Hz out of range 1..1000", options_.rate_hz));
+  period_ns_ = std::llround(1e9 / options_.rate_hz);
+  if (options_.joint_names.empty())
+    for (std::size_t i = 0; i < control::kDof; ++i)
+      options_.joint_names.push_back(fmt::format("joint_{}", i + 1));
+  joints_ = rec_.add_channel(joint_state_channel());
+  commands_ = rec_.add_channel(joint_state_channel(std::string(topics::kJointCommands)));
+  pose_ = rec_.add_channel(pose_in_frame_channel(std::string(topics::kToolPose)));
+  tf_ = rec_.add_channel(frame_transforms_channel());
+  status_ = rec_.add_channel(control_status_channel());
+  buf_.reserve(4096);
+}
+
+void ControlChannels::on_records(const control::LogRecord* records, std::size_t n) noexcept {
+  try {
+    for (std::size_t i = 0; i < n; ++i) publish(records[i]);
+  } catch (...) {
+    // formatting failed (out of memory): the recording misses these records, the log has them
+  }
+}
+
+void ControlChannels::publish(const control::LogRecord& r) {
+  // tool speed from consecutive cycles (every record counts, published or not)
+  double speed = 0;
+  if (have_prev_ && r.t_ns > prev_.t_ns) {
+    const double dx = r.tool_pose[0] - prev_.tool_pose[0], dy = r.tool_pose[1] - prev_.tool_pose[1],
+                 dz = r.tool_pose[2] - prev_.tool_pose[2];
+    speed =
+        std::sqrt(dx * dx + dy * dy + dz * dz) / (1e-9 * static_cast<double>(r.t_ns - prev_.t_ns));
+  }
+  prev_ = r;
+  have_prev_ = true;
+  if (have_next_ && r.t_ns < next_t_) return;
+  // the next sample on the rate's grid (a gap does not bunch samples up)
+  next_t_ = (r.t_ns / period_ns_ + 1) * period_ns_;
+  have_next_ = true;
+  const auto t = static_cast<std::uint64_t>(r.t_ns < 0 ? 0 : r.t_ns);
+  const std::string stamp = json_time(t);
+  auto names = [&] {
+    buf_.append(std::string_view(",\"name\":["));
+    for (std::size_t i = 0; i < options_.joint_names.size(); ++i) {
+      if (i > 0) buf_.push_back(',');
+      fmt::format_to(std::back_inserter(buf_), "\"{}\"", options_.joint_names[i]);
+    }
+    buf_.push_back(']');
+  };
+  buf_.clear();
+  fmt::format_to(std::back_inserter(buf_), "{{\"timestamp\":{}", stamp);
+  names();
+  put_array(buf_, "position", r.q, control::kDof);
+  put_array(buf_, "velocity", r.qd, control::kDof);
+  put_array(buf_, "effort", r.tau, control::kDof);
+  buf_.push_back('}');
+  rec_.write(joints_, t, view(buf_));
+
+  buf_.clear();
+  fmt::format_to(std::back_inserter(buf_), "{{\"timestamp\":{}", stamp);
+  names();
+  put_array(buf_, "position", r.q_cmd, control::kDof);
+  put_array(buf_, "velocity", r.qd_cmd, control::kDof);
+  put_array(buf_, "effort", r.tau_cmd, control::kDof);
+  buf_.push_back('}');
+  rec_.write(commands_, t, view(buf_));
+
+  const double* p = r.tool_pose;  // x y z, w x y z
+  const std::string position =
+      fmt::format("{{\"x\":{:.6f},\"y\":{:.6f},\"z\":{:.6f}}}", p[0], p[1], p[2]);
+  const std::string orientation = fmt::format(
+      "{{\"x\":{:.6f},\"y\":{:.6f},\"z\":{:.6f},\"w\":{:.6f}}}", p[4], p[5], p[6], p[3]);
+  buf_.clear();
+  fmt::format_to(std::back_inserter(buf_),
+                 "{{\"timestamp\":{},\"frame_id\":\"{}\",\"pose\":{{\"position\":{},"
+                 "\"orientation\":{}}}}}",
+                 stamp, options_.base_frame, position, orientation);
+  rec_.write(pose_, t, view(buf_));
+
+  buf_.clear();
+  fmt::format_to(std::back_inserter(buf_),
+                 "{{\"transforms\":[{{\"timestamp\":{},\"parent_frame_id\":\"{}\","
+                 "\"child_frame_id\":\"{}\",\"translation\":{},\"rotation\":{}}}]}}",
+                 stamp, options_.base_frame, options_.tool_frame, position, orientation);
+  rec_.write(tf_, t, view(buf_));
+
+  buf_.clear();
+  fmt::format_to(std::back_inserter(buf_),
+                 "{{\"timestamp\":{},\"skill\":{},\"skill_status\":{},\"safety_flags\":{},"
+                 "\"core_state\":{},\"following_error\":{:.6g},\"tool_speed\":{:.6g},"
+                 "\"compute_us\":{:.3f},\"jitter_us\":{:.3f}}}",
+                 stamp, r.skill_id, r.skill_status, r.safety_flags, r.core_state, r.following_error,
+                 speed, 1e-3 * r.compute_ns, 1e-3 * r.jitter_ns);
+  rec_.write(status_, t, view(buf_));
+  ++published_;
+}
+
+}  // namespace trackpick::record

@@ -1,0 +1,254 @@
+// The MCAP writer and reader: a written file reads back with every schema, channel and message;
+// the reader refuses damaged files naming the problem; the session and the control channels
+// publish at the configured rate.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "trackpick/record/control_channels.hpp"
+#include "trackpick/record/mcap.hpp"
+#include "trackpick/record/recorder.hpp"
+#include "trackpick/record/schemas.hpp"
+
+namespace fs = std::filesystem;
+using namespace trackpick::record;
+
+namespace {
+
+fs::path temp_file(const std::string& name) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("trackpick_record_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+std::span<const std::uint8_t> bytes(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
+
+std::vector<std::uint8_t> slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void spit(const fs::path& p, const std::vector<std::uint8_t>& b) {
+  std::ofstream out(p, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+}
+
+// a file of two channels over several chunks
+fs::path write_sample(McapCompression compression, std::size_t chunk_size = 4096) {
+  const fs::path p = temp_file(compression == McapCompression::zstd ? "z.mcap" : "n.mcap");
+  McapWriterOptions o;
+  o.compression = compression;
+  o.chunk_size = chunk_size;
+  McapWriter w(p.string(), o);
+  const auto s = w.add_schema("foxglove.Log", "jsonschema", R"({"type":"object"})");
+  const auto a = w.add_channel(s, "/a", "json");
+  const auto b = w.add_channel(0, "/b", "json", {{"k", "v"}});
+  for (int i = 0; i < 500; ++i) {
+    w.write(a, 1000u * i, bytes("{\"i\":" + std::to_string(i) + "}"));
+    if (i % 5 == 0) w.write(b, 1000u * i + 1, bytes("{}"));
+  }
+  w.close();
+  return p;
+}
+
+}  // namespace
+
+TEST(McapTest, WrittenFileReadsBackWithEveryMessageInOrder) {
+  for (McapCompression c : {McapCompression::zstd, McapCompression::none}) {
+    const fs::path p = write_sample(c);
+    std::map<std::string, std::vector<std::uint64_t>> times;
+    std::map<std::string, std::uint32_t> next_seq;
+    const McapFileInfo info = read_mcap(p.string(), [&](const McapMessage& m) {
+      times[m.channel->topic].push_back(m.log_time);
+      EXPECT_EQ(m.sequence, next_seq[m.channel->topic]++);
+      if (m.channel->topic == "/a") {
+        ASSERT_NE(m.schema, nullptr);
+        EXPECT_EQ(m.schema->name, "foxglove.Log");
+        const std::string text(m.data.begin(), m.data.end());
+        EXPECT_EQ(text, "{\"i\":" + std::to_string(times["/a"].size() - 1) + "}");
+      } else {
+        EXPECT_EQ(m.schema, nullptr);
+        EXPECT_EQ(m.channel->metadata.at("k"), "v");
+      }
+    });
+    EXPECT_EQ(info.library, "trackpick");
+    EXPECT_EQ(info.messages, 600u);
+    EXPECT_GT(info.chunks, 2u);  // 4 kB chunks: the sample spans several
+    EXPECT_TRUE(info.has_summary);
+    EXPECT_TRUE(info.has_statistics);
+    EXPECT_EQ(info.statistics_messages, 600u);
+    ASSERT_EQ(times["/a"].size(), 500u);
+    ASSERT_EQ(times["/b"].size(), 100u);
+    EXPECT_TRUE(std::is_sorted(times["/a"].begin(), times["/a"].end()));
+    EXPECT_EQ(info.t_start, 0u);
+    EXPECT_EQ(info.t_end, 499000u);
+  }
+}
+
+TEST(McapTest, ZstdChunksAreSmallerThanTheMessages) {
+  const auto z = fs::file_size(write_sample(McapCompression::zstd, 1 << 20));
+  const auto n = fs::file_size(write_sample(McapCompression::none, 1 << 20));
+  EXPECT_LT(z * 2, n);
+}
+
+TEST(McapTest, CrcMatchesTheStandardCheckValue) {
+  const std::string s = "123456789";
+  EXPECT_EQ(crc32(0, reinterpret_cast<const std::uint8_t*>(s.data()), s.size()), 0xCBF43926u);
+}
+
+TEST(McapTest, RefusesDamagedFilesNamingTheProblem) {
+  const fs::path good = write_sample(McapCompression::zstd);
+  const std::vector<std::uint8_t> b = slurp(good);
+  const fs::path bad = temp_file("bad.mcap");
+  auto expect_refused = [&](const std::vector<std::uint8_t>& data, const std::string& words) {
+    spit(bad, data);
+    try {
+      read_mcap(bad.string());
+      ADD_FAILURE() << "accepted a file that should mention: " << words;
+    } catch (const McapError& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(bad.string()), std::string::npos) << e.what();
+    }
+  };
+  // not MCAP at all
+  expect_refused({'h', 'e', 'l', 'l', 'o', '!', '!', '!', 0, 0}, "bad leading magic");
+  // cut in the middle: the writer did not finish
+  expect_refused(std::vector<std::uint8_t>(b.begin(), b.begin() + b.size() / 2), "truncated");
+  // a flipped byte inside the first chunk's compressed records
+  {
+    std::vector<std::uint8_t> d = b;
+    std::size_t at = 8;
+    while (d[at] != 0x06) {  // skip to the first Chunk
+      std::uint64_t len = 0;
+      for (int i = 0; i < 8; ++i) len |= static_cast<std::uint64_t>(d[at + 1 + i]) << (8 * i);
+      at += 9 + len;
+    }
+    d[at + 9 + 60] ^= 0x5A;
+    spit(bad, d);
+    EXPECT_THROW(read_mcap(bad.string()), McapError);
+  }
+  // a flipped byte in the summary section (a Summary Offset's group length, which the framing
+  // does not notice)
+  {
+    std::vector<std::uint8_t> d = b;
+    const std::size_t footer = d.size() - 8 - 29;
+    d[footer - 8] ^= 0x01;
+    expect_refused(d, "summary CRC mismatch");
+  }
+  // a record length running past the end of the file
+  {
+    std::vector<std::uint8_t> d = b;
+    d[8 + 1 + 7] = 0x7F;  // Header length's top byte
+    expect_refused(d, "runs past the end");
+  }
+}
+
+TEST(McapTest, SessionHandsChannelsAndMessagesToItsSinks) {
+  const fs::path p = temp_file("session.mcap");
+  {
+    RecordSession session;
+    session.add_sink(std::make_shared<McapSink>(p.string()));
+    const ChannelId log = session.add_channel(log_channel());
+    for (int i = 0; i < 10; ++i) session.write(log, 1000u * i, log_message(1000u * i, 2, "t", "x"));
+    session.close();
+    EXPECT_EQ(session.stats().messages, 10u);
+    EXPECT_EQ(session.stats().dropped, 0u);
+  }
+  const McapFileInfo info = read_mcap(p.string());
+  EXPECT_EQ(info.messages, 10u);
+  ASSERT_EQ(info.channels.size(), 1u);
+  EXPECT_EQ(info.channels.begin()->second.topic, "/events");
+  EXPECT_EQ(info.schemas.begin()->second.name, "foxglove.Log");
+}
+
+// a sink that holds the writer thread in its first message until released
+class StuckSink final : public Sink {
+ public:
+  void on_channel(ChannelId, const ChannelSpec&) override {}
+  void on_message(ChannelId, std::uint64_t, std::span<const std::uint8_t>) override {
+    std::unique_lock lock(m_);
+    inside_ = true;
+    cv_.notify_all();
+    cv_.wait(lock, [&] { return released_; });
+  }
+  void wait_inside() {
+    std::unique_lock lock(m_);
+    cv_.wait(lock, [&] { return inside_; });
+  }
+  void release() {
+    std::lock_guard lock(m_);
+    released_ = true;
+    cv_.notify_all();
+  }
+
+ private:
+  std::mutex m_;
+  std::condition_variable cv_;
+  bool inside_ = false, released_ = false;
+};
+
+TEST(McapTest, FullQueueDropsInsteadOfBlocking) {
+  RecordSession session(100);  // 100 bytes of queue
+  auto sink = std::make_shared<StuckSink>();
+  session.add_sink(sink);
+  const ChannelId c = session.add_channel(log_channel());
+  const std::string big(80, 'x');
+  session.write(c, 0, big);  // taken by the writer thread, which then hangs in the sink
+  sink->wait_inside();
+  session.write(c, 1, big);  // queued: 80 of 100 bytes
+  session.write(c, 2, big);  // does not fit: dropped, and write() returned all the same
+  EXPECT_EQ(session.stats().dropped, 1u);
+  sink->release();
+  session.close();
+  EXPECT_EQ(session.stats().messages, 2u);
+  EXPECT_EQ(session.stats().dropped, 1u);
+}
+
+TEST(McapTest, ControlChannelsPublishAtTheConfiguredRate) {
+  const fs::path p = temp_file("control.mcap");
+  {
+    RecordSession session;
+    session.add_sink(std::make_shared<McapSink>(p.string()));
+    ControlChannelOptions o;
+    o.rate_hz = 100;
+    ControlChannels cc(session, o);
+    std::vector<trackpick::control::LogRecord> recs(2000);  // 2 s at 1 kHz
+    for (std::size_t i = 0; i < recs.size(); ++i) {
+      recs[i].t_ns = static_cast<std::int64_t>(i) * 1000000;
+      recs[i].seq = i;
+      recs[i].tool_pose[0] = 0.001 * static_cast<double>(i);  // 1 m/s along x
+      recs[i].tool_pose[3] = 1;
+    }
+    cc.on_records(recs.data(), recs.size());
+    session.close();
+  }
+  std::map<std::string, std::uint64_t> count;
+  double speed = 0;
+  read_mcap(p.string(), [&](const McapMessage& m) {
+    ++count[m.channel->topic];
+    const std::string s(m.data.begin(), m.data.end());
+    if (m.channel->topic == "/control/status" && count[m.channel->topic] == 50) {
+      const auto at = s.find("\"tool_speed\":");
+      speed = std::stod(s.substr(at + 13));
+    }
+  });
+  EXPECT_EQ(count["/joint_states"], 200u);
+  EXPECT_EQ(count["/joint_commands"], 200u);
+  EXPECT_EQ(count["/tool_pose"], 200u);
+  EXPECT_EQ(count["/tf"], 200u);
+  EXPECT_EQ(count["/control/status"], 200u);
+  EXPECT_NEAR(speed, 1.0, 1e-6);
+  RecordSession s2;
+  ControlChannelOptions bad;
+  bad.rate_hz = 2000;
+  EXPECT_THROW(ControlChannels(s2, bad), trackpick::Error);
+}
