@@ -88,6 +88,15 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                   "(fraction) and delivered late [s], belt speed off its set-point by up to "
                   "+-fraction, Kinect extrinsics "
                   "off by METRES/DEGREES; 'none' turns off the cell file's faults: section");
+  run->add_option("--record-rate", opt.record_rate_hz,
+                  "OUT/run.mcap: joint states, tool pose and commands at HZ (1..1000, 1000 = every "
+                  "control cycle; 0 = no run.mcap)")
+      ->capture_default_str();
+  run->add_option("--live", opt.live_port,
+                  "serve the run live (Foxglove WebSocket protocol, Foxglove or Lichtblick) on "
+                  "127.0.0.1:PORT (8765 when PORT is left out; 0 = a free port, logged)")
+      ->expected(0, 1)
+      ->default_str("8765");
   run->callback([] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
     const bool tty = ::isatty(STDERR_FILENO) != 0;

@@ -6,7 +6,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 trackpick_library(cell
   SOURCES ${TRACKPICK_CELL_SOURCES}
   PUBLIC_DEPS trackpick::common trackpick::robot trackpick::motion trackpick::hal trackpick::control
-              trackpick::perception trackpick::tracking trackpick::grasp trackpick::sim
+              trackpick::perception trackpick::tracking trackpick::grasp trackpick::sim trackpick::record
   PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json fmt::fmt spdlog::spdlog)
 target_include_directories(trackpick_cell SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(trackpick_cell PRIVATE TRACKPICK_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/report/plots.py")

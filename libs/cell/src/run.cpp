@@ -20,6 +20,7 @@
 #include "trackpick/common/error.hpp"
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/perception/overlay.hpp"
+#include "trackpick/record/run_recording.hpp"
 #include "trackpick/robot/data_path.hpp"
 #include "trackpick/sim/cell_config.hpp"
 
@@ -41,6 +42,11 @@ void validate_run_options(const RunOptions& o) {
     throw Error(fmt::format(
         "--velocity-ratio {} out of range: (1, 50] (the arm must outrun the belt), 0 = no cap",
         o.velocity_ratio));
+  if (!(o.record_rate_hz == 0 || (o.record_rate_hz >= 1 && o.record_rate_hz <= 1000)))
+    throw Error(fmt::format("--record-rate {} out of range: 1..1000 Hz, 0 = no recording",
+                            o.record_rate_hz));
+  if (o.live_port < -1 || o.live_port > 65535)
+    throw Error(fmt::format("--live {} out of range 0..65535 (0 = a free port)", o.live_port));
   if (o.parts < 1 || o.parts > 10000)
     throw Error(fmt::format("--parts {} out of range 1..10000", o.parts));
   if (o.out_dir.empty()) throw Error("--out: empty output folder");
@@ -160,7 +166,12 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   bo.seed = o.seed;
   bo.out_dir = o.out_dir;
   if (o.video) bo.video_path = (out / "cell.mp4").string();
+  bo.record_rate_hz = o.record_rate_hz;  // recording and live view (docs/recording.md)
+  bo.live_port = o.live_port;
   SimBackend backend(cell, bo);
+  record::RunRecording* const recording = backend.recording();
+  if (recording && recording->live_port() != 0)
+    spdlog::info("live view: ws://127.0.0.1:{} (Foxglove WebSocket)", recording->live_port());
   const Pose T_base_world = backend.T_base_world();
   perception::Recognizer recognizer(
       db, recognizer_config(cell, T_base_world * backend.world().T_world_belt()));
@@ -214,6 +225,13 @@ RunSummary run_cell(const RunOptions& o, const std::atomic<bool>* stop, const Ru
   write_summary(art.summary_json, summary);
   std::size_t written_parts = 0;
   auto on_progress = [&](const RunSummary& s) {
+    for (std::size_t i = written_parts; recording && i < s.parts.size(); ++i) {
+      const PartRecord& p = s.parts[i];  // one outcome per part in the recording
+      recording->outcome(static_cast<std::uint64_t>(backend.world().time_ns()), p.index,
+                         p.true_type.empty() ? p.recognized_type : p.true_type,
+                         to_string(p.outcome), p.outcome == PartOutcome::placed_correct,
+                         p.translation_error_mm);
+    }
     if (s.parts.size() != written_parts) {  // after every part: the summary on disk follows
       RunSummary copy = s;
       copy.wall_time_s =

@@ -4,11 +4,14 @@
 #include <cmath>
 #include <filesystem>
 
+#include <spdlog/spdlog.h>
+
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/logger.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/hal/camera_faults.hpp"
+#include "trackpick/record/run_recording.hpp"
 #include "trackpick/robot/model.hpp"
 #include "trackpick/sim/gripper_geometry.hpp"
 #include "trackpick/sim/image_io.hpp"
@@ -110,6 +113,8 @@ struct SimBackend::Impl : control::LockstepPlant {
   std::unique_ptr<control::HalJointIo> io;
   std::unique_ptr<control::StopSkill> stop;
   std::unique_ptr<control::Logger> logger;
+  std::unique_ptr<record::RunRecording> recording;  // run.mcap and the live view
+  double next_scene_s = 0;
   std::unique_ptr<control::ControlCore> core;
   std::unique_ptr<control::PassiveSkills> passive;
   std::unique_ptr<control::Executive> exec;
@@ -144,12 +149,41 @@ struct SimBackend::Impl : control::LockstepPlant {
     }
   }
 
+  // the parts in the scene at 10 Hz of simulated time (the recording's writer thread does the rest)
+  void record_scene() noexcept {
+    if (!recording || world->time_s() + 1e-9 < next_scene_s) return;
+    next_scene_s += 0.1;
+    try {
+      std::vector<record::SceneItem> items;
+      const auto& types = world->part_types();
+      const auto& parts = world->parts();
+      for (std::size_t i = 0; i < parts.size(); ++i) {
+        const sim::PartState& p = parts[i];
+        if (p.phase == sim::PartPhase::kParked) continue;
+        const sim::PartType& type = types[static_cast<std::size_t>(p.type)];
+        record::SceneItem it;
+        it.id = "part_" + std::to_string(i);
+        it.label = type.name;
+        // the part's bounding box around its frame (the mesh frame sits inside the box)
+        it.T_base = T_base_world * p.T_world_part;
+        it.size = type.extent;
+        it.r = type.rgb.x();
+        it.g = type.rgb.y();
+        it.b = type.rgb.z();
+        items.push_back(std::move(it));
+      }
+      recording->scene(static_cast<std::uint64_t>(world->time_ns()), items);
+    } catch (const std::exception&) {  // out of memory: the scene misses a frame
+    }
+  }
+
   void advance(std::int64_t /*dt_ns*/) noexcept override {
     const std::int64_t t = world->time_ns();
     (void)conveyor->write(t, world->timestep_s());
     world->step();
     (void)conveyor->read(world->time_ns(), world->timestep_s());
     record_video();
+    record_scene();
     if (track_speed) {
       const Eigen::Vector3d p = world->T_world_tool().translation();
       peak_speed = std::max(peak_speed, (p - last_tool).norm() / world->timestep_s());
@@ -267,6 +301,16 @@ SimBackend::SimBackend(sim::CellConfig config, SimBackendOptions options)
                   ec.message());
     m.logger = std::make_unique<control::Logger>(
         (std::filesystem::path(options.out_dir) / "control.tplog").string());
+  }
+  if ((m.logger && options.record_rate_hz > 0) || options.live_port >= 0) {
+    record::RunRecordingOptions ro;
+    if (m.logger && options.record_rate_hz > 0)
+      ro.mcap_path = (std::filesystem::path(options.out_dir) / "run.mcap").string();
+    ro.control.rate_hz = options.record_rate_hz > 0 ? options.record_rate_hz : 100.0;
+    for (const auto& j : m.model.joints) ro.control.joint_names.push_back(j.name);
+    ro.live_port = options.live_port;
+    m.recording = std::make_unique<record::RunRecording>(ro);
+    if (m.logger) m.logger->set_sink(m.recording->control_sink());
   }
   m.core = std::make_unique<control::ControlCore>(m.model, cc, *m.io, *m.stop, m.logger.get());
   m.core->attach_gripper(m.gripper.get());  // commands beside the active skill (tracking grasps)
@@ -461,11 +505,22 @@ void SimBackend::finish() {
   if (impl_->finished) return;
   impl_->finished = true;
   if (impl_->logger) impl_->logger->stop();
+  if (impl_->recording) {
+    impl_->recording->close();
+    const record::RecordStats s = impl_->recording->stats();
+    spdlog::info(
+        "recording: {} messages ({:.1f} MB of JSON), {} dropped; CPU: writer thread {:.2f} s, "
+        "formatting on the logger thread {:.2f} s",
+        s.messages, 1e-6 * static_cast<double>(s.bytes), s.dropped, s.writer_cpu_s,
+        impl_->recording->control_cpu_s());
+  }
   if (impl_->video) {
     std::unique_ptr<sim::VideoWriter> v = std::move(impl_->video);
     v->close();
   }
 }
+
+record::RunRecording* SimBackend::recording() { return impl_->recording.get(); }
 
 int SimBackend::video_frames() const { return impl_->video_frames; }
 std::string SimBackend::video_error() const { return impl_->video_error; }

@@ -1,5 +1,7 @@
 #include "trackpick/record/control_channels.hpp"
 
+#include <time.h>
+
 #include <cmath>
 #include <iterator>
 
@@ -38,11 +40,16 @@ ControlChannels::ControlChannels(Recorder& recorder, ControlChannelOptions optio
 }
 
 void ControlChannels::on_records(const control::LogRecord* records, std::size_t n) noexcept {
+  timespec t0{}, t1{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t0);
   try {
     for (std::size_t i = 0; i < n; ++i) publish(records[i]);
   } catch (...) {
     // formatting failed (out of memory): the recording misses these records, the log has them
   }
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t1);
+  cpu_s_ += static_cast<double>(t1.tv_sec - t0.tv_sec) +
+            1e-9 * static_cast<double>(t1.tv_nsec - t0.tv_nsec);
 }
 
 void ControlChannels::publish(const control::LogRecord& r) {

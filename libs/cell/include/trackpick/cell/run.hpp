@@ -41,6 +41,10 @@ struct RunOptions {
   /// Fault injection (sim/faults.hpp), as `--faults` takes it: "" keeps the cell file's
   /// `faults:` section, "none" turns it off, else this spec replaces it.
   std::string faults;
+  /// Recording (docs/recording.md): OUT/run.mcap with the control channels at this rate [Hz]
+  /// (1..1000; 0: no run.mcap); live view on this port (-1 off, 0 a free one).
+  double record_rate_hz = 100.0;
+  int live_port = -1;
 };
 
 /// What the run left behind.

@@ -19,6 +19,10 @@
 #include "trackpick/sim/cell_config.hpp"
 #include "trackpick/sim/world.hpp"
 
+namespace trackpick::record {
+class RunRecording;  // record/run_recording.hpp
+}
+
 namespace trackpick::cell {
 
 /// How the simulated cell is built.
@@ -42,6 +46,12 @@ struct SimBackendOptions {
   /// Full core configuration (gains, monitors, safety) instead of
   /// sim_core_config(model, safety_yaml); the obstacles are still taken from the cell.
   std::optional<control::ControlCoreConfig> core_config;
+  /// Recording (docs/recording.md): with out_dir, `run.mcap` beside control.tplog, the control
+  /// channels at this rate [Hz] (1..1000; 0: no run.mcap).
+  double record_rate_hz = 100.0;
+  /// Live view: serve the Foxglove WebSocket protocol on 127.0.0.1 at this port (0: a free port,
+  /// see recording()->live_port(); -1: off).
+  int live_port = -1;
 };
 
 /// Controller settings tuned for the simulated arm: load_core_config() with the gains of the
@@ -132,6 +142,8 @@ class SimBackend final : public CellBackend, public GroundTruth, public Disturba
   const std::vector<sim::ArmContact>& collision_events() const;
   /// Path of the control log ("" when none).
   std::string control_log_path() const;
+  /// The run's recording and live view (nullptr when neither was asked for); finish() closes it.
+  record::RunRecording* recording();
   /// Stop the logger thread and write the log trailer (idempotent; the destructor calls it).
   void finish();
   /// Simulated seconds per wall-clock second spent inside advance()/run_skill() so far.

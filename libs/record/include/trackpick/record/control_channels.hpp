@@ -34,6 +34,8 @@ class ControlChannels final : public control::LogSink {
   /// Records published so far.
   std::uint64_t published() const noexcept { return published_; }
   std::int64_t period_ns() const noexcept { return period_ns_; }
+  /// CPU time spent in on_records (formatting the messages, on the logger thread) [s].
+  double cpu_s() const noexcept { return cpu_s_; }
 
  private:
   Recorder& rec_;
@@ -45,6 +47,7 @@ class ControlChannels final : public control::LogSink {
   control::LogRecord prev_{};
   fmt::memory_buffer buf_;
   std::uint64_t published_ = 0;
+  double cpu_s_ = 0;
 };
 
 }  // namespace trackpick::record

@@ -55,6 +55,8 @@ class RunRecording {
   /// Finish the file and stop the live view (idempotent). @throws Error when the file failed.
   void close();
   RecordStats stats() const { return session_->stats(); }
+  /// CPU time of the control channels' formatting on the logger thread [s].
+  double control_cpu_s() const { return control_->cpu_s(); }
   const std::string& mcap_path() const { return options_.mcap_path; }
 
  private:
