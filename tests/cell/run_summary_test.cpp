@@ -106,3 +106,39 @@ TEST(RunSummary, ScenarioNamesRoundTripAndUnknownOnesAreRefused) {
 
 }  // namespace
 }  // namespace trackpick::cell
+
+// issue #25: a recognition that found a symmetric equivalent of the part is not reported off by
+// where the equivalent's origin went
+TEST(RunSummaryTest, TranslationErrorIsTheMinimumOverSymmetricEquivalents) {
+  using trackpick::Pose;
+  trackpick::perception::Symmetry sym;
+  const Eigen::Matrix3d flip = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  sym.discrete = {Eigen::Matrix3d::Identity(), flip};
+  const Eigen::Vector3d com(0.05, 0.01, 0.0);  // origin 5 cm off the centre of mass
+  Pose T_true = Pose::Identity();
+  T_true.translation() = Eigen::Vector3d(0.4, -0.2, 0.1);
+  T_true.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  // the symmetric equivalent: rotated by `flip` about the COM, 0.3 mm off
+  Pose about_com = Pose::Identity();
+  about_com.linear() = flip;
+  about_com.translation() = com - flip * com;
+  Pose T_est = T_true * about_com;
+  T_est.translation() += Eigen::Vector3d(0.0003, 0, 0);
+  const double plain = (T_est.translation() - T_true.translation()).norm();
+  EXPECT_GT(plain, 0.09);  // the origins are ~10 cm apart
+  EXPECT_NEAR(trackpick::cell::symmetric_translation_error(sym, com, T_est, T_true), 0.0003, 1e-9);
+  // without the symmetry it is the plain distance
+  EXPECT_NEAR(trackpick::cell::symmetric_translation_error({}, com, T_est, T_true), plain, 1e-12);
+  // a continuous symmetry about z through the COM: any angle is an equivalent
+  trackpick::perception::Symmetry round;
+  round.continuous = true;
+  round.axis = Eigen::Vector3d::UnitZ();
+  for (double angle : {0.7, 2.0, -1.1}) {
+    Pose turn = Pose::Identity();
+    turn.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    turn.translation() = com - turn.linear() * com;
+    Pose est = T_true * turn;
+    est.translation() += T_true.linear() * Eigen::Vector3d(0, 0, 0.002);  // 2 mm along the axis
+    EXPECT_NEAR(trackpick::cell::symmetric_translation_error(round, com, est, T_true), 0.002, 1e-9);
+  }
+}

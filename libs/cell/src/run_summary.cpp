@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <unistd.h>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <system_error>
@@ -10,6 +11,30 @@
 #include "trackpick/common/error.hpp"
 
 namespace trackpick::cell {
+
+double symmetric_translation_error(const perception::Symmetry& sym, const Eigen::Vector3d& com_part,
+                                   const Pose& T_est, const Pose& T_true) {
+  // the estimate's origin in the true part frame; each equivalent's origin is com + S (0 - com)
+  const Eigen::Vector3d p =
+      T_true.linear().transpose() * (T_est.translation() - T_true.translation());
+  const Eigen::Vector3d q = p - com_part;
+  const Eigen::Vector3d a = sym.axis.normalized();
+  double best = std::numeric_limits<double>::infinity();
+  auto consider = [&](const Eigen::Matrix3d& S) {
+    const Eigen::Vector3d w = S * -com_part;  // the equivalent's origin, from the COM
+    if (!sym.continuous) {
+      best = std::min(best, (q - w).norm());
+      return;
+    }
+    // any rotation about the axis through the COM: the nearest point of the origin's circle
+    const double q_ax = q.dot(a), w_ax = w.dot(a);
+    const double q_r = (q - q_ax * a).norm(), w_r = (w - w_ax * a).norm();
+    best = std::min(best, std::hypot(q_ax - w_ax, q_r - w_r));
+  };
+  consider(Eigen::Matrix3d::Identity());
+  for (const Eigen::Matrix3d& S : sym.discrete) consider(S);
+  return best;
+}
 
 Scenario parse_scenario(const std::string& text) {
   if (text == "static") return Scenario::static_fetch;

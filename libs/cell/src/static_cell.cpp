@@ -282,10 +282,11 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
         break;
       }
       if (true_id >= 0 && det.model_index >= 0) {
+        const auto& model = recognizer_.db().models[static_cast<std::size_t>(det.model_index)];
+        const auto& sym = model.symmetry;
         rec.translation_error_mm =
-            1000.0 * (det.T_base_part.translation() - truth.T_base_part.translation()).norm();
-        const auto& sym =
-            recognizer_.db().models[static_cast<std::size_t>(det.model_index)].symmetry;
+            1000.0 * symmetric_translation_error(sym, model.mass.com, det.T_base_part,
+                                                 truth.T_base_part);  // issue #25
         rec.rotation_error_deg = perception::symmetric_rotation_error(sym, det.T_base_part.linear(),
                                                                       truth.T_base_part.linear()) *
                                  180.0 / M_PI;

@@ -9,6 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "trackpick/common/pose.hpp"
+#include "trackpick/perception/stable_poses.hpp"
+
 namespace trackpick::cell {
 
 /// Scenarios of `trackpick run` (thesis §2.2 static fetching, ch. 6 dynamic fetching).
@@ -114,6 +117,14 @@ struct RunSummary {
   std::string strategy;         ///< interception strategy ("thesis" | "rendezvous")
   FaultRecord faults;           ///< written as "faults" in every summary
 };
+
+/// Translation error [m] of an estimated part pose against the true one, symmetry-aware: the
+/// smallest distance of the estimate's origin to the origin of any symmetric equivalent of the
+/// true pose (the part's symmetries `sym` are rotations about its centre of mass `com_part`,
+/// part frame; a continuous symmetry sweeps the origin round the axis). A recognition that
+/// found a symmetric equivalent of the part is then not reported off by where its origin went.
+double symmetric_translation_error(const perception::Symmetry& sym, const Eigen::Vector3d& com_part,
+                                   const Pose& T_est, const Pose& T_true);
 
 /// Recompute the counters derived from `parts` (placed/missed/dropped, mean cycle time).
 void finalize_counts(RunSummary& s);
