@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "support/alloc_guard.hpp"
 #include "trackpick/common/error.hpp"
@@ -125,6 +126,44 @@ TEST(Logger, FullRingIsCountedNotHidden) {
   const auto info = tc::read_log(path);
   EXPECT_EQ(info.records, tc::Logger::kRingCapacity);
   EXPECT_EQ(info.dropped, extra);
+  fs::remove(path);
+}
+
+// the recording's hook (issue #25): every record written reaches the sink, in order, on the
+// logger side; the RT side's push stays allocation-free with a sink attached
+TEST(Logger, SinkSeesEveryRecordInOrderThenTheStop) {
+  struct Sink final : tc::LogSink {
+    std::vector<std::uint64_t> seqs;
+    int stops = 0;
+    void on_records(const tc::LogRecord* r, std::size_t n) noexcept override {
+      for (std::size_t i = 0; i < n; ++i) seqs.push_back(r[i].seq);
+    }
+    void on_stop() noexcept override { ++stops; }
+  } sink;
+  const std::string path = temp_path("logsink.bin");
+  {
+    tc::Logger log(path);
+    log.set_sink(&sink);
+    log.start();
+    tc::LogRecord r;
+    {
+      trackpick::test::AllocGuard guard;
+      for (std::uint64_t i = 0; i < 5000; ++i) {
+        r.seq = i;
+        (void)log.push(r);
+      }
+      if (trackpick::test::alloc_guard_available()) {
+        EXPECT_EQ(guard.count(), 0u);
+      }
+    }
+    log.stop();
+    EXPECT_EQ(sink.stops, 1);
+    log.stop();  // idempotent: no second stop reaches the sink
+    EXPECT_EQ(sink.stops, 1);
+  }
+  ASSERT_EQ(sink.seqs.size(), 5000u);
+  for (std::uint64_t i = 0; i < 5000; ++i) ASSERT_EQ(sink.seqs[i], i);
+  EXPECT_EQ(tc::read_log(path).records, 5000u);
   fs::remove(path);
 }
 
