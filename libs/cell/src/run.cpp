@@ -21,6 +21,7 @@
 #include "trackpick/model/cell_config.hpp"
 #include "trackpick/model/faults.hpp"
 #include "trackpick/perception/overlay.hpp"
+#include "trackpick/record/run_recording.hpp"
 #include "trackpick/robot/data_path.hpp"
 #include "trackpick/robot/model.hpp"
 
@@ -42,6 +43,11 @@ void validate_run_options(const RunOptions& o) {
     throw Error(fmt::format(
         "--velocity-ratio {} out of range: (1, 50] (the arm must outrun the belt), 0 = no cap",
         o.velocity_ratio));
+  if (!(o.record_rate_hz == 0 || (o.record_rate_hz >= 1 && o.record_rate_hz <= 1000)))
+    throw Error(fmt::format("--record-rate {} out of range: 1..1000 Hz, 0 = no recording",
+                            o.record_rate_hz));
+  if (o.live_port < -1 || o.live_port > 65535)
+    throw Error(fmt::format("--live {} out of range 0..65535 (0 = a free port)", o.live_port));
   if (o.parts < 1 || o.parts > 10000)
     throw Error(fmt::format("--parts {} out of range 1..10000", o.parts));
   if (o.out_dir.empty()) throw Error("--out: empty output folder");
@@ -184,9 +190,14 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   request.seed = o.seed;
   request.out_dir = o.out_dir;
   if (o.video) request.video_path = (out / "cell.mp4").string();
+  request.record_rate_hz = o.record_rate_hz;  // recording and live view (docs/recording.md)
+  request.live_port = o.live_port;
   const std::unique_ptr<CellBackend> backend_owner = make_backend(cell, request);
   if (!backend_owner) throw Error("run: the backend factory built no backend");
   CellBackend& backend = *backend_owner;
+  record::RunRecording* const recording = backend.recording();
+  if (recording && recording->live_port() != 0)
+    spdlog::info("live view: ws://127.0.0.1:{} (Foxglove WebSocket)", recording->live_port());
   const Pose T_base_world = backend.model().T_world_base.inverse();
   perception::Recognizer recognizer(
       db, run_recognizer_config(cell, T_base_world * model::T_world_belt(cell.conveyor)));
@@ -226,6 +237,13 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   write_summary(art.summary_json, summary);
   std::size_t written_parts = 0;
   auto on_progress = [&](const RunSummary& s) {
+    for (std::size_t i = written_parts; recording && i < s.parts.size(); ++i) {
+      const PartRecord& p = s.parts[i];  // one outcome per part in the recording
+      recording->outcome(static_cast<std::uint64_t>(std::llround(backend.time_s() * 1e9)), p.index,
+                         p.true_type.empty() ? p.recognized_type : p.true_type,
+                         to_string(p.outcome), p.outcome == PartOutcome::placed_correct,
+                         p.translation_error_mm);
+    }
     if (s.parts.size() != written_parts) {  // after every part: the summary on disk follows
       RunSummary copy = s;
       copy.wall_time_s =

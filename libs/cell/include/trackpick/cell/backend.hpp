@@ -22,6 +22,9 @@
 namespace trackpick::robot {
 struct RobotModel;
 }
+namespace trackpick::record {
+class RunRecording;
+}
 
 namespace trackpick::cell {
 
@@ -178,6 +181,8 @@ class CellBackend {
   virtual void finish() {}
   /// The files the backend wrote (valid after finish()).
   virtual BackendArtifacts artifacts() const { return {}; }
+  /// The run's recording and live view (nullptr when neither is on).
+  virtual record::RunRecording* recording() { return nullptr; }
 };
 
 /// How the application wants the backend of a run built.
@@ -185,6 +190,11 @@ struct BackendRequest {
   std::uint64_t seed = 0;  ///< random seed of the run (feeder, sensor noise, faults)
   std::string out_dir;     ///< folder for the control log ("" none)
   std::string video_path;  ///< overview video ("" none; simulated cells only)
+  /// OUT/run.mcap: joint states, tool pose and commands at this rate [Hz] (0: no recording;
+  /// docs/recording.md)
+  double record_rate_hz = 0.0;
+  /// Live view (Foxglove WebSocket) on 127.0.0.1:PORT: -1 off, 0 a free port
+  int live_port = -1;
 };
 /// Builds the backend of a run from the cell model (the simulated cell, or real devices).
 using BackendFactory = std::function<std::unique_ptr<CellBackend>(const model::CellConfig& cell,

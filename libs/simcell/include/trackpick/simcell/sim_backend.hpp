@@ -19,6 +19,10 @@
 #include "trackpick/model/cell_config.hpp"
 #include "trackpick/sim/world.hpp"
 
+namespace trackpick::record {
+class RunRecording;  // record/run_recording.hpp
+}
+
 namespace trackpick::simcell {
 
 /// How the simulated cell is built.
@@ -42,6 +46,12 @@ struct SimBackendOptions {
   /// Full core configuration (gains, monitors, safety) instead of
   /// sim_core_config(model, safety_yaml); the obstacles are still taken from the cell.
   std::optional<control::ControlCoreConfig> core_config;
+  /// Recording (docs/recording.md): with out_dir, `run.mcap` beside control.tplog, the control
+  /// channels at this rate [Hz] (1..1000; 0: no run.mcap).
+  double record_rate_hz = 100.0;
+  /// Live view: serve the Foxglove WebSocket protocol on 127.0.0.1 at this port (0: a free port,
+  /// see recording()->live_port(); -1: off).
+  int live_port = -1;
 };
 
 /// Controller settings tuned for the simulated arm: load_core_config() with the gains of the
@@ -147,8 +157,10 @@ class SimBackend final : public cell::CellBackend,
   const std::vector<sim::ArmContact>& collision_events() const;
   /// Path of the control log ("" when none).
   std::string control_log_path() const;
-  /// Stop the logger thread and write the log trailer, close the video (idempotent; the
-  /// destructor calls it).
+  /// The run's recording and live view (nullptr when neither was asked for); finish() closes it.
+  record::RunRecording* recording() override;
+  /// Stop the logger thread and write the log trailer, close the video and the recording
+  /// (idempotent; the destructor calls it).
   void finish() override;
   /// Simulated seconds per wall-clock second spent inside advance()/run_skill() so far.
   double real_time_factor() const;
