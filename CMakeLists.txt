@@ -44,7 +44,7 @@ function(trackpick_library name)
 endfunction()
 
 # the layers, bottom up; a layer not yet written is simply absent
-set(TRACKPICK_LAYERS common robot motion hal control perception tracking grasp sim cell)
+set(TRACKPICK_LAYERS common robot motion hal drivers control perception tracking grasp sim cell)
 if(TRACKPICK_ONLY_LAYERS)
   set(TRACKPICK_LAYERS ${TRACKPICK_ONLY_LAYERS})
 endif()

@@ -1,0 +1,12 @@
+# Driver tests: each driver against a protocol peer in its own process on 127.0.0.1 (the peer
+# picks a free port and prints it), so ctest may run them in parallel.
+set(TRACKPICK_PEER_PYTHON /usr/bin/python3 CACHE FILEPATH
+    "Interpreter of the driver test peers (Debian's, which has python3-pymodbus)")
+add_library(trackpick_peer_process STATIC peer_process.cpp)
+target_include_directories(trackpick_peer_process PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(trackpick_peer_process PRIVATE
+  TRACKPICK_PEER_PYTHON="${TRACKPICK_PEER_PYTHON}" TRACKPICK_PEERS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/peers")
+target_link_libraries(trackpick_peer_process PRIVATE trackpick_warnings)
+
+trackpick_test(drivers_robotiq_gripper_test SOURCES robotiq_gripper_test.cpp
+  DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)
