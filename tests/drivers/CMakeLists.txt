@@ -10,3 +10,5 @@ target_link_libraries(trackpick_peer_process PRIVATE trackpick_warnings)
 
 trackpick_test(drivers_robotiq_gripper_test SOURCES robotiq_gripper_test.cpp
   DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)
+trackpick_test(drivers_modbus_conveyor_test SOURCES modbus_conveyor_test.cpp
+  DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)

@@ -53,10 +53,10 @@ TEST(RobotiqRegisters, EncodesActionRequestBitsAndFingerBytes) {
 TEST(RobotiqRegisters, RegistersCarryTheLowerByteInTheHighHalf) {
   const std::array<std::uint16_t, 2> regs{0x0B00, 0x00C8};
   std::array<std::uint8_t, 4> bytes{};
-  robotiq::registers_to_bytes(regs, bytes);
+  registers_to_bytes(regs, bytes);
   EXPECT_EQ(bytes, (std::array<std::uint8_t, 4>{0x0B, 0x00, 0x00, 0xC8}));
   std::array<std::uint16_t, 2> back{};
-  robotiq::bytes_to_registers(bytes, back);
+  bytes_to_registers(bytes, back);
   EXPECT_EQ(back, regs);
 }
 

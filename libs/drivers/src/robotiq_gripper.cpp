@@ -19,7 +19,7 @@ RobotiqGripper::~RobotiqGripper() { link_.stop(); }
 
 Result RobotiqGripper::take_status(const RegisterImage& image) noexcept {
   std::array<std::uint8_t, robotiq::kStatusBytes> bytes{};
-  robotiq::registers_to_bytes(std::span(image.regs.data(), robotiq::kRegisters), bytes);
+  registers_to_bytes(std::span(image.regs.data(), robotiq::kRegisters), bytes);
   robotiq::Status s;
   const robotiq::ParseResult p = robotiq::parse_status(bytes, s);
   if (p != robotiq::ParseResult::kOk) return set_fault(robotiq::describe(p));
@@ -47,7 +47,7 @@ Result RobotiqGripper::on_activate() {
   RegisterImage request;
   std::array<std::uint8_t, robotiq::kRequestBytes> bytes{};
   robotiq::encode_request(command_, bytes);
-  robotiq::bytes_to_registers(bytes, std::span(request.regs.data(), robotiq::kRegisters));
+  bytes_to_registers(bytes, std::span(request.regs.data(), robotiq::kRegisters));
   link_.post(request);
   last_reply_ns_ = monotonic_ns();
   link_.start();
@@ -61,7 +61,7 @@ Result RobotiqGripper::on_deactivate() {
   RegisterImage request;
   std::array<std::uint8_t, robotiq::kRequestBytes> bytes{};
   robotiq::encode_request(stop, bytes);
-  robotiq::bytes_to_registers(bytes, std::span(request.regs.data(), robotiq::kRegisters));
+  bytes_to_registers(bytes, std::span(request.regs.data(), robotiq::kRegisters));
   const LinkFault f = link_.write_now(request);
   if (f != LinkFault::kNone) return set_fault(describe(f));
   return Result::kOk;
@@ -97,7 +97,7 @@ Result RobotiqGripper::write(hal::TimeNs /*time_ns*/, double /*period_s*/) noexc
   RegisterImage request;
   std::array<std::uint8_t, robotiq::kRequestBytes> bytes{};
   robotiq::encode_request(command_, bytes);
-  robotiq::bytes_to_registers(bytes, std::span(request.regs.data(), robotiq::kRegisters));
+  bytes_to_registers(bytes, std::span(request.regs.data(), robotiq::kRegisters));
   link_.post(request);
   return Result::kOk;
 }

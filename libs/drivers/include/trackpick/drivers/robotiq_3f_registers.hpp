@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <span>
 
+#include "trackpick/drivers/register_bytes.hpp"
 #include "trackpick/hal/gripper.hpp"
 
 namespace trackpick::drivers::robotiq {
@@ -101,11 +102,5 @@ bool fault_is_blocking(std::uint8_t fault_code) noexcept;
 /// gGTO = 1 and gSTA = 0, object detected when fingers stopped on contact (gSTA 1 or 2),
 /// position = mean of fingers A, B, C (the scissor axis in scissor mode).
 hal::GripperStatus to_hal(const Status& status) noexcept;
-
-/// Registers <-> bytes (high byte first). `bytes` has twice as many elements as `regs`.
-void registers_to_bytes(std::span<const std::uint16_t> regs,
-                        std::span<std::uint8_t> bytes) noexcept;
-void bytes_to_registers(std::span<const std::uint8_t> bytes,
-                        std::span<std::uint16_t> regs) noexcept;
 
 }  // namespace trackpick::drivers::robotiq
