@@ -1,6 +1,6 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
 trackpick_library(drivers
-  SOURCES src/register_bytes.cpp src/modbus_link.cpp src/robotiq_3f_registers.cpp src/robotiq_gripper.cpp src/conveyor_registers.cpp src/modbus_conveyor.cpp
+  SOURCES src/register_bytes.cpp src/modbus_link.cpp src/robotiq_3f_registers.cpp src/robotiq_gripper.cpp src/conveyor_registers.cpp src/modbus_conveyor.cpp src/arm_stream.cpp src/udp_joint_group.cpp
   PUBLIC_DEPS trackpick::common trackpick::hal Threads::Threads
   PRIVATE_DEPS PkgConfig::MODBUS)

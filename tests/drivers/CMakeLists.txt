@@ -12,3 +12,5 @@ trackpick_test(drivers_robotiq_gripper_test SOURCES robotiq_gripper_test.cpp
   DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)
 trackpick_test(drivers_modbus_conveyor_test SOURCES modbus_conveyor_test.cpp
   DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)
+trackpick_test(drivers_udp_joint_group_test SOURCES udp_joint_group_test.cpp
+  DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)

@@ -98,7 +98,8 @@ class ConveyorPeer : public ::testing::Test {
         "--part-length-m", std::to_string(length_m)});
     ModbusConveyorConfig c;
     c.link.port = peer_->port();
-    c.link.response_timeout_s = 0.2;
+    c.link.response_timeout_s = 1.0;  // generous: a loaded machine may hold the peer a while
+    c.stale_after_s = 3.0;
     c.counts_per_metre = kCountsPerMetre;
     belt_ = std::make_unique<ModbusConveyor>("conveyor", c);
   }

@@ -85,6 +85,26 @@ void PeerProcess::send(const std::string& line) {
     throw std::runtime_error("peer: cannot send '" + line + "'");
 }
 
+std::string PeerProcess::wait_line(const std::string& prefix, double timeout_s) {
+  std::string line;
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(timeout_s));
+  while (out_fd_ >= 0 && std::chrono::steady_clock::now() < deadline) {
+    pollfd p{out_fd_, POLLIN, 0};
+    if (poll(&p, 1, 50) <= 0) continue;
+    char c = 0;
+    if (::read(out_fd_, &c, 1) <= 0) break;
+    if (c != '\n') {
+      line.push_back(c);
+      continue;
+    }
+    if (line.rfind(prefix, 0) == 0) return line;
+    line.clear();
+  }
+  return {};
+}
+
 void PeerProcess::kill() {
   if (pid_ <= 0) return;
   ::kill(pid_, SIGKILL);

@@ -22,6 +22,9 @@ class PeerProcess {
   int port() const noexcept { return port_; }
   /// Send one command line.
   void send(const std::string& line);
+  /// The next line the peer prints that starts with `prefix` (other lines are skipped); empty
+  /// when none came within `timeout_s`.
+  std::string wait_line(const std::string& prefix, double timeout_s);
   /// Kill at once (SIGKILL) and reap.
   void kill();
   bool alive() const noexcept { return pid_ > 0; }

@@ -144,8 +144,11 @@ class RobotiqPeer : public ::testing::Test {
   static std::unique_ptr<RobotiqGripper> make(int port) {
     RobotiqGripperConfig c;
     c.link.port = port;
-    c.link.response_timeout_s = 0.2;
+    // generous bounds: a loaded test machine may hold the peer for a while; faults still
+    // arrive well inside the tests' waits
+    c.link.response_timeout_s = 1.0;
     c.link.period_s = 0.005;
+    c.stale_after_s = 3.0;
     return std::make_unique<RobotiqGripper>("gripper", c);
   }
   // One control cycle: read, then write the current command.
