@@ -14,3 +14,11 @@ trackpick_test(drivers_modbus_conveyor_test SOURCES modbus_conveyor_test.cpp
   DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)
 trackpick_test(drivers_udp_joint_group_test SOURCES udp_joint_group_test.cpp
   DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)
+
+# Kinect: played back by libfreenect's replay library (Debian libfreenect-bin installs it in
+# <libdir>/fakenect); the test re-runs itself with that directory on the library path
+pkg_get_variable(TRACKPICK_FREENECT_LIBDIR libfreenect libdir)
+trackpick_test(drivers_kinect_camera_test SOURCES kinect_camera_test.cpp
+  DEPS trackpick::drivers PkgConfig::FREENECT TIMEOUT 120)
+target_compile_definitions(drivers_kinect_camera_test PRIVATE
+  TRACKPICK_FAKENECT_LIBDIR="${TRACKPICK_FREENECT_LIBDIR}/fakenect")
