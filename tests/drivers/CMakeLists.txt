@@ -22,3 +22,8 @@ trackpick_test(drivers_kinect_camera_test SOURCES kinect_camera_test.cpp
   DEPS trackpick::drivers PkgConfig::FREENECT TIMEOUT 120)
 target_compile_definitions(drivers_kinect_camera_test PRIVATE
   TRACKPICK_FAKENECT_LIBDIR="${TRACKPICK_FREENECT_LIBDIR}/fakenect")
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
+trackpick_test(drivers_webcam_test SOURCES webcam_test.cpp
+  DEPS trackpick::drivers opencv_core opencv_imgcodecs TIMEOUT 120)
+target_include_directories(drivers_webcam_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
