@@ -7,3 +7,5 @@ trackpick_test(tracking_test
   SOURCES segmentation_test.cpp belt_kalman_test.cpp part_queue_test.cpp interception_test.cpp belt_edge_test.cpp webcam_test.cpp revision_db_test.cpp
   DEPS trackpick::tracking trackpick_tracking_synth opencv_imgproc
   TIMEOUT 120)
+trackpick_test(tracking_distortion_test SOURCES distortion_ray_test.cpp
+  DEPS trackpick::tracking TIMEOUT 60)

@@ -6,6 +6,7 @@
 
 #include "trackpick/common/config.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/hal/distortion.hpp"
 
 namespace trackpick::perception {
 
@@ -14,6 +15,18 @@ std::vector<Eigen::Vector3f> back_project(const DepthImage& depth, const Intrins
   std::vector<Eigen::Vector3f> out;
   if (depth.width <= 0 || depth.height <= 0 || stride < 1) return out;
   out.reserve(depth.z_m.size() / static_cast<std::size_t>(stride * stride));
+  if (K.distorted()) {  // rays through the lens model (pinhole below, unchanged)
+    for (int v = 0; v < depth.height; v += stride) {
+      for (int u = 0; u < depth.width; u += stride) {
+        const float z = depth.at(u, v);
+        if (!(z > 0.0f) || !std::isfinite(z)) continue;
+        double x = 0, y = 0;
+        hal::pixel_to_ray(K, u, v, x, y);
+        out.emplace_back(static_cast<float>(x) * z, static_cast<float>(y) * z, z);
+      }
+    }
+    return out;
+  }
   const float ifx = static_cast<float>(1.0 / K.fx), ify = static_cast<float>(1.0 / K.fy);
   for (int v = 0; v < depth.height; v += stride) {
     for (int u = 0; u < depth.width; u += stride) {
@@ -46,8 +59,8 @@ Pose look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
 
 CameraFile load_camera_file(const std::string& path) {
   const ConfigNode root = ConfigNode::load_file(path);
-  root.allow_only(
-      {"fx", "fy", "cx", "cy", "width", "height", "T_base_camera", "working_area", "depth_unit"});
+  root.allow_only({"fx", "fy", "cx", "cy", "width", "height", "dist", "T_base_camera",
+                   "working_area", "depth_unit"});
   CameraFile c;
   c.intrinsics.fx = root.get_double("fx", 1.0, 1e5);
   c.intrinsics.fy = root.get_double("fy", 1.0, 1e5);
@@ -55,6 +68,15 @@ CameraFile load_camera_file(const std::string& path) {
   c.intrinsics.cy = root.get_double("cy", -1e4, 1e4);
   c.intrinsics.width = static_cast<int>(root.get_int("width", 1, 20000));
   c.intrinsics.height = static_cast<int>(root.get_int("height", 1, 20000));
+  if (root.has("dist")) {  // optional lens distortion: k1 k2 p1 p2 k3 (OpenCV order)
+    const ConfigNode d = root.at("dist");
+    const std::vector<double> k = d.as_doubles(5);
+    for (std::size_t i = 0; i < 5; ++i) {
+      if (!std::isfinite(k[i]) || std::abs(k[i]) > 100.0)
+        d.fail("coefficients must be finite, |k| <= 100");
+      c.intrinsics.dist[i] = k[i];
+    }
+  }
   if (root.has("depth_unit") && root.get_string("depth_unit") != "mm") {
     root.at("depth_unit").fail("only 'mm' (16-bit PNG in millimetres) is supported");
   }
@@ -95,6 +117,9 @@ void save_camera_file(const std::string& path, const CameraFile& cam) {
   const Intrinsics& K = cam.intrinsics;
   f << "fx: " << K.fx << "\nfy: " << K.fy << "\ncx: " << K.cx << "\ncy: " << K.cy
     << "\nwidth: " << K.width << "\nheight: " << K.height << "\ndepth_unit: mm\n";
+  if (K.distorted())
+    f << "dist: [" << K.dist[0] << ", " << K.dist[1] << ", " << K.dist[2] << ", " << K.dist[3]
+      << ", " << K.dist[4] << "]\n";
   const Eigen::Vector3d p = cam.T_base_camera.translation();
   const Eigen::Vector3d r = rotation_vector(cam.T_base_camera.linear());
   f << "T_base_camera:\n  position: [" << p.x() << ", " << p.y() << ", " << p.z()

@@ -18,6 +18,7 @@
 #include "plane_fit_pcl.hpp"
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/hal/distortion.hpp"
 #include "trackpick/perception/depth_renderer.hpp"
 #include "trackpick/perception/descriptors.hpp"
 #include "trackpick/perception/hal_frame.hpp"
@@ -760,10 +761,17 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
     out.reserve(static_cast<std::size_t>((iu1 - iu0) / s + 1) *
                 static_cast<std::size_t>((iv1 - iv0) / s + 1));
     const float ifx = static_cast<float>(1.0 / K.fx), ify = static_cast<float>(1.0 / K.fy);
+    const bool lens = K.distorted();  // rays through the lens model; else the pinhole, unchanged
     for (int v = iv0; v <= iv1; v += s) {
       for (int u = iu0; u <= iu1; u += s) {
         const float z = depth.at(u, v);
         if (!(z > 0.0f) || !std::isfinite(z)) continue;
+        if (lens) {
+          double x = 0, y = 0;
+          hal::pixel_to_ray(K, u, v, x, y);
+          out.emplace_back(static_cast<float>(x) * z, static_cast<float>(y) * z, z);
+          continue;
+        }
         out.emplace_back((static_cast<float>(u) - static_cast<float>(K.cx)) * z * ifx,
                          (static_cast<float>(v) - static_cast<float>(K.cy)) * z * ify, z);
       }

@@ -1,6 +1,7 @@
 #pragma once
 /// @file Cameras: RgbdCamera (Kinect, eye to hand) with registered 640x480 RGB and depth in
 /// metres, and RgbCamera (webcam, eye in hand). Frames carry intrinsics, timestamp, frame id.
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -17,6 +18,15 @@ namespace trackpick::hal {
 struct Intrinsics {
   double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
   int width = 0, height = 0;
+  /// Lens distortion, OpenCV's five coefficients (k1, k2, p1, p2, k3) on normalized coordinates:
+  /// r^2 = x^2 + y^2, x_d = x (1 + k1 r^2 + k2 r^4 + k3 r^6) + 2 p1 x y + p2 (r^2 + 2 x^2),
+  /// y_d = y (1 + k1 r^2 + k2 r^4 + k3 r^6) + p1 (r^2 + 2 y^2) + 2 p2 x y, then
+  /// u = fx x_d + cx, v = fy y_d + cy. All zero (the default) is the ideal pinhole, and every
+  /// pixel <-> ray conversion is then exactly the pinhole formula (distortion.hpp).
+  std::array<double, 5> dist{};
+  bool distorted() const noexcept {
+    return dist[0] != 0.0 || dist[1] != 0.0 || dist[2] != 0.0 || dist[3] != 0.0 || dist[4] != 0.0;
+  }
   bool operator==(const Intrinsics&) const = default;
 };
 

@@ -4,7 +4,10 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <array>
+
 #include "trackpick/common/pose.hpp"
+#include "trackpick/hal/distortion.hpp"
 
 namespace trackpick::tracking {
 
@@ -12,12 +15,18 @@ namespace trackpick::tracking {
 struct CameraIntrinsics {
   double fx = 0, fy = 0, cx = 0, cy = 0;  ///< focal lengths and principal point [px]
   int width = 0, height = 0;              ///< image size [px]
+  /// Lens distortion (k1, k2, p1, p2, k3), as hal::Intrinsics::dist; zero = ideal pinhole.
+  std::array<double, 5> dist{};
 
   /// True when focal lengths are positive, finite and the size is non-empty.
   bool valid() const noexcept;
   /// Ray direction through pixel (u, v) in the camera frame, z component 1. Real-time safe.
+  /// Undoes the lens distortion when `dist` is not zero.
   Eigen::Vector3d ray(double u, double v) const noexcept {
-    return {(u - cx) / fx, (v - cy) / fy, 1.0};
+    Eigen::Vector3d r((u - cx) / fx, (v - cy) / fy, 1.0);
+    if (dist[0] != 0.0 || dist[1] != 0.0 || dist[2] != 0.0 || dist[3] != 0.0 || dist[4] != 0.0)
+      hal::undistort_normalized(dist, r.x(), r.y(), r.x(), r.y());
+    return r;
   }
   /// Pixel of a camera-frame point (z > 0 assumed). Real-time safe.
   Eigen::Vector2d project(const Eigen::Vector3d& p_camera) const noexcept {
