@@ -27,3 +27,5 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
 trackpick_test(drivers_webcam_test SOURCES webcam_test.cpp
   DEPS trackpick::drivers opencv_core opencv_imgcodecs TIMEOUT 120)
 target_include_directories(drivers_webcam_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+trackpick_test(drivers_devices_test SOURCES devices_test.cpp
+  DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)
