@@ -29,3 +29,11 @@ trackpick_test(drivers_webcam_test SOURCES webcam_test.cpp
 target_include_directories(drivers_webcam_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 trackpick_test(drivers_devices_test SOURCES devices_test.cpp
   DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)
+
+# the CLI's probe on devices that are not there (port 1 refuses; no peer needed)
+if(TARGET trackpick)
+  add_test(NAME cli_devices_check_unreachable
+    COMMAND $<TARGET_FILE:trackpick> devices check --config ${CMAKE_CURRENT_SOURCE_DIR}/data/devices_unreachable.yaml)
+  set_tests_properties(cli_devices_check_unreachable PROPERTIES TIMEOUT 60
+    PASS_REGULAR_EXPRESSION "gripper +robotiq_modbus +fault +link: cannot connect.*conveyor +modbus_plc +fault +link: cannot connect.*webcam +v4l2 +fault +webcam: cannot open")
+endif()
