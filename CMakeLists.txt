@@ -5,6 +5,7 @@ option(TRACKPICK_WERROR "Treat warnings as errors" OFF)
 option(TRACKPICK_BUILD_TESTS "Build the test suite" ON)
 option(TRACKPICK_BUILD_BENCH "Build the benchmarks in bench/" ON)
 set(TRACKPICK_SANITIZE "" CACHE STRING "Sanitizer build: address,undefined or thread (empty = off)")
+option(TRACKPICK_FUZZ "Build the libFuzzer harnesses in tests/fuzz (clang only; pair with TRACKPICK_SANITIZE=address,undefined)" OFF)
 set(TRACKPICK_ONLY_LAYERS "" CACHE STRING "Build only these layers (;-list, bottom ones first) and their tests; no CLI, no benchmarks (sanitizer jobs)")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -23,6 +24,13 @@ target_compile_options(trackpick_warnings INTERFACE -Wall -Wextra -Wpedantic
 if(TRACKPICK_SANITIZE)
   add_compile_options(-fsanitize=${TRACKPICK_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${TRACKPICK_SANITIZE})
+endif()
+if(TRACKPICK_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TRACKPICK_FUZZ=ON needs clang (libFuzzer), e.g. -DCMAKE_CXX_COMPILER=clang++-15")
+  endif()
+  # coverage instrumentation everywhere; only the harness executables link libFuzzer's main
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -12,6 +12,7 @@
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/stats.hpp"
 #include "trackpick/motion/otg.hpp"
+#include "trackpick/motion/otg_row.hpp"
 
 namespace {
 
@@ -23,32 +24,6 @@ struct Options {
   bool verify = false;
   bool time = false;
 };
-
-// parses "dof, p0,v0,a0,pt,vt,at,vmax,amax,jmax, ..." into `in`; returns an error text or ""
-std::string parse_line(const std::string& line, std::size_t& dof, std::vector<double>& vals) {
-  vals.clear();
-  std::stringstream ss(line);
-  std::string tok;
-  while (std::getline(ss, tok, ',')) {
-    const auto b = tok.find_first_not_of(" \t\r");
-    const auto e = tok.find_last_not_of(" \t\r");
-    if (b == std::string::npos) return "empty field " + std::to_string(vals.size() + 1);
-    tok = tok.substr(b, e - b + 1);
-    char* end = nullptr;
-    const double v = std::strtod(tok.c_str(), &end);
-    if (end == tok.c_str() || *end != '\0') return "not a number: '" + tok + "'";
-    vals.push_back(v);
-  }
-  if (vals.empty()) return "no fields";
-  if (vals[0] < 1 || vals[0] != std::floor(vals[0]) || vals[0] > 64)
-    return "dof must be an integer in 1..64, got " + std::to_string(vals[0]);
-  dof = static_cast<std::size_t>(vals[0]);
-  if (vals.size() != 1 + 9 * dof) {
-    return "expected " + std::to_string(1 + 9 * dof) + " fields for " + std::to_string(dof) +
-           " DoF, got " + std::to_string(vals.size());
-  }
-  return "";
-}
 
 // integrates the output at 1 ms and checks limits (after any brake prefix) and the final state
 std::string verify(const OtgInput<0>& start, const Options& o, const Trajectory<0>& traj) {
@@ -118,7 +93,7 @@ void solve(const Options& o) {
     const auto b = line.find_first_not_of(" \t\r");
     if (b == std::string::npos || line[b] == '#') continue;
     std::size_t dof = 0;
-    const std::string perr = parse_line(line, dof, vals);
+    const std::string perr = parse_otg_row(line, dof, vals);
     if (!perr.empty()) {
       std::fprintf(stderr, "line %ld: malformed: %s\n", lineno, perr.c_str());
       std::printf("nan,%d\n", static_cast<int>(Result::ErrorInvalidInput));
@@ -128,18 +103,7 @@ void solve(const Options& o) {
     auto& otg = otgs[dof];
     if (!otg) otg = std::make_unique<Otg<0>>(dof, 0.001);
     OtgInput<0> in(dof);
-    for (std::size_t i = 0; i < dof; ++i) {
-      const double* v = &vals[1 + 9 * i];
-      in.current_position[i] = v[0];
-      in.current_velocity[i] = v[1];
-      in.current_acceleration[i] = v[2];
-      in.target_position[i] = v[3];
-      in.target_velocity[i] = v[4];
-      in.target_acceleration[i] = v[5];
-      in.max_velocity[i] = v[6];
-      in.max_acceleration[i] = v[7];
-      in.max_jerk[i] = v[8];
-    }
+    otg_input_from_row(vals, in);
     in.synchronization = sync;
     in.control_interface = itf;
     Trajectory<0> traj(dof);

@@ -37,6 +37,26 @@ TEST(Config, RefusesUnknownKeysNaNAndJunk) {
   EXPECT_THROW(ConfigNode::load_file("/nonexistent/file.yaml"), ConfigError);
 }
 
+TEST(Config, KeysThatAreNotNamesAreRefusedNamingTheFile) {
+  // found by the config_yaml fuzz harness: a list, a map or null as a map key escaped from
+  // items() and allow_only() as a yaml-cpp conversion error that named no file
+  for (const char* text : {"a: 1\n[1, 2]: x\n", "{b: 2}: x\n", "~: 1\n"}) {
+    const auto c = ConfigNode::load_string(text, "keys.yaml");
+    for (int which = 0; which < 2; ++which) {
+      try {
+        if (which == 0)
+          (void)c.items();
+        else
+          c.allow_only({"a"});
+        FAIL() << text;
+      } catch (const ConfigError& e) {
+        EXPECT_EQ(e.file(), "keys.yaml");
+        EXPECT_NE(std::string(e.what()).find("map key"), std::string::npos) << e.what();
+      }
+    }
+  }
+}
+
 TEST(Config, ListsAndChoices) {
   auto c = ConfigNode::load_string("q: [1, 2, 3]\nmode: pinch\n", "x.yaml");
   EXPECT_EQ(c.at("q").as_doubles(3).size(), 3u);

@@ -175,3 +175,16 @@ TEST(RobotModel, BadUrdfNamesFileAndField) {
   e = error_of([] { (void)load_robot_urdf_string(kMiniUrdf, "mini.urdf", "nope"); });
   EXPECT_NE(e.find("nope"), std::string::npos) << e;
 }
+
+TEST(RobotModel, UrdfJointLoopIsRefusedNamingTheLink) {
+  // found by the robot_urdf fuzz harness: a joint whose child is its own parent made a link
+  // cycle that leaked and that a walk from a tip on it would never leave
+  const std::string loop = replace(kMiniUrdf, R"(<parent link="l1"/><child link="l2"/>)",
+                                   R"(<parent link="l2"/><child link="l2"/>)");
+  std::string e = error_of([&] { (void)load_robot_urdf_string(loop, "loop.urdf"); });
+  EXPECT_NE(e.find("loop.urdf"), std::string::npos) << e;
+  EXPECT_NE(e.find("link 'l2'"), std::string::npos) << e;
+  EXPECT_NE(e.find("not reached from the root link 'world'"), std::string::npos) << e;
+  e = error_of([&] { (void)load_robot_urdf_string(loop, "loop.urdf", "tip"); });
+  EXPECT_NE(e.find("link 'l2'"), std::string::npos) << e;
+}

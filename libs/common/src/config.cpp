@@ -8,6 +8,16 @@
 
 namespace trackpick {
 
+namespace {
+// A map key as text. YAML allows a list, a map or null as a key (`[1, 2]: x`, `? {a: 1}`); our
+// files never use one, so it is refused by name instead of escaping as a yaml-cpp conversion
+// error without the file.
+std::string key_text(const YAML::Node& key, const ConfigNode& map) {
+  if (!key.IsScalar()) map.fail("a map key must be a plain name, not a list, a map or null");
+  return key.Scalar();
+}
+}  // namespace
+
 ConfigNode::ConfigNode(YAML::Node node, std::shared_ptr<const std::string> file, std::string path)
     : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {}
 
@@ -59,7 +69,7 @@ std::vector<std::pair<std::string, ConfigNode>> ConfigNode::items() const {
   if (!node_.IsMap()) fail("expected a map");
   std::vector<std::pair<std::string, ConfigNode>> out;
   for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = key_text(kv.first, *this);
     out.emplace_back(key, ConfigNode(kv.second, file_, path_.empty() ? key : path_ + "." + key));
   }
   return out;
@@ -75,7 +85,7 @@ std::vector<ConfigNode> ConfigNode::elements() const {
 void ConfigNode::allow_only(std::initializer_list<const char*> allowed) const {
   if (!node_.IsMap()) fail("expected a map");
   for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = key_text(kv.first, *this);
     bool ok = false;
     for (const char* a : allowed) ok = ok || key == a;
     if (!ok) {

@@ -210,7 +210,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   const double margin = 1e-10 * (1.0 + std::abs(lo) + std::abs(hi));
   if (lo != 0.0 || !F::kHasInv) lo -= margin;
   hi += margin;
-  Lau W;
+  Lau W{};  // zeroed: gcc -O1 cannot see that W is only read when F::kHasW set it
   if constexpr (F::kHasW) {
     W = f.w2(c);
     // eval() rejects x where W(x) < -1e-9 (1 + |terms|): skip the family when that holds on the
@@ -230,7 +230,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   }
   // the position residual P + Q w as polynomials (families_gen.hpp), squared out when w occurs:
   // R = P^2 - Q^2 W
-  FamilyPoly fp;
+  FamilyPoly fp{};  // zeroed for the same reason as W
   F::poly(c, fp);
   double coef[kMaxDeg + 1];
   int deg = fp.np - 1;

@@ -1,7 +1,9 @@
 // URDF serial arms through urdfdom: moving joints become chain joints, fixed joints are folded
 // into the neighbouring transforms, fixed links' inertia into the moving link that carries them.
 #include <fstream>
+#include <set>
 #include <sstream>
+#include <vector>
 
 #include <console_bridge/console.h>
 #include <fmt/format.h>
@@ -56,6 +58,20 @@ class CaptureOutput : public console_bridge::OutputHandler {
   std::string text_;
 };
 
+// urdfdom's links hold their children by shared_ptr, so a joint loop (a link that is its own
+// ancestor) is a reference cycle that would never be freed. Cutting the child lists when the
+// loader returns frees every link whatever the file held.
+struct CutUrdfTree {
+  urdf::ModelInterfaceSharedPtr model;
+  ~CutUrdfTree() {
+    if (!model) return;
+    for (auto& entry : model->links_) {
+      entry.second->child_links.clear();
+      entry.second->child_joints.clear();
+    }
+  }
+};
+
 }  // namespace
 
 RobotModel load_robot_urdf_string(const std::string& xml, const std::string& origin,
@@ -69,11 +85,32 @@ RobotModel load_robot_urdf_string(const std::string& xml, const std::string& ori
   } catch (const std::exception& e) {
     throw ConfigError(origin, "<robot>", std::string("malformed URDF: ") + e.what());
   }
+  const CutUrdfTree cut{urdf};
   if (!urdf || !urdf->getRoot())
     throw ConfigError(
         origin, "<robot>",
         "malformed URDF" + (parser_says.empty() ? std::string(" (urdfdom could not parse it)")
                                                 : ": " + parser_says));
+
+  // every link must hang from the root: a loop (a joint whose child is its own ancestor) leaves
+  // its links unreached, and a walk up from a tip on it would never end
+  {
+    std::set<const urdf::Link*> reached;
+    std::vector<urdf::LinkConstSharedPtr> todo{urdf->getRoot()};
+    while (!todo.empty()) {
+      const urdf::LinkConstSharedPtr l = todo.back();
+      todo.pop_back();
+      if (!reached.insert(l.get()).second) continue;
+      for (const auto& c : l->child_links) todo.push_back(c);
+    }
+    std::vector<urdf::LinkSharedPtr> all;
+    urdf->getLinks(all);
+    for (const auto& l : all)
+      if (reached.count(l.get()) == 0)
+        throw ConfigError(
+            origin, "link '" + l->name + "'",
+            "not reached from the root link '" + urdf->getRoot()->name + "' (a joint loop?)");
+  }
 
   // the tip: given, or the single leaf
   urdf::LinkConstSharedPtr tip;

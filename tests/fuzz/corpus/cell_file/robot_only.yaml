@@ -1,0 +1,2 @@
+robot:
+  file: robot/iceira_arm_one.yaml

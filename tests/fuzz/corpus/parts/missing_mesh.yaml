@@ -1,0 +1,3 @@
+parts:
+  - name: ghost
+    mesh: ghost.stl

@@ -1,0 +1,6 @@
+<?xml version='1.0'?>
+<robot name='two'>
+<link name='base'/>
+<link name='l1'><inertial><origin xyz='0 0 0.05'/><mass value='1'/><inertia ixx='0.01' ixy='0' ixz='0' iyy='0.01' iyz='0' izz='0.01'/></inertial></link>
+<joint name='j1' type='revolute'><parent link='base'/><child link='l1'/><origin xyz='0 0 0.1' rpy='0 0 0'/><axis xyz='0 0 1'/></joint>
+</robot>

@@ -1,0 +1,29 @@
+#include "fuzz_support.hpp"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace trackpick::fuzz {
+
+std::string scratch_dir() {
+  static const std::string dir = [] {
+    const char* tmp = std::getenv("TMPDIR");
+    std::filesystem::path p = (tmp && *tmp) ? tmp : "/tmp";
+    p /= "trackpick-fuzz-" + std::to_string(::getpid());
+    std::filesystem::create_directories(p);
+    return p.string();
+  }();
+  return dir;
+}
+
+std::string write_scratch(const std::string& name, std::string_view bytes) {
+  const std::string path = scratch_dir() + "/" + name;
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (!out) finding("cannot write scratch file " + path);
+  return path;
+}
+
+}  // namespace trackpick::fuzz
