@@ -9,6 +9,10 @@ add_library(trackpick_fuzz_support STATIC fuzz_support.cpp)
 target_include_directories(trackpick_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(trackpick_fuzz_support PUBLIC trackpick::common PRIVATE trackpick_warnings)
 
+# the replay main, compiled once for all harnesses
+add_library(trackpick_fuzz_replay_main OBJECT replay_main.cpp)
+target_link_libraries(trackpick_fuzz_replay_main PRIVATE trackpick_warnings)
+
 set(TRACKPICK_FUZZ_HARNESSES "" CACHE INTERNAL "")
 function(trackpick_fuzz name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
@@ -19,8 +23,9 @@ function(trackpick_fuzz name)
   endforeach()
   set(src ${CMAKE_CURRENT_SOURCE_DIR}/${name}_fuzz.cpp)
   set(defs TRACKPICK_FUZZ_DATA="${CMAKE_SOURCE_DIR}/data")
-  add_executable(${name}_replay replay_main.cpp ${src})
-  target_link_libraries(${name}_replay PRIVATE trackpick_warnings trackpick_fuzz_support ${ARG_DEPS})
+  add_executable(${name}_replay ${src})
+  target_link_libraries(${name}_replay PRIVATE trackpick_warnings trackpick_fuzz_support
+                        trackpick_fuzz_replay_main ${ARG_DEPS})
   target_compile_definitions(${name}_replay PRIVATE ${defs})
   add_test(NAME fuzz_replay_${name}
     COMMAND ${name}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name}
@@ -53,3 +58,9 @@ trackpick_fuzz(stl DEPS trackpick::sim)
 trackpick_fuzz(parts DEPS trackpick::sim)
 trackpick_fuzz(cell_file DEPS trackpick::sim)
 trackpick_fuzz(fault_spec DEPS trackpick::sim)
+
+# the harnesses of this configuration, for scripts/fuzz
+if(TRACKPICK_FUZZ)
+  list(JOIN TRACKPICK_FUZZ_HARNESSES "\n" harness_lines)
+  file(WRITE ${CMAKE_BINARY_DIR}/fuzz/harnesses.txt "${harness_lines}\n")
+endif()

@@ -5,7 +5,7 @@
 namespace {
 thread_local std::size_t g_allocations = 0;
 thread_local int g_active = 0;
-inline void note() noexcept {
+[[maybe_unused]] inline void note() noexcept {  // unused when the hook is off
   if (g_active > 0) ++g_allocations;
 }
 }  // namespace

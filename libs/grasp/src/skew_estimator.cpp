@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <sstream>
 
@@ -193,10 +194,10 @@ SkewEstimator SkewEstimator::load(const std::string& path) {
     est.dim_ = h.at("feature_size").get<std::size_t>();
     est.scale_ = h.at("scale").get<double>();
     const auto bytes = h.at("payload_bytes").get<std::size_t>();
-    std::string payload(bytes, '\0');
-    in.read(payload.data(), static_cast<std::streamsize>(bytes));
-    if (static_cast<std::size_t>(in.gcount()) != bytes ||
-        in.peek() != std::char_traits<char>::eof())
+    // the rest of the file, then its size compared: a header claiming terabytes allocates nothing
+    const std::string payload((std::istreambuf_iterator<char>(in)),
+                              std::istreambuf_iterator<char>());
+    if (payload.size() != bytes)
       throw Error("skew estimator " + path + ": payload truncated or of the wrong size");
     if (std::to_string(fnv1a(payload.data(), bytes)) != h.at("fnv1a64").get<std::string>())
       throw Error("skew estimator " + path + ": checksum mismatch (corrupt file)");
@@ -211,7 +212,7 @@ SkewEstimator SkewEstimator::load(const std::string& path) {
       r.loo_rmse_deg = j.at("loo_rmse_deg").get<double>();
       r.loo_max_deg = j.at("loo_max_deg").get<double>();
       r.range_deg = j.at("range_deg").get<double>();
-      if (off + est.dim_ * sizeof(float) > bytes)
+      if (est.dim_ > (bytes - off) / sizeof(float))  // (off <= bytes; no product to wrap)
         throw Error("skew estimator " + path + ": payload shorter than its regressors");
       r.w.resize(est.dim_);
       std::memcpy(r.w.data(), payload.data() + off, est.dim_ * sizeof(float));

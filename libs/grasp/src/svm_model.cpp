@@ -11,6 +11,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <utility>
 
 #include "trackpick/common/check.hpp"
 #include "trackpick/common/clock.hpp"
@@ -33,6 +34,28 @@ std::string hex(std::uint64_t v) {
   char b[20];
   std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
   return b;
+}
+
+// The HOG geometry of a model file, checked before anything divides by it or sizes a buffer
+// from it: positive sizes up to a 4096 px window, block inside the window, cells tiling blocks
+// and strides tiling the window.
+void check_layout(const HogLayout& L, const std::string& path) {
+  auto bad = [&](const std::string& what) {
+    throw Error(path + ": corrupt verifier model (HOG layout: " + what + ")");
+  };
+  for (const auto& [name, v] : {std::pair<const char*, int>{"win_width", L.win_width},
+                                {"win_height", L.win_height},
+                                {"block", L.block},
+                                {"stride", L.stride},
+                                {"cell", L.cell}})
+    if (v < 1 || v > 4096) bad(std::string(name) + " " + std::to_string(v) + " not in 1..4096");
+  if (L.bins < 1 || L.bins > 180) bad("bins " + std::to_string(L.bins) + " not in 1..180");
+  if (L.block > L.win_width || L.block > L.win_height) bad("block larger than the window");
+  if (L.block % L.cell != 0 || (L.win_width - L.block) % L.stride != 0 ||
+      (L.win_height - L.block) % L.stride != 0)
+    bad("window, block, stride and cell sizes do not tile");
+  if (L.size() > (std::size_t{1} << 24))
+    bad("descriptor of " + std::to_string(L.size()) + " values");
 }
 
 std::string read_all(const std::string& path, const std::string& what) {
@@ -311,17 +334,24 @@ VerifierModel VerifierModel::load(const std::string& path) {
     L.stride = hg.at("stride");
     L.cell = hg.at("cell");
     L.bins = hg.at("bins");
+    check_layout(L, path);
     if (hg.at("size").get<std::size_t>() != L.size())
       throw Error(path + ": corrupt verifier model (HOG size mismatch)");
     if (h.at("frame").at("width") != kWebcamWidth || h.at("frame").at("height") != kWebcamHeight)
       throw Error(path + ": model made for another frame size");
     m.impl_->layout = L;
-    m.impl_->hog = HogExtractor(L);
+    try {
+      m.impl_->hog = HogExtractor(L);
+    } catch (const std::exception& e) {
+      throw Error(path + ": corrupt verifier model (" + e.what() + ")");
+    }
     m.impl_->scale = h.at("scaling").at("factor").get<double>();
     if (h.at("scaling").at("kind") != "uniform" || !(m.impl_->scale > 0))
       throw Error(path + ": corrupt verifier model (bad scaling)");
     const std::size_t nf = h.at("payload_floats").get<std::size_t>();
-    if (all.size() - (l2 + 1) != nf * sizeof(float))
+    const std::size_t payload_bytes = all.size() - (l2 + 1);
+    // compared by division: nf * sizeof(float) wraps for a huge count and could match
+    if (payload_bytes % sizeof(float) != 0 || payload_bytes / sizeof(float) != nf)
       throw Error(path + ": corrupt verifier model (payload is " +
                   std::to_string(all.size() - l2 - 1) + " bytes, header says " +
                   std::to_string(nf * sizeof(float)) + "; truncated?)");
@@ -356,7 +386,7 @@ VerifierModel VerifierModel::load(const std::string& path) {
         lin.rho.resize(static_cast<Eigen::Index>(pairs.size()));
         for (std::size_t p = 0; p < pairs.size(); ++p) {
           const std::size_t off = pairs[p].at("offset");
-          if (off + dim > nf)
+          if (off > nf || dim > nf - off)  // (off + dim would wrap for a huge offset)
             throw Error(path + ": corrupt verifier model (weight offset out of range)");
           std::memcpy(lin.W.row(static_cast<Eigen::Index>(p)).data(), payload + off * sizeof(float),
                       dim * sizeof(float));
