@@ -869,8 +869,9 @@ TEST(ControlCore, WallClockRunOfTheThreeThreadsLogsEveryCycle) {
     if (r.seq != expect) missing += r.seq > expect ? r.seq - expect : 1;
     expect = r.seq + 1;
   });
-  EXPECT_GT(cycles,
-            100u);  // it ran (how many of the 2000 periods depends on the load: not asserted)
+  // it ran (how many of the 2000 periods depends on the load and the build: not asserted; an
+  // ASan build on a loaded 2-core machine ran 34)
+  EXPECT_GT(cycles, 10u);
   EXPECT_EQ(info.records, cycles);
   EXPECT_EQ(missing, 0u);
   EXPECT_TRUE(info.has_trailer);

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -15,6 +16,14 @@ std::string scratch_dir() {
     std::filesystem::create_directories(p);
     return p.string();
   }();
+  static const bool cleanup = [] {
+    // removed at exit (a crash leaves it: the input is saved by libFuzzer anyway)
+    return std::atexit([] {
+             std::error_code ec;
+             std::filesystem::remove_all(scratch_dir(), ec);
+           }) == 0;
+  }();
+  (void)cleanup;
   return dir;
 }
 
