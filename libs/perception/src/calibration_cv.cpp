@@ -381,19 +381,27 @@ IntrinsicsCalibration load_intrinsics_yaml(const std::string& path) {
     throw Error(path + ": not a FileStorage file: " + e.what());
   }
   if (!fs.isOpened()) throw Error(path + ": cannot open");
-  cv::Mat K, D;
-  fs["camera_matrix"] >> K;
-  fs["distortion_coefficients"] >> D;
-  if (K.rows != 3 || K.cols != 3) throw Error(path + ": camera_matrix: missing or not 3x3");
   IntrinsicsCalibration cal;
-  cal.K.fx = K.at<double>(0, 0);
-  cal.K.fy = K.at<double>(1, 1);
-  cal.K.cx = K.at<double>(0, 2);
-  cal.K.cy = K.at<double>(1, 2);
-  fs["image_width"] >> cal.K.width;
-  fs["image_height"] >> cal.K.height;
-  for (int i = 0; i < static_cast<int>(D.total()); ++i) cal.dist.push_back(D.at<double>(i));
-  fs["rms"] >> cal.rms_px;
+  try {
+    cv::Mat K, D;
+    fs["camera_matrix"] >> K;
+    fs["distortion_coefficients"] >> D;
+    if (K.rows != 3 || K.cols != 3 || K.channels() != 1)
+      throw Error(path + ": camera_matrix: missing or not 3x3");
+    // read as doubles whatever the stored type (dt: f or i would be misread, and overrun D)
+    K.convertTo(K, CV_64F);
+    if (!D.empty()) D.reshape(1, 1).convertTo(D, CV_64F);
+    cal.K.fx = K.at<double>(0, 0);
+    cal.K.fy = K.at<double>(1, 1);
+    cal.K.cx = K.at<double>(0, 2);
+    cal.K.cy = K.at<double>(1, 2);
+    fs["image_width"] >> cal.K.width;
+    fs["image_height"] >> cal.K.height;
+    for (int i = 0; i < static_cast<int>(D.total()); ++i) cal.dist.push_back(D.at<double>(i));
+    fs["rms"] >> cal.rms_px;
+  } catch (const cv::Exception& e) {
+    throw Error(path + ": not a valid intrinsics file (" + e.msg + ")");
+  }
   return cal;
 }
 
@@ -407,13 +415,18 @@ void save_pose_yaml(const std::string& path, const std::string& name, const Pose
 }
 
 Pose load_pose_yaml(const std::string& path, const std::string& name) {
-  cv::FileStorage fs(path, cv::FileStorage::READ);
-  if (!fs.isOpened()) throw Error(path + ": cannot open");
-  cv::Mat M;
-  fs[name] >> M;
-  if (M.rows != 4 || M.cols != 4) throw Error(path + ": " + name + ": missing or not a 4x4 matrix");
   Eigen::Matrix4d m;
-  cv::cv2eigen(M, m);
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ);
+    if (!fs.isOpened()) throw Error(path + ": cannot open");
+    cv::Mat M;
+    fs[name] >> M;
+    if (M.rows != 4 || M.cols != 4 || M.channels() != 1)
+      throw Error(path + ": " + name + ": missing or not a 4x4 matrix");
+    cv::cv2eigen(M, m);
+  } catch (const cv::Exception& e) {
+    throw Error(path + ": not a valid OpenCV FileStorage YAML file (" + e.msg + ")");
+  }
   Pose T = Pose::Identity();
   T.matrix() = m;
   return T;

@@ -72,7 +72,8 @@ class Reader {
     const auto n = count(1u << 24);
     need(static_cast<std::size_t>(n) * sizeof(float));
     std::vector<float> v(n);
-    std::memcpy(v.data(), data_.data() + pos_, n * sizeof(float));
+    // (an empty list, e.g. a view without a roll histogram: memcpy to null is undefined)
+    if (n > 0) std::memcpy(v.data(), data_.data() + pos_, n * sizeof(float));
     pos_ += n * sizeof(float);
     return v;
   }

@@ -1,0 +1,7 @@
+%YAML:1.0
+---
+T_flange_camera: !!opencv-matrix
+   rows: 4
+   cols: 4
+   dt: d
+   data: [ 1., 0., 0.
