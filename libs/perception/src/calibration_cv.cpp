@@ -373,6 +373,19 @@ void save_intrinsics_yaml(const std::string& path, const IntrinsicsCalibration& 
   fs << "rms" << cal.rms_px << "images_used" << static_cast<int>(cal.images_used.size());
 }
 
+namespace {
+// A matrix node's declared size, checked before OpenCV allocates it: a corrupt header (rows or
+// cols in the billions) would otherwise allocate gigabytes before any data is read.
+void check_matrix_size(const cv::FileNode& n, const std::string& path, const std::string& key) {
+  if (n.empty() || !n.isMap()) return;  // absent or not a matrix: the callers' checks report it
+  for (const char* dim : {"rows", "cols"}) {
+    const cv::FileNode d = n[dim];
+    if (!d.empty() && (!d.isInt() || static_cast<int>(d) < 0 || static_cast<int>(d) > 64))
+      throw Error(path + ": " + key + ": " + dim + " is not a matrix size in 0..64");
+  }
+}
+}  // namespace
+
 IntrinsicsCalibration load_intrinsics_yaml(const std::string& path) {
   cv::FileStorage fs;
   try {
@@ -384,6 +397,8 @@ IntrinsicsCalibration load_intrinsics_yaml(const std::string& path) {
   IntrinsicsCalibration cal;
   try {
     cv::Mat K, D;
+    check_matrix_size(fs["camera_matrix"], path, "camera_matrix");
+    check_matrix_size(fs["distortion_coefficients"], path, "distortion_coefficients");
     fs["camera_matrix"] >> K;
     fs["distortion_coefficients"] >> D;
     if (K.rows != 3 || K.cols != 3 || K.channels() != 1)
@@ -420,6 +435,7 @@ Pose load_pose_yaml(const std::string& path, const std::string& name) {
     cv::FileStorage fs(path, cv::FileStorage::READ);
     if (!fs.isOpened()) throw Error(path + ": cannot open");
     cv::Mat M;
+    check_matrix_size(fs[name], path, name);
     fs[name] >> M;
     if (M.rows != 4 || M.cols != 4 || M.channels() != 1)
       throw Error(path + ": " + name + ": missing or not a 4x4 matrix");
@@ -461,6 +477,7 @@ ExtrinsicsFile load_extrinsics_yaml(const std::string& path) {
     if (!fs["camera"].empty()) fs["camera"] >> e.camera;
     const std::string key = "T_" + e.parent + "_camera";
     if (fs[key].empty()) throw Error(path + ": " + key + ": missing");
+    check_matrix_size(fs[key], path, key);
     fs[key] >> M;
     if (!fs["rms_px"].empty()) fs["rms_px"] >> e.rms_px;
     if (!fs["views"].empty()) fs["views"] >> e.views;
