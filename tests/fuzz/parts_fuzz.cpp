@@ -1,10 +1,10 @@
-// Parts file (data/parts/parts.yaml): sim::load_parts on a folder holding the input as
+// Parts file (data/parts/parts.yaml): model::load_parts on a folder holding the input as
 // parts.yaml next to the real part meshes.
 #include <filesystem>
 #include <string>
 
 #include "fuzz_support.hpp"
-#include "trackpick/sim/parts.hpp"
+#include "trackpick/model/parts.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   namespace fs = std::filesystem;
@@ -20,6 +20,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string path =
       trackpick::fuzz::write_scratch("parts/parts.yaml", trackpick::fuzz::as_text(data, size));
   trackpick::fuzz::expect_value_or_named_error(path,
-                                               [&] { (void)trackpick::sim::load_parts(dir); });
+                                               [&] { (void)trackpick::model::load_parts(dir); });
   return 0;
 }

@@ -130,7 +130,7 @@ struct SimBackend::Impl : control::LockstepPlant {
       for (std::size_t i = 0; i < parts.size(); ++i) {
         const sim::PartState& p = parts[i];
         if (p.phase == sim::PartPhase::kParked) continue;
-        const sim::PartType& type = types[static_cast<std::size_t>(p.type)];
+        const model::PartType& type = types[static_cast<std::size_t>(p.type)];
         record::SceneItem it;
         it.id = "part_" + std::to_string(i);
         it.label = type.name;
