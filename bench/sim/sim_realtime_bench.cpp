@@ -11,9 +11,9 @@
 int main(int argc, char** argv) {
   using namespace trackpick::sim;
   const double seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
-  const std::string cell = argc > 2 ? argv[2] : default_data_dir() + "/cell.yaml";
+  const std::string cell = argc > 2 ? argv[2] : trackpick::model::default_data_dir() + "/cell.yaml";
   try {
-    const CellConfig cfg = load_cell_config(cell);
+    const trackpick::model::CellConfig cfg = trackpick::model::load_cell_config(cell);
     auto world = World::create(cfg, true);
     std::printf("%s", format(run_realtime_bench(*world, seconds)).c_str());
   } catch (const std::exception& e) {

@@ -70,7 +70,7 @@ TEST(CellTools, MoveToJointsAndToAPoseReportTheirFigures) {
 TEST(CellTools, AJointMoveKeepsTheToolWithinItsSpeedLimit) {
   // joint 1 turned 90 deg from the start: uncapped, the joints' limits alone took the tool to
   // about twice the 0.5 m/s of the arm's table 4-1 limit
-  SimBackend b(test::quiet_cell(), test::options());
+  simcell::SimBackend b(test::quiet_cell(), test::options());
   b.advance(0.3);
   control::JointVector q = measured_q(b);
   q[0] += 90 * kDeg;
