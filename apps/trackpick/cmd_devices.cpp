@@ -17,6 +17,9 @@ const app::CommandRegistrar reg(950, [](CLI::App& root) {
   devices->require_subcommand(1);
   auto* check = devices->add_subcommand(
       "check", "probe each device of a cell file's devices: section; print state and faults");
+  check->footer(
+      "Examples:\n"
+      "  trackpick devices check --config my_cell.yaml");
   static std::string config;
   check->add_option("--config", config, "cell file with a devices: section")->required();
   check->callback([] {

@@ -36,6 +36,10 @@ const trackpick::app::CommandRegistrar reg(301, [](CLI::App& root) {
   auto* info = log->add_subcommand("info", "what a control.tplog or run.mcap holds, and its size");
   static std::string file;
   info->add_option("FILE", file, "control.tplog or run.mcap")->required();
+  info->footer(
+      "Examples:\n"
+      "  trackpick log info runs/demo/run.mcap\n"
+      "  trackpick log info runs/demo/control.tplog");
   info->callback([] {
     const double bytes = static_cast<double>(std::filesystem::file_size(file));
     if (!is_mcap(file)) {
@@ -75,6 +79,9 @@ const trackpick::app::CommandRegistrar reg(301, [](CLI::App& root) {
   static double rate = 1000.0;
   to_mcap->add_option("IN", in, "control log written by the control core")->required();
   to_mcap->add_option("OUT", out, "MCAP file to write")->required();
+  to_mcap->footer(
+      "Examples:\n"
+      "  trackpick log to-mcap runs/demo/control.tplog runs/demo/control.mcap");
   to_mcap->add_option("--rate", rate, "messages per second on each channel (1..1000)")
       ->capture_default_str();
   to_mcap->callback([] {
