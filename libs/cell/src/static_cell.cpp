@@ -185,6 +185,19 @@ FailureCause to_cause(PickFailure f) noexcept {
   return FailureCause::none;
 }
 
+void StaticCell::record_pose_error(PartRecord& rec, const perception::Detection& det,
+                                   const Pose& T_base_part_true) const {
+  if (det.model_index < 0) return;
+  const auto& model = recognizer_.db().models[static_cast<std::size_t>(det.model_index)];
+  rec.translation_error_mm =
+      1000.0 * symmetric_translation_error(model.symmetry, model.mass.com, det.T_base_part,
+                                           T_base_part_true);
+  rec.rotation_error_deg =
+      perception::symmetric_rotation_error(model.symmetry, det.T_base_part.linear(),
+                                           T_base_part_true.linear()) *
+      180.0 / M_PI;
+}
+
 void StaticCell::resolve_placement(PartRecord& rec, int true_id, double since_s) {
   const GroundTruth* gt = backend_.ground_truth();
   if (!gt) {
@@ -312,16 +325,7 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
                          "recognition: unknown or low confidence");
         break;
       }
-      if (true_id >= 0 && det.model_index >= 0) {
-        const auto& model = recognizer_.db().models[static_cast<std::size_t>(det.model_index)];
-        const auto& sym = model.symmetry;
-        rec.translation_error_mm =
-            1000.0 * symmetric_translation_error(sym, model.mass.com, det.T_base_part,
-                                                 truth.T_base_part);  // issue #25
-        rec.rotation_error_deg = perception::symmetric_rotation_error(sym, det.T_base_part.linear(),
-                                                                      truth.T_base_part.linear()) *
-                                 180.0 / M_PI;
-      }
+      if (true_id >= 0) record_pose_error(rec, det, truth.T_base_part);
       // 4. pick and place
       ++rec.grasp_attempts;
       const double t_pick = backend_.time_s();

@@ -1001,16 +1001,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
       else
         let_pass(FailureCause::not_recognized, "recognition: unknown or low confidence");
     } else {
-      if (true_id >= 0 && det.model_index >= 0) {
-        const auto& model = recognizer_.db().models[static_cast<std::size_t>(det.model_index)];
-        const auto& sym = model.symmetry;
-        rec.translation_error_mm =
-            1000.0 * symmetric_translation_error(sym, model.mass.com, det.T_base_part,
-                                                 truth.T_base_part);  // issue #25
-        rec.rotation_error_deg = perception::symmetric_rotation_error(sym, det.T_base_part.linear(),
-                                                                      truth.T_base_part.linear()) *
-                                 180.0 / M_PI;
-      }
+      if (true_id >= 0) statics_.record_pose_error(rec, det, truth.T_base_part);
       choice = pick_place_.select_grasp(det.type, det.T_base_part, -1);
       if (!choice.grasp) {
         let_pass(FailureCause::no_grasp, "no grasp for " + det.type);

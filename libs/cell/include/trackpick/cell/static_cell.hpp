@@ -85,6 +85,10 @@ class StaticCell {
   /// After a place started at `since_s`: the part `true_id` on its type's platform (correct or
   /// wrong) or dropped, from the ground truth (a real cell trusts the sequence).
   void resolve_placement(PartRecord& rec, int true_id, double since_s);
+  /// The recognition's pose errors against the true pose into `rec` (symmetry-aware:
+  /// translation_error_mm, rotation_error_deg); nothing when `det` names no model.
+  void record_pose_error(PartRecord& rec, const perception::Detection& det,
+                         const Pose& T_base_part_true) const;
   /// End of one part's cycle: its cycle time (light sensor to now), the example cycle (the first
   /// part placed correctly), the record appended, fed and collision counts from the ground
   /// truth, cell time and counts.
