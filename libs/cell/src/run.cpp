@@ -83,7 +83,7 @@ perception::RecognizerConfig run_recognizer_config(const model::CellConfig& cell
 // at ratio 1.4 placed 50/50 there, 49/50 at 10 cm past it; before the belt stopped at each
 // lift, 48/50 and 44/50)
 TrackingCellConfig run_tracking_config(const model::CellConfig& cell, const Pose& T_base_world,
-                                       const StaticCellConfig& sc, InterceptStrategy strategy,
+                                       const StaticCellConfig& sc, const std::string& strategy,
                                        double velocity_ratio) {
   TrackingCellConfig tc;
   tc.velocity_ratio = velocity_ratio;

@@ -140,12 +140,14 @@ class EyeInHandCell : public TrackingCell {
                              double s_exit) override;
   /// The configured hover height (the webcam's follow height is set in intercept()).
   double hover_height(const std::string&, const grasp::GraspChoice&, const Pose&) const override {
-    return config_.hover_height_m;
+    return config().hover_height_m;
   }
   void check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out,
                   RunSummary& summary) override;
 
  private:
+  /// The interception of one part (a CellTask; eye_in_hand_cell.cpp).
+  class InterceptTask;
   /// Centroid [px] of the part's mesh silhouette at T_base_part as the webcam sees it, rendered
   /// into `roi`, and its area [px]. False when a vertex is behind the camera or nothing falls
   /// inside.

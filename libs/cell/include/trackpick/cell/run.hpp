@@ -71,7 +71,7 @@ StaticCellConfig run_static_config(const model::CellConfig& cell, const std::str
 /// and the tracking scenarios' settings on this cell.
 TrackingCellConfig run_tracking_config(const model::CellConfig& cell, const Pose& T_base_world,
                                        const StaticCellConfig& static_config,
-                                       InterceptStrategy strategy, double velocity_ratio);
+                                       const std::string& strategy, double velocity_ratio);
 
 /// Run the scenario on the backend `make_backend` builds from the cell file (the simulated cell:
 /// simcell::sim_backend_factory()). `stop` (e.g. set by SIGINT) ends it early with a valid

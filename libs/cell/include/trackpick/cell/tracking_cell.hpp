@@ -31,9 +31,11 @@
 #include <vector>
 
 #include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/belt_part_sensor.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/cell/static_cell.hpp"
+#include "trackpick/cell/track_support.hpp"
 #include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/perception/recognizer.hpp"
@@ -46,11 +48,9 @@
 
 namespace trackpick::cell {
 
-/// Interception strategies of the tracking scenarios.
-enum class InterceptStrategy { thesis, rendezvous };
-/// "thesis" | "rendezvous". @throws Error naming the valid values otherwise.
-InterceptStrategy parse_strategy(const std::string& text);
-const char* to_string(InterceptStrategy s) noexcept;
+/// The interception strategy named `text` (a registered Interceptor: "thesis", "rendezvous").
+/// @return the name. @throws Error naming the valid ones otherwise.
+std::string parse_strategy(const std::string& text);
 
 /// The correction C (base <- base as the Kinect pose puts it) that brings the empty belt's points
 /// of a depth frame (inside `roi`, seen through `T_base_kinect`) onto the belt's known top
@@ -69,7 +69,8 @@ struct TrackingCellConfig {
   /// Recognition at the light sensor, retries, pick point, platform names; its belt speed is the
   /// tracking speed.
   StaticCellConfig base;
-  InterceptStrategy strategy = InterceptStrategy::rendezvous;
+  /// The interception strategy: a registered Interceptor's name (interceptor.hpp).
+  std::string strategy = "rendezvous";
   /// The belt in the base frame; `s_start` .. `s_exit` bound every window (the per-part exit is
   /// the end of the reachable span, never beyond this one).
   tracking::BeltFrame belt;
@@ -131,28 +132,13 @@ struct TrackingCellConfig {
                                      ///< the open hand's half span
 };
 
-/// What one interception did (for the record and the tests).
-struct InterceptOutcome {
-  bool lifted = false;                      ///< lifted clear with the gripper closed
-  bool object_detected = false;             ///< gripper reported an object after the lift
-  FailureCause cause = FailureCause::none;  ///< why not lifted with the object
-  std::string failure;                      ///< its detail ("" when lifted with the object)
-  /// Set the cause and its detail.
-  void fail(FailureCause c, std::string detail) {
-    cause = c;
-    failure = std::move(detail);
-  }
-  double peak_tool_speed_mps = 0;
-  double grasp_travel_m = -1;  ///< belt travel of the part from the sensor at the close [m]
-  double duration_s = 0;       ///< belt restart to the end of the interception [s]
-  int frames = 0, fused = 0;   ///< Kinect frames segmented, part measurements fused
-  int webcam_updates = -1;     ///< eye in hand: webcam updates fused before the grasp
-  double belt_yaw_correction_deg = std::numeric_limits<double>::quiet_NaN();  ///< eye in hand: R_c
-  double belt_travel_lifting_m =
-      -1;  ///< belt travel from the lift's start to the intercept's end [m]
-};
+/// The rendezvous parameters of `config` with its hover and lift heights, close time and lowest
+/// tool height.
+tracking::RendezvousParams rendezvous_params(const TrackingCellConfig& config);
 
-class TrackingCell {
+/// The eye-to-hand tracking cell; its Kinect pipeline is the BeltPartSensor of the interception
+/// task.
+class TrackingCell : private BeltPartSensor {
  public:
   /// All references must outlive the cell. @throws Error on an invalid belt frame or params.
   TrackingCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place,
@@ -172,72 +158,9 @@ class TrackingCell {
   double example_cycle_t1() const noexcept { return statics_.example_cycle_t1(); }
 
  protected:
-  static constexpr double kGripperTimeout = 4.0;  // [s] as the static sequence (pick_place.cpp)
-  static constexpr double kRetreatTimeout =
-      3.0;  // [s] retreat straight up: well under a second (assumed)
-
-  /// The measured tool speed's peak over an interception (diagnostics): when, the phase of the
-  /// target commanded then (the cell's own follow and retreat targets included), and the thesis
-  /// strategy's phase while it has the arm.
-  struct SpeedPeak {
-    double speed_mps = 0;
-    double t_s = 0;  ///< since the belt restart [s]
-    tracking::InterceptPhase target_phase = tracking::InterceptPhase::kFollow;
-    bool seen = false;    ///< a speed was offered
-    bool thesis = false;  ///< thesis_phase is set (the thesis strategy had the arm)
-    tracking::InterceptPhase thesis_phase = tracking::InterceptPhase::kFollow;
-    /// Keep (speed, t, phases) when faster than the peak so far; `th` the thesis interceptor
-    /// while it has the arm, else null.
-    void offer(double speed, double t, tracking::InterceptPhase target,
-               const tracking::ThesisInterceptor* th) noexcept {
-      if (!(speed > speed_mps)) return;
-      speed_mps = speed;
-      t_s = t;
-      target_phase = target;
-      seen = true;
-      thesis = th != nullptr;
-      if (th) thesis_phase = th->phase();
-    }
-    /// The verbose log line: the peak against the commanded peak and the cap [m/s].
-    void log(double commanded_peak_mps, double cap_mps) const;
-  };
-
-  /// The phase a part contact is attributed to while intercepting (SimBackend::label_phase): the
-  /// target's phase ("approach", "descend", ...), or "thesis <phase>" from the thesis interceptor's
-  /// own phase while it has the arm (`thesis` non-null). Static strings.
-  static const char* contact_phase_label(const tracking::MotionTarget& target,
-                                         const tracking::ThesisInterceptor* thesis) noexcept;
-  /// The belt runs only while a part is intercepted: it stops once the closed hand has lifted the
-  /// part `kLiftM` clear (so the next part, which may have passed the light sensor meanwhile,
-  /// waits there for its recognition), and the belt's travel from the lift's start is kept.
-  struct BeltStopOnLift {
-    static constexpr double kLiftM =
-        0.01;  ///< [m] assumed: above the contact margin, well under the 0.06 m lift
-    bool stopped = false;
-    std::int64_t counts_at_lift = 0;
-    bool lifting = false;
-    /// Once per cycle: the hand `closed`, the interceptor's `status` (lifting once it is kLifting
-    /// or kDone), `lift_m` the tool above the grasp [m].
-    void update(hal::Conveyor& conv, bool closed, tracking::InterceptStatus status,
-                double lift_m) noexcept;
-    /// The belt's travel since the lift began [m]; -1 when it never began.
-    double travel_m(const hal::Conveyor& conv) const noexcept;
-  };
-  /// Make the core let go of the skill it runs: a controlled stop when it runs one (the stop
-  /// skill is the core's own), advanced until the arm is at rest (idle) or the core faulted.
-  /// Call before a skill object the core may still run goes out of scope.
-  void release_core();
-  /// The tracking target as a TrackTarget message at cell time `t` [s].
-  static control::TrackTargetMsg to_msg(const tracking::MotionTarget& m, double t);
   /// Open the hand to the grasp's opening (a GripperAction skill, the arm holding); false with
   /// `why` when it did not finish.
   bool open_hand(const grasp::Grasp& g, std::string& why);
-  /// The end of an interception: the tracking skill stopped (unless faulted), the gripper's
-  /// object flag into `io`, the hand opened again when it `closed` without a lift.
-  void end_intercept(InterceptOutcome& io, bool closed, const grasp::Grasp& g);
-  /// The rendezvous parameters with the cell's hover and lift heights, close time and lowest tool
-  /// height.
-  tracking::RendezvousParams rendezvous_params() const;
   bool capture_reference();
   /// Belt coordinate up to which the part's grasp, hover and lift poses stay reachable when the
   /// part (now at `s0`) moves along the belt.
@@ -269,6 +192,11 @@ class TrackingCell {
                            double clearance_m) const;
   /// One Kinect frame segmented and localized into `dets_` (false when none new).
   bool kinect_frame(double t_min);
+  // BeltPartSensor: the Kinect pipeline above
+  bool activate_sensor() override;
+  void deactivate_sensor() override;
+  bool next_frame(double t_min, double& t_frame,
+                  std::vector<tracking::Detection>& detections) override;
   /// Track and grasp the recognized part on the moving belt (the Kinect, eye to hand; the
   /// eye-in-hand cell overrides it with the wrist webcam).
   virtual InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
@@ -284,12 +212,62 @@ class TrackingCell {
   /// Pop the light-sensor edges: every arrival is remembered with the encoder count then.
   void poll_arrivals();
 
+  /// A light-sensor edge: a part arriving.
   struct Arrival {
-    double t = 0;             // edge time [s]
-    std::int64_t counts = 0;  // encoder counts when it was seen
+    double t = 0;             ///< edge time [s]
+    std::int64_t counts = 0;  ///< encoder counts when it was seen
   };
-  std::deque<Arrival> arrivals_;
+  // what the eye-in-hand cell's interception reads and drives
+  std::deque<Arrival>& arrivals() noexcept { return arrivals_; }
+  CellBackend& backend() noexcept { return backend_; }
+  const TrackingCellConfig& config() const noexcept { return config_; }
+  PickPlace& pick_place() noexcept { return pick_place_; }
+  perception::Recognizer& recognizer() noexcept { return recognizer_; }
+  control::ArmKinematics& kinematics() noexcept { return kin_; }
 
+ private:
+  /// One part's way through the cell: its record and what the cell saw and chose for it.
+  struct PartFlow {
+    PartRecord rec;
+    Arrival arrival;
+    perception::Detection det;
+    StaticCell::Look seen = StaticCell::Look::no_frame;
+    grasp::GraspChoice choice;
+    PickPlace::PlacePlan plan;
+    PickOutcome out;
+    double s_exit = 0;  ///< end of its window along the belt [m]
+    int true_id = -1;   ///< the true part (simulation), -1 unknown
+    TruePart truth;
+  };
+  /// What the run keeps between parts: the last part's light-sensor count and its length along
+  /// the belt (its own edges are no arrivals).
+  struct LineState {
+    bool have_last = false;
+    std::int64_t last_arrival_counts = 0;
+    double last_length_m = 0;
+    double last_progress_s = 0;
+  };
+  /// 1. Wait for a part at the light sensor (progress reported meanwhile). False: the run ends
+  /// (`summary` says why).
+  bool wait_for_arrival(LineState& line, RunSummary& summary, const std::atomic<bool>* stop,
+                        const RunProgress& progress);
+  /// Drop the edges the last part makes itself as the rest of it passes the beam.
+  void drop_own_edges(const LineState& line);
+  /// 2. The belt stopped once for the static recognition where the part is by now, with retries
+  /// (the belt moving it on a little for another view).
+  void look_at_arrival(PartFlow& f, LineState& line, RunSummary& summary);
+  /// ... its grasp, the place planned, its window along the belt (the grasp's equivalents where
+  /// the first is out of reach); a part that cannot be taken passes with its cause.
+  void plan_part(PartFlow& f, RunSummary& summary);
+  /// 3.-4. Track and intercept on the moving belt, then the place; the record completed.
+  void intercept_and_place(PartFlow& f, RunSummary& summary);
+  /// After a stop while tracking: the belt stands, the fault is reset, the hand lets the part go
+  /// where it is (it is missed; it rides on when the belt restarts).
+  void recover(RunSummary& summary, const grasp::Grasp& g);
+  /// The belt's travel since the encoder showed `counts` [m] (0 while its scale is unknown).
+  double travel_since(std::int64_t counts) const;
+
+  std::deque<Arrival> arrivals_;
   CellBackend& backend_;
   perception::Recognizer& recognizer_;
   PickPlace& pick_place_;

@@ -1,0 +1,418 @@
+#include "trackpick/cell/eye_to_hand_intercept.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "trackpick/cell/motion_tools.hpp"
+#include "trackpick/cell/track_planning.hpp"
+#include "trackpick/common/error.hpp"
+#include "trackpick/control/safety.hpp"
+#include "trackpick/robot/model.hpp"
+
+namespace trackpick::cell {
+
+namespace {
+constexpr double kMotionTimeout = 15.0;   // [s] a transfer move (as the static cell's)
+constexpr double kGripperTimeout = 4.0;   // [s] as the static sequence (pick_place.cpp)
+constexpr double kRetreatTimeout = 3.0;   // [s] retreat straight up: well under a second (assumed)
+constexpr double kLocatePeriod = 0.01;    // [s] Kinect polling while locating the part
+constexpr int kBrakePolls = 600;          // × CoreStopWait::period_s: a safety stop's brake
+constexpr int kEndPolls = 400;            // × CoreStopWait::period_s: the controlled stop
+}  // namespace
+
+EyeToHandIntercept::EyeToHandIntercept(TrackEnv env, BeltPartSensor& sensor, InterceptJob job)
+    : env_(std::move(env)), sensor_(sensor), job_(std::move(job)) {
+  if (!job_.choice.grasp) throw Error("eye-to-hand interception: no grasp chosen");
+  if (!is_interceptor(env_.config.strategy))
+    (void)make_interceptor(env_.config.strategy, {});  // throws, naming the valid ones
+  labels_ = env_.backend.ground_truth();  // the phase labels of the part contacts (sim)
+  belt_ = env_.config.belt;
+  belt_.s_exit = job_.s_exit;
+  // the grasp raised where it would bring the fingertips too close to the belt: the moving belt
+  // drags fingers that touch it (a stopped belt does not)
+  T_grasp_ = job_.choice.T_tool;
+  T_grasp_.translation().z() =
+      std::max(T_grasp_.translation().z(), belt_.surface_z + env_.config.min_tool_height_m);
+  T_part_tool_ = job_.T_base_part.inverse() * T_grasp_;
+  q_part_ = Eigen::Quaterniond(job_.T_base_part.linear());
+  s_sensor_ = belt_.s_of(env_.config.base.pick_point_base);
+}
+
+Step EyeToHandIntercept::step() {
+  switch (state_) {
+    case State::locate:
+      return entered_ ? locate() : start_locate();
+    case State::open_hand:
+      return open_hand();
+    case State::to_hover:
+      return to_hover();
+    case State::track:
+    case State::retreat:
+      return track();
+    case State::brake:
+      return brake();
+    case State::end:
+      return end();
+    case State::done:
+      return Step::done();
+  }
+  return Step::done();
+}
+
+Step EyeToHandIntercept::fail(FailureCause cause, std::string detail) {
+  io_.fail(cause, std::move(detail));
+  state_ = State::done;
+  return Step::done();
+}
+
+// 1. the part where it stands, as the Kinect tracker sees it (arm away, belt stopped): the offset
+// from that point to the recognized part origin is kept (the orientation does not change)
+Step EyeToHandIntercept::start_locate() {
+  entered_ = true;
+  if (!sensor_.activate_sensor())
+    return fail(FailureCause::device_unavailable, "Kinect cannot be activated");
+  t_asked_ = env_.backend.time_s();
+  best_ = 0.08;  // assumed: the part's footprint centre is within 8 cm of its origin
+  return Step::wait(kLocatePeriod);
+}
+
+Step EyeToHandIntercept::locate() {
+  double t_frame = 0;
+  if (sensor_.next_frame(t_asked_, t_frame, dets_))
+    for (const auto& d : dets_) {
+      if (d.kind != tracking::DetectionKind::kTarget) continue;
+      const double dist = (d.p_base - job_.T_base_part.translation()).head<2>().norm();
+      if (dist < best_) {
+        best_ = dist;
+        p_seen_ = d.p_base;
+      }
+    }
+  if (!p_seen_.allFinite() &&
+      env_.backend.time_s() - t_asked_ < env_.config.base.frame_timeout_s)
+    return Step::wait(kLocatePeriod);
+  if (!p_seen_.allFinite()) {
+    io_.fail(FailureCause::part_lost, "the Kinect tracker does not see the recognized part");
+    sensor_.deactivate_sensor();
+    state_ = State::done;
+    return Step::done();
+  }
+  offset_ = job_.T_base_part.translation() - p_seen_;
+  sensor_.deactivate_sensor();  // no rendering while the arm gets ready
+  return start_open_hand();
+}
+
+// 2. open to the grasp's opening before the track (its first move kicks the wrist)
+Step EyeToHandIntercept::start_open_hand() {
+  const grasp::Grasp& g = *job_.choice.grasp;
+  open_.emplace(env_.backend.gripper(), kGripperTimeout);
+  if (!open_->set_opening(g.opening_m, hal_mode(g.mode), g.force_n) ||
+      !run_.start(env_.backend, *open_, kGripperTimeout))
+    return fail(FailureCause::gripper_failed,
+                std::string("gripper open: ") + (*open_->error() ? open_->error() : "did not finish"));
+  state_ = State::open_hand;
+  return Step::wait(SkillRun::poll_period_s());
+}
+
+Step EyeToHandIntercept::open_hand() {
+  if (!run_.poll(env_.backend)) return Step::wait(SkillRun::poll_period_s());
+  if (run_.status() != control::SkillStatus::done)
+    return fail(FailureCause::gripper_failed,
+                std::string("gripper open: ") + (*open_->error() ? open_->error() : "did not finish"));
+  return start_to_hover();
+}
+
+// ... then above the part: a transfer in joint space to an IK solution of the hover pose (as the
+// static cell's transfers): a straight line from the initial point (0.6 m and 60 deg of tool turn
+// away) leaves the redundancy to the per-cycle IK, which drove the arm through the shoulder
+// singularity (joint 2 through 0; joint 7 past its speed limit, then joint 6 past its position
+// limit in the lift of the recovery). The rendezvous waits ahead of the part, over its path (a
+// conveyor-tracking robot's wait position): the part arrives under the hand while the tool takes
+// up the belt speed, so the intercept needs no catch-up from behind.
+Step EyeToHandIntercept::start_to_hover() {
+  const TrackingCellConfig& cfg = env_.config;
+  const robot::RobotModel& model = env_.backend.model();
+  const double v_belt = cfg.base.belt_speed_mps;
+  lead_m_ = make_interceptor(cfg.strategy, {})
+                ->wait_lead_m(v_belt, cfg.rendezvous_lead_s, cfg.rendezvous.limits.a_max_mps2);
+  HoverRequest r;
+  r.G_meet = translated(T_grasp_, lead_m_ * belt_.direction);
+  r.belt_dir = belt_.direction;
+  r.heights[0] = job_.hover_m;
+  r.heights[1] = 0.0;
+  r.heights[2] = cfg.lift_height_m;
+  const double s_part = belt_.s_of(job_.T_base_part.translation());
+  r.travel_m = std::max(0.0, belt_.s_exit - (s_part + lead_m_));
+  r.step_m = cfg.reach_step_m;
+  r.span_m = cfg.track_span_m;
+  r.tool_speed_mps = cfg.tracking_speed(v_belt);
+  r.joint_speed_share = cfg.track_joint_speed_share;
+  r.verbose = cfg.base.verbose;
+  const HoverChoice hc = choose_hover(env_.kin, model, r, measured_q(env_.backend.core().state()));
+  if (!hc.found)
+    return fail(FailureCause::unreachable,
+                "to the hover point: no IK solution whose track along the belt stays inside the "
+                "joint limits");
+  const TrackChain& chosen = hc.chain;
+  if (cfg.base.verbose)
+    spdlog::info(
+        "  hover {:.3f} m ahead: q2 {:+.3f}, q3 {:+.3f}, q6 {:+.3f} rad ({}), track reachable "
+        "{:.2f} m",
+        lead_m_, chosen.q[1], chosen.q[2], chosen.q[5], hc.clear ? "clear" : "best available",
+        chosen.reach_m);
+  belt_.s_exit = std::min(belt_.s_exit, s_part + lead_m_ + chosen.reach_m);
+  move_.emplace(control::JointMotionLimits::from_model(model));
+  move_->set_tool_speed_limit(model.max_tool_speed);
+  if (!move_->set_target(chosen.q, env_.speed_factor) ||
+      !run_.start(env_.backend, *move_, kMotionTimeout))
+    return fail(FailureCause::motion_failed,
+                std::string("to the hover point: ") + (*move_->error() ? move_->error() : "failed"));
+  state_ = State::to_hover;
+  return Step::wait(SkillRun::poll_period_s());
+}
+
+Step EyeToHandIntercept::to_hover() {
+  if (!run_.poll(env_.backend)) return Step::wait(SkillRun::poll_period_s());
+  if (run_.status() != control::SkillStatus::done)
+    return fail(FailureCause::motion_failed,
+                std::string("to the hover point: ") + (*move_->error() ? move_->error() : "failed"));
+  return start_track();
+}
+
+void EyeToHandIntercept::setup_strategy(double t_start) {
+  const TrackingCellConfig& cfg = env_.config;
+  const double s_part = belt_.s_of(job_.T_base_part.translation());
+  control::ToolMotionLimits tool_limits;
+  tool_limits.v_max = v_track_;
+  tool_limits.a_max = cfg.rendezvous.limits.a_max_mps2;
+  InterceptorSetup s;
+  s.belt = belt_;
+  s.rendezvous = rendezvous_params(cfg);
+  s.rendezvous.hover_height_m = job_.hover_m;
+  s.rendezvous.limits.v_max_mps = v_track_;
+  s.thesis = cfg.thesis;
+  s.thesis.hover_height_m = job_.hover_m;
+  s.thesis.v_arm_mps = std::min(s.thesis.v_arm_mps, v_track_);
+  s.thesis.a_arm_mps2 = tool_limits.a_max;  // the fast move and the speed-up: TrackTarget's
+  s.thesis.j_arm_mps3 = tool_limits.j_max;
+  s.thesis.close_time_s = cfg.close_time_s;
+  s.thesis.lift_height_m = cfg.lift_height_m;
+  // eye to hand closes once the tool is over the grasp (as the strike's speed-up ends there), not
+  // waiting for it to move with the part (ThesisParams' default; the eye-in-hand cell's check,
+  // close_speed_tol_mps, is off here): with it, seed 1 at cap 1.4 and 0.10 m/s placed 48/50
+  // against 50/50 (measured ratio 1.41 against 1.45: part 45's close during the catch-up).
+  // The strike threshold inside this part's window (halfway when the window is short).
+  s.thesis.strike_s_m = std::min(s.thesis.strike_s_m, 0.5 * (s_part + belt_.s_exit));
+  strategy_ = make_interceptor(cfg.strategy, s);
+  strategy_->start(T_part_tool_, t_start, job_.hover_m);
+}
+
+// 3. the belt moves on; track and intercept
+Step EyeToHandIntercept::start_track() {
+  const TrackingCellConfig& cfg = env_.config;
+  CellBackend& b = env_.backend;
+  const double v_belt = cfg.base.belt_speed_mps;
+  tracking::QueueParams qp = cfg.queue;
+  qp.nominal_belt_speed_mps = v_belt;
+  qp.auto_register = false;  // one part at a time: only the recognized one is tracked
+  queue_.emplace(qp, belt_, cfg.kalman);
+  tracking::PartInfo info;
+  info.q_base_part = q_part_;
+  if (!sensor_.activate_sensor())
+    return fail(FailureCause::device_unavailable, "Kinect cannot be activated");
+  (void)b.conveyor().set_speed(v_belt);
+  b.conveyor().start();
+  t_start_ = b.time_s();
+  if (queue_->register_part(1, t_start_, p_seen_, info, false, &id_) !=
+      tracking::RegisterStatus::kRegistered)
+    return fail(FailureCause::outside_window, "the part is outside its tracking window");
+  // the tool speed while tracking: the table 4-1 limit, or the velocity ratio × the belt speed
+  v_track_ = cfg.tracking_speed(v_belt);
+  control::ToolMotionLimits tool_limits;
+  tool_limits.v_max = v_track_;
+  tool_limits.a_max = cfg.rendezvous.limits.a_max_mps2;
+  track_.emplace(control::JointMotionLimits::from_model(b.model()), tool_limits, 0.5);
+  if (!b.core().start(*track_))
+    return fail(FailureCause::motion_failed, "the core refused the tracking skill");
+  setup_strategy(t_start_);
+  enc_.emplace(cfg.encoder_window_s);
+  target_.pose = translated(T_grasp_, Eigen::Vector3d(0, 0, job_.hover_m));
+  state_ = State::track;
+  return Step::wait(cfg.step_s);
+}
+
+void EyeToHandIntercept::sense(double t, const tracking::ToolState& tool,
+                               tracking::PartEstimate& est, bool& gone) {
+  // Kinect: part measurements, except while the hand is over the part (their blobs merge, or
+  // the hand hides the part's top: those points would pull the estimate)
+  double t_frame = 0;
+  while (sensor_.next_frame(t_start_, t_frame, dets_)) {
+    ++io_.frames;
+    std::vector<tracking::Detection> keep;
+    for (const auto& d : dets_)
+      if (d.kind == tracking::DetectionKind::kTarget &&
+          (d.p_base - tool.T_base_tool.translation()).head<2>().norm() >
+              env_.config.occlusion_radius_m)
+        keep.push_back(d);
+    const tracking::AssociationStats st = queue_->update(t_frame, keep);
+    io_.fused += st.fused;
+  }
+  if (env_.poll_arrivals) env_.poll_arrivals();  // the next part may pass the sensor meanwhile
+  // encoder: belt speed over the window
+  {
+    const auto& cs = env_.backend.conveyor().status();
+    double t_mid = 0, v = 0;
+    if (enc_->add(t, cs.encoder_counts, cs.counts_per_metre, t_mid, v))
+      queue_->update_encoder(t_mid, v);
+  }
+  queue_->advance(t);
+  tracking::QueueEvent ev;
+  gone = false;
+  while (queue_->pop_event(ev))
+    if (ev.id == id_ && (ev.kind == tracking::QueueEventKind::kMissed ||
+                         ev.kind == tracking::QueueEventKind::kLost))
+      gone = true;
+  if (const tracking::Track* tr = queue_->find(id_)) {
+    est = tracking::make_estimate(tr->kf.predicted(t), q_part_);
+    est.p += offset_;
+  }
+}
+
+Step EyeToHandIntercept::track() {
+  CellBackend& b = env_.backend;
+  control::ControlCore& core = b.core();
+  const double t = b.time_s();
+  if (core.core_state() != control::CoreState::active) {
+    // a safety stop (the core brakes, then latches the fault) or the skill failed: the cell's
+    // stop takes the belt with it (a touching hand is not dragged on), and waits for the arm to
+    // stand
+    b.conveyor().stop();
+    stop_wait_.begin(core, false, kBrakePolls);
+    state_ = State::brake;
+    return brake();
+  }
+  const tracking::ToolState tool = measured_tool_state(b, env_.kin);
+  tracking::PartEstimate est;
+  bool gone = false;
+  sense(t, tool, est, gone);
+  const tracking::ThesisInterceptor* th = strategy_->thesis();
+  peak_.offer(tool.v.norm(), t - t_start_, target_.phase, th);
+  tracking::InterceptStatus status = tracking::InterceptStatus::kAborted;
+  if (state_ == State::track) {
+    // the point to meet as it is now (TrackTarget leads it); the part gone past its window before
+    // the fingers close on it: missed
+    const bool striking = th && th->phase() == tracking::InterceptPhase::kStrike;
+    status = strategy_->update(est, tool, t, target_, gone);
+    if (env_.config.base.verbose && th && !striking &&
+        th->phase() == tracking::InterceptPhase::kStrike)
+      spdlog::info(
+          "  {:.2f} s strike at part s {:.3f}: compensation {:.3f} m, move {:.2f} s, v_arm "
+          "{:.3f} m/s",
+          t - t_start_, th->strike_made_s(), th->strike().compensation_m,
+          th->strike().move_time_s, th->params().v_arm_mps);
+  }
+  if (target_.close_gripper && !closed_) {
+    closed_ = true;
+    if (!command_gripper(core, true, *job_.choice.grasp)) {
+      io_.fail(FailureCause::gripper_failed, "the control core has no gripper attached");
+      return start_end();
+    }
+    if (est.valid) io_.grasp_travel_m = belt_.s_of(est.p) - s_sensor_;
+  }
+  return after_target(t, tool, status, gone, est);
+}
+
+Step EyeToHandIntercept::after_target(double t, const tracking::ToolState& tool,
+                                      tracking::InterceptStatus status, bool gone,
+                                      const tracking::PartEstimate& est) {
+  const TrackingCellConfig& cfg = env_.config;
+  if (status == tracking::InterceptStatus::kAborted ||
+      status == tracking::InterceptStatus::kBadInput) {
+    if (state_ != State::retreat) {
+      state_ = State::retreat;
+      t_retreat_ = t;
+      io_.fail(gone ? FailureCause::passed_exit : FailureCause::window_too_short,
+               gone ? "missed: the part passed its exit boundary"
+                    : "missed: " + strategy_->abort_detail());
+      // straight up to the hover height from where the tool is, at rest (never towards the belt;
+      // the hover height was found reachable along the window)
+      target_.pose = tool.T_base_tool;
+      target_.pose.translation().z() = std::max(tool.T_base_tool.translation().z(),
+                                                T_grasp_.translation().z() + job_.hover_m);
+      target_.velocity.setZero();
+      target_.close_gripper = false;
+    }
+    if (labels_) labels_->label_phase("retreat");
+    track_->post_target(track_msg(target_, t));
+    if (t - t_retreat_ > kRetreatTimeout || tracking::at_rest_at(tool, target_.pose.translation()))
+      return start_end();
+    return Step::wait(cfg.step_s);
+  }
+  if (labels_) labels_->label_phase(contact_phase_label(target_, strategy_->thesis()));
+  track_->post_target(track_msg(target_, t));
+  if (cfg.base.verbose && t - t_trace_ >= 0.1) {
+    t_trace_ = t;
+    const Eigen::Vector3d pt = tool.T_base_tool.translation(), pg = target_.pose.translation();
+    spdlog::info(
+        "  {:.2f} s phase {} st {}: tool ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, target ({:.3f}, "
+        "{:.3f}, {:.3f}) v {:.3f}, part s {:.3f}",
+        t - t_start_, static_cast<int>(target_.phase), static_cast<int>(status), pt.x(), pt.y(),
+        pt.z(), tool.v.norm(), pg.x(), pg.y(), pg.z(), target_.velocity.head<3>().norm(),
+        est.valid ? belt_.s_of(est.p) : -9.0);
+  }
+  // the belt stops once the part is lifted clear: running on through the lift, at 0.1 m/s the
+  // thesis's 2.8 s track carried the belt 0.28 m, the feeder's spacing, and each next part was
+  // seen farther downstream until one was out of reach (seed 1 at ratio 1.4: parts 23 and 27)
+  belt_stop_.update(env_.backend.conveyor(), closed_, status,
+                    tool.T_base_tool.translation().z() - T_grasp_.translation().z());
+  if (status == tracking::InterceptStatus::kDone) {
+    io_.lifted = true;
+    return start_end();
+  }
+  if (t - t_start_ > cfg.track_timeout_s) {
+    io_.fail(FailureCause::timed_out, "interception timed out");
+    return start_end();
+  }
+  return Step::wait(cfg.step_s);
+}
+
+Step EyeToHandIntercept::brake() {
+  control::ControlCore& core = env_.backend.core();
+  if (stop_wait_.wait_more(core, false, false)) return Step::wait(CoreStopWait::period_s);
+  if (core.core_state() == control::CoreState::fault)
+    io_.fail(FailureCause::safety_stop,
+             "safety stop: " + control::describe_safety_flags(core.faults()));
+  else
+    io_.fail(FailureCause::motion_failed,
+             std::string("tracking skill ended: ") +
+                 (*track_->error() ? track_->error() : "stopped"));
+  return start_end();
+}
+
+// the end of the interception: the tracking skill stopped (unless faulted), the gripper's object
+// flag, the hand opened again when it closed without a lift
+Step EyeToHandIntercept::start_end() {
+  CellBackend& b = env_.backend;
+  io_.duration_s = b.time_s() - t_start_;
+  io_.peak_tool_speed_mps = peak_.speed_mps;
+  io_.belt_travel_lifting_m = belt_stop_.travel_m(b.conveyor());
+  if (env_.config.base.verbose) peak_.log(track_->peak_speed(), v_track_);
+  sensor_.deactivate_sensor();
+  state_ = State::end;
+  // a controlled stop (the OTG's target was at rest for a lift or a retreat), then hand over
+  const bool faulted = b.core().core_state() == control::CoreState::fault;
+  stop_wait_.begin(b.core(), !faulted, faulted ? 0 : kEndPolls);
+  return end();
+}
+
+Step EyeToHandIntercept::end() {
+  control::ControlCore& core = env_.backend.core();
+  if (stop_wait_.wait_more(core, true, false)) return Step::wait(CoreStopWait::period_s);
+  finish_intercept(core, io_, closed_, *job_.choice.grasp);
+  state_ = State::done;
+  return Step::done();
+}
+
+}  // namespace trackpick::cell
