@@ -425,8 +425,8 @@ double next_realizable(const DofWork* work, std::size_t n, double T, const PlanO
 }
 
 // phase synchronization: one 1-D problem along the line through start and target
-bool plan_phase(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* work,
-                Profile* out, double& duration) {
+bool plan_phase(const DofInput* in, std::size_t n, const PlanOptions& opt, Profile* out,
+                double& duration) {
   if (n < 2) return false;
   // reference direction
   auto norm_of = [&](auto get) {
@@ -485,18 +485,13 @@ bool plan_phase(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWo
     L.jmax = std::min(L.jmax, in[i].jmax / std::abs(u));
   }
   if (validate(L, opt.interface) != Field::None) return false;
-  DofWork& wl = work[0];  // scratch: reuse DoF 0's work (its step 1 is redone below if needed)
-  DofWork saved_first = work[0];
-  if (!step1(L, opt.interface, wl)) {
-    work[0] = saved_first;
-    return false;
-  }
+  // the line's own work (on the stack: copying DoF 0's work aside and back cost more)
+  DofWork wl;
+  if (!step1(L, opt.interface, wl)) return false;
   double T = std::max(wl.t_min, opt.min_duration);
   T = next_realizable(&wl, 1, T, opt);
   Profile line;
-  const bool ok = step2(L, opt.interface, wl, T, line);
-  work[0] = saved_first;
-  if (!ok) return false;
+  if (!step2(L, opt.interface, wl, T, line)) return false;
   for (std::size_t i = 0; i < n; ++i) {
     out[i].reset(in[i].p0, in[i].v0, in[i].a0);
     for (std::size_t k = 0; k < line.n; ++k) out[i].push(line.t[k], ref[i] * line.j[k]);
@@ -556,7 +551,7 @@ Result plan(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* 
     }
     return Result::Working;
   }
-  if (opt.sync == Synchronization::Phase && plan_phase(in, n, opt, work, out, duration)) {
+  if (opt.sync == Synchronization::Phase && plan_phase(in, n, opt, out, duration)) {
     return Result::Working;
   }
   // time synchronization: the smallest common realizable duration; if a DoF's step 2 still

@@ -165,34 +165,40 @@ bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, boo
     if (!(t[i] >= -tt)) return false;
     if (t[i] < 0.0) t[i] = 0.0;
   }
-  Phases pr(c.p0, c.v0, c.a0);
-  for (int i = 0; i < 7; ++i) pr.push(t[i], pat[i] * c.J);
-  if (pr.duration > kMaxDuration) return false;
-  if (fixed_T && std::abs(pr.duration - c.T) > 1e-12 * (1.0 + c.T)) return false;
-  const KinState e = pr.end();
-  double vpk = 0.0;
-  for (int i = 0; i <= pr.n; ++i) vpk = std::max(vpk, std::abs(pr.v[i]));
-  if (std::abs(e.p - c.pt) > 8e-9 * std::max(1.0, std::abs(c.pt)) + 1e-13 * vpk * pr.duration)
-    return false;
-  if (std::abs(e.v - c.vt) > 1e-9 * (1.0 + std::abs(c.vt) + std::abs(c.v0))) return false;
-  if (std::abs(e.a - c.at) > 1e-11 * (1.0 + std::abs(c.at) + c.A)) return false;
-  // limits on every phase (analytic extrema)
+  // integrated as Profile::push does (bitwise), the limits checked on the way (analytic extrema)
   const double vtol = 1e-12 * (1.0 + std::max(c.V, -c.Vmin));
   const double atol = 1e-12 * (1.0 + std::max(c.A, c.Am));
-  for (int i = 0; i < pr.n; ++i) {
-    if (pr.a[i + 1] > c.A + atol || pr.a[i + 1] < -c.Am - atol) return false;
-    if (pr.v[i + 1] > c.V + vtol || pr.v[i + 1] < c.Vmin - vtol) return false;
-    if (pr.j[i] != 0.0) {
-      const double tz = -pr.a[i] / pr.j[i];
-      if (tz > 0.0 && tz < pr.t[i]) {
-        const double ve = pr.v[i] - pr.a[i] * pr.a[i] / (2.0 * pr.j[i]);
-        if (ve > c.V + vtol || ve < c.Vmin - vtol) return false;
+  const double a_hi = c.A + atol, a_lo = -c.Am - atol, v_hi = c.V + vtol, v_lo = c.Vmin - vtol;
+  double p = c.p0, v = c.v0, a = c.a0, duration = 0.0, vpk = std::abs(c.v0);
+  for (int i = 0; i < 7; ++i) {
+    const double dt = t[i];
+    if (!(dt > 0.0)) continue;
+    const double jerk = pat[i] * c.J;
+    double p1, v1, a1;
+    integrate_phase(p, v, a, dt, jerk, p1, v1, a1);
+    duration += dt;
+    if (a1 > a_hi || a1 < a_lo || v1 > v_hi || v1 < v_lo) return false;
+    if (jerk != 0.0) {
+      const double tz = -a / jerk;
+      if (tz > 0.0 && tz < dt) {
+        const double ve = v - a * a / (2.0 * jerk);
+        if (ve > v_hi || ve < v_lo) return false;
       }
     }
+    vpk = std::max(vpk, std::abs(v1));
+    p = p1;
+    v = v1;
+    a = a1;
   }
+  if (duration > kMaxDuration) return false;
+  if (fixed_T && std::abs(duration - c.T) > 1e-12 * (1.0 + c.T)) return false;
+  if (std::abs(p - c.pt) > 8e-9 * std::max(1.0, std::abs(c.pt)) + 1e-13 * vpk * duration)
+    return false;
+  if (std::abs(v - c.vt) > 1e-9 * (1.0 + std::abs(c.vt) + std::abs(c.v0))) return false;
+  if (std::abs(a - c.at) > 1e-11 * (1.0 + std::abs(c.at) + c.A)) return false;
   if (s.n >= s.cap) return false;
   Candidate& cd = s.out[s.n++];
-  cd.duration = pr.duration;
+  cd.duration = duration;
   for (int i = 0; i < 7; ++i) {
     cd.t[i] = t[i];
     cd.j[i] = c.orient * pat[i] * c.J;
@@ -509,7 +515,19 @@ struct S1Acc01 {
     const double xb = rest / c.A;
     const double mag = std::abs(c.V) + std::abs(c.v0) + (2 * c.A * c.A + c.a0 * c.a0) / (2 * c.J);
     hi = std::min(hi, xb + 1e-12 * (std::abs(xb) + mag / c.A));
-    return hi >= 0.0;
+    if (!(hi >= 0.0)) return false;
+    // t5 = (A x + K) / Am grows with x: negative beyond accept()'s tolerance (and the polish's
+    // reach) at the domain's end (widened by solve_family()'s margin) means no profile
+    const double K =
+        ((c.A * c.A - c.a0 * c.a0) + (c.A * c.A - c.Am * c.Am) + (c.at * c.at - c.Am * c.Am)) /
+            (2 * c.J) -
+        c.dv;
+    const double xe = hi + 2e-10 * (1.0 + hi);
+    const double t5e = (c.A * xe + K) / c.Am, t5o = std::abs(K) / c.Am;
+    const double sum =
+        xe + t5o + std::abs(t5e) + (2 * (c.A + c.Am) + std::abs(c.a0) + std::abs(c.at)) / c.J;
+    const double rnd = 1e-13 * (c.A * xe + std::abs(K) + std::abs(c.dv)) / c.Am;
+    return !(t5e < -2e-10 * (1.0 + sum) - rnd);
   }
   Lau w2(const Ctx&) const { return Lau{}; }
   template <class T>
