@@ -258,7 +258,27 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   }
   if (deg < 0) return;
   double roots[kMaxDeg];
-  const int nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
+  int nr = 0;
+  // no profile for |x| < gap (a family's phase negative there, or no real w): roots only on
+  // either side (smaller intervals, which the exclusion test rules out far more often); the
+  // polish below still spans [lo, hi]
+  double gap = 0.0;
+  if constexpr (requires { f.gap(c); }) gap = f.gap(c);
+  if constexpr (F::kHasW) {
+    // W = w2 x^2 + w0 with w2 > 0 > w0 is negative around 0, beyond the tolerance at which
+    // eval() rejects x, for w2 x^2 < -w0 - 2e-9 (1 + |w0|)
+    const double w0 = W.at(kE), w1 = W.at(kE + 1), w2 = W.at(kE + 2);
+    if (W.lo >= kE && W.hi <= kE + 2 && w1 == 0.0 && w2 > 0.0 && w0 < 0.0) {
+      const double r2 = (-w0 - 2e-9 * (1.0 - w0)) / w2;
+      if (r2 > 0.0) gap = std::max(gap, std::sqrt(r2) * (1.0 - 1e-12));
+    }
+  }
+  if (gap > 0.0 && (-gap > lo || gap < hi)) {
+    if (-gap > lo) nr = real_roots(coef, deg, lo, std::min(-gap, hi), roots, kMaxDeg);
+    if (gap < hi) nr += real_roots(coef, deg, std::max(gap, lo), hi, roots + nr, kMaxDeg - nr);
+  } else {
+    nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
+  }
   // exact residual (dual numbers: value and derivative) at x on branch sigma; fills the durations
   double dtn[7];  // d t_i / dx at the last evaluation
   auto eval = [&](double xv, double sigma, double& res, double& der, double* tn) {
@@ -411,6 +431,19 @@ struct S1None {
     }
     return true;
   }
+  // arriving with at < 0 needs w = -sqrt(x^2 + C) <= at (t6 >= 0 beyond accept()'s slack, d in
+  // acceleration, as in domain()): no profile for x^2 < (|at| - d)^2 - C
+  double gap(const Ctx& c) const {
+    if (!(c.at < 0.0)) return 0.0;
+    const double C = (c.at * c.at - c.a0 * c.a0) / 2.0 - c.J * c.dv;
+    const double sum = (std::abs(c.A - c.a0) + 2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
+    const double d = 4e-10 * (1.0 + sum) * c.J;
+    const double rnd = 1e-12 * (c.at * c.at + c.a0 * c.a0 + std::abs(c.J * c.dv));
+    const double m = -c.at - d;
+    if (!(m > 0.0)) return 0.0;
+    const double r2 = m * m - C - rnd;
+    return r2 > 0.0 ? std::sqrt(r2) * (1.0 - 1e-12) : 0.0;
+  }
   Lau w2(const Ctx& c) const {
     return Lau::monomial(2) + Lau::constant((c.at * c.at - c.a0 * c.a0) / 2.0 - c.J * c.dv);
   }
@@ -447,6 +480,18 @@ struct S1Acc0 {
     const double t1max = (x2max - K1) / (c.J * c.A), t1mag = std::abs(x2min - K1) / (c.J * c.A);
     const double sum = std::abs(c.A - c.a0) / c.J + (2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
     return !(t1max < -2e-10 * (1.0 + sum + t1mag) - 1e-14 * t1mag);
+  }
+  // t1 = (x^2 - K1) / (J A) is negative beyond accept()'s tolerance (and the rounding of dur()'s
+  // terms) for |x| < r: no profile there (e.g. a target at rest, at = 0, leaves x < -r only)
+  double gap(const Ctx& c) const {
+    const double K1 = (2 * c.A * c.A - c.a0 * c.a0 + c.at * c.at) / 2.0 - c.J * c.dv;
+    if (!(K1 > 0.0)) return 0.0;
+    const double JA = c.J * c.A;
+    const double sum = std::abs(c.A - c.a0) / c.J + (2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
+    const double terms = (std::abs(c.J * c.dv) + 2 * c.A * c.A + c.a0 * c.a0 + c.at * c.at) / JA;
+    const double slack = 2e-10 * (1.0 + sum + K1 / JA) + 1e-13 * terms;
+    const double r2 = K1 - JA * slack;
+    return r2 > 0.0 ? std::sqrt(r2) * (1.0 - 1e-12) : 0.0;
   }
   Lau w2(const Ctx&) const { return Lau{}; }
   template <class T>
@@ -485,6 +530,18 @@ struct S1Acc1 {
     const double t5max = (x2max - K2) / (c.J * c.Am), t5mag = std::abs(x2min - K2) / (c.J * c.Am);
     const double sum = (std::abs(c.A - c.a0) + 2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
     return !(t5max < -2e-10 * (1.0 + sum + t5mag) - 1e-14 * t5mag);
+  }
+  // t5 = (x^2 - K2) / (J Am) is negative beyond accept()'s tolerance (and the rounding of dur()'s
+  // terms) for |x| < r: no profile there
+  double gap(const Ctx& c) const {
+    const double K2 = (c.a0 * c.a0 + 2 * c.Am * c.Am - c.at * c.at) / 2.0 + c.J * c.dv;
+    if (!(K2 > 0.0)) return 0.0;
+    const double JAm = c.J * c.Am;
+    const double sum = (std::abs(c.A - c.a0) + 2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
+    const double terms = (std::abs(c.J * c.dv) + 2 * c.Am * c.Am + c.a0 * c.a0 + c.at * c.at) / JAm;
+    const double slack = 2e-10 * (1.0 + sum + K2 / JAm) + 1e-13 * terms;
+    const double r2 = K2 - JAm * slack;
+    return r2 > 0.0 ? std::sqrt(r2) * (1.0 - 1e-12) : 0.0;
   }
   Lau w2(const Ctx&) const { return Lau{}; }
   template <class T>
