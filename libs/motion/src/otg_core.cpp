@@ -226,10 +226,96 @@ int velocity_boundaries(const DofInput& in, const KinState& s, double* out, int 
   return n;
 }
 
+// The velocity interface's realizable durations without solving for a profile. A profile of
+// duration T ramps to a level al, holds it for t2 = T - t1 - t3 and ramps to at, so al ranges
+// over |al - a0| + |al - at| <= J T within [amin, amax], and the velocity change is
+//   dv(al) = al T - (al - a0) |al - a0| / 2J - (al - at) |al - at| / 2J,
+// whose derivative is t2 >= 0: non-decreasing, so the reachable changes are [dv(L), dv(U)].
+// Returns +1 (realizable), -1 (not), 0 (within rounding of an end: left to the fixed-duration
+// solve, whose verification decides there).
+int velocity_realizable(const DofInput& in, const KinState& s, double T) {
+  const double J = in.jmax, a0 = s.a, at = in.at, dv = in.vt - s.v;
+  const double spread = std::abs(at - a0), jt = J * T;
+  const double amag = std::max(in.amax, -in.amin) + std::abs(a0) + std::abs(at);
+  if (std::abs(jt - spread) <= 1e-9 * (amag + jt)) return 0;
+  if (jt < spread) return -1;
+  const double L = std::max(in.amin, 0.5 * (a0 + at - jt));
+  const double U = std::min(in.amax, 0.5 * (a0 + at + jt));
+  if (L > U) return -1;
+  auto dv_of = [&](double al) {
+    return al * T - ((al - a0) * std::abs(al - a0) + (al - at) * std::abs(al - at)) / (2.0 * J);
+  };
+  const double lo = dv_of(L), hi = dv_of(U);
+  const double tol = 1e-9 * (1.0 + std::abs(in.vt) + std::abs(s.v) + amag * T);
+  if (dv < lo - tol || dv > hi + tol) return -1;
+  if (dv > lo + tol && dv < hi - tol) return 1;
+  return 0;
+}
+
+// the velocity interface's profile of duration T from the same monotone dv(al): the piece
+// between the breakpoints a0 and at that holds dv, where dv(al) is one quadratic (false when
+// none or when the verification fails: velocity_fixed() then tries every shape)
+bool velocity_fixed_monotone(const DofInput& in, const KinState& s, double T, Candidate& out) {
+  const double J = in.jmax, a0 = s.a, at = in.at, dv = in.vt - s.v, jt = J * T;
+  if (jt < std::abs(at - a0)) return false;
+  double p[4];
+  int np = 0;
+  p[np++] = std::max(in.amin, 0.5 * (a0 + at - jt));
+  const double U = std::min(in.amax, 0.5 * (a0 + at + jt));
+  const double b1 = std::min(a0, at), b2 = std::max(a0, at);
+  if (b1 > p[0] && b1 < U) p[np++] = b1;
+  if (b2 > p[np - 1] && b2 < U) p[np++] = b2;
+  p[np++] = U;
+  if (!(p[0] <= U)) return false;
+  auto dv_of = [&](double al) {
+    return al * T - ((al - a0) * std::abs(al - a0) + (al - at) * std::abs(al - at)) / (2.0 * J);
+  };
+  double f_lo = dv_of(p[0]);
+  if (dv < f_lo) return false;
+  for (int k = 0; k + 1 < np; ++k) {
+    const double f_hi = dv_of(p[k + 1]);
+    if (dv > f_hi && k + 2 < np) {
+      f_lo = f_hi;
+      continue;
+    }
+    if (dv > f_hi) return false;
+    // dv(al) = al T - s1 (al - a0)^2 / 2J - s2 (al - at)^2 / 2J on this piece
+    const double m = 0.5 * (p[k] + p[k + 1]);
+    const double s1 = m > a0 ? 1.0 : -1.0, s2 = m > at ? 1.0 : -1.0;
+    const double qa = -(s1 + s2) / (2.0 * J), qb = T + (s1 * a0 + s2 * at) / J;
+    const double qc = -(s1 * a0 * a0 + s2 * at * at) / (2.0 * J) - dv;
+    double al;
+    if (qa == 0.0) {
+      al = -qc / qb;
+    } else {
+      const double disc = std::max(0.0, qb * qb - 4.0 * qa * qc);
+      const double q = -0.5 * (qb + (qb >= 0 ? std::sqrt(disc) : -std::sqrt(disc)));
+      const double r1 = q / qa, r2 = q != 0.0 ? qc / q : r1;
+      // the root on this piece (dv is monotone: one there)
+      al = std::abs(r1 - m) <= std::abs(r2 - m) ? r1 : r2;
+    }
+    al = std::clamp(al, p[k], p[k + 1]);
+    const double t1 = std::abs(al - a0) / J, t3 = std::abs(at - al) / J;
+    const double t2 = T - t1 - t3;
+    if (t2 < -1e-12 * (1.0 + T)) return false;
+    out = Candidate{};
+    out.t = {t1, std::max(0.0, t2), t3, 0, 0, 0, 0};
+    out.j = {al >= a0 ? J : -J, 0.0, at >= al ? J : -J, 0, 0, 0, 0};
+    out.duration = T;
+    double pp = 0.0, v = s.v, a = s.a;
+    for (int i = 0; i < 3; ++i) {
+      if (out.t[i] > 0.0) integrate_phase(pp, v, a, out.t[i], out.j[i], pp, v, a);
+    }
+    return std::abs(v - in.vt) <= 1e-9 * (1 + std::abs(in.vt)) &&
+           std::abs(a - in.at) <= 1e-11 * (1 + std::abs(in.at));
+  }
+  return false;
+}
+
 bool fixed_duration(const DofInput& in, Interface interface, const KinState& s, double T,
                     Candidate& c, bool allow_fallback) {
-  return interface == Interface::Position ? position_step2(in, s, T, c, allow_fallback)
-                                          : velocity_fixed(in, s, T, c);
+  if (interface == Interface::Position) return position_step2(in, s, T, c, allow_fallback);
+  return velocity_fixed_monotone(in, s, T, c) || velocity_fixed(in, s, T, c);
 }
 
 }  // namespace
@@ -295,8 +381,10 @@ void blocked_between(const DofInput& in, Interface interface, const KinState& s,
   for (int i = 0; i + 1 < ne; ++i) {
     const double lo = ends[i], hi = ends[i + 1];
     if (hi - lo <= 1e-9 * (1.0 + hi)) continue;
+    const double mid = 0.5 * (lo + hi);
+    const int known = interface == Interface::Velocity ? velocity_realizable(in, s, mid) : 0;
     Candidate c;
-    if (!fixed_duration(in, interface, s, 0.5 * (lo + hi), c, true))
+    if (known < 0 || (known == 0 && !fixed_duration(in, interface, s, mid, c, true)))
       add_blocked(w, tb + lo, tb + hi);
   }
 }

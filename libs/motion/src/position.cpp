@@ -273,7 +273,12 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       if (r2 > 0.0) gap = std::max(gap, std::sqrt(r2) * (1.0 - 1e-12));
     }
   }
-  if (gap > 0.0 && (-gap > lo || gap < hi)) {
+  double rlo = lo;  // and none below root_lo()
+  if constexpr (requires { f.root_lo(c); }) rlo = std::max(lo, f.root_lo(c));
+  if (!(rlo <= hi)) return;
+  if (rlo > lo) {
+    nr = real_roots(coef, deg, rlo, hi, roots, kMaxDeg);
+  } else if (gap > 0.0 && (-gap > lo || gap < hi)) {
     if (-gap > lo) nr = real_roots(coef, deg, lo, std::min(-gap, hi), roots, kMaxDeg);
     if (gap < hi) nr += real_roots(coef, deg, std::max(gap, lo), hi, roots + nr, kMaxDeg - nr);
   } else {
@@ -585,6 +590,19 @@ struct S1Acc01 {
         xe + t5o + std::abs(t5e) + (2 * (c.A + c.Am) + std::abs(c.a0) + std::abs(c.at)) / c.J;
     const double rnd = 1e-13 * (c.A * xe + std::abs(K) + std::abs(c.dv)) / c.Am;
     return !(t5e < -2e-10 * (1.0 + sum) - rnd);
+  }
+  // the same bound below: t5 is negative beyond accept()'s tolerance for x < root_lo
+  double root_lo(const Ctx& c) const {
+    const double K =
+        ((c.A * c.A - c.a0 * c.a0) + (c.A * c.A - c.Am * c.Am) + (c.at * c.at - c.Am * c.Am)) /
+            (2 * c.J) -
+        c.dv;
+    const double x0 = std::max(0.0, -K / c.A);  // t5 = 0
+    const double sum =
+        x0 + std::abs(K) / c.Am + (2 * (c.A + c.Am) + std::abs(c.a0) + std::abs(c.at)) / c.J;
+    const double rnd = 1e-13 * (c.A * x0 + std::abs(K) + std::abs(c.dv)) / c.Am;
+    const double s = 2e-10 * (1.0 + sum) + rnd;
+    return (-K - c.Am * s) / c.A;
   }
   Lau w2(const Ctx&) const { return Lau{}; }
   template <class T>
