@@ -342,7 +342,10 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       double tn[7], res, der;
       if (!eval(xv, sigma, res, der, tn)) continue;
       if (hopeless(tn)) continue;
-      for (int it = 0; it < 12 && res != 0.0; ++it) {
+      // a root whose residual is already at the rounding of the positions needs no polish (the
+      // step would move x by rounding only)
+      const bool polished = std::abs(res) <= 1e-15 * (1.0 + pscale);
+      for (int it = 0; it < 12 && res != 0.0 && !polished; ++it) {
         if (der == 0.0 || !std::isfinite(der)) break;
         const double step = res / der;
         bool improved = false, fast = false;
@@ -658,6 +661,10 @@ void s1_vel(const Ctx& c, Sink& sink) {
   Phases pr(c.p0, c.v0, c.a0);
   for (int i = 0; i < 7; ++i) pr.push(t[i], kUddu[i] * J);
   t[3] = (c.pt - pr.end().p) / c.V;
+  // a negative cruise (the usual case) fails accept()'s first check: the same test here
+  double sum = 0.0;
+  for (int i = 0; i < 7; ++i) sum += std::abs(t[i]);
+  if (!(t[3] >= -1e-10 * (1.0 + sum))) return;
   accept(c, kUddu, t, sink, false);
 }
 
@@ -1070,9 +1077,11 @@ struct CruiseProblem {
     e.h1 = cruise_half(v0, a0, vp, 0.0, J, Ahi, Alo);
     e.h2 = cruise_half(vp, 0.0, vt, at, J, Ahi, Alo);
     e.t3 = T - e.h1.dur() - e.h2.dur();
-    if (with_f)
-      e.f = half_distance(e.h1, v0, a0) + vp * e.t3 + half_distance(e.h2, vp, 0.0) + p0 - pt;
+    if (with_f) add_f(e, vp);
     return e;
+  }
+  void add_f(CruiseEval& e, double vp) const {
+    e.f = half_distance(e.h1, v0, a0) + vp * e.t3 + half_distance(e.h2, vp, 0.0) + p0 - pt;
   }
   // d t3 / d vp
   static double t3_slope(const CruiseEval& e) {
@@ -1102,8 +1111,9 @@ double monotone_root(const G& g, double a, double b, double ga, double gb) {
     double xn = newton ? x - gx / dx : 0.5 * (a + b);
     const bool inside = xn > std::min(a, b) && xn < std::max(a, b);
     // converged: a Newton step at rounding level ends here even when it points just outside the
-    // bracket (x is then one of its ends; bisecting would throw the root away and crawl back)
-    if (newton && std::abs(xn - x) <= 1e-16 * scale) return inside ? xn : x;
+    // bracket (x is then one of its ends; bisecting would throw the root away and crawl back);
+    // x, where g was evaluated last (the caller reuses that evaluation)
+    if (newton && std::abs(xn - x) <= 1e-16 * scale) return x;
     if (!inside) xn = 0.5 * (a + b);
     if (std::abs(xn - x) <= 1e-16 * scale || std::abs(b - a) <= 4e-16 * scale) return xn;
     x = xn;
@@ -1132,10 +1142,14 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   bp[nb++] = hi;
   double t3[5];
   for (int i = 0; i < nb; ++i) t3[i] = P.at_vp(bp[i], false).t3;
+  // the root search ends where it evaluated f last: try_vp() reuses that evaluation
+  CruiseEval last;
+  double last_vp = HUGE_VAL;
   auto f_of = [&](double vp, double& f, double& d) {
-    const CruiseEval e = P.at_vp(vp);
-    f = e.f;
-    d = e.t3 + 0.5 * (e.h1.r2 + e.h2.r1);
+    last = P.at_vp(vp);
+    last_vp = vp;
+    f = last.f;
+    d = last.t3 + 0.5 * (last.h1.r2 + last.h2.r1);
   };
   auto t3_of = [&](double vp, double& g, double& d) {
     const CruiseEval e = P.at_vp(vp, false);
@@ -1143,7 +1157,7 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
     d = CruiseProblem::t3_slope(e);
   };
   auto try_vp = [&](double vp) {
-    const CruiseEval e = P.at_vp(vp);
+    const CruiseEval e = vp == last_vp ? last : P.at_vp(vp);
     // a true root only: accept()'s absolute position tolerance is loose for micro-scale motions
     const double scale =
         std::abs(P.p0) + std::abs(P.pt) + (std::abs(P.v0) + std::abs(P.vt) + std::abs(vp)) * T;
