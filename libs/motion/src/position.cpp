@@ -71,10 +71,11 @@ Dual cst<Dual>(double v, const Dual&) {
   return {v, 0.0};
 }
 
-template <class T>
-T end_position(const Ctx& c, const std::array<int, 7>& pat, const T* t, unsigned active,
-               const T& like) {
+// (the pattern and the active phases as template arguments: the loop unrolls with both known)
+template <const std::array<int, 7>& pat, unsigned active, class T>
+T end_position(const Ctx& c, const T* t, const T& like) {
   T p = cst<T>(c.p0, like), v = cst<T>(c.v0, like), a = cst<T>(c.a0, like);
+#pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
     if (!(active & (1u << i))) continue;
     const double jj = pat[i] * c.J;
@@ -156,10 +157,13 @@ struct Phases {
 };
 
 // checks a numeric profile (oriented) and stores it (original orientation)
-bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, bool fixed_T) {
+// (a template on the jerk pattern: the loops unroll with the jerk of every phase known)
+template <const std::array<int, 7>& pat>
+bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
   double sum = 0.0;
   for (int i = 0; i < 7; ++i) sum += std::abs(t[i]);
   const double tt = 1e-10 * (1.0 + sum);
+#pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
     // NaN fails here, +inf at the duration bound below
     if (!(t[i] >= -tt)) return false;
@@ -170,6 +174,7 @@ bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, boo
   const double atol = 1e-12 * (1.0 + std::max(c.A, c.Am));
   const double a_hi = c.A + atol, a_lo = -c.Am - atol, v_hi = c.V + vtol, v_lo = c.Vmin - vtol;
   double p = c.p0, v = c.v0, a = c.a0, duration = 0.0, vpk = std::abs(c.v0);
+#pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
     const double dt = t[i];
     if (!(dt > 0.0)) continue;
@@ -199,6 +204,7 @@ bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, boo
   if (s.n >= s.cap) return false;
   Candidate& cd = s.out[s.n++];
   cd.duration = duration;
+#pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
     cd.t[i] = t[i];
     cd.j[i] = c.orient * pat[i] * c.J;
@@ -300,9 +306,10 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
     Dual td[7];
     for (auto& e : td) e = {0.0, 0.0};
     f.dur(c, xd, wd, xid, td);
-    const Dual pe = end_position(c, F::kPattern, td, F::kActive, xd);
+    const Dual pe = end_position<F::kPattern, F::kActive>(c, td, xd);
     res = pe.v - c.pt;
     der = pe.d;
+#pragma GCC unroll 7
     for (int i = 0; i < 7; ++i) {
       tn[i] = td[i].v;
       dtn[i] = td[i].d;
@@ -317,6 +324,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
     double sum = 0.0;
     for (int i = 0; i < 7; ++i) sum += std::abs(tn[i]) + std::abs(dtn[i]) * dx_polish;
     const double tt = 1e-10 * (1.0 + sum);
+#pragma GCC unroll 7
     for (int i = 0; i < 7; ++i) {
       if (!((F::kActive >> i) & 1u)) continue;
       if (tn[i] + std::abs(dtn[i]) * dx_polish < -tt) return true;
@@ -367,7 +375,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       }
       double tc[7];
       for (int i = 0; i < 7; ++i) tc[i] = tn[i];
-      if (accept(c, F::kPattern, tc, sink, fixed_T)) continue;
+      if (accept<F::kPattern>(c, tc, sink, fixed_T)) continue;
       // where two phases vanish at once (e.g. a re-plan from inside a profile's last ramp: the
       // ramps before and after it have zero length) the root is ill-conditioned, and clamping
       // the slightly negative phase that rounding left misses the target: move x to where that
@@ -393,7 +401,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       const double extent = (std::abs(c.v0) + std::abs(c.vt)) * d + 0.5 * std::abs(c.a0) * d * d +
                             c.J * d * d * d / 6.0;
       if (std::abs(res) <= std::abs(res_before) + 1e-13 * pscale + 1e-8 * extent)
-        accept(c, F::kPattern, tn, sink, fixed_T);
+        accept<F::kPattern>(c, tn, sink, fixed_T);
     }
   }
 }
@@ -659,13 +667,14 @@ void s1_vel(const Ctx& c, Sink& sink) {
   }
   for (double& e : t) e = std::max(0.0, e);
   Phases pr(c.p0, c.v0, c.a0);
+#pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) pr.push(t[i], kUddu[i] * J);
   t[3] = (c.pt - pr.end().p) / c.V;
   // a negative cruise (the usual case) fails accept()'s first check: the same test here
   double sum = 0.0;
   for (int i = 0; i < 7; ++i) sum += std::abs(t[i]);
   if (!(t[3] >= -1e-10 * (1.0 + sum))) return;
-  accept(c, kUddu, t, sink, false);
+  accept<kUddu>(c, t, sink, false);
 }
 
 // --- step 2 families (duration c.T fixed) ---------------------------------------------------
@@ -1056,6 +1065,7 @@ double half_distance(const CruiseHalf& h, double v, double a) {
   const double j6 = h.j1 / 6.0;
   const double d[3] = {h.r1, h.plat, h.r2}, jj[3] = {h.j1, 0.0, -h.j1}, jj6[3] = {j6, 0.0, -j6};
   double p = 0.0;
+#pragma GCC unroll 3
   for (int i = 0; i < 3; ++i) {
     const double t = d[i];
     p += t * (v + t * (0.5 * a + t * jj6[i]));
@@ -1167,7 +1177,7 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
     Ctx c = make_ctx(in, s, up);
     c.T = T;
     double t[7] = {e.h1.r1, e.h1.plat, e.h1.r2, e.t3, e.h2.r1, e.h2.plat, e.h2.r2};
-    return accept(c, udud ? kUdud : kUddu, t, sink, true);
+    return udud ? accept<kUdud>(c, t, sink, true) : accept<kUddu>(c, t, sink, true);
   };
   // f is non-decreasing on each run of vp with t3 >= 0 (at most two: t3 is convex between the
   // direction switches, monotone outside): one bracket per run

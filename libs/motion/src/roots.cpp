@@ -67,19 +67,18 @@ int roots_tol(const double* c_in, int deg, double lo, double hi, double* out, in
   for (int i = 0; i <= deg; ++i) c[i] = c_in[i];
   // drop leading terms that cannot matter on [lo, hi]
   const double m = std::max({1.0, std::abs(lo), std::abs(hi)});
-  double big = 0.0;
+  double big = 0.0, md = 1.0;  // md = m^deg
   {
     double mp = 1.0;
-    for (int i = 0; i <= deg; ++i, mp *= m) big = std::max(big, std::abs(c[i]) * mp);
+    for (int i = 0; i <= deg; ++i, mp *= m) {
+      md = mp;
+      big = std::max(big, std::abs(c[i]) * mp);
+    }
   }
   if (big == 0.0) return 0;
-  {
-    double md = 1.0;
-    for (int i = 0; i < deg; ++i) md *= m;
-    while (deg > 0 && std::abs(c[deg]) * md <= 1e-15 * big) {
-      --deg;
-      md /= m;
-    }
+  while (deg > 0 && std::abs(c[deg]) * md <= 1e-15 * big) {
+    --deg;
+    md /= m;
   }
   if (deg == 0) return 0;
   if (deg >= 3) {
@@ -125,11 +124,17 @@ int roots_tol(const double* c_in, int deg, double lo, double hi, double* out, in
   const int nc = roots_tol(d, deg - 1, lo, hi, crit + 1, kMaxDeg, 1e-9);
   crit[0] = lo;
   crit[nc + 1] = hi;
+  // |f| near rounding counts as a root: below 1e-13 of the terms' magnitude, which is at most
+  // (deg + 1) big on [lo, hi] (computed only below that bound)
+  const double tiny_bound = 1e-13 * (deg + 1) * big;
+  auto tiny = [&](double f, double x) {
+    return std::abs(f) <= tiny_bound && std::abs(f) <= 1e-13 * magnitude(c, deg, x);
+  };
   double fprev = poly_eval(c, deg, lo);
   for (int k = 0; k <= nc && n < cap; ++k) {
     const double a = crit[k], b = crit[k + 1];
     const double fb = poly_eval(c, deg, b);
-    const bool tiny_a = std::abs(fprev) <= 1e-13 * magnitude(c, deg, a);
+    const bool tiny_a = tiny(fprev, a);
     if (tiny_a) {
       if (n == 0 || std::abs(out[n - 1] - a) > 1e-14 * std::max(1.0, std::abs(a))) out[n++] = a;
     } else if ((fprev < 0) != (fb < 0) && fb != 0.0) {
@@ -137,7 +142,7 @@ int roots_tol(const double* c_in, int deg, double lo, double hi, double* out, in
     }
     fprev = fb;
   }
-  if (n < cap && std::abs(fprev) <= 1e-13 * magnitude(c, deg, hi)) {
+  if (n < cap && tiny(fprev, hi)) {
     if (n == 0 || std::abs(out[n - 1] - hi) > 1e-14 * std::max(1.0, std::abs(hi))) out[n++] = hi;
   }
   return n;
