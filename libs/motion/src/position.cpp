@@ -1023,8 +1023,8 @@ struct CruiseHalf {
 };
 
 // the velocity change (vs, as) -> (ve, ae), one of as and ae zero
-CruiseHalf cruise_half(double vs, double as, double ve, double ae, double J, double Ahi,
-                       double Alo) {
+[[gnu::always_inline]] inline CruiseHalf cruise_half(double vs, double as, double ve, double ae,
+                                                     double J, double Ahi, double Alo) {
   CruiseHalf h;
   const double s2 = 0.5 * (as * as + ae * ae);
   const double q = J * (ve - vs) + s2;  // vertex^2 going up
@@ -1060,18 +1060,19 @@ CruiseHalf cruise_half(double vs, double as, double ve, double ae, double J, dou
 }
 
 // displacement over a half starting at velocity v, acceleration a
-double half_distance(const CruiseHalf& h, double v, double a) {
-  // jerk / 6 once (-(j / 6) == -j / 6 and 0 / 6 == 0 exactly: the same bits as per phase)
-  const double j6 = h.j1 / 6.0;
-  const double d[3] = {h.r1, h.plat, h.r2}, jj[3] = {h.j1, 0.0, -h.j1}, jj6[3] = {j6, 0.0, -j6};
-  double p = 0.0;
-#pragma GCC unroll 3
-  for (int i = 0; i < 3; ++i) {
-    const double t = d[i];
-    p += t * (v + t * (0.5 * a + t * jj6[i]));
-    v += t * (a + t * (0.5 * jj[i]));
-    a += jj[i] * t;
-  }
+[[gnu::always_inline]] inline double half_distance(const CruiseHalf& h, double v, double a) {
+  // ramp, plateau, ramp as integrate_phase() does them, written out (jerk / 6 once: -(j / 6) ==
+  // -j / 6 exactly; the plateau's zero-jerk terms add exact zeros there: the same bits)
+  const double j6 = h.j1 / 6.0, jh = 0.5 * h.j1;
+  double t = h.r1;
+  double p = t * (v + t * (0.5 * a + t * j6));
+  v += t * (a + t * jh);
+  a += h.j1 * t;
+  t = h.plat;
+  p += t * (v + t * (0.5 * a));
+  v += t * a;
+  t = h.r2;
+  p += t * (v + t * (0.5 * a + t * -j6));
   return p;
 }
 

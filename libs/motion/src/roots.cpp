@@ -1,5 +1,6 @@
 // Real-root isolation for the family polynomials: the roots of the derivative split the interval
 // into monotone pieces, each holding at most one root, found by safeguarded Newton/bisection.
+#include <algorithm>
 #include <cmath>
 
 #include "algebra.hpp"
@@ -7,7 +8,16 @@
 namespace trackpick::motion::detail {
 namespace {
 
-double magnitude(const double* c, int deg, double x) {
+// The bodies below are templates on the degree D (D = 0: the run-time `deg`), so that the loops
+// over the coefficients of the common low degrees unroll.
+template <int D>
+constexpr int degree(int deg) {
+  return D > 0 ? D : deg;
+}
+
+template <int D>
+double magnitude(const double* c, int deg_rt, double x) {
+  const int deg = degree<D>(deg_rt);
   double r = 0.0, xp = 1.0;
   const double ax = std::abs(x);
   for (int i = 0; i <= deg; ++i) {
@@ -17,8 +27,18 @@ double magnitude(const double* c, int deg, double x) {
   return r;
 }
 
+template <int D>
+double horner(const double* c, int deg_rt, double x) {
+  const int deg = degree<D>(deg_rt);
+  double r = c[deg];
+  for (int i = deg - 1; i >= 0; --i) r = r * x + c[i];
+  return r;
+}
+
 // value and derivative in one Horner pass
-inline void eval2(const double* c, int deg, double x, double& f, double& d) {
+template <int D>
+void eval2(const double* c, int deg_rt, double x, double& f, double& d) {
+  const int deg = degree<D>(deg_rt);
   f = c[deg];
   d = 0.0;
   for (int i = deg - 1; i >= 0; --i) {
@@ -27,6 +47,7 @@ inline void eval2(const double* c, int deg, double x, double& f, double& d) {
   }
 }
 
+template <int D>
 double solve_bracket(const double* c, int deg, double a, double b, double fa, double fb,
                      double tol) {
   // invariant: sign(f(a)) == sign(fa) != sign(f(b)); start from the secant point, then Newton
@@ -35,7 +56,7 @@ double solve_bracket(const double* c, int deg, double a, double b, double fa, do
   if (!(x > std::min(a, b) && x < std::max(a, b))) x = 0.5 * (a + b);
   for (int it = 0; it < 100; ++it) {
     double f, d;
-    eval2(c, deg, x, f, d);
+    eval2<D>(c, deg, x, f, d);
     if (f == 0.0) return x;
     if ((f < 0) == (fa < 0)) {
       a = x;
@@ -59,29 +80,15 @@ double solve_bracket(const double* c, int deg, double a, double b, double fa, do
   return x;
 }
 
-// roots to relative tolerance tol; the critical points that split the interval need much less
-// than the roots (f is flat there: an error d in a critical point moves f by O(d^2))
-int roots_tol(const double* c_in, int deg, double lo, double hi, double* out, int cap, double tol) {
-  if (!(hi >= lo) || cap <= 0) return 0;
-  double c[kMaxDeg + 1];
-  for (int i = 0; i <= deg; ++i) c[i] = c_in[i];
-  // drop leading terms that cannot matter on [lo, hi]
-  const double m = std::max({1.0, std::abs(lo), std::abs(hi)});
-  double big = 0.0, md = 1.0;  // md = m^deg
+int roots_tol(const double* c_in, int deg, double lo, double hi, double* out, int cap, double tol);
+
+// roots_tol() after the leading terms were dropped: degree D >= 3 (or D = 0, run-time deg >= 3);
+// big: the largest term's magnitude on [lo, hi]
+template <int D>
+int roots_body(const double* c, int deg_rt, double lo, double hi, double* out, int cap, double tol,
+               double big) {
+  const int deg = degree<D>(deg_rt);
   {
-    double mp = 1.0;
-    for (int i = 0; i <= deg; ++i, mp *= m) {
-      md = mp;
-      big = std::max(big, std::abs(c[i]) * mp);
-    }
-  }
-  if (big == 0.0) return 0;
-  while (deg > 0 && std::abs(c[deg]) * md <= 1e-15 * big) {
-    --deg;
-    md /= m;
-  }
-  if (deg == 0) return 0;
-  if (deg >= 3) {
     // no root when |f(mid)| exceeds the Taylor bound of |f - f(mid)| over the interval (most
     // family polynomials have no root in their domain)
     double b[kMaxDeg + 1];
@@ -98,27 +105,10 @@ int roots_tol(const double* c_in, int deg, double lo, double hi, double* out, in
     if (std::abs(b[0]) - bound > 1e-12 * (std::abs(b[0]) + bound)) return 0;
   }
   int n = 0;
-  if (deg == 1) {
-    const double x = -c[0] / c[1];
-    if (x >= lo && x <= hi) out[n++] = x;
-    return n;
-  }
-  if (deg == 2) {
-    const double a = c[2], b = c[1], cc = c[0];
-    double disc = b * b - 4 * a * cc;
-    const double tol = 1e-14 * (b * b + std::abs(4 * a * cc));
-    if (disc < 0.0 && disc > -tol) disc = 0.0;
-    if (disc < 0.0) return 0;
-    const double s = std::sqrt(disc);
-    const double qq = -0.5 * (b + (b >= 0 ? s : -s));
-    double r1 = qq / a, r2 = (qq != 0.0) ? cc / qq : r1;
-    if (r1 > r2) std::swap(r1, r2);
-    if (r1 >= lo && r1 <= hi) out[n++] = r1;
-    if (r2 >= lo && r2 <= hi && n < cap && r2 != r1) out[n++] = r2;
-    return n;
-  }
   // critical points from the derivative
   double d[kMaxDeg + 1];
+  // (zeroed for the run-time degree: gcc cannot see that only d[0..deg-1] is read)
+  if constexpr (D == 0) std::fill(d, d + kMaxDeg + 1, 0.0);
   for (int i = 1; i <= deg; ++i) d[i - 1] = i * c[i];
   double crit[kMaxDeg + 2];
   const int nc = roots_tol(d, deg - 1, lo, hi, crit + 1, kMaxDeg, 1e-9);
@@ -128,17 +118,17 @@ int roots_tol(const double* c_in, int deg, double lo, double hi, double* out, in
   // (deg + 1) big on [lo, hi] (computed only below that bound)
   const double tiny_bound = 1e-13 * (deg + 1) * big;
   auto tiny = [&](double f, double x) {
-    return std::abs(f) <= tiny_bound && std::abs(f) <= 1e-13 * magnitude(c, deg, x);
+    return std::abs(f) <= tiny_bound && std::abs(f) <= 1e-13 * magnitude<D>(c, deg, x);
   };
-  double fprev = poly_eval(c, deg, lo);
+  double fprev = horner<D>(c, deg, lo);
   for (int k = 0; k <= nc && n < cap; ++k) {
     const double a = crit[k], b = crit[k + 1];
-    const double fb = poly_eval(c, deg, b);
+    const double fb = horner<D>(c, deg, b);
     const bool tiny_a = tiny(fprev, a);
     if (tiny_a) {
       if (n == 0 || std::abs(out[n - 1] - a) > 1e-14 * std::max(1.0, std::abs(a))) out[n++] = a;
     } else if ((fprev < 0) != (fb < 0) && fb != 0.0) {
-      out[n++] = solve_bracket(c, deg, a, b, fprev, fb, tol);
+      out[n++] = solve_bracket<D>(c, deg, a, b, fprev, fb, tol);
     }
     fprev = fb;
   }
@@ -146,6 +136,60 @@ int roots_tol(const double* c_in, int deg, double lo, double hi, double* out, in
     if (n == 0 || std::abs(out[n - 1] - hi) > 1e-14 * std::max(1.0, std::abs(hi))) out[n++] = hi;
   }
   return n;
+}
+
+// roots to relative tolerance tol; the critical points that split the interval need much less
+// than the roots (f is flat there: an error d in a critical point moves f by O(d^2))
+int roots_tol(const double* c, int deg, double lo, double hi, double* out, int cap, double tol) {
+  if (!(hi >= lo) || cap <= 0) return 0;
+  // drop leading terms that cannot matter on [lo, hi]
+  const double m = std::max({1.0, std::abs(lo), std::abs(hi)});
+  double big = 0.0, md = 1.0;  // md = m^deg
+  {
+    double mp = 1.0;
+    for (int i = 0; i <= deg; ++i, mp *= m) {
+      md = mp;
+      big = std::max(big, std::abs(c[i]) * mp);
+    }
+  }
+  if (big == 0.0) return 0;
+  while (deg > 0 && std::abs(c[deg]) * md <= 1e-15 * big) {
+    --deg;
+    md /= m;
+  }
+  if (deg == 0) return 0;
+  int n = 0;
+  if (deg == 1) {
+    const double x = -c[0] / c[1];
+    if (x >= lo && x <= hi) out[n++] = x;
+    return n;
+  }
+  if (deg == 2) {
+    const double a = c[2], b = c[1], cc = c[0];
+    double disc = b * b - 4 * a * cc;
+    const double tol2 = 1e-14 * (b * b + std::abs(4 * a * cc));
+    if (disc < 0.0 && disc > -tol2) disc = 0.0;
+    if (disc < 0.0) return 0;
+    const double s = std::sqrt(disc);
+    const double qq = -0.5 * (b + (b >= 0 ? s : -s));
+    double r1 = qq / a, r2 = (qq != 0.0) ? cc / qq : r1;
+    if (r1 > r2) std::swap(r1, r2);
+    if (r1 >= lo && r1 <= hi) out[n++] = r1;
+    if (r2 >= lo && r2 <= hi && n < cap && r2 != r1) out[n++] = r2;
+    return n;
+  }
+  switch (deg) {
+    case 3:
+      return roots_body<3>(c, 3, lo, hi, out, cap, tol, big);
+    case 4:
+      return roots_body<4>(c, 4, lo, hi, out, cap, tol, big);
+    case 5:
+      return roots_body<5>(c, 5, lo, hi, out, cap, tol, big);
+    case 6:
+      return roots_body<6>(c, 6, lo, hi, out, cap, tol, big);
+    default:
+      return roots_body<0>(c, deg, lo, hi, out, cap, tol, big);
+  }
 }
 
 }  // namespace
