@@ -240,6 +240,24 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
                    1e-12 * (std::abs(w1) * X + std::abs(w2) * X * X))
       return;
   }
+  // no profile for |x| < gap (a family's phase negative there, or no real w): roots only on
+  // either side (smaller intervals, which the exclusion test rules out far more often); the
+  // polish below still spans [lo, hi]
+  double gap = 0.0;
+  if constexpr (requires { f.gap(c); }) gap = f.gap(c);
+  if constexpr (F::kHasW) {
+    // W = w2 x^2 + w0 with w2 > 0 > w0 is negative around 0, beyond the tolerance at which
+    // eval() rejects x, for w2 x^2 < -w0 - 2e-9 (1 + |w0|)
+    const double w0 = W.at(kE), w1 = W.at(kE + 1), w2 = W.at(kE + 2);
+    if (W.lo >= kE && W.hi <= kE + 2 && w1 == 0.0 && w2 > 0.0 && w0 < 0.0) {
+      const double r2 = (-w0 - 2e-9 * (1.0 - w0)) / w2;
+      if (r2 > 0.0) gap = std::max(gap, std::sqrt(r2) * (1.0 - 1e-12));
+    }
+  }
+  double rlo = lo;  // and none below root_lo()
+  if constexpr (requires { f.root_lo(c); }) rlo = std::max(lo, f.root_lo(c));
+  if (!(rlo <= hi)) return;
+  if (gap > 0.0 && -gap <= lo && gap >= hi) return;  // no profile anywhere
   // the position residual P + Q w as polynomials (families_gen.hpp), squared out when w occurs:
   // R = P^2 - Q^2 W
   FamilyPoly fp{};  // zeroed for the same reason as W
@@ -265,23 +283,6 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   if (deg < 0) return;
   double roots[kMaxDeg];
   int nr = 0;
-  // no profile for |x| < gap (a family's phase negative there, or no real w): roots only on
-  // either side (smaller intervals, which the exclusion test rules out far more often); the
-  // polish below still spans [lo, hi]
-  double gap = 0.0;
-  if constexpr (requires { f.gap(c); }) gap = f.gap(c);
-  if constexpr (F::kHasW) {
-    // W = w2 x^2 + w0 with w2 > 0 > w0 is negative around 0, beyond the tolerance at which
-    // eval() rejects x, for w2 x^2 < -w0 - 2e-9 (1 + |w0|)
-    const double w0 = W.at(kE), w1 = W.at(kE + 1), w2 = W.at(kE + 2);
-    if (W.lo >= kE && W.hi <= kE + 2 && w1 == 0.0 && w2 > 0.0 && w0 < 0.0) {
-      const double r2 = (-w0 - 2e-9 * (1.0 - w0)) / w2;
-      if (r2 > 0.0) gap = std::max(gap, std::sqrt(r2) * (1.0 - 1e-12));
-    }
-  }
-  double rlo = lo;  // and none below root_lo()
-  if constexpr (requires { f.root_lo(c); }) rlo = std::max(lo, f.root_lo(c));
-  if (!(rlo <= hi)) return;
   if (rlo > lo) {
     nr = real_roots(coef, deg, rlo, hi, roots, kMaxDeg);
   } else if (gap > 0.0 && (-gap > lo || gap < hi)) {
