@@ -1148,12 +1148,13 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   const double vm =
       0.5 * (P.v0 + P.vt) + (vz1 < vz2 ? 1.0 : -1.0) * (P.at * P.at - P.a0 * P.a0) / (4.0 * J);
   const double u1 = std::min(vz1, vz2), u2 = std::max(vz1, vz2);
+  const bool vm_bp = vm > u1 && vm < u2 && vm > lo && vm < hi;
   if (u1 > lo && u1 < hi) bp[nb++] = u1;
-  if (vm > u1 && vm < u2 && vm > lo && vm < hi) bp[nb++] = vm;
+  if (vm_bp) bp[nb++] = vm;
   if (u2 > lo && u2 < hi && u2 > u1) bp[nb++] = u2;
   bp[nb++] = hi;
-  double t3[5];
-  for (int i = 0; i < nb; ++i) t3[i] = P.at_vp(bp[i], false).t3;
+  // the ends with f (the usual brackets of a run)
+  const CruiseEval e_lo = P.at_vp(lo), e_hi = P.at_vp(hi);
   // the root search ends where it evaluated f last: try_vp() reuses that evaluation
   CruiseEval last;
   double last_vp = HUGE_VAL;
@@ -1185,11 +1186,19 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   // direction switches, monotone outside): one bracket per run
   auto try_run = [&](double a, double b) {
     if (!(b >= a)) return false;
-    const double fa = P.at_vp(a).f, fb = P.at_vp(b).f;
+    const double fa = a == lo ? e_lo.f : P.at_vp(a).f, fb = b == hi ? e_hi.f : P.at_vp(b).f;
     if (fa > 0.0 || fb < 0.0) return false;
     const double vp = fa == 0.0 ? a : fb == 0.0 ? b : monotone_root(f_of, a, b, fa, fb);
     return try_vp(vp);
   };
+  // t3 rises towards each half's direction switch and is convex between them, so its minima
+  // lie at lo, hi and vm: t3 >= 0 there makes [lo, hi] one run (the switches need no evaluation)
+  if (e_lo.t3 >= 0.0 && e_hi.t3 >= 0.0 && (!vm_bp || P.at_vp(vm, false).t3 >= 0.0))
+    return try_run(lo, hi);
+  double t3[5];
+  t3[0] = e_lo.t3;
+  t3[nb - 1] = e_hi.t3;
+  for (int i = 1; i + 1 < nb; ++i) t3[i] = P.at_vp(bp[i], false).t3;
   bool in_run = t3[0] >= 0.0;
   double run_lo = bp[0];
   for (int i = 0; i + 1 < nb; ++i) {
