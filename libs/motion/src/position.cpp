@@ -667,6 +667,24 @@ void s1_vel(const Ctx& c, Sink& sink) {
     t[6] = (c.at - a2) / J;
   }
   for (double& e : t) e = std::max(0.0, e);
+  {
+    // a cruise clearly negative (the usual case) is rejected from the halves' displacements
+    // written out, before the exact integration below (their rounding is far below the margin)
+    auto half = [&](double v, double a, double r1, double plat, double r2, double j) {
+      double p = r1 * (v + r1 * (0.5 * a + r1 * (j / 6.0)));
+      v += r1 * (a + r1 * (0.5 * j));
+      a += j * r1;
+      p += plat * (v + plat * (0.5 * a));
+      v += plat * a;
+      return p + r2 * (v + r2 * (0.5 * a - r2 * (j / 6.0)));
+    };
+    const double d1 = half(c.v0, c.a0, t[0], t[1], t[2], J),
+                 d2 = half(c.V, 0.0, t[4], t[5], t[6], -J);
+    double sum = 0.0;
+    for (int i = 0; i < 7; ++i) sum += t[i];
+    const double rnd = 1e-12 * (std::abs(c.p0) + std::abs(c.pt) + std::abs(d1) + std::abs(d2));
+    if ((c.pt - c.p0 - d1 - d2) / c.V < -2e-10 * (1.0 + sum) - rnd / c.V) return;
+  }
   Phases pr(c.p0, c.v0, c.a0);
 #pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) pr.push(t[i], kUddu[i] * J);
