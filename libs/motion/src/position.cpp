@@ -260,10 +260,16 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   if (gap > 0.0 && -gap <= lo && gap >= hi) return;  // no profile anywhere
   // the position residual P + Q w as polynomials (families_gen.hpp), squared out when w occurs:
   // R = P^2 - Q^2 W
-  FamilyPoly fp{};  // zeroed for the same reason as W
+  // (not zeroed: poly() writes every coefficient below np and nq, the only ones read; zeroing the
+  // 32 entries cost 1.4 % of a plan. gcc -O1 cannot see that and warns)
+  FamilyPoly fp;
   F::poly(c, fp);
   double coef[kMaxDeg + 1];
   int deg = fp.np - 1;
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
   if (fp.nq > 0) {
     const double wc[3] = {W.at(kE), W.at(kE + 1), W.at(kE + 2)};
     deg = std::max(2 * fp.np - 2, 2 * fp.nq - 2 + 2);
@@ -280,6 +286,9 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   } else {
     for (int i = 0; i <= deg; ++i) coef[i] = fp.P[i];
   }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
   if (deg < 0) return;
   double roots[kMaxDeg];
   int nr = 0;
