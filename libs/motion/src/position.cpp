@@ -71,10 +71,11 @@ Dual cst<Dual>(double v, const Dual&) {
   return {v, 0.0};
 }
 
-template <class T>
-T end_position(const Ctx& c, const std::array<int, 7>& pat, const T* t, unsigned active,
-               const T& like) {
+// (the pattern and the active phases as template arguments: the loop unrolls with both known)
+template <const std::array<int, 7>& pat, unsigned active, class T>
+T end_position(const Ctx& c, const T* t, const T& like) {
   T p = cst<T>(c.p0, like), v = cst<T>(c.v0, like), a = cst<T>(c.a0, like);
+#pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
     if (!(active & (1u << i))) continue;
     const double jj = pat[i] * c.J;
@@ -156,43 +157,54 @@ struct Phases {
 };
 
 // checks a numeric profile (oriented) and stores it (original orientation)
-bool accept(const Ctx& c, const std::array<int, 7>& pat, double* t, Sink& s, bool fixed_T) {
+// (a template on the jerk pattern: the loops unroll with the jerk of every phase known)
+template <const std::array<int, 7>& pat>
+bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
   double sum = 0.0;
   for (int i = 0; i < 7; ++i) sum += std::abs(t[i]);
   const double tt = 1e-10 * (1.0 + sum);
+#pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
     // NaN fails here, +inf at the duration bound below
     if (!(t[i] >= -tt)) return false;
     if (t[i] < 0.0) t[i] = 0.0;
   }
-  Phases pr(c.p0, c.v0, c.a0);
-  for (int i = 0; i < 7; ++i) pr.push(t[i], pat[i] * c.J);
-  if (pr.duration > kMaxDuration) return false;
-  if (fixed_T && std::abs(pr.duration - c.T) > 1e-12 * (1.0 + c.T)) return false;
-  const KinState e = pr.end();
-  double vpk = 0.0;
-  for (int i = 0; i <= pr.n; ++i) vpk = std::max(vpk, std::abs(pr.v[i]));
-  if (std::abs(e.p - c.pt) > 8e-9 * std::max(1.0, std::abs(c.pt)) + 1e-13 * vpk * pr.duration)
-    return false;
-  if (std::abs(e.v - c.vt) > 1e-9 * (1.0 + std::abs(c.vt) + std::abs(c.v0))) return false;
-  if (std::abs(e.a - c.at) > 1e-11 * (1.0 + std::abs(c.at) + c.A)) return false;
-  // limits on every phase (analytic extrema)
+  // integrated as Profile::push does (bitwise), the limits checked on the way (analytic extrema)
   const double vtol = 1e-12 * (1.0 + std::max(c.V, -c.Vmin));
   const double atol = 1e-12 * (1.0 + std::max(c.A, c.Am));
-  for (int i = 0; i < pr.n; ++i) {
-    if (pr.a[i + 1] > c.A + atol || pr.a[i + 1] < -c.Am - atol) return false;
-    if (pr.v[i + 1] > c.V + vtol || pr.v[i + 1] < c.Vmin - vtol) return false;
-    if (pr.j[i] != 0.0) {
-      const double tz = -pr.a[i] / pr.j[i];
-      if (tz > 0.0 && tz < pr.t[i]) {
-        const double ve = pr.v[i] - pr.a[i] * pr.a[i] / (2.0 * pr.j[i]);
-        if (ve > c.V + vtol || ve < c.Vmin - vtol) return false;
+  const double a_hi = c.A + atol, a_lo = -c.Am - atol, v_hi = c.V + vtol, v_lo = c.Vmin - vtol;
+  double p = c.p0, v = c.v0, a = c.a0, duration = 0.0, vpk = std::abs(c.v0);
+#pragma GCC unroll 7
+  for (int i = 0; i < 7; ++i) {
+    const double dt = t[i];
+    if (!(dt > 0.0)) continue;
+    const double jerk = pat[i] * c.J;
+    double p1, v1, a1;
+    integrate_phase(p, v, a, dt, jerk, p1, v1, a1);
+    duration += dt;
+    if (a1 > a_hi || a1 < a_lo || v1 > v_hi || v1 < v_lo) return false;
+    if (jerk != 0.0) {
+      const double tz = -a / jerk;
+      if (tz > 0.0 && tz < dt) {
+        const double ve = v - a * a / (2.0 * jerk);
+        if (ve > v_hi || ve < v_lo) return false;
       }
     }
+    vpk = std::max(vpk, std::abs(v1));
+    p = p1;
+    v = v1;
+    a = a1;
   }
+  if (duration > kMaxDuration) return false;
+  if (fixed_T && std::abs(duration - c.T) > 1e-12 * (1.0 + c.T)) return false;
+  if (std::abs(p - c.pt) > 8e-9 * std::max(1.0, std::abs(c.pt)) + 1e-13 * vpk * duration)
+    return false;
+  if (std::abs(v - c.vt) > 1e-9 * (1.0 + std::abs(c.vt) + std::abs(c.v0))) return false;
+  if (std::abs(a - c.at) > 1e-11 * (1.0 + std::abs(c.at) + c.A)) return false;
   if (s.n >= s.cap) return false;
   Candidate& cd = s.out[s.n++];
-  cd.duration = pr.duration;
+  cd.duration = duration;
+#pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
     cd.t[i] = t[i];
     cd.j[i] = c.orient * pat[i] * c.J;
@@ -228,12 +240,36 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
                    1e-12 * (std::abs(w1) * X + std::abs(w2) * X * X))
       return;
   }
+  // no profile for |x| < gap (a family's phase negative there, or no real w): roots only on
+  // either side (smaller intervals, which the exclusion test rules out far more often); the
+  // polish below still spans [lo, hi]
+  double gap = 0.0;
+  if constexpr (requires { f.gap(c); }) gap = f.gap(c);
+  if constexpr (F::kHasW) {
+    // W = w2 x^2 + w0 with w2 > 0 > w0 is negative around 0, beyond the tolerance at which
+    // eval() rejects x, for w2 x^2 < -w0 - 2e-9 (1 + |w0|)
+    const double w0 = W.at(kE), w1 = W.at(kE + 1), w2 = W.at(kE + 2);
+    if (W.lo >= kE && W.hi <= kE + 2 && w1 == 0.0 && w2 > 0.0 && w0 < 0.0) {
+      const double r2 = (-w0 - 2e-9 * (1.0 - w0)) / w2;
+      if (r2 > 0.0) gap = std::max(gap, std::sqrt(r2) * (1.0 - 1e-12));
+    }
+  }
+  double rlo = lo;  // and none below root_lo()
+  if constexpr (requires { f.root_lo(c); }) rlo = std::max(lo, f.root_lo(c));
+  if (!(rlo <= hi)) return;
+  if (gap > 0.0 && -gap <= lo && gap >= hi) return;  // no profile anywhere
   // the position residual P + Q w as polynomials (families_gen.hpp), squared out when w occurs:
   // R = P^2 - Q^2 W
-  FamilyPoly fp{};  // zeroed for the same reason as W
+  // (not zeroed: poly() writes every coefficient below np and nq, the only ones read; zeroing the
+  // 32 entries cost 1.4 % of a plan. gcc -O1 cannot see that and warns)
+  FamilyPoly fp;
   F::poly(c, fp);
   double coef[kMaxDeg + 1];
   int deg = fp.np - 1;
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
   if (fp.nq > 0) {
     const double wc[3] = {W.at(kE), W.at(kE + 1), W.at(kE + 2)};
     deg = std::max(2 * fp.np - 2, 2 * fp.nq - 2 + 2);
@@ -250,9 +286,20 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   } else {
     for (int i = 0; i <= deg; ++i) coef[i] = fp.P[i];
   }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
   if (deg < 0) return;
   double roots[kMaxDeg];
-  const int nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
+  int nr = 0;
+  if (rlo > lo) {
+    nr = real_roots(coef, deg, rlo, hi, roots, kMaxDeg);
+  } else if (gap > 0.0 && (-gap > lo || gap < hi)) {
+    if (-gap > lo) nr = real_roots(coef, deg, lo, std::min(-gap, hi), roots, kMaxDeg);
+    if (gap < hi) nr += real_roots(coef, deg, std::max(gap, lo), hi, roots + nr, kMaxDeg - nr);
+  } else {
+    nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
+  }
   // exact residual (dual numbers: value and derivative) at x on branch sigma; fills the durations
   double dtn[7];  // d t_i / dx at the last evaluation
   auto eval = [&](double xv, double sigma, double& res, double& der, double* tn) {
@@ -269,9 +316,10 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
     Dual td[7];
     for (auto& e : td) e = {0.0, 0.0};
     f.dur(c, xd, wd, xid, td);
-    const Dual pe = end_position(c, F::kPattern, td, F::kActive, xd);
+    const Dual pe = end_position<F::kPattern, F::kActive>(c, td, xd);
     res = pe.v - c.pt;
     der = pe.d;
+#pragma GCC unroll 7
     for (int i = 0; i < 7; ++i) {
       tn[i] = td[i].v;
       dtn[i] = td[i].d;
@@ -286,6 +334,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
     double sum = 0.0;
     for (int i = 0; i < 7; ++i) sum += std::abs(tn[i]) + std::abs(dtn[i]) * dx_polish;
     const double tt = 1e-10 * (1.0 + sum);
+#pragma GCC unroll 7
     for (int i = 0; i < 7; ++i) {
       if (!((F::kActive >> i) & 1u)) continue;
       if (tn[i] + std::abs(dtn[i]) * dx_polish < -tt) return true;
@@ -311,7 +360,10 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       double tn[7], res, der;
       if (!eval(xv, sigma, res, der, tn)) continue;
       if (hopeless(tn)) continue;
-      for (int it = 0; it < 12 && res != 0.0; ++it) {
+      // a root whose residual is already at the rounding of the positions needs no polish (the
+      // step would move x by rounding only)
+      const bool polished = std::abs(res) <= 1e-15 * (1.0 + pscale);
+      for (int it = 0; it < 12 && res != 0.0 && !polished; ++it) {
         if (der == 0.0 || !std::isfinite(der)) break;
         const double step = res / der;
         bool improved = false, fast = false;
@@ -333,7 +385,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       }
       double tc[7];
       for (int i = 0; i < 7; ++i) tc[i] = tn[i];
-      if (accept(c, F::kPattern, tc, sink, fixed_T)) continue;
+      if (accept<F::kPattern>(c, tc, sink, fixed_T)) continue;
       // where two phases vanish at once (e.g. a re-plan from inside a profile's last ramp: the
       // ramps before and after it have zero length) the root is ill-conditioned, and clamping
       // the slightly negative phase that rounding left misses the target: move x to where that
@@ -359,7 +411,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
       const double extent = (std::abs(c.v0) + std::abs(c.vt)) * d + 0.5 * std::abs(c.a0) * d * d +
                             c.J * d * d * d / 6.0;
       if (std::abs(res) <= std::abs(res_before) + 1e-13 * pscale + 1e-8 * extent)
-        accept(c, F::kPattern, tn, sink, fixed_T);
+        accept<F::kPattern>(c, tn, sink, fixed_T);
     }
   }
 }
@@ -405,6 +457,19 @@ struct S1None {
     }
     return true;
   }
+  // arriving with at < 0 needs w = -sqrt(x^2 + C) <= at (t6 >= 0 beyond accept()'s slack, d in
+  // acceleration, as in domain()): no profile for x^2 < (|at| - d)^2 - C
+  double gap(const Ctx& c) const {
+    if (!(c.at < 0.0)) return 0.0;
+    const double C = (c.at * c.at - c.a0 * c.a0) / 2.0 - c.J * c.dv;
+    const double sum = (std::abs(c.A - c.a0) + 2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
+    const double d = 4e-10 * (1.0 + sum) * c.J;
+    const double rnd = 1e-12 * (c.at * c.at + c.a0 * c.a0 + std::abs(c.J * c.dv));
+    const double m = -c.at - d;
+    if (!(m > 0.0)) return 0.0;
+    const double r2 = m * m - C - rnd;
+    return r2 > 0.0 ? std::sqrt(r2) * (1.0 - 1e-12) : 0.0;
+  }
   Lau w2(const Ctx& c) const {
     return Lau::monomial(2) + Lau::constant((c.at * c.at - c.a0 * c.a0) / 2.0 - c.J * c.dv);
   }
@@ -441,6 +506,18 @@ struct S1Acc0 {
     const double t1max = (x2max - K1) / (c.J * c.A), t1mag = std::abs(x2min - K1) / (c.J * c.A);
     const double sum = std::abs(c.A - c.a0) / c.J + (2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
     return !(t1max < -2e-10 * (1.0 + sum + t1mag) - 1e-14 * t1mag);
+  }
+  // t1 = (x^2 - K1) / (J A) is negative beyond accept()'s tolerance (and the rounding of dur()'s
+  // terms) for |x| < r: no profile there (e.g. a target at rest, at = 0, leaves x < -r only)
+  double gap(const Ctx& c) const {
+    const double K1 = (2 * c.A * c.A - c.a0 * c.a0 + c.at * c.at) / 2.0 - c.J * c.dv;
+    if (!(K1 > 0.0)) return 0.0;
+    const double JA = c.J * c.A;
+    const double sum = std::abs(c.A - c.a0) / c.J + (2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
+    const double terms = (std::abs(c.J * c.dv) + 2 * c.A * c.A + c.a0 * c.a0 + c.at * c.at) / JA;
+    const double slack = 2e-10 * (1.0 + sum + K1 / JA) + 1e-13 * terms;
+    const double r2 = K1 - JA * slack;
+    return r2 > 0.0 ? std::sqrt(r2) * (1.0 - 1e-12) : 0.0;
   }
   Lau w2(const Ctx&) const { return Lau{}; }
   template <class T>
@@ -480,6 +557,18 @@ struct S1Acc1 {
     const double sum = (std::abs(c.A - c.a0) + 2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
     return !(t5max < -2e-10 * (1.0 + sum + t5mag) - 1e-14 * t5mag);
   }
+  // t5 = (x^2 - K2) / (J Am) is negative beyond accept()'s tolerance (and the rounding of dur()'s
+  // terms) for |x| < r: no profile there
+  double gap(const Ctx& c) const {
+    const double K2 = (c.a0 * c.a0 + 2 * c.Am * c.Am - c.at * c.at) / 2.0 + c.J * c.dv;
+    if (!(K2 > 0.0)) return 0.0;
+    const double JAm = c.J * c.Am;
+    const double sum = (std::abs(c.A - c.a0) + 2 * (c.A + c.Am) + std::abs(c.at)) / c.J;
+    const double terms = (std::abs(c.J * c.dv) + 2 * c.Am * c.Am + c.a0 * c.a0 + c.at * c.at) / JAm;
+    const double slack = 2e-10 * (1.0 + sum + K2 / JAm) + 1e-13 * terms;
+    const double r2 = K2 - JAm * slack;
+    return r2 > 0.0 ? std::sqrt(r2) * (1.0 - 1e-12) : 0.0;
+  }
   Lau w2(const Ctx&) const { return Lau{}; }
   template <class T>
   void dur(const Ctx& c, const T& x, const T&, const T&, T* t) const {
@@ -509,7 +598,32 @@ struct S1Acc01 {
     const double xb = rest / c.A;
     const double mag = std::abs(c.V) + std::abs(c.v0) + (2 * c.A * c.A + c.a0 * c.a0) / (2 * c.J);
     hi = std::min(hi, xb + 1e-12 * (std::abs(xb) + mag / c.A));
-    return hi >= 0.0;
+    if (!(hi >= 0.0)) return false;
+    // t5 = (A x + K) / Am grows with x: negative beyond accept()'s tolerance (and the polish's
+    // reach) at the domain's end (widened by solve_family()'s margin) means no profile
+    const double K =
+        ((c.A * c.A - c.a0 * c.a0) + (c.A * c.A - c.Am * c.Am) + (c.at * c.at - c.Am * c.Am)) /
+            (2 * c.J) -
+        c.dv;
+    const double xe = hi + 2e-10 * (1.0 + hi);
+    const double t5e = (c.A * xe + K) / c.Am, t5o = std::abs(K) / c.Am;
+    const double sum =
+        xe + t5o + std::abs(t5e) + (2 * (c.A + c.Am) + std::abs(c.a0) + std::abs(c.at)) / c.J;
+    const double rnd = 1e-13 * (c.A * xe + std::abs(K) + std::abs(c.dv)) / c.Am;
+    return !(t5e < -2e-10 * (1.0 + sum) - rnd);
+  }
+  // the same bound below: t5 is negative beyond accept()'s tolerance for x < root_lo
+  double root_lo(const Ctx& c) const {
+    const double K =
+        ((c.A * c.A - c.a0 * c.a0) + (c.A * c.A - c.Am * c.Am) + (c.at * c.at - c.Am * c.Am)) /
+            (2 * c.J) -
+        c.dv;
+    const double x0 = std::max(0.0, -K / c.A);  // t5 = 0
+    const double sum =
+        x0 + std::abs(K) / c.Am + (2 * (c.A + c.Am) + std::abs(c.a0) + std::abs(c.at)) / c.J;
+    const double rnd = 1e-13 * (c.A * x0 + std::abs(K) + std::abs(c.dv)) / c.Am;
+    const double s = 2e-10 * (1.0 + sum) + rnd;
+    return (-K - c.Am * s) / c.A;
   }
   Lau w2(const Ctx&) const { return Lau{}; }
   template <class T>
@@ -562,10 +676,33 @@ void s1_vel(const Ctx& c, Sink& sink) {
     t[6] = (c.at - a2) / J;
   }
   for (double& e : t) e = std::max(0.0, e);
+  {
+    // a cruise clearly negative (the usual case) is rejected from the halves' displacements
+    // written out, before the exact integration below (their rounding is far below the margin)
+    auto half = [&](double v, double a, double r1, double plat, double r2, double j) {
+      double p = r1 * (v + r1 * (0.5 * a + r1 * (j / 6.0)));
+      v += r1 * (a + r1 * (0.5 * j));
+      a += j * r1;
+      p += plat * (v + plat * (0.5 * a));
+      v += plat * a;
+      return p + r2 * (v + r2 * (0.5 * a - r2 * (j / 6.0)));
+    };
+    const double d1 = half(c.v0, c.a0, t[0], t[1], t[2], J),
+                 d2 = half(c.V, 0.0, t[4], t[5], t[6], -J);
+    double sum = 0.0;
+    for (int i = 0; i < 7; ++i) sum += t[i];
+    const double rnd = 1e-12 * (std::abs(c.p0) + std::abs(c.pt) + std::abs(d1) + std::abs(d2));
+    if ((c.pt - c.p0 - d1 - d2) / c.V < -2e-10 * (1.0 + sum) - rnd / c.V) return;
+  }
   Phases pr(c.p0, c.v0, c.a0);
+#pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) pr.push(t[i], kUddu[i] * J);
   t[3] = (c.pt - pr.end().p) / c.V;
-  accept(c, kUddu, t, sink, false);
+  // a negative cruise (the usual case) fails accept()'s first check: the same test here
+  double sum = 0.0;
+  for (int i = 0; i < 7; ++i) sum += std::abs(t[i]);
+  if (!(t[3] >= -1e-10 * (1.0 + sum))) return;
+  accept<kUddu>(c, t, sink, false);
 }
 
 // --- step 2 families (duration c.T fixed) ---------------------------------------------------
@@ -914,8 +1051,8 @@ struct CruiseHalf {
 };
 
 // the velocity change (vs, as) -> (ve, ae), one of as and ae zero
-CruiseHalf cruise_half(double vs, double as, double ve, double ae, double J, double Ahi,
-                       double Alo) {
+[[gnu::always_inline]] inline CruiseHalf cruise_half(double vs, double as, double ve, double ae,
+                                                     double J, double Ahi, double Alo) {
   CruiseHalf h;
   const double s2 = 0.5 * (as * as + ae * ae);
   const double q = J * (ve - vs) + s2;  // vertex^2 going up
@@ -951,17 +1088,19 @@ CruiseHalf cruise_half(double vs, double as, double ve, double ae, double J, dou
 }
 
 // displacement over a half starting at velocity v, acceleration a
-double half_distance(const CruiseHalf& h, double v, double a) {
-  // jerk / 6 once (-(j / 6) == -j / 6 and 0 / 6 == 0 exactly: the same bits as per phase)
-  const double j6 = h.j1 / 6.0;
-  const double d[3] = {h.r1, h.plat, h.r2}, jj[3] = {h.j1, 0.0, -h.j1}, jj6[3] = {j6, 0.0, -j6};
-  double p = 0.0;
-  for (int i = 0; i < 3; ++i) {
-    const double t = d[i];
-    p += t * (v + t * (0.5 * a + t * jj6[i]));
-    v += t * (a + t * (0.5 * jj[i]));
-    a += jj[i] * t;
-  }
+[[gnu::always_inline]] inline double half_distance(const CruiseHalf& h, double v, double a) {
+  // ramp, plateau, ramp as integrate_phase() does them, written out (jerk / 6 once: -(j / 6) ==
+  // -j / 6 exactly; the plateau's zero-jerk terms add exact zeros there: the same bits)
+  const double j6 = h.j1 / 6.0, jh = 0.5 * h.j1;
+  double t = h.r1;
+  double p = t * (v + t * (0.5 * a + t * j6));
+  v += t * (a + t * jh);
+  a += h.j1 * t;
+  t = h.plat;
+  p += t * (v + t * (0.5 * a));
+  v += t * a;
+  t = h.r2;
+  p += t * (v + t * (0.5 * a + t * -j6));
   return p;
 }
 
@@ -977,9 +1116,11 @@ struct CruiseProblem {
     e.h1 = cruise_half(v0, a0, vp, 0.0, J, Ahi, Alo);
     e.h2 = cruise_half(vp, 0.0, vt, at, J, Ahi, Alo);
     e.t3 = T - e.h1.dur() - e.h2.dur();
-    if (with_f)
-      e.f = half_distance(e.h1, v0, a0) + vp * e.t3 + half_distance(e.h2, vp, 0.0) + p0 - pt;
+    if (with_f) add_f(e, vp);
     return e;
+  }
+  void add_f(CruiseEval& e, double vp) const {
+    e.f = half_distance(e.h1, v0, a0) + vp * e.t3 + half_distance(e.h2, vp, 0.0) + p0 - pt;
   }
   // d t3 / d vp
   static double t3_slope(const CruiseEval& e) {
@@ -1009,8 +1150,9 @@ double monotone_root(const G& g, double a, double b, double ga, double gb) {
     double xn = newton ? x - gx / dx : 0.5 * (a + b);
     const bool inside = xn > std::min(a, b) && xn < std::max(a, b);
     // converged: a Newton step at rounding level ends here even when it points just outside the
-    // bracket (x is then one of its ends; bisecting would throw the root away and crawl back)
-    if (newton && std::abs(xn - x) <= 1e-16 * scale) return inside ? xn : x;
+    // bracket (x is then one of its ends; bisecting would throw the root away and crawl back);
+    // x, where g was evaluated last (the caller reuses that evaluation)
+    if (newton && std::abs(xn - x) <= 1e-16 * scale) return x;
     if (!inside) xn = 0.5 * (a + b);
     if (std::abs(xn - x) <= 1e-16 * scale || std::abs(b - a) <= 4e-16 * scale) return xn;
     x = xn;
@@ -1033,16 +1175,21 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   const double vm =
       0.5 * (P.v0 + P.vt) + (vz1 < vz2 ? 1.0 : -1.0) * (P.at * P.at - P.a0 * P.a0) / (4.0 * J);
   const double u1 = std::min(vz1, vz2), u2 = std::max(vz1, vz2);
+  const bool vm_bp = vm > u1 && vm < u2 && vm > lo && vm < hi;
   if (u1 > lo && u1 < hi) bp[nb++] = u1;
-  if (vm > u1 && vm < u2 && vm > lo && vm < hi) bp[nb++] = vm;
+  if (vm_bp) bp[nb++] = vm;
   if (u2 > lo && u2 < hi && u2 > u1) bp[nb++] = u2;
   bp[nb++] = hi;
-  double t3[5];
-  for (int i = 0; i < nb; ++i) t3[i] = P.at_vp(bp[i], false).t3;
+  // the ends with f (the usual brackets of a run)
+  const CruiseEval e_lo = P.at_vp(lo), e_hi = P.at_vp(hi);
+  // the root search ends where it evaluated f last: try_vp() reuses that evaluation
+  CruiseEval last;
+  double last_vp = HUGE_VAL;
   auto f_of = [&](double vp, double& f, double& d) {
-    const CruiseEval e = P.at_vp(vp);
-    f = e.f;
-    d = e.t3 + 0.5 * (e.h1.r2 + e.h2.r1);
+    last = P.at_vp(vp);
+    last_vp = vp;
+    f = last.f;
+    d = last.t3 + 0.5 * (last.h1.r2 + last.h2.r1);
   };
   auto t3_of = [&](double vp, double& g, double& d) {
     const CruiseEval e = P.at_vp(vp, false);
@@ -1050,7 +1197,7 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
     d = CruiseProblem::t3_slope(e);
   };
   auto try_vp = [&](double vp) {
-    const CruiseEval e = P.at_vp(vp);
+    const CruiseEval e = vp == last_vp ? last : P.at_vp(vp);
     // a true root only: accept()'s absolute position tolerance is loose for micro-scale motions
     const double scale =
         std::abs(P.p0) + std::abs(P.pt) + (std::abs(P.v0) + std::abs(P.vt) + std::abs(vp)) * T;
@@ -1060,17 +1207,25 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
     Ctx c = make_ctx(in, s, up);
     c.T = T;
     double t[7] = {e.h1.r1, e.h1.plat, e.h1.r2, e.t3, e.h2.r1, e.h2.plat, e.h2.r2};
-    return accept(c, udud ? kUdud : kUddu, t, sink, true);
+    return udud ? accept<kUdud>(c, t, sink, true) : accept<kUddu>(c, t, sink, true);
   };
   // f is non-decreasing on each run of vp with t3 >= 0 (at most two: t3 is convex between the
   // direction switches, monotone outside): one bracket per run
   auto try_run = [&](double a, double b) {
     if (!(b >= a)) return false;
-    const double fa = P.at_vp(a).f, fb = P.at_vp(b).f;
+    const double fa = a == lo ? e_lo.f : P.at_vp(a).f, fb = b == hi ? e_hi.f : P.at_vp(b).f;
     if (fa > 0.0 || fb < 0.0) return false;
     const double vp = fa == 0.0 ? a : fb == 0.0 ? b : monotone_root(f_of, a, b, fa, fb);
     return try_vp(vp);
   };
+  // t3 rises towards each half's direction switch and is convex between them, so its minima
+  // lie at lo, hi and vm: t3 >= 0 there makes [lo, hi] one run (the switches need no evaluation)
+  if (e_lo.t3 >= 0.0 && e_hi.t3 >= 0.0 && (!vm_bp || P.at_vp(vm, false).t3 >= 0.0))
+    return try_run(lo, hi);
+  double t3[5];
+  t3[0] = e_lo.t3;
+  t3[nb - 1] = e_hi.t3;
+  for (int i = 1; i + 1 < nb; ++i) t3[i] = P.at_vp(bp[i], false).t3;
   bool in_run = t3[0] >= 0.0;
   double run_lo = bp[0];
   for (int i = 0; i + 1 < nb; ++i) {
