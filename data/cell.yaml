@@ -1,6 +1,8 @@
 # trackpick simulated cell (thesis §2.1, Fig. 2.1-2.4, 6.1, 7.1). SI units; world frame: floor at
 # z = 0, the belt runs along +x. Values marked "assumed" are not given by the thesis.
 seed: 7
+tuning: cell_tuning.yaml        # the application's settings: static and tracking cycles, interception, eye in hand,
+                                # Kalman, segmentation, localization, part queue, grasp check (docs/configuration.md)
 physics:
   timestep_s: 0.001            # 1 kHz lockstep with the control core (design.md)
 robot:

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include "command.hpp"
@@ -46,6 +47,7 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
   auto* run = root.add_subcommand("run", "run the cell on the embedded simulation (the main job)");
   static std::string scenario = "static";
   static trackpick::cell::RunOptions opt;
+  static double velocity_ratio = 0, max_yaw_correction_deg = 0;  // when given: else the file's
   run->add_option("--scenario", scenario, "static | eye-to-hand | eye-in-hand")
       ->capture_default_str();
   run->add_option("--parts", opt.parts, "parts to handle")->capture_default_str();
@@ -65,10 +67,10 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                       "belt speed [m/s] of the tracking scenarios (default: the tested 0.10 eye to "
                       "hand, 0.05 eye in hand; 0 = the cell file's)");
   CLI::Option* ratio =
-      run->add_option("--velocity-ratio", opt.velocity_ratio,
+      run->add_option("--velocity-ratio", velocity_ratio,
                       "tracking scenarios: cap the tool speed while tracking at RATIO x the belt "
-                      "speed (default: the tested 1.4, the thesis's working limit; 0 = only the "
-                      "0.5 m/s tool limit)");
+                      "speed (default: the tuning file's tracking.velocity_ratio, the tested 1.4, "
+                      "the thesis's working limit; 0 = only the 0.5 m/s tool limit)");
   run->add_flag("!--no-verify", opt.verify_grasps,
                 "skip the wrist-webcam grasp check after each grasp");
   run->add_option("--verifier-model", opt.verifier_model,
@@ -79,11 +81,12 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                   "fault injection: each grasp closes turned by a uniform error in +-DEG about the "
                   "tool axis")
       ->check(CLI::Range(0.0, 45.0));
-  run->add_option("--max-yaw-correction-deg", opt.max_yaw_correction_deg,
-                  "a skewed grasp estimated within DEG is turned out at the place pose, beyond it "
-                  "re-grasped (0: always re-grasp)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 45.0));
+  CLI::Option* max_yaw =
+      run->add_option("--max-yaw-correction-deg", max_yaw_correction_deg,
+                      "a skewed grasp estimated within DEG is turned out at the place pose, beyond "
+                      "it re-grasped (0: always re-grasp; default: the tuning file's "
+                      "grasp_check.max_yaw_correction_deg, 30 shipped)")
+          ->check(CLI::Range(0.0, 45.0));
   run->add_option("--faults", opt.faults,
                   "fault injection, e.g. drop=0.3,latency=0.1,belt=0.3,extrinsic=0.005/1[,seed=N]: "
                   "camera frames dropped "
@@ -106,13 +109,16 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
       "  trackpick run --scenario eye-in-hand --strategy thesis --parts 5 --out runs/eih\n"
       "  trackpick run --scenario eye-to-hand --faults drop=0.3,latency=0.1 --out runs/faults\n"
       "Progress goes to stderr; Ctrl-C stops after the current part and keeps summary.json.");
-  run->callback([belt_speed, ratio] {
+  run->callback([belt_speed, ratio, max_yaw] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
     if (opt.scenario != trackpick::cell::Scenario::static_fetch) {
       const bool eih = opt.scenario == trackpick::cell::Scenario::eye_in_hand;
       if (belt_speed->count() == 0) opt.belt_speed_mps = trackpick::app::tested_belt_speed(eih);
-      if (ratio->count() == 0) opt.velocity_ratio = trackpick::app::kTestedVelocityRatio;
     }
+    // options left out: the tuning file's values (the cell file's `tuning:`)
+    opt.velocity_ratio = ratio->count() > 0 ? std::optional<double>(velocity_ratio) : std::nullopt;
+    opt.max_yaw_correction_deg =
+        max_yaw->count() > 0 ? std::optional<double>(max_yaw_correction_deg) : std::nullopt;
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     std::signal(SIGINT, on_sigint);
     trackpick::cell::RunArtifacts art;

@@ -30,10 +30,9 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
                                       double hi, const std::string& unit,
                                       const double* also = nullptr);
 
-/// The tested settings the tracking commands default to: the belt speed [m/s] of eye to hand
-/// (0.10) or eye in hand (0.05), and the velocity-ratio cap.
+/// The tested belt speed [m/s] the tracking commands default to: eye to hand (0.10) or eye in
+/// hand (0.05). (The velocity-ratio cap's default is the tuning file's tracking.velocity_ratio.)
 double tested_belt_speed(bool eye_in_hand);
-inline constexpr double kTestedVelocityRatio = 1.4;
 
 /// The root app as `trackpick` builds it: description, the global `--data DIR` option and every
 /// registered subcommand (parsing runs the chosen one). The CLI conventions test walks it.

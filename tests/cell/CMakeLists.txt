@@ -15,3 +15,4 @@ trackpick_test(cell_belt_plane_test SOURCES belt_plane_test.cpp DEPS trackpick::
 trackpick_test(cell_eye_in_hand_kalman_test SOURCES eye_in_hand_kalman_test.cpp DEPS trackpick::cell)
 trackpick_test(cell_encoder_speed_test SOURCES encoder_speed_test.cpp DEPS trackpick::cell)
 trackpick_test(cell_eye_in_hand_lifetime_test SOURCES eye_in_hand_lifetime_test.cpp DEPS trackpick::simcell TIMEOUT 300)
+trackpick_test(cell_settings_test SOURCES cell_settings_test.cpp DEPS trackpick::cell)

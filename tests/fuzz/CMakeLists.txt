@@ -58,6 +58,7 @@ trackpick_fuzz(stl DEPS trackpick::model)
 trackpick_fuzz(parts DEPS trackpick::model)
 trackpick_fuzz(cell_file DEPS trackpick::model)
 trackpick_fuzz(fault_spec DEPS trackpick::model)
+trackpick_fuzz(cell_tuning DEPS trackpick::cell)
 
 # the harnesses of this configuration, for scripts/fuzz
 if(TRACKPICK_FUZZ)

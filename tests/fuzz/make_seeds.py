@@ -75,6 +75,14 @@ put("parts", "missing_mesh.yaml", "parts:\n  - name: ghost\n    mesh: ghost.stl\
 put("cell_file", "cell.yaml", data("cell.yaml"))
 put("cell_file", "robot_only.yaml", "robot:\n  file: robot/iceira_arm_one.yaml\n")
 
+put("cell_tuning", "cell_tuning.yaml", data("cell_tuning.yaml"))
+put("cell_tuning", "some_sections.yaml",
+    "tracking: {hover_height_m: 0.07, belt_plane_correction: false}\n"
+    "eye_in_hand: {updates: {min_updates: 4}, belt_edge: {votes: 80}}\n"
+    "localization: {mode: centroid_median_depth}\n")
+put("cell_tuning", "wrong.yaml",
+    "kalman: {sigma_pos_m: .nan}\nstatic: {recognition_attempts: 2.5}\ntrackng: 1\n")
+
 put("camera_file", "kinect.yaml",
     "fx: 525\nfy: 525\ncx: 319.5\ncy: 239.5\nwidth: 640\nheight: 480\ndepth_unit: mm\n"
     "T_base_camera:\n  position: [0.5, 0, 1.2]\n  rotvec: [3.14159, 0, 0]\n"

@@ -171,7 +171,8 @@ GraspChecker make_grasp_checker(CellBackend& backend, GraspCheckConfig config,
 
 std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend,
                                                   const model::CellConfig& /*cell*/,
-                                                  PickPlace& pick_place, const RunOptions& o) {
+                                                  PickPlace& pick_place, const RunOptions& o,
+                                                  GraspCheckConfig gc) {
   if (o.grasp_yaw_error_deg > 0) {
     auto rng = std::make_shared<std::mt19937_64>(o.seed ^ 0x5EE3A11ull);
     const double max_rad = o.grasp_yaw_error_deg * kDeg;
@@ -180,8 +181,7 @@ std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend,
     });
   }
   if (!o.verify_grasps) return nullptr;
-  GraspCheckConfig gc;
-  gc.max_yaw_correction_deg = o.max_yaw_correction_deg;
+  if (o.max_yaw_correction_deg) gc.max_yaw_correction_deg = *o.max_yaw_correction_deg;
   gc.revision_db_path = (std::filesystem::path(o.out_dir) / "revisions.json").string();
   if (o.webcam_frames) gc.frame_dir = (std::filesystem::path(o.out_dir) / "webcam").string();
   auto checker = std::make_unique<GraspChecker>(make_grasp_checker(backend, gc, o.verifier_model));

@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 
+#include "trackpick/cell/cell_settings.hpp"
 #include "trackpick/cell/eye_in_hand_cell.hpp"
 #include "trackpick/cell/grasp_check.hpp"
 #include "trackpick/cell/model_cache.hpp"
@@ -35,14 +36,16 @@ void validate_run_options(const RunOptions& o) {
     throw Error(fmt::format(
         "--belt-speed {} out of range: (0, 0.5] m/s (the conveyor's limit), 0 = the cell file's",
         o.belt_speed_mps));
-  if (!(o.max_yaw_correction_deg >= 0 && o.max_yaw_correction_deg <= 45))
+  if (o.max_yaw_correction_deg &&
+      !(*o.max_yaw_correction_deg >= 0 && *o.max_yaw_correction_deg <= 45))
     throw Error(fmt::format("--max-yaw-correction-deg {} out of range [0, 45] deg",
-                            o.max_yaw_correction_deg));
+                            *o.max_yaw_correction_deg));
   if (!o.faults.empty()) (void)model::parse_fault_spec(o.faults);
-  if (!(o.velocity_ratio == 0 || (o.velocity_ratio > 1 && o.velocity_ratio <= 50)))
+  if (o.velocity_ratio &&
+      !(*o.velocity_ratio == 0 || (*o.velocity_ratio > 1 && *o.velocity_ratio <= 50)))
     throw Error(fmt::format(
         "--velocity-ratio {} out of range: (1, 50] (the arm must outrun the belt), 0 = no cap",
-        o.velocity_ratio));
+        *o.velocity_ratio));
   if (!(o.record_rate_hz == 0 || (o.record_rate_hz >= 1 && o.record_rate_hz <= 1000)))
     throw Error(fmt::format("--record-rate {} out of range: 1..1000 Hz, 0 = no recording",
                             o.record_rate_hz));
@@ -77,15 +80,14 @@ perception::RecognizerConfig run_recognizer_config(const model::CellConfig& cell
                                             cell.conveyor.width_m / 2 - 0.01);
 }
 
-// the eye-to-hand cell on this cell: the belt frame in the base frame, the tracking window from
-// just upstream of the light sensor to 5 cm before the belt end (each part's window also ends
-// where its grasp leaves the arm's reach), the strike threshold at the sensor (assumed: seed 1
-// at ratio 1.4 placed 50/50 there, 49/50 at 10 cm past it; before the belt stopped at each
-// lift, 48/50 and 44/50)
+// the tracking cells on this cell: the tuning file's settings with the belt frame in the base
+// frame, the tracking window from just upstream of the light sensor to just before the belt end
+// (each part's window also ends where its grasp leaves the arm's reach), the strike threshold
+// at the sensor (plus the file's offset) and the lowest tool height from the finger pads
 TrackingCellConfig run_tracking_config(const model::CellConfig& cell, const Pose& T_base_world,
                                        const StaticCellConfig& sc, InterceptStrategy strategy,
-                                       double velocity_ratio) {
-  TrackingCellConfig tc;
+                                       double velocity_ratio, const CellSettings& settings) {
+  TrackingCellConfig tc = settings.tracking;
   tc.velocity_ratio = velocity_ratio;
   tc.base = sc;
   tc.strategy = strategy;
@@ -95,20 +97,19 @@ TrackingCellConfig run_tracking_config(const model::CellConfig& cell, const Pose
   tc.belt.direction = (T_base_world.linear() * Eigen::Vector3d::UnitX()).normalized();
   tc.belt.surface_z = tc.belt.origin.z();
   tc.belt.half_width = cv.width_m / 2;
-  tc.belt.s_start = cv.light_sensor_x_m - 0.10;
-  tc.belt.s_exit = cv.length_m / 2 - 0.05;
-  tc.thesis.strike_s_m = cv.light_sensor_x_m;
-  tc.min_tool_height_m = cell.gripper.pad_length_m / 2 + 0.012;
-
-  // the encoder carries the estimate while the hand hides the part: no "lost" for coasting on it
-  tc.queue.max_coast_s = 30.0;
+  tc.belt.s_start = cv.light_sensor_x_m - settings.window_start_before_sensor_m;
+  tc.belt.s_exit = cv.length_m / 2 - settings.window_end_before_belt_end_m;
+  tc.thesis.strike_s_m = cv.light_sensor_x_m + settings.strike_after_sensor_m;
+  tc.min_tool_height_m = cell.gripper.pad_length_m / 2 + settings.min_tool_height_above_pad_m;
   return tc;
 }
 
 StaticCellConfig run_static_config(const model::CellConfig& cell, const std::string& cell_file,
-                                   const Pose& T_base_world, const RunOptions& o) {
-  StaticCellConfig sc;
-  sc.belt_speed_mps = cell.conveyor.initial_speed_mps > 0 ? cell.conveyor.initial_speed_mps : 0.08;
+                                   const Pose& T_base_world, const RunOptions& o,
+                                   const CellSettings& settings) {
+  StaticCellConfig sc = settings.statics;
+  sc.belt_speed_mps = cell.conveyor.initial_speed_mps > 0 ? cell.conveyor.initial_speed_mps
+                                                          : settings.default_belt_speed_mps;
   if (o.belt_speed_mps > 0) {
     if (o.belt_speed_mps > cell.conveyor.max_speed_mps)
       throw Error(fmt::format("--belt-speed {} above the conveyor's max_speed_mps {} ({})",
@@ -170,7 +171,9 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   if (cell.faults.any()) spdlog::info("faults: {}", model::to_spec(cell.faults));
   const std::string grasps_file = o.grasps.empty() ? robot::data_path("grasps.yaml") : o.grasps;
   const grasp::OperationDb opdb = grasp::OperationDb::load(grasps_file);
-  const SequenceConfig sequence = load_sequence_config(cell_file, cell);
+  const CellSettings settings = load_cell_settings(cell);
+  SequenceConfig sequence = load_sequence_config(cell_file, cell);
+  settings.sequence.apply(sequence);
 
   // the model database of the cell's parts (cached after the first run)
   perception::DbParams params;
@@ -203,30 +206,30 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
       db, run_recognizer_config(cell, T_base_world * model::T_world_belt(cell.conveyor)));
   PickPlace pick_place(backend, opdb, sequence, cell, part_stable_up(cell));
   const std::unique_ptr<GraspChecker> grasp_check =
-      install_grasp_check(backend, cell, pick_place, o);  // issue #9
+      install_grasp_check(backend, cell, pick_place, o, settings.grasp_check);  // issue #9
 
-  const StaticCellConfig sc = run_static_config(cell, cell_file, T_base_world, o);
+  const StaticCellConfig sc = run_static_config(cell, cell_file, T_base_world, o, settings);
+  const double velocity_ratio = o.velocity_ratio.value_or(settings.tracking.velocity_ratio);
   std::optional<StaticCell> static_cell;
   std::unique_ptr<TrackingCell> tracking_cell;  // eye to hand, or eye in hand (derived)
   if (o.scenario == Scenario::static_fetch) {
     static_cell.emplace(backend, recognizer, pick_place, sc);
   } else if (o.scenario == Scenario::eye_to_hand) {
-    {
-      TrackingCellConfig tc =
-          run_tracking_config(cell, T_base_world, sc, parse_strategy(o.strategy), o.velocity_ratio);
-      tc.belt_plane_correction = true;
-      tracking_cell = std::make_unique<TrackingCell>(backend, recognizer, pick_place, tc);
-    }
+    tracking_cell = std::make_unique<TrackingCell>(
+        backend, recognizer, pick_place,
+        run_tracking_config(cell, T_base_world, sc, parse_strategy(o.strategy), velocity_ratio,
+                            settings));
   } else {
-    EyeInHandConfig eih;
+    EyeInHandConfig eih = settings.eye_in_hand;
     if (o.webcam_frames) eih.frame_dir = (out / "webcam_tracking").string();
-    // the Kinect levelled from the empty belt's plane as for eye to hand: the recognized pose the
-    // webcam tracking starts from, and its height (the webcam corrects the position on the belt
-    // only)
-    TrackingCellConfig tc =
-        run_tracking_config(cell, T_base_world, sc, parse_strategy(o.strategy), o.velocity_ratio);
-    tc.belt_plane_correction = true;
-    tracking_cell = std::make_unique<EyeInHandCell>(backend, recognizer, pick_place, tc, eih);
+    // the Kinect levelled from the empty belt's plane as for eye to hand (the tuning file's
+    // tracking.belt_plane_correction): the recognized pose the webcam tracking starts from, and
+    // its height (the webcam corrects the position on the belt only)
+    tracking_cell = std::make_unique<EyeInHandCell>(
+        backend, recognizer, pick_place,
+        run_tracking_config(cell, T_base_world, sc, parse_strategy(o.strategy), velocity_ratio,
+                            settings),
+        eih);
   }
 
   RunSummary summary;

@@ -90,10 +90,10 @@ std::string default_data_dir() {
 
 CellConfig load_cell_config(const std::string& path, const std::string& data_dir) {
   const ConfigNode root = ConfigNode::load_file(path);
-  // `sequence:` (pick-and-place via points) belongs to libs/cell (load_sequence_config), not to the
-  // sim
+  // `sequence:` (pick-and-place via points) and the file `tuning:` names belong to libs/cell
+  // (load_sequence_config, load_cell_settings), not to the sim
   root.allow_only({"seed", "physics", "robot", "carrier", "parts", "conveyor", "gripper", "cameras",
-                   "platforms", "spawner", "rendering", "sequence", "faults"});
+                   "platforms", "spawner", "rendering", "sequence", "faults", "tuning"});
   CellConfig c;
   c.source = path;
   if (!data_dir.empty()) {
@@ -105,6 +105,16 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
     if (c.data_dir.empty()) c.data_dir = ".";
   }
   c.seed = static_cast<std::uint64_t>(root.get_int("seed", 0, 2147483647));
+  if (root.has("tuning")) {
+    const ConfigNode n = root.at("tuning");
+    const std::string file = n.as_string();
+    if (file.empty()) n.fail("empty path (leave the key out for the defaults)");
+    const std::filesystem::path p(file);
+    c.tuning_file = p.is_absolute() ? file : (std::filesystem::path(c.data_dir) / p).string();
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(c.tuning_file, ec))
+      n.fail("tuning file not found: " + c.tuning_file);
+  }
   {
     const auto n = root.at("physics");
     n.allow_only({"timestep_s"});

@@ -82,12 +82,13 @@ GraspChecker make_grasp_checker(CellBackend& backend, GraspCheckConfig config,
                                 const std::string& model_path = "");
 
 struct RunOptions;
-/// `trackpick run`'s wiring: the checker of `options` (nullptr when verify_grasps is off)
-/// installed as `pick_place`'s post-pick hook, revisions in OUT/revisions.json, and the
-/// `grasp_yaw_error_deg` injection (seeded by the run's seed).
+/// `trackpick run`'s wiring: the checker of `config` (the tuning file's) and `options` (nullptr
+/// when verify_grasps is off) installed as `pick_place`'s post-pick hook, revisions in
+/// OUT/revisions.json, and the `grasp_yaw_error_deg` injection (seeded by the run's seed).
 std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend,
                                                   const model::CellConfig& cell,
-                                                  PickPlace& pick_place, const RunOptions& options);
+                                                  PickPlace& pick_place, const RunOptions& options,
+                                                  GraspCheckConfig config = {});
 
 /// Adds one finished pick's check to the part's record and the run's counters
 /// (`verified_correct`, `verified_skewed`, `corrected`, failures "no webcam frame").

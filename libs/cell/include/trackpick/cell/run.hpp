@@ -6,10 +6,12 @@
 /// the control log and, with video, cell.mp4.
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/cell_settings.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/cell/static_cell.hpp"
 #include "trackpick/cell/tracking_cell.hpp"
@@ -30,15 +32,17 @@ struct RunOptions {
   /// Tracking scenarios: interception strategy and belt speed [m/s] (0: the cell file's).
   std::string strategy = "rendezvous";
   double belt_speed_mps = 0.0;
-  /// Tracking scenarios: the tool speed while tracking capped at this × the belt speed (0: none)
-  double velocity_ratio = 0.0;
+  /// Tracking scenarios: the tool speed while tracking capped at this × the belt speed (0: none;
+  /// nullopt: the tuning file's tracking.velocity_ratio, as the CLI does without the option)
+  std::optional<double> velocity_ratio = 0.0;
   bool verify_grasps = true;   ///< grasp check after every grasp (issue #9; shipped verifier model)
   std::string verifier_model;  ///< "" → data/verifier/grasp_verifier.model (and its .skew)
   bool webcam_frames = false;  ///< save every grasp check's webcam frame to OUT/webcam/
   double grasp_yaw_error_deg = 0.0;  ///< fault injection: every grasp closes turned by U(-x, x) deg
   /// a skewed grasp whose estimate is within this is turned out at the place pose, beyond it the
-  /// part is put back and grasped anew (0: every skewed grasp is re-grasped)
-  double max_yaw_correction_deg = 30.0;  // GraspCheckConfig's default
+  /// part is put back and grasped anew (0: every skewed grasp is re-grasped; nullopt: the tuning
+  /// file's grasp_check.max_yaw_correction_deg, as the CLI does without the option)
+  std::optional<double> max_yaw_correction_deg = 30.0;
   /// Fault injection (model/faults.hpp), as `--faults` takes it: "" keeps the cell file's
   /// `faults:` section, "none" turns it off, else this spec replaces it.
   std::string faults;
@@ -64,14 +68,18 @@ void validate_run_options(const RunOptions& options);
 /// the recognizer's working area on the belt (`T_base_belt`: the belt frame in the base frame),
 perception::RecognizerConfig run_recognizer_config(const model::CellConfig& cell,
                                                    const Pose& T_base_belt);
-/// the static look and place settings (the belt speed from the options or the cell file),
+/// the static look and place settings (the tuning file's; the belt speed from the options or the
+/// cell file),
 /// @throws Error when the options' belt speed is over the conveyor's.
 StaticCellConfig run_static_config(const model::CellConfig& cell, const std::string& cell_file,
-                                   const Pose& T_base_world, const RunOptions& options);
-/// and the tracking scenarios' settings on this cell.
+                                   const Pose& T_base_world, const RunOptions& options,
+                                   const CellSettings& settings);
+/// and the tracking scenarios' settings on this cell (the tuning file's, with the belt frame,
+/// window, strike threshold and lowest tool height from the cell's geometry).
 TrackingCellConfig run_tracking_config(const model::CellConfig& cell, const Pose& T_base_world,
                                        const StaticCellConfig& static_config,
-                                       InterceptStrategy strategy, double velocity_ratio);
+                                       InterceptStrategy strategy, double velocity_ratio,
+                                       const CellSettings& settings);
 
 /// Run the scenario on the backend `make_backend` builds from the cell file (the simulated cell:
 /// simcell::sim_backend_factory()). `stop` (e.g. set by SIGINT) ends it early with a valid

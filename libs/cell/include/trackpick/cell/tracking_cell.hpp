@@ -97,10 +97,12 @@ struct TrackingCellConfig {
                                      ///< error and the approach's dip stay below it
   double close_time_s = 0.7;  ///< gripper closing while the motion stays matched [s]; assumed:
                               ///< the 3-finger gripper at full speed closes ~40 mm in 0.4 s
-  double min_tool_height_m = 0.028;  ///< tool centre above the belt surface at least [m]: half the
-                                     ///< finger pad (0.02 m) plus 8 mm (assumed: the following
-                                     ///< error and the descent's dip stay below it)
-  double reach_step_m = 0.01;        ///< resolution of the reachable-span scan along the belt [m]
+  /// Tool centre above the belt surface at least [m]. run_tracking_config sets it from the cell:
+  /// half the finger pad length plus the tuning file's tracking.min_tool_height_above_pad_m
+  /// (0.02 + 0.012 m in the shipped cell; assumed: the following error and the descent's dip stay
+  /// below it).
+  double min_tool_height_m = 0.028;
+  double reach_step_m = 0.01;  ///< resolution of the reachable-span scan along the belt [m]
   /// Eye to hand, rendezvous: the arm waits over the part's path this long (× belt speed, plus the
   /// tool's v²/2a to take up the belt speed) ahead of where it was recognized [s]; assumed: the
   /// belt's start and the first frames

@@ -140,6 +140,9 @@ struct CellConfig {
       0.5;             ///< parts against floor, platforms and each other (aluminium), assumed
   FaultConfig faults;  ///< `faults:` (optional): what the cell is qualified under (faults.hpp)
   std::optional<CalibrationBoardConfig> calibration_board;  ///< none by default
+  /// The application's tuning file (`tuning:`, relative to the data folder as the robot file;
+  /// checked to exist at load, read by libs/cell: cell_settings.hpp); "" = none, the defaults.
+  std::string tuning_file;
   const CameraConfig& camera(const std::string& name) const;
 };
 
