@@ -419,8 +419,8 @@ TEST(CellSettings, AWrongValueIsRefusedWithFileFieldValueAndRange) {
     EXPECT_NE(e.find(w.range), std::string::npos) << e;
   }
   // a list or a map where a value goes, and no value at all
-  for (const char* text : {"tracking: {step_s: [0.005]}", "tracking: {step_s: {a: 1}}",
-                           "tracking: {step_s: }"}) {
+  for (const char* text :
+       {"tracking: {step_s: [0.005]}", "tracking: {step_s: {a: 1}}", "tracking: {step_s: }"}) {
     SCOPED_TRACE(text);
     const std::string e = error_of(text);
     EXPECT_NE(e.find("tracking.step_s"), std::string::npos) << e;
@@ -429,12 +429,11 @@ TEST(CellSettings, AWrongValueIsRefusedWithFileFieldValueAndRange) {
 }
 
 TEST(CellSettings, AnUnknownKeyIsRefused) {
-  for (const auto& [text, field] : {std::pair{"tracking: {hover_hieght_m: 0.06}",
-                                              "tracking.hover_hieght_m"},
-                                    std::pair{"trackng: {hover_height_m: 0.06}", "trackng"},
-                                    std::pair{"eye_in_hand: {webcam: {roi: 1}}",
-                                              "eye_in_hand.webcam.roi"},
-                                    std::pair{"tracking: {belt: {s_start: 0}}", "tracking.belt"}}) {
+  for (const auto& [text, field] :
+       {std::pair{"tracking: {hover_hieght_m: 0.06}", "tracking.hover_hieght_m"},
+        std::pair{"trackng: {hover_height_m: 0.06}", "trackng"},
+        std::pair{"eye_in_hand: {webcam: {roi: 1}}", "eye_in_hand.webcam.roi"},
+        std::pair{"tracking: {belt: {s_start: 0}}", "tracking.belt"}}) {
     SCOPED_TRACE(text);
     const std::string e = error_of(text);
     EXPECT_NE(e.find(field), std::string::npos) << e;

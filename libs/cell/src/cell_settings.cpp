@@ -5,7 +5,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <set>
+#include <type_traits>
 #include <variant>
 
 #include "trackpick/common/error.hpp"
@@ -27,8 +27,10 @@ struct Field {
 };
 
 // a field: key path, range, unit, member of CellSettings
+// clang-format off
 #define TP_FIELD(path, lo, hi, unit, member) \
   Field{path, lo, hi, unit, +[](CellSettings& s) -> decltype(auto) { return (s.member); }}
+// clang-format on
 
 // The tuning file's keys, in its order (data/cell_tuning.yaml comments each one).
 const std::vector<Field>& fields() {
@@ -360,7 +362,7 @@ void SequenceTuning::apply(SequenceConfig& c) const noexcept {
 
 CellSettings::CellSettings() {
   // the cell's own choices over the structs' defaults
-  tracking.velocity_ratio = 1.4;         // the thesis's working limit (§7.2), the tested cap
+  tracking.velocity_ratio = 1.4;          // the thesis's working limit (§7.2), the tested cap
   tracking.belt_plane_correction = true;  // the Kinect levelled from the empty belt's plane
   // the encoder carries the estimate while the hand hides the part: no "lost" for coasting on it
   tracking.queue.max_coast_s = 30.0;

@@ -55,8 +55,8 @@ struct CellSettings {
   /// `static.default_belt_speed_mps`: the belt speed when the cell file's
   /// conveyor.initial_speed_mps is 0 [m/s]
   double default_belt_speed_mps = 0.08;
-  SequenceTuning sequence;       ///< `pick_place:`
-  TrackingCellConfig tracking;   ///< `tracking:`, `interception:`, `kalman:`, `segmentation:`, ...
+  SequenceTuning sequence;      ///< `pick_place:`
+  TrackingCellConfig tracking;  ///< `tracking:`, `interception:`, `kalman:`, `segmentation:`, ...
   /// `tracking.window_start_before_sensor_m`: the tracking window starts this far upstream of
   /// the light sensor [m]; assumed: a part stopped by the sensor lies just past it
   double window_start_before_sensor_m = 0.10;
@@ -71,7 +71,7 @@ struct CellSettings {
   /// of the light sensor [m] (assumed: seed 1 at ratio 1.4 placed 50/50 at the sensor, 49/50
   /// 10 cm past it)
   double strike_after_sensor_m = 0.0;
-  EyeInHandConfig eye_in_hand;  ///< `eye_in_hand:`
+  EyeInHandConfig eye_in_hand;   ///< `eye_in_hand:`
   GraspCheckConfig grasp_check;  ///< `grasp_check:`
 
   /// Today's values: the settings structs' defaults and the cell's own choices (the velocity
