@@ -245,6 +245,35 @@ void expect_same(const SequenceConfig& a, const SequenceConfig& b) {
   ASSERT_EQ(a.place.size(), b.place.size());
 }
 
+void expect_same(const perception::RecognizerConfig& a, const perception::RecognizerConfig& b) {
+  SAME(area_min);
+  SAME(area_max);
+  SAME(stride);
+  SAME(plane_threshold_m);
+  SAME(plane_keep_above_m);
+  SAME(cluster_tolerance_m);
+  SAME(min_cluster_points);
+  SAME(max_cluster_points);
+  SAME(k_views);
+  SAME(rolls_per_view);
+  SAME(icp_coarse_iterations);
+  SAME(icp_fine_iterations);
+  SAME(icp_max_distance_m);
+  SAME(inlier_distance_m);
+  SAME(depth_tolerance_m);
+  SAME(min_confidence);
+  SAME(snap_to_stable_pose);
+  SAME(belt_prior);
+  SAME(belt_yaw_seeds);
+  SAME(belt_height_tolerance_m);
+  SAME(voxel_m);
+  SAME(min_voxel_points);
+  SAME(coarse_points);
+  SAME(belt_refine);
+  SAME(belt_normal_base);
+  SAME(fragment_on_surface);
+}
+
 #undef SAME
 
 std::string shipped_cell() { return robot::data_path("cell.yaml"); }
@@ -283,6 +312,11 @@ TEST(CellSettings, TheShippedTuningFileGivesTheSettingsTheCellRanWithBefore) {
   gc_before.max_yaw_correction_deg = 30.0;
   expect_same(settings.grasp_check, gc_before);
   expect_same(settings.eye_in_hand, EyeInHandConfig{});
+  const Pose T_base_belt = T_base_world * model::T_world_belt(cell.conveyor);
+  expect_same(run_recognizer_config(cell, T_base_belt, settings),
+              perception::belt_recognizer_config(T_base_belt, -cell.conveyor.length_m / 2,
+                                                 cell.conveyor.length_m / 2,
+                                                 cell.conveyor.width_m / 2 - 0.01));
   const SequenceConfig seq_before = load_sequence_config(shipped_cell(), cell);
   SequenceConfig seq = seq_before;
   settings.sequence.apply(seq);
@@ -302,6 +336,7 @@ TEST(CellSettings, ACellFileWithoutTuningRunsWithTheShippedValues) {
   expect_same(run_tracking_config(cell, T, a, InterceptStrategy::rendezvous, 1.4, none),
               run_tracking_config(cell, T, a, InterceptStrategy::rendezvous, 1.4, shipped));
   expect_same(none.eye_in_hand, shipped.eye_in_hand);
+  expect_same(run_recognizer_config(cell, T, none), run_recognizer_config(cell, T, shipped));
   expect_same(none.grasp_check, shipped.grasp_check);
   EXPECT_EQ(none.tracking.velocity_ratio, shipped.tracking.velocity_ratio);
 }
@@ -388,6 +423,7 @@ struct Wrong {
 TEST(CellSettings, AWrongValueIsRefusedWithFileFieldValueAndRange) {
   const Wrong cases[] = {
       {"tracking: {hover_height_m: 0.5}", "tracking.hover_height_m", "0.5", "[0.01, 0.3] m"},
+      {"recognition: {min_confidence: 1.5}", "recognition.min_confidence", "1.5", "[0, 1]"},
       {"kalman: {sigma_pos_m: nan}", "kalman.sigma_pos_m", "nan", "[1e-05, 0.1] m"},
       {"kalman: {sigma_pos_m: .nan}", "kalman.sigma_pos_m", ".nan", "[1e-05, 0.1] m"},
       {"tracking: {step_s: inf}", "tracking.step_s", "inf", "[0.001, 0.05] s"},

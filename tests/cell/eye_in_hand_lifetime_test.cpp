@@ -49,14 +49,14 @@ TEST(EyeInHandCell, AnInterceptionThatTimesOutLeavesNoSkillRunning) {
   const perception::ModelDb db = load_or_build_model_db(
       (fs::path(cell.data_dir) / cell.parts_dir).string(), params, default_cache_dir(), {});
   const Pose T_base_world = backend.model().T_world_base.inverse();
+  const CellSettings settings = load_cell_settings(cell);
   perception::Recognizer recognizer(
-      db, run_recognizer_config(cell, T_base_world * model::T_world_belt(cell.conveyor)));
+      db, run_recognizer_config(cell, T_base_world * model::T_world_belt(cell.conveyor), settings));
   PickPlace pick_place(backend, opdb, load_sequence_config(cell_file, cell), cell,
                        part_stable_up(cell));
   RunOptions o;
   o.belt_speed_mps = 0.05;
   o.out_dir = (fs::temp_directory_path() / ("tp_eih_life_" + std::to_string(::getpid()))).string();
-  const CellSettings settings = load_cell_settings(cell);
   const StaticCellConfig sc = run_static_config(cell, cell_file, T_base_world, o, settings);
   TrackingCellConfig tc =
       run_tracking_config(cell, T_base_world, sc, InterceptStrategy::rendezvous, 0.0, settings);

@@ -72,12 +72,20 @@ void validate_run_options(const RunOptions& o) {
     throw Error("--grasps " + o.grasps + ": no such file");
 }
 
-// the recognizer's working area: the belt top (1 cm inside its sides: the rails stay out)
+// the recognizer's working area: the belt top (the tuning file's margin inside its sides: the
+// rails stay out)
 perception::RecognizerConfig run_recognizer_config(const model::CellConfig& cell,
-                                                   const Pose& T_base_belt) {
-  return perception::belt_recognizer_config(T_base_belt, -cell.conveyor.length_m / 2,
-                                            cell.conveyor.length_m / 2,
-                                            cell.conveyor.width_m / 2 - 0.01);
+                                                   const Pose& T_base_belt,
+                                                   const CellSettings& settings) {
+  const perception::RecognizerConfig area = perception::belt_recognizer_config(
+      T_base_belt, -cell.conveyor.length_m / 2, cell.conveyor.length_m / 2,
+      cell.conveyor.width_m / 2 - settings.recognition_side_margin_m,
+      settings.recognition_max_height_m);
+  perception::RecognizerConfig c = settings.recognizer;
+  c.area_min = area.area_min;
+  c.area_max = area.area_max;
+  c.belt_normal_base = area.belt_normal_base;
+  return c;
 }
 
 // the tracking cells on this cell: the tuning file's settings with the belt frame in the base
@@ -203,7 +211,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
     spdlog::info("live view: ws://127.0.0.1:{} (Foxglove WebSocket)", recording->live_port());
   const Pose T_base_world = backend.model().T_world_base.inverse();
   perception::Recognizer recognizer(
-      db, run_recognizer_config(cell, T_base_world * model::T_world_belt(cell.conveyor)));
+      db, run_recognizer_config(cell, T_base_world * model::T_world_belt(cell.conveyor), settings));
   PickPlace pick_place(backend, opdb, sequence, cell, part_stable_up(cell));
   const std::unique_ptr<GraspChecker> grasp_check =
       install_grasp_check(backend, cell, pick_place, o, settings.grasp_check);  // issue #9

@@ -13,6 +13,32 @@ static:                              # static fetching (libs/cell static_cell.hp
   beam_clear_timeout_s: 15.0         # after the belt restart the part must leave the beam within this
   recovery_lift_m: 0.08              # after a safety stop the tool first rises this much (clears the 15 mm rails and a standing part)
   default_belt_speed_mps: 0.08       # the belt speed when the cell file's conveyor.initial_speed_mps is 0
+recognition:                         # the recognizer at the light sensor (libs/perception recognizer.hpp)
+  side_margin_m: 0.01                # its working area, the belt top, ends this far inside the belt's sides (the rails stay out)
+  max_height_m: 0.2                  # ... and reaches this high above the belt top (the parts are below 0.1 m)
+  stride: 2                          # pixel stride when back-projecting (~3.8 mm at 1 m, like the 3 mm voxel)
+  plane_threshold_m: 0.006           # RANSAC inlier band of the belt plane (4 sigma at 1 m)
+  plane_keep_above_m: 0.006          # points this far above the plane are part candidates
+  cluster_tolerance_m: 0.008         # Euclidean clustering distance
+  min_cluster_points: 60             # [-] smaller clusters are noise
+  max_cluster_points: 200000         # [-] larger clusters are not parts
+  k_views: 5                         # [-] nearest views per part type and descriptor
+  rolls_per_view: 3                  # [-] roll candidates per view
+  icp_coarse_iterations: 12          # [-]
+  icp_fine_iterations: 30            # [-]
+  icp_max_distance_m: 0.02           # ICP correspondence distance
+  inlier_distance_m: 0.004           # a scene point is explained by the model within this (~2.5 sigma)
+  depth_tolerance_m: 0.008           # a rendered model pixel is explained by the scene depth within this
+  min_confidence: 0.8                # [-] below: "unknown" (rather unknown than a wrong guess)
+  snap_to_stable_pose: true          # refine within the part's stable poses when on the belt
+  belt_prior: true                   # search (stable pose, yaw, x, y) first: a part on the belt rests in a stable pose
+  belt_yaw_seeds: 24                 # [-] initial yaws of the belt search (15 deg apart; 30 deg left local minima on the bracket)
+  belt_height_tolerance_m: 0.008     # cluster top against a stable pose's top (~5 sigma at 1 m)
+  voxel_m: 0.003                     # downsampling of a cluster for the belt search
+  min_voxel_points: 50               # [-] smaller clusters (after the voxel grid) stay unknown (~4.5 cm^2)
+  coarse_points: 120                 # [-] points of the coarse (hypothesis ranking) ICP
+  belt_refine: 6                     # [-] hypotheses refined and verified per cluster
+  fragment_on_surface: 0.6           # [-] a cluster with this share of its points on a larger detection's surface is merged into it
 pick_place:                          # grasp planning of the sequence (pick_place.hpp); the via points are the cell file's `sequence:`
   finger_clearance_m: 0.003          # open fingers to the conveyor rails on the approach (assumed)
   part_clearance_m: 0.008            # a narrowed pre-grasp opening still clears the part by this a side (assumed)

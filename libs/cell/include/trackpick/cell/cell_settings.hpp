@@ -28,6 +28,7 @@
 #include "trackpick/cell/tracking_cell.hpp"
 #include "trackpick/common/config.hpp"
 #include "trackpick/model/cell_config.hpp"
+#include "trackpick/perception/recognizer.hpp"
 
 namespace trackpick::cell {
 
@@ -55,6 +56,15 @@ struct CellSettings {
   /// `static.default_belt_speed_mps`: the belt speed when the cell file's
   /// conveyor.initial_speed_mps is 0 [m/s]
   double default_belt_speed_mps = 0.08;
+  /// `recognition.side_margin_m`: the recognizer's working area (the belt top) ends this far
+  /// inside the belt's sides [m]; assumed: the rails stay out
+  double recognition_side_margin_m = 0.01;
+  /// `recognition.max_height_m`: ... and reaches this high above the belt top [m] (the parts are
+  /// below 0.1 m)
+  double recognition_max_height_m = 0.2;
+  /// `recognition:` the recognizer's settings (its working area and belt normal are set from the
+  /// belt by run_recognizer_config)
+  perception::RecognizerConfig recognizer;
   SequenceTuning sequence;      ///< `pick_place:`
   TrackingCellConfig tracking;  ///< `tracking:`, `interception:`, `kalman:`, `segmentation:`, ...
   /// `tracking.window_start_before_sensor_m`: the tracking window starts this far upstream of

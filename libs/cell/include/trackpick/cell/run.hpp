@@ -67,7 +67,8 @@ void validate_run_options(const RunOptions& options);
 /// The pieces run_cell() builds a scenario from (tests build cells from them too):
 /// the recognizer's working area on the belt (`T_base_belt`: the belt frame in the base frame),
 perception::RecognizerConfig run_recognizer_config(const model::CellConfig& cell,
-                                                   const Pose& T_base_belt);
+                                                   const Pose& T_base_belt,
+                                                   const CellSettings& settings);
 /// the static look and place settings (the tuning file's; the belt speed from the options or the
 /// cell file),
 /// @throws Error when the options' belt speed is over the conveyor's.
