@@ -1,5 +1,5 @@
 #pragma once
-/// @file The cell's tuning: every setting of the static cycle, the pick-and-place sequence's grasp
+/// @file The cell's tuning: every setting of the recognizer, the static cycle, the sequence's grasp
 /// clearances, the tracking cycle, the two interception strategies, eye in hand (webcam tracker,
 /// update policy, belt-edge detector), the belt Kalman filter, the Kinect segmentation and
 /// localization, the part queue and the grasp check, in one YAML file the cell file names
@@ -14,10 +14,10 @@
 /// (CellSettings()).
 ///
 /// Values that follow from the cell's geometry stay derived from it (run_static_config,
-/// run_tracking_config), each with a tuning offset in the file: the tracking window's bounds
-/// from the light sensor and the belt's end, the thesis strike coordinate from the light
-/// sensor, the lowest tool height from the finger pad length, the static belt speed from the
-/// conveyor's initial speed.
+/// run_tracking_config, run_recognizer_config), each with a tuning offset in the file: the
+/// recognizer's working area over the belt top, the tracking window's bounds from the light
+/// sensor and the belt's end, the thesis strike coordinate from the light sensor, the lowest tool
+/// height from the finger pad length, the static belt speed from the conveyor's initial speed.
 #include <string>
 #include <vector>
 
