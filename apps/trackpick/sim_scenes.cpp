@@ -6,6 +6,8 @@
 #include <sstream>
 
 #include "trackpick/cell/camera_extrinsics.hpp"
+#include "trackpick/cell/cell_settings.hpp"
+#include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/robot/model.hpp"
@@ -74,10 +76,9 @@ std::string SimSceneSource::describe() const {
 }
 
 perception::RecognizerConfig SimSceneSource::recognizer_config() const {
-  const auto& c = cell_.conveyor;
-  return perception::belt_recognizer_config(T_base_world_ * world_->T_world_belt(),
-                                            -0.5 * c.length_m, 0.5 * c.length_m,
-                                            0.5 * c.width_m - 0.01);  // 1 cm inside the side rails
+  // the cell's recognizer: the tuning file's settings over the belt top (as `trackpick run`)
+  return cell::run_recognizer_config(cell_, T_base_world_ * world_->T_world_belt(),
+                                     cell::load_cell_settings(cell_));
 }
 
 perception::LabelledScene SimSceneSource::scene(std::size_t index) {

@@ -48,7 +48,8 @@ class SimSceneSource final : public perception::SceneSource {
   }
   /// Where T_base_kinect() comes from: the calibration file, or "nominal" (the true mounting).
   const std::string& kinect_source() const { return kinect_source_; }
-  /// Recognizer settings for this cell's working area (belt top and Kinect of the cell file).
+  /// The cell's recognizer settings (the tuning file's) over this cell's working area (the belt
+  /// top).
   perception::RecognizerConfig recognizer_config() const;
 
  private:
