@@ -52,6 +52,7 @@ add_test(NAME layering_check COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/check-l
 # the CLI's conventions on the command tree trackpick builds (docs/cli.md)
 if(TARGET trackpick_cli)
   trackpick_test(app_cli_conventions_test SOURCES app/cli_conventions_test.cpp DEPS trackpick_cli)
+  trackpick_test(app_parts_cli_test SOURCES app/parts_cli_test.cpp DEPS trackpick_cli TIMEOUT 120)
 endif()
 
 # every Markdown link resolves inside the repository; no build history in the docs; README short

@@ -41,7 +41,18 @@ void add_common(CLI::App* cmd, SimOptions& o) {
 }
 
 void cmd_parts(const std::string& out) {
-  const auto parts = model::design_parts();
+  auto parts = model::design_parts();
+  // the folder's other parts (added with `parts add`) stay, after the built-in ones
+  std::size_t kept = 0;
+  if (std::filesystem::exists(std::filesystem::path(out) / "parts.yaml")) {
+    for (auto& p : model::load_parts(out)) {
+      bool builtin = false;
+      for (const auto& d : model::design_parts()) builtin |= d.name == p.name;
+      if (builtin) continue;
+      parts.push_back(std::move(p));
+      ++kept;
+    }
+  }
   model::write_parts(parts, out);
   for (const auto& p : parts) {
     std::printf("%-8s %6.1f g  %5.1f x %5.1f x %5.1f mm  %zu stable poses (%d classes) -> %s/%s\n",
@@ -50,7 +61,8 @@ void cmd_parts(const std::string& out) {
                 p.stable_poses.empty() ? 0 : 1 + p.stable_poses.back().pose_class, out.c_str(),
                 p.mesh_file.c_str());
   }
-  std::printf("wrote %s/parts.yaml\n", out.c_str());
+  std::printf("wrote %s/parts.yaml (the 3 built-in parts rewritten, %zu other part(s) kept)\n",
+              out.c_str(), kept);
 }
 
 void cmd_snapshot(const SimOptions& o, const std::string& out, double max_wait) {
@@ -152,7 +164,9 @@ const trackpick::app::CommandRegistrar reg(40, [](CLI::App& root) {
 
   static std::string parts_out;
   auto* parts = sim->add_subcommand(
-      "parts", "generate the part meshes (STL), mass properties and stable poses");
+      "parts",
+      "rewrite the built-in parts' meshes (STL), mass properties and stable poses; keeps the "
+      "folder's other parts");
   parts->add_option("--out", parts_out,
                     "output folder: STL files and parts.yaml (default: the data folder's parts/)");
   parts->footer(

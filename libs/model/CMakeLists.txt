@@ -4,6 +4,6 @@
 # cell is qualified under. The simulator builds its world from it; the cell plans with it.
 find_package(Qhull REQUIRED)
 trackpick_library(model
-  SOURCES src/cell_config.cpp src/gripper_geometry.cpp src/parts.cpp src/faults.cpp
+  SOURCES src/cell_config.cpp src/gripper_geometry.cpp src/parts.cpp src/part_check.cpp src/faults.cpp
   PUBLIC_DEPS trackpick::common trackpick::hal trackpick::robot
   PRIVATE_DEPS Qhull::qhull_r fmt::fmt)

@@ -60,30 +60,38 @@ TEST(Parts, WriteAndLoadRoundTrip) {
 }
 
 TEST(Parts, CommittedDataMatchesTheGenerator) {
-  // data/parts is generated; this fails when the generator changed without re-running it
+  // the built-in parts in data/parts must be what the generator makes (re-run `trackpick sim
+  // parts` after changing it); the folder may hold the user's parts besides
   const auto loaded = load_parts(default_data_dir() + "/parts");
-  const auto parts = design_parts();
-  ASSERT_EQ(loaded.size(), parts.size());
-  for (std::size_t i = 0; i < parts.size(); ++i) {
-    EXPECT_NEAR(loaded[i].mass_kg, parts[i].mass_kg, 1e-5) << parts[i].name;
-    EXPECT_EQ(loaded[i].stable_poses.size(), parts[i].stable_poses.size()) << parts[i].name;
+  for (const auto& p : design_parts()) {
+    const PartType* l = nullptr;
+    for (const auto& q : loaded)
+      if (q.name == p.name) l = &q;
+    ASSERT_NE(l, nullptr) << p.name;
+    EXPECT_NEAR(l->mass_kg, p.mass_kg, 1e-5) << p.name;
+    ASSERT_EQ(l->stable_poses.size(), p.stable_poses.size()) << p.name;
+    for (std::size_t k = 0; k < p.stable_poses.size(); ++k) {
+      EXPECT_NEAR(l->stable_poses[k].origin_height_m, p.stable_poses[k].origin_height_m, 1e-6);
+      EXPECT_NEAR(l->stable_poses[k].drop_probability, p.stable_poses[k].drop_probability, 1e-4);
+    }
   }
 }
 
 TEST(Parts, LoaderRejectsOutOfRangeMassNamingTheField) {
+  // the loader checks physical sanity only (what the gripper holds is handling_problems')
   const auto dir = (std::filesystem::temp_directory_path() / "trackpick_parts_bad").string();
   write_parts(design_parts(), dir);
   std::ifstream in(dir + "/parts.yaml");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const auto pos = text.find("mass_kg: ");
-  text.replace(pos, 16, "mass_kg: 0.90000");
+  text.replace(pos, 16, "mass_kg: 90.0000");
   std::ofstream(dir + "/parts.yaml") << text;
   try {
     load_parts(dir);
-    FAIL() << "accepted a 900 g part";
+    FAIL() << "accepted a 90 kg part";
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("parts[0].mass_kg"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("0.35"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("50"), std::string::npos) << e.what();
   }
 }
 

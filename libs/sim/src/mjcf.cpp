@@ -395,6 +395,15 @@ MjcfOutput build_mjcf(const model::CellConfig& cfg, const std::vector<model::Par
     out.disk_meshes.push_back(p.mesh_file);
     for (std::size_t k = 0; k < p.pieces.size(); ++k) {
       const auto& piece = p.pieces[k];
+      if (piece.kind == model::PartPiece::Kind::kMesh) {
+        // a convex piece of the part's decomposition: MuJoCo collides its convex hull
+        std::string verts;
+        for (const auto& v : piece.vertices)
+          verts +=
+              fmt::format("{}{:.9g} {:.9g} {:.9g}", verts.empty() ? "" : " ", v.x(), v.y(), v.z());
+        x << fmt::format("<mesh name=\"col_{}_{}\" vertex=\"{}\"/>\n", p.name, k, verts);
+        continue;
+      }
       if (piece.kind != model::PartPiece::Kind::kHexPrism) continue;
       model::PartType one;
       model::PartPiece centred = piece;
@@ -497,6 +506,14 @@ MjcfOutput build_mjcf(const model::CellConfig& cfg, const std::vector<model::Par
                        v3(park_position(slot)), slot);
       x << fmt::format("<geom type=\"mesh\" mesh=\"vis_{}\" rgba=\"{} {} {} 1\" {}/>\n", p.name,
                        p.rgb.x(), p.rgb.y(), p.rgb.z(), kVisual);
+      if (!p.inertia.isZero(0.0)) {
+        // the mass properties of the solid, not of the overlapping hulls of its decomposition
+        const Eigen::Matrix3d& I = p.inertia;
+        x << fmt::format(
+            "<inertial pos=\"{}\" mass=\"{:.9g}\" fullinertia=\"{:.9g} {:.9g} {:.9g} {:.9g} "
+            "{:.9g} {:.9g}\"/>\n",
+            v3(p.com), p.mass_kg, I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2));
+      }
       for (std::size_t q = 0; q < p.pieces.size(); ++q) {
         const auto& piece = p.pieces[q];
         const std::string common = fmt::format(
@@ -513,6 +530,7 @@ MjcfOutput build_mjcf(const model::CellConfig& cfg, const std::vector<model::Par
                              piece.size.x(), piece.size.y(), common);
             break;
           case model::PartPiece::Kind::kHexPrism:
+          case model::PartPiece::Kind::kMesh:
             x << fmt::format("<geom type=\"mesh\" mesh=\"col_{}_{}\" {}/>\n", p.name, q, common);
             break;
         }
