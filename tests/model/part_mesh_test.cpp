@@ -58,8 +58,8 @@ TEST(MeshMass, ABoxMatchesTheClosedForm) {
 
 TEST(MeshMass, ACylinderMatchesTheClosedFormAndAFlippedMeshToo) {
   const double r = 0.03, h = 0.08;
-  const TriMesh m = part_mesh(primitive(PartPiece::Kind::kCylinder, {r, h / 2, 0}, {0, 0, h / 2}),
-                              512);
+  const TriMesh m =
+      part_mesh(primitive(PartPiece::Kind::kCylinder, {r, h / 2, 0}, {0, 0, h / 2}), 512);
   check_closed_mesh(m, "cylinder");
   const MeshMass mm = mesh_mass_properties(m);
   const double V = M_PI * r * r * h;

@@ -57,12 +57,12 @@ Eigen::Vector3f name_colour(const std::string& name) {
 }  // namespace
 
 void check_part_name(const std::string& name) {
-  const bool ok =
-      !name.empty() && name.size() <= 40 && std::islower(static_cast<unsigned char>(name[0])) &&
-      std::all_of(name.begin(), name.end(), [](char c) {
-        return std::islower(static_cast<unsigned char>(c)) ||
-               std::isdigit(static_cast<unsigned char>(c)) || c == '_' || c == '-';
-      });
+  const bool ok = !name.empty() && name.size() <= 40 &&
+                  std::islower(static_cast<unsigned char>(name[0])) &&
+                  std::all_of(name.begin(), name.end(), [](char c) {
+                    return std::islower(static_cast<unsigned char>(c)) ||
+                           std::isdigit(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+                  });
   if (!ok)
     throw Error("part name '" + name +
                 "': use 1-40 characters of a-z, 0-9, '_' and '-', starting with a letter");
@@ -106,8 +106,8 @@ ImportedPart import_mesh(const model::TriMesh& input, const std::string& name,
   const model::MeshMass mm = model::mesh_mass_properties(out.mesh);
   out.volume_m3 = mm.volume_m3;
   if (!(mm.volume_m3 > 1e-9))
-    throw Error(fmt::format("{}: the mesh encloses {:.3g} mm^3, no solid part", what,
-                            mm.volume_m3 * 1e9));
+    throw Error(
+        fmt::format("{}: the mesh encloses {:.3g} mm^3, no solid part", what, mm.volume_m3 * 1e9));
 
   model::PartType& p = out.part;
   p.name = name;
@@ -129,9 +129,8 @@ ImportedPart import_mesh(const model::TriMesh& input, const std::string& name,
                               p.density_kg_m3, kMinDensity, kMaxDensity));
   } else {
     p.density_kg_m3 = kDefaultDensity;
-    out.notes.push_back(
-        fmt::format("density assumed {:.0f} kg/m^3 (aluminium): give --density or --mass",
-                    kDefaultDensity));
+    out.notes.push_back(fmt::format(
+        "density assumed {:.0f} kg/m^3 (aluminium): give --density or --mass", kDefaultDensity));
   }
   p.mass_kg = p.density_kg_m3 * mm.volume_m3;
   p.com = mm.com;
