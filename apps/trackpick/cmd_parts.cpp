@@ -75,7 +75,9 @@ void print_part(const model::PartType& p, const model::HandlingLimits& limits) {
     std::printf("  inertia       [%.3e %.3e %.3e; %.3e %.3e %.3e] kg m^2 (xx yy zz; xy xz yz)\n",
                 I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2));
   }
-  std::printf("  symmetry      %s\n", symmetry_text(p.symmetry_order).c_str());
+  std::printf("  symmetry      %s\n", model::has_mesh_pieces(p)
+                                          ? symmetry_text(p.symmetry_order).c_str()
+                                          : "not recorded for the built-in parts");
   int meshes = 0, prims = 0;
   for (const auto& q : p.pieces) (q.kind == model::PartPiece::Kind::kMesh ? meshes : prims)++;
   std::printf("  collision     %d convex mesh piece(s), %d primitive(s)\n", meshes, prims);

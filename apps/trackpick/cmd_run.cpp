@@ -53,6 +53,10 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
       ->capture_default_str();
   run->add_option("--config", opt.config, "cell file (default data/cell.yaml)");
   run->add_option("--grasps", opt.grasps, "operation database (default data/grasps.yaml)");
+  static std::string types;
+  run->add_option("--types", types,
+                  "feed only these part types, comma-separated (default: the cell file's "
+                  "spawner.types; see trackpick parts list)");
   run->add_option("--out", opt.out_dir, "output folder")->capture_default_str();
   run->add_flag("--video", opt.video, "record the overview camera to cell.mp4");
   run->add_flag("!--no-report", opt.report, "skip report.html and its plots");
@@ -105,9 +109,11 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
       "  trackpick run --scenario eye-to-hand --parts 5 --out runs/e2h\n"
       "  trackpick run --scenario eye-in-hand --strategy thesis --parts 5 --out runs/eih\n"
       "  trackpick run --scenario eye-to-hand --faults drop=0.3,latency=0.1 --out runs/faults\n"
+      "  trackpick run --scenario static --parts 10 --types hub,hexbar --out runs/two\n"
       "Progress goes to stderr; Ctrl-C stops after the current part and keeps summary.json.");
   run->callback([belt_speed, ratio] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
+    if (!types.empty()) opt.types = trackpick::app::split_list(types, "--types");
     if (opt.scenario != trackpick::cell::Scenario::static_fetch) {
       const bool eih = opt.scenario == trackpick::cell::Scenario::eye_in_hand;
       if (belt_speed->count() == 0) opt.belt_speed_mps = trackpick::app::tested_belt_speed(eih);

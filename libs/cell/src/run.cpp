@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <unistd.h>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -20,6 +21,7 @@
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/model/cell_config.hpp"
 #include "trackpick/model/faults.hpp"
+#include "trackpick/model/parts.hpp"
 #include "trackpick/perception/overlay.hpp"
 #include "trackpick/record/run_recording.hpp"
 #include "trackpick/robot/data_path.hpp"
@@ -170,6 +172,15 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   if (cell.faults.any()) spdlog::info("faults: {}", model::to_spec(cell.faults));
   const std::string grasps_file = o.grasps.empty() ? robot::data_path("grasps.yaml") : o.grasps;
   const grasp::OperationDb opdb = grasp::OperationDb::load(grasps_file);
+  if (!o.types.empty()) {  // --types: feed only these part types (the simulator checks the names)
+    cell.spawner.types = o.types;
+    for (const auto& p : model::load_parts((fs::path(cell.data_dir) / cell.parts_dir).string())) {
+      if (std::find(o.types.begin(), o.types.end(), p.name) == o.types.end()) continue;
+      for (std::size_t k = 0; k < p.stable_poses.size(); ++k)
+        if (!opdb.find(p.name, static_cast<int>(k)))
+          spdlog::warn("{}: no grasp for stable pose {} in {}", p.name, k, grasps_file);
+    }
+  }
   const SequenceConfig sequence = load_sequence_config(cell_file, cell);
 
   // the model database of the cell's parts (cached after the first run)

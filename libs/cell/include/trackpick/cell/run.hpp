@@ -22,6 +22,8 @@ struct RunOptions {
   std::uint64_t seed = 1;
   std::string config;  ///< cell file ("" → <data>/cell.yaml)
   std::string grasps;  ///< operation database ("" → <data>/grasps.yaml)
+  /// Part types the feeder puts on the belt (`--types`); empty: the cell file's spawner.types.
+  std::vector<std::string> types;
   std::string out_dir = "runs/latest";
   bool video = false;     ///< overview camera → cell.mp4 (ffmpeg)
   bool report = true;     ///< report.html and plots
