@@ -405,8 +405,7 @@ TEST(CellSettings, AKeyLeftOutKeepsItsDefaultAndAKeyGivenIsUsed) {
   RunOptions o;
   const StaticCellConfig sc = run_static_config(cell, shipped_cell(), Pose::Identity(), o, s);
   EXPECT_EQ(sc.settle_s, 0.5);
-  const TrackingCellConfig tc =
-      run_tracking_config(cell, Pose::Identity(), sc, "thesis", 0.0, s);
+  const TrackingCellConfig tc = run_tracking_config(cell, Pose::Identity(), sc, "thesis", 0.0, s);
   EXPECT_DOUBLE_EQ(tc.belt.s_start, cell.conveyor.light_sensor_x_m - 0.2);
   EXPECT_DOUBLE_EQ(tc.min_tool_height_m, cell.gripper.pad_length_m / 2 + 0.02);
   EXPECT_DOUBLE_EQ(tc.thesis.strike_s_m, cell.conveyor.light_sensor_x_m + 0.05);

@@ -156,12 +156,11 @@ TEST(TrackPlanning, TheReachableExitEndsWhereTheGraspLeavesTheArmsReach) {
   // every pose up to it is reachable, the next step is not
   trackpick::control::JointVector q;
   for (double h : {0.06, 0.0, 0.06})
-    EXPECT_TRUE(tc::solve_via_point(kin, b.model(),
-                                    tc::translated(G, s_exit * dir + Eigen::Vector3d(0, 0, h)), q0,
-                                    q));
+    EXPECT_TRUE(tc::solve_via_point(
+        kin, b.model(), tc::translated(G, s_exit * dir + Eigen::Vector3d(0, 0, h)), q0, q));
   // a start beyond the reach: one step before it
-  EXPECT_NEAR(tc::reachable_exit(kin, b.model(), tc::translated(G, 1.5 * dir), dir, 0.0, 2.0,
-                                 0.01, 0.06, 0.06, q0),
+  EXPECT_NEAR(tc::reachable_exit(kin, b.model(), tc::translated(G, 1.5 * dir), dir, 0.0, 2.0, 0.01,
+                                 0.06, 0.06, q0),
               -0.01, 1e-12);
 }
 

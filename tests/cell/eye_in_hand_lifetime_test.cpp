@@ -58,8 +58,7 @@ TEST(EyeInHandCell, AnInterceptionThatTimesOutLeavesNoSkillRunning) {
   o.belt_speed_mps = 0.05;
   o.out_dir = (fs::temp_directory_path() / ("tp_eih_life_" + std::to_string(::getpid()))).string();
   const StaticCellConfig sc = run_static_config(cell, cell_file, T_base_world, o, settings);
-  TrackingCellConfig tc =
-      run_tracking_config(cell, T_base_world, sc, "rendezvous", 0.0, settings);
+  TrackingCellConfig tc = run_tracking_config(cell, T_base_world, sc, "rendezvous", 0.0, settings);
   tc.belt_plane_correction = true;
   tc.track_timeout_s = 0.3;  // the move over the part takes longer: the time-out path
   ProbedEyeInHandCell probe(backend, recognizer, pick_place, tc, EyeInHandConfig{});

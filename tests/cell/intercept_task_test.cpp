@@ -17,8 +17,8 @@
 #include "trackpick/robot/data_path.hpp"
 
 namespace tc = trackpick::cell;
-using trackpick::Pose;
 using tc::FailureCause;
+using trackpick::Pose;
 
 namespace {
 
@@ -111,8 +111,7 @@ struct Rig {
   }
   tc::EyeToHandIntercept make(double s_exit) {
     return tc::EyeToHandIntercept(
-        tc::TrackEnv{backend, kin, config, 1.0, [this] { ++arrival_polls; }}, *sensor,
-        job(s_exit));
+        tc::TrackEnv{backend, kin, config, 1.0, [this] { ++arrival_polls; }}, *sensor, job(s_exit));
   }
 
   trackpick::model::CellConfig cell;

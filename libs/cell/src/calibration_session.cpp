@@ -160,6 +160,53 @@ model::CellConfig with_calibration_board(model::CellConfig cell, CalibCamera cam
   return cell;
 }
 
+namespace {
+
+// a feasible board pose of the capture: its configuration and where the board shows
+struct PlannedView {
+  control::JointVector q;
+  Eigen::Vector4d
+      feature;  // board centre in the image (fractions), board normal x, y in the camera
+};
+
+// the `n` most different of `plan` (farthest-point selection on the features, from the view
+// nearest the image centre)
+std::vector<PlannedView> most_different(std::vector<PlannedView> plan, int n) {
+  std::vector<PlannedView> picked;
+  std::vector<double> gap(plan.size(), 1e9);
+  std::size_t next = 0;
+  for (std::size_t i = 1; i < plan.size(); ++i)
+    if ((plan[i].feature.head<2>() - Eigen::Vector2d(0.5, 0.5)).norm() <
+        (plan[next].feature.head<2>() - Eigen::Vector2d(0.5, 0.5)).norm())
+      next = i;
+  while (static_cast<int>(picked.size()) < n) {
+    picked.push_back(plan[next]);
+    for (std::size_t i = 0; i < plan.size(); ++i)
+      gap[i] = std::min(gap[i], (plan[i].feature - plan[next].feature).norm());
+    next = static_cast<std::size_t>(std::max_element(gap.begin(), gap.end()) - gap.begin());
+  }
+  return picked;
+}
+
+// the views in the order they are visited: nearest first in joint space from `q_start`
+std::vector<PlannedView> nearest_first(std::vector<PlannedView> plan,
+                                       const control::JointVector& q_start) {
+  std::vector<PlannedView> order;
+  control::JointVector at = q_start;
+  while (!plan.empty()) {
+    auto it =
+        std::min_element(plan.begin(), plan.end(), [&](const PlannedView& a, const PlannedView& b) {
+          return (a.q - at).cwiseAbs().maxCoeff() < (b.q - at).cwiseAbs().maxCoeff();
+        });
+    at = it->q;
+    order.push_back(*it);
+    plan.erase(it);
+  }
+  return order;
+}
+
+}  // namespace
+
 CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera,
                                   const perception::Board& board, const CaptureOptions& o) {
   if (o.views < 3 || o.views > 200) throw Error(fmt::format("views: {} outside [3, 200]", o.views));
@@ -178,12 +225,7 @@ CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera,
   auto uni = [&](double lo, double hi) { return lo + (hi - lo) * U(rng); };
 
   CaptureReport rep;
-  struct Planned {
-    control::JointVector q;
-    Eigen::Vector4d
-        feature;  // board centre in the image (fractions), board normal x, y in the camera
-  };
-  std::vector<Planned> plan;
+  std::vector<PlannedView> plan;
   if (o.move_to_start) {
     const MoveReport mr = move_joints(backend, o.q_start, o.speed);
     if (mr.status != control::SkillStatus::done)
@@ -256,37 +298,12 @@ CaptureReport capture_board_views(CellBackend& backend, CalibCamera camera,
     const Eigen::Vector3d n = T_camera_board.linear().col(2);
     plan.push_back({q, Eigen::Vector4d(c.x() / K.width, c.y() / K.height, n.x(), n.y())});
   }
-  if (static_cast<int>(plan.size()) > o.views) {
-    std::vector<Planned> picked;
-    std::vector<double> gap(plan.size(), 1e9);
-    std::size_t next = 0;
-    for (std::size_t i = 1; i < plan.size(); ++i)
-      if ((plan[i].feature.head<2>() - Eigen::Vector2d(0.5, 0.5)).norm() <
-          (plan[next].feature.head<2>() - Eigen::Vector2d(0.5, 0.5)).norm())
-        next = i;
-    while (static_cast<int>(picked.size()) < o.views) {
-      picked.push_back(plan[next]);
-      for (std::size_t i = 0; i < plan.size(); ++i)
-        gap[i] = std::min(gap[i], (plan[i].feature - plan[next].feature).norm());
-      next = static_cast<std::size_t>(std::max_element(gap.begin(), gap.end()) - gap.begin());
-    }
-    plan = std::move(picked);
-  }
+  if (static_cast<int>(plan.size()) > o.views) plan = most_different(std::move(plan), o.views);
   if (static_cast<int>(plan.size()) < o.views)
     throw Error(fmt::format(
         "calibration: only {} of {} board poses are reachable and show the whole board ({} tried)",
         plan.size(), o.views, rep.candidates_tried));
-  // visit them nearest first (joint space)
-  std::vector<Planned> order;
-  control::JointVector at = q_start;
-  while (!plan.empty()) {
-    auto it = std::min_element(plan.begin(), plan.end(), [&](const Planned& a, const Planned& b) {
-      return (a.q - at).cwiseAbs().maxCoeff() < (b.q - at).cwiseAbs().maxCoeff();
-    });
-    at = it->q;
-    order.push_back(*it);
-    plan.erase(it);
-  }
+  const std::vector<PlannedView> order = nearest_first(std::move(plan), q_start);
   if (!o.save_dir.empty()) std::filesystem::create_directories(o.save_dir);
   const double t0 = backend.time_s();
   (void)backend.kinect().deactivate();  // look only when asked

@@ -33,8 +33,9 @@ struct Field {
 // clang-format on
 
 // The tuning file's keys, in its order (data/cell_tuning.yaml comments each one).
-const std::vector<Field>& fields() {
-  static const std::vector<Field> table = {
+// the static and tracking cycles, the recognizer, the sequence, the strategies
+std::vector<Field> cycle_fields() {
+  return {
       // static cycle (StaticCellConfig)
       TP_FIELD("static.settle_s", 0.0, 5.0, "s", statics.settle_s),
       TP_FIELD("static.recognition_attempts", 1, 10, "", statics.recognition_attempts),
@@ -127,6 +128,12 @@ const std::vector<Field>& fields() {
                tracking.rendezvous.exit_margin_m),
       TP_FIELD("interception.rendezvous.bound_slack", 1.0, 3.0, "",
                tracking.rendezvous.bound_slack),
+  };
+}
+
+// eye in hand, the belt filter, segmentation, localization, the queue, the grasp check
+std::vector<Field> sensing_fields() {
+  return {
       // eye in hand (EyeInHandConfig)
       TP_FIELD("eye_in_hand.roi_margin_px", 0.0, 200.0, "px", eye_in_hand.roi_margin_px),
       TP_FIELD("eye_in_hand.sigma_webcam_m", 1e-4, 0.05, "m", eye_in_hand.sigma_webcam_m),
@@ -231,6 +238,15 @@ const std::vector<Field>& fields() {
                grasp_check.max_yaw_correction_deg),
       TP_FIELD("grasp_check.apply_revisions", 0, 1, "", grasp_check.apply_revisions),
   };
+}
+
+const std::vector<Field>& fields() {
+  static const std::vector<Field> table = [] {
+    std::vector<Field> t = cycle_fields();
+    const std::vector<Field> more = sensing_fields();
+    t.insert(t.end(), more.begin(), more.end());
+    return t;
+  }();
   return table;
 }
 #undef TP_FIELD

@@ -71,8 +71,9 @@ bool SkillRun::poll(CellBackend& backend) {
       const control::RobotState s = core.state();
       if (s.skills_finished > finished0_) {
         // refused at start: the hold skill already ran in that cycle and reports running
-        status_ = s.last_skill_status == control::SkillStatus::running ? control::SkillStatus::failed
-                                                                       : s.last_skill_status;
+        status_ = s.last_skill_status == control::SkillStatus::running
+                      ? control::SkillStatus::failed
+                      : s.last_skill_status;
         if (s.state == control::CoreState::fault) status_ = control::SkillStatus::failed;
         ended_ = true;
         phase_ = Phase::drain_stop;

@@ -15,12 +15,12 @@
 namespace trackpick::cell {
 
 namespace {
-constexpr double kMotionTimeout = 15.0;   // [s] a transfer move (as the static cell's)
-constexpr double kGripperTimeout = 4.0;   // [s] as the static sequence (pick_place.cpp)
-constexpr double kRetreatTimeout = 3.0;   // [s] retreat straight up: well under a second (assumed)
-constexpr double kLocatePeriod = 0.01;    // [s] Kinect polling while locating the part
-constexpr int kBrakePolls = 600;          // × CoreStopWait::period_s: a safety stop's brake
-constexpr int kEndPolls = 400;            // × CoreStopWait::period_s: the controlled stop
+constexpr double kMotionTimeout = 15.0;  // [s] a transfer move (as the static cell's)
+constexpr double kGripperTimeout = 4.0;  // [s] as the static sequence (pick_place.cpp)
+constexpr double kRetreatTimeout = 3.0;  // [s] retreat straight up: well under a second (assumed)
+constexpr double kLocatePeriod = 0.01;   // [s] Kinect polling while locating the part
+constexpr int kBrakePolls = 600;         // × CoreStopWait::period_s: a safety stop's brake
+constexpr int kEndPolls = 400;           // × CoreStopWait::period_s: the controlled stop
 }  // namespace
 
 EyeToHandIntercept::EyeToHandIntercept(TrackEnv env, BeltPartSensor& sensor, InterceptJob job)
@@ -90,8 +90,7 @@ Step EyeToHandIntercept::locate() {
         p_seen_ = d.p_base;
       }
     }
-  if (!p_seen_.allFinite() &&
-      env_.backend.time_s() - t_asked_ < env_.config.base.frame_timeout_s)
+  if (!p_seen_.allFinite() && env_.backend.time_s() - t_asked_ < env_.config.base.frame_timeout_s)
     return Step::wait(kLocatePeriod);
   if (!p_seen_.allFinite()) {
     io_.fail(FailureCause::part_lost, "the Kinect tracker does not see the recognized part");
@@ -110,8 +109,9 @@ Step EyeToHandIntercept::start_open_hand() {
   open_.emplace(env_.backend.gripper(), kGripperTimeout);
   if (!open_->set_opening(g.opening_m, hal_mode(g.mode), g.force_n) ||
       !run_.start(env_.backend, *open_, kGripperTimeout))
-    return fail(FailureCause::gripper_failed,
-                std::string("gripper open: ") + (*open_->error() ? open_->error() : "did not finish"));
+    return fail(
+        FailureCause::gripper_failed,
+        std::string("gripper open: ") + (*open_->error() ? open_->error() : "did not finish"));
   state_ = State::open_hand;
   return Step::wait(SkillRun::poll_period_s());
 }
@@ -119,8 +119,9 @@ Step EyeToHandIntercept::start_open_hand() {
 Step EyeToHandIntercept::open_hand() {
   if (!run_.poll(env_.backend)) return Step::wait(SkillRun::poll_period_s());
   if (run_.status() != control::SkillStatus::done)
-    return fail(FailureCause::gripper_failed,
-                std::string("gripper open: ") + (*open_->error() ? open_->error() : "did not finish"));
+    return fail(
+        FailureCause::gripper_failed,
+        std::string("gripper open: ") + (*open_->error() ? open_->error() : "did not finish"));
   return start_to_hover();
 }
 
@@ -167,8 +168,8 @@ Step EyeToHandIntercept::start_to_hover() {
   move_->set_tool_speed_limit(model.max_tool_speed);
   if (!move_->set_target(chosen.q, env_.speed_factor) ||
       !run_.start(env_.backend, *move_, kMotionTimeout))
-    return fail(FailureCause::motion_failed,
-                std::string("to the hover point: ") + (*move_->error() ? move_->error() : "failed"));
+    return fail(FailureCause::motion_failed, std::string("to the hover point: ") +
+                                                 (*move_->error() ? move_->error() : "failed"));
   state_ = State::to_hover;
   return Step::wait(SkillRun::poll_period_s());
 }
@@ -176,8 +177,8 @@ Step EyeToHandIntercept::start_to_hover() {
 Step EyeToHandIntercept::to_hover() {
   if (!run_.poll(env_.backend)) return Step::wait(SkillRun::poll_period_s());
   if (run_.status() != control::SkillStatus::done)
-    return fail(FailureCause::motion_failed,
-                std::string("to the hover point: ") + (*move_->error() ? move_->error() : "failed"));
+    return fail(FailureCause::motion_failed, std::string("to the hover point: ") +
+                                                 (*move_->error() ? move_->error() : "failed"));
   return start_track();
 }
 
@@ -310,8 +311,8 @@ Step EyeToHandIntercept::track() {
       spdlog::info(
           "  {:.2f} s strike at part s {:.3f}: compensation {:.3f} m, move {:.2f} s, v_arm "
           "{:.3f} m/s",
-          t - t_start_, th->strike_made_s(), th->strike().compensation_m,
-          th->strike().move_time_s, th->params().v_arm_mps);
+          t - t_start_, th->strike_made_s(), th->strike().compensation_m, th->strike().move_time_s,
+          th->params().v_arm_mps);
   }
   if (target_.close_gripper && !closed_) {
     closed_ = true;
@@ -339,8 +340,8 @@ Step EyeToHandIntercept::after_target(double t, const tracking::ToolState& tool,
       // straight up to the hover height from where the tool is, at rest (never towards the belt;
       // the hover height was found reachable along the window)
       target_.pose = tool.T_base_tool;
-      target_.pose.translation().z() = std::max(tool.T_base_tool.translation().z(),
-                                                T_grasp_.translation().z() + job_.hover_m);
+      target_.pose.translation().z() =
+          std::max(tool.T_base_tool.translation().z(), T_grasp_.translation().z() + job_.hover_m);
       target_.velocity.setZero();
       target_.close_gripper = false;
     }
@@ -385,9 +386,8 @@ Step EyeToHandIntercept::brake() {
     io_.fail(FailureCause::safety_stop,
              "safety stop: " + control::describe_safety_flags(core.faults()));
   else
-    io_.fail(FailureCause::motion_failed,
-             std::string("tracking skill ended: ") +
-                 (*track_->error() ? track_->error() : "stopped"));
+    io_.fail(FailureCause::motion_failed, std::string("tracking skill ended: ") +
+                                              (*track_->error() ? track_->error() : "stopped"));
   return start_end();
 }
 

@@ -165,6 +165,52 @@ void record_faults(CellBackend& b, FaultRecord& r) {
 
 }  // namespace
 
+namespace {
+
+// --types: feed only these part types (the simulator checks the names); a stable pose of one
+// without a grasp is warned of
+void apply_types(const RunOptions& o, const grasp::OperationDb& opdb,
+                 const std::string& grasps_file, model::CellConfig& cell) {
+  if (o.types.empty()) return;
+  cell.spawner.types = o.types;
+  for (const auto& p : model::load_parts((fs::path(cell.data_dir) / cell.parts_dir).string())) {
+    if (std::find(o.types.begin(), o.types.end(), p.name) == o.types.end()) continue;
+    for (std::size_t k = 0; k < p.stable_poses.size(); ++k)
+      if (!opdb.find(p.name, static_cast<int>(k)))
+        spdlog::warn("{}: no grasp for stable pose {} in {}", p.name, k, grasps_file);
+  }
+}
+
+// -v: where every part ended, and the collisions (simulation only)
+void log_final_truth(const CellBackend& backend) {
+  const GroundTruth* gt = backend.ground_truth();
+  if (!gt) return;
+  spdlog::info("fed {}, missed {}", gt->parts_fed(), gt->parts_missed());
+  for (const auto& p : gt->parts())
+    spdlog::info("part body {} {} phase {} at ({:.3f}, {:.3f}, {:.3f})", p.id, p.type,
+                 static_cast<int>(p.phase), p.T_base_part.translation().x(),
+                 p.T_base_part.translation().y(), p.T_base_part.translation().z());
+  for (const auto& c : gt->collision_log())
+    spdlog::info("collision at {:.3f} s: {} with {}", c.t_s, c.arm_body, c.other);
+}
+
+// OUT/kinect_overlay.png: the last recognition over its frame
+void write_overlay(const fs::path& out, const perception::RgbdFrame& last_frame,
+                   const perception::RecognitionResult& last_result, const perception::ModelDb& db,
+                   RunArtifacts& art) {
+  if (last_frame.depth.z_m.empty()) return;
+  art.overlay_png = "kinect_overlay.png";
+  try {
+    perception::write_recognition_overlay((out / art.overlay_png).string(), last_frame, last_result,
+                                          db);
+  } catch (const std::exception& e) {
+    art.warnings.push_back(std::string("overlay: ") + e.what());
+    art.overlay_png.clear();
+  }
+}
+
+}  // namespace
+
 RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
                     const std::atomic<bool>* stop, const RunProgress& progress,
                     RunArtifacts* artifacts) {
@@ -181,15 +227,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   if (cell.faults.any()) spdlog::info("faults: {}", model::to_spec(cell.faults));
   const std::string grasps_file = o.grasps.empty() ? robot::data_path("grasps.yaml") : o.grasps;
   const grasp::OperationDb opdb = grasp::OperationDb::load(grasps_file);
-  if (!o.types.empty()) {  // --types: feed only these part types (the simulator checks the names)
-    cell.spawner.types = o.types;
-    for (const auto& p : model::load_parts((fs::path(cell.data_dir) / cell.parts_dir).string())) {
-      if (std::find(o.types.begin(), o.types.end(), p.name) == o.types.end()) continue;
-      for (std::size_t k = 0; k < p.stable_poses.size(); ++k)
-        if (!opdb.find(p.name, static_cast<int>(k)))
-          spdlog::warn("{}: no grasp for stable pose {} in {}", p.name, k, grasps_file);
-    }
-  }
+  apply_types(o, opdb, grasps_file, cell);
   const CellSettings settings = load_cell_settings(cell);
   SequenceConfig sequence = load_sequence_config(cell_file, cell);
   settings.sequence.apply(sequence);
@@ -283,17 +321,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
       static_cell ? static_cell->last_frame() : tracking_cell->last_frame();
   const perception::RecognitionResult& last_result =
       static_cell ? static_cell->last_result() : tracking_cell->last_result();
-  if (o.verbose) {
-    if (const GroundTruth* gt = backend.ground_truth()) {
-      spdlog::info("fed {}, missed {}", gt->parts_fed(), gt->parts_missed());
-      for (const auto& p : gt->parts())
-        spdlog::info("part body {} {} phase {} at ({:.3f}, {:.3f}, {:.3f})", p.id, p.type,
-                     static_cast<int>(p.phase), p.T_base_part.translation().x(),
-                     p.T_base_part.translation().y(), p.T_base_part.translation().z());
-      for (const auto& c : gt->collision_log())
-        spdlog::info("collision at {:.3f} s: {} with {}", c.t_s, c.arm_body, c.other);
-    }
-  }
+  if (o.verbose) log_final_truth(backend);
   try {
     backend.finish();
   } catch (const std::exception& e) {  // the video failed: the run and its summary stand
@@ -313,16 +341,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   write_summary(art.summary_json, summary);
 
   art.control_log = made.control_log;
-  if (!last_frame.depth.z_m.empty()) {
-    art.overlay_png = "kinect_overlay.png";
-    try {
-      perception::write_recognition_overlay((out / art.overlay_png).string(), last_frame,
-                                            last_result, db);
-    } catch (const std::exception& e) {
-      art.warnings.push_back(std::string("overlay: ") + e.what());
-      art.overlay_png.clear();
-    }
-  }
+  write_overlay(out, last_frame, last_result, db, art);
   if (o.report) {
     ReportInputs ri;
     ri.out_dir = out;

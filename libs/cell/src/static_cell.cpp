@@ -229,6 +229,130 @@ void StaticCell::resolve_placement(PartRecord& rec, int true_id, double since_s)
   rec.failure = "not on a platform after the place";
 }
 
+// 1. wait for a part at the light sensor (progress reported meanwhile); false: the run ends
+bool StaticCell::wait_for_arrival(hal::LightEdge& edge, double& last_progress, RunSummary& summary,
+                                  const std::atomic<bool>* stop, const RunProgress& progress) {
+  GroundTruth* gt = backend_.ground_truth();
+  auto& conv = backend_.conveyor();
+  const double wait0 = backend_.time_s();
+  bool arrived = false;
+  while (backend_.time_s() - wait0 < config_.arrival_timeout_s) {
+    if (stop && stop->load()) break;
+    backend_.advance(0.01);
+    while (conv.pop_edge(edge)) {
+      if (edge.blocked) {
+        arrived = true;
+        break;
+      }
+    }
+    if (arrived) break;
+    log_falls();
+    if (progress && backend_.time_s() - last_progress > 1.0) {
+      last_progress = backend_.time_s();
+      if (gt) summary.parts_fed = gt->parts_fed();
+      summary.sim_time_s = backend_.time_s();
+      progress(summary);
+    }
+  }
+  if (!arrived) {
+    summary.interrupted = true;
+    summary.stop_reason = (stop && stop->load())
+                              ? std::string("interrupted")
+                              : fmt::format("no part reached the light sensor for {:.0f} s",
+                                            config_.arrival_timeout_s);
+    return false;
+  }
+  return true;
+}
+
+// the part's truth as it arrives (verbose, simulation only)
+void StaticCell::log_arrival(const PartRecord& rec, int true_id, const TruePart& truth) const {
+  const GroundTruth* gt = backend_.ground_truth();
+  if (config_.verbose && true_id >= 0) {
+    const Eigen::Vector3d p = truth.T_base_part.translation();
+    spdlog::info(
+        "part {} arrives at {:.1f} s: truly {} (body {}, stable pose {}) at ({:.3f}, {:.3f}, "
+        "{:.3f}); fed {}, fell {}",
+        rec.index, backend_.time_s(), truth.type, true_id, truth.stable_pose, p.x(), p.y(), p.z(),
+        gt->parts_fed(), gt->parts_missed());
+    for (const auto& tp : gt->parts())
+      if (tp.phase == TruePart::Phase::on_belt)
+        spdlog::info("   on the belt: {} body {} at ({:.3f}, {:.3f}, {:.3f})", tp.type, tp.id,
+                     tp.T_base_part.translation().x(), tp.T_base_part.translation().y(),
+                     tp.T_base_part.translation().z());
+  }
+}
+
+// recognize, pick and place; after a failed grasp a fresh look and another grasp
+void StaticCell::fetch(PartRecord& rec, int true_id, const TruePart& truth, RunSummary& summary) {
+  bool done = false;
+  while (!done) {
+    perception::Detection det;
+    Look seen = look(rec, det);
+    while (seen != Look::found && rec.recognition_attempts < config_.recognition_attempts) {
+      ++summary.recognition_retries;
+      seen = look(rec, det);
+    }
+    if (seen != Look::found) {
+      rec.outcome = PartOutcome::passed;
+      if (seen == Look::no_frame)
+        record_failure(summary, rec, FailureCause::no_kinect_frame, "no Kinect frame");
+      else
+        record_failure(summary, rec, FailureCause::not_recognized,
+                       "recognition: unknown or low confidence");
+      break;
+    }
+    if (true_id >= 0) record_pose_error(rec, det, truth.T_base_part);
+    // 4. pick and place
+    ++rec.grasp_attempts;
+    const double t_pick = backend_.time_s();
+    const PickOutcome out =
+        pick_place_.run(det.type, det.T_base_part, -1);  // stable pose from the part's up axis
+    log_falls();
+    record_grasp_check(out, rec, summary);
+    if (config_.verbose)
+      spdlog::info("part {} grasp {}: {} reached {} ({}), object {}, {:.1f} s", rec.index,
+                   rec.grasp_attempts, out.success ? "success" : to_string(out.failure),
+                   to_string(out.reached), out.reason, out.object_detected, out.total_duration_s);
+    if (out.object_detected) ++summary.parts_picked;
+    if (out.success) {
+      resolve_placement(rec, true_id, t_pick);
+      if (rec.outcome != PartOutcome::placed_correct) ++summary.failures[rec.cause];
+      done = true;
+      break;
+    }
+    const std::string reason =
+        std::string(to_string(out.failure)) + (out.reason.empty() ? "" : ": " + out.reason);
+    if (out.failure == PickFailure::safety_stop) {
+      ++summary.failures[FailureCause::safety_stop];
+      recover_from_safety_stop(summary, out.safety_flags);
+    }
+    if (out.failure == PickFailure::object_lost) {
+      rec.outcome = PartOutcome::dropped;
+      record_failure(summary, rec, FailureCause::object_lost, reason);
+      std::string why;
+      (void)pick_place_.go_initial(&why);
+      break;
+    }
+    const bool retry =
+        rec.grasp_attempts < config_.grasp_attempts &&
+        (out.failure == PickFailure::no_object || out.failure == PickFailure::safety_stop ||
+         out.failure == PickFailure::motion_failed || out.failure == PickFailure::gripper_failed ||
+         out.failure == PickFailure::regrasp);  // put back skewed: grasp it anew
+    if (!retry) {
+      rec.outcome = PartOutcome::passed;
+      record_failure(summary, rec, to_cause(out.failure), reason);
+      std::string why;
+      (void)pick_place_.go_initial(&why);
+      break;
+    }
+    ++summary.grasp_retries;
+    std::string why;
+    (void)pick_place_.go_initial(&why);
+    rec.recognition_attempts = 0;  // a fresh look (with its own retry) for the new grasp
+  }
+}
+
 void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop,
                      const RunProgress& progress) {
   GroundTruth* gt = backend_.ground_truth();
@@ -256,34 +380,7 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
       break;
     }
     // 1. wait for a part at the light sensor
-    const double wait0 = backend_.time_s();
-    bool arrived = false;
-    while (backend_.time_s() - wait0 < config_.arrival_timeout_s) {
-      if (stop && stop->load()) break;
-      backend_.advance(0.01);
-      while (conv.pop_edge(edge)) {
-        if (edge.blocked) {
-          arrived = true;
-          break;
-        }
-      }
-      if (arrived) break;
-      log_falls();
-      if (progress && backend_.time_s() - last_progress > 1.0) {
-        last_progress = backend_.time_s();
-        if (gt) summary.parts_fed = gt->parts_fed();
-        summary.sim_time_s = backend_.time_s();
-        progress(summary);
-      }
-    }
-    if (!arrived) {
-      summary.interrupted = true;
-      summary.stop_reason = (stop && stop->load())
-                                ? std::string("interrupted")
-                                : fmt::format("no part reached the light sensor for {:.0f} s",
-                                              config_.arrival_timeout_s);
-      break;
-    }
+    if (!wait_for_arrival(edge, last_progress, summary, stop, progress)) break;
     // 2. stop the belt, let the part settle
     conv.stop();
     PartRecord rec;
@@ -293,88 +390,10 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
     TruePart truth;
     const int true_id = nearest_true_part(gt, config_.pick_point_base, &truth);
     if (true_id >= 0) rec.true_type = truth.type;
-    if (config_.verbose && true_id >= 0) {
-      const Eigen::Vector3d p = truth.T_base_part.translation();
-      spdlog::info(
-          "part {} arrives at {:.1f} s: truly {} (body {}, stable pose {}) at ({:.3f}, {:.3f}, "
-          "{:.3f}); fed {}, fell {}",
-          rec.index, backend_.time_s(), truth.type, true_id, truth.stable_pose, p.x(), p.y(), p.z(),
-          gt->parts_fed(), gt->parts_missed());
-      for (const auto& tp : gt->parts())
-        if (tp.phase == TruePart::Phase::on_belt)
-          spdlog::info("   on the belt: {} body {} at ({:.3f}, {:.3f}, {:.3f})", tp.type, tp.id,
-                       tp.T_base_part.translation().x(), tp.T_base_part.translation().y(),
-                       tp.T_base_part.translation().z());
-    }
+    log_arrival(rec, true_id, truth);
 
-    // 3. recognize (and re-recognize after a failed grasp)
-    bool done = false;
-    while (!done) {
-      perception::Detection det;
-      Look seen = look(rec, det);
-      while (seen != Look::found && rec.recognition_attempts < config_.recognition_attempts) {
-        ++summary.recognition_retries;
-        seen = look(rec, det);
-      }
-      if (seen != Look::found) {
-        rec.outcome = PartOutcome::passed;
-        if (seen == Look::no_frame)
-          record_failure(summary, rec, FailureCause::no_kinect_frame, "no Kinect frame");
-        else
-          record_failure(summary, rec, FailureCause::not_recognized,
-                         "recognition: unknown or low confidence");
-        break;
-      }
-      if (true_id >= 0) record_pose_error(rec, det, truth.T_base_part);
-      // 4. pick and place
-      ++rec.grasp_attempts;
-      const double t_pick = backend_.time_s();
-      const PickOutcome out =
-          pick_place_.run(det.type, det.T_base_part, -1);  // stable pose from the part's up axis
-      log_falls();
-      record_grasp_check(out, rec, summary);
-      if (config_.verbose)
-        spdlog::info("part {} grasp {}: {} reached {} ({}), object {}, {:.1f} s", rec.index,
-                     rec.grasp_attempts, out.success ? "success" : to_string(out.failure),
-                     to_string(out.reached), out.reason, out.object_detected, out.total_duration_s);
-      if (out.object_detected) ++summary.parts_picked;
-      if (out.success) {
-        resolve_placement(rec, true_id, t_pick);
-        if (rec.outcome != PartOutcome::placed_correct) ++summary.failures[rec.cause];
-        done = true;
-        break;
-      }
-      const std::string reason =
-          std::string(to_string(out.failure)) + (out.reason.empty() ? "" : ": " + out.reason);
-      if (out.failure == PickFailure::safety_stop) {
-        ++summary.failures[FailureCause::safety_stop];
-        recover_from_safety_stop(summary, out.safety_flags);
-      }
-      if (out.failure == PickFailure::object_lost) {
-        rec.outcome = PartOutcome::dropped;
-        record_failure(summary, rec, FailureCause::object_lost, reason);
-        std::string why;
-        (void)pick_place_.go_initial(&why);
-        break;
-      }
-      const bool retry =
-          rec.grasp_attempts < config_.grasp_attempts &&
-          (out.failure == PickFailure::no_object || out.failure == PickFailure::safety_stop ||
-           out.failure == PickFailure::motion_failed ||
-           out.failure == PickFailure::gripper_failed ||
-           out.failure == PickFailure::regrasp);  // put back skewed: grasp it anew
-      if (!retry) {
-        rec.outcome = PartOutcome::passed;
-        record_failure(summary, rec, to_cause(out.failure), reason);
-        std::string why;
-        (void)pick_place_.go_initial(&why);
-        break;
-      }
-      ++summary.grasp_retries;
-      std::string why;
-      (void)pick_place_.go_initial(&why);
-      rec.recognition_attempts = 0;  // a fresh look (with its own retry) for the new grasp
-    }
+    // 3.-4. recognize, pick and place (and re-recognize after a failed grasp)
+    fetch(rec, true_id, truth, summary);
     if (backend_.core().core_state() == control::CoreState::fault)
       recover_from_safety_stop(summary, backend_.core().faults());
 

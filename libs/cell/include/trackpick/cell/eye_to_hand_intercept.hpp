@@ -18,9 +18,9 @@
 
 #include "trackpick/cell/belt_part_sensor.hpp"
 #include "trackpick/cell/cell_task.hpp"
+#include "trackpick/cell/encoder_speed.hpp"
 #include "trackpick/cell/interceptor.hpp"
 #include "trackpick/cell/track_support.hpp"
-#include "trackpick/cell/encoder_speed.hpp"
 #include "trackpick/cell/tracking_cell.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/motion_skills.hpp"

@@ -105,6 +105,10 @@ class StaticCell {
   void set_pick_point(const Eigen::Vector3d& p_base) noexcept { config_.pick_point_base = p_base; }
 
  private:
+  bool wait_for_arrival(hal::LightEdge& edge, double& last_progress, RunSummary& summary,
+                        const std::atomic<bool>* stop, const RunProgress& progress);
+  void log_arrival(const PartRecord& rec, int true_id, const TruePart& truth) const;
+  void fetch(PartRecord& rec, int true_id, const TruePart& truth, RunSummary& summary);
   bool wait_for_frame(perception::RgbdFrame& frame);
   void restart_belt_and_clear_beam(RunSummary& summary);
   void save_unknown_frame(const PartRecord& rec) const;  // config_.unknown_frames_dir

@@ -23,7 +23,7 @@ Pose translated(const Pose& T, const Eigen::Vector3d& d);
 /// in the null space), and of joint 2 from its singular 0.
 struct TrackChain {
   control::JointVector q = control::JointVector::Zero();  ///< at the hover pose over G0
-  double reach_m = -1;  ///< chain inside the limits up to this belt travel from G0 [m]
+  double reach_m = -1;              ///< chain inside the limits up to this belt travel from G0 [m]
   double limit_clearance = 1e9;     ///< min over the span, joints 1-6: to the avoidance band [rad]
   double shoulder_clearance = 1e9;  ///< min over the span of |q2| [rad]
   /// max over the span and the joints of |dq/ds| / v_max [s/m]: × the tool's speed along the belt
@@ -45,9 +45,9 @@ struct HoverRequest {
   Pose G_meet = Pose::Identity();  ///< the grasp where the arm waits over the part's path
   Eigen::Vector3d belt_dir = Eigen::Vector3d::UnitX();
   double heights[3] = {0.06, 0.0, 0.06};  ///< hover, grasp and lift over G_meet [m]
-  double travel_m = 0;   ///< the part's way from G_meet to the end of its window [m]
-  double step_m = 0.01;  ///< resolution along the belt [m]
-  double span_m = 0.35;  ///< the clearances are checked over this travel [m]
+  double travel_m = 0;             ///< the part's way from G_meet to the end of its window [m]
+  double step_m = 0.01;            ///< resolution along the belt [m]
+  double span_m = 0.35;            ///< the clearances are checked over this travel [m]
   double tool_speed_mps = 0.1;     ///< the tool's speed while tracking
   double joint_speed_share = 0.4;  ///< of the joints' speed limits the track may take at it
   bool verbose = false;            ///< log each candidate

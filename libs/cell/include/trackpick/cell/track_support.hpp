@@ -37,7 +37,6 @@ struct InterceptOutcome {
       -1;  ///< belt travel from the lift's start to the intercept's end [m]
 };
 
-
 /// The tool's measured pose and velocity (FK and Jacobian of the measured joints) at the
 /// backend's time.
 tracking::ToolState measured_tool_state(CellBackend& backend, control::ArmKinematics& kin);
