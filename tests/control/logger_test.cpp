@@ -253,3 +253,63 @@ TEST(Logger, MalformedFilesAreRefusedWithReason) {
   EXPECT_THROW(tc::Logger("/nonexistent_dir/x.bin"), trackpick::Error);
   fs::remove(path);
 }
+
+namespace {
+// a log file written by hand: the header with the given fields (name, type code, count, offset),
+// then `records` records of `record_size` zero bytes, no trailer
+struct HandField {
+  const char* name;
+  std::uint32_t type, count, offset;
+};
+void write_hand_log(const std::string& path, std::uint32_t record_size,
+                    const std::vector<HandField>& fields, std::size_t records) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  auto u32 = [&](std::uint32_t v) { out.write(reinterpret_cast<const char*>(&v), 4); };
+  out.write("TPLOG\0v1", 8);
+  u32(tc::kLogFormatVersion);
+  u32(tc::kDof);
+  u32(record_size);
+  u32(static_cast<std::uint32_t>(fields.size()));
+  for (const HandField& f : fields) {
+    char name[24] = {};
+    std::snprintf(name, sizeof name, "%s", f.name);
+    out.write(name, sizeof name);
+    u32(f.type);
+    u32(f.count);
+    u32(f.offset);
+  }
+  const std::string zeros(record_size * records, '\0');
+  out.write(zeros.data(), static_cast<std::streamsize>(zeros.size()));
+}
+
+std::string read_log_error(const std::string& path) {
+  try {
+    (void)tc::read_log(path);
+  } catch (const trackpick::Error& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+}  // namespace
+
+// tests/fuzz/regression/control_log/hang.tplog: a field of 2^29 + 1 u64 elements "fitted" a
+// 32-byte record because count * 8 wrapped in 32 bits; log_to_csv then wrote 2^29 columns per
+// record (the fuzzer's hang)
+TEST(Logger, AFieldCountThatWrapsIsRefused) {
+  const std::string path = temp_path("log_count_wraps.bin");
+  write_hand_log(path, 32, {{"t_ns", 2, 1, 0}, {"q", 3, 0x20000001u, 8}}, 1);
+  const std::string what = read_log_error(path);
+  EXPECT_NE(what.find("field 'q' lies outside the record"), std::string::npos) << what;
+  EXPECT_NE(what.find(path), std::string::npos) << what;
+  fs::remove(path);
+}
+
+// the same wrap to exactly 0 let a record size of 0 through, and the record count was a
+// division by it
+TEST(Logger, ARecordSizeOfZeroIsRefused) {
+  const std::string path = temp_path("log_record_size_zero.bin");
+  write_hand_log(path, 0, {{"t_ns", 2, 0x20000000u, 0}}, 0);
+  const std::string what = read_log_error(path);
+  EXPECT_NE(what.find("record size 0 invalid"), std::string::npos) << what;
+  fs::remove(path);
+}

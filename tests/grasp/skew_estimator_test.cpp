@@ -114,3 +114,25 @@ TEST_F(SkewEstimatorTest, FileRoundTripsAndBadFilesAreRefused) {
 }
 
 }  // namespace
+
+// tests/fuzz/regression/verifier_model/ubsan_from_json.bin: a feature size of 4.6e19 (beyond
+// uint64, so a float to nlohmann) was cast to size_t, undefined behaviour (UBSan)
+TEST(SkewEstimatorFile, ANumberOutOfRangeIsRefusedNotConverted) {
+  const std::string path =
+      (fs::temp_directory_path() / ("trackpick_skew_range_" + std::to_string(::getpid()))).string();
+  std::ofstream(path, std::ios::binary)
+      << "trackpick-skew 1\n"
+         "{\"feature_size\": 46116806018427387905, \"scale\": 1.0, \"payload_bytes\": 16, "
+         "\"fnv1a64\": \"0\", \"regressors\": []}\n"
+      << std::string(16, '\0');
+  std::string what;
+  try {
+    (void)tg::SkewEstimator::load(path);
+  } catch (const trackpick::Error& e) {
+    what = e.what();
+  }
+  EXPECT_NE(what.find("bad header field"), std::string::npos) << what;
+  EXPECT_NE(what.find("expected an integer"), std::string::npos) << what;
+  EXPECT_NE(what.find(path), std::string::npos) << what;
+  fs::remove(path);
+}

@@ -253,6 +253,38 @@ TEST_F(VerifierModelFile, MissingOrCorruptModelIsAClearError) {
       std::string::npos);
 }
 
+// tests/fuzz/regression/verifier_model/ubsan_from_json.bin: a count stored as a float (or an
+// integer beyond the field's type) went through nlohmann's plain cast, undefined behaviour
+// (UBSan); every number of the header is now type- and range-checked
+TEST_F(VerifierModelFile, ANumberOfTheWrongKindOrRangeIsRefusedNotConverted) {
+  const std::string path = (dir_ / "n.verifier").string();
+  model()->save(path);
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  auto with = [&](const std::string& key, const std::string& value) {
+    const std::string tag = "\"" + key + "\":";
+    const std::size_t at = bytes.find(tag);
+    EXPECT_NE(at, std::string::npos) << key;
+    const std::size_t from = at + tag.size();
+    const std::size_t to = bytes.find_first_of(",}", from);
+    std::ofstream(path, std::ios::binary | std::ios::trunc)
+        << bytes.substr(0, from) + value + bytes.substr(to);
+    return error_of([&] { (void)tg::VerifierModel::load(path); });
+  };
+  std::string e = with("payload_floats", "1e300");
+  EXPECT_NE(e.find("expected an integer"), std::string::npos) << e;
+  EXPECT_NE(e.find(path), std::string::npos) << e;
+  e = with("n_train", "4294967296");
+  EXPECT_NE(e.find("out of range"), std::string::npos) << e;
+  e = with("bins", "9.5");
+  EXPECT_NE(e.find("expected an integer"), std::string::npos) << e;
+  e = with("C", "\"100\"");
+  EXPECT_NE(e.find("expected a number, got string"), std::string::npos) << e;
+}
+
 TEST_F(VerifierModelFile, RbfClassifierRoundTripsThroughLibsvmFormat) {
   const tg::DatasetFeatures* features_ = &this->features_;
   const Eigen::MatrixXd* gram_ = &this->gram_;

@@ -1,7 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <future>
 #include <numbers>
 #include <random>
 
@@ -259,4 +264,69 @@ TEST(Calibration, HandEyeRefinementRecoversBothPosesFromAPerturbedStart) {
             0.2 * std::numbers::pi / 180);
   flange.pop_back();
   EXPECT_THROW((void)refine_hand_eye(flange, corners, board, K, {}, A, B), Error);
+}
+
+namespace {
+// the three calibration readers' error texts on `text`, "(accepted)" for a reader that returns;
+// a reader that does not return within 20 s fails the test and ends the process
+std::vector<std::string> calibration_errors_within_deadline(const std::string& name,
+                                                            const std::string& text) {
+  const std::string path = (std::filesystem::temp_directory_path() / name).string();
+  std::ofstream(path, std::ios::binary) << text;
+  std::vector<std::string> out;
+  for (int reader = 0; reader < 3; ++reader) {
+    auto result = std::async(std::launch::async, [&path, reader] {
+      try {
+        if (reader == 0) (void)load_intrinsics_yaml(path);
+        if (reader == 1) (void)load_extrinsics_yaml(path);
+        if (reader == 2) (void)load_pose_yaml(path, "T_flange_camera");
+      } catch (const Error& e) {
+        return std::string(e.what());
+      }
+      return std::string("(accepted)");
+    });
+    if (result.wait_for(std::chrono::seconds(20)) != std::future_status::ready) {
+      ADD_FAILURE() << "calibration reader " << reader << " did not return within 20 s on " << path;
+      std::fflush(nullptr);
+      std::_Exit(1);
+    }
+    out.push_back(result.get());
+  }
+  std::filesystem::remove(path);
+  return out;
+}
+}  // namespace
+
+// tests/fuzz/regression/calibration/opencv_yaml_parser_hang.yaml (minimized): after a document
+// OpenCV 4.6's FileStorage YAML parser loops for ever on a '-' that starts no "---"; the file is
+// now checked against the shape our writer produces before OpenCV parses it
+TEST(Calibration, AFileOpenCvWouldHangOnIsRefusedByName) {
+  for (const std::string& e : calibration_errors_within_deadline("trackpick_calib_hang.yaml",
+                                                                 "%YAML:1.0\n----m\npa--\n")) {
+    EXPECT_NE(e.find("not an OpenCV FileStorage YAML calibration file"), std::string::npos) << e;
+    EXPECT_NE(e.find("trackpick_calib_hang.yaml"), std::string::npos) << e;
+  }
+}
+
+TEST(Calibration, OnlyTheYamlShapeOurWriterProducesReachesOpenCv) {
+  auto first_error = [](const std::string& text) {
+    return calibration_errors_within_deadline("trackpick_calib_shape.yaml", text)[0];
+  };
+  const std::string ok =
+      "%YAML:1.0\n---\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+      "   data: [ 525., 0., 319.5, 0., 525., 239.5,\n       0., 0., 1. ]\nimage_width: 640\n";
+  EXPECT_EQ(first_error(ok), "(accepted)");
+  EXPECT_NE(first_error("<?xml version=\"1.0\"?>\n<opencv_storage/>\n").find("first line"),
+            std::string::npos);
+  EXPECT_NE(first_error("%YAML:1.0\n---\nk: v\n---\nk: w\n").find("line 4"), std::string::npos);
+  EXPECT_NE(first_error("%YAML:1.0\n  indented: 1\n").find("indented line before"),
+            std::string::npos);
+  EXPECT_NE(first_error("%YAML:1.0\nk: \x01\n").find("control character"), std::string::npos);
+  // tests/fuzz/regression/calibration/empty_key_in_a_matrix.yaml: an empty key inside a matrix
+  // made OpenCV throw std::length_error, which escaped the reader
+  EXPECT_NE(first_error("%YAML:1.0\n---\nK: !!opencv-matrix\n   rows: 3\n   : ta[+a !., 2. ]\n")
+                .find("expected a 'name: value' line"),
+            std::string::npos);
+  EXPECT_NE(first_error("%YAML:1.0\nK: [ 1.,\n 2.\n").find("unclosed bracket"), std::string::npos);
+  EXPECT_NE(first_error("%YAML:1.0\nk: a: b\n").find("malformed YAML"), std::string::npos);
 }

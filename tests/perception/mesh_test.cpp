@@ -1,6 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <future>
 
 #include "trackpick/common/error.hpp"
 #include "trackpick/perception/mesh.hpp"
@@ -13,6 +18,25 @@ std::string temp_dir(const std::string& name) {
   const auto p = std::filesystem::temp_directory_path() / ("trackpick_perception_" + name);
   std::filesystem::create_directories(p);
   return p.string();
+}
+
+// load_mesh's error text, "(accepted)" when it returns; a load that does not return within 20 s
+// fails the test and ends the process (the hung thread cannot be stopped)
+std::string mesh_error_within_deadline(const std::string& path) {
+  auto result = std::async(std::launch::async, [path] {
+    try {
+      (void)load_mesh(path, MeshUnits::millimetres);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  });
+  if (result.wait_for(std::chrono::seconds(20)) != std::future_status::ready) {
+    ADD_FAILURE() << "load_mesh(" << path << ") did not return within 20 s";
+    std::fflush(nullptr);
+    std::_Exit(1);
+  }
+  return result.get();
 }
 }  // namespace
 
@@ -62,4 +86,44 @@ TEST(Mesh, SurfaceSamplesLieOnTheSurface) {
     const Eigen::Vector3f d = q.cwiseAbs() - Eigen::Vector3f(0.04f, 0.025f, 0.015f);
     EXPECT_NEAR(d.maxCoeff(), 0.0f, 1e-6f);
   }
+}
+
+// tests/fuzz/regression/mesh/assimp_hang.bin: assimp 5.2's PLY reader reads a file whose header
+// has no end_header again and again and never returns (also without a sanitizer); the header is
+// now checked before assimp sees the file
+TEST(Mesh, APlyHeaderWithoutEndHeaderIsRefusedInsteadOfHanging) {
+  const std::string path = temp_dir("ply") + "/no_end_header.ply";
+  std::ofstream(path) << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                         "property float y\nproperty float z\n0 0 0\n1 0 0\n0 1 0\n";
+  const std::string what = mesh_error_within_deadline(path);
+  EXPECT_NE(what.find("end_header"), std::string::npos) << what;
+  EXPECT_NE(what.find(path), std::string::npos) << what;
+}
+
+TEST(Mesh, APlyHeaderIsCheckedBeforeAssimpReadsIt) {
+  const std::string dir = temp_dir("ply_header");
+  const std::string props = "property float x\nproperty float y\nproperty float z\n";
+  const std::string face = "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  const std::string body = "0 0 0\n10 0 0\n0 10 0\n3 0 1 2\n";
+  auto error_of = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir + "/" + name, std::ios::binary) << text;
+    return mesh_error_within_deadline(dir + "/" + name);
+  };
+  // the valid one loads
+  EXPECT_EQ(error_of("ok.ply", "ply\nformat ascii 1.0\nelement vertex 3\n" + props + face + body),
+            "(accepted)");
+  // a count the rest of the file cannot hold: refused before assimp allocates for it
+  EXPECT_NE(error_of("huge.ply",
+                     "ply\nformat ascii 1.0\nelement vertex 4000000000\n" + props + face + body)
+                .find("more than the"),
+            std::string::npos);
+  EXPECT_NE(error_of("kw.ply",
+                     "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x y\n" + face + body)
+                .find("expected 'property"),
+            std::string::npos);
+  EXPECT_NE(error_of("fmt.ply", "ply\nformat text 1.0\n" + face + body).find("format"),
+            std::string::npos);
+  // a type assimp would find by content alone is refused by its name
+  EXPECT_NE(error_of("mesh.xyzq", "ply\nformat ascii 1.0\n").find("unknown mesh file type"),
+            std::string::npos);
 }

@@ -188,3 +188,26 @@ TEST(RobotModel, UrdfJointLoopIsRefusedNamingTheLink) {
   e = error_of([&] { (void)load_robot_urdf_string(loop, "loop.urdf", "tip"); });
   EXPECT_NE(e.find("link 'l2'"), std::string::npos) << e;
 }
+
+// tests/fuzz/regression/robot_urdf/heap_overflow.urdf: mangled UTF-8 in the XML declaration
+// (ASan reported a heap-buffer-overflow under urdfdom's TinyXML 2.6.2 once). A URDF now reaches
+// urdfdom only as valid UTF-8 that tinyxml2 parsed and printed back.
+TEST(RobotUrdf, MalformedXmlIsRefusedBeforeUrdfdom) {
+  auto load = [](const std::string& text) {
+    return error_of([&] { (void)load_robot_urdf_string(text, "bad.urdf"); });
+  };
+  std::string e = load("<?xml ve\x8f\x8f rsion='1.0'?>\n<robot name='\xba'/>");
+  EXPECT_NE(e.find("bad.urdf"), std::string::npos) << e;
+  EXPECT_NE(e.find("not UTF-8 text (byte 8 is 0x8f)"), std::string::npos) << e;
+  e = load(std::string(kMiniUrdf).substr(0, 60) + std::string(1, '\0') + "x");
+  EXPECT_NE(e.find("not UTF-8 text (byte 60 is 0x00)"), std::string::npos) << e;
+  e = load("<robot name='x'><link name='a'></robot>");  // mismatched tags: tinyxml2 says so
+  EXPECT_NE(e.find("malformed URDF: Error=XML_ERROR_MISMATCHED_ELEMENT"), std::string::npos) << e;
+  // what tinyxml2 prints back is the same robot: comments, a DOCTYPE, entities and UTF-8 names
+  std::string ok = replace(kMiniUrdf, R"(<robot name="mini">)",
+                           "<!DOCTYPE robot>\n<!-- a comment -->\n<robot name=\"mini &amp; "
+                           "M\xc3\xbcller\">");
+  const RobotModel m = load_robot_urdf_string(ok, "ok.urdf");
+  EXPECT_EQ(m.name, "mini & M\xc3\xbcller");
+  EXPECT_EQ(m.dof(), 2);
+}

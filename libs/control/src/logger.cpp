@@ -150,6 +150,10 @@ LogFileInfo read_log(const std::string& path,
   }
   if (nfields == 0 || nfields > 256)
     throw fail("field count " + std::to_string(nfields) + " invalid");
+  // every loop below is bounded by the record size, and the record size by the file: a record
+  // of 0 bytes would divide by zero, one larger than the file cannot hold a record
+  if (info.record_size == 0 || info.record_size > data.size())
+    throw fail("record size " + std::to_string(info.record_size) + " invalid");
   const std::size_t header = kFixedHeader + nfields * kFieldBytes;
   if (data.size() < header) throw fail("header truncated");
   info.field_names.reserve(nfields);
@@ -165,7 +169,10 @@ LogFileInfo read_log(const std::string& path,
         type != FieldType::u32 && type != FieldType::i32) {
       throw fail("field '" + info.field_names.back() + "' has an unknown type code");
     }
-    if (count == 0 || offset + count * field_type_size(type) > info.record_size) {
+    // in 64 bits: count * size wraps in 32 (a count of 2^29 + 1 doubles "fits" a 32-byte
+    // record), and the CSV writer loops over count elements per record
+    const std::uint64_t end = std::uint64_t{offset} + std::uint64_t{count} * field_type_size(type);
+    if (count == 0 || end > info.record_size) {
       throw fail("field '" + info.field_names.back() + "' lies outside the record");
     }
     info.fields.push_back(FieldInfo{nullptr, type, count, offset});

@@ -12,6 +12,7 @@
 #include <limits>
 #include <sstream>
 
+#include "json_number.hpp"
 #include "trackpick/common/error.hpp"
 
 namespace trackpick::grasp {
@@ -190,10 +191,12 @@ SkewEstimator SkewEstimator::load(const std::string& path) {
     throw Error("skew estimator " + path + ": corrupt header (" + e.what() + ")");
   }
   SkewEstimator est;
+  using detail::json_number;  // type-checked: nlohmann's own cast of an out-of-range float is UB
+  using detail::json_numbers;
   try {
-    est.dim_ = h.at("feature_size").get<std::size_t>();
-    est.scale_ = h.at("scale").get<double>();
-    const auto bytes = h.at("payload_bytes").get<std::size_t>();
+    est.dim_ = json_number<std::size_t>(h.at("feature_size"));
+    est.scale_ = json_number<double>(h.at("scale"));
+    const auto bytes = json_number<std::size_t>(h.at("payload_bytes"));
     // the rest of the file, then its size compared: a header claiming terabytes allocates nothing
     const std::string payload((std::istreambuf_iterator<char>(in)),
                               std::istreambuf_iterator<char>());
@@ -205,13 +208,13 @@ SkewEstimator SkewEstimator::load(const std::string& path) {
     for (const auto& j : h.at("regressors")) {
       SkewRegressor r;
       r.part_type = j.at("part_type").get<std::string>();
-      if (j.contains("stable_poses")) r.stable_poses = j.at("stable_poses").get<std::vector<int>>();
-      r.bias = j.at("bias").get<double>();
-      r.lambda = j.at("lambda").get<double>();
-      r.n_train = j.at("n_train").get<int>();
-      r.loo_rmse_deg = j.at("loo_rmse_deg").get<double>();
-      r.loo_max_deg = j.at("loo_max_deg").get<double>();
-      r.range_deg = j.at("range_deg").get<double>();
+      if (j.contains("stable_poses")) r.stable_poses = json_numbers<int>(j.at("stable_poses"));
+      r.bias = json_number<double>(j.at("bias"));
+      r.lambda = json_number<double>(j.at("lambda"));
+      r.n_train = json_number<int>(j.at("n_train"));
+      r.loo_rmse_deg = json_number<double>(j.at("loo_rmse_deg"));
+      r.loo_max_deg = json_number<double>(j.at("loo_max_deg"));
+      r.range_deg = json_number<double>(j.at("range_deg"));
       if (est.dim_ > (bytes - off) / sizeof(float))  // (off <= bytes; no product to wrap)
         throw Error("skew estimator " + path + ": payload shorter than its regressors");
       r.w.resize(est.dim_);

@@ -13,6 +13,7 @@
 #include <sstream>
 #include <utility>
 
+#include "json_number.hpp"
 #include "trackpick/common/check.hpp"
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
@@ -311,6 +312,9 @@ void VerifierModel::save(const std::string& path) const {
 }
 
 VerifierModel VerifierModel::load(const std::string& path) {
+  // every number through json_number: nlohmann's own conversion of an out-of-range float is UB
+  using detail::json_number;
+  using detail::json_numbers;
   const std::string all = read_all(path, "verifier model");
   const std::size_t l1 = all.find('\n');
   if (l1 == std::string::npos || all.compare(0, l1, kMagic) != 0)
@@ -328,14 +332,14 @@ VerifierModel VerifierModel::load(const std::string& path) {
   try {
     const json& hg = h.at("hog");
     HogLayout L;
-    L.win_width = hg.at("win_width");
-    L.win_height = hg.at("win_height");
-    L.block = hg.at("block");
-    L.stride = hg.at("stride");
-    L.cell = hg.at("cell");
-    L.bins = hg.at("bins");
+    L.win_width = json_number<int>(hg.at("win_width"));
+    L.win_height = json_number<int>(hg.at("win_height"));
+    L.block = json_number<int>(hg.at("block"));
+    L.stride = json_number<int>(hg.at("stride"));
+    L.cell = json_number<int>(hg.at("cell"));
+    L.bins = json_number<int>(hg.at("bins"));
     check_layout(L, path);
-    if (hg.at("size").get<std::size_t>() != L.size())
+    if (json_number<std::size_t>(hg.at("size")) != L.size())
       throw Error(path + ": corrupt verifier model (HOG size mismatch)");
     if (h.at("frame").at("width") != kWebcamWidth || h.at("frame").at("height") != kWebcamHeight)
       throw Error(path + ": model made for another frame size");
@@ -345,10 +349,10 @@ VerifierModel VerifierModel::load(const std::string& path) {
     } catch (const std::exception& e) {
       throw Error(path + ": corrupt verifier model (" + e.what() + ")");
     }
-    m.impl_->scale = h.at("scaling").at("factor").get<double>();
+    m.impl_->scale = json_number<double>(h.at("scaling").at("factor"));
     if (h.at("scaling").at("kind") != "uniform" || !(m.impl_->scale > 0))
       throw Error(path + ": corrupt verifier model (bad scaling)");
-    const std::size_t nf = h.at("payload_floats").get<std::size_t>();
+    const std::size_t nf = json_number<std::size_t>(h.at("payload_floats"));
     const std::size_t payload_bytes = all.size() - (l2 + 1);
     // compared by division: nf * sizeof(float) wraps for a huge count and could match
     if (payload_bytes % sizeof(float) != 0 || payload_bytes / sizeof(float) != nf)
@@ -362,15 +366,14 @@ VerifierModel VerifierModel::load(const std::string& path) {
     for (const json& o : h.at("classifiers")) {
       ClassifierInfo info;
       info.part_type = o.at("part_type");
-      if (o.contains("stable_poses"))
-        info.stable_poses = o.at("stable_poses").get<std::vector<int>>();
+      if (o.contains("stable_poses")) info.stable_poses = json_numbers<int>(o.at("stable_poses"));
       info.params.kernel = parse_kernel(o.at("kernel").get<std::string>());
-      info.params.C = o.at("C");
-      info.params.gamma = o.at("gamma");
-      info.cv_accuracy = o.at("cv_accuracy");
-      info.n_train = o.at("n_train");
-      info.n_sv = o.at("n_sv");
-      info.labels = o.at("labels").get<std::vector<int>>();
+      info.params.C = json_number<double>(o.at("C"));
+      info.params.gamma = json_number<double>(o.at("gamma"));
+      info.cv_accuracy = json_number<double>(o.at("cv_accuracy"));
+      info.n_train = json_number<int>(o.at("n_train"));
+      info.n_sv = json_number<int>(o.at("n_sv"));
+      info.labels = json_numbers<int>(o.at("labels"));
       const int k = static_cast<int>(info.labels.size());
       if (k < 1 || k > 4) throw Error(path + ": corrupt verifier model (label count)");
       for (int lab : info.labels)
@@ -385,13 +388,14 @@ VerifierModel VerifierModel::load(const std::string& path) {
         lin.W.resize(static_cast<Eigen::Index>(pairs.size()), static_cast<Eigen::Index>(dim));
         lin.rho.resize(static_cast<Eigen::Index>(pairs.size()));
         for (std::size_t p = 0; p < pairs.size(); ++p) {
-          const std::size_t off = pairs[p].at("offset");
+          const auto off = json_number<std::size_t>(pairs[p].at("offset"));
           if (off > nf || dim > nf - off)  // (off + dim would wrap for a huge offset)
             throw Error(path + ": corrupt verifier model (weight offset out of range)");
           std::memcpy(lin.W.row(static_cast<Eigen::Index>(p)).data(), payload + off * sizeof(float),
                       dim * sizeof(float));
-          lin.rho[static_cast<Eigen::Index>(p)] = pairs[p].at("rho");
-          lin.pair_labels.emplace_back(pairs[p].at("pos"), pairs[p].at("neg"));
+          lin.rho[static_cast<Eigen::Index>(p)] = json_number<double>(pairs[p].at("rho"));
+          lin.pair_labels.emplace_back(json_number<int>(pairs[p].at("pos")),
+                                       json_number<int>(pairs[p].at("neg")));
         }
         Classifier c{info, std::move(lin), nullptr};
         m.impl_->classifiers.push_back(std::move(c));
@@ -399,7 +403,7 @@ VerifierModel VerifierModel::load(const std::string& path) {
         const std::string side =
             (fs::path(path).parent_path() / o.at("libsvm_file").get<std::string>()).string();
         const std::string bytes = read_all(side, "libsvm sidecar of " + path);
-        if (bytes.size() != o.at("libsvm_bytes").get<std::size_t>() ||
+        if (bytes.size() != json_number<std::size_t>(o.at("libsvm_bytes")) ||
             hex(fnv1a(bytes.data(), bytes.size())) != o.at("libsvm_fnv1a64").get<std::string>())
           throw Error(side + ": corrupt libsvm model (size/checksum mismatch)");
         auto kc = std::make_shared<KernelClassifier>();

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 #include <random>
 
+#include "json_number.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/common/seed.hpp"
 
@@ -73,7 +74,7 @@ GraspDataset load_grasp_dataset(const std::string& dir) {
     ds.dir = dir;
     ds.generator = need(j, "generator", "").get<std::string>();
     ds.synthetic = need(j, "synthetic", "").get<bool>();
-    ds.seed = need(j, "seed", "").get<std::uint64_t>();
+    ds.seed = detail::json_number<std::uint64_t>(need(j, "seed", ""));
     const json& samples = need(j, "samples", "");
     if (!samples.is_array() || samples.empty())
       throw ConfigError(file, "samples", "must be a non-empty array");
@@ -84,8 +85,8 @@ GraspDataset load_grasp_dataset(const std::string& dir) {
       g.file = need(s, "file", where).get<std::string>();
       g.part_type = need(s, "part_type", where).get<std::string>();
       if (g.part_type.empty()) throw ConfigError(file, where + "part_type", "empty");
-      g.stable_pose = s.value("stable_pose", -1);
-      g.pose_class = s.value("pose_class", -1);
+      g.stable_pose = detail::json_number_or(s, "stable_pose", -1);
+      g.pose_class = detail::json_number_or(s, "pose_class", -1);
       if ((g.stable_pose < 0) != (g.pose_class < 0))
         throw ConfigError(file, where + "pose_class",
                           "stable_pose and pose_class must both be given (>= 0) or both omitted");
@@ -97,7 +98,8 @@ GraspDataset load_grasp_dataset(const std::string& dir) {
         throw ConfigError(file, where + "label", e.what());
       }
       const json& skew = need(s, "skew_deg", where);
-      g.skew_deg = skew.is_null() ? std::numeric_limits<double>::quiet_NaN() : skew.get<double>();
+      g.skew_deg = skew.is_null() ? std::numeric_limits<double>::quiet_NaN()
+                                  : detail::json_number<double>(skew);
       if (is_pose(g.label) && !std::isfinite(g.skew_deg))
         throw ConfigError(file, where + "skew_deg",
                           "a " + std::string(to_string(g.label)) + " sample needs a finite skew");
@@ -111,12 +113,12 @@ GraspDataset load_grasp_dataset(const std::string& dir) {
         const json& o = s.at("offset_m");
         if (!o.is_array() || o.size() != 2)
           throw ConfigError(file, where + "offset_m", "expected [x, y] in metres");
-        g.offset_x_m = o[0].get<double>();
-        g.offset_y_m = o[1].get<double>();
+        g.offset_x_m = detail::json_number<double>(o[0]);
+        g.offset_y_m = detail::json_number<double>(o[1]);
       }
-      g.light = s.value("light", 1.0);
-      g.noise_sigma = s.value("noise_sigma", 0.0);
-      g.seed = s.value("seed", std::uint64_t{0});
+      g.light = detail::json_number_or(s, "light", 1.0);
+      g.noise_sigma = detail::json_number_or(s, "noise_sigma", 0.0);
+      g.seed = detail::json_number_or(s, "seed", std::uint64_t{0});
       auto opt_num = [&](const char* key) {
         return s.contains(key) && s.at(key).is_number() ? s.at(key).get<double>()
                                                         : std::numeric_limits<double>::quiet_NaN();

@@ -7,10 +7,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <random>
+#include <sstream>
 
+#include "trackpick/common/config.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/perception/calibration.hpp"
 
@@ -386,12 +390,96 @@ void check_matrix_size(const cv::FileNode& n, const std::string& path, const std
 }
 }  // namespace
 
+namespace {
+// The guard in front of OpenCV 4.6's FileStorage reader, which does not return on some malformed
+// files (tests/fuzz/regression/calibration/opencv_yaml_parser_hang.yaml: after its first
+// document the parser's loop meets a '-' that starts no "---" and never moves on). What reaches
+// OpenCV is the shape `save_*_yaml` writes: the header "%YAML:1.0" (or "%YAML 1.0"), at most one
+// "---" right after it, then top-level `name: value` lines at column 0 and indented lines below
+// them; printable text only; one YAML document that the project's YAML reader (yaml-cpp) parses
+// as a map. XML and JSON FileStorage files are refused (the calibration files are YAML).
+constexpr std::size_t kMaxCalibrationFileBytes = 1 << 20;
+
+void check_calibration_yaml(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw Error(path + ": calibration file not found");
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) throw Error(path + ": cannot read the calibration file");
+  if (size > kMaxCalibrationFileBytes)
+    throw Error(path + ": " + std::to_string(size) + " bytes, not a calibration file (at most " +
+                std::to_string(kMaxCalibrationFileBytes) + ")");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open the calibration file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  auto refuse = [&](std::size_t line, const std::string& why) {
+    throw Error(path + ": line " + std::to_string(line) +
+                ": not an OpenCV FileStorage YAML calibration file (" + why + ")");
+  };
+  std::size_t line_no = 0, begin = 0;
+  bool seen_key = false;
+  int flow_depth = 0;
+  std::string body;  // the text after the header line, for the YAML reader
+  while (begin < text.size()) {
+    std::size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(begin, end - begin);
+    if (line_no == 0) body = text.substr(std::min(end + 1, text.size()));
+    begin = end + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    for (const char c : line) {
+      const auto u = static_cast<unsigned char>(c);
+      if ((u < 0x20 && c != '\t') || u == 0x7f) refuse(line_no, "a control character");
+    }
+    if (line_no == 1) {
+      if (line != "%YAML:1.0" && line != "%YAML 1.0") refuse(1, "the first line is not %YAML:1.0");
+      continue;
+    }
+    if (line_no == 2 && line.find_last_not_of(" \t") == 2 && line.compare(0, 3, "---") == 0)
+      continue;
+    const std::size_t first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line[first] == '#') continue;  // blank or a comment
+    if (first > 0 && !seen_key) refuse(line_no, "an indented line before the first key");
+    // inside an open flow sequence (a matrix's data: [ ... ] over several lines) a line is
+    // values; otherwise a key line: a name, a colon, then nothing or a space and the value,
+    // at column 0 (a field) or indented (a matrix's rows, cols, dt, data)
+    if (flow_depth == 0) {
+      std::size_t k = first;
+      while (k < line.size() && (std::isalnum(static_cast<unsigned char>(line[k])) ||
+                                 line[k] == '_' || line[k] == '-' || line[k] == '.'))
+        ++k;
+      if (k == first ||
+          !(std::isalpha(static_cast<unsigned char>(line[first])) || line[first] == '_') ||
+          k >= line.size() || line[k] != ':' || (k + 1 < line.size() && line[k + 1] != ' '))
+        refuse(line_no, "expected a 'name: value' line");
+    }
+    for (const char c : line) {
+      if (c == '[' || c == '{') ++flow_depth;
+      if ((c == ']' || c == '}') && --flow_depth < 0) refuse(line_no, "an unbalanced bracket");
+    }
+    seen_key = true;
+  }
+  if (flow_depth != 0) refuse(line_no, "an unclosed bracket");
+  if (!seen_key) refuse(line_no, "no field");
+  const ConfigNode root = ConfigNode::load_string(body, path);  // names the file, line and column
+  if (!root.is_map()) throw Error(path + ": not a map of calibration fields");
+}
+}  // namespace
+
 IntrinsicsCalibration load_intrinsics_yaml(const std::string& path) {
+  check_calibration_yaml(path);
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ);
   } catch (const cv::Exception& e) {
     throw Error(path + ": not a FileStorage file: " + e.what());
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {  // OpenCV's parser can throw std:: errors too
+    throw Error(path + ": not a valid OpenCV FileStorage YAML file (" + e.what() + ")");
   }
   if (!fs.isOpened()) throw Error(path + ": cannot open");
   IntrinsicsCalibration cal;
@@ -416,6 +504,10 @@ IntrinsicsCalibration load_intrinsics_yaml(const std::string& path) {
     fs["rms"] >> cal.rms_px;
   } catch (const cv::Exception& e) {
     throw Error(path + ": not a valid intrinsics file (" + e.msg + ")");
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {  // OpenCV's parser can throw std:: errors too
+    throw Error(path + ": not a valid OpenCV FileStorage YAML file (" + e.what() + ")");
   }
   return cal;
 }
@@ -430,6 +522,7 @@ void save_pose_yaml(const std::string& path, const std::string& name, const Pose
 }
 
 Pose load_pose_yaml(const std::string& path, const std::string& name) {
+  check_calibration_yaml(path);
   Eigen::Matrix4d m;
   try {
     cv::FileStorage fs(path, cv::FileStorage::READ);
@@ -442,6 +535,10 @@ Pose load_pose_yaml(const std::string& path, const std::string& name) {
     cv::cv2eigen(M, m);
   } catch (const cv::Exception& e) {
     throw Error(path + ": not a valid OpenCV FileStorage YAML file (" + e.msg + ")");
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {  // OpenCV's parser can throw std:: errors too
+    throw Error(path + ": not a valid OpenCV FileStorage YAML file (" + e.what() + ")");
   }
   Pose T = Pose::Identity();
   T.matrix() = m;
@@ -461,9 +558,7 @@ void save_extrinsics_yaml(const std::string& path, const ExtrinsicsFile& e) {
 }
 
 ExtrinsicsFile load_extrinsics_yaml(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw Error(path + ": calibration file not found");
+  check_calibration_yaml(path);
   ExtrinsicsFile e;
   cv::Mat M;
   try {
@@ -484,6 +579,10 @@ ExtrinsicsFile load_extrinsics_yaml(const std::string& path) {
     if (M.rows != 4 || M.cols != 4) throw Error(path + ": " + key + ": not a 4x4 matrix");
   } catch (const cv::Exception& x) {
     throw Error(path + ": not a valid OpenCV FileStorage YAML file (" + x.msg + ")");
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {  // OpenCV's parser can throw std:: errors too
+    throw Error(path + ": not a valid OpenCV FileStorage YAML file (" + e.what() + ")");
   }
   Eigen::Matrix4d m;
   M.convertTo(M, CV_64F);

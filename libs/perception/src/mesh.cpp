@@ -3,12 +3,16 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <algorithm>
 #include <assimp/Importer.hpp>
+#include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <numbers>
 #include <random>
+#include <sstream>
 
 #include "trackpick/common/error.hpp"
 
@@ -24,8 +28,107 @@ const char* units_name(MeshUnits u) { return u == MeshUnits::millimetres ? "mm" 
 
 static double unit_scale(MeshUnits u) { return u == MeshUnits::millimetres ? 1e-3 : 1.0; }
 
+namespace {
+// The guard in front of assimp 5.2's PLY reader, which never returns on a header without
+// "end_header" (it reads the file again and again: tests/fuzz/regression/mesh/assimp_hang.bin,
+// 152 bytes; the same without a sanitizer). The header must be the PLY grammar, end with
+// "end_header" within 64 kB, and its element counts must fit the bytes after it (each element
+// takes at least one byte in every PLY encoding), so no count makes assimp allocate or loop
+// beyond the file.
+void check_ply_header(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return;  // assimp names the unreadable file
+  in.seekg(0, std::ios::end);
+  const auto file_size = static_cast<std::uint64_t>(std::max<std::streamoff>(in.tellg(), 0));
+  in.seekg(0);
+  constexpr std::size_t kMaxHeader = 64 * 1024;
+  std::string head(static_cast<std::size_t>(std::min<std::uint64_t>(file_size, kMaxHeader)), '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  auto refuse = [&](std::size_t line, const std::string& why) {
+    throw Error(path + ": not a PLY mesh (header line " + std::to_string(line) + ": " + why + ")");
+  };
+  static const char* const kTypes[] = {"char",  "uchar",  "short",   "ushort", "int",   "uint",
+                                       "float", "double", "int8",    "uint8",  "int16", "uint16",
+                                       "int32", "uint32", "float32", "float64"};
+  auto is_type = [](const std::string& t) {
+    return std::any_of(std::begin(kTypes), std::end(kTypes), [&](const char* k) { return t == k; });
+  };
+  std::size_t pos = 0, line_no = 0;
+  std::uint64_t entries = 0;
+  bool in_element = false;
+  while (true) {
+    const std::size_t end = head.find('\n', pos);
+    if (end == std::string::npos) refuse(line_no + 1, "no end_header within 64 kB");
+    std::string line = head.substr(pos, end - pos);
+    pos = end + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream words(line);
+    std::string w;
+    words >> w;
+    if (line_no == 1) {
+      if (line != "ply") refuse(1, "the first line is not 'ply'");
+      continue;
+    }
+    if (line_no == 2) {
+      std::string format, version;
+      words >> format >> version;
+      if (w != "format" ||
+          (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian"))
+        refuse(2, "expected 'format ascii|binary_little_endian|binary_big_endian 1.0'");
+      continue;
+    }
+    if (w == "comment" || w == "obj_info") continue;
+    if (w == "end_header") break;
+    if (w == "element") {
+      std::string name, count, extra;
+      words >> name >> count >> extra;
+      if (name.empty() || count.empty() || !extra.empty() ||
+          count.find_first_not_of("0123456789") != std::string::npos || count.size() > 12)
+        refuse(line_no, "expected 'element <name> <count>'");
+      entries += std::stoull(count);
+      in_element = true;
+      continue;
+    }
+    if (w == "property") {
+      if (!in_element) refuse(line_no, "a property before any element");
+      std::string a, b, c, extra;
+      words >> a >> b >> c >> extra;
+      const bool scalar = is_type(a) && !b.empty() && c.empty();
+      const bool list = a == "list" && is_type(b) && is_type(c) && !extra.empty();
+      std::string more;
+      if ((!scalar && !list) || (words >> more))
+        refuse(line_no,
+               "expected 'property <type> <name>'"
+               " or 'property list <type> <type> <name>'");
+      continue;
+    }
+    refuse(line_no, "unknown keyword '" + w + "' (data before end_header?)");
+  }
+  if (entries > file_size - pos)
+    throw Error(path + ": not a PLY mesh (its header declares " + std::to_string(entries) +
+                " elements, more than the " + std::to_string(file_size - pos) +
+                " bytes after it can hold)");
+}
+
+std::string lower_extension(const std::string& path) {
+  const std::size_t dot = path.find_last_of('.');
+  const std::size_t slash = path.find_last_of('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+  std::string ext = path.substr(dot);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+}  // namespace
+
 TriangleMesh load_mesh(const std::string& path, MeshUnits units) {
   Assimp::Importer importer;
+  // assimp picks its reader by the extension; for one it does not know it tries every reader's
+  // signature test, which could hand the file to the PLY reader past the guard below
+  const std::string ext = lower_extension(path);
+  if (ext.empty() || !importer.IsExtensionSupported(ext))
+    throw Error(path + ": unknown mesh file type '" + ext + "' (STL, OBJ, PLY, ...)");
+  if (ext == ".ply") check_ply_header(path);
   const aiScene* scene =
       importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                                   aiProcess_PreTransformVertices | aiProcess_DropNormals);

@@ -7,6 +7,7 @@
 
 #include <console_bridge/console.h>
 #include <fmt/format.h>
+#include <tinyxml2.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include "trackpick/common/error.hpp"
@@ -72,15 +73,75 @@ struct CutUrdfTree {
   }
 };
 
+// The first byte that does not start a valid UTF-8 sequence (overlong forms, surrogates and
+// code points above U+10FFFF included), or npos.
+std::size_t first_invalid_utf8(const std::string& s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    std::size_t n = 0;
+    unsigned lo = 0x80, hi = 0xBF;  // allowed range of the second byte
+    if (c == 0) return i;           // (a NUL is valid UTF-8, but no XML character)
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    if (c >= 0xC2 && c <= 0xDF) {
+      n = 1;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      n = 2;
+      if (c == 0xE0) lo = 0xA0;
+      if (c == 0xED) hi = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      n = 3;
+      if (c == 0xF0) lo = 0x90;
+      if (c == 0xF4) hi = 0x8F;
+    } else {
+      return i;
+    }
+    if (s.size() - i <= n) return i;
+    for (std::size_t k = 1; k <= n; ++k) {
+      const auto b = static_cast<unsigned char>(s[i + k]);
+      if (b < (k == 1 ? lo : 0x80) || b > (k == 1 ? hi : 0xBF)) return i;
+    }
+    i += n + 1;
+  }
+  return std::string::npos;
+}
+
+// urdfdom 3.0 parses with TinyXML 2.6.2 (Debian's libtinyxml, unmaintained since 2011, with
+// published defects on malformed input: an endless loop in TiXmlParsingData::Stamp,
+// CVE-2021-42260; a read past the end in its declaration parser, CVE-2023-34194) and the fuzzer
+// reported a heap-buffer-overflow under it (tests/fuzz/regression/robot_urdf/
+// heap_overflow.urdf). So the text is checked first: valid UTF-8 without NUL, then parsed by
+// tinyxml2 (maintained, fuzzed continuously, element depth capped at 100). Only what tinyxml2
+// accepted, printed back by it (the root element alone: no declaration, DOCTYPE, comment or
+// processing instruction; attributes quoted and escaped), reaches urdfdom.
+std::string checked_urdf_xml(const std::string& xml, const std::string& origin) {
+  if (const std::size_t at = first_invalid_utf8(xml); at != std::string::npos)
+    throw ConfigError(origin, "<robot>",
+                      fmt::format("malformed URDF: not UTF-8 text (byte {} is 0x{:02x})", at,
+                                  static_cast<unsigned char>(xml[at])));
+  tinyxml2::XMLDocument doc(true, tinyxml2::PRESERVE_WHITESPACE);
+  if (doc.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS)
+    throw ConfigError(origin, "<robot>", std::string("malformed URDF: ") + doc.ErrorStr());
+  const tinyxml2::XMLElement* root = doc.RootElement();
+  if (root == nullptr) throw ConfigError(origin, "<robot>", "malformed URDF: no root element");
+  tinyxml2::XMLPrinter printer(nullptr, /*compact=*/true);
+  root->Accept(&printer);
+  return std::string(printer.CStr(), static_cast<std::size_t>(printer.CStrSize() - 1));
+}
+
 }  // namespace
 
 RobotModel load_robot_urdf_string(const std::string& xml, const std::string& origin,
                                   const std::string& tip_link) {
+  const std::string checked = checked_urdf_xml(xml, origin);
   urdf::ModelInterfaceSharedPtr urdf;
   std::string parser_says;
   try {
     const CaptureOutput capture;
-    urdf = urdf::parseURDF(xml);
+    urdf = urdf::parseURDF(checked);
     parser_says = capture.text();
   } catch (const std::exception& e) {
     throw ConfigError(origin, "<robot>", std::string("malformed URDF: ") + e.what());
