@@ -85,24 +85,13 @@ const trackpick::app::CommandRegistrar reg(301, [](CLI::App& root) {
   to_mcap->add_option("--rate", rate, "messages per second on each channel (1..1000)")
       ->capture_default_str();
   to_mcap->callback([] {
-    trackpick::record::RecordSession session;
-    session.add_sink(std::make_shared<trackpick::record::McapSink>(out));
-    trackpick::record::ControlChannelOptions o;
-    o.rate_hz = rate;
-    trackpick::record::ControlChannels channels(session, o);
-    std::uint64_t n = 0;
-    const auto li = trackpick::control::read_log(in, [&](const unsigned char* bytes) {
-      channels.publish(trackpick::control::decode_record(bytes));
-      if (++n % 10000 == 0) session.flush();  // bounded queue: keep pace with the writer
-    });
-    session.close();
-    const auto st = session.stats();
+    const auto r = trackpick::record::control_log_to_mcap(in, out, rate);
     std::printf("%s: %llu of %llu records at %.0f Hz, %llu messages, dropped %llu\n", out.c_str(),
-                static_cast<unsigned long long>(channels.published()),
-                static_cast<unsigned long long>(li.records), rate,
-                static_cast<unsigned long long>(st.messages),
-                static_cast<unsigned long long>(st.dropped));
-    if (st.dropped > 0) trackpick::app::exit_code() = 2;
+                static_cast<unsigned long long>(r.published),
+                static_cast<unsigned long long>(r.log.records), rate,
+                static_cast<unsigned long long>(r.stats.messages),
+                static_cast<unsigned long long>(r.stats.dropped));
+    if (r.stats.dropped > 0) trackpick::app::exit_code() = 2;
   });
 });
 

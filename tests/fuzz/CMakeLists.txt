@@ -58,6 +58,17 @@ trackpick_fuzz(stl DEPS trackpick::model)
 trackpick_fuzz(parts DEPS trackpick::model)
 trackpick_fuzz(cell_file DEPS trackpick::model)
 trackpick_fuzz(fault_spec DEPS trackpick::model)
+trackpick_fuzz(arm_stream DEPS trackpick::drivers)
+if(TARGET trackpick::drivers)
+  # the harness drives libmodbus itself, as ModbusLink's poll thread does
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(FUZZ_MODBUS REQUIRED IMPORTED_TARGET libmodbus)
+  trackpick_fuzz(modbus_reply DEPS trackpick::drivers PkgConfig::FUZZ_MODBUS)
+endif()
+trackpick_fuzz(mcap DEPS trackpick::record)
+trackpick_fuzz(teach_script DEPS trackpick::cell)
+trackpick_fuzz(sequence_config DEPS trackpick::cell)
+trackpick_fuzz(camera_extrinsics DEPS trackpick::cell)
 
 # the harnesses of this configuration, for scripts/fuzz
 if(TRACKPICK_FUZZ)

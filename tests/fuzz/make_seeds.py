@@ -206,4 +206,118 @@ put("control_log", "three_records.log", control_log(3))
 put("control_log", "no_trailer.log", control_log(2, trailer=False))
 put("control_log", "other_layout.log", control_log(2, small=True))
 put("control_log", "truncated.log", control_log(2)[:-40])
+# --- arm streaming datagrams (first byte: 0 = state, 1 = command; arm_stream.hpp) ----------
+def arm_state(dof, seq=7, flags=1, modes=0x0F, values=None):
+    out = struct.pack("<IHBBB3xIq", 0x53415054, 1, dof, flags, modes, seq, 123456789)
+    for j in range(dof):
+        out += struct.pack("<3d", *(values or (0.1 * j, -0.01 * j, 2.0 * j)))
+    return out
+
+
+def arm_command(dof, mode=1, seq=8, state_seq=7):
+    out = struct.pack("<IHBBII", 0x43415054, 1, dof, mode, seq, state_seq)
+    for j in range(dof):
+        out += struct.pack("<2d", 0.1 * j, 0.0)
+    return out
+
+
+put("arm_stream", "state_7.bin", b"\x00" + arm_state(7))
+put("arm_stream", "state_6_stopped.bin", b"\x00" + arm_state(6, flags=0x02))
+put("arm_stream", "state_nan.bin", b"\x00" + arm_state(1, values=(float("nan"), 0, 0)))
+put("arm_stream", "state_short.bin", b"\x00" + arm_state(2)[:-3])
+put("arm_stream", "command_7.bin", b"\x01" + arm_command(7))
+put("arm_stream", "command_stop.bin", b"\x01" + arm_command(3, mode=0))
+put("arm_stream", "command_bad_mode.bin", b"\x01" + arm_command(1, mode=9))
+
+# --- Modbus TCP replies (first byte: 0 read input, 1 read holding, 2 write multiple, 3-6 the
+#     conveyor and Robotiq register maps; for 0-2 the second byte is 0x80 | (count - 1)) -------
+def mbap(pdu, tid=1, unit=1):
+    return struct.pack(">HHHB", tid, 0, len(pdu) + 1, unit) + pdu
+
+
+def read_reply(fc, regs):
+    return mbap(struct.pack(">BB", fc, 2 * len(regs)) + struct.pack(">%dH" % len(regs), *regs))
+
+
+put("modbus_reply", "input_5.bin", b"\x00\x84" + read_reply(4, [1, 123, 0xDEAD, 0xBEEF, 7]))
+put("modbus_reply", "holding_2.bin", b"\x01\x81" + read_reply(3, [1, 500]))
+put("modbus_reply", "input_8_gripper.bin", b"\x00\x87" + read_reply(4, [0x3900, 0, 0x00FF, 0,
+                                                                        0, 0, 0, 0]))
+put("modbus_reply", "write_2.bin", b"\x02\x81" + mbap(struct.pack(">BHH", 16, 0, 2)))
+put("modbus_reply", "exception.bin", b"\x00\x84" + mbap(struct.pack(">BB", 0x84, 2)))
+put("modbus_reply", "one_register_short.bin", b"\x00\x84" + read_reply(4, [1, 2, 3, 4]))
+put("modbus_reply", "wrong_tid.bin", b"\x00\x04" + read_reply(4, [1, 2, 3, 4, 5])[:7] +
+    struct.pack(">BB", 4, 10) + bytes(10))
+put("modbus_reply", "conveyor_reply.bin", b"\x03" + struct.pack(">HHIH", 5, 120, 0xDEADBEEF, 3))
+put("modbus_reply", "conveyor_request.bin", b"\x04" + struct.pack(">HH", 1, 250))
+put("modbus_reply", "robotiq_status.bin",
+    b"\x05" + bytes([0x39, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00]) + bytes(8))
+put("modbus_reply", "robotiq_request.bin", b"\x06" + bytes([0x09, 0, 0, 0x80, 0xFF, 0x40]) +
+    bytes(10))
+
+# --- MCAP recordings (first byte: 0 = read_mcap, 1 = the bytes as a control log to convert) --
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+def mcap_record(op, content):
+    return struct.pack("<BQ", op, len(content)) + content
+
+
+def mcap_str(t):
+    b = t.encode()
+    return struct.pack("<I", len(b)) + b
+
+
+def mcap_file(chunked, statistics=True):
+    schema = mcap_record(0x03, struct.pack("<H", 1) + mcap_str("trackpick.Status") +
+                         mcap_str("jsonschema") + mcap_str('{"type":"object"}'))
+    channel = mcap_record(0x04, struct.pack("<HH", 1, 1) + mcap_str("/status") + mcap_str("json") +
+                          struct.pack("<I", 0))
+    msgs = [mcap_record(0x05, struct.pack("<HIQQ", 1, i, 1000 * i, 1000 * i) +
+                        b'{"state":%d}' % i) for i in range(3)]
+    out = MCAP_MAGIC + mcap_record(0x01, mcap_str("") + mcap_str("trackpick seeds"))
+    if chunked:
+        inner = schema + channel
+        offsets = []
+        for m in msgs:
+            offsets.append(len(inner))
+            inner += m
+        out += mcap_record(0x06, struct.pack("<QQQI", 0, 2000, len(inner), 0) + mcap_str("") +
+                           struct.pack("<Q", len(inner)) + inner)
+        index = b"".join(struct.pack("<QQ", 1000 * i, o) for i, o in enumerate(offsets))
+        out += mcap_record(0x07, struct.pack("<HI", 1, len(index)) + index)
+    else:
+        out += schema + channel + b"".join(msgs)
+    out += mcap_record(0x0F, struct.pack("<I", 0))
+    summary_start = len(out)
+    if statistics:
+        out += mcap_record(0x0B, struct.pack("<QHIIIIQQI", 3, 1, 1, 0, 0, 1 if chunked else 0, 0,
+                                             2000, 10) + struct.pack("<HQ", 1, 3))
+    else:
+        summary_start = 0
+    out += mcap_record(0x02, struct.pack("<QQI", summary_start, 0, 0))
+    return out + MCAP_MAGIC
+
+
+put("mcap", "chunked.mcap", b"\x00" + mcap_file(True))
+put("mcap", "unchunked.mcap", b"\x00" + mcap_file(False, statistics=False))
+put("mcap", "truncated.mcap", b"\x00" + mcap_file(True)[:-20])
+put("mcap", "control_log_three_records.tplog", b"\x01" + control_log(3))
+put("mcap", "control_log_other_layout.tplog", b"\x01" + control_log(2, small=True))
+
+# --- the cell layer's text readers ----------------------------------------------------------
+put("teach_script", "teach_example.yaml", data("control/teach_example.yaml"))
+put("teach_script", "too_hard.yaml", "mode: translation\nsteps:\n  - {push: [300, 0, 0], for_s: 1}\n")
+put("teach_script", "record_no_name.yaml", "steps:\n  - {record: }\n  - {wait_s: .nan}\n")
+put("sequence_config", "cell.yaml", data("cell.yaml"))
+put("sequence_config", "bad_platform.yaml",
+    "sequence:\n  initial_q_deg: [0, 10, 0, -90, 0, 80, 0]\n  place:\n"
+    "    - {type: hub, platform: nowhere, xy_m: [0, 0]}\n")
+EXTRINSICS = ("%YAML:1.0\n---\ncamera: {cam}\nparent: {parent}\nT_{parent}_camera: !!opencv-matrix\n"
+              "   rows: 4\n   cols: 4\n   dt: d\n   data: [ 1., 0., 0., 0.01, 0., 1., 0., 0., 0., 0., "
+              "1., 0.02,\n       0., 0., 0., 1. ]\nrms_px: 0.3\nviews: 12\n")
+put("camera_extrinsics", "kinect.yaml", "\x00" + EXTRINSICS.format(cam="kinect", parent="base"))
+put("camera_extrinsics", "webcam.yaml", "\x01" + EXTRINSICS.format(cam="webcam", parent="flange"))
+put("camera_extrinsics", "wrong_parent.yaml",
+    "\x00" + EXTRINSICS.format(cam="kinect", parent="flange"))
 print("seeds written under", CORPUS)

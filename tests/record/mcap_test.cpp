@@ -5,12 +5,15 @@
 
 #include <unistd.h>
 
+#include <array>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "trackpick/common/error.hpp"
 #include "trackpick/record/control_channels.hpp"
 #include "trackpick/record/mcap.hpp"
 #include "trackpick/record/recorder.hpp"
@@ -251,4 +254,106 @@ TEST(McapTest, ControlChannelsPublishAtTheConfiguredRate) {
   ControlChannelOptions bad;
   bad.rate_hz = 2000;
   EXPECT_THROW(ControlChannels(s2, bad), trackpick::Error);
+}
+
+namespace {
+// offset of the first record with opcode `op` (after the leading magic)
+std::size_t first_record(const std::vector<std::uint8_t>& d, std::uint8_t op) {
+  std::size_t at = 8;
+  while (at + 9 <= d.size() && d[at] != op) {
+    std::uint64_t len = 0;
+    for (int i = 0; i < 8; ++i) len |= static_cast<std::uint64_t>(d[at + 1 + i]) << (8 * i);
+    at += 9 + len;
+  }
+  return at;
+}
+void put_u64(std::vector<std::uint8_t>& d, std::size_t at, std::uint64_t v) {
+  for (int i = 0; i < 8; ++i)
+    d[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+std::string read_error(const fs::path& p) {
+  try {
+    (void)read_mcap(p.string());
+  } catch (const McapError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+}  // namespace
+
+// found by the mcap fuzz harness's first review: a Message Index offset near 2^64 wrapped the
+// bounds check `off + 23 <= chunk size` and read outside the chunk; a zstd Chunk claiming 4 GiB
+// uncompressed allocated it before decompressing 40 bytes
+TEST(McapTest, IndexOffsetsAndChunkSizesCannotReachOutsideTheFile) {
+  const fs::path bad = temp_file("bad_index.mcap");
+  {
+    std::vector<std::uint8_t> d = slurp(write_sample(McapCompression::none));
+    const std::size_t mi = first_record(d, 0x07);
+    ASSERT_LT(mi, d.size());
+    put_u64(d, mi + 9 + 2 + 4 + 8, ~std::uint64_t{0} - 15);  // first entry's offset
+    spit(bad, d);
+    const std::string e = read_error(bad);
+    EXPECT_NE(e.find("does not point at its message"), std::string::npos) << e;
+  }
+  {
+    std::vector<std::uint8_t> d = slurp(write_sample(McapCompression::zstd));
+    const std::size_t chunk = first_record(d, 0x06);
+    ASSERT_LT(chunk, d.size());
+    std::uint64_t csize = 0;  // after start, end, usize, crc, "zstd"
+    const std::size_t csize_at = chunk + 9 + 8 + 8 + 8 + 4 + 4 + 4;
+    for (int i = 0; i < 8; ++i)
+      csize |= static_cast<std::uint64_t>(d[csize_at + static_cast<std::size_t>(i)]) << (8 * i);
+    put_u64(d, chunk + 9 + 16, csize * 32768 + 131073);
+    spit(bad, d);
+    const std::string e = read_error(bad);
+    EXPECT_NE(e.find("Chunk uncompressed size implausible"), std::string::npos) << e;
+  }
+}
+
+// `trackpick log to-mcap`: decode_record copies a whole LogRecord per record, so a log of
+// another layout (here 32-byte records) was read past its records; it is now refused by name
+TEST(McapTest, ControlLogToMcapConvertsThisBuildsLayoutAndRefusesAnother) {
+  const fs::path log = temp_file("control.tplog");
+  const fs::path out = temp_file("control.mcap");
+  {
+    trackpick::control::Logger logger(log.string());
+    trackpick::control::LogRecord r;
+    for (std::uint64_t s = 0; s < 50; ++s) {
+      r.seq = s;
+      r.t_ns = static_cast<std::int64_t>(s) * 1000000;
+      ASSERT_TRUE(logger.push(r));
+    }
+    logger.stop();
+  }
+  const ControlLogToMcap done = control_log_to_mcap(log.string(), out.string(), 1000.0);
+  EXPECT_EQ(done.log.records, 50u);
+  EXPECT_GT(done.published, 0u);
+  EXPECT_GT(read_mcap(out.string()).messages, 0u);
+
+  // the header of a log with three fields in a 32-byte record, and one record
+  std::vector<std::uint8_t> other = {'T', 'P', 'L', 'O', 'G', 0, 'v', '1'};
+  auto u32 = [&](std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) other.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+  };
+  u32(trackpick::control::kLogFormatVersion);
+  u32(2);
+  u32(32);
+  u32(3);
+  const std::array<std::array<std::uint32_t, 3>, 3> fields{{{2, 1, 0}, {3, 1, 8}, {1, 2, 16}}};
+  const char* names[] = {"t_ns", "seq", "q"};
+  for (std::size_t f = 0; f < fields.size(); ++f) {
+    char name[24] = {};
+    std::snprintf(name, sizeof name, "%s", names[f]);
+    other.insert(other.end(), name, name + 24);
+    for (const std::uint32_t v : fields[f]) u32(v);
+  }
+  other.resize(other.size() + 32, 0);
+  spit(log, other);
+  try {
+    (void)control_log_to_mcap(log.string(), out.string(), 1000.0);
+    ADD_FAILURE() << "converted a log of another layout";
+  } catch (const trackpick::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("record layout differs"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(log.string()), std::string::npos) << e.what();
+  }
 }

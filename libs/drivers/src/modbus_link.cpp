@@ -83,6 +83,10 @@ std::string ModbusLink::last_error() const {
 
 LinkFault ModbusLink::classify(int err) noexcept {
   last_errno_.store(err, std::memory_order_relaxed);
+  return classify_modbus_error(err);
+}
+
+LinkFault classify_modbus_error(int err) noexcept {
   switch (err) {
     case ETIMEDOUT:
     case EAGAIN:

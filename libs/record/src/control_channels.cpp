@@ -4,7 +4,11 @@
 
 #include <cmath>
 #include <iterator>
+#include <memory>
+#include <string>
+#include <string_view>
 
+#include "trackpick/common/error.hpp"
 #include "trackpick/record/schemas.hpp"
 
 namespace trackpick::record {
@@ -123,6 +127,40 @@ void ControlChannels::publish(const control::LogRecord& r) {
                  speed, 1e-3 * r.compute_ns, 1e-3 * r.jitter_ns);
   rec_.write(status_, t, view(buf_));
   ++published_;
+}
+
+ControlLogToMcap control_log_to_mcap(const std::string& in_path, const std::string& out_path,
+                                     double rate_hz) {
+  // decode_record copies sizeof(LogRecord) bytes per record: a file of another layout (a
+  // shorter record size, say) would be read past its records, so the layout is checked first
+  const control::LogFileInfo probe = control::read_log(in_path);
+  bool same = probe.record_size == sizeof(control::LogRecord) && probe.dof == control::kDof &&
+              probe.fields.size() == control::kLogFields.size();
+  for (std::size_t i = 0; same && i < probe.fields.size(); ++i) {
+    const control::FieldInfo& a = probe.fields[i];
+    const control::FieldInfo& b = control::kLogFields[i];
+    same = std::string_view(a.name) == b.name && a.type == b.type && a.count == b.count &&
+           a.offset == b.offset;
+  }
+  if (!same)
+    throw Error("log file " + in_path + ": record layout differs from this build's (record size " +
+                std::to_string(probe.record_size) + ", " + std::to_string(probe.dof) +
+                " joints); convert it with `trackpick log to-csv`");
+  ControlLogToMcap result;
+  RecordSession session;
+  session.add_sink(std::make_shared<McapSink>(out_path));
+  ControlChannelOptions o;
+  o.rate_hz = rate_hz;
+  ControlChannels channels(session, o);
+  std::uint64_t n = 0;
+  result.log = control::read_log(in_path, [&](const unsigned char* bytes) {
+    channels.publish(control::decode_record(bytes));
+    if (++n % 10000 == 0) session.flush();  // bounded queue: keep pace with the writer
+  });
+  session.close();
+  result.published = channels.published();
+  result.stats = session.stats();
+  return result;
 }
 
 }  // namespace trackpick::record

@@ -568,7 +568,10 @@ McapFileInfo read_mcap(const std::string& path,
         if (compression.empty()) {
           records.assign(payload.begin(), payload.end());
         } else if (compression == "zstd") {
-          if (usize > (std::uint64_t{1} << 32))
+          // a zstd block of at most 128 KiB takes at least 4 bytes (an RLE block), so no
+          // payload expands by more than 32768 times: a larger claim is refused before the
+          // buffer is allocated (a 40-byte chunk claimed 4 GiB)
+          if (usize > (std::uint64_t{1} << 32) || usize > payload.size() * 32768 + 131072)
             throw fail(at, "Chunk uncompressed size implausible");
           records.resize(usize);
           const std::size_t n =
@@ -618,7 +621,9 @@ McapFileInfo read_mcap(const std::string& path,
         for (std::uint32_t i = 0; i < n / 16; ++i) {
           const std::uint64_t t = r.num<std::uint64_t>();
           const std::uint64_t off = r.num<std::uint64_t>();
-          bool ok = off + 9 + 14 <= last_chunk.size() && last_chunk[off] == kMessage;
+          // (compared without the sum: an offset near 2^64 would wrap it past the check)
+          bool ok = off < last_chunk.size() && last_chunk.size() - off >= 9 + 14 &&
+                    last_chunk[off] == kMessage;
           if (ok) {
             In m(last_chunk.data() + off + 9, last_chunk.size() - off - 9, where);
             const std::uint16_t mid = m.num<std::uint16_t>();

@@ -28,6 +28,11 @@ enum class LinkFault : std::uint8_t {
 /// Fixed text naming a fault (a literal: safe to hand to Device::set_fault on the cyclic path).
 const char* describe(LinkFault fault) noexcept;
 
+/// The fault of a failed libmodbus exchange from its errno (time-out, malformed reply, Modbus
+/// exception, else disconnected); never kNone. Pure: the poll thread's classification, also run
+/// by the modbus_reply fuzz harness on replies made of arbitrary bytes.
+LinkFault classify_modbus_error(int err) noexcept;
+
 /// Which table the poll thread reads.
 enum class ReadTable : std::uint8_t { kInputRegisters, kHoldingRegisters };
 

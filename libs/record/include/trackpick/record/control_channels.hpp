@@ -50,4 +50,19 @@ class ControlChannels final : public control::LogSink {
   double cpu_s_ = 0;
 };
 
+/// What `control_log_to_mcap` did.
+struct ControlLogToMcap {
+  control::LogFileInfo log;     ///< the control log read
+  std::uint64_t published = 0;  ///< records published (decimated to the rate)
+  RecordStats stats;            ///< of the recording session
+};
+
+/// `trackpick log to-mcap`: the control log `in_path` as an MCAP recording `out_path` with the
+/// control channels at `rate_hz`. The log's record layout (record size, joint count, fields) must
+/// be this build's, else its records cannot be decoded as LogRecord (`log to-csv` reads any
+/// layout). @throws Error naming the file (control::read_log's errors, a layout that differs, a
+/// rate out of 1..1000 Hz, the MCAP file not writable).
+ControlLogToMcap control_log_to_mcap(const std::string& in_path, const std::string& out_path,
+                                     double rate_hz);
+
 }  // namespace trackpick::record

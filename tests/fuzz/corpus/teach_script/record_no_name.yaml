@@ -1,0 +1,3 @@
+steps:
+  - {record: }
+  - {wait_s: .nan}
