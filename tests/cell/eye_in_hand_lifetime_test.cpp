@@ -30,7 +30,7 @@ class ProbedEyeInHandCell : public EyeInHandCell {
   InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
                              double s_exit) override {
     InterceptOutcome io = EyeInHandCell::intercept(T_base_part, choice, s_exit);
-    core_after.push_back(backend_.core().core_state());
+    core_after.push_back(backend().core().core_state());
     return io;
   }
 };
