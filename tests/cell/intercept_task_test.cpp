@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "fake_backend.hpp"
+#include "trackpick/cell/cell_settings.hpp"
 #include "trackpick/cell/cell_task.hpp"
 #include "trackpick/cell/eye_to_hand_intercept.hpp"
 #include "trackpick/cell/motion_tools.hpp"
@@ -72,9 +73,10 @@ struct Rig {
     const Pose T_base_world = backend.model().T_world_base.inverse();
     tc::RunOptions o;
     o.belt_speed_mps = belt_speed;
-    const tc::StaticCellConfig sc =
-        tc::run_static_config(cell, trackpick::robot::data_path("cell.yaml"), T_base_world, o);
-    config = tc::run_tracking_config(cell, T_base_world, sc, strategy, 1.4);
+    const tc::CellSettings settings = tc::load_cell_settings(cell);
+    const tc::StaticCellConfig sc = tc::run_static_config(
+        cell, trackpick::robot::data_path("cell.yaml"), T_base_world, o, settings);
+    config = tc::run_tracking_config(cell, T_base_world, sc, strategy, 1.4, settings);
     // a part 1 cm high at the light sensor, its grasp 3 cm above the belt with the tool as it
     // points at the initial point (down)
     const Eigen::Vector3d p = sc.pick_point_base;
