@@ -83,6 +83,7 @@ class PartsCli : public ::testing::Test {
     const std::string data = model::default_data_dir();
     fs::create_directories(dir_);
     fs::copy_file(data + "/cell.yaml", dir_ + "/cell.yaml");
+    fs::copy_file(data + "/cell_tuning.yaml", dir_ + "/cell_tuning.yaml");  // named by cell.yaml
     fs::copy(data + "/robot", dir_ + "/robot", fs::copy_options::recursive);
     fs::copy(data + "/parts", dir_ + "/parts", fs::copy_options::recursive);
   }
