@@ -211,3 +211,14 @@ TEST(RobotUrdf, MalformedXmlIsRefusedBeforeUrdfdom) {
   EXPECT_EQ(m.name, "mini & M\xc3\xbcller");
   EXPECT_EQ(m.dof(), 2);
 }
+
+// tests/fuzz/regression/robot_urdf/percent_format.urdf: urdfdom passes the text of a value it
+// cannot parse to console_bridge as a printf format; "%n" there wrote through a null pointer
+// (SEGV under ASan, found by CI's fuzz gate). A '%' anywhere is refused before urdfdom.
+TEST(RobotUrdf, APercentSignIsRefusedBeforeUrdfdomFormatsIt) {
+  const std::string bad = replace(kMiniUrdf, R"(<robot name="mini">)", R"(<robot name="mini%n">)");
+  ASSERT_NE(bad, kMiniUrdf);
+  const std::string e = error_of([&] { (void)load_robot_urdf_string(bad, "fmt.urdf"); });
+  EXPECT_NE(e.find("fmt.urdf"), std::string::npos) << e;
+  EXPECT_NE(e.find("a '%' at byte"), std::string::npos) << e;
+}
