@@ -126,9 +126,9 @@ std::string checked_urdf_xml(const std::string& xml, const std::string& origin) 
   // in the file is a format directive there ("%n" writes through a null pointer: the fuzzer's
   // tests/fuzz/regression/robot_urdf/percent_format.urdf). No URDF value needs one.
   if (const std::size_t at = xml.find('%'); at != std::string::npos)
-    throw ConfigError(origin, "<robot>",
-                      fmt::format("malformed URDF: a '%' at byte {} (not allowed in a URDF here)",
-                                  at));
+    throw ConfigError(
+        origin, "<robot>",
+        fmt::format("malformed URDF: a '%' at byte {} (not allowed in a URDF here)", at));
   tinyxml2::XMLDocument doc(true, tinyxml2::PRESERVE_WHITESPACE);
   if (doc.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS)
     throw ConfigError(origin, "<robot>", std::string("malformed URDF: ") + doc.ErrorStr());
