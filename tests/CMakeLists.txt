@@ -2,7 +2,8 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # seeds: TRACKPICK_SEED overrides every randomized suite's default seed (see support/seed.hpp)
-add_library(trackpick_test_support STATIC support/alloc_guard.cpp support/seed.cpp)
+add_library(trackpick_test_support STATIC support/alloc_guard.cpp support/scratch.cpp
+            support/seed.cpp)
 target_include_directories(trackpick_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(trackpick_test_support PUBLIC GTest::gtest PRIVATE trackpick_warnings)
 if(TRACKPICK_SANITIZE)

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "support/scratch.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/model/cell_config.hpp"
 #include "trackpick/model/parts.hpp"
@@ -78,7 +79,7 @@ std::map<std::string, std::string> folder(const std::string& dir) {
 class PartsCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = (fs::temp_directory_path() / "trackpick_parts_cli").string();
+    dir_ = trackpick::test::scratch_path("parts_cli").string();
     fs::remove_all(dir_);
     const std::string data = model::default_data_dir();
     fs::create_directories(dir_);

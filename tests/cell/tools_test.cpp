@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "sim_test_cell.hpp"
+#include "support/scratch.hpp"
 #include "trackpick/cell/motion_tools.hpp"
 #include "trackpick/cell/teach.hpp"
 #include "trackpick/common/error.hpp"
@@ -252,8 +253,7 @@ TEST(CellTools, ScriptedTeachingRecordsThePosesByName) {
   EXPECT_LT((t.translation() - c.translation()).norm(), 1e-3);                          // in place
   EXPECT_EQ(r.faults, "none");
   // the database round-trips through its file
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "trackpick_teach_test.yaml").string();
+  const std::string path = trackpick::test::scratch_path("teach_test.yaml").string();
   r.db.save(path);
   const control::TeachDb back = control::TeachDb::load(path);
   EXPECT_LT((back.at("turned").T_base_tool.translation() - t.translation()).norm(), 1e-9);

@@ -12,6 +12,7 @@
 
 #include "rigid_arm.hpp"
 #include "support/alloc_guard.hpp"
+#include "support/scratch.hpp"
 #include "support/seed.hpp"
 #include "trackpick/control/hand_guide.hpp"
 #include "trackpick/control/logger.hpp"
@@ -781,8 +782,7 @@ TEST(ControlCoreSafety, AResetPastTheHardLimitAllowsTheRecoveryThenNormalMotion)
 }
 
 TEST(ControlCore, SixtySecondsLoggedWithoutMissingSequence) {
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "trackpick_core60.bin").string();
+  const std::string path = trackpick::test::scratch_path("core60.bin").string();
   {
     tc::Logger log(path);
     Rig rig({}, &log);
@@ -832,8 +832,7 @@ class SteppedArm final : public tc::JointIo {
 // cycle it ran is in the log, in order, none dropped (bench_control --wall runs the 60 s
 // version and prints jitter and overruns; timing itself is not asserted here).
 TEST(ControlCore, WallClockRunOfTheThreeThreadsLogsEveryCycle) {
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "trackpick_core_wall.tplog").string();
+  const std::string path = trackpick::test::scratch_path("core_wall.tplog").string();
   std::uint64_t cycles = 0;
   {
     const auto model = trackpick::robot::load_robot(trackpick::robot::default_robot_path());

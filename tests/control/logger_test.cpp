@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "support/alloc_guard.hpp"
+#include "support/scratch.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/executive.hpp"
 
@@ -19,7 +20,7 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string temp_path(const std::string& name) {
-  return (fs::temp_directory_path() / ("trackpick_" + name)).string();
+  return trackpick::test::scratch_path(name).string();
 }
 
 // pushes a record per cycle with values derived from the sequence number

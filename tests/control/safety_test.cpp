@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "support/alloc_guard.hpp"
+#include "support/scratch.hpp"
 #include "trackpick/common/error.hpp"
 
 namespace tc = trackpick::control;
@@ -318,7 +319,7 @@ TEST(Safety, CheckAllocatesNothing) {
 
 TEST(Safety, YamlLoadsAndNamesBadFields) {
   namespace fs = std::filesystem;
-  const std::string path = (fs::temp_directory_path() / "trackpick_safety_test.yaml").string();
+  const std::string path = trackpick::test::scratch_path("safety_test.yaml").string();
   {
     std::ofstream out(path);
     out << "position_margin_deg: 1\nvelocity_tolerance: 0.05\ntorque_tolerance: 0.1\n"

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 
+#include "support/scratch.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/model/cell_config.hpp"
 #include "trackpick/model/part_check.hpp"
@@ -231,7 +232,7 @@ PartType mesh_part(const TriMesh& mesh) {
 }
 
 TEST(AddPart, AFailureAtAnyStageLeavesTheFolderAsItWas) {
-  const std::string dir = (fs::temp_directory_path() / "trackpick_add_part").string();
+  const std::string dir = trackpick::test::scratch_path("add_part").string();
   fs::remove_all(dir);
   write_parts(design_parts(), dir);
   const auto before = folder(dir);

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "support/scratch.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/model/cell_config.hpp"
 
@@ -45,7 +46,7 @@ TEST(Parts, StablePosesRestOnThePlaneWithTheComInside) {
 }
 
 TEST(Parts, WriteAndLoadRoundTrip) {
-  const auto dir = (std::filesystem::temp_directory_path() / "trackpick_parts_test").string();
+  const auto dir = trackpick::test::scratch_path("parts_test").string();
   const auto parts = design_parts();
   write_parts(parts, dir);
   const auto loaded = load_parts(dir);
@@ -79,7 +80,7 @@ TEST(Parts, CommittedDataMatchesTheGenerator) {
 
 TEST(Parts, LoaderRejectsOutOfRangeMassNamingTheField) {
   // the loader checks physical sanity only (what the gripper holds is handling_problems')
-  const auto dir = (std::filesystem::temp_directory_path() / "trackpick_parts_bad").string();
+  const auto dir = trackpick::test::scratch_path("parts_bad").string();
   write_parts(design_parts(), dir);
   std::ifstream in(dir + "/parts.yaml");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "support/scratch.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/model/cell_config.hpp"
 #include "trackpick/model/parts.hpp"
@@ -61,7 +62,7 @@ TEST(Decompose, AConvexPartIsItsHullAndAChannelSplitsIntoPiecesThatCoverIt) {
 }
 
 TEST(ImportedPart, RestsInTheSimulatorInEachOfItsStablePoses) {
-  const std::string dir = (fs::temp_directory_path() / "trackpick_import_sim").string();
+  const std::string dir = trackpick::test::scratch_path("import_sim").string();
   fs::remove_all(dir);
   fs::copy(model::default_data_dir(), dir,
            fs::copy_options::recursive | fs::copy_options::copy_symlinks);

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <random>
 
+#include "support/scratch.hpp"
 #include "support/seed.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/perception/calibration.hpp"
@@ -175,8 +176,7 @@ TEST(Calibration, FileStorageRoundTripAndBadInput) {
   cal.K = Intrinsics{600, 601, 320, 240, 640, 480};
   cal.dist = {0.1, -0.2, 0.001, 0.002, 0.05};
   cal.rms_px = 0.21;
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "trackpick_intr.yaml").string();
+  const std::string path = trackpick::test::scratch_path("intr.yaml").string();
   save_intrinsics_yaml(path, cal);
   const IntrinsicsCalibration back = load_intrinsics_yaml(path);
   EXPECT_EQ(back.K.fx, 600);
@@ -271,7 +271,7 @@ namespace {
 // a reader that does not return within 20 s fails the test and ends the process
 std::vector<std::string> calibration_errors_within_deadline(const std::string& name,
                                                             const std::string& text) {
-  const std::string path = (std::filesystem::temp_directory_path() / name).string();
+  const std::string path = trackpick::test::scratch_path(name).string();
   std::ofstream(path, std::ios::binary) << text;
   std::vector<std::string> out;
   for (int reader = 0; reader < 3; ++reader) {

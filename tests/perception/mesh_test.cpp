@@ -7,6 +7,7 @@
 #include <fstream>
 #include <future>
 
+#include "support/scratch.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/perception/mesh.hpp"
 
@@ -15,7 +16,7 @@ using namespace trackpick::perception;
 
 namespace {
 std::string temp_dir(const std::string& name) {
-  const auto p = std::filesystem::temp_directory_path() / ("trackpick_perception_" + name);
+  const auto p = trackpick::test::scratch_path("perception_" + name);
   std::filesystem::create_directories(p);
   return p.string();
 }

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "support/scratch.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/perception/descriptors.hpp"
 #include "trackpick/perception/model_db.hpp"
@@ -12,7 +13,7 @@ using namespace trackpick::perception;
 
 namespace {
 std::string temp_dir(const std::string& name) {
-  const auto p = std::filesystem::temp_directory_path() / ("trackpick_perception_" + name);
+  const auto p = trackpick::test::scratch_path("perception_" + name);
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p.string();

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "support/scratch.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/common/pose.hpp"
 #include "trackpick/perception/snapshot.hpp"
@@ -15,7 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path fresh_dir(const char* name) {
-  const fs::path d = fs::temp_directory_path() / (std::string("trackpick_snapshot_") + name);
+  const fs::path d = trackpick::test::scratch_path(std::string("snapshot_") + name);
   fs::remove_all(d);
   return d;
 }
