@@ -6,9 +6,11 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -254,6 +256,42 @@ TEST(McapTest, ControlChannelsPublishAtTheConfiguredRate) {
   ControlChannelOptions bad;
   bad.rate_hz = 2000;
   EXPECT_THROW(ControlChannels(s2, bad), trackpick::Error);
+}
+
+TEST(McapTest, ControlChannelsTakeStampsAcrossTheWholeClockRange) {
+  // stamps at both ends of the 64-bit clock (a corrupt log, found by fuzzing): the speed's time
+  // difference and the sampling grid must not overflow (UBSan in the sanitizer job)
+  const fs::path p = temp_file("control_range.mcap");
+  {
+    RecordSession session;
+    session.add_sink(std::make_shared<McapSink>(p.string()));
+    ControlChannels cc(session, ControlChannelOptions{});
+    std::vector<trackpick::control::LogRecord> recs(3);
+    recs[0].t_ns = std::numeric_limits<std::int64_t>::min();
+    recs[1].t_ns = 0;
+    recs[2].t_ns = std::numeric_limits<std::int64_t>::max();
+    for (std::size_t i = 0; i < recs.size(); ++i) {
+      recs[i].seq = i;
+      recs[i].tool_pose[0] = static_cast<double>(i);
+      recs[i].tool_pose[3] = 1;
+    }
+    cc.on_records(recs.data(), recs.size());
+    session.close();
+  }
+  std::vector<double> speeds;
+  read_mcap(p.string(), [&](const McapMessage& m) {
+    if (m.channel->topic != "/control/status") return;
+    const std::string s(m.data.begin(), m.data.end());
+    speeds.push_back(std::stod(s.substr(s.find("\"tool_speed\":") + 13)));
+  });
+  ASSERT_EQ(speeds.size(), 3u);  // each record lies on a new sample slot
+  EXPECT_EQ(speeds[0], 0.0);     // no predecessor
+  for (const double v : speeds) {
+    EXPECT_TRUE(std::isfinite(v));
+    EXPECT_GE(v, 0.0);
+  }
+  // 1 m over 2^63 ns: the speed of the true difference, not of a wrapped one
+  EXPECT_NEAR(speeds[1], 1.0 / (1e-9 * 9223372036854775808.0), 1e-15);
 }
 
 namespace {

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <iterator>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -62,14 +63,19 @@ void ControlChannels::publish(const control::LogRecord& r) {
   if (have_prev_ && r.t_ns > prev_.t_ns) {
     const double dx = r.tool_pose[0] - prev_.tool_pose[0], dy = r.tool_pose[1] - prev_.tool_pose[1],
                  dz = r.tool_pose[2] - prev_.tool_pose[2];
-    speed =
-        std::sqrt(dx * dx + dy * dy + dz * dz) / (1e-9 * static_cast<double>(r.t_ns - prev_.t_ns));
+    // the difference in unsigned arithmetic: it lies in [1, 2^64) even across the whole range
+    const std::uint64_t dt_ns =
+        static_cast<std::uint64_t>(r.t_ns) - static_cast<std::uint64_t>(prev_.t_ns);
+    speed = std::sqrt(dx * dx + dy * dy + dz * dz) / (1e-9 * static_cast<double>(dt_ns));
   }
   prev_ = r;
   have_prev_ = true;
   if (have_next_ && r.t_ns < next_t_) return;
-  // the next sample on the rate's grid (a gap does not bunch samples up)
-  next_t_ = (r.t_ns / period_ns_ + 1) * period_ns_;
+  // the next sample on the rate's grid (a gap does not bunch samples up); past the last grid
+  // point of the 64-bit clock every later record is a sample
+  constexpr auto kMax = std::numeric_limits<std::int64_t>::max();
+  const std::int64_t slot = r.t_ns / period_ns_;
+  next_t_ = slot < kMax / period_ns_ ? (slot + 1) * period_ns_ : kMax;
   have_next_ = true;
   const auto t = static_cast<std::uint64_t>(r.t_ns < 0 ? 0 : r.t_ns);
   const std::string stamp = json_time(t);
