@@ -1,4 +1,5 @@
-trackpick_test(record_mcap_test SOURCES mcap_test.cpp DEPS trackpick::record TIMEOUT 120)
+trackpick_test(record_mcap_test SOURCES mcap_test.cpp DEPS trackpick::record nlohmann_json::nlohmann_json
+               TIMEOUT 120)
 
 # independent peers (npm, pinned in node/package-lock.json): @mcap/core reads a 2-part run's
 # recording, @foxglove/ws-protocol subscribes to the live view of a run

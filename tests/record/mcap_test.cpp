@@ -15,11 +15,16 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "trackpick/common/error.hpp"
 #include "trackpick/record/control_channels.hpp"
 #include "trackpick/record/mcap.hpp"
 #include "trackpick/record/recorder.hpp"
 #include "trackpick/record/schemas.hpp"
+#include "trackpick/robot/data_path.hpp"
+#include "trackpick/robot/kinematics.hpp"
+#include "trackpick/robot/model.hpp"
 
 namespace fs = std::filesystem;
 using namespace trackpick::record;
@@ -256,6 +261,60 @@ TEST(McapTest, ControlChannelsPublishAtTheConfiguredRate) {
   ControlChannelOptions bad;
   bad.rate_hz = 2000;
   EXPECT_THROW(ControlChannels(s2, bad), trackpick::Error);
+}
+
+TEST(McapTest, TfCarriesTheArmsLinkFramesEndingAtTheMeasuredTool) {
+  // with the arm given, /tf is the tree base -> link 1 .. link 7 -> tool from the measured joint
+  // positions: composed, each link frame is the forward kinematics', and the tool is /tool_pose
+  namespace rb = trackpick::robot;
+  const auto arm = std::make_shared<const rb::RobotModel>(rb::load_robot(rb::default_robot_path()));
+  const rb::ChainX chain(*arm);
+  rb::ChainData<Eigen::Dynamic> fk(chain);
+  Eigen::VectorXd q = arm->home;
+  q[1] += 0.4;
+  q[3] -= 0.7;
+  q[6] += 1.1;
+  rb::forward_kinematics(chain, fk, q);
+  trackpick::control::LogRecord rec{};
+  for (int i = 0; i < arm->dof(); ++i) rec.q[i] = q[i];
+  const Eigen::Vector3d tool_p = fk.T_base_tool.translation();
+  const Eigen::Quaterniond tool_q(fk.T_base_tool.rotation());
+  const double pose[7] = {tool_p.x(), tool_p.y(), tool_p.z(), tool_q.w(),
+                          tool_q.x(), tool_q.y(), tool_q.z()};
+  std::copy(std::begin(pose), std::end(pose), rec.tool_pose);
+  const fs::path p = temp_file("arm_tf.mcap");
+  {
+    RecordSession session;
+    session.add_sink(std::make_shared<McapSink>(p.string()));
+    ControlChannelOptions o;
+    o.arm = arm;
+    ControlChannels cc(session, o);
+    cc.on_records(&rec, 1);
+    session.close();
+  }
+  nlohmann::json tf;
+  read_mcap(p.string(), [&](const McapMessage& m) {
+    if (m.channel->topic == "/tf") tf = nlohmann::json::parse(m.data.begin(), m.data.end());
+  });
+  const auto& list = tf.at("transforms");
+  ASSERT_EQ(list.size(), static_cast<std::size_t>(arm->dof()) + 1);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  std::string parent = "base";
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    EXPECT_EQ(list[i].at("parent_frame_id").get<std::string>(), parent);
+    parent = list[i].at("child_frame_id").get<std::string>();
+    const auto& tr = list[i].at("translation");
+    const auto& ro = list[i].at("rotation");
+    T = T * (Eigen::Translation3d(tr.at("x"), tr.at("y"), tr.at("z")) *
+             Eigen::Quaterniond(ro.at("w"), ro.at("x"), ro.at("y"), ro.at("z")).normalized());
+    if (i + 1 < list.size()) {
+      EXPECT_EQ(parent, arm->link_names[i + 1]);
+      EXPECT_LT((T.translation() - fk.T_base_link[i + 1].translation()).norm(), 1e-5) << parent;
+    }
+  }
+  EXPECT_EQ(parent, "tool");
+  EXPECT_LT((T.translation() - tool_p).norm(), 1e-5);
+  EXPECT_LT(Eigen::AngleAxisd(T.rotation().transpose() * fk.T_base_tool.rotation()).angle(), 1e-5);
 }
 
 TEST(McapTest, ControlChannelsTakeStampsAcrossTheWholeClockRange) {

@@ -11,6 +11,7 @@
 
 #include "trackpick/common/error.hpp"
 #include "trackpick/record/schemas.hpp"
+#include "trackpick/robot/kinematics.hpp"
 
 namespace trackpick::record {
 namespace {
@@ -26,6 +27,18 @@ void put_array(fmt::memory_buffer& b, const char* key, const double* v, std::siz
 
 std::string_view view(const fmt::memory_buffer& b) { return {b.data(), b.size()}; }
 
+// one FrameTransform of a foxglove.FrameTransforms message
+void put_transform(fmt::memory_buffer& b, const std::string& stamp, const std::string& parent,
+                   const std::string& child, const Eigen::Isometry3d& T) {
+  const Eigen::Vector3d p = T.translation();
+  const Eigen::Quaterniond q(T.rotation());
+  fmt::format_to(std::back_inserter(b),
+                 "{{\"timestamp\":{},\"parent_frame_id\":\"{}\",\"child_frame_id\":\"{}\","
+                 "\"translation\":{{\"x\":{:.6f},\"y\":{:.6f},\"z\":{:.6f}}},"
+                 "\"rotation\":{{\"x\":{:.6f},\"y\":{:.6f},\"z\":{:.6f},\"w\":{:.6f}}}}}",
+                 stamp, parent, child, p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w());
+}
+
 }  // namespace
 
 ControlChannels::ControlChannels(Recorder& recorder, ControlChannelOptions options)
@@ -36,6 +49,22 @@ ControlChannels::ControlChannels(Recorder& recorder, ControlChannelOptions optio
   if (options_.joint_names.empty())
     for (std::size_t i = 0; i < control::kDof; ++i)
       options_.joint_names.push_back(fmt::format("joint_{}", i + 1));
+  if (options_.arm) {
+    const robot::RobotModel& arm = *options_.arm;
+    if (arm.dof() < 1 || static_cast<std::size_t>(arm.dof()) > control::kDof)
+      throw Error(fmt::format("record: the arm {} has {} joints; the control log holds up to {}",
+                              arm.name, arm.dof(), control::kDof));
+    chain_ = std::make_unique<robot::ChainX>(arm);
+    fk_ = std::make_unique<robot::ChainData<Eigen::Dynamic>>(*chain_);
+    q_ = Eigen::VectorXd::Zero(arm.dof());
+    frames_.push_back(options_.base_frame);
+    for (int i = 1; i <= arm.dof(); ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      frames_.push_back(k < arm.link_names.size() && !arm.link_names[k].empty()
+                            ? arm.link_names[k]
+                            : fmt::format("link_{}", i));
+    }
+  }
   joints_ = rec_.add_channel(joint_state_channel());
   commands_ = rec_.add_channel(joint_state_channel(std::string(topics::kJointCommands)));
   pose_ = rec_.add_channel(pose_in_frame_channel(std::string(topics::kToolPose)));
@@ -118,10 +147,27 @@ void ControlChannels::publish(const control::LogRecord& r) {
   rec_.write(pose_, t, view(buf_));
 
   buf_.clear();
-  fmt::format_to(std::back_inserter(buf_),
-                 "{{\"transforms\":[{{\"timestamp\":{},\"parent_frame_id\":\"{}\","
-                 "\"child_frame_id\":\"{}\",\"translation\":{},\"rotation\":{}}}]}}",
-                 stamp, options_.base_frame, options_.tool_frame, position, orientation);
+  buf_.append(std::string_view("{\"transforms\":["));
+  if (chain_) {
+    const Eigen::Isometry3d T_base_tool = Eigen::Translation3d(p[0], p[1], p[2]) *
+                                          Eigen::Quaterniond(p[3], p[4], p[5], p[6]).normalized();
+    for (int i = 0; i < chain_->dof(); ++i) q_[i] = r.q[i];
+    robot::forward_kinematics(*chain_, *fk_, q_);
+    const auto& T = fk_->T_base_link;
+    for (std::size_t i = 1; i < frames_.size(); ++i) {
+      put_transform(buf_, stamp, frames_[i - 1], frames_[i], T[i - 1].inverse() * T[i]);
+      buf_.push_back(',');
+    }
+    // the tool from the record's measured pose, so the tree ends where /tool_pose says
+    put_transform(buf_, stamp, frames_.back(), options_.tool_frame,
+                  T[frames_.size() - 1].inverse() * T_base_tool);
+  } else {
+    fmt::format_to(std::back_inserter(buf_),
+                   "{{\"timestamp\":{},\"parent_frame_id\":\"{}\",\"child_frame_id\":\"{}\","
+                   "\"translation\":{},\"rotation\":{}}}",
+                   stamp, options_.base_frame, options_.tool_frame, position, orientation);
+  }
+  buf_.append(std::string_view("]}"));
   rec_.write(tf_, t, view(buf_));
 
   buf_.clear();

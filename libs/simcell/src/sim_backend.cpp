@@ -278,6 +278,7 @@ SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
       ro.mcap_path = (std::filesystem::path(options.out_dir) / "run.mcap").string();
     ro.control.rate_hz = options.record_rate_hz > 0 ? options.record_rate_hz : 100.0;
     for (const auto& j : m.model.joints) ro.control.joint_names.push_back(j.name);
+    ro.control.arm = std::make_shared<const robot::RobotModel>(m.model);
     ro.live_port = options.live_port;
     m.recording = std::make_unique<record::RunRecording>(ro);
     if (m.logger) m.logger->set_sink(m.recording->control_sink());

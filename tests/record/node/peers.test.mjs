@@ -156,7 +156,7 @@ test("@mcap/core reads the run's recording: schemas, counts against the run, tim
     stream.append(bytes);
     const schemas = new Map(), channels = new Map(), counts = new Map(), last = new Map();
     let header = null, footer = null, n = 0;
-    const outcomes = [];
+    const outcomes = [], tfTrees = [];
     for (let r; (r = stream.nextRecord()); ) {
       if (r.type === "Header") header = r;
       else if (r.type === "Footer") footer = r;
@@ -173,6 +173,7 @@ test("@mcap/core reads the run's recording: schemas, counts against the run, tim
         checkAgainstSchema(ch.topic, new TextDecoder().decode(schema.data), msg);
         counts.set(ch.topic, (counts.get(ch.topic) ?? 0) + 1);
         if (ch.topic === "/parts/outcome") outcomes.push(msg);
+        if (ch.topic === "/tf") tfTrees.push(msg.transforms);
         n++;
       }
     }
@@ -190,6 +191,14 @@ test("@mcap/core reads the run's recording: schemas, counts against the run, tim
     }
     assert.match(schemas.get([...channels.values()].find((c) => c.topic === "/tf").schemaId).name,
       /^foxglove\.FrameTransforms$/);
+    // /tf is the arm's tree: one chain from base through the seven link frames to the tool
+    for (const tree of tfTrees) {
+      assert.equal(tree.length, 8, "base -> 7 links -> tool");
+      assert.equal(tree[0].parent_frame_id, "base");
+      for (let i = 1; i < tree.length; i++)
+        assert.equal(tree[i].parent_frame_id, tree[i - 1].child_frame_id, "a broken chain");
+      assert.equal(tree[tree.length - 1].child_frame_id, "tool");
+    }
 
     // the indexed view agrees: statistics, chunk indexes, every message reachable by index
     const reader = await McapIndexedReader.Initialize({

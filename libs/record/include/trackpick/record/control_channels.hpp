@@ -1,9 +1,11 @@
 #pragma once
 /// @file The control core's 1 kHz data as recording channels: joint states, joint commands,
-/// tool pose, TF base -> tool and the control status, at a configurable rate (full 1 kHz on
-/// request). Runs on the control logger thread (a control::LogSink): the RT thread only pushes
-/// its LogRecord into the logger's lock-free ring, as before.
+/// tool pose, TF (base -> tool, or the arm's link frames when the arm is given) and the control
+/// status, at a configurable rate (full 1 kHz on request). Runs on the control logger thread (a
+/// control::LogSink): the RT thread only pushes its LogRecord into the logger's lock-free ring, as
+/// before.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,7 @@
 
 #include "trackpick/control/logger.hpp"
 #include "trackpick/record/recorder.hpp"
+#include "trackpick/robot/chain.hpp"
 
 namespace trackpick::record {
 
@@ -21,12 +24,17 @@ struct ControlChannelOptions {
   std::vector<std::string> joint_names;
   std::string base_frame = "base";
   std::string tool_frame = "tool";
+  /// The arm (at most control::kDof joints): /tf then carries its link frames from the measured
+  /// joint positions, base_frame -> link 1 -> ... -> link n (the flange) -> tool_frame, each
+  /// relative to its parent as a TF tree has it (names from the model's link_names); without
+  /// it, base_frame -> tool_frame alone.
+  std::shared_ptr<const robot::RobotModel> arm;
 };
 
 /// Registers the control channels on `recorder` and publishes the decimated records.
 class ControlChannels final : public control::LogSink {
  public:
-  /// @throws Error on a rate out of 1..1000 Hz.
+  /// @throws Error on a rate out of 1..1000 Hz or an arm of more than control::kDof joints.
   ControlChannels(Recorder& recorder, ControlChannelOptions options = {});
   void on_records(const control::LogRecord* records, std::size_t n) noexcept override;
   /// Publish one record (decimated as configured).
@@ -46,6 +54,10 @@ class ControlChannels final : public control::LogSink {
   std::int64_t next_t_ = 0;
   control::LogRecord prev_{};
   fmt::memory_buffer buf_;
+  std::unique_ptr<robot::ChainX> chain_;  // with options_.arm
+  std::unique_ptr<robot::ChainData<Eigen::Dynamic>> fk_;
+  Eigen::VectorXd q_;
+  std::vector<std::string> frames_;  // link frame names, [0] = base_frame
   std::uint64_t published_ = 0;
   double cpu_s_ = 0;
 };
