@@ -1,12 +1,16 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
+#include "support/scratch.hpp"
 #include "trackpick/cell/report.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/record/run_recording.hpp"
 
 namespace trackpick::cell {
 namespace {
@@ -48,6 +52,112 @@ TEST(Report, HtmlListsEveryPartAndThePlotsExist) {
   EXPECT_TRUE(warnings.empty()) << warnings.front();
   EXPECT_TRUE(std::filesystem::exists(dir / "cycles.png"));
   EXPECT_GT(std::filesystem::file_size(dir / "cycles.png"), 1000u);
+  std::filesystem::remove_all(dir);
+}
+
+// a run's recording with two tracked parts moving along the belt (+y, 0.1 m/s) and the tool
+// closing on each, written with the recorder a run uses
+void write_tracking_recording(const std::filesystem::path& path) {
+  record::RunRecordingOptions o;
+  o.mcap_path = path.string();
+  record::RunRecording rec(o);
+  for (int k = 0; k <= 400; ++k) {  // 0 .. 40 s at 10 Hz
+    const double t = 0.1 * k;
+    control::LogRecord r{};
+    r.t_ns = static_cast<std::int64_t>(std::llround(t * 1e9));
+    r.seq = static_cast<std::uint64_t>(k);
+    const double part_y = 0.1 * std::fmod(t, 20.0);  // part 1 from 0 s, part 2 from 20 s
+    r.tool_pose[0] = 0.5;
+    r.tool_pose[1] = part_y - 0.2 * std::exp(-std::fmod(t, 20.0));  // closes in on the part
+    r.tool_pose[2] = 0.1;
+    r.tool_pose[3] = 1;
+    rec.control_sink()->on_records(&r, 1);
+    std::vector<record::SceneItem> items(1);
+    items[0].id = t < 20 ? "part_1" : "part_2";
+    items[0].T_base = Eigen::Translation3d(0.5, part_y, 0.05) * Eigen::Isometry3d::Identity();
+    rec.scene(static_cast<std::uint64_t>(r.t_ns), items);
+  }
+  rec.close();
+}
+
+RunSummary tracking_summary() {
+  RunSummary s;
+  s.scenario = Scenario::eye_to_hand;
+  s.strategy = "rendezvous";
+  s.belt_speed_mps = 0.1;
+  s.velocity_ratio_cap = 1.4;
+  s.parts_requested = 2;
+  for (int i = 0; i < 2; ++i) {
+    PartRecord p;
+    p.index = i + 1;
+    p.true_type = i ? "hub" : "hexbar";
+    p.recognized_type = p.true_type;
+    p.outcome = PartOutcome::placed_correct;
+    p.arrival_s = 20.0 * i;
+    p.cycle_s = 15.0;
+    p.peak_tool_speed_mps = 0.14;
+    p.verification = i ? "correct" : "skewed_cw, correct";
+    s.parts.push_back(p);
+  }
+  finalize_counts(s);
+  return s;
+}
+
+TEST(Report, TrackingTracesPairEachPartsTruePathWithTheToolFromTheRecording) {
+  const auto dir = test::scratch_dir("report_tracks");
+  write_tracking_recording(dir / "run.mcap");
+  const RunSummary s = tracking_summary();
+  std::string warning;
+  ASSERT_TRUE(write_tracking_traces(dir / "run.mcap", s, dir / "tracks.csv", warning)) << warning;
+  EXPECT_TRUE(warning.empty()) << warning;
+  std::ifstream in(dir / "tracks.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "part,type,outcome,t_s,part_x,part_y,part_z,tool_x,tool_y,tool_z");
+  std::map<int, int> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::string f[10];
+    for (auto& x : f) std::getline(ls, x, ',');
+    const int part = std::stoi(f[0]);
+    const double t = std::stod(f[3]), py = std::stod(f[5]), ty = std::stod(f[8]);
+    ++rows[part];
+    // inside the part's time at the cell (arrival .. arrival + cycle)
+    EXPECT_GE(t, s.parts[part - 1].arrival_s - 1e-9);
+    EXPECT_LE(t, s.parts[part - 1].arrival_s + s.parts[part - 1].cycle_s + 1e-9);
+    EXPECT_EQ(f[1], part == 1 ? "hexbar" : "hub");
+    // the part's true position and the tool's at the same time
+    const double local = std::fmod(t + 1e-9, 20.0);
+    EXPECT_NEAR(py, 0.1 * local, 1e-4) << line;
+    EXPECT_NEAR(ty, 0.1 * local - 0.2 * std::exp(-local), 1e-4) << line;
+  }
+  EXPECT_EQ(rows.size(), 2u);
+  EXPECT_GE(rows[1], 140);  // 15 s at 10 Hz
+  EXPECT_GE(rows[2], 140);
+  // a static run (no tracked part) has nothing to plot; a missing recording neither
+  RunSummary st = s;
+  for (auto& p : st.parts) p.peak_tool_speed_mps = -1;
+  EXPECT_FALSE(write_tracking_traces(dir / "run.mcap", st, dir / "none.csv", warning));
+  EXPECT_FALSE(write_tracking_traces(dir / "missing.mcap", s, dir / "none.csv", warning));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Report, ATrackingRunShowsItsSettingsTrackingPlotAndGraspChecks) {
+  const auto dir = test::scratch_dir("report_tracking_html");
+  write_tracking_recording(dir / "run.mcap");
+  ReportInputs in;
+  in.out_dir = dir;
+  in.recording = dir / "run.mcap";
+  const auto warnings = write_report(tracking_summary(), in);
+  EXPECT_TRUE(warnings.empty()) << warnings.front();
+  const std::string html = slurp(dir / "report.html");
+  EXPECT_NE(html.find("rendezvous"), std::string::npos);
+  EXPECT_NE(html.find("0.100 m/s"), std::string::npos);  // belt speed
+  EXPECT_NE(html.find("1.40"), std::string::npos);       // the cap
+  EXPECT_NE(html.find("skewed_cw, correct"), std::string::npos);
+  EXPECT_NE(html.find("tracking.png"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "tracking.png"));
+  EXPECT_GT(std::filesystem::file_size(dir / "tracking.png"), 10000u);
   std::filesystem::remove_all(dir);
 }
 

@@ -1,12 +1,17 @@
 #!/usr/bin/env python3
 """Plots of a trackpick cell run (called by the cell's report writer).
 
-usage: plots.py TRACE_CSV CYCLES_CSV OUT_DIR
+usage: plots.py TRACE_CSV CYCLES_CSV OUT_DIR [--limit SPEED:LABEL]... [--tracks TRACKS_CSV]
 TRACE_CSV: t_s, q0..q6 [rad], qd0..qd6 [rad/s], tool_speed_mps of one part's cycle.
 CYCLES_CSV: index, type, outcome, cycle_s of every part.
-Writes OUT_DIR/joints.png, OUT_DIR/tool_speed.png and OUT_DIR/cycles.png.
+--limit: a tool speed limit line [m/s] and its label (default: 0.5 m/s of table 4-1).
+TRACKS_CSV: part, type, outcome, t_s, part_x/y/z, tool_x/y/z [m, robot base] of tracked parts.
+Writes OUT_DIR/joints.png, OUT_DIR/tool_speed.png, OUT_DIR/cycles.png and, with --tracks,
+OUT_DIR/tracking.png.
 """
+import argparse
 import csv
+import math
 import sys
 
 import matplotlib
@@ -21,11 +26,72 @@ def read_csv(path):
     return rows
 
 
+def limit(text):
+    speed, _, label = text.partition(":")
+    return float(speed), label or f"{float(speed):g} m/s"
+
+
+def belt_axis(rows):
+    """Unit direction of the part's travel in the base xy plane over its first second."""
+    x0, y0, t0 = float(rows[0]["part_x"]), float(rows[0]["part_y"]), float(rows[0]["t_s"])
+    for r in rows:
+        dx, dy = float(r["part_x"]) - x0, float(r["part_y"]) - y0
+        if float(r["t_s"]) - t0 >= 1.0 and math.hypot(dx, dy) > 1e-3:
+            n = math.hypot(dx, dy)
+            return dx / n, dy / n
+    return 1.0, 0.0
+
+
+def plot_tracks(path, out, max_parts=6):
+    rows = read_csv(path)
+    parts = []
+    for r in rows:
+        if not parts or parts[-1][0] != r["part"]:
+            parts.append((r["part"], []))
+        parts[-1][1].append(r)
+    parts = parts[:max_parts]
+    if not parts:
+        return
+    cols = 2 if len(parts) > 1 else 1
+    nrows = (len(parts) + cols - 1) // cols
+    fig, axes = plt.subplots(nrows, cols, figsize=(9, 2.8 * nrows), squeeze=False)
+    for ax, (part, prs) in zip(axes.flat, parts):
+        ux, uy = belt_axis(prs)
+        t0 = float(prs[0]["t_s"])
+        t = [float(r["t_s"]) - t0 for r in prs]
+        along = lambda r, k: float(r[f"{k}_x"]) * ux + float(r[f"{k}_y"]) * uy  # noqa: E731
+        ax.plot(t, [along(r, "part") for r in prs], label="part (true)", color="tab:blue")
+        ax.plot(t, [along(r, "tool") for r in prs], label="tool (measured)", color="tab:red")
+        ax.set_ylabel("along the belt [m]")
+        ax.set_xlabel("time since the light sensor fired [s]")
+        ax.grid(True, alpha=0.3)
+        gap = ax.twinx()
+        gap.plot(t, [1000 * math.dist([float(r["part_x"]), float(r["part_y"]), float(r["part_z"])],
+                                      [float(r["tool_x"]), float(r["tool_y"]), float(r["tool_z"])])
+                     for r in prs], color="grey", linestyle=":", label="tool to part")
+        gap.set_ylabel("tool to part [mm]")
+        ax.set_title(f"part {part}: {prs[0]['type']}, {prs[0]['outcome']}", fontsize=9)
+        if ax is axes.flat[0]:
+            lines = ax.get_lines() + gap.get_lines()
+            ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7, loc="upper left")
+    for ax in list(axes.flat)[len(parts):]:
+        ax.set_visible(False)
+    fig.suptitle("Tracking: each part's path along the belt against the tool's")
+    fig.tight_layout()
+    fig.savefig(f"{out}/tracking.png", dpi=90)
+    plt.close(fig)
+
+
 def main():
-    if len(sys.argv) != 4:
-        print(__doc__, file=sys.stderr)
-        return 2
-    trace_path, cycles_path, out = sys.argv[1:]
+    ap = argparse.ArgumentParser(usage=__doc__)
+    ap.add_argument("trace")
+    ap.add_argument("cycles")
+    ap.add_argument("out")
+    ap.add_argument("--limit", type=limit, action="append", default=[])
+    ap.add_argument("--tracks")
+    args = ap.parse_args()
+    trace_path, cycles_path, out = args.trace, args.cycles, args.out
+    limits = args.limit or [(0.5, "tool speed limit 0.5 m/s (table 4-1)")]
     rows = read_csv(trace_path)
     if rows:
         t = [float(r["t_s"]) for r in rows]
@@ -48,7 +114,8 @@ def main():
 
         fig, ax = plt.subplots(figsize=(9, 3.2))
         ax.plot(t, [float(r["tool_speed_mps"]) for r in rows], color="tab:red")
-        ax.axhline(0.5, color="grey", linestyle="--", linewidth=1, label="tool speed limit 0.5 m/s (table 4-1)")
+        for (speed, label), style in zip(limits, ["--", ":", "-."]):
+            ax.axhline(speed, color="grey", linestyle=style, linewidth=1, label=label)
         ax.set_xlabel("time since the light sensor fired [s]")
         ax.set_ylabel("tool speed [m/s]")
         ax.grid(True, alpha=0.3)
@@ -72,6 +139,8 @@ def main():
         fig.tight_layout()
         fig.savefig(f"{out}/cycles.png", dpi=90)
         plt.close(fig)
+    if args.tracks:
+        plot_tracks(args.tracks, out)
     return 0
 
 

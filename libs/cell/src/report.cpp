@@ -147,10 +147,27 @@ void write_tracking_plot(const std::vector<std::filesystem::path>& results_json,
   std::filesystem::remove(log, ec);
 }
 
-std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& in) {
-  std::vector<std::string> warnings;
+namespace {
+
+// what plots.py made
+struct Plots {
+  bool any = false, cycle = false, tracks = false;
+};
+
+// the speed limits the tool-speed plot draws: the arm's, and the tracking cap when one was set
+std::string limit_args(const RunSummary& s) {
+  std::string a = " --limit " + shell_quote("0.5:tool speed limit 0.5 m/s (table 4-1)");
+  if (s.velocity_ratio_cap > 0 && s.belt_speed_mps > 0) {
+    const double v = s.velocity_ratio_cap * s.belt_speed_mps;
+    a += " --limit " + shell_quote(fmt::format("{:.4f}:tracking cap {:.2f} x belt {:.3f} m/s = "
+                                               "{:.3f} m/s",
+                                               v, s.velocity_ratio_cap, s.belt_speed_mps, v));
+  }
+  return a;
+}
+
+Plots make_plots(const RunSummary& s, const ReportInputs& in, std::vector<std::string>& warnings) {
   const auto& dir = in.out_dir;
-  // data for the plots
   std::string w;
   const bool trace_ok =
       write_trace(in.control_log, in.cycle_t0_s, in.cycle_t1_s, dir / "cycle_trace.csv", w);
@@ -162,34 +179,34 @@ std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& i
       cyc << p.index << ',' << (p.true_type.empty() ? p.recognized_type : p.true_type) << ','
           << to_string(p.outcome) << ',' << fmt::format("{:.3f}", p.cycle_s) << '\n';
   }
-  bool plots = false;
+  w.clear();
+  const bool tracks = write_tracking_traces(in.recording, s, dir / "tracks.csv", w);
+  if (!w.empty()) warnings.push_back(w);
+  Plots made;
   const std::string script = report_script_path();
   if (script.empty() || !std::filesystem::exists(script)) {
     warnings.push_back("plot script not found (" + script + "); report without plots");
-  } else if (trace_ok) {
-    const std::string cmd = shell_quote(python_interpreter()) + " " + shell_quote(script) + " " +
-                            shell_quote((dir / "cycle_trace.csv").string()) + " " +
-                            shell_quote((dir / "cycles.csv").string()) + " " +
-                            shell_quote(dir.string()) + " 2>" +
-                            shell_quote((dir / "plots.log").string());
-    const int rc = std::system(cmd.c_str());
-    if (rc != 0)
-      warnings.push_back("python3 with matplotlib failed (see " + (dir / "plots.log").string() +
-                         "); report without plots");
-    else
-      plots = true;
+    return made;
   }
+  if (!trace_ok) return made;
+  std::string cmd = shell_quote(python_interpreter()) + " " + shell_quote(script) + " " +
+                    shell_quote((dir / "cycle_trace.csv").string()) + " " +
+                    shell_quote((dir / "cycles.csv").string()) + " " + shell_quote(dir.string()) +
+                    limit_args(s);
+  if (tracks) cmd += " --tracks " + shell_quote((dir / "tracks.csv").string());
+  cmd += " 2>" + shell_quote((dir / "plots.log").string());
+  if (std::system(cmd.c_str()) != 0) {
+    warnings.push_back("python3 with matplotlib failed (see " + (dir / "plots.log").string() +
+                       "); report without plots");
+    return made;
+  }
+  made.any = true;
+  made.cycle = in.cycle_t0_s >= 0 && !in.control_log.empty();
+  made.tracks = tracks && std::filesystem::exists(dir / "tracking.png");
+  return made;
+}
 
-  std::ostringstream h;
-  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>trackpick run</title>\n"
-       "<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}"
-       "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px "
-       "8px;text-align:right}"
-       "th{background:#eee}td.l{text-align:left}.bad{color:#b00}</style></head><body>\n";
-  h << "<h1>trackpick run — " << to_string(s.scenario) << " scenario, seed " << s.seed << "</h1>\n";
-  if (s.interrupted)
-    h << "<p class=\"bad\">Interrupted: " << html_escape(s.stop_reason)
-      << " — the figures cover what was done.</p>\n";
+void html_counts(std::ostringstream& h, const RunSummary& s) {
   h << "<table>\n";
   auto row = [&](const std::string& k, const std::string& v) {
     h << "<tr><th>" << k << "</th><td>" << v << "</td></tr>\n";
@@ -208,7 +225,71 @@ std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& i
   row("unplanned part contacts", std::to_string(s.part_contacts));
   row("mean cycle time", fmt::format("{:.2f} s", s.mean_cycle_s));
   row("cell time / wall time", fmt::format("{:.1f} s / {:.1f} s", s.sim_time_s, s.wall_time_s));
+  row("grasp checks (correct / skewed / corrected)",
+      fmt::format("{} / {} / {}", s.verified_correct, s.verified_skewed, s.corrected));
   h << "</table>\n";
+}
+
+// how the run was set up: what a reader needs to reproduce or compare it
+void html_settings(std::ostringstream& h, const RunSummary& s) {
+  h << "<h2>Settings</h2><table>\n";
+  auto row = [&](const std::string& k, const std::string& v) {
+    h << "<tr><th>" << k << "</th><td class=\"l\">" << html_escape(v) << "</td></tr>\n";
+  };
+  row("scenario", to_string(s.scenario));
+  row("seed", std::to_string(s.seed));
+  if (!s.strategy.empty()) {
+    row("interception strategy", s.strategy);
+    row("belt speed", fmt::format("{:.3f} m/s", s.belt_speed_mps));
+    row("velocity ratio cap",
+        s.velocity_ratio_cap > 0 ? fmt::format("{:.2f}", s.velocity_ratio_cap) : "none");
+    row("velocity ratio measured", fmt::format("{:.2f}", s.velocity_ratio));
+  }
+  row("faults", s.faults.spec);
+  h << "</table>\n";
+}
+
+void html_parts(std::ostringstream& h, const RunSummary& s) {
+  h << "<h2>Parts</h2>\n<table><tr><th>#</th><th>type</th><th>recognized</th><th>pose</"
+       "th><th>confidence</th>"
+       "<th>t err [mm]</th><th>R err [°]</th><th>attempts "
+       "(rec/grasp)</th><th>grasp check</th><th>outcome</th><th>cycle [s]</th><th>failure</th></"
+       "tr>\n";
+  for (const auto& p : s.parts) {
+    const bool ok = p.outcome == PartOutcome::placed_correct;
+    h << "<tr><td>" << p.index << "</td><td class=\"l\">" << html_escape(p.true_type)
+      << "</td><td class=\"l\">" << html_escape(p.recognized_type) << "</td><td>" << p.stable_pose
+      << "</td><td>" << fmt::format("{:.2f}", p.confidence) << "</td><td>"
+      << (p.translation_error_mm < 0 ? std::string("–")
+                                     : fmt::format("{:.2f}", p.translation_error_mm))
+      << "</td><td>"
+      << (p.rotation_error_deg < 0 ? std::string("–") : fmt::format("{:.2f}", p.rotation_error_deg))
+      << "</td><td>" << p.recognition_attempts << " / " << p.grasp_attempts
+      << "</td><td class=\"l\">" << (p.verification.empty() ? "–" : html_escape(p.verification))
+      << (p.corrected ? " (corrected)" : "") << "</td><td class=\"l" << (ok ? "" : " bad") << "\">"
+      << to_string(p.outcome) << "</td><td>" << fmt::format("{:.2f}", p.cycle_s)
+      << "</td><td class=\"l\">" << html_escape(p.failure) << "</td></tr>\n";
+  }
+  h << "</table>\n";
+}
+
+}  // namespace
+
+std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& in) {
+  std::vector<std::string> warnings;
+  const Plots plots = make_plots(s, in, warnings);
+  std::ostringstream h;
+  h << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>trackpick run</title>\n"
+       "<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}"
+       "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px "
+       "8px;text-align:right}"
+       "th{background:#eee}td.l{text-align:left}.bad{color:#b00}</style></head><body>\n";
+  h << "<h1>trackpick run — " << to_string(s.scenario) << " scenario, seed " << s.seed << "</h1>\n";
+  if (s.interrupted)
+    h << "<p class=\"bad\">Interrupted: " << html_escape(s.stop_reason)
+      << " — the figures cover what was done.</p>\n";
+  html_counts(h, s);
+  html_settings(h, s);
   if (!s.failures.empty()) {
     h << "<h2>Failures</h2><table><tr><th>cause</th><th>count</th></tr>\n";
     for (const auto& [cause, n] : s.failures)
@@ -221,38 +302,25 @@ std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& i
          "7.4)</h2>\n<img src=\""
       << html_escape(in.overlay_png) << "\" width=\"640\">\n";
   }
-  if (plots && in.cycle_t0_s >= 0 && !in.control_log.empty())
+  if (plots.tracks)
+    h << "<h2>Tracking (each tracked part's true path against the tool, from the recording)</h2>\n"
+         "<img src=\"tracking.png\">\n";
+  if (plots.cycle)
     h << "<h2>One cycle (from the control log)</h2>\n<img src=\"joints.png\"><br><img "
          "src=\"tool_speed.png\">\n";
-  if (plots) h << "<h2>Cycle times</h2>\n<img src=\"cycles.png\">\n";
+  if (plots.any) h << "<h2>Cycle times</h2>\n<img src=\"cycles.png\">\n";
   if (!in.video.empty())
     h << "<p>Overview video: <a href=\"" << html_escape(in.video) << "\">" << html_escape(in.video)
       << "</a></p>\n";
-  h << "<h2>Parts</h2>\n<table><tr><th>#</th><th>type</th><th>recognized</th><th>pose</"
-       "th><th>confidence</th>"
-       "<th>t err [mm]</th><th>R err [°]</th><th>attempts "
-       "(rec/grasp)</th><th>outcome</th><th>cycle [s]</th><th>failure</th></tr>\n";
-  for (const auto& p : s.parts) {
-    const bool ok = p.outcome == PartOutcome::placed_correct;
-    h << "<tr><td>" << p.index << "</td><td class=\"l\">" << html_escape(p.true_type)
-      << "</td><td class=\"l\">" << html_escape(p.recognized_type) << "</td><td>" << p.stable_pose
-      << "</td><td>" << fmt::format("{:.2f}", p.confidence) << "</td><td>"
-      << (p.translation_error_mm < 0 ? std::string("–")
-                                     : fmt::format("{:.2f}", p.translation_error_mm))
-      << "</td><td>"
-      << (p.rotation_error_deg < 0 ? std::string("–") : fmt::format("{:.2f}", p.rotation_error_deg))
-      << "</td><td>" << p.recognition_attempts << " / " << p.grasp_attempts << "</td><td class=\"l"
-      << (ok ? "" : " bad") << "\">" << to_string(p.outcome) << "</td><td>"
-      << fmt::format("{:.2f}", p.cycle_s) << "</td><td class=\"l\">" << html_escape(p.failure)
-      << "</td></tr>\n";
-  }
-  h << "</table>\n";
+  html_parts(h, s);
   h << "<p>Files: <a href=\"summary.json\">summary.json</a>, control log "
        "<code>control.tplog</code> "
-       "(<code>trackpick log to-csv</code> converts it).</p>\n</body></html>\n";
+       "(<code>trackpick log to-csv</code> converts it)"
+    << (in.recording.empty() ? "" : ", recording <code>run.mcap</code> (Foxglove, MCAP)")
+    << ".</p>\n</body></html>\n";
 
-  const auto path = dir / "report.html";
-  const auto tmp = dir / "report.html.tmp";
+  const auto path = in.out_dir / "report.html";
+  const auto tmp = in.out_dir / "report.html.tmp";
   {
     std::ofstream out(tmp, std::ios::trunc);
     if (!out) throw Error("cannot write " + tmp.string());

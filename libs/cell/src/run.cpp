@@ -352,6 +352,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
         static_cell ? static_cell->example_cycle_t1() : tracking_cell->example_cycle_t1();
     ri.overlay_png = art.overlay_png;
     ri.video = art.video;
+    if (fs::exists(out / "run.mcap")) ri.recording = out / "run.mcap";  // closed by finish()
     for (auto& w : write_report(summary, ri)) art.warnings.push_back(std::move(w));
     art.report_html = (out / "report.html").string();
   }

@@ -132,7 +132,7 @@ struct SimBackend::Impl : control::LockstepPlant {
         if (p.phase == sim::PartPhase::kParked) continue;
         const model::PartType& type = types[static_cast<std::size_t>(p.type)];
         record::SceneItem it;
-        it.id = "part_" + std::to_string(i);
+        it.id = "part_" + std::to_string(p.serial);  // the feed number: the summary's index
         it.label = type.name;
         // the part's bounding box around its frame (the mesh frame sits inside the box)
         it.T_base = T_base_world * p.T_world_part;

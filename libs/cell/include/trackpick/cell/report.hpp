@@ -1,8 +1,9 @@
 #pragma once
 /// @file The run report: `report.html` with the summary, plots made by matplotlib
 /// (libs/cell/report/plots.py: joints and tool speed of one cycle from the control log, cycle
-/// time per part), the Kinect frame with the recognized models overlaid, and a table of every
-/// part.
+/// time per part, and for the tracking scenarios each tracked part's path against the tool's,
+/// from the run's recording), the run's settings, the Kinect frame with the recognized models
+/// overlaid, and a table of every part with its grasp check verdicts.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -17,9 +18,17 @@ struct ReportInputs {
   std::filesystem::path control_log;  ///< binary control log of the run ("" when none)
   double cycle_t0_s = -1.0;           ///< window of the cycle plotted [s, cell time] (-1: none)
   double cycle_t1_s = -1.0;
-  std::string overlay_png;  ///< file in out_dir: Kinect frame with the models ("" none)
-  std::string video;        ///< file in out_dir: overview video ("" none)
+  std::string overlay_png;          ///< file in out_dir: Kinect frame with the models ("" none)
+  std::string video;                ///< file in out_dir: overview video ("" none)
+  std::filesystem::path recording;  ///< the run's run.mcap ("" none: no tracking plots)
 };
+
+/// The tracking plots' data: for every tracked part of `summary` (a part with tracking fields),
+/// its true path (/tf_parts) and the tool's measured position (/tool_pose, the sample nearest in
+/// time) over the part's time at the cell, one CSV row per part sample, into `csv`. @return
+/// false (and `warning` set when something was wrong) when there is nothing to plot.
+bool write_tracking_traces(const std::filesystem::path& recording, const RunSummary& summary,
+                           const std::filesystem::path& csv, std::string& warning);
 
 /// Write report.html and its plots into `in.out_dir`. Plots need python3 with matplotlib; when
 /// that fails the report is written without them. @return warnings (one line each) about what
