@@ -136,10 +136,14 @@ TEST(InterceptorRegistry, NamesTheStrategiesAndRefusesAnUnknownOne) {
     EXPECT_NE(m.find("teleport"), std::string::npos) << m;
     EXPECT_NE(m.find("thesis, rendezvous"), std::string::npos) << m;
   }
-  for (const auto& n : names) EXPECT_EQ(tc::make_interceptor(n, {})->name(), n);
-  // only the rendezvous waits ahead of the part: v·lead + v²/2a
-  EXPECT_NEAR(tc::make_interceptor("rendezvous", {})->wait_lead_m(0.1, 0.2, 1.0), 0.025, 1e-12);
-  EXPECT_EQ(tc::make_interceptor("thesis", {})->wait_lead_m(0.1, 0.2, 1.0), 0.0);
+  for (const auto& n : names) {
+    EXPECT_EQ(tc::make_interceptor(n, {})->name(), n);
+    EXPECT_EQ(tc::interceptor_traits(n).name, n);
+  }
+  EXPECT_THROW((void)tc::interceptor_traits("teleport"), trackpick::Error);
+  // only the rendezvous waits ahead of the part: v·lead + v²/2a (asked without building one)
+  EXPECT_NEAR(tc::interceptor_traits("rendezvous").wait_lead_m(0.1, 0.2, 1.0), 0.025, 1e-12);
+  EXPECT_EQ(tc::interceptor_traits("thesis").wait_lead_m(0.1, 0.2, 1.0), 0.0);
 }
 
 TEST(TrackPlanning, TheReachableExitEndsWhereTheGraspLeavesTheArmsReach) {

@@ -40,8 +40,8 @@ constexpr double kTailMargin = 0.02;  // the part's upstream end this far past t
 constexpr double kBeltStartup = 0.2;  // the belt up to speed after its restart [s]; assumed
 constexpr double kGripperTimeout = 4.0;  // [s] as the static sequence (pick_place.cpp)
 constexpr double kRetreatTimeout = 3.0;  // [s] retreat straight up: well under a second (assumed)
-constexpr int kStopPolls = 400;          // × CoreStopWait::period_s: a controlled stop to rest
-constexpr int kBrakePolls = 600;         // × CoreStopWait::period_s: a safety stop's brake
+constexpr double kStopS = 2.0;           // [s] a controlled stop to rest, at the most
+constexpr double kBrakeS = 3.0;          // [s] a safety stop's brake, at the most
 
 Pose part_pose(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
   Pose T = Pose::Identity();
@@ -190,8 +190,7 @@ class EyeInHandCell::InterceptTask final : public CellTask {
   double follow_h_ = 0, view_share_ = 1.0;
   tracking::RendezvousParams rp_;
   double v_track_ = 0, v_across_ = 0;
-  SkillRun run_;
-  std::optional<control::GripperAction> open_;
+  HandOpening open_;
   double t_start_ = 0, t_tail_clear_ = 0;
   std::optional<tracking::BeltKalman> kf_;
   std::optional<EncoderSpeed> enc_;
@@ -219,10 +218,8 @@ class EyeInHandCell::InterceptTask final : public CellTask {
   Eigen::Matrix3d R_c_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d view_offset_ = Eigen::Vector3d::Constant(1e3);  // follow pose − part origin
   std::deque<tracking::ToolState> history_;  // the tool over the last second (flange at capture)
-  bool closed_ = false, retreating_ = false;
-  BeltStopOnLift belt_stop_;
-  double t_retreat_ = 0, t_trace_ = -1;
-  SpeedPeak peak_;
+  InterceptTail tail_;  // the speed peak, the belt stop, the close, the retreat, the end
+  double t_trace_ = -1;
   Pose T_close_part_ = Pose::Identity(), T_close_cmd_ = Pose::Identity();
   tracking::MotionTarget target_;
   double thesis_v_arm_ = 0;
@@ -336,22 +333,16 @@ Step EyeInHandCell::InterceptTask::begin() {
             v_track_, v_belt_));
   rp_.limits.v_max_mps = v_belt_ + v_across_;
   // 1. open to the grasp's opening (the belt still stands)
-  open_.emplace(b_.gripper(), kGripperTimeout);
-  if (!open_->set_opening(g_.opening_m, hal_mode(g_.mode), g_.force_n) ||
-      !run_.start(b_, *open_, kGripperTimeout))
-    return finish(
-        FailureCause::gripper_failed,
-        std::string("gripper open: ") + (*open_->error() ? open_->error() : "did not finish"));
+  if (!open_.start(b_, g_, kGripperTimeout))
+    return finish(FailureCause::gripper_failed, "gripper open: " + open_.failure());
   state_ = State::open_hand;
   return Step::wait(SkillRun::poll_period_s());
 }
 
 Step EyeInHandCell::InterceptTask::open_hand() {
-  if (!run_.poll(b_)) return Step::wait(SkillRun::poll_period_s());
-  if (run_.status() != control::SkillStatus::done)
-    return finish(
-        FailureCause::gripper_failed,
-        std::string("gripper open: ") + (*open_->error() ? open_->error() : "did not finish"));
+  if (!open_.poll(b_)) return Step::wait(SkillRun::poll_period_s());
+  if (!open_.opened())
+    return finish(FailureCause::gripper_failed, "gripper open: " + open_.failure());
   // 2. the belt moves on; the arm goes straight over the part (no pre-pick pose) and follows it
   hal::RgbCamera& cam = b_.webcam();
   if (!cam.active() && cam.activate() != hal::Result::kOk)
@@ -725,7 +716,7 @@ Step EyeInHandCell::InterceptTask::arrived(control::SkillStatus st) {
     // skill lives until it finished, ControlCore::start)
     state_ = State::release;
     const bool active = b_.core().core_state() == control::CoreState::active;
-    stop_wait_.begin(b_.core(), active, active ? kStopPolls : 0);
+    stop_wait_.begin(b_.core(), active, active ? stop_polls(kStopS) : 0);
     return release();
   }
   // an abort retreats straight up to the follow height (reachable along the belt), never to the
@@ -750,7 +741,7 @@ Step EyeInHandCell::InterceptTask::release() {
 
 Step EyeInHandCell::InterceptTask::start_give_up(const std::string& reason, FailureCause cause) {
   const bool active = b_.core().core_state() == control::CoreState::active;
-  stop_wait_.begin(b_.core(), active, active ? kStopPolls : 0);
+  stop_wait_.begin(b_.core(), active, active ? stop_polls(kStopS) : 0);
   io_.fail(cause, reason);
   state_ = State::give_up;
   return give_up();
@@ -1006,8 +997,8 @@ Step EyeInHandCell::InterceptTask::track() {
   const tracking::ToolState tool = c_.tool_state();
   history_.push_back(tool);
   while (history_.size() > 2 && t - history_.front().t > 1.0) history_.pop_front();
-  peak_.offer(tool.v.norm(), t - t_start_, target_.phase,
-              use_strategy_ ? strategy_->thesis() : nullptr);
+  tail_.peak.offer(tool.v.norm(), t - t_start_, target_.phase,
+                   use_strategy_ ? strategy_->thesis() : nullptr);
   feed_encoder(t);
   // webcam: every new frame until the descent (then the hand fills the view)
   hal::RgbCamera& cam = b_.webcam();
@@ -1066,8 +1057,8 @@ Step EyeInHandCell::InterceptTask::track_targets(double t, const tracking::ToolS
   if (planner_on_)
     status =
         use_strategy_ ? strategy_step(est, tool, t) : late_retreat_->update(est, tool, t, target_);
-  if (target_.close_gripper && !closed_) {
-    closed_ = true;
+  if (target_.close_gripper && !tail_.closed) {
+    tail_.closed = true;
     if (!command_gripper(b_.core(), true, g_)) {
       io_.fail(FailureCause::gripper_failed, "the control core has no gripper attached");
       return start_end();
@@ -1079,9 +1070,7 @@ Step EyeInHandCell::InterceptTask::track_targets(double t, const tracking::ToolS
   }
   if (status == tracking::InterceptStatus::kAborted ||
       status == tracking::InterceptStatus::kBadInput) {
-    if (!retreating_) {
-      retreating_ = true;
-      t_retreat_ = t;
+    if (!tail_.retreating()) {
       if (cfg_.base.verbose)
         spdlog::info(
             "  {:.2f} s abort (status {}): tool ({:.3f}, {:.3f}, {:.3f}) v {:.3f}, part s {:.3f} "
@@ -1093,16 +1082,10 @@ Step EyeInHandCell::InterceptTask::track_targets(double t, const tracking::ToolS
         io_.fail(FailureCause::window_too_short,
                  "missed: the rendezvous is not feasible inside the window");
     }
-    if (labels_) labels_->label_phase("retreat");
-    track_->post_target(track_msg(target_, t));
-    if (t - t_retreat_ > kRetreatTimeout || tracking::at_rest_at(tool, target_.pose.translation()))
-      return start_end();
+    if (tail_.retreat(labels_, *track_, target_, tool, t, kRetreatTimeout)) return start_end();
     return Step::wait(cfg_.step_s);
   }
-  if (labels_)
-    labels_->label_phase(
-        contact_phase_label(target_, use_strategy_ ? strategy_->thesis() : nullptr));
-  track_->post_target(track_msg(target_, t));
+  InterceptTail::post(labels_, *track_, target_, use_strategy_ ? strategy_->thesis() : nullptr, t);
   if (cfg_.base.verbose && t - t_trace_ >= 0.1) {
     t_trace_ = t;
     const Eigen::Vector3d pt = tool.T_base_tool.translation(), pg = target_.pose.translation();
@@ -1113,61 +1096,37 @@ Step EyeInHandCell::InterceptTask::track_targets(double t, const tracking::ToolS
         tool.v.norm(), pg.x(), pg.y(), pg.z(), s_part);
   }
   // the belt stops once the part is lifted clear (as in eye to hand)
-  belt_stop_.update(b_.conveyor(), closed_, status,
-                    tool.T_base_tool.translation().z() - T_close_cmd_.translation().z());
-  if (status == tracking::InterceptStatus::kDone) {
-    io_.lifted = true;
+  if (tail_.ends_after(b_.conveyor(), status,
+                       tool.T_base_tool.translation().z() - T_close_cmd_.translation().z(),
+                       t - t_start_, cfg_.track_timeout_s, io_))
     return start_end();
-  }
-  if (t - t_start_ > cfg_.track_timeout_s) {
-    io_.fail(FailureCause::timed_out, "interception timed out");
-    return start_end();
-  }
   return Step::wait(cfg_.step_s);
 }
 
 // a safety stop brakes first (stopping), then latches the fault: the belt stops with it, and the
 // reason is read once the arm stands (as eye to hand does)
 Step EyeInHandCell::InterceptTask::start_brake() {
-  if (b_.core().core_state() != control::CoreState::idle) b_.conveyor().stop();
-  stop_wait_.begin(b_.core(), false, kBrakePolls);
+  tail_.begin_brake(b_, b_.core().core_state() != control::CoreState::idle, kBrakeS);
   state_ = State::brake;
   return brake();
 }
 
 Step EyeInHandCell::InterceptTask::brake() {
-  control::ControlCore& core = b_.core();
-  if (stop_wait_.wait_more(core, false, false)) return Step::wait(CoreStopWait::period_s);
-  if (core.core_state() == control::CoreState::fault)
-    io_.fail(FailureCause::safety_stop,
-             "safety stop: " + control::describe_safety_flags(core.faults()));
-  else
-    io_.fail(FailureCause::motion_failed,
-             std::string("tracking skill ended: ") +
-                 (*track_->error()
-                      ? track_->error()
-                      : fmt::format("stopped (core {})", control::to_string(core.core_state()))));
+  if (tail_.braking(b_, *track_, io_)) return Step::wait(CoreStopWait::period_s);
   return start_end();
 }
 
 Step EyeInHandCell::InterceptTask::start_end() {
-  io_.duration_s = b_.time_s() - t_start_;
-  io_.peak_tool_speed_mps = peak_.speed_mps;
-  io_.belt_travel_lifting_m = belt_stop_.travel_m(b_.conveyor());
-  if (cfg_.base.verbose) peak_.log(track_->peak_speed(), v_track_);
+  // the tracking skill ended with a controlled stop (unless faulted), then the hand-over
+  tail_.begin_end(b_, io_, t_start_, *track_, v_track_, cfg_.base.verbose, kStopS);
   (void)b_.webcam().deactivate();
   poll_new_arrivals();
-  // the tracking skill ended with a controlled stop (unless faulted), then the hand-over
-  const bool faulted = b_.core().core_state() == control::CoreState::fault;
-  stop_wait_.begin(b_.core(), !faulted, faulted ? 0 : kStopPolls);
   state_ = State::end;
   return end();
 }
 
 Step EyeInHandCell::InterceptTask::end() {
-  control::ControlCore& core = b_.core();
-  if (stop_wait_.wait_more(core, true, false)) return Step::wait(CoreStopWait::period_s);
-  finish_intercept(core, io_, closed_, g_);
+  if (tail_.ending(b_, io_, g_)) return Step::wait(CoreStopWait::period_s);
   if (io_.lifted && io_.object_detected) {
     // for the grasp check: the part where it was grasped, the grasp commanded (revision, R_c,
     // aim-off) and the taught one there

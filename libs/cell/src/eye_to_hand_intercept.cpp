@@ -19,16 +19,15 @@ constexpr double kMotionTimeout = 15.0;  // [s] a transfer move (as the static c
 constexpr double kGripperTimeout = 4.0;  // [s] as the static sequence (pick_place.cpp)
 constexpr double kRetreatTimeout = 3.0;  // [s] retreat straight up: well under a second (assumed)
 constexpr double kLocatePeriod = 0.01;   // [s] Kinect polling while locating the part
-constexpr int kBrakePolls = 600;         // × CoreStopWait::period_s: a safety stop's brake
-constexpr int kEndPolls = 400;           // × CoreStopWait::period_s: the controlled stop
+constexpr double kBrakeS = 3.0;          // [s] a safety stop's brake, at the most
+constexpr double kEndS = 2.0;            // [s] the controlled stop, at the most
 }  // namespace
 
 EyeToHandIntercept::EyeToHandIntercept(TrackEnv env, BeltPartSensor& sensor, InterceptJob job)
     : env_(std::move(env)), sensor_(sensor), job_(std::move(job)) {
   if (!job_.choice.grasp) throw Error("eye-to-hand interception: no grasp chosen");
-  if (!is_interceptor(env_.config.strategy))
-    (void)make_interceptor(env_.config.strategy, {});  // throws, naming the valid ones
-  labels_ = env_.backend.ground_truth();  // the phase labels of the part contacts (sim)
+  (void)interceptor_traits(env_.config.strategy);  // throws, naming the valid ones
+  labels_ = env_.backend.ground_truth();           // the phase labels of the part contacts (sim)
   belt_ = env_.config.belt;
   belt_.s_exit = job_.s_exit;
   // the grasp raised where it would bring the fingertips too close to the belt: the moving belt
@@ -105,23 +104,16 @@ Step EyeToHandIntercept::locate() {
 
 // 2. open to the grasp's opening before the track (its first move kicks the wrist)
 Step EyeToHandIntercept::start_open_hand() {
-  const grasp::Grasp& g = *job_.choice.grasp;
-  open_.emplace(env_.backend.gripper(), kGripperTimeout);
-  if (!open_->set_opening(g.opening_m, hal_mode(g.mode), g.force_n) ||
-      !run_.start(env_.backend, *open_, kGripperTimeout))
-    return fail(
-        FailureCause::gripper_failed,
-        std::string("gripper open: ") + (*open_->error() ? open_->error() : "did not finish"));
+  if (!open_.start(env_.backend, *job_.choice.grasp, kGripperTimeout))
+    return fail(FailureCause::gripper_failed, "gripper open: " + open_.failure());
   state_ = State::open_hand;
   return Step::wait(SkillRun::poll_period_s());
 }
 
 Step EyeToHandIntercept::open_hand() {
-  if (!run_.poll(env_.backend)) return Step::wait(SkillRun::poll_period_s());
-  if (run_.status() != control::SkillStatus::done)
-    return fail(
-        FailureCause::gripper_failed,
-        std::string("gripper open: ") + (*open_->error() ? open_->error() : "did not finish"));
+  if (!open_.poll(env_.backend)) return Step::wait(SkillRun::poll_period_s());
+  if (!open_.opened())
+    return fail(FailureCause::gripper_failed, "gripper open: " + open_.failure());
   return start_to_hover();
 }
 
@@ -136,8 +128,8 @@ Step EyeToHandIntercept::start_to_hover() {
   const TrackingCellConfig& cfg = env_.config;
   const robot::RobotModel& model = env_.backend.model();
   const double v_belt = cfg.base.belt_speed_mps;
-  lead_m_ = make_interceptor(cfg.strategy, {})
-                ->wait_lead_m(v_belt, cfg.rendezvous_lead_s, cfg.rendezvous.limits.a_max_mps2);
+  lead_m_ = interceptor_traits(cfg.strategy)
+                .wait_lead_m(v_belt, cfg.rendezvous_lead_s, cfg.rendezvous.limits.a_max_mps2);
   HoverRequest r;
   r.G_meet = translated(T_grasp_, lead_m_ * belt_.direction);
   r.belt_dir = belt_.direction;
@@ -289,8 +281,7 @@ Step EyeToHandIntercept::track() {
     // a safety stop (the core brakes, then latches the fault) or the skill failed: the cell's
     // stop takes the belt with it (a touching hand is not dragged on), and waits for the arm to
     // stand
-    b.conveyor().stop();
-    stop_wait_.begin(core, false, kBrakePolls);
+    tail_.begin_brake(b, true, kBrakeS);
     state_ = State::brake;
     return brake();
   }
@@ -299,7 +290,7 @@ Step EyeToHandIntercept::track() {
   bool gone = false;
   sense(t, tool, est, gone);
   const tracking::ThesisInterceptor* th = strategy_->thesis();
-  peak_.offer(tool.v.norm(), t - t_start_, target_.phase, th);
+  tail_.peak.offer(tool.v.norm(), t - t_start_, target_.phase, th);
   tracking::InterceptStatus status = tracking::InterceptStatus::kAborted;
   if (state_ == State::track) {
     // the point to meet as it is now (TrackTarget leads it); the part gone past its window before
@@ -314,8 +305,8 @@ Step EyeToHandIntercept::track() {
           t - t_start_, th->strike_made_s(), th->strike().compensation_m, th->strike().move_time_s,
           th->params().v_arm_mps);
   }
-  if (target_.close_gripper && !closed_) {
-    closed_ = true;
+  if (target_.close_gripper && !tail_.closed) {
+    tail_.closed = true;
     if (!command_gripper(core, true, *job_.choice.grasp)) {
       io_.fail(FailureCause::gripper_failed, "the control core has no gripper attached");
       return start_end();
@@ -333,7 +324,6 @@ Step EyeToHandIntercept::after_target(double t, const tracking::ToolState& tool,
       status == tracking::InterceptStatus::kBadInput) {
     if (state_ != State::retreat) {
       state_ = State::retreat;
-      t_retreat_ = t;
       io_.fail(gone ? FailureCause::passed_exit : FailureCause::window_too_short,
                gone ? "missed: the part passed its exit boundary"
                     : "missed: " + strategy_->abort_detail());
@@ -345,14 +335,10 @@ Step EyeToHandIntercept::after_target(double t, const tracking::ToolState& tool,
       target_.velocity.setZero();
       target_.close_gripper = false;
     }
-    if (labels_) labels_->label_phase("retreat");
-    track_->post_target(track_msg(target_, t));
-    if (t - t_retreat_ > kRetreatTimeout || tracking::at_rest_at(tool, target_.pose.translation()))
-      return start_end();
+    if (tail_.retreat(labels_, *track_, target_, tool, t, kRetreatTimeout)) return start_end();
     return Step::wait(cfg.step_s);
   }
-  if (labels_) labels_->label_phase(contact_phase_label(target_, strategy_->thesis()));
-  track_->post_target(track_msg(target_, t));
+  InterceptTail::post(labels_, *track_, target_, strategy_->thesis(), t);
   if (cfg.base.verbose && t - t_trace_ >= 0.1) {
     t_trace_ = t;
     const Eigen::Vector3d pt = tool.T_base_tool.translation(), pg = target_.pose.translation();
@@ -363,54 +349,30 @@ Step EyeToHandIntercept::after_target(double t, const tracking::ToolState& tool,
         pt.z(), tool.v.norm(), pg.x(), pg.y(), pg.z(), target_.velocity.head<3>().norm(),
         est.valid ? belt_.s_of(est.p) : -9.0);
   }
-  // the belt stops once the part is lifted clear: running on through the lift, at 0.1 m/s the
-  // thesis's 2.8 s track carried the belt 0.28 m, the feeder's spacing, and each next part was
-  // seen farther downstream until one was out of reach (seed 1 at ratio 1.4: parts 23 and 27)
-  belt_stop_.update(env_.backend.conveyor(), closed_, status,
-                    tool.T_base_tool.translation().z() - T_grasp_.translation().z());
-  if (status == tracking::InterceptStatus::kDone) {
-    io_.lifted = true;
+  if (tail_.ends_after(env_.backend.conveyor(), status,
+                       tool.T_base_tool.translation().z() - T_grasp_.translation().z(),
+                       t - t_start_, cfg.track_timeout_s, io_))
     return start_end();
-  }
-  if (t - t_start_ > cfg.track_timeout_s) {
-    io_.fail(FailureCause::timed_out, "interception timed out");
-    return start_end();
-  }
   return Step::wait(cfg.step_s);
 }
 
 Step EyeToHandIntercept::brake() {
-  control::ControlCore& core = env_.backend.core();
-  if (stop_wait_.wait_more(core, false, false)) return Step::wait(CoreStopWait::period_s);
-  if (core.core_state() == control::CoreState::fault)
-    io_.fail(FailureCause::safety_stop,
-             "safety stop: " + control::describe_safety_flags(core.faults()));
-  else
-    io_.fail(FailureCause::motion_failed, std::string("tracking skill ended: ") +
-                                              (*track_->error() ? track_->error() : "stopped"));
+  if (tail_.braking(env_.backend, *track_, io_)) return Step::wait(CoreStopWait::period_s);
   return start_end();
 }
 
 // the end of the interception: the tracking skill stopped (unless faulted), the gripper's object
 // flag, the hand opened again when it closed without a lift
 Step EyeToHandIntercept::start_end() {
-  CellBackend& b = env_.backend;
-  io_.duration_s = b.time_s() - t_start_;
-  io_.peak_tool_speed_mps = peak_.speed_mps;
-  io_.belt_travel_lifting_m = belt_stop_.travel_m(b.conveyor());
-  if (env_.config.base.verbose) peak_.log(track_->peak_speed(), v_track_);
+  tail_.begin_end(env_.backend, io_, t_start_, *track_, v_track_, env_.config.base.verbose, kEndS);
   sensor_.deactivate_sensor();
   state_ = State::end;
-  // a controlled stop (the OTG's target was at rest for a lift or a retreat), then hand over
-  const bool faulted = b.core().core_state() == control::CoreState::fault;
-  stop_wait_.begin(b.core(), !faulted, faulted ? 0 : kEndPolls);
   return end();
 }
 
 Step EyeToHandIntercept::end() {
-  control::ControlCore& core = env_.backend.core();
-  if (stop_wait_.wait_more(core, true, false)) return Step::wait(CoreStopWait::period_s);
-  finish_intercept(core, io_, closed_, *job_.choice.grasp);
+  if (tail_.ending(env_.backend, io_, *job_.choice.grasp))
+    return Step::wait(CoreStopWait::period_s);
   state_ = State::done;
   return Step::done();
 }

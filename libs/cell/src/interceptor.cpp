@@ -16,7 +16,7 @@ class RendezvousInterceptor final : public Interceptor {
   explicit RendezvousInterceptor(const InterceptorSetup& s) : planner_(s.rendezvous, s.belt) {}
   const char* name() const noexcept override { return "rendezvous"; }
   bool descends_from_hover() const noexcept override { return true; }
-  double wait_lead_m(double v_belt, double lead_s, double a_tool) const noexcept override {
+  static double wait_lead(double v_belt, double lead_s, double a_tool) noexcept {
     // the wait plus the tool's v²/2a to take up the belt speed: the part arrives under the hand
     // while the tool speeds up, so the intercept needs no catch-up from behind
     return v_belt * lead_s + (a_tool > 0 ? v_belt * v_belt / (2.0 * a_tool) : 0.0);
@@ -51,7 +51,7 @@ class ThesisStrikeInterceptor final : public Interceptor {
   explicit ThesisStrikeInterceptor(const InterceptorSetup& s) : thesis_(s.thesis, s.belt) {}
   const char* name() const noexcept override { return "thesis"; }
   bool descends_from_hover() const noexcept override { return false; }
-  double wait_lead_m(double, double, double) const noexcept override { return 0.0; }
+  static double wait_lead(double, double, double) noexcept { return 0.0; }
   void start(const Pose& T_part_tool, double, double) override {
     thesis_.start(T_part_tool);
     started_ = true;
@@ -86,35 +86,47 @@ std::unique_ptr<Interceptor> make(const InterceptorSetup& s) {
   return std::make_unique<T>(s);
 }
 
+struct Entry {
+  InterceptorTraits traits;
+  Factory factory;
+};
+
 // the registry: one line per strategy
-const std::vector<std::pair<std::string, Factory>>& registry() {
-  static const std::vector<std::pair<std::string, Factory>> r = {
-      {"thesis", make<ThesisStrikeInterceptor>},
-      {"rendezvous", make<RendezvousInterceptor>},
+const std::vector<Entry>& registry() {
+  static const std::vector<Entry> r = {
+      {{"thesis", &ThesisStrikeInterceptor::wait_lead}, make<ThesisStrikeInterceptor>},
+      {{"rendezvous", &RendezvousInterceptor::wait_lead}, make<RendezvousInterceptor>},
   };
   return r;
+}
+
+const Entry* find(const std::string& name) {
+  for (const Entry& e : registry())
+    if (name == e.traits.name) return &e;
+  return nullptr;
+}
+
+const Entry& entry(const std::string& name) {
+  if (const Entry* e = find(name)) return *e;
+  std::string valid;
+  for (const auto& n : interceptor_names()) valid += (valid.empty() ? "" : ", ") + n;
+  throw Error("unknown interception strategy '" + name + "' (valid: " + valid + ")");
 }
 
 }  // namespace
 
 std::vector<std::string> interceptor_names() {
   std::vector<std::string> out;
-  for (const auto& [name, f] : registry()) out.push_back(name);
+  for (const Entry& e : registry()) out.emplace_back(e.traits.name);
   return out;
 }
 
-bool is_interceptor(const std::string& name) {
-  for (const auto& [n, f] : registry())
-    if (n == name) return true;
-  return false;
-}
+bool is_interceptor(const std::string& name) { return find(name) != nullptr; }
+
+const InterceptorTraits& interceptor_traits(const std::string& name) { return entry(name).traits; }
 
 std::unique_ptr<Interceptor> make_interceptor(const std::string& name, const InterceptorSetup& s) {
-  for (const auto& [n, f] : registry())
-    if (n == name) return f(s);
-  std::string valid;
-  for (const auto& n : interceptor_names()) valid += (valid.empty() ? "" : ", ") + n;
-  throw Error("unknown interception strategy '" + name + "' (valid: " + valid + ")");
+  return entry(name).factory(s);
 }
 
 }  // namespace trackpick::cell

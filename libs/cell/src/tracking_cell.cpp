@@ -88,7 +88,7 @@ bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect,
 }
 
 std::string parse_strategy(const std::string& text) {
-  if (!is_interceptor(text)) (void)make_interceptor(text, {});  // throws, naming the valid ones
+  (void)interceptor_traits(text);  // throws, naming the valid ones
   return text;
 }
 
@@ -113,11 +113,9 @@ TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recogni
 }
 
 bool TrackingCell::open_hand(const grasp::Grasp& g, std::string& why) {
-  control::GripperAction open(backend_.gripper(), kGripperTimeout);
-  if (open.set_opening(g.opening_m, hal_mode(g.mode), g.force_n) &&
-      backend_.run_skill(open, kGripperTimeout) == control::SkillStatus::done)
-    return true;
-  why = *open.error() ? open.error() : "did not finish";
+  HandOpening open;
+  if (open.run(backend_, g, kGripperTimeout)) return true;
+  why = open.failure();
   return false;
 }
 

@@ -93,7 +93,7 @@ class EyeToHandIntercept final : public CellTask {
   std::vector<tracking::Detection> dets_;
   // the skills (they live until the core let go of them)
   SkillRun run_;
-  std::optional<control::GripperAction> open_;
+  HandOpening open_;
   std::optional<control::JointMove> move_;
   std::optional<control::TrackTarget> track_;
   double lead_m_ = 0;
@@ -103,12 +103,9 @@ class EyeToHandIntercept final : public CellTask {
   int id_ = -1;
   double t_start_ = 0, v_track_ = 0;
   std::optional<EncoderSpeed> enc_;
-  SpeedPeak peak_;
-  bool closed_ = false;
-  BeltStopOnLift belt_stop_;
-  double t_trace_ = -1, t_retreat_ = 0;
+  InterceptTail tail_;  // the speed peak, the belt stop, the close, the retreat, the end
+  double t_trace_ = -1;
   tracking::MotionTarget target_;
-  CoreStopWait stop_wait_;
 };
 
 }  // namespace trackpick::cell

@@ -25,10 +25,6 @@ class Interceptor {
  public:
   virtual ~Interceptor() = default;
   virtual const char* name() const noexcept = 0;
-  /// How far along the belt ahead of the part the arm waits for it [m] at belt speed `v_belt`
-  /// [m/s], given the wait's time lead [s] and the tool's acceleration [m/s²]: the rendezvous
-  /// meets the part under a waiting hand; the thesis follows from over it (0).
-  virtual double wait_lead_m(double v_belt, double lead_s, double a_tool) const noexcept = 0;
   /// Whether the strategy descends from a hover over the grasp whose height the task chooses
   /// (start()'s `hover_m`: the rendezvous), or moves to its own start (the thesis's strike).
   virtual bool descends_from_hover() const noexcept = 0;
@@ -50,10 +46,25 @@ class Interceptor {
   virtual const tracking::ThesisInterceptor* thesis() const noexcept { return nullptr; }
 };
 
+/// What a strategy is before any part (the registry's entry beside its factory).
+struct InterceptorTraits {
+  const char* name = "";
+  /// How far along the belt ahead of the part the arm waits for it [m] at belt speed `v_belt`
+  /// [m/s], given the wait's time lead [s] and the tool's acceleration [m/s²]: the rendezvous
+  /// meets the part under a waiting hand; the thesis follows from over it (0).
+  double (*wait_lead)(double v_belt, double lead_s, double a_tool) noexcept = nullptr;
+  double wait_lead_m(double v_belt, double lead_s, double a_tool) const noexcept {
+    return wait_lead(v_belt, lead_s, a_tool);
+  }
+};
+
 /// The registered strategy names, in registry order ("thesis", "rendezvous").
 std::vector<std::string> interceptor_names();
 /// Whether `name` is a registered strategy.
 bool is_interceptor(const std::string& name);
+/// The traits of the strategy `name` (no strategy is built). @throws Error naming the registered
+/// ones when `name` is none of them (the check of a configured strategy name).
+const InterceptorTraits& interceptor_traits(const std::string& name);
 /// The strategy `name`, set up for one part. @throws Error naming the registered ones otherwise.
 std::unique_ptr<Interceptor> make_interceptor(const std::string& name, const InterceptorSetup& s);
 

@@ -1,14 +1,19 @@
 #pragma once
 /// @file What the tracking tasks (eye to hand, eye in hand) share: the tool's state from the
 /// core, the tracking skill's message, the gripper command beside it, the belt stop once a part
-/// is lifted, the speed peak's record and the contact phase labels.
+/// is lifted, the speed peak's record, the contact phase labels, the hand opened before the track
+/// and the interception's tail (the retreat, the brake after a stop, the controlled stop and the
+/// hand-over).
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/cell_task.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/control/arm_kinematics.hpp"
+#include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/tracking/interception.hpp"
@@ -126,5 +131,74 @@ struct CoreStopWait {
 /// nothing after a lift without one), and the hand opened again when it `closed` without a lift.
 void finish_intercept(control::ControlCore& core, InterceptOutcome& io, bool closed,
                       const grasp::Grasp& g);
+
+/// The hand opened to a grasp's opening (a GripperAction skill, the arm holding): run without
+/// blocking by a task (start(), then poll() every SkillRun::poll_period_s()), or blocking.
+class HandOpening {
+ public:
+  /// Start; false when the gripper or the core refused it (failure() says why).
+  bool start(CellBackend& backend, const grasp::Grasp& g, double timeout_s);
+  /// One poll; true once the run is over (opened() then says how).
+  bool poll(CellBackend& backend) { return run_.poll(backend); }
+  bool opened() const noexcept { return run_.status() == control::SkillStatus::done; }
+  /// Blocking (CellBackend::run_skill): true when opened.
+  bool run(CellBackend& backend, const grasp::Grasp& g, double timeout_s);
+  /// Why it did not open: the skill's error, or "did not finish".
+  std::string failure() const;
+
+ private:
+  bool set(CellBackend& backend, const grasp::Grasp& g, double timeout_s);
+  SkillRun run_;
+  std::optional<control::GripperAction> open_;  // lives until the core let go of it
+};
+
+/// The tail of an interception task, the same for eye to hand and eye in hand: each tracking
+/// period's target posted with its contact phase label, the belt stop on the lift, the lift's end
+/// and the time-out; the retreat after an abort; the brake after the core stopped (a safety stop
+/// or the skill's failure); the end (the record, a controlled stop unless faulted, the gripper's
+/// object flag, the hand opened again after a close without a lift).
+class InterceptTail {
+ public:
+  SpeedPeak peak;
+  BeltStopOnLift belt_stop;
+  bool closed = false;  ///< the fingers were commanded to close
+
+  /// One tracking period's target to the skill at cell time `t` [s], labelled with its phase
+  /// (`thesis` the thesis interceptor while it has the arm, else null; `labels` may be null).
+  static void post(GroundTruth* labels, control::TrackTarget& track,
+                   const tracking::MotionTarget& target, const tracking::ThesisInterceptor* thesis,
+                   double t);
+  /// After post(): the belt stopped once the part is `lift_m` clear; kDone → lifted; `t_rel` [s]
+  /// past `timeout_s` → timed out. True when the interception ends now (`io` says how).
+  bool ends_after(hal::Conveyor& conv, tracking::InterceptStatus status, double lift_m,
+                  double t_rel, double timeout_s, InterceptOutcome& io);
+  /// Whether the retreat began (the first retreat() call was made).
+  bool retreating() const noexcept { return retreating_; }
+  /// One period of the retreat at `t` [s] to `target` (labelled "retreat"): true once it is over,
+  /// at rest at the target or `timeout_s` [s] after it began.
+  bool retreat(GroundTruth* labels, control::TrackTarget& track,
+               const tracking::MotionTarget& target, const tracking::ToolState& tool, double t,
+               double timeout_s);
+  /// The core left `active` while tracking: the belt stopped with it (`stop_belt`), then wait
+  /// up to `max_s` [s] for the arm to stand (brake()).
+  void begin_brake(CellBackend& backend, bool stop_belt, double max_s);
+  /// True while the arm still brakes (wait CoreStopWait::period_s); once over, `io` has the
+  /// safety stop (the core faulted) or the tracking skill's end.
+  bool braking(CellBackend& backend, const control::TrackTarget& track, InterceptOutcome& io);
+  /// The end begins: the record into `io` (the time since `t_start` [s], the speed peak, the
+  /// belt's travel while lifting), then a controlled stop unless faulted, waited up to `max_s`.
+  void begin_end(CellBackend& backend, InterceptOutcome& io, double t_start,
+                 const control::TrackTarget& track, double v_track, bool verbose, double max_s);
+  /// True while the arm still comes to rest; once over, finish_intercept() was done.
+  bool ending(CellBackend& backend, InterceptOutcome& io, const grasp::Grasp& g);
+
+ private:
+  CoreStopWait stop_wait_;
+  bool retreating_ = false;
+  double t_retreat_ = 0;
+};
+
+/// CoreStopWait's poll count for a wait of `seconds`.
+int stop_polls(double seconds) noexcept;
 
 }  // namespace trackpick::cell
