@@ -120,4 +120,31 @@ double reachable_exit(control::ArmKinematics& kin, const robot::RobotModel& mode
   return s_ok;
 }
 
+bool fingers_clear_at(const PickPlace& pick_place, const std::string& type,
+                      const grasp::GraspChoice& choice, const Pose& T_base_part, double h_m,
+                      const Eigen::Vector3d& dir, double travel_m, double clearance_m) {
+  return h_m >= pick_place.part_top_above_fingertips(type, choice, T_base_part) + clearance_m ||
+         pick_place.part_passes_fingers(type, choice, T_base_part, h_m, dir, travel_m, clearance_m);
+}
+
+bool fingers_clear_aside(const PickPlace& pick_place, const Eigen::Vector3d& belt_dir,
+                         const std::string& type, const grasp::GraspChoice& choice,
+                         const Pose& T_base_part, double h_m, Eigen::Vector3d d,
+                         double clearance_m) {
+  d.z() = 0;
+  const double along = d.dot(belt_dir);
+  const Eigen::Vector3d across = d - along * belt_dir;
+  const Eigen::Vector3d dir = along >= 0 ? belt_dir : Eigen::Vector3d(-belt_dir);
+  constexpr int kAcross = 4;
+  for (int i = 0; i <= kAcross; ++i) {
+    // the part as the hand sees it this far across from over the grasp
+    Pose T_shifted = T_base_part;
+    T_shifted.translation() -= (static_cast<double>(i) / kAcross) * across;
+    if (!fingers_clear_at(pick_place, type, choice, T_shifted, h_m, dir, std::abs(along),
+                          clearance_m))
+      return false;
+  }
+  return true;
+}
+
 }  // namespace trackpick::cell

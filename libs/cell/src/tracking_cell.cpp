@@ -241,28 +241,15 @@ double TrackingCell::hover_height(const std::string& type, const grasp::GraspCho
 bool TrackingCell::fingers_clear_at(const std::string& type, const grasp::GraspChoice& choice,
                                     const Pose& T_base_part, double h_m, const Eigen::Vector3d& dir,
                                     double travel_m, double clearance_m) const {
-  return h_m >= pick_place_.part_top_above_fingertips(type, choice, T_base_part) + clearance_m ||
-         pick_place_.part_passes_fingers(type, choice, T_base_part, h_m, dir, travel_m,
-                                         clearance_m);
+  return cell::fingers_clear_at(pick_place_, type, choice, T_base_part, h_m, dir, travel_m,
+                                clearance_m);
 }
 
 bool TrackingCell::fingers_clear_aside(const std::string& type, const grasp::GraspChoice& choice,
                                        const Pose& T_base_part, double h_m, Eigen::Vector3d d,
                                        double clearance_m) const {
-  const Eigen::Vector3d& belt_dir = config_.belt.direction;
-  d.z() = 0;
-  const double along = d.dot(belt_dir);
-  const Eigen::Vector3d across = d - along * belt_dir;
-  const Eigen::Vector3d dir = along >= 0 ? belt_dir : Eigen::Vector3d(-belt_dir);
-  constexpr int kAcross = 4;
-  for (int i = 0; i <= kAcross; ++i) {
-    Pose T_shifted =
-        T_base_part;  // the part as the hand sees it this far across from over the grasp
-    T_shifted.translation() -= (static_cast<double>(i) / kAcross) * across;
-    if (!fingers_clear_at(type, choice, T_shifted, h_m, dir, std::abs(along), clearance_m))
-      return false;
-  }
-  return true;
+  return cell::fingers_clear_aside(pick_place_, config_.belt.direction, type, choice, T_base_part,
+                                   h_m, d, clearance_m);
 }
 
 double TrackingCell::reachable_exit(const Pose& T_grasp, double s0, double hover_m) {

@@ -36,6 +36,7 @@
 /// the arm's tool-down reach over the belt, where the planner's default retreat drove joint 6
 /// past its limit).
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -134,6 +135,7 @@ class EyeInHandCell : public TrackingCell {
   /// All references must outlive the cell. @throws Error on invalid parameters.
   EyeInHandCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place,
                 TrackingCellConfig config, EyeInHandConfig eih);
+  ~EyeInHandCell() override;
 
  protected:
   InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
@@ -146,25 +148,13 @@ class EyeInHandCell : public TrackingCell {
                   RunSummary& summary) override;
 
  private:
-  /// The interception of one part (a CellTask; eye_in_hand_cell.cpp).
-  class InterceptTask;
-  /// Centroid [px] of the part's mesh silhouette at T_base_part as the webcam sees it, rendered
-  /// into `roi`, and its area [px]. False when a vertex is behind the camera or nothing falls
-  /// inside.
-  bool silhouette_centroid(const tracking::CameraIntrinsics& K, const Pose& T_webcam_base,
-                           const Pose& T_base_part, const cv::Rect& roi,
-                           Eigen::Vector2d& centroid_px, double& area_px);
+  /// The wrist webcam's pipeline behind WristPartSensor (eye_in_hand_cell.cpp).
+  class WebcamSensor;
 
   EyeInHandConfig eih_;
-  tracking::WebcamSegmenter webcam_seg_;
-  tracking::BeltEdgeDetector edge_;
-  hal::RgbFrame webcam_frame_;
-  std::vector<Eigen::Vector3d> part_points_;  // mesh vertices of the part tracked, part frame
-  const perception::TriangleMesh* part_mesh_ = nullptr;  // its mesh (the model database's)
-  cv::Mat silhouette_;
+  std::unique_ptr<WebcamSensor> webcam_;
   PostPickContext last_grasp_;  // the grasp of the last interception (for the check)
   bool last_grasp_valid_ = false;
-  int frames_written_ = 0;
 };
 
 }  // namespace trackpick::cell

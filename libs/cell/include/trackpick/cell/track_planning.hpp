@@ -8,9 +8,12 @@
 #include "trackpick/common/pose.hpp"
 #include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/types.hpp"
+#include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/robot/model.hpp"
 
 namespace trackpick::cell {
+
+class PickPlace;
 
 /// `T` moved by `d` (base frame).
 Pose translated(const Pose& T, const Eigen::Vector3d& d);
@@ -74,5 +77,24 @@ HoverChoice choose_hover(control::ArmKinematics& kin, const robot::RobotModel& m
 double reachable_exit(control::ArmKinematics& kin, const robot::RobotModel& model,
                       const Pose& T_grasp, const Eigen::Vector3d& dir, double s0, double s_max,
                       double step_m, double hover_m, double lift_m, control::JointVector prefer);
+
+/// Whether the open fingers of the hand `h_m` above the grasp `choice` keep `clearance_m` from
+/// the part of `type` at `T_base_part` while it comes `travel_m` along `dir` (base frame, unit)
+/// to under the hand (PickPlace::part_passes_fingers), or ride that much above its top. The one
+/// test of every height the hand waits, follows or descends at over a part.
+bool fingers_clear_at(const PickPlace& pick_place, const std::string& type,
+                      const grasp::GraspChoice& choice, const Pose& T_base_part, double h_m,
+                      const Eigen::Vector3d& dir, double travel_m, double clearance_m);
+/// Whether the open fingers of the hand `h_m` above the grasp `choice` (of the part of `type`
+/// at `T_base_part`) keep `clearance_m` from the part wherever the hand is between `d` aside
+/// (its horizontal part, from the grasp) and over the grasp: the follower's axes join the
+/// target each at its own time, so the hand moves anywhere in the rectangle of d's components
+/// along and across the belt (`belt_dir`), not on the straight line (a finger met a bracket's leg
+/// in stable pose 4 9 mm across, 3 mm along from the grasp, 36 mm above it, off the line from
+/// 13 mm across, 14 mm along). fingers_clear_at along the belt at 5 shifts across, 0 to d's.
+bool fingers_clear_aside(const PickPlace& pick_place, const Eigen::Vector3d& belt_dir,
+                         const std::string& type, const grasp::GraspChoice& choice,
+                         const Pose& T_base_part, double h_m, Eigen::Vector3d d,
+                         double clearance_m);
 
 }  // namespace trackpick::cell
