@@ -44,6 +44,14 @@ pick_place:                          # grasp planning of the sequence (pick_plac
   part_clearance_m: 0.008            # a narrowed pre-grasp opening still clears the part by this a side (assumed)
   max_grasp_raise_m: 0.012           # next to a rail the grasp may move this far back along the approach axis (2 mm steps)
   min_pad_contact: 0.75              # [-] ... while the pads keep this fraction of their length on the part
+  motion_timeout_s: 15.0             # a transfer move or line is stopped after this (generous: motions of a few seconds; assumed)
+  gripper_timeout_s: 4.0             # a gripper action is stopped after this (assumed)
+  line_limit_margin_deg: 1.1         # a checked line keeps this far from the joint limits (the safety monitor faults 1 deg before them)
+  recovery_clearance_deg: 1.0        # after a stop that left a joint out of range it moves back this far inside its soft limit
+  grasp_raise_step_m: 0.002          # the raised grasps next to a rail, this far apart (up to max_grasp_raise_m)
+  opening_step_m: 0.005              # the narrowed openings next to a rail, this far apart
+  finger_sweep_step_m: 0.005         # a part carried past the open fingers is checked every this far (its mesh vertices)
+  rail_check_samples: 6              # [-] the approach checked against the rails at this many steps (the rails are 15 mm proud: the lower end matters)
 tracking:                            # the tracking cycle, both sensors (tracking_cell.hpp)
   velocity_ratio: 1.4                # [-] tool speed cap while tracking = this x belt speed (§7.2 working limit); 0 = no cap; `--velocity-ratio` overrides it
   tool_speed_mps: 0.5                # tool speed limit while tracking (table 4-1: ~50 cm/s)
@@ -65,6 +73,15 @@ tracking:                            # the tracking cycle, both sensors (trackin
   reference_settle_s: 0.1            # Kinect warm-up before the background frames
   belt_plane_correction: true        # level the Kinect pose from the empty belt's plane (tilt and height)
   occlusion_radius_m: 0.10           # part measurements this close to the tool are not fused (the open hand's half span)
+  motion_timeout_s: 15.0             # the move over the part is stopped after this (as pick_place's; assumed)
+  gripper_timeout_s: 4.0             # the hand's opening before the track is stopped after this (as pick_place's; assumed)
+  retreat_timeout_s: 3.0             # the retreat straight up after an abort ends after this (it takes well under a second; assumed)
+  brake_wait_s: 3.0                  # a safety stop's brake is waited out this long at the most (assumed)
+  stop_wait_s: 2.0                   # a controlled stop to rest is waited out this long at the most (assumed)
+  locate_period_s: 0.01              # eye to hand: Kinect polling while locating the part where it stands
+  edge_margin_m: 0.02                # a part's own light-sensor edges: within its length along the belt plus this (the beam's width, the encoder's delay; assumed)
+  unknown_part_length_m: 0.15        # ... the length taken for a part not recognized (below the feeder's 0.28 m spacing, above the parts'; assumed)
+  relook_nudge_m: 0.04               # a part not recognized where it stands is moved on this far for another look (a different view, well inside the window; assumed)
 interception:                        # the two strategies (libs/tracking interception.hpp)
   thesis:                            # §7.2: follow, one prediction, a fast move to the predicted grasp
     strike_after_sensor_m: 0.0       # the strike threshold this far downstream of the light sensor (seed 1 at ratio 1.4: 50/50 at 0, 49/50 at 0.10)
@@ -74,6 +91,8 @@ interception:                        # the two strategies (libs/tracking interce
     close_tol_m: 0.003               # the fingers close once the tool is over the grasp within this
     exit_margin_m: 0.05              # eye to hand: never strike past the window's exit minus this
     retreat_height_m: 0.15           # eye to hand: retreat height above the belt
+    close_speed_tol_mps: off         # eye to hand: the fingers close once over the grasp, not waiting for the tool to move with the part (off: no check; a number: within this of the part's velocity; eye in hand sets its own)
+    close_wait_s: off                # eye to hand: ... and so no wait for it (off: none; with a number above, the close at the latest this long after the join)
   rendezvous:                        # ours: the predicted grasp with the belt velocity as the target, refreshed every cycle
     retreat_height_m: 0.15           # eye to hand: retreat height above the belt
     hover_pos_tol_m: 0.015           # eye to hand: descend once this close to the hover point
@@ -103,6 +122,12 @@ eye_in_hand:                         # the wrist-webcam tracking (eye_in_hand_ce
   close_speed_tol_mps: 0.005         # thesis: the fingers close once the tool's velocity is within this of the part's
   close_wait_s: 0.6                  # thesis: ... at the latest this long after the join
   bound_slack: 1.0                   # [-] the rendezvous feasibility bound's multiplier
+  tail_margin_m: 0.02                # the part's own light-sensor edges: until its upstream end is this far past the beam (assumed)
+  belt_startup_s: 0.2                # the belt up to speed after its restart (assumed)
+  view_share_step: 0.25              # [-] the follow pose's shift towards centring the part in the image is tried from 0 to 1 in these steps
+  follow_height_step_m: 0.01         # the follow heights tried, down from the first one
+  follow_height_round_m: 0.005       # the first follow height over a tall part is rounded up to this
+  descent_height_step_m: 0.005       # the heights down to which the open fingers clear the part at the descent's start, checked this far apart
   updates:                           # "three times on tracking" (§7.2)
     min_updates: 3                   # [-] webcam updates before the descent
     min_interval_s: 0.03             # at most one per fresh webcam frame (30 Hz)
@@ -171,3 +196,4 @@ grasp_check:                         # the wrist-webcam check after every grasp 
   settle_s: 0.2                      # wait after post-pick before looking (the part stops swinging)
   max_yaw_correction_deg: 30.0       # skews estimated beyond this are re-grasped, not turned out; `--max-yaw-correction-deg` overrides it
   apply_revisions: true              # revise later grasps by the recorded revisions of their type and stable pose
+  verified_poses: {}                 # the stable poses looked at per part type, e.g. {bracket: [0, 1]} ({}: every pose the verifier has a classifier for)

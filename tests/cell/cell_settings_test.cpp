@@ -5,12 +5,15 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <set>
 #include <string>
+#include <tuple>
+#include <vector>
 
 #include "trackpick/cell/cell_settings.hpp"
 #include "trackpick/cell/run.hpp"
@@ -177,6 +180,15 @@ void expect_same(const TrackingCellConfig& a, const TrackingCellConfig& b) {
   SAME(reference_settle_s);
   SAME(belt_plane_correction);
   SAME(occlusion_radius_m);
+  SAME(motion_timeout_s);
+  SAME(gripper_timeout_s);
+  SAME(retreat_timeout_s);
+  SAME(brake_wait_s);
+  SAME(stop_wait_s);
+  SAME(locate_period_s);
+  SAME(edge_margin_m);
+  SAME(unknown_part_length_m);
+  SAME(relook_nudge_m);
 }
 
 void expect_same(const EyeInHandConfig& a, const EyeInHandConfig& b) {
@@ -220,6 +232,12 @@ void expect_same(const EyeInHandConfig& a, const EyeInHandConfig& b) {
   SAME(close_speed_tol_mps);
   SAME(close_wait_s);
   SAME(bound_slack);
+  SAME(tail_margin_m);
+  SAME(belt_startup_s);
+  SAME(view_share_step);
+  SAME(follow_height_step_m);
+  SAME(follow_height_round_m);
+  SAME(descent_height_step_m);
   SAME(frame_dir);
 }
 
@@ -242,6 +260,14 @@ void expect_same(const SequenceConfig& a, const SequenceConfig& b) {
   SAME(part_clearance_m);
   SAME(max_grasp_raise_m);
   SAME(min_pad_contact);
+  SAME(motion_timeout_s);
+  SAME(gripper_timeout_s);
+  SAME(line_limit_margin_deg);
+  SAME(recovery_clearance_deg);
+  SAME(grasp_raise_step_m);
+  SAME(opening_step_m);
+  SAME(finger_sweep_step_m);
+  SAME(rail_check_samples);
   ASSERT_EQ(a.place.size(), b.place.size());
 }
 
@@ -341,21 +367,23 @@ TEST(CellSettings, ACellFileWithoutTuningRunsWithTheShippedValues) {
   EXPECT_EQ(none.tracking.velocity_ratio, shipped.tracking.velocity_ratio);
 }
 
-// every leaf key path of a YAML map
-void leaves(const ConfigNode& n, const std::string& prefix, std::set<std::string>& out) {
+// every leaf key path of a YAML map (a setting whose value is a map, `keys` has, is a leaf)
+void leaves(const ConfigNode& n, const std::string& prefix, const std::vector<std::string>& keys,
+            std::set<std::string>& out) {
   for (const auto& [key, child] : n.items()) {
-    if (child.is_map())
-      leaves(child, prefix + key + ".", out);
+    const std::string path = prefix + key;
+    if (child.is_map() && std::find(keys.begin(), keys.end(), path) == keys.end())
+      leaves(child, path + ".", keys, out);
     else
-      out.insert(prefix + key);
+      out.insert(path);
   }
 }
 
 TEST(CellSettings, TheShippedFileHoldsEveryKey) {
   const model::CellConfig cell = model::load_cell_config(shipped_cell());
   std::set<std::string> in_file;
-  leaves(ConfigNode::load_file(cell.tuning_file), "", in_file);
   const std::vector<std::string> keys = cell_settings_keys();
+  leaves(ConfigNode::load_file(cell.tuning_file), "", keys, in_file);
   EXPECT_GT(keys.size(), 100u);
   for (const auto& k : keys) EXPECT_EQ(in_file.count(k), 1u) << k << " not in the shipped file";
   EXPECT_EQ(in_file.size(), keys.size());
@@ -410,6 +438,42 @@ TEST(CellSettings, AKeyLeftOutKeepsItsDefaultAndAKeyGivenIsUsed) {
   EXPECT_DOUBLE_EQ(tc.min_tool_height_m, cell.gripper.pad_length_m / 2 + 0.02);
   EXPECT_DOUBLE_EQ(tc.thesis.strike_s_m, cell.conveyor.light_sensor_x_m + 0.05);
   EXPECT_FALSE(tc.belt_plane_correction);
+}
+
+TEST(CellSettings, ALimitMayBeOffAndTheVerifiedPosesAreAMapOfLists) {
+  // the shipped file says `off` for eye to hand's thesis close check: no limit
+  const CellSettings shipped = load_cell_settings_file(robot::data_path("cell_tuning.yaml"));
+  EXPECT_TRUE(std::isinf(shipped.tracking.thesis.close_speed_tol_mps));
+  EXPECT_TRUE(std::isinf(shipped.tracking.thesis.close_wait_s));
+  EXPECT_TRUE(shipped.grasp_check.verified_poses.empty());
+  const CellSettings s = parse(
+      "interception: {thesis: {close_speed_tol_mps: 0.004, close_wait_s: off}}\n"
+      "grasp_check: {verified_poses: {bracket: [0, 2], hexbar: []}}\n");
+  EXPECT_EQ(s.tracking.thesis.close_speed_tol_mps, 0.004);
+  EXPECT_TRUE(std::isinf(s.tracking.thesis.close_wait_s));
+  ASSERT_EQ(s.grasp_check.verified_poses.size(), 2u);
+  EXPECT_EQ(s.grasp_check.verified_poses[0].first, "bracket");
+  EXPECT_EQ(s.grasp_check.verified_poses[0].second, (std::vector<int>{0, 2}));
+  EXPECT_TRUE(s.grasp_check.verified_poses[1].second.empty());
+  // `off` only where a limit may be off; a pose index out of range; not a list
+  for (const auto& [text, field, what] :
+       {std::tuple{"tracking: {step_s: off}", "tracking.step_s", "[0.001, 0.05] s"},
+        std::tuple{"interception: {thesis: {close_wait_s: of}}", "interception.thesis.close_wait_s",
+                   "[0, 5] s or off"},
+        std::tuple{"interception: {thesis: {close_speed_tol_mps: 0.5}}",
+                   "interception.thesis.close_speed_tol_mps", "[0.0001, 0.2] m/s or off"},
+        std::tuple{"grasp_check: {verified_poses: {bracket: [-1]}}", "grasp_check.verified_poses",
+                   "[0, 63]"},
+        std::tuple{"grasp_check: {verified_poses: {bracket: 1}}", "grasp_check.verified_poses",
+                   "list of stable poses"},
+        std::tuple{"grasp_check: {verified_poses: [0]}", "grasp_check.verified_poses",
+                   "map of part type"}}) {
+    SCOPED_TRACE(text);
+    const std::string e = error_of(text);
+    ASSERT_FALSE(e.empty()) << "loaded";
+    EXPECT_NE(e.find(field), std::string::npos) << e;
+    EXPECT_NE(e.find(what), std::string::npos) << e;
+  }
 }
 
 struct Wrong {

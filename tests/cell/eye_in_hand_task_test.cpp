@@ -130,13 +130,12 @@ struct Rig {
     j.choice = choice;
     j.s_exit = s_exit;
     j.part_points = points;
-    return tc::EyeInHandIntercept(
-        tc::EyeInHandEnv{backend, kin, config, eih, pick_place,
-                         [this](double t_own) {
-                           ++arrival_polls;
-                           t_own_edges = t_own;
-                         }},
-        *webcam, std::move(j));
+    return tc::EyeInHandIntercept(tc::EyeInHandEnv{backend, kin, config, eih, pick_place,
+                                                   [this](double t_own) {
+                                                     ++arrival_polls;
+                                                     t_own_edges = t_own;
+                                                   }},
+                                  *webcam, std::move(j));
   }
   // run the task to its end as the runtime does, recording every state it was in
   tc::InterceptOutcome run(tc::EyeInHandIntercept& task) {
@@ -269,8 +268,8 @@ TEST(EyeInHandIntercept, APartTheWebcamLosesIsMissedWithoutAClose) {
   auto task = rig.make(std::min(rig.reachable_exit(), s0 + 0.25));
   const tc::InterceptOutcome io = rig.run(task);
   EXPECT_FALSE(io.lifted);
-  EXPECT_EQ(io.cause, FailureCause::window_too_short) << tc::to_string(io.cause) << ": "
-                                                      << io.failure;
+  EXPECT_EQ(io.cause, FailureCause::window_too_short)
+      << tc::to_string(io.cause) << ": " << io.failure;
   EXPECT_NE(io.failure.find("0 of 3 webcam updates"), std::string::npos) << io.failure;
   EXPECT_EQ(io.webcam_updates, 0);
   EXPECT_GT(rig.webcam->looks, 0);  // it looked
@@ -303,8 +302,8 @@ TEST(EyeInHandIntercept, AWindowTooShortForTheWebcamTrackingIsGivenUpBeforeTheAr
   const auto q0 = tc::measured_q(rig.backend.core().state());
   auto task = rig.make(s0 + 0.04);
   const tc::InterceptOutcome io = rig.run(task);
-  EXPECT_EQ(io.cause, FailureCause::window_too_short) << tc::to_string(io.cause) << ": "
-                                                      << io.failure;
+  EXPECT_EQ(io.cause, FailureCause::window_too_short)
+      << tc::to_string(io.cause) << ": " << io.failure;
   EXPECT_TRUE(tc::is_missed(io.cause));
   EXPECT_NE(io.failure.find("too short for the webcam tracking"), std::string::npos) << io.failure;
   EXPECT_FALSE(rig.visited(State::move_started));

@@ -5,7 +5,10 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
+#include <string>
 #include <type_traits>
+#include <utility>
 #include <variant>
 
 #include "trackpick/common/error.hpp"
@@ -17,26 +20,36 @@ using DoubleRef = double& (*)(CellSettings&);
 using IntRef = int& (*)(CellSettings&);
 using BoolRef = bool& (*)(CellSettings&);
 using ModeRef = tracking::LocalizeMode& (*)(CellSettings&);
+using PosesRef = std::vector<std::pair<std::string, std::vector<int>>>& (*)(CellSettings&);
 
 /// One key of the tuning file: its path, the allowed range (inclusive) and unit, and the setting.
 struct Field {
   const char* path;
   double lo, hi;
   const char* unit;  ///< "" for a count or a ratio
-  std::variant<DoubleRef, IntRef, BoolRef, ModeRef> ref;
+  std::variant<DoubleRef, IntRef, BoolRef, ModeRef, PosesRef> ref;
+  /// A number that may also be `off` (no limit: +infinity, the setting's own sentinel).
+  bool off = false;
 };
 
 // a field: key path, range, unit, member of CellSettings
 // clang-format off
 #define TP_FIELD(path, lo, hi, unit, member) \
   Field{path, lo, hi, unit, +[](CellSettings& s) -> decltype(auto) { return (s.member); }}
+// ... a number or `off`
+#define TP_FIELD_OFF(path, lo, hi, unit, member) \
+  Field{path, lo, hi, unit, +[](CellSettings& s) -> decltype(auto) { return (s.member); }, true}
 // clang-format on
 
-// The tuning file's keys, in its order (data/cell_tuning.yaml comments each one).
-// the static and tracking cycles, the recognizer, the sequence, the strategies
-std::vector<Field> cycle_fields() {
+/// The largest stable-pose index a part type may list (grasp_check.verified_poses).
+constexpr int kMaxStablePose = 63;
+
+// The tuning file's keys, one table per section, in its order (data/cell_tuning.yaml comments
+// each one).
+
+// static cycle (StaticCellConfig)
+std::vector<Field> static_fields() {
   return {
-      // static cycle (StaticCellConfig)
       TP_FIELD("static.settle_s", 0.0, 5.0, "s", statics.settle_s),
       TP_FIELD("static.recognition_attempts", 1, 10, "", statics.recognition_attempts),
       TP_FIELD("static.grasp_attempts", 1, 10, "", statics.grasp_attempts),
@@ -46,7 +59,12 @@ std::vector<Field> cycle_fields() {
       TP_FIELD("static.beam_clear_timeout_s", 1.0, 300.0, "s", statics.beam_clear_timeout_s),
       TP_FIELD("static.recovery_lift_m", 0.0, 0.3, "m", statics.recovery_lift_m),
       TP_FIELD("static.default_belt_speed_mps", 0.01, 0.5, "m/s", default_belt_speed_mps),
-      // the recognizer's working area
+  };
+}
+
+// the recognizer and its working area
+std::vector<Field> recognition_fields() {
+  return {
       TP_FIELD("recognition.side_margin_m", 0.0, 0.1, "m", recognition_side_margin_m),
       TP_FIELD("recognition.max_height_m", 0.05, 1.0, "m", recognition_max_height_m),
       TP_FIELD("recognition.stride", 1, 8, "px", recognizer.stride),
@@ -73,12 +91,32 @@ std::vector<Field> cycle_fields() {
       TP_FIELD("recognition.coarse_points", 10, 10000, "", recognizer.coarse_points),
       TP_FIELD("recognition.belt_refine", 1, 100, "", recognizer.belt_refine),
       TP_FIELD("recognition.fragment_on_surface", 0.0, 1.0, "", recognizer.fragment_on_surface),
-      // pick-and-place sequence (SequenceConfig)
+  };
+}
+
+// pick-and-place sequence (SequenceConfig)
+std::vector<Field> pick_place_fields() {
+  return {
       TP_FIELD("pick_place.finger_clearance_m", 0.0, 0.02, "m", sequence.finger_clearance_m),
       TP_FIELD("pick_place.part_clearance_m", 0.0, 0.03, "m", sequence.part_clearance_m),
       TP_FIELD("pick_place.max_grasp_raise_m", 0.0, 0.05, "m", sequence.max_grasp_raise_m),
       TP_FIELD("pick_place.min_pad_contact", 0.1, 1.0, "", sequence.min_pad_contact),
-      // tracking cycle (TrackingCellConfig)
+      TP_FIELD("pick_place.motion_timeout_s", 1.0, 120.0, "s", sequence.motion_timeout_s),
+      TP_FIELD("pick_place.gripper_timeout_s", 0.5, 30.0, "s", sequence.gripper_timeout_s),
+      TP_FIELD("pick_place.line_limit_margin_deg", 0.0, 10.0, "deg",
+               sequence.line_limit_margin_deg),
+      TP_FIELD("pick_place.recovery_clearance_deg", 0.1, 10.0, "deg",
+               sequence.recovery_clearance_deg),
+      TP_FIELD("pick_place.grasp_raise_step_m", 0.0005, 0.02, "m", sequence.grasp_raise_step_m),
+      TP_FIELD("pick_place.opening_step_m", 0.0005, 0.02, "m", sequence.opening_step_m),
+      TP_FIELD("pick_place.finger_sweep_step_m", 0.0005, 0.02, "m", sequence.finger_sweep_step_m),
+      TP_FIELD("pick_place.rail_check_samples", 1, 100, "", sequence.rail_check_samples),
+  };
+}
+
+// tracking cycle (TrackingCellConfig)
+std::vector<Field> tracking_fields() {
+  return {
       TP_FIELD("tracking.velocity_ratio", 0.0, 50.0, "", tracking.velocity_ratio),
       TP_FIELD("tracking.tool_speed_mps", 0.05, 2.0, "m/s", tracking.rendezvous.limits.v_max_mps),
       TP_FIELD("tracking.tool_acceleration_mps2", 0.1, 10.0, "m/s^2",
@@ -102,7 +140,21 @@ std::vector<Field> cycle_fields() {
       TP_FIELD("tracking.reference_settle_s", 0.0, 2.0, "s", tracking.reference_settle_s),
       TP_FIELD("tracking.belt_plane_correction", 0, 1, "", tracking.belt_plane_correction),
       TP_FIELD("tracking.occlusion_radius_m", 0.0, 0.3, "m", tracking.occlusion_radius_m),
-      // interception strategies (ThesisParams, RendezvousParams)
+      TP_FIELD("tracking.motion_timeout_s", 1.0, 120.0, "s", tracking.motion_timeout_s),
+      TP_FIELD("tracking.gripper_timeout_s", 0.5, 30.0, "s", tracking.gripper_timeout_s),
+      TP_FIELD("tracking.retreat_timeout_s", 0.1, 30.0, "s", tracking.retreat_timeout_s),
+      TP_FIELD("tracking.brake_wait_s", 0.1, 30.0, "s", tracking.brake_wait_s),
+      TP_FIELD("tracking.stop_wait_s", 0.1, 30.0, "s", tracking.stop_wait_s),
+      TP_FIELD("tracking.locate_period_s", 0.001, 0.1, "s", tracking.locate_period_s),
+      TP_FIELD("tracking.edge_margin_m", 0.0, 0.2, "m", tracking.edge_margin_m),
+      TP_FIELD("tracking.unknown_part_length_m", 0.01, 1.0, "m", tracking.unknown_part_length_m),
+      TP_FIELD("tracking.relook_nudge_m", 0.0, 0.3, "m", tracking.relook_nudge_m),
+  };
+}
+
+// interception strategies (ThesisParams, RendezvousParams)
+std::vector<Field> interception_fields() {
+  return {
       TP_FIELD("interception.thesis.strike_after_sensor_m", -0.5, 0.5, "m", strike_after_sensor_m),
       TP_FIELD("interception.thesis.v_arm_mps", 0.05, 2.0, "m/s", tracking.thesis.v_arm_mps),
       TP_FIELD("interception.thesis.arrive_tol_m", 0.001, 0.05, "m", tracking.thesis.arrive_tol_m),
@@ -112,6 +164,9 @@ std::vector<Field> cycle_fields() {
       TP_FIELD("interception.thesis.exit_margin_m", 0.0, 0.3, "m", tracking.thesis.exit_margin_m),
       TP_FIELD("interception.thesis.retreat_height_m", 0.02, 0.4, "m",
                tracking.thesis.retreat_height_m),
+      TP_FIELD_OFF("interception.thesis.close_speed_tol_mps", 1e-4, 0.2, "m/s",
+                   tracking.thesis.close_speed_tol_mps),
+      TP_FIELD_OFF("interception.thesis.close_wait_s", 0.0, 5.0, "s", tracking.thesis.close_wait_s),
       TP_FIELD("interception.rendezvous.retreat_height_m", 0.02, 0.4, "m",
                tracking.rendezvous.retreat_height_m),
       TP_FIELD("interception.rendezvous.hover_pos_tol_m", 0.001, 0.05, "m",
@@ -131,10 +186,9 @@ std::vector<Field> cycle_fields() {
   };
 }
 
-// eye in hand, the belt filter, segmentation, localization, the queue, the grasp check
-std::vector<Field> sensing_fields() {
+// eye in hand (EyeInHandConfig)
+std::vector<Field> eye_in_hand_fields() {
   return {
-      // eye in hand (EyeInHandConfig)
       TP_FIELD("eye_in_hand.roi_margin_px", 0.0, 200.0, "px", eye_in_hand.roi_margin_px),
       TP_FIELD("eye_in_hand.sigma_webcam_m", 1e-4, 0.05, "m", eye_in_hand.sigma_webcam_m),
       TP_FIELD("eye_in_hand.blob_area_ratio", 0.05, 1.0, "", eye_in_hand.blob_area_ratio),
@@ -159,6 +213,15 @@ std::vector<Field> sensing_fields() {
                eye_in_hand.close_speed_tol_mps),
       TP_FIELD("eye_in_hand.close_wait_s", 0.0, 5.0, "s", eye_in_hand.close_wait_s),
       TP_FIELD("eye_in_hand.bound_slack", 0.5, 3.0, "", eye_in_hand.bound_slack),
+      TP_FIELD("eye_in_hand.tail_margin_m", 0.0, 0.2, "m", eye_in_hand.tail_margin_m),
+      TP_FIELD("eye_in_hand.belt_startup_s", 0.0, 5.0, "s", eye_in_hand.belt_startup_s),
+      TP_FIELD("eye_in_hand.view_share_step", 0.01, 1.0, "", eye_in_hand.view_share_step),
+      TP_FIELD("eye_in_hand.follow_height_step_m", 0.001, 0.05, "m",
+               eye_in_hand.follow_height_step_m),
+      TP_FIELD("eye_in_hand.follow_height_round_m", 0.0005, 0.05, "m",
+               eye_in_hand.follow_height_round_m),
+      TP_FIELD("eye_in_hand.descent_height_step_m", 0.001, 0.05, "m",
+               eye_in_hand.descent_height_step_m),
       TP_FIELD("eye_in_hand.updates.min_updates", 1, 20, "", eye_in_hand.policy.min_updates),
       TP_FIELD("eye_in_hand.updates.min_interval_s", 0.0, 1.0, "s",
                eye_in_hand.policy.min_interval_s),
@@ -185,7 +248,12 @@ std::vector<Field> sensing_fields() {
       TP_FIELD("eye_in_hand.belt_edge.refine_band_px", 0.1, 20.0, "px",
                eye_in_hand.edge.refine_band_px),
       TP_FIELD("eye_in_hand.belt_edge.min_inliers", 1, 10000, "", eye_in_hand.edge.min_inliers),
-      // belt Kalman filter (KalmanParams)
+  };
+}
+
+// belt Kalman filter (KalmanParams)
+std::vector<Field> kalman_fields() {
+  return {
       TP_FIELD("kalman.q_along", 0.0, 1.0, "m^2/s^3", tracking.kalman.q_along),
       TP_FIELD("kalman.q_lateral", 0.0, 1.0, "m^2/s^3", tracking.kalman.q_lateral),
       TP_FIELD("kalman.sigma_pos_m", 1e-5, 0.1, "m", tracking.kalman.sigma_pos_m),
@@ -202,7 +270,12 @@ std::vector<Field> sensing_fields() {
       TP_FIELD("kalman.reacquire_after", 1, 100, "", tracking.kalman.reacquire_after),
       TP_FIELD("kalman.maneuver_sigma_v_mps", 0.0, 1.0, "m/s",
                tracking.kalman.maneuver_sigma_v_mps),
-      // Kinect segmentation (SegmenterParams)
+  };
+}
+
+// Kinect segmentation (SegmenterParams) and localization (LocalizerParams)
+std::vector<Field> kinect_fields() {
+  return {
       TP_FIELD("segmentation.reference_frames", 1, 100, "", tracking.segmenter.reference_frames),
       TP_FIELD("segmentation.use_color", 0, 1, "", tracking.segmenter.use_color),
       TP_FIELD("segmentation.use_depth", 0, 1, "", tracking.segmenter.use_depth),
@@ -214,7 +287,6 @@ std::vector<Field> sensing_fields() {
       TP_FIELD("segmentation.min_area_px", 1.0, 1e6, "px^2", tracking.segmenter.min_area_px),
       TP_FIELD("segmentation.max_area_px", 1.0, 1e7, "px^2", tracking.segmenter.max_area_px),
       TP_FIELD("segmentation.max_blobs", 1, 255, "", tracking.segmenter.max_blobs),
-      // Kinect localization (LocalizerParams)
       TP_FIELD("localization.mode", 0, 1, "", tracking.localizer.mode),
       TP_FIELD("localization.tracker_height_m", 0.02, 1.0, "m",
                tracking.localizer.tracker_height_m),
@@ -225,31 +297,41 @@ std::vector<Field> sensing_fields() {
       TP_FIELD("localization.max_depth_m", 0.5, 10.0, "m", tracking.localizer.max_depth_m),
       TP_FIELD("localization.min_area_m2", 1e-6, 0.1, "m^2", tracking.localizer.min_area_m2),
       TP_FIELD("localization.max_area_m2", 1e-4, 1.0, "m^2", tracking.localizer.max_area_m2),
-      // part queue (QueueParams)
+  };
+}
+
+// part queue (QueueParams) and grasp check (GraspCheckConfig)
+std::vector<Field> queue_and_check_fields() {
+  return {
       TP_FIELD("part_queue.duplicate_radius_m", 0.001, 0.3, "m", tracking.queue.duplicate_radius_m),
       TP_FIELD("part_queue.gate_radius_m", 0.001, 0.3, "m", tracking.queue.gate_radius_m),
       TP_FIELD("part_queue.max_coast_s", 0.1, 600.0, "s", tracking.queue.max_coast_s),
       TP_FIELD("part_queue.sensor_lateral_sigma_m", 0.001, 0.5, "m",
                tracking.queue.sensor_lateral_sigma_m),
-      // grasp check (GraspCheckConfig)
       TP_FIELD("grasp_check.frame_timeout_s", 0.1, 10.0, "s", grasp_check.frame_timeout_s),
       TP_FIELD("grasp_check.settle_s", 0.0, 5.0, "s", grasp_check.settle_s),
       TP_FIELD("grasp_check.max_yaw_correction_deg", 0.0, 45.0, "deg",
                grasp_check.max_yaw_correction_deg),
       TP_FIELD("grasp_check.apply_revisions", 0, 1, "", grasp_check.apply_revisions),
+      TP_FIELD("grasp_check.verified_poses", 0, kMaxStablePose, "", grasp_check.verified_poses),
   };
 }
 
 const std::vector<Field>& fields() {
   static const std::vector<Field> table = [] {
-    std::vector<Field> t = cycle_fields();
-    const std::vector<Field> more = sensing_fields();
-    t.insert(t.end(), more.begin(), more.end());
+    std::vector<Field> t;
+    for (auto section : {static_fields, recognition_fields, pick_place_fields, tracking_fields,
+                         interception_fields, eye_in_hand_fields, kalman_fields, kinect_fields,
+                         queue_and_check_fields}) {
+      const std::vector<Field> more = section();
+      t.insert(t.end(), more.begin(), more.end());
+    }
     return t;
   }();
   return table;
 }
 #undef TP_FIELD
+#undef TP_FIELD_OFF
 
 std::string range_text(const Field& f) {
   return fmt::format("[{}, {}]{}{}", f.lo, f.hi, *f.unit ? " " : "", f.unit);
@@ -263,8 +345,9 @@ std::string scalar(const ConfigNode& n, const std::string& expected) {
 }
 
 double read_double(const ConfigNode& n, const Field& f) {
-  const std::string range = range_text(f);
+  const std::string range = range_text(f) + (f.off ? " or off" : "");
   const std::string s = scalar(n, "a number in " + range);
+  if (f.off && s == "off") return std::numeric_limits<double>::infinity();
   errno = 0;
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
@@ -302,6 +385,20 @@ tracking::LocalizeMode read_mode(const ConfigNode& n) {
   n.fail(fmt::format("value '{}' is not one of: top_surface, centroid_median_depth", s));
 }
 
+// a map of part type → the stable poses listed (`{}`: none listed)
+std::vector<std::pair<std::string, std::vector<int>>> read_poses(const ConfigNode& n,
+                                                                 const Field& f) {
+  if (!n.is_map()) n.fail("expected a map of part type to a list of stable poses (or {})");
+  std::vector<std::pair<std::string, std::vector<int>>> out;
+  for (const auto& [type, list] : n.items()) {
+    if (!list.is_sequence()) list.fail("expected a list of stable poses, e.g. [0, 1]");
+    std::vector<int> poses;
+    for (const ConfigNode& e : list.elements()) poses.push_back(read_int(e, f));
+    out.emplace_back(type, std::move(poses));
+  }
+  return out;
+}
+
 void read_field(const ConfigNode& n, const Field& f, CellSettings& s) {
   std::visit(
       [&](auto ref) {
@@ -312,6 +409,8 @@ void read_field(const ConfigNode& n, const Field& f, CellSettings& s) {
           ref(s) = read_int(n, f);
         else if constexpr (std::is_same_v<Ref, BoolRef>)
           ref(s) = read_bool(n);
+        else if constexpr (std::is_same_v<Ref, PosesRef>)
+          ref(s) = read_poses(n, f);
         else
           ref(s) = read_mode(n);
       },
@@ -401,6 +500,14 @@ void SequenceTuning::apply(SequenceConfig& c) const noexcept {
   c.part_clearance_m = part_clearance_m;
   c.max_grasp_raise_m = max_grasp_raise_m;
   c.min_pad_contact = min_pad_contact;
+  c.motion_timeout_s = motion_timeout_s;
+  c.gripper_timeout_s = gripper_timeout_s;
+  c.line_limit_margin_deg = line_limit_margin_deg;
+  c.recovery_clearance_deg = recovery_clearance_deg;
+  c.grasp_raise_step_m = grasp_raise_step_m;
+  c.opening_step_m = opening_step_m;
+  c.finger_sweep_step_m = finger_sweep_step_m;
+  c.rail_check_samples = rail_check_samples;
 }
 
 CellSettings::CellSettings() {

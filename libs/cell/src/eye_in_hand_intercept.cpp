@@ -21,12 +21,6 @@ namespace {
 // joint 6: its ±100° caps the tool-down height over the belt (data/cell.yaml), the joint the
 // tracking skill's catch-up drives into its limit when the follow pose is high
 constexpr int kTiltJoint = 5;
-constexpr double kTailMargin = 0.02;  // the part's upstream end this far past the beam [m]; assumed
-constexpr double kBeltStartup = 0.2;  // the belt up to speed after its restart [s]; assumed
-constexpr double kGripperTimeout = 4.0;  // [s] as the static sequence (pick_place.cpp)
-constexpr double kRetreatTimeout = 3.0;  // [s] retreat straight up: well under a second (assumed)
-constexpr double kStopS = 2.0;           // [s] a controlled stop to rest, at the most
-constexpr double kBrakeS = 3.0;          // [s] a safety stop's brake, at the most
 
 Pose part_pose(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
   Pose T = Pose::Identity();
@@ -144,7 +138,7 @@ Step EyeInHandIntercept::begin() {
             v_track_, v_belt_));
   rp_.limits.v_max_mps = v_belt_ + v_across_;
   // 1. open to the grasp's opening (the belt still stands)
-  if (!open_.start(b_, g_, kGripperTimeout))
+  if (!open_.start(b_, g_, cfg_.gripper_timeout_s))
     return finish(FailureCause::gripper_failed, "gripper open: " + open_.failure());
   state_ = State::open_hand;
   return Step::wait(SkillRun::poll_period_s());
@@ -152,7 +146,8 @@ Step EyeInHandIntercept::begin() {
 
 Step EyeInHandIntercept::open_hand() {
   if (!open_.poll(b_)) return Step::wait(SkillRun::poll_period_s());
-  if (!open_.opened()) return finish(FailureCause::gripper_failed, "gripper open: " + open_.failure());
+  if (!open_.opened())
+    return finish(FailureCause::gripper_failed, "gripper open: " + open_.failure());
   // 2. the belt moves on; the arm goes straight over the part (no pre-pick pose) and follows it
   if (!sensor_.activate_sensor())
     return finish(FailureCause::device_unavailable, "webcam cannot be activated");
@@ -163,8 +158,8 @@ Step EyeInHandIntercept::open_hand() {
   // legs break it twice) are no arrivals: those until its upstream end is past the sensor
   double s_tail = std::numeric_limits<double>::infinity();
   for (const auto& q : part_points_) s_tail = std::min(s_tail, belt_.s_of(T_base_part_ * q));
-  t_tail_clear_ =
-      t_start_ + kBeltStartup + std::max(0.0, s_sensor_ - s_tail + kTailMargin) / v_belt_;
+  t_tail_clear_ = t_start_ + eih_.belt_startup_s +
+                  std::max(0.0, s_sensor_ - s_tail + eih_.tail_margin_m) / v_belt_;
   // the part's state: the recognized position (belt stopped), the encoder's speed, the webcam. A
   // part carried by the belt does not move across it: its velocity is the belt's, along the
   // belt (the encoder's); the webcam's corrections go to the position, never to a lateral drift
@@ -189,7 +184,7 @@ void EyeInHandIntercept::feed_encoder(double t) {
 
 // diagnostics (-v, simulation only): the estimate against the true part nearest to it
 void EyeInHandIntercept::log_truth(const char* what, const Eigen::Vector3d& p_est,
-                                             double t_rel) const {
+                                   double t_rel) const {
   const GroundTruth* gt = b_.ground_truth();
   if (!gt) return;
   double best = 1e9, angle = 0;
@@ -237,8 +232,9 @@ Pose EyeInHandIntercept::view_pose(const Pose& T_cmd, const Eigen::Vector3d& p) 
 void EyeInHandIntercept::choose_view_share(const Pose& T_cmd, const Eigen::Vector3d& p) {
   const Pose T_bp = part_pose(q_part_, p);
   const double bd = eih_.view_border_px;
-  for (double share : {0.0, 0.25, 0.5, 0.75, 1.0}) {
-    view_share_ = share;
+  const int n_shares = static_cast<int>(std::ceil(1.0 / eih_.view_share_step - 1e-9));
+  for (int k = 0; k <= n_shares; ++k) {
+    view_share_ = std::min(1.0, k * eih_.view_share_step);
     const Pose T_webcam_base = (view_pose(T_cmd, p) * T_tool_flange_ * T_flange_webcam_).inverse();
     bool in_view = true;
     for (const auto& q : part_points_) {
@@ -280,7 +276,7 @@ bool EyeInHandIntercept::inside(const control::JointVector& q, double margin) co
 // the follow poses as the part goes on from the arrival to the end of the grasp, IK warm-started
 // like the tracking skill's: no joint near its limit, no jump
 bool EyeInHandIntercept::track_ok(const control::JointVector& q_arrive,
-                                            const Eigen::Vector3d& p_aim) {
+                                  const Eigen::Vector3d& p_aim) {
   control::JointVector q = q_arrive, next;
   const double travel = v_belt_ * t_after(follow_h_);
   const int n = std::max(1, static_cast<int>(std::ceil(travel / 0.02)));
@@ -318,7 +314,8 @@ bool EyeInHandIntercept::follow_height_ok(
   grasp::GraspChoice c_arr = chosen_;
   c_arr.T_tool = T_bp_arr * T_part_tool_;
   const Eigen::Vector3d d = T.translation() - c_arr.T_tool.translation();
-  if (!fingers_clear_aside(env_.pick_place, belt_.direction, g_.part, c_arr, T_bp_arr, d.z(), d, eih_.finger_clearance_m)) {
+  if (!fingers_clear_aside(env_.pick_place, belt_.direction, g_.part, c_arr, T_bp_arr, d.z(), d,
+                           eih_.finger_clearance_m)) {
     if (cfg_.base.verbose)
       spdlog::info(
           "  follow height {:.3f} m: the open fingers would come within {:.3f} m of the part (its "
@@ -332,7 +329,7 @@ bool EyeInHandIntercept::follow_height_ok(
       grasp::GraspChoice c_k = chosen_;
       c_k.T_tool = T_tool;
       return fingers_clear_at(env_.pick_place, g_.part, c_k, T_bp_arr, 0.0, belt_.direction, 0.0,
-                                 eih_.finger_clearance_m);
+                              eih_.finger_clearance_m);
     });
   };
   bool joints_ok = false, arrival_blocked = false;
@@ -382,7 +379,7 @@ bool EyeInHandIntercept::plan_view(double lead, ViewPlan& vp) {
   QuickestChoice<std::pair<ViewPlan, std::array<double, 2>>> choice;
   int n_fit = 0, n_finger = 0;  // heights the window holds; of them, those a finger blocks
   double h_fit = -1;            // the highest of them
-  for (double h = h_first_; h >= eih_.min_follow_height_m - 1e-9; h -= 0.01) {
+  for (double h = h_first_; h >= eih_.min_follow_height_m - 1e-9; h -= eih_.follow_height_step_m) {
     if (!fits(h)) continue;
     ++n_fit;
     if (h_fit < 0) h_fit = h;
@@ -428,17 +425,19 @@ Step EyeInHandIntercept::start_move_overhead() {
   c_part.T_tool = T_base_part_ * T_part_tool_;
   h_top_ = env_.pick_place.part_top_above_fingertips(g_.part, c_part, T_base_part_) +
            eih_.finger_clearance_m;
-  h_first_ = std::max(cfg_.hover_height_m, std::ceil(h_top_ / 0.005 - 1e-6) * 0.005);
+  const double round = eih_.follow_height_round_m;
+  h_first_ = std::max(cfg_.hover_height_m, std::ceil(h_top_ / round - 1e-6) * round);
   // first lead: the slowest joint rest to rest, or the tool at its limit, to the pose over the
   // part now
   {
     ViewPlan now;
     if (!plan_view(0.0, now)) return start_give_up(why_, why_cause_);
     lead_ = joint_move_time(jl_, q_now_, now.q);
-    lead_ = std::max(lead_,
-                     tracking::rest_to_rest_time(
-                         (now.T.translation() - measured_tool_state(b_, env_.kin).T_base_tool.translation()).norm(),
-                         cfg_.rendezvous.limits.v_max_mps, a_tool_));
+    lead_ = std::max(lead_, tracking::rest_to_rest_time(
+                                (now.T.translation() -
+                                 measured_tool_state(b_, env_.kin).T_base_tool.translation())
+                                    .norm(),
+                                cfg_.rendezvous.limits.v_max_mps, a_tool_));
   }
   if (!plan_view(lead_, vp_)) return start_give_up(why_, why_cause_);
   if (cfg_.base.verbose) {
@@ -447,14 +446,15 @@ Step EyeInHandIntercept::start_move_overhead() {
       dq += fmt::format(
           " {:+.2f}/{:.2f}", vp_.q[i] - q_now_[i],
           tracking::rest_to_rest_time(std::abs(vp_.q[i] - q_now_[i]), jl_.v_max[i], jl_.a_max[i]));
-    spdlog::info("  to the part: first lead {:.2f} s, dq/t{}, tool {:.3f} m", lead_, dq,
-                 (vp_.T.translation() - measured_tool_state(b_, env_.kin).T_base_tool.translation()).norm());
+    spdlog::info(
+        "  to the part: first lead {:.2f} s, dq/t{}, tool {:.3f} m", lead_, dq,
+        (vp_.T.translation() - measured_tool_state(b_, env_.kin).T_base_tool.translation()).norm());
   }
   // the joint-space path above the belt: the tool never below the lower of its two ends
   const double z_low = std::min(z_now_, vp_.T.translation().z()) - 0.01;
-  joint_path_ =
-      holds_on_joint_line(env_.kin, q_now_, vp_.q, 20, 1, 20,
-                          [&](const Pose& T_tool) { return T_tool.translation().z() >= z_low; });
+  joint_path_ = holds_on_joint_line(env_.kin, q_now_, vp_.q, 20, 1, 20, [&](const Pose& T_tool) {
+    return T_tool.translation().z() >= z_low;
+  });
   return start_move(0);
 }
 
@@ -504,7 +504,8 @@ Step EyeInHandIntercept::to_part() {
     // tool is at the target
     return arrived(
         rs.state != control::CoreState::fault &&
-                (measured_tool_state(b_, env_.kin).T_base_tool.translation() - vp_.T.translation()).norm() < 0.005
+                (measured_tool_state(b_, env_.kin).T_base_tool.translation() - vp_.T.translation())
+                        .norm() < 0.005
             ? control::SkillStatus::done
             : control::SkillStatus::failed);
   }
@@ -522,7 +523,7 @@ Step EyeInHandIntercept::arrived(control::SkillStatus st) {
     // skill lives until it finished, ControlCore::start)
     state_ = State::release;
     const bool active = b_.core().core_state() == control::CoreState::active;
-    stop_wait_.begin(b_.core(), active, active ? stop_polls(kStopS) : 0);
+    stop_wait_.begin(b_.core(), active, active ? stop_polls(cfg_.stop_wait_s) : 0);
     return release();
   }
   // an abort retreats straight up to the follow height (reachable along the belt), never to the
@@ -547,7 +548,7 @@ Step EyeInHandIntercept::release() {
 
 Step EyeInHandIntercept::start_give_up(const std::string& reason, FailureCause cause) {
   const bool active = b_.core().core_state() == control::CoreState::active;
-  stop_wait_.begin(b_.core(), active, active ? stop_polls(kStopS) : 0);
+  stop_wait_.begin(b_.core(), active, active ? stop_polls(cfg_.stop_wait_s) : 0);
   io_.fail(cause, reason);
   state_ = State::give_up;
   return give_up();
@@ -676,8 +677,8 @@ void EyeInHandIntercept::calibrate_yaw(double yaw) {
 
 // the webcam updates are in (or the window runs out): the strategy takes the arm
 void EyeInHandIntercept::begin_grasp(double t, const tracking::ToolState& tool,
-                                               const tracking::PartEstimate& est, const Pose& T_cmd,
-                                               bool ready) {
+                                     const tracking::PartEstimate& est, const Pose& T_cmd,
+                                     bool ready) {
   // the grasp as the strategy meets it: T_part_tool re-oriented by R_c about the tool point
   Pose T_pt = T_part_tool_;
   T_pt.linear() = R_part_.transpose() * R_c_ * R_part_ * T_part_tool_.linear();
@@ -695,8 +696,11 @@ void EyeInHandIntercept::begin_grasp(double t, const tracking::ToolState& tool,
     d.z() = 0;
     const double dn = d.norm();
     if (dn > 1e-9) d *= (dn + eih_.descend_pos_tol_m) / dn;  // with the follower's error
-    for (double h = follow_h_ - 0.005; h > -1e-9; h -= 0.005) {
-      if (!fingers_clear_aside(env_.pick_place, belt_.direction, g_.part, c_now, T_bp_now, h, d, eih_.finger_clearance_m)) break;
+    const double dh = eih_.descent_height_step_m;
+    for (double h = follow_h_ - dh; h > -1e-9; h -= dh) {
+      if (!fingers_clear_aside(env_.pick_place, belt_.direction, g_.part, c_now, T_bp_now, h, d,
+                               eih_.finger_clearance_m))
+        break;
       h_clear = std::max(0.0, h);
     }
     if (cfg_.base.verbose)
@@ -725,8 +729,9 @@ void EyeInHandIntercept::begin_grasp(double t, const tracking::ToolState& tool,
   }
 }
 
-tracking::InterceptStatus EyeInHandIntercept::strategy_step(
-    const tracking::PartEstimate& e, const tracking::ToolState& tl, double tn) {
+tracking::InterceptStatus EyeInHandIntercept::strategy_step(const tracking::PartEstimate& e,
+                                                            const tracking::ToolState& tl,
+                                                            double tn) {
   const tracking::InterceptStatus st = strategy_->update(e, tl, tn, target_, false);
   if (st == tracking::InterceptStatus::kAborted || st == tracking::InterceptStatus::kBadInput)
     if (io_.failure.empty())
@@ -749,7 +754,7 @@ Step EyeInHandIntercept::track() {
   history_.push_back(tool);
   while (history_.size() > 2 && t - history_.front().t > 1.0) history_.pop_front();
   tail_.peak.offer(tool.v.norm(), t - t_start_, target_.phase,
-              use_strategy_ ? strategy_->thesis() : nullptr);
+                   use_strategy_ ? strategy_->thesis() : nullptr);
   feed_encoder(t);
   // webcam: every new frame until the descent (then the hand fills the view)
   double tf = 0;
@@ -821,7 +826,8 @@ Step EyeInHandIntercept::track_targets(double t, const tracking::ToolState& tool
         io_.fail(FailureCause::window_too_short,
                  "missed: the rendezvous is not feasible inside the window");
     }
-    if (tail_.retreat(labels_, *track_, target_, tool, t, kRetreatTimeout)) return start_end();
+    if (tail_.retreat(labels_, *track_, target_, tool, t, cfg_.retreat_timeout_s))
+      return start_end();
     return Step::wait(cfg_.step_s);
   }
   InterceptTail::post(labels_, *track_, target_, use_strategy_ ? strategy_->thesis() : nullptr, t);
@@ -845,7 +851,7 @@ Step EyeInHandIntercept::track_targets(double t, const tracking::ToolState& tool
 // a safety stop brakes first (stopping), then latches the fault: the belt stops with it, and the
 // reason is read once the arm stands (as eye to hand does)
 Step EyeInHandIntercept::start_brake() {
-  tail_.begin_brake(b_, b_.core().core_state() != control::CoreState::idle, kBrakeS);
+  tail_.begin_brake(b_, b_.core().core_state() != control::CoreState::idle, cfg_.brake_wait_s);
   state_ = State::brake;
   return brake();
 }
@@ -857,7 +863,7 @@ Step EyeInHandIntercept::brake() {
 
 Step EyeInHandIntercept::start_end() {
   // the tracking skill ended with a controlled stop (unless faulted), then the hand-over
-  tail_.begin_end(b_, io_, t_start_, *track_, v_track_, cfg_.base.verbose, kStopS);
+  tail_.begin_end(b_, io_, t_start_, *track_, v_track_, cfg_.base.verbose, cfg_.stop_wait_s);
   sensor_.deactivate_sensor();
   poll_new_arrivals();
   state_ = State::end;

@@ -14,15 +14,6 @@
 
 namespace trackpick::cell {
 
-namespace {
-constexpr double kMotionTimeout = 15.0;  // [s] a transfer move (as the static cell's)
-constexpr double kGripperTimeout = 4.0;  // [s] as the static sequence (pick_place.cpp)
-constexpr double kRetreatTimeout = 3.0;  // [s] retreat straight up: well under a second (assumed)
-constexpr double kLocatePeriod = 0.01;   // [s] Kinect polling while locating the part
-constexpr double kBrakeS = 3.0;          // [s] a safety stop's brake, at the most
-constexpr double kEndS = 2.0;            // [s] the controlled stop, at the most
-}  // namespace
-
 EyeToHandIntercept::EyeToHandIntercept(TrackEnv env, BeltPartSensor& sensor, InterceptJob job)
     : env_(std::move(env)), sensor_(sensor), job_(std::move(job)) {
   if (!job_.choice.grasp) throw Error("eye-to-hand interception: no grasp chosen");
@@ -75,7 +66,7 @@ Step EyeToHandIntercept::start_locate() {
     return fail(FailureCause::device_unavailable, "Kinect cannot be activated");
   t_asked_ = env_.backend.time_s();
   best_ = 0.08;  // assumed: the part's footprint centre is within 8 cm of its origin
-  return Step::wait(kLocatePeriod);
+  return Step::wait(env_.config.locate_period_s);
 }
 
 Step EyeToHandIntercept::locate() {
@@ -90,7 +81,7 @@ Step EyeToHandIntercept::locate() {
       }
     }
   if (!p_seen_.allFinite() && env_.backend.time_s() - t_asked_ < env_.config.base.frame_timeout_s)
-    return Step::wait(kLocatePeriod);
+    return Step::wait(env_.config.locate_period_s);
   if (!p_seen_.allFinite()) {
     io_.fail(FailureCause::part_lost, "the Kinect tracker does not see the recognized part");
     sensor_.deactivate_sensor();
@@ -104,7 +95,7 @@ Step EyeToHandIntercept::locate() {
 
 // 2. open to the grasp's opening before the track (its first move kicks the wrist)
 Step EyeToHandIntercept::start_open_hand() {
-  if (!open_.start(env_.backend, *job_.choice.grasp, kGripperTimeout))
+  if (!open_.start(env_.backend, *job_.choice.grasp, env_.config.gripper_timeout_s))
     return fail(FailureCause::gripper_failed, "gripper open: " + open_.failure());
   state_ = State::open_hand;
   return Step::wait(SkillRun::poll_period_s());
@@ -159,7 +150,7 @@ Step EyeToHandIntercept::start_to_hover() {
   move_.emplace(control::JointMotionLimits::from_model(model));
   move_->set_tool_speed_limit(model.max_tool_speed);
   if (!move_->set_target(chosen.q, env_.speed_factor) ||
-      !run_.start(env_.backend, *move_, kMotionTimeout))
+      !run_.start(env_.backend, *move_, env_.config.motion_timeout_s))
     return fail(FailureCause::motion_failed, std::string("to the hover point: ") +
                                                  (*move_->error() ? move_->error() : "failed"));
   state_ = State::to_hover;
@@ -281,7 +272,7 @@ Step EyeToHandIntercept::track() {
     // a safety stop (the core brakes, then latches the fault) or the skill failed: the cell's
     // stop takes the belt with it (a touching hand is not dragged on), and waits for the arm to
     // stand
-    tail_.begin_brake(b, true, kBrakeS);
+    tail_.begin_brake(b, true, env_.config.brake_wait_s);
     state_ = State::brake;
     return brake();
   }
@@ -335,7 +326,8 @@ Step EyeToHandIntercept::after_target(double t, const tracking::ToolState& tool,
       target_.velocity.setZero();
       target_.close_gripper = false;
     }
-    if (tail_.retreat(labels_, *track_, target_, tool, t, kRetreatTimeout)) return start_end();
+    if (tail_.retreat(labels_, *track_, target_, tool, t, env_.config.retreat_timeout_s))
+      return start_end();
     return Step::wait(cfg.step_s);
   }
   InterceptTail::post(labels_, *track_, target_, strategy_->thesis(), t);
@@ -364,7 +356,8 @@ Step EyeToHandIntercept::brake() {
 // the end of the interception: the tracking skill stopped (unless faulted), the gripper's object
 // flag, the hand opened again when it closed without a lift
 Step EyeToHandIntercept::start_end() {
-  tail_.begin_end(env_.backend, io_, t_start_, *track_, v_track_, env_.config.base.verbose, kEndS);
+  tail_.begin_end(env_.backend, io_, t_start_, *track_, v_track_, env_.config.base.verbose,
+                  env_.config.stop_wait_s);
   sensor_.deactivate_sensor();
   state_ = State::end;
   return end();

@@ -25,9 +25,6 @@ using control::JointVector;
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
-// skill timeouts: generous bounds on motions of a few seconds (assumed)
-constexpr double kMotionTimeout = 15.0;
-constexpr double kGripperTimeout = 4.0;
 
 JointVector measured_q(CellBackend& b) {
   const control::RobotState s = b.core().state();
@@ -247,11 +244,6 @@ PickPlace::PickPlace(
 namespace {
 
 // runs the motions and gripper actions of one sequence, accumulating the outcome
-// the margin a checked line keeps from the joint limits: the safety monitor faults 1 deg before
-// them
-constexpr double kLineLimitMargin = 1.1 * M_PI / 180.0;
-// after a stop that left a joint out of range: how far inside its soft limit it is moved back
-constexpr double kRecoveryClearance = 1.0 * M_PI / 180.0;
 
 struct Runner {
   CellBackend& b;
@@ -302,7 +294,7 @@ struct Runner {
       out.reason = std::string(what) + ": " + mv.error();
       return false;
     }
-    return check_status(b.run_skill(mv, kMotionTimeout), what, mv.error());
+    return check_status(b.run_skill(mv, cfg.motion_timeout_s), what, mv.error());
   }
 
   bool joint_move_to_pose(const Pose& T, const char* what) {
@@ -318,7 +310,8 @@ struct Runner {
   bool line(const Pose& T, const char* what) {
     // checked before it runs: out of the limits, an IK jump or a crawl past a singularity is an
     // unreachable line, not a safety stop
-    const LineCheck lc = check_line(kin, b.model(), measured_q(b), T, {}, kLineLimitMargin);
+    const LineCheck lc =
+        check_line(kin, b.model(), measured_q(b), T, {}, cfg.line_limit_margin_deg * M_PI / 180.0);
     if (!lc.reachable) {
       out.failure = PickFailure::unreachable;
       out.reason = std::string(what) + ": the straight line " + lc.why;
@@ -332,11 +325,11 @@ struct Runner {
       out.reason = std::string(what) + ": " + mv.error();
       return false;
     }
-    return check_status(b.run_skill(mv, kMotionTimeout), what, mv.error());
+    return check_status(b.run_skill(mv, cfg.motion_timeout_s), what, mv.error());
   }
 
   bool gripper(control::GripperAction& g, const char* what) {
-    const control::SkillStatus st = b.run_skill(g, kGripperTimeout);
+    const control::SkillStatus st = b.run_skill(g, cfg.gripper_timeout_s);
     if (b.core().core_state() == control::CoreState::fault)
       return check_status(st, what, g.error());
     if (st != control::SkillStatus::done) {
@@ -374,7 +367,7 @@ bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice
   if (c.action != PostPickCheck::Action::regrasp || !allow_regrasp) return true;
   c.corrected = true;
   if (!r.line(choice.T_tool, "re-grasp: put back")) return false;
-  control::GripperAction open(r.b.gripper(), kGripperTimeout);
+  control::GripperAction open(r.b.gripper(), r.cfg.gripper_timeout_s);
   (void)open.set_opening(out.opening_m, mode,
                          choice.grasp->force_n);  // the opening select_grasp chose
   if (!r.gripper(open, "re-grasp: open")) return false;
@@ -454,7 +447,8 @@ bool PickPlace::recover_from_stop(double lift_m, std::string* reason) {
     const control::RobotState st = core.state();
     control::JointVector q, back;
     for (int i = 0; i < control::kDof; ++i) q[i] = st.q[i];
-    if (control::recovery_target(core.config().safety, q, kRecoveryClearance, back)) {
+    if (control::recovery_target(core.config().safety, q,
+                                 config_.recovery_clearance_deg * M_PI / 180.0, back)) {
       for (int i = 0; i < control::kDof; ++i)
         if (back[i] != q[i])
           spdlog::warn("joint {} at {:.2f} deg is out of its range: moving it back to {:.2f} deg",
@@ -554,7 +548,7 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
   // 1 pre-pick: open to the taught opening in the grasp's mode, then to the approach point
   out.reached = PickStep::pre_pick;
   {
-    control::GripperAction open(backend_.gripper(), kGripperTimeout);
+    control::GripperAction open(backend_.gripper(), config_.gripper_timeout_s);
     if (!open.set_opening(out.opening_m, mode, g.force_n)) {
       out.failure = PickFailure::gripper_failed;
       out.reason = std::string("pre-pick open: ") + open.error();
@@ -568,7 +562,7 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
   // 2 pick: along the approach axis, close
   out.reached = PickStep::pick;
   if (!r.line(choice.T_tool, "pick approach")) return out;
-  control::GripperAction close(backend_.gripper(), kGripperTimeout);
+  control::GripperAction close(backend_.gripper(), config_.gripper_timeout_s);
   (void)close.set_request(true, mode, g.force_n);
   if (!r.gripper(close, "pick close")) return out;
   out.object_detected = close.object_detected();
@@ -579,7 +573,7 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen
     out.failure = PickFailure::no_object;
     out.reason = "the gripper closed on nothing";
     // leave the gripper open for the retry
-    control::GripperAction open(backend_.gripper(), kGripperTimeout);
+    control::GripperAction open(backend_.gripper(), config_.gripper_timeout_s);
     if (open.set_opening(out.opening_m, mode, g.force_n)) (void)r.gripper(open, "reopen");
     out.pick_duration_s = backend_.time_s() - t0;
     return out;
@@ -657,10 +651,10 @@ bool PickPlace::part_passes_fingers(const std::string& type, const grasp::GraspC
   T_hover.translation().z() += hover_m;
   model::FingerBoxes fingers = model::finger_boxes(cell_.gripper, gripper_geometry_, q);
   for (model::OrientedBox& f : fingers) f.T = T_hover * f.T;  // tool -> base frame
-  constexpr double kStep = 0.005;
+  const double step = config_.finger_sweep_step_m;
   for (const Eigen::Vector3d& v : *mesh) {
     const Eigen::Vector3d p = T_base_part * v;
-    for (double back = 0; back <= travel_m + 1e-9; back += kStep) {
+    for (double back = 0; back <= travel_m + 1e-9; back += step) {
       const Eigen::Vector3d x = p - back * dir;
       for (const model::OrientedBox& f : fingers)
         if (model::point_in_box(f, x, clearance_m)) return false;
@@ -674,10 +668,11 @@ bool PickPlace::fingers_clear_of_rails(const grasp::GraspChoice& choice, double 
   const model::FingerJoints q = model::finger_targets(cell_.gripper, gripper_geometry_,
                                                       hal_mode(choice.grasp->mode), opening_m);
   const model::FingerBoxes fingers = model::finger_boxes(cell_.gripper, gripper_geometry_, q);
-  constexpr int kSamples = 6;  // the rails are 15 mm proud of the belt: the lower end matters
-  for (int k = 0; k <= kSamples; ++k) {
+  // the rails are 15 mm proud of the belt: the lower end matters
+  const int samples = config_.rail_check_samples;
+  for (int k = 0; k <= samples; ++k) {
     Pose T = choice.T_tool;
-    const double s = static_cast<double>(k) / kSamples;
+    const double s = static_cast<double>(k) / samples;
     T.translation() = (1 - s) * choice.T_pre.translation() + s * choice.T_tool.translation();
     for (const model::OrientedBox& f : fingers) {
       model::OrientedBox fb = f;
@@ -709,7 +704,7 @@ grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& 
   // (the pads' lower ends over the rail top) while the pads keep most of their length on it
   const double taught = choice.grasp->opening_m;
   const std::vector<grasp::GraspChoice> eq = grasp::OperationDb::equivalents(choice, R_now);
-  const double step_m = 0.002;
+  const double step_m = config_.grasp_raise_step_m;
   const int raises = static_cast<int>(std::floor(config_.max_grasp_raise_m / step_m + 1e-9));
   for (int k = 0; k <= raises; ++k) {
     const double raise = k * step_m;
@@ -728,7 +723,8 @@ grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& 
       for (const grasp::GraspChoice& c : raised) {
         const double lo =
             narrow ? std::max(min_opening(type, c, T_base_part), hal::kGripperMinWidthM) : taught;
-        for (double w = narrow ? taught - 0.005 : taught; w >= lo - 1e-9; w -= 0.005) {
+        const double dw = config_.opening_step_m;
+        for (double w = narrow ? taught - dw : taught; w >= lo - 1e-9; w -= dw) {
           if (!fingers_clear_of_rails(c, w)) continue;
           const double err = choice.stable_pose_error_rad;
           choice = c;
@@ -808,7 +804,7 @@ bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOut
   out.reached = PickStep::place;
   if (!r.line(plan.T_place, "place")) return false;
   {
-    control::GripperAction open(backend_.gripper(), kGripperTimeout);
+    control::GripperAction open(backend_.gripper(), config_.gripper_timeout_s);
     (void)open.set_opening(g.opening_m, mode, g.force_n);
     if (!r.gripper(open, "place open")) return false;
   }

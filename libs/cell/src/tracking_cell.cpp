@@ -24,19 +24,6 @@
 
 namespace trackpick::cell {
 
-namespace {
-
-// a part's own light-sensor edges: within its length along the belt (plus this) of its first
-constexpr double kGripperTimeout = 4.0;  // [s] as the static sequence (pick_place.cpp)
-constexpr double kEdgeMargin = 0.02;     // [m]; assumed: the beam's width and the encoder's delay
-constexpr double kUnknownPartLength = 0.15;  // [m] when not recognized: below the feeder's 0.28 m
-                                             // entry clearance, above the parts' lengths (assumed)
-// a part not recognized where it stands is moved on this far for another look [m]; assumed: a
-// different view of it, well inside the window (0.3-0.5 m)
-constexpr double kRelookNudgeM = 0.04;
-
-}  // namespace
-
 bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect,
                            const tracking::BeltFrame& belt, const cv::Rect& roi, Pose& C,
                            double& tilt_deg, double& dz_m) {
@@ -114,7 +101,7 @@ TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recogni
 
 bool TrackingCell::open_hand(const grasp::Grasp& g, std::string& why) {
   HandOpening open;
-  if (open.run(backend_, g, kGripperTimeout)) return true;
+  if (open.run(backend_, g, config_.gripper_timeout_s)) return true;
   why = open.failure();
   return false;
 }
@@ -367,7 +354,7 @@ void TrackingCell::look_at_arrival(PartFlow& f, LineState& line, RunSummary& sum
   arrivals_.pop_front();
   line.have_last = true;
   line.last_arrival_counts = f.arrival.counts;
-  line.last_length_m = kUnknownPartLength;
+  line.last_length_m = config_.unknown_part_length_m;
   f.rec.index = static_cast<int>(summary.parts.size()) + 1;
   f.rec.arrival_s = f.arrival.t;
   backend_.advance(config_.base.settle_s);
@@ -386,8 +373,9 @@ void TrackingCell::look_at_arrival(PartFlow& f, LineState& line, RunSummary& sum
       // of its top as two clusters, twice; 4 cm on, a different view)
       conv.start();
       const std::int64_t c0 = conv.status().encoder_counts;
-      for (int i = 0;
-           i < 200 && conv.status().counts_per_metre > 0 && travel_since(c0) < kRelookNudgeM; ++i)
+      for (int i = 0; i < 200 && conv.status().counts_per_metre > 0 &&
+                      travel_since(c0) < config_.relook_nudge_m;
+           ++i)
         backend_.advance(0.01);
       conv.stop();
       backend_.advance(config_.base.settle_s);
@@ -410,7 +398,7 @@ void TrackingCell::look_at_arrival(PartFlow& f, LineState& line, RunSummary& sum
         const double sv = config_.belt.s_of(f.det.T_base_part * v.cast<double>());
         lo = std::min(lo, sv), hi = std::max(hi, sv);
       }
-      if (hi > lo) line.last_length_m = hi - lo + kEdgeMargin;
+      if (hi > lo) line.last_length_m = hi - lo + config_.edge_margin_m;
     }
   }
 }

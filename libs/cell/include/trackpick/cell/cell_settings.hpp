@@ -39,6 +39,14 @@ struct SequenceTuning {
   double part_clearance_m = SequenceConfig{}.part_clearance_m;
   double max_grasp_raise_m = SequenceConfig{}.max_grasp_raise_m;
   double min_pad_contact = SequenceConfig{}.min_pad_contact;
+  double motion_timeout_s = SequenceConfig{}.motion_timeout_s;
+  double gripper_timeout_s = SequenceConfig{}.gripper_timeout_s;
+  double line_limit_margin_deg = SequenceConfig{}.line_limit_margin_deg;
+  double recovery_clearance_deg = SequenceConfig{}.recovery_clearance_deg;
+  double grasp_raise_step_m = SequenceConfig{}.grasp_raise_step_m;
+  double opening_step_m = SequenceConfig{}.opening_step_m;
+  double finger_sweep_step_m = SequenceConfig{}.finger_sweep_step_m;
+  int rail_check_samples = SequenceConfig{}.rail_check_samples;
   /// Into a sequence loaded from the cell file.
   void apply(SequenceConfig& sequence) const noexcept;
 };

@@ -117,9 +117,21 @@ struct EyeInHandConfig {
   /// (tracking::ThesisParams::close_wait_s); assumed (the catch-up of part 46 took 0.3 s at cap
   /// 1.4).
   double close_wait_s = 0.6;
-  double bound_slack = 1.0;  ///< the rendezvous feasibility bound's multiplier (the planner's
-                             ///< 1.2 aborted parts the descent then had 0.5 s to spare for)
-  std::string frame_dir;     ///< "" or a folder: every tracking frame with its ROI (diagnostics)
+  double bound_slack = 1.0;     ///< the rendezvous feasibility bound's multiplier (the planner's
+                                ///< 1.2 aborted parts the descent then had 0.5 s to spare for)
+  double tail_margin_m = 0.02;  ///< the part's own light-sensor edges: until its upstream end is
+                                ///< this far past the beam [m]; assumed
+  double belt_startup_s = 0.2;  ///< the belt up to speed after its restart [s]; assumed
+  // the planner's grids
+  double view_share_step = 0.25;         ///< the follow pose's shift towards centring the part in
+                                         ///< the image: 0 to 1 in these steps [-]
+  double follow_height_step_m = 0.01;    ///< the follow heights tried, down from the first [m]
+  double follow_height_round_m = 0.005;  ///< the first follow height over a tall part rounded up
+                                         ///< to this [m]
+  double descent_height_step_m =
+      0.005;              ///< the heights down to which the open fingers clear the
+                          ///< part at the descent's start, checked this far apart [m]
+  std::string frame_dir;  ///< "" or a folder: every tracking frame with its ROI (diagnostics)
 };
 
 /// The belt Kalman filter's parameters for the webcam tracking: `base` with the part's velocity

@@ -62,6 +62,21 @@ struct SequenceConfig {
   double max_grasp_raise_m = 0.012;
   /// ... while the pads keep at least this fraction of their length on the part (assumed).
   double min_pad_contact = 0.75;
+  // skill bounds: generous bounds on motions of a few seconds (assumed)
+  double motion_timeout_s = 15.0;  ///< a transfer move or line [s]
+  double gripper_timeout_s = 4.0;  ///< a gripper action [s]
+  /// A checked line keeps this far from the joint limits [deg] (the safety monitor faults 1 deg
+  /// before them)
+  double line_limit_margin_deg = 1.1;
+  /// After a stop that left a joint out of range, it is moved back this far inside its soft limit
+  /// [deg]
+  double recovery_clearance_deg = 1.0;
+  // the grasp candidates' grids
+  double grasp_raise_step_m = 0.002;   ///< the raised grasps next to a rail, this far apart [m]
+  double opening_step_m = 0.005;       ///< the narrowed openings next to a rail, this far apart [m]
+  double finger_sweep_step_m = 0.005;  ///< a part carried past open fingers, checked this often [m]
+  int rail_check_samples = 6;  ///< the approach checked against the rails at this many steps
+                               ///< (the rails are 15 mm proud of the belt: the lower end matters)
   std::vector<PlaceSpot> place;
   const PlaceSpot* spot(const std::string& type) const noexcept;
 };

@@ -132,6 +132,22 @@ struct TrackingCellConfig {
                                      ///< are not fused: the hand merges with or hides the part's
                                      ///< top (the encoder carries the estimate meanwhile); assumed:
                                      ///< the open hand's half span
+  // the tracking tasks' skill bounds (eye to hand and eye in hand)
+  double motion_timeout_s = 15.0;  ///< a transfer move (as the sequence's) [s]; assumed
+  double gripper_timeout_s = 4.0;  ///< a gripper action (as the sequence's) [s]; assumed
+  double retreat_timeout_s = 3.0;  ///< the retreat straight up (well under a second) [s]; assumed
+  double brake_wait_s = 3.0;       ///< a safety stop's brake waited at the most [s]; assumed
+  double stop_wait_s = 2.0;        ///< a controlled stop waited at the most [s]; assumed
+  double locate_period_s = 0.01;   ///< Kinect polling while locating the part [s]
+  /// A part's own light-sensor edges: within its length along the belt plus this of its first [m];
+  /// assumed: the beam's width and the encoder's delay
+  double edge_margin_m = 0.02;
+  /// The length along the belt of a part not recognized [m]: below the feeder's 0.28 m entry
+  /// clearance, above the parts' lengths (assumed)
+  double unknown_part_length_m = 0.15;
+  /// A part not recognized where it stands is moved on this far for another look [m]; assumed: a
+  /// different view of it, well inside the window (0.3-0.5 m)
+  double relook_nudge_m = 0.04;
 };
 
 /// The rendezvous parameters of `config` with its hover and lift heights, close time and lowest

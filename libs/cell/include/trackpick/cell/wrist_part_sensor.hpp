@@ -9,12 +9,12 @@ namespace trackpick::cell {
 
 /// Where the webcam looked from and where the task predicts the part in that frame.
 struct WristView {
-  double t_frame = 0;                      ///< the frame's capture time [s]
-  Pose T_base_flange = Pose::Identity();   ///< the flange then (the tool's measured history)
-  Pose T_base_webcam = Pose::Identity();   ///< ... and the webcam on it
-  Pose T_base_part = Pose::Identity();     ///< the part as the filter predicts it then
-  double top_z = 0;                        ///< the plane of the part's top (base z) [m]
-  double part_height = 0;                  ///< its top above the belt [m]
+  double t_frame = 0;                     ///< the frame's capture time [s]
+  Pose T_base_flange = Pose::Identity();  ///< the flange then (the tool's measured history)
+  Pose T_base_webcam = Pose::Identity();  ///< ... and the webcam on it
+  Pose T_base_part = Pose::Identity();    ///< the part as the filter predicts it then
+  double top_z = 0;                       ///< the plane of the part's top (base z) [m]
+  double part_height = 0;                 ///< its top above the belt [m]
 };
 
 /// What one frame showed.
@@ -22,7 +22,7 @@ struct WristSighting {
   bool located = false;   ///< the part's blob was segmented and located in the frame
   bool measured = false;  ///< ... and its silhouette matched: p_base_part is a measurement
   Eigen::Vector3d p_base_part = Eigen::Vector3d::Zero();  ///< the part origin measured (base)
-  bool edge = false;       ///< the conveyor edge was seen: belt_yaw_rad is its yaw (base frame)
+  bool edge = false;  ///< the conveyor edge was seen: belt_yaw_rad is its yaw (base frame)
   double belt_yaw_rad = 0;
   // diagnostics (the -v log)
   double blob_area_px = 0, silhouette_area_px = 0;
