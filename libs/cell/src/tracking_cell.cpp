@@ -24,19 +24,6 @@
 
 namespace trackpick::cell {
 
-namespace {
-
-// a part's own light-sensor edges: within its length along the belt (plus this) of its first
-constexpr double kGripperTimeout = 4.0;  // [s] as the static sequence (pick_place.cpp)
-constexpr double kEdgeMargin = 0.02;     // [m]; assumed: the beam's width and the encoder's delay
-constexpr double kUnknownPartLength = 0.15;  // [m] when not recognized: below the feeder's 0.28 m
-                                             // entry clearance, above the parts' lengths (assumed)
-// a part not recognized where it stands is moved on this far for another look [m]; assumed: a
-// different view of it, well inside the window (0.3-0.5 m)
-constexpr double kRelookNudgeM = 0.04;
-
-}  // namespace
-
 bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect,
                            const tracking::BeltFrame& belt, const cv::Rect& roi, Pose& C,
                            double& tilt_deg, double& dz_m) {
@@ -88,7 +75,7 @@ bool belt_plane_correction(const hal::RgbdFrame& f, const Pose& T_base_kinect,
 }
 
 std::string parse_strategy(const std::string& text) {
-  if (!is_interceptor(text)) (void)make_interceptor(text, {});  // throws, naming the valid ones
+  (void)interceptor_traits(text);  // throws, naming the valid ones
   return text;
 }
 
@@ -113,11 +100,9 @@ TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recogni
 }
 
 bool TrackingCell::open_hand(const grasp::Grasp& g, std::string& why) {
-  control::GripperAction open(backend_.gripper(), kGripperTimeout);
-  if (open.set_opening(g.opening_m, hal_mode(g.mode), g.force_n) &&
-      backend_.run_skill(open, kGripperTimeout) == control::SkillStatus::done)
-    return true;
-  why = *open.error() ? open.error() : "did not finish";
+  HandOpening open;
+  if (open.run(backend_, g, config_.gripper_timeout_s)) return true;
+  why = open.failure();
   return false;
 }
 
@@ -243,28 +228,15 @@ double TrackingCell::hover_height(const std::string& type, const grasp::GraspCho
 bool TrackingCell::fingers_clear_at(const std::string& type, const grasp::GraspChoice& choice,
                                     const Pose& T_base_part, double h_m, const Eigen::Vector3d& dir,
                                     double travel_m, double clearance_m) const {
-  return h_m >= pick_place_.part_top_above_fingertips(type, choice, T_base_part) + clearance_m ||
-         pick_place_.part_passes_fingers(type, choice, T_base_part, h_m, dir, travel_m,
-                                         clearance_m);
+  return cell::fingers_clear_at(pick_place_, type, choice, T_base_part, h_m, dir, travel_m,
+                                clearance_m);
 }
 
 bool TrackingCell::fingers_clear_aside(const std::string& type, const grasp::GraspChoice& choice,
                                        const Pose& T_base_part, double h_m, Eigen::Vector3d d,
                                        double clearance_m) const {
-  const Eigen::Vector3d& belt_dir = config_.belt.direction;
-  d.z() = 0;
-  const double along = d.dot(belt_dir);
-  const Eigen::Vector3d across = d - along * belt_dir;
-  const Eigen::Vector3d dir = along >= 0 ? belt_dir : Eigen::Vector3d(-belt_dir);
-  constexpr int kAcross = 4;
-  for (int i = 0; i <= kAcross; ++i) {
-    Pose T_shifted =
-        T_base_part;  // the part as the hand sees it this far across from over the grasp
-    T_shifted.translation() -= (static_cast<double>(i) / kAcross) * across;
-    if (!fingers_clear_at(type, choice, T_shifted, h_m, dir, std::abs(along), clearance_m))
-      return false;
-  }
-  return true;
+  return cell::fingers_clear_aside(pick_place_, config_.belt.direction, type, choice, T_base_part,
+                                   h_m, d, clearance_m);
 }
 
 double TrackingCell::reachable_exit(const Pose& T_grasp, double s0, double hover_m) {
@@ -382,7 +354,7 @@ void TrackingCell::look_at_arrival(PartFlow& f, LineState& line, RunSummary& sum
   arrivals_.pop_front();
   line.have_last = true;
   line.last_arrival_counts = f.arrival.counts;
-  line.last_length_m = kUnknownPartLength;
+  line.last_length_m = config_.unknown_part_length_m;
   f.rec.index = static_cast<int>(summary.parts.size()) + 1;
   f.rec.arrival_s = f.arrival.t;
   backend_.advance(config_.base.settle_s);
@@ -401,8 +373,9 @@ void TrackingCell::look_at_arrival(PartFlow& f, LineState& line, RunSummary& sum
       // of its top as two clusters, twice; 4 cm on, a different view)
       conv.start();
       const std::int64_t c0 = conv.status().encoder_counts;
-      for (int i = 0;
-           i < 200 && conv.status().counts_per_metre > 0 && travel_since(c0) < kRelookNudgeM; ++i)
+      for (int i = 0; i < 200 && conv.status().counts_per_metre > 0 &&
+                      travel_since(c0) < config_.relook_nudge_m;
+           ++i)
         backend_.advance(0.01);
       conv.stop();
       backend_.advance(config_.base.settle_s);
@@ -425,7 +398,7 @@ void TrackingCell::look_at_arrival(PartFlow& f, LineState& line, RunSummary& sum
         const double sv = config_.belt.s_of(f.det.T_base_part * v.cast<double>());
         lo = std::min(lo, sv), hi = std::max(hi, sv);
       }
-      if (hi > lo) line.last_length_m = hi - lo + kEdgeMargin;
+      if (hi > lo) line.last_length_m = hi - lo + config_.edge_margin_m;
     }
   }
 }

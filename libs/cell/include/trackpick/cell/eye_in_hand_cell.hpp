@@ -36,6 +36,7 @@
 /// the arm's tool-down reach over the belt, where the planner's default retreat drove joint 6
 /// past its limit).
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -116,9 +117,21 @@ struct EyeInHandConfig {
   /// (tracking::ThesisParams::close_wait_s); assumed (the catch-up of part 46 took 0.3 s at cap
   /// 1.4).
   double close_wait_s = 0.6;
-  double bound_slack = 1.0;  ///< the rendezvous feasibility bound's multiplier (the planner's
-                             ///< 1.2 aborted parts the descent then had 0.5 s to spare for)
-  std::string frame_dir;     ///< "" or a folder: every tracking frame with its ROI (diagnostics)
+  double bound_slack = 1.0;     ///< the rendezvous feasibility bound's multiplier (the planner's
+                                ///< 1.2 aborted parts the descent then had 0.5 s to spare for)
+  double tail_margin_m = 0.02;  ///< the part's own light-sensor edges: until its upstream end is
+                                ///< this far past the beam [m]; assumed
+  double belt_startup_s = 0.2;  ///< the belt up to speed after its restart [s]; assumed
+  // the planner's grids
+  double view_share_step = 0.25;         ///< the follow pose's shift towards centring the part in
+                                         ///< the image: 0 to 1 in these steps [-]
+  double follow_height_step_m = 0.01;    ///< the follow heights tried, down from the first [m]
+  double follow_height_round_m = 0.005;  ///< the first follow height over a tall part rounded up
+                                         ///< to this [m]
+  double descent_height_step_m =
+      0.005;              ///< the heights down to which the open fingers clear the
+                          ///< part at the descent's start, checked this far apart [m]
+  std::string frame_dir;  ///< "" or a folder: every tracking frame with its ROI (diagnostics)
 };
 
 /// The belt Kalman filter's parameters for the webcam tracking: `base` with the part's velocity
@@ -134,6 +147,7 @@ class EyeInHandCell : public TrackingCell {
   /// All references must outlive the cell. @throws Error on invalid parameters.
   EyeInHandCell(CellBackend& backend, perception::Recognizer& recognizer, PickPlace& pick_place,
                 TrackingCellConfig config, EyeInHandConfig eih);
+  ~EyeInHandCell() override;
 
  protected:
   InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
@@ -146,25 +160,13 @@ class EyeInHandCell : public TrackingCell {
                   RunSummary& summary) override;
 
  private:
-  /// The interception of one part (a CellTask; eye_in_hand_cell.cpp).
-  class InterceptTask;
-  /// Centroid [px] of the part's mesh silhouette at T_base_part as the webcam sees it, rendered
-  /// into `roi`, and its area [px]. False when a vertex is behind the camera or nothing falls
-  /// inside.
-  bool silhouette_centroid(const tracking::CameraIntrinsics& K, const Pose& T_webcam_base,
-                           const Pose& T_base_part, const cv::Rect& roi,
-                           Eigen::Vector2d& centroid_px, double& area_px);
+  /// The wrist webcam's pipeline behind WristPartSensor (eye_in_hand_cell.cpp).
+  class WebcamSensor;
 
   EyeInHandConfig eih_;
-  tracking::WebcamSegmenter webcam_seg_;
-  tracking::BeltEdgeDetector edge_;
-  hal::RgbFrame webcam_frame_;
-  std::vector<Eigen::Vector3d> part_points_;  // mesh vertices of the part tracked, part frame
-  const perception::TriangleMesh* part_mesh_ = nullptr;  // its mesh (the model database's)
-  cv::Mat silhouette_;
+  std::unique_ptr<WebcamSensor> webcam_;
   PostPickContext last_grasp_;  // the grasp of the last interception (for the check)
   bool last_grasp_valid_ = false;
-  int frames_written_ = 0;
 };
 
 }  // namespace trackpick::cell
