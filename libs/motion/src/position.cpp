@@ -212,17 +212,17 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
   return true;
 }
 
+// solve_family(), part 1: the family's parameter domain [lo, hi] (widened by a margin) and
+// W(x) = w^2; false when no profile can lie in it
 template <class F>
-void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
-  if (sink.done()) return;
-  double lo = 0.0, hi = 0.0;
-  if (!f.domain(c, lo, hi) || !(lo <= hi)) return;
+[[gnu::always_inline]] inline bool family_domain(const Ctx& c, const F& f, double& lo, double& hi,
+                                                 Lau& W) {
+  if (!f.domain(c, lo, hi) || !(lo <= hi)) return false;
   // a little beyond the bounds: roots on a bound (a phase of zero length) must not be lost to
   // rounding; the tiny negative phases this admits are clamped and the result re-checked
   const double margin = 1e-10 * (1.0 + std::abs(lo) + std::abs(hi));
   if (lo != 0.0 || !F::kHasInv) lo -= margin;
   hi += margin;
-  Lau W{};  // zeroed: gcc -O1 cannot see that W is only read when F::kHasW set it
   if constexpr (F::kHasW) {
     W = f.w2(c);
     // eval() rejects x where W(x) < -1e-9 (1 + |terms|): skip the family when that holds on the
@@ -238,8 +238,16 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
     if (W.lo >= kE && W.hi <= kE + 2 &&
         wmax < -1e-9 * (1.0 + std::abs(w0) + std::abs(w1) * X + std::abs(w2) * X * X) -
                    1e-12 * (std::abs(w1) * X + std::abs(w2) * X * X))
-      return;
+      return false;
   }
+  return true;
+}
+
+// solve_family(), part 2: the family polynomial's real roots in [lo, hi] (outside the cut
+// intervals where no profile lies); fp: the residual polynomials P, Q
+template <class F>
+[[gnu::always_inline]] inline int family_roots(const Ctx& c, const F& f, double lo, double hi,
+                                               const Lau& W, FamilyPoly& fp, double* roots) {
   // no profile for |x| < gap (a family's phase negative there, or no real w): roots only on
   // either side (smaller intervals, which the exclusion test rules out far more often); the
   // polish below still spans [lo, hi]
@@ -256,13 +264,12 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   }
   double rlo = lo;  // and none below root_lo()
   if constexpr (requires { f.root_lo(c); }) rlo = std::max(lo, f.root_lo(c));
-  if (!(rlo <= hi)) return;
-  if (gap > 0.0 && -gap <= lo && gap >= hi) return;  // no profile anywhere
+  if (!(rlo <= hi)) return 0;
+  if (gap > 0.0 && -gap <= lo && gap >= hi) return 0;  // no profile anywhere
   // the position residual P + Q w as polynomials (families_gen.hpp), squared out when w occurs:
   // R = P^2 - Q^2 W
   // (not zeroed: poly() writes every coefficient below np and nq, the only ones read; zeroing the
   // 32 entries cost 1.4 % of a plan. gcc -O1 cannot see that and warns)
-  FamilyPoly fp;
   F::poly(c, fp);
   double coef[kMaxDeg + 1];
   int deg = fp.np - 1;
@@ -289,8 +296,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
-  if (deg < 0) return;
-  double roots[kMaxDeg];
+  if (deg < 0) return 0;
   int nr = 0;
   if (rlo > lo) {
     nr = real_roots(coef, deg, rlo, hi, roots, kMaxDeg);
@@ -300,6 +306,21 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   } else {
     nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
   }
+  return nr;
+}
+
+// every profile of family F: the roots of its polynomial (parts 1 and 2 above), each
+// Newton-polished on the exact residual and checked by accept()
+template <class F>
+void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
+  if (sink.done()) return;
+  double lo = 0.0, hi = 0.0;
+  Lau W{};  // zeroed: gcc -O1 cannot see that W is only read when F::kHasW set it
+  if (!family_domain(c, f, lo, hi, W)) return;
+  FamilyPoly fp;
+  double roots[kMaxDeg];
+  const int nr = family_roots(c, f, lo, hi, W, fp, roots);
+  if (nr == 0) return;
   // exact residual (dual numbers: value and derivative) at x on branch sigma; fills the durations
   double dtn[7];  // d t_i / dx at the last evaluation
   auto eval = [&](double xv, double sigma, double& res, double& der, double* tn) {
