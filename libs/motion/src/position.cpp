@@ -73,7 +73,7 @@ Dual cst<Dual>(double v, const Dual&) {
 
 // (the pattern and the active phases as template arguments: the loop unrolls with both known)
 template <const std::array<int, 7>& pat, unsigned active, class T>
-T end_position(const Ctx& c, const T* t, const T& like) {
+[[gnu::always_inline]] inline T end_position(const Ctx& c, const T* t, const T& like) {
   T p = cst<T>(c.p0, like), v = cst<T>(c.v0, like), a = cst<T>(c.a0, like);
 #pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
@@ -99,17 +99,17 @@ double ipow(double x, int e) {
   for (int k = e < 0 ? -e : e; k > 0; --k) r *= b;
   return r;
 }
-double lau_eval(const Lau& l, double x) {
+[[gnu::always_inline]] inline double lau_eval(const Lau& l, double x) {
   double r = 0.0;
   for (int i = l.lo; i <= l.hi; ++i) r += l.c[i] * ipow(x, i - kE);
   return r;
 }
-double lau_mag(const Lau& l, double x) {
+[[gnu::always_inline]] inline double lau_mag(const Lau& l, double x) {
   double r = 0.0;
   for (int i = l.lo; i <= l.hi; ++i) r += std::abs(l.c[i] * ipow(x, i - kE));
   return r;
 }
-double lau_deriv(const Lau& l, double x) {
+[[gnu::always_inline]] inline double lau_deriv(const Lau& l, double x) {
   double r = 0.0;
   for (int i = l.lo; i <= l.hi; ++i) {
     const int e = i - kE;
@@ -323,7 +323,8 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   if (nr == 0) return;
   // exact residual (dual numbers: value and derivative) at x on branch sigma; fills the durations
   double dtn[7];  // d t_i / dx at the last evaluation
-  auto eval = [&](double xv, double sigma, double& res, double& der, double* tn) {
+  auto eval = [&](double xv, double sigma, double& res, double& der, double* tn)
+      __attribute__((always_inline)) {
     Dual xd{xv, 1.0}, wd{0.0, 0.0}, xid{0.0, 0.0};
     if constexpr (F::kHasW) {
       const double wv = lau_eval(W, xv);
@@ -1071,38 +1072,54 @@ struct CruiseHalf {
   double dur() const { return r1 + plat + r2; }
 };
 
-// the velocity change (vs, as) -> (ve, ae), one of as and ae zero
-[[gnu::always_inline]] inline CruiseHalf cruise_half(double vs, double as, double ve, double ae,
-                                                     double J, double Ahi, double Alo) {
+// what a half's shape needs beyond the velocity change, fixed for a cruise search: the terms of
+// the start and end accelerations and the plateau lengths' constant parts (the same expressions
+// as written out per evaluation before, so the same bits)
+struct HalfConst {
+  double as, ae, s2, mm, up_r1, up_r2, up_k, dn_r1, dn_r2, dn_k;
+  HalfConst(double as_, double ae_, double J, double Ahi, double Alo) : as(as_), ae(ae_) {
+    s2 = 0.5 * (as * as + ae * ae);
+    const double m = std::max(as, ae);
+    mm = m * m;
+    up_r1 = (Ahi - as) / J;
+    up_r2 = (Ahi - ae) / J;
+    up_k = (2.0 * Ahi * Ahi - as * as - ae * ae) / (2.0 * J);
+    dn_r1 = (as + Alo) / J;
+    dn_r2 = (ae + Alo) / J;
+    dn_k = (as * as + ae * ae - 2.0 * Alo * Alo) / (2.0 * J);
+  }
+};
+
+// the velocity change (vs, as) -> (ve, ae) by dv = ve - vs, one of as and ae zero
+[[gnu::always_inline]] inline CruiseHalf cruise_half(const HalfConst& k, double dv, double J,
+                                                     double Ahi, double Alo) {
   CruiseHalf h;
-  const double s2 = 0.5 * (as * as + ae * ae);
-  const double q = J * (ve - vs) + s2;  // vertex^2 going up
-  const double m = std::max(as, ae);
-  if (q >= m * m) {
+  const double q = J * dv + k.s2;  // vertex^2 going up
+  if (q >= k.mm) {
     h.j1 = J;
     const double al = std::sqrt(q);
     if (al > Ahi) {
       h.level = Ahi;
-      h.r1 = (Ahi - as) / J;
-      h.r2 = (Ahi - ae) / J;
-      h.plat = (ve - vs - (2.0 * Ahi * Ahi - as * as - ae * ae) / (2.0 * J)) / Ahi;
+      h.r1 = k.up_r1;
+      h.r2 = k.up_r2;
+      h.plat = (dv - k.up_k) / Ahi;
     } else {
       h.level = al;
-      h.r1 = (al - as) / J;
-      h.r2 = (al - ae) / J;
+      h.r1 = (al - k.as) / J;
+      h.r2 = (al - k.ae) / J;
     }
   } else {
     h.j1 = -J;
-    const double be = std::sqrt(std::max(0.0, 2.0 * s2 - q));
+    const double be = std::sqrt(std::max(0.0, 2.0 * k.s2 - q));
     if (be > Alo) {
       h.level = Alo;
-      h.r1 = (as + Alo) / J;
-      h.r2 = (ae + Alo) / J;
-      h.plat = ((as * as + ae * ae - 2.0 * Alo * Alo) / (2.0 * J) - (ve - vs)) / Alo;
+      h.r1 = k.dn_r1;
+      h.r2 = k.dn_r2;
+      h.plat = (k.dn_k - dv) / Alo;
     } else {
       h.level = be;
-      h.r1 = (as + be) / J;
-      h.r2 = (ae + be) / J;
+      h.r1 = (k.as + be) / J;
+      h.r2 = (k.ae + be) / J;
     }
   }
   return h;
@@ -1132,10 +1149,11 @@ struct CruiseEval {
 
 struct CruiseProblem {
   double p0, v0, a0, pt, vt, at, J, Ahi, Alo, T;
+  HalfConst k1{a0, 0.0, J, Ahi, Alo}, k2{0.0, at, J, Ahi, Alo};
   CruiseEval at_vp(double vp, bool with_f = true) const {
     CruiseEval e;
-    e.h1 = cruise_half(v0, a0, vp, 0.0, J, Ahi, Alo);
-    e.h2 = cruise_half(vp, 0.0, vt, at, J, Ahi, Alo);
+    e.h1 = cruise_half(k1, vp - v0, J, Ahi, Alo);
+    e.h2 = cruise_half(k2, vt - vp, J, Ahi, Alo);
     e.t3 = T - e.h1.dur() - e.h2.dur();
     if (with_f) add_f(e, vp);
     return e;
