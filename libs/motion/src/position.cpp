@@ -73,7 +73,7 @@ Dual cst<Dual>(double v, const Dual&) {
 
 // (the pattern and the active phases as template arguments: the loop unrolls with both known)
 template <const std::array<int, 7>& pat, unsigned active, class T>
-T end_position(const Ctx& c, const T* t, const T& like) {
+[[gnu::always_inline]] inline T end_position(const Ctx& c, const T* t, const T& like) {
   T p = cst<T>(c.p0, like), v = cst<T>(c.v0, like), a = cst<T>(c.a0, like);
 #pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
@@ -99,17 +99,17 @@ double ipow(double x, int e) {
   for (int k = e < 0 ? -e : e; k > 0; --k) r *= b;
   return r;
 }
-double lau_eval(const Lau& l, double x) {
+[[gnu::always_inline]] inline double lau_eval(const Lau& l, double x) {
   double r = 0.0;
   for (int i = l.lo; i <= l.hi; ++i) r += l.c[i] * ipow(x, i - kE);
   return r;
 }
-double lau_mag(const Lau& l, double x) {
+[[gnu::always_inline]] inline double lau_mag(const Lau& l, double x) {
   double r = 0.0;
   for (int i = l.lo; i <= l.hi; ++i) r += std::abs(l.c[i] * ipow(x, i - kE));
   return r;
 }
-double lau_deriv(const Lau& l, double x) {
+[[gnu::always_inline]] inline double lau_deriv(const Lau& l, double x) {
   double r = 0.0;
   for (int i = l.lo; i <= l.hi; ++i) {
     const int e = i - kE;
@@ -212,17 +212,17 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
   return true;
 }
 
+// solve_family(), part 1: the family's parameter domain [lo, hi] (widened by a margin) and
+// W(x) = w^2; false when no profile can lie in it
 template <class F>
-void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
-  if (sink.done()) return;
-  double lo = 0.0, hi = 0.0;
-  if (!f.domain(c, lo, hi) || !(lo <= hi)) return;
+[[gnu::always_inline]] inline bool family_domain(const Ctx& c, const F& f, double& lo, double& hi,
+                                                 Lau& W) {
+  if (!f.domain(c, lo, hi) || !(lo <= hi)) return false;
   // a little beyond the bounds: roots on a bound (a phase of zero length) must not be lost to
   // rounding; the tiny negative phases this admits are clamped and the result re-checked
   const double margin = 1e-10 * (1.0 + std::abs(lo) + std::abs(hi));
   if (lo != 0.0 || !F::kHasInv) lo -= margin;
   hi += margin;
-  Lau W{};  // zeroed: gcc -O1 cannot see that W is only read when F::kHasW set it
   if constexpr (F::kHasW) {
     W = f.w2(c);
     // eval() rejects x where W(x) < -1e-9 (1 + |terms|): skip the family when that holds on the
@@ -238,8 +238,16 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
     if (W.lo >= kE && W.hi <= kE + 2 &&
         wmax < -1e-9 * (1.0 + std::abs(w0) + std::abs(w1) * X + std::abs(w2) * X * X) -
                    1e-12 * (std::abs(w1) * X + std::abs(w2) * X * X))
-      return;
+      return false;
   }
+  return true;
+}
+
+// solve_family(), part 2: the family polynomial's real roots in [lo, hi] (outside the cut
+// intervals where no profile lies); fp: the residual polynomials P, Q
+template <class F>
+[[gnu::always_inline]] inline int family_roots(const Ctx& c, const F& f, double lo, double hi,
+                                               const Lau& W, FamilyPoly& fp, double* roots) {
   // no profile for |x| < gap (a family's phase negative there, or no real w): roots only on
   // either side (smaller intervals, which the exclusion test rules out far more often); the
   // polish below still spans [lo, hi]
@@ -256,13 +264,12 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   }
   double rlo = lo;  // and none below root_lo()
   if constexpr (requires { f.root_lo(c); }) rlo = std::max(lo, f.root_lo(c));
-  if (!(rlo <= hi)) return;
-  if (gap > 0.0 && -gap <= lo && gap >= hi) return;  // no profile anywhere
+  if (!(rlo <= hi)) return 0;
+  if (gap > 0.0 && -gap <= lo && gap >= hi) return 0;  // no profile anywhere
   // the position residual P + Q w as polynomials (families_gen.hpp), squared out when w occurs:
   // R = P^2 - Q^2 W
   // (not zeroed: poly() writes every coefficient below np and nq, the only ones read; zeroing the
   // 32 entries cost 1.4 % of a plan. gcc -O1 cannot see that and warns)
-  FamilyPoly fp;
   F::poly(c, fp);
   double coef[kMaxDeg + 1];
   int deg = fp.np - 1;
@@ -289,8 +296,7 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
-  if (deg < 0) return;
-  double roots[kMaxDeg];
+  if (deg < 0) return 0;
   int nr = 0;
   if (rlo > lo) {
     nr = real_roots(coef, deg, rlo, hi, roots, kMaxDeg);
@@ -300,9 +306,25 @@ void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
   } else {
     nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
   }
+  return nr;
+}
+
+// every profile of family F: the roots of its polynomial (parts 1 and 2 above), each
+// Newton-polished on the exact residual and checked by accept()
+template <class F>
+void solve_family(const Ctx& c, const F& f, Sink& sink, bool fixed_T) {
+  if (sink.done()) return;
+  double lo = 0.0, hi = 0.0;
+  Lau W{};  // zeroed: gcc -O1 cannot see that W is only read when F::kHasW set it
+  if (!family_domain(c, f, lo, hi, W)) return;
+  FamilyPoly fp;
+  double roots[kMaxDeg];
+  const int nr = family_roots(c, f, lo, hi, W, fp, roots);
+  if (nr == 0) return;
   // exact residual (dual numbers: value and derivative) at x on branch sigma; fills the durations
   double dtn[7];  // d t_i / dx at the last evaluation
-  auto eval = [&](double xv, double sigma, double& res, double& der, double* tn) {
+  auto eval = [&](double xv, double sigma, double& res, double& der, double* tn)
+      __attribute__((always_inline)) {
     Dual xd{xv, 1.0}, wd{0.0, 0.0}, xid{0.0, 0.0};
     if constexpr (F::kHasW) {
       const double wv = lau_eval(W, xv);
@@ -1050,38 +1072,54 @@ struct CruiseHalf {
   double dur() const { return r1 + plat + r2; }
 };
 
-// the velocity change (vs, as) -> (ve, ae), one of as and ae zero
-[[gnu::always_inline]] inline CruiseHalf cruise_half(double vs, double as, double ve, double ae,
-                                                     double J, double Ahi, double Alo) {
+// what a half's shape needs beyond the velocity change, fixed for a cruise search: the terms of
+// the start and end accelerations and the plateau lengths' constant parts (the same expressions
+// as written out per evaluation before, so the same bits)
+struct HalfConst {
+  double as, ae, s2, mm, up_r1, up_r2, up_k, dn_r1, dn_r2, dn_k;
+  HalfConst(double as_, double ae_, double J, double Ahi, double Alo) : as(as_), ae(ae_) {
+    s2 = 0.5 * (as * as + ae * ae);
+    const double m = std::max(as, ae);
+    mm = m * m;
+    up_r1 = (Ahi - as) / J;
+    up_r2 = (Ahi - ae) / J;
+    up_k = (2.0 * Ahi * Ahi - as * as - ae * ae) / (2.0 * J);
+    dn_r1 = (as + Alo) / J;
+    dn_r2 = (ae + Alo) / J;
+    dn_k = (as * as + ae * ae - 2.0 * Alo * Alo) / (2.0 * J);
+  }
+};
+
+// the velocity change (vs, as) -> (ve, ae) by dv = ve - vs, one of as and ae zero
+[[gnu::always_inline]] inline CruiseHalf cruise_half(const HalfConst& k, double dv, double J,
+                                                     double Ahi, double Alo) {
   CruiseHalf h;
-  const double s2 = 0.5 * (as * as + ae * ae);
-  const double q = J * (ve - vs) + s2;  // vertex^2 going up
-  const double m = std::max(as, ae);
-  if (q >= m * m) {
+  const double q = J * dv + k.s2;  // vertex^2 going up
+  if (q >= k.mm) {
     h.j1 = J;
     const double al = std::sqrt(q);
     if (al > Ahi) {
       h.level = Ahi;
-      h.r1 = (Ahi - as) / J;
-      h.r2 = (Ahi - ae) / J;
-      h.plat = (ve - vs - (2.0 * Ahi * Ahi - as * as - ae * ae) / (2.0 * J)) / Ahi;
+      h.r1 = k.up_r1;
+      h.r2 = k.up_r2;
+      h.plat = (dv - k.up_k) / Ahi;
     } else {
       h.level = al;
-      h.r1 = (al - as) / J;
-      h.r2 = (al - ae) / J;
+      h.r1 = (al - k.as) / J;
+      h.r2 = (al - k.ae) / J;
     }
   } else {
     h.j1 = -J;
-    const double be = std::sqrt(std::max(0.0, 2.0 * s2 - q));
+    const double be = std::sqrt(std::max(0.0, 2.0 * k.s2 - q));
     if (be > Alo) {
       h.level = Alo;
-      h.r1 = (as + Alo) / J;
-      h.r2 = (ae + Alo) / J;
-      h.plat = ((as * as + ae * ae - 2.0 * Alo * Alo) / (2.0 * J) - (ve - vs)) / Alo;
+      h.r1 = k.dn_r1;
+      h.r2 = k.dn_r2;
+      h.plat = (k.dn_k - dv) / Alo;
     } else {
       h.level = be;
-      h.r1 = (as + be) / J;
-      h.r2 = (ae + be) / J;
+      h.r1 = (k.as + be) / J;
+      h.r2 = (k.ae + be) / J;
     }
   }
   return h;
@@ -1111,10 +1149,11 @@ struct CruiseEval {
 
 struct CruiseProblem {
   double p0, v0, a0, pt, vt, at, J, Ahi, Alo, T;
+  HalfConst k1{a0, 0.0, J, Ahi, Alo}, k2{0.0, at, J, Ahi, Alo};
   CruiseEval at_vp(double vp, bool with_f = true) const {
     CruiseEval e;
-    e.h1 = cruise_half(v0, a0, vp, 0.0, J, Ahi, Alo);
-    e.h2 = cruise_half(vp, 0.0, vt, at, J, Ahi, Alo);
+    e.h1 = cruise_half(k1, vp - v0, J, Ahi, Alo);
+    e.h2 = cruise_half(k2, vt - vp, J, Ahi, Alo);
     e.t3 = T - e.h1.dur() - e.h2.dur();
     if (with_f) add_f(e, vp);
     return e;
