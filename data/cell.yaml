@@ -119,3 +119,4 @@ sequence:                       # pick-and-place via points (thesis §5.4, fixed
     - {type: bracket, platform: platform_a, offset_xy: [0.0, 0.0], yaw_deg: 0}
     - {type: hub, platform: platform_b, offset_xy: [0.0, 0.055], yaw_deg: 0}
     - {type: hexbar, platform: platform_b, offset_xy: [0.0, -0.06], yaw_deg: 0}
+    - {type: "*", platform: platform_a, offset_xy: [0.0, 0.0], yaw_deg: 0}   # any other type (a user's part, docs/parts.md)

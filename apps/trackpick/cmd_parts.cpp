@@ -1,9 +1,12 @@
 // `trackpick parts add|list|show`: the cell's part types, and a user's own part from its mesh
 // file (docs/parts.md).
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <utility>
 
@@ -15,8 +18,10 @@
 #include "trackpick/model/cell_config.hpp"
 #include "trackpick/model/part_check.hpp"
 #include "trackpick/model/parts.hpp"
+#include "trackpick/parts/grasp_gen.hpp"
 #include "trackpick/parts/import.hpp"
 #include "trackpick/robot/model.hpp"
+#include "trackpick/sim/grasp_trial.hpp"
 
 namespace {
 
@@ -101,10 +106,148 @@ void print_part(const model::PartType& p, const model::HandlingLimits& limits) {
   for (const auto& w : why) std::printf("  NOT HANDLED   %s\n", w.c_str());
 }
 
+// ---- grasp generation (docs/parts.md): candidates from the geometry, each pose's best tried in
+// the simulator, the first that holds kept in DATA/grasps.yaml
+
+std::string grasps_file(const model::CellConfig& c) {
+  return (fs::path(c.data_dir) / "grasps.yaml").string();
+}
+
+std::string read_text(const std::string& path) {
+  if (!fs::exists(path)) return {};
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot read " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// the pads' centre below the flange on the cell's arm (the carrier's default without one)
+double tool_depth(const model::CellConfig& c) {
+  if (c.robot_file.empty()) return model::GripperGeometry{}.tcp;
+  const Pose T = robot::load_robot((fs::path(c.data_dir) / c.robot_file).string()).T_flange_tool;
+  return (T.rotation().transpose() * T.translation()).z();
+}
+
+hal::GripperMode hal_mode_of(grasp::GraspMode m) {
+  switch (m) {
+    case grasp::GraspMode::pinch:
+      return hal::GripperMode::kPinch;
+    case grasp::GraspMode::wide:
+      return hal::GripperMode::kWide;
+    case grasp::GraspMode::scissor:
+      return hal::GripperMode::kScissor;
+    case grasp::GraspMode::basic:
+      break;
+  }
+  return hal::GripperMode::kBasic;
+}
+
+struct GraspRun {
+  std::vector<parts::PoseGrasp> poses;
+  std::vector<grasp::Grasp> chosen;  // the generated grasps to keep
+  std::string missing;               // missing_grasps_report
+  bool any = false;                  // some pose has a grasp (taught or generated)
+};
+
+// generate and check the grasps of `part` (its mesh `mesh`); `sim_cell`: a cell whose data folder
+// holds the part (the trial's world loads it from there); `db`: the grasps known (taught ones win)
+GraspRun generate_and_check(const model::PartType& part, const model::TriMesh& mesh,
+                            const model::CellConfig& sim_cell, double depth,
+                            const grasp::OperationDb& db, int max_trials) {
+  parts::GraspGenOptions o;
+  o.gripper = sim_cell.gripper;
+  o.geometry.tcp = depth;
+  const auto candidates = parts::generate_grasps(part, mesh, o);
+  model::CellConfig cell = sim_cell;
+  cell.robot_file.clear();
+  cell.carrier.tool_depth_m = depth;
+  const parts::GraspTrial trial = [&](const grasp::Grasp& g) {
+    sim::TrialGrasp t;
+    t.part_type = part.name;
+    t.stable_pose = g.stable_pose;
+    t.T_part_tool = g.T_part_tool;
+    t.mode = hal_mode_of(g.mode);
+    t.opening_m = g.opening_m;
+    t.force_n = g.force_n;
+    t.approach_m = g.approach_m;
+    const sim::TrialResult r = sim::run_grasp_trial(cell, t);
+    parts::TrialVerdict v;
+    v.held = r.held;
+    v.why = r.why;
+    v.facts = fmt::format("slip {:.1f} mm {:.1f} deg, {:.0f} m/s^2", r.slip_m * 1e3,
+                          r.turn_rad * 180 / M_PI, r.peak_accel);
+    return v;
+  };
+  const auto taught = [&](int k) {
+    const grasp::Grasp* g = db.find(part.name, k);
+    return g && !g->generated;
+  };
+  GraspRun out;
+  out.poses = parts::check_grasps(candidates, trial, taught, max_trials);
+  for (const auto& pg : out.poses) {
+    out.any |= pg.taught || pg.found;
+    if (pg.found) out.chosen.push_back(pg.chosen.grasp);
+  }
+  out.missing = parts::missing_grasps_report(part.name, out.poses);
+  std::printf(
+      "  grasps        generated per stable pose, each checked in the simulator (close, "
+      "lift, shake)\n");
+  std::printf("    %-3s %-8s %-7s %-9s %-9s %-10s %-7s %-6s %s\n", "#", "mode", "yaw", "width",
+              "open", "COM off", "score", "trials", "simulated");
+  for (const auto& pg : out.poses) {
+    if (pg.taught) {
+      std::printf("    %-3d taught grasp (kept)\n", pg.stable_pose);
+    } else if (pg.found) {
+      const auto& c = pg.chosen;
+      std::printf("    %-3d %-8s %5.0f   %5.1f mm  %5.1f mm  %5.1f mm   %5.2f   %-6d held: %s%s\n",
+                  pg.stable_pose, grasp::to_string(c.grasp.mode), c.yaw_deg, c.width_m * 1e3,
+                  c.grasp.opening_m * 1e3, c.com_offset_m * 1e3, c.score, pg.trials,
+                  pg.verdict.facts.c_str(), c.grasp.symmetry_order == 2 ? ", also turned 180" : "");
+    } else {
+      std::printf("    %-3d NONE     %s\n", pg.stable_pose, pg.why_none.c_str());
+    }
+  }
+  return out;
+}
+
+// the share of drops that land in a pose without a grasp
+double ungraspable_share(const model::PartType& p, const GraspRun& g) {
+  double s = 0.0;
+  for (const auto& pg : g.poses)
+    if (!pg.taught && !pg.found)
+      s += p.stable_poses[static_cast<std::size_t>(pg.stable_pose)].drop_probability;
+  return s;
+}
+
+// writes `text` beside `path` (renamed into place by commit_text)
+std::string stage_text(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".new" + std::to_string(::getpid());
+  std::ofstream out(tmp, std::ios::binary);
+  out << text;
+  out.close();
+  if (!out) {
+    fs::remove(tmp);
+    throw Error("cannot write " + tmp);
+  }
+  return tmp;
+}
+
+void commit_text(const std::string& tmp, const std::string& path) {
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp);
+    throw Error("cannot rename " + tmp + " to " + path + ": " + ec.message());
+  }
+}
+
 struct AddArgs {
   std::string file, units, name;
   std::optional<double> density, mass;
   bool dry_run = false;
+  bool no_grasps = false;
+  int trials = 4;
 };
 
 void parts_add(const AddArgs& a, const DataArgs& d) {
@@ -126,13 +269,101 @@ void parts_add(const AddArgs& a, const DataArgs& d) {
       c.method.c_str(), c.pieces.size(), 100.0 * c.pieces_volume_m3 / c.mesh_volume_m3,
       100.0 * c.hull_volume_m3 / c.mesh_volume_m3, c.max_uncovered_m * 1e3);
   for (const auto& n : imp.notes) std::printf("  note          %s\n", n.c_str());
+  // a name or file clash refused before the simulated trials (add_part checks again)
+  for (const auto& p : model::load_parts(dir))
+    if (p.name == imp.part.name)
+      throw Error("parts: " + (fs::path(dir) / "parts.yaml").string() +
+                  " already has a part named '" + p.name + "'");
+  if (fs::exists(fs::path(dir) / imp.part.mesh_file))
+    throw Error("parts: " + (fs::path(dir) / imp.part.mesh_file).string() + " exists already");
+  // grasps: the part alone in a scratch data folder for the simulated trials
+  const std::string gfile = grasps_file(cell);
+  const std::string old_text = read_text(gfile);
+  std::string new_text;
+  if (!a.no_grasps) {
+    const grasp::OperationDb db =
+        old_text.empty() ? grasp::OperationDb{} : grasp::OperationDb::parse(old_text, gfile);
+    const fs::path scratch = fs::temp_directory_path() / ("trackpick_grasps_" + imp.part.name +
+                                                          "_" + std::to_string(::getpid()));
+    fs::remove_all(scratch);
+    fs::create_directories(scratch / "parts");
+    GraspRun g;
+    try {
+      model::write_parts({imp.part}, (scratch / "parts").string());
+      model::write_stl(imp.mesh, (scratch / "parts" / imp.part.mesh_file).string(),
+                       "trackpick part " + imp.part.name + " [m]");
+      model::CellConfig sim_cell = cell;
+      const double depth = tool_depth(cell);
+      sim_cell.data_dir = scratch.string();
+      sim_cell.parts_dir = "parts";
+      g = generate_and_check(imp.part, imp.mesh, sim_cell, depth, db, a.trials);
+    } catch (...) {
+      fs::remove_all(scratch);
+      throw;
+    }
+    fs::remove_all(scratch);
+    if (!g.any)
+      throw Error("part '" + imp.part.name + "' cannot be grasped by this cell: " + g.missing);
+    if (!g.missing.empty())
+      std::printf("  note          %s: %.1f %% of drops land in a pose without a grasp\n",
+                  g.missing.c_str(), 100.0 * ungraspable_share(imp.part, g));
+    new_text = grasp::with_generated_grasps(old_text, gfile, imp.part.name, g.chosen);
+  }
   if (a.dry_run) {
     std::printf("dry run: nothing written to %s\n", dir.c_str());
     return;
   }
-  model::add_part(dir, imp.part, imp.mesh);
-  std::printf("added '%s' to %s (%s, parts.yaml)\n", imp.part.name.c_str(), dir.c_str(),
-              imp.part.mesh_file.c_str());
+  // all or nothing: the grasps file staged beside its target, the part added (itself all or
+  // nothing), then the grasps renamed into place
+  const std::string staged = a.no_grasps ? std::string() : stage_text(gfile, new_text);
+  try {
+    model::add_part(dir, imp.part, imp.mesh);
+  } catch (...) {
+    if (!staged.empty()) fs::remove(staged);
+    throw;
+  }
+  if (!staged.empty()) commit_text(staged, gfile);
+  std::printf("added '%s' to %s (%s, parts.yaml%s)\n", imp.part.name.c_str(), dir.c_str(),
+              imp.part.mesh_file.c_str(), a.no_grasps ? "" : ", grasps.yaml");
+}
+
+struct GraspArgs {
+  std::string name;
+  bool dry_run = false;
+  int trials = 4;
+};
+
+// `parts grasps NAME`: generate and check again, replacing NAME's generated grasps
+void parts_grasps(const GraspArgs& a, const DataArgs& d) {
+  const model::CellConfig cell = d.cell();
+  const std::string dir = d.parts_dir(cell);
+  const auto parts = model::load_parts(dir);
+  const model::PartType* part = nullptr;
+  std::string names;
+  for (const auto& p : parts) {
+    if (p.name == a.name) part = &p;
+    names += (names.empty() ? "" : ", ") + p.name;
+  }
+  if (!part) throw Error("parts grasps: no part '" + a.name + "' (the parts are " + names + ")");
+  const model::TriMesh mesh = model::read_stl((fs::path(dir) / part->mesh_file).string());
+  const std::string gfile = grasps_file(cell);
+  const std::string old_text = read_text(gfile);
+  const grasp::OperationDb db =
+      old_text.empty() ? grasp::OperationDb{} : grasp::OperationDb::parse(old_text, gfile);
+  std::printf("%s  (%zu stable poses)\n", part->name.c_str(), part->stable_poses.size());
+  const GraspRun g = generate_and_check(*part, mesh, cell, tool_depth(cell), db, a.trials);
+  if (!g.missing.empty())
+    std::printf("  note          %s: %.1f %% of drops land in a pose without a grasp\n",
+                g.missing.c_str(), 100.0 * ungraspable_share(*part, g));
+  const std::string text = grasp::with_generated_grasps(old_text, gfile, part->name, g.chosen);
+  if (a.dry_run) {
+    std::printf("dry run: nothing written to %s\n", gfile.c_str());
+    return;
+  }
+  commit_text(stage_text(gfile, text), gfile);
+  std::printf("wrote %zu generated grasp(s) of '%s' to %s\n", g.chosen.size(), part->name.c_str(),
+              gfile.c_str());
+  if (!g.any) throw Error("part '" + part->name + "' cannot be grasped by this cell: " + g.missing);
 }
 
 void parts_list(const DataArgs& d) {
@@ -192,14 +423,21 @@ const trackpick::app::CommandRegistrar reg(45, [](CLI::App& root) {
     density->excludes(mass);
     add->add_option("--name", a.name, "part type name (default: the file's name)");
     add->add_flag("--dry-run", a.dry_run, "analyse and print, write nothing");
+    add->add_flag("--no-grasps", a.no_grasps,
+                  "add the part without generating its grasps (see parts grasps)");
+    add->add_option("--trials", a.trials,
+                    "simulated grasps tried per stable pose before giving up (default 4)")
+        ->check(CLI::Range(1, 20));
     add_data_option(add, data);
     add->footer(
         "Examples:\n"
         "  trackpick parts add bracket_v2.stl --units mm --density 7850\n"
         "  trackpick parts add cover.obj --units mm --mass 0.31 --name cover --data my_cell\n"
         "  trackpick parts add pin.ply --units m --dry-run\n"
-        "Writes DATA/parts/NAME.stl (metres, part frame) and its parts.yaml entry; a part the "
-        "gripper or the arm cannot handle is refused with the reason.");
+        "Writes DATA/parts/NAME.stl (metres, part frame) and its parts.yaml entry, and the grasps "
+        "generated per stable pose (each checked in the simulator) into DATA/grasps.yaml; a part "
+        "the gripper or the arm cannot handle, or cannot grasp in any pose, is refused with the "
+        "reason.");
     add->callback([] {
       // the options live on between parses (the CLI tests parse several command lines)
       const AddArgs args = std::exchange(a, AddArgs{});
@@ -225,6 +463,27 @@ const trackpick::app::CommandRegistrar reg(45, [](CLI::App& root) {
         "  trackpick parts show bracket\n"
         "  trackpick parts show cover --data my_cell");
     show->callback([] { parts_show(name, std::exchange(data, DataArgs{})); });
+  }
+  {
+    static GraspArgs a;
+    auto* gr = grp->add_subcommand(
+        "grasps", "generate a part's grasps again (each checked in the simulator)");
+    gr->add_option("NAME", a.name, "part type name")->required();
+    gr->add_flag("--dry-run", a.dry_run, "generate, check and print, write nothing");
+    gr->add_option("--trials", a.trials,
+                   "simulated grasps tried per stable pose before giving up (default 4)")
+        ->check(CLI::Range(1, 20));
+    add_data_option(gr, data);
+    gr->footer(
+        "Examples:\n"
+        "  trackpick parts grasps cover\n"
+        "  trackpick parts grasps cover --data my_cell --dry-run\n"
+        "Replaces NAME's generated grasps in DATA/grasps.yaml; a taught grasp (an entry without "
+        "`source: generated`) of a stable pose is kept and nothing is generated for that pose.");
+    gr->callback([] {
+      const GraspArgs args = std::exchange(a, GraspArgs{});
+      parts_grasps(args, std::exchange(data, DataArgs{}));
+    });
   }
 });
 

@@ -1,7 +1,7 @@
 // `trackpick parts add` end to end through the CLI: a generated non-convex mesh (a U-channel, in
 // millimetres) goes into a copy of the data folder with its mass properties, stable poses and a
-// collision model of several convex pieces; a part the gripper cannot hold is refused with the
-// reason and leaves the folder as it was.
+// collision model of several convex pieces, and its grasps generated and checked in the simulator;
+// a part the gripper cannot hold is refused with the reason and leaves the folder as it was.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -14,6 +14,7 @@
 #include "command.hpp"
 #include "support/scratch.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/model/cell_config.hpp"
 #include "trackpick/model/parts.hpp"
 
@@ -117,6 +118,20 @@ TEST_F(PartsCli, AddsANonConvexPartFromAMillimetreMesh) {
   EXPECT_NEAR(sum, 1.0, 1e-9);
   EXPECT_EQ(p.symmetry_order, 2);  // a half turn about the vertical through the COM
   EXPECT_TRUE(fs::exists(dir_ + "/parts/u_channel.stl"));
+  // its grasps generated, one per stable pose, each held in the simulator
+  const grasp::OperationDb db = grasp::OperationDb::load(dir_ + "/grasps.yaml");
+  for (std::size_t k = 0; k < p.stable_poses.size(); ++k) {
+    const grasp::Grasp* g = db.find("u_channel", static_cast<int>(k));
+    ASSERT_NE(g, nullptr) << "stable pose " << k;
+    EXPECT_TRUE(g->generated);
+  }
+  // `parts grasps` names the parts when the name is wrong
+  try {
+    run({"parts", "grasps", "u_chanel", "--data", dir_, "--dry-run"});
+    FAIL() << "an unknown part was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("u_channel"), std::string::npos) << e.what();
+  }
   // list and show read it back; adding the name again is refused
   run({"parts", "list", "--data", dir_});
   run({"parts", "show", "u_channel", "--data", dir_});

@@ -157,5 +157,78 @@ TEST(OperationDb, SelectsTheStablePoseFromThePartsUpAxis) {
   EXPECT_EQ(db.select("gear", Pose::Identity(), {}, Eigen::Matrix3d::Identity()).grasp, nullptr);
 }
 
+TEST(OperationDb, GeneratedGraspsReplaceTheirOwnAndNeverATaughtOne) {
+  const std::string taught_text =
+      "# my cell's grasps\n"
+      "grasps:\n"
+      "  - part: cover   # taught by hand: the rim\n"
+      "    stable_pose: 0\n"
+      "    position: [0, 0, 0.03]\n"
+      "    rpy_deg: [180, 0, 0]\n"
+      "    mode: pinch\n"
+      "    opening_m: 0.1\n"
+      "    force_n: 40\n"
+      "    approach_m: 0.06\n"
+      "  # the hub's grasp follows\n"
+      "  - part: hub\n"
+      "    stable_pose: 0\n"
+      "    position: [0, 0, 0.033]\n"
+      "    rpy_deg: [180, 0, 0]\n"
+      "    mode: pinch\n"
+      "    opening_m: 0.1\n"
+      "    force_n: 40\n"
+      "    approach_m: 0.06\n";
+  Grasp g;
+  g.part = "cover";
+  g.T_part_tool.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  g.T_part_tool.translation() = Eigen::Vector3d(0.001, 0.0, 0.025);
+  g.mode = GraspMode::wide;
+  g.opening_m = 0.12;
+  g.force_n = 40;
+  g.symmetry_order = 2;
+  std::vector<Grasp> gen;
+  for (int k = 0; k < 3; ++k) {
+    g.stable_pose = k;
+    gen.push_back(g);
+  }
+  const std::string once = with_generated_grasps(taught_text, "grasps.yaml", "cover", gen);
+  // the taught text, comments included, stays as it was; poses 1 and 2 are added, not pose 0
+  EXPECT_EQ(once.rfind(taught_text, 0), 0u) << once;
+  const OperationDb db = OperationDb::parse(once, "once");
+  ASSERT_EQ(db.grasps().size(), 4u);
+  EXPECT_FALSE(db.find("cover", 0)->generated);
+  EXPECT_EQ(db.find("cover", 0)->mode, GraspMode::pinch);
+  for (int k : {1, 2}) {
+    const Grasp* x = db.find("cover", k);
+    ASSERT_NE(x, nullptr);
+    EXPECT_TRUE(x->generated);
+    EXPECT_EQ(x->mode, GraspMode::wide);
+    EXPECT_EQ(x->symmetry_order, 2);
+    EXPECT_TRUE(x->T_part_tool.isApprox(g.T_part_tool, 1e-5));
+  }
+  // a re-run replaces the generated ones (fewer now), the rest untouched; other parts kept
+  gen.resize(2);
+  gen[1].opening_m = 0.10;
+  const std::string twice = with_generated_grasps(once, "grasps.yaml", "cover", gen);
+  EXPECT_EQ(twice.rfind(taught_text, 0), 0u);
+  const OperationDb db2 = OperationDb::parse(twice, "twice");
+  EXPECT_EQ(db2.grasps().size(), 3u);
+  EXPECT_NEAR(db2.find("cover", 1)->opening_m, 0.10, 1e-9);
+  EXPECT_EQ(db2.find("cover", 2), nullptr);
+  EXPECT_NE(db2.find("hub", 0), nullptr);
+  // into an empty file; a broken one is named
+  EXPECT_EQ(OperationDb::parse(with_generated_grasps("", "new.yaml", "cover", gen), "new")
+                .grasps()
+                .size(),
+            2u);
+  try {
+    (void)with_generated_grasps("grasps:\n  - part: cover\n    stable_pose: x\n", "mine.yaml",
+                                "cover", gen);
+    FAIL() << "a broken file was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("mine.yaml"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace trackpick::grasp

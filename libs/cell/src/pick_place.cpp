@@ -64,9 +64,12 @@ hal::GripperMode hal_mode(grasp::GraspMode m) noexcept {
 }
 
 const PlaceSpot* SequenceConfig::spot(const std::string& type) const noexcept {
-  for (const PlaceSpot& s : place)
+  const PlaceSpot* any = nullptr;  // "*": every type without a spot of its own
+  for (const PlaceSpot& s : place) {
     if (s.type == type) return &s;
-  return nullptr;
+    if (s.type == "*") any = &s;
+  }
+  return any;
 }
 
 SequenceConfig load_sequence_config(const std::string& cell_yaml, const model::CellConfig& cell) {
@@ -103,7 +106,8 @@ SequenceConfig load_sequence_config(const std::string& cell_yaml, const model::C
       s.offset_xy = Eigen::Vector2d(o[0], o[1]);
     }
     s.yaw_rad = e.get_double("yaw_deg", -360.0, 360.0, 0.0) * kDeg;
-    if (c.spot(s.type)) e.at("type").fail("duplicate place spot for type '" + s.type + "'");
+    for (const PlaceSpot& o : c.place)
+      if (o.type == s.type) e.at("type").fail("duplicate place spot for type '" + s.type + "'");
     c.place.push_back(s);
   }
   return c;

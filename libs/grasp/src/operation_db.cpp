@@ -165,14 +165,21 @@ GraspChoice OperationDb::select(const std::string& type, const Pose& T_part,
 }
 
 OperationDb OperationDb::load(const std::string& path) {
-  const ConfigNode root = ConfigNode::load_file(path);
+  return from_root(ConfigNode::load_file(path));
+}
+
+OperationDb OperationDb::parse(const std::string& text, const std::string& origin) {
+  return from_root(ConfigNode::load_string(text, origin));
+}
+
+OperationDb OperationDb::from_root(const ConfigNode& root) {
   root.allow_only({"grasps"});
   const ConfigNode list = root.at("grasps");
   if (!list.is_sequence()) list.fail("must be a list of grasps");
   OperationDb db;
   for (const ConfigNode& n : list.elements()) {
     n.allow_only({"part", "stable_pose", "position", "rpy_deg", "mode", "opening_m", "force_n",
-                  "approach_m", "symmetry_order"});
+                  "approach_m", "symmetry_order", "source"});
     Grasp g;
     g.part = n.get_string("part");
     if (g.part.empty()) n.at("part").fail("must not be empty");
@@ -193,6 +200,8 @@ OperationDb OperationDb::load(const std::string& path) {
     g.force_n = n.get_double("force_n", 15.0, 60.0);  // table 4-4
     g.approach_m = n.get_double("approach_m", 0.0, 0.5);
     g.symmetry_order = static_cast<int>(n.get_int("symmetry_order", 0, 360, 1));
+    if (n.has("source"))
+      g.generated = n.at("source").as_choice({"taught", "generated"}) == "generated";
     if (db.find(g.part, g.stable_pose))
       n.fail("duplicate grasp for part '" + g.part + "' stable_pose " +
              std::to_string(g.stable_pose));
@@ -208,22 +217,128 @@ void OperationDb::save(const std::string& path) const {
          "part frame.\n"
          "# Format: libs/grasp/include/trackpick/grasp/operation_db.hpp\n"
          "grasps:\n";
-  char buf[256];
-  for (const Grasp& g : grasps_) {
-    const Eigen::Vector3d p = g.T_part_tool.translation();
-    const Eigen::Vector3d r = matrix_rpy(g.T_part_tool.linear()) / kDeg;
-    out << "  - part: " << g.part << "\n    stable_pose: " << g.stable_pose << "\n";
-    std::snprintf(buf, sizeof(buf),
-                  "    position: [%.6f, %.6f, %.6f]\n    rpy_deg: [%.6f, %.6f, %.6f]\n", p.x(),
-                  p.y(), p.z(), r.x(), r.y(), r.z());
-    out << buf << "    mode: " << to_string(g.mode) << "\n";
-    std::snprintf(
-        buf, sizeof(buf),
-        "    opening_m: %.4f\n    force_n: %.2f\n    approach_m: %.4f\n    symmetry_order: %d\n",
-        g.opening_m, g.force_n, g.approach_m, g.symmetry_order);
-    out << buf;
-  }
+  for (const Grasp& g : grasps_) out << grasp_yaml_entry(g);
   if (!out) throw Error("operation db: write failed: " + path);
+}
+
+std::string grasp_yaml_entry(const Grasp& g, const std::string& comment) {
+  const Eigen::Vector3d p = g.T_part_tool.translation();
+  const Eigen::Vector3d r = matrix_rpy(g.T_part_tool.linear()) / kDeg;
+  std::string out = "  - part: " + g.part + (comment.empty() ? "" : "   # " + comment) + "\n";
+  char buf[320];
+  std::snprintf(buf, sizeof(buf),
+                "    stable_pose: %d\n    position: [%.6f, %.6f, %.6f]\n"
+                "    rpy_deg: [%.6f, %.6f, %.6f]\n    mode: %s\n",
+                g.stable_pose, p.x(), p.y(), p.z(), r.x(), r.y(), r.z(), to_string(g.mode));
+  out += buf;
+  std::snprintf(
+      buf, sizeof(buf),
+      "    opening_m: %.4f\n    force_n: %.2f\n    approach_m: %.4f\n    symmetry_order: %d\n",
+      g.opening_m, g.force_n, g.approach_m, g.symmetry_order);
+  out += buf;
+  if (g.generated) out += "    source: generated\n";
+  return out;
+}
+
+namespace {
+
+// the list entries of a grasps file: [begin, end) line ranges, each from its "- part:" line to the
+// line before the next entry or the next line outside the list (a top-level key or the end);
+// comment lines between entries belong to the entry above them
+struct EntrySpan {
+  std::size_t begin = 0, end = 0;
+  std::string part;
+  bool generated = false;
+};
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t nl = text.find('\n', at);
+    const std::size_t stop = nl == std::string::npos ? text.size() : nl;
+    lines.push_back(text.substr(at, stop - at));
+    at = stop + 1;
+  }
+  return lines;
+}
+
+std::string trimmed(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+// the value of "key: value" without a trailing comment
+std::string value_of(const std::string& t, const std::string& key) {
+  if (t.rfind(key, 0) != 0) return {};
+  std::string v = t.substr(key.size());
+  const auto hash = v.find('#');
+  if (hash != std::string::npos) v = v.substr(0, hash);
+  return trimmed(v);
+}
+
+std::vector<EntrySpan> entry_spans(const std::vector<std::string>& lines) {
+  std::vector<EntrySpan> spans;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    const std::string t = trimmed(lines[i]);
+    const bool top_level = !lines[i].empty() && lines[i][0] != ' ' && lines[i][0] != '#';
+    if (!spans.empty() && spans.back().end == 0 && top_level) spans.back().end = i;
+    if (t.rfind("- ", 0) == 0) {
+      if (!spans.empty() && spans.back().end == 0) spans.back().end = i;
+      EntrySpan e;
+      e.begin = i;
+      e.part = value_of(trimmed(t.substr(2)), "part:");
+      spans.push_back(e);
+    } else if (!spans.empty() && spans.back().end == 0 && value_of(t, "source:") == "generated") {
+      spans.back().generated = true;
+    }
+  }
+  if (!spans.empty() && spans.back().end == 0) spans.back().end = lines.size();
+  return spans;
+}
+
+}  // namespace
+
+std::string with_generated_grasps(const std::string& file_text, const std::string& what,
+                                  const std::string& part, const std::vector<Grasp>& generated) {
+  std::string text = file_text;
+  if (trimmed(text).empty())
+    text =
+        "# Operation database (thesis §5.4): one grasp per part type and stable pose, in the part "
+        "frame.\n# Format: libs/grasp/include/trackpick/grasp/operation_db.hpp\ngrasps: []\n";
+  const OperationDb before =
+      OperationDb::parse(text, what);  // a file the loader accepts, or a clear error
+  std::vector<std::string> lines = split_lines(text);
+  std::vector<bool> drop(lines.size(), false);
+  std::size_t insert_at = lines.size();  // after the last entry of the list
+  for (const EntrySpan& e : entry_spans(lines)) {
+    insert_at = e.end;
+    if (e.part == part && e.generated)
+      for (std::size_t i = e.begin; i < e.end; ++i) drop[i] = true;
+  }
+  std::string added;
+  for (const Grasp& g : generated) {
+    const Grasp* taught = before.find(part, g.stable_pose);
+    if (taught && !taught->generated) continue;  // the taught grasp wins
+    Grasp w = g;
+    w.part = part;
+    w.generated = true;
+    check(w);
+    added += grasp_yaml_entry(w, "generated: trackpick parts grasps " + part);
+  }
+  // an empty list written as "grasps: []" cannot take entries below it
+  if (!added.empty())
+    for (std::string& l : lines)
+      if (trimmed(l) == "grasps: []") l = "grasps:";
+  std::string out;
+  for (std::size_t i = 0; i <= lines.size(); ++i) {
+    if (i == insert_at) out += added;
+    if (i < lines.size() && !drop[i]) out += lines[i] + "\n";
+  }
+  (void)OperationDb::parse(out, what);  // the result loads back
+  return out;
 }
 
 }  // namespace trackpick::grasp

@@ -41,8 +41,8 @@ namespace trackpick::cell {
 
 /// Where a type is placed.
 struct PlaceSpot {
-  std::string type;
-  std::string platform;                                 ///< platform name (cell config)
+  std::string type;      ///< part type name; "*": every type without a spot of its own
+  std::string platform;  ///< platform name (cell config)
   Eigen::Vector2d offset_xy = Eigen::Vector2d::Zero();  ///< from the platform centre [m]
   double yaw_rad = 0;  ///< part yaw about the vertical on the platform
 };

@@ -11,22 +11,26 @@
 /// File format (data/grasps.yaml), all lengths in metres, angles in degrees:
 /// ```
 /// grasps:
-///   - part: hub                     # part type name (data/parts/parts.yaml)
-///     stable_pose: 0                # index into the part's stable_poses in parts.yaml
-///     position: [0, 0, 0.033]       # tool centre in the part frame [m]
-///     rpy_deg: [180, 0, 0]          # tool orientation in the part frame (roll-pitch-yaw, XYZ
-///     fixed axes) mode: pinch                   # basic | pinch | wide | scissor opening_m: 0.070
-///     # pre-grasp opening (before pre-pick) [m], 0.02-0.155 force_n: 30                   # grip
-///     force [N], 15-60 (table 4-4) approach_m: 0.10              # pre-pick / post-pick distance
-///     along the approach axis [m] symmetry_order: 0             # equivalent tool poses: rotations
-///     by 360/N deg about the tool
-///                                   # approach axis through the tool centre (1: none, 0: any
-///                                   angle)
+///   - part: hub              # part type name (data/parts/parts.yaml)
+///     stable_pose: 0         # index into the part's stable_poses in parts.yaml
+///     position: [0, 0, 0.033]  # tool centre in the part frame [m]
+///     rpy_deg: [180, 0, 0]   # tool orientation, part frame (roll-pitch-yaw, XYZ fixed axes)
+///     mode: pinch            # basic | pinch | wide | scissor
+///     opening_m: 0.070       # pre-grasp opening (before pre-pick) [m], 0.02-0.155
+///     force_n: 30            # grip force [N], 15-60 (table 4-4)
+///     approach_m: 0.10       # pre-pick / post-pick distance along the approach axis [m]
+///     symmetry_order: 0      # equivalent tool poses: rotations by 360/N deg about the tool
+///                            # approach axis through the tool centre (1: none, 0: any angle)
+///     source: generated      # optional: written by `trackpick parts grasps` (default: taught)
 /// ```
 #include <string>
 #include <vector>
 
 #include "trackpick/common/pose.hpp"
+
+namespace trackpick {
+class ConfigNode;
+}
 
 namespace trackpick::grasp {
 
@@ -44,6 +48,9 @@ struct Grasp {
   double force_n = 30.0;     ///< grip force [N] (15-60, table 4-4)
   double approach_m = 0.10;  ///< pre-pick distance along the approach axis [m]
   int symmetry_order = 1;    ///< see the file comment (0 = continuous)
+  /// Written by the grasp generator (`source: generated`, `trackpick parts grasps`), not taught:
+  /// a re-run replaces it, while a taught grasp of the same stable pose always wins.
+  bool generated = false;
 };
 
 /// What select() returns: the grasp and the tool poses it implies, in the frame of T_part.
@@ -85,12 +92,27 @@ class OperationDb {
 
   /// @throws ConfigError naming the file, the entry index and field on bad content.
   static OperationDb load(const std::string& path);
+  /// The same from the file's text; `origin` names it in errors.
+  static OperationDb parse(const std::string& text, const std::string& origin);
   /// @throws Error naming the file on I/O failure.
   void save(const std::string& path) const;
 
  private:
+  static OperationDb from_root(const ConfigNode& root);
   std::vector<Grasp> grasps_;
 };
+
+/// One grasp as a list entry of the file ("  - part: ..." lines, `source: generated` when it is).
+/// `comment` (one line, may be empty) follows the part name.
+std::string grasp_yaml_entry(const Grasp& g, const std::string& comment = {});
+
+/// The text of a grasps file with the generated grasps of `part` replaced by `generated`: every
+/// other entry (the taught ones of `part` included) and every comment kept as it was. An entry of
+/// `generated` whose stable pose has a taught grasp is left out (the taught one wins). Empty
+/// `file_text`: a new file. @throws Error naming `what` when the text is not a grasps file
+/// the loader accepts before or after.
+std::string with_generated_grasps(const std::string& file_text, const std::string& what,
+                                  const std::string& part, const std::vector<Grasp>& generated);
 
 /// The equivalent tool pose of `g` at `T_part` whose orientation is closest to `R_tool_now`.
 Pose closest_equivalent(const Grasp& g, const Pose& T_part, const Eigen::Matrix3d& R_tool_now,
