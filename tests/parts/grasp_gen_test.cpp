@@ -78,8 +78,7 @@ std::vector<Eigen::Vector3d> mesh_points(const model::TriMesh& m) {
     const Eigen::Vector3d c = m.vertices[static_cast<std::size_t>(t[2])].cast<double>();
     const int n = 1 + static_cast<int>(std::max((b - a).norm(), (c - a).norm()) / 0.005);
     for (int i = 0; i <= n; ++i)
-      for (int j = 0; i + j <= n; ++j)
-        out.push_back(a + (b - a) * i / n + (c - a) * j / n);
+      for (int j = 0; i + j <= n; ++j) out.push_back(a + (b - a) * i / n + (c - a) * j / n);
   }
   return out;
 }
@@ -184,13 +183,13 @@ TEST(GraspGen, APartWithNoFeasibleGraspIsReportedByNameAndTaughtGraspsAreKept) {
   const auto with_taught = check_grasps(bp, count, [](int k) { return k == 0; });
   EXPECT_TRUE(with_taught[0].taught);
   EXPECT_FALSE(with_taught[0].found);
-  EXPECT_EQ(trials, static_cast<int>(bp.size()) - 1 +
-                        [&] {  // the 180 deg equivalents are tried too
-                          int n = 0;
-                          for (std::size_t k = 1; k < bp.size(); ++k)
-                            n += bp[k].candidates[0].grasp.symmetry_order == 2;
-                          return n;
-                        }());
+  EXPECT_EQ(
+      trials, static_cast<int>(bp.size()) - 1 + [&] {  // the 180 deg equivalents are tried too
+        int n = 0;
+        for (std::size_t k = 1; k < bp.size(); ++k)
+          n += bp[k].candidates[0].grasp.symmetry_order == 2;
+        return n;
+      }());
   EXPECT_EQ(missing_grasps_report("box", with_taught), "");
   trials = 0;
   const GraspTrial never = [&](const grasp::Grasp&) {
@@ -199,8 +198,9 @@ TEST(GraspGen, APartWithNoFeasibleGraspIsReportedByNameAndTaughtGraspsAreKept) {
   };
   const auto none = check_grasps(bp, never, nullptr, 2);
   EXPECT_EQ(trials, 2 * static_cast<int>(bp.size()));
-  EXPECT_NE(missing_grasps_report("box", none).find("none of 2 simulated grasps held (last: dropped)"),
-            std::string::npos);
+  EXPECT_NE(
+      missing_grasps_report("box", none).find("none of 2 simulated grasps held (last: dropped)"),
+      std::string::npos);
 }
 
 TEST(GraspTrial, GeneratedGraspsHoldAPlateAndAChannelAndAGraspBesideThePartDoesNot) {
@@ -244,8 +244,8 @@ TEST(GraspTrial, GeneratedGraspsHoldAPlateAndAChannelAndAGraspBesideThePartDoesN
     EXPECT_NEAR(r.closed_opening_m, poses[0].candidates[0].width_m, 0.004);
     // the same grasp 10 cm to the side of the part: the fingers close on nothing
     grasp::Grasp beside = best;
-    beside.T_part_tool = Eigen::Translation3d(0.0, 0.10 + p->part.extent.y() / 2, 0.0) *
-                         beside.T_part_tool;
+    beside.T_part_tool =
+        Eigen::Translation3d(0.0, 0.10 + p->part.extent.y() / 2, 0.0) * beside.T_part_tool;
     const sim::TrialResult miss = trial(beside);
     EXPECT_FALSE(miss.held);
     EXPECT_FALSE(miss.why.empty());

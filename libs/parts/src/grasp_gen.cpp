@@ -117,8 +117,8 @@ Evaluation evaluate(const Surface& s, const Eigen::Vector3d& com, const GraspGen
   const Eigen::Vector3d tx(std::cos(yaw), std::sin(yaw), 0.0);
   const Eigen::Vector3d ty(std::sin(yaw), -std::cos(yaw), 0.0);  // tool y (tool z down)
   const bool scissor = mode == hal::GripperMode::kScissor;
-  const Eigen::Vector3d d = scissor ? ty : tx;   // closing axis (from the + side's pad)
-  const Eigen::Vector3d y = scissor ? tx : ty;   // across it
+  const Eigen::Vector3d d = scissor ? ty : tx;  // closing axis (from the + side's pad)
+  const Eigen::Vector3d y = scissor ? tx : ty;  // across it
   const Eigen::Vector3d c0(com.x() + lateral * y.x(), com.y() + lateral * y.y(), h);
   const double half_len = o.gripper.pad_length_m / 2;
   const std::vector<Pad> pads = pads_of(o, mode);
@@ -238,11 +238,13 @@ Evaluation evaluate(const Surface& s, const Eigen::Vector3d& com, const GraspGen
   const double clearance = (opening - width) / 2;
   // the score (lengths in mm): the centre of mass on the grip line counts most (gravity's
   // torque about the closing axis is what turns a part in the fingers), then the pads' contact
-  // height and reach, the faces' alignment, the room the open hand leaves
+  // height and reach, the faces' alignment, the room the open hand leaves; a narrow opening (the
+  // open hand then keeps off the rails and the neighbours)
   const double mm = 1e3;
   e.c.score = -0.05 * com_lat * mm - 0.01 * com_along * mm - 0.004 * std::abs(com.z() - h) * mm +
               0.04 * std::min(contact_h, 0.02) * mm + 1.0 * align +
-              0.01 * std::min(clearance, o.want_clearance_m) * mm + 0.01 * std::min(reach, 0.05) * mm;
+              0.01 * std::min(clearance, o.want_clearance_m) * mm +
+              0.01 * std::min(reach, 0.05) * mm - 0.005 * opening * mm;
   e.c.width_m = width;
   e.c.clearance_m = clearance;
   e.c.com_offset_m = com_lat;
@@ -264,8 +266,7 @@ Evaluation evaluate(const Surface& s, const Eigen::Vector3d& com, const GraspGen
 
 }  // namespace
 
-std::vector<PoseCandidates> generate_grasps(const model::PartType& part,
-                                            const model::TriMesh& mesh,
+std::vector<PoseCandidates> generate_grasps(const model::PartType& part, const model::TriMesh& mesh,
                                             const GraspGenOptions& o) {
   std::vector<PoseCandidates> out;
   const int yaws = std::max(1, static_cast<int>(std::lround(360.0 / o.yaw_step_deg)));
@@ -351,8 +352,8 @@ std::vector<PoseCandidates> generate_grasps(const model::PartType& part,
 }
 
 std::vector<PoseGrasp> check_grasps(const std::vector<PoseCandidates>& candidates,
-                                    const GraspTrial& trial,
-                                    const std::function<bool(int)>& taught, int max_trials) {
+                                    const GraspTrial& trial, const std::function<bool(int)>& taught,
+                                    int max_trials) {
   std::vector<PoseGrasp> out;
   for (const PoseCandidates& pc : candidates) {
     PoseGrasp pg;
@@ -383,8 +384,8 @@ std::vector<PoseGrasp> check_grasps(const std::vector<PoseCandidates>& candidate
       if (pc.candidates.empty())
         pg.why_none = pc.why_none;
       else
-        pg.why_none = fmt::format("none of {} simulated grasps held (last: {})", pg.trials,
-                                  pg.verdict.why);
+        pg.why_none =
+            fmt::format("none of {} simulated grasps held (last: {})", pg.trials, pg.verdict.why);
     }
     out.push_back(pg);
   }

@@ -56,10 +56,10 @@ struct Carrier {
     c.mode = mode;
     c.position = pos;
     c.speed = 255;
-    c.force = static_cast<std::uint8_t>(std::clamp(
-        std::lround((force_n - hal::kGripperMinForceN) /
-                    (hal::kGripperMaxForceN - hal::kGripperMinForceN) * 255.0),
-        0L, 255L));
+    c.force = static_cast<std::uint8_t>(
+        std::clamp(std::lround((force_n - hal::kGripperMinForceN) /
+                               (hal::kGripperMaxForceN - hal::kGripperMinForceN) * 255.0),
+                   0L, 255L));
     c.go = true;
     w.set_gripper_command(c);
   }
@@ -120,7 +120,8 @@ TrialResult run_grasp_trial(const model::CellConfig& cell, const TrialGrasp& g,
   const double z0 = part.T_world_part.translation().z();
   rig.move_to(p + up * 0.15, 0.8, yaw);
   rig.wait(0.2);
-  if (part.T_world_part.translation().z() - z0 < limits.min_lift_m || part.phase != PartPhase::kHeld)
+  if (part.T_world_part.translation().z() - z0 < limits.min_lift_m ||
+      part.phase != PartPhase::kHeld)
     return fail("the part stayed behind on the lift");
   const Pose before = w.T_world_tool().inverse() * part.T_world_part;
   rig.peak_accel = 0.0;

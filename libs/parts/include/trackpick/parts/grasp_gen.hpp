@@ -23,14 +23,14 @@
 namespace trackpick::parts {
 
 struct GraspGenOptions {
-  model::GripperConfig gripper;    ///< pad size, mode spreads (the cell file's gripper:)
-  model::GripperGeometry geometry; ///< finger boxes; tcp = the arm's tool depth
-  double approach_m = 0.06;        ///< straight descent onto the part [m]
-  double force_n = 40.0;           ///< grip force [N] (Table 4-4: 15-60)
-  double belt_clearance_m = 0.003; ///< pads' lower end above the resting plane [m]
-  double min_clearance_m = 0.005;  ///< open pads at least this far from the part, each side [m]
-  double want_clearance_m = 0.015; ///< open this far when the range allows [m]
-  double min_contact_m = 0.003;    ///< contact height on each pad at least [m]
+  model::GripperConfig gripper;     ///< pad size, mode spreads (the cell file's gripper:)
+  model::GripperGeometry geometry;  ///< finger boxes; tcp = the arm's tool depth
+  double approach_m = 0.06;         ///< straight descent onto the part [m]
+  double force_n = 40.0;            ///< grip force [N] (Table 4-4: 15-60)
+  double belt_clearance_m = 0.003;  ///< pads' lower end above the resting plane [m]
+  double min_clearance_m = 0.005;   ///< open pads at least this far from the part, each side [m]
+  double want_clearance_m = 0.015;  ///< open this far when the range allows [m]
+  double min_contact_m = 0.003;     ///< contact height on each pad at least [m]
   double max_contact_angle_deg = 25.0;  ///< contact normal off the closing axis at most
   double yaw_step_deg = 15.0;           ///< turns about the vertical tried
   double sample_m = 0.002;              ///< surface sample spacing [m]
@@ -39,14 +39,14 @@ struct GraspGenOptions {
 
 /// One scored candidate.
 struct GraspCandidate {
-  grasp::Grasp grasp;  ///< tool pose in the part frame, mode, opening, force, approach
-  double score = 0.0;  ///< higher is better (docs/parts.md: the terms)
-  double width_m = 0.0;        ///< across the contacts when closed
-  double clearance_m = 0.0;    ///< open pads to the part, each side
-  double com_offset_m = 0.0;   ///< centre of mass off the grip line, sideways
+  grasp::Grasp grasp;             ///< tool pose in the part frame, mode, opening, force, approach
+  double score = 0.0;             ///< higher is better (docs/parts.md: the terms)
+  double width_m = 0.0;           ///< across the contacts when closed
+  double clearance_m = 0.0;       ///< open pads to the part, each side
+  double com_offset_m = 0.0;      ///< centre of mass off the grip line, sideways
   double contact_height_m = 0.0;  ///< smallest of the three pads' contact heights
-  double yaw_deg = 0.0;        ///< closing direction about the vertical, resting frame
-  double height_m = 0.0;       ///< pads' centre above the resting plane
+  double yaw_deg = 0.0;           ///< closing direction about the vertical, resting frame
+  double height_m = 0.0;          ///< pads' centre above the resting plane
 };
 
 /// The candidates of one stable pose, best first; empty with the reason when none is feasible.
@@ -59,8 +59,7 @@ struct PoseCandidates {
 
 /// @pre `mesh` is the part's closed mesh in the part frame [m] and `part` its mass properties and
 /// stable poses (parts::import_part). Deterministic.
-std::vector<PoseCandidates> generate_grasps(const model::PartType& part,
-                                            const model::TriMesh& mesh,
+std::vector<PoseCandidates> generate_grasps(const model::PartType& part, const model::TriMesh& mesh,
                                             const GraspGenOptions& options = {});
 
 /// What a simulated grasp made of a candidate.
@@ -74,8 +73,8 @@ using GraspTrial = std::function<TrialVerdict(const grasp::Grasp&)>;
 /// The grasp kept for one stable pose.
 struct PoseGrasp {
   int stable_pose = 0;
-  bool taught = false;   ///< a taught grasp exists: nothing generated (it wins)
-  bool found = false;    ///< a candidate held in the trial
+  bool taught = false;  ///< a taught grasp exists: nothing generated (it wins)
+  bool found = false;   ///< a candidate held in the trial
   GraspCandidate chosen;
   TrialVerdict verdict;  ///< of the chosen one, or of the last one tried
   int trials = 0;
@@ -86,8 +85,8 @@ struct PoseGrasp {
 /// a candidate with a 180 deg equivalent (symmetry_order 2) keeps it only when the turned grasp
 /// holds as well. Poses with `taught(pose)` true are skipped.
 std::vector<PoseGrasp> check_grasps(const std::vector<PoseCandidates>& candidates,
-                                    const GraspTrial& trial,
-                                    const std::function<bool(int)>& taught, int max_trials = 4);
+                                    const GraspTrial& trial, const std::function<bool(int)>& taught,
+                                    int max_trials = 4);
 
 /// "NAME: no feasible grasp in stable pose K (REASON); ..." for the poses without one, empty when
 /// every pose has one (taught or generated).

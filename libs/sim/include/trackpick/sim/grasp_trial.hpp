@@ -26,21 +26,21 @@ struct TrialGrasp {
 };
 
 struct TrialLimits {
-  double max_slip_m = 0.002;      ///< part offset in the hand after the shake vs before
-  double max_turn_rad = 0.035;    ///< part rotation in the hand after the shake
-  double min_lift_m = 0.13;       ///< the part rises with the hand (a 0.15 m lift)
-  double part_yaw_rad = 0.4;      ///< the part's yaw on the belt (away from the world axes)
+  double max_slip_m = 0.002;    ///< part offset in the hand after the shake vs before
+  double max_turn_rad = 0.035;  ///< part rotation in the hand after the shake
+  double min_lift_m = 0.13;     ///< the part rises with the hand (a 0.15 m lift)
+  double part_yaw_rad = 0.4;    ///< the part's yaw on the belt (away from the world axes)
 };
 
 struct TrialResult {
   bool held = false;
-  std::string why;             ///< when not held
-  double slip_m = 0.0;         ///< part offset in the hand after the shake [m]
-  double turn_rad = 0.0;       ///< part rotation in the hand after the shake
-  double peak_accel = 0.0;     ///< of the tool during the shake [m/s^2]
+  std::string why;                ///< when not held
+  double slip_m = 0.0;            ///< part offset in the hand after the shake [m]
+  double turn_rad = 0.0;          ///< part rotation in the hand after the shake
+  double peak_accel = 0.0;        ///< of the tool during the shake [m/s^2]
   double closed_opening_m = 0.0;  ///< measured when closed
-  int approach_contacts = 0;   ///< open fingers or palm on the part before the close
-  int collisions = 0;          ///< hand with belt, rails, floor, other parts
+  int approach_contacts = 0;      ///< open fingers or palm on the part before the close
+  int collisions = 0;             ///< hand with belt, rails, floor, other parts
   double sim_time_s = 0.0;
 };
 
