@@ -96,7 +96,11 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                   "camera frames dropped "
                   "(fraction) and delivered late [s], belt speed off its set-point by up to "
                   "+-fraction, Kinect extrinsics "
-                  "off by METRES/DEGREES; 'none' turns off the cell file's faults: section");
+                  "off by METRES/DEGREES; timed device faults at cell time T [s]: "
+                  "kinect_stop=T/D, webcam_stop=T/D (no frames for D s), gripper_silent=T/D, "
+                  "gripper_fault=T, encoder_glitch=T/COUNTS, belt_step=T/FACTOR, arm_link=T/D, "
+                  "safety_stop=T (docs/faults.md); 'none' turns off the cell file's faults: "
+                  "section");
   run->add_option("--record-rate", opt.record_rate_hz,
                   "OUT/run.mcap: joint states, tool pose and commands at HZ (1..1000, 1000 = every "
                   "control cycle; 0 = no run.mcap)")

@@ -8,3 +8,4 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 trackpick_test(hal_distortion_test SOURCES distortion_test.cpp
   DEPS trackpick::hal opencv_core opencv_calib3d TIMEOUT 60)
 target_include_directories(hal_distortion_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+trackpick_test(hal_device_faults_test SOURCES device_faults_test.cpp DEPS trackpick::hal TIMEOUT 60)

@@ -226,5 +226,33 @@ TEST(CameraFaults, OutOfRangeSettingsAreRefused) {
   EXPECT_THROW(FaultyRgbdCamera(cam, f, CameraClock{}), Error);
 }
 
+// a camera that stops delivering (issue #29): nothing in the window, frames in flight lost with
+// it, frames again after it (with the latency still applied)
+TEST(CameraFaults, AStoppedCameraDeliversNothingInItsWindowAndResumesAfterIt) {
+  CameraFaults f;
+  f.latency_ns = 100 * kMs;
+  f.stop_from_ns = 1000 * kMs;
+  f.stop_until_ns = 2000 * kMs;
+  CameraFaultCounters c;
+  const auto got = run<FakeRgb, FaultyRgbCamera, RgbFrame>(f, 90, &c);  // 3 s of frames
+  ASSERT_FALSE(got.empty());
+  int before = 0, after = 0;
+  for (const Delivered& d : got) {
+    EXPECT_FALSE(d.at >= f.stop_from_ns && d.at < f.stop_until_ns) << "delivered at " << d.at;
+    EXPECT_FALSE(d.stamp >= f.stop_from_ns - f.latency_ns && d.stamp < f.stop_until_ns)
+        << "a frame taken while stopped (or in flight at the stop) came out, stamp " << d.stamp;
+    EXPECT_GE(d.at - d.stamp, f.latency_ns);
+    (d.at < f.stop_from_ns ? before : after)++;
+  }
+  EXPECT_GT(before, 20);
+  EXPECT_GT(after, 20) << "the camera delivers again after the window";
+  EXPECT_GE(c.stopped, 30u);
+  CameraFaults bad;
+  bad.stop_from_ns = 5;
+  bad.stop_until_ns = 5;
+  FakeRgb cam;
+  EXPECT_THROW(FaultyRgbCamera(cam, bad, [] { return TimeNs{0}; }), Error);
+}
+
 }  // namespace
 }  // namespace trackpick::hal

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "support/scratch.hpp"
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
@@ -109,6 +110,39 @@ TEST(FaultsCell, BadFaultSpecsAreRefusedBeforeTheRun) {
   }
   o.faults = "none";
   EXPECT_NO_THROW(validate_run_options(o));
+  std::filesystem::remove_all(o.out_dir);
+}
+
+// A timed device fault (issue #29): the safety stop input trips while part 1 is tracked (its
+// track runs from about 6.4 s to 8.7 s at seed 1). Part 1 ends with a recorded cause, the cell
+// resets the core and recovers, part 2 is handled; no part is missing from the record.
+TEST(FaultsCell, ASafetyStopMidTrackEndsThePartAndTheCellGoesOn) {
+  RunOptions o;
+  o.scenario = Scenario::eye_to_hand;
+  o.parts = 2;
+  o.seed = 1;  // the fault time is taken from this seed's timeline
+  o.faults = "safety_stop=7.5";
+  o.out_dir = trackpick::test::scratch_dir("faults_safety_stop").string();
+  o.report = false;
+  o.record_rate_hz = 0;
+  RunArtifacts art;
+  const RunSummary s = run_cell(o, simcell::sim_backend_factory(), nullptr, {}, &art);
+  EXPECT_FALSE(s.interrupted) << s.stop_reason;
+  ASSERT_EQ(static_cast<int>(s.parts.size()), 2);
+  EXPECT_EQ(s.parts_fed, 2) << "every part fed has its record";
+  EXPECT_GE(s.safety_stops, 1);
+  EXPECT_EQ(s.collisions, 0);
+  const PartRecord& p1 = s.parts[0];
+  EXPECT_NE(p1.outcome, PartOutcome::placed_correct) << "the stop hit part 1";
+  EXPECT_NE(p1.outcome, PartOutcome::pending);
+  EXPECT_EQ(p1.cause, FailureCause::safety_stop) << p1.failure;
+  const PartRecord& p2 = s.parts[1];
+  EXPECT_EQ(p2.outcome, PartOutcome::placed_correct) << "the cell recovered: " << p2.failure;
+  EXPECT_EQ(s.faults.spec, "safety_stop=7.5");
+  std::ifstream in(art.summary_json);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["parts"].size(), 2u);
+  EXPECT_EQ(j["faults"]["spec"], "safety_stop=7.5");
   std::filesystem::remove_all(o.out_dir);
 }
 

@@ -163,5 +163,105 @@ TEST(FaultSeeds, CamerasAndBeltGetIndependentStreams) {
   EXPECT_DOUBLE_EQ(belt_faults(f, 3).change, 0.2);
 }
 
+// the timed device faults of issue #29
+TEST(TimedFaults, EveryTimedFaultParsesRoundTripsAndMapsToItsDecorator) {
+  const FaultConfig f = parse_fault_spec(
+      "kinect_stop=12.5/3,webcam_stop=20/1.5,gripper_silent=30/2,gripper_fault=40,"
+      "encoder_glitch=50/-4000,belt_step=60/1.3,arm_link=70/0.5,safety_stop=80,drop=0.1");
+  EXPECT_EQ(f.kinect_stop, (TimedFault{12.5, 3}));
+  EXPECT_EQ(f.webcam_stop, (TimedFault{20, 1.5}));
+  EXPECT_EQ(f.gripper_silent, (TimedFault{30, 2}));
+  EXPECT_EQ(f.gripper_fault, (TimedFault{40, 0}));
+  EXPECT_EQ(f.encoder_glitch, (TimedFault{50, -4000}));
+  EXPECT_EQ(f.belt_step, (TimedFault{60, 1.3}));
+  EXPECT_EQ(f.arm_link, (TimedFault{70, 0.5}));
+  EXPECT_EQ(f.safety_stop, (TimedFault{80, 0}));
+  EXPECT_TRUE(f.timed());
+  EXPECT_TRUE(f.cameras());
+  EXPECT_EQ(parse_fault_spec(to_spec(f)), f) << to_spec(f);
+  // one alone: any() and the spec carry it
+  const FaultConfig g = parse_fault_spec("safety_stop=0");
+  EXPECT_TRUE(g.any());
+  EXPECT_FALSE(g.cameras());
+  EXPECT_EQ(to_spec(g), "safety_stop=0");
+  EXPECT_FALSE(FaultConfig{}.timed());
+
+  // the decorators' windows on the devices' clock [ns]
+  const hal::CameraFaults k = camera_faults(f, 1, 0), w = camera_faults(f, 1, 1);
+  EXPECT_EQ(k.stop_from_ns, 12'500'000'000);
+  EXPECT_EQ(k.stop_until_ns, 15'500'000'000);
+  EXPECT_EQ(w.stop_from_ns, 20'000'000'000);
+  EXPECT_EQ(w.stop_until_ns, 21'500'000'000);
+  EXPECT_EQ(camera_faults(FaultConfig{}, 1, 0).stop_from_ns, -1);
+  const hal::GripperFaults gr = gripper_faults(f);
+  EXPECT_EQ(gr.silent.from_ns, 30'000'000'000);
+  EXPECT_EQ(gr.silent.until_ns, 32'000'000'000);
+  EXPECT_EQ(gr.fault_at_ns, 40'000'000'000);
+  const hal::ConveyorFaults c = conveyor_faults(f);
+  EXPECT_EQ(c.glitch_at_ns, 50'000'000'000);
+  EXPECT_EQ(c.glitch_counts, -4000);
+  EXPECT_EQ(c.step_at_ns, 60'000'000'000);
+  EXPECT_DOUBLE_EQ(c.step_factor, 1.3);
+  const hal::JointLinkFaults j = arm_link_faults(f);
+  EXPECT_EQ(j.lost.from_ns, 70'000'000'000);
+  EXPECT_EQ(j.lost.until_ns, 70'500'000'000);
+  EXPECT_FALSE(gripper_faults(FaultConfig{}).any());
+  EXPECT_FALSE(conveyor_faults(FaultConfig{}).any());
+  EXPECT_FALSE(arm_link_faults(FaultConfig{}).any());
+}
+
+TEST(TimedFaults, BadTimedFaultsAreRefusedNamingTheFaultAndItsRange) {
+  struct Case {
+    const char* spec;
+    std::vector<const char*> expect;
+  };
+  const Case cases[] = {
+      {"kinect_stop=12", {"kinect_stop", "kinect_stop=T/D"}},
+      {"gripper_fault=12/3", {"gripper_fault", "gripper_fault=T"}},
+      {"safety_stop=-1", {"safety_stop time", "[0, 86400] s"}},
+      {"arm_link=5/0", {"arm_link duration", "> 0 s"}},
+      {"arm_link=5/20", {"arm_link D", "[0, 10] s"}},
+      {"gripper_silent=5/100", {"gripper_silent D", "[0, 60] s"}},
+      {"encoder_glitch=5/0.5", {"encoder_glitch counts", "nonzero integer"}},
+      {"encoder_glitch=5/2e6", {"encoder_glitch COUNTS", "counts"}},
+      {"belt_step=5/3", {"belt_step FACTOR", "[0, 2]"}},
+      {"belt_step=x/1", {"belt_step time", "needs a number"}},
+      {"webcam_stop=1/2,webcam_stop=3/4", {"'webcam_stop' given twice"}},
+      {"camera_stop=1/2", {"unknown fault 'camera_stop'", "kinect_stop", "safety_stop"}},
+  };
+  for (const Case& c : cases) {
+    const std::string e = error_of(c.spec);
+    ASSERT_FALSE(e.empty()) << c.spec << " was accepted";
+    EXPECT_NE(e.find("--faults"), std::string::npos) << e;
+    for (const char* want : c.expect)
+      EXPECT_NE(e.find(want), std::string::npos) << c.spec << ": " << e;
+  }
+}
+
+TEST(TimedFaults, TheCellFileTakesThemAsMaps) {
+  FaultConfig f;
+  ASSERT_EQ(load_with_faults("  kinect_stop: {at_s: 12.5, duration_s: 3}\n"
+                             "  gripper_fault: {at_s: 40}\n"
+                             "  encoder_glitch: {at_s: 50, counts: -4000}\n"
+                             "  belt_step: {at_s: 60, factor: 1.3}\n"
+                             "  safety_stop: {at_s: 80}\n",
+                             &f),
+            "");
+  EXPECT_EQ(f, parse_fault_spec("kinect_stop=12.5/3,gripper_fault=40,encoder_glitch=50/-4000,"
+                                "belt_step=60/1.3,safety_stop=80"));
+  std::string e = load_with_faults("  arm_link: {at_s: 5, duration_s: 30}\n");
+  EXPECT_NE(e.find("faults.arm_link.duration_s"), std::string::npos) << e;
+  EXPECT_NE(e.find("[0, 10]"), std::string::npos) << e;
+  e = load_with_faults("  safety_stop: {at_s: 5, duration_s: 1}\n");
+  EXPECT_NE(e.find("duration_s"), std::string::npos) << e;
+  e = load_with_faults("  belt_step: 1.3\n");
+  EXPECT_NE(e.find("belt_step"), std::string::npos) << e;
+  EXPECT_NE(e.find("at_s"), std::string::npos) << e;
+  e = load_with_faults("  encoder_glitch: {at_s: 5, counts: 0}\n");
+  EXPECT_NE(e.find("nonzero integer"), std::string::npos) << e;
+  e = load_with_faults("  gripper_silent: {duration_s: 2}\n");
+  EXPECT_NE(e.find("at_s"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace trackpick::model

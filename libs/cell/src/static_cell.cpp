@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "trackpick/cell/grasp_check.hpp"
+#include "trackpick/control/hal_io.hpp"
 #include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/perception/snapshot.hpp"
 #include "trackpick/perception/stable_poses.hpp"
@@ -406,7 +407,25 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
   finish_run(summary);
 }
 
+void StaticCell::recover_gripper() {
+  hal::Gripper& g = backend_.gripper();
+  if (g.state() != hal::State::kFault) return;
+  // a latched gripper fault (a fault code, a lost device) would fail every later part: reset it,
+  // activate it again and open the hand (the Robotiq re-activation), when the core holds
+  spdlog::warn("gripper fault ({}): resetting and re-activating the gripper", g.fault_message());
+  if (g.reset_fault() != hal::Result::kOk || g.activate() != hal::Result::kOk) {
+    spdlog::warn("the gripper does not reset (state {})", hal::to_string(g.state()));
+    return;
+  }
+  if (backend_.core().core_state() != control::CoreState::idle) return;
+  control::GripperAction open(g, 3.0);
+  if (!open.set_request(false, hal::GripperMode::kBasic, hal::kGripperMinForceN) ||
+      backend_.run_skill(open, 5.0) != control::SkillStatus::done)
+    spdlog::warn("the gripper did not open after its reset: {}", open.error());
+}
+
 void StaticCell::finish_part(RunSummary& summary, PartRecord& rec) {
+  recover_gripper();
   rec.cycle_s = backend_.time_s() - rec.arrival_s;
   if (rec.outcome == PartOutcome::placed_correct && example_t0_ < 0) {
     example_t0_ = rec.arrival_s;

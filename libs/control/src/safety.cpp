@@ -34,6 +34,8 @@ const char* safety_flag_name(std::uint32_t bit) noexcept {
       return "device_fault";
     case kStopRequest:
       return "stop_request";
+    case kExternalStop:
+      return "external_stop";
     default:
       return "unknown";
   }

@@ -19,6 +19,8 @@ void check(const CameraFaults& f, const CameraClock& now, const std::string& cam
                 std::to_string(f.drop_fraction) + " outside [0, 1)");
   if (f.latency_ns < 0) throw Error("camera faults of " + camera + ": latency must be >= 0 ns");
   if (!now) throw Error("camera faults of " + camera + ": no clock");
+  if (f.stop_from_ns >= 0 && !(f.stop_until_ns > f.stop_from_ns))
+    throw Error("camera faults of " + camera + ": the stop window ends before it begins");
 }
 
 }  // namespace
@@ -114,10 +116,16 @@ FrameResult FaultyCamera<Base, Frame>::grab(Frame& out) {
   if (this->state() == State::kFault) return FrameResult::kFault;
   if (!this->active()) return FrameResult::kInvalidState;
   // everything new from the wrapped camera (it hands out one frame per call, the newest)
+  const TimeNs now = now_();
+  const bool stopped = faults_.stopped(now);
   for (std::size_t i = 0; i < line_.capacity() + 1; ++i) {
     const FrameResult r = inner_.grab(line_.scratch());
     if (r == FrameResult::kNewFrame) {
-      line_.push_scratch(counters_);
+      // taken while the stream was down (also one polled just after the window): lost
+      if (stopped || faults_.stopped(line_.scratch().stamp_ns))
+        ++counters_.stopped;
+      else
+        line_.push_scratch(counters_);
       continue;
     }
     if (r == FrameResult::kFault) {
@@ -129,7 +137,12 @@ FrameResult FaultyCamera<Base, Frame>::grab(Frame& out) {
     if (r == FrameResult::kInvalidState) return r;
     break;
   }
-  return line_.pop_due(now_(), out, counters_) ? FrameResult::kNewFrame : FrameResult::kNoNewFrame;
+  if (stopped) {
+    counters_.stopped += line_.size();  // the frames in flight are lost with the stream
+    line_.clear();
+    return FrameResult::kNoNewFrame;
+  }
+  return line_.pop_due(now, out, counters_) ? FrameResult::kNewFrame : FrameResult::kNoNewFrame;
 }
 
 template class FaultyCamera<RgbdCamera, RgbdFrame>;

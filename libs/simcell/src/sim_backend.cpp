@@ -12,6 +12,7 @@
 #include "trackpick/control/logger.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/hal/camera_faults.hpp"
+#include "trackpick/hal/device_faults.hpp"
 #include "trackpick/model/gripper_geometry.hpp"
 #include "trackpick/record/run_recording.hpp"
 #include "trackpick/robot/model.hpp"
@@ -79,6 +80,16 @@ struct SimBackend::Impl : control::LockstepPlant {
   std::unique_ptr<hal::FaultyRgbdCamera> faulty_kinect;
   std::unique_ptr<hal::FaultyRgbCamera> faulty_webcam;
   Pose T_kinect_error = Pose::Identity();
+  // the timed device faults (issue #29): decorators of the gripper, conveyor and arm joints, and
+  // the safety stop input (ControlCore::raise_fault(kExternalStop) at its time, once: what the
+  // cell's safety relay raises, latched as a fault like any monitor's)
+  std::unique_ptr<hal::FaultyGripper> faulty_gripper;
+  std::unique_ptr<hal::FaultyConveyor> faulty_conveyor;
+  std::unique_ptr<hal::FaultyJointGroup> faulty_joints;
+  hal::Gripper* gripper_dev = nullptr;    // what the cell and the core see
+  hal::Conveyor* conveyor_dev = nullptr;  // (the decorator, or the sim device)
+  hal::JointGroup* joints_dev = nullptr;
+  std::int64_t safety_stop_ns = -1;
   std::unique_ptr<control::HalJointIo> io;
   std::unique_ptr<control::StopSkill> stop;
   std::unique_ptr<control::Logger> logger;
@@ -149,9 +160,13 @@ struct SimBackend::Impl : control::LockstepPlant {
 
   void advance(std::int64_t /*dt_ns*/) noexcept override {
     const std::int64_t t = world->time_ns();
-    (void)conveyor->write(t, world->timestep_s());
+    if (safety_stop_ns >= 0 && t >= safety_stop_ns) {
+      safety_stop_ns = -1;
+      core->raise_fault(control::kExternalStop);
+    }
+    (void)conveyor_dev->write(t, world->timestep_s());
     world->step();
-    (void)conveyor->read(world->time_ns(), world->timestep_s());
+    (void)conveyor_dev->read(world->time_ns(), world->timestep_s());
     record_video();
     record_scene();
     if (track_speed) {
@@ -237,7 +252,27 @@ SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
       m.faulty_webcam =
           std::make_unique<hal::FaultyRgbCamera>(*m.webcam, model::camera_faults(f, seed, 1), now);
     }
-    if (f.belt_speed_change > 0) m.conveyor->set_speed_faults(model::belt_faults(f, seed));
+    m.gripper_dev = m.gripper.get();
+    m.conveyor_dev = m.conveyor.get();
+    m.joints_dev = m.joints.get();
+    if (const hal::GripperFaults g = model::gripper_faults(f); g.any()) {
+      m.faulty_gripper = std::make_unique<hal::FaultyGripper>(*m.gripper, g);
+      m.gripper_dev = m.faulty_gripper.get();
+    }
+    if (const hal::ConveyorFaults c = model::conveyor_faults(f); c.any()) {
+      m.faulty_conveyor = std::make_unique<hal::FaultyConveyor>(*m.conveyor, c);
+      if (m.cfg.conveyor.start_running) {
+        (void)m.faulty_conveyor->set_speed(m.cfg.conveyor.initial_speed_mps);
+        m.faulty_conveyor->start();
+      }
+      m.conveyor_dev = m.faulty_conveyor.get();
+    }
+    if (const hal::JointLinkFaults j = model::arm_link_faults(f); j.any()) {
+      m.faulty_joints = std::make_unique<hal::FaultyJointGroup>(*m.joints, j);
+      m.joints_dev = m.faulty_joints.get();
+    }
+    if (f.safety_stop.on()) m.safety_stop_ns = std::llround(f.safety_stop.at_s * 1e9);
+    if (f.belt_speed_change > 0) m.conveyor_dev->set_speed_faults(model::belt_faults(f, seed));
     m.T_kinect_error = model::extrinsic_error(f, seed);
   }
 
@@ -261,7 +296,7 @@ SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
   control::ControlCoreConfig cc =
       options.core_config ? *options.core_config : sim_core_config(m.model, safety);
   cc.safety.obstacles = cell::cell_obstacles(m.cfg, m.model.T_world_base);
-  m.io = std::make_unique<control::HalJointIo>(*m.joints);
+  m.io = std::make_unique<control::HalJointIo>(*m.joints_dev);
   m.stop = std::make_unique<control::StopSkill>(control::JointMotionLimits::from_model(m.model));
   if (!options.out_dir.empty()) {
     std::error_code ec;
@@ -283,7 +318,7 @@ SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
     if (m.logger) m.logger->set_sink(m.recording->control_sink());
   }
   m.core = std::make_unique<control::ControlCore>(m.model, cc, *m.io, *m.stop, m.logger.get());
-  m.core->attach_gripper(m.gripper.get());  // commands beside the active skill (tracking grasps)
+  m.core->attach_gripper(m.gripper_dev);  // commands beside the active skill (tracking grasps)
   m.passive = std::make_unique<control::PassiveSkills>(m.model, *m.core);
   control::ExecutiveConfig ec;
   ec.request_realtime = false;  // lockstep: simulated time, no RT scheduling
@@ -302,7 +337,7 @@ SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
     m.next_video_s = m.world->time_s();
   }
   // read the devices once so the first cycle sees the real state
-  (void)m.conveyor->read(m.world->time_ns(), m.world->timestep_s());
+  (void)m.conveyor_dev->read(m.world->time_ns(), m.world->timestep_s());
   m.last_tool = m.world->T_world_tool().translation();
 }
 
@@ -315,8 +350,8 @@ SimBackend::~SimBackend() {
 
 const robot::RobotModel& SimBackend::model() const { return impl_->model; }
 control::ControlCore& SimBackend::core() { return *impl_->core; }
-hal::Gripper& SimBackend::gripper() { return *impl_->gripper; }
-hal::Conveyor& SimBackend::conveyor() { return *impl_->conveyor; }
+hal::Gripper& SimBackend::gripper() { return *impl_->gripper_dev; }
+hal::Conveyor& SimBackend::conveyor() { return *impl_->conveyor_dev; }
 hal::RgbdCamera& SimBackend::kinect() {
   if (impl_->faulty_kinect) return *impl_->faulty_kinect;
   return *impl_->kinect;

@@ -93,6 +93,10 @@ class StaticCell {
   /// part placed correctly), the record appended, fed and collision counts from the ground
   /// truth, cell time and counts.
   void finish_part(RunSummary& summary, PartRecord& rec);
+  /// A gripper in fault (a fault code it reported, issue #29) is reset, activated and opened
+  /// again, so that the next part finds it working; nothing when it is not in fault. finish_part()
+  /// calls it first.
+  void recover_gripper();
   /// End of a run: the belt stopped, fed and collision counts, a pending record for every part
   /// fed that never reached the light sensor, cell time and counts.
   void finish_run(RunSummary& summary);

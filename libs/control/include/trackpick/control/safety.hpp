@@ -28,6 +28,8 @@ enum SafetyFlag : std::uint32_t {
   kIkFailure = 1u << 9,       ///< the Cartesian reference has no IK solution
   kDeviceFault = 1u << 10,    ///< a device read or write failed
   kStopRequest = 1u << 11,    ///< stop requested by the application
+  kExternalStop = 1u << 12,   ///< the cell's safety stop input tripped (an e-stop chain, a light
+                              ///< curtain, a door switch): raise_fault() from its monitor
 };
 
 /// Name of one flag bit ("position_limit", ...); "unknown" for other values.

@@ -19,7 +19,14 @@ struct CameraFaults {
   double drop_fraction = 0.0;  ///< probability that a frame is lost, [0, 1); independent per frame
   TimeNs latency_ns = 0;       ///< a frame is delivered no earlier than stamp + latency [ns], >= 0
   std::uint64_t seed = 1;      ///< seed of the drop decisions (the same seed drops the same frames)
-  bool any() const noexcept { return drop_fraction > 0.0 || latency_ns > 0; }
+  /// The camera stops delivering in [stop_from_ns, stop_until_ns) (frames taken from the wrapped
+  /// camera then and frames in flight are lost; grab() returns kNoNewFrame); off when < 0.
+  TimeNs stop_from_ns = -1;
+  TimeNs stop_until_ns = -1;
+  bool stopped(TimeNs t) const noexcept {
+    return stop_from_ns >= 0 && t >= stop_from_ns && t < stop_until_ns;
+  }
+  bool any() const noexcept { return drop_fraction > 0.0 || latency_ns > 0 || stop_from_ns >= 0; }
 };
 
 /// Counters of a camera decorator.
@@ -29,6 +36,7 @@ struct CameraFaultCounters {
   std::uint64_t delivered = 0;  ///< frames handed out by grab()
   std::uint64_t skipped = 0;    ///< due frames superseded by a newer due frame before a grab(), or
                                 ///< pushed out of a full delay line
+  std::uint64_t stopped = 0;    ///< frames lost while the camera was stopped (stop window)
 };
 
 /// The clock the decorator compares capture stamps against [ns], on the frames' clock (cell time).
@@ -47,6 +55,7 @@ class FrameDelayLine {
   /// Swap the newest due frame into `out` (older due frames are skipped). False when none is due.
   bool pop_due(TimeNs now_ns, Frame& out, CameraFaultCounters& c);
   void clear() noexcept { count_ = 0; }
+  std::size_t size() const noexcept { return count_; }
   Frame& scratch() noexcept { return scratch_; }
   std::size_t capacity() const noexcept { return slots_.size(); }
 
