@@ -146,5 +146,28 @@ TEST(FaultsCell, ASafetyStopMidTrackEndsThePartAndTheCellGoesOn) {
   std::filesystem::remove_all(o.out_dir);
 }
 
+// A gripper fault code just before part 1's grasp closes (seed 1: the track runs 6.4-8.7 s, the
+// close at about 8.1 s): part 1 ends as a gripper failure (not a grasp of nothing), the cell resets
+// and re-activates the gripper, and part 2 is placed.
+TEST(FaultsCell, AGripperFaultCodeFailsOnePartAndTheGripperIsResetForTheNext) {
+  RunOptions o;
+  o.scenario = Scenario::eye_to_hand;
+  o.parts = 2;
+  o.seed = 1;
+  o.faults = "gripper_fault=7.5";
+  o.out_dir = trackpick::test::scratch_dir("faults_gripper_fault").string();
+  o.report = false;
+  o.record_rate_hz = 0;
+  const RunSummary s = run_cell(o, simcell::sim_backend_factory(), nullptr, {}, nullptr);
+  EXPECT_FALSE(s.interrupted) << s.stop_reason;
+  ASSERT_EQ(static_cast<int>(s.parts.size()), 2);
+  EXPECT_EQ(s.parts_fed, 2);
+  EXPECT_EQ(s.parts[0].cause, FailureCause::gripper_failed) << s.parts[0].failure;
+  EXPECT_NE(s.parts[0].outcome, PartOutcome::pending);
+  EXPECT_EQ(s.parts[1].outcome, PartOutcome::placed_correct)
+      << "the gripper works again: " << s.parts[1].failure;
+  std::filesystem::remove_all(o.out_dir);
+}
+
 }  // namespace
 }  // namespace trackpick::cell

@@ -109,7 +109,11 @@ void finish_intercept(control::ControlCore& core, InterceptOutcome& io, bool clo
                       const grasp::Grasp& g) {
   const control::RobotState st = core.state();
   io.object_detected = !st.gripper_fault && st.gripper_object_detected;
-  if (io.lifted && !io.object_detected)
+  // a gripper that does not answer (or reports a fault) is not a grasp of nothing
+  if (io.lifted && !io.object_detected && st.gripper_fault)
+    io.fail(FailureCause::gripper_failed,
+            "the gripper did not answer or reported a fault when the grasp closed");
+  else if (io.lifted && !io.object_detected)
     io.fail(FailureCause::closed_on_nothing, "the gripper closed on nothing");
   if (!io.lifted && closed) (void)command_gripper(core, false, g);
 }

@@ -140,8 +140,8 @@ Result FaultyConveyor::read(TimeNs time_ns, double period_s) noexcept {
     return set_fault(why.empty() ? "wrapped conveyor fault" : why.c_str());
   }
   if (r != Result::kOk) return r;
-  offset_ = faults_.glitch_at_ns >= 0 && time_ns >= faults_.glitch_at_ns ? faults_.glitch_counts
-                                                                           : 0;
+  offset_ =
+      faults_.glitch_at_ns >= 0 && time_ns >= faults_.glitch_at_ns ? faults_.glitch_counts : 0;
   status_ = inner_.status();
   status_.running = run_request_;  // the cell's request and set-point, not the drive's
   status_.speed_setpoint_mps = run_request_ ? speed_request_mps_ : 0.0;
