@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "support/alloc_guard.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/hal/fake_joint_group.hpp"
 
@@ -229,6 +230,48 @@ TEST(FaultyJointGroup, TheLinkIsLostInItsWindowAndTheStateAndCommandsPassOtherwi
   EXPECT_EQ(fj.unanswered(), 20u);
   EXPECT_EQ(fj.state(), State::kActive);
   EXPECT_GT((fj.state_measured().position - q_lost).norm(), 0.0) << "the arm moved on";
+}
+
+// the 1 kHz path: read() and write() of every decorator, in and out of their faults, allocate
+// nothing (the fault message buffer was reserved at configure)
+TEST(DeviceFaults, ReadAndWriteAllocateNothing) {
+  EchoGripper g;
+  bring_up(g);
+  GripperFaults gf;
+  gf.silent = {100 * kMs, 200 * kMs};
+  gf.fault_at_ns = 300 * kMs;
+  FaultyGripper fg(g, gf);
+  TestConveyor c;
+  bring_up(c);
+  ConveyorFaults cf;
+  cf.glitch_at_ns = 100 * kMs;
+  cf.glitch_counts = 50;
+  cf.step_at_ns = 200 * kMs;
+  cf.step_factor = 1.3;
+  FaultyConveyor fc(c, cf);
+  ASSERT_EQ(fc.set_speed(0.1), Result::kOk);
+  fc.start();
+  FakeJointGroup j("arm", 7);
+  bring_up(j);
+  JointLinkFaults jf;
+  jf.lost = {100 * kMs, 200 * kMs};
+  FaultyJointGroup fj(j, jf);
+  fj.command().mode = CommandMode::kTorque;
+  int faults = 0;
+  trackpick::test::AllocGuard guard;
+  for (TimeNs t = 0; t < 400 * kMs; t += kMs) {
+    faults += fg.read(t, 1e-3) != Result::kOk;
+    faults += fg.write(t, 1e-3) != Result::kOk;
+    faults += fc.write(t, 1e-3) != Result::kOk;
+    faults += fc.read(t, 1e-3) != Result::kOk;
+    faults += fj.read(t, 1e-3) != Result::kOk;
+    faults += fj.write(t, 1e-3) != Result::kOk;
+  }
+  if (trackpick::test::alloc_guard_available()) {
+    EXPECT_EQ(guard.count(), 0u);
+  }
+  EXPECT_GT(faults, 0) << "the faults were on the path measured";
+  EXPECT_EQ(fg.state(), State::kFault);
 }
 
 }  // namespace
