@@ -6,7 +6,9 @@
 /// allows. Poses handed out are in the robot base frame. The cell file's `faults:` section
 /// (sim/faults.hpp) is applied here: kinect()/webcam() are then the HAL fault decorators around
 /// the sim cameras, the conveyor runs the belt speed profile, T_base_kinect() carries the
-/// extrinsic error.
+/// extrinsic error; with a timed device fault (docs/faults.md) gripper(), conveyor() and the
+/// core's joints are the HAL decorators of hal/device_faults.hpp, and the safety stop trips the
+/// core's external stop input (control::kExternalStop).
 #include <cstdint>
 #include <memory>
 #include <optional>
