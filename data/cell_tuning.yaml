@@ -82,6 +82,7 @@ tracking:                            # the tracking cycle, both sensors (trackin
   edge_margin_m: 0.02                # a part's own light-sensor edges: within its length along the belt plus this (the beam's width, the encoder's delay; assumed)
   unknown_part_length_m: 0.15        # ... the length taken for a part not recognized (below the feeder's 0.28 m spacing, above the parts'; assumed)
   relook_nudge_m: 0.04               # a part not recognized where it stands is moved on this far for another look (a different view, well inside the window; assumed)
+  locate_radius_m: 0.08              # eye to hand: the part's footprint centre is looked for this far around its recognized origin where it stands (assumed)
 interception:                        # the two strategies (libs/tracking interception.hpp)
   thesis:                            # §7.2: follow, one prediction, a fast move to the predicted grasp
     strike_after_sensor_m: 0.0       # the strike threshold this far downstream of the light sensor (seed 1 at ratio 1.4: 50/50 at 0, 49/50 at 0.10)
@@ -128,6 +129,11 @@ eye_in_hand:                         # the wrist-webcam tracking (eye_in_hand_ce
   follow_height_step_m: 0.01         # the follow heights tried, down from the first one
   follow_height_round_m: 0.005       # the first follow height over a tall part is rounded up to this
   descent_height_step_m: 0.005       # the heights down to which the open fingers clear the part at the descent's start, checked this far apart
+  follow_track_step_m: 0.02          # the follow poses checked this far apart along the part's travel to the end of the grasp
+  follow_jump_max_rad: 0.3           # largest joint change between neighbouring follow poses (an IK jump otherwise)
+  relead_tol_m: 0.003                # the move overhead is planned again when its arrival misses the lead by this much belt travel
+  arrive_tol_m: 0.005                # the tool this close to the view pose has arrived
+  frame_tool_match_s: 0.02           # a webcam frame is used when a tool pose was measured this close to its capture
   updates:                           # "three times on tracking" (§7.2)
     min_updates: 3                   # [-] webcam updates before the descent
     min_interval_s: 0.03             # at most one per fresh webcam frame (30 Hz)

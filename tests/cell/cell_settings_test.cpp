@@ -189,6 +189,7 @@ void expect_same(const TrackingCellConfig& a, const TrackingCellConfig& b) {
   SAME(edge_margin_m);
   SAME(unknown_part_length_m);
   SAME(relook_nudge_m);
+  SAME(locate_radius_m);
 }
 
 void expect_same(const EyeInHandConfig& a, const EyeInHandConfig& b) {
@@ -238,6 +239,11 @@ void expect_same(const EyeInHandConfig& a, const EyeInHandConfig& b) {
   SAME(follow_height_step_m);
   SAME(follow_height_round_m);
   SAME(descent_height_step_m);
+  SAME(follow_track_step_m);
+  SAME(follow_jump_max_rad);
+  SAME(relead_tol_m);
+  SAME(arrive_tol_m);
+  SAME(frame_tool_match_s);
   SAME(frame_dir);
 }
 

@@ -149,6 +149,7 @@ std::vector<Field> tracking_fields() {
       TP_FIELD("tracking.edge_margin_m", 0.0, 0.2, "m", tracking.edge_margin_m),
       TP_FIELD("tracking.unknown_part_length_m", 0.01, 1.0, "m", tracking.unknown_part_length_m),
       TP_FIELD("tracking.relook_nudge_m", 0.0, 0.3, "m", tracking.relook_nudge_m),
+      TP_FIELD("tracking.locate_radius_m", 0.005, 0.5, "m", tracking.locate_radius_m),
   };
 }
 
@@ -222,6 +223,12 @@ std::vector<Field> eye_in_hand_fields() {
                eye_in_hand.follow_height_round_m),
       TP_FIELD("eye_in_hand.descent_height_step_m", 0.001, 0.05, "m",
                eye_in_hand.descent_height_step_m),
+      TP_FIELD("eye_in_hand.follow_track_step_m", 0.002, 0.1, "m", eye_in_hand.follow_track_step_m),
+      TP_FIELD("eye_in_hand.follow_jump_max_rad", 0.01, 1.5, "rad",
+               eye_in_hand.follow_jump_max_rad),
+      TP_FIELD("eye_in_hand.relead_tol_m", 0.0001, 0.05, "m", eye_in_hand.relead_tol_m),
+      TP_FIELD("eye_in_hand.arrive_tol_m", 0.0005, 0.05, "m", eye_in_hand.arrive_tol_m),
+      TP_FIELD("eye_in_hand.frame_tool_match_s", 0.001, 0.5, "s", eye_in_hand.frame_tool_match_s),
       TP_FIELD("eye_in_hand.updates.min_updates", 1, 20, "", eye_in_hand.policy.min_updates),
       TP_FIELD("eye_in_hand.updates.min_interval_s", 0.0, 1.0, "s",
                eye_in_hand.policy.min_interval_s),

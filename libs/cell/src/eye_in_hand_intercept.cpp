@@ -279,12 +279,12 @@ bool EyeInHandIntercept::track_ok(const control::JointVector& q_arrive,
                                   const Eigen::Vector3d& p_aim) {
   control::JointVector q = q_arrive, next;
   const double travel = v_belt_ * t_after(follow_h_);
-  const int n = std::max(1, static_cast<int>(std::ceil(travel / 0.02)));
+  const int n = std::max(1, static_cast<int>(std::ceil(travel / eih_.follow_track_step_m)));
   for (int k = 1; k <= n; ++k) {
     const Eigen::Vector3d p = p_aim + (travel * k / n) * belt_.direction;
     if (env_.kin.solve(view_pose(part_pose(q_part_, p) * T_part_tool_, p), q, next) !=
             control::IkOutcome::ok ||
-        !inside(next, 0.0) || (next - q).cwiseAbs().maxCoeff() > 0.3) {
+        !inside(next, 0.0) || (next - q).cwiseAbs().maxCoeff() > eih_.follow_jump_max_rad) {
       if (cfg_.base.verbose) {
         std::string qs;
         for (int i = 0; i < control::kDof; ++i) qs += fmt::format(" {:+.3f}", next[i]);
@@ -485,7 +485,8 @@ Step EyeInHandIntercept::move_started() {
   finished0_ = b_.core().skills_finished();  // a preempted move counts as finished
   const std::size_t k = move_k_;
   const double arrive = t_move_k_ + (joint_path_ ? jmoves_[k]->duration() : lmoves_[k]->duration());
-  if (k + 1 < jmoves_.size() && std::abs(arrive - (t_start_ + lead_)) * v_belt_ >= 0.003) {
+  if (k + 1 < jmoves_.size() &&
+      std::abs(arrive - (t_start_ + lead_)) * v_belt_ >= eih_.relead_tol_m) {
     lead_ = arrive - t_start_;
     if (!plan_view(lead_, vp_)) return start_give_up(why_, why_cause_);
     return start_move(k + 1);
@@ -505,7 +506,7 @@ Step EyeInHandIntercept::to_part() {
     return arrived(
         rs.state != control::CoreState::fault &&
                 (measured_tool_state(b_, env_.kin).T_base_tool.translation() - vp_.T.translation())
-                        .norm() < 0.005
+                        .norm() < eih_.arrive_tol_m
             ? control::SkillStatus::done
             : control::SkillStatus::failed);
   }
@@ -613,7 +614,7 @@ void EyeInHandIntercept::process_frame(double tf) {
   const tracking::ToolState* tool_f = nullptr;
   for (const auto& h : history_)
     if (!tool_f || std::abs(h.t - tf) < std::abs(tool_f->t - tf)) tool_f = &h;
-  if (!tool_f || std::abs(tool_f->t - tf) > 0.02) return;
+  if (!tool_f || std::abs(tool_f->t - tf) > eih_.frame_tool_match_s) return;
   // the tool near the follow pose (the view over the part), in the frame moving with the part
   if ((tool_f->T_base_tool.translation() - (sf.p + view_offset_)).head<2>().norm() >
       eih_.view_tol_m)

@@ -65,7 +65,7 @@ Step EyeToHandIntercept::start_locate() {
   if (!sensor_.activate_sensor())
     return fail(FailureCause::device_unavailable, "Kinect cannot be activated");
   t_asked_ = env_.backend.time_s();
-  best_ = 0.08;  // assumed: the part's footprint centre is within 8 cm of its origin
+  best_ = env_.config.locate_radius_m;  // the footprint centre nearest the origin, within this
   return Step::wait(env_.config.locate_period_s);
 }
 

@@ -129,8 +129,17 @@ struct EyeInHandConfig {
   double follow_height_round_m = 0.005;  ///< the first follow height over a tall part rounded up
                                          ///< to this [m]
   double descent_height_step_m =
-      0.005;              ///< the heights down to which the open fingers clear the
-                          ///< part at the descent's start, checked this far apart [m]
+      0.005;                          ///< the heights down to which the open fingers clear the
+                                      ///< part at the descent's start, checked this far apart [m]
+  double follow_track_step_m = 0.02;  ///< the follow poses checked this far apart along the
+                                      ///< part's travel to the end of the grasp [m]
+  double follow_jump_max_rad = 0.3;   ///< largest joint change between neighbouring follow
+                                      ///< poses (an IK jump otherwise) [rad]
+  double relead_tol_m = 0.003;  ///< the move overhead is planned again when its arrival misses
+                                ///< the lead by this much belt travel [m]
+  double arrive_tol_m = 0.005;  ///< the tool this close to the view pose has arrived [m]
+  double frame_tool_match_s =
+      0.02;  ///< a webcam frame is used when a tool pose was measured this close to its capture [s]
   std::string frame_dir;  ///< "" or a folder: every tracking frame with its ROI (diagnostics)
 };
 

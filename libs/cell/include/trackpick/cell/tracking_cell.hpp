@@ -148,6 +148,9 @@ struct TrackingCellConfig {
   /// A part not recognized where it stands is moved on this far for another look [m]; assumed: a
   /// different view of it, well inside the window (0.3-0.5 m)
   double relook_nudge_m = 0.04;
+  /// eye to hand: the part's footprint centre is looked for this far around its recognized
+  /// origin where it stands [m]; assumed
+  double locate_radius_m = 0.08;
 };
 
 /// The rendezvous parameters of `config` with its hover and lift heights, close time and lowest
