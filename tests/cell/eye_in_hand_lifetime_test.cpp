@@ -27,11 +27,15 @@ class ProbedEyeInHandCell : public EyeInHandCell {
   std::vector<control::CoreState> core_after;
 
  protected:
-  InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
-                             double s_exit) override {
-    InterceptOutcome io = EyeInHandCell::intercept(T_base_part, choice, s_exit);
-    core_after.push_back(backend().core().core_state());
-    return io;
+  InterceptRun intercept_task(const Pose& T_base_part, const grasp::GraspChoice& choice,
+                              double s_exit) override {
+    InterceptRun run = EyeInHandCell::intercept_task(T_base_part, choice, s_exit);
+    // read once the task finished: the core's state as the interception ends
+    run.outcome = [this, inner = std::move(run.outcome)] {
+      core_after.push_back(backend().core().core_state());
+      return inner();
+    };
+    return run;
   }
 };
 

@@ -26,22 +26,37 @@ void CellRuntime::run(CellTask& task) {
   for (double wait = task.tick(); !task.finished(); wait = task.tick()) backend_.advance(wait);
 }
 
-void CellRuntime::run(const std::vector<CellTask*>& tasks) {
+void CellRuntime::run(const std::vector<CellTask*>& tasks) { run(tasks, {}); }
+
+void CellRuntime::run(const std::vector<CellTask*>& primary,
+                      const std::vector<CellTask*>& services) {
+  std::vector<CellTask*> tasks(services);
+  tasks.insert(tasks.end(), primary.begin(), primary.end());
+  const std::size_t first = services.size();  // the tasks the run waits for
   std::vector<double> wake(tasks.size(), backend_.time_s());
-  for (;;) {
+  auto all_done = [&] {
+    return std::all_of(tasks.begin() + static_cast<std::ptrdiff_t>(first), tasks.end(),
+                       [](const CellTask* t) { return t->finished(); });
+  };
+  while (!all_done()) {
     double now = backend_.time_s();
-    bool any = false;
     for (std::size_t i = 0; i < tasks.size(); ++i) {
       if (tasks[i]->finished() || wake[i] > now + 1e-9) continue;
       wake[i] = now + tasks[i]->tick();
-      any = true;
     }
+    if (all_done()) return;  // no time passes after the last task's end
     double next = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < tasks.size(); ++i)
       if (!tasks[i]->finished()) next = std::min(next, wake[i]);
     if (!std::isfinite(next)) return;
-    if (next > now) backend_.advance(next - now);
-    (void)any;
+    if (next > now + 1e-9) {
+      backend_.advance(next - now);
+      // a wait the backend's clock cannot resolve (under half its step): the tasks due then are
+      // ticked now, as advance() alone would have rounded the wait to nothing
+      if (backend_.time_s() <= now)
+        for (std::size_t i = 0; i < tasks.size(); ++i)
+          if (!tasks[i]->finished() && wake[i] <= next + 1e-9) wake[i] = now;
+    }
   }
 }
 

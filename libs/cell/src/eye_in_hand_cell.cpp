@@ -1179,11 +1179,12 @@ Step EyeInHandCell::InterceptTask::end() {
   return Step::done();
 }
 
-InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
-                                          double s_exit) {
-  InterceptTask task(*this, T_base_part, choice, s_exit);
-  CellRuntime(backend()).run(task);
-  return task.outcome();
+TrackingCell::InterceptRun EyeInHandCell::intercept_task(const Pose& T_base_part,
+                                                         const grasp::GraspChoice& choice,
+                                                         double s_exit) {
+  auto task = std::make_unique<InterceptTask>(*this, T_base_part, choice, s_exit);
+  const InterceptTask* t = task.get();
+  return {std::move(task), [t] { return t->outcome(); }};
 }
 
 bool EyeInHandCell::silhouette_centroid(const tracking::CameraIntrinsics& K,

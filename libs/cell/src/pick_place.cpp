@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <limits>
+#include <memory>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -253,7 +255,17 @@ constexpr double kLineLimitMargin = 1.1 * M_PI / 180.0;
 // after a stop that left a joint out of range: how far inside its soft limit it is moved back
 constexpr double kRecoveryClearance = 1.0 * M_PI / 180.0;
 
+// one step's skill: made from the arm's state when the step begins, owned until it ended
+struct StageSkill {
+  std::unique_ptr<control::ActiveSkill> skill;  // none: an instant step
+  std::function<const char*()> error;
+  const char* what = "";
+  bool gripper = false;  // judged as a gripper action (else as a motion)
+  double timeout_s = 0;
+};
+
 struct Runner {
+  bool blocking = true;  // skills run by run_skill (the backend then knows their peaks)
   CellBackend& b;
   const SequenceConfig& cfg;
   PickOutcome& out;
@@ -292,30 +304,35 @@ struct Runner {
     return true;
   }
 
-  bool joint_move(const JointVector& target, const char* what) {
-    control::JointMove mv(limits);
+  // ---- a step prepared from the arm's state when it begins, then run (blocking here, or by a
+  // SequenceTask on the cell runtime) and judged by finish()
+
+  bool prep_joint_move(StageSkill& s, const JointVector& target, const char* what) {
+    auto mv = std::make_unique<control::JointMove>(limits);
     // joint-space transfers keep the tool within the arm's Cartesian speed (table 4-1, ~0.5 m/s):
     // at full joint speed the tool peaked at 1.24 m/s and shook marginal grasps loose
-    mv.set_tool_speed_limit(b.model().max_tool_speed);
-    if (!mv.set_target(target, cfg.speed_factor)) {
+    mv->set_tool_speed_limit(b.model().max_tool_speed);
+    if (!mv->set_target(target, cfg.speed_factor)) {
       out.failure = PickFailure::unreachable;
-      out.reason = std::string(what) + ": " + mv.error();
+      out.reason = std::string(what) + ": " + mv->error();
       return false;
     }
-    return check_status(b.run_skill(mv, kMotionTimeout), what, mv.error());
+    const control::JointMove* m = mv.get();
+    s = StageSkill{std::move(mv), [m] { return m->error(); }, what, false, kMotionTimeout};
+    return true;
   }
 
-  bool joint_move_to_pose(const Pose& T, const char* what) {
+  bool prep_joint_move_to_pose(StageSkill& s, const Pose& T, const char* what) {
     JointVector q;
     if (!solve_via_point(kin, b.model(), T, measured_q(b), q)) {
       out.failure = PickFailure::unreachable;
       out.reason = std::string(what) + ": no IK solution inside the joint limits";
       return false;
     }
-    return joint_move(q, what);
+    return prep_joint_move(s, q, what);
   }
 
-  bool line(const Pose& T, const char* what) {
+  bool prep_line(StageSkill& s, const Pose& T, const char* what) {
     // checked before it runs: out of the limits, an IK jump or a crawl past a singularity is an
     // unreachable line, not a safety stop
     const LineCheck lc = check_line(kin, b.model(), measured_q(b), T, {}, kLineLimitMargin);
@@ -326,27 +343,108 @@ struct Runner {
     }
     // the speed stays CartesianMove's (its joint check at five points): the check's factor
     // multiplied with it timed lines out (its 5 mm IK steps also move the redundancy)
-    control::CartesianMove mv(limits);
-    if (!mv.set_target(T, cfg.speed_factor)) {
+    auto mv = std::make_unique<control::CartesianMove>(limits);
+    if (!mv->set_target(T, cfg.speed_factor)) {
       out.failure = PickFailure::unreachable;
-      out.reason = std::string(what) + ": " + mv.error();
+      out.reason = std::string(what) + ": " + mv->error();
       return false;
     }
-    return check_status(b.run_skill(mv, kMotionTimeout), what, mv.error());
+    const control::CartesianMove* m = mv.get();
+    s = StageSkill{std::move(mv), [m] { return m->error(); }, what, false, kMotionTimeout};
+    return true;
   }
 
-  bool gripper(control::GripperAction& g, const char* what) {
-    const control::SkillStatus st = b.run_skill(g, kGripperTimeout);
-    if (b.core().core_state() == control::CoreState::fault)
-      return check_status(st, what, g.error());
+  void prep_gripper(StageSkill& s, std::unique_ptr<control::GripperAction> g, const char* what) {
+    const control::GripperAction* a = g.get();
+    s = StageSkill{std::move(g), [a] { return a->error(); }, what, true, kGripperTimeout};
+  }
+
+  // the step's result from the status its skill ended with
+  bool finish(const StageSkill& s, control::SkillStatus st) {
+    const char* error = s.error ? s.error() : "";
+    if (!s.gripper) return check_status(st, s.what, error);
+    if (b.core().core_state() == control::CoreState::fault) return check_status(st, s.what, error);
     if (st != control::SkillStatus::done) {
       out.failure = PickFailure::gripper_failed;
-      out.reason =
-          std::string(what) + ": " + (g.error() && *g.error() ? g.error() : "did not finish");
+      out.reason = std::string(s.what) + ": " + (error && *error ? error : "did not finish");
       return false;
     }
     return true;
   }
+
+  bool run(StageSkill& s) { return finish(s, b.run_skill(*s.skill, s.timeout_s)); }
+
+  bool joint_move(const JointVector& target, const char* what) {
+    StageSkill s;
+    return prep_joint_move(s, target, what) && run(s);
+  }
+
+  bool joint_move_to_pose(const Pose& T, const char* what) {
+    StageSkill s;
+    return prep_joint_move_to_pose(s, T, what) && run(s);
+  }
+
+  bool line(const Pose& T, const char* what) {
+    StageSkill s;
+    return prep_line(s, T, what) && run(s);
+  }
+
+  bool gripper(control::GripperAction& g, const char* what) {
+    StageSkill s{nullptr, [&g] { return g.error(); }, what, true, kGripperTimeout};
+    return finish(s, b.run_skill(g, kGripperTimeout));
+  }
+};
+
+// a sequence's steps in order, each false when the sequence ends there (`out` says why)
+using Stage = std::function<bool(Runner&, StageSkill&)>;
+
+// run the steps one after the other, each skill run to its end on the calling thread
+bool run_blocking(Runner& r, const std::vector<Stage>& stages) {
+  for (const Stage& st : stages) {
+    StageSkill s;
+    if (!st(r, s)) return false;
+    if (s.skill && !r.run(s)) return false;
+  }
+  return true;
+}
+
+// the same steps on the cell runtime: each skill a SkillRun polled every control cycle
+class SequenceTask final : public CellTask {
+ public:
+  SequenceTask(CellBackend& b, const SequenceConfig& cfg, PickOutcome& out,
+               std::vector<Stage> stages)
+      : b_(b), r_(b, cfg, out), stages_(std::move(stages)) {
+    r_.blocking = false;
+  }
+
+ private:
+  Step step() override {
+    if (running_) {
+      if (!run_.poll(b_)) return Step::wait(SkillRun::poll_period_s());
+      running_ = false;
+      return end_stage(run_.status());
+    }
+    if (next_ == stages_.size()) return Step::done();
+    cur_ = StageSkill{};
+    if (!stages_[next_](r_, cur_)) return Step::done();
+    if (!cur_.skill) return end_stage(control::SkillStatus::done);
+    if (!run_.start(b_, *cur_.skill, cur_.timeout_s)) return end_stage(run_.status());
+    running_ = true;
+    return Step::wait(SkillRun::poll_period_s());
+  }
+  Step end_stage(control::SkillStatus st) {
+    if (cur_.skill && !r_.finish(cur_, st)) return Step::done();
+    ++next_;
+    return Step::next();
+  }
+
+  CellBackend& b_;
+  Runner r_;
+  std::vector<Stage> stages_;
+  std::size_t next_ = 0;
+  StageSkill cur_;
+  SkillRun run_;
+  bool running_ = false;
 };
 
 // --- grasp check (issue #9): what PickPlace does with the post-pick hook's decision ---
@@ -776,53 +874,100 @@ bool PickPlace::check_held(const PostPickContext& ctx, PlacePlan& plan, PickOutc
                                plan.T_pre_place, plan.T_place, false);
 }
 
-bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOutcome& out) {
-  Runner r(backend_, config_, out);
+namespace {
+
+// steps 4-7 of the sequence with the part in the hand (place_held, place_task)
+std::vector<Stage> place_stages(CellBackend& backend, const SequenceConfig& config,
+                                const grasp::Grasp& g, const PickPlace::PlacePlan& plan,
+                                PickOutcome& out) {
+  struct Shared {
+    double t_pick = 0, peak_speed = 0;
+  };
+  auto sh = std::make_shared<Shared>();
   const hal::GripperMode mode = hal_mode(g.mode);
-  double peak_speed = 0;
-  // measured tool speed of the last motion, where the backend knows it (the sim)
-  auto last_tool_speed = [this] { return backend_.last_skill_peaks().tool_speed_mps; };
-  const double t_pick = backend_.time_s();
+  // measured tool speed of the last motion, where the backend knows it (the sim, blocking runs)
+  auto note_peak = [&backend, sh](Runner& r) {
+    if (r.blocking)
+      sh->peak_speed = std::max(sh->peak_speed, backend.last_skill_peaks().tool_speed_mps);
+  };
+  std::vector<Stage> st;
   // 4 initial point: a clearance via point for the arm; the wrist (joint 7) keeps its angle so
   // the held part is not swung round twice (pick -> initial -> place turned it ~2.4 rad)
-  out.reached = PickStep::initial;
-  {
-    JointVector q_via = config_.initial_q;
-    q_via[control::kDof - 1] = measured_q(backend_)[control::kDof - 1];
-    if (!r.joint_move(q_via, "initial")) return false;
-  }
-  peak_speed = std::max(peak_speed, last_tool_speed());
+  st.emplace_back([&backend, &config, &out, sh](Runner& r, StageSkill& s) {
+    sh->t_pick = backend.time_s();
+    out.reached = PickStep::initial;
+    JointVector q_via = config.initial_q;
+    q_via[control::kDof - 1] = measured_q(backend)[control::kDof - 1];
+    return r.prep_joint_move(s, q_via, "initial");
+  });
   // 5 pre-place
-  out.reached = PickStep::pre_place;
-  if (!r.joint_move_to_pose(plan.T_pre_place, "pre-place")) return false;
-  peak_speed = std::max(peak_speed, last_tool_speed());
+  st.emplace_back([&out, plan, note_peak](Runner& r, StageSkill& s) {
+    note_peak(r);
+    out.reached = PickStep::pre_place;
+    return r.prep_joint_move_to_pose(s, plan.T_pre_place, "pre-place");
+  });
   // the part must still be in the hand after the transfer
-  if (backend_.gripper().read(static_cast<hal::TimeNs>(backend_.time_s() * 1e9), 1e-3) ==
-          hal::Result::kOk &&
-      !backend_.gripper().status().object_detected) {
-    out.failure = PickFailure::object_lost;
-    out.reason = "the object was lost during the transfer";
-    return false;
-  }
+  st.emplace_back([&backend, &out, note_peak](Runner& r, StageSkill&) {
+    note_peak(r);
+    if (backend.gripper().read(static_cast<hal::TimeNs>(backend.time_s() * 1e9), 1e-3) ==
+            hal::Result::kOk &&
+        !backend.gripper().status().object_detected) {
+      out.failure = PickFailure::object_lost;
+      out.reason = "the object was lost during the transfer";
+      return false;
+    }
+    return true;
+  });
   // 6 place: down, open
-  out.reached = PickStep::place;
-  if (!r.line(plan.T_place, "place")) return false;
-  {
-    control::GripperAction open(backend_.gripper(), kGripperTimeout);
-    (void)open.set_opening(g.opening_m, mode, g.force_n);
-    if (!r.gripper(open, "place open")) return false;
-  }
+  st.emplace_back([&out, plan](Runner& r, StageSkill& s) {
+    out.reached = PickStep::place;
+    return r.prep_line(s, plan.T_place, "place");
+  });
+  st.emplace_back([&backend, &g, mode](Runner& r, StageSkill& s) {
+    auto open = std::make_unique<control::GripperAction>(backend.gripper(), kGripperTimeout);
+    (void)open->set_opening(g.opening_m, mode, g.force_n);
+    r.prep_gripper(s, std::move(open), "place open");
+    return true;
+  });
   // 7 post-place, back to the initial point
-  out.reached = PickStep::post_place;
-  if (!r.line(plan.T_pre_place, "post-place")) return false;
-  out.place_duration_s = backend_.time_s() - t_pick;
-  out.reached = PickStep::back_to_initial;
-  if (!r.joint_move(config_.initial_q, "back to initial")) return false;
-  peak_speed = std::max(peak_speed, last_tool_speed());
-  out.peak_tool_speed_mps = peak_speed;
-  out.reached = PickStep::done;
-  out.success = true;
-  return true;
+  st.emplace_back([&out, plan](Runner& r, StageSkill& s) {
+    out.reached = PickStep::post_place;
+    return r.prep_line(s, plan.T_pre_place, "post-place");
+  });
+  st.emplace_back([&backend, &config, &out, sh](Runner& r, StageSkill& s) {
+    out.place_duration_s = backend.time_s() - sh->t_pick;
+    out.reached = PickStep::back_to_initial;
+    return r.prep_joint_move(s, config.initial_q, "back to initial");
+  });
+  st.emplace_back([&out, sh, note_peak](Runner& r, StageSkill&) {
+    note_peak(r);
+    out.peak_tool_speed_mps = sh->peak_speed;
+    out.reached = PickStep::done;
+    out.success = true;
+    return true;
+  });
+  return st;
+}
+
+}  // namespace
+
+bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOutcome& out) {
+  Runner r(backend_, config_, out);
+  return run_blocking(r, place_stages(backend_, config_, g, plan, out));
+}
+
+std::unique_ptr<CellTask> PickPlace::place_task(const grasp::Grasp& g, const PlacePlan& plan,
+                                                PickOutcome& out) {
+  return std::make_unique<SequenceTask>(backend_, config_, out,
+                                        place_stages(backend_, config_, g, plan, out));
+}
+
+std::unique_ptr<CellTask> PickPlace::go_initial_task(PickOutcome& out) {
+  std::vector<Stage> st;
+  st.emplace_back([this](Runner& r, StageSkill& s) {
+    return r.prep_joint_move(s, config_.initial_q, "initial");
+  });
+  return std::make_unique<SequenceTask>(backend_, config_, out, std::move(st));
 }
 
 }  // namespace trackpick::cell

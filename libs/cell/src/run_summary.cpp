@@ -247,6 +247,11 @@ std::string summary_json(const RunSummary& s) {
                                                    : nlohmann::json(nullptr)},
                      {"corrected", p.corrected},
                      {"part_contacts", p.part_contacts}});
+    if (!p.states.empty()) {
+      auto& states = parts.back()["states"] = nlohmann::json::array();
+      for (const PartTransition& x : p.states)
+        states.push_back({{"state", to_string(x.state)}, {"t_s", x.t_s}});
+    }
     if (tracking) {
       parts.back()["peak_tool_speed_mps"] = optional_number(p.peak_tool_speed_mps);
       parts.back()["grasp_travel_m"] = optional_number(p.grasp_travel_m);

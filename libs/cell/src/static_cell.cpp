@@ -40,17 +40,15 @@ int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart*
   return best;
 }
 
-bool StaticCell::wait_for_frame(perception::RgbdFrame& frame) {
-  // the static cell looks only when a part stands (saves rendering): on for one fresh frame
+StaticCell::Look StaticCell::look(PartRecord& rec, perception::Detection& det) {
+  begin_look(rec);
   if (!wait_for_fresh_frame(backend_, backend_.kinect(), hal_frame_, config_.frame_timeout_s))
-    return false;
-  perception::from_hal(hal_frame_, backend_.T_base_kinect(), frame);
-  return true;
+    return Look::no_frame;
+  return recognize_frame(rec, det);
 }
 
-StaticCell::Look StaticCell::look(PartRecord& rec, perception::Detection& det) {
-  ++rec.recognition_attempts;
-  if (!wait_for_frame(last_frame_)) return Look::no_frame;
+StaticCell::Look StaticCell::recognize_frame(PartRecord& rec, perception::Detection& det) {
+  perception::from_hal(hal_frame_, backend_.T_base_kinect(), last_frame_);
   last_result_ = recognizer_.recognize(last_frame_, true);
   rec.recognition_ms = last_result_.processing_time_ms;
   const perception::Detection* best = nullptr;
@@ -199,31 +197,40 @@ void StaticCell::record_pose_error(PartRecord& rec, const perception::Detection&
 }
 
 void StaticCell::resolve_placement(PartRecord& rec, int true_id, double since_s) {
+  // the part comes to rest on the platform shortly after the release
+  for (int tries = 0; tries < 30; ++tries) {
+    if (placement_decided(rec, true_id, since_s)) return;
+    backend_.advance(0.1);
+  }
+  not_on_platform(rec);
+}
+
+bool StaticCell::placement_decided(PartRecord& rec, int true_id, double since_s) const {
   const GroundTruth* gt = backend_.ground_truth();
   if (!gt) {
     rec.outcome = PartOutcome::placed_correct;  // a real cell trusts the sequence (no truth)
-    return;
+    return true;
   }
-  // the part comes to rest on the platform shortly after the release
-  for (int tries = 0; tries < 30; ++tries) {
-    for (const auto& pl : gt->placements()) {
-      if (pl.id != true_id || pl.time_s < since_s) continue;
-      const PlaceSpot* spot = pick_place_.config().spot(rec.true_type);
-      const std::string want = spot ? spot->platform : "";
-      const std::string got =
-          pl.platform >= 0 && pl.platform < static_cast<int>(config_.platform_names.size())
-              ? config_.platform_names[static_cast<std::size_t>(pl.platform)]
-              : "";
-      rec.outcome =
-          (!want.empty() && want == got) ? PartOutcome::placed_correct : PartOutcome::placed_wrong;
-      if (rec.outcome == PartOutcome::placed_wrong) {
-        rec.cause = FailureCause::placed_wrong;
-        rec.failure = "placed on " + got + " instead of " + want;
-      }
-      return;
+  for (const auto& pl : gt->placements()) {
+    if (pl.id != true_id || pl.time_s < since_s) continue;
+    const PlaceSpot* spot = pick_place_.config().spot(rec.true_type);
+    const std::string want = spot ? spot->platform : "";
+    const std::string got =
+        pl.platform >= 0 && pl.platform < static_cast<int>(config_.platform_names.size())
+            ? config_.platform_names[static_cast<std::size_t>(pl.platform)]
+            : "";
+    rec.outcome =
+        (!want.empty() && want == got) ? PartOutcome::placed_correct : PartOutcome::placed_wrong;
+    if (rec.outcome == PartOutcome::placed_wrong) {
+      rec.cause = FailureCause::placed_wrong;
+      rec.failure = "placed on " + got + " instead of " + want;
     }
-    backend_.advance(0.1);
+    return true;
   }
+  return false;
+}
+
+void StaticCell::not_on_platform(PartRecord& rec) {
   rec.outcome = PartOutcome::dropped;
   rec.cause = FailureCause::not_on_platform;
   rec.failure = "not on a platform after the place";

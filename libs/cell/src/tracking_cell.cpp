@@ -9,6 +9,7 @@
 #include <cmath>
 #include <deque>
 
+#include "trackpick/cell/camera_wait.hpp"
 #include "trackpick/cell/encoder_speed.hpp"
 #include "trackpick/cell/eye_to_hand_intercept.hpp"
 #include "trackpick/cell/interceptor.hpp"
@@ -140,8 +141,11 @@ void TrackingCell::poll_arrivals() {
   auto& conv = backend_.conveyor();
   hal::LightEdge e;
   while (conv.pop_edge(e))
-    if (e.blocked)
-      arrivals_.push_back({static_cast<double>(e.stamp_ns) * 1e-9, conv.status().encoder_counts});
+    if (e.blocked) {
+      const double t = static_cast<double>(e.stamp_ns) * 1e-9;
+      const std::int64_t counts = conv.status().encoder_counts;
+      arrivals_.push_back({t, counts, parts_.arrive(t, counts)});
+    }
 }
 
 bool TrackingCell::kinect_frame(double t_min) {
@@ -288,8 +292,9 @@ bool TrackingCell::next_frame(double t_min, double& t_frame,
   return true;
 }
 
-InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
-                                         double s_exit) {
+TrackingCell::InterceptRun TrackingCell::intercept_task(const Pose& T_base_part,
+                                                        const grasp::GraspChoice& choice,
+                                                        double s_exit) {
   InterceptJob job;
   job.T_base_part = T_base_part;
   job.choice = choice;
@@ -301,11 +306,19 @@ InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::G
         "  hover raised to {:.3f} m above the grasp: the part's top would run into an open finger "
         "at {:.3f} m",
         job.hover_m, config_.hover_height_m);
-  EyeToHandIntercept task(TrackEnv{backend_, kin_, config_, pick_place_.config().speed_factor,
-                                   [this] { poll_arrivals(); }},
-                          *this, std::move(job));
-  CellRuntime(backend_).run(task);
-  return task.outcome();
+  auto task = std::make_unique<EyeToHandIntercept>(
+      TrackEnv{backend_, kin_, config_, pick_place_.config().speed_factor,
+               [this] { poll_arrivals(); }},
+      static_cast<BeltPartSensor&>(*this), std::move(job));
+  const EyeToHandIntercept* t = task.get();
+  return {std::move(task), [t] { return t->outcome(); }};
+}
+
+InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
+                                         double s_exit) {
+  InterceptRun run = intercept_task(T_base_part, choice, s_exit);
+  CellRuntime(backend_).run(*run.task);
+  return run.outcome();
 }
 
 double TrackingCell::travel_since(std::int64_t counts) const {
@@ -342,91 +355,37 @@ void TrackingCell::drop_own_edges(const LineState& line) {
              line.last_length_m) {
     if (config_.base.verbose)
       spdlog::info("light-sensor edge at {:.2f} s: the last part itself", arrivals_.front().t);
+    parts_.forget(arrivals_.front().part);
     arrivals_.pop_front();
   }
+  // the edges an interception dropped as its part's own (the eye-in-hand task pops them)
+  std::vector<int> gone;
+  for (const PartEntry& p : parts_.parts())
+    if (p.state == PartState::arrived &&
+        std::none_of(arrivals_.begin(), arrivals_.end(),
+                     [&p](const Arrival& a) { return a.part == p.id; }))
+      gone.push_back(p.id);
+  for (int id : gone) parts_.forget(id);
 }
 
-bool TrackingCell::wait_for_arrival(LineState& line, RunSummary& summary,
-                                    const std::atomic<bool>* stop, const RunProgress& progress) {
-  GroundTruth* gt = backend_.ground_truth();
-  const double wait0 = backend_.time_s();
-  drop_own_edges(line);
-  while (arrivals_.empty() && backend_.time_s() - wait0 < config_.base.arrival_timeout_s) {
-    if (stop && stop->load()) break;
-    backend_.advance(0.01);
-    poll_arrivals();
-    drop_own_edges(line);
-    if (progress && backend_.time_s() - line.last_progress_s > 1.0) {
-      line.last_progress_s = backend_.time_s();
-      if (gt) summary.parts_fed = gt->parts_fed();
-      summary.sim_time_s = backend_.time_s();
-      progress(summary);
-    }
-  }
-  if (!arrivals_.empty()) return true;
-  summary.stop_reason = (stop && stop->load())
-                            ? std::string("interrupted")
-                            : fmt::format("no part reached the light sensor for {:.0f} s",
-                                          config_.base.arrival_timeout_s);
-  summary.interrupted = true;
-  return false;
-}
-
-void TrackingCell::look_at_arrival(PartFlow& f, LineState& line, RunSummary& summary) {
-  GroundTruth* gt = backend_.ground_truth();
-  auto& conv = backend_.conveyor();
-  // the belt stops once for the static recognition, where the part is by now (it passed the
-  // sensor while the arm was busy, or just now)
-  conv.stop();
-  f.arrival = arrivals_.front();
-  arrivals_.pop_front();
-  line.have_last = true;
-  line.last_arrival_counts = f.arrival.counts;
-  line.last_length_m = kUnknownPartLength;
-  f.rec.index = static_cast<int>(summary.parts.size()) + 1;
-  f.rec.arrival_s = f.arrival.t;
-  backend_.advance(config_.base.settle_s);
+void TrackingCell::locate_at_rest(PartFlow& f) {
   const double travel = travel_since(f.arrival.counts);
   const Eigen::Vector3d pick_point = config_.base.pick_point_base + travel * config_.belt.direction;
   statics_.set_pick_point(pick_point);
-  f.true_id = nearest_true_part(gt, pick_point, &f.truth);
-  if (f.true_id >= 0) f.rec.true_type = f.truth.type;
-  f.seen = statics_.look(f.rec, f.det);
-  while (f.seen != StaticCell::Look::found &&
-         f.rec.recognition_attempts < config_.base.recognition_attempts) {
-    ++summary.recognition_retries;
-    if (f.seen == StaticCell::Look::unknown && config_.base.belt_speed_mps > 0) {
-      // not recognized where it stands: the belt moves it on a little for another view (seed 1
-      // part 29, a bracket on its side at the sensor: the Kinect saw its front face and a sliver
-      // of its top as two clusters, twice; 4 cm on, a different view)
-      conv.start();
-      const std::int64_t c0 = conv.status().encoder_counts;
-      for (int i = 0;
-           i < 200 && conv.status().counts_per_metre > 0 && travel_since(c0) < kRelookNudgeM; ++i)
-        backend_.advance(0.01);
-      conv.stop();
-      backend_.advance(config_.base.settle_s);
-      const double moved = travel_since(f.arrival.counts);
-      const Eigen::Vector3d pick_now =
-          config_.base.pick_point_base + moved * config_.belt.direction;
-      statics_.set_pick_point(pick_now);
-      f.true_id = nearest_true_part(gt, pick_now, &f.truth);
-      if (config_.base.verbose)
-        spdlog::info("part {}: belt on {:.3f} m for another look", f.rec.index, moved - travel);
+  f.true_id = nearest_true_part(backend_.ground_truth(), pick_point, &f.truth);
+}
+
+void TrackingCell::finish_look(PartFlow& f, LineState& line) {
+  if (f.seen != StaticCell::Look::found) return;
+  f.det.T_base_part = kinect_correction_ * f.det.T_base_part;
+  if (f.det.model_index >= 0) {  // the part's length along the belt from its mesh
+    const auto& m = recognizer_.db().models[static_cast<std::size_t>(f.det.model_index)];
+    double lo = 1e9, hi = -1e9;
+    for (const auto& v : m.mesh.vertices) {
+      const double sv = config_.belt.s_of(f.det.T_base_part * v.cast<double>());
+      lo = std::min(lo, sv), hi = std::max(hi, sv);
     }
-    f.seen = statics_.look(f.rec, f.det);
-  }
-  if (f.seen == StaticCell::Look::found) {
-    f.det.T_base_part = kinect_correction_ * f.det.T_base_part;
-    if (f.det.model_index >= 0) {  // the part's length along the belt from its mesh
-      const auto& m = recognizer_.db().models[static_cast<std::size_t>(f.det.model_index)];
-      double lo = 1e9, hi = -1e9;
-      for (const auto& v : m.mesh.vertices) {
-        const double sv = config_.belt.s_of(f.det.T_base_part * v.cast<double>());
-        lo = std::min(lo, sv), hi = std::max(hi, sv);
-      }
-      if (hi > lo) line.last_length_m = hi - lo + kEdgeMargin;
-    }
+    if (hi > lo) line.last_length_m = hi - lo + kEdgeMargin;
   }
 }
 
@@ -476,13 +435,10 @@ void TrackingCell::plan_part(PartFlow& f, RunSummary& summary) {
     let_pass(FailureCause::unreachable, "the grasp is out of reach on the belt");
 }
 
-void TrackingCell::intercept_and_place(PartFlow& f, RunSummary& summary) {
+bool TrackingCell::record_intercept(PartFlow& f, const InterceptOutcome& io, RunSummary& summary) {
   GroundTruth* gt = backend_.ground_truth();
   const double v_belt = config_.base.belt_speed_mps;
   PartRecord& rec = f.rec;
-  ++rec.grasp_attempts;
-  if (gt) gt->label_phase("track start");
-  const InterceptOutcome io = intercept(f.det.T_base_part, f.choice, f.s_exit);
   if (gt) gt->label_phase(io.lifted && io.object_detected ? "place" : "return");
   rec.peak_tool_speed_mps = io.peak_tool_speed_mps;
   rec.grasp_travel_m = io.grasp_travel_m;
@@ -498,30 +454,15 @@ void TrackingCell::intercept_and_place(PartFlow& f, RunSummary& summary) {
         rec.index, f.det.type, io.failure.empty() ? "lifted" : io.failure, io.duration_s, io.frames,
         io.fused, io.peak_tool_speed_mps, io.grasp_travel_m);
   if (io.object_detected) ++summary.parts_picked;
-  if (!(io.lifted && io.object_detected)) {
-    rec.outcome = is_missed(io.cause) ? PartOutcome::missed : PartOutcome::passed;
-    record_failure(summary, rec, io.cause, io.failure);
-    if (backend_.core().core_state() == control::CoreState::fault) {
-      recover(summary, *f.choice.grasp);
-    } else {
-      std::string why;
-      if (!pick_place_.go_initial(&why)) {
-        spdlog::warn("back to the initial point failed: {}", why);
-        if (backend_.core().core_state() != control::CoreState::idle)
-          recover(summary, *f.choice.grasp);
-      }
-    }
-    return;
-  }
-  // 4. the place as the static cell does it; the belt stands meanwhile (one part at a time)
-  backend_.conveyor().stop();
-  const double t_place = backend_.time_s();
-  PickOutcome po;
-  check_held(rec, f.plan, po, summary);
-  if (pick_place_.place_held(*f.choice.grasp, f.plan, po)) {
-    statics_.resolve_placement(rec, f.true_id, t_place);
-    if (rec.outcome != PartOutcome::placed_correct) ++summary.failures[rec.cause];
-  } else if (po.failure == PickFailure::object_lost) {
+  if (io.lifted && io.object_detected) return true;
+  rec.outcome = is_missed(io.cause) ? PartOutcome::missed : PartOutcome::passed;
+  record_failure(summary, rec, io.cause, io.failure);
+  return false;
+}
+
+void TrackingCell::record_place(PartFlow& f, const PickOutcome& po, RunSummary& summary) {
+  PartRecord& rec = f.rec;
+  if (po.failure == PickFailure::object_lost) {
     rec.outcome = PartOutcome::dropped;
     record_failure(summary, rec, FailureCause::object_lost, po.reason);
   } else {
@@ -533,6 +474,356 @@ void TrackingCell::intercept_and_place(PartFlow& f, RunSummary& summary) {
       statics_.recover_from_safety_stop(summary, po.safety_flags);
   }
 }
+
+// ---- the tasks of a run
+
+class TrackingCell::ArrivalWatch final : public CellTask {
+ public:
+  explicit ArrivalWatch(TrackingCell& c) : c_(c) {}
+
+ private:
+  Step step() override {
+    c_.poll_arrivals();
+    return Step::wait(SkillRun::poll_period_s());
+  }
+  TrackingCell& c_;
+};
+
+namespace {
+
+// the registry's final state of a part that ended with `o`
+PartState final_state(PartOutcome o) noexcept {
+  switch (o) {
+    case PartOutcome::placed_correct:
+    case PartOutcome::placed_wrong:
+      return PartState::placed;
+    case PartOutcome::missed:
+      return PartState::missed;
+    case PartOutcome::dropped:
+      return PartState::dropped;
+    case PartOutcome::passed:
+    case PartOutcome::pending:
+      break;
+  }
+  return PartState::passed;
+}
+
+}  // namespace
+
+// One part at a time at the light sensor (the thesis's flow): wait, look with the belt stopped,
+// plan, intercept on the moving belt, place with the belt stopped, restart the belt.
+class TrackingCell::LineFlow final : public CellTask {
+ public:
+  LineFlow(TrackingCell& c, int parts, RunSummary& summary, const std::atomic<bool>* stop,
+           const RunProgress& progress)
+      : c_(c), parts_(parts), summary_(summary), stop_(stop), progress_(progress) {
+    line_.last_progress_s = c_.backend_.time_s();
+  }
+
+ private:
+  enum class S : std::uint8_t {
+    next_part,
+    wait_begin,
+    wait_test,
+    wait_after,
+    look_begin,
+    look_at_rest,
+    look_frame,
+    look_judge,
+    nudge,
+    nudge_done,
+    plan,
+    intercept,
+    go_home,
+    place,
+    resolve,
+    end_part,
+  };
+  Step step() override {
+    switch (s_) {
+      case S::next_part:
+        return next_part();
+      case S::wait_begin:
+        wait0_ = now();
+        c_.drop_own_edges(line_);
+        return go(S::wait_test);
+      case S::wait_test:
+        return wait_test();
+      case S::wait_after:
+        return wait_after();
+      case S::look_begin:
+        return look_begin();
+      case S::look_at_rest:
+        c_.locate_at_rest(f_);
+        if (f_.true_id >= 0) f_.rec.true_type = f_.truth.type;
+        return start_look();
+      case S::look_frame:
+        return look_frame();
+      case S::look_judge:
+        return look_judge();
+      case S::nudge:
+        return nudge();
+      case S::nudge_done:
+        return nudge_done();
+      case S::plan:
+        return plan();
+      case S::intercept:
+        return intercept();
+      case S::go_home:
+        return go_home();
+      case S::place:
+        return place();
+      case S::resolve:
+        return resolve();
+      case S::end_part:
+        return end_part();
+    }
+    return Step::done();
+  }
+
+  Step go(S s) {
+    s_ = s;
+    return Step::next();
+  }
+  double now() const { return c_.backend_.time_s(); }
+  void state(PartState st) { c_.parts_.set_state(f_.arrival.part, st, now()); }
+  Step end_run(const std::string& why) {
+    summary_.stop_reason = why;
+    summary_.interrupted = true;
+    c_.statics_.finish_run(summary_);
+    return Step::done();
+  }
+
+  Step next_part() {
+    if (handled_ >= parts_) {
+      c_.statics_.finish_run(summary_);
+      return Step::done();
+    }
+    if (stop_ && stop_->load()) return end_run("interrupted");
+    return go(S::wait_begin);
+  }
+
+  // 1. a part at the light sensor (the watch records every edge; progress reported meanwhile)
+  Step wait_test() {
+    if (!c_.arrivals_.empty()) return go(S::look_begin);
+    if (now() - wait0_ >= c_.config_.base.arrival_timeout_s || (stop_ && stop_->load()))
+      return end_run((stop_ && stop_->load())
+                         ? std::string("interrupted")
+                         : fmt::format("no part reached the light sensor for {:.0f} s",
+                                       c_.config_.base.arrival_timeout_s));
+    s_ = S::wait_after;
+    return Step::wait(0.01);
+  }
+  Step wait_after() {
+    c_.drop_own_edges(line_);
+    if (progress_ && now() - line_.last_progress_s > 1.0) {
+      line_.last_progress_s = now();
+      if (GroundTruth* gt = c_.backend_.ground_truth()) summary_.parts_fed = gt->parts_fed();
+      summary_.sim_time_s = now();
+      progress_(summary_);
+    }
+    return go(S::wait_test);
+  }
+
+  // 2. the belt stops once for the static recognition, where the part is by now (it passed the
+  // sensor while the arm was busy, or just now)
+  Step look_begin() {
+    c_.backend_.conveyor().stop();
+    f_ = PartFlow{};
+    f_.arrival = c_.arrivals_.front();
+    c_.arrivals_.pop_front();
+    line_.have_last = true;
+    line_.last_arrival_counts = f_.arrival.counts;
+    line_.last_length_m = kUnknownPartLength;
+    f_.rec.index = static_cast<int>(summary_.parts.size()) + 1;
+    f_.rec.arrival_s = f_.arrival.t;
+    s_ = S::look_at_rest;
+    return Step::wait(c_.config_.base.settle_s);
+  }
+  Step start_look() {
+    c_.statics_.begin_look(f_.rec);
+    if (!frame_.start(c_.backend_, c_.backend_.kinect(), c_.config_.base.frame_timeout_s)) {
+      f_.seen = StaticCell::Look::no_frame;
+      return go(S::look_judge);
+    }
+    return go(S::look_frame);
+  }
+  Step look_frame() {
+    if (!frame_.poll(c_.backend_, c_.backend_.kinect(), c_.statics_.look_frame()))
+      return Step::wait(frame_.period_s());
+    f_.seen =
+        frame_.got() ? c_.statics_.recognize_frame(f_.rec, f_.det) : StaticCell::Look::no_frame;
+    return go(S::look_judge);
+  }
+  Step look_judge() {
+    const auto& base = c_.config_.base;
+    if (f_.seen == StaticCell::Look::found ||
+        f_.rec.recognition_attempts >= base.recognition_attempts) {
+      c_.finish_look(f_, line_);
+      if (f_.seen == StaticCell::Look::found)
+        c_.parts_.recognized(f_.arrival.part, f_.det.type, f_.det.T_base_part,
+                             c_.backend_.conveyor().status().encoder_counts, now());
+      return go(S::plan);
+    }
+    ++summary_.recognition_retries;
+    if (f_.seen == StaticCell::Look::unknown && base.belt_speed_mps > 0) {
+      // not recognized where it stands: the belt moves it on a little for another view (seed 1
+      // part 29, a bracket on its side at the sensor: the Kinect saw its front face and a sliver
+      // of its top as two clusters, twice; 4 cm on, a different view)
+      auto& conv = c_.backend_.conveyor();
+      conv.start();
+      nudge_c0_ = conv.status().encoder_counts;
+      nudge_i_ = 0;
+      return go(S::nudge);
+    }
+    return start_look();
+  }
+  Step nudge() {
+    auto& conv = c_.backend_.conveyor();
+    if (nudge_i_ < 200 && conv.status().counts_per_metre > 0 &&
+        c_.travel_since(nudge_c0_) < kRelookNudgeM) {
+      ++nudge_i_;
+      return Step::wait(0.01);
+    }
+    conv.stop();
+    s_ = S::nudge_done;
+    return Step::wait(c_.config_.base.settle_s);
+  }
+  Step nudge_done() {
+    const double travel = c_.travel_since(f_.arrival.counts);
+    const double before = travel - c_.travel_since(nudge_c0_);
+    c_.locate_at_rest(f_);
+    if (c_.config_.base.verbose)
+      spdlog::info("part {}: belt on {:.3f} m for another look", f_.rec.index, travel - before);
+    return start_look();
+  }
+
+  Step plan() {
+    c_.plan_part(f_, summary_);
+    if (f_.rec.cause != FailureCause::none) return go(S::end_part);
+    state(PartState::planned);
+    // 3. track and intercept on the moving belt
+    ++f_.rec.grasp_attempts;
+    if (GroundTruth* gt = c_.backend_.ground_truth()) gt->label_phase("track start");
+    f_.intercept = c_.intercept_task(f_.det.T_base_part, f_.choice, f_.s_exit);
+    state(PartState::approach);
+    return go(S::intercept);
+  }
+  Step intercept() {
+    const double wait = f_.intercept.task->tick();
+    if (!f_.intercept.task->finished()) return Step::wait(wait);
+    const InterceptOutcome io = f_.intercept.outcome();
+    f_.intercept = {};
+    if (!c_.record_intercept(f_, io, summary_)) {
+      if (c_.backend_.core().core_state() == control::CoreState::fault) {
+        state(PartState::recover);
+        c_.recover(summary_, *f_.choice.grasp);
+        return go(S::end_part);
+      }
+      f_.placed = PickOutcome{};
+      f_.sequence = c_.pick_place_.go_initial_task(f_.placed);
+      return go(S::go_home);
+    }
+    state(PartState::lift);
+    // 4. the place as the static cell does it; the belt stands meanwhile (one part at a time)
+    c_.backend_.conveyor().stop();
+    f_.t_place = now();
+    f_.placed = PickOutcome{};
+    c_.check_held(f_.rec, f_.plan, f_.placed, summary_);
+    state(PartState::place);
+    f_.sequence = c_.pick_place_.place_task(*f_.choice.grasp, f_.plan, f_.placed);
+    return go(S::place);
+  }
+  Step go_home() {
+    const double wait = f_.sequence->tick();
+    if (!f_.sequence->finished()) return Step::wait(wait);
+    f_.sequence.reset();
+    if (f_.placed.failure != PickFailure::none) {
+      spdlog::warn("back to the initial point failed: {}", f_.placed.reason);
+      if (c_.backend_.core().core_state() != control::CoreState::idle) {
+        state(PartState::recover);
+        c_.recover(summary_, *f_.choice.grasp);
+      }
+    }
+    return go(S::end_part);
+  }
+  Step place() {
+    const double wait = f_.sequence->tick();
+    if (!f_.sequence->finished()) return Step::wait(wait);
+    f_.sequence.reset();
+    if (!f_.placed.success) {
+      c_.record_place(f_, f_.placed, summary_);
+      return go(S::end_part);
+    }
+    resolve_tries_ = 0;
+    return go(S::resolve);
+  }
+  // the part comes to rest on the platform shortly after the release
+  Step resolve() {
+    if (resolve_tries_ == 30) {  // 30 looks 0.1 s apart
+      StaticCell::not_on_platform(f_.rec);
+    } else if (!c_.statics_.placement_decided(f_.rec, f_.true_id, f_.t_place)) {
+      ++resolve_tries_;
+      return Step::wait(0.1);
+    }
+    if (f_.rec.outcome != PartOutcome::placed_correct) ++summary_.failures[f_.rec.cause];
+    return go(S::end_part);
+  }
+
+  // 5. the record finished, the belt runs for the next part
+  Step end_part() {
+    auto& core = c_.backend_.core();
+    if (core.core_state() == control::CoreState::fault) {
+      state(PartState::recover);
+      if (f_.choice.grasp)
+        c_.recover(summary_, *f_.choice.grasp);
+      else
+        c_.statics_.recover_from_safety_stop(summary_, core.faults());
+    }
+    finish_record();
+    if (core.core_state() != control::CoreState::idle) {
+      summary_.stop_reason = fmt::format(
+          "the cell does not recover from the stop (core {}, faults: {})",
+          control::to_string(core.core_state()), control::describe_safety_flags(core.faults()));
+      summary_.interrupted = true;
+      c_.statics_.finish_part(summary_, f_.rec);
+      c_.statics_.finish_run(summary_);
+      return Step::done();
+    }
+    c_.poll_arrivals();
+    auto& conv = c_.backend_.conveyor();
+    (void)conv.set_speed(c_.config_.base.belt_speed_mps);
+    conv.start();
+    c_.statics_.finish_part(summary_, f_.rec);
+    if (progress_) progress_(summary_);
+    ++handled_;
+    return go(S::next_part);
+  }
+  // the registry's final state, and its timeline into the record
+  void finish_record() {
+    const int id = f_.arrival.part;
+    if (!c_.parts_.contains(id)) return;
+    if (!c_.parts_.at(id).finished())
+      c_.parts_.finish(id, final_state(f_.rec.outcome), f_.rec.outcome, f_.rec.cause,
+                       f_.rec.failure, now());
+    f_.rec.states = c_.parts_.at(id).timeline;
+  }
+
+  TrackingCell& c_;
+  int parts_;
+  RunSummary& summary_;
+  const std::atomic<bool>* stop_;
+  const RunProgress& progress_;
+  S s_ = S::next_part;
+  LineState line_;
+  PartFlow f_;
+  FreshFrameWait frame_;
+  int handled_ = 0;
+  double wait0_ = 0;
+  std::int64_t nudge_c0_ = 0;
+  int nudge_i_ = 0;
+  int resolve_tries_ = 0;
+};
 
 void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop,
                        const RunProgress& progress) {
@@ -547,51 +838,24 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     summary.stop_reason = why;
     summary.interrupted = true;
   };
+  // setting up the line (before any part): the initial point, the background reference of the
+  // empty tracking window (the belt stands meanwhile)
   {
     std::string why;
     if (!pick_place_.go_initial(&why)) return end_early("cannot reach the initial point: " + why);
   }
-  // the background reference of the empty tracking window (the belt stands meanwhile)
   conv.stop();
   if (!capture_reference())
     return end_early("no Kinect background reference (camera inactive or no frames)");
   (void)conv.set_speed(v_belt);
   conv.start();
-  poll_arrivals();
-  arrivals_.clear();
-  LineState line;
-  line.last_progress_s = backend_.time_s();
-  for (int handled = 0; handled < parts; ++handled) {
-    if (stop && stop->load()) {
-      end_early("interrupted");
-      break;
-    }
-    if (!wait_for_arrival(line, summary, stop, progress)) break;
-    PartFlow f;
-    look_at_arrival(f, line, summary);
-    plan_part(f, summary);
-    if (f.rec.cause == FailureCause::none) intercept_and_place(f, summary);
-    if (backend_.core().core_state() == control::CoreState::fault) {
-      if (f.choice.grasp)
-        recover(summary, *f.choice.grasp);
-      else
-        statics_.recover_from_safety_stop(summary, backend_.core().faults());
-    }
-    if (backend_.core().core_state() != control::CoreState::idle) {
-      end_early(fmt::format("the cell does not recover from the stop (core {}, faults: {})",
-                            control::to_string(backend_.core().core_state()),
-                            control::describe_safety_flags(backend_.core().faults())));
-      statics_.finish_part(summary, f.rec);
-      break;
-    }
-    poll_arrivals();
-    // 5. the belt runs for the next part
-    (void)conv.set_speed(v_belt);
-    conv.start();
-    statics_.finish_part(summary, f.rec);
-    if (progress) progress(summary);
+  hal::LightEdge e;
+  while (conv.pop_edge(e)) {
   }
-  statics_.finish_run(summary);
+  arrivals_.clear();
+  LineFlow flow(*this, parts, summary, stop, progress);
+  ArrivalWatch watch(*this);
+  CellRuntime(backend_).run({&flow}, {&watch});
 }
 
 }  // namespace trackpick::cell

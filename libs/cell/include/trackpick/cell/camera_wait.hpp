@@ -17,4 +17,22 @@ bool wait_for_fresh_frame(CellBackend& backend, hal::RgbdCamera& camera, hal::Rg
 bool wait_for_fresh_frame(CellBackend& backend, hal::RgbCamera& camera, hal::RgbFrame& out,
                           double timeout_s);
 
+/// The Kinect's wait above without blocking, for a task: start(), then poll() at once and again
+/// after each wait it asks for, until it says the wait is over.
+class FreshFrameWait {
+ public:
+  /// Activate the camera and note the time. False (the wait over, no frame) when it does not
+  /// activate.
+  bool start(CellBackend& backend, hal::RgbdCamera& camera, double timeout_s);
+  /// One try: true once the wait is over (got() says whether `out` holds the fresh frame; the
+  /// camera is then deactivated), else wait period_s() before the next try.
+  bool poll(CellBackend& backend, hal::RgbdCamera& camera, hal::RgbdFrame& out);
+  bool got() const noexcept { return got_; }
+  double period_s() const noexcept { return period_s_; }
+
+ private:
+  double t_asked_ = 0, timeout_s_ = 0, period_s_ = 0.01;
+  bool got_ = false;
+};
+
 }  // namespace trackpick::cell

@@ -50,6 +50,9 @@ class CellRuntime {
   /// Tick every task until all finished: at each turn the backend advances to the earliest
   /// wake-up, then every task due by then is ticked (in the order given).
   void run(const std::vector<CellTask*>& tasks);
+  /// The same with `services` beside them (a watch of the light sensor): ticked as the tasks
+  /// are, before them at the same time, for as long as a task runs.
+  void run(const std::vector<CellTask*>& tasks, const std::vector<CellTask*>& services);
 
  private:
   CellBackend& backend_;

@@ -136,8 +136,8 @@ class EyeInHandCell : public TrackingCell {
                 TrackingCellConfig config, EyeInHandConfig eih);
 
  protected:
-  InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
-                             double s_exit) override;
+  InterceptRun intercept_task(const Pose& T_base_part, const grasp::GraspChoice& choice,
+                              double s_exit) override;
   /// The configured hover height (the webcam's follow height is set in intercept()).
   double hover_height(const std::string&, const grasp::GraspChoice&, const Pose&) const override {
     return config().hover_height_m;

@@ -26,11 +26,13 @@
 /// ```
 #include <functional>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/cell_task.hpp"
 #include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/types.hpp"
 #include "trackpick/grasp/operation_db.hpp"
@@ -251,6 +253,14 @@ class PickPlace {
   /// the hold check, place, open, post-place, back to the initial point. Fills `out` (reached,
   /// failure, place duration, peak tool speed); `out.success` on the way back done.
   bool place_held(const grasp::Grasp& grasp, const PlacePlan& plan, PickOutcome& out);
+  /// The same steps as a task of the cell runtime: nothing blocks, each motion and gripper
+  /// action is a SkillRun polled every control cycle. `out` as place_held fills it (no peak tool
+  /// speed: the backend measures it only in its blocking run); `out.success` when done. `grasp`
+  /// and `out` must outlive the task.
+  std::unique_ptr<CellTask> place_task(const grasp::Grasp& grasp, const PlacePlan& plan,
+                                       PickOutcome& out);
+  /// Back to the initial point as a task (go_initial without blocking); `out` gets a failure.
+  std::unique_ptr<CellTask> go_initial_task(PickOutcome& out);
   /// The grasp check (the post-pick hook) of a part another scenario lifted (the eye-in-hand
   /// cell grasps on the moving belt): `out.check` gets the verdict, and a place-yaw correction
   /// turns `plan` when both its via points stay reachable. No re-grasp (the part came off the

@@ -64,6 +64,35 @@ const char* to_string(FailureCause c) noexcept;
 /// up by the cell (passed): the window ran out or it passed its exit boundary.
 bool is_missed(FailureCause c) noexcept;
 
+/// Where a part is in the cell's flow (PartRegistry). A part's record holds every change, so a
+/// run shows each part's timeline; placed, passed, missed and dropped are final.
+enum class PartState : std::uint8_t {
+  arrived,     ///< the light sensor saw it (its encoder count stamped)
+  recognized,  ///< type and pose from the Kinect (the pose stamped with the encoder count)
+  planned,     ///< grasp, place and window chosen
+  approach,    ///< the arm moves to it (the static pick, the interception's approach)
+  track,       ///< followed on the moving belt
+  close,       ///< the gripper closes on it
+  lift,        ///< lifted off the belt
+  verify,      ///< the grasp check looks at it in the hand
+  place,       ///< carried to its platform and released
+  placed,      ///< on a platform (final)
+  passed,      ///< let pass by the cell: not recognized, no grasp, out of reach (final)
+  missed,      ///< the belt took it out of reach before it was lifted (final)
+  dropped,     ///< lost or not released onto a platform (final)
+  recover,     ///< the cell recovers from a stop while serving it
+};
+/// The state's name as summary.json writes it ("arrived", ...).
+const char* to_string(PartState s) noexcept;
+/// Whether `s` ends a part's way through the cell.
+bool is_final(PartState s) noexcept;
+
+/// One state change of a part.
+struct PartTransition {
+  PartState state = PartState::arrived;
+  double t_s = 0.0;  ///< cell time [s]
+};
+
 /// One part's story.
 struct PartRecord {
   int index = 0;                ///< 1, 2, ... in arrival order at the light sensor
@@ -89,6 +118,7 @@ struct PartRecord {
   bool corrected = false;  ///< a skewed grasp was corrected (place yaw turned, or re-grasped)
   int part_contacts = 0;   ///< unplanned arm/gripper-part contacts while this part was handled
                            ///< (since the last part's record; GroundTruth::part_contacts)
+  std::vector<PartTransition> states;  ///< its state timeline (PartRegistry); empty when none kept
   // tracking scenarios (-1 / "" otherwise)
   double peak_tool_speed_mps = -1.0;  ///< measured tool speed peak during the interception [m/s]
   double grasp_travel_m =

@@ -79,12 +79,23 @@ class StaticCell {
   /// One Kinect frame recognized (the belt stands): the best detection near the pick point
   /// with enough confidence goes to `det`; `rec` gets the attempt, type, pose and confidence.
   Look look(PartRecord& rec, perception::Detection& det);
+  /// look() in halves for a task: the attempt counted (then a fresh Kinect frame into
+  /// look_frame(), FreshFrameWait), ...
+  void begin_look(PartRecord& rec) const noexcept { ++rec.recognition_attempts; }
+  hal::RgbdFrame& look_frame() noexcept { return hal_frame_; }
+  /// ... and that frame recognized as look() does.
+  Look recognize_frame(PartRecord& rec, perception::Detection& det);
   /// Count a safety stop, reset the core and go back to the initial point. `faults`: the stop's
   /// fault bits (for the log), read before anything reset the core.
   void recover_from_safety_stop(RunSummary& summary, std::uint32_t faults);
   /// After a place started at `since_s`: the part `true_id` on its type's platform (correct or
   /// wrong) or dropped, from the ground truth (a real cell trusts the sequence).
   void resolve_placement(PartRecord& rec, int true_id, double since_s);
+  /// resolve_placement() in steps for a task: one look at the placements, true when decided
+  /// (`rec` then has its outcome); else ask again 0.1 s later, at most 30 times, then
+  /// not_on_platform().
+  bool placement_decided(PartRecord& rec, int true_id, double since_s) const;
+  static void not_on_platform(PartRecord& rec);
   /// The recognition's pose errors against the true pose into `rec` (symmetry-aware:
   /// translation_error_mm, rotation_error_deg); nothing when `det` names no model.
   void record_pose_error(PartRecord& rec, const perception::Detection& det,
@@ -109,7 +120,6 @@ class StaticCell {
                         const std::atomic<bool>* stop, const RunProgress& progress);
   void log_arrival(const PartRecord& rec, int true_id, const TruePart& truth) const;
   void fetch(PartRecord& rec, int true_id, const TruePart& truth, RunSummary& summary);
-  bool wait_for_frame(perception::RgbdFrame& frame);
   void restart_belt_and_clear_beam(RunSummary& summary);
   void save_unknown_frame(const PartRecord& rec) const;  // config_.unknown_frames_dir
   void log_falls();  // -v: parts that fell off the belt since the last call

@@ -25,13 +25,17 @@
 #include <algorithm>
 #include <atomic>
 #include <deque>
+#include <functional>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "trackpick/cell/backend.hpp"
 #include "trackpick/cell/belt_part_sensor.hpp"
+#include "trackpick/cell/cell_task.hpp"
+#include "trackpick/cell/part_registry.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/cell/static_cell.hpp"
@@ -152,6 +156,8 @@ class TrackingCell : private BeltPartSensor {
   void run(int parts, RunSummary& summary, const std::atomic<bool>* stop = nullptr,
            const RunProgress& progress = {});
 
+  /// Every part the line has seen, with its state (valid during and after run()).
+  const PartRegistry& parts() const noexcept { return parts_; }
   const perception::RgbdFrame& last_frame() const noexcept { return statics_.last_frame(); }
   const perception::RecognitionResult& last_result() const noexcept {
     return statics_.last_result();
@@ -199,10 +205,19 @@ class TrackingCell : private BeltPartSensor {
   void deactivate_sensor() override;
   bool next_frame(double t_min, double& t_frame,
                   std::vector<tracking::Detection>& detections) override;
+  /// The interception of one part as a task of the cell runtime and how to read its outcome
+  /// once it finished.
+  struct InterceptRun {
+    std::unique_ptr<CellTask> task;
+    std::function<InterceptOutcome()> outcome;
+  };
   /// Track and grasp the recognized part on the moving belt (the Kinect, eye to hand; the
   /// eye-in-hand cell overrides it with the wrist webcam).
-  virtual InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
-                                     double s_exit);
+  virtual InterceptRun intercept_task(const Pose& T_base_part, const grasp::GraspChoice& choice,
+                                      double s_exit);
+  /// The same run to its end.
+  InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
+                             double s_exit);
   /// After a lift with the part, the belt stopped, before the place: the eye-in-hand cell runs
   /// the grasp check here (it may turn `plan`); nothing in eye to hand.
   virtual void check_held(PartRecord& /*rec*/, PickPlace::PlacePlan& /*plan*/, PickOutcome& /*out*/,
@@ -211,13 +226,15 @@ class TrackingCell : private BeltPartSensor {
   /// active skill). False when the core has no gripper attached.
   bool set_gripper(bool close, const grasp::Grasp& g);
   tracking::ToolState tool_state();
-  /// Pop the light-sensor edges: every arrival is remembered with the encoder count then.
+  /// Pop the light-sensor edges: every arrival is remembered with the encoder count then, and
+  /// gets its record in parts() at once.
   void poll_arrivals();
 
   /// A light-sensor edge: a part arriving.
   struct Arrival {
     double t = 0;             ///< edge time [s]
     std::int64_t counts = 0;  ///< encoder counts when it was seen
+    int part = 0;             ///< its record in parts()
   };
   // what the eye-in-hand cell's interception reads and drives
   std::deque<Arrival>& arrivals() noexcept { return arrivals_; }
@@ -240,6 +257,10 @@ class TrackingCell : private BeltPartSensor {
     double s_exit = 0;  ///< end of its window along the belt [m]
     int true_id = -1;   ///< the true part (simulation), -1 unknown
     TruePart truth;
+    InterceptRun intercept;              ///< while it is intercepted
+    std::unique_ptr<CellTask> sequence;  ///< while it is placed (or the arm goes home)
+    PickOutcome placed;                  ///< the place sequence's outcome
+    double t_place = 0;                  ///< when the place began [s]
   };
   /// What the run keeps between parts: the last part's light-sensor count and its length along
   /// the belt (its own edges are no arrivals).
@@ -249,20 +270,27 @@ class TrackingCell : private BeltPartSensor {
     double last_length_m = 0;
     double last_progress_s = 0;
   };
-  /// 1. Wait for a part at the light sensor (progress reported meanwhile). False: the run ends
-  /// (`summary` says why).
-  bool wait_for_arrival(LineState& line, RunSummary& summary, const std::atomic<bool>* stop,
-                        const RunProgress& progress);
-  /// Drop the edges the last part makes itself as the rest of it passes the beam.
+  /// The light-sensor watch: a task that polls the edges every control cycle, so every part
+  /// gets its record the moment it arrives, whatever the arm is doing (tracking_cell.cpp).
+  class ArrivalWatch;
+  /// The line's flow of parts as a task over PartFlow and the registry: wait for an arrival,
+  /// look, plan, intercept, place, finish the record (tracking_cell.cpp).
+  class LineFlow;
+  /// Drop the edges the last part makes itself as the rest of it passes the beam (and the
+  /// records of edges the interception dropped as the part's own).
   void drop_own_edges(const LineState& line);
-  /// 2. The belt stopped once for the static recognition where the part is by now, with retries
-  /// (the belt moving it on a little for another view).
-  void look_at_arrival(PartFlow& f, LineState& line, RunSummary& summary);
-  /// ... its grasp, the place planned, its window along the belt (the grasp's equivalents where
+  /// The part's place in the pick point, its true part (simulation) once the belt stood.
+  void locate_at_rest(PartFlow& f);
+  /// After the looks: the recognized pose corrected, the part's length along the belt.
+  void finish_look(PartFlow& f, LineState& line);
+  /// Its grasp, the place planned, its window along the belt (the grasp's equivalents where
   /// the first is out of reach); a part that cannot be taken passes with its cause.
   void plan_part(PartFlow& f, RunSummary& summary);
-  /// 3.-4. Track and intercept on the moving belt, then the place; the record completed.
-  void intercept_and_place(PartFlow& f, RunSummary& summary);
+  /// The record after the interception; false when the part was not lifted (the record then
+  /// says why).
+  bool record_intercept(PartFlow& f, const InterceptOutcome& io, RunSummary& summary);
+  /// The record after the place sequence.
+  void record_place(PartFlow& f, const PickOutcome& po, RunSummary& summary);
   /// After a stop while tracking: the belt stands, the fault is reset, the hand lets the part go
   /// where it is (it is missed; it rides on when the belt restarts).
   void recover(RunSummary& summary, const grasp::Grasp& g);
@@ -270,6 +298,7 @@ class TrackingCell : private BeltPartSensor {
   double travel_since(std::int64_t counts) const;
 
   std::deque<Arrival> arrivals_;
+  PartRegistry parts_;
   CellBackend& backend_;
   perception::Recognizer& recognizer_;
   PickPlace& pick_place_;

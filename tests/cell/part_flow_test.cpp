@@ -1,0 +1,232 @@
+// The part registry and the place sequence as a task of the cell runtime, without MuJoCo
+// (fake_backend.hpp).
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <string>
+
+#include "fake_backend.hpp"
+#include "trackpick/cell/cell_task.hpp"
+#include "trackpick/cell/part_registry.hpp"
+#include "trackpick/cell/pick_place.hpp"
+#include "trackpick/common/error.hpp"
+#include "trackpick/cell/motion_tools.hpp"
+#include "trackpick/control/hal_io.hpp"
+#include "trackpick/control/motion_skills.hpp"
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/robot/data_path.hpp"
+
+namespace tc = trackpick::cell;
+using tc::PartState;
+using trackpick::Pose;
+
+namespace {
+
+// polls the fake light sensor every control cycle into a registry (as the tracking cell's watch)
+class Watch final : public tc::CellTask {
+ public:
+  Watch(tc::test::FakeBackend& b, tc::PartRegistry& r) : b_(b), r_(r) {}
+
+ private:
+  tc::Step step() override {
+    trackpick::hal::LightEdge e;
+    while (b_.conveyor().pop_edge(e))
+      if (e.blocked)
+        (void)r_.arrive(static_cast<double>(e.stamp_ns) * 1e-9,
+                        b_.conveyor().status().encoder_counts);
+    return tc::Step::wait(tc::SkillRun::poll_period_s());
+  }
+  tc::test::FakeBackend& b_;
+  tc::PartRegistry& r_;
+};
+
+// a held part and a place 5 cm aside and 5 cm lower than the initial point
+struct PlaceRig {
+  PlaceRig()
+      : cell(trackpick::model::load_cell_config(trackpick::robot::data_path("cell.yaml"))),
+        seq(tc::load_sequence_config(trackpick::robot::data_path("cell.yaml"), cell)),
+        backend(&seq.initial_q) {}
+  void make() {
+    pp = std::make_unique<tc::PickPlace>(backend, db, seq, cell,
+                                         std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>>{});
+    trackpick::control::ArmKinematics kin(backend.model());
+    plan.T_place = kin.tool_at(seq.initial_q);
+    plan.T_place.translation() += Eigen::Vector3d(0.05, 0.0, -0.05);
+    plan.T_pre_place = plan.T_place;
+    plan.T_pre_place.translation().z() += 0.05;
+    grasp.part = "block";
+    grasp.opening_m = 0.08;
+    grasp.force_n = 30;
+  }
+  void hold() {  // the fingers closed on a part
+    backend.fake_gripper().object_present = true;
+    trackpick::control::GripperAction close(backend.gripper(), 4.0);
+    ASSERT_TRUE(close.set_request(true, trackpick::hal::GripperMode::kBasic, 30));
+    ASSERT_EQ(backend.run_skill(close, 4.0), trackpick::control::SkillStatus::done);
+  }
+  tc::PickOutcome place() {
+    tc::PickOutcome out;
+    auto task = pp->place_task(grasp, plan, out);
+    tc::CellRuntime(backend).run(*task);
+    EXPECT_TRUE(task->finished());
+    return out;
+  }
+
+  trackpick::model::CellConfig cell;
+  tc::SequenceConfig seq;
+  tc::test::FakeBackend backend;
+  trackpick::grasp::OperationDb db;
+  std::unique_ptr<tc::PickPlace> pp;
+  tc::PickPlace::PlacePlan plan;
+  trackpick::grasp::Grasp grasp;
+};
+
+}  // namespace
+
+TEST(PartRegistry, KeepsEveryStateChangeOfEachPartWithItsTime) {
+  tc::PartRegistry r;
+  const int a = r.arrive(1.0, 100);
+  const int b = r.arrive(1.5, 150);
+  EXPECT_NE(a, b);
+  EXPECT_EQ(r.in_flight(), 2);
+  r.recognized(a, "block", Pose::Identity(), 120, 2.0);
+  r.set_state(a, PartState::planned, 2.1);
+  r.set_state(a, PartState::planned, 2.2);  // a repeat is kept once
+  r.set_state(a, PartState::approach, 2.3);
+  r.finish(a, PartState::placed, tc::PartOutcome::placed_correct, tc::FailureCause::none, "", 9.0);
+  const tc::PartEntry& e = r.at(a);
+  EXPECT_EQ(e.type, "block");
+  EXPECT_EQ(e.pose_counts, 120);
+  EXPECT_EQ(e.arrival_counts, 100);
+  ASSERT_EQ(e.timeline.size(), 5u);
+  EXPECT_EQ(e.timeline[0].state, PartState::arrived);
+  EXPECT_EQ(e.timeline[1].state, PartState::recognized);
+  EXPECT_EQ(e.timeline[2].t_s, 2.1);
+  EXPECT_EQ(e.timeline[4].state, PartState::placed);
+  EXPECT_TRUE(e.finished());
+  EXPECT_EQ(r.in_flight(), 1);
+  EXPECT_EQ(r.at(b).state, PartState::arrived);  // the other part untouched
+}
+
+TEST(PartRegistry, RefusesChangesAfterTheEndAndUnknownParts) {
+  tc::PartRegistry r;
+  const int a = r.arrive(0.0, 0);
+  EXPECT_THROW(r.set_state(a, PartState::arrived, 1.0), trackpick::Error);
+  EXPECT_THROW(r.finish(a, PartState::track, tc::PartOutcome::missed, tc::FailureCause::part_lost,
+                        "", 1.0),
+               trackpick::Error);
+  r.finish(a, PartState::missed, tc::PartOutcome::missed, tc::FailureCause::passed_exit, "gone",
+           2.0);
+  EXPECT_EQ(r.at(a).cause, tc::FailureCause::passed_exit);
+  try {
+    r.set_state(a, PartState::place, 3.0);
+    FAIL() << "no error";
+  } catch (const trackpick::Error& ex) {
+    const std::string m = ex.what();
+    EXPECT_NE(m.find("missed"), std::string::npos) << m;
+    EXPECT_NE(m.find("place"), std::string::npos) << m;
+  }
+  EXPECT_THROW((void)r.at(a + 7), trackpick::Error);
+  const int b = r.arrive(3.0, 30);
+  r.forget(b);  // an edge that was no part
+  EXPECT_FALSE(r.contains(b));
+  EXPECT_GT(r.arrive(4.0, 40), b);  // ids are not reused
+}
+
+TEST(PlaceTask, PlacesTheHeldPartAndComesBackToTheInitialPoint) {
+  PlaceRig rig;
+  rig.make();
+  rig.hold();
+  const tc::PickOutcome out = rig.place();
+  EXPECT_TRUE(out.success) << out.reason;
+  EXPECT_EQ(out.reached, tc::PickStep::done);
+  EXPECT_GT(out.place_duration_s, 0.0);
+  EXPECT_GT(rig.backend.fake_gripper().opening(), 0.07);  // released
+  EXPECT_LT((tc::measured_q(rig.backend.core().state()) - rig.seq.initial_q).cwiseAbs().maxCoeff(),
+            2e-3);
+}
+
+TEST(PlaceTask, APartNoLongerInTheHandIsLostAfterTheTransfer) {
+  PlaceRig rig;
+  rig.make();
+  const tc::PickOutcome out = rig.place();  // nothing held
+  EXPECT_FALSE(out.success);
+  EXPECT_EQ(out.failure, tc::PickFailure::object_lost) << out.reason;
+  EXPECT_EQ(out.reached, tc::PickStep::pre_place);
+}
+
+TEST(PlaceTask, AGripperThatStopsAnsweringFailsTheRelease) {
+  PlaceRig rig;
+  rig.make();
+  rig.hold();
+  tc::PickOutcome out;
+  auto task = rig.pp->place_task(rig.grasp, rig.plan, out);
+  tc::CellRuntime runtime(rig.backend);
+  // tick until the place line began, then cut the gripper off
+  class Until final : public tc::CellTask {
+   public:
+    Until(tc::PickOutcome& o, tc::test::FakeBackend& b) : o_(o), b_(b) {}
+
+   private:
+    tc::Step step() override {
+      if (o_.reached == tc::PickStep::place) {
+        b_.fake_gripper().fail_writes = true;
+        return tc::Step::done();
+      }
+      return tc::Step::wait(0.001);
+    }
+    tc::PickOutcome& o_;
+    tc::test::FakeBackend& b_;
+  } until(out, rig.backend);
+  runtime.run({task.get()}, {&until});
+  EXPECT_FALSE(out.success);
+  EXPECT_EQ(out.failure, tc::PickFailure::gripper_failed) << out.reason;
+  EXPECT_NE(out.reason.find("place open"), std::string::npos) << out.reason;
+}
+
+TEST(PlaceTask, ASafetyStopDuringTheTransferEndsItWithTheStopsFlags) {
+  PlaceRig rig;
+  rig.make();
+  rig.hold();
+  const std::uint64_t c0 = rig.backend.cycles();
+  rig.backend.on_cycle = [c0](tc::test::FakeBackend& b) {
+    if (b.cycles() > c0 + 100) b.arm().tool_wrench_ << 0, 0, -400, 0, 0, 0;
+  };
+  const tc::PickOutcome out = rig.place();
+  EXPECT_FALSE(out.success);
+  EXPECT_EQ(out.failure, tc::PickFailure::safety_stop) << out.reason;
+  EXPECT_NE(out.safety_flags, 0u);
+  EXPECT_EQ(rig.backend.core().core_state(), trackpick::control::CoreState::fault);
+}
+
+TEST(PlaceTask, ASecondPartArrivingWhileTheFirstIsPlacedGetsItsRecordAtOnce) {
+  PlaceRig rig;
+  rig.make();
+  rig.hold();
+  tc::PartRegistry reg;
+  const int first = reg.arrive(rig.backend.time_s(), 0);
+  reg.set_state(first, PartState::place, rig.backend.time_s());
+  // the light sensor fires 0.5 s into the place
+  const double t_edge = rig.backend.time_s() + 0.5;
+  bool pushed = false;
+  rig.backend.on_cycle = [&](tc::test::FakeBackend& b) {
+    if (!pushed && b.time_s() >= t_edge) {
+      b.fake_conveyor().arrival(static_cast<trackpick::hal::TimeNs>(b.time_s() * 1e9));
+      pushed = true;
+    }
+  };
+  tc::PickOutcome out;
+  auto task = rig.pp->place_task(rig.grasp, rig.plan, out);
+  Watch watch(rig.backend, reg);
+  tc::CellRuntime(rig.backend).run({task.get()}, {&watch});
+  ASSERT_TRUE(out.success) << out.reason;
+  reg.finish(first, PartState::placed, tc::PartOutcome::placed_correct, tc::FailureCause::none, "",
+             rig.backend.time_s());
+  ASSERT_EQ(reg.parts().size(), 2u);
+  const tc::PartEntry& second = reg.parts().back();
+  EXPECT_EQ(second.state, PartState::arrived);
+  EXPECT_NEAR(second.arrival_s, t_edge, 2e-3);
+  // recorded while the first was still being placed (it ended well after)
+  EXPECT_LT(second.timeline.front().t_s, reg.at(first).timeline.back().t_s - 0.5);
+  EXPECT_EQ(reg.in_flight(), 1);
+}
