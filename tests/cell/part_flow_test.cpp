@@ -7,12 +7,13 @@
 
 #include "fake_backend.hpp"
 #include "trackpick/cell/cell_task.hpp"
+#include "trackpick/cell/motion_tools.hpp"
 #include "trackpick/cell/part_registry.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/common/error.hpp"
-#include "trackpick/cell/motion_tools.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
+#include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/model/cell_config.hpp"
 #include "trackpick/robot/data_path.hpp"
 
@@ -47,8 +48,9 @@ struct PlaceRig {
         seq(tc::load_sequence_config(trackpick::robot::data_path("cell.yaml"), cell)),
         backend(&seq.initial_q) {}
   void make() {
-    pp = std::make_unique<tc::PickPlace>(backend, db, seq, cell,
-                                         std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>>{});
+    pp = std::make_unique<tc::PickPlace>(
+        backend, db, seq, cell,
+        std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>>{});
     trackpick::control::ArmKinematics kin(backend.model());
     plan.T_place = kin.tool_at(seq.initial_q);
     plan.T_place.translation() += Eigen::Vector3d(0.05, 0.0, -0.05);
@@ -112,9 +114,9 @@ TEST(PartRegistry, RefusesChangesAfterTheEndAndUnknownParts) {
   tc::PartRegistry r;
   const int a = r.arrive(0.0, 0);
   EXPECT_THROW(r.set_state(a, PartState::arrived, 1.0), trackpick::Error);
-  EXPECT_THROW(r.finish(a, PartState::track, tc::PartOutcome::missed, tc::FailureCause::part_lost,
-                        "", 1.0),
-               trackpick::Error);
+  EXPECT_THROW(
+      r.finish(a, PartState::track, tc::PartOutcome::missed, tc::FailureCause::part_lost, "", 1.0),
+      trackpick::Error);
   r.finish(a, PartState::missed, tc::PartOutcome::missed, tc::FailureCause::passed_exit, "gone",
            2.0);
   EXPECT_EQ(r.at(a).cause, tc::FailureCause::passed_exit);
@@ -229,4 +231,94 @@ TEST(PlaceTask, ASecondPartArrivingWhileTheFirstIsPlacedGetsItsRecordAtOnce) {
   // recorded while the first was still being placed (it ended well after)
   EXPECT_LT(second.timeline.front().t_s, reg.at(first).timeline.back().t_s - 0.5);
   EXPECT_EQ(reg.in_flight(), 1);
+}
+
+namespace {
+
+// the static fetch's pick and place: a hub in stable pose 0 stopped under the light sensor, the
+// shipped grasps and place spots
+struct PickRig {
+  PickRig()
+      : cell(trackpick::model::load_cell_config(trackpick::robot::data_path("cell.yaml"))),
+        seq(tc::load_sequence_config(trackpick::robot::data_path("cell.yaml"), cell)),
+        db(trackpick::grasp::OperationDb::load(trackpick::robot::data_path("grasps.yaml"))),
+        backend(&seq.initial_q),
+        pp(backend, db, seq, cell, tc::part_stable_up(cell)) {
+    const auto& c = cell.conveyor;
+    const Pose T_world_part(Eigen::Translation3d(c.center_xy.x() + c.light_sensor_x_m,
+                                                 c.center_xy.y(), c.top_height_m) *
+                            Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()));
+    T_base_part = backend.model().T_world_base.inverse() * T_world_part;
+    const trackpick::grasp::Grasp* g = db.find("hub", 0);
+    if (g) backend.fake_gripper().object_width_m = 0.5 * g->opening_m;
+  }
+  tc::PickOutcome fetch() {
+    tc::PickOutcome out;
+    auto task = pp.pick_task("hub", T_base_part, 0, out);
+    tc::CellRuntime(backend).run(*task);
+    EXPECT_TRUE(task->finished());
+    return out;
+  }
+  bool at_initial() {
+    return (tc::measured_q(backend.core().state()) - seq.initial_q).cwiseAbs().maxCoeff() < 2e-3;
+  }
+
+  trackpick::model::CellConfig cell;
+  tc::SequenceConfig seq;
+  trackpick::grasp::OperationDb db;
+  tc::test::FakeBackend backend;
+  tc::PickPlace pp;
+  Pose T_base_part = Pose::Identity();
+};
+
+}  // namespace
+
+TEST(PickTask, PicksThePartAndPlacesItWithoutBlocking) {
+  PickRig rig;
+  ASSERT_NE(rig.db.find("hub", 0), nullptr);
+  rig.backend.fake_gripper().object_present = true;
+  const double t0 = rig.backend.time_s();
+  const tc::PickOutcome out = rig.fetch();
+  EXPECT_TRUE(out.success) << tc::to_string(out.failure) << ": " << out.reason;
+  EXPECT_EQ(out.reached, tc::PickStep::done);
+  EXPECT_TRUE(out.object_detected);
+  EXPECT_EQ(out.stable_pose, 0);
+  EXPECT_GT(out.pick_duration_s, 0.0);
+  EXPECT_NEAR(out.total_duration_s, rig.backend.time_s() - t0, 0.01);
+  EXPECT_GT(rig.backend.fake_gripper().opening(), rig.backend.fake_gripper().object_width_m);
+  EXPECT_TRUE(rig.at_initial());
+}
+
+TEST(PickTask, AGripperClosingOnNothingEndsAfterThePostPickWithTheHandOpen) {
+  PickRig rig;
+  rig.backend.fake_gripper().object_present = false;
+  const tc::PickOutcome out = rig.fetch();
+  EXPECT_FALSE(out.success);
+  EXPECT_EQ(out.failure, tc::PickFailure::no_object) << out.reason;
+  EXPECT_EQ(out.reached, tc::PickStep::post_pick);
+  EXPECT_FALSE(out.object_detected);
+  // reopened for the retry, the arm above the grasp (not yet home)
+  EXPECT_NEAR(rig.backend.fake_gripper().opening(), out.opening_m, 2e-3);
+  EXPECT_FALSE(rig.at_initial());
+}
+
+TEST(PickTask, AGripperThatDoesNotAnswerFailsThePrePickOpen) {
+  PickRig rig;
+  rig.backend.fake_gripper().fail_writes = true;
+  const tc::PickOutcome out = rig.fetch();
+  EXPECT_FALSE(out.success);
+  EXPECT_EQ(out.failure, tc::PickFailure::gripper_failed) << out.reason;
+  EXPECT_EQ(out.reached, tc::PickStep::pre_pick);
+  EXPECT_NE(out.reason.find("pre-pick open"), std::string::npos) << out.reason;
+  EXPECT_TRUE(rig.at_initial());  // the arm never moved
+}
+
+TEST(PickTask, APartWithoutAGraspEndsAtOnce) {
+  PickRig rig;
+  tc::PickOutcome out;
+  auto task = rig.pp.pick_task("no such part", rig.T_base_part, -1, out);
+  EXPECT_EQ(task->tick(), 0.0);
+  EXPECT_TRUE(task->finished());
+  EXPECT_EQ(out.failure, tc::PickFailure::no_grasp);
+  EXPECT_NE(out.reason.find("no such part"), std::string::npos) << out.reason;
 }

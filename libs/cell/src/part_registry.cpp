@@ -47,6 +47,22 @@ bool is_final(PartState s) noexcept {
          s == PartState::dropped;
 }
 
+PartState final_state(PartOutcome o) noexcept {
+  switch (o) {
+    case PartOutcome::placed_correct:
+    case PartOutcome::placed_wrong:
+      return PartState::placed;
+    case PartOutcome::missed:
+      return PartState::missed;
+    case PartOutcome::dropped:
+      return PartState::dropped;
+    case PartOutcome::passed:
+    case PartOutcome::pending:
+      break;
+  }
+  return PartState::passed;
+}
+
 int PartRegistry::arrive(double t_s, std::int64_t counts) {
   PartEntry e;
   e.id = next_id_++;
@@ -100,8 +116,7 @@ void PartRegistry::recognized(int id, const std::string& type, const Pose& T_bas
 void PartRegistry::finish(int id, PartState s, PartOutcome outcome, FailureCause cause,
                           const std::string& detail, double t_s) {
   if (!is_final(s))
-    throw Error(
-        fmt::format("part registry: {} is no final state (part {})", to_string(s), id));
+    throw Error(fmt::format("part registry: {} is no final state (part {})", to_string(s), id));
   set_state(id, s, t_s);
   PartEntry& e = entry(id);
   e.outcome = outcome;
@@ -110,9 +125,9 @@ void PartRegistry::finish(int id, PartState s, PartOutcome outcome, FailureCause
 }
 
 void PartRegistry::forget(int id) {
-  parts_.erase(std::remove_if(parts_.begin(), parts_.end(),
-                              [id](const PartEntry& e) { return e.id == id; }),
-               parts_.end());
+  parts_.erase(
+      std::remove_if(parts_.begin(), parts_.end(), [id](const PartEntry& e) { return e.id == id; }),
+      parts_.end());
 }
 
 int PartRegistry::in_flight() const noexcept {

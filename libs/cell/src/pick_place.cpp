@@ -8,6 +8,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -257,11 +258,13 @@ constexpr double kRecoveryClearance = 1.0 * M_PI / 180.0;
 
 // one step's skill: made from the arm's state when the step begins, owned until it ended
 struct StageSkill {
-  std::unique_ptr<control::ActiveSkill> skill;  // none: an instant step
+  std::unique_ptr<control::ActiveSkill> skill;  // none: an instant step (or `borrowed`)
   std::function<const char*()> error;
   const char* what = "";
   bool gripper = false;  // judged as a gripper action (else as a motion)
   double timeout_s = 0;
+  control::ActiveSkill* borrowed = nullptr;  // a skill the sequence keeps (read after its end)
+  control::ActiveSkill* active() const noexcept { return skill ? skill.get() : borrowed; }
 };
 
 struct Runner {
@@ -372,7 +375,7 @@ struct Runner {
     return true;
   }
 
-  bool run(StageSkill& s) { return finish(s, b.run_skill(*s.skill, s.timeout_s)); }
+  bool run(StageSkill& s) { return finish(s, b.run_skill(*s.active(), s.timeout_s)); }
 
   bool joint_move(const JointVector& target, const char* what) {
     StageSkill s;
@@ -403,7 +406,7 @@ bool run_blocking(Runner& r, const std::vector<Stage>& stages) {
   for (const Stage& st : stages) {
     StageSkill s;
     if (!st(r, s)) return false;
-    if (s.skill && !r.run(s)) return false;
+    if (s.active() && !r.run(s)) return false;
   }
   return true;
 }
@@ -427,13 +430,13 @@ class SequenceTask final : public CellTask {
     if (next_ == stages_.size()) return Step::done();
     cur_ = StageSkill{};
     if (!stages_[next_](r_, cur_)) return Step::done();
-    if (!cur_.skill) return end_stage(control::SkillStatus::done);
-    if (!run_.start(b_, *cur_.skill, cur_.timeout_s)) return end_stage(run_.status());
+    if (!cur_.active()) return end_stage(control::SkillStatus::done);
+    if (!run_.start(b_, *cur_.active(), cur_.timeout_s)) return end_stage(run_.status());
     running_ = true;
     return Step::wait(SkillRun::poll_period_s());
   }
   Step end_stage(control::SkillStatus st) {
-    if (cur_.skill && !r_.finish(cur_, st)) return Step::done();
+    if (cur_.active() && !r_.finish(cur_, st)) return Step::done();
     ++next_;
     return Step::next();
   }
@@ -451,10 +454,9 @@ class SequenceTask final : public CellTask {
 
 // a skew is cancelled by turning the tool about its axis at pre-place and place (when both stay
 // reachable); otherwise, or when asked, the part is put back where it was picked for a new grasp.
-// @return false when the sequence ends here (re-grasp, or a motion failed)
-bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice& choice,
-                           hal::GripperMode mode, Pose& T_pre_place, Pose& T_place,
-                           bool allow_regrasp = true) {
+// @return true when it is to be put back (then `corrected`)
+bool wants_regrasp(Runner& r, PickOutcome& out, Pose& T_pre_place, Pose& T_place,
+                   bool allow_regrasp) {
   PostPickCheck& c = out.check;
   if (c.action == PostPickCheck::Action::place && c.place_yaw_correction_rad != 0.0) {
     const Pose turn(Eigen::AngleAxisd(c.place_yaw_correction_rad, Eigen::Vector3d::UnitZ()));
@@ -465,24 +467,13 @@ bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice
       T_place = place;
       T_pre_place = pre;
       c.corrected = true;
-      return true;
+      return false;
     }
     c.action = PostPickCheck::Action::regrasp;  // the turned place pose is out of reach
   }
-  if (c.action != PostPickCheck::Action::regrasp || !allow_regrasp) return true;
+  if (c.action != PostPickCheck::Action::regrasp || !allow_regrasp) return false;
   c.corrected = true;
-  if (!r.line(choice.T_tool, "re-grasp: put back")) return false;
-  control::GripperAction open(r.b.gripper(), kGripperTimeout);
-  (void)open.set_opening(out.opening_m, mode,
-                         choice.grasp->force_n);  // the opening select_grasp chose
-  if (!r.gripper(open, "re-grasp: open")) return false;
-  if (!r.line(choice.T_pre, "re-grasp: retreat")) return false;
-  out.failure = PickFailure::regrasp;
-  out.reason = std::isfinite(c.skew_estimate_rad)
-                   ? fmt::format("{} grasp ({:+.1f} deg): put back for a new grasp", c.verdict,
-                                 c.skew_estimate_rad * 180.0 / M_PI)
-                   : c.verdict + " grasp: put back for a new grasp";
-  return false;
+  return true;
 }
 
 }  // namespace
@@ -611,87 +602,57 @@ Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& ch
   return D * choice.T_tool;
 }
 
-PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen, int stable_pose) {
-  PickOutcome out;
-  const Pose T_base_part = with_yaw_error(type, T_base_part_seen, stable_pose, out);
-  const double t0 = backend_.time_s();
-  Runner r(backend_, config_, out);
+// one pick's plan, kept by its steps while they run
+struct PickJob {
+  std::string type;
+  Pose T_base_part = Pose::Identity();  // as the grasp is made (an injected yaw error in it)
+  grasp::GraspChoice taught, choice;    // the taught grasp; the one made (revised)
+  PickPlace::PlacePlan plan;
+  double t0 = 0;
+  std::optional<control::GripperAction> close;  // read after its end (object detected)
+  bool no_object = false, regrasp = false;
+};
+
+std::shared_ptr<PickJob> PickPlace::prepare_pick(const std::string& type,
+                                                 const Pose& T_base_part_seen, int stable_pose,
+                                                 PickOutcome& out) {
+  auto job = std::make_shared<PickJob>();
+  job->type = type;
+  job->T_base_part = with_yaw_error(type, T_base_part_seen, stable_pose, out);
+  const Pose& T_base_part = job->T_base_part;
+  job->t0 = backend_.time_s();
   bool clear = true;
-  const grasp::GraspChoice taught =
-      select_grasp(type, T_base_part, stable_pose, &clear, &out.opening_m);
+  job->taught = select_grasp(type, T_base_part, stable_pose, &clear, &out.opening_m);
+  const grasp::GraspChoice& taught = job->taught;
   if (!taught.grasp) {
     out.failure = PickFailure::no_grasp;
     out.reason = "no grasp for " + type +
                  (stable_pose >= 0 ? " stable pose " + std::to_string(stable_pose) : std::string());
-    return out;
+    return nullptr;
   }
   if (!clear) {
     out.failure = PickFailure::unreachable;
     out.reason = "every equivalent grasp brings an open finger within " +
                  fmt::format("{:.0f}", config_.finger_clearance_m * 1000) +
                  " mm of a conveyor rail";
-    return out;
+    return nullptr;
   }
   out.stable_pose = taught.grasp->stable_pose;
   out.wrist_rotation_rad = taught.wrist_rotation_rad;
-  const grasp::Grasp& g = *taught.grasp;
-  const hal::GripperMode mode = hal_mode(g.mode);
-  PlacePlan plan;
-  if (!plan_place(type, taught, T_base_part, plan, out)) return out;
-  out.T_base_part_placed = plan.T_place * taught.T_tool.inverse() * T_base_part;
+  if (!plan_place(type, taught, T_base_part, job->plan, out)) return nullptr;
+  out.T_base_part_placed = job->plan.T_place * taught.T_tool.inverse() * T_base_part;
   // the grasp revised by past grasps (issue #9): the part then sits in the fingers as taught, so
   // the taught place plan holds
-  grasp::GraspChoice choice = taught;
+  job->choice = taught;
   if (grasp_revision_) {
+    grasp::GraspChoice& choice = job->choice;
     choice.T_tool = grasp_revision_(
         PostPickContext{type, out.stable_pose, T_base_part, taught.T_tool, taught.T_tool});
-    choice.T_pre = choice.T_tool * Eigen::Translation3d(0, 0, -g.approach_m);
+    choice.T_pre = choice.T_tool * Eigen::Translation3d(0, 0, -taught.grasp->approach_m);
     if (!fingers_clear_of_rails(choice, out.opening_m))
       choice = taught;  // the revision would touch a rail
   }
-  // 1 pre-pick: open to the taught opening in the grasp's mode, then to the approach point
-  out.reached = PickStep::pre_pick;
-  {
-    control::GripperAction open(backend_.gripper(), kGripperTimeout);
-    if (!open.set_opening(out.opening_m, mode, g.force_n)) {
-      out.failure = PickFailure::gripper_failed;
-      out.reason = std::string("pre-pick open: ") + open.error();
-      return out;
-    }
-    if (!r.gripper(open, "pre-pick open")) return out;
-  }
-  // a straight line at the via-point height: a joint-space path from the initial point dips the
-  // open fingers into the belt rails
-  if (!r.line(choice.T_pre, "pre-pick")) return out;
-  // 2 pick: along the approach axis, close
-  out.reached = PickStep::pick;
-  if (!r.line(choice.T_tool, "pick approach")) return out;
-  control::GripperAction close(backend_.gripper(), kGripperTimeout);
-  (void)close.set_request(true, mode, g.force_n);
-  if (!r.gripper(close, "pick close")) return out;
-  out.object_detected = close.object_detected();
-  // 3 post-pick: back along the approach axis
-  out.reached = PickStep::post_pick;
-  if (!r.line(choice.T_pre, "post-pick")) return out;
-  if (!out.object_detected) {
-    out.failure = PickFailure::no_object;
-    out.reason = "the gripper closed on nothing";
-    // leave the gripper open for the retry
-    control::GripperAction open(backend_.gripper(), kGripperTimeout);
-    if (open.set_opening(out.opening_m, mode, g.force_n)) (void)r.gripper(open, "reopen");
-    out.pick_duration_s = backend_.time_s() - t0;
-    return out;
-  }
-  out.pick_duration_s = backend_.time_s() - t0;
-  // 3b grasp check (issue #9): the hook looks at the held part
-  if (post_pick_hook_) {
-    out.check = post_pick_hook_(
-        PostPickContext{type, out.stable_pose, T_base_part, choice.T_tool, taught.T_tool});
-    if (!apply_post_pick_check(r, out, choice, mode, plan.T_pre_place, plan.T_place)) return out;
-  }
-  if (!place_held(g, plan, out)) return out;
-  out.total_duration_s = backend_.time_s() - t0;
-  return out;
+  return job;
 }
 
 const std::vector<Eigen::Vector3d>* PickPlace::part_mesh(const std::string& type) const {
@@ -870,15 +831,16 @@ bool PickPlace::check_held(const PostPickContext& ctx, PlacePlan& plan, PickOutc
   if (!post_pick_hook_) return false;
   Runner r(backend_, config_, out);
   out.check = post_pick_hook_(ctx);
-  return apply_post_pick_check(r, out, grasp::GraspChoice{}, hal::GripperMode::kBasic,
-                               plan.T_pre_place, plan.T_place, false);
+  (void)wants_regrasp(r, out, plan.T_pre_place, plan.T_place, false);
+  return true;
 }
 
 namespace {
 
 // steps 4-7 of the sequence with the part in the hand (place_held, place_task)
 std::vector<Stage> place_stages(CellBackend& backend, const SequenceConfig& config,
-                                const grasp::Grasp& g, const PickPlace::PlacePlan& plan,
+                                const grasp::Grasp& g,
+                                std::shared_ptr<const PickPlace::PlacePlan> plan,
                                 PickOutcome& out) {
   struct Shared {
     double t_pick = 0, peak_speed = 0;
@@ -904,7 +866,7 @@ std::vector<Stage> place_stages(CellBackend& backend, const SequenceConfig& conf
   st.emplace_back([&out, plan, note_peak](Runner& r, StageSkill& s) {
     note_peak(r);
     out.reached = PickStep::pre_place;
-    return r.prep_joint_move_to_pose(s, plan.T_pre_place, "pre-place");
+    return r.prep_joint_move_to_pose(s, plan->T_pre_place, "pre-place");
   });
   // the part must still be in the hand after the transfer
   st.emplace_back([&backend, &out, note_peak](Runner& r, StageSkill&) {
@@ -921,7 +883,7 @@ std::vector<Stage> place_stages(CellBackend& backend, const SequenceConfig& conf
   // 6 place: down, open
   st.emplace_back([&out, plan](Runner& r, StageSkill& s) {
     out.reached = PickStep::place;
-    return r.prep_line(s, plan.T_place, "place");
+    return r.prep_line(s, plan->T_place, "place");
   });
   st.emplace_back([&backend, &g, mode](Runner& r, StageSkill& s) {
     auto open = std::make_unique<control::GripperAction>(backend.gripper(), kGripperTimeout);
@@ -932,7 +894,7 @@ std::vector<Stage> place_stages(CellBackend& backend, const SequenceConfig& conf
   // 7 post-place, back to the initial point
   st.emplace_back([&out, plan](Runner& r, StageSkill& s) {
     out.reached = PickStep::post_place;
-    return r.prep_line(s, plan.T_pre_place, "post-place");
+    return r.prep_line(s, plan->T_pre_place, "post-place");
   });
   st.emplace_back([&backend, &config, &out, sh](Runner& r, StageSkill& s) {
     out.place_duration_s = backend.time_s() - sh->t_pick;
@@ -949,17 +911,133 @@ std::vector<Stage> place_stages(CellBackend& backend, const SequenceConfig& conf
   return st;
 }
 
+// steps 1-3 (pick), the grasp check's decision and a re-grasp's put-back, then steps 4-7
+std::vector<Stage> pick_stages(CellBackend& backend, const SequenceConfig& config,
+                               const PostPickHook& hook, const std::shared_ptr<PickJob>& job,
+                               PickOutcome& out) {
+  const grasp::Grasp& g = *job->taught.grasp;
+  const hal::GripperMode mode = hal_mode(g.mode);
+  PickJob* j = job.get();  // the stages keep `job` alive (the last one holds it)
+  std::vector<Stage> st;
+  auto open_to = [&backend, &g, mode](Runner& r, StageSkill& s, double w, const char* what) {
+    auto open = std::make_unique<control::GripperAction>(backend.gripper(), kGripperTimeout);
+    const bool ok = open->set_opening(w, mode, g.force_n);
+    r.prep_gripper(s, std::move(open), what);
+    return ok;
+  };
+  // 1 pre-pick: open to the taught opening in the grasp's mode, then to the approach point (a
+  // straight line at the via-point height: a joint-space path from the initial point dips the
+  // open fingers into the belt rails)
+  st.emplace_back([&out, open_to](Runner& r, StageSkill& s) {
+    out.reached = PickStep::pre_pick;
+    if (open_to(r, s, out.opening_m, "pre-pick open")) return true;
+    out.failure = PickFailure::gripper_failed;
+    out.reason = std::string("pre-pick open: ") + s.error();
+    return false;
+  });
+  st.emplace_back(
+      [j](Runner& r, StageSkill& s) { return r.prep_line(s, j->choice.T_pre, "pre-pick"); });
+  // 2 pick: along the approach axis, close
+  st.emplace_back([&out, j](Runner& r, StageSkill& s) {
+    out.reached = PickStep::pick;
+    return r.prep_line(s, j->choice.T_tool, "pick approach");
+  });
+  st.emplace_back([&backend, &g, mode, j](Runner&, StageSkill& s) {
+    control::GripperAction& close = j->close.emplace(backend.gripper(), kGripperTimeout);
+    (void)close.set_request(true, mode, g.force_n);
+    s = StageSkill{nullptr, [&close] { return close.error(); }, "pick close", true, kGripperTimeout,
+                   &close};
+    return true;
+  });
+  // 3 post-pick: back along the approach axis
+  st.emplace_back([&out, j](Runner& r, StageSkill& s) {
+    out.object_detected = j->close->object_detected();
+    out.reached = PickStep::post_pick;
+    return r.prep_line(s, j->choice.T_pre, "post-pick");
+  });
+  st.emplace_back([&out, j, open_to](Runner& r, StageSkill& s) {
+    if (out.object_detected) return true;
+    out.failure = PickFailure::no_object;
+    out.reason = "the gripper closed on nothing";
+    j->no_object = true;
+    // leave the gripper open for the retry
+    if (!open_to(r, s, out.opening_m, "reopen")) s = StageSkill{};
+    return true;
+  });
+  st.emplace_back([&backend, &out, j](Runner&, StageSkill&) {
+    out.pick_duration_s = backend.time_s() - j->t0;
+    return !j->no_object;
+  });
+  // 3b grasp check (issue #9): the hook looks at the held part
+  st.emplace_back([&out, &hook, j](Runner& r, StageSkill&) {
+    if (!hook) return true;
+    out.check = hook(PostPickContext{j->type, out.stable_pose, j->T_base_part, j->choice.T_tool,
+                                     j->taught.T_tool});
+    j->regrasp = wants_regrasp(r, out, j->plan.T_pre_place, j->plan.T_place, true);
+    return true;
+  });
+  // a re-grasp: put back where it was picked, open (the opening select_grasp chose), retreat
+  st.emplace_back([j](Runner& r, StageSkill& s) {
+    return !j->regrasp || r.prep_line(s, j->choice.T_tool, "re-grasp: put back");
+  });
+  st.emplace_back([&out, j, open_to](Runner& r, StageSkill& s) {
+    if (j->regrasp) (void)open_to(r, s, out.opening_m, "re-grasp: open");
+    return true;
+  });
+  st.emplace_back([j](Runner& r, StageSkill& s) {
+    return !j->regrasp || r.prep_line(s, j->choice.T_pre, "re-grasp: retreat");
+  });
+  st.emplace_back([&out, j](Runner&, StageSkill&) {
+    if (!j->regrasp) return true;
+    const PostPickCheck& c = out.check;
+    out.failure = PickFailure::regrasp;
+    out.reason = std::isfinite(c.skew_estimate_rad)
+                     ? fmt::format("{} grasp ({:+.1f} deg): put back for a new grasp", c.verdict,
+                                   c.skew_estimate_rad * 180.0 / M_PI)
+                     : c.verdict + " grasp: put back for a new grasp";
+    return false;
+  });
+  for (Stage& s : place_stages(backend, config, g,
+                               std::shared_ptr<const PickPlace::PlacePlan>(job, &job->plan), out))
+    st.push_back(std::move(s));
+  st.emplace_back([&backend, &out, job](Runner&, StageSkill&) {
+    out.total_duration_s = backend.time_s() - job->t0;
+    return true;
+  });
+  return st;
+}
+
 }  // namespace
+
+PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int stable_pose) {
+  PickOutcome out;
+  const std::shared_ptr<PickJob> job = prepare_pick(type, T_base_part, stable_pose, out);
+  if (!job) return out;
+  Runner r(backend_, config_, out);
+  (void)run_blocking(r, pick_stages(backend_, config_, post_pick_hook_, job, out));
+  return out;
+}
+
+std::unique_ptr<CellTask> PickPlace::pick_task(const std::string& type, const Pose& T_base_part,
+                                               int stable_pose, PickOutcome& out) {
+  out = PickOutcome{};
+  const std::shared_ptr<PickJob> job = prepare_pick(type, T_base_part, stable_pose, out);
+  std::vector<Stage> stages;
+  if (job) stages = pick_stages(backend_, config_, post_pick_hook_, job, out);
+  return std::make_unique<SequenceTask>(backend_, config_, out, std::move(stages));
+}
 
 bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOutcome& out) {
   Runner r(backend_, config_, out);
-  return run_blocking(r, place_stages(backend_, config_, g, plan, out));
+  return run_blocking(r,
+                      place_stages(backend_, config_, g, std::make_shared<PlacePlan>(plan), out));
 }
 
 std::unique_ptr<CellTask> PickPlace::place_task(const grasp::Grasp& g, const PlacePlan& plan,
                                                 PickOutcome& out) {
-  return std::make_unique<SequenceTask>(backend_, config_, out,
-                                        place_stages(backend_, config_, g, plan, out));
+  return std::make_unique<SequenceTask>(
+      backend_, config_, out,
+      place_stages(backend_, config_, g, std::make_shared<PlacePlan>(plan), out));
 }
 
 std::unique_ptr<CellTask> PickPlace::go_initial_task(PickOutcome& out) {

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 
+#include "trackpick/cell/camera_wait.hpp"
 #include "trackpick/cell/grasp_check.hpp"
 #include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/perception/snapshot.hpp"
@@ -38,13 +39,6 @@ int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart*
     }
   }
   return best;
-}
-
-StaticCell::Look StaticCell::look(PartRecord& rec, perception::Detection& det) {
-  begin_look(rec);
-  if (!wait_for_fresh_frame(backend_, backend_.kinect(), hal_frame_, config_.frame_timeout_s))
-    return Look::no_frame;
-  return recognize_frame(rec, det);
 }
 
 StaticCell::Look StaticCell::recognize_frame(PartRecord& rec, perception::Detection& det) {
@@ -137,26 +131,6 @@ void StaticCell::recover_from_safety_stop(RunSummary& summary, std::uint32_t fau
     spdlog::warn("recovery after the safety stop failed: {}", why);
 }
 
-void StaticCell::restart_belt_and_clear_beam(RunSummary& summary) {
-  auto& conv = backend_.conveyor();
-  (void)conv.set_speed(config_.belt_speed_mps);
-  conv.start();
-  const double t0 = backend_.time_s();
-  // wait until the beam is clear (the picked part left it, or a passed part rode through); the
-  // edges queued until then belong to the part just handled (lifted, put back for a re-grasp,
-  // lifted again), never to a new arrival
-  while (backend_.time_s() - t0 < config_.beam_clear_timeout_s) {
-    if (!conv.status().beam_blocked) {
-      hal::LightEdge edge;
-      while (conv.pop_edge(edge)) {
-      }
-      return;
-    }
-    backend_.advance(0.01);
-  }
-  ++summary.failures[FailureCause::beam_blocked];
-}
-
 FailureCause to_cause(PickFailure f) noexcept {
   switch (f) {
     case PickFailure::none:
@@ -196,15 +170,6 @@ void StaticCell::record_pose_error(PartRecord& rec, const perception::Detection&
       180.0 / M_PI;
 }
 
-void StaticCell::resolve_placement(PartRecord& rec, int true_id, double since_s) {
-  // the part comes to rest on the platform shortly after the release
-  for (int tries = 0; tries < 30; ++tries) {
-    if (placement_decided(rec, true_id, since_s)) return;
-    backend_.advance(0.1);
-  }
-  not_on_platform(rec);
-}
-
 bool StaticCell::placement_decided(PartRecord& rec, int true_id, double since_s) const {
   const GroundTruth* gt = backend_.ground_truth();
   if (!gt) {
@@ -236,42 +201,6 @@ void StaticCell::not_on_platform(PartRecord& rec) {
   rec.failure = "not on a platform after the place";
 }
 
-// 1. wait for a part at the light sensor (progress reported meanwhile); false: the run ends
-bool StaticCell::wait_for_arrival(hal::LightEdge& edge, double& last_progress, RunSummary& summary,
-                                  const std::atomic<bool>* stop, const RunProgress& progress) {
-  GroundTruth* gt = backend_.ground_truth();
-  auto& conv = backend_.conveyor();
-  const double wait0 = backend_.time_s();
-  bool arrived = false;
-  while (backend_.time_s() - wait0 < config_.arrival_timeout_s) {
-    if (stop && stop->load()) break;
-    backend_.advance(0.01);
-    while (conv.pop_edge(edge)) {
-      if (edge.blocked) {
-        arrived = true;
-        break;
-      }
-    }
-    if (arrived) break;
-    log_falls();
-    if (progress && backend_.time_s() - last_progress > 1.0) {
-      last_progress = backend_.time_s();
-      if (gt) summary.parts_fed = gt->parts_fed();
-      summary.sim_time_s = backend_.time_s();
-      progress(summary);
-    }
-  }
-  if (!arrived) {
-    summary.interrupted = true;
-    summary.stop_reason = (stop && stop->load())
-                              ? std::string("interrupted")
-                              : fmt::format("no part reached the light sensor for {:.0f} s",
-                                            config_.arrival_timeout_s);
-    return false;
-  }
-  return true;
-}
-
 // the part's truth as it arrives (verbose, simulation only)
 void StaticCell::log_arrival(const PartRecord& rec, int true_id, const TruePart& truth) const {
   const GroundTruth* gt = backend_.ground_truth();
@@ -290,75 +219,316 @@ void StaticCell::log_arrival(const PartRecord& rec, int true_id, const TruePart&
   }
 }
 
-// recognize, pick and place; after a failed grasp a fresh look and another grasp
-void StaticCell::fetch(PartRecord& rec, int true_id, const TruePart& truth, RunSummary& summary) {
-  bool done = false;
-  while (!done) {
-    perception::Detection det;
-    Look seen = look(rec, det);
-    while (seen != Look::found && rec.recognition_attempts < config_.recognition_attempts) {
-      ++summary.recognition_retries;
-      seen = look(rec, det);
+// The static fetch, one part at a time, as a task over the part registry: wait for the light
+// sensor, stop the belt, let the part settle, look (one more look when not recognized), pick and
+// place (after a failed grasp: home, a fresh look, another grasp), the placement looked up,
+// restart the belt until the beam is clear.
+class StaticCell::FetchFlow final : public CellTask {
+ public:
+  FetchFlow(StaticCell& c, int parts, RunSummary& summary, const std::atomic<bool>* stop,
+            const RunProgress& progress)
+      : c_(c), parts_(parts), summary_(summary), stop_(stop), progress_(progress) {
+    last_progress_s_ = now();
+  }
+
+ private:
+  enum class S : std::uint8_t {
+    next_part,
+    wait_test,
+    wait_pop,
+    settled,
+    look,
+    look_frame,
+    look_judge,
+    pick,
+    home,
+    resolve,
+    after_fetch,
+    beam_test,
+  };
+  Step step() override {
+    switch (s_) {
+      case S::next_part:
+        return next_part();
+      case S::wait_test:
+        return wait_test();
+      case S::wait_pop:
+        return wait_pop();
+      case S::settled:
+        return settled();
+      case S::look:
+        return look();
+      case S::look_frame:
+        return look_frame();
+      case S::look_judge:
+        return look_judge();
+      case S::pick:
+        return pick();
+      case S::home:
+        return home();
+      case S::resolve:
+        return resolve();
+      case S::after_fetch:
+        return after_fetch();
+      case S::beam_test:
+        return beam_test();
     }
-    if (seen != Look::found) {
-      rec.outcome = PartOutcome::passed;
-      if (seen == Look::no_frame)
-        record_failure(summary, rec, FailureCause::no_kinect_frame, "no Kinect frame");
+    return Step::done();
+  }
+
+  Step go(S s) {
+    s_ = s;
+    return Step::next();
+  }
+  double now() const { return c_.backend_.time_s(); }
+  bool stopped() const { return stop_ && stop_->load(); }
+  void state(PartState st) { c_.parts_.set_state(id_, st, now()); }
+
+  Step next_part() {
+    if (handled_ < parts_ && stopped()) {
+      summary_.interrupted = true;
+      summary_.stop_reason = "interrupted";
+    }
+    if (handled_ >= parts_ || stopped()) {
+      c_.finish_run(summary_);
+      return Step::done();
+    }
+    wait0_ = now();
+    return go(S::wait_test);
+  }
+
+  // 1. a part at the light sensor (progress reported meanwhile); none: the run ends
+  Step wait_test() {
+    if (now() - wait0_ < c_.config_.arrival_timeout_s && !stopped()) {
+      s_ = S::wait_pop;
+      return Step::wait(0.01);
+    }
+    summary_.interrupted = true;
+    summary_.stop_reason = stopped() ? std::string("interrupted")
+                                     : fmt::format("no part reached the light sensor for {:.0f} s",
+                                                   c_.config_.arrival_timeout_s);
+    c_.finish_run(summary_);
+    return Step::done();
+  }
+  Step wait_pop() {
+    auto& conv = c_.backend_.conveyor();
+    hal::LightEdge edge;
+    while (conv.pop_edge(edge))
+      if (edge.blocked) return arrived(edge);
+    c_.log_falls();
+    if (progress_ && now() - last_progress_s_ > 1.0) {
+      last_progress_s_ = now();
+      if (const GroundTruth* gt = c_.backend_.ground_truth()) summary_.parts_fed = gt->parts_fed();
+      summary_.sim_time_s = now();
+      progress_(summary_);
+    }
+    return go(S::wait_test);
+  }
+  // 2. stop the belt, let the part settle
+  Step arrived(const hal::LightEdge& edge) {
+    auto& conv = c_.backend_.conveyor();
+    conv.stop();
+    rec_ = PartRecord{};
+    rec_.index = static_cast<int>(summary_.parts.size()) + 1;
+    rec_.arrival_s = static_cast<double>(edge.stamp_ns) * 1e-9;
+    id_ = c_.parts_.arrive(rec_.arrival_s, conv.status().encoder_counts);
+    s_ = S::settled;
+    return Step::wait(c_.config_.settle_s);
+  }
+  Step settled() {
+    true_id_ = nearest_true_part(c_.backend_.ground_truth(), c_.config_.pick_point_base, &truth_);
+    if (true_id_ >= 0) rec_.true_type = truth_.type;
+    c_.log_arrival(rec_, true_id_, truth_);
+    return go(S::look);
+  }
+
+  // 3. recognize (the belt stands), with one more look when not recognized
+  Step look() {
+    det_ = perception::Detection{};
+    c_.begin_look(rec_);
+    if (!frame_.start(c_.backend_, c_.backend_.kinect(), c_.config_.frame_timeout_s)) {
+      seen_ = Look::no_frame;
+      return go(S::look_judge);
+    }
+    return go(S::look_frame);
+  }
+  Step look_frame() {
+    if (!frame_.poll(c_.backend_, c_.backend_.kinect(), c_.hal_frame_))
+      return Step::wait(frame_.period_s());
+    seen_ = frame_.got() ? c_.recognize_frame(rec_, det_) : Look::no_frame;
+    return go(S::look_judge);
+  }
+  Step look_judge() {
+    if (seen_ != Look::found && rec_.recognition_attempts < c_.config_.recognition_attempts) {
+      ++summary_.recognition_retries;
+      return go(S::look);
+    }
+    if (seen_ != Look::found) {
+      rec_.outcome = PartOutcome::passed;
+      if (seen_ == Look::no_frame)
+        record_failure(summary_, rec_, FailureCause::no_kinect_frame, "no Kinect frame");
       else
-        record_failure(summary, rec, FailureCause::not_recognized,
+        record_failure(summary_, rec_, FailureCause::not_recognized,
                        "recognition: unknown or low confidence");
-      break;
+      return go(S::after_fetch);
     }
-    if (true_id >= 0) record_pose_error(rec, det, truth.T_base_part);
-    // 4. pick and place
-    ++rec.grasp_attempts;
-    const double t_pick = backend_.time_s();
-    const PickOutcome out =
-        pick_place_.run(det.type, det.T_base_part, -1);  // stable pose from the part's up axis
-    log_falls();
-    record_grasp_check(out, rec, summary);
-    if (config_.verbose)
-      spdlog::info("part {} grasp {}: {} reached {} ({}), object {}, {:.1f} s", rec.index,
-                   rec.grasp_attempts, out.success ? "success" : to_string(out.failure),
+    c_.parts_.recognized(id_, det_.type, det_.T_base_part,
+                         c_.backend_.conveyor().status().encoder_counts, now());
+    if (true_id_ >= 0) c_.record_pose_error(rec_, det_, truth_.T_base_part);
+    // 4. pick and place (the stable pose from the part's up axis)
+    ++rec_.grasp_attempts;
+    t_pick_ = now();
+    sequence_ = c_.pick_place_.pick_task(det_.type, det_.T_base_part, -1, out_);
+    state(PartState::planned);
+    return go(S::pick);
+  }
+  // the registry's state of a pick that reached `s`
+  static PartState pick_state(PickStep s) noexcept {
+    switch (s) {
+      case PickStep::none:
+        return PartState::planned;
+      case PickStep::pre_pick:
+        return PartState::approach;
+      case PickStep::pick:
+        return PartState::close;
+      case PickStep::post_pick:
+        return PartState::lift;
+      case PickStep::initial:
+      case PickStep::pre_place:
+      case PickStep::place:
+      case PickStep::post_place:
+      case PickStep::back_to_initial:
+      case PickStep::done:
+        break;
+    }
+    return PartState::place;
+  }
+  Step pick() {
+    const double wait = sequence_->tick();
+    state(pick_state(out_.reached));
+    if (!sequence_->finished()) return Step::wait(wait);
+    sequence_.reset();
+    const PickOutcome& out = out_;
+    c_.log_falls();
+    record_grasp_check(out, rec_, summary_);
+    if (c_.config_.verbose)
+      spdlog::info("part {} grasp {}: {} reached {} ({}), object {}, {:.1f} s", rec_.index,
+                   rec_.grasp_attempts, out.success ? "success" : to_string(out.failure),
                    to_string(out.reached), out.reason, out.object_detected, out.total_duration_s);
-    if (out.object_detected) ++summary.parts_picked;
+    if (out.object_detected) ++summary_.parts_picked;
     if (out.success) {
-      resolve_placement(rec, true_id, t_pick);
-      if (rec.outcome != PartOutcome::placed_correct) ++summary.failures[rec.cause];
-      done = true;
-      break;
+      resolve_tries_ = 0;
+      return go(S::resolve);
     }
     const std::string reason =
         std::string(to_string(out.failure)) + (out.reason.empty() ? "" : ": " + out.reason);
     if (out.failure == PickFailure::safety_stop) {
-      ++summary.failures[FailureCause::safety_stop];
-      recover_from_safety_stop(summary, out.safety_flags);
+      ++summary_.failures[FailureCause::safety_stop];
+      state(PartState::recover);
+      c_.recover_from_safety_stop(summary_, out.safety_flags);
     }
+    retry_ = false;
     if (out.failure == PickFailure::object_lost) {
-      rec.outcome = PartOutcome::dropped;
-      record_failure(summary, rec, FailureCause::object_lost, reason);
-      std::string why;
-      (void)pick_place_.go_initial(&why);
-      break;
+      rec_.outcome = PartOutcome::dropped;
+      record_failure(summary_, rec_, FailureCause::object_lost, reason);
+      return go_home();
     }
-    const bool retry =
-        rec.grasp_attempts < config_.grasp_attempts &&
+    retry_ =
+        rec_.grasp_attempts < c_.config_.grasp_attempts &&
         (out.failure == PickFailure::no_object || out.failure == PickFailure::safety_stop ||
          out.failure == PickFailure::motion_failed || out.failure == PickFailure::gripper_failed ||
          out.failure == PickFailure::regrasp);  // put back skewed: grasp it anew
-    if (!retry) {
-      rec.outcome = PartOutcome::passed;
-      record_failure(summary, rec, to_cause(out.failure), reason);
-      std::string why;
-      (void)pick_place_.go_initial(&why);
-      break;
+    if (!retry_) {
+      rec_.outcome = PartOutcome::passed;
+      record_failure(summary_, rec_, to_cause(out.failure), reason);
+    } else {
+      ++summary_.grasp_retries;
     }
-    ++summary.grasp_retries;
-    std::string why;
-    (void)pick_place_.go_initial(&why);
-    rec.recognition_attempts = 0;  // a fresh look (with its own retry) for the new grasp
+    return go_home();
   }
-}
+  // back to the initial point after a failed pick (its own failure is not the part's)
+  Step go_home() {
+    home_out_ = PickOutcome{};
+    sequence_ = c_.pick_place_.go_initial_task(home_out_);
+    return go(S::home);
+  }
+  Step home() {
+    const double wait = sequence_->tick();
+    if (!sequence_->finished()) return Step::wait(wait);
+    sequence_.reset();
+    if (!retry_) return go(S::after_fetch);
+    rec_.recognition_attempts = 0;  // a fresh look (with its own retry) for the new grasp
+    return go(S::look);
+  }
+  // the part comes to rest on the platform shortly after the release (30 looks 0.1 s apart)
+  Step resolve() {
+    if (resolve_tries_ == 30) {
+      not_on_platform(rec_);
+    } else if (!c_.placement_decided(rec_, true_id_, t_pick_)) {
+      ++resolve_tries_;
+      return Step::wait(0.1);
+    }
+    if (rec_.outcome != PartOutcome::placed_correct) ++summary_.failures[rec_.cause];
+    return go(S::after_fetch);
+  }
+
+  // 5. the cell signals the belt: it runs until the beam is clear (the picked part left it, or a
+  // passed part rode through); the edges queued until then belong to the part just handled
+  // (lifted, put back for a re-grasp, lifted again), never to a new arrival
+  Step after_fetch() {
+    if (c_.backend_.core().core_state() == control::CoreState::fault) {
+      state(PartState::recover);
+      c_.recover_from_safety_stop(summary_, c_.backend_.core().faults());
+    }
+    auto& conv = c_.backend_.conveyor();
+    (void)conv.set_speed(c_.config_.belt_speed_mps);
+    conv.start();
+    beam0_ = now();
+    return go(S::beam_test);
+  }
+  Step beam_test() {
+    auto& conv = c_.backend_.conveyor();
+    if (now() - beam0_ < c_.config_.beam_clear_timeout_s) {
+      if (conv.status().beam_blocked) return Step::wait(0.01);
+      hal::LightEdge edge;
+      while (conv.pop_edge(edge)) {
+      }
+    } else {
+      ++summary_.failures[FailureCause::beam_blocked];
+    }
+    return end_part();
+  }
+  Step end_part() {
+    if (!c_.parts_.at(id_).finished())
+      c_.parts_.finish(id_, final_state(rec_.outcome), rec_.outcome, rec_.cause, rec_.failure,
+                       now());
+    rec_.states = c_.parts_.at(id_).timeline;
+    c_.finish_part(summary_, rec_);
+    ++handled_;
+    if (progress_) progress_(summary_);
+    return go(S::next_part);
+  }
+
+  StaticCell& c_;
+  int parts_;
+  RunSummary& summary_;
+  const std::atomic<bool>* stop_;
+  const RunProgress& progress_;
+  S s_ = S::next_part;
+  int handled_ = 0;
+  double wait0_ = 0, last_progress_s_ = 0, t_pick_ = 0, beam0_ = 0;
+  int id_ = 0;  // the part's registry id
+  PartRecord rec_;
+  int true_id_ = -1;
+  TruePart truth_;
+  perception::Detection det_;
+  Look seen_ = Look::no_frame;
+  FreshFrameWait frame_;
+  std::unique_ptr<CellTask> sequence_;  // the pick, or the way home after a failed one
+  PickOutcome out_, home_out_;
+  bool retry_ = false;
+  int resolve_tries_ = 0;
+};
 
 void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop,
                      const RunProgress& progress) {
@@ -378,39 +548,8 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
   hal::LightEdge edge;
   while (conv.pop_edge(edge)) {
   }
-  double last_progress = backend_.time_s();
-  int handled = 0;
-  while (handled < parts) {
-    if (stop && stop->load()) {
-      summary.interrupted = true;
-      summary.stop_reason = "interrupted";
-      break;
-    }
-    // 1. wait for a part at the light sensor
-    if (!wait_for_arrival(edge, last_progress, summary, stop, progress)) break;
-    // 2. stop the belt, let the part settle
-    conv.stop();
-    PartRecord rec;
-    rec.index = static_cast<int>(summary.parts.size()) + 1;
-    rec.arrival_s = static_cast<double>(edge.stamp_ns) * 1e-9;
-    backend_.advance(config_.settle_s);
-    TruePart truth;
-    const int true_id = nearest_true_part(gt, config_.pick_point_base, &truth);
-    if (true_id >= 0) rec.true_type = truth.type;
-    log_arrival(rec, true_id, truth);
-
-    // 3.-4. recognize, pick and place (and re-recognize after a failed grasp)
-    fetch(rec, true_id, truth, summary);
-    if (backend_.core().core_state() == control::CoreState::fault)
-      recover_from_safety_stop(summary, backend_.core().faults());
-
-    // 5. the cell signals the belt
-    restart_belt_and_clear_beam(summary);
-    finish_part(summary, rec);
-    ++handled;
-    if (progress) progress(summary);
-  }
-  finish_run(summary);
+  FetchFlow flow(*this, parts, summary, stop, progress);
+  CellRuntime(backend_).run(flow);
 }
 
 void StaticCell::finish_part(RunSummary& summary, PartRecord& rec) {

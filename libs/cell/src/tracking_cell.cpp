@@ -489,27 +489,6 @@ class TrackingCell::ArrivalWatch final : public CellTask {
   TrackingCell& c_;
 };
 
-namespace {
-
-// the registry's final state of a part that ended with `o`
-PartState final_state(PartOutcome o) noexcept {
-  switch (o) {
-    case PartOutcome::placed_correct:
-    case PartOutcome::placed_wrong:
-      return PartState::placed;
-    case PartOutcome::missed:
-      return PartState::missed;
-    case PartOutcome::dropped:
-      return PartState::dropped;
-    case PartOutcome::passed:
-    case PartOutcome::pending:
-      break;
-  }
-  return PartState::passed;
-}
-
-}  // namespace
-
 // One part at a time at the light sensor (the thesis's flow): wait, look with the belt stopped,
 // plan, intercept on the moving belt, place with the belt stopped, restart the belt.
 class TrackingCell::LineFlow final : public CellTask {

@@ -13,6 +13,9 @@
 
 namespace trackpick::cell {
 
+/// The final state of a part that ended with `o` (placed, missed, dropped; passed otherwise).
+PartState final_state(PartOutcome o) noexcept;
+
 /// One part on the line.
 struct PartEntry {
   int id = 0;                       ///< 1, 2, ... in light-sensor order
@@ -25,7 +28,7 @@ struct PartEntry {
   PartState state = PartState::arrived;
   PartOutcome outcome = PartOutcome::pending;
   FailureCause cause = FailureCause::none;
-  std::string detail;                   ///< the cause's detail text
+  std::string detail;                    ///< the cause's detail text
   std::vector<PartTransition> timeline;  ///< every state, from `arrived`
   bool finished() const noexcept { return is_final(state); }
 };

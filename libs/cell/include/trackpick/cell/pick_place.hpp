@@ -142,6 +142,9 @@ using GraspYawError = std::function<double(const std::string& type)>;
 /// with. The place plan stays the taught one (the revision makes the part sit as taught).
 using GraspRevisionHook = std::function<Pose(const PostPickContext& context)>;
 
+/// One pick's plan and progress, kept by the steps of run() / pick_task() (pick_place.cpp).
+struct PickJob;
+
 /// Result of one pick-and-place.
 struct PickOutcome {
   bool success = false;
@@ -185,6 +188,13 @@ class PickPlace {
   /// pose in tests), starting from wherever the arm is (normally the initial point).
   /// `stable_pose` >= 0 forces that stable pose, else it is chosen from the part's up axis.
   PickOutcome run(const std::string& type, const Pose& T_base_part, int stable_pose = -1);
+  /// The same sequence as a task of the cell runtime: the grasp chosen and the place planned at
+  /// once (`out` then says why there is none: the task ends at its first tick), then every
+  /// motion and gripper action a SkillRun polled every control cycle. `out` as run() fills it
+  /// (no peak tool speed: the backend measures it only in its blocking run); it must outlive
+  /// the task.
+  std::unique_ptr<CellTask> pick_task(const std::string& type, const Pose& T_base_part,
+                                      int stable_pose, PickOutcome& out);
 
   /// Tool pose where a part of `type` is released for the grasp `choice` (base frame).
   /// `extra_yaw_rad` turns the placed part about the vertical through the spot (the cell tries
@@ -288,6 +298,9 @@ class PickPlace {
   GraspRevisionHook grasp_revision_;
   Pose with_yaw_error(const std::string& type, const Pose& T_base_part, int stable_pose,
                       PickOutcome& out) const;
+  /// The grasp (revised) and the place of run(); nullptr with `out` saying why when none.
+  std::shared_ptr<PickJob> prepare_pick(const std::string& type, const Pose& T_base_part_seen,
+                                        int stable_pose, PickOutcome& out);
 };
 
 /// IK for a via point: ArmKinematics::solve() from `prefer` and from tool-down postures around

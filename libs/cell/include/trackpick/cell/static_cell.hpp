@@ -12,6 +12,8 @@
 #include <vector>
 
 #include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/cell_task.hpp"
+#include "trackpick/cell/part_registry.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/perception/recognizer.hpp"
@@ -61,9 +63,12 @@ class StaticCell {
              StaticCellConfig config);
 
   /// Handle `parts` parts (or until `stop` turns true, or no more parts arrive), filling
-  /// `summary` as it goes (its records are valid after every part).
+  /// `summary` as it goes (its records are valid after every part): the fetch runs as a task of
+  /// the cell runtime, every part with its record and state in parts().
   void run(int parts, RunSummary& summary, const std::atomic<bool>* stop = nullptr,
            const RunProgress& progress = {});
+  /// Every part the run has seen, with its state timeline (valid during and after run()).
+  const PartRegistry& parts() const noexcept { return parts_; }
 
   /// The last Kinect frame recognized and its result (for the report overlay).
   const perception::RgbdFrame& last_frame() const noexcept { return last_frame_; }
@@ -76,24 +81,20 @@ class StaticCell {
 
   /// Outcome of one look.
   enum class Look { found, unknown, no_frame };
-  /// One Kinect frame recognized (the belt stands): the best detection near the pick point
-  /// with enough confidence goes to `det`; `rec` gets the attempt, type, pose and confidence.
-  Look look(PartRecord& rec, perception::Detection& det);
-  /// look() in halves for a task: the attempt counted (then a fresh Kinect frame into
+  /// One look in halves for a task: the attempt counted (then a fresh Kinect frame into
   /// look_frame(), FreshFrameWait), ...
   void begin_look(PartRecord& rec) const noexcept { ++rec.recognition_attempts; }
   hal::RgbdFrame& look_frame() noexcept { return hal_frame_; }
-  /// ... and that frame recognized as look() does.
+  /// ... and that frame recognized (the belt stands): the best detection near the pick point
+  /// with enough confidence goes to `det`; `rec` gets the attempt, type, pose and confidence.
   Look recognize_frame(PartRecord& rec, perception::Detection& det);
   /// Count a safety stop, reset the core and go back to the initial point. `faults`: the stop's
   /// fault bits (for the log), read before anything reset the core.
   void recover_from_safety_stop(RunSummary& summary, std::uint32_t faults);
-  /// After a place started at `since_s`: the part `true_id` on its type's platform (correct or
-  /// wrong) or dropped, from the ground truth (a real cell trusts the sequence).
-  void resolve_placement(PartRecord& rec, int true_id, double since_s);
-  /// resolve_placement() in steps for a task: one look at the placements, true when decided
-  /// (`rec` then has its outcome); else ask again 0.1 s later, at most 30 times, then
-  /// not_on_platform().
+  /// After a place started at `since_s`, one look at the placements: true when the part
+  /// `true_id` is on its type's platform (correct or wrong) from the ground truth (a real cell
+  /// trusts the sequence), `rec` then has its outcome; else the task asks again 0.1 s later, at
+  /// most 30 times, then not_on_platform() (dropped).
   bool placement_decided(PartRecord& rec, int true_id, double since_s) const;
   static void not_on_platform(PartRecord& rec);
   /// The recognition's pose errors against the true pose into `rec` (symmetry-aware:
@@ -116,11 +117,9 @@ class StaticCell {
   void set_pick_point(const Eigen::Vector3d& p_base) noexcept { config_.pick_point_base = p_base; }
 
  private:
-  bool wait_for_arrival(hal::LightEdge& edge, double& last_progress, RunSummary& summary,
-                        const std::atomic<bool>* stop, const RunProgress& progress);
+  /// The run's flow of parts as a task (static_cell.cpp).
+  class FetchFlow;
   void log_arrival(const PartRecord& rec, int true_id, const TruePart& truth) const;
-  void fetch(PartRecord& rec, int true_id, const TruePart& truth, RunSummary& summary);
-  void restart_belt_and_clear_beam(RunSummary& summary);
   void save_unknown_frame(const PartRecord& rec) const;  // config_.unknown_frames_dir
   void log_falls();  // -v: parts that fell off the belt since the last call
 
@@ -128,6 +127,7 @@ class StaticCell {
   perception::Recognizer& recognizer_;
   PickPlace& pick_place_;
   StaticCellConfig config_;
+  PartRegistry parts_;
   hal::RgbdFrame hal_frame_;
   perception::RgbdFrame last_frame_;
   perception::RecognitionResult last_result_;
