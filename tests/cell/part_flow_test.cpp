@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "fake_backend.hpp"
 #include "trackpick/cell/cell_task.hpp"
@@ -321,4 +322,90 @@ TEST(PickTask, APartWithoutAGraspEndsAtOnce) {
   EXPECT_TRUE(task->finished());
   EXPECT_EQ(out.failure, tc::PickFailure::no_grasp);
   EXPECT_NE(out.reason.find("no such part"), std::string::npos) << out.reason;
+}
+
+TEST(PlaceTask, AMotionOverItsTimeOutIsStoppedAndEndsTheSequence) {
+  PlaceRig rig;
+  rig.make();
+  rig.hold();
+  tc::PickOutcome out;
+  auto task = rig.pp->place_task(rig.grasp, rig.plan, out, 0.05);  // the transfer takes ~1 s
+  tc::CellRuntime(rig.backend).run(*task);
+  EXPECT_FALSE(out.success);
+  EXPECT_EQ(out.failure, tc::PickFailure::motion_failed) << out.reason;
+  EXPECT_NE(out.reason.find("timed out"), std::string::npos) << out.reason;
+  EXPECT_EQ(out.reached, tc::PickStep::pre_place);
+  // stopped: the arm at rest short of the pre-place, the core not faulted
+  EXPECT_NE(rig.backend.core().core_state(), trackpick::control::CoreState::fault);
+  EXPECT_LT(rig.backend.arm().qd().cwiseAbs().maxCoeff(), 1e-3);
+  trackpick::control::ArmKinematics kin(rig.backend.model());
+  const Pose T_now = kin.tool_at(tc::measured_q(rig.backend.core().state()));
+  EXPECT_GT((T_now.translation() - rig.plan.T_pre_place.translation()).norm(), 0.01);
+}
+
+namespace {
+
+// a stop made by pushing the tool down hard during a transfer, the push going on
+void stop_during_place(PlaceRig& rig) {
+  rig.make();
+  rig.hold();
+  const std::uint64_t c0 = rig.backend.cycles();
+  rig.backend.on_cycle = [c0](tc::test::FakeBackend& b) {
+    if (b.cycles() > c0 + 100) b.arm().tool_wrench_ << 0, 0, -400, 0, 0, 0;
+  };
+  const tc::PickOutcome out = rig.place();
+  ASSERT_EQ(out.failure, tc::PickFailure::safety_stop) << out.reason;
+  ASSERT_EQ(rig.backend.core().core_state(), trackpick::control::CoreState::fault);
+}
+
+}  // namespace
+
+TEST(RecoveryTask, FromAnArmStoppedAwayFromHomeLiftsTheToolThenGoesHome) {
+  PlaceRig rig;
+  rig.make();
+  {  // the arm stopped (no fault) away from the initial point, its wrist bent less
+    trackpick::control::JointMove mv(
+        trackpick::control::JointMotionLimits::from_model(rig.backend.model()));
+    trackpick::control::JointVector q = rig.seq.initial_q;
+    q[5] -= 0.3;
+    ASSERT_TRUE(mv.set_target(q, 0.5));
+    ASSERT_EQ(rig.backend.run_skill(mv, 10.0), trackpick::control::SkillStatus::done);
+  }
+  trackpick::control::ArmKinematics kin(rig.backend.model());
+  const double z_stop = kin.tool_at(tc::measured_q(rig.backend.core().state())).translation().z();
+  double t_high = -1;           // when the tool was first 2.5 cm above where it stopped
+  std::vector<double> dq_home;  // distance to the initial point along the way
+  rig.backend.on_cycle = [&](tc::test::FakeBackend& b) {
+    const trackpick::control::JointVector q = tc::measured_q(b.core().state());
+    if (t_high < 0 && kin.tool_at(q).translation().z() > z_stop + 0.025) {
+      t_high = b.time_s();
+      dq_home.push_back((q - rig.seq.initial_q).cwiseAbs().maxCoeff());
+    }
+  };
+  tc::PickOutcome out;
+  auto task = rig.pp->recover_task(0.03, out);
+  const double t0 = rig.backend.time_s();
+  EXPECT_GT(task->tick(), 0.0);  // the lift started: cell time must pass, nothing blocked
+  EXPECT_EQ(rig.backend.time_s(), t0);
+  tc::CellRuntime(rig.backend).run(*task);
+  EXPECT_TRUE(out.success) << out.reason;
+  EXPECT_EQ(rig.backend.core().core_state(), trackpick::control::CoreState::idle);
+  ASSERT_GT(t_high, t0);  // straight up first, while still away from home ...
+  ASSERT_EQ(dq_home.size(), 1u);
+  EXPECT_GT(dq_home[0], 0.01);
+  EXPECT_LT((tc::measured_q(rig.backend.core().state()) - rig.seq.initial_q).cwiseAbs().maxCoeff(),
+            2e-3);  // ... then home
+}
+
+TEST(RecoveryTask, AStopWhoseCauseStaysFailsWithTheReason) {
+  PlaceRig rig;
+  stop_during_place(rig);
+  tc::PickOutcome out;
+  auto task = rig.pp->recover_task(0.08, out);
+  tc::CellRuntime(rig.backend).run(*task);
+  EXPECT_FALSE(out.success);
+  EXPECT_NE(out.reason.find("does not clear"), std::string::npos) << out.reason;
+  EXPECT_EQ(rig.backend.core().core_state(), trackpick::control::CoreState::fault);
+  EXPECT_GT((tc::measured_q(rig.backend.core().state()) - rig.seq.initial_q).cwiseAbs().maxCoeff(),
+            2e-3);  // not home
 }

@@ -415,8 +415,8 @@ bool run_blocking(Runner& r, const std::vector<Stage>& stages) {
 class SequenceTask final : public CellTask {
  public:
   SequenceTask(CellBackend& b, const SequenceConfig& cfg, PickOutcome& out,
-               std::vector<Stage> stages)
-      : b_(b), r_(b, cfg, out), stages_(std::move(stages)) {
+               std::vector<Stage> stages, double motion_timeout_s = 0.0)
+      : b_(b), r_(b, cfg, out), stages_(std::move(stages)), motion_timeout_s_(motion_timeout_s) {
     r_.blocking = false;
   }
 
@@ -431,6 +431,7 @@ class SequenceTask final : public CellTask {
     cur_ = StageSkill{};
     if (!stages_[next_](r_, cur_)) return Step::done();
     if (!cur_.active()) return end_stage(control::SkillStatus::done);
+    if (motion_timeout_s_ > 0 && !cur_.gripper) cur_.timeout_s = motion_timeout_s_;
     if (!run_.start(b_, *cur_.active(), cur_.timeout_s)) return end_stage(run_.status());
     running_ = true;
     return Step::wait(SkillRun::poll_period_s());
@@ -444,6 +445,7 @@ class SequenceTask final : public CellTask {
   CellBackend& b_;
   Runner r_;
   std::vector<Stage> stages_;
+  double motion_timeout_s_;  // > 0: instead of the motions' own bound
   std::size_t next_ = 0;
   StageSkill cur_;
   SkillRun run_;
@@ -516,65 +518,158 @@ bool PickPlace::lift(double dz_m, std::string* reason) {
 }
 
 bool PickPlace::recover_from_stop(double lift_m, std::string* reason) {
-  auto& core = backend_.core();
-  auto reset = [&] {
-    for (int i = 0; i < 20 && core.core_state() != control::CoreState::idle; ++i) {
-      core.reset();
-      backend_.advance(0.05);
-    }
-    return core.core_state() == control::CoreState::idle;
+  PickOutcome out;
+  const std::unique_ptr<CellTask> task = recover_task(lift_m, out);
+  CellRuntime(backend_).run(*task);
+  if (!out.success && reason) *reason = out.reason;
+  return out.success;
+}
+
+namespace {
+
+// After a safety stop, without blocking: reset the core (up to 20 times, 0.05 s apart, until
+// the cause is gone), move a joint the stop left out of its range back in, lift the tool
+// straight up, go to the initial point; a failed motion is followed by another reset.
+class RecoveryTask final : public CellTask {
+ public:
+  RecoveryTask(CellBackend& b, const SequenceConfig& cfg, double lift_m, PickOutcome& out)
+      : b_(b), r_(b, cfg, motion_), cfg_(cfg), lift_m_(lift_m), out_(out) {
+    r_.blocking = false;
+    out_ = PickOutcome{};
+  }
+
+ private:
+  enum class S : std::uint8_t {
+    resetting,
+    cleared,
+    range,
+    range_failed,
+    lift,
+    lift_failed,
+    lift_cleared,
+    home,
+    home_failed,
+    failed,
+    succeeded,
   };
-  auto not_cleared = [&](const char* what) {
-    const control::SafetyReport rep = core.last_fault_report();
-    std::string s = std::string(what) + " (" + control::describe_safety_flags(core.faults());
+  Step step() override {
+    if (running_) {
+      if (!run_.poll(b_)) return Step::wait(SkillRun::poll_period_s());
+      running_ = false;
+      return go(r_.finish(cur_, run_.status()) ? on_ok_ : on_fail_);
+    }
+    switch (s_) {
+      case S::resetting:
+        if (resets_ < 20 && !idle()) {
+          b_.core().reset();
+          ++resets_;
+          return Step::wait(0.05);
+        }
+        return go(after_reset_);
+      case S::cleared:
+        if (!idle()) return fail(not_cleared("the fault does not clear"));
+        return go(S::range);
+      case S::range:
+        return range();
+      case S::range_failed:
+      case S::home_failed:
+        why_ = motion_.reason;
+        return reset_then(S::failed);
+      case S::lift: {
+        // a stop near the belt may leave a finger against a rail or the part: first straight up,
+        // then the joint-space move home (which would otherwise drag the fingers through it)
+        Pose T = measured_tool(b_);
+        T.translation().z() += lift_m_;
+        return move(r_.prep_line(cur_, T, "lift"), S::home, S::lift_failed);
+      }
+      case S::lift_failed:
+        spdlog::warn("lifting the tool after the stop failed: {}", motion_.reason);
+        return reset_then(S::lift_cleared);
+      case S::lift_cleared:
+        if (!idle())
+          return fail("the fault after the lift does not clear (" +
+                      control::describe_safety_flags(b_.core().faults()) + ")");
+        return go(S::home);
+      case S::home:
+        return move(r_.prep_joint_move(cur_, cfg_.initial_q, "initial"), S::succeeded,
+                    S::home_failed);
+      case S::failed:
+        return fail(why_);
+      case S::succeeded:
+        out_.success = true;
+        return Step::done();
+    }
+    return Step::done();
+  }
+
+  Step go(S s) {
+    s_ = s;
+    return Step::next();
+  }
+  bool idle() const { return b_.core().core_state() == control::CoreState::idle; }
+  // reset the core until it is idle (at most 20 times, 0.05 s apart), then `then`
+  Step reset_then(S then) {
+    resets_ = 0;
+    after_reset_ = then;
+    return go(S::resetting);
+  }
+  std::string not_cleared(const char* what) const {
+    const control::SafetyReport rep = b_.core().last_fault_report();
+    std::string s = std::string(what) + " (" + control::describe_safety_flags(b_.core().faults());
     if (rep.joint >= 0)
       s += fmt::format(", joint {} at {:.2f} deg, limit {:.2f} deg", rep.joint + 1,
                        rep.value * 180 / M_PI, rep.limit * 180 / M_PI);
     return s + ")";
-  };
-  if (!reset()) {
-    if (reason) *reason = not_cleared("the fault does not clear");
-    return false;
+  }
+  Step fail(std::string why) {
+    out_.reason = std::move(why);
+    return Step::done();
   }
   // a joint out of its range (the stop braked it past its limit, or whatever faulted left it
   // there): the reset cleared the fault into the monitor's recovery allowance, where that joint
   // may only move back in; so first that joint alone back inside its range, then the lift
-  {
-    const control::RobotState st = core.state();
+  Step range() {
+    const control::RobotState st = b_.core().state();
     control::JointVector q, back;
     for (int i = 0; i < control::kDof; ++i) q[i] = st.q[i];
-    if (control::recovery_target(core.config().safety, q, kRecoveryClearance, back)) {
-      for (int i = 0; i < control::kDof; ++i)
-        if (back[i] != q[i])
-          spdlog::warn("joint {} at {:.2f} deg is out of its range: moving it back to {:.2f} deg",
-                       i + 1, q[i] * 180 / M_PI, back[i] * 180 / M_PI);
-      PickOutcome o;
-      Runner r(backend_, config_, o);
-      if (!r.joint_move(back, "back into the joint range")) {
-        if (reason) *reason = o.reason;
-        (void)reset();
-        return false;
-      }
-    }
+    if (!control::recovery_target(b_.core().config().safety, q, kRecoveryClearance, back))
+      return go(S::lift);
+    for (int i = 0; i < control::kDof; ++i)
+      if (back[i] != q[i])
+        spdlog::warn("joint {} at {:.2f} deg is out of its range: moving it back to {:.2f} deg",
+                     i + 1, q[i] * 180 / M_PI, back[i] * 180 / M_PI);
+    return move(r_.prep_joint_move(cur_, back, "back into the joint range"), S::lift,
+                S::range_failed);
   }
-  // a stop near the belt may leave a finger against a rail or the part: first straight up, then
-  // the joint-space move home (which would otherwise drag the fingers through what they touch)
-  std::string why;
-  if (!lift(lift_m, &why)) {
-    spdlog::warn("lifting the tool after the stop failed: {}", why);
-    if (!reset()) {
-      if (reason)
-        *reason = "the fault after the lift does not clear (" +
-                  control::describe_safety_flags(core.faults()) + ")";
-      return false;
-    }
+  // one motion (prepared from the arm's state now), then `ok` or `failed`
+  Step move(bool prepared, S ok, S failed) {
+    on_ok_ = ok;
+    on_fail_ = failed;
+    if (!prepared) return go(failed);
+    if (!run_.start(b_, *cur_.active(), cur_.timeout_s))
+      return go(r_.finish(cur_, run_.status()) ? ok : failed);
+    running_ = true;
+    return Step::wait(SkillRun::poll_period_s());
   }
-  if (!go_initial(&why)) {
-    if (reason) *reason = why;
-    (void)reset();
-    return false;
-  }
-  return true;
+
+  CellBackend& b_;
+  PickOutcome motion_;  // the last motion's failure
+  Runner r_;
+  const SequenceConfig& cfg_;
+  double lift_m_;
+  PickOutcome& out_;
+  S s_ = S::resetting, after_reset_ = S::cleared, on_ok_ = S::failed, on_fail_ = S::failed;
+  bool running_ = false;
+  int resets_ = 0;
+  std::string why_;
+  StageSkill cur_;
+  SkillRun run_;
+};
+
+}  // namespace
+
+std::unique_ptr<CellTask> PickPlace::recover_task(double lift_m, PickOutcome& out) {
+  return std::make_unique<RecoveryTask>(backend_, config_, lift_m, out);
 }
 
 Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& choice,
@@ -1034,10 +1129,10 @@ bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOut
 }
 
 std::unique_ptr<CellTask> PickPlace::place_task(const grasp::Grasp& g, const PlacePlan& plan,
-                                                PickOutcome& out) {
+                                                PickOutcome& out, double motion_timeout_s) {
   return std::make_unique<SequenceTask>(
       backend_, config_, out,
-      place_stages(backend_, config_, g, std::make_shared<PlacePlan>(plan), out));
+      place_stages(backend_, config_, g, std::make_shared<PlacePlan>(plan), out), motion_timeout_s);
 }
 
 std::unique_ptr<CellTask> PickPlace::go_initial_task(PickOutcome& out) {

@@ -123,12 +123,22 @@ void StaticCell::log_falls() {
 }
 
 void StaticCell::recover_from_safety_stop(RunSummary& summary, std::uint32_t faults) {
+  PickOutcome out;
+  const std::unique_ptr<CellTask> task = begin_recovery(summary, faults, out);
+  CellRuntime(backend_).run(*task);
+  end_recovery(out);
+}
+
+std::unique_ptr<CellTask> StaticCell::begin_recovery(RunSummary& summary, std::uint32_t faults,
+                                                     PickOutcome& out) {
   ++summary.safety_stops;
   spdlog::warn("safety stop (faults 0x{:x}: {}); resetting", faults,
                control::describe_safety_flags(faults));
-  std::string why;
-  if (!pick_place_.recover_from_stop(config_.recovery_lift_m, &why))
-    spdlog::warn("recovery after the safety stop failed: {}", why);
+  return pick_place_.recover_task(config_.recovery_lift_m, out);
+}
+
+void StaticCell::end_recovery(const PickOutcome& out) {
+  if (!out.success) spdlog::warn("recovery after the safety stop failed: {}", out.reason);
 }
 
 FailureCause to_cause(PickFailure f) noexcept {
@@ -241,9 +251,12 @@ class StaticCell::FetchFlow final : public CellTask {
     look_frame,
     look_judge,
     pick,
+    judge,
     home,
     resolve,
+    recovering,
     after_fetch,
+    restart,
     beam_test,
   };
   Step step() override {
@@ -264,12 +277,18 @@ class StaticCell::FetchFlow final : public CellTask {
         return look_judge();
       case S::pick:
         return pick();
+      case S::judge:
+        return judge();
       case S::home:
         return home();
       case S::resolve:
         return resolve();
+      case S::recovering:
+        return recovering();
       case S::after_fetch:
         return after_fetch();
+      case S::restart:
+        return restart();
       case S::beam_test:
         return beam_test();
     }
@@ -420,13 +439,17 @@ class StaticCell::FetchFlow final : public CellTask {
       resolve_tries_ = 0;
       return go(S::resolve);
     }
-    const std::string reason =
-        std::string(to_string(out.failure)) + (out.reason.empty() ? "" : ": " + out.reason);
     if (out.failure == PickFailure::safety_stop) {
       ++summary_.failures[FailureCause::safety_stop];
-      state(PartState::recover);
-      c_.recover_from_safety_stop(summary_, out.safety_flags);
+      return recover(out.safety_flags, S::judge);
     }
+    return go(S::judge);
+  }
+  // a failed pick: the part dropped, let pass, or grasped anew (after the way home)
+  Step judge() {
+    const PickOutcome& out = out_;
+    const std::string reason =
+        std::string(to_string(out.failure)) + (out.reason.empty() ? "" : ": " + out.reason);
     retry_ = false;
     if (out.failure == PickFailure::object_lost) {
       rec_.outcome = PartOutcome::dropped;
@@ -460,6 +483,21 @@ class StaticCell::FetchFlow final : public CellTask {
     rec_.recognition_attempts = 0;  // a fresh look (with its own retry) for the new grasp
     return go(S::look);
   }
+  // after a safety stop (`faults` read before anything reset the core): the recovery task,
+  // then `then`
+  Step recover(std::uint32_t faults, S then) {
+    state(PartState::recover);
+    recovery_ = c_.begin_recovery(summary_, faults, recovered_);
+    after_recovery_ = then;
+    return go(S::recovering);
+  }
+  Step recovering() {
+    const double wait = recovery_->tick();
+    if (!recovery_->finished()) return Step::wait(wait);
+    recovery_.reset();
+    end_recovery(recovered_);
+    return go(after_recovery_);
+  }
   // the part comes to rest on the platform shortly after the release (30 looks 0.1 s apart)
   Step resolve() {
     if (resolve_tries_ == 30) {
@@ -476,10 +514,11 @@ class StaticCell::FetchFlow final : public CellTask {
   // passed part rode through); the edges queued until then belong to the part just handled
   // (lifted, put back for a re-grasp, lifted again), never to a new arrival
   Step after_fetch() {
-    if (c_.backend_.core().core_state() == control::CoreState::fault) {
-      state(PartState::recover);
-      c_.recover_from_safety_stop(summary_, c_.backend_.core().faults());
-    }
+    if (c_.backend_.core().core_state() == control::CoreState::fault)
+      return recover(c_.backend_.core().faults(), S::restart);
+    return go(S::restart);
+  }
+  Step restart() {
     auto& conv = c_.backend_.conveyor();
     (void)conv.set_speed(c_.config_.belt_speed_mps);
     conv.start();
@@ -526,6 +565,9 @@ class StaticCell::FetchFlow final : public CellTask {
   FreshFrameWait frame_;
   std::unique_ptr<CellTask> sequence_;  // the pick, or the way home after a failed one
   PickOutcome out_, home_out_;
+  std::unique_ptr<CellTask> recovery_;  // after a safety stop
+  PickOutcome recovered_;
+  S after_recovery_ = S::restart;
   bool retry_ = false;
   int resolve_tries_ = 0;
 };

@@ -184,6 +184,10 @@ class PickPlace {
   /// straight up by `lift_m`, then go to the initial point. @return false (and `reason`) when
   /// the fault does not clear or the arm cannot get home.
   bool recover_from_stop(double lift_m, std::string* reason = nullptr);
+  /// The same as a task of the cell runtime (the resets 0.05 s apart, each motion a SkillRun):
+  /// `out.success` once the arm is at the initial point with the core idle, else `out.reason`
+  /// says why not. `out` must outlive the task.
+  std::unique_ptr<CellTask> recover_task(double lift_m, PickOutcome& out);
   /// The whole sequence for a part of `type` at `T_base_part` (from recognition, or the true
   /// pose in tests), starting from wherever the arm is (normally the initial point).
   /// `stable_pose` >= 0 forces that stable pose, else it is chosen from the part's up axis.
@@ -267,8 +271,9 @@ class PickPlace {
   /// action is a SkillRun polled every control cycle. `out` as place_held fills it (no peak tool
   /// speed: the backend measures it only in its blocking run); `out.success` when done. `grasp`
   /// and `out` must outlive the task.
+  /// `motion_timeout_s` > 0 bounds every motion instead of the sequence's own bound.
   std::unique_ptr<CellTask> place_task(const grasp::Grasp& grasp, const PlacePlan& plan,
-                                       PickOutcome& out);
+                                       PickOutcome& out, double motion_timeout_s = 0.0);
   /// Back to the initial point as a task (go_initial without blocking); `out` gets a failure.
   std::unique_ptr<CellTask> go_initial_task(PickOutcome& out);
   /// The grasp check (the post-pick hook) of a part another scenario lifted (the eye-in-hand

@@ -91,6 +91,12 @@ class StaticCell {
   /// Count a safety stop, reset the core and go back to the initial point. `faults`: the stop's
   /// fault bits (for the log), read before anything reset the core.
   void recover_from_safety_stop(RunSummary& summary, std::uint32_t faults);
+  /// The same in halves for a task: the stop counted and logged, the recovery as a task
+  /// (PickPlace::recover_task into `out`), ...
+  std::unique_ptr<CellTask> begin_recovery(RunSummary& summary, std::uint32_t faults,
+                                           PickOutcome& out);
+  /// ... and its end logged when it failed.
+  static void end_recovery(const PickOutcome& out);
   /// After a place started at `since_s`, one look at the placements: true when the part
   /// `true_id` is on its type's platform (correct or wrong) from the ground truth (a real cell
   /// trusts the sequence), `rec` then has its outcome; else the task asks again 0.1 s later, at
