@@ -227,8 +227,9 @@ EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recog
 
 EyeInHandCell::~EyeInHandCell() = default;
 
-InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
-                                          double s_exit) {
+TrackingCell::InterceptRun EyeInHandCell::intercept_task(const Pose& T_base_part,
+                                                         const grasp::GraspChoice& choice,
+                                                         double s_exit) {
   last_grasp_valid_ = false;
   EyeInHandJob job;
   job.T_base_part = T_base_part;
@@ -257,13 +258,15 @@ InterceptOutcome EyeInHandCell::intercept(const Pose& T_base_part, const grasp::
           arrivals().pop_front();
         }
       }};
-  EyeInHandIntercept task(std::move(env), *webcam_, std::move(job));
-  CellRuntime(backend()).run(task);
-  if (const PostPickContext* ctx = task.grasp_context()) {
-    last_grasp_ = *ctx;
-    last_grasp_valid_ = true;
-  }
-  return task.outcome();
+  auto task = std::make_unique<EyeInHandIntercept>(std::move(env), *webcam_, std::move(job));
+  const EyeInHandIntercept* t = task.get();
+  return {std::move(task), [this, t] {
+            if (const PostPickContext* ctx = t->grasp_context()) {  // for the grasp check
+              last_grasp_ = *ctx;
+              last_grasp_valid_ = true;
+            }
+            return t->outcome();
+          }};
 }
 
 bool EyeInHandCell::WebcamSensor::silhouette_centroid(const Pose& T_webcam_base,

@@ -5,7 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <limits>
+#include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -249,7 +252,19 @@ namespace {
 
 // runs the motions and gripper actions of one sequence, accumulating the outcome
 
+// one step's skill: made from the arm's state when the step begins, owned until it ended
+struct StageSkill {
+  std::unique_ptr<control::ActiveSkill> skill;  // none: an instant step (or `borrowed`)
+  std::function<const char*()> error;
+  const char* what = "";
+  bool gripper = false;  // judged as a gripper action (else as a motion)
+  double timeout_s = 0;
+  control::ActiveSkill* borrowed = nullptr;  // a skill the sequence keeps (read after its end)
+  control::ActiveSkill* active() const noexcept { return skill ? skill.get() : borrowed; }
+};
+
 struct Runner {
+  bool blocking = true;  // skills run by run_skill (the backend then knows their peaks)
   CellBackend& b;
   const SequenceConfig& cfg;
   PickOutcome& out;
@@ -288,30 +303,35 @@ struct Runner {
     return true;
   }
 
-  bool joint_move(const JointVector& target, const char* what) {
-    control::JointMove mv(limits);
+  // ---- a step prepared from the arm's state when it begins, then run (blocking here, or by a
+  // SequenceTask on the cell runtime) and judged by finish()
+
+  bool prep_joint_move(StageSkill& s, const JointVector& target, const char* what) {
+    auto mv = std::make_unique<control::JointMove>(limits);
     // joint-space transfers keep the tool within the arm's Cartesian speed (table 4-1, ~0.5 m/s):
     // at full joint speed the tool peaked at 1.24 m/s and shook marginal grasps loose
-    mv.set_tool_speed_limit(b.model().max_tool_speed);
-    if (!mv.set_target(target, cfg.speed_factor)) {
+    mv->set_tool_speed_limit(b.model().max_tool_speed);
+    if (!mv->set_target(target, cfg.speed_factor)) {
       out.failure = PickFailure::unreachable;
-      out.reason = std::string(what) + ": " + mv.error();
+      out.reason = std::string(what) + ": " + mv->error();
       return false;
     }
-    return check_status(b.run_skill(mv, cfg.motion_timeout_s), what, mv.error());
+    const control::JointMove* m = mv.get();
+    s = StageSkill{std::move(mv), [m] { return m->error(); }, what, false, cfg.motion_timeout_s};
+    return true;
   }
 
-  bool joint_move_to_pose(const Pose& T, const char* what) {
+  bool prep_joint_move_to_pose(StageSkill& s, const Pose& T, const char* what) {
     JointVector q;
     if (!solve_via_point(kin, b.model(), T, measured_q(b), q)) {
       out.failure = PickFailure::unreachable;
       out.reason = std::string(what) + ": no IK solution inside the joint limits";
       return false;
     }
-    return joint_move(q, what);
+    return prep_joint_move(s, q, what);
   }
 
-  bool line(const Pose& T, const char* what) {
+  bool prep_line(StageSkill& s, const Pose& T, const char* what) {
     // checked before it runs: out of the limits, an IK jump or a crawl past a singularity is an
     // unreachable line, not a safety stop
     const LineCheck lc =
@@ -323,37 +343,119 @@ struct Runner {
     }
     // the speed stays CartesianMove's (its joint check at five points): the check's factor
     // multiplied with it timed lines out (its 5 mm IK steps also move the redundancy)
-    control::CartesianMove mv(limits);
-    if (!mv.set_target(T, cfg.speed_factor)) {
+    auto mv = std::make_unique<control::CartesianMove>(limits);
+    if (!mv->set_target(T, cfg.speed_factor)) {
       out.failure = PickFailure::unreachable;
-      out.reason = std::string(what) + ": " + mv.error();
+      out.reason = std::string(what) + ": " + mv->error();
       return false;
     }
-    return check_status(b.run_skill(mv, cfg.motion_timeout_s), what, mv.error());
+    const control::CartesianMove* m = mv.get();
+    s = StageSkill{std::move(mv), [m] { return m->error(); }, what, false, cfg.motion_timeout_s};
+    return true;
   }
 
-  bool gripper(control::GripperAction& g, const char* what) {
-    const control::SkillStatus st = b.run_skill(g, cfg.gripper_timeout_s);
-    if (b.core().core_state() == control::CoreState::fault)
-      return check_status(st, what, g.error());
+  void prep_gripper(StageSkill& s, std::unique_ptr<control::GripperAction> g, const char* what) {
+    const control::GripperAction* a = g.get();
+    s = StageSkill{std::move(g), [a] { return a->error(); }, what, true, cfg.gripper_timeout_s};
+  }
+
+  // the step's result from the status its skill ended with
+  bool finish(const StageSkill& s, control::SkillStatus st) {
+    const char* error = s.error ? s.error() : "";
+    if (!s.gripper) return check_status(st, s.what, error);
+    if (b.core().core_state() == control::CoreState::fault) return check_status(st, s.what, error);
     if (st != control::SkillStatus::done) {
       out.failure = PickFailure::gripper_failed;
-      out.reason =
-          std::string(what) + ": " + (g.error() && *g.error() ? g.error() : "did not finish");
+      out.reason = std::string(s.what) + ": " + (error && *error ? error : "did not finish");
       return false;
     }
     return true;
   }
+
+  bool run(StageSkill& s) { return finish(s, b.run_skill(*s.active(), s.timeout_s)); }
+
+  bool joint_move(const JointVector& target, const char* what) {
+    StageSkill s;
+    return prep_joint_move(s, target, what) && run(s);
+  }
+
+  bool joint_move_to_pose(const Pose& T, const char* what) {
+    StageSkill s;
+    return prep_joint_move_to_pose(s, T, what) && run(s);
+  }
+
+  bool line(const Pose& T, const char* what) {
+    StageSkill s;
+    return prep_line(s, T, what) && run(s);
+  }
+
+  bool gripper(control::GripperAction& g, const char* what) {
+    StageSkill s{nullptr, [&g] { return g.error(); }, what, true, cfg.gripper_timeout_s};
+    return finish(s, b.run_skill(g, cfg.gripper_timeout_s));
+  }
+};
+
+// a sequence's steps in order, each false when the sequence ends there (`out` says why)
+using Stage = std::function<bool(Runner&, StageSkill&)>;
+
+// run the steps one after the other, each skill run to its end on the calling thread
+bool run_blocking(Runner& r, const std::vector<Stage>& stages) {
+  for (const Stage& st : stages) {
+    StageSkill s;
+    if (!st(r, s)) return false;
+    if (s.active() && !r.run(s)) return false;
+  }
+  return true;
+}
+
+// the same steps on the cell runtime: each skill a SkillRun polled every control cycle
+class SequenceTask final : public CellTask {
+ public:
+  SequenceTask(CellBackend& b, const SequenceConfig& cfg, PickOutcome& out,
+               std::vector<Stage> stages, double motion_timeout_s = 0.0)
+      : b_(b), r_(b, cfg, out), stages_(std::move(stages)), motion_timeout_s_(motion_timeout_s) {
+    r_.blocking = false;
+  }
+
+ private:
+  Step step() override {
+    if (running_) {
+      if (!run_.poll(b_)) return Step::wait(SkillRun::poll_period_s());
+      running_ = false;
+      return end_stage(run_.status());
+    }
+    if (next_ == stages_.size()) return Step::done();
+    cur_ = StageSkill{};
+    if (!stages_[next_](r_, cur_)) return Step::done();
+    if (!cur_.active()) return end_stage(control::SkillStatus::done);
+    if (motion_timeout_s_ > 0 && !cur_.gripper) cur_.timeout_s = motion_timeout_s_;
+    if (!run_.start(b_, *cur_.active(), cur_.timeout_s)) return end_stage(run_.status());
+    running_ = true;
+    return Step::wait(SkillRun::poll_period_s());
+  }
+  Step end_stage(control::SkillStatus st) {
+    if (cur_.active() && !r_.finish(cur_, st)) return Step::done();
+    ++next_;
+    return Step::next();
+  }
+
+  CellBackend& b_;
+  Runner r_;
+  std::vector<Stage> stages_;
+  double motion_timeout_s_;  // > 0: instead of the motions' own bound
+  std::size_t next_ = 0;
+  StageSkill cur_;
+  SkillRun run_;
+  bool running_ = false;
 };
 
 // --- grasp check (issue #9): what PickPlace does with the post-pick hook's decision ---
 
 // a skew is cancelled by turning the tool about its axis at pre-place and place (when both stay
 // reachable); otherwise, or when asked, the part is put back where it was picked for a new grasp.
-// @return false when the sequence ends here (re-grasp, or a motion failed)
-bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice& choice,
-                           hal::GripperMode mode, Pose& T_pre_place, Pose& T_place,
-                           bool allow_regrasp = true) {
+// @return true when it is to be put back (then `corrected`)
+bool wants_regrasp(Runner& r, PickOutcome& out, Pose& T_pre_place, Pose& T_place,
+                   bool allow_regrasp) {
   PostPickCheck& c = out.check;
   if (c.action == PostPickCheck::Action::place && c.place_yaw_correction_rad != 0.0) {
     const Pose turn(Eigen::AngleAxisd(c.place_yaw_correction_rad, Eigen::Vector3d::UnitZ()));
@@ -364,24 +466,13 @@ bool apply_post_pick_check(Runner& r, PickOutcome& out, const grasp::GraspChoice
       T_place = place;
       T_pre_place = pre;
       c.corrected = true;
-      return true;
+      return false;
     }
     c.action = PostPickCheck::Action::regrasp;  // the turned place pose is out of reach
   }
-  if (c.action != PostPickCheck::Action::regrasp || !allow_regrasp) return true;
+  if (c.action != PostPickCheck::Action::regrasp || !allow_regrasp) return false;
   c.corrected = true;
-  if (!r.line(choice.T_tool, "re-grasp: put back")) return false;
-  control::GripperAction open(r.b.gripper(), r.cfg.gripper_timeout_s);
-  (void)open.set_opening(out.opening_m, mode,
-                         choice.grasp->force_n);  // the opening select_grasp chose
-  if (!r.gripper(open, "re-grasp: open")) return false;
-  if (!r.line(choice.T_pre, "re-grasp: retreat")) return false;
-  out.failure = PickFailure::regrasp;
-  out.reason = std::isfinite(c.skew_estimate_rad)
-                   ? fmt::format("{} grasp ({:+.1f} deg): put back for a new grasp", c.verdict,
-                                 c.skew_estimate_rad * 180.0 / M_PI)
-                   : c.verdict + " grasp: put back for a new grasp";
-  return false;
+  return true;
 }
 
 }  // namespace
@@ -424,66 +515,159 @@ bool PickPlace::lift(double dz_m, std::string* reason) {
 }
 
 bool PickPlace::recover_from_stop(double lift_m, std::string* reason) {
-  auto& core = backend_.core();
-  auto reset = [&] {
-    for (int i = 0; i < 20 && core.core_state() != control::CoreState::idle; ++i) {
-      core.reset();
-      backend_.advance(0.05);
-    }
-    return core.core_state() == control::CoreState::idle;
+  PickOutcome out;
+  const std::unique_ptr<CellTask> task = recover_task(lift_m, out);
+  CellRuntime(backend_).run(*task);
+  if (!out.success && reason) *reason = out.reason;
+  return out.success;
+}
+
+namespace {
+
+// After a safety stop, without blocking: reset the core (up to 20 times, 0.05 s apart, until
+// the cause is gone), move a joint the stop left out of its range back in, lift the tool
+// straight up, go to the initial point; a failed motion is followed by another reset.
+class RecoveryTask final : public CellTask {
+ public:
+  RecoveryTask(CellBackend& b, const SequenceConfig& cfg, double lift_m, PickOutcome& out)
+      : b_(b), r_(b, cfg, motion_), cfg_(cfg), lift_m_(lift_m), out_(out) {
+    r_.blocking = false;
+    out_ = PickOutcome{};
+  }
+
+ private:
+  enum class S : std::uint8_t {
+    resetting,
+    cleared,
+    range,
+    range_failed,
+    lift,
+    lift_failed,
+    lift_cleared,
+    home,
+    home_failed,
+    failed,
+    succeeded,
   };
-  auto not_cleared = [&](const char* what) {
-    const control::SafetyReport rep = core.last_fault_report();
-    std::string s = std::string(what) + " (" + control::describe_safety_flags(core.faults());
+  Step step() override {
+    if (running_) {
+      if (!run_.poll(b_)) return Step::wait(SkillRun::poll_period_s());
+      running_ = false;
+      return go(r_.finish(cur_, run_.status()) ? on_ok_ : on_fail_);
+    }
+    switch (s_) {
+      case S::resetting:
+        if (resets_ < 20 && !idle()) {
+          b_.core().reset();
+          ++resets_;
+          return Step::wait(0.05);
+        }
+        return go(after_reset_);
+      case S::cleared:
+        if (!idle()) return fail(not_cleared("the fault does not clear"));
+        return go(S::range);
+      case S::range:
+        return range();
+      case S::range_failed:
+      case S::home_failed:
+        why_ = motion_.reason;
+        return reset_then(S::failed);
+      case S::lift: {
+        // a stop near the belt may leave a finger against a rail or the part: first straight up,
+        // then the joint-space move home (which would otherwise drag the fingers through it)
+        Pose T = measured_tool(b_);
+        T.translation().z() += lift_m_;
+        return move(r_.prep_line(cur_, T, "lift"), S::home, S::lift_failed);
+      }
+      case S::lift_failed:
+        spdlog::warn("lifting the tool after the stop failed: {}", motion_.reason);
+        return reset_then(S::lift_cleared);
+      case S::lift_cleared:
+        if (!idle())
+          return fail("the fault after the lift does not clear (" +
+                      control::describe_safety_flags(b_.core().faults()) + ")");
+        return go(S::home);
+      case S::home:
+        return move(r_.prep_joint_move(cur_, cfg_.initial_q, "initial"), S::succeeded,
+                    S::home_failed);
+      case S::failed:
+        return fail(why_);
+      case S::succeeded:
+        out_.success = true;
+        return Step::done();
+    }
+    return Step::done();
+  }
+
+  Step go(S s) {
+    s_ = s;
+    return Step::next();
+  }
+  bool idle() const { return b_.core().core_state() == control::CoreState::idle; }
+  // reset the core until it is idle (at most 20 times, 0.05 s apart), then `then`
+  Step reset_then(S then) {
+    resets_ = 0;
+    after_reset_ = then;
+    return go(S::resetting);
+  }
+  std::string not_cleared(const char* what) const {
+    const control::SafetyReport rep = b_.core().last_fault_report();
+    std::string s = std::string(what) + " (" + control::describe_safety_flags(b_.core().faults());
     if (rep.joint >= 0)
       s += fmt::format(", joint {} at {:.2f} deg, limit {:.2f} deg", rep.joint + 1,
                        rep.value * 180 / M_PI, rep.limit * 180 / M_PI);
     return s + ")";
-  };
-  if (!reset()) {
-    if (reason) *reason = not_cleared("the fault does not clear");
-    return false;
+  }
+  Step fail(std::string why) {
+    out_.reason = std::move(why);
+    return Step::done();
   }
   // a joint out of its range (the stop braked it past its limit, or whatever faulted left it
   // there): the reset cleared the fault into the monitor's recovery allowance, where that joint
   // may only move back in; so first that joint alone back inside its range, then the lift
-  {
-    const control::RobotState st = core.state();
+  Step range() {
+    const control::RobotState st = b_.core().state();
     control::JointVector q, back;
     for (int i = 0; i < control::kDof; ++i) q[i] = st.q[i];
-    if (control::recovery_target(core.config().safety, q,
-                                 config_.recovery_clearance_deg * M_PI / 180.0, back)) {
-      for (int i = 0; i < control::kDof; ++i)
-        if (back[i] != q[i])
-          spdlog::warn("joint {} at {:.2f} deg is out of its range: moving it back to {:.2f} deg",
-                       i + 1, q[i] * 180 / M_PI, back[i] * 180 / M_PI);
-      PickOutcome o;
-      Runner r(backend_, config_, o);
-      if (!r.joint_move(back, "back into the joint range")) {
-        if (reason) *reason = o.reason;
-        (void)reset();
-        return false;
-      }
-    }
+    if (!control::recovery_target(b_.core().config().safety, q, cfg_.recovery_clearance_deg * kDeg,
+                                  back))
+      return go(S::lift);
+    for (int i = 0; i < control::kDof; ++i)
+      if (back[i] != q[i])
+        spdlog::warn("joint {} at {:.2f} deg is out of its range: moving it back to {:.2f} deg",
+                     i + 1, q[i] * 180 / M_PI, back[i] * 180 / M_PI);
+    return move(r_.prep_joint_move(cur_, back, "back into the joint range"), S::lift,
+                S::range_failed);
   }
-  // a stop near the belt may leave a finger against a rail or the part: first straight up, then
-  // the joint-space move home (which would otherwise drag the fingers through what they touch)
-  std::string why;
-  if (!lift(lift_m, &why)) {
-    spdlog::warn("lifting the tool after the stop failed: {}", why);
-    if (!reset()) {
-      if (reason)
-        *reason = "the fault after the lift does not clear (" +
-                  control::describe_safety_flags(core.faults()) + ")";
-      return false;
-    }
+  // one motion (prepared from the arm's state now), then `ok` or `failed`
+  Step move(bool prepared, S ok, S failed) {
+    on_ok_ = ok;
+    on_fail_ = failed;
+    if (!prepared) return go(failed);
+    if (!run_.start(b_, *cur_.active(), cur_.timeout_s))
+      return go(r_.finish(cur_, run_.status()) ? ok : failed);
+    running_ = true;
+    return Step::wait(SkillRun::poll_period_s());
   }
-  if (!go_initial(&why)) {
-    if (reason) *reason = why;
-    (void)reset();
-    return false;
-  }
-  return true;
+
+  CellBackend& b_;
+  PickOutcome motion_;  // the last motion's failure
+  Runner r_;
+  const SequenceConfig& cfg_;
+  double lift_m_;
+  PickOutcome& out_;
+  S s_ = S::resetting, after_reset_ = S::cleared, on_ok_ = S::failed, on_fail_ = S::failed;
+  bool running_ = false;
+  int resets_ = 0;
+  std::string why_;
+  StageSkill cur_;
+  SkillRun run_;
+};
+
+}  // namespace
+
+std::unique_ptr<CellTask> PickPlace::recover_task(double lift_m, PickOutcome& out) {
+  return std::make_unique<RecoveryTask>(backend_, config_, lift_m, out);
 }
 
 Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& choice,
@@ -511,87 +695,57 @@ Pose PickPlace::place_pose(const std::string& type, const grasp::GraspChoice& ch
   return D * choice.T_tool;
 }
 
-PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part_seen, int stable_pose) {
-  PickOutcome out;
-  const Pose T_base_part = with_yaw_error(type, T_base_part_seen, stable_pose, out);
-  const double t0 = backend_.time_s();
-  Runner r(backend_, config_, out);
+// one pick's plan, kept by its steps while they run
+struct PickJob {
+  std::string type;
+  Pose T_base_part = Pose::Identity();  // as the grasp is made (an injected yaw error in it)
+  grasp::GraspChoice taught, choice;    // the taught grasp; the one made (revised)
+  PickPlace::PlacePlan plan;
+  double t0 = 0;
+  std::optional<control::GripperAction> close;  // read after its end (object detected)
+  bool no_object = false, regrasp = false;
+};
+
+std::shared_ptr<PickJob> PickPlace::prepare_pick(const std::string& type,
+                                                 const Pose& T_base_part_seen, int stable_pose,
+                                                 PickOutcome& out) {
+  auto job = std::make_shared<PickJob>();
+  job->type = type;
+  job->T_base_part = with_yaw_error(type, T_base_part_seen, stable_pose, out);
+  const Pose& T_base_part = job->T_base_part;
+  job->t0 = backend_.time_s();
   bool clear = true;
-  const grasp::GraspChoice taught =
-      select_grasp(type, T_base_part, stable_pose, &clear, &out.opening_m);
+  job->taught = select_grasp(type, T_base_part, stable_pose, &clear, &out.opening_m);
+  const grasp::GraspChoice& taught = job->taught;
   if (!taught.grasp) {
     out.failure = PickFailure::no_grasp;
     out.reason = "no grasp for " + type +
                  (stable_pose >= 0 ? " stable pose " + std::to_string(stable_pose) : std::string());
-    return out;
+    return nullptr;
   }
   if (!clear) {
     out.failure = PickFailure::unreachable;
     out.reason = "every equivalent grasp brings an open finger within " +
                  fmt::format("{:.0f}", config_.finger_clearance_m * 1000) +
                  " mm of a conveyor rail";
-    return out;
+    return nullptr;
   }
   out.stable_pose = taught.grasp->stable_pose;
   out.wrist_rotation_rad = taught.wrist_rotation_rad;
-  const grasp::Grasp& g = *taught.grasp;
-  const hal::GripperMode mode = hal_mode(g.mode);
-  PlacePlan plan;
-  if (!plan_place(type, taught, T_base_part, plan, out)) return out;
-  out.T_base_part_placed = plan.T_place * taught.T_tool.inverse() * T_base_part;
+  if (!plan_place(type, taught, T_base_part, job->plan, out)) return nullptr;
+  out.T_base_part_placed = job->plan.T_place * taught.T_tool.inverse() * T_base_part;
   // the grasp revised by past grasps (issue #9): the part then sits in the fingers as taught, so
   // the taught place plan holds
-  grasp::GraspChoice choice = taught;
+  job->choice = taught;
   if (grasp_revision_) {
+    grasp::GraspChoice& choice = job->choice;
     choice.T_tool = grasp_revision_(
         PostPickContext{type, out.stable_pose, T_base_part, taught.T_tool, taught.T_tool});
-    choice.T_pre = choice.T_tool * Eigen::Translation3d(0, 0, -g.approach_m);
+    choice.T_pre = choice.T_tool * Eigen::Translation3d(0, 0, -taught.grasp->approach_m);
     if (!fingers_clear_of_rails(choice, out.opening_m))
       choice = taught;  // the revision would touch a rail
   }
-  // 1 pre-pick: open to the taught opening in the grasp's mode, then to the approach point
-  out.reached = PickStep::pre_pick;
-  {
-    control::GripperAction open(backend_.gripper(), config_.gripper_timeout_s);
-    if (!open.set_opening(out.opening_m, mode, g.force_n)) {
-      out.failure = PickFailure::gripper_failed;
-      out.reason = std::string("pre-pick open: ") + open.error();
-      return out;
-    }
-    if (!r.gripper(open, "pre-pick open")) return out;
-  }
-  // a straight line at the via-point height: a joint-space path from the initial point dips the
-  // open fingers into the belt rails
-  if (!r.line(choice.T_pre, "pre-pick")) return out;
-  // 2 pick: along the approach axis, close
-  out.reached = PickStep::pick;
-  if (!r.line(choice.T_tool, "pick approach")) return out;
-  control::GripperAction close(backend_.gripper(), config_.gripper_timeout_s);
-  (void)close.set_request(true, mode, g.force_n);
-  if (!r.gripper(close, "pick close")) return out;
-  out.object_detected = close.object_detected();
-  // 3 post-pick: back along the approach axis
-  out.reached = PickStep::post_pick;
-  if (!r.line(choice.T_pre, "post-pick")) return out;
-  if (!out.object_detected) {
-    out.failure = PickFailure::no_object;
-    out.reason = "the gripper closed on nothing";
-    // leave the gripper open for the retry
-    control::GripperAction open(backend_.gripper(), config_.gripper_timeout_s);
-    if (open.set_opening(out.opening_m, mode, g.force_n)) (void)r.gripper(open, "reopen");
-    out.pick_duration_s = backend_.time_s() - t0;
-    return out;
-  }
-  out.pick_duration_s = backend_.time_s() - t0;
-  // 3b grasp check (issue #9): the hook looks at the held part
-  if (post_pick_hook_) {
-    out.check = post_pick_hook_(
-        PostPickContext{type, out.stable_pose, T_base_part, choice.T_tool, taught.T_tool});
-    if (!apply_post_pick_check(r, out, choice, mode, plan.T_pre_place, plan.T_place)) return out;
-  }
-  if (!place_held(g, plan, out)) return out;
-  out.total_duration_s = backend_.time_s() - t0;
-  return out;
+  return job;
 }
 
 const std::vector<Eigen::Vector3d>* PickPlace::part_mesh(const std::string& type) const {
@@ -772,57 +926,224 @@ bool PickPlace::check_held(const PostPickContext& ctx, PlacePlan& plan, PickOutc
   if (!post_pick_hook_) return false;
   Runner r(backend_, config_, out);
   out.check = post_pick_hook_(ctx);
-  return apply_post_pick_check(r, out, grasp::GraspChoice{}, hal::GripperMode::kBasic,
-                               plan.T_pre_place, plan.T_place, false);
+  (void)wants_regrasp(r, out, plan.T_pre_place, plan.T_place, false);
+  return true;
+}
+
+namespace {
+
+// steps 4-7 of the sequence with the part in the hand (place_held, place_task)
+std::vector<Stage> place_stages(CellBackend& backend, const SequenceConfig& config,
+                                const grasp::Grasp& g,
+                                std::shared_ptr<const PickPlace::PlacePlan> plan,
+                                PickOutcome& out) {
+  struct Shared {
+    double t_pick = 0, peak_speed = 0;
+  };
+  auto sh = std::make_shared<Shared>();
+  const hal::GripperMode mode = hal_mode(g.mode);
+  // measured tool speed of the last motion, where the backend knows it (the sim, blocking runs)
+  auto note_peak = [&backend, sh](Runner& r) {
+    if (r.blocking)
+      sh->peak_speed = std::max(sh->peak_speed, backend.last_skill_peaks().tool_speed_mps);
+  };
+  std::vector<Stage> st;
+  // 4 initial point: a clearance via point for the arm; the wrist (joint 7) keeps its angle so
+  // the held part is not swung round twice (pick -> initial -> place turned it ~2.4 rad)
+  st.emplace_back([&backend, &config, &out, sh](Runner& r, StageSkill& s) {
+    sh->t_pick = backend.time_s();
+    out.reached = PickStep::initial;
+    JointVector q_via = config.initial_q;
+    q_via[control::kDof - 1] = measured_q(backend)[control::kDof - 1];
+    return r.prep_joint_move(s, q_via, "initial");
+  });
+  // 5 pre-place
+  st.emplace_back([&out, plan, note_peak](Runner& r, StageSkill& s) {
+    note_peak(r);
+    out.reached = PickStep::pre_place;
+    return r.prep_joint_move_to_pose(s, plan->T_pre_place, "pre-place");
+  });
+  // the part must still be in the hand after the transfer
+  st.emplace_back([&backend, &out, note_peak](Runner& r, StageSkill&) {
+    note_peak(r);
+    if (backend.gripper().read(static_cast<hal::TimeNs>(backend.time_s() * 1e9), 1e-3) ==
+            hal::Result::kOk &&
+        !backend.gripper().status().object_detected) {
+      out.failure = PickFailure::object_lost;
+      out.reason = "the object was lost during the transfer";
+      return false;
+    }
+    return true;
+  });
+  // 6 place: down, open
+  st.emplace_back([&out, plan](Runner& r, StageSkill& s) {
+    out.reached = PickStep::place;
+    return r.prep_line(s, plan->T_place, "place");
+  });
+  st.emplace_back([&backend, &g, mode](Runner& r, StageSkill& s) {
+    auto open =
+        std::make_unique<control::GripperAction>(backend.gripper(), r.cfg.gripper_timeout_s);
+    (void)open->set_opening(g.opening_m, mode, g.force_n);
+    r.prep_gripper(s, std::move(open), "place open");
+    return true;
+  });
+  // 7 post-place, back to the initial point
+  st.emplace_back([&out, plan](Runner& r, StageSkill& s) {
+    out.reached = PickStep::post_place;
+    return r.prep_line(s, plan->T_pre_place, "post-place");
+  });
+  st.emplace_back([&backend, &config, &out, sh](Runner& r, StageSkill& s) {
+    out.place_duration_s = backend.time_s() - sh->t_pick;
+    out.reached = PickStep::back_to_initial;
+    return r.prep_joint_move(s, config.initial_q, "back to initial");
+  });
+  st.emplace_back([&out, sh, note_peak](Runner& r, StageSkill&) {
+    note_peak(r);
+    out.peak_tool_speed_mps = sh->peak_speed;
+    out.reached = PickStep::done;
+    out.success = true;
+    return true;
+  });
+  return st;
+}
+
+// steps 1-3 (pick), the grasp check's decision and a re-grasp's put-back, then steps 4-7
+std::vector<Stage> pick_stages(CellBackend& backend, const SequenceConfig& config,
+                               const PostPickHook& hook, const std::shared_ptr<PickJob>& job,
+                               PickOutcome& out) {
+  const grasp::Grasp& g = *job->taught.grasp;
+  const hal::GripperMode mode = hal_mode(g.mode);
+  PickJob* j = job.get();  // the stages keep `job` alive (the last one holds it)
+  std::vector<Stage> st;
+  auto open_to = [&backend, &g, mode](Runner& r, StageSkill& s, double w, const char* what) {
+    auto open =
+        std::make_unique<control::GripperAction>(backend.gripper(), r.cfg.gripper_timeout_s);
+    const bool ok = open->set_opening(w, mode, g.force_n);
+    r.prep_gripper(s, std::move(open), what);
+    return ok;
+  };
+  // 1 pre-pick: open to the taught opening in the grasp's mode, then to the approach point (a
+  // straight line at the via-point height: a joint-space path from the initial point dips the
+  // open fingers into the belt rails)
+  st.emplace_back([&out, open_to](Runner& r, StageSkill& s) {
+    out.reached = PickStep::pre_pick;
+    if (open_to(r, s, out.opening_m, "pre-pick open")) return true;
+    out.failure = PickFailure::gripper_failed;
+    out.reason = std::string("pre-pick open: ") + s.error();
+    return false;
+  });
+  st.emplace_back(
+      [j](Runner& r, StageSkill& s) { return r.prep_line(s, j->choice.T_pre, "pre-pick"); });
+  // 2 pick: along the approach axis, close
+  st.emplace_back([&out, j](Runner& r, StageSkill& s) {
+    out.reached = PickStep::pick;
+    return r.prep_line(s, j->choice.T_tool, "pick approach");
+  });
+  st.emplace_back([&backend, &g, mode, j](Runner& r, StageSkill& s) {
+    control::GripperAction& close = j->close.emplace(backend.gripper(), r.cfg.gripper_timeout_s);
+    (void)close.set_request(true, mode, g.force_n);
+    s = StageSkill{
+        nullptr, [&close] { return close.error(); }, "pick close", true, r.cfg.gripper_timeout_s,
+        &close};
+    return true;
+  });
+  // 3 post-pick: back along the approach axis
+  st.emplace_back([&out, j](Runner& r, StageSkill& s) {
+    out.object_detected = j->close->object_detected();
+    out.reached = PickStep::post_pick;
+    return r.prep_line(s, j->choice.T_pre, "post-pick");
+  });
+  st.emplace_back([&out, j, open_to](Runner& r, StageSkill& s) {
+    if (out.object_detected) return true;
+    out.failure = PickFailure::no_object;
+    out.reason = "the gripper closed on nothing";
+    j->no_object = true;
+    // leave the gripper open for the retry
+    if (!open_to(r, s, out.opening_m, "reopen")) s = StageSkill{};
+    return true;
+  });
+  st.emplace_back([&backend, &out, j](Runner&, StageSkill&) {
+    out.pick_duration_s = backend.time_s() - j->t0;
+    return !j->no_object;
+  });
+  // 3b grasp check (issue #9): the hook looks at the held part
+  st.emplace_back([&out, &hook, j](Runner& r, StageSkill&) {
+    if (!hook) return true;
+    out.check = hook(PostPickContext{j->type, out.stable_pose, j->T_base_part, j->choice.T_tool,
+                                     j->taught.T_tool});
+    j->regrasp = wants_regrasp(r, out, j->plan.T_pre_place, j->plan.T_place, true);
+    return true;
+  });
+  // a re-grasp: put back where it was picked, open (the opening select_grasp chose), retreat
+  st.emplace_back([j](Runner& r, StageSkill& s) {
+    return !j->regrasp || r.prep_line(s, j->choice.T_tool, "re-grasp: put back");
+  });
+  st.emplace_back([&out, j, open_to](Runner& r, StageSkill& s) {
+    if (j->regrasp) (void)open_to(r, s, out.opening_m, "re-grasp: open");
+    return true;
+  });
+  st.emplace_back([j](Runner& r, StageSkill& s) {
+    return !j->regrasp || r.prep_line(s, j->choice.T_pre, "re-grasp: retreat");
+  });
+  st.emplace_back([&out, j](Runner&, StageSkill&) {
+    if (!j->regrasp) return true;
+    const PostPickCheck& c = out.check;
+    out.failure = PickFailure::regrasp;
+    out.reason = std::isfinite(c.skew_estimate_rad)
+                     ? fmt::format("{} grasp ({:+.1f} deg): put back for a new grasp", c.verdict,
+                                   c.skew_estimate_rad * 180.0 / M_PI)
+                     : c.verdict + " grasp: put back for a new grasp";
+    return false;
+  });
+  for (Stage& s : place_stages(backend, config, g,
+                               std::shared_ptr<const PickPlace::PlacePlan>(job, &job->plan), out))
+    st.push_back(std::move(s));
+  st.emplace_back([&backend, &out, job](Runner&, StageSkill&) {
+    out.total_duration_s = backend.time_s() - job->t0;
+    return true;
+  });
+  return st;
+}
+
+}  // namespace
+
+PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int stable_pose) {
+  PickOutcome out;
+  const std::shared_ptr<PickJob> job = prepare_pick(type, T_base_part, stable_pose, out);
+  if (!job) return out;
+  Runner r(backend_, config_, out);
+  (void)run_blocking(r, pick_stages(backend_, config_, post_pick_hook_, job, out));
+  return out;
+}
+
+std::unique_ptr<CellTask> PickPlace::pick_task(const std::string& type, const Pose& T_base_part,
+                                               int stable_pose, PickOutcome& out) {
+  out = PickOutcome{};
+  const std::shared_ptr<PickJob> job = prepare_pick(type, T_base_part, stable_pose, out);
+  std::vector<Stage> stages;
+  if (job) stages = pick_stages(backend_, config_, post_pick_hook_, job, out);
+  return std::make_unique<SequenceTask>(backend_, config_, out, std::move(stages));
 }
 
 bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOutcome& out) {
   Runner r(backend_, config_, out);
-  const hal::GripperMode mode = hal_mode(g.mode);
-  double peak_speed = 0;
-  // measured tool speed of the last motion, where the backend knows it (the sim)
-  auto last_tool_speed = [this] { return backend_.last_skill_peaks().tool_speed_mps; };
-  const double t_pick = backend_.time_s();
-  // 4 initial point: a clearance via point for the arm; the wrist (joint 7) keeps its angle so
-  // the held part is not swung round twice (pick -> initial -> place turned it ~2.4 rad)
-  out.reached = PickStep::initial;
-  {
-    JointVector q_via = config_.initial_q;
-    q_via[control::kDof - 1] = measured_q(backend_)[control::kDof - 1];
-    if (!r.joint_move(q_via, "initial")) return false;
-  }
-  peak_speed = std::max(peak_speed, last_tool_speed());
-  // 5 pre-place
-  out.reached = PickStep::pre_place;
-  if (!r.joint_move_to_pose(plan.T_pre_place, "pre-place")) return false;
-  peak_speed = std::max(peak_speed, last_tool_speed());
-  // the part must still be in the hand after the transfer
-  if (backend_.gripper().read(static_cast<hal::TimeNs>(backend_.time_s() * 1e9), 1e-3) ==
-          hal::Result::kOk &&
-      !backend_.gripper().status().object_detected) {
-    out.failure = PickFailure::object_lost;
-    out.reason = "the object was lost during the transfer";
-    return false;
-  }
-  // 6 place: down, open
-  out.reached = PickStep::place;
-  if (!r.line(plan.T_place, "place")) return false;
-  {
-    control::GripperAction open(backend_.gripper(), config_.gripper_timeout_s);
-    (void)open.set_opening(g.opening_m, mode, g.force_n);
-    if (!r.gripper(open, "place open")) return false;
-  }
-  // 7 post-place, back to the initial point
-  out.reached = PickStep::post_place;
-  if (!r.line(plan.T_pre_place, "post-place")) return false;
-  out.place_duration_s = backend_.time_s() - t_pick;
-  out.reached = PickStep::back_to_initial;
-  if (!r.joint_move(config_.initial_q, "back to initial")) return false;
-  peak_speed = std::max(peak_speed, last_tool_speed());
-  out.peak_tool_speed_mps = peak_speed;
-  out.reached = PickStep::done;
-  out.success = true;
-  return true;
+  return run_blocking(r,
+                      place_stages(backend_, config_, g, std::make_shared<PlacePlan>(plan), out));
+}
+
+std::unique_ptr<CellTask> PickPlace::place_task(const grasp::Grasp& g, const PlacePlan& plan,
+                                                PickOutcome& out, double motion_timeout_s) {
+  return std::make_unique<SequenceTask>(
+      backend_, config_, out,
+      place_stages(backend_, config_, g, std::make_shared<PlacePlan>(plan), out), motion_timeout_s);
+}
+
+std::unique_ptr<CellTask> PickPlace::go_initial_task(PickOutcome& out) {
+  std::vector<Stage> st;
+  st.emplace_back([this](Runner& r, StageSkill& s) {
+    return r.prep_joint_move(s, config_.initial_q, "initial");
+  });
+  return std::make_unique<SequenceTask>(backend_, config_, out, std::move(st));
 }
 
 }  // namespace trackpick::cell

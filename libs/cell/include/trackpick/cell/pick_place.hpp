@@ -26,11 +26,13 @@
 /// ```
 #include <functional>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/cell_task.hpp"
 #include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/types.hpp"
 #include "trackpick/grasp/operation_db.hpp"
@@ -155,6 +157,9 @@ using GraspYawError = std::function<double(const std::string& type)>;
 /// with. The place plan stays the taught one (the revision makes the part sit as taught).
 using GraspRevisionHook = std::function<Pose(const PostPickContext& context)>;
 
+/// One pick's plan and progress, kept by the steps of run() / pick_task() (pick_place.cpp).
+struct PickJob;
+
 /// Result of one pick-and-place.
 struct PickOutcome {
   bool success = false;
@@ -194,10 +199,21 @@ class PickPlace {
   /// straight up by `lift_m`, then go to the initial point. @return false (and `reason`) when
   /// the fault does not clear or the arm cannot get home.
   bool recover_from_stop(double lift_m, std::string* reason = nullptr);
+  /// The same as a task of the cell runtime (the resets 0.05 s apart, each motion a SkillRun):
+  /// `out.success` once the arm is at the initial point with the core idle, else `out.reason`
+  /// says why not. `out` must outlive the task.
+  std::unique_ptr<CellTask> recover_task(double lift_m, PickOutcome& out);
   /// The whole sequence for a part of `type` at `T_base_part` (from recognition, or the true
   /// pose in tests), starting from wherever the arm is (normally the initial point).
   /// `stable_pose` >= 0 forces that stable pose, else it is chosen from the part's up axis.
   PickOutcome run(const std::string& type, const Pose& T_base_part, int stable_pose = -1);
+  /// The same sequence as a task of the cell runtime: the grasp chosen and the place planned at
+  /// once (`out` then says why there is none: the task ends at its first tick), then every
+  /// motion and gripper action a SkillRun polled every control cycle. `out` as run() fills it
+  /// (no peak tool speed: the backend measures it only in its blocking run); it must outlive
+  /// the task.
+  std::unique_ptr<CellTask> pick_task(const std::string& type, const Pose& T_base_part,
+                                      int stable_pose, PickOutcome& out);
 
   /// Tool pose where a part of `type` is released for the grasp `choice` (base frame).
   /// `extra_yaw_rad` turns the placed part about the vertical through the spot (the cell tries
@@ -266,6 +282,15 @@ class PickPlace {
   /// the hold check, place, open, post-place, back to the initial point. Fills `out` (reached,
   /// failure, place duration, peak tool speed); `out.success` on the way back done.
   bool place_held(const grasp::Grasp& grasp, const PlacePlan& plan, PickOutcome& out);
+  /// The same steps as a task of the cell runtime: nothing blocks, each motion and gripper
+  /// action is a SkillRun polled every control cycle. `out` as place_held fills it (no peak tool
+  /// speed: the backend measures it only in its blocking run); `out.success` when done. `grasp`
+  /// and `out` must outlive the task.
+  /// `motion_timeout_s` > 0 bounds every motion instead of the sequence's own bound.
+  std::unique_ptr<CellTask> place_task(const grasp::Grasp& grasp, const PlacePlan& plan,
+                                       PickOutcome& out, double motion_timeout_s = 0.0);
+  /// Back to the initial point as a task (go_initial without blocking); `out` gets a failure.
+  std::unique_ptr<CellTask> go_initial_task(PickOutcome& out);
   /// The grasp check (the post-pick hook) of a part another scenario lifted (the eye-in-hand
   /// cell grasps on the moving belt): `out.check` gets the verdict, and a place-yaw correction
   /// turns `plan` when both its via points stay reachable. No re-grasp (the part came off the
@@ -293,6 +318,9 @@ class PickPlace {
   GraspRevisionHook grasp_revision_;
   Pose with_yaw_error(const std::string& type, const Pose& T_base_part, int stable_pose,
                       PickOutcome& out) const;
+  /// The grasp (revised) and the place of run(); nullptr with `out` saying why when none.
+  std::shared_ptr<PickJob> prepare_pick(const std::string& type, const Pose& T_base_part_seen,
+                                        int stable_pose, PickOutcome& out);
 };
 
 /// IK for a via point: ArmKinematics::solve() from `prefer` and from tool-down postures around
