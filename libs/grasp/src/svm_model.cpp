@@ -367,7 +367,11 @@ VerifierModel VerifierModel::load(const std::string& path) {
       ClassifierInfo info;
       info.part_type = o.at("part_type");
       if (o.contains("stable_poses")) info.stable_poses = json_numbers<int>(o.at("stable_poses"));
-      info.params.kernel = parse_kernel(o.at("kernel").get<std::string>());
+      try {
+        info.params.kernel = parse_kernel(o.at("kernel").get<std::string>());
+      } catch (const Error& e) {  // the kernel's own message names no file
+        throw Error(path + ": corrupt verifier model (" + e.what() + ")");
+      }
       info.params.C = json_number<double>(o.at("C"));
       info.params.gamma = json_number<double>(o.at("gamma"));
       info.cv_accuracy = json_number<double>(o.at("cv_accuracy"));
