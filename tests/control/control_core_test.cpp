@@ -308,6 +308,51 @@ std::vector<tc::JointReference> run_out(tc::JointMove& m, const tc::SkillContext
 
 }  // namespace
 
+// Capping the joint velocities alone (acceleration and jerk kept) keeps the tool within the cap
+// along the whole motion, ends on the target, and is quicker than slowing the motion in time;
+// planned_path() is the motion the skill then runs.
+TEST(JointMoveCap, VelocityOnlyCapKeepsTheToolWithinTheCapAndIsQuicker) {
+  Rig rig;
+  tc::ArmKinematics kin(rig.model), app_kin(rig.model);
+  tc::JointReference from;
+  from.q = home_of(rig);
+  JointVector target;
+  target << 0.6, 0.5, -0.4, 1.2, 0.5, -0.3, 0.8;
+  constexpr double kCap = 0.5;
+  tc::JointMove scaled(rig.limits), v_only(rig.limits);
+  v_only.set_cap_mode(tc::JointMove::CapMode::velocity);
+  tc::SkillContext ctx;
+  ctx.last_ref = &from;
+  ctx.kinematics = &kin;
+  double duration[2] = {};
+  int m = 0;
+  for (tc::JointMove* mv : {&scaled, &v_only}) {
+    ASSERT_TRUE(mv->set_target(target));
+    mv->set_tool_speed_limit(kCap);
+    EXPECT_EQ(mv->planned_path(), nullptr);
+    mv->prepare(&from, app_kin);
+    ASSERT_NE(mv->planned_path(), nullptr);
+    ASSERT_TRUE(mv->start(ctx));
+    EXPECT_TRUE(mv->cap_planned_ahead());
+    const auto refs = run_out(*mv, ctx);
+    double peak = 0;
+    for (const tc::JointReference& r : refs) {
+      Pose T;
+      tc::Jacobian J;
+      kin.tool_and_jacobian_at(r.q, T, J);
+      peak = std::max(peak, (J.topRows<3>() * r.qd).norm());
+    }
+    EXPECT_LE(peak, kCap * 1.02) << "cap mode " << m;
+    EXPECT_GT(peak, kCap * 0.8) << "the cap binds, cap mode " << m;
+    EXPECT_LT((refs.back().q - target).cwiseAbs().maxCoeff(), 1e-9);
+    // the skill runs the planned path: its duration and its end
+    duration[m] = static_cast<double>(refs.size()) * 1e-3;
+    EXPECT_NEAR(mv->planned_path()->duration(), duration[m], 2e-3) << "cap mode " << m;
+    ++m;
+  }
+  EXPECT_LT(duration[1], 0.9 * duration[0]) << "capping the velocities alone is quicker";
+}
+
 // The tool-speed cap is planned by prepare() (application thread) and start() on the RT thread
 // only takes it when it starts from the very reference it was planned from; otherwise start()
 // plans it itself. Both give the same motion, within the cap.

@@ -151,7 +151,8 @@ void JointMove::set_limits(motion::OtgInput<kDof>& in, double c) const noexcept 
     moving = moving || std::abs(in.current_velocity[k]) > 1e-3 * limits_.v_max[i] ||
              std::abs(in.current_acceleration[k]) > 1e-2 * limits_.a_max[i];
   }
-  const double ca = moving ? 1.0 : c * c, cj = moving ? 1.0 : c * c * c;
+  const bool v_only = moving || cap_mode_ == CapMode::velocity;
+  const double ca = v_only ? 1.0 : c * c, cj = v_only ? 1.0 : c * c * c;
   for (int i = 0; i < kDof; ++i) {
     const auto k = static_cast<std::size_t>(i);
     in.max_velocity[k] = limits_.v_max[i] * speed_ * c;
@@ -183,12 +184,21 @@ double JointMove::plan_cap(motion::Otg<kDof>& otg, motion::OtgInput<kDof>& in,
   double c = 1.0;
   set_limits(in, c);
   peak = 0;
-  // the peak tool speed scales with c (time scaling); a second round absorbs the sampling
-  for (int round = 0; round < 3; ++round) {
+  // the peak tool speed scales with c (time scaling; about so with the velocities alone capped);
+  // further rounds absorb the sampling and, capping the velocities alone, the changed profiles
+  const int rounds = cap_mode_ == CapMode::velocity ? 6 : 3;
+  bool planned = false;  // `plan` is the one at c
+  for (int round = 0; round < rounds; ++round) {
     peak = sample_peak();
+    planned = true;
     if (peak <= tool_speed_limit_) break;
     c = std::max(0.05, c * 0.98 * tool_speed_limit_ / peak);
     set_limits(in, c);
+    planned = false;
+  }
+  if (!planned) {
+    motion::OtgError err;
+    (void)otg.calculate(in, plan, err);
   }
   return c;
 }

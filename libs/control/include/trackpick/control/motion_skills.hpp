@@ -65,11 +65,30 @@ class JointMove final : public ActiveSkill {
     tool_speed_limit_ = v_mps > 0 && std::isfinite(v_mps) ? v_mps : 0.0;
     ahead_.valid = false;
   }
+  /// How the tool-speed cap slows a motion from rest.
+  enum class CapMode : std::uint8_t {
+    /// v, a and j x c, c^2, c^3: the uncapped path, slower everywhere
+    time_scale,
+    /// the velocity limits alone x c, acceleration and jerk kept: the joints accelerate as fast as
+    /// they may and cruise at the cap (the quicker move; its path differs a little from the
+    /// uncapped one: planned_path() is the one it takes)
+    velocity,
+  };
+  /// Application thread, before the skill is queued (default: time_scale).
+  void set_cap_mode(CapMode mode) noexcept {
+    cap_mode_ = mode;
+    ahead_.valid = false;
+  }
   SkillId id() const noexcept override { return SkillId::joint_move; }
   void prepare(const JointReference* from, ArmKinematics& kin) noexcept override;
   bool start(const SkillContext& ctx) noexcept override;
   SkillStatus update(const SkillContext& ctx, SkillOutput& out) noexcept override;
   const char* error() const noexcept override { return error_; }
+  /// The motion prepare() planned with the cap (nullptr without a cap or before prepare()): the
+  /// path a start from that reference follows, e.g. to check it for collisions beforehand.
+  const motion::Trajectory<kDof>* planned_path() const noexcept {
+    return ahead_.valid ? &ahead_plan_ : nullptr;
+  }
   /// Planned duration of the motion [s] (after start()).
   double duration() const noexcept { return duration_; }
   /// Velocity scale used after the tool speed cap: speed factor x cap factor (after start()).
@@ -94,6 +113,7 @@ class JointMove final : public ActiveSkill {
   double speed_ = 1.0;
   double applied_speed_ = 1.0;
   double tool_speed_limit_ = 0.0;
+  CapMode cap_mode_ = CapMode::time_scale;
   double planned_tool_speed_ = 0.0;
   bool cap_ahead_ = false;
   motion::Trajectory<kDof> plan_;
