@@ -83,6 +83,11 @@ tracking:                            # the tracking cycle, both sensors (trackin
   unknown_part_length_m: 0.15        # ... the length taken for a part not recognized (below the feeder's 0.28 m spacing, above the parts'; assumed)
   relook_nudge_m: 0.04               # a part not recognized where it stands is moved on this far for another look (a different view, well inside the window; assumed)
   locate_radius_m: 0.08              # eye to hand: the part's footprint centre is looked for this far around its recognized origin where it stands (assumed)
+  continuous:                        # the continuous line (`trackpick run --continuous`): the belt never stops for a pick
+    look_after_m: 0.05               # a part is first looked at this far past the light sensor (most of it past the beam; assumed)
+    relook_after_m: 0.03             # ... and again, not recognized, each time it moved on this much more (another view; assumed)
+    look_attempts: 3                 # looks at a part before it passes as not recognized
+    reach_time_s: 2.0                # a part whose window ends sooner than this is not begun: it passes as missed (transfer, descent, close; assumed)
 interception:                        # the two strategies (libs/tracking interception.hpp)
   thesis:                            # §7.2: follow, one prediction, a fast move to the predicted grasp
     strike_after_sensor_m: 0.0       # the strike threshold this far downstream of the light sensor (seed 1 at ratio 1.4: 50/50 at 0, 49/50 at 0.10)

@@ -110,9 +110,20 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                   "127.0.0.1:PORT (8765 when PORT is left out; 0 = a free port, logged)")
       ->expected(0, 1)
       ->default_str("8765");
+  run->add_flag("--continuous", opt.continuous,
+                "tracking scenarios: the belt never stops for a pick; parts are recognized on the "
+                "moving belt, queued and taken in the order the scheduler chooses");
+  static std::string spacing;
+  run->add_option("--spacing", spacing,
+                  "the feeder: parts METRES apart along the belt, or MIN:MAX apart at random "
+                  "(default: the cell file's spawner interval)");
+  run->add_option("--rate", opt.rate_ppm, "the feeder: this many parts per minute")
+      ->check(CLI::Range(0.5, 120.0));
   run->footer(
       "Examples:\n"
       "  trackpick run --scenario static --parts 10 --seed 1 --out runs/demo\n"
+      "  trackpick run --scenario eye-to-hand --continuous --spacing 0.4 --parts 20 --out "
+      "runs/line\n"
       "  trackpick run --scenario eye-to-hand --parts 5 --out runs/e2h\n"
       "  trackpick run --scenario eye-in-hand --strategy thesis --parts 5 --out runs/eih\n"
       "  trackpick run --scenario eye-to-hand --faults drop=0.3,latency=0.1 --out runs/faults\n"
@@ -121,6 +132,7 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
   run->callback([belt_speed, ratio, max_yaw] {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
     if (!types.empty()) opt.types = trackpick::app::split_list(types, "--types");
+    if (!spacing.empty()) trackpick::cell::parse_spacing(spacing, opt);
     if (opt.scenario != trackpick::cell::Scenario::static_fetch) {
       const bool eih = opt.scenario == trackpick::cell::Scenario::eye_in_hand;
       if (belt_speed->count() == 0) opt.belt_speed_mps = trackpick::app::tested_belt_speed(eih);

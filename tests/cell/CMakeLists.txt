@@ -14,6 +14,7 @@ trackpick_test(cell_calibration_session_test SOURCES calibration_session_test.cp
 trackpick_test(cell_belt_plane_test SOURCES belt_plane_test.cpp DEPS trackpick::cell)
 trackpick_test(cell_eye_in_hand_kalman_test SOURCES eye_in_hand_kalman_test.cpp DEPS trackpick::cell)
 trackpick_test(cell_encoder_speed_test SOURCES encoder_speed_test.cpp DEPS trackpick::cell)
+trackpick_test(cell_line_test SOURCES line_test.cpp DEPS trackpick::cell)
 trackpick_test(cell_eye_in_hand_lifetime_test SOURCES eye_in_hand_lifetime_test.cpp DEPS trackpick::simcell TIMEOUT 300)
 # the cell's tasks and planners on a scripted fake backend (no MuJoCo; fake_backend.hpp)
 trackpick_test(cell_task_test SOURCES intercept_task_test.cpp eye_in_hand_task_test.cpp cell_task_test.cpp

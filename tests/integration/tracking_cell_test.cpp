@@ -104,6 +104,95 @@ TEST(TrackingCell, ThesisStrategyEyeInHandStrikesAfterTheWebcamUpdatesWithinTheC
     }
 }
 
+// the continuous line: the belt never stops; every part fed has a record that ends in a final
+// state (placed, or let pass with its reason); the placed ones were recognized and grasped on the
+// moving belt and lifted with the belt running on
+TEST(TrackingCell, ContinuousLineNeverStopsTheBeltAndEndsEveryPartsRecord) {
+  RunOptions o;
+  o.scenario = Scenario::eye_to_hand;
+  o.continuous = true;
+  o.belt_speed_mps = 0.10;
+  o.spacing_min_m = o.spacing_max_m = 0.9;  // about one cycle of the arm apart
+  o.parts = 3;
+  o.velocity_ratio = 1.4;
+  o.seed = trackpick::test::test_seed(1);
+  o.out_dir = out_dir("continuous").string();
+  o.report = false;
+  o.record_rate_hz = 0;
+  RunArtifacts art;
+  const RunSummary s = run_cell(o, simcell::sim_backend_factory(), nullptr, {}, &art);
+  EXPECT_TRUE(s.continuous);
+  EXPECT_EQ(s.belt_stops, 0);
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_EQ(s.safety_stops, 0);
+  EXPECT_EQ(s.parts_placed_wrong, 0);
+  EXPECT_GE(s.parts_placed_correct, 2);
+  EXPECT_GT(s.parts_per_minute, 0.0);
+  ASSERT_EQ(static_cast<int>(s.parts.size()), 3);
+  for (const auto& p : s.parts) {
+    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.failure);
+    EXPECT_NE(p.outcome, PartOutcome::pending);
+    ASSERT_FALSE(p.states.empty());
+    EXPECT_EQ(p.states.front().state, PartState::arrived);
+    const PartState last = p.states.back().state;
+    EXPECT_TRUE(last == PartState::placed || last == PartState::missed ||
+                last == PartState::passed || last == PartState::dropped);
+    if (p.outcome != PartOutcome::placed_correct) {
+      EXPECT_NE(p.cause, FailureCause::none);
+      continue;
+    }
+    EXPECT_EQ(p.recognized_type, p.true_type);
+    EXPECT_GT(p.grasp_travel_m, 0.05);  // taken well past the sensor, where it was looked at
+    // lifted with the belt running on (the stop-at-sensor flow stops it 1 cm up, within 0.35 s)
+    EXPECT_GT(p.belt_travel_lifting_m, 0.35 * o.belt_speed_mps);
+  }
+  std::ifstream in(art.summary_json);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["belt_stops"], 0);
+  EXPECT_TRUE(j["continuous"].get<bool>());
+  EXPECT_DOUBLE_EQ(j["parts_per_minute"].get<double>(), s.parts_per_minute);
+  std::filesystem::remove_all(o.out_dir);
+}
+
+TEST(TrackingCell, ContinuousAndFeederOptionsAreCheckedAndNamed) {
+  RunOptions o;
+  o.out_dir = out_dir("feed").string();
+  o.scenario = Scenario::static_fetch;
+  o.continuous = true;
+  auto refused = [&](const std::string& word) {
+    try {
+      validate_run_options(o);
+      ADD_FAILURE() << "accepted, expected a message with " << word;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(word), std::string::npos) << e.what();
+    }
+  };
+  refused("--continuous");
+  o.scenario = Scenario::eye_to_hand;
+  EXPECT_NO_THROW(validate_run_options(o));
+  parse_spacing("0.3:0.5", o);
+  EXPECT_DOUBLE_EQ(o.spacing_min_m, 0.3);
+  EXPECT_DOUBLE_EQ(o.spacing_max_m, 0.5);
+  EXPECT_NO_THROW(validate_run_options(o));
+  parse_spacing("0.4", o);
+  EXPECT_DOUBLE_EQ(o.spacing_max_m, 0.4);
+  o.rate_ppm = 10;
+  refused("--rate");  // both
+  o.rate_ppm = 0;
+  parse_spacing("0.5:0.3", o);
+  refused("--spacing");
+  parse_spacing("0.01", o);
+  refused("--spacing");
+  for (const char* bad : {"", "abc", "0.3:", "0.3:x", "nan", "0.3m"}) {
+    SCOPED_TRACE(bad);
+    EXPECT_THROW(parse_spacing(bad, o), Error);
+  }
+  o.spacing_min_m = o.spacing_max_m = 0;
+  o.rate_ppm = 500;
+  refused("--rate");
+  std::filesystem::remove_all(o.out_dir);
+}
+
 TEST(TrackingCell, BadTrackingOptionsAreRefusedWithAClearMessage) {
   RunOptions o;
   o.out_dir = out_dir("bad").string();

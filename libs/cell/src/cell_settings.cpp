@@ -150,6 +150,12 @@ std::vector<Field> tracking_fields() {
       TP_FIELD("tracking.unknown_part_length_m", 0.01, 1.0, "m", tracking.unknown_part_length_m),
       TP_FIELD("tracking.relook_nudge_m", 0.0, 0.3, "m", tracking.relook_nudge_m),
       TP_FIELD("tracking.locate_radius_m", 0.005, 0.5, "m", tracking.locate_radius_m),
+      TP_FIELD("tracking.continuous.look_after_m", 0.0, 0.5, "m", tracking.continuous.look_after_m),
+      TP_FIELD("tracking.continuous.relook_after_m", 0.005, 0.3, "m",
+               tracking.continuous.relook_after_m),
+      TP_FIELD("tracking.continuous.look_attempts", 1, 10, "", tracking.continuous.look_attempts),
+      TP_FIELD("tracking.continuous.reach_time_s", 0.0, 10.0, "s",
+               tracking.continuous.reach_time_s),
   };
 }
 

@@ -8,6 +8,7 @@
 
 #include "trackpick/cell/motion_tools.hpp"
 #include "trackpick/cell/track_planning.hpp"
+#include "trackpick/cell/transfer_time.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/safety.hpp"
 #include "trackpick/robot/model.hpp"
@@ -29,6 +30,22 @@ EyeToHandIntercept::EyeToHandIntercept(TrackEnv env, BeltPartSensor& sensor, Int
   T_part_tool_ = job_.T_base_part.inverse() * T_grasp_;
   q_part_ = Eigen::Quaterniond(job_.T_base_part.linear());
   s_sensor_ = belt_.s_of(env_.config.base.pick_point_base);
+  tail_.belt_stop.keep_running = job_.belt_running;
+}
+
+double EyeToHandIntercept::travel(double t0, double t1) const {
+  if (!job_.belt_running || env_.trail == nullptr) return 0.0;
+  return env_.trail->travel_m(t0, t1, env_.backend.conveyor().status().counts_per_metre);
+}
+
+void EyeToHandIntercept::carry_to(double t) {
+  if (!job_.belt_running) return;
+  const Eigen::Vector3d d = travel(job_.t_pose_s, t) * belt_.direction;
+  job_.T_base_part.pretranslate(d);
+  T_grasp_.pretranslate(d);
+  job_.t_pose_s = t;
+  if (p_seen_.allFinite()) p_seen_ += travel(t_seen_, t) * belt_.direction;
+  t_seen_ = t;
 }
 
 Step EyeToHandIntercept::step() {
@@ -71,15 +88,21 @@ Step EyeToHandIntercept::start_locate() {
 
 Step EyeToHandIntercept::locate() {
   double t_frame = 0;
-  if (sensor_.next_frame(t_asked_, t_frame, dets_))
+  if (sensor_.next_frame(t_asked_, t_frame, dets_)) {
+    // where the recognized origin is at the frame's capture (the belt may run)
+    const Eigen::Vector3d p_job =
+        job_.T_base_part.translation() + travel(job_.t_pose_s, t_frame) * belt_.direction;
     for (const auto& d : dets_) {
       if (d.kind != tracking::DetectionKind::kTarget) continue;
-      const double dist = (d.p_base - job_.T_base_part.translation()).head<2>().norm();
+      const double dist = (d.p_base - p_job).head<2>().norm();
       if (dist < best_) {
         best_ = dist;
         p_seen_ = d.p_base;
+        t_seen_ = t_frame;
+        offset_ = p_job - d.p_base;
       }
     }
+  }
   if (!p_seen_.allFinite() && env_.backend.time_s() - t_asked_ < env_.config.base.frame_timeout_s)
     return Step::wait(env_.config.locate_period_s);
   if (!p_seen_.allFinite()) {
@@ -88,7 +111,6 @@ Step EyeToHandIntercept::locate() {
     state_ = State::done;
     return Step::done();
   }
-  offset_ = job_.T_base_part.translation() - p_seen_;
   sensor_.deactivate_sensor();  // no rendering while the arm gets ready
   return start_open_hand();
 }
@@ -115,26 +137,47 @@ Step EyeToHandIntercept::open_hand() {
 // limit in the lift of the recovery). The rendezvous waits ahead of the part, over its path (a
 // conveyor-tracking robot's wait position): the part arrives under the hand while the tool takes
 // up the belt speed, so the intercept needs no catch-up from behind.
+HoverChoice EyeToHandIntercept::choose_meet(const HoverRequest& base, double& extra_m) {
+  const robot::RobotModel& model = env_.backend.model();
+  const control::JointVector q_now = measured_q(env_.backend.core().state());
+  const double s_part = belt_.s_of(job_.T_base_part.translation());
+  extra_m = 0;
+  HoverChoice hc;
+  // on a running belt: the meeting point as far on as the part gets during the transfer there
+  // (the transfer planned to the first choice, then to the choice for that point)
+  for (int round = 0; round < (job_.belt_running ? 3 : 1); ++round) {
+    HoverRequest r = base;
+    r.G_meet = translated(T_grasp_, (lead_m_ + extra_m) * belt_.direction);
+    r.travel_m = std::max(0.0, belt_.s_exit - (s_part + lead_m_ + extra_m));
+    hc = choose_hover(env_.kin, model, r, q_now);
+    if (!hc.found || !job_.belt_running || round == 2) break;
+    const double T = joint_transfer_time_s(model, env_.kin, q_now, hc.chain.q, env_.speed_factor);
+    if (!std::isfinite(T)) break;
+    extra_m = env_.config.base.belt_speed_mps * T;
+  }
+  return hc;
+}
+
 Step EyeToHandIntercept::start_to_hover() {
   const TrackingCellConfig& cfg = env_.config;
   const robot::RobotModel& model = env_.backend.model();
   const double v_belt = cfg.base.belt_speed_mps;
+  carry_to(env_.backend.time_s());
   lead_m_ = interceptor_traits(cfg.strategy)
                 .wait_lead_m(v_belt, cfg.rendezvous_lead_s, cfg.rendezvous.limits.a_max_mps2);
   HoverRequest r;
-  r.G_meet = translated(T_grasp_, lead_m_ * belt_.direction);
   r.belt_dir = belt_.direction;
   r.heights[0] = job_.hover_m;
   r.heights[1] = 0.0;
   r.heights[2] = cfg.lift_height_m;
   const double s_part = belt_.s_of(job_.T_base_part.translation());
-  r.travel_m = std::max(0.0, belt_.s_exit - (s_part + lead_m_));
   r.step_m = cfg.reach_step_m;
   r.span_m = cfg.track_span_m;
   r.tool_speed_mps = cfg.tracking_speed(v_belt);
   r.joint_speed_share = cfg.track_joint_speed_share;
   r.verbose = cfg.base.verbose;
-  const HoverChoice hc = choose_hover(env_.kin, model, r, measured_q(env_.backend.core().state()));
+  double extra_m = 0;
+  const HoverChoice hc = choose_meet(r, extra_m);
   if (!hc.found)
     return fail(FailureCause::unreachable,
                 "to the hover point: no IK solution whose track along the belt stays inside the "
@@ -146,7 +189,7 @@ Step EyeToHandIntercept::start_to_hover() {
         "{:.2f} m",
         lead_m_, chosen.q[1], chosen.q[2], chosen.q[5], hc.clear ? "clear" : "best available",
         chosen.reach_m);
-  belt_.s_exit = std::min(belt_.s_exit, s_part + lead_m_ + chosen.reach_m);
+  belt_.s_exit = std::min(belt_.s_exit, s_part + lead_m_ + extra_m + chosen.reach_m);
   move_.emplace(control::JointMotionLimits::from_model(model));
   move_->set_tool_speed_limit(model.max_tool_speed);
   if (!move_->set_target(chosen.q, env_.speed_factor) ||
@@ -209,6 +252,7 @@ Step EyeToHandIntercept::start_track() {
   (void)b.conveyor().set_speed(v_belt);
   b.conveyor().start();
   t_start_ = b.time_s();
+  carry_to(t_start_);
   if (queue_->register_part(1, t_start_, p_seen_, info, false, &id_) !=
       tracking::RegisterStatus::kRegistered)
     return fail(FailureCause::outside_window, "the part is outside its tracking window");

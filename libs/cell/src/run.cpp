@@ -53,6 +53,20 @@ void validate_run_options(const RunOptions& o) {
                             o.record_rate_hz));
   if (o.live_port < -1 || o.live_port > 65535)
     throw Error(fmt::format("--live {} out of range 0..65535 (0 = a free port)", o.live_port));
+  if (o.continuous && o.scenario == Scenario::static_fetch)
+    throw Error(
+        "--continuous: only the tracking scenarios (eye-to-hand, eye-in-hand) pick from "
+        "a belt that keeps running");
+  if (o.spacing_min_m != 0 || o.spacing_max_m != 0) {
+    if (!(o.spacing_min_m >= 0.05 && o.spacing_min_m <= 5.0) ||
+        !(o.spacing_max_m >= o.spacing_min_m && o.spacing_max_m <= 5.0))
+      throw Error(
+          fmt::format("--spacing {}:{} out of range: 0.05..5 m, the maximum not below the minimum",
+                      o.spacing_min_m, o.spacing_max_m));
+    if (o.rate_ppm != 0) throw Error("--spacing and --rate: give one of them");
+  }
+  if (o.rate_ppm != 0 && !(o.rate_ppm >= 0.5 && o.rate_ppm <= 120))
+    throw Error(fmt::format("--rate {} out of range: 0.5..120 parts per minute", o.rate_ppm));
   if (o.parts < 1 || o.parts > 10000)
     throw Error(fmt::format("--parts {} out of range 1..10000", o.parts));
   if (o.out_dir.empty()) throw Error("--out: empty output folder");
@@ -72,6 +86,38 @@ void validate_run_options(const RunOptions& o) {
     throw Error("--config " + o.config + ": no such file");
   if (!o.grasps.empty() && !fs::exists(o.grasps))
     throw Error("--grasps " + o.grasps + ": no such file");
+}
+
+void parse_spacing(const std::string& text, RunOptions& o) {
+  auto number = [&](const std::string& t) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(t, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != t.size() || !std::isfinite(v))
+      throw Error("--spacing " + text + ": not a distance in metres (METRES or MIN:MAX)");
+    return v;
+  };
+  const std::size_t colon = text.find(':');
+  o.spacing_min_m = number(text.substr(0, colon));
+  o.spacing_max_m = colon == std::string::npos ? o.spacing_min_m : number(text.substr(colon + 1));
+}
+
+// --spacing / --rate: the feeder's interval from the belt speed (parts `spacing` apart on a belt
+// that keeps running); the singulating feeder's entry clearance kept below the spacing
+void apply_feed(const RunOptions& o, double v_belt, model::CellConfig& cell) {
+  auto& sp = cell.spawner;
+  if (o.rate_ppm > 0) {
+    sp.interval_min_s = sp.interval_max_s = 60.0 / o.rate_ppm;
+    sp.entry_clearance_m = std::min(sp.entry_clearance_m, 0.9 * v_belt * sp.interval_min_s);
+  } else if (o.spacing_min_m > 0 && v_belt > 0) {
+    sp.interval_min_s = o.spacing_min_m / v_belt;
+    sp.interval_max_s = o.spacing_max_m / v_belt;
+    sp.entry_clearance_m = std::min(sp.entry_clearance_m, 0.9 * o.spacing_min_m);
+  }
 }
 
 // the recognizer's working area: the belt top (the tuning file's margin inside its sides: the
@@ -228,6 +274,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   const std::string grasps_file = o.grasps.empty() ? robot::data_path("grasps.yaml") : o.grasps;
   const grasp::OperationDb opdb = grasp::OperationDb::load(grasps_file);
   apply_types(o, opdb, grasps_file, cell);
+  apply_feed(o, o.belt_speed_mps > 0 ? o.belt_speed_mps : cell.conveyor.initial_speed_mps, cell);
   const CellSettings settings = load_cell_settings(cell);
   SequenceConfig sequence = load_sequence_config(cell_file, cell);
   settings.sequence.apply(sequence);
@@ -269,24 +316,23 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   const double velocity_ratio = o.velocity_ratio.value_or(settings.tracking.velocity_ratio);
   std::optional<StaticCell> static_cell;
   std::unique_ptr<TrackingCell> tracking_cell;  // eye to hand, or eye in hand (derived)
+  TrackingCellConfig tc;
+  if (o.scenario != Scenario::static_fetch) {
+    tc = run_tracking_config(cell, T_base_world, sc, parse_strategy(o.strategy), velocity_ratio,
+                             settings);
+    tc.continuous.enabled = o.continuous;
+  }
   if (o.scenario == Scenario::static_fetch) {
     static_cell.emplace(backend, recognizer, pick_place, sc);
   } else if (o.scenario == Scenario::eye_to_hand) {
-    tracking_cell = std::make_unique<TrackingCell>(
-        backend, recognizer, pick_place,
-        run_tracking_config(cell, T_base_world, sc, parse_strategy(o.strategy), velocity_ratio,
-                            settings));
+    tracking_cell = std::make_unique<TrackingCell>(backend, recognizer, pick_place, tc);
   } else {
     EyeInHandConfig eih = settings.eye_in_hand;
     if (o.webcam_frames) eih.frame_dir = (out / "webcam_tracking").string();
     // the Kinect levelled from the empty belt's plane as for eye to hand (the tuning file's
     // tracking.belt_plane_correction): the recognized pose the webcam tracking starts from, and
     // its height (the webcam corrects the position on the belt only)
-    tracking_cell = std::make_unique<EyeInHandCell>(
-        backend, recognizer, pick_place,
-        run_tracking_config(cell, T_base_world, sc, parse_strategy(o.strategy), velocity_ratio,
-                            settings),
-        eih);
+    tracking_cell = std::make_unique<EyeInHandCell>(backend, recognizer, pick_place, tc, eih);
   }
 
   RunSummary summary;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <system_error>
 
 #include "trackpick/common/error.hpp"
@@ -162,6 +163,14 @@ void finalize_counts(RunSummary& s) {
     }
   }
   s.mean_cycle_s = cycles > 0 ? cycle_sum / cycles : 0.0;
+  // placed correctly per minute of cell time, the first arrival to the last outcome
+  double t0 = std::numeric_limits<double>::infinity(), t1 = -t0;
+  for (const auto& p : s.parts) {
+    if (p.outcome == PartOutcome::pending || p.cause == FailureCause::not_arrived) continue;
+    t0 = std::min(t0, p.arrival_s);
+    t1 = std::max(t1, p.arrival_s + p.cycle_s);
+  }
+  s.parts_per_minute = t1 > t0 ? 60.0 * s.parts_placed_correct / (t1 - t0) : 0.0;
 }
 
 namespace {
@@ -189,6 +198,9 @@ std::string summary_json(const RunSummary& s) {
   j["collisions"] = s.collisions;
   j["part_contacts"] = s.part_contacts;
   j["mean_cycle_s"] = s.mean_cycle_s;
+  j["parts_per_minute"] = s.parts_per_minute;
+  j["belt_stops"] = s.belt_stops;
+  j["continuous"] = s.continuous;
   j["sim_time_s"] = s.sim_time_s;
   j["wall_time_s"] = s.wall_time_s;
   j["interrupted"] = s.interrupted;

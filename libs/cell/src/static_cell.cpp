@@ -347,6 +347,7 @@ class StaticCell::FetchFlow final : public CellTask {
   // 2. stop the belt, let the part settle
   Step arrived(const hal::LightEdge& edge) {
     auto& conv = c_.backend_.conveyor();
+    if (conv.status().running) ++summary_.belt_stops;
     conv.stop();
     rec_ = PartRecord{};
     rec_.index = static_cast<int>(summary_.parts.size()) + 1;

@@ -95,7 +95,7 @@ void BeltStopOnLift::update(hal::Conveyor& conv, bool closed, tracking::Intercep
     lifting = true;
     counts_at_lift = conv.status().encoder_counts;
   }
-  if (lift_m > kLiftM) {
+  if (lift_m > kLiftM && !keep_running) {
     conv.stop();
     stopped = true;
   }

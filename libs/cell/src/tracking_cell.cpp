@@ -124,6 +124,12 @@ bool TrackingCell::set_gripper(bool close, const grasp::Grasp& g) {
 
 void TrackingCell::poll_arrivals() {
   auto& conv = backend_.conveyor();
+  const double now = backend_.time_s();
+  constexpr double kTrailPeriodS = 0.01;  // 3 mm of belt at 0.3 m/s between samples
+  if (trail_.empty() || now - trail_last_t_ >= kTrailPeriodS - 1e-9) {
+    trail_.add(now, conv.status().encoder_counts);
+    trail_last_t_ = now;
+  }
   hal::LightEdge e;
   while (conv.pop_edge(e))
     if (e.blocked) {
@@ -271,6 +277,8 @@ TrackingCell::InterceptRun TrackingCell::intercept_task(const Pose& T_base_part,
   job.T_base_part = T_base_part;
   job.choice = choice;
   job.s_exit = s_exit;
+  job.belt_running = config_.continuous.enabled;
+  job.t_pose_s = backend_.time_s();
   // above the grasp with the open fingertips clear of the part's top (a standing hexbar)
   job.hover_m = hover_height(choice.grasp->part, choice, T_base_part);
   if (config_.base.verbose && job.hover_m > config_.hover_height_m + 1e-9)
@@ -280,7 +288,7 @@ TrackingCell::InterceptRun TrackingCell::intercept_task(const Pose& T_base_part,
         job.hover_m, config_.hover_height_m);
   auto task = std::make_unique<EyeToHandIntercept>(
       TrackEnv{backend_, kin_, config_, pick_place_.config().speed_factor,
-               [this] { poll_arrivals(); }},
+               [this] { poll_arrivals(); }, &trail_},
       static_cast<BeltPartSensor&>(*this), std::move(job));
   const EyeToHandIntercept* t = task.get();
   return {std::move(task), [t] { return t->outcome(); }};
@@ -451,14 +459,21 @@ void TrackingCell::record_place(PartFlow& f, const PickOutcome& po, RunSummary& 
 
 class TrackingCell::ArrivalWatch final : public CellTask {
  public:
-  explicit ArrivalWatch(TrackingCell& c) : c_(c) {}
+  ArrivalWatch(TrackingCell& c, RunSummary& summary)
+      : c_(c), summary_(summary), running_(c.backend_.conveyor().status().running) {}
 
  private:
   Step step() override {
     c_.poll_arrivals();
+    // the times the running belt was stopped
+    const bool running = c_.backend_.conveyor().status().running;
+    if (running_ && !running) ++summary_.belt_stops;
+    running_ = running;
     return Step::wait(SkillRun::poll_period_s());
   }
   TrackingCell& c_;
+  RunSummary& summary_;
+  bool running_;
 };
 
 // One part at a time at the light sensor (the thesis's flow): wait, look with the belt stopped,
@@ -785,6 +800,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
   summary.belt_speed_mps = v_belt;
   summary.velocity_ratio_cap = config_.velocity_ratio;
   summary.strategy = config_.strategy;
+  summary.continuous = config_.continuous.enabled;
   auto end_early = [&](const std::string& why) {
     summary.stop_reason = why;
     summary.interrupted = true;
@@ -804,8 +820,10 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
   while (conv.pop_edge(e)) {
   }
   arrivals_.clear();
+  trail_.clear();
+  ArrivalWatch watch(*this, summary);
+  if (config_.continuous.enabled) return run_line(parts, summary, stop, progress, watch);
   LineFlow flow(*this, parts, summary, stop, progress);
-  ArrivalWatch watch(*this);
   CellRuntime(backend_).run({&flow}, {&watch});
 }
 

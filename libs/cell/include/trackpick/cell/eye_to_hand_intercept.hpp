@@ -19,7 +19,9 @@
 #include "trackpick/cell/belt_part_sensor.hpp"
 #include "trackpick/cell/cell_task.hpp"
 #include "trackpick/cell/encoder_speed.hpp"
+#include "trackpick/cell/encoder_trail.hpp"
 #include "trackpick/cell/interceptor.hpp"
+#include "trackpick/cell/track_planning.hpp"
 #include "trackpick/cell/track_support.hpp"
 #include "trackpick/cell/tracking_cell.hpp"
 #include "trackpick/control/hal_io.hpp"
@@ -36,6 +38,10 @@ struct TrackEnv {
   double speed_factor = 1.0;  ///< of the transfer moves (the sequence's)
   /// Called every application period: the light sensor's edges meanwhile (the next part).
   std::function<void()> poll_arrivals;
+  /// The encoder's recent counts by time (the continuous line carries a part seen in a frame
+  /// along the belt with it); null: the part is carried by nothing (the belt stands until the
+  /// track starts).
+  const EncoderTrail* trail = nullptr;
 };
 
 /// The part to intercept and what the cell chose for it.
@@ -44,6 +50,12 @@ struct InterceptJob {
   grasp::GraspChoice choice;            ///< its grasp (non-null)
   double s_exit = 0;                    ///< end of its window along the belt [m]
   double hover_m = 0.06;                ///< the hover over the grasp [m]
+  /// The continuous line: the belt runs through the whole interception. `T_base_part` and the
+  /// grasp hold at `t_pose_s` and are carried along the belt (TrackEnv::trail); the part is located
+  /// on the move, the arm is sent to wait as far ahead as the belt carries the part during the
+  /// transfer, and the belt is not stopped once the part is lifted.
+  bool belt_running = false;
+  double t_pose_s = 0;  ///< [s]
 };
 
 class EyeToHandIntercept final : public CellTask {
@@ -75,6 +87,13 @@ class EyeToHandIntercept final : public CellTask {
   Step end();
   Step fail(FailureCause cause, std::string detail);
   void setup_strategy(double t_start);
+  /// The belt's travel from `t0` to `t1` [m] on the encoder trail (0 without one).
+  double travel(double t0, double t1) const;
+  /// The continuous line: the job's pose, the grasp and the located point carried to `t` [s].
+  void carry_to(double t);
+  /// The hover's meeting point ahead of the part: `lead_m` plus, on a running belt, the belt's
+  /// travel while the arm gets there (the transfer's duration, found by planning it twice).
+  HoverChoice choose_meet(const HoverRequest& base, double& extra_m);
 
   TrackEnv env_;
   BeltPartSensor& sensor_;
@@ -90,6 +109,7 @@ class EyeToHandIntercept final : public CellTask {
   // locate
   double t_asked_ = 0, best_ = 0;
   Eigen::Vector3d p_seen_ = Eigen::Vector3d::Constant(NAN), offset_ = Eigen::Vector3d::Zero();
+  double t_seen_ = 0;  // when p_seen_ holds [s]
   std::vector<tracking::Detection> dets_;
   // the skills (they live until the core let go of them)
   SkillRun run_;

@@ -52,7 +52,17 @@ struct RunOptions {
   /// (1..1000; 0: no run.mcap); live view on this port (-1 off, 0 a free one).
   double record_rate_hz = 100.0;
   int live_port = -1;
+  /// Tracking scenarios: the continuous line (the belt never stops for a pick; `--continuous`).
+  bool continuous = false;
+  /// The feeder: parts this far apart along the belt, uniform in [min, max] [m] (`--spacing`;
+  /// 0: the cell file's spawner interval), or this many parts per minute (`--rate`; 0: none).
+  double spacing_min_m = 0.0, spacing_max_m = 0.0;
+  double rate_ppm = 0.0;
 };
+
+/// The feeder's spacing from `--spacing`: "METRES" or "MIN:MAX" (random, uniform) into the
+/// options. @throws Error naming the text when it is not one or two numbers.
+void parse_spacing(const std::string& text, RunOptions& options);
 
 /// What the run left behind.
 struct RunArtifacts {

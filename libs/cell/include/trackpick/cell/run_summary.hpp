@@ -165,7 +165,11 @@ struct RunSummary {
   int collisions = 0;
   int part_contacts = 0;      ///< unplanned arm/gripper-part contacts (GroundTruth::part_contacts)
   double mean_cycle_s = 0.0;  ///< mean light-sensor-to-restart time of placed parts [s]
-  double sim_time_s = 0.0;    ///< cell time of the run [s]
+  /// Placed correctly per minute of cell time, from the first arrival to the last outcome
+  double parts_per_minute = 0.0;
+  int belt_stops = 0;       ///< times the cell stopped the running belt
+  bool continuous = false;  ///< the continuous line (the belt never stops for a pick)
+  double sim_time_s = 0.0;  ///< cell time of the run [s]
   double wall_time_s = 0.0;
   bool interrupted = false;              ///< stopped by the user (Ctrl-C) or the time limit
   std::string stop_reason;               ///< "" when it ran to the end

@@ -94,6 +94,7 @@ struct BeltStopOnLift {
   bool stopped = false;
   std::int64_t counts_at_lift = 0;
   bool lifting = false;
+  bool keep_running = false;  ///< the continuous line: the lift is noted, the belt never stopped
   /// Once per cycle: the hand `closed`, the interceptor's `status` (lifting once it is kLifting
   /// or kDone), `lift_m` the tool above the grasp [m].
   void update(hal::Conveyor& conv, bool closed, tracking::InterceptStatus status,

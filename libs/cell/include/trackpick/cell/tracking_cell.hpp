@@ -35,6 +35,7 @@
 #include "trackpick/cell/backend.hpp"
 #include "trackpick/cell/belt_part_sensor.hpp"
 #include "trackpick/cell/cell_task.hpp"
+#include "trackpick/cell/encoder_trail.hpp"
 #include "trackpick/cell/part_registry.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/run_summary.hpp"
@@ -67,6 +68,23 @@ std::string parse_strategy(const std::string& text);
 bool belt_plane_correction(const hal::RgbdFrame& frame, const Pose& T_base_kinect,
                            const tracking::BeltFrame& belt, const cv::Rect& roi, Pose& C,
                            double& tilt_deg, double& dz_m);
+
+/// The continuous line: the belt never stops for a pick; parts are recognized on the moving belt,
+/// queued, and taken in the order the scheduler chooses (continuous_line.cpp).
+struct ContinuousLineConfig {
+  bool enabled = false;
+  /// A part is first looked at once it is this far past the light sensor [m]; assumed: most of
+  /// it past the beam, well before the window's reachable part
+  double look_after_m = 0.05;
+  /// ... and again, when not recognized, each time it moved on this much more [m]; assumed: a
+  /// different view of it
+  double relook_after_m = 0.03;
+  int look_attempts = 3;  ///< looks at a part before it passes as not recognized
+  /// The arm needs at least this long from where it is to the close on a part [s]: a part whose
+  /// window ends sooner is not begun (it passes as missed); assumed: the transfer to the hover,
+  /// the descent and the close at the shipped caps
+  double reach_time_s = 2.0;
+};
 
 /// Settings of the tracking cycle. Values without a thesis source are assumed (reason given).
 struct TrackingCellConfig {
@@ -155,6 +173,7 @@ struct TrackingCellConfig {
   /// eye to hand: the part's footprint centre is looked for this far around its recognized
   /// origin where it stands [m]; assumed
   double locate_radius_m = 0.08;
+  ContinuousLineConfig continuous;
 };
 
 /// The rendezvous parameters of `config` with its hover and lift heights, close time and lowest
@@ -295,6 +314,19 @@ class TrackingCell : private BeltPartSensor {
   /// The line's flow of parts as a task over PartFlow and the registry: wait for an arrival,
   /// look, plan, intercept, place, finish the record (tracking_cell.cpp).
   class LineFlow;
+  /// The continuous line (continuous_line.cpp): a part on it, the queue two tasks share (the
+  /// looker: arrivals, looks on the moving belt, plans, placements, parts let pass; the arm job:
+  /// the scheduler's choice, interception and place), and its run.
+  struct LinePart;
+  struct LineQueue;
+  class LineLooker;
+  class ArmJob;
+  void run_line(int parts, RunSummary& summary, const std::atomic<bool>* stop,
+                const RunProgress& progress, CellTask& watch);
+  /// Where a queued part is now along the belt (its pose carried from its frame) [m].
+  double carried_s(const LinePart& p) const;
+  /// Its registry entry and record finished, the record into the summary.
+  void finish_line_part(LineQueue& q, LinePart& p);
   /// Drop the edges the last part makes itself as the rest of it passes the beam (and the
   /// records of edges the interception dropped as the part's own).
   void drop_own_edges(const LineState& line);
@@ -317,6 +349,8 @@ class TrackingCell : private BeltPartSensor {
   double travel_since(std::int64_t counts) const;
 
   std::deque<Arrival> arrivals_;
+  EncoderTrail trail_;  // the encoder's counts by time (poll_arrivals), every 10 ms
+  double trail_last_t_ = 0;
   PartRegistry parts_;
   CellBackend& backend_;
   perception::Recognizer& recognizer_;

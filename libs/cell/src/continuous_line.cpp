@@ -1,0 +1,440 @@
+// The continuous line (TrackingCell::run with TrackingCellConfig::continuous.enabled): the belt
+// never stops for a pick. Two tasks share the queue of parts on the belt:
+//
+// - the looker accepts every light-sensor arrival, looks at each part on the moving belt once it
+//   is past the sensor (a Kinect frame, its pose stamped with the frame's capture time and
+//   carried along the belt by the encoder trail), plans it (grasp, place, window), decides the
+//   placements of the parts the arm released, and lets pass the parts whose window closed;
+// - the arm job takes the part the scheduler chooses (choose_next_part: earliest window end of
+//   the parts it can still reach), intercepts it with the belt running, places it, and takes the
+//   next one; a part it cannot take passes, counted as missed with its reason.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <deque>
+#include <memory>
+
+#include "trackpick/cell/camera_wait.hpp"
+#include "trackpick/cell/line_scheduler.hpp"
+#include "trackpick/cell/motion_tools.hpp"
+#include "trackpick/cell/tracking_cell.hpp"
+
+namespace trackpick::cell {
+
+/// One part on the continuous line.
+struct TrackingCell::LinePart {
+  PartFlow f;
+  int looks = 0;              ///< Kinect looks at it so far
+  double t_pose_s = 0;        ///< when f.det.T_base_part holds (the frame's capture) [s]
+  bool planned = false;       ///< recognized, grasp, place and window chosen: waiting for the arm
+  bool served = false;        ///< the arm took it
+  bool placing = false;       ///< released on a platform, its placement not yet decided
+  int place_looks = 0;        ///< placement looks so far
+  double next_place_look = 0; ///< [s]
+  bool done = false;          ///< its record is finished
+};
+
+/// What the two tasks share.
+struct TrackingCell::LineQueue {
+  std::deque<std::unique_ptr<LinePart>> parts;  ///< in arrival order, until finished
+  int accepted = 0, finished = 0, limit = 0;
+  bool arm_tracking = false;  ///< an interception uses the Kinect
+  bool ended = false;
+  LineState line;             ///< the last accepted arrival's count and length
+  double last_event_s = 0;    ///< the last arrival or finished part [s]
+  RunSummary* summary = nullptr;
+  const std::atomic<bool>* stop = nullptr;
+  const RunProgress* progress = nullptr;
+};
+
+double TrackingCell::carried_s(const LinePart& p) const {
+  const auto& cs = backend_.conveyor().status();
+  return config_.belt.s_of(p.f.det.T_base_part.translation()) +
+         trail_.travel_m(p.t_pose_s, backend_.time_s(), cs.counts_per_metre);
+}
+
+void TrackingCell::finish_line_part(LineQueue& q, LinePart& p) {
+  const int id = p.f.arrival.part;
+  const double now = backend_.time_s();
+  if (parts_.contains(id)) {
+    if (!parts_.at(id).finished())
+      parts_.finish(id, final_state(p.f.rec.outcome), p.f.rec.outcome, p.f.rec.cause,
+                    p.f.rec.failure, now);
+    p.f.rec.states = parts_.at(id).timeline;
+  }
+  statics_.finish_part(*q.summary, p.f.rec);
+  p.done = true;
+  ++q.finished;
+  q.last_event_s = now;
+  if (*q.progress) (*q.progress)(*q.summary);
+}
+
+// ---- the looker
+
+class TrackingCell::LineLooker final : public CellTask {
+ public:
+  LineLooker(TrackingCell& c, LineQueue& q) : c_(c), q_(q) {}
+
+ private:
+  Step step() override {
+    if (q_.ended) return Step::done();
+    const double now = c_.backend_.time_s();
+    if (q_.stop && q_.stop->load()) return end("interrupted");
+    // the finished parts leave the queue here only (the arm's choice holds pointers into it)
+    while (!q_.parts.empty() && q_.parts.front()->done) q_.parts.pop_front();
+    accept();
+    decide_placements(now);
+    pass_late();
+    if (q_.finished >= q_.limit) return end("");
+    if (q_.parts.empty() && now - q_.last_event_s >= c_.config_.base.arrival_timeout_s)
+      return end(fmt::format("no part reached the light sensor for {:.0f} s",
+                             c_.config_.base.arrival_timeout_s));
+    if (looking_ != nullptr) return poll_look();
+    if (!q_.arm_tracking)
+      if (LinePart* p = due()) return start_look(*p);
+    return Step::wait(kPeriodS);
+  }
+  static constexpr double kPeriodS = 0.01;
+
+  Step end(const std::string& why) {
+    if (!why.empty()) {
+      q_.summary->stop_reason = why;
+      q_.summary->interrupted = true;
+    }
+    q_.ended = true;
+    return Step::done();
+  }
+
+  double cpm() const { return c_.backend_.conveyor().status().counts_per_metre; }
+
+  // every new light-sensor edge is a part, except the edges the last one makes itself as the
+  // rest of it passes the beam (within its length along the belt of its first edge)
+  void accept() {
+    while (!c_.arrivals_.empty()) {
+      const Arrival a = c_.arrivals_.front();
+      c_.arrivals_.pop_front();
+      LineState& line = q_.line;
+      if (line.have_last && cpm() > 0 &&
+          static_cast<double>(a.counts - line.last_arrival_counts) / cpm() < line.last_length_m) {
+        if (c_.config_.base.verbose)
+          spdlog::info("light-sensor edge at {:.2f} s: the last part itself", a.t);
+        c_.parts_.forget(a.part);
+        continue;
+      }
+      auto p = std::make_unique<LinePart>();
+      p->f.arrival = a;
+      p->f.rec.index = ++q_.accepted;
+      p->f.rec.arrival_s = a.t;
+      line.have_last = true;
+      line.last_arrival_counts = a.counts;
+      line.last_length_m = c_.config_.unknown_part_length_m;
+      q_.last_event_s = a.t;
+      q_.parts.push_back(std::move(p));
+    }
+  }
+
+  // the next part to look at: the first one not yet recognized that has come far enough past
+  // the sensor for this look (each look a little farther on: another view of it)
+  LinePart* due() {
+    const auto& cl = c_.config_.continuous;
+    for (auto& p : q_.parts)
+      if (!p->done && !p->planned &&
+          c_.travel_since(p->f.arrival.counts) >= cl.look_after_m + p->looks * cl.relook_after_m)
+        return p.get();
+    return nullptr;
+  }
+
+  Step start_look(LinePart& p) {
+    c_.statics_.begin_look(p.f.rec);
+    looking_ = &p;
+    if (!frame_.start(c_.backend_, c_.backend_.kinect(), c_.config_.base.frame_timeout_s))
+      return judge(p, StaticCell::Look::no_frame, c_.backend_.time_s());
+    return poll_look();
+  }
+
+  Step poll_look() {
+    LinePart& p = *looking_;
+    hal::RgbdFrame& frame = c_.statics_.look_frame();
+    if (!frame_.poll(c_.backend_, c_.backend_.kinect(), frame)) return Step::wait(frame_.period_s());
+    if (!frame_.got()) return judge(p, StaticCell::Look::no_frame, c_.backend_.time_s());
+    // where the part is expected in the frame: under the sensor, carried on by the belt's travel
+    // from its edge to the frame's capture
+    const double t_frame = static_cast<double>(frame.stamp_ns) * 1e-9;
+    const double travel =
+        cpm() > 0 ? (c_.trail_.counts_at(t_frame) - static_cast<double>(p.f.arrival.counts)) / cpm()
+                  : 0.0;
+    const Eigen::Vector3d expected =
+        c_.config_.base.pick_point_base + travel * c_.config_.belt.direction;
+    c_.statics_.set_pick_point(expected);
+    p.f.true_id = nearest_true_part(c_.backend_.ground_truth(), expected, &p.f.truth);
+    if (p.f.true_id >= 0) p.f.rec.true_type = p.f.truth.type;
+    return judge(p, c_.statics_.recognize_frame(p.f.rec, p.f.det), t_frame);
+  }
+
+  Step judge(LinePart& p, StaticCell::Look seen, double t_frame) {
+    looking_ = nullptr;
+    ++p.looks;
+    p.f.seen = seen;
+    const int attempts = c_.config_.continuous.look_attempts;
+    if (seen != StaticCell::Look::found && p.looks < attempts) {
+      ++q_.summary->recognition_retries;
+      return Step::wait(kPeriodS);
+    }
+    LineState scratch;
+    const bool last = !q_.parts.empty() && q_.parts.back().get() == &p;
+    c_.finish_look(p.f, last ? q_.line : scratch);
+    if (seen == StaticCell::Look::found) {
+      p.t_pose_s = t_frame;
+      c_.parts_.recognized(
+          p.f.arrival.part, p.f.det.type, p.f.det.T_base_part,
+          static_cast<std::int64_t>(std::llround(c_.trail_.counts_at(t_frame))), t_frame);
+    }
+    c_.plan_part(p.f, *q_.summary);
+    if (p.f.rec.cause != FailureCause::none) {
+      c_.finish_line_part(q_, p);
+      return Step::wait(kPeriodS);
+    }
+    c_.parts_.set_state(p.f.arrival.part, PartState::planned, c_.backend_.time_s());
+    p.planned = true;
+    return Step::wait(kPeriodS);
+  }
+
+  // a part the arm could not take before its window closed passes (missed); one never recognized
+  // that left the tracking window passes as not recognized
+  void pass_late() {
+    for (auto& up : q_.parts) {
+      LinePart& p = *up;
+      if (p.done || p.served || &p == looking_) continue;
+      if (p.planned && c_.carried_s(p) >= p.f.s_exit) {
+        p.f.rec.outcome = PartOutcome::missed;
+        record_failure(*q_.summary, p.f.rec, FailureCause::passed_exit,
+                       "missed: its window closed while the arm served other parts");
+        c_.finish_line_part(q_, p);
+        return;  // the deque may have changed
+      }
+      if (!p.planned &&
+          c_.config_.belt.s_of(c_.config_.base.pick_point_base) +
+                  c_.travel_since(p.f.arrival.counts) >
+              c_.config_.belt.s_exit) {
+        p.f.rec.outcome = PartOutcome::passed;
+        record_failure(*q_.summary, p.f.rec, FailureCause::not_recognized,
+                       "recognition: not recognized before it left the tracking window");
+        c_.finish_line_part(q_, p);
+        return;
+      }
+    }
+  }
+
+  // the parts released on a platform: at rest there shortly after (30 looks 0.1 s apart)
+  void decide_placements(double now) {
+    for (auto& up : q_.parts) {
+      LinePart& p = *up;
+      if (p.done || !p.placing || now < p.next_place_look) continue;
+      if (p.place_looks == 30) {
+        StaticCell::not_on_platform(p.f.rec);
+      } else if (!c_.statics_.placement_decided(p.f.rec, p.f.true_id, p.f.t_place)) {
+        ++p.place_looks;
+        p.next_place_look = now + 0.1;
+        continue;
+      }
+      p.placing = false;
+      if (p.f.rec.outcome != PartOutcome::placed_correct) ++q_.summary->failures[p.f.rec.cause];
+      c_.finish_line_part(q_, p);
+      return;
+    }
+  }
+
+  TrackingCell& c_;
+  LineQueue& q_;
+  LinePart* looking_ = nullptr;
+  FreshFrameWait frame_;
+};
+
+// ---- the arm
+
+class TrackingCell::ArmJob final : public CellTask {
+ public:
+  ArmJob(TrackingCell& c, LineQueue& q) : c_(c), q_(q) {}
+
+ private:
+  enum class S : std::uint8_t { ready, intercept, place, home };
+  Step step() override {
+    switch (s_) {
+      case S::ready:
+        return ready();
+      case S::intercept:
+        return intercept();
+      case S::place:
+        return place();
+      case S::home:
+        return home();
+    }
+    return Step::done();
+  }
+  double now() const { return c_.backend_.time_s(); }
+  void state(PartState st) { c_.parts_.set_state(p_->f.arrival.part, st, now()); }
+
+  // the part the scheduler chooses among the planned ones; those it can no longer take pass
+  Step ready() {
+    if (q_.ended) return Step::done();
+    std::vector<QueuedPart> queue;
+    std::vector<LinePart*> by_id;
+    for (auto& up : q_.parts)
+      if (!up->done && up->planned && !up->served) {
+        queue.push_back({static_cast<int>(by_id.size()), c_.carried_s(*up), up->f.s_exit});
+        by_id.push_back(up.get());
+      }
+    if (queue.empty()) return Step::wait(0.01);
+    const LineChoice choice = choose_next_part(queue, c_.config_.base.belt_speed_mps,
+                                               c_.config_.continuous.reach_time_s);
+    LinePart* next = choice.next >= 0 ? by_id[static_cast<std::size_t>(choice.next)] : nullptr;
+    for (int i : choice.too_late) {
+      LinePart& p = *by_id[static_cast<std::size_t>(i)];
+      p.f.rec.outcome = PartOutcome::missed;
+      record_failure(*q_.summary, p.f.rec, FailureCause::window_too_short,
+                     "missed: too little of its window left for the arm to reach it");
+      c_.finish_line_part(q_, p);
+    }
+    if (next == nullptr) return Step::wait(0.01);
+    return serve(*next);
+  }
+
+  Step serve(LinePart& p) {
+    p_ = &p;
+    p.served = true;
+    // the pose carried from its frame to now along the belt
+    Pose T_now = p.f.det.T_base_part;
+    T_now.pretranslate(c_.trail_.travel_m(p.t_pose_s, now(),
+                                          c_.backend_.conveyor().status().counts_per_metre) *
+                       c_.config_.belt.direction);
+    ++p.f.rec.grasp_attempts;
+    if (GroundTruth* gt = c_.backend_.ground_truth()) gt->label_phase("track start");
+    p.f.intercept = c_.intercept_task(T_now, p.f.choice, p.f.s_exit);
+    q_.arm_tracking = true;
+    state(PartState::approach);
+    s_ = S::intercept;
+    return Step::next();
+  }
+
+  Step intercept() {
+    LinePart& p = *p_;
+    const double wait = p.f.intercept.task->tick();
+    if (!p.f.intercept.task->finished()) return Step::wait(wait);
+    q_.arm_tracking = false;
+    const InterceptOutcome io = p.f.intercept.outcome();
+    p.f.intercept = {};
+    if (!c_.record_intercept(p.f, io, *q_.summary)) {
+      if (c_.backend_.core().core_state() == control::CoreState::fault) {
+        state(PartState::recover);
+        c_.recover(*q_.summary, *p.f.choice.grasp);
+        restart_belt();
+      }
+      c_.finish_line_part(q_, p);
+      return go_home();
+    }
+    state(PartState::lift);
+    p.f.t_place = now();
+    p.f.placed = PickOutcome{};
+    c_.check_held(p.f.rec, p.f.plan, p.f.placed, *q_.summary);
+    state(PartState::place);
+    p.f.sequence = c_.pick_place_.place_task(*p.f.choice.grasp, p.f.plan, p.f.placed);
+    s_ = S::place;
+    return Step::next();
+  }
+
+  Step place() {
+    LinePart& p = *p_;
+    const double wait = p.f.sequence->tick();
+    if (!p.f.sequence->finished()) return Step::wait(wait);
+    p.f.sequence.reset();
+    p_ = nullptr;
+    if (!p.f.placed.success) {
+      c_.record_place(p.f, p.f.placed, *q_.summary);
+      restart_belt();
+      c_.finish_line_part(q_, p);
+      return go_home();
+    }
+    // the looker decides the placement while the arm goes on
+    p.placing = true;
+    p.next_place_look = now();
+    s_ = S::ready;
+    return Step::next();
+  }
+
+  Step go_home() {
+    p_ = nullptr;
+    home_out_ = PickOutcome{};
+    home_ = c_.pick_place_.go_initial_task(home_out_);
+    s_ = S::home;
+    return Step::next();
+  }
+  Step home() {
+    const double wait = home_->tick();
+    if (!home_->finished()) return Step::wait(wait);
+    home_.reset();
+    auto& core = c_.backend_.core();
+    if (home_out_.failure != PickFailure::none) {
+      spdlog::warn("back to the initial point failed: {}", home_out_.reason);
+      if (core.core_state() == control::CoreState::fault) {
+        c_.statics_.recover_from_safety_stop(*q_.summary, core.faults());
+        restart_belt();
+      }
+    }
+    if (core.core_state() != control::CoreState::idle) {
+      q_.summary->stop_reason = fmt::format(
+          "the cell does not recover from the stop (core {}, faults: {})",
+          control::to_string(core.core_state()), control::describe_safety_flags(core.faults()));
+      q_.summary->interrupted = true;
+      q_.ended = true;
+      return Step::done();
+    }
+    s_ = S::ready;
+    return Step::next();
+  }
+
+  // after a stop that took the belt with it, the line runs on
+  void restart_belt() {
+    auto& conv = c_.backend_.conveyor();
+    if (conv.status().running) return;
+    (void)conv.set_speed(c_.config_.base.belt_speed_mps);
+    conv.start();
+  }
+
+  TrackingCell& c_;
+  LineQueue& q_;
+  S s_ = S::ready;
+  LinePart* p_ = nullptr;  // the part the arm serves
+  std::unique_ptr<CellTask> home_;
+  PickOutcome home_out_;
+};
+
+void TrackingCell::run_line(int parts, RunSummary& summary, const std::atomic<bool>* stop,
+                            const RunProgress& progress, CellTask& watch) {
+  LineQueue q;
+  q.limit = parts;
+  q.summary = &summary;
+  q.stop = stop;
+  q.progress = &progress;
+  q.last_event_s = backend_.time_s();
+  LineLooker looker(*this, q);
+  ArmJob arm(*this, q);
+  CellRuntime(backend_).run({&looker, &arm}, {&watch});
+  // the parts still on the line when it ended: their records as they stand
+  for (auto& p : q.parts)
+    if (!p->done) {
+      if (p->placing) {
+        if (!statics_.placement_decided(p->f.rec, p->f.true_id, p->f.t_place))
+          StaticCell::not_on_platform(p->f.rec);
+        if (p->f.rec.outcome != PartOutcome::placed_correct) ++summary.failures[p->f.rec.cause];
+      } else if (p->f.rec.outcome == PartOutcome::pending) {
+        p->f.rec.outcome = PartOutcome::passed;
+        record_failure(summary, p->f.rec, FailureCause::not_arrived,
+                       "still on the line when the run ended");
+      }
+      finish_line_part(q, *p);
+    }
+  statics_.finish_run(summary);
+}
+
+}  // namespace trackpick::cell
