@@ -52,6 +52,13 @@ pick_place:                          # grasp planning of the sequence (pick_plac
   opening_step_m: 0.005              # the narrowed openings next to a rail, this far apart
   finger_sweep_step_m: 0.005         # a part carried past the open fingers is checked every this far (its mesh vertices)
   rail_check_samples: 6              # [-] the approach checked against the rails at this many steps (the rails are 15 mm proud: the lower end matters)
+  path_check_samples: 24             # [-] a joint move to pre-pick, or post-pick straight to pre-place, is checked at this many points (else the line, or the initial point between)
+  path_clearance_m: 0.01             # ... the open fingers and the held part this far clear of the floor, conveyor and rails, platforms and the part to pick
+  pre_pick_joint_margin_deg: 6.0     # a joint move to pre-pick ends this far inside every joint limit (the approach line from there stays clear of them; else the line to pre-pick)
+  cap_velocity_only: true            # the joint moves' 0.5 m/s tool-speed cap caps the joint velocities alone, acceleration and jerk kept (false: the whole motion slowed in time)
+  pre_pick_joint_move: true          # pre-pick as a joint move when its checked path is clear (false: always the straight line)
+  open_while_moving: true            # the fingers open on the way to pre-pick, confirmed there (false: opened before the move)
+  direct_to_pre_place: true          # post-pick straight to pre-place when the held part's checked path is clear (false: by the initial point)
 tracking:                            # the tracking cycle, both sensors (tracking_cell.hpp)
   velocity_ratio: 1.4                # [-] tool speed cap while tracking = this x belt speed (§7.2 working limit); 0 = no cap; `--velocity-ratio` overrides it
   tool_speed_mps: 0.5                # tool speed limit while tracking (table 4-1: ~50 cm/s)

@@ -274,6 +274,13 @@ void expect_same(const SequenceConfig& a, const SequenceConfig& b) {
   SAME(opening_step_m);
   SAME(finger_sweep_step_m);
   SAME(rail_check_samples);
+  SAME(path_check_samples);
+  SAME(path_clearance_m);
+  SAME(cap_velocity_only);
+  SAME(pre_pick_joint_margin_deg);
+  SAME(pre_pick_joint_move);
+  SAME(open_while_moving);
+  SAME(direct_to_pre_place);
   ASSERT_EQ(a.place.size(), b.place.size());
 }
 

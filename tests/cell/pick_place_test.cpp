@@ -285,6 +285,66 @@ TEST(PickPlaceHover, APartCarriedAcrossTheClosingAxisHitsAFingerUnlessTheHandWai
                                         0.0));  // no mesh: no check
 }
 
+// A joint move's path is checked with the fingers and the held part against the conveyor, its
+// rails, the platforms and the floor, and the fingers against the part to pick.
+TEST(PickPlacePath, AJointMoveIsClearBesideTheBeltAndBlockedIntoItOrIntoAPart) {
+  PickCell pc;
+  control::ArmKinematics kin(pc.b.model());
+  const control::JointVector q0 = pc.seq.initial_q;
+  control::JointVector q1 = q0;
+  q1[0] += 10.0 * M_PI / 180;  // beside the belt, the tool high
+  PickPlace::PathCheck open;
+  open.mode = hal::GripperMode::kBasic;
+  open.opening_m = 0.1;
+  EXPECT_TRUE(pc.pp.joint_path_clear(q0, q1, open));
+  // tool down over the belt centre with the fingertips below the rails' top: into the conveyor
+  const Pose T_base_world = pc.b.model().T_world_base.inverse();
+  const double belt_top = (T_base_world * Eigen::Vector3d(0, 0, pc.cell.conveyor.top_height_m)).z();
+  Pose T_low = Pose::Identity();
+  T_low.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  T_low.translation() = T_base_world * Eigen::Vector3d(pc.cell.conveyor.center_xy.x(),
+                                                       pc.cell.conveyor.center_xy.y(), 0.0);
+  T_low.translation().z() = belt_top + 0.01;
+  control::JointVector q_low;
+  ASSERT_TRUE(solve_via_point(kin, pc.b.model(), T_low, q0, q_low));
+  EXPECT_FALSE(pc.pp.joint_path_clear(q0, q_low, open));
+  // ... and the same 0.1 m higher is clear
+  Pose T_high = T_low;
+  T_high.translation().z() += 0.1;
+  control::JointVector q_high;
+  ASSERT_TRUE(solve_via_point(kin, pc.b.model(), T_high, q0, q_high));
+  EXPECT_TRUE(pc.pp.joint_path_clear(q0, q_high, open));
+  // a part held 0.1 m below the tool goes into the belt on the way down to the high pose
+  PickPlace::PathCheck held = open;
+  held.held = "hub";
+  held.T_tool_held = Eigen::Translation3d(0, 0, 0.1) * Pose::Identity();  // tool z points down
+  EXPECT_FALSE(pc.pp.joint_path_clear(q0, q_high, held));
+  held.T_tool_held = Pose::Identity();
+  EXPECT_TRUE(pc.pp.joint_path_clear(q0, q_high, held));
+  // a part where the fingers end: blocked; the same part far away: clear
+  PickPlace::PathCheck avoid = open;
+  avoid.avoid = "hub";
+  avoid.T_base_avoid = kin.tool_at(q_high) * Eigen::Translation3d(0.05, 0, 0);
+  EXPECT_FALSE(pc.pp.joint_path_clear(q0, q_high, avoid));
+  avoid.T_base_avoid = Eigen::Translation3d(0, 0, -5.0) * Pose::Identity();
+  EXPECT_TRUE(pc.pp.joint_path_clear(q0, q_high, avoid));
+  // another part on the belt where the fingers end blocks the move, and one in the held part's
+  // way blocks a move with a part in the hand; known parts elsewhere leave both clear
+  const Pose T_end = kin.tool_at(q_high);
+  pc.pp.set_belt_parts({{"hub", T_end * Eigen::Translation3d(0.05, 0, 0)}});
+  EXPECT_FALSE(pc.pp.joint_path_clear(q0, q_high, open));
+  PickPlace::PathCheck carry = open;
+  carry.held = "hub";
+  pc.pp.set_belt_parts(
+      {{"hub", T_end * Eigen::Translation3d(0, 0, 0.06)}});  // below the fingertips
+  EXPECT_TRUE(pc.pp.joint_path_clear(q0, q_high, open));     // clear of the fingers ...
+  EXPECT_FALSE(pc.pp.joint_path_clear(q0, q_high, carry));   // ... not of the held part
+  pc.pp.set_belt_parts({{"hub", Eigen::Translation3d(0, 0, -5.0) * Pose::Identity()}});
+  EXPECT_TRUE(pc.pp.joint_path_clear(q0, q_high, open));
+  pc.pp.set_belt_parts({});
+  EXPECT_TRUE(pc.pp.joint_path_clear(q0, q_high, open));
+}
+
 std::string case_name(const ::testing::TestParamInfo<Case>& info) {
   return std::string(info.param.type) + "_pose" + std::to_string(info.param.pose);
 }

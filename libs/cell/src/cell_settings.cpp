@@ -111,6 +111,14 @@ std::vector<Field> pick_place_fields() {
       TP_FIELD("pick_place.opening_step_m", 0.0005, 0.02, "m", sequence.opening_step_m),
       TP_FIELD("pick_place.finger_sweep_step_m", 0.0005, 0.02, "m", sequence.finger_sweep_step_m),
       TP_FIELD("pick_place.rail_check_samples", 1, 100, "", sequence.rail_check_samples),
+      TP_FIELD("pick_place.path_check_samples", 4, 200, "", sequence.path_check_samples),
+      TP_FIELD("pick_place.path_clearance_m", 0.0, 0.05, "m", sequence.path_clearance_m),
+      TP_FIELD("pick_place.cap_velocity_only", 0, 1, "", sequence.cap_velocity_only),
+      TP_FIELD("pick_place.pre_pick_joint_margin_deg", 0.0, 30.0, "deg",
+               sequence.pre_pick_joint_margin_deg),
+      TP_FIELD("pick_place.pre_pick_joint_move", 0, 1, "", sequence.pre_pick_joint_move),
+      TP_FIELD("pick_place.open_while_moving", 0, 1, "", sequence.open_while_moving),
+      TP_FIELD("pick_place.direct_to_pre_place", 0, 1, "", sequence.direct_to_pre_place),
   };
 }
 
@@ -521,6 +529,13 @@ void SequenceTuning::apply(SequenceConfig& c) const noexcept {
   c.opening_step_m = opening_step_m;
   c.finger_sweep_step_m = finger_sweep_step_m;
   c.rail_check_samples = rail_check_samples;
+  c.path_check_samples = path_check_samples;
+  c.path_clearance_m = path_clearance_m;
+  c.cap_velocity_only = cap_velocity_only;
+  c.pre_pick_joint_margin_deg = pre_pick_joint_margin_deg;
+  c.pre_pick_joint_move = pre_pick_joint_move;
+  c.open_while_moving = open_while_moving;
+  c.direct_to_pre_place = direct_to_pre_place;
 }
 
 CellSettings::CellSettings() {

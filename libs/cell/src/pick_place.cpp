@@ -1,5 +1,6 @@
 #include "trackpick/cell/pick_place.hpp"
 
+#include "trackpick/cell/cell_obstacles.hpp"
 #include "trackpick/cell/motion_tools.hpp"
 
 #include <algorithm>
@@ -18,7 +19,9 @@
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/control/safety.hpp"
+#include "trackpick/hal/gripper.hpp"
 #include "trackpick/model/parts.hpp"
+#include "trackpick/motion/otg.hpp"
 #include "trackpick/robot/model.hpp"
 
 namespace trackpick::cell {
@@ -240,12 +243,44 @@ PickPlace::PickPlace(
     r.T = T_base_world * r.T;
     rails_base_.push_back(r);
   }
+  for (const control::Obstacle& o : cell_obstacles(cell_, backend_.model().T_world_base))
+    obstacles_base_.push_back(model::OrientedBox{o.name, o.box.T_base_box, o.box.half});
   for (const auto& p :
        model::load_parts((std::filesystem::path(cell_.data_dir) / cell_.parts_dir).string())) {
     std::vector<Eigen::Vector3d> v;
     for (const auto& x : model::part_mesh(p, 24).vertices) v.push_back(x.cast<double>());
     part_vertices_.emplace_back(p.name, std::move(v));
   }
+}
+
+namespace {
+
+// the fingers to `opening_m` in `mode` at `force_n`, full speed (the core's gripper channel)
+hal::GripperCommand opening_command(double opening_m, hal::GripperMode mode, double force_n) {
+  hal::GripperCommand c;
+  c.activate = true;
+  c.mode = mode;
+  c.position = hal::gripper_position_for_opening(opening_m);
+  c.speed = 255;
+  c.force = static_cast<std::uint8_t>(
+      std::lround(255.0 * std::clamp((force_n - hal::kGripperMinForceN) /
+                                         (hal::kGripperMaxForceN - hal::kGripperMinForceN),
+                                     0.0, 1.0)));
+  c.go = true;
+  return c;
+}
+
+}  // namespace
+
+std::unique_ptr<control::JointMove> sequence_joint_move(const robot::RobotModel& model,
+                                                        const SequenceConfig& config) {
+  auto mv = std::make_unique<control::JointMove>(control::JointMotionLimits::from_model(model));
+  // joint-space transfers keep the tool within the arm's Cartesian speed (table 4-1, ~0.5 m/s):
+  // at full joint speed the tool peaked at 1.24 m/s and shook marginal grasps loose
+  mv->set_tool_speed_limit(model.max_tool_speed);
+  mv->set_cap_mode(config.cap_velocity_only ? control::JointMove::CapMode::velocity
+                                            : control::JointMove::CapMode::time_scale);
+  return mv;
 }
 
 namespace {
@@ -307,10 +342,7 @@ struct Runner {
   // SequenceTask on the cell runtime) and judged by finish()
 
   bool prep_joint_move(StageSkill& s, const JointVector& target, const char* what) {
-    auto mv = std::make_unique<control::JointMove>(limits);
-    // joint-space transfers keep the tool within the arm's Cartesian speed (table 4-1, ~0.5 m/s):
-    // at full joint speed the tool peaked at 1.24 m/s and shook marginal grasps loose
-    mv->set_tool_speed_limit(b.model().max_tool_speed);
+    auto mv = sequence_joint_move(b.model(), cfg);
     if (!mv->set_target(target, cfg.speed_factor)) {
       out.failure = PickFailure::unreachable;
       out.reason = std::string(what) + ": " + mv->error();
@@ -748,6 +780,75 @@ std::shared_ptr<PickJob> PickPlace::prepare_pick(const std::string& type,
   return job;
 }
 
+bool PickPlace::joint_path_clear(const JointVector& q_from, const JointVector& q_to,
+                                 const PathCheck& what) const {
+  // the path of the move the sequence makes (sequence_joint_move()), planned from rest
+  control::ArmKinematics kin(backend_.model());
+  const auto mv = sequence_joint_move(backend_.model(), config_);
+  control::JointReference from;
+  from.q = q_from;
+  if (!mv->set_target(q_to, config_.speed_factor)) return false;
+  mv->prepare(&from, kin);
+  const motion::Trajectory<control::kDof>* traj = mv->planned_path();
+  if (!traj) return false;
+  const model::FingerJoints fq =
+      model::finger_targets(cell_.gripper, gripper_geometry_, what.mode, what.opening_m);
+  const model::FingerBoxes fingers = model::finger_boxes(cell_.gripper, gripper_geometry_, fq);
+  const std::vector<Eigen::Vector3d>* held = what.held.empty() ? nullptr : part_mesh(what.held);
+  const std::vector<Eigen::Vector3d>* avoid = what.avoid.empty() ? nullptr : part_mesh(what.avoid);
+  const double c = config_.path_clearance_m;
+  // the held part's bounding box in its part frame (against the other parts on the belt)
+  model::OrientedBox held_bounds{"held", Pose::Identity(), Eigen::Vector3d::Zero()};
+  if (held && !held->empty()) {
+    Eigen::Vector3d lo = held->front(), hi = held->front();
+    for (const Eigen::Vector3d& x : *held) {
+      lo = lo.cwiseMin(x);
+      hi = hi.cwiseMax(x);
+    }
+    held_bounds.T.translation() = 0.5 * (lo + hi);
+    held_bounds.half = 0.5 * (hi - lo);
+  }
+  motion::DofVector<control::kDof> p, v, a, j;
+  const int n = config_.path_check_samples;
+  for (int k = 0; k <= n; ++k) {
+    traj->at_time(traj->duration() * k / n, p, v, a, j);
+    JointVector q;
+    for (int i = 0; i < control::kDof; ++i) q[i] = p[static_cast<std::size_t>(i)];
+    const Pose T = kin.tool_at(q);
+    for (const model::OrientedBox& f : fingers) {
+      model::OrientedBox fb = f;
+      fb.T = T * f.T;
+      for (const model::OrientedBox& o : obstacles_base_)
+        if (model::boxes_overlap(o, fb, c)) return false;
+      if (avoid)
+        for (const Eigen::Vector3d& x : *avoid)
+          if (model::point_in_box(fb, what.T_base_avoid * x, c)) return false;
+    }
+    if (held) {
+      const Pose T_part = T * what.T_tool_held;
+      for (const Eigen::Vector3d& x : *held)
+        for (const model::OrientedBox& o : obstacles_base_)
+          if (model::point_in_box(o, T_part * x, c)) return false;
+    }
+    for (const BeltPart& bp : belt_parts_) {
+      const std::vector<Eigen::Vector3d>* m = part_mesh(bp.type);
+      if (!m) continue;
+      model::OrientedBox held_box = held_bounds;
+      held_box.T = T * what.T_tool_held * held_bounds.T;
+      for (const Eigen::Vector3d& x : *m) {
+        const Eigen::Vector3d p_base = bp.T_base_part * x;
+        for (const model::OrientedBox& f : fingers) {
+          model::OrientedBox fb = f;
+          fb.T = T * f.T;
+          if (model::point_in_box(fb, p_base, c)) return false;
+        }
+        if (held && model::point_in_box(held_box, p_base, c)) return false;
+      }
+    }
+  }
+  return true;
+}
+
 const std::vector<Eigen::Vector3d>* PickPlace::part_mesh(const std::string& type) const {
   const auto it = std::find_if(part_vertices_.begin(), part_vertices_.end(),
                                [&](const auto& e) { return e.first == type; });
@@ -933,12 +1034,13 @@ bool PickPlace::check_held(const PostPickContext& ctx, PlacePlan& plan, PickOutc
 namespace {
 
 // steps 4-7 of the sequence with the part in the hand (place_held, place_task)
-std::vector<Stage> place_stages(CellBackend& backend, const SequenceConfig& config,
-                                const grasp::Grasp& g,
+std::vector<Stage> place_stages(const PickPlace& pp, CellBackend& backend,
+                                const SequenceConfig& config, const grasp::Grasp& g,
                                 std::shared_ptr<const PickPlace::PlacePlan> plan,
                                 PickOutcome& out) {
   struct Shared {
     double t_pick = 0, peak_speed = 0;
+    bool direct = false;  // post-pick straight to pre-place (no initial point between)
   };
   auto sh = std::make_shared<Shared>();
   const hal::GripperMode mode = hal_mode(g.mode);
@@ -948,18 +1050,44 @@ std::vector<Stage> place_stages(CellBackend& backend, const SequenceConfig& conf
       sh->peak_speed = std::max(sh->peak_speed, backend.last_skill_peaks().tool_speed_mps);
   };
   std::vector<Stage> st;
-  // 4 initial point: a clearance via point for the arm; the wrist (joint 7) keeps its angle so
-  // the held part is not swung round twice (pick -> initial -> place turned it ~2.4 rad)
-  st.emplace_back([&backend, &config, &out, sh](Runner& r, StageSkill& s) {
+  // 4 initial point: a clearance via point for the arm; at it the wrist (joint 7) keeps its angle
+  // so the held part is not swung round twice (pick -> initial -> place turned it ~2.4 rad).
+  // direct_to_pre_place passes it by when the joint move from the lift straight to pre-place
+  // keeps the held part and the fingers clear of the conveyor, its rails and the platforms, and
+  // the way back from there keeps the open fingers clear. Pre-place is solved from the via point
+  // (the arm's posture there is the one it has by the via point: solved from the lift's posture
+  // it could take another branch, from which the unchecked way back swept the open fingers
+  // through the near rail and the belt)
+  st.emplace_back([&pp, &backend, &config, &g, &out, plan, sh, mode](Runner& r, StageSkill& s) {
     sh->t_pick = backend.time_s();
     out.reached = PickStep::initial;
+    const JointVector q_now = measured_q(backend);
     JointVector q_via = config.initial_q;
-    q_via[control::kDof - 1] = measured_q(backend)[control::kDof - 1];
+    q_via[control::kDof - 1] = q_now[control::kDof - 1];
+    JointVector q_pre;
+    if (config.direct_to_pre_place &&
+        solve_via_point(r.kin, backend.model(), plan->T_pre_place, q_via, q_pre)) {
+      PickPlace::PathCheck held;
+      held.mode = mode;
+      held.opening_m = g.opening_m;
+      held.held = g.part;
+      held.T_tool_held = g.T_part_tool.inverse();
+      PickPlace::PathCheck open;
+      open.mode = mode;
+      open.opening_m = g.opening_m;
+      sh->direct = pp.joint_path_clear(q_now, q_pre, held) &&
+                   pp.joint_path_clear(q_pre, config.initial_q, open);
+      if (sh->direct) {
+        out.reached = PickStep::pre_place;
+        return r.prep_joint_move(s, q_pre, "pre-place");
+      }
+    }
     return r.prep_joint_move(s, q_via, "initial");
   });
   // 5 pre-place
-  st.emplace_back([&out, plan, note_peak](Runner& r, StageSkill& s) {
+  st.emplace_back([&out, plan, note_peak, sh](Runner& r, StageSkill& s) {
     note_peak(r);
+    if (sh->direct) return true;
     out.reached = PickStep::pre_place;
     return r.prep_joint_move_to_pose(s, plan->T_pre_place, "pre-place");
   });
@@ -1008,9 +1136,9 @@ std::vector<Stage> place_stages(CellBackend& backend, const SequenceConfig& conf
 }
 
 // steps 1-3 (pick), the grasp check's decision and a re-grasp's put-back, then steps 4-7
-std::vector<Stage> pick_stages(CellBackend& backend, const SequenceConfig& config,
-                               const PostPickHook& hook, const std::shared_ptr<PickJob>& job,
-                               PickOutcome& out) {
+std::vector<Stage> pick_stages(const PickPlace& pp, CellBackend& backend,
+                               const SequenceConfig& config, const PostPickHook& hook,
+                               const std::shared_ptr<PickJob>& job, PickOutcome& out) {
   const grasp::Grasp& g = *job->taught.grasp;
   const hal::GripperMode mode = hal_mode(g.mode);
   PickJob* j = job.get();  // the stages keep `job` alive (the last one holds it)
@@ -1022,18 +1150,47 @@ std::vector<Stage> pick_stages(CellBackend& backend, const SequenceConfig& confi
     r.prep_gripper(s, std::move(open), what);
     return ok;
   };
-  // 1 pre-pick: open to the taught opening in the grasp's mode, then to the approach point (a
-  // straight line at the via-point height: a joint-space path from the initial point dips the
-  // open fingers into the belt rails)
-  st.emplace_back([&out, open_to](Runner& r, StageSkill& s) {
-    out.reached = PickStep::pre_pick;
+  // 1 pre-pick: open to the taught opening in the grasp's mode, then to the approach point: a
+  // joint move when its checked path is clear (pre_pick_joint_move), else a straight line at the
+  // via-point height (an unchecked joint-space path from the initial point can dip the open
+  // fingers into the belt rails)
+  auto open_stage = [&out, open_to](Runner& r, StageSkill& s) {
     if (open_to(r, s, out.opening_m, "pre-pick open")) return true;
     out.failure = PickFailure::gripper_failed;
     out.reason = std::string("pre-pick open: ") + s.error();
     return false;
+  };
+  // open_while_moving: the fingers are sent to the opening by the core's gripper channel as the
+  // move to pre-pick begins and only confirmed at pre-pick (the GripperAction below)
+  st.emplace_back([&backend, &g, &out, mode, open_stage](Runner& r, StageSkill& s) {
+    out.reached = PickStep::pre_pick;
+    if (!r.cfg.open_while_moving) return open_stage(r, s);
+    if (backend.core().command_gripper(opening_command(out.opening_m, mode, g.force_n)))
+      return true;
+    out.failure = PickFailure::gripper_failed;
+    out.reason = "pre-pick open: no gripper on the core's channel";
+    return false;
   });
-  st.emplace_back(
-      [j](Runner& r, StageSkill& s) { return r.prep_line(s, j->choice.T_pre, "pre-pick"); });
+  // a joint move when its path keeps the open fingers clear of the conveyor, its rails and the
+  // part (quicker: the line's rotation and its joint-speed check slow it), else the line
+  st.emplace_back([&pp, &backend, &out, mode, j](Runner& r, StageSkill& s) {
+    const JointVector q_now = measured_q(backend);
+    JointVector q_pre;
+    if (r.cfg.pre_pick_joint_move &&
+        solve_via_point(r.kin, backend.model(), j->choice.T_pre, q_now, q_pre,
+                        r.cfg.pre_pick_joint_margin_deg * kDeg)) {
+      PickPlace::PathCheck what;
+      what.mode = mode;
+      what.opening_m = out.opening_m;
+      what.avoid = j->type;
+      what.T_base_avoid = j->T_base_part;
+      if (pp.joint_path_clear(q_now, q_pre, what)) return r.prep_joint_move(s, q_pre, "pre-pick");
+    }
+    return r.prep_line(s, j->choice.T_pre, "pre-pick");
+  });
+  st.emplace_back([open_stage](Runner& r, StageSkill& s) {
+    return !r.cfg.open_while_moving || open_stage(r, s);
+  });
   // 2 pick: along the approach axis, close
   st.emplace_back([&out, j](Runner& r, StageSkill& s) {
     out.reached = PickStep::pick;
@@ -1095,7 +1252,7 @@ std::vector<Stage> pick_stages(CellBackend& backend, const SequenceConfig& confi
                      : c.verdict + " grasp: put back for a new grasp";
     return false;
   });
-  for (Stage& s : place_stages(backend, config, g,
+  for (Stage& s : place_stages(pp, backend, config, g,
                                std::shared_ptr<const PickPlace::PlacePlan>(job, &job->plan), out))
     st.push_back(std::move(s));
   st.emplace_back([&backend, &out, job](Runner&, StageSkill&) {
@@ -1112,7 +1269,7 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int
   const std::shared_ptr<PickJob> job = prepare_pick(type, T_base_part, stable_pose, out);
   if (!job) return out;
   Runner r(backend_, config_, out);
-  (void)run_blocking(r, pick_stages(backend_, config_, post_pick_hook_, job, out));
+  (void)run_blocking(r, pick_stages(*this, backend_, config_, post_pick_hook_, job, out));
   return out;
 }
 
@@ -1121,21 +1278,22 @@ std::unique_ptr<CellTask> PickPlace::pick_task(const std::string& type, const Po
   out = PickOutcome{};
   const std::shared_ptr<PickJob> job = prepare_pick(type, T_base_part, stable_pose, out);
   std::vector<Stage> stages;
-  if (job) stages = pick_stages(backend_, config_, post_pick_hook_, job, out);
+  if (job) stages = pick_stages(*this, backend_, config_, post_pick_hook_, job, out);
   return std::make_unique<SequenceTask>(backend_, config_, out, std::move(stages));
 }
 
 bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOutcome& out) {
   Runner r(backend_, config_, out);
-  return run_blocking(r,
-                      place_stages(backend_, config_, g, std::make_shared<PlacePlan>(plan), out));
+  return run_blocking(
+      r, place_stages(*this, backend_, config_, g, std::make_shared<PlacePlan>(plan), out));
 }
 
 std::unique_ptr<CellTask> PickPlace::place_task(const grasp::Grasp& g, const PlacePlan& plan,
                                                 PickOutcome& out, double motion_timeout_s) {
   return std::make_unique<SequenceTask>(
       backend_, config_, out,
-      place_stages(backend_, config_, g, std::make_shared<PlacePlan>(plan), out), motion_timeout_s);
+      place_stages(*this, backend_, config_, g, std::make_shared<PlacePlan>(plan), out),
+      motion_timeout_s);
 }
 
 std::unique_ptr<CellTask> PickPlace::go_initial_task(PickOutcome& out) {

@@ -399,6 +399,14 @@ class StaticCell::FetchFlow final : public CellTask {
     // 4. pick and place (the stable pose from the part's up axis)
     ++rec_.grasp_attempts;
     t_pick_ = now();
+    {
+      // the other parts the look saw (e.g. one let pass downstream): the transfers keep clear
+      std::vector<PickPlace::BeltPart> others;
+      for (const perception::Detection& d : c_.last_result_.detections)
+        if ((d.T_base_part.translation() - det_.T_base_part.translation()).norm() > 0.01)
+          others.push_back(PickPlace::BeltPart{d.type, d.T_base_part});
+      c_.pick_place_.set_belt_parts(std::move(others));
+    }
     sequence_ = c_.pick_place_.pick_task(det_.type, det_.T_base_part, -1, out_);
     state(PartState::planned);
     return go(S::pick);

@@ -47,6 +47,13 @@ struct SequenceTuning {
   double opening_step_m = SequenceConfig{}.opening_step_m;
   double finger_sweep_step_m = SequenceConfig{}.finger_sweep_step_m;
   int rail_check_samples = SequenceConfig{}.rail_check_samples;
+  int path_check_samples = SequenceConfig{}.path_check_samples;
+  double path_clearance_m = SequenceConfig{}.path_clearance_m;
+  bool cap_velocity_only = SequenceConfig{}.cap_velocity_only;
+  double pre_pick_joint_margin_deg = SequenceConfig{}.pre_pick_joint_margin_deg;
+  bool pre_pick_joint_move = SequenceConfig{}.pre_pick_joint_move;
+  bool open_while_moving = SequenceConfig{}.open_while_moving;
+  bool direct_to_pre_place = SequenceConfig{}.direct_to_pre_place;
   /// Into a sequence loaded from the cell file.
   void apply(SequenceConfig& sequence) const noexcept;
 };

@@ -34,6 +34,7 @@
 #include "trackpick/cell/backend.hpp"
 #include "trackpick/cell/cell_task.hpp"
 #include "trackpick/control/arm_kinematics.hpp"
+#include "trackpick/control/motion_skills.hpp"
 #include "trackpick/control/types.hpp"
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/model/cell_config.hpp"
@@ -79,6 +80,25 @@ struct SequenceConfig {
   double finger_sweep_step_m = 0.005;  ///< a part carried past open fingers, checked this often [m]
   int rail_check_samples = 6;  ///< the approach checked against the rails at this many steps
                                ///< (the rails are 15 mm proud of the belt: the lower end matters)
+  /// A joint move to pre-pick, or from post-pick straight to pre-place, is checked at this many
+  /// points of its path (else the sequence takes the straight line, or the initial point between)
+  int path_check_samples = 24;
+  /// ... for the open fingers and the held part this far clear of the floor, the conveyor with
+  /// its rails, the platforms and the part to pick [m]
+  double path_clearance_m = 0.01;
+  /// The tool-speed cap of the joint moves caps the joint velocities alone, keeping their
+  /// acceleration and jerk (quicker), rather than slowing the whole motion in time
+  bool cap_velocity_only = true;
+  /// Pre-pick as a joint move when joint_path_clear() passes it (else the straight line)
+  bool pre_pick_joint_move = true;
+  /// The fingers open to the pre-pick opening during the move to pre-pick (the core's gripper
+  /// channel beside the running motion), confirmed there, rather than before it
+  bool open_while_moving = true;
+  /// Post-pick straight to pre-place when joint_path_clear() passes it (else by the initial point)
+  bool direct_to_pre_place = true;
+  /// A joint move to pre-pick ends this far inside every joint limit [deg] (the straight
+  /// approach from there stays clear of them; else the line to pre-pick)
+  double pre_pick_joint_margin_deg = 6.0;
   std::vector<PlaceSpot> place;
   const PlaceSpot* spot(const std::string& type) const noexcept;
 };
@@ -223,6 +243,15 @@ class PickPlace {
   const SequenceConfig& config() const noexcept { return config_; }
   /// The grasp check between post-pick and the transfer (empty: none).
   void set_post_pick_hook(PostPickHook hook) { post_pick_hook_ = std::move(hook); }
+  /// A part lying on the belt beside the one to pick (a detection of the last look).
+  struct BeltPart {
+    std::string type;
+    Pose T_base_part = Pose::Identity();
+  };
+  /// The other parts on the belt for the next sequences: joint_path_clear() keeps the fingers
+  /// and the held part clear of them too (a joint move straight over the belt can sweep through
+  /// a part let pass downstream). Empty: none known (the tracking cells).
+  void set_belt_parts(std::vector<BeltPart> parts) { belt_parts_ = std::move(parts); }
   /// Yaw error injected at every grasp (empty: none).
   void set_grasp_yaw_error(GraspYawError error) { grasp_yaw_error_ = std::move(error); }
   /// Revision of every grasp of run() before it is made (empty: the taught grasp).
@@ -266,6 +295,26 @@ class PickPlace {
   bool part_passes_fingers(const std::string& type, const grasp::GraspChoice& choice,
                            const Pose& T_base_part, double hover_m, const Eigen::Vector3d& dir,
                            double travel_m, double clearance_m) const;
+  /// What the path of a joint move is kept clear of (joint_path_clear()).
+  struct PathCheck {
+    hal::GripperMode mode = hal::GripperMode::kBasic;
+    double opening_m =
+        0;  ///< the fingers open this far (closed on a part: its opening as the envelope)
+    std::string held;                     ///< type of the part in the hand ("": none)
+    Pose T_tool_held = Pose::Identity();  ///< ... its pose in the tool frame
+    std::string avoid;  ///< type of a part on the belt to keep clear of ("": none)
+    Pose T_base_avoid = Pose::Identity();  ///< ... its pose (base frame)
+  };
+  /// Whether a JointMove from rest at `q_from` to `q_to` keeps the fingers and the held part
+  /// `config().path_clearance_m` clear of the cell's fixed obstacles (floor, the conveyor with
+  /// its rails, the platforms: cell_obstacles()) and of the other parts on the belt
+  /// (set_belt_parts(); the held part as its mesh's bounding box), and the fingers clear of the
+  /// `avoid` part, at
+  /// `config().path_check_samples` points of its path. The path is that of the move's
+  /// time-synchronized jerk-limited plan at `config().speed_factor` (the tool-speed cap scales
+  /// time only, so it keeps the path); meshes as part_mesh() (a type without one: not checked).
+  bool joint_path_clear(const control::JointVector& q_from, const control::JointVector& q_to,
+                        const PathCheck& what) const;
   /// The mesh vertices of `type` in its part frame (nullptr when the type's mesh is unknown).
   const std::vector<Eigen::Vector3d>* part_mesh(const std::string& type) const;
   /// Release and pre-release poses of a place, found before the pick.
@@ -310,10 +359,12 @@ class PickPlace {
   model::CellConfig cell_;
   model::GripperGeometry gripper_geometry_;     ///< the tool depth from the robot's T_flange_tool
   std::vector<model::OrientedBox> rails_base_;  ///< conveyor rails, base frame
+  std::vector<model::OrientedBox> obstacles_base_;  ///< floor, conveyor, platforms (base frame)
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>>
       part_vertices_;  ///< mesh vertices, part frame
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_;
   PostPickHook post_pick_hook_;
+  std::vector<BeltPart> belt_parts_;
   GraspYawError grasp_yaw_error_;
   GraspRevisionHook grasp_revision_;
   Pose with_yaw_error(const std::string& type, const Pose& T_base_part, int stable_pose,
@@ -322,6 +373,11 @@ class PickPlace {
   std::shared_ptr<PickJob> prepare_pick(const std::string& type, const Pose& T_base_part_seen,
                                         int stable_pose, PickOutcome& out);
 };
+
+/// A JointMove as the sequence makes it: the robot's limits, the tool within its speed limit
+/// (`model.max_tool_speed`), capped as `config.cap_velocity_only` says; no target yet.
+std::unique_ptr<control::JointMove> sequence_joint_move(const robot::RobotModel& model,
+                                                        const SequenceConfig& config);
 
 /// IK for a via point: ArmKinematics::solve() from `prefer` and from tool-down postures around
 /// the target (elbow up, wrist bent), keeping the solution closest to `prefer` whose joints stay
