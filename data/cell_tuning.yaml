@@ -87,7 +87,10 @@ tracking:                            # the tracking cycle, both sensors (trackin
     look_after_m: 0.05               # a part is first looked at this far past the light sensor (most of it past the beam; assumed)
     relook_after_m: 0.03             # ... and again, not recognized, each time it moved on this much more (another view; assumed)
     look_attempts: 3                 # looks at a part before it passes as not recognized
-    reach_time_s: 2.0                # a part whose window ends sooner than this is not begun: it passes as missed (transfer, descent, close; assumed)
+    reach_time_s: 3.0                # a part whose window ends sooner than this is not begun: it passes as missed (transfer, descent, close, lift: 3.6-3.9 s from the ready pose measured at 0.10 m/s)
+    ready_after_sensor_m: 0.15       # the arm waits for the next part tool down beside the belt this far past the light sensor (past where the Kinect looks, early in the window; assumed)
+    ready_lateral_m: -0.22           # ... this far across from the belt's centre line, toward the arm (outside the parts' way, over the near rail's outside; assumed)
+    ready_height_m: 0.08             # ... and this high above the belt (clear of a lying part; the tool-down reach ends about 0.13 m above it; assumed)
 interception:                        # the two strategies (libs/tracking interception.hpp)
   thesis:                            # §7.2: follow, one prediction, a fast move to the predicted grasp
     strike_after_sensor_m: 0.0       # the strike threshold this far downstream of the light sensor (seed 1 at ratio 1.4: 50/50 at 0, 49/50 at 0.10)

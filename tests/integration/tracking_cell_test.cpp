@@ -107,16 +107,16 @@ TEST(TrackingCell, ThesisStrategyEyeInHandStrikesAfterTheWebcamUpdatesWithinTheC
 // the continuous line: the belt never stops; every part fed has a record that ends in a final
 // state (placed, or let pass with its reason); the placed ones were recognized and grasped on the
 // moving belt and lifted with the belt running on
-TEST(TrackingCell, ContinuousLineNeverStopsTheBeltAndEndsEveryPartsRecord) {
+void check_continuous_line(Scenario scenario) {
   RunOptions o;
-  o.scenario = Scenario::eye_to_hand;
+  o.scenario = scenario;
   o.continuous = true;
   o.belt_speed_mps = 0.10;
-  o.spacing_min_m = o.spacing_max_m = 0.9;  // about one cycle of the arm apart
+  o.spacing_min_m = o.spacing_max_m = 1.4;  // a little over one cycle of the arm apart
   o.parts = 3;
   o.velocity_ratio = 1.4;
   o.seed = trackpick::test::test_seed(1);
-  o.out_dir = out_dir("continuous").string();
+  o.out_dir = out_dir(scenario == Scenario::eye_to_hand ? "line_e2h" : "line_eih").string();
   o.report = false;
   o.record_rate_hz = 0;
   RunArtifacts art;
@@ -142,9 +142,13 @@ TEST(TrackingCell, ContinuousLineNeverStopsTheBeltAndEndsEveryPartsRecord) {
       continue;
     }
     EXPECT_EQ(p.recognized_type, p.true_type);
-    EXPECT_GT(p.grasp_travel_m, 0.05);  // taken well past the sensor, where it was looked at
     // lifted with the belt running on (the stop-at-sensor flow stops it 1 cm up, within 0.35 s)
     EXPECT_GT(p.belt_travel_lifting_m, 0.35 * o.belt_speed_mps);
+    if (scenario == Scenario::eye_to_hand) {
+      EXPECT_GT(p.grasp_travel_m, 0.05);  // taken well past the sensor, where it was looked at
+    } else {
+      EXPECT_GE(p.webcam_updates, 3);  // followed with the webcam on the moving belt
+    }
   }
   std::ifstream in(art.summary_json);
   const auto j = nlohmann::json::parse(in);
@@ -152,6 +156,14 @@ TEST(TrackingCell, ContinuousLineNeverStopsTheBeltAndEndsEveryPartsRecord) {
   EXPECT_TRUE(j["continuous"].get<bool>());
   EXPECT_DOUBLE_EQ(j["parts_per_minute"].get<double>(), s.parts_per_minute);
   std::filesystem::remove_all(o.out_dir);
+}
+
+TEST(TrackingCell, ContinuousLineEyeToHandNeverStopsTheBeltAndEndsEveryPartsRecord) {
+  check_continuous_line(Scenario::eye_to_hand);
+}
+
+TEST(TrackingCell, ContinuousLineEyeInHandFollowsOnTheRunningBelt) {
+  check_continuous_line(Scenario::eye_in_hand);
 }
 
 TEST(TrackingCell, ContinuousAndFeederOptionsAreCheckedAndNamed) {

@@ -156,6 +156,12 @@ std::vector<Field> tracking_fields() {
       TP_FIELD("tracking.continuous.look_attempts", 1, 10, "", tracking.continuous.look_attempts),
       TP_FIELD("tracking.continuous.reach_time_s", 0.0, 10.0, "s",
                tracking.continuous.reach_time_s),
+      TP_FIELD("tracking.continuous.ready_after_sensor_m", -0.3, 0.6, "m",
+               tracking.continuous.ready_after_sensor_m),
+      TP_FIELD("tracking.continuous.ready_lateral_m", -0.6, 0.6, "m",
+               tracking.continuous.ready_lateral_m),
+      TP_FIELD("tracking.continuous.ready_height_m", 0.03, 0.4, "m",
+               tracking.continuous.ready_height_m),
   };
 }
 

@@ -14,6 +14,9 @@
 #include <algorithm>
 #include <deque>
 #include <memory>
+#include <optional>
+
+#include "trackpick/robot/model.hpp"
 
 #include "trackpick/cell/camera_wait.hpp"
 #include "trackpick/cell/line_scheduler.hpp"
@@ -22,17 +25,21 @@
 
 namespace trackpick::cell {
 
+namespace {
+constexpr double kReadyMarginRad = 5.0 * M_PI / 180.0;  // the ready pose inside the joint limits
+}  // namespace
+
 /// One part on the continuous line.
 struct TrackingCell::LinePart {
   PartFlow f;
-  int looks = 0;              ///< Kinect looks at it so far
-  double t_pose_s = 0;        ///< when f.det.T_base_part holds (the frame's capture) [s]
-  bool planned = false;       ///< recognized, grasp, place and window chosen: waiting for the arm
-  bool served = false;        ///< the arm took it
-  bool placing = false;       ///< released on a platform, its placement not yet decided
-  int place_looks = 0;        ///< placement looks so far
-  double next_place_look = 0; ///< [s]
-  bool done = false;          ///< its record is finished
+  int looks = 0;               ///< Kinect looks at it so far
+  double t_pose_s = 0;         ///< when f.det.T_base_part holds (the frame's capture) [s]
+  bool planned = false;        ///< recognized, grasp, place and window chosen: waiting for the arm
+  bool served = false;         ///< the arm took it
+  bool placing = false;        ///< released on a platform, its placement not yet decided
+  int place_looks = 0;         ///< placement looks so far
+  double next_place_look = 0;  ///< [s]
+  bool done = false;           ///< its record is finished
 };
 
 /// What the two tasks share.
@@ -41,12 +48,37 @@ struct TrackingCell::LineQueue {
   int accepted = 0, finished = 0, limit = 0;
   bool arm_tracking = false;  ///< an interception uses the Kinect
   bool ended = false;
-  LineState line;             ///< the last accepted arrival's count and length
-  double last_event_s = 0;    ///< the last arrival or finished part [s]
+  LineState line;           ///< the last accepted arrival's count and length
+  double last_event_s = 0;  ///< the last arrival or finished part [s]
   RunSummary* summary = nullptr;
   const std::atomic<bool>* stop = nullptr;
   const RunProgress* progress = nullptr;
 };
+
+std::optional<control::JointVector> TrackingCell::ready_configuration() {
+  const robot::RobotModel& model = backend_.model();
+  const ContinuousLineConfig& cl = config_.continuous;
+  const control::JointVector q0 = pick_place_.config().initial_q;
+  Pose T = kin_.tool_at(q0);  // tool down as at the initial point
+  T.translation() = config_.belt.point_at(
+                        config_.belt.s_of(config_.base.pick_point_base) + cl.ready_after_sensor_m,
+                        cl.ready_lateral_m) +
+                    Eigen::Vector3d(0, 0, cl.ready_height_m);
+  const control::JointMotionLimits lim = control::JointMotionLimits::from_model(model);
+  QuickestChoice<control::JointVector> pick;
+  for (const SeededIk& s : tool_down_solutions(kin_, model, T, q0)) {
+    bool inside = true;
+    for (int i = 0; i < control::kDof; ++i)
+      inside = inside && s.q[i] > lim.q_lower[i] + kReadyMarginRad &&
+               s.q[i] < lim.q_upper[i] - kReadyMarginRad;
+    // the solution solved from the initial point itself first (the arm's posture there), else
+    // the quickest to reach
+    if (inside && (kin_.tool_at(s.q).translation() - T.translation()).norm() < 1e-3)
+      pick.offer(s.q, s.seed < 0 ? -1.0 : joint_move_time(lim, q0, s.q), true, 0.0);
+  }
+  if (!pick.found()) return std::nullopt;
+  return pick.chosen();
+}
 
 double TrackingCell::carried_s(const LinePart& p) const {
   const auto& cs = backend_.conveyor().status();
@@ -156,7 +188,8 @@ class TrackingCell::LineLooker final : public CellTask {
   Step poll_look() {
     LinePart& p = *looking_;
     hal::RgbdFrame& frame = c_.statics_.look_frame();
-    if (!frame_.poll(c_.backend_, c_.backend_.kinect(), frame)) return Step::wait(frame_.period_s());
+    if (!frame_.poll(c_.backend_, c_.backend_.kinect(), frame))
+      return Step::wait(frame_.period_s());
     if (!frame_.got()) return judge(p, StaticCell::Look::no_frame, c_.backend_.time_s());
     // where the part is expected in the frame: under the sensor, carried on by the belt's travel
     // from its edge to the frame's capture
@@ -186,9 +219,9 @@ class TrackingCell::LineLooker final : public CellTask {
     c_.finish_look(p.f, last ? q_.line : scratch);
     if (seen == StaticCell::Look::found) {
       p.t_pose_s = t_frame;
-      c_.parts_.recognized(
-          p.f.arrival.part, p.f.det.type, p.f.det.T_base_part,
-          static_cast<std::int64_t>(std::llround(c_.trail_.counts_at(t_frame))), t_frame);
+      c_.parts_.recognized(p.f.arrival.part, p.f.det.type, p.f.det.T_base_part,
+                           static_cast<std::int64_t>(std::llround(c_.trail_.counts_at(t_frame))),
+                           t_frame);
     }
     c_.plan_part(p.f, *q_.summary);
     if (p.f.rec.cause != FailureCause::none) {
@@ -213,10 +246,9 @@ class TrackingCell::LineLooker final : public CellTask {
         c_.finish_line_part(q_, p);
         return;  // the deque may have changed
       }
-      if (!p.planned &&
-          c_.config_.belt.s_of(c_.config_.base.pick_point_base) +
-                  c_.travel_since(p.f.arrival.counts) >
-              c_.config_.belt.s_exit) {
+      if (!p.planned && c_.config_.belt.s_of(c_.config_.base.pick_point_base) +
+                                c_.travel_since(p.f.arrival.counts) >
+                            c_.config_.belt.s_exit) {
         p.f.rec.outcome = PartOutcome::passed;
         record_failure(*q_.summary, p.f.rec, FailureCause::not_recognized,
                        "recognition: not recognized before it left the tracking window");
@@ -255,14 +287,18 @@ class TrackingCell::LineLooker final : public CellTask {
 
 class TrackingCell::ArmJob final : public CellTask {
  public:
-  ArmJob(TrackingCell& c, LineQueue& q) : c_(c), q_(q) {}
+  ArmJob(TrackingCell& c, LineQueue& q) : c_(c), q_(q), q_ready_(c.ready_configuration()) {
+    if (!q_ready_) spdlog::warn("the line's ready pose is out of reach: the arm waits where it is");
+  }
 
  private:
-  enum class S : std::uint8_t { ready, intercept, place, home };
+  enum class S : std::uint8_t { ready, to_ready, intercept, place, home };
   Step step() override {
     switch (s_) {
       case S::ready:
         return ready();
+      case S::to_ready:
+        return to_ready();
       case S::intercept:
         return intercept();
       case S::place:
@@ -285,9 +321,9 @@ class TrackingCell::ArmJob final : public CellTask {
         queue.push_back({static_cast<int>(by_id.size()), c_.carried_s(*up), up->f.s_exit});
         by_id.push_back(up.get());
       }
-    if (queue.empty()) return Step::wait(0.01);
-    const LineChoice choice = choose_next_part(queue, c_.config_.base.belt_speed_mps,
-                                               c_.config_.continuous.reach_time_s);
+    if (queue.empty()) return at_ready_ ? Step::wait(0.01) : start_to_ready();
+    const LineChoice choice =
+        choose_next_part(queue, c_.config_.base.belt_speed_mps, c_.config_.continuous.reach_time_s);
     LinePart* next = choice.next >= 0 ? by_id[static_cast<std::size_t>(choice.next)] : nullptr;
     for (int i : choice.too_late) {
       LinePart& p = *by_id[static_cast<std::size_t>(i)];
@@ -296,18 +332,47 @@ class TrackingCell::ArmJob final : public CellTask {
                      "missed: too little of its window left for the arm to reach it");
       c_.finish_line_part(q_, p);
     }
-    if (next == nullptr) return Step::wait(0.01);
+    if (next == nullptr) return at_ready_ ? Step::wait(0.01) : start_to_ready();
     return serve(*next);
+  }
+
+  // no part to take: the arm waits at the ready pose over the belt
+  Step start_to_ready() {
+    at_ready_ = true;  // tried once until the next part (a failed move is not retried)
+    if (!q_ready_) return Step::wait(0.01);
+    const robot::RobotModel& model = c_.backend_.model();
+    ready_move_.emplace(control::JointMotionLimits::from_model(model));
+    ready_move_->set_tool_speed_limit(model.max_tool_speed);
+    if (!ready_move_->set_target(*q_ready_, c_.pick_place_.config().speed_factor) ||
+        !ready_run_.start(c_.backend_, *ready_move_, c_.config_.motion_timeout_s)) {
+      spdlog::warn("to the ready pose: {}",
+                   *ready_move_->error() ? ready_move_->error() : "refused");
+      return Step::wait(0.01);
+    }
+    s_ = S::to_ready;
+    return Step::wait(SkillRun::poll_period_s());
+  }
+  Step to_ready() {
+    if (!ready_run_.poll(c_.backend_)) return Step::wait(SkillRun::poll_period_s());
+    if (ready_run_.status() != control::SkillStatus::done)
+      spdlog::warn("to the ready pose: {}",
+                   *ready_move_->error() ? ready_move_->error() : "did not finish");
+    s_ = S::ready;
+    return Step::next();
   }
 
   Step serve(LinePart& p) {
     p_ = &p;
     p.served = true;
-    // the pose carried from its frame to now along the belt
-    Pose T_now = p.f.det.T_base_part;
-    T_now.pretranslate(c_.trail_.travel_m(p.t_pose_s, now(),
-                                          c_.backend_.conveyor().status().counts_per_metre) *
-                       c_.config_.belt.direction);
+    at_ready_ = false;
+    // the pose and its grasp carried from the frame to now along the belt
+    const Eigen::Vector3d d =
+        c_.trail_.travel_m(p.t_pose_s, now(), c_.backend_.conveyor().status().counts_per_metre) *
+        c_.config_.belt.direction;
+    p.f.det.T_base_part.pretranslate(d);
+    p.f.choice.T_tool.pretranslate(d);
+    p.t_pose_s = now();
+    const Pose T_now = p.f.det.T_base_part;
     ++p.f.rec.grasp_attempts;
     if (GroundTruth* gt = c_.backend_.ground_truth()) gt->label_phase("track start");
     p.f.intercept = c_.intercept_task(T_now, p.f.choice, p.f.s_exit);
@@ -407,6 +472,10 @@ class TrackingCell::ArmJob final : public CellTask {
   LinePart* p_ = nullptr;  // the part the arm serves
   std::unique_ptr<CellTask> home_;
   PickOutcome home_out_;
+  std::optional<control::JointVector> q_ready_;
+  bool at_ready_ = false;                         // at the ready pose, or it was tried
+  std::optional<control::JointMove> ready_move_;  // lives until the core let go of it
+  SkillRun ready_run_;
 };
 
 void TrackingCell::run_line(int parts, RunSummary& summary, const std::atomic<bool>* stop,

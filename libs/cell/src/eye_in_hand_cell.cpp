@@ -235,6 +235,8 @@ TrackingCell::InterceptRun EyeInHandCell::intercept_task(const Pose& T_base_part
   job.T_base_part = T_base_part;
   job.choice = choice;
   job.s_exit = s_exit;
+  job.belt_running = config().continuous.enabled;
+  job.t_pose_s = backend().time_s();
   // the part's mesh (the ROI, the silhouette, the view planning)
   const perception::TriangleMesh* mesh = nullptr;
   for (const auto& m : recognizer().db().models) {
@@ -246,18 +248,24 @@ TrackingCell::InterceptRun EyeInHandCell::intercept_task(const Pose& T_base_part
   }
   webcam_->set_part(mesh, job.part_points);
   const bool verbose = config().base.verbose;
-  EyeInHandEnv env{
-      backend(), kinematics(), config(), eih_, pick_place(), [this, verbose](double t_own) {
-        // the light-sensor edges this part makes itself as the rest of it passes the
-        // beam (a bracket's legs break it twice) are no arrivals
-        poll_arrivals();
-        while (!arrivals().empty() && arrivals().front().t < t_own) {
-          if (verbose)
-            spdlog::info("  light-sensor edge at {:.2f} s: the tracked part itself",
-                         arrivals().front().t);
-          arrivals().pop_front();
-        }
-      }};
+  const bool line = job.belt_running;  // the continuous line's looker sorts the edges out
+  EyeInHandEnv env{backend(),
+                   kinematics(),
+                   config(),
+                   eih_,
+                   pick_place(),
+                   [this, verbose, line](double t_own) {
+                     // the light-sensor edges this part makes itself as the rest of it passes the
+                     // beam (a bracket's legs break it twice) are no arrivals
+                     poll_arrivals();
+                     while (!line && !arrivals().empty() && arrivals().front().t < t_own) {
+                       if (verbose)
+                         spdlog::info("  light-sensor edge at {:.2f} s: the tracked part itself",
+                                      arrivals().front().t);
+                       arrivals().pop_front();
+                     }
+                   },
+                   &encoder_trail()};
   auto task = std::make_unique<EyeInHandIntercept>(std::move(env), *webcam_, std::move(job));
   const EyeInHandIntercept* t = task.get();
   return {std::move(task), [this, t] {

@@ -49,6 +49,8 @@ EyeInHandIntercept::EyeInHandIntercept(EyeInHandEnv env, WristPartSensor& sensor
       eih_(env_.eih),
       b_(env_.backend),
       T_base_part_(job.T_base_part),
+      belt_running_(job.belt_running),
+      t_pose_s_(job.t_pose_s),
       chosen_(job.choice),
       part_points_(std::move(job.part_points)),
       g_(*job.choice.grasp),
@@ -58,6 +60,7 @@ EyeInHandIntercept::EyeInHandIntercept(EyeInHandEnv env, WristPartSensor& sensor
   v_belt_ = cfg_.base.belt_speed_mps;
   belt_ = cfg_.belt;
   belt_.s_exit = job.s_exit;
+  tail_.belt_stop.keep_running = belt_running_;
 }
 
 Step EyeInHandIntercept::step() {
@@ -137,7 +140,13 @@ Step EyeInHandIntercept::begin() {
             "missed: a tool speed of {:.3f} m/s does not catch up with the belt at {:.3f} m/s",
             v_track_, v_belt_));
   rp_.limits.v_max_mps = v_belt_ + v_across_;
-  // 1. open to the grasp's opening (the belt still stands)
+  // 1. open to the grasp's opening (the belt still stands; on a running belt through the gripper
+  // channel while the arm moves over the part)
+  if (belt_running_) {
+    if (!command_gripper(b_.core(), false, g_))
+      return finish(FailureCause::gripper_failed, "gripper open: the control core has no gripper");
+    return begin_follow();
+  }
   if (!open_.start(b_, g_, cfg_.gripper_timeout_s))
     return finish(FailureCause::gripper_failed, "gripper open: " + open_.failure());
   state_ = State::open_hand;
@@ -148,12 +157,26 @@ Step EyeInHandIntercept::open_hand() {
   if (!open_.poll(b_)) return Step::wait(SkillRun::poll_period_s());
   if (!open_.opened())
     return finish(FailureCause::gripper_failed, "gripper open: " + open_.failure());
+  return begin_follow();
+}
+
+Step EyeInHandIntercept::begin_follow() {
   // 2. the belt moves on; the arm goes straight over the part (no pre-pick pose) and follows it
   if (!sensor_.activate_sensor())
     return finish(FailureCause::device_unavailable, "webcam cannot be activated");
   (void)b_.conveyor().set_speed(v_belt_);
   b_.conveyor().start();
   t_start_ = b_.time_s();
+  if (belt_running_ && env_.trail != nullptr) {
+    // the recognized pose (and the grasps from it) carried along the belt from its frame
+    const Eigen::Vector3d d =
+        env_.trail->travel_m(t_pose_s_, t_start_, b_.conveyor().status().counts_per_metre) *
+        belt_.direction;
+    T_base_part_.pretranslate(d);
+    T_grasp_.pretranslate(d);
+    T_taught_.pretranslate(d);
+    t_pose_s_ = t_start_;
+  }
   // the light-sensor edges this part makes itself as the rest of it passes the beam (a bracket's
   // legs break it twice) are no arrivals: those until its upstream end is past the sensor
   double s_tail = std::numeric_limits<double>::infinity();
@@ -558,7 +581,7 @@ Step EyeInHandIntercept::start_give_up(const std::string& reason, FailureCause c
 Step EyeInHandIntercept::give_up() {
   if (stop_wait_.wait_more(b_.core(), true, false)) return Step::wait(CoreStopWait::period_s);
   io_.duration_s = b_.time_s() - t_start_;
-  b_.conveyor().stop();
+  if (!belt_running_) b_.conveyor().stop();
   sensor_.deactivate_sensor();
   state_ = State::done;
   return Step::done();

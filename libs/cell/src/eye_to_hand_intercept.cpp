@@ -15,6 +15,24 @@
 
 namespace trackpick::cell {
 
+namespace {
+constexpr double kOpenTolM = 0.005;  // the pads' opening at the grasp's, within [m]
+
+// diagnostics (-v, simulation only): a part origin estimate against the nearest true part
+void log_truth(const GroundTruth* gt, const char* what, const Eigen::Vector3d& p_est) {
+  if (!gt) return;
+  double best = 1e9;
+  Eigen::Vector3d d = Eigen::Vector3d::Zero();
+  for (const auto& tp : gt->parts()) {
+    if (tp.phase != TruePart::Phase::on_belt && tp.phase != TruePart::Phase::held) continue;
+    const Eigen::Vector3d e = p_est - tp.T_base_part.translation();
+    if (e.norm() < best) best = e.norm(), d = e;
+  }
+  spdlog::info("  {}: estimate - truth ({:+.1f}, {:+.1f}, {:+.1f}) mm", what, 1e3 * d.x(),
+               1e3 * d.y(), 1e3 * d.z());
+}
+}  // namespace
+
 EyeToHandIntercept::EyeToHandIntercept(TrackEnv env, BeltPartSensor& sensor, InterceptJob job)
     : env_(std::move(env)), sensor_(sensor), job_(std::move(job)) {
   if (!job_.choice.grasp) throw Error("eye-to-hand interception: no grasp chosen");
@@ -111,8 +129,12 @@ Step EyeToHandIntercept::locate() {
     state_ = State::done;
     return Step::done();
   }
+  if (env_.config.base.verbose)
+    spdlog::info("  located {:.1f} mm from the recognized origin (footprint offset {:.1f} mm)",
+                 1000 * best_, 1000 * offset_.head<2>().norm());
   sensor_.deactivate_sensor();  // no rendering while the arm gets ready
-  return start_open_hand();
+  // on a running belt the hand opens on the way to the hover (the part does not wait)
+  return job_.belt_running ? start_to_hover() : start_open_hand();
 }
 
 // 2. open to the grasp's opening before the track (its first move kicks the wrist)
@@ -190,6 +212,8 @@ Step EyeToHandIntercept::start_to_hover() {
         lead_m_, chosen.q[1], chosen.q[2], chosen.q[5], hc.clear ? "clear" : "best available",
         chosen.reach_m);
   belt_.s_exit = std::min(belt_.s_exit, s_part + lead_m_ + extra_m + chosen.reach_m);
+  if (job_.belt_running && !command_gripper(env_.backend.core(), false, *job_.choice.grasp))
+    return fail(FailureCause::gripper_failed, "gripper open: the control core has no gripper");
   move_.emplace(control::JointMotionLimits::from_model(model));
   move_->set_tool_speed_limit(model.max_tool_speed);
   if (!move_->set_target(chosen.q, env_.speed_factor) ||
@@ -201,10 +225,26 @@ Step EyeToHandIntercept::start_to_hover() {
 }
 
 Step EyeToHandIntercept::to_hover() {
-  if (!run_.poll(env_.backend)) return Step::wait(SkillRun::poll_period_s());
-  if (run_.status() != control::SkillStatus::done)
-    return fail(FailureCause::motion_failed, std::string("to the hover point: ") +
-                                                 (*move_->error() ? move_->error() : "failed"));
+  if (t_at_hover_ < 0) {
+    if (!run_.poll(env_.backend)) return Step::wait(SkillRun::poll_period_s());
+    if (run_.status() != control::SkillStatus::done)
+      return fail(FailureCause::motion_failed, std::string("to the hover point: ") +
+                                                   (*move_->error() ? move_->error() : "failed"));
+    t_at_hover_ = env_.backend.time_s();
+  }
+  // on a running belt the hand opened on the way: the track begins once it stands open
+  if (job_.belt_running) {
+    const hal::GripperStatus& gs = env_.backend.gripper().status();
+    const bool open =
+        !gs.moving && !gs.mode_changing && gs.opening_m >= job_.choice.grasp->opening_m - kOpenTolM;
+    if (!open) {
+      if (env_.backend.time_s() - t_at_hover_ > env_.config.gripper_timeout_s)
+        return fail(FailureCause::gripper_failed,
+                    fmt::format("gripper open: {:.0f} mm of {:.0f} mm at the hover",
+                                1000 * gs.opening_m, 1000 * job_.choice.grasp->opening_m));
+      return Step::wait(SkillRun::poll_period_s());
+    }
+  }
   return start_track();
 }
 
@@ -253,6 +293,7 @@ Step EyeToHandIntercept::start_track() {
   b.conveyor().start();
   t_start_ = b.time_s();
   carry_to(t_start_);
+  if (cfg.base.verbose) log_truth(labels_, "track start", p_seen_ + offset_);
   if (queue_->register_part(1, t_start_, p_seen_, info, false, &id_) !=
       tracking::RegisterStatus::kRegistered)
     return fail(FailureCause::outside_window, "the part is outside its tracking window");
@@ -347,6 +388,7 @@ Step EyeToHandIntercept::track() {
       return start_end();
     }
     if (est.valid) io_.grasp_travel_m = belt_.s_of(est.p) - s_sensor_;
+    if (env_.config.base.verbose && est.valid) log_truth(labels_, "close", est.p);
   }
   return after_target(t, tool, status, gone, est);
 }

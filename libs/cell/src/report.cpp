@@ -110,19 +110,22 @@ bool write_trace(const std::filesystem::path& log, double t0, double t1,
 
 }  // namespace
 
-void write_tracking_plot(const std::vector<std::filesystem::path>& results_json,
-                         const std::filesystem::path& out) {
-  if (results_json.empty()) throw Error("tracking plot: no results file given");
+namespace {
+
+// a plot script of the report folder drawing `inputs` into `out` (the format by its suffix):
+// drawn beside its name and renamed into place; a failure names the script's last line
+void run_plot_script(const char* script_name, const char* what,
+                     const std::vector<std::filesystem::path>& inputs,
+                     const std::filesystem::path& out) {
   const std::filesystem::path script =
-      std::filesystem::path(report_script_path()).parent_path() / "tracking_plot.py";
+      std::filesystem::path(report_script_path()).parent_path() / script_name;
   if (!std::filesystem::exists(script))
-    throw Error("tracking plot: script not found (" + script.string() + ")");
-  // drawn beside its name (same suffix: matplotlib picks the format by it), renamed into place
+    throw Error(fmt::format("{}: script not found ({})", what, script.string()));
   const std::filesystem::path tmp = out.parent_path() / (".tmp." + out.filename().string());
   const std::filesystem::path log = out.parent_path() / (out.stem().string() + ".plot.log");
   std::string cmd = fmt::format("{} {} {}", shell_quote(python_interpreter()),
                                 shell_quote(script.string()), shell_quote(tmp.string()));
-  for (const auto& j : results_json) cmd += fmt::format(" {}", shell_quote(j.string()));
+  for (const auto& j : inputs) cmd += fmt::format(" {}", shell_quote(j.string()));
   cmd += fmt::format(" 2>{}", shell_quote(log.string()));
   const int rc = std::system(cmd.c_str());
   std::error_code ec;
@@ -136,15 +139,28 @@ void write_tracking_plot(const std::vector<std::filesystem::path>& results_json,
     while (!why.empty() && (why.back() == '\n' || why.back() == '\r')) why.pop_back();
     if (const auto nl = why.rfind('\n'); nl != std::string::npos)
       why = why.substr(nl + 1);  // the last line says why
-    throw Error(fmt::format("tracking plot: {} failed{} (log {})", script.filename().string(),
+    throw Error(fmt::format("{}: {} failed{} (log {})", what, script.filename().string(),
                             why.empty() ? "" : ": " + why, log.string()));
   }
   std::filesystem::rename(tmp, out, ec);
   if (ec) {
     std::filesystem::remove(tmp, ec);
-    throw Error("tracking plot: cannot write " + out.string());
+    throw Error(fmt::format("{}: cannot write {}", what, out.string()));
   }
   std::filesystem::remove(log, ec);
+}
+
+}  // namespace
+
+void write_tracking_plot(const std::vector<std::filesystem::path>& results_json,
+                         const std::filesystem::path& out) {
+  if (results_json.empty()) throw Error("tracking plot: no results file given");
+  run_plot_script("tracking_plot.py", "tracking plot", results_json, out);
+}
+
+void write_throughput_plot(const std::filesystem::path& results_json,
+                           const std::filesystem::path& out) {
+  run_plot_script("throughput_plot.py", "throughput plot", {results_json}, out);
 }
 
 namespace {

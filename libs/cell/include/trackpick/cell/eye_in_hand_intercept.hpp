@@ -26,6 +26,7 @@
 
 #include "trackpick/cell/cell_task.hpp"
 #include "trackpick/cell/encoder_speed.hpp"
+#include "trackpick/cell/encoder_trail.hpp"
 #include "trackpick/cell/eye_in_hand_cell.hpp"
 #include "trackpick/cell/interceptor.hpp"
 #include "trackpick/cell/motion_tools.hpp"
@@ -49,6 +50,9 @@ struct EyeInHandEnv {
   /// Called every application period: the light sensor's edges meanwhile (the next part); those
   /// before `t_own` [s] are the tracked part's own as the rest of it passes the beam.
   std::function<void(double t_own)> poll_arrivals;
+  /// The encoder's recent counts by time (the continuous line carries the recognized pose along
+  /// the belt to the start of the follow); null: not needed (the belt stands until then).
+  const EncoderTrail* trail = nullptr;
 };
 
 /// The part to intercept and what the cell chose for it.
@@ -59,6 +63,11 @@ struct EyeInHandJob {
   /// Its mesh vertices (part frame; a subsample): the view planning, its top and tail. Empty:
   /// no mesh of the type (the task fails with no_grasp).
   std::vector<Eigen::Vector3d> part_points;
+  /// The continuous line: the belt runs throughout; `T_base_part` holds at `t_pose_s` [s] and is
+  /// carried along the belt (EyeInHandEnv::trail) to the follow's start, the hand opens through
+  /// the gripper channel on the way, and the belt is never stopped for this part.
+  bool belt_running = false;
+  double t_pose_s = 0;
 };
 
 class EyeInHandIntercept final : public CellTask {
@@ -98,6 +107,8 @@ class EyeInHandIntercept final : public CellTask {
   Step step() override;
   Step begin();
   Step open_hand();
+  /// The hand open: the belt runs, the follow begins from the recognized pose.
+  Step begin_follow();
   Step start_move_overhead();
   Step start_move(std::size_t k);
   Step move_started();
@@ -144,7 +155,9 @@ class EyeInHandIntercept final : public CellTask {
   const TrackingCellConfig& cfg_;
   const EyeInHandConfig& eih_;
   CellBackend& b_;
-  const Pose T_base_part_;
+  Pose T_base_part_;  // the recognized pose (carried to the follow's start on a running belt)
+  bool belt_running_ = false;
+  double t_pose_s_ = 0;
   const grasp::GraspChoice chosen_;
   const std::vector<Eigen::Vector3d> part_points_;  // the part's mesh vertices (part frame)
   State state_ = State::begin;

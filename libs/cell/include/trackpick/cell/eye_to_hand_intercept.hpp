@@ -9,6 +9,10 @@
 ///                                               ├─► retreat ──────────────► end
 ///                                               └─► (core stopped) brake ─► end
 ///
+/// On the continuous line (InterceptJob::belt_running) the belt runs throughout: the part is
+/// located on the move, the hand opens through the gripper channel while the arm goes to the hover
+/// (no open_hand state), and the hover waits as far ahead as the belt carries the part meanwhile.
+///
 /// Every failure (part lost, out of reach, window too short, closed on nothing, safety stop,
 /// time-out, a device that cannot be activated) ends the task with its FailureCause and a detail.
 #include <functional>
@@ -117,6 +121,7 @@ class EyeToHandIntercept final : public CellTask {
   std::optional<control::JointMove> move_;
   std::optional<control::TrackTarget> track_;
   double lead_m_ = 0;
+  double t_at_hover_ = -1;  // when the arm reached the hover [s]
   // track
   std::unique_ptr<Interceptor> strategy_;
   std::optional<tracking::PartQueue> queue_;

@@ -45,5 +45,10 @@ std::string report_script_path();
 /// `out`: the plot is drawn beside it and renamed into place.
 void write_tracking_plot(const std::vector<std::filesystem::path>& results_json,
                          const std::filesystem::path& out);
+/// Success and parts per minute of `trackpick eval throughput` results (OUT/results.json) against
+/// the belt speed, the best spacing of each speed, into `out` (SVG or PNG by the suffix;
+/// report/throughput_plot.py). @throws Error naming the problem (no Python, a bad file).
+void write_throughput_plot(const std::filesystem::path& results_json,
+                           const std::filesystem::path& out);
 
 }  // namespace trackpick::cell

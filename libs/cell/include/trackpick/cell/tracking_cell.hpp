@@ -83,7 +83,14 @@ struct ContinuousLineConfig {
   /// The arm needs at least this long from where it is to the close on a part [s]: a part whose
   /// window ends sooner is not begun (it passes as missed); assumed: the transfer to the hover,
   /// the descent and the close at the shipped caps
-  double reach_time_s = 2.0;
+  double reach_time_s = 3.0;
+  /// The arm waits for the next part at a ready pose beside the belt, tool down: this far
+  /// downstream of the light sensor [m], this far across from the belt's centre line (negative:
+  /// toward the arm) [m] and this high above the belt [m]; assumed: past where the Kinect looks at
+  /// arriving parts, early in the reachable window, outside the parts' way
+  double ready_after_sensor_m = 0.15;
+  double ready_lateral_m = -0.22;
+  double ready_height_m = 0.08;
 };
 
 /// Settings of the tracking cycle. Values without a thesis source are assumed (reason given).
@@ -281,6 +288,7 @@ class TrackingCell : private BeltPartSensor {
   PickPlace& pick_place() noexcept { return pick_place_; }
   perception::Recognizer& recognizer() noexcept { return recognizer_; }
   control::ArmKinematics& kinematics() noexcept { return kin_; }
+  const EncoderTrail& encoder_trail() const noexcept { return trail_; }
 
  private:
   /// One part's way through the cell: its record and what the cell saw and chose for it.
@@ -323,6 +331,10 @@ class TrackingCell : private BeltPartSensor {
   class ArmJob;
   void run_line(int parts, RunSummary& summary, const std::atomic<bool>* stop,
                 const RunProgress& progress, CellTask& watch);
+  /// The ready pose's joints (ContinuousLineConfig): of its tool-down IK solutions inside the
+  /// joint limits (5 deg margin), the quickest to reach from the initial point; none when the
+  /// pose is out of reach.
+  std::optional<control::JointVector> ready_configuration();
   /// Where a queued part is now along the belt (its pose carried from its frame) [m].
   double carried_s(const LinePart& p) const;
   /// Its registry entry and record finished, the record into the summary.
