@@ -77,29 +77,30 @@ nlohmann::json run_figures(const tc::RunSummary& s, double v, double spacing) {
   }
   nlohmann::json by_reason = nlohmann::json::object();
   for (const auto& [k, n] : missed) by_reason[k] = n;
-  return {{"belt_speed_mps", v},
-          {"spacing_m", spacing},
-          {"parts", handled},
-          {"placed_correct", s.parts_placed_correct},
-          {"success_rate",
-           handled > 0 ? static_cast<double>(s.parts_placed_correct) / handled : 0.0},
-          {"parts_per_minute", s.parts_per_minute},
-          {"belt_stops", s.belt_stops},
-          {"safety_stops", s.safety_stops},
-          {"collisions", s.collisions},
-          {"velocity_ratio", s.velocity_ratio},
-          {"grasp_travel_mean_m", grasps > 0 ? travel_sum / grasps : 0.0},
-          {"grasp_travel_max_m", travel_max},
-          {"not_placed", by_reason},
-          {"interrupted", s.interrupted}};
+  return {
+      {"belt_speed_mps", v},
+      {"spacing_m", spacing},
+      {"parts", handled},
+      {"placed_correct", s.parts_placed_correct},
+      {"success_rate", handled > 0 ? static_cast<double>(s.parts_placed_correct) / handled : 0.0},
+      {"parts_per_minute", s.parts_per_minute},
+      {"belt_stops", s.belt_stops},
+      {"safety_stops", s.safety_stops},
+      {"collisions", s.collisions},
+      {"velocity_ratio", s.velocity_ratio},
+      {"grasp_travel_mean_m", grasps > 0 ? travel_sum / grasps : 0.0},
+      {"grasp_travel_max_m", travel_max},
+      {"not_placed", by_reason},
+      {"interrupted", s.interrupted}};
 }
 
 const trackpick::app::CommandRegistrar reg(62, [](CLI::App& root) {
   auto* ev = trackpick::app::group(root, "eval", "evaluations that print figures");
   auto a = std::make_shared<EvalThroughputArgs>();
   auto* c = ev->add_subcommand(
-      "throughput", "the continuous line's success and parts per minute against belt speed and "
-                    "part spacing");
+      "throughput",
+      "the continuous line's success and parts per minute against belt speed and "
+      "part spacing");
   c->add_option("--scenario", a->scenario, "eye-to-hand | eye-in-hand")->capture_default_str();
   c->add_option("--strategy", a->strategy, "thesis | rendezvous")->capture_default_str();
   c->add_option("--belt-speeds", a->speeds, "belt speeds [m/s], comma separated")
@@ -128,7 +129,8 @@ const trackpick::app::CommandRegistrar reg(62, [](CLI::App& root) {
   c->callback([a] {
     const auto scenario = tc::parse_scenario(a->scenario);
     if (scenario == tc::Scenario::static_fetch)
-      throw trackpick::Error("--scenario static: the continuous line is eye-to-hand or eye-in-hand");
+      throw trackpick::Error(
+          "--scenario static: the continuous line is eye-to-hand or eye-in-hand");
     (void)tc::parse_strategy(a->strategy);
     const std::vector<double> speeds =
         trackpick::app::parse_number_list(a->speeds, "--belt-speeds", 0.0, 0.5, "m/s");
@@ -136,16 +138,16 @@ const trackpick::app::CommandRegistrar reg(62, [](CLI::App& root) {
         trackpick::app::parse_number_list(a->spacings, "--spacings", 0.05, 5.0, "m");
     if (a->parts < 1) throw trackpick::Error("--parts must be at least 1");
     if (!(a->ratio == 0 || (a->ratio > 1 && a->ratio <= 50)))
-      throw trackpick::Error(fmt::format("--velocity-ratio {} out of range: (1, 50], 0 = no cap",
-                                         a->ratio));
+      throw trackpick::Error(
+          fmt::format("--velocity-ratio {} out of range: (1, 50], 0 = no cap", a->ratio));
     std::filesystem::create_directories(a->out);
     const std::filesystem::path json_path = std::filesystem::path(a->out) / "results.json";
     nlohmann::json results = nlohmann::json::array();
     const auto document = [&](bool complete) {
-      return nlohmann::json{{"mode", a->scenario},       {"strategy", a->strategy},
-                            {"velocity_ratio_cap", a->ratio}, {"seed", a->seed},
-                            {"parts", a->parts},         {"complete", complete},
-                            {"results", results}};
+      return nlohmann::json{
+          {"mode", a->scenario}, {"strategy", a->strategy}, {"velocity_ratio_cap", a->ratio},
+          {"seed", a->seed},     {"parts", a->parts},       {"complete", complete},
+          {"results", results}};
     };
     std::printf("%-9s %-9s %8s %9s %8s %7s %8s %8s  %s\n", "belt m/s", "spacing", "placed",
                 "success", "parts/min", "stops", "collis.", "grasp m", "not placed");
@@ -167,9 +169,9 @@ const trackpick::app::CommandRegistrar reg(62, [](CLI::App& root) {
         o.config = a->config;
         o.report = false;
         o.record_rate_hz = 0;
-        o.out_dir = (std::filesystem::path(a->out) /
-                     fmt::format("{}mmps_{}mm", static_cast<int>(v * 1000 + 0.5),
-                                 static_cast<int>(d * 1000 + 0.5)))
+        o.out_dir = (std::filesystem::path(a->out) / fmt::format("{}mmps_{}mm",
+                                                                 static_cast<int>(v * 1000 + 0.5),
+                                                                 static_cast<int>(d * 1000 + 0.5)))
                         .string();
         tc::validate_run_options(o);
         const auto progress = [&](const tc::RunSummary& sum) {
