@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -13,6 +14,9 @@
 #include <fmt/format.h>
 
 #include "command.hpp"
+#include "trackpick/cell/cell_settings.hpp"
+#include "trackpick/cell/grasp_reach.hpp"
+#include "trackpick/cell/pick_place.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/model/cell_config.hpp"
@@ -150,14 +154,34 @@ struct GraspRun {
   bool any = false;                  // some pose has a grasp (taught or generated)
 };
 
+// the arm's reach check where the static job picks, for a cell with a robot file (none without)
+std::unique_ptr<cell::GraspReachCheck> reach_check(const model::CellConfig& c) {
+  if (c.robot_file.empty()) return nullptr;
+  const robot::RobotModel m = robot::load_robot((fs::path(c.data_dir) / c.robot_file).string());
+  cell::SequenceConfig seq =
+      cell::load_sequence_config((fs::path(c.data_dir) / "cell.yaml").string(), c);
+  cell::load_cell_settings(c).sequence.apply(seq);
+  return std::make_unique<cell::GraspReachCheck>(m, seq, c,
+                                                 cell::static_placements(c, m.T_world_base));
+}
+
 // generate and check the grasps of `part` (its mesh `mesh`); `sim_cell`: a cell whose data folder
-// holds the part (the trial's world loads it from there); `db`: the grasps known (taught ones win)
+// holds the part (the trial's world loads it from there); `arm_cell`: the cell whose arm must
+// reach the grasps; `db`: the grasps known (taught ones win)
 GraspRun generate_and_check(const model::PartType& part, const model::TriMesh& mesh,
-                            const model::CellConfig& sim_cell, double depth,
-                            const grasp::OperationDb& db, int max_trials) {
+                            const model::CellConfig& sim_cell, const model::CellConfig& arm_cell,
+                            double depth, const grasp::OperationDb& db, int max_trials) {
   parts::GraspGenOptions o;
   o.gripper = sim_cell.gripper;
   o.geometry.tcp = depth;
+  const std::unique_ptr<cell::GraspReachCheck> reach = reach_check(arm_cell);
+  if (reach) {
+    o.reach = [&](const grasp::Grasp& g, std::string* why) {
+      const cell::GraspReach r = reach->check(part, g);
+      if (why) *why = r.why;
+      return r.fraction();
+    };
+  }
   const auto candidates = parts::generate_grasps(part, mesh, o);
   model::CellConfig cell = sim_cell;
   cell.robot_file.clear();
@@ -193,17 +217,21 @@ GraspRun generate_and_check(const model::PartType& part, const model::TriMesh& m
   std::printf(
       "  grasps        generated per stable pose, each checked in the simulator (close, "
       "lift, shake)\n");
-  std::printf("    %-3s %-8s %-7s %-9s %-9s %-10s %-7s %-6s %s\n", "#", "mode", "yaw", "width",
-              "open", "COM off", "score", "trials", "simulated");
+  std::printf("    %-3s %-8s %-7s %-9s %-9s %-10s %-7s %-6s %-6s %s\n", "#", "mode", "yaw", "width",
+              "open", "COM off", "score", "reach", "trials", "simulated");
   for (const auto& pg : out.poses) {
     if (pg.taught) {
       std::printf("    %-3d taught grasp (kept)\n", pg.stable_pose);
     } else if (pg.found) {
       const auto& c = pg.chosen;
-      std::printf("    %-3d %-8s %5.0f   %5.1f mm  %5.1f mm  %5.1f mm   %5.2f   %-6d held: %s%s\n",
-                  pg.stable_pose, grasp::to_string(c.grasp.mode), c.yaw_deg, c.width_m * 1e3,
-                  c.grasp.opening_m * 1e3, c.com_offset_m * 1e3, c.score, pg.trials,
-                  pg.verdict.facts.c_str(), c.grasp.symmetry_order == 2 ? ", also turned 180" : "");
+      std::printf(
+          "    %-3d %-8s %5.0f   %5.1f mm  %5.1f mm  %5.1f mm   %5.2f   %3.0f %%  %-6d held: "
+          "%s%s\n",
+          pg.stable_pose, grasp::to_string(c.grasp.mode), c.yaw_deg, c.width_m * 1e3,
+          c.grasp.opening_m * 1e3, c.com_offset_m * 1e3, c.score, 100.0 * c.reach, pg.trials,
+          pg.verdict.facts.c_str(), c.grasp.symmetry_order == 2 ? ", also turned 180" : "");
+      if (c.reach < 1.0)
+        std::printf("        the arm misses it at some placements, e.g. %s\n", c.reach_why.c_str());
     } else {
       std::printf("    %-3d NONE     %s\n", pg.stable_pose, pg.why_none.c_str());
     }
@@ -296,7 +324,7 @@ void parts_add(const AddArgs& a, const DataArgs& d) {
       const double depth = tool_depth(cell);
       sim_cell.data_dir = scratch.string();
       sim_cell.parts_dir = "parts";
-      g = generate_and_check(imp.part, imp.mesh, sim_cell, depth, db, a.trials);
+      g = generate_and_check(imp.part, imp.mesh, sim_cell, cell, depth, db, a.trials);
     } catch (...) {
       fs::remove_all(scratch);
       throw;
@@ -351,7 +379,7 @@ void parts_grasps(const GraspArgs& a, const DataArgs& d) {
   const grasp::OperationDb db =
       old_text.empty() ? grasp::OperationDb{} : grasp::OperationDb::parse(old_text, gfile);
   std::printf("%s  (%zu stable poses)\n", part->name.c_str(), part->stable_poses.size());
-  const GraspRun g = generate_and_check(*part, mesh, cell, tool_depth(cell), db, a.trials);
+  const GraspRun g = generate_and_check(*part, mesh, cell, cell, tool_depth(cell), db, a.trials);
   if (!g.missing.empty())
     std::printf("  note          %s: %.1f %% of drops land in a pose without a grasp\n",
                 g.missing.c_str(), 100.0 * ungraspable_share(*part, g));
@@ -396,6 +424,16 @@ void parts_show(const std::string& name, const DataArgs& d) {
           taught += db.find(p.name, static_cast<int>(k)) != nullptr;
         std::printf("  grasps        %d of %zu stable poses in %s\n", taught, p.stable_poses.size(),
                     grasps.string().c_str());
+        // where the arm reaches each where the static job picks
+        const std::unique_ptr<cell::GraspReachCheck> reach = reach_check(cell);
+        for (std::size_t k = 0; reach && k < p.stable_poses.size(); ++k) {
+          const grasp::Grasp* g = db.find(p.name, static_cast<int>(k));
+          if (!g) continue;
+          const cell::GraspReach r = reach->check(p, *g);
+          std::printf("    %-3zu %-8s %-9s reached in %d of %d placements%s%s\n", k,
+                      grasp::to_string(g->mode), g->generated ? "generated" : "taught", r.reached,
+                      r.placements, r.why.empty() ? "" : "; first miss ", r.why.c_str());
+        }
       }
       return;
     }

@@ -20,3 +20,5 @@ trackpick_test(cell_task_test SOURCES intercept_task_test.cpp eye_in_hand_task_t
                part_flow_test.cpp DEPS trackpick::cell TIMEOUT 120)
 target_include_directories(cell_task_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/control)
 trackpick_test(cell_settings_test SOURCES cell_settings_test.cpp DEPS trackpick::cell)
+# the arm's reach of a grasp where the static job picks (planning only, no MuJoCo)
+trackpick_test(cell_grasp_reach_test SOURCES grasp_reach_test.cpp DEPS trackpick::cell TIMEOUT 60)

@@ -203,6 +203,47 @@ TEST(GraspGen, APartWithNoFeasibleGraspIsReportedByNameAndTaughtGraspsAreKept) {
       std::string::npos);
 }
 
+// a reach check (the cell's arm, supplied by the caller) reorders each pose's candidates: the
+// ones the arm reaches everywhere first, the rest after them, each group by score; its reason is
+// kept with the candidate
+TEST(GraspGen, CandidatesTheArmReachesEverywhereComeBeforeBetterScoredOnesItMisses) {
+  const ImportedPart plate = import_mesh(box({0.110, 0.045, 0.012}), "plate", "plate", {});
+  GraspGenOptions o;
+  const auto plain = generate_grasps(plate.part, plate.mesh, o);
+  // the test's arm "misses" the grasps in the mode of pose 0's best plain candidate somewhere
+  const grasp::GraspMode missed = plain.at(0).candidates.at(0).grasp.mode;
+  int calls = 0;
+  o.reach = [&](const grasp::Grasp& g, std::string* why) {
+    ++calls;
+    if (g.mode != missed) return 1.0;
+    if (why) *why = "not in this mode, for the test's arm";
+    return 0.5;
+  };
+  const auto reached = generate_grasps(plate.part, plate.mesh, o);
+  ASSERT_EQ(reached.size(), plain.size());
+  EXPECT_GT(calls, 0);
+  bool reordered = false;
+  for (std::size_t k = 0; k < reached.size(); ++k) {
+    const auto& c = reached[k].candidates;
+    ASSERT_FALSE(c.empty()) << "pose " << k;
+    EXPECT_LE(static_cast<int>(c.size()), o.keep);
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      EXPECT_EQ(c[i].reach, c[i].grasp.mode != missed ? 1.0 : 0.5);
+      EXPECT_EQ(c[i].reach_why.empty(), c[i].reach == 1.0) << c[i].reach_why;
+      if (i == 0) continue;
+      // reach first, then the score
+      EXPECT_GE(c[i - 1].reach, c[i].reach) << "pose " << k << " #" << i;
+      if (c[i - 1].reach == c[i].reach) {
+        EXPECT_GE(c[i - 1].score, c[i].score);
+      }
+    }
+    reordered |= c[0].grasp.mode != missed && plain[k].candidates[0].grasp.mode == missed;
+  }
+  // pose 0's best plain candidate is missed: one in another mode leads there now
+  EXPECT_TRUE(reordered);
+  EXPECT_NE(reached[0].candidates[0].grasp.mode, missed);
+}
+
 TEST(GraspTrial, GeneratedGraspsHoldAPlateAndAChannelAndAGraspBesideThePartDoesNot) {
   const std::string dir = trackpick::test::scratch_dir("grasp_trial").string();
   fs::create_directories(dir + "/parts");

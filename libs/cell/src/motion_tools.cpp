@@ -197,6 +197,7 @@ LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model
     q = next;
   }
   r.reachable = true;
+  r.q_end = q;
   // the peak rate of the path parameter u of the phase-synchronized line at speed factor s (s
   // scales the speed, acceleration and jerk limits): min(s v / L, sqrt(s a / L)) for the
   // translation (the jerk only lowers it) and likewise for the rotation; the slower of the two

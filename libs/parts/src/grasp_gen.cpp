@@ -321,9 +321,11 @@ std::vector<PoseCandidates> generate_grasps(const model::PartType& part, const m
     std::stable_sort(ok.begin(), ok.end(), [](const Evaluation& a, const Evaluation& b) {
       return a.c.score > b.c.score;
     });
-    // keep distinct ones: another mode, or turned by 20 deg or more, or another height
+    // keep distinct ones: another mode, or turned by 20 deg or more, or another height; with a
+    // reach check, the best `reach_checks` of them ordered by reach, then score
+    const int distinct = o.reach ? std::max(o.keep, o.reach_checks) : o.keep;
     for (const Evaluation& e : ok) {
-      if (static_cast<int>(pc.candidates.size()) >= o.keep) break;
+      if (static_cast<int>(pc.candidates.size()) >= distinct) break;
       bool close = false;
       for (const GraspCandidate& c : pc.candidates) {
         double dyaw = std::fmod(std::abs(c.yaw_deg - e.c.yaw_deg), 360.0);
@@ -336,8 +338,14 @@ std::vector<PoseCandidates> generate_grasps(const model::PartType& part, const m
       c.grasp.part = part.name;
       c.grasp.stable_pose = pc.stable_pose;
       c.grasp.T_part_tool = T_rest_part.inverse() * e.T_rest_tool;
+      if (o.reach) c.reach = std::clamp(o.reach(c.grasp, &c.reach_why), 0.0, 1.0);
       pc.candidates.push_back(c);
     }
+    std::stable_sort(
+        pc.candidates.begin(), pc.candidates.end(),
+        [](const GraspCandidate& a, const GraspCandidate& b) { return a.reach > b.reach; });
+    if (static_cast<int>(pc.candidates.size()) > o.keep)
+      pc.candidates.resize(static_cast<std::size_t>(std::max(0, o.keep)));
     if (pc.candidates.empty()) {
       auto most = why.begin();
       for (auto it = why.begin(); it != why.end(); ++it)

@@ -44,6 +44,8 @@ struct LineCheck {
       false;  ///< every step solved within the joint limits (less the margin), no IK jump
   double fraction = 1.0;  ///< how far along the line it stays reachable (0..1)
   std::string why;        ///< what fails and where ("" when reachable)
+  /// The joints at the line's end as the core's IK follows it there (when every step solved)
+  control::JointVector q_end = control::JointVector::Zero();
 };
 /// Why a step of an IK chain (ik_chain_step()) stopped it.
 enum class IkStepStop : std::uint8_t {

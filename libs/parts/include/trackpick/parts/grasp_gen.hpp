@@ -35,6 +35,11 @@ struct GraspGenOptions {
   double yaw_step_deg = 15.0;           ///< turns about the vertical tried
   double sample_m = 0.002;              ///< surface sample spacing [m]
   int keep = 6;                         ///< best distinct candidates kept per pose
+  /// The share of the cell's placements (0..1) where its arm reaches a grasp, with the first that
+  /// fails in `why`: the cell's reach check (cell::GraspReachCheck), supplied by the caller since
+  /// parts stays below the cell. Unset: every grasp counts as reached.
+  std::function<double(const grasp::Grasp&, std::string* why)> reach;
+  int reach_checks = 24;  ///< distinct candidates per pose checked for reach, best score first
 };
 
 /// One scored candidate.
@@ -47,6 +52,8 @@ struct GraspCandidate {
   double contact_height_m = 0.0;  ///< smallest of the three pads' contact heights
   double yaw_deg = 0.0;           ///< closing direction about the vertical, resting frame
   double height_m = 0.0;          ///< pads' centre above the resting plane
+  double reach = 1.0;             ///< share of the cell's placements the arm reaches it in
+  std::string reach_why;          ///< the first placement it does not reach, when < 1
 };
 
 /// The candidates of one stable pose, best first; empty with the reason when none is feasible.
@@ -58,7 +65,10 @@ struct PoseCandidates {
 };
 
 /// @pre `mesh` is the part's closed mesh in the part frame [m] and `part` its mass properties and
-/// stable poses (parts::import_part). Deterministic.
+/// stable poses (parts::import_part). Deterministic (when `options.reach` is). With a reach check,
+/// the best-scored distinct candidates (at most `reach_checks`) are checked and kept in the order
+/// of their reach first, their score second: a grasp the arm reaches wherever the part lies comes
+/// before a better-scored one it misses somewhere.
 std::vector<PoseCandidates> generate_grasps(const model::PartType& part, const model::TriMesh& mesh,
                                             const GraspGenOptions& options = {});
 
