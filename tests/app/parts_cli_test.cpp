@@ -1,7 +1,8 @@
 // `trackpick parts add` end to end through the CLI: a generated non-convex mesh (a U-channel, in
 // millimetres) goes into a copy of the data folder with its mass properties, stable poses and a
 // collision model of several convex pieces, and its grasps generated and checked in the simulator;
-// a part the gripper cannot hold is refused with the reason and leaves the folder as it was.
+// a part the gripper cannot hold (too large, or too heavy for the arm and the fingers) is refused
+// with the reason and leaves the folder as it was.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -158,6 +159,18 @@ TEST_F(PartsCli, RefusesAPartTheGripperCannotHoldAndLeavesTheFolderAsItWas) {
     FAIL() << "an open mesh was added";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("open mesh"), std::string::npos) << e.what();
+  }
+  // a part within the opening but heavier than the arm carries: refused naming the payload and
+  // the fingers' friction hold, with the mass given
+  model::write_stl(box({0, 0, 0}, {80, 60, 40}), dir_ + "/block.stl", "test block [mm]");
+  try {
+    run({"parts", "add", dir_ + "/block.stl", "--units", "mm", "--mass", "3.0", "--data", dir_});
+    FAIL() << "a 3 kg block was added";
+  } catch (const Error& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("cannot be handled"), std::string::npos) << w;
+    EXPECT_NE(w.find("mass 3.000 kg exceeds the arm's payload"), std::string::npos) << w;
+    EXPECT_NE(w.find("more than the fingers hold by friction"), std::string::npos) << w;
   }
   EXPECT_EQ(folder(dir_ + "/parts"), before);
 }
