@@ -30,7 +30,8 @@ struct ShippedCell {
     load_cell_settings(cell).sequence.apply(s);
     return s;
   }();
-  grasp::OperationDb db = grasp::OperationDb::load((fs::path(cell.data_dir) / "grasps.yaml").string());
+  grasp::OperationDb db =
+      grasp::OperationDb::load((fs::path(cell.data_dir) / "grasps.yaml").string());
   model::PartType part(const std::string& name) const {
     for (const auto& p : model::load_parts((fs::path(cell.data_dir) / cell.parts_dir).string()))
       if (p.name == name) return p;

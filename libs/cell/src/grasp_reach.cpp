@@ -103,14 +103,15 @@ GraspReach GraspReachCheck::check(const model::PartType& part, const grasp::Gras
       }
       const auto miss = [&](const std::string& why) {
         if (out.why.empty())
-          out.why = fmt::format("{:+.0f} mm across the belt, turned {:.0f} deg: {}",
-                                lateral * 1e3, yaw * 180 / M_PI, why);
+          out.why = fmt::format("{:+.0f} mm across the belt, turned {:.0f} deg: {}", lateral * 1e3,
+                                yaw * 180 / M_PI, why);
       };
       if (!chosen) {
         miss("every equivalent grasp brings an open finger near a rail");
         continue;
       }
-      const LineCheck to_pre = check_line(m.kin, m.model, m.seq.initial_q, chosen->T_pre, {}, margin);
+      const LineCheck to_pre =
+          check_line(m.kin, m.model, m.seq.initial_q, chosen->T_pre, {}, margin);
       if (!to_pre.reachable) {
         miss("pre-pick: the straight line " + to_pre.why);
         continue;
