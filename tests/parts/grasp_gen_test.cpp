@@ -244,6 +244,51 @@ TEST(GraspGen, CandidatesTheArmReachesEverywhereComeBeforeBetterScoredOnesItMiss
   EXPECT_NE(reached[0].candidates[0].grasp.mode, missed);
 }
 
+// a grasp the arm misses with the full approach is tried with shorter ones (a lower pre-pick),
+// never so short that the open fingertips at the pre-pick come within the clearance of the top
+TEST(GraspGen, AMissedGraspGetsAShorterApproachWhileTheFingertipsClearThePartsTop) {
+  const ImportedPart block = import_mesh(box({0.060, 0.045, 0.070}), "block", "block", {});
+  GraspGenOptions o;
+  // the test's arm reaches a pre-pick at most 0.1025 m above the resting plane
+  const auto top_of_pre_pick = [&](const grasp::Grasp& g) {
+    const auto& sp = block.part.stable_poses.at(static_cast<std::size_t>(g.stable_pose));
+    Pose T_rest_part = Pose::Identity();
+    T_rest_part.linear() = sp.R_rest_part.toRotationMatrix();
+    T_rest_part.translation().z() = sp.origin_height_m;
+    const Pose T_pre = T_rest_part * g.T_part_tool * Eigen::Translation3d(0, 0, -g.approach_m);
+    return T_pre.translation().z();
+  };
+  o.reach = [&](const grasp::Grasp& g, std::string* why) {
+    if (top_of_pre_pick(g) <= 0.1025) return 1.0;
+    if (why) *why = "the pre-pick too high for the test's arm";
+    return 0.0;
+  };
+  const auto poses = generate_grasps(block.part, block.mesh, o);
+  int shortened = 0;
+  for (const PoseCandidates& pc : poses) {
+    const double top = [&] {
+      const auto& sp = block.part.stable_poses.at(static_cast<std::size_t>(pc.stable_pose));
+      double t = 0.0;
+      for (const auto& v : block.mesh.vertices)
+        t = std::max(t, (sp.R_rest_part * v.cast<double>()).z() + sp.origin_height_m);
+      return t;
+    }();
+    for (const GraspCandidate& c : pc.candidates) {
+      EXPECT_GE(c.grasp.approach_m, o.min_approach_m - 1e-9);
+      EXPECT_LE(c.grasp.approach_m, o.approach_m + 1e-9);
+      if (c.grasp.approach_m < o.approach_m - 1e-9) {
+        ++shortened;
+        // shortened only to reach it, and the fingertips at the pre-pick clear the top
+        EXPECT_EQ(c.reach, 1.0);
+        EXPECT_GE(c.height_m - o.gripper.pad_length_m / 2 + c.grasp.approach_m,
+                  top + o.pre_pick_clearance_m - 1e-6);
+      }
+      EXPECT_EQ(c.reach == 1.0, top_of_pre_pick(c.grasp) <= 0.1025);
+    }
+  }
+  EXPECT_GT(shortened, 0);
+}
+
 TEST(GraspTrial, GeneratedGraspsHoldAPlateAndAChannelAndAGraspBesideThePartDoesNot) {
   const std::string dir = trackpick::test::scratch_dir("grasp_trial").string();
   fs::create_directories(dir + "/parts");

@@ -25,14 +25,14 @@ namespace trackpick::cell {
 /// One part on the continuous line.
 struct TrackingCell::LinePart {
   PartFlow f;
-  int looks = 0;              ///< Kinect looks at it so far
-  double t_pose_s = 0;        ///< when f.det.T_base_part holds (the frame's capture) [s]
-  bool planned = false;       ///< recognized, grasp, place and window chosen: waiting for the arm
-  bool served = false;        ///< the arm took it
-  bool placing = false;       ///< released on a platform, its placement not yet decided
-  int place_looks = 0;        ///< placement looks so far
-  double next_place_look = 0; ///< [s]
-  bool done = false;          ///< its record is finished
+  int looks = 0;               ///< Kinect looks at it so far
+  double t_pose_s = 0;         ///< when f.det.T_base_part holds (the frame's capture) [s]
+  bool planned = false;        ///< recognized, grasp, place and window chosen: waiting for the arm
+  bool served = false;         ///< the arm took it
+  bool placing = false;        ///< released on a platform, its placement not yet decided
+  int place_looks = 0;         ///< placement looks so far
+  double next_place_look = 0;  ///< [s]
+  bool done = false;           ///< its record is finished
 };
 
 /// What the two tasks share.
@@ -41,8 +41,8 @@ struct TrackingCell::LineQueue {
   int accepted = 0, finished = 0, limit = 0;
   bool arm_tracking = false;  ///< an interception uses the Kinect
   bool ended = false;
-  LineState line;             ///< the last accepted arrival's count and length
-  double last_event_s = 0;    ///< the last arrival or finished part [s]
+  LineState line;           ///< the last accepted arrival's count and length
+  double last_event_s = 0;  ///< the last arrival or finished part [s]
   RunSummary* summary = nullptr;
   const std::atomic<bool>* stop = nullptr;
   const RunProgress* progress = nullptr;
@@ -156,7 +156,8 @@ class TrackingCell::LineLooker final : public CellTask {
   Step poll_look() {
     LinePart& p = *looking_;
     hal::RgbdFrame& frame = c_.statics_.look_frame();
-    if (!frame_.poll(c_.backend_, c_.backend_.kinect(), frame)) return Step::wait(frame_.period_s());
+    if (!frame_.poll(c_.backend_, c_.backend_.kinect(), frame))
+      return Step::wait(frame_.period_s());
     if (!frame_.got()) return judge(p, StaticCell::Look::no_frame, c_.backend_.time_s());
     // where the part is expected in the frame: under the sensor, carried on by the belt's travel
     // from its edge to the frame's capture
@@ -186,9 +187,9 @@ class TrackingCell::LineLooker final : public CellTask {
     c_.finish_look(p.f, last ? q_.line : scratch);
     if (seen == StaticCell::Look::found) {
       p.t_pose_s = t_frame;
-      c_.parts_.recognized(
-          p.f.arrival.part, p.f.det.type, p.f.det.T_base_part,
-          static_cast<std::int64_t>(std::llround(c_.trail_.counts_at(t_frame))), t_frame);
+      c_.parts_.recognized(p.f.arrival.part, p.f.det.type, p.f.det.T_base_part,
+                           static_cast<std::int64_t>(std::llround(c_.trail_.counts_at(t_frame))),
+                           t_frame);
     }
     c_.plan_part(p.f, *q_.summary);
     if (p.f.rec.cause != FailureCause::none) {
@@ -213,10 +214,9 @@ class TrackingCell::LineLooker final : public CellTask {
         c_.finish_line_part(q_, p);
         return;  // the deque may have changed
       }
-      if (!p.planned &&
-          c_.config_.belt.s_of(c_.config_.base.pick_point_base) +
-                  c_.travel_since(p.f.arrival.counts) >
-              c_.config_.belt.s_exit) {
+      if (!p.planned && c_.config_.belt.s_of(c_.config_.base.pick_point_base) +
+                                c_.travel_since(p.f.arrival.counts) >
+                            c_.config_.belt.s_exit) {
         p.f.rec.outcome = PartOutcome::passed;
         record_failure(*q_.summary, p.f.rec, FailureCause::not_recognized,
                        "recognition: not recognized before it left the tracking window");
@@ -286,8 +286,8 @@ class TrackingCell::ArmJob final : public CellTask {
         by_id.push_back(up.get());
       }
     if (queue.empty()) return Step::wait(0.01);
-    const LineChoice choice = choose_next_part(queue, c_.config_.base.belt_speed_mps,
-                                               c_.config_.continuous.reach_time_s);
+    const LineChoice choice =
+        choose_next_part(queue, c_.config_.base.belt_speed_mps, c_.config_.continuous.reach_time_s);
     LinePart* next = choice.next >= 0 ? by_id[static_cast<std::size_t>(choice.next)] : nullptr;
     for (int i : choice.too_late) {
       LinePart& p = *by_id[static_cast<std::size_t>(i)];
@@ -305,9 +305,9 @@ class TrackingCell::ArmJob final : public CellTask {
     p.served = true;
     // the pose carried from its frame to now along the belt
     Pose T_now = p.f.det.T_base_part;
-    T_now.pretranslate(c_.trail_.travel_m(p.t_pose_s, now(),
-                                          c_.backend_.conveyor().status().counts_per_metre) *
-                       c_.config_.belt.direction);
+    T_now.pretranslate(
+        c_.trail_.travel_m(p.t_pose_s, now(), c_.backend_.conveyor().status().counts_per_metre) *
+        c_.config_.belt.direction);
     ++p.f.rec.grasp_attempts;
     if (GroundTruth* gt = c_.backend_.ground_truth()) gt->label_phase("track start");
     p.f.intercept = c_.intercept_task(T_now, p.f.choice, p.f.s_exit);

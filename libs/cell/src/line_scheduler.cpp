@@ -9,8 +9,8 @@ LineChoice choose_next_part(const std::vector<QueuedPart>& queue, double v_belt_
   LineChoice c;
   double best = std::numeric_limits<double>::infinity();
   for (const QueuedPart& p : queue) {
-    const double left_s =
-        v_belt_mps > 0 ? (p.s_exit_m - p.s_now_m) / v_belt_mps : std::numeric_limits<double>::infinity();
+    const double left_s = v_belt_mps > 0 ? (p.s_exit_m - p.s_now_m) / v_belt_mps
+                                         : std::numeric_limits<double>::infinity();
     if (!(left_s >= reach_time_s)) {
       c.too_late.push_back(p.id);
       continue;

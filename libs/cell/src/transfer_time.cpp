@@ -32,7 +32,8 @@ double joint_transfer_time_s(const robot::RobotModel& model, control::ArmKinemat
   motion::Otg<N> otg(0.001);  // the control cycle (only its plan is used)
   motion::Trajectory<N> plan;
   motion::OtgError err;
-  if (motion::is_error(otg.calculate(in, plan, err))) return std::numeric_limits<double>::quiet_NaN();
+  if (motion::is_error(otg.calculate(in, plan, err)))
+    return std::numeric_limits<double>::quiet_NaN();
   const double T = plan.duration();
   if (!(model.max_tool_speed > 0) || !(T > 0)) return T;
   // the tool's peak speed along the plan (sampled as JointMove samples it): a move from rest

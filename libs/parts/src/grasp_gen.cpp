@@ -338,7 +338,24 @@ std::vector<PoseCandidates> generate_grasps(const model::PartType& part, const m
       c.grasp.part = part.name;
       c.grasp.stable_pose = pc.stable_pose;
       c.grasp.T_part_tool = T_rest_part.inverse() * e.T_rest_tool;
-      if (o.reach) c.reach = std::clamp(o.reach(c.grasp, &c.reach_why), 0.0, 1.0);
+      if (o.reach) {
+        c.reach = std::clamp(o.reach(c.grasp, &c.reach_why), 0.0, 1.0);
+        // a lower pre-pick: the approach shorter while the open fingertips there clear the top
+        const double tips = c.height_m - o.gripper.pad_length_m / 2;  // at the grasp
+        for (double a = c.grasp.approach_m - o.approach_step_m;
+             c.reach < 1.0 && o.approach_step_m > 0 && a >= o.min_approach_m - 1e-9 &&
+             tips + a >= s.top + o.pre_pick_clearance_m - 1e-9;
+             a -= o.approach_step_m) {
+          grasp::Grasp shorter = c.grasp;
+          shorter.approach_m = a;
+          std::string why;
+          const double r = std::clamp(o.reach(shorter, &why), 0.0, 1.0);
+          if (r <= c.reach) continue;
+          c.grasp = shorter;
+          c.reach = r;
+          c.reach_why = why;
+        }
+      }
       pc.candidates.push_back(c);
     }
     std::stable_sort(

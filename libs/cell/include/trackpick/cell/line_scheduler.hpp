@@ -16,8 +16,8 @@ struct QueuedPart {
 
 /// The choice.
 struct LineChoice {
-  int next = -1;               ///< the part to take now (-1: none can be taken)
-  std::vector<int> too_late;   ///< parts whose window closes before the arm could take them
+  int next = -1;              ///< the part to take now (-1: none can be taken)
+  std::vector<int> too_late;  ///< parts whose window closes before the arm could take them
 };
 
 /// The next part at belt speed `v_belt_mps` (> 0) when the arm needs `reach_time_s` from now to

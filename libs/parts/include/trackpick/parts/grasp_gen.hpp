@@ -40,6 +40,12 @@ struct GraspGenOptions {
   /// parts stays below the cell. Unset: every grasp counts as reached.
   std::function<double(const grasp::Grasp&, std::string* why)> reach;
   int reach_checks = 24;  ///< distinct candidates per pose checked for reach, best score first
+  /// A candidate the arm misses somewhere is tried again with the approach this much shorter at a
+  /// time (a lower pre-pick), while the open fingertips at the pre-pick stay `pre_pick_clearance_m`
+  /// above the part's top (the line to the pre-pick comes in from the side) [m]
+  double approach_step_m = 0.005;
+  double min_approach_m = 0.03;
+  double pre_pick_clearance_m = 0.005;
 };
 
 /// One scored candidate.
@@ -68,7 +74,8 @@ struct PoseCandidates {
 /// stable poses (parts::import_part). Deterministic (when `options.reach` is). With a reach check,
 /// the best-scored distinct candidates (at most `reach_checks`) are checked and kept in the order
 /// of their reach first, their score second: a grasp the arm reaches wherever the part lies comes
-/// before a better-scored one it misses somewhere.
+/// before a better-scored one it misses somewhere; one it misses is first tried with shorter
+/// approaches (approach_step_m) down to the part's top.
 std::vector<PoseCandidates> generate_grasps(const model::PartType& part, const model::TriMesh& mesh,
                                             const GraspGenOptions& options = {});
 
