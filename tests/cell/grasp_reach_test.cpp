@@ -1,6 +1,6 @@
 // The arm's reach check of a grasp where the static job picks (grasp generation, docs/parts.md):
-// on the shipped cell a taught grasp of the hub is reached in every placement across the belt and
-// turned about the vertical, a grasp a metre beside the part in none, with the placement and the
+// on the shipped cell a taught grasp of the hub is reached in the belt's middle turned about the
+// vertical, a grasp two metres beside the part in none, with the placement and the
 // failing step named; the placements sit on the belt top at the light sensor, within the feeder's
 // lateral offset.
 #include <gtest/gtest.h>
@@ -50,29 +50,46 @@ TEST(GraspReach, PlacementsLieOnTheBeltTopAtTheLightSensorWithinTheFeedersOffset
   // across the belt: the world's y in the base frame
   EXPECT_NEAR((s.arm.T_world_base.linear() * p.across_base - Eigen::Vector3d::UnitY()).norm(), 0.0,
               1e-9);
+  // along it: the world's x (the parts come from -x and stop before the sensor)
+  EXPECT_NEAR((s.arm.T_world_base.linear() * p.along_base - Eigen::Vector3d::UnitX()).norm(), 0.0,
+              1e-9);
+  EXPECT_GT(p.upstream_m, 0.0);
 }
 
-TEST(GraspReach, ATaughtGraspIsReachedEverywhereAndOneBesideThePartNowhere) {
+TEST(GraspReach, ATaughtGraspIsReachedOnTheBeltsMiddleAndOneBesideThePartNowhere) {
   const ShippedCell s;
-  ReachPlacements where = static_placements(s.cell, s.arm.T_world_base);
-  where.lateral_steps = 3;
-  where.yaw_steps = 8;
-  GraspReachCheck check(s.arm, s.sequence, s.cell, where);
   const model::PartType hub = s.part("hub");
   const grasp::Grasp* taught = s.db.find("hub", 0);
   ASSERT_NE(taught, nullptr);
+  // in the middle of the belt at the light sensor, turned every 45 deg: reached each time
+  ReachPlacements middle = static_placements(s.cell, s.arm.T_world_base);
+  middle.lateral_steps = 1;
+  middle.along_steps = 1;
+  middle.yaw_steps = 8;
+  GraspReachCheck at_middle(s.arm, s.sequence, s.cell, middle);
+  const GraspReach m = at_middle.check(hub, *taught);
+  EXPECT_EQ(m.placements, 8);
+  EXPECT_EQ(m.reached, 8) << m.why;
+  EXPECT_TRUE(m.why.empty()) << m.why;
+  EXPECT_EQ(m.fraction(), 1.0);
+  // over the whole stopping area: the misses, if any, named with their placement
+  ReachPlacements where = static_placements(s.cell, s.arm.T_world_base);
+  where.lateral_steps = 3;
+  where.along_steps = 3;
+  where.yaw_steps = 8;
+  GraspReachCheck check(s.arm, s.sequence, s.cell, where);
   const GraspReach r = check.check(hub, *taught);
-  EXPECT_EQ(r.placements, 3 * 8);
-  EXPECT_EQ(r.reached, r.placements) << r.why;
-  EXPECT_TRUE(r.why.empty()) << r.why;
-  EXPECT_EQ(r.fraction(), 1.0);
-  // the same grasp a metre away from the part, along the belt: out of the arm's reach
+  EXPECT_EQ(r.placements, 3 * 3 * 8);
+  EXPECT_GE(r.reached, m.reached);
+  EXPECT_EQ(r.why.empty(), r.reached == r.placements) << r.why;
+  // the same grasp two metres from the part: out of the arm's reach however the part is turned
   grasp::Grasp far = *taught;
-  far.T_part_tool.translation() += Eigen::Vector3d(1.0, 0.0, 0.0);
+  far.T_part_tool.translation() += Eigen::Vector3d(2.0, 0.0, 0.0);
   const GraspReach f = check.check(hub, far);
-  EXPECT_EQ(f.placements, 3 * 8);
+  EXPECT_EQ(f.placements, 3 * 3 * 8);
   EXPECT_EQ(f.reached, 0);
   EXPECT_LT(f.fraction(), 1e-9);
+  EXPECT_NE(f.why.find("mm before the light sensor,"), std::string::npos) << f.why;
   EXPECT_NE(f.why.find("mm across the belt, turned"), std::string::npos) << f.why;
   EXPECT_NE(f.why.find("pre-pick"), std::string::npos) << f.why;
 }

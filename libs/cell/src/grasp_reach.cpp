@@ -17,6 +17,7 @@ ReachPlacements static_placements(const model::CellConfig& cell, const Pose& T_w
   p.pick_point_base = T_base_world * Eigen::Vector3d(cv.center_xy.x() + cv.light_sensor_x_m,
                                                      cv.center_xy.y(), cv.top_height_m);
   p.across_base = (T_base_world.linear() * Eigen::Vector3d::UnitY()).normalized();
+  p.along_base = (T_base_world.linear() * Eigen::Vector3d::UnitX()).normalized();
   p.lateral_m = cell.spawner.lateral_offset_m;
   return p;
 }
@@ -78,50 +79,56 @@ GraspReach GraspReachCheck::check(const model::PartType& part, const grasp::Gras
   const Eigen::Matrix3d R_now = m.kin.tool_at(m.seq.initial_q).linear();
   const double margin = m.seq.line_limit_margin_deg * M_PI / 180.0;
   const int nl = std::max(1, m.where.lateral_steps), ny = std::max(1, m.where.yaw_steps);
-  for (int il = 0; il < nl; ++il) {
-    const double lateral = nl == 1 ? 0.0 : m.where.lateral_m * (2.0 * il / (nl - 1) - 1.0);
-    for (int iy = 0; iy < ny; ++iy) {
-      const double yaw = 2 * M_PI * iy / ny;
-      ++out.placements;
-      Pose T_part = Pose::Identity();
-      T_part.linear() = Eigen::AngleAxisd(yaw, up).toRotationMatrix() * sp.R_rest_part;
-      T_part.translation() =
-          m.where.pick_point_base + lateral * m.where.across_base + sp.origin_height_m * up;
-      grasp::GraspChoice first;
-      first.grasp = &g;
-      first.T_tool = T_part * g.T_part_tool;
-      first.T_pre = first.T_tool * Eigen::Translation3d(0, 0, -g.approach_m);
-      // the equivalent the cell picks: the closest to the wrist, the next where that one's open
-      // fingers come near a rail
-      const grasp::GraspChoice* chosen = nullptr;
-      const std::vector<grasp::GraspChoice> eq = grasp::OperationDb::equivalents(first, R_now);
-      for (const grasp::GraspChoice& c : eq) {
-        if (m.clear_of_rails(c)) {
-          chosen = &c;
-          break;
+  const int na = std::max(1, m.where.along_steps);
+  for (int ia = 0; ia < na; ++ia) {
+    const double along = na == 1 ? 0.0 : -m.where.upstream_m * ia / (na - 1);
+    for (int il = 0; il < nl; ++il) {
+      const double lateral = nl == 1 ? 0.0 : m.where.lateral_m * (2.0 * il / (nl - 1) - 1.0);
+      for (int iy = 0; iy < ny; ++iy) {
+        const double yaw = 2 * M_PI * iy / ny;
+        ++out.placements;
+        Pose T_part = Pose::Identity();
+        T_part.linear() = Eigen::AngleAxisd(yaw, up).toRotationMatrix() * sp.R_rest_part;
+        T_part.translation() = m.where.pick_point_base + lateral * m.where.across_base +
+                               along * m.where.along_base + sp.origin_height_m * up;
+        grasp::GraspChoice first;
+        first.grasp = &g;
+        first.T_tool = T_part * g.T_part_tool;
+        first.T_pre = first.T_tool * Eigen::Translation3d(0, 0, -g.approach_m);
+        // the equivalent the cell picks: the closest to the wrist, the next where that one's open
+        // fingers come near a rail
+        const grasp::GraspChoice* chosen = nullptr;
+        const std::vector<grasp::GraspChoice> eq = grasp::OperationDb::equivalents(first, R_now);
+        for (const grasp::GraspChoice& c : eq) {
+          if (m.clear_of_rails(c)) {
+            chosen = &c;
+            break;
+          }
         }
+        const auto miss = [&](const std::string& why) {
+          if (out.why.empty())
+            out.why = fmt::format(
+                "{:.0f} mm before the light sensor, {:+.0f} mm across the belt, "
+                "turned {:.0f} deg: {}",
+                -along * 1e3, lateral * 1e3, yaw * 180 / M_PI, why);
+        };
+        if (!chosen) {
+          miss("every equivalent grasp brings an open finger near a rail");
+          continue;
+        }
+        const LineCheck to_pre =
+            check_line(m.kin, m.model, m.seq.initial_q, chosen->T_pre, {}, margin);
+        if (!to_pre.reachable) {
+          miss("pre-pick: the straight line " + to_pre.why);
+          continue;
+        }
+        const LineCheck down = check_line(m.kin, m.model, to_pre.q_end, chosen->T_tool, {}, margin);
+        if (!down.reachable) {
+          miss("pick approach: the straight line " + down.why);
+          continue;
+        }
+        ++out.reached;
       }
-      const auto miss = [&](const std::string& why) {
-        if (out.why.empty())
-          out.why = fmt::format("{:+.0f} mm across the belt, turned {:.0f} deg: {}", lateral * 1e3,
-                                yaw * 180 / M_PI, why);
-      };
-      if (!chosen) {
-        miss("every equivalent grasp brings an open finger near a rail");
-        continue;
-      }
-      const LineCheck to_pre =
-          check_line(m.kin, m.model, m.seq.initial_q, chosen->T_pre, {}, margin);
-      if (!to_pre.reachable) {
-        miss("pre-pick: the straight line " + to_pre.why);
-        continue;
-      }
-      const LineCheck down = check_line(m.kin, m.model, to_pre.q_end, chosen->T_tool, {}, margin);
-      if (!down.reachable) {
-        miss("pick approach: the straight line " + down.why);
-        continue;
-      }
-      ++out.reached;
     }
   }
   return out;

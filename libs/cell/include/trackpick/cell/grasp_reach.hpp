@@ -1,7 +1,8 @@
 #pragma once
 /// @file Whether the arm reaches a grasp where the static job picks (docs/parts.md, grasp
-/// generation): the part resting in the grasp's stable pose at the belt's pick point, across the
-/// belt within the feeder's lateral offset and turned about the vertical over a full turn; at each
+/// generation): the part resting in the grasp's stable pose where it stops at the light sensor
+/// (up to 80 mm before it), across the belt within the feeder's lateral offset and turned about
+/// the vertical over a full turn; at each
 /// such placement the equivalent tool pose the cell would choose (the operation database's closest
 /// to the wrist at the initial point, the next one where its open fingers come within the
 /// sequence's clearance of a rail), the straight line from the initial point to the pre-pick and
@@ -27,9 +28,14 @@ namespace trackpick::cell {
 struct ReachPlacements {
   Eigen::Vector3d pick_point_base = Eigen::Vector3d::Zero();  ///< belt top at the pick point
   Eigen::Vector3d across_base = Eigen::Vector3d::UnitY();     ///< across the belt (unit)
+  Eigen::Vector3d along_base = Eigen::Vector3d::UnitX();      ///< the belt's direction (unit)
   double lateral_m = 0.05;  ///< parts lie within +-this across the belt
   int lateral_steps = 3;    ///< placements across the belt, -lateral_m .. +lateral_m
-  int yaw_steps = 12;       ///< turns about the vertical over a full turn
+  /// a part stops with its centre up to this far before the light sensor (its leading edge cuts
+  /// the beam; the runs' parts stopped 10-80 mm before it)
+  double upstream_m = 0.08;
+  int along_steps = 3;  ///< placements along the belt, the sensor .. upstream_m before it
+  int yaw_steps = 12;   ///< turns about the vertical over a full turn
 };
 
 /// The placements of the static job on `cell`: the pick point (the belt's light sensor, as
