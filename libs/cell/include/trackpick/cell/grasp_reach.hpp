@@ -1,13 +1,13 @@
 #pragma once
 /// @file Whether the arm reaches a grasp where the static job picks (docs/parts.md, grasp
 /// generation): the part resting in the grasp's stable pose where it stops at the light sensor
-/// (up to 80 mm before it), across the belt within the feeder's lateral offset and turned about
-/// the vertical over a full turn; at each
-/// such placement the equivalent tool pose the cell would choose (the operation database's closest
-/// to the wrist at the initial point, the next one where its open fingers come within the
-/// sequence's clearance of a rail), the straight line from the initial point to the pre-pick and
-/// the approach down to the grasp, each followed as the control core follows it (check_line:
-/// within the joint limits less the line margin, no IK jump, no crawl past a singularity).
+/// (optionally also up to 80 mm before it), across the belt within the feeder's lateral offset and
+/// turned about the vertical over a full turn; at each such placement the equivalent tool pose the
+/// cell would choose (the operation database's closest to the wrist at the initial point, the next
+/// one where its open fingers come within the sequence's clearance of a rail), the straight line
+/// from the initial point to the pre-pick and the approach down to the grasp, each followed as the
+/// control core follows it (check_line: within the joint limits less the line margin, no IK jump,
+/// no crawl past a singularity).
 ///
 /// Planning only (allocates; no backend, no simulator): grasp generation calls it for each
 /// candidate so that a grasp the arm cannot reach in some placements ranks below one it reaches
@@ -34,8 +34,10 @@ struct ReachPlacements {
   /// a part stops with its centre up to this far before the light sensor (its leading edge cuts
   /// the beam; the runs' parts stopped 10-80 mm before it)
   double upstream_m = 0.08;
-  int along_steps = 3;  ///< placements along the belt, the sensor .. upstream_m before it
-  int yaw_steps = 12;   ///< turns about the vertical over a full turn
+  /// placements along the belt, the sensor .. upstream_m before it; 1: at the sensor only (the
+  /// generated grasps chosen over 3 did worse in the 50-part static runs, docs/parts.md)
+  int along_steps = 1;
+  int yaw_steps = 12;  ///< turns about the vertical over a full turn
 };
 
 /// The placements of the static job on `cell`: the pick point (the belt's light sensor, as
