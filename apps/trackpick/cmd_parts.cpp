@@ -173,6 +173,8 @@ GraspRun generate_and_check(const model::PartType& part, const model::TriMesh& m
                             double depth, const grasp::OperationDb& db, int max_trials) {
   parts::GraspGenOptions o;
   o.gripper = sim_cell.gripper;
+  // a heavy part is squeezed harder: its weight held twice over by the pads' friction
+  o.force_n = model::grip_force_n(part, limits_of(arm_cell), o.force_n);
   o.geometry.tcp = depth;
   const std::unique_ptr<cell::GraspReachCheck> reach = reach_check(arm_cell);
   if (reach) {

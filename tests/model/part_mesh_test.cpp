@@ -195,6 +195,18 @@ TEST(Handling, ThePartsTheGripperAndTheArmCannotHoldAreRefusedWithTheReason) {
   const auto small = handling_problems(box_part(0.012, 0.012, 0.012, 2700), limits);
   ASSERT_FALSE(small.empty());
   EXPECT_TRUE(mentions(small, "too small")) << small.front();
+  // the grip force: the grasps' usual 40 N for the thesis parts and a 1.2 kg block; more for
+  // 1.8 kg, so that friction holds the weight twice over; at most the gripper's 60 N
+  for (const auto& p : design_parts()) EXPECT_EQ(grip_force_n(p, limits), 40.0) << p.name;
+  EXPECT_EQ(grip_force_n(box_part(0.10, 0.06, 0.025, 7850), limits), 40.0);
+  const PartType mid = box_part(0.10, 0.06, 0.038, 7850);
+  ASSERT_GT(mid.mass_kg, 1.7);
+  const double f = grip_force_n(mid, limits);
+  EXPECT_GT(f, 40.0);
+  EXPECT_LT(f, limits.max_force_n);
+  EXPECT_NEAR(2.0 * limits.pad_friction * f, limits.hold_factor * mid.mass_kg * 9.81, 1e-9);
+  EXPECT_TRUE(handling_problems(mid, limits).empty());
+  EXPECT_EQ(grip_force_n(box_part(0.10, 0.10, 0.04, 7850), limits), limits.max_force_n);
   // a plate 170 x 120 x 8 mm: graspable across its width, lying flat
   const auto grips = pose_grips(box_part(0.17, 0.12, 0.008, 2700), limits);
   EXPECT_TRUE(grips[0].graspable);

@@ -56,6 +56,12 @@ std::vector<PoseGrip> pose_grips(const PartType& part, const HandlingLimits& lim
   return out;
 }
 
+double grip_force_n(const PartType& part, const HandlingLimits& limits, double min_force_n) {
+  const double need =
+      part.mass_kg * kGravity * limits.hold_factor / (2.0 * std::max(limits.pad_friction, 1e-6));
+  return std::clamp(need, std::min(min_force_n, limits.max_force_n), limits.max_force_n);
+}
+
 std::vector<std::string> handling_problems(const PartType& part, const HandlingLimits& limits) {
   std::vector<std::string> why;
   if (limits.max_payload_kg > 0.0 && part.mass_kg > limits.max_payload_kg)

@@ -37,6 +37,11 @@ struct PoseGrip {
 };
 std::vector<PoseGrip> pose_grips(const PartType& part, const HandlingLimits& limits);
 
+/// The grip force for `part` [N]: what holds its weight `hold_factor` times by the pads' friction
+/// on both sides (m g hold_factor / (2 pad_friction)), at least `min_force_n` (the grasps' usual
+/// force) and at most the gripper's max_force_n.
+double grip_force_n(const PartType& part, const HandlingLimits& limits, double min_force_n = 40.0);
+
 /// Why the cell cannot handle `part`, one sentence each naming the value and the limit; empty
 /// when it can.
 std::vector<std::string> handling_problems(const PartType& part, const HandlingLimits& limits);
