@@ -321,9 +321,11 @@ std::vector<PoseCandidates> generate_grasps(const model::PartType& part, const m
     std::stable_sort(ok.begin(), ok.end(), [](const Evaluation& a, const Evaluation& b) {
       return a.c.score > b.c.score;
     });
-    // keep distinct ones: another mode, or turned by 20 deg or more, or another height
+    // keep distinct ones: another mode, or turned by 20 deg or more, or another height; with a
+    // reach check, the best `reach_checks` of them ordered by reach, then score
+    const int distinct = o.reach ? std::max(o.keep, o.reach_checks) : o.keep;
     for (const Evaluation& e : ok) {
-      if (static_cast<int>(pc.candidates.size()) >= o.keep) break;
+      if (static_cast<int>(pc.candidates.size()) >= distinct) break;
       bool close = false;
       for (const GraspCandidate& c : pc.candidates) {
         double dyaw = std::fmod(std::abs(c.yaw_deg - e.c.yaw_deg), 360.0);
@@ -336,8 +338,31 @@ std::vector<PoseCandidates> generate_grasps(const model::PartType& part, const m
       c.grasp.part = part.name;
       c.grasp.stable_pose = pc.stable_pose;
       c.grasp.T_part_tool = T_rest_part.inverse() * e.T_rest_tool;
+      if (o.reach) {
+        c.reach = std::clamp(o.reach(c.grasp, &c.reach_why), 0.0, 1.0);
+        // a lower pre-pick: the approach shorter while the open fingertips there clear the top
+        const double tips = c.height_m - o.gripper.pad_length_m / 2;  // at the grasp
+        for (double a = c.grasp.approach_m - o.approach_step_m;
+             c.reach < 1.0 && o.approach_step_m > 0 && a >= o.min_approach_m - 1e-9 &&
+             tips + a >= s.top + o.pre_pick_clearance_m - 1e-9;
+             a -= o.approach_step_m) {
+          grasp::Grasp shorter = c.grasp;
+          shorter.approach_m = a;
+          std::string why;
+          const double r = std::clamp(o.reach(shorter, &why), 0.0, 1.0);
+          if (r <= c.reach) continue;
+          c.grasp = shorter;
+          c.reach = r;
+          c.reach_why = why;
+        }
+      }
       pc.candidates.push_back(c);
     }
+    std::stable_sort(
+        pc.candidates.begin(), pc.candidates.end(),
+        [](const GraspCandidate& a, const GraspCandidate& b) { return a.reach > b.reach; });
+    if (static_cast<int>(pc.candidates.size()) > o.keep)
+      pc.candidates.resize(static_cast<std::size_t>(std::max(0, o.keep)));
     if (pc.candidates.empty()) {
       auto most = why.begin();
       for (auto it = why.begin(); it != why.end(); ++it)
