@@ -12,6 +12,7 @@
 #include "trackpick/cell/part_registry.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/motion_skills.hpp"
 #include "trackpick/grasp/operation_db.hpp"
@@ -238,10 +239,16 @@ namespace {
 
 // the static fetch's pick and place: a hub in stable pose 0 stopped under the light sensor, the
 // shipped grasps and place spots
+tc::SequenceConfig sequence_with(tc::SequenceConfig seq, bool open_while_moving) {
+  seq.open_while_moving = open_while_moving;
+  return seq;
+}
+
 struct PickRig {
-  PickRig()
+  explicit PickRig(bool open_while_moving = true)
       : cell(trackpick::model::load_cell_config(trackpick::robot::data_path("cell.yaml"))),
-        seq(tc::load_sequence_config(trackpick::robot::data_path("cell.yaml"), cell)),
+        seq(sequence_with(tc::load_sequence_config(trackpick::robot::data_path("cell.yaml"), cell),
+                          open_while_moving)),
         db(trackpick::grasp::OperationDb::load(trackpick::robot::data_path("grasps.yaml"))),
         backend(&seq.initial_q),
         pp(backend, db, seq, cell, tc::part_stable_up(cell)) {
@@ -303,15 +310,31 @@ TEST(PickTask, AGripperClosingOnNothingEndsAfterThePostPickWithTheHandOpen) {
   EXPECT_FALSE(rig.at_initial());
 }
 
+// the pre-pick open fails: opened at the initial point, the arm never moves; opened on the way
+// (the core's gripper channel), the arm stops at the pre-pick, where the opening is confirmed,
+// and never goes down to the part
 TEST(PickTask, AGripperThatDoesNotAnswerFailsThePrePickOpen) {
-  PickRig rig;
-  rig.backend.fake_gripper().fail_writes = true;
-  const tc::PickOutcome out = rig.fetch();
-  EXPECT_FALSE(out.success);
-  EXPECT_EQ(out.failure, tc::PickFailure::gripper_failed) << out.reason;
-  EXPECT_EQ(out.reached, tc::PickStep::pre_pick);
-  EXPECT_NE(out.reason.find("pre-pick open"), std::string::npos) << out.reason;
-  EXPECT_TRUE(rig.at_initial());  // the arm never moved
+  for (const bool on_the_way : {false, true}) {
+    SCOPED_TRACE(on_the_way ? "opened on the way" : "opened at the initial point");
+    PickRig rig(on_the_way);
+    rig.backend.fake_gripper().fail_writes = true;
+    const tc::PickOutcome out = rig.fetch();
+    EXPECT_FALSE(out.success);
+    EXPECT_EQ(out.failure, tc::PickFailure::gripper_failed) << out.reason;
+    EXPECT_EQ(out.reached, tc::PickStep::pre_pick);
+    EXPECT_NE(out.reason.find("pre-pick open"), std::string::npos) << out.reason;
+    if (!on_the_way) {
+      EXPECT_TRUE(rig.at_initial());
+      continue;
+    }
+    EXPECT_FALSE(rig.at_initial());
+    trackpick::control::ArmKinematics kin(rig.backend.model());
+    const trackpick::grasp::Grasp* g = rig.db.find("hub", 0);
+    ASSERT_NE(g, nullptr);
+    const double tool_z = kin.tool_at(tc::measured_q(rig.backend.core().state())).translation().z();
+    // the hub's grasp is lower than the pre-pick by the approach: the tool stayed above it
+    EXPECT_GT(tool_z, rig.T_base_part.translation().z() + 0.5 * g->approach_m) << tool_z;
+  }
 }
 
 TEST(PickTask, APartWithoutAGraspEndsAtOnce) {
