@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "json_file.hpp"
 #include "trackpick/cell/report.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
@@ -45,18 +46,6 @@ std::atomic<bool> g_stop{false};
 extern "C" void eval_throughput_on_sigint(int) {
   g_stop.store(true);
   std::signal(SIGINT, SIG_DFL);
-}
-
-void write_json(const nlohmann::json& j, const std::filesystem::path& path) {
-  const std::filesystem::path tmp = path.parent_path() / (".tmp." + path.filename().string());
-  {
-    std::ofstream out(tmp);
-    out << j.dump(2) << "\n";
-    if (!out) throw trackpick::Error(path.string() + ": cannot write JSON");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw trackpick::Error(path.string() + ": cannot write JSON (" + ec.message() + ")");
 }
 
 // one run's figures
@@ -194,11 +183,11 @@ const trackpick::app::CommandRegistrar reg(62, [](CLI::App& root) {
                     s.interrupted ? "  (stopped early)" : "");
         std::fflush(stdout);
         results.push_back(r);
-        write_json(document(false), json_path);
+        trackpick::app::write_json_atomically(document(false), json_path);
       }
     std::signal(SIGINT, SIG_DFL);
     const bool stopped = g_stop.load();
-    write_json(document(!stopped), json_path);
+    trackpick::app::write_json_atomically(document(!stopped), json_path);
     std::printf("results: %s\n", json_path.string().c_str());
     if (a->plot && !results.empty()) {
       const std::filesystem::path plot = std::filesystem::path(a->out) / "throughput.svg";

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "json_file.hpp"
 #include "trackpick/cell/report.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
@@ -49,26 +50,6 @@ nlohmann::json failure_counts(const trackpick::cell::RunSummary& s) {
   nlohmann::json j = nlohmann::json::object();
   for (const auto& [cause, n] : s.failures) j[trackpick::cell::to_string(cause)] = n;
   return j;
-}
-
-// the JSON written beside its name and renamed into place: a failed write leaves the old file
-void write_json_atomically(const nlohmann::json& j, const std::filesystem::path& path) {
-  const std::filesystem::path tmp = path.parent_path() / (".tmp." + path.filename().string());
-  {
-    std::ofstream out(tmp);
-    out << j.dump(2) << "\n";
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw trackpick::Error(path.string() + ": cannot write JSON");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw trackpick::Error(path.string() + ": cannot write JSON (" + ec.message() + ")");
-  }
 }
 
 std::string run_folder(const std::string& prefix, const std::string& strategy, double v,
@@ -233,7 +214,7 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
                              {"interrupted", s.interrupted},
                              {"faults", applied},
                              {"failures", failure_counts(s)}});
-          write_json_atomically(document(false), json_path);
+          trackpick::app::write_json_atomically(document(false), json_path);
         }
       }
     }
@@ -261,7 +242,7 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
     }
     nlohmann::json j = document(!stopped);
     j["lowest_ratio_90"] = lowest;
-    write_json_atomically(j, json_path);
+    trackpick::app::write_json_atomically(j, json_path);
     std::printf("results: %s\n", json_path.string().c_str());
     if (a->plot && !results.empty()) {
       const std::filesystem::path plot = std::filesystem::path(a->out) / "ratio.svg";
