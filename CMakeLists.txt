@@ -91,7 +91,7 @@ endif()
 # exported CMake package (find_package(trackpick), targets trackpick::<layer>)
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/trackpick/data)
 install(PROGRAMS libs/cell/report/plots.py libs/cell/report/tracking_plot.py
-        libs/cell/report/throughput_plot.py
+        libs/cell/report/throughput_plot.py libs/cell/report/soak_plot.py
   DESTINATION ${CMAKE_INSTALL_DATADIR}/trackpick/report)
 install(FILES README.md LICENSE CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 set(TRACKPICK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/trackpick)

@@ -54,6 +54,8 @@ add_test(NAME layering_check COMMAND python3 ${CMAKE_SOURCE_DIR}/scripts/check-l
 if(TARGET trackpick_cli)
   trackpick_test(app_cli_conventions_test SOURCES app/cli_conventions_test.cpp DEPS trackpick_cli)
   trackpick_test(app_parts_cli_test SOURCES app/parts_cli_test.cpp DEPS trackpick_cli TIMEOUT 120)
+  # `trackpick eval soak --parts 1` (about 15 s): the tool's counts against the run and its files
+  trackpick_test(app_eval_soak_test SOURCES app/eval_soak_test.cpp DEPS trackpick_cli TIMEOUT 300)
 endif()
 
 # every Markdown link resolves inside the repository; no build history in the docs; README short

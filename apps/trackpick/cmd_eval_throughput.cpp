@@ -163,8 +163,10 @@ const trackpick::app::CommandRegistrar reg(62, [](CLI::App& root) {
                                                                  static_cast<int>(d * 1000 + 0.5)))
                         .string();
         tc::validate_run_options(o);
+        std::size_t printed = 0;  // progress comes every second of cell time too
         const auto progress = [&](const tc::RunSummary& sum) {
-          if (sum.parts.empty()) return;
+          if (sum.parts.empty() || sum.parts.size() == printed) return;
+          printed = sum.parts.size();
           const auto& p = sum.parts.back();
           std::fprintf(stderr, "%.2f m/s %.2f m: part %zu/%d %s%s%s\n", v, d, sum.parts.size(),
                        sum.parts_requested, to_string(p.outcome), p.failure.empty() ? "" : ": ",

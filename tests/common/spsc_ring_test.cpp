@@ -19,6 +19,27 @@ TEST(SpscRing, FifoAndDropCount) {
   EXPECT_FALSE(r.pop(v));
 }
 
+// the consumer-side high-water mark: the deepest the ring was when the consumer caught up with
+// the producer (what a long run checks for growth), kept until a deeper one
+TEST(SpscRing, HighWaterIsTheDeepestTheConsumerFoundIt) {
+  trackpick::SpscRing<int, 8> r;
+  int v = -1;
+  EXPECT_EQ(r.high_water(), 0u);
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(r.push(i));
+  while (r.pop(v)) {
+  }
+  EXPECT_EQ(r.high_water(), 3u);
+  ASSERT_TRUE(r.push(7));
+  while (r.pop(v)) {
+  }
+  EXPECT_EQ(r.high_water(), 3u);  // a shallower one keeps the mark
+  for (int i = 0; i < 8; ++i) ASSERT_TRUE(r.push(i));
+  EXPECT_FALSE(r.push(8));
+  while (r.pop(v)) {
+  }
+  EXPECT_EQ(r.high_water(), 8u);
+}
+
 TEST(SpscRing, TwoThreadsLoseNothingInOrder) {
   static trackpick::SpscRing<std::uint64_t, 1024> r;
   constexpr std::uint64_t n = 200000;

@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "support/alloc_guard.hpp"
@@ -127,6 +129,57 @@ TEST(Logger, FullRingIsCountedNotHidden) {
   const auto info = tc::read_log(path);
   EXPECT_EQ(info.records, tc::Logger::kRingCapacity);
   EXPECT_EQ(info.dropped, extra);
+  fs::remove(path);
+}
+
+// the ring's high-water mark: the records the logger thread found waiting (its catch-up after a
+// stall), readable while it runs and after it stopped
+TEST(Logger, RingHighWaterIsTheBacklogTheWriterFound) {
+  const std::string path = temp_path("loghw.bin");
+  tc::Logger log(path);  // not started: 1200 records wait for the first drain
+  tc::LogRecord r;
+  for (std::uint64_t i = 0; i < 1200; ++i) {
+    r.seq = i;
+    ASSERT_TRUE(log.push(r));
+  }
+  EXPECT_EQ(log.ring_high_water(), 0u);
+  log.start();
+  log.stop();
+  EXPECT_EQ(log.ring_high_water(), 1200u);
+  EXPECT_EQ(log.written(), 1200u);
+  fs::remove(path);
+}
+
+// read back in pieces (a soak's log is gigabytes): a log of many reads' worth comes back whole,
+// every record once and in order, the last piece short
+TEST(Logger, ALogOfManyReadsComesBackWholeInOrder) {
+  const std::string path = temp_path("logbig.bin");
+  const std::uint64_t n = 3 * ((1u << 20) / sizeof(tc::LogRecord)) + 17;
+  {
+    tc::Logger log(path);
+    log.start();
+    tc::LogRecord r;
+    for (std::uint64_t i = 0; i < n; ++i) {
+      r.seq = i;
+      r.t_ns = static_cast<std::int64_t>(i) * 1000000;
+      r.q[0] = static_cast<double>(i);
+      while (!log.push(r)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    log.stop();
+  }
+  std::uint64_t next = 0;
+  bool in_order = true;
+  const auto info = tc::read_log(path, [&](const unsigned char* bytes) {
+    const tc::LogRecord r = tc::decode_record(bytes);
+    in_order = in_order && r.seq == next && r.q[0] == static_cast<double>(next);
+    ++next;
+  });
+  EXPECT_TRUE(in_order);
+  EXPECT_EQ(next, n);
+  EXPECT_EQ(info.records, n);
+  EXPECT_TRUE(info.has_trailer);
+  EXPECT_EQ(info.trailer_records, n);
+  EXPECT_EQ(info.dropped, 0u);
   fs::remove(path);
 }
 

@@ -223,6 +223,28 @@ TEST(McapTest, FullQueueDropsInsteadOfBlocking) {
   EXPECT_EQ(session.stats().dropped, 1u);
 }
 
+// the queue's high-water marks: the backlog that built while the writer thread was held (a slow
+// disk), in messages and payload bytes, kept after it drained
+TEST(McapTest, SessionKeepsTheDeepestQueueItHad) {
+  RecordSession session;
+  auto sink = std::make_shared<StuckSink>();
+  session.add_sink(sink);
+  const ChannelId c = session.add_channel(log_channel());
+  const std::string ten(10, 'x');
+  session.write(c, 0, ten);  // taken by the writer thread, which then hangs in the sink
+  sink->wait_inside();
+  for (int i = 1; i <= 5; ++i) session.write(c, static_cast<std::uint64_t>(i), ten);
+  EXPECT_EQ(session.stats().queue_high_water_messages, 5u);
+  EXPECT_EQ(session.stats().queue_high_water_bytes, 50u);
+  sink->release();
+  session.flush();
+  session.write(c, 6, ten);  // a shallower queue keeps the mark
+  session.close();
+  EXPECT_EQ(session.stats().messages, 7u);
+  EXPECT_EQ(session.stats().queue_high_water_messages, 5u);
+  EXPECT_EQ(session.stats().queue_high_water_bytes, 50u);
+}
+
 TEST(McapTest, ControlChannelsPublishAtTheConfiguredRate) {
   const fs::path p = temp_file("control.mcap");
   {

@@ -118,6 +118,12 @@ class TrackingCell::LineLooker final : public CellTask {
     accept();
     decide_placements(now);
     pass_late();
+    if (*q_.progress && now - last_progress_s_ > 1.0) {  // about once per second of cell time
+      last_progress_s_ = now;
+      if (GroundTruth* gt = c_.backend_.ground_truth()) q_.summary->parts_fed = gt->parts_fed();
+      q_.summary->sim_time_s = now;
+      (*q_.progress)(*q_.summary);
+    }
     if (q_.finished >= q_.limit) return end("");
     if (q_.parts.empty() && now - q_.last_event_s >= c_.config_.base.arrival_timeout_s)
       return end(fmt::format("no part reached the light sensor for {:.0f} s",
@@ -281,6 +287,7 @@ class TrackingCell::LineLooker final : public CellTask {
   LineQueue& q_;
   LinePart* looking_ = nullptr;
   FreshFrameWait frame_;
+  double last_progress_s_ = 0;
 };
 
 // ---- the arm
@@ -481,6 +488,11 @@ class TrackingCell::ArmJob final : public CellTask {
 void TrackingCell::run_line(int parts, RunSummary& summary, const std::atomic<bool>* stop,
                             const RunProgress& progress, CellTask& watch) {
   LineQueue q;
+  line_ = &q;
+  struct Unset {  // line_gauges() reads the queue while it lives only, also when a task throws
+    const LineQueue*& line;
+    ~Unset() { line = nullptr; }
+  } unset{line_};
   q.limit = parts;
   q.summary = &summary;
   q.stop = stop;
@@ -504,6 +516,17 @@ void TrackingCell::run_line(int parts, RunSummary& summary, const std::atomic<bo
       finish_line_part(q, *p);
     }
   statics_.finish_run(summary);
+}
+
+LineGauges TrackingCell::line_gauges() const noexcept {
+  LineGauges g;
+  g.line_parts = line_ ? line_->parts.size() : 0;
+  g.arrivals = arrivals_.size();
+  g.in_flight = parts_.in_flight();
+  g.records = parts_.parts().size();
+  g.trail_samples = trail_.size();
+  g.trail_capacity = trail_.capacity();
+  return g;
 }
 
 }  // namespace trackpick::cell

@@ -163,6 +163,10 @@ void write_throughput_plot(const std::filesystem::path& results_json,
   run_plot_script("throughput_plot.py", "throughput plot", {results_json}, out);
 }
 
+void write_soak_plot(const std::filesystem::path& soak_json, const std::filesystem::path& out) {
+  run_plot_script("soak_plot.py", "soak plot", {soak_json}, out);
+}
+
 namespace {
 
 // what plots.py made

@@ -19,6 +19,7 @@
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/report.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/control/logger.hpp"
 #include "trackpick/grasp/operation_db.hpp"
 #include "trackpick/model/cell_config.hpp"
 #include "trackpick/model/faults.hpp"
@@ -255,11 +256,32 @@ void write_overlay(const fs::path& out, const perception::RgbdFrame& last_frame,
   }
 }
 
+RunGauges run_gauges(CellBackend& backend, const TrackingCell* tracking) {
+  RunGauges g;
+  g.t_s = backend.time_s();
+  if (tracking) g.line = tracking->line_gauges();
+  if (const control::Logger* log = backend.control_logger()) {
+    g.log_written = log->written();
+    g.log_dropped = log->dropped();
+    g.log_gaps = log->sequence_gaps();
+    g.log_ring_high_water = log->ring_high_water();
+    g.log_ring_capacity = control::Logger::kRingCapacity;
+  }
+  if (const record::RunRecording* rec = backend.recording()) {
+    const record::RecordStats st = rec->stats();
+    g.record_messages = st.messages;
+    g.record_dropped = st.dropped;
+    g.record_queue_high_water_bytes = st.queue_high_water_bytes;
+    g.record_queue_high_water_messages = st.queue_high_water_messages;
+  }
+  return g;
+}
+
 }  // namespace
 
 RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
                     const std::atomic<bool>* stop, const RunProgress& progress,
-                    RunArtifacts* artifacts) {
+                    RunArtifacts* artifacts, const RunMonitor& monitor) {
   validate_run_options(o);
   const auto wall0 = std::chrono::steady_clock::now();
   const fs::path out(o.out_dir);
@@ -358,6 +380,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
       written_parts = s.parts.size();
     }
     if (progress) progress(s);
+    if (monitor) monitor(s, run_gauges(backend, tracking_cell.get()));
   };
   if (static_cell)
     static_cell->run(o.parts, summary, stop, on_progress);
@@ -385,6 +408,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   record_faults(backend, summary.faults);
   finalize_counts(summary);
   write_summary(art.summary_json, summary);
+  if (monitor) monitor(summary, run_gauges(backend, tracking_cell.get()));  // the final counts
 
   art.control_log = made.control_log;
   write_overlay(out, last_frame, last_result, db, art);

@@ -1,5 +1,6 @@
 #include "trackpick/control/logger.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -129,21 +130,32 @@ void Logger::write_trailer() {
 
 LogFileInfo read_log(const std::string& path,
                      const std::function<void(const unsigned char*)>& on_record) {
+  // read in pieces: a shift's log (several GB at 440 bytes per 1 ms cycle) never sits in memory
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("log file " + path + ": cannot open");
-  std::vector<unsigned char> data((std::istreambuf_iterator<char>(in)),
-                                  std::istreambuf_iterator<char>());
   auto fail = [&](const std::string& what) -> Error {
     return Error("log file " + path + ": " + what);
   };
-  if (data.size() < kFixedHeader || std::memcmp(data.data(), kMagic, 8) != 0) {
-    throw fail("not a trackpick log (bad magic)");
-  }
+  in.seekg(0, std::ios::end);
+  const std::streamoff end_pos = in.tellg();
+  if (end_pos < 0) throw fail("cannot read its size");
+  const auto file_size = static_cast<std::uint64_t>(end_pos);
+  auto read_at = [&](std::uint64_t at, unsigned char* to, std::size_t n) {
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(at));
+    in.read(reinterpret_cast<char*>(to), static_cast<std::streamsize>(n));
+    if (!in || static_cast<std::size_t>(in.gcount()) != n)
+      throw fail("read failed at byte " + std::to_string(at));
+  };
+  unsigned char fixed[kFixedHeader] = {};
+  if (file_size < kFixedHeader) throw fail("not a trackpick log (bad magic)");
+  read_at(0, fixed, kFixedHeader);
+  if (std::memcmp(fixed, kMagic, 8) != 0) throw fail("not a trackpick log (bad magic)");
   LogFileInfo info;
-  info.version = get<std::uint32_t>(&data[8]);
-  info.dof = get<std::uint32_t>(&data[12]);
-  info.record_size = get<std::uint32_t>(&data[16]);
-  const std::uint32_t nfields = get<std::uint32_t>(&data[20]);
+  info.version = get<std::uint32_t>(&fixed[8]);
+  info.dof = get<std::uint32_t>(&fixed[12]);
+  info.record_size = get<std::uint32_t>(&fixed[16]);
+  const std::uint32_t nfields = get<std::uint32_t>(&fixed[20]);
   if (info.version != kLogFormatVersion) {
     throw fail("format version " + std::to_string(info.version) + " unsupported (expected " +
                std::to_string(kLogFormatVersion) + ")");
@@ -152,13 +164,15 @@ LogFileInfo read_log(const std::string& path,
     throw fail("field count " + std::to_string(nfields) + " invalid");
   // every loop below is bounded by the record size, and the record size by the file: a record
   // of 0 bytes would divide by zero, one larger than the file cannot hold a record
-  if (info.record_size == 0 || info.record_size > data.size())
+  if (info.record_size == 0 || info.record_size > file_size)
     throw fail("record size " + std::to_string(info.record_size) + " invalid");
   const std::size_t header = kFixedHeader + nfields * kFieldBytes;
-  if (data.size() < header) throw fail("header truncated");
+  if (file_size < header) throw fail("header truncated");
+  std::vector<unsigned char> fields(nfields * kFieldBytes);
+  read_at(kFixedHeader, fields.data(), fields.size());
   info.field_names.reserve(nfields);
   for (std::uint32_t i = 0; i < nfields; ++i) {
-    const unsigned char* p = &data[kFixedHeader + i * kFieldBytes];
+    const unsigned char* p = &fields[i * kFieldBytes];
     char name[kNameLen + 1] = {};
     std::memcpy(name, p, kNameLen);
     info.field_names.emplace_back(name);
@@ -179,16 +193,17 @@ LogFileInfo read_log(const std::string& path,
   }
   for (std::uint32_t i = 0; i < nfields; ++i) info.fields[i].name = info.field_names[i].c_str();
 
-  std::size_t body = data.size() - header;
-  if (body >= kTrailerBytes &&
-      std::memcmp(&data[data.size() - kTrailerBytes], kTrailerMagic, 8) == 0 &&
-      (body - kTrailerBytes) % info.record_size == 0) {
-    const unsigned char* t = &data[data.size() - kTrailerBytes + 8];
-    info.has_trailer = true;
-    info.trailer_records = get<std::uint64_t>(t);
-    info.dropped = get<std::uint64_t>(t + 8);
-    info.sequence_gaps = get<std::uint64_t>(t + 16);
-    body -= kTrailerBytes;
+  std::uint64_t body = file_size - header;
+  if (body >= kTrailerBytes && (body - kTrailerBytes) % info.record_size == 0) {
+    unsigned char t[kTrailerBytes] = {};
+    read_at(file_size - kTrailerBytes, t, kTrailerBytes);
+    if (std::memcmp(t, kTrailerMagic, 8) == 0) {
+      info.has_trailer = true;
+      info.trailer_records = get<std::uint64_t>(t + 8);
+      info.dropped = get<std::uint64_t>(t + 16);
+      info.sequence_gaps = get<std::uint64_t>(t + 24);
+      body -= kTrailerBytes;
+    }
   }
   if (body % info.record_size != 0) {
     throw fail("truncated: " + std::to_string(body % info.record_size) +
@@ -199,9 +214,16 @@ LogFileInfo read_log(const std::string& path,
     throw fail("trailer says " + std::to_string(info.trailer_records) + " records, file holds " +
                std::to_string(info.records));
   }
-  if (on_record) {
-    for (std::uint64_t i = 0; i < info.records; ++i)
-      on_record(&data[header + i * info.record_size]);
+  if (on_record && info.records > 0) {
+    // about 1 MB per read
+    const std::uint64_t per_read = std::max<std::uint64_t>(1, (1u << 20) / info.record_size);
+    std::vector<unsigned char> buf;
+    for (std::uint64_t i = 0; i < info.records; i += per_read) {
+      const std::uint64_t n = std::min(per_read, info.records - i);
+      buf.resize(n * info.record_size);
+      read_at(header + i * info.record_size, buf.data(), buf.size());
+      for (std::uint64_t k = 0; k < n; ++k) on_record(&buf[k * info.record_size]);
+    }
   }
   return info;
 }

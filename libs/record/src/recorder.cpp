@@ -1,5 +1,7 @@
 #include "trackpick/record/recorder.hpp"
 
+#include <algorithm>
+
 #include <time.h>
 
 namespace trackpick::record {
@@ -71,6 +73,10 @@ void RecordSession::write(ChannelId id, std::uint64_t t_ns, std::span<const std:
   it.data.assign(data.begin(), data.end());
   queued_bytes_ += data.size();
   queue_.push_back(std::move(it));
+  stats_.queue_high_water_bytes =
+      std::max<std::uint64_t>(stats_.queue_high_water_bytes, queued_bytes_);
+  stats_.queue_high_water_messages =
+      std::max<std::uint64_t>(stats_.queue_high_water_messages, queue_.size());
   if (queue_.size() == 1) wake_.notify_one();
 }
 

@@ -508,6 +508,8 @@ std::string SimBackend::control_log_path() const {
   return impl_->logger ? impl_->logger->path() : std::string();
 }
 
+const control::Logger* SimBackend::control_logger() const { return impl_->logger.get(); }
+
 void SimBackend::finish() {
   if (impl_->finished) return;
   impl_->finished = true;

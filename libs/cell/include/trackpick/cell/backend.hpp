@@ -25,6 +25,9 @@ struct RobotModel;
 namespace trackpick::record {
 class RunRecording;
 }
+namespace trackpick::control {
+class Logger;
+}
 
 namespace trackpick::cell {
 
@@ -183,6 +186,9 @@ class CellBackend {
   virtual BackendArtifacts artifacts() const { return {}; }
   /// The run's recording and live view (nullptr when neither is on).
   virtual record::RunRecording* recording() { return nullptr; }
+  /// The control core's logger (nullptr when the backend keeps no control log): its counts and
+  /// its ring's high-water mark, read by long-run checks (`trackpick eval soak`).
+  virtual const control::Logger* control_logger() const { return nullptr; }
 };
 
 /// How the application wants the backend of a run built.

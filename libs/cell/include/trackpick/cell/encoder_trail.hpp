@@ -22,6 +22,7 @@ class EncoderTrail {
   void clear() noexcept { size_ = 0; }
   bool empty() const noexcept { return size_ == 0; }
   std::size_t size() const noexcept { return size_; }
+  std::size_t capacity() const noexcept { return ring_.size(); }
   /// The counts at time `t` [s] (interpolated; 0 when the trail is empty).
   double counts_at(double t) const noexcept;
   /// The belt's travel from `t0` to `t1` [m] on an encoder of `counts_per_metre` (0 when the

@@ -51,4 +51,9 @@ void write_tracking_plot(const std::vector<std::filesystem::path>& results_json,
 void write_throughput_plot(const std::filesystem::path& results_json,
                            const std::filesystem::path& out);
 
+/// The resident set and the queue depths of `trackpick eval soak` (OUT/soak.json) against the
+/// parts served, into `out` (PNG or SVG by the suffix; report/soak_plot.py).
+/// @throws Error naming the problem (no Python, a bad file).
+void write_soak_plot(const std::filesystem::path& soak_json, const std::filesystem::path& out);
+
 }  // namespace trackpick::cell

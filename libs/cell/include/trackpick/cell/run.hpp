@@ -6,6 +6,7 @@
 /// the control log and, with video, cell.mp4.
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -94,12 +95,29 @@ TrackingCellConfig run_tracking_config(const model::CellConfig& cell, const Pose
                                        const std::string& strategy, double velocity_ratio,
                                        const CellSettings& settings);
 
+/// The depths and counts a long run is checked by (`trackpick eval soak`), read while it runs.
+struct RunGauges {
+  double t_s = 0.0;  ///< cell time [s]
+  LineGauges line;   ///< the tracking cell's queues (zeros for static fetching)
+  /// the control logger (zeros without a control log): records written, refused by the full
+  /// ring, sequence gaps, and the ring's high-water mark of its capacity
+  std::uint64_t log_written = 0, log_dropped = 0, log_gaps = 0;
+  std::size_t log_ring_high_water = 0, log_ring_capacity = 0;
+  /// the recording's session (zeros without one): messages, refused, queue high-water marks
+  std::uint64_t record_messages = 0, record_dropped = 0;
+  std::uint64_t record_queue_high_water_bytes = 0, record_queue_high_water_messages = 0;
+};
+/// Called with the progress (after every part and about once per simulated second).
+using RunMonitor = std::function<void(const RunSummary&, const RunGauges&)>;
+
 /// Run the scenario on the backend `make_backend` builds from the cell file (the simulated cell:
 /// simcell::sim_backend_factory()). `stop` (e.g. set by SIGINT) ends it early with a valid
-/// summary; `progress` is called after every part and about once per simulated second.
+/// summary; `progress` is called after every part and about once per simulated second, and
+/// `monitor` (when given) right after it with the gauges, and once more after the backend
+/// finished (the logger's and the recording's final counts).
 /// @throws Error / ConfigError naming the problem (config, data files, backend, output folder).
 RunSummary run_cell(const RunOptions& options, const BackendFactory& make_backend,
                     const std::atomic<bool>* stop, const RunProgress& progress,
-                    RunArtifacts* artifacts = nullptr);
+                    RunArtifacts* artifacts = nullptr, const RunMonitor& monitor = {});
 
 }  // namespace trackpick::cell

@@ -187,6 +187,16 @@ struct TrackingCellConfig {
 /// tool height.
 tracking::RendezvousParams rendezvous_params(const TrackingCellConfig& config);
 
+/// What a tracking cell holds now that could grow with the length of a run (long-run checks,
+/// `trackpick eval soak`): all but the records are bounded by the parts on the belt or a window.
+struct LineGauges {
+  std::size_t line_parts = 0;  ///< the continuous line's queue (parts on the line, until finished)
+  std::size_t arrivals = 0;    ///< light-sensor edges not yet taken up
+  int in_flight = 0;           ///< registry parts not in a final state
+  std::size_t records = 0;     ///< registry records kept (one per part seen: the summary's)
+  std::size_t trail_samples = 0, trail_capacity = 0;  ///< EncoderTrail
+};
+
 /// The eye-to-hand tracking cell; its Kinect pipeline is the BeltPartSensor of the interception
 /// task.
 class TrackingCell : private BeltPartSensor {
@@ -203,6 +213,8 @@ class TrackingCell : private BeltPartSensor {
 
   /// Every part the line has seen, with its state (valid during and after run()).
   const PartRegistry& parts() const noexcept { return parts_; }
+  /// The depths of its queues and buffers now (continuous_line.cpp).
+  LineGauges line_gauges() const noexcept;
   const perception::RgbdFrame& last_frame() const noexcept { return statics_.last_frame(); }
   const perception::RecognitionResult& last_result() const noexcept {
     return statics_.last_result();
@@ -361,7 +373,8 @@ class TrackingCell : private BeltPartSensor {
   double travel_since(std::int64_t counts) const;
 
   std::deque<Arrival> arrivals_;
-  EncoderTrail trail_;  // the encoder's counts by time (poll_arrivals), every 10 ms
+  const LineQueue* line_ = nullptr;  // the continuous line's queue while run_line() runs
+  EncoderTrail trail_;               // the encoder's counts by time (poll_arrivals), every 10 ms
   double trail_last_t_ = 0;
   PartRegistry parts_;
   CellBackend& backend_;

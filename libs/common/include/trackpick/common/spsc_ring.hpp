@@ -37,6 +37,11 @@ class SpscRing {
     if (tail == head_cache_) {
       head_cache_ = head_.load(std::memory_order_acquire);
       if (tail == head_cache_) return false;
+      // the consumer's exact view of the depth when it comes back for more: the most the
+      // producer queued since the last catch-up, measured on the consumer side (no cost to push)
+      const std::uint64_t depth = head_cache_ - tail;
+      if (depth > high_water_.load(std::memory_order_relaxed))
+        high_water_.store(depth, std::memory_order_relaxed);
     }
     out = slots_[tail & (Capacity - 1)];
     tail_.store(tail + 1, std::memory_order_release);
@@ -50,6 +55,11 @@ class SpscRing {
   }
   /// Pushes refused because the ring was full.
   std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
+  /// The deepest the ring was when the consumer came back to it (items; 0 before the first pop).
+  /// Written by the consumer, readable from any thread.
+  std::size_t high_water() const noexcept {
+    return static_cast<std::size_t>(high_water_.load(std::memory_order_relaxed));
+  }
   static constexpr std::size_t capacity() noexcept { return Capacity; }
 
  private:
@@ -57,7 +67,8 @@ class SpscRing {
   alignas(kLine) std::atomic<std::uint64_t> head_{0};
   std::uint64_t tail_cache_{0};  // producer's view of tail
   alignas(kLine) std::atomic<std::uint64_t> tail_{0};
-  std::uint64_t head_cache_{0};  // consumer's view of head
+  std::uint64_t head_cache_{0};               // consumer's view of head
+  std::atomic<std::uint64_t> high_water_{0};  // consumer side
   alignas(kLine) std::atomic<std::uint64_t> dropped_{0};
   std::array<T, Capacity> slots_{};
 };

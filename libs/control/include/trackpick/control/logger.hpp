@@ -68,6 +68,8 @@ class Logger {
   std::uint64_t written() const noexcept { return written_.load(std::memory_order_relaxed); }
   /// Records refused by the full ring (never written).
   std::uint64_t dropped() const noexcept { return ring_->dropped(); }
+  /// The most records the ring held when the logger thread came to drain it (of kRingCapacity).
+  std::size_t ring_high_water() const noexcept { return ring_->high_water(); }
   /// Gaps in the sequence numbers seen by the writer (each gap counts the missing numbers).
   std::uint64_t sequence_gaps() const noexcept { return gaps_.load(std::memory_order_relaxed); }
 

@@ -80,6 +80,10 @@ struct RecordStats {
   std::uint64_t dropped = 0;   ///< refused because the queue was full
   std::uint64_t bytes = 0;     ///< payload bytes handed to the sinks
   double writer_cpu_s = 0;     ///< CPU time of the writer thread (sinks: encode, compress, send)
+  /// The deepest the queue was between two hand-overs to the writer thread (payload bytes, of
+  /// the session's queue_bytes, and messages).
+  std::uint64_t queue_high_water_bytes = 0;
+  std::uint64_t queue_high_water_messages = 0;
 };
 
 /// A Recorder that queues messages and hands them to its sinks on its writer thread.

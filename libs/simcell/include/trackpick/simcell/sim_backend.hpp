@@ -161,6 +161,7 @@ class SimBackend final : public cell::CellBackend,
   std::string control_log_path() const;
   /// The run's recording and live view (nullptr when neither was asked for); finish() closes it.
   record::RunRecording* recording() override;
+  const control::Logger* control_logger() const override;
   /// Stop the logger thread and write the log trailer, close the video and the recording
   /// (idempotent; the destructor calls it).
   void finish() override;

@@ -1,0 +1,518 @@
+// `trackpick eval soak`: the long run of the continuous line (issue #29): N parts on the running
+// belt with the normal recording on, watched from inside the process. While it runs: the resident
+// set (/proc/self/status VmRSS) and the open descriptors (/proc/self/fd) after every part and
+// every --sample-s of cell time, with the depth of every queue that could grow with the run (the
+// line's queue, the registry's parts in flight, the light-sensor edges, the encoder trail, the
+// control logger's ring and the recording's queue: their high-water marks) and the summary's
+// size. At the end the control log and the MCAP recording are read back and checked record by
+// record (counts against the writers', sequence and time order per channel). OUT/soak.json (the
+// figures, the verdict and every sample), OUT/soak.png (RSS and queue depths against parts
+// served), a short table on stdout; the run itself in OUT/run/. Exit code 1 when a check fails.
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/utsname.h>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "json_file.hpp"
+#include "trackpick/cell/report.hpp"
+#include "trackpick/cell/run.hpp"
+#include "trackpick/common/error.hpp"
+#include "trackpick/control/logger.hpp"
+#include "trackpick/record/mcap.hpp"
+#include "trackpick/simcell/sim_backend.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace tc = trackpick::cell;
+
+struct EvalSoakArgs {
+  std::string scenario = "eye-to-hand";
+  int parts = 1000;
+  std::uint64_t seed = 1;
+  double belt_speed = 0.10;
+  std::string spacing = "1.4";
+  double sample_s = 10.0;
+  int warmup = 50;
+  double record_rate = 100.0;
+  double max_growth_pct = 5.0;
+  std::string out = "runs/soak";
+  std::string config;
+};
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void eval_soak_on_sigint(int) {
+  g_stop.store(true);
+  std::signal(SIGINT, SIG_DFL);
+}
+
+// resident set [kB] from /proc/self/status (0 where there is no /proc)
+long rss_kb() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  return 0;
+}
+
+int open_fds() {
+  std::error_code ec;
+  int n = 0;
+  for (fs::directory_iterator it("/proc/self/fd", ec), end; !ec && it != end; it.increment(ec)) ++n;
+  return n - 1;  // the iterator's own descriptor
+}
+
+struct Sample {
+  double t_s = 0, wall_s = 0;
+  int parts = 0;  // parts served (records finished)
+  long rss_kb = 0;
+  int fds = 0;
+  std::uintmax_t summary_bytes = 0;
+  tc::RunGauges g;
+};
+
+nlohmann::json sample_json(const Sample& s) {
+  return {{"t_s", s.t_s},
+          {"wall_s", s.wall_s},
+          {"parts", s.parts},
+          {"rss_kb", s.rss_kb},
+          {"fds", s.fds},
+          {"summary_bytes", s.summary_bytes},
+          {"line_parts", s.g.line.line_parts},
+          {"in_flight", s.g.line.in_flight},
+          {"arrivals", s.g.line.arrivals},
+          {"registry_records", s.g.line.records},
+          {"trail_samples", s.g.line.trail_samples},
+          {"log_written", s.g.log_written},
+          {"log_ring_high_water", s.g.log_ring_high_water},
+          {"record_queue_high_water_messages", s.g.record_queue_high_water_messages},
+          {"record_queue_high_water_bytes", s.g.record_queue_high_water_bytes}};
+}
+
+// least-squares slope of y over x
+double slope(const std::vector<double>& x, const std::vector<double>& y) {
+  const std::size_t n = x.size();
+  if (n < 2) return 0.0;
+  double mx = 0, my = 0;
+  for (std::size_t i = 0; i < n; ++i) mx += x[i], my += y[i];
+  mx /= static_cast<double>(n);
+  my /= static_cast<double>(n);
+  double sxy = 0, sxx = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    sxy += (x[i] - mx) * (y[i] - my);
+    sxx += (x[i] - mx) * (x[i] - mx);
+  }
+  return sxx > 0 ? sxy / sxx : 0.0;
+}
+
+// the control log read back record by record
+nlohmann::json check_control_log(const std::string& path, const tc::RunGauges& final_gauges,
+                                 double sim_time_s, bool& ok) {
+  if (path.empty() || !fs::exists(path)) {
+    ok = false;
+    return {{"error", "no control log"}};
+  }
+  std::uint64_t n = 0, seq_gaps = 0, seq_back = 0, t_back = 0, first_seq = 0;
+  std::uint64_t last_seq = 0;
+  std::int64_t last_t = 0;
+  const trackpick::control::LogFileInfo info =
+      trackpick::control::read_log(path, [&](const unsigned char* bytes) {
+        const trackpick::control::LogRecord r = trackpick::control::decode_record(bytes);
+        if (n == 0) {
+          first_seq = r.seq;
+        } else {
+          if (r.seq <= last_seq)
+            ++seq_back;
+          else if (r.seq != last_seq + 1)
+            seq_gaps += r.seq - last_seq - 1;
+          if (r.t_ns < last_t) ++t_back;
+        }
+        last_seq = r.seq;
+        last_t = r.t_ns;
+        ++n;
+      });
+  const auto cycles = static_cast<std::int64_t>(sim_time_s * 1000.0 + 0.5);
+  const bool good = info.has_trailer && info.dropped == 0 && info.sequence_gaps == 0 &&
+                    seq_gaps == 0 && seq_back == 0 && t_back == 0 && first_seq == 0 &&
+                    n == info.trailer_records && n == final_gauges.log_written;
+  ok = ok && good;
+  return {{"file", path},
+          {"bytes", fs::file_size(path)},
+          {"records_read", n},
+          {"trailer", info.has_trailer},
+          {"trailer_records", info.trailer_records},
+          {"writer_written", final_gauges.log_written},
+          {"dropped", info.dropped},
+          {"trailer_sequence_gaps", info.sequence_gaps},
+          {"first_seq", first_seq},
+          {"sequence_gaps_read", seq_gaps},
+          {"sequence_backwards", seq_back},
+          {"time_backwards", t_back},
+          {"control_cycles_of_the_run", cycles},
+          {"ring_high_water", final_gauges.log_ring_high_water},
+          {"ring_capacity", final_gauges.log_ring_capacity},
+          {"ok", good}};
+}
+
+// the MCAP recording read back: per channel the writer's sequence without gaps and the log times
+// in order
+nlohmann::json check_recording(const std::string& path, const tc::RunGauges& final_gauges,
+                               bool& ok) {
+  if (path.empty() || !fs::exists(path)) {
+    ok = false;
+    return {{"error", "no recording"}};
+  }
+  struct Channel {
+    std::uint64_t n = 0, seq_gaps = 0, seq_back = 0, t_back = 0;
+    std::uint32_t last_seq = 0;
+    std::uint64_t last_t = 0;
+  };
+  std::map<std::string, Channel> channels;
+  const trackpick::record::McapFileInfo info =
+      trackpick::record::read_mcap(path, [&](const trackpick::record::McapMessage& m) {
+        Channel& c = channels[m.channel->topic];
+        if (c.n > 0) {
+          if (m.sequence <= c.last_seq)
+            ++c.seq_back;
+          else if (m.sequence != c.last_seq + 1)
+            c.seq_gaps += m.sequence - c.last_seq - 1;
+          if (m.log_time < c.last_t) ++c.t_back;
+        } else if (m.sequence != 0) {
+          c.seq_gaps += m.sequence;
+        }
+        c.last_seq = m.sequence;
+        c.last_t = m.log_time;
+        ++c.n;
+      });
+  nlohmann::json per = nlohmann::json::object();
+  std::uint64_t gaps = 0, back = 0;
+  for (const auto& [topic, c] : channels) {
+    per[topic] = {{"messages", c.n},
+                  {"sequence_gaps", c.seq_gaps},
+                  {"sequence_backwards", c.seq_back},
+                  {"time_backwards", c.t_back}};
+    gaps += c.seq_gaps;
+    back += c.seq_back + c.t_back;
+  }
+  const bool good = final_gauges.record_dropped == 0 && gaps == 0 && back == 0 &&
+                    info.messages == final_gauges.record_messages &&
+                    (!info.has_statistics || info.statistics_messages == info.messages);
+  ok = ok && good;
+  return {{"file", path},
+          {"bytes", info.file_bytes},
+          {"messages_read", info.messages},
+          {"writer_messages", final_gauges.record_messages},
+          {"dropped", final_gauges.record_dropped},
+          {"sequence_gaps", gaps},
+          {"out_of_order", back},
+          {"queue_high_water_messages", final_gauges.record_queue_high_water_messages},
+          {"queue_high_water_bytes", final_gauges.record_queue_high_water_bytes},
+          {"channels", per},
+          {"ok", good}};
+}
+
+std::string machine() {
+  utsname u{};
+  if (uname(&u) != 0) return "?";
+  return fmt::format("{} {} {}", u.sysname, u.release, u.machine);
+}
+
+const trackpick::app::CommandRegistrar reg(63, [](CLI::App& root) {
+  auto* ev = trackpick::app::group(root, "eval", "evaluations that print figures");
+  auto a = std::make_shared<EvalSoakArgs>();
+  auto* c = ev->add_subcommand(
+      "soak",
+      "the continuous line for many parts: memory, open files, queue depths over the run and "
+      "every control-log and recording record read back");
+  c->add_option("--scenario", a->scenario, "eye-to-hand | eye-in-hand")->capture_default_str();
+  c->add_option("--parts", a->parts, "parts to serve")->capture_default_str();
+  c->add_option("--seed", a->seed, "seed of the cell")->capture_default_str();
+  c->add_option("--belt-speed", a->belt_speed, "belt speed [m/s]")->capture_default_str();
+  c->add_option("--spacing", a->spacing,
+                "the feeder's part spacing along the belt [m]: METRES or MIN:MAX")
+      ->capture_default_str();
+  c->add_option("--sample-s", a->sample_s,
+                "a sample every this many seconds of cell time, besides one after every part")
+      ->capture_default_str();
+  c->add_option("--warmup", a->warmup,
+                "parts of warm-up left out of the memory figures (at most a tenth of --parts)")
+      ->capture_default_str();
+  c->add_option("--record-rate", a->record_rate,
+                "run.mcap's control channels [Hz] (1..1000; the run's normal recording)")
+      ->capture_default_str();
+  c->add_option("--max-growth", a->max_growth_pct,
+                "the resident set may grow this much after the warm-up [%]")
+      ->capture_default_str();
+  c->add_option("--out", a->out,
+                "output folder: soak.json, soak.png, the run in run/ (control.tplog, run.mcap, "
+                "summary.json)")
+      ->capture_default_str();
+  c->add_option("--config", a->config, "cell file (default data/cell.yaml)");
+  c->footer(
+      "Examples:\n"
+      "  trackpick eval soak --parts 1000 --out /data/soak\n"
+      "  trackpick eval soak --parts 30 --sample-s 5 --out runs/soak30\n"
+      "The control log takes 0.44 MB per second of cell time (6 MB per part at 0.10 m/s, 1.4 m\n"
+      "apart), run.mcap about 0.65 MB per part at 100 Hz. Progress goes to stderr; Ctrl-C stops\n"
+      "after the current part and checks what was written. Exit code 1 when a check fails.");
+  c->callback([a] {
+    const auto scenario = tc::parse_scenario(a->scenario);
+    if (scenario == tc::Scenario::static_fetch)
+      throw trackpick::Error("--scenario static: the soak runs the continuous line");
+    if (!(a->sample_s >= 0.1 && a->sample_s <= 3600))
+      throw trackpick::Error(fmt::format("--sample-s {} out of range 0.1..3600 s", a->sample_s));
+    if (a->warmup < 0) throw trackpick::Error("--warmup must not be negative");
+    if (a->record_rate == 0)
+      throw trackpick::Error("--record-rate 0: the soak checks the recording; give 1..1000 Hz");
+    tc::RunOptions o;
+    o.scenario = scenario;
+    o.continuous = true;
+    o.belt_speed_mps = a->belt_speed;
+    tc::parse_spacing(a->spacing, o);
+    o.parts = a->parts;
+    o.seed = a->seed;
+    o.config = a->config;
+    o.report = false;
+    o.record_rate_hz = a->record_rate;
+    o.velocity_ratio = std::nullopt;  // as `trackpick run`: the tuning file's
+    o.max_yaw_correction_deg = std::nullopt;
+    o.out_dir = (fs::path(a->out) / "run").string();
+    tc::validate_run_options(o);
+    const int warmup = std::min(a->warmup, a->parts / 10);
+    const fs::path json_path = fs::path(a->out) / "soak.json";
+
+    std::vector<Sample> samples;
+    std::optional<tc::RunGauges> final_gauges;
+    const auto wall0 = std::chrono::steady_clock::now();
+    const int fds0 = open_fds();
+    const long rss0 = rss_kb();
+    double next_sample_t = 0;
+    std::size_t parts_seen = 0;
+    const fs::path summary_path = fs::path(o.out_dir) / "summary.json";
+    const auto monitor = [&](const tc::RunSummary& s, const tc::RunGauges& g) {
+      if (s.parts.size() == parts_seen && g.t_s < next_sample_t) return;
+      const bool new_part = s.parts.size() != parts_seen;
+      parts_seen = s.parts.size();
+      if (g.t_s >= next_sample_t) next_sample_t = g.t_s + a->sample_s;
+      Sample x;
+      x.t_s = g.t_s;
+      x.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      x.parts = static_cast<int>(s.parts.size());
+      x.rss_kb = rss_kb();
+      x.fds = open_fds();
+      std::error_code ec;
+      x.summary_bytes = fs::file_size(summary_path, ec);
+      if (ec) x.summary_bytes = 0;
+      x.g = g;
+      samples.push_back(x);
+      if (new_part && (x.parts % 10 == 0 || x.parts == a->parts))
+        std::fprintf(stderr,
+                     "part %d/%d  t %.0f s  wall %.0f s  rss %.1f MB  fds %d  line %zu  "
+                     "log ring hw %zu\n",
+                     x.parts, a->parts, x.t_s, x.wall_s, x.rss_kb / 1024.0, x.fds,
+                     g.line.line_parts, g.log_ring_high_water);
+    };
+    // the last call comes after the backend finished: the writers' final counts
+    const auto watch = [&](const tc::RunSummary& s, const tc::RunGauges& g) {
+      final_gauges = g;
+      monitor(s, g);
+    };
+    g_stop.store(false);
+    std::signal(SIGINT, eval_soak_on_sigint);
+    tc::RunArtifacts art;
+    const tc::RunSummary s =
+        tc::run_cell(o, trackpick::simcell::sim_backend_factory(), &g_stop, {}, &art, watch);
+    std::signal(SIGINT, SIG_DFL);
+    const int fds1 = open_fds();
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    const tc::RunGauges fg = final_gauges.value_or(tc::RunGauges{});
+
+    bool ok = true;
+    // the resident set after the warm-up (per-part samples only: one point per part served)
+    std::vector<double> px, py;
+    long rss_w = 0, rss_max = 0, rss_end = 0;
+    for (const Sample& x : samples)
+      if (x.parts >= warmup && x.parts > 0) {
+        if (px.empty() || x.parts != static_cast<int>(px.back())) {
+          px.push_back(x.parts);
+          py.push_back(static_cast<double>(x.rss_kb));
+        }
+        if (rss_w == 0) rss_w = x.rss_kb;
+        rss_max = std::max(rss_max, x.rss_kb);
+        rss_end = x.rss_kb;
+      }
+    const double growth_pct = rss_w > 0 ? 100.0 * (rss_end - rss_w) / rss_w : 0.0;
+    const double max_growth_pct = rss_w > 0 ? 100.0 * (rss_max - rss_w) / rss_w : 0.0;
+    const double slope_kb_per_100 = 100.0 * slope(px, py);
+    // judged when enough parts follow the warm-up for a trend (else reported only)
+    const bool rss_judged = static_cast<int>(px.size()) >= 20;
+    const bool rss_ok = !rss_judged || max_growth_pct <= a->max_growth_pct;
+    ok = ok && rss_ok;
+
+    // the queues: the most after the warm-up in the second half against the first half
+    struct Peak {
+      double first = 0, second = 0;
+    };
+    std::map<std::string, Peak> peaks;
+    const int half = warmup + (static_cast<int>(s.parts.size()) - warmup) / 2;
+    auto peak = [&](const char* name, double v, int parts) {
+      if (parts < warmup) return;
+      Peak& p = peaks[name];
+      (parts <= half ? p.first : p.second) = std::max(parts <= half ? p.first : p.second, v);
+    };
+    for (const Sample& x : samples) {
+      peak("line_parts", static_cast<double>(x.g.line.line_parts), x.parts);
+      peak("in_flight", x.g.line.in_flight, x.parts);
+      peak("arrivals", static_cast<double>(x.g.line.arrivals), x.parts);
+      peak("trail_samples", static_cast<double>(x.g.line.trail_samples), x.parts);
+    }
+    nlohmann::json queues = nlohmann::json::object();
+    bool queues_ok = true;
+    for (const auto& [name, p] : peaks) {
+      const bool bounded = p.second <= std::max(p.first, 1.0) ||
+                           (name == "trail_samples" && p.second <= fg.line.trail_capacity);
+      queues_ok = queues_ok && bounded;
+      queues[name] = {{"max_first_half", p.first}, {"max_second_half", p.second}, {"ok", bounded}};
+    }
+    queues["trail_capacity"] = fg.line.trail_capacity;
+    queues["log_ring_high_water"] = fg.log_ring_high_water;
+    queues["log_ring_capacity"] = fg.log_ring_capacity;
+    queues["record_queue_high_water_messages"] = fg.record_queue_high_water_messages;
+    queues["record_queue_high_water_bytes"] = fg.record_queue_high_water_bytes;
+    queues_ok = queues_ok && fg.log_ring_high_water < fg.log_ring_capacity;
+    queues["ok"] = queues_ok;
+    ok = ok && queues_ok;
+    const bool fds_ok = fds1 <= fds0;
+    ok = ok && fds_ok;
+
+    const nlohmann::json log_check = check_control_log(art.control_log, fg, s.sim_time_s, ok);
+    const nlohmann::json rec_check =
+        check_recording((fs::path(o.out_dir) / "run.mcap").string(), fg, ok);
+
+    std::map<std::string, int> missed;
+    for (const auto& p : s.parts)
+      if (p.outcome != tc::PartOutcome::placed_correct) ++missed[tc::to_string(p.cause)];
+    nlohmann::json by_reason = nlohmann::json::object();
+    for (const auto& [k, n] : missed) by_reason[k] = n;
+    std::error_code ec;
+    const std::uintmax_t summary_bytes = fs::file_size(summary_path, ec);
+    const bool complete = !s.interrupted && static_cast<int>(s.parts.size()) == a->parts;
+
+    nlohmann::json samples_json = nlohmann::json::array();
+    for (const Sample& x : samples) samples_json.push_back(sample_json(x));
+    const nlohmann::json doc = {
+        {"scenario", a->scenario},
+        {"seed", a->seed},
+        {"belt_speed_mps", a->belt_speed},
+        {"spacing", a->spacing},
+        {"parts_requested", a->parts},
+        {"record_rate_hz", a->record_rate},
+        {"sample_s", a->sample_s},
+        {"machine", machine()},
+        {"complete", complete},
+        {"stop_reason", s.stop_reason},
+        {"ok", ok},
+        {"run",
+         {{"parts_fed", s.parts_fed},
+          {"parts_served", s.parts.size()},
+          {"placed_correct", s.parts_placed_correct},
+          {"placed_wrong", s.parts_placed_wrong},
+          {"missed", s.parts_missed},
+          {"dropped", s.parts_dropped},
+          {"not_placed", by_reason},
+          {"parts_per_minute", s.parts_per_minute},
+          {"safety_stops", s.safety_stops},
+          {"collisions", s.collisions},
+          {"belt_stops", s.belt_stops},
+          {"sim_time_s", s.sim_time_s},
+          {"wall_time_s", wall_s},
+          {"summary", summary_path.string()}}},
+        {"memory",
+         {{"rss_start_kb", rss0},
+          {"warmup_parts", warmup},
+          {"rss_after_warmup_kb", rss_w},
+          {"rss_max_kb", rss_max},
+          {"rss_end_kb", rss_end},
+          {"growth_pct", growth_pct},
+          {"max_growth_pct", max_growth_pct},
+          {"slope_kb_per_100_parts", slope_kb_per_100},
+          {"judged", rss_judged},
+          {"ok", rss_ok}}},
+        {"files",
+         {{"fds_start", fds0},
+          {"fds_end", fds1},
+          {"summary_bytes", summary_bytes},
+          {"summary_bytes_per_part",
+           s.parts.empty() ? 0.0 : static_cast<double>(summary_bytes) / s.parts.size()},
+          {"ok", fds_ok}}},
+        {"queues", queues},
+        {"control_log", log_check},
+        {"recording", rec_check},
+        {"samples", samples_json}};
+    trackpick::app::write_json_atomically(doc, json_path);
+
+    std::printf("%-34s %s\n", "parts served / placed",
+                fmt::format("{} / {} ({:.1f} parts/min)", s.parts.size(), s.parts_placed_correct,
+                            s.parts_per_minute)
+                    .c_str());
+    std::string reasons;
+    for (const auto& [k, n] : missed)
+      reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", n, k);
+    std::printf("%-34s %s\n", "not placed", reasons.empty() ? "-" : reasons.c_str());
+    std::printf("%-34s %d / %d\n", "safety stops / collisions", s.safety_stops, s.collisions);
+    std::printf("%-34s %.0f s / %.0f s\n", "cell time / wall time", s.sim_time_s, wall_s);
+    std::printf("%-34s %.1f -> %.1f MB (max %.1f), %+.2f %% (max %+.2f %%)%s\n",
+                fmt::format("RSS after {} parts -> end", warmup).c_str(), rss_w / 1024.0,
+                rss_end / 1024.0, rss_max / 1024.0, growth_pct, max_growth_pct,
+                rss_judged ? "" : "  (too few parts to judge)");
+    std::printf("%-34s %.1f kB per 100 parts\n", "RSS slope after the warm-up", slope_kb_per_100);
+    std::printf("%-34s %d -> %d\n", "open files start -> end", fds0, fds1);
+    std::printf("%-34s %llu read, %llu dropped, %llu gaps, %llu out of order\n", "control log",
+                static_cast<unsigned long long>(log_check.value("records_read", 0ull)),
+                static_cast<unsigned long long>(log_check.value("dropped", 0ull)),
+                static_cast<unsigned long long>(log_check.value("sequence_gaps_read", 0ull)),
+                static_cast<unsigned long long>(log_check.value("sequence_backwards", 0ull) +
+                                                log_check.value("time_backwards", 0ull)));
+    std::printf("%-34s %llu read, %llu dropped, %llu gaps, %llu out of order\n", "recording",
+                static_cast<unsigned long long>(rec_check.value("messages_read", 0ull)),
+                static_cast<unsigned long long>(rec_check.value("dropped", 0ull)),
+                static_cast<unsigned long long>(rec_check.value("sequence_gaps", 0ull)),
+                static_cast<unsigned long long>(rec_check.value("out_of_order", 0ull)));
+    std::printf("%-34s line %g, in flight %g, trail %zu/%zu, log ring %zu/%zu, record queue %llu\n",
+                "queues: most after the warm-up", peaks["line_parts"].second,
+                peaks["in_flight"].second, fg.line.trail_samples, fg.line.trail_capacity,
+                fg.log_ring_high_water, fg.log_ring_capacity,
+                static_cast<unsigned long long>(fg.record_queue_high_water_messages));
+    std::printf("%-34s %.0f bytes per part\n", "summary.json",
+                s.parts.empty() ? 0.0 : static_cast<double>(summary_bytes) / s.parts.size());
+    std::printf("verdict: %s%s\n", ok ? "pass" : "FAIL", complete ? "" : " (run incomplete)");
+    std::printf("results: %s\n", json_path.string().c_str());
+    try {
+      const fs::path plot = fs::path(a->out) / "soak.png";
+      tc::write_soak_plot(json_path, plot);
+      std::printf("plot: %s\n", plot.string().c_str());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "warning: %s\n", e.what());
+    }
+    if (g_stop.load())
+      trackpick::app::exit_code() = 130;
+    else if (!ok)
+      trackpick::app::exit_code() = 1;
+  });
+});
+
+}  // namespace
