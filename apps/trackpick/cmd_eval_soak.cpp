@@ -59,14 +59,23 @@ extern "C" void eval_soak_on_sigint(int) {
   std::signal(SIGINT, SIG_DFL);
 }
 
-// resident set [kB] from /proc/self/status (0 where there is no /proc)
-long rss_kb() {
+// the resident set [kB] from /proc/self/status: all of it (VmRSS), and its anonymous part
+// (RssAnon: the heap and the stacks; the rest are mapped files such as the libraries); 0 where
+// there is no /proc
+struct Rss {
+  long total_kb = 0, anon_kb = 0;
+};
+Rss rss() {
   std::ifstream in("/proc/self/status");
   std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-  return 0;
+  Rss r;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) r.total_kb = std::stol(line.substr(6));
+    if (line.rfind("RssAnon:", 0) == 0) r.anon_kb = std::stol(line.substr(8));
+  }
+  return r;
 }
+long rss_kb() { return rss().total_kb; }
 
 int open_fds() {
   std::error_code ec;
@@ -78,7 +87,7 @@ int open_fds() {
 struct Sample {
   double t_s = 0, wall_s = 0;
   int parts = 0;  // parts served (records finished)
-  long rss_kb = 0;
+  long rss_kb = 0, anon_kb = 0;
   int fds = 0;
   std::uintmax_t summary_bytes = 0;
   tc::RunGauges g;
@@ -89,6 +98,7 @@ nlohmann::json sample_json(const Sample& s) {
           {"wall_s", s.wall_s},
           {"parts", s.parts},
           {"rss_kb", s.rss_kb},
+          {"rss_anon_kb", s.anon_kb},
           {"fds", s.fds},
           {"summary_bytes", s.summary_bytes},
           {"line_parts", s.g.line.line_parts},
@@ -311,7 +321,9 @@ const trackpick::app::CommandRegistrar reg(63, [](CLI::App& root) {
       x.t_s = g.t_s;
       x.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
       x.parts = static_cast<int>(s.parts.size());
-      x.rss_kb = rss_kb();
+      const Rss now = rss();
+      x.rss_kb = now.total_kb;
+      x.anon_kb = now.anon_kb;
       x.fds = open_fds();
       std::error_code ec;
       x.summary_bytes = fs::file_size(summary_path, ec);
@@ -344,16 +356,20 @@ const trackpick::app::CommandRegistrar reg(63, [](CLI::App& root) {
     bool ok = true;
     // the resident set after the warm-up (per-part samples only: one point per part served)
     std::vector<double> px, py;
-    long rss_w = 0, rss_max = 0, rss_end = 0;
+    long rss_w = 0, rss_max = 0, rss_end = 0, anon_w = 0, anon_max = 0, anon_end = 0;
+    std::vector<double> ay;
     for (const Sample& x : samples)
       if (x.parts >= warmup && x.parts > 0) {
         if (px.empty() || x.parts != static_cast<int>(px.back())) {
           px.push_back(x.parts);
           py.push_back(static_cast<double>(x.rss_kb));
+          ay.push_back(static_cast<double>(x.anon_kb));
         }
-        if (rss_w == 0) rss_w = x.rss_kb;
+        if (rss_w == 0) rss_w = x.rss_kb, anon_w = x.anon_kb;
         rss_max = std::max(rss_max, x.rss_kb);
         rss_end = x.rss_kb;
+        anon_max = std::max(anon_max, x.anon_kb);
+        anon_end = x.anon_kb;
       }
     const double growth_pct = rss_w > 0 ? 100.0 * (rss_end - rss_w) / rss_w : 0.0;
     const double max_growth_pct = rss_w > 0 ? 100.0 * (rss_max - rss_w) / rss_w : 0.0;
@@ -450,6 +466,11 @@ const trackpick::app::CommandRegistrar reg(63, [](CLI::App& root) {
           {"growth_pct", growth_pct},
           {"max_growth_pct", max_growth_pct},
           {"slope_kb_per_100_parts", slope_kb_per_100},
+          {"anon_after_warmup_kb", anon_w},
+          {"anon_max_kb", anon_max},
+          {"anon_end_kb", anon_end},
+          {"anon_max_growth_pct", anon_w > 0 ? 100.0 * (anon_max - anon_w) / anon_w : 0.0},
+          {"anon_slope_kb_per_100_parts", 100.0 * slope(px, ay)},
           {"judged", rss_judged},
           {"ok", rss_ok}}},
         {"files",
@@ -480,6 +501,9 @@ const trackpick::app::CommandRegistrar reg(63, [](CLI::App& root) {
                 rss_end / 1024.0, rss_max / 1024.0, growth_pct, max_growth_pct,
                 rss_judged ? "" : "  (too few parts to judge)");
     std::printf("%-34s %.1f kB per 100 parts\n", "RSS slope after the warm-up", slope_kb_per_100);
+    std::printf("%-34s %.1f -> %.1f MB (max %.1f), %.1f kB per 100 parts\n",
+                "anonymous (heap) part of it", anon_w / 1024.0, anon_end / 1024.0,
+                anon_max / 1024.0, 100.0 * slope(px, ay));
     std::printf("%-34s %d -> %d\n", "open files start -> end", fds0, fds1);
     std::printf("%-34s %llu read, %llu dropped, %llu gaps, %llu out of order\n", "control log",
                 static_cast<unsigned long long>(log_check.value("records_read", 0ull)),

@@ -89,6 +89,8 @@ TEST(EvalSoak, OnePartWritesCountsThatMatchTheRunAndItsFiles) {
     EXPECT_GE(x.at("t_s").get<double>(), t);
     t = x.at("t_s").get<double>();
     EXPECT_GT(x.at("rss_kb").get<long>(), 0);
+    EXPECT_GT(x.at("rss_anon_kb").get<long>(), 0);
+    EXPECT_LE(x.at("rss_anon_kb").get<long>(), x.at("rss_kb").get<long>());
     EXPECT_GT(x.at("fds").get<int>(), 2);
     EXPECT_LE(x.at("trail_samples").get<std::size_t>(),
               j.at("queues").at("trail_capacity").get<std::size_t>());

@@ -225,7 +225,7 @@ TEST(McapTest, FullQueueDropsInsteadOfBlocking) {
 
 // the queue's high-water marks: the backlog that built while the writer thread was held (a slow
 // disk), in messages and payload bytes, kept after it drained
-TEST(McapTest, SessionKeepsTheDeepestQueueItHad) {
+TEST(McapTest, TheRecorderKeepsTheDeepestQueueItHad) {
   RecordSession session;
   auto sink = std::make_shared<StuckSink>();
   session.add_sink(sink);

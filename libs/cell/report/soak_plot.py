@@ -3,7 +3,7 @@
 
 usage: soak_plot.py OUT.png SOAK.json
 SOAK.json is what `trackpick eval soak` writes (OUT/soak.json). Top: the resident set [MB] of every
-sample, the warm-up shaded. Bottom: the depths of the queues that could grow with the run (the
+sample and its anonymous part (the heap), the warm-up shaded. Bottom: the depths of the queues that could grow with the run (the
 line's queue, the parts in flight, the light-sensor edges not yet taken) on the left axis, the
 high-water marks of the control logger's ring and the recording's queue [messages] on the right.
 Writes OUT.png (or .svg by the suffix) and exits non-zero with a message naming the bad file.
@@ -48,10 +48,15 @@ def main():
     x = [r["parts"] for r in rows]
     warmup = float(j.get("memory", {}).get("warmup_parts", 0))
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    ax.plot(x, [r["rss_kb"] / 1024.0 for r in rows], color="tab:blue", linewidth=1)
+    ax.plot(x, [r["rss_kb"] / 1024.0 for r in rows], color="tab:blue", linewidth=1,
+            label="resident set")
+    anon = [s.get("rss_anon_kb") for s in j["samples"]]
+    if all(isinstance(a, (int, float)) and a > 0 for a in anon):
+        ax.plot(x, [a / 1024.0 for a in anon], color="tab:green", linewidth=1,
+                label="its anonymous part (heap)")
     if warmup > 0:
         ax.axvspan(0, warmup, color="grey", alpha=0.15, label=f"warm-up ({warmup:.0f} parts)")
-        ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="lower right")
     ax.set_ylabel("resident set [MB]")
     ax.set_ylim(bottom=0)
     ax.grid(True, alpha=0.3)
