@@ -59,6 +59,7 @@ pick_place:                          # grasp planning of the sequence (pick_plac
   pre_pick_joint_move: true          # pre-pick as a joint move when its checked path is clear (false: always the straight line)
   open_while_moving: true            # the fingers open on the way to pre-pick, confirmed there (false: opened before the move)
   direct_to_pre_place: true          # post-pick straight to pre-place when the held part's checked path is clear (false: by the initial point)
+  moving_part_allowance_s: 3.0       # a part on the running belt is kept clear of the way back from pre-place over this long after the move there (the place between)
 tracking:                            # the tracking cycle, both sensors (tracking_cell.hpp)
   velocity_ratio: 1.4                # [-] tool speed cap while tracking = this x belt speed (§7.2 working limit); 0 = no cap; `--velocity-ratio` overrides it
   tool_speed_mps: 0.5                # tool speed limit while tracking (table 4-1: ~50 cm/s)

@@ -281,6 +281,7 @@ void expect_same(const SequenceConfig& a, const SequenceConfig& b) {
   SAME(pre_pick_joint_move);
   SAME(open_while_moving);
   SAME(direct_to_pre_place);
+  SAME(moving_part_allowance_s);
   ASSERT_EQ(a.place.size(), b.place.size());
 }
 

@@ -112,6 +112,45 @@ TEST(PartRegistry, KeepsEveryStateChangeOfEachPartWithItsTime) {
   EXPECT_EQ(r.at(b).state, PartState::arrived);  // the other part untouched
 }
 
+// The parts still on the belt: recognized, not in the hand or taken off, not past the belt's end;
+// each carried along the belt from its stamp to now.
+TEST(PartRegistry, PartsOnTheBeltAreCarriedAlongItAndExcludeThoseTakenOff) {
+  tc::PartRegistry reg;
+  trackpick::tracking::BeltFrame belt;
+  belt.direction = Eigen::Vector3d::UnitY();
+  const double cpm = 1000.0;
+  const int passed = reg.arrive(1.0, 0);
+  reg.recognized(passed, "hub", Pose(Eigen::Translation3d(0.2, 0.1, 0.3)), 100, 1.1);
+  reg.finish(passed, PartState::passed, tc::PartOutcome::passed, tc::FailureCause::unreachable, "",
+             1.2);
+  const int held = reg.arrive(2.0, 200);
+  reg.recognized(held, "bracket", Pose(Eigen::Translation3d(0.0, 0.0, 0.3)), 300, 2.1);
+  reg.set_state(held, PartState::lift, 3.0);
+  const int placed = reg.arrive(3.0, 400);
+  reg.recognized(placed, "hub", Pose::Identity(), 400, 3.1);
+  reg.finish(placed, PartState::placed, tc::PartOutcome::placed_correct, tc::FailureCause::none, "",
+             4.0);
+  const int waiting = reg.arrive(4.0, 500);
+  reg.recognized(waiting, "hexbar", Pose(Eigen::Translation3d(0.0, -0.3, 0.3)), 500, 4.1);
+  (void)reg.arrive(5.0, 600);  // not recognized yet: no pose
+  const int off = reg.arrive(0.5, 0);
+  reg.recognized(off, "hub", Pose(Eigen::Translation3d(0.0, 0.45, 0.3)), 0, 0.6);
+  reg.finish(off, PartState::passed, tc::PartOutcome::passed, tc::FailureCause::unreachable, "",
+             0.7);
+  const std::vector<tc::PartOnBelt> kept = tc::parts_on_belt(reg, -1, belt, 700, cpm, 1.0);
+  ASSERT_EQ(kept.size(), 2u);  // the held, placed, unrecognized and carried-off ones left out
+  EXPECT_EQ(kept[0].id, passed);
+  EXPECT_NEAR(kept[0].T_base_part.translation().y(), 0.1 + 0.6, 1e-12);  // 600 counts on
+  EXPECT_NEAR(kept[0].T_base_part.translation().x(), 0.2, 1e-12);
+  // with the end farther: the first one too, still beside the others
+  EXPECT_EQ(tc::parts_on_belt(reg, -1, belt, 700, cpm, 2.0).size(), 3u);
+  EXPECT_EQ(kept[1].id, waiting);
+  EXPECT_NEAR(kept[1].T_base_part.translation().y(), -0.3 + 0.2, 1e-12);
+  // the part asked about is never among them; no encoder scale: none
+  EXPECT_EQ(tc::parts_on_belt(reg, waiting, belt, 700, cpm, 1.0).size(), 1u);
+  EXPECT_TRUE(tc::parts_on_belt(reg, -1, belt, 700, 0.0, 0.5).empty());
+}
+
 TEST(PartRegistry, RefusesChangesAfterTheEndAndUnknownParts) {
   tc::PartRegistry r;
   const int a = r.arrive(0.0, 0);

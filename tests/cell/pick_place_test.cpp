@@ -345,6 +345,51 @@ TEST(PickPlacePath, AJointMoveIsClearBesideTheBeltAndBlockedIntoItOrIntoAPart) {
   EXPECT_TRUE(pc.pp.joint_path_clear(q0, q_high, open));
 }
 
+// A part on the running belt is checked where it is at each instant of the move: one that will
+// reach the fingers' end point as the move ends blocks it though it starts far off; one that
+// gets there a second after the move ends blocks it only while the check looks past its end.
+TEST(PickPlacePath, APartOnTheRunningBeltIsCheckedWhereItIsAtEachInstant) {
+  PickCell pc;
+  control::ArmKinematics kin(pc.b.model());
+  const control::JointVector q0 = pc.seq.initial_q;
+  const Pose T_base_world = pc.b.model().T_world_base.inverse();
+  const double belt_top = (T_base_world * Eigen::Vector3d(0, 0, pc.cell.conveyor.top_height_m)).z();
+  Pose T_high = Pose::Identity();
+  T_high.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  T_high.translation() = T_base_world * Eigen::Vector3d(pc.cell.conveyor.center_xy.x(),
+                                                        pc.cell.conveyor.center_xy.y(), 0.0);
+  T_high.translation().z() = belt_top + 0.11;
+  control::JointVector q_high;
+  ASSERT_TRUE(solve_via_point(kin, pc.b.model(), T_high, q0, q_high));
+  PickPlace::PathCheck open;
+  open.mode = hal::GripperMode::kBasic;
+  open.opening_m = 0.1;
+  double duration = 0;
+  ASSERT_TRUE(pc.pp.joint_path_clear(q0, q_high, open, &duration));
+  ASSERT_GT(duration, 0.5);
+  const Eigen::Vector3d v = T_base_world.linear() * Eigen::Vector3d(0.3, 0, 0);  // along the belt
+  const Pose T_meet = kin.tool_at(q_high) * Eigen::Translation3d(0.05, 0, 0);
+  // standing where it starts: clear; moving: there as the move ends, blocked
+  Pose T_start = T_meet;
+  T_start.translation() -= v * duration;
+  pc.pp.set_belt_parts({{"hub", T_start}});
+  EXPECT_TRUE(pc.pp.joint_path_clear(q0, q_high, open));
+  pc.pp.set_belt_parts({{"hub", T_start, v}});
+  EXPECT_FALSE(pc.pp.joint_path_clear(q0, q_high, open));
+  // a second later than the move's end: clear, unless the check spans past it
+  T_start.translation() -= v * 1.0;
+  pc.pp.set_belt_parts({{"hub", T_start, v}});
+  EXPECT_TRUE(pc.pp.joint_path_clear(q0, q_high, open));
+  PickPlace::PathCheck later = open;
+  later.t_spread_s = 1.5;
+  EXPECT_FALSE(pc.pp.joint_path_clear(q0, q_high, later));
+  // ... or the move starts a second later
+  later.t_spread_s = 0;
+  later.t_start_s = 1.0;
+  EXPECT_FALSE(pc.pp.joint_path_clear(q0, q_high, later));
+  pc.pp.set_belt_parts({});
+}
+
 std::string case_name(const ::testing::TestParamInfo<Case>& info) {
   return std::string(info.param.type) + "_pose" + std::to_string(info.param.pose);
 }

@@ -119,6 +119,8 @@ std::vector<Field> pick_place_fields() {
       TP_FIELD("pick_place.pre_pick_joint_move", 0, 1, "", sequence.pre_pick_joint_move),
       TP_FIELD("pick_place.open_while_moving", 0, 1, "", sequence.open_while_moving),
       TP_FIELD("pick_place.direct_to_pre_place", 0, 1, "", sequence.direct_to_pre_place),
+      TP_FIELD("pick_place.moving_part_allowance_s", 0.0, 20.0, "s",
+               sequence.moving_part_allowance_s),
   };
 }
 
@@ -542,6 +544,7 @@ void SequenceTuning::apply(SequenceConfig& c) const noexcept {
   c.pre_pick_joint_move = pre_pick_joint_move;
   c.open_while_moving = open_while_moving;
   c.direct_to_pre_place = direct_to_pre_place;
+  c.moving_part_allowance_s = moving_part_allowance_s;
 }
 
 CellSettings::CellSettings() {

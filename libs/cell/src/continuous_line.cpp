@@ -403,6 +403,7 @@ class TrackingCell::ArmJob final : public CellTask {
     p.f.placed = PickOutcome{};
     c_.check_held(p.f.rec, p.f.plan, p.f.placed, *q_.summary);
     state(PartState::place);
+    c_.keep_clear_of_belt_parts(p.f.arrival.part);
     p.f.sequence = c_.pick_place_.place_task(*p.f.choice.grasp, p.f.plan, p.f.placed);
     s_ = S::place;
     return Step::next();

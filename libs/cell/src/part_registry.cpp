@@ -130,6 +130,32 @@ void PartRegistry::forget(int id) {
       parts_.end());
 }
 
+std::vector<PartOnBelt> parts_on_belt(const PartRegistry& registry, int except,
+                                      const tracking::BeltFrame& belt, std::int64_t counts_now,
+                                      double counts_per_metre, double s_max) {
+  std::vector<PartOnBelt> out;
+  if (!(counts_per_metre > 0)) return out;
+  for (const PartEntry& e : registry.parts()) {
+    if (e.id == except || !e.has_pose) continue;
+    switch (e.state) {
+      case PartState::placed:
+      case PartState::dropped:
+      case PartState::lift:
+      case PartState::verify:
+      case PartState::place:
+        continue;
+      default:
+        break;
+    }
+    const double travel = static_cast<double>(counts_now - e.pose_counts) / counts_per_metre;
+    Pose T = e.T_base_part;
+    T.translation() += travel * belt.direction;
+    if (belt.s_of(T.translation()) > s_max) continue;
+    out.push_back(PartOnBelt{e.id, e.type, T});
+  }
+  return out;
+}
+
 int PartRegistry::in_flight() const noexcept {
   return static_cast<int>(std::count_if(parts_.begin(), parts_.end(),
                                         [](const PartEntry& e) { return !e.finished(); }));

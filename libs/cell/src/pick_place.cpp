@@ -781,7 +781,7 @@ std::shared_ptr<PickJob> PickPlace::prepare_pick(const std::string& type,
 }
 
 bool PickPlace::joint_path_clear(const JointVector& q_from, const JointVector& q_to,
-                                 const PathCheck& what) const {
+                                 const PathCheck& what, double* duration_s) const {
   // the path of the move the sequence makes (sequence_joint_move()), planned from rest
   control::ArmKinematics kin(backend_.model());
   const auto mv = sequence_joint_move(backend_.model(), config_);
@@ -791,6 +791,7 @@ bool PickPlace::joint_path_clear(const JointVector& q_from, const JointVector& q
   mv->prepare(&from, kin);
   const motion::Trajectory<control::kDof>* traj = mv->planned_path();
   if (!traj) return false;
+  if (duration_s) *duration_s = traj->duration();
   const model::FingerJoints fq =
       model::finger_targets(cell_.gripper, gripper_geometry_, what.mode, what.opening_m);
   const model::FingerBoxes fingers = model::finger_boxes(cell_.gripper, gripper_geometry_, fq);
@@ -808,10 +809,27 @@ bool PickPlace::joint_path_clear(const JointVector& q_from, const JointVector& q
     held_bounds.T.translation() = 0.5 * (lo + hi);
     held_bounds.half = 0.5 * (hi - lo);
   }
+  // how far from the tool point the fingers and the held part reach, and each belt part's
+  // vertices from its origin: a part farther off the tool at an instant is not checked there
+  double reach = 0.0;
+  for (const model::OrientedBox& f : fingers)
+    reach = std::max(reach, f.T.translation().norm() + f.half.norm());
+  if (held)
+    reach = std::max(
+        reach, (what.T_tool_held * held_bounds.T).translation().norm() + held_bounds.half.norm());
+  std::vector<double> part_radius;
+  part_radius.reserve(belt_parts_.size());
+  for (const BeltPart& bp : belt_parts_) {
+    double r = 0.0;
+    if (const std::vector<Eigen::Vector3d>* m = part_mesh(bp.type))
+      for (const Eigen::Vector3d& x : *m) r = std::max(r, x.norm());
+    part_radius.push_back(r);
+  }
   motion::DofVector<control::kDof> p, v, a, j;
   const int n = config_.path_check_samples;
   for (int k = 0; k <= n; ++k) {
-    traj->at_time(traj->duration() * k / n, p, v, a, j);
+    const double t_k = traj->duration() * k / n;
+    traj->at_time(t_k, p, v, a, j);
     JointVector q;
     for (int i = 0; i < control::kDof; ++i) q[i] = p[static_cast<std::size_t>(i)];
     const Pose T = kin.tool_at(q);
@@ -830,19 +848,34 @@ bool PickPlace::joint_path_clear(const JointVector& q_from, const JointVector& q
         for (const model::OrientedBox& o : obstacles_base_)
           if (model::point_in_box(o, T_part * x, c)) return false;
     }
-    for (const BeltPart& bp : belt_parts_) {
+    for (std::size_t b = 0; b < belt_parts_.size(); ++b) {
+      const BeltPart& bp = belt_parts_[b];
       const std::vector<Eigen::Vector3d>* m = part_mesh(bp.type);
       if (!m) continue;
       model::OrientedBox held_box = held_bounds;
       held_box.T = T * what.T_tool_held * held_bounds.T;
-      for (const Eigen::Vector3d& x : *m) {
-        const Eigen::Vector3d p_base = bp.T_base_part * x;
-        for (const model::OrientedBox& f : fingers) {
-          model::OrientedBox fb = f;
-          fb.T = T * f.T;
-          if (model::point_in_box(fb, p_base, c)) return false;
+      // a moving part: where it is at this instant of the move, and on its way over the spread
+      // (every finger_sweep_step_m of its travel)
+      const double speed = bp.v_base.norm();
+      const double travel = speed * what.t_spread_s;
+      const int shifts =
+          speed > 0 ? 1 + static_cast<int>(std::ceil(travel / config_.finger_sweep_step_m)) : 1;
+      for (int i = 0; i < shifts; ++i) {
+        const double t =
+            what.t_start_s + t_k + (shifts > 1 ? what.t_spread_s * i / (shifts - 1) : 0.0);
+        const Eigen::Vector3d shift = bp.v_base * t;
+        if ((bp.T_base_part.translation() + shift - T.translation()).norm() >
+            part_radius[b] + reach + c)
+          continue;
+        for (const Eigen::Vector3d& x : *m) {
+          const Eigen::Vector3d p_base = bp.T_base_part * x + shift;
+          for (const model::OrientedBox& f : fingers) {
+            model::OrientedBox fb = f;
+            fb.T = T * f.T;
+            if (model::point_in_box(fb, p_base, c)) return false;
+          }
+          if (held && model::point_in_box(held_box, p_base, c)) return false;
         }
-        if (held && model::point_in_box(held_box, p_base, c)) return false;
       }
     }
   }
@@ -1075,8 +1108,13 @@ std::vector<Stage> place_stages(const PickPlace& pp, CellBackend& backend,
       PickPlace::PathCheck open;
       open.mode = mode;
       open.opening_m = g.opening_m;
-      sh->direct = pp.joint_path_clear(q_now, q_pre, held) &&
-                   pp.joint_path_clear(q_pre, config.initial_q, open);
+      double t_held = 0;
+      sh->direct = pp.joint_path_clear(q_now, q_pre, held, &t_held);
+      // the way back starts after the place (down, open, up): a part on a running belt is
+      // checked over the place's allowance after the move to pre-place
+      open.t_start_s = t_held;
+      open.t_spread_s = config.moving_part_allowance_s;
+      sh->direct = sh->direct && pp.joint_path_clear(q_pre, config.initial_q, open);
       if (sh->direct) {
         out.reached = PickStep::pre_place;
         return r.prep_joint_move(s, q_pre, "pre-place");

@@ -155,6 +155,7 @@ TrackingCellConfig run_tracking_config(const model::CellConfig& cell, const Pose
   tc.belt.half_width = cv.width_m / 2;
   tc.belt.s_start = cv.light_sensor_x_m - settings.window_start_before_sensor_m;
   tc.belt.s_exit = cv.length_m / 2 - settings.window_end_before_belt_end_m;
+  tc.belt_end_s = cv.length_m / 2;
   tc.thesis.strike_s_m = cv.light_sensor_x_m + settings.strike_after_sensor_m;
   tc.min_tool_height_m = cell.gripper.pad_length_m / 2 + settings.min_tool_height_above_pad_m;
   return tc;

@@ -324,6 +324,18 @@ void TrackingCell::recover(RunSummary& summary, const grasp::Grasp& g) {
   statics_.recover_from_safety_stop(summary, faults);
 }
 
+void TrackingCell::keep_clear_of_belt_parts(int id) {
+  const hal::ConveyorStatus& cs = backend_.conveyor().status();
+  const Eigen::Vector3d v = cs.running
+                                ? Eigen::Vector3d(cs.speed_setpoint_mps * config_.belt.direction)
+                                : Eigen::Vector3d::Zero();
+  std::vector<PickPlace::BeltPart> others;
+  for (const PartOnBelt& p : parts_on_belt(parts_, id, config_.belt, cs.encoder_counts,
+                                           cs.counts_per_metre, config_.belt_end_s))
+    others.push_back(PickPlace::BeltPart{p.type, p.T_base_part, v});
+  pick_place_.set_belt_parts(std::move(others));
+}
+
 // the edges the last part makes itself as the rest of it passes the beam (a bracket's legs break
 // it twice; a missed part rides through) are no arrivals: those within its length along the belt
 // of its own edge
@@ -697,6 +709,7 @@ class TrackingCell::LineFlow final : public CellTask {
     f_.placed = PickOutcome{};
     c_.check_held(f_.rec, f_.plan, f_.placed, summary_);
     state(PartState::place);
+    c_.keep_clear_of_belt_parts(f_.arrival.part);
     f_.sequence = c_.pick_place_.place_task(*f_.choice.grasp, f_.plan, f_.placed);
     return go(S::place);
   }

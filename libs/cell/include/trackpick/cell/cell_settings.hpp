@@ -54,6 +54,7 @@ struct SequenceTuning {
   bool pre_pick_joint_move = SequenceConfig{}.pre_pick_joint_move;
   bool open_while_moving = SequenceConfig{}.open_while_moving;
   bool direct_to_pre_place = SequenceConfig{}.direct_to_pre_place;
+  double moving_part_allowance_s = SequenceConfig{}.moving_part_allowance_s;
   /// Into a sequence loaded from the cell file.
   void apply(SequenceConfig& sequence) const noexcept;
 };

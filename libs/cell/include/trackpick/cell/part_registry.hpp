@@ -10,6 +10,7 @@
 
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/common/pose.hpp"
+#include "trackpick/tracking/types.hpp"
 
 namespace trackpick::cell {
 
@@ -66,5 +67,20 @@ class PartRegistry {
   std::deque<PartEntry> parts_;
   int next_id_ = 1;
 };
+
+/// A part the line knows lying on the belt.
+struct PartOnBelt {
+  int id = 0;
+  std::string type;
+  Pose T_base_part = Pose::Identity();  ///< carried along the belt to the given count
+};
+
+/// The parts of `registry` still on the belt besides part `except`: recognized, neither taken
+/// off it (placed, dropped, or in the hand: lift, verify, place) nor carried past `s_max` along
+/// `belt`; their poses carried from their stamps to the encoder count `counts_now`
+/// (`counts_per_metre`, > 0; else none).
+std::vector<PartOnBelt> parts_on_belt(const PartRegistry& registry, int except,
+                                      const tracking::BeltFrame& belt, std::int64_t counts_now,
+                                      double counts_per_metre, double s_max);
 
 }  // namespace trackpick::cell

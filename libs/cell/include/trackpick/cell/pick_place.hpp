@@ -96,6 +96,10 @@ struct SequenceConfig {
   bool open_while_moving = true;
   /// Post-pick straight to pre-place when joint_path_clear() passes it (else by the initial point)
   bool direct_to_pre_place = true;
+  /// A part moving on the running belt is kept clear of the way back from pre-place to the
+  /// initial point over this long after that move's planned start (the place between: down,
+  /// open, up) [s]
+  double moving_part_allowance_s = 3.0;
   /// A joint move to pre-pick ends this far inside every joint limit [deg] (the straight
   /// approach from there stays clear of them; else the line to pre-pick)
   double pre_pick_joint_margin_deg = 6.0;
@@ -243,14 +247,16 @@ class PickPlace {
   const SequenceConfig& config() const noexcept { return config_; }
   /// The grasp check between post-pick and the transfer (empty: none).
   void set_post_pick_hook(PostPickHook hook) { post_pick_hook_ = std::move(hook); }
-  /// A part lying on the belt beside the one to pick (a detection of the last look).
+  /// A part on the belt beside the one to pick (a detection of the last look, or a part the
+  /// line knows, carried along the belt to now).
   struct BeltPart {
     std::string type;
-    Pose T_base_part = Pose::Identity();
+    Pose T_base_part = Pose::Identity();               ///< now
+    Eigen::Vector3d v_base = Eigen::Vector3d::Zero();  ///< its velocity [m/s] (a running belt)
   };
   /// The other parts on the belt for the next sequences: joint_path_clear() keeps the fingers
   /// and the held part clear of them too (a joint move straight over the belt can sweep through
-  /// a part let pass downstream). Empty: none known (the tracking cells).
+  /// a part let pass downstream). Empty: none known.
   void set_belt_parts(std::vector<BeltPart> parts) { belt_parts_ = std::move(parts); }
   /// Yaw error injected at every grasp (empty: none).
   void set_grasp_yaw_error(GraspYawError error) { grasp_yaw_error_ = std::move(error); }
@@ -304,6 +310,10 @@ class PickPlace {
     Pose T_tool_held = Pose::Identity();  ///< ... its pose in the tool frame
     std::string avoid;  ///< type of a part on the belt to keep clear of ("": none)
     Pose T_base_avoid = Pose::Identity();  ///< ... its pose (base frame)
+    /// The move starts this long from now [s]: a moving belt part is where it is then ...
+    double t_start_s = 0.0;
+    /// ... and anywhere on its way over this long after each instant of the move [s]
+    double t_spread_s = 0.0;
   };
   /// Whether a JointMove from rest at `q_from` to `q_to` keeps the fingers and the held part
   /// `config().path_clearance_m` clear of the cell's fixed obstacles (floor, the conveyor with
@@ -313,8 +323,11 @@ class PickPlace {
   /// `config().path_check_samples` points of its path. The path is that of the move's
   /// time-synchronized jerk-limited plan at `config().speed_factor` (the tool-speed cap scales
   /// time only, so it keeps the path); meshes as part_mesh() (a type without one: not checked).
+  /// A moving belt part (BeltPart::v_base) is checked where it is at each instant of the move
+  /// (the planned path's time, from `what.t_start_s`, over `what.t_spread_s` on). `duration_s`
+  /// (when given): the move's planned duration.
   bool joint_path_clear(const control::JointVector& q_from, const control::JointVector& q_to,
-                        const PathCheck& what) const;
+                        const PathCheck& what, double* duration_s = nullptr) const;
   /// The mesh vertices of `type` in its part frame (nullptr when the type's mesh is unknown).
   const std::vector<Eigen::Vector3d>* part_mesh(const std::string& type) const;
   /// Release and pre-release poses of a place, found before the pick.

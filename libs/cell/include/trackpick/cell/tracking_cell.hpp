@@ -103,6 +103,8 @@ struct TrackingCellConfig {
   /// The belt in the base frame; `s_start` .. `s_exit` bound every window (the per-part exit is
   /// the end of the reachable span, never beyond this one).
   tracking::BeltFrame belt;
+  /// The belt's downstream end along it [m]: a part carried past it has left the belt.
+  double belt_end_s = 0.5;
   tracking::ThesisParams thesis;
   tracking::RendezvousParams rendezvous;
   tracking::SegmenterParams segmenter;  ///< roi is set from the belt window at start-up
@@ -357,6 +359,9 @@ class TrackingCell : private BeltPartSensor {
   /// After a stop while tracking: the belt stands, the fault is reset, the hand lets the part go
   /// where it is (it is missed; it rides on when the belt restarts).
   void recover(RunSummary& summary, const grasp::Grasp& g);
+  /// The place of part `id` keeps clear of the other parts the line knows on the belt (let
+  /// pass, missed, waiting), carried to now and moving with the belt when it runs.
+  void keep_clear_of_belt_parts(int id);
   /// The belt's travel since the encoder showed `counts` [m] (0 while its scale is unknown).
   double travel_since(std::int64_t counts) const;
 
