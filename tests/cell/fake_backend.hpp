@@ -3,7 +3,8 @@
 // core in lockstep over the rigid-arm plant of the control tests (the robot model's dynamics), a
 // gripper whose fingers move at a fixed speed and stop on an object when the test puts one
 // between them, a conveyor whose encoder integrates the belt's speed, and cameras that deliver
-// nothing (the tasks' part sensors are scripted by the tests). No MuJoCo, no rendering.
+// nothing unless a test scripts their frames (the tasks' part sensors are scripted by the tests).
+// No MuJoCo, no rendering.
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -88,21 +89,23 @@ class FakeConveyor final : public hal::Conveyor {
   double travel_m_ = 0;
 };
 
-class IdleRgbdCamera final : public hal::RgbdCamera {
+// A camera that delivers nothing unless the test scripts it: `script` (when set) answers every
+// grab (it fills the frame, stamps it and says what grab() returns: a new frame, none, a fault).
+template <class Camera, class Frame>
+class ScriptedCamera final : public Camera {
  public:
-  IdleRgbdCamera() : hal::RgbdCamera("idle kinect") {}
+  explicit ScriptedCamera(const char* name) : Camera(name) {}
+  std::function<hal::FrameResult(Frame&)> script;
+  int grabs = 0;  // grab() calls so far
   hal::Intrinsics intrinsics() const noexcept override { return {}; }
   double rate_hz() const noexcept override { return 30.0; }
-  hal::FrameResult grab(hal::RgbdFrame&) override { return hal::FrameResult::kNoNewFrame; }
+  hal::FrameResult grab(Frame& out) override {
+    ++grabs;
+    return script ? script(out) : hal::FrameResult::kNoNewFrame;
+  }
 };
-
-class IdleRgbCamera final : public hal::RgbCamera {
- public:
-  IdleRgbCamera() : hal::RgbCamera("idle webcam") {}
-  hal::Intrinsics intrinsics() const noexcept override { return {}; }
-  double rate_hz() const noexcept override { return 30.0; }
-  hal::FrameResult grab(hal::RgbFrame&) override { return hal::FrameResult::kNoNewFrame; }
-};
+using FakeRgbdCamera = ScriptedCamera<hal::RgbdCamera, hal::RgbdFrame>;
+using FakeRgbCamera = ScriptedCamera<hal::RgbCamera, hal::RgbFrame>;
 
 class FakeBackend final : public CellBackend, private control::LockstepPlant {
  public:
@@ -157,6 +160,8 @@ class FakeBackend final : public CellBackend, private control::LockstepPlant {
 
   FakeGripper& fake_gripper() { return gripper_; }
   FakeConveyor& fake_conveyor() { return conveyor_; }
+  FakeRgbdCamera& fake_kinect() { return kinect_; }
+  FakeRgbCamera& fake_webcam() { return webcam_; }
   control::test::RigidArm& arm() { return arm_; }
   std::uint64_t cycles() const { return cycles_; }
   // called after every cycle (the test's script: a push, a part between the fingers...)
@@ -180,8 +185,8 @@ class FakeBackend final : public CellBackend, private control::LockstepPlant {
   std::unique_ptr<control::Executive> exec_;
   FakeGripper gripper_;
   FakeConveyor conveyor_;
-  IdleRgbdCamera kinect_;
-  IdleRgbCamera webcam_;
+  FakeRgbdCamera kinect_{"fake kinect"};
+  FakeRgbCamera webcam_{"fake webcam"};
   std::int64_t t_ns_ = 0;
   std::uint64_t cycles_ = 0;
 };

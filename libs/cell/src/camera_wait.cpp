@@ -8,27 +8,13 @@
 namespace trackpick::cell {
 namespace {
 
+// the wait run to its end, the backend advanced between the polls
 template <class Camera, class Frame>
 bool wait_fresh(CellBackend& backend, Camera& cam, Frame& out, double timeout_s) {
-  if (!cam.active() && cam.activate() != hal::Result::kOk) return false;
-  const double t_asked = backend.time_s();
-  const double step = 1.0 / std::max(1.0, cam.rate_hz()) / 2;
-  bool got = false;
-  while (backend.time_s() - t_asked < timeout_s) {
-    const hal::FrameResult r = cam.grab(out);
-    if (r == hal::FrameResult::kNewFrame && static_cast<double>(out.stamp_ns) * 1e-9 >= t_asked) {
-      got = true;
-      break;
-    }
-    if (r == hal::FrameResult::kFault) {
-      spdlog::warn("{} fault: {}", cam.name(), cam.fault_message());
-      (void)cam.reset_fault();
-      (void)cam.activate();
-    }
-    backend.advance(step);
-  }
-  (void)cam.deactivate();  // it looks only when asked (saves rendering in the sim, bandwidth live)
-  return got;
+  FreshFrameWait wait;
+  if (!wait.start(backend, cam, timeout_s)) return false;
+  while (!wait.poll(backend, cam, out)) backend.advance(wait.period_s());
+  return wait.got();
 }
 
 }  // namespace
@@ -43,7 +29,8 @@ bool wait_for_fresh_frame(CellBackend& backend, hal::RgbCamera& camera, hal::Rgb
   return wait_fresh(backend, camera, out, timeout_s);
 }
 
-bool FreshFrameWait::start(CellBackend& backend, hal::RgbdCamera& cam, double timeout_s) {
+template <class Camera>
+bool FreshFrameWait::start_on(CellBackend& backend, Camera& cam, double timeout_s) {
   got_ = false;
   if (!cam.active() && cam.activate() != hal::Result::kOk) return false;
   t_asked_ = backend.time_s();
@@ -52,7 +39,8 @@ bool FreshFrameWait::start(CellBackend& backend, hal::RgbdCamera& cam, double ti
   return true;
 }
 
-bool FreshFrameWait::poll(CellBackend& backend, hal::RgbdCamera& cam, hal::RgbdFrame& out) {
+template <class Camera, class Frame>
+bool FreshFrameWait::poll_on(CellBackend& backend, Camera& cam, Frame& out) {
   if (backend.time_s() - t_asked_ < timeout_s_) {
     const hal::FrameResult r = cam.grab(out);
     if (r == hal::FrameResult::kNewFrame && static_cast<double>(out.stamp_ns) * 1e-9 >= t_asked_) {
@@ -66,8 +54,21 @@ bool FreshFrameWait::poll(CellBackend& backend, hal::RgbdCamera& cam, hal::RgbdF
       return false;
     }
   }
-  (void)cam.deactivate();
+  (void)cam.deactivate();  // it looks only when asked (saves rendering in the sim, bandwidth live)
   return true;
+}
+
+bool FreshFrameWait::start(CellBackend& backend, hal::RgbdCamera& cam, double timeout_s) {
+  return start_on(backend, cam, timeout_s);
+}
+bool FreshFrameWait::start(CellBackend& backend, hal::RgbCamera& cam, double timeout_s) {
+  return start_on(backend, cam, timeout_s);
+}
+bool FreshFrameWait::poll(CellBackend& backend, hal::RgbdCamera& cam, hal::RgbdFrame& out) {
+  return poll_on(backend, cam, out);
+}
+bool FreshFrameWait::poll(CellBackend& backend, hal::RgbCamera& cam, hal::RgbFrame& out) {
+  return poll_on(backend, cam, out);
 }
 
 }  // namespace trackpick::cell

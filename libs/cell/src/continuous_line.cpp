@@ -95,6 +95,7 @@ void TrackingCell::finish_line_part(LineQueue& q, LinePart& p) {
                     p.f.rec.failure, now);
     p.f.rec.states = parts_.at(id).timeline;
   }
+  statics_.recover_gripper();  // blocking: the looker finishes parts too (docs/cell.md)
   statics_.finish_part(*q.summary, p.f.rec);
   p.done = true;
   ++q.finished;
@@ -292,7 +293,7 @@ class TrackingCell::ArmJob final : public CellTask {
   }
 
  private:
-  enum class S : std::uint8_t { ready, to_ready, intercept, place, home };
+  enum class S : std::uint8_t { ready, to_ready, intercept, check, place, home, recovering };
   Step step() override {
     switch (s_) {
       case S::ready:
@@ -301,10 +302,14 @@ class TrackingCell::ArmJob final : public CellTask {
         return to_ready();
       case S::intercept:
         return intercept();
+      case S::check:
+        return check();
       case S::place:
         return place();
       case S::home:
         return home();
+      case S::recovering:
+        return recovering();
     }
     return Step::done();
   }
@@ -392,8 +397,7 @@ class TrackingCell::ArmJob final : public CellTask {
     if (!c_.record_intercept(p.f, io, *q_.summary)) {
       if (c_.backend_.core().core_state() == control::CoreState::fault) {
         state(PartState::recover);
-        c_.recover(*q_.summary, *p.f.choice.grasp);
-        restart_belt();
+        return recover(c_.stop_recovery(*q_.summary, p.f.choice.grasp), &p);
       }
       c_.finish_line_part(q_, p);
       return go_home();
@@ -401,7 +405,17 @@ class TrackingCell::ArmJob final : public CellTask {
     state(PartState::lift);
     p.f.t_place = now();
     p.f.placed = PickOutcome{};
-    c_.check_held(p.f.rec, p.f.plan, p.f.placed, *q_.summary);
+    p.f.sequence = c_.check_held_task(p.f.rec, p.f.plan, p.f.placed, *q_.summary);
+    s_ = S::check;
+    return Step::next();
+  }
+  // the grasp check (eye in hand) before the place
+  Step check() {
+    LinePart& p = *p_;
+    if (p.f.sequence) {
+      const double wait = p.f.sequence->tick();
+      if (!p.f.sequence->finished()) return Step::wait(wait);
+    }
     state(PartState::place);
     p.f.sequence = c_.pick_place_.place_task(*p.f.choice.grasp, p.f.plan, p.f.placed);
     s_ = S::place;
@@ -415,7 +429,8 @@ class TrackingCell::ArmJob final : public CellTask {
     p.f.sequence.reset();
     p_ = nullptr;
     if (!p.f.placed.success) {
-      c_.record_place(p.f, p.f.placed, *q_.summary);
+      std::unique_ptr<CellTask> recovery = c_.record_place(p.f, p.f.placed, *q_.summary);
+      if (recovery) return recover(std::move(recovery), &p);
       restart_belt();
       c_.finish_line_part(q_, p);
       return go_home();
@@ -441,11 +456,14 @@ class TrackingCell::ArmJob final : public CellTask {
     auto& core = c_.backend_.core();
     if (home_out_.failure != PickFailure::none) {
       spdlog::warn("back to the initial point failed: {}", home_out_.reason);
-      if (core.core_state() == control::CoreState::fault) {
-        c_.statics_.recover_from_safety_stop(*q_.summary, core.faults());
-        restart_belt();
-      }
+      if (core.core_state() == control::CoreState::fault)
+        return recover(c_.stop_recovery(*q_.summary, nullptr), nullptr);
     }
+    return after_home();
+  }
+  // the line goes on once the core is idle
+  Step after_home() {
+    auto& core = c_.backend_.core();
     if (core.core_state() != control::CoreState::idle) {
       q_.summary->stop_reason = fmt::format(
           "the cell does not recover from the stop (core {}, faults: {})",
@@ -456,6 +474,26 @@ class TrackingCell::ArmJob final : public CellTask {
     }
     s_ = S::ready;
     return Step::next();
+  }
+
+  // after a safety stop: its recovery as a task (StopRecovery), then the belt restarted and, for
+  // the part `p` the arm served, its record finished and the way home; without one, the line
+  // goes on from the way home's end
+  Step recover(std::unique_ptr<CellTask> recovery, LinePart* p) {
+    recovery_ = std::move(recovery);
+    recovered_part_ = p;
+    s_ = S::recovering;
+    return Step::next();
+  }
+  Step recovering() {
+    const double wait = recovery_->tick();
+    if (!recovery_->finished()) return Step::wait(wait);
+    recovery_.reset();
+    restart_belt();
+    if (!recovered_part_) return after_home();
+    c_.finish_line_part(q_, *recovered_part_);
+    recovered_part_ = nullptr;
+    return go_home();
   }
 
   // after a stop that took the belt with it, the line runs on
@@ -472,6 +510,8 @@ class TrackingCell::ArmJob final : public CellTask {
   LinePart* p_ = nullptr;  // the part the arm serves
   std::unique_ptr<CellTask> home_;
   PickOutcome home_out_;
+  std::unique_ptr<CellTask> recovery_;  // after a safety stop
+  LinePart* recovered_part_ = nullptr;  // the part served when it came
   std::optional<control::JointVector> q_ready_;
   bool at_ready_ = false;                         // at the ready pose, or it was tried
   std::optional<control::JointMove> ready_move_;  // lives until the core let go of it

@@ -303,11 +303,38 @@ bool EyeInHandCell::WebcamSensor::silhouette_centroid(const Pose& T_webcam_base,
   return true;
 }
 
-void EyeInHandCell::check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out,
-                               RunSummary& summary) {
-  if (!last_grasp_valid_) return;
-  if (pick_place().check_held(last_grasp_, plan, out)) record_grasp_check(out, rec, summary);
+namespace {
+
+// the grasp check of a part lifted off the belt, its result into the record once it finished
+class RecordedCheck final : public CellTask {
+ public:
+  RecordedCheck(std::unique_ptr<CellTask> check, PartRecord& rec, PickOutcome& out,
+                RunSummary& summary)
+      : check_(std::move(check)), rec_(rec), out_(out), summary_(summary) {}
+
+ private:
+  Step step() override {
+    const double wait = check_->tick();
+    if (!check_->finished()) return Step::wait(wait);
+    record_grasp_check(out_, rec_, summary_);
+    return Step::done();
+  }
+  std::unique_ptr<CellTask> check_;
+  PartRecord& rec_;
+  PickOutcome& out_;
+  RunSummary& summary_;
+};
+
+}  // namespace
+
+std::unique_ptr<CellTask> EyeInHandCell::check_held_task(PartRecord& rec,
+                                                         PickPlace::PlacePlan& plan,
+                                                         PickOutcome& out, RunSummary& summary) {
+  if (!last_grasp_valid_) return nullptr;
   last_grasp_valid_ = false;
+  std::unique_ptr<CellTask> check = pick_place().check_held_task(last_grasp_, plan, out);
+  if (!check) return nullptr;
+  return std::make_unique<RecordedCheck>(std::move(check), rec, out, summary);
 }
 
 }  // namespace trackpick::cell

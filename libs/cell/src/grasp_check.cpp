@@ -37,10 +37,6 @@ GraspChecker::GraspChecker(CellBackend& backend, grasp::GraspVerifier verifier,
   if (!config_.frame_dir.empty()) std::filesystem::create_directories(config_.frame_dir);
 }
 
-bool GraspChecker::grab_frame(hal::RgbFrame& frame) {
-  return wait_for_fresh_frame(backend_, backend_.webcam(), frame, config_.frame_timeout_s);
-}
-
 namespace {
 // yaw of `T` about its own z axis (rotation part only) [rad]
 double yaw_about_z(const Pose& T) {
@@ -77,8 +73,8 @@ void GraspChecker::record_revision(const PostPickContext& ctx, double residual_r
   }
 }
 
-PostPickCheck GraspChecker::operator()(const PostPickContext& ctx) {
-  PostPickCheck c;
+bool GraspChecker::begin_check(const PostPickContext& ctx, PostPickCheck& c) {
+  c = PostPickCheck{};
   // a grasp the verifier never saw (no classifier for the type's pose): its verdict would be a
   // guess
   bool known = verifier_.model().knows(ctx.type, ctx.stable_pose);
@@ -90,15 +86,63 @@ PostPickCheck GraspChecker::operator()(const PostPickContext& ctx) {
   }
   if (!known) {
     c.verdict = "not verified";
-    return c;
+    return false;
   }
   c.revision_yaw_rad = yaw_about_z(ctx.T_base_tool_taught.inverse() * ctx.T_base_tool_planned);
   ++looks_;
-  backend_.advance(config_.settle_s);
-  if (!grab_frame(frame_)) {
-    c.verdict = "no webcam frame";
-    return c;  // placed unverified
+  return true;
+}
+
+class GraspChecker::CheckTask final : public CellTask {
+ public:
+  CheckTask(GraspChecker& checker, const PostPickContext& ctx, PostPickCheck& check)
+      : k_(checker), ctx_(ctx), c_(check) {}
+
+ private:
+  enum class S : std::uint8_t { begin, settle, frame };
+  Step step() override {
+    CellBackend& b = k_.backend_;
+    switch (s_) {
+      case S::begin:
+        if (!k_.begin_check(ctx_, c_)) return Step::done();
+        s_ = S::settle;
+        return Step::wait(k_.config_.settle_s);  // the part stops swinging
+      case S::settle:
+        if (!wait_.start(b, b.webcam(), k_.config_.frame_timeout_s)) return no_frame();
+        s_ = S::frame;
+        return Step::next();
+      case S::frame:
+        if (!wait_.poll(b, b.webcam(), k_.frame_)) return Step::wait(wait_.period_s());
+        if (!wait_.got()) return no_frame();
+        k_.classify(ctx_, c_);
+        return Step::done();
+    }
+    return Step::done();
   }
+  Step no_frame() {
+    c_.verdict = "no webcam frame";
+    return Step::done();  // placed unverified
+  }
+  GraspChecker& k_;
+  PostPickContext ctx_;
+  PostPickCheck& c_;
+  S s_ = S::begin;
+  FreshFrameWait wait_;
+};
+
+std::unique_ptr<CellTask> GraspChecker::check_task(const PostPickContext& ctx,
+                                                   PostPickCheck& check) {
+  return std::make_unique<CheckTask>(*this, ctx, check);
+}
+
+PostPickCheck GraspChecker::operator()(const PostPickContext& ctx) {
+  PostPickCheck c;
+  const std::unique_ptr<CellTask> task = check_task(ctx, c);
+  CellRuntime(backend_).run(*task);
+  return c;
+}
+
+void GraspChecker::classify(const PostPickContext& ctx, PostPickCheck& c) {
   const Stopwatch sw;
   grasp::GraspCheckResult result = grasp::GraspCheckResult::no_part;
   try {
@@ -114,7 +158,7 @@ PostPickCheck GraspChecker::operator()(const PostPickContext& ctx) {
   } catch (const Error& e) {
     spdlog::warn("grasp check: {}", e.what());
     c.verdict = "bad webcam frame";
-    return c;
+    return;
   }
   c.verdict = grasp::to_string(result);
   const bool skewed =
@@ -153,7 +197,6 @@ PostPickCheck GraspChecker::operator()(const PostPickContext& ctx) {
       spdlog::warn("grasp check: {}", e.what());
     }
   }
-  return c;
 }
 
 GraspChecker make_grasp_checker(CellBackend& backend, GraspCheckConfig config,
@@ -185,8 +228,10 @@ std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend,
   gc.revision_db_path = (std::filesystem::path(o.out_dir) / "revisions.json").string();
   if (o.webcam_frames) gc.frame_dir = (std::filesystem::path(o.out_dir) / "webcam").string();
   auto checker = std::make_unique<GraspChecker>(make_grasp_checker(backend, gc, o.verifier_model));
-  pick_place.set_post_pick_hook(std::ref(*checker));
   GraspChecker* raw = checker.get();
+  pick_place.set_post_pick_task([raw](const PostPickContext& ctx, PostPickCheck& check) {
+    return raw->check_task(ctx, check);
+  });
   pick_place.set_grasp_revision([raw](const PostPickContext& ctx) { return raw->revise(ctx); });
   return checker;
 }

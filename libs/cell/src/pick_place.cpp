@@ -295,6 +295,7 @@ struct StageSkill {
   bool gripper = false;  // judged as a gripper action (else as a motion)
   double timeout_s = 0;
   control::ActiveSkill* borrowed = nullptr;  // a skill the sequence keeps (read after its end)
+  std::unique_ptr<CellTask> task = nullptr;  // a step that lets cell time pass (the grasp check)
   control::ActiveSkill* active() const noexcept { return skill ? skill.get() : borrowed; }
 };
 
@@ -435,6 +436,7 @@ bool run_blocking(Runner& r, const std::vector<Stage>& stages) {
   for (const Stage& st : stages) {
     StageSkill s;
     if (!st(r, s)) return false;
+    if (s.task) CellRuntime(r.b).run(*s.task);
     if (s.active() && !r.run(s)) return false;
   }
   return true;
@@ -456,9 +458,16 @@ class SequenceTask final : public CellTask {
       running_ = false;
       return end_stage(run_.status());
     }
+    if (cur_.task) {  // a step's own task, ticked to its end
+      const double wait = cur_.task->tick();
+      if (!cur_.task->finished()) return Step::wait(wait);
+      cur_.task.reset();
+      return end_stage(control::SkillStatus::done);
+    }
     if (next_ == stages_.size()) return Step::done();
     cur_ = StageSkill{};
     if (!stages_[next_](r_, cur_)) return Step::done();
+    if (cur_.task) return Step::next();
     if (!cur_.active()) return end_stage(control::SkillStatus::done);
     if (motion_timeout_s_ > 0 && !cur_.gripper) cur_.timeout_s = motion_timeout_s_;
     if (!run_.start(b_, *cur_.active(), cur_.timeout_s)) return end_stage(run_.status());
@@ -1023,12 +1032,62 @@ bool PickPlace::plan_place(const std::string& type, const grasp::GraspChoice& ch
   return false;
 }
 
-bool PickPlace::check_held(const PostPickContext& ctx, PlacePlan& plan, PickOutcome& out) {
-  if (!post_pick_hook_) return false;
-  Runner r(backend_, config_, out);
-  out.check = post_pick_hook_(ctx);
-  (void)wants_regrasp(r, out, plan.T_pre_place, plan.T_place, false);
-  return true;
+namespace {
+
+// a check that answers at once (PickPlace::set_post_pick_hook) as a task
+class InstantCheck final : public CellTask {
+ public:
+  InstantCheck(PostPickHook hook, PostPickContext ctx, PostPickCheck& check)
+      : hook_(std::move(hook)), ctx_(std::move(ctx)), check_(check) {}
+
+ private:
+  Step step() override {
+    check_ = hook_(ctx_);
+    return Step::done();
+  }
+  PostPickHook hook_;
+  PostPickContext ctx_;
+  PostPickCheck& check_;
+};
+
+// the post-pick check of a part lifted elsewhere, then its place-yaw correction (no re-grasp)
+class HeldCheck final : public CellTask {
+ public:
+  HeldCheck(CellBackend& b, const SequenceConfig& cfg, std::unique_ptr<CellTask> check,
+            PickPlace::PlacePlan& plan, PickOutcome& out)
+      : b_(b), cfg_(cfg), check_(std::move(check)), plan_(plan), out_(out) {}
+
+ private:
+  Step step() override {
+    const double wait = check_->tick();
+    if (!check_->finished()) return Step::wait(wait);
+    Runner r(b_, cfg_, out_);
+    (void)wants_regrasp(r, out_, plan_.T_pre_place, plan_.T_place, false);
+    return Step::done();
+  }
+  CellBackend& b_;
+  const SequenceConfig& cfg_;
+  std::unique_ptr<CellTask> check_;
+  PickPlace::PlacePlan& plan_;
+  PickOutcome& out_;
+};
+
+}  // namespace
+
+void PickPlace::set_post_pick_hook(PostPickHook hook) {
+  if (!hook) {
+    post_pick_task_ = nullptr;
+    return;
+  }
+  post_pick_task_ = [hook = std::move(hook)](const PostPickContext& ctx, PostPickCheck& check) {
+    return std::make_unique<InstantCheck>(hook, ctx, check);
+  };
+}
+
+std::unique_ptr<CellTask> PickPlace::check_held_task(const PostPickContext& ctx, PlacePlan& plan,
+                                                     PickOutcome& out) {
+  if (!post_pick_task_) return nullptr;
+  return std::make_unique<HeldCheck>(backend_, config_, post_pick_task_(ctx, out.check), plan, out);
 }
 
 namespace {
@@ -1137,7 +1196,7 @@ std::vector<Stage> place_stages(const PickPlace& pp, CellBackend& backend,
 
 // steps 1-3 (pick), the grasp check's decision and a re-grasp's put-back, then steps 4-7
 std::vector<Stage> pick_stages(const PickPlace& pp, CellBackend& backend,
-                               const SequenceConfig& config, const PostPickHook& hook,
+                               const SequenceConfig& config, const PostPickTask& hook,
                                const std::shared_ptr<PickJob>& job, PickOutcome& out) {
   const grasp::Grasp& g = *job->taught.grasp;
   const hal::GripperMode mode = hal_mode(g.mode);
@@ -1223,12 +1282,16 @@ std::vector<Stage> pick_stages(const PickPlace& pp, CellBackend& backend,
     out.pick_duration_s = backend.time_s() - j->t0;
     return !j->no_object;
   });
-  // 3b grasp check (issue #9): the hook looks at the held part
-  st.emplace_back([&out, &hook, j](Runner& r, StageSkill&) {
+  // 3b grasp check (issue #9): the check's task looks at the held part, then its decision
+  st.emplace_back([&out, &hook, j](Runner&, StageSkill& s) {
     if (!hook) return true;
-    out.check = hook(PostPickContext{j->type, out.stable_pose, j->T_base_part, j->choice.T_tool,
-                                     j->taught.T_tool});
-    j->regrasp = wants_regrasp(r, out, j->plan.T_pre_place, j->plan.T_place, true);
+    s.task = hook(PostPickContext{j->type, out.stable_pose, j->T_base_part, j->choice.T_tool,
+                                  j->taught.T_tool},
+                  out.check);
+    return true;
+  });
+  st.emplace_back([&out, &hook, j](Runner& r, StageSkill&) {
+    if (hook) j->regrasp = wants_regrasp(r, out, j->plan.T_pre_place, j->plan.T_place, true);
     return true;
   });
   // a re-grasp: put back where it was picked, open (the opening select_grasp chose), retreat
@@ -1269,7 +1332,7 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int
   const std::shared_ptr<PickJob> job = prepare_pick(type, T_base_part, stable_pose, out);
   if (!job) return out;
   Runner r(backend_, config_, out);
-  (void)run_blocking(r, pick_stages(*this, backend_, config_, post_pick_hook_, job, out));
+  (void)run_blocking(r, pick_stages(*this, backend_, config_, post_pick_task_, job, out));
   return out;
 }
 
@@ -1278,7 +1341,7 @@ std::unique_ptr<CellTask> PickPlace::pick_task(const std::string& type, const Po
   out = PickOutcome{};
   const std::shared_ptr<PickJob> job = prepare_pick(type, T_base_part, stable_pose, out);
   std::vector<Stage> stages;
-  if (job) stages = pick_stages(*this, backend_, config_, post_pick_hook_, job, out);
+  if (job) stages = pick_stages(*this, backend_, config_, post_pick_task_, job, out);
   return std::make_unique<SequenceTask>(backend_, config_, out, std::move(stages));
 }
 

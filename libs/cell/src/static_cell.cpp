@@ -11,6 +11,7 @@
 
 #include "trackpick/cell/camera_wait.hpp"
 #include "trackpick/cell/grasp_check.hpp"
+#include "trackpick/cell/stop_recovery.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/perception/snapshot.hpp"
@@ -44,7 +45,8 @@ int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart*
 
 StaticCell::Look StaticCell::recognize_frame(PartRecord& rec, perception::Detection& det) {
   perception::from_hal(hal_frame_, backend_.T_base_kinect(), last_frame_);
-  last_result_ = recognizer_.recognize(last_frame_, true);
+  last_result_ =
+      recognition_ ? recognition_(last_frame_) : recognizer_.recognize(last_frame_, true);
   rec.recognition_ms = last_result_.processing_time_ms;
   const perception::Detection* best = nullptr;
   double best_d = config_.pick_zone_radius_m;
@@ -123,18 +125,9 @@ void StaticCell::log_falls() {
                    tp.T_base_part.translation().y(), tp.T_base_part.translation().z());
 }
 
-void StaticCell::recover_from_safety_stop(RunSummary& summary, std::uint32_t faults) {
-  PickOutcome out;
-  const std::unique_ptr<CellTask> task = begin_recovery(summary, faults, out);
-  CellRuntime(backend_).run(*task);
-  end_recovery(out);
-}
-
 std::unique_ptr<CellTask> StaticCell::begin_recovery(RunSummary& summary, std::uint32_t faults,
                                                      PickOutcome& out) {
-  ++summary.safety_stops;
-  spdlog::warn("safety stop (faults 0x{:x}: {}); resetting", faults,
-               control::describe_safety_flags(faults));
+  count_safety_stop(summary, faults);
   return pick_place_.recover_task(config_.recovery_lift_m, out);
 }
 
@@ -259,6 +252,8 @@ class StaticCell::FetchFlow final : public CellTask {
     after_fetch,
     restart,
     beam_test,
+    gripper,
+    finish_part,
   };
   Step step() override {
     switch (s_) {
@@ -292,6 +287,10 @@ class StaticCell::FetchFlow final : public CellTask {
         return restart();
       case S::beam_test:
         return beam_test();
+      case S::gripper:
+        return gripper();
+      case S::finish_part:
+        return finish_part();
     }
     return Step::done();
   }
@@ -552,6 +551,17 @@ class StaticCell::FetchFlow final : public CellTask {
       c_.parts_.finish(id_, final_state(rec_.outcome), rec_.outcome, rec_.cause, rec_.failure,
                        now());
     rec_.states = c_.parts_.at(id_).timeline;
+    gripper_ = c_.gripper_recovery();
+    return go(gripper_ ? S::gripper : S::finish_part);
+  }
+  // a gripper in fault re-activated before the next part
+  Step gripper() {
+    const double wait = gripper_->tick();
+    if (!gripper_->finished()) return Step::wait(wait);
+    gripper_.reset();
+    return go(S::finish_part);
+  }
+  Step finish_part() {
     c_.finish_part(summary_, rec_);
     ++handled_;
     if (progress_) progress_(summary_);
@@ -576,6 +586,7 @@ class StaticCell::FetchFlow final : public CellTask {
   std::unique_ptr<CellTask> sequence_;  // the pick, or the way home after a failed one
   PickOutcome out_, home_out_;
   std::unique_ptr<CellTask> recovery_;  // after a safety stop
+  std::unique_ptr<CellTask> gripper_;   // a gripper in fault re-activated
   PickOutcome recovered_;
   S after_recovery_ = S::restart;
   bool retry_ = false;
@@ -604,25 +615,57 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
   CellRuntime(backend_).run(flow);
 }
 
-void StaticCell::recover_gripper() {
-  hal::Gripper& g = backend_.gripper();
-  if (g.state() != hal::State::kFault) return;
-  // a latched gripper fault (a fault code, a lost device) would fail every later part: reset it,
-  // activate it again and open the hand (the Robotiq re-activation), when the core holds
-  spdlog::warn("gripper fault ({}): resetting and re-activating the gripper", g.fault_message());
-  if (g.reset_fault() != hal::Result::kOk || g.activate() != hal::Result::kOk) {
-    spdlog::warn("the gripper does not reset (state {})", hal::to_string(g.state()));
-    return;
+namespace {
+
+// a latched gripper fault (a fault code, a lost device) would fail every later part: reset it,
+// activate it again and open the hand (the Robotiq re-activation), when the core holds
+class GripperRecovery final : public CellTask {
+ public:
+  explicit GripperRecovery(CellBackend& b) : b_(b), open_(b.gripper(), 3.0) {}
+
+ private:
+  Step step() override {
+    if (running_) {
+      if (!run_.poll(b_)) return Step::wait(SkillRun::poll_period_s());
+      if (run_.status() != control::SkillStatus::done) not_opened();
+      return Step::done();
+    }
+    hal::Gripper& g = b_.gripper();
+    spdlog::warn("gripper fault ({}): resetting and re-activating the gripper", g.fault_message());
+    if (g.reset_fault() != hal::Result::kOk || g.activate() != hal::Result::kOk) {
+      spdlog::warn("the gripper does not reset (state {})", hal::to_string(g.state()));
+      return Step::done();
+    }
+    if (b_.core().core_state() != control::CoreState::idle) return Step::done();
+    if (!open_.set_request(false, hal::GripperMode::kBasic, hal::kGripperMinForceN) ||
+        !run_.start(b_, open_, 5.0)) {
+      not_opened();
+      return Step::done();
+    }
+    running_ = true;
+    return Step::wait(SkillRun::poll_period_s());
   }
-  if (backend_.core().core_state() != control::CoreState::idle) return;
-  control::GripperAction open(g, 3.0);
-  if (!open.set_request(false, hal::GripperMode::kBasic, hal::kGripperMinForceN) ||
-      backend_.run_skill(open, 5.0) != control::SkillStatus::done)
-    spdlog::warn("the gripper did not open after its reset: {}", open.error());
+  void not_opened() const {
+    spdlog::warn("the gripper did not open after its reset: {}", open_.error());
+  }
+  CellBackend& b_;
+  control::GripperAction open_;  // lives until the core let go of it
+  SkillRun run_;
+  bool running_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<CellTask> StaticCell::gripper_recovery() {
+  if (backend_.gripper().state() != hal::State::kFault) return nullptr;
+  return std::make_unique<GripperRecovery>(backend_);
+}
+
+void StaticCell::recover_gripper() {
+  if (const std::unique_ptr<CellTask> task = gripper_recovery()) CellRuntime(backend_).run(*task);
 }
 
 void StaticCell::finish_part(RunSummary& summary, PartRecord& rec) {
-  recover_gripper();
   rec.cycle_s = backend_.time_s() - rec.arrival_s;
   if (rec.outcome == PartOutcome::placed_correct && example_t0_ < 0) {
     example_t0_ = rec.arrival_s;

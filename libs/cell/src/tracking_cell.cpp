@@ -14,6 +14,7 @@
 #include "trackpick/cell/eye_to_hand_intercept.hpp"
 #include "trackpick/cell/interceptor.hpp"
 #include "trackpick/cell/motion_tools.hpp"
+#include "trackpick/cell/stop_recovery.hpp"
 #include "trackpick/cell/track_planning.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
@@ -98,13 +99,6 @@ TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recogni
     throw Error("tracking cell: hover_clearance_m must be >= 0 m");
   if (!(config_.step_s > 0) || config_.step_s > 0.05)
     throw Error("tracking cell: step_s must be in (0, 0.05] s");
-}
-
-bool TrackingCell::open_hand(const grasp::Grasp& g, std::string& why) {
-  HandOpening open;
-  if (open.run(backend_, g, config_.gripper_timeout_s)) return true;
-  why = open.failure();
-  return false;
 }
 
 tracking::RendezvousParams rendezvous_params(const TrackingCellConfig& config) {
@@ -308,20 +302,13 @@ double TrackingCell::travel_since(std::int64_t counts) const {
              : 0.0;
 }
 
-void TrackingCell::recover(RunSummary& summary, const grasp::Grasp& g) {
-  auto& core = backend_.core();
-  backend_.conveyor().stop();
-  for (int i = 0; i < 200 && core.core_state() == control::CoreState::stopping; ++i)
-    backend_.advance(0.005);
-  const std::uint32_t faults = core.faults();  // the stop's, before the reset clears them
-  for (int i = 0; i < 20 && core.core_state() == control::CoreState::fault; ++i) {
-    core.reset();
-    backend_.advance(0.05);
-  }
-  std::string why;
-  if (core.core_state() == control::CoreState::idle && !open_hand(g, why))
-    spdlog::warn("opening the hand after the stop failed: {}", why);
-  statics_.recover_from_safety_stop(summary, faults);
+std::unique_ptr<CellTask> TrackingCell::stop_recovery(RunSummary& summary, const grasp::Grasp* g) {
+  const double lift = config_.base.recovery_lift_m;
+  if (!g)
+    return std::make_unique<StopRecovery>(backend_, pick_place_, lift, summary,
+                                          backend_.core().faults());
+  return std::make_unique<StopRecovery>(backend_, pick_place_, lift, summary, *g,
+                                        config_.gripper_timeout_s);
 }
 
 // the edges the last part makes itself as the rest of it passes the beam (a bracket's legs break
@@ -440,7 +427,8 @@ bool TrackingCell::record_intercept(PartFlow& f, const InterceptOutcome& io, Run
   return false;
 }
 
-void TrackingCell::record_place(PartFlow& f, const PickOutcome& po, RunSummary& summary) {
+std::unique_ptr<CellTask> TrackingCell::record_place(PartFlow& f, const PickOutcome& po,
+                                                     RunSummary& summary) {
   PartRecord& rec = f.rec;
   if (po.failure == PickFailure::object_lost) {
     rec.outcome = PartOutcome::dropped;
@@ -451,8 +439,10 @@ void TrackingCell::record_place(PartFlow& f, const PickOutcome& po, RunSummary& 
                    std::string("place: ") + to_string(po.failure) +
                        (po.reason.empty() ? "" : ": " + po.reason));
     if (po.failure == PickFailure::safety_stop)
-      statics_.recover_from_safety_stop(summary, po.safety_flags);
+      return std::make_unique<StopRecovery>(backend_, pick_place_, config_.base.recovery_lift_m,
+                                            summary, po.safety_flags);
   }
+  return nullptr;
 }
 
 // ---- the tasks of a run
@@ -501,9 +491,15 @@ class TrackingCell::LineFlow final : public CellTask {
     plan,
     intercept,
     go_home,
+    check,
     place,
     resolve,
+    recovering,
     end_part,
+    end_record,
+    gripper,
+    end_stopped,
+    end_next,
   };
   Step step() override {
     switch (s_) {
@@ -537,12 +533,24 @@ class TrackingCell::LineFlow final : public CellTask {
         return intercept();
       case S::go_home:
         return go_home();
+      case S::check:
+        return check();
       case S::place:
         return place();
       case S::resolve:
         return resolve();
+      case S::recovering:
+        return recovering();
       case S::end_part:
         return end_part();
+      case S::end_record:
+        return end_record();
+      case S::gripper:
+        return gripper();
+      case S::end_stopped:
+        return end_stopped();
+      case S::end_next:
+        return end_next();
     }
     return Step::done();
   }
@@ -681,11 +689,8 @@ class TrackingCell::LineFlow final : public CellTask {
     const InterceptOutcome io = f_.intercept.outcome();
     f_.intercept = {};
     if (!c_.record_intercept(f_, io, summary_)) {
-      if (c_.backend_.core().core_state() == control::CoreState::fault) {
-        state(PartState::recover);
-        c_.recover(summary_, *f_.choice.grasp);
-        return go(S::end_part);
-      }
+      if (c_.backend_.core().core_state() == control::CoreState::fault)
+        return recover(f_.choice.grasp, S::end_part);
       f_.placed = PickOutcome{};
       f_.sequence = c_.pick_place_.go_initial_task(f_.placed);
       return go(S::go_home);
@@ -695,7 +700,15 @@ class TrackingCell::LineFlow final : public CellTask {
     c_.backend_.conveyor().stop();
     f_.t_place = now();
     f_.placed = PickOutcome{};
-    c_.check_held(f_.rec, f_.plan, f_.placed, summary_);
+    f_.sequence = c_.check_held_task(f_.rec, f_.plan, f_.placed, summary_);
+    return go(S::check);
+  }
+  // the grasp check (eye in hand) before the place
+  Step check() {
+    if (f_.sequence) {
+      const double wait = f_.sequence->tick();
+      if (!f_.sequence->finished()) return Step::wait(wait);
+    }
     state(PartState::place);
     f_.sequence = c_.pick_place_.place_task(*f_.choice.grasp, f_.plan, f_.placed);
     return go(S::place);
@@ -706,10 +719,8 @@ class TrackingCell::LineFlow final : public CellTask {
     f_.sequence.reset();
     if (f_.placed.failure != PickFailure::none) {
       spdlog::warn("back to the initial point failed: {}", f_.placed.reason);
-      if (c_.backend_.core().core_state() != control::CoreState::idle) {
-        state(PartState::recover);
-        c_.recover(summary_, *f_.choice.grasp);
-      }
+      if (c_.backend_.core().core_state() != control::CoreState::idle)
+        return recover(f_.choice.grasp, S::end_part);
     }
     return go(S::end_part);
   }
@@ -718,7 +729,11 @@ class TrackingCell::LineFlow final : public CellTask {
     if (!f_.sequence->finished()) return Step::wait(wait);
     f_.sequence.reset();
     if (!f_.placed.success) {
-      c_.record_place(f_, f_.placed, summary_);
+      recovery_ = c_.record_place(f_, f_.placed, summary_);
+      if (recovery_) {
+        after_recovery_ = S::end_part;
+        return go(S::recovering);
+      }
       return go(S::end_part);
     }
     resolve_tries_ = 0;
@@ -736,30 +751,62 @@ class TrackingCell::LineFlow final : public CellTask {
     return go(S::end_part);
   }
 
+  // after a safety stop: the stop's recovery as a task (StopRecovery: the belt stopped, the core
+  // reset, the hand opened where a grasp was chosen, the arm home), then `then`
+  Step recover(const grasp::Grasp* g, S then) {
+    state(PartState::recover);
+    recovery_ = c_.stop_recovery(summary_, g);
+    after_recovery_ = then;
+    return go(S::recovering);
+  }
+  Step recovering() {
+    const double wait = recovery_->tick();
+    if (!recovery_->finished()) return Step::wait(wait);
+    recovery_.reset();
+    return go(after_recovery_);
+  }
+
   // 5. the record finished, the belt runs for the next part
   Step end_part() {
+    if (c_.backend_.core().core_state() == control::CoreState::fault)
+      return recover(f_.choice.grasp, S::end_record);
+    return go(S::end_record);
+  }
+  Step end_record() {
     auto& core = c_.backend_.core();
-    if (core.core_state() == control::CoreState::fault) {
-      state(PartState::recover);
-      if (f_.choice.grasp)
-        c_.recover(summary_, *f_.choice.grasp);
-      else
-        c_.statics_.recover_from_safety_stop(summary_, core.faults());
-    }
     finish_record();
     if (core.core_state() != control::CoreState::idle) {
       summary_.stop_reason = fmt::format(
           "the cell does not recover from the stop (core {}, faults: {})",
           control::to_string(core.core_state()), control::describe_safety_flags(core.faults()));
       summary_.interrupted = true;
-      c_.statics_.finish_part(summary_, f_.rec);
-      c_.statics_.finish_run(summary_);
-      return Step::done();
+      return gripper_then(S::end_stopped);
     }
     c_.poll_arrivals();
     auto& conv = c_.backend_.conveyor();
     (void)conv.set_speed(c_.config_.base.belt_speed_mps);
     conv.start();
+    return gripper_then(S::end_next);
+  }
+  // a gripper in fault re-activated (StaticCell::gripper_recovery) before the record goes into
+  // the summary, then `then`
+  Step gripper_then(S then) {
+    gripper_ = c_.statics_.gripper_recovery();
+    after_gripper_ = then;
+    return go(gripper_ ? S::gripper : then);
+  }
+  Step gripper() {
+    const double wait = gripper_->tick();
+    if (!gripper_->finished()) return Step::wait(wait);
+    gripper_.reset();
+    return go(after_gripper_);
+  }
+  Step end_stopped() {
+    c_.statics_.finish_part(summary_, f_.rec);
+    c_.statics_.finish_run(summary_);
+    return Step::done();
+  }
+  Step end_next() {
     c_.statics_.finish_part(summary_, f_.rec);
     if (progress_) progress_(summary_);
     ++handled_;
@@ -789,6 +836,10 @@ class TrackingCell::LineFlow final : public CellTask {
   std::int64_t nudge_c0_ = 0;
   int nudge_i_ = 0;
   int resolve_tries_ = 0;
+  std::unique_ptr<CellTask> recovery_;  // after a safety stop
+  S after_recovery_ = S::end_part;
+  std::unique_ptr<CellTask> gripper_;  // a gripper in fault re-activated
+  S after_gripper_ = S::end_next;
 };
 
 void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop,

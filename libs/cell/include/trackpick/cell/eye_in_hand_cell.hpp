@@ -165,8 +165,8 @@ class EyeInHandCell : public TrackingCell {
   double hover_height(const std::string&, const grasp::GraspChoice&, const Pose&) const override {
     return config().hover_height_m;
   }
-  void check_held(PartRecord& rec, PickPlace::PlacePlan& plan, PickOutcome& out,
-                  RunSummary& summary) override;
+  std::unique_ptr<CellTask> check_held_task(PartRecord& rec, PickPlace::PlacePlan& plan,
+                                            PickOutcome& out, RunSummary& summary) override;
 
  private:
   /// The wrist webcam's pipeline behind WristPartSensor (eye_in_hand_cell.cpp).

@@ -15,6 +15,7 @@
 
 #include "trackpick/cell/backend.hpp"
 #include "trackpick/cell/camera_wait.hpp"
+#include "trackpick/cell/cell_task.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/grasp/grasp_check.hpp"
@@ -42,7 +43,8 @@ struct GraspCheckConfig {
   bool apply_revisions = true;
 };
 
-/// The post-pick hook (install with `pick_place.set_post_pick_hook(std::ref(checker))`).
+/// The post-pick check (install with `pick_place.set_post_pick_task(...)` calling check_task(), as
+/// install_grasp_check does).
 class GraspChecker {
  public:
   /// `backend` must outlive the checker. The webcam is deactivated here and activated only for
@@ -50,6 +52,18 @@ class GraspChecker {
   GraspChecker(CellBackend& backend, grasp::GraspVerifier verifier,
                std::optional<grasp::SkewEstimator> skew, GraspCheckConfig config);
 
+  /// The check of one grasp as a task of the cell runtime (it never lets time pass itself):
+  ///
+  ///     begin ─► settle ─► frame ─► classify ─► done
+  ///
+  /// begin: a grasp the verifier never saw ends at once ("not verified"); settle: the part stops
+  /// swinging (settle_s); frame: a fresh webcam frame (FreshFrameWait, frame_timeout_s; none: "no
+  /// webcam frame", the part is placed unverified); classify: the verdict, the skew and the action,
+  /// the revision recorded. `check` holds the result once the task finished; the checker must
+  /// outlive the task. PickPlace's post-pick stage runs it (set_post_pick_task).
+  std::unique_ptr<CellTask> check_task(const PostPickContext& context, PostPickCheck& check);
+  /// The same run to its end on the calling thread, the backend's time advanced here: for callers
+  /// outside the cell runtime (tests, a hook set with set_post_pick_hook).
   PostPickCheck operator()(const PostPickContext& context);
 
   /// PickPlace's grasp-revision hook: the taught grasp (context.T_base_tool_planned) revised by
@@ -58,10 +72,13 @@ class GraspChecker {
   Pose revise(const PostPickContext& context) const;
   const tracking::RevisionDb& revisions() const noexcept { return revisions_; }
   tracking::RevisionDb& revisions() noexcept { return revisions_; }
-  /// One fresh webcam frame (stamped after the call). @return false on timeout or fault.
-  bool grab_frame(hal::RgbFrame& frame);
 
  private:
+  class CheckTask;  // check_task()
+  /// The check's start: false when the grasp is not looked at (`c` then holds the verdict).
+  bool begin_check(const PostPickContext& context, PostPickCheck& c);
+  /// The fresh frame in frame_ classified into `c`.
+  void classify(const PostPickContext& context, PostPickCheck& c);
   /// records the grasp that would have held the part straight (the grasp made turned by the
   /// residual skew), relative to the taught one
   void record_revision(const PostPickContext& context, double residual_skew_rad);

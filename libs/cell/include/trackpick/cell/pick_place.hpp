@@ -167,8 +167,14 @@ struct PostPickCheck {
   double revision_yaw_rad = 0.0;  ///< the revision the grasp was made with (about the tool axis)
 };
 
-/// Called once the part is lifted (post-pick done, object detected), before the transfer.
+/// Called once the part is lifted (post-pick done, object detected), before the transfer; it
+/// answers at once (no cell time passes in it).
 using PostPickHook = std::function<PostPickCheck(const PostPickContext&)>;
+/// The same check as a task of the cell runtime (it may let cell time pass: the grasp check's
+/// settle and webcam frame, GraspChecker::check_task): made at that point, it has the result in
+/// `check` once it finished. `check` outlives the task.
+using PostPickTask =
+    std::function<std::unique_ptr<CellTask>(const PostPickContext& context, PostPickCheck& check)>;
 /// Fault injection for tests and evaluation: a yaw error [rad] of the tool about its axis at
 /// closing for a grasp of `type` (a tracking/recognition yaw error: how real skew arises).
 using GraspYawError = std::function<double(const std::string& type)>;
@@ -241,8 +247,11 @@ class PickPlace {
   Pose place_pose(const std::string& type, const grasp::GraspChoice& choice,
                   const Pose& T_base_part, double extra_yaw_rad = 0.0) const;
   const SequenceConfig& config() const noexcept { return config_; }
-  /// The grasp check between post-pick and the transfer (empty: none).
-  void set_post_pick_hook(PostPickHook hook) { post_pick_hook_ = std::move(hook); }
+  /// The grasp check between post-pick and the transfer, as a task the sequence ticks (empty:
+  /// none).
+  void set_post_pick_task(PostPickTask hook) { post_pick_task_ = std::move(hook); }
+  /// The same with a check that answers at once (empty: none).
+  void set_post_pick_hook(PostPickHook hook);
   /// A part lying on the belt beside the one to pick (a detection of the last look).
   struct BeltPart {
     std::string type;
@@ -340,12 +349,13 @@ class PickPlace {
                                        PickOutcome& out, double motion_timeout_s = 0.0);
   /// Back to the initial point as a task (go_initial without blocking); `out` gets a failure.
   std::unique_ptr<CellTask> go_initial_task(PickOutcome& out);
-  /// The grasp check (the post-pick hook) of a part another scenario lifted (the eye-in-hand
-  /// cell grasps on the moving belt): `out.check` gets the verdict, and a place-yaw correction
-  /// turns `plan` when both its via points stay reachable. No re-grasp (the part came off the
-  /// moving belt): a part the check would put back is placed as it is held. False when no hook
-  /// is installed.
-  bool check_held(const PostPickContext& ctx, PlacePlan& plan, PickOutcome& out);
+  /// The grasp check (the post-pick check) of a part another scenario lifted (the eye-in-hand
+  /// cell grasps on the moving belt), as a task of the cell runtime: `out.check` gets the
+  /// verdict, and a place-yaw correction turns `plan` when both its via points stay reachable.
+  /// No re-grasp (the part came off the moving belt): a part the check would put back is placed
+  /// as it is held. None when no check is installed. `plan` and `out` must outlive the task.
+  std::unique_ptr<CellTask> check_held_task(const PostPickContext& ctx, PlacePlan& plan,
+                                            PickOutcome& out);
   /// The grasp `ctx.T_base_tool_planned` revised as run() revises it (the grasp-revision hook,
   /// the revision database); unchanged without a hook.
   Pose revised_grasp(const PostPickContext& ctx) const {
@@ -363,7 +373,7 @@ class PickPlace {
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>>
       part_vertices_;  ///< mesh vertices, part frame
   std::vector<std::pair<std::string, std::vector<Eigen::Vector3d>>> stable_up_;
-  PostPickHook post_pick_hook_;
+  PostPickTask post_pick_task_;
   std::vector<BeltPart> belt_parts_;
   GraspYawError grasp_yaw_error_;
   GraspRevisionHook grasp_revision_;

@@ -56,6 +56,12 @@ int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart*
 /// Called after every part and about once per second of cell time.
 using RunProgress = std::function<void(const RunSummary&)>;
 
+/// What finds the parts in a Kinect frame for the static look: the cell's recognizer, unless
+/// StaticCell::set_recognition() puts another in its place (the scripted recognition of the
+/// fake-backend tests, as BeltPartSensor scripts the tracking look).
+using FrameRecognition =
+    std::function<perception::RecognitionResult(const perception::RgbdFrame& frame)>;
+
 class StaticCell {
  public:
   /// All references must outlive the cell.
@@ -88,11 +94,9 @@ class StaticCell {
   /// ... and that frame recognized (the belt stands): the best detection near the pick point
   /// with enough confidence goes to `det`; `rec` gets the attempt, type, pose and confidence.
   Look recognize_frame(PartRecord& rec, perception::Detection& det);
-  /// Count a safety stop, reset the core and go back to the initial point. `faults`: the stop's
-  /// fault bits (for the log), read before anything reset the core.
-  void recover_from_safety_stop(RunSummary& summary, std::uint32_t faults);
-  /// The same in halves for a task: the stop counted and logged, the recovery as a task
-  /// (PickPlace::recover_task into `out`), ...
+  /// After a safety stop, in halves for a task (StopRecovery, the fetch flow): the stop counted
+  /// and logged (`faults`: the stop's fault bits, read before anything reset the core), the
+  /// recovery as a task (PickPlace::recover_task into `out`: reset, lift, initial point), ...
   std::unique_ptr<CellTask> begin_recovery(RunSummary& summary, std::uint32_t faults,
                                            PickOutcome& out);
   /// ... and its end logged when it failed.
@@ -109,11 +113,14 @@ class StaticCell {
                          const Pose& T_base_part_true) const;
   /// End of one part's cycle: its cycle time (light sensor to now), the example cycle (the first
   /// part placed correctly), the record appended, fed and collision counts from the ground
-  /// truth, cell time and counts.
+  /// truth, cell time and counts. The flows run gripper_recovery() just before it.
   void finish_part(RunSummary& summary, PartRecord& rec);
   /// A gripper in fault (a fault code it reported, issue #29) is reset, activated and opened
-  /// again, so that the next part finds it working; nothing when it is not in fault. finish_part()
-  /// calls it first.
+  /// again, so that the next part finds it working, as a task for the flow to run (none when it
+  /// is not in fault): the reset and activation at its first tick, then the opening (a
+  /// GripperAction, 5 s at the most, when the core holds) a SkillRun.
+  std::unique_ptr<CellTask> gripper_recovery();
+  /// The same run to its end (the continuous line's parts: finish_line_part).
   void recover_gripper();
   /// End of a run: the belt stopped, fed and collision counts, a pending record for every part
   /// fed that never reached the light sensor, cell time and counts.
@@ -122,6 +129,8 @@ class StaticCell {
   /// under the record `index` (-1: after the last part).
   void log_part_contacts(int index);
   const StaticCellConfig& config() const noexcept { return config_; }
+  /// The looks' recognition instead of the recognizer (empty: the recognizer again).
+  void set_recognition(FrameRecognition recognition) { recognition_ = std::move(recognition); }
   /// Where look() expects the part (the tracking cell recognizes parts that moved past the
   /// light sensor while the arm was busy).
   void set_pick_point(const Eigen::Vector3d& p_base) noexcept { config_.pick_point_base = p_base; }
@@ -138,6 +147,7 @@ class StaticCell {
   PickPlace& pick_place_;
   StaticCellConfig config_;
   PartRegistry parts_;
+  FrameRecognition recognition_;  // empty: recognizer_
   hal::RgbdFrame hal_frame_;
   perception::RgbdFrame last_frame_;
   perception::RecognitionResult last_result_;

@@ -211,9 +211,6 @@ class TrackingCell : private BeltPartSensor {
   double example_cycle_t1() const noexcept { return statics_.example_cycle_t1(); }
 
  protected:
-  /// Open the hand to the grasp's opening (a GripperAction skill, the arm holding); false with
-  /// `why` when it did not finish.
-  bool open_hand(const grasp::Grasp& g, std::string& why);
   bool capture_reference();
   /// Belt coordinate up to which the part's grasp, hover and lift poses stay reachable when the
   /// part (now at `s0`) moves along the belt.
@@ -263,10 +260,14 @@ class TrackingCell : private BeltPartSensor {
   /// The same run to its end.
   InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
                              double s_exit);
-  /// After a lift with the part, the belt stopped, before the place: the eye-in-hand cell runs
-  /// the grasp check here (it may turn `plan`); nothing in eye to hand.
-  virtual void check_held(PartRecord& /*rec*/, PickPlace::PlacePlan& /*plan*/, PickOutcome& /*out*/,
-                          RunSummary& /*summary*/) {}
+  /// After a lift with the part, the belt stopped, before the place: the eye-in-hand cell's
+  /// grasp check as a task for the flow to run (it may turn `plan`; its verdict goes into `rec`
+  /// and `summary` once it finished); none in eye to hand. The references must outlive the task.
+  virtual std::unique_ptr<CellTask> check_held_task(PartRecord& /*rec*/,
+                                                    PickPlace::PlacePlan& /*plan*/,
+                                                    PickOutcome& /*out*/, RunSummary& /*summary*/) {
+    return nullptr;
+  }
   /// Close, or open to the grasp's opening, through the core's gripper channel (beside the
   /// active skill). False when the core has no gripper attached.
   bool set_gripper(bool close, const grasp::Grasp& g);
@@ -352,11 +353,14 @@ class TrackingCell : private BeltPartSensor {
   /// The record after the interception; false when the part was not lifted (the record then
   /// says why).
   bool record_intercept(PartFlow& f, const InterceptOutcome& io, RunSummary& summary);
-  /// The record after the place sequence.
-  void record_place(PartFlow& f, const PickOutcome& po, RunSummary& summary);
-  /// After a stop while tracking: the belt stands, the fault is reset, the hand lets the part go
-  /// where it is (it is missed; it rides on when the belt restarts).
-  void recover(RunSummary& summary, const grasp::Grasp& g);
+  /// The record after the place sequence; after a safety stop in it, the stop's recovery as a
+  /// task for the flow to run (StopRecovery), else none.
+  std::unique_ptr<CellTask> record_place(PartFlow& f, const PickOutcome& po, RunSummary& summary);
+  /// After a stop while tracking, as a task (StopRecovery): the belt stands, the fault is reset,
+  /// the hand lets the part go where it is (it is missed; it rides on when the belt restarts),
+  /// the arm goes home. Without a grasp (`g` null): only the static cell's recovery, of the
+  /// faults the core shows now.
+  std::unique_ptr<CellTask> stop_recovery(RunSummary& summary, const grasp::Grasp* g);
   /// The belt's travel since the encoder showed `counts` [m] (0 while its scale is unknown).
   double travel_since(std::int64_t counts) const;
 
