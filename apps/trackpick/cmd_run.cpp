@@ -105,6 +105,10 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                   "OUT/run.mcap: joint states, tool pose and commands at HZ (1..1000, 1000 = every "
                   "control cycle; 0 = no run.mcap)")
       ->capture_default_str();
+  static std::string record_images;
+  run->add_option("--record-images", record_images,
+                  "camera frames in run.mcap and the live view: at most HZ per camera of the "
+                  "frames the cell grabs (0.1..100; default 5), 'all' (every one) or 'off'");
   run->add_option("--live", opt.live_port,
                   "serve the run live (Foxglove WebSocket protocol, Foxglove or Lichtblick) on "
                   "127.0.0.1:PORT (8765 when PORT is left out; 0 = a free port, logged)")
@@ -133,6 +137,7 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
     opt.scenario = trackpick::cell::parse_scenario(scenario);
     if (!types.empty()) opt.types = trackpick::app::split_list(types, "--types");
     if (!spacing.empty()) trackpick::cell::parse_spacing(spacing, opt);
+    if (!record_images.empty()) trackpick::cell::parse_record_images(record_images, opt);
     if (opt.scenario != trackpick::cell::Scenario::static_fetch) {
       const bool eih = opt.scenario == trackpick::cell::Scenario::eye_in_hand;
       if (belt_speed->count() == 0) opt.belt_speed_mps = trackpick::app::tested_belt_speed(eih);

@@ -12,8 +12,14 @@ target_include_directories(trackpick_record_ws PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(trackpick_record_ws PRIVATE trackpick_warnings nlohmann_json::nlohmann_json
   fmt::fmt Threads::Threads)
 
+# camera frames: JPEG through OpenCV (private: no public header includes it)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+
 trackpick_library(record
   SOURCES src/mcap.cpp src/recorder.cpp src/schemas.cpp src/control_channels.cpp src/run_recording.cpp
+          src/image_encode.cpp
           $<TARGET_OBJECTS:trackpick_record_ws>
   PUBLIC_DEPS trackpick::common trackpick::control Threads::Threads
-  PRIVATE_DEPS PkgConfig::ZSTD nlohmann_json::nlohmann_json fmt::fmt)
+  PRIVATE_DEPS PkgConfig::ZSTD nlohmann_json::nlohmann_json fmt::fmt opencv_core opencv_imgproc
+               opencv_imgcodecs)
+target_include_directories(trackpick_record SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -137,6 +137,48 @@ TEST(PartRegistry, RefusesChangesAfterTheEndAndUnknownParts) {
   EXPECT_GT(r.arrive(4.0, 40), b);  // ids are not reused
 }
 
+TEST(PartRegistry, TellsItsObserverEveryChangeOnceWithTheFieldsSet) {
+  tc::PartRegistry r;
+  struct Seen {
+    int id;
+    PartState state;
+    std::string type;
+    tc::PartOutcome outcome;
+    bool forgotten;
+    int in_flight;
+  };
+  std::vector<Seen> seen;
+  r.set_observer([&](const tc::PartRegistry& reg, const tc::PartEntry& e, bool forgotten) {
+    seen.push_back({e.id, e.state, e.type, e.outcome, forgotten, reg.in_flight()});
+  });
+  const int a = r.arrive(1.0, 100);
+  const int b = r.arrive(1.5, 150);
+  r.recognized(a, "block", Pose::Identity(), 120, 2.0);
+  r.set_state(a, PartState::planned, 2.1);
+  r.set_state(a, PartState::planned, 2.2);  // a repeat: no change, nothing told
+  r.finish(a, PartState::placed, tc::PartOutcome::placed_correct, tc::FailureCause::none, "", 9.0);
+  r.forget(b);
+  ASSERT_EQ(seen.size(), 6u);
+  EXPECT_EQ(seen[0].id, a);
+  EXPECT_EQ(seen[1].id, b);
+  EXPECT_EQ(seen[2].state, PartState::recognized);
+  EXPECT_EQ(seen[2].type, "block");  // told after the type is set
+  EXPECT_EQ(seen[3].state, PartState::planned);
+  EXPECT_EQ(seen[4].state, PartState::placed);
+  EXPECT_EQ(seen[4].outcome, tc::PartOutcome::placed_correct);  // told after the outcome
+  EXPECT_EQ(seen[4].in_flight, 1);
+  EXPECT_EQ(seen[5].id, b);
+  EXPECT_TRUE(seen[5].forgotten);
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_FALSE(seen[i].forgotten);
+  // what was told of part a is its timeline
+  const auto& tl = r.at(a).timeline;
+  std::vector<PartState> told;
+  for (const Seen& x : seen)
+    if (x.id == a) told.push_back(x.state);
+  ASSERT_EQ(told.size(), tl.size());
+  for (std::size_t i = 0; i < tl.size(); ++i) EXPECT_EQ(told[i], tl[i].state);
+}
+
 TEST(PlaceTask, PlacesTheHeldPartAndComesBackToTheInitialPoint) {
   PlaceRig rig;
   rig.make();

@@ -1,5 +1,10 @@
 trackpick_test(record_mcap_test SOURCES mcap_test.cpp DEPS trackpick::record nlohmann_json::nlohmann_json
                TIMEOUT 120)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
+trackpick_test(record_camera_test SOURCES camera_record_test.cpp
+               DEPS trackpick::record nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs
+               TIMEOUT 120)
+target_include_directories(record_camera_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # independent peers (npm, pinned in node/package-lock.json): @mcap/core reads a 2-part run's
 # recording, @foxglove/ws-protocol subscribes to the live view of a run

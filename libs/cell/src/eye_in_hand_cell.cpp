@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "trackpick/cell/cell_recording.hpp"
 #include "trackpick/cell/cell_task.hpp"
 #include "trackpick/cell/eye_in_hand_intercept.hpp"
 #include "trackpick/cell/grasp_check.hpp"
@@ -125,6 +126,7 @@ WristSighting EyeInHandCell::WebcamSensor::look(const WristView& view) {
   if (inside_.area() >= 0.95 * roi.area() && inside_.area() > 0)
     measure(view, T_webcam_base, inside_, rgb, seen);
   belt_edge(view, T_webcam_base, rgb, seen);
+  record_sighting(b_, frame_.stamp_ns, inside_.x, inside_.y, inside_.width, inside_.height, seen);
   looked_ = true;
   return seen;
 }

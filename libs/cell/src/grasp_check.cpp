@@ -13,6 +13,7 @@
 #include <random>
 
 #include "trackpick/cell/camera_wait.hpp"
+#include "trackpick/cell/cell_recording.hpp"
 #include "trackpick/cell/grasp_verifier.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/clock.hpp"
@@ -185,7 +186,11 @@ std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend,
   gc.revision_db_path = (std::filesystem::path(o.out_dir) / "revisions.json").string();
   if (o.webcam_frames) gc.frame_dir = (std::filesystem::path(o.out_dir) / "webcam").string();
   auto checker = std::make_unique<GraspChecker>(make_grasp_checker(backend, gc, o.verifier_model));
-  pick_place.set_post_pick_hook(std::ref(*checker));
+  pick_place.set_post_pick_hook([raw = checker.get(), &backend](const PostPickContext& ctx) {
+    PostPickCheck c = (*raw)(ctx);
+    record_grasp_verdict(backend, ctx, c);  // the recording's /grasp/verdict
+    return c;
+  });
   GraspChecker* raw = checker.get();
   pick_place.set_grasp_revision([raw](const PostPickContext& ctx) { return raw->revise(ctx); });
   return checker;

@@ -70,6 +70,7 @@ int PartRegistry::arrive(double t_s, std::int64_t counts) {
   e.arrival_counts = counts;
   e.timeline.push_back({PartState::arrived, t_s});
   parts_.push_back(std::move(e));
+  notify(parts_.back());
   return parts_.back().id;
 }
 
@@ -92,39 +93,47 @@ const PartEntry& PartRegistry::at(int id) const {
 }
 
 void PartRegistry::set_state(int id, PartState s, double t_s) {
+  if (change(id, s, t_s)) notify(at(id));
+}
+
+bool PartRegistry::change(int id, PartState s, double t_s) {
   PartEntry& e = entry(id);
   if (e.finished())
     throw Error(fmt::format("part registry: part {} is {} already; it cannot become {}", id,
                             to_string(e.state), to_string(s)));
   if (s == PartState::arrived)
     throw Error(fmt::format("part registry: part {} cannot arrive again", id));
-  if (s == e.state) return;
+  if (s == e.state) return false;
   e.state = s;
   e.timeline.push_back({s, t_s});
+  return true;
 }
 
 void PartRegistry::recognized(int id, const std::string& type, const Pose& T_base_part,
                               std::int64_t counts, double t_s) {
-  set_state(id, PartState::recognized, t_s);
+  const bool changed = change(id, PartState::recognized, t_s);
   PartEntry& e = entry(id);
   e.type = type;
   e.has_pose = true;
   e.T_base_part = T_base_part;
   e.pose_counts = counts;
+  if (changed) notify(e);
 }
 
 void PartRegistry::finish(int id, PartState s, PartOutcome outcome, FailureCause cause,
                           const std::string& detail, double t_s) {
   if (!is_final(s))
     throw Error(fmt::format("part registry: {} is no final state (part {})", to_string(s), id));
-  set_state(id, s, t_s);
+  const bool changed = change(id, s, t_s);
   PartEntry& e = entry(id);
   e.outcome = outcome;
   e.cause = cause;
   e.detail = detail;
+  if (changed) notify(e);
 }
 
 void PartRegistry::forget(int id) {
+  if (const PartEntry* e = find(id)) notify(*e, true);
   parts_.erase(
       std::remove_if(parts_.begin(), parts_.end(), [id](const PartEntry& e) { return e.id == id; }),
       parts_.end());

@@ -51,6 +51,11 @@ void validate_run_options(const RunOptions& o) {
   if (!(o.record_rate_hz == 0 || (o.record_rate_hz >= 1 && o.record_rate_hz <= 1000)))
     throw Error(fmt::format("--record-rate {} out of range: 1..1000 Hz, 0 = no recording",
                             o.record_rate_hz));
+  if (!(o.record_images_hz == -1 || o.record_images_hz == 0 ||
+        (o.record_images_hz >= 0.1 && o.record_images_hz <= 100)))
+    throw Error(fmt::format(
+        "--record-images {} out of range: 0.1..100 Hz, 'all' (every frame), 'off' (none)",
+        o.record_images_hz));
   if (o.live_port < -1 || o.live_port > 65535)
     throw Error(fmt::format("--live {} out of range 0..65535 (0 = a free port)", o.live_port));
   if (o.continuous && o.scenario == Scenario::static_fetch)
@@ -104,6 +109,28 @@ void parse_spacing(const std::string& text, RunOptions& o) {
   const std::size_t colon = text.find(':');
   o.spacing_min_m = number(text.substr(0, colon));
   o.spacing_max_m = colon == std::string::npos ? o.spacing_min_m : number(text.substr(colon + 1));
+}
+
+void parse_record_images(const std::string& text, RunOptions& o) {
+  if (text == "off") {
+    o.record_images_hz = -1;
+    return;
+  }
+  if (text == "all") {
+    o.record_images_hz = 0;
+    return;
+  }
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || !(v >= 0.1 && v <= 100))
+    throw Error("--record-images " + text +
+                ": not 'off', 'all' or a rate in Hz (0.1..100) of the frames the cell grabs");
+  o.record_images_hz = v;
 }
 
 // --spacing / --rate: the feeder's interval from the belt speed (parts `spacing` apart on a belt
@@ -299,6 +326,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   if (o.video) request.video_path = (out / "cell.mp4").string();
   request.record_rate_hz = o.record_rate_hz;  // recording and live view (docs/recording.md)
   request.live_port = o.live_port;
+  request.record_images_hz = o.record_images_hz;
   const std::unique_ptr<CellBackend> backend_owner = make_backend(cell, request);
   if (!backend_owner) throw Error("run: the backend factory built no backend");
   CellBackend& backend = *backend_owner;

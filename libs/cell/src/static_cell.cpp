@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "trackpick/cell/camera_wait.hpp"
+#include "trackpick/cell/cell_recording.hpp"
 #include "trackpick/cell/grasp_check.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/perception/hal_frame.hpp"
@@ -23,7 +24,9 @@ StaticCell::StaticCell(CellBackend& backend, perception::Recognizer& recognizer,
     : backend_(backend),
       recognizer_(recognizer),
       pick_place_(pick_place),
-      config_(std::move(config)) {}
+      config_(std::move(config)) {
+  parts_.set_observer(part_state_recorder(backend_));  // the recording's /parts/state
+}
 
 // the true part nearest to `p` among those on the belt (-1 when none within 0.25 m)
 int nearest_true_part(const GroundTruth* gt, const Eigen::Vector3d& p, TruePart* out) {
@@ -71,6 +74,8 @@ StaticCell::Look StaticCell::recognize_frame(PartRecord& rec, perception::Detect
       best = &d;
     }
   }
+  record_recognition(backend_, last_frame_, last_result_, recognizer_.db(), rec.index,
+                     rec.recognition_attempts, best);
   if (!best) {
     rec.recognized_type = "unknown";
     rec.confidence = best_any ? best_any->confidence : 0.0;

@@ -10,6 +10,7 @@
 #include <deque>
 
 #include "trackpick/cell/camera_wait.hpp"
+#include "trackpick/cell/cell_recording.hpp"
 #include "trackpick/cell/encoder_speed.hpp"
 #include "trackpick/cell/eye_to_hand_intercept.hpp"
 #include "trackpick/cell/interceptor.hpp"
@@ -89,6 +90,7 @@ TrackingCell::TrackingCell(CellBackend& backend, perception::Recognizer& recogni
       statics_(backend, recognizer, pick_place, config_.base),
       kin_(backend.model()),
       seg_(config_.segmenter) {
+  parts_.set_observer(part_state_recorder(backend_));  // the recording's /parts/state
   config_.belt.validate();
   if (!(config_.base.belt_speed_mps > 0))
     throw Error("tracking cell: the belt speed must be > 0 m/s");

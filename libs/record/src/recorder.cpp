@@ -74,6 +74,24 @@ void RecordSession::write(ChannelId id, std::uint64_t t_ns, std::span<const std:
   if (queue_.size() == 1) wake_.notify_one();
 }
 
+bool RecordSession::write_encoded(ChannelId id, std::uint64_t t_ns, std::size_t held_bytes,
+                                  Encoder encode) {
+  std::lock_guard lock(mutex_);
+  if (closed_ || !encode || id >= channels_.size() || queued_bytes_ + held_bytes > queue_limit_) {
+    ++stats_.dropped;
+    return false;
+  }
+  Item it;
+  it.id = id;
+  it.t_ns = t_ns;
+  it.encode = std::move(encode);
+  it.held = held_bytes;
+  queued_bytes_ += held_bytes;
+  queue_.push_back(std::move(it));
+  if (queue_.size() == 1) wake_.notify_one();
+  return true;
+}
+
 void RecordSession::thread_main() {
   std::deque<Item> batch;
   std::vector<ChannelSpec> specs;  // the writer thread's copy of the channels
@@ -105,6 +123,10 @@ void RecordSession::thread_main() {
           announced[it.id] = true;
           for (auto& s : sinks_) s->on_channel(it.id, specs[it.id]);
         } else {
+          if (it.encode) {
+            it.encode(it.data);
+            it.encode = nullptr;  // frees what it held
+          }
           for (auto& s : sinks_) s->on_message(it.id, it.t_ns, it.data);
           ++n;
           bytes += it.data.size();

@@ -104,6 +104,133 @@ ChannelSpec compressed_image_channel(std::string topic) {
                       {"format", text()}}));
 }
 
+namespace {
+json bytes_field() {
+  json b = text();
+  b["contentEncoding"] = "base64";
+  return b;
+}
+json point2() { return object({{"x", num()}, {"y", num()}}); }
+}  // namespace
+
+ChannelSpec raw_image_channel(std::string topic) {
+  return spec(std::move(topic), "foxglove.RawImage",
+              object({{"timestamp", time_schema()},
+                      {"frame_id", text()},
+                      {"width", integer()},
+                      {"height", integer()},
+                      {"encoding", text()},
+                      {"step", integer()},
+                      {"data", bytes_field()}}));
+}
+
+ChannelSpec camera_calibration_channel(std::string topic) {
+  return spec(std::move(topic), "foxglove.CameraCalibration",
+              object({{"timestamp", time_schema()},
+                      {"frame_id", text()},
+                      {"width", integer()},
+                      {"height", integer()},
+                      {"distortion_model", text()},
+                      {"D", array_of(num())},
+                      {"K", array_of(num())},
+                      {"R", array_of(num())},
+                      {"P", array_of(num())}}));
+}
+
+ChannelSpec image_annotations_channel(std::string topic) {
+  const json points = object({{"timestamp", time_schema()},
+                              {"type", integer()},
+                              {"points", array_of(point2())},
+                              {"outline_color", color()},
+                              {"outline_colors", array_of(color())},
+                              {"fill_color", color()},
+                              {"thickness", num()}});
+  const json circle = object({{"timestamp", time_schema()},
+                              {"position", point2()},
+                              {"diameter", num()},
+                              {"thickness", num()},
+                              {"fill_color", color()},
+                              {"outline_color", color()}});
+  const json label = object({{"timestamp", time_schema()},
+                             {"position", point2()},
+                             {"text", text()},
+                             {"font_size", num()},
+                             {"text_color", color()},
+                             {"background_color", color()}});
+  return spec(std::move(topic), "foxglove.ImageAnnotations",
+              object({{"circles", array_of(circle)},
+                      {"points", array_of(points)},
+                      {"texts", array_of(label)}}));
+}
+
+ChannelSpec detections_channel() {
+  const json box = object({{"u0", num()}, {"v0", num()}, {"u1", num()}, {"v1", num()}});
+  json det = object({{"type", text()},
+                     {"model_index", integer()},
+                     {"pose_base", pose()},
+                     {"pose_camera", pose()},
+                     {"stable_pose", integer()},
+                     {"confidence", num()},
+                     {"inlier_ratio", num()},
+                     {"explained_ratio", num()},
+                     {"rms_m", num()},
+                     {"cluster_points", integer()},
+                     {"cluster_centroid_base", vector3()},
+                     {"chosen", {{"type", "boolean"}}},
+                     {"box", box}});
+  det["required"] = json::array({"type", "pose_base", "confidence", "chosen"});
+  return spec(std::string(topics::kKinectDetections), "trackpick.Detections",
+              object({{"timestamp", time_schema()},
+                      {"frame_id", text()},
+                      {"part", integer()},
+                      {"look", integer()},
+                      {"processing_ms", num()},
+                      {"detections", array_of(det)}}));
+}
+
+ChannelSpec webcam_sighting_channel() {
+  return spec(std::string(topics::kWebcamSightings), "trackpick.WebcamSighting",
+              object({{"timestamp", time_schema()},
+                      {"frame_id", text()},
+                      {"roi", object({{"u", num()}, {"v", num()}, {"w", num()}, {"h", num()}})},
+                      {"located", {{"type", "boolean"}}},
+                      {"measured", {{"type", "boolean"}}},
+                      {"position_base", vector3()},
+                      {"edge", {{"type", "boolean"}}},
+                      {"belt_yaw_deg", num()},
+                      {"blob_px", point2()},
+                      {"blob_area_px", num()},
+                      {"silhouette_px", point2()},
+                      {"silhouette_area_px", num()}}));
+}
+
+ChannelSpec grasp_verdict_channel() {
+  return spec(std::string(topics::kGraspVerdict), "trackpick.GraspVerdict",
+              object({{"timestamp", time_schema()},
+                      {"type", text()},
+                      {"stable_pose", integer()},
+                      {"verdict", text()},
+                      {"action", text()},
+                      {"skew_estimate_deg", {{"type", json::array({"number", "null"})}}},
+                      {"calculation_ms", num()}}));
+}
+
+ChannelSpec part_state_channel() {
+  const json entry = object({{"part", integer()}, {"state", text()}, {"type", text()}});
+  return spec(std::string(topics::kPartStates), "trackpick.PartState",
+              object({{"timestamp", time_schema()},
+                      {"part", integer()},
+                      {"state", text()},
+                      {"state_code", integer()},
+                      {"t_s", num()},
+                      {"type", text()},
+                      {"outcome", text()},
+                      {"cause", text()},
+                      {"forgotten", {{"type", "boolean"}}},
+                      {"in_flight", integer()},
+                      {"queue", array_of(entry)}}));
+}
+
 ChannelSpec log_channel(std::string topic) {
   return spec(std::move(topic), "foxglove.Log",
               object({{"timestamp", time_schema()},
@@ -122,6 +249,31 @@ ChannelSpec part_outcome_channel() {
                       {"outcome", text()},
                       {"placed", {{"type", "boolean"}}},
                       {"translation_error_mm", num()}}));
+}
+
+std::string base64(std::span<const std::uint8_t> data) {
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((data.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 3 <= data.size(); i += 3) {
+    const std::uint32_t v = (std::uint32_t{data[i]} << 16) | (std::uint32_t{data[i + 1]} << 8) |
+                            std::uint32_t{data[i + 2]};
+    out.push_back(kAlphabet[(v >> 18) & 63]);
+    out.push_back(kAlphabet[(v >> 12) & 63]);
+    out.push_back(kAlphabet[(v >> 6) & 63]);
+    out.push_back(kAlphabet[v & 63]);
+  }
+  if (const std::size_t rest = data.size() - i; rest > 0) {
+    std::uint32_t v = std::uint32_t{data[i]} << 16;
+    if (rest == 2) v |= std::uint32_t{data[i + 1]} << 8;
+    out.push_back(kAlphabet[(v >> 18) & 63]);
+    out.push_back(kAlphabet[(v >> 12) & 63]);
+    out.push_back(rest == 2 ? kAlphabet[(v >> 6) & 63] : '=');
+    out.push_back('=');
+  }
+  return out;
 }
 
 std::string json_time(std::uint64_t t_ns) {

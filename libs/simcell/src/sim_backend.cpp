@@ -14,6 +14,7 @@
 #include "trackpick/hal/camera_faults.hpp"
 #include "trackpick/hal/device_faults.hpp"
 #include "trackpick/model/gripper_geometry.hpp"
+#include "trackpick/record/camera_tap.hpp"
 #include "trackpick/record/run_recording.hpp"
 #include "trackpick/robot/model.hpp"
 #include "trackpick/sim/image_io.hpp"
@@ -94,6 +95,9 @@ struct SimBackend::Impl : control::LockstepPlant {
   std::unique_ptr<control::StopSkill> stop;
   std::unique_ptr<control::Logger> logger;
   std::unique_ptr<record::RunRecording> recording;  // run.mcap and the live view
+  // with a recording, the cameras the cell sees: every frame it grabs is also recorded
+  std::unique_ptr<record::RgbdCameraTap> kinect_tap;
+  std::unique_ptr<record::RgbCameraTap> webcam_tap;
   double next_scene_s = 0;
   std::unique_ptr<control::ControlCore> core;
   std::unique_ptr<control::PassiveSkills> passive;
@@ -315,8 +319,24 @@ SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
     for (const auto& j : m.model.joints) ro.control.joint_names.push_back(j.name);
     ro.control.arm = std::make_shared<const robot::RobotModel>(m.model);
     ro.live_port = options.live_port;
+    ro.images.enabled = options.record_images_hz >= 0;
+    ro.images.rate_hz = std::max(0.0, options.record_images_hz);
     m.recording = std::make_unique<record::RunRecording>(ro);
     if (m.logger) m.logger->set_sink(m.recording->control_sink());
+    // the frames the cell grabs, as it grabs them (the tap never grabs on its own: the cameras
+    // render exactly as often as without the recording)
+    record::RunRecording* rec = m.recording.get();
+    hal::RgbdCamera& kinect_dev =
+        m.faulty_kinect ? static_cast<hal::RgbdCamera&>(*m.faulty_kinect) : *m.kinect;
+    hal::RgbCamera& webcam_dev =
+        m.faulty_webcam ? static_cast<hal::RgbCamera&>(*m.faulty_webcam) : *m.webcam;
+    m.kinect_tap = std::make_unique<record::RgbdCameraTap>(
+        kinect_dev,
+        [this, rec](const hal::RgbdFrame& f) { rec->kinect_frame(f, T_base_kinect()); });
+    m.webcam_tap =
+        std::make_unique<record::RgbCameraTap>(webcam_dev, [this, rec](const hal::RgbFrame& f) {
+          rec->webcam_frame(f, impl_->model.T_flange_tool.inverse() * T_flange_webcam());
+        });
   }
   m.core = std::make_unique<control::ControlCore>(m.model, cc, *m.io, *m.stop, m.logger.get());
   m.core->attach_gripper(m.gripper_dev);  // commands beside the active skill (tracking grasps)
@@ -354,10 +374,12 @@ control::ControlCore& SimBackend::core() { return *impl_->core; }
 hal::Gripper& SimBackend::gripper() { return *impl_->gripper_dev; }
 hal::Conveyor& SimBackend::conveyor() { return *impl_->conveyor_dev; }
 hal::RgbdCamera& SimBackend::kinect() {
+  if (impl_->kinect_tap) return *impl_->kinect_tap;
   if (impl_->faulty_kinect) return *impl_->faulty_kinect;
   return *impl_->kinect;
 }
 hal::RgbCamera& SimBackend::webcam() {
+  if (impl_->webcam_tap) return *impl_->webcam_tap;
   if (impl_->faulty_webcam) return *impl_->faulty_webcam;
   return *impl_->webcam;
 }
@@ -515,11 +537,15 @@ void SimBackend::finish() {
   if (impl_->recording) {
     impl_->recording->close();
     const record::RecordStats s = impl_->recording->stats();
+    const record::CameraFrameCounts k = impl_->recording->kinect_counts();
+    const record::CameraFrameCounts w = impl_->recording->webcam_counts();
     spdlog::info(
         "recording: {} messages ({:.1f} MB of JSON), {} dropped; CPU: writer thread {:.2f} s, "
         "formatting on the logger thread {:.2f} s",
         s.messages, 1e-6 * static_cast<double>(s.bytes), s.dropped, s.writer_cpu_s,
         impl_->recording->control_cpu_s());
+    spdlog::info("recording: kinect {} frames grabbed, {} recorded; webcam {} grabbed, {} recorded",
+                 k.grabbed, k.recorded, w.grabbed, w.recorded);
   }
   if (impl_->video) {
     std::unique_ptr<sim::VideoWriter> v = std::move(impl_->video);
@@ -567,6 +593,7 @@ cell::BackendFactory sim_backend_factory() {
     o.video_path = request.video_path;
     o.record_rate_hz = request.record_rate_hz;
     o.live_port = request.live_port;
+    o.record_images_hz = request.record_images_hz;
     return std::unique_ptr<cell::CellBackend>(std::make_unique<SimBackend>(cell, o));
   };
 }

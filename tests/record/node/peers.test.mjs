@@ -23,10 +23,30 @@ const SEED = 1;
 const liveDir = path.join(work, "live");
 const plainDir = path.join(work, "plain");
 
+// the camera, detection and part channels and the schema each carries
+const CELL_SCHEMAS = {
+  "/kinect/rgb": "foxglove.CompressedImage",
+  "/kinect/depth": "foxglove.RawImage",
+  "/kinect/calibration": "foxglove.CameraCalibration",
+  "/webcam/image": "foxglove.CompressedImage",
+  "/webcam/calibration": "foxglove.CameraCalibration",
+  "/tf_cameras": "foxglove.FrameTransforms",
+  "/kinect/detections": "trackpick.Detections",
+  "/kinect/annotations": "foxglove.ImageAnnotations",
+  "/detections/scene": "foxglove.SceneUpdate",
+  "/webcam/sightings": "trackpick.WebcamSighting",
+  "/webcam/annotations": "foxglove.ImageAnnotations",
+  "/grasp/verdict": "trackpick.GraspVerdict",
+  "/parts/state": "trackpick.PartState",
+};
 const EXPECTED_TOPICS = [
   "/joint_states", "/joint_commands", "/tool_pose", "/tf", "/control/status",
-  "/scene", "/tf_parts", "/events", "/parts/outcome",
+  "/scene", "/tf_parts", "/events", "/parts/outcome", ...Object.keys(CELL_SCHEMAS),
 ];
+// the webcam's tracking looks are eye in hand's: none in the static run
+const MAY_BE_EMPTY = new Set(["/webcam/sightings", "/webcam/annotations"]);
+// "recording: kinect N frames grabbed, M recorded; webcam A grabbed, B recorded" of the run
+const frames = {};
 
 // the required top-level properties of a JSON schema hold in a message
 function checkAgainstSchema(topic, schemaText, message) {
@@ -85,6 +105,10 @@ test("a Foxglove WebSocket client watches a run live (a stalled client does not 
     let connected = null;
     const clientsDone = [];
     const code = await runCell(liveDir, ["--live", "0"], (line) => {
+      const f = line.match(
+        /recording: kinect (\d+) frames grabbed, (\d+) recorded; webcam (\d+) grabbed, (\d+) recorded/);
+      if (f) Object.assign(frames, { kinectGrabbed: +f[1], kinect: +f[2], webcamGrabbed: +f[3],
+        webcam: +f[4] });
       const m = line.match(/live view: ws:\/\/127\.0\.0\.1:(\d+)/);
       if (!m || connected) return;
       const url = `ws://127.0.0.1:${m[1]}`;
@@ -135,7 +159,9 @@ test("a Foxglove WebSocket client watches a run live (a stalled client does not 
     for (const ch of live.channels.values()) {
       assert.equal(ch.encoding, "json");
       assert.equal(ch.schemaEncoding, "jsonschema");
-      assert.ok((live.counts.get(ch.topic) ?? 0) > 0, `no message on ${ch.topic}`);
+      if (CELL_SCHEMAS[ch.topic]) assert.equal(ch.schemaName, CELL_SCHEMAS[ch.topic], ch.topic);
+      if (!MAY_BE_EMPTY.has(ch.topic))
+        assert.ok((live.counts.get(ch.topic) ?? 0) > 0, `no message on ${ch.topic}`);
     }
     // the control loop never waited: its ring never overflowed
     const t = tplogTrailer(path.join(liveDir, "control.tplog"));
@@ -156,7 +182,7 @@ test("@mcap/core reads the run's recording: schemas, counts against the run, tim
     stream.append(bytes);
     const schemas = new Map(), channels = new Map(), counts = new Map(), last = new Map();
     let header = null, footer = null, n = 0;
-    const outcomes = [], tfTrees = [];
+    const outcomes = [], tfTrees = [], partStates = [], images = new Map();
     for (let r; (r = stream.nextRecord()); ) {
       if (r.type === "Header") header = r;
       else if (r.type === "Footer") footer = r;
@@ -174,6 +200,11 @@ test("@mcap/core reads the run's recording: schemas, counts against the run, tim
         counts.set(ch.topic, (counts.get(ch.topic) ?? 0) + 1);
         if (ch.topic === "/parts/outcome") outcomes.push(msg);
         if (ch.topic === "/tf") tfTrees.push(msg.transforms);
+        if (ch.topic === "/parts/state") partStates.push(msg);
+        if (["/kinect/rgb", "/kinect/depth", "/webcam/image"].includes(ch.topic)) {
+          if (!images.has(ch.topic)) images.set(ch.topic, []);
+          images.get(ch.topic).push(msg);
+        }
         n++;
       }
     }
@@ -187,8 +218,44 @@ test("@mcap/core reads the run's recording: schemas, counts against the run, tim
       assert.ok(s, `${ch.topic} has no schema`);
       assert.equal(s.encoding, "jsonschema");
       assert.equal(ch.messageEncoding, "json");
-      assert.ok((counts.get(ch.topic) ?? 0) > 0, `no message on ${ch.topic}`);
+      if (CELL_SCHEMAS[ch.topic]) assert.equal(s.name, CELL_SCHEMAS[ch.topic], ch.topic);
+      if (!MAY_BE_EMPTY.has(ch.topic))
+        assert.ok((counts.get(ch.topic) ?? 0) > 0, `no message on ${ch.topic}`);
     }
+    // the images: as many as the run says it recorded of the frames the cell grabbed (5 Hz at
+    // most per camera, and every frame recognized); JPEG RGB, 16UC1 depth of the whole frame
+    assert.ok(frames.kinect > 0 && frames.kinect <= frames.kinectGrabbed, JSON.stringify(frames));
+    assert.ok(frames.webcam > 0 && frames.webcam <= frames.webcamGrabbed, JSON.stringify(frames));
+    for (const topic of ["/kinect/rgb", "/kinect/depth", "/kinect/calibration"])
+      assert.equal(counts.get(topic), frames.kinect, topic);
+    for (const topic of ["/webcam/image", "/webcam/calibration"])
+      assert.equal(counts.get(topic), frames.webcam, topic);
+    for (const topic of ["/kinect/rgb", "/webcam/image"])
+      for (const m of images.get(topic)) {
+        assert.equal(m.format, "jpeg");
+        const jpeg = Buffer.from(m.data, "base64");
+        assert.ok(jpeg[0] === 0xff && jpeg[1] === 0xd8, `${topic}: not a JPEG`);
+      }
+    for (const m of images.get("/kinect/depth")) {
+      assert.equal(m.encoding, "16UC1");
+      assert.equal(m.step, 2 * m.width);
+      assert.equal(Buffer.from(m.data, "base64").length, m.step * m.height);
+      assert.equal(m.frame_id, "kinect");
+    }
+    // every part's state changes are its timeline in the summary (records of light-sensor
+    // edges that were no part are forgotten and not in the summary)
+    const forgotten = new Set(partStates.filter((m) => m.forgotten).map((m) => m.part));
+    const byPart = new Map();
+    for (const m of partStates) {
+      if (m.forgotten || forgotten.has(m.part)) continue;
+      if (!byPart.has(m.part)) byPart.set(m.part, []);
+      byPart.get(m.part).push({ state: m.state, t_s: m.t_s });
+      assert.equal(m.in_flight, m.queue.length);
+    }
+    const summaryStates = JSON.parse(readFileSync(path.join(liveDir, "summary.json"), "utf8"))
+      .parts.map((p) => p.states);
+    assert.deepEqual([...byPart.keys()].sort((a, b) => a - b).map((k) => byPart.get(k)),
+      summaryStates);
     assert.match(schemas.get([...channels.values()].find((c) => c.topic === "/tf").schemaId).name,
       /^foxglove\.FrameTransforms$/);
     // /tf is the arm's tree: one chain from base through the seven link frames to the tool

@@ -195,6 +195,9 @@ struct BackendRequest {
   double record_rate_hz = 0.0;
   /// Live view (Foxglove WebSocket) on 127.0.0.1:PORT: -1 off, 0 a free port
   int live_port = -1;
+  /// Camera frames the cell grabs, recorded at most this often per camera [Hz] (0: every one;
+  /// -1: none)
+  double record_images_hz = 5.0;
 };
 /// Builds the backend of a run from the cell model (the simulated cell, or real devices).
 using BackendFactory = std::function<std::unique_ptr<CellBackend>(const model::CellConfig& cell,

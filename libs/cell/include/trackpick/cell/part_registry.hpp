@@ -5,6 +5,7 @@
 /// can be in flight. Owned by the line; the tasks refer to a part by its id.
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,10 @@ struct PartEntry {
 /// reads it), except an edge that turned out to be no part (forget()).
 class PartRegistry {
  public:
+  /// Told of every change after it is made: a part arrived, changed state (its timeline's last
+  /// entry), finished, or was forgotten (`forgotten`; the registry still holds it then).
+  using Observer = std::function<void(const PartRegistry&, const PartEntry&, bool forgotten)>;
+  void set_observer(Observer observer) { observer_ = std::move(observer); }
   /// A new part seen at the light sensor at `t_s` with the encoder at `counts`.
   /// @return its id.
   int arrive(double t_s, std::int64_t counts);
@@ -63,7 +68,12 @@ class PartRegistry {
  private:
   const PartEntry* find(int id) const noexcept;
   PartEntry& entry(int id);
+  bool change(int id, PartState s, double t_s);  // set_state without telling the observer
+  void notify(const PartEntry& e, bool forgotten = false) const {
+    if (observer_) observer_(*this, e, forgotten);
+  }
   std::deque<PartEntry> parts_;
+  Observer observer_;
   int next_id_ = 1;
 };
 

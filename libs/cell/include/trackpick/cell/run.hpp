@@ -52,6 +52,9 @@ struct RunOptions {
   /// (1..1000; 0: no run.mcap); live view on this port (-1 off, 0 a free one).
   double record_rate_hz = 100.0;
   int live_port = -1;
+  /// Camera frames in the recording and live view (`--record-images`): of the frames the cell
+  /// grabs, at most this many per second per camera (0: every one; -1: none).
+  double record_images_hz = 5.0;
   /// Tracking scenarios: the continuous line (the belt never stops for a pick; `--continuous`).
   bool continuous = false;
   /// The feeder: parts this far apart along the belt, uniform in [min, max] [m] (`--spacing`;
@@ -63,6 +66,9 @@ struct RunOptions {
 /// The feeder's spacing from `--spacing`: "METRES" or "MIN:MAX" (random, uniform) into the
 /// options. @throws Error naming the text when it is not one or two numbers.
 void parse_spacing(const std::string& text, RunOptions& options);
+/// `--record-images off|all|HZ` into options.record_images_hz (-1, 0, HZ).
+/// @throws Error naming the option and the text.
+void parse_record_images(const std::string& text, RunOptions& options);
 
 /// What the run left behind.
 struct RunArtifacts {

@@ -12,6 +12,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <span>
@@ -96,6 +97,12 @@ class RecordSession final : public Recorder {
   ChannelId add_channel(const ChannelSpec& spec) override;
   using Recorder::write;
   void write(ChannelId id, std::uint64_t t_ns, std::span<const std::uint8_t> data) override;
+  /// A message whose bytes are made on the writer thread: `encode` fills `out` with them (the
+  /// image channels: JPEG, depth conversion, base64 and JSON cost milliseconds a frame, which the
+  /// producer does not wait for). `held_bytes` (what `encode` holds, e.g. the copied frame)
+  /// counts against the queue's bound; a full queue drops the message (false) and counts it.
+  using Encoder = std::function<void(std::vector<std::uint8_t>& out)>;
+  bool write_encoded(ChannelId id, std::uint64_t t_ns, std::size_t held_bytes, Encoder encode);
   /// Hand everything queued to the sinks, stop the writer thread, close the sinks (idempotent).
   /// @throws Error when a sink failed (e.g. the disk is full), naming it.
   void close();
@@ -111,6 +118,8 @@ class RecordSession final : public Recorder {
     ChannelId id = 0;
     std::uint64_t t_ns = 0;
     std::vector<std::uint8_t> data;
+    Encoder encode;  ///< makes `data` on the writer thread (write_encoded)
+    std::size_t held = 0;
     std::shared_ptr<Sink> new_sink;
   };
   void thread_main();

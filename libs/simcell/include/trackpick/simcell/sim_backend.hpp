@@ -54,6 +54,9 @@ struct SimBackendOptions {
   /// Live view: serve the Foxglove WebSocket protocol on 127.0.0.1 at this port (0: a free port,
   /// see recording()->live_port(); -1: off).
   int live_port = -1;
+  /// Camera frames in the recording and the live view: of the frames the cell grabs, this many
+  /// per second per camera (0: every one; -1: none).
+  double record_images_hz = 5.0;
 };
 
 /// Controller settings tuned for the simulated arm: load_core_config() with the gains of the

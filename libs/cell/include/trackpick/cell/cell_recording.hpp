@@ -1,0 +1,39 @@
+#pragma once
+/// @file What the cell publishes into the run's recording and live view
+/// (record/run_recording.hpp) beside the control data and the truth: every recognition of a
+/// Kinect frame, the wrist webcam's tracking looks (eye in hand), the grasp verifier's verdicts
+/// and every part's state changes with the parts in flight. Each call does nothing when the
+/// backend records nothing, and none throws (a recording never stops the run).
+#include <string>
+
+#include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/part_registry.hpp"
+#include "trackpick/cell/pick_place.hpp"
+#include "trackpick/cell/wrist_part_sensor.hpp"
+#include "trackpick/perception/camera.hpp"
+#include "trackpick/perception/model_db.hpp"
+#include "trackpick/perception/recognizer.hpp"
+
+namespace trackpick::cell {
+
+/// The recognition `result` of Kinect `frame` (part `part`'s look `look`; `chosen` the
+/// detection the cell picks, or nullptr): every detection with its model's box and its
+/// cluster's box in the image (from result.clusters_base when the recognizer kept them).
+void record_recognition(CellBackend& backend, const perception::RgbdFrame& frame,
+                        const perception::RecognitionResult& result, const perception::ModelDb& db,
+                        int part, int look, const perception::Detection* chosen);
+
+/// One eye-in-hand look of the webcam frame captured at `stamp_ns` at the part it tracks: the
+/// search region [px] (x, y, width, height) and what it found.
+void record_sighting(CellBackend& backend, hal::TimeNs stamp_ns, int roi_x, int roi_y, int roi_w,
+                     int roi_h, const WristSighting& seen);
+
+/// The grasp verifier's verdict on the grasp of `ctx` (when a check ran).
+void record_grasp_verdict(CellBackend& backend, const PostPickContext& ctx,
+                          const PostPickCheck& check);
+
+/// An observer for PartRegistry::set_observer that publishes each change on /parts/state (an
+/// empty one when the backend records nothing).
+PartRegistry::Observer part_state_recorder(CellBackend& backend);
+
+}  // namespace trackpick::cell
