@@ -62,8 +62,7 @@ void record_recognition(CellBackend& backend, const perception::RgbdFrame& frame
       r.rms_m = d.rms_m;
       r.cluster_points = d.cluster_points;
       r.cluster_centroid_base = d.cluster_centroid_base;
-      r.chosen = chosen && chosen->model_index == d.model_index &&
-                 chosen->T_base_part.isApprox(d.T_base_part) && chosen->confidence == d.confidence;
+      r.chosen = chosen == &d;
       if (d.model_index >= 0 && static_cast<std::size_t>(d.model_index) < db.models.size()) {
         Eigen::Vector3d centre = Eigen::Vector3d::Zero();
         model_box(db.models[static_cast<std::size_t>(d.model_index)], centre, r.size);

@@ -17,8 +17,9 @@
 namespace trackpick::cell {
 
 /// The recognition `result` of Kinect `frame` (part `part`'s look `look`; `chosen` the
-/// detection the cell picks, or nullptr): every detection with its model's box and its
-/// cluster's box in the image (from result.clusters_base when the recognizer kept them).
+/// detection the cell picks, one of result.detections, or nullptr): every detection with its
+/// model's box and its cluster's box in the image (from result.clusters_base when the recognizer
+/// kept them).
 void record_recognition(CellBackend& backend, const perception::RgbdFrame& frame,
                         const perception::RecognitionResult& result, const perception::ModelDb& db,
                         int part, int look, const perception::Detection* chosen);
