@@ -13,6 +13,7 @@
 #include <random>
 
 #include "trackpick/cell/camera_wait.hpp"
+#include "trackpick/cell/cell_recording.hpp"
 #include "trackpick/cell/grasp_verifier.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/clock.hpp"
@@ -22,6 +23,29 @@
 namespace trackpick::cell {
 
 namespace {
+
+// the grasp check as the sequence ticks it; its verdict into the recording's /grasp/verdict
+// once made
+class RecordedCheck final : public CellTask {
+ public:
+  RecordedCheck(std::unique_ptr<CellTask> check, CellBackend& backend, const PostPickContext& ctx,
+                PostPickCheck& verdict)
+      : check_(std::move(check)), backend_(backend), ctx_(ctx), verdict_(verdict) {}
+
+ private:
+  Step step() override {
+    if (check_) {
+      const double wait = check_->tick();
+      if (!check_->finished()) return Step::wait(wait);
+    }
+    record_grasp_verdict(backend_, ctx_, verdict_);
+    return Step::done();
+  }
+  std::unique_ptr<CellTask> check_;
+  CellBackend& backend_;
+  PostPickContext ctx_;
+  PostPickCheck& verdict_;
+};
 constexpr double kDeg = M_PI / 180.0;
 }  // namespace
 
@@ -229,8 +253,9 @@ std::unique_ptr<GraspChecker> install_grasp_check(CellBackend& backend,
   if (o.webcam_frames) gc.frame_dir = (std::filesystem::path(o.out_dir) / "webcam").string();
   auto checker = std::make_unique<GraspChecker>(make_grasp_checker(backend, gc, o.verifier_model));
   GraspChecker* raw = checker.get();
-  pick_place.set_post_pick_task([raw](const PostPickContext& ctx, PostPickCheck& check) {
-    return raw->check_task(ctx, check);
+  pick_place.set_post_pick_task([raw, &backend](const PostPickContext& ctx,
+                                                PostPickCheck& check) -> std::unique_ptr<CellTask> {
+    return std::make_unique<RecordedCheck>(raw->check_task(ctx, check), backend, ctx, check);
   });
   pick_place.set_grasp_revision([raw](const PostPickContext& ctx) { return raw->revise(ctx); });
   return checker;
