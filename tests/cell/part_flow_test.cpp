@@ -112,6 +112,45 @@ TEST(PartRegistry, KeepsEveryStateChangeOfEachPartWithItsTime) {
   EXPECT_EQ(r.at(b).state, PartState::arrived);  // the other part untouched
 }
 
+// The parts still on the belt: recognized, not in the hand or taken off, not past the belt's end;
+// each carried along the belt from its stamp to now.
+TEST(PartRegistry, PartsOnTheBeltAreCarriedAlongItAndExcludeThoseTakenOff) {
+  tc::PartRegistry reg;
+  trackpick::tracking::BeltFrame belt;
+  belt.direction = Eigen::Vector3d::UnitY();
+  const double cpm = 1000.0;
+  const int passed = reg.arrive(1.0, 0);
+  reg.recognized(passed, "hub", Pose(Eigen::Translation3d(0.2, 0.1, 0.3)), 100, 1.1);
+  reg.finish(passed, PartState::passed, tc::PartOutcome::passed, tc::FailureCause::unreachable, "",
+             1.2);
+  const int held = reg.arrive(2.0, 200);
+  reg.recognized(held, "bracket", Pose(Eigen::Translation3d(0.0, 0.0, 0.3)), 300, 2.1);
+  reg.set_state(held, PartState::lift, 3.0);
+  const int placed = reg.arrive(3.0, 400);
+  reg.recognized(placed, "hub", Pose::Identity(), 400, 3.1);
+  reg.finish(placed, PartState::placed, tc::PartOutcome::placed_correct, tc::FailureCause::none, "",
+             4.0);
+  const int waiting = reg.arrive(4.0, 500);
+  reg.recognized(waiting, "hexbar", Pose(Eigen::Translation3d(0.0, -0.3, 0.3)), 500, 4.1);
+  (void)reg.arrive(5.0, 600);  // not recognized yet: no pose
+  const int off = reg.arrive(0.5, 0);
+  reg.recognized(off, "hub", Pose(Eigen::Translation3d(0.0, 0.45, 0.3)), 0, 0.6);
+  reg.finish(off, PartState::passed, tc::PartOutcome::passed, tc::FailureCause::unreachable, "",
+             0.7);
+  const std::vector<tc::PartOnBelt> kept = tc::parts_on_belt(reg, -1, belt, 700, cpm, 1.0);
+  ASSERT_EQ(kept.size(), 2u);  // the held, placed, unrecognized and carried-off ones left out
+  EXPECT_EQ(kept[0].id, passed);
+  EXPECT_NEAR(kept[0].T_base_part.translation().y(), 0.1 + 0.6, 1e-12);  // 600 counts on
+  EXPECT_NEAR(kept[0].T_base_part.translation().x(), 0.2, 1e-12);
+  // with the end farther: the first one too, still beside the others
+  EXPECT_EQ(tc::parts_on_belt(reg, -1, belt, 700, cpm, 2.0).size(), 3u);
+  EXPECT_EQ(kept[1].id, waiting);
+  EXPECT_NEAR(kept[1].T_base_part.translation().y(), -0.3 + 0.2, 1e-12);
+  // the part asked about is never among them; no encoder scale: none
+  EXPECT_EQ(tc::parts_on_belt(reg, waiting, belt, 700, cpm, 1.0).size(), 1u);
+  EXPECT_TRUE(tc::parts_on_belt(reg, -1, belt, 700, 0.0, 0.5).empty());
+}
+
 TEST(PartRegistry, RefusesChangesAfterTheEndAndUnknownParts) {
   tc::PartRegistry r;
   const int a = r.arrive(0.0, 0);
@@ -135,6 +174,48 @@ TEST(PartRegistry, RefusesChangesAfterTheEndAndUnknownParts) {
   r.forget(b);  // an edge that was no part
   EXPECT_FALSE(r.contains(b));
   EXPECT_GT(r.arrive(4.0, 40), b);  // ids are not reused
+}
+
+TEST(PartRegistry, TellsItsObserverEveryChangeOnceWithTheFieldsSet) {
+  tc::PartRegistry r;
+  struct Seen {
+    int id;
+    PartState state;
+    std::string type;
+    tc::PartOutcome outcome;
+    bool forgotten;
+    int in_flight;
+  };
+  std::vector<Seen> seen;
+  r.set_observer([&](const tc::PartRegistry& reg, const tc::PartEntry& e, bool forgotten) {
+    seen.push_back({e.id, e.state, e.type, e.outcome, forgotten, reg.in_flight()});
+  });
+  const int a = r.arrive(1.0, 100);
+  const int b = r.arrive(1.5, 150);
+  r.recognized(a, "block", Pose::Identity(), 120, 2.0);
+  r.set_state(a, PartState::planned, 2.1);
+  r.set_state(a, PartState::planned, 2.2);  // a repeat: no change, nothing told
+  r.finish(a, PartState::placed, tc::PartOutcome::placed_correct, tc::FailureCause::none, "", 9.0);
+  r.forget(b);
+  ASSERT_EQ(seen.size(), 6u);
+  EXPECT_EQ(seen[0].id, a);
+  EXPECT_EQ(seen[1].id, b);
+  EXPECT_EQ(seen[2].state, PartState::recognized);
+  EXPECT_EQ(seen[2].type, "block");  // told after the type is set
+  EXPECT_EQ(seen[3].state, PartState::planned);
+  EXPECT_EQ(seen[4].state, PartState::placed);
+  EXPECT_EQ(seen[4].outcome, tc::PartOutcome::placed_correct);  // told after the outcome
+  EXPECT_EQ(seen[4].in_flight, 1);
+  EXPECT_EQ(seen[5].id, b);
+  EXPECT_TRUE(seen[5].forgotten);
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_FALSE(seen[i].forgotten);
+  // what was told of part a is its timeline
+  const auto& tl = r.at(a).timeline;
+  std::vector<PartState> told;
+  for (const Seen& x : seen)
+    if (x.id == a) told.push_back(x.state);
+  ASSERT_EQ(told.size(), tl.size());
+  for (std::size_t i = 0; i < tl.size(); ++i) EXPECT_EQ(told[i], tl[i].state);
 }
 
 TEST(PlaceTask, PlacesTheHeldPartAndComesBackToTheInitialPoint) {

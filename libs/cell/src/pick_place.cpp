@@ -295,6 +295,7 @@ struct StageSkill {
   bool gripper = false;  // judged as a gripper action (else as a motion)
   double timeout_s = 0;
   control::ActiveSkill* borrowed = nullptr;  // a skill the sequence keeps (read after its end)
+  std::unique_ptr<CellTask> task = nullptr;  // a step that lets cell time pass (the grasp check)
   control::ActiveSkill* active() const noexcept { return skill ? skill.get() : borrowed; }
 };
 
@@ -435,6 +436,7 @@ bool run_blocking(Runner& r, const std::vector<Stage>& stages) {
   for (const Stage& st : stages) {
     StageSkill s;
     if (!st(r, s)) return false;
+    if (s.task) CellRuntime(r.b).run(*s.task);
     if (s.active() && !r.run(s)) return false;
   }
   return true;
@@ -456,9 +458,16 @@ class SequenceTask final : public CellTask {
       running_ = false;
       return end_stage(run_.status());
     }
+    if (cur_.task) {  // a step's own task, ticked to its end
+      const double wait = cur_.task->tick();
+      if (!cur_.task->finished()) return Step::wait(wait);
+      cur_.task.reset();
+      return end_stage(control::SkillStatus::done);
+    }
     if (next_ == stages_.size()) return Step::done();
     cur_ = StageSkill{};
     if (!stages_[next_](r_, cur_)) return Step::done();
+    if (cur_.task) return Step::next();
     if (!cur_.active()) return end_stage(control::SkillStatus::done);
     if (motion_timeout_s_ > 0 && !cur_.gripper) cur_.timeout_s = motion_timeout_s_;
     if (!run_.start(b_, *cur_.active(), cur_.timeout_s)) return end_stage(run_.status());
@@ -781,7 +790,7 @@ std::shared_ptr<PickJob> PickPlace::prepare_pick(const std::string& type,
 }
 
 bool PickPlace::joint_path_clear(const JointVector& q_from, const JointVector& q_to,
-                                 const PathCheck& what) const {
+                                 const PathCheck& what, double* duration_s) const {
   // the path of the move the sequence makes (sequence_joint_move()), planned from rest
   control::ArmKinematics kin(backend_.model());
   const auto mv = sequence_joint_move(backend_.model(), config_);
@@ -791,6 +800,7 @@ bool PickPlace::joint_path_clear(const JointVector& q_from, const JointVector& q
   mv->prepare(&from, kin);
   const motion::Trajectory<control::kDof>* traj = mv->planned_path();
   if (!traj) return false;
+  if (duration_s) *duration_s = traj->duration();
   const model::FingerJoints fq =
       model::finger_targets(cell_.gripper, gripper_geometry_, what.mode, what.opening_m);
   const model::FingerBoxes fingers = model::finger_boxes(cell_.gripper, gripper_geometry_, fq);
@@ -808,10 +818,27 @@ bool PickPlace::joint_path_clear(const JointVector& q_from, const JointVector& q
     held_bounds.T.translation() = 0.5 * (lo + hi);
     held_bounds.half = 0.5 * (hi - lo);
   }
+  // how far from the tool point the fingers and the held part reach, and each belt part's
+  // vertices from its origin: a part farther off the tool at an instant is not checked there
+  double reach = 0.0;
+  for (const model::OrientedBox& f : fingers)
+    reach = std::max(reach, f.T.translation().norm() + f.half.norm());
+  if (held)
+    reach = std::max(
+        reach, (what.T_tool_held * held_bounds.T).translation().norm() + held_bounds.half.norm());
+  std::vector<double> part_radius;
+  part_radius.reserve(belt_parts_.size());
+  for (const BeltPart& bp : belt_parts_) {
+    double r = 0.0;
+    if (const std::vector<Eigen::Vector3d>* m = part_mesh(bp.type))
+      for (const Eigen::Vector3d& x : *m) r = std::max(r, x.norm());
+    part_radius.push_back(r);
+  }
   motion::DofVector<control::kDof> p, v, a, j;
   const int n = config_.path_check_samples;
   for (int k = 0; k <= n; ++k) {
-    traj->at_time(traj->duration() * k / n, p, v, a, j);
+    const double t_k = traj->duration() * k / n;
+    traj->at_time(t_k, p, v, a, j);
     JointVector q;
     for (int i = 0; i < control::kDof; ++i) q[i] = p[static_cast<std::size_t>(i)];
     const Pose T = kin.tool_at(q);
@@ -830,19 +857,34 @@ bool PickPlace::joint_path_clear(const JointVector& q_from, const JointVector& q
         for (const model::OrientedBox& o : obstacles_base_)
           if (model::point_in_box(o, T_part * x, c)) return false;
     }
-    for (const BeltPart& bp : belt_parts_) {
+    for (std::size_t b = 0; b < belt_parts_.size(); ++b) {
+      const BeltPart& bp = belt_parts_[b];
       const std::vector<Eigen::Vector3d>* m = part_mesh(bp.type);
       if (!m) continue;
       model::OrientedBox held_box = held_bounds;
       held_box.T = T * what.T_tool_held * held_bounds.T;
-      for (const Eigen::Vector3d& x : *m) {
-        const Eigen::Vector3d p_base = bp.T_base_part * x;
-        for (const model::OrientedBox& f : fingers) {
-          model::OrientedBox fb = f;
-          fb.T = T * f.T;
-          if (model::point_in_box(fb, p_base, c)) return false;
+      // a moving part: where it is at this instant of the move, and on its way over the spread
+      // (every finger_sweep_step_m of its travel)
+      const double speed = bp.v_base.norm();
+      const double travel = speed * what.t_spread_s;
+      const int shifts =
+          speed > 0 ? 1 + static_cast<int>(std::ceil(travel / config_.finger_sweep_step_m)) : 1;
+      for (int i = 0; i < shifts; ++i) {
+        const double t =
+            what.t_start_s + t_k + (shifts > 1 ? what.t_spread_s * i / (shifts - 1) : 0.0);
+        const Eigen::Vector3d shift = bp.v_base * t;
+        if ((bp.T_base_part.translation() + shift - T.translation()).norm() >
+            part_radius[b] + reach + c)
+          continue;
+        for (const Eigen::Vector3d& x : *m) {
+          const Eigen::Vector3d p_base = bp.T_base_part * x + shift;
+          for (const model::OrientedBox& f : fingers) {
+            model::OrientedBox fb = f;
+            fb.T = T * f.T;
+            if (model::point_in_box(fb, p_base, c)) return false;
+          }
+          if (held && model::point_in_box(held_box, p_base, c)) return false;
         }
-        if (held && model::point_in_box(held_box, p_base, c)) return false;
       }
     }
   }
@@ -1023,12 +1065,62 @@ bool PickPlace::plan_place(const std::string& type, const grasp::GraspChoice& ch
   return false;
 }
 
-bool PickPlace::check_held(const PostPickContext& ctx, PlacePlan& plan, PickOutcome& out) {
-  if (!post_pick_hook_) return false;
-  Runner r(backend_, config_, out);
-  out.check = post_pick_hook_(ctx);
-  (void)wants_regrasp(r, out, plan.T_pre_place, plan.T_place, false);
-  return true;
+namespace {
+
+// a check that answers at once (PickPlace::set_post_pick_hook) as a task
+class InstantCheck final : public CellTask {
+ public:
+  InstantCheck(PostPickHook hook, PostPickContext ctx, PostPickCheck& check)
+      : hook_(std::move(hook)), ctx_(std::move(ctx)), check_(check) {}
+
+ private:
+  Step step() override {
+    check_ = hook_(ctx_);
+    return Step::done();
+  }
+  PostPickHook hook_;
+  PostPickContext ctx_;
+  PostPickCheck& check_;
+};
+
+// the post-pick check of a part lifted elsewhere, then its place-yaw correction (no re-grasp)
+class HeldCheck final : public CellTask {
+ public:
+  HeldCheck(CellBackend& b, const SequenceConfig& cfg, std::unique_ptr<CellTask> check,
+            PickPlace::PlacePlan& plan, PickOutcome& out)
+      : b_(b), cfg_(cfg), check_(std::move(check)), plan_(plan), out_(out) {}
+
+ private:
+  Step step() override {
+    const double wait = check_->tick();
+    if (!check_->finished()) return Step::wait(wait);
+    Runner r(b_, cfg_, out_);
+    (void)wants_regrasp(r, out_, plan_.T_pre_place, plan_.T_place, false);
+    return Step::done();
+  }
+  CellBackend& b_;
+  const SequenceConfig& cfg_;
+  std::unique_ptr<CellTask> check_;
+  PickPlace::PlacePlan& plan_;
+  PickOutcome& out_;
+};
+
+}  // namespace
+
+void PickPlace::set_post_pick_hook(PostPickHook hook) {
+  if (!hook) {
+    post_pick_task_ = nullptr;
+    return;
+  }
+  post_pick_task_ = [hook = std::move(hook)](const PostPickContext& ctx, PostPickCheck& check) {
+    return std::make_unique<InstantCheck>(hook, ctx, check);
+  };
+}
+
+std::unique_ptr<CellTask> PickPlace::check_held_task(const PostPickContext& ctx, PlacePlan& plan,
+                                                     PickOutcome& out) {
+  if (!post_pick_task_) return nullptr;
+  return std::make_unique<HeldCheck>(backend_, config_, post_pick_task_(ctx, out.check), plan, out);
 }
 
 namespace {
@@ -1075,8 +1167,13 @@ std::vector<Stage> place_stages(const PickPlace& pp, CellBackend& backend,
       PickPlace::PathCheck open;
       open.mode = mode;
       open.opening_m = g.opening_m;
-      sh->direct = pp.joint_path_clear(q_now, q_pre, held) &&
-                   pp.joint_path_clear(q_pre, config.initial_q, open);
+      double t_held = 0;
+      sh->direct = pp.joint_path_clear(q_now, q_pre, held, &t_held);
+      // the way back starts after the place (down, open, up): a part on a running belt is
+      // checked over the place's allowance after the move to pre-place
+      open.t_start_s = t_held;
+      open.t_spread_s = config.moving_part_allowance_s;
+      sh->direct = sh->direct && pp.joint_path_clear(q_pre, config.initial_q, open);
       if (sh->direct) {
         out.reached = PickStep::pre_place;
         return r.prep_joint_move(s, q_pre, "pre-place");
@@ -1137,7 +1234,7 @@ std::vector<Stage> place_stages(const PickPlace& pp, CellBackend& backend,
 
 // steps 1-3 (pick), the grasp check's decision and a re-grasp's put-back, then steps 4-7
 std::vector<Stage> pick_stages(const PickPlace& pp, CellBackend& backend,
-                               const SequenceConfig& config, const PostPickHook& hook,
+                               const SequenceConfig& config, const PostPickTask& hook,
                                const std::shared_ptr<PickJob>& job, PickOutcome& out) {
   const grasp::Grasp& g = *job->taught.grasp;
   const hal::GripperMode mode = hal_mode(g.mode);
@@ -1223,12 +1320,16 @@ std::vector<Stage> pick_stages(const PickPlace& pp, CellBackend& backend,
     out.pick_duration_s = backend.time_s() - j->t0;
     return !j->no_object;
   });
-  // 3b grasp check (issue #9): the hook looks at the held part
-  st.emplace_back([&out, &hook, j](Runner& r, StageSkill&) {
+  // 3b grasp check (issue #9): the check's task looks at the held part, then its decision
+  st.emplace_back([&out, &hook, j](Runner&, StageSkill& s) {
     if (!hook) return true;
-    out.check = hook(PostPickContext{j->type, out.stable_pose, j->T_base_part, j->choice.T_tool,
-                                     j->taught.T_tool});
-    j->regrasp = wants_regrasp(r, out, j->plan.T_pre_place, j->plan.T_place, true);
+    s.task = hook(PostPickContext{j->type, out.stable_pose, j->T_base_part, j->choice.T_tool,
+                                  j->taught.T_tool},
+                  out.check);
+    return true;
+  });
+  st.emplace_back([&out, &hook, j](Runner& r, StageSkill&) {
+    if (hook) j->regrasp = wants_regrasp(r, out, j->plan.T_pre_place, j->plan.T_place, true);
     return true;
   });
   // a re-grasp: put back where it was picked, open (the opening select_grasp chose), retreat
@@ -1269,7 +1370,7 @@ PickOutcome PickPlace::run(const std::string& type, const Pose& T_base_part, int
   const std::shared_ptr<PickJob> job = prepare_pick(type, T_base_part, stable_pose, out);
   if (!job) return out;
   Runner r(backend_, config_, out);
-  (void)run_blocking(r, pick_stages(*this, backend_, config_, post_pick_hook_, job, out));
+  (void)run_blocking(r, pick_stages(*this, backend_, config_, post_pick_task_, job, out));
   return out;
 }
 
@@ -1278,7 +1379,7 @@ std::unique_ptr<CellTask> PickPlace::pick_task(const std::string& type, const Po
   out = PickOutcome{};
   const std::shared_ptr<PickJob> job = prepare_pick(type, T_base_part, stable_pose, out);
   std::vector<Stage> stages;
-  if (job) stages = pick_stages(*this, backend_, config_, post_pick_hook_, job, out);
+  if (job) stages = pick_stages(*this, backend_, config_, post_pick_task_, job, out);
   return std::make_unique<SequenceTask>(backend_, config_, out, std::move(stages));
 }
 

@@ -5,11 +5,13 @@
 /// can be in flight. Owned by the line; the tasks refer to a part by its id.
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/common/pose.hpp"
+#include "trackpick/tracking/types.hpp"
 
 namespace trackpick::cell {
 
@@ -37,6 +39,10 @@ struct PartEntry {
 /// reads it), except an edge that turned out to be no part (forget()).
 class PartRegistry {
  public:
+  /// Told of every change after it is made: a part arrived, changed state (its timeline's last
+  /// entry), finished, or was forgotten (`forgotten`; the registry still holds it then).
+  using Observer = std::function<void(const PartRegistry&, const PartEntry&, bool forgotten)>;
+  void set_observer(Observer observer) { observer_ = std::move(observer); }
   /// A new part seen at the light sensor at `t_s` with the encoder at `counts`.
   /// @return its id.
   int arrive(double t_s, std::int64_t counts);
@@ -63,8 +69,28 @@ class PartRegistry {
  private:
   const PartEntry* find(int id) const noexcept;
   PartEntry& entry(int id);
+  bool change(int id, PartState s, double t_s);  // set_state without telling the observer
+  void notify(const PartEntry& e, bool forgotten = false) const {
+    if (observer_) observer_(*this, e, forgotten);
+  }
   std::deque<PartEntry> parts_;
+  Observer observer_;
   int next_id_ = 1;
 };
+
+/// A part the line knows lying on the belt.
+struct PartOnBelt {
+  int id = 0;
+  std::string type;
+  Pose T_base_part = Pose::Identity();  ///< carried along the belt to the given count
+};
+
+/// The parts of `registry` still on the belt besides part `except`: recognized, neither taken
+/// off it (placed, dropped, or in the hand: lift, verify, place) nor carried past `s_max` along
+/// `belt`; their poses carried from their stamps to the encoder count `counts_now`
+/// (`counts_per_metre`, > 0; else none).
+std::vector<PartOnBelt> parts_on_belt(const PartRegistry& registry, int except,
+                                      const tracking::BeltFrame& belt, std::int64_t counts_now,
+                                      double counts_per_metre, double s_max);
 
 }  // namespace trackpick::cell
