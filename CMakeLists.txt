@@ -93,6 +93,7 @@ install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/trackpick/data)
 install(PROGRAMS libs/cell/report/plots.py libs/cell/report/tracking_plot.py
         libs/cell/report/throughput_plot.py libs/cell/report/soak_plot.py
   DESTINATION ${CMAKE_INSTALL_DATADIR}/trackpick/report)
+install(FILES libs/cell/report/eval_json.py DESTINATION ${CMAKE_INSTALL_DATADIR}/trackpick/report)
 install(FILES README.md LICENSE CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 set(TRACKPICK_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/trackpick)
 install(EXPORT trackpickTargets NAMESPACE trackpick:: DESTINATION ${TRACKPICK_CMAKE_DIR})

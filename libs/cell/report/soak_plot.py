@@ -8,7 +8,6 @@ line's queue, the parts in flight, the light-sensor edges not yet taken) on the 
 high-water marks of the control logger's ring and the recording's queue [messages] on the right.
 Writes OUT.png (or .svg by the suffix) and exits non-zero with a message naming the bad file.
 """
-import json
 import sys
 
 import matplotlib
@@ -17,15 +16,11 @@ matplotlib.use("Agg")
 matplotlib.rcParams["svg.hashsalt"] = "trackpick"  # the same SVG for the same data
 import matplotlib.pyplot as plt  # noqa: E402
 
+from eval_json import read_eval_json  # noqa: E402
+
 
 def load(path):
-    try:
-        with open(path) as f:
-            j = json.load(f)
-    except (OSError, ValueError) as e:
-        raise SystemExit(f"{path}: cannot read the soak results ({e})")
-    if not isinstance(j, dict) or not isinstance(j.get("samples"), list):
-        raise SystemExit(f"{path}: not `trackpick eval soak` results (no 'samples' list)")
+    j = read_eval_json(path, "soak", "samples", "soak results")
     keys = ("parts", "rss_kb", "line_parts", "in_flight", "arrivals", "log_ring_high_water",
             "record_queue_high_water_messages")
     rows = []

@@ -7,7 +7,6 @@ and part spacing. For every belt speed the spacing with the most parts per minut
 success rate (left axis) and parts per minute (right axis), each point labelled with its spacing.
 Writes OUT.svg (or .png by the suffix) and exits non-zero with a message naming the bad file.
 """
-import json
 import sys
 
 import matplotlib
@@ -16,15 +15,11 @@ matplotlib.use("Agg")
 matplotlib.rcParams["svg.hashsalt"] = "trackpick"  # the same SVG for the same data
 import matplotlib.pyplot as plt  # noqa: E402
 
+from eval_json import read_eval_json  # noqa: E402
+
 
 def best_per_speed(path):
-    try:
-        with open(path) as f:
-            j = json.load(f)
-    except (OSError, ValueError) as e:
-        raise SystemExit(f"{path}: cannot read the results ({e})")
-    if not isinstance(j, dict) or not isinstance(j.get("results"), list):
-        raise SystemExit(f"{path}: not `trackpick eval throughput` results (no 'results' list)")
+    j = read_eval_json(path, "throughput", "results")
     best = {}
     for r in j["results"]:
         try:

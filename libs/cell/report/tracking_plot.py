@@ -7,7 +7,6 @@ belt speed, faults); x is the velocity-ratio cap of the run (the measured ratio 
 no cap), y the success rate. The 90 % level and the thesis's working ratio 1.4 are marked.
 Writes OUT.svg (or .png by the suffix) and exits non-zero with a message naming the bad file.
 """
-import json
 import sys
 
 import matplotlib
@@ -16,16 +15,11 @@ matplotlib.use("Agg")
 matplotlib.rcParams["svg.hashsalt"] = "trackpick"  # the same SVG for the same data
 import matplotlib.pyplot as plt  # noqa: E402
 
+from eval_json import read_eval_json  # noqa: E402
+
 
 def load(path):
-    try:
-        with open(path) as f:
-            j = json.load(f)
-    except (OSError, ValueError) as e:
-        raise SystemExit(f"{path}: cannot read the results ({e})")
-    if not isinstance(j, dict) or not isinstance(j.get("results"), list):
-        raise SystemExit(f"{path}: not `trackpick eval tracking` results (no 'results' list)")
-    return j
+    return read_eval_json(path, "tracking", "results")
 
 
 def series(j, path):
