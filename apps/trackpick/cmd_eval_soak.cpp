@@ -234,19 +234,191 @@ nlohmann::json check_recording(const std::string& path, const tc::RunGauges& fin
           {"ok", good}};
 }
 
+// the resident set after the warm-up (per-part samples only: one point per part served)
+struct MemoryFigures {
+  long rss_w = 0, rss_max = 0, rss_end = 0, anon_w = 0, anon_max = 0, anon_end = 0;
+  double growth_pct = 0, max_growth_pct = 0, slope_kb_per_100 = 0, anon_slope_kb_per_100 = 0;
+  bool judged = false;  // enough parts after the warm-up for a trend (else reported only)
+  bool ok = true;
+};
+
+MemoryFigures memory_figures(const std::vector<Sample>& samples, int warmup,
+                             double max_growth_limit_pct) {
+  MemoryFigures m;
+  std::vector<double> px, py, ay;
+  for (const Sample& x : samples)
+    if (x.parts >= warmup && x.parts > 0) {
+      if (px.empty() || x.parts != static_cast<int>(px.back())) {
+        px.push_back(x.parts);
+        py.push_back(static_cast<double>(x.rss_kb));
+        ay.push_back(static_cast<double>(x.anon_kb));
+      }
+      if (m.rss_w == 0) m.rss_w = x.rss_kb, m.anon_w = x.anon_kb;
+      m.rss_max = std::max(m.rss_max, x.rss_kb);
+      m.rss_end = x.rss_kb;
+      m.anon_max = std::max(m.anon_max, x.anon_kb);
+      m.anon_end = x.anon_kb;
+    }
+  m.growth_pct = m.rss_w > 0 ? 100.0 * (m.rss_end - m.rss_w) / m.rss_w : 0.0;
+  m.max_growth_pct = m.rss_w > 0 ? 100.0 * (m.rss_max - m.rss_w) / m.rss_w : 0.0;
+  m.slope_kb_per_100 = 100.0 * slope(px, py);
+  m.anon_slope_kb_per_100 = 100.0 * slope(px, ay);
+  m.judged = static_cast<int>(px.size()) >= 20;
+  m.ok = !m.judged || m.max_growth_pct <= max_growth_limit_pct;
+  return m;
+}
+
+// the queues: the most after the warm-up in the second half against the first half
+struct QueueFigures {
+  nlohmann::json json = nlohmann::json::object();
+  double line_parts = 0, in_flight = 0;  // the most in the second half
+  bool ok = true;
+};
+
+QueueFigures queue_figures(const std::vector<Sample>& samples, int warmup, int parts_served,
+                           const tc::RunGauges& fg) {
+  struct Peak {
+    double first = 0, second = 0;
+  };
+  std::map<std::string, Peak> peaks;
+  const int half = warmup + (parts_served - warmup) / 2;
+  auto peak = [&](const char* name, double v, int parts) {
+    if (parts < warmup) return;
+    Peak& p = peaks[name];
+    (parts <= half ? p.first : p.second) = std::max(parts <= half ? p.first : p.second, v);
+  };
+  for (const Sample& x : samples) {
+    peak("line_parts", static_cast<double>(x.g.line.line_parts), x.parts);
+    peak("in_flight", x.g.line.in_flight, x.parts);
+    peak("arrivals", static_cast<double>(x.g.line.arrivals), x.parts);
+    peak("trail_samples", static_cast<double>(x.g.line.trail_samples), x.parts);
+  }
+  QueueFigures q;
+  for (const auto& [name, p] : peaks) {
+    const bool bounded = p.second <= std::max(p.first, 1.0) ||
+                         (name == "trail_samples" && p.second <= fg.line.trail_capacity);
+    q.ok = q.ok && bounded;
+    q.json[name] = {{"max_first_half", p.first}, {"max_second_half", p.second}, {"ok", bounded}};
+  }
+  q.json["trail_capacity"] = fg.line.trail_capacity;
+  q.json["log_ring_high_water"] = fg.log_ring_high_water;
+  q.json["log_ring_capacity"] = fg.log_ring_capacity;
+  q.json["record_queue_high_water_messages"] = fg.record_queue_high_water_messages;
+  q.json["record_queue_high_water_bytes"] = fg.record_queue_high_water_bytes;
+  q.ok = q.ok && fg.log_ring_high_water < fg.log_ring_capacity;
+  q.json["ok"] = q.ok;
+  q.line_parts = peaks["line_parts"].second;
+  q.in_flight = peaks["in_flight"].second;
+  return q;
+}
+
+// the run's, memory, files, queues, logs' figures and the samples into the soak document
+void add_figures(nlohmann::json& doc, const tc::RunSummary& s, const nlohmann::json& by_reason,
+                 double wall_s, const fs::path& summary_path, long rss0, int warmup,
+                 const MemoryFigures& mem, int fds0, int fds1, std::uintmax_t summary_bytes,
+                 bool fds_ok, const QueueFigures& queues, const nlohmann::json& log_check,
+                 const nlohmann::json& rec_check, const nlohmann::json& samples_json) {
+  const nlohmann::json figures = {
+      {"run",
+       {{"parts_fed", s.parts_fed},
+        {"parts_served", s.parts.size()},
+        {"placed_correct", s.parts_placed_correct},
+        {"placed_wrong", s.parts_placed_wrong},
+        {"missed", s.parts_missed},
+        {"dropped", s.parts_dropped},
+        {"not_placed", by_reason},
+        {"parts_per_minute", s.parts_per_minute},
+        {"safety_stops", s.safety_stops},
+        {"collisions", s.collisions},
+        {"belt_stops", s.belt_stops},
+        {"sim_time_s", s.sim_time_s},
+        {"wall_time_s", wall_s},
+        {"summary", summary_path.string()}}},
+      {"memory",
+       {{"rss_start_kb", rss0},
+        {"warmup_parts", warmup},
+        {"rss_after_warmup_kb", mem.rss_w},
+        {"rss_max_kb", mem.rss_max},
+        {"rss_end_kb", mem.rss_end},
+        {"growth_pct", mem.growth_pct},
+        {"max_growth_pct", mem.max_growth_pct},
+        {"slope_kb_per_100_parts", mem.slope_kb_per_100},
+        {"anon_after_warmup_kb", mem.anon_w},
+        {"anon_max_kb", mem.anon_max},
+        {"anon_end_kb", mem.anon_end},
+        {"anon_max_growth_pct",
+         mem.anon_w > 0 ? 100.0 * (mem.anon_max - mem.anon_w) / mem.anon_w : 0.0},
+        {"anon_slope_kb_per_100_parts", mem.anon_slope_kb_per_100},
+        {"judged", mem.judged},
+        {"ok", mem.ok}}},
+      {"files",
+       {{"fds_start", fds0},
+        {"fds_end", fds1},
+        {"summary_bytes", summary_bytes},
+        {"summary_bytes_per_part",
+         s.parts.empty() ? 0.0 : static_cast<double>(summary_bytes) / s.parts.size()},
+        {"ok", fds_ok}}},
+      {"queues", queues.json},
+      {"control_log", log_check},
+      {"recording", rec_check},
+      {"samples", samples_json}};
+  doc.update(figures);
+}
+
+// the short table on stdout
+void print_table(const tc::RunSummary& s, const std::map<std::string, int>& missed, double wall_s,
+                 int warmup, const MemoryFigures& mem, int fds0, int fds1,
+                 const nlohmann::json& log_check, const nlohmann::json& rec_check,
+                 const QueueFigures& queues, const tc::RunGauges& fg,
+                 std::uintmax_t summary_bytes) {
+  std::printf("%-34s %s\n", "parts served / placed",
+              fmt::format("{} / {} ({:.1f} parts/min)", s.parts.size(), s.parts_placed_correct,
+                          s.parts_per_minute)
+                  .c_str());
+  std::string reasons;
+  for (const auto& [k, n] : missed)
+    reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", n, k);
+  std::printf("%-34s %s\n", "not placed", reasons.empty() ? "-" : reasons.c_str());
+  std::printf("%-34s %d / %d\n", "safety stops / collisions", s.safety_stops, s.collisions);
+  std::printf("%-34s %.0f s / %.0f s\n", "cell time / wall time", s.sim_time_s, wall_s);
+  std::printf("%-34s %.1f -> %.1f MB (max %.1f), %+.2f %% (max %+.2f %%)%s\n",
+              fmt::format("RSS after {} parts -> end", warmup).c_str(), mem.rss_w / 1024.0,
+              mem.rss_end / 1024.0, mem.rss_max / 1024.0, mem.growth_pct, mem.max_growth_pct,
+              mem.judged ? "" : "  (too few parts to judge)");
+  std::printf("%-34s %.1f kB per 100 parts\n", "RSS slope after the warm-up", mem.slope_kb_per_100);
+  std::printf("%-34s %.1f -> %.1f MB (max %.1f), %.1f kB per 100 parts\n",
+              "anonymous (heap) part of it", mem.anon_w / 1024.0, mem.anon_end / 1024.0,
+              mem.anon_max / 1024.0, mem.anon_slope_kb_per_100);
+  std::printf("%-34s %d -> %d\n", "open files start -> end", fds0, fds1);
+  std::printf("%-34s %llu read, %llu dropped, %llu gaps, %llu out of order\n", "control log",
+              static_cast<unsigned long long>(log_check.value("records_read", 0ull)),
+              static_cast<unsigned long long>(log_check.value("dropped", 0ull)),
+              static_cast<unsigned long long>(log_check.value("sequence_gaps_read", 0ull)),
+              static_cast<unsigned long long>(log_check.value("sequence_backwards", 0ull) +
+                                              log_check.value("time_backwards", 0ull)));
+  std::printf("%-34s %llu read, %llu dropped, %llu gaps, %llu out of order\n", "recording",
+              static_cast<unsigned long long>(rec_check.value("messages_read", 0ull)),
+              static_cast<unsigned long long>(rec_check.value("dropped", 0ull)),
+              static_cast<unsigned long long>(rec_check.value("sequence_gaps", 0ull)),
+              static_cast<unsigned long long>(rec_check.value("out_of_order", 0ull)));
+  std::printf("%-34s line %g, in flight %g, trail %zu/%zu, log ring %zu/%zu, record queue %llu\n",
+              "queues: most after the warm-up", queues.line_parts, queues.in_flight,
+              fg.line.trail_samples, fg.line.trail_capacity, fg.log_ring_high_water,
+              fg.log_ring_capacity,
+              static_cast<unsigned long long>(fg.record_queue_high_water_messages));
+  std::printf("%-34s %.0f bytes per part\n", "summary.json",
+              s.parts.empty() ? 0.0 : static_cast<double>(summary_bytes) / s.parts.size());
+}
+
 std::string machine() {
   utsname u{};
   if (uname(&u) != 0) return "?";
   return fmt::format("{} {} {}", u.sysname, u.release, u.machine);
 }
 
-const trackpick::app::CommandRegistrar reg(63, [](CLI::App& root) {
-  auto* ev = trackpick::app::group(root, "eval", "evaluations that print figures");
-  auto a = std::make_shared<EvalSoakArgs>();
-  auto* c = ev->add_subcommand(
-      "soak",
-      "the continuous line for many parts: memory, open files, queue depths over the run and "
-      "every control-log and recording record read back");
+// the command's options and help
+void add_options(CLI::App* c, EvalSoakArgs& args) {
+  EvalSoakArgs* a = &args;
   c->add_option("--scenario", a->scenario, "eye-to-hand | eye-in-hand")->capture_default_str();
   c->add_option("--parts", a->parts, "parts to serve")->capture_default_str();
   c->add_option("--seed", a->seed, "seed of the cell")->capture_default_str();
@@ -278,6 +450,16 @@ const trackpick::app::CommandRegistrar reg(63, [](CLI::App& root) {
       "The control log takes 0.44 MB per second of cell time (6 MB per part at 0.10 m/s, 1.4 m\n"
       "apart), run.mcap about 0.65 MB per part at 100 Hz. Progress goes to stderr; Ctrl-C stops\n"
       "after the current part and checks what was written. Exit code 1 when a check fails.");
+}
+
+const trackpick::app::CommandRegistrar reg(63, [](CLI::App& root) {
+  auto* ev = trackpick::app::group(root, "eval", "evaluations that print figures");
+  auto a = std::make_shared<EvalSoakArgs>();
+  auto* c = ev->add_subcommand(
+      "soak",
+      "the continuous line for many parts: memory, open files, queue depths over the run and "
+      "every control-log and recording record read back");
+  add_options(c, *a);
   c->callback([a] {
     const auto scenario = tc::parse_scenario(a->scenario);
     if (scenario == tc::Scenario::static_fetch)
@@ -354,64 +536,11 @@ const trackpick::app::CommandRegistrar reg(63, [](CLI::App& root) {
     const tc::RunGauges fg = final_gauges.value_or(tc::RunGauges{});
 
     bool ok = true;
-    // the resident set after the warm-up (per-part samples only: one point per part served)
-    std::vector<double> px, py;
-    long rss_w = 0, rss_max = 0, rss_end = 0, anon_w = 0, anon_max = 0, anon_end = 0;
-    std::vector<double> ay;
-    for (const Sample& x : samples)
-      if (x.parts >= warmup && x.parts > 0) {
-        if (px.empty() || x.parts != static_cast<int>(px.back())) {
-          px.push_back(x.parts);
-          py.push_back(static_cast<double>(x.rss_kb));
-          ay.push_back(static_cast<double>(x.anon_kb));
-        }
-        if (rss_w == 0) rss_w = x.rss_kb, anon_w = x.anon_kb;
-        rss_max = std::max(rss_max, x.rss_kb);
-        rss_end = x.rss_kb;
-        anon_max = std::max(anon_max, x.anon_kb);
-        anon_end = x.anon_kb;
-      }
-    const double growth_pct = rss_w > 0 ? 100.0 * (rss_end - rss_w) / rss_w : 0.0;
-    const double max_growth_pct = rss_w > 0 ? 100.0 * (rss_max - rss_w) / rss_w : 0.0;
-    const double slope_kb_per_100 = 100.0 * slope(px, py);
-    // judged when enough parts follow the warm-up for a trend (else reported only)
-    const bool rss_judged = static_cast<int>(px.size()) >= 20;
-    const bool rss_ok = !rss_judged || max_growth_pct <= a->max_growth_pct;
-    ok = ok && rss_ok;
-
-    // the queues: the most after the warm-up in the second half against the first half
-    struct Peak {
-      double first = 0, second = 0;
-    };
-    std::map<std::string, Peak> peaks;
-    const int half = warmup + (static_cast<int>(s.parts.size()) - warmup) / 2;
-    auto peak = [&](const char* name, double v, int parts) {
-      if (parts < warmup) return;
-      Peak& p = peaks[name];
-      (parts <= half ? p.first : p.second) = std::max(parts <= half ? p.first : p.second, v);
-    };
-    for (const Sample& x : samples) {
-      peak("line_parts", static_cast<double>(x.g.line.line_parts), x.parts);
-      peak("in_flight", x.g.line.in_flight, x.parts);
-      peak("arrivals", static_cast<double>(x.g.line.arrivals), x.parts);
-      peak("trail_samples", static_cast<double>(x.g.line.trail_samples), x.parts);
-    }
-    nlohmann::json queues = nlohmann::json::object();
-    bool queues_ok = true;
-    for (const auto& [name, p] : peaks) {
-      const bool bounded = p.second <= std::max(p.first, 1.0) ||
-                           (name == "trail_samples" && p.second <= fg.line.trail_capacity);
-      queues_ok = queues_ok && bounded;
-      queues[name] = {{"max_first_half", p.first}, {"max_second_half", p.second}, {"ok", bounded}};
-    }
-    queues["trail_capacity"] = fg.line.trail_capacity;
-    queues["log_ring_high_water"] = fg.log_ring_high_water;
-    queues["log_ring_capacity"] = fg.log_ring_capacity;
-    queues["record_queue_high_water_messages"] = fg.record_queue_high_water_messages;
-    queues["record_queue_high_water_bytes"] = fg.record_queue_high_water_bytes;
-    queues_ok = queues_ok && fg.log_ring_high_water < fg.log_ring_capacity;
-    queues["ok"] = queues_ok;
-    ok = ok && queues_ok;
+    const MemoryFigures mem = memory_figures(samples, warmup, a->max_growth_pct);
+    ok = ok && mem.ok;
+    const QueueFigures queues =
+        queue_figures(samples, warmup, static_cast<int>(s.parts.size()), fg);
+    ok = ok && queues.ok;
     const bool fds_ok = fds1 <= fds0;
     ok = ok && fds_ok;
 
@@ -430,99 +559,23 @@ const trackpick::app::CommandRegistrar reg(63, [](CLI::App& root) {
 
     nlohmann::json samples_json = nlohmann::json::array();
     for (const Sample& x : samples) samples_json.push_back(sample_json(x));
-    const nlohmann::json doc = {
-        {"scenario", a->scenario},
-        {"seed", a->seed},
-        {"belt_speed_mps", a->belt_speed},
-        {"spacing", a->spacing},
-        {"parts_requested", a->parts},
-        {"record_rate_hz", a->record_rate},
-        {"sample_s", a->sample_s},
-        {"machine", machine()},
-        {"complete", complete},
-        {"stop_reason", s.stop_reason},
-        {"ok", ok},
-        {"run",
-         {{"parts_fed", s.parts_fed},
-          {"parts_served", s.parts.size()},
-          {"placed_correct", s.parts_placed_correct},
-          {"placed_wrong", s.parts_placed_wrong},
-          {"missed", s.parts_missed},
-          {"dropped", s.parts_dropped},
-          {"not_placed", by_reason},
-          {"parts_per_minute", s.parts_per_minute},
-          {"safety_stops", s.safety_stops},
-          {"collisions", s.collisions},
-          {"belt_stops", s.belt_stops},
-          {"sim_time_s", s.sim_time_s},
-          {"wall_time_s", wall_s},
-          {"summary", summary_path.string()}}},
-        {"memory",
-         {{"rss_start_kb", rss0},
-          {"warmup_parts", warmup},
-          {"rss_after_warmup_kb", rss_w},
-          {"rss_max_kb", rss_max},
-          {"rss_end_kb", rss_end},
-          {"growth_pct", growth_pct},
-          {"max_growth_pct", max_growth_pct},
-          {"slope_kb_per_100_parts", slope_kb_per_100},
-          {"anon_after_warmup_kb", anon_w},
-          {"anon_max_kb", anon_max},
-          {"anon_end_kb", anon_end},
-          {"anon_max_growth_pct", anon_w > 0 ? 100.0 * (anon_max - anon_w) / anon_w : 0.0},
-          {"anon_slope_kb_per_100_parts", 100.0 * slope(px, ay)},
-          {"judged", rss_judged},
-          {"ok", rss_ok}}},
-        {"files",
-         {{"fds_start", fds0},
-          {"fds_end", fds1},
-          {"summary_bytes", summary_bytes},
-          {"summary_bytes_per_part",
-           s.parts.empty() ? 0.0 : static_cast<double>(summary_bytes) / s.parts.size()},
-          {"ok", fds_ok}}},
-        {"queues", queues},
-        {"control_log", log_check},
-        {"recording", rec_check},
-        {"samples", samples_json}};
+    nlohmann::json doc = {{"scenario", a->scenario},
+                          {"seed", a->seed},
+                          {"belt_speed_mps", a->belt_speed},
+                          {"spacing", a->spacing},
+                          {"parts_requested", a->parts},
+                          {"record_rate_hz", a->record_rate},
+                          {"sample_s", a->sample_s},
+                          {"machine", machine()},
+                          {"complete", complete},
+                          {"stop_reason", s.stop_reason},
+                          {"ok", ok}};
+    add_figures(doc, s, by_reason, wall_s, summary_path, rss0, warmup, mem, fds0, fds1,
+                summary_bytes, fds_ok, queues, log_check, rec_check, samples_json);
     trackpick::app::write_json_atomically(doc, json_path);
 
-    std::printf("%-34s %s\n", "parts served / placed",
-                fmt::format("{} / {} ({:.1f} parts/min)", s.parts.size(), s.parts_placed_correct,
-                            s.parts_per_minute)
-                    .c_str());
-    std::string reasons;
-    for (const auto& [k, n] : missed)
-      reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", n, k);
-    std::printf("%-34s %s\n", "not placed", reasons.empty() ? "-" : reasons.c_str());
-    std::printf("%-34s %d / %d\n", "safety stops / collisions", s.safety_stops, s.collisions);
-    std::printf("%-34s %.0f s / %.0f s\n", "cell time / wall time", s.sim_time_s, wall_s);
-    std::printf("%-34s %.1f -> %.1f MB (max %.1f), %+.2f %% (max %+.2f %%)%s\n",
-                fmt::format("RSS after {} parts -> end", warmup).c_str(), rss_w / 1024.0,
-                rss_end / 1024.0, rss_max / 1024.0, growth_pct, max_growth_pct,
-                rss_judged ? "" : "  (too few parts to judge)");
-    std::printf("%-34s %.1f kB per 100 parts\n", "RSS slope after the warm-up", slope_kb_per_100);
-    std::printf("%-34s %.1f -> %.1f MB (max %.1f), %.1f kB per 100 parts\n",
-                "anonymous (heap) part of it", anon_w / 1024.0, anon_end / 1024.0,
-                anon_max / 1024.0, 100.0 * slope(px, ay));
-    std::printf("%-34s %d -> %d\n", "open files start -> end", fds0, fds1);
-    std::printf("%-34s %llu read, %llu dropped, %llu gaps, %llu out of order\n", "control log",
-                static_cast<unsigned long long>(log_check.value("records_read", 0ull)),
-                static_cast<unsigned long long>(log_check.value("dropped", 0ull)),
-                static_cast<unsigned long long>(log_check.value("sequence_gaps_read", 0ull)),
-                static_cast<unsigned long long>(log_check.value("sequence_backwards", 0ull) +
-                                                log_check.value("time_backwards", 0ull)));
-    std::printf("%-34s %llu read, %llu dropped, %llu gaps, %llu out of order\n", "recording",
-                static_cast<unsigned long long>(rec_check.value("messages_read", 0ull)),
-                static_cast<unsigned long long>(rec_check.value("dropped", 0ull)),
-                static_cast<unsigned long long>(rec_check.value("sequence_gaps", 0ull)),
-                static_cast<unsigned long long>(rec_check.value("out_of_order", 0ull)));
-    std::printf("%-34s line %g, in flight %g, trail %zu/%zu, log ring %zu/%zu, record queue %llu\n",
-                "queues: most after the warm-up", peaks["line_parts"].second,
-                peaks["in_flight"].second, fg.line.trail_samples, fg.line.trail_capacity,
-                fg.log_ring_high_water, fg.log_ring_capacity,
-                static_cast<unsigned long long>(fg.record_queue_high_water_messages));
-    std::printf("%-34s %.0f bytes per part\n", "summary.json",
-                s.parts.empty() ? 0.0 : static_cast<double>(summary_bytes) / s.parts.size());
+    print_table(s, missed, wall_s, warmup, mem, fds0, fds1, log_check, rec_check, queues, fg,
+                summary_bytes);
     std::printf("verdict: %s%s\n", ok ? "pass" : "FAIL", complete ? "" : " (run incomplete)");
     std::printf("results: %s\n", json_path.string().c_str());
     try {
