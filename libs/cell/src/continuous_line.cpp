@@ -95,7 +95,6 @@ void TrackingCell::finish_line_part(LineQueue& q, LinePart& p) {
                     p.f.rec.failure, now);
     p.f.rec.states = parts_.at(id).timeline;
   }
-  statics_.recover_gripper();  // blocking: the looker finishes parts too (docs/cell.md)
   statics_.finish_part(*q.summary, p.f.rec);
   p.done = true;
   ++q.finished;
@@ -326,6 +325,14 @@ class TrackingCell::ArmJob final : public CellTask {
   // the part the scheduler chooses among the planned ones; those it can no longer take pass
   Step ready() {
     if (q_.ended) return Step::done();
+    // a gripper in fault (a fault code, a device that stopped answering) re-activated before the
+    // arm serves the next part: a task, ticked here as a stop's recovery is (tried once a second
+    // while it stays in fault)
+    if (now() >= next_gripper_try_s_)
+      if (std::unique_ptr<CellTask> gripper = c_.statics_.gripper_recovery()) {
+        next_gripper_try_s_ = now() + 1.0;
+        return recover(std::move(gripper), nullptr);
+      }
     std::vector<QueuedPart> queue;
     std::vector<LinePart*> by_id;
     for (auto& up : q_.parts)
@@ -397,6 +404,7 @@ class TrackingCell::ArmJob final : public CellTask {
   Step intercept() {
     LinePart& p = *p_;
     const double wait = p.f.intercept.task->tick();
+    state(p.f.intercept.phase());  // approach, track, close: as the task has come
     if (!p.f.intercept.task->finished()) return Step::wait(wait);
     q_.arm_tracking = false;
     const InterceptOutcome io = p.f.intercept.outcome();
@@ -438,7 +446,10 @@ class TrackingCell::ArmJob final : public CellTask {
     p_ = nullptr;
     if (!p.f.placed.success) {
       std::unique_ptr<CellTask> recovery = c_.record_place(p.f, p.f.placed, *q_.summary);
-      if (recovery) return recover(std::move(recovery), &p);
+      if (recovery) {
+        c_.parts_.set_state(p.f.arrival.part, PartState::recover, now());
+        return recover(std::move(recovery), &p);
+      }
       restart_belt();
       c_.finish_line_part(q_, p);
       return go_home();
@@ -485,8 +496,8 @@ class TrackingCell::ArmJob final : public CellTask {
   }
 
   // after a safety stop: its recovery as a task (StopRecovery), then the belt restarted and, for
-  // the part `p` the arm served, its record finished and the way home; without one, the line
-  // goes on from the way home's end
+  // the part `p` the arm served, its record finished and the way home; without one (also the
+  // gripper's re-activation), the line goes on from the way home's end
   Step recover(std::unique_ptr<CellTask> recovery, LinePart* p) {
     recovery_ = std::move(recovery);
     recovered_part_ = p;
@@ -518,10 +529,11 @@ class TrackingCell::ArmJob final : public CellTask {
   LinePart* p_ = nullptr;  // the part the arm serves
   std::unique_ptr<CellTask> home_;
   PickOutcome home_out_;
-  std::unique_ptr<CellTask> recovery_;  // after a safety stop
+  std::unique_ptr<CellTask> recovery_;  // after a safety stop, or the gripper's re-activation
   LinePart* recovered_part_ = nullptr;  // the part served when it came
   std::optional<control::JointVector> q_ready_;
   bool at_ready_ = false;                         // at the ready pose, or it was tried
+  double next_gripper_try_s_ = 0;                 // the gripper's next re-activation [s]
   std::optional<control::JointMove> ready_move_;  // lives until the core let go of it
   SkillRun ready_run_;
 };

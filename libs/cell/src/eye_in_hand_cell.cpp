@@ -270,13 +270,15 @@ TrackingCell::InterceptRun EyeInHandCell::intercept_task(const Pose& T_base_part
                    &encoder_trail()};
   auto task = std::make_unique<EyeInHandIntercept>(std::move(env), *webcam_, std::move(job));
   const EyeInHandIntercept* t = task.get();
-  return {std::move(task), [this, t] {
+  return {std::move(task),
+          [this, t] {
             if (const PostPickContext* ctx = t->grasp_context()) {  // for the grasp check
               last_grasp_ = *ctx;
               last_grasp_valid_ = true;
             }
             return t->outcome();
-          }};
+          },
+          [t] { return t->phase(); }};
 }
 
 bool EyeInHandCell::WebcamSensor::silhouette_centroid(const Pose& T_webcam_base,

@@ -627,6 +627,7 @@ Step EyeInHandIntercept::start_track() {
   target_.pose = T_grasp_;
   target_.pose.translation().z() += follow_h_;
   state_ = State::track;
+  tracked_ = true;
   return Step::wait(cfg_.step_s);
 }
 

@@ -309,6 +309,7 @@ Step EyeToHandIntercept::start_track() {
   enc_.emplace(cfg.encoder_window_s);
   target_.pose = translated(T_grasp_, Eigen::Vector3d(0, 0, job_.hover_m));
   state_ = State::track;
+  tracked_ = true;
   return Step::wait(cfg.step_s);
 }
 

@@ -168,8 +168,10 @@ FailureCause to_cause(PickFailure f) noexcept {
 
 void StaticCell::record_pose_error(PartRecord& rec, const perception::Detection& det,
                                    const Pose& T_base_part_true) const {
-  if (det.model_index < 0) return;
-  const auto& model = recognizer_.db().models[static_cast<std::size_t>(det.model_index)];
+  // a model of the recognizer's database (a scripted recognition may name none of them)
+  const auto& models = recognizer_.db().models;
+  if (det.model_index < 0 || static_cast<std::size_t>(det.model_index) >= models.size()) return;
+  const auto& model = models[static_cast<std::size_t>(det.model_index)];
   rec.translation_error_mm =
       1000.0 * symmetric_translation_error(model.symmetry, model.mass.com, det.T_base_part,
                                            T_base_part_true);
@@ -313,10 +315,7 @@ class StaticCell::FetchFlow final : public CellTask {
       summary_.interrupted = true;
       summary_.stop_reason = "interrupted";
     }
-    if (handled_ >= parts_ || stopped()) {
-      c_.finish_run(summary_);
-      return Step::done();
-    }
+    if (handled_ >= parts_ || stopped()) return Step::done();
     wait0_ = now();
     return go(S::wait_test);
   }
@@ -331,7 +330,6 @@ class StaticCell::FetchFlow final : public CellTask {
     summary_.stop_reason = stopped() ? std::string("interrupted")
                                      : fmt::format("no part reached the light sensor for {:.0f} s",
                                                    c_.config_.arrival_timeout_s);
-    c_.finish_run(summary_);
     return Step::done();
   }
   Step wait_pop() {
@@ -618,6 +616,7 @@ void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* st
   }
   FetchFlow flow(*this, parts, summary, stop, progress);
   CellRuntime(backend_).run(flow);
+  finish_run(summary);
 }
 
 namespace {
@@ -664,10 +663,6 @@ class GripperRecovery final : public CellTask {
 std::unique_ptr<CellTask> StaticCell::gripper_recovery() {
   if (backend_.gripper().state() != hal::State::kFault) return nullptr;
   return std::make_unique<GripperRecovery>(backend_);
-}
-
-void StaticCell::recover_gripper() {
-  if (const std::unique_ptr<CellTask> task = gripper_recovery()) CellRuntime(backend_).run(*task);
 }
 
 void StaticCell::finish_part(RunSummary& summary, PartRecord& rec) {

@@ -169,13 +169,50 @@ bool TrackingCell::kinect_frame(double t_min) {
   return true;
 }
 
-bool TrackingCell::capture_reference() {
-  auto& cam = backend_.kinect();
-  if (!cam.active() && cam.activate() != hal::Result::kOk) return false;
+// The Kinect's background reference of the empty tracking window, taken by the runtime before
+// the line runs (the belt stands): the segmentation window set, then a frame every half of the
+// camera's period until the segmenter has its reference or the time is up, the camera off and
+// the Kinect's pose corrected from the belt plane.
+class TrackingCell::ReferenceCapture final : public CellTask {
+ public:
+  explicit ReferenceCapture(TrackingCell& c) : c_(c) {}
+  bool ready() const { return c_.seg_.reference_ready(); }
+
+ private:
+  Step step() override {
+    if (!begun_) {
+      begun_ = true;
+      if (!begin()) return Step::done();
+      return Step::wait(half_period_s_);
+    }
+    (void)c_.kinect_frame(t0_);
+    if (!c_.seg_.reference_ready() && c_.backend_.time_s() < deadline_)
+      return Step::wait(half_period_s_);
+    c_.end_reference();
+    return Step::done();
+  }
+  bool begin() {
+    auto& cam = c_.backend_.kinect();
+    if (!cam.active() && cam.activate() != hal::Result::kOk) return false;
+    const std::optional<tracking::SegmenterParams> sp = c_.segmentation_window();
+    if (!sp) return false;
+    c_.seg_ = tracking::BackgroundSegmenter(*sp);
+    const double rate = std::max(1.0, cam.rate_hz());
+    half_period_s_ = 1.0 / rate / 2;
+    t0_ = c_.backend_.time_s() + c_.config_.reference_settle_s;
+    deadline_ = t0_ + 2.0 + sp->reference_frames / rate;
+    return true;
+  }
+  TrackingCell& c_;
+  bool begun_ = false;
+  double t0_ = 0, deadline_ = 0, half_period_s_ = 0;
+};
+
+std::optional<tracking::SegmenterParams> TrackingCell::segmentation_window() {
   // the segmentation window: the belt from just upstream of the light sensor to its exit end,
   // up to 0.2 m above it (parts upstream stay out of the reference and the tracking)
-  const hal::Intrinsics in = cam.intrinsics();
-  if (in.width <= 0 || in.height <= 0) return false;
+  const hal::Intrinsics in = backend_.kinect().intrinsics();
+  if (in.width <= 0 || in.height <= 0) return std::nullopt;
   const Pose T_kinect_base = backend_.T_base_kinect().inverse();
   double u0 = in.width, u1 = 0, v0 = in.height, v1 = 0;
   for (double s : {config_.belt.s_start, config_.belt.s_exit})
@@ -193,29 +230,24 @@ bool TrackingCell::capture_reference() {
   const int y1 = std::clamp(static_cast<int>(std::ceil(v1)), y0 + 1, in.height);
   tracking::SegmenterParams sp = config_.segmenter;
   sp.roi = cv::Rect(x0, y0, x1 - x0, y1 - y0);
-  seg_ = tracking::BackgroundSegmenter(sp);
-  const double t0 = backend_.time_s() + config_.reference_settle_s;
-  const double deadline = t0 + 2.0 + sp.reference_frames / std::max(1.0, cam.rate_hz());
-  while (!seg_.reference_ready() && backend_.time_s() < deadline) {
-    backend_.advance(1.0 / std::max(1.0, cam.rate_hz()) / 2);
-    (void)kinect_frame(t0);
+  return sp;
+}
+
+void TrackingCell::end_reference() {
+  (void)backend_.kinect().deactivate();
+  if (!seg_.reference_ready() || !config_.belt_plane_correction) return;
+  // the last background frame (the empty belt) against the belt's known top surface
+  Pose C;
+  double tilt = 0, dz = 0;
+  if (belt_plane_correction(frame_, backend_.T_base_kinect(), config_.belt, seg_.params().roi, C,
+                            tilt, dz)) {
+    kinect_correction_ = C;
+    spdlog::info("Kinect pose corrected from the belt plane: tilt {:.2f} deg, height {:+.1f} mm",
+                 tilt, 1000 * dz);
+  } else {
+    spdlog::warn(
+        "no belt-plane correction of the Kinect pose (too few belt points, or implausible)");
   }
-  (void)cam.deactivate();
-  if (seg_.reference_ready() && config_.belt_plane_correction) {
-    // the last background frame (the empty belt) against the belt's known top surface
-    Pose C;
-    double tilt = 0, dz = 0;
-    if (belt_plane_correction(frame_, backend_.T_base_kinect(), config_.belt, sp.roi, C, tilt,
-                              dz)) {
-      kinect_correction_ = C;
-      spdlog::info("Kinect pose corrected from the belt plane: tilt {:.2f} deg, height {:+.1f} mm",
-                   tilt, 1000 * dz);
-    } else {
-      spdlog::warn(
-          "no belt-plane correction of the Kinect pose (too few belt points, or implausible)");
-    }
-  }
-  return seg_.reference_ready();
 }
 
 double TrackingCell::hover_height(const std::string& type, const grasp::GraspChoice& choice,
@@ -285,9 +317,9 @@ TrackingCell::InterceptRun TrackingCell::intercept_task(const Pose& T_base_part,
   auto task = std::make_unique<EyeToHandIntercept>(
       TrackEnv{backend_, kin_, config_, pick_place_.config().speed_factor,
                [this] { poll_arrivals(); }, &trail_},
-      static_cast<BeltPartSensor&>(*this), std::move(job));
+      *sensor_, std::move(job));
   const EyeToHandIntercept* t = task.get();
-  return {std::move(task), [t] { return t->outcome(); }};
+  return {std::move(task), [t] { return t->outcome(); }, [t] { return t->phase(); }};
 }
 
 InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
@@ -359,8 +391,11 @@ void TrackingCell::locate_at_rest(PartFlow& f) {
 void TrackingCell::finish_look(PartFlow& f, LineState& line) {
   if (f.seen != StaticCell::Look::found) return;
   f.det.T_base_part = kinect_correction_ * f.det.T_base_part;
-  if (f.det.model_index >= 0) {  // the part's length along the belt from its mesh
-    const auto& m = recognizer_.db().models[static_cast<std::size_t>(f.det.model_index)];
+  const auto& models = recognizer_.db().models;
+  // the part's length along the belt from its mesh (a model of the recognizer's database; a
+  // scripted recognition may name none of them)
+  if (f.det.model_index >= 0 && static_cast<std::size_t>(f.det.model_index) < models.size()) {
+    const auto& m = models[static_cast<std::size_t>(f.det.model_index)];
     double lo = 1e9, hi = -1e9;
     for (const auto& v : m.mesh.vertices) {
       const double sv = config_.belt.s_of(f.det.T_base_part * v.cast<double>());
@@ -578,15 +613,11 @@ class TrackingCell::LineFlow final : public CellTask {
   Step end_run(const std::string& why) {
     summary_.stop_reason = why;
     summary_.interrupted = true;
-    c_.statics_.finish_run(summary_);
     return Step::done();
   }
 
   Step next_part() {
-    if (handled_ >= parts_) {
-      c_.statics_.finish_run(summary_);
-      return Step::done();
-    }
+    if (handled_ >= parts_) return Step::done();
     if (stop_ && stop_->load()) return end_run("interrupted");
     return go(S::wait_begin);
   }
@@ -699,6 +730,7 @@ class TrackingCell::LineFlow final : public CellTask {
   }
   Step intercept() {
     const double wait = f_.intercept.task->tick();
+    state(f_.intercept.phase());  // approach, track, close: as the task has come
     if (!f_.intercept.task->finished()) return Step::wait(wait);
     const InterceptOutcome io = f_.intercept.outcome();
     f_.intercept = {};
@@ -746,6 +778,7 @@ class TrackingCell::LineFlow final : public CellTask {
     if (!f_.placed.success) {
       recovery_ = c_.record_place(f_, f_.placed, summary_);
       if (recovery_) {
+        state(PartState::recover);
         after_recovery_ = S::end_part;
         return go(S::recovering);
       }
@@ -818,7 +851,6 @@ class TrackingCell::LineFlow final : public CellTask {
   }
   Step end_stopped() {
     c_.statics_.finish_part(summary_, f_.rec);
-    c_.statics_.finish_run(summary_);
     return Step::done();
   }
   Step end_next() {
@@ -878,8 +910,12 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
     if (!pick_place_.go_initial(&why)) return end_early("cannot reach the initial point: " + why);
   }
   conv.stop();
-  if (!capture_reference())
-    return end_early("no Kinect background reference (camera inactive or no frames)");
+  if (sensor_ == static_cast<BeltPartSensor*>(this)) {  // the Kinect pipeline's own reference
+    ReferenceCapture reference(*this);
+    CellRuntime(backend_).run(reference);
+    if (!reference.ready())
+      return end_early("no Kinect background reference (camera inactive or no frames)");
+  }
   (void)conv.set_speed(v_belt);
   conv.start();
   hal::LightEdge e;
@@ -891,6 +927,7 @@ void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* 
   if (config_.continuous.enabled) return run_line(parts, summary, stop, progress, watch);
   LineFlow flow(*this, parts, summary, stop, progress);
   CellRuntime(backend_).run({&flow}, {&watch});
+  statics_.finish_run(summary);
 }
 
 }  // namespace trackpick::cell

@@ -87,6 +87,12 @@ class EyeInHandIntercept final : public CellTask {
   /// `env`, `sensor` and what `job` points to must outlive the task.
   EyeInHandIntercept(EyeInHandEnv env, WristPartSensor& sensor, EyeInHandJob job);
   State state() const noexcept { return state_; }
+  /// The part's state in the cell's flow the task has brought it to: approach until the part
+  /// is followed, then track, close once the fingers were commanded to close (PartRegistry).
+  PartState phase() const noexcept {
+    if (tail_.closed) return PartState::close;
+    return tracked_ ? PartState::track : PartState::approach;
+  }
   /// The result (complete once finished()).
   const InterceptOutcome& outcome() const noexcept { return io_; }
   /// After a lift with the part: the grasp as made, for the grasp check (the part where it was
@@ -206,7 +212,8 @@ class EyeInHandIntercept final : public CellTask {
   Eigen::Matrix3d R_c_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d view_offset_ = Eigen::Vector3d::Constant(1e3);  // follow pose − part origin
   std::deque<tracking::ToolState> history_;  // the tool over the last second (flange at capture)
-  InterceptTail tail_;  // the speed peak, the belt stop, the close, the retreat, the end
+  InterceptTail tail_;    // the speed peak, the belt stop, the close, the retreat, the end
+  bool tracked_ = false;  // the part was followed (the track state began)
   double t_trace_ = -1;
   Pose T_close_part_ = Pose::Identity(), T_close_cmd_ = Pose::Identity();
   tracking::MotionTarget target_;

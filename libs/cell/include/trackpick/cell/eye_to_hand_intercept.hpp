@@ -68,6 +68,12 @@ class EyeToHandIntercept final : public CellTask {
   /// @throws Error on an unknown strategy.
   EyeToHandIntercept(TrackEnv env, BeltPartSensor& sensor, InterceptJob job);
   State state() const noexcept { return state_; }
+  /// The part's state in the cell's flow the task has brought it to: approach until the part
+  /// is followed, then track, close once the fingers were commanded to close (PartRegistry).
+  PartState phase() const noexcept {
+    if (tail_.closed) return PartState::close;
+    return tracked_ ? PartState::track : PartState::approach;
+  }
   /// The result (complete once finished()).
   const InterceptOutcome& outcome() const noexcept { return io_; }
 
@@ -128,7 +134,8 @@ class EyeToHandIntercept final : public CellTask {
   int id_ = -1;
   double t_start_ = 0, v_track_ = 0;
   std::optional<EncoderSpeed> enc_;
-  InterceptTail tail_;  // the speed peak, the belt stop, the close, the retreat, the end
+  InterceptTail tail_;    // the speed peak, the belt stop, the close, the retreat, the end
+  bool tracked_ = false;  // the part was followed (the track state began)
   double t_trace_ = -1;
   tracking::MotionTarget target_;
 };

@@ -113,17 +113,17 @@ class StaticCell {
                          const Pose& T_base_part_true) const;
   /// End of one part's cycle: its cycle time (light sensor to now), the example cycle (the first
   /// part placed correctly), the record appended, fed and collision counts from the ground
-  /// truth, cell time and counts. The flows run gripper_recovery() just before it.
+  /// truth, cell time and counts. The flows run gripper_recovery() just before it (the continuous
+  /// line's arm job before it serves the next part).
   void finish_part(RunSummary& summary, PartRecord& rec);
   /// A gripper in fault (a fault code it reported, issue #29) is reset, activated and opened
   /// again, so that the next part finds it working, as a task for the flow to run (none when it
   /// is not in fault): the reset and activation at its first tick, then the opening (a
   /// GripperAction, 5 s at the most, when the core holds) a SkillRun.
   std::unique_ptr<CellTask> gripper_recovery();
-  /// The same run to its end (the continuous line's parts: finish_line_part).
-  void recover_gripper();
-  /// End of a run: the belt stopped, fed and collision counts, a pending record for every part
-  /// fed that never reached the light sensor, cell time and counts.
+  /// End of a run, after the runtime returned (no task runs any more): the belt stopped and
+  /// 50 ms let pass for the world to settle, fed and collision counts, a pending record for
+  /// every part fed that never reached the light sensor, cell time and counts.
   void finish_run(RunSummary& summary);
   /// Verbose: the part contact events since the last call (time, geoms, gripper state, phase),
   /// under the record `index` (-1: after the last part).

@@ -223,9 +223,20 @@ class TrackingCell : private BeltPartSensor {
   }
   double example_cycle_t0() const noexcept { return statics_.example_cycle_t0(); }
   double example_cycle_t1() const noexcept { return statics_.example_cycle_t1(); }
+  /// The look at the light sensor recognized by `recognition` instead of the recognizer (empty:
+  /// the recognizer again; StaticCell::set_recognition).
+  void set_recognition(FrameRecognition recognition) {
+    statics_.set_recognition(std::move(recognition));
+  }
+  /// The eye-to-hand interception's part sensor instead of the cell's Kinect pipeline (which
+  /// then takes no background reference at the run's start); it must outlive the run. Null: the
+  /// Kinect pipeline again. The stop-at-sensor flow only: the continuous line looks through the
+  /// pipeline itself.
+  void set_part_sensor(BeltPartSensor* sensor) noexcept {
+    sensor_ = sensor ? sensor : static_cast<BeltPartSensor*>(this);
+  }
 
  protected:
-  bool capture_reference();
   /// Belt coordinate up to which the part's grasp, hover and lift poses stay reachable when the
   /// part (now at `s0`) moves along the belt.
   double reachable_exit(const Pose& T_base_tool_grasp, double s0, double hover_m);
@@ -266,6 +277,8 @@ class TrackingCell : private BeltPartSensor {
   struct InterceptRun {
     std::unique_ptr<CellTask> task;
     std::function<InterceptOutcome()> outcome;
+    /// Where the task has brought the part so far (approach, track, close).
+    std::function<PartState()> phase;
   };
   /// Track and grasp the recognized part on the moving belt (the Kinect, eye to hand; the
   /// eye-in-hand cell overrides it with the wrist webcam).
@@ -334,6 +347,14 @@ class TrackingCell : private BeltPartSensor {
   /// The light-sensor watch: a task that polls the edges every control cycle, so every part
   /// gets its record the moment it arrives, whatever the arm is doing (tracking_cell.cpp).
   class ArrivalWatch;
+  /// The Kinect's background reference of the empty belt as a task (tracking_cell.cpp).
+  class ReferenceCapture;
+  /// The segmenter's parameters with its window: the belt's image from upstream of the light
+  /// sensor to its exit end, up to 0.2 m above it (none without the Kinect's intrinsics).
+  std::optional<tracking::SegmenterParams> segmentation_window();
+  /// After the reference frames: the camera off, the Kinect's pose corrected from the belt plane
+  /// in the last one (when on and the reference is ready).
+  void end_reference();
   /// The line's flow of parts as a task over PartFlow and the registry: wait for an arrival,
   /// look, plan, intercept, place, finish the record (tracking_cell.cpp).
   class LineFlow;
@@ -399,7 +420,8 @@ class TrackingCell : private BeltPartSensor {
   double frame_t_ = 0;  // capture time of the last frame [s]
   std::vector<tracking::Detection> dets_;
   Pose kinect_correction_ =
-      Pose::Identity();  // base <- base as the Kinect pose puts it (belt plane)
+      Pose::Identity();            // base <- base as the Kinect pose puts it (belt plane)
+  BeltPartSensor* sensor_ = this;  // the interception's part sensor (set_part_sensor)
 };
 
 }  // namespace trackpick::cell
