@@ -39,6 +39,7 @@ recognition:                         # the recognizer at the light sensor (libs/
   coarse_points: 120                 # [-] points of the coarse (hypothesis ranking) ICP
   belt_refine: 6                     # [-] hypotheses refined and verified per cluster
   fragment_on_surface: 0.6           # [-] a cluster with this share of its points on a larger detection's surface is merged into it
+  union_gap_m: 0.06                  # two unknown clusters this close (together no longer than the largest part) are recognized as one: a bracket's upright and its plate's far end (seen 5.1 cm apart); 0: never
 pick_place:                          # grasp planning of the sequence (pick_place.hpp); the via points are the cell file's `sequence:`
   finger_clearance_m: 0.003          # open fingers to the conveyor rails on the approach (assumed)
   part_clearance_m: 0.008            # a narrowed pre-grasp opening still clears the part by this a side (assumed)

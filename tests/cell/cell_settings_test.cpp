@@ -312,6 +312,7 @@ void expect_same(const perception::RecognizerConfig& a, const perception::Recogn
   SAME(belt_refine);
   SAME(belt_normal_base);
   SAME(fragment_on_surface);
+  SAME(union_gap_m);
 }
 
 #undef SAME

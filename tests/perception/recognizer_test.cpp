@@ -9,6 +9,7 @@
 #include "trackpick/perception/hal_frame.hpp"
 #include "trackpick/perception/recognizer.hpp"
 #include "trackpick/perception/scene_source.hpp"
+#include "trackpick/perception/stable_poses.hpp"
 
 using namespace trackpick;
 using namespace trackpick::perception;
@@ -245,4 +246,64 @@ TEST_F(Recognition, ABracketWhosePlateHidesBehindItsUprightIsFoundTheRightWayRou
     }
   }
   EXPECT_EQ(found, cases);
+}
+
+// A part seen as two clusters neither of which is recognized alone (the cell's bracket, its plate
+// and upright split along the bend) is recognized as their union: one detection of the right type
+// and pose, not two "unknown" ones the cell would let pass.
+TEST_F(Recognition, APartSplitIntoTwoUnrecognizedClustersIsRecognizedAsTheirUnion) {
+  SyntheticSceneConfig cfg;
+  cfg.min_parts = cfg.max_parts = 1;
+  cfg.area_min = {-0.05, -0.05};
+  cfg.area_max = {0.05, 0.05};
+  SyntheticSceneSource source(scene_parts(), cfg, test::test_seed(23));
+  RecognizerConfig no_union;
+  no_union.union_gap_m = 0.0;  // never join: shows that neither fragment is recognized alone
+  Recognizer apart(*db_, no_union);
+  int split_scenes = 0;
+  for (std::size_t i = 0; i < 40 && split_scenes < 3; ++i) {
+    LabelledScene s = source.scene(i);
+    ASSERT_EQ(s.parts.size(), 1u);
+    const ModelEntry* e = nullptr;
+    for (const auto& m : db_->models)
+      if (m.name == s.parts[0].type) e = &m;
+    ASSERT_NE(e, nullptr);
+    // an invalid band 10 px wide (~1.9 cm at 1 m, over the clustering distance) through the COM
+    const Eigen::Vector3d com = s.parts[0].T_base_part * e->mass.com;
+    const Eigen::Vector3d com_c = s.frame.T_base_camera.inverse() * com;
+    const int u0 = static_cast<int>(std::lround(project(s.frame.intrinsics, com_c).x()));
+    for (int v = 0; v < s.frame.depth.height; ++v)
+      for (int u = std::max(0, u0 - 5); u < std::min(s.frame.depth.width, u0 + 5); ++u)
+        s.frame.depth.at(u, v) = 0.0f;
+    const RecognitionResult fragments = apart.recognize(s.frame);
+    int known = 0;
+    for (const auto& f : fragments.detections) known += f.model_index >= 0;
+    if (fragments.detections.size() != 2 || known > 0) continue;
+    ++split_scenes;
+    const RecognitionResult joined = rec_->recognize(s.frame, true);
+    std::string what;
+    for (const auto& f : joined.detections)
+      what.append(" [")
+          .append(f.type)
+          .append(" conf ")
+          .append(std::to_string(f.confidence))
+          .append(" com err ")
+          .append(std::to_string(1e3 * (f.T_base_part * e->mass.com - com).norm()))
+          .append(" mm]");
+    ASSERT_EQ(joined.detections.size(), 1u) << s.parts[0].type << " in scene " << i << what;
+    const Detection& d = joined.detections[0];
+    EXPECT_EQ(d.type, s.parts[0].type) << "scene " << i << what;
+    EXPECT_GE(d.confidence, RecognizerConfig{}.min_confidence);
+    // the union covers both fragments
+    const int all = fragments.detections[0].cluster_points + fragments.detections[1].cluster_points;
+    EXPECT_EQ(d.cluster_points, all);
+    ASSERT_EQ(joined.clusters_base.size(), 1u);
+    EXPECT_EQ(static_cast<int>(joined.clusters_base[0].size()), all);
+    EXPECT_LT((d.T_base_part * e->mass.com - com).norm(), 0.005) << "scene " << i << what;
+    EXPECT_LT(symmetric_rotation_error(e->symmetry, d.T_base_part.linear(),
+                                       s.parts[0].T_base_part.linear()),
+              5.0 * std::numbers::pi / 180)
+        << "scene " << i << what;
+  }
+  EXPECT_GE(split_scenes, 2);
 }

@@ -91,6 +91,7 @@ std::vector<Field> recognition_fields() {
       TP_FIELD("recognition.coarse_points", 10, 10000, "", recognizer.coarse_points),
       TP_FIELD("recognition.belt_refine", 1, 100, "", recognizer.belt_refine),
       TP_FIELD("recognition.fragment_on_surface", 0.0, 1.0, "", recognizer.fragment_on_surface),
+      TP_FIELD("recognition.union_gap_m", 0.0, 0.2, "m", recognizer.union_gap_m),
   };
 }
 

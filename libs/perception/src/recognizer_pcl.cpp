@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <limits>
 #include <numbers>
 
 #include "plane_fit_pcl.hpp"
@@ -123,6 +124,104 @@ std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>
   return out;
 }
 
+// the camera-frame points of the valid depth pixels (every `stride`-th) whose rays can reach the
+// working area: the image rectangle of its corners (all of the image when a corner lies behind the
+// camera)
+std::vector<Eigen::Vector3f> back_project(const RgbdFrame& frame, const RecognizerConfig& cfg) {
+  const DepthImage& depth = frame.depth;
+  const Intrinsics& K = frame.intrinsics;
+  const Pose T_camera_base = frame.T_base_camera.inverse();
+  double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
+  bool behind = false;
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d b((i & 1) ? cfg.area_max.x() : cfg.area_min.x(),
+                            (i & 2) ? cfg.area_max.y() : cfg.area_min.y(),
+                            (i & 4) ? cfg.area_max.z() : cfg.area_min.z());
+    const Eigen::Vector3d c = T_camera_base * b;
+    if (c.z() < 0.05) {
+      behind = true;
+      break;
+    }
+    const Eigen::Vector2d px = project(K, c);
+    u0 = std::min(u0, px.x());
+    v0 = std::min(v0, px.y());
+    u1 = std::max(u1, px.x());
+    v1 = std::max(v1, px.y());
+  }
+  std::vector<Eigen::Vector3f> out;
+  const int s = std::max(1, cfg.stride);
+  int iu0 = 0, iv0 = 0, iu1 = depth.width - 1, iv1 = depth.height - 1;
+  if (!behind) {
+    iu0 = std::clamp(static_cast<int>(std::floor(u0)), 0, depth.width - 1) / s * s;
+    iv0 = std::clamp(static_cast<int>(std::floor(v0)), 0, depth.height - 1) / s * s;
+    iu1 = std::clamp(static_cast<int>(std::ceil(u1)), 0, depth.width - 1);
+    iv1 = std::clamp(static_cast<int>(std::ceil(v1)), 0, depth.height - 1);
+  }
+  out.reserve(static_cast<std::size_t>((iu1 - iu0) / s + 1) *
+              static_cast<std::size_t>((iv1 - iv0) / s + 1));
+  const float ifx = static_cast<float>(1.0 / K.fx), ify = static_cast<float>(1.0 / K.fy);
+  const bool lens = K.distorted();  // rays through the lens model; else the pinhole, unchanged
+  for (int v = iv0; v <= iv1; v += s) {
+    for (int u = iu0; u <= iu1; u += s) {
+      const float z = depth.at(u, v);
+      if (!(z > 0.0f) || !std::isfinite(z)) continue;
+      if (lens) {
+        double x = 0, y = 0;
+        hal::pixel_to_ray(K, u, v, x, y);
+        out.emplace_back(static_cast<float>(x) * z, static_cast<float>(y) * z, z);
+        continue;
+      }
+      out.emplace_back((static_cast<float>(u) - static_cast<float>(K.cx)) * z * ifx,
+                       (static_cast<float>(v) - static_cast<float>(K.cy)) * z * ify, z);
+    }
+  }
+  return out;
+}
+
+// the distance between the closest points of two clusters (every pair; only when their bounding
+// boxes are within `limit`, else that box distance, more than `limit`)
+double closest_distance(const std::vector<Eigen::Vector3f>& a,
+                        const std::vector<Eigen::Vector3f>& b, double limit) {
+  if (a.empty() || b.empty()) return std::numeric_limits<double>::infinity();
+  Eigen::Vector3f alo = a[0], ahi = a[0], blo = b[0], bhi = b[0];
+  for (const auto& p : a) {
+    alo = alo.cwiseMin(p);
+    ahi = ahi.cwiseMax(p);
+  }
+  for (const auto& p : b) {
+    blo = blo.cwiseMin(p);
+    bhi = bhi.cwiseMax(p);
+  }
+  const double box = (blo - ahi).cwiseMax(alo - bhi).cwiseMax(0.0f).norm();
+  if (box > limit) return box;
+  float best2 = std::numeric_limits<float>::infinity();
+  for (const auto& p : a)
+    for (const auto& q : b) best2 = std::min(best2, (p - q).squaredNorm());
+  return std::sqrt(static_cast<double>(best2));
+}
+
+// a cluster's length: from the point farthest from its centroid to the point farthest from that
+// one (never more than the largest distance between two of its points, mostly nearly it)
+double cluster_length(const std::vector<Eigen::Vector3f>& pts) {
+  if (pts.empty()) return 0.0;
+  Eigen::Vector3f c = Eigen::Vector3f::Zero();
+  for (const auto& p : pts) c += p;
+  c /= static_cast<float>(pts.size());
+  const auto farthest = [&](const Eigen::Vector3f& from) {
+    Eigen::Vector3f far = from;
+    float d2 = -1.0f;
+    for (const auto& p : pts) {
+      if ((p - from).squaredNorm() > d2) {
+        d2 = (p - from).squaredNorm();
+        far = p;
+      }
+    }
+    return far;
+  };
+  const Eigen::Vector3f a = farthest(c);
+  return static_cast<double>((farthest(a) - a).norm());
+}
+
 struct PlanarHypothesis {
   int model = -1;
   int belt_pose = -1;
@@ -142,6 +241,7 @@ struct Recognizer::Impl {
   std::vector<std::pair<int, int>> desc_owner;  // (model, view)
   std::unique_ptr<flann::Index<flann::L2<float>>> index;
   RasterDepthRenderer renderer;
+  double largest_model_m = 0;  // the largest bounding-box diagonal of a model (part frame)
 
   Impl(const ModelDb& d, RecognizerConfig c) : db(d), cfg(std::move(c)) {
     for (std::size_t m = 0; m < db.models.size(); ++m) {
@@ -153,6 +253,12 @@ struct Recognizer::Impl {
       s.samples.reset(new pcl::PointCloud<pcl::PointXYZ>);
       for (const auto& p : pts) s.samples->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
       if (s.samples->empty()) throw Error("model " + e.name + ": empty surface");
+      Eigen::Vector3f vlo = e.mesh.vertices.front(), vhi = vlo;
+      for (const auto& v : e.mesh.vertices) {
+        vlo = vlo.cwiseMin(v);
+        vhi = vhi.cwiseMax(v);
+      }
+      largest_model_m = std::max(largest_model_m, static_cast<double>((vhi - vlo).norm()));
       pcl::KdTreeFLANN<pcl::PointXYZ> tree;
       tree.setInputCloud(s.samples);
       Eigen::Vector3f lo = pts[0], hi = pts[0];
@@ -574,6 +680,52 @@ struct Recognizer::Impl {
     best = out;
   }
 
+  // A part seen as two clusters neither of which is recognized alone (a bracket's plate and
+  // upright, split where the depth is invalid along the bend) gives two "unknown" detections. Each
+  // pair of unknown clusters whose closest points are within `union_gap_m` and whose union is no
+  // longer than the largest model is recognized again as one cluster; a union that reaches
+  // `min_confidence` replaces both (points, centroid, cluster points summed). Only pairs of
+  // unknowns are tried (normally there are none).
+  void join_unknown_pairs(RecognitionResult& result,
+                          std::vector<std::vector<Eigen::Vector3f>>& points, const PlaneFit& plane,
+                          const RgbdFrame& frame, bool keep_clusters, bool debug) {
+    if (!(cfg.union_gap_m > 0.0)) return;
+    auto& dets = result.detections;
+    for (std::size_t i = 0; i < dets.size(); ++i) {
+      for (std::size_t j = i + 1; j < dets.size() && dets[i].model_index < 0; ++j) {
+        if (dets[j].model_index >= 0) continue;
+        const double gap = closest_distance(points[i], points[j], cfg.union_gap_m);
+        if (gap > cfg.union_gap_m) continue;
+        std::vector<Eigen::Vector3f> pts = points[i];
+        pts.insert(pts.end(), points[j].begin(), points[j].end());
+        const double length = cluster_length(pts);
+        if (length > largest_model_m) continue;
+        const double ni = dets[i].cluster_points, nj = dets[j].cluster_points;
+        const Eigen::Vector3d centroid =
+            (dets[i].cluster_centroid_base * ni + dets[j].cluster_centroid_base * nj) /
+            std::max(1.0, ni + nj);
+        const Detection u = recognize_cluster(pts, centroid, plane, frame, debug);
+        if (debug) {
+          std::fprintf(stderr,
+                       "union of unknown clusters %d + %d pts (gap %.1f mm, length %.1f mm): "
+                       "%s conf %.2f\n",
+                       dets[i].cluster_points, dets[j].cluster_points, gap * 1e3, length * 1e3,
+                       u.type.c_str(), u.confidence);
+        }
+        if (u.model_index < 0) continue;
+        dets[i] = u;
+        points[i] = std::move(pts);
+        dets.erase(dets.begin() + static_cast<std::ptrdiff_t>(j));
+        points.erase(points.begin() + static_cast<std::ptrdiff_t>(j));
+        if (keep_clusters) {
+          auto& cb = result.clusters_base;
+          cb[i].insert(cb[i].end(), cb[j].begin(), cb[j].end());
+          cb.erase(cb.begin() + static_cast<std::ptrdiff_t>(j));
+        }
+      }
+    }
+  }
+
   // One part seen as several clusters (a gap of invalid depth pixels across it: a grazing band, a
   // thin web between a hub's rim and boss) gives one detection per fragment, all of the same part,
   // or a known part plus "unknown" fragments. A cluster whose points lie on the surface of a larger
@@ -632,6 +784,146 @@ struct Recognizer::Impl {
     }
     dets = std::move(out);
     if (keep_clusters) result.clusters_base = std::move(clusters_out);
+  }
+
+  // one cluster (camera-frame points): the belt-prior search, else descriptors -> k-NN views ->
+  // roll -> ICP -> verification; the most confident hypothesis, "unknown" below `min_confidence`
+  // (its confidence kept)
+  Detection recognize_cluster(const std::vector<Eigen::Vector3f>& pts,
+                              const Eigen::Vector3d& centroid_base, const PlaneFit& plane,
+                              const RgbdFrame& frame, bool debug) {
+    Detection det;
+    det.type = "unknown";
+    det.cluster_points = static_cast<int>(pts.size());
+    det.cluster_centroid_base = centroid_base;
+    det.T_base_part = Pose(Eigen::Translation3d(centroid_base));
+    det.T_camera_part = frame.T_base_camera.inverse() * det.T_base_part;
+    Detection belt_best = det;
+    if (cfg.belt_prior && plane.found) {
+      belt_best = belt_search(det, pts, plane.normal, plane.d, frame);
+      if (belt_best.confidence >= cfg.min_confidence) return belt_best;
+    }
+    const OrientedCloud cloud = prepare_cloud(pts, db.params.voxel_m, db.params.normal_radius_m);
+    if (cloud.points.size() < 10 || !index) {
+      if (belt_best.confidence > det.confidence) det.confidence = belt_best.confidence;
+      return det;
+    }
+    const std::vector<Hypothesis> hyps = descriptor_hypotheses(cloud, plane, frame);
+    // refine the best hypothesis of each model (at most 3 in all), verify, keep the most confident
+    std::vector<int> refined_models;
+    Detection best = det;
+    for (const Hypothesis& h0 : hyps) {
+      if (refined_models.size() >= 3) break;
+      if (std::find(refined_models.begin(), refined_models.end(), h0.model) != refined_models.end())
+        continue;
+      refined_models.push_back(h0.model);
+      Hypothesis h = h0;
+      icp(h.model, cloud.points, h.T_camera_part, cfg.icp_fine_iterations);
+      int stable_id = -1;
+      if (cfg.snap_to_stable_pose && plane.found) {
+        Pose snapped = h.T_camera_part;
+        if (snap(h.model, frame.T_base_camera, plane.normal, plane.d, snapped, stable_id)) {
+          icp(h.model, cloud.points, snapped, cfg.icp_fine_iterations);
+          int id2 = -1;
+          snap(h.model, frame.T_base_camera, plane.normal, plane.d, snapped,
+               id2);  // stay on the plane
+          icp(h.model, cloud.points, snapped, 3);
+          if (id2 >= 0) stable_id = id2;
+          h.T_camera_part = snapped;
+        }
+      }
+      Detection d = det;
+      d.inlier_ratio = inlier_ratio(h.model, cloud.points, h.T_camera_part, nullptr, &d.rms_m);
+      d.explained_ratio = explained_ratio(h.model, h.T_camera_part, frame);
+      d.confidence = std::min(d.inlier_ratio, d.explained_ratio);
+      if (debug) {
+        std::fprintf(stderr, "cluster %zu pts: hyp %s coarse %.2f inl %.2f expl %.2f stable %d\n",
+                     cloud.points.size(), db.models[static_cast<std::size_t>(h.model)].name.c_str(),
+                     h0.score, d.inlier_ratio, d.explained_ratio, stable_id);
+      }
+      if (d.confidence <= best.confidence) continue;
+      d.model_index = h.model;
+      d.type = db.models[static_cast<std::size_t>(h.model)].name;
+      d.T_camera_part = h.T_camera_part;
+      d.T_base_part = frame.T_base_camera * h.T_camera_part;
+      d.stable_pose_id = stable_id;
+      best = d;
+    }
+    if (belt_best.confidence > best.confidence) best = belt_best;
+    if (best.confidence < cfg.min_confidence) {
+      det.confidence = best.confidence;
+      best = det;
+    }
+    return best;
+  }
+
+  // the descriptor path's coarse hypotheses for a cluster, best first: its k nearest views per
+  // model, a few rolls per view, a coarse ICP on a subsample (re-seeded from the nearest stable
+  // pose when the part rests on the belt)
+  std::vector<Hypothesis> descriptor_hypotheses(const OrientedCloud& cloud, const PlaneFit& plane,
+                                                const RgbdFrame& frame) const {
+    Eigen::Vector3f c = Eigen::Vector3f::Zero();
+    for (const auto& p : cloud.points) c += p;
+    c /= static_cast<float>(cloud.points.size());
+    const Pose F_scene = view_frame(c);
+    const std::vector<float> roll_s = roll_histogram(cloud, c);
+    auto descs = compute_descriptors(cloud, db.params.descriptor, db.params.normal_radius_m);
+    // k nearest views per model: rank every view by descriptor distance (exact FLANN search over
+    // the whole index), so that each part type gets its own candidates
+    std::vector<std::pair<int, int>> views;
+    std::vector<int> per_model(db.models.size(), 0);
+    for (auto& dsc : descs) {
+      const int k = static_cast<int>(desc_owner.size());
+      std::vector<int> idx(static_cast<std::size_t>(k));
+      std::vector<float> dist(static_cast<std::size_t>(k));
+      flann::Matrix<float> q(dsc.data(), 1, desc_dim);
+      flann::Matrix<int> mi(idx.data(), 1, static_cast<std::size_t>(k));
+      flann::Matrix<float> md(dist.data(), 1, static_cast<std::size_t>(k));
+      index->knnSearch(q, mi, md, k, flann::SearchParams(flann::FLANN_CHECKS_UNLIMITED));
+      for (int j : idx) {
+        if (j < 0) continue;
+        const auto owner = desc_owner[static_cast<std::size_t>(j)];
+        int& count = per_model[static_cast<std::size_t>(owner.first)];
+        if (count >= cfg.k_views * static_cast<int>(descs.size())) continue;
+        if (std::find(views.begin(), views.end(), owner) == views.end()) {
+          views.push_back(owner);
+          ++count;
+        }
+      }
+    }
+    // coarse hypotheses on a subsample
+    std::vector<Eigen::Vector3f> coarse;
+    const std::size_t cstep = std::max<std::size_t>(1, cloud.points.size() / 150);
+    for (std::size_t i = 0; i < cloud.points.size(); i += cstep) coarse.push_back(cloud.points[i]);
+    std::vector<Hypothesis> hyps;
+    for (const auto& [m, v] : views) {
+      const ModelView& mv =
+          db.models[static_cast<std::size_t>(m)].views[static_cast<std::size_t>(v)];
+      const Pose F_view = view_frame(mv.centroid_camera);
+      for (double roll : best_rolls(roll_s, mv.roll_histogram, cfg.rolls_per_view)) {
+        Hypothesis h;
+        h.model = m;
+        h.T_camera_part = F_scene * Pose(Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ())) *
+                          F_view.inverse() * mv.T_camera_part;
+        h.score = icp(m, coarse, h.T_camera_part, cfg.icp_coarse_iterations);
+        if (cfg.snap_to_stable_pose && plane.found) {
+          // parts rest on the belt: re-seed from the nearest stable pose and re-score
+          Pose snapped = h.T_camera_part;
+          int sid = -1;
+          if (snap(m, frame.T_base_camera, plane.normal, plane.d, snapped, sid)) {
+            const double sc = icp(m, coarse, snapped, 4);
+            if (sc >= h.score) {
+              h.score = sc;
+              h.T_camera_part = snapped;
+            }
+          }
+        }
+        hyps.push_back(h);
+      }
+    }
+    std::sort(hyps.begin(), hyps.end(),
+              [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
+    return hyps;
   }
 
   // rotation within the stable poses: closest stable pose, keep yaw and position
@@ -727,57 +1019,7 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
                 std::to_string(frame.intrinsics.height));
   }
   // 1. back-project and crop to the working area (base frame)
-  // only the pixels whose rays can reach the working area: the image rectangle of its corners
-  // (all of it when a corner lies behind the camera)
-  const auto cam_pts = [&] {
-    const Intrinsics& K = frame.intrinsics;
-    const Pose T_camera_base = frame.T_base_camera.inverse();
-    double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
-    bool behind = false;
-    for (int i = 0; i < 8; ++i) {
-      const Eigen::Vector3d b((i & 1) ? cfg.area_max.x() : cfg.area_min.x(),
-                              (i & 2) ? cfg.area_max.y() : cfg.area_min.y(),
-                              (i & 4) ? cfg.area_max.z() : cfg.area_min.z());
-      const Eigen::Vector3d c = T_camera_base * b;
-      if (c.z() < 0.05) {
-        behind = true;
-        break;
-      }
-      const Eigen::Vector2d px = project(K, c);
-      u0 = std::min(u0, px.x());
-      v0 = std::min(v0, px.y());
-      u1 = std::max(u1, px.x());
-      v1 = std::max(v1, px.y());
-    }
-    std::vector<Eigen::Vector3f> out;
-    const int s = std::max(1, cfg.stride);
-    int iu0 = 0, iv0 = 0, iu1 = depth.width - 1, iv1 = depth.height - 1;
-    if (!behind) {
-      iu0 = std::clamp(static_cast<int>(std::floor(u0)), 0, depth.width - 1) / s * s;
-      iv0 = std::clamp(static_cast<int>(std::floor(v0)), 0, depth.height - 1) / s * s;
-      iu1 = std::clamp(static_cast<int>(std::ceil(u1)), 0, depth.width - 1);
-      iv1 = std::clamp(static_cast<int>(std::ceil(v1)), 0, depth.height - 1);
-    }
-    out.reserve(static_cast<std::size_t>((iu1 - iu0) / s + 1) *
-                static_cast<std::size_t>((iv1 - iv0) / s + 1));
-    const float ifx = static_cast<float>(1.0 / K.fx), ify = static_cast<float>(1.0 / K.fy);
-    const bool lens = K.distorted();  // rays through the lens model; else the pinhole, unchanged
-    for (int v = iv0; v <= iv1; v += s) {
-      for (int u = iu0; u <= iu1; u += s) {
-        const float z = depth.at(u, v);
-        if (!(z > 0.0f) || !std::isfinite(z)) continue;
-        if (lens) {
-          double x = 0, y = 0;
-          hal::pixel_to_ray(K, u, v, x, y);
-          out.emplace_back(static_cast<float>(x) * z, static_cast<float>(y) * z, z);
-          continue;
-        }
-        out.emplace_back((static_cast<float>(u) - static_cast<float>(K.cx)) * z * ifx,
-                         (static_cast<float>(v) - static_cast<float>(K.cy)) * z * ify, z);
-      }
-    }
-    return out;
-  }();
+  const std::vector<Eigen::Vector3f> cam_pts = back_project(frame, cfg);
   const Eigen::Matrix3f R = frame.T_base_camera.linear().cast<float>();
   const Eigen::Vector3f t = frame.T_base_camera.translation().cast<float>();
   const Eigen::Vector3f lo = cfg.area_min.cast<float>(), hi = cfg.area_max.cast<float>();
@@ -844,139 +1086,10 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
       for (int i : cl.indices) b.push_back((*above)[static_cast<std::size_t>(i)].getVector3fMap());
       result.clusters_base.push_back(std::move(b));
     }
-    Detection det;
-    det.type = "unknown";
-    det.cluster_points = static_cast<int>(pts.size());
-    det.cluster_centroid_base = centroid_base;
-    det.T_base_part = Pose(Eigen::Translation3d(centroid_base));
-    det.T_camera_part = frame.T_base_camera.inverse() * det.T_base_part;
-    Detection belt_best = det;
-    if (cfg.belt_prior && result.plane_found) {
-      belt_best = I.belt_search(det, pts, plane_n, plane_d, frame);
-      if (belt_best.confidence >= cfg.min_confidence) {
-        result.detections.push_back(belt_best);
-        det_points.push_back(std::move(pts));
-        continue;
-      }
-    }
-    const OrientedCloud cloud =
-        prepare_cloud(pts, I.db.params.voxel_m, I.db.params.normal_radius_m);
-    if (cloud.points.size() < 10 || !I.index) {
-      if (belt_best.confidence > det.confidence) det.confidence = belt_best.confidence;
-      result.detections.push_back(det);
-      det_points.push_back(std::move(pts));
-      continue;
-    }
-    Eigen::Vector3f c = Eigen::Vector3f::Zero();
-    for (const auto& p : cloud.points) c += p;
-    c /= static_cast<float>(cloud.points.size());
-    const Pose F_scene = view_frame(c);
-    const std::vector<float> roll_s = roll_histogram(cloud, c);
-    auto descs = compute_descriptors(cloud, I.db.params.descriptor, I.db.params.normal_radius_m);
-    // k nearest views per model: rank every view by descriptor distance (exact FLANN search over
-    // the whole index), so that each part type gets its own candidates
-    std::vector<std::pair<int, int>> views;
-    std::vector<int> per_model(I.db.models.size(), 0);
-    for (auto& dsc : descs) {
-      const int k = static_cast<int>(I.desc_owner.size());
-      std::vector<int> idx(static_cast<std::size_t>(k));
-      std::vector<float> dist(static_cast<std::size_t>(k));
-      flann::Matrix<float> q(dsc.data(), 1, I.desc_dim);
-      flann::Matrix<int> mi(idx.data(), 1, static_cast<std::size_t>(k));
-      flann::Matrix<float> md(dist.data(), 1, static_cast<std::size_t>(k));
-      I.index->knnSearch(q, mi, md, k, flann::SearchParams(flann::FLANN_CHECKS_UNLIMITED));
-      for (int j : idx) {
-        if (j < 0) continue;
-        const auto owner = I.desc_owner[static_cast<std::size_t>(j)];
-        int& count = per_model[static_cast<std::size_t>(owner.first)];
-        if (count >= cfg.k_views * static_cast<int>(descs.size())) continue;
-        if (std::find(views.begin(), views.end(), owner) == views.end()) {
-          views.push_back(owner);
-          ++count;
-        }
-      }
-    }
-    // coarse hypotheses on a subsample
-    std::vector<Eigen::Vector3f> coarse;
-    const std::size_t cstep = std::max<std::size_t>(1, cloud.points.size() / 150);
-    for (std::size_t i = 0; i < cloud.points.size(); i += cstep) coarse.push_back(cloud.points[i]);
-    std::vector<Hypothesis> hyps;
-    for (const auto& [m, v] : views) {
-      const ModelView& mv =
-          I.db.models[static_cast<std::size_t>(m)].views[static_cast<std::size_t>(v)];
-      const Pose F_view = view_frame(mv.centroid_camera);
-      for (double roll : best_rolls(roll_s, mv.roll_histogram, cfg.rolls_per_view)) {
-        Hypothesis h;
-        h.model = m;
-        h.T_camera_part = F_scene * Pose(Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ())) *
-                          F_view.inverse() * mv.T_camera_part;
-        h.score = I.icp(m, coarse, h.T_camera_part, cfg.icp_coarse_iterations);
-        if (cfg.snap_to_stable_pose && result.plane_found) {
-          // parts rest on the belt: re-seed from the nearest stable pose and re-score
-          Pose snapped = h.T_camera_part;
-          int sid = -1;
-          if (I.snap(m, frame.T_base_camera, plane_n, plane_d, snapped, sid)) {
-            const double sc = I.icp(m, coarse, snapped, 4);
-            if (sc >= h.score) {
-              h.score = sc;
-              h.T_camera_part = snapped;
-            }
-          }
-        }
-        hyps.push_back(h);
-      }
-    }
-    std::sort(hyps.begin(), hyps.end(),
-              [](const Hypothesis& a, const Hypothesis& b) { return a.score > b.score; });
-    // refine the best hypothesis of each model (at most 3 in all), verify, keep the most confident
-    std::vector<int> refined_models;
-    Detection best = det;
-    for (const Hypothesis& h0 : hyps) {
-      if (refined_models.size() >= 3) break;
-      if (std::find(refined_models.begin(), refined_models.end(), h0.model) != refined_models.end())
-        continue;
-      refined_models.push_back(h0.model);
-      Hypothesis h = h0;
-      I.icp(h.model, cloud.points, h.T_camera_part, cfg.icp_fine_iterations);
-      int stable_id = -1;
-      if (cfg.snap_to_stable_pose && result.plane_found) {
-        Pose snapped = h.T_camera_part;
-        if (I.snap(h.model, frame.T_base_camera, plane_n, plane_d, snapped, stable_id)) {
-          I.icp(h.model, cloud.points, snapped, cfg.icp_fine_iterations);
-          int id2 = -1;
-          I.snap(h.model, frame.T_base_camera, plane_n, plane_d, snapped,
-                 id2);  // stay on the plane
-          I.icp(h.model, cloud.points, snapped, 3);
-          if (id2 >= 0) stable_id = id2;
-          h.T_camera_part = snapped;
-        }
-      }
-      Detection d = det;
-      d.inlier_ratio = I.inlier_ratio(h.model, cloud.points, h.T_camera_part, nullptr, &d.rms_m);
-      d.explained_ratio = I.explained_ratio(h.model, h.T_camera_part, frame);
-      d.confidence = std::min(d.inlier_ratio, d.explained_ratio);
-      if (debug) {
-        std::fprintf(stderr, "cluster %zu pts: hyp %s coarse %.2f inl %.2f expl %.2f stable %d\n",
-                     cloud.points.size(),
-                     I.db.models[static_cast<std::size_t>(h.model)].name.c_str(), h0.score,
-                     d.inlier_ratio, d.explained_ratio, stable_id);
-      }
-      if (d.confidence <= best.confidence) continue;
-      d.model_index = h.model;
-      d.type = I.db.models[static_cast<std::size_t>(h.model)].name;
-      d.T_camera_part = h.T_camera_part;
-      d.T_base_part = frame.T_base_camera * h.T_camera_part;
-      d.stable_pose_id = stable_id;
-      best = d;
-    }
-    if (belt_best.confidence > best.confidence) best = belt_best;
-    if (best.confidence < cfg.min_confidence) {
-      det.confidence = best.confidence;
-      best = det;
-    }
-    result.detections.push_back(best);
+    result.detections.push_back(I.recognize_cluster(pts, centroid_base, plane, frame, debug));
     det_points.push_back(std::move(pts));
   }
+  I.join_unknown_pairs(result, det_points, plane, frame, keep_clusters, debug);
   I.merge_fragments(result, det_points, keep_clusters);
   result.processing_time_ms = total.micros() * 1e-3;
   result.cpu_time_ms = thread_cpu_ms() - cpu0;

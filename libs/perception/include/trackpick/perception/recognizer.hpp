@@ -50,6 +50,13 @@ struct RecognizerConfig {
   /// not reported again (assumed: a neighbouring part touches another's surface with few of its
   /// points).
   double fragment_on_surface = 0.6;
+  /// Two "unknown" clusters whose closest points are at most this far apart, together no longer
+  /// than the largest model, are recognized again as one cluster: a part seen as two fragments
+  /// neither of which is recognized alone (a bracket with most of its plate hidden behind its
+  /// upright: the upright and the plate's far end). 0: never; at or below the clustering distance
+  /// (`cluster_tolerance_m` × `stride`) nothing is joined (assumed: the cell's bracket was seen
+  /// with 5.1 cm between its upright and its plate's far end).
+  double union_gap_m = 0.06;
 };
 
 /// Settings for a belt: the working area is the box over the belt top (belt frame: origin at the
