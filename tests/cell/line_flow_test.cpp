@@ -1,8 +1,10 @@
-// The eye-to-hand stop-at-sensor flow (TrackingCell::run) as a task of the cell runtime, without
+// The eye-to-hand line flows (TrackingCell::run) as tasks of the cell runtime, without
 // MuJoCo (fake_backend.hpp): the fake light sensor fires, the fake Kinect delivers the look's
 // frames, the look's recognition and the tracking's part sensor are scripted
 // (TrackingCell::set_recognition, set_part_sensor); the shipped grasps, sequence, strategies and
-// control core do the rest. A safety stop while the arm tracks a part, and one in its place.
+// control core do the rest. A safety stop while the arm tracks a part, and one in its place; the
+// continuous line's looker and arm job (the belt never stops; a gripper in fault re-activated
+// before the next part).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -72,7 +74,9 @@ class RidingPart final : public tc::BeltPartSensor {
 };
 
 struct LineRig {
-  LineRig()
+  /// `continuous`: the continuous line (the belt never stops for a part) instead of the
+  /// stop-at-sensor flow.
+  explicit LineRig(bool continuous = false)
       : cell(trackpick::model::load_cell_config(trackpick::robot::data_path("cell.yaml"))),
         seq(tc::load_sequence_config(trackpick::robot::data_path("cell.yaml"), cell)),
         db(trackpick::grasp::OperationDb::load(trackpick::robot::data_path("grasps.yaml"))),
@@ -88,6 +92,7 @@ struct LineRig {
         cell, trackpick::robot::data_path("cell.yaml"), T_base_world, o, settings);
     config = tc::run_tracking_config(cell, T_base_world, sc, "rendezvous", 1.4, settings);
     config.base.arrival_timeout_s = 5.0;  // over the parts' spacing at the belt's speed
+    config.continuous.enabled = continuous;
     config.base.frame_timeout_s = 0.3;
     sensor_point = sc.pick_point_base;
     if (const trackpick::grasp::Grasp* g = db.find("hub", 0))
@@ -106,7 +111,7 @@ struct LineRig {
       was_running = running;
       const double travel = b.fake_conveyor().travel_m();
       const bool idle_line = cell_ && cell_->parts().in_flight() == 0;
-      if (running && idle_line && fed < to_feed &&
+      if (running && idle_line && fed < to_feed && (!feed_gate || feed_gate(b)) &&
           travel >= (fed == 0 ? 0.05 : travel_at_arrival + 0.3)) {
         ++fed;
         travel_at_arrival = travel;
@@ -172,7 +177,8 @@ struct LineRig {
   bool was_running = false;
   int fed = 0, to_feed = 1, looks = 0;
   double travel_at_arrival = 0;
-  std::function<void(tc::test::FakeBackend&)> script;  // more of the test's script per cycle
+  std::function<void(tc::test::FakeBackend&)> script;     // more of the test's script per cycle
+  std::function<bool(tc::test::FakeBackend&)> feed_gate;  // when set: no part fed while false
   std::vector<double> stops;
 };
 
@@ -270,4 +276,74 @@ TEST(TrackingFlow, AKinectWithoutIntrinsicsGivesNoBackgroundReferenceAndTheRunEn
   EXPECT_NE(s.stop_reason.find("background reference"), std::string::npos) << s.stop_reason;
   EXPECT_TRUE(s.parts.empty());
   EXPECT_EQ(rig.fed, 0);  // the belt never ran
+}
+
+TEST(ContinuousLine, TwoPartsAreLookedAtOnTheMovingBeltTrackedAndPlacedWithoutABeltStop) {
+  LineRig rig(true);
+  rig.backend.fake_gripper().object_present = true;
+  const tc::RunSummary s = rig.run(2);
+  ASSERT_EQ(s.parts.size(), 2u) << s.stop_reason;
+  for (const tc::PartRecord& rec : s.parts) {
+    EXPECT_EQ(rec.outcome, tc::PartOutcome::placed_correct) << rec.failure;
+    EXPECT_EQ(rec.grasp_attempts, 1);
+  }
+  EXPECT_GE(rig.looks, 2);
+  const std::vector<PartState> st = rig.states(1);
+  EXPECT_TRUE(contains(st, PartState::recognized));
+  EXPECT_TRUE(contains(st, PartState::track));
+  EXPECT_TRUE(contains(st, PartState::close));
+  EXPECT_EQ(st.back(), PartState::placed);
+  EXPECT_EQ(s.belt_stops, 0);
+  // the only stop of the belt is the run's end
+  EXPECT_LE(rig.stops.size(), 1u);
+}
+
+TEST(ContinuousLine, AGripperLeftInFaultIsReactivatedByTheArmJobBeforeTheNextPart) {
+  LineRig rig(true);
+  rig.backend.fake_gripper().object_present = true;
+  // once the first part is placed, the gripper stops answering for a moment: its fault latches
+  int faulted_at = -1;
+  rig.script = [&](tc::test::FakeBackend& b) {
+    auto& g = b.fake_gripper();
+    if (faulted_at < 0 && !rig.cell_->parts().parts().empty() &&
+        rig.cell_->parts().parts().front().state == PartState::placed) {
+      g.fail_writes = true;
+      faulted_at = static_cast<int>(rig.fed);
+    } else if (g.fail_writes && b.gripper().state() == hal::State::kFault) {
+      g.fail_writes = false;  // it answers again, but stays in fault until reset
+    }
+  };
+  // the next part comes once the gripper no longer reports the fault (the arm job reset it) and
+  // the core is idle (its opening done)
+  rig.feed_gate = [](tc::test::FakeBackend& b) {
+    return b.gripper().state() != hal::State::kFault &&
+           b.core().core_state() == trackpick::control::CoreState::idle;
+  };
+  const tc::RunSummary s = rig.run(2);
+  ASSERT_GE(faulted_at, 0);
+  ASSERT_EQ(s.parts.size(), 2u) << s.stop_reason;
+  EXPECT_EQ(s.parts[0].outcome, tc::PartOutcome::placed_correct) << s.parts[0].failure;
+  // the second part found a working gripper
+  EXPECT_EQ(s.parts[1].outcome, tc::PartOutcome::placed_correct) << s.parts[1].failure;
+  EXPECT_NE(rig.backend.gripper().state(), hal::State::kFault);
+}
+
+TEST(ContinuousLine, ASafetyStopWhileTrackingIsRecoveredTheBeltRestartedAndTheNextPartPlaced) {
+  LineRig rig(true);
+  rig.backend.fake_gripper().object_present = true;
+  bool stopped = false;
+  rig.script = [&](tc::test::FakeBackend& b) {
+    if (!stopped && rig.state_of_first() == PartState::track) {
+      b.core().raise_fault(trackpick::control::kExternalStop);
+      stopped = true;
+    }
+  };
+  const tc::RunSummary s = rig.run(2);
+  ASSERT_TRUE(stopped);
+  EXPECT_EQ(s.safety_stops, 1);
+  ASSERT_EQ(s.parts.size(), 2u) << s.stop_reason;
+  EXPECT_EQ(s.parts[0].cause, FailureCause::safety_stop) << s.parts[0].failure;
+  EXPECT_TRUE(contains(rig.states(0), PartState::recover));
+  EXPECT_EQ(s.parts[1].outcome, tc::PartOutcome::placed_correct) << s.parts[1].failure;
+  EXPECT_EQ(rig.backend.core().core_state(), trackpick::control::CoreState::idle);
 }
