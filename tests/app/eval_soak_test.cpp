@@ -57,6 +57,14 @@ TEST(EvalSoak, OnePartWritesCountsThatMatchTheRunAndItsFiles) {
   EXPECT_TRUE(j.at("complete").get<bool>());
   const nlohmann::json& r = j.at("run");
   EXPECT_EQ(r.at("parts_served").get<std::size_t>(), summary.at("parts").size());
+  // the run's part log: one line per part, the summary's record of it
+  std::ifstream part_log(out / "run" / "parts.jsonl");
+  std::size_t logged = 0;
+  for (std::string line; std::getline(part_log, line); ++logged) {
+    ASSERT_LT(logged, summary.at("parts").size());
+    EXPECT_EQ(nlohmann::json::parse(line), summary.at("parts").at(logged));
+  }
+  EXPECT_EQ(logged, summary.at("parts").size());
   EXPECT_EQ(r.at("placed_correct").get<int>(), summary.at("parts_placed_correct").get<int>());
   EXPECT_EQ(r.at("missed").get<int>(), summary.at("parts_missed").get<int>());
   EXPECT_EQ(r.at("safety_stops").get<int>(), summary.at("safety_stops").get<int>());

@@ -113,6 +113,40 @@ TEST(RunSummary, WriteReplacesTheFileWholeAndNamesAnUnwritablePath) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(RunSummary, ThePartLogHasOneLinePerPartEqualToTheSummarysRecordAndNamesAnUnwritablePath) {
+  const auto dir = temp_dir("part_log");
+  const auto path = dir / "parts.jsonl";
+  RunSummary s = example();
+  s.scenario = Scenario::eye_in_hand;  // the tracking and eye-in-hand fields too
+  s.parts[1].states = {{PartState::arrived, 1.0}, {PartState::track, 2.5}};
+  {
+    PartLog log(path);
+    for (const PartRecord& p : s.parts) log.append(p, s.scenario);
+    EXPECT_EQ(log.lines(), s.parts.size());
+    // each line is on disk once appended (a run that ends anyhow keeps it)
+    std::ifstream now(path);
+    std::size_t lines = 0;
+    for (std::string line; std::getline(now, line);) ++lines;
+    EXPECT_EQ(lines, s.parts.size());
+  }
+  const auto summary = nlohmann::json::parse(summary_json(s));
+  std::ifstream in(path);
+  std::size_t k = 0;
+  for (std::string line; std::getline(in, line); ++k) {
+    ASSERT_LT(k, summary["parts"].size());
+    EXPECT_EQ(nlohmann::json::parse(line), summary["parts"][k]) << "line " << k + 1;
+  }
+  EXPECT_EQ(k, s.parts.size());
+  EXPECT_EQ(summary["parts"][1]["states"][1]["state"], "track");
+  try {
+    PartLog bad(dir / "no_such_dir" / "parts.jsonl");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such_dir"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST(RunSummary, ScenarioNamesRoundTripAndUnknownOnesAreRefused) {
   for (auto sc : {Scenario::static_fetch, Scenario::eye_to_hand, Scenario::eye_in_hand})
     EXPECT_EQ(parse_scenario(to_string(sc)), sc);

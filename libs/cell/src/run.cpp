@@ -392,16 +392,25 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   summary.parts_requested = o.parts;
   record_faults(backend, summary.faults);
   write_summary(art.summary_json, summary);
-  std::size_t written_parts = 0;
-  auto on_progress = [&](const RunSummary& s) {
-    for (std::size_t i = written_parts; recording && i < s.parts.size(); ++i) {
-      const PartRecord& p = s.parts[i];  // one outcome per part in the recording
-      recording->outcome(static_cast<std::uint64_t>(std::llround(backend.time_s() * 1e9)), p.index,
-                         p.true_type.empty() ? p.recognized_type : p.true_type,
-                         to_string(p.outcome), p.outcome == PartOutcome::placed_correct,
-                         p.translation_error_mm);
+  // every finished part goes into parts.jsonl at once; summary.json, written whole, follows
+  // after every part for the first 20, then once the parts grew by a twentieth (a long run
+  // would write bytes growing with the square of its length otherwise: 70 GB for 10 000 parts)
+  PartLog part_log(out / "parts.jsonl");
+  std::size_t written_parts = 0, logged_parts = 0;
+  auto log_new_parts = [&](const RunSummary& s, bool to_recording) {
+    for (; logged_parts < s.parts.size(); ++logged_parts) {
+      const PartRecord& p = s.parts[logged_parts];
+      part_log.append(p, s.scenario);
+      if (recording && to_recording)  // one outcome per part in the recording
+        recording->outcome(static_cast<std::uint64_t>(std::llround(backend.time_s() * 1e9)),
+                           p.index, p.true_type.empty() ? p.recognized_type : p.true_type,
+                           to_string(p.outcome), p.outcome == PartOutcome::placed_correct,
+                           p.translation_error_mm);
     }
-    if (s.parts.size() != written_parts) {  // after every part: the summary on disk follows
+  };
+  auto on_progress = [&](const RunSummary& s) {
+    log_new_parts(s, true);
+    if (s.parts.size() >= written_parts + std::max<std::size_t>(1, written_parts / 20)) {
       RunSummary copy = s;
       copy.wall_time_s =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
@@ -436,6 +445,8 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   record_faults(backend, summary.faults);
   finalize_counts(summary);
+  // the records the run's end made (parts fed, never seen; the recording is closed by now)
+  log_new_parts(summary, false);
   write_summary(art.summary_json, summary);
   if (monitor) monitor(summary, run_gauges(backend, tracking_cell.get()));  // the final counts
 

@@ -181,6 +181,56 @@ nlohmann::json optional_number(double v) {
 
 }  // namespace
 
+namespace {
+
+// one part's record as summary.json's parts[] holds it
+nlohmann::json part_json(const PartRecord& p, Scenario scenario) {
+  const bool tracking = scenario != Scenario::static_fetch;
+  nlohmann::json j =
+      nlohmann::json({{"index", p.index},
+                      {"true_type", p.true_type},
+                      {"recognized_type", p.recognized_type},
+                      {"stable_pose", p.stable_pose},
+                      {"confidence", p.confidence},
+                      {"translation_error_mm", optional_number(p.translation_error_mm)},
+                      {"rotation_error_deg", optional_number(p.rotation_error_deg)},
+                      {"recognition_attempts", p.recognition_attempts},
+                      {"grasp_attempts", p.grasp_attempts},
+                      {"outcome", to_string(p.outcome)},
+                      {"cause", p.cause == FailureCause::none ? nlohmann::json(nullptr)
+                                                              : nlohmann::json(to_string(p.cause))},
+                      {"failure", p.failure},
+                      {"arrival_s", p.arrival_s},
+                      {"cycle_s", p.cycle_s},
+                      {"recognition_ms", p.recognition_ms},
+                      {"verification", p.verification},
+                      {"verification_skew_deg", std::isfinite(p.verification_skew_deg)
+                                                    ? nlohmann::json(p.verification_skew_deg)
+                                                    : nlohmann::json(nullptr)},
+                      {"corrected", p.corrected},
+                      {"part_contacts", p.part_contacts}});
+  if (!p.states.empty()) {
+    auto& states = j["states"] = nlohmann::json::array();
+    for (const PartTransition& x : p.states)
+      states.push_back({{"state", to_string(x.state)}, {"t_s", x.t_s}});
+  }
+  if (tracking) {
+    j["peak_tool_speed_mps"] = optional_number(p.peak_tool_speed_mps);
+    j["grasp_travel_m"] = optional_number(p.grasp_travel_m);
+    j["track_s"] = optional_number(p.track_s);
+    j["belt_travel_lifting_m"] = optional_number(p.belt_travel_lifting_m);
+  }
+  if (scenario == Scenario::eye_in_hand) {
+    j["webcam_updates"] = p.webcam_updates;
+    j["belt_yaw_correction_deg"] = std::isfinite(p.belt_yaw_correction_deg)
+                                       ? nlohmann::json(p.belt_yaw_correction_deg)
+                                       : nlohmann::json(nullptr);
+  }
+  return j;
+}
+
+}  // namespace
+
 std::string summary_json(const RunSummary& s) {
   nlohmann::json j;
   j["scenario"] = to_string(s.scenario);
@@ -236,47 +286,7 @@ std::string summary_json(const RunSummary& s) {
                    {"extrinsic_applied_deg", f.extrinsic_applied_deg}};
   }
   auto& parts = j["parts"] = nlohmann::json::array();
-  for (const auto& p : s.parts) {
-    parts.push_back({{"index", p.index},
-                     {"true_type", p.true_type},
-                     {"recognized_type", p.recognized_type},
-                     {"stable_pose", p.stable_pose},
-                     {"confidence", p.confidence},
-                     {"translation_error_mm", optional_number(p.translation_error_mm)},
-                     {"rotation_error_deg", optional_number(p.rotation_error_deg)},
-                     {"recognition_attempts", p.recognition_attempts},
-                     {"grasp_attempts", p.grasp_attempts},
-                     {"outcome", to_string(p.outcome)},
-                     {"cause", p.cause == FailureCause::none ? nlohmann::json(nullptr)
-                                                             : nlohmann::json(to_string(p.cause))},
-                     {"failure", p.failure},
-                     {"arrival_s", p.arrival_s},
-                     {"cycle_s", p.cycle_s},
-                     {"recognition_ms", p.recognition_ms},
-                     {"verification", p.verification},
-                     {"verification_skew_deg", std::isfinite(p.verification_skew_deg)
-                                                   ? nlohmann::json(p.verification_skew_deg)
-                                                   : nlohmann::json(nullptr)},
-                     {"corrected", p.corrected},
-                     {"part_contacts", p.part_contacts}});
-    if (!p.states.empty()) {
-      auto& states = parts.back()["states"] = nlohmann::json::array();
-      for (const PartTransition& x : p.states)
-        states.push_back({{"state", to_string(x.state)}, {"t_s", x.t_s}});
-    }
-    if (tracking) {
-      parts.back()["peak_tool_speed_mps"] = optional_number(p.peak_tool_speed_mps);
-      parts.back()["grasp_travel_m"] = optional_number(p.grasp_travel_m);
-      parts.back()["track_s"] = optional_number(p.track_s);
-      parts.back()["belt_travel_lifting_m"] = optional_number(p.belt_travel_lifting_m);
-    }
-    if (s.scenario == Scenario::eye_in_hand) {
-      parts.back()["webcam_updates"] = p.webcam_updates;
-      parts.back()["belt_yaw_correction_deg"] = std::isfinite(p.belt_yaw_correction_deg)
-                                                    ? nlohmann::json(p.belt_yaw_correction_deg)
-                                                    : nlohmann::json(nullptr);
-    }
-  }
+  for (const auto& p : s.parts) parts.push_back(part_json(p, s.scenario));
   return j.dump(2) + "\n";
 }
 
@@ -296,6 +306,18 @@ void write_summary(const std::filesystem::path& path, const RunSummary& s) {
     std::filesystem::remove(tmp, ec);
     throw Error("cannot replace " + path.string() + ": " + ec.message());
   }
+}
+
+PartLog::PartLog(std::filesystem::path path) : path_(std::move(path)) {
+  out_.open(path_, std::ios::binary | std::ios::trunc);
+  if (!out_) throw Error("cannot write " + path_.string());
+}
+
+void PartLog::append(const PartRecord& p, Scenario scenario) {
+  out_ << part_json(p, scenario).dump() << '\n';
+  out_.flush();
+  if (!out_) throw Error("cannot write " + path_.string() + " (disk full?)");
+  ++lines_;
 }
 
 }  // namespace trackpick::cell

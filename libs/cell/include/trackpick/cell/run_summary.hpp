@@ -4,6 +4,7 @@
 /// still leaves the summary of what was done).
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <string>
@@ -207,5 +208,23 @@ std::string summary_json(const RunSummary& s);
 /// Write `summary_json` to `path` through a temporary file and a rename.
 /// @throws Error naming the path when it cannot be written.
 void write_summary(const std::filesystem::path& path, const RunSummary& s);
+
+/// The parts' records as a run finishes them, one JSON line each (the object summary.json's
+/// `parts[]` holds), appended and flushed at once: a run that ends anyhow keeps every finished
+/// part, and the bytes written grow with the run's length only (summary.json, written whole,
+/// is rewritten less often as a run grows: run.cpp).
+class PartLog {
+ public:
+  /// Create (or empty) the file. @throws Error naming the path when it cannot be written.
+  explicit PartLog(std::filesystem::path path);
+  /// One part's line. @throws Error naming the path when it cannot be written.
+  void append(const PartRecord& p, Scenario scenario);
+  std::size_t lines() const noexcept { return lines_; }
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream out_;
+  std::size_t lines_ = 0;
+};
 
 }  // namespace trackpick::cell
