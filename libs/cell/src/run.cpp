@@ -307,6 +307,53 @@ RunGauges run_gauges(CellBackend& backend, const TrackingCell* tracking) {
 
 }  // namespace
 
+namespace {
+
+// What a run writes as its parts finish: every finished part into parts.jsonl at once (and its
+// outcome into the recording); summary.json, written whole, after every part for the first 20,
+// then once the parts grew by a twentieth (a long run would write bytes growing with the square
+// of its length otherwise: 70 GB for 10 000 parts), and at the end.
+class RunFiles {
+ public:
+  RunFiles(const fs::path& out, std::string summary_json, record::RunRecording* recording,
+           std::chrono::steady_clock::time_point wall0)
+      : log_(out / "parts.jsonl"),
+        summary_json_(std::move(summary_json)),
+        recording_(recording),
+        wall0_(wall0) {}
+  void progress(const RunSummary& s, double t_s) {
+    log_new_parts(s, recording_, t_s);
+    if (s.parts.size() < written_ + std::max<std::size_t>(1, written_ / 20)) return;
+    RunSummary copy = s;
+    copy.wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+    write_summary(summary_json_, copy);
+    written_ = s.parts.size();
+  }
+  // the records the run's end made (parts fed, never seen; the recording is closed by now)
+  void finish(const RunSummary& s) { log_new_parts(s, nullptr, 0.0); }
+
+ private:
+  void log_new_parts(const RunSummary& s, record::RunRecording* recording, double t_s) {
+    for (; logged_ < s.parts.size(); ++logged_) {
+      const PartRecord& p = s.parts[logged_];
+      log_.append(p, s.scenario);
+      if (recording)  // one outcome per part in the recording
+        recording->outcome(static_cast<std::uint64_t>(std::llround(t_s * 1e9)), p.index,
+                           p.true_type.empty() ? p.recognized_type : p.true_type,
+                           to_string(p.outcome), p.outcome == PartOutcome::placed_correct,
+                           p.translation_error_mm);
+    }
+  }
+  PartLog log_;
+  std::string summary_json_;
+  record::RunRecording* recording_;
+  std::chrono::steady_clock::time_point wall0_;
+  std::size_t written_ = 0, logged_ = 0;
+};
+
+}  // namespace
+
 RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
                     const std::atomic<bool>* stop, const RunProgress& progress,
                     RunArtifacts* artifacts, const RunMonitor& monitor) {
@@ -392,31 +439,9 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   summary.parts_requested = o.parts;
   record_faults(backend, summary.faults);
   write_summary(art.summary_json, summary);
-  // every finished part goes into parts.jsonl at once; summary.json, written whole, follows
-  // after every part for the first 20, then once the parts grew by a twentieth (a long run
-  // would write bytes growing with the square of its length otherwise: 70 GB for 10 000 parts)
-  PartLog part_log(out / "parts.jsonl");
-  std::size_t written_parts = 0, logged_parts = 0;
-  auto log_new_parts = [&](const RunSummary& s, bool to_recording) {
-    for (; logged_parts < s.parts.size(); ++logged_parts) {
-      const PartRecord& p = s.parts[logged_parts];
-      part_log.append(p, s.scenario);
-      if (recording && to_recording)  // one outcome per part in the recording
-        recording->outcome(static_cast<std::uint64_t>(std::llround(backend.time_s() * 1e9)),
-                           p.index, p.true_type.empty() ? p.recognized_type : p.true_type,
-                           to_string(p.outcome), p.outcome == PartOutcome::placed_correct,
-                           p.translation_error_mm);
-    }
-  };
+  RunFiles files(out, art.summary_json, recording, wall0);
   auto on_progress = [&](const RunSummary& s) {
-    log_new_parts(s, true);
-    if (s.parts.size() >= written_parts + std::max<std::size_t>(1, written_parts / 20)) {
-      RunSummary copy = s;
-      copy.wall_time_s =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-      write_summary(art.summary_json, copy);
-      written_parts = s.parts.size();
-    }
+    files.progress(s, backend.time_s());
     if (progress) progress(s);
     if (monitor) monitor(s, run_gauges(backend, tracking_cell.get()));
   };
@@ -445,8 +470,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   record_faults(backend, summary.faults);
   finalize_counts(summary);
-  // the records the run's end made (parts fed, never seen; the recording is closed by now)
-  log_new_parts(summary, false);
+  files.finish(summary);
   write_summary(art.summary_json, summary);
   if (monitor) monitor(summary, run_gauges(backend, tracking_cell.get()));  // the final counts
 
