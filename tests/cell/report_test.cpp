@@ -6,6 +6,8 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "support/scratch.hpp"
 #include "trackpick/cell/report.hpp"
@@ -38,6 +40,9 @@ TEST(Report, HtmlListsEveryPartAndThePlotsExist) {
     p.outcome = i ? PartOutcome::placed_correct : PartOutcome::passed;
     p.failure = i ? "" : "recognition: unknown";
     p.cycle_s = 9.5;
+    // the part registry's timeline of each
+    p.states = {{PartState::arrived, 10.0 * i}, {PartState::recognized, 10.0 * i + 1.0}};
+    p.states.push_back({i ? PartState::placed : PartState::passed, 10.0 * i + 9.5});
     s.parts.push_back(p);
   }
   finalize_counts(s);
@@ -45,6 +50,22 @@ TEST(Report, HtmlListsEveryPartAndThePlotsExist) {
   in.out_dir = dir;
   const auto warnings = write_report(s, in);
   const std::string html = slurp(dir / "report.html");
+  // the states' timeline: every change a line of states.csv, drawn as states.png
+  {
+    std::ifstream states(dir / "states.csv");
+    std::string line;
+    std::getline(states, line);
+    EXPECT_EQ(line, "index,state,t_s,outcome");
+    std::vector<std::string> lines;
+    while (std::getline(states, line)) lines.push_back(line);
+    ASSERT_EQ(lines.size(), 6u);
+    EXPECT_EQ(lines[0], "1,arrived,0.000,passed");
+    EXPECT_EQ(lines[5], "2,placed,19.500,placed_correct");
+  }
+  EXPECT_NE(html.find("states.png"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "states.png"));
+  EXPECT_GT(std::filesystem::file_size(dir / "states.png"), 5000u);
+  EXPECT_NE(html.find("parts per minute"), std::string::npos);
   EXPECT_NE(html.find("bracket&lt;&amp;&gt;"), std::string::npos);
   EXPECT_NE(html.find("recognition: unknown"), std::string::npos);
   EXPECT_NE(html.find("placed_correct"), std::string::npos);

@@ -82,6 +82,51 @@ def plot_tracks(path, out, max_parts=6):
     plt.close(fig)
 
 
+STATE_COLORS = {"arrived": "tab:grey", "recognized": "tab:olive", "planned": "tab:cyan",
+                "approach": "tab:blue", "track": "tab:purple", "close": "tab:pink",
+                "lift": "tab:brown", "verify": "gold", "place": "tab:orange",
+                "recover": "tab:red"}
+FINAL_MARKERS = {"placed": ("o", "tab:green"), "passed": ("x", "black"),
+                 "missed": ("x", "tab:red"), "dropped": ("v", "tab:red")}
+
+
+def plot_states(path, out, max_parts=60):
+    # each part's way through the cell: one bar per state, from its change to the next
+    rows = read_csv(path)
+    parts = {}
+    for r in rows:
+        parts.setdefault(int(r["index"]), []).append((r["state"], float(r["t_s"])))
+    if not parts:
+        return
+    indices = sorted(parts)[:max_parts]
+    fig, ax = plt.subplots(figsize=(10, 1.6 + 0.22 * len(indices)))
+    used = set()
+    for k in indices:
+        changes = parts[k]
+        for (state, t0), (_, t1) in zip(changes, changes[1:]):
+            ax.barh(k, t1 - t0, left=t0, height=0.7, color=STATE_COLORS.get(state, "tab:blue"),
+                    label=None if state in used else state)
+            used.add(state)
+        state, t = changes[-1]
+        if state in FINAL_MARKERS:
+            marker, color = FINAL_MARKERS[state]
+            ax.plot([t], [k], marker=marker, color=color, linestyle="none",
+                    label=None if state in used else state)
+            used.add(state)
+    if len(indices) <= 30:
+        ax.set_yticks(indices)
+    ax.invert_yaxis()
+    ax.set_xlabel("cell time [s]")
+    ax.set_ylabel("part")
+    ax.grid(True, axis="x", alpha=0.3)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    shown = "" if len(indices) == len(parts) else f" (the first {len(indices)} of {len(parts)})"
+    ax.set_title(f"Each part's states over cell time{shown}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(f"{out}/states.png", dpi=90)
+    plt.close(fig)
+
+
 def main():
     ap = argparse.ArgumentParser(usage=__doc__)
     ap.add_argument("trace")
@@ -89,6 +134,7 @@ def main():
     ap.add_argument("out")
     ap.add_argument("--limit", type=limit, action="append", default=[])
     ap.add_argument("--tracks")
+    ap.add_argument("--states")
     args = ap.parse_args()
     trace_path, cycles_path, out = args.trace, args.cycles, args.out
     limits = args.limit or [(0.5, "tool speed limit 0.5 m/s (table 4-1)")]
@@ -141,6 +187,8 @@ def main():
         plt.close(fig)
     if args.tracks:
         plot_tracks(args.tracks, out)
+    if args.states:
+        plot_states(args.states, out)
     return 0
 
 

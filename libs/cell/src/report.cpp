@@ -171,8 +171,23 @@ namespace {
 
 // what plots.py made
 struct Plots {
-  bool any = false, cycle = false, tracks = false;
+  bool any = false, cycle = false, tracks = false, states = false;
 };
+
+// every part's state changes (the part registry's timeline in its record), a line each; false
+// when no part has one
+bool write_states(const RunSummary& s, const std::filesystem::path& path) {
+  std::ofstream out(path);
+  out << "index,state,t_s,outcome\n";
+  bool any = false;
+  for (const auto& p : s.parts)
+    for (const PartTransition& x : p.states) {
+      out << p.index << ',' << to_string(x.state) << ',' << fmt::format("{:.3f}", x.t_s) << ','
+          << to_string(p.outcome) << '\n';
+      any = true;
+    }
+  return any && static_cast<bool>(out);
+}
 
 // the speed limits the tool-speed plot draws: the arm's, and the tracking cap when one was set
 std::string limit_args(const RunSummary& s) {
@@ -199,6 +214,7 @@ Plots make_plots(const RunSummary& s, const ReportInputs& in, std::vector<std::s
       cyc << p.index << ',' << (p.true_type.empty() ? p.recognized_type : p.true_type) << ','
           << to_string(p.outcome) << ',' << fmt::format("{:.3f}", p.cycle_s) << '\n';
   }
+  const bool states = write_states(s, dir / "states.csv");
   w.clear();
   const bool tracks = write_tracking_traces(in.recording, s, dir / "tracks.csv", w);
   if (!w.empty()) warnings.push_back(w);
@@ -214,6 +230,7 @@ Plots make_plots(const RunSummary& s, const ReportInputs& in, std::vector<std::s
                     shell_quote((dir / "cycles.csv").string()) + " " + shell_quote(dir.string()) +
                     limit_args(s);
   if (tracks) cmd += " --tracks " + shell_quote((dir / "tracks.csv").string());
+  if (states) cmd += " --states " + shell_quote((dir / "states.csv").string());
   cmd += " 2>" + shell_quote((dir / "plots.log").string());
   if (std::system(cmd.c_str()) != 0) {
     warnings.push_back("python3 with matplotlib failed (see " + (dir / "plots.log").string() +
@@ -223,6 +240,7 @@ Plots make_plots(const RunSummary& s, const ReportInputs& in, std::vector<std::s
   made.any = true;
   made.cycle = in.cycle_t0_s >= 0 && !in.control_log.empty();
   made.tracks = tracks && std::filesystem::exists(dir / "tracking.png");
+  made.states = states && std::filesystem::exists(dir / "states.png");
   return made;
 }
 
@@ -244,6 +262,9 @@ void html_counts(std::ostringstream& h, const RunSummary& s) {
   row("collisions", std::to_string(s.collisions));
   row("unplanned part contacts", std::to_string(s.part_contacts));
   row("mean cycle time", fmt::format("{:.2f} s", s.mean_cycle_s));
+  row("parts per minute (placed correctly, first arrival to last outcome)",
+      fmt::format("{:.2f}", s.parts_per_minute));
+  row("belt stops", std::to_string(s.belt_stops));
   row("cell time / wall time", fmt::format("{:.1f} s / {:.1f} s", s.sim_time_s, s.wall_time_s));
   row("grasp checks (correct / skewed / corrected)",
       fmt::format("{} / {} / {}", s.verified_correct, s.verified_skewed, s.corrected));
@@ -329,6 +350,9 @@ std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& i
     h << "<h2>One cycle (from the control log)</h2>\n<img src=\"joints.png\"><br><img "
          "src=\"tool_speed.png\">\n";
   if (plots.any) h << "<h2>Cycle times</h2>\n<img src=\"cycles.png\">\n";
+  if (plots.states)
+    h << "<h2>Part states (each part's way through the cell, from the part registry)</h2>\n"
+         "<img src=\"states.png\">\n";
   if (!in.video.empty())
     h << "<p>Overview video: <a href=\"" << html_escape(in.video) << "\">" << html_escape(in.video)
       << "</a></p>\n";
