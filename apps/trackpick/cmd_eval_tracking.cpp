@@ -80,8 +80,8 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
                 "seed of every run (same parts at every speed, ratio and strategy)")
       ->capture_default_str();
   c->add_option("--out", a->out,
-                "output folder: results.json (rewritten after every run), ratio.svg with --plot, "
-                "one sub-folder per run")
+                "output folder: results.json (rewritten after every run), report.html, ratio.svg "
+                "with --plot, one sub-folder per run")
       ->capture_default_str();
   c->add_flag("--plot", a->plot, "draw success rate vs velocity ratio into OUT/ratio.svg");
   c->add_option("--config", a->config, "cell file (default data/cell.yaml)");
@@ -153,8 +153,8 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
           o.report = false;
           o.faults = a->faults;
           o.velocity_ratio = cap;
-          o.out_dir =
-              (std::filesystem::path(a->out) / run_folder(prefix, strategy, v, cap)).string();
+          const std::string folder = run_folder(prefix, strategy, v, cap);
+          o.out_dir = (std::filesystem::path(a->out) / folder).string();
           // a line per part on stderr (one line rewritten in place on a terminal)
           const std::string label =
               fmt::format("run {}/{} {} {:.3f} m/s cap {}", run_no, runs, strategy, v,
@@ -213,7 +213,8 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
                              {"part_contacts_by_part", by_part},
                              {"interrupted", s.interrupted},
                              {"faults", applied},
-                             {"failures", failure_counts(s)}});
+                             {"failures", failure_counts(s)},
+                             {"run", folder}});
           trackpick::app::write_json_atomically(document(false), json_path);
         }
       }
@@ -249,6 +250,10 @@ const trackpick::app::CommandRegistrar reg(61, [](CLI::App& root) {
       trackpick::cell::write_tracking_plot({json_path}, plot.string());
       std::printf("plot: %s\n", plot.string().c_str());
     }
+    const std::filesystem::path report = std::filesystem::path(a->out) / "report.html";
+    trackpick::cell::write_sweep_report(json_path, report,
+                                        a->plot && !results.empty() ? "ratio.svg" : "");
+    std::printf("report: %s\n", report.string().c_str());
     if (stopped) {
       std::printf("stopped early: %zu of %d runs in %s\n", results.size(), runs,
                   json_path.string().c_str());

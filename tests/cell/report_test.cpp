@@ -229,5 +229,45 @@ TEST(TrackingPlot, RefusesABadResultsFileByNameAndLeavesTheOldPlot) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(SweepReport, ListsEveryPointWithItsFiguresAndRunAndRefusesABadFileByName) {
+  const auto dir = test::scratch_dir("sweep_report");
+  write_text(dir / "results.json",
+             R"({"mode":"eye-to-hand","strategies":["rendezvous","thesis"],"seed":1,"parts":50,
+               "faults":"none","complete":true,"results":[
+               {"strategy":"rendezvous","belt_speed_mps":0.1,"velocity_ratio":1.41,"velocity_ratio_cap":1.4,
+                "success_rate":0.98,"mean_cycle_s":12.49,"parts":50,"placed_correct":49,"safety_stops":0,
+                "collisions":0,"part_contacts":0,"failures":{"unreachable":1},"run":"rendezvous_0.100_cap1.40"},
+               {"strategy":"th<e>sis","belt_speed_mps":0.1,"velocity_ratio":1.21,"velocity_ratio_cap":0,
+                "success_rate":0.78,"mean_cycle_s":21.2,"parts":50,"placed_correct":39,"safety_stops":1,
+                "collisions":2,"part_contacts":3,"failures":{"window_too_short":8,"unreachable":3}}]})");
+  write_sweep_report(dir / "results.json", dir / "report.html", "ratio.svg");
+  const std::string html = slurp(dir / "report.html");
+  EXPECT_NE(html.find("eye-to-hand"), std::string::npos);
+  EXPECT_NE(html.find("49/50"), std::string::npos);
+  EXPECT_NE(html.find("98.0 %"), std::string::npos);
+  EXPECT_NE(html.find("12.49"), std::string::npos);
+  EXPECT_NE(html.find("1 unreachable"), std::string::npos);
+  EXPECT_NE(html.find("rendezvous_0.100_cap1.40/summary.json"), std::string::npos);
+  EXPECT_NE(html.find("39/50"), std::string::npos);
+  EXPECT_NE(html.find(">none<"), std::string::npos);  // no cap
+  EXPECT_NE(html.find("8 window_too_short"), std::string::npos);
+  EXPECT_NE(html.find("th&lt;e&gt;sis"), std::string::npos);
+  EXPECT_NE(html.find("ratio.svg"), std::string::npos);
+  // a point without a field: refused with the file, the point and the field; the report stays
+  write_text(dir / "bad.json", R"({"mode":"eye-to-hand","results":[{"strategy":"rendezvous"}]})");
+  try {
+    write_sweep_report(dir / "bad.json", dir / "report.html", "");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("bad.json"), std::string::npos) << m;
+    EXPECT_NE(m.find("results[0]"), std::string::npos) << m;
+  }
+  EXPECT_EQ(slurp(dir / "report.html"), html);
+  write_text(dir / "broken.json", "{\"results\": [");
+  EXPECT_THROW(write_sweep_report(dir / "broken.json", dir / "report.html", ""), Error);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace trackpick::cell

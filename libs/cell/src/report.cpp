@@ -19,27 +19,6 @@ std::string report_script_path() {
   return dir.empty() ? std::string() : (std::filesystem::path(dir) / "plots.py").string();
 }
 
-namespace {
-
-// Debian's python3 (with python3-matplotlib from scripts/packages.txt), not whichever python3
-// comes first in PATH (pyenv and venvs lack matplotlib); TRACKPICK_PYTHON overrides
-std::string python_interpreter() {
-  if (const char* env = std::getenv("TRACKPICK_PYTHON"); env && *env) return env;
-  if (std::filesystem::exists("/usr/bin/python3")) return "/usr/bin/python3";
-  return "python3";
-}
-
-std::string shell_quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'')
-      out += "'\\''";
-    else
-      out += c;
-  }
-  return out + "'";
-}
-
 std::string html_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
@@ -61,6 +40,27 @@ std::string html_escape(const std::string& s) {
     }
   }
   return out;
+}
+
+namespace {
+
+// Debian's python3 (with python3-matplotlib from scripts/packages.txt), not whichever python3
+// comes first in PATH (pyenv and venvs lack matplotlib); TRACKPICK_PYTHON overrides
+std::string python_interpreter() {
+  if (const char* env = std::getenv("TRACKPICK_PYTHON"); env && *env) return env;
+  if (std::filesystem::exists("/usr/bin/python3")) return "/usr/bin/python3";
+  return "python3";
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'')
+      out += "'\\''";
+    else
+      out += c;
+  }
+  return out + "'";
 }
 
 // one cycle of the control log, decimated to 100 Hz: t, q, qd, tool speed

@@ -35,6 +35,17 @@ bool write_tracking_traces(const std::filesystem::path& recording, const RunSumm
 /// could not be made. @throws Error when report.html itself cannot be written.
 std::vector<std::string> write_report(const RunSummary& summary, const ReportInputs& in);
 
+/// `s` as HTML text (&, <, > and " escaped).
+std::string html_escape(const std::string& s);
+
+/// The report of a `trackpick eval tracking` sweep: `html` with the sweep's settings, a row per
+/// point (strategy, belt speed, cap, measured ratio, placed, success, mean cycle, stops,
+/// collisions, part contacts, the misses by cause, the point's run folder when the results name
+/// it) and `plot` (a file name beside `html`; empty: none). @throws Error naming the file when
+/// `results_json` cannot be read or lacks a field; nothing is written then.
+void write_sweep_report(const std::filesystem::path& results_json,
+                        const std::filesystem::path& html, const std::string& plot);
+
 /// Path of the plotting script: env TRACKPICK_REPORT_SCRIPT, else share/trackpick/report/plots.py
 /// above the executable (install prefix or build tree); "" when neither exists.
 std::string report_script_path();
