@@ -377,3 +377,42 @@ TEST(CameraRecord, DetectionsVerdictsAndPartStatesAreWellFormed) {
   EXPECT_EQ(ps["in_flight"], 2);
   EXPECT_EQ(ps["queue"][1]["part"], 4);
 }
+
+TEST(CameraRecord, TheTrackingsLocalizationsAreRecordedWithACirclePerBlobAndNoHeldFrame) {
+  const std::string path = trackpick::test::scratch_path("loc.mcap").string();
+  RunRecordingOptions o;
+  o.mcap_path = path;
+  {
+    RunRecording rec(o);
+    LocalizationRecord part;
+    part.p_base << 0.42, 0.31, 0.05;
+    part.height_m = 0.04;
+    part.area_m2 = 0.003;
+    part.u = 320, part.v = 250;
+    part.radius_px = 14;
+    part.valid_px = 600;
+    LocalizationRecord hand = part;
+    hand.target = false;
+    hand.u = 100;
+    rec.localizations(2500000000, "kinect", {part, hand});
+    rec.localizations(2533000000, "kinect", {});  // a frame with nothing located
+    rec.close();
+  }
+  const Read r = read_back(path);
+  EXPECT_EQ(r.schema_of.at("/kinect/localizations"), "trackpick.Localizations");
+  const std::vector<json>& locs = r.by_topic.at("/kinect/localizations");
+  ASSERT_EQ(locs.size(), 2u);
+  ASSERT_EQ(locs[0]["blobs"].size(), 2u);
+  EXPECT_DOUBLE_EQ(locs[0]["blobs"][0]["position_base"]["x"].get<double>(), 0.42);
+  EXPECT_DOUBLE_EQ(locs[0]["blobs"][0]["height_m"].get<double>(), 0.04);
+  EXPECT_TRUE(locs[0]["blobs"][0]["target"].get<bool>());
+  EXPECT_FALSE(locs[0]["blobs"][1]["target"].get<bool>());
+  EXPECT_EQ(locs[0]["timestamp"]["sec"], 2);
+  EXPECT_TRUE(locs[1]["blobs"].empty());
+  const json& ann = r.by_topic.at("/kinect/annotations").at(0);
+  ASSERT_EQ(ann["circles"].size(), 2u);
+  EXPECT_DOUBLE_EQ(ann["circles"][0]["diameter"].get<double>(), 28.0);
+  EXPECT_DOUBLE_EQ(ann["circles"][1]["position"]["x"].get<double>(), 100.0);
+  // no image was grabbed: a localization brings none into the recording
+  EXPECT_EQ(r.by_topic.count("/kinect/rgb"), 0u);
+}

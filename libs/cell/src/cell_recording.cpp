@@ -107,6 +107,30 @@ void record_sighting(CellBackend& backend, hal::TimeNs stamp_ns, int roi_x, int 
   });
 }
 
+void record_localizations(CellBackend& backend, hal::TimeNs stamp_ns,
+                          const std::vector<tracking::Detection>& located) {
+  record::RunRecording* rec = backend.recording();
+  if (!rec) return;
+  guarded("the tracking's localizations", [&] {
+    std::vector<record::LocalizationRecord> out;
+    out.reserve(located.size());
+    for (const tracking::Detection& d : located) {
+      record::LocalizationRecord r;
+      r.p_base = d.p_base;
+      r.height_m = d.height_m;
+      r.area_m2 = d.area_m2;
+      r.u = d.centroid_px.x(), r.v = d.centroid_px.y();
+      r.radius_px =
+          d.metres_per_px > 0 ? std::sqrt(std::max(0.0, d.area_m2) / M_PI) / d.metres_per_px : 0.0;
+      r.valid_px = d.valid_px;
+      r.target = d.kind == tracking::DetectionKind::kTarget;
+      out.push_back(r);
+    }
+    rec->localizations(static_cast<std::uint64_t>(std::max<hal::TimeNs>(0, stamp_ns)), "kinect",
+                       out);
+  });
+}
+
 void record_grasp_verdict(CellBackend& backend, const PostPickContext& ctx,
                           const PostPickCheck& check) {
   record::RunRecording* rec = backend.recording();

@@ -166,6 +166,7 @@ bool TrackingCell::kinect_frame(double t_min) {
   const cv::Mat depth(h, w, CV_32FC1, frame_.depth.data.data());
   if (seg_.feed(rgb, depth) != tracking::SegmentStatus::kOk) return seg_.reference_ready();
   loc_->localize_all(seg_, depth, kinect_correction_ * backend_.T_base_kinect(), t, dets_);
+  record_localizations(backend_, frame_.stamp_ns, dets_);
   return true;
 }
 

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <nlohmann/json.hpp>
@@ -65,6 +66,7 @@ RunRecording::RunRecording(const RunRecordingOptions& options)
       session_->add_channel(image_annotations_channel(std::string(topics::kKinectAnnotations)));
   det_scene_ = session_->add_channel(scene_update_channel(std::string(topics::kDetectionScene)));
   sightings_ = session_->add_channel(webcam_sighting_channel());
+  localizations_ = session_->add_channel(localizations_channel());
   webcam_ann_ =
       session_->add_channel(image_annotations_channel(std::string(topics::kWebcamAnnotations)));
   verdicts_ = session_->add_channel(grasp_verdict_channel());
@@ -387,6 +389,31 @@ void RunRecording::sighting(std::uint64_t t_ns, const std::string& frame_id,
                        {"outline_color", color}});
   session_->write(webcam_ann_, t_ns,
                   json{{"circles", circles}, {"points", points}, {"texts", texts}}.dump());
+}
+
+void RunRecording::localizations(std::uint64_t t_ns, const std::string& frame_id,
+                                 const std::vector<LocalizationRecord>& blobs) {
+  const json t = stamp(t_ns);
+  json list = json::array(), circles = json::array();
+  for (const LocalizationRecord& b : blobs) {
+    list.push_back({{"position_base", vec3(b.p_base)},
+                    {"height_m", b.height_m},
+                    {"area_m2", b.area_m2},
+                    {"centroid_px", xy(b.u, b.v)},
+                    {"valid_px", b.valid_px},
+                    {"target", b.target}});
+    circles.push_back({{"timestamp", t},
+                       {"position", xy(b.u, b.v)},
+                       {"diameter", std::max(6.0, 2.0 * b.radius_px)},
+                       {"thickness", 2.0},
+                       {"fill_color", rgba(0, 0, 0, 0)},
+                       {"outline_color", b.target ? rgba(1, 0.4, 1, 1) : rgba(0.6, 0.6, 0.6, 1)}});
+  }
+  session_->write(localizations_, t_ns,
+                  json{{"timestamp", t}, {"frame_id", frame_id}, {"blobs", list}}.dump());
+  session_->write(
+      kinect_ann_, t_ns,
+      json{{"circles", circles}, {"points", json::array()}, {"texts", json::array()}}.dump());
 }
 
 void RunRecording::grasp_verdict(std::uint64_t t_ns, const std::string& type, int stable_pose,

@@ -204,6 +204,19 @@ ChannelSpec webcam_sighting_channel() {
                       {"silhouette_area_px", num()}}));
 }
 
+ChannelSpec localizations_channel() {
+  json blob = object({{"position_base", vector3()},
+                      {"height_m", num()},
+                      {"area_m2", num()},
+                      {"centroid_px", point2()},
+                      {"valid_px", integer()},
+                      {"target", {{"type", "boolean"}}}});
+  blob["required"] = json::array({"position_base", "height_m", "centroid_px", "target"});
+  return spec(
+      std::string(topics::kKinectLocalizations), "trackpick.Localizations",
+      object({{"timestamp", time_schema()}, {"frame_id", text()}, {"blobs", array_of(blob)}}));
+}
+
 ChannelSpec grasp_verdict_channel() {
   return spec(std::string(topics::kGraspVerdict), "trackpick.GraspVerdict",
               object({{"timestamp", time_schema()},

@@ -38,13 +38,15 @@ const CELL_SCHEMAS = {
   "/webcam/annotations": "foxglove.ImageAnnotations",
   "/grasp/verdict": "trackpick.GraspVerdict",
   "/parts/state": "trackpick.PartState",
+  "/kinect/localizations": "trackpick.Localizations",
 };
 const EXPECTED_TOPICS = [
   "/joint_states", "/joint_commands", "/tool_pose", "/tf", "/control/status",
   "/scene", "/tf_parts", "/events", "/parts/outcome", ...Object.keys(CELL_SCHEMAS),
 ];
-// the webcam's tracking looks are eye in hand's: none in the static run
-const MAY_BE_EMPTY = new Set(["/webcam/sightings", "/webcam/annotations"]);
+// the webcam's tracking looks are eye in hand's, the Kinect's tracking localizations eye to
+// hand's: none in the static run
+const MAY_BE_EMPTY = new Set(["/webcam/sightings", "/webcam/annotations", "/kinect/localizations"]);
 // "recording: kinect N frames grabbed, M recorded; webcam A grabbed, B recorded" of the run
 const frames = {};
 

@@ -1,10 +1,12 @@
 #pragma once
 /// @file What the cell publishes into the run's recording and live view
 /// (record/run_recording.hpp) beside the control data and the truth: every recognition of a
-/// Kinect frame, the wrist webcam's tracking looks (eye in hand), the grasp verifier's verdicts
+/// Kinect frame, the parts the eye-to-hand tracking locates in its frames, the wrist webcam's
+/// tracking looks (eye in hand), the grasp verifier's verdicts
 /// and every part's state changes with the parts in flight. Each call does nothing when the
 /// backend records nothing, and none throws (a recording never stops the run).
 #include <string>
+#include <vector>
 
 #include "trackpick/cell/backend.hpp"
 #include "trackpick/cell/part_registry.hpp"
@@ -13,6 +15,7 @@
 #include "trackpick/perception/camera.hpp"
 #include "trackpick/perception/model_db.hpp"
 #include "trackpick/perception/recognizer.hpp"
+#include "trackpick/tracking/detection.hpp"
 
 namespace trackpick::cell {
 
@@ -28,6 +31,10 @@ void record_recognition(CellBackend& backend, const perception::RgbdFrame& frame
 /// search region [px] (x, y, width, height) and what it found.
 void record_sighting(CellBackend& backend, hal::TimeNs stamp_ns, int roi_x, int roi_y, int roi_w,
                      int roi_h, const WristSighting& seen);
+
+/// The parts the eye-to-hand tracking located in the Kinect frame captured at `stamp_ns`.
+void record_localizations(CellBackend& backend, hal::TimeNs stamp_ns,
+                          const std::vector<tracking::Detection>& located);
 
 /// The grasp verifier's verdict on the grasp of `ctx` (when a check ran).
 void record_grasp_verdict(CellBackend& backend, const PostPickContext& ctx,

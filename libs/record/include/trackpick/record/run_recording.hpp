@@ -49,6 +49,17 @@ struct DetectionRecord {
   double u0 = 0, v0 = 0, u1 = 0, v1 = 0;
 };
 
+/// One part located in a Kinect frame of the eye-to-hand tracking (tracking::Detection).
+struct LocalizationRecord {
+  Eigen::Vector3d p_base = Eigen::Vector3d::Zero();  ///< [m]
+  double height_m = 0;                               ///< top above the belt [m]
+  double area_m2 = 0;                                ///< footprint [m²]
+  double u = 0, v = 0;                               ///< centroid in the image [px]
+  double radius_px = 0;                              ///< of a disc of the footprint's area [px]
+  int valid_px = 0;
+  bool target = true;  ///< a part (false: something else the localizer kept, e.g. the hand)
+};
+
 /// One eye-in-hand look of the wrist webcam at the part it tracks.
 struct SightingRecord {
   double roi_u = 0, roi_v = 0, roi_w = 0, roi_h = 0;  ///< the search region [px]
@@ -131,6 +142,12 @@ class RunRecording {
   /// An eye-in-hand look of the webcam frame captured at `t_ns` (/webcam/sightings and the ROI
   /// and the blob on /webcam/annotations).
   void sighting(std::uint64_t t_ns, const std::string& frame_id, const SightingRecord& s);
+  /// The parts located in the Kinect frame captured at `t_ns` by the eye-to-hand tracking
+  /// (/kinect/localizations, and a circle per blob on /kinect/annotations). Unlike detections(),
+  /// it does not bring a frame the rate limit left out into the recording (the tracking looks at
+  /// every frame).
+  void localizations(std::uint64_t t_ns, const std::string& frame_id,
+                     const std::vector<LocalizationRecord>& blobs);
   /// The grasp verifier's verdict (/grasp/verdict).
   void grasp_verdict(std::uint64_t t_ns, const std::string& type, int stable_pose,
                      const std::string& verdict, const std::string& action,
@@ -159,7 +176,7 @@ class RunRecording {
   ChannelId tf_ = 0, scene_ = 0, events_ = 0, outcomes_ = 0;
   ChannelId kinect_rgb_ = 0, kinect_depth_ = 0, kinect_cal_ = 0, webcam_rgb_ = 0, webcam_cal_ = 0,
             camera_tf_ = 0, detections_ = 0, kinect_ann_ = 0, det_scene_ = 0, sightings_ = 0,
-            webcam_ann_ = 0, verdicts_ = 0, part_states_ = 0;
+            localizations_ = 0, webcam_ann_ = 0, verdicts_ = 0, part_states_ = 0;
   CameraFrameCounts kinect_, webcam_;
   std::int64_t kinect_last_ns_ = -1, webcam_last_ns_ = -1;
   // the last frame the rate limit left out, recorded after all when the cell recognizes it

@@ -37,6 +37,7 @@ inline constexpr std::string_view kCameraTf = "/tf_cameras";
 inline constexpr std::string_view kDetectionScene = "/detections/scene";
 inline constexpr std::string_view kGraspVerdict = "/grasp/verdict";
 inline constexpr std::string_view kPartStates = "/parts/state";
+inline constexpr std::string_view kKinectLocalizations = "/kinect/localizations";
 }  // namespace topics
 
 /// Channel of a trackpick.JointState (name, position [rad], velocity [rad/s], effort [N m]).
@@ -62,6 +63,9 @@ ChannelSpec image_annotations_channel(std::string topic);
 ChannelSpec detections_channel();
 /// Channel of a trackpick.WebcamSighting (one eye-in-hand tracking look of the wrist webcam).
 ChannelSpec webcam_sighting_channel();
+/// Channel of a trackpick.Localizations (the parts located in one Kinect frame of the eye-to-hand
+/// tracking: position, height and footprint of every blob).
+ChannelSpec localizations_channel();
 /// Channel of a trackpick.GraspVerdict (the grasp verifier's verdict after a grasp).
 ChannelSpec grasp_verdict_channel();
 /// Channel of a trackpick.PartState (one part's state change and the parts in flight).
