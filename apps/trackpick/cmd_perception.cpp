@@ -65,7 +65,7 @@ struct RecognizeArgs {
 
 struct EvalArgs {
   std::string db, models, units = "mm", json;
-  std::size_t scenes = 200;
+  std::size_t scenes = 200, index = 0;
   std::uint64_t seed = 1;
   int min_parts = 1, max_parts = 3;
   bool sim = false, no_belt_prior = false;
@@ -261,16 +261,25 @@ const trackpick::app::CommandRegistrar reg(300, [](CLI::App& root) {
     c->add_option("--units", args->units, "mesh units: mm | m")->check(CLI::IsMember({"mm", "m"}));
     c->add_option("--out", args->json, "snapshot folder to create")->required();
     c->add_option("--seed", args->seed, "scene seed")->required();
+    c->add_option("--index", args->index,
+                  "scene index (with --min-parts 1: `eval recognition --models DIR --seed S` scene "
+                  "N is --seed S --index N; default 0)");
+    args->min_parts = 2;
+    c->add_option("--min-parts", args->min_parts, "parts per scene, minimum (default 2)");
+    c->add_option("--max-parts", args->max_parts, "parts per scene, maximum (default 3)");
     c->footer(
         "Examples:\n"
         "  trackpick synth-snapshot --models data/parts --units m --seed 1 --out snap\n"
+        "  trackpick synth-snapshot --models set --units mm --seed 1 --index 42 --min-parts 1 "
+        "--out snap42\n"
         "  trackpick recognize --db db/parts.db --snapshot snap");
     c->callback([args] {
       tp::SyntheticSceneConfig sc;
-      sc.min_parts = 2;
+      sc.min_parts = args->min_parts;
+      sc.max_parts = std::max(args->min_parts, args->max_parts);
       tp::SyntheticSceneSource source(tp::scene_models(args->models, tp::parse_units(args->units)),
                                       sc, args->seed);
-      const tp::LabelledScene s = source.scene(0);
+      const tp::LabelledScene s = source.scene(args->index);
       const std::filesystem::path dir(args->json);
       tp::Snapshot snap;
       snap.frame = s.frame;

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -68,6 +69,20 @@ std::string EvaluationReport::json() const {
   nlohmann::json per = nlohmann::json::object();
   for (const auto& [name, m] : per_type) per[name] = metrics_json(m);
   j["per_type"] = per;
+  nlohmann::json misses = nlohmann::json::array();
+  for (const RecognitionMiss& m : this->misses) {
+    misses.push_back({{"scene", m.scene},
+                      {"type", m.type},
+                      {"stable_pose_id", m.stable_pose_id},
+                      {"outcome", m.outcome},
+                      {"detected", m.detected},
+                      {"confidence", m.confidence},
+                      {"cluster_points", m.cluster_points},
+                      {"detections_near", m.detections_near},
+                      {"translation_error_mm", m.translation_error_mm},
+                      {"rotation_error_deg", m.rotation_error_deg}});
+  }
+  j["misses"] = misses;
   return j.dump(2);
 }
 
@@ -113,14 +128,30 @@ EvaluationReport evaluate_recognition(
           best = static_cast<int>(i);
         }
       }
+      RecognitionMiss miss;
+      miss.scene = s;
+      miss.type = e.name;
+      miss.stable_pose_id = p.stable_pose_id;
+      double radius = 0;
+      for (const auto& v : e.mesh.vertices)
+        radius = std::max(radius, (v.cast<double>() - e.mass.com).norm());
+      for (const Detection& o : res.detections)
+        miss.detections_near += (o.cluster_centroid_base - com_true).head<2>().norm() < radius;
       if (best < 0) {
         ++rep.overall.missed;
         ++mt.missed;
+        miss.outcome = "missed";
+        rep.misses.push_back(miss);
         continue;
       }
       used[static_cast<std::size_t>(best)] = true;
       const Detection& d = res.detections[static_cast<std::size_t>(best)];
+      miss.detected = d.type;
+      miss.confidence = d.confidence;
+      miss.cluster_points = d.cluster_points;
       if (d.model_index < 0) {
+        miss.outcome = "unknown";
+        rep.misses.push_back(miss);
         if (debug)
           std::fprintf(stderr, "scene %zu: %s (stable pose %d) unknown, confidence %.2f\n", s,
                        e.name.c_str(), p.stable_pose_id, d.confidence);
@@ -129,6 +160,8 @@ EvaluationReport evaluate_recognition(
         continue;
       }
       if (d.model_index != db_index) {
+        miss.outcome = "wrong type";
+        rep.misses.push_back(miss);
         ++rep.overall.wrong_type;
         ++mt.wrong_type;
         continue;
@@ -143,6 +176,12 @@ EvaluationReport evaluate_recognition(
       const double r_deg =
           180.0 / std::numbers::pi *
           symmetric_rotation_error(e.symmetry, d.T_base_part.linear(), p.T_base_part.linear());
+      if (t_mm > 5.0 || r_deg > 5.0) {
+        miss.outcome = "pose";
+        miss.translation_error_mm = t_mm;
+        miss.rotation_error_deg = r_deg;
+        rep.misses.push_back(miss);
+      }
       if (debug && (t_mm > 5.0 || r_deg > 5.0))
         std::fprintf(stderr, "scene %zu: %s pose error %.1f mm %.1f deg\n", s, e.name.c_str(), t_mm,
                      r_deg);

@@ -124,10 +124,24 @@ std::vector<Eigen::Vector3f> voxel_downsample(const std::vector<Eigen::Vector3f>
   return out;
 }
 
+// the camera-frame point of pixel (u, v) at depth z: through the lens model when the camera has
+// one, else the pinhole
+Eigen::Vector3f pixel_point(const Intrinsics& K, bool lens, int u, int v, float z, float ifx,
+                            float ify) {
+  if (lens) {
+    double x = 0, y = 0;
+    hal::pixel_to_ray(K, u, v, x, y);
+    return {static_cast<float>(x) * z, static_cast<float>(y) * z, z};
+  }
+  return {(static_cast<float>(u) - static_cast<float>(K.cx)) * z * ifx,
+          (static_cast<float>(v) - static_cast<float>(K.cy)) * z * ify, z};
+}
+
 // the camera-frame points of the valid depth pixels (every `stride`-th) whose rays can reach the
 // working area: the image rectangle of its corners (all of the image when a corner lies behind the
 // camera)
-std::vector<Eigen::Vector3f> back_project(const RgbdFrame& frame, const RecognizerConfig& cfg) {
+std::vector<Eigen::Vector3f> back_project(const RgbdFrame& frame, const RecognizerConfig& cfg,
+                                          std::vector<std::int32_t>& pixels) {
   const DepthImage& depth = frame.depth;
   const Intrinsics& K = frame.intrinsics;
   const Pose T_camera_base = frame.T_base_camera.inverse();
@@ -159,23 +173,44 @@ std::vector<Eigen::Vector3f> back_project(const RgbdFrame& frame, const Recogniz
   }
   out.reserve(static_cast<std::size_t>((iu1 - iu0) / s + 1) *
               static_cast<std::size_t>((iv1 - iv0) / s + 1));
+  pixels.clear();
+  pixels.reserve(out.capacity());
   const float ifx = static_cast<float>(1.0 / K.fx), ify = static_cast<float>(1.0 / K.fy);
   const bool lens = K.distorted();  // rays through the lens model; else the pinhole, unchanged
   for (int v = iv0; v <= iv1; v += s) {
     for (int u = iu0; u <= iu1; u += s) {
       const float z = depth.at(u, v);
       if (!(z > 0.0f) || !std::isfinite(z)) continue;
-      if (lens) {
-        double x = 0, y = 0;
-        hal::pixel_to_ray(K, u, v, x, y);
-        out.emplace_back(static_cast<float>(x) * z, static_cast<float>(y) * z, z);
-        continue;
-      }
-      out.emplace_back((static_cast<float>(u) - static_cast<float>(K.cx)) * z * ifx,
-                       (static_cast<float>(v) - static_cast<float>(K.cy)) * z * ify, z);
+      out.push_back(pixel_point(K, lens, u, v, z, ifx, ify));
+      pixels.push_back(v * depth.width + u);
     }
   }
   return out;
+}
+
+// the convex hull's area of 2D points (monotone chain)
+double hull_area(std::vector<Eigen::Vector2d> p) {
+  if (p.size() < 3) return 0.0;
+  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a,
+                        const Eigen::Vector2d& b) {
+    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+  };
+  std::vector<Eigen::Vector2d> h(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(h[k - 2], h[k - 1], p[i - 1]) <= 0) --k;
+    h[k++] = p[i - 1];
+  }
+  double a = 0;
+  for (std::size_t i = 0; i + 1 < k; ++i) a += h[i].x() * h[i + 1].y() - h[i + 1].x() * h[i].y();
+  return 0.5 * std::abs(a);
 }
 
 // the distance between the closest points of two clusters (every pair; only when their bounding
@@ -222,6 +257,11 @@ double cluster_length(const std::vector<Eigen::Vector3f>& pts) {
   return static_cast<double>((farthest(a) - a).norm());
 }
 
+// one cluster of points above the belt: camera frame (for the fits) and base frame
+struct Segment {
+  std::vector<Eigen::Vector3f> camera, base;
+};
+
 struct PlanarHypothesis {
   int model = -1;
   int belt_pose = -1;
@@ -241,7 +281,11 @@ struct Recognizer::Impl {
   std::vector<std::pair<int, int>> desc_owner;  // (model, view)
   std::unique_ptr<flann::Index<flann::L2<float>>> index;
   RasterDepthRenderer renderer;
-  double largest_model_m = 0;  // the largest bounding-box diagonal of a model (part frame)
+  double largest_model_m = 0;        // the largest bounding-box diagonal of a model (part frame)
+  double smallest_footprint_m2 = 0;  // the smallest area a model covers on the belt (any rest)
+  int min_voxel_points = 0;          // cfg.min_voxel_points, lowered for small models
+  PlaneFit plane;                    // the belt plane of the frame being recognized
+  std::vector<std::int32_t> pixels;  // pixel index of each back-projected point (reused)
 
   Impl(const ModelDb& d, RecognizerConfig c) : db(d), cfg(std::move(c)) {
     for (std::size_t m = 0; m < db.models.size(); ++m) {
@@ -294,12 +338,161 @@ struct Recognizer::Impl {
         }
       }
     }
+    smallest_footprint_m2 = std::numeric_limits<double>::infinity();
+    for (std::size_t m = 0; m < db.models.size(); ++m) {
+      for (const BeltPose& b : belt[m]) {
+        std::vector<Eigen::Vector2d> xy;
+        for (const auto& v : db.models[m].mesh.vertices)
+          xy.push_back((b.T_plane_part * v.cast<double>()).head<2>());
+        smallest_footprint_m2 = std::min(smallest_footprint_m2, hull_area(std::move(xy)));
+      }
+    }
+    if (!std::isfinite(smallest_footprint_m2)) smallest_footprint_m2 = 0;
+    // a cluster of fewer voxels than half the smallest footprint holds cannot be told from a
+    // fragment; never fewer than 8 (a fragment fits anything), never more than configured
+    min_voxel_points =
+        std::clamp(static_cast<int>(0.5 * smallest_footprint_m2 / (cfg.voxel_m * cfg.voxel_m)), 8,
+                   std::max(8, cfg.min_voxel_points));
     if (!desc_owner.empty()) {
       flann::Matrix<float> data(desc_data.data(), desc_owner.size(), desc_dim);
       index = std::make_unique<flann::Index<flann::L2<float>>>(data,
                                                                flann::KDTreeSingleIndexParams(10));
       index->buildIndex();
     }
+  }
+
+  // 1. back-project (every `stride`-th pixel) and crop to the working area; 2. the belt plane by
+  // RANSAC; 3. clusters of the points above it. The clustering distance counts height above the
+  // belt at `cluster_height_scale`: a part's top and its lower faces (a channel's walls and its
+  // floor, a bracket's upright and its plate) stay one cluster although the camera sees no surface
+  // between them, while things far above a part stay apart. A cluster of fewer than
+  // `fine_cluster_points` is back-projected again at every pixel of its image region (a small or
+  // thin part gets four times the points at stride 2). Sets `plane` and `result.plane_found`.
+  std::vector<Segment> segment(const RgbdFrame& frame, RecognitionResult& result) {
+    const std::vector<Eigen::Vector3f> cam_pts = back_project(frame, cfg, pixels);
+    const Eigen::Matrix3f R = frame.T_base_camera.linear().cast<float>();
+    const Eigen::Vector3f t = frame.T_base_camera.translation().cast<float>();
+    const Eigen::Vector3f lo = cfg.area_min.cast<float>(), hi = cfg.area_max.cast<float>();
+    pcl::PointCloud<pcl::PointXYZ>::Ptr base(new pcl::PointCloud<pcl::PointXYZ>);
+    std::vector<std::size_t> base_to_cam;
+    for (std::size_t i = 0; i < cam_pts.size(); ++i) {
+      const Eigen::Vector3f b = R * cam_pts[i] + t;
+      if ((b.array() >= lo.array()).all() && (b.array() <= hi.array()).all()) {
+        base->push_back(pcl::PointXYZ(b.x(), b.y(), b.z()));
+        base_to_cam.push_back(i);
+      }
+    }
+    plane = PlaneFit{};
+    result.plane_found = false;
+    const int s = std::max(1, cfg.stride);
+    // the fewest points (at the stride) a cluster of the smallest part's footprint gives, a
+    // third of it as the floor (at least 3, at most the configured count)
+    const double z_area =
+        (frame.T_base_camera.inverse() * (0.5 * (cfg.area_min + cfg.area_max))).z();
+    const double pitch = std::max(1e-4, z_area / frame.intrinsics.fx) * s;
+    const int min_points =
+        std::clamp(static_cast<int>(smallest_footprint_m2 / (3.0 * pitch * pitch)), 3,
+                   std::max(3, cfg.min_cluster_points / (s * s)));
+    std::vector<Segment> out;
+    if (base->size() < static_cast<std::size_t>(min_points)) return out;
+    PlaneFitParams pp;
+    pp.expected_normal = cfg.belt_normal_base;
+    pp.threshold_m = cfg.plane_threshold_m;
+    plane = fit_plane(*base, pp);
+    result.plane_found = plane.found;
+    const Eigen::Vector3f n = plane.normal.cast<float>();
+    const float d = static_cast<float>(plane.d);
+    const float k = static_cast<float>(cfg.cluster_height_scale);
+    pcl::PointCloud<pcl::PointXYZ>::Ptr above(new pcl::PointCloud<pcl::PointXYZ>);
+    std::vector<std::size_t> above_to_base;
+    for (std::size_t i = 0; i < base->size(); ++i) {
+      const Eigen::Vector3f b = (*base)[i].getVector3fMap();
+      const float h = n.dot(b) + d;
+      if (plane.found && !(h > cfg.plane_keep_above_m)) continue;
+      const Eigen::Vector3f c = plane.found ? Eigen::Vector3f(b - (1.0f - k) * h * n) : b;
+      above->push_back(pcl::PointXYZ(c.x(), c.y(), c.z()));
+      above_to_base.push_back(i);
+    }
+    if (above->size() < static_cast<std::size_t>(min_points)) return out;
+    std::vector<pcl::PointIndices> clusters;
+    pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+    tree->setInputCloud(above);
+    pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+    ec.setClusterTolerance(cfg.cluster_tolerance_m * s);
+    ec.setMinClusterSize(min_points);
+    ec.setMaxClusterSize(cfg.max_cluster_points);
+    ec.setSearchMethod(tree);
+    ec.setInputCloud(above);
+    ec.extract(clusters);
+    for (const auto& cl : clusters) {
+      Segment sg;
+      std::vector<std::int32_t> px;
+      for (int i : cl.indices) {
+        const std::size_t bi = above_to_base[static_cast<std::size_t>(i)];
+        sg.camera.push_back(cam_pts[base_to_cam[bi]]);
+        sg.base.push_back((*base)[bi].getVector3fMap());
+        px.push_back(pixels[base_to_cam[bi]]);
+      }
+      if (s > 1 && static_cast<int>(cl.indices.size()) < cfg.fine_cluster_points)
+        refine_segment(frame, px, s, sg);
+      out.push_back(std::move(sg));
+    }
+    return out;
+  }
+
+  // a cluster again from every pixel within `s` pixels of one of its pixels `px` (the cluster at
+  // stride `s`): valid, in the working area and above the belt plane by `plane_keep_above_m`
+  void refine_segment(const RgbdFrame& frame, const std::vector<std::int32_t>& px, int s,
+                      Segment& sg) const {
+    const DepthImage& depth = frame.depth;
+    int u0 = depth.width, v0 = depth.height, u1 = -1, v1 = -1;
+    for (const std::int32_t p : px) {
+      u0 = std::min(u0, p % depth.width);
+      u1 = std::max(u1, p % depth.width);
+      v0 = std::min(v0, p / depth.width);
+      v1 = std::max(v1, p / depth.width);
+    }
+    u0 = std::max(0, u0 - s);
+    v0 = std::max(0, v0 - s);
+    u1 = std::min(depth.width - 1, u1 + s);
+    v1 = std::min(depth.height - 1, v1 + s);
+    const int w = u1 - u0 + 1, h = v1 - v0 + 1;
+    std::vector<std::uint8_t> mask(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
+    for (const std::int32_t p : px) {
+      const int pu = p % depth.width - u0, pv = p / depth.width - v0;
+      for (int dv = -s + 1; dv < s; ++dv)
+        for (int du = -s + 1; du < s; ++du) {
+          const int x = pu + du, y = pv + dv;
+          if (x >= 0 && y >= 0 && x < w && y < h)
+            mask[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) +
+                 static_cast<std::size_t>(x)] = 1;
+        }
+    }
+    const Intrinsics& K = frame.intrinsics;
+    const bool lens = K.distorted();
+    const float ifx = static_cast<float>(1.0 / K.fx), ify = static_cast<float>(1.0 / K.fy);
+    const Eigen::Matrix3f R = frame.T_base_camera.linear().cast<float>();
+    const Eigen::Vector3f t = frame.T_base_camera.translation().cast<float>();
+    const Eigen::Vector3f lo = cfg.area_min.cast<float>(), hi = cfg.area_max.cast<float>();
+    const Eigen::Vector3f n = plane.normal.cast<float>();
+    const float d = static_cast<float>(plane.d);
+    Segment fine;
+    for (int v = v0; v <= v1; ++v) {
+      for (int u = u0; u <= u1; ++u) {
+        if (!mask[static_cast<std::size_t>(v - v0) * static_cast<std::size_t>(w) +
+                  static_cast<std::size_t>(u - u0)])
+          continue;
+        const float z = depth.at(u, v);
+        if (!(z > 0.0f) || !std::isfinite(z)) continue;
+        const Eigen::Vector3f c = pixel_point(K, lens, u, v, z, ifx, ify);
+        const Eigen::Vector3f b = R * c + t;
+        if (!((b.array() >= lo.array()).all() && (b.array() <= hi.array()).all())) continue;
+        if (plane.found && !(n.dot(b) + d > cfg.plane_keep_above_m)) continue;
+        fine.camera.push_back(c);
+        fine.base.push_back(b);
+      }
+    }
+    if (fine.camera.size() >= sg.camera.size()) sg = std::move(fine);
   }
 
   // nearest model surface sample of a part-frame point
@@ -559,8 +752,7 @@ struct Recognizer::Impl {
     const Eigen::Vector3f t = T_belt_camera.translation().cast<float>();
     for (const auto& p : pts_camera) belt_pts.push_back(R * p + t);
     const std::vector<Eigen::Vector3f> fine = voxel_downsample(belt_pts, cfg.voxel_m);
-    if (static_cast<int>(fine.size()) < cfg.min_voxel_points)
-      return det;  // a fragment fits anything
+    if (static_cast<int>(fine.size()) < min_voxel_points) return det;  // a fragment fits anything
     std::vector<Eigen::Vector3f> coarse;
     const std::size_t step = std::max<std::size_t>(
         1, fine.size() / static_cast<std::size_t>(std::max(1, cfg.coarse_points)));
@@ -671,7 +863,7 @@ struct Recognizer::Impl {
           Tb.translation().y(), Tb.translation().z(),
           std::atan2(xb.y(), xb.x()) * 180 / std::numbers::pi);
     }
-    if (out.confidence <= best.confidence) return;
+    if (!more_likely(out, best)) return;
     out.model_index = h.model;
     out.type = db.models[static_cast<std::size_t>(h.model)].name;
     out.T_base_part = frame.T_base_camera * out.T_camera_part;
@@ -681,19 +873,46 @@ struct Recognizer::Impl {
   }
 
   // A part seen as two clusters neither of which is recognized alone (a bracket's plate and
-  // upright, split where the depth is invalid along the bend) gives two "unknown" detections. Each
-  // pair of unknown clusters whose closest points are within `union_gap_m` and whose union is no
-  // longer than the largest model is recognized again as one cluster; a union that reaches
-  // `min_confidence` replaces both (points, centroid, cluster points summed). Only pairs of
-  // unknowns are tried (normally there are none).
+  // upright, split where the depth is invalid along the bend) gives two "unknown" detections, or
+  // one of another type (the plate alone fits a plate) beside an "unknown" or beside the right one
+  // (the upright alone). Each pair of clusters, at least one of them unknown or one's model
+  // covering the other's points, whose closest points are within `union_gap_m` and whose union is
+  // no longer than the largest model is recognized again as one cluster; a union that reaches
+  // `min_confidence` (and is more confident than the known one of the pair) replaces both (points,
+  // centroid, cluster points summed). Only pairs with an unknown are tried (normally there are
+  // none).
+  // `a` is the better of two hypotheses of one cluster: one reaching `min_confidence` before one
+  // that does not, then by the product of the scene inlier and model explained ratios. Confidence
+  // (their minimum) decides known or unknown; the product ranks: of two similar types (a channel
+  // 10 mm longer than another) the wrong one loses on one ratio what the minimum would not see.
+  bool more_likely(const Detection& a, const Detection& b) const {
+    const bool pa = a.confidence >= cfg.min_confidence, pb = b.confidence >= cfg.min_confidence;
+    if (pa != pb) return pa;
+    const double sa = a.inlier_ratio * a.explained_ratio, sb = b.inlier_ratio * b.explained_ratio;
+    return sa > sb || (sa == sb && a.confidence > b.confidence);
+  }
+
+  // the points lie on the surface of the detection's model at its pose (`fragment_on_surface`)
+  bool covers(const Detection& d, const std::vector<Eigen::Vector3f>& pts) const {
+    return inlier_ratio(d.model_index, pts, d.T_camera_part, nullptr, nullptr) >=
+           cfg.fragment_on_surface;
+  }
+
   void join_unknown_pairs(RecognitionResult& result,
                           std::vector<std::vector<Eigen::Vector3f>>& points, const PlaneFit& plane,
                           const RgbdFrame& frame, bool keep_clusters, bool debug) {
     if (!(cfg.union_gap_m > 0.0)) return;
     auto& dets = result.detections;
     for (std::size_t i = 0; i < dets.size(); ++i) {
-      for (std::size_t j = i + 1; j < dets.size() && dets[i].model_index < 0; ++j) {
-        if (dets[j].model_index >= 0) continue;
+      for (std::size_t j = i + 1; j < dets.size(); ++j) {
+        // two known ones only when one's model at its pose also covers the other's points (a
+        // bracket's upright recognized alone and its plate taken for a plate)
+        if (dets[i].model_index >= 0 && dets[j].model_index >= 0 &&
+            !(covers(dets[i], points[j]) || covers(dets[j], points[i])))
+          continue;
+        // a known one of the pair is replaced only by a more confident union
+        const double keep = std::max(dets[i].model_index >= 0 ? dets[i].confidence : 0.0,
+                                     dets[j].model_index >= 0 ? dets[j].confidence : 0.0);
         const double gap = closest_distance(points[i], points[j], cfg.union_gap_m);
         if (gap > cfg.union_gap_m) continue;
         std::vector<Eigen::Vector3f> pts = points[i];
@@ -712,7 +931,7 @@ struct Recognizer::Impl {
                        dets[i].cluster_points, dets[j].cluster_points, gap * 1e3, length * 1e3,
                        u.type.c_str(), u.confidence);
         }
-        if (u.model_index < 0) continue;
+        if (u.model_index < 0 || !(u.confidence > keep)) continue;
         dets[i] = u;
         points[i] = std::move(pts);
         dets.erase(dets.begin() + static_cast<std::ptrdiff_t>(j));
@@ -841,7 +1060,7 @@ struct Recognizer::Impl {
                      cloud.points.size(), db.models[static_cast<std::size_t>(h.model)].name.c_str(),
                      h0.score, d.inlier_ratio, d.explained_ratio, stable_id);
       }
-      if (d.confidence <= best.confidence) continue;
+      if (!more_likely(d, best)) continue;
       d.model_index = h.model;
       d.type = db.models[static_cast<std::size_t>(h.model)].name;
       d.T_camera_part = h.T_camera_part;
@@ -849,7 +1068,7 @@ struct Recognizer::Impl {
       d.stable_pose_id = stable_id;
       best = d;
     }
-    if (belt_best.confidence > best.confidence) best = belt_best;
+    if (more_likely(belt_best, best)) best = belt_best;
     if (best.confidence < cfg.min_confidence) {
       det.confidence = best.confidence;
       best = det;
@@ -999,7 +1218,6 @@ RecognizerConfig belt_recognizer_config(const Pose& T_base_belt, double x_min_m,
 
 RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_clusters) {
   Impl& I = *impl_;
-  const RecognizerConfig& cfg = I.cfg;
   const Stopwatch total;
   const double cpu0 = thread_cpu_ms();
   RecognitionResult result;
@@ -1018,77 +1236,22 @@ RecognitionResult Recognizer::recognize(const RgbdFrame& frame, bool keep_cluste
                 std::to_string(frame.intrinsics.width) + "x" +
                 std::to_string(frame.intrinsics.height));
   }
-  // 1. back-project and crop to the working area (base frame)
-  const std::vector<Eigen::Vector3f> cam_pts = back_project(frame, cfg);
-  const Eigen::Matrix3f R = frame.T_base_camera.linear().cast<float>();
-  const Eigen::Vector3f t = frame.T_base_camera.translation().cast<float>();
-  const Eigen::Vector3f lo = cfg.area_min.cast<float>(), hi = cfg.area_max.cast<float>();
-  pcl::PointCloud<pcl::PointXYZ>::Ptr base(new pcl::PointCloud<pcl::PointXYZ>);
-  std::vector<std::size_t> base_to_cam;
-  for (std::size_t i = 0; i < cam_pts.size(); ++i) {
-    const Eigen::Vector3f b = R * cam_pts[i] + t;
-    if ((b.array() >= lo.array()).all() && (b.array() <= hi.array()).all()) {
-      base->push_back(pcl::PointXYZ(b.x(), b.y(), b.z()));
-      base_to_cam.push_back(i);
-    }
-  }
-  if (base->size() < static_cast<std::size_t>(cfg.min_cluster_points)) {
-    result.processing_time_ms = total.micros() * 1e-3;
-    result.cpu_time_ms = thread_cpu_ms() - cpu0;
-    return result;
-  }
-  // 2. belt plane by RANSAC on a subsample (at most ~4000 points, within 20 deg of the expected
-  // normal, 1/5 of them inliers), refitted on all inliers; then classify all points
-  PlaneFitParams pp;
-  pp.expected_normal = cfg.belt_normal_base;
-  pp.threshold_m = cfg.plane_threshold_m;
-  const PlaneFit plane = fit_plane(*base, pp);
-  const Eigen::Vector3d plane_n = plane.normal;
-  const double plane_d = plane.d;
-  result.plane_found = plane.found;
-  pcl::PointCloud<pcl::PointXYZ>::Ptr above(new pcl::PointCloud<pcl::PointXYZ>);
-  std::vector<std::size_t> above_to_cam;
-  for (std::size_t i = 0; i < base->size(); ++i) {
-    const double h = plane_n.dot((*base)[i].getVector3fMap().cast<double>()) + plane_d;
-    if (!result.plane_found || h > cfg.plane_keep_above_m) {
-      above->push_back((*base)[i]);
-      above_to_cam.push_back(base_to_cam[i]);
-    }
-  }
-  // 3. Euclidean clusters
-  std::vector<pcl::PointIndices> clusters;
-  if (above->size() >= static_cast<std::size_t>(cfg.min_cluster_points)) {
-    pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
-    tree->setInputCloud(above);
-    pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-    ec.setClusterTolerance(cfg.cluster_tolerance_m * cfg.stride);
-    ec.setMinClusterSize(cfg.min_cluster_points / (cfg.stride * cfg.stride));
-    ec.setMaxClusterSize(cfg.max_cluster_points);
-    ec.setSearchMethod(tree);
-    ec.setInputCloud(above);
-    ec.extract(clusters);
-  }
+  // 1.-3. back-project, crop, belt plane, clusters (camera- and base-frame points of each)
+  std::vector<Segment> segments = I.segment(frame, result);
   result.segmentation_time_ms = total.micros() * 1e-3;
   // 4. per cluster: descriptors -> k-NN views -> roll -> ICP -> verification
   std::vector<std::vector<Eigen::Vector3f>>
       det_points;  // camera-frame points of each detection's cluster
-  for (const auto& cl : clusters) {
-    std::vector<Eigen::Vector3f> pts;
-    pts.reserve(cl.indices.size());
+  for (Segment& sg : segments) {
     Eigen::Vector3d centroid_base = Eigen::Vector3d::Zero();
-    for (int i : cl.indices) {
-      pts.push_back(cam_pts[above_to_cam[static_cast<std::size_t>(i)]]);
-      centroid_base += (*above)[static_cast<std::size_t>(i)].getVector3fMap().cast<double>();
-    }
-    centroid_base /= static_cast<double>(cl.indices.size());
-    if (keep_clusters) {
-      std::vector<Eigen::Vector3f> b;
-      for (int i : cl.indices) b.push_back((*above)[static_cast<std::size_t>(i)].getVector3fMap());
-      result.clusters_base.push_back(std::move(b));
-    }
-    result.detections.push_back(I.recognize_cluster(pts, centroid_base, plane, frame, debug));
-    det_points.push_back(std::move(pts));
+    for (const auto& b : sg.base) centroid_base += b.cast<double>();
+    centroid_base /= static_cast<double>(sg.base.size());
+    if (keep_clusters) result.clusters_base.push_back(sg.base);
+    result.detections.push_back(
+        I.recognize_cluster(sg.camera, centroid_base, I.plane, frame, debug));
+    det_points.push_back(std::move(sg.camera));
   }
+  const PlaneFit& plane = I.plane;
   I.join_unknown_pairs(result, det_points, plane, frame, keep_clusters, debug);
   I.merge_fragments(result, det_points, keep_clusters);
   result.processing_time_ms = total.micros() * 1e-3;

@@ -21,6 +21,21 @@ struct RecognitionMetrics {
   Summary rotation_error_deg;    ///< minimum over the part's symmetries
 };
 
+/// One part not recognized right: its scene and true stable pose, what became of it and why (the
+/// detection matched to it, and how many detections lie within the part's reach: more than one is
+/// a part split into clusters).
+struct RecognitionMiss {
+  std::size_t scene = 0;
+  std::string type;
+  int stable_pose_id = -1;
+  std::string outcome;   ///< "missed" | "unknown" | "wrong type" | "pose" (over 5 mm or 5°)
+  std::string detected;  ///< the matched detection's type ("" when missed)
+  double confidence = 0;
+  int cluster_points = 0;
+  int detections_near = 0;  ///< detections whose cluster centroid lies within the part's radius
+  double translation_error_mm = 0, rotation_error_deg = 0;  ///< "pose" only
+};
+
 struct EvaluationReport {
   std::string source;
   std::size_t scenes = 0;
@@ -29,6 +44,7 @@ struct EvaluationReport {
   Summary latency_ms;  ///< per frame, wall
   Summary
       cpu_ms;  ///< per frame, CPU time of the recognizing thread (what one free core would take)
+  std::vector<RecognitionMiss> misses;
   std::string json() const;  ///< the report as JSON text
 };
 

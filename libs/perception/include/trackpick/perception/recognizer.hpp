@@ -20,7 +20,17 @@ struct RecognizerConfig {
   double plane_threshold_m = 0.006;    ///< RANSAC inlier band of the belt (assumed: 4σ at 1 m)
   double plane_keep_above_m = 0.006;   ///< points this far above the plane are part candidates
   double cluster_tolerance_m = 0.008;  ///< Euclidean clustering distance (assumed)
+  /// Fewest points of a cluster at stride 1 (divided by stride² at the stride); lowered to a
+  /// third of what the smallest model's smallest footprint on the belt gives (at least 3).
   int min_cluster_points = 60;
+  /// Height above the belt counts at this scale in the clustering distance: a part's top and its
+  /// lower faces behind a depth step (a channel's walls and its floor, a bracket's upright and its
+  /// plate) stay one cluster, while something 10 cm above a part stays apart (assumed: a 60 mm
+  /// step bridges at 0.25).
+  double cluster_height_scale = 0.25;
+  /// A cluster of fewer points (at the stride) is back-projected again at every pixel of its
+  /// image region: small and thin parts get 4× the points at stride 2 (assumed: ~40 cm² at 1 m).
+  int fine_cluster_points = 300;
   int max_cluster_points = 200000;
   int k_views = 5;         ///< nearest views per part type and descriptor
   int rolls_per_view = 3;  ///< roll candidates per view
@@ -40,8 +50,9 @@ struct RecognizerConfig {
                             ///< minima on the bracket)
   double belt_height_tolerance_m = 0.008;  ///< cluster top vs stable-pose top (assumed: ~5σ at 1 m)
   double voxel_m = 0.003;  ///< downsampling of a cluster for the belt search (assumed)
-  int min_voxel_points =
-      50;  ///< smaller clusters (after the voxel grid) stay unknown (assumed: ~4.5 cm²)
+  /// Smaller clusters (after the voxel grid) stay unknown (assumed: ~4.5 cm²); lowered to half
+  /// the voxels of the smallest model's smallest footprint on the belt (at least 8).
+  int min_voxel_points = 50;
   int coarse_points = 120;  ///< points of the coarse (hypothesis ranking) ICP
   int belt_refine = 6;      ///< hypotheses refined and verified per cluster (≤ 2 per stable pose)
   Eigen::Vector3d belt_normal_base = Eigen::Vector3d::UnitZ();  ///< expected plane normal
