@@ -209,8 +209,9 @@ void run_eval(const EvalArgs& a) {
   for (const auto& [name, m] : rep.per_type) print_metrics(name.c_str(), m);
   std::printf(
       "latency per frame: p50 %.1f ms, p99 %.1f ms, max %.1f ms wall; CPU p50 %.1f ms, p99 %.1f ms "
-      "(single thread)\n",
-      rep.latency_ms.p50, rep.latency_ms.p99, rep.latency_ms.max, rep.cpu_ms.p50, rep.cpu_ms.p99);
+      "(single thread); segmentation p50 %.1f ms wall\n",
+      rep.latency_ms.p50, rep.latency_ms.p99, rep.latency_ms.max, rep.cpu_ms.p50, rep.cpu_ms.p99,
+      rep.segmentation_ms.p50);
   if (!a.json.empty()) write_text(a.json, rep.json());
 }
 

@@ -307,3 +307,42 @@ TEST_F(Recognition, APartSplitIntoTwoUnrecognizedClustersIsRecognizedAsTheirUnio
   }
   EXPECT_GE(split_scenes, 2);
 }
+
+// An 11 mm pin (d11 x 26 mm: 1 cm² seen standing) and a U-channel lying on its back (its walls and
+// its 8 mm floor behind a 32 mm depth step) beside a plate of the channel's outline: with fixed
+// thresholds the pin fell under the cluster and voxel counts and the channel split into walls
+// and floor, the floor taken for the plate.
+TEST(RecognitionOfSmallAndNonConvexParts, ATenMillimetrePinAndAChannelOnItsBackAreRecognized) {
+  TriangleMesh channel = make_box(0.1, 0.06, 0.008);
+  for (const double x : {-0.046, 0.046}) {
+    const TriangleMesh wall =
+        transformed(make_box(0.008, 0.06, 0.032), Pose(Eigen::Translation3d(x, 0.0, 0.02)));
+    const int base = static_cast<int>(channel.vertices.size());
+    channel.vertices.insert(channel.vertices.end(), wall.vertices.begin(), wall.vertices.end());
+    for (const auto& t : wall.triangles)
+      channel.triangles.push_back(t + Eigen::Vector3i::Constant(base));
+  }
+  ModelDb db;
+  db.params = DbParams{};
+  view_directions(db.params.step_deg, &db.realised_step_deg);
+  db.models.push_back(build_model_entry("pin", make_cylinder(0.0055, 0.026, 48), db.params));
+  db.models.push_back(build_model_entry("channel", channel, db.params));
+  db.models.push_back(build_model_entry("plate", make_box(0.1, 0.06, 0.01), db.params));
+  std::vector<ModelEntry> scene = {db.models[0], db.models[1]};
+  for (auto& e : scene) e.views.clear();
+  Recognizer rec(db, RecognizerConfig{});
+  SyntheticSceneConfig cfg;
+  cfg.min_parts = 1;
+  cfg.max_parts = 2;
+  SyntheticSceneSource source(scene, cfg, test::test_seed(5));
+  const EvaluationReport rep = evaluate_recognition(rec, source, test::test_scale(10));
+  const RecognitionMetrics& pin = rep.per_type.at("pin");
+  const RecognitionMetrics& ch = rep.per_type.at("channel");
+  ASSERT_GE(pin.parts, 3u) << rep.json();
+  ASSERT_GE(ch.parts, 3u) << rep.json();
+  EXPECT_GE(pin.type_accuracy, 0.8) << rep.json();
+  EXPECT_GE(ch.type_accuracy, 0.8) << rep.json();
+  EXPECT_EQ(rep.overall.wrong_type, 0u) << rep.json();
+  EXPECT_EQ(rep.overall.false_positives, 0u) << rep.json();
+  EXPECT_LT(rep.overall.translation_error_mm.p50, 3.0) << rep.json();
+}

@@ -66,6 +66,7 @@ std::string EvaluationReport::json() const {
   j["scenes"] = scenes;
   j["latency_ms"] = summary_json(latency_ms);
   j["cpu_ms"] = summary_json(cpu_ms);
+  j["segmentation_ms"] = summary_json(segmentation_ms);
   nlohmann::json per = nlohmann::json::object();
   for (const auto& [name, m] : per_type) per[name] = metrics_json(m);
   j["per_type"] = per;
@@ -95,7 +96,7 @@ EvaluationReport evaluate_recognition(
   rep.scenes = scenes;
   Samples all;
   std::map<std::string, Samples> per;
-  std::vector<double> latency, cpu;
+  std::vector<double> latency, cpu, segmentation;
   for (const auto& m : db.models) rep.per_type[m.name];
   static const bool debug = std::getenv("TRACKPICK_PERCEPTION_DEBUG") != nullptr;
   for (std::size_t s = 0; s < scenes; ++s) {
@@ -103,6 +104,7 @@ EvaluationReport evaluate_recognition(
     const RecognitionResult res = recognizer.recognize(sc.frame);
     latency.push_back(res.processing_time_ms);
     cpu.push_back(res.cpu_time_ms);
+    segmentation.push_back(res.segmentation_time_ms);
     std::vector<bool> used(res.detections.size(), false);
     for (const PlacedPart& p : sc.parts) {
       int db_index = -1;
@@ -199,6 +201,7 @@ EvaluationReport evaluate_recognition(
   for (auto& [name, m] : rep.per_type) finish(m, per[name]);
   rep.latency_ms = summarize(latency);
   rep.cpu_ms = summarize(cpu);
+  rep.segmentation_ms = summarize(segmentation);
   return rep;
 }
 

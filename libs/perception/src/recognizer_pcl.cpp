@@ -60,12 +60,57 @@ Pose exp_se3(const Vector6d& x) {  // (ω, t) small update
   return T;
 }
 
+// the convex hull of 2D points, counter-clockwise (monotone chain)
+std::vector<Eigen::Vector2d> convex_hull_2d(std::vector<Eigen::Vector2d> p) {
+  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  if (p.size() < 3) return p;
+  const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a,
+                        const Eigen::Vector2d& b) {
+    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+  };
+  std::vector<Eigen::Vector2d> h(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(h[k - 2], h[k - 1], p[i - 1]) <= 0) --k;
+    h[k++] = p[i - 1];
+  }
+  h.resize(k > 0 ? k - 1 : 0);
+  return h;
+}
+
+double polygon_area(const std::vector<Eigen::Vector2d>& h) {
+  double a = 0;
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    const Eigen::Vector2d& p = h[i];
+    const Eigen::Vector2d& q = h[(i + 1) % h.size()];
+    a += p.x() * q.y() - q.x() * p.y();
+  }
+  return 0.5 * std::abs(a);
+}
+
+double polygon_diameter(const std::vector<Eigen::Vector2d>& h) {
+  double d = 0;
+  for (std::size_t i = 0; i < h.size(); ++i)
+    for (std::size_t j = i + 1; j < h.size(); ++j) d = std::max(d, (h[i] - h[j]).norm());
+  return d;
+}
+
 // one stable pose per class of poses equal up to the part's symmetry (they differ by a yaw only)
 struct BeltPose {
   int stable_id = -1;
   Pose T_plane_part = Pose::Identity();
   double top_m = 0;       // highest point above the belt
   bool yaw_free = false;  // continuous symmetry about the vertical: one yaw is enough
+  int yaw_order = 1;      // turns about the vertical that map the resting part onto itself (a plate
+                          // lying flat: 2): the yaw seeds need cover only 360° / yaw_order
+  double footprint_m2 = 0;        // area of the part's outline seen from above
+  double footprint_length_m = 0;  // the outline's diameter
 };
 
 std::vector<BeltPose> belt_poses(const ModelEntry& e) {
@@ -93,6 +138,19 @@ std::vector<BeltPose> belt_poses(const ModelEntry& e) {
     for (const auto& v : e.mesh.vertices)
       b.top_m = std::max(b.top_m, (b.T_plane_part * v.cast<double>()).z());
     b.yaw_free = e.symmetry.continuous && std::abs((b.T_plane_part.linear() * a).z()) > 0.9999;
+    int order = 0;
+    for (const auto& S : syms) {
+      const Eigen::Matrix3d Rz = b.T_plane_part.linear() * S * b.T_plane_part.linear().transpose();
+      order += Rz(2, 2) > 1.0 - 1e-6;
+    }
+    b.yaw_order = std::max(1, order);
+    std::vector<Eigen::Vector2d> xy;
+    xy.reserve(e.mesh.vertices.size());
+    for (const auto& v : e.mesh.vertices)
+      xy.push_back((b.T_plane_part * v.cast<double>()).head<2>());
+    const std::vector<Eigen::Vector2d> hull = convex_hull_2d(std::move(xy));
+    b.footprint_m2 = polygon_area(hull);
+    b.footprint_length_m = polygon_diameter(hull);
     out.push_back(b);
   }
   return out;
@@ -186,31 +244,6 @@ std::vector<Eigen::Vector3f> back_project(const RgbdFrame& frame, const Recogniz
     }
   }
   return out;
-}
-
-// the convex hull's area of 2D points (monotone chain)
-double hull_area(std::vector<Eigen::Vector2d> p) {
-  if (p.size() < 3) return 0.0;
-  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a,
-                        const Eigen::Vector2d& b) {
-    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
-  };
-  std::vector<Eigen::Vector2d> h(2 * p.size());
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
-    h[k++] = p[i];
-  }
-  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
-    while (k >= t && cross(h[k - 2], h[k - 1], p[i - 1]) <= 0) --k;
-    h[k++] = p[i - 1];
-  }
-  double a = 0;
-  for (std::size_t i = 0; i + 1 < k; ++i) a += h[i].x() * h[i + 1].y() - h[i + 1].x() * h[i].y();
-  return 0.5 * std::abs(a);
 }
 
 // the distance between the closest points of two clusters (every pair; only when their bounding
@@ -339,14 +372,9 @@ struct Recognizer::Impl {
       }
     }
     smallest_footprint_m2 = std::numeric_limits<double>::infinity();
-    for (std::size_t m = 0; m < db.models.size(); ++m) {
-      for (const BeltPose& b : belt[m]) {
-        std::vector<Eigen::Vector2d> xy;
-        for (const auto& v : db.models[m].mesh.vertices)
-          xy.push_back((b.T_plane_part * v.cast<double>()).head<2>());
-        smallest_footprint_m2 = std::min(smallest_footprint_m2, hull_area(std::move(xy)));
-      }
-    }
+    for (const auto& poses : belt)
+      for (const BeltPose& b : poses)
+        smallest_footprint_m2 = std::min(smallest_footprint_m2, b.footprint_m2);
     if (!std::isfinite(smallest_footprint_m2)) smallest_footprint_m2 = 0;
     // a cluster of fewer voxels than half the smallest footprint holds cannot be told from a
     // fragment; never fewer than 8 (a fragment fits anything), never more than configured
@@ -757,6 +785,13 @@ struct Recognizer::Impl {
     const std::size_t step = std::max<std::size_t>(
         1, fine.size() / static_cast<std::size_t>(std::max(1, cfg.coarse_points)));
     for (std::size_t i = 0; i < fine.size(); i += step) coarse.push_back(fine[i]);
+    // the fine fit on at most `fine_icp_points` of them (a large part's thousands of voxels add
+    // time, not accuracy); the verification on all
+    std::vector<Eigen::Vector3f> fit;
+    const std::size_t fit_step = std::max<std::size_t>(
+        1, (fine.size() + static_cast<std::size_t>(std::max(1, cfg.fine_icp_points)) - 1) /
+               static_cast<std::size_t>(std::max(1, cfg.fine_icp_points)));
+    for (std::size_t i = 0; i < fine.size(); i += fit_step) fit.push_back(fine[i]);
     std::vector<float> z;
     Eigen::Vector2d c = Eigen::Vector2d::Zero();
     for (const auto& p : fine) {
@@ -768,26 +803,43 @@ struct Recognizer::Impl {
         z.begin() + static_cast<std::ptrdiff_t>(0.98 * static_cast<double>(z.size() - 1));
     std::nth_element(z.begin(), top_it, z.end());
     const double top = *top_it;
+    // the cluster's length seen from above: its points lie within the part's outline
+    std::vector<Eigen::Vector3f> flat = fine;
+    for (auto& p : flat) p.z() = 0.0f;
+    const double length = cluster_length(flat);
     std::vector<PlanarHypothesis> hyps;
+    double best_coarse = 0;
     for (std::size_t m = 0; m < belt.size(); ++m) {
       for (std::size_t b = 0; b < belt[m].size(); ++b) {
         const BeltPose& bp = belt[m][b];
         if (std::abs(top - bp.top_m) > cfg.belt_height_tolerance_m) continue;
-        const int seeds = bp.yaw_free ? 1 : std::max(1, cfg.belt_yaw_seeds);
+        // no longer than the outline, and no shorter than a third of it (a bracket's plate may
+        // hide behind its upright)
+        if (length > bp.footprint_length_m + cfg.footprint_margin_m ||
+            length < bp.footprint_length_m / 3.0 - cfg.footprint_margin_m)
+          continue;
+        // the seeds 360° / belt_yaw_seeds apart over the yaws that differ for the part
+        const int seeds =
+            bp.yaw_free
+                ? 1
+                : std::max(1, (std::max(1, cfg.belt_yaw_seeds) + bp.yaw_order - 1) / bp.yaw_order);
         for (int k = 0; k < seeds; ++k) {
           PlanarHypothesis h;
           h.model = static_cast<int>(m);
           h.belt_pose = static_cast<int>(b);
-          const double yaw = 2.0 * std::numbers::pi * k / seeds;
+          const double yaw = 2.0 * std::numbers::pi * k / (seeds * bp.yaw_order);
           h.T_belt_part = Pose(Eigen::Translation3d(c.x(), c.y(), 0.0)) *
                           Pose(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())) * bp.T_plane_part;
           // the cluster centroid is that of the visible surface: put the model's there
           h.T_belt_part.translation().head<2>() -=
               visible_centroid_offset(h.model, h.T_belt_part, eye_belt);
           h.score = icp_planar(h.model, coarse, eye_belt, h.T_belt_part, cfg.icp_coarse_iterations);
-          if (h.score > 0.3)
+          // the rendering check only where the hypothesis can still be refined (at least half
+          // the best score so far: the refinement below stops under half the best)
+          if (h.score > 0.3 && h.score >= 0.5 * best_coarse)
             h.score = std::min(
                 h.score, explained_points(h.model, T_belt_camera.inverse() * h.T_belt_part, frame));
+          best_coarse = std::max(best_coarse, h.score);
           hyps.push_back(h);
         }
       }
@@ -816,7 +868,7 @@ struct Recognizer::Impl {
       if (same >= 2 || near) continue;
       done.push_back(&h0);
       PlanarHypothesis h = h0;
-      icp_planar(h.model, fine, eye_belt, h.T_belt_part, cfg.icp_fine_iterations);
+      icp_planar(h.model, fit, eye_belt, h.T_belt_part, cfg.icp_fine_iterations);
       refined.push_back(h);
       verify_planar(h, det, fine, eye_belt, T_belt_camera, frame, top, best);
     }
@@ -832,7 +884,7 @@ struct Recognizer::Impl {
         if (belt[static_cast<std::size_t>(h.model)][static_cast<std::size_t>(h.belt_pose)].yaw_free)
           continue;  // round: no other side
         h.T_belt_part = turn * h.T_belt_part;
-        icp_planar(h.model, fine, eye_belt, h.T_belt_part, cfg.icp_fine_iterations);
+        icp_planar(h.model, fit, eye_belt, h.T_belt_part, cfg.icp_fine_iterations);
         verify_planar(h, det, fine, eye_belt, T_belt_camera, frame, top, best);
       }
     }

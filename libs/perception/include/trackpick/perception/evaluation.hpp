@@ -44,6 +44,7 @@ struct EvaluationReport {
   Summary latency_ms;  ///< per frame, wall
   Summary
       cpu_ms;  ///< per frame, CPU time of the recognizing thread (what one free core would take)
+  Summary segmentation_ms;  ///< per frame, wall: back-projection, belt plane and clusters
   std::vector<RecognitionMiss> misses;
   std::string json() const;  ///< the report as JSON text
 };

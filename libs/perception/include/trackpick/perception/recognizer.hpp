@@ -49,12 +49,17 @@ struct RecognizerConfig {
   int belt_yaw_seeds = 24;  ///< initial yaws, evenly spaced (assumed: 15° apart; 30° leaves local
                             ///< minima on the bracket)
   double belt_height_tolerance_m = 0.008;  ///< cluster top vs stable-pose top (assumed: ~5σ at 1 m)
+  /// A stable pose is searched only when the cluster's length seen from above is at most its
+  /// outline's diameter plus this, and at least a third of it less this (assumed: noise and the
+  /// mixed pixels at a part's edges).
+  double footprint_margin_m = 0.01;
   double voxel_m = 0.003;  ///< downsampling of a cluster for the belt search (assumed)
   /// Smaller clusters (after the voxel grid) stay unknown (assumed: ~4.5 cm²); lowered to half
   /// the voxels of the smallest model's smallest footprint on the belt (at least 8).
   int min_voxel_points = 50;
-  int coarse_points = 120;  ///< points of the coarse (hypothesis ranking) ICP
-  int belt_refine = 6;      ///< hypotheses refined and verified per cluster (≤ 2 per stable pose)
+  int coarse_points = 120;    ///< points of the coarse (hypothesis ranking) ICP
+  int fine_icp_points = 600;  ///< at most this many of the fine ICP (assumed: a 3 mm voxel each)
+  int belt_refine = 6;  ///< hypotheses refined and verified per cluster (≤ 2 per stable pose)
   Eigen::Vector3d belt_normal_base = Eigen::Vector3d::UnitZ();  ///< expected plane normal
   /// A cluster with at least this fraction of its points within `inlier_distance_m` of the model
   /// surface of a known detection from a larger cluster is a fragment of that part: merged into it,
