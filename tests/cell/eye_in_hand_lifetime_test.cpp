@@ -27,9 +27,9 @@ class ProbedEyeInHandCell : public EyeInHandCell {
   std::vector<control::CoreState> core_after;
 
  protected:
-  InterceptRun intercept_task(const Pose& T_base_part, const grasp::GraspChoice& choice,
+  InterceptRun intercept_task(int part, const Pose& T_base_part, const grasp::GraspChoice& choice,
                               double s_exit) override {
-    InterceptRun run = EyeInHandCell::intercept_task(T_base_part, choice, s_exit);
+    InterceptRun run = EyeInHandCell::intercept_task(part, T_base_part, choice, s_exit);
     // read once the task finished: the core's state as the interception ends
     run.outcome = [this, inner = std::move(run.outcome)] {
       core_after.push_back(backend().core().core_state());

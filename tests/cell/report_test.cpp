@@ -97,6 +97,22 @@ void write_tracking_recording(const std::filesystem::path& path) {
     items[0].id = t < 20 ? "part_1" : "part_2";
     items[0].T_base = Eigen::Translation3d(0.5, part_y, 0.05) * Eigen::Isometry3d::Identity();
     rec.scene(static_cast<std::uint64_t>(r.t_ns), items);
+    // part 1's interception from 2 s to 6 s at 50 Hz, between the scene's samples: its estimate
+    // of the point 20 mm along the part's x (tracking_summary()'s tracked point) 1 mm across
+    // the belt off the truth, moving with it; "lift" from 5.05 s
+    for (int m = 0; m < 5 && t < 20; ++m) {
+      const double te = t + 0.02 * m + 0.01;
+      if (te < 2.0 || te > 6.0) continue;
+      record::InterceptionRecord ir;
+      ir.part = 1;
+      ir.phase = te < 5.05 ? "approach" : "lift";
+      ir.estimate_valid = true;
+      ir.p_estimate = Eigen::Vector3d(0.5 + 0.02 + 0.001, 0.1 * te, 0.05);
+      ir.v_estimate = Eigen::Vector3d(0, 0.1, 0);
+      ir.p_target = ir.p_estimate + Eigen::Vector3d(0, 0, 0.06);
+      ir.v_target = ir.v_estimate;
+      rec.interception(static_cast<std::uint64_t>(std::llround(te * 1e9)), ir);
+    }
   }
   rec.close();
 }
@@ -118,6 +134,7 @@ RunSummary tracking_summary() {
     p.cycle_s = 15.0;
     p.peak_tool_speed_mps = 0.14;
     p.verification = i ? "correct" : "skewed_cw, correct";
+    if (i == 0) p.tracked_point_part = Eigen::Vector3d(0.02, 0, 0);
     s.parts.push_back(p);
   }
   finalize_counts(s);
@@ -134,12 +151,25 @@ TEST(Report, TrackingTracesPairEachPartsTruePathWithTheToolFromTheRecording) {
   std::ifstream in(dir / "tracks.csv");
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "part,type,outcome,t_s,part_x,part_y,part_z,tool_x,tool_y,tool_z");
-  std::map<int, int> rows;
+  EXPECT_EQ(line,
+            "part,type,outcome,t_s,part_x,part_y,part_z,tool_x,tool_y,tool_z,phase,est_x,est_y,"
+            "est_z,ref_x,ref_y,ref_z");
+  std::map<int, int> rows, estimated;
   while (std::getline(in, line)) {
     std::stringstream ls(line);
-    std::string f[10];
+    std::string f[17];
     for (auto& x : f) std::getline(ls, x, ',');
+    if (!f[11].empty()) {
+      // the estimate against the true path of the point it stands for, at the same time
+      ++estimated[std::stoi(f[0])];
+      const double t = std::stod(f[3]);
+      EXPECT_EQ(f[10], t < 5.05 ? "approach" : "lift") << line;
+      EXPECT_NEAR(std::stod(f[14]), 0.52, 1e-5) << line;  // the part's x + 20 mm
+      EXPECT_NEAR(std::stod(f[11]) - std::stod(f[14]), 0.001, 2e-5) << line;
+      EXPECT_NEAR(std::stod(f[12]) - std::stod(f[15]), 0.0, 2e-5) << line;  // carried to t
+    } else {
+      EXPECT_TRUE(f[10].empty() || std::stoi(f[0]) == 1) << line;
+    }
     const int part = std::stoi(f[0]);
     const double t = std::stod(f[3]), py = std::stod(f[5]), ty = std::stod(f[8]);
     ++rows[part];
@@ -155,6 +185,8 @@ TEST(Report, TrackingTracesPairEachPartsTruePathWithTheToolFromTheRecording) {
   EXPECT_EQ(rows.size(), 2u);
   EXPECT_GE(rows[1], 140);  // 15 s at 10 Hz
   EXPECT_GE(rows[2], 140);
+  EXPECT_EQ(estimated.size(), 1u);  // part 2 has no interception in the recording
+  EXPECT_GE(estimated[1], 39);      // 2 .. 6 s at the scene's 10 Hz
   // a static run (no tracked part) has nothing to plot; a missing recording neither
   RunSummary st = s;
   for (auto& p : st.parts) p.peak_tool_speed_mps = -1;
@@ -179,6 +211,9 @@ TEST(Report, ATrackingRunShowsItsSettingsTrackingPlotAndGraspChecks) {
   EXPECT_NE(html.find("tracking.png"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir / "tracking.png"));
   EXPECT_GT(std::filesystem::file_size(dir / "tracking.png"), 10000u);
+  EXPECT_NE(html.find("estimate.png"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "estimate.png"));
+  EXPECT_GT(std::filesystem::file_size(dir / "estimate.png"), 10000u);
   std::filesystem::remove_all(dir);
 }
 

@@ -196,5 +196,14 @@ TEST(RunSummaryTest, TranslationErrorIsTheMinimumOverSymmetricEquivalents) {
     Pose est = T_true * turn;
     est.translation() += T_true.linear() * Eigen::Vector3d(0, 0, 0.002);  // 2 mm along the axis
     EXPECT_NEAR(trackpick::cell::symmetric_translation_error(round, com, est, T_true), 0.002, 1e-9);
+    // the point of the true part the estimate stands for: the turned origin (the report's
+    // tracked point)
+    const Eigen::Vector3d b = trackpick::cell::symmetric_equivalent_origin(round, com, est, T_true);
+    EXPECT_NEAR((b - turn.translation()).norm(), 0.0, 1e-9) << angle;
   }
+  // the flipped equivalent's origin, in the true part's frame: com + flip (0 - com)
+  const Eigen::Vector3d b = trackpick::cell::symmetric_equivalent_origin(sym, com, T_est, T_true);
+  EXPECT_NEAR((b - (com - flip * com)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(trackpick::cell::symmetric_equivalent_origin({}, com, T_est, T_true).norm(), 0.0,
+              1e-12);  // no symmetry: the part's own origin
 }

@@ -416,3 +416,50 @@ TEST(CameraRecord, TheTrackingsLocalizationsAreRecordedWithACirclePerBlobAndNoHe
   // no image was grabbed: a localization brings none into the recording
   EXPECT_EQ(r.by_topic.count("/kinect/rgb"), 0u);
 }
+
+TEST(CameraRecord, AnInterceptionPeriodCarriesTheEstimateTheTargetAndThePredictedRendezvous) {
+  const std::string path = trackpick::test::scratch_path("intercept.mcap").string();
+  RunRecordingOptions o;
+  o.mcap_path = path;
+  {
+    RunRecording rec(o);
+    InterceptionRecord a;
+    a.part = 3;
+    a.phase = "approach";
+    a.estimate_valid = true;
+    a.p_estimate << 0.10, 0.42, 0.31;
+    a.v_estimate << 0.10, 0, 0;
+    a.p_target << 0.16, 0.42, 0.40;
+    a.v_target << 0.10, 0, 0;
+    a.time_to_go_s = 1.5;
+    rec.interception(4000000000, a);
+    InterceptionRecord lost = a;  // the filter lost the part: no estimate to draw
+    lost.estimate_valid = false;
+    lost.phase = "retreat";
+    lost.time_to_go_s = -1;  // none: the rendezvous is the target itself
+    rec.interception(4020000000, lost);
+    rec.close();
+  }
+  const Read r = read_back(path);
+  EXPECT_EQ(r.schema_of.at("/tracking/interception"), "trackpick.Interception");
+  EXPECT_EQ(r.schema_of.at("/tracking/scene"), "foxglove.SceneUpdate");
+  const std::vector<json>& ps = r.by_topic.at("/tracking/interception");
+  ASSERT_EQ(ps.size(), 2u);
+  EXPECT_EQ(ps[0]["part"], 3);
+  EXPECT_EQ(ps[0]["phase"], "approach");
+  EXPECT_TRUE(ps[0]["estimate_valid"].get<bool>());
+  EXPECT_DOUBLE_EQ(ps[0]["estimate"]["position_base"]["x"].get<double>(), 0.10);
+  EXPECT_DOUBLE_EQ(ps[0]["target"]["position_base"]["z"].get<double>(), 0.40);
+  // the rendezvous: the target carried on by its velocity for the time to go
+  EXPECT_NEAR(ps[0]["rendezvous_base"]["x"].get<double>(), 0.16 + 0.10 * 1.5, 1e-12);
+  EXPECT_NEAR(ps[1]["rendezvous_base"]["x"].get<double>(), 0.16, 1e-12);
+  EXPECT_FALSE(ps[1]["estimate_valid"].get<bool>());
+  EXPECT_EQ(r.times.at("/tracking/interception")[1], 4020000000u);
+  const std::vector<json>& scene = r.by_topic.at("/tracking/scene");
+  ASSERT_EQ(scene.size(), 2u);
+  const json& e0 = scene[0]["entities"].at(0);
+  EXPECT_EQ(e0["spheres"].size(), 3u);                         // target, rendezvous, estimate
+  EXPECT_GT(e0["lifetime"]["nsec"].get<std::uint64_t>(), 0u);  // the marks go with the interception
+  EXPECT_NE(e0["texts"][0]["text"].get<std::string>().find("part 3: approach"), std::string::npos);
+  EXPECT_EQ(scene[1]["entities"].at(0)["spheres"].size(), 2u);  // no estimate drawn
+}

@@ -5,9 +5,11 @@ usage: plots.py TRACE_CSV CYCLES_CSV OUT_DIR [--limit SPEED:LABEL]... [--tracks 
 TRACE_CSV: t_s, q0..q6 [rad], qd0..qd6 [rad/s], tool_speed_mps of one part's cycle.
 CYCLES_CSV: index, type, outcome, cycle_s of every part.
 --limit: a tool speed limit line [m/s] and its label (default: 0.5 m/s of table 4-1).
-TRACKS_CSV: part, type, outcome, t_s, part_x/y/z, tool_x/y/z [m, robot base] of tracked parts.
+TRACKS_CSV: part, type, outcome, t_s, part_x/y/z, tool_x/y/z [m, robot base], phase, est_x/y/z,
+ref_x/y/z [m] (the interception's phase, its estimate and the true position of the point it
+estimates at that time; empty where none) of tracked parts.
 Writes OUT_DIR/joints.png, OUT_DIR/tool_speed.png, OUT_DIR/cycles.png and, with --tracks,
-OUT_DIR/tracking.png.
+OUT_DIR/tracking.png and (where the interception left estimates) OUT_DIR/estimate.png.
 """
 import argparse
 import csv
@@ -43,13 +45,7 @@ def belt_axis(rows):
 
 
 def plot_tracks(path, out, max_parts=6):
-    rows = read_csv(path)
-    parts = []
-    for r in rows:
-        if not parts or parts[-1][0] != r["part"]:
-            parts.append((r["part"], []))
-        parts[-1][1].append(r)
-    parts = parts[:max_parts]
+    parts = group_parts(read_csv(path))[:max_parts]
     if not parts:
         return
     cols = 2 if len(parts) > 1 else 1
@@ -79,6 +75,79 @@ def plot_tracks(path, out, max_parts=6):
     fig.suptitle("Tracking: each part's path along the belt against the tool's")
     fig.tight_layout()
     fig.savefig(f"{out}/tracking.png", dpi=90)
+    plt.close(fig)
+
+
+PHASE_COLORS = {"follow": "tab:purple", "strike": "tab:red", "approach": "tab:blue",
+                "descend": "tab:cyan", "close": "tab:pink", "lift": "tab:brown",
+                "done": "tab:green", "retreat": "tab:grey"}
+
+
+def group_parts(rows):
+    parts = []
+    for r in rows:
+        if not parts or parts[-1][0] != r["part"]:
+            parts.append((r["part"], []))
+        parts[-1][1].append(r)
+    return parts
+
+
+def plot_estimates(path, out, max_parts=6):
+    """The interception's estimate of each tracked part minus its true position, along and across
+    the belt and in height [mm], from the interception's start to the lift; its phases shaded."""
+    # until the lift: from then on the part is in the hand, not where the belt carries it
+    held = {"lift", "done"}
+    parts = [(k, [r for r in prs if r.get("phase") and r["phase"] not in held])
+             for k, prs in group_parts(read_csv(path))]
+    parts = [(k, prs) for k, prs in parts if any(r.get("est_x") for r in prs)][:max_parts]
+    if not parts:
+        return
+    cols = 2 if len(parts) > 1 else 1
+    nrows = (len(parts) + cols - 1) // cols
+    fig, axes = plt.subplots(nrows, cols, figsize=(9, 2.8 * nrows), squeeze=False)
+    used = set()
+    for ax, (part, prs) in zip(axes.flat, parts):
+        ux, uy = belt_axis(prs)
+        t0 = float(prs[0]["t_s"])
+        # phase spans: from a sample to the next one of another phase
+        start = 0
+        for i in range(1, len(prs) + 1):
+            if i == len(prs) or prs[i]["phase"] != prs[start]["phase"]:
+                phase = prs[start]["phase"]
+                t_end = float(prs[min(i, len(prs) - 1)]["t_s"]) - t0
+                ax.axvspan(float(prs[start]["t_s"]) - t0, t_end, alpha=0.12, linewidth=0,
+                           color=PHASE_COLORS.get(phase, "tab:olive"),
+                           label=None if phase in used else phase)
+                used.add(phase)
+                start = i
+        est = [r for r in prs if r.get("est_x")]
+        t = [float(r["t_s"]) - t0 for r in est]
+        dx = [float(r["est_x"]) - float(r["ref_x"]) for r in est]
+        dy = [float(r["est_y"]) - float(r["ref_y"]) for r in est]
+        dz = [float(r["est_z"]) - float(r["ref_z"]) for r in est]
+        ax.plot(t, [1000 * (a * ux + b * uy) for a, b in zip(dx, dy)], color="tab:blue",
+                marker=".", markersize=3, label=None if "along" in used else "along the belt")
+        ax.plot(t, [1000 * (-a * uy + b * ux) for a, b in zip(dx, dy)], color="tab:orange",
+                marker=".", markersize=3, label=None if "across" in used else "across")
+        ax.plot(t, [1000 * c for c in dz], color="tab:green", marker=".", markersize=3,
+                label=None if "height" in used else "height")
+        used.update({"along", "across", "height"})
+        ax.axhline(0, color="black", linewidth=0.6)
+        ax.set_ylabel("estimate - truth [mm]")
+        ax.set_xlabel("time since the interception began [s]")
+        ax.grid(True, alpha=0.3)
+        ax.set_title(f"part {part}: {prs[0]['type']}, {prs[0]['outcome']}", fontsize=9)
+    for ax in list(axes.flat)[len(parts):]:
+        ax.set_visible(False)
+    handles, labels = [], []
+    for ax in axes.flat:
+        h, lab = ax.get_legend_handles_labels()
+        handles += h
+        labels += lab
+    fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=len(labels))
+    fig.suptitle("The filter's estimate of each tracked part against the truth (until the lift)")
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    fig.savefig(f"{out}/estimate.png", dpi=90)
     plt.close(fig)
 
 
@@ -187,6 +256,7 @@ def main():
         plt.close(fig)
     if args.tracks:
         plot_tracks(args.tracks, out)
+        plot_estimates(args.tracks, out)
     if args.states:
         plot_states(args.states, out)
     return 0

@@ -131,6 +131,30 @@ void record_localizations(CellBackend& backend, hal::TimeNs stamp_ns,
   });
 }
 
+void InterceptionTrace::record(CellBackend& backend, double t_s, int part,
+                               const tracking::PartEstimate& est,
+                               const tracking::MotionTarget& target) {
+  record::RunRecording* rec = backend.recording();
+  if (!rec) return;
+  if (any_ && target.phase == last_phase_ && t_s - last_t_s_ < min_interval_s - 1e-9) return;
+  any_ = true;
+  last_t_s_ = t_s;
+  last_phase_ = target.phase;
+  guarded("an interception period", [&] {
+    record::InterceptionRecord r;
+    r.part = part;
+    r.phase = tracking::to_string(target.phase);
+    r.estimate_valid = est.valid;
+    r.p_estimate = est.p;
+    r.v_estimate = est.v;
+    r.p_target = target.pose.translation();
+    r.v_target = target.velocity.head<3>();
+    r.time_to_go_s = target.time_to_go_s;
+    r.close_gripper = target.close_gripper;
+    rec->interception(to_ns(t_s), r);
+  });
+}
+
 void record_grasp_verdict(CellBackend& backend, const PostPickContext& ctx,
                           const PostPickCheck& check) {
   record::RunRecording* rec = backend.recording();

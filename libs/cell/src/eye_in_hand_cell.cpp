@@ -229,11 +229,12 @@ EyeInHandCell::EyeInHandCell(CellBackend& backend, perception::Recognizer& recog
 
 EyeInHandCell::~EyeInHandCell() = default;
 
-TrackingCell::InterceptRun EyeInHandCell::intercept_task(const Pose& T_base_part,
+TrackingCell::InterceptRun EyeInHandCell::intercept_task(int part, const Pose& T_base_part,
                                                          const grasp::GraspChoice& choice,
                                                          double s_exit) {
   last_grasp_valid_ = false;
   EyeInHandJob job;
+  job.part = part;
   job.T_base_part = T_base_part;
   job.choice = choice;
   job.s_exit = s_exit;

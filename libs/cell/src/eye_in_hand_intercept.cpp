@@ -48,6 +48,7 @@ EyeInHandIntercept::EyeInHandIntercept(EyeInHandEnv env, WristPartSensor& sensor
       cfg_(env_.config),
       eih_(env_.eih),
       b_(env_.backend),
+      part_(job.part),
       T_base_part_(job.T_base_part),
       belt_running_(job.belt_running),
       t_pose_s_(job.t_pose_s),
@@ -837,6 +838,7 @@ Step EyeInHandIntercept::track_targets(double t, const tracking::ToolState& tool
     T_close_cmd_ = target_.pose;
     if (cfg_.base.verbose) log_truth("close", est.p, t - t_start_);
   }
+  tail_.trace.record(b_, t, part_, est, target_);
   if (status == tracking::InterceptStatus::kAborted ||
       status == tracking::InterceptStatus::kBadInput) {
     if (!tail_.retreating()) {

@@ -398,6 +398,7 @@ Step EyeToHandIntercept::after_target(double t, const tracking::ToolState& tool,
                                       tracking::InterceptStatus status, bool gone,
                                       const tracking::PartEstimate& est) {
   const TrackingCellConfig& cfg = env_.config;
+  tail_.trace.record(env_.backend, t, job_.part, est, target_);
   if (status == tracking::InterceptStatus::kAborted ||
       status == tracking::InterceptStatus::kBadInput) {
     if (state_ != State::retreat) {

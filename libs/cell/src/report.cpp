@@ -171,7 +171,7 @@ namespace {
 
 // what plots.py made
 struct Plots {
-  bool any = false, cycle = false, tracks = false, states = false;
+  bool any = false, cycle = false, tracks = false, estimates = false, states = false;
 };
 
 // every part's state changes (the part registry's timeline in its record), a line each; false
@@ -240,6 +240,7 @@ Plots make_plots(const RunSummary& s, const ReportInputs& in, std::vector<std::s
   made.any = true;
   made.cycle = in.cycle_t0_s >= 0 && !in.control_log.empty();
   made.tracks = tracks && std::filesystem::exists(dir / "tracking.png");
+  made.estimates = tracks && std::filesystem::exists(dir / "estimate.png");
   made.states = states && std::filesystem::exists(dir / "states.png");
   return made;
 }
@@ -346,6 +347,9 @@ std::vector<std::string> write_report(const RunSummary& s, const ReportInputs& i
   if (plots.tracks)
     h << "<h2>Tracking (each tracked part's true path against the tool, from the recording)</h2>\n"
          "<img src=\"tracking.png\">\n";
+  if (plots.estimates)
+    h << "<h2>The filter's estimate against the truth (each tracked part, its interception's "
+         "phases shaded)</h2>\n<img src=\"estimate.png\">\n";
   if (plots.cycle)
     h << "<h2>One cycle (from the control log)</h2>\n<img src=\"joints.png\"><br><img "
          "src=\"tool_speed.png\">\n";

@@ -1,13 +1,18 @@
-// The tracking traces of a run's report: each tracked part's true path and the tool's measured
-// path, read back from the run's recording (run.mcap: /tf_parts at the scene rate, /tool_pose at
-// the record rate), over the part's time at the cell.
+// The tracking traces of a run's report: each tracked part's true path, the tool's measured path
+// and the interception's estimate of the part with its phase, read back from the run's recording
+// (run.mcap: /tf_parts at the scene rate, /tool_pose at the record rate, /tracking/interception
+// every 20 ms of the interception), over the part's time at the cell.
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "trackpick/cell/report.hpp"
 #include "trackpick/record/mcap.hpp"
@@ -18,7 +23,11 @@ namespace {
 struct Sample {
   double t_s = 0;
   double x = 0, y = 0, z = 0;
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();  ///< a part's orientation
 };
+
+// an interception period further than half this from a truth sample belongs to none
+constexpr double kEstimateGapS = 0.1;
 
 bool tracked(const PartRecord& p) { return p.track_s >= 0 || p.peak_tool_speed_mps >= 0; }
 
@@ -36,6 +45,25 @@ Sample position_of(double t_s, const nlohmann::json& translation) {
           translation.at("z").get<double>()};
 }
 
+// one period of an interception: the estimate (when the filter had one) and the phase
+struct EstimateSample {
+  double t_s = 0;
+  bool valid = false;
+  Sample p;
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();  ///< the estimate's velocity [m/s]
+  std::string phase;
+};
+
+// the sample of `v` nearest to `t_s` (v sorted by time, not empty)
+template <class T>
+typename std::vector<T>::const_iterator nearest(const std::vector<T>& v, double t_s) {
+  auto k =
+      std::lower_bound(v.begin(), v.end(), t_s, [](const T& a, double t) { return a.t_s < t; });
+  if (k == v.end()) --k;
+  if (k != v.begin() && t_s - std::prev(k)->t_s < k->t_s - t_s) --k;
+  return k;
+}
+
 }  // namespace
 
 bool write_tracking_traces(const std::filesystem::path& recording, const RunSummary& s,
@@ -46,19 +74,37 @@ bool write_tracking_traces(const std::filesystem::path& recording, const RunSumm
   if (parts.empty() || recording.empty() || !std::filesystem::exists(recording)) return false;
   std::vector<Sample> tool;
   std::map<std::string, std::vector<Sample>> part_paths;  // "part_3" -> its true path
+  std::map<int, std::vector<EstimateSample>> estimates;   // part -> its interception's periods
   try {
     record::read_mcap(recording.string(), [&](const record::McapMessage& m) {
       const std::string& topic = m.channel->topic;
-      if (topic != "/tool_pose" && topic != "/tf_parts") return;
+      if (topic != "/tool_pose" && topic != "/tf_parts" && topic != "/tracking/interception")
+        return;
       const double t_s = 1e-9 * static_cast<double>(m.log_time);
       const auto j = nlohmann::json::parse(m.data.begin(), m.data.end());
       if (topic == "/tool_pose") {
         tool.push_back(position_of(t_s, j.at("pose").at("position")));
         return;
       }
-      for (const auto& tf : j.at("transforms"))
-        part_paths[tf.at("child_frame_id").get<std::string>()].push_back(
-            position_of(t_s, tf.at("translation")));
+      if (topic == "/tracking/interception") {
+        EstimateSample e;
+        e.t_s = t_s;
+        e.valid = j.at("estimate_valid").get<bool>();
+        e.p = position_of(t_s, j.at("estimate").at("position_base"));
+        const Sample v = position_of(t_s, j.at("estimate").at("velocity_base"));
+        e.v = Eigen::Vector3d(v.x, v.y, v.z);
+        e.phase = j.at("phase").get<std::string>();
+        estimates[j.at("part").get<int>()].push_back(std::move(e));
+        return;
+      }
+      for (const auto& tf : j.at("transforms")) {
+        Sample q = position_of(t_s, tf.at("translation"));
+        const auto& r = tf.at("rotation");
+        q.q = Eigen::Quaterniond(r.at("w").get<double>(), r.at("x").get<double>(),
+                                 r.at("y").get<double>(), r.at("z").get<double>())
+                  .normalized();
+        part_paths[tf.at("child_frame_id").get<std::string>()].push_back(q);
+      }
     });
   } catch (const std::exception& e) {
     warning = "tracking plots: cannot read " + recording.string() + ": " + e.what();
@@ -73,7 +119,8 @@ bool write_tracking_traces(const std::filesystem::path& recording, const RunSumm
     warning = "tracking plots: cannot write " + csv.string();
     return false;
   }
-  out << "part,type,outcome,t_s,part_x,part_y,part_z,tool_x,tool_y,tool_z\n";
+  out << "part,type,outcome,t_s,part_x,part_y,part_z,tool_x,tool_y,tool_z,phase,est_x,est_y,"
+         "est_z,ref_x,ref_y,ref_z\n";
   bool any = false;
   for (const std::size_t i : parts) {
     const PartRecord& p = s.parts[i];
@@ -81,15 +128,33 @@ bool write_tracking_traces(const std::filesystem::path& recording, const RunSumm
     if (it == part_paths.end()) continue;
     const auto [t0, t1] = window(s, i);
     const std::string type = p.true_type.empty() ? p.recognized_type : p.true_type;
+    const auto est = estimates.find(p.index);
     for (const Sample& q : it->second) {
       if (q.t_s < t0 || q.t_s > t1) continue;
       // the tool sample nearest in time (the tool is recorded at least as often as the parts)
-      auto k = std::lower_bound(tool.begin(), tool.end(), q.t_s,
-                                [](const Sample& a, double t) { return a.t_s < t; });
-      if (k == tool.end()) --k;
-      if (k != tool.begin() && q.t_s - std::prev(k)->t_s < k->t_s - q.t_s) --k;
-      out << fmt::format("{},{},{},{:.3f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f}\n", p.index,
-                         type, to_string(p.outcome), q.t_s, q.x, q.y, q.z, k->x, k->y, k->z);
+      const auto k = nearest(tool, q.t_s);
+      out << fmt::format("{},{},{},{:.3f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f}", p.index, type,
+                         to_string(p.outcome), q.t_s, q.x, q.y, q.z, k->x, k->y, k->z);
+      // the interception's period nearest in time, while it ran (none: empty fields)
+      const EstimateSample* e = nullptr;
+      if (est != estimates.end() && !est->second.empty()) {
+        const auto c = nearest(est->second, q.t_s);
+        if (std::abs(c->t_s - q.t_s) <= 0.5 * kEstimateGapS) e = &*c;
+      }
+      if (e && e->valid) {
+        // the true position of the point the estimate stands for (the recognized origin's
+        // symmetric equivalent; the part's origin when unknown)
+        const Eigen::Vector3d b =
+            p.tracked_point_part.allFinite() ? p.tracked_point_part : Eigen::Vector3d::Zero();
+        const Eigen::Vector3d ref = Eigen::Vector3d(q.x, q.y, q.z) + q.q * b;
+        // the estimate carried by its own velocity to the truth's time (they are sampled apart)
+        const Eigen::Vector3d pe =
+            Eigen::Vector3d(e->p.x, e->p.y, e->p.z) + (q.t_s - e->t_s) * e->v;
+        out << fmt::format(",{},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f}\n", e->phase, pe.x(),
+                           pe.y(), pe.z(), ref.x(), ref.y(), ref.z());
+      } else {
+        out << fmt::format(",{},,,,,,\n", e ? e->phase : "");
+      }
       any = true;
     }
   }

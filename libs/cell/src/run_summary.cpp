@@ -13,28 +13,45 @@
 
 namespace trackpick::cell {
 
-double symmetric_translation_error(const perception::Symmetry& sym, const Eigen::Vector3d& com_part,
-                                   const Pose& T_est, const Pose& T_true) {
+Eigen::Vector3d symmetric_equivalent_origin(const perception::Symmetry& sym,
+                                            const Eigen::Vector3d& com_part, const Pose& T_est,
+                                            const Pose& T_true) {
   // the estimate's origin in the true part frame; each equivalent's origin is com + S (0 - com)
   const Eigen::Vector3d p =
       T_true.linear().transpose() * (T_est.translation() - T_true.translation());
   const Eigen::Vector3d q = p - com_part;
   const Eigen::Vector3d a = sym.axis.normalized();
   double best = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d best_w = -com_part;
   auto consider = [&](const Eigen::Matrix3d& S) {
-    const Eigen::Vector3d w = S * -com_part;  // the equivalent's origin, from the COM
-    if (!sym.continuous) {
-      best = std::min(best, (q - w).norm());
-      return;
+    Eigen::Vector3d w = S * -com_part;  // the equivalent's origin, from the COM
+    if (sym.continuous) {
+      // any rotation about the axis through the COM: the point of the origin's circle nearest
+      // to the estimate (in the estimate's direction round the axis)
+      const double w_ax = w.dot(a), w_r = (w - w_ax * a).norm();
+      const Eigen::Vector3d q_rad = q - q.dot(a) * a;
+      const Eigen::Vector3d w_rad = w - w_ax * a;
+      const Eigen::Vector3d dir = q_rad.norm() > 1e-12   ? Eigen::Vector3d(q_rad.normalized())
+                                  : w_rad.norm() > 1e-12 ? Eigen::Vector3d(w_rad.normalized())
+                                                         : Eigen::Vector3d::Zero();
+      w = w_ax * a + w_r * dir;
     }
-    // any rotation about the axis through the COM: the nearest point of the origin's circle
-    const double q_ax = q.dot(a), w_ax = w.dot(a);
-    const double q_r = (q - q_ax * a).norm(), w_r = (w - w_ax * a).norm();
-    best = std::min(best, std::hypot(q_ax - w_ax, q_r - w_r));
+    const double d = (q - w).norm();
+    if (d < best) {
+      best = d;
+      best_w = w;
+    }
   };
   consider(Eigen::Matrix3d::Identity());
   for (const Eigen::Matrix3d& S : sym.discrete) consider(S);
-  return best;
+  return com_part + best_w;
+}
+
+double symmetric_translation_error(const perception::Symmetry& sym, const Eigen::Vector3d& com_part,
+                                   const Pose& T_est, const Pose& T_true) {
+  const Eigen::Vector3d p =
+      T_true.linear().transpose() * (T_est.translation() - T_true.translation());
+  return (p - symmetric_equivalent_origin(sym, com_part, T_est, T_true)).norm();
 }
 
 Scenario parse_scenario(const std::string& text) {

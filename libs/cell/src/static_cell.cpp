@@ -175,6 +175,8 @@ void StaticCell::record_pose_error(PartRecord& rec, const perception::Detection&
   rec.translation_error_mm =
       1000.0 * symmetric_translation_error(model.symmetry, model.mass.com, det.T_base_part,
                                            T_base_part_true);
+  rec.tracked_point_part = symmetric_equivalent_origin(model.symmetry, model.mass.com,
+                                                       det.T_base_part, T_base_part_true);
   rec.rotation_error_deg =
       perception::symmetric_rotation_error(model.symmetry, det.T_base_part.linear(),
                                            T_base_part_true.linear()) *

@@ -299,10 +299,11 @@ bool TrackingCell::next_frame(double t_min, double& t_frame,
   return true;
 }
 
-TrackingCell::InterceptRun TrackingCell::intercept_task(const Pose& T_base_part,
+TrackingCell::InterceptRun TrackingCell::intercept_task(int part, const Pose& T_base_part,
                                                         const grasp::GraspChoice& choice,
                                                         double s_exit) {
   InterceptJob job;
+  job.part = part;
   job.T_base_part = T_base_part;
   job.choice = choice;
   job.s_exit = s_exit;
@@ -321,13 +322,6 @@ TrackingCell::InterceptRun TrackingCell::intercept_task(const Pose& T_base_part,
       *sensor_, std::move(job));
   const EyeToHandIntercept* t = task.get();
   return {std::move(task), [t] { return t->outcome(); }, [t] { return t->phase(); }};
-}
-
-InterceptOutcome TrackingCell::intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
-                                         double s_exit) {
-  InterceptRun run = intercept_task(T_base_part, choice, s_exit);
-  CellRuntime(backend_).run(*run.task);
-  return run.outcome();
 }
 
 double TrackingCell::travel_since(std::int64_t counts) const {
@@ -725,7 +719,7 @@ class TrackingCell::LineFlow final : public CellTask {
     // 3. track and intercept on the moving belt
     ++f_.rec.grasp_attempts;
     if (GroundTruth* gt = c_.backend_.ground_truth()) gt->label_phase("track start");
-    f_.intercept = c_.intercept_task(f_.det.T_base_part, f_.choice, f_.s_exit);
+    f_.intercept = c_.intercept_task(f_.rec.index, f_.det.T_base_part, f_.choice, f_.s_exit);
     state(PartState::approach);
     return go(S::intercept);
   }

@@ -71,6 +71,9 @@ RunRecording::RunRecording(const RunRecordingOptions& options)
       session_->add_channel(image_annotations_channel(std::string(topics::kWebcamAnnotations)));
   verdicts_ = session_->add_channel(grasp_verdict_channel());
   part_states_ = session_->add_channel(part_state_channel());
+  interceptions_ = session_->add_channel(interception_channel());
+  intercept_scene_ =
+      session_->add_channel(scene_update_channel(std::string(topics::kInterceptionScene)));
 }
 
 RunRecording::~RunRecording() {
@@ -414,6 +417,52 @@ void RunRecording::localizations(std::uint64_t t_ns, const std::string& frame_id
   session_->write(
       kinect_ann_, t_ns,
       json{{"circles", circles}, {"points", json::array()}, {"texts", json::array()}}.dump());
+}
+
+void RunRecording::interception(std::uint64_t t_ns, const InterceptionRecord& r) {
+  const json t = stamp(t_ns);
+  const Eigen::Vector3d meet = r.p_target + std::max(0.0, r.time_to_go_s) * r.v_target;
+  session_->write(
+      interceptions_, t_ns,
+      json{{"timestamp", t},
+           {"part", r.part},
+           {"phase", r.phase},
+           {"estimate_valid", r.estimate_valid},
+           {"estimate",
+            {{"position_base", vec3(r.p_estimate)}, {"velocity_base", vec3(r.v_estimate)}}},
+           {"target", {{"position_base", vec3(r.p_target)}, {"velocity_base", vec3(r.v_target)}}},
+           {"time_to_go_s", r.time_to_go_s},
+           {"rendezvous_base", vec3(meet)},
+           {"close_gripper", r.close_gripper}}
+          .dump());
+  // the estimate orange, the target magenta, the rendezvous a larger translucent magenta ball;
+  // each lasts a quarter second, so the marks go when the interception ends
+  const auto ball = [](const Eigen::Vector3d& p, double d, const json& color) {
+    return json{{"pose", pose_json(Eigen::Isometry3d(Eigen::Translation3d(p)))},
+                {"size", vec3(Eigen::Vector3d::Constant(d))},
+                {"color", color}};
+  };
+  json spheres = json::array(
+      {ball(r.p_target, 0.02, rgba(1, 0.2, 1, 1)), ball(meet, 0.04, rgba(1, 0.2, 1, 0.35))});
+  if (r.estimate_valid) spheres.push_back(ball(r.p_estimate, 0.025, rgba(1, 0.55, 0.1, 1)));
+  const std::string label =
+      fmt::format("part {}: {}, meets in {:.2f} s", r.part, r.phase, std::max(0.0, r.time_to_go_s));
+  json entity = {{"timestamp", t},
+                 {"frame_id", options_.control.base_frame},
+                 {"id", "interception"},
+                 {"lifetime", stamp(250000000u)},
+                 {"frame_locked", false},
+                 {"cubes", json::array()},
+                 {"spheres", spheres},
+                 {"texts", json::array({{{"pose", pose_json(Eigen::Isometry3d(Eigen::Translation3d(
+                                                      meet + Eigen::Vector3d(0, 0, 0.06))))},
+                                         {"billboard", true},
+                                         {"font_size", 12.0},
+                                         {"scale_invariant", true},
+                                         {"color", rgba(1, 0.2, 1, 1)},
+                                         {"text", label}}})}};
+  session_->write(intercept_scene_, t_ns,
+                  json{{"deletions", json::array()}, {"entities", json::array({entity})}}.dump());
 }
 
 void RunRecording::grasp_verdict(std::uint64_t t_ns, const std::string& type, int stable_pose,

@@ -217,6 +217,20 @@ ChannelSpec localizations_channel() {
       object({{"timestamp", time_schema()}, {"frame_id", text()}, {"blobs", array_of(blob)}}));
 }
 
+ChannelSpec interception_channel() {
+  const json motion = object({{"position_base", vector3()}, {"velocity_base", vector3()}});
+  const json j = object({{"timestamp", time_schema()},
+                         {"part", integer()},
+                         {"phase", text()},
+                         {"estimate_valid", {{"type", "boolean"}}},
+                         {"estimate", motion},
+                         {"target", motion},
+                         {"time_to_go_s", num()},
+                         {"rendezvous_base", vector3()},
+                         {"close_gripper", {{"type", "boolean"}}}});
+  return spec(std::string(topics::kInterception), "trackpick.Interception", j);
+}
+
 ChannelSpec grasp_verdict_channel() {
   return spec(std::string(topics::kGraspVerdict), "trackpick.GraspVerdict",
               object({{"timestamp", time_schema()},

@@ -39,14 +39,17 @@ const CELL_SCHEMAS = {
   "/grasp/verdict": "trackpick.GraspVerdict",
   "/parts/state": "trackpick.PartState",
   "/kinect/localizations": "trackpick.Localizations",
+  "/tracking/interception": "trackpick.Interception",
+  "/tracking/scene": "foxglove.SceneUpdate",
 };
 const EXPECTED_TOPICS = [
   "/joint_states", "/joint_commands", "/tool_pose", "/tf", "/control/status",
   "/scene", "/tf_parts", "/events", "/parts/outcome", ...Object.keys(CELL_SCHEMAS),
 ];
 // the webcam's tracking looks are eye in hand's, the Kinect's tracking localizations eye to
-// hand's: none in the static run
-const MAY_BE_EMPTY = new Set(["/webcam/sightings", "/webcam/annotations", "/kinect/localizations"]);
+// hand's, the interceptions both tracking scenarios': none in the static run
+const MAY_BE_EMPTY = new Set(["/webcam/sightings", "/webcam/annotations", "/kinect/localizations",
+  "/tracking/interception", "/tracking/scene"]);
 // "recording: kinect N frames grabbed, M recorded; webcam A grabbed, B recorded" of the run
 const frames = {};
 

@@ -16,6 +16,7 @@
 #include "trackpick/perception/model_db.hpp"
 #include "trackpick/perception/recognizer.hpp"
 #include "trackpick/tracking/detection.hpp"
+#include "trackpick/tracking/interception.hpp"
 
 namespace trackpick::cell {
 
@@ -35,6 +36,22 @@ void record_sighting(CellBackend& backend, hal::TimeNs stamp_ns, int roi_x, int 
 /// The parts the eye-to-hand tracking located in the Kinect frame captured at `stamp_ns`.
 void record_localizations(CellBackend& backend, hal::TimeNs stamp_ns,
                           const std::vector<tracking::Detection>& located);
+
+/// An interception's periods into the recording (/tracking/interception and the 3-D view's
+/// /tracking/scene): the filter's estimate of the part, the tool's target and the predicted
+/// rendezvous, at most every `min_interval_s` and at every change of phase.
+class InterceptionTrace {
+ public:
+  static constexpr double min_interval_s = 0.02;
+  /// Part `part`'s interception at cell time `t_s` [s].
+  void record(CellBackend& backend, double t_s, int part, const tracking::PartEstimate& est,
+              const tracking::MotionTarget& target);
+
+ private:
+  double last_t_s_ = 0;
+  tracking::InterceptPhase last_phase_ = tracking::InterceptPhase::kFollow;
+  bool any_ = false;
+};
 
 /// The grasp verifier's verdict on the grasp of `ctx` (when a check ran).
 void record_grasp_verdict(CellBackend& backend, const PostPickContext& ctx,

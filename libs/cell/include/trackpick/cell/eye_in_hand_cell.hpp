@@ -159,7 +159,7 @@ class EyeInHandCell : public TrackingCell {
   ~EyeInHandCell() override;
 
  protected:
-  InterceptRun intercept_task(const Pose& T_base_part, const grasp::GraspChoice& choice,
+  InterceptRun intercept_task(int part, const Pose& T_base_part, const grasp::GraspChoice& choice,
                               double s_exit) override;
   /// The configured hover height (the webcam's follow height is set in intercept()).
   double hover_height(const std::string&, const grasp::GraspChoice&, const Pose&) const override {

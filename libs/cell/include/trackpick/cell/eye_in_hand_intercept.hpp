@@ -57,6 +57,7 @@ struct EyeInHandEnv {
 
 /// The part to intercept and what the cell chose for it.
 struct EyeInHandJob {
+  int part = 0;                         ///< its number in the run (the recording's)
   Pose T_base_part = Pose::Identity();  ///< recognized, the belt standing
   grasp::GraspChoice choice;            ///< its grasp (non-null)
   double s_exit = 0;                    ///< end of its window along the belt [m]
@@ -161,6 +162,7 @@ class EyeInHandIntercept final : public CellTask {
   const TrackingCellConfig& cfg_;
   const EyeInHandConfig& eih_;
   CellBackend& b_;
+  int part_ = 0;      // its number in the run
   Pose T_base_part_;  // the recognized pose (carried to the follow's start on a running belt)
   bool belt_running_ = false;
   double t_pose_s_ = 0;

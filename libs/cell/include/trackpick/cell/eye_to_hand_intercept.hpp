@@ -50,6 +50,7 @@ struct TrackEnv {
 
 /// The part to intercept and what the cell chose for it.
 struct InterceptJob {
+  int part = 0;                         ///< its number in the run (the recording's)
   Pose T_base_part = Pose::Identity();  ///< recognized, the belt standing
   grasp::GraspChoice choice;            ///< its grasp (non-null)
   double s_exit = 0;                    ///< end of its window along the belt [m]

@@ -2,6 +2,7 @@
 /// @file What a cell run did: one record per part and the run's summary, written as
 /// `summary.json` (atomically: a reader never sees a half-written file, an interrupted run
 /// still leaves the summary of what was done).
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -103,6 +104,10 @@ struct PartRecord {
   double confidence = 0.0;
   double translation_error_mm = -1.0;  ///< recognized vs true pose (symmetry-aware); -1 unknown
   double rotation_error_deg = -1.0;
+  /// The point of the true part (its frame [m]) the recognized origin stands for: the origin of
+  /// the symmetric equivalent nearest to it (simulation; NaN unknown). The report compares the
+  /// tracking's estimate of the part with the true path of this point.
+  Eigen::Vector3d tracked_point_part = Eigen::Vector3d::Constant(std::nan(""));
   int recognition_attempts = 0;
   int grasp_attempts = 0;
   PartOutcome outcome = PartOutcome::pending;
@@ -199,6 +204,11 @@ void record_failure(RunSummary& summary, PartRecord& rec, FailureCause cause,
 /// found a symmetric equivalent of the part is then not reported off by where its origin went.
 double symmetric_translation_error(const perception::Symmetry& sym, const Eigen::Vector3d& com_part,
                                    const Pose& T_est, const Pose& T_true);
+/// The origin of the symmetric equivalent of the true pose nearest to the estimate's origin, in
+/// the true part's frame [m] (the point symmetric_translation_error() measures to).
+Eigen::Vector3d symmetric_equivalent_origin(const perception::Symmetry& sym,
+                                            const Eigen::Vector3d& com_part, const Pose& T_est,
+                                            const Pose& T_true);
 
 /// Recompute the counters derived from `parts` (placed/missed/dropped, mean cycle time).
 void finalize_counts(RunSummary& s);

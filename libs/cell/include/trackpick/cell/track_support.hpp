@@ -10,6 +10,7 @@
 #include <string>
 
 #include "trackpick/cell/backend.hpp"
+#include "trackpick/cell/cell_recording.hpp"
 #include "trackpick/cell/cell_task.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/control/arm_kinematics.hpp"
@@ -162,7 +163,8 @@ class InterceptTail {
  public:
   SpeedPeak peak;
   BeltStopOnLift belt_stop;
-  bool closed = false;  ///< the fingers were commanded to close
+  InterceptionTrace trace;  ///< each period's estimate and target into the recording
+  bool closed = false;      ///< the fingers were commanded to close
 
   /// One tracking period's target to the skill at cell time `t` [s], labelled with its phase
   /// (`thesis` the thesis interceptor while it has the arm, else null; `labels` may be null).

@@ -282,11 +282,9 @@ class TrackingCell : private BeltPartSensor {
   };
   /// Track and grasp the recognized part on the moving belt (the Kinect, eye to hand; the
   /// eye-in-hand cell overrides it with the wrist webcam).
-  virtual InterceptRun intercept_task(const Pose& T_base_part, const grasp::GraspChoice& choice,
-                                      double s_exit);
-  /// The same run to its end.
-  InterceptOutcome intercept(const Pose& T_base_part, const grasp::GraspChoice& choice,
-                             double s_exit);
+  /// `part` is its number in the run (the recording's).
+  virtual InterceptRun intercept_task(int part, const Pose& T_base_part,
+                                      const grasp::GraspChoice& choice, double s_exit);
   /// After a lift with the part, the belt stopped, before the place: the eye-in-hand cell's
   /// grasp check as a task for the flow to run (it may turn `plan`; its verdict goes into `rec`
   /// and `summary` once it finished); none in eye to hand. The references must outlive the task.

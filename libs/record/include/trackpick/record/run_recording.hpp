@@ -70,6 +70,20 @@ struct SightingRecord {
   double silhouette_u = 0, silhouette_v = 0, silhouette_area_px = 0;
 };
 
+/// One period of a tracking interception (poses in the base frame): the filter's estimate of
+/// the part's origin, the point the tool is sent to (moving with the part) and when it gets
+/// there.
+struct InterceptionRecord {
+  int part = 0;       ///< the part's number in the run
+  std::string phase;  ///< tracking::to_string(InterceptPhase): "approach", "close", ...
+  bool estimate_valid = false;
+  Eigen::Vector3d p_estimate = Eigen::Vector3d::Zero();  ///< [m]
+  Eigen::Vector3d v_estimate = Eigen::Vector3d::Zero();  ///< [m/s]
+  Eigen::Vector3d p_target = Eigen::Vector3d::Zero();    ///< the tool's target [m]
+  Eigen::Vector3d v_target = Eigen::Vector3d::Zero();    ///< [m/s]
+  double time_to_go_s = 0;  ///< the strategy's estimate of the time to the meeting [s]
+  bool close_gripper = false;
+};
 /// A part's state change, with the parts not yet finished (the queue).
 struct PartStateRecord {
   struct Entry {
@@ -148,6 +162,10 @@ class RunRecording {
   /// every frame).
   void localizations(std::uint64_t t_ns, const std::string& frame_id,
                      const std::vector<LocalizationRecord>& blobs);
+  /// One period of an interception (/tracking/interception) and, in the 3-D view
+  /// (/tracking/scene), the estimated part, the tool's target and the predicted rendezvous (the
+  /// target carried on by its velocity for the time to go).
+  void interception(std::uint64_t t_ns, const InterceptionRecord& r);
   /// The grasp verifier's verdict (/grasp/verdict).
   void grasp_verdict(std::uint64_t t_ns, const std::string& type, int stable_pose,
                      const std::string& verdict, const std::string& action,
@@ -176,7 +194,8 @@ class RunRecording {
   ChannelId tf_ = 0, scene_ = 0, events_ = 0, outcomes_ = 0;
   ChannelId kinect_rgb_ = 0, kinect_depth_ = 0, kinect_cal_ = 0, webcam_rgb_ = 0, webcam_cal_ = 0,
             camera_tf_ = 0, detections_ = 0, kinect_ann_ = 0, det_scene_ = 0, sightings_ = 0,
-            localizations_ = 0, webcam_ann_ = 0, verdicts_ = 0, part_states_ = 0;
+            localizations_ = 0, webcam_ann_ = 0, verdicts_ = 0, part_states_ = 0,
+            interceptions_ = 0, intercept_scene_ = 0;
   CameraFrameCounts kinect_, webcam_;
   std::int64_t kinect_last_ns_ = -1, webcam_last_ns_ = -1;
   // the last frame the rate limit left out, recorded after all when the cell recognizes it

@@ -38,6 +38,8 @@ inline constexpr std::string_view kDetectionScene = "/detections/scene";
 inline constexpr std::string_view kGraspVerdict = "/grasp/verdict";
 inline constexpr std::string_view kPartStates = "/parts/state";
 inline constexpr std::string_view kKinectLocalizations = "/kinect/localizations";
+inline constexpr std::string_view kInterception = "/tracking/interception";
+inline constexpr std::string_view kInterceptionScene = "/tracking/scene";
 }  // namespace topics
 
 /// Channel of a trackpick.JointState (name, position [rad], velocity [rad/s], effort [N m]).
@@ -66,6 +68,9 @@ ChannelSpec webcam_sighting_channel();
 /// Channel of a trackpick.Localizations (the parts located in one Kinect frame of the eye-to-hand
 /// tracking: position, height and footprint of every blob).
 ChannelSpec localizations_channel();
+/// Channel of a trackpick.Interception (one period of a tracking interception: the filter's
+/// estimate of the part, the tool's target and the predicted rendezvous).
+ChannelSpec interception_channel();
 /// Channel of a trackpick.GraspVerdict (the grasp verifier's verdict after a grasp).
 ChannelSpec grasp_verdict_channel();
 /// Channel of a trackpick.PartState (one part's state change and the parts in flight).
