@@ -446,24 +446,71 @@ const char* op_name(std::uint8_t op) {
   }
 }
 
+// A file read at given offsets, in sequence where the reader goes front to back (one open stream,
+// a seek only where the position changes).
+class McapFileReader {
+ public:
+  explicit McapFileReader(const std::string& path) : in_(path, std::ios::binary) {
+    if (!in_) throw McapError("mcap " + path + ": cannot open");
+    in_.seekg(0, std::ios::end);
+    size_ = static_cast<std::uint64_t>(in_.tellg());
+    in_.seekg(0);
+  }
+  std::uint64_t size() const noexcept { return size_; }
+  bool read_at(std::uint64_t pos, std::uint8_t* dst, std::uint64_t n) {
+    if (pos > size_ || n > size_ - pos) return false;
+    if (pos != pos_) {
+      in_.clear();
+      in_.seekg(static_cast<std::streamoff>(pos));
+    }
+    in_.read(reinterpret_cast<char*>(dst), static_cast<std::streamsize>(n));
+    pos_ = pos + n;
+    if (!in_) {
+      pos_ = ~std::uint64_t{0};
+      return false;
+    }
+    return true;
+  }
+  /// CRC-32 of `n` bytes from `pos` (0 when they cannot be read), in pieces of 1 MiB.
+  std::uint32_t crc32_of(std::uint64_t pos, std::uint64_t n) {
+    std::vector<std::uint8_t> piece(std::min<std::uint64_t>(n, 1 << 20));
+    std::uint32_t crc = 0;
+    while (n > 0) {
+      const std::uint64_t k = std::min<std::uint64_t>(n, piece.size());
+      if (!read_at(pos, piece.data(), k)) return 0;
+      crc = crc32(crc, piece.data(), k);
+      pos += k;
+      n -= k;
+    }
+    return crc;
+  }
+
+ private:
+  std::ifstream in_;
+  std::uint64_t size_ = 0, pos_ = 0;
+};
+
 }  // namespace
 
 McapFileInfo read_mcap(const std::string& path,
                        const std::function<void(const McapMessage&)>& on_message) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw McapError("mcap " + path + ": cannot open");
-  const std::vector<std::uint8_t> f((std::istreambuf_iterator<char>(in)),
-                                    std::istreambuf_iterator<char>());
+  // the file is read record by record (a chunk at a time), never whole: a long run's
+  // recording is gigabytes
+  McapFileReader f(path);
   McapFileInfo info;
   info.file_bytes = f.size();
   auto fail = [&](std::uint64_t at, const std::string& what) {
     return McapError("mcap " + path + ": at byte " + std::to_string(at) + ": " + what);
   };
-  if (f.size() < 8 || !std::equal(kMagic.begin(), kMagic.end(), f.begin()))
-    throw fail(0, "not an MCAP file (bad leading magic)");
-  if (f.size() < 16 + 9 ||
-      !std::equal(kMagic.begin(), kMagic.end(), f.end() - static_cast<std::ptrdiff_t>(8)))
-    throw fail(f.size(), "no trailing magic: the file is truncated (writer did not finish)");
+  {
+    std::array<std::uint8_t, 8> magic{};
+    if (f.size() < 8 || !f.read_at(0, magic.data(), 8) ||
+        !std::equal(kMagic.begin(), kMagic.end(), magic.begin()))
+      throw fail(0, "not an MCAP file (bad leading magic)");
+    if (f.size() < 16 + 9 || !f.read_at(f.size() - 8, magic.data(), 8) ||
+        !std::equal(kMagic.begin(), kMagic.end(), magic.begin()))
+      throw fail(f.size(), "no trailing magic: the file is truncated (writer did not finish)");
+  }
 
   std::map<std::uint16_t, std::uint64_t> stat_counts;
   // the previous chunk's records, for checking its Message Index records
@@ -523,21 +570,26 @@ McapFileInfo read_mcap(const std::string& path,
     return c;
   };
 
-  std::size_t at = 8;
-  const std::size_t end = f.size() - 8;
+  std::uint64_t at = 8;
+  const std::uint64_t end = f.size() - 8;
   bool first = true, footer = false, in_summary = false, data_end = false;
+  std::vector<std::uint8_t> body;  // the current record's body
   while (at < end) {
     if (footer) throw fail(at, "records after the Footer");
     if (end - at < 9) throw fail(at, "record header truncated");
-    const std::uint8_t op = f[at];
+    std::array<std::uint8_t, 9> head{};
+    if (!f.read_at(at, head.data(), head.size())) throw fail(at, "cannot read the record header");
+    const std::uint8_t op = head[0];
     std::uint64_t len = 0;
-    for (int i = 0; i < 8; ++i) len |= static_cast<std::uint64_t>(f[at + 1 + i]) << (8 * i);
+    for (int i = 0; i < 8; ++i) len |= static_cast<std::uint64_t>(head[1 + i]) << (8 * i);
     if (len > end - at - 9)
       throw fail(at, std::string(op_name(op)) + " record length " + std::to_string(len) +
                          " runs past the end of the file");
+    body.resize(len);
+    if (!f.read_at(at + 9, body.data(), len)) throw fail(at, "cannot read the record");
     const std::string where =
         "mcap " + path + ": " + op_name(op) + " at byte " + std::to_string(at);
-    In r(f.data() + at + 9, len, where);
+    In r(body.data(), len, where);
     if (first && op != kHeader) throw fail(at, "the first record is not a Header");
     switch (op) {
       case kHeader:
@@ -665,7 +717,7 @@ McapFileInfo read_mcap(const std::string& path,
           throw fail(at, "Footer summary start points past the Footer");
         // CRC of the summary through the Footer's fields before the CRC
         if (summary_start != 0 && summary_crc != 0 &&
-            crc32(0, f.data() + summary_start, at + 1 + 8 + 16 - summary_start) != summary_crc)
+            f.crc32_of(summary_start, at + 1 + 8 + 16 - summary_start) != summary_crc)
           throw fail(at, "summary CRC mismatch (corrupt summary section)");
         info.has_summary = summary_start != 0;
         footer = true;
