@@ -12,6 +12,7 @@ static:                              # static fetching (libs/cell static_cell.hp
   frame_timeout_s: 1.0               # no new Kinect frame this long: camera failure
   beam_clear_timeout_s: 15.0         # after the belt restart the part must leave the beam within this
   recovery_lift_m: 0.08              # after a safety stop the tool first rises this much (clears the 15 mm rails and a standing part)
+  restart_on_way_back: false         # the belt restarts once the part is released and the arm leaves the platform (true: the next part comes while the arm goes back; the line cell's)
   default_belt_speed_mps: 0.08       # the belt speed when the cell file's conveyor.initial_speed_mps is 0
 recognition:                         # the recognizer at the light sensor (libs/perception recognizer.hpp)
   side_margin_m: 0.01                # its working area, the belt top, ends this far inside the belt's sides (the rails stay out)
@@ -61,6 +62,9 @@ pick_place:                          # grasp planning of the sequence (pick_plac
   open_while_moving: true            # the fingers open on the way to pre-pick, confirmed there (false: opened before the move)
   direct_to_pre_place: true          # post-pick straight to pre-place when the held part's checked path is clear (false: by the initial point)
   moving_part_allowance_s: 3.0       # a part on the running belt is kept clear of the way back from pre-place over this long after the move there (the place between)
+  quickest_place_yaw: false          # the part's yaw on the platform for the quickest transfer there and back (false: the spot's yaw, else the first reachable quarter turn)
+  narrow_place_open: false           # the fingers open at the place only as far as clears the part (part_clearance_m a side; false: to the grasp's opening)
+  narrow_pre_grasp: false            # the pre-grasp opening the narrowest that clears the part when the fingertips at pre-pick clear its top (false: the taught opening)
 tracking:                            # the tracking cycle, both sensors (tracking_cell.hpp)
   velocity_ratio: 1.4                # [-] tool speed cap while tracking = this x belt speed (§7.2 working limit); 0 = no cap; `--velocity-ratio` overrides it
   tool_speed_mps: 0.5                # tool speed limit while tracking (table 4-1: ~50 cm/s)

@@ -4,7 +4,7 @@
 # belt runs along +x. Every key as in data/cell.yaml; values marked "assumed" are not given by the
 # thesis.
 seed: 7
-tuning: cell_tuning.yaml        # the application's settings: static and tracking cycles, interception, eye in hand,
+tuning: line_cell_tuning.yaml   # the application's settings: static and tracking cycles, interception, eye in hand,
                                 # Kalman, segmentation, localization, part queue, grasp check (docs/configuration.md)
 physics:
   timestep_s: 0.001            # 1 kHz lockstep with the control core (design.md)

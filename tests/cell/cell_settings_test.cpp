@@ -80,6 +80,7 @@ void expect_same(const StaticCellConfig& a, const StaticCellConfig& b) {
   SAME(frame_timeout_s);
   SAME(beam_clear_timeout_s);
   SAME(recovery_lift_m);
+  SAME(restart_on_way_back);
   SAME(platform_names);
   SAME(verbose);
   SAME(unknown_frames_dir);
@@ -282,6 +283,9 @@ void expect_same(const SequenceConfig& a, const SequenceConfig& b) {
   SAME(open_while_moving);
   SAME(direct_to_pre_place);
   SAME(moving_part_allowance_s);
+  SAME(quickest_place_yaw);
+  SAME(narrow_place_open);
+  SAME(narrow_pre_grasp);
   ASSERT_EQ(a.place.size(), b.place.size());
 }
 

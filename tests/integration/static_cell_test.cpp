@@ -15,6 +15,7 @@
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/robot/data_path.hpp"
 #include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
@@ -58,6 +59,33 @@ TEST(StaticCell, TenPartsOfThreeTypesArePlacedOnTheirPlatformsWithoutCollisionOr
   EXPECT_EQ(j["seed"], o.seed);
   EXPECT_TRUE(std::filesystem::exists(art.report_html));
   EXPECT_TRUE(std::filesystem::exists(art.control_log));
+  std::filesystem::remove_all(o.out_dir);
+}
+
+// the line cell (data/line_cell.yaml): the platforms beside the belt, the belt restarted while the
+// arm goes back; every part fed reaches the sensor and is placed on its platform, no part is
+// touched, no collision, no safety stop, and the belt runs again before the arm is home (the cycle,
+// sensor to restart, ends before the record: the placement looked up after the way back)
+TEST(StaticCell, TheLineCellPlacesItsPartsBesideTheBeltWithoutCollision) {
+  RunOptions o;
+  o.parts = 4;
+  o.seed = trackpick::test::test_seed(1);
+  o.config = robot::data_path("line_cell.yaml");
+  o.out_dir = out_dir("line").string();
+  o.report = false;
+  const RunSummary s = run_cell(o, simcell::sim_backend_factory(), nullptr, {});
+  EXPECT_FALSE(s.interrupted) << s.stop_reason;
+  EXPECT_EQ(static_cast<int>(s.parts.size()), 4);
+  EXPECT_EQ(s.parts_placed_correct, 4);
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_EQ(s.part_contacts, 0);
+  EXPECT_EQ(s.safety_stops, 0);
+  for (const auto& p : s.parts) {
+    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type);
+    ASSERT_FALSE(p.states.empty());
+    EXPECT_GT(p.cycle_s, 0.0);
+    EXPECT_LT(p.arrival_s + p.cycle_s, p.states.back().t_s);  // restarted before the way back ended
+  }
   std::filesystem::remove_all(o.out_dir);
 }
 

@@ -58,6 +58,7 @@ std::vector<Field> static_fields() {
       TP_FIELD("static.frame_timeout_s", 0.1, 10.0, "s", statics.frame_timeout_s),
       TP_FIELD("static.beam_clear_timeout_s", 1.0, 300.0, "s", statics.beam_clear_timeout_s),
       TP_FIELD("static.recovery_lift_m", 0.0, 0.3, "m", statics.recovery_lift_m),
+      TP_FIELD("static.restart_on_way_back", 0, 1, "", statics.restart_on_way_back),
       TP_FIELD("static.default_belt_speed_mps", 0.01, 0.5, "m/s", default_belt_speed_mps),
   };
 }
@@ -122,6 +123,9 @@ std::vector<Field> pick_place_fields() {
       TP_FIELD("pick_place.direct_to_pre_place", 0, 1, "", sequence.direct_to_pre_place),
       TP_FIELD("pick_place.moving_part_allowance_s", 0.0, 20.0, "s",
                sequence.moving_part_allowance_s),
+      TP_FIELD("pick_place.quickest_place_yaw", 0, 1, "", sequence.quickest_place_yaw),
+      TP_FIELD("pick_place.narrow_place_open", 0, 1, "", sequence.narrow_place_open),
+      TP_FIELD("pick_place.narrow_pre_grasp", 0, 1, "", sequence.narrow_pre_grasp),
   };
 }
 
@@ -546,6 +550,9 @@ void SequenceTuning::apply(SequenceConfig& c) const noexcept {
   c.open_while_moving = open_while_moving;
   c.direct_to_pre_place = direct_to_pre_place;
   c.moving_part_allowance_s = moving_part_allowance_s;
+  c.quickest_place_yaw = quickest_place_yaw;
+  c.narrow_place_open = narrow_place_open;
+  c.narrow_pre_grasp = narrow_pre_grasp;
 }
 
 CellSettings::CellSettings() {

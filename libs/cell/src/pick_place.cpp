@@ -998,7 +998,18 @@ grasp::GraspChoice PickPlace::select_grasp(const std::string& type, const Pose& 
   }
   if (fingers_clear) *fingers_clear = true;
   if (opening_m) *opening_m = choice.grasp ? choice.grasp->opening_m : 0.0;
-  if (!choice.grasp || fingers_clear_of_rails(choice, choice.grasp->opening_m)) return choice;
+  if (!choice.grasp) return choice;
+  if (fingers_clear_of_rails(choice, choice.grasp->opening_m)) {
+    // the narrowest opening that still clears the part (a shorter close), when the fingertips
+    // at pre-pick are clear above the part's top (the joint move there keeps the path clearance)
+    if (config_.narrow_pre_grasp && opening_m &&
+        choice.grasp->approach_m - part_top_above_fingertips(type, choice, T_base_part) >=
+            2 * config_.path_clearance_m) {
+      const double w = std::max(min_opening(type, choice, T_base_part), hal::kGripperMinWidthM);
+      if (w < choice.grasp->opening_m && fingers_clear_of_rails(choice, w)) *opening_m = w;
+    }
+    return choice;
+  }
   // a part near a rail, in order of preference: an equivalent grasp turned about the approach axis
   // (the single finger A on the belt's side rather than over the rail) at the taught opening;
   // then narrower openings that still clear the part; then the same a little higher up the part
@@ -1048,17 +1059,42 @@ bool PickPlace::plan_place(const std::string& type, const grasp::GraspChoice& ch
     return false;
   }
   control::ArmKinematics kin(backend_.model());
+  const robot::RobotModel& model = backend_.model();
+  const control::JointMotionLimits lim = control::JointMotionLimits::from_model(model);
+  // where the transfer starts (quickest_place_yaw): the grasp's approach point as the arm reaches
+  // it from the initial point
+  JointVector q_lift;
+  const bool timed = config_.quickest_place_yaw &&
+                     solve_via_point(kin, model, choice.T_pre, config_.initial_q, q_lift);
   // the place and pre-place poses must be reachable before the part is picked: the part's yaw
   // on the platform is free, so other yaws are tried when the nominal one is out of reach (a
-  // symmetric equivalent of the recognized pose can turn the wrist beyond its limits)
+  // symmetric equivalent of the recognized pose can turn the wrist beyond its limits); with
+  // quickest_place_yaw every reachable one is timed and the quickest kept
+  double best_s = std::numeric_limits<double>::infinity();
+  PlacePlan best;
   for (const double off_deg : {0.0, 90.0, -90.0, 180.0, 45.0, -45.0, 135.0, -135.0}) {
-    plan.T_place = place_pose(type, choice, T_base_part, off_deg * M_PI / 180.0);
-    plan.T_pre_place = plan.T_place;
-    plan.T_pre_place.translation().z() += config_.pre_place_height_m;
+    PlacePlan p;
+    p.T_place = place_pose(type, choice, T_base_part, off_deg * M_PI / 180.0);
+    p.T_pre_place = p.T_place;
+    p.T_pre_place.translation().z() += config_.pre_place_height_m;
     JointVector q_pre, q_place;
-    if (solve_via_point(kin, backend_.model(), plan.T_pre_place, config_.initial_q, q_pre) &&
-        solve_via_point(kin, backend_.model(), plan.T_place, q_pre, q_place))
+    if (!solve_via_point(kin, model, p.T_pre_place, config_.initial_q, q_pre) ||
+        !solve_via_point(kin, model, p.T_place, q_pre, q_place))
+      continue;
+    if (!timed) {
+      plan = p;
       return true;
+    }
+    const double t_s =
+        joint_move_time(lim, q_lift, q_pre) + joint_move_time(lim, q_pre, config_.initial_q);
+    if (t_s < best_s) {
+      best_s = t_s;
+      best = p;
+    }
+  }
+  if (std::isfinite(best_s)) {
+    plan = best;
+    return true;
   }
   out.failure = PickFailure::unreachable;
   out.reason = "place: no reachable yaw on the platform for this grasp";
@@ -1124,6 +1160,18 @@ std::unique_ptr<CellTask> PickPlace::check_held_task(const PostPickContext& ctx,
 }
 
 namespace {
+
+// how far the fingers open to release the part: the grasp's opening, or (narrow_place_open) as far
+// as clears the held part by part_clearance_m a side, never wider than the grasp's
+double place_opening(const PickPlace& pp, const grasp::Grasp& g, const PickPlace::PlacePlan& plan) {
+  if (!pp.config().narrow_place_open) return g.opening_m;
+  grasp::GraspChoice at_place;
+  at_place.grasp = &g;
+  at_place.T_tool = plan.T_place;
+  at_place.T_pre = plan.T_pre_place;
+  const double w = pp.min_opening(g.part, at_place, plan.T_place * g.T_part_tool.inverse());
+  return w > 0 ? std::clamp(w, hal::kGripperMinWidthM, g.opening_m) : g.opening_m;
+}
 
 // steps 4-7 of the sequence with the part in the hand (place_held, place_task)
 std::vector<Stage> place_stages(const PickPlace& pp, CellBackend& backend,
@@ -1205,10 +1253,10 @@ std::vector<Stage> place_stages(const PickPlace& pp, CellBackend& backend,
     out.reached = PickStep::place;
     return r.prep_line(s, plan->T_place, "place");
   });
-  st.emplace_back([&backend, &g, mode](Runner& r, StageSkill& s) {
+  st.emplace_back([&pp, &backend, &g, plan, mode](Runner& r, StageSkill& s) {
     auto open =
         std::make_unique<control::GripperAction>(backend.gripper(), r.cfg.gripper_timeout_s);
-    (void)open->set_opening(g.opening_m, mode, g.force_n);
+    (void)open->set_opening(place_opening(pp, g, *plan), mode, g.force_n);
     r.prep_gripper(s, std::move(open), "place open");
     return true;
   });

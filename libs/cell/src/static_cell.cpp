@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 
 #include "trackpick/cell/camera_wait.hpp"
 #include "trackpick/cell/cell_recording.hpp"
@@ -334,6 +335,11 @@ class StaticCell::FetchFlow final : public CellTask {
   }
   Step wait_pop() {
     auto& conv = c_.backend_.conveyor();
+    if (next_arrival_) {  // came while the arm went back (restart_on_way_back)
+      const hal::LightEdge edge = *next_arrival_;
+      next_arrival_.reset();
+      return arrived(edge);
+    }
     hal::LightEdge edge;
     while (conv.pop_edge(edge))
       if (edge.blocked) return arrived(edge);
@@ -437,6 +443,15 @@ class StaticCell::FetchFlow final : public CellTask {
   Step pick() {
     const double wait = sequence_->tick();
     state(pick_state(out_.reached));
+    // the part released and the arm on its way back: the belt brings the next part meanwhile
+    if (c_.config_.restart_on_way_back && out_.reached == PickStep::back_to_initial &&
+        restart_s_ < 0) {
+      auto& conv = c_.backend_.conveyor();
+      (void)conv.set_speed(c_.config_.belt_speed_mps);
+      conv.start();
+      restart_s_ = now();
+      rec_.cycle_s = restart_s_ - rec_.arrival_s;
+    }
     if (!sequence_->finished()) return Step::wait(wait);
     sequence_.reset();
     const PickOutcome& out = out_;
@@ -540,10 +555,13 @@ class StaticCell::FetchFlow final : public CellTask {
   Step beam_test() {
     auto& conv = c_.backend_.conveyor();
     if (now() - beam0_ < c_.config_.beam_clear_timeout_s) {
-      if (conv.status().beam_blocked) return Step::wait(0.01);
+      // (a belt restarted on the way back: a rising edge since then is the next part's)
+      if (conv.status().beam_blocked && restart_s_ < 0) return Step::wait(0.01);
       hal::LightEdge edge;
-      while (conv.pop_edge(edge)) {
-      }
+      while (conv.pop_edge(edge))
+        if (restart_s_ >= 0 && edge.blocked &&
+            static_cast<double>(edge.stamp_ns) * 1e-9 >= restart_s_ && !next_arrival_)
+          next_arrival_ = edge;
     } else {
       ++summary_.failures[FailureCause::beam_blocked];
     }
@@ -566,6 +584,7 @@ class StaticCell::FetchFlow final : public CellTask {
   }
   Step finish_part() {
     c_.finish_part(summary_, rec_);
+    restart_s_ = -1;
     ++handled_;
     if (progress_) progress_(summary_);
     return go(S::next_part);
@@ -592,6 +611,8 @@ class StaticCell::FetchFlow final : public CellTask {
   std::unique_ptr<CellTask> gripper_;   // a gripper in fault re-activated
   PickOutcome recovered_;
   S after_recovery_ = S::restart;
+  double restart_s_ = -1;                       // the belt restarted on the way back [s] (or -1)
+  std::optional<hal::LightEdge> next_arrival_;  // the next part's edge seen meanwhile
   bool retry_ = false;
   int resolve_tries_ = 0;
 };
@@ -666,7 +687,8 @@ std::unique_ptr<CellTask> StaticCell::gripper_recovery() {
 }
 
 void StaticCell::finish_part(RunSummary& summary, PartRecord& rec) {
-  rec.cycle_s = backend_.time_s() - rec.arrival_s;
+  // (a cycle that ended with the belt restarted earlier keeps that time)
+  if (rec.cycle_s <= 0) rec.cycle_s = backend_.time_s() - rec.arrival_s;
   if (rec.outcome == PartOutcome::placed_correct && example_t0_ < 0) {
     example_t0_ = rec.arrival_s;
     example_t1_ = backend_.time_s();

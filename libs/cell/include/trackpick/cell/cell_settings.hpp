@@ -55,6 +55,9 @@ struct SequenceTuning {
   bool open_while_moving = SequenceConfig{}.open_while_moving;
   bool direct_to_pre_place = SequenceConfig{}.direct_to_pre_place;
   double moving_part_allowance_s = SequenceConfig{}.moving_part_allowance_s;
+  bool quickest_place_yaw = SequenceConfig{}.quickest_place_yaw;
+  bool narrow_place_open = SequenceConfig{}.narrow_place_open;
+  bool narrow_pre_grasp = SequenceConfig{}.narrow_pre_grasp;
   /// Into a sequence loaded from the cell file.
   void apply(SequenceConfig& sequence) const noexcept;
 };

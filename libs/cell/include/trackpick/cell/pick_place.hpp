@@ -103,6 +103,16 @@ struct SequenceConfig {
   /// A joint move to pre-pick ends this far inside every joint limit [deg] (the straight
   /// approach from there stays clear of them; else the line to pre-pick)
   double pre_pick_joint_margin_deg = 6.0;
+  /// The part's yaw on the platform (free) chosen for the quickest transfer there and back to the
+  /// initial point (the joint moves' rest-to-rest times; joint 7 unwound on the way there), rather
+  /// than the first reachable one of the spot's yaw and its quarter turns
+  bool quickest_place_yaw = false;
+  /// At the place the fingers open only as far as clears the part by `part_clearance_m` a side
+  /// (min_opening(); quicker), rather than to the grasp's taught opening
+  bool narrow_place_open = false;
+  /// The pre-grasp opening is the narrowest that clears the part by `part_clearance_m` a side
+  /// (min_opening(); a shorter close), rather than the grasp's taught opening (the rails allowing)
+  bool narrow_pre_grasp = false;
   std::vector<PlaceSpot> place;
   const PlaceSpot* spot(const std::string& type) const noexcept;
 };

@@ -41,6 +41,10 @@ struct StaticCellConfig {
   double beam_clear_timeout_s = 15.0;  ///< after restarting, the part must leave the beam
   double recovery_lift_m = 0.08;       ///< after a safety stop the tool first rises this much
                                        ///< (assumed: clears the 15 mm rails and a standing part)
+  /// The belt restarts once the part is released and the arm leaves the platform for the initial
+  /// point (the next part comes while the arm gets there; it is looked at with the arm home),
+  /// rather than once the arm is back at the initial point
+  bool restart_on_way_back = false;
   std::vector<std::string> platform_names;  ///< platform index → name (ground-truth check)
   bool verbose = false;                     ///< log every look and every step (diagnostics)
   /// When set, every look that ends "unknown" leaves its Kinect frame there as a snapshot that
