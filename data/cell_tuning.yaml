@@ -104,6 +104,7 @@ tracking:                            # the tracking cycle, both sensors (trackin
     ready_after_sensor_m: 0.15       # the arm waits for the next part tool down beside the belt this far past the light sensor (past where the Kinect looks, early in the window; assumed)
     ready_lateral_m: -0.22           # ... this far across from the belt's centre line, toward the arm (outside the parts' way, over the near rail's outside; assumed)
     ready_height_m: 0.08             # ... and this high above the belt (clear of a lying part; the tool-down reach ends about 0.13 m above it; assumed)
+    skip_initial_after_place: false  # after a place straight on from above the platform to the next part or the ready pose (false: back to the initial point first)
 interception:                        # the two strategies (libs/tracking interception.hpp)
   thesis:                            # §7.2: follow, one prediction, a fast move to the predicted grasp
     strike_after_sensor_m: 0.0       # the strike threshold this far downstream of the light sensor (seed 1 at ratio 1.4: 50/50 at 0, 49/50 at 0.10)

@@ -7,3 +7,6 @@ pick_place:
   narrow_pre_grasp: true             # the pre-grasp opening the narrowest that clears the part (part_clearance_m a side): a shorter close
 static:
   restart_on_way_back: true          # the belt restarts once the part is released and the arm leaves the platform (the next part comes meanwhile)
+tracking:
+  continuous:
+    skip_initial_after_place: true   # after a place straight on to the next part or the ready pose (not by the initial point)

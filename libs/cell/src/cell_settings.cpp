@@ -177,6 +177,8 @@ std::vector<Field> tracking_fields() {
                tracking.continuous.ready_lateral_m),
       TP_FIELD("tracking.continuous.ready_height_m", 0.03, 0.4, "m",
                tracking.continuous.ready_height_m),
+      TP_FIELD("tracking.continuous.skip_initial_after_place", 0, 1, "",
+               tracking.continuous.skip_initial_after_place),
   };
 }
 

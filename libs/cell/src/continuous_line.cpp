@@ -433,7 +433,8 @@ class TrackingCell::ArmJob final : public CellTask {
     }
     state(PartState::place);
     c_.keep_clear_of_belt_parts(p.f.arrival.part);
-    p.f.sequence = c_.pick_place_.place_task(*p.f.choice.grasp, p.f.plan, p.f.placed);
+    p.f.sequence = c_.pick_place_.place_task(*p.f.choice.grasp, p.f.plan, p.f.placed, 0.0,
+                                             !c_.config_.continuous.skip_initial_after_place);
     s_ = S::place;
     return Step::next();
   }

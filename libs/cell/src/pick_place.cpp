@@ -1176,8 +1176,8 @@ double place_opening(const PickPlace& pp, const grasp::Grasp& g, const PickPlace
 // steps 4-7 of the sequence with the part in the hand (place_held, place_task)
 std::vector<Stage> place_stages(const PickPlace& pp, CellBackend& backend,
                                 const SequenceConfig& config, const grasp::Grasp& g,
-                                std::shared_ptr<const PickPlace::PlacePlan> plan,
-                                PickOutcome& out) {
+                                std::shared_ptr<const PickPlace::PlacePlan> plan, PickOutcome& out,
+                                bool back_to_initial = true) {
   struct Shared {
     double t_pick = 0, peak_speed = 0;
     bool direct = false;  // post-pick straight to pre-place (no initial point between)
@@ -1265,8 +1265,9 @@ std::vector<Stage> place_stages(const PickPlace& pp, CellBackend& backend,
     out.reached = PickStep::post_place;
     return r.prep_line(s, plan->T_pre_place, "post-place");
   });
-  st.emplace_back([&backend, &config, &out, sh](Runner& r, StageSkill& s) {
+  st.emplace_back([&backend, &config, &out, sh, back_to_initial](Runner& r, StageSkill& s) {
     out.place_duration_s = backend.time_s() - sh->t_pick;
+    if (!back_to_initial) return true;  // the caller goes on from above the platform
     out.reached = PickStep::back_to_initial;
     return r.prep_joint_move(s, config.initial_q, "back to initial");
   });
@@ -1438,10 +1439,12 @@ bool PickPlace::place_held(const grasp::Grasp& g, const PlacePlan& plan, PickOut
 }
 
 std::unique_ptr<CellTask> PickPlace::place_task(const grasp::Grasp& g, const PlacePlan& plan,
-                                                PickOutcome& out, double motion_timeout_s) {
+                                                PickOutcome& out, double motion_timeout_s,
+                                                bool back_to_initial) {
   return std::make_unique<SequenceTask>(
       backend_, config_, out,
-      place_stages(*this, backend_, config_, g, std::make_shared<PlacePlan>(plan), out),
+      place_stages(*this, backend_, config_, g, std::make_shared<PlacePlan>(plan), out,
+                   back_to_initial),
       motion_timeout_s);
 }
 

@@ -368,8 +368,10 @@ class PickPlace {
   /// speed: the backend measures it only in its blocking run); `out.success` when done. `grasp`
   /// and `out` must outlive the task.
   /// `motion_timeout_s` > 0 bounds every motion instead of the sequence's own bound.
+  /// `back_to_initial` false: the task ends after post-place, above the platform.
   std::unique_ptr<CellTask> place_task(const grasp::Grasp& grasp, const PlacePlan& plan,
-                                       PickOutcome& out, double motion_timeout_s = 0.0);
+                                       PickOutcome& out, double motion_timeout_s = 0.0,
+                                       bool back_to_initial = true);
   /// Back to the initial point as a task (go_initial without blocking); `out` gets a failure.
   std::unique_ptr<CellTask> go_initial_task(PickOutcome& out);
   /// The grasp check (the post-pick check) of a part another scenario lifted (the eye-in-hand

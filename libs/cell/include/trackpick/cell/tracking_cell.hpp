@@ -91,6 +91,9 @@ struct ContinuousLineConfig {
   double ready_after_sensor_m = 0.15;
   double ready_lateral_m = -0.22;
   double ready_height_m = 0.08;
+  /// After a place the arm goes straight on from above the platform, to the next part or the
+  /// ready pose, rather than first back to the sequence's initial point
+  bool skip_initial_after_place = false;
 };
 
 /// Settings of the tracking cycle. Values without a thesis source are assumed (reason given).
