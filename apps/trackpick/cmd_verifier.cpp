@@ -6,8 +6,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "command.hpp"
 #include "trackpick/common/clock.hpp"
@@ -163,12 +166,20 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     const g::SkewEstimator est = g::SkewEstimator::train(f, gram, skew);
     const std::string est_path = g::skew_estimator_path(model_path);
     est.save(est_path);
-    for (const auto& r : est.regressors())
+    for (const auto& r : est.regressors()) {
       std::printf(
           "  skew %-22s ridge lambda %.3g on %d held images (|skew| <= %.1f deg): LOO RMSE %.2f "
           "deg, max %.2f deg\n",
           with_poses(r.part_type, r.stable_poses).c_str(), r.lambda, r.n_train, r.range_deg,
           r.loo_rmse_deg, r.loo_max_deg);
+      if (r.outline)
+        std::printf(
+            "  skew %-22s outline variant %d (slope %.3f, bias %+.2f deg): LOO RMSE %.2f deg, "
+            "max %.2f deg; labels: correct <= %.2f deg < skewed\n",
+            with_poses(r.part_type, r.stable_poses).c_str(), r.outline->variant, r.outline->slope,
+            r.outline->bias, r.outline->loo_rmse_deg, r.outline->loo_max_deg,
+            r.label_threshold_deg());
+    }
     std::printf("skew estimator written to %s\n", est_path.c_str());
   });
 
@@ -196,10 +207,20 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     const std::string skew_path = g::skew_estimator_path(va->model);
     if (!va->type.empty() && std::filesystem::exists(skew_path)) {
       const g::SkewEstimator est = g::SkewEstimator::load(skew_path);
-      if (est.find(va->type, va->pose)) {
+      if (const g::SkewRegressor* r = est.find(va->type, va->pose)) {
         std::vector<float> hog;
         g::HogExtractor(model.hog_layout()).compute(img.view(), hog);
-        std::printf("skew estimate %+.2f deg\n", est.estimate_deg(hog, va->type, va->pose));
+        const std::optional<double> o =
+            img.channels == 3 ? est.outline_estimate_deg(img.view(), va->type, va->pose)
+                              : std::nullopt;
+        if (o) {
+          std::printf("skew estimate %+.2f deg (outline)", *o);
+          if (v.label != g::GraspLabel::negative)
+            std::printf(": held %s", std::string(g::to_string(g::label_of(*o, *r))).c_str());
+          std::printf("\n");
+        } else {
+          std::printf("skew estimate %+.2f deg\n", est.estimate_deg(hog, va->type, va->pose));
+        }
       }
     }
   });
@@ -241,9 +262,23 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     const trackpick::Stopwatch sw;
     const Eigen::MatrixXd gram = g::linear_gram(f.X);
     const double gram_s = sw.seconds();
-    g::VerifierEvaluation e =
-        g::evaluate_loo(f, gram, params, {!ea->no_single, true},
-                        [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); });
+    g::LooOptions lo{!ea->no_single, true, {}, {}};
+    for (const auto& s : d.samples) lo.skew_deg.push_back(s.skew_deg);
+    // the outline variant per class from the other model's estimator (else chosen on this set)
+    const std::string skew_path =
+        ea->params_from.empty() ? std::string() : g::skew_estimator_path(ea->params_from);
+    if (!skew_path.empty() && std::filesystem::exists(skew_path)) {
+      const g::SkewEstimator est = g::SkewEstimator::load(skew_path);
+      for (const g::FeatureGroup& grp : g::grouping(f).groups) {
+        const g::SkewRegressor* r =
+            est.find(f.types[static_cast<std::size_t>(grp.type)],
+                     grp.stable_poses.empty() ? -1 : grp.stable_poses.front());
+        lo.outline_variant_of_group.push_back(r && r->outline ? r->outline->variant : -1);
+      }
+      std::printf("outline variants per class from %s\n", skew_path.c_str());
+    }
+    g::VerifierEvaluation e = g::evaluate_loo(
+        f, gram, params, lo, [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); });
     e.gram_s = gram_s;
     e.synthetic = d.synthetic;
     e.generator = d.generator;
@@ -251,14 +286,22 @@ const trackpick::app::CommandRegistrar reg(400, [](CLI::App& root) {
     std::printf("Gram matrix (%zu x %zu, once) %.1f s\n", d.samples.size(), d.samples.size(),
                 gram_s);
     // the wrong exact labels with what the manifest knows about them (to find out why)
-    for (const auto* list : {&e.intra_misses, &e.inter_misses})
+    const std::pair<const std::vector<g::VerifierEvaluation::Miss>*, const char*> lists[] = {
+        {&e.intra_misses, "intra"},
+        {&e.inter_misses, "inter"},
+        {&e.intra_angle_misses, "intra (outline angle)"},
+        {&e.inter_angle_misses, "inter (outline angle)"}};
+    for (const auto& [list, name] : lists)
       for (const auto& m : *list) {
         const g::GraspSample& s = d.samples[static_cast<std::size_t>(m.sample)];
+        const double est = e.angle_estimate.empty()
+                               ? std::numeric_limits<double>::quiet_NaN()
+                               : e.angle_estimate[static_cast<std::size_t>(m.sample)];
         std::printf(
-            "%s miss: %s %s -> %s (skew %.2f deg, offset %.1f/%.1f mm, light %.2f, noise %.1f)\n",
-            list == &e.intra_misses ? "intra" : "inter", s.file.c_str(),
-            std::string(g::to_string(m.truth)).c_str(),
-            std::string(g::to_string(m.predicted)).c_str(), s.skew_deg, 1e3 * s.offset_x_m,
+            "%s miss: %s %s -> %s (skew %.2f deg, estimated %.2f, offset %.1f/%.1f mm, light "
+            "%.2f, noise %.1f)\n",
+            name, s.file.c_str(), std::string(g::to_string(m.truth)).c_str(),
+            std::string(g::to_string(m.predicted)).c_str(), s.skew_deg, est, 1e3 * s.offset_x_m,
             1e3 * s.offset_y_m, s.light, s.noise_sigma);
       }
     if (!ea->json.empty()) {

@@ -21,6 +21,7 @@ trackpick_library(grasp
     src/verifier_pipeline.cpp
     src/verifier_synthetic.cpp
     src/operation_db.cpp
+    src/outline_angle.cpp
   PUBLIC_DEPS trackpick::common trackpick::hal
   PRIVATE_DEPS ${OpenCV_LIBS} "$<LINK_LIBRARY:WHOLE_ARCHIVE,${LIBSVM_STATIC_LIBRARY}>" nlohmann_json::nlohmann_json)
 target_include_directories(trackpick_grasp SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${LIBSVM_INCLUDE_DIR})

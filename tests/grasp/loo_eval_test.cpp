@@ -80,7 +80,7 @@ TEST(LooEval, EvaluationCountsEverySampleOnceAndWritesTheJsonKeys) {
   }
   const Eigen::MatrixXd gram = tg::linear_gram(f.X);
   const tg::VerifierEvaluation ev =
-      tg::evaluate_loo(f, gram, {tg::KernelType::linear, 10, 1, 1e-3}, {true, false});
+      tg::evaluate_loo(f, gram, {tg::KernelType::linear, 10, 1, 1e-3}, {true, false, {}, {}});
   ASSERT_EQ(ev.intra.size(), 2u);
   // 32 intra + 32 inter + 3 x 32 single-class trainings, one per fold
   EXPECT_EQ(ev.trainings, 32 + 32 + 96);

@@ -136,3 +136,88 @@ TEST(SkewEstimatorFile, ANumberOutOfRangeIsRefusedNotConverted) {
   EXPECT_NE(what.find(path), std::string::npos) << what;
   fs::remove(path);
 }
+
+// A class whose frames show a coloured part gets the outline estimator beside the ridge; it is
+// saved with its reference histogram and used when the frame is given; a file of format 1 (no
+// outline estimators) still loads.
+TEST(SkewEstimatorFile, TheOutlineEstimatorRoundTripsAndFormatOneStillLoads) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("trackpick_skew_outline_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  // 30 held frames of an orange plate turned by its skew over grey, 4 HOG-like values each
+  auto draw = [](double turn_deg) {
+    tg::Image8 img(tg::kWebcamWidth, tg::kWebcamHeight, 3);
+    const double c = std::cos(turn_deg * M_PI / 180), s = std::sin(turn_deg * M_PI / 180);
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) {
+        const double u = x - 320, v = y - 300, pu = c * u + s * v, pv = -s * u + c * v;
+        const bool part = std::abs(pu) <= 100 && std::abs(pv) <= 60;
+        std::uint8_t* p = &img.pixels[(static_cast<std::size_t>(y) * img.width + x) * 3];
+        p[0] = part ? 220 : 90;
+        p[1] = part ? 100 : 92;
+        p[2] = part ? 40 : 95;
+      }
+    return img;
+  };
+  tg::DatasetFeatures f;
+  f.types = {"plate"};
+  f.X.resize(30, 4);
+  std::vector<double> skew;
+  for (int i = 0; i < 30; ++i) {
+    const int kind = i % 3;
+    const double sk = kind == 0 ? 0.1 * (i % 7) - 0.3 : (kind == 1 ? 1 : -1) * (6.0 + i % 11);
+    skew.push_back(sk);
+    f.labels.push_back(static_cast<int>(kind == 0   ? tg::GraspLabel::correct
+                                        : kind == 1 ? tg::GraspLabel::clockwise
+                                                    : tg::GraspLabel::counter_clockwise));
+    f.type_of.push_back(0);
+    for (int d = 0; d < 4; ++d) f.X(i, d) = static_cast<float>(std::sin(1.7 * i + d));
+    const tg::Image8 img = draw(sk);
+    auto& o = f.outlines.emplace_back();
+    for (int v = 0; v < tg::kOutlineVariants; ++v)
+      o[static_cast<std::size_t>(v)] = tg::outline_histogram(img.view(), tg::outline_variant(v));
+  }
+  const tg::SkewEstimator est = tg::SkewEstimator::train(f, tg::linear_gram(f.X), skew);
+  ASSERT_EQ(est.regressors().size(), 1u);
+  const tg::SkewRegressor& r = est.regressors()[0];
+  ASSERT_TRUE(r.outline.has_value());  // four random values cannot follow the skew; the outline can
+  EXPECT_LT(r.outline->loo_rmse_deg, r.loo_rmse_deg);
+  EXPECT_NEAR(r.label_threshold_deg(), 0.5 * (0.3 + 6.0), 1e-9);
+  EXPECT_EQ(tg::label_of(2.0, r), tg::GraspLabel::correct);
+  EXPECT_EQ(tg::label_of(-4.0, r), tg::GraspLabel::counter_clockwise);
+
+  const std::string path = (dir / "m.skew").string();
+  est.save(path);
+  const tg::SkewEstimator back = tg::SkewEstimator::load(path);
+  ASSERT_TRUE(back.regressors()[0].outline.has_value());
+  EXPECT_EQ(back.regressors()[0].outline->reference, r.outline->reference);
+  EXPECT_EQ(back.regressors()[0].outline->variant, r.outline->variant);
+  const tg::Image8 fresh = draw(-11.5);
+  const std::vector<float> hog = {0.1f, 0.2f, 0.3f, 0.4f};
+  const double e = back.estimate_deg(hog, fresh.view(), "plate");
+  EXPECT_NEAR(e, est.estimate_deg(hog, fresh.view(), "plate"), 1e-12);
+  EXPECT_NEAR(e, -11.5, 1.0);
+  EXPECT_EQ(tg::label_of(e, back.regressors()[0]), tg::GraspLabel::counter_clockwise);
+
+  // format 1: the same header without skew ranges or outline, the weights only
+  {
+    std::ofstream out((dir / "v1.skew").string(), std::ios::binary);
+    const std::string payload(4 * sizeof(float), '\0');
+    std::uint64_t h = 1469598103934665603ull;
+    for (const char ch : payload) {
+      h ^= static_cast<unsigned char>(ch);
+      h *= 1099511628211ull;
+    }
+    out << "trackpick-skew 1\n{\"feature_size\": 4, \"scale\": 1.0, \"payload_bytes\": 16, "
+           "\"fnv1a64\": \""
+        << h
+        << "\", \"regressors\": [{\"part_type\": \"plate\", \"bias\": 1.5, \"lambda\": 1, "
+           "\"n_train\": 3, \"loo_rmse_deg\": 2, \"loo_max_deg\": 3, \"range_deg\": 9}]}\n"
+        << payload;
+  }
+  const tg::SkewEstimator v1 = tg::SkewEstimator::load((dir / "v1.skew").string());
+  ASSERT_EQ(v1.regressors().size(), 1u);
+  EXPECT_FALSE(v1.regressors()[0].outline.has_value());
+  EXPECT_DOUBLE_EQ(v1.estimate_deg(hog, fresh.view(), "plate"), 1.5);  // the ridge: 0 * x + bias
+  fs::remove_all(dir);
+}

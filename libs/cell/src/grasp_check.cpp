@@ -169,16 +169,25 @@ PostPickCheck GraspChecker::operator()(const PostPickContext& ctx) {
 void GraspChecker::classify(const PostPickContext& ctx, PostPickCheck& c) {
   const Stopwatch sw;
   grasp::GraspCheckResult result = grasp::GraspCheckResult::no_part;
+  double outline_skew_deg = std::numeric_limits<double>::quiet_NaN();
   try {
-    grasp::check_webcam_frame({frame_.rgb.data.data(), frame_.rgb.width, frame_.rgb.height, 3,
-                               static_cast<std::size_t>(frame_.rgb.width) * 3},
-                              "webcam frame");
-    hog_.compute({frame_.rgb.data.data(), frame_.rgb.width, frame_.rgb.height, 3,
-                  static_cast<std::size_t>(frame_.rgb.width) * 3},
-                 descriptor_);
+    const grasp::ImageView view{frame_.rgb.data.data(), frame_.rgb.width, frame_.rgb.height, 3,
+                                static_cast<std::size_t>(frame_.rgb.width) * 3};
+    grasp::check_webcam_frame(view, "webcam frame");
+    hog_.compute(view, descriptor_);
     const grasp::VerifierVerdict v =
         verifier_.model().classify_hog(descriptor_, ctx.type, ctx.stable_pose);
     result = static_cast<grasp::GraspCheckResult>(static_cast<int>(v.label));
+    // a class with an outline estimator: the classifier says whether a part is held, the
+    // outline's skew estimate how it is held (grasp::label_of)
+    const grasp::SkewRegressor* r = skew_ ? skew_->find(ctx.type, ctx.stable_pose) : nullptr;
+    if (result != grasp::GraspCheckResult::no_part && r && r->outline) {
+      if (const std::optional<double> s =
+              skew_->outline_estimate_deg(view, ctx.type, ctx.stable_pose)) {
+        outline_skew_deg = *s;
+        result = static_cast<grasp::GraspCheckResult>(static_cast<int>(grasp::label_of(*s, *r)));
+      }
+    }
   } catch (const Error& e) {
     spdlog::warn("grasp check: {}", e.what());
     c.verdict = "bad webcam frame";
@@ -189,7 +198,9 @@ void GraspChecker::classify(const PostPickContext& ctx, PostPickCheck& c) {
       result == grasp::GraspCheckResult::skewed_cw || result == grasp::GraspCheckResult::skewed_ccw;
   if (skewed) {
     if (skew_ && skew_->find(ctx.type, ctx.stable_pose)) {
-      double s = skew_->estimate_deg(descriptor_, ctx.type, ctx.stable_pose);
+      double s = std::isfinite(outline_skew_deg)
+                     ? outline_skew_deg
+                     : skew_->estimate_deg(descriptor_, ctx.type, ctx.stable_pose);
       // the estimate must agree with the classifier's side; a contradicting one is not used
       if ((result == grasp::GraspCheckResult::skewed_cw) != (s > 0))
         s = std::numeric_limits<double>::quiet_NaN();

@@ -2,12 +2,16 @@
 #include "trackpick/grasp/loo_eval.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "trackpick/common/check.hpp"
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/grasp/skew_estimator.hpp"
 
 namespace trackpick::grasp {
 
@@ -72,6 +76,144 @@ double PoseStats::substitution_rate() const { return ratio(ns, tp); }
 double PoseStats::accuracy() const { return ratio(tp + tn, tp + tn + fp + fn); }
 double PoseStats::strict_accuracy() const { return ratio(exact, total); }
 
+namespace {
+
+// the held images of group g with a measured skew
+std::vector<int> held_of_group(const DatasetFeatures& f, const Grouping& G, int g,
+                               const std::vector<double>& skew) {
+  std::vector<int> S;
+  for (std::size_t i = 0; i < f.labels.size(); ++i)
+    if (G.group_of[i] == g && static_cast<GraspLabel>(f.labels[i]) != GraspLabel::negative &&
+        std::isfinite(skew[i]))
+      S.push_back(static_cast<int>(i));
+  return S;
+}
+
+// leave-one-out estimates of the held images S by outline variant v, each NaN where its match
+// is below the least of the other images' leave-one-out matches less the margin (the fit
+// without it would not estimate it); all NaN where no fit can be made
+std::vector<double> outline_loo(const DatasetFeatures& f, const std::vector<int>& S,
+                                const std::vector<double>& skew, int v) {
+  std::vector<OutlineHistogram> h;
+  std::vector<double> y;
+  const std::unique_ptr<bool[]> ref(new bool[S.size()]);
+  for (std::size_t k = 0; k < S.size(); ++k) {
+    const auto i = static_cast<std::size_t>(S[k]);
+    h.push_back(f.outlines[i][static_cast<std::size_t>(v)]);
+    y.push_back(skew[i]);
+    ref[k] = static_cast<GraspLabel>(f.labels[i]) == GraspLabel::correct;
+  }
+  std::vector<double> est(S.size(), std::numeric_limits<double>::quiet_NaN());
+  try {
+    const OutlineLoo loo = outline_angle_loo(h, y, std::span<const bool>(ref.get(), S.size()), v);
+    for (std::size_t k = 0; k < S.size(); ++k) {
+      double least = 1;
+      for (std::size_t m = 0; m < S.size(); ++m)
+        if (m != k) least = std::min(least, loo.match[m]);
+      if (loo.match[k] >= least - kOutlineMatchMargin) est[k] = loo.estimate_deg[k];
+    }
+  } catch (const Error&) {
+  }
+  return est;
+}
+
+double rmse_of(const std::vector<double>& est, const std::vector<int>& S,
+               const std::vector<double>& skew) {
+  double sse = 0;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < S.size(); ++k) {
+    if (!std::isfinite(est[k])) continue;  // no estimate (no match): the classifier's label
+    const double e = est[k] - skew[static_cast<std::size_t>(S[k])];
+    sse += e * e;
+    ++n;
+  }
+  return n == 0 ? std::numeric_limits<double>::infinity() : std::sqrt(sse / static_cast<double>(n));
+}
+
+// the label a held image gets from its estimate: the threshold midway between the largest |skew|
+// called correct and the smallest called skewed among the class's other held images
+GraspLabel angle_label(const DatasetFeatures& f, const std::vector<int>& S,
+                       const std::vector<double>& skew, std::size_t k, double estimate) {
+  double correct_max = 0, skewed_min = std::numeric_limits<double>::infinity();
+  for (std::size_t m = 0; m < S.size(); ++m) {
+    if (m == k) continue;
+    const auto i = static_cast<std::size_t>(S[m]);
+    if (static_cast<GraspLabel>(f.labels[i]) == GraspLabel::correct)
+      correct_max = std::max(correct_max, std::abs(skew[i]));
+    else
+      skewed_min = std::min(skewed_min, std::abs(skew[i]));
+  }
+  SkewRegressor r;
+  r.correct_max_deg = correct_max;
+  r.skewed_min_deg = std::isfinite(skewed_min) ? skewed_min : correct_max;
+  return label_of(estimate, r);
+}
+
+void angle_tallies(const DatasetFeatures& f, const Grouping& G, const LooOptions& o,
+                   const std::vector<int>& intra_pred, const std::vector<int>& inter_pred,
+                   VerifierEvaluation& ev) {
+  const std::size_t n = f.labels.size();
+  if (o.skew_deg.size() != n)
+    throw Error("eval verifier: " + std::to_string(o.skew_deg.size()) + " skews for " +
+                std::to_string(n) + " samples");
+  if (!o.outline_variant_of_group.empty() && o.outline_variant_of_group.size() != G.groups.size())
+    throw Error("eval verifier: outline variants for " +
+                std::to_string(o.outline_variant_of_group.size()) + " classes, the set has " +
+                std::to_string(G.groups.size()));
+  ev.with_angle = true;
+  ev.intra_angle.assign(f.types.size(), {});
+  ev.inter_angle.assign(f.types.size(), {});
+  ev.angle_variant_by_group.assign(G.groups.size(), -1);
+  ev.angle_rmse_by_group.assign(G.groups.size(), 0.0);
+  ev.angle_estimate.assign(n, std::numeric_limits<double>::quiet_NaN());
+  std::vector<GraspLabel> by_angle(n, GraspLabel::negative);
+  std::vector<bool> has(n, false);
+  for (std::size_t g = 0; g < G.groups.size() && f.outlines.size() == n; ++g) {
+    const std::vector<int> S = held_of_group(f, G, static_cast<int>(g), o.skew_deg);
+    bool skewed = false;
+    for (const int i : S)
+      skewed |=
+          static_cast<GraspLabel>(f.labels[static_cast<std::size_t>(i)]) != GraspLabel::correct;
+    if (!skewed) continue;  // a yaw-symmetric part: the classifier's label stands
+    int v = o.outline_variant_of_group.empty() ? -2 : o.outline_variant_of_group[g];
+    std::vector<double> est;
+    double rmse = std::numeric_limits<double>::infinity();
+    for (int c = 0; c < kOutlineVariants; ++c) {
+      if (v != -2 && c != v) continue;
+      std::vector<double> e = outline_loo(f, S, o.skew_deg, c);
+      const double r = rmse_of(e, S, o.skew_deg);
+      if (r < rmse) {
+        rmse = r;
+        est = std::move(e);
+        ev.angle_variant_by_group[g] = c;
+      }
+    }
+    if (est.empty()) continue;
+    ev.angle_rmse_by_group[g] = rmse;
+    for (std::size_t k = 0; k < S.size(); ++k) {
+      const auto i = static_cast<std::size_t>(S[k]);
+      if (!std::isfinite(est[k])) continue;
+      ev.angle_estimate[i] = est[k];
+      by_angle[i] = angle_label(f, S, o.skew_deg, k, est[k]);
+      has[i] = true;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto truth = static_cast<GraspLabel>(f.labels[i]);
+    for (const bool intra : {true, false}) {
+      auto pred = static_cast<GraspLabel>(intra ? intra_pred[i] : inter_pred[i]);
+      if (pred != GraspLabel::negative && has[i]) pred = by_angle[i];
+      (intra ? ev.intra_angle : ev.inter_angle)[static_cast<std::size_t>(f.type_of[i])].add(truth,
+                                                                                            pred);
+      if (pred != truth)
+        (intra ? ev.intra_angle_misses : ev.inter_angle_misses)
+            .push_back({static_cast<int>(i), truth, pred});
+    }
+  }
+}
+
+}  // namespace
+
 VerifierEvaluation evaluate_loo(const DatasetFeatures& f, const Eigen::MatrixXd& gram,
                                 const SvmParams& params, const LooOptions& options,
                                 const std::function<void(const std::string&)>& log) {
@@ -116,9 +258,12 @@ VerifierEvaluation evaluate_loo(const DatasetFeatures& f, const Eigen::MatrixXd&
   }
   ev.intra_by_group.assign(G.groups.size(), {});
   const std::vector<LooFold> intra_folds = intra_class_folds(f, G);
+  std::vector<int> intra_pred(static_cast<std::size_t>(n), 0),
+      inter_pred(static_cast<std::size_t>(n), 0);
   Stopwatch sw;
   say("intra-class leave-one-out (" + std::to_string(n) + " folds)");
   run(intra_folds, f.labels, [&](int i, int pred) {
+    intra_pred[static_cast<std::size_t>(i)] = pred;
     ev.intra[f.type_of[i]].add(static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred));
     ev.intra_by_group[static_cast<std::size_t>(G.group_of[i])].add(
         static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred));
@@ -130,12 +275,17 @@ VerifierEvaluation evaluate_loo(const DatasetFeatures& f, const Eigen::MatrixXd&
   sw.reset();
   say("inter-class leave-one-out (" + std::to_string(n) + " folds)");
   run(inter_class_folds(f.labels.size()), f.labels, [&](int i, int pred) {
+    inter_pred[static_cast<std::size_t>(i)] = pred;
     ev.inter[f.type_of[i]].add(static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred));
     if (pred != f.labels[i])
       ev.inter_misses.push_back(
           {i, static_cast<GraspLabel>(f.labels[i]), static_cast<GraspLabel>(pred)});
   });
   ev.inter_s = sw.seconds();
+  if (!options.skew_deg.empty()) {
+    say("outline angle, leave-one-out per class");
+    angle_tallies(f, G, options, intra_pred, inter_pred, ev);
+  }
   sw.reset();
   if (options.single_class) {
     const auto& folds = intra_folds;
@@ -291,6 +441,21 @@ std::string format_tables(const VerifierEvaluation& ev) {
       out += b;
     }
   }
+  if (ev.with_angle) {
+    out +=
+        "\nWith the outline angle: held or not by the classifier, correct / cw / ccw by the\n"
+        "leave-one-out skew estimate of the part's outline (outline_angle.hpp)\n";
+    for (std::size_t g = 0; g < ev.groups.size() && g < ev.angle_variant_by_group.size(); ++g) {
+      if (ev.angle_variant_by_group[g] < 0) continue;
+      std::snprintf(b, sizeof b, "  %-24s outline variant %d, skew LOO RMSE %.2f deg\n",
+                    ev.groups[g].c_str(), ev.angle_variant_by_group[g], ev.angle_rmse_by_group[g]);
+      out += b;
+    }
+    out += '\n';
+    out += table("Intra-class statistics with the outline angle", ev.types, ev.intra_angle);
+    out += '\n';
+    out += table("Inter-class statistics with the outline angle", ev.types, ev.inter_angle);
+  }
   std::snprintf(
       b, sizeof b,
       "\ntime per image [ms]: HOG p50 %.2f p99 %.2f max %.2f | predict p50 %.3f p99 %.3f | "
@@ -320,6 +485,16 @@ std::string evaluation_json(const VerifierEvaluation& ev) {
                      {"gamma", ev.params.gamma}};
   j["intra"] = stats_json(ev.types, ev.intra);
   j["inter"] = stats_json(ev.types, ev.inter);
+  if (ev.with_angle) {
+    j["intra_angle"] = stats_json(ev.types, ev.intra_angle);
+    j["inter_angle"] = stats_json(ev.types, ev.inter_angle);
+    nlohmann::json classes = nlohmann::json::object();
+    for (std::size_t g = 0; g < ev.groups.size() && g < ev.angle_variant_by_group.size(); ++g)
+      if (ev.angle_variant_by_group[g] >= 0)
+        classes[ev.groups[g]] = {{"outline_variant", ev.angle_variant_by_group[g]},
+                                 {"skew_loo_rmse_deg", ev.angle_rmse_by_group[g]}};
+    j["angle_classes"] = classes;
+  }
   j["intra_by_pose_class"] = stats_json(ev.groups, ev.intra_by_group);
   nlohmann::json sc = nlohmann::json::object();
   for (std::size_t t = 0; t < ev.types.size(); ++t) {

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <memory>
 #include <sstream>
 
 #include "json_number.hpp"
@@ -18,7 +19,8 @@
 namespace trackpick::grasp {
 namespace {
 
-constexpr const char* kMagic = "trackpick-skew 1";
+constexpr const char* kMagic = "trackpick-skew 2";
+constexpr const char* kMagicV1 = "trackpick-skew 1";
 
 std::uint64_t fnv1a(const char* data, std::size_t n) {
   std::uint64_t h = 1469598103934665603ull;
@@ -29,7 +31,70 @@ std::uint64_t fnv1a(const char* data, std::size_t n) {
   return h;
 }
 
+// the labels' skew ranges of the held images S: largest |skew| called correct, smallest skewed
+void skew_ranges(const DatasetFeatures& f, const std::vector<int>& S,
+                 const std::vector<double>& skew_deg, SkewRegressor& r) {
+  double correct_max = 0, skewed_min = std::numeric_limits<double>::infinity();
+  for (const int i : S) {
+    const double a = std::abs(skew_deg[static_cast<std::size_t>(i)]);
+    if (static_cast<GraspLabel>(f.labels[static_cast<std::size_t>(i)]) == GraspLabel::correct)
+      correct_max = std::max(correct_max, a);
+    else
+      skewed_min = std::min(skewed_min, a);
+  }
+  r.correct_max_deg = correct_max;
+  r.skewed_min_deg = std::isfinite(skewed_min) ? skewed_min : correct_max;
+}
+
+// the outline estimator of the held images S, kept when its leave-one-out error beats the HOG
+// regression's (r.loo_rmse_deg); the variant with the smaller error of the two
+void fit_outline(const DatasetFeatures& f, const std::vector<int>& S,
+                 const std::vector<double>& skew_deg, SkewRegressor& r) {
+  if (f.outlines.size() != f.labels.size()) return;  // hand-built features: no outlines
+  std::vector<double> y;
+  std::vector<bool> ref_flags;
+  for (const int i : S) {
+    y.push_back(skew_deg[static_cast<std::size_t>(i)]);
+    ref_flags.push_back(static_cast<GraspLabel>(f.labels[static_cast<std::size_t>(i)]) ==
+                        GraspLabel::correct);
+  }
+  const std::unique_ptr<bool[]> ref(new bool[ref_flags.size()]);
+  std::copy(ref_flags.begin(), ref_flags.end(), ref.get());
+  const std::span<const bool> refs(ref.get(), ref_flags.size());
+  if (std::count(ref_flags.begin(), ref_flags.end(), true) < 2) return;
+  for (int v = 0; v < kOutlineVariants; ++v) {
+    std::vector<OutlineHistogram> h;
+    for (const int i : S)
+      h.push_back(f.outlines[static_cast<std::size_t>(i)][static_cast<std::size_t>(v)]);
+    double sse = 0, worst = 0, least_match = 1;
+    try {
+      const OutlineLoo loo = outline_angle_loo(h, y, refs, v);
+      for (std::size_t k = 0; k < y.size(); ++k) {
+        const double e = loo.estimate_deg[k] - y[k];
+        sse += e * e;
+        worst = std::max(worst, std::abs(e));
+        least_match = std::min(least_match, loo.match[k]);
+      }
+    } catch (const Error&) {
+      continue;  // no turn to fit (the outlines do not change): this variant cannot estimate
+    }
+    const double rmse = std::sqrt(sse / static_cast<double>(y.size()));
+    const double to_beat = r.outline ? r.outline->loo_rmse_deg : r.loo_rmse_deg;
+    if (!(rmse < to_beat)) continue;
+    OutlineAngle a = fit_outline_angle(h, y, refs, v);
+    a.loo_rmse_deg = rmse;
+    a.loo_max_deg = worst;
+    a.min_match = std::max(0.0, least_match - kOutlineMatchMargin);
+    r.outline = a;
+  }
+}
+
 }  // namespace
+
+GraspLabel label_of(double skew_deg, const SkewRegressor& r) {
+  if (!(std::abs(skew_deg) > r.label_threshold_deg())) return GraspLabel::correct;
+  return skew_deg > 0 ? GraspLabel::clockwise : GraspLabel::counter_clockwise;
+}
 
 SkewEstimator SkewEstimator::train(const DatasetFeatures& f, const Eigen::MatrixXd& gram,
                                    const std::vector<double>& skew_deg,
@@ -117,6 +182,8 @@ SkewEstimator SkewEstimator::train(const DatasetFeatures& f, const Eigen::Matrix
     best.bias = y_mean - static_cast<double>(w.dot(x_mean));
     best.n_train = static_cast<int>(n);
     best.range_deg = y.cwiseAbs().maxCoeff();
+    skew_ranges(f, S, skew_deg, best);
+    fit_outline(f, S, skew_deg, best);
     est.regressors_.push_back(std::move(best));
   }
   return est;
@@ -147,25 +214,59 @@ double SkewEstimator::estimate_deg(std::span<const float> hog, const std::string
   return s * scale_ + r->bias;
 }
 
+std::optional<double> SkewEstimator::outline_estimate_deg(const ImageView& frame,
+                                                          const std::string& part_type,
+                                                          int stable_pose) const {
+  const SkewRegressor* r = find(part_type, stable_pose);
+  if (!r || !r->outline) return std::nullopt;
+  const double s =
+      r->outline->estimate_deg(outline_histogram(frame, outline_variant(r->outline->variant)));
+  if (!std::isfinite(s)) return std::nullopt;
+  return s;
+}
+
+double SkewEstimator::estimate_deg(std::span<const float> hog, const ImageView& frame,
+                                   const std::string& part_type, int stable_pose) const {
+  if (const std::optional<double> s = outline_estimate_deg(frame, part_type, stable_pose))
+    return *s;
+  return estimate_deg(hog, part_type, stable_pose);
+}
+
 void SkewEstimator::save(const std::string& path) const {
   std::string payload;
-  for (const auto& r : regressors_)
+  for (const auto& r : regressors_) {
     payload.append(reinterpret_cast<const char*>(r.w.data()), r.w.size() * sizeof(float));
+    if (r.outline)
+      payload.append(reinterpret_cast<const char*>(r.outline->reference.data()),
+                     r.outline->reference.size() * sizeof(float));
+  }
   nlohmann::json h;
   h["feature_size"] = dim_;
   h["scale"] = scale_;
   h["payload_bytes"] = payload.size();
   h["fnv1a64"] = std::to_string(fnv1a(payload.data(), payload.size()));
   h["regressors"] = nlohmann::json::array();
-  for (const auto& r : regressors_)
-    h["regressors"].push_back({{"part_type", r.part_type},
-                               {"stable_poses", r.stable_poses},
-                               {"bias", r.bias},
-                               {"lambda", r.lambda},
-                               {"n_train", r.n_train},
-                               {"loo_rmse_deg", r.loo_rmse_deg},
-                               {"loo_max_deg", r.loo_max_deg},
-                               {"range_deg", r.range_deg}});
+  for (const auto& r : regressors_) {
+    nlohmann::json j = {{"part_type", r.part_type},
+                        {"stable_poses", r.stable_poses},
+                        {"bias", r.bias},
+                        {"lambda", r.lambda},
+                        {"n_train", r.n_train},
+                        {"loo_rmse_deg", r.loo_rmse_deg},
+                        {"loo_max_deg", r.loo_max_deg},
+                        {"range_deg", r.range_deg},
+                        {"correct_max_deg", r.correct_max_deg},
+                        {"skewed_min_deg", r.skewed_min_deg}};
+    if (r.outline)
+      j["outline"] = {{"variant", r.outline->variant},
+                      {"slope", r.outline->slope},
+                      {"bias", r.outline->bias},
+                      {"n_train", r.outline->n_train},
+                      {"loo_rmse_deg", r.outline->loo_rmse_deg},
+                      {"loo_max_deg", r.outline->loo_max_deg},
+                      {"min_match", r.outline->min_match}};
+    h["regressors"].push_back(std::move(j));
+  }
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) throw Error("cannot write skew estimator " + path);
   out << kMagic << "\n" << h.dump() << "\n";
@@ -180,7 +281,7 @@ SkewEstimator SkewEstimator::load(const std::string& path) {
                 ": cannot open (make it with `trackpick train-verifier`)");
   std::string magic, header;
   std::getline(in, magic);
-  if (magic != kMagic)
+  if (magic != kMagic && magic != kMagicV1)
     throw Error("skew estimator " + path + ": not a skew estimator file (line 1 is not '" + kMagic +
                 "')");
   std::getline(in, header);
@@ -205,6 +306,13 @@ SkewEstimator SkewEstimator::load(const std::string& path) {
     if (std::to_string(fnv1a(payload.data(), bytes)) != h.at("fnv1a64").get<std::string>())
       throw Error("skew estimator " + path + ": checksum mismatch (corrupt file)");
     std::size_t off = 0;
+    // the next n float32 of the payload into dst (off <= bytes; no product to wrap)
+    auto take = [&](float* dst, std::size_t n, const char* what) {
+      if (n > (bytes - off) / sizeof(float))
+        throw Error("skew estimator " + path + ": payload shorter than its " + what);
+      std::memcpy(dst, payload.data() + off, n * sizeof(float));
+      off += n * sizeof(float);
+    };
     for (const auto& j : h.at("regressors")) {
       SkewRegressor r;
       r.part_type = j.at("part_type").get<std::string>();
@@ -215,11 +323,30 @@ SkewEstimator SkewEstimator::load(const std::string& path) {
       r.loo_rmse_deg = json_number<double>(j.at("loo_rmse_deg"));
       r.loo_max_deg = json_number<double>(j.at("loo_max_deg"));
       r.range_deg = json_number<double>(j.at("range_deg"));
-      if (est.dim_ > (bytes - off) / sizeof(float))  // (off <= bytes; no product to wrap)
+      if (j.contains("correct_max_deg")) {
+        r.correct_max_deg = json_number<double>(j.at("correct_max_deg"));
+        r.skewed_min_deg = json_number<double>(j.at("skewed_min_deg"));
+      }
+      if (est.dim_ > bytes / sizeof(float))
         throw Error("skew estimator " + path + ": payload shorter than its regressors");
       r.w.resize(est.dim_);
-      std::memcpy(r.w.data(), payload.data() + off, est.dim_ * sizeof(float));
-      off += est.dim_ * sizeof(float);
+      take(r.w.data(), est.dim_, "regressors");
+      if (j.contains("outline")) {
+        const auto& o = j.at("outline");
+        OutlineAngle a;
+        a.variant = json_number<int>(o.at("variant"));
+        if (a.variant < 0 || a.variant >= kOutlineVariants)
+          throw Error("skew estimator " + path + ": outline variant " + std::to_string(a.variant) +
+                      " unknown");
+        a.slope = json_number<double>(o.at("slope"));
+        a.bias = json_number<double>(o.at("bias"));
+        a.n_train = json_number<int>(o.at("n_train"));
+        a.loo_rmse_deg = json_number<double>(o.at("loo_rmse_deg"));
+        a.loo_max_deg = json_number<double>(o.at("loo_max_deg"));
+        a.min_match = json_number<double>(o.at("min_match"));
+        take(a.reference.data(), a.reference.size(), "outline references");
+        r.outline = a;
+      }
       est.regressors_.push_back(std::move(r));
     }
     if (off != bytes)

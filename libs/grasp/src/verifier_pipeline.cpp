@@ -36,6 +36,12 @@ DatasetFeatures extract_features(const GraspDataset& ds, const HogLayout& layout
     hog.compute(img.view(), d);
     f.hog_ms.push_back(sw.micros() * 1e-3);
     f.hog_cpu_ms.push_back(process_cpu_ms() - cpu0);
+    auto& outline = f.outlines.emplace_back();
+    for (int v = 0; v < kOutlineVariants; ++v)
+      if (img.channels == 3)
+        outline[static_cast<std::size_t>(v)] = outline_histogram(img.view(), outline_variant(v));
+      else
+        outline[static_cast<std::size_t>(v)].fill(0.0f);
     f.X.row(i) =
         Eigen::Map<const Eigen::RowVectorXf>(d.data(), static_cast<Eigen::Index>(d.size())) *
         static_cast<float>(f.scale);

@@ -80,6 +80,16 @@ struct VerifierEvaluation {
     GraspLabel truth, predicted;
   };
   std::vector<Miss> intra_misses, inter_misses;
+  /// With the outline angle (LooOptions::skew_deg given): the classifier's held / not held, and
+  /// for a held image of a class with an outline estimator, the label its leave-one-out skew
+  /// estimate gives (label_of); per type, the misses, and per class the variant used and the
+  /// estimate's leave-one-out RMS error [deg] (-1 / 0 where the class has none).
+  bool with_angle = false;
+  std::vector<PoseStats> intra_angle, inter_angle;
+  std::vector<Miss> intra_angle_misses, inter_angle_misses;
+  std::vector<int> angle_variant_by_group;
+  std::vector<double> angle_rmse_by_group;
+  std::vector<double> angle_estimate;  ///< per sample its leave-one-out estimate (NaN: none)
   int trainings = 0;
   bool synthetic = false;
   std::string generator;
@@ -89,6 +99,13 @@ struct VerifierEvaluation {
 struct LooOptions {
   bool single_class = true;    ///< table 7-1 (three +1/-1 models per type)
   bool time_per_image = true;  ///< train the final per-type classifiers and time prediction
+  /// per sample its measured skew (NaN for negatives); empty: no outline-angle tallies
+  std::vector<double> skew_deg;
+  /// per group of grouping(features) the outline variant to use (-1: none, the classifier's
+  /// label stands); empty: per class the variant with the smaller leave-one-out error on the
+  /// evaluated set itself (a selection on the test data: pass the variants of a model trained on
+  /// another set to avoid it)
+  std::vector<int> outline_variant_of_group;
 };
 
 /// Runs all leave-one-out evaluations with fixed `params`. `gram` = linear_gram(features.X).

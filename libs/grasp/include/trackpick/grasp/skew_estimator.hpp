@@ -4,16 +4,24 @@
 /// gives its side). One regressor per part type and stable-pose class, trained on the held images
 /// of a dataset against their measured skew (`skew_deg` of the manifest), the ridge weight chosen
 /// by exact leave-one-out error (closed form of the hat matrix). Types without skewed images (the
-/// hub: a solid of revolution about its grasp axis) get none.
+/// hub: a solid of revolution about its grasp axis) get none. Beside it, each class gets the
+/// outline estimator (outline_angle.hpp) when that one's leave-one-out error is the smaller; the
+/// estimate then comes from the frame's outline, and the estimate's side and size decide the
+/// grasp's label (label_of): the classifier says only whether a part is held.
 ///
-/// File: line 1 "trackpick-skew 1", line 2 JSON header (feature size, scaling, per type: bias,
-/// ridge weight, training count, LOO RMSE; payload size and FNV-1a 64 checksum), then one float32
-/// little-endian weight row per type over the scaled HOG (`hog_scale_factor`).
+/// File: line 1 "trackpick-skew 2", line 2 JSON header (feature size, scaling, per class: bias,
+/// ridge weight, training count, LOO RMSE, the labels' skew ranges, the outline estimator's
+/// variant, slope, bias and LOO figures; payload size and FNV-1a 64 checksum), then per class one
+/// float32 little-endian weight row over the scaled HOG (`hog_scale_factor`) followed, when it has
+/// an outline estimator, by its reference histogram (kOutlineBins float32). Files of format 1 (no
+/// outline estimators, no skew ranges) load as before.
 #include <Eigen/Core>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "trackpick/grasp/outline_angle.hpp"
 #include "trackpick/grasp/verifier_pipeline.hpp"
 
 namespace trackpick::grasp {
@@ -26,10 +34,20 @@ struct SkewRegressor {
   double bias = 0;
   double lambda = 0;  ///< ridge weight chosen by leave-one-out
   int n_train = 0;
-  double loo_rmse_deg = 0;  ///< leave-one-out RMS error of the chosen lambda [deg]
-  double loo_max_deg = 0;   ///< leave-one-out largest |error| [deg]
-  double range_deg = 0;     ///< largest |skew| seen in training [deg]
+  double loo_rmse_deg = 0;     ///< leave-one-out RMS error of the chosen lambda [deg]
+  double loo_max_deg = 0;      ///< leave-one-out largest |error| [deg]
+  double range_deg = 0;        ///< largest |skew| seen in training [deg]
+  double correct_max_deg = 2;  ///< largest |skew| of a correctly held training image [deg]
+  double skewed_min_deg = 5;   ///< smallest |skew| of a skewed training image [deg]
+  /// the class's outline estimator, when its leave-one-out error beat the HOG regression's
+  std::optional<OutlineAngle> outline;
+
+  /// The |skew| that separates correct from skewed: midway between the two training ranges.
+  double label_threshold_deg() const { return 0.5 * (correct_max_deg + skewed_min_deg); }
 };
+
+/// The label of a held part skewed by `skew_deg` under `r`'s threshold: correct, cw (> 0), ccw.
+GraspLabel label_of(double skew_deg, const SkewRegressor& r);
 
 /// The skew estimators of a verifier.
 class SkewEstimator {
@@ -52,6 +70,14 @@ class SkewEstimator {
   /// @throws Error when find(part_type, stable_pose) is null or hog has the wrong size.
   double estimate_deg(std::span<const float> hog, const std::string& part_type,
                       int stable_pose = -1) const;
+  /// The outline estimator's estimate [deg] from an RGB frame; nullopt when the class has no
+  /// outline estimator or the frame's outline does not match it (OutlineAngle::min_match).
+  std::optional<double> outline_estimate_deg(const ImageView& frame, const std::string& part_type,
+                                             int stable_pose = -1) const;
+  /// The same from the frame as well: by the outline estimator where it gives one, else by the
+  /// HOG regression.
+  double estimate_deg(std::span<const float> hog, const ImageView& frame,
+                      const std::string& part_type, int stable_pose = -1) const;
   const std::vector<SkewRegressor>& regressors() const { return regressors_; }
   double scale_factor() const { return scale_; }
 

@@ -1,12 +1,14 @@
 #pragma once
 /// @file Dataset -> HOG features -> trained VerifierModel (`trackpick train-verifier`).
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "trackpick/grasp/hog_features.hpp"
+#include "trackpick/grasp/outline_angle.hpp"
 #include "trackpick/grasp/svm_model.hpp"
 #include "trackpick/grasp/svm_train.hpp"
 #include "trackpick/grasp/verifier_dataset.hpp"
@@ -32,6 +34,9 @@ struct DatasetFeatures {
   std::vector<int> stable_pose_of;   ///< stable pose per sample (-1: not recorded)
   std::vector<double> hog_ms;        ///< resize + HOG time per image [ms] (image decoding excluded)
   std::vector<double> hog_cpu_ms;    ///< the same as process CPU time [ms] (all threads of OpenCV)
+  /// the part's outline histogram per sample, one per outline_variant() (all zero for a grey
+  /// frame; empty for hand-built features)
+  std::vector<std::array<OutlineHistogram, kOutlineVariants>> outlines;
   double scale = 1;
   HogLayout layout;
 };
@@ -39,7 +44,8 @@ struct DatasetFeatures {
 /// Process CPU time [ms] (CLOCK_PROCESS_CPUTIME_ID): the cost of a step on a shared machine.
 double process_cpu_ms();
 
-/// Loads every image (each must be a 640x480 webcam frame) and computes its HOG.
+/// Loads every image (each must be a 640x480 webcam frame) and computes its HOG and outline
+/// histograms.
 /// `progress(done, total)` may be empty. Throws Error naming a bad image.
 DatasetFeatures extract_features(const GraspDataset& dataset, const HogLayout& layout = {},
                                  const std::function<void(int, int)>& progress = {});
