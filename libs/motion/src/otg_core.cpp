@@ -83,29 +83,52 @@ void brake_velocity(const DofInput& in, Profile& b) {
 // and at (root -1: the lower vertex, a shallow / \ that is longer than the \ / of the other
 // orientation's upper root): both are ends of the realizable durations (between them, and
 // beyond the longer, the fixed-duration family may have no profile)
-bool velocity_min(const DofInput& in, const KinState& s, double dir, double root, Candidate& out) {
+// (every such profile of both orientations, in the order upper roots first, each orientation
+// +1 before -1; the vertex equation is solved once per orientation)
+int velocity_min(const DofInput& in, const KinState& s, Candidate* out) {
   const double J = in.jmax;
-  const double a0 = dir * s.a, at = dir * in.at, dv = dir * (in.vt - s.v);
-  const double A = dir > 0 ? in.amax : -in.amin;
-  const double q = J * dv + (a0 * a0 + at * at) / 2.0;
-  if (q < 0.0) return false;
-  const double al = root * std::sqrt(q);
-  if (al < std::max(a0, at) - 1e-12 * (1.0 + std::abs(al))) return false;
-  if (root < 0.0 && !(al < 0.0)) return false;  // a double root is the upper one
-  out = Candidate{};
-  if (al > A) {
-    out.t[0] = (A - a0) / J;
-    out.t[1] = (dv - (2 * A * A - a0 * a0 - at * at) / (2 * J)) / A;
-    out.t[2] = (A - at) / J;
-  } else {
-    out.t[0] = std::max(0.0, (al - a0) / J);
-    out.t[2] = std::max(0.0, (al - at) / J);
+  struct Side {
+    double dir, a0, at, dv, A, sq, amx;
+    bool real;
+  } side[2];
+  for (int d = 0; d < 2; ++d) {
+    Side& e = side[d];
+    e.dir = d == 0 ? 1.0 : -1.0;
+    e.a0 = e.dir * s.a;
+    e.at = e.dir * in.at;
+    e.dv = e.dir * (in.vt - s.v);
+    e.A = e.dir > 0 ? in.amax : -in.amin;
+    const double q = J * e.dv + (e.a0 * e.a0 + e.at * e.at) / 2.0;
+    e.real = !(q < 0.0);
+    e.sq = e.real ? std::sqrt(q) : 0.0;
+    e.amx = std::max(e.a0, e.at);
   }
-  if (out.t[1] < 0.0) return false;
-  out.j[0] = dir * J;
-  out.j[2] = -dir * J;
-  out.duration = out.t[0] + out.t[1] + out.t[2];
-  return true;
+  int n = 0;
+  for (int r = 0; r < 4; ++r) {
+    const Side& e = side[r % 2];
+    if (!e.real) continue;
+    const bool lower = r >= 2;
+    const double al = lower ? -e.sq : e.sq;
+    if (al < e.amx - 1e-12 * (1.0 + std::abs(al))) continue;
+    if (lower && !(al < 0.0)) continue;  // a double root is the upper one
+    const double a0 = e.a0, at = e.at, A = e.A;
+    Candidate& c = out[n];
+    c = Candidate{};
+    if (al > A) {
+      c.t[0] = (A - a0) / J;
+      c.t[1] = (e.dv - (2 * A * A - a0 * a0 - at * at) / (2 * J)) / A;
+      c.t[2] = (A - at) / J;
+    } else {
+      c.t[0] = std::max(0.0, (al - a0) / J);
+      c.t[2] = std::max(0.0, (al - at) / J);
+    }
+    if (c.t[1] < 0.0) continue;
+    c.j[0] = e.dir * J;
+    c.j[2] = -e.dir * J;
+    c.duration = c.t[0] + c.t[1] + c.t[2];
+    ++n;
+  }
+  return n;
 }
 
 // fixed duration T: ramp a0 -> alpha (jerk sign s1), plateau, ramp alpha -> at (sign s2)
@@ -326,10 +349,17 @@ namespace {
 // different DoFs (or of a re-plan) that agree up to the solver's rounding must not be told apart
 constexpr double match_tol(double T) { return 1e-10 + 1e-12 * T; }
 
-// sorts candidates by duration and drops duplicates; returns the new count
+// sorts candidates by duration and drops duplicates; returns the new count. An insertion sort
+// (what std::sort does for the few candidates a DoF has, the same order), but a candidate already
+// in place is not moved out and back: most arrive nearly sorted
 int sort_unique(Candidate* c, int n) {
-  std::sort(c, c + n,
-            [](const Candidate& a, const Candidate& b) { return a.duration < b.duration; });
+  for (int i = 1; i < n; ++i) {
+    if (!(c[i].duration < c[i - 1].duration)) continue;
+    const Candidate x = c[i];
+    int k = i;
+    for (; k > 0 && x.duration < c[k - 1].duration; --k) c[k] = c[k - 1];
+    c[k] = x;
+  }
   int m = n > 0 ? 1 : 0;
   for (int i = 1; i < n; ++i) {
     if (c[i].duration - c[m - 1].duration > 1e-9 * (1.0 + c[i].duration)) c[m++] = c[i];
@@ -371,20 +401,24 @@ void blocked_between(const DofInput& in, Interface interface, const KinState& s,
     }
     return;
   }
+  // the candidates are sorted: the few boundary durations are inserted into their order
   double ends[DofWork::kMaxCand + 4];
   int ne = 0;
   for (int i = first; i < m; ++i) ends[ne++] = cand[i].duration;
   for (int i = 0; i < n_bound; ++i) {
-    if (bounds[i] > cand[0].duration) ends[ne++] = bounds[i];
+    if (!(bounds[i] > cand[0].duration)) continue;
+    int k = ne++;
+    for (; k > 0 && bounds[i] < ends[k - 1]; --k) ends[k] = ends[k - 1];
+    ends[k] = bounds[i];
   }
-  std::sort(ends, ends + ne);
   for (int i = 0; i + 1 < ne; ++i) {
     const double lo = ends[i], hi = ends[i + 1];
     if (hi - lo <= 1e-9 * (1.0 + hi)) continue;
     const double mid = 0.5 * (lo + hi);
     const int known = interface == Interface::Velocity ? velocity_realizable(in, s, mid) : 0;
+    if (known > 0) continue;
     Candidate c;
-    if (known < 0 || (known == 0 && !fixed_duration(in, interface, s, mid, c, true)))
+    if (known < 0 || !fixed_duration(in, interface, s, mid, c, true))
       add_blocked(w, tb + lo, tb + hi);
   }
 }
@@ -457,10 +491,8 @@ bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked
       }
     }
   } else {
-    for (int d = 0; d < 4 && w.n_cand < DofWork::kMaxCand; ++d) {
-      if (velocity_min(in, s, d % 2 == 0 ? 1.0 : -1.0, d < 2 ? 1.0 : -1.0, w.cand[w.n_cand]))
-        ++w.n_cand;
-    }
+    static_assert(DofWork::kMaxCand >= 4);  // both roots of both orientations
+    w.n_cand = velocity_min(in, s, w.cand.data());
     n_bound = velocity_boundaries(in, s, bounds, 4);
   }
   if (w.n_cand == 0) return false;
