@@ -80,7 +80,8 @@ template <const std::array<int, 7>& pat, unsigned active, class T>
     if (!(active & (1u << i))) continue;
     const double jj = pat[i] * c.J;
     const T& d = t[i];
-    if (jj == 0.0) {
+    // (tested on the pattern, known at compile time: jj == 0 exactly when pat[i] == 0, J > 0)
+    if (pat[i] == 0) {
       p = p + d * (v + d * (0.5 * a));
       v = v + d * a;
     } else {
@@ -183,7 +184,7 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
     integrate_phase(p, v, a, dt, jerk, p1, v1, a1);
     duration += dt;
     if (a1 > a_hi || a1 < a_lo || v1 > v_hi || v1 < v_lo) return false;
-    if (jerk != 0.0) {
+    if (pat[i] != 0) {  // jerk != 0, known at compile time
       const double tz = -a / jerk;
       if (tz > 0.0 && tz < dt) {
         const double ve = v - a * a / (2.0 * jerk);
@@ -270,6 +271,10 @@ template <class F>
   // R = P^2 - Q^2 W
   // (not zeroed: poly() writes every coefficient below np and nq, the only ones read; zeroing the
   // 32 entries cost 1.4 % of a plan. gcc -O1 cannot see that and warns)
+  if constexpr (requires { f.quadratic_roots(c, rlo, hi, roots); }) {
+    fp.np = fp.nq = 0;
+    return f.quadratic_roots(c, rlo, hi, roots);
+  }
   F::poly(c, fp);
   double coef[kMaxDeg + 1];
   int deg = fp.np - 1;
@@ -648,6 +653,29 @@ struct S1Acc01 {
     return (-K - c.Am * s) / c.A;
   }
   Lau w2(const Ctx&) const { return Lau{}; }
+  // The position residual is a quadratic in x whose leading coefficient A (A + Am) / 2Am is
+  // known: its value and slope at the interval's start (the exact integration, as the polish
+  // evaluates it) give the roots in closed form, without the expanded polynomial
+  int quadratic_roots(const Ctx& c, double lo, double hi, double* roots) const {
+    Dual td[7];
+    const Dual x0{lo, 1.0};
+    dur(c, x0, Dual{}, Dual{}, td);
+    const Dual pe = end_position<kPattern, kActive>(c, td, x0);
+    const double r0 = pe.v - c.pt, r1 = pe.d, r2 = c.A * (c.A + c.Am) / (2.0 * c.Am);
+    // (a root within the rounding of the residual at the start counts: tangent or on it)
+    double disc = r1 * r1 - 4.0 * r2 * r0;
+    if (disc < 0.0 && disc > -1e-14 * (r1 * r1 + std::abs(4.0 * r2 * r0))) disc = 0.0;
+    if (disc < 0.0) return 0;
+    const double sq = std::sqrt(disc);
+    const double q = -0.5 * (r1 + (r1 >= 0 ? sq : -sq));
+    double u1 = q / r2, u2 = q != 0.0 ? r0 / q : u1;  // offsets from lo
+    if (u1 > u2) std::swap(u1, u2);
+    int n = 0;
+    const double w = hi - lo;
+    if (u1 >= 0.0 && u1 <= w) roots[n++] = lo + u1;
+    if (u2 >= 0.0 && u2 <= w && u2 != u1) roots[n++] = lo + u2;
+    return n;
+  }
   template <class T>
   void dur(const Ctx& c, const T& x, const T&, const T&, T* t) const {
     const double A = c.A, Am = c.Am, J = c.J;
