@@ -654,14 +654,35 @@ struct S1Acc01 {
   }
   Lau w2(const Ctx&) const { return Lau{}; }
   // The position residual is a quadratic in x whose leading coefficient A (A + Am) / 2Am is
-  // known: its value and slope at the interval's start (the exact integration, as the polish
-  // evaluates it) give the roots in closed form, without the expanded polynomial
+  // known: its value (integrated as the polish integrates it) and slope at the interval's start
+  // give the roots in closed form, without the expanded polynomial (the polish then works on the
+  // exact residual as for every family)
   int quadratic_roots(const Ctx& c, double lo, double hi, double* roots) const {
-    Dual td[7];
-    const Dual x0{lo, 1.0};
-    dur(c, x0, Dual{}, Dual{}, td);
-    const Dual pe = end_position<kPattern, kActive>(c, td, x0);
-    const double r0 = pe.v - c.pt, r1 = pe.d, r2 = c.A * (c.A + c.Am) / (2.0 * c.Am);
+    double t[7] = {0, 0, 0, 0, 0, 0, 0};
+    dur(c, lo, 0.0, 0.0, t);
+    // the residual integrated as end_position() does, and its slope: a longer first plateau
+    // (by dx) carries its velocity and A dx through the rest, t5 grows by A dx / Am and carries
+    // its velocity and -Am (A dx / Am) through t6
+    double p = c.p0, v = c.v0, a = c.a0, v1 = 0.0, v5 = 0.0;
+#pragma GCC unroll 7
+    for (int i = 0; i < 7; ++i) {
+      if (!(kActive & (1u << i))) continue;
+      const double d = t[i];
+      if (kPattern[i] == 0) {
+        p = p + d * (v + d * (0.5 * a));
+        v = v + d * a;
+      } else {
+        const double jj = kPattern[i] * c.J;
+        p = p + d * (v + d * (0.5 * a + d * (jj / 6.0)));
+        v = v + d * (a + d * (0.5 * jj));
+        a = a + jj * d;
+      }
+      if (i == 1) v1 = v;
+      if (i == 5) v5 = v;
+    }
+    const double r0 = p - c.pt;
+    const double r1 = v1 + c.A * (t[2] + t[5] + t[6]) + c.A / c.Am * (v5 - c.Am * t[6]);
+    const double r2 = c.A * (c.A + c.Am) / (2.0 * c.Am);
     // (a root within the rounding of the residual at the start counts: tangent or on it)
     double disc = r1 * r1 - 4.0 * r2 * r0;
     if (disc < 0.0 && disc > -1e-14 * (r1 * r1 + std::abs(4.0 * r2 * r0))) disc = 0.0;
