@@ -54,6 +54,10 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
   run->add_option("--seed", opt.seed, "seed of the cell (feeder order, poses, sensor noise)")
       ->capture_default_str();
   run->add_option("--config", opt.config, "cell file (default data/cell.yaml)");
+  run->add_option("--robot", opt.robot,
+                  "robot file (.yaml or .urdf, e.g. data/robot/ur5e.urdf) in place of the cell "
+                  "file's robot.file: a 6- or 7-joint arm; the job starts from the cell file's "
+                  "initial_q_deg when it fits the arm, else from the arm's home posture");
   run->add_option("--grasps", opt.grasps, "operation database (default data/grasps.yaml)");
   static std::string types;
   run->add_option("--types", types,

@@ -14,9 +14,13 @@
 #include "support/alloc_guard.hpp"
 #include "support/scratch.hpp"
 #include "support/seed.hpp"
+#include "trackpick/common/error.hpp"
+#include "trackpick/control/arm_kinematics.hpp"
+#include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/hand_guide.hpp"
 #include "trackpick/control/logger.hpp"
 #include "trackpick/control/motion_skills.hpp"
+#include "trackpick/hal/fake_joint_group.hpp"
 #include "trackpick/robot/data_path.hpp"
 
 namespace tc = trackpick::control;
@@ -38,8 +42,9 @@ std::string safety_yaml() { return trackpick::robot::data_path("control/safety.y
 
 // one arm, core, passive skills and executive in lockstep
 struct Rig {
-  explicit Rig(std::function<void(tc::ControlCoreConfig&)> tweak = {}, tc::Logger* logger = nullptr)
-      : model(trackpick::robot::load_robot(trackpick::robot::default_robot_path())),
+  explicit Rig(std::function<void(tc::ControlCoreConfig&)> tweak = {}, tc::Logger* logger = nullptr,
+               const std::string& robot_file = trackpick::robot::default_robot_path())
+      : model(trackpick::robot::load_robot(robot_file)),
         cfg(make_config(model, tweak)),
         arm(model),
         limits(tc::JointMotionLimits::from_model(model)),
@@ -86,8 +91,8 @@ struct Rig {
 };
 
 JointVector home_of(const Rig& r) {
-  JointVector q;
-  for (int i = 0; i < tc::kDof; ++i) q[i] = r.model.home[i];
+  JointVector q = JointVector::Zero();
+  for (int i = 0; i < r.model.dof(); ++i) q[i] = r.model.home[i];
   return q;
 }
 
@@ -1016,4 +1021,192 @@ TEST(ControlCore, EverySkillRunsWithoutAllocation) {
                    }),
             0u);
   EXPECT_EQ(rig.core.core_state(), tc::CoreState::fault);
+}
+
+// ---------------------------------------------------------------- a 6-joint arm (UR5e URDF)
+
+namespace {
+std::string ur5e_urdf() { return trackpick::robot::data_path("robot/ur5e.urdf"); }
+}  // namespace
+
+TEST(ArmKinematics6Dof, TheInertSlotIsZeroAndTheChainMatchesTheRunTimeModel) {
+  const trackpick::robot::RobotModel model = trackpick::robot::load_robot(ur5e_urdf());
+  ASSERT_EQ(model.dof(), 6);
+  tc::ArmKinematics kin(model);
+  EXPECT_EQ(kin.dof(), 6);
+  JointVector q;
+  q << 0.3, -1.2, 1.1, -1.4, -1.5, 0.4, 2.0;  // slot 7 is ignored
+  kin.update(q);
+  EXPECT_EQ(kin.jacobian().col(6).norm(), 0.0);
+  EXPECT_EQ(kin.gravity()[6], 0.0);
+  EXPECT_GT(kin.gravity().head(6).norm(), 1.0);  // the arm does weigh
+  const tc::JointMatrix M = kin.mass_matrix(q);
+  EXPECT_EQ(M(6, 6), 1.0);
+  EXPECT_EQ(M.row(6).head(6).norm() + M.col(6).head(6).norm(), 0.0);
+  // the FK of the 6 joints does not see slot 7
+  JointVector q0 = q;
+  q0[6] = 0;
+  EXPECT_LT((kin.tool_at(q).translation() - kin.tool_at(q0).translation()).norm(), 1e-15);
+  // IK: back to a pose of a known configuration, slot 7 returned as 0
+  const Pose target = kin.tool_at(q0);
+  JointVector seed = q0;
+  seed.head(6) += JointVector::Constant(0.1).head(6);
+  JointVector sol;
+  ASSERT_EQ(kin.solve(target, seed, sol), tc::IkOutcome::ok);
+  EXPECT_EQ(sol[6], 0.0);
+  EXPECT_LT((kin.tool_at(sol).translation() - target.translation()).norm(), 1e-4);
+  // limits: the model's, the inert slot 0
+  EXPECT_NEAR(kin.upper()[2], M_PI, 1e-5);
+  EXPECT_EQ(kin.upper()[6], 0.0);
+}
+
+TEST(ArmKinematics6Dof, ArmsOfOtherJointCountsAreRefusedNamingTheCount) {
+  trackpick::robot::RobotModel model = trackpick::robot::load_robot(ur5e_urdf());
+  model.joints.pop_back();
+  model.links.pop_back();
+  try {
+    tc::ArmKinematics kin(model);
+    FAIL() << "a 5-joint arm was accepted";
+  } catch (const trackpick::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("the model has 5"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ControlCore6Dof, JointAndCartesianMovesReachTheirTargetsAllocationFree) {
+  if (!trackpick::test::alloc_guard_available()) GTEST_SKIP() << "sanitizer build";
+  Rig rig({}, nullptr, ur5e_urdf());
+  rig.run(0.05);
+  EXPECT_LT((rig.arm.q() - home_of(rig)).cwiseAbs().maxCoeff(), 0.2 * kDeg);  // holds home
+  JointVector target = home_of(rig);
+  target[0] += 0.4;
+  target[1] += 0.2;
+  target[2] -= 0.3;
+  target[4] += 0.3;
+  tc::JointMove jmove(rig.limits);
+  ASSERT_TRUE(jmove.set_target(target));
+  std::size_t allocations = 0;
+  {
+    trackpick::test::AllocGuard guard;
+    (void)rig.core.start(jmove);
+    for (int k = 0; k < 6000 && rig.core.skills_finished() == 0; ++k)
+      rig.exec.run_lockstep(1, &rig.arm);
+    allocations += guard.count();
+  }
+  rig.run(0.3);
+  EXPECT_EQ(rig.core.skills_finished(), 1u);
+  EXPECT_LT((rig.arm.q() - target).cwiseAbs().maxCoeff(), 0.1 * kDeg);
+  EXPECT_EQ(rig.arm.q()[6], 0.0);
+  const Pose T0 = rig.tool_at(rig.arm.q());
+  Pose goal = T0;
+  goal.translation() += Eigen::Vector3d(0.05, -0.05, 0.05);
+  tc::CartesianMove cmove(rig.limits);
+  ASSERT_TRUE(cmove.set_target(goal));
+  {
+    trackpick::test::AllocGuard guard;
+    (void)rig.core.start(cmove);
+    for (int k = 0; k < 6000 && rig.core.skills_finished() == 1; ++k)
+      rig.exec.run_lockstep(1, &rig.arm);
+    allocations += guard.count();
+  }
+  rig.run(0.3);
+  EXPECT_EQ(rig.core.skills_finished(), 2u);
+  const Pose T = rig.tool_at(rig.arm.q());
+  EXPECT_LT((T.translation() - goal.translation()).norm(), 1e-3);
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(rig.core.faults(), 0u) << tc::describe_safety_flags(rig.core.faults());
+}
+
+// ---------------------------------------------------------------- command modes over the HAL
+
+namespace {
+
+class NoPlant final : public tc::LockstepPlant {
+ public:
+  void advance(std::int64_t) noexcept override {}
+};
+
+// the core over HalJointIo on a FakeJointGroup that follows position/velocity commands exactly
+struct HalRig {
+  HalRig(const std::string& robot_file, trackpick::hal::CommandMode mode)
+      : model(trackpick::robot::load_robot(robot_file)),
+        group("fake_arm", model.dof()),
+        limits(tc::JointMotionLimits::from_model(model)),
+        stop(limits) {
+    EXPECT_EQ(group.configure(), trackpick::hal::Result::kOk);
+    EXPECT_EQ(group.activate(), trackpick::hal::Result::kOk);
+    tc::HalJointIoConfig io_config;
+    io_config.mode = mode;
+    io = std::make_unique<tc::HalJointIo>(group, io_config);
+    // no cell obstacles: the fake arm starts at q = 0, wherever that is
+    core = std::make_unique<tc::ControlCore>(model, tc::default_core_config(model), *io, stop);
+    passive = std::make_unique<tc::PassiveSkills>(model, *core);
+    exec = std::make_unique<tc::Executive>(*core, passive.get(), nullptr, lockstep_config());
+  }
+  trackpick::robot::RobotModel model;
+  trackpick::hal::FakeJointGroup group;
+  tc::JointMotionLimits limits;
+  tc::StopSkill stop;
+  std::unique_ptr<tc::HalJointIo> io;
+  std::unique_ptr<tc::ControlCore> core;
+  std::unique_ptr<tc::PassiveSkills> passive;
+  std::unique_ptr<tc::Executive> exec;
+  NoPlant plant;
+};
+
+}  // namespace
+
+TEST(CommandMode, PositionAndVelocityArmsOfSixAndSevenJointsFollowAJointMoveAllocationFree) {
+  using trackpick::hal::CommandMode;
+  const bool guard = trackpick::test::alloc_guard_available();
+  for (const std::string& robot : {trackpick::robot::default_robot_path(), ur5e_urdf()}) {
+    for (const CommandMode mode : {CommandMode::kPosition, CommandMode::kVelocity}) {
+      SCOPED_TRACE(robot + " " + tc::to_string(mode));
+      HalRig rig(robot, mode);
+      const int n = rig.model.dof();
+      rig.exec->run_lockstep(50, &rig.plant);
+      JointVector target = JointVector::Zero();
+      for (int i = 0; i < n; ++i) target[i] = (i % 2 == 0 ? 0.3 : -0.2);
+      tc::JointMove move(rig.limits);
+      ASSERT_TRUE(move.set_target(target));
+      ASSERT_TRUE(rig.core->start(move));
+      std::size_t allocations = 0;
+      double peak_command_gap = 0;
+      for (int k = 0; k < 8000 && rig.core->skills_finished() == 0; ++k) {
+        {
+          trackpick::test::AllocGuard g;
+          rig.exec->run_lockstep(1, &rig.plant);
+          allocations += g.count();
+        }
+        // what went out is the reference (position mode: exactly)
+        const tc::RobotState s = rig.core->state();
+        if (mode == CommandMode::kPosition) {
+          for (int i = 0; i < n; ++i)
+            peak_command_gap =
+                std::max(peak_command_gap, std::abs(rig.group.command().position[i] - s.q_ref[i]));
+        }
+      }
+      rig.exec->run_lockstep(300, &rig.plant);
+      EXPECT_EQ(rig.core->skills_finished(), 1u);
+      const tc::RobotState s = rig.core->state();
+      for (int i = 0; i < n; ++i) EXPECT_NEAR(s.q[i], target[i], 1e-4) << "joint " << i + 1;
+      for (int i = n; i < tc::kMaxDof; ++i) EXPECT_EQ(s.q[i], 0.0);
+      EXPECT_EQ(peak_command_gap, 0.0);
+      EXPECT_EQ(rig.core->faults(), 0u) << tc::describe_safety_flags(rig.core->faults());
+      if (guard) {
+        EXPECT_EQ(allocations, 0u);
+      }
+    }
+  }
+}
+
+TEST(CommandMode, TheModeNamesParseAndABadOneIsNamed) {
+  using trackpick::hal::CommandMode;
+  for (const CommandMode m : {CommandMode::kTorque, CommandMode::kPosition, CommandMode::kVelocity})
+    EXPECT_EQ(tc::parse_command_mode(tc::to_string(m)), m);
+  try {
+    (void)tc::parse_command_mode("current");
+    FAIL() << "'current' was accepted";
+  } catch (const trackpick::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'current'"), std::string::npos) << e.what();
+  }
 }

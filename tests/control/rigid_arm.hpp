@@ -1,5 +1,6 @@
 #pragma once
-// In-test plant for the control core: the 7-DoF arm's rigid-body dynamics from the robot model
+// In-test plant for the control core: the arm's rigid-body dynamics from the robot model (6 or 7
+// joints, through control::ArmKinematics: a 6-joint arm's inert slot has unit inertia, no force)
 // (M(q) qdd + h(q, qd) = tau + tau_ext - damping qd - friction), semi-implicit Euler at 1 ms in
 // substeps, behind the core's JointIo and the executive's LockstepPlant. Fixed-size Eigen and
 // preallocated robot data: stepping allocates nothing. Not a simulator of the cell (that is
@@ -7,20 +8,17 @@
 #include <Eigen/Cholesky>
 #include <cmath>
 
+#include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/control_core.hpp"
 #include "trackpick/control/motion_skills.hpp"
-#include "trackpick/robot/chain.hpp"
-#include "trackpick/robot/dynamics.hpp"
-#include "trackpick/robot/kinematics.hpp"
 #include "trackpick/robot/model.hpp"
 
 namespace trackpick::control::test {
 
 class RigidArm final : public JointIo, public LockstepPlant {
  public:
-  explicit RigidArm(const robot::RobotModel& model)
-      : chain_(model), data_(chain_), g_(robot::gravity_in_base(model)) {
-    for (int i = 0; i < kDof; ++i) {
+  explicit RigidArm(const robot::RobotModel& model) : kin_(model) {
+    for (int i = 0; i < model.dof(); ++i) {
       damping_[i] = model.joints[static_cast<std::size_t>(i)].damping;
       friction_[i] = model.joints[static_cast<std::size_t>(i)].friction;
       q_[i] = model.home[i];
@@ -41,26 +39,19 @@ class RigidArm final : public JointIo, public LockstepPlant {
   void advance(std::int64_t dt_ns) noexcept override {
     const double dt = 1e-9 * static_cast<double>(dt_ns) / kSubsteps;
     for (int s = 0; s < kSubsteps; ++s) {
-      JointVector h;
       const JointVector zero = JointVector::Zero();
-      const Eigen::Vector3d no_gravity = Eigen::Vector3d::Zero();
-      robot::inverse_dynamics(chain_, data_, q_, qd_, zero, g_, h);
-      JointMatrix M;
-      JointVector col, unit;
-      for (int i = 0; i < kDof; ++i) {
-        unit = JointVector::Unit(i);
-        robot::inverse_dynamics(chain_, data_, q_, zero, unit, no_gravity, col);
-        M.col(i) = col;
-      }
+      const JointVector h = kin_.inverse_dynamics(q_, qd_, zero);
+      const JointMatrix M = kin_.mass_matrix(q_);
       JointVector f = tau_ + external_ - h - damping_.cwiseProduct(qd_);
       // smooth static friction (tanh over 0.05 rad/s: explicit integration stays stable for
       // the light wrist joints)
       for (int i = 0; i < kDof; ++i) f[i] -= friction_[i] * std::tanh(qd_[i] / 0.05);
       // a wrench at the tool maps to joint torques through the tool Jacobian
       if (tool_wrench_.squaredNorm() > 0) {
-        robot::forward_kinematics(chain_, data_, q_);
-        robot::tool_jacobian(chain_, data_);
-        f += data_.J.transpose() * tool_wrench_;
+        Pose T;
+        Jacobian J;
+        kin_.tool_and_jacobian_at(q_, T, J);
+        f += J.transpose() * tool_wrench_;
       }
       llt_.compute(M);
       const JointVector qdd = llt_.solve(f);
@@ -83,9 +74,7 @@ class RigidArm final : public JointIo, public LockstepPlant {
 
  private:
   static constexpr int kSubsteps = 4;
-  robot::Chain<kDof> chain_;
-  robot::ChainData<kDof> data_;
-  Eigen::Vector3d g_;
+  ArmKinematics kin_;
   Eigen::LLT<JointMatrix> llt_;
   JointVector q_ = JointVector::Zero(), qd_ = JointVector::Zero(), tau_ = JointVector::Zero();
   JointVector damping_ = JointVector::Zero(), friction_ = JointVector::Zero();

@@ -12,6 +12,7 @@
 #include <limits>
 #include <set>
 
+#include "support/scratch.hpp"
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
@@ -87,6 +88,37 @@ TEST(StaticCell, TheLineCellPlacesItsPartsBesideTheBeltWithoutCollision) {
     EXPECT_LT(p.arrival_s + p.cycle_s, p.states.back().t_s);  // restarted before the way back ended
   }
   std::filesystem::remove_all(o.out_dir);
+}
+
+// issue #24's acceptance 3: the static job with a 6-joint industrial arm from its URDF (the UR5e,
+// data/robot/ur5e.urdf) in place of the 7-joint iCeiRA arm, on the same cell; and the same arm
+// commanded in position (its drives' own servo closes the loop). 2 parts each (the 50-part figures
+// are `trackpick run --robot data/robot/ur5e.urdf --parts 50 --seed 1`).
+TEST(StaticCell, TheSixJointUr5eFromItsUrdfPlacesPartsInTorqueAndPositionMode) {
+  for (const char* mode : {"torque", "position"}) {
+    SCOPED_TRACE(mode);
+    RunOptions o;
+    o.parts = 2;
+    o.seed = trackpick::test::test_seed(1);
+    o.robot = robot::data_path("robot/ur5e.urdf");
+    o.out_dir = trackpick::test::scratch_dir(std::string("ur5e_") + mode).string();
+    o.report = false;
+    o.record_rate_hz = 0;
+    const std::string m = mode;
+    const BackendFactory factory = [m](const model::CellConfig& cell,
+                                       const BackendRequest& request) {
+      model::CellConfig c = cell;
+      c.robot_command_mode = m;
+      return simcell::sim_backend_factory()(c, request);
+    };
+    const RunSummary s = run_cell(o, factory, nullptr, {});
+    EXPECT_FALSE(s.interrupted) << s.stop_reason;
+    EXPECT_EQ(static_cast<int>(s.parts.size()), 2);
+    EXPECT_EQ(s.parts_placed_correct, 2);
+    EXPECT_EQ(s.collisions, 0);
+    EXPECT_EQ(s.safety_stops, 0);
+    std::filesystem::remove_all(o.out_dir);
+  }
 }
 
 TEST(StaticCell, AnInterruptedRunLeavesAValidSummaryOfWhatWasDone) {

@@ -24,8 +24,10 @@ TEST(SimDevices, LifecycleAndRealTimeSafeCyclicCalls) {
     ASSERT_EQ(d->activate(), Result::kOk) << d->name();
   }
   EXPECT_EQ(arm.dof(), 4);
+  // torque, and position / velocity through the drive's own servo
   EXPECT_TRUE(arm.supports(hal::CommandMode::kTorque));
-  EXPECT_FALSE(arm.supports(hal::CommandMode::kPosition));
+  EXPECT_TRUE(arm.supports(hal::CommandMode::kPosition));
+  EXPECT_TRUE(arm.supports(hal::CommandMode::kVelocity));
   ASSERT_EQ(conv.set_speed(0.2), Result::kOk);
   conv.start();
   grip.command().activate = true;
@@ -68,7 +70,12 @@ TEST(SimDevices, BadCommandsAreRejectedAndFaultsReported) {
   arm.command().torque << 0, 0, std::nan(""), 0;
   EXPECT_EQ(arm.write(0, 1e-3), Result::kInvalidValue);
   arm.command().mode = hal::CommandMode::kPosition;
+  arm.command().position << 0, std::nan(""), 0, 0;
   EXPECT_EQ(arm.write(0, 1e-3), Result::kInvalidValue);
+  arm.command().position.setZero();
+  arm.command().velocity << std::nan(""), 0, 0, 0;
+  EXPECT_EQ(arm.write(0, 1e-3), Result::kInvalidValue);
+  arm.command().velocity.setZero();
   conv.set_fault_plan({0.0, 0, 50'000'000LL, 1});
   ASSERT_EQ(conv.configure(), Result::kOk);
   ASSERT_EQ(conv.activate(), Result::kOk);

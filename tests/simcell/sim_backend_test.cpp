@@ -40,7 +40,8 @@ TEST(SimBackend, SameSeedSameRunDifferentSeedDifferentParts) {
 
 TEST(SimBackend, HoldsTheInitialConfigurationAndDrivesTheConveyorThroughTheHal) {
   simcell::SimBackend b(test::quiet_cell(), test::options());
-  const control::JointVector home = b.model().home;
+  control::JointVector home = control::JointVector::Zero();
+  for (int j = 0; j < b.model().dof(); ++j) home[j] = b.model().home[j];
   b.advance(1.0);
   const control::RobotState s = b.core().state();
   for (int j = 0; j < control::kDof; ++j) EXPECT_NEAR(s.q[j], home[j], 1e-3);
@@ -93,19 +94,72 @@ TEST(SimBackend, TruePartsAreInTheBaseFrameAndTheLightSensorFires) {
   EXPECT_TRUE(blocked);
 }
 
+// the cell with the 6-joint UR5e from its URDF in place of the iCeiRA arm
+model::CellConfig ur5e_cell() {
+  model::CellConfig c = test::quiet_cell();
+  c.robot_file = (std::filesystem::path(c.data_dir) / "robot/ur5e.urdf").string();
+  return c;
+}
+
 TEST(SimBackend, TheCoreModelsInertiaMatchesTheSimulatedArmWithItsGripper) {
-  simcell::SimBackend b(test::quiet_cell(), test::options());
-  b.advance(0.01);
-  control::ArmKinematics kin(b.model());
-  const control::RobotState s = b.core().state();
-  control::JointVector q;
-  for (int j = 0; j < control::kDof; ++j) q[j] = s.q[j];
-  const control::JointMatrix Mm = kin.mass_matrix(q);
-  const Eigen::MatrixXd Ms = b.world().arm_mass_matrix();
-  // the gripper's fingers and palm together carry the model's tool mass, COM and inertia
-  for (int i = 0; i < control::kDof; ++i)
-    for (int j = 0; j < control::kDof; ++j)
-      EXPECT_NEAR(Mm(i, j), Ms(i, j), 0.02 * std::sqrt(Ms(i, i) * Ms(j, j))) << i << "," << j;
+  for (const model::CellConfig& cell : {test::quiet_cell(), ur5e_cell()}) {
+    simcell::SimBackend b(cell, test::options());
+    SCOPED_TRACE(b.model().name);
+    b.advance(0.01);
+    control::ArmKinematics kin(b.model());
+    const control::RobotState s = b.core().state();
+    control::JointVector q = control::JointVector::Zero();
+    const int n = b.model().dof();
+    for (int j = 0; j < n; ++j) q[j] = s.q[j];
+    const control::JointMatrix Mm = kin.mass_matrix(q);
+    const Eigen::MatrixXd Ms = b.world().arm_mass_matrix();
+    ASSERT_EQ(Ms.rows(), n);
+    // the gripper's fingers and palm together carry the model's tool mass, COM and inertia (a
+    // URDF's links past the last joint are that tool); within 2 % for the iCeiRA arm, 3 % for
+    // the UR5e (its wrist 3: 0.00012 of 0.0060 kg m^2, 2.0 %, not traced further)
+    const double tol = n == control::kMaxDof ? 0.02 : 0.03;
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        EXPECT_NEAR(Mm(i, j), Ms(i, j), tol * std::sqrt(Ms(i, i) * Ms(j, j))) << i << "," << j;
+  }
+}
+
+// the arm's command interface (cell file robot.command_mode): torque from the core's joint
+// controller, or the reference to the drives' own servo in position or velocity; a JointMove and
+// a CartesianMove end where they should: the 6-joint UR5e in the three modes, the 7-joint iCeiRA
+// arm in torque (its drives are torque drives; the sim's per-joint servo does not hold its
+// nearly coaxial joints 1 and 3, see sim_devices.hpp)
+TEST(SimBackend, TheArmFollowsMovesInTorquePositionAndVelocityMode) {
+  for (const bool six : {false, true}) {
+    for (const char* mode : {"torque", "position", "velocity"}) {
+      if (!six && std::string(mode) != "torque") continue;
+      model::CellConfig cell = six ? ur5e_cell() : test::quiet_cell();
+      cell.robot_command_mode = mode;
+      simcell::SimBackend b(cell, test::options());
+      SCOPED_TRACE(b.model().name + " " + mode);
+      b.advance(0.05);
+      const int n = b.model().dof();
+      control::JointVector q = control::JointVector::Zero();
+      for (int j = 0; j < n; ++j) q[j] = b.core().state().q[j] + (j % 2 == 0 ? 0.2 : -0.15);
+      control::JointMove mv(control::JointMotionLimits::from_model(b.model()));
+      ASSERT_TRUE(mv.set_target(q));
+      EXPECT_EQ(b.run_skill(mv, 10.0), control::SkillStatus::done);
+      b.advance(0.3);
+      const control::RobotState s = b.core().state();
+      for (int j = 0; j < n; ++j) EXPECT_NEAR(s.q[j], q[j], 0.3 * M_PI / 180) << "joint " << j + 1;
+      control::ArmKinematics kin(b.model());
+      Pose goal = kin.tool_at(q);
+      goal.translation() += Eigen::Vector3d(0.0, 0.0, 0.05);
+      control::CartesianMove cm(control::JointMotionLimits::from_model(b.model()));
+      ASSERT_TRUE(cm.set_target(goal));
+      EXPECT_EQ(b.run_skill(cm, 10.0), control::SkillStatus::done);
+      b.advance(0.3);
+      control::JointVector qm = control::JointVector::Zero();
+      for (int j = 0; j < n; ++j) qm[j] = b.core().state().q[j];
+      EXPECT_LT((kin.tool_at(qm).translation() - goal.translation()).norm(), 2e-3);
+      EXPECT_EQ(b.core().faults(), 0u) << control::describe_safety_flags(b.core().faults());
+    }
+  }
 }
 
 TEST(SimBackend, ControlLogHasEveryCycle) {

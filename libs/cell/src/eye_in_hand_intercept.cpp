@@ -288,7 +288,7 @@ double EyeInHandIntercept::t_after(double h) const {
 
 bool EyeInHandIntercept::inside(const control::JointVector& q, double margin) const {
   const robot::RobotModel& model = b_.model();
-  for (int i = 0; i < control::kDof; ++i) {
+  for (int i = 0; i < model.dof(); ++i) {
     const auto& j = model.joints[static_cast<std::size_t>(i)];
     const double m = i == kTiltJoint ? std::max(margin, eih_.track_joint_margin_rad)
                                      : eih_.track_joint_margin_rad;

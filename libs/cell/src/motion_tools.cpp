@@ -66,24 +66,62 @@ control::JointVector measured_q(const control::RobotState& s) noexcept {
   return q;
 }
 
+control::JointVector model_seed(control::ArmKinematics& kin, const robot::RobotModel& model,
+                                double azimuth, int k) noexcept {
+  // the radical inverse of k in a prime base: a low-discrepancy sample in [0, 1)
+  auto halton = [](int index, int base) {
+    double f = 1, r = 0;
+    for (int i = index; i > 0; i /= base) {
+      f /= base;
+      r += f * (i % base);
+    }
+    return r;
+  };
+  static constexpr int kPrimes[control::kMaxDof] = {2, 3, 5, 7, 11, 13, 17};
+  control::JointVector q = control::JointVector::Zero();
+  const int n = model.dof();
+  for (int i = 0; i < n; ++i) {
+    const auto& j = model.joints[static_cast<std::size_t>(i)];
+    const double lo = std::max(j.lower, -M_PI), hi = std::min(j.upper, M_PI);
+    q[i] = k <= 0 ? std::clamp(model.home[i], lo, hi) : lo + (hi - lo) * halton(k, kPrimes[i]);
+  }
+  // joint 1 turned toward the target: the home posture's tool azimuth onto the target's
+  if (model.joints[0].type != robot::JointType::prismatic) {
+    const Eigen::Vector3d p_home = kin.tool_at(q).translation();
+    const double turn = azimuth - std::atan2(p_home.y(), p_home.x());
+    const auto& j1 = model.joints[0];
+    q[0] = std::remainder(q[0] + turn, 2 * M_PI);
+    if (q[0] < j1.lower) q[0] += 2 * M_PI;
+    if (q[0] > j1.upper) q[0] -= 2 * M_PI;
+    q[0] = std::clamp(q[0], j1.lower, j1.upper);
+  }
+  return q;
+}
+
 ToolDownSolutions tool_down_solutions(control::ArmKinematics& kin, const robot::RobotModel& model,
                                       const Pose& T_base_tool, const control::JointVector& q_from) {
   ToolDownSolutions out;
   const Eigen::Vector3d p = T_base_tool.translation(), x_tool = T_base_tool.linear().col(0);
   const double azimuth = std::atan2(p.y(), p.x()), tool_yaw = std::atan2(x_tool.y(), x_tool.x());
-  const auto& j7 = model.joints[control::kDof - 1];
+  const int last = model.dof() - 1;
+  const auto& jl = model.joints[static_cast<std::size_t>(last)];
   for (int k = -1; k < ToolDownSolutions::kMaxSeeds - 1; ++k) {
     control::JointVector seed = q_from;
-    if (k >= 0) {
+    if (k >= 0 && model.dof() == control::kMaxDof) {
+      // the iCeiRA arm's tool-down postures
       const double q2 = 5.0 + 15.0 * (k / 3), q4 = 60.0 + 27.5 * (k % 3);
       seed << azimuth, q2 * kDeg, 0.0, q4 * kDeg, 0.0,
           std::clamp(180.0 - q2 - q4, 20.0, 95.0) * kDeg, azimuth - tool_yaw;
+    } else if (k >= 0) {
+      seed = model_seed(kin, model, azimuth, k);  // any other arm: postures from its model
     }
     SeededIk& s = out.solutions[static_cast<std::size_t>(out.count)];
     if (kin.solve(T_base_tool, seed, s.q) != control::IkOutcome::ok) continue;
-    // joint 7 wound into the turn closest to where it is
-    while (s.q[6] - q_from[6] > M_PI && s.q[6] - 2 * M_PI >= j7.lower) s.q[6] -= 2 * M_PI;
-    while (q_from[6] - s.q[6] > M_PI && s.q[6] + 2 * M_PI <= j7.upper) s.q[6] += 2 * M_PI;
+    // the last joint wound into the turn closest to where it is
+    while (s.q[last] - q_from[last] > M_PI && s.q[last] - 2 * M_PI >= jl.lower)
+      s.q[last] -= 2 * M_PI;
+    while (q_from[last] - s.q[last] > M_PI && s.q[last] + 2 * M_PI <= jl.upper)
+      s.q[last] += 2 * M_PI;
     s.seed = k;
     ++out.count;
   }
@@ -103,7 +141,7 @@ MoveReport move_joints(CellBackend& b, const control::JointVector& q_target, dou
                        double timeout_s) {
   check_speed(speed);
   const robot::RobotModel& model = b.model();
-  for (int i = 0; i < control::kDof; ++i) {
+  for (int i = 0; i < model.dof(); ++i) {
     const auto& j = model.joints[static_cast<std::size_t>(i)];
     if (!std::isfinite(q_target[i]))
       throw Error(fmt::format("joint {} target is not a number", i + 1));
@@ -132,7 +170,7 @@ IkStep ik_chain_step(control::ArmKinematics& kin, const robot::RobotModel& model
     st.stop = IkStepStop::no_ik;
     return st;
   }
-  for (int i = 0; i < control::kDof; ++i) {
+  for (int i = 0; i < model.dof(); ++i) {
     const auto& j = model.joints[static_cast<std::size_t>(i)];
     const double dq = std::abs(next[i] - q[i]);
     if (next[i] < j.lower + margin_rad || next[i] > j.upper - margin_rad)
@@ -188,7 +226,7 @@ LineCheck check_line(control::ArmKinematics& kin, const robot::RobotModel& model
     if (st.stop == IkStepStop::jump)
       return fail(
           fmt::format("makes the IK jump {:.0f} deg on joint {}", st.dq_rad / kDeg, st.joint + 1));
-    for (int i = 0; i < control::kDof; ++i) {
+    for (int i = 0; i < model.dof(); ++i) {
       const double dq = std::abs(next[i] - q[i]);
       if (dq > 1e-12)
         du_dt_max = std::min(

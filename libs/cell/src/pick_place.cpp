@@ -81,8 +81,15 @@ SequenceConfig load_sequence_config(const std::string& cell_yaml, const model::C
   n.allow_only(
       {"initial_q_deg", "pre_place_height_m", "release_clearance_m", "speed_factor", "place"});
   SequenceConfig c;
-  const auto q = n.at("initial_q_deg").as_doubles(control::kDof);
-  for (int i = 0; i < control::kDof; ++i) {
+  // one value per arm joint (6 or 7; the backend checks the count against its arm)
+  const auto q = n.at("initial_q_deg").as_doubles();
+  if (q.size() < static_cast<std::size_t>(control::kMinDof) ||
+      q.size() > static_cast<std::size_t>(control::kMaxDof))
+    n.at("initial_q_deg")
+        .fail(fmt::format("{} values; the arm has {} or {} joints", q.size(), control::kMinDof,
+                          control::kMaxDof));
+  c.initial_q_count = static_cast<int>(q.size());
+  for (int i = 0; i < c.initial_q_count; ++i) {
     if (!std::isfinite(q[static_cast<std::size_t>(i)]) ||
         std::abs(q[static_cast<std::size_t>(i)]) > 360.0)
       n.at("initial_q_deg").fail("values must be in [-360, 360] deg");
@@ -177,23 +184,29 @@ bool solve_via_point(control::ArmKinematics& kin, const robot::RobotModel& model
   const Eigen::Vector3d x_tool = T_base_tool.linear().col(0);
   const double tool_yaw = std::atan2(x_tool.y(), x_tool.x());
   std::vector<JointVector> seeds{prefer};
-  for (double q2 : {5.0, 20.0, 35.0})
-    for (double q4 : {60.0, 90.0, 115.0}) {
-      JointVector s;
-      const double q6 = std::clamp(180.0 - q2 - q4, 20.0, 95.0);
-      s << azimuth, q2 * kDeg, 0.0, q4 * kDeg, 0.0, q6 * kDeg, azimuth - tool_yaw;
-      seeds.push_back(s);
-    }
+  if (model.dof() == control::kMaxDof) {
+    // the iCeiRA arm's tool-down postures
+    for (double q2 : {5.0, 20.0, 35.0})
+      for (double q4 : {60.0, 90.0, 115.0}) {
+        JointVector s;
+        const double q6 = std::clamp(180.0 - q2 - q4, 20.0, 95.0);
+        s << azimuth, q2 * kDeg, 0.0, q4 * kDeg, 0.0, q6 * kDeg, azimuth - tool_yaw;
+        seeds.push_back(s);
+      }
+  } else {
+    for (int k = 0; k < 9; ++k) seeds.push_back(model_seed(kin, model, azimuth, k));
+  }
+  const int n = model.dof();
   bool found = false;
   double best = 1e9;
   for (const JointVector& seed : seeds) {
     JointVector sol;
     if (kin.solve(T_base_tool, seed, sol) != control::IkOutcome::ok) continue;
     bool inside = true;
-    for (int i = 0; i < control::kDof; ++i) {
+    for (int i = 0; i < n; ++i) {
       const auto& j = model.joints[static_cast<std::size_t>(i)];
-      // joint 7 is wound into the turn closest to the preference
-      if (i == control::kDof - 1) {
+      // the last joint is wound into the turn closest to the preference
+      if (i == n - 1) {
         while (sol[i] - prefer[i] > M_PI && sol[i] - 2 * M_PI >= j.lower + margin_rad)
           sol[i] -= 2 * M_PI;
         while (prefer[i] - sol[i] > M_PI && sol[i] + 2 * M_PI <= j.upper - margin_rad)
@@ -1203,7 +1216,8 @@ std::vector<Stage> place_stages(const PickPlace& pp, CellBackend& backend,
     out.reached = PickStep::initial;
     const JointVector q_now = measured_q(backend);
     JointVector q_via = config.initial_q;
-    q_via[control::kDof - 1] = q_now[control::kDof - 1];
+    const int last = backend.model().dof() - 1;
+    q_via[last] = q_now[last];
     JointVector q_pre;
     if (config.direct_to_pre_place &&
         solve_via_point(r.kin, backend.model(), plan->T_pre_place, q_via, q_pre)) {

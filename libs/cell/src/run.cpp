@@ -366,6 +366,10 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   const std::string cell_file = o.config.empty() ? robot::data_path("cell.yaml") : o.config;
   model::CellConfig cell = model::load_cell_config(cell_file);
   cell.seed = o.seed;
+  if (!o.robot.empty()) {
+    if (!fs::exists(o.robot)) throw Error("--robot: file not found: " + o.robot);
+    cell.robot_file = fs::absolute(o.robot).string();  // (data_dir / an absolute path = the path)
+  }
   if (!o.faults.empty()) cell.faults = model::parse_fault_spec(o.faults);
   if (cell.faults.any()) spdlog::info("faults: {}", model::to_spec(cell.faults));
   const std::string grasps_file = o.grasps.empty() ? robot::data_path("grasps.yaml") : o.grasps;
@@ -403,6 +407,14 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   record::RunRecording* const recording = backend.recording();
   if (recording && recording->live_port() != 0)
     spdlog::info("live view: ws://127.0.0.1:{} (Foxglove WebSocket)", recording->live_port());
+  if (!o.robot.empty() && sequence.initial_q_count != backend.model().dof()) {
+    // the cell file's initial point is another arm's: start from this arm's home posture
+    const robot::RobotModel& arm = backend.model();
+    sequence.initial_q.setZero();
+    for (int i = 0; i < arm.dof(); ++i) sequence.initial_q[i] = arm.home[i];
+    sequence.initial_q_count = arm.dof();
+    spdlog::info("robot {}: {} joints, the job starts from its home posture", arm.name, arm.dof());
+  }
   const Pose T_base_world = backend.model().T_world_base.inverse();
   perception::Recognizer recognizer(
       db, run_recognizer_config(cell, T_base_world * model::T_world_belt(cell.conveyor), settings));

@@ -112,7 +112,7 @@ control::HandGuideConfig default_guide_config(const CellBackend& backend) {
   control::HandGuideConfig c;
   // half the model's static friction: the full value, added along the deflection, balances the
   // joint's stiction and holds a released joint deflected (the push would seem to go on)
-  for (int i = 0; i < control::kDof; ++i)
+  for (int i = 0; i < backend.model().dof(); ++i)
     c.friction[i] = 0.5 * backend.model().joints[static_cast<std::size_t>(i)].friction;
   return c;
 }

@@ -32,9 +32,9 @@ void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, con
       const Pose T = translated(translated(G0, ds * dir), Eigen::Vector3d(0, 0, h));
       // 0.03 rad from the limits: the safety's 1 deg, and some
       if (ik_chain_step(kin, model, T, q, next, 0.03, 0.3).stop != IkStepStop::none) return;
-      for (int i = 0; i < control::kDof; ++i) {
+      for (int i = 0; i < model.dof(); ++i) {
         const auto& j = model.joints[static_cast<std::size_t>(i)];
-        if (ds <= span_m && i < control::kDof - 1) {
+        if (ds <= span_m && i < model.dof() - 1) {
           // joint 6 tilts the hand down over the belt: it works inside its band (about 90 deg of
           // its +-100 deg) on every solution; 0.1 rad from its limit then (the eye-in-hand follow
           // margin)
@@ -46,7 +46,7 @@ void walk_track(control::ArmKinematics& kin, const robot::RobotModel& model, con
       if (ds <= span_m) {
         c.shoulder_clearance = std::min(c.shoulder_clearance, std::abs(next[1]));
         if (ds > 0)
-          for (int i = 0; i < control::kDof; ++i) {
+          for (int i = 0; i < model.dof(); ++i) {
             const double vmax = model.joints[static_cast<std::size_t>(i)].max_velocity;
             if (vmax > 0)
               c.joint_rate =

@@ -69,49 +69,55 @@ class HoldSkill final : public ActiveSkill {
   JointVector q_ = JointVector::Zero();
 };
 
-JointVector to_vector(const Eigen::VectorXd& v) {
-  JointVector out;
-  for (int i = 0; i < kDof; ++i) out[i] = v[i];
+// the model's n values into the first n slots, `fill` in the inert ones
+JointVector to_vector(const Eigen::VectorXd& v, double fill) {
+  JointVector out = JointVector::Constant(fill);
+  for (Eigen::Index i = 0; i < v.size(); ++i) out[i] = v[i];
   return out;
 }
 
 }  // namespace
 
 ControlCoreConfig default_core_config(const robot::RobotModel& model) {
-  if (model.dof() != kDof) {
+  const int n = model.dof();
+  if (n < kMinDof || n > kMaxDof) {
     throw ConfigError(model.source, "joints",
-                      "the control core needs " + std::to_string(kDof) + " joints");
+                      "the control core drives " + std::to_string(kMinDof) + " or " +
+                          std::to_string(kMaxDof) + " joints, the model has " + std::to_string(n));
   }
   ControlCoreConfig c;
-  // torque limits: continuous joint torque of table 4-3 (gear ratio x motor nominal torque)
-  c.controller.torque_limit = to_vector(model.torque_limits());
+  // torque limits: continuous joint torque of table 4-3 (gear ratio x motor nominal torque); an
+  // inert slot gets 1 N m, which it never uses (its reference and state stay 0)
+  c.controller.torque_limit = to_vector(model.torque_limits(), 1.0);
   // computed-torque PID: every joint a critically damped loop of bandwidth kBandwidth (assumed:
   // 1/20 of the 1 kHz rate leaves margin for the one-cycle delay), integral corner 2 rad/s;
   // the integral may supply up to 20 % of the torque range (friction, model error)
   constexpr double kBandwidth = 50.0;  // [rad/s]
   ArmKinematics kin(model);
-  JointVector home;
-  for (int i = 0; i < kDof; ++i) home[i] = model.home[i];
+  const JointVector home = to_vector(model.home, 0.0);
   const JointMatrix M = kin.mass_matrix(home);
   for (int i = 0; i < kDof; ++i) {
-    const auto& j = model.joints[static_cast<std::size_t>(i)];
     c.controller.kp[i] = kBandwidth * kBandwidth;
     c.controller.kd[i] = 2.0 * kBandwidth;
     c.controller.ki[i] = 2.0 * c.controller.kp[i];
     c.controller.integral_limit[i] = 0.2 * c.controller.torque_limit[i] / M(i, i);
+    if (i >= n) continue;
+    const auto& j = model.joints[static_cast<std::size_t>(i)];
     c.damping[i] = j.damping;
     c.friction[i] = j.friction;
   }
-  c.safety.q_lower = to_vector(model.lower_limits());
-  c.safety.q_upper = to_vector(model.upper_limits());
-  c.safety.v_max = to_vector(model.velocity_limits());
+  c.safety.q_lower = to_vector(model.lower_limits(), -kInertLimit);
+  c.safety.q_upper = to_vector(model.upper_limits(), kInertLimit);
+  c.safety.v_max = to_vector(model.velocity_limits(), 1.0);
   c.safety.tau_max = c.controller.torque_limit;
   for (int i = 0; i < kDof; ++i) {
-    c.stop_deceleration[i] = model.joints[static_cast<std::size_t>(i)].max_acceleration;
+    const double a = i < n ? model.joints[static_cast<std::size_t>(i)].max_acceleration : 1.0;
+    const double jerk = i < n ? model.joints[static_cast<std::size_t>(i)].max_jerk : 1.0;
+    c.stop_deceleration[i] = a;
     // the braking check: the limits of the StopSkill on JointMotionLimits::from_model (the core
     // takes them from its stop skill itself when it is a StopSkill)
-    c.safety.stop_acceleration[i] = model.joints[static_cast<std::size_t>(i)].max_acceleration;
-    c.safety.stop_jerk[i] = model.joints[static_cast<std::size_t>(i)].max_jerk;
+    c.safety.stop_acceleration[i] = a;
+    c.safety.stop_jerk[i] = jerk;
   }
   return c;
 }
@@ -381,7 +387,7 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
     latch(kFollowingError);
 
   // 6. write devices
-  if (!io_.write(timing.t_ns, dt, tau_)) latch(kDeviceFault);
+  if (!io_.write_command(timing.t_ns, dt, tau_, ref_)) latch(kDeviceFault);
   hal::GripperCommand gcmd;
   if (gripper_ != nullptr && gripper_cmd_.read(gcmd)) {
     gripper_->command() = gcmd;

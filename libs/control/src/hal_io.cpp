@@ -7,15 +7,39 @@
 
 namespace trackpick::control {
 
-HalJointIo::HalJointIo(hal::JointGroup& joints) : joints_(joints) {
-  if (joints.dof() != kDof) {
-    throw Error("joint group '" + joints.name() + "' has " + std::to_string(joints.dof()) +
-                " joints, the control core drives " + std::to_string(kDof));
+const char* to_string(hal::CommandMode mode) noexcept {
+  switch (mode) {
+    case hal::CommandMode::kTorque:
+      return "torque";
+    case hal::CommandMode::kPosition:
+      return "position";
+    case hal::CommandMode::kVelocity:
+      return "velocity";
   }
-  if (!joints.supports(hal::CommandMode::kTorque)) {
-    throw Error("joint group '" + joints.name() + "' does not take torque commands");
+  return "unknown";
+}
+
+hal::CommandMode parse_command_mode(const std::string& name) {
+  for (hal::CommandMode m :
+       {hal::CommandMode::kTorque, hal::CommandMode::kPosition, hal::CommandMode::kVelocity})
+    if (name == to_string(m)) return m;
+  throw Error("command mode '" + name + "': expected torque, position or velocity");
+}
+
+HalJointIo::HalJointIo(hal::JointGroup& joints, HalJointIoConfig config)
+    : joints_(joints), config_(config), n_(joints.dof()) {
+  if (n_ < kMinDof || n_ > kMaxDof) {
+    throw Error("joint group '" + joints.name() + "' has " + std::to_string(n_) +
+                " joints, the control core drives " + std::to_string(kMinDof) + " or " +
+                std::to_string(kMaxDof));
   }
-  joints_.command().mode = hal::CommandMode::kTorque;
+  if (!joints.supports(config_.mode)) {
+    throw Error("joint group '" + joints.name() + "' does not take " + to_string(config_.mode) +
+                " commands");
+  }
+  if (!(config_.velocity_position_gain >= 0 && config_.velocity_position_gain < 1000))
+    throw Error("velocity_position_gain must be in [0, 1000) 1/s");
+  joints_.command().mode = config_.mode;
 }
 
 bool HalJointIo::read(std::int64_t t_ns, double period_s, JointSample& out) noexcept {
@@ -23,17 +47,47 @@ bool HalJointIo::read(std::int64_t t_ns, double period_s, JointSample& out) noex
   const hal::JointState& s = joints_.state_measured();
   if (s.sequence == last_sequence_) ++stale_;
   last_sequence_ = s.sequence;
-  for (int i = 0; i < kDof; ++i) {
+  for (int i = 0; i < n_; ++i) {
     out.q[i] = s.position[i];
     out.qd[i] = s.velocity[i];
     out.tau[i] = s.torque[i];
   }
+  for (int i = n_; i < kMaxDof; ++i) out.q[i] = out.qd[i] = out.tau[i] = 0;  // inert slots
+  q_measured_ = out.q;
   return true;
 }
 
 bool HalJointIo::write(std::int64_t t_ns, double period_s, const JointVector& tau) noexcept {
+  if (config_.mode != hal::CommandMode::kTorque) return false;
   hal::JointCommand& c = joints_.command();
-  for (int i = 0; i < kDof; ++i) c.torque[i] = tau[i];
+  for (int i = 0; i < n_; ++i) c.torque[i] = tau[i];
+  return joints_.write(t_ns, period_s) == hal::Result::kOk;
+}
+
+bool HalJointIo::write_command(std::int64_t t_ns, double period_s, const JointVector& tau,
+                               const JointReference& ref) noexcept {
+  hal::JointCommand& c = joints_.command();
+  c.mode = config_.mode;
+  switch (config_.mode) {
+    case hal::CommandMode::kTorque:
+      for (int i = 0; i < n_; ++i) c.torque[i] = tau[i];
+      break;
+    case hal::CommandMode::kPosition:
+      // the drive's position loop tracks the reference; its velocity is the feed-forward
+      for (int i = 0; i < n_; ++i) {
+        c.position[i] = ref.q[i];
+        c.velocity[i] = ref.qd[i];
+        c.torque[i] = 0;
+      }
+      break;
+    case hal::CommandMode::kVelocity:
+      for (int i = 0; i < n_; ++i) {
+        c.position[i] = ref.q[i];
+        c.velocity[i] = ref.qd[i] + config_.velocity_position_gain * (ref.q[i] - q_measured_[i]);
+        c.torque[i] = 0;
+      }
+      break;
+  }
   return joints_.write(t_ns, period_s) == hal::Result::kOk;
 }
 

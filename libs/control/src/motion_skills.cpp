@@ -84,9 +84,19 @@ Pose tool_pose_from_coordinates(const Vector6d& x, const Eigen::Matrix3d& R_ref)
 }
 
 JointMotionLimits JointMotionLimits::from_model(const robot::RobotModel& model) {
-  if (model.dof() != kDof) throw ConfigError(model.source, "joints", "expected 7 joints");
+  const int n = model.dof();
+  if (n < kMinDof || n > kMaxDof)
+    throw ConfigError(model.source, "joints",
+                      "expected " + std::to_string(kMinDof) + " or " + std::to_string(kMaxDof) +
+                          " joints, the model has " + std::to_string(n));
   JointMotionLimits l;
   for (int i = 0; i < kDof; ++i) {
+    if (i >= n) {  // an inert slot: stays at 0, any positive limits do
+      l.v_max[i] = l.a_max[i] = l.j_max[i] = 1.0;
+      l.q_lower[i] = -kInertLimit;
+      l.q_upper[i] = kInertLimit;
+      continue;
+    }
     const auto& j = model.joints[static_cast<std::size_t>(i)];
     l.v_max[i] = j.max_velocity;
     l.a_max[i] = j.max_acceleration;

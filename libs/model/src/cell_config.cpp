@@ -122,8 +122,15 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
   }
   {
     const auto n = root.at("robot");
-    n.allow_only({"file", "initial_q_rad", "rotor_inertia_kgm2"});
+    n.allow_only({"file", "initial_q_rad", "rotor_inertia_kgm2", "command_mode"});
     c.robot_file = n.at("file").as_string();
+    if (n.has("command_mode")) {
+      c.robot_command_mode = n.at("command_mode").as_string();
+      if (c.robot_command_mode != "torque" && c.robot_command_mode != "position" &&
+          c.robot_command_mode != "velocity")
+        n.at("command_mode")
+            .fail("'" + c.robot_command_mode + "': expected torque, position or velocity");
+    }
     c.robot_rotor_inertia_kgm2 = n.get_double("rotor_inertia_kgm2", 0.0, 0.01, 0.0);
     if (n.has("initial_q_rad")) c.robot_initial_q = n.at("initial_q_rad").as_doubles();
   }

@@ -46,14 +46,24 @@ ControlChannels::ControlChannels(Recorder& recorder, ControlChannelOptions optio
   if (!(options_.rate_hz >= 1.0 && options_.rate_hz <= 1000.0))
     throw Error(fmt::format("record rate {} Hz out of range 1..1000", options_.rate_hz));
   period_ns_ = std::llround(1e9 / options_.rate_hz);
-  if (options_.joint_names.empty())
-    for (std::size_t i = 0; i < control::kDof; ++i)
-      options_.joint_names.push_back(fmt::format("joint_{}", i + 1));
   if (options_.arm) {
     const robot::RobotModel& arm = *options_.arm;
     if (arm.dof() < 1 || static_cast<std::size_t>(arm.dof()) > control::kDof)
       throw Error(fmt::format("record: the arm {} has {} joints; the control log holds up to {}",
                               arm.name, arm.dof(), control::kDof));
+    if (options_.joint_names.empty())
+      for (const auto& j : arm.joints) options_.joint_names.push_back(j.name);
+  }
+  if (options_.joint_names.empty())
+    for (std::size_t i = 0; i < control::kDof; ++i)
+      options_.joint_names.push_back(fmt::format("joint_{}", i + 1));
+  if (options_.joint_names.size() > control::kDof)
+    throw Error(fmt::format("record: {} joint names; the control log holds up to {} joints",
+                            options_.joint_names.size(), control::kDof));
+  // joint_states carry the arm's joints only (a 6-joint arm's inert slot stays out)
+  n_ = options_.joint_names.size();
+  if (options_.arm) {
+    const robot::RobotModel& arm = *options_.arm;
     chain_ = std::make_unique<robot::ChainX>(arm);
     fk_ = std::make_unique<robot::ChainData<Eigen::Dynamic>>(*chain_);
     q_ = Eigen::VectorXd::Zero(arm.dof());
@@ -119,18 +129,18 @@ void ControlChannels::publish(const control::LogRecord& r) {
   buf_.clear();
   fmt::format_to(std::back_inserter(buf_), "{{\"timestamp\":{}", stamp);
   names();
-  put_array(buf_, "position", r.q, control::kDof);
-  put_array(buf_, "velocity", r.qd, control::kDof);
-  put_array(buf_, "effort", r.tau, control::kDof);
+  put_array(buf_, "position", r.q, n_);
+  put_array(buf_, "velocity", r.qd, n_);
+  put_array(buf_, "effort", r.tau, n_);
   buf_.push_back('}');
   rec_.write(joints_, t, view(buf_));
 
   buf_.clear();
   fmt::format_to(std::back_inserter(buf_), "{{\"timestamp\":{}", stamp);
   names();
-  put_array(buf_, "position", r.q_cmd, control::kDof);
-  put_array(buf_, "velocity", r.qd_cmd, control::kDof);
-  put_array(buf_, "effort", r.tau_cmd, control::kDof);
+  put_array(buf_, "position", r.q_cmd, n_);
+  put_array(buf_, "velocity", r.qd_cmd, n_);
+  put_array(buf_, "effort", r.tau_cmd, n_);
   buf_.push_back('}');
   rec_.write(commands_, t, view(buf_));
 

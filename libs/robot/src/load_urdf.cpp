@@ -1,5 +1,6 @@
 // URDF serial arms through urdfdom: moving joints become chain joints, fixed joints are folded
 // into the neighbouring transforms, fixed links' inertia into the moving link that carries them.
+#include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -139,6 +140,71 @@ std::string checked_urdf_xml(const std::string& xml, const std::string& origin) 
   return std::string(printer.CStr(), static_cast<std::size_t>(printer.CStrSize() - 1));
 }
 
+// One number per token of attribute `name` of `e`; empty when the attribute is absent.
+std::vector<double> numbers(const tinyxml2::XMLElement& e, const char* name,
+                            const std::string& origin) {
+  std::vector<double> v;
+  const char* text = e.Attribute(name);
+  if (text == nullptr) return v;
+  std::istringstream in{std::string(text)};
+  std::string token;
+  while (in >> token) {
+    std::size_t used = 0;
+    double x = 0;
+    try {
+      x = std::stod(token, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != token.size() || !std::isfinite(x))
+      throw ConfigError(origin, std::string("<trackpick>.") + name,
+                        fmt::format("'{}' is not a number", token));
+    v.push_back(x);
+  }
+  return v;
+}
+
+// What a URDF has no element for, from an optional <trackpick> element under <robot> (urdfdom
+// skips elements it does not know): home_deg, max_acceleration [rad/s^2], max_jerk [rad/s^3]
+// (one value per moving joint, separated by spaces), max_tool_speed [m/s], max_payload [kg].
+void read_extension(const std::string& checked, const std::string& origin, RobotModel& m) {
+  tinyxml2::XMLDocument doc;
+  if (doc.Parse(checked.data(), checked.size()) != tinyxml2::XML_SUCCESS) return;
+  const tinyxml2::XMLElement* e = doc.RootElement()->FirstChildElement("trackpick");
+  if (e == nullptr) return;
+  for (const tinyxml2::XMLAttribute* a = e->FirstAttribute(); a != nullptr; a = a->Next()) {
+    const std::string name = a->Name();
+    if (name != "home_deg" && name != "max_acceleration" && name != "max_jerk" &&
+        name != "max_tool_speed" && name != "max_payload")
+      throw ConfigError(origin, "<trackpick>." + name,
+                        "unknown attribute (home_deg, max_acceleration, max_jerk, "
+                        "max_tool_speed, max_payload)");
+  }
+  const auto n = static_cast<std::size_t>(m.dof());
+  auto per_joint = [&](const char* name) {
+    std::vector<double> v = numbers(*e, name, origin);
+    if (!v.empty() && v.size() != n)
+      throw ConfigError(origin, std::string("<trackpick>.") + name,
+                        fmt::format("{} values for {} moving joints", v.size(), n));
+    return v;
+  };
+  const std::vector<double> home = per_joint("home_deg"), acc = per_joint("max_acceleration"),
+                            jerk = per_joint("max_jerk");
+  for (std::size_t i = 0; i < home.size(); ++i)
+    m.home[static_cast<Eigen::Index>(i)] = home[i] * M_PI / 180.0;
+  for (std::size_t i = 0; i < acc.size(); ++i) m.joints[i].max_acceleration = acc[i];
+  for (std::size_t i = 0; i < jerk.size(); ++i) m.joints[i].max_jerk = jerk[i];
+  auto scalar = [&](const char* name, double& out) {
+    const std::vector<double> v = numbers(*e, name, origin);
+    if (v.empty()) return;
+    if (v.size() != 1 || !(v[0] >= 0))
+      throw ConfigError(origin, std::string("<trackpick>.") + name, "one value >= 0");
+    out = v[0];
+  };
+  scalar("max_tool_speed", m.max_tool_speed);
+  scalar("max_payload", m.max_payload);
+}
+
 }  // namespace
 
 RobotModel load_robot_urdf_string(const std::string& xml, const std::string& origin,
@@ -211,13 +277,20 @@ RobotModel load_robot_urdf_string(const std::string& xml, const std::string& ori
   m.link_names.push_back(urdf->getRoot()->name);
   Pose pending =
       Pose::Identity();  // from the last moving link frame (or the root) to the current link
-  for (const auto& jp : chain) {
-    const urdf::Joint& uj = *jp;
+  // the links past the last moving joint are the tool (a gripper, a TCP frame): their inertia
+  // becomes the model's tool inertia in the flange frame
+  std::size_t last_moving = 0;
+  for (std::size_t k = 0; k < chain.size(); ++k)
+    if (chain[k]->type != urdf::Joint::FIXED) last_moving = k;
+  for (std::size_t k = 0; k < chain.size(); ++k) {
+    const urdf::Joint& uj = *chain[k];
     const std::string field = "joint '" + uj.name + "'";
     const auto child = urdf->getLink(uj.child_link_name);
     if (uj.type == urdf::Joint::FIXED) {
       pending = pending * to_pose(uj.parent_to_joint_origin_transform);
-      if (!m.links.empty() && child)
+      if (k > last_moving && child)
+        m.tool = combine_inertia(m.tool, link_inertia(*child), pending);
+      else if (!m.links.empty() && child)
         m.links.back() = combine_inertia(m.links.back(), link_inertia(*child), pending);
       continue;
     }
@@ -271,6 +344,7 @@ RobotModel load_robot_urdf_string(const std::string& xml, const std::string& ori
   m.home = Eigen::VectorXd::Zero(m.dof());
   for (int i = 0; i < m.dof(); ++i)
     if (m.joints[i].bounded()) m.home[i] = std::clamp(0.0, m.joints[i].lower, m.joints[i].upper);
+  read_extension(checked, origin, m);
   m.validate();
   return m;
 }

@@ -1,5 +1,6 @@
 #include "trackpick/sim/sim_devices.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace trackpick::sim {
@@ -7,9 +8,20 @@ namespace trackpick::sim {
 using hal::Result;
 
 Result SimJointGroup::on_configure() {
-  allocate(world_.arm_dof());
+  const int n = world_.arm_dof();
+  allocate(n);
   limits_ = world_.arm_torque_limits();
-  zero_.setZero(world_.arm_dof());
+  zero_.setZero(n);
+  // the servo gains on each joint's own inertia (the configuration at configure time)
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(n);
+  if (n > 0) m = world_.arm_mass_matrix().diagonal();
+  kp_ = m * (kServoBandwidth * kServoBandwidth);
+  kd_ = m * (2.0 * kServoBandwidth);
+  q_set_.setZero(n);
+  q_.setZero(n);
+  qd_.setZero(n);
+  tau_meas_.setZero(n);
+  tau_.setZero(n);
   return Result::kOk;
 }
 
@@ -32,15 +44,37 @@ Result SimJointGroup::read(hal::TimeNs time_ns, double /*period_s*/) noexcept {
   return Result::kOk;
 }
 
-Result SimJointGroup::write(hal::TimeNs /*time_ns*/, double /*period_s*/) noexcept {
+Result SimJointGroup::write(hal::TimeNs /*time_ns*/, double period_s) noexcept {
   if (state() == hal::State::kFault) return Result::kFault;
   if (!active()) return Result::kInvalidState;
-  if (command_.mode != hal::CommandMode::kTorque) return Result::kInvalidValue;
-  const auto& tau = command_.torque;
-  if (tau.size() != limits_.size() || !tau.allFinite()) return Result::kInvalidValue;
-  for (Eigen::Index i = 0; i < tau.size(); ++i)
-    if (std::abs(tau[i]) > limits_[i]) return Result::kInvalidValue;
-  return world_.set_arm_torque(tau) ? Result::kOk : Result::kInvalidValue;
+  if (command_.mode != last_mode_) set_point_valid_ = false;
+  last_mode_ = command_.mode;
+  if (command_.mode == hal::CommandMode::kTorque) {
+    const auto& tau = command_.torque;
+    if (tau.size() != limits_.size() || !tau.allFinite()) return Result::kInvalidValue;
+    for (Eigen::Index i = 0; i < tau.size(); ++i)
+      if (std::abs(tau[i]) > limits_[i]) return Result::kInvalidValue;
+    return world_.set_arm_torque(tau) ? Result::kOk : Result::kInvalidValue;
+  }
+  // the drive's servo: position set-point (given, or integrated from the velocity command)
+  const auto& qc = command_.position;
+  const auto& vc = command_.velocity;
+  if (vc.size() != limits_.size() || !vc.allFinite()) return Result::kInvalidValue;
+  world_.arm_state(q_, qd_, tau_meas_);
+  if (command_.mode == hal::CommandMode::kPosition) {
+    if (qc.size() != limits_.size() || !qc.allFinite()) return Result::kInvalidValue;
+    q_set_ = qc;
+  } else {
+    if (!set_point_valid_) q_set_ = q_;
+    q_set_ += period_s * vc;
+  }
+  set_point_valid_ = true;
+  world_.arm_bias_torque(tau_);
+  for (Eigen::Index i = 0; i < tau_.size(); ++i) {
+    tau_[i] += kp_[i] * (q_set_[i] - q_[i]) + kd_[i] * (vc[i] - qd_[i]);
+    tau_[i] = std::clamp(tau_[i], -limits_[i], limits_[i]);
+  }
+  return world_.set_arm_torque(tau_) ? Result::kOk : Result::kInvalidValue;
 }
 
 Result SimGripper::on_deactivate() {

@@ -201,9 +201,11 @@ SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
   if (!std::filesystem::exists(robot_path))
     throw ConfigError(m.cfg.source, "robot.file", "robot file not found: " + robot_path);
   m.model = robot::load_robot(robot_path);
-  if (m.model.dof() != control::kDof)
+  if (m.model.dof() < control::kMinDof || m.model.dof() > control::kMaxDof)
     throw ConfigError(robot_path, "joints",
-                      "the control core needs " + std::to_string(control::kDof) + " joints");
+                      "the control core drives " + std::to_string(control::kMinDof) + " or " +
+                          std::to_string(control::kMaxDof) + " joints, the model has " +
+                          std::to_string(m.model.dof()));
   m.cameras = options.cameras;
   if (!options.video_path.empty() && !options.cameras)
     throw Error("sim backend: the overview video needs the cameras (rendering) on");
@@ -300,7 +302,9 @@ SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
   control::ControlCoreConfig cc =
       options.core_config ? *options.core_config : sim_core_config(m.model, safety);
   cc.safety.obstacles = cell::cell_obstacles(m.cfg, m.model.T_world_base);
-  m.io = std::make_unique<control::HalJointIo>(*m.joints_dev);
+  control::HalJointIoConfig io_config;
+  io_config.mode = control::parse_command_mode(m.cfg.robot_command_mode);
+  m.io = std::make_unique<control::HalJointIo>(*m.joints_dev, io_config);
   m.stop = std::make_unique<control::StopSkill>(control::JointMotionLimits::from_model(m.model));
   if (!options.out_dir.empty()) {
     std::error_code ec;

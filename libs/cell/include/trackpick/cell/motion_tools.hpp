@@ -108,10 +108,19 @@ struct ToolDownSolutions {
   const SeededIk* end() const noexcept { return solutions.data() + count; }
 };
 
+/// IK seed number `k` of an arm from its model (any arm but the iCeiRA arm, whose tool-down
+/// postures are known): k = 0 the model's home posture, k > 0 a low-discrepancy (Halton) sample
+/// of the joint ranges (clamped to +-180 deg); joint 1 then turned so that the seed's tool points
+/// at `azimuth` [rad] about the base z axis. Deterministic; no allocation.
+control::JointVector model_seed(control::ArmKinematics& kin, const robot::RobotModel& model,
+                                double azimuth, int k) noexcept;
+
 /// Every converged IK solution of the tool-down pose `T_base_tool`, solved from `q_from` and from 9
-/// tool-down postures (joint 2 at 5/20/35 deg, joint 4 at 60/87.5/115 deg, joint 6 = 180 deg less
-/// both, clamped to [20, 95] deg; joint 1 at the pose's azimuth, joint 7 against the tool's yaw).
-/// Joint 7 of each is wound by whole turns into the turn closest to `q_from[6]` inside its limits.
+/// seeds: for the 7-joint iCeiRA arm its tool-down postures (joint 2 at 5/20/35 deg, joint 4 at
+/// 60/87.5/115 deg, joint 6 = 180 deg less both, clamped to [20, 95] deg; joint 1 at the pose's
+/// azimuth, joint 7 against the tool's yaw), for any other arm model_seed() 0..8.
+/// The last joint of each is wound by whole turns into the turn closest to `q_from`'s inside its
+/// limits.
 /// The limits of the other joints are not checked (each caller has its own margins); unlike
 /// solve_via_point() every solution is kept, not only the closest.
 ToolDownSolutions tool_down_solutions(control::ArmKinematics& kin, const robot::RobotModel& model,

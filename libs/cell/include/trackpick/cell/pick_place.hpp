@@ -17,7 +17,7 @@
 /// `sequence:` section of the cell file (SI units; angles in degrees):
 /// ```
 /// sequence:
-///   initial_q_deg: [q1 .. q7]          # initial point (joint space)
+///   initial_q_deg: [q1 .. qn]          # initial point (joint space), one value per arm joint
 ///   pre_place_height_m: 0.10           # pre-place / post-place above the place pose
 ///   release_clearance_m: 0.004         # part bottom above the platform top when released
 ///   speed_factor: 1.0                  # of the joint and tool limits, (0, 1]
@@ -53,6 +53,7 @@ struct PlaceSpot {
 /// The via points and settings of the sequence.
 struct SequenceConfig {
   control::JointVector initial_q = control::JointVector::Zero();  ///< initial point [rad]
+  int initial_q_count = control::kMaxDof;  ///< values given in the file (the arm's joints)
   double pre_place_height_m = 0.10;
   double release_clearance_m = 0.004;
   double speed_factor = 1.0;

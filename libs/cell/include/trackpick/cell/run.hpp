@@ -24,6 +24,10 @@ struct RunOptions {
   int parts = 10;
   std::uint64_t seed = 1;
   std::string config;  ///< cell file ("" → <data>/cell.yaml)
+  /// Robot file (`--robot`, .yaml or .urdf) in place of the cell file's robot.file ("": the cell
+  /// file's). The sequence's initial point is the cell file's initial_q_deg when it has one value
+  /// per joint of this arm, else the arm's home posture.
+  std::string robot;
   std::string grasps;  ///< operation database ("" → <data>/grasps.yaml)
   /// Part types the feeder puts on the belt (`--types`); empty: the cell file's spawner.types.
   std::vector<std::string> types;

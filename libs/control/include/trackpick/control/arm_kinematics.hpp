@@ -27,11 +27,15 @@ enum class [[nodiscard]] IkOutcome : std::uint8_t{ok, unreachable, not_converged
 /// solve of a reference that moved by one cycle's motion).
 enum class IkBudget : std::uint8_t { full, tracking };
 
-/// Kinematics of the 7-DoF arm on preallocated data (one instance per thread). Every call after
-/// construction is real-time safe (no allocation, no throw).
+/// Kinematics of the arm on preallocated data (one instance per thread). Every call after
+/// construction is real-time safe (no allocation, no throw). The arm has dof() = 6 or 7 joints:
+/// a 7-joint arm runs on the fixed-size Chain<7>, a 6-joint arm on the run-time chain with
+/// buffers sized at construction. Joint vectors have kMaxDof slots; for a 6-joint arm slot 7 is
+/// inert: its inputs are ignored, its outputs are zero (Jacobian column, gravity, torques; the IK
+/// returns 0 there) and its mass-matrix diagonal is 1 (M stays invertible).
 class ArmKinematics {
  public:
-  /// @throws ConfigError if the model does not have kDof joints.
+  /// @throws ConfigError if the model does not have kMinDof..kMaxDof joints.
   explicit ArmKinematics(const robot::RobotModel& model);
   ~ArmKinematics();
   ArmKinematics(const ArmKinematics&) = delete;
@@ -42,7 +46,8 @@ class ArmKinematics {
   const Pose& tool() const noexcept { return tool_; }
   const Jacobian& jacobian() const noexcept { return J_; }
   const JointVector& gravity() const noexcept { return gravity_; }
-  /// Collision points (base, link origins 1..7, tool) of the last update().
+  /// Collision points (base, link origins 1..7, tool; a 6-joint arm repeats its flange as point
+  /// 7) of the last update().
   void arm_points(ArmPoints& out) const noexcept;
 
   /// Tool pose at q without changing the current state.
@@ -68,11 +73,16 @@ class ArmKinematics {
   /// Payload held by the gripper (added to gravity): mass [kg], COM in the flange frame [m].
   void set_payload(double mass, const Eigen::Vector3d& com_flange) noexcept;
 
-  const robot::Chain<kDof>& chain() const noexcept { return *chain_; }
+  /// Joints of the arm (6 or 7); slots dof()..kMaxDof-1 of every joint vector are inert.
+  int dof() const noexcept { return n_; }
+  /// Position limits (0 in the inert slots).
   JointVector lower() const noexcept;
   JointVector upper() const noexcept;
 
  private:
+  struct RunTime;  // the run-time chain of an arm with fewer than kMaxDof joints
+  int n_ = kMaxDof;
+  std::unique_ptr<RunTime> rt_;
   std::unique_ptr<robot::Chain<kDof>> chain_;
   std::unique_ptr<robot::ChainData<kDof>> data_;
   std::unique_ptr<robot::ChainData<kDof>> scratch_;

@@ -39,6 +39,14 @@ class JointIo {
   /// Send joint torques [N m].
   [[nodiscard]] virtual bool write(std::int64_t t_ns, double period_s,
                                    const JointVector& tau) noexcept = 0;
+  /// Send the cycle's command: the joint controller's torques `tau` [N m] and the reference
+  /// `ref` they track (what an arm commanded in position or velocity takes instead). The core
+  /// calls this; the default sends the torques through write().
+  [[nodiscard]] virtual bool write_command(std::int64_t t_ns, double period_s,
+                                           const JointVector& tau,
+                                           const JointReference& /*ref*/) noexcept {
+    return write(t_ns, period_s, tau);
+  }
 };
 
 /// State machine of the core.

@@ -2,6 +2,7 @@
 /// @file The control core on the HAL: a JointIo over a hal::JointGroup (torque mode) and the
 /// GripperAction skill over a hal::Gripper.
 #include <atomic>
+#include <string>
 
 #include "trackpick/control/control_core.hpp"
 #include "trackpick/hal/gripper.hpp"
@@ -9,18 +10,46 @@
 
 namespace trackpick::control {
 
-/// JointIo over an active hal::JointGroup of kDof joints in torque mode. Real-time safe.
+/// How HalJointIo commands the joint group.
+struct HalJointIoConfig {
+  /// The group's command interface: kTorque sends the joint controller's torques (the arm's
+  /// drives run current loops: a Franka, an iiwa in torque mode, the simulated arm); kPosition
+  /// sends the reference position with its velocity as feed-forward and bypasses the joint
+  /// controller (the drive closes the position loop: UR servoj, a ros2_control position arm, KUKA
+  /// FRI position); kVelocity sends the reference velocity plus a position correction (UR
+  /// speedj, a ros2_control velocity arm).
+  hal::CommandMode mode = hal::CommandMode::kTorque;
+  /// kVelocity: the velocity command is qd_ref + gain (q_ref - q) [1/s] (the drift of an
+  /// integrated velocity pulled back to the reference).
+  double velocity_position_gain = 20.0;
+};
+
+/// Name of a command mode ("torque", "position", "velocity").
+const char* to_string(hal::CommandMode mode) noexcept;
+/// Parse "torque" | "position" | "velocity"; @throws Error naming the value otherwise.
+hal::CommandMode parse_command_mode(const std::string& name);
+
+/// JointIo over an active hal::JointGroup of 6 or 7 joints (the inert slot of a 6-joint group
+/// reads 0), commanded in torque, position or velocity (HalJointIoConfig). Real-time safe.
 class HalJointIo final : public JointIo {
  public:
-  /// @throws Error if the group does not have kDof joints or does not take torque commands.
-  explicit HalJointIo(hal::JointGroup& joints);
+  /// @throws Error if the group does not have kMinDof..kMaxDof joints or does not take commands
+  /// of the configured mode.
+  explicit HalJointIo(hal::JointGroup& joints, HalJointIoConfig config = {});
   bool read(std::int64_t t_ns, double period_s, JointSample& out) noexcept override;
+  /// Torque mode only (the core calls write_command()); other modes: false.
   bool write(std::int64_t t_ns, double period_s, const JointVector& tau) noexcept override;
+  bool write_command(std::int64_t t_ns, double period_s, const JointVector& tau,
+                     const JointReference& ref) noexcept override;
+  hal::CommandMode mode() const noexcept { return config_.mode; }
   /// Reads that returned a stale sample (same sequence number as the previous read).
   std::uint64_t stale_reads() const noexcept { return stale_; }
 
  private:
   hal::JointGroup& joints_;
+  HalJointIoConfig config_;
+  int n_;
+  JointVector q_measured_ = JointVector::Zero();  // of the last read (kVelocity's correction)
   std::uint64_t last_sequence_ = 0;
   std::uint64_t stale_ = 0;
 };

@@ -1,5 +1,8 @@
 #pragma once
-/// @file Fixed-size types of the 1 kHz control core (7-DoF iCeiRA arm one, thesis Table 4-1).
+/// @file Fixed-size types of the 1 kHz control core. A joint vector has kMaxDof slots; the arm
+/// uses the first n = ArmKinematics::dof() of them (6 or 7, from the robot model) and the slots
+/// past n stay zero (an inert joint: no motion, no torque), so the 1 kHz path keeps fixed-size,
+/// allocation-free Eigen types for any supported arm.
 #include <Eigen/Core>
 #include <cstdint>
 
@@ -7,8 +10,15 @@
 
 namespace trackpick::control {
 
-/// Number of arm joints handled by the control core (7 revolute joints, thesis Table 4-1).
-inline constexpr int kDof = 7;
+/// Most arm joints the control core drives (the 7-DoF iCeiRA arm one, thesis Table 4-1).
+inline constexpr int kMaxDof = 7;
+/// Fewest arm joints the control core drives (a 6-DoF industrial arm).
+inline constexpr int kMinDof = 6;
+/// Slots of a JointVector (= kMaxDof; the arm's own joint count is ArmKinematics::dof()).
+inline constexpr int kDof = kMaxDof;
+/// Position limits of an inert slot (past the arm's joints) [rad]: a range about its fixed 0, so
+/// every limit check passes there.
+inline constexpr double kInertLimit = 3.141592653589793;
 /// Control period [ns]: the RT thread runs at 1 kHz (thesis §4.2, §4.3.5).
 inline constexpr std::int64_t kPeriodNs = 1'000'000;
 

@@ -125,6 +125,9 @@ struct CellConfig {
   double timestep_s = 0.001;
   std::string robot_file;  ///< robot model (empty: a Cartesian gantry carrier holds the gripper)
   std::vector<double> robot_initial_q;  ///< empty: the model's home configuration
+  /// How the control core commands the arm: "torque" (its joint controller's torques), "position"
+  /// or "velocity" (the reference, the drive's own servo closes the loop; control/hal_io.hpp).
+  std::string robot_command_mode = "torque";
   double robot_rotor_inertia_kgm2 =
       0.0;  ///< motor rotor inertia for reflected armature (0 = none, as the model)
   CarrierConfig carrier;

@@ -20,7 +20,8 @@ namespace trackpick::record {
 struct ControlChannelOptions {
   /// Messages per second on each control channel (1..1000; 1000 = every cycle).
   double rate_hz = 100.0;
-  /// Joint names (empty: joint_1 .. joint_7).
+  /// Joint names (empty: the arm's joint names, or joint_1 .. joint_7 without an arm); the joint
+  /// states and commands carry one value per name (a 6-joint arm: 6).
   std::vector<std::string> joint_names;
   std::string base_frame = "base";
   std::string tool_frame = "tool";
@@ -54,6 +55,7 @@ class ControlChannels final : public control::LogSink {
   std::int64_t next_t_ = 0;
   control::LogRecord prev_{};
   fmt::memory_buffer buf_;
+  std::size_t n_ = 0;                     // joints in joint_states (the names' count)
   std::unique_ptr<robot::ChainX> chain_;  // with options_.arm
   std::unique_ptr<robot::ChainData<Eigen::Dynamic>> fk_;
   Eigen::VectorXd q_;

@@ -12,14 +12,22 @@
 
 namespace trackpick::sim {
 
-/// The arm (or carrier) joints; torque command only (position control is the control core's).
+/// The arm (or carrier) joints. Torque commands go to the joints as they are (the drives' current
+/// loops); position and velocity commands run the drive's own servo as a position-controlled
+/// industrial arm has it: per joint a PD on the position error (velocity commands integrated into
+/// the set-point) with the velocity command as feed-forward, plus the arm's gravity and bias
+/// torques, at a bandwidth of kServoBandwidth on the joint's inertia at configure time; the
+/// torque clamped to the joint's limit. That decoupled servo suits an industrial arm (the UR5e);
+/// it does not hold the iCeiRA arm, whose joints 1 and 3 are nearly coaxial at joint 2 near 0
+/// (their counter-rotation has ~0.009 kg m^2 against ~0.5 kg m^2 on each joint: the PD tuned
+/// on the joint's own inertia is unstable at 1 ms there); run that arm in torque mode.
 class SimJointGroup final : public hal::JointGroup {
  public:
+  /// Bandwidth of the position/velocity servo [rad/s] (assumed; kp dt^2 = 0.0225 at 1 ms).
+  static constexpr double kServoBandwidth = 150.0;
   explicit SimJointGroup(World& world) : JointGroup("sim_arm"), world_(world) {}
   int dof() const noexcept override { return world_.arm_dof(); }
-  bool supports(hal::CommandMode m) const noexcept override {
-    return m == hal::CommandMode::kTorque;
-  }
+  bool supports(hal::CommandMode) const noexcept override { return true; }
   hal::Result read(hal::TimeNs time_ns, double period_s) noexcept override;
   hal::Result write(hal::TimeNs time_ns, double period_s) noexcept override;
   void set_fault_plan(const hal::FaultPlan& p) { faults_.set_plan(p); }
@@ -30,6 +38,10 @@ class SimJointGroup final : public hal::JointGroup {
   World& world_;
   hal::FaultInjector faults_;
   Eigen::VectorXd limits_, zero_;
+  // the servo of the position/velocity modes (sized in on_configure)
+  Eigen::VectorXd kp_, kd_, q_set_, q_, qd_, tau_meas_, tau_;
+  bool set_point_valid_ = false;  // q_set_ follows velocity commands from the measured q
+  hal::CommandMode last_mode_ = hal::CommandMode::kTorque;
 };
 
 /// The Robotiq 3-finger gripper.
