@@ -5,7 +5,9 @@
 //   bench_control [--cycles N]            lockstep figures on the rigid-body arm (default 20000
 //                                         cycles per skill): CartesianMove, TrackTarget, and
 //                                         JointMove with the tool-speed cap (the cycles that start
-//                                         a move: cap planned ahead vs planned on the RT thread)
+//                                         a move: cap planned ahead vs planned on the RT thread),
+//                                         and JointMoves on torque- and position-commanded arms
+//                                         of 7 (iCeiRA) and 6 joints (UR5e)
 //   bench_control --sim [--cycles N]      the same skills on the MuJoCo cell (simcell::SimBackend,
 //   lockstep);
 //                                         the core's own compute time per cycle from its log
@@ -18,12 +20,14 @@
 // of the measured cycle in lockstep. In wall-clock mode it runs inside the cycle's write and its
 // time is measured there and taken off the per-skill compute figures.
 // Exit status 1 when a run ends in a fault or the log misses a cycle.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -31,8 +35,10 @@
 #include "rigid_arm.hpp"
 #include "trackpick/common/clock.hpp"
 #include "trackpick/common/stats.hpp"
+#include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/logger.hpp"
 #include "trackpick/control/motion_skills.hpp"
+#include "trackpick/hal/fake_joint_group.hpp"
 #include "trackpick/robot/data_path.hpp"
 #ifdef TRACKPICK_BENCH_SIM
 #include <random>
@@ -52,8 +58,8 @@ void print(const char* what, const trackpick::Summary& s) {
 }
 
 struct Setup {
-  Setup()
-      : model(trackpick::robot::load_robot(trackpick::robot::default_robot_path())),
+  explicit Setup(const std::string& robot_file = trackpick::robot::default_robot_path())
+      : model(trackpick::robot::load_robot(robot_file)),
         cfg(tc::load_core_config(model, trackpick::robot::data_path("control/safety.yaml"))),
         arm(model),
         limits(tc::JointMotionLimits::from_model(model)),
@@ -139,6 +145,111 @@ std::uint32_t joint_move_cap(int cycles) {
   return faults;
 }
 
+// The arm's command interface: JointMoves back and forth (0.3 / -0.2 rad on alternate joints),
+// for the 7-joint iCeiRA arm and the 6-joint UR5e, commanded in torque (the joint controller's
+// torques to the rigid-body arm) and in position (the reference through HalJointIo to a
+// FakeJointGroup that follows it exactly). The four runs are interleaved in rounds in this one
+// process, so a load change on the machine falls on all of them alike.
+struct PositionArm {
+  explicit PositionArm(const std::string& robot_file)
+      : model(trackpick::robot::load_robot(robot_file)),
+        group("fake_arm", model.dof()),
+        limits(tc::JointMotionLimits::from_model(model)),
+        stop(limits) {
+    (void)group.configure();
+    (void)group.activate();
+    tc::HalJointIoConfig c;
+    c.mode = trackpick::hal::CommandMode::kPosition;
+    io = std::make_unique<tc::HalJointIo>(group, c);
+    core = std::make_unique<tc::ControlCore>(model, tc::default_core_config(model), *io, stop);
+    passive = std::make_unique<tc::PassiveSkills>(model, *core);
+  }
+  trackpick::robot::RobotModel model;
+  trackpick::hal::FakeJointGroup group;
+  tc::JointMotionLimits limits;
+  tc::StopSkill stop;
+  std::unique_ptr<tc::HalJointIo> io;
+  std::unique_ptr<tc::ControlCore> core;
+  std::unique_ptr<tc::PassiveSkills> passive;
+};
+
+std::uint32_t command_modes(int cycles) {
+  const std::string ur5e = trackpick::robot::data_path("robot/ur5e.urdf");
+  const std::string iceira = trackpick::robot::default_robot_path();
+  struct Run {
+    std::string what;
+    std::unique_ptr<Setup> torque;
+    std::unique_ptr<PositionArm> position;
+    tc::ControlCore* core = nullptr;
+    tc::PassiveSkills* passive = nullptr;
+    std::unique_ptr<tc::JointMove> out, back;
+    bool toggle = false;
+    std::uint64_t seq = 0;
+    std::vector<double> rt;
+  };
+  std::vector<Run> runs(4);
+  for (int r = 0; r < 4; ++r) {
+    Run& x = runs[static_cast<std::size_t>(r)];
+    const bool six = r >= 2, torque = r % 2 == 0;
+    const std::string& file = six ? ur5e : iceira;
+    const tc::JointMotionLimits* limits = nullptr;
+    if (torque) {
+      x.torque = std::make_unique<Setup>(file);
+      x.core = &x.torque->core;
+      x.passive = &x.torque->passive;
+      limits = &x.torque->limits;
+    } else {
+      x.position = std::make_unique<PositionArm>(file);
+      x.core = x.position->core.get();
+      x.passive = x.position->passive.get();
+      limits = &x.position->limits;
+    }
+    const int n = six ? 6 : 7;
+    x.what = std::string(torque ? "torque" : "position") + "-commanded, " + std::to_string(n) +
+             " joints (" + (six ? "UR5e" : "iCeiRA") + ")";
+    tc::JointVector from = tc::JointVector::Zero();
+    if (torque)
+      for (int i = 0; i < n; ++i) from[i] = x.torque->model.home[i];
+    tc::JointVector to = from;
+    for (int i = 0; i < n; ++i) to[i] += i % 2 == 0 ? 0.3 : -0.2;
+    x.out = std::make_unique<tc::JointMove>(*limits);
+    x.back = std::make_unique<tc::JointMove>(*limits);
+    (void)x.out->set_target(to);
+    (void)x.back->set_target(from);
+  }
+  auto step = [](Run& x, int n_cycles, bool keep) {
+    for (int k = 0; k < n_cycles; ++k) {
+      tc::CycleTiming t;
+      t.seq = x.seq++;
+      t.t_ns = static_cast<std::int64_t>(t.seq) * tc::kPeriodNs;
+      if (x.core->core_state() == tc::CoreState::idle) {
+        (void)x.core->start(x.toggle ? *x.back : *x.out);
+        x.toggle = !x.toggle;
+      }
+      const std::int64_t a = trackpick::monotonic_ns();
+      x.core->rt_cycle(t);
+      const std::int64_t b = trackpick::monotonic_ns();
+      x.passive->passive_tick(t.t_ns);
+      if (x.torque) x.torque->arm.advance(tc::kPeriodNs);
+      if (keep) x.rt.push_back(1e-3 * static_cast<double>(b - a));
+    }
+  };
+  for (Run& x : runs) step(x, 100, false);  // settle
+  constexpr int kRounds = 8;
+  for (int round = 0; round < kRounds; ++round)
+    for (Run& x : runs) step(x, std::max(1, cycles / kRounds), true);
+  std::uint32_t faults = 0;
+  std::printf("JointMove back and forth by command interface (interleaved in %d rounds):\n",
+              kRounds);
+  for (Run& x : runs) {
+    std::printf("  %s (faults: %s)\n", x.what.c_str(),
+                tc::describe_safety_flags(x.core->faults()).c_str());
+    print("    RT cycle (read..write)", trackpick::summarize(x.rt));
+    faults |= x.core->faults();
+  }
+  return faults;
+}
+
 int lockstep(int cycles) {
   Setup s;
   std::vector<double> rt, pas;
@@ -185,7 +296,8 @@ int lockstep(int cycles) {
   }
   print("  RT cycle (read..write, IK)", trackpick::summarize(rt));
   print("  passive safety tick", trackpick::summarize(pas));
-  const std::uint32_t faults = s.core.faults() | t.core.faults() | joint_move_cap(cycles);
+  const std::uint32_t faults =
+      s.core.faults() | t.core.faults() | joint_move_cap(cycles) | command_modes(cycles);
   return faults == 0 ? 0 : 1;
 }
 

@@ -13,7 +13,7 @@ trackpick_test(drivers_robotiq_gripper_test SOURCES robotiq_gripper_test.cpp
 trackpick_test(drivers_modbus_conveyor_test SOURCES modbus_conveyor_test.cpp
   DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)
 trackpick_test(drivers_udp_joint_group_test SOURCES udp_joint_group_test.cpp
-  DEPS trackpick::drivers trackpick_peer_process TIMEOUT 120)
+  DEPS trackpick::drivers trackpick::control trackpick::robot trackpick_peer_process TIMEOUT 120)
 
 # Kinect: played back by libfreenect's replay library (Debian libfreenect-bin installs it in
 # <libdir>/fakenect); the test re-runs itself with that directory on the library path

@@ -16,6 +16,12 @@
 #include "peer_process.hpp"
 #include "support/alloc_guard.hpp"
 #include "trackpick/common/clock.hpp"
+#include "trackpick/control/control_core.hpp"
+#include "trackpick/control/executive.hpp"
+#include "trackpick/control/hal_io.hpp"
+#include "trackpick/control/motion_skills.hpp"
+#include "trackpick/robot/data_path.hpp"
+#include "trackpick/robot/model.hpp"
 
 namespace trackpick::drivers {
 namespace {
@@ -239,6 +245,60 @@ TEST_F(ArmPeer, CyclicReadWriteAllocateNothing) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   EXPECT_EQ(allocations, 0u);
+}
+
+// the real-time cycle between two control periods: the emulated robot's own time goes on
+class WallClockPlant final : public control::LockstepPlant {
+ public:
+  void advance(std::int64_t) noexcept override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+};
+
+// Acceptance 4 of the real-devices issue: the whole 1 kHz cycle of the control core (read, skill,
+// OTG, joint control, safety, write) over the streaming driver in position mode, a JointMove from
+// start to end, for the 6-joint UR5e and the 7-joint iCeiRA arm.
+TEST_F(ArmPeer, TheControlCoreCycleInPositionModeAllocatesNothing) {
+  if (!test::alloc_guard_available()) GTEST_SKIP() << "allocation guard unavailable";
+  for (const std::string& file : {std::string("robot/ur5e.urdf"), robot::default_robot_path()}) {
+    const robot::RobotModel model =
+        robot::load_robot(file.rfind("robot/", 0) == 0 ? robot::data_path(file) : file);
+    SCOPED_TRACE(model.name);
+    start(model.dof());
+    activate();
+    control::HalJointIoConfig io_config;
+    io_config.mode = CommandMode::kPosition;
+    control::HalJointIo io(*arm_, io_config);
+    const control::JointMotionLimits limits = control::JointMotionLimits::from_model(model);
+    control::StopSkill stop(limits);
+    // no cell obstacles: the emulated robot starts at q = 0
+    control::ControlCore core(model, control::default_core_config(model), io, stop);
+    control::ExecutiveConfig ec;
+    ec.request_realtime = false;
+    ec.lock_memory = false;
+    control::Executive exec(core, nullptr, nullptr, ec);
+    WallClockPlant plant;
+    exec.run_lockstep(20, &plant);
+    control::JointVector target = control::JointVector::Zero();
+    target[0] = 0.15;
+    target[2] = -0.1;
+    control::JointMove move(limits);
+    ASSERT_TRUE(move.set_target(target, 0.3));
+    ASSERT_TRUE(core.start(move));
+    std::size_t allocations = 0;
+    for (int k = 0; k < 5000 && core.skills_finished() == 0; ++k) {
+      test::AllocGuard guard;
+      exec.run_lockstep(1, &plant);
+      allocations += guard.count();
+    }
+    exec.run_lockstep(50, &plant);
+    EXPECT_EQ(core.skills_finished(), 1u);
+    EXPECT_EQ(core.faults(), 0u) << control::describe_safety_flags(core.faults());
+    EXPECT_NEAR(arm_->state_measured().position[0], 0.15, 1e-3);
+    EXPECT_NEAR(arm_->state_measured().position[2], -0.1, 1e-3);
+    EXPECT_EQ(allocations, 0u);
+    EXPECT_EQ(arm_->deactivate(), Result::kOk);
+  }
 }
 
 TEST_F(ArmPeer, MissedCommandsStopTheArmUnderControl) {
