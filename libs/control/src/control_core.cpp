@@ -350,26 +350,7 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
   }
   ref_ = next;
 
-  // state transitions after the update
-  if (status != SkillStatus::running) {
-    if (state_ == CoreState::stopping) {
-      state_ = stop_is_fault_ ? CoreState::fault : CoreState::idle;
-      active_ = hold_skill_.get();
-      (void)active_->start(ctx);
-    } else if (state_ == CoreState::active) {
-      ++finished_;
-      if (status == SkillStatus::failed) {
-        // the skill's reason is in its error(); the arm may be moving: controlled stop
-        stop_is_fault_ = false;
-        begin_stop();
-        (void)stop_skill_.start(ctx);
-      } else {
-        state_ = CoreState::idle;
-        active_ = hold_skill_.get();
-        (void)active_->start(ctx);
-      }
-    }
-  }
+  after_update(status, ctx);
 
   // 5. joint control: computed torque with the model's dynamics and friction
   kin_.dynamics(meas_.q, meas_.qd, M_, h_);
@@ -397,6 +378,30 @@ void ControlCore::rt_cycle(const CycleTiming& timing) noexcept {
 
   publish(timing, last_compute_ns_);
   last_compute_ns_ = monotonic_ns() - start_ns;
+}
+
+// the state transitions after the active skill's update: a stop that ended holds (or faults), a
+// skill that failed brings a controlled stop, one that finished holds
+void ControlCore::after_update(SkillStatus status, const SkillContext& ctx) noexcept {
+  if (status != SkillStatus::running) {
+    if (state_ == CoreState::stopping) {
+      state_ = stop_is_fault_ ? CoreState::fault : CoreState::idle;
+      active_ = hold_skill_.get();
+      (void)active_->start(ctx);
+    } else if (state_ == CoreState::active) {
+      ++finished_;
+      if (status == SkillStatus::failed) {
+        // the skill's reason is in its error(); the arm may be moving: controlled stop
+        stop_is_fault_ = false;
+        begin_stop();
+        (void)stop_skill_.start(ctx);
+      } else {
+        state_ = CoreState::idle;
+        active_ = hold_skill_.get();
+        (void)active_->start(ctx);
+      }
+    }
+  }
 }
 
 void ControlCore::publish(const CycleTiming& t, std::int64_t compute_ns) noexcept {

@@ -189,6 +189,7 @@ class ControlCore : public RtCycle {
   /// The reference to the measured state at rest, held by the hold skill (controller reset).
   void hold_measured(const SkillContext& ctx) noexcept;
   void switch_to(ActiveSkill& skill, const SkillContext& ctx) noexcept;
+  void after_update(SkillStatus status, const SkillContext& ctx) noexcept;
   void publish(const CycleTiming& t, std::int64_t compute_ns) noexcept;
 
   ControlCoreConfig config_;
