@@ -115,6 +115,44 @@ TEST(OtgOptimality, OneDofMinimumAgainstDiscretizedLp3) {
   lp_shard(trackpick::test::test_seed(61) + 3, static_cast<int>(trackpick::test::test_scale(600)));
 }
 
+// A target at rest has a single extremal profile (every longer duration is realizable: arrive,
+// then stay), so step 1 stops at the first family that finds one. Against the full enumeration of
+// both directions and all families, forced by a target velocity of 1e-300 (the same problem up
+// to far below any tolerance): that finds one profile too, of the same duration, and no blocked
+// interval; the fixed-duration solve realizes durations above the minimum.
+TEST(OtgOptimality, TargetAtRestHasOneExtremalProfile) {
+  std::mt19937_64 rng(trackpick::test::test_seed(97));
+  const test::Category cats[] = {test::Category::Normal,        test::Category::Zero,
+                                 test::Category::High,          test::Category::Discrete,
+                                 test::Category::OutsideLimits, test::Category::NearTarget};
+  const int n = static_cast<int>(trackpick::test::test_scale(20000));
+  int tested = 0, failures = 0;
+  for (int k = 0; k < n && failures < 10; ++k) {
+    detail::DofInput d = test::random_dof(rng, cats[k % 6]);
+    d.vt = d.at = 0.0;
+    if (detail::validate(d, Interface::Position) != Field::None) continue;
+    detail::DofWork rest, full;
+    ASSERT_TRUE(detail::step1(d, Interface::Position, rest));
+    detail::DofInput f = d;
+    f.vt = 1e-300;
+    ASSERT_TRUE(detail::step1(f, Interface::Position, full));
+    ++tested;
+    const double T = rest.t_min;
+    Profile pr;
+    const bool longer_ok = detail::step2(d, Interface::Position, rest, 1.5 * T + 1e-3, pr);
+    if (full.n_cand != 1 || full.n_blocked != 0 || rest.n_blocked != 0 ||
+        std::abs(full.t_min - T) > 1e-12 * (1.0 + T) || !longer_ok) {
+      ++failures;
+      ADD_FAILURE() << "at rest (" << test::name(cats[k % 6]) << "): " << T << " s with "
+                    << rest.n_cand << " profile(s), full enumeration " << full.t_min << " s with "
+                    << full.n_cand << " profile(s) and " << full.n_blocked
+                    << " blocked interval(s); 1.5 T realized: " << longer_ok;
+    }
+  }
+  std::printf("targets at rest: %d problems, %d failures\n", tested, failures);
+  EXPECT_GT(tested, n / 2);
+}
+
 // Time sync: the common duration is realizable by every DoF (outside its blocked intervals),
 // and no smaller duration >= the largest minimum is realizable by all.
 TEST(OtgOptimality, TimeSyncDurationAvoidsBlockedIntervals) {

@@ -205,10 +205,12 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
   if (s.n >= s.cap) return false;
   Candidate& cd = s.out[s.n++];
   cd.duration = duration;
+  // (orient and the pattern are +-1 or 0: the same bits as their product with J, signed zeros too)
+  const double oj = c.orient * c.J;
 #pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
     cd.t[i] = t[i];
-    cd.j[i] = c.orient * pat[i] * c.J;
+    cd.j[i] = pat[i] == 0 ? 0.0 * oj : pat[i] > 0 ? oj : -oj;
   }
   return true;
 }
@@ -1340,6 +1342,24 @@ void run_step1(const Ctx& c, Sink& s) {
   solve_family(c, S1Acc01{}, s, false);
 }
 
+// the same families for a target at rest, which has a single extremal profile: up to the first
+// family that finds it (all of that family's roots are kept: a near-double root gives two
+// copies, the shorter is taken as before), the cheap and most frequent families first (counted
+// on the benchmark's at-rest set: both plateaus 39 %, cruise 19 %, no plateau 22 %, +A plateau
+// 14 %, -Am plateau 7 %)
+void run_step1_rest(const Ctx& c, Sink& s) {
+  if (s.n > 0) return;
+  solve_family(c, S1Acc01{}, s, false);
+  if (s.n > 0) return;
+  s1_vel(c, s);
+  if (s.n > 0) return;
+  solve_family(c, S1None{}, s, false);
+  if (s.n > 0) return;
+  solve_family(c, S1Acc0{}, s, false);
+  if (s.n > 0) return;
+  solve_family(c, S1Acc1{}, s, false);
+}
+
 // both directions family by family, the families that succeed most often first (counted on
 // the benchmark's 7-DoF problems); the first valid profile is taken
 void run_step2(const Ctx& up, const Ctx& down, Sink& s) {
@@ -1529,6 +1549,15 @@ bool single_ramp(const DofInput& in, const KinState& s, Sink& sink, double& afte
   return true;
 }
 
+// where a stop without acceleration limits ends: a ramped to zero, then v to zero by one vertex
+// (only a guess at the direction of a motion to a target at rest)
+double stop_position(const KinState& s, double J) {
+  const double ta = std::abs(s.a) / J, jr = s.a > 0.0 ? -J : J;
+  const double v = s.v + ta * (s.a + ta * (0.5 * jr));
+  const double p = s.p + ta * (s.v + ta * (0.5 * s.a + ta * (jr / 6.0)));
+  return p + v * std::sqrt(std::abs(v) / J);
+}
+
 // the shortest duration above lo the fixed-duration families realize, by doubling from hi then
 // bisection (realizable durations form [t, inf) here); false if none below 2^80 hi
 bool shortest_fixed(const DofInput& in, const KinState& s, double lo, double hi, Candidate& out) {
@@ -1579,7 +1608,24 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
     if (m == 1 && cap > 1 && shortest_fixed(in, s, 0.0, 1e-6, out[1])) m = 2;
     return m;
   }
-  for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), sink);
+  // a start that overshoots a velocity limit once a is ramped to zero has no direct motion
+  // except the families' (a stays of one sign); the caller brakes first
+  // (a brake that ends where v - a^2/2J reaches vmin sits on that boundary up to rounding)
+  const double vz = s.v + s.a * std::abs(s.a) / (2.0 * in.jmax);
+  const double vz_tol = 1e-12 * (1.0 + std::abs(s.v) + std::abs(vz));
+  const bool overshoots =
+      (s.a > 0.0 && vz > in.vmax + vz_tol) || (s.a < 0.0 && vz < in.vmin - vz_tol);
+  if (in.vt == 0.0 && in.at == 0.0 && !overshoots) {
+    // a target at rest from within the limits: every duration above the minimum is realizable
+    // (arrive, then stay), so the families hold one extremal profile (its duplicates on a
+    // family boundary agree up to rounding): the first found is the minimum. The direction
+    // that reaches the target from the stopping point is tried first
+    const bool up = in.pt > stop_position(s, in.jmax);
+    run_step1_rest(make_ctx(in, s, up), sink);
+    run_step1_rest(make_ctx(in, s, !up), sink);
+  } else {
+    for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), sink);
+  }
   const int n_family = sink.n;
   double after = 0.0;
   if (single_ramp(in, s, sink, after)) {
@@ -1590,13 +1636,6 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
         shortest_fixed(in, s, after, 2.0 * after, out[sink.n]))
       ++sink.n;
   }
-  // a start that overshoots a velocity limit once a is ramped to zero has no direct motion
-  // except the families' (a stays of one sign); the caller brakes first
-  // (a brake that ends where v - a^2/2J reaches vmin sits on that boundary up to rounding)
-  const double vz = s.v + s.a * std::abs(s.a) / (2.0 * in.jmax);
-  const double vz_tol = 1e-12 * (1.0 + std::abs(s.v) + std::abs(vz));
-  const bool overshoots =
-      (s.a > 0.0 && vz > in.vmax + vz_tol) || (s.a < 0.0 && vz < in.vmin - vz_tol);
   if (sink.n == 0 && search && !overshoots) {
     // numerically degenerate (e.g. a target within 1e-10 of the start)
     return shortest_fixed(in, s, 0.0, 1e-9, out[0]) ? 1 : 0;

@@ -94,7 +94,9 @@ int roots_body(const double* c, int deg_rt, double lo, double hi, double* out, i
     double b[kMaxDeg + 1];
     for (int i = 0; i <= deg; ++i) b[i] = c[i];
     const double mid = 0.5 * (lo + hi), r = 0.5 * (hi - lo);
+#pragma GCC unroll 6
     for (int k = 0; k < deg; ++k) {
+#pragma GCC unroll 6
       for (int i = deg - 1; i >= k; --i) b[i] += mid * b[i + 1];
     }
     double bound = 0.0, rp = 1.0;
@@ -138,25 +140,9 @@ int roots_body(const double* c, int deg_rt, double lo, double hi, double* out, i
   return n;
 }
 
-// roots to relative tolerance tol; the critical points that split the interval need much less
-// than the roots (f is flat there: an error d in a critical point moves f by O(d^2))
-int roots_tol(const double* c, int deg, double lo, double hi, double* out, int cap, double tol) {
-  if (!(hi >= lo) || cap <= 0) return 0;
-  // drop leading terms that cannot matter on [lo, hi]
-  const double m = std::max({1.0, std::abs(lo), std::abs(hi)});
-  double big = 0.0, md = 1.0;  // md = m^deg
-  {
-    double mp = 1.0;
-    for (int i = 0; i <= deg; ++i, mp *= m) {
-      md = mp;
-      big = std::max(big, std::abs(c[i]) * mp);
-    }
-  }
-  if (big == 0.0) return 0;
-  while (deg > 0 && std::abs(c[deg]) * md <= 1e-15 * big) {
-    --deg;
-    md /= m;
-  }
+// roots_tol() once the degree is final (leading terms dropped); big: the largest term's magnitude
+int roots_final(const double* c, int deg, double lo, double hi, double* out, int cap, double tol,
+                double big) {
   if (deg == 0) return 0;
   int n = 0;
   if (deg == 1) {
@@ -189,6 +175,49 @@ int roots_tol(const double* c, int deg, double lo, double hi, double* out, int c
       return roots_body<6>(c, 6, lo, hi, out, cap, tol, big);
     default:
       return roots_body<0>(c, deg, lo, hi, out, cap, tol, big);
+  }
+}
+
+// the leading terms that cannot matter on [lo, hi] dropped (a template on the degree D as given,
+// D = 0: the run-time deg, so that the magnitude loop unrolls), then roots_final()
+template <int D>
+int roots_drop(const double* c, int deg_rt, double lo, double hi, double* out, int cap,
+               double tol) {
+  int deg = degree<D>(deg_rt);
+  const double m = std::max({1.0, std::abs(lo), std::abs(hi)});
+  double big = 0.0, md = 1.0;  // md = m^deg
+  {
+    double mp = 1.0;
+    for (int i = 0; i <= degree<D>(deg_rt); ++i, mp *= m) {
+      md = mp;
+      big = std::max(big, std::abs(c[i]) * mp);
+    }
+  }
+  if (big == 0.0) return 0;
+  while (deg > 0 && std::abs(c[deg]) * md <= 1e-15 * big) {
+    --deg;
+    md /= m;
+  }
+  return roots_final(c, deg, lo, hi, out, cap, tol, big);
+}
+
+// roots to relative tolerance tol; the critical points that split the interval need much less
+// than the roots (f is flat there: an error d in a critical point moves f by O(d^2))
+int roots_tol(const double* c, int deg, double lo, double hi, double* out, int cap, double tol) {
+  if (!(hi >= lo) || cap <= 0) return 0;
+  switch (deg) {
+    case 2:
+      return roots_drop<2>(c, 2, lo, hi, out, cap, tol);
+    case 3:
+      return roots_drop<3>(c, 3, lo, hi, out, cap, tol);
+    case 4:
+      return roots_drop<4>(c, 4, lo, hi, out, cap, tol);
+    case 5:
+      return roots_drop<5>(c, 5, lo, hi, out, cap, tol);
+    case 6:
+      return roots_drop<6>(c, 6, lo, hi, out, cap, tol);
+    default:
+      return roots_drop<0>(c, deg, lo, hi, out, cap, tol);
   }
 }
 
