@@ -284,7 +284,9 @@ template <class F>
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
-  if (fp.nq > 0) {
+  if constexpr (requires { F::square(fp, 0.0, coef); }) {
+    deg = F::square(fp, W.at(kE), coef);
+  } else if (fp.nq > 0) {
     const double wc[3] = {W.at(kE), W.at(kE + 1), W.at(kE + 2)};
     deg = std::max(2 * fp.np - 2, 2 * fp.nq - 2 + 2);
     for (int i = 0; i <= deg; ++i) coef[i] = 0.0;
@@ -501,6 +503,21 @@ struct S1None {
   }
   Lau w2(const Ctx& c) const {
     return Lau::monomial(2) + Lau::constant((c.at * c.at - c.a0 * c.a0) / 2.0 - c.J * c.dv);
+  }
+  // R = P^2 - Q^2 W with W = x^2 + C, P = P0 + P1 x + P3 x^3, Q = Q0 + Q2 x^2 (the generated
+  // zeros): the generic product's nonzero terms, added to each coefficient in its order (the
+  // zero terms it adds change nothing: the same bits); returns the degree
+  static int square(const FamilyPoly& fp, double C, double* coef) {
+    const double *P = fp.P, *Q = fp.Q;
+    const double q00 = Q[0] * Q[0], q02 = Q[0] * Q[2], q20 = Q[2] * Q[0], q22 = Q[2] * Q[2];
+    coef[0] = P[0] * P[0] - q00 * C;
+    coef[1] = P[0] * P[1] + P[1] * P[0];
+    coef[2] = P[1] * P[1] - q00 - q02 * C - q20 * C;
+    coef[3] = P[0] * P[3] + P[3] * P[0];
+    coef[4] = P[1] * P[3] + P[3] * P[1] - q02 - q20 - q22 * C;
+    coef[5] = 0.0;
+    coef[6] = P[3] * P[3] - q22;
+    return 6;
   }
   template <class T>
   void dur(const Ctx& c, const T& x, const T& w, const T&, T* t) const {
