@@ -198,6 +198,10 @@ int roots_drop(const double* c, int deg_rt, double lo, double hi, double* out, i
     --deg;
     md /= m;
   }
+  // (the degree as given, the usual case: straight to its body)
+  if constexpr (D >= 3) {
+    if (deg == D) return roots_body<D>(c, D, lo, hi, out, cap, tol, big);
+  }
   return roots_final(c, deg, lo, hi, out, cap, tol, big);
 }
 
