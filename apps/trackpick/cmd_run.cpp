@@ -8,6 +8,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "run_dds.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/simcell/sim_backend.hpp"
 
@@ -118,6 +119,17 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                   "127.0.0.1:PORT (8765 when PORT is left out; 0 = a free port, logged)")
       ->expected(0, 1)
       ->default_str("8765");
+  static int dds_domain = -1;
+  static std::string dds_config;
+  run->add_option("--dds", dds_domain,
+                  "publish the run on DDS with ROS 2 conventions on domain DOMAIN (ROS_DOMAIN_ID; "
+                  "rt/joint_states, rt/trackpick/detections, rt/trackpick/part_states) and take "
+                  "commands on rt/trackpick/command (docs/dds.md); off when left out")
+      ->type_name("DOMAIN");
+  run->add_option("--dds-config", dds_config,
+                  "Cyclone DDS configuration file for --dds (e.g. data/dds/loopback.xml; default: "
+                  "$CYCLONEDDS_URI or Cyclone's defaults)")
+      ->check(CLI::ExistingFile);
   run->add_flag("--continuous", opt.continuous,
                 "tracking scenarios: the belt never stops for a pick; parts are recognized on the "
                 "moving belt, queued and taken in the order the scheduler chooses");
@@ -153,6 +165,9 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     std::signal(SIGINT, on_sigint);
     trackpick::cell::RunArtifacts art;
+    std::unique_ptr<trackpick::dds::CellBridge> bridge;
+    if (dds_domain >= 0)
+      bridge = trackpick::app::make_run_bridge(opt, dds_domain, dds_config, g_stop);
     const auto s = trackpick::cell::run_cell(
         opt, trackpick::simcell::sim_backend_factory(), &g_stop,
         [tty](const auto& sum) { print_progress(sum, tty); }, &art);

@@ -401,6 +401,8 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   request.record_rate_hz = o.record_rate_hz;  // recording and live view (docs/recording.md)
   request.live_port = o.live_port;
   request.record_images_hz = o.record_images_hz;
+  request.control_observer = o.control_observer;
+  request.run_observer = o.run_observer;
   const std::unique_ptr<CellBackend> backend_owner = make_backend(cell, request);
   if (!backend_owner) throw Error("run: the backend factory built no backend");
   CellBackend& backend = *backend_owner;

@@ -283,6 +283,7 @@ void RunRecording::publish_webcam(const hal::RgbFrame& f, const Eigen::Isometry3
 
 void RunRecording::detections(std::uint64_t t_ns, const std::string& frame_id, int part, int look,
                               double processing_ms, const std::vector<DetectionRecord>& dets) {
+  for (RunObserver* o : observers_) o->on_detections(t_ns, frame_id, part, look, dets);
   // the frame recognized is in the recording, whatever the rate limit left out
   if (kinect_held_ok_ && static_cast<std::uint64_t>(kinect_held_.stamp_ns) == t_ns) {
     publish_kinect(kinect_held_, T_kinect_held_);
@@ -476,6 +477,7 @@ void RunRecording::grasp_verdict(std::uint64_t t_ns, const std::string& type, in
 }
 
 void RunRecording::part_state(std::uint64_t t_ns, const PartStateRecord& s) {
+  for (RunObserver* o : observers_) o->on_part_state(t_ns, s);
   json queue = json::array();
   for (const auto& e : s.queue)
     queue.push_back({{"part", e.part}, {"state", e.state}, {"type", e.type}});

@@ -24,6 +24,19 @@ namespace trackpick::simcell {
 
 namespace {
 
+// the control log's records to several sinks, in order (a null one is skipped)
+struct LogTee final : control::LogSink {
+  std::vector<control::LogSink*> sinks;
+  void on_records(const control::LogRecord* records, std::size_t n) noexcept override {
+    for (control::LogSink* s : sinks)
+      if (s) s->on_records(records, n);
+  }
+  void on_stop() noexcept override {
+    for (control::LogSink* s : sinks)
+      if (s) s->on_stop();
+  }
+};
+
 double wall_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
@@ -93,6 +106,7 @@ struct SimBackend::Impl : control::LockstepPlant {
   std::int64_t safety_stop_ns = -1;
   std::unique_ptr<control::HalJointIo> io;
   std::unique_ptr<control::StopSkill> stop;
+  LogTee log_tee;  // the control log's records to the recording and the control observer
   std::unique_ptr<control::Logger> logger;
   std::unique_ptr<record::RunRecording> recording;  // run.mcap and the live view
   // with a recording, the cameras the cell sees: every frame it grabs is also recorded
@@ -315,7 +329,8 @@ SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
     m.logger = std::make_unique<control::Logger>(
         (std::filesystem::path(options.out_dir) / "control.tplog").string());
   }
-  if ((m.logger && options.record_rate_hz > 0) || options.live_port >= 0) {
+  if ((m.logger && options.record_rate_hz > 0) || options.live_port >= 0 ||
+      options.control_observer || options.run_observer) {
     record::RunRecordingOptions ro;
     if (m.logger && options.record_rate_hz > 0)
       ro.mcap_path = (std::filesystem::path(options.out_dir) / "run.mcap").string();
@@ -326,7 +341,9 @@ SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
     ro.images.enabled = options.record_images_hz >= 0;
     ro.images.rate_hz = std::max(0.0, options.record_images_hz);
     m.recording = std::make_unique<record::RunRecording>(ro);
-    if (m.logger) m.logger->set_sink(m.recording->control_sink());
+    m.recording->add_observer(options.run_observer);
+    m.log_tee.sinks = {m.recording->control_sink(), options.control_observer};
+    if (m.logger) m.logger->set_sink(&m.log_tee);
     // the frames the cell grabs, as it grabs them (the tap never grabs on its own: the cameras
     // render exactly as often as without the recording)
     record::RunRecording* rec = m.recording.get();
@@ -600,6 +617,8 @@ cell::BackendFactory sim_backend_factory() {
     o.record_rate_hz = request.record_rate_hz;
     o.live_port = request.live_port;
     o.record_images_hz = request.record_images_hz;
+    o.control_observer = request.control_observer;
+    o.run_observer = request.run_observer;
     return std::unique_ptr<cell::CellBackend>(std::make_unique<SimBackend>(cell, o));
   };
 }

@@ -24,10 +24,12 @@ struct RobotModel;
 }
 namespace trackpick::record {
 class RunRecording;
-}
+class RunObserver;
+}  // namespace trackpick::record
 namespace trackpick::control {
 class Logger;
-}
+class LogSink;
+}  // namespace trackpick::control
 
 namespace trackpick::cell {
 
@@ -204,6 +206,12 @@ struct BackendRequest {
   /// Camera frames the cell grabs, recorded at most this often per camera [Hz] (0: every one;
   /// -1: none)
   double record_images_hz = 5.0;
+  /// Also hand the control core's log records to this sink (on the logger's thread; e.g. the DDS
+  /// bridge's joint states), and the recording's detections and part states to this observer;
+  /// either turns the run's recording on (without a file when record_rate_hz is 0). Not owned:
+  /// both outlive the backend. nullptr: none.
+  control::LogSink* control_observer = nullptr;
+  record::RunObserver* run_observer = nullptr;
 };
 /// Builds the backend of a run from the cell model (the simulated cell, or real devices).
 using BackendFactory = std::function<std::unique_ptr<CellBackend>(const model::CellConfig& cell,

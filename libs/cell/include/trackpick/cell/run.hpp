@@ -60,6 +60,9 @@ struct RunOptions {
   /// Camera frames in the recording and live view (`--record-images`): of the frames the cell
   /// grabs, at most this many per second per camera (0: every one; -1: none).
   double record_images_hz = 5.0;
+  /// BackendRequest's observers (e.g. the DDS bridge of `--dds`; not owned, nullptr: none).
+  control::LogSink* control_observer = nullptr;
+  record::RunObserver* run_observer = nullptr;
   /// Tracking scenarios: the continuous line (the belt never stops for a pick; `--continuous`).
   bool continuous = false;
   /// The feeder: parts this far apart along the belt, uniform in [min, max] [m] (`--spacing`;

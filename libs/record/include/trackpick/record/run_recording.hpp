@@ -116,6 +116,16 @@ struct SceneItem {
   float r = 0.8f, g = 0.5f, b = 0.1f, a = 1.0f;
 };
 
+/// Told what the recording is told, typed (a bridge to another middleware, e.g. DDS): called on
+/// the thread that calls RunRecording (the cell's), after the recording's own channels.
+class RunObserver {
+ public:
+  virtual ~RunObserver() = default;
+  virtual void on_detections(std::uint64_t /*t_ns*/, const std::string& /*frame_id*/, int /*part*/,
+                             int /*look*/, const std::vector<DetectionRecord>& /*dets*/) {}
+  virtual void on_part_state(std::uint64_t /*t_ns*/, const PartStateRecord& /*s*/) {}
+};
+
 class RunRecording {
  public:
   /// @throws Error naming the file or the address when either cannot be opened.
@@ -172,6 +182,11 @@ class RunRecording {
                      double skew_estimate_rad, double calculation_ms);
   /// A part's state change (/parts/state).
   void part_state(std::uint64_t t_ns, const PartStateRecord& s);
+  /// Also tell `observer` (not owned; it outlives the recording) of the detections and the part
+  /// states.
+  void add_observer(RunObserver* observer) {
+    if (observer) observers_.push_back(observer);
+  }
   /// Finish the file and stop the live view (idempotent). @throws Error when the file failed.
   void close();
   RecordStats stats() const { return session_->stats(); }
@@ -197,6 +212,7 @@ class RunRecording {
             localizations_ = 0, webcam_ann_ = 0, verdicts_ = 0, part_states_ = 0,
             interceptions_ = 0, intercept_scene_ = 0;
   CameraFrameCounts kinect_, webcam_;
+  std::vector<RunObserver*> observers_;
   std::int64_t kinect_last_ns_ = -1, webcam_last_ns_ = -1;
   // the last frame the rate limit left out, recorded after all when the cell recognizes it
   hal::RgbdFrame kinect_held_;

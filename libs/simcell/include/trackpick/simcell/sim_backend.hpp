@@ -57,6 +57,11 @@ struct SimBackendOptions {
   /// Camera frames in the recording and the live view: of the frames the cell grabs, this many
   /// per second per camera (0: every one; -1: none).
   double record_images_hz = 5.0;
+  /// cell::BackendRequest's: the control log's records also to this sink (with out_dir: the log
+  /// feeds it), the recording's detections and part states also to this observer; either turns
+  /// the recording on. Not owned.
+  control::LogSink* control_observer = nullptr;
+  record::RunObserver* run_observer = nullptr;
 };
 
 /// Controller settings tuned for the simulated arm: load_core_config() with the gains of the

@@ -1,0 +1,69 @@
+#include "run_dds.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "trackpick/common/error.hpp"
+#include "trackpick/model/cell_config.hpp"
+#include "trackpick/robot/data_path.hpp"
+#include "trackpick/robot/model.hpp"
+
+namespace trackpick::app {
+
+namespace {
+
+// the arm the run drives: --robot, else the cell file's robot.file
+std::vector<std::string> run_joint_names(const cell::RunOptions& o) {
+  const std::string cell_file = o.config.empty() ? robot::data_path("cell.yaml") : o.config;
+  const model::CellConfig cell = model::load_cell_config(cell_file);
+  std::string file = o.robot;
+  if (file.empty() && !cell.robot_file.empty())
+    file = (std::filesystem::path(cell.data_dir) / cell.robot_file).string();
+  if (file.empty())
+    throw Error("--dds: the cell has no arm (robot.file is empty in " + cell_file + ")");
+  std::vector<std::string> names;
+  for (const auto& j : robot::load_robot(file).joints) names.push_back(j.name);
+  return names;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error("--dds-config: cannot read " + path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+std::unique_ptr<dds::CellBridge> make_run_bridge(cell::RunOptions& options, int domain,
+                                                 const std::string& config_file,
+                                                 std::atomic<bool>& stop) {
+  if (domain < 0 || domain > 232)
+    throw Error("--dds: domain " + std::to_string(domain) + " out of 0..232");
+  dds::BridgeOptions bo;
+  bo.domain = static_cast<std::uint32_t>(domain);
+  if (!config_file.empty()) bo.config = read_file(config_file);
+  bo.joint_names = run_joint_names(options);
+  auto bridge = std::make_unique<dds::CellBridge>(bo);
+  bridge->set_command_handler([&stop](const dds::CellCommand& c) {
+    if (c.command == "stop") {
+      spdlog::info("dds: stop command: the run ends after the current part");
+      stop.store(true);
+    } else {
+      spdlog::warn("dds: command '{}' refused: this cell takes 'stop'", c.command);
+    }
+  });
+  options.control_observer = bridge.get();
+  options.run_observer = bridge.get();
+  spdlog::info(
+      "dds: domain {}: rt/joint_states, rt/trackpick/detections, "
+      "rt/trackpick/part_states; commands on rt/trackpick/command",
+      domain);
+  return bridge;
+}
+
+}  // namespace trackpick::app

@@ -1,0 +1,227 @@
+#include "trackpick/dds/cell_bridge.hpp"
+
+#include <dds/dds.h>
+#include <fmt/format.h>
+
+#include <atomic>
+#include <cmath>
+#include <mutex>
+
+#include "trackpick/common/error.hpp"
+#include "trackpick_dds.h"
+
+namespace trackpick::dds {
+
+namespace {
+
+// ROS 2's default QoS of a topic (rmw_qos_profile_default): reliable, volatile, keep last 10
+dds_qos_t* ros2_default_qos() {
+  dds_qos_t* q = dds_create_qos();
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
+  return q;
+}
+
+void check(dds_entity_t e, const std::string& what) {
+  if (e < 0) throw Error(fmt::format("dds: {}: {}", what, dds_strretcode(-e)));
+}
+
+builtin_interfaces_msg_dds__Time_ ros_time(std::uint64_t t_ns) {
+  builtin_interfaces_msg_dds__Time_ t{};
+  t.sec = static_cast<std::int32_t>(t_ns / 1000000000ULL);
+  t.nanosec = static_cast<std::uint32_t>(t_ns % 1000000000ULL);
+  return t;
+}
+
+// a string the generated types point at (they take char*, write() only reads it)
+char* text(const std::string& s) { return const_cast<char*>(s.c_str()); }
+
+}  // namespace
+
+struct CellBridge::Impl {
+  BridgeOptions options;
+  dds_entity_t domain = 0, participant = 0;
+  dds_entity_t joint_topic = 0, det_topic = 0, state_topic = 0, cmd_topic = 0;
+  dds_entity_t joint_writer = 0, det_writer = 0, state_writer = 0, cmd_reader = 0;
+  std::int64_t period_ns = 0, next_ns = 0;
+  bool have_next = false;
+  std::vector<double> q, qd, tau;  // one JointState's values (the logger thread)
+  std::vector<char*> names;
+  std::mutex handler_mutex;
+  std::function<void(const CellCommand&)> handler;
+  std::atomic<std::uint64_t> joints_written{0}, dets_written{0}, states_written{0}, taken{0};
+
+  void take_commands(dds_entity_t reader) {
+    void* samples[8] = {};
+    dds_sample_info_t infos[8];
+    for (;;) {
+      const dds_return_t n = dds_take(reader, samples, infos, 8, 8);
+      if (n <= 0) return;
+      for (dds_return_t i = 0; i < n; ++i) {
+        if (!infos[i].valid_data) continue;
+        const auto* m = static_cast<const trackpick_msg_dds__CellCommand_*>(samples[i]);
+        CellCommand c{m->command ? m->command : "", m->value};
+        ++taken;
+        std::lock_guard<std::mutex> lock(handler_mutex);
+        if (handler) handler(c);
+      }
+      (void)dds_return_loan(reader, samples, n);
+    }
+  }
+};
+
+namespace {
+void on_command(dds_entity_t reader, void* arg) {
+  static_cast<CellBridge::Impl*>(arg)->take_commands(reader);
+}
+}  // namespace
+
+CellBridge::CellBridge(const BridgeOptions& options) : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.options = options;
+  if (options.domain > 232)
+    throw Error(fmt::format("dds: domain {} out of 0..232", options.domain));
+  if (!(options.joint_state_rate_hz >= 1.0 && options.joint_state_rate_hz <= 1000.0))
+    throw Error(
+        fmt::format("dds: joint state rate {} Hz out of 1..1000", options.joint_state_rate_hz));
+  if (options.joint_names.empty() || options.joint_names.size() > control::kDof)
+    throw Error(
+        fmt::format("dds: {} joint names (1..{})", options.joint_names.size(), control::kDof));
+  m.period_ns = std::llround(1e9 / options.joint_state_rate_hz);
+  if (!options.config.empty()) {
+    m.domain = dds_create_domain(options.domain, options.config.c_str());
+    check(m.domain, fmt::format("domain {} with the configuration given", options.domain));
+  }
+  m.participant = dds_create_participant(options.domain, nullptr, nullptr);
+  try {
+    check(m.participant, fmt::format("participant on domain {}", options.domain));
+    dds_qos_t* qos = ros2_default_qos();
+    auto topic = [&](const dds_topic_descriptor_t* d, const char* name) {
+      const dds_entity_t t = dds_create_topic(m.participant, d, name, qos, nullptr);
+      check(t, fmt::format("topic {}", name));
+      return t;
+    };
+    auto writer = [&](dds_entity_t t, const char* name) {
+      const dds_entity_t w = dds_create_writer(m.participant, t, qos, nullptr);
+      check(w, fmt::format("writer of {}", name));
+      return w;
+    };
+    m.joint_topic = topic(&sensor_msgs_msg_dds__JointState__desc, "rt/joint_states");
+    m.det_topic = topic(&trackpick_msg_dds__Detections__desc, "rt/trackpick/detections");
+    m.state_topic = topic(&trackpick_msg_dds__PartState__desc, "rt/trackpick/part_states");
+    m.cmd_topic = topic(&trackpick_msg_dds__CellCommand__desc, "rt/trackpick/command");
+    m.joint_writer = writer(m.joint_topic, "rt/joint_states");
+    m.det_writer = writer(m.det_topic, "rt/trackpick/detections");
+    m.state_writer = writer(m.state_topic, "rt/trackpick/part_states");
+    dds_listener_t* l = dds_create_listener(&m);
+    dds_lset_data_available(l, on_command);
+    m.cmd_reader = dds_create_reader(m.participant, m.cmd_topic, qos, l);
+    dds_delete_listener(l);
+    dds_delete_qos(qos);
+    check(m.cmd_reader, "reader of rt/trackpick/command");
+  } catch (...) {
+    if (m.participant > 0) (void)dds_delete(m.participant);
+    if (m.domain > 0) (void)dds_delete(m.domain);
+    throw;
+  }
+  const std::size_t n = options.joint_names.size();
+  m.q.resize(n);
+  m.qd.resize(n);
+  m.tau.resize(n);
+  for (const std::string& s : m.options.joint_names) m.names.push_back(text(s));
+}
+
+CellBridge::~CellBridge() {
+  // the participant's deletion deletes its topics, writers, the reader and its listener
+  if (impl_->participant > 0) (void)dds_delete(impl_->participant);
+  if (impl_->domain > 0) (void)dds_delete(impl_->domain);
+}
+
+void CellBridge::set_command_handler(std::function<void(const CellCommand&)> handler) {
+  std::lock_guard<std::mutex> lock(impl_->handler_mutex);
+  impl_->handler = std::move(handler);
+}
+
+void CellBridge::on_records(const control::LogRecord* records, std::size_t n) noexcept {
+  Impl& m = *impl_;
+  const std::size_t dof = m.names.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const control::LogRecord& r = records[k];
+    if (m.have_next && r.t_ns < m.next_ns) continue;
+    m.next_ns = (r.t_ns / m.period_ns + 1) * m.period_ns;  // the next sample on the rate's grid
+    m.have_next = true;
+    for (std::size_t i = 0; i < dof; ++i) {
+      m.q[i] = r.q[i];
+      m.qd[i] = r.qd[i];
+      m.tau[i] = r.tau[i];
+    }
+    sensor_msgs_msg_dds__JointState_ js{};
+    js.header.stamp = ros_time(r.t_ns < 0 ? 0 : static_cast<std::uint64_t>(r.t_ns));
+    js.header.frame_id = text(m.options.base_frame);
+    js.name._buffer = m.names.data();
+    js.position._buffer = m.q.data();
+    js.velocity._buffer = m.qd.data();
+    js.effort._buffer = m.tau.data();
+    js.name._length = js.name._maximum = js.position._length = js.position._maximum =
+        js.velocity._length = js.velocity._maximum = js.effort._length = js.effort._maximum =
+            static_cast<std::uint32_t>(dof);
+    if (dds_write(m.joint_writer, &js) == DDS_RETCODE_OK) ++m.joints_written;
+  }
+}
+
+void CellBridge::on_detections(std::uint64_t t_ns, const std::string& /*frame_id*/, int part,
+                               int look, const std::vector<record::DetectionRecord>& dets) {
+  Impl& m = *impl_;
+  std::vector<trackpick_msg_dds__Detection_> list(dets.size());
+  for (std::size_t i = 0; i < dets.size(); ++i) {
+    const record::DetectionRecord& d = dets[i];
+    trackpick_msg_dds__Detection_& o = list[i];
+    o.type = text(d.type);
+    o.stable_pose = d.stable_pose;
+    o.confidence = d.confidence;
+    const Eigen::Vector3d p = d.T_base_part.translation();
+    const Eigen::Quaterniond qr(d.T_base_part.rotation());
+    for (int j = 0; j < 3; ++j) o.position[j] = p[j];
+    o.orientation[0] = qr.x();
+    o.orientation[1] = qr.y();
+    o.orientation[2] = qr.z();
+    o.orientation[3] = qr.w();
+    o.chosen = d.chosen;
+  }
+  trackpick_msg_dds__Detections_ msg{};
+  msg.header.stamp = ros_time(t_ns);
+  msg.header.frame_id = text(m.options.base_frame);
+  msg.part = part;
+  msg.look = look;
+  msg.detections._buffer = list.data();
+  msg.detections._length = msg.detections._maximum = static_cast<std::uint32_t>(list.size());
+  if (dds_write(m.det_writer, &msg) == DDS_RETCODE_OK) ++m.dets_written;
+}
+
+void CellBridge::on_part_state(std::uint64_t t_ns, const record::PartStateRecord& s) {
+  Impl& m = *impl_;
+  std::vector<trackpick_msg_dds__QueueEntry_> queue(s.queue.size());
+  for (std::size_t i = 0; i < s.queue.size(); ++i) {
+    queue[i].part = s.queue[i].part;
+    queue[i].state = text(s.queue[i].state);
+    queue[i].type = text(s.queue[i].type);
+  }
+  trackpick_msg_dds__PartState_ msg{};
+  msg.header.stamp = ros_time(t_ns);
+  msg.header.frame_id = text(m.options.base_frame);
+  msg.part = s.part;
+  msg.state = text(s.state);
+  msg.type = text(s.type);
+  msg.outcome = text(s.outcome);
+  msg.queue._buffer = queue.data();
+  msg.queue._length = msg.queue._maximum = static_cast<std::uint32_t>(queue.size());
+  if (dds_write(m.state_writer, &msg) == DDS_RETCODE_OK) ++m.states_written;
+}
+
+std::uint64_t CellBridge::joint_states_written() const noexcept { return impl_->joints_written; }
+std::uint64_t CellBridge::detections_written() const noexcept { return impl_->dets_written; }
+std::uint64_t CellBridge::part_states_written() const noexcept { return impl_->states_written; }
+std::uint64_t CellBridge::commands_taken() const noexcept { return impl_->taken; }
+
+}  // namespace trackpick::dds

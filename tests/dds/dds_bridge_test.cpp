@@ -1,0 +1,229 @@
+// The DDS bridge against another vendor's DDS: a subscriber and a publisher on eProsima Fast DDS
+// (tests/dds/peers/fastdds_peer.cpp, type support written from the IDL) in its own process, on
+// the loopback interface only (data/dds/loopback.xml). Each test process takes its own domain.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "peer_process.hpp"
+#include "support/scratch.hpp"
+#include "trackpick/common/error.hpp"
+#include "trackpick/dds/cell_bridge.hpp"
+
+namespace {
+
+using trackpick::dds::BridgeOptions;
+using trackpick::dds::CellBridge;
+using trackpick::dds::CellCommand;
+using trackpick::test::PeerProcess;
+
+int test_domain() { return 100 + static_cast<int>(::getpid() % 100); }
+
+std::string loopback_config() {
+  const char* data = std::getenv("TRACKPICK_DATA");
+  std::ifstream in(std::filesystem::path(data ? data : "data") / "dds" / "loopback.xml");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+BridgeOptions options(int domain) {
+  BridgeOptions o;
+  o.domain = static_cast<std::uint32_t>(domain);
+  o.config = loopback_config();
+  o.joint_state_rate_hz = 1000;
+  o.joint_names = {"joint_a", "joint_b", "joint_c", "joint_d", "joint_e", "joint_f"};
+  o.base_frame = "base_link";
+  return o;
+}
+
+trackpick::control::LogRecord record(int k) {
+  trackpick::control::LogRecord r;
+  r.t_ns = 1'000'000'000LL + 10'000'000LL * k;  // 1 s + 10 ms k
+  for (int i = 0; i < 6; ++i) {
+    r.q[i] = 0.1 * (i + 1) + 0.001 * k;
+    r.qd[i] = -0.01 * i;
+    r.tau[i] = 2.5 * i - k;
+  }
+  r.q[6] = 99.0;  // the slot past the arm's joints stays out
+  return r;
+}
+
+std::vector<std::string> words(const std::string& line) {
+  std::istringstream in(line);
+  std::vector<std::string> w;
+  for (std::string s; in >> s;) w.push_back(s);
+  return w;
+}
+
+std::string peer_path() { return TRACKPICK_FASTDDS_PEER; }
+
+TEST(DdsBridge, JointStatesReachAFastDdsSubscriberAsSensorMsgsJointState) {
+  const int domain = test_domain();
+  CellBridge bridge(options(domain));
+  PeerProcess peer({peer_path(), std::to_string(domain)});
+  // volatile: the samples before the match are not delivered; publish until one arrives
+  std::string line;
+  int k = 0;
+  for (; k < 1000 && line.empty(); ++k) {
+    const auto r = record(k);
+    bridge.on_records(&r, 1);
+    line = peer.wait_line("JOINTS", 0.01);
+  }
+  ASSERT_FALSE(line.empty()) << "no joint state reached the Fast DDS subscriber";
+  const std::vector<std::string> w = words(line);
+  ASSERT_EQ(w.size(), 6u + 3 * 6);
+  EXPECT_EQ(w[3], "base_link");
+  EXPECT_EQ(w[4], "6");
+  EXPECT_EQ(w[5], "joint_a,joint_b,joint_c,joint_d,joint_e,joint_f");
+  // the stamp names the record: its values are that record's, bit for bit through the text
+  const long long t_ns = std::stoll(w[1]) * 1'000'000'000LL + std::stoll(w[2]);
+  const int kr = static_cast<int>((t_ns - 1'000'000'000LL) / 10'000'000LL);
+  ASSERT_GE(kr, 0);
+  ASSERT_LT(kr, k);
+  const auto r = record(kr);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_DOUBLE_EQ(std::stod(w[6 + i]), r.q[i]) << "position " << i;
+    EXPECT_DOUBLE_EQ(std::stod(w[12 + i]), r.qd[i]) << "velocity " << i;
+    EXPECT_DOUBLE_EQ(std::stod(w[18 + i]), r.tau[i]) << "effort " << i;
+  }
+  EXPECT_GT(bridge.joint_states_written(), 0u);
+}
+
+TEST(DdsBridge, TheRateLimitKeepsOneJointStatePerPeriod) {
+  BridgeOptions o = options(test_domain());
+  o.joint_state_rate_hz = 50;  // one per 20 ms of the records' time
+  CellBridge bridge(o);
+  std::vector<trackpick::control::LogRecord> rs;
+  for (int k = 0; k < 100; ++k) rs.push_back(record(k));  // 1 s of records 10 ms apart
+  bridge.on_records(rs.data(), rs.size());
+  EXPECT_EQ(bridge.joint_states_written(), 50u);
+}
+
+TEST(DdsBridge, DetectionsReachAFastDdsSubscriber) {
+  const int domain = test_domain();
+  CellBridge bridge(options(domain));
+  PeerProcess peer({peer_path(), std::to_string(domain)});
+  trackpick::record::DetectionRecord d;
+  d.type = "hub";
+  d.stable_pose = 1;
+  d.confidence = 0.97;
+  d.T_base_part.translate(Eigen::Vector3d(0.1, 0.4, 0.3));
+  d.T_base_part.rotate(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()));
+  d.chosen = true;
+  trackpick::record::DetectionRecord u;
+  u.type = "unknown";
+  std::string line;
+  for (int k = 0; k < 500 && line.empty(); ++k) {
+    bridge.on_detections(2'500'000'000ULL, "base", 7, 2, {d, u});
+    line = peer.wait_line("DETECTIONS", 0.02);
+  }
+  ASSERT_FALSE(line.empty()) << "no detections reached the Fast DDS subscriber";
+  const std::vector<std::string> w = words(line);
+  ASSERT_EQ(w.size(), 6u + 2 * 11);
+  EXPECT_EQ(w[1], "2");
+  EXPECT_EQ(w[2], "500000000");
+  EXPECT_EQ(w[3], "7");
+  EXPECT_EQ(w[4], "2");
+  EXPECT_EQ(w[5], "2");
+  EXPECT_EQ(w[6], "hub");
+  EXPECT_EQ(w[7], "1");
+  EXPECT_DOUBLE_EQ(std::stod(w[8]), 0.97);
+  EXPECT_DOUBLE_EQ(std::stod(w[9]), 0.1);
+  EXPECT_DOUBLE_EQ(std::stod(w[10]), 0.4);
+  EXPECT_DOUBLE_EQ(std::stod(w[11]), 0.3);
+  EXPECT_NEAR(std::stod(w[14]), std::sin(0.25), 1e-12);  // qz
+  EXPECT_NEAR(std::stod(w[15]), std::cos(0.25), 1e-12);  // qw
+  EXPECT_EQ(w[16], "1");
+  EXPECT_EQ(w[17], "unknown");
+  EXPECT_EQ(w[27], "0");
+}
+
+TEST(DdsBridge, ACommandFromFastDdsReachesTheHandler) {
+  const int domain = test_domain();
+  CellBridge bridge(options(domain));
+  std::mutex m;
+  std::vector<CellCommand> got;
+  bridge.set_command_handler([&](const CellCommand& c) {
+    std::lock_guard<std::mutex> lock(m);
+    got.push_back(c);
+  });
+  PeerProcess peer({peer_path(), std::to_string(domain)});
+  for (int k = 0; k < 100; ++k) {
+    peer.send("send speed 0.125");
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::lock_guard<std::mutex> lock(m);
+    if (!got.empty()) break;
+  }
+  std::lock_guard<std::mutex> lock(m);
+  ASSERT_FALSE(got.empty()) << "no command from the Fast DDS publisher";
+  EXPECT_EQ(got.front().command, "speed");
+  EXPECT_DOUBLE_EQ(got.front().value, 0.125);
+  EXPECT_EQ(bridge.commands_taken(), got.size());
+}
+
+TEST(DdsBridge, BadOptionsAreRefusedWithTheReason) {
+  BridgeOptions o = options(test_domain());
+  o.domain = 240;
+  try {
+    CellBridge b(o);
+    FAIL() << "domain 240 taken";
+  } catch (const trackpick::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("domain 240"), std::string::npos) << e.what();
+  }
+  o = options(test_domain());
+  o.joint_names.clear();
+  EXPECT_THROW(CellBridge{o}, trackpick::Error);
+  o = options(test_domain());
+  o.config =
+      "<CycloneDDS><Domain><General><NoSuchKey>1</NoSuchKey></General></Domain></CycloneDDS>";
+  try {
+    CellBridge b(o);
+    FAIL() << "a malformed configuration taken";
+  } catch (const trackpick::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("configuration"), std::string::npos) << e.what();
+  }
+}
+
+// the whole job: `trackpick run --dds` publishes the arm's joints while it runs and obeys a stop
+// command sent by the Fast DDS peer (it ends after the current part)
+TEST(DdsBridge, TheRunPublishesItsJointsAndObeysAStopCommand) {
+  const int domain = test_domain();
+  PeerProcess peer({peer_path(), std::to_string(domain)});
+  peer.send("stop-after 100");  // 2 s of the run's cell time at 50 Hz
+  const auto dir = trackpick::test::scratch_dir("dds_run");
+  const char* data = std::getenv("TRACKPICK_DATA");
+  const std::string cmd = std::string(TRACKPICK_CLI) +
+                          " run --scenario static --parts 5 --seed 1 --no-report --record-rate 0"
+                          " --out " +
+                          dir.string() + " --dds " + std::to_string(domain) + " --dds-config " +
+                          (std::filesystem::path(data) / "dds/loopback.xml").string() + " > " +
+                          (dir / "run.log").string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << cmd;
+  EXPECT_EQ(WEXITSTATUS(status), 130) << cmd;  // stopped early, as after Ctrl-C
+  const std::string line = peer.wait_line("JOINTS", 1.0);
+  ASSERT_FALSE(line.empty());
+  EXPECT_EQ(words(line)[4], "7");  // the iCeiRA arm's seven joints
+  std::ifstream in(dir / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(in);
+  EXPECT_TRUE(summary.at("interrupted").get<bool>());
+  EXPECT_LT(summary.at("parts").size(), 5u);
+  std::ifstream log(dir / "run.log");
+  std::ostringstream l;
+  l << log.rdbuf();
+  EXPECT_NE(l.str().find("dds: stop command"), std::string::npos);
+}
+
+}  // namespace

@@ -1,0 +1,271 @@
+// A ROS 2-side peer of the DDS bridge's tests, on eProsima Fast DDS (Debian libfastrtps-dev, ROS
+// 2's default middleware): it subscribes to rt/joint_states (sensor_msgs/JointState) and
+// rt/trackpick/detections and publishes on rt/trackpick/command, with type support written here
+// from the IDL (libs/dds/idl/trackpick_dds.idl) on Fast CDR, not from trackpick's code. Loopback
+// only: UDPv4 on 127.0.0.1, unicast discovery at the domain's well-known ports.
+//
+//   fastdds_peer DOMAIN
+// prints "PORT <discovery port>" once its entities exist, then one line per sample:
+//   JOINTS <sec> <nanosec> <frame_id> <n> <name,...> <position...> <velocity...> <effort...>
+//   DETECTIONS <sec> <nanosec> <part> <look> <n> then per detection
+//              <type> <stable_pose> <confidence> <x y z> <qx qy qz qw> <chosen>
+// and takes lines on stdin: "send COMMAND VALUE" (one rt/trackpick/command sample), "stop-after
+// N" (send "stop" once N joint states came, then again every 100 ms), "exit".
+#include <fastcdr/Cdr.h>
+#include <fastcdr/FastBuffer.h>
+#include <poll.h>
+#include <unistd.h>
+
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+#include <array>
+#include <cstdio>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <functional>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+using namespace eprosima::fastdds::dds;
+using eprosima::fastcdr::Cdr;
+using eprosima::fastrtps::rtps::SerializedPayload_t;
+
+namespace {
+
+struct Header {
+  std::int32_t sec = 0;
+  std::uint32_t nanosec = 0;
+  std::string frame_id;
+};
+struct JointState {
+  Header header;
+  std::vector<std::string> name;
+  std::vector<double> position, velocity, effort;
+};
+struct Detection {
+  std::string type;
+  std::int32_t stable_pose = -1;
+  double confidence = 0;
+  std::array<double, 3> position{};
+  std::array<double, 4> orientation{};
+  bool chosen = false;
+};
+struct Detections {
+  Header header;
+  std::int32_t part = 0, look = 0;
+  std::vector<Detection> detections;
+};
+struct CellCommand {
+  std::string command;
+  double value = 0;
+};
+
+void put(Cdr& c, const Header& h) { c << h.sec << h.nanosec << h.frame_id; }
+void get(Cdr& c, Header& h) { c >> h.sec >> h.nanosec >> h.frame_id; }
+void put(Cdr& c, const JointState& m) {
+  put(c, m.header);
+  c << m.name << m.position << m.velocity << m.effort;
+}
+void get(Cdr& c, JointState& m) {
+  get(c, m.header);
+  c >> m.name >> m.position >> m.velocity >> m.effort;
+}
+void put(Cdr& c, const Detections& m) {
+  put(c, m.header);
+  c << m.part << m.look << static_cast<std::uint32_t>(m.detections.size());
+  for (const Detection& d : m.detections) {
+    c << d.type << d.stable_pose << d.confidence;
+    for (double v : d.position) c << v;
+    for (double v : d.orientation) c << v;
+    c << d.chosen;
+  }
+}
+void get(Cdr& c, Detections& m) {
+  get(c, m.header);
+  std::uint32_t n = 0;
+  c >> m.part >> m.look >> n;
+  m.detections.resize(n);
+  for (Detection& d : m.detections) {
+    c >> d.type >> d.stable_pose >> d.confidence;
+    for (double& v : d.position) c >> v;
+    for (double& v : d.orientation) c >> v;
+    c >> d.chosen;
+  }
+}
+void put(Cdr& c, const CellCommand& m) { c << m.command << m.value; }
+void get(Cdr& c, CellCommand& m) { c >> m.command >> m.value; }
+
+// XCDR1 little-endian with its encapsulation header, as ROS 2's middlewares exchange it
+template <class T>
+class CdrType final : public TopicDataType {
+ public:
+  explicit CdrType(const char* name) {
+    setName(name);
+    m_typeSize = 1 << 16;
+    m_isGetKeyDefined = false;
+  }
+  bool serialize(void* data, SerializedPayload_t* payload) override {
+    eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(payload->data), payload->max_size);
+    Cdr c(fb, Cdr::LITTLE_ENDIANNESS, Cdr::DDS_CDR);
+    payload->encapsulation = CDR_LE;
+    c.serialize_encapsulation();
+    put(c, *static_cast<T*>(data));
+    payload->length = static_cast<std::uint32_t>(c.getSerializedDataLength());
+    return true;
+  }
+  bool deserialize(SerializedPayload_t* payload, void* data) override {
+    eprosima::fastcdr::FastBuffer fb(reinterpret_cast<char*>(payload->data), payload->length);
+    Cdr c(fb, Cdr::DEFAULT_ENDIAN, Cdr::DDS_CDR);
+    try {
+      c.read_encapsulation();
+      get(c, *static_cast<T*>(data));
+    } catch (...) {
+      return false;
+    }
+    return true;
+  }
+  std::function<std::uint32_t()> getSerializedSizeProvider(void*) override {
+    return [] { return 1u << 16; };
+  }
+  void* createData() override { return new T(); }
+  void deleteData(void* data) override { delete static_cast<T*>(data); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+};
+
+DomainParticipant* loopback_participant(int domain) {
+  DomainParticipantQos pq = PARTICIPANT_QOS_DEFAULT;
+  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  udp->interfaceWhiteList.push_back("127.0.0.1");
+  pq.transport().use_builtin_transports = false;
+  pq.transport().user_transports.push_back(udp);
+  for (int index = 0; index < 10; ++index) {
+    eprosima::fastrtps::rtps::Locator_t l;
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(l, 127, 0, 0, 1);
+    l.port = static_cast<std::uint32_t>(7400 + 250 * domain + 10 + 2 * index);
+    pq.wire_protocol().builtin.initialPeersList.push_back(l);
+  }
+  return DomainParticipantFactory::get_instance()->create_participant(
+      static_cast<DomainId_t>(domain), pq);
+}
+
+void print(const JointState& m) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "JOINTS " << m.header.sec << ' ' << m.header.nanosec << ' ' << m.header.frame_id << ' '
+    << m.name.size() << ' ';
+  for (std::size_t i = 0; i < m.name.size(); ++i) s << (i ? "," : "") << m.name[i];
+  for (const auto* v : {&m.position, &m.velocity, &m.effort})
+    for (double x : *v) s << ' ' << x;
+  std::printf("%s\n", s.str().c_str());
+}
+
+void print(const Detections& m) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "DETECTIONS " << m.header.sec << ' ' << m.header.nanosec << ' ' << m.part << ' ' << m.look
+    << ' ' << m.detections.size();
+  for (const Detection& d : m.detections) {
+    s << ' ' << d.type << ' ' << d.stable_pose << ' ' << d.confidence;
+    for (double v : d.position) s << ' ' << v;
+    for (double v : d.orientation) s << ' ' << v;
+    s << ' ' << (d.chosen ? 1 : 0);
+  }
+  std::printf("%s\n", s.str().c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: fastdds_peer DOMAIN\n");
+    return 2;
+  }
+  const int domain = std::atoi(argv[1]);
+  DomainParticipant* p = loopback_participant(domain);
+  if (!p) return 1;
+  TypeSupport js_type(new CdrType<JointState>("sensor_msgs::msg::dds_::JointState_"));
+  TypeSupport det_type(new CdrType<Detections>("trackpick::msg::dds_::Detections_"));
+  TypeSupport cmd_type(new CdrType<CellCommand>("trackpick::msg::dds_::CellCommand_"));
+  js_type.register_type(p);
+  det_type.register_type(p);
+  cmd_type.register_type(p);
+  Topic* js_topic = p->create_topic("rt/joint_states", js_type.get_type_name(), TOPIC_QOS_DEFAULT);
+  Topic* det_topic =
+      p->create_topic("rt/trackpick/detections", det_type.get_type_name(), TOPIC_QOS_DEFAULT);
+  Topic* cmd_topic =
+      p->create_topic("rt/trackpick/command", cmd_type.get_type_name(), TOPIC_QOS_DEFAULT);
+  // ROS 2's default QoS: reliable, volatile, keep last 10
+  DataReaderQos rq = DATAREADER_QOS_DEFAULT;
+  rq.reliability().kind = RELIABLE_RELIABILITY_QOS;
+  rq.history().kind = KEEP_LAST_HISTORY_QOS;
+  rq.history().depth = 10;
+  DataWriterQos wq = DATAWRITER_QOS_DEFAULT;
+  wq.reliability().kind = RELIABLE_RELIABILITY_QOS;
+  wq.history().kind = KEEP_LAST_HISTORY_QOS;
+  wq.history().depth = 10;
+  Subscriber* sub = p->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
+  Publisher* pub = p->create_publisher(PUBLISHER_QOS_DEFAULT);
+  DataReader* js_reader = sub->create_datareader(js_topic, rq);
+  DataReader* det_reader = sub->create_datareader(det_topic, rq);
+  DataWriter* cmd_writer = pub->create_datawriter(cmd_topic, wq);
+  if (!js_reader || !det_reader || !cmd_writer) return 1;
+  std::printf("PORT %d\n", 7400 + 250 * domain);
+  std::fflush(stdout);
+
+  long joints = 0, stop_after = -1;
+  auto send = [&](const std::string& command, double value) {
+    CellCommand c{command, value};
+    (void)cmd_writer->write(&c);
+  };
+  std::string line;
+  for (int tick = 0;; ++tick) {
+    JointState js;
+    Detections det;
+    SampleInfo info;
+    while (js_reader->take_next_sample(&js, &info) == ReturnCode_t::RETCODE_OK)
+      if (info.valid_data) {
+        ++joints;
+        print(js);
+      }
+    while (det_reader->take_next_sample(&det, &info) == ReturnCode_t::RETCODE_OK)
+      if (info.valid_data) print(det);
+    if (stop_after >= 0 && joints >= stop_after && tick % 10 == 0) send("stop", 0);
+    std::fflush(stdout);
+    pollfd pf{STDIN_FILENO, POLLIN, 0};
+    if (::poll(&pf, 1, 10) > 0) {
+      char c = 0;
+      const ssize_t n = ::read(STDIN_FILENO, &c, 1);
+      if (n <= 0) break;  // stdin closed: the test is done
+      if (c != '\n') {
+        line.push_back(c);
+        continue;
+      }
+      std::istringstream in(line);
+      line.clear();
+      std::string verb, command;
+      in >> verb;
+      if (verb == "exit") break;
+      if (verb == "send") {
+        double value = 0;
+        in >> command >> value;
+        send(command, value);
+      } else if (verb == "stop-after") {
+        in >> stop_after;
+      }
+    }
+  }
+  p->delete_contained_entities();
+  DomainParticipantFactory::get_instance()->delete_participant(p);
+  return 0;
+}
