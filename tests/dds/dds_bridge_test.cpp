@@ -150,6 +150,43 @@ TEST(DdsBridge, DetectionsReachAFastDdsSubscriber) {
   EXPECT_EQ(w[27], "0");
 }
 
+unsigned long long checksum(const std::uint8_t* b, std::size_t n) {
+  unsigned long long sum = 0;
+  for (std::size_t i = 0; i < n; ++i) sum += b[i] * (i % 251 + 1);
+  return sum;
+}
+
+TEST(DdsBridge, KinectImagesReachAFastDdsSubscriberAsSensorMsgsImage) {
+  const int domain = test_domain();
+  CellBridge bridge(options(domain));
+  PeerProcess peer({peer_path(), std::to_string(domain)});
+  trackpick::hal::RgbImage rgb;
+  rgb.resize(64, 48);
+  for (std::size_t i = 0; i < rgb.data.size(); ++i) rgb.data[i] = static_cast<std::uint8_t>(i * 7);
+  trackpick::hal::DepthImage depth;
+  depth.resize(64, 48);
+  for (std::size_t i = 0; i < depth.data.size(); ++i) depth.data[i] = 0.5f + 0.001f * i;
+  std::string rgb_line, depth_line;
+  for (int k = 0; k < 500 && (rgb_line.empty() || depth_line.empty()); ++k) {
+    bridge.on_camera_frame("kinect", 3'000'000'000ULL, "kinect", rgb, &depth);
+    for (std::string l = peer.wait_line("IMAGE", 0.02); !l.empty();
+         l = peer.wait_line("IMAGE", 0.001))
+      (l.find("rt/kinect/rgb") != std::string::npos ? rgb_line : depth_line) = l;
+  }
+  ASSERT_FALSE(rgb_line.empty()) << "no RGB image reached the Fast DDS subscriber";
+  ASSERT_FALSE(depth_line.empty()) << "no depth image reached the Fast DDS subscriber";
+  const auto wr = words(rgb_line), wd = words(depth_line);
+  ASSERT_EQ(wr.size(), 12u);
+  ASSERT_EQ(wd.size(), 12u);
+  EXPECT_EQ(wr[2] + " " + wr[3] + " " + wr[4], "3 0 kinect");
+  EXPECT_EQ(wr[5] + " " + wr[6] + " " + wr[7] + " " + wr[9], "48 64 rgb8 192");
+  EXPECT_EQ(std::stoull(wr[10]), rgb.data.size());
+  EXPECT_EQ(std::stoull(wr[11]), checksum(rgb.data.data(), rgb.data.size()));
+  EXPECT_EQ(wd[5] + " " + wd[6] + " " + wd[7] + " " + wd[8] + " " + wd[9], "48 64 32FC1 0 256");
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(depth.data.data());
+  EXPECT_EQ(std::stoull(wd[11]), checksum(bytes, depth.data.size() * sizeof(float)));
+}
+
 TEST(DdsBridge, ACommandFromFastDdsReachesTheHandler) {
   const int domain = test_domain();
   CellBridge bridge(options(domain));
@@ -196,12 +233,13 @@ TEST(DdsBridge, BadOptionsAreRefusedWithTheReason) {
   }
 }
 
-// the whole job: `trackpick run --dds` publishes the arm's joints while it runs and obeys a stop
-// command sent by the Fast DDS peer (it ends after the current part)
+// the whole job: `trackpick run --dds` publishes the arm's joints and the Kinect's images while
+// it runs and obeys a stop command sent by the Fast DDS peer (it ends after the current part)
 TEST(DdsBridge, TheRunPublishesItsJointsAndObeysAStopCommand) {
   const int domain = test_domain();
   PeerProcess peer({peer_path(), std::to_string(domain)});
-  peer.send("stop-after 100");  // 2 s of the run's cell time at 50 Hz
+  peer.send("stop-after 250");     // 5 s of the run's cell time at 50 Hz: after the first look
+  peer.send("joints-every 1000");  // few lines: the pipe to the test does not fill meanwhile
   const auto dir = trackpick::test::scratch_dir("dds_run");
   const char* data = std::getenv("TRACKPICK_DATA");
   const std::string cmd = std::string(TRACKPICK_CLI) +
@@ -216,6 +254,10 @@ TEST(DdsBridge, TheRunPublishesItsJointsAndObeysAStopCommand) {
   const std::string line = peer.wait_line("JOINTS", 1.0);
   ASSERT_FALSE(line.empty());
   EXPECT_EQ(words(line)[4], "7");  // the iCeiRA arm's seven joints
+  // the Kinect frame of the part's look, 640 x 480
+  const std::string image = peer.wait_line("IMAGE rt/kinect/rgb", 1.0);
+  ASSERT_FALSE(image.empty());
+  EXPECT_EQ(words(image)[5] + " " + words(image)[6], "480 640");
   std::ifstream in(dir / "summary.json");
   const nlohmann::json summary = nlohmann::json::parse(in);
   EXPECT_TRUE(summary.at("interrupted").get<bool>());

@@ -44,13 +44,30 @@ struct CellBridge::Impl {
   dds_entity_t domain = 0, participant = 0;
   dds_entity_t joint_topic = 0, det_topic = 0, state_topic = 0, cmd_topic = 0;
   dds_entity_t joint_writer = 0, det_writer = 0, state_writer = 0, cmd_reader = 0;
+  dds_entity_t image_topic[3] = {}, image_writer[3] = {};  // kinect rgb, kinect depth, webcam rgb
   std::int64_t period_ns = 0, next_ns = 0;
   bool have_next = false;
   std::vector<double> q, qd, tau;  // one JointState's values (the logger thread)
   std::vector<char*> names;
   std::mutex handler_mutex;
   std::function<void(const CellCommand&)> handler;
-  std::atomic<std::uint64_t> joints_written{0}, dets_written{0}, states_written{0}, taken{0};
+  std::atomic<std::uint64_t> joints_written{0}, dets_written{0}, states_written{0}, taken{0},
+      images_written{0};
+
+  void write_image(int which, std::uint64_t t_ns, const std::string& frame_id, int w, int h,
+                   const char* encoding, int bytes_per_px, const void* data) {
+    sensor_msgs_msg_dds__Image_ im{};
+    im.header.stamp = ros_time(t_ns);
+    im.header.frame_id = text(frame_id);
+    im.height = static_cast<std::uint32_t>(h);
+    im.width = static_cast<std::uint32_t>(w);
+    im.encoding = const_cast<char*>(encoding);
+    im.is_bigendian = 0;  // little-endian floats (the machines this runs on)
+    im.step = static_cast<std::uint32_t>(w * bytes_per_px);
+    im.data._buffer = static_cast<std::uint8_t*>(const_cast<void*>(data));
+    im.data._length = im.data._maximum = im.step * im.height;
+    if (dds_write(image_writer[which], &im) == DDS_RETCODE_OK) ++images_written;
+  }
 
   void take_commands(dds_entity_t reader) {
     void* samples[8] = {};
@@ -111,6 +128,11 @@ CellBridge::CellBridge(const BridgeOptions& options) : impl_(std::make_unique<Im
     m.det_topic = topic(&trackpick_msg_dds__Detections__desc, "rt/trackpick/detections");
     m.state_topic = topic(&trackpick_msg_dds__PartState__desc, "rt/trackpick/part_states");
     m.cmd_topic = topic(&trackpick_msg_dds__CellCommand__desc, "rt/trackpick/command");
+    const char* image_names[3] = {"rt/kinect/rgb", "rt/kinect/depth", "rt/webcam/rgb"};
+    for (int i = 0; i < 3; ++i) {
+      m.image_topic[i] = topic(&sensor_msgs_msg_dds__Image__desc, image_names[i]);
+      m.image_writer[i] = writer(m.image_topic[i], image_names[i]);
+    }
     m.joint_writer = writer(m.joint_topic, "rt/joint_states");
     m.det_writer = writer(m.det_topic, "rt/trackpick/detections");
     m.state_writer = writer(m.state_topic, "rt/trackpick/part_states");
@@ -218,6 +240,21 @@ void CellBridge::on_part_state(std::uint64_t t_ns, const record::PartStateRecord
   msg.queue._length = msg.queue._maximum = static_cast<std::uint32_t>(queue.size());
   if (dds_write(m.state_writer, &msg) == DDS_RETCODE_OK) ++m.states_written;
 }
+
+void CellBridge::on_camera_frame(const std::string& camera, std::uint64_t t_ns,
+                                 const std::string& frame_id, const hal::RgbImage& rgb,
+                                 const hal::DepthImage* depth) {
+  Impl& m = *impl_;
+  const int rgb_writer = camera == "kinect" ? 0 : 2;
+  if (rgb.width > 0 && rgb.height > 0 &&
+      rgb.data.size() == static_cast<std::size_t>(rgb.width) * rgb.height * 3)
+    m.write_image(rgb_writer, t_ns, frame_id, rgb.width, rgb.height, "rgb8", 3, rgb.data.data());
+  if (depth && depth->width > 0 && depth->height > 0 &&
+      depth->data.size() == static_cast<std::size_t>(depth->width) * depth->height)
+    m.write_image(1, t_ns, frame_id, depth->width, depth->height, "32FC1", 4, depth->data.data());
+}
+
+std::uint64_t CellBridge::images_written() const noexcept { return impl_->images_written; }
 
 std::uint64_t CellBridge::joint_states_written() const noexcept { return impl_->joints_written; }
 std::uint64_t CellBridge::detections_written() const noexcept { return impl_->dets_written; }

@@ -9,8 +9,11 @@
 //   JOINTS <sec> <nanosec> <frame_id> <n> <name,...> <position...> <velocity...> <effort...>
 //   DETECTIONS <sec> <nanosec> <part> <look> <n> then per detection
 //              <type> <stable_pose> <confidence> <x y z> <qx qy qz qw> <chosen>
+//   IMAGE <topic> <sec> <nanosec> <frame_id> <height> <width> <encoding> <is_bigendian> <step>
+//         <bytes> <checksum>   (rt/kinect/rgb, rt/kinect/depth)
 // and takes lines on stdin: "send COMMAND VALUE" (one rt/trackpick/command sample), "stop-after
-// N" (send "stop" once N joint states came, then again every 100 ms), "exit".
+// N" (send "stop" once N joint states came, then again every 100 ms), "joints-every N" (print
+// the first joint state of every N), "exit".
 #include <fastcdr/Cdr.h>
 #include <fastcdr/FastBuffer.h>
 #include <poll.h>
@@ -70,6 +73,14 @@ struct CellCommand {
   std::string command;
   double value = 0;
 };
+struct Image {
+  Header header;
+  std::uint32_t height = 0, width = 0;
+  std::string encoding;
+  std::uint8_t is_bigendian = 0;
+  std::uint32_t step = 0;
+  std::vector<std::uint8_t> data;
+};
 
 void put(Cdr& c, const Header& h) { c << h.sec << h.nanosec << h.frame_id; }
 void get(Cdr& c, Header& h) { c >> h.sec >> h.nanosec >> h.frame_id; }
@@ -103,6 +114,14 @@ void get(Cdr& c, Detections& m) {
     c >> d.chosen;
   }
 }
+void put(Cdr& c, const Image& m) {
+  put(c, m.header);
+  c << m.height << m.width << m.encoding << m.is_bigendian << m.step << m.data;
+}
+void get(Cdr& c, Image& m) {
+  get(c, m.header);
+  c >> m.height >> m.width >> m.encoding >> m.is_bigendian >> m.step >> m.data;
+}
 void put(Cdr& c, const CellCommand& m) { c << m.command << m.value; }
 void get(Cdr& c, CellCommand& m) { c >> m.command >> m.value; }
 
@@ -110,9 +129,9 @@ void get(Cdr& c, CellCommand& m) { c >> m.command >> m.value; }
 template <class T>
 class CdrType final : public TopicDataType {
  public:
-  explicit CdrType(const char* name) {
+  explicit CdrType(const char* name, std::uint32_t max_bytes = 1u << 16) : max_bytes_(max_bytes) {
     setName(name);
-    m_typeSize = 1 << 16;
+    m_typeSize = max_bytes;
     m_isGetKeyDefined = false;
   }
   bool serialize(void* data, SerializedPayload_t* payload) override {
@@ -136,11 +155,14 @@ class CdrType final : public TopicDataType {
     return true;
   }
   std::function<std::uint32_t()> getSerializedSizeProvider(void*) override {
-    return [] { return 1u << 16; };
+    return [this] { return max_bytes_; };
   }
   void* createData() override { return new T(); }
   void deleteData(void* data) override { delete static_cast<T*>(data); }
   bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+
+ private:
+  std::uint32_t max_bytes_;
 };
 
 DomainParticipant* loopback_participant(int domain) {
@@ -184,6 +206,15 @@ void print(const Detections& m) {
   std::printf("%s\n", s.str().c_str());
 }
 
+// the image's header and a checksum of its bytes (sum of byte i times (i mod 251 + 1))
+void print(const char* topic, const Image& m) {
+  unsigned long long sum = 0;
+  for (std::size_t i = 0; i < m.data.size(); ++i) sum += m.data[i] * (i % 251 + 1);
+  std::printf("IMAGE %s %d %u %s %u %u %s %u %u %zu %llu\n", topic, m.header.sec, m.header.nanosec,
+              m.header.frame_id.c_str(), m.height, m.width, m.encoding.c_str(), m.is_bigendian,
+              m.step, m.data.size(), sum);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -197,6 +228,8 @@ int main(int argc, char** argv) {
   TypeSupport js_type(new CdrType<JointState>("sensor_msgs::msg::dds_::JointState_"));
   TypeSupport det_type(new CdrType<Detections>("trackpick::msg::dds_::Detections_"));
   TypeSupport cmd_type(new CdrType<CellCommand>("trackpick::msg::dds_::CellCommand_"));
+  TypeSupport image_type(new CdrType<Image>("sensor_msgs::msg::dds_::Image_", 4u << 20));
+  image_type.register_type(p);
   js_type.register_type(p);
   det_type.register_type(p);
   cmd_type.register_type(p);
@@ -219,11 +252,16 @@ int main(int argc, char** argv) {
   DataReader* js_reader = sub->create_datareader(js_topic, rq);
   DataReader* det_reader = sub->create_datareader(det_topic, rq);
   DataWriter* cmd_writer = pub->create_datawriter(cmd_topic, wq);
+  const char* image_topics[2] = {"rt/kinect/rgb", "rt/kinect/depth"};
+  DataReader* image_readers[2] = {};
+  for (int i = 0; i < 2; ++i)
+    image_readers[i] = sub->create_datareader(
+        p->create_topic(image_topics[i], image_type.get_type_name(), TOPIC_QOS_DEFAULT), rq);
   if (!js_reader || !det_reader || !cmd_writer) return 1;
   std::printf("PORT %d\n", 7400 + 250 * domain);
   std::fflush(stdout);
 
-  long joints = 0, stop_after = -1;
+  long joints = 0, stop_after = -1, joints_every = 1;
   auto send = [&](const std::string& command, double value) {
     CellCommand c{command, value};
     (void)cmd_writer->write(&c);
@@ -234,12 +272,15 @@ int main(int argc, char** argv) {
     Detections det;
     SampleInfo info;
     while (js_reader->take_next_sample(&js, &info) == ReturnCode_t::RETCODE_OK)
-      if (info.valid_data) {
-        ++joints;
-        print(js);
-      }
+      if (info.valid_data && ++joints % joints_every == (joints_every > 1 ? 1 : 0)) print(js);
     while (det_reader->take_next_sample(&det, &info) == ReturnCode_t::RETCODE_OK)
       if (info.valid_data) print(det);
+    for (int i = 0; i < 2; ++i) {
+      Image im;
+      while (image_readers[i] &&
+             image_readers[i]->take_next_sample(&im, &info) == ReturnCode_t::RETCODE_OK)
+        if (info.valid_data) print(image_topics[i], im);
+    }
     if (stop_after >= 0 && joints >= stop_after && tick % 10 == 0) send("stop", 0);
     std::fflush(stdout);
     pollfd pf{STDIN_FILENO, POLLIN, 0};
@@ -262,6 +303,9 @@ int main(int argc, char** argv) {
         send(command, value);
       } else if (verb == "stop-after") {
         in >> stop_after;
+      } else if (verb == "joints-every") {
+        in >> joints_every;
+        if (joints_every < 1) joints_every = 1;
       }
     }
   }

@@ -2,7 +2,8 @@
 /// @file The cell on DDS with ROS 2 conventions (Eclipse Cyclone DDS; docs/dds.md): the arm's
 /// joint states on `rt/joint_states` (sensor_msgs/JointState), the Kinect recognitions on
 /// `rt/trackpick/detections` and the part states on `rt/trackpick/part_states` (trackpick's own
-/// types, libs/dds/idl/trackpick_dds.idl), and commands taken from `rt/trackpick/command`. The
+/// types, libs/dds/idl/trackpick_dds.idl), the camera images on `rt/kinect/rgb`, `rt/kinect/depth`
+/// and `rt/webcam/rgb` (sensor_msgs/Image), and commands taken from `rt/trackpick/command`. The
 /// topic names carry ROS 2's "rt/" prefix and the types ROS 2's DDS names
 /// (`sensor_msgs::msg::dds_::JointState_`), with ROS 2's default QoS (reliable, volatile, keep
 /// last 10), so `ros2 topic echo /joint_states` on the same domain sees the cell.
@@ -55,11 +56,16 @@ class CellBridge final : public control::LogSink, public record::RunObserver {
   void on_detections(std::uint64_t t_ns, const std::string& frame_id, int part, int look,
                      const std::vector<record::DetectionRecord>& dets) override;
   void on_part_state(std::uint64_t t_ns, const record::PartStateRecord& s) override;
+  /// rt/kinect/rgb and rt/kinect/depth, rt/webcam/rgb (sensor_msgs/Image: rgb8, and depth as
+  /// 32FC1 in metres), at the recording's image rate.
+  void on_camera_frame(const std::string& camera, std::uint64_t t_ns, const std::string& frame_id,
+                       const hal::RgbImage& rgb, const hal::DepthImage* depth) override;
 
   /// Messages written so far, per topic, and commands taken.
   std::uint64_t joint_states_written() const noexcept;
   std::uint64_t detections_written() const noexcept;
   std::uint64_t part_states_written() const noexcept;
+  std::uint64_t images_written() const noexcept;
   std::uint64_t commands_taken() const noexcept;
 
   struct Impl;  // public for the listener's C callback

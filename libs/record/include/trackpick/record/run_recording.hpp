@@ -124,6 +124,11 @@ class RunObserver {
   virtual void on_detections(std::uint64_t /*t_ns*/, const std::string& /*frame_id*/, int /*part*/,
                              int /*look*/, const std::vector<DetectionRecord>& /*dets*/) {}
   virtual void on_part_state(std::uint64_t /*t_ns*/, const PartStateRecord& /*s*/) {}
+  /// A camera frame the recording keeps (its image rate): `camera` "kinect" (rgb and depth) or
+  /// "webcam" (rgb, depth nullptr).
+  virtual void on_camera_frame(const std::string& /*camera*/, std::uint64_t /*t_ns*/,
+                               const std::string& /*frame_id*/, const hal::RgbImage& /*rgb*/,
+                               const hal::DepthImage* /*depth*/) {}
 };
 
 class RunRecording {
