@@ -16,7 +16,7 @@ namespace trackpick::app {
 namespace {
 
 // the arm the run drives: --robot, else the cell file's robot.file
-std::vector<std::string> run_joint_names(const cell::RunOptions& o) {
+std::shared_ptr<const robot::RobotModel> run_arm(const cell::RunOptions& o) {
   const std::string cell_file = o.config.empty() ? robot::data_path("cell.yaml") : o.config;
   const model::CellConfig cell = model::load_cell_config(cell_file);
   std::string file = o.robot;
@@ -24,9 +24,7 @@ std::vector<std::string> run_joint_names(const cell::RunOptions& o) {
     file = (std::filesystem::path(cell.data_dir) / cell.robot_file).string();
   if (file.empty())
     throw Error("--dds: the cell has no arm (robot.file is empty in " + cell_file + ")");
-  std::vector<std::string> names;
-  for (const auto& j : robot::load_robot(file).joints) names.push_back(j.name);
-  return names;
+  return std::make_shared<const robot::RobotModel>(robot::load_robot(file));
 }
 
 std::string read_file(const std::string& path) {
@@ -47,7 +45,8 @@ std::unique_ptr<dds::CellBridge> make_run_bridge(cell::RunOptions& options, int 
   dds::BridgeOptions bo;
   bo.domain = static_cast<std::uint32_t>(domain);
   if (!config_file.empty()) bo.config = read_file(config_file);
-  bo.joint_names = run_joint_names(options);
+  bo.arm = run_arm(options);
+  for (const auto& j : bo.arm->joints) bo.joint_names.push_back(j.name);
   auto bridge = std::make_unique<dds::CellBridge>(bo);
   bridge->set_command_handler([&stop](const dds::CellCommand& c) {
     if (c.command == "stop") {

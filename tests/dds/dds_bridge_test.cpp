@@ -101,6 +101,52 @@ TEST(DdsBridge, JointStatesReachAFastDdsSubscriberAsSensorMsgsJointState) {
   EXPECT_GT(bridge.joint_states_written(), 0u);
 }
 
+// rt/tf: the arm's link frames as a TF tree has them, each relative to its parent, the chain
+// ending at the record's measured tool pose
+TEST(DdsBridge, TheArmsLinkFramesReachAFastDdsSubscriberAsATfTree) {
+  const int domain = test_domain();
+  BridgeOptions o = options(domain);
+  const char* data = std::getenv("TRACKPICK_DATA");
+  o.arm = std::make_shared<const trackpick::robot::RobotModel>(trackpick::robot::load_robot(
+      (std::filesystem::path(data ? data : "data") / "robot" / "iceira_arm_one.yaml").string()));
+  o.joint_names.clear();
+  for (const auto& j : o.arm->joints) o.joint_names.push_back(j.name);
+  CellBridge bridge(o);
+  PeerProcess peer({peer_path(), std::to_string(domain)});
+  auto r = record(3);
+  r.q[6] = 0.4;
+  const Eigen::Quaterniond q_tool(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()));
+  const double tool[7] = {0.31, -0.12, 0.44, q_tool.w(), q_tool.x(), q_tool.y(), q_tool.z()};
+  std::copy(tool, tool + 7, r.tool_pose);
+  std::string line;
+  for (int k = 0; k < 500 && line.empty(); ++k) {
+    bridge.on_records(&r, 1);
+    r.t_ns += 10'000'000;
+    line = peer.wait_line("TF", 0.02);
+  }
+  ASSERT_FALSE(line.empty()) << "no rt/tf message reached the Fast DDS subscriber";
+  const std::vector<std::string> w = words(line);
+  const std::size_t hops = static_cast<std::size_t>(o.arm->dof()) + 1;  // base .. flange, tool
+  ASSERT_EQ(std::stoul(w[1]), hops);
+  ASSERT_EQ(w.size(), 2 + hops * 11);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  std::string parent = "base_link";
+  for (std::size_t i = 0; i < hops; ++i) {
+    const std::size_t b = 2 + i * 11;
+    EXPECT_EQ(w[b + 2], parent) << "hop " << i << " is not relative to the one before";
+    parent = w[b + 3];
+    const Eigen::Vector3d p(std::stod(w[b + 4]), std::stod(w[b + 5]), std::stod(w[b + 6]));
+    const Eigen::Quaterniond q(std::stod(w[b + 10]), std::stod(w[b + 7]), std::stod(w[b + 8]),
+                               std::stod(w[b + 9]));
+    EXPECT_NEAR(q.norm(), 1.0, 1e-12);
+    T = T * Eigen::Translation3d(p) * q;
+  }
+  EXPECT_EQ(parent, "tool");
+  EXPECT_NEAR((T.translation() - Eigen::Vector3d(tool[0], tool[1], tool[2])).norm(), 0, 1e-9);
+  EXPECT_NEAR(Eigen::Quaterniond(T.rotation()).angularDistance(q_tool), 0, 1e-9);
+  EXPECT_GT(bridge.tf_written(), 0u);
+}
+
 TEST(DdsBridge, TheRateLimitKeepsOneJointStatePerPeriod) {
   BridgeOptions o = options(test_domain());
   o.joint_state_rate_hz = 50;  // one per 20 ms of the records' time
@@ -254,6 +300,9 @@ TEST(DdsBridge, TheRunPublishesItsJointsAndObeysAStopCommand) {
   const std::string line = peer.wait_line("JOINTS", 1.0);
   ASSERT_FALSE(line.empty());
   EXPECT_EQ(words(line)[4], "7");  // the iCeiRA arm's seven joints
+  const std::string tf = peer.wait_line("TF", 1.0);
+  ASSERT_FALSE(tf.empty());
+  EXPECT_EQ(words(tf)[1], "8");  // base -> 7 links -> tool
   // the Kinect frame of the part's look, 640 x 480
   const std::string image = peer.wait_line("IMAGE rt/kinect/rgb", 1.0);
   ASSERT_FALSE(image.empty());

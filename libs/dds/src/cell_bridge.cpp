@@ -8,6 +8,8 @@
 #include <mutex>
 
 #include "trackpick/common/error.hpp"
+#include "trackpick/robot/chain.hpp"
+#include "trackpick/robot/kinematics.hpp"
 #include "trackpick_dds.h"
 
 namespace trackpick::dds {
@@ -45,6 +47,38 @@ struct CellBridge::Impl {
   dds_entity_t joint_topic = 0, det_topic = 0, state_topic = 0, cmd_topic = 0;
   dds_entity_t joint_writer = 0, det_writer = 0, state_writer = 0, cmd_reader = 0;
   dds_entity_t image_topic[3] = {}, image_writer[3] = {};  // kinect rgb, kinect depth, webcam rgb
+  dds_entity_t tf_topic = 0, tf_writer = 0;
+  // the arm's forward kinematics for rt/tf (the logger thread)
+  std::unique_ptr<robot::ChainX> chain;
+  std::unique_ptr<robot::ChainData<Eigen::Dynamic>> fk;
+  Eigen::VectorXd q_arm;
+  std::vector<std::string> frames;  // base, link 1 .. n, tool
+  std::vector<geometry_msgs_msg_dds__TransformStamped_> tfs;
+
+  void write_tf(const control::LogRecord& r, const builtin_interfaces_msg_dds__Time_& stamp) {
+    for (int i = 0; i < chain->dof(); ++i) q_arm[i] = r.q[i];
+    robot::forward_kinematics(*chain, *fk, q_arm);
+    const auto& T = fk->T_base_link;
+    const double* p = r.tool_pose;
+    const Eigen::Isometry3d T_base_tool(Eigen::Translation3d(p[0], p[1], p[2]) *
+                                        Eigen::Quaterniond(p[3], p[4], p[5], p[6]).normalized());
+    const std::size_t n = frames.size() - 1;  // hops
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Isometry3d D = i + 1 < n ? Eigen::Isometry3d(T[i].inverse() * T[i + 1])
+                                            : Eigen::Isometry3d(T[i].inverse() * T_base_tool);
+      geometry_msgs_msg_dds__TransformStamped_& o = tfs[i];
+      o.header.stamp = stamp;
+      o.header.frame_id = text(frames[i]);
+      o.child_frame_id = text(frames[i + 1]);
+      const Eigen::Quaterniond qd(D.rotation());
+      o.transform.translation = {D.translation().x(), D.translation().y(), D.translation().z()};
+      o.transform.rotation = {qd.x(), qd.y(), qd.z(), qd.w()};
+    }
+    tf2_msgs_msg_dds__TFMessage_ msg{};
+    msg.transforms._buffer = tfs.data();
+    msg.transforms._length = msg.transforms._maximum = static_cast<std::uint32_t>(n);
+    if (dds_write(tf_writer, &msg) == DDS_RETCODE_OK) ++tf_written;
+  }
   std::int64_t period_ns = 0, next_ns = 0;
   bool have_next = false;
   std::vector<double> q, qd, tau;  // one JointState's values (the logger thread)
@@ -52,7 +86,7 @@ struct CellBridge::Impl {
   std::mutex handler_mutex;
   std::function<void(const CellCommand&)> handler;
   std::atomic<std::uint64_t> joints_written{0}, dets_written{0}, states_written{0}, taken{0},
-      images_written{0};
+      images_written{0}, tf_written{0};
 
   void write_image(int which, std::uint64_t t_ns, const std::string& frame_id, int w, int h,
                    const char* encoding, int bytes_per_px, const void* data) {
@@ -134,6 +168,10 @@ CellBridge::CellBridge(const BridgeOptions& options) : impl_(std::make_unique<Im
       m.image_writer[i] = writer(m.image_topic[i], image_names[i]);
     }
     m.joint_writer = writer(m.joint_topic, "rt/joint_states");
+    if (options.arm) {
+      m.tf_topic = topic(&tf2_msgs_msg_dds__TFMessage__desc, "rt/tf");
+      m.tf_writer = writer(m.tf_topic, "rt/tf");
+    }
     m.det_writer = writer(m.det_topic, "rt/trackpick/detections");
     m.state_writer = writer(m.state_topic, "rt/trackpick/part_states");
     dds_listener_t* l = dds_create_listener(&m);
@@ -152,6 +190,20 @@ CellBridge::CellBridge(const BridgeOptions& options) : impl_(std::make_unique<Im
   m.qd.resize(n);
   m.tau.resize(n);
   for (const std::string& s : m.options.joint_names) m.names.push_back(text(s));
+  if (const robot::RobotModel* arm = m.options.arm.get()) {
+    m.chain = std::make_unique<robot::ChainX>(*arm);
+    m.fk = std::make_unique<robot::ChainData<Eigen::Dynamic>>(*m.chain);
+    m.q_arm = Eigen::VectorXd::Zero(arm->dof());
+    m.frames.push_back(m.options.base_frame);
+    for (int i = 1; i <= arm->dof(); ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      m.frames.push_back(k < arm->link_names.size() && !arm->link_names[k].empty()
+                             ? arm->link_names[k]
+                             : fmt::format("link_{}", i));
+    }
+    m.frames.push_back(m.options.tool_frame);
+    m.tfs.resize(m.frames.size() - 1);
+  }
 }
 
 CellBridge::~CellBridge() {
@@ -189,6 +241,7 @@ void CellBridge::on_records(const control::LogRecord* records, std::size_t n) no
         js.velocity._length = js.velocity._maximum = js.effort._length = js.effort._maximum =
             static_cast<std::uint32_t>(dof);
     if (dds_write(m.joint_writer, &js) == DDS_RETCODE_OK) ++m.joints_written;
+    if (m.chain) m.write_tf(r, js.header.stamp);
   }
 }
 
@@ -255,6 +308,7 @@ void CellBridge::on_camera_frame(const std::string& camera, std::uint64_t t_ns,
 }
 
 std::uint64_t CellBridge::images_written() const noexcept { return impl_->images_written; }
+std::uint64_t CellBridge::tf_written() const noexcept { return impl_->tf_written; }
 
 std::uint64_t CellBridge::joint_states_written() const noexcept { return impl_->joints_written; }
 std::uint64_t CellBridge::detections_written() const noexcept { return impl_->dets_written; }

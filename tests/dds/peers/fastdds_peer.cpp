@@ -9,11 +9,12 @@
 //   JOINTS <sec> <nanosec> <frame_id> <n> <name,...> <position...> <velocity...> <effort...>
 //   DETECTIONS <sec> <nanosec> <part> <look> <n> then per detection
 //              <type> <stable_pose> <confidence> <x y z> <qx qy qz qw> <chosen>
+//   TF <n> then per transform <sec> <nanosec> <parent> <child> <x y z> <qx qy qz qw>  (rt/tf)
 //   IMAGE <topic> <sec> <nanosec> <frame_id> <height> <width> <encoding> <is_bigendian> <step>
 //         <bytes> <checksum>   (rt/kinect/rgb, rt/kinect/depth)
 // and takes lines on stdin: "send COMMAND VALUE" (one rt/trackpick/command sample), "stop-after
 // N" (send "stop" once N joint states came, then again every 100 ms), "joints-every N" (print
-// the first joint state of every N), "exit".
+// the first joint state and tf message of every N), "exit".
 #include <fastcdr/Cdr.h>
 #include <fastcdr/FastBuffer.h>
 #include <poll.h>
@@ -73,6 +74,14 @@ struct CellCommand {
   std::string command;
   double value = 0;
 };
+struct TransformStamped {
+  Header header;
+  std::string child_frame_id;
+  std::array<double, 7> t{};  // translation x y z, rotation x y z w
+};
+struct TFMessage {
+  std::vector<TransformStamped> transforms;
+};
 struct Image {
   Header header;
   std::uint32_t height = 0, width = 0;
@@ -112,6 +121,24 @@ void get(Cdr& c, Detections& m) {
     for (double& v : d.position) c >> v;
     for (double& v : d.orientation) c >> v;
     c >> d.chosen;
+  }
+}
+void put(Cdr& c, const TFMessage& m) {
+  c << static_cast<std::uint32_t>(m.transforms.size());
+  for (const TransformStamped& s : m.transforms) {
+    put(c, s.header);
+    c << s.child_frame_id;
+    for (double v : s.t) c << v;
+  }
+}
+void get(Cdr& c, TFMessage& m) {
+  std::uint32_t n = 0;
+  c >> n;
+  m.transforms.resize(n);
+  for (TransformStamped& s : m.transforms) {
+    get(c, s.header);
+    c >> s.child_frame_id;
+    for (double& v : s.t) c >> v;
   }
 }
 void put(Cdr& c, const Image& m) {
@@ -206,6 +233,18 @@ void print(const Detections& m) {
   std::printf("%s\n", s.str().c_str());
 }
 
+void print(const TFMessage& m) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "TF " << m.transforms.size();
+  for (const TransformStamped& t : m.transforms) {
+    s << ' ' << t.header.sec << ' ' << t.header.nanosec << ' ' << t.header.frame_id << ' '
+      << t.child_frame_id;
+    for (double v : t.t) s << ' ' << v;
+  }
+  std::printf("%s\n", s.str().c_str());
+}
+
 // the image's header and a checksum of its bytes (sum of byte i times (i mod 251 + 1))
 void print(const char* topic, const Image& m) {
   unsigned long long sum = 0;
@@ -230,6 +269,8 @@ int main(int argc, char** argv) {
   TypeSupport cmd_type(new CdrType<CellCommand>("trackpick::msg::dds_::CellCommand_"));
   TypeSupport image_type(new CdrType<Image>("sensor_msgs::msg::dds_::Image_", 4u << 20));
   image_type.register_type(p);
+  TypeSupport tf_type(new CdrType<TFMessage>("tf2_msgs::msg::dds_::TFMessage_"));
+  tf_type.register_type(p);
   js_type.register_type(p);
   det_type.register_type(p);
   cmd_type.register_type(p);
@@ -252,6 +293,8 @@ int main(int argc, char** argv) {
   DataReader* js_reader = sub->create_datareader(js_topic, rq);
   DataReader* det_reader = sub->create_datareader(det_topic, rq);
   DataWriter* cmd_writer = pub->create_datawriter(cmd_topic, wq);
+  DataReader* tf_reader = sub->create_datareader(
+      p->create_topic("rt/tf", tf_type.get_type_name(), TOPIC_QOS_DEFAULT), rq);
   const char* image_topics[2] = {"rt/kinect/rgb", "rt/kinect/depth"};
   DataReader* image_readers[2] = {};
   for (int i = 0; i < 2; ++i)
@@ -261,7 +304,7 @@ int main(int argc, char** argv) {
   std::printf("PORT %d\n", 7400 + 250 * domain);
   std::fflush(stdout);
 
-  long joints = 0, stop_after = -1, joints_every = 1;
+  long joints = 0, tfs = 0, stop_after = -1, joints_every = 1;
   auto send = [&](const std::string& command, double value) {
     CellCommand c{command, value};
     (void)cmd_writer->write(&c);
@@ -275,6 +318,11 @@ int main(int argc, char** argv) {
       if (info.valid_data && ++joints % joints_every == (joints_every > 1 ? 1 : 0)) print(js);
     while (det_reader->take_next_sample(&det, &info) == ReturnCode_t::RETCODE_OK)
       if (info.valid_data) print(det);
+    {
+      TFMessage tf;
+      while (tf_reader && tf_reader->take_next_sample(&tf, &info) == ReturnCode_t::RETCODE_OK)
+        if (info.valid_data && ++tfs % joints_every == (joints_every > 1 ? 1 : 0)) print(tf);
+    }
     for (int i = 0; i < 2; ++i) {
       Image im;
       while (image_readers[i] &&

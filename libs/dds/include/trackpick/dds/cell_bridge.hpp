@@ -1,10 +1,11 @@
 #pragma once
 /// @file The cell on DDS with ROS 2 conventions (Eclipse Cyclone DDS; docs/dds.md): the arm's
 /// joint states on `rt/joint_states` (sensor_msgs/JointState), the Kinect recognitions on
-/// `rt/trackpick/detections` and the part states on `rt/trackpick/part_states` (trackpick's own
-/// types, libs/dds/idl/trackpick_dds.idl), the camera images on `rt/kinect/rgb`, `rt/kinect/depth`
-/// and `rt/webcam/rgb` (sensor_msgs/Image), and commands taken from `rt/trackpick/command`. The
-/// topic names carry ROS 2's "rt/" prefix and the types ROS 2's DDS names
+/// `rt/trackpick/detections`, the arm's link frames on `rt/tf`, the part states on
+/// `rt/trackpick/part_states` (trackpick's own types, libs/dds/idl/trackpick_dds.idl), the camera
+/// images on `rt/kinect/rgb`, `rt/kinect/depth` and `rt/webcam/rgb` (sensor_msgs/Image), and
+/// commands taken from `rt/trackpick/command`. The topic names carry ROS 2's "rt/" prefix and the
+/// types ROS 2's DDS names
 /// (`sensor_msgs::msg::dds_::JointState_`), with ROS 2's default QoS (reliable, volatile, keep
 /// last 10), so `ros2 topic echo /joint_states` on the same domain sees the cell.
 ///
@@ -19,6 +20,7 @@
 
 #include "trackpick/control/logger.hpp"
 #include "trackpick/record/run_recording.hpp"
+#include "trackpick/robot/model.hpp"
 
 namespace trackpick::dds {
 
@@ -36,6 +38,11 @@ struct BridgeOptions {
   double joint_state_rate_hz = 50.0;     ///< joint states per second (1..1000)
   std::vector<std::string> joint_names;  ///< one per joint the records carry (at most kDof)
   std::string base_frame = "base";       ///< header.frame_id of the joint states and detections
+  /// The arm: with it, every joint state also goes out as its link frames on `rt/tf`
+  /// (tf2_msgs/TFMessage: base_frame -> each link -> tool_frame, each relative to its parent,
+  /// from the measured joints; the tool from the record's measured tool pose). nullptr: no tf.
+  std::shared_ptr<const robot::RobotModel> arm;
+  std::string tool_frame = "tool";
 };
 
 /// The DDS entities of one cell. Construct before the run, destroy after it.
@@ -66,6 +73,7 @@ class CellBridge final : public control::LogSink, public record::RunObserver {
   std::uint64_t detections_written() const noexcept;
   std::uint64_t part_states_written() const noexcept;
   std::uint64_t images_written() const noexcept;
+  std::uint64_t tf_written() const noexcept;
   std::uint64_t commands_taken() const noexcept;
 
   struct Impl;  // public for the listener's C callback
