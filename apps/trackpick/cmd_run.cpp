@@ -9,6 +9,7 @@
 
 #include "command.hpp"
 #include "trackpick/cell/run.hpp"
+#include "trackpick/devcell/device_backend.hpp"
 #include "trackpick/simcell/sim_backend.hpp"
 
 namespace {
@@ -127,9 +128,15 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                   "(default: the cell file's spawner interval)");
   run->add_option("--rate", opt.rate_ppm, "the feeder: this many parts per minute")
       ->check(CLI::Range(0.5, 120.0));
+  static bool in_process = false;
+  run->add_flag("--in-process", in_process,
+                "run on the simulated cell in this process even when the cell file's devices: "
+                "section names real devices");
   run->footer(
       "Examples:\n"
       "  trackpick run --scenario static --parts 10 --seed 1 --out runs/demo\n"
+      "  trackpick run --config data/plant_cell.yaml --scenario static --parts 20 --out "
+      "runs/drivers   (the real drivers, against `trackpick plant`)\n"
       "  trackpick run --scenario eye-to-hand --continuous --spacing 0.4 --parts 20 --out "
       "runs/line\n"
       "  trackpick run --scenario eye-to-hand --parts 5 --out runs/e2h\n"
@@ -152,10 +159,17 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
         max_yaw->count() > 0 ? std::optional<double>(max_yaw_correction_deg) : std::nullopt;
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     std::signal(SIGINT, on_sigint);
+    // a cell file whose devices: section names real devices runs on them (docs/drivers.md)
+    trackpick::cell::BackendFactory backend = trackpick::simcell::sim_backend_factory();
+    if (!opt.config.empty() && !in_process)
+      if (const auto real = trackpick::devcell::real_devices_of(opt.config)) {
+        backend = trackpick::devcell::device_backend_factory(*real);
+        std::fprintf(stderr, "real devices: the job runs on the drivers of %s\n",
+                     opt.config.c_str());
+      }
     trackpick::cell::RunArtifacts art;
     const auto s = trackpick::cell::run_cell(
-        opt, trackpick::simcell::sim_backend_factory(), &g_stop,
-        [tty](const auto& sum) { print_progress(sum, tty); }, &art);
+        opt, backend, &g_stop, [tty](const auto& sum) { print_progress(sum, tty); }, &art);
     std::signal(SIGINT, SIG_DFL);
     if (tty) std::fprintf(stderr, "\n");
     std::printf(

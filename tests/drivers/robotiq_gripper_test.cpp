@@ -7,10 +7,12 @@
 #include <array>
 #include <chrono>
 #include <memory>
+#include <random>
 #include <thread>
 
 #include "peer_process.hpp"
 #include "support/alloc_guard.hpp"
+#include "support/seed.hpp"
 #include "trackpick/common/clock.hpp"
 
 namespace trackpick::drivers {
@@ -120,6 +122,43 @@ TEST(RobotiqRegisters, RejectsMalformedStatus) {
   EXPECT_EQ(s.fault_code, 0x42);
   EXPECT_NE(std::string(robotiq::describe(robotiq::ParseResult::kWrongLength)).find("16 bytes"),
             std::string::npos);
+}
+
+// the gripper's side of the map (the plant server): every field survives encode -> parse
+TEST(RobotiqRegisters, EncodedStatusParsesBackFieldForField) {
+  std::mt19937 rng(static_cast<std::uint32_t>(trackpick::test::test_seed(24)));
+  std::uniform_int_distribution<int> byte(0, 255), two_bits(0, 3), nibble(0, 15);
+  for (int k = 0; k < 500; ++k) {
+    robotiq::Status s;
+    s.activated = byte(rng) % 2 == 1;
+    s.mode = static_cast<hal::GripperMode>(two_bits(rng));
+    s.go = byte(rng) % 2 == 1;
+    s.init = static_cast<robotiq::InitStatus>(two_bits(rng));
+    s.motion = static_cast<robotiq::MotionStatus>(two_bits(rng));
+    s.fault_code = static_cast<std::uint8_t>(nibble(rng));
+    for (auto& f : s.fingers) {
+      f.object = static_cast<robotiq::FingerStatus>(two_bits(rng));
+      f.position_request_echo = static_cast<std::uint8_t>(byte(rng));
+      f.position = static_cast<std::uint8_t>(byte(rng));
+      f.current = static_cast<std::uint8_t>(byte(rng));
+    }
+    std::array<std::uint8_t, robotiq::kStatusBytes> bytes{};
+    robotiq::encode_status(s, bytes);
+    robotiq::Status back;
+    ASSERT_EQ(robotiq::parse_status(bytes, back), robotiq::ParseResult::kOk);
+    EXPECT_EQ(back.activated, s.activated);
+    EXPECT_EQ(back.mode, s.mode);
+    EXPECT_EQ(back.go, s.go);
+    EXPECT_EQ(back.init, s.init);
+    EXPECT_EQ(back.motion, s.motion);
+    EXPECT_EQ(back.fault_code, s.fault_code);
+    for (std::size_t f = 0; f < 4; ++f) {
+      EXPECT_EQ(back.fingers[f].object, s.fingers[f].object);
+      EXPECT_EQ(back.fingers[f].position_request_echo, s.fingers[f].position_request_echo);
+      EXPECT_EQ(back.fingers[f].position, s.fingers[f].position);
+      EXPECT_EQ(back.fingers[f].current, s.fingers[f].current);
+    }
+  }
 }
 
 TEST(RobotiqRegisters, FaultCodesAreNamedAndBlockingFromTen) {

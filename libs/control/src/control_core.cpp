@@ -136,6 +136,14 @@ ControlCoreConfig load_core_config(const robot::RobotModel& model, const std::st
   return c;
 }
 
+void set_controller_bandwidth(JointControllerConfig& c, double w, double corner) noexcept {
+  for (int i = 0; i < kDof; ++i) {
+    c.kp[i] = w * w;
+    c.kd[i] = 2.0 * w;
+    c.ki[i] = corner * c.kp[i];
+  }
+}
+
 ControlCore::ControlCore(const robot::RobotModel& model, ControlCoreConfig config, JointIo& io,
                          ActiveSkill& stop_skill, Logger* logger)
     : config_(std::move(config)),

@@ -1,5 +1,11 @@
 #include "trackpick/drivers/fakenect_recording.hpp"
 
+#include <fcntl.h>
+#include <sys/ioctl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <bit>
 #include <filesystem>
 #include <vector>
@@ -17,7 +23,51 @@ FakenectRecorder::FakenectRecorder(std::string directory) : dir_(std::move(direc
   if (index_ == nullptr) throw Error("fakenect recording: cannot write " + dir_ + "/INDEX.txt");
 }
 
-FakenectRecorder::~FakenectRecorder() { close(); }
+FakenectRecorder::FakenectRecorder(std::string directory, Live, int keep_frames)
+    : dir_(std::move(directory)), live_(true), keep_frames_(keep_frames) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir_, ec);
+  if (ec) throw Error("fakenect recording: cannot create " + dir_ + ": " + ec.message());
+  const std::string index = dir_ + "/INDEX.txt";
+  if (!std::filesystem::is_fifo(index, ec)) {  // (the owner may have made it already)
+    std::filesystem::remove(index, ec);
+    if (::mkfifo(index.c_str(), 0644) != 0)
+      throw Error("fakenect recording: cannot create the pipe " + index);
+  }
+  const int fd = ::open(index.c_str(), O_WRONLY | O_CLOEXEC);  // waits for the replay
+  if (fd < 0) throw Error("fakenect recording: cannot open the pipe " + index);
+  index_ = ::fdopen(fd, "wb");
+  if (index_ == nullptr) {
+    ::close(fd);
+    throw Error("fakenect recording: cannot open the pipe " + index);
+  }
+}
+
+FakenectRecorder FakenectRecorder::live(std::string directory, int keep_frames) {
+  return FakenectRecorder(std::move(directory), Live{}, keep_frames);
+}
+
+FakenectRecorder::FakenectRecorder(FakenectRecorder&& o) noexcept
+    : dir_(std::move(o.dir_)),
+      index_(o.index_),
+      live_(o.live_),
+      keep_frames_(o.keep_frames_),
+      files_(std::move(o.files_)) {
+  o.index_ = nullptr;
+}
+
+FakenectRecorder::~FakenectRecorder() {
+  try {
+    close();
+  } catch (...) {  // a destructor must not throw
+  }
+}
+
+std::size_t FakenectRecorder::unread_index_bytes() const noexcept {
+  int n = 0;
+  if (!live_ || index_ == nullptr || ::ioctl(::fileno(index_), FIONREAD, &n) != 0) return 0;
+  return static_cast<std::size_t>(std::max(0, n));
+}
 
 void FakenectRecorder::close() {
   if (index_ != nullptr) std::fclose(index_);
@@ -32,8 +82,15 @@ void FakenectRecorder::write_file(const std::string& name, const std::string& he
   const bool ok = std::fwrite(header.data(), 1, header.size(), f) == header.size() &&
                   std::fwrite(data, 1, bytes, f) == bytes;
   if (std::fclose(f) != 0 || !ok) throw Error("fakenect recording: short write on " + name);
-  if (std::fprintf(index_, "%s\n", name.c_str()) < 0)
+  if (std::fprintf(index_, "%s\n", name.c_str()) < 0 || (live_ && std::fflush(index_) != 0))
     throw Error("fakenect recording: cannot append to INDEX.txt");
+  if (keep_frames_ <= 0) return;
+  files_.push_back(name);
+  while (files_.size() > 2 * static_cast<std::size_t>(keep_frames_)) {  // depth + RGB per frame
+    std::error_code ec;
+    std::filesystem::remove(dir_ + "/" + files_.front(), ec);
+    files_.pop_front();
+  }
 }
 
 void FakenectRecorder::add_raw(const hal::RgbImage& rgb, std::span<const std::uint16_t> raw,

@@ -78,7 +78,9 @@ Result KinectCamera::on_configure() {
   // the replay library ends the process when its recording is missing: check first
   if (const char* replay = std::getenv("FAKENECT_PATH"); replay != nullptr) {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(std::filesystem::path(replay) / "INDEX.txt", ec))
+    const std::filesystem::path index = std::filesystem::path(replay) / "INDEX.txt";
+    // a file, or the named pipe of a recording written while it plays
+    if (!std::filesystem::is_regular_file(index, ec) && !std::filesystem::is_fifo(index, ec))
       return set_fault("kinect: replay recording not found (no INDEX.txt under FAKENECT_PATH)");
   }
   depth_back_.assign(kPixels, kinect::kNoDepth);

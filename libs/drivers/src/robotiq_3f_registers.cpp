@@ -38,6 +38,24 @@ ParseResult parse_status(std::span<const std::uint8_t> b, Status& out) noexcept 
   return ParseResult::kOk;
 }
 
+void encode_status(const Status& s, std::span<std::uint8_t, kStatusBytes> out) noexcept {
+  std::fill(out.begin(), out.end(), std::uint8_t{0});
+  out[0] = static_cast<std::uint8_t>(
+      (s.activated ? 0x01 : 0x00) | ((static_cast<unsigned>(s.mode) & 0x03) << 1) |
+      (s.go ? 0x08 : 0x00) | ((static_cast<unsigned>(s.init) & 0x03) << 4) |
+      ((static_cast<unsigned>(s.motion) & 0x03) << 6));
+  out[2] = s.fault_code & 0x0F;
+  for (int f = 0; f < 4; ++f) {
+    const FingerReading& r = s.fingers[static_cast<std::size_t>(f)];
+    out[1] =
+        static_cast<std::uint8_t>(out[1] | ((static_cast<unsigned>(r.object) & 0x03) << (2 * f)));
+    const auto base = static_cast<std::size_t>(3 + 3 * f);
+    out[base] = r.position_request_echo;
+    out[base + 1] = r.position;
+    out[base + 2] = r.current;
+  }
+}
+
 void encode_request(const hal::GripperCommand& c,
                     std::span<std::uint8_t, kRequestBytes> out) noexcept {
   std::fill(out.begin(), out.end(), std::uint8_t{0});

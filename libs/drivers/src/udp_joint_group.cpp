@@ -6,6 +6,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cmath>
@@ -158,6 +159,13 @@ Result UdpJointGroup::wait_for_state() {
       return Result::kOk;
     }
   }
+}
+
+bool UdpJointGroup::wait_readable(double timeout_s) const noexcept {
+  if (fd_ < 0) return false;
+  pollfd p{fd_, POLLIN, 0};
+  const int ms = static_cast<int>(std::ceil(std::max(0.0, timeout_s) * 1e3));
+  return ::poll(&p, 1, ms) > 0 && (p.revents & (POLLIN | POLLERR)) != 0;
 }
 
 Result UdpJointGroup::on_configure() {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "trackpick/common/error.hpp"
+#include "trackpick/hal/device_decorator.hpp"
 
 namespace trackpick::hal {
 
@@ -14,27 +15,6 @@ void check_window(const FaultWindow& w, const std::string& what) {
   if (w.on() && !(w.until_ns > w.from_ns))
     throw Error(what + ": the fault window ends (" + std::to_string(w.until_ns) +
                 " ns) before it begins (" + std::to_string(w.from_ns) + " ns)");
-}
-
-// the decorator starts in the wrapped device's state
-template <class D>
-void follow_state(D& self, const Device& inner) {
-  if (inner.state() == State::kUnconfigured) return;
-  (void)self.configure();
-  if (inner.state() == State::kActive) (void)self.activate();
-}
-
-Result pass_configure(Device& inner) {
-  return inner.state() == State::kUnconfigured ? inner.configure() : Result::kOk;
-}
-Result pass_activate(Device& inner) {
-  return inner.state() == State::kActive ? Result::kOk : inner.activate();
-}
-Result pass_deactivate(Device& inner) {
-  return inner.state() == State::kActive ? inner.deactivate() : Result::kOk;
-}
-Result pass_reset_fault(Device& inner) {
-  return inner.state() == State::kFault ? inner.reset_fault() : Result::kOk;
 }
 
 }  // namespace

@@ -93,7 +93,8 @@ CellConfig load_cell_config(const std::string& path, const std::string& data_dir
   // `sequence:` (pick-and-place via points) and the file `tuning:` names belong to libs/cell
   // (load_sequence_config, load_cell_settings), not to the sim
   root.allow_only({"seed", "physics", "robot", "carrier", "parts", "conveyor", "gripper", "cameras",
-                   "platforms", "spawner", "rendering", "sequence", "faults", "tuning"});
+                   "platforms", "spawner", "rendering", "sequence", "faults", "tuning",
+                   "devices"});  // devices: read by the drivers (drivers/devices.hpp)
   CellConfig c;
   c.source = path;
   if (!data_dir.empty()) {

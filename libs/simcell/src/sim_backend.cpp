@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "trackpick/cell/cell_obstacles.hpp"
+#include "trackpick/cell/lockstep_skill.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/control/logger.hpp"
@@ -57,13 +58,8 @@ control::ControlCoreConfig sim_core_config(const robot::RobotModel& model,
   // the peak following error in full-speed JointMoves is 0.2 deg and 0.1 deg in CartesianMoves
   // (tests/cell/motion_test.cpp). Tuned for the simulated arm only: a real drive with encoder
   // noise and compliance needs its own tuning.
-  constexpr double kBandwidth = 200.0;     // [rad/s]
-  constexpr double kIntegralCorner = 2.0;  // [rad/s]
-  for (int i = 0; i < control::kDof; ++i) {
-    c.controller.kp[i] = kBandwidth * kBandwidth;
-    c.controller.kd[i] = 2.0 * kBandwidth;
-    c.controller.ki[i] = kIntegralCorner * c.controller.kp[i];
-  }
+  control::set_controller_bandwidth(c.controller, cell::kSimArmBandwidthRadps,
+                                    cell::kSimArmIntegralCornerRadps);
   return c;
 }
 
@@ -415,45 +411,12 @@ void SimBackend::advance(double seconds) {
 
 control::SkillStatus SimBackend::run_skill(control::ActiveSkill& skill, double timeout_s) {
   Impl& m = *impl_;
-  control::ControlCore& core = *m.core;
-  last_peak_following_ = 0;
   m.peak_speed = 0;
   m.track_speed = true;
   m.last_tool = m.world->T_world_tool().translation();
-  const std::uint64_t finished0 = core.skills_finished();
-  if (!core.start(skill)) {
-    m.track_speed = false;
-    return control::SkillStatus::failed;
-  }
   const auto limit = static_cast<std::uint64_t>(std::llround(timeout_s / m.world->timestep_s()));
-  control::SkillStatus status = control::SkillStatus::running;
-  bool ended = false;
-  double peak = 0;
-  for (std::uint64_t i = 0; i < limit; ++i) {
-    m.cycles(1);
-    const control::RobotState s = core.state();
-    for (double e : s.following_error) peak = std::max(peak, e);
-    if (s.skills_finished > finished0) {
-      // refused at start: the hold skill already ran in that cycle and reports running
-      status = s.last_skill_status == control::SkillStatus::running ? control::SkillStatus::failed
-                                                                    : s.last_skill_status;
-      if (s.state == control::CoreState::fault) status = control::SkillStatus::failed;
-      ended = true;
-      break;
-    }
-  }
-  if (!ended) {
-    core.request_stop();
-    status = control::SkillStatus::running;
-  }
-  // let a controlled stop (timeout, failure, fault) run out so the arm is at rest
-  for (int i = 0; i < 5000 && core.core_state() == control::CoreState::stopping; ++i) {
-    m.cycles(1);
-    ended = true;
-  }
-  if (!ended) m.cycles(1);  // the stop request is taken at the next cycle
-  for (int i = 0; i < 5000 && core.core_state() == control::CoreState::stopping; ++i) m.cycles(1);
-  last_peak_following_ = peak;
+  const control::SkillStatus status = cell::run_skill_cycles(
+      *m.core, skill, limit, [&m] { m.cycles(1); }, last_peak_following_);
   last_peak_tool_speed_ = m.peak_speed;
   m.track_speed = false;
   return status;

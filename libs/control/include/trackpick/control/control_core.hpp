@@ -100,6 +100,10 @@ ControlCoreConfig default_core_config(const robot::RobotModel& model);
 /// default_core_config() plus the safety geometry and tolerances of `safety_yaml`
 /// (data/control/safety.yaml). @throws ConfigError naming the file and field.
 ControlCoreConfig load_core_config(const robot::RobotModel& model, const std::string& safety_yaml);
+/// Computed-torque PID gains of one bandwidth on every joint: kp = w^2, kd = 2 w (critically
+/// damped), ki = corner kp. @pre bandwidth_radps > 0, integral_corner_radps >= 0.
+void set_controller_bandwidth(JointControllerConfig& c, double bandwidth_radps,
+                              double integral_corner_radps) noexcept;
 
 /// The 1 kHz cycle and its state machine. Construct on a setup thread; afterwards the RT thread
 /// runs rt_cycle() (through the Executive) and one application thread commands it.

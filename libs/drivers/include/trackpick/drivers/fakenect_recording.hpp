@@ -8,6 +8,7 @@
 /// (uint16, little-endian); an RGB file the header "P6 640 480 255" and 640 x 480 x 3 bytes.
 #include <cstdint>
 #include <cstdio>
+#include <deque>
 #include <span>
 #include <string>
 
@@ -19,6 +20,15 @@ class FakenectRecorder {
  public:
   /// Creates `directory` (and parents) and a new INDEX.txt in it. @throws Error on I/O errors.
   explicit FakenectRecorder(std::string directory);
+  /// A live recording for a replay that runs while it is written: INDEX.txt is a named pipe
+  /// (FIFO). libfreenect's replay library reads the index one line per frame with stdio as it
+  /// plays (it never reads ahead, and blocks on the pipe until the next line comes); a file
+  /// would end the replay the first time the reader caught up with the writer. Each line is
+  /// written in one write() after its frame file is complete. Blocks until the replay opened
+  /// the pipe. With `keep_frames` > 0 only the newest that many frames stay on disk.
+  /// @throws Error on I/O errors.
+  static FakenectRecorder live(std::string directory, int keep_frames);
+  FakenectRecorder(FakenectRecorder&& other) noexcept;
   ~FakenectRecorder();
   FakenectRecorder(const FakenectRecorder&) = delete;
   FakenectRecorder& operator=(const FakenectRecorder&) = delete;
@@ -31,13 +41,20 @@ class FakenectRecorder {
                double record_time_s, std::uint32_t device_ticks);
   /// Flush INDEX.txt (also done by the destructor).
   void close();
+  /// Index bytes written and not yet read by the replay (live recordings; 0 otherwise).
+  std::size_t unread_index_bytes() const noexcept;
   const std::string& directory() const noexcept { return dir_; }
 
  private:
   void write_file(const std::string& name, const std::string& header, const void* data,
                   std::size_t bytes);
+  struct Live {};
+  FakenectRecorder(std::string directory, Live, int keep_frames);
   std::string dir_;
   std::FILE* index_ = nullptr;
+  bool live_ = false;
+  int keep_frames_ = 0;
+  std::deque<std::string> files_;  // the frame files on disk, oldest first (keep_frames_ > 0)
 };
 
 }  // namespace trackpick::drivers

@@ -84,6 +84,10 @@ const char* describe(ParseResult r) noexcept;
 /// Decode 16 status bytes. `out` is untouched unless the result is kOk.
 ParseResult parse_status(std::span<const std::uint8_t> bytes, Status& out) noexcept;
 
+/// Encode a decoded status back into its 16 status bytes (the gripper's side: peers and the
+/// plant server); parse_status() of the result gives `status` again.
+void encode_status(const Status& status, std::span<std::uint8_t, kStatusBytes> out) noexcept;
+
 /// Encode a HAL command as 16 request bytes (all fingers together, no automatic release).
 /// Finger B/C/scissor request bytes stay zero (ignored by the gripper without rICF/rICS).
 void encode_request(const hal::GripperCommand& command,

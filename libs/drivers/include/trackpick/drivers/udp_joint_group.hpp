@@ -47,6 +47,9 @@ class UdpJointGroup final : public hal::JointGroup {
   hal::Result read(hal::TimeNs time_ns, double period_s) noexcept override;
   hal::Result write(hal::TimeNs time_ns, double period_s) noexcept override;
 
+  /// Block (setup and lockstep drivers only, not the 1 kHz cycle) until a datagram from the
+  /// robot is waiting or `timeout_s` passed; true when one is waiting. read() then takes it.
+  bool wait_readable(double timeout_s) const noexcept;
   /// The last state datagram (flags, robot time, sequence).
   const arm_stream::State& robot_state() const noexcept { return latest_; }
   /// State datagrams skipped by the sequence numbers (lost on the way).
