@@ -2,8 +2,6 @@
 
 #include <string>
 
-#include "trackpick/hal/device_decorator.hpp"
-
 namespace trackpick::devcell {
 
 using hal::Result;
@@ -81,54 +79,6 @@ Result CellTimeConveyor::read(hal::TimeNs time_ns, double period_s) noexcept {
   status_.running = run_request_;  // the cell's request and set-point
   status_.speed_setpoint_mps = run_request_ ? speed_request_mps_ : 0.0;
   return r;
-}
-
-// ---- cameras
-
-namespace {
-template <class Frame>
-hal::FrameResult in_cell_time(hal::FrameResult r, Frame& out, const CellClock& clock) noexcept {
-  if (r == hal::FrameResult::kNewFrame) out.stamp_ns = clock.to_cell_ns(out.stamp_ns);
-  return r;
-}
-}  // namespace
-
-CellTimeRgbdCamera::CellTimeRgbdCamera(hal::RgbdCamera& inner, const CellClock& clock)
-    : hal::RgbdCamera(inner.name()), inner_(inner), clock_(clock) {
-  hal::follow_state(*this, inner_);
-}
-Result CellTimeRgbdCamera::on_configure() { return hal::pass_configure(inner_); }
-Result CellTimeRgbdCamera::on_activate() { return hal::pass_activate(inner_); }
-Result CellTimeRgbdCamera::on_deactivate() {
-  return Result::kOk;  // the device streams on (see the header)
-}
-Result CellTimeRgbdCamera::on_reset_fault() { return hal::pass_reset_fault(inner_); }
-hal::FrameResult CellTimeRgbdCamera::grab(hal::RgbdFrame& out) {
-  const hal::FrameResult r = inner_.grab(out);
-  if (r == hal::FrameResult::kFault) {
-    const std::string& why = inner_.fault_message();
-    (void)set_fault(why.empty() ? "camera fault" : why.c_str());
-  }
-  return in_cell_time(r, out, clock_);
-}
-
-CellTimeRgbCamera::CellTimeRgbCamera(hal::RgbCamera& inner, const CellClock& clock)
-    : hal::RgbCamera(inner.name()), inner_(inner), clock_(clock) {
-  hal::follow_state(*this, inner_);
-}
-Result CellTimeRgbCamera::on_configure() { return hal::pass_configure(inner_); }
-Result CellTimeRgbCamera::on_activate() { return hal::pass_activate(inner_); }
-Result CellTimeRgbCamera::on_deactivate() {
-  return Result::kOk;  // the device streams on (see the header)
-}
-Result CellTimeRgbCamera::on_reset_fault() { return hal::pass_reset_fault(inner_); }
-hal::FrameResult CellTimeRgbCamera::grab(hal::RgbFrame& out) {
-  const hal::FrameResult r = inner_.grab(out);
-  if (r == hal::FrameResult::kFault) {
-    const std::string& why = inner_.fault_message();
-    (void)set_fault(why.empty() ? "camera fault" : why.c_str());
-  }
-  return in_cell_time(r, out, clock_);
 }
 
 }  // namespace trackpick::devcell

@@ -6,10 +6,12 @@
 /// the devices with their stamps on that clock.
 #include <array>
 #include <cstdint>
+#include <string>
 #include <utility>
 
 #include "trackpick/hal/camera.hpp"
 #include "trackpick/hal/conveyor.hpp"
+#include "trackpick/hal/device_decorator.hpp"
 
 namespace trackpick::devcell {
 
@@ -55,36 +57,34 @@ class CellTimeConveyor final : public hal::Conveyor {
 /// Kinect takes about a second to restart its streams, and a stopped replay would leave the
 /// frames of the pause to be delivered as fresh ones): deactivate() leaves the wrapped camera
 /// active. The owner deactivates the wrapped camera at the end.
-class CellTimeRgbdCamera final : public hal::RgbdCamera {
+template <class Camera, class Frame>
+class CellTimeCamera final : public Camera {
  public:
-  CellTimeRgbdCamera(hal::RgbdCamera& inner, const CellClock& clock);
+  CellTimeCamera(Camera& inner, const CellClock& clock)
+      : Camera(inner.name()), inner_(inner), clock_(clock) {
+    hal::follow_state(*this, inner_);
+  }
   hal::Intrinsics intrinsics() const noexcept override { return inner_.intrinsics(); }
   double rate_hz() const noexcept override { return inner_.rate_hz(); }
-  hal::FrameResult grab(hal::RgbdFrame& out) override;
+  hal::FrameResult grab(Frame& out) override {
+    const hal::FrameResult r = inner_.grab(out);
+    if (r == hal::FrameResult::kFault) {
+      const std::string& why = inner_.fault_message();
+      (void)this->set_fault(why.empty() ? "camera fault" : why.c_str());
+    }
+    if (r == hal::FrameResult::kNewFrame) out.stamp_ns = clock_.to_cell_ns(out.stamp_ns);
+    return r;
+  }
 
  private:
-  hal::Result on_configure() override;
-  hal::Result on_activate() override;
-  hal::Result on_deactivate() override;
-  hal::Result on_reset_fault() override;
-  hal::RgbdCamera& inner_;
+  hal::Result on_configure() override { return hal::pass_configure(inner_); }
+  hal::Result on_activate() override { return hal::pass_activate(inner_); }
+  hal::Result on_deactivate() override { return hal::Result::kOk; }  // streams on (above)
+  hal::Result on_reset_fault() override { return hal::pass_reset_fault(inner_); }
+  Camera& inner_;
   const CellClock& clock_;
 };
-
-class CellTimeRgbCamera final : public hal::RgbCamera {
- public:
-  CellTimeRgbCamera(hal::RgbCamera& inner, const CellClock& clock);
-  hal::Intrinsics intrinsics() const noexcept override { return inner_.intrinsics(); }
-  double rate_hz() const noexcept override { return inner_.rate_hz(); }
-  hal::FrameResult grab(hal::RgbFrame& out) override;
-
- private:
-  hal::Result on_configure() override;
-  hal::Result on_activate() override;
-  hal::Result on_deactivate() override;
-  hal::Result on_reset_fault() override;
-  hal::RgbCamera& inner_;
-  const CellClock& clock_;
-};
+using CellTimeRgbdCamera = CellTimeCamera<hal::RgbdCamera, hal::RgbdFrame>;
+using CellTimeRgbCamera = CellTimeCamera<hal::RgbCamera, hal::RgbFrame>;
 
 }  // namespace trackpick::devcell
