@@ -85,6 +85,8 @@ KinectStream::~KinectStream() {
   // (repeatedly: the thread may reach its open() only after one of these)
   while (!done_.load()) unblock_open(dir_ + "/INDEX.txt");
   thread_.join();
+  std::error_code ec;  // no pipe without its writer: a replay started later finds no recording
+  std::filesystem::remove(dir_ + "/INDEX.txt", ec);
 }
 
 void KinectStream::post(const hal::RgbdFrame& frame, double t_s) {
@@ -166,6 +168,8 @@ WebcamStream::~WebcamStream() {
   cv_.notify_all();
   while (!done_.load()) unblock_open(path_);
   thread_.join();
+  std::error_code ec;  // a reader opening it later would wait for a writer forever
+  std::filesystem::remove(path_, ec);
 }
 
 void WebcamStream::post(const hal::RgbImage& image) {

@@ -9,6 +9,8 @@
 /// Each keeps only the newest frame posted: a reader that falls behind loses frames, as a
 /// camera's own buffer does. Both pipes are created by the constructor; the threads open them
 /// when a reader comes, and wait for the next one when it goes.
+/// The destructors remove the pipes (a pipe left by a plant killed outright makes a reader wait
+/// in its open() until a plant serves it again).
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
