@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <chrono>
 #include <filesystem>
@@ -122,6 +123,21 @@ TEST_F(WebcamReplay, AFrameOfAnotherSizeIsMalformed) {
   if (r == FrameResult::kNewFrame) r = grab_next(f);  // the good first frame, if seen
   EXPECT_EQ(r, FrameResult::kFault);
   EXPECT_NE(camera_->fault_message().find("malformed frame"), std::string::npos)
+      << camera_->fault_message();
+}
+
+// a named pipe that no process writes to (its writer died and left it): configure ends with the
+// time-out named instead of waiting in OpenCV's blocking open
+TEST_F(WebcamReplay, APipeNobodyWritesToFailsConfigureWithATimeOut) {
+  const std::string pipe = (dir_ / "webcam.y4m").string();
+  ASSERT_EQ(::mkfifo(pipe.c_str(), 0644), 0);
+  WebcamConfig c;
+  c.source = pipe;
+  c.intrinsics = {200.0, 200.0, 79.5, 59.5, kW, kH};
+  c.frame_timeout_s = 0.3;
+  camera_ = std::make_unique<Webcam>("webcam", c);
+  EXPECT_EQ(camera_->configure(), Result::kFault);
+  EXPECT_NE(camera_->fault_message().find("time-out"), std::string::npos)
       << camera_->fault_message();
 }
 

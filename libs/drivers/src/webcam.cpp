@@ -1,5 +1,10 @@
 #include "trackpick/drivers/webcam.hpp"
 
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -21,6 +26,36 @@ struct Webcam::Capture {
 };
 
 namespace {
+
+// A named pipe as the source (a stream another process writes, e.g. the plant server's): OpenCV
+// opens it blocking, so a pipe nobody writes to (left behind by a writer that died) would hang
+// configure. Its reader end is opened here first without blocking and waited on for data at most
+// the time-out; it stays open until OpenCV has its own, so the writer never sees no reader.
+class PipeProbe {
+ public:
+  PipeProbe(const std::string& path, double timeout_s) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0 || !S_ISFIFO(st.st_mode)) return;  // not a pipe
+    pipe_ = true;
+    fd_ = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd_ < 0) return;
+    pollfd pf{fd_, POLLIN, 0};
+    written_ = ::poll(&pf, 1, static_cast<int>(std::lround(timeout_s * 1000))) > 0 &&
+               (pf.revents & POLLIN) != 0;
+  }
+  ~PipeProbe() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  PipeProbe(const PipeProbe&) = delete;
+  PipeProbe& operator=(const PipeProbe&) = delete;
+  /// Not a pipe, or a pipe with a writer that wrote within the time-out.
+  bool ready() const noexcept { return !pipe_ || written_; }
+
+ private:
+  int fd_ = -1;
+  bool pipe_ = false, written_ = false;
+};
+
 // "/dev/videoN" or "N" -> N; -1 for anything else (a file or a pattern)
 int device_index(const std::string& s) {
   std::string digits = s.rfind("/dev/video", 0) == 0 ? s.substr(10) : s;
@@ -50,6 +85,9 @@ Result Webcam::on_configure() {
   device_ = index >= 0;
   // image sequences through OpenCV's own image reader (each image as it is, no rescaling)
   const int api = config_.source.find('%') != std::string::npos ? cv::CAP_IMAGES : cv::CAP_ANY;
+  const PipeProbe probe(config_.source, config_.frame_timeout_s);
+  if (!probe.ready())
+    return set_fault("webcam: time-out, nothing written to the pipe within frame_timeout_s");
   const bool opened =
       device_ ? capture_->cap.open(index, cv::CAP_V4L2) : capture_->cap.open(config_.source, api);
   if (!opened) return set_fault("webcam: cannot open the source");
