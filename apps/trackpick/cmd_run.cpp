@@ -120,17 +120,8 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
                   "127.0.0.1:PORT (8765 when PORT is left out; 0 = a free port, logged)")
       ->expected(0, 1)
       ->default_str("8765");
-  static int dds_domain = -1;
-  static std::string dds_config;
-  run->add_option("--dds", dds_domain,
-                  "publish the run on DDS with ROS 2 conventions on domain DOMAIN (ROS_DOMAIN_ID; "
-                  "rt/joint_states, rt/trackpick/detections, rt/trackpick/part_states) and take "
-                  "commands on rt/trackpick/command (docs/dds.md); off when left out")
-      ->type_name("DOMAIN");
-  run->add_option("--dds-config", dds_config,
-                  "Cyclone DDS configuration file for --dds (e.g. data/dds/loopback.xml; default: "
-                  "$CYCLONEDDS_URI or Cyclone's defaults)")
-      ->check(CLI::ExistingFile);
+  static trackpick::app::DdsArgs dds;
+  trackpick::app::add_dds_options(*run, dds);
   run->add_flag("--continuous", opt.continuous,
                 "tracking scenarios: the belt never stops for a pick; parts are recognized on the "
                 "moving belt, queued and taken in the order the scheduler chooses");
@@ -181,8 +172,8 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
       }
     trackpick::cell::RunArtifacts art;
     std::unique_ptr<trackpick::dds::CellBridge> bridge;
-    if (dds_domain >= 0)
-      bridge = trackpick::app::make_run_bridge(opt, dds_domain, dds_config, g_stop);
+    if (dds.domain >= 0)
+      bridge = trackpick::app::make_run_bridge(opt, dds.domain, dds.config, g_stop);
     const auto s = trackpick::cell::run_cell(
         opt, backend, &g_stop, [tty](const auto& sum) { print_progress(sum, tty); }, &art);
     std::signal(SIGINT, SIG_DFL);

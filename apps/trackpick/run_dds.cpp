@@ -37,6 +37,19 @@ std::string read_file(const std::string& path) {
 
 }  // namespace
 
+void add_dds_options(CLI::App& run, DdsArgs& args) {
+  run.add_option("--dds", args.domain,
+                 "publish the run on DDS with ROS 2 conventions on domain DOMAIN (ROS_DOMAIN_ID; "
+                 "rt/joint_states, rt/tf, rt/trackpick/detections, rt/trackpick/part_states, the "
+                 "camera images) and take commands on rt/trackpick/command (docs/dds.md); off when "
+                 "left out")
+      ->type_name("DOMAIN");
+  run.add_option("--dds-config", args.config,
+                 "Cyclone DDS configuration file for --dds (e.g. data/dds/loopback.xml; default: "
+                 "$CYCLONEDDS_URI or Cyclone's defaults)")
+      ->check(CLI::ExistingFile);
+}
+
 std::unique_ptr<dds::CellBridge> make_run_bridge(cell::RunOptions& options, int domain,
                                                  const std::string& config_file,
                                                  std::atomic<bool>& stop) {

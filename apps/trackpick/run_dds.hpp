@@ -4,10 +4,20 @@
 #include <memory>
 #include <string>
 
+#include <CLI/CLI.hpp>
+
 #include "trackpick/cell/run.hpp"
 #include "trackpick/dds/cell_bridge.hpp"
 
 namespace trackpick::app {
+
+/// `--dds DOMAIN` (-1: off) and `--dds-config FILE`.
+struct DdsArgs {
+  int domain = -1;
+  std::string config;
+};
+/// Adds them to `run`.
+void add_dds_options(CLI::App& run, DdsArgs& args);
 
 /// The bridge of a run on DDS domain `domain` (with the Cyclone DDS configuration file
 /// `config_file`, "" none), its joint names the run's arm's; a "stop" command sets `stop` (the

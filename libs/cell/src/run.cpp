@@ -354,6 +354,22 @@ class RunFiles {
 
 }  // namespace
 
+namespace {
+// what the run asks of its backend
+BackendRequest backend_request(const RunOptions& o) {
+  BackendRequest request;
+  request.seed = o.seed;
+  request.out_dir = o.out_dir;
+  if (o.video) request.video_path = (fs::path(o.out_dir) / "cell.mp4").string();
+  request.record_rate_hz = o.record_rate_hz;  // recording and live view (docs/recording.md)
+  request.live_port = o.live_port;
+  request.record_images_hz = o.record_images_hz;
+  request.control_observer = o.control_observer;
+  request.run_observer = o.run_observer;
+  return request;
+}
+}  // namespace
+
 RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
                     const std::atomic<bool>* stop, const RunProgress& progress,
                     RunArtifacts* artifacts, const RunMonitor& monitor) {
@@ -394,16 +410,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   if (built) spdlog::info("model DB built and cached");
 
   if (!make_backend) throw Error("run: no backend factory");
-  BackendRequest request;
-  request.seed = o.seed;
-  request.out_dir = o.out_dir;
-  if (o.video) request.video_path = (out / "cell.mp4").string();
-  request.record_rate_hz = o.record_rate_hz;  // recording and live view (docs/recording.md)
-  request.live_port = o.live_port;
-  request.record_images_hz = o.record_images_hz;
-  request.control_observer = o.control_observer;
-  request.run_observer = o.run_observer;
-  const std::unique_ptr<CellBackend> backend_owner = make_backend(cell, request);
+  const std::unique_ptr<CellBackend> backend_owner = make_backend(cell, backend_request(o));
   if (!backend_owner) throw Error("run: the backend factory built no backend");
   CellBackend& backend = *backend_owner;
   record::RunRecording* const recording = backend.recording();
