@@ -73,7 +73,7 @@ set_target_properties(trackpick_warnings PROPERTIES EXPORT_NAME warnings)
 install(TARGETS trackpick_warnings EXPORT trackpickTargets)
 
 # the layers, bottom up; a layer not yet written is simply absent
-set(TRACKPICK_LAYERS common robot motion hal drivers control record dds model perception grasp parts tracking sim cell simcell devcell plant)
+set(TRACKPICK_LAYERS common robot motion hal drivers control record dds model perception grasp parts tracking sim cell simcell devcell plant line)
 if(TRACKPICK_ONLY_LAYERS)
   set(TRACKPICK_LAYERS ${TRACKPICK_ONLY_LAYERS})
 endif()

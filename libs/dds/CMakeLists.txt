@@ -13,7 +13,7 @@ add_custom_command(
   DEPENDS ${TRACKPICK_DDS_IDL}
   COMMENT "idlc: the DDS types of trackpick_dds.idl")
 trackpick_library(dds
-  SOURCES src/cell_bridge.cpp ${TRACKPICK_DDS_GEN}/trackpick_dds.c
+  SOURCES src/cell_bridge.cpp src/line_bus.cpp ${TRACKPICK_DDS_GEN}/trackpick_dds.c
   PUBLIC_DEPS trackpick::common trackpick::robot trackpick::control trackpick::record
   PRIVATE_DEPS CycloneDDS::ddsc fmt::fmt)
 target_include_directories(trackpick_dds PRIVATE ${TRACKPICK_DDS_GEN})

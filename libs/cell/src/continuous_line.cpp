@@ -95,7 +95,11 @@ void TrackingCell::finish_line_part(LineQueue& q, LinePart& p) {
                     p.f.rec.failure, now);
     p.f.rec.states = parts_.at(id).timeline;
   }
-  statics_.finish_part(*q.summary, p.f.rec);
+  if (member_) member_->finished(id, p.f.rec, p.f.true_id, now);
+  if (p.f.rec.cause == FailureCause::for_another_robot)
+    ++q.summary->parts_passed_on;  // another robot's: not this cell's record
+  else
+    statics_.finish_part(*q.summary, p.f.rec);
   p.done = true;
   ++q.finished;
   q.last_event_s = now;
@@ -113,6 +117,10 @@ class TrackingCell::LineLooker final : public CellTask {
     if (q_.ended) return Step::done();
     const double now = c_.backend_.time_s();
     if (q_.stop && q_.stop->load()) return end("interrupted");
+    if (LineMember* m = c_.member_) {
+      m->tick(now, cpm() > 0 ? c_.trail_.counts_at(now) / cpm() : 0.0);
+      if (m->ended()) return end("");
+    }
     // the finished parts leave the queue here only (the arm's choice holds pointers into it)
     while (!q_.parts.empty() && q_.parts.front()->done) q_.parts.pop_front();
     accept();
@@ -125,7 +133,8 @@ class TrackingCell::LineLooker final : public CellTask {
       (*q_.progress)(*q_.summary);
     }
     if (q_.finished >= q_.limit) return end("");
-    if (q_.parts.empty() && now - q_.last_event_s >= c_.config_.base.arrival_timeout_s)
+    if (!c_.member_ && q_.parts.empty() &&
+        now - q_.last_event_s >= c_.config_.base.arrival_timeout_s)
       return end(fmt::format("no part reached the light sensor for {:.0f} s",
                              c_.config_.base.arrival_timeout_s));
     if (looking_ != nullptr) return poll_look();
@@ -236,6 +245,10 @@ class TrackingCell::LineLooker final : public CellTask {
     }
     c_.parts_.set_state(p.f.arrival.part, PartState::planned, c_.backend_.time_s());
     p.planned = true;
+    if (c_.member_)
+      c_.member_->recognized(p.f.arrival.part, p.f.det.type,
+                             c_.config_.belt.s_of(p.f.det.T_base_part.translation()),
+                             cpm() > 0 ? c_.trail_.counts_at(t_frame) / cpm() : 0.0, t_frame);
     return Step::wait(kPeriodS);
   }
 
@@ -246,6 +259,16 @@ class TrackingCell::LineLooker final : public CellTask {
       LinePart& p = *up;
       if (p.done || p.served || &p == looking_) continue;
       if (p.planned && c_.carried_s(p) >= p.f.s_exit) {
+        const LineClaim claim = c_.member_ ? c_.member_->claim(p.f.arrival.part) : LineClaim::mine;
+        if (claim != LineClaim::mine) {
+          p.f.rec.outcome = PartOutcome::passed;  // another robot's (or nobody's yet)
+          p.f.rec.cause = FailureCause::for_another_robot;
+          p.f.rec.failure = claim == LineClaim::other
+                                ? "passed on: the line assigned it to another robot"
+                                : "passed on: the line had not assigned it";
+          c_.finish_line_part(q_, p);
+          return;
+        }
         p.f.rec.outcome = PartOutcome::missed;
         record_failure(*q_.summary, p.f.rec, FailureCause::passed_exit,
                        "missed: its window closed while the arm served other parts");
@@ -336,7 +359,8 @@ class TrackingCell::ArmJob final : public CellTask {
     std::vector<QueuedPart> queue;
     std::vector<LinePart*> by_id;
     for (auto& up : q_.parts)
-      if (!up->done && up->planned && !up->served) {
+      if (!up->done && up->planned && !up->served &&
+          (!c_.member_ || c_.member_->claim(up->f.arrival.part) == LineClaim::mine)) {
         queue.push_back({static_cast<int>(by_id.size()), c_.carried_s(*up), up->f.s_exit});
         by_id.push_back(up.get());
       }
@@ -384,6 +408,7 @@ class TrackingCell::ArmJob final : public CellTask {
     p_ = &p;
     p.served = true;
     at_ready_ = false;
+    if (c_.member_) c_.member_->serving(p.f.arrival.part, now());
     // the pose and its grasp carried from the frame to now along the belt
     const Eigen::Vector3d d =
         c_.trail_.travel_m(p.t_pose_s, now(), c_.backend_.conveyor().status().counts_per_metre) *
@@ -552,6 +577,7 @@ void TrackingCell::run_line(int parts, RunSummary& summary, const std::atomic<bo
   q.stop = stop;
   q.progress = &progress;
   q.last_event_s = backend_.time_s();
+  if (member_) member_->begin(config_.belt.s_start, config_.belt.s_exit);
   LineLooker looker(*this, q);
   ArmJob arm(*this, q);
   CellRuntime(backend_).run({&looker, &arm}, {&watch});

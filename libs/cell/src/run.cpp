@@ -59,6 +59,8 @@ void validate_run_options(const RunOptions& o) {
         o.record_images_hz));
   if (o.live_port < -1 || o.live_port > 65535)
     throw Error(fmt::format("--live {} out of range 0..65535 (0 = a free port)", o.live_port));
+  if (o.line_member && !o.continuous)
+    throw Error("a robot of a line runs the continuous line (--continuous)");
   if (o.continuous && o.scenario == Scenario::static_fetch)
     throw Error(
         "--continuous: only the tracking scenarios (eye-to-hand, eye-in-hand) pick from "
@@ -453,6 +455,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
     // its height (the webcam corrects the position on the belt only)
     tracking_cell = std::make_unique<EyeInHandCell>(backend, recognizer, pick_place, tc, eih);
   }
+  if (tracking_cell) tracking_cell->set_line_member(o.line_member);
 
   RunSummary summary;
   summary.scenario = o.scenario;

@@ -139,6 +139,8 @@ const char* to_string(FailureCause c) noexcept {
       return "beam_blocked";
     case FailureCause::not_arrived:
       return "not_arrived";
+    case FailureCause::for_another_robot:
+      return "for_another_robot";
   }
   return "?";
 }
@@ -258,6 +260,7 @@ std::string summary_json(const RunSummary& s) {
   j["parts_placed_correct"] = s.parts_placed_correct;
   j["parts_placed_wrong"] = s.parts_placed_wrong;
   j["parts_missed"] = s.parts_missed;
+  if (s.parts_passed_on > 0) j["parts_passed_on"] = s.parts_passed_on;
   j["parts_dropped"] = s.parts_dropped;
   j["grasp_retries"] = s.grasp_retries;
   j["recognition_retries"] = s.recognition_retries;

@@ -129,8 +129,11 @@ void TrackingCell::poll_arrivals() {
   hal::LightEdge e;
   while (conv.pop_edge(e))
     if (e.blocked) {
+      // the count at the edge's own time (the trail between the samples around it), not the
+      // count now: a poll late by a skill's length would give parts that came seconds apart
+      // one count, and the later one would pass for the rest of the earlier one
       const double t = static_cast<double>(e.stamp_ns) * 1e-9;
-      const std::int64_t counts = conv.status().encoder_counts;
+      const auto counts = static_cast<std::int64_t>(std::llround(trail_.counts_at(t)));
       arrivals_.push_back({t, counts, parts_.arrive(t, counts)});
     }
 }

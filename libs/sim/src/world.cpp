@@ -1143,6 +1143,17 @@ void World::place_part(int part, const Pose& T) {
   impl_->parts[static_cast<std::size_t>(part)].phase = PartPhase::kOnBelt;
   mj_kinematics(impl_->m, impl_->d);
 }
+void World::park_part(int part) {
+  if (part < 0 || part >= static_cast<int>(impl_->parts.size()))
+    throw Error("park_part: bad index");
+  PartState& ps = impl_->parts[static_cast<std::size_t>(part)];
+  ps.phase = PartPhase::kParked;
+  ps.platform = -1;
+  ps.serial = 0;
+  impl_->park(part);
+  mj_forward(impl_->m, impl_->d);
+}
+
 int World::clear_platforms() noexcept {
   int n = 0;
   for (std::size_t s = 0; s < impl_->parts.size(); ++s) {

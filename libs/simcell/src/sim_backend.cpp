@@ -130,6 +130,7 @@ struct SimBackend::Impl : control::LockstepPlant {
   double video_period_s = 0, next_video_s = 0;
   int video_frames = 0;
   std::string video_error;
+  std::function<void(sim::World&)> before_step;  // SimBackendOptions::before_step
 
   void record_video() noexcept {
     if (!video || world->time_s() + 1e-9 < next_video_s) return;
@@ -179,6 +180,7 @@ struct SimBackend::Impl : control::LockstepPlant {
       core->raise_fault(control::kExternalStop);
     }
     (void)conveyor_dev->write(t, world->timestep_s());
+    if (before_step) before_step(*world);
     world->step();
     (void)conveyor_dev->read(world->time_ns(), world->timestep_s());
     record_video();
@@ -362,6 +364,7 @@ SimBackend::SimBackend(model::CellConfig config, SimBackendOptions options)
   ec.request_realtime = false;  // lockstep: simulated time, no RT scheduling
   ec.lock_memory = false;
   m.exec = std::make_unique<control::Executive>(*m.core, m.passive.get(), m.logger.get(), ec);
+  m.before_step = options.before_step;
   if (!options.video_path.empty()) {
     const model::CameraConfig* ov = nullptr;
     for (const auto& c : m.cfg.cameras)

@@ -13,6 +13,7 @@
 
 #include "trackpick/cell/backend.hpp"
 #include "trackpick/cell/cell_settings.hpp"
+#include "trackpick/cell/line_member.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/cell/static_cell.hpp"
 #include "trackpick/cell/tracking_cell.hpp"
@@ -69,6 +70,9 @@ struct RunOptions {
   /// 0: the cell file's spawner interval), or this many parts per minute (`--rate`; 0: none).
   double spacing_min_m = 0.0, spacing_max_m = 0.0;
   double rate_ppm = 0.0;
+  /// One robot of a line of several (`trackpick line`, line_member.hpp; not owned, nullptr:
+  /// alone): the continuous line takes the parts the member assigns it and ends when it says.
+  LineMember* line_member = nullptr;
 };
 
 /// The feeder's spacing from `--spacing`: "METRES" or "MIN:MAX" (random, uniform) into the

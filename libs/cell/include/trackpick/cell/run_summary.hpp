@@ -59,6 +59,7 @@ enum class FailureCause {
   no_webcam_frame,     ///< the grasp check had no (or a bad) webcam frame
   beam_blocked,        ///< the light sensor stayed blocked after the belt restarted
   not_arrived,         ///< fed, but did not reach the light sensor before the run ended
+  for_another_robot,   ///< on a line of several robots: assigned to another one, it passed on
 };
 /// The cause's name as summary.json writes it (snake_case, e.g. "window_too_short").
 const char* to_string(FailureCause c) noexcept;
@@ -164,6 +165,9 @@ struct RunSummary {
   int parts_placed_correct = 0;
   int parts_placed_wrong = 0;
   int parts_missed = 0;  ///< fell off the belt or were let pass
+  /// On a line of several robots (docs/line.md): parts recognized here that the line assigned to
+  /// another robot and that passed on (not in `parts`, not missed).
+  int parts_passed_on = 0;
   int parts_dropped = 0;
   int grasp_retries = 0;
   int recognition_retries = 0;

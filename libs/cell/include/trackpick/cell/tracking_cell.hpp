@@ -36,6 +36,7 @@
 #include "trackpick/cell/belt_part_sensor.hpp"
 #include "trackpick/cell/cell_task.hpp"
 #include "trackpick/cell/encoder_trail.hpp"
+#include "trackpick/cell/line_member.hpp"
 #include "trackpick/cell/part_registry.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/run_summary.hpp"
@@ -238,6 +239,10 @@ class TrackingCell : private BeltPartSensor {
   void set_part_sensor(BeltPartSensor* sensor) noexcept {
     sensor_ = sensor ? sensor : static_cast<BeltPartSensor*>(this);
   }
+  /// The continuous line as one robot of several on one belt (line_member.hpp): it takes only
+  /// the parts `member` says are its own and ends when the member says the line ended (no
+  /// arrival time-out). It must outlive the run. Null: the cell alone on its belt.
+  void set_line_member(LineMember* member) noexcept { member_ = member; }
 
  protected:
   /// Belt coordinate up to which the part's grasp, hover and lift poses stay reachable when the
@@ -423,6 +428,7 @@ class TrackingCell : private BeltPartSensor {
   Pose kinect_correction_ =
       Pose::Identity();            // base <- base as the Kinect pose puts it (belt plane)
   BeltPartSensor* sensor_ = this;  // the interception's part sensor (set_part_sensor)
+  LineMember* member_ = nullptr;   // one robot of a line (set_line_member)
 };
 
 }  // namespace trackpick::cell

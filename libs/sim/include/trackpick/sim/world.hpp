@@ -194,6 +194,9 @@ class World {
   int spawn_part(int type, double x_m, double lateral_m, double yaw_rad, int pose_index);
   /// Put a part at an arbitrary pose at rest (tests, teaching).
   void place_part(int part, const Pose& T_world_part);
+  /// Take part `part` out of the scene (parked, free for the feeder again): a part handed on to
+  /// the next section of a line (docs/line.md). @throws Error on a bad index.
+  void park_part(int part);
   /// Park every part resting on a platform (an operator emptying the trays), so the pool can
   /// feed them again; they stay counted as placed. @return how many were parked.
   int clear_platforms() noexcept;

@@ -10,6 +10,7 @@
 /// core's joints are the HAL decorators of hal/device_faults.hpp, and the safety stop trips the
 /// core's external stop input (control::kExternalStop).
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -62,6 +63,10 @@ struct SimBackendOptions {
   /// the recording on. Not owned.
   control::LogSink* control_observer = nullptr;
   record::RunObserver* run_observer = nullptr;
+  /// The simulated world's own side, called before every physics step (the lockstep plant's, not
+  /// the controller's): a section of a line of several robots hands parts in and out here and
+  /// waits for its upstream neighbour's progress (line/section_link.hpp). Empty: none.
+  std::function<void(sim::World&)> before_step;
 };
 
 /// Controller settings tuned for the simulated arm: load_core_config() with the gains of the
