@@ -175,6 +175,8 @@ const app::CommandRegistrar robot_reg(31, [](CLI::App& root) {
     const cell::RunSummary sum = cell::run_cell(o, factory, &g_line_stop, {});
     link.finish();
     member.set_state("ended");
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the last heartbeat goes out
+    member.stop_heartbeat();
     nlohmann::json j;
     j["robot"] = robot;
     j["assignment_latency_ms"] = member.latencies_ms();
@@ -417,13 +419,16 @@ const app::CommandRegistrar line_reg(30, [](CLI::App& root) {
         j["parts_placed_correct"].get<int>(), j["parts_fed"].get<int>(),
         100.0 * j["placed_fraction"].get<double>(), j["parts_picked_twice"].get<int>(),
         j["parts_without_outcome"].get<int>(), j["parts_per_minute"].get<double>());
-    for (const auto& r : j["per_robot"])
-      std::printf("  robot %d: %d placed, %.2f per minute, %d assigned%s\n", r["robot"].get<int>(),
-                  r["parts_placed_correct"].get<int>(), r["parts_per_minute"].get<double>(),
-                  r["parts_assigned"].get<int>(),
-                  r["alive"].get<bool>()
-                      ? ""
-                      : (", stopped: " + r["stop_reason"].get<std::string>()).c_str());
+    for (const auto& r : j["per_robot"]) {
+      const std::string stopped =
+          r["alive"].get<bool>() ? "" : ", stopped: " + r["stop_reason"].get<std::string>();
+      std::printf(
+          "  robot %d: %d placed, %.2f per minute, %d assignments, %d collisions, %d "
+          "safety stops%s\n",
+          r["robot"].get<int>(), r["parts_placed_correct"].get<int>(),
+          r["parts_per_minute"].get<double>(), r["parts_assigned"].get<int>(),
+          r["collisions"].get<int>(), r["safety_stops"].get<int>(), stopped.c_str());
+    }
     for (const auto& [why, n] : j["not_placed_by_reason"].items())
       std::printf("  not placed: %s x%d\n", why.c_str(), n.get<int>());
     const auto& lat = j["assignment_latency_ms"];

@@ -17,7 +17,9 @@ void RobotMember::begin(double s_start_m, double s_exit_m) {
   state_ = "running";
 }
 
-RobotMember::~RobotMember() {
+RobotMember::~RobotMember() { stop_heartbeat(); }
+
+void RobotMember::stop_heartbeat() {
   quit_.store(true);
   if (heartbeat_.joinable()) heartbeat_.join();
 }

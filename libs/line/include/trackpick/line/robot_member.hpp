@@ -36,6 +36,8 @@ class RobotMember final : public cell::LineMember {
   void on_command(const std::string& command);
   /// The heartbeat's state from now on ("ended").
   void set_state(const std::string& state);
+  /// Stop the heartbeats (before the bus goes; the destructor does it too).
+  void stop_heartbeat();
 
   // cell::LineMember
   void begin(double s_start_m, double s_exit_m) override;
