@@ -281,6 +281,12 @@ const app::CommandRegistrar line_reg(30, [](CLI::App& root) {
                   "the coordinator's first estimate of a robot's time per part [s] (then measured)")
       ->check(CLI::Range(1.0, 60.0))
       ->capture_default_str();
+  static double reach = 4.0;
+  cmd->add_option("--reach", reach,
+                  "the coordinator's time for a robot from the start of its move to the close [s]: "
+                  "a robot is given a part only with this much of its window left when it is free")
+      ->check(CLI::Range(1.0, 20.0))
+      ->capture_default_str();
   add_shared(cmd, s);
   cmd->footer(
       "Examples:\n"
@@ -299,6 +305,7 @@ const app::CommandRegistrar line_reg(30, [](CLI::App& root) {
     c.robots = s.robots;
     c.geometry = geometry_of(s, cell);
     c.cycle_s = cycle;
+    c.reach_s = reach;
     c.feed.parts = parts;
     c.feed.seed = s.seed;
     c.feed.lateral_offset_m = cell.spawner.lateral_offset_m;

@@ -41,7 +41,8 @@ void add_dds_options(CLI::App& run, DdsArgs& args) {
   run.add_option("--dds", args.domain,
                  "publish the run on DDS with ROS 2 conventions on domain DOMAIN (ROS_DOMAIN_ID; "
                  "rt/joint_states, rt/tf, rt/trackpick/detections, rt/trackpick/part_states, the "
-                 "camera images) and take commands on rt/trackpick/command (docs/dds.md); off when "
+                 "camera images, camera info and the Kinect's point cloud) and take commands on "
+                 "rt/trackpick/command (docs/dds.md); off when "
                  "left out")
       ->type_name("DOMAIN");
   run.add_option("--dds-config", args.config,

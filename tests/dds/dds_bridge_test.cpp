@@ -69,6 +69,14 @@ std::vector<std::string> words(const std::string& line) {
 
 std::string peer_path() { return TRACKPICK_FASTDDS_PEER; }
 
+// a 64 x 48 Kinect frame: every byte and every depth different
+void test_frame(trackpick::hal::RgbImage& rgb, trackpick::hal::DepthImage& depth) {
+  rgb.resize(64, 48);
+  for (std::size_t i = 0; i < rgb.data.size(); ++i) rgb.data[i] = static_cast<std::uint8_t>(i * 7);
+  depth.resize(64, 48);
+  for (std::size_t i = 0; i < depth.data.size(); ++i) depth.data[i] = 0.5f + 0.001f * i;
+}
+
 TEST(DdsBridge, JointStatesReachAFastDdsSubscriberAsSensorMsgsJointState) {
   const int domain = test_domain();
   CellBridge bridge(options(domain));
@@ -207,14 +215,12 @@ TEST(DdsBridge, KinectImagesReachAFastDdsSubscriberAsSensorMsgsImage) {
   CellBridge bridge(options(domain));
   PeerProcess peer({peer_path(), std::to_string(domain)});
   trackpick::hal::RgbImage rgb;
-  rgb.resize(64, 48);
-  for (std::size_t i = 0; i < rgb.data.size(); ++i) rgb.data[i] = static_cast<std::uint8_t>(i * 7);
   trackpick::hal::DepthImage depth;
-  depth.resize(64, 48);
-  for (std::size_t i = 0; i < depth.data.size(); ++i) depth.data[i] = 0.5f + 0.001f * i;
+  test_frame(rgb, depth);
   std::string rgb_line, depth_line;
   for (int k = 0; k < 500 && (rgb_line.empty() || depth_line.empty()); ++k) {
-    bridge.on_camera_frame("kinect", 3'000'000'000ULL, "kinect", rgb, &depth);
+    bridge.on_camera_frame("kinect", 3'000'000'000ULL, "kinect", trackpick::hal::Intrinsics{}, rgb,
+                           &depth);
     for (std::string l = peer.wait_line("IMAGE", 0.02); !l.empty();
          l = peer.wait_line("IMAGE", 0.001))
       (l.find("rt/kinect/rgb") != std::string::npos ? rgb_line : depth_line) = l;
@@ -231,6 +237,53 @@ TEST(DdsBridge, KinectImagesReachAFastDdsSubscriberAsSensorMsgsImage) {
   EXPECT_EQ(wd[5] + " " + wd[6] + " " + wd[7] + " " + wd[8] + " " + wd[9], "48 64 32FC1 0 256");
   const auto* bytes = reinterpret_cast<const std::uint8_t*>(depth.data.data());
   EXPECT_EQ(std::stoull(wd[11]), checksum(bytes, depth.data.size() * sizeof(float)));
+}
+
+TEST(DdsBridge, TheKinectsCloudAndCameraInfoReachAFastDdsSubscriber) {
+  const int domain = test_domain();
+  BridgeOptions o = options(domain);
+  o.point_cloud_stride = 2;
+  CellBridge bridge(o);
+  PeerProcess peer({peer_path(), std::to_string(domain)});
+  trackpick::hal::Intrinsics K;
+  K.fx = 80;
+  K.fy = 82;
+  K.cx = 31.5;
+  K.cy = 23.5;
+  K.width = 64;
+  K.height = 48;
+  trackpick::hal::RgbImage rgb;
+  trackpick::hal::DepthImage depth;
+  test_frame(rgb, depth);
+  depth.data[0] = 0.0f;  // an invalid pixel: NaN in the cloud, which is then not dense
+  std::string cloud, info;
+  for (int k = 0; k < 500 && (cloud.empty() || info.empty()); ++k) {
+    bridge.on_camera_frame("kinect", 3'000'000'000ULL, "kinect", K, rgb, &depth);
+    for (std::string l = peer.wait_line("C", 0.02); !l.empty(); l = peer.wait_line("C", 0.001))
+      (l.rfind("CLOUD", 0) == 0 ? cloud : info) = l;
+  }
+  ASSERT_FALSE(cloud.empty()) << "no point cloud reached the Fast DDS subscriber";
+  ASSERT_FALSE(info.empty()) << "no camera info reached the Fast DDS subscriber";
+  EXPECT_GE(bridge.point_clouds_written(), 1u);
+  const auto wc = words(cloud), wi = words(info);
+  ASSERT_EQ(wc.size(), 15u) << cloud;
+  EXPECT_EQ(wc[1] + " " + wc[2] + " " + wc[3] + " " + wc[4] + " " + wc[5], "3 0 kinect 24 32");
+  EXPECT_EQ(wc[6], "x:0:7:1,y:4:7:1,z:8:7:1,rgb:12:7:1,");
+  EXPECT_EQ(wc[7] + " " + wc[8] + " " + wc[9] + " " + wc[10], "16 512 0 12288");
+  // row 3, column 5 of the cloud: pixel (10, 6), back-projected through K
+  const float z = depth.data[6 * 64 + 10];
+  EXPECT_NEAR(std::stod(wc[13]), z, 1e-6);
+  EXPECT_NEAR(std::stod(wc[11]), (10 - K.cx) / K.fx * z, 1e-6);
+  EXPECT_NEAR(std::stod(wc[12]), (6 - K.cy) / K.fy * z, 1e-6);
+  const std::uint8_t* c = &rgb.data[(6 * 64 + 10) * 3];
+  EXPECT_EQ(std::stoul(wc[14]), (std::uint32_t{c[0]} << 16) | (std::uint32_t{c[1]} << 8) | c[2]);
+  ASSERT_EQ(wi.size(), 30u) << info;
+  EXPECT_EQ(wi[1] + " " + wi[5] + " " + wi[6] + " " + wi[7] + " " + wi[8],
+            "rt/kinect/camera_info 48 64 plumb_bob 5");
+  EXPECT_EQ(std::stod(wi[9]), 80.0);   // k[0] fx
+  EXPECT_EQ(std::stod(wi[11]), 31.5);  // k[2] cx
+  EXPECT_EQ(std::stod(wi[13]), 82.0);  // k[4] fy
+  EXPECT_EQ(std::stod(wi[24]), 23.5);  // p[6] cy
 }
 
 TEST(DdsBridge, ACommandFromFastDdsReachesTheHandler) {
@@ -271,6 +324,11 @@ TEST(DdsBridge, BadOptionsAreRefusedWithTheReason) {
   o = options(test_domain());
   o.config =
       "<CycloneDDS><Domain><General><NoSuchKey>1</NoSuchKey></General></Domain></CycloneDDS>";
+  {
+    BridgeOptions bad = options(test_domain());
+    bad.point_cloud_stride = 0;
+    EXPECT_THROW(CellBridge{bad}, trackpick::Error);
+  }
   try {
     CellBridge b(o);
     FAIL() << "a malformed configuration taken";
@@ -307,6 +365,9 @@ TEST(DdsBridge, TheRunPublishesItsJointsAndObeysAStopCommand) {
   const std::string image = peer.wait_line("IMAGE rt/kinect/rgb", 1.0);
   ASSERT_FALSE(image.empty());
   EXPECT_EQ(words(image)[5] + " " + words(image)[6], "480 640");
+  const std::string cloud = peer.wait_line("CLOUD", 1.0);  // the same frame as a cloud
+  ASSERT_FALSE(cloud.empty());
+  EXPECT_EQ(words(cloud)[4] + " " + words(cloud)[5], "240 320");
   std::ifstream in(dir / "summary.json");
   const nlohmann::json summary = nlohmann::json::parse(in);
   EXPECT_TRUE(summary.at("interrupted").get<bool>());

@@ -3,11 +3,16 @@
 #include <dds/dds.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <mutex>
+#include <vector>
 
 #include "trackpick/common/error.hpp"
+#include "trackpick/hal/distortion.hpp"
 #include "trackpick/robot/chain.hpp"
 #include "trackpick/robot/kinematics.hpp"
 #include "trackpick_dds.h"
@@ -48,6 +53,9 @@ struct CellBridge::Impl {
   dds_entity_t joint_writer = 0, det_writer = 0, state_writer = 0, cmd_reader = 0;
   dds_entity_t image_topic[3] = {}, image_writer[3] = {};  // kinect rgb, kinect depth, webcam rgb
   dds_entity_t tf_topic = 0, tf_writer = 0;
+  dds_entity_t cloud_topic = 0, cloud_writer = 0;
+  dds_entity_t info_topic[2] = {}, info_writer[2] = {};  // kinect, webcam
+  std::vector<std::uint8_t> cloud;                       // rt/kinect/points' bytes
   // the arm's forward kinematics for rt/tf (the logger thread)
   std::unique_ptr<robot::ChainX> chain;
   std::unique_ptr<robot::ChainData<Eigen::Dynamic>> fk;
@@ -86,7 +94,84 @@ struct CellBridge::Impl {
   std::mutex handler_mutex;
   std::function<void(const CellCommand&)> handler;
   std::atomic<std::uint64_t> joints_written{0}, dets_written{0}, states_written{0}, taken{0},
-      images_written{0}, tf_written{0};
+      images_written{0}, tf_written{0}, clouds_written{0}, infos_written{0};
+
+  // sensor_msgs/CameraInfo: the plumb-bob model of the intrinsics, no rectification
+  void write_info(int which, std::uint64_t t_ns, const std::string& frame_id,
+                  const hal::Intrinsics& K, int w, int h) {
+    sensor_msgs_msg_dds__CameraInfo_ ci{};
+    ci.header.stamp = ros_time(t_ns);
+    ci.header.frame_id = text(frame_id);
+    ci.height = static_cast<std::uint32_t>(h);
+    ci.width = static_cast<std::uint32_t>(w);
+    ci.distortion_model = const_cast<char*>("plumb_bob");
+    double d[5];
+    for (int i = 0; i < 5; ++i) d[i] = K.dist[static_cast<std::size_t>(i)];
+    ci.d._buffer = d;
+    ci.d._length = ci.d._maximum = 5;
+    const double k[9] = {K.fx, 0, K.cx, 0, K.fy, K.cy, 0, 0, 1};
+    const double r[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const double p[12] = {K.fx, 0, K.cx, 0, 0, K.fy, K.cy, 0, 0, 0, 1, 0};
+    std::copy(k, k + 9, ci.k);
+    std::copy(r, r + 9, ci.r);
+    std::copy(p, p + 12, ci.p);
+    if (dds_write(info_writer[which], &ci) == DDS_RETCODE_OK) ++infos_written;
+  }
+
+  // sensor_msgs/PointCloud2 of a depth image: organized, every stride-th pixel, x y z rgb
+  void write_cloud(std::uint64_t t_ns, const std::string& frame_id, const hal::Intrinsics& K,
+                   const hal::RgbImage& rgb, const hal::DepthImage& depth) {
+    const int s = options.point_cloud_stride;
+    const int W = (depth.width + s - 1) / s, H = (depth.height + s - 1) / s;
+    constexpr std::uint32_t kStep = 16;
+    cloud.resize(static_cast<std::size_t>(W) * H * kStep);
+    const bool colour = rgb.width == depth.width && rgb.height == depth.height &&
+                        rgb.data.size() == static_cast<std::size_t>(rgb.width) * rgb.height * 3;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    bool dense = true;
+    for (int v = 0; v < H; ++v)
+      for (int u = 0; u < W; ++u) {
+        const int px = u * s, py = v * s;
+        const float z = depth.at(px, py);
+        float xyz[3] = {nan, nan, nan};
+        if (std::isfinite(z) && z > 0) {
+          double x = 0, y = 0;
+          hal::pixel_to_ray(K, px, py, x, y);
+          xyz[0] = static_cast<float>(x * z);
+          xyz[1] = static_cast<float>(y * z);
+          xyz[2] = z;
+        } else {
+          dense = false;
+        }
+        std::uint32_t packed = 0;
+        if (colour) {
+          const std::uint8_t* c = &rgb.data[(static_cast<std::size_t>(py) * rgb.width + px) * 3];
+          packed = (static_cast<std::uint32_t>(c[0]) << 16) |
+                   (static_cast<std::uint32_t>(c[1]) << 8) | c[2];
+        }
+        std::uint8_t* o = &cloud[(static_cast<std::size_t>(v) * W + u) * kStep];
+        std::memcpy(o, xyz, 12);
+        std::memcpy(o + 12, &packed, 4);
+      }
+    sensor_msgs_msg_dds__PointField_ fields[4] = {{const_cast<char*>("x"), 0, 7, 1},
+                                                  {const_cast<char*>("y"), 4, 7, 1},
+                                                  {const_cast<char*>("z"), 8, 7, 1},
+                                                  {const_cast<char*>("rgb"), 12, 7, 1}};
+    sensor_msgs_msg_dds__PointCloud2_ pc{};
+    pc.header.stamp = ros_time(t_ns);
+    pc.header.frame_id = text(frame_id);
+    pc.height = static_cast<std::uint32_t>(H);
+    pc.width = static_cast<std::uint32_t>(W);
+    pc.fields._buffer = fields;
+    pc.fields._length = pc.fields._maximum = 4;
+    pc.is_bigendian = false;
+    pc.point_step = kStep;
+    pc.row_step = kStep * static_cast<std::uint32_t>(W);
+    pc.data._buffer = cloud.data();
+    pc.data._length = pc.data._maximum = static_cast<std::uint32_t>(cloud.size());
+    pc.is_dense = dense;
+    if (dds_write(cloud_writer, &pc) == DDS_RETCODE_OK) ++clouds_written;
+  }
 
   void write_image(int which, std::uint64_t t_ns, const std::string& frame_id, int w, int h,
                    const char* encoding, int bytes_per_px, const void* data) {
@@ -140,6 +225,8 @@ CellBridge::CellBridge(const BridgeOptions& options) : impl_(std::make_unique<Im
     throw Error(
         fmt::format("dds: {} joint names (1..{})", options.joint_names.size(), control::kDof));
   m.period_ns = std::llround(1e9 / options.joint_state_rate_hz);
+  if (options.point_cloud_stride < 1 || options.point_cloud_stride > 16)
+    throw Error(fmt::format("dds: point cloud stride {} out of 1..16", options.point_cloud_stride));
   if (!options.config.empty()) {
     m.domain = dds_create_domain(options.domain, options.config.c_str());
     check(m.domain, fmt::format("domain {} with the configuration given", options.domain));
@@ -168,6 +255,13 @@ CellBridge::CellBridge(const BridgeOptions& options) : impl_(std::make_unique<Im
       m.image_writer[i] = writer(m.image_topic[i], image_names[i]);
     }
     m.joint_writer = writer(m.joint_topic, "rt/joint_states");
+    m.cloud_topic = topic(&sensor_msgs_msg_dds__PointCloud2__desc, "rt/kinect/points");
+    m.cloud_writer = writer(m.cloud_topic, "rt/kinect/points");
+    const char* info_names[2] = {"rt/kinect/camera_info", "rt/webcam/camera_info"};
+    for (int i = 0; i < 2; ++i) {
+      m.info_topic[i] = topic(&sensor_msgs_msg_dds__CameraInfo__desc, info_names[i]);
+      m.info_writer[i] = writer(m.info_topic[i], info_names[i]);
+    }
     if (options.arm) {
       m.tf_topic = topic(&tf2_msgs_msg_dds__TFMessage__desc, "rt/tf");
       m.tf_writer = writer(m.tf_topic, "rt/tf");
@@ -295,17 +389,26 @@ void CellBridge::on_part_state(std::uint64_t t_ns, const record::PartStateRecord
 }
 
 void CellBridge::on_camera_frame(const std::string& camera, std::uint64_t t_ns,
-                                 const std::string& frame_id, const hal::RgbImage& rgb,
-                                 const hal::DepthImage* depth) {
+                                 const std::string& frame_id, const hal::Intrinsics& K,
+                                 const hal::RgbImage& rgb, const hal::DepthImage* depth) {
   Impl& m = *impl_;
   const int rgb_writer = camera == "kinect" ? 0 : 2;
+  const bool intrinsics = K.fx > 0 && K.fy > 0;
+  if (intrinsics && rgb.width > 0 && rgb.height > 0)
+    m.write_info(camera == "kinect" ? 0 : 1, t_ns, frame_id, K, rgb.width, rgb.height);
   if (rgb.width > 0 && rgb.height > 0 &&
       rgb.data.size() == static_cast<std::size_t>(rgb.width) * rgb.height * 3)
     m.write_image(rgb_writer, t_ns, frame_id, rgb.width, rgb.height, "rgb8", 3, rgb.data.data());
   if (depth && depth->width > 0 && depth->height > 0 &&
       depth->data.size() == static_cast<std::size_t>(depth->width) * depth->height)
     m.write_image(1, t_ns, frame_id, depth->width, depth->height, "32FC1", 4, depth->data.data());
+  if (intrinsics && depth && depth->width > 0 && depth->height > 0 &&
+      depth->data.size() == static_cast<std::size_t>(depth->width) * depth->height)
+    m.write_cloud(t_ns, frame_id, K, rgb, *depth);
 }
+
+std::uint64_t CellBridge::point_clouds_written() const noexcept { return impl_->clouds_written; }
+std::uint64_t CellBridge::camera_infos_written() const noexcept { return impl_->infos_written; }
 
 std::uint64_t CellBridge::images_written() const noexcept { return impl_->images_written; }
 std::uint64_t CellBridge::tf_written() const noexcept { return impl_->tf_written; }

@@ -304,6 +304,10 @@ struct Coordinator::Impl {
         inside[static_cast<std::size_t>(s)].erase(ev.part);
         placed_platform[ev.part] = ev.platform;
         settle_placed(ev.part);
+      } else if (ev.event == "kept") {
+        inside[static_cast<std::size_t>(s)].erase(ev.part);
+        terminal(ev.part, "missed", fmt::format("left in robot {}'s gripper (held for 30 s)", s),
+                 ev.t_s, s);
       } else if (ev.event == "stuck") {
         inside[static_cast<std::size_t>(s)].erase(ev.part);
         terminal(ev.part, "missed",

@@ -9,8 +9,9 @@
 namespace trackpick::line {
 
 namespace {
-constexpr double kLiftedM = 0.02;  // a held part this far above where it rode: picked
-constexpr double kStuckS = 10.0;   // on the running belt, not 5 cm further in this long: stuck
+constexpr double kLiftedM = 0.02;       // a held part this far above where it rode: picked
+constexpr double kStuckS = 10.0;        // on the running belt, not 5 cm further in this long: stuck
+constexpr double kHeldTooLongS = 30.0;  // held this long: left in the gripper
 }  // namespace
 
 SectionLink::SectionLink(int section, const LineGeometry& geometry,
@@ -114,6 +115,16 @@ void SectionLink::before_step(sim::World& w) {
         T_bp.translation().z() > sl.z_rest + kLiftedM) {
       sl.held = true;
       out_.events.push_back({sl.feed, "held", "", t});
+    }
+    // left in the gripper (a cycle holds a part a few seconds)
+    if (ps.phase == sim::PartPhase::kHeld) {
+      if (sl.held_since < 0) sl.held_since = t;
+      if (!sl.stuck && t - sl.held_since > kHeldTooLongS) {
+        sl.stuck = true;
+        out_.events.push_back({sl.feed, "kept", "", t});
+      }
+    } else {
+      sl.held_since = -1;
     }
     // stuck: left on the conveyor's frame or against something, no longer carried
     if (ps.phase == sim::PartPhase::kOnBelt && !sl.stuck) {

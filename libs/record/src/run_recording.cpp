@@ -242,7 +242,8 @@ void RunRecording::calibration(ChannelId id, std::uint64_t t_ns, const std::stri
 void RunRecording::publish_kinect(const hal::RgbdFrame& f, const Eigen::Isometry3d& T_base_camera) {
   const auto t = static_cast<std::uint64_t>(f.stamp_ns);
   const std::string frame_id = f.frame_id.empty() ? "kinect" : f.frame_id;
-  for (RunObserver* o : observers_) o->on_camera_frame("kinect", t, frame_id, f.rgb, &f.depth);
+  for (RunObserver* o : observers_)
+    o->on_camera_frame("kinect", t, frame_id, f.intrinsics, f.rgb, &f.depth);
   camera_tf(t, options_.control.base_frame, frame_id, T_base_camera);
   calibration(kinect_cal_, t, frame_id, f.intrinsics, f.rgb.width, f.rgb.height);
   const int quality = options_.images.jpeg_quality;
@@ -269,7 +270,8 @@ void RunRecording::publish_kinect(const hal::RgbdFrame& f, const Eigen::Isometry
 void RunRecording::publish_webcam(const hal::RgbFrame& f, const Eigen::Isometry3d& T_tool_camera) {
   const auto t = static_cast<std::uint64_t>(f.stamp_ns);
   const std::string frame_id = f.frame_id.empty() ? "webcam" : f.frame_id;
-  for (RunObserver* o : observers_) o->on_camera_frame("webcam", t, frame_id, f.rgb, nullptr);
+  for (RunObserver* o : observers_)
+    o->on_camera_frame("webcam", t, frame_id, f.intrinsics, f.rgb, nullptr);
   camera_tf(t, options_.control.tool_frame, frame_id, T_tool_camera);
   calibration(webcam_cal_, t, frame_id, f.intrinsics, f.rgb.width, f.rgb.height);
   if (f.rgb.width <= 0 || f.rgb.data.size() != static_cast<std::size_t>(f.rgb.width) *

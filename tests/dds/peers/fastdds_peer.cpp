@@ -12,6 +12,9 @@
 //   TF <n> then per transform <sec> <nanosec> <parent> <child> <x y z> <qx qy qz qw>  (rt/tf)
 //   IMAGE <topic> <sec> <nanosec> <frame_id> <height> <width> <encoding> <is_bigendian> <step>
 //         <bytes> <checksum>   (rt/kinect/rgb, rt/kinect/depth)
+//   CAMINFO <topic> <sec> <nanosec> <frame_id> <height> <width> <model> <n d> <k 9> <p 12>
+//   CLOUD <sec> <nanosec> <frame_id> <height> <width> <name:offset:datatype:count,...>
+//         <point_step> <row_step> <is_dense> <bytes> <x y z rgb of row 3, column 5>
 // and takes lines on stdin: "send COMMAND VALUE" (one rt/trackpick/command sample), "stop-after
 // N" (send "stop" once N joint states came, then again every 100 ms), "joints-every N" (print
 // the first joint state and tf message of every N), "exit".
@@ -24,6 +27,7 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <array>
 #include <cstdio>
+#include <cstring>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -91,6 +95,33 @@ struct Image {
   std::vector<std::uint8_t> data;
 };
 
+struct CameraInfo {
+  Header header;
+  std::uint32_t height = 0, width = 0;
+  std::string distortion_model;
+  std::vector<double> d;
+  std::array<double, 9> k{}, r{};
+  std::array<double, 12> p{};
+  std::uint32_t binning_x = 0, binning_y = 0;
+  std::uint32_t roi[4] = {};
+  bool do_rectify = false;
+};
+struct PointField {
+  std::string name;
+  std::uint32_t offset = 0;
+  std::uint8_t datatype = 0;
+  std::uint32_t count = 0;
+};
+struct PointCloud2 {
+  Header header;
+  std::uint32_t height = 0, width = 0;
+  std::vector<PointField> fields;
+  bool is_bigendian = false;
+  std::uint32_t point_step = 0, row_step = 0;
+  std::vector<std::uint8_t> data;
+  bool is_dense = false;
+};
+
 void put(Cdr& c, const Header& h) { c << h.sec << h.nanosec << h.frame_id; }
 void get(Cdr& c, Header& h) { c >> h.sec >> h.nanosec >> h.frame_id; }
 void put(Cdr& c, const JointState& m) {
@@ -148,6 +179,40 @@ void put(Cdr& c, const Image& m) {
 void get(Cdr& c, Image& m) {
   get(c, m.header);
   c >> m.height >> m.width >> m.encoding >> m.is_bigendian >> m.step >> m.data;
+}
+void put(Cdr& c, const CameraInfo& m) {
+  put(c, m.header);
+  c << m.height << m.width << m.distortion_model << m.d;
+  for (double v : m.k) c << v;
+  for (double v : m.r) c << v;
+  for (double v : m.p) c << v;
+  c << m.binning_x << m.binning_y;
+  for (std::uint32_t v : m.roi) c << v;
+  c << m.do_rectify;
+}
+void get(Cdr& c, CameraInfo& m) {
+  get(c, m.header);
+  c >> m.height >> m.width >> m.distortion_model >> m.d;
+  for (double& v : m.k) c >> v;
+  for (double& v : m.r) c >> v;
+  for (double& v : m.p) c >> v;
+  c >> m.binning_x >> m.binning_y;
+  for (std::uint32_t& v : m.roi) c >> v;
+  c >> m.do_rectify;
+}
+void put(Cdr& c, const PointCloud2& m) {
+  put(c, m.header);
+  c << m.height << m.width << static_cast<std::uint32_t>(m.fields.size());
+  for (const PointField& f : m.fields) c << f.name << f.offset << f.datatype << f.count;
+  c << m.is_bigendian << m.point_step << m.row_step << m.data << m.is_dense;
+}
+void get(Cdr& c, PointCloud2& m) {
+  get(c, m.header);
+  std::uint32_t n = 0;
+  c >> m.height >> m.width >> n;
+  m.fields.resize(n);
+  for (PointField& f : m.fields) c >> f.name >> f.offset >> f.datatype >> f.count;
+  c >> m.is_bigendian >> m.point_step >> m.row_step >> m.data >> m.is_dense;
 }
 void put(Cdr& c, const CellCommand& m) { c << m.command << m.value; }
 void get(Cdr& c, CellCommand& m) { c >> m.command >> m.value; }
@@ -254,6 +319,37 @@ void print(const char* topic, const Image& m) {
               m.step, m.data.size(), sum);
 }
 
+// the camera info's fields
+void print(const char* topic, const CameraInfo& m) {
+  std::ostringstream s;
+  s << "CAMINFO " << topic << ' ' << m.header.sec << ' ' << m.header.nanosec << ' '
+    << m.header.frame_id << ' ' << m.height << ' ' << m.width << ' ' << m.distortion_model << ' '
+    << m.d.size();
+  for (double v : m.k) s << ' ' << v;
+  for (double v : m.p) s << ' ' << v;
+  std::printf("%s\n", s.str().c_str());
+}
+
+// the cloud's layout and the point at row 3, column 5 (x y z as floats, rgb as its integer)
+void print(const PointCloud2& m) {
+  std::ostringstream s;
+  s << "CLOUD " << m.header.sec << ' ' << m.header.nanosec << ' ' << m.header.frame_id << ' '
+    << m.height << ' ' << m.width << ' ';
+  for (const PointField& f : m.fields)
+    s << f.name << ':' << f.offset << ':' << int(f.datatype) << ':' << f.count << ',';
+  s << ' ' << m.point_step << ' ' << m.row_step << ' ' << m.is_dense << ' ' << m.data.size();
+  const std::size_t at = 3 * static_cast<std::size_t>(m.row_step) + 5 * m.point_step;
+  if (m.data.size() >= at + 16) {
+    float xyz[3];
+    std::uint32_t rgb = 0;
+    std::memcpy(xyz, &m.data[at], 12);
+    std::memcpy(&rgb, &m.data[at + 12], 4);
+    s.precision(9);
+    s << ' ' << xyz[0] << ' ' << xyz[1] << ' ' << xyz[2] << ' ' << rgb;
+  }
+  std::printf("%s\n", s.str().c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -271,6 +367,11 @@ int main(int argc, char** argv) {
   image_type.register_type(p);
   TypeSupport tf_type(new CdrType<TFMessage>("tf2_msgs::msg::dds_::TFMessage_"));
   tf_type.register_type(p);
+  TypeSupport info_type(new CdrType<CameraInfo>("sensor_msgs::msg::dds_::CameraInfo_"));
+  info_type.register_type(p);
+  TypeSupport cloud_type(
+      new CdrType<PointCloud2>("sensor_msgs::msg::dds_::PointCloud2_", 8u << 20));
+  cloud_type.register_type(p);
   js_type.register_type(p);
   det_type.register_type(p);
   cmd_type.register_type(p);
@@ -300,6 +401,10 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 2; ++i)
     image_readers[i] = sub->create_datareader(
         p->create_topic(image_topics[i], image_type.get_type_name(), TOPIC_QOS_DEFAULT), rq);
+  DataReader* info_reader = sub->create_datareader(
+      p->create_topic("rt/kinect/camera_info", info_type.get_type_name(), TOPIC_QOS_DEFAULT), rq);
+  DataReader* cloud_reader = sub->create_datareader(
+      p->create_topic("rt/kinect/points", cloud_type.get_type_name(), TOPIC_QOS_DEFAULT), rq);
   if (!js_reader || !det_reader || !cmd_writer) return 1;
   std::printf("PORT %d\n", 7400 + 250 * domain);
   std::fflush(stdout);
@@ -328,6 +433,14 @@ int main(int argc, char** argv) {
       while (image_readers[i] &&
              image_readers[i]->take_next_sample(&im, &info) == ReturnCode_t::RETCODE_OK)
         if (info.valid_data) print(image_topics[i], im);
+    }
+    {
+      CameraInfo ci;
+      while (info_reader && info_reader->take_next_sample(&ci, &info) == ReturnCode_t::RETCODE_OK)
+        if (info.valid_data) print("rt/kinect/camera_info", ci);
+      PointCloud2 pc;
+      while (cloud_reader && cloud_reader->take_next_sample(&pc, &info) == ReturnCode_t::RETCODE_OK)
+        if (info.valid_data) print(pc);
     }
     if (stop_after >= 0 && joints >= stop_after && tick % 10 == 0) send("stop", 0);
     std::fflush(stdout);

@@ -43,6 +43,8 @@ struct BridgeOptions {
   /// from the measured joints; the tool from the record's measured tool pose). nullptr: no tf.
   std::shared_ptr<const robot::RobotModel> arm;
   std::string tool_frame = "tool";
+  /// rt/kinect/points takes every this-th pixel of each row and column (1..16)
+  int point_cloud_stride = 2;
 };
 
 /// The DDS entities of one cell. Construct before the run, destroy after it.
@@ -64,15 +66,21 @@ class CellBridge final : public control::LogSink, public record::RunObserver {
                      const std::vector<record::DetectionRecord>& dets) override;
   void on_part_state(std::uint64_t t_ns, const record::PartStateRecord& s) override;
   /// rt/kinect/rgb and rt/kinect/depth, rt/webcam/rgb (sensor_msgs/Image: rgb8, and depth as
-  /// 32FC1 in metres), at the recording's image rate.
+  /// 32FC1 in metres), rt/kinect/camera_info and rt/webcam/camera_info (sensor_msgs/CameraInfo),
+  /// and the Kinect's depth as a point cloud on rt/kinect/points (sensor_msgs/PointCloud2:
+  /// organized, every point_cloud_stride-th pixel, x y z rgb as FLOAT32 in the camera's optical
+  /// frame, NaN where the depth is invalid), at the recording's image rate.
   void on_camera_frame(const std::string& camera, std::uint64_t t_ns, const std::string& frame_id,
-                       const hal::RgbImage& rgb, const hal::DepthImage* depth) override;
+                       const hal::Intrinsics& K, const hal::RgbImage& rgb,
+                       const hal::DepthImage* depth) override;
 
   /// Messages written so far, per topic, and commands taken.
   std::uint64_t joint_states_written() const noexcept;
   std::uint64_t detections_written() const noexcept;
   std::uint64_t part_states_written() const noexcept;
   std::uint64_t images_written() const noexcept;
+  std::uint64_t point_clouds_written() const noexcept;
+  std::uint64_t camera_infos_written() const noexcept;
   std::uint64_t tf_written() const noexcept;
   std::uint64_t commands_taken() const noexcept;
 

@@ -25,7 +25,8 @@ struct LinePart {
   Pose T_belt_part = Pose::Identity();  ///< belt frame, x from the exit line
   double t_s = 0;                       ///< when it crosses [s, cell time]
 };
-/// What the simulation saw of a part in a section ("held", "placed", "fell").
+/// What the simulation saw of a part in a section ("held": lifted by the gripper, "placed",
+/// "fell", "stuck": no longer carried by the belt, "kept": held 30 s).
 struct TruthEvent {
   int part = -1;
   std::string event, platform;

@@ -62,6 +62,7 @@ class SectionLink {
     double since_s = 0;  // put on this belt then (its state is the world's from the next step)
     double z_rest = -1;  // its height above the belt when it came (-1: not yet seen)
     double moved_x = 0, moved_t = 0;  // where along the belt it last made headway, and when
+    double held_since = -1;           // held by the gripper since then (-1: not held)
     bool stuck = false;
   };
   struct History {

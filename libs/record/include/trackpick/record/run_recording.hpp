@@ -125,10 +125,10 @@ class RunObserver {
                              int /*look*/, const std::vector<DetectionRecord>& /*dets*/) {}
   virtual void on_part_state(std::uint64_t /*t_ns*/, const PartStateRecord& /*s*/) {}
   /// A camera frame the recording keeps (its image rate): `camera` "kinect" (rgb and depth) or
-  /// "webcam" (rgb, depth nullptr).
+  /// "webcam" (rgb, depth nullptr), with the camera's intrinsics.
   virtual void on_camera_frame(const std::string& /*camera*/, std::uint64_t /*t_ns*/,
-                               const std::string& /*frame_id*/, const hal::RgbImage& /*rgb*/,
-                               const hal::DepthImage* /*depth*/) {}
+                               const std::string& /*frame_id*/, const hal::Intrinsics& /*K*/,
+                               const hal::RgbImage& /*rgb*/, const hal::DepthImage* /*depth*/) {}
 };
 
 class RunRecording {
