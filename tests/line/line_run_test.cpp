@@ -79,13 +79,24 @@ TEST(LineRun, ARobotKilledMidRunHasItsPartsTakenDownstreamOrRecorded) {
   EXPECT_EQ(r0["stop_reason"], "its process ended");
   EXPECT_GE(r0["stopped_at_s"].get<double>(), 16.0);
   EXPECT_TRUE(j["per_robot"][1]["alive"].get<bool>());
-  // after the kill, robot 1 placed parts robot 0 would have had
-  int after = 0;
-  for (const auto& p : j["parts"])
-    if (p["outcome"] == "placed_correct" && p["robot"] == 1 &&
-        p["entry_s"].get<double>() < r0["stopped_at_s"].get<double>())
-      ++after;
-  EXPECT_GE(after + j["per_robot"][1]["parts_placed_correct"].get<int>(), 1);
+  // every part robot 0 neither placed nor lost reached robot 1's belt: the ones that came after
+  // the kill through robot 0's stretch, relayed by the coordinator
+  int kept_by_0 = 0, after_kill = 0;
+  for (const auto& p : j["parts"]) {
+    const std::string reason = p["reason"];
+    if ((p["outcome"] == "placed_correct" && p["robot"] == 0) || p["outcome"] == "lost" ||
+        reason.find("at robot 0") != std::string::npos)
+      ++kept_by_0;
+    if (p["entry_s"].get<double>() > r0["stopped_at_s"].get<double>()) {
+      ++after_kill;
+      EXPECT_NE(p["outcome"], "lost") << p.dump();
+    }
+  }
+  EXPECT_GE(after_kill, 1);
+  std::ifstream in(dir / "out" / "robot_1" / "line_member.json");
+  const nlohmann::json m = nlohmann::json::parse(in, nullptr, false);
+  ASSERT_FALSE(m.is_discarded());
+  EXPECT_EQ(m["parts_in"].get<int>(), 6 - kept_by_0);
 }
 
 }  // namespace
