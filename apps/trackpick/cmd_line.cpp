@@ -253,36 +253,152 @@ pid_t spawn_robot(const std::vector<std::string>& args, const std::string& log) 
   return pid;
 }
 
+// the line's own options
+struct LineArgs {
+  int parts = 20;
+  std::string out = "runs/line";
+  std::string spacing = "0.4";
+  double rate = 0;
+  std::string kill;
+  double cycle = 7.5;
+  double reach = 4.0;
+};
+
+// the coordinator's settings from the options and the cell file
+line::CoordinatorConfig line_config(const Shared& s, const LineArgs& a,
+                                    const model::CellConfig& cell) {
+  line::CoordinatorConfig c;
+  c.robots = s.robots;
+  c.geometry = geometry_of(s, cell);
+  c.cycle_s = a.cycle;
+  c.reach_s = a.reach;
+  c.feed.parts = a.parts;
+  c.feed.seed = s.seed;
+  c.feed.lateral_offset_m = cell.spawner.lateral_offset_m;
+  c.feed.yaw_range_rad = cell.spawner.yaw_range_rad;
+  const std::vector<model::PartType> types =
+      model::load_parts((fs::path(cell.data_dir) / cell.parts_dir).string());
+  for (const std::string& name : cell.spawner.types)
+    for (const model::PartType& t : types)
+      if (t.name == name) c.feed.types.push_back({t.name, static_cast<int>(t.stable_poses.size())});
+  if (a.rate > 0) {
+    if (!(a.rate >= 0.5 && a.rate <= 120))
+      throw Error(fmt::format("--rate {} out of range: 0.5..120 parts per minute", a.rate));
+    c.feed.spacing_min_m = c.feed.spacing_max_m = s.belt_speed * 60.0 / a.rate;
+  } else {
+    cell::RunOptions ro;
+    cell::parse_spacing(a.spacing, ro);
+    c.feed.spacing_min_m = ro.spacing_min_m;
+    c.feed.spacing_max_m = ro.spacing_max_m;
+  }
+  if (c.feed.spacing_min_m < 0.25)
+    throw Error(fmt::format("--spacing {:.2f} m: at least 0.25 m (the parts must not touch)",
+                            c.feed.spacing_min_m));
+  if (!a.kill.empty()) {
+    const auto at = a.kill.find('@');
+    try {
+      if (at == std::string::npos) throw std::invalid_argument("no @");
+      c.kill_robot = std::stoi(a.kill.substr(0, at));
+      c.kill_at_s = std::stod(a.kill.substr(at + 1));
+    } catch (const std::exception&) {
+      throw Error("--kill-robot " + a.kill + ": not K@T (robot index, cell time in s)");
+    }
+    if (c.kill_robot < 0 || c.kill_robot >= s.robots)
+      throw Error(fmt::format("--kill-robot {}: no robot {} on a line of {}", a.kill, c.kill_robot,
+                              s.robots));
+  }
+  return c;
+}
+
+// the command line of robot k's process
+std::vector<std::string> robot_args(const std::string& exe, const Shared& s, int k,
+                                    const fs::path& dir, const std::string& cell_file,
+                                    const std::string& dds_uri) {
+  std::vector<std::string> args = {exe,
+                                   "line-robot",
+                                   "--robot",
+                                   std::to_string(k),
+                                   "--robots",
+                                   std::to_string(s.robots),
+                                   "--out",
+                                   dir.string(),
+                                   "--belt-speed",
+                                   fmt::format("{}", s.belt_speed),
+                                   "--seed",
+                                   std::to_string(s.seed),
+                                   "--config",
+                                   cell_file,
+                                   "--scenario",
+                                   s.scenario,
+                                   "--pitch",
+                                   fmt::format("{}", s.pitch),
+                                   "--domain",
+                                   std::to_string(s.domain),
+                                   "--dds-config",
+                                   dds_uri.substr(7)};
+  if (s.verbose) args.push_back("--verbose");
+  if (s.velocity_ratio >= 0) {
+    args.push_back("--velocity-ratio");
+    args.push_back(fmt::format("{}", s.velocity_ratio));
+  }
+  return args;
+}
+
+// the line's summary on stdout
+void print_line(const Shared& s, const line::LineResult& result, const nlohmann::json& j) {
+  std::printf(
+      "line of %d robots, belt %.2f m/s, seed %llu: %d/%d parts placed correctly (%.1f %%), "
+      "%d picked twice, %d without outcome; %.2f parts per minute\n",
+      s.robots, s.belt_speed, static_cast<unsigned long long>(s.seed),
+      j["parts_placed_correct"].get<int>(), j["parts_fed"].get<int>(),
+      100.0 * j["placed_fraction"].get<double>(), j["parts_picked_twice"].get<int>(),
+      j["parts_without_outcome"].get<int>(), j["parts_per_minute"].get<double>());
+  for (const auto& r : j["per_robot"]) {
+    const std::string stopped =
+        r["alive"].get<bool>() ? "" : ", stopped: " + r["stop_reason"].get<std::string>();
+    std::printf(
+        "  robot %d: %d placed, %.2f per minute, %d assignments, %d collisions, %d "
+        "safety stops%s\n",
+        r["robot"].get<int>(), r["parts_placed_correct"].get<int>(),
+        r["parts_per_minute"].get<double>(), r["parts_assigned"].get<int>(),
+        r["collisions"].get<int>(), r["safety_stops"].get<int>(), stopped.c_str());
+  }
+  for (const auto& [why, n] : j["not_placed_by_reason"].items())
+    std::printf("  not placed: %s x%d\n", why.c_str(), n.get<int>());
+  const auto& lat = j["assignment_latency_ms"];
+  if (lat["n"].get<int>() > 0)
+    std::printf(
+        "assignment latency (recognized -> assignment received): p50 %.2f ms, p99 "
+        "%.2f ms, max %.2f ms over %d parts\n",
+        lat["p50"].get<double>(), lat["p99"].get<double>(), lat["max"].get<double>(),
+        lat["n"].get<int>());
+  if (!result.stop_reason.empty()) std::printf("ended: %s\n", result.stop_reason.c_str());
+}
+
 const app::CommandRegistrar line_reg(30, [](CLI::App& root) {
   auto* cmd = root.add_subcommand(
       "line", "several robots on one belt, each in its own process, coordinated over DDS");
   static Shared s;
-  static int parts = 20;
-  static std::string out = "runs/line";
-  static std::string spacing = "0.4";
-  static double rate = 0;
-  static std::string kill;
-  static double cycle = 7.5;
+  static LineArgs a;
   cmd->add_option("--robots", s.robots, "robots along the belt (1: the single-robot baseline)")
       ->check(CLI::Range(1, 16))
       ->capture_default_str();
-  cmd->add_option("--parts", parts, "parts the infeed puts on the belt")
+  cmd->add_option("--parts", a.parts, "parts the infeed puts on the belt")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
-  cmd->add_option("--out", out, "output folder: summary.json, robot_K/ per robot")
+  cmd->add_option("--out", a.out, "output folder: summary.json, robot_K/ per robot")
       ->capture_default_str();
-  cmd->add_option("--spacing", spacing,
+  cmd->add_option("--spacing", a.spacing,
                   "parts this far apart along the belt [m]: METRES or MIN:MAX (random)")
       ->capture_default_str();
-  cmd->add_option("--rate", rate, "parts per minute instead of --spacing (0.5..120)");
-  cmd->add_option("--kill-robot", kill,
+  cmd->add_option("--rate", a.rate, "parts per minute instead of --spacing (0.5..120)");
+  cmd->add_option("--kill-robot", a.kill,
                   "fault injection K@T: kill robot K's process at T s of its cell time");
-  cmd->add_option("--cycle", cycle,
+  cmd->add_option("--cycle", a.cycle,
                   "the coordinator's first estimate of a robot's time per part [s] (then measured)")
       ->check(CLI::Range(1.0, 60.0))
       ->capture_default_str();
-  static double reach = 4.0;
-  cmd->add_option("--reach", reach,
+  cmd->add_option("--reach", a.reach,
                   "the coordinator's time for a robot from the start of its move to the close [s]: "
                   "a robot is given a part only with this much of its window left when it is free")
       ->check(CLI::Range(1.0, 20.0))
@@ -300,50 +416,9 @@ const app::CommandRegistrar line_reg(30, [](CLI::App& root) {
       "latency) and OUT/robot_K/ (each robot's run and log.txt).");
   cmd->callback([] {
     const std::string cell_file = cell_file_of(s);
-    const model::CellConfig cell = model::load_cell_config(cell_file);
-    line::CoordinatorConfig c;
-    c.robots = s.robots;
-    c.geometry = geometry_of(s, cell);
-    c.cycle_s = cycle;
-    c.reach_s = reach;
-    c.feed.parts = parts;
-    c.feed.seed = s.seed;
-    c.feed.lateral_offset_m = cell.spawner.lateral_offset_m;
-    c.feed.yaw_range_rad = cell.spawner.yaw_range_rad;
-    const std::vector<model::PartType> types =
-        model::load_parts((fs::path(cell.data_dir) / cell.parts_dir).string());
-    for (const std::string& name : cell.spawner.types)
-      for (const model::PartType& t : types)
-        if (t.name == name)
-          c.feed.types.push_back({t.name, static_cast<int>(t.stable_poses.size())});
-    if (rate > 0) {
-      if (!(rate >= 0.5 && rate <= 120))
-        throw Error(fmt::format("--rate {} out of range: 0.5..120 parts per minute", rate));
-      c.feed.spacing_min_m = c.feed.spacing_max_m = s.belt_speed * 60.0 / rate;
-    } else {
-      cell::RunOptions ro;
-      cell::parse_spacing(spacing, ro);
-      c.feed.spacing_min_m = ro.spacing_min_m;
-      c.feed.spacing_max_m = ro.spacing_max_m;
-    }
-    if (c.feed.spacing_min_m < 0.25)
-      throw Error(fmt::format("--spacing {:.2f} m: at least 0.25 m (the parts must not touch)",
-                              c.feed.spacing_min_m));
-    if (!kill.empty()) {
-      const auto at = kill.find('@');
-      try {
-        if (at == std::string::npos) throw std::invalid_argument("no @");
-        c.kill_robot = std::stoi(kill.substr(0, at));
-        c.kill_at_s = std::stod(kill.substr(at + 1));
-      } catch (const std::exception&) {
-        throw Error("--kill-robot " + kill + ": not K@T (robot index, cell time in s)");
-      }
-      if (c.kill_robot < 0 || c.kill_robot >= s.robots)
-        throw Error(fmt::format("--kill-robot {}: no robot {} on a line of {}", kill, c.kill_robot,
-                                s.robots));
-    }
+    const line::CoordinatorConfig c = line_config(s, a, model::load_cell_config(cell_file));
     const std::string dds_uri = dds_config_of(s);
-    fs::create_directories(out);
+    fs::create_directories(a.out);
 
     line::Coordinator coordinator(c);
     dds::LineBus bus({static_cast<std::uint32_t>(s.domain), dds_uri}, coordinator.handlers());
@@ -352,35 +427,9 @@ const app::CommandRegistrar line_reg(30, [](CLI::App& root) {
     const std::string exe = fs::read_symlink("/proc/self/exe").string();
     Children ch;
     for (int k = 0; k < s.robots; ++k) {
-      const fs::path dir = fs::path(out) / fmt::format("robot_{}", k);
+      const fs::path dir = fs::path(a.out) / fmt::format("robot_{}", k);
       fs::create_directories(dir);
-      std::vector<std::string> args = {exe,
-                                       "line-robot",
-                                       "--robot",
-                                       std::to_string(k),
-                                       "--robots",
-                                       std::to_string(s.robots),
-                                       "--out",
-                                       dir.string(),
-                                       "--belt-speed",
-                                       fmt::format("{}", s.belt_speed),
-                                       "--seed",
-                                       std::to_string(s.seed),
-                                       "--config",
-                                       cell_file,
-                                       "--scenario",
-                                       s.scenario,
-                                       "--pitch",
-                                       fmt::format("{}", s.pitch),
-                                       "--domain",
-                                       std::to_string(s.domain),
-                                       "--dds-config",
-                                       dds_uri.substr(7)};
-      if (s.verbose) args.push_back("--verbose");
-      if (s.velocity_ratio >= 0) {
-        args.push_back("--velocity-ratio");
-        args.push_back(fmt::format("{}", s.velocity_ratio));
-      }
+      const std::vector<std::string> args = robot_args(exe, s, k, dir, cell_file, dds_uri);
       ch.pid.push_back(spawn_robot(args, (dir / "log.txt").string()));
       ch.done.push_back(false);
       ch.status.push_back(0);
@@ -400,7 +449,7 @@ const app::CommandRegistrar line_reg(30, [](CLI::App& root) {
     ch.wait_all(180);
     std::signal(SIGINT, SIG_DFL);
     for (int k = 0; k < s.robots; ++k) {
-      std::ifstream in(fs::path(out) / fmt::format("robot_{}", k) / "line_member.json");
+      std::ifstream in(fs::path(a.out) / fmt::format("robot_{}", k) / "line_member.json");
       if (!in) continue;
       const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
       if (j.is_discarded() || !j.contains("assignment_latency_ms")) continue;
@@ -409,43 +458,17 @@ const app::CommandRegistrar line_reg(30, [](CLI::App& root) {
       rr.collisions = j.value("collisions", -1);
       rr.safety_stops = j.value("safety_stops", -1);
     }
-    const std::string summary = (fs::path(out) / "summary.json").string();
+    const std::string summary = (fs::path(a.out) / "summary.json").string();
+    const std::string text = line::line_summary_json(c, result);
     {
       const std::string tmp = summary + ".tmp";
       std::ofstream f(tmp);
-      f << line::line_summary_json(c, result) << "\n";
+      f << text << "\n";
       f.close();
       if (!f) throw Error("line: cannot write " + summary);
       fs::rename(tmp, summary);
     }
-    const nlohmann::json j = nlohmann::json::parse(line::line_summary_json(c, result));
-    std::printf(
-        "line of %d robots, belt %.2f m/s, seed %llu: %d/%d parts placed correctly (%.1f %%), "
-        "%d picked twice, %d without outcome; %.2f parts per minute\n",
-        s.robots, s.belt_speed, static_cast<unsigned long long>(s.seed),
-        j["parts_placed_correct"].get<int>(), j["parts_fed"].get<int>(),
-        100.0 * j["placed_fraction"].get<double>(), j["parts_picked_twice"].get<int>(),
-        j["parts_without_outcome"].get<int>(), j["parts_per_minute"].get<double>());
-    for (const auto& r : j["per_robot"]) {
-      const std::string stopped =
-          r["alive"].get<bool>() ? "" : ", stopped: " + r["stop_reason"].get<std::string>();
-      std::printf(
-          "  robot %d: %d placed, %.2f per minute, %d assignments, %d collisions, %d "
-          "safety stops%s\n",
-          r["robot"].get<int>(), r["parts_placed_correct"].get<int>(),
-          r["parts_per_minute"].get<double>(), r["parts_assigned"].get<int>(),
-          r["collisions"].get<int>(), r["safety_stops"].get<int>(), stopped.c_str());
-    }
-    for (const auto& [why, n] : j["not_placed_by_reason"].items())
-      std::printf("  not placed: %s x%d\n", why.c_str(), n.get<int>());
-    const auto& lat = j["assignment_latency_ms"];
-    if (lat["n"].get<int>() > 0)
-      std::printf(
-          "assignment latency (recognized -> assignment received): p50 %.2f ms, p99 "
-          "%.2f ms, max %.2f ms over %d parts\n",
-          lat["p50"].get<double>(), lat["p99"].get<double>(), lat["max"].get<double>(),
-          lat["n"].get<int>());
-    if (!result.stop_reason.empty()) std::printf("ended: %s\n", result.stop_reason.c_str());
+    print_line(s, result, nlohmann::json::parse(text));
     std::printf("summary: %s\n", summary.c_str());
     if (g_line_stop.load()) app::exit_code() = 130;
   });
