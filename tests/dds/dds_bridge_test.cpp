@@ -355,17 +355,25 @@ TEST(DdsBridge, TheRunPublishesItsJointsAndObeysAStopCommand) {
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status)) << cmd;
   EXPECT_EQ(WEXITSTATUS(status), 130) << cmd;  // stopped early, as after Ctrl-C
-  const std::string line = peer.wait_line("JOINTS", 1.0);
+  // every line the peer printed: the topics' samples come on threads of their own, so a
+  // cloud may be printed before the image of its frame
+  const std::vector<std::string> lines = peer.read_lines(1.0);
+  auto first = [&](const std::string& prefix) {
+    for (const std::string& l : lines)
+      if (l.rfind(prefix, 0) == 0) return l;
+    return std::string();
+  };
+  const std::string line = first("JOINTS");
   ASSERT_FALSE(line.empty());
   EXPECT_EQ(words(line)[4], "7");  // the iCeiRA arm's seven joints
-  const std::string tf = peer.wait_line("TF", 1.0);
+  const std::string tf = first("TF");
   ASSERT_FALSE(tf.empty());
   EXPECT_EQ(words(tf)[1], "8");  // base -> 7 links -> tool
   // the Kinect frame of the part's look, 640 x 480
-  const std::string image = peer.wait_line("IMAGE rt/kinect/rgb", 1.0);
+  const std::string image = first("IMAGE rt/kinect/rgb");
   ASSERT_FALSE(image.empty());
   EXPECT_EQ(words(image)[5] + " " + words(image)[6], "480 640");
-  const std::string cloud = peer.wait_line("CLOUD", 1.0);  // the same frame as a cloud
+  const std::string cloud = first("CLOUD");  // the same frame as a cloud
   ASSERT_FALSE(cloud.empty());
   EXPECT_EQ(words(cloud)[4] + " " + words(cloud)[5], "240 320");
   std::ifstream in(dir / "summary.json");

@@ -105,6 +105,25 @@ std::string PeerProcess::wait_line(const std::string& prefix, double timeout_s) 
   return {};
 }
 
+std::vector<std::string> PeerProcess::read_lines(double quiet_s) {
+  std::vector<std::string> lines;
+  std::string line;
+  const int quiet_ms = static_cast<int>(quiet_s * 1000.0);
+  while (out_fd_ >= 0) {
+    pollfd p{out_fd_, POLLIN, 0};
+    if (poll(&p, 1, quiet_ms) <= 0) break;
+    char c = 0;
+    if (::read(out_fd_, &c, 1) <= 0) break;
+    if (c != '\n') {
+      line.push_back(c);
+      continue;
+    }
+    lines.push_back(std::move(line));
+    line.clear();
+  }
+  return lines;
+}
+
 void PeerProcess::kill() {
   if (pid_ <= 0) return;
   ::kill(pid_, SIGKILL);

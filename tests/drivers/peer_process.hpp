@@ -25,6 +25,8 @@ class PeerProcess {
   /// The next line the peer prints that starts with `prefix` (other lines are skipped); empty
   /// when none came within `timeout_s`.
   std::string wait_line(const std::string& prefix, double timeout_s);
+  /// Every line the peer prints until it has printed nothing for `quiet_s` (in their order).
+  std::vector<std::string> read_lines(double quiet_s);
   /// Kill at once (SIGKILL) and reap.
   void kill();
   bool alive() const noexcept { return pid_ > 0; }
