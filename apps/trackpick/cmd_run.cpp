@@ -10,12 +10,14 @@
 #include "command.hpp"
 #include "run_dds.hpp"
 #include "trackpick/cell/run.hpp"
+#include "trackpick/common/error.hpp"
 #include "trackpick/devcell/device_backend.hpp"
 #include "trackpick/simcell/sim_backend.hpp"
 
 namespace {
 
 std::atomic<bool> g_stop{false};
+trackpick::cell::RunControl g_control;  // the DDS commands' pause and speed
 
 extern "C" void on_sigint(int) {
   g_stop.store(true);
@@ -172,8 +174,11 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
       }
     trackpick::cell::RunArtifacts art;
     std::unique_ptr<trackpick::dds::CellBridge> bridge;
+    if (dds.paused && dds.domain < 0)
+      throw trackpick::Error("--paused needs --dds: only a start or resume command ends the hold");
+    if (dds.paused) g_control.pause();
     if (dds.domain >= 0)
-      bridge = trackpick::app::make_run_bridge(opt, dds.domain, dds.config, g_stop);
+      bridge = trackpick::app::make_run_bridge(opt, dds.domain, dds.config, g_stop, g_control);
     const auto s = trackpick::cell::run_cell(
         opt, backend, &g_stop, [tty](const auto& sum) { print_progress(sum, tty); }, &art);
     std::signal(SIGINT, SIG_DFL);

@@ -49,11 +49,44 @@ void add_dds_options(CLI::App& run, DdsArgs& args) {
                  "Cyclone DDS configuration file for --dds (e.g. data/dds/loopback.xml; default: "
                  "$CYCLONEDDS_URI or Cyclone's defaults)")
       ->check(CLI::ExistingFile);
+  run.add_flag("--paused", args.paused,
+               "begin paused: the cell takes no part until a start (or resume) command on "
+               "rt/trackpick/command (needs --dds)");
+}
+
+void take_command(const dds::CellCommand& c, std::atomic<bool>& stop, cell::RunControl& control,
+                  double arm_tool_speed_mps) {
+  // a command is a state: one that changes nothing (sent again by a node that repeats it) is
+  // taken without a word
+  if (c.command == "stop") {
+    if (!stop.exchange(true))
+      spdlog::info("dds: stop command: the run ends after the current part");
+  } else if (c.command == "pause") {
+    if (!control.paused())
+      spdlog::info("dds: pause command: the cell holds after the current part");
+    control.pause();
+  } else if (c.command == "resume" || c.command == "start") {
+    if (control.paused()) spdlog::info("dds: {} command: the cell takes parts", c.command);
+    control.resume();
+  } else if (c.command == "speed") {
+    if (!(c.value >= 0.0 && c.value <= arm_tool_speed_mps)) {
+      spdlog::warn("dds: speed command refused: {} m/s out of 0..{} m/s (0: the arm's own)",
+                   c.value, arm_tool_speed_mps);
+    } else if (c.value != control.tool_speed()) {
+      (void)control.set_tool_speed(c.value);
+      spdlog::info("dds: speed command: transfers capped at {:.3f} m/s from the next motion",
+                   c.value > 0 ? c.value : arm_tool_speed_mps);
+    }
+  } else {
+    spdlog::warn("dds: command '{}' refused: this cell takes stop, pause, resume, start, speed",
+                 c.command);
+  }
 }
 
 std::unique_ptr<dds::CellBridge> make_run_bridge(cell::RunOptions& options, int domain,
                                                  const std::string& config_file,
-                                                 std::atomic<bool>& stop) {
+                                                 std::atomic<bool>& stop,
+                                                 cell::RunControl& control) {
   if (domain < 0 || domain > 232)
     throw Error("--dds: domain " + std::to_string(domain) + " out of 0..232");
   dds::BridgeOptions bo;
@@ -62,14 +95,11 @@ std::unique_ptr<dds::CellBridge> make_run_bridge(cell::RunOptions& options, int 
   bo.arm = run_arm(options);
   for (const auto& j : bo.arm->joints) bo.joint_names.push_back(j.name);
   auto bridge = std::make_unique<dds::CellBridge>(bo);
-  bridge->set_command_handler([&stop](const dds::CellCommand& c) {
-    if (c.command == "stop") {
-      spdlog::info("dds: stop command: the run ends after the current part");
-      stop.store(true);
-    } else {
-      spdlog::warn("dds: command '{}' refused: this cell takes 'stop'", c.command);
-    }
+  const double arm_speed = bo.arm->max_tool_speed;
+  bridge->set_command_handler([&stop, &control, arm_speed](const dds::CellCommand& c) {
+    take_command(c, stop, control, arm_speed);
   });
+  options.control = &control;
   options.control_observer = bridge.get();
   options.run_observer = bridge.get();
   spdlog::info(

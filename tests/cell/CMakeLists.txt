@@ -19,7 +19,7 @@ trackpick_test(cell_eye_in_hand_lifetime_test SOURCES eye_in_hand_lifetime_test.
 # the cell's tasks and planners on a scripted fake backend (no MuJoCo; fake_backend.hpp)
 trackpick_test(cell_task_test SOURCES intercept_task_test.cpp eye_in_hand_task_test.cpp cell_task_test.cpp
                part_flow_test.cpp stop_recovery_test.cpp grasp_check_task_test.cpp
-               static_fetch_test.cpp line_flow_test.cpp DEPS trackpick::cell
+               static_fetch_test.cpp line_flow_test.cpp run_control_test.cpp DEPS trackpick::cell
                TIMEOUT 120)
 target_include_directories(cell_task_test PRIVATE ${CMAKE_SOURCE_DIR}/tests/control)
 trackpick_test(cell_settings_test SOURCES cell_settings_test.cpp DEPS trackpick::cell)

@@ -14,10 +14,12 @@
 #include <vector>
 
 #include "fake_backend.hpp"
+#include "pause_script.hpp"
 #include "trackpick/cell/cell_settings.hpp"
 #include "trackpick/cell/motion_tools.hpp"
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/run.hpp"
+#include "trackpick/cell/run_control.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/cell/tracking_cell.hpp"
 #include "trackpick/control/safety.hpp"
@@ -346,4 +348,49 @@ TEST(ContinuousLine, ASafetyStopWhileTrackingIsRecoveredTheBeltRestartedAndTheNe
   EXPECT_TRUE(contains(rig.states(0), PartState::recover));
   EXPECT_EQ(s.parts[1].outcome, tc::PartOutcome::placed_correct) << s.parts[1].failure;
   EXPECT_EQ(rig.backend.core().core_state(), trackpick::control::CoreState::idle);
+}
+
+// the operator's pause (run_control.hpp) on the stop-at-the-sensor flow: the part in hand is
+// placed, the belt held while the cell holds, the next part taken once resumed
+TEST(TrackingFlow, APauseHoldsTheBeltBetweenPartsAndTheNextPartIsTakenOnResume) {
+  LineRig rig;
+  rig.backend.fake_gripper().object_present = true;
+  tc::test::PauseAfterFirstPart pause;
+  rig.backend.set_run_control(&pause.control);
+  rig.script = [&](tc::test::FakeBackend& b) {
+    pause.cycle(b, rig.cell_ ? &rig.cell_->parts() : nullptr);
+  };
+  const tc::RunSummary s = rig.run(2);
+  ASSERT_EQ(s.parts.size(), 2u) << s.stop_reason;
+  for (const tc::PartRecord& rec : s.parts)
+    EXPECT_EQ(rec.outcome, tc::PartOutcome::placed_correct) << rec.failure;
+  EXPECT_EQ(s.pauses, 1);
+  EXPECT_GT(s.paused_s, 3.0);
+  EXPECT_LE(s.paused_s, 5.0 + 0.06);
+  EXPECT_FALSE(pause.ran_while_held);
+  EXPECT_GE(s.parts[1].arrival_s, pause.t_resume);  // fed only once the belt ran again
+}
+
+// on the continuous line the belt is the line's: a part whose window passes while the cell is
+// paused is missed with the cause `paused`; once resumed, the next one is placed
+TEST(ContinuousLine, APartPassingWhileTheCellIsPausedIsMissedAsPausedAndTheNextIsPlaced) {
+  LineRig rig(true);
+  rig.backend.fake_gripper().object_present = true;
+  tc::RunControl control(true);  // begun paused
+  rig.backend.set_run_control(&control);
+  rig.script = [&](tc::test::FakeBackend&) {
+    if (control.paused() && rig.cell_ && !rig.cell_->parts().parts().empty() &&
+        rig.cell_->parts().parts().front().finished())
+      control.resume();
+  };
+  const tc::RunSummary s = rig.run(2);
+  ASSERT_EQ(s.parts.size(), 2u) << s.stop_reason;
+  EXPECT_EQ(s.parts[0].outcome, tc::PartOutcome::missed);
+  EXPECT_EQ(s.parts[0].cause, FailureCause::paused) << s.parts[0].failure;
+  EXPECT_EQ(s.parts[0].grasp_attempts, 0);
+  EXPECT_EQ(s.parts[1].outcome, tc::PartOutcome::placed_correct) << s.parts[1].failure;
+  EXPECT_EQ(s.pauses, 1);
+  EXPECT_GT(s.paused_s, 1.0);
+  EXPECT_EQ(s.belt_stops, 0);
+  EXPECT_EQ(s.failures.at(FailureCause::paused), 1);
 }

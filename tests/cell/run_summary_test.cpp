@@ -81,7 +81,7 @@ TEST(RunSummary, JsonHasTheDocumentedKeysAndValues) {
 
 TEST(RunSummary, EveryFailureCauseHasItsOwnName) {
   std::set<std::string> names;
-  for (int c = 0; c <= static_cast<int>(FailureCause::for_another_robot); ++c) {
+  for (int c = 0; c <= static_cast<int>(FailureCause::paused); ++c) {
     const std::string n = to_string(static_cast<FailureCause>(c));
     EXPECT_NE(n, "?") << c;
     EXPECT_TRUE(names.insert(n).second) << n;

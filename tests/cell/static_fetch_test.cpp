@@ -11,8 +11,10 @@
 #include <vector>
 
 #include "fake_backend.hpp"
+#include "pause_script.hpp"
 #include "trackpick/cell/motion_tools.hpp"
 #include "trackpick/cell/pick_place.hpp"
+#include "trackpick/cell/run_control.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/cell/static_cell.hpp"
 #include "trackpick/control/hal_io.hpp"
@@ -283,4 +285,30 @@ TEST(StaticFetch, ASafetyStopInThePickIsRecoveredThePartGraspedAgainAndTheNextPa
   EXPECT_EQ(s.parts[1].grasp_attempts, 1);
   EXPECT_EQ(rig.backend.core().core_state(), trackpick::control::CoreState::idle);
   EXPECT_TRUE(rig.at_initial());
+}
+
+// the operator's pause (run_control.hpp): the part in hand is placed, then the cell holds with the
+// belt stopped and takes the next part once resumed
+TEST(StaticFetch, APauseHoldsTheCellAndTheBeltBetweenPartsUntilResumed) {
+  FetchRig rig;
+  rig.backend.fake_gripper().object_present = true;
+  rig.kinect_delivers();
+  rig.recognition(true);
+  tc::test::PauseAfterFirstPart pause;
+  rig.backend.set_run_control(&pause.control);
+  rig.script = [&](tc::test::FakeBackend& b) { pause.cycle(b, &rig.statics().parts()); };
+  const tc::RunSummary s = rig.run(2, 2);
+  ASSERT_EQ(s.parts.size(), 2u) << s.stop_reason;
+  for (const tc::PartRecord& rec : s.parts)
+    EXPECT_EQ(rec.outcome, tc::PartOutcome::placed_correct) << rec.failure;
+  ASSERT_GT(pause.t_pause, 0);
+  EXPECT_EQ(s.pauses, 1);
+  EXPECT_GT(s.paused_s, 3.0);  // from the flow's next step after the place to the resume
+  EXPECT_LE(s.paused_s, 5.0 + 0.06);
+  EXPECT_FALSE(pause.ran_while_held);  // the belt held while the cell did
+  // the second part's pick began after the resume
+  bool picked_after = false;
+  for (const tc::PartTransition& t : rig.statics().parts().parts().at(1).timeline)
+    if (t.state == PartState::approach) picked_after = t.t_s >= pause.t_resume;
+  EXPECT_TRUE(picked_after);
 }

@@ -28,7 +28,9 @@ using trackpick::dds::CellBridge;
 using trackpick::dds::CellCommand;
 using trackpick::test::PeerProcess;
 
-int test_domain() { return 100 + static_cast<int>(::getpid() % 100); }
+// domains 1..100: their ports (7400 + 250 domain + ...) stay below Linux's ephemeral range
+// (32768..60999), where a socket another process opened may hold one
+int test_domain() { return 1 + static_cast<int>(::getpid() % 100); }
 
 std::string loopback_config() {
   const char* data = std::getenv("TRACKPICK_DATA");
@@ -337,6 +339,17 @@ TEST(DdsBridge, BadOptionsAreRefusedWithTheReason) {
   }
 }
 
+// `trackpick run` of the static job, seed 1, on DDS domain `domain` (loopback), its output in
+// dir/run.log
+std::string run_on_dds(const std::string& args, int domain, const std::filesystem::path& dir) {
+  const char* data = std::getenv("TRACKPICK_DATA");
+  return std::string(TRACKPICK_CLI) +
+         " run --scenario static --seed 1 --no-report --record-rate 0 " + args + " --out " +
+         dir.string() + " --dds " + std::to_string(domain) + " --dds-config " +
+         (std::filesystem::path(data) / "dds/loopback.xml").string() + " > " +
+         (dir / "run.log").string() + " 2>&1";
+}
+
 // the whole job: `trackpick run --dds` publishes the arm's joints and the Kinect's images while
 // it runs and obeys a stop command sent by the Fast DDS peer (it ends after the current part)
 TEST(DdsBridge, TheRunPublishesItsJointsAndObeysAStopCommand) {
@@ -345,13 +358,7 @@ TEST(DdsBridge, TheRunPublishesItsJointsAndObeysAStopCommand) {
   peer.send("stop-after 250");     // 5 s of the run's cell time at 50 Hz: after the first look
   peer.send("joints-every 1000");  // few lines: the pipe to the test does not fill meanwhile
   const auto dir = trackpick::test::scratch_dir("dds_run");
-  const char* data = std::getenv("TRACKPICK_DATA");
-  const std::string cmd = std::string(TRACKPICK_CLI) +
-                          " run --scenario static --parts 5 --seed 1 --no-report --record-rate 0"
-                          " --out " +
-                          dir.string() + " --dds " + std::to_string(domain) + " --dds-config " +
-                          (std::filesystem::path(data) / "dds/loopback.xml").string() + " > " +
-                          (dir / "run.log").string() + " 2>&1";
+  const std::string cmd = run_on_dds("--parts 5", domain, dir);
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status)) << cmd;
   EXPECT_EQ(WEXITSTATUS(status), 130) << cmd;  // stopped early, as after Ctrl-C
@@ -384,6 +391,51 @@ TEST(DdsBridge, TheRunPublishesItsJointsAndObeysAStopCommand) {
   std::ostringstream l;
   l << log.rdbuf();
   EXPECT_NE(l.str().find("dds: stop command"), std::string::npos);
+}
+
+// the whole job begun paused (`--paused`): it holds until the Fast DDS peer sends `start`, caps
+// its transfers at the peer's `speed`, and places both parts once started
+TEST(DdsBridge, ARunBegunPausedWaitsForTheStartCommandAndTakesTheSpeedCommand) {
+  const int domain = test_domain();
+  PeerProcess peer({peer_path(), std::to_string(domain)});
+  peer.send("send-after 0 speed 0.3");
+  peer.send("send-after 400 start 0");  // at least 8 s of the run's cell time (50 Hz)
+  peer.send("joints-every 1000");
+  const auto dir = trackpick::test::scratch_dir("dds_paused");
+  const std::string cmd = run_on_dds("--parts 2 --paused", domain, dir);
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << cmd;
+  EXPECT_EQ(WEXITSTATUS(status), 0) << cmd;
+  std::ifstream in(dir / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(in);
+  EXPECT_EQ(summary.at("parts_placed_correct").get<int>(), 2);
+  EXPECT_EQ(summary.at("pauses").get<int>(), 1);
+  // held from the flow's first step (after the way to the initial point, 2.7 s) until the start
+  EXPECT_GE(summary.at("paused_s").get<double>(), 4.0);
+  std::ifstream log(dir / "run.log");
+  std::ostringstream l;
+  l << log.rdbuf();
+  EXPECT_NE(l.str().find("dds: speed command: transfers capped at 0.300 m/s"), std::string::npos)
+      << l.str();
+  EXPECT_NE(l.str().find("dds: start command"), std::string::npos);
+  // the first part came after the start (the belt held meanwhile; unpaused it comes at 3.2 s)
+  ASSERT_FALSE(summary.at("parts").empty());
+  EXPECT_GE(summary.at("parts")[0].at("arrival_s").get<double>(), 8.0);
+}
+
+TEST(DdsBridge, APausedRunWithoutDdsIsRefused) {
+  const auto dir = trackpick::test::scratch_dir("dds_paused_alone");
+  const std::string cmd = std::string(TRACKPICK_CLI) +
+                          " run --scenario static --parts 1 --paused --out " + dir.string() +
+                          " > " + (dir / "run.log").string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_NE(WEXITSTATUS(status), 0);
+  std::ifstream log(dir / "run.log");
+  std::ostringstream l;
+  l << log.rdbuf();
+  EXPECT_NE(l.str().find("--paused needs --dds"), std::string::npos) << l.str();
+  EXPECT_FALSE(std::filesystem::exists(dir / "summary.json"));
 }
 
 }  // namespace

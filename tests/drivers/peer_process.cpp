@@ -43,22 +43,14 @@ PeerProcess::PeerProcess(const std::vector<std::string>& argv, double startup_ti
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                             std::chrono::duration<double>(startup_timeout_s));
-  while (std::chrono::steady_clock::now() < deadline) {
-    pollfd p{out_fd_, POLLIN, 0};
-    if (poll(&p, 1, 100) <= 0) continue;
-    char c = 0;
-    const ssize_t n = ::read(out_fd_, &c, 1);
-    if (n <= 0) break;  // the peer died
-    if (c != '\n') {
-      line.push_back(c);
-      continue;
-    }
+  while (!eof_ && std::chrono::steady_clock::now() < deadline) {
+    if (!next_line(line, 100)) continue;
     if (line.rfind("PORT ", 0) == 0) {
       port_ = std::stoi(line.substr(5));
       return;
     }
-    line.clear();
   }
+  line += partial_;
   kill();
   throw std::runtime_error("peer " + argv.at(1) + " did not announce a port (" + line + ")");
 }
@@ -85,22 +77,34 @@ void PeerProcess::send(const std::string& line) {
     throw std::runtime_error("peer: cannot send '" + line + "'");
 }
 
+bool PeerProcess::next_line(std::string& line, int wait_ms) {
+  while (out_fd_ >= 0 && !eof_) {
+    pollfd p{out_fd_, POLLIN, 0};
+    if (poll(&p, 1, wait_ms) <= 0) return false;
+    char c = 0;
+    if (::read(out_fd_, &c, 1) <= 0) {
+      eof_ = true;  // the peer closed its output (it ended)
+      return false;
+    }
+    if (c != '\n') {
+      partial_.push_back(c);  // kept across calls: a line may come in pieces
+      continue;
+    }
+    line.swap(partial_);
+    partial_.clear();
+    return true;
+  }
+  return false;
+}
+
 std::string PeerProcess::wait_line(const std::string& prefix, double timeout_s) {
-  std::string line;
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                             std::chrono::duration<double>(timeout_s));
-  while (out_fd_ >= 0 && std::chrono::steady_clock::now() < deadline) {
-    pollfd p{out_fd_, POLLIN, 0};
-    if (poll(&p, 1, 50) <= 0) continue;
-    char c = 0;
-    if (::read(out_fd_, &c, 1) <= 0) break;
-    if (c != '\n') {
-      line.push_back(c);
-      continue;
-    }
+  std::string line;
+  while (!eof_ && std::chrono::steady_clock::now() < deadline) {
+    if (!next_line(line, 50)) continue;
     if (line.rfind(prefix, 0) == 0) return line;
-    line.clear();
   }
   return {};
 }
@@ -108,19 +112,7 @@ std::string PeerProcess::wait_line(const std::string& prefix, double timeout_s) 
 std::vector<std::string> PeerProcess::read_lines(double quiet_s) {
   std::vector<std::string> lines;
   std::string line;
-  const int quiet_ms = static_cast<int>(quiet_s * 1000.0);
-  while (out_fd_ >= 0) {
-    pollfd p{out_fd_, POLLIN, 0};
-    if (poll(&p, 1, quiet_ms) <= 0) break;
-    char c = 0;
-    if (::read(out_fd_, &c, 1) <= 0) break;
-    if (c != '\n') {
-      line.push_back(c);
-      continue;
-    }
-    lines.push_back(std::move(line));
-    line.clear();
-  }
+  while (next_line(line, static_cast<int>(quiet_s * 1000.0))) lines.push_back(line);
   return lines;
 }
 

@@ -36,6 +36,10 @@ class PeerProcess {
   int in_fd_ = -1;   // our end of the peer's stdin
   int out_fd_ = -1;  // our end of the peer's stdout
   int port_ = 0;
+  std::string partial_;  // the part of a line read so far
+  bool eof_ = false;     // the peer's output closed
+  // the next whole line, waiting at most `wait_ms` for each byte; false when none came
+  bool next_line(std::string& line, int wait_ms);
 };
 
 /// Interpreter and directory of the Python peers (set by CMake).

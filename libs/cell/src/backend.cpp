@@ -1,3 +1,11 @@
 #include "trackpick/cell/backend.hpp"
 
-// The interface is header-only; this unit checks that it compiles on its own.
+#include "trackpick/robot/model.hpp"
+
+namespace trackpick::cell {
+
+double CellBackend::tool_speed_limit() const {
+  return capped_tool_speed(model().max_tool_speed, run_control_);
+}
+
+}  // namespace trackpick::cell

@@ -21,6 +21,7 @@
 #include "trackpick/cell/camera_wait.hpp"
 #include "trackpick/cell/line_scheduler.hpp"
 #include "trackpick/cell/motion_tools.hpp"
+#include "trackpick/cell/pause_hold.hpp"
 #include "trackpick/cell/tracking_cell.hpp"
 
 namespace trackpick::cell {
@@ -270,8 +271,13 @@ class TrackingCell::LineLooker final : public CellTask {
           return;
         }
         p.f.rec.outcome = PartOutcome::missed;
-        record_failure(*q_.summary, p.f.rec, FailureCause::passed_exit,
-                       "missed: its window closed while the arm served other parts");
+        const RunControl* control = c_.backend_.run_control();
+        if (control && control->paused())
+          record_failure(*q_.summary, p.f.rec, FailureCause::paused,
+                         "missed: its window closed while the cell was paused");
+        else
+          record_failure(*q_.summary, p.f.rec, FailureCause::passed_exit,
+                         "missed: its window closed while the arm served other parts");
         c_.finish_line_part(q_, p);
         return;  // the deque may have changed
       }
@@ -347,7 +353,10 @@ class TrackingCell::ArmJob final : public CellTask {
 
   // the part the scheduler chooses among the planned ones; those it can no longer take pass
   Step ready() {
-    if (q_.ended) return Step::done();
+    if (q_.ended) {
+      hold_.end(now(), *q_.summary);
+      return Step::done();
+    }
     // a gripper in fault (a fault code, a device that stopped answering) re-activated before the
     // arm serves the next part: a task, ticked here as a stop's recovery is (tried once a second
     // while it stays in fault)
@@ -356,6 +365,9 @@ class TrackingCell::ArmJob final : public CellTask {
         next_gripper_try_s_ = now() + 1.0;
         return recover(std::move(gripper), nullptr);
       }
+    // the operator's pause: the arm waits at the ready pose, the belt (the line's) runs on
+    if (hold_.hold(c_.backend_.run_control(), now(), *q_.summary))
+      return at_ready_ ? Step::wait(0.05) : start_to_ready();
     std::vector<QueuedPart> queue;
     std::vector<LinePart*> by_id;
     for (auto& up : q_.parts)
@@ -385,7 +397,7 @@ class TrackingCell::ArmJob final : public CellTask {
     if (!q_ready_) return Step::wait(0.01);
     const robot::RobotModel& model = c_.backend_.model();
     ready_move_.emplace(control::JointMotionLimits::from_model(model));
-    ready_move_->set_tool_speed_limit(model.max_tool_speed);
+    ready_move_->set_tool_speed_limit(c_.backend_.tool_speed_limit());
     if (!ready_move_->set_target(*q_ready_, c_.pick_place_.config().speed_factor) ||
         !ready_run_.start(c_.backend_, *ready_move_, c_.config_.motion_timeout_s)) {
       spdlog::warn("to the ready pose: {}",
@@ -560,6 +572,7 @@ class TrackingCell::ArmJob final : public CellTask {
   std::optional<control::JointVector> q_ready_;
   bool at_ready_ = false;                         // at the ready pose, or it was tried
   double next_gripper_try_s_ = 0;                 // the gripper's next re-activation [s]
+  PauseHold hold_;                                // the operator's pause (run_control.hpp)
   std::optional<control::JointMove> ready_move_;  // lives until the core let go of it
   SkillRun ready_run_;
 };

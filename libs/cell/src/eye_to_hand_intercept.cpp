@@ -173,7 +173,8 @@ HoverChoice EyeToHandIntercept::choose_meet(const HoverRequest& base, double& ex
     r.travel_m = std::max(0.0, belt_.s_exit - (s_part + lead_m_ + extra_m));
     hc = choose_hover(env_.kin, model, r, q_now);
     if (!hc.found || !job_.belt_running || round == 2) break;
-    const double T = joint_transfer_time_s(model, env_.kin, q_now, hc.chain.q, env_.speed_factor);
+    const double T = joint_transfer_time_s(model, env_.kin, q_now, hc.chain.q, env_.speed_factor,
+                                           env_.backend.tool_speed_limit());
     if (!std::isfinite(T)) break;
     extra_m = env_.config.base.belt_speed_mps * T;
   }
@@ -215,7 +216,7 @@ Step EyeToHandIntercept::start_to_hover() {
   if (job_.belt_running && !command_gripper(env_.backend.core(), false, *job_.choice.grasp))
     return fail(FailureCause::gripper_failed, "gripper open: the control core has no gripper");
   move_.emplace(control::JointMotionLimits::from_model(model));
-  move_->set_tool_speed_limit(model.max_tool_speed);
+  move_->set_tool_speed_limit(env_.backend.tool_speed_limit());
   if (!move_->set_target(chosen.q, env_.speed_factor) ||
       !run_.start(env_.backend, *move_, env_.config.motion_timeout_s))
     return fail(FailureCause::motion_failed, std::string("to the hover point: ") +

@@ -150,7 +150,7 @@ MoveReport move_joints(CellBackend& b, const control::JointVector& q_target, dou
                               i + 1, q_target[i] / kDeg, j.lower / kDeg, j.upper / kDeg));
   }
   control::JointMove mv(control::JointMotionLimits::from_model(model));
-  mv.set_tool_speed_limit(speed * model.max_tool_speed);  // table 4-1, as every transfer
+  mv.set_tool_speed_limit(speed * b.tool_speed_limit());  // table 4-1, as every transfer
   if (!mv.set_target(q_target, speed)) throw Error(std::string("joint move: ") + mv.error());
   MoveReport r = run(b, mv, timeout_s);
   const control::JointVector q = measured_q(b.core().state());
@@ -274,7 +274,7 @@ MoveReport move_pose(CellBackend& b, const Pose& T_target, PoseMotion how, doubl
   MoveReport r;
   if (how == PoseMotion::joint_space) {
     control::JointMove mv(control::JointMotionLimits::from_model(model));
-    mv.set_tool_speed_limit(speed * model.max_tool_speed);
+    mv.set_tool_speed_limit(speed * b.tool_speed_limit());
     if (!mv.set_target(q_goal, speed)) throw Error(std::string("joint move: ") + mv.error());
     r = run(b, mv, timeout_s);
   } else {

@@ -285,12 +285,12 @@ hal::GripperCommand opening_command(double opening_m, hal::GripperMode mode, dou
 
 }  // namespace
 
-std::unique_ptr<control::JointMove> sequence_joint_move(const robot::RobotModel& model,
+std::unique_ptr<control::JointMove> sequence_joint_move(const CellBackend& b,
                                                         const SequenceConfig& config) {
-  auto mv = std::make_unique<control::JointMove>(control::JointMotionLimits::from_model(model));
+  auto mv = std::make_unique<control::JointMove>(control::JointMotionLimits::from_model(b.model()));
   // joint-space transfers keep the tool within the arm's Cartesian speed (table 4-1, ~0.5 m/s):
   // at full joint speed the tool peaked at 1.24 m/s and shook marginal grasps loose
-  mv->set_tool_speed_limit(model.max_tool_speed);
+  mv->set_tool_speed_limit(b.tool_speed_limit());
   mv->set_cap_mode(config.cap_velocity_only ? control::JointMove::CapMode::velocity
                                             : control::JointMove::CapMode::time_scale);
   return mv;
@@ -356,7 +356,7 @@ struct Runner {
   // SequenceTask on the cell runtime) and judged by finish()
 
   bool prep_joint_move(StageSkill& s, const JointVector& target, const char* what) {
-    auto mv = sequence_joint_move(b.model(), cfg);
+    auto mv = sequence_joint_move(b, cfg);
     if (!mv->set_target(target, cfg.speed_factor)) {
       out.failure = PickFailure::unreachable;
       out.reason = std::string(what) + ": " + mv->error();
@@ -806,7 +806,7 @@ bool PickPlace::joint_path_clear(const JointVector& q_from, const JointVector& q
                                  const PathCheck& what, double* duration_s) const {
   // the path of the move the sequence makes (sequence_joint_move()), planned from rest
   control::ArmKinematics kin(backend_.model());
-  const auto mv = sequence_joint_move(backend_.model(), config_);
+  const auto mv = sequence_joint_move(backend_, config_);
   control::JointReference from;
   from.q = q_from;
   if (!mv->set_target(q_to, config_.speed_factor)) return false;

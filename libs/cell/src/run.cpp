@@ -415,6 +415,7 @@ RunSummary run_cell(const RunOptions& o, const BackendFactory& make_backend,
   const std::unique_ptr<CellBackend> backend_owner = make_backend(cell, backend_request(o));
   if (!backend_owner) throw Error("run: the backend factory built no backend");
   CellBackend& backend = *backend_owner;
+  backend.set_run_control(o.control);
   record::RunRecording* const recording = backend.recording();
   if (recording && recording->live_port() != 0)
     spdlog::info("live view: ws://127.0.0.1:{} (Foxglove WebSocket)", recording->live_port());

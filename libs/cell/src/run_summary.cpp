@@ -141,12 +141,15 @@ const char* to_string(FailureCause c) noexcept {
       return "not_arrived";
     case FailureCause::for_another_robot:
       return "for_another_robot";
+    case FailureCause::paused:
+      return "paused";
   }
   return "?";
 }
 
 bool is_missed(FailureCause c) noexcept {
-  return c == FailureCause::window_too_short || c == FailureCause::passed_exit;
+  return c == FailureCause::window_too_short || c == FailureCause::passed_exit ||
+         c == FailureCause::paused;
 }
 
 void record_failure(RunSummary& summary, PartRecord& rec, FailureCause cause,
@@ -270,6 +273,8 @@ std::string summary_json(const RunSummary& s) {
   j["mean_cycle_s"] = s.mean_cycle_s;
   j["parts_per_minute"] = s.parts_per_minute;
   j["belt_stops"] = s.belt_stops;
+  j["pauses"] = s.pauses;
+  j["paused_s"] = s.paused_s;
   j["continuous"] = s.continuous;
   j["sim_time_s"] = s.sim_time_s;
   j["wall_time_s"] = s.wall_time_s;

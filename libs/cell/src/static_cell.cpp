@@ -13,6 +13,7 @@
 #include "trackpick/cell/camera_wait.hpp"
 #include "trackpick/cell/cell_recording.hpp"
 #include "trackpick/cell/grasp_check.hpp"
+#include "trackpick/cell/pause_hold.hpp"
 #include "trackpick/cell/stop_recovery.hpp"
 #include "trackpick/control/hal_io.hpp"
 #include "trackpick/perception/hal_frame.hpp"
@@ -323,8 +324,17 @@ class StaticCell::FetchFlow final : public CellTask {
     return go(S::wait_test);
   }
 
-  // 1. a part at the light sensor (progress reported meanwhile); none: the run ends
+  // 1. a part at the light sensor (progress reported meanwhile); none: the run ends. The
+  // operator's pause holds here, between parts, with the belt (the wait for the part begins
+  // again once resumed)
   Step wait_test() {
+    if (stopped()) {
+      hold_.end(now(), summary_);
+    } else if (hold_.hold_belt(c_.backend_.run_control(), c_.backend_.conveyor(), now(),
+                               summary_)) {
+      wait0_ = now();
+      return Step::wait(0.05);
+    }
     if (now() - wait0_ < c_.config_.arrival_timeout_s && !stopped()) {
       s_ = S::wait_pop;
       return Step::wait(0.01);
@@ -617,6 +627,7 @@ class StaticCell::FetchFlow final : public CellTask {
   std::optional<hal::LightEdge> next_arrival_;  // the next part's edge seen meanwhile
   bool retry_ = false;
   int resolve_tries_ = 0;
+  PauseHold hold_;
 };
 
 void StaticCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop,

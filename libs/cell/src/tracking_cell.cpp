@@ -15,6 +15,7 @@
 #include "trackpick/cell/eye_to_hand_intercept.hpp"
 #include "trackpick/cell/interceptor.hpp"
 #include "trackpick/cell/motion_tools.hpp"
+#include "trackpick/cell/pause_hold.hpp"
 #include "trackpick/cell/stop_recovery.hpp"
 #include "trackpick/cell/track_planning.hpp"
 #include "trackpick/common/error.hpp"
@@ -620,8 +621,17 @@ class TrackingCell::LineFlow final : public CellTask {
     return go(S::wait_begin);
   }
 
-  // 1. a part at the light sensor (the watch records every edge; progress reported meanwhile)
+  // 1. a part at the light sensor (the watch records every edge; progress reported meanwhile).
+  // The operator's pause holds here, between parts, with the belt (no part passes meanwhile; the
+  // wait for the part begins again once resumed)
   Step wait_test() {
+    if (stop_ && stop_->load()) {
+      hold_.end(now(), summary_);
+    } else if (hold_.hold_belt(c_.backend_.run_control(), c_.backend_.conveyor(), now(),
+                               summary_)) {
+      wait0_ = now();
+      return Step::wait(0.05);
+    }
     if (!c_.arrivals_.empty()) return go(S::look_begin);
     if (now() - wait0_ >= c_.config_.base.arrival_timeout_s || (stop_ && stop_->load()))
       return end_run((stop_ && stop_->load())
@@ -885,6 +895,7 @@ class TrackingCell::LineFlow final : public CellTask {
   S after_recovery_ = S::end_part;
   std::unique_ptr<CellTask> gripper_;  // a gripper in fault re-activated
   S after_gripper_ = S::end_next;
+  PauseHold hold_;
 };
 
 void TrackingCell::run(int parts, RunSummary& summary, const std::atomic<bool>* stop,

@@ -13,7 +13,7 @@ namespace trackpick::cell {
 
 double joint_transfer_time_s(const robot::RobotModel& model, control::ArmKinematics& kin,
                              const control::JointVector& q_from, const control::JointVector& q_to,
-                             double speed_factor) {
+                             double speed_factor, double tool_speed_mps) {
   using control::kDof;
   constexpr auto N = static_cast<std::size_t>(kDof);
   const control::JointMotionLimits lim = control::JointMotionLimits::from_model(model);
@@ -35,7 +35,7 @@ double joint_transfer_time_s(const robot::RobotModel& model, control::ArmKinemat
   if (motion::is_error(otg.calculate(in, plan, err)))
     return std::numeric_limits<double>::quiet_NaN();
   const double T = plan.duration();
-  if (!(model.max_tool_speed > 0) || !(T > 0)) return T;
+  if (!(tool_speed_mps > 0) || !(T > 0)) return T;
   // the tool's peak speed along the plan (sampled as JointMove samples it): a move from rest
   // slowed to the tool limit by the time scaling v x c, a x c^2, j x c^3 takes T / c
   constexpr int kSamples = 32;
@@ -53,7 +53,7 @@ double joint_transfer_time_s(const robot::RobotModel& model, control::ArmKinemat
     kin.tool_and_jacobian_at(qk, X, J);
     peak = std::max(peak, (J.topRows<3>() * vk).norm());
   }
-  return peak > model.max_tool_speed ? T * peak / model.max_tool_speed : T;
+  return peak > tool_speed_mps ? T * peak / tool_speed_mps : T;
 }
 
 }  // namespace trackpick::cell

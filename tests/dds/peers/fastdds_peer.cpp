@@ -16,7 +16,9 @@
 //   CLOUD <sec> <nanosec> <frame_id> <height> <width> <name:offset:datatype:count,...>
 //         <point_step> <row_step> <is_dense> <bytes> <x y z rgb of row 3, column 5>
 // and takes lines on stdin: "send COMMAND VALUE" (one rt/trackpick/command sample), "stop-after
-// N" (send "stop" once N joint states came, then again every 100 ms), "joints-every N" (print
+// N" (send "stop" once N joint states came, then again every 100 ms), "send-after N COMMAND
+// VALUE" (from N joint states on, send it every 100 ms until the next such line's N is reached),
+// "joints-every N" (print
 // the first joint state and tf message of every N), "exit".
 #include <fastcdr/Cdr.h>
 #include <fastcdr/FastBuffer.h>
@@ -25,6 +27,7 @@
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <cstring>
@@ -410,6 +413,12 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
 
   long joints = 0, tfs = 0, stop_after = -1, joints_every = 1;
+  struct Scripted {
+    long after = 0;  // joint states received
+    std::string command;
+    double value = 0;
+  };
+  std::vector<Scripted> script;
   auto send = [&](const std::string& command, double value) {
     CellCommand c{command, value};
     (void)cmd_writer->write(&c);
@@ -443,6 +452,14 @@ int main(int argc, char** argv) {
         if (info.valid_data) print(pc);
     }
     if (stop_after >= 0 && joints >= stop_after && tick % 10 == 0) send("stop", 0);
+    // the scripted commands: the last one due, sent again every 100 ms (a command is taken
+    // as a state, so repeating it changes nothing once it is obeyed)
+    if (tick % 10 == 0) {
+      const Scripted* due = nullptr;
+      for (const Scripted& s : script)
+        if (joints >= s.after) due = &s;
+      if (due) send(due->command, due->value);
+    }
     std::fflush(stdout);
     pollfd pf{STDIN_FILENO, POLLIN, 0};
     if (::poll(&pf, 1, 10) > 0) {
@@ -462,6 +479,12 @@ int main(int argc, char** argv) {
         double value = 0;
         in >> command >> value;
         send(command, value);
+      } else if (verb == "send-after") {
+        Scripted s;
+        in >> s.after >> s.command >> s.value;
+        script.push_back(s);
+        std::sort(script.begin(), script.end(),
+                  [](const Scripted& a, const Scripted& b) { return a.after < b.after; });
       } else if (verb == "stop-after") {
         in >> stop_after;
       } else if (verb == "joints-every") {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "trackpick/cell/run_control.hpp"
 #include "trackpick/common/pose.hpp"
 #include "trackpick/control/control_core.hpp"
 #include "trackpick/control/skill.hpp"
@@ -191,6 +192,16 @@ class CellBackend {
   /// The control core's logger (nullptr when the backend keeps no control log): its counts and
   /// its ring's high-water mark, read by long-run checks (`trackpick eval soak`).
   virtual const control::Logger* control_logger() const { return nullptr; }
+
+  /// The operator's pause and speed for this run (run_control.hpp; not owned, nullptr: none).
+  void set_run_control(const RunControl* control) noexcept { run_control_ = control; }
+  const RunControl* run_control() const noexcept { return run_control_; }
+  /// The tool-speed cap of every transfer the cell plans [m/s]: the arm's own
+  /// (model().max_tool_speed), lowered by the run control's speed.
+  double tool_speed_limit() const;
+
+ private:
+  const RunControl* run_control_ = nullptr;
 };
 
 /// How the application wants the backend of a run built.

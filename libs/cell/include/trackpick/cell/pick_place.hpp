@@ -410,9 +410,9 @@ class PickPlace {
                                         int stable_pose, PickOutcome& out);
 };
 
-/// A JointMove as the sequence makes it: the robot's limits, the tool within its speed limit
-/// (`model.max_tool_speed`), capped as `config.cap_velocity_only` says; no target yet.
-std::unique_ptr<control::JointMove> sequence_joint_move(const robot::RobotModel& model,
+/// A JointMove as the sequence makes it: the robot's limits, the tool within the backend's speed
+/// limit (CellBackend::tool_speed_limit()), capped as `config.cap_velocity_only` says; no target.
+std::unique_ptr<control::JointMove> sequence_joint_move(const CellBackend& b,
                                                         const SequenceConfig& config);
 
 /// IK for a via point: ArmKinematics::solve() from `prefer` and from tool-down postures around

@@ -14,6 +14,7 @@
 #include "trackpick/cell/backend.hpp"
 #include "trackpick/cell/cell_settings.hpp"
 #include "trackpick/cell/line_member.hpp"
+#include "trackpick/cell/run_control.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/cell/static_cell.hpp"
 #include "trackpick/cell/tracking_cell.hpp"
@@ -73,6 +74,9 @@ struct RunOptions {
   /// One robot of a line of several (`trackpick line`, line_member.hpp; not owned, nullptr:
   /// alone): the continuous line takes the parts the member assigns it and ends when it says.
   LineMember* line_member = nullptr;
+  /// The operator's pause and tool speed while the run goes on (run_control.hpp; e.g. the DDS
+  /// bridge's commands; not owned, nullptr: none).
+  const RunControl* control = nullptr;
 };
 
 /// The feeder's spacing from `--spacing`: "METRES" or "MIN:MAX" (random, uniform) into the

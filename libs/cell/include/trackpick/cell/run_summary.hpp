@@ -60,6 +60,7 @@ enum class FailureCause {
   beam_blocked,        ///< the light sensor stayed blocked after the belt restarted
   not_arrived,         ///< fed, but did not reach the light sensor before the run ended
   for_another_robot,   ///< on a line of several robots: assigned to another one, it passed on
+  paused,              ///< its window passed while the cell was paused (the continuous line)
 };
 /// The cause's name as summary.json writes it (snake_case, e.g. "window_too_short").
 const char* to_string(FailureCause c) noexcept;
@@ -177,7 +178,10 @@ struct RunSummary {
   double mean_cycle_s = 0.0;  ///< mean light-sensor-to-restart time of placed parts [s]
   /// Placed correctly per minute of cell time, from the first arrival to the last outcome
   double parts_per_minute = 0.0;
-  int belt_stops = 0;       ///< times the cell stopped the running belt
+  int belt_stops = 0;  ///< times the cell stopped the running belt
+  /// The operator's pauses (run_control.hpp): holds between parts, and the cell time they took
+  int pauses = 0;
+  double paused_s = 0.0;
   bool continuous = false;  ///< the continuous line (the belt never stops for a pick)
   double sim_time_s = 0.0;  ///< cell time of the run [s]
   double wall_time_s = 0.0;

@@ -15,11 +15,11 @@ namespace trackpick::cell {
 
 /// The duration [s] of a joint move from rest at `q_from` to rest at `q_to` at `speed_factor`
 /// of the joint limits (the time-optimal synchronized profile of the trajectory generator, as
-/// control::JointMove plans it), and at least the tool's straight distance over the robot's tool
-/// speed limit with the time to reach that speed (JointMove slows a move whose tool would go
-/// faster). NaN when the generator finds no profile.
+/// control::JointMove plans it), slowed as JointMove slows a move whose tool would go faster than
+/// `tool_speed_mps` (0: no cap; CellBackend::tool_speed_limit() as the cell's moves are capped).
+/// NaN when the generator finds no profile.
 double joint_transfer_time_s(const robot::RobotModel& model, control::ArmKinematics& kin,
                              const control::JointVector& q_from, const control::JointVector& q_to,
-                             double speed_factor);
+                             double speed_factor, double tool_speed_mps);
 
 }  // namespace trackpick::cell
