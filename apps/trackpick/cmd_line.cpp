@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -140,7 +141,7 @@ const app::CommandRegistrar robot_reg(31, [](CLI::App& root) {
     dds::LineBus::Handlers h;
     h.flow = [&link](const dds::SectionFlow& f) { link.on_flow(f); };
     h.assignment = [&member](const dds::LineAssignment& a) { member.on_assignment(a); };
-    h.command = [&member](const std::string& c) { member.on_command(c); };
+    h.command = [&member](const std::string& c, double v) { member.on_command(c, v); };
     dds::LineBus bus({static_cast<std::uint32_t>(s.domain), dds_config_of(s)}, h);
     bus_ptr = &bus;
     member.attach(&bus, &link);
@@ -157,6 +158,7 @@ const app::CommandRegistrar robot_reg(31, [](CLI::App& root) {
     o.out_dir = out;
     o.record_rate_hz = 0;
     o.line_member = &member;
+    o.control = &member.control();
     o.verbose = s.verbose;
     cell::BackendFactory factory = [&link](const model::CellConfig& c,
                                            const cell::BackendRequest& r) {
@@ -187,6 +189,8 @@ const app::CommandRegistrar robot_reg(31, [](CLI::App& root) {
     j["mean_cycle_s"] = sum.mean_cycle_s;
     j["collisions"] = sum.collisions;
     j["safety_stops"] = sum.safety_stops;
+    j["pauses"] = sum.pauses;
+    j["paused_s"] = sum.paused_s;
     std::ofstream(fs::path(out) / "line_member.json") << j.dump(2) << "\n";
     std::printf("robot %d: %d placed correctly, %d parts in, %d handed on\n", robot,
                 sum.parts_placed_correct, link.parts_in(), link.parts_out());
@@ -310,6 +314,30 @@ line::CoordinatorConfig line_config(const Shared& s, const LineArgs& a,
   return c;
 }
 
+// a plant's command on rt/trackpick/command to the line: pause, resume, start and speed go to every
+// robot (rt/trackpick/line/command), stop ends the line as Ctrl-C does; the rest is refused
+void relay_plant_command(dds::LineBus* bus, const std::string& command, double value) {
+  if (command == "stop") {
+    if (!g_line_stop.exchange(true)) spdlog::info("line: stop command: the line ends");
+    return;
+  }
+  if (command != "pause" && command != "resume" && command != "start" && command != "speed") {
+    spdlog::warn("line: command '{}' refused: the line takes stop, pause, resume, start, speed",
+                 command);
+    return;
+  }
+  if (command == "speed" && (!(value >= 0.0) || !std::isfinite(value))) {
+    spdlog::warn("line: speed command refused: {} m/s", value);
+    return;
+  }
+  if (!bus) return;
+  try {
+    bus->publish_command(command, value);
+  } catch (const std::exception& e) {
+    spdlog::error("line: {} command: {}", command, e.what());
+  }
+}
+
 // the command line of robot k's process
 std::vector<std::string> robot_args(const std::string& exe, const Shared& s, int k,
                                     const fs::path& dir, const std::string& cell_file,
@@ -421,7 +449,13 @@ const app::CommandRegistrar line_reg(30, [](CLI::App& root) {
     fs::create_directories(a.out);
 
     line::Coordinator coordinator(c);
-    dds::LineBus bus({static_cast<std::uint32_t>(s.domain), dds_uri}, coordinator.handlers());
+    dds::LineBus::Handlers handlers = coordinator.handlers();
+    std::atomic<dds::LineBus*> relay{nullptr};  // a plant's commands, relayed to every robot
+    handlers.plant_command = [&relay](const std::string& command, double value) {
+      relay_plant_command(relay.load(), command, value);
+    };
+    dds::LineBus bus({static_cast<std::uint32_t>(s.domain), dds_uri}, handlers);
+    relay.store(&bus);
     coordinator.attach(&bus);
 
     const std::string exe = fs::read_symlink("/proc/self/exe").string();
@@ -457,6 +491,8 @@ const app::CommandRegistrar line_reg(30, [](CLI::App& root) {
       auto& rr = result.robots[static_cast<std::size_t>(k)];
       rr.collisions = j.value("collisions", -1);
       rr.safety_stops = j.value("safety_stops", -1);
+      rr.pauses = j.value("pauses", -1);
+      rr.paused_s = j.value("paused_s", -1.0);
     }
     const std::string summary = (fs::path(a.out) / "summary.json").string();
     const std::string text = line::line_summary_json(c, result);

@@ -47,6 +47,44 @@ void print_progress(const trackpick::cell::RunSummary& s, bool tty) {
   }
 }
 
+// what the run did, on stdout (summary.json has it all)
+void print_run_summary(const trackpick::cell::RunSummary& s,
+                       const trackpick::cell::RunArtifacts& art) {
+  std::printf(
+      "scenario %s, seed %llu: %d/%d parts placed on the correct platform, %d wrong, %d missed, "
+      "%d dropped\n",
+      to_string(s.scenario), static_cast<unsigned long long>(s.seed), s.parts_placed_correct,
+      static_cast<int>(s.parts.size()), s.parts_placed_wrong, s.parts_missed, s.parts_dropped);
+  std::printf(
+      "picked %d, grasp retries %d, recognition retries %d, safety stops %d, collisions %d\n",
+      s.parts_picked, s.grasp_retries, s.recognition_retries, s.safety_stops, s.collisions);
+  std::printf("mean cycle %.2f s; cell time %.1f s in %.1f s wall (%.2fx real time)\n",
+              s.mean_cycle_s, s.sim_time_s, s.wall_time_s,
+              s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0);
+  if (s.scenario != trackpick::cell::Scenario::static_fetch)
+    std::printf("strategy %s, belt %.3f m/s, velocity ratio %.2f (max tool speed / belt speed)\n",
+                s.strategy.c_str(), s.belt_speed_mps, s.velocity_ratio);
+  if (s.faults.spec != "none")
+    std::printf(
+        "faults %s: Kinect %llu/%llu frames dropped, webcam %llu/%llu, belt factor %.2f..%.2f, "
+        "extrinsic error %.1f mm / %.2f deg\n",
+        s.faults.spec.c_str(), static_cast<unsigned long long>(s.faults.kinect_dropped),
+        static_cast<unsigned long long>(s.faults.kinect_frames),
+        static_cast<unsigned long long>(s.faults.webcam_dropped),
+        static_cast<unsigned long long>(s.faults.webcam_frames), s.faults.belt_factor_min,
+        s.faults.belt_factor_max, s.faults.extrinsic_applied_mm, s.faults.extrinsic_applied_deg);
+  std::printf("grasp check: %d correct, %d skewed, %d corrected\n", s.verified_correct,
+              s.verified_skewed, s.corrected);
+  for (const auto& [cause, n] : s.failures)
+    std::printf("  failure: %s x%d\n", trackpick::cell::to_string(cause), n);
+  if (s.pauses > 0) std::printf("paused %d times, %.1f s in all\n", s.pauses, s.paused_s);
+  if (s.interrupted) std::printf("stopped early: %s\n", s.stop_reason.c_str());
+  for (const auto& w : art.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  std::printf("summary: %s\n", art.summary_json.c_str());
+  if (!art.report_html.empty()) std::printf("report:  %s\n", art.report_html.c_str());
+  if (!art.control_log.empty()) std::printf("control log: %s\n", art.control_log.c_str());
+}
+
 const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
   auto* run = root.add_subcommand("run", "run the cell on the embedded simulation (the main job)");
   static std::string scenario = "static";
@@ -183,38 +221,7 @@ const trackpick::app::CommandRegistrar reg(10, [](CLI::App& root) {
         opt, backend, &g_stop, [tty](const auto& sum) { print_progress(sum, tty); }, &art);
     std::signal(SIGINT, SIG_DFL);
     if (tty) std::fprintf(stderr, "\n");
-    std::printf(
-        "scenario %s, seed %llu: %d/%d parts placed on the correct platform, %d wrong, %d missed, "
-        "%d dropped\n",
-        to_string(s.scenario), static_cast<unsigned long long>(s.seed), s.parts_placed_correct,
-        static_cast<int>(s.parts.size()), s.parts_placed_wrong, s.parts_missed, s.parts_dropped);
-    std::printf(
-        "picked %d, grasp retries %d, recognition retries %d, safety stops %d, collisions %d\n",
-        s.parts_picked, s.grasp_retries, s.recognition_retries, s.safety_stops, s.collisions);
-    std::printf("mean cycle %.2f s; cell time %.1f s in %.1f s wall (%.2fx real time)\n",
-                s.mean_cycle_s, s.sim_time_s, s.wall_time_s,
-                s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0);
-    if (s.scenario != trackpick::cell::Scenario::static_fetch)
-      std::printf("strategy %s, belt %.3f m/s, velocity ratio %.2f (max tool speed / belt speed)\n",
-                  s.strategy.c_str(), s.belt_speed_mps, s.velocity_ratio);
-    if (s.faults.spec != "none")
-      std::printf(
-          "faults %s: Kinect %llu/%llu frames dropped, webcam %llu/%llu, belt factor %.2f..%.2f, "
-          "extrinsic error %.1f mm / %.2f deg\n",
-          s.faults.spec.c_str(), static_cast<unsigned long long>(s.faults.kinect_dropped),
-          static_cast<unsigned long long>(s.faults.kinect_frames),
-          static_cast<unsigned long long>(s.faults.webcam_dropped),
-          static_cast<unsigned long long>(s.faults.webcam_frames), s.faults.belt_factor_min,
-          s.faults.belt_factor_max, s.faults.extrinsic_applied_mm, s.faults.extrinsic_applied_deg);
-    std::printf("grasp check: %d correct, %d skewed, %d corrected\n", s.verified_correct,
-                s.verified_skewed, s.corrected);
-    for (const auto& [cause, n] : s.failures)
-      std::printf("  failure: %s x%d\n", trackpick::cell::to_string(cause), n);
-    if (s.interrupted) std::printf("stopped early: %s\n", s.stop_reason.c_str());
-    for (const auto& w : art.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
-    std::printf("summary: %s\n", art.summary_json.c_str());
-    if (!art.report_html.empty()) std::printf("report:  %s\n", art.report_html.c_str());
-    if (!art.control_log.empty()) std::printf("control log: %s\n", art.control_log.c_str());
+    print_run_summary(s, art);
     if (g_stop.load()) trackpick::app::exit_code() = 130;
   });
 });

@@ -8,20 +8,24 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "peer_process.hpp"
 #include "support/scratch.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
+// a domain of its own: tests run side by side
+int line_domain() { return 150 + static_cast<int>(::getpid() % 80); }
+
 nlohmann::json run_line(const fs::path& out, const std::string& extra) {
-  // a domain of its own: tests run side by side
-  const int domain = 150 + static_cast<int>(::getpid() % 80);
+  const int domain = line_domain();
   const std::string cmd = fmt::format(
       "timeout 900 {} line --robots 2 --belt-speed 0.1 --seed 3 --domain {} --out {} {} > {} "
       "2>&1",
@@ -97,6 +101,30 @@ TEST(LineRun, ARobotKilledMidRunHasItsPartsTakenDownstreamOrRecorded) {
   const nlohmann::json m = nlohmann::json::parse(in, nullptr, false);
   ASSERT_FALSE(m.is_discarded());
   EXPECT_EQ(m["parts_in"].get<int>(), 6 - kept_by_0);
+}
+
+// a plant's node (the Fast DDS peer, another vendor's DDS) pauses the whole line on
+// rt/trackpick/command and resumes it: every robot holds (its heartbeat says so, the coordinator
+// assigns it nothing), the parts passing meanwhile are recorded, and the line completes
+TEST(LineRun, APlantsPauseOnTheCommandTopicHoldsEveryRobotUntilResumed) {
+  const fs::path dir = trackpick::test::scratch_dir("line_pause");
+  trackpick::test::PeerProcess peer({TRACKPICK_FASTDDS_PEER, std::to_string(line_domain())});
+  peer.send("send-after-ms 5000 pause 0");    // the robots are at work by then
+  peer.send("send-after-ms 12000 resume 0");  // and the line is far from its end
+  const nlohmann::json j = run_line(dir / "out", "--parts 6 --spacing 0.3");
+  every_part_once(j, 6);
+  for (const auto& r : j["per_robot"]) {
+    EXPECT_TRUE(r["alive"].get<bool>());
+    EXPECT_EQ(r["pauses"].get<int>(), 1) << r.dump();
+    EXPECT_GT(r["paused_s"].get<double>(), 0.5) << r.dump();
+  }
+  for (int k = 0; k < 2; ++k) {
+    std::ifstream in(dir / "out" / fmt::format("robot_{}", k) / "log.txt");
+    std::ostringstream log;
+    log << in.rdbuf();
+    EXPECT_NE(log.str().find("pause command"), std::string::npos) << k;
+    EXPECT_NE(log.str().find("resume command"), std::string::npos) << k;
+  }
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <vector>
 
+#include "qos.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick/hal/distortion.hpp"
 #include "trackpick/robot/chain.hpp"
@@ -20,15 +21,6 @@
 namespace trackpick::dds {
 
 namespace {
-
-// ROS 2's default QoS of a topic (rmw_qos_profile_default): reliable, volatile, keep last 10
-dds_qos_t* ros2_default_qos() {
-  dds_qos_t* q = dds_create_qos();
-  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
-  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
-  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 10);
-  return q;
-}
 
 void check(dds_entity_t e, const std::string& what) {
   if (e < 0) throw Error(fmt::format("dds: {}: {}", what, dds_strretcode(-e)));

@@ -6,6 +6,7 @@
 #include <ctime>
 #include <vector>
 
+#include "qos.hpp"
 #include "trackpick/common/error.hpp"
 #include "trackpick_dds.h"
 
@@ -126,8 +127,14 @@ struct LineBus::Impl {
         });
   }
   void on_command(dds_entity_t r) {
-    take<trackpick_msg_dds__LineCommand_>(
-        r, [this](const trackpick_msg_dds__LineCommand_& m) { h.command(str(m.command)); });
+    take<trackpick_msg_dds__LineCommand_>(r, [this](const trackpick_msg_dds__LineCommand_& m) {
+      h.command(str(m.command), m.value);
+    });
+  }
+  void on_plant_command(dds_entity_t r) {
+    take<trackpick_msg_dds__CellCommand_>(r, [this](const trackpick_msg_dds__CellCommand_& m) {
+      h.plant_command(str(m.command), m.value);
+    });
   }
 };
 
@@ -137,6 +144,7 @@ void status_cb(dds_entity_t r, void* a) { static_cast<LineBus::Impl*>(a)->on_sta
 void report_cb(dds_entity_t r, void* a) { static_cast<LineBus::Impl*>(a)->on_report(r); }
 void assign_cb(dds_entity_t r, void* a) { static_cast<LineBus::Impl*>(a)->on_assignment(r); }
 void command_cb(dds_entity_t r, void* a) { static_cast<LineBus::Impl*>(a)->on_command(r); }
+void plant_cb(dds_entity_t r, void* a) { static_cast<LineBus::Impl*>(a)->on_plant_command(r); }
 }  // namespace
 
 LineBus::LineBus(const Options& options, Handlers handlers) : impl_(std::make_unique<Impl>()) {
@@ -151,13 +159,14 @@ LineBus::LineBus(const Options& options, Handlers handlers) : impl_(std::make_un
   m.participant = dds_create_participant(options.domain, nullptr, nullptr);
   dds_qos_t* durable = durable_qos();
   dds_qos_t* status = status_qos();
+  dds_qos_t* ros2 = ros2_default_qos();
   try {
     check(m.participant, fmt::format("participant on domain {}", options.domain));
     struct Topic {
       const dds_topic_descriptor_t* desc;
       const char* name;
       dds_qos_t* qos;
-      dds_entity_t* writer;
+      dds_entity_t* writer;  // nullptr: not written here
       bool read;
       void (*cb)(dds_entity_t, void*);
     };
@@ -172,12 +181,16 @@ LineBus::LineBus(const Options& options, Handlers handlers) : impl_(std::make_un
          &m.assign_w, static_cast<bool>(m.h.assignment), assign_cb},
         {&trackpick_msg_dds__LineCommand__desc, "rt/trackpick/line/command", durable, &m.cmd_w,
          static_cast<bool>(m.h.command), command_cb},
+        {&trackpick_msg_dds__CellCommand__desc, "rt/trackpick/command", ros2, nullptr,
+         static_cast<bool>(m.h.plant_command), plant_cb},
     };
     for (const Topic& t : topics) {
       const dds_entity_t topic = dds_create_topic(m.participant, t.desc, t.name, t.qos, nullptr);
       check(topic, fmt::format("topic {}", t.name));
-      *t.writer = dds_create_writer(m.participant, topic, t.qos, nullptr);
-      check(*t.writer, fmt::format("writer of {}", t.name));
+      if (t.writer) {
+        *t.writer = dds_create_writer(m.participant, topic, t.qos, nullptr);
+        check(*t.writer, fmt::format("writer of {}", t.name));
+      }
       if (!t.read) continue;
       dds_listener_t* l = dds_create_listener(&m);
       dds_lset_data_available(l, t.cb);
@@ -188,12 +201,14 @@ LineBus::LineBus(const Options& options, Handlers handlers) : impl_(std::make_un
   } catch (...) {
     dds_delete_qos(durable);
     dds_delete_qos(status);
+    dds_delete_qos(ros2);
     if (m.participant > 0) (void)dds_delete(m.participant);
     if (m.domain > 0) (void)dds_delete(m.domain);
     throw;
   }
   dds_delete_qos(durable);
   dds_delete_qos(status);
+  dds_delete_qos(ros2);
 }
 
 LineBus::~LineBus() {
@@ -285,9 +300,10 @@ void LineBus::publish(const LineAssignment& a) {
   written(dds_write(impl_->assign_w, &m), "rt/trackpick/line/assignments");
 }
 
-void LineBus::publish_command(const std::string& command) {
+void LineBus::publish_command(const std::string& command, double value) {
   trackpick_msg_dds__LineCommand_ m{};
   m.command = text(command);
+  m.value = value;
   written(dds_write(impl_->cmd_w, &m), "rt/trackpick/line/command");
 }
 

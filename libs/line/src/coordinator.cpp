@@ -604,7 +604,9 @@ std::string line_summary_json(const CoordinatorConfig& c, const LineResult& r) {
                       {"parts_per_minute", span > 0 ? 60.0 * rr.placed_correct / span : 0.0},
                       {"mean_busy_s", rr.cycles > 0 ? rr.cycle_sum_s / rr.cycles : 0.0},
                       {"collisions", rr.collisions},
-                      {"safety_stops", rr.safety_stops}});
+                      {"safety_stops", rr.safety_stops},
+                      {"pauses", rr.pauses},
+                      {"paused_s", rr.paused_s}});
   }
   j["per_robot"] = robots;
   j["parts"] = parts;

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 
 #include "trackpick/line/section_link.hpp"
 
@@ -14,7 +15,7 @@ void RobotMember::begin(double s_start_m, double s_exit_m) {
   std::lock_guard<std::mutex> lock(m_);
   s_start_ = s_start_m;
   s_exit_ = s_exit_m;
-  state_ = "running";
+  state_ = control_.paused() ? "paused" : "running";
 }
 
 RobotMember::~RobotMember() { stop_heartbeat(); }
@@ -74,8 +75,29 @@ void RobotMember::on_assignment(const dds::LineAssignment& a) {
   }
 }
 
-void RobotMember::on_command(const std::string& command) {
-  if (command == "end") ended_.store(true);
+void RobotMember::on_command(const std::string& command, double value) {
+  if (command == "end") {
+    ended_.store(true);
+    return;
+  }
+  std::lock_guard<std::mutex> lock(m_);
+  if (command == "pause") {
+    if (!control_.paused()) spdlog::info("line robot {}: pause command", robot_);
+    control_.pause();
+    if (state_ == "running") state_ = "paused";
+  } else if (command == "resume" || command == "start") {
+    if (control_.paused()) spdlog::info("line robot {}: {} command", robot_, command);
+    control_.resume();
+    if (state_ == "paused") state_ = "running";
+  } else if (command == "speed") {
+    if (value != control_.tool_speed() && control_.set_tool_speed(value))
+      spdlog::info("line robot {}: speed command: transfers capped at {} m/s (0: the arm's own)",
+                   robot_, value);
+    else if (!(value >= 0.0) || !std::isfinite(value))
+      spdlog::warn("line robot {}: speed command refused: {} m/s", robot_, value);
+  } else {
+    spdlog::warn("line robot {}: command '{}' refused", robot_, command);
+  }
 }
 
 void RobotMember::publish(const dds::PartReport& r) {

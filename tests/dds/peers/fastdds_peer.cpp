@@ -18,6 +18,7 @@
 // and takes lines on stdin: "send COMMAND VALUE" (one rt/trackpick/command sample), "stop-after
 // N" (send "stop" once N joint states came, then again every 100 ms), "send-after N COMMAND
 // VALUE" (from N joint states on, send it every 100 ms until the next such line's N is reached),
+// "send-after-ms MS COMMAND VALUE" (the same, MS milliseconds after this line came),
 // "joints-every N" (print
 // the first joint state and tf message of every N), "exit".
 #include <fastcdr/Cdr.h>
@@ -29,6 +30,7 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -414,11 +416,12 @@ int main(int argc, char** argv) {
 
   long joints = 0, tfs = 0, stop_after = -1, joints_every = 1;
   struct Scripted {
-    long after = 0;  // joint states received
+    long after = 0;  // joint states received (script) or milliseconds since the line came (timed)
     std::string command;
     double value = 0;
   };
-  std::vector<Scripted> script;
+  std::vector<Scripted> script, timed;
+  const auto t_start = std::chrono::steady_clock::now();
   auto send = [&](const std::string& command, double value) {
     CellCommand c{command, value};
     (void)cmd_writer->write(&c);
@@ -459,6 +462,13 @@ int main(int argc, char** argv) {
       for (const Scripted& s : script)
         if (joints >= s.after) due = &s;
       if (due) send(due->command, due->value);
+      const long ms = static_cast<long>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                            std::chrono::steady_clock::now() - t_start)
+                                            .count());
+      due = nullptr;
+      for (const Scripted& s : timed)
+        if (ms >= s.after) due = &s;
+      if (due) send(due->command, due->value);
     }
     std::fflush(stdout);
     pollfd pf{STDIN_FILENO, POLLIN, 0};
@@ -479,11 +489,18 @@ int main(int argc, char** argv) {
         double value = 0;
         in >> command >> value;
         send(command, value);
-      } else if (verb == "send-after") {
+      } else if (verb == "send-after" || verb == "send-after-ms") {
         Scripted s;
         in >> s.after >> s.command >> s.value;
-        script.push_back(s);
-        std::sort(script.begin(), script.end(),
+        if (verb == "send-after-ms") {
+          // from its start
+          s.after += static_cast<long>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                           std::chrono::steady_clock::now() - t_start)
+                                           .count());
+        }
+        std::vector<Scripted>& list = verb == "send-after" ? script : timed;
+        list.push_back(s);
+        std::sort(list.begin(), list.end(),
                   [](const Scripted& a, const Scripted& b) { return a.after < b.after; });
       } else if (verb == "stop-after") {
         in >> stop_after;

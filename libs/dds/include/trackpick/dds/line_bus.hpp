@@ -83,7 +83,11 @@ class LineBus {
     std::function<void(const RobotStatus&)> status;
     std::function<void(const PartReport&)> report;
     std::function<void(const LineAssignment&)> assignment;
-    std::function<void(const std::string&)> command;
+    /// rt/trackpick/line/command: the coordinator's to every robot (command, value)
+    std::function<void(const std::string&, double)> command;
+    /// rt/trackpick/command (`trackpick::msg::dds_::CellCommand_`, ROS 2's default QoS): a plant
+    /// node's commands to the line as a whole, as a single cell takes them (docs/dds.md)
+    std::function<void(const std::string&, double)> plant_command;
   };
   /// @throws Error naming what failed.
   LineBus(const Options& options, Handlers handlers);
@@ -96,7 +100,7 @@ class LineBus {
   void publish(const RobotStatus& m);
   void publish(const PartReport& m);
   void publish(const LineAssignment& m);
-  void publish_command(const std::string& command);
+  void publish_command(const std::string& command, double value = 0.0);
 
   struct Impl;  // public for the listeners' C callbacks
 

@@ -84,8 +84,9 @@ struct RobotRecord {
   std::string stop_reason;
   int assigned = 0, placed_correct = 0, finished = 0;
   /// from the robot's own run once it ended (-1: unknown, e.g. killed): arm/gripper contacts
-  /// with anything but the grasped part, safety stops
-  int collisions = -1, safety_stops = -1;
+  /// with anything but the grasped part, safety stops, the operator's pauses and their cell time
+  int collisions = -1, safety_stops = -1, pauses = -1;
+  double paused_s = -1;
   double cycle_sum_s = 0;
   int cycles = 0;
 };

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "trackpick/cell/line_member.hpp"
+#include "trackpick/cell/run_control.hpp"
 #include "trackpick/dds/line_bus.hpp"
 #include "trackpick/line/assign.hpp"
 
@@ -31,9 +32,14 @@ class RobotMember final : public cell::LineMember {
   /// feed numbers, null on a real cell): heartbeats begin, state "starting" until the cell's
   /// line begins ("running").
   void attach(dds::LineBus* bus, const SectionLink* link);
-  /// The bus's handlers (assignments and commands).
+  /// The bus's handlers (assignments and commands). The commands: "end" (the run ends),
+  /// "pause" (the cell holds between parts, run_control.hpp; the heartbeat says "paused", so the
+  /// coordinator assigns it nothing meanwhile), "resume" or "start", "speed" V (the transfers'
+  /// tool-speed cap [m/s], 0: the arm's own; a negative or non-finite V is refused).
   void on_assignment(const dds::LineAssignment& a);
-  void on_command(const std::string& command);
+  void on_command(const std::string& command, double value);
+  /// The operator's pause and speed of this robot's run (RunOptions::control).
+  const cell::RunControl& control() const noexcept { return control_; }
   /// The heartbeat's state from now on ("ended").
   void set_state(const std::string& state);
   /// Stop the heartbeats (before the bus goes; the destructor does it too).
@@ -66,6 +72,7 @@ class RobotMember final : public cell::LineMember {
 
   int robot_;
   LineGeometry g_;
+  cell::RunControl control_;
   double s_start_ = 0, s_exit_ = 0;
   dds::LineBus* bus_ = nullptr;
   const SectionLink* link_ = nullptr;
