@@ -357,6 +357,65 @@ void print(const PointCloud2& m) {
 
 }  // namespace
 
+// the test's lines on stdin, and the commands they script
+struct Script {
+  struct Scripted {
+    long after = 0;  // joint states received (by_joints) or milliseconds since the start (timed)
+    std::string command;
+    double value = 0;
+  };
+  using Send = std::function<void(const std::string&, double)>;
+  long stop_after = -1, joints_every = 1;
+  std::vector<Scripted> by_joints, timed;
+  std::chrono::steady_clock::time_point t_start = std::chrono::steady_clock::now();
+
+  long elapsed_ms() const {
+    return static_cast<long>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                 std::chrono::steady_clock::now() - t_start)
+                                 .count());
+  }
+  // every 100 ms: "stop" once stop_after joint states came, and the last scripted command due of
+  // each list (a command is taken as a state, so repeating it changes nothing once obeyed)
+  void tick(long joints, const Send& send) const {
+    if (stop_after >= 0 && joints >= stop_after) send("stop", 0);
+    const Scripted* due = nullptr;
+    for (const Scripted& s : by_joints)
+      if (joints >= s.after) due = &s;
+    if (due) send(due->command, due->value);
+    due = nullptr;
+    const long ms = elapsed_ms();
+    for (const Scripted& s : timed)
+      if (ms >= s.after) due = &s;
+    if (due) send(due->command, due->value);
+  }
+  // one line of the test's; false on "exit"
+  bool take(const std::string& line, const Send& send) {
+    std::istringstream in(line);
+    std::string verb, command;
+    in >> verb;
+    if (verb == "exit") return false;
+    if (verb == "send") {
+      double value = 0;
+      in >> command >> value;
+      send(command, value);
+    } else if (verb == "send-after" || verb == "send-after-ms") {
+      Scripted s;
+      in >> s.after >> s.command >> s.value;
+      if (verb == "send-after-ms") s.after += elapsed_ms();  // from this line on
+      std::vector<Scripted>& list = verb == "send-after" ? by_joints : timed;
+      list.push_back(s);
+      std::sort(list.begin(), list.end(),
+                [](const Scripted& a, const Scripted& b) { return a.after < b.after; });
+    } else if (verb == "stop-after") {
+      in >> stop_after;
+    } else if (verb == "joints-every") {
+      in >> joints_every;
+      if (joints_every < 1) joints_every = 1;
+    }
+    return true;
+  }
+};
+
 int main(int argc, char** argv) {
   if (argc != 2) {
     std::fprintf(stderr, "usage: fastdds_peer DOMAIN\n");
@@ -414,14 +473,9 @@ int main(int argc, char** argv) {
   std::printf("PORT %d\n", 7400 + 250 * domain);
   std::fflush(stdout);
 
-  long joints = 0, tfs = 0, stop_after = -1, joints_every = 1;
-  struct Scripted {
-    long after = 0;  // joint states received (script) or milliseconds since the line came (timed)
-    std::string command;
-    double value = 0;
-  };
-  std::vector<Scripted> script, timed;
-  const auto t_start = std::chrono::steady_clock::now();
+  long joints = 0, tfs = 0;
+  Script script;
+  const long& joints_every = script.joints_every;
   auto send = [&](const std::string& command, double value) {
     CellCommand c{command, value};
     (void)cmd_writer->write(&c);
@@ -454,22 +508,7 @@ int main(int argc, char** argv) {
       while (cloud_reader && cloud_reader->take_next_sample(&pc, &info) == ReturnCode_t::RETCODE_OK)
         if (info.valid_data) print(pc);
     }
-    if (stop_after >= 0 && joints >= stop_after && tick % 10 == 0) send("stop", 0);
-    // the scripted commands: the last one due, sent again every 100 ms (a command is taken
-    // as a state, so repeating it changes nothing once it is obeyed)
-    if (tick % 10 == 0) {
-      const Scripted* due = nullptr;
-      for (const Scripted& s : script)
-        if (joints >= s.after) due = &s;
-      if (due) send(due->command, due->value);
-      const long ms = static_cast<long>(std::chrono::duration_cast<std::chrono::milliseconds>(
-                                            std::chrono::steady_clock::now() - t_start)
-                                            .count());
-      due = nullptr;
-      for (const Scripted& s : timed)
-        if (ms >= s.after) due = &s;
-      if (due) send(due->command, due->value);
-    }
+    if (tick % 10 == 0) script.tick(joints, send);
     std::fflush(stdout);
     pollfd pf{STDIN_FILENO, POLLIN, 0};
     if (::poll(&pf, 1, 10) > 0) {
@@ -480,34 +519,9 @@ int main(int argc, char** argv) {
         line.push_back(c);
         continue;
       }
-      std::istringstream in(line);
+      const bool more = script.take(line, send);
       line.clear();
-      std::string verb, command;
-      in >> verb;
-      if (verb == "exit") break;
-      if (verb == "send") {
-        double value = 0;
-        in >> command >> value;
-        send(command, value);
-      } else if (verb == "send-after" || verb == "send-after-ms") {
-        Scripted s;
-        in >> s.after >> s.command >> s.value;
-        if (verb == "send-after-ms") {
-          // from its start
-          s.after += static_cast<long>(std::chrono::duration_cast<std::chrono::milliseconds>(
-                                           std::chrono::steady_clock::now() - t_start)
-                                           .count());
-        }
-        std::vector<Scripted>& list = verb == "send-after" ? script : timed;
-        list.push_back(s);
-        std::sort(list.begin(), list.end(),
-                  [](const Scripted& a, const Scripted& b) { return a.after < b.after; });
-      } else if (verb == "stop-after") {
-        in >> stop_after;
-      } else if (verb == "joints-every") {
-        in >> joints_every;
-        if (joints_every < 1) joints_every = 1;
-      }
+      if (!more) break;
     }
   }
   p->delete_contained_entities();
