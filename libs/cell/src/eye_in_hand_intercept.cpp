@@ -489,7 +489,7 @@ Step EyeInHandIntercept::start_move(std::size_t k) {
   bool ok = false;
   if (joint_path_) {
     auto& mv = jmoves_[k].emplace(jl_);
-    mv.set_tool_speed_limit(cfg_.rendezvous.limits.v_max_mps);
+    mv.set_tool_speed_limit(std::min(cfg_.rendezvous.limits.v_max_mps, b_.tool_speed_limit()));
     ok = mv.set_target(vp_.q, env_.pick_place.config().speed_factor) && b_.core().start(mv);
     move_error_ = mv.error();
   } else {
