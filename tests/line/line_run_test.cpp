@@ -5,11 +5,15 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <map>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -103,20 +107,52 @@ TEST(LineRun, ARobotKilledMidRunHasItsPartsTakenDownstreamOrRecorded) {
   EXPECT_EQ(m["parts_in"].get<int>(), 6 - kept_by_0);
 }
 
-// a plant's node (the Fast DDS peer, another vendor's DDS) pauses the whole line on
-// rt/trackpick/command and resumes it: every robot holds (its heartbeat says so, the coordinator
-// assigns it nothing), the parts passing meanwhile are recorded, and the line completes
+// a plant's node (the Fast DDS peer, another vendor's DDS) watches the robots' heartbeats on
+// rt/trackpick/line/status, pauses the whole line on rt/trackpick/command once both run, and
+// resumes it after 12 s of their cell time (a robot finishes the part in hand first, at most one
+// cycle): every robot holds (its heartbeat says paused, the coordinator assigns it nothing), the
+// parts passing meanwhile are recorded, the line completes
 TEST(LineRun, APlantsPauseOnTheCommandTopicHoldsEveryRobotUntilResumed) {
   const fs::path dir = trackpick::test::scratch_dir("line_pause");
   trackpick::test::PeerProcess peer({TRACKPICK_FASTDDS_PEER, std::to_string(line_domain())});
-  peer.send("send-after-ms 5000 pause 0");    // the robots are at work by then
-  peer.send("send-after-ms 12000 resume 0");  // and the line is far from its end
-  const nlohmann::json j = run_line(dir / "out", "--parts 6 --spacing 0.3");
+  nlohmann::json j;
+  std::thread line([&] { j = run_line(dir / "out", "--parts 6 --spacing 0.3"); });
+  std::map<int, std::string> state;
+  std::map<int, double> t;
+  // the heartbeats until `done` holds for both robots, sending `command` (if any) every 100 ms
+  // meanwhile (a command is a state: repeating it changes nothing); false after 300 s
+  auto until = [&](const std::function<bool(int)>& done, const std::string& command) {
+    for (int tick = 0; tick < 3000; ++tick) {
+      for (std::string l = peer.wait_line("STATUS", 0.1); !l.empty();
+           l = peer.wait_line("STATUS", 0.001)) {
+        std::istringstream in(l.substr(7));
+        int k = -1;
+        std::string st;
+        double ts = 0;
+        in >> k >> st >> ts;
+        state[k] = st;
+        t[k] = ts;
+      }
+      if (state.count(0) && state.count(1) && done(0) && done(1)) return true;
+      if (!command.empty()) peer.send("send " + command);
+    }
+    return false;
+  };
+  const bool running = until([&](int k) { return state[k] == "running"; }, "");
+  const bool paused = running && until([&](int k) { return state[k] == "paused"; }, "pause 0");
+  const double t_paused = std::max(t[0], t[1]);
+  const bool held = paused && until([&](int k) { return t[k] >= t_paused + 12.0; }, "");
+  const bool resumed = held && until([&](int k) { return state[k] == "running"; }, "resume 0");
+  line.join();
+  ASSERT_TRUE(running) << "the robots' heartbeats did not say running";
+  ASSERT_TRUE(paused) << "the robots did not say paused";
+  ASSERT_TRUE(held);
+  ASSERT_TRUE(resumed) << "the robots did not run again";
   every_part_once(j, 6);
   for (const auto& r : j["per_robot"]) {
     EXPECT_TRUE(r["alive"].get<bool>());
     EXPECT_EQ(r["pauses"].get<int>(), 1) << r.dump();
-    EXPECT_GT(r["paused_s"].get<double>(), 0.5) << r.dump();
+    EXPECT_GT(r["paused_s"].get<double>(), 3.0) << r.dump();  // from the hold on
   }
   for (int k = 0; k < 2; ++k) {
     std::ifstream in(dir / "out" / fmt::format("robot_{}", k) / "log.txt");

@@ -13,12 +13,12 @@
 //   IMAGE <topic> <sec> <nanosec> <frame_id> <height> <width> <encoding> <is_bigendian> <step>
 //         <bytes> <checksum>   (rt/kinect/rgb, rt/kinect/depth)
 //   CAMINFO <topic> <sec> <nanosec> <frame_id> <height> <width> <model> <n d> <k 9> <p 12>
+//   STATUS <robot> <state> <cell time>   (a line robot's heartbeat, rt/trackpick/line/status)
 //   CLOUD <sec> <nanosec> <frame_id> <height> <width> <name:offset:datatype:count,...>
 //         <point_step> <row_step> <is_dense> <bytes> <x y z rgb of row 3, column 5>
 // and takes lines on stdin: "send COMMAND VALUE" (one rt/trackpick/command sample), "stop-after
 // N" (send "stop" once N joint states came, then again every 100 ms), "send-after N COMMAND
 // VALUE" (from N joint states on, send it every 100 ms until the next such line's N is reached),
-// "send-after-ms MS COMMAND VALUE" (the same, MS milliseconds after this line came),
 // "joints-every N" (print
 // the first joint state and tf message of every N), "exit".
 #include <fastcdr/Cdr.h>
@@ -30,7 +30,6 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -82,6 +81,13 @@ struct Detections {
 struct CellCommand {
   std::string command;
   double value = 0;
+};
+// trackpick's line heartbeat (rt/trackpick/line/status, libs/dds/idl/trackpick_dds.idl)
+struct RobotStatus {
+  std::int32_t robot = 0;
+  std::string state;
+  double t = 0, travel = 0, s_start = 0, s_exit = 0, cycle = 0;
+  std::int64_t wall_ns = 0;
 };
 struct TransformStamped {
   Header header;
@@ -220,6 +226,10 @@ void get(Cdr& c, PointCloud2& m) {
   c >> m.is_bigendian >> m.point_step >> m.row_step >> m.data >> m.is_dense;
 }
 void put(Cdr& c, const CellCommand& m) { c << m.command << m.value; }
+void put(Cdr&, const RobotStatus&) {}  // read only
+void get(Cdr& c, RobotStatus& m) {
+  c >> m.robot >> m.state >> m.t >> m.travel >> m.s_start >> m.s_exit >> m.cycle >> m.wall_ns;
+}
 void get(Cdr& c, CellCommand& m) { c >> m.command >> m.value; }
 
 // XCDR1 little-endian with its encapsulation header, as ROS 2's middlewares exchange it
@@ -336,6 +346,10 @@ void print(const char* topic, const CameraInfo& m) {
 }
 
 // the cloud's layout and the point at row 3, column 5 (x y z as floats, rgb as its integer)
+void print(const RobotStatus& m) {
+  std::printf("STATUS %d %s %.3f\n", m.robot, m.state.c_str(), m.t);
+}
+
 void print(const PointCloud2& m) {
   std::ostringstream s;
   s << "CLOUD " << m.header.sec << ' ' << m.header.nanosec << ' ' << m.header.frame_id << ' '
@@ -360,32 +374,21 @@ void print(const PointCloud2& m) {
 // the test's lines on stdin, and the commands they script
 struct Script {
   struct Scripted {
-    long after = 0;  // joint states received (by_joints) or milliseconds since the start (timed)
+    long after = 0;  // joint states received
     std::string command;
     double value = 0;
   };
   using Send = std::function<void(const std::string&, double)>;
   long stop_after = -1, joints_every = 1;
-  std::vector<Scripted> by_joints, timed;
-  std::chrono::steady_clock::time_point t_start = std::chrono::steady_clock::now();
+  std::vector<Scripted> by_joints;
 
-  long elapsed_ms() const {
-    return static_cast<long>(std::chrono::duration_cast<std::chrono::milliseconds>(
-                                 std::chrono::steady_clock::now() - t_start)
-                                 .count());
-  }
-  // every 100 ms: "stop" once stop_after joint states came, and the last scripted command due of
-  // each list (a command is taken as a state, so repeating it changes nothing once obeyed)
+  // every 100 ms: "stop" once stop_after joint states came, and the last scripted command due (a
+  // command is taken as a state, so repeating it changes nothing once obeyed)
   void tick(long joints, const Send& send) const {
     if (stop_after >= 0 && joints >= stop_after) send("stop", 0);
     const Scripted* due = nullptr;
     for (const Scripted& s : by_joints)
       if (joints >= s.after) due = &s;
-    if (due) send(due->command, due->value);
-    due = nullptr;
-    const long ms = elapsed_ms();
-    for (const Scripted& s : timed)
-      if (ms >= s.after) due = &s;
     if (due) send(due->command, due->value);
   }
   // one line of the test's; false on "exit"
@@ -398,13 +401,11 @@ struct Script {
       double value = 0;
       in >> command >> value;
       send(command, value);
-    } else if (verb == "send-after" || verb == "send-after-ms") {
+    } else if (verb == "send-after") {
       Scripted s;
       in >> s.after >> s.command >> s.value;
-      if (verb == "send-after-ms") s.after += elapsed_ms();  // from this line on
-      std::vector<Scripted>& list = verb == "send-after" ? by_joints : timed;
-      list.push_back(s);
-      std::sort(list.begin(), list.end(),
+      by_joints.push_back(s);
+      std::sort(by_joints.begin(), by_joints.end(),
                 [](const Scripted& a, const Scripted& b) { return a.after < b.after; });
     } else if (verb == "stop-after") {
       in >> stop_after;
@@ -467,6 +468,13 @@ int main(int argc, char** argv) {
         p->create_topic(image_topics[i], image_type.get_type_name(), TOPIC_QOS_DEFAULT), rq);
   DataReader* info_reader = sub->create_datareader(
       p->create_topic("rt/kinect/camera_info", info_type.get_type_name(), TOPIC_QOS_DEFAULT), rq);
+  TypeSupport status_type(new CdrType<RobotStatus>("trackpick::msg::dds_::RobotStatus_"));
+  status_type.register_type(p);
+  DataReaderQos sq = rq;  // the line's heartbeats: reliable, volatile, keep last 32
+  sq.history().depth = 32;
+  DataReader* status_reader = sub->create_datareader(
+      p->create_topic("rt/trackpick/line/status", status_type.get_type_name(), TOPIC_QOS_DEFAULT),
+      sq);
   DataReader* cloud_reader = sub->create_datareader(
       p->create_topic("rt/kinect/points", cloud_type.get_type_name(), TOPIC_QOS_DEFAULT), rq);
   if (!js_reader || !det_reader || !cmd_writer) return 1;
@@ -507,6 +515,10 @@ int main(int argc, char** argv) {
       PointCloud2 pc;
       while (cloud_reader && cloud_reader->take_next_sample(&pc, &info) == ReturnCode_t::RETCODE_OK)
         if (info.valid_data) print(pc);
+      RobotStatus st;
+      while (status_reader &&
+             status_reader->take_next_sample(&st, &info) == ReturnCode_t::RETCODE_OK)
+        if (info.valid_data) print(st);
     }
     if (tick % 10 == 0) script.tick(joints, send);
     std::fflush(stdout);
