@@ -76,17 +76,22 @@ TEST(PauseHold, CountsEachHoldOnceAndItsCellTime) {
   EXPECT_FALSE(hold.hold(nullptr, 0.0, s));
   EXPECT_FALSE(hold.hold(&control, 1.0, s));
   control.pause();
+  EXPECT_FALSE(control.holding());  // not until the flow comes to its hold
   EXPECT_TRUE(hold.hold(&control, 2.0, s));
+  EXPECT_TRUE(control.holding());
   EXPECT_TRUE(hold.hold(&control, 3.0, s));
   EXPECT_EQ(s.pauses, 1);
   EXPECT_DOUBLE_EQ(s.paused_s, 0.0);  // counted when it ends
   control.resume();
   EXPECT_FALSE(hold.hold(&control, 4.5, s));
+  EXPECT_FALSE(control.holding());
   EXPECT_EQ(s.pauses, 1);
   EXPECT_DOUBLE_EQ(s.paused_s, 2.5);
   tc::RunControl held(true);  // begun paused; the run ends while it holds
   EXPECT_TRUE(hold.hold(&held, 10.0, s));
+  EXPECT_TRUE(held.holding());
   hold.end(11.0, s);
+  EXPECT_FALSE(held.holding());
   EXPECT_EQ(s.pauses, 2);
   EXPECT_DOUBLE_EQ(s.paused_s, 3.5);
   EXPECT_FALSE(hold.holding());

@@ -109,9 +109,9 @@ TEST(LineRun, ARobotKilledMidRunHasItsPartsTakenDownstreamOrRecorded) {
 
 // a plant's node (the Fast DDS peer, another vendor's DDS) watches the robots' heartbeats on
 // rt/trackpick/line/status, pauses the whole line on rt/trackpick/command once both run, and
-// resumes it after 12 s of their cell time (a robot finishes the part in hand first, at most one
-// cycle): every robot holds (its heartbeat says paused, the coordinator assigns it nothing), the
-// parts passing meanwhile are recorded, the line completes
+// resumes it 5 s of their cell time after both hold (each says "pausing" while it finishes the
+// part in hand, then "paused"; the coordinator assigns it nothing meanwhile): the parts passing
+// meanwhile are recorded, the line completes
 TEST(LineRun, APlantsPauseOnTheCommandTopicHoldsEveryRobotUntilResumed) {
   const fs::path dir = trackpick::test::scratch_dir("line_pause");
   trackpick::test::PeerProcess peer({TRACKPICK_FASTDDS_PEER, std::to_string(line_domain())});
@@ -141,7 +141,7 @@ TEST(LineRun, APlantsPauseOnTheCommandTopicHoldsEveryRobotUntilResumed) {
   const bool running = until([&](int k) { return state[k] == "running"; }, "");
   const bool paused = running && until([&](int k) { return state[k] == "paused"; }, "pause 0");
   const double t_paused = std::max(t[0], t[1]);
-  const bool held = paused && until([&](int k) { return t[k] >= t_paused + 12.0; }, "");
+  const bool held = paused && until([&](int k) { return t[k] >= t_paused + 5.0; }, "");
   const bool resumed = held && until([&](int k) { return state[k] == "running"; }, "resume 0");
   line.join();
   ASSERT_TRUE(running) << "the robots' heartbeats did not say running";
@@ -152,7 +152,7 @@ TEST(LineRun, APlantsPauseOnTheCommandTopicHoldsEveryRobotUntilResumed) {
   for (const auto& r : j["per_robot"]) {
     EXPECT_TRUE(r["alive"].get<bool>());
     EXPECT_EQ(r["pauses"].get<int>(), 1) << r.dump();
-    EXPECT_GT(r["paused_s"].get<double>(), 3.0) << r.dump();  // from the hold on
+    EXPECT_GT(r["paused_s"].get<double>(), 4.0) << r.dump();  // the 5 s after both held
   }
   for (int k = 0; k < 2; ++k) {
     std::ifstream in(dir / "out" / fmt::format("robot_{}", k) / "log.txt");

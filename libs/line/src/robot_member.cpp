@@ -37,7 +37,8 @@ void RobotMember::heartbeat_loop() {
     {
       std::lock_guard<std::mutex> lock(m_);
       s.robot = robot_;
-      s.state = state_;
+      // commanded to pause but still finishing the part in hand: "pausing"
+      s.state = state_ == "paused" && !control_.holding() ? "pausing" : state_;
       s.t_s = t_s_;
       s.travel_m = travel_m_;
       s.s_start_m = s_start_;

@@ -10,7 +10,8 @@ namespace trackpick::cell {
 
 class PauseHold {
  public:
-  /// @return true while the flow must hold (the control is paused; nullptr: never).
+  /// @return true while the flow must hold (the control is paused; nullptr: never). The control
+  /// is told while the flow holds (RunControl::holding()).
   bool hold(const RunControl* control, double now_s, RunSummary& summary);
   /// The same, and the belt held meanwhile: stopped when it runs as the hold begins (a belt stop
   /// of the summary), started again when the hold ends.
@@ -23,6 +24,7 @@ class PauseHold {
  private:
   bool holding_ = false;
   bool belt_held_ = false;
+  const RunControl* control_ = nullptr;  // the one held for
   double since_s_ = 0.0;
 };
 

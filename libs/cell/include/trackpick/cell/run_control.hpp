@@ -21,6 +21,10 @@ class RunControl {
   void pause() noexcept { paused_.store(true); }
   void resume() noexcept { paused_.store(false); }
   bool paused() const noexcept { return paused_.load(); }
+  /// Whether the cell holds for the pause now (it has finished the part in hand); written by the
+  /// cell's thread (PauseHold), read by anyone, e.g. a heartbeat saying "pausing" until then.
+  bool holding() const noexcept { return holding_.load(); }
+  void set_holding(bool h) const noexcept { holding_.store(h); }
 
   /// The tool-speed cap of the arm's transfers from the next motion the cell plans on [m/s]
   /// (0: the arm's own, `max_tool_speed`; a value above the arm's own is held to it).
@@ -35,6 +39,7 @@ class RunControl {
  private:
   std::atomic<bool> paused_;
   std::atomic<double> tool_speed_{0.0};
+  mutable std::atomic<bool> holding_{false};  // the cell's answer, not a command
 };
 
 /// The effective cap: the arm's own `arm_mps`, lowered by the control's speed (nullptr: none).

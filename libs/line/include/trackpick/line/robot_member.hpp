@@ -33,9 +33,10 @@ class RobotMember final : public cell::LineMember {
   /// line begins ("running").
   void attach(dds::LineBus* bus, const SectionLink* link);
   /// The bus's handlers (assignments and commands). The commands: "end" (the run ends),
-  /// "pause" (the cell holds between parts, run_control.hpp; the heartbeat says "paused", so the
-  /// coordinator assigns it nothing meanwhile), "resume" or "start", "speed" V (the transfers'
-  /// tool-speed cap [m/s], 0: the arm's own; a negative or non-finite V is refused).
+  /// "pause" (the cell holds between parts, run_control.hpp; the heartbeat says "pausing" while the
+  /// part in hand is finished, then "paused"; the coordinator assigns it nothing meanwhile),
+  /// "resume" or "start", "speed" V (the transfers' tool-speed cap [m/s], 0: the arm's own; a
+  /// negative or non-finite V is refused).
   void on_assignment(const dds::LineAssignment& a);
   void on_command(const std::string& command, double value);
   /// The operator's pause and speed of this robot's run (RunOptions::control).
