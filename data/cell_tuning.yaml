@@ -102,6 +102,7 @@ tracking:                            # the tracking cycle, both sensors (trackin
     look_attempts: 3                 # looks at a part before it passes as not recognized
     reach_time_s: 3.0                # a part whose window ends sooner than this is not begun: it passes as missed (transfer, descent, close, lift: 3.6-3.9 s from the ready pose measured at 0.10 m/s)
     ready_after_sensor_m: 0.15       # the arm waits for the next part tool down beside the belt this far past the light sensor (past where the Kinect looks, early in the window; assumed)
+    meet_after_sensor_m: 0.0         # the hand waits for a part no farther upstream than this far past the light sensor (where it comes into reach later: there)
     ready_lateral_m: -0.22           # ... this far across from the belt's centre line, toward the arm (outside the parts' way, over the near rail's outside; assumed)
     ready_height_m: 0.08             # ... and this high above the belt (clear of a lying part; the tool-down reach ends about 0.13 m above it; assumed)
     skip_initial_after_place: false  # after a place straight on from above the platform to the next part or the ready pose (false: back to the initial point first)

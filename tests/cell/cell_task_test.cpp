@@ -146,7 +146,7 @@ TEST(InterceptorRegistry, NamesTheStrategiesAndRefusesAnUnknownOne) {
   EXPECT_EQ(tc::interceptor_traits("thesis").wait_lead_m(0.1, 0.2, 1.0), 0.0);
 }
 
-TEST(TrackPlanning, TheReachableExitEndsWhereTheGraspLeavesTheArmsReach) {
+TEST(TrackPlanning, TheReachableWindowIsTheStretchWhereTheGraspStaysInTheArmsReach) {
   tc::test::FakeBackend b;
   trackpick::control::ArmKinematics kin(b.model());
   const auto q0 = initial_q();
@@ -154,18 +154,37 @@ TEST(TrackPlanning, TheReachableExitEndsWhereTheGraspLeavesTheArmsReach) {
   G.translation() = Eigen::Vector3d(0.0, 0.42, 0.33);
   // along +y the grasp goes away from the base: the exit comes before the 2 m allowed
   const Eigen::Vector3d dir = Eigen::Vector3d::UnitY();
-  const double s_exit = tc::reachable_exit(kin, b.model(), G, dir, 0.0, 2.0, 0.01, 0.06, 0.06, q0);
-  EXPECT_GT(s_exit, 0.0);
-  EXPECT_LT(s_exit, 1.0);
-  // every pose up to it is reachable, the next step is not
-  trackpick::control::JointVector q;
-  for (double h : {0.06, 0.0, 0.06})
-    EXPECT_TRUE(tc::solve_via_point(
-        kin, b.model(), tc::translated(G, s_exit * dir + Eigen::Vector3d(0, 0, h)), q0, q));
-  // a start beyond the reach: one step before it
-  EXPECT_NEAR(tc::reachable_exit(kin, b.model(), tc::translated(G, 1.5 * dir), dir, 0.0, 2.0, 0.01,
-                                 0.06, 0.06, q0),
-              -0.01, 1e-12);
+  const tc::ReachWindow w =
+      tc::reachable_window(kin, b.model(), G, dir, 0.0, 2.0, 0.01, 0.06, 0.06, q0);
+  EXPECT_EQ(w.s_enter, 0.0);
+  EXPECT_GT(w.s_exit, 0.0);
+  EXPECT_LT(w.s_exit, 1.0);
+  // the hover, grasp and lift poses at s, each IK seeded from the one before (from q0)
+  auto reachable = [&](double s) {
+    trackpick::control::JointVector seed = q0, q;
+    for (double h : {0.06, 0.0, 0.06}) {
+      if (!tc::solve_via_point(kin, b.model(),
+                               tc::translated(G, s * dir + Eigen::Vector3d(0, 0, h)), seed, q))
+        return false;
+      seed = q;
+    }
+    return true;
+  };
+  EXPECT_TRUE(reachable(w.s_exit));
+  // a start beyond the reach, moving away: no window
+  const tc::ReachWindow none = tc::reachable_window(kin, b.model(), tc::translated(G, 1.5 * dir),
+                                                    dir, 0.0, 2.0, 0.01, 0.06, 0.06, q0);
+  EXPECT_LT(none.length_m(), 0.0);
+  // the same stretch seen from beyond the reach, moving toward the base: the window begins
+  // where the grasp comes into reach, not where the part is seen
+  const Pose far = tc::translated(G, (w.s_exit + 0.2) * dir);
+  const tc::ReachWindow back =
+      tc::reachable_window(kin, b.model(), far, -dir, 0.0, 2.0, 0.01, 0.06, 0.06, q0);
+  // (the first points are solved from q0, as the lambda does: the same answers)
+  EXPECT_NEAR(back.s_enter, 0.2, 0.0150);
+  EXPECT_GT(back.length_m(), 0.1);
+  EXPECT_FALSE(reachable(w.s_exit + 0.2 - (back.s_enter - 0.01)));
+  EXPECT_TRUE(reachable(w.s_exit + 0.2 - back.s_enter));
 }
 
 TEST(TrackPlanning, TheHoverChoiceKeepsTheTrackInsideTheJointLimits) {

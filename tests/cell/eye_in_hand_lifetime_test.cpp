@@ -28,8 +28,8 @@ class ProbedEyeInHandCell : public EyeInHandCell {
 
  protected:
   InterceptRun intercept_task(int part, const Pose& T_base_part, const grasp::GraspChoice& choice,
-                              double s_exit) override {
-    InterceptRun run = EyeInHandCell::intercept_task(part, T_base_part, choice, s_exit);
+                              const ReachWindow& window) override {
+    InterceptRun run = EyeInHandCell::intercept_task(part, T_base_part, choice, window);
     // read once the task finished: the core's state as the interception ends
     run.outcome = [this, inner = std::move(run.outcome)] {
       core_after.push_back(backend().core().core_state());

@@ -101,10 +101,11 @@ struct Rig {
   }
   // the window as the cell finds it: where the grasp stays reachable along the belt
   double reachable_exit() {
-    return tc::reachable_exit(kin, backend.model(), choice.T_tool, config.belt.direction,
-                              config.belt.s_of(T_part.translation()), config.belt.s_exit,
-                              config.reach_step_m, config.hover_height_m, config.lift_height_m,
-                              tc::measured_q(backend.core().state()));
+    return tc::reachable_window(kin, backend.model(), choice.T_tool, config.belt.direction,
+                                config.belt.s_of(T_part.translation()), config.belt.s_exit,
+                                config.reach_step_m, config.hover_height_m, config.lift_height_m,
+                                tc::measured_q(backend.core().state()))
+        .s_exit;
   }
   // run the task to its end; the tool speed and the part's velocity when the fingers closed
   tc::InterceptOutcome run(tc::EyeToHandIntercept& task) {

@@ -13,6 +13,7 @@
 #include "support/seed.hpp"
 #include "trackpick/cell/run.hpp"
 #include "trackpick/common/error.hpp"
+#include "trackpick/model/cell_config.hpp"
 #include "trackpick/simcell/sim_backend.hpp"
 
 namespace trackpick::cell {
@@ -164,6 +165,47 @@ TEST(TrackingCell, ContinuousLineEyeToHandNeverStopsTheBeltAndEndsEveryPartsReco
 
 TEST(TrackingCell, ContinuousLineEyeInHandFollowsOnTheRunningBelt) {
   check_continuous_line(Scenario::eye_in_hand);
+}
+
+// the light sensor 0.15 m farther upstream than on the line cell: parts are seen before the arm
+// can reach some of them (a bracket lying far across, a hexbar on the far side); the hand waits
+// where each part's window begins, so none passes as out of reach
+TEST(TrackingCell, AContinuousPartSeenUpstreamOfTheReachIsMetWhereItComesIntoReach) {
+  const std::string data = trackpick::model::default_data_dir();
+  ASSERT_EQ(setenv("TRACKPICK_DATA", data.c_str(), 1), 0);  // the copy's relative paths
+  const std::filesystem::path dir = out_dir("upstream");
+  std::filesystem::create_directories(dir);
+  std::ifstream in(data + "/line_cell.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string sensor = "    x_m: -0.15 ";
+  const std::size_t at = text.find(sensor);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, sensor.size(), "    x_m: -0.30 ");
+  const std::filesystem::path cell = dir / "upstream_cell.yaml";
+  std::ofstream(cell) << text;
+  RunOptions o;
+  o.config = cell.string();
+  o.scenario = Scenario::eye_to_hand;
+  o.continuous = true;
+  o.belt_speed_mps = 0.10;
+  o.spacing_min_m = o.spacing_max_m = 0.8;
+  o.parts = 8;
+  o.velocity_ratio = 1.4;
+  o.seed = trackpick::test::test_seed(1);
+  o.out_dir = (dir / "run").string();
+  o.report = false;
+  o.record_rate_hz = 0;
+  const RunSummary s = run_cell(o, simcell::sim_backend_factory(), nullptr, {});
+  EXPECT_EQ(s.belt_stops, 0);
+  EXPECT_EQ(s.safety_stops, 0);
+  EXPECT_EQ(s.parts_placed_wrong, 0);
+  ASSERT_EQ(static_cast<int>(s.parts.size()), 8);
+  for (const auto& p : s.parts) {
+    SCOPED_TRACE("part " + std::to_string(p.index) + " " + p.true_type + ": " + p.failure);
+    EXPECT_NE(p.cause, FailureCause::unreachable);
+  }
+  EXPECT_GE(s.parts_placed_correct, 6);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(TrackingCell, ContinuousAndFeederOptionsAreCheckedAndNamed) {

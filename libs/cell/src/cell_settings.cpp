@@ -173,6 +173,8 @@ std::vector<Field> tracking_fields() {
                tracking.continuous.reach_time_s),
       TP_FIELD("tracking.continuous.ready_after_sensor_m", -0.3, 0.6, "m",
                tracking.continuous.ready_after_sensor_m),
+      TP_FIELD("tracking.continuous.meet_after_sensor_m", -0.3, 0.8, "m",
+               tracking.continuous.meet_after_sensor_m),
       TP_FIELD("tracking.continuous.ready_lateral_m", -0.6, 0.6, "m",
                tracking.continuous.ready_lateral_m),
       TP_FIELD("tracking.continuous.ready_height_m", 0.03, 0.4, "m",

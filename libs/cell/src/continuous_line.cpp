@@ -431,7 +431,8 @@ class TrackingCell::ArmJob final : public CellTask {
     const Pose T_now = p.f.det.T_base_part;
     ++p.f.rec.grasp_attempts;
     if (GroundTruth* gt = c_.backend_.ground_truth()) gt->label_phase("track start");
-    p.f.intercept = c_.intercept_task(p.f.rec.index, T_now, p.f.choice, p.f.s_exit);
+    p.f.intercept =
+        c_.intercept_task(p.f.rec.index, T_now, p.f.choice, ReachWindow{p.f.s_enter, p.f.s_exit});
     q_.arm_tracking = true;
     state(PartState::approach);
     s_ = S::intercept;

@@ -231,13 +231,13 @@ EyeInHandCell::~EyeInHandCell() = default;
 
 TrackingCell::InterceptRun EyeInHandCell::intercept_task(int part, const Pose& T_base_part,
                                                          const grasp::GraspChoice& choice,
-                                                         double s_exit) {
+                                                         const ReachWindow& window) {
   last_grasp_valid_ = false;
   EyeInHandJob job;
   job.part = part;
   job.T_base_part = T_base_part;
   job.choice = choice;
-  job.s_exit = s_exit;
+  job.s_exit = window.s_exit;  // its window begins where it is: waits_for_reach() is false
   job.belt_running = config().continuous.enabled;
   job.t_pose_s = backend().time_s();
   // the part's mesh (the ROI, the silhouette, the view planning)

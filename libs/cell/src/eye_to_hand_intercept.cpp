@@ -163,7 +163,11 @@ HoverChoice EyeToHandIntercept::choose_meet(const HoverRequest& base, double& ex
   const robot::RobotModel& model = env_.backend.model();
   const control::JointVector q_now = measured_q(env_.backend.core().state());
   const double s_part = belt_.s_of(job_.T_base_part.translation());
-  extra_m = 0;
+  // a part seen upstream of where it can be taken is met where its window begins: the hand waits
+  // there
+  const double extra_min =
+      job_.belt_running ? std::max(0.0, job_.s_enter - (s_part + lead_m_)) : 0.0;
+  extra_m = extra_min;
   HoverChoice hc;
   // on a running belt: the meeting point as far on as the part gets during the transfer there
   // (the transfer planned to the first choice, then to the choice for that point)
@@ -176,8 +180,9 @@ HoverChoice EyeToHandIntercept::choose_meet(const HoverRequest& base, double& ex
     const double T = joint_transfer_time_s(model, env_.kin, q_now, hc.chain.q, env_.speed_factor,
                                            env_.backend.tool_speed_limit());
     if (!std::isfinite(T)) break;
-    extra_m = env_.config.base.belt_speed_mps * T;
+    extra_m = std::max(extra_min, env_.config.base.belt_speed_mps * T);
   }
+  s_track_from_ = s_part + extra_m;
   return hc;
 }
 
@@ -232,6 +237,13 @@ Step EyeToHandIntercept::to_hover() {
       return fail(FailureCause::motion_failed, std::string("to the hover point: ") +
                                                    (*move_->error() ? move_->error() : "failed"));
     t_at_hover_ = env_.backend.time_s();
+  }
+  // the part seen upstream of the reach: the hand waits at the hover until it comes within the
+  // lead (the rendezvous then meets it as after a transfer that took that long)
+  if (job_.belt_running) {
+    carry_to(env_.backend.time_s());
+    if (belt_.s_of(job_.T_base_part.translation()) < s_track_from_ - 1e-4)
+      return Step::wait(SkillRun::poll_period_s());
   }
   // on a running belt the hand opened on the way: the track begins once it stands open
   if (job_.belt_running) {

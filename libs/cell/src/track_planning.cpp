@@ -99,25 +99,35 @@ HoverChoice choose_hover(control::ArmKinematics& kin, const robot::RobotModel& m
   return out;
 }
 
-double reachable_exit(control::ArmKinematics& kin, const robot::RobotModel& model,
-                      const Pose& T_grasp, const Eigen::Vector3d& dir, double s0, double s_max,
-                      double step_m, double hover_m, double lift_m, control::JointVector prefer) {
+ReachWindow reachable_window(control::ArmKinematics& kin, const robot::RobotModel& model,
+                             const Pose& T_grasp, const Eigen::Vector3d& dir, double s0,
+                             double s_max, double step_m, double hover_m, double lift_m,
+                             control::JointVector prefer) {
+  ReachWindow w;
   control::JointVector q;
-  double s_ok = s0 - step_m;
+  bool inside = false;
   for (double ds = 0; s0 + ds <= s_max + 1e-9; ds += step_m) {
     const Pose G = translated(T_grasp, ds * dir);
     bool ok = true;
+    control::JointVector seed = prefer;
     for (double h : {hover_m, 0.0, lift_m}) {
-      if (!solve_via_point(kin, model, translated(G, Eigen::Vector3d(0, 0, h)), prefer, q)) {
+      if (!solve_via_point(kin, model, translated(G, Eigen::Vector3d(0, 0, h)), seed, q)) {
         ok = false;
         break;
       }
-      prefer = q;
+      seed = q;
     }
-    if (!ok) break;
-    s_ok = s0 + ds;
+    if (!ok) {
+      if (inside) break;
+      continue;
+    }
+    prefer = seed;
+    if (!inside) w.s_enter = s0 + ds;
+    inside = true;
+    w.s_exit = s0 + ds;
   }
-  return s_ok;
+  if (!inside) w.s_enter = s0;
+  return w;
 }
 
 bool fingers_clear_at(const PickPlace& pick_place, const std::string& type,

@@ -282,10 +282,18 @@ bool TrackingCell::fingers_clear_aside(const std::string& type, const grasp::Gra
                                    h_m, d, clearance_m);
 }
 
-double TrackingCell::reachable_exit(const Pose& T_grasp, double s0, double hover_m) {
-  return cell::reachable_exit(kin_, backend_.model(), T_grasp, config_.belt.direction, s0,
-                              config_.belt.s_exit, config_.reach_step_m, hover_m,
-                              config_.lift_height_m, measured_q(backend_.core().state()));
+ReachWindow TrackingCell::reachable_window(const Pose& T_grasp, double s0, double hover_m) {
+  ReachWindow w = cell::reachable_window(
+      kin_, backend_.model(), T_grasp, config_.belt.direction, s0, config_.belt.s_exit,
+      config_.reach_step_m, hover_m, config_.lift_height_m, measured_q(backend_.core().state()));
+  if (!waits_for_reach()) {
+    if (w.s_enter > s0) w = ReachWindow{s0, s0 - config_.reach_step_m};
+    return w;
+  }
+  // the continuous line: the hand meets no part farther upstream than its meeting point
+  w.s_enter = std::max(w.s_enter, config_.belt.s_of(config_.base.pick_point_base) +
+                                      config_.continuous.meet_after_sensor_m);
+  return w;
 }
 
 bool TrackingCell::activate_sensor() {
@@ -305,12 +313,13 @@ bool TrackingCell::next_frame(double t_min, double& t_frame,
 
 TrackingCell::InterceptRun TrackingCell::intercept_task(int part, const Pose& T_base_part,
                                                         const grasp::GraspChoice& choice,
-                                                        double s_exit) {
+                                                        const ReachWindow& window) {
   InterceptJob job;
   job.part = part;
   job.T_base_part = T_base_part;
   job.choice = choice;
-  job.s_exit = s_exit;
+  job.s_enter = window.s_enter;
+  job.s_exit = window.s_exit;
   job.belt_running = config_.continuous.enabled;
   job.t_pose_s = backend_.time_s();
   // above the grasp with the open fingertips clear of the part's top (a standing hexbar)
@@ -423,30 +432,35 @@ void TrackingCell::plan_part(PartFlow& f, RunSummary& summary) {
   if (!pick_place_.plan_place(det.type, f.choice, det.T_base_part, f.plan, f.out))
     return let_pass(to_cause(f.out.failure), f.out.reason);
   const double s0 = config_.belt.s_of(det.T_base_part.translation());
-  f.s_exit = reachable_exit(f.choice.T_tool, s0, hover_height(det.type, f.choice, det.T_base_part));
-  if (f.s_exit - s0 < 2 * config_.reach_step_m) {
+  ReachWindow w =
+      reachable_window(f.choice.T_tool, s0, hover_height(det.type, f.choice, det.T_base_part));
+  if (w.length_m() < 2 * config_.reach_step_m) {
     // the grasp's other equivalents (its symmetry: the hand turned about the approach axis) when
     // the one closest to the wrist now is out of reach here (seed 1 part 29, a bracket flat on its
     // base, in eye in hand); the fingers still clear of the rails, the place replanned
     const Eigen::Matrix3d R_now = kin_.tool_at(measured_q(backend_.core().state())).linear();
     for (const grasp::GraspChoice& c : grasp::OperationDb::equivalents(f.choice, R_now)) {
       if (!pick_place_.fingers_clear_of_rails(c, c.grasp->opening_m)) continue;
-      const double s_c = reachable_exit(c.T_tool, s0, hover_height(det.type, c, det.T_base_part));
+      const ReachWindow w_c =
+          reachable_window(c.T_tool, s0, hover_height(det.type, c, det.T_base_part));
       PickPlace::PlacePlan plan_c;
       PickOutcome out_c;
-      if (s_c - s0 >= 2 * config_.reach_step_m && s_c > f.s_exit &&
+      if (w_c.length_m() >= 2 * config_.reach_step_m && w_c.length_m() > w.length_m() &&
           pick_place_.plan_place(det.type, c, det.T_base_part, plan_c, out_c)) {
         f.choice = c;
         f.plan = plan_c;
-        f.s_exit = s_c;
+        w = w_c;
       }
     }
   }
+  f.s_enter = w.s_enter;
+  f.s_exit = w.s_exit;
   if (config_.base.verbose)
     spdlog::info(
-        "part {}: {} recognized at s = {:.3f} m, grasp z {:.3f} m; reachable up to s = {:.3f} m",
-        f.rec.index, det.type, s0, f.choice.T_tool.translation().z(), f.s_exit);
-  if (f.s_exit - s0 < 2 * config_.reach_step_m)
+        "part {}: {} recognized at s = {:.3f} m, grasp z {:.3f} m; reachable from s = {:.3f} to "
+        "{:.3f} m",
+        f.rec.index, det.type, s0, f.choice.T_tool.translation().z(), f.s_enter, f.s_exit);
+  if (w.length_m() < 2 * config_.reach_step_m)
     let_pass(FailureCause::unreachable, "the grasp is out of reach on the belt");
 }
 
@@ -732,7 +746,8 @@ class TrackingCell::LineFlow final : public CellTask {
     // 3. track and intercept on the moving belt
     ++f_.rec.grasp_attempts;
     if (GroundTruth* gt = c_.backend_.ground_truth()) gt->label_phase("track start");
-    f_.intercept = c_.intercept_task(f_.rec.index, f_.det.T_base_part, f_.choice, f_.s_exit);
+    f_.intercept = c_.intercept_task(f_.rec.index, f_.det.T_base_part, f_.choice,
+                                     ReachWindow{f_.s_enter, f_.s_exit});
     state(PartState::approach);
     return go(S::intercept);
   }

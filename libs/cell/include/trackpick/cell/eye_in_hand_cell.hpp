@@ -160,7 +160,8 @@ class EyeInHandCell : public TrackingCell {
 
  protected:
   InterceptRun intercept_task(int part, const Pose& T_base_part, const grasp::GraspChoice& choice,
-                              double s_exit) override;
+                              const ReachWindow& window) override;
+  bool waits_for_reach() const noexcept override { return false; }
   /// The configured hover height (the webcam's follow height is set in intercept()).
   double hover_height(const std::string&, const grasp::GraspChoice&, const Pose&) const override {
     return config().hover_height_m;

@@ -53,6 +53,7 @@ struct InterceptJob {
   int part = 0;                         ///< its number in the run (the recording's)
   Pose T_base_part = Pose::Identity();  ///< recognized, the belt standing
   grasp::GraspChoice choice;            ///< its grasp (non-null)
+  double s_enter = -1e9;                ///< where its window begins along the belt [m]
   double s_exit = 0;                    ///< end of its window along the belt [m]
   double hover_m = 0.06;                ///< the hover over the grasp [m]
   /// The continuous line: the belt runs through the whole interception. `T_base_part` and the
@@ -129,6 +130,9 @@ class EyeToHandIntercept final : public CellTask {
   std::optional<control::TrackTarget> track_;
   double lead_m_ = 0;
   double t_at_hover_ = -1;  // when the arm reached the hover [s]
+  // the continuous line: where the part is when the track begins (the hover `lead_m_` ahead of
+  // it); later than the transfer's end when the part is seen upstream of the arm's reach [m]
+  double s_track_from_ = -1e9;
   // track
   std::unique_ptr<Interceptor> strategy_;
   std::optional<tracking::PartQueue> queue_;

@@ -70,13 +70,23 @@ struct HoverChoice {
 HoverChoice choose_hover(control::ArmKinematics& kin, const robot::RobotModel& model,
                          const HoverRequest& r, const control::JointVector& q_now);
 
-/// Belt coordinate up to which a grasp `T_grasp` (its part now at `s0`) keeps its hover
-/// (`hover_m` above), grasp and lift (`lift_m` above) poses reachable as the part moves along
-/// `dir` up to `s_max`, in steps of `step_m`, each IK warm-started from the last one (`prefer`
-/// first); s0 − step_m when the first is not.
-double reachable_exit(control::ArmKinematics& kin, const robot::RobotModel& model,
-                      const Pose& T_grasp, const Eigen::Vector3d& dir, double s0, double s_max,
-                      double step_m, double hover_m, double lift_m, control::JointVector prefer);
+/// The stretch of belt [s_enter, s_exit] over which a grasp keeps its hover, grasp and lift
+/// poses reachable; empty (s_exit < s_enter) when none is.
+struct ReachWindow {
+  double s_enter = 0;
+  double s_exit = -1;
+  double length_m() const noexcept { return s_exit - s_enter; }
+};
+
+/// The first stretch of belt from `s0` on (up to `s_max`, in steps of `step_m`) over which a
+/// grasp `T_grasp` (its part now at `s0`, moving along `dir`) keeps its hover (`hover_m` above),
+/// grasp and lift (`lift_m` above) poses reachable, each IK warm-started from the last one
+/// (`prefer` first): where the part is seen may lie upstream of the arm's reach, the window then
+/// begins farther on.
+ReachWindow reachable_window(control::ArmKinematics& kin, const robot::RobotModel& model,
+                             const Pose& T_grasp, const Eigen::Vector3d& dir, double s0,
+                             double s_max, double step_m, double hover_m, double lift_m,
+                             control::JointVector prefer);
 
 /// Whether the open fingers of the hand `h_m` above the grasp `choice` keep `clearance_m` from
 /// the part of `type` at `T_base_part` while it comes `travel_m` along `dir` (base frame, unit)

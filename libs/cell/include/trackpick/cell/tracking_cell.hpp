@@ -41,6 +41,7 @@
 #include "trackpick/cell/pick_place.hpp"
 #include "trackpick/cell/run_summary.hpp"
 #include "trackpick/cell/static_cell.hpp"
+#include "trackpick/cell/track_planning.hpp"
 #include "trackpick/cell/track_support.hpp"
 #include "trackpick/control/arm_kinematics.hpp"
 #include "trackpick/control/motion_skills.hpp"
@@ -92,6 +93,10 @@ struct ContinuousLineConfig {
   double ready_after_sensor_m = 0.15;
   double ready_lateral_m = -0.22;
   double ready_height_m = 0.08;
+  /// The hand waits for a part (the rendezvous's hover) no farther upstream than this far
+  /// downstream of the light sensor [m], even where the part comes into reach sooner: a part
+  /// taken sooner is carried to a platform upstream over the parts that follow it
+  double meet_after_sensor_m = 0.0;
   /// After a place the arm goes straight on from above the platform, to the next part or the
   /// ready pose, rather than first back to the sequence's initial point
   bool skip_initial_after_place = false;
@@ -245,9 +250,16 @@ class TrackingCell : private BeltPartSensor {
   void set_line_member(LineMember* member) noexcept { member_ = member; }
 
  protected:
-  /// Belt coordinate up to which the part's grasp, hover and lift poses stay reachable when the
-  /// part (now at `s0`) moves along the belt.
-  double reachable_exit(const Pose& T_base_tool_grasp, double s0, double hover_m);
+  /// The stretch of belt over which the part's grasp, hover and lift poses stay reachable when the
+  /// part (now at `s0`) moves along the belt: from where it comes into reach (and no sooner than
+  /// the continuous line's meeting point) when the interception waits for it there
+  /// (waits_for_reach()), else from `s0` only (empty when `s0` is out of reach).
+  ReachWindow reachable_window(const Pose& T_base_tool_grasp, double s0, double hover_m);
+  /// Whether the interception can wait ahead of a part seen upstream of the arm's reach until the
+  /// part comes into it (eye to hand: the hand waits over the part's path); the eye-in-hand cell
+  /// follows the part from where it is.
+  /// The stop-at-sensor flows do not (their belt stands while the arm moves to the hover).
+  virtual bool waits_for_reach() const noexcept { return config_.continuous.enabled; }
   /// The hover height above the grasp for the part of `type` at `T_base_part` in `choice`: the
   /// configured one; where the part carried under the waiting hand would touch an open finger
   /// there (within hover_clearance_m), raised until the part's top is hover_clearance_m below the
@@ -291,8 +303,9 @@ class TrackingCell : private BeltPartSensor {
   /// Track and grasp the recognized part on the moving belt (the Kinect, eye to hand; the
   /// eye-in-hand cell overrides it with the wrist webcam).
   /// `part` is its number in the run (the recording's).
+  /// `window`: the stretch of belt it can be taken in (reachable_window()).
   virtual InterceptRun intercept_task(int part, const Pose& T_base_part,
-                                      const grasp::GraspChoice& choice, double s_exit);
+                                      const grasp::GraspChoice& choice, const ReachWindow& window);
   /// After a lift with the part, the belt stopped, before the place: the eye-in-hand cell's
   /// grasp check as a task for the flow to run (it may turn `plan`; its verdict goes into `rec`
   /// and `summary` once it finished); none in eye to hand. The references must outlive the task.
@@ -334,8 +347,9 @@ class TrackingCell : private BeltPartSensor {
     grasp::GraspChoice choice;
     PickPlace::PlacePlan plan;
     PickOutcome out;
-    double s_exit = 0;  ///< end of its window along the belt [m]
-    int true_id = -1;   ///< the true part (simulation), -1 unknown
+    double s_enter = 0;  ///< where its window begins along the belt (comes into reach) [m]
+    double s_exit = 0;   ///< end of its window along the belt [m]
+    int true_id = -1;    ///< the true part (simulation), -1 unknown
     TruePart truth;
     InterceptRun intercept;              ///< while it is intercepted
     std::unique_ptr<CellTask> sequence;  ///< while it is placed (or the arm goes home)
