@@ -35,6 +35,7 @@
 #include "trackpick/model/cell_config.hpp"
 #include "trackpick/model/parts.hpp"
 #include "trackpick/robot/data_path.hpp"
+#include "trackpick/robot/model.hpp"
 #include "trackpick/simcell/sim_backend.hpp"
 
 extern char** environ;
@@ -316,7 +317,15 @@ line::CoordinatorConfig line_config(const Shared& s, const LineArgs& a,
 
 // a plant's command on rt/trackpick/command to the line: pause, resume, start and speed go to every
 // robot (rt/trackpick/line/command), stop ends the line as Ctrl-C does; the rest is refused
-void relay_plant_command(dds::LineBus* bus, const std::string& command, double value) {
+// the arm's own tool speed, the bound of a plant's speed command (0: not given, or no arm)
+double arm_tool_speed(const std::string& cell_file) {
+  const model::CellConfig cell = model::load_cell_config(cell_file);
+  if (cell.robot_file.empty()) return 0.0;
+  return robot::load_robot((fs::path(cell.data_dir) / cell.robot_file).string()).max_tool_speed;
+}
+
+void relay_plant_command(dds::LineBus* bus, const std::string& command, double value,
+                         double arm_tool_speed_mps) {
   if (command == "stop") {
     if (!g_line_stop.exchange(true)) spdlog::info("line: stop command: the line ends");
     return;
@@ -326,9 +335,11 @@ void relay_plant_command(dds::LineBus* bus, const std::string& command, double v
                  command);
     return;
   }
-  if (command == "speed" && (!(value >= 0.0) || !std::isfinite(value))) {
-    spdlog::warn("line: speed command refused: {} m/s", value);
-    return;
+  if (command == "speed") {
+    if (const std::string why = cell::speed_refusal(value, arm_tool_speed_mps); !why.empty()) {
+      spdlog::warn("line: speed command refused: {}", why);
+      return;
+    }
   }
   if (!bus) return;
   try {
@@ -451,8 +462,9 @@ const app::CommandRegistrar line_reg(30, [](CLI::App& root) {
     line::Coordinator coordinator(c);
     dds::LineBus::Handlers handlers = coordinator.handlers();
     std::atomic<dds::LineBus*> relay{nullptr};  // a plant's commands, relayed to every robot
-    handlers.plant_command = [&relay](const std::string& command, double value) {
-      relay_plant_command(relay.load(), command, value);
+    const double arm_speed = arm_tool_speed(cell_file);
+    handlers.plant_command = [&relay, arm_speed](const std::string& command, double value) {
+      relay_plant_command(relay.load(), command, value, arm_speed);
     };
     dds::LineBus bus({static_cast<std::uint32_t>(s.domain), dds_uri}, handlers);
     relay.store(&bus);

@@ -69,9 +69,8 @@ void take_command(const dds::CellCommand& c, std::atomic<bool>& stop, cell::RunC
     if (control.paused()) spdlog::info("dds: {} command: the cell takes parts", c.command);
     control.resume();
   } else if (c.command == "speed") {
-    if (!(c.value >= 0.0 && c.value <= arm_tool_speed_mps)) {
-      spdlog::warn("dds: speed command refused: {} m/s out of 0..{} m/s (0: the arm's own)",
-                   c.value, arm_tool_speed_mps);
+    if (const std::string why = cell::speed_refusal(c.value, arm_tool_speed_mps); !why.empty()) {
+      spdlog::warn("dds: speed command refused: {}", why);
     } else if (c.value != control.tool_speed()) {
       (void)control.set_tool_speed(c.value);
       spdlog::info("dds: speed command: transfers capped at {:.3f} m/s from the next motion",

@@ -69,6 +69,18 @@ TEST(RunControl, TheSpeedCommandCapsTheTransfersFromTheNextMotion) {
   EXPECT_DOUBLE_EQ(b.tool_speed_limit(), 0.2);
 }
 
+// the one rule of the cell's and the line's speed commands: 0 (the arm's own) up to the arm's own
+TEST(RunControl, ASpeedCommandIsTakenFromZeroUpToTheArmsOwnSpeed) {
+  for (double v : {0.0, 0.05, 0.5}) EXPECT_EQ(tc::speed_refusal(v, 0.5), "") << v;
+  EXPECT_NE(tc::speed_refusal(0.51, 0.5).find("out of 0..0.5 m/s"), std::string::npos);
+  for (double v : {-0.1, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    SCOPED_TRACE(v);
+    EXPECT_NE(tc::speed_refusal(v, 0.5).find("is not a tool speed"), std::string::npos);
+    EXPECT_NE(tc::speed_refusal(v, 0.0), "");
+  }
+  EXPECT_EQ(tc::speed_refusal(3.0, 0.0), "");  // the arm's own not known: the cell holds the cap
+}
+
 TEST(PauseHold, CountsEachHoldOnceAndItsCellTime) {
   tc::RunControl control;
   tc::RunSummary s;

@@ -116,6 +116,19 @@ std::vector<std::string> PeerProcess::read_lines(double quiet_s) {
   return lines;
 }
 
+bool PeerProcess::wait_exit(double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (pid_ > 0) {
+    if (waitpid(pid_, nullptr, WNOHANG) == pid_) {
+      pid_ = -1;
+      break;
+    }
+    if (std::chrono::steady_clock::now() >= end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
 void PeerProcess::kill() {
   if (pid_ <= 0) return;
   ::kill(pid_, SIGKILL);

@@ -29,6 +29,9 @@ class PeerProcess {
   std::vector<std::string> read_lines(double quiet_s);
   /// Kill at once (SIGKILL) and reap.
   void kill();
+  /// Wait up to `timeout_s` for the peer to end by itself (e.g. after "exit") and reap it: once
+  /// true, every socket it held is closed. False when it still runs.
+  bool wait_exit(double timeout_s);
   bool alive() const noexcept { return pid_ > 0; }
 
  private:

@@ -302,9 +302,12 @@ TEST_F(RobotiqPeer, DisconnectDuringAMotionIsANamedFault) {
   // latched: further cycles keep reporting the fault, nothing blocks
   EXPECT_EQ(gripper_->read(monotonic_ns(), 0.001), Result::kFault);
   EXPECT_EQ(gripper_->write(monotonic_ns(), 0.001), Result::kFault);
-  // the gripper is gone: a reset cannot reconnect and says so
+  // the gripper is gone (its process ended, its listening socket closed with it): a reset cannot
+  // reconnect and says so
+  ASSERT_TRUE(peer_->wait_exit(5.0));
   EXPECT_EQ(gripper_->reset_fault(), Result::kFault);
-  EXPECT_NE(gripper_->fault_message().find("cannot connect"), std::string::npos);
+  EXPECT_NE(gripper_->fault_message().find("cannot connect"), std::string::npos)
+      << gripper_->fault_message();
 }
 
 TEST_F(RobotiqPeer, MalformedReplyIsANamedFault) {

@@ -91,11 +91,13 @@ void RobotMember::on_command(const std::string& command, double value) {
     control_.resume();
     if (state_ == "paused") state_ = "running";
   } else if (command == "speed") {
-    if (value != control_.tool_speed() && control_.set_tool_speed(value))
+    // the line checked the value against the arm (relay_plant_command); its cell holds the cap to
+    // the arm's own speed besides
+    if (const std::string why = cell::speed_refusal(value, 0.0); !why.empty())
+      spdlog::warn("line robot {}: speed command refused: {}", robot_, why);
+    else if (value != control_.tool_speed() && control_.set_tool_speed(value))
       spdlog::info("line robot {}: speed command: transfers capped at {} m/s (0: the arm's own)",
                    robot_, value);
-    else if (!(value >= 0.0) || !std::isfinite(value))
-      spdlog::warn("line robot {}: speed command refused: {} m/s", robot_, value);
   } else {
     spdlog::warn("line robot {}: command '{}' refused", robot_, command);
   }

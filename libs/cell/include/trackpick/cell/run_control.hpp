@@ -10,6 +10,7 @@
 /// passes while the cell holds are missed with the cause `paused`.
 #include <atomic>
 #include <cmath>
+#include <string>
 
 namespace trackpick::cell {
 
@@ -41,6 +42,11 @@ class RunControl {
   std::atomic<double> tool_speed_{0.0};
   mutable std::atomic<bool> holding_{false};  // the cell's answer, not a command
 };
+
+/// Why an operator's speed command of `v_mps` is refused for an arm whose own tool speed is
+/// `arm_mps` (0: not known), "" when it is taken: the one rule of the cell's and the line's
+/// command topics — a speed from 0 (the arm's own) up to the arm's own.
+std::string speed_refusal(double v_mps, double arm_mps);
 
 /// The effective cap: the arm's own `arm_mps`, lowered by the control's speed (nullptr: none).
 inline double capped_tool_speed(double arm_mps, const RunControl* control) noexcept {
