@@ -439,6 +439,18 @@ bool match_or_solve(const DofInput& in, Interface interface, const Profile& brak
   return true;
 }
 
+// a start inside the limits from which ramping a to zero at full jerk ends within the velocity
+// limits: brake_position() pushes nothing for it even when every overshoot counts (its tests
+// carry tolerances on top of these), so the alternative brake of a start that only looks like
+// overshooting is empty and need not be built
+bool brake_free(const DofInput& in) {
+  if (!(in.a0 <= in.amax && in.a0 >= in.amin && in.v0 <= in.vmax && in.v0 >= in.vmin)) return false;
+  const double vz = in.a0 * in.a0 / (2.0 * in.jmax);
+  if (in.a0 > 0.0) return in.v0 + vz <= in.vmax;
+  if (in.a0 < 0.0) return in.v0 - vz >= in.vmin;
+  return true;
+}
+
 }  // namespace
 
 bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked) noexcept {
@@ -459,7 +471,11 @@ bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked
   if (interface == Interface::Position) {
     // brake only where the start is outside the limits; a velocity overshoot that looks
     // inevitable may still be avoided by reaching the target first, so that brake comes second
-    brake_position(in, w.brake, false);
+    if (brake_free(in)) {
+      w.brake.reset(in.p0, in.v0, in.a0);
+    } else {
+      brake_position(in, w.brake, false);
+    }
   } else {
     brake_velocity(in, w.brake);
   }
@@ -474,7 +490,7 @@ bool step1(const DofInput& in_raw, Interface interface, DofWork& w, bool blocked
       s = w.brake.end();
       w.n_cand =
           position_step1(in, s, w.cand.data(), DofWork::kMaxCand, true, blocked, &off_family);
-    } else if (blocked) {
+    } else if (blocked && !brake_free(in)) {
       // direct motions that avoid an inevitable-looking overshoot keep a > 0 throughout and so
       // are bounded in duration; longer durations need the brake first
       brake_position(in, w.alt_brake, true);
