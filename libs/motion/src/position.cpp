@@ -1267,6 +1267,69 @@ double monotone_root(const G& g, double a, double b, double ga, double gb) {
   return x;
 }
 
+// The root of f when [lo, hi] is one run (f non-decreasing), HUGE_VAL when there is none (f of
+// one sign). Started from the mean velocity the duration asks for, (pt - p0) / T, which lies in
+// the root's piece on most problems (98 % of the high-limits set's, where both halves mostly
+// hold plateaus), then bracketed by the end on the root's side (f at the other end has the
+// start's sign, by the monotony). Newton steps, exact where both halves hold plateaus: f is a
+// quadratic of vp there (f'' = dt3/dvp, constant on the piece), so one step lands on the root.
+// Ends, like monotone_root(), where it evaluated last (`last`, reused by try_vp()).
+double one_run_root(const CruiseProblem& P, double lo, double hi, CruiseEval& e_lo,
+                    CruiseEval& e_hi, CruiseEval& last, double& last_vp) {
+  double x = std::clamp((P.pt - P.p0) / P.T, lo, hi);
+  double a = lo, b = hi;
+  const double scale = std::max({1.0, std::abs(lo), std::abs(hi)});
+  for (int it = 0; it < 80; ++it) {
+    last = P.at_vp(x);
+    last_vp = x;
+    const double g = last.f;
+    if (g == 0.0) return x;
+    if (it == 0) {
+      // the end on the root's side brackets it (or shows there is none)
+      if (g < 0.0) {
+        P.add_f(e_hi, hi);
+        if (e_hi.f < 0.0) return HUGE_VAL;
+        if (e_hi.f == 0.0) {
+          last = e_hi;
+          last_vp = hi;
+          return hi;
+        }
+      } else {
+        P.add_f(e_lo, lo);
+        if (e_lo.f > 0.0) return HUGE_VAL;
+        if (e_lo.f == 0.0) {
+          last = e_lo;
+          last_vp = lo;
+          return lo;
+        }
+      }
+    }
+    if (g < 0.0) {
+      a = x;
+    } else {
+      b = x;
+    }
+    const double d = last.t3 + 0.5 * (last.h1.r2 + last.h2.r1);
+    const bool newton = d > 0.0 && std::isfinite(d);
+    double xn = 0.5 * (a + b);
+    if (newton) {
+      xn = x - g / d;
+      if (last.h1.plat > 0.0 && last.h2.plat > 0.0) {
+        // g + d u + (s / 2) u^2 = 0, the root nearest u = 0 (the one Newton's step approximates)
+        const double sl = CruiseProblem::t3_slope(last);
+        const double disc = d * d - 2.0 * sl * g;
+        if (disc >= 0.0) xn = x - 2.0 * g / (d + std::sqrt(disc));
+      }
+    }
+    const bool inside = xn > a && xn < b;
+    if (newton && std::abs(xn - x) <= 1e-16 * scale) return x;
+    if (!inside) xn = 0.5 * (a + b);
+    if (std::abs(xn - x) <= 1e-16 * scale || std::abs(b - a) <= 4e-16 * scale) return xn;
+    x = xn;
+  }
+  return x;
+}
+
 bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   const CruiseProblem P{s.p, s.v, s.a, in.pt, in.vt, in.at, in.jmax, in.amax, -in.amin, T};
   const double J = P.J, lo = in.vmin, hi = in.vmax;
@@ -1287,8 +1350,8 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   if (vm_bp) bp[nb++] = vm;
   if (u2 > lo && u2 < hi && u2 > u1) bp[nb++] = u2;
   bp[nb++] = hi;
-  // the ends with f (the usual brackets of a run)
-  const CruiseEval e_lo = P.at_vp(lo), e_hi = P.at_vp(hi);
+  // the ends (their f only where a bracket needs it)
+  CruiseEval e_lo = P.at_vp(lo, false), e_hi = P.at_vp(hi, false);
   // the root search ends where it evaluated f last: try_vp() reuses that evaluation
   CruiseEval last;
   double last_vp = HUGE_VAL;
@@ -1304,6 +1367,7 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
     d = CruiseProblem::t3_slope(e);
   };
   auto try_vp = [&](double vp) {
+    if (vp == HUGE_VAL) return false;
     const CruiseEval e = vp == last_vp ? last : P.at_vp(vp);
     // a true root only: accept()'s absolute position tolerance is loose for micro-scale motions
     const double scale =
@@ -1328,7 +1392,9 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   // t3 rises towards each half's direction switch and is convex between them, so its minima
   // lie at lo, hi and vm: t3 >= 0 there makes [lo, hi] one run (the switches need no evaluation)
   if (e_lo.t3 >= 0.0 && e_hi.t3 >= 0.0 && (!vm_bp || P.at_vp(vm, false).t3 >= 0.0))
-    return try_run(lo, hi);
+    return try_vp(one_run_root(P, lo, hi, e_lo, e_hi, last, last_vp));
+  P.add_f(e_lo, lo);
+  P.add_f(e_hi, hi);
   double t3[5];
   t3[0] = e_lo.t3;
   t3[nb - 1] = e_hi.t3;
