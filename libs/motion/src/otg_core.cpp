@@ -113,7 +113,7 @@ int velocity_min(const DofInput& in, const KinState& s, Candidate* out) {
     if (lower && !(al < 0.0)) continue;  // a double root is the upper one
     const double a0 = e.a0, at = e.at, A = e.A;
     Candidate& c = out[n];
-    c = Candidate{};
+    c.clear();
     if (al > A) {
       c.t[0] = (A - a0) / J;
       c.t[1] = (e.dv - (2 * A * A - a0 * a0 - at * at) / (2 * J)) / A;
@@ -160,7 +160,7 @@ bool velocity_fixed(const DofInput& in, const KinState& s, double T, Candidate& 
       if (al > in.amax * (1 + 1e-12) || al < in.amin * (1 + 1e-12)) continue;
       const double t1 = s1 * (al - a0) / J, t3 = s2 * (at - al) / J, t2 = T - t1 - t3;
       if (t1 < -tol || t3 < -tol || t2 < -tol) continue;
-      out = Candidate{};
+      out.clear();
       out.t = {std::max(0.0, t1), std::max(0.0, t2), std::max(0.0, t3), 0, 0, 0, 0};
       out.j = {s1 * J, 0.0, s2 * J, 0, 0, 0, 0};
       out.duration = T;
@@ -180,7 +180,8 @@ bool velocity_fixed(const DofInput& in, const KinState& s, double T, Candidate& 
 }
 
 // brake prefix, then the candidate's phases (only the used part of the brake is copied: nothing
-// reads a profile beyond its n phases)
+// reads a profile beyond its n phases); a candidate's integrated end states are copied, with the
+// duration summed in Profile::push()'s order (the same bits)
 void build(const Profile& brake, const Candidate& c, Profile& out) {
   out.reset(brake.p[0], brake.v[0], brake.a[0]);
   for (std::size_t k = 0; k < brake.n; ++k) {
@@ -193,7 +194,26 @@ void build(const Profile& brake, const Candidate& c, Profile& out) {
   out.n = brake.n;
   out.n_brake = brake.n_brake;
   out.duration = brake.duration;
-  for (int i = 0; i < 7; ++i) out.push(c.t[i], c.j[i]);
+  if (c.orient == 0.0) {
+    for (int i = 0; i < 7; ++i) out.push(c.t[i], c.j[i]);
+    return;
+  }
+  std::size_t n = brake.n;
+  double duration = brake.duration;
+  const double o = c.orient;
+  for (int i = 0; i < 7; ++i) {
+    const double dt = c.t[i];
+    if (!(dt > 0.0)) continue;
+    out.t[n] = dt;
+    out.j[n] = c.j[i];
+    out.p[n + 1] = o * c.pe[i];
+    out.v[n + 1] = o * c.ve[i];
+    out.a[n + 1] = o * c.ae[i];
+    duration += dt;
+    ++n;
+  }
+  out.n = n;
+  out.duration = duration;
 }
 
 bool finite(double x) { return std::isfinite(x); }
@@ -321,7 +341,7 @@ bool velocity_fixed_monotone(const DofInput& in, const KinState& s, double T, Ca
     const double t1 = std::abs(al - a0) / J, t3 = std::abs(at - al) / J;
     const double t2 = T - t1 - t3;
     if (t2 < -1e-12 * (1.0 + T)) return false;
-    out = Candidate{};
+    out.clear();
     out.t = {t1, std::max(0.0, t2), t3, 0, 0, 0, 0};
     out.j = {al >= a0 ? J : -J, 0.0, at >= al ? J : -J, 0, 0, 0, 0};
     out.duration = T;
@@ -362,7 +382,10 @@ int sort_unique(Candidate* c, int n) {
   }
   int m = n > 0 ? 1 : 0;
   for (int i = 1; i < n; ++i) {
-    if (c[i].duration - c[m - 1].duration > 1e-9 * (1.0 + c[i].duration)) c[m++] = c[i];
+    if (c[i].duration - c[m - 1].duration > 1e-9 * (1.0 + c[i].duration)) {
+      if (m != i) c[m] = c[i];
+      ++m;
+    }
   }
   return m;
 }

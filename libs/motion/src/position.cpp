@@ -174,6 +174,10 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
   const double vtol = 1e-12 * (1.0 + std::max(c.V, -c.Vmin));
   const double atol = 1e-12 * (1.0 + std::max(c.A, c.Am));
   const double a_hi = c.A + atol, a_lo = -c.Am - atol, v_hi = c.V + vtol, v_lo = c.Vmin - vtol;
+  if (s.n >= s.cap) return false;
+  // the slot the candidate takes if accepted: the end states of the phases with dt > 0 are
+  // written there on the way (oriented; build() turns them back)
+  Candidate& cd = s.out[s.n];
   double p = c.p0, v = c.v0, a = c.a0, duration = 0.0, vpk = std::abs(c.v0);
 #pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
@@ -182,6 +186,9 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
     const double jerk = pat[i] * c.J;
     double p1, v1, a1;
     integrate_phase(p, v, a, dt, jerk, p1, v1, a1);
+    cd.pe[i] = p1;
+    cd.ve[i] = v1;
+    cd.ae[i] = a1;
     duration += dt;
     if (a1 > a_hi || a1 < a_lo || v1 > v_hi || v1 < v_lo) return false;
     if (pat[i] != 0) {  // jerk != 0, known at compile time
@@ -202,8 +209,7 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
     return false;
   if (std::abs(v - c.vt) > 1e-9 * (1.0 + std::abs(c.vt) + std::abs(c.v0))) return false;
   if (std::abs(a - c.at) > 1e-11 * (1.0 + std::abs(c.at) + c.A)) return false;
-  if (s.n >= s.cap) return false;
-  Candidate& cd = s.out[s.n++];
+  ++s.n;
   cd.duration = duration;
   // (orient and the pattern are +-1 or 0: the same bits as their product with J, signed zeros too)
   const double oj = c.orient * c.J;
@@ -212,6 +218,7 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
     cd.t[i] = t[i];
     cd.j[i] = pat[i] == 0 ? 0.0 * oj : pat[i] > 0 ? oj : -oj;
   }
+  cd.orient = c.orient;
   return true;
 }
 
@@ -1625,7 +1632,7 @@ bool single_ramp(const DofInput& in, const KinState& s, Sink& sink, double& afte
   }
   if (vhi > in.vmax + vtol || vlo < in.vmin - vtol) return false;
   Candidate& c = sink.out[sink.n++];
-  c = Candidate{};
+  c.clear();
   c.t[0] = t;
   c.j[0] = jerk;
   c.duration = t;
@@ -1673,12 +1680,12 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
                          std::abs(s.v - in.vt) <= 1e-15 * (1.0 + std::abs(in.vt)) &&
                          std::abs(s.a - in.at) <= 1e-15 * (1.0 + std::abs(in.at));
   if (at_target && std::abs(s.v) + std::abs(s.a) == 0.0) {
-    out[0] = Candidate{};
+    out[0].clear();
     return 1;
   }
   if (at_target) {
     // at the target but moving: zero duration, or a loop that returns to the same state
-    out[0] = Candidate{};
+    out[0].clear();
     if (!loops) return 1;
     Sink loop{out + 1, cap - 1};
     for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), loop);
@@ -1748,7 +1755,7 @@ double scaled_min(const DofInput& in, const KinState& s, double lambda, Candidat
 bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& out,
                     bool allow_fallback) {
   if (s.p == in.pt && s.v == 0.0 && s.a == 0.0 && in.vt == 0.0 && in.at == 0.0) {
-    out = Candidate{};  // at rest on the target: stay
+    out.clear();  // at rest on the target: stay
     out.t[3] = T;
     out.duration = T;
     return true;

@@ -69,6 +69,19 @@ struct Candidate {
   double duration = 0.0;
   std::array<double, 7> t{};
   std::array<double, 7> j{};
+  /// The checked integration's end state of each phase with t > 0 (others not written), times
+  /// `orient` (+-1; 0: no end states, build() integrates t and j): the same bits as
+  /// Profile::push() from the same start (the negation is exact, as is the integration's symmetry
+  /// under it), so a profile is built by copying them.
+  double orient = 0.0;
+  std::array<double, 7> pe, ve, ae;
+  /// An empty candidate (what Candidate{} gives, without zeroing the end states).
+  void clear() noexcept {
+    duration = 0.0;
+    t = {};
+    j = {};
+    orient = 0.0;
+  }
 };
 
 /// Scratch and result of one DoF's step 1.
