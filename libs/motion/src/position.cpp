@@ -522,9 +522,9 @@ struct S1None {
     coef[2] = P[1] * P[1] - q00 - q02 * C - q20 * C;
     coef[3] = P[0] * P[3] + P[3] * P[0];
     coef[4] = P[1] * P[3] + P[3] * P[1] - q02 - q20 - q22 * C;
-    coef[5] = 0.0;
-    coef[6] = P[3] * P[3] - q22;
-    return 6;
+    // coef[5] = 0 and coef[6] = P3^2 - Q2^2 = 0 exactly (P3 = 1/J^2 = -Q2): a quartic, which the
+    // isolation's dropping of negligible leading terms found every time
+    return 4;
   }
   template <class T>
   void dur(const Ctx& c, const T& x, const T& w, const T&, T* t) const {
