@@ -82,30 +82,34 @@ double solve_bracket(const double* c, int deg, double a, double b, double fa, do
 
 int roots_tol(const double* c_in, int deg, double lo, double hi, double* out, int cap, double tol);
 
+// no root on [lo, hi] when |f(mid)| exceeds the Taylor bound of |f - f(mid)| over the interval
+// (most family polynomials have no root in their domain)
+template <int D>
+bool excluded(const double* c, int deg_rt, double lo, double hi) {
+  const int deg = degree<D>(deg_rt);
+  double b[kMaxDeg + 1];
+  for (int i = 0; i <= deg; ++i) b[i] = c[i];
+  const double mid = 0.5 * (lo + hi), r = 0.5 * (hi - lo);
+#pragma GCC unroll 6
+  for (int k = 0; k < deg; ++k) {
+#pragma GCC unroll 6
+    for (int i = deg - 1; i >= k; --i) b[i] += mid * b[i + 1];
+  }
+  double bound = 0.0, rp = 1.0;
+  for (int k = 1; k <= deg; ++k) {
+    rp *= r;
+    bound += std::abs(b[k]) * rp;
+  }
+  return std::abs(b[0]) - bound > 1e-12 * (std::abs(b[0]) + bound);
+}
+
 // roots_tol() after the leading terms were dropped: degree D >= 3 (or D = 0, run-time deg >= 3);
-// big: the largest term's magnitude on [lo, hi]
+// big: the largest term's magnitude on [lo, hi]; tested: excluded() is known false already
 template <int D>
 int roots_body(const double* c, int deg_rt, double lo, double hi, double* out, int cap, double tol,
-               double big) {
+               double big, bool tested = false) {
   const int deg = degree<D>(deg_rt);
-  {
-    // no root when |f(mid)| exceeds the Taylor bound of |f - f(mid)| over the interval (most
-    // family polynomials have no root in their domain)
-    double b[kMaxDeg + 1];
-    for (int i = 0; i <= deg; ++i) b[i] = c[i];
-    const double mid = 0.5 * (lo + hi), r = 0.5 * (hi - lo);
-#pragma GCC unroll 6
-    for (int k = 0; k < deg; ++k) {
-#pragma GCC unroll 6
-      for (int i = deg - 1; i >= k; --i) b[i] += mid * b[i + 1];
-    }
-    double bound = 0.0, rp = 1.0;
-    for (int k = 1; k <= deg; ++k) {
-      rp *= r;
-      bound += std::abs(b[k]) * rp;
-    }
-    if (std::abs(b[0]) - bound > 1e-12 * (std::abs(b[0]) + bound)) return 0;
-  }
+  if (!tested && excluded<D>(c, deg, lo, hi)) return 0;
   int n = 0;
   // critical points from the derivative
   double d[kMaxDeg + 1];
@@ -183,6 +187,11 @@ int roots_final(const double* c, int deg, double lo, double hi, double* out, int
 template <int D>
 int roots_drop(const double* c, int deg_rt, double lo, double hi, double* out, int cap,
                double tol) {
+  // the exclusion test first, on the polynomial as given (it ends most searches, which then need
+  // no magnitudes): negligible leading terms change f by 1e-15 of its largest term at most
+  if constexpr (D >= 3) {
+    if (excluded<D>(c, D, lo, hi)) return 0;
+  }
   int deg = degree<D>(deg_rt);
   const double m = std::max({1.0, std::abs(lo), std::abs(hi)});
   double big = 0.0, md = 1.0;  // md = m^deg
@@ -200,7 +209,7 @@ int roots_drop(const double* c, int deg_rt, double lo, double hi, double* out, i
   }
   // (the degree as given, the usual case: straight to its body)
   if constexpr (D >= 3) {
-    if (deg == D) return roots_body<D>(c, D, lo, hi, out, cap, tol, big);
+    if (deg == D) return roots_body<D>(c, D, lo, hi, out, cap, tol, big, true);
   }
   return roots_final(c, deg, lo, hi, out, cap, tol, big);
 }
