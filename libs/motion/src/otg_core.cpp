@@ -701,7 +701,7 @@ Result plan(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* 
   if (opt.sync == Synchronization::None) {
     for (std::size_t i = 0; i < n; ++i) {
       double Ti = std::max(work[i].t_min, opt.min_duration);
-      Ti = next_realizable(&work[i], 1, Ti, opt);
+      if (opt.discrete) Ti = next_realizable(&work[i], 1, Ti, opt);  // (no blocked intervals)
       if (!step2(in[i], opt.interface, work[i], Ti, out[i])) {
         err.dof = static_cast<int>(i);
         return Result::ErrorNumerical;
@@ -714,8 +714,9 @@ Result plan(const DofInput* in, std::size_t n, const PlanOptions& opt, DofWork* 
     return Result::Working;
   }
   // time synchronization: the smallest common realizable duration; if a DoF's step 2 still
-  // fails there (numerically), try the next candidate durations of all DoFs
-  T = next_realizable(work, n, T, opt);
+  // fails there (numerically), try the next candidate durations of all DoFs (a single DoF has no
+  // blocked intervals: without discretization its minimum is realizable as it is)
+  if (n > 1 || opt.discrete) T = next_realizable(work, n, T, opt);
   for (int attempt = 0; attempt < 8; ++attempt) {
     std::size_t failed = n;
     for (std::size_t i = 0; i < n; ++i) {
