@@ -93,4 +93,25 @@ inline constexpr int kMaxDeg = 4 * kE + 4;
 // ascending order and returns their number. Double roots (tangencies) are reported once.
 int real_roots(const double* c, int deg, double lo, double hi, double* out, int cap);
 
+/// No root of the degree-D polynomial c on [lo, hi]: |f(mid)| exceeds the Taylor bound of
+/// |f - f(mid)| over the interval (real_roots()' first test; inline, so that the many searches it
+/// ends need no call)
+template <int D>
+inline bool taylor_excludes(const double* c, double lo, double hi) {
+  double b[D + 1];
+  for (int i = 0; i <= D; ++i) b[i] = c[i];
+  const double mid = 0.5 * (lo + hi), r = 0.5 * (hi - lo);
+#pragma GCC unroll 6
+  for (int k = 0; k < D; ++k) {
+#pragma GCC unroll 6
+    for (int i = D - 1; i >= k; --i) b[i] += mid * b[i + 1];
+  }
+  double bound = 0.0, rp = 1.0;
+  for (int k = 1; k <= D; ++k) {
+    rp *= r;
+    bound += std::abs(b[k]) * rp;
+  }
+  return std::abs(b[0]) - bound > 1e-12 * (std::abs(b[0]) + bound);
+}
+
 }  // namespace trackpick::motion::detail

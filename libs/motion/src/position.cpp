@@ -313,14 +313,20 @@ template <class F>
 #pragma GCC diagnostic pop
 #endif
   if (deg < 0) return 0;
+  // (the quartics' exclusion test inline: it ends most of their searches, real_roots() repeats
+  // it for the others)
+  auto search = [&](double a, double b, double* out, int cap) {
+    if (deg == 4 && b >= a && taylor_excludes<4>(coef, a, b)) return 0;
+    return real_roots(coef, deg, a, b, out, cap);
+  };
   int nr = 0;
   if (rlo > lo) {
-    nr = real_roots(coef, deg, rlo, hi, roots, kMaxDeg);
+    nr = search(rlo, hi, roots, kMaxDeg);
   } else if (gap > 0.0 && (-gap > lo || gap < hi)) {
-    if (-gap > lo) nr = real_roots(coef, deg, lo, std::min(-gap, hi), roots, kMaxDeg);
-    if (gap < hi) nr += real_roots(coef, deg, std::max(gap, lo), hi, roots + nr, kMaxDeg - nr);
+    if (-gap > lo) nr = search(lo, std::min(-gap, hi), roots, kMaxDeg);
+    if (gap < hi) nr += search(std::max(gap, lo), hi, roots + nr, kMaxDeg - nr);
   } else {
-    nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
+    nr = search(lo, hi, roots, kMaxDeg);
   }
   return nr;
 }

@@ -83,9 +83,11 @@ double solve_bracket(const double* c, int deg, double a, double b, double fa, do
 int roots_tol(const double* c_in, int deg, double lo, double hi, double* out, int cap, double tol);
 
 // no root on [lo, hi] when |f(mid)| exceeds the Taylor bound of |f - f(mid)| over the interval
-// (most family polynomials have no root in their domain)
+// (most family polynomials have no root in their domain): taylor_excludes() for a degree known
+// at compile time, the same loops for the run-time degree
 template <int D>
 bool excluded(const double* c, int deg_rt, double lo, double hi) {
+  if constexpr (D > 0) return taylor_excludes<D>(c, lo, hi);
   const int deg = degree<D>(deg_rt);
   double b[kMaxDeg + 1];
   for (int i = 0; i <= deg; ++i) b[i] = c[i];
