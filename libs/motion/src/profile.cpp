@@ -6,15 +6,6 @@
 
 namespace trackpick::motion {
 
-void Profile::reset(double p0, double v0, double a0) noexcept {
-  n = 0;
-  n_brake = 0;
-  duration = 0.0;
-  p[0] = p0;
-  v[0] = v0;
-  a[0] = a0;
-}
-
 KinState Profile::at(double time) const noexcept {
   double tl = std::max(0.0, time);
   for (std::size_t i = 0; i < n; ++i) {

@@ -44,7 +44,14 @@ struct Profile {
   double duration = 0.0;                   ///< total duration [s]
 
   /// Resets to an empty profile starting at (p0, v0, a0).
-  void reset(double p0, double v0, double a0) noexcept;
+  void reset(double p0, double v0, double a0) noexcept {
+    n = 0;
+    n_brake = 0;
+    duration = 0.0;
+    p[0] = p0;
+    v[0] = v0;
+    a[0] = a0;
+  }
   /// Appends a phase (ignored when dt <= 0) and integrates its end state.
   void push(double dt, double jerk) noexcept {
     if (!(dt > 0.0) || n >= kMaxPhases) return;
