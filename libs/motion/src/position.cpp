@@ -763,30 +763,6 @@ void s1_vel(const Ctx& c, Sink& sink) {
     t[0] = (a1 - c.a0) / J;
     t[2] = a1 / J;
   }
-  for (int i = 0; i < 3; ++i) t[i] = std::max(0.0, t[i]);
-  // a cruise clearly negative (the usual case) is rejected from the halves' displacements
-  // written out, before the exact integration below (their rounding is far below the margin)
-  auto half = [&](double v, double a, double r1, double plat, double r2, double j) {
-    double p = r1 * (v + r1 * (0.5 * a + r1 * (j / 6.0)));
-    v += r1 * (a + r1 * (0.5 * j));
-    a += j * r1;
-    p += plat * (v + plat * (0.5 * a));
-    v += plat * a;
-    return p + r2 * (v + r2 * (0.5 * a - r2 * (j / 6.0)));
-  };
-  const double d1 = half(c.v0, c.a0, t[0], t[1], t[2], J);
-  {
-    // the first half alone, when the second cannot help: its velocity never falls below
-    // vt - at^2/2J (at > 0) or vt, and where that is at least 2.1e-10 V the second half adds a
-    // displacement above its share (2e-10 V per second) of the margin below, so a first half that
-    // alone passes the target beyond the margin is rejected by the test below too
-    const double vlow2 = c.at > 0.0 ? c.vt - c.at * c.at / (2.0 * J) : c.vt;
-    if (vlow2 >= 2.1e-10 * c.V) {
-      const double sum1 = t[0] + t[1] + t[2];
-      const double rnd1 = 2e-12 * (std::abs(c.p0) + std::abs(c.pt) + std::abs(d1));
-      if ((c.pt - c.p0 - d1) / c.V < -2e-10 * (1.0 + sum1) - rnd1 / c.V) return;
-    }
-  }
   // second half (V, 0) -> (vt, at): \ valley / .
   double q2 = J * (c.V - c.vt) + c.at * c.at / 2.0;
   if (q2 < 0.0 && q2 > -1e-12 * (J * std::abs(c.V) + c.at * c.at)) q2 = 0.0;  // target at V
@@ -802,9 +778,20 @@ void s1_vel(const Ctx& c, Sink& sink) {
     t[4] = -a2 / J;
     t[6] = (c.at - a2) / J;
   }
-  for (int i = 4; i < 7; ++i) t[i] = std::max(0.0, t[i]);
+  for (double& e : t) e = std::max(0.0, e);
   {
-    const double d2 = half(c.V, 0.0, t[4], t[5], t[6], -J);
+    // a cruise clearly negative (the usual case) is rejected from the halves' displacements
+    // written out, before the exact integration below (their rounding is far below the margin)
+    auto half = [&](double v, double a, double r1, double plat, double r2, double j) {
+      double p = r1 * (v + r1 * (0.5 * a + r1 * (j / 6.0)));
+      v += r1 * (a + r1 * (0.5 * j));
+      a += j * r1;
+      p += plat * (v + plat * (0.5 * a));
+      v += plat * a;
+      return p + r2 * (v + r2 * (0.5 * a - r2 * (j / 6.0)));
+    };
+    const double d1 = half(c.v0, c.a0, t[0], t[1], t[2], J),
+                 d2 = half(c.V, 0.0, t[4], t[5], t[6], -J);
     double sum = 0.0;
     for (int i = 0; i < 7; ++i) sum += t[i];
     const double rnd = 1e-12 * (std::abs(c.p0) + std::abs(c.pt) + std::abs(d1) + std::abs(d2));
