@@ -1282,11 +1282,11 @@ double monotone_root(const G& g, double a, double b, double ga, double gb) {
 
 // The root of f when [lo, hi] is one run (f non-decreasing), HUGE_VAL when there is none (f of
 // one sign). Started from the mean velocity the duration asks for, (pt - p0) / T, which lies in
-// the root's piece on most problems (98 % of the high-limits set's, where both halves mostly
-// hold plateaus), then bracketed by the end on the root's side (f at the other end has the
-// start's sign, by the monotony). Newton steps, exact where both halves hold plateaus: f is a
-// quadratic of vp there (f'' = dt3/dvp, constant on the piece), so one step lands on the root.
-// Ends, like monotone_root(), where it evaluated last (`last`, reused by try_vp()).
+// the root's piece on most problems (on the high-limits set for 98 % of the roots where both
+// halves hold plateaus, three quarters of them), then bracketed by the end on the root's side (f at
+// the other end has the start's sign, by the monotony). Newton steps, exact where both halves hold
+// plateaus: f is a quadratic of vp there (f'' = dt3/dvp, constant on the piece), so one step lands
+// on the root. Ends, like monotone_root(), where it evaluated last (`last`, reused by try_vp()).
 double one_run_root(const CruiseProblem& P, double lo, double hi, CruiseEval& e_lo,
                     CruiseEval& e_hi, CruiseEval& last, double& last_vp) {
   double x = std::clamp((P.pt - P.p0) / P.T, lo, hi);
