@@ -174,6 +174,10 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
   const double vtol = 1e-12 * (1.0 + std::max(c.V, -c.Vmin));
   const double atol = 1e-12 * (1.0 + std::max(c.A, c.Am));
   const double a_hi = c.A + atol, a_lo = -c.Am - atol, v_hi = c.V + vtol, v_lo = c.Vmin - vtol;
+  if (s.n >= s.cap) return false;
+  // the slot the candidate takes if accepted: the end states of the phases with dt > 0 are
+  // written there on the way (oriented; build() turns them back)
+  Candidate& cd = s.out[s.n];
   double p = c.p0, v = c.v0, a = c.a0, duration = 0.0, vpk = std::abs(c.v0);
 #pragma GCC unroll 7
   for (int i = 0; i < 7; ++i) {
@@ -182,6 +186,9 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
     const double jerk = pat[i] * c.J;
     double p1, v1, a1;
     integrate_phase(p, v, a, dt, jerk, p1, v1, a1);
+    cd.pe[i] = p1;
+    cd.ve[i] = v1;
+    cd.ae[i] = a1;
     duration += dt;
     if (a1 > a_hi || a1 < a_lo || v1 > v_hi || v1 < v_lo) return false;
     if (pat[i] != 0) {  // jerk != 0, known at compile time
@@ -202,8 +209,7 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
     return false;
   if (std::abs(v - c.vt) > 1e-9 * (1.0 + std::abs(c.vt) + std::abs(c.v0))) return false;
   if (std::abs(a - c.at) > 1e-11 * (1.0 + std::abs(c.at) + c.A)) return false;
-  if (s.n >= s.cap) return false;
-  Candidate& cd = s.out[s.n++];
+  ++s.n;
   cd.duration = duration;
   // (orient and the pattern are +-1 or 0: the same bits as their product with J, signed zeros too)
   const double oj = c.orient * c.J;
@@ -212,6 +218,7 @@ bool accept(const Ctx& c, double* t, Sink& s, bool fixed_T) {
     cd.t[i] = t[i];
     cd.j[i] = pat[i] == 0 ? 0.0 * oj : pat[i] > 0 ? oj : -oj;
   }
+  cd.orient = c.orient;
   return true;
 }
 
@@ -306,14 +313,20 @@ template <class F>
 #pragma GCC diagnostic pop
 #endif
   if (deg < 0) return 0;
+  // (the quartics' exclusion test inline: it ends most of their searches, real_roots() repeats
+  // it for the others)
+  auto search = [&](double a, double b, double* out, int cap) {
+    if (deg == 4 && b >= a && taylor_excludes<4>(coef, a, b)) return 0;
+    return real_roots(coef, deg, a, b, out, cap);
+  };
   int nr = 0;
   if (rlo > lo) {
-    nr = real_roots(coef, deg, rlo, hi, roots, kMaxDeg);
+    nr = search(rlo, hi, roots, kMaxDeg);
   } else if (gap > 0.0 && (-gap > lo || gap < hi)) {
-    if (-gap > lo) nr = real_roots(coef, deg, lo, std::min(-gap, hi), roots, kMaxDeg);
-    if (gap < hi) nr += real_roots(coef, deg, std::max(gap, lo), hi, roots + nr, kMaxDeg - nr);
+    if (-gap > lo) nr = search(lo, std::min(-gap, hi), roots, kMaxDeg);
+    if (gap < hi) nr += search(std::max(gap, lo), hi, roots + nr, kMaxDeg - nr);
   } else {
-    nr = real_roots(coef, deg, lo, hi, roots, kMaxDeg);
+    nr = search(lo, hi, roots, kMaxDeg);
   }
   return nr;
 }
@@ -515,9 +528,9 @@ struct S1None {
     coef[2] = P[1] * P[1] - q00 - q02 * C - q20 * C;
     coef[3] = P[0] * P[3] + P[3] * P[0];
     coef[4] = P[1] * P[3] + P[3] * P[1] - q02 - q20 - q22 * C;
-    coef[5] = 0.0;
-    coef[6] = P[3] * P[3] - q22;
-    return 6;
+    // coef[5] = 0 and coef[6] = P3^2 - Q2^2 = 0 exactly (P3 = 1/J^2 = -Q2): a quartic, which the
+    // isolation's dropping of negligible leading terms found every time
+    return 4;
   }
   template <class T>
   void dur(const Ctx& c, const T& x, const T& w, const T&, T* t) const {
@@ -1267,6 +1280,69 @@ double monotone_root(const G& g, double a, double b, double ga, double gb) {
   return x;
 }
 
+// The root of f when [lo, hi] is one run (f non-decreasing), HUGE_VAL when there is none (f of
+// one sign). Started from the mean velocity the duration asks for, (pt - p0) / T, which lies in
+// the root's piece on most problems (on the high-limits set for 98 % of the roots where both
+// halves hold plateaus, three quarters of them), then bracketed by the end on the root's side (f at
+// the other end has the start's sign, by the monotony). Newton steps, exact where both halves hold
+// plateaus: f is a quadratic of vp there (f'' = dt3/dvp, constant on the piece), so one step lands
+// on the root. Ends, like monotone_root(), where it evaluated last (`last`, reused by try_vp()).
+double one_run_root(const CruiseProblem& P, double lo, double hi, CruiseEval& e_lo,
+                    CruiseEval& e_hi, CruiseEval& last, double& last_vp) {
+  double x = std::clamp((P.pt - P.p0) / P.T, lo, hi);
+  double a = lo, b = hi;
+  const double scale = std::max({1.0, std::abs(lo), std::abs(hi)});
+  for (int it = 0; it < 80; ++it) {
+    last = P.at_vp(x);
+    last_vp = x;
+    const double g = last.f;
+    if (g == 0.0) return x;
+    if (it == 0) {
+      // the end on the root's side brackets it (or shows there is none)
+      if (g < 0.0) {
+        P.add_f(e_hi, hi);
+        if (e_hi.f < 0.0) return HUGE_VAL;
+        if (e_hi.f == 0.0) {
+          last = e_hi;
+          last_vp = hi;
+          return hi;
+        }
+      } else {
+        P.add_f(e_lo, lo);
+        if (e_lo.f > 0.0) return HUGE_VAL;
+        if (e_lo.f == 0.0) {
+          last = e_lo;
+          last_vp = lo;
+          return lo;
+        }
+      }
+    }
+    if (g < 0.0) {
+      a = x;
+    } else {
+      b = x;
+    }
+    const double d = last.t3 + 0.5 * (last.h1.r2 + last.h2.r1);
+    const bool newton = d > 0.0 && std::isfinite(d);
+    double xn = 0.5 * (a + b);
+    if (newton) {
+      xn = x - g / d;
+      if (last.h1.plat > 0.0 && last.h2.plat > 0.0) {
+        // g + d u + (s / 2) u^2 = 0, the root nearest u = 0 (the one Newton's step approximates)
+        const double sl = CruiseProblem::t3_slope(last);
+        const double disc = d * d - 2.0 * sl * g;
+        if (disc >= 0.0) xn = x - 2.0 * g / (d + std::sqrt(disc));
+      }
+    }
+    const bool inside = xn > a && xn < b;
+    if (newton && std::abs(xn - x) <= 1e-16 * scale) return x;
+    if (!inside) xn = 0.5 * (a + b);
+    if (std::abs(xn - x) <= 1e-16 * scale || std::abs(b - a) <= 4e-16 * scale) return xn;
+    x = xn;
+  }
+  return x;
+}
+
 bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   const CruiseProblem P{s.p, s.v, s.a, in.pt, in.vt, in.at, in.jmax, in.amax, -in.amin, T};
   const double J = P.J, lo = in.vmin, hi = in.vmax;
@@ -1287,8 +1363,8 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   if (vm_bp) bp[nb++] = vm;
   if (u2 > lo && u2 < hi && u2 > u1) bp[nb++] = u2;
   bp[nb++] = hi;
-  // the ends with f (the usual brackets of a run)
-  const CruiseEval e_lo = P.at_vp(lo), e_hi = P.at_vp(hi);
+  // the ends (their f only where a bracket needs it)
+  CruiseEval e_lo = P.at_vp(lo, false), e_hi = P.at_vp(hi, false);
   // the root search ends where it evaluated f last: try_vp() reuses that evaluation
   CruiseEval last;
   double last_vp = HUGE_VAL;
@@ -1304,6 +1380,7 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
     d = CruiseProblem::t3_slope(e);
   };
   auto try_vp = [&](double vp) {
+    if (vp == HUGE_VAL) return false;
     const CruiseEval e = vp == last_vp ? last : P.at_vp(vp);
     // a true root only: accept()'s absolute position tolerance is loose for micro-scale motions
     const double scale =
@@ -1328,7 +1405,9 @@ bool cruise_any(const DofInput& in, const KinState& s, double T, Sink& sink) {
   // t3 rises towards each half's direction switch and is convex between them, so its minima
   // lie at lo, hi and vm: t3 >= 0 there makes [lo, hi] one run (the switches need no evaluation)
   if (e_lo.t3 >= 0.0 && e_hi.t3 >= 0.0 && (!vm_bp || P.at_vp(vm, false).t3 >= 0.0))
-    return try_run(lo, hi);
+    return try_vp(one_run_root(P, lo, hi, e_lo, e_hi, last, last_vp));
+  P.add_f(e_lo, lo);
+  P.add_f(e_hi, hi);
   double t3[5];
   t3[0] = e_lo.t3;
   t3[nb - 1] = e_hi.t3;
@@ -1559,7 +1638,7 @@ bool single_ramp(const DofInput& in, const KinState& s, Sink& sink, double& afte
   }
   if (vhi > in.vmax + vtol || vlo < in.vmin - vtol) return false;
   Candidate& c = sink.out[sink.n++];
-  c = Candidate{};
+  c.clear();
   c.t[0] = t;
   c.j[0] = jerk;
   c.duration = t;
@@ -1607,12 +1686,12 @@ int position_step1(const DofInput& in, const KinState& s, Candidate* out, int ca
                          std::abs(s.v - in.vt) <= 1e-15 * (1.0 + std::abs(in.vt)) &&
                          std::abs(s.a - in.at) <= 1e-15 * (1.0 + std::abs(in.at));
   if (at_target && std::abs(s.v) + std::abs(s.a) == 0.0) {
-    out[0] = Candidate{};
+    out[0].clear();
     return 1;
   }
   if (at_target) {
     // at the target but moving: zero duration, or a loop that returns to the same state
-    out[0] = Candidate{};
+    out[0].clear();
     if (!loops) return 1;
     Sink loop{out + 1, cap - 1};
     for (int dir = 0; dir < 2; ++dir) run_step1(make_ctx(in, s, dir == 0), loop);
@@ -1682,7 +1761,7 @@ double scaled_min(const DofInput& in, const KinState& s, double lambda, Candidat
 bool position_step2(const DofInput& in, const KinState& s, double T, Candidate& out,
                     bool allow_fallback) {
   if (s.p == in.pt && s.v == 0.0 && s.a == 0.0 && in.vt == 0.0 && in.at == 0.0) {
-    out = Candidate{};  // at rest on the target: stay
+    out.clear();  // at rest on the target: stay
     out.t[3] = T;
     out.duration = T;
     return true;
